@@ -555,11 +555,11 @@ CONTROLLER_FEEL = 1
 def _run(z, mode, n_steps, h, Estep, Esub, n_sub, n_rk, M, Mb, S, G, n_g, g_target, g_clamp,
          g_value, nl_b, nl_c, law, sched_step, sched_index, sched_value,
          controller, ctrl_int, ctrl_real, mem, io, noise, F_row,
-         rec_every, rec_z, rec_mode):
+         rec_every, rec_z, rec_mode, use_rk4):
     """The stepping loop. Returns the number of steps done (< n_steps: diverged)."""
     nz = z.shape[0]
     work = np.zeros((8 + _TAYLOR_TERMS, nz))
-    linear = law[4] == 0.0
+    linear = law[4] == 0.0 and not use_rk4
     q = 0
     n_rec = 0
     pending = 0.0  # D/A value computed, applied one update later (computation delay)
@@ -684,7 +684,8 @@ class Simulation:
 
 def simulate(model: HybridModel, t_end: float, dt: float, z0: np.ndarray | None = None,
              mode: Mode | None = None, schedule: list[tuple[float, str, float]] | None = None,
-             controller: Controller | None = None, record_every: int = 1) -> Simulation:
+             controller: Controller | None = None, record_every: int = 1,
+             method: str = "exact") -> Simulation:
     """Simulate one case.
 
     Parameters
@@ -706,6 +707,10 @@ def simulate(model: HybridModel, t_end: float, dt: float, z0: np.ndarray | None 
         The digital computer; it sets ``thc`` at every step.
     record_every : int
         Keep every n-th step (0: keep nothing but the end).
+    method : {"exact", "rk4"}
+        ``"exact"``: matrix-exponential transitions (the default; a non-linear force law
+        forces RK4). ``"rk4"``: fixed-step 4th-order Runge-Kutta inside each step, as the
+        thesis integrated (sub-steps keep ``||M|| h`` below 0.05).
 
     Returns
     -------
@@ -718,6 +723,8 @@ def simulate(model: HybridModel, t_end: float, dt: float, z0: np.ndarray | None 
     """
     if not (dt > 0 and t_end > 0):
         raise ValueError("t_end and dt must be positive")
+    if method not in ("exact", "rk4"):
+        raise ValueError(f"method must be 'exact' or 'rk4', not {method!r}")
     n_steps = int(round(t_end / dt))
     z = model.initial_z() if z0 is None else np.array(z0, dtype=float)
     if mode is None:
@@ -742,7 +749,7 @@ def simulate(model: HybridModel, t_end: float, dt: float, z0: np.ndarray | None 
         model.guard_value, model.nl_b, model.nl_c, np.array(model.nl_law, dtype=float),
         sched_step, sched_index, sched_value,
         CONTROLLER_FEEL if controller else CONTROLLER_NONE, ctrl_int, ctrl_real, mem, io,
-        noise, F_row, rec_every, rec_z, rec_mode)
+        noise, F_row, rec_every, rec_z, rec_mode, method == "rk4")
     if done < n_steps:
         raise SimulationDivergedError(
             f"the simulation diverged at t = {done * dt:.4g} s (a state passed "

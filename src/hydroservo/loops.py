@@ -116,21 +116,23 @@ def position_loop_open(p: ParameterSet, TG: float | None = None) -> ct.StateSpac
 def fg1_loop_open(p: ParameterSet) -> ct.StateSpace:
     """Open direct force loop in contact (7 states, FG1 = 1, thc = thB = 0).
 
-    The valve current is reduced by u: i = PG (thc - th) - iv - u, and the loop is
-    u -> F, so that closing it with gain FG1 gives the thesis's FG1 root locus.
+    The valve current is i = PG (thc - th) - iv + u, and the loop is u -> F, so that
+    negative feedback u = -FG1 F (the root-locus convention) is the thesis's direct path.
     """
     blocks = [actuator(p), servovalve(p), rate_feedback(p), force_sensor(p, True),
-              ct.ss([], [], [], [[p.PG, -p.PG, -1.0, -1.0]], inputs=["thc", "th", "iv", "u"],
+              ct.ss([], [], [], [[p.PG, -p.PG, -1.0, 1.0]], inputs=["thc", "th", "iv", "u"],
                     outputs="i", name="position_controller")]
     return _connect(blocks, ["u"], ["F"], "fg1_loop_open", ignore=["thc", "thB", "F_load"])
 
 
 def fg_loop_open(p: ParameterSet) -> ct.StateSpace:
-    """Open force-to-rate loop in contact (9 states, FG = 1): v -> iF with thc' = -v.
+    """Open force-to-rate loop in contact (9 states, FG = 1): v -> iF with thc' = v.
+
+    Negative feedback v = -FG iF (the root-locus convention) is the computer's law.
 
     Closing it with gain FG gives the thesis's FG root locus (FG1 at ``p.FG1``).
     """
-    integrator = ct.ss([[0.0]], [[-1.0]], [[1.0]], [[0.0]], inputs="v", outputs="thc",
+    integrator = ct.ss([[0.0]], [[1.0]], [[1.0]], [[0.0]], inputs="v", outputs="thc",
                        states="thc", name="integrator")
     lag = ct.ss([[-p.wUP]], [[p.wUP]], [[1.0]], [[0.0]], inputs="F", outputs="iF",
                 states="iF", name="update_lag")

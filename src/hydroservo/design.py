@@ -1,0 +1,219 @@
+"""Gain design by root locus, each gain picked by a stated rule (never typed in).
+
+Rules (thesis 3.2.4, 3.2.5, 4.2.2, 4.2.3, and where the thesis only says "low", a
+standard margin stated here):
+
+``TG``  rate loop alone: the gain at which the two hydraulic poles meet on the real axis
+        (the breakaway point of their branches), which puts them as far from the
+        imaginary axis as the locus allows.
+``PG``  position loop around the closed rate loop: the dominant pole pair has the
+        damping ratio :data:`PG_TARGET_ZETA` (inside the thesis's window 0.7-0.8).
+``FG1`` direct force path in contact: the largest gain with a gain margin of
+        :data:`FORCE_GAIN_MARGIN_DB` on the contact loop (the thesis: "very low").
+``FG``  computer force-to-rate path (9-state, FG1 fixed): the same gain-margin rule.
+worn seal: the worn-seal set as read is unstable in contact; the consistent set takes
+        the smallest zH (more leakage) at which every closed-loop pole in contact has
+        damping ratio >= :data:`WORN_SEAL_MIN_DAMPING`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.optimize
+
+from .analysis import rootlocus as rl
+from .errors import UnstableDesignError
+from .loops import fg1_loop_open, fg_loop_open, fine_loop, position_loop_open, rate_loop_open
+from .parameters import ParameterSet
+
+#: Dominant damping ratio the PG rule aims at, and the thesis's acceptable window.
+PG_TARGET_ZETA = 0.75
+PG_ZETA_WINDOW = (0.7, 0.8)
+#: Gain margin kept by the FG1 and FG rules, dB (a common design margin; factor 3.16).
+FORCE_GAIN_MARGIN_DB = 10.0
+#: Smallest damping ratio in contact that the consistent worn-seal set must reach.
+WORN_SEAL_MIN_DAMPING = 0.05
+
+
+@dataclass(frozen=True)
+class GainChoice:
+    """A gain and the facts of the rule that chose it."""
+
+    name: str
+    value: float
+    rule: str
+    open_loop: object  # control.StateSpace with the gain set to 1
+    closed_loop_poles: np.ndarray
+
+
+def hydraulic_poles(p: ParameterSet) -> np.ndarray:
+    """The hydraulic pair -zH wH +- j wH sqrt(1 - zH^2) (rad/s)."""
+    return np.roots([1.0, 2.0 * p.zH * p.wH, p.wH**2])
+
+
+def rate_gain(p: ParameterSet) -> GainChoice:
+    """TG by the breakaway rule on the rate loop (position loop open).
+
+    Returns
+    -------
+    GainChoice
+        ``value`` is TG (mA s/rad); the closed-loop poles at TG contain a double real
+        root at the breakaway point of the hydraulic branches.
+    """
+    L = rate_loop_open(p)
+    points = rl.breakaway_points(L)
+    if len(points) == 0:
+        raise UnstableDesignError("the rate loop has no breakaway point: TG rule fails")
+    # The hydraulic branches are the slow pair: they leave the real axis... and meet first,
+    # at the smallest positive gain of all the meeting points.
+    k = int(np.argmin(points["gain"]))
+    tg = rl.breakaway_gain(L, near=float(points["s"][k]))
+    poles = rl.closed_loop_poles(L, tg)
+    return GainChoice("TG", float(tg),
+                      f"hydraulic poles meet on the real axis at s = {points['s'][k]:.4g} rad/s",
+                      L, poles)
+
+
+def position_gain(p: ParameterSet, TG: float | None = None,
+                  zeta: float = PG_TARGET_ZETA) -> GainChoice:
+    """PG giving the dominant closed-loop pair the damping ratio ``zeta``.
+
+    Parameters
+    ----------
+    p : ParameterSet
+    TG : float, optional
+        Rate gain of the inner loop (default ``p.TG``).
+    zeta : float
+        Target dominant damping (default :data:`PG_TARGET_ZETA`).
+    """
+    L = position_loop_open(p, TG)
+    pg = rl.gain_for_damping(L, zeta, gain_range=(1e-3, 1e4))
+    poles = rl.closed_loop_poles(L, pg)
+    return GainChoice("PG", float(pg), f"dominant damping ratio {zeta}", L, poles)
+
+
+def _gain_margin_rule(name: str, L, margin_db: float) -> GainChoice:
+    k_max = rl.max_stable_gain(L, gain_range=(1e-7, 10.0))
+    if not np.isfinite(k_max):
+        raise UnstableDesignError(f"the {name} loop is stable at every gain: no margin rule")
+    k = k_max / 10 ** (margin_db / 20.0)
+    return GainChoice(name, float(k),
+                      f"gain margin {margin_db:g} dB below the stability limit {k_max:.4g}",
+                      L, rl.closed_loop_poles(L, k))
+
+
+def direct_force_gain(p: ParameterSet, margin_db: float = FORCE_GAIN_MARGIN_DB) -> GainChoice:
+    """FG1 (mA/lbf) in contact by the gain-margin rule (7-state loop, FG path open)."""
+    return _gain_margin_rule("FG1", fg1_loop_open(p), margin_db)
+
+
+def computer_force_gain(p: ParameterSet, margin_db: float = FORCE_GAIN_MARGIN_DB
+                        ) -> GainChoice:
+    """FG (rad/(s lbf)) in contact by the gain-margin rule (9-state loop, FG1 = p.FG1)."""
+    return _gain_margin_rule("FG", fg_loop_open(p), margin_db)
+
+
+def min_damping(poles: np.ndarray) -> float:
+    """Smallest damping ratio of a set of poles (negative: unstable)."""
+    poles = np.asarray(poles)
+    mags = np.abs(poles)
+    mags[mags == 0] = 1.0
+    return float(np.min(-poles.real / mags))
+
+
+def contact_poles(p: ParameterSet, with_computer: bool = True) -> np.ndarray:
+    """Closed-loop poles with the sensor against a rigid barrier (9 or 7 states)."""
+    if with_computer:
+        return np.asarray(fine_loop(p, contact=True).poles())
+    from .loops import servo_loop
+
+    return np.asarray(servo_loop(p, contact=True).poles())
+
+
+@dataclass(frozen=True)
+class WornSeal:
+    """The worn-seal set made consistent, and the evidence."""
+
+    params: ParameterSet
+    zH_as_read: float
+    zH: float
+    min_damping_as_read: float
+    min_damping: float
+    rule: str
+
+
+def worn_seal(as_read: ParameterSet, min_damping_ratio: float = WORN_SEAL_MIN_DAMPING
+              ) -> WornSeal:
+    """The smallest zH >= the read value at which the contact loop is damped enough.
+
+    zH is raised by lowering the leakage resistance RL (2 zH wH = 2/(RL C)); nothing else
+    changes. The contact loop is the 9-state fine-motion loop at the set's own gains.
+    """
+    def margin(zH):
+        return min_damping(contact_poles(as_read.with_overrides({"zH": zH}))) - min_damping_ratio
+
+    z0 = as_read.zH
+    d0 = margin(z0) + min_damping_ratio
+    if margin(z0) >= 0:
+        zH = z0
+    else:
+        hi = z0
+        while margin(hi) < 0:
+            hi *= 1.5
+            if hi > 50:
+                raise UnstableDesignError("no zH below 50 makes the worn-seal contact loop "
+                                          f"reach damping {min_damping_ratio}")
+        zH = scipy.optimize.brentq(margin, z0, hi, xtol=1e-6)
+        zH = float(np.ceil(zH * 1000) / 1000)  # round up: the margin holds at the value shown
+    params = as_read.with_overrides({"zH": zH})
+    params = params.replace(name="worn")
+    return WornSeal(params, z0, zH, d0, min_damping(contact_poles(params)),
+                    f"smallest zH with contact damping >= {min_damping_ratio}")
+
+
+@dataclass(frozen=True)
+class GrossDesign:
+    """TG and PG with the loops and poles the gross-motion report shows."""
+
+    TG: GainChoice
+    PG: GainChoice
+    params: ParameterSet  # with TG and PG set
+
+    @property
+    def dominant(self) -> np.ndarray:
+        return rl.dominant_poles(self.PG.closed_loop_poles)
+
+
+def gross_design(p: ParameterSet, zeta: float = PG_TARGET_ZETA, TG: float | None = None,
+                 PG: float | None = None) -> GrossDesign:
+    """Design (or evaluate, when TG/PG are given) the gross-motion loops.
+
+    Parameters
+    ----------
+    p : ParameterSet
+    zeta : float
+        Target dominant damping for the PG rule.
+    TG, PG : float, optional
+        Given gains to evaluate instead of the rules.
+
+    Returns
+    -------
+    GrossDesign
+    """
+    if TG is None:
+        tg = rate_gain(p)
+    else:
+        L = rate_loop_open(p)
+        tg = GainChoice("TG", TG, "given", L, rl.closed_loop_poles(L, TG))
+    if PG is None:
+        pg = position_gain(p, tg.value, zeta)
+    else:
+        L = position_loop_open(p, tg.value)
+        pg = GainChoice("PG", PG, "given", L, rl.closed_loop_poles(L, PG))
+    designed = p.replace(TG=tg.value, PG=pg.value)
+    if min_damping(pg.closed_loop_poles) <= 0:
+        raise UnstableDesignError(
+            f"the position loop is unstable at TG = {tg.value:.4g}, PG = {pg.value:.4g}")
+    return GrossDesign(tg, pg, designed)

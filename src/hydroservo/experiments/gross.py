@@ -1,0 +1,196 @@
+"""Gross motion (thesis Section 3): loop design, step response, frequency response.
+
+Every experiment computes TG and PG with the rules of :mod:`hydroservo.design` unless
+the user gives them (``--set TG=0.5 --set PG=14.6``): then it evaluates those gains.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import design
+from ..analysis import metrics as response_metrics
+from ..analysis import rootlocus as rl
+from ..engine import build_model, simulate
+from ..loops import servo_loop
+from ..parameters import ParameterSet
+from ..plots.bode import bode_plot
+from ..plots.rootlocus import root_locus_plot
+from ..plots.time import time_traces_plot
+from .registry import ExperimentResult, Setting, register
+
+
+def _pairs(poles) -> list[list[float]]:
+    poles = np.asarray(poles, dtype=complex)
+    order = np.lexsort((poles.imag, poles.real))
+    return [[float(p.real), float(p.imag)] for p in poles[order]]
+
+
+def _designed(p: ParameterSet, settings: dict) -> design.GrossDesign:
+    """The rules' TG and PG, or the user's where given with --set."""
+    given = set(settings.get("overridden_parameters", ()))
+    return design.gross_design(p, zeta=settings.get("zeta", design.PG_TARGET_ZETA),
+                               TG=p.TG if "TG" in given else None,
+                               PG=p.PG if "PG" in given else None)
+
+
+_ZETA = Setting("zeta", design.PG_TARGET_ZETA, "", "target dominant damping ratio of the PG "
+                "rule", low=0.05, high=0.99)
+
+
+def run_gross_design(p: ParameterSet, settings: dict) -> ExperimentResult:
+    g = _designed(p, settings)
+    dom = g.dominant
+    wn = float(rl.natural_frequency(dom[0]))
+    zeta = float(rl.damping_ratio(dom[0]))
+    L_rate = g.TG.open_loop
+    notes = [f"TG = {g.TG.value:.4g} mA s/rad: {g.TG.rule}.",
+             f"PG = {g.PG.value:.4g} mA/rad: {g.PG.rule}.",
+             f"The thesis picked TG = 0.5 and PG = 14.6 by the same rules, read off plots."]
+    lo, hi = design.PG_ZETA_WINDOW
+    if not lo <= zeta <= hi:
+        notes.append(f"The dominant damping {zeta:.3f} lies outside the thesis window "
+                     f"{lo}-{hi}.")
+    return ExperimentResult(
+        "gross-design",
+        parameters=g.params.to_dict(),
+        metrics={
+            "TG": g.TG.value, "PG": g.PG.value,
+            "rate_loop_open_poles": _pairs(L_rate.poles()),
+            "rate_loop_zeros": _pairs(L_rate.zeros()),
+            "rate_loop_closed_poles": _pairs(g.TG.closed_loop_poles),
+            "closed_loop_poles": _pairs(g.PG.closed_loop_poles),
+            "dominant_zeta": zeta, "dominant_wn_rad_s": wn,
+            "time_constant_s": float(1.0 / (zeta * wn)),
+        },
+        notes=notes,
+        data={"design": g},
+    )
+
+
+def plot_gross_design(result: ExperimentResult):
+    g: design.GrossDesign = result.data["design"]
+    rate = rl.root_locus_data(g.TG.open_loop)
+    pos = rl.root_locus_data(g.PG.open_loop)
+    f1 = root_locus_plot(rate, marked_gains=[g.TG.value], gain_label="TG",
+                         title="Rate loop root locus against TG (position loop open)",
+                         xlim=(-800, 50), ylim=(-500, 500))
+    f2 = root_locus_plot(pos, marked_gains=[g.PG.value], gain_label="PG",
+                         zeta_lines=design.PG_ZETA_WINDOW,
+                         title="Position loop root locus against PG (rate loop closed at TG)",
+                         xlim=(-250, 20), ylim=(-150, 150))
+    return [f1, f2]
+
+
+def step_response(p: ParameterSet, amplitude_rad: float, t_end: float, dt: float,
+                  method: str = "exact"):
+    """Step of the position command through the analog servo (free space), by the engine.
+
+    Parameters
+    ----------
+    p : ParameterSet
+    amplitude_rad : float
+        Command step, rad.
+    t_end, dt : float
+        Duration and output step, s.
+    method : {"exact", "rk4"}
+        Exact transitions, or fixed-step RK4 as the thesis integrated.
+
+    Returns
+    -------
+    hydroservo.engine.Simulation
+    """
+    model = build_model(p.replace(pressure_limit_psi=None, current_limit_mA=None), "servo")
+    z0 = model.initial_z(inputs={"thc": amplitude_rad, "thB": 1e3})  # barrier out of reach
+    return simulate(model, t_end, dt, z0, method=method)
+
+
+def run_gross_step(p: ParameterSet, settings: dict) -> ExperimentResult:
+    g = _designed(p, settings)
+    q = g.params
+    amp, t_end, dt = settings["amplitude_rad"], settings["duration_s"], settings["dt_s"]
+    exact = step_response(q, amp, t_end, dt, "exact")
+    rk4 = step_response(q, amp, t_end, dt, "rk4")
+    th, th_rk4 = exact.state("th"), rk4.state("th")
+    m = response_metrics.step_metrics(exact.t, th, final_value=amp)
+    diff = float(np.max(np.abs(th - th_rk4)) / amp)
+    dP = exact.state("dP")
+    return ExperimentResult(
+        "gross-step", parameters=q.to_dict(),
+        metrics={"rise_time_s": m["rise_time_s"], "overshoot_pct": m["overshoot_pct"],
+                 "settling_time_s": m["settling_time_s"], "final_value_rad": float(th[-1]),
+                 "peak_time_s": m["peak_time_s"], "rk4_vs_exact_max_rel": diff,
+                 "peak_pressure_psi": float(np.max(np.abs(dP))),
+                 "peak_current_mA": float(np.max(np.abs(exact.output("i"))))},
+        traces={"step": {"t_s": exact.t, "thc_rad": np.full_like(th, amp), "th_rad": th,
+                         "th_rk4_rad": th_rk4, "th_dot_rad_s": exact.state("th_dot"),
+                         "dP_psi": dP, "i_mA": exact.output("i")}},
+        notes=[f"TG = {q.TG:.4g}, PG = {q.PG:.4g}. RK4 (the thesis's integrator) and the "
+               f"exact transition agree to {diff:.1e} of the step.",
+               "Linear model: the peak pressure and current show how far a real rig would "
+               "saturate on this step."],
+    )
+
+
+def plot_gross_step(result: ExperimentResult):
+    tr = result.traces["step"]
+    return [time_traces_plot(tr, columns=[("thc_rad", "th_rad", "th_rk4_rad"), "th_dot_rad_s",
+                                          "dP_psi", "i_mA"],
+                             title="Step response of the position servo")]
+
+
+def run_gross_frequency(p: ParameterSet, settings: dict) -> ExperimentResult:
+    g = _designed(p, settings)
+    q = g.params
+    f = np.logspace(np.log10(settings["f_min_hz"]), np.log10(settings["f_max_hz"]), 400)
+    sys = servo_loop(q, contact=False)["th", "thc"]
+    mag, phase = _response(sys, f)
+    fm = response_metrics.frequency_metrics(2 * np.pi * f, mag, phase)
+    notes = [f"TG = {q.TG:.4g}, PG = {q.PG:.4g}.",
+             "The rig measured a 5.2 Hz bandwidth, -90 deg at 4.5 Hz and -20 dB/decade "
+             "roll-off; the thesis blames unchecked valve data and a strip-chart reading of "
+             "wH and zH for the model being slower."]
+    return ExperimentResult(
+        "gross-frequency", parameters=q.to_dict(),
+        metrics={"bandwidth_hz": fm["bandwidth_hz"], "phase90_hz": fm["phase90_hz"],
+                 "rolloff_db_per_decade": fm["rolloff_db_per_decade"],
+                 "dc_gain_db": fm["dc_gain_db"], "peak_db": fm["peak_db"]},
+        traces={"bode": {"f_hz": f, "mag": mag, "mag_db": 20 * np.log10(mag),
+                         "phase_deg": np.degrees(phase)}},
+        notes=notes, data={"f": f, "mag": mag, "phase": phase, "fm": fm},
+    )
+
+
+def _response(sys, f):
+    _omega, mag, phase = response_metrics.frequency_response(sys, f)
+    return np.asarray(mag), np.asarray(phase)
+
+
+def plot_gross_frequency(result: ExperimentResult):
+    d = result.data
+    return [bode_plot(d["f"], d["mag"], d["phase"],
+                      markers={"bandwidth": d["fm"]["bandwidth_hz"],
+                               "-90 deg": d["fm"]["phase90_hz"]},
+                      title="Closed-loop frequency response th/thc")]
+
+
+register(name="gross-design",
+         description="Rate loop TG by the breakaway rule, position loop PG by target damping "
+                     "(root loci, pole tables)",
+         plot=plot_gross_design, settings=(_ZETA,), group="gross motion")(run_gross_design)
+register(name="gross-step",
+         description="Step of the position command (1.047 rad), RK4 as the thesis and exact",
+         plot=plot_gross_step, group="gross motion",
+         settings=(_ZETA,
+                   Setting("amplitude_rad", 1.047, "rad", "position command step",
+                           low=-3.2, high=3.2),
+                   Setting("duration_s", 0.5, "s", "simulated time", low=0.01, high=100.0),
+                   Setting("dt_s", 1e-3, "s", "output step", low=1e-6, high=0.1)))(
+    run_gross_step)
+register(name="gross-frequency",
+         description="Closed-loop frequency response th/thc: bandwidth, -90 deg, roll-off",
+         plot=plot_gross_frequency, group="gross motion",
+         settings=(_ZETA,
+                   Setting("f_min_hz", 0.1, "Hz", "lowest frequency", low=1e-3, high=1e3),
+                   Setting("f_max_hz", 20.0, "Hz", "highest frequency", low=1e-2,
+                           high=1e4)))(run_gross_frequency)
