@@ -1,0 +1,1 @@
+"""Drawing only: matplotlib figures of data computed by :mod:`hydroservo.analysis`."""
