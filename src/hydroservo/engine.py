@@ -727,27 +727,15 @@ def simulate(model: HybridModel, t_end: float, dt: float, z0: np.ndarray | None 
         raise ValueError(f"method must be 'exact' or 'rk4', not {method!r}")
     n_steps = int(round(t_end / dt))
     z = model.initial_z() if z0 is None else np.array(z0, dtype=float)
-    if mode is None:
-        gap = z[model.index("th")] - z[model.index("thB")]
-        mode = Mode(CONTACT if gap > 0 else FREE)
-    m0 = model.mode_index(mode)
-    Estep, Esub, n_sub = model.tables(dt)
-    n_rk = max(1, math.ceil(dt * model.norm / _RK4_NORM))
-    sched = sorted(schedule or [], key=lambda e: e[0])
-    sched_step = np.array([int(round(t / dt)) for t, _, _ in sched], dtype=np.int64)
-    sched_index = np.array([model.index(name) for _, name, _ in sched], dtype=np.int64)
-    sched_value = np.array([v for _, _, v in sched], dtype=float)
+    m0 = _initial_mode(model, z, mode)
+    plant, sched, F_row = _run_arrays(model, dt, schedule)
     rec_every = max(record_every, 0)
     n_rec = n_steps // rec_every + 1 if rec_every else 1
     rec_z = np.zeros((n_rec, model.nz))
     rec_mode = np.zeros(n_rec, dtype=np.int64)
     ctrl_int, ctrl_real, mem, io, noise = _controller_arrays(model, controller, n_steps)
-    F_row = model.output_rows("F").copy()
     done, mode_end, n_got = _run(
-        z, m0, n_steps, dt, Estep, Esub, n_sub, n_rk, model.M, model.M_balanced, model.scale,
-        model.guards, model.n_guards, model.guard_target, model.guard_clamp,
-        model.guard_value, model.nl_b, model.nl_c, np.array(model.nl_law, dtype=float),
-        sched_step, sched_index, sched_value,
+        z, m0, n_steps, dt, *plant, *sched,
         CONTROLLER_FEEL if controller else CONTROLLER_NONE, ctrl_int, ctrl_real, mem, io,
         noise, F_row, rec_every, rec_z, rec_mode, method == "rk4")
     if done < n_steps:
@@ -759,6 +747,42 @@ def simulate(model: HybridModel, t_end: float, dt: float, z0: np.ndarray | None 
     t = np.arange(n_got) * dt * rec_every if rec_every else np.array([n_steps * dt])
     return Simulation(model, t, rec_z[:n_got] if rec_every else rec_z, rec_mode[:len(t)],
                       memory=mem if controller else None, io=io if controller else None)
+
+
+def _initial_mode(model, z, mode=None):
+    """Index of the initial mode: ``mode``, or from the sign of the contact gap at ``z``."""
+    if mode is None:
+        gap = z[model.index("th")] - z[model.index("thB")]
+        mode = Mode(CONTACT if gap > 0 else FREE)
+    return model.mode_index(mode)
+
+
+def _run_arrays(model, dt, schedule=None):
+    """The arguments of :func:`_run` that depend on the model, the step and the schedule.
+
+    Shared by :func:`simulate` and :func:`hydroservo.batch.simulate_batch`, so that both
+    hand the one stepping loop the same arrays.
+
+    Returns
+    -------
+    plant : tuple
+        ``Estep, Esub, n_sub, n_rk, M, Mb, S, G, n_g, g_target, g_clamp, g_value, nl_b,
+        nl_c, law`` in the order of :func:`_run`.
+    sched : tuple
+        ``sched_step, sched_index, sched_value``.
+    F_row : np.ndarray
+        The force output row of every mode (what the controller's A/D converts).
+    """
+    Estep, Esub, n_sub = model.tables(dt)
+    n_rk = max(1, math.ceil(dt * model.norm / _RK4_NORM))
+    plant = (Estep, Esub, n_sub, n_rk, model.M, model.M_balanced, model.scale, model.guards,
+             model.n_guards, model.guard_target, model.guard_clamp, model.guard_value,
+             model.nl_b, model.nl_c, np.array(model.nl_law, dtype=float))
+    events = sorted(schedule or [], key=lambda e: e[0])
+    sched = (np.array([int(round(t / dt)) for t, _, _ in events], dtype=np.int64),
+             np.array([model.index(name) for _, name, _ in events], dtype=np.int64),
+             np.array([v for _, _, v in events], dtype=float))
+    return plant, sched, model.output_rows("F").copy()
 
 
 def _controller_arrays(model, controller, n_steps):
