@@ -1,0 +1,540 @@
+"""The experiment registry: named, declarative scenarios run by name.
+
+An :class:`Experiment` is a small description: a name, a one-line description, a
+``run(params, settings)`` function that returns an :class:`ExperimentResult` (metrics and
+traces, no drawing), an optional ``plot(result)`` function that draws it, and the
+:class:`Setting` knobs a user may change with ``--set name=value``. The CLI, the report and
+sweeps all go through :func:`run_experiment`, so an experiment module only declares.
+
+Registering an experiment (in ``hydroservo/experiments/<module>.py``)::
+
+    from .registry import ExperimentResult, Setting, register
+
+    def _plot(result):
+        from ..plots.time import time_traces_plot
+        return [time_traces_plot(result.traces["step"], title="Step response")]
+
+    @register(
+        name="step",
+        description="Step response to a 1.047 rad position command (RK4, 0-0.5 s)",
+        settings=(Setting("amplitude_rad", 1.047, "rad", "step size", low=0.0),
+                  Setting("duration_s", 0.5, "s", "simulated time", low=0.0)),
+        plot=_plot,
+        group="gross motion",
+    )
+    def step(params, settings):
+        ...
+        return ExperimentResult("step", metrics={"overshoot_pct": 4.3},
+                                traces={"step": {"t_s": t, "th_rad": th}})
+
+``register(Experiment(...))`` works as well. :func:`run_experiment` fills in the result's
+``parameters`` and ``settings`` when the run function leaves them empty.
+
+Besides every setting, the ``settings`` dict a run function receives holds the key
+:data:`OVERRIDDEN_PARAMETERS` (``"overridden_parameters"``): the tuple of parameter keys the
+user set with ``--set`` (``("PG",)``), so an experiment that designs a gain by a rule can
+keep the user's value instead. It is not a setting and is not recorded in the result.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..errors import ParameterError, SettingError
+from ..io import to_jsonable
+from ..parameters import ParameterSet, load_parameters, parameter_fields
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+__all__ = [
+    "SETTING_KINDS", "OVERRIDDEN_PARAMETERS", "Setting", "ExperimentResult", "Experiment",
+    "register", "unregister", "get", "experiments", "run_experiment", "resolve_settings",
+    "parameter_keys",
+]
+
+#: The kinds of :class:`Setting` values.
+SETTING_KINDS = ("float", "int", "bool", "str", "optional_float")
+
+#: The key of the run function's settings dict naming the parameters set with ``--set``.
+OVERRIDDEN_PARAMETERS = "overridden_parameters"
+
+_TRUE = ("true", "yes", "on", "1")
+_FALSE = ("false", "no", "off", "0")
+_NONE = ("none", "off", "")
+
+
+@dataclass(frozen=True)
+class Setting:
+    """An experiment knob, settable from the command line with ``--set name=value``.
+
+    Parameters
+    ----------
+    name : str
+        The key (by convention with its unit as suffix: ``rate_rad_s``, ``duration_s``).
+    default : object
+        The value used when the user does not set it.
+    unit : str
+        Its unit in pint syntax (``"s"``, ``"rad/s"``, ``""`` for none). A float setting
+        given as a string with a unit (``--set duration_s="200 ms"``) is converted to it.
+    doc : str
+        What it is, in a few words.
+    kind : {"float", "int", "bool", "str", "optional_float"}, optional
+        How a string is parsed. ``"optional_float"`` reads ``none`` as None.
+    choices : tuple, optional
+        The allowed values (after parsing).
+    low, high : float, optional
+        Inclusive bounds of a numeric value.
+    """
+
+    name: str
+    default: object
+    unit: str
+    doc: str
+    kind: str = "float"
+    choices: tuple | None = None
+    low: float | None = None
+    high: float | None = None
+
+    def __post_init__(self):
+        if self.kind not in SETTING_KINDS:
+            raise ValueError(f"setting {self.name!r}: kind {self.kind!r} is not one of "
+                             f"{', '.join(SETTING_KINDS)}")
+        try:
+            self.parse(self.default)
+        except SettingError as exc:
+            raise ValueError(f"setting {self.name!r}: its default breaks its own rule: "
+                             f"{exc}") from None
+
+    def rule(self) -> str:
+        """The rule a value must follow, in words (for help and error messages).
+
+        Returns
+        -------
+        str
+        """
+        parts = [{"float": "a number", "int": "an integer", "bool": "true or false",
+                  "str": "a string", "optional_float": "a number or 'none'"}[self.kind]]
+        if self.unit:
+            parts.append(f"in {self.unit}")
+        if self.low is not None and self.high is not None:
+            parts.append(f"from {self.low:g} to {self.high:g}")
+        elif self.low is not None:
+            parts.append(f">= {self.low:g}")
+        elif self.high is not None:
+            parts.append(f"<= {self.high:g}")
+        if self.choices is not None:
+            parts.append("one of " + ", ".join(map(str, self.choices)))
+        return " ".join(parts)
+
+    def parse(self, raw: object, experiment: str | None = None) -> object:
+        """The value of ``raw`` (a string from the command line, or a Python value).
+
+        Parameters
+        ----------
+        raw : object
+            A string (``"0.25"``, ``"200 ms"``, ``"true"``, ``"none"``) or a value.
+        experiment : str, optional
+            The experiment's name, for the error message.
+
+        Returns
+        -------
+        object
+            A float, int, bool, str or None, following ``kind``.
+
+        Raises
+        ------
+        SettingError
+            Naming the setting, the value and the rule it breaks.
+        """
+        value = self._convert(raw, experiment)
+        if value is not None and self.kind in ("float", "int", "optional_float"):
+            if (self.low is not None and value < self.low) or \
+                    (self.high is not None and value > self.high):
+                raise self._error(raw, f"must be {self.rule()}", experiment)
+        if self.choices is not None and value not in self.choices:
+            raise self._error(raw, f"must be one of {', '.join(map(str, self.choices))}",
+                              experiment)
+        return value
+
+    def _error(self, raw, rule, experiment) -> SettingError:
+        where = f" of experiment {experiment!r}" if experiment else ""
+        return SettingError(f"setting {self.name!r}{where} = {raw!r}: {rule} ({self.doc})")
+
+    def _convert(self, raw, experiment):
+        kind = self.kind
+        text = raw.strip() if isinstance(raw, str) else None
+        if kind == "str":
+            if text is None:
+                raise self._error(raw, "must be a string", experiment)
+            return text
+        if kind == "bool":
+            if isinstance(raw, bool | np.bool_):
+                return bool(raw)
+            if text is not None and text.lower() in _TRUE + _FALSE:
+                return text.lower() in _TRUE
+            raise self._error(raw, "must be true or false (also yes/no, on/off, 1/0)",
+                              experiment)
+        if kind == "optional_float" and (raw is None or (text is not None
+                                                         and text.lower() in _NONE)):
+            return None
+        if isinstance(raw, bool | np.bool_):
+            raise self._error(raw, f"must be {self.rule()}, not a boolean", experiment)
+        if kind == "int":
+            try:
+                number = float(text) if text is not None else float(raw)
+            except (TypeError, ValueError):
+                raise self._error(raw, f"must be {self.rule()}", experiment) from None
+            if not number.is_integer():
+                raise self._error(raw, f"must be {self.rule()}", experiment)
+            return int(number)
+        # float and optional_float
+        if text is None:
+            if not isinstance(raw, int | float | np.integer | np.floating):
+                raise self._error(raw, f"must be {self.rule()}", experiment)
+            number = float(raw)
+        else:
+            try:
+                number = float(text)
+            except ValueError:
+                number = self._with_unit(raw, experiment)
+        if not math.isfinite(number):
+            raise self._error(raw, "must be a finite number", experiment)
+        return number
+
+    def _with_unit(self, raw, experiment) -> float:
+        from ..units import to_internal
+
+        try:
+            return to_internal(raw, self.unit or "dimensionless", self.name, "--set")
+        except ParameterError as exc:
+            raise self._error(raw, f"must be {self.rule()} ({exc.rule})", experiment) from None
+
+
+@dataclass
+class ExperimentResult:
+    """What an experiment run gives: JSON-able metrics, traces, notes.
+
+    Parameters
+    ----------
+    experiment : str
+        The experiment's name.
+    parameters : dict
+        :meth:`ParameterSet.to_dict` of the set used (filled in by :func:`run_experiment`
+        when left empty).
+    settings : dict
+        The settings used (filled in by :func:`run_experiment` when left empty).
+    metrics : dict
+        Named results: floats, ints, bools, strings, complex numbers and lists of them
+        (poles). By convention names end with the unit: ``bandwidth_hz``, ``peak_force_lb``.
+    traces : dict of str to dict of str to ndarray
+        Trace name -> columns of equal length; the first column is the independent
+        variable: time ``t_s`` for time traces (``f_hz`` for a frequency response).
+    notes : list of str
+        Plain sentences for the report: warnings, what was inferred, caveats.
+    data : dict
+        Anything else the plot function needs (not serialised).
+    """
+
+    experiment: str
+    parameters: dict = field(default_factory=dict)
+    settings: dict = field(default_factory=dict)
+    metrics: dict = field(default_factory=dict)
+    traces: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+    data: dict = field(default_factory=dict)
+
+    def summary(self) -> dict[str, Any]:
+        """The JSON object of a run (``hydroservo run NAME --json``).
+
+        Returns
+        -------
+        dict
+            Keys ``experiment``, ``parameters``, ``settings``, ``metrics``, ``notes``, all
+            JSON types (complex -> ``[re, im]``, NaN -> null; see :mod:`hydroservo.io`).
+        """
+        return to_jsonable({"experiment": self.experiment, "parameters": self.parameters,
+                            "settings": self.settings, "metrics": self.metrics,
+                            "notes": list(self.notes)})
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """A named scenario: how to run it, how to draw it, its knobs.
+
+    Parameters
+    ----------
+    name : str
+        Unique name, used on the command line (``hydroservo run NAME``).
+    description : str
+        One line: what it does and shows.
+    run : callable
+        ``run(params: ParameterSet, settings: dict) -> ExperimentResult``; ``settings``
+        holds every :class:`Setting` by name, parsed, and :data:`OVERRIDDEN_PARAMETERS`.
+    plot : callable or None
+        ``plot(result) -> list[matplotlib.figure.Figure]``; use ``Figure`` directly (no
+        pyplot state).
+    settings : tuple of Setting, optional
+        The experiment's knobs.
+    default_params : str, optional
+        The built-in parameter set it uses by default (``"nominal"``).
+    group : str, optional
+        Its report section (``"gross motion"``, ``"fine motion"``, ...).
+    in_report : bool, optional
+        Whether ``hydroservo report`` runs it.
+    """
+
+    name: str
+    description: str
+    run: Callable[[ParameterSet, dict], ExperimentResult]
+    plot: Callable[[ExperimentResult], list[Figure]] | None = None
+    settings: tuple[Setting, ...] = ()
+    default_params: str = "nominal"
+    group: str = "gross motion"
+    in_report: bool = True
+
+    def setting(self, name: str) -> Setting:
+        """The setting called ``name``.
+
+        Raises
+        ------
+        KeyError
+        """
+        for s in self.settings:
+            if s.name == name:
+                return s
+        raise KeyError(name)
+
+    def defaults(self) -> dict[str, object]:
+        """Every setting at its default, parsed.
+
+        Returns
+        -------
+        dict
+        """
+        return {s.name: s.parse(s.default, self.name) for s in self.settings}
+
+
+_REGISTRY: dict[str, Experiment] = {}
+
+
+def parameter_keys() -> tuple[str, ...]:
+    """The keys ``--set`` accepts for the parameter set: every field plus wH, zH, KH.
+
+    Returns
+    -------
+    tuple of str
+    """
+    return (*(f.name for f in parameter_fields()), "wH", "zH", "KH")
+
+
+def _check_declaration(exp: Experiment) -> None:
+    if not isinstance(exp, Experiment):
+        raise TypeError(f"register() takes an Experiment, got {type(exp).__name__}")
+    if not exp.name or any(c.isspace() for c in exp.name):
+        raise ValueError(f"experiment name {exp.name!r} must be non-empty without spaces")
+    if exp.name in _REGISTRY:
+        raise ValueError(f"an experiment named {exp.name!r} is already registered")
+    if not callable(exp.run) or (exp.plot is not None and not callable(exp.plot)):
+        raise TypeError(f"experiment {exp.name!r}: run and plot must be callables")
+    names = [s.name for s in exp.settings]
+    dupes = sorted({n for n in names if names.count(n) > 1})
+    if dupes:
+        raise ValueError(f"experiment {exp.name!r}: settings declared twice: {dupes}")
+    if OVERRIDDEN_PARAMETERS in names:
+        raise ValueError(f"experiment {exp.name!r}: {OVERRIDDEN_PARAMETERS!r} is reserved")
+    shadowed = sorted(set(names) & set(parameter_keys()))
+    if shadowed:
+        raise ValueError(f"experiment {exp.name!r}: settings {shadowed} have the names of "
+                         "parameters; --set could not tell them apart")
+
+
+def register(experiment: Experiment | None = None, /, **fields: Any):
+    """Add an experiment to the registry, plainly or as a decorator of its run function.
+
+    Parameters
+    ----------
+    experiment : Experiment, optional
+        The experiment to add. Without it, returns a decorator: ``@register(name=...,
+        description=..., settings=..., plot=...)`` over the run function builds the
+        :class:`Experiment` from the keyword arguments and returns the function unchanged.
+    **fields
+        The :class:`Experiment` fields other than ``run`` (decorator form only).
+
+    Returns
+    -------
+    Experiment or callable
+        The experiment (plain form) or the decorator.
+
+    Raises
+    ------
+    ValueError
+        If the name is taken, or a setting is declared twice or shadows a parameter.
+    """
+    if experiment is not None:
+        if fields:
+            raise TypeError("register(experiment) takes no keyword arguments")
+        _check_declaration(experiment)
+        _REGISTRY[experiment.name] = experiment
+        return experiment
+
+    def decorator(run: Callable[[ParameterSet, dict], ExperimentResult]):
+        register(Experiment(run=run, **fields))
+        return run
+
+    return decorator
+
+
+def unregister(name: str) -> None:
+    """Remove an experiment (for tests); unknown names are ignored.
+
+    Parameters
+    ----------
+    name : str
+    """
+    _REGISTRY.pop(name, None)
+
+
+def get(name: str) -> Experiment:
+    """The experiment called ``name``.
+
+    Parameters
+    ----------
+    name : str
+
+    Returns
+    -------
+    Experiment
+
+    Raises
+    ------
+    SettingError
+        If no experiment has that name; the message lists the known ones.
+    """
+    try:
+        return _REGISTRY[name]
+    except KeyError:
+        known = ", ".join(_REGISTRY) or "none registered"
+        raise SettingError(f"unknown experiment {name!r} (known: {known})") from None
+
+
+def experiments() -> tuple[Experiment, ...]:
+    """Every registered experiment, in registration order.
+
+    Returns
+    -------
+    tuple of Experiment
+    """
+    return tuple(_REGISTRY.values())
+
+
+def resolve_settings(experiment: Experiment | str, overrides: Mapping[str, object] | None = None
+                     ) -> tuple[dict[str, object], dict[str, object]]:
+    """Split user overrides into the experiment's settings and parameter overrides.
+
+    Parameters
+    ----------
+    experiment : Experiment or str
+        The experiment or its name.
+    overrides : mapping of str to object, optional
+        ``--set`` keys and values (strings or numbers).
+
+    Returns
+    -------
+    settings : dict
+        Every setting of the experiment: its default or the parsed override.
+    parameter_overrides : dict
+        The remaining keys, for :meth:`ParameterSet.with_overrides` (not yet checked
+        against units and ranges).
+
+    Raises
+    ------
+    SettingError
+        On a key that is neither a setting nor a parameter (the message lists both), or a
+        setting value that breaks its rule.
+    """
+    exp = get(experiment) if isinstance(experiment, str) else experiment
+    settings = exp.defaults()
+    param_overrides: dict[str, object] = {}
+    known_params = parameter_keys()
+    for key, raw in (overrides or {}).items():
+        if key in settings:
+            settings[key] = exp.setting(key).parse(raw, exp.name)
+        elif key in known_params:
+            param_overrides[key] = raw
+        else:
+            names = ", ".join(settings) or "none"
+            raise SettingError(
+                f"unknown key {key!r} = {raw!r} for experiment {exp.name!r}: it is neither a "
+                f"setting (settings: {names}) nor a parameter (parameters: "
+                f"{', '.join(known_params)})")
+    return settings, param_overrides
+
+
+def run_experiment(name: str, params: str | os.PathLike | ParameterSet | None = None,
+                   overrides: Mapping[str, object] | None = None) -> ExperimentResult:
+    """Run an experiment by name, with a parameter set and ``--set`` style overrides.
+
+    Parameters
+    ----------
+    name : str
+        The experiment's name.
+    params : str, PathLike or ParameterSet, optional
+        A built-in set name, a TOML file or a set; default the experiment's
+        ``default_params``.
+    overrides : mapping of str to object, optional
+        Keys that are the experiment's settings are parsed by their kind and checked
+        against their range and choices; the others are parameters, applied with
+        ``ParameterSet.with_overrides(..., source="--set")``. Values are strings (with
+        units, ``"8.3 MPa"``) or numbers (internal units).
+
+    Returns
+    -------
+    ExperimentResult
+        With ``experiment``, ``parameters`` and ``settings`` filled in. The run function
+        gets the settings plus :data:`OVERRIDDEN_PARAMETERS`, the keys of the parameter
+        overrides.
+
+    Raises
+    ------
+    SettingError
+        On an unknown experiment or key, or a bad setting value.
+    ParameterError
+        On a bad parameter set or parameter value.
+
+    Examples
+    --------
+    >>> run_experiment("step", "nominal", {"PG": "20", "duration_s": "0.3"})  # doctest: +SKIP
+    """
+    exp = get(name)
+    settings, param_overrides = resolve_settings(exp, overrides)
+    pset = load_parameters(exp.default_params if params is None else params)
+    if param_overrides:
+        pset = pset.with_overrides(param_overrides, source="--set")
+    result = exp.run(pset, {**settings, OVERRIDDEN_PARAMETERS: tuple(param_overrides)})
+    if not isinstance(result, ExperimentResult):
+        raise TypeError(f"experiment {name!r} returned {type(result).__name__}, "
+                        "not an ExperimentResult")
+    result.experiment = name
+    if not result.parameters:
+        result.parameters = pset.to_dict()
+    if not result.settings:
+        result.settings = settings
+    _check_traces(name, result)
+    return result
+
+
+def _check_traces(name: str, result: ExperimentResult) -> None:
+    for trace, columns in result.traces.items():
+        if not columns:
+            raise ValueError(f"experiment {name!r}: trace {trace!r} has no columns")
+        lengths = {col: len(np.asarray(v)) for col, v in columns.items()}
+        if len(set(lengths.values())) > 1:
+            raise ValueError(f"experiment {name!r}: trace {trace!r} has columns of unequal "
+                             f"length {lengths}")

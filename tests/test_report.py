@@ -1,0 +1,250 @@
+"""The HTML report, the file writers it uses and the generic plots."""
+
+from __future__ import annotations
+
+import json
+import re
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from hydroservo.cli import app
+from hydroservo.errors import HydroservoError, SimulationDivergedError
+from hydroservo.experiments import registry
+from hydroservo.experiments.registry import Experiment, ExperimentResult, Setting, register
+from hydroservo.io import to_jsonable, trace_paths, write_atomic, write_trace
+from hydroservo.plots.bode import bode_plot
+from hydroservo.plots.time import label_from_name, time_traces_plot
+from hydroservo.report import (
+    ExperimentFailure,
+    Section,
+    build_report,
+    format_value,
+    run_report,
+)
+
+runner = CliRunner()
+
+
+def _lag(params, settings):
+    tau = settings["tau_s"]
+    t = np.linspace(0.0, 0.5, 51)
+    f = np.logspace(-1, 2, 60)
+    h = 1.0 / (1.0 + 2j * np.pi * f * tau)
+    return ExperimentResult(
+        "rep-lag",
+        metrics={"bandwidth_hz": 1 / (2 * np.pi * tau), "poles": [complex(-1 / tau, 0.0)],
+                 "stable": True},
+        traces={"step": {"t_s": t, "th_rad": 1 - np.exp(-t / tau)}},
+        notes=["first-order lag, for the report tests"],
+        data={"f_hz": f, "h": h})
+
+
+def _lag_plot(result):
+    f, h = result.data["f_hz"], result.data["h"]
+    return [time_traces_plot(result.traces["step"], title="step"),
+            bode_plot(f, np.abs(h), np.angle(h), markers={"bandwidth": 1.59})]
+
+
+def _diverges(params, settings):
+    raise SimulationDivergedError("state left the physical range at t = 0.12 s")
+
+
+def _bug(params, settings):
+    raise RuntimeError("an unexpected bug")
+
+
+def _bad_plot(result):
+    raise RuntimeError("plot broke")
+
+
+LAG = Experiment("rep-lag", "first-order lag, step and Bode", _lag, _lag_plot,
+                 (Setting("tau_s", 0.1, "s", "time constant", low=1e-3),), group="gross motion")
+DIVERGES = Experiment("rep-diverges", "always diverges", _diverges, None, group="fine motion")
+BUG = Experiment("rep-bug", "raises a plain exception", _bug, None, group="fine motion")
+BAD_PLOT = Experiment("rep-bad-plot", "runs, but its plot raises",
+                      lambda p, s: ExperimentResult("rep-bad-plot", metrics={"x": 1.0}),
+                      _bad_plot, group="fine motion")
+HIDDEN = Experiment("rep-hidden", "not in the report", _bug, None, in_report=False)
+
+
+@pytest.fixture(autouse=True)
+def toy_registry(monkeypatch):
+    monkeypatch.setattr(registry, "_REGISTRY", {})
+    for exp in (LAG, DIVERGES, BUG, BAD_PLOT, HIDDEN):
+        register(exp)
+
+
+# --------------------------------------------------------------------------- report via CLI
+
+
+def test_report_writes_one_self_contained_html_with_an_inlined_image(tmp_path):
+    result = runner.invoke(app, ["report", "--out", str(tmp_path), "--only", "rep-lag"])
+    assert result.exit_code == 0, result.stderr
+    assert [p.name for p in tmp_path.iterdir()] == ["index.html"]
+    page = (tmp_path / "index.html").read_text(encoding="utf-8")
+    assert page.count('src="data:image/png;base64,') == 2
+    assert not re.search(r"""(src|href)\s*=\s*["']?(https?:)?//""", page)
+    assert "<script" not in page and "<link" not in page
+    assert "rep-lag" in page and "first-order lag, step and Bode" in page
+    assert "first-order lag, for the report tests" in page
+    assert "1.592" in page          # bandwidth to 4 significant digits
+    assert "-10" in page            # the pole, as a+bj
+    assert "inch**3/psi" in page    # the parameter table
+
+
+def test_report_shows_a_failed_experiment_and_exits_nonzero(tmp_path):
+    result = runner.invoke(app, ["report", "--out", str(tmp_path), "--only", "rep-lag",
+                                 "--only", "rep-diverges", "--no-progress"])
+    assert result.exit_code == 1
+    assert "rep-diverges" in result.stderr and "Traceback" not in result.stderr
+    page = (tmp_path / "index.html").read_text(encoding="utf-8")
+    assert "state left the physical range at t = 0.12 s" in page
+    assert "data:image/png;base64," in page  # the other experiment is still reported
+
+
+def test_report_with_unknown_only_name_exits_2_before_running(tmp_path):
+    result = runner.invoke(app, ["report", "--out", str(tmp_path), "--only", "nope"])
+    assert result.exit_code == 2 and "'nope'" in result.stderr
+    assert not (tmp_path / "index.html").exists()
+
+
+# --------------------------------------------------------------------------- report API
+
+
+def test_run_report_runs_in_report_experiments_and_records_failures():
+    results = run_report(progress=False)
+    assert [r.experiment for r in results] == ["rep-lag", "rep-diverges", "rep-bug",
+                                               "rep-bad-plot"]  # not rep-hidden
+    bug = results[2]
+    assert isinstance(bug, ExperimentFailure) and bug.error == "an unexpected bug"
+    assert "Traceback" in bug.traceback
+    assert results[1].traceback is None  # an input/model error needs no traceback
+
+
+def test_run_report_with_a_progress_bar_gives_the_same_results():
+    results = run_report(["rep-lag"], params="nominal", progress=True)
+    assert isinstance(results[0], ExperimentResult)
+
+
+def test_build_report_groups_sections_and_lists_plot_failures(tmp_path):
+    built = build_report(run_report(progress=False), tmp_path, title="Toy report",
+                         extra_sections=[Section("Sweeps", "<p>sweep table here</p>")])
+    assert built.failed == ["rep-diverges", "rep-bug", "rep-bad-plot"]
+    page = built.path.read_text(encoding="utf-8")
+    assert page.index("<h2>Gross motion</h2>") < page.index("<h2>Fine motion</h2>") \
+        < page.index("<h2>Sweeps</h2>")
+    assert "<title>Toy report</title>" in page and "sweep table here" in page
+    assert "plot failed: RuntimeError: plot broke" in page
+    assert "<details><summary>traceback</summary>" in page
+
+
+def test_report_parameter_table_has_one_column_per_set_used(tmp_path):
+    results = [registry.run_experiment("rep-lag"),
+               registry.run_experiment("rep-lag", overrides={"PG": "20"})]
+    page = build_report(results, tmp_path).path.read_text(encoding="utf-8")
+    assert "<th>nominal</th>" in page and "<th>nominal #2</th>" in page
+
+
+@pytest.mark.parametrize(("value", "text"), [
+    (3.14159265, "3.142"),
+    (12345.678, "1.235e+04"),
+    (7, "7"),
+    (True, "yes"),
+    (None, "—"),
+    (complex(-2, -3.5), "-2-3.5j"),
+    ([[-1.0, 2.0], [-1.0, -2.0], [-40.0, 0.0]], "-1+2j, -1-2j, -40"),
+    ([complex(-1, 1), complex(-1, -1)], "-1+1j, -1-1j"),
+    ([0.5, 0.25], "[0.5, 0.25]"),
+    ("stable", "stable"),
+])
+def test_format_value_uses_4_significant_digits_and_a_plus_bj(value, text):
+    assert format_value(value) == text
+
+
+# --------------------------------------------------------------------------- files
+
+
+def test_write_atomic_failure_keeps_the_old_file_and_leaves_no_temporary(tmp_path):
+    target = tmp_path / "out.txt"
+    write_atomic(target, "old")
+
+    class Boom:
+        def __bytes__(self):
+            raise RuntimeError("disk full")
+
+    with pytest.raises(RuntimeError):
+        write_atomic(target, Boom())
+    assert target.read_text() == "old"
+    assert [p.name for p in tmp_path.iterdir()] == ["out.txt"]
+
+
+def test_to_jsonable_turns_numpy_complex_and_nan_into_json_types():
+    obj = {"a": np.float64(1.5), "b": np.arange(3), "c": np.complex128(1 - 2j),
+           "d": [float("inf"), np.nan], "e": np.bool_(True), "f": (1, 2)}
+    out = to_jsonable(obj)
+    assert out == {"a": 1.5, "b": [0, 1, 2], "c": [1.0, -2.0], "d": [None, None], "e": True,
+                   "f": [1, 2]}
+    json.dumps(out, allow_nan=False)
+
+
+def test_to_jsonable_rejects_unknown_types_naming_them():
+    with pytest.raises(TypeError, match="object"):
+        to_jsonable(object())
+
+
+def test_write_trace_rejects_an_unknown_suffix(tmp_path):
+    with pytest.raises(HydroservoError, match=r"\.txt"):
+        write_trace(tmp_path / "x.txt", {"t_s": [0, 1]})
+
+
+def test_write_trace_rejects_columns_of_unequal_length(tmp_path):
+    with pytest.raises(HydroservoError, match="rows"):
+        write_trace(tmp_path / "x.csv", {"t_s": [0, 1], "y": [1]})
+    assert not list(tmp_path.iterdir())
+
+
+def test_trace_paths_name_several_traces_stem_dash_trace():
+    paths = trace_paths("out/run.csv", ["step", "free run"])
+    assert [p.name for p in paths.values()] == ["run-step.csv", "run-free_run.csv"]
+
+
+# --------------------------------------------------------------------------- plots
+
+
+@pytest.mark.parametrize(("name", "label"), [
+    ("th_rad", "th [rad]"), ("force_lb", "force [lb]"), ("dP_psi", "dP [psi]"),
+    ("t_s", "t [s]"), ("th_ref_rad", "th_ref [rad]"), ("w_rad_s", "w [rad/s]"),
+    ("rate_rad_per_s", "rate [rad/s]"), ("mode", "mode"), ("valve_state", "valve_state"),
+])
+def test_axis_label_takes_the_unit_from_the_column_name(name, label):
+    assert label_from_name(name) == label
+
+
+def test_time_traces_plot_stacks_one_axis_per_column_sharing_time():
+    t = np.linspace(0, 1, 11)
+    fig = time_traces_plot({"t_s": t, "th_rad": t, "force_lb": 2 * t, "dP_psi": 3 * t},
+                           title="toy")
+    axes = fig.get_axes()
+    assert [ax.get_ylabel() for ax in axes] == ["th [rad]", "force [lb]", "dP [psi]"]
+    assert axes[-1].get_xlabel() == "t [s]"
+    assert axes[0].get_shared_x_axes().joined(axes[0], axes[-1])
+
+
+def test_time_traces_plot_overlays_a_group_of_columns_on_one_axis():
+    t = np.linspace(0, 1, 11)
+    fig = time_traces_plot({"t_s": t, "thc_rad": t, "th_rad": t}, columns=[("thc_rad", "th_rad")])
+    (ax,) = fig.get_axes()
+    assert len(ax.get_lines()) == 2 and ax.get_legend() is not None
+
+
+def test_bode_plot_draws_magnitude_in_db_and_marker_lines():
+    f = np.logspace(-1, 1, 50)
+    fig = bode_plot(f, np.full(50, 0.1), np.full(50, -np.pi / 2),
+                    markers={"bandwidth": 4.1, "-90 deg": 3.2, "missing": float("nan")})
+    ax_mag, ax_ph = fig.get_axes()
+    assert np.allclose(ax_mag.get_lines()[0].get_ydata(), -20.0)
+    assert np.allclose(ax_ph.get_lines()[0].get_ydata(), -90.0)
+    assert ax_mag.get_xscale() == "log"
+    assert len(ax_mag.get_lines()) == 3  # the response and two markers (NaN skipped)
