@@ -1,0 +1,114 @@
+"""The plant and loops: reduced forms, design rules, responses (computed facts)."""
+
+import control as ct
+import numpy as np
+import pytest
+
+from hydroservo import design, loops
+from hydroservo.analysis import rootlocus as rl
+from hydroservo.engine import build_model, simulate
+from hydroservo.experiments.gross import step_response
+from hydroservo.parameters import NOMINAL
+from hydroservo.plant import actuator
+
+
+def test_actuator_reduces_to_KH_wH2_over_hydraulic_quadratic():
+    p = NOMINAL
+    G = ct.tf(actuator(p)["th_dot", "xs"])
+    expected = ct.tf([p.KH * p.wH**2], [1, 2 * p.zH * p.wH, p.wH**2])
+    s = 1j * np.logspace(0, 3, 20)
+    assert np.allclose(G(s), expected(s), rtol=1e-9)
+
+
+def test_rate_loop_open_has_order_six_with_the_lead_zero():
+    p = NOMINAL
+    L = loops.rate_loop_open(p)
+    poles = np.sort_complex(L.poles())
+    assert len(poles) == 6
+    assert np.allclose(L.zeros(), [-p.wD])
+    for expected in (-p.wF, -p.wG, *design.hydraulic_poles(p)):
+        assert np.min(np.abs(poles - expected)) < 1e-6 * abs(expected)
+
+
+def test_TG_rule_puts_a_double_real_root_at_the_breakaway():
+    choice = design.rate_gain(NOMINAL)
+    assert rl.is_double_root(choice.closed_loop_poles)
+
+
+def test_PG_rule_gives_the_target_dominant_damping():
+    g = design.gross_design(NOMINAL)
+    dom = rl.dominant_poles(g.PG.closed_loop_poles)
+    assert rl.damping_ratio(dom[0]) == pytest.approx(design.PG_TARGET_ZETA, abs=1e-6)
+
+
+def test_force_gain_rules_keep_the_stated_gain_margin():
+    for choice in (design.direct_force_gain(NOMINAL), design.computer_force_gain(NOMINAL)):
+        k_max = rl.max_stable_gain(choice.open_loop, (1e-7, 10))
+        assert choice.value * 10 ** (design.FORCE_GAIN_MARGIN_DB / 20) == pytest.approx(k_max)
+        assert design.min_damping(choice.closed_loop_poles) > 0
+
+
+def test_rk4_and_exact_step_responses_agree():
+    exact = step_response(NOMINAL, 1.047, 0.5, 1e-3, "exact")
+    rk4 = step_response(NOMINAL, 1.047, 0.5, 1e-3, "rk4")
+    assert np.max(np.abs(exact.state("th") - rk4.state("th"))) < 1e-8
+
+
+def test_exact_step_matches_python_control_step_response():
+    sim = step_response(NOMINAL, 1.0, 0.3, 1e-3)
+    sys = loops.servo_loop(NOMINAL)["th", "thc"]
+    ref = ct.step_response(sys, T=sim.t)
+    assert np.allclose(sim.state("th"), np.squeeze(ref.outputs), atol=1e-9)
+
+
+def test_static_contact_force_equals_rate_over_FG_for_the_linear_law():
+    p = NOMINAL.replace(pressure_limit_psi=None)
+    model = build_model(p, "fine")
+    rate = 0.05
+    z0 = model.initial_z(inputs={"thc_rate": rate, "thB": 0.01})
+    sim = simulate(model, 3.0, 1e-3, z0, record_every=0)
+    force = sim.output("F")[-1]
+    assert force == pytest.approx(rate / p.FG, rel=1e-6)
+
+
+def test_steady_velocity_under_a_load_is_FG_times_load():
+    p = NOMINAL
+    model = build_model(p, "fine")
+    z0 = model.initial_z(inputs={"thB": 1e3, "F_load": 50.0})
+    sim = simulate(model, 2.0, 1e-3, z0)
+    assert sim.state("th_dot")[-1] == pytest.approx(-p.FG * 50.0, rel=1e-6)
+
+
+def test_pressure_limit_bounds_the_pressure_and_the_static_force():
+    p = NOMINAL.replace(FG=0.0, FG1=0.0)
+    model = build_model(p, "fine")
+    z0 = model.initial_z(inputs={"thc_rate": 0.25, "thB": 0.05})
+    sim = simulate(model, 2.0, 1e-4, z0)
+    assert np.max(np.abs(sim.state("dP"))) <= p.pressure_limit_psi * (1 + 1e-12)
+    # An ideal relief holds dP at the limit whatever the flow, so nothing damps the arm on
+    # the sensor spring: it rings about the balance R F = D P_max, which the mean shows.
+    period = 2 * np.pi / np.sqrt(p.R * p.KC / p.I)
+    last = sim.t > sim.t[-1] - 10 * period
+    mean_force = np.trapezoid(sim.output("F")[last], sim.t[last]) / (10 * period)
+    assert mean_force == pytest.approx(p.D * p.pressure_limit_psi / p.R, rel=2e-2)
+
+
+def test_contact_creates_no_energy_in_a_passive_bounce():
+    # Loops off (PG = TG = 0, no computer): the arm coasts into the sensor spring; the
+    # total energy (kinetic + sensor spring + oil spring) can only fall (leakage damps).
+    p = NOMINAL.replace(PG=0.0, TG=0.0, FG=0.0, FG1=0.0, pressure_limit_psi=None)
+    model = build_model(p, "servo")
+    z0 = model.initial_z(states={"th_dot": 0.2}, inputs={"thB": 0.001})
+    sim = simulate(model, 0.2, 1e-5, z0)
+    th, w, dP = sim.state("th"), sim.state("th_dot"), sim.state("dP")
+    gap = np.maximum(th - 0.001, 0.0)
+    energy = 0.5 * p.I * w**2 + 0.5 * p.R * p.KC * gap**2 + 0.25 * p.C * dP**2
+    assert sim.in_contact().any()
+    assert np.all(np.diff(energy) <= 1e-9 * energy[0])
+
+
+def test_contact_resonance_matches_sensor_and_oil_springs_without_the_servo():
+    p = NOMINAL.replace(PG=0.0, TG=0.0, FG1=0.0, RL=1e12)  # no loops, no leakage
+    poles = loops.servo_loop(p, contact=True).poles()
+    w = np.max(np.abs(poles[np.abs(poles) < 400]))
+    assert w == pytest.approx(np.sqrt((p.R * p.KC + p.I * p.wH**2) / p.I), rel=1e-6)
