@@ -46,7 +46,7 @@ def run_gross_design(p: ParameterSet, settings: dict) -> ExperimentResult:
     L_rate = g.TG.open_loop
     notes = [f"TG = {g.TG.value:.4g} mA s/rad: {g.TG.rule}.",
              f"PG = {g.PG.value:.4g} mA/rad: {g.PG.rule}.",
-             f"The thesis picked TG = 0.5 and PG = 14.6 by the same rules, read off plots."]
+             "The thesis picked TG = 0.5 and PG = 14.6 by the same rules, read off plots."]
     lo, hi = design.PG_ZETA_WINDOW
     if not lo <= zeta <= hi:
         notes.append(f"The dominant damping {zeta:.3f} lies outside the thesis window "
