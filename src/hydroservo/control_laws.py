@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass
 
 import control as ct
+import numba
 import numpy as np
 
 from .errors import SettingError
@@ -150,9 +151,9 @@ class ForceLaw:
 
     def __call__(self, e):
         """phi(e), vectorised over numpy arrays."""
-        return force_law_value(np.asarray(e, dtype=float), self.code, self.ref_lb,
-                               self.deadband_lb,
-                               math.inf if self.limit_lb is None else self.limit_lb)
+        return _force_law_array(np.asarray(e, dtype=float), self.code, self.ref_lb,
+                                self.deadband_lb,
+                                math.inf if self.limit_lb is None else self.limit_lb)
 
     def local_gain(self, e):
         """dphi/de at e (the law's incremental gain, multiplies FG)."""
@@ -175,13 +176,22 @@ class ForceLaw:
         return core + self.deadband_lb if value > 0 else 0.0
 
 
-def force_law_value(e, code, ref, deadband, limit):
-    """phi(e) for the law with integer ``code``; numpy or scalar (numba-compatible)."""
-    mag = np.maximum(np.abs(e) - deadband, 0.0)
+@numba.njit(cache=True)
+def force_law_scalar(e, code, ref, deadband, limit):
+    """phi(e) for the law with integer ``code`` (0 linear, 1 square, 2 sqrt).
+
+    Compiled, so that the simulation engine's inner loop calls this same definition.
+    """
+    mag = max(abs(e) - deadband, 0.0)
+    if mag == 0.0:
+        return 0.0
     if code == 0:
         core = mag
     elif code == 1:
         core = mag * mag / ref
     else:
-        core = np.sqrt(mag * ref)
-    return np.sign(e) * np.minimum(core, limit)
+        core = math.sqrt(mag * ref)
+    return math.copysign(min(core, limit), e)
+
+
+_force_law_array = np.vectorize(force_law_scalar, otypes=[float])

@@ -36,7 +36,7 @@ import numpy as np
 import scipy.linalg
 
 from . import feel as feel_program
-from .control_laws import ForceLaw, force_law_value
+from .control_laws import ForceLaw, force_law_scalar
 from .errors import SimulationDivergedError
 from .loops import fine_loop, servo_loop
 from .parameters import ParameterSet
@@ -280,32 +280,6 @@ def build_model(p: ParameterSet, loop: str = "servo", breakaway_lb: float | None
 # ----------------------------------------------------------------------------- compiled core
 
 @numba.njit(cache=True)
-def _rhs(M, z, nl_b, nl_c, law, out):
-    """z' = M z (+ the non-linear force-law correction)."""
-    nz = z.shape[0]
-    for r in range(nz):
-        acc = 0.0
-        for c in range(nz):
-            acc += M[r, c] * z[c]
-        out[r] = acc
-    if law[4] != 0.0:
-        e = 0.0
-        for c in range(nz):
-            e += nl_c[c] * z[c]
-        mag = max(abs(e) - law[2], 0.0)
-        if law[0] == 0:
-            core = mag
-        elif law[0] == 1:
-            core = mag * mag / law[1]
-        else:
-            core = math.sqrt(mag * law[1])
-        phi = math.copysign(min(core, law[3]), e) if mag > 0 else 0.0
-        corr = law[4] * (e - phi)
-        for r in range(nz):
-            out[r] += nl_b[r] * corr
-
-
-@numba.njit(cache=True)
 def _matvec(E, z, out):
     nz = z.shape[0]
     for r in range(nz):
@@ -321,6 +295,17 @@ def _dot(a, b):
     for k in range(a.shape[0]):
         acc += a[k] * b[k]
     return acc
+
+
+@numba.njit(cache=True)
+def _rhs(M, z, nl_b, nl_c, law, out):
+    """z' = M z (+ the non-linear force-law correction FG (e - phi(e)))."""
+    _matvec(M, z, out)
+    if law[4] != 0.0:
+        e = _dot(nl_c, z)
+        corr = law[4] * (e - force_law_scalar(e, int(law[0]), law[1], law[2], law[3]))
+        for r in range(z.shape[0]):
+            out[r] += nl_b[r] * corr
 
 
 @numba.njit(cache=True)
@@ -800,9 +785,3 @@ def _controller_arrays(model, controller, n_steps):
     io = feel_program.initial_io()
     feel_program.feel_start(mem, io)
     return ctrl_int, ctrl_real, mem, io, noise
-
-
-def force_law_phi(law: ForceLaw, e):
-    """phi(e) of a law (re-exported for the experiments' analytic checks)."""
-    return force_law_value(np.asarray(e, float), law.code, law.ref_lb, law.deadband_lb,
-                           math.inf if law.limit_lb is None else law.limit_lb)
