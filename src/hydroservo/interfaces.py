@@ -1,0 +1,428 @@
+"""The rig's A/D and D/A converters and FEEL's shifts, as named interface parameters.
+
+The thesis does not give the converters' scaling nor the shifts used in each run
+(``spec/feel.md``, "What the listing does not say"). :class:`RigInterface` carries them, and
+the functions here turn them into the physical quantities they imply: the force gain FG per
+shift setting, the rate per COMRAT count, the position per D/A step, the force per A/D count.
+
+How a count becomes a rate (FEEL, ``spec/feel.md``)
+--------------------------------------------------
+* The A/D count ``c`` (``lb_per_count`` lbf per count) is left-justified in the 18-bit buffer;
+  READ negates it and shifts it right by ``read_shift``: ``FORCE = c``.
+* ``INTFOR = FORCE >> force_shift``; with ``FEDBND = 0`` RFORCE = INTFOR, and the integrator
+  adds ``COMRAT - RFORCE`` to EITEEN once per update.
+* ``UPCOM = EITEEN >> shftp`` (clamped to +-LIMITC); SCALCM masks UPCOM's two low bits, so the
+  10-bit D/A count is ``floor(UPCOM / 4)`` and one D/A count is ``rad_per_count`` rad of
+  position command. One UPCOM unit is ``rad_per_count / 4``.
+
+Hence one COMRAT count held for a second moves the command by
+``update_hz * (rad_per_count / 4) / 2**shftp`` rad (:func:`rate_per_comrat`), and
+
+    FG = rate_per_comrat / (lb_per_count * 2**force_shift)        [rad/(s lbf)]
+
+Inferred defaults (the reasoning)
+---------------------------------
+1. **Rate per COMRAT count 0.0027 rad/s.** The commanded rates of the calibration table,
+   0.0324 and 0.0135 rad/s, are "small binary words"; their ratio is exactly 12 : 5, so the
+   largest rate per count that makes both integers is 0.0324 / 12 = 0.0135 / 5 = 0.0027 rad/s
+   (COMRAT words 12 and 5). (Any 0.0027/n would do as well; the largest is the simplest
+   reading and keeps the words small, as the thesis says.)
+2. **Position per D/A step.** With SHFTP = 7 (the listing's assembly constant) and 2000
+   updates/s, one UPCOM unit = 0.0027 * 2**7 / 2000 = 1.728e-4 rad, so one D/A count (four
+   UPCOM units, SCALCM's mask) = 6.912e-4 rad. The excursion limit LIMITC = 511 UPCOM units is
+   then D/A count 127 = 0.0878 rad (5.0 deg) of command over the starting point.
+3. **A/D: 12 bits, 0.0703125 lbf per count.** READ shifts the 18-bit buffer right by 6: a
+   12-bit converter left-justified. The calibration FGs are a factor of two apart (set by the
+   force shift): putting the largest, 0.0096, at force shift 2 gives
+   lb_per_count = 0.0027 / (0.0096 * 4) = 0.0703125 lbf (= 9/128) and a full scale of
+   +-144 lbf, just above the sensor's 110 lbf full scale (a plausible gain setting: the
+   sensor's range uses most of the converter). Shifts 3, 4, 5 then give 0.0048, 0.0024 and
+   0.0012 exactly. (Force shift 3 for 0.0096 would put the full scale at +-72 lbf, below the
+   sensor's rated range; shift 1 at +-288 lbf, wasting a bit.)
+4. **No A/D offset, noise or hum by default**; they are settings (``noise_lb``, ``hum_lb``,
+   ``hum_hz`` = 60 Hz mains).
+5. **No computation delay by default** (FEEL reads and writes within one cycle); ``delay``
+   holds the D/A output one update.
+
+What the rule then says
+-----------------------
+The thesis's limit-cycle rule (one D/A step into the barrier must change the force-derived
+rate thF = FG F by less than 2 LSB) becomes, with ``K_static`` the static stiffness F/thc of
+the servo in contact (:func:`static_contact_stiffness`: sensor spring in series with the
+leakage droop of the position servo),
+
+    dthF [LSB] = FG * K_static * rad_per_count / rate_per_comrat
+               = FG * K_static * 4 * 2**shftp / update_hz,
+
+independent of the A/D and D/A scales. The A/D and D/A scales only matter to the rule through
+``rate_per_comrat`` (the calibration) and the realised FG (the shift).
+
+Droop headroom
+--------------
+Leakage makes the position servo droop under load: holding F at the sensor needs a command
+lead ``(R F / D) / RL / KS / PG`` rad over the arm (:func:`droop_lead_rad`). The command must
+stay inside LIMITC: :func:`describe_interface` reports the largest contact force reachable
+inside LIMITC with the barrier where it is.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .parameters import ParameterSet
+
+#: The inferred rate per COMRAT count at 2000 updates/s, rad/s (0.0324/12 = 0.0135/5).
+CALIBRATION_RATE_PER_COUNT = 0.0027
+#: FEEL's initial LIMITC (octal 777), UPCOM units.
+LIMITC_UNITS = 0o777
+#: The largest 18-bit positive word, used to hold the rate-command generator still.
+_MAX_WORD = 0o377777
+
+
+@dataclass(frozen=True)
+class RigInterface:
+    """A/D, D/A and FEEL's shifts: what turns lbf into counts and counts into rad.
+
+    Attributes
+    ----------
+    adc_bits : int
+        A/D resolution (two's complement counts in ``-2**(bits-1) .. 2**(bits-1) - 1``).
+    lb_per_count : float
+        Force per A/D count, lbf.
+    adc_offset_counts : float
+        A/D offset (bias), counts.
+    noise_lb : float
+        Standard deviation of white noise on the force signal, lbf.
+    hum_lb : float
+        Amplitude of mains hum on the force signal, lbf.
+    hum_hz : float
+        Hum frequency, Hz.
+    rad_per_count : float
+        Position command per count of the 10-bit D/A (four UPCOM units), rad.
+    da_bits : int
+        D/A resolution (10: SCALCM masks two of the 12 field bits).
+    force_shift : int
+        Right shift of FORCE into INTFOR (sets FG).
+    read_shift : int
+        READ's right shift of the negated A/D buffer (6: a 12-bit A/D in an 18-bit buffer).
+    shftp : int
+        SHFTP, right shift of COMPOS into INTCO2.
+    delay : bool
+        One-update computation delay on the D/A output.
+    """
+
+    adc_bits: int = 12
+    lb_per_count: float = 0.0703125
+    adc_offset_counts: float = 0.0
+    noise_lb: float = 0.0
+    hum_lb: float = 0.0
+    hum_hz: float = 60.0
+    rad_per_count: float = 6.912e-4
+    da_bits: int = 10
+    force_shift: int = 4
+    read_shift: int = 6
+    shftp: int = 7
+    delay: bool = False
+
+    def __post_init__(self):
+        if not 1 <= self.adc_bits <= 18 - self.read_shift:
+            raise ValueError(f"adc_bits = {self.adc_bits} must lie in 1 .. {18 - self.read_shift} "
+                             f"(the count, shifted left by read_shift = {self.read_shift}, must "
+                             "fit the 18-bit A/D buffer)")
+        for name in ("lb_per_count", "rad_per_count"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} = {getattr(self, name)} must be > 0")
+        for name in ("noise_lb", "hum_lb", "hum_hz"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"{name} = {getattr(self, name)} must be >= 0")
+        for name in ("force_shift", "read_shift", "shftp"):
+            if not 0 <= getattr(self, name) <= 17:
+                raise ValueError(f"{name} = {getattr(self, name)} must lie in 0 .. 17")
+
+    @property
+    def rad_per_upcom(self) -> float:
+        """Position command per UPCOM unit (a quarter of a D/A count), rad."""
+        return self.rad_per_count / 4.0
+
+    @property
+    def adc_full_scale_lb(self) -> float:
+        """Largest positive force the A/D represents, lbf."""
+        return (2 ** (self.adc_bits - 1) - 1) * self.lb_per_count
+
+    def replace(self, **values) -> RigInterface:
+        """A copy with some fields replaced (validated)."""
+        return dataclasses.replace(self, **values)
+
+    def controller(self, memory: np.ndarray, seed: int = 0):
+        """The engine's :class:`hydroservo.engine.Controller` for this interface.
+
+        Parameters
+        ----------
+        memory : numpy.ndarray
+            FEEL's initial memory (:func:`feel_memory`).
+        seed : int
+            Noise seed.
+
+        Returns
+        -------
+        hydroservo.engine.Controller
+        """
+        from .engine import Controller
+
+        return Controller(memory=memory, force_shift=self.force_shift,
+                          read_shift=self.read_shift, shftp=self.shftp, adc_bits=self.adc_bits,
+                          lb_per_count=self.lb_per_count, rad_per_count=self.rad_per_count,
+                          adc_offset_counts=self.adc_offset_counts, hum_lb=self.hum_lb,
+                          hum_hz=self.hum_hz, noise_lb=self.noise_lb, delay=self.delay,
+                          seed=seed)
+
+
+#: The inferred defaults (see the module docstring).
+DEFAULT_INTERFACE = RigInterface()
+
+
+def rate_per_comrat(interface: RigInterface, update_hz: float) -> float:
+    """Commanded rate of one COMRAT count, rad/s.
+
+    Parameters
+    ----------
+    interface : RigInterface
+    update_hz : float
+        Computer updates per second.
+
+    Returns
+    -------
+    float
+        ``update_hz * (rad_per_count / 4) / 2**shftp``.
+    """
+    return update_hz * interface.rad_per_upcom / 2 ** interface.shftp
+
+
+def physical_fg(interface: RigInterface, update_hz: float, force_shift: int | None = None
+                ) -> float:
+    """The force gain FG the interface realises, rad/(s lbf).
+
+    Parameters
+    ----------
+    interface : RigInterface
+    update_hz : float
+        Computer updates per second.
+    force_shift : int, optional
+        Overrides ``interface.force_shift``.
+
+    Returns
+    -------
+    float
+        ``rate_per_comrat / (lb_per_count * 2**force_shift)``.
+    """
+    shift = interface.force_shift if force_shift is None else force_shift
+    return rate_per_comrat(interface, update_hz) / (interface.lb_per_count * 2 ** shift)
+
+
+@dataclass(frozen=True)
+class Quantised:
+    """A physical value mapped to the nearest machine setting."""
+
+    requested: float
+    setting: int
+    realised: float
+
+
+def shift_for_fg(FG: float, interface: RigInterface, update_hz: float,
+                 shifts: range = range(0, 18)) -> Quantised:
+    """The force shift whose FG is nearest (in ratio) to a requested FG.
+
+    Parameters
+    ----------
+    FG : float
+        Requested force gain, rad/(s lbf), > 0.
+    interface : RigInterface
+    update_hz : float
+    shifts : range
+        Allowed shift settings.
+
+    Returns
+    -------
+    Quantised
+        ``setting`` is the shift, ``realised`` its FG.
+    """
+    if not FG > 0:
+        raise ValueError(f"FG = {FG} must be > 0 to be set by a shift")
+    best = min(shifts, key=lambda s: abs(math.log(physical_fg(interface, update_hz, s) / FG)))
+    return Quantised(FG, int(best), physical_fg(interface, update_hz, best))
+
+
+def comrat_for_rate(rate: float, interface: RigInterface, update_hz: float) -> Quantised:
+    """The COMRAT word nearest to a commanded rate.
+
+    Parameters
+    ----------
+    rate : float
+        Commanded rate, rad/s.
+    interface : RigInterface
+    update_hz : float
+
+    Returns
+    -------
+    Quantised
+        ``setting`` is the signed COMRAT integer, ``realised`` its rate (rad/s).
+    """
+    unit = rate_per_comrat(interface, update_hz)
+    word = int(round(rate / unit))
+    if not -_MAX_WORD <= word <= _MAX_WORD:
+        raise ValueError(f"rate {rate} rad/s needs COMRAT {word}: outside the 18-bit word")
+    return Quantised(rate, word, word * unit)
+
+
+def feel_memory(comrat: int, **overrides: int) -> np.ndarray:
+    """FEEL's memory for a constant commanded rate of ``comrat`` counts, deadbands off.
+
+    The triangle generator cannot hold a rate with ``INC = APL``: with ``RATDLY = 1`` it
+    turns around every cycle and the integrator sees ``APL, 0, 0, ...`` (the turn-around value
+    is stepped away from before the next UPDATE). Instead START's first cycle steps COMRAT
+    from 0 by ``INC = |comrat|`` and ``RATDLY`` (the largest word, 131071 cycles: 65 s at 2000
+    updates/s) holds it there, while ``APL`` (the largest word) keeps the turn-around test
+    from firing. A negative rate uses the negative slope: it is reached by the same trick with
+    the slope started at STN, which the listing cannot do, so it is refused.
+
+    ``DEDBND = FEDBND = 0``: the thesis did not use the deadbands in the final experiments.
+    With the hardware GSM (one's complement magnitude) a zero deadband still treats -1 as
+    inside the band, so INTRAT = -1 (RFORCE one above COMRAT) stops the integrator as 0 does.
+
+    Parameters
+    ----------
+    comrat : int
+        The rate word, >= 0.
+    **overrides : int
+        Other FEEL variables (:func:`hydroservo.feel.initial_memory`).
+
+    Returns
+    -------
+    numpy.ndarray
+    """
+    from . import feel
+
+    if comrat < 0:
+        raise ValueError(f"comrat = {comrat}: the rate generator starts on the positive slope; "
+                         "a negative constant rate needs a negative INC, which FEEL refuses")
+    values = {"APL": _MAX_WORD, "INC": int(comrat), "RATDLY": _MAX_WORD, "DEDBND": 0,
+              "FEDBND": 0}
+    values.update(overrides)
+    return feel.initial_memory(**values)
+
+
+def static_contact_stiffness(p: ParameterSet) -> float:
+    """Static contact force per rad of position command, F/thc, lbf/rad.
+
+    The DC gain from ``thc`` to ``F`` of :func:`hydroservo.loops.servo_loop` in contact: the
+    sensor spring KC in series with the servo's leakage droop,
+    ``1 / (1/KC + R / (D RL KS PG))``.
+
+    Parameters
+    ----------
+    p : ParameterSet
+
+    Returns
+    -------
+    float
+    """
+    from .loops import servo_loop
+
+    sys = servo_loop(p, contact=True)
+    A, B, C, D = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
+    dc = D - C @ np.linalg.solve(A, B)
+    return float(dc[sys.output_labels.index("F"), sys.input_labels.index("thc")])
+
+
+def droop_lead_rad(p: ParameterSet, force_lb: float) -> float:
+    """Position-command lead over the arm needed to hold a force at the sensor, rad.
+
+    Parameters
+    ----------
+    p : ParameterSet
+    force_lb : float
+
+    Returns
+    -------
+    float
+        ``(R F / D) / RL / KS / PG``.
+    """
+    return p.R * force_lb / p.D / p.RL / p.KS / p.PG
+
+
+def limitc_rad(interface: RigInterface, limitc_units: int = LIMITC_UNITS) -> float:
+    """The excursion limit LIMITC as a position command, rad (positive side).
+
+    ``floor(LIMITC / 4)`` D/A counts times ``rad_per_count``.
+    """
+    return (limitc_units // 4) * interface.rad_per_count
+
+
+def describe_interface(interface: RigInterface, p: ParameterSet, update_hz: float | None = None,
+                       forces_lb: tuple[float, ...] = (1.4, 27.0, 50.0),
+                       barrier_rad: float = 0.005) -> dict[str, object]:
+    """The physical quantities an interface implies, for the report.
+
+    Parameters
+    ----------
+    interface : RigInterface
+    p : ParameterSet
+        The servo (for the static contact stiffness and the droop).
+    update_hz : float, optional
+        Default ``p.update_hz``.
+    forces_lb : tuple of float
+        Forces at which to report the droop lead against LIMITC (the calibration runs reach
+        rate/FG: 0.0135/0.0096 = 1.4 lbf to 0.0324/0.0012 = 27 lbf).
+    barrier_rad : float
+        Barrier angle for the force reachable inside LIMITC.
+
+    Returns
+    -------
+    dict
+        Plain numbers (JSON-able).
+    """
+    hz = p.update_hz if update_hz is None else update_hz
+    k_static = static_contact_stiffness(p)
+    limit = limitc_rad(interface)
+    out: dict[str, object] = {
+        "update_hz": hz,
+        "rate_per_comrat_rad_s": rate_per_comrat(interface, hz),
+        "rad_per_upcom": interface.rad_per_upcom,
+        "rad_per_da_step": interface.rad_per_count,
+        "lb_per_force_count": interface.lb_per_count,
+        "adc_full_scale_lb": interface.adc_full_scale_lb,
+        "limitc_rad": limit,
+        "fg_per_shift": {int(s): physical_fg(interface, hz, s) for s in range(0, 8)},
+        "static_contact_stiffness_lb_rad": k_static,
+        "force_per_da_step_lb": k_static * interface.rad_per_count,
+        "delta_thF_lsb_per_fg": k_static * interface.rad_per_count / rate_per_comrat(interface,
+                                                                                       hz),
+        "max_force_inside_limitc_lb": max(limit - barrier_rad, 0.0) * k_static,
+    }
+    out["droop_lead_rad"] = {float(f): droop_lead_rad(p, f) for f in forces_lb}
+    out["headroom_rad"] = {float(f): limit - barrier_rad - f / k_static for f in forces_lb}
+    return out
+
+
+def interface_notes(interface: RigInterface, p: ParameterSet) -> list[str]:
+    """Sentences for the report: the inferred scaling and what it implies."""
+    d = describe_interface(interface, p)
+    fgs = ", ".join(f"{s}: {v:.4g}" for s, v in d["fg_per_shift"].items() if 1 <= s <= 6)
+    return [
+        f"Interface (inferred): {interface.adc_bits}-bit A/D at {interface.lb_per_count:g} "
+        f"lbf/count (full scale {d['adc_full_scale_lb']:.4g} lbf); 10-bit D/A at "
+        f"{interface.rad_per_count:.4g} rad/count; SHFTP {interface.shftp}; "
+        f"{d['rate_per_comrat_rad_s']:.4g} rad/s per COMRAT count at {d['update_hz']:g} "
+        f"updates/s; LIMITC = {d['limitc_rad']:.4g} rad.",
+        f"FG per force shift (rad/(s lbf)): {fgs}.",
+        f"Static contact stiffness F/thc = {d['static_contact_stiffness_lb_rad']:.4g} lbf/rad "
+        f"(sensor in series with the leakage droop): one D/A step is "
+        f"{d['force_per_da_step_lb']:.3g} lbf, dthF = {d['delta_thF_lsb_per_fg']:.4g} x FG LSB.",
+        f"Droop headroom: the largest force inside LIMITC with the barrier at 0.005 rad is "
+        f"{d['max_force_inside_limitc_lb']:.4g} lbf; the calibration runs need at most "
+        "0.0324/0.0012 = 27 lbf.",
+    ]
