@@ -112,3 +112,36 @@ def test_contact_resonance_matches_sensor_and_oil_springs_without_the_servo():
     poles = loops.servo_loop(p, contact=True).poles()
     w = np.max(np.abs(poles[np.abs(poles) < 400]))
     assert w == pytest.approx(np.sqrt((p.R * p.KC + p.I * p.wH**2) / p.I), rel=1e-6)
+
+
+def test_worn_set_as_read_is_refused_as_unstable_in_contact():
+    from hydroservo.errors import UnstableDesignError
+    from hydroservo.parameters import WORN_AS_READ
+
+    model = build_model(WORN_AS_READ, "fine")
+    assert any(m.contact == 1 for m in model.unstable_poles())
+    with pytest.raises(UnstableDesignError, match="in contact"):
+        simulate(model, 0.1, 1e-3, model.initial_z(inputs={"thB": 0.01}))
+
+
+def test_breakaway_barrier_falls_away_above_its_load():
+    p = NOMINAL.replace(pressure_limit_psi=None)
+    model = build_model(p, "fine", breakaway_lb=20.0)
+    z0 = model.initial_z(inputs={"thc_rate": 0.25, "thB": 0.05})
+    sim = simulate(model, 0.5, 1e-4, z0)
+    force = sim.output("F")
+    # Samples fall on the output grid; the last one in contact is within one step's rise
+    # (KC times the approach rate) below the breakaway load, and none is above it.
+    rise_per_step = p.KC * 0.25 * 1e-4
+    assert 20.0 - rise_per_step < force.max() <= 20.0
+    broken = np.array([model.modes[m].contact == 2 for m in sim.mode])
+    assert broken[-1] and np.all(force[broken] == 0.0)
+
+
+def test_valve_current_limit_bounds_the_current_the_valve_sees():
+    p = NOMINAL.replace(current_limit_mA=5.0, pressure_limit_psi=None)
+    model = build_model(p, "servo")
+    sim = simulate(model, 0.3, 1e-4, model.initial_z(inputs={"thc": 1.0, "thB": 1e3}))
+    assert np.max(np.abs(sim.output("i"))) <= 5.0 + 1e-9
+    assert np.max(np.abs(sim.output("i_cmd"))) > 5.0  # the loops asked for more
+    assert np.max(np.abs(sim.state("xs"))) <= 5.0 * (1 + 0.2)  # second-order valve overshoot

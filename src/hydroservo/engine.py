@@ -37,7 +37,7 @@ import scipy.linalg
 
 from . import feel as feel_program
 from .control_laws import ForceLaw, force_law_scalar
-from .errors import SimulationDivergedError
+from .errors import SimulationDivergedError, UnstableDesignError
 from .loops import fine_loop, servo_loop
 from .parameters import ParameterSet
 
@@ -92,6 +92,7 @@ class HybridModel:
     M_balanced: np.ndarray
     norm: float  # max over modes of ||M_balanced||_1
     params: ParameterSet | None = None
+    allow_unstable: bool = False
     _tables: dict = field(default_factory=dict, repr=False)
 
     @property
@@ -122,6 +123,41 @@ class HybridModel:
             self._tables[key] = (step, sub, n_sub)
         return self._tables[key]
 
+    def unstable_poles(self) -> dict[Mode, np.ndarray]:
+        """Poles with positive real part of each unsaturated mode (free, contact).
+
+        Saturated modes are left out: there the clamped state gives a zero pole and the arm
+        may ring undamped on the sensor spring, which is the physics of an ideal limit.
+        """
+        n = len(self.states)
+        found = {}
+        for k, mode in enumerate(self.modes):
+            if mode.pressure or mode.current or mode.contact == BROKEN:
+                continue
+            poles = np.linalg.eigvals(self.M[k][:n, :n])
+            tol = 1e-7 * max(1.0, float(np.max(np.abs(poles))))
+            bad = poles[poles.real > tol]
+            if bad.size:
+                found[mode] = bad
+        return found
+
+    def check_stable(self) -> None:
+        """Raise :class:`UnstableDesignError` if a linear mode of the loop is unstable."""
+        if self.allow_unstable:
+            return
+        bad = self.unstable_poles()
+        if bad:
+            words = "; ".join(
+                f"{'in contact' if m.contact == CONTACT else 'in free space'}: "
+                + ", ".join(f"{p.real:.3g}{p.imag:+.3g}j" for p in poles)
+                for m, poles in bad.items())
+            name = self.params.name if self.params is not None else "these parameters"
+            raise UnstableDesignError(
+                f"the closed loop with {name} is unstable ({words} rad/s): its simulation "
+                "would only show a growing oscillation. Change the gains or the parameter "
+                "set (for the worn seal, 'worn' is the set made consistent by the stated "
+                "rule); build_model(..., allow_unstable=True) simulates it anyway")
+
     def initial_z(self, states: dict[str, float] | None = None,
                   inputs: dict[str, float] | None = None) -> np.ndarray:
         z = np.zeros(self.nz)
@@ -136,7 +172,8 @@ class HybridModel:
 
 
 def build_model(p: ParameterSet, loop: str = "servo", breakaway_lb: float | None = None,
-                force_law: ForceLaw | None = None) -> HybridModel:
+                force_law: ForceLaw | None = None, allow_unstable: bool = False
+                ) -> HybridModel:
     """The hybrid servo model for the engine.
 
     Parameters
@@ -151,6 +188,8 @@ def build_model(p: ParameterSet, loop: str = "servo", breakaway_lb: float | None
         The barrier falls away when the contact force exceeds it.
     force_law : ForceLaw, optional
         Non-linear force law of the continuous computer model (``loop="fine"`` only).
+    allow_unstable : bool
+        Simulate even when a linear mode is unstable (default: refuse, with the poles).
 
     Returns
     -------
@@ -274,7 +313,8 @@ def build_model(p: ParameterSet, loop: str = "servo", breakaway_lb: float | None
         Mb[k] = M[k] * s[None, :] / s[:, None]
     norm = float(max(np.abs(mb).sum(axis=0).max() for mb in Mb))
     return HybridModel(states, inputs, outputs, modes, M, np.stack(Cs), guards, n_guards,
-                       target, clamp, value, nl_b, nl_c, law, scale, Mb, norm, params=p)
+                       target, clamp, value, nl_b, nl_c, law, scale, Mb, norm, params=p,
+                       allow_unstable=allow_unstable)
 
 
 # ----------------------------------------------------------------------------- compiled core
@@ -735,10 +775,28 @@ def simulate(model: HybridModel, t_end: float, dt: float, z0: np.ndarray | None 
 
 
 def _initial_mode(model, z, mode=None):
-    """Index of the initial mode: ``mode``, or from the sign of the contact gap at ``z``."""
+    """Index of the initial mode: ``mode``, or the one the state ``z`` is in.
+
+    Contact from the sign of the gap; the pressure and current limits from the initial
+    pressure and the loops' initial current command (a step command saturates at once).
+    A pressure beyond its limit is clamped to it in ``z``.
+    """
     if mode is None:
         gap = z[model.index("th")] - z[model.index("thB")]
-        mode = Mode(CONTACT if gap > 0 else FREE)
+        contact = CONTACT if gap > 0 else FREE
+        pressure = current = 0
+        p = model.params
+        if p is not None and p.pressure_limit_psi is not None:
+            dP = model.index("dP")
+            if abs(z[dP]) >= p.pressure_limit_psi:
+                pressure = 1 if z[dP] > 0 else -1
+                z[dP] = pressure * p.pressure_limit_psi
+        if p is not None and p.current_limit_mA is not None:
+            row = model.output_rows("i_cmd")[model.mode_index(Mode(contact))]
+            i_cmd = float(row @ z)
+            if abs(i_cmd) > p.current_limit_mA:
+                current = 1 if i_cmd > 0 else -1
+        mode = Mode(contact, pressure, current)
     return model.mode_index(mode)
 
 
@@ -758,6 +816,7 @@ def _run_arrays(model, dt, schedule=None):
     F_row : np.ndarray
         The force output row of every mode (what the controller's A/D converts).
     """
+    model.check_stable()
     Estep, Esub, n_sub = model.tables(dt)
     n_rk = max(1, math.ceil(dt * model.norm / _RK4_NORM))
     plant = (Estep, Esub, n_sub, n_rk, model.M, model.M_balanced, model.scale, model.guards,
