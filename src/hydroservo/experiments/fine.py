@@ -56,6 +56,7 @@ def fine_settings(rate=0.25, barrier=0.05, duration=0.5, load=0.0, load_on=0.0,
 
 
 def force_law_from(settings: dict, kind: str | None = None) -> ForceLaw:
+    """The force law the settings describe (``kind`` overrides ``force_law``)."""
     ref = settings.get("force_ref_lb")
     if ref is None:
         ref = settings["force_setpoint_lb"] if settings["force_setpoint_lb"] > 0 else 10.0
@@ -92,6 +93,7 @@ def run_fine(p: ParameterSet, settings: dict, law: ForceLaw | None = None):
 
 
 def trace_of(sim) -> dict[str, np.ndarray]:
+    """The time trace an experiment stores: position, command, rate, force, pressure."""
     return {"t_s": sim.t, "th_rad": sim.signal("th"), "thc_rad": sim.signal("thc"),
             "th_dot_rad_s": sim.signal("th_dot"), "force_lb": sim.output("F"),
             "dP_psi": sim.signal("dP"), "i_mA": sim.output("i"),
@@ -99,6 +101,7 @@ def trace_of(sim) -> dict[str, np.ndarray]:
 
 
 def contact_metrics(sim) -> dict[str, float]:
+    """Peak and final force, peak pressure and the first contact time of a run."""
     F = sim.output("F")
     contact = sim.in_contact()
     k0 = int(np.argmax(contact)) if contact.any() else None
@@ -120,6 +123,7 @@ def ringing_hz(t: np.ndarray, force: np.ndarray, t0: float, window: float = 0.15
 
 
 def plot_fine(result: ExperimentResult):
+    """Position, rate, force and pressure against time, one figure per trace."""
     return [time_traces_plot(tr, columns=[("th_rad", "thc_rad"), "th_dot_rad_s", "force_lb",
                                           "dP_psi"], title=f"{result.experiment}: {name}")
             for name, tr in result.traces.items()]
@@ -128,6 +132,7 @@ def plot_fine(result: ExperimentResult):
 # ------------------------------------------------------------------ contact poles, root loci
 
 def run_contact_poles(p: ParameterSet, settings: dict) -> ExperimentResult:
+    """Poles in contact (7 states, FG1 = 0; and 9 states) and the FG1/FG rules."""
     poles7 = np.asarray(servo_loop(p.replace(FG1=0.0), contact=True).poles())
     poles9 = design.contact_poles(p)
     cplx = poles7[poles7.imag > 1e-9]
@@ -155,6 +160,7 @@ def run_contact_poles(p: ParameterSet, settings: dict) -> ExperimentResult:
 
 
 def plot_contact_poles(result: ExperimentResult):
+    """Root loci against FG1 and FG, with the rules' and the set's gains marked."""
     d = result.data
     f1 = root_locus_plot(rl.root_locus_data(d["fg1"].open_loop),
                          marked_gains=[d["fg1"].value, d["p"].FG1], gain_label="FG1",
@@ -175,6 +181,7 @@ register(name="contact-poles",
 # ------------------------------------------------------------------ collisions
 
 def run_collision_passive(p: ParameterSet, settings: dict) -> ExperimentResult:
+    """Collision with FG = FG1 = 0, with the pressure limit and without it."""
     q = p.replace(FG=0.0, FG1=0.0)
     sim = run_fine(q, settings)
     m = contact_metrics(sim)
@@ -193,6 +200,7 @@ def run_collision_passive(p: ParameterSet, settings: dict) -> ExperimentResult:
 
 
 def run_collision_accommodation(p: ParameterSet, settings: dict) -> ExperimentResult:
+    """Collision with force feedback: forces, ringing, contact time."""
     sim = run_fine(p, settings)
     m = contact_metrics(sim)
     m["ringing_hz"] = ringing_hz(sim.t, sim.output("F"), m["contact_time_s"])
@@ -205,6 +213,7 @@ def run_collision_accommodation(p: ParameterSet, settings: dict) -> ExperimentRe
 
 
 def run_load_steady(p: ParameterSet, settings: dict) -> ExperimentResult:
+    """A load on the sensor in free space: the steady rate, then its release."""
     sim = run_fine(p, settings)
     t, v, th = sim.t, sim.signal("th_dot"), sim.signal("th")
     on, off = settings["load_on_s"], settings["load_off_s"] or settings["duration_s"]
@@ -224,6 +233,7 @@ def run_load_steady(p: ParameterSet, settings: dict) -> ExperimentResult:
 
 
 def run_touch(p: ParameterSet, settings: dict) -> ExperimentResult:
+    """Approach and hold a force setpoint, one run per force law."""
     target = settings["force_setpoint_lb"]
     if target <= 0:
         raise SettingError(f"force_setpoint_lb = {target}: touch needs a positive force")

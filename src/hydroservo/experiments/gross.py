@@ -39,6 +39,7 @@ _ZETA = Setting("zeta", design.PG_TARGET_ZETA, "", "target dominant damping rati
 
 
 def run_gross_design(p: ParameterSet, settings: dict) -> ExperimentResult:
+    """TG and PG by the rules (or as given), with the loops' poles and zeros."""
     g = _designed(p, settings)
     dom = g.dominant
     wn = float(rl.natural_frequency(dom[0]))
@@ -69,6 +70,7 @@ def run_gross_design(p: ParameterSet, settings: dict) -> ExperimentResult:
 
 
 def plot_gross_design(result: ExperimentResult):
+    """Root loci of the rate loop (TG) and the position loop (PG), gains marked."""
     g: design.GrossDesign = result.data["design"]
     rate = rl.root_locus_data(g.TG.open_loop)
     pos = rl.root_locus_data(g.PG.open_loop)
@@ -106,6 +108,7 @@ def step_response(p: ParameterSet, amplitude_rad: float, t_end: float, dt: float
 
 
 def run_gross_step(p: ParameterSet, settings: dict) -> ExperimentResult:
+    """Step response by exact transitions and by RK4, with its metrics."""
     g = _designed(p, settings)
     q = g.params
     amp, t_end, dt = settings["amplitude_rad"], settings["duration_s"], settings["dt_s"]
@@ -133,6 +136,7 @@ def run_gross_step(p: ParameterSet, settings: dict) -> ExperimentResult:
 
 
 def plot_gross_step(result: ExperimentResult):
+    """Command, position (exact and RK4), rate, pressure and current."""
     tr = result.traces["step"]
     return [time_traces_plot(tr, columns=[("thc_rad", "th_rad", "th_rk4_rad"), "th_dot_rad_s",
                                           "dP_psi", "i_mA"],
@@ -140,6 +144,7 @@ def plot_gross_step(result: ExperimentResult):
 
 
 def run_gross_frequency(p: ParameterSet, settings: dict) -> ExperimentResult:
+    """Closed-loop th/thc frequency response: bandwidth, -90 deg, roll-off."""
     g = _designed(p, settings)
     q = g.params
     f = np.logspace(np.log10(settings["f_min_hz"]), np.log10(settings["f_max_hz"]), 400)
@@ -167,6 +172,7 @@ def _response(sys, f):
 
 
 def plot_gross_frequency(result: ExperimentResult):
+    """Bode plot of th/thc with the bandwidth and -90 deg marked."""
     d = result.data
     return [bode_plot(d["f"], d["mag"], d["phase"],
                       markers={"bandwidth": d["fm"]["bandwidth_hz"],
