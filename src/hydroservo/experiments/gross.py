@@ -85,7 +85,7 @@ def plot_gross_design(result: ExperimentResult):
 
 
 def step_response(p: ParameterSet, amplitude_rad: float, t_end: float, dt: float,
-                  method: str = "exact"):
+                  method: str = "exact", limits: bool = False):
     """Step of the position command through the analog servo (free space), by the engine.
 
     Parameters
@@ -97,12 +97,15 @@ def step_response(p: ParameterSet, amplitude_rad: float, t_end: float, dt: float
         Duration and output step, s.
     method : {"exact", "rk4"}
         Exact transitions, or fixed-step RK4 as the thesis integrated.
+    limits : bool
+        Keep the set's pressure and current limits (default: the thesis's linear model).
 
     Returns
     -------
     hydroservo.engine.Simulation
     """
-    model = build_model(p.replace(pressure_limit_psi=None, current_limit_mA=None), "servo")
+    q = p if limits else p.replace(pressure_limit_psi=None, current_limit_mA=None)
+    model = build_model(q, "servo")
     z0 = model.initial_z(inputs={"thc": amplitude_rad, "thB": 1e3})  # barrier out of reach
     return simulate(model, t_end, dt, z0, method=method)
 
@@ -112,8 +115,8 @@ def run_gross_step(p: ParameterSet, settings: dict) -> ExperimentResult:
     g = _designed(p, settings)
     q = g.params
     amp, t_end, dt = settings["amplitude_rad"], settings["duration_s"], settings["dt_s"]
-    exact = step_response(q, amp, t_end, dt, "exact")
-    rk4 = step_response(q, amp, t_end, dt, "rk4")
+    exact = step_response(q, amp, t_end, dt, "exact", settings["limits"])
+    rk4 = step_response(q, amp, t_end, dt, "rk4", settings["limits"])
     th, th_rk4 = exact.state("th"), rk4.state("th")
     m = response_metrics.step_metrics(exact.t, th, final_value=amp)
     diff = float(np.max(np.abs(th - th_rk4)) / amp)
@@ -130,8 +133,11 @@ def run_gross_step(p: ParameterSet, settings: dict) -> ExperimentResult:
                          "dP_psi": dP, "i_mA": exact.output("i")}},
         notes=[f"TG = {q.TG:.4g}, PG = {q.PG:.4g}. RK4 (the thesis's integrator) and the "
                f"exact transition agree to {diff:.1e} of the step.",
-               "Linear model: the peak pressure and current show how far a real rig would "
-               "saturate on this step."],
+               "With the pressure and current limits of the parameter set."
+               if settings["limits"] else
+               "Linear model, as the thesis simulated it: the peak pressure and current show "
+               "how far a real rig would saturate on this step (--set limits=true keeps the "
+               "pressure limit)."],
     )
 
 
@@ -191,8 +197,9 @@ register(name="gross-step",
                    Setting("amplitude_rad", 1.047, "rad", "position command step",
                            low=-3.2, high=3.2),
                    Setting("duration_s", 0.5, "s", "simulated time", low=0.01, high=100.0),
-                   Setting("dt_s", 1e-3, "s", "output step", low=1e-6, high=0.1)))(
-    run_gross_step)
+                   Setting("dt_s", 1e-3, "s", "output step", low=1e-6, high=0.1),
+                   Setting("limits", False, "", "keep the pressure/current limits",
+                           kind="bool")))(run_gross_step)
 register(name="gross-frequency",
          description="Closed-loop frequency response th/thc: bandwidth, -90 deg, roll-off",
          plot=plot_gross_frequency, group="gross motion",
