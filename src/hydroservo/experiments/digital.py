@@ -22,6 +22,7 @@ import math
 import numpy as np
 
 from ..analysis import limitcycle as lc
+from ..analysis import rootlocus as rl
 from ..engine import build_model, simulate
 from ..errors import SettingError, SimulationDivergedError
 from ..interfaces import (
@@ -34,6 +35,7 @@ from ..interfaces import (
     shift_for_fg,
     static_contact_stiffness,
 )
+from ..loops import fg_loop_open
 from ..parameters import ParameterSet
 from ..plots.time import time_traces_plot
 from .registry import ExperimentResult, Setting, register
@@ -310,3 +312,357 @@ register(
     ),
     plot=plot_rig, default_params="worn", group=GROUP,
 )(run_rig_load)
+
+
+# ------------------------------------------------------------------ limit-cycle map
+
+def _placements(barrier_rad: float, q: float, n: int) -> list[float]:
+    """``n`` barrier angles spread over one D/A step from ``barrier_rad``."""
+    return [barrier_rad + q * j / n for j in range(n)]
+
+
+def classify_case(p: ParameterSet, interface: RigInterface, rate: float, FG: float,
+                  barrier_rad: float, n_placements: int, duration_s: float) -> dict:
+    """Run a case at several barrier placements within one D/A step and summarise.
+
+    The thesis: whether the arm limit-cycles "also depends on where, within an increment, the
+    arm sits when it meets the barrier"; the rig's placements are unknown, so a case counts
+    as limit-cycling when any placement does.
+
+    Returns
+    -------
+    dict
+        ``limit_cycle`` (any placement), ``fraction`` (share of placements),
+        ``amplitude_lb`` (largest), ``period_s`` (median of the cycling ones), the rule's
+        ``delta_thF_lsb`` and ``rule``, the map's ``map_fraction``, ``fg_realised``, ``comrat``.
+    """
+    cases = [collision_case(p, interface, rate, FG, b, duration_s, keep_trace=False)["metrics"]
+             for b in _placements(barrier_rad, interface.rad_per_count, n_placements)]
+    cyc = [m["limit_cycle"] for m in cases]
+    periods = [m["limit_cycle_period_s"] for m in cases if m["limit_cycle"]]
+    m0 = cases[0]
+    return {"limit_cycle": bool(any(cyc)), "fraction": float(np.mean(cyc)),
+            "amplitude_lb": float(max(m["limit_cycle_amplitude_lb"] for m in cases)),
+            "period_s": float(np.median(periods)) if periods else math.nan,
+            "delta_thF_lsb": m0["delta_thF_lsb"], "rule": m0["rule_predicts_limit_cycle"],
+            "map_fraction": m0["map_limit_cycle_fraction"], "fg_realised": m0["fg_realised"],
+            "fg_shift": m0["fg_shift"], "comrat": m0["comrat"],
+            "rate_realised": m0["rate_realised"],
+            "diverged": bool(any(m.get("diverged") for m in cases))}
+
+
+def _track(iterable, description: str, total: int):
+    """A rich progress bar on stderr when it is a terminal, else the plain iterable."""
+    import sys
+
+    if not sys.stderr.isatty():
+        return iterable
+    from rich.progress import track
+
+    return track(iterable, description=description, total=total, transient=True)
+
+
+def run_limit_cycle_map(p: ParameterSet, settings: dict) -> ExperimentResult:
+    iface = interface_from(settings)
+    hz = p.update_hz
+    unit = comrat_for_rate(1.0, iface, hz).realised / max(comrat_for_rate(1.0, iface, hz)
+                                                          .setting, 1)
+    lo, hi = settings["rate_min"], settings["rate_max"]
+    if not 0 < lo <= hi:
+        raise SettingError(f"rate_min = {lo}, rate_max = {hi}: need 0 < rate_min <= rate_max")
+    words = sorted({max(1, int(round(w))) for w in
+                    np.linspace(lo / unit, hi / unit, settings["n_rates"])})
+    shifts = list(range(settings["fg_shift_max"], settings["fg_shift_max"] - settings["n_fg"],
+                        -1))
+    if shifts[-1] < 0:
+        raise SettingError(f"n_fg = {settings['n_fg']} with fg_shift_max = "
+                           f"{settings['fg_shift_max']} needs negative shifts")
+    fgs = [physical_fg(iface, hz, s) for s in shifts]
+    n_pl, dur, bar = settings["n_placements"], settings["duration_s"], settings["barrier_rad"]
+    grid = [(i, j) for i in range(len(words)) for j in range(len(fgs))]
+    frac = np.zeros((len(words), len(fgs)))
+    amp = np.zeros_like(frac)
+    period = np.full_like(frac, math.nan)
+    rule = np.zeros_like(frac, dtype=bool)
+    map_frac = np.zeros_like(frac)
+    for i, j in _track(grid, "limit-cycle map", len(grid)):
+        c = classify_case(p, iface, words[i] * unit, fgs[j], bar, n_pl, dur)
+        frac[i, j], amp[i, j], period[i, j] = c["fraction"], c["amplitude_lb"], c["period_s"]
+        rule[i, j], map_frac[i, j] = c["rule"], c["map_fraction"]
+    calib = []
+    for run, rate, FG, observed in CALIBRATION_RUNS:
+        c = classify_case(p, iface, rate, FG, bar, n_pl, dur)
+        calib.append({"run": run, "rate": rate, "FG": FG, "observed": observed,
+                      "simulated": c["limit_cycle"], "fraction": c["fraction"],
+                      "rule": c["rule"], "delta_thF_lsb": c["delta_thF_lsb"],
+                      "map_fraction": c["map_fraction"], "amplitude_lb": c["amplitude_lb"],
+                      "period_s": c["period_s"]})
+    k = static_contact_stiffness(p)
+    fg_rule = lc.RULE_THRESHOLD_LSB / lc.delta_thF_lsb(1.0, k, iface, hz)
+    boundary = {}
+    for i, w in enumerate(words):
+        cyc = [fgs[j] for j in range(len(fgs)) if frac[i, j] > 0]
+        boundary[f"{w * unit:.4g}"] = float(min(cyc)) if cyc else math.nan
+    m = {
+        "rates_rad_s": [w * unit for w in words], "comrat_words": words,
+        "fg_values": fgs, "fg_shifts": shifts,
+        "limit_cycle_fraction": frac.tolist(), "limit_cycle_amplitude_lb": amp.tolist(),
+        "n_cells": len(grid), "n_limit_cycle_cells": int((frac > 0).sum()),
+        "n_rule_limit_cycle_cells": int(rule.sum()),
+        "agreement_with_calibration": int(sum(c["simulated"] == c["observed"] for c in calib)),
+        "rule_agreement_with_calibration": int(sum(c["rule"] == c["observed"] for c in calib)),
+        "calibration": calib,
+        "rule_boundary_fg": fg_rule,
+        "boundary_fg_per_rate": boundary,
+        "static_stiffness_lb_rad": k,
+        "calibration_stiffness_range_lb_rad": [
+            lc.RULE_THRESHOLD_LSB / lc.delta_thF_lsb(0.0048, 1.0, iface, hz),
+            lc.RULE_THRESHOLD_LSB / lc.delta_thF_lsb(0.0024, 1.0, iface, hz)],
+    }
+    lo_k, hi_k = m["calibration_stiffness_range_lb_rad"]
+    notes = [
+        f"Each cell: {n_pl} barrier placements within one D/A step from {bar:g} rad; a cell "
+        "limit-cycles when any placement does (the thesis: it depends on where within an "
+        "increment the arm meets the barrier).",
+        f"Rule boundary: dthF = 2 LSB at FG = {fg_rule:.4g} rad/(s lbf) for every rate "
+        f"(K_static = {k:.4g} lbf/rad).",
+        "Calibration runs (observed / simulated / rule): " + "; ".join(
+            f"{c['run']} {'LC' if c['observed'] else 'none'} / "
+            f"{'LC' if c['simulated'] else 'none'} ({100 * c['fraction']:.0f}%) / "
+            f"{'LC' if c['rule'] else 'none'} (dthF {c['delta_thF_lsb']:.3g})" for c in calib),
+        f"The table (B settles, C cycles) puts K_static in [{lo_k:.4g}, {hi_k:.4g}) lbf/rad for "
+        f"the rule with SHFTP {iface.shftp} at {hz:g} updates/s; this set has {k:.4g}.",
+    ]
+    return ExperimentResult("limit-cycle-map", metrics=m, notes=notes,
+                            data={"frac": frac, "amp": amp, "words": words, "unit": unit,
+                                  "fgs": fgs, "calib": calib, "fg_rule": fg_rule})
+
+
+def plot_limit_cycle_map(result: ExperimentResult):
+    from matplotlib.figure import Figure
+
+    d = result.data
+    rates = np.array(d["words"]) * d["unit"]
+    fgs = np.array(d["fgs"])
+    fig = Figure(figsize=(8.0, 5.5), layout="constrained")
+    ax = fig.subplots()
+
+    def edges(v, log):
+        v = np.log(v) if log else np.asarray(v, float)
+        if len(v) == 1:
+            e = np.array([v[0] - 0.5, v[0] + 0.5]) if not log else np.array([v[0] - 0.35,
+                                                                              v[0] + 0.35])
+        else:
+            mid = 0.5 * (v[1:] + v[:-1])
+            e = np.concatenate([[2 * v[0] - mid[0]], mid, [2 * v[-1] - mid[-1]]])
+        return np.exp(e) if log else e
+
+    order = np.argsort(fgs)
+    mesh = ax.pcolormesh(edges(rates, False), edges(fgs[order], True), d["frac"][:, order].T,
+                         vmin=0.0, vmax=1.0, cmap="magma_r", shading="flat")
+    fig.colorbar(mesh, ax=ax, label="share of barrier placements that limit-cycle")
+    ax.set_yscale("log")
+    ax.axhline(d["fg_rule"], color="tab:blue", ls="--",
+               label=f"rule: dthF = 2 LSB (FG {d['fg_rule']:.3g})")
+    for c in d["calib"]:
+        agree = c["simulated"] == c["observed"]
+        ax.scatter([c["rate"]], [c["FG"]], marker="X" if c["observed"] else "o", s=140,
+                   facecolor="tab:green" if agree else "tab:red", edgecolor="white", zorder=3)
+        ax.annotate(c["run"], (c["rate"], c["FG"]), textcoords="offset points", xytext=(8, 6),
+                    color="tab:blue", fontsize=11, weight="bold")
+    ax.scatter([], [], marker="X", c="gray", label="run: limit cycle observed")
+    ax.scatter([], [], marker="o", c="gray", label="run: none observed")
+    ax.scatter([], [], marker="s", c="tab:green", label="simulation agrees")
+    ax.scatter([], [], marker="s", c="tab:red", label="simulation disagrees")
+    ax.set_xlabel("commanded rate [rad/s]")
+    ax.set_ylabel("FG [rad/(s lbf)]")
+    ax.set_title("Limit cycles against a barrier, FEEL in the loop")
+    ax.legend(loc="upper left", fontsize="small", framealpha=0.8)
+    return [fig]
+
+
+register(
+    name="limit-cycle-map",
+    description="Grid of collisions over commanded rate and FG (FEEL in the loop): where the "
+                "arm limit-cycles, with the calibration runs A-E and the rule's boundary",
+    settings=(
+        Setting("rate_min", 0.0135, "rad/s", "smallest commanded rate", low=1e-6, high=10.0),
+        Setting("rate_max", 0.0324, "rad/s", "largest commanded rate", low=1e-6, high=10.0),
+        Setting("n_rates", 6, "", "rates in the grid (distinct COMRAT words)", kind="int",
+                low=1, high=64),
+        Setting("fg_shift_max", 5, "", "force shift of the smallest FG", kind="int", low=0,
+                high=17),
+        Setting("n_fg", 4, "", "FG values (force shifts downwards from fg_shift_max)",
+                kind="int", low=1, high=18),
+        Setting("n_placements", 4, "", "barrier placements within one D/A step per cell",
+                kind="int", low=1, high=64),
+        Setting("barrier_rad", 0.005, "rad", "first barrier placement", low=1e-6, high=0.08),
+        Setting("duration_s", 3.0, "s", "simulated time per run", low=0.1, high=60.0),
+        *interface_settings(),
+    ),
+    plot=plot_limit_cycle_map, default_params="worn", group=GROUP,
+)(run_limit_cycle_map)
+
+
+# ------------------------------------------------------------------ update-rate stability
+
+def contact_equilibrium(model, barrier_rad: float) -> np.ndarray:
+    """The augmented state at rest in contact with ``thc = 0`` and the barrier behind.
+
+    Parameters
+    ----------
+    model : hydroservo.engine.HybridModel
+        The ``servo`` model.
+    barrier_rad : float
+        Barrier angle (< 0: the arm presses it with ``thc = 0``).
+
+    Returns
+    -------
+    numpy.ndarray
+    """
+    from ..engine import CONTACT, Mode
+
+    M = model.M[model.mode_index(Mode(CONTACT))]
+    n = len(model.states)
+    z = model.initial_z(inputs={"thB": barrier_rad})
+    x = np.linalg.solve(M[:n, :n], -M[:n, n:] @ z[n:])
+    z[:n] = x
+    return z
+
+
+def digital_stable(p: ParameterSet, interface: RigInterface, FG: float, force_lb: float,
+                   duration_s: float, growth_steps: float = 4.0) -> tuple[bool, float]:
+    """Is the sampled loop stable at FG? Start at rest in contact and watch the force.
+
+    The arm starts at the static equilibrium holding ``force_lb`` with the D/A at zero and
+    COMRAT = FG F / (rate per count), so FEEL is balanced; quantisation is the only
+    disturbance. Unstable: the run diverges, loses contact, or the force oscillation in the
+    last quarter exceeds ``growth_steps`` D/A steps' worth of force (a quantisation limit
+    cycle is about one).
+
+    FG is realised exactly: the nearest force shift, with the A/D scale trimmed (by at most
+    a factor sqrt(2)) to make up the rest.
+
+    Returns
+    -------
+    (bool, float)
+        Stable, and the force peak-to-peak in the last quarter (lbf).
+    """
+    hz = p.update_hz
+    s = shift_for_fg(FG, interface, hz)
+    lb = interface.lb_per_count * s.realised / FG
+    iface = interface.replace(force_shift=s.setting, lb_per_count=lb)
+    k = static_contact_stiffness(p)
+    model = _servo_model(p)
+    z0 = contact_equilibrium(model, -force_lb / k)
+    comrat = comrat_for_rate(FG * force_lb, iface, hz).setting
+    try:
+        sim = simulate(model, duration_s, 1.0 / hz, z0, controller=iface.controller(
+            feel_memory(comrat)))
+    except SimulationDivergedError:
+        return False, math.inf
+    F = sim.output("F")
+    w = sim.t >= 0.75 * sim.t[-1]
+    pp = float(np.ptp(F[w]))
+    lost = not bool(sim.in_contact()[sim.t >= 0.1 * sim.t[-1]].all())
+    return (not lost) and pp < growth_steps * k * iface.rad_per_count, pp
+
+
+def max_stable_fg_digital(p: ParameterSet, interface: RigInterface, force_lb: float,
+                          duration_s: float, fg_lo: float = 1e-3, fg_hi: float = 0.5,
+                          iterations: int = 8) -> float:
+    """Largest stable FG of the sampled loop, by a scan then bisection in log FG.
+
+    Returns
+    -------
+    float
+        NaN if already unstable at ``fg_lo``; ``fg_hi`` if stable there.
+    """
+    grid = np.geomspace(fg_lo, fg_hi, 12)
+    ok = [digital_stable(p, interface, g, force_lb, duration_s)[0] for g in grid]
+    if not ok[0]:
+        return math.nan
+    if all(ok):
+        return float(fg_hi)
+    first_bad = ok.index(False)
+    lo, hi = grid[first_bad - 1], grid[first_bad]
+    for _ in range(iterations):
+        mid = math.sqrt(lo * hi)
+        if digital_stable(p, interface, mid, force_lb, duration_s)[0]:
+            lo = mid
+        else:
+            hi = mid
+    return float(lo)
+
+
+def _rates(text: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.replace(";", ",").split(",") if v.strip()]
+    except ValueError:
+        raise SettingError(f"update_rates = {text!r}: give comma-separated numbers in Hz"
+                           ) from None
+    if not values or any(v <= 0 for v in values):
+        raise SettingError(f"update_rates = {text!r}: need positive update rates")
+    return values
+
+
+def run_update_rate_stability(p: ParameterSet, settings: dict) -> ExperimentResult:
+    iface = interface_from(settings)
+    rates = _rates(settings["update_rates"])
+    cont, dig = [], []
+    for hz in _track(rates, "update rates", len(rates)):
+        q = p.replace(update_hz=hz)
+        try:
+            cont.append(float(rl.max_stable_gain(fg_loop_open(q), gain_range=(1e-6, 10.0))))
+        except ValueError:
+            cont.append(math.nan)
+        dig.append(max_stable_fg_digital(q, iface, settings["force_lb"],
+                                         settings["duration_s"]))
+    m = {"update_rates_hz": rates, "fg_limit_continuous": cont, "fg_limit_digital": dig,
+         "ratio_digital_to_continuous": [d / c if c and np.isfinite(c) else math.nan
+                                         for d, c in zip(dig, cont, strict=True)]}
+    notes = [
+        "Continuous: the 9-state FG loop with the update lag wUP = update_hz rad/s "
+        "(the thesis's model), largest FG before a pole crosses the imaginary axis.",
+        f"Digital: FEEL at each update rate, started at rest in contact holding "
+        f"{settings['force_lb']:g} lbf; unstable when it diverges, loses contact or the force "
+        "oscillation grows past four D/A steps' worth; FG set by the nearest shift with the A/D "
+        "scale trimmed to realise it exactly (bisection in log FG).",
+        f"D/A scale held at {iface.rad_per_count:g} rad/count, SHFTP {iface.shftp}: the rate "
+        "per COMRAT count scales with the update rate.",
+    ]
+    return ExperimentResult("update-rate-stability", metrics=m, notes=notes)
+
+
+def plot_update_rate_stability(result: ExperimentResult):
+    from matplotlib.figure import Figure
+
+    m = result.metrics
+    fig = Figure(figsize=(7.5, 4.5), layout="constrained")
+    ax = fig.subplots()
+    ax.loglog(m["update_rates_hz"], m["fg_limit_continuous"], "o-",
+              label="continuous model (update lag)")
+    ax.loglog(m["update_rates_hz"], m["fg_limit_digital"], "s--",
+              label="digital simulation (FEEL, ZOH)")
+    ax.set_xlabel("update rate [updates/s]")
+    ax.set_ylabel("largest stable FG [rad/(s lbf)]")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    ax.set_title("Stability against computer update rate")
+    return [fig]
+
+
+register(
+    name="update-rate-stability",
+    description="Largest stable FG against computer update rate: continuous lag model and "
+                "digital simulation",
+    settings=(
+        Setting("update_rates", "100,200,500,1000,2000,5000", "", "update rates, Hz, "
+                "comma-separated", kind="str"),
+        Setting("force_lb", 20.0, "lbf", "contact force held at the start", low=0.1,
+                high=100.0),
+        Setting("duration_s", 1.0, "s", "simulated time per run", low=0.05, high=20.0),
+        *interface_settings(),
+    ),
+    plot=plot_update_rate_stability, default_params="worn", group=GROUP,
+)(run_update_rate_stability)
