@@ -26,12 +26,14 @@ from ..analysis import rootlocus as rl
 from ..engine import build_model, simulate
 from ..errors import SettingError, SimulationDivergedError
 from ..interfaces import (
+    CALIBRATION_RATE_PER_COUNT,
     DEFAULT_INTERFACE,
     RigInterface,
     comrat_for_rate,
     feel_memory,
     interface_notes,
     physical_fg,
+    rate_per_comrat,
     shift_for_fg,
     static_contact_stiffness,
 )
@@ -535,13 +537,15 @@ def digital_stable(p: ParameterSet, interface: RigInterface, FG: float, force_lb
     """Is the sampled loop stable at FG? Start at rest in contact and watch the force.
 
     The arm starts at the static equilibrium holding ``force_lb`` with the D/A at zero and
-    COMRAT = FG F / (rate per count), so FEEL is balanced; quantisation is the only
-    disturbance. Unstable: the run diverges, loses contact, or the force oscillation in the
-    last quarter exceeds ``growth_steps`` D/A steps' worth of force (a quantisation limit
-    cycle is about one).
+    COMRAT = FG F / (rate per count), so FEEL is balanced, and the barrier is moved in by a
+    tenth of the sensor deflection (a 10 % force step at t = 0) to excite the loop.
+    Unstable: the run diverges, loses contact, or the force oscillation in the last quarter
+    exceeds both ``growth_steps`` D/A steps' worth of force and a quarter of the held force
+    (below the linear limit the quantisation limit cycles stay within a few D/A steps).
 
-    FG is realised exactly: the nearest force shift, with the A/D scale trimmed (by at most
-    a factor sqrt(2)) to make up the rest.
+    FG is realised exactly: the nearest force shift, with the A/D scale trimmed to make up
+    the rest (by at most a factor sqrt(2) inside the shifts' range; above shift 0's FG the
+    A/D scale is made finer).
 
     Returns
     -------
@@ -555,6 +559,9 @@ def digital_stable(p: ParameterSet, interface: RigInterface, FG: float, force_lb
     k = static_contact_stiffness(p)
     model = _servo_model(p)
     z0 = contact_equilibrium(model, -force_lb / k)
+    # The kick: the barrier sits 10 % of the held force's sensor deflection closer, so the
+    # force steps up by a tenth at t = 0 and every mode of the contact loop is excited.
+    z0[model.index("thB")] -= 0.1 * force_lb / p.KC
     comrat = comrat_for_rate(FG * force_lb, iface, hz).setting
     try:
         sim = simulate(model, duration_s, 1.0 / hz, z0, controller=iface.controller(
@@ -565,7 +572,59 @@ def digital_stable(p: ParameterSet, interface: RigInterface, FG: float, force_lb
     w = sim.t >= 0.75 * sim.t[-1]
     pp = float(np.ptp(F[w]))
     lost = not bool(sim.in_contact()[sim.t >= 0.1 * sim.t[-1]].all())
-    return (not lost) and pp < growth_steps * k * iface.rad_per_count, pp
+    return (not lost) and pp < max(growth_steps * k * iface.rad_per_count,
+                                   0.25 * force_lb), pp
+
+
+def sampled_max_stable_fg(p: ParameterSet, delay: bool = False, fg_hi: float = 10.0) -> float:
+    """Largest FG of the sampled-data loop without quantisation (exact discretisation).
+
+    The servo in contact (7 states) with the command held between updates (zero-order hold),
+    the force sampled at the update and integrated as FEEL does:
+    ``u[k] = u[k-1] - T FG F[k]`` applied over ``[kT, (k+1)T]`` (``delay``: applied one
+    update later). Stability: every eigenvalue of the closed-loop transition inside the unit
+    circle; the boundary is found by bisection.
+
+    Returns
+    -------
+    float
+        The FG where the spectral radius reaches 1 (``inf`` if stable up to ``fg_hi``).
+    """
+    import scipy.linalg
+
+    from ..loops import servo_loop
+
+    sys = servo_loop(p, contact=True)
+    A = np.asarray(sys.A, float)
+    b = np.asarray(sys.B, float)[:, sys.input_labels.index("thc")]
+    c = np.asarray(sys.C, float)[sys.output_labels.index("F")]
+    n = A.shape[0]
+    T = 1.0 / p.update_hz
+    big = np.zeros((n + 1, n + 1))
+    big[:n, :n], big[:n, n] = A, b
+    E = scipy.linalg.expm(big * T)
+    Ad, Bd = E[:n, :n], E[:n, n]
+
+    def radius(fg):
+        # State [x_k; u]: without delay u = u_{k-1} and the update u_k = u_{k-1} - T FG F[k]
+        # is applied at once; with delay the value applied over [kT, (k+1)T] is u_{k-1}.
+        M = np.zeros((n + 1, n + 1))
+        M[:n, :n] = Ad - (T * fg * np.outer(Bd, c) if not delay else 0.0)
+        M[:n, n] = Bd
+        M[n, :n] = -T * fg * c
+        M[n, n] = 1.0
+        return float(np.max(np.abs(np.linalg.eigvals(M))))
+
+    lo, hi = 1e-6, fg_hi
+    if radius(hi) < 1.0:
+        return math.inf
+    for _ in range(60):
+        mid = math.sqrt(lo * hi)
+        if radius(mid) < 1.0:
+            lo = mid
+        else:
+            hi = mid
+    return float(lo)
 
 
 def max_stable_fg_digital(p: ParameterSet, interface: RigInterface, force_lb: float,
@@ -595,6 +654,21 @@ def max_stable_fg_digital(p: ParameterSet, interface: RigInterface, force_lb: fl
     return float(lo)
 
 
+def shftp_for_update_rate(interface: RigInterface, update_hz: float,
+                          rate_per_count: float = CALIBRATION_RATE_PER_COUNT) -> int:
+    """The SHFTP that keeps the rate per COMRAT count nearest (in ratio) to its 2000 Hz value.
+
+    The programmer retunes SHFTP with the update rate (the rate per count is
+    ``update_hz * rad_per_upcom / 2**SHFTP``), so the FG per force shift stays about the same
+    and the converters keep their ranges.
+    """
+    def err(s):
+        return abs(math.log(rate_per_comrat(interface.replace(shftp=s), update_hz)
+                            / rate_per_count))
+
+    return min(range(0, 18), key=err)
+
+
 def _rates(text: str) -> list[float]:
     try:
         values = [float(v) for v in text.replace(";", ",").split(",") if v.strip()]
@@ -609,27 +683,39 @@ def _rates(text: str) -> list[float]:
 def run_update_rate_stability(p: ParameterSet, settings: dict) -> ExperimentResult:
     iface = interface_from(settings)
     rates = _rates(settings["update_rates"])
-    cont, dig = [], []
+    cont, dig, shftps, samp = [], [], [], []
     for hz in _track(rates, "update rates", len(rates)):
         q = p.replace(update_hz=hz)
         try:
             cont.append(float(rl.max_stable_gain(fg_loop_open(q), gain_range=(1e-6, 10.0))))
         except ValueError:
             cont.append(math.nan)
-        dig.append(max_stable_fg_digital(q, iface, settings["force_lb"],
-                                         settings["duration_s"]))
+        it = iface.replace(shftp=shftp_for_update_rate(iface, hz)) if settings[
+            "retune_shftp"] else iface
+        shftps.append(it.shftp)
+        samp.append(sampled_max_stable_fg(q, delay=it.delay))
+        dig.append(max_stable_fg_digital(q, it, settings["force_lb"], settings["duration_s"],
+                                         fg_hi=settings["fg_max"]))
     m = {"update_rates_hz": rates, "fg_limit_continuous": cont, "fg_limit_digital": dig,
+         "fg_limit_sampled_linear": samp, "shftp": shftps,
          "ratio_digital_to_continuous": [d / c if c and np.isfinite(c) else math.nan
                                          for d, c in zip(dig, cont, strict=True)]}
     notes = [
         "Continuous: the 9-state FG loop with the update lag wUP = update_hz rad/s "
         "(the thesis's model), largest FG before a pole crosses the imaginary axis.",
+        "Sampled linear: the exact zero-order-hold discretisation of the contact loop with "
+        "FEEL's integrator, no quantisation" + (", one-update delay" if iface.delay else "")
+        + ": spectral radius 1.",
         f"Digital: FEEL at each update rate, started at rest in contact holding "
         f"{settings['force_lb']:g} lbf; unstable when it diverges, loses contact or the force "
         "oscillation grows past four D/A steps' worth; FG set by the nearest shift with the A/D "
         "scale trimmed to realise it exactly (bisection in log FG).",
-        f"D/A scale held at {iface.rad_per_count:g} rad/count, SHFTP {iface.shftp}: the rate "
-        "per COMRAT count scales with the update rate.",
+        f"D/A scale held at {iface.rad_per_count:g} rad/count; SHFTP "
+        + (f"retuned per update rate ({', '.join(map(str, shftps))}) to keep the rate per "
+           "COMRAT count near 0.0027 rad/s" if settings["retune_shftp"] else
+           f"held at {iface.shftp}: the rate per COMRAT count scales with the update rate")
+        + f". A digital limit equal to fg_max = {settings['fg_max']:g} means stable up to "
+        "the top of the scan; NaN, unstable at its bottom.",
     ]
     return ExperimentResult("update-rate-stability", metrics=m, notes=notes)
 
@@ -642,6 +728,8 @@ def plot_update_rate_stability(result: ExperimentResult):
     ax = fig.subplots()
     ax.loglog(m["update_rates_hz"], m["fg_limit_continuous"], "o-",
               label="continuous model (update lag)")
+    ax.loglog(m["update_rates_hz"], m["fg_limit_sampled_linear"], "^-.",
+              label="sampled-data linear (ZOH, no quantisation)")
     ax.loglog(m["update_rates_hz"], m["fg_limit_digital"], "s--",
               label="digital simulation (FEEL, ZOH)")
     ax.set_xlabel("update rate [updates/s]")
@@ -661,6 +749,9 @@ register(
                 "comma-separated", kind="str"),
         Setting("force_lb", 20.0, "lbf", "contact force held at the start", low=0.1,
                 high=100.0),
+        Setting("fg_max", 0.2, "rad/(s*lbf)", "top of the digital FG scan", low=1e-3,
+                high=10.0),
+        Setting("retune_shftp", True, "", "retune SHFTP with the update rate", kind="bool"),
         Setting("duration_s", 1.0, "s", "simulated time per run", low=0.05, high=20.0),
         *interface_settings(),
     ),
