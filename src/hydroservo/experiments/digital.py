@@ -32,6 +32,7 @@ from ..interfaces import (
     comrat_for_rate,
     feel_memory,
     interface_notes,
+    limitc_rad,
     physical_fg,
     rate_per_comrat,
     shift_for_fg,
@@ -285,7 +286,14 @@ def run_rig_load(p: ParameterSet, settings: dict) -> ExperimentResult:
                   load_on_s=settings["load_on_s"], seed=settings["seed"])
     t, th, thc = sim.t, sim.signal("th"), sim.signal("thc")
     on = settings["load_on_s"]
-    steady = t > on + 0.4 * (t[-1] - on)
+    # The rate is read before the command reaches the excursion limit LIMITC, if it does.
+    free = np.abs(thc) < limitc_rad(iface) - 1.5 * iface.rad_per_count
+    at_limit = not bool(free.all())
+    end = t[np.argmin(free)] if at_limit else t[-1]
+    steady = (t > on + 0.4 * (end - on)) & (t <= end)
+    if steady.sum() < 10:
+        raise SettingError(f"load_lb = {load}: the command reaches LIMITC before a steady rate "
+                           "can be read; use a smaller load or a shorter duration_s")
     rate = float(np.polyfit(t[steady], th[steady], 1)[0])
     unit = physical_fg(iface, hz) * iface.lb_per_count * 2 ** iface.force_shift
     count = math.floor(load / iface.lb_per_count + iface.adc_offset_counts + 0.5)
@@ -295,11 +303,18 @@ def run_rig_load(p: ParameterSet, settings: dict) -> ExperimentResult:
          "expected_rate_quantised_rad_s": uprate * unit,
          "command_rate_rad_s": float(np.polyfit(t[steady], thc[steady], 1)[0]),
          "fg_shift": q.setting, "fg_realised": q.realised, "load_lb": load,
-         "rforce_counts": int(rforce)}
+         "rforce_counts": int(rforce), "reached_limitc": at_limit,
+         "rate_read_until_s": float(end)}
     notes = [f"A {load:g} lbf load reads {count} A/D counts; RFORCE = {rforce} COMRAT LSB, so "
              f"the arm moves away at {m['expected_rate_quantised_rad_s']:.4g} rad/s (the "
              f"unquantised -FG x load = {m['expected_rate_rad_s']:.4g} rad/s); simulated "
-             f"{rate:.4g} rad/s.", *interface_notes(iface, p)]
+             f"{rate:.4g} rad/s.",
+             "FEEL's shifts are arithmetic (they floor): a small positive load below "
+             f"2**{iface.force_shift} counts gives RFORCE 0, a small negative one -1, which "
+             "the hardware GSM then treats as inside the zero deadband."]
+    if at_limit:
+        notes.append(f"The command reached LIMITC at {end:.3g} s; the rate is read before.")
+    notes += interface_notes(iface, p)
     return ExperimentResult("rig-load", metrics=m, traces={"load": _trace(sim)}, notes=notes)
 
 
