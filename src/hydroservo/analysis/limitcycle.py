@@ -66,6 +66,9 @@ class LimitCycle:
     decaying : bool
         The oscillation in the second half of the window is less than half that of the
         first (a transient still dying out, not a limit cycle).
+    creeping : bool
+        The force still drifts over the window by more than the threshold (the arm is still
+        being driven into the barrier, step by step: not settled, not a limit cycle).
     window_start_s : float
         Start of the analysed window, s.
     """
@@ -79,6 +82,7 @@ class LimitCycle:
     threshold_lb: float
     decaying: bool
     window_start_s: float
+    creeping: bool = False
 
 
 def _upward_crossings(t: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -111,7 +115,8 @@ def detect_limit_cycle(t, force, contact_time: float, settle_fraction: float = 0
     position : array_like, optional
         Arm angle, rad, for ``amplitude_rad``.
     min_cycles : int
-        Upward crossings of the detrended force needed to call it periodic.
+        Upward crossings of the force through its window mean needed to call it periodic
+        (the peak-to-peak test uses the linearly detrended force).
 
     Returns
     -------
@@ -139,19 +144,22 @@ def detect_limit_cycle(t, force, contact_time: float, settle_fraction: float = 0
     half = len(x) // 2
     pp1, pp2 = float(np.ptp(x[:half])), float(np.ptp(x[half:]))
     decaying = pp1 > tol_lb and pp2 < 0.5 * pp1
-    ups = _upward_crossings(tw, x - 0.5 * (x.max() + x.min()))
+    # Periodicity from the crossings of the raw force through its mean: an arm still
+    # creeping into the barrier (a staircase, one D/A step after another) crosses it once,
+    # however periodic its detrended steps look; a limit cycle goes back and forth.
+    ups = _upward_crossings(tw, fw - fw.mean())
     period = float(np.mean(np.diff(ups))) if len(ups) >= 2 else nan
-    periodic = len(ups) >= min_cycles
-    if periodic and len(ups) >= 3:
-        # Sustained: the crossings spread over the window, not bunched at its start.
-        periodic = (ups[-1] - tw[0]) > 0.5 * (tw[-1] - tw[0])
+    # Sustained: the crossings spread over at least half the window (ringing after one step
+    # of a creeping arm bunches them together).
+    periodic = len(ups) >= min_cycles and (ups[-1] - ups[0]) >= 0.5 * (tw[-1] - tw[0])
     cycling = bool(pp_detrended > tol_lb and periodic and not decaying)
     amp_rad = nan
     if position is not None:
         pw = np.asarray(position, dtype=float)[sel]
         amp_rad = 0.5 * float(pw.max() - pw.min())
+    creeping = bool(abs(coef[0]) * (tw[-1] - tw[0]) > tol_lb)
     return LimitCycle(cycling, 0.5 * pp, pp, amp_rad, period if cycling else nan,
-                      float(fw.mean()), tol_lb, bool(decaying), float(start))
+                      float(fw.mean()), tol_lb, bool(decaying), float(start), creeping)
 
 
 @dataclass(frozen=True)

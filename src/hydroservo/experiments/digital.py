@@ -187,18 +187,28 @@ def collision_case(p: ParameterSet, interface: RigInterface, rate: float, FG: fl
                                 position=sim.signal("th"))
     thc = sim.signal("thc")
     window = sim.t >= det.window_start_s if np.isfinite(det.window_start_s) else sim.t > 0
-    counts = np.unique(np.round(thc[window] / iface.rad_per_count))
+    da = np.round(thc[window] / iface.rad_per_count)
+    counts = np.unique(da)
+    steps = np.diff(da)
+    steps = steps[steps != 0]
+    reversals = int(np.sum(np.sign(steps[1:]) != np.sign(steps[:-1]))) if len(steps) > 1 else 0
+    cycling = bool(det.limit_cycle and reversals >= 2)
     metrics.update({
         "diverged": False,
-        "limit_cycle": det.limit_cycle,
-        "limit_cycle_amplitude_lb": det.amplitude_lb if det.limit_cycle else 0.0,
-        "limit_cycle_amplitude_rad": det.amplitude_rad if det.limit_cycle else 0.0,
-        "limit_cycle_period_s": det.period_s,
+        # A quantisation limit cycle hunts the D/A: the trace detector must agree with at
+        # least two reversals of the D/A count after the transient.
+        "limit_cycle": cycling,
+        "force_trace_oscillates": det.limit_cycle,
+        "limit_cycle_amplitude_lb": det.amplitude_lb if cycling else 0.0,
+        "limit_cycle_amplitude_rad": det.amplitude_rad if cycling else 0.0,
+        "limit_cycle_period_s": det.period_s if cycling else math.nan,
         "final_force_lb": float(F[-1]),
         "mean_force_after_transient_lb": det.mean_force_lb,
         "peak_force_lb": float(F.max()),
         "contact_time_s": t_contact,
         "da_counts_after_transient": int(len(counts)),
+        "da_reversals_after_transient": reversals,
+        "still_creeping": det.creeping,
         "detection_threshold_lb": det.threshold_lb,
     })
     return {"metrics": metrics, "trace": _trace(sim) if keep_trace else None, "detection": det}
@@ -494,7 +504,7 @@ def plot_limit_cycle_map(result: ExperimentResult):
     ax.set_xlabel("commanded rate [rad/s]")
     ax.set_ylabel("FG [rad/(s lbf)]")
     ax.set_title("Limit cycles against a barrier, FEEL in the loop")
-    ax.legend(loc="upper left", fontsize="small", framealpha=0.8)
+    ax.legend(loc="lower center", fontsize="small", framealpha=0.8)
     return [fig]
 
 
