@@ -297,3 +297,35 @@ def limit_cycle_fraction(p: ParameterSet, interface: RigInterface, comrat: int,
 def realised_fg(p: ParameterSet, interface: RigInterface) -> float:
     """FG realised by the interface's own force shift at ``p.update_hz``."""
     return physical_fg(interface, p.update_hz)
+
+
+def zh_for_stiffness(p: ParameterSet, k_static: float, bracket: tuple[float, float] = (0.05, 20.0)
+                     ) -> float:
+    """The hydraulic damping zH (seal leakage, through RL) that gives a static stiffness.
+
+    More leakage (higher zH) means more droop and a softer servo in contact. Everything but
+    RL is kept from ``p``.
+
+    Parameters
+    ----------
+    p : ParameterSet
+    k_static : float
+        Target F/thc in contact, lbf/rad (below KC).
+    bracket : (float, float)
+        zH search interval.
+
+    Returns
+    -------
+    float
+        NaN when no zH in the bracket gives it.
+    """
+    import scipy.optimize
+
+    def f(z):
+        return static_contact_stiffness(p.with_overrides({"zH": z})) - k_static
+
+    lo, hi = bracket
+    if f(lo) * f(hi) > 0:
+        return math.nan
+    return float(scipy.optimize.brentq(f, lo, hi, xtol=1e-6))
+

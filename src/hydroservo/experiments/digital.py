@@ -447,6 +447,11 @@ def run_limit_cycle_map(p: ParameterSet, settings: dict) -> ExperimentResult:
             lc.RULE_THRESHOLD_LSB / lc.delta_thF_lsb(0.0024, 1.0, iface, hz)],
     }
     lo_k, hi_k = m["calibration_stiffness_range_lb_rad"]
+    # Which leakage (zH, all else as in this set) would give that stiffness range, and where
+    # the contact loop of this set loses stability as zH falls.
+    z_hi, z_lo = lc.zh_for_stiffness(p, lo_k), lc.zh_for_stiffness(p, hi_k)
+    m["calibration_zH_range"] = [z_lo, z_hi]
+    m["zH_contact_stability_limit"] = _zh_stability_limit(p)
     notes = [
         f"Each cell: {n_pl} barrier placements within one D/A step from {bar:g} rad; a cell "
         "limit-cycles when any placement does (the thesis: it depends on where within an "
@@ -458,11 +463,29 @@ def run_limit_cycle_map(p: ParameterSet, settings: dict) -> ExperimentResult:
             f"{'LC' if c['simulated'] else 'none'} ({100 * c['fraction']:.0f}%) / "
             f"{'LC' if c['rule'] else 'none'} (dthF {c['delta_thF_lsb']:.3g})" for c in calib),
         f"The table (B settles, C cycles) puts K_static in [{lo_k:.4g}, {hi_k:.4g}) lbf/rad for "
-        f"the rule with SHFTP {iface.shftp} at {hz:g} updates/s; this set has {k:.4g}.",
+        f"the rule with SHFTP {iface.shftp} at {hz:g} updates/s; this set has {k:.4g}. "
+        f"With everything else as in this set that is zH in ({z_lo:.3g}, {z_hi:.3g}]; the "
+        f"contact loop is stable above zH {m['zH_contact_stability_limit']:.3g} (this set: "
+        f"{p.zH:.4g}).",
     ]
     return ExperimentResult("limit-cycle-map", metrics=m, notes=notes,
                             data={"frac": frac, "amp": amp, "words": words, "unit": unit,
                                   "fgs": fgs, "calib": calib, "fg_rule": fg_rule})
+
+
+def _zh_stability_limit(p: ParameterSet) -> float:
+    """Smallest zH (RL varied) at which the 9-state contact loop of ``p`` is stable."""
+    import scipy.optimize
+
+    from ..design import contact_poles, min_damping
+
+    def f(z):
+        return min_damping(contact_poles(p.with_overrides({"zH": z})))
+
+    lo, hi = 0.05, 20.0
+    if f(lo) > 0 or f(hi) < 0:
+        return math.nan
+    return float(scipy.optimize.brentq(f, lo, hi, xtol=1e-4))
 
 
 def plot_limit_cycle_map(result: ExperimentResult):
