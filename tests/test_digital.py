@@ -119,6 +119,17 @@ def test_detector_square_wave_cycles():
     assert r.amplitude_rad == pytest.approx(0.6e-3, rel=1e-6)
 
 
+def test_detector_creeping_staircase_is_not_a_limit_cycle():
+    """An arm still stepping into the barrier, each step ringing, is not hunting."""
+    t = np.arange(0, 2, 5e-4)
+    f = np.zeros_like(t)
+    for t0 in np.arange(0.1, 2, 0.25):
+        on = t >= t0
+        f[on] += 0.9 * (1 - np.exp(-30 * (t[on] - t0)) * np.cos(2 * np.pi * 40 * (t[on] - t0)))
+    r = lc.detect_limit_cycle(t, f, 0.0, tol_lb=0.1)
+    assert not r.limit_cycle and r.creeping
+
+
 def test_detector_no_contact_and_constant():
     t = np.linspace(0, 1, 500)
     assert not lc.detect_limit_cycle(t, np.zeros_like(t), math.nan).limit_cycle
@@ -184,3 +195,12 @@ def test_sampled_limit_near_continuous_at_high_rate(worn):
     q = worn.replace(update_hz=5000.0)
     cont = max_stable_gain(fg_loop_open(q), gain_range=(1e-6, 10.0))
     assert sampled_max_stable_fg(q, delay=True) == pytest.approx(cont, rel=0.03)
+
+
+def test_hum_dither_makes_c_cycle(worn):
+    """Sensitivity: 60 Hz hum of 0.3 lbf (about 4 A/D counts) dithers RFORCE; C then hunts
+    for some barrier placements, while A and B still settle."""
+    iface = DEFAULT_INTERFACE.replace(hum_lb=0.3)
+    got = {run: classify_case(worn, iface, rate, fg, 0.005, 8, 3.0)["limit_cycle"]
+           for run, rate, fg, _ in CALIBRATION_RUNS}
+    assert got == {run: observed for run, _, _, observed in CALIBRATION_RUNS}

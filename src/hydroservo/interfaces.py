@@ -55,7 +55,18 @@ leakage droop of the position servo),
                = FG * K_static * 4 * 2**shftp / update_hz,
 
 independent of the A/D and D/A scales. The A/D and D/A scales only matter to the rule through
-``rate_per_comrat`` (the calibration) and the realised FG (the shift).
+``rate_per_comrat`` (the calibration) and the realised FG (the shift). With SHFTP 7 at 2000
+updates/s that is ``dthF = 0.256 FG K_static``.
+
+* The built-in ``worn`` set (zH raised to 1.921 by its stability rule) has K_static =
+  1290 lbf/rad: dthF = 330 FG, the 2-LSB boundary at FG = 0.0061, between the table's 0.0048
+  and 0.0096, so run C (0.0048, limit cycle observed) is predicted to settle.
+* ``worn-as-read`` (zH 0.9, less leakage) has K_static = 2624 lbf/rad: the boundary at
+  FG = 0.0030, between 0.0024 and 0.0048 as observed, but that set is unstable in contact.
+* The table (B settles, C cycles) needs K_static in [1628, 3255) lbf/rad: with the other
+  worn-seal values, zH in (0.709, 1.504]; the contact loop is stable above zH 1.23.
+The interface defaults are not adjusted to close that gap (no physical reason to); the
+digital experiments report it.
 
 Droop headroom
 --------------

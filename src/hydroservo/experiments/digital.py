@@ -12,6 +12,16 @@ Experiments: ``rig-collision`` (barrier contact, limit cycle or not), ``rig-load
 load in free space), ``limit-cycle-map`` (rate x FG grid with the calibration runs A-E of
 ``spec/experiments.md`` overlaid), ``update-rate-stability`` (largest stable FG against the
 update rate, continuous lag model and digital simulation).
+
+What they find with the defaults (worn set, inferred interface, no hum or noise)
+---------------------------------------------------------------------------------
+* A limit cycle hunts between two D/A counts (about 1.2 lbf peak-to-peak, 0.085 s period);
+  whether a case hunts depends on where the barrier sits within a D/A step, so a case is
+  classified over several placements.
+* Runs A, B, D, E come out as observed; C (FG 0.0048) settles, because the worn set's zH
+  (1.921) leaves the servo too soft in contact (see :mod:`hydroservo.interfaces`).
+* 60 Hz hum of 0.3 lbf (or 0.1 lbf of white noise) dithers RFORCE and C then hunts for part
+  of the placements while A and B still settle (``--set hum_lb=0.3``).
 """
 
 from __future__ import annotations
@@ -97,11 +107,34 @@ def detection_threshold_lb(p: ParameterSet, interface: RigInterface) -> float:
 
     The larger of 1.5 A/D counts and a tenth of the force of one D/A step (the limit cycle
     hunts between two D/A counts, so its size is of the order of a D/A step's force), plus
-    what noise and hum alone would show (six standard deviations, twice the hum amplitude).
+    what noise and hum alone would leave: the detector sees the force averaged over one hum
+    period (:func:`_without_hum`), so six standard deviations of the averaged noise and a
+    fifth of the hum amplitude (the residue of a period rounded to whole updates).
     """
     step = static_contact_stiffness(p) * interface.rad_per_count
-    return (max(1.5 * interface.lb_per_count, 0.1 * step) + 6.0 * interface.noise_lb
-            + 2.0 * interface.hum_lb)
+    n = _hum_window(p, interface)
+    return (max(1.5 * interface.lb_per_count, 0.1 * step) + 6.0 * interface.noise_lb / math.sqrt(n)
+            + (0.2 if n > 1 else 2.0) * interface.hum_lb)
+
+
+def _hum_window(p: ParameterSet, interface: RigInterface) -> int:
+    """Samples in one hum period: the detector's averaging window (1: clean signal).
+
+    Also used with noise alone: one mains period (16.7 ms at 60 Hz) is short against the
+    limit cycles (tens of ms) and cuts the noise by its square root.
+    """
+    if (interface.hum_lb <= 0 and interface.noise_lb <= 0) or interface.hum_hz <= 0:
+        return 1
+    return max(1, int(round(p.update_hz / interface.hum_hz)))
+
+
+def _without_hum(force: np.ndarray, n: int) -> np.ndarray:
+    """The force averaged over one hum period (a moving average of ``n`` samples)."""
+    if n <= 1:
+        return force
+    kernel = np.ones(n) / n
+    padded = np.concatenate([np.full(n - 1, force[0]), force])
+    return np.convolve(padded, kernel, mode="valid")
 
 
 def run_rig(p: ParameterSet, interface: RigInterface, comrat: int, duration_s: float,
@@ -182,7 +215,8 @@ def collision_case(p: ParameterSet, interface: RigInterface, rate: float, FG: fl
     F = sim.output("F")
     contact = sim.in_contact()
     t_contact = float(sim.t[np.argmax(contact)]) if contact.any() else math.nan
-    det = lc.detect_limit_cycle(sim.t, F, t_contact, settle_fraction=settle_fraction,
+    det = lc.detect_limit_cycle(sim.t, _without_hum(F, _hum_window(p, iface)), t_contact,
+                                settle_fraction=settle_fraction,
                                 tol_lb=detection_threshold_lb(p, iface),
                                 position=sim.signal("th"))
     thc = sim.signal("thc")
