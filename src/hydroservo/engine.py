@@ -650,7 +650,7 @@ class Controller:
     lb_per_count : float
         Force per A/D count, lbf.
     rad_per_count : float
-        Position command per unit of FEEL's UPCOM word (the D/A field), rad.
+        Position command per D/A count (four units of FEEL's UPCOM word), rad.
     adc_offset_counts : float
         A/D offset, counts.
     hum_lb, hum_hz : float
