@@ -1,0 +1,1 @@
+"""Benchmarks of the simulation engine (run ``python -m benchmarks.run``; see README.md)."""

@@ -1,0 +1,396 @@
+"""Benchmarks of hydroservo's one simulation engine against restarted ``solve_ivp``.
+
+Run from the repository root::
+
+    .venv/bin/python -m benchmarks.run            # prints the table, writes results.json
+
+Three measurements, all in the same run on the same machine:
+
+(i) one 0.5 s digital-rig collision at 2000 updates/s (the worn set, FEEL in the loop):
+    the engine against ``solve_ivp`` restarted at every update on the same model
+    (:func:`hydroservo.batch.simulate_reference`), with the largest difference between
+    the two answers; compile time (a fresh numba cache, in a subprocess) apart.
+(ii) a 10,000-case limit-cycle map (commanded rate, FEEL's COMRAT, x force gain FG,
+    100 x 100) on this machine's cores: wall time, cases/s, the ratio to 10,000 times the
+    per-case ``solve_ivp`` cost of (i), and peak memory.
+(iii) the floating-point work of one update (one nz x nz matvec, 2 nz^2 flops, plus
+    FEEL's integer word operations) and the engine's ns per update against a numpy/BLAS
+    matvec loop and a compiled bare matvec loop measured here.
+
+Targets (issue 5): (i) >= 200 x faster, (ii) < 5 s, memory < 1 GiB. A missed target is
+printed as MISSED, never hidden. Timings are the best of several repeats (the machine may
+be shared); the medians are in results.json.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+import tracemalloc
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from hydroservo import feel
+from hydroservo.batch import simulate_batch, simulate_reference
+from hydroservo.engine import build_model, simulate
+from hydroservo.interfaces import DEFAULT_INTERFACE, feel_memory
+from hydroservo.parameters import load_parameters
+from hydroservo.sweep import collision_chunk, grid, run_sweep
+
+HERE = Path(__file__).resolve().parent
+RESULTS = HERE / "results.json"
+T_END = 0.5
+TARGET_RATIO = 200.0
+TARGET_MAP_S = 5.0
+TARGET_MEMORY_B = 2**30
+
+
+def _timed(fn, repeat):
+    times = []
+    out = None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return out, float(np.min(times)), float(np.median(times))
+
+
+def _rig():
+    """The worn rig, 10 mrad from the barrier, FEEL commanding 0.1 rad/s (COMRAT 37)."""
+    p = load_parameters("worn")
+    model = build_model(p, "servo")
+    z0 = model.initial_z(inputs={"thB": 0.01})
+    ctrl = DEFAULT_INTERFACE.controller(feel_memory(37))
+    return p, model, z0, ctrl, 1.0 / p.update_hz
+
+
+def _max_relative_difference(sim, ref):
+    """max over signals of max |engine - reference| / max |reference|, and for F."""
+    names = sim.model.states + ("thc", "F")
+    worst = 0.0
+    for name in names:
+        a, b = sim.signal(name), ref.signal(name)
+        worst = max(worst, float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300)))
+    F, F_ref = sim.output("F"), ref.output("F")
+    return worst, float(abs(F.max() - F_ref.max()) / F_ref.max())
+
+
+_COLD = """
+import time
+t0 = time.perf_counter()
+from hydroservo.batch import simulate_batch
+from hydroservo.engine import build_model, simulate
+from hydroservo.interfaces import DEFAULT_INTERFACE, feel_memory
+from hydroservo.parameters import load_parameters
+t1 = time.perf_counter()
+p = load_parameters("worn"); m = build_model(p, "servo"); z0 = m.initial_z(inputs={"thB": 0.01})
+c = DEFAULT_INTERFACE.controller(feel_memory(37))
+t2 = time.perf_counter()
+simulate(m, 0.5, 1 / 2000, z0, controller=c)
+t3 = time.perf_counter()
+simulate_batch(m, 0.5, 1 / 2000, [z0, z0], c)
+t4 = time.perf_counter()
+print(t1 - t0, t3 - t2, t4 - t3)
+"""
+
+
+def compile_times():
+    """First-call times with an empty numba cache (a subprocess: this one stays warm)."""
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        out = subprocess.run([sys.executable, "-c", _COLD], env=env, capture_output=True,
+                             text=True, check=True)
+    imports, single, batch = (float(x) for x in out.stdout.split())
+    return {"import_s": imports, "compile_simulate_s": single, "compile_batch_s": batch}
+
+
+def single_run():
+    """(i): one collision, engine vs solve_ivp restarted at every update."""
+    p, model, z0, ctrl, dt = _rig()
+    t0 = time.perf_counter()
+    simulate(model, T_END, dt, z0, controller=ctrl)  # warm (numba cache load)
+    warm = time.perf_counter() - t0
+    sim, best, median = _timed(lambda: simulate(model, T_END, dt, z0, controller=ctrl), 50)
+    n_steps = len(sim.t) - 1
+    # the same case through the batch kernel (the same _run, inside the prange body)
+    one = simulate_batch(model, T_END, dt, [z0], [ctrl], record="full")
+    assert np.array_equal(one.z[0], sim.z)
+    _, b_best, b_median = _timed(
+        lambda: simulate_batch(model, T_END, dt, [z0], [ctrl], record="full"), 50)
+    rows = []
+    for label, method, rtol, atol, repeat in (
+            ("solve_ivp DOP853 rtol 1e-10", "DOP853", 1e-10, 1e-13, 3),
+            ("solve_ivp RK45 default tol", "RK45", 1e-3, 1e-6, 3)):
+        ref, r_best, r_median = _timed(
+            lambda m=method, r=rtol, a=atol: simulate_reference(
+                model, T_END, dt, z0, controller=ctrl, method=m, rtol=r, atol=a), repeat)
+        worst, peak = _max_relative_difference(sim, ref)
+        rows.append({"solver": label, "best_s": r_best, "median_s": r_median,
+                     "per_restart_us": r_best / n_steps * 1e6,
+                     "max_rel_difference": worst, "peak_force_rel_difference": peak,
+                     "same_modes": bool(np.array_equal(sim.mode, ref.mode)),
+                     "same_feel_memory": bool(np.array_equal(sim.memory, ref.memory)),
+                     "ratio": r_best / best, "ratio_batch_one": r_best / b_best})
+    return {"n_steps": n_steps, "engine_best_s": best, "engine_median_s": median,
+            "batch_one_best_s": b_best, "batch_one_median_s": b_median,
+            "engine_first_call_s": warm, "engine_ns_per_update": best / n_steps * 1e9,
+            "F_peak_lb": float(sim.output("F").max()), "references": rows}
+
+
+def _map_cases():
+    """COMRAT 3..102 (0.008 to 0.28 rad/s) x FG 0.001..0.01 (log), barrier 2 mrad."""
+    return grid({"comrat": (3, 102, 100), "FG": list(np.geomspace(1e-3, 1e-2, 100)),
+                 "barrier_rad": [0.002]})
+
+
+def limit_cycle_map(per_case_solve_ivp_s):
+    """(ii): 10,000 collisions, rate x FG, in this process on numba's threads."""
+    cases = _map_cases()
+    collision_chunk(cases[:4])  # warm
+    walls = []
+    table = None
+    for _ in range(2):
+        t0 = time.perf_counter()
+        again = run_sweep(collision_chunk, cases, chunk_size=1000, progress=False)
+        walls.append(time.perf_counter() - t0)
+        assert table is None or again.equals(table)
+        table = again
+    best = min(walls)
+    # memory in a separate run: tracemalloc slows Python's allocations down
+    tracemalloc.start()
+    run_sweep(collision_chunk, cases, chunk_size=1000, progress=False)
+    _, traced_peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    maxrss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    return {"cases": len(cases), "threads": numba.get_num_threads(), "wall_s": best,
+            "walls_s": walls, "cases_per_s": len(cases) / best,
+            "solve_ivp_estimate_s": per_case_solve_ivp_s * len(cases),
+            "ratio": per_case_solve_ivp_s * len(cases) / best,
+            "tracemalloc_peak_B": traced_peak, "maxrss_B": maxrss,
+            "diverged": int(table["diverged"].sum()),
+            "hunting_da": int((table["da_reversals"] >= 2).sum()),
+            "F_peak_max_lb": float(table["F_peak_lb"].max())}, table
+
+
+def map_on_local_cluster(table):
+    """(ii, scale-out): the same map on a LocalCluster of 2 single-threaded workers."""
+    cases = _map_cases()
+    t0 = time.perf_counter()
+    remote = run_sweep(collision_chunk, cases, workers=2, chunk_size=500, progress=False)
+    wall = time.perf_counter() - t0
+    return {"workers": 2, "wall_s_with_startup": wall, "identical": bool(remote.equals(table))}
+
+
+@numba.njit(cache=True)
+def _bare_matvec_loop(E, z, n):
+    nz = z.shape[0]
+    out = np.empty(nz)
+    for _ in range(n):
+        for r in range(nz):
+            acc = 0.0
+            for c in range(nz):
+                acc += E[r, c] * z[c]
+            out[r] = acc
+        for r in range(nz):
+            z[r] = out[r]
+    return z
+
+
+def _feel_ops_per_cycle():
+    """machine18 word operations per FEEL cycle (nested calls included), by tracing."""
+    code = (
+        "import sys, collections\n"
+        "from hydroservo import feel\n"
+        "mem = feel.initial_memory(BIAS=-50); io = feel.initial_io()\n"
+        "feel.feel_cycle(mem, io, 0, 0, 4, 6, 7)\n"
+        "n = [0]\n"
+        "def prof(frame, event, arg):\n"
+        "    if event == 'call' and frame.f_code.co_filename.endswith('machine18.py'):\n"
+        "        n[0] += 1\n"
+        "sys.setprofile(prof)\n"
+        "for k in range(200):\n"
+        "    feel.feel_cycle(mem, io, (-((40 + k % 3) << 6)) & 0o777777, 0, 4, 6, 7)\n"
+        "sys.setprofile(None)\n"
+        "print(n[0] / 200)\n")
+    env = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                         text=True, check=True)
+    return float(out.stdout.strip())
+
+
+def work_per_update(single, batch_map):
+    """(iii): flops of one update, and ns per update against matvec baselines."""
+    _, model, _, _, dt = _rig()
+    nz = model.nz
+    E = model.tables(dt)[0][0].copy()
+    z = model.initial_z(inputs={"thB": 0.01})
+    n = 100_000
+    _bare_matvec_loop(E, z.copy(), 10)
+
+    def numpy_loop(m=20_000):
+        v = z.copy()
+        for _ in range(m):
+            v = E @ v
+        return v
+
+    _, np_best, _ = _timed(numpy_loop, 3)
+    _, bare_best, _ = _timed(lambda: _bare_matvec_loop(E, z.copy(), n), 5)
+    mem = feel.initial_memory(BIAS=-50)
+    io = feel.initial_io()
+    words = np.full(n, (-(45 << 6)) & 0o777777, dtype=np.int64)
+    feel.feel_run(mem, io, words[:10], 0, 4, 6, 7, True)
+    _, feel_best, _ = _timed(lambda: feel.feel_run(mem, io, words, 0, 4, 6, 7, True), 3)
+    flops = 2 * nz * nz
+    engine_ns = single["engine_ns_per_update"]
+    batch_ns = (batch_map["wall_s"] * batch_map["threads"]
+                / (batch_map["cases"] * single["n_steps"]) * 1e9)
+    bare_ns = bare_best / n * 1e9
+    return {"nz": nz, "flops_per_update": flops,
+            "feel_word_ops_per_update": _feel_ops_per_cycle(),
+            "numpy_matvec_ns": np_best / 20_000 * 1e9, "compiled_matvec_ns": bare_ns,
+            "feel_cycle_ns": feel_best / n * 1e9, "engine_ns_per_update": engine_ns,
+            "batch_core_ns_per_update": batch_ns, "engine_gflops": flops / engine_ns,
+            "compiled_matvec_gflops": flops / bare_ns}
+
+
+def _verdict(ok: bool) -> str:
+    return "met" if ok else "MISSED"
+
+
+def _rows(res) -> list[tuple[str, str, str]]:
+    """The table's rows: (measurement, value, notes); a section title has no value."""
+    s, m, w, c = res["single"], res["map"], res["work"], res["compile"]
+    tight, loose = s["references"]
+    cluster = res.get("cluster")
+    lines = [
+        ("(i) one 0.5 s digital-rig collision, 2000 updates/s (1000 updates)", "", ""),
+        ("hydroservo engine (simulate, warm)", f"{s['engine_best_s'] * 1e3:.3f} ms",
+         f"{s['engine_ns_per_update']:.0f} ns/update"),
+    ]
+    lines.append(("the same run as a one-case simulate_batch",
+                  f"{s['batch_one_best_s'] * 1e3:.3f} ms",
+                  f"{s['batch_one_best_s'] / s['n_steps'] * 1e9:.0f} ns/update; bitwise equal"))
+    for ref in (tight, loose):
+        lines.append((f"{ref['solver']}, restarted at every update",
+                      f"{ref['best_s'] * 1e3:.1f} ms",
+                      f"{ref['per_restart_us']:.0f} us/restart; max rel diff "
+                      f"{ref['max_rel_difference']:.1e}; same modes/FEEL "
+                      f"{'yes' if ref['same_modes'] and ref['same_feel_memory'] else 'NO'}"))
+    lines += [
+        ("speed-up of simulate vs solve_ivp rtol 1e-10", f"{tight['ratio']:.0f} x",
+         f"target >= {TARGET_RATIO:.0f} x: {_verdict(tight['ratio'] >= TARGET_RATIO)}"),
+        ("speed-up of simulate vs solve_ivp default tol", f"{loose['ratio']:.0f} x",
+         f"target >= {TARGET_RATIO:.0f} x: {_verdict(loose['ratio'] >= TARGET_RATIO)}"),
+        ("speed-up of one-case batch vs rtol 1e-10 / default",
+         f"{tight['ratio_batch_one']:.0f} x / {loose['ratio_batch_one']:.0f} x",
+         f"target >= {TARGET_RATIO:.0f} x: "
+         f"{_verdict(tight['ratio_batch_one'] >= TARGET_RATIO)} / "
+         f"{_verdict(loose['ratio_batch_one'] >= TARGET_RATIO)}"),
+        ("compile (empty numba cache): simulate / batch",
+         f"{c['compile_simulate_s']:.1f} s / {c['compile_batch_s']:.1f} s",
+         f"first call with the cache warm {s['engine_first_call_s'] * 1e3:.0f} ms"),
+        ("(ii) limit-cycle map, rate (COMRAT) x FG = 100 x 100 = 10,000 cases of 0.5 s",
+         "", ""),
+        (f"in-process, numba prange on {m['threads']} threads", f"{m['wall_s']:.2f} s",
+         f"{m['cases_per_s']:,.0f} cases/s; target < {TARGET_MAP_S:.0f} s: "
+         f"{_verdict(m['wall_s'] < TARGET_MAP_S)}"),
+        ("vs 10,000 x restarted solve_ivp (rtol 1e-10)", f"{m['ratio']:.0f} x",
+         f"{m['solve_ivp_estimate_s']:.0f} s estimated from (i)"),
+        ("peak memory (process maxrss / tracemalloc in map)",
+         f"{m['maxrss_B'] / 2**20:.0f} MiB",
+         f"{m['tracemalloc_peak_B'] / 2**20:.0f} MiB traced; target < 1 GiB: "
+         f"{_verdict(m['maxrss_B'] < TARGET_MEMORY_B)}"),
+    ]
+    if cluster is not None:
+        lines.append(("same map on LocalCluster(2 workers x 1 thread)",
+                      f"{cluster['wall_s_with_startup']:.2f} s",
+                      f"incl. cluster start; table identical: "
+                      f"{'yes' if cluster['identical'] else 'NO'}"))
+    lines += [
+        ("(iii) work per update", "", ""),
+        (f"one {w['nz']}x{w['nz']} matvec (2 nz^2) + FEEL", f"{w['flops_per_update']} flops",
+         f"+ {w['feel_word_ops_per_update']:.0f} FEEL 18-bit word ops"),
+        ("numpy/BLAS matvec loop (E @ z, Python loop)", f"{w['numpy_matvec_ns']:.0f} ns",
+         "per matvec"),
+        ("compiled bare matvec loop (numba)", f"{w['compiled_matvec_ns']:.0f} ns",
+         f"per matvec, {w['compiled_matvec_gflops']:.2f} GFLOP/s"),
+        ("FEEL cycle alone (compiled)", f"{w['feel_cycle_ns']:.0f} ns", "per update"),
+        ("engine, one run", f"{w['engine_ns_per_update']:.0f} ns",
+         f"per update = {w['engine_ns_per_update'] / w['compiled_matvec_ns']:.1f} bare "
+         f"matvecs = {w['engine_ns_per_update'] / w['numpy_matvec_ns']:.1f} numpy matvec "
+         "calls"),
+        ("engine in the map (wall x threads / updates)",
+         f"{w['batch_core_ns_per_update']:.0f} ns", "per update, Python set-up included"),
+    ]
+    return lines
+
+
+def report(res) -> str:
+    """The table as plain text."""
+    lines = _rows(res)
+    width = max(len(a) for a, _, _ in lines)
+    out = []
+    for a, b, d in lines:
+        out.append(a if not b and not d else f"  {a:<{width}}  {b:>16}  {d}")
+    return "\n".join(out)
+
+
+def _print_table(res) -> None:
+    try:
+        from rich.console import Console
+        from rich.table import Table
+    except ImportError:  # pragma: no cover - rich is a dependency
+        print(report(res))
+        return
+    table = Table(title="hydroservo benchmarks", show_lines=False)
+    table.add_column("measurement")
+    table.add_column("value", justify="right")
+    table.add_column("notes")
+    for a, b, d in _rows(res):
+        if not b and not d:
+            table.add_section()
+            table.add_row(f"[bold]{a}[/bold]", "", "")
+        else:
+            table.add_row(a, b, d)
+    Console(width=160).print(table)
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    skip_cluster = "--no-cluster" in argv
+    res = {"machine": {"python": platform.python_version(), "numpy": np.__version__,
+                       "numba": numba.__version__, "cpus": os.cpu_count(),
+                       "platform": platform.platform()}}
+    res["compile"] = compile_times()
+    res["single"] = single_run()
+    per_case = res["single"]["references"][0]["best_s"]
+    res["map"], table = limit_cycle_map(per_case)
+    res["machine"]["numba_threading_layer"] = numba.threading_layer()
+    if not skip_cluster:
+        res["cluster"] = map_on_local_cluster(table)
+    res["work"] = work_per_update(res["single"], res["map"])
+    tight = res["single"]["references"][0]
+    res["targets"] = {
+        "single_ratio_ge_200": tight["ratio"] >= TARGET_RATIO,
+        "map_under_5_s": res["map"]["wall_s"] < TARGET_MAP_S,
+        "memory_under_1_GiB": res["map"]["maxrss_B"] < TARGET_MEMORY_B,
+    }
+    res["table"] = report(res)
+    RESULTS.write_text(json.dumps(res, indent=2) + "\n", encoding="utf-8")
+    _print_table(res)
+    missed = [k for k, ok in res["targets"].items() if not ok]
+    print("targets missed: " + ", ".join(missed) if missed else "all targets met")
+    print(f"results written to {RESULTS}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,724 @@
+"""Many cases through the one engine at once, and the scipy reference it is checked against.
+
+:func:`simulate_batch` runs a batch of cases through the engine's compiled stepping loop
+(:func:`hydroservo.engine._run`, the only one there is): a second compiled function loops
+over the cases in parallel (``numba.prange``) and *calls* ``_run`` for each. Memory stays
+bounded however many cases there are:
+
+* the cases run in chunks; within a chunk each case steps into a scratch trace that is
+  reduced, in compiled code, to the few signals asked for (by default the contact force at
+  every update) and then dropped;
+* with a ``metric`` the chunk's signals are reduced further to per-case numbers and
+  dropped too, so a sweep of any size keeps only its table of metrics;
+* whole traces (every state at every step) are kept only with ``record="full"``.
+
+Cases that share a plant share its transition tables (one :class:`~hydroservo.engine.
+HybridModel`, :meth:`~hydroservo.engine.HybridModel.tables` computed once); cases whose
+plant differs (a swept seal wear ``zH``, say) are grouped by parameter set, each group
+with its own model (:func:`model_for` caches them).
+
+:func:`simulate_reference` is the independent check: scipy's ``solve_ivp`` at a tight
+tolerance on the engine's own mode matrices, with event-located mode switches, restarted
+at every computer update with FEEL run in Python between the restarts. The accuracy test
+and the benchmarks use it.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import threading
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numba
+import numpy as np
+import scipy.integrate
+
+from . import engine
+from . import feel as feel_program
+from .control_laws import ForceLaw
+from .engine import CONTACT, Controller, HybridModel, Mode, Simulation, build_model
+from .errors import SimulationDivergedError, UnstableDesignError
+from .parameters import ParameterSet
+
+__all__ = ["BatchChunk", "BatchResult", "model_for", "simulate_batch", "simulate_reference",
+           "signal_rows"]
+
+#: Memory a chunk's recorded signals (and noise sequences) may take, bytes.
+CHUNK_BYTES = 64 * 2**20
+#: Pseudo-signals besides the model's states, inputs and outputs.
+PSEUDO_SIGNALS = ("contact", "mode")
+# One parallel launch at a time: numba's workqueue threading layer must not be entered by
+# two threads at once (a threaded dask worker, say); each launch uses every core anyway.
+_LAUNCH = threading.Lock()
+
+
+# ----------------------------------------------------------------------------- compiled
+
+@numba.njit(parallel=True, cache=True)
+def _run_cases(z0s, m0s, n_steps, h, Estep, Esub, n_sub, n_rk, M, Mb, S, G, n_g, g_target,
+               g_clamp, g_value, nl_b, nl_c, law, sched_step, sched_index, sched_value,
+               controller, ctrl_int, ctrl_real, mem, io, noise, ctrl_pick, noise_pick, F_row,
+               rec_every, n_rec, use_rk4, sig_rows, sig_out, keep_full, full_z, full_mode,
+               z_end, mode_end, done):
+    """Run ``_run`` for every case (``prange``), reducing each trace to ``sig_rows``.
+
+    Per case ``i``: ``z0s[i]``, ``m0s[i]``, the controller rows ``ctrl_pick[i]`` of
+    ``ctrl_int`` ... ``io`` and the noise row ``noise_pick[i]``. ``sig_out[i, s, r]`` is signal
+    ``s`` (row ``sig_rows[s, mode]``) at record ``r``; records after a divergence keep
+    the caller's fill value.
+    """
+    n = z0s.shape[0]
+    nz = z0s.shape[1]
+    n_sig = sig_rows.shape[0]
+    for i in numba.prange(n):
+        ci = ctrl_pick[i]
+        ni = noise_pick[i]
+        z = z0s[i].copy()
+        if keep_full:
+            rec_z = full_z[i]
+            rec_mode = full_mode[i]
+        else:
+            rec_z = np.zeros((n_rec, nz))
+            rec_mode = np.zeros(n_rec, dtype=np.int64)
+        steps, m_end, n_got = engine._run(
+            z, m0s[i], n_steps, h, Estep, Esub, n_sub, n_rk, M, Mb, S, G, n_g, g_target,
+            g_clamp, g_value, nl_b, nl_c, law, sched_step, sched_index, sched_value,
+            controller, ctrl_int[ci], ctrl_real[ci], mem[ci], io[ci], noise[ni], F_row,
+            rec_every, rec_z, rec_mode, use_rk4)
+        done[i] = steps
+        mode_end[i] = m_end
+        for c in range(nz):
+            z_end[i, c] = z[c]
+        for r in range(n_got):
+            md = rec_mode[r]
+            for s in range(n_sig):
+                acc = 0.0
+                for c in range(nz):
+                    acc += sig_rows[s, md, c] * rec_z[r, c]
+                sig_out[i, s, r] = acc
+
+
+# ----------------------------------------------------------------------------- results
+
+@dataclass
+class BatchChunk:
+    """One chunk of a batch, as a ``metric`` sees it.
+
+    Attributes
+    ----------
+    model : HybridModel
+        The model of the chunk's cases.
+    t : np.ndarray
+        Times of the records, s, shape ``(n_rec,)``.
+    signals : dict of str to np.ndarray
+        Each recorded signal, shape ``(n_chunk, n_rec)``; NaN after a divergence.
+    cases : np.ndarray
+        The chunk's case numbers in the batch (positions in ``z0s``).
+    z_end : np.ndarray
+        Final augmented states, ``(n_chunk, nz)``.
+    mode_end : np.ndarray
+        Final mode indices, ``(n_chunk,)``.
+    diverged : np.ndarray
+        Whether each case left the physical range (its records stop there).
+    memory_end : np.ndarray or None
+        FEEL memory at the end, ``(n_chunk, words)``, with a controller.
+    """
+
+    model: HybridModel
+    t: np.ndarray
+    signals: dict[str, np.ndarray]
+    cases: np.ndarray
+    z_end: np.ndarray
+    mode_end: np.ndarray
+    diverged: np.ndarray
+    memory_end: np.ndarray | None = None
+
+    def __len__(self) -> int:
+        return len(self.cases)
+
+
+@dataclass
+class BatchResult:
+    """What :func:`simulate_batch` returns, every array in case order.
+
+    Attributes
+    ----------
+    t : np.ndarray
+        Times of the records, s.
+    signals : dict of str to np.ndarray
+        Recorded signals, ``(n_cases, n_rec)`` each; empty when a ``metric`` reduced them.
+    metrics : dict of str to np.ndarray
+        The ``metric``'s per-case values, ``(n_cases,)`` each; empty without a metric.
+    z_end : np.ndarray
+        Final augmented states, ``(n_cases, nz)``.
+    mode_end : np.ndarray
+        Final mode index of each case (in its own model's ``modes``).
+    steps : np.ndarray
+        Steps done; fewer than ``n_steps`` for a case that diverged.
+    n_steps : int
+        Steps of every case.
+    unstable : np.ndarray
+        Cases not run because their model has an unstable linear mode (flagged as
+        diverged too).
+    memory_end : np.ndarray or None
+        FEEL memory at the end, ``(n_cases, words)``, with controllers.
+    z, mode : np.ndarray or None
+        With ``record="full"``: every recorded ``z`` ``(n_cases, n_rec, nz)`` and mode
+        ``(n_cases, n_rec)``.
+    models : list of HybridModel
+        The model of each case.
+    """
+
+    t: np.ndarray
+    signals: dict[str, np.ndarray]
+    metrics: dict[str, np.ndarray]
+    z_end: np.ndarray
+    mode_end: np.ndarray
+    steps: np.ndarray
+    n_steps: int
+    unstable: np.ndarray
+    memory_end: np.ndarray | None = None
+    z: np.ndarray | None = None
+    mode: np.ndarray | None = None
+    models: list[HybridModel] = field(default_factory=list, repr=False)
+
+    @property
+    def diverged(self) -> np.ndarray:
+        """Whether each case left the physical range (an unstable loop)."""
+        return self.steps < self.n_steps
+
+    def __len__(self) -> int:
+        return len(self.steps)
+
+    def simulation(self, case: int) -> Simulation:
+        """Case ``case`` as a :class:`~hydroservo.engine.Simulation` (``record="full"``).
+
+        Raises
+        ------
+        ValueError
+            If the batch did not keep full traces.
+        """
+        if self.z is None or self.mode is None:
+            raise ValueError("simulation() needs the full traces: run with record='full'")
+        n = int(np.sum(~np.isnan(self.z[case, :, -1])))
+        return Simulation(self.models[case], self.t[:n], self.z[case, :n],
+                          self.mode[case, :n],
+                          memory=None if self.memory_end is None else self.memory_end[case])
+
+    def to_frame(self):
+        """The metrics (and a ``diverged`` column) as a pandas DataFrame, one row a case."""
+        import pandas as pd
+
+        return pd.DataFrame({**self.metrics, "diverged": self.diverged})
+
+
+# ----------------------------------------------------------------------------- models
+
+@functools.lru_cache(maxsize=64)
+def _cached_model(params: ParameterSet, loop: str, breakaway_lb, force_law,
+                  allow_unstable) -> HybridModel:
+    return build_model(params, loop, breakaway_lb=breakaway_lb, force_law=force_law,
+                       allow_unstable=allow_unstable)
+
+
+def model_for(params: ParameterSet, loop: str = "servo", breakaway_lb: float | None = None,
+              force_law: ForceLaw | None = None, allow_unstable: bool = False
+              ) -> HybridModel:
+    """The model of a parameter set, built once per process and reused.
+
+    Equal parameter sets (whatever their names) give the same :class:`HybridModel`, so
+    their transition tables are computed once.
+
+    Parameters
+    ----------
+    params : ParameterSet
+    loop, breakaway_lb, force_law, allow_unstable
+        As for :func:`hydroservo.engine.build_model`.
+
+    Returns
+    -------
+    HybridModel
+    """
+    return _cached_model(params, loop, breakaway_lb, force_law, allow_unstable)
+
+
+def signal_rows(model: HybridModel, names: Sequence[str]) -> np.ndarray:
+    """Per-mode rows giving each named signal from ``z``: ``(len(names), modes, nz)``.
+
+    A name is a state, an input, an output of the model, ``"contact"`` (1 in contact,
+    else 0) or ``"mode"`` (the mode index).
+
+    Raises
+    ------
+    KeyError
+        On a name that is none of these (the message lists them).
+    """
+    n_modes = len(model.modes)
+    rows = np.zeros((len(names), n_modes, model.nz))
+    for s, name in enumerate(names):
+        if name in model.outputs:
+            rows[s] = model.output_rows(name)
+        elif name in model.states + model.inputs:
+            rows[s, :, model.index(name)] = 1.0
+        elif name == "contact":
+            rows[s, :, -1] = [float(m.contact == CONTACT) for m in model.modes]
+        elif name == "mode":
+            rows[s, :, -1] = np.arange(n_modes)
+        else:
+            known = ", ".join(model.states + model.inputs + model.outputs + PSEUDO_SIGNALS)
+            raise KeyError(f"no signal {name!r} to record (signals: {known})")
+    return rows
+
+
+# ----------------------------------------------------------------------------- batch
+
+def simulate_batch(model: HybridModel | Sequence[HybridModel | ParameterSet], t_end: float,
+                   dt: float, z0s: np.ndarray | None = None,
+                   controllers: Controller | Sequence[Controller] | None = None,
+                   metric: Callable[[BatchChunk], object] | None = None,
+                   record: str | Sequence[str] = ("F",), record_every: int = 1,
+                   mode: Mode | None = None,
+                   schedule: list[tuple[float, str, float]] | None = None,
+                   method: str = "exact", chunk_size: int | None = None,
+                   threads: int | None = None, loop: str = "servo",
+                   on_divergence: str = "flag") -> BatchResult:
+    """Simulate many cases through the engine's one compiled loop, in parallel.
+
+    Each case is exactly what :func:`hydroservo.engine.simulate` computes for it (the
+    same loop on the same arrays: bit for bit).
+
+    Parameters
+    ----------
+    model : HybridModel or sequence of HybridModel or ParameterSet
+        One model for every case, or one per case. Cases are grouped by model (by value
+        for parameter sets, built with :func:`model_for` and ``loop``); each group's
+        transition tables are computed once.
+    t_end, dt : float
+        Duration and step (the computer's update period with controllers), s.
+    z0s : np.ndarray, optional
+        Initial augmented states, ``(n_cases, nz)``; default all zero. With
+        ``z0s=None`` the number of cases comes from ``controllers`` or ``model``.
+    controllers : Controller or sequence of Controller, optional
+        One per case, or one for all (each case starts from its own copy of the memory).
+        Their memories must have the same length.
+    metric : callable, optional
+        ``metric(chunk: BatchChunk)`` returns a mapping of metric name to ``n_chunk``
+        values (or a list of ``n_chunk`` dicts). The chunk's signals are then dropped:
+        only the metrics are kept.
+    record : str or sequence of str
+        Signals kept per case at every ``record_every``-th step: states, inputs, outputs,
+        ``"contact"``, ``"mode"`` (see :func:`signal_rows`); ``()`` keeps none, only the
+        end state; ``"full"`` keeps every ``z`` and mode (memory grows with the batch).
+    record_every : int
+        Record every n-th step (>= 1).
+    mode : Mode, optional
+        Initial mode of every case; default the mode each ``z0`` is in (as
+        :func:`~hydroservo.engine.simulate` decides it).
+    schedule : list of (time_s, input_name, value), optional
+        Held inputs changed at given times, the same for every case.
+    method : {"exact", "rk4"}
+        As for :func:`~hydroservo.engine.simulate`.
+    chunk_size : int, optional
+        Cases per chunk; default so that a chunk's records take about
+        :data:`CHUNK_BYTES`.
+    threads : int, optional
+        Numba threads (default: numba's, one per core).
+    loop : {"servo", "fine"}
+        Loop of the models built from parameter sets.
+    on_divergence : {"flag", "raise"}
+        ``"flag"``: a case that diverges is marked in :attr:`BatchResult.diverged` and its
+        records after the divergence are NaN; a case whose model has an unstable linear
+        mode (which :func:`~hydroservo.engine.simulate` refuses) is not run and is marked
+        in :attr:`BatchResult.unstable` (and ``diverged``). ``"raise"``: raise the error
+        ``simulate`` would, naming the first such case.
+
+    Returns
+    -------
+    BatchResult
+
+    Raises
+    ------
+    ValueError
+        On inconsistent shapes, an unknown option or a signal name that does not exist.
+    SimulationDivergedError, UnstableDesignError
+        With ``on_divergence="raise"``.
+
+    Examples
+    --------
+    >>> from hydroservo import feel
+    >>> from hydroservo.parameters import load_parameters
+    >>> m = model_for(load_parameters("worn"))
+    >>> z0 = m.initial_z(inputs={"thB": 0.01})
+    >>> ctrls = [Controller(feel.initial_memory(BIAS=b), force_shift=4) for b in (-20, -50)]
+    >>> res = simulate_batch(m, 0.5, 1 / 2000, [z0, z0], ctrls)
+    >>> res.signals["F"].shape
+    (2, 1001)
+    """
+    if not (dt > 0 and t_end > 0):
+        raise ValueError("t_end and dt must be positive")
+    if method not in ("exact", "rk4"):
+        raise ValueError(f"method must be 'exact' or 'rk4', not {method!r}")
+    if on_divergence not in ("flag", "raise"):
+        raise ValueError(f"on_divergence must be 'flag' or 'raise', not {on_divergence!r}")
+    if not (isinstance(record_every, int | np.integer) and record_every >= 1):
+        raise ValueError(f"record_every must be an integer >= 1, not {record_every!r}")
+    full = isinstance(record, str) and record == "full"
+    names: tuple[str, ...] = () if full else ((record,) if isinstance(record, str)
+                                              else tuple(record))
+
+    models, n_cases = _case_models(model, loop, z0s, controllers)
+    if z0s is None:
+        z0s = np.stack([m.initial_z() for m in models]) if n_cases else np.zeros((0, 1))
+    z0s = np.array(z0s, dtype=float, ndmin=2)
+    if z0s.shape[0] != n_cases:
+        raise ValueError(f"z0s has {z0s.shape[0]} rows for {n_cases} cases")
+    if isinstance(controllers, Controller) or controllers is None:
+        ctrl_list = [controllers] * n_cases
+    else:
+        ctrl_list = list(controllers)
+        if len(ctrl_list) != n_cases:
+            raise ValueError(f"{len(ctrl_list)} controllers for {n_cases} cases")
+        if any(c is None for c in ctrl_list) and any(c is not None for c in ctrl_list):
+            raise ValueError("controllers: give one for every case or none at all")
+    with_ctrl = n_cases > 0 and ctrl_list[0] is not None
+    if with_ctrl and len({len(c.memory) for c in ctrl_list}) > 1:
+        raise ValueError("the controllers' FEEL memories differ in length")
+
+    n_steps = int(round(t_end / dt))
+    n_rec = n_steps // record_every + 1 if (names or full) else 0
+    rec_every = record_every if n_rec else 0
+    t = np.arange(n_rec) * dt * record_every
+
+    # Group the cases by model, keeping the batch order inside each group.
+    groups: dict[int, list[int]] = {}
+    for i, m in enumerate(models):
+        groups.setdefault(id(m), []).append(i)
+
+    nz = z0s.shape[1] if n_cases else 0
+    steps = np.zeros(n_cases, dtype=np.int64)
+    mode_end = np.zeros(n_cases, dtype=np.int64)
+    z_end = np.zeros((n_cases, nz))
+    memory_end = (np.zeros((n_cases, len(ctrl_list[0].memory)), dtype=np.int64)
+                  if with_ctrl else None)
+    signals = {name: np.full((n_cases, n_rec), np.nan) for name in names} \
+        if metric is None else {}
+    metric_parts: list[tuple[np.ndarray, dict[str, np.ndarray]]] = []
+    full_z = np.full((n_cases, n_rec, nz), np.nan) if full else None
+    full_mode = np.zeros((n_cases, n_rec), dtype=np.int64) if full else None
+
+    noisy = with_ctrl and any(c.noise_lb > 0 for c in ctrl_list)
+    per_case = 8 * (len(names) * n_rec + (n_steps + 1 if noisy else 0) + nz + 64)
+    if chunk_size is not None and not (isinstance(chunk_size, int | np.integer)
+                                       and chunk_size >= 1):
+        raise ValueError(f"chunk_size must be an integer >= 1, not {chunk_size!r}")
+    size = int(chunk_size) if chunk_size is not None else max(1, CHUNK_BYTES // per_case)
+
+    saved_threads = numba.get_num_threads()
+    if threads is not None:
+        numba.set_num_threads(int(threads))
+    unstable = np.zeros(n_cases, dtype=bool)
+    try:
+        for members in groups.values():
+            m = models[members[0]]
+            if m.nz != nz:
+                raise ValueError(f"z0s has {nz} columns; the model has nz = {m.nz}")
+            try:
+                plant, sched, F_row = engine._run_arrays(m, dt, schedule)
+            except UnstableDesignError as exc:
+                if on_divergence == "raise":
+                    raise UnstableDesignError(f"case {members[0]}: {exc}") from None
+                unstable[members] = True
+                if metric is not None:
+                    metric_parts.append((np.array(members), {}))
+                continue
+            rows = signal_rows(m, names)
+            for start in range(0, len(members), size):
+                idx = np.array(members[start:start + size], dtype=np.int64)
+                chunk = _run_chunk(m, idx, z0s, ctrl_list, with_ctrl, noisy, mode, n_steps,
+                                   dt, plant, sched, F_row, rec_every, n_rec, method, rows,
+                                   full)
+                c_sig, c_z, c_mode, c_zend, c_mend, c_done, c_mem = chunk
+                steps[idx], mode_end[idx], z_end[idx] = c_done, c_mend, c_zend
+                if memory_end is not None:
+                    memory_end[idx] = c_mem
+                if full:
+                    full_z[idx], full_mode[idx] = c_z, c_mode
+                chunk_signals = {name: c_sig[:, s, :] for s, name in enumerate(names)}
+                if metric is None:
+                    for name, values in chunk_signals.items():
+                        signals[name][idx] = values
+                else:
+                    view = BatchChunk(m, t, chunk_signals, idx, c_zend, c_mend,
+                                      c_done < n_steps, c_mem)
+                    metric_parts.append((idx, _metric_arrays(metric(view), len(idx))))
+    finally:
+        numba.set_num_threads(saved_threads)
+
+    if on_divergence == "raise" and np.any(steps < n_steps):
+        first = int(np.argmax(steps < n_steps))
+        raise SimulationDivergedError(
+            f"case {first} diverged at t = {steps[first] * dt:.4g} s: the loop is unstable "
+            "with its parameters")
+    metrics = _gather_metrics(metric_parts, n_cases)
+    return BatchResult(t, signals, metrics, z_end, mode_end, steps, n_steps, unstable,
+                       memory_end, full_z, full_mode, models)
+
+
+def _case_models(model, loop, z0s, controllers):
+    """One model per case, and the number of cases."""
+    if isinstance(model, HybridModel):
+        if z0s is not None:
+            n = len(z0s)
+        elif controllers is not None and not isinstance(controllers, Controller):
+            n = len(controllers)
+        else:
+            raise ValueError("give z0s or a list of controllers: the number of cases "
+                             "cannot be told from one model")
+        return [model] * n, n
+    built: dict[object, HybridModel] = {}
+    models = []
+    for item in model:
+        if isinstance(item, HybridModel):
+            models.append(item)
+        elif isinstance(item, ParameterSet):
+            if item not in built:
+                built[item] = model_for(item, loop)
+            models.append(built[item])
+        else:
+            raise TypeError(f"model: expected a HybridModel or ParameterSet, got "
+                            f"{type(item).__name__}")
+    return models, len(models)
+
+
+def _run_chunk(model, idx, z0s, ctrl_list, with_ctrl, noisy, mode, n_steps, dt, plant, sched,
+               F_row, rec_every, n_rec, method, rows, full):
+    n = len(idx)
+    nz = model.nz
+    z0 = np.ascontiguousarray(z0s[idx])
+    m0 = np.array([engine._initial_mode(model, z, mode) for z in z0], dtype=np.int64)
+    if with_ctrl:
+        packed = [engine._controller_arrays(model, ctrl_list[i], n_steps) for i in idx]
+        ctrl_int = np.stack([p[0] for p in packed])
+        ctrl_real = np.stack([p[1] for p in packed])
+        mem = np.stack([p[2] for p in packed])
+        io = np.stack([p[3] for p in packed])
+        noise = np.stack([p[4] for p in packed]) if noisy else packed[0][4][None, :]
+    else:
+        ctrl_int, ctrl_real, mem, io, noise = (a[None] for a in engine._controller_arrays(
+            model, None, n_steps))
+    sig_out = np.full((n, rows.shape[0], n_rec), np.nan)
+    full_z = np.full((n, n_rec, nz), np.nan) if full else np.zeros((0, 0, nz))
+    full_mode = np.zeros((n, n_rec), dtype=np.int64) if full else np.zeros((0, 0), np.int64)
+    z_end = np.zeros((n, nz))
+    mode_end = np.zeros(n, dtype=np.int64)
+    done = np.zeros(n, dtype=np.int64)
+    controller = engine.CONTROLLER_FEEL if with_ctrl else engine.CONTROLLER_NONE
+    cases = np.arange(n, dtype=np.int64)
+    ctrl_pick = cases if with_ctrl else np.zeros(n, dtype=np.int64)
+    noise_pick = cases if noisy else np.zeros(n, dtype=np.int64)
+    with _LAUNCH:
+        _run_cases(z0, m0, n_steps, dt, *plant, *sched, controller, ctrl_int, ctrl_real, mem,
+                   io, noise, ctrl_pick, noise_pick, F_row, rec_every, n_rec, method == "rk4",
+                   rows, sig_out, full, full_z, full_mode, z_end, mode_end, done)
+    return (sig_out, full_z if full else None, full_mode if full else None, z_end, mode_end,
+            done, mem if with_ctrl else None)
+
+
+def _metric_arrays(values, n: int) -> dict[str, np.ndarray]:
+    """A metric's chunk output as ``{name: array of n}``."""
+    if isinstance(values, Mapping):
+        out = {str(k): np.asarray(v) for k, v in values.items()}
+    else:
+        rows = list(values)
+        if len(rows) != n:
+            raise ValueError(f"the metric returned {len(rows)} rows for a chunk of {n} cases")
+        keys = list(dict.fromkeys(k for row in rows for k in row))
+        out = {k: np.asarray([row.get(k, np.nan) for row in rows]) for k in keys}
+    for k, v in out.items():
+        if v.shape != (n,):
+            raise ValueError(f"metric {k!r} has shape {v.shape} for a chunk of {n} cases")
+    return out
+
+
+def _gather_metrics(parts, n_cases):
+    if not parts:
+        return {}
+    keys = list(dict.fromkeys(k for _, values in parts for k in values))
+    metrics = {}
+    for k in keys:
+        dtype = np.result_type(*[v[k].dtype for _, v in parts if k in v])
+        if dtype.kind in "iub":
+            dtype = np.result_type(dtype, np.float64) if any(k not in v for _, v in parts) \
+                else dtype
+        column = np.full(n_cases, np.nan if dtype.kind == "f" else 0, dtype=dtype) \
+            if dtype.kind in "fiub" else np.empty(n_cases, dtype=object)
+        for idx, values in parts:
+            if k in values:
+                column[idx] = values[k]
+        metrics[k] = column
+    return metrics
+
+
+# ----------------------------------------------------------------------------- reference
+
+def simulate_reference(model: HybridModel, t_end: float, dt: float,
+                       z0: np.ndarray | None = None, mode: Mode | None = None,
+                       controller: Controller | None = None,
+                       schedule: list[tuple[float, str, float]] | None = None,
+                       method: str = "DOP853", rtol: float = 1e-10,
+                       atol: float | None = None) -> Simulation:
+    """The engine's answer computed independently, by ``scipy.integrate.solve_ivp``.
+
+    In each mode the reference integrates ``z' = model.M[mode] z`` (the engine's own mode
+    matrices) and stops at the first upward zero of one of the mode's guards (a
+    ``solve_ivp`` terminal event), switches to the guard's target mode (applying its clamp)
+    and carries on. With a controller it restarts at every update and runs FEEL in Python
+    between restarts (:func:`hydroservo.feel.feel_cycle`, with the A/D quantisation the
+    engine uses); without one it integrates straight through and samples at the step grid.
+
+    Parameters
+    ----------
+    model : HybridModel
+        A linear model (no non-linear force law).
+    t_end, dt, z0, mode, controller, schedule
+        As for :func:`hydroservo.engine.simulate`.
+    method : str
+        A ``solve_ivp`` method (``"DOP853"``, ``"Radau"``, ``"RK45"``, ...).
+    rtol, atol : float
+        Tolerances; ``atol`` defaults to ``1e-3 * rtol``.
+
+    Returns
+    -------
+    Simulation
+        Recorded at every step, as :func:`~hydroservo.engine.simulate` with
+        ``record_every=1``.
+
+    Raises
+    ------
+    ValueError
+        For a non-linear model.
+    SimulationDivergedError
+        When the state leaves the physical range.
+    """
+    if not model.is_linear:
+        raise ValueError("simulate_reference handles linear models only (no force law)")
+    atol = 1e-3 * rtol if atol is None else atol
+    n_steps = int(round(t_end / dt))
+    z = model.initial_z() if z0 is None else np.array(z0, dtype=float)
+    m = engine._initial_mode(model, z, mode)
+    events: dict[int, list[tuple[int, float]]] = {}
+    for t_s, name, value in sorted(schedule or [], key=lambda e: e[0]):
+        events.setdefault(int(round(t_s / dt)), []).append((model.index(name), value))
+    integrator = _ModeIntegrator(model, method, rtol, atol)
+    rec_z = np.zeros((n_steps + 1, model.nz))
+    rec_mode = np.zeros(n_steps + 1, dtype=np.int64)
+
+    if controller is None and not events:
+        grid = np.arange(n_steps + 1) * dt
+        rec_z[0], rec_mode[0] = z, m
+        integrator.run(m, z, 0.0, n_steps * dt, grid[1:], rec_z[1:], rec_mode[1:])
+        return Simulation(model, grid, rec_z, rec_mode)
+
+    feel = _PythonFeel(model, controller, n_steps) if controller is not None else None
+    for k in range(n_steps + 1):
+        for index, value in events.get(k, ()):
+            z[index] = value
+        if feel is not None:
+            feel.update(k, k * dt, z, m)
+        rec_z[k], rec_mode[k] = z, m
+        if k == n_steps:
+            break
+        z, m = integrator.run(m, z, k * dt, (k + 1) * dt)
+        if not np.all(np.abs(z) < engine._DIVERGED):
+            raise SimulationDivergedError(f"the reference diverged at t = {(k + 1) * dt:.4g} s")
+    return Simulation(model, np.arange(n_steps + 1) * dt, rec_z, rec_mode,
+                      memory=None if feel is None else feel.mem,
+                      io=None if feel is None else feel.io)
+
+
+class _ModeIntegrator:
+    """solve_ivp in one mode at a time, switching at event-located guard crossings."""
+
+    def __init__(self, model, method, rtol, atol):
+        self.model, self.method, self.rtol, self.atol = model, method, rtol, atol
+        self._events = {}
+        self._jac = method in ("Radau", "BDF", "LSODA")
+
+    def _mode_events(self, m):
+        if m not in self._events:
+            rows = self.model.guards[m, :self.model.n_guards[m]]
+            evs = []
+            for row in rows:
+                def ev(t, y, row=row):
+                    return row @ y
+                ev.terminal, ev.direction = True, 1.0
+                evs.append(ev)
+            self._events[m] = evs
+        return self._events[m]
+
+    def run(self, m, z, t0, t1, t_eval=None, out_z=None, out_mode=None):
+        """Advance from ``t0`` to ``t1``; fill ``out_z``/``out_mode`` at ``t_eval``."""
+        model = self.model
+        z = np.array(z, dtype=float)
+        filled = 0
+        while t1 - t0 > 1e-15 * max(1.0, abs(t1)):
+            Mm = model.M[m]
+            evs = self._mode_events(m)
+            te_eval = None if t_eval is None else t_eval[filled:]
+            kwargs = {"jac": Mm} if self._jac else {}
+            sol = scipy.integrate.solve_ivp(
+                lambda t, y, Mm=Mm: Mm @ y, (t0, t1), z, method=self.method,
+                t_eval=te_eval, events=evs or None, rtol=self.rtol, atol=self.atol, **kwargs)
+            if sol.status < 0:
+                raise SimulationDivergedError(f"the reference failed: {sol.message}")
+            if t_eval is not None:
+                n_new = sol.t.shape[0]
+                out_z[filled:filled + n_new] = sol.y.T
+                out_mode[filled:filled + n_new] = m
+                filled += n_new
+            if sol.status != 1:
+                if sol.y.shape[1]:
+                    z = sol.y[:, -1]
+                break
+            j = min((j for j in range(len(evs)) if sol.t_events[j].size),
+                    key=lambda j: sol.t_events[j][0])
+            t0 = float(sol.t_events[j][0])
+            z = np.array(sol.y_events[j][0])
+            ci = model.guard_clamp[m, j]
+            if ci >= 0:
+                z[ci] = model.guard_value[m, j]
+            m = int(model.guard_target[m, j])
+        return z, m
+
+
+class _PythonFeel:
+    """The controller of :func:`simulate_reference`: FEEL and the A/D, step by step."""
+
+    def __init__(self, model, c: Controller, n_steps: int):
+        self.c = c
+        self.thc = model.index("thc")
+        self.F_row = model.output_rows("F")
+        self.mem = np.array(c.memory, dtype=np.int64)
+        self.io = feel_program.initial_io()
+        feel_program.feel_start(self.mem, self.io)
+        self.noise = (np.random.default_rng(c.seed).normal(0.0, c.noise_lb, n_steps + 1)
+                      if c.noise_lb > 0 else np.zeros(n_steps + 1))
+        self.pending = 0.0
+
+    def update(self, k, t, z, m):
+        c = self.c
+        force = float(self.F_row[m] @ z)
+        force += c.hum_lb * math.sin(2.0 * math.pi * c.hum_hz * t) + self.noise[k]
+        count = math.floor(force / c.lb_per_count + c.adc_offset_counts + 0.5)
+        top = 2 ** (c.adc_bits - 1)
+        count = min(max(count, -top), top - 1)
+        adrb = (-(int(count) << c.read_shift)) & 0o777777
+        feel_program.feel_cycle(self.mem, self.io, adrb, c.switches, c.force_shift,
+                                c.read_shift, c.shftp)
+        value = feel_program.position_command_count(self.io) * c.rad_per_count
+        if c.delay:
+            z[self.thc], self.pending = self.pending, value
+        else:
+            z[self.thc] = value

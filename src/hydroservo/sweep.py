@@ -1,0 +1,673 @@
+"""Parameter sweeps: grids of cases, run in chunks in-process or on dask.distributed.
+
+A sweep is a list of cases (dicts of ``--set`` style overrides, :func:`grid`) and a
+*case function* ``case_fn(chunk) -> list[dict]`` that computes one dict of metrics per
+case of a chunk. :func:`run_sweep` cuts the cases into chunks and runs them
+
+* in this process (``workers`` None or 1),
+* on a ``dask.distributed.LocalCluster`` of ``workers`` single-threaded processes, or
+* on an existing cluster, given its scheduler address (``scheduler="tcp://host:8786"``),
+
+with a progress bar over the chunks, and returns a table (pandas) of parameters and
+metrics in the order of the cases. The executor changes where a chunk runs, never what it
+computes: the table is the same whichever runs it.
+
+The case function must be picklable for dask (a top-level function, or a
+``functools.partial`` of one). :func:`experiment_chunk` is the generic one (a registered
+experiment run per case); :func:`digital_collision_batch` runs a whole chunk of digital-rig
+collisions through :func:`hydroservo.batch.simulate_batch` (the limit-cycle map).
+
+:func:`sweep_command` is what ``hydroservo sweep`` calls.
+"""
+
+from __future__ import annotations
+
+import functools
+import itertools
+import math
+import numbers
+import os
+import re
+import time
+import uuid
+import warnings
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from .errors import SettingError, SimulationDivergedError, UnstableDesignError
+
+__all__ = ["collision_chunk", "digital_collision_batch", "experiment_chunk", "grid",
+           "parse_grid_arg", "parse_grid_args", "run_sweep", "sweep_command", "write_table",
+           "TABLE_SUFFIXES"]
+
+#: How long to wait for a dask scheduler given by address.
+CONNECT_TIMEOUT = "20s"
+#: Output formats by file suffix.
+TABLE_SUFFIXES = {".parquet": "parquet", ".pq": "parquet", ".csv": "csv"}
+
+_INT_TEXT = re.compile(r"^[+-]?\d+$")
+
+
+# ----------------------------------------------------------------------------- grids
+
+def _is_int(x) -> bool:
+    return isinstance(x, numbers.Integral) and not isinstance(x, bool)
+
+
+def _axis(key: str, spec) -> list:
+    """The values of one grid axis: ``(start, stop, num)`` or a list of values."""
+    if isinstance(spec, tuple):
+        if len(spec) != 3:
+            raise SettingError(f"grid {key!r}: a range is (start, stop, num), got {spec!r}")
+        start, stop, num = spec
+        if not _is_int(num) or num < 1:
+            raise SettingError(f"grid {key!r}: num = {num!r} must be a whole number >= 1")
+        for name, v in (("start", start), ("stop", stop)):
+            if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v):
+                raise SettingError(f"grid {key!r}: {name} = {v!r} must be a finite number")
+        values = np.linspace(start, stop, num)
+        if _is_int(start) and _is_int(stop) and np.all(values == np.round(values)):
+            return [int(v) for v in np.round(values)]
+        return [float(v) for v in values]
+    if isinstance(spec, str | bytes) or not isinstance(spec, Sequence | np.ndarray):
+        raise SettingError(f"grid {key!r}: expected (start, stop, num) or a list of values, "
+                           f"got {spec!r}")
+    values = [v.item() if isinstance(v, np.generic) else v for v in spec]
+    if not values:
+        raise SettingError(f"grid {key!r}: the list of values is empty")
+    return values
+
+
+def grid(spec: Mapping[str, tuple | Sequence]) -> list[dict]:
+    """Every combination of the axes, as a list of case dicts.
+
+    Parameters
+    ----------
+    spec : mapping of str to tuple or sequence
+        Per key, a tuple ``(start, stop, num)`` (``num`` evenly spaced values, both ends
+        included; integers when ``start`` and ``stop`` are integers and every value is
+        whole) or a list of values.
+
+    Returns
+    -------
+    list of dict
+        The Cartesian product, the last key varying fastest.
+
+    Raises
+    ------
+    SettingError
+        On a malformed axis (the message names the key).
+
+    Examples
+    --------
+    >>> grid({"a": (0.0, 1.0, 3), "b": [1, 2]})
+    [{'a': 0.0, 'b': 1}, {'a': 0.0, 'b': 2}, {'a': 0.5, 'b': 1}, {'a': 0.5, 'b': 2}, \
+{'a': 1.0, 'b': 1}, {'a': 1.0, 'b': 2}]
+    """
+    keys = list(spec)
+    axes = [_axis(k, spec[k]) for k in keys]
+    return [dict(zip(keys, combo, strict=True)) for combo in itertools.product(*axes)]
+
+
+def _number(text: str, what: str, arg: str):
+    text = text.strip()
+    if _INT_TEXT.match(text):
+        return int(text)
+    try:
+        value = float(text)
+    except ValueError:
+        raise SettingError(f"--grid {arg!r}: {what} {text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise SettingError(f"--grid {arg!r}: {what} {text!r} must be finite")
+    return value
+
+
+def parse_grid_arg(arg: str) -> tuple[str, tuple | list]:
+    """Parse one ``--grid`` argument.
+
+    Parameters
+    ----------
+    arg : str
+        ``key=start:stop:num`` (``num`` values from ``start`` to ``stop``, both included)
+        or ``key=v1,v2,...`` (a list; numbers where they parse, else strings, which the
+        experiment's settings then parse, e.g. with units).
+
+    Returns
+    -------
+    key : str
+    spec : tuple or list
+        ``(start, stop, num)`` or the list of values, for :func:`grid`.
+
+    Raises
+    ------
+    SettingError
+        Naming the argument and what is wrong with it.
+
+    Examples
+    --------
+    >>> parse_grid_arg("FG=0.001:0.003:3")
+    ('FG', (0.001, 0.003, 3))
+    >>> parse_grid_arg("adc_bits=10,12")
+    ('adc_bits', [10, 12])
+    """
+    if not isinstance(arg, str) or "=" not in arg:
+        raise SettingError(f"--grid {arg!r}: expected key=start:stop:num or key=v1,v2,...")
+    key, _, body = arg.partition("=")
+    key, body = key.strip(), body.strip()
+    if not key or any(c.isspace() for c in key):
+        raise SettingError(f"--grid {arg!r}: the key before '=' must be a name without spaces")
+    if not body:
+        raise SettingError(f"--grid {arg!r}: no values after '='")
+    if ":" in body:
+        parts = body.split(":")
+        if len(parts) != 3:
+            raise SettingError(f"--grid {arg!r}: a range is start:stop:num (three fields, "
+                               f"got {len(parts)})")
+        start = _number(parts[0], "start", arg)
+        stop = _number(parts[1], "stop", arg)
+        num = _number(parts[2], "num", arg)
+        if not _is_int(num) or num < 1:
+            raise SettingError(f"--grid {arg!r}: num = {parts[2].strip()!r} must be a whole "
+                               "number >= 1")
+        return key, (start, stop, num)
+    items = [item.strip() for item in body.split(",")]
+    if any(not item for item in items):
+        raise SettingError(f"--grid {arg!r}: empty value in the list")
+    values = []
+    for item in items:
+        try:
+            values.append(_number(item, "value", arg))
+        except SettingError:
+            values.append(item)
+    return key, values
+
+
+def parse_grid_args(args: Sequence[str]) -> dict[str, tuple | list]:
+    """Parse several ``--grid`` arguments into a :func:`grid` spec.
+
+    Raises
+    ------
+    SettingError
+        On a malformed argument or a key given twice.
+    """
+    spec: dict[str, tuple | list] = {}
+    for arg in args:
+        key, axis = parse_grid_arg(arg)
+        if key in spec:
+            raise SettingError(f"--grid {arg!r}: {key!r} is already swept by another --grid")
+        spec[key] = axis
+    return spec
+
+
+# ----------------------------------------------------------------------------- running
+
+def _chunks(cases: Sequence[dict], size: int) -> list[list[dict]]:
+    return [list(cases[i:i + size]) for i in range(0, len(cases), size)]
+
+
+def _progress(enabled: bool, n_cases: int):
+    from rich.console import Console
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    return Progress(TextColumn("[bold]{task.description}"), BarColumn(),
+                    MofNCompleteColumn(), TextColumn("chunks"),
+                    TextColumn("{task.fields[rate]}"), TimeElapsedColumn(),
+                    TextColumn("ETA"), TimeRemainingColumn(),
+                    console=Console(stderr=True), disable=not enabled, transient=False)
+
+
+def run_sweep(case_fn: Callable[[list[dict]], list[dict]], cases: Sequence[dict],
+              workers: int | None = None, scheduler=None, chunk_size: int | None = None,
+              progress: bool = True, description: str = "sweep"):
+    """Run ``case_fn`` over the cases in chunks, and tabulate cases and metrics.
+
+    Parameters
+    ----------
+    case_fn : callable
+        ``case_fn(chunk: list[dict]) -> list[dict]``: one dict of metrics per case of the
+        chunk, in order. For dask it must be picklable (top-level or a partial of one).
+    cases : sequence of dict
+        The cases (:func:`grid`).
+    workers : int, optional
+        More than 1: a ``dask.distributed.LocalCluster`` of that many single-threaded
+        worker processes (started and closed here). Default: in this process.
+    scheduler : str or distributed.Client, optional
+        A dask scheduler address (``"tcp://host:8786"``) or a connected client: the chunks
+        run on that cluster (``workers`` is then ignored).
+    chunk_size : int, optional
+        Cases per chunk; default about eight chunks per worker.
+    progress : bool
+        Show a progress bar (chunks done, cases per second, ETA) on stderr.
+    description : str
+        The progress bar's label.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per case, in the order of ``cases``: the case's keys, then the metrics (a
+        metric named like a case key is prefixed ``result_``).
+
+    Raises
+    ------
+    ValueError
+        If ``case_fn`` returns the wrong number of rows for a chunk.
+    Exception
+        Whatever ``case_fn`` raises (the other chunks are cancelled).
+    """
+    import pandas as pd
+
+    cases = list(cases)
+    n = len(cases)
+    if workers is not None and (not _is_int(workers) or workers < 1):
+        raise SettingError(f"--workers {workers!r}: must be a whole number >= 1")
+    if chunk_size is not None and (not _is_int(chunk_size) or chunk_size < 1):
+        raise SettingError(f"chunk_size {chunk_size!r}: must be a whole number >= 1")
+    parallel = max(1, workers or 1) if scheduler is None else 8
+    size = chunk_size or max(1, math.ceil(n / (8 * parallel)))
+    chunks = _chunks(cases, size)
+    results: list[list[dict] | None] = [None] * len(chunks)
+    started = time.perf_counter()
+    finished = [0]  # cases done
+
+    with _progress(progress, n) as bar:
+        task = bar.add_task(description, total=len(chunks), rate="")
+
+        def done(i: int, rows) -> None:
+            rows = list(rows)
+            if len(rows) != len(chunks[i]):
+                raise ValueError(f"case_fn returned {len(rows)} rows for chunk {i} of "
+                                 f"{len(chunks[i])} cases")
+            results[i] = rows
+            finished[0] += len(rows)
+            rate = finished[0] / max(time.perf_counter() - started, 1e-9)
+            bar.update(task, advance=1, rate=f"{rate:,.0f} cases/s")
+
+        if scheduler is None and (workers or 1) <= 1:
+            for i, chunk in enumerate(chunks):
+                done(i, case_fn(chunk))
+        else:
+            _run_on_dask(case_fn, chunks, workers, scheduler, done)
+
+    rows = []
+    for case, metrics in zip(cases, itertools.chain.from_iterable(results), strict=True):
+        row = dict(case)
+        for key, value in metrics.items():
+            row[f"result_{key}" if key in case else key] = value
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def _run_on_dask(case_fn, chunks, workers, scheduler, done) -> None:
+    from distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    if scheduler is None:
+        # One thread per worker process, and numba's threads too: the processes are the
+        # parallelism (no oversubscription of the cores).
+        single = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1",
+                  "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=":0", env=single)
+        client = Client(cluster)
+        own_client = True
+    elif isinstance(scheduler, str):
+        try:
+            client = Client(scheduler, timeout=CONNECT_TIMEOUT)
+        except OSError as exc:
+            raise SettingError(f"--scheduler {scheduler!r}: cannot connect to a dask "
+                               f"scheduler there ({exc})") from None
+        own_client = True
+    else:
+        client, own_client = scheduler, False
+    token = uuid.uuid4().hex[:8]
+    try:
+        futures = [client.submit(case_fn, chunk, key=f"hydroservo-sweep-{token}-{i}",
+                                 pure=False) for i, chunk in enumerate(chunks)]
+        index = {f.key: i for i, f in enumerate(futures)}
+        try:
+            for future in as_completed(futures):
+                done(index[future.key], future.result())
+        except BaseException:
+            client.cancel(futures)
+            raise
+    finally:
+        if own_client:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def write_table(table, path: str | os.PathLike) -> Path:
+    """Write a sweep's table as Parquet or CSV, by the file's suffix.
+
+    Raises
+    ------
+    SettingError
+        For a suffix other than ``.parquet``, ``.pq`` or ``.csv``.
+    """
+    path = Path(path)
+    kind = _table_kind(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if kind == "parquet":
+        table.to_parquet(path, index=False)
+    else:
+        table.to_csv(path, index=False)
+    return path
+
+
+def _table_kind(path: Path) -> str:
+    kind = TABLE_SUFFIXES.get(path.suffix.lower())
+    if kind is None:
+        raise SettingError(f"--out {str(path)!r}: the file must end in "
+                           f"{', '.join(TABLE_SUFFIXES)} (Parquet or CSV)")
+    return kind
+
+
+# ----------------------------------------------------------------------------- case functions
+
+def _scalar_metrics(metrics: Mapping[str, object]) -> dict[str, object]:
+    """The metrics a table can hold: real numbers, booleans and strings."""
+    out = {}
+    for key, value in metrics.items():
+        if isinstance(value, np.generic):
+            value = value.item()
+        if value is None:
+            out[key] = math.nan
+        elif isinstance(value, bool | int | float | str):
+            out[key] = value
+    return out
+
+
+def experiment_chunk(name: str, params, base: Mapping[str, object] | None,
+                     chunk: list[dict]) -> list[dict]:
+    """The generic case function: run a registered experiment once per case.
+
+    Parameters
+    ----------
+    name : str
+        The experiment.
+    params : str, PathLike, ParameterSet or None
+        Its parameter set (None: the experiment's default).
+    base : mapping, optional
+        Overrides common to every case (``--set``); a case's own keys come on top.
+    chunk : list of dict
+        The cases.
+
+    Returns
+    -------
+    list of dict
+        Each case's scalar metrics (``ExperimentResult.metrics``; lists and complex
+        values are left out). A case whose loop is unstable or diverges gets an ``error``
+        column with the reason instead of failing the sweep.
+    """
+    from .experiments import run_experiment
+
+    rows = []
+    for case in chunk:
+        try:
+            result = run_experiment(name, params, overrides={**(base or {}), **case})
+        except (SimulationDivergedError, UnstableDesignError) as exc:
+            rows.append({"error": str(exc)})
+            continue
+        rows.append(_scalar_metrics(result.metrics))
+    return rows
+
+
+def _batch_hook_chunk(name: str, params, base, chunk: list[dict]) -> list[dict]:
+    from .experiments import get
+
+    hook = get(name).batch
+    return list(hook(params, [{**(base or {}), **case} for case in chunk]))
+
+
+#: Interface keys of :func:`digital_collision_batch` (:class:`hydroservo.interfaces.RigInterface`).
+INTERFACE_KEYS = ("adc_bits", "lb_per_count", "adc_offset_counts", "rad_per_count", "noise_lb",
+                  "hum_lb", "hum_hz", "shftp", "delay", "force_shift")
+#: Keys :func:`digital_collision_batch` reads besides parameter overrides.
+COLLISION_KEYS = ("rate", "comrat", "FG", "barrier_rad", "duration_s", "tail_s", "seed",
+                  *INTERFACE_KEYS)
+
+
+@functools.lru_cache(maxsize=16)
+def _parameters(spec):
+    """:func:`~hydroservo.parameters.load_parameters`, once per process and spec.
+
+    ``"worn"`` is derived by a root-locus rule on every load (tens of ms): a sweep's
+    chunks share one result.
+    """
+    from .parameters import load_parameters
+
+    return load_parameters(spec)
+
+
+def _collision_setup(base, case):
+    """Parameter set, interface, COMRAT word and initial state of one collision case."""
+    from . import interfaces
+
+    overrides = {k: v for k, v in case.items() if k not in COLLISION_KEYS}
+    p = base.with_overrides(overrides, source="sweep case") if overrides else base
+    iface = interfaces.DEFAULT_INTERFACE.replace(
+        **{k: case[k] for k in INTERFACE_KEYS if k in case})
+    if "FG" in case:
+        # FG through the A/D scale: continuous, unlike the force shift's factors of two
+        fg = float(case["FG"])
+        if not fg > 0:
+            raise SettingError(f"FG = {fg!r}: the digital rig needs a force gain > 0")
+        lpc = interfaces.rate_per_comrat(iface, p.update_hz) / (fg * 2.0**iface.force_shift)
+        iface = iface.replace(lb_per_count=lpc)
+    if "comrat" in case:
+        comrat = int(case["comrat"])
+    else:
+        comrat = interfaces.comrat_for_rate(float(case.get("rate", 0.0324)), iface,
+                                            p.update_hz).setting
+    if comrat < 1:
+        raise SettingError(f"case {dict(case)}: COMRAT {comrat}: a collision needs a rate of "
+                           "at least one COMRAT count")
+    return p, iface, comrat
+
+
+def _reversals(counts: np.ndarray) -> np.ndarray:
+    """Per row, how often the steps of an integer sequence change direction."""
+    if counts.shape[1] < 3:
+        return np.zeros(counts.shape[0], dtype=np.int64)
+    sign = np.sign(np.nan_to_num(np.diff(counts, axis=1)))
+    # the sign of the last non-zero step at each position (0 before the first)
+    last = np.where(sign != 0, np.arange(sign.shape[1]), 0)
+    np.maximum.accumulate(last, axis=1, out=last)
+    held = np.take_along_axis(sign, last, axis=1)
+    held[:, 0] = sign[:, 0]
+    prev = held[:, :-1]
+    now = sign[:, 1:]
+    return np.sum((now != 0) & (prev != 0) & (now != prev), axis=1)
+
+
+def digital_collision_batch(params=None, cases: Sequence[Mapping] = (), threads=None
+                            ) -> list[dict]:
+    """A chunk of digital-rig collisions through :func:`hydroservo.batch.simulate_batch`.
+
+    The rig (the analog servo, FEEL on the PDP-9 at ``update_hz``, the A/D and D/A of
+    :class:`hydroservo.interfaces.RigInterface`) starts at rest ``barrier_rad`` short of
+    the barrier, FEEL commanding a constant rate (:func:`hydroservo.interfaces.feel_memory`)
+    that the force feedback cancels in contact. Per case:
+
+    ``rate`` (rad/s, default 0.0324) or ``comrat`` (the COMRAT word)
+        The commanded rate, to the nearest COMRAT count.
+    ``FG`` (rad/(s lbf), optional)
+        The force gain, realised through the A/D scale ``lb_per_count`` at the interface's
+        force shift (a continuous knob; the thesis changed the shift, factors of two).
+    ``adc_bits``, ``lb_per_count``, ``adc_offset_counts``, ``rad_per_count``, ``noise_lb``,
+    ``hum_lb``, ``hum_hz``, ``shftp``, ``delay``, ``force_shift``, ``seed``
+        The interface (default :data:`hydroservo.interfaces.DEFAULT_INTERFACE`).
+    ``barrier_rad`` (0.01), ``duration_s`` (0.5), ``tail_s`` (0.1)
+        Barrier, run length, the final window of the limit-cycle metrics.
+    any parameter (``zH``, ``KC``, ...)
+        Overrides of the parameter set (cases with equal sets share one model).
+
+    Parameters
+    ----------
+    params : str, PathLike or ParameterSet, optional
+        Default ``"worn"`` (2000 updates/s).
+    cases : sequence of mapping
+        The chunk.
+    threads : int, optional
+        Numba threads for the chunk.
+
+    Returns
+    -------
+    list of dict
+        Per case: ``F_peak_lb``, ``F_mean_lb``, ``F_ptp_lb`` (peak-to-peak force over the
+        tail: the limit cycle's amplitude), ``da_reversals`` (reversals of the D/A count
+        over the tail: a quantisation limit cycle hunts the D/A), ``contact_losses``
+        (contact to free after the first touch), ``first_contact_s`` (NaN if none),
+        ``comrat``, ``lb_per_count``, ``diverged`` and ``unstable`` (a set with an unstable
+        linear mode is not run).
+    """
+    from . import interfaces
+    from .batch import model_for, simulate_batch
+
+    base = _parameters("worn" if params is None else params)
+    cases = [dict(c) for c in cases]
+    rows: list[dict | None] = [None] * len(cases)
+    groups: dict[tuple, list[int]] = {}
+    for i, case in enumerate(cases):
+        shared = (float(case.get("duration_s", 0.5)), float(case.get("tail_s", 0.1)))
+        groups.setdefault(shared, []).append(i)
+    for (duration, tail), members in groups.items():
+        plants, z0s, ctrls, used = [], [], [], []
+        for i in members:
+            case = cases[i]
+            p, iface, comrat = _collision_setup(base, case)
+            plants.append(p)
+            ctrls.append(iface.controller(interfaces.feel_memory(comrat),
+                                          seed=int(case.get("seed", 0))))
+            used.append((comrat, iface))
+            z0s.append(model_for(p).initial_z(
+                inputs={"thB": float(case.get("barrier_rad", 0.01))}))
+        update_hz = plants[0].update_hz
+        if any(p.update_hz != update_hz for p in plants):
+            raise SettingError("update_hz must be the same in every case of a chunk with the "
+                               "same duration_s")
+        res = simulate_batch(plants, duration, 1.0 / update_hz, np.stack(z0s), ctrls,
+                             record=("F", "contact", "thc"), threads=threads)
+        F, contact = res.signals["F"], res.signals["contact"]
+        tail_mask = res.t >= res.t[-1] - tail
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN rows: diverged cases
+            touched = contact > 0.5
+            losses = np.sum(touched[:, :-1] & ~touched[:, 1:], axis=1)
+            first = np.where(touched.any(axis=1), res.t[np.argmax(touched, axis=1)], np.nan)
+            F_tail = F[:, tail_mask]
+            peak = np.nanmax(F, axis=1)
+            mean = np.nanmean(F_tail, axis=1)
+            ptp = np.nanmax(F_tail, axis=1) - np.nanmin(F_tail, axis=1)
+            rpc = np.array([iface.rad_per_count for _, iface in used])
+            reversals = _reversals(np.round(res.signals["thc"][:, tail_mask] / rpc[:, None]))
+        for j, i in enumerate(members):
+            comrat, iface = used[j]
+            bad = bool(res.diverged[j])
+            row = {
+                "F_peak_lb": math.nan if bad else float(peak[j]),
+                "F_mean_lb": math.nan if bad else float(mean[j]),
+                "F_ptp_lb": math.nan if bad else float(ptp[j]),
+                "da_reversals": -1 if bad else int(reversals[j]),
+                "contact_losses": int(losses[j]),
+                "first_contact_s": float(first[j]),
+                "comrat": comrat,
+                "lb_per_count": iface.lb_per_count,
+                "diverged": bad,
+                "unstable": bool(res.unstable[j]),
+            }
+            for key in ("comrat", "lb_per_count"):  # given by the case: not repeated
+                if key in cases[i]:
+                    del row[key]
+            rows[i] = row
+    return rows  # type: ignore[return-value]
+
+
+def collision_chunk(chunk: list[dict], params=None) -> list[dict]:
+    """:func:`digital_collision_batch` as a :func:`run_sweep` case function."""
+    return digital_collision_batch(params, chunk)
+
+
+# ----------------------------------------------------------------------------- the command
+
+def sweep_command(experiment: str, grid_args: Sequence[str], workers: int | None = None,
+                  scheduler: str | None = None, out: str | os.PathLike | None = None,
+                  params=None, overrides: Mapping[str, object] | None = None,
+                  chunk_size: int | None = None, progress: bool = True):
+    """``hydroservo sweep EXPERIMENT --grid key=start:stop:num ...``: run and write a sweep.
+
+    Parameters
+    ----------
+    experiment : str
+        A registered experiment. If it declares a batch hook (an attribute ``batch``:
+        ``batch(params, cases) -> list[dict]``, the cases with ``overrides`` merged in),
+        whole chunks go to it; otherwise each case runs through
+        :func:`hydroservo.experiments.run_experiment` (:func:`experiment_chunk`).
+    grid_args : sequence of str
+        The ``--grid`` arguments (:func:`parse_grid_arg`).
+    workers : int, optional
+        Local worker processes (a LocalCluster when > 1).
+    scheduler : str, optional
+        A dask scheduler address: run on that cluster.
+    out : path, optional
+        ``.parquet``/``.pq`` or ``.csv`` file for the table.
+    params : str, PathLike or ParameterSet, optional
+        The parameter set (default the experiment's).
+    overrides : mapping, optional
+        ``--set`` values common to every case.
+    chunk_size : int, optional
+        Cases per chunk.
+    progress : bool
+        Show the progress bar.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The table (also written to ``out``).
+
+    Raises
+    ------
+    SettingError
+        On a bad ``--grid``, ``--out``, ``--workers`` or a key that is neither a setting
+        nor a parameter of the experiment (checked before anything runs).
+    ParameterError
+        On a bad parameter value in the grid's first or last case.
+    """
+    from .experiments import get, resolve_settings
+    from .parameters import load_parameters
+
+    exp = get(experiment)
+    if out is not None:
+        _table_kind(Path(out))
+    if not grid_args:
+        raise SettingError("--grid: give at least one key=start:stop:num (or key=v1,v2,...)")
+    spec = parse_grid_args(grid_args)
+    base = dict(overrides or {})
+    both = sorted(set(base) & set(spec))
+    if both:
+        raise SettingError(f"--set and --grid both give {', '.join(both)}: sweep or fix a "
+                           "key, not both")
+    cases = grid(spec)
+    for case in {0: cases[0], len(cases) - 1: cases[-1]}.values():
+        _, param_overrides = resolve_settings(exp, {**base, **case})
+        if param_overrides:
+            load_parameters(exp.default_params if params is None else params
+                            ).with_overrides(param_overrides)
+    hook = getattr(exp, "batch", None)
+    fn = _batch_hook_chunk if callable(hook) else experiment_chunk
+    case_fn = functools.partial(fn, experiment, params, base)
+    table = run_sweep(case_fn, cases, workers=workers, scheduler=scheduler,
+                      chunk_size=chunk_size, progress=progress, description=experiment)
+    if out is not None:
+        write_table(table, out)
+    return table

@@ -1,0 +1,237 @@
+"""Sweeps: grids, --grid parsing, the same table in-process and on a dask LocalCluster."""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from hydroservo import sweep
+from hydroservo.errors import SettingError
+
+# --------------------------------------------------------------------------- grids
+
+
+def test_grid_is_the_product_last_key_fastest():
+    cases = sweep.grid({"a": (0.0, 1.0, 3), "b": [10, 20]})
+    assert cases == [{"a": 0.0, "b": 10}, {"a": 0.0, "b": 20}, {"a": 0.5, "b": 10},
+                     {"a": 0.5, "b": 20}, {"a": 1.0, "b": 10}, {"a": 1.0, "b": 20}]
+
+
+def test_grid_keeps_integers_integral():
+    assert sweep.grid({"n": (3, 7, 3)}) == [{"n": 3}, {"n": 5}, {"n": 7}]
+    assert all(isinstance(c["n"], int) for c in sweep.grid({"n": (3, 7, 3)}))
+    # integer ends but fractional steps: floats
+    assert sweep.grid({"n": (0, 1, 3)}) == [{"n": 0.0}, {"n": 0.5}, {"n": 1.0}]
+    assert sweep.grid({"x": np.array([1.5, 2.5])}) == [{"x": 1.5}, {"x": 2.5}]
+
+
+@pytest.mark.parametrize("spec, message", [
+    ({"a": (0, 1)}, "'a'.*start, stop, num"),
+    ({"a": (0, 1, 0)}, "'a'.*num = 0"),
+    ({"a": (0, 1, 2.5)}, "'a'.*num = 2.5"),
+    ({"a": (0, float("nan"), 3)}, "'a'.*stop"),
+    ({"a": []}, "'a'.*empty"),
+    ({"a": "0:1:3"}, "'a'"),
+])
+def test_grid_errors_name_the_key(spec, message):
+    with pytest.raises(SettingError, match=message):
+        sweep.grid(spec)
+
+
+def test_parse_grid_arg_forms():
+    assert sweep.parse_grid_arg("FG=0.001:0.003:3") == ("FG", (0.001, 0.003, 3))
+    assert sweep.parse_grid_arg(" BIAS = -3 : -102 : 100 ") == ("BIAS", (-3, -102, 100))
+    assert sweep.parse_grid_arg("adc_bits=10,12") == ("adc_bits", [10, 12])
+    assert sweep.parse_grid_arg("duration_s=200 ms,0.3") == ("duration_s", ["200 ms", 0.3])
+    assert sweep.parse_grid_arg("zH=1e0:2e0:2") == ("zH", (1.0, 2.0, 2))
+    spec = sweep.parse_grid_args(["a=0:1:2", "b=5"])
+    assert sweep.grid(spec) == [{"a": 0, "b": 5}, {"a": 1, "b": 5}]
+
+
+@pytest.mark.parametrize("arg, message", [
+    ("FG", "expected key=start:stop:num"),
+    ("=0:1:2", "key before '='"),
+    ("my key=0:1:2", "key before '='"),
+    ("FG=", "no values"),
+    ("FG=0:1", "three fields, got 2"),
+    ("FG=0:1:2:3", "three fields, got 4"),
+    ("FG=a:1:2", "start 'a' is not a number"),
+    ("FG=0:b:2", "stop 'b' is not a number"),
+    ("FG=0:1:x", "num 'x' is not a number"),
+    ("FG=0:1:2.5", "num = '2.5' must be a whole number"),
+    ("FG=0:1:0", "num = '0' must be a whole number >= 1"),
+    ("FG=0:inf:3", "must be finite"),
+    ("FG=1,,2", "empty value"),
+])
+def test_parse_grid_arg_errors_name_the_argument(arg, message):
+    with pytest.raises(SettingError, match=message) as info:
+        sweep.parse_grid_arg(arg)
+    assert f"--grid {arg!r}" in str(info.value)
+
+
+def test_a_key_swept_twice_is_refused():
+    with pytest.raises(SettingError, match="'FG' is already swept"):
+        sweep.parse_grid_args(["FG=0:1:2", "FG=3,4"])
+
+
+# --------------------------------------------------------------------------- running
+
+
+def _square(chunk):
+    return [{"y": c["x"] ** 2, "tag": f"x{c['x']}"} for c in chunk]
+
+
+def test_run_sweep_in_process_keeps_case_order_and_columns():
+    cases = sweep.grid({"x": (0, 9, 10)})
+    table = sweep.run_sweep(_square, cases, chunk_size=3, progress=False)
+    assert list(table.columns) == ["x", "y", "tag"]
+    assert table["y"].tolist() == [x * x for x in range(10)]
+    with pytest.raises(ValueError, match="2 rows for chunk 0 of 3"):
+        sweep.run_sweep(lambda chunk: chunk[:2], cases, chunk_size=3, progress=False)
+
+
+def test_progress_bar_runs(capsys):
+    sweep.run_sweep(_square, sweep.grid({"x": (0, 3, 4)}), chunk_size=1, progress=True)
+    err = capsys.readouterr().err
+    assert "4/4" in err and "cases/s" in err
+
+
+COLLISIONS = sweep.grid({"rate": [0.0324, 0.1], "FG": (0.001, 0.004, 3),
+                         "zH": [1.921, 3.0], "barrier_rad": [0.005], "duration_s": [0.3]})
+
+
+@pytest.fixture(scope="module")
+def in_process():
+    return sweep.run_sweep(sweep.collision_chunk, COLLISIONS, chunk_size=5, progress=False)
+
+
+def test_collision_map_metrics(in_process):
+    table = in_process
+    assert len(table) == len(COLLISIONS) == 12
+    assert table[["rate", "FG", "zH"]].to_dict("records") == \
+        [{k: c[k] for k in ("rate", "FG", "zH")} for c in COLLISIONS]
+    assert not table["diverged"].any() and not table["unstable"].any()
+    assert (table["F_peak_lb"] > 5).all() and (table["first_contact_s"] < 0.3).all()
+    assert table["comrat"].tolist() == [12] * 6 + [37] * 6  # 0.0027 rad/s per count
+    # a higher force gain holds a lower force for the same rate (F ~ rate / FG)
+    for (rate, zH), rows in table.groupby(["rate", "zH"]):
+        assert rows["F_mean_lb"].is_monotonic_decreasing, (rate, zH)
+    # the worn set as read is unstable in contact: flagged, not run, not a failure
+    flagged = sweep.collision_chunk([{"rate": 0.0324, "zH": 0.9}])[0]
+    assert flagged["unstable"] and flagged["diverged"] and math.isnan(flagged["F_peak_lb"])
+
+
+def test_local_cluster_gives_the_identical_table(in_process):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=":0", env={"NUMBA_NUM_THREADS": "1"}
+                                  ) as cluster:
+        on_cluster = sweep.run_sweep(sweep.collision_chunk, COLLISIONS, chunk_size=5,
+                                     scheduler=cluster.scheduler_address, progress=False)
+        with distributed.Client(cluster) as client:  # a connected client works too
+            via_client = sweep.run_sweep(sweep.collision_chunk, COLLISIONS, chunk_size=2,
+                                         scheduler=client, progress=False)
+    pd.testing.assert_frame_equal(on_cluster, in_process, check_exact=True)
+    pd.testing.assert_frame_equal(via_client, in_process, check_exact=True)
+
+
+def test_workers_start_and_close_their_own_cluster():
+    cases = sweep.grid({"x": (0, 5, 6)})
+    table = sweep.run_sweep(_square_top, cases, workers=2, chunk_size=2, progress=False)
+    assert table["y"].tolist() == [x * x for x in range(6)]
+
+
+def _square_top(chunk):  # defined at module level: dask pickles it by reference
+    return _square(chunk)
+
+
+def test_bad_scheduler_address_is_a_setting_error(monkeypatch):
+    monkeypatch.setattr(sweep, "CONNECT_TIMEOUT", "1s")
+    with pytest.raises(SettingError, match="--scheduler"):
+        sweep.run_sweep(_square, [{"x": 1}], scheduler="tcp://127.0.0.1:1", progress=False)
+
+
+def test_write_table_by_suffix(tmp_path, in_process):
+    for name in ("map.parquet", "map.csv"):
+        path = sweep.write_table(in_process, tmp_path / name)
+        back = pd.read_parquet(path) if name.endswith("parquet") else pd.read_csv(path)
+        pd.testing.assert_frame_equal(back, in_process, check_dtype=False)
+    with pytest.raises(SettingError, match="--out.*Parquet or CSV"):
+        sweep.write_table(in_process, tmp_path / "map.xlsx")
+
+
+# --------------------------------------------------------------------------- the command
+
+
+@pytest.fixture
+def toy_experiments():
+    """A per-case experiment and one with a batch hook, registered for the test."""
+    registry = pytest.importorskip("hydroservo.experiments")
+    from hydroservo.experiments import Experiment, ExperimentResult, Setting
+
+    def run(params, settings):
+        return ExperimentResult("toy", metrics={
+            "product": settings["gain"] * params.PG, "label": "ok", "vector": [1, 2],
+            "flag": settings["gain"] > 1})
+
+    @dataclass(frozen=True)
+    class WithBatch(Experiment):
+        batch: object = None
+
+    def batch(params, cases):
+        return [{"batched": float(c["gain"]) * 2} for c in cases]
+
+    settings = (Setting("gain", 1.0, "", "a gain", low=0.0),)
+    registry.register(Experiment("sweep-toy", "a toy", run, settings=settings))
+    registry.register(WithBatch("sweep-toy-batch", "a toy", run, settings=settings,
+                                batch=batch))
+    yield
+    registry.unregister("sweep-toy")
+    registry.unregister("sweep-toy-batch")
+
+
+def test_sweep_command_runs_per_case_and_writes(toy_experiments, tmp_path):
+    out = tmp_path / "toy.csv"
+    table = sweep.sweep_command("sweep-toy", ["gain=0:2:3"], out=out, params="nominal",
+                                overrides={"PG": "10"}, progress=False)
+    assert list(table.columns) == ["gain", "product", "label", "flag"]  # scalars only
+    assert table["product"].tolist() == pytest.approx([0.0, 10.0, 20.0])
+    pd.testing.assert_frame_equal(pd.read_csv(out), table)
+
+
+def test_sweep_command_uses_the_batch_hook(toy_experiments):
+    table = sweep.sweep_command("sweep-toy-batch", ["gain=1,2"], progress=False)
+    assert table["batched"].tolist() == [2.0, 4.0]
+
+
+@pytest.mark.parametrize("grid_args, overrides, out, message", [
+    (["nope=0:1:2"], None, None, "unknown key 'nope'"),
+    (["gain=-1:1:2"], None, None, "setting 'gain'"),
+    (["gain=0:1:2"], {"gain": 1}, None, "both give gain"),
+    ([], None, None, "--grid: give at least one"),
+    (["gain=0:1:2"], None, "table.txt", "--out"),
+    (["gain=0:1"], None, None, "three fields"),
+])
+def test_sweep_command_refuses_bad_input_before_running(toy_experiments, grid_args,
+                                                        overrides, out, message):
+    with pytest.raises(SettingError, match=message):
+        sweep.sweep_command("sweep-toy", grid_args, overrides=overrides, out=out,
+                            progress=False)
+
+
+def test_sweep_command_unknown_experiment(toy_experiments):
+    with pytest.raises(SettingError, match="unknown experiment"):
+        sweep.sweep_command("no-such-experiment", ["gain=0:1:2"], progress=False)
+
+
+def test_case_functions_are_picklable():
+    import pickle
+
+    fn = functools.partial(sweep.experiment_chunk, "sweep-toy", "nominal", {"PG": 10})
+    assert pickle.loads(pickle.dumps(fn)).args == fn.args
+    assert pickle.loads(pickle.dumps(sweep.collision_chunk)) is sweep.collision_chunk
