@@ -57,7 +57,7 @@ _LAUNCH = threading.Lock()
 # ----------------------------------------------------------------------------- compiled
 
 @numba.njit(parallel=True, cache=True)
-def _run_cases(z0s, m0s, n_steps, h, Estep, Esub, n_sub, n_rk, M, Mb, S, G, n_g, g_target,
+def _run_cases(z0s, m0s, n_steps, h, Estep, Esub, n_sub, n_rk, M, Mb, S, G, GM, n_g, g_target,
                g_clamp, g_value, nl_b, nl_c, law, sched_step, sched_index, sched_value,
                controller, ctrl_int, ctrl_real, mem, io, noise, ctrl_pick, noise_pick, F_row,
                rec_every, n_rec, use_rk4, sig_rows, sig_out, keep_full, full_z, full_mode,
@@ -83,7 +83,7 @@ def _run_cases(z0s, m0s, n_steps, h, Estep, Esub, n_sub, n_rk, M, Mb, S, G, n_g,
             rec_z = np.zeros((n_rec, nz))
             rec_mode = np.zeros(n_rec, dtype=np.int64)
         steps, m_end, n_got = engine._run(
-            z, m0s[i], n_steps, h, Estep, Esub, n_sub, n_rk, M, Mb, S, G, n_g, g_target,
+            z, m0s[i], n_steps, h, Estep, Esub, n_sub, n_rk, M, Mb, S, G, GM, n_g, g_target,
             g_clamp, g_value, nl_b, nl_c, law, sched_step, sched_index, sched_value,
             controller, ctrl_int[ci], ctrl_real[ci], mem[ci], io[ci], noise[ni], F_row,
             rec_every, rec_z, rec_mode, use_rk4)

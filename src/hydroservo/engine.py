@@ -123,6 +123,13 @@ class HybridModel:
             self._tables[key] = (step, sub, n_sub)
         return self._tables[key]
 
+    @property
+    def guard_slopes(self) -> np.ndarray:
+        """Rows ``G M`` per mode: a guard's time derivative is ``guard_slopes . z``."""
+        if "guard_slopes" not in self._tables:
+            self._tables["guard_slopes"] = np.einsum("mgk,mkl->mgl", self.guards, self.M)
+        return self._tables["guard_slopes"]
+
     def unstable_poles(self) -> dict[Mode, np.ndarray]:
         """Poles with positive real part of each unsaturated mode (free, contact).
 
@@ -143,7 +150,7 @@ class HybridModel:
 
     def check_stable(self) -> None:
         """Raise :class:`UnstableDesignError` if a linear mode of the loop is unstable."""
-        if self.allow_unstable:
+        if self.allow_unstable or self._tables.get("stable"):
             return
         bad = self.unstable_poles()
         if bad:
@@ -157,6 +164,7 @@ class HybridModel:
                 "would only show a growing oscillation. Change the gains or the parameter "
                 "set (for the worn seal, 'worn' is the set made consistent by the stated "
                 "rule); build_model(..., allow_unstable=True) simulates it anyway")
+        self._tables["stable"] = True
 
     def initial_z(self, states: dict[str, float] | None = None,
                   inputs: dict[str, float] | None = None) -> np.ndarray:
@@ -403,21 +411,25 @@ def _hermite_peak(g0, dg0, g1, dg1, h):
 
 
 @numba.njit(cache=True)
-def _guard_fires(G, k, z0, z1, dz0, dz1, h):
-    """Whether guard k may cross upward between z0 and z1 (end values or a graze)."""
-    g0 = _dot(G[k], z0)
-    dg0 = _dot(G[k], dz0)
+def _guard_fires(g, z0, z1, dg0, dg1_row, z1_slope, h):
+    """Whether guard ``g`` may cross upward between z0 and z1 (end values or a graze).
+
+    ``dg0`` is the guard's slope at z0; the slope at z1 is ``dg1_row . z1_slope`` and is
+    computed only when a graze is possible (both ends below, rising at the start).
+    """
+    g0 = _dot(g, z0)
     scale = 0.0
     for c in range(z0.shape[0]):
-        scale += abs(G[k, c] * z0[c])
-    scale = max(scale, 1e-300)
-    if not _armed(g0, dg0, scale):
+        scale += abs(g[c] * z0[c])
+    if not _armed(g0, dg0, max(scale, 1e-300)):
         return False
-    g1 = _dot(G[k], z1)
+    g1 = _dot(g, z1)
     if g1 >= 0.0:
         return True
-    dg1 = _dot(G[k], dz1)
-    return dg0 > 0.0 and dg1 < 0.0 and _hermite_peak(g0, dg0, g1, dg1, h) >= 0.0
+    if dg0 <= 0.0:
+        return False
+    dg1 = _dot(dg1_row, z1_slope)
+    return dg1 < 0.0 and _hermite_peak(g0, dg0, g1, dg1, h) >= 0.0
 
 
 @numba.njit(cache=True)
@@ -473,17 +485,20 @@ def _switch(z, mode, j, g_target, g_clamp, g_value):
 
 
 @numba.njit(cache=True)
-def _advance_linear(z, mode, Estep, Esub, n_sub, hsub, M, Mb, S, G, n_g, g_target, g_clamp,
-                    g_value, nl_b, nl_c, law, work):
-    """One held-input step of the exact transition, with guard crossings located."""
+def _advance_linear(z, mode, Estep, Esub, n_sub, hsub, M, Mb, S, G, GM, n_g, g_target,
+                    g_clamp, g_value, work):
+    """One held-input step of the exact transition, with guard crossings located.
+
+    The guards' slopes come from the rows ``GM = G M`` (one dot product each), so the
+    common step, with no crossing near, costs one transition matvec and a few dots.
+    """
     nz = z.shape[0]
-    z1, dz0, dz1, zt, W = work[0], work[1], work[2], work[3], work[8:]
+    z1, zt, W = work[0], work[3], work[8:]
     _matvec(Estep[mode], z, z1)
-    _rhs(M[mode], z, nl_b, nl_c, law, dz0)
-    _rhs(M[mode], z1, nl_b, nl_c, law, dz1)
     fired = False
     for k in range(n_g[mode]):
-        if _guard_fires(G[mode], k, z, z1, dz0, dz1, hsub * n_sub):
+        if _guard_fires(G[mode, k], z, z1, _dot(GM[mode, k], z), GM[mode, k], z1,
+                        hsub * n_sub):
             fired = True
             break
     if not fired:
@@ -500,12 +515,11 @@ def _advance_linear(z, mode, Estep, Esub, n_sub, hsub, M, Mb, S, G, n_g, g_targe
             else:
                 _taylor_terms(Mb[mode], S[mode], z, W)
                 _taylor_eval(W, S[mode], remaining, z1)
-            _rhs(M[mode], z, nl_b, nl_c, law, dz0)
-            _rhs(M[mode], z1, nl_b, nl_c, law, dz1)
             best_t, best_j = 2.0 * remaining, -1
             first = True
             for k in range(n_g[mode]):
-                if not _guard_fires(G[mode], k, z, z1, dz0, dz1, remaining):
+                if not _guard_fires(G[mode, k], z, z1, _dot(GM[mode, k], z), GM[mode, k], z1,
+                                    remaining):
                     continue
                 if first:
                     _taylor_terms(Mb[mode], S[mode], z, W)
@@ -549,7 +563,8 @@ def _advance_rk4(z, mode, h, n_rk, M, G, n_g, g_target, g_clamp, g_value, nl_b, 
             _rhs(M[mode], z1, nl_b, nl_c, law, dz1)
             best_t, best_j = 2.0 * remaining, -1
             for k in range(n_g[mode]):
-                if not _guard_fires(G[mode], k, z, z1, dz0, dz1, remaining):
+                if not _guard_fires(G[mode, k], z, z1, _dot(G[mode, k], dz0), G[mode, k], dz1,
+                                    remaining):
                     continue
                 g0, g1 = _dot(G[mode, k], z), _dot(G[mode, k], z1)
                 d0, d1 = _dot(G[mode, k], dz0) * remaining, _dot(G[mode, k], dz1) * remaining
@@ -577,8 +592,8 @@ CONTROLLER_FEEL = 1
 
 
 @numba.njit(cache=True)
-def _run(z, mode, n_steps, h, Estep, Esub, n_sub, n_rk, M, Mb, S, G, n_g, g_target, g_clamp,
-         g_value, nl_b, nl_c, law, sched_step, sched_index, sched_value,
+def _run(z, mode, n_steps, h, Estep, Esub, n_sub, n_rk, M, Mb, S, G, GM, n_g, g_target,
+         g_clamp, g_value, nl_b, nl_c, law, sched_step, sched_index, sched_value,
          controller, ctrl_int, ctrl_real, mem, io, noise, F_row,
          rec_every, rec_z, rec_mode, use_rk4):
     """The stepping loop. Returns the number of steps done (< n_steps: diverged)."""
@@ -620,8 +635,8 @@ def _run(z, mode, n_steps, h, Estep, Esub, n_sub, n_rk, M, Mb, S, G, n_g, g_targ
         if k == n_steps:
             break
         if linear:
-            mode = _advance_linear(z, mode, Estep, Esub, n_sub, h / n_sub, M, Mb, S, G, n_g,
-                                   g_target, g_clamp, g_value, nl_b, nl_c, law, work)
+            mode = _advance_linear(z, mode, Estep, Esub, n_sub, h / n_sub, M, Mb, S, G, GM,
+                                   n_g, g_target, g_clamp, g_value, work)
         else:
             mode = _advance_rk4(z, mode, h, n_rk, M, G, n_g, g_target, g_clamp, g_value,
                                 nl_b, nl_c, law, work)
@@ -809,8 +824,8 @@ def _run_arrays(model, dt, schedule=None):
     Returns
     -------
     plant : tuple
-        ``Estep, Esub, n_sub, n_rk, M, Mb, S, G, n_g, g_target, g_clamp, g_value, nl_b,
-        nl_c, law`` in the order of :func:`_run`.
+        ``Estep, Esub, n_sub, n_rk, M, Mb, S, G, GM, n_g, g_target, g_clamp, g_value,
+        nl_b, nl_c, law`` in the order of :func:`_run` (``GM``: the guards' slope rows).
     sched : tuple
         ``sched_step, sched_index, sched_value``.
     F_row : np.ndarray
@@ -820,7 +835,7 @@ def _run_arrays(model, dt, schedule=None):
     Estep, Esub, n_sub = model.tables(dt)
     n_rk = max(1, math.ceil(dt * model.norm / _RK4_NORM))
     plant = (Estep, Esub, n_sub, n_rk, model.M, model.M_balanced, model.scale, model.guards,
-             model.n_guards, model.guard_target, model.guard_clamp, model.guard_value,
+             model.guard_slopes, model.n_guards, model.guard_target, model.guard_clamp, model.guard_value,
              model.nl_b, model.nl_c, np.array(model.nl_law, dtype=float))
     events = sorted(schedule or [], key=lambda e: e[0])
     sched = (np.array([int(round(t / dt)) for t, _, _ in events], dtype=np.int64),

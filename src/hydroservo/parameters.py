@@ -25,6 +25,7 @@ units (``KC = "30000 lbf/rad"``, ``pressure_limit_psi = "8.3 MPa"``).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import re
 import tomllib
@@ -260,7 +261,9 @@ WORN_AS_READ = _build(
 )
 
 
+@functools.cache
 def _worn() -> ParameterSet:
+    """The worn-seal set by the rule (computed once: it takes a root search)."""
     from .design import worn_seal  # the consistency rule needs the model
 
     return worn_seal(WORN_AS_READ).params
