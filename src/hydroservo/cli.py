@@ -1,6 +1,6 @@
 """The ``hydroservo`` command: a thin typer shell over the Python API.
 
-Commands: ``list``, ``params``, ``run``, ``report``. Each only parses its options, calls
+Commands: ``list``, ``params``, ``run``, ``report``, ``sweep``. Each only parses its options, calls
 the API (:mod:`hydroservo.experiments`, :mod:`hydroservo.report`, :mod:`hydroservo.io`)
 and prints. Conventions shared by every command:
 
@@ -501,6 +501,59 @@ def report(
         typer.echo(f"error: {len(built.failed)} experiment(s) failed: "
                    f"{', '.join(built.failed)} (see {built.path})", err=True)
         raise typer.Exit(1)
+
+
+@app.command()
+def sweep(
+    name: NameArgument,
+    grid: Annotated[list[str], typer.Option(
+        "--grid", metavar="KEY=START:STOP:NUM|KEY=V1,V2,...",
+        help="A swept setting or parameter (repeatable; the cases are the Cartesian product, "
+             "the last key fastest).")],
+    workers: Annotated[int | None, typer.Option(
+        "--workers", min=1, help="Worker processes on this machine (a dask LocalCluster "
+                                 "when > 1).")] = None,
+    scheduler: Annotated[str | None, typer.Option(
+        "--scheduler", metavar="ADDRESS", help="A dask.distributed scheduler "
+                                               "(tcp://host:8786): run the chunks there.")] = None,
+    out: Annotated[Path | None, typer.Option(
+        "--out", metavar="FILE.parquet|.csv", help="Write the table of parameters and "
+                                                   "metrics.")] = None,
+    chunk_size: Annotated[int | None, typer.Option(
+        "--chunk-size", min=1, help="Cases per chunk (default: about 4 chunks per "
+                                    "worker).")] = None,
+    params: ParamsOption = None,
+    sets: SetOption = None,
+    json_out: JsonOption = False,
+    progress: Annotated[bool, typer.Option(
+        "--progress/--no-progress", help="Show a progress bar on stderr.")] = True,
+) -> None:
+    """Run an experiment over a grid of settings or parameters; a table of metrics.
+
+    The results are the same whichever executor runs them (in-process, --workers, or a
+    dask cluster at --scheduler). With --json the table is printed as a list of rows.
+
+    Examples:
+
+    * `hydroservo sweep rig-collision --grid rate=0.0135:0.0324:8 --grid FG=0.0012,0.0024,0.0048,0.0096 --out map.parquet`
+    * `hydroservo sweep collision-accommodation --grid FG=0.002:0.02:10 --workers 2 --out fg.csv`
+    * `hydroservo sweep worn-collision --grid zH=1.3:2.5:13 --scheduler tcp://10.0.0.5:8786`
+    """
+    with user_errors():
+        from .sweep import sweep_command
+
+        table = sweep_command(name, grid, workers=workers, scheduler=scheduler, out=out,
+                              params=params, overrides=parse_sets(sets), chunk_size=chunk_size,
+                              progress=progress)
+    if out is not None:
+        wrote(out)
+    if json_out:
+        emit_json(table.to_dict(orient="records"))
+        return
+    import pandas as pd
+
+    with pd.option_context("display.width", 160, "display.max_columns", 10):
+        console().print(table.to_string(max_rows=40, max_cols=10))
 
 
 def main() -> None:

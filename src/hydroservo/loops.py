@@ -13,6 +13,7 @@ blocks, so a user can open any of them by name:
 
 from __future__ import annotations
 
+import functools
 import warnings
 
 import control as ct
@@ -61,6 +62,7 @@ def _connect(blocks, inputs, outputs, name, ignore=(), drop=()):
     return _clean(sys, blocks, inputs, outputs, name, drop)
 
 
+@functools.lru_cache(maxsize=256)  # parameter sets are frozen; sweeps rebuild the same loops
 def servo_loop(p: ParameterSet, contact: bool = False) -> ct.StateSpace:
     """The analog servo with rate and position loops closed, and the force sensor.
 
@@ -79,6 +81,7 @@ def servo_loop(p: ParameterSet, contact: bool = False) -> ct.StateSpace:
     return _connect(_blocks(p, contact), ["thc", "thB", "F_load"], _SERVO_OUTPUTS, "servo")
 
 
+@functools.lru_cache(maxsize=256)
 def fine_loop(p: ParameterSet, contact: bool = True) -> ct.StateSpace:
     """The servo with the computer's force-to-rate integrator (continuous analysis).
 

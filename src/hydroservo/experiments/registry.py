@@ -288,6 +288,10 @@ class Experiment:
         Its report section (``"gross motion"``, ``"fine motion"``, ...).
     in_report : bool, optional
         Whether ``hydroservo report`` runs it.
+    batch : callable or None, optional
+        ``batch(params, cases) -> list[dict]``: a whole chunk of a sweep at once (each case
+        a dict of ``--set`` values, the result one dict of scalar metrics per case). Without
+        it ``hydroservo sweep`` runs the cases one by one through :func:`run_experiment`.
     """
 
     name: str
@@ -298,6 +302,7 @@ class Experiment:
     default_params: str = "nominal"
     group: str = "gross motion"
     in_report: bool = True
+    batch: Callable[[ParameterSet, list], list] | None = None
 
     def setting(self, name: str) -> Setting:
         """The setting called ``name``.
