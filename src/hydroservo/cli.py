@@ -535,9 +535,10 @@ def sweep(
 
     Examples:
 
-    * `hydroservo sweep rig-collision --grid rate=0.0135:0.0324:8 --grid FG=0.0012,0.0024,0.0048,0.0096 --out map.parquet`
+    * `hydroservo sweep rig-collision --grid rate=0.0135:0.0324:8
+      --grid FG=0.0012,0.0024,0.0048,0.0096 --out map.parquet`
     * `hydroservo sweep collision-accommodation --grid FG=0.002:0.02:10 --workers 2 --out fg.csv`
-    * `hydroservo sweep worn-collision --grid zH=1.3:2.5:13 --scheduler tcp://10.0.0.5:8786`
+    * `hydroservo sweep worn-collision --grid zH=1.3:2.5:13 --scheduler tcp://scheduler:8786`
     """
     with user_errors():
         from .sweep import sweep_command

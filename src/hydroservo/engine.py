@@ -835,8 +835,8 @@ def _run_arrays(model, dt, schedule=None):
     Estep, Esub, n_sub = model.tables(dt)
     n_rk = max(1, math.ceil(dt * model.norm / _RK4_NORM))
     plant = (Estep, Esub, n_sub, n_rk, model.M, model.M_balanced, model.scale, model.guards,
-             model.guard_slopes, model.n_guards, model.guard_target, model.guard_clamp, model.guard_value,
-             model.nl_b, model.nl_c, np.array(model.nl_law, dtype=float))
+             model.guard_slopes, model.n_guards, model.guard_target, model.guard_clamp,
+             model.guard_value, model.nl_b, model.nl_c, np.array(model.nl_law, dtype=float))
     events = sorted(schedule or [], key=lambda e: e[0])
     sched = (np.array([int(round(t / dt)) for t, _, _ in events], dtype=np.int64),
              np.array([model.index(name) for _, name, _ in events], dtype=np.int64),
