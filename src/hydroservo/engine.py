@@ -38,6 +38,7 @@ import scipy.linalg
 from . import feel as feel_program
 from .control_laws import ForceLaw, force_law_scalar
 from .errors import SimulationDivergedError, UnstableDesignError
+from .interfaces import DEFAULT_INTERFACE
 from .loops import fine_loop, servo_loop
 from .parameters import ParameterSet
 
@@ -683,14 +684,16 @@ class Controller:
     read_shift: int = feel_program.DEFAULT_READ_SHIFT
     shftp: int = feel_program.DEFAULT_SHFTP
     switches: int = 0
-    adc_bits: int = 12
-    lb_per_count: float = 0.0703125
-    rad_per_count: float = 6.912e-4
-    adc_offset_counts: float = 0.0
-    hum_lb: float = 0.0
-    hum_hz: float = 60.0
-    noise_lb: float = 0.0
-    delay: bool = False
+    # The converters' scales are not in the thesis: the defaults are the ones inferred,
+    # with their reasoning, in hydroservo.interfaces (one place for them).
+    adc_bits: int = DEFAULT_INTERFACE.adc_bits
+    lb_per_count: float = DEFAULT_INTERFACE.lb_per_count
+    rad_per_count: float = DEFAULT_INTERFACE.rad_per_count
+    adc_offset_counts: float = DEFAULT_INTERFACE.adc_offset_counts
+    hum_lb: float = DEFAULT_INTERFACE.hum_lb
+    hum_hz: float = DEFAULT_INTERFACE.hum_hz
+    noise_lb: float = DEFAULT_INTERFACE.noise_lb
+    delay: bool = DEFAULT_INTERFACE.delay
     seed: int = 0
 
 
