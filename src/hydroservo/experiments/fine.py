@@ -274,7 +274,8 @@ register(name="load-steady",
          group="fine motion")(run_load_steady)
 register(name="worn-collision",
          description="Collision at 0.0324 rad/s with the worn-seal parameter set",
-         settings=fine_settings(rate=0.0324, barrier=0.005, duration=1.0), plot=plot_fine,
+         settings=fine_settings(rate=0.0324, barrier=0.005, duration=3.0, dt=5e-4),
+         plot=plot_fine,
          default_params="worn", group="fine motion")(run_collision_accommodation)
 register(name="worn-load",
          description="Constant 50 lbf load on the sensor with the worn-seal parameter set",
