@@ -61,6 +61,12 @@ def run_gross_design(p: ParameterSet, settings: dict) -> ExperimentResult:
             "rate_loop_zeros": _pairs(L_rate.zeros()),
             "rate_loop_closed_poles": _pairs(g.TG.closed_loop_poles),
             "closed_loop_poles": _pairs(g.PG.closed_loop_poles),
+            # The pole table, in the order of closed_loop_poles: wn, zeta, time constant.
+            "closed_loop_wn_rad_s": [float(np.hypot(*q)) for q in
+                                     _pairs(g.PG.closed_loop_poles)],
+            "closed_loop_zeta": [float(-q[0] / np.hypot(*q)) for q in
+                                 _pairs(g.PG.closed_loop_poles)],
+            "closed_loop_tau_s": [float(-1.0 / q[0]) for q in _pairs(g.PG.closed_loop_poles)],
             "dominant_zeta": zeta, "dominant_wn_rad_s": wn,
             "time_constant_s": float(1.0 / (zeta * wn)),
         },
