@@ -39,7 +39,7 @@ __all__ = [
 
 #: The modules that register experiments, imported in this order (registration order is
 #: the order of ``hydroservo list`` and of the report).
-_MODULES = ("gross", "fine", "digital", "sweeps")
+_MODULES = ("gross", "gross_studies", "fine", "fine_studies", "digital", "sweeps")
 
 
 def _import_experiment_modules() -> None:
