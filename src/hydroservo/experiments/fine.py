@@ -163,11 +163,13 @@ def plot_contact_poles(result: ExperimentResult):
     """Root loci against FG1 and FG, with the rules' and the set's gains marked."""
     d = result.data
     f1 = root_locus_plot(rl.root_locus_data(d["fg1"].open_loop),
-                         marked_gains=[d["fg1"].value, d["p"].FG1], gain_label="FG1",
+                         marked_gains={f"rule: FG1 = {d['fg1'].value:.3g}": d["fg1"].value,
+                                       f"set: FG1 = {d['p'].FG1:.3g}": d["p"].FG1},
                          title="Root locus against FG1 (sensor in contact)",
                          xlim=(-400, 100), ylim=(-350, 350))
     f2 = root_locus_plot(rl.root_locus_data(d["fg"].open_loop),
-                         marked_gains=[d["fg"].value, d["p"].FG], gain_label="FG",
+                         marked_gains={f"rule: FG = {d['fg'].value:.3g}": d["fg"].value,
+                                       f"set: FG = {d['p'].FG:.3g}": d["p"].FG},
                          title="Root locus against FG (9 states, in contact)",
                          xlim=(-300, 60), ylim=(-300, 300))
     return [f1, f2]
