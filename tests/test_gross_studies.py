@@ -1,0 +1,192 @@
+"""The gross-motion comparison studies: the rules do what they say (computed facts)."""
+
+import dataclasses
+import doctest
+import math
+
+import control as ct
+import numpy as np
+import pytest
+
+from hydroservo import design, loops
+from hydroservo.analysis import rootlocus as rl
+from hydroservo.errors import SettingError
+from hydroservo.experiments import gross_studies as gs
+from hydroservo.experiments import run_experiment
+from hydroservo.parameters import NOMINAL
+
+F_HZ = np.logspace(-1, 1.5, 80)
+
+
+@pytest.fixture(scope="module")
+def strategies():
+    return run_experiment("gross-strategies")
+
+
+@pytest.fixture(scope="module")
+def designs():
+    return gs.design_strategies(NOMINAL)
+
+
+@pytest.fixture(scope="module")
+def tach():
+    return run_experiment("tach-quality")
+
+
+def _th_thc(sys, f_hz=F_HZ):
+    return ct.frequency_response(sys["th", "thc"], 2 * np.pi * f_hz).complex.ravel()
+
+
+def test_gross_strategies_returns_finite_metrics_for_every_strategy(strategies):
+    m = strategies.metrics
+    for key in gs.STRATEGIES:
+        for name in ("TG", "PG", "PF", "dominant_zeta", "bandwidth_hz", "phase90_hz",
+                     "overshoot_pct", "rise_time_s", "settling_time_s", "droop_rad_per_lb"):
+            value = m[f"{name}_{key}"]
+            assert isinstance(value, float) and math.isfinite(value), f"{name}_{key}"
+    assert m["leadlag_vs_pressure"] in ("better", "about as well", "worse", "mixed")
+    assert set(strategies.traces) == {"step", "bode"}
+    figures = gs.plot_gross_strategies(strategies)
+    assert len(figures) == 2
+
+
+def test_strategy_c_is_the_rigs_design(strategies, designs):
+    g = design.gross_design(NOMINAL)
+    assert strategies.metrics["TG_leadlag"] == g.TG.value
+    assert strategies.metrics["PG_leadlag"] == g.PG.value
+    c = designs["leadlag"]
+    assert np.allclose(_th_thc(c.closed_loop), _th_thc(loops.servo_loop(g.params)), rtol=1e-9)
+
+
+def test_rate_and_pressure_strategies_share_the_rigs_TG(strategies):
+    m = strategies.metrics
+    assert m["TG_rate"] == m["TG_pressure"] == m["TG_leadlag"]
+    assert m["TG_position"] == 0.0 and m["PF_position"] == m["PF_rate"] == 0.0
+
+
+def test_PG_gives_damping_075_where_reachable_else_the_largest_stability_degree(designs):
+    for key in ("leadlag", "pressure"):
+        dom = rl.dominant_poles(designs[key].poles)
+        assert rl.damping_ratio(dom[0]) == pytest.approx(0.75, abs=1e-6)
+    for key in ("position", "rate"):
+        s = designs[key]
+        L = s.PG_choice.open_loop
+        with pytest.raises(ValueError):
+            rl.gain_for_damping(L, 0.75, gain_range=(1e-3, 1e4))
+        sigma = gs.stability_degree(s.poles)
+        for factor in (0.99, 1.01):
+            assert gs.stability_degree(rl.closed_loop_poles(L, s.PG * factor)) < sigma
+
+
+def test_PF_puts_the_hydraulic_poles_of_the_pressure_loop_at_their_breakaway(designs):
+    d = designs["pressure"]
+    poles = rl.closed_loop_poles(gs.pressure_loop_open(NOMINAL, d.TG), d.PF)
+    assert d.PF > 0 and rl.is_double_root(poles)
+
+
+def test_tach_only_rate_feedback_slows_the_hydraulic_pair_so_its_own_rule_gives_zero():
+    L = gs.tach_rate_loop_open(NOMINAL)
+    assert len(rl.breakaway_points(L)) == 0
+    choice = gs._hydraulic_branch_gain("TG", L, NOMINAL)
+    assert choice.value == 0.0
+    data = rl.root_locus_data(L, gains=np.linspace(0.0, 1.0, 50))
+    h = design.hydraulic_poles(NOMINAL)
+    j = int(np.argmin(np.abs(data.loci[0] - h[np.argmax(h.imag)])))
+    assert np.all(np.diff(data.loci[:, j].real) > 0)
+
+
+def test_engine_realisations_are_the_strategy_loops(designs):
+    for key in ("position", "rate", "leadlag"):
+        s = designs[key]
+        engine_loop = loops.servo_loop(s.engine_params)
+        assert np.allclose(_th_thc(engine_loop), _th_thc(s.closed_loop), rtol=1e-9), key
+    assert designs["pressure"].engine_params is None
+
+
+def test_engine_and_python_control_steps_agree_on_strategy_b(designs):
+    s = designs["rate"]
+    engine = gs.strategy_step(s, 1.047, 0.5, 1e-3)
+    other = gs.strategy_step(dataclasses.replace(s, engine_params=None), 1.047, 0.5, 1e-3)
+    assert engine["by"] == "engine" and other["by"] == "python-control"
+    assert np.max(np.abs(engine["th_rad"] - other["th_rad"])) < 1e-9
+    assert np.max(np.abs(engine["dP_psi"] - other["dP_psi"])) < 1e-5
+
+
+def test_droop_is_leakage_plus_pressure_feedback_over_the_position_gain(designs):
+    p = NOMINAL
+    for key in ("leadlag", "pressure"):
+        s = designs[key]
+        expected = (p.R / p.D) * (1.0 / (p.RL * p.KS) + s.PF) / s.PG
+        assert gs.droop_rad_per_lb(s.closed_loop) == pytest.approx(expected, rel=1e-9)
+
+
+def test_comparison_metrics_follow_from_the_strategy_metrics(strategies):
+    m = strategies.metrics
+    ratio = m["bandwidth_hz_leadlag"] / m["bandwidth_hz_pressure"]
+    settle = m["settling_time_s_leadlag"] / m["settling_time_s_pressure"]
+    assert m["leadlag_over_pressure_bandwidth"] == pytest.approx(ratio)
+    assert m["leadlag_vs_pressure"] == gs.compare(ratio, settle, gs.AS_WELL_TOL)
+    assert m["bandwidth_hz_pressure_max_bandwidth"] >= m["bandwidth_hz_pressure"]
+
+
+def test_tach_quality_returns_lists_and_bandwidth_does_not_fall_with_wF(tach):
+    m = tach.metrics
+    n = len(m["wF_rad_s"])
+    assert n == 5
+    for key in ("wD_rad_s", "TG", "PG", "bandwidth_hz", "phase90_hz", "dominant_zeta"):
+        assert len(m[key]) == n and all(math.isfinite(v) for v in m[key]), key
+    assert np.all(np.diff(m["bandwidth_hz"]) >= 0) and m["bandwidth_nondecreasing_in_wF"]
+    assert np.all(np.diff(m["wD_rad_s"]) > 0)
+    assert np.allclose(m["dominant_zeta"], 0.75, atol=1e-6)
+    assert m["bandwidth_rises_toward_wD_rule"]
+    assert len(gs.plot_tach_quality(tach)) == 1
+
+
+def test_wD_rule_is_the_edge_of_the_breakaway(tach):
+    for wF, wD in zip(tach.metrics["wF_rad_s"][:2], tach.metrics["wD_rad_s"][:2], strict=True):
+        q = NOMINAL.replace(wF=wF)
+        assert len(rl.breakaway_points(loops.rate_loop_open(q.replace(wD=wD)))) > 0
+        assert len(rl.breakaway_points(loops.rate_loop_open(q.replace(wD=wD * 1.001)))) == 0
+
+
+def test_bandwidth_rises_with_wD_up_to_the_rule_at_the_rigs_tach():
+    limit = gs.wD_limit(NOMINAL)
+    bws = [gs.tach_design(NOMINAL, NOMINAL.wF, wD_fraction=f)["bandwidth_hz"]
+           for f in (0.2, 0.5, NOMINAL.wD / limit, 0.9, 1.0)]
+    assert np.all(np.diff(bws) > 0)
+
+
+def test_wD_fraction_of_the_rigs_margin_reproduces_the_rigs_design():
+    limit = gs.wD_limit(NOMINAL)
+    row = gs.tach_design(NOMINAL, NOMINAL.wF, wD_fraction=NOMINAL.wD / limit)
+    g = design.gross_design(NOMINAL)
+    assert row["TG"] == pytest.approx(g.TG.value, rel=1e-6)
+    assert row["PG"] == pytest.approx(g.PG.value, rel=1e-6)
+
+
+def test_wF_for_10hz_gives_10hz_and_is_nan_when_the_sweep_falls_short(tach):
+    wF = tach.metrics["wF_for_10hz_rad_s"]
+    assert 5000 < wF < 10000
+    assert gs.tach_design(NOMINAL, wF)["bandwidth_hz"] == pytest.approx(10.0, abs=1e-3)
+    short = run_experiment("tach-quality", overrides={"wF_values_rad_s": "490,1000"})
+    assert math.isnan(short.metrics["wF_for_10hz_rad_s"])
+
+
+def test_a_bad_wF_list_is_refused_with_the_setting_named():
+    with pytest.raises(SettingError, match="wF_values_rad_s"):
+        run_experiment("tach-quality", overrides={"wF_values_rad_s": "490,fast"})
+
+
+def test_module_docstring_examples_hold():
+    result = doctest.testmod(gs, optionflags=doctest.NORMALIZE_WHITESPACE)
+    assert result.attempted >= 3 and result.failed == 0
+
+
+def test_with_overdamped_hydraulics_pressure_feedback_only_slows_them_and_PF_is_zero():
+    worn = run_experiment("gross-strategies", "worn")
+    assert NOMINAL.zH < 1 < worn.parameters["zH"]
+    m = worn.metrics
+    assert m["PF_pressure"] == 0.0
+    assert m["bandwidth_hz_pressure"] == pytest.approx(m["bandwidth_hz_rate"], rel=1e-9)
+    assert m["leadlag_vs_pressure"] in ("better", "about as well", "worse", "mixed",
+                                        "undetermined")
