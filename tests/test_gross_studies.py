@@ -1,6 +1,5 @@
 """The gross-motion comparison studies: the rules do what they say (computed facts)."""
 
-import dataclasses
 import doctest
 import math
 
@@ -96,20 +95,20 @@ def test_tach_only_rate_feedback_slows_the_hydraulic_pair_so_its_own_rule_gives_
 
 
 def test_engine_realisations_are_the_strategy_loops(designs):
-    for key in ("position", "rate", "leadlag"):
+    for key in ("position", "rate", "leadlag", "pressure"):
         s = designs[key]
         engine_loop = loops.servo_loop(s.engine_params)
         assert np.allclose(_th_thc(engine_loop), _th_thc(s.closed_loop), rtol=1e-9), key
-    assert designs["pressure"].engine_params is None
 
 
-def test_engine_and_python_control_steps_agree_on_strategy_b(designs):
-    s = designs["rate"]
-    engine = gs.strategy_step(s, 1.047, 0.5, 1e-3)
-    other = gs.strategy_step(dataclasses.replace(s, engine_params=None), 1.047, 0.5, 1e-3)
-    assert engine["by"] == "engine" and other["by"] == "python-control"
-    assert np.max(np.abs(engine["th_rad"] - other["th_rad"])) < 1e-9
-    assert np.max(np.abs(engine["dP_psi"] - other["dP_psi"])) < 1e-5
+def test_engine_step_matches_python_control_on_every_strategy(designs):
+    for s in designs.values():
+        step = gs.strategy_step(s, 1.047, 0.5, 1e-3)
+        ref = ct.forced_response(s.closed_loop, step["t_s"],
+                                 np.vstack([np.full_like(step["t_s"], 1.047),
+                                            np.zeros_like(step["t_s"])]))
+        th = np.asarray(ref.outputs[list(s.closed_loop.output_labels).index("th")])
+        assert np.max(np.abs(step["th_rad"] - th)) < 1e-8, s.key
 
 
 def test_droop_is_leakage_plus_pressure_feedback_over_the_position_gain(designs):

@@ -46,26 +46,33 @@ def rate_feedback(p: ParameterSet, TG: float | None = None) -> ct.StateSpace:
                  states=["iv", "iL"], name="rate_feedback")
 
 
-def position_controller(p: ParameterSet, PG: float | None = None,
-                        FG1: float | None = None) -> ct.StateSpace:
-    """Valve current from the analog loops: i = PG (thc - th) - iv - FG1 F.
+def position_controller(p: ParameterSet, PG: float | None = None, FG1: float | None = None,
+                        PF: float | None = None, extra: str | None = None) -> ct.StateSpace:
+    """Valve current from the analog loops: i = PG (thc - th) - iv - FG1 F - PF dP.
 
     Parameters
     ----------
     p : ParameterSet
-        Uses ``PG`` (mA/rad) and ``FG1`` (mA/lbf, the direct force feedback).
-    PG, FG1 : float, optional
-        Overrides of the gains (for a root locus, set the swept one to 1 or 0).
+        Uses ``PG`` (mA/rad), ``FG1`` (mA/lbf, the direct force feedback) and ``PF``
+        (mA/psi, load-pressure feedback; 0 on the rig).
+    PG, FG1, PF : float, optional
+        Overrides of the gains (for a root locus, set the swept one to 0 and open it with
+        ``extra``).
+    extra : str, optional
+        Name of one more input added to the current with gain +1 (an open loop's input).
 
     Returns
     -------
     control.StateSpace
-        Static block: inputs ``thc, th, iv, F``; output ``i`` (mA).
+        Static block: inputs ``thc, th, iv, F, dP`` (and ``extra``); output ``i`` (mA).
     """
     pg = p.PG if PG is None else PG
     fg1 = p.FG1 if FG1 is None else FG1
-    return ct.ss([], [], [], [[pg, -pg, -1.0, -fg1]], inputs=["thc", "th", "iv", "F"],
-                 outputs="i", name="position_controller")
+    pf = p.PF if PF is None else PF
+    inputs, gains = ["thc", "th", "iv", "F", "dP"], [pg, -pg, -1.0, -fg1, -pf]
+    if extra is not None:
+        inputs, gains = inputs + [extra], gains + [1.0]
+    return ct.ss([], [], [], [gains], inputs=inputs, outputs="i", name="position_controller")
 
 
 def computer_model(p: ParameterSet, FG: float | None = None) -> ct.StateSpace:

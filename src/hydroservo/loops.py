@@ -119,12 +119,11 @@ def position_loop_open(p: ParameterSet, TG: float | None = None) -> ct.StateSpac
 def fg1_loop_open(p: ParameterSet) -> ct.StateSpace:
     """Open direct force loop in contact (7 states, FG1 = 1, thc = thB = 0).
 
-    The valve current is i = PG (thc - th) - iv + u, and the loop is u -> F, so that
-    negative feedback u = -FG1 F (the root-locus convention) is the thesis's direct path.
+    The valve current is i = PG (thc - th) - iv - PF dP + u, and the loop is u -> F, so
+    that negative feedback u = -FG1 F (the root-locus convention) is the direct path.
     """
     blocks = [actuator(p), servovalve(p), rate_feedback(p), force_sensor(p, True),
-              ct.ss([], [], [], [[p.PG, -p.PG, -1.0, 1.0]], inputs=["thc", "th", "iv", "u"],
-                    outputs="i", name="position_controller")]
+              position_controller(p, FG1=0.0, extra="u")]
     return _connect(blocks, ["u"], ["F"], "fg1_loop_open", ignore=["thc", "thB", "F_load"])
 
 

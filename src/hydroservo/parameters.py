@@ -84,6 +84,9 @@ class ParameterSet:
                                   low_open=False, group="force"))
     update_hz: float = field(metadata=_p("Hz", "computer program update rate",
                                          group="computer"))
+    PF: float = field(default=0.0, metadata=_p(
+        "mA/psi", "load-pressure feedback gain (0 on the rig; the thesis compared it)",
+        low_open=False, group="loops"))
     update_lag_factor: float = field(default=1.0, metadata=_p(
         "", "lag pole wUP = factor * update_hz (rad/s) in the continuous analysis; "
         "the thesis uses 1", group="computer"))

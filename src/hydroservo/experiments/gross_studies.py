@@ -344,10 +344,10 @@ class StrategyDesign:
         The PG rule's open loop and closed-loop poles.
     closed_loop : control.StateSpace
         :func:`strategy_loop` at these gains (inputs ``thc``, ``F_load``).
-    engine_params : ParameterSet or None
+    engine_params : ParameterSet
         A parameter set with which the engine's analog servo
         (:func:`hydroservo.engine.build_model` ``"servo"``) is exactly this loop from
-        ``thc``; None when the engine's servo cannot express it (pressure feedback).
+        ``thc`` (pressure feedback through the set's ``PF``).
     """
 
     key: str
@@ -358,7 +358,7 @@ class StrategyDesign:
     rules: dict
     PG_choice: design.GainChoice
     closed_loop: ct.StateSpace
-    engine_params: ParameterSet | None
+    engine_params: ParameterSet
 
     @property
     def poles(self) -> np.ndarray:
@@ -425,7 +425,8 @@ def design_strategies(p: ParameterSet, zeta: float = design.PG_TARGET_ZETA,
         strategy_loop(p, "leadlag", tg, rig.PG.value), rig.params)
     pf = _hydraulic_branch_gain("PF", pressure_loop_open(p, tg), p)
     add("pressure", "tach", tg, pf.value, {"TG": "the rig's TG (c), lead/lag removed",
-                                           "PF": pf.rule}, None)
+                                           "PF": pf.rule},
+        lambda pg: _tach_only_params(p, tg, pg).replace(PF=pf.value))
     return out
 
 
@@ -446,12 +447,9 @@ def _tach_only_params(p: ParameterSet, TG: float, PG: float) -> ParameterSet:
 def strategy_step(s: StrategyDesign, amplitude_rad: float, t_end: float, dt: float):
     """Linear step of the position command for a strategy (free space, no limits).
 
-    By the engine (as :func:`hydroservo.experiments.gross.step_response`: the analog servo
-    of :func:`hydroservo.engine.build_model`, exact transitions, the barrier out of reach)
-    wherever that servo expresses the strategy (``s.engine_params``). The
-    engine's servo has no load-pressure path to the valve current, so strategy (d) is the
-    same linear step computed by :func:`control.forced_response` on :func:`strategy_loop`
-    (exact for a held input; the tests check that both ways agree on strategy (b)).
+    By the engine, as :func:`hydroservo.experiments.gross.step_response`: the analog servo
+    of :func:`hydroservo.engine.build_model` with the strategy's parameter set
+    (``s.engine_params``), exact transitions, the barrier out of reach.
 
     Parameters
     ----------
@@ -464,29 +462,20 @@ def strategy_step(s: StrategyDesign, amplitude_rad: float, t_end: float, dt: flo
     Returns
     -------
     dict
-        ``t_s``, ``th_rad``, ``dP_psi``, ``i_mA`` arrays and ``by`` ("engine" or
-        "python-control").
+        ``t_s``, ``th_rad``, ``dP_psi``, ``i_mA`` arrays.
     """
     if design.min_damping(s.poles) <= 0:
         raise UnstableDesignError(f"strategy {s.key} is unstable in free space at TG = "
                                   f"{s.TG:.4g}, PG = {s.PG:.4g}, PF = {s.PF:.4g}")
-    if s.engine_params is not None:
-        # As gross.step_response, but the engine's stability check is skipped: it also
-        # checks the contact mode, which is unstable for (a) and is never entered here
-        # (the barrier is out of reach); free-space stability is checked above.
-        q = s.engine_params.replace(pressure_limit_psi=None, current_limit_mA=None)
-        model = build_model(q, "servo", allow_unstable=True)
-        z0 = model.initial_z(inputs={"thc": amplitude_rad, "thB": 1e3})
-        sim = simulate(model, t_end, dt, z0)
-        return {"t_s": sim.t, "th_rad": sim.state("th"), "dP_psi": sim.state("dP"),
-                "i_mA": sim.output("i"), "by": "engine"}
-    t = np.arange(int(round(t_end / dt)) + 1) * dt
-    u = np.vstack([np.full_like(t, amplitude_rad), np.zeros_like(t)])
-    resp = ct.forced_response(s.closed_loop, t, u)
-    y = {name: np.asarray(resp.outputs[k]) for k, name in
-         enumerate(s.closed_loop.output_labels)}
-    return {"t_s": t, "th_rad": y["th"], "dP_psi": y["dP"], "i_mA": y["i"],
-            "by": "python-control"}
+    # As gross.step_response, but the engine's stability check is skipped: it also checks
+    # the contact mode, which is unstable for (a) and is never entered here (the barrier is
+    # out of reach); free-space stability is checked above.
+    q = s.engine_params.replace(pressure_limit_psi=None, current_limit_mA=None)
+    model = build_model(q, "servo", allow_unstable=True)
+    z0 = model.initial_z(inputs={"thc": amplitude_rad, "thB": 1e3})
+    sim = simulate(model, t_end, dt, z0)
+    return {"t_s": sim.t, "th_rad": sim.state("th"), "dP_psi": sim.state("dP"),
+            "i_mA": sim.output("i")}
 
 
 def _freq(sys, f_hz):
@@ -649,8 +638,7 @@ def run_gross_strategies(p: ParameterSet, settings: dict) -> ExperimentResult:
             f"PG = {s.PG:.4g} mA/rad | dominant zeta {zeta_dom:.3f}, bandwidth "
             f"{fm['bandwidth_hz']:.3g} Hz, -90 deg {fm['phase90_hz']:.3g} Hz, overshoot "
             f"{sm['overshoot_pct']:.3g} %, 2 % settling {sm['settling_time_s']:.3g} s, droop "
-            f"{1e3 * metrics[f'droop_rad_per_lb_{key}']:.3g} mrad/lb | {rules} | step by "
-            f"{run['by']}.")
+            f"{1e3 * metrics[f'droop_rad_per_lb_{key}']:.3g} mrad/lb | {rules}.")
 
     own = _hydraulic_branch_gain("TG", tach_rate_loop_open(p), p)
     metrics["TG_rate_own_loop_rule"] = own.value
