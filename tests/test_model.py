@@ -145,3 +145,22 @@ def test_valve_current_limit_bounds_the_current_the_valve_sees():
     assert np.max(np.abs(sim.output("i"))) <= 5.0 + 1e-9
     assert np.max(np.abs(sim.output("i_cmd"))) > 5.0  # the loops asked for more
     assert np.max(np.abs(sim.state("xs"))) <= 5.0 * (1 + 0.2)  # second-order valve overshoot
+
+
+def test_a_scheduled_command_jump_leaves_a_saturated_valve_current():
+    # Regression: the mode must follow a held-input jump, not only crossings in motion.
+    p = NOMINAL.replace(current_limit_mA=5.0, pressure_limit_psi=None)
+    model = build_model(p, "servo")
+    sim = simulate(model, 0.5, 1e-4, model.initial_z(inputs={"thc": 1.047, "thB": 1e3}),
+                   schedule=[(0.02, "thc", 0.0)])
+    assert abs(sim.state("th")[-1]) < 1e-3
+    assert np.max(np.abs(sim.output("i"))) <= 5.0 + 1e-9
+
+
+def test_a_barrier_moved_behind_the_arm_is_in_contact_at_once():
+    model = build_model(NOMINAL, "servo")
+    sim = simulate(model, 0.06, 1e-4, model.initial_z(inputs={"thB": 1e3}),
+                   schedule=[(0.05, "thB", -0.001)])
+    k = int(round(0.05 / 1e-4))
+    assert model.modes[sim.mode[k]].contact == 1
+    assert sim.output("F")[k] == pytest.approx(NOMINAL.KC * 0.001)

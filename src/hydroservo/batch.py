@@ -40,6 +40,7 @@ from . import feel as feel_program
 from .control_laws import ForceLaw
 from .engine import CONTACT, Controller, HybridModel, Mode, Simulation, build_model
 from .errors import SimulationDivergedError, UnstableDesignError
+from .interfaces import adc_count, adrb_word
 from .parameters import ParameterSet
 
 __all__ = ["BatchChunk", "BatchResult", "model_for", "simulate_batch", "simulate_reference",
@@ -711,10 +712,8 @@ class _PythonFeel:
         c = self.c
         force = float(self.F_row[m] @ z)
         force += c.hum_lb * math.sin(2.0 * math.pi * c.hum_hz * t) + self.noise[k]
-        count = math.floor(force / c.lb_per_count + c.adc_offset_counts + 0.5)
-        top = 2 ** (c.adc_bits - 1)
-        count = min(max(count, -top), top - 1)
-        adrb = (-(int(count) << c.read_shift)) & 0o777777
+        adrb = adrb_word(adc_count(force, c.lb_per_count, c.adc_offset_counts, c.adc_bits),
+                         c.read_shift)
         feel_program.feel_cycle(self.mem, self.io, adrb, c.switches, c.force_shift,
                                 c.read_shift, c.shftp)
         value = feel_program.position_command_count(self.io) * c.rad_per_count

@@ -38,7 +38,7 @@ import scipy.linalg
 from . import feel as feel_program
 from .control_laws import ForceLaw, force_law_scalar
 from .errors import SimulationDivergedError, UnstableDesignError
-from .interfaces import DEFAULT_INTERFACE
+from .interfaces import DEFAULT_INTERFACE, adc_count, adrb_word
 from .loops import fine_loop, servo_loop
 from .parameters import ParameterSet
 
@@ -588,6 +588,30 @@ def _advance_rk4(z, mode, h, n_rk, M, G, n_g, g_target, g_clamp, g_value, nl_b, 
     return mode
 
 
+@numba.njit(cache=True)
+def _settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value):
+    """The mode a held-input jump puts the state in.
+
+    A mode's domain is where all its guards are negative. Guards fire on crossings while
+    the state moves; a jump of an input (a schedule, the D/A) can move a guard past zero
+    at once, so after a jump every guard already positive takes its transition.
+    """
+    for _ in range(8):  # a jump crosses at most one guard per limit (contact, pressure, current)
+        moved = False
+        for k in range(n_g[mode]):
+            g = _dot(G[mode, k], z)
+            scale = 0.0
+            for c in range(z.shape[0]):
+                scale += abs(G[mode, k, c] * z[c])
+            if g > 1e-12 * scale:
+                mode = _switch(z, mode, k, g_target, g_clamp, g_value)
+                moved = True
+                break
+        if not moved:
+            break
+    return mode
+
+
 CONTROLLER_NONE = 0
 CONTROLLER_FEEL = 1
 
@@ -605,21 +629,21 @@ def _run(z, mode, n_steps, h, Estep, Esub, n_sub, n_rk, M, Mb, S, G, GM, n_g, g_
     n_rec = 0
     pending = 0.0  # D/A value computed, applied one update later (computation delay)
     for k in range(n_steps + 1):
+        jumped = False
         while q < sched_step.shape[0] and sched_step[q] == k:
             z[sched_index[q]] = sched_value[q]
             q += 1
+            jumped = True
+        if jumped:
+            mode = _settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value)
         if controller == CONTROLLER_FEEL:
             # ctrl_int: thc index, force_shift, read_shift, shftp, switches, adc_bits, delay
             # ctrl_real: lb per count, rad per D/A count, hum lb, hum Hz, adc offset counts
             force = _dot(F_row[mode], z)
             t = k * h
             force += ctrl_real[2] * math.sin(2.0 * math.pi * ctrl_real[3] * t) + noise[k]
-            count = math.floor(force / ctrl_real[0] + ctrl_real[4] + 0.5)
-            top = 2 ** (ctrl_int[5] - 1)
-            count = min(max(count, -top), top - 1)
-            # READ negates the buffer and shifts it right: the A/D word is left-justified
-            # in the 18-bit buffer with the inverted sign the READ routine undoes.
-            adrb = (-(int(count) << ctrl_int[2])) & 0o777777
+            count = adc_count(force, ctrl_real[0], ctrl_real[4], ctrl_int[5])
+            adrb = adrb_word(count, ctrl_int[2])
             feel_program.feel_cycle(mem, io, adrb, ctrl_int[4], ctrl_int[1], ctrl_int[2],
                                     ctrl_int[3])
             value = feel_program.position_command_count(io) * ctrl_real[1]
@@ -628,6 +652,7 @@ def _run(z, mode, n_steps, h, Estep, Esub, n_sub, n_rk, M, Mb, S, G, GM, n_g, g_
                 pending = value
             else:
                 z[ctrl_int[0]] = value
+            mode = _settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value)
         if rec_every > 0 and k % rec_every == 0 and n_rec < rec_z.shape[0]:
             for c in range(nz):
                 rec_z[n_rec, c] = z[c]
@@ -680,12 +705,12 @@ class Controller:
     """
 
     memory: np.ndarray
-    force_shift: int = feel_program.DEFAULT_FORCE_SHIFT
-    read_shift: int = feel_program.DEFAULT_READ_SHIFT
-    shftp: int = feel_program.DEFAULT_SHFTP
+    # The converters' scales and the shifts used on the rig are not in the thesis: the
+    # defaults are the ones inferred, with their reasoning, in hydroservo.interfaces.
+    force_shift: int = DEFAULT_INTERFACE.force_shift
+    read_shift: int = DEFAULT_INTERFACE.read_shift
+    shftp: int = DEFAULT_INTERFACE.shftp
     switches: int = 0
-    # The converters' scales are not in the thesis: the defaults are the ones inferred,
-    # with their reasoning, in hydroservo.interfaces (one place for them).
     adc_bits: int = DEFAULT_INTERFACE.adc_bits
     lb_per_count: float = DEFAULT_INTERFACE.lb_per_count
     rad_per_count: float = DEFAULT_INTERFACE.rad_per_count
@@ -695,6 +720,29 @@ class Controller:
     noise_lb: float = DEFAULT_INTERFACE.noise_lb
     delay: bool = DEFAULT_INTERFACE.delay
     seed: int = 0
+
+    def __post_init__(self):
+        mem = np.asarray(self.memory)
+        if mem.ndim != 1 or mem.shape[0] < feel_program.N_VARIABLES \
+                or not np.issubdtype(mem.dtype, np.integer):
+            raise ValueError(f"Controller.memory must be FEEL's memory, {feel_program.N_VARIABLES}"
+                             " integer words (feel.initial_memory())")
+        if np.any((mem < 0) | (mem > 0o777777)):
+            raise ValueError("Controller.memory holds 18-bit words, 0 .. 0o777777")
+        for name in ("force_shift", "read_shift", "shftp"):
+            value = getattr(self, name)
+            if not isinstance(value, int | np.integer) or not 0 <= value <= 17:
+                raise ValueError(f"Controller.{name} = {value!r}: a whole shift count 0 .. 17")
+        if not isinstance(self.adc_bits, int | np.integer) \
+                or not 1 <= self.adc_bits <= 18 - self.read_shift:
+            raise ValueError(f"Controller.adc_bits = {self.adc_bits!r}: 1 .. "
+                             f"{18 - self.read_shift} (the count, shifted by read_shift, must "
+                             "fit the 18-bit A/D buffer)")
+        if not (self.lb_per_count > 0 and self.rad_per_count > 0):
+            raise ValueError("Controller.lb_per_count and rad_per_count must be > 0")
+        if not (self.noise_lb >= 0 and self.hum_lb >= 0 and np.isfinite(self.adc_offset_counts)):
+            raise ValueError("Controller: noise_lb and hum_lb must be >= 0, the A/D offset "
+                             "finite")
 
 
 @dataclass
@@ -768,6 +816,11 @@ def simulate(model: HybridModel, t_end: float, dt: float, z0: np.ndarray | None 
         raise ValueError("t_end and dt must be positive")
     if method not in ("exact", "rk4"):
         raise ValueError(f"method must be 'exact' or 'rk4', not {method!r}")
+    if record_every < 0:
+        raise ValueError(f"record_every = {record_every}: 0 (the end only) or more")
+    if controller is not None and "thc" not in model.inputs:
+        raise ValueError("the digital controller sets the position command thc: it needs the "
+                         "analog servo model, build_model(p, 'servo')")
     n_steps = int(round(t_end / dt))
     z = model.initial_z() if z0 is None else np.array(z0, dtype=float)
     m0 = _initial_mode(model, z, mode)

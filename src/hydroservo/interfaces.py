@@ -82,6 +82,7 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from .parameters import ParameterSet
@@ -190,6 +191,28 @@ class RigInterface:
                           adc_offset_counts=self.adc_offset_counts, hum_lb=self.hum_lb,
                           hum_hz=self.hum_hz, noise_lb=self.noise_lb, delay=self.delay,
                           seed=seed)
+
+
+@numba.njit(cache=True)
+def adc_count(force_lb, lb_per_count, offset_counts, bits):
+    """The A/D converter: force (lbf) to a two's complement count, rounded and clipped.
+
+    The one definition of the converter, used by the engine's compiled loop, the
+    reference simulation and the static analyses alike.
+    """
+    count = math.floor(force_lb / lb_per_count + offset_counts + 0.5)
+    top = 2 ** (bits - 1)
+    return int(min(max(count, -top), top - 1))
+
+
+@numba.njit(cache=True)
+def adrb_word(count, read_shift):
+    """The 18-bit A/D buffer word READ sees for a count.
+
+    READ negates the buffer and shifts it right by ``read_shift``: the count sits
+    left-justified in the 18-bit buffer with the inverted sign READ undoes.
+    """
+    return (-(count << read_shift)) & 0o777777
 
 
 #: The inferred defaults (see the module docstring).

@@ -32,6 +32,7 @@ import numpy as np
 from ..interfaces import (
     LIMITC_UNITS,
     RigInterface,
+    adc_count,
     physical_fg,
     rate_per_comrat,
     shift_for_fg,
@@ -225,9 +226,8 @@ class MapPrediction:
 
 
 def _adc_count(force_lb: float, interface: RigInterface) -> int:
-    top = 2 ** (interface.adc_bits - 1)
-    c = math.floor(force_lb / interface.lb_per_count + interface.adc_offset_counts + 0.5)
-    return int(min(max(c, -top), top - 1))
+    return adc_count(force_lb, interface.lb_per_count, interface.adc_offset_counts,
+                     interface.adc_bits)
 
 
 def static_map_prediction(p: ParameterSet, interface: RigInterface, comrat: int,

@@ -39,6 +39,7 @@ from ..interfaces import (
     CALIBRATION_RATE_PER_COUNT,
     DEFAULT_INTERFACE,
     RigInterface,
+    adc_count,
     comrat_for_rate,
     feel_memory,
     interface_notes,
@@ -340,7 +341,7 @@ def run_rig_load(p: ParameterSet, settings: dict) -> ExperimentResult:
                            "can be read; use a smaller load or a shorter duration_s")
     rate = float(np.polyfit(t[steady], th[steady], 1)[0])
     unit = physical_fg(iface, hz) * iface.lb_per_count * 2 ** iface.force_shift
-    count = math.floor(load / iface.lb_per_count + iface.adc_offset_counts + 0.5)
+    count = adc_count(load, iface.lb_per_count, iface.adc_offset_counts, iface.adc_bits)
     uprate = _feel_uprate(0, count >> iface.force_shift)
     rforce = count >> iface.force_shift
     m = {"rate_rad_s": rate, "expected_rate_rad_s": -q.realised * load,
