@@ -623,11 +623,21 @@ def simulate_reference(model: HybridModel, t_end: float, dt: float,
         return Simulation(model, grid, rec_z, rec_mode)
 
     feel = _PythonFeel(model, controller, n_steps) if controller is not None else None
+    def settle(m):
+        # As the engine: a held-input jump that leaves a mode's domain (a guard already
+        # positive) takes that guard's transition at once.
+        return engine._settle_mode(z, m, model.guards, model.n_guards, model.guard_target,
+                                   model.guard_clamp, model.guard_value)
+
     for k in range(n_steps + 1):
-        for index, value in events.get(k, ()):
+        jumps = events.get(k, ())
+        for index, value in jumps:
             z[index] = value
+        if jumps:
+            m = settle(m)
         if feel is not None:
             feel.update(k, k * dt, z, m)
+            m = settle(m)
         rec_z[k], rec_mode[k] = z, m
         if k == n_steps:
             break
