@@ -90,6 +90,12 @@ class ParameterSet:
     update_lag_factor: float = field(default=1.0, metadata=_p(
         "", "lag pole wUP = factor * update_hz (rad/s) in the continuous analysis; "
         "the thesis uses 1", group="computer"))
+    # --- force sensor rating (thesis: 1000 microstrain at 100 lb, full scale 110 lb, FS 3)
+    sensor_full_scale_lb: float = field(default=110.0, metadata=_p(
+        "lbf", "force sensor full scale", group="force"))
+    sensor_safety_factor: float = field(default=3.0, metadata=_p(
+        "", "force sensor factor of safety (its load limit is full scale times this)",
+        low=1.0, low_open=False, group="force"))
     # --- physical limits (None: no limit)
     pressure_limit_psi: float | None = field(default=None, metadata=_p(
         "psi", "load pressure limit (hardware maximum)", optional=True, group="limits"))
