@@ -24,13 +24,17 @@ import numpy as np
 import scipy.optimize
 
 from .analysis import rootlocus as rl
-from .errors import UnstableDesignError
+from .errors import DesignError, UnstableDesignError
 from .loops import fg1_loop_open, fg_loop_open, fine_loop, position_loop_open, rate_loop_open
 from .parameters import ParameterSet
 
 #: Dominant damping ratio the PG rule aims at, and the thesis's acceptable window.
 PG_TARGET_ZETA = 0.75
 PG_ZETA_WINDOW = (0.7, 0.8)
+#: Where the PG rule searches, mA/rad.
+PG_SEARCH_RANGE = (1e-3, 1e4)
+#: Where the gain-margin rules search for the stability limit (FG1 mA/lbf, FG rad/(s lbf)).
+FORCE_GAIN_SEARCH_RANGE = (1e-9, 1e4)
 #: Gain margin kept by the FG1 and FG rules, dB (a common design margin; factor 3.16).
 FORCE_GAIN_MARGIN_DB = 10.0
 #: Smallest damping ratio in contact that the consistent worn-seal set must reach.
@@ -62,13 +66,25 @@ def rate_gain(p: ParameterSet) -> GainChoice:
         ``value`` is TG (mA s/rad); the closed-loop poles at TG contain a double real
         root at the breakaway point of the hydraulic branches.
     """
+    if p.zH >= 1.0:
+        raise DesignError(
+            f"TG rule: the hydraulic poles are already real (zH = {p.zH:.3g} >= 1), so "
+            "there is no breakaway of the hydraulic pair to place; give TG with --set TG=...")
     L = rate_loop_open(p)
     points = rl.breakaway_points(L)
     if len(points) == 0:
-        raise UnstableDesignError("the rate loop has no breakaway point: TG rule fails")
-    # The hydraulic branches are the slow pair: they leave the real axis... and meet first,
-    # at the smallest positive gain of all the meeting points.
+        raise DesignError("TG rule: the rate loop's branches never meet on the real axis "
+                          "(no breakaway point); give TG with --set TG=...")
+    # The hydraulic pair is the slowest open-loop pair: its branches come down to the real
+    # axis first, at the smallest positive gain of all the meeting points. Check that the
+    # meeting point is the one the hydraulic branch reaches.
     k = int(np.argmin(points["gain"]))
+    data = rl.root_locus_data(L, gains=np.linspace(0.0, float(points["gain"][k]), 400))
+    start = np.argmin(np.abs(data.loci[0] - hydraulic_poles(p).max()))
+    end = data.loci[-1, start]
+    if abs(end - points["s"][k]) > 1e-3 * abs(points["s"][k]):
+        raise DesignError("TG rule: the first meeting point on the real axis is not the "
+                          "hydraulic pair's; give TG with --set TG=...")
     tg = rl.breakaway_gain(L, near=float(points["s"][k]))
     poles = rl.closed_loop_poles(L, tg)
     return GainChoice("TG", float(tg),
@@ -89,15 +105,25 @@ def position_gain(p: ParameterSet, TG: float | None = None,
         Target dominant damping (default :data:`PG_TARGET_ZETA`).
     """
     L = position_loop_open(p, TG)
-    pg = rl.gain_for_damping(L, zeta, gain_range=(1e-3, 1e4))
+    try:
+        pg = rl.gain_for_damping(L, zeta, gain_range=PG_SEARCH_RANGE)
+    except ValueError as exc:
+        tg = p.TG if TG is None else TG
+        raise DesignError(f"PG rule: no PG in {PG_SEARCH_RANGE} mA/rad gives the dominant "
+                          f"poles damping {zeta} with TG = {tg:.4g} ({exc}); change TG or "
+                          "zeta, or give PG with --set PG=...") from None
     poles = rl.closed_loop_poles(L, pg)
     return GainChoice("PG", float(pg), f"dominant damping ratio {zeta}", L, poles)
 
 
 def _gain_margin_rule(name: str, L, margin_db: float) -> GainChoice:
-    k_max = rl.max_stable_gain(L, gain_range=(1e-7, 10.0))
+    try:
+        k_max = rl.max_stable_gain(L, gain_range=FORCE_GAIN_SEARCH_RANGE)
+    except ValueError as exc:
+        raise DesignError(f"{name} rule: {exc}") from None
     if not np.isfinite(k_max):
-        raise UnstableDesignError(f"the {name} loop is stable at every gain: no margin rule")
+        raise DesignError(f"{name} rule: the loop is stable at every gain in "
+                          f"{FORCE_GAIN_SEARCH_RANGE}: no gain margin to keep")
     k = k_max / 10 ** (margin_db / 20.0)
     return GainChoice(name, float(k),
                       f"gain margin {margin_db:g} dB below the stability limit {k_max:.4g}",
@@ -123,13 +149,9 @@ def min_damping(poles: np.ndarray) -> float:
     return float(np.min(-poles.real / mags))
 
 
-def contact_poles(p: ParameterSet, with_computer: bool = True) -> np.ndarray:
-    """Closed-loop poles with the sensor against a rigid barrier (9 or 7 states)."""
-    if with_computer:
-        return np.asarray(fine_loop(p, contact=True).poles())
-    from .loops import servo_loop
-
-    return np.asarray(servo_loop(p, contact=True).poles())
+def contact_poles(p: ParameterSet) -> np.ndarray:
+    """Closed-loop poles with the sensor against a rigid barrier (9 states, computer model)."""
+    return np.asarray(fine_loop(p, contact=True).poles())
 
 
 @dataclass(frozen=True)
@@ -156,7 +178,7 @@ def worn_seal(as_read: ParameterSet, min_damping_ratio: float = WORN_SEAL_MIN_DA
 
     z0 = as_read.zH
     d0 = margin(z0) + min_damping_ratio
-    if margin(z0) >= 0:
+    if d0 >= min_damping_ratio:
         zH = z0
     else:
         hi = z0

@@ -44,5 +44,9 @@ class UnstableDesignError(HydroservoError):
     """A closed loop built from the parameters is unstable where stability is required."""
 
 
+class DesignError(HydroservoError):
+    """A gain rule has no answer for these parameters (say which rule and why)."""
+
+
 class SimulationDivergedError(HydroservoError):
     """A simulation left the physically meaningful range (state blew up or became NaN)."""

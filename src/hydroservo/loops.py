@@ -23,11 +23,6 @@ from .control_laws import computer_model, position_controller, rate_feedback
 from .parameters import ParameterSet
 from .plant import actuator, force_sensor, servovalve
 
-#: State order of the servo (thesis Figure 3-9, with dP in place of th'').
-SERVO_STATES = ("th", "th_dot", "dP", "xs", "xs_dot", "iv", "iL")
-#: The two computer states of the continuous fine-motion model.
-COMPUTER_STATES = ("iF", "thc")
-
 _SERVO_OUTPUTS = ["th", "th_dot", "dP", "F", "i", "xs", "iv"]
 
 
@@ -76,7 +71,8 @@ def servo_loop(p: ParameterSet, contact: bool = False) -> ct.StateSpace:
     -------
     control.StateSpace
         Inputs ``thc`` (rad), ``thB`` (rad), ``F_load`` (lbf); outputs
-        ``th, th_dot, dP, F, i, xs, iv``; states :data:`SERVO_STATES`.
+        ``th, th_dot, dP, F, i, xs, iv``; states ``th, th_dot, dP, xs, xs_dot, iv, iL``
+        (thesis Figure 3-9, with dP in place of th'').
     """
     return _connect(_blocks(p, contact), ["thc", "thB", "F_load"], _SERVO_OUTPUTS, "servo")
 
@@ -97,23 +93,28 @@ def fine_loop(p: ParameterSet, contact: bool = True) -> ct.StateSpace:
 
 
 def rate_loop_open(p: ParameterSet) -> ct.StateSpace:
-    """Open rate loop i -> iv with TG = 1 (position loop open): a root locus in TG.
+    """Open rate loop v -> iv with TG = 1 (position loop open): a root locus in TG.
 
-    Order 6: hydraulics (2), servovalve (2), tachometer lag, lead/lag pole; one zero at
-    the lead -wD. The angle state, not seen by the rate signal, is removed.
+    i = v - PF dP: load-pressure feedback, if the set has any, stays closed inside. Order
+    6: hydraulics (2), servovalve (2), tachometer lag, lead/lag pole; one zero at the lead
+    -wD. The angle state, not seen by the rate signal, is removed.
     """
-    return _connect([actuator(p), servovalve(p), rate_feedback(p, TG=1.0)], ["i"], ["iv"],
-                    "rate_loop_open", ignore=["T_ext"], drop=("th",))
+    current = ct.ss([], [], [], [[1.0, -p.PF]], inputs=["v", "dP"], outputs="i",
+                    name="valve_current")
+    return _connect([actuator(p), servovalve(p), rate_feedback(p, TG=1.0), current], ["v"],
+                    ["iv"], "rate_loop_open", ignore=["T_ext"], drop=("th",))
 
 
 def position_loop_open(p: ParameterSet, TG: float | None = None) -> ct.StateSpace:
     """Open position loop e -> th with the rate loop closed at TG and PG = 1.
 
-    i = e - iv with e = PG (thc - th): the root locus in PG of the gross-motion servo.
+    i = e - iv - PF dP with e = PG (thc - th): the root locus in PG of the gross-motion
+    servo (the analog position controller with its command opened at ``e``).
     """
     blocks = [actuator(p), servovalve(p), rate_feedback(p, TG),
-              ct.summing_junction(["e", "-iv"], "i", name="sum")]
-    return _connect(blocks, ["e"], ["th"], "position_loop_open", ignore=["T_ext"])
+              position_controller(p, PG=0.0, FG1=0.0, extra="e")]
+    return _connect(blocks, ["e"], ["th"], "position_loop_open",
+                    ignore=["T_ext", "thc", "F"])
 
 
 def fg1_loop_open(p: ParameterSet) -> ct.StateSpace:

@@ -320,24 +320,54 @@ def load_parameters(spec: str | Path | ParameterSet | None = None) -> ParameterS
     if not path.is_file():
         raise ParameterError("params", str(spec),
                              f"neither a built-in set ({', '.join(BUILTIN_SETS)}) nor a file")
-    text = path.read_text(encoding="utf-8")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ParameterError("params", str(path), f"cannot read it as UTF-8 text ({exc})"
+                             ) from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ParameterError("params", str(path), f"not valid TOML: {exc}") from None
-    table = data.get("parameters", data)
-    base_name = table.pop("base", data.pop("base", "nominal"))
-    if base_name not in BUILTIN_SETS:
+        # tomllib says "(at line L, column C)": the message keeps it.
+        raise ParameterError("params", str(path), f"not valid TOML: {exc}", str(path)) from None
+    base_name = data.pop("base", "nominal")
+    if "parameters" in data:
+        table = data.pop("parameters")
+        if not isinstance(table, dict):
+            raise ParameterError("parameters", table, "must be a table ([parameters])",
+                                 f"{path}:{_line_of(text, 'parameters')}")
+        if data:
+            extra = ", ".join(sorted(data))
+            raise ParameterError(extra, "", "keys outside [parameters] are not read: put them "
+                                 "inside the table (only 'base' may stand above it)", str(path))
+        section = _section_start(text, "parameters")
+    else:
+        table, section = data, 0
+    for key, value in table.items():
+        if isinstance(value, dict):
+            raise ParameterError(key, "table", "nested tables are not parameters",
+                                 f"{path}:{_line_of(text, key, section)}")
+    if not isinstance(base_name, str) or base_name not in BUILTIN_SETS:
         raise ParameterError("base", base_name, f"must be one of {', '.join(BUILTIN_SETS)}",
                              f"{path}:{_line_of(text, 'base')}")
-    lines = {key: _line_of(text, key) for key in table}
+    lines = {key: _line_of(text, key, section) for key in table}
     lines = {k: v for k, v in lines.items() if v}
     return _build(BUILTIN_SETS[base_name](), table, str(path), lines, name=path.stem)
 
 
-def _line_of(text: str, key: str) -> int:
-    pattern = re.compile(rf"^\s*{re.escape(key)}\s*=")
+def _section_start(text: str, name: str) -> int:
+    """Line number of a ``[name]`` header (0 if none)."""
+    pattern = re.compile(rf"^\s*\[{re.escape(name)}\]\s*(#.*)?$")
     for number, line in enumerate(text.splitlines(), start=1):
         if pattern.match(line):
+            return number
+    return 0
+
+
+def _line_of(text: str, key: str, after: int = 0) -> int:
+    """Line number of ``key = ...`` after line ``after`` (0 if not found)."""
+    pattern = re.compile(rf"^\s*{re.escape(key)}\s*=")
+    for number, line in enumerate(text.splitlines(), start=1):
+        if number > after and pattern.match(line):
             return number
     return 0

@@ -22,6 +22,9 @@ import numpy as np
 
 from .parameters import ParameterSet
 
+#: Barrier angle that stands for "no barrier": far beyond any angle the arm can reach, rad.
+NO_BARRIER_RAD = 1e3
+
 
 def servovalve(p: ParameterSet) -> ct.StateSpace:
     """Second-order servovalve: xs'' = wV^2 (i - xs) - 2 zV wV xs'.
@@ -90,9 +93,3 @@ def force_sensor(p: ParameterSet, contact: bool) -> ct.StateSpace:
     D = [[kc, -kc, 1.0], [p.R * kc, -p.R * kc, p.R]]
     return ct.ss([], [], [], D, inputs=["th", "thB", "F_load"], outputs=["F", "T_ext"],
                  name="force_sensor")
-
-
-def load_pressure_rate_row(p: ParameterSet) -> dict[str, float]:
-    """Coefficients of dP' on (xs, th_dot, dP): the flow balance the pressure limit acts on."""
-    k = 2.0 / p.C
-    return {"xs": k * p.KS, "th_dot": -k * p.D, "dP": -k / p.RL}

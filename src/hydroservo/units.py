@@ -9,6 +9,7 @@ those internal units.
 from __future__ import annotations
 
 import functools
+import math
 
 import pint
 
@@ -22,6 +23,11 @@ def registry() -> pint.UnitRegistry:
     # The thesis counts the program cycle in "updates per second".
     ureg.define("update = 1 = upd")
     return ureg
+
+
+def _hertz_power(units) -> float:
+    """Exponent of hertz (cycles per second) in a pint unit."""
+    return float(sum(power for name, power in units._units.items() if name == "hertz"))
 
 
 def to_internal(value: object, unit: str, key: str, source: str | None = None) -> float:
@@ -65,7 +71,10 @@ def to_internal(value: object, unit: str, key: str, source: str | None = None) -
         if quantity.dimensionless and not ureg.Quantity(1, unit).dimensionless:
             # A bare number in a string: take it in the internal unit.
             return float(quantity.magnitude)
-        return float(quantity.to(unit).magnitude)
+        # pint takes the radian as dimensionless, so "80 Hz" would become 80 rad/s: count
+        # a hertz as one cycle (2 pi rad) per second wherever the two units meet.
+        cycles = _hertz_power(quantity.units) - _hertz_power(ureg.Unit(unit))
+        return float(quantity.to(unit).magnitude) * (2.0 * math.pi) ** cycles
     except pint.DimensionalityError:
         raise ParameterError(
             key, value,

@@ -17,12 +17,11 @@ from ..engine import CONTACT, build_model, simulate
 from ..errors import SettingError
 from ..loops import servo_loop
 from ..parameters import ParameterSet
+from ..plant import NO_BARRIER_RAD
 from ..plots.rootlocus import root_locus_plot
 from ..plots.time import time_traces_plot
 from .gross import _pairs
 from .registry import ExperimentResult, Setting, register
-
-_FAR = 1e3  # rad: a barrier this far away is never reached
 
 
 def fine_settings(rate=0.25, barrier=0.05, duration=0.5, load=0.0, load_on=0.0,
@@ -68,7 +67,7 @@ def check_barrier(settings: dict) -> float:
     """The barrier angle; a barrier at or behind the sensor at t = 0 must be asked for."""
     barrier = settings["barrier_rad"]
     if barrier is None:
-        return _FAR
+        return NO_BARRIER_RAD
     if barrier <= 0 and not settings["start_in_contact"]:
         raise SettingError(
             f"barrier_rad = {barrier}: the barrier is at or inside the sensor at t = 0 "

@@ -12,8 +12,10 @@ from .. import design
 from ..analysis import metrics as response_metrics
 from ..analysis import rootlocus as rl
 from ..engine import build_model, simulate
+from ..errors import SettingError
 from ..loops import servo_loop
 from ..parameters import ParameterSet
+from ..plant import NO_BARRIER_RAD
 from ..plots.bode import bode_plot
 from ..plots.rootlocus import root_locus_plot
 from ..plots.time import time_traces_plot
@@ -112,7 +114,7 @@ def step_response(p: ParameterSet, amplitude_rad: float, t_end: float, dt: float
     """
     q = p if limits else p.replace(pressure_limit_psi=None, current_limit_mA=None)
     model = build_model(q, "servo")
-    z0 = model.initial_z(inputs={"thc": amplitude_rad, "thB": 1e3})  # barrier out of reach
+    z0 = model.initial_z(inputs={"thc": amplitude_rad, "thB": NO_BARRIER_RAD})
     return simulate(model, t_end, dt, z0, method=method)
 
 
@@ -121,6 +123,11 @@ def run_gross_step(p: ParameterSet, settings: dict) -> ExperimentResult:
     g = _designed(p, settings)
     q = g.params
     amp, t_end, dt = settings["amplitude_rad"], settings["duration_s"], settings["dt_s"]
+    if amp == 0:
+        raise SettingError("amplitude_rad = 0: a step response needs a non-zero step")
+    if t_end < 10 * dt:
+        raise SettingError(f"duration_s = {t_end} with dt_s = {dt}: fewer than 10 samples; "
+                           "lengthen the run or shorten the step")
     exact = step_response(q, amp, t_end, dt, "exact", settings["limits"])
     rk4 = step_response(q, amp, t_end, dt, "rk4", settings["limits"])
     th, th_rk4 = exact.state("th"), rk4.state("th")
@@ -159,14 +166,22 @@ def run_gross_frequency(p: ParameterSet, settings: dict) -> ExperimentResult:
     """Closed-loop th/thc frequency response: bandwidth, -90 deg, roll-off."""
     g = _designed(p, settings)
     q = g.params
+    if not settings["f_min_hz"] * 10 <= settings["f_max_hz"]:
+        raise SettingError(f"f_min_hz = {settings['f_min_hz']}, f_max_hz = "
+                           f"{settings['f_max_hz']}: the range must span at least a decade")
     f = np.logspace(np.log10(settings["f_min_hz"]), np.log10(settings["f_max_hz"]), 400)
     sys = servo_loop(q, contact=False)["th", "thc"]
     mag, phase = _response(sys, f)
-    fm = response_metrics.frequency_metrics(2 * np.pi * f, mag, phase)
+    fm = response_metrics.frequency_metrics(2 * np.pi * f, mag, phase, errors="nan")
     notes = [f"TG = {q.TG:.4g}, PG = {q.PG:.4g}.",
              "The rig measured a 5.2 Hz bandwidth, -90 deg at 4.5 Hz and -20 dB/decade "
              "roll-off; the thesis blames unchecked valve data and a strip-chart reading of "
              "wH and zH for the model being slower."]
+    missing = [k for k in ("bandwidth_hz", "phase90_hz", "rolloff_db_per_decade")
+               if not np.isfinite(fm[k])]
+    if missing:
+        notes.append(f"Not reached in {settings['f_min_hz']:g}-{settings['f_max_hz']:g} Hz: "
+                     f"{', '.join(missing)} (widen the range).")
     return ExperimentResult(
         "gross-frequency", parameters=q.to_dict(),
         metrics={"bandwidth_hz": fm["bandwidth_hz"], "phase90_hz": fm["phase90_hz"],
