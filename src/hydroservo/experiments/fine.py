@@ -116,7 +116,7 @@ def ringing_hz(t: np.ndarray, force: np.ndarray, t0: float, window: float = 0.15
     if len(f) < 5:
         return math.nan
     peaks = np.flatnonzero((f[1:-1] > f[:-2]) & (f[1:-1] >= f[2:])) + 1
-    if len(peaks) < 2:
+    if len(peaks) < 3:  # two peaks are an overshoot and a wobble, not a ringing
         return math.nan
     return float(1.0 / np.mean(np.diff(tt[peaks])))
 
@@ -134,12 +134,17 @@ def run_contact_poles(p: ParameterSet, settings: dict) -> ExperimentResult:
     """Poles in contact (7 states, FG1 = 0; and 9 states) and the FG1/FG rules."""
     poles7 = np.asarray(servo_loop(p.replace(FG1=0.0), contact=True).poles())
     poles9 = design.contact_poles(p)
+    stiff = p.R * p.KC + p.I * p.wH**2
+    # The contact resonance is the mode the sensor spring creates: of the complex pairs,
+    # the one nearest the sensor-and-oil frequency sqrt((R KC + I wH^2) / I) (the least
+    # damped pair can be the servovalve's when the sensor is soft).
     cplx = poles7[poles7.imag > 1e-9]
-    zetas = -cplx.real / np.abs(cplx)
-    resonance = cplx[np.argmin(zetas)]
+    if cplx.size == 0:
+        raise SettingError("no oscillatory mode in contact: the contact is overdamped with "
+                           "these parameters (no contact resonance)")
+    resonance = cplx[np.argmin(np.abs(np.abs(cplx) - math.sqrt(stiff / p.I)))]
     fg1 = design.direct_force_gain(p)
     fg = design.computer_force_gain(p)
-    stiff = p.R * p.KC + p.I * p.wH**2
     return ExperimentResult(
         "contact-poles",
         metrics={"poles": _pairs(poles7), "contact_resonance_rad_s": float(abs(resonance)),
@@ -183,6 +188,11 @@ register(name="contact-poles",
 
 def run_collision_passive(p: ParameterSet, settings: dict) -> ExperimentResult:
     """Collision with FG = FG1 = 0, with the pressure limit and without it."""
+    given = {"FG", "FG1"} & set(settings.get("overridden_parameters", ()))
+    if given:
+        raise SettingError(f"collision-passive runs without force feedback (FG = FG1 = 0): "
+                           f"drop --set {', '.join(sorted(given))}, or run "
+                           "collision-accommodation")
     q = p.replace(FG=0.0, FG1=0.0)
     sim = run_fine(q, settings)
     m = contact_metrics(sim)
@@ -205,19 +215,28 @@ def run_collision_accommodation(p: ParameterSet, settings: dict) -> ExperimentRe
     sim = run_fine(p, settings)
     m = contact_metrics(sim)
     m["ringing_hz"] = ringing_hz(sim.t, sim.output("F"), m["contact_time_s"])
-    m["steady_force_rate_over_FG_lb"] = (settings["rate"] / p.FG + settings["force_setpoint_lb"]
-                                         if p.FG > 0 else math.inf)
+    law = force_law_from(settings)
+    # At rest in contact the computer's integrator stops: rate = FG phi(F - F_set).
+    m["steady_force_lb"] = (settings["force_setpoint_lb"] + law.inverse(settings["rate"] / p.FG)
+                            if p.FG > 0 else math.inf)
     return ExperimentResult(
         "collision-accommodation", metrics=m, traces={"collision": trace_of(sim)},
-        notes=[f"FG = {p.FG:g}, FG1 = {p.FG1:g}: the steady contact force is rate/FG = "
-               f"{m['steady_force_rate_over_FG_lb']:.4g} lbf for the linear law."])
+        notes=[f"FG = {p.FG:g}, FG1 = {p.FG1:g}, {law.kind} law: at rest in contact "
+               f"rate = FG phi(F - F_set), so the steady force is {m['steady_force_lb']:.4g} "
+               "lbf (rate/FG for the linear law)."])
 
 
 def run_load_steady(p: ParameterSet, settings: dict) -> ExperimentResult:
     """A load on the sensor in free space: the steady rate, then its release."""
+    on, off, end = settings["load_on_s"], settings["load_off_s"], settings["duration_s"]
+    off = end if off is None else off
+    if not on < off <= end:
+        raise SettingError(f"load_on_s = {on}, load_off_s = {settings['load_off_s']}, "
+                           f"duration_s = {end}: need load_on_s < load_off_s <= duration_s")
+    if settings["load_lb"] == 0:
+        raise SettingError("load_lb = 0: a steady-load run needs a load")
     sim = run_fine(p, settings)
     t, v, th = sim.t, sim.signal("th_dot"), sim.signal("th")
-    on, off = settings["load_on_s"], settings["load_off_s"] or settings["duration_s"]
     steady = (t > on + 0.6 * (off - on)) & (t < off)
     after = t >= off
     rate = float(np.mean(v[steady]))
@@ -228,9 +247,13 @@ def run_load_steady(p: ParameterSet, settings: dict) -> ExperimentResult:
          else math.nan}
     return ExperimentResult(
         "load-steady", metrics=m, traces={"load": trace_of(sim)},
-        notes=[f"A {settings['load_lb']:g} lbf load drives the arm away at FG x load = "
-               f"{p.FG * settings['load_lb']:.4g} rad/s (damper-like accommodation); after "
-               "release the integrator holds the position."])
+        notes=[f"A {settings['load_lb']:g} lbf load drives the arm away at "
+               f"{abs(rate):.4g} rad/s, against FG x load = {p.FG * settings['load_lb']:.4g} "
+               "rad/s (damper-like accommodation).",
+               f"After release the arm moves {m['drift_after_release_rad']:+.3g} rad by the end "
+               "of the run (the thesis: it stays where it is); for scale, the static leakage "
+               "droop of the position loop under this load is (R F/D)/(RL KS PG) = "
+               f"{p.R * settings['load_lb'] / p.D / (p.RL * p.KS * p.PG):.3g} rad."])
 
 
 def run_touch(p: ParameterSet, settings: dict) -> ExperimentResult:
