@@ -396,10 +396,10 @@ def run(
     csv: Annotated[Path | None, typer.Option(
         "--csv", metavar="FILE.csv", show_default=False,
         help="Write the traces as CSV (columns with units in their names, time t_s "
-             "first). Several traces go to FILE-<trace>.csv.")] = None,
+             "first). Several traces go to FILE-TRACE.csv, one per trace.")] = None,
     parquet: Annotated[Path | None, typer.Option(
         "--parquet", metavar="FILE.parquet", show_default=False,
-        help="Write the traces as Parquet; several go to FILE-<trace>.parquet.")] = None,
+        help="Write the traces as Parquet; several go to FILE-TRACE.parquet.")] = None,
 ) -> None:
     """Run one experiment and print its metrics (a table, or JSON with --json).
 
@@ -425,7 +425,14 @@ def run(
             if plot.suffix.lower() not in PLOT_FORMATS:
                 raise HydroservoError(f"--plot {str(plot)!r}: the file must end with one of "
                                       f"{', '.join(PLOT_FORMATS)}")
+        for path in (plot, csv, parquet):
+            if path is not None and not path.resolve().parent.is_dir():
+                raise HydroservoError(f"{path}: the folder {path.resolve().parent} does not "
+                                      "exist")
         result = run_experiment(name, params, overrides)
+        if (csv or parquet) and not result.traces:
+            raise HydroservoError(f"experiment {name!r} produced no traces to write to "
+                                  f"{csv or parquet}; drop --csv/--parquet")
         if plot is not None:
             for path in save_figures(list(exp.plot(result) or []), plot):
                 wrote(path)

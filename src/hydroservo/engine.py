@@ -164,7 +164,8 @@ class HybridModel:
                 f"the closed loop with {name} is unstable ({words} rad/s): its simulation "
                 "would only show a growing oscillation. Change the gains or the parameter "
                 "set (for the worn seal, 'worn' is the set made consistent by the stated "
-                "rule); build_model(..., allow_unstable=True) simulates it anyway")
+                "rule). In the Python API, build_model(..., allow_unstable=True) simulates it "
+                "anyway")
         self._tables["stable"] = True
 
     def initial_z(self, states: dict[str, float] | None = None,
