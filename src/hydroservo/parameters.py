@@ -146,7 +146,7 @@ class ParameterSet:
         out: dict[str, float | None | str] = {"name": self.name}
         for f in parameter_fields():
             out[f.name] = getattr(self, f.name)
-        out.update(wH=self.wH, zH=self.zH, KH=self.KH, wUP=self.wUP)
+        out.update({key: getattr(self, key) for key in DERIVED})
         return out
 
 
@@ -196,7 +196,15 @@ def validate(params: ParameterSet, source: str | None = None) -> None:
 
 # --------------------------------------------------------------------------- building
 
-_DERIVED_INPUTS = ("wH", "zH", "KH")
+#: The derived quantities: unit and description (computed from the fields, never stored).
+DERIVED = {
+    "wH": ("rad/s", "hydraulic resonance, wH^2 = 2 D^2/(I C) (derived)"),
+    "zH": ("", "hydraulic damping ratio, 2 zH wH = 2/(RL C) (derived)"),
+    "KH": ("rad/(s*mA)", "actuator rate gain, KH = KS/D (derived)"),
+    "wUP": ("rad/s", "update-rate lag pole, update_lag_factor * update_hz (derived)"),
+}
+#: Derived quantities a user may give: zH sets RL; wH and KH are checked against the rest.
+DERIVED_INPUTS = ("wH", "zH", "KH")
 
 
 def _build(base: ParameterSet, values: Mapping[str, object], source: str,
@@ -210,12 +218,12 @@ def _build(base: ParameterSet, values: Mapping[str, object], source: str,
     new: dict[str, float | None] = {}
     derived: dict[str, float] = {}
     for key, raw in values.items():
-        if key in _DERIVED_INPUTS:
-            derived[key] = to_internal(raw, {"wH": "rad/s", "zH": "", "KH": "rad/(s*mA)"}[key],
-                                       key, where(key))
+        if key in DERIVED_INPUTS:
+            derived[key] = to_internal(raw, DERIVED[key][0] or "dimensionless", key,
+                                       where(key))
             continue
         if key not in fields:
-            known = ", ".join(sorted([*fields, *_DERIVED_INPUTS]))
+            known = ", ".join(sorted([*fields, *DERIVED_INPUTS]))
             raise ParameterError(key, raw, f"unknown parameter (known: {known})", where(key))
         meta = fields[key].metadata
         if meta["optional"] and isinstance(raw, str) and raw.strip().lower() in ("none", "off"):

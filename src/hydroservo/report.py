@@ -48,7 +48,7 @@ from . import __version__
 from .errors import HydroservoError, SettingError
 from .experiments.registry import Experiment, ExperimentResult, get
 from .io import to_jsonable, write_atomic
-from .parameters import describe, load_parameters
+from .parameters import DERIVED, describe, load_parameters
 
 __all__ = ["ExperimentFailure", "Section", "BuiltReport", "run_report", "build_report",
            "failures", "format_value", "DEFAULT_TITLE"]
@@ -56,12 +56,7 @@ __all__ = ["ExperimentFailure", "Section", "BuiltReport", "run_report", "build_r
 DEFAULT_TITLE = "hydroservo report"
 
 #: Units and descriptions of the derived parameters in :meth:`ParameterSet.to_dict`.
-DERIVED_PARAMETERS = {
-    "wH": ("rad/s", "hydraulic resonance, wH^2 = 2 D^2/(I C) (derived)"),
-    "zH": ("", "hydraulic damping ratio, 2 zH wH = 2/(RL C) (derived)"),
-    "KH": ("rad/(s*mA)", "actuator rate gain, KH = KS/D (derived)"),
-    "wUP": ("rad/s", "update-rate lag pole, update_lag_factor * update_hz (derived)"),
-}
+DERIVED_PARAMETERS = DERIVED
 
 
 @dataclass

@@ -48,7 +48,7 @@ import numpy as np
 
 from ..errors import ParameterError, SettingError
 from ..io import to_jsonable
-from ..parameters import ParameterSet, load_parameters, parameter_fields
+from ..parameters import DERIVED_INPUTS, ParameterSet, load_parameters, parameter_fields
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -336,7 +336,7 @@ def parameter_keys() -> tuple[str, ...]:
     -------
     tuple of str
     """
-    return (*(f.name for f in parameter_fields()), "wH", "zH", "KH")
+    return (*(f.name for f in parameter_fields()), *DERIVED_INPUTS)
 
 
 def _check_declaration(exp: Experiment) -> None:
