@@ -164,3 +164,11 @@ def test_a_barrier_moved_behind_the_arm_is_in_contact_at_once():
     k = int(round(0.05 / 1e-4))
     assert model.modes[sim.mode[k]].contact == 1
     assert sim.output("F")[k] == pytest.approx(NOMINAL.KC * 0.001)
+
+
+def test_rk4_error_falls_with_the_fourth_power_of_its_step():
+    exact = step_response(NOMINAL, 1.0, 0.3, 1e-3, "exact").state("th")
+    errors = [np.max(np.abs(step_response(NOMINAL, 1.0, 0.3, 1e-3, "rk4",
+                                          rk4_step_s=h).state("th") - exact))
+              for h in (1e-3, 5e-4)]
+    assert 12 < errors[0] / errors[1] < 20  # 2^4 = 16 for a 4th-order method

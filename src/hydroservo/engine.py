@@ -777,7 +777,7 @@ class Simulation:
 def simulate(model: HybridModel, t_end: float, dt: float, z0: np.ndarray | None = None,
              mode: Mode | None = None, schedule: list[tuple[float, str, float]] | None = None,
              controller: Controller | None = None, record_every: int = 1,
-             method: str = "exact") -> Simulation:
+             method: str = "exact", rk4_step_s: float | None = None) -> Simulation:
     """Simulate one case.
 
     Parameters
@@ -803,6 +803,9 @@ def simulate(model: HybridModel, t_end: float, dt: float, z0: np.ndarray | None 
         ``"exact"``: matrix-exponential transitions (the default; a non-linear force law
         forces RK4). ``"rk4"``: fixed-step 4th-order Runge-Kutta inside each step, as the
         thesis integrated (sub-steps keep ``||M|| h`` below 0.05).
+    rk4_step_s : float, optional
+        The RK4 step instead of that automatic one (rounded to divide ``dt``): to see what
+        a coarser fixed step, such as the thesis's, does to the answer.
 
     Returns
     -------
@@ -825,7 +828,9 @@ def simulate(model: HybridModel, t_end: float, dt: float, z0: np.ndarray | None 
     n_steps = int(round(t_end / dt))
     z = model.initial_z() if z0 is None else np.array(z0, dtype=float)
     m0 = _initial_mode(model, z, mode)
-    plant, sched, F_row = _run_arrays(model, dt, schedule)
+    if rk4_step_s is not None and not 0 < rk4_step_s <= dt:
+        raise ValueError(f"rk4_step_s = {rk4_step_s}: must lie in (0, dt = {dt}]")
+    plant, sched, F_row = _run_arrays(model, dt, schedule, rk4_step_s)
     rec_every = max(record_every, 0)
     n_rec = n_steps // rec_every + 1 if rec_every else 1
     rec_z = np.zeros((n_rec, model.nz))
@@ -872,7 +877,7 @@ def _initial_mode(model, z, mode=None):
     return model.mode_index(mode)
 
 
-def _run_arrays(model, dt, schedule=None):
+def _run_arrays(model, dt, schedule=None, rk4_step_s=None):
     """The arguments of :func:`_run` that depend on the model, the step and the schedule.
 
     Shared by :func:`simulate` and :func:`hydroservo.batch.simulate_batch`, so that both
@@ -890,7 +895,8 @@ def _run_arrays(model, dt, schedule=None):
     """
     model.check_stable()
     Estep, Esub, n_sub = model.tables(dt)
-    n_rk = max(1, math.ceil(dt * model.norm / _RK4_NORM))
+    n_rk = (max(1, math.ceil(dt * model.norm / _RK4_NORM)) if rk4_step_s is None
+            else max(1, round(dt / rk4_step_s)))
     plant = (Estep, Esub, n_sub, n_rk, model.M, model.M_balanced, model.scale, model.guards,
              model.guard_slopes, model.n_guards, model.guard_target, model.guard_clamp,
              model.guard_value, model.nl_b, model.nl_c, np.array(model.nl_law, dtype=float))

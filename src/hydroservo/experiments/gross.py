@@ -93,7 +93,8 @@ def plot_gross_design(result: ExperimentResult):
 
 
 def step_response(p: ParameterSet, amplitude_rad: float, t_end: float, dt: float,
-                  method: str = "exact", limits: bool = False):
+                  method: str = "exact", limits: bool = False,
+                  rk4_step_s: float | None = None):
     """Step of the position command through the analog servo (free space), by the engine.
 
     Parameters
@@ -107,6 +108,8 @@ def step_response(p: ParameterSet, amplitude_rad: float, t_end: float, dt: float
         Exact transitions, or fixed-step RK4 as the thesis integrated.
     limits : bool
         Keep the set's pressure and current limits (default: the thesis's linear model).
+    rk4_step_s : float, optional
+        RK4 step (``method="rk4"``); default: small enough to be exact to round-off.
 
     Returns
     -------
@@ -115,7 +118,7 @@ def step_response(p: ParameterSet, amplitude_rad: float, t_end: float, dt: float
     q = p if limits else p.replace(pressure_limit_psi=None, current_limit_mA=None)
     model = build_model(q, "servo")
     z0 = model.initial_z(inputs={"thc": amplitude_rad, "thB": NO_BARRIER_RAD})
-    return simulate(model, t_end, dt, z0, method=method)
+    return simulate(model, t_end, dt, z0, method=method, rk4_step_s=rk4_step_s)
 
 
 def run_gross_step(p: ParameterSet, settings: dict) -> ExperimentResult:
@@ -129,7 +132,10 @@ def run_gross_step(p: ParameterSet, settings: dict) -> ExperimentResult:
         raise SettingError(f"duration_s = {t_end} with dt_s = {dt}: fewer than 10 samples; "
                            "lengthen the run or shorten the step")
     exact = step_response(q, amp, t_end, dt, "exact", settings["limits"])
-    rk4 = step_response(q, amp, t_end, dt, "rk4", settings["limits"])
+    rk4_step = settings["rk4_step_s"]
+    if rk4_step is not None and rk4_step > dt:
+        raise SettingError(f"rk4_step_s = {rk4_step}: must not exceed dt_s = {dt}")
+    rk4 = step_response(q, amp, t_end, dt, "rk4", settings["limits"], rk4_step)
     th, th_rk4 = exact.state("th"), rk4.state("th")
     m = response_metrics.step_metrics(exact.t, th, final_value=amp)
     diff = float(np.max(np.abs(th - th_rk4)) / amp)
@@ -144,8 +150,10 @@ def run_gross_step(p: ParameterSet, settings: dict) -> ExperimentResult:
         traces={"step": {"t_s": exact.t, "thc_rad": np.full_like(th, amp), "th_rad": th,
                          "th_rk4_rad": th_rk4, "th_dot_rad_s": exact.state("th_dot"),
                          "dP_psi": dP, "i_mA": exact.output("i")}},
-        notes=[f"TG = {q.TG:.4g}, PG = {q.PG:.4g}. RK4 (the thesis's integrator) and the "
-               f"exact transition agree to {diff:.1e} of the step.",
+        notes=[f"TG = {q.TG:.4g}, PG = {q.PG:.4g}. RK4 (the thesis's integrator; step "
+               + ("chosen fine enough for round-off" if rk4_step is None
+                  else f"{rk4_step:g} s") +
+               f") and the exact transition agree to {diff:.1e} of the step.",
                "With the pressure and current limits of the parameter set."
                if settings["limits"] else
                "Linear model, as the thesis simulated it: the peak pressure and current show "
@@ -220,7 +228,10 @@ register(name="gross-step",
                    Setting("duration_s", 0.5, "s", "simulated time", low=0.01, high=100.0),
                    Setting("dt_s", 1e-3, "s", "output step", low=1e-6, high=0.1),
                    Setting("limits", False, "", "keep the pressure/current limits",
-                           kind="bool")))(run_gross_step)
+                           kind="bool"),
+                   Setting("rk4_step_s", None, "s", "fixed RK4 step ('none': fine enough to "
+                           "be exact to round-off)", kind="optional_float", low=1e-7)))(
+    run_gross_step)
 register(name="gross-frequency",
          description="Closed-loop frequency response th/thc: bandwidth, -90 deg, roll-off",
          plot=plot_gross_frequency, group="gross motion",
