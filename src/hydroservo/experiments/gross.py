@@ -47,6 +47,7 @@ def run_gross_design(p: ParameterSet, settings: dict) -> ExperimentResult:
     wn = float(rl.natural_frequency(dom[0]))
     zeta = float(rl.damping_ratio(dom[0]))
     L_rate = g.TG.open_loop
+    table = rl.pole_table(g.PG.closed_loop_poles)
     notes = [f"TG = {g.TG.value:.4g} mA s/rad: {g.TG.rule}.",
              f"PG = {g.PG.value:.4g} mA/rad: {g.PG.rule}.",
              "The thesis picked TG = 0.5 and PG = 14.6 by the same rules, read off plots."]
@@ -62,13 +63,11 @@ def run_gross_design(p: ParameterSet, settings: dict) -> ExperimentResult:
             "rate_loop_open_poles": _pairs(L_rate.poles()),
             "rate_loop_zeros": _pairs(L_rate.zeros()),
             "rate_loop_closed_poles": _pairs(g.TG.closed_loop_poles),
-            "closed_loop_poles": _pairs(g.PG.closed_loop_poles),
-            # The pole table, in the order of closed_loop_poles: wn, zeta, time constant.
-            "closed_loop_wn_rad_s": [float(np.hypot(*q)) for q in
-                                     _pairs(g.PG.closed_loop_poles)],
-            "closed_loop_zeta": [float(-q[0] / np.hypot(*q)) for q in
-                                 _pairs(g.PG.closed_loop_poles)],
-            "closed_loop_tau_s": [float(-1.0 / q[0]) for q in _pairs(g.PG.closed_loop_poles)],
+            # The pole table, slowest first: poles, wn, zeta, time constant.
+            "closed_loop_poles": [[r["re"], r["im"]] for r in table],
+            "closed_loop_wn_rad_s": [r["wn_rad_s"] for r in table],
+            "closed_loop_zeta": [r["zeta"] for r in table],
+            "closed_loop_tau_s": [r["tau_s"] for r in table],
             "dominant_zeta": zeta, "dominant_wn_rad_s": wn,
             "time_constant_s": float(1.0 / (zeta * wn)),
         },
