@@ -9,10 +9,11 @@ import pytest
 
 from hydroservo import design, loops
 from hydroservo.analysis import rootlocus as rl
-from hydroservo.errors import SettingError
+from hydroservo.control_laws import rate_feedback
+from hydroservo.errors import DesignError, SettingError
+from hydroservo.experiments import get, run_experiment
 from hydroservo.experiments import gross_studies as gs
-from hydroservo.experiments import run_experiment
-from hydroservo.parameters import NOMINAL
+from hydroservo.parameters import NOMINAL, load_parameters
 
 F_HZ = np.logspace(-1, 1.5, 80)
 
@@ -71,7 +72,7 @@ def test_PG_gives_damping_075_where_reachable_else_the_largest_stability_degree(
         s = designs[key]
         L = s.PG_choice.open_loop
         with pytest.raises(ValueError):
-            rl.gain_for_damping(L, 0.75, gain_range=(1e-3, 1e4))
+            rl.gain_for_damping(L, 0.75, gain_range=design.PG_SEARCH_RANGE)
         sigma = gs.stability_degree(s.poles)
         for factor in (0.99, 1.01):
             assert gs.stability_degree(rl.closed_loop_poles(L, s.PG * factor)) < sigma
@@ -94,19 +95,38 @@ def test_tach_only_rate_feedback_slows_the_hydraulic_pair_so_its_own_rule_gives_
     assert np.all(np.diff(data.loci[:, j].real) > 0)
 
 
-def test_engine_realisations_are_the_strategy_loops(designs):
-    for key in ("position", "rate", "leadlag", "pressure"):
+def test_each_PG_rule_designs_on_the_loop_the_engine_runs(designs):
+    for key in gs.STRATEGIES:
         s = designs[key]
-        engine_loop = loops.servo_loop(s.engine_params)
-        assert np.allclose(_th_thc(engine_loop), _th_thc(s.closed_loop), rtol=1e-9), key
+        q = s.engine_params
+        assert (q.TG, q.PG, q.PF, q.FG1) == (s.TG if s.rate != "none" else 0.0, s.PG, s.PF, 0.0)
+        engine = np.asarray(loops.servo_loop(q).poles())
+        designed = np.asarray(s.PG_choice.closed_loop_poles)
+        # The engine's servo also has the tach-lag state the design loops leave out where
+        # no signal sees it (TG = 0, or the tach-only path): a pole at -wF of its set.
+        extra = [] if engine.size == designed.size else [-q.wF]
+        assert engine.size == designed.size + len(extra), key
+        expected = np.sort_complex(np.concatenate([designed, extra]))
+        assert np.allclose(np.sort_complex(engine), expected, rtol=1e-8, atol=1e-8), key
+
+
+def test_the_tach_only_rate_path_is_the_tach_lag_alone(designs):
+    w = 2 * np.pi * F_HZ
+    for key in ("rate", "pressure"):
+        s = designs[key]
+        path = rate_feedback(s.engine_params)
+        got = ct.frequency_response(path, w).complex.ravel()
+        assert np.allclose(got, s.TG * NOMINAL.wF / (1j * w + NOMINAL.wF), rtol=1e-10), key
 
 
 def test_engine_step_matches_python_control_on_every_strategy(designs):
     for s in designs.values():
         step = gs.strategy_step(s, 1.047, 0.5, 1e-3)
-        ref = ct.forced_response(s.closed_loop, step["t_s"],
-                                 np.vstack([np.full_like(step["t_s"], 1.047),
-                                            np.zeros_like(step["t_s"])]))
+        t = step["t_s"]
+        assert list(s.closed_loop.input_labels) == ["thc", "thB", "F_load"]
+        ref = ct.forced_response(s.closed_loop, t,
+                                 np.vstack([np.full_like(t, 1.047), np.zeros_like(t),
+                                            np.zeros_like(t)]))
         th = np.asarray(ref.outputs[list(s.closed_loop.output_labels).index("th")])
         assert np.max(np.abs(step["th_rad"] - th)) < 1e-8, s.key
 
@@ -164,9 +184,18 @@ def test_wD_fraction_of_the_rigs_margin_reproduces_the_rigs_design():
 
 
 def test_wF_for_10hz_gives_10hz_and_is_nan_when_the_sweep_falls_short(tach):
-    wF = tach.metrics["wF_for_10hz_rad_s"]
-    assert 5000 < wF < 10000
-    assert gs.tach_design(NOMINAL, wF)["bandwidth_hz"] == pytest.approx(10.0, abs=1e-3)
+    m = tach.metrics
+    wF = m["wF_for_10hz_rad_s"]
+    swept = m["wF_rad_s"]
+    assert swept == gs._parse_wF_values(get("tach-quality").defaults()["wF_values_rad_s"])
+    assert min(swept) <= wF <= max(swept)
+    # The bandwidth there, by the experiment's own re-design at that wF, is the goal.
+    settings = tach.settings
+    bw = gs.tach_design(NOMINAL, wF, settings["zeta"], settings["wD_fraction"])["bandwidth_hz"]
+    assert bw == pytest.approx(gs.POPEYE_BANDWIDTH_HZ, abs=1e-3)
+    # ... and the swept values that bracket it straddle the goal.
+    k = int(np.searchsorted(swept, wF))
+    assert m["bandwidth_hz"][k - 1] < gs.POPEYE_BANDWIDTH_HZ <= m["bandwidth_hz"][k]
     short = run_experiment("tach-quality", overrides={"wF_values_rad_s": "490,1000"})
     assert math.isnan(short.metrics["wF_for_10hz_rad_s"])
 
@@ -182,10 +211,31 @@ def test_module_docstring_examples_hold():
 
 
 def test_with_overdamped_hydraulics_pressure_feedback_only_slows_them_and_PF_is_zero():
-    worn = run_experiment("gross-strategies", "worn")
-    assert NOMINAL.zH < 1 < worn.parameters["zH"]
+    worn_set = load_parameters("worn")
+    assert NOMINAL.zH < 1 < worn_set.zH
+    # The TG rule has no hydraulic pair to place on real hydraulic poles: it refuses, and
+    # the rig's TG is given instead.
+    with pytest.raises(DesignError):
+        run_experiment("gross-strategies", "worn")
+    tg = design.gross_design(NOMINAL).TG.value
+    worn = run_experiment("gross-strategies", "worn", {"TG": tg})
     m = worn.metrics
+    assert m["TG_leadlag"] == m["TG_pressure"] == tg
+    L = gs.pressure_loop_open(worn_set, tg)
+    assert len(rl.breakaway_points(L)) == 0
+    data = rl.root_locus_data(L, gains=np.linspace(0.0, 1e-3, 50))
+    slower = np.min(-data.loci[:, gs._hydraulic_branches(data, worn_set)].real, axis=1)
+    assert np.all(np.diff(slower) < 0)
     assert m["PF_pressure"] == 0.0
     assert m["bandwidth_hz_pressure"] == pytest.approx(m["bandwidth_hz_rate"], rel=1e-9)
     assert m["leadlag_vs_pressure"] in ("better", "about as well", "worse", "mixed",
                                         "undetermined")
+
+
+def test_a_given_PF_is_strategy_d_s_and_the_others_have_none():
+    result = run_experiment("gross-strategies", overrides={"PF": 2e-4})
+    m = result.metrics
+    assert m["PF_pressure"] == 2e-4
+    assert m["PF_position"] == m["PF_rate"] == m["PF_leadlag"] == 0.0
+    g = design.gross_design(NOMINAL)
+    assert m["TG_leadlag"] == g.TG.value and m["PG_leadlag"] == g.PG.value

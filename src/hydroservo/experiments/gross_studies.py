@@ -11,10 +11,14 @@
     the standard rules, and reports the bandwidth against ``wF`` and the ``wF`` that reaches
     the POPEYE 10 Hz goal (:func:`tach_design`).
 
-The loops are built here from the named blocks of :mod:`hydroservo.plant` and
-:mod:`hydroservo.control_laws` (plus the two small blocks :func:`tach_feedback` and
-:func:`valve_current`, which only these strategies use) with :func:`hydroservo.loops._connect`,
-so every signal keeps its name (``th, th_dot, dP, xs, xs_dot, iL, iv``).
+Every strategy is a parameter set of the one analog servo (:func:`strategy_params`): its
+loops are those of :mod:`hydroservo.loops` (:func:`~hydroservo.loops.rate_loop_open`,
+:func:`~hydroservo.loops.position_loop_open`, :func:`~hydroservo.loops.servo_loop`) at that
+set, and the engine (:func:`hydroservo.engine.build_model` ``"servo"``) runs the same set,
+so the loop a gain rule designs on is the loop that is simulated. The one loop
+:mod:`hydroservo.loops` has no builder for, the open load-pressure loop of strategy (d)
+(:func:`pressure_loop_open`), is wired from the same blocks of :mod:`hydroservo.plant` and
+:mod:`hydroservo.control_laws`.
 """
 
 from __future__ import annotations
@@ -26,19 +30,18 @@ import control as ct
 import numpy as np
 import scipy.optimize
 
-from .. import design
+from .. import design, loops
 from ..analysis import metrics as response_metrics
 from ..analysis import rootlocus as rl
-from ..control_laws import rate_feedback
+from ..control_laws import position_controller, rate_feedback
 from ..engine import build_model, simulate
 from ..errors import SettingError, UnstableDesignError
-from ..loops import _connect, rate_loop_open, servo_loop
 from ..parameters import ParameterSet
-from ..plant import actuator, force_sensor, servovalve
+from ..plant import NO_BARRIER_RAD, actuator, servovalve
 from ..plots.bode import bode_plot
 from ..plots.time import time_traces_plot
 from .gross import _ZETA, _designed
-from .registry import ExperimentResult, Setting, register
+from .registry import OVERRIDDEN_PARAMETERS, ExperimentResult, Setting, register
 
 #: The strategies of ``gross-strategies``, in the thesis's order, and their labels.
 STRATEGIES = ("position", "rate", "leadlag", "pressure")
@@ -48,12 +51,19 @@ STRATEGY_LABELS = {
     "leadlag": "(c) position + rate through the lead/lag (rig)",
     "pressure": "(d) position + rate + load pressure",
 }
-#: The POPEYE bandwidth goal, Hz (parameters.md: the arm's fine-motion goal).
+#: The rate feedback path of each strategy (the ``rate`` argument of :func:`strategy_params`).
+STRATEGY_RATE = {"position": "none", "rate": "tach", "leadlag": "leadlag", "pressure": "tach"}
 POPEYE_BANDWIDTH_HZ = 10.0
+"""The POPEYE arm's fine-motion bandwidth goal, Hz: the target ``tach-quality`` reports.
+
+A performance goal from the specification, not a property of the rig, so it is not in the
+parameter set: the POPEYE arm's "Performance goals: fine-motion bandwidth 10 Hz" (thesis
+Table 2-1; spec ``parameters.md``, section "POPEYE arm"), which the thesis's tachometer
+comparison points the better tach at ("the bandwidth rise toward the 10 Hz POPEYE goal",
+spec ``experiments.md``, "Comparisons the thesis draws").
+"""
 #: Relative tolerance within which two designs "perform about as well" (default setting).
 AS_WELL_TOL = 0.2
-#: Gain range searched by the PG rules (the one :func:`hydroservo.design.position_gain` uses).
-_PG_RANGE = (1e-3, 1e4)
 #: Frequencies of the closed-loop responses, Hz.
 _F_STRATEGIES_HZ = np.logspace(-1, np.log10(50.0), 500)
 _F_TACH_HZ = np.logspace(-1, 2, 600)
@@ -61,121 +71,139 @@ _F_TACH_HZ = np.logspace(-1, 2, 600)
 _DOMINANT_RTOL = 0.02
 
 
-# ------------------------------------------------------------------------------ blocks, loops
+# ------------------------------------------------------------------------------ strategies as sets
 
-def tach_feedback(p: ParameterSet, TG: float) -> ct.StateSpace:
-    """Rate feedback through the tachometer lag alone: iv = TG wF/(s + wF) th'.
+def _tach_only_params(p: ParameterSet, TG: float) -> ParameterSet:
+    """The rig's rate path set to the tachometer lag alone: iv = TG wF/(s + wF) th'.
 
-    The strategies (b) and (d): the rig's tach with its 490 rad/s noise lag and no lead/lag
-    filter. ``iL' = wF (th' - iL)``, ``iv = TG iL``.
+    The rig's rate path (:func:`hydroservo.control_laws.rate_feedback`) is
+    wF/(s+wF) (wG/wD)(s+wD)/(s+wG). With wD = wF its zero cancels the first lag exactly
+    (the ``iL`` term of ``iv'`` has the factor 1 - wF/wD = 0, so ``iL`` is a decoupled
+    mode, unobservable in ``iv``), and the path is wG/(s+wG): setting wG to the tach's wF
+    gives TG wF/(s+wF), the tach lag alone. The decoupled lag is put at wF/2 (< wG, as the
+    parameter rules require); it is a closed-loop pole at -wF/2 at every gain and affects
+    no signal.
+
+    This is the only realisation of the tach-only path: the design loops and the engine
+    both use it (through :func:`strategy_params`).
 
     Parameters
     ----------
     p : ParameterSet
-        Uses ``wF`` (tach lag, rad/s).
+        Its ``wF`` is the tach lag, rad/s.
     TG : float
-        Rate gain, mA s/rad (1 for a root locus in TG).
+        Rate gain, mA s/rad.
 
     Returns
     -------
-    control.StateSpace
-        Input ``th_dot`` (rad/s), output ``iv`` (mA), state ``iL``.
+    ParameterSet
     """
-    return ct.ss([[-p.wF]], [[p.wF]], [[TG]], [[0.0]], inputs="th_dot", outputs="iv",
-                 states="iL", name="tach_feedback")
+    return p.replace(wF=0.5 * p.wF, wD=0.5 * p.wF, wG=p.wF, TG=TG)
 
 
-def valve_current(PG: float, PF: float = 0.0, rate: bool = True,
-                  command: str = "thc") -> ct.StateSpace:
-    """Valve current of the gross-motion strategies: i = PG (thc - th) - iv - PF dP.
+def strategy_params(p: ParameterSet, rate: str, TG: float, PG: float = 0.0, PF: float = 0.0
+                    ) -> ParameterSet:
+    """The parameter set whose analog servo is a gross-motion strategy.
+
+    The FG1 force path is left out (``FG1 = 0``: gross motion, thesis Figure 3-4); the
+    valve current is i = PG (thc - th) - iv - PF dP
+    (:func:`hydroservo.control_laws.position_controller`).
 
     Parameters
     ----------
-    PG : float
-        Position gain, mA/rad (with ``command="e"``: the gain of ``e``, set 1 for a locus).
-    PF : float
-        Load-pressure feedback gain, mA/psi (0: none).
-    rate : bool
-        Whether a rate feedback current ``iv`` is subtracted.
-    command : {"thc", "e"}
-        ``"thc"``: inputs ``thc`` and ``th`` (the closed loop); ``"e"``: the single input
-        ``e`` in place of ``thc - th`` (open position loop), i = PG e - iv - PF dP.
+    p : ParameterSet
+        The rig's set (plant, tach lag ``wF``, lead/lag ``wD``, ``wG``).
+    rate : {"none", "tach", "leadlag"}
+        No rate feedback (TG = 0), the tach lag alone (:func:`_tach_only_params`), or the
+        rig's tach lag and lead/lag.
+    TG, PG, PF : float
+        Rate (mA s/rad), position (mA/rad) and load-pressure (mA/psi) gains. ``TG`` is
+        ignored with ``rate="none"``.
 
     Returns
     -------
-    control.StateSpace
-        Static block with output ``i`` (mA).
+    ParameterSet
+        Its :func:`hydroservo.loops.servo_loop` is the strategy's closed loop, its
+        :func:`hydroservo.loops.position_loop_open` (at PG = 1) the loop of the PG rule, and
+        the engine runs it.
     """
-    inputs, gains = (["thc", "th"], [PG, -PG]) if command == "thc" else (["e"], [PG])
-    if rate:
-        inputs, gains = inputs + ["iv"], gains + [-1.0]
-    inputs, gains = inputs + ["dP"], gains + [-PF]
-    return ct.ss([], [], [], [gains], inputs=inputs, outputs="i", name="valve_current")
-
-
-def _rate_block(p: ParameterSet, rate: str, TG: float):
+    base = p.replace(PG=PG, PF=PF, FG1=0.0)
     if rate == "none":
-        return []
+        return base.replace(TG=0.0)
     if rate == "tach":
-        return [tach_feedback(p, TG)]
+        return _tach_only_params(base, TG)
     if rate == "leadlag":
-        return [rate_feedback(p, TG)]
+        return base.replace(TG=TG)
     raise ValueError(f"rate must be 'none', 'tach' or 'leadlag', not {rate!r}")
 
 
 def strategy_loop(p: ParameterSet, rate: str, TG: float, PG: float, PF: float = 0.0
                   ) -> ct.StateSpace:
-    """Closed gross-motion loop of a strategy, in free space, with a load on the sensor.
+    """Closed gross-motion loop of a strategy in free space: the servo of its set.
 
-    Parameters
-    ----------
-    p : ParameterSet
-    rate : {"none", "tach", "leadlag"}
-        No rate feedback, the tach lag alone (:func:`tach_feedback`), or the rig's tach lag
-        and lead/lag (:func:`hydroservo.control_laws.rate_feedback`).
-    TG, PG, PF : float
-        Rate (mA s/rad), position (mA/rad) and load-pressure (mA/psi) gains.
+    :func:`hydroservo.loops.servo_loop` of :func:`strategy_params` (free space: the sensor
+    reads ``F_load``, a load on it).
 
     Returns
     -------
     control.StateSpace
-        Inputs ``thc`` (rad), ``F_load`` (lbf, a load on the sensor); outputs ``th``,
-        ``th_dot``, ``dP``, ``i``. With ``rate="leadlag"`` and ``PF = 0`` it is
-        :func:`hydroservo.loops.servo_loop` without the fine-motion path FG1.
+        Inputs ``thc`` (rad), ``thB`` (rad, no effect in free space), ``F_load`` (lbf);
+        outputs ``th, th_dot, dP, F, i, xs, iv``.
     """
-    blocks = [actuator(p), servovalve(p), *_rate_block(p, rate, TG), force_sensor(p, False),
-              valve_current(PG, PF, rate != "none")]
-    return _connect(blocks, ["thc", "F_load"], ["th", "th_dot", "dP", "i"],
-                    f"strategy_{rate}", ignore=["thB"])
+    return loops.servo_loop(strategy_params(p, rate, TG, PG, PF))
 
 
 def tach_rate_loop_open(p: ParameterSet) -> ct.StateSpace:
-    """Open rate loop i -> iv through the tach lag alone, TG = 1 (strategy (b)).
+    """Open rate loop through the tach lag alone, TG = 1 (strategy (b)), no pressure feedback.
 
-    Order 5: hydraulics, servovalve, tach lag; no zero (the angle state is removed).
+    :func:`hydroservo.loops.rate_loop_open` of the tach-only set: hydraulics, servovalve,
+    tach lag (the decoupled lag of :func:`_tach_only_params` removed: order 5, no zero).
     """
-    return _connect([actuator(p), servovalve(p), tach_feedback(p, 1.0)], ["i"], ["iv"],
-                    "tach_rate_loop_open", ignore=["T_ext"], drop=("th",))
+    return _without_unseen_lag(loops.rate_loop_open(strategy_params(p, "tach", 1.0)))
 
 
 def pressure_loop_open(p: ParameterSet, TG: float) -> ct.StateSpace:
     """Open load-pressure loop u -> dP, PF = 1, with the tach rate loop closed at TG.
 
-    i = u - iv; negative feedback u = -PF dP closes strategy (d)'s pressure loop. The
-    hydraulics give dP/xs a zero at the origin (a held pressure needs no motion).
+    i = u - iv (:func:`hydroservo.control_laws.position_controller` with PG = PF = FG1 = 0
+    and ``u`` as its open-loop input); negative feedback u = -PF dP closes strategy (d)'s
+    pressure loop. The hydraulics give dP/xs a zero at the origin (a held pressure needs
+    no motion).
     """
-    blocks = [actuator(p), servovalve(p), tach_feedback(p, TG),
-              ct.summing_junction(["u", "-iv"], "i", name="sum")]
-    return _connect(blocks, ["u"], ["dP"], "pressure_loop_open", ignore=["T_ext"],
-                    drop=("th",))
+    q = strategy_params(p, "tach", TG)
+    blocks = [actuator(q), servovalve(q), rate_feedback(q),
+              position_controller(q, PG=0.0, FG1=0.0, PF=0.0, extra="u")]
+    return _without_unseen_lag(loops._connect(blocks, ["u"], ["dP"], "pressure_loop_open",
+                                              ignore=["T_ext", "thc", "F"], drop=("th",)))
 
 
 def strategy_position_loop_open(p: ParameterSet, rate: str, TG: float, PF: float = 0.0
                                 ) -> ct.StateSpace:
-    """Open position loop e -> th (PG = 1) with the strategy's inner loops closed."""
-    blocks = [actuator(p), servovalve(p), *_rate_block(p, rate, TG),
-              valve_current(1.0, PF, rate != "none", command="e")]
-    return _connect(blocks, ["e"], ["th"], f"position_loop_open_{rate}", ignore=["T_ext"])
+    """Open position loop e -> th (PG = 1) with the strategy's inner loops closed.
+
+    :func:`hydroservo.loops.position_loop_open` of :func:`strategy_params` (rate loop at
+    TG, load-pressure feedback PF), without the lag state no signal sees.
+    """
+    return _without_unseen_lag(loops.position_loop_open(strategy_params(p, rate, TG, PF=PF)))
+
+
+def _without_unseen_lag(sys: ct.StateSpace) -> ct.StateSpace:
+    """The open loop without the tach-lag state ``iL`` where no other signal depends on it.
+
+    In the tach-only set (:func:`_tach_only_params`) and with TG = 0, ``iL`` is a decoupled
+    mode: a pole of the open loop cancelled exactly by a zero, and a closed-loop pole at
+    ``-wF`` of the set at every gain. Left in, the cancelled pair is not cancelled in the
+    polynomials of a root locus, and the breakaway condition finds a meeting point there
+    that no branch reaches. The servo the engine runs keeps the state (it changes no
+    signal).
+    """
+    k = list(sys.state_labels).index("iL")
+    A, C = np.asarray(sys.A), np.asarray(sys.C)
+    others = [j for j in range(A.shape[0]) if j != k]
+    if np.any(A[others, k] != 0) or np.any(C[:, k] != 0):
+        return sys
+    return loops._clean(sys, [sys], sys.input_labels, sys.output_labels, sys.name,
+                        drop=("iL",))
 
 
 # ------------------------------------------------------------------------------ gain rules
@@ -302,15 +330,15 @@ def strategy_position_gain(L, zeta: float = design.PG_TARGET_ZETA) -> design.Gai
     hydroservo.design.GainChoice
     """
     try:
-        pg = rl.gain_for_damping(L, zeta, gain_range=_PG_RANGE)
+        pg = rl.gain_for_damping(L, zeta, gain_range=design.PG_SEARCH_RANGE)
     except ValueError:
         pg = None
     if pg is not None:
         rule = f"dominant damping ratio {zeta}"
     else:
-        k_max = rl.max_stable_gain(L, gain_range=_PG_RANGE)
-        top = k_max if np.isfinite(k_max) else _PG_RANGE[1]
-        grid = np.geomspace(_PG_RANGE[0], top, 400)[:-1]
+        k_max = rl.max_stable_gain(L, gain_range=design.PG_SEARCH_RANGE)
+        top = k_max if np.isfinite(k_max) else design.PG_SEARCH_RANGE[1]
+        grid = np.geomspace(design.PG_SEARCH_RANGE[0], top, 400)[:-1]
         sigma = np.array([stability_degree(rl.closed_loop_poles(L, k)) for k in grid])
         i = int(np.argmax(sigma))
         if i in (0, grid.size - 1):
@@ -341,13 +369,11 @@ class StrategyDesign:
     rules : dict of str to str
         Gain name -> the rule, in words.
     PG_choice : hydroservo.design.GainChoice
-        The PG rule's open loop and closed-loop poles.
-    closed_loop : control.StateSpace
-        :func:`strategy_loop` at these gains (inputs ``thc``, ``F_load``).
+        The PG rule's open loop (:func:`strategy_position_loop_open`) and closed-loop poles.
     engine_params : ParameterSet
-        A parameter set with which the engine's analog servo
-        (:func:`hydroservo.engine.build_model` ``"servo"``) is exactly this loop from
-        ``thc`` (pressure feedback through the set's ``PF``).
+        :func:`strategy_params` at these gains: the set whose analog servo
+        (:func:`hydroservo.loops.servo_loop`, and the engine's ``"servo"`` model) is the
+        strategy.
     """
 
     key: str
@@ -357,7 +383,6 @@ class StrategyDesign:
     PF: float
     rules: dict
     PG_choice: design.GainChoice
-    closed_loop: ct.StateSpace
     engine_params: ParameterSet
 
     @property
@@ -365,9 +390,15 @@ class StrategyDesign:
         """Closed-loop poles, rad/s."""
         return self.PG_choice.closed_loop_poles
 
+    @property
+    def closed_loop(self) -> ct.StateSpace:
+        """The closed loop in free space, :func:`hydroservo.loops.servo_loop` of the set."""
+        return loops.servo_loop(self.engine_params)
+
 
 def design_strategies(p: ParameterSet, zeta: float = design.PG_TARGET_ZETA,
-                      rig: design.GrossDesign | None = None) -> dict[str, StrategyDesign]:
+                      rig: design.GrossDesign | None = None, PF: float | None = None
+                      ) -> dict[str, StrategyDesign]:
     """The four strategies, each with its gains chosen by a rule computed from the model.
 
     Rules:
@@ -385,6 +416,7 @@ def design_strategies(p: ParameterSet, zeta: float = design.PG_TARGET_ZETA,
             (:func:`pressure_loop_open`, tach rate loop closed at TG), where they meet on
             the real axis; else the PF maximising their decay rate. It is the criterion the
             rig's TG rule applies to the lead/lag, so (c) and (d) are designed alike.
+            (a) to (c): PF = 0.
     ``PG``  every strategy: dominant damping ``zeta`` where reachable, else the PG of the
             largest stability degree (:func:`strategy_position_gain`); (c) by
             :func:`hydroservo.design.position_gain`, which is the first half of that rule.
@@ -392,54 +424,43 @@ def design_strategies(p: ParameterSet, zeta: float = design.PG_TARGET_ZETA,
     Parameters
     ----------
     p : ParameterSet
+        The rig's set; its ``PF`` and ``FG1`` are not used (each strategy sets its own PF,
+        and gross motion leaves the FG1 force path out).
     zeta : float
         Target dominant damping of the PG rule.
     rig : hydroservo.design.GrossDesign, optional
         The rig's design (c), e.g. with gains the user gave; default
-        ``design.gross_design(p, zeta)``.
+        ``design.gross_design(p.replace(PF=0), zeta)``.
+    PF : float, optional
+        (d)'s load-pressure gain, mA/psi, instead of its rule.
 
     Returns
     -------
     dict of str to StrategyDesign
         Keyed by :data:`STRATEGIES`.
     """
-    rig = design.gross_design(p, zeta) if rig is None else rig
+    rig = design.gross_design(p.replace(PF=0.0), zeta) if rig is None else rig
     tg = rig.TG.value
     out = {}
 
-    def add(key, rate, TG, PF, rules, engine):
-        L = strategy_position_loop_open(p, rate, TG, PF)
-        pg = strategy_position_gain(L, zeta)
-        rules = {**rules, "PG": pg.rule}
-        params = engine(pg.value) if engine else None
-        out[key] = StrategyDesign(key, rate, TG, pg.value, PF, rules, pg,
-                                  strategy_loop(p, rate, TG, pg.value, PF), params)
+    def add(key, TG, PF, rules, pg=None):
+        rate = STRATEGY_RATE[key]
+        if pg is None:
+            pg = strategy_position_gain(strategy_position_loop_open(p, rate, TG, PF), zeta)
+        out[key] = StrategyDesign(key, rate, TG, pg.value, PF, {**rules, "PG": pg.rule}, pg,
+                                  strategy_params(p, rate, TG, pg.value, PF))
 
-    add("position", "none", 0.0, 0.0, {"TG": "no rate feedback"},
-        lambda pg: p.replace(TG=0.0, PG=pg))
-    add("rate", "tach", tg, 0.0, {"TG": "the rig's TG (c), lead/lag removed"},
-        lambda pg: _tach_only_params(p, tg, pg))
-    out["leadlag"] = StrategyDesign(
-        "leadlag", "leadlag", tg, rig.PG.value, 0.0,
-        {"TG": f"breakaway: {rig.TG.rule}", "PG": rig.PG.rule}, rig.PG,
-        strategy_loop(p, "leadlag", tg, rig.PG.value), rig.params)
-    pf = _hydraulic_branch_gain("PF", pressure_loop_open(p, tg), p)
-    add("pressure", "tach", tg, pf.value, {"TG": "the rig's TG (c), lead/lag removed",
-                                           "PF": pf.rule},
-        lambda pg: _tach_only_params(p, tg, pg).replace(PF=pf.value))
+    add("position", 0.0, 0.0, {"TG": "no rate feedback"})
+    add("rate", tg, 0.0, {"TG": "the rig's TG (c), lead/lag removed"})
+    add("leadlag", tg, 0.0, {"TG": f"breakaway: {rig.TG.rule}" if rig.TG.rule != "given"
+                             else "given"}, rig.PG)
+    if PF is None:
+        pf = _hydraulic_branch_gain("PF", pressure_loop_open(p, tg), p)
+        pf_value, pf_rule = pf.value, pf.rule
+    else:
+        pf_value, pf_rule = float(PF), "given"
+    add("pressure", tg, pf_value, {"TG": "the rig's TG (c), lead/lag removed", "PF": pf_rule})
     return out
-
-
-def _tach_only_params(p: ParameterSet, TG: float, PG: float) -> ParameterSet:
-    """The engine's servo realising rate feedback through the tach lag alone, exactly.
-
-    The rig's rate path is wF/(s+wF) (wG/wD)(s+wD)/(s+wG). With wD = wF its zero cancels
-    the first lag exactly (the ``iL`` term of ``iv'`` has the factor 1 - wF/wD = 0, so
-    ``iL`` is a decoupled mode), and the path is wG/(s+wG): setting wG to the tach's wF
-    gives TG wF/(s+wF), the tach lag alone. The decoupled lag is put at wF/2 (< wG, as the
-    parameter rules require); it affects nothing.
-    """
-    return p.replace(wF=0.5 * p.wF, wD=0.5 * p.wF, wG=p.wF, TG=TG, PG=PG)
 
 
 # ------------------------------------------------------------------------------ responses
@@ -472,7 +493,7 @@ def strategy_step(s: StrategyDesign, amplitude_rad: float, t_end: float, dt: flo
     # out of reach); free-space stability is checked above.
     q = s.engine_params.replace(pressure_limit_psi=None, current_limit_mA=None)
     model = build_model(q, "servo", allow_unstable=True)
-    z0 = model.initial_z(inputs={"thc": amplitude_rad, "thB": 1e3})
+    z0 = model.initial_z(inputs={"thc": amplitude_rad, "thB": NO_BARRIER_RAD})
     sim = simulate(model, t_end, dt, z0)
     return {"t_s": sim.t, "th_rad": sim.state("th"), "dP_psi": sim.state("dP"),
             "i_mA": sim.output("i")}
@@ -487,8 +508,9 @@ def _freq(sys, f_hz):
 def droop_rad_per_lb(sys: ct.StateSpace) -> float:
     """Static deflection of the servoed arm per lbf held at the sensor, rad/lbf (>= 0).
 
-    The DC gain th/F_load of a closed loop of :func:`strategy_loop`: leakage, and load
-    pressure fed back against the valve, make the position servo give way under a load.
+    The DC gain th/F_load of a closed loop of :func:`strategy_loop` (or
+    :func:`hydroservo.loops.servo_loop`): leakage, and load pressure fed back against the
+    valve, make the position servo give way under a load.
     """
     return float(abs(ct.dcgain(sys["th", "F_load"])))
 
@@ -557,7 +579,7 @@ def pressure_gain_for_bandwidth(p: ParameterSet, TG: float,
     def evaluate(pf):
         L = strategy_position_loop_open(p, "tach", TG, pf)
         try:
-            pg = rl.gain_for_damping(L, zeta, gain_range=_PG_RANGE)
+            pg = rl.gain_for_damping(L, zeta, gain_range=design.PG_SEARCH_RANGE)
         except ValueError:
             return None
         sys = strategy_loop(p, "tach", TG, pg, pf)
@@ -592,13 +614,15 @@ def run_gross_strategies(p: ParameterSet, settings: dict) -> ExperimentResult:
     """The four gross-motion strategies compared: step, frequency response, droop.
 
     Gains by the rules of :func:`design_strategies` (the rig's TG and PG as given with
-    ``--set TG=... PG=...``, else by its rules). "Lead on the rate signal performs about as
-    well as pressure feedback" is computed: (c)'s bandwidth is at least ``1 - as_well_tol``
-    times (d)'s and its 2 % settling time at most ``1 + as_well_tol`` times (d)'s.
+    ``--set TG=... PG=...``, else by its rules; (d)'s PF as given with ``--set PF=...``,
+    else by its rule). "Lead on the rate signal performs about as well as pressure
+    feedback" is computed: (c)'s bandwidth is at least ``1 - as_well_tol`` times (d)'s and
+    its 2 % settling time at most ``1 + as_well_tol`` times (d)'s.
     """
     zeta, tol = settings["zeta"], settings["as_well_tol"]
-    rig = _designed(p, settings)
-    designs = design_strategies(p, zeta, rig)
+    given = settings.get(OVERRIDDEN_PARAMETERS, ())
+    rig = _designed(p.replace(PF=0.0), settings)  # (c) has no pressure feedback
+    designs = design_strategies(p, zeta, rig, PF=p.PF if "PF" in given else None)
     amp, t_end, dt = settings["amplitude_rad"], settings["duration_s"], settings["dt_s"]
     f = _F_STRATEGIES_HZ
     metrics: dict = {}
@@ -733,7 +757,7 @@ def plot_gross_strategies(result: ExperimentResult):
 # ------------------------------------------------------------------------------ tach-quality
 
 def _has_breakaway(p: ParameterSet) -> bool:
-    return len(rl.breakaway_points(rate_loop_open(p))) > 0
+    return len(rl.breakaway_points(loops.rate_loop_open(p))) > 0
 
 
 def wD_limit(p: ParameterSet, rtol: float = 1e-6) -> float:
@@ -806,7 +830,7 @@ def tach_design(p: ParameterSet, wF: float, zeta: float = design.PG_TARGET_ZETA,
     limit = wD_limit(q)
     q = q.replace(wD=wD_fraction * limit)
     g = design.gross_design(q, zeta)
-    _mag, _phase, fm = _freq(servo_loop(g.params), _F_TACH_HZ)
+    _mag, _phase, fm = _freq(loops.servo_loop(g.params), _F_TACH_HZ)
     return {"wF_rad_s": float(wF), "wD_limit_rad_s": limit, "wD_rad_s": q.wD,
             "TG": g.TG.value, "PG": g.PG.value, "bandwidth_hz": fm["bandwidth_hz"],
             "phase90_hz": fm["phase90_hz"],
