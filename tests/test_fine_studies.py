@@ -13,6 +13,7 @@ from hydroservo.experiments.fine_studies import (
     parse_kc_values,
     run_failure,
     servo_contact_stiffness,
+    time_to_reach,
     track_contact_mode,
 )
 from hydroservo.parameters import NOMINAL
@@ -112,8 +113,21 @@ def test_kc_values_parse_ranges_and_lists():
     assert parse_kc_values("1000..100000", 3) == pytest.approx([1000, 10000, 100000])
     assert list(parse_kc_values("5000, 1000", 0)) == [1000, 5000]
     for bad in ("abc", "-1,2", "1..2..3"):
-        with pytest.raises(SettingError):
+        with pytest.raises(SettingError, match="kc_lb_rad"):
             parse_kc_values(bad, 5)
+
+
+def test_a_kc_range_with_fewer_than_two_values_is_refused_by_n_kc():
+    with pytest.raises(SettingError, match="n_kc = 1"):
+        parse_kc_values("1000..100000", 1)
+
+
+def test_the_time_to_a_force_level_is_interpolated_from_the_start_time():
+    t = np.linspace(0.0, 1.0, 11)
+    force = 10.0 * t
+    assert time_to_reach(t, force, 0.1, 5.0) == pytest.approx(0.4)
+    assert time_to_reach(t, force, 0.6, 5.0) == pytest.approx(0.0, abs=1e-12)
+    assert math.isnan(time_to_reach(t, force, 0.0, 20.0))
 
 
 def test_fg1_sweep_runs_from_zero_to_the_gain_margin_rule(fg1):

@@ -27,10 +27,13 @@ from __future__ import annotations
 
 import math
 
+import control as ct
 import numpy as np
 import scipy.optimize
 
 from .. import design
+from ..analysis import metrics as response_metrics
+from ..analysis.metrics import _first_reach as first_reach
 from ..engine import build_model, simulate
 from ..errors import SettingError, SimulationDivergedError, UnstableDesignError
 from ..loops import fine_loop, servo_loop
@@ -77,19 +80,24 @@ def parse_kc_values(text: str, n: int) -> np.ndarray:
     SettingError
         On a value that is not a positive number, or a range with ``n < 2``.
     """
+    is_range = ".." in text
     try:
-        if ".." in text:
+        if is_range:
             lo, hi = (float(v) for v in text.split(".."))
-            if n < 2:
-                raise SettingError(f"n_kc = {n}: a KC range needs at least 2 values")
-            values = np.geomspace(min(lo, hi), max(lo, hi), n)
+            ends = np.array([min(lo, hi), max(lo, hi)])
         else:
             values = np.array([float(v) for v in text.split(",") if v.strip()])
     except ValueError:
         raise SettingError(f"kc_lb_rad = {text!r}: give 'low..high' (log spaced) or a comma "
                            "list of stiffnesses in lbf/rad") from None
+    if is_range:
+        if n < 2:
+            raise SettingError(f"n_kc = {n}: a KC range ({text!r}) needs at least 2 values")
+        values = ends
     if values.size == 0 or not np.all(np.isfinite(values)) or np.any(values <= 0):
         raise SettingError(f"kc_lb_rad = {text!r}: stiffnesses must be positive numbers")
+    if is_range:
+        values = np.geomspace(ends[0], ends[1], n)
     return np.unique(values)
 
 
@@ -194,15 +202,20 @@ def _zeta(s: complex | None) -> float:
 
 def settling_time(t: np.ndarray, force: np.ndarray, t0: float, target: float,
                   band: float) -> float:
-    """Time from ``t0`` after which the force stays within ``band * target`` of it, s.
+    """Time from ``t0`` until the force settles within ``band`` of the step to ``target``, s.
 
-    NaN when it is still outside the band at the end of the run.
+    The 2 %-style settling time of :func:`hydroservo.analysis.metrics.step_metrics` for the
+    record from ``t0`` on, read as a step from the force at ``t0`` to ``target``. NaN when
+    it is still outside the band at the end of the run, or when there is no finite step.
     """
-    outside = np.flatnonzero((t >= t0) & (np.abs(force - target) > band * abs(target)))
-    if outside.size == 0:
-        return 0.0
-    last = outside[-1]
-    return math.nan if last + 1 >= len(t) else float(t[last + 1] - t0)
+    sel = t >= t0
+    if sel.sum() < 2 or not math.isfinite(target):
+        return math.nan
+    try:
+        return response_metrics.step_metrics(t[sel], force[sel], final_value=target,
+                                             settling_band=band)["settling_time_s"]
+    except ValueError:  # no step: the force at t0 is already the target
+        return math.nan
 
 
 def collision_study(p: ParameterSet, settings: dict, band: float = 0.05) -> dict:
@@ -266,13 +279,6 @@ def pressure_note(p: ParameterSet, force_lb: float) -> list[str]:
             "not at rest, and their force metrics measure that."]
 
 
-def _dc_gain(sys, inp: str, out: str) -> float:
-    """Static gain of a stable state-space loop from one input to one output."""
-    A, B, C, D = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
-    i, o = sys.input_labels.index(inp), sys.output_labels.index(out)
-    return float(D[o, i] - C[o] @ np.linalg.solve(A, B[:, i]))
-
-
 def servo_contact_stiffness(p: ParameterSet) -> float:
     """Static force per radian of command lead ``thc - thB`` of the servo in contact, lbf/rad.
 
@@ -289,7 +295,7 @@ def servo_contact_stiffness(p: ParameterSet) -> float:
     -------
     float
     """
-    return _dc_gain(servo_loop(p, contact=True), "thc", "F")
+    return float(ct.dcgain(servo_loop(p, contact=True)["F", "thc"]))
 
 
 # ----------------------------------------------------------------------------- sensor-stiffness
@@ -552,7 +558,7 @@ def run_fg1_tradeoff(p: ParameterSet, settings: dict) -> ExperimentResult:
         stable = design.min_damping(poles) > 0
         rows.append({"fg1": float(fg1), "min_damping": design.min_damping(poles),
                      "least_hz": _hz(weak), "plateau": plateau,
-                     "dc": settings["rate"] * _dc_gain(fine_loop(q, True), "thc_rate", "F")
+                     "dc": settings["rate"] * float(ct.dcgain(fine_loop(q, True)["F", "thc_rate"]))
                      if stable else math.nan, **col})
 
     def column(key):
@@ -697,17 +703,13 @@ def run_failure(p: ParameterSet, settings: dict, failure: str, fail_s: float):
 
 
 def time_to_reach(t: np.ndarray, force: np.ndarray, t0: float, level: float) -> float:
-    """Time from ``t0`` until the force first reaches ``level``, s (NaN: never)."""
+    """Time from ``t0`` until the force first reaches ``level``, s (NaN: never).
+
+    The crossing helper of :mod:`hydroservo.analysis.metrics` (interpolated between the
+    samples that bracket it; 0 if the force is at or above ``level`` at ``t0``).
+    """
     sel = t >= t0
-    tt, ff = t[sel], force[sel]
-    hit = np.flatnonzero(ff >= level)
-    if hit.size == 0:
-        return math.nan
-    k = hit[0]
-    if k == 0:
-        return 0.0
-    frac = (level - ff[k - 1]) / (ff[k] - ff[k - 1])
-    return float(tt[k - 1] + frac * (tt[k] - tt[k - 1]) - t0)
+    return float(first_reach(t[sel] - t0, force[sel], level))
 
 
 def run_collision_safety(p: ParameterSet, settings: dict) -> ExperimentResult:
