@@ -1,5 +1,6 @@
 """The fine-motion comparison studies: sensor stiffness, FG1 trade-off, collision safety."""
 
+import doctest
 import math
 
 import numpy as np
@@ -7,7 +8,7 @@ import pytest
 
 from hydroservo import design
 from hydroservo.errors import SettingError
-from hydroservo.experiments import get, run_experiment
+from hydroservo.experiments import fine_studies, get, run_experiment
 from hydroservo.experiments.fine import run_fine, trace_of
 from hydroservo.experiments.fine_studies import (
     parse_kc_values,
@@ -16,6 +17,7 @@ from hydroservo.experiments.fine_studies import (
     time_to_reach,
     track_contact_mode,
 )
+from hydroservo.loops import servo_loop
 from hydroservo.parameters import NOMINAL
 
 
@@ -76,11 +78,32 @@ def test_the_contact_resonance_rises_with_sensor_stiffness(stiffness):
 
 
 def test_the_contact_mode_continuation_does_not_depend_on_its_step():
-    kcs = np.array([3000.0, 8000.0, 48165.37])
+    kcs = np.array([3000.0, 8000.0, NOMINAL.KC])
     coarse, _ = track_contact_mode(NOMINAL, kcs, ratio=1.03)
     fine, _ = track_contact_mode(NOMINAL, kcs, ratio=1.005)
     for a, b in zip(coarse, fine, strict=True):
         assert a == pytest.approx(b, rel=1e-9)
+
+
+def test_the_sets_contact_mode_is_a_pole_of_the_contact_loop_it_is_asked_of():
+    mode = track_contact_mode(NOMINAL).modes[0]
+    assert mode == track_contact_mode(NOMINAL, [NOMINAL.KC]).modes[0]
+    assert np.min(np.abs(design.contact_poles(NOMINAL) - mode)) < 1e-9 * abs(mode)
+    # The 7-state servo in contact (no computer): its own contact mode, one of its poles.
+    def servo_poles(q):
+        return servo_loop(q, contact=True).poles()
+
+    p7 = NOMINAL.replace(FG1=0.0)
+    mode7 = track_contact_mode(p7, poles_of=servo_poles).modes[0]
+    assert mode7.imag > 0 and np.min(np.abs(servo_poles(p7) - mode7)) < 1e-9 * abs(mode7)
+    # The sensor spring makes it: stiffer sensor, higher mode.
+    stiffer = track_contact_mode(p7, [2 * NOMINAL.KC], poles_of=servo_poles).modes[0]
+    assert abs(stiffer) > abs(mode7)
+
+
+def test_module_docstring_examples_hold():
+    result = doctest.testmod(fine_studies, optionflags=doctest.NORMALIZE_WHITESPACE)
+    assert result.attempted >= 2 and result.failed == 0
 
 
 def test_the_optimal_compliance_is_interior_and_minimises_the_iae(stiffness):

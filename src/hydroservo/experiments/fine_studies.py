@@ -26,6 +26,8 @@ or set to 0 (the command ``thc`` holds).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import NamedTuple
 
 import control as ct
 import numpy as np
@@ -124,34 +126,63 @@ def static_force(p: ParameterSet, settings: dict) -> float:
         settings["rate"] / p.FG)
 
 
-def least_damped_pair(poles: np.ndarray) -> complex:
+def least_damped_pair(poles: np.ndarray) -> complex | None:
     """The complex pole (positive imaginary part) with the smallest damping ratio.
 
     Parameters
     ----------
     poles : np.ndarray
+        Poles, rad/s.
 
     Returns
     -------
-    complex
-        NaN when every pole is real.
+    complex or None
+        None when every pole is real (imaginary part below ``1e-6`` of its modulus).
+
+    Examples
+    --------
+    >>> least_damped_pair(np.array([-1.0, -2 + 20j, -2 - 20j, -5 + 5j, -5 - 5j]))
+    (-2+20j)
+    >>> least_damped_pair(np.array([-1.0, -3.0])) is None
+    True
     """
-    poles = np.asarray(poles)
+    poles = np.asarray(poles, dtype=complex)
     upper = poles[poles.imag > _REAL_TOL * np.maximum(np.abs(poles), 1.0)]
     if upper.size == 0:
-        return complex(math.nan, math.nan)
+        return None
     return complex(upper[np.argmin(-upper.real / np.abs(upper))])
 
 
-def track_contact_mode(p: ParameterSet, kcs: np.ndarray, ratio: float = _TRACK_RATIO
-                       ) -> list[complex | None]:
+class ContactModes(NamedTuple):
+    """The contact-resonance pole along a KC sweep (:func:`track_contact_mode`).
+
+    Attributes
+    ----------
+    modes : list of complex or None
+        The contact mode's pole with positive imaginary part (rad/s) at each KC asked for;
+        None where the mode is overdamped (its pair has split into two real poles).
+    split_kc : float
+        The smallest KC of the continuation grid at which the pair is still complex, when it
+        splits inside the grid (resolution: the grid's step ratio), lbf/rad; NaN when it
+        never does.
+    """
+
+    modes: list
+    split_kc: float
+
+
+def track_contact_mode(p: ParameterSet, kcs: np.ndarray | None = None,
+                       ratio: float = _TRACK_RATIO,
+                       poles_of: Callable[[ParameterSet], np.ndarray] = design.contact_poles
+                       ) -> ContactModes:
     """The contact-resonance pole at each KC, followed from a stiff sensor down.
 
-    With a stiff sensor the contact resonance is the least damped pair of the 9-state
-    contact loop; with a compliant one the servovalve pair is less damped and the contact
-    mode merges with the position-loop poles, so it is identified by continuation: start
-    at the top of the sweep, or at ``KC = 10 I wH^2 / R`` (sensor spring ten times the oil
-    spring) if that is stiffer, take the least damped pair there, and follow it down a log
+    The contact resonance is the mode the sensor spring creates. With a stiff sensor it is
+    the least damped pair of the contact loop; with a compliant one the servovalve pair is
+    less damped and the contact mode merges with the position-loop poles, so it is
+    identified by continuation: start at the top of the sweep, or at
+    ``KC = 10 I wH^2 / R`` (sensor spring ten times the oil spring) if that is stiffer,
+    take the least damped pair there (:func:`least_damped_pair`), and follow it down a log
     grid of step ``ratio`` by the nearest pole. Where it reaches the real axis the pair
     has split into two real poles: the contact mode is overdamped from there down.
 
@@ -159,20 +190,26 @@ def track_contact_mode(p: ParameterSet, kcs: np.ndarray, ratio: float = _TRACK_R
     ----------
     p : ParameterSet
         The loop gains used at every KC.
-    kcs : np.ndarray
-        The stiffnesses wanted, lbf/rad.
+    kcs : np.ndarray, optional
+        The stiffnesses wanted, lbf/rad (default: the set's ``KC`` alone, so that
+        ``track_contact_mode(p).modes[0]`` is the set's contact mode).
     ratio : float
-        Grid step ratio of the continuation.
+        Grid step ratio of the continuation (> 1).
+    poles_of : callable, optional
+        ``poles_of(q)``: the contact loop's poles for a parameter set ``q`` (rad/s).
+        Default :func:`hydroservo.design.contact_poles`, the 9-state loop with the
+        computer; e.g. ``lambda q: servo_loop(q, contact=True).poles()`` for the 7-state
+        servo.
 
     Returns
     -------
-    modes : list of complex or None
-        The pole with positive imaginary part at each of ``kcs`` (None: overdamped).
-    split_kc : float
-        The smallest KC of the continuation grid at which the pair is still complex, when
-        it splits inside the grid (resolution ``ratio``); NaN when it never does.
+    ContactModes
+        ``modes`` (one per KC of ``kcs``) and ``split_kc``; unpacks as
+        ``modes, split_kc = track_contact_mode(...)``.
     """
-    kcs = np.asarray(kcs, dtype=float)
+    kcs = np.atleast_1d(np.asarray([p.KC] if kcs is None else kcs, dtype=float))
+    if not ratio > 1:
+        raise ValueError(f"ratio must be > 1, not {ratio!r}")
     top = max(float(kcs.max()), 10.0 * p.I * p.wH**2 / p.R)
     n = int(math.ceil(math.log(top / kcs.min()) / math.log(ratio))) + 1
     grid = np.unique(np.concatenate([np.geomspace(kcs.min(), top, n), kcs]))[::-1]
@@ -180,7 +217,7 @@ def track_contact_mode(p: ParameterSet, kcs: np.ndarray, ratio: float = _TRACK_R
     split_kc = math.nan
     found: dict[float, complex | None] = {}
     for k, kc in enumerate(grid):
-        poles = design.contact_poles(p.replace(KC=float(kc)))
+        poles = np.asarray(poles_of(p.replace(KC=float(kc))), dtype=complex)
         if k == 0:
             s = least_damped_pair(poles)
         elif s is not None:
@@ -189,7 +226,7 @@ def track_contact_mode(p: ParameterSet, kcs: np.ndarray, ratio: float = _TRACK_R
             if abs(s.imag) <= _REAL_TOL * abs(s):
                 s, split_kc = None, float(grid[k - 1])
         found[float(kc)] = s
-    return [found[float(kc)] for kc in kcs], split_kc
+    return ContactModes([found[float(kc)] for kc in kcs], split_kc)
 
 
 def _hz(s: complex | None) -> float:
@@ -340,7 +377,8 @@ def run_sensor_stiffness(p: ParameterSet, settings: dict) -> ExperimentResult:
         rows.append({"kc": float(kc), "min_damping": design.min_damping(poles),
                      "least_hz": _hz(weak), "least_zeta": _zeta(weak),
                      "mode_hz": _hz(mode), "mode_zeta": _zeta(mode),
-                     "least_is_contact": mode is not None and abs(weak - mode) < 1e-6 * abs(weak),
+                     "least_is_contact": mode is not None and weak is not None
+                     and abs(weak - mode) < 1e-6 * abs(weak),
                      **{k: v for k, v in col.items() if k != "sim"}})
 
     def column(key):
@@ -380,7 +418,7 @@ def run_sensor_stiffness(p: ParameterSet, settings: dict) -> ExperimentResult:
             if res.fun < best:
                 best_kc, best = float(math.exp(res.x)), float(res.fun)
         opt = collision_study(p.replace(KC=best_kc), settings, band)
-        opt_mode = track_contact_mode(p, np.array([best_kc]))[0][0]
+        opt_mode = track_contact_mode(p, [best_kc]).modes[0]
         m.update({"optimal_KC_lb_rad": best_kc, "optimal_iae_lb_s": best,
                   "optimal_peak_force_lb": opt["peak_force_lb"],
                   "optimal_settling_time_s": opt["settling_time_s"],
