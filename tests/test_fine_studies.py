@@ -36,6 +36,9 @@ def safety():
     return run_experiment("collision-safety")
 
 
+SCENARIOS = [f"{f}_{lim}_{g}" for f in ("frozen", "lost") for lim in ("limit", "nolimit")
+             for g in ("fg1", "nofg1")]
+
 REQUIRED = {
     "stiffness": ["kc_lb_rad", "min_damping_9state", "contact_mode_hz", "contact_mode_zeta",
                   "least_damped_hz", "peak_force_lb", "ringing_hz", "settling_time_s",
@@ -43,8 +46,7 @@ REQUIRED = {
     "fg1": ["fg1_mA_lb", "min_damping_9state", "peak_force_lb", "final_force_lb",
             "plateau_force_lb", "static_force_lb", "ringing_hz", "damping_falls_with_FG1",
             "thesis_steady_force_statement_holds"],
-    "safety": [f"{f}_{lim}_{g}_{k}" for f in ("frozen", "lost") for lim in ("limit", "nolimit")
-               for g in ("fg1", "nofg1")
+    "safety": [f"{name}_{k}" for name in SCENARIOS
                for k in ("peak_force_lb", "time_to_full_scale_s", "time_to_safety_load_s",
                          "below_full_scale", "below_safety_load")],
 }
@@ -218,6 +220,21 @@ def test_the_pressure_limit_keeps_a_lost_reading_below_full_scale(safety):
         assert m[f"{name}_peak_pressure_psi"] == pytest.approx(1200.0)
         assert m[f"{name}_below_full_scale"]
         assert math.isnan(m[f"{name}_time_to_full_scale_s"])
+
+
+def test_the_sensor_rating_is_the_parameter_sets(safety):
+    m = safety.metrics
+    assert m["full_scale_lb"] == NOMINAL.sensor_full_scale_lb
+    assert m["safety_load_lb"] == NOMINAL.sensor_full_scale_lb * NOMINAL.sensor_safety_factor
+    assert not {"full_scale_lb", "safety_factor"} & set(get("collision-safety").defaults())
+    weak = run_experiment("collision-safety",
+                          overrides={"sensor_full_scale_lb": 40.0, "sensor_safety_factor": 2.0})
+    w = weak.metrics
+    assert (w["full_scale_lb"], w["safety_load_lb"]) == (40.0, 80.0)
+    for name in SCENARIOS:
+        peak = w[f"{name}_peak_force_lb"]
+        assert w[f"{name}_below_full_scale"] == (peak < 40.0)
+        assert w[f"{name}_below_safety_load"] == (peak < 80.0)
 
 
 def test_the_failure_run_joins_the_run_before_it_without_a_jump():

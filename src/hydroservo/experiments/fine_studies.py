@@ -766,9 +766,10 @@ def run_collision_safety(p: ParameterSet, settings: dict) -> ExperimentResult:
     Parameters
     ----------
     p : ParameterSet
+        Its ``sensor_full_scale_lb`` and ``sensor_safety_factor`` rate the sensor (the
+        safety load is their product).
     settings : dict
-        :func:`~.fine.fine_settings` plus ``fail_s``, ``full_scale_lb``,
-        ``safety_factor``, ``fg1_mA_lb``, ``relief_psi``.
+        :func:`~.fine.fine_settings` plus ``fail_s``, ``fg1_mA_lb``, ``relief_psi``.
 
     Returns
     -------
@@ -787,9 +788,10 @@ def run_collision_safety(p: ParameterSet, settings: dict) -> ExperimentResult:
     fg1_on = settings["fg1_mA_lb"]
     if fg1_on is None:
         fg1_on = p.FG1 if p.FG1 > 0 else design.direct_force_gain(p).value
-    full = settings["full_scale_lb"]
-    safe = full * settings["safety_factor"]
-    m: dict[str, object] = {"fail_s": fail_s, "full_scale_lb": full, "safety_load_lb": safe,
+    full = p.sensor_full_scale_lb
+    safe = full * p.sensor_safety_factor
+    m: dict[str, object] = {"fail_s": fail_s, "full_scale_lb": full,
+                            "safety_factor": p.sensor_safety_factor, "safety_load_lb": safe,
                             "FG1_on_mA_lb": fg1_on, "relief_psi": limit,
                             "pressure_limited_force_lb": limit * p.D / p.R}
     traces, curves = {}, {}
@@ -845,7 +847,9 @@ def run_collision_safety(p: ParameterSet, settings: dict) -> ExperimentResult:
         f"{contact_metrics(run_fine(p, settings))['contact_time_s']:.3g} s without a failure). "
         "Frozen: its command thc holds. Lost: it reads the force as 0 and its integrator "
         f"drives on at {rate:g} rad/s. FG1 ({fg1_on:.4g} mA/lbf) and the pressure limit "
-        f"({limit:g} psi) are the analog path and the hardware, set (or not) from the start.",
+        f"({limit:g} psi) are the analog path and the hardware, set (or not) from the start. "
+        f"The sensor's rating is the parameter set's: full scale {full:g} lbf, factor of "
+        f"safety {p.sensor_safety_factor:g} (safety load {safe:g} lbf).",
         f"Static contact stiffness of the position servo (DC gain thc -> F, leakage droop "
         f"included): {m['servo_stiffness_fg1_lb_rad']:.4g} lbf/rad with FG1, "
         f"{m['servo_stiffness_nofg1_lb_rad']:.4g} without (the sensor alone: {p.KC:.6g}).",
@@ -923,9 +927,6 @@ register(
     settings=fine_settings(rate=0.25, barrier=0.05, duration=1.3) + (
         Setting("fail_s", 0.3, "s", "failure time (default: during the collision "
                 "transient)", low=0.0),
-        Setting("full_scale_lb", 110.0, "lbf", "force sensor full scale", low=0.0),
-        Setting("safety_factor", 3.0, "", "sensor factor of safety (load = factor x full "
-                "scale)", low=1.0),
         Setting("fg1_mA_lb", None, "mA/lbf", "FG1 of the 'with FG1' scenarios ('none': the "
                 "set's, or the rule's if the set has none)", kind="optional_float", low=0.0),
         Setting("relief_psi", None, "psi", "pressure limit of the limited scenarios "
