@@ -251,6 +251,30 @@ def test_the_failure_run_joins_the_run_before_it_without_a_jump():
 def test_a_failure_outside_the_run_is_refused():
     with pytest.raises(SettingError, match="fail_s"):
         run_experiment("collision-safety", overrides={"fail_s": 2.0})
+    # Less than one output step in: it would be a failure at t = 0.
+    dt = get("collision-safety").defaults()["dt_s"]
+    with pytest.raises(SettingError, match="'fail_s' = 4e-05 s.*dt_s"):
+        run_experiment("collision-safety", overrides={"fail_s": 0.4 * dt})
+
+
+def test_a_failure_before_the_sensor_touches_the_barrier_is_refused():
+    with pytest.raises(SettingError, match="'fail_s' = 0.3 s: the computer must fail in contact"):
+        run_experiment("collision-safety", overrides={"barrier_rad": 1.0})
+    first = run_fine(NOMINAL, dict(get("collision-safety").defaults()))
+    t_contact = first.t[np.argmax(first.in_contact())]
+    with pytest.raises(SettingError, match="fail_s"):
+        run_experiment("collision-safety", overrides={"fail_s": 0.9 * t_contact})
+
+
+@pytest.mark.parametrize("experiment", ["collision-safety", "sensor-stiffness", "fg1-tradeoff"])
+def test_a_collision_study_without_a_barrier_is_refused(experiment):
+    with pytest.raises(SettingError, match="'barrier_rad' = none"):
+        run_experiment(experiment, overrides={"barrier_rad": "none"})
+
+
+def test_a_relief_pressure_is_refused_by_its_own_name_unless_positive():
+    with pytest.raises(SettingError, match="'relief_psi' = 0 psi: must be > 0"):
+        run_experiment("collision-safety", overrides={"relief_psi": 0.0})
 
 
 def test_every_study_plots(stiffness, fg1, safety):

@@ -103,6 +103,21 @@ def parse_kc_values(text: str, n: int) -> np.ndarray:
     return np.unique(values)
 
 
+def collision_barrier(settings: dict, experiment: str) -> float:
+    """The barrier angle of a collision study, rad: there must be a barrier to collide with.
+
+    Raises
+    ------
+    SettingError
+        With ``barrier_rad = none`` (no barrier), and as :func:`~.fine.check_barrier`.
+    """
+    if settings["barrier_rad"] is None:
+        raise SettingError(f"setting 'barrier_rad' = none: {experiment} studies a collision "
+                           "and needs a barrier to collide with; give its angle in rad "
+                           "(> 0, e.g. --set barrier_rad=0.05)")
+    return check_barrier(settings)
+
+
 def static_force(p: ParameterSet, settings: dict) -> float:
     """The force at which the computer's integrator rests (``thc' = 0``), lbf.
 
@@ -366,7 +381,7 @@ def run_sensor_stiffness(p: ParameterSet, settings: dict) -> ExperimentResult:
     """
     kcs = parse_kc_values(settings["kc_lb_rad"], settings["n_kc"])
     band = settings["settle_band"]
-    check_barrier(settings)
+    collision_barrier(settings, "sensor-stiffness")
     tracked, split_kc = track_contact_mode(p, kcs)
     rows = []
     for kc, mode in zip(kcs, tracked, strict=True):
@@ -576,7 +591,7 @@ def run_fg1_tradeoff(p: ParameterSet, settings: dict) -> ExperimentResult:
     -------
     ExperimentResult
     """
-    check_barrier(settings)
+    collision_barrier(settings, "fg1-tradeoff")
     rule = design.direct_force_gain(p)
     top = settings["fg1_max_mA_lb"] if settings["fg1_max_mA_lb"] is not None else rule.value
     fg1s = np.linspace(0.0, top, settings["n_fg1"])
@@ -775,16 +790,33 @@ def run_collision_safety(p: ParameterSet, settings: dict) -> ExperimentResult:
     -------
     ExperimentResult
     """
-    barrier = check_barrier(settings)
-    fail_s = settings["fail_s"]
-    if not 0 < fail_s < settings["duration_s"]:
-        raise SettingError(f"fail_s = {fail_s}: the failure must come inside the run "
-                           f"(0 < fail_s < duration_s = {settings['duration_s']})")
-    limit = settings["relief_psi"] if settings["relief_psi"] is not None \
-        else p.pressure_limit_psi
+    barrier = collision_barrier(settings, "collision-safety")
+    fail_s, dt, end = settings["fail_s"], settings["dt_s"], settings["duration_s"]
+    if not dt <= fail_s <= end - dt:
+        raise SettingError(
+            f"setting 'fail_s' = {fail_s:g} s: the failure must come at least one output step "
+            f"after the start and before the end of the run (dt_s = {dt:g} s <= fail_s <= "
+            f"duration_s - dt_s = {end - dt:g} s)")
+    relief = settings["relief_psi"]
+    if relief is not None and not relief > 0:
+        raise SettingError(f"setting 'relief_psi' = {relief:g} psi: must be > 0 psi (the "
+                           "pressure limit of the limited scenarios; 'none': the set's "
+                           "pressure_limit_psi)")
+    limit = relief if relief is not None else p.pressure_limit_psi
     if limit is None:
-        raise SettingError("the set has no pressure limit: give relief_psi for the "
-                           "limited scenarios")
+        raise SettingError("setting 'relief_psi' = none, and the set has no "
+                           "pressure_limit_psi: give relief_psi (psi, > 0) for the limited "
+                           "scenarios")
+    # The computer is to fail in contact: the sensor must touch the barrier before.
+    t_contact = contact_metrics(run_fine(p, settings))["contact_time_s"]
+    if not t_contact <= dt * round(fail_s / dt):
+        when = (f"at {t_contact:.4g} s" if math.isfinite(t_contact)
+                else f"not within duration_s = {end:g} s")
+        raise SettingError(
+            f"setting 'fail_s' = {fail_s:g} s: the computer must fail in contact, and the "
+            f"sensor first touches the barrier (barrier_rad = {barrier:g} rad, rate = "
+            f"{settings['rate']:g} rad/s) {when}; give a later fail_s, a nearer barrier or "
+            "a faster approach")
     fg1_on = settings["fg1_mA_lb"]
     if fg1_on is None:
         fg1_on = p.FG1 if p.FG1 > 0 else design.direct_force_gain(p).value
@@ -843,8 +875,8 @@ def run_collision_safety(p: ParameterSet, settings: dict) -> ExperimentResult:
 
     rate = settings["rate"]
     notes = [
-        f"The computer fails at {fail_s:g} s (first contact at "
-        f"{contact_metrics(run_fine(p, settings))['contact_time_s']:.3g} s without a failure). "
+        f"The computer fails at {fail_s:g} s (first contact at {t_contact:.3g} s without a "
+        "failure). "
         "Frozen: its command thc holds. Lost: it reads the force as 0 and its integrator "
         f"drives on at {rate:g} rad/s. FG1 ({fg1_on:.4g} mA/lbf) and the pressure limit "
         f"({limit:g} psi) are the analog path and the hardware, set (or not) from the start. "
