@@ -127,7 +127,7 @@ def test_the_optimal_compliance_is_interior_and_minimises_the_iae(stiffness):
 def test_the_stability_limit_is_where_the_contact_loop_loses_its_damping(stiffness):
     m = stiffness.metrics
     limit = m["stability_limit_KC_lb_rad"]
-    assert NOMINAL.KC < limit < 200000
+    assert NOMINAL.KC < limit < max(m["kc_lb_rad"])  # found inside the sweep
     poles = design.contact_poles(NOMINAL.replace(KC=limit))
     assert abs(design.min_damping(poles)) < 1e-3
     for k, stable in zip(m["kc_lb_rad"], m["stable"], strict=True):
@@ -214,10 +214,12 @@ def test_a_lost_force_reading_without_pressure_limit_grows_without_bound(safety)
 
 def test_the_pressure_limit_keeps_a_lost_reading_below_full_scale(safety):
     m = safety.metrics
-    assert m["pressure_limited_force_lb"] == pytest.approx(1200.0 * NOMINAL.D / NOMINAL.R)
+    limit = NOMINAL.pressure_limit_psi
+    assert m["relief_psi"] == limit
+    assert m["pressure_limited_force_lb"] == pytest.approx(limit * NOMINAL.D / NOMINAL.R)
     for g in ("fg1", "nofg1"):
         name = f"lost_limit_{g}"
-        assert m[f"{name}_peak_pressure_psi"] == pytest.approx(1200.0)
+        assert m[f"{name}_peak_pressure_psi"] == pytest.approx(limit)
         assert m[f"{name}_below_full_scale"]
         assert math.isnan(m[f"{name}_time_to_full_scale_s"])
 
