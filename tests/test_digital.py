@@ -15,14 +15,25 @@ import pytest
 
 from hydroservo import feel
 from hydroservo.analysis import limitcycle as lc
+from hydroservo.errors import SettingError
 from hydroservo.experiments import run_experiment
 from hydroservo.experiments.digital import CALIBRATION_RUNS, classify_case, sampled_max_stable_fg
 from hydroservo.interfaces import (
+    CALIBRATION_RATE_PER_COUNT,
     DEFAULT_INTERFACE,
+    LIMITR_COUNTS,
+    RATE_HOLD_UPDATES,
+    RigInterface,
+    calibration_forces_lb,
     comrat_for_rate,
     describe_interface,
+    droop_lead_rad,
     feel_memory,
+    feel_response,
+    interface_notes,
+    limitc_rad,
     physical_fg,
+    rate_hold_updates,
     rate_per_comrat,
     shift_for_fg,
     static_contact_stiffness,
@@ -30,6 +41,8 @@ from hydroservo.interfaces import (
 from hydroservo.parameters import load_parameters
 
 HZ = 2000.0
+UNIT = rate_per_comrat(DEFAULT_INTERFACE, HZ)
+COLLISION_BARRIER = 0.005  # rig-collision's default barrier
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +54,8 @@ def worn():
 
 
 def test_rate_per_comrat_and_words():
-    assert rate_per_comrat(DEFAULT_INTERFACE, HZ) == pytest.approx(0.0027, rel=1e-12)
+    assert rate_per_comrat(DEFAULT_INTERFACE, HZ) == pytest.approx(CALIBRATION_RATE_PER_COUNT,
+                                                                 rel=1e-12)
     assert comrat_for_rate(0.0324, DEFAULT_INTERFACE, HZ).setting == 12
     assert comrat_for_rate(0.0135, DEFAULT_INTERFACE, HZ).setting == 5
     assert comrat_for_rate(0.0135, DEFAULT_INTERFACE, HZ).realised == pytest.approx(0.0135)
@@ -60,20 +74,89 @@ def test_fg_formula_by_hand():
     assert physical_fg(i, HZ, 3) == pytest.approx(expected, rel=1e-14)
 
 
-def test_describe_interface(worn):
-    d = describe_interface(DEFAULT_INTERFACE, worn)
-    assert d["limitc_rad"] == pytest.approx(127 * 6.912e-4)
-    assert d["adc_full_scale_lb"] == pytest.approx(2047 * 0.0703125)
-    # The calibration runs reach at most 27 lbf: LIMITC leaves room for it.
-    assert d["headroom_rad"][27.0] > 0.03
+def test_limitc_is_where_feel_clamps_the_command():
+    """Drive the integrator into LIMITC in free space: the D/A shows limitc_rad."""
+    mem, io = feel_memory(LIMITR_COUNTS), feel.initial_io()
+    n = 2 * (feel.LISTING_INITIAL_VALUES["LIMITC"] + 1) * 2**DEFAULT_INTERFACE.shftp \
+        // LIMITR_COUNTS
+    feel.feel_run(mem, io, np.zeros(n, dtype=np.int64), 0, DEFAULT_INTERFACE.force_shift,
+                  DEFAULT_INTERFACE.read_shift, DEFAULT_INTERFACE.shftp, True)
+    command = feel.position_command_count(io) * DEFAULT_INTERFACE.rad_per_count
+    assert command == pytest.approx(limitc_rad(DEFAULT_INTERFACE), rel=1e-12)
 
 
-def test_feel_memory_holds_the_rate():
-    mem, io = feel_memory(12), feel.initial_io()
-    for _ in range(300):
-        feel.feel_cycle(mem, io, 0, 0, 4, 6, 7)
-    v = feel.signed_variables(mem)
-    assert v["COMRAT"] == 12 and v["EITEEN"] == 12 * 300 and v["UPCOM"] == 12 * 300 >> 7
+def test_describe_interface_headroom_follows_the_static_map(worn):
+    d = describe_interface(DEFAULT_INTERFACE, worn, barrier_rad=COLLISION_BARRIER)
+    k = static_contact_stiffness(worn)
+    limit = limitc_rad(DEFAULT_INTERFACE)
+    assert set(d["droop_lead_rad"]) == set(calibration_forces_lb())
+    assert max(calibration_forces_lb()) == pytest.approx(
+        max(rate / fg for _, rate, fg, _ in CALIBRATION_RUNS))
+    assert d["max_force_inside_limitc_lb"] == pytest.approx(k * (limit - COLLISION_BARRIER))
+    for force, room in d["headroom_rad"].items():
+        # the command for a force F against the barrier is thB + F / K_static
+        assert room == pytest.approx(limit - COLLISION_BARRIER - force / k)
+        assert (room > 0) == (force < d["max_force_inside_limitc_lb"])
+    assert d["adc_full_scale_lb"] == pytest.approx(
+        (2 ** (DEFAULT_INTERFACE.adc_bits - 1) - 1) * DEFAULT_INTERFACE.lb_per_count)
+    assert "headroom_rad" not in describe_interface(DEFAULT_INTERFACE, worn)
+
+
+def test_interface_notes_use_the_experiments_barrier(worn):
+    for barrier in (0.002, 0.03):
+        note = interface_notes(DEFAULT_INTERFACE, worn, barrier_rad=barrier)[-1]
+        force = static_contact_stiffness(worn) * (limitc_rad(DEFAULT_INTERFACE) - barrier)
+        assert f"barrier at {barrier:g} rad" in note and f"{force:.4g} lbf" in note
+    assert not any("barrier" in n for n in interface_notes(DEFAULT_INTERFACE, worn))
+
+
+@pytest.mark.parametrize("PF, FG1", [(0.0, 0.0), (2e-4, 0.0), (1e-4, 5e-4)])
+def test_droop_lead_is_the_current_balance_at_rest(worn, PF, FG1):
+    """At rest in contact iv = 0, the valve flow feeds the leakage dP / RL and dP = R F / D:
+    PG (thc - th) = i + FG1 F + PF dP with KS i = dP / RL."""
+    p = worn.replace(PF=PF, FG1=FG1)
+    F = 20.0
+    dP = p.R * F / p.D
+    by_hand = (dP / (p.RL * p.KS) + FG1 * F + PF * dP) / p.PG
+    assert droop_lead_rad(p, F) == pytest.approx(by_hand, rel=1e-9)
+
+
+def test_feel_memory_holds_the_rate_for_ratdly_updates():
+    comrat = 12
+    mem, io = feel_memory(comrat), feel.initial_io()
+    words = np.zeros(RATE_HOLD_UPDATES, dtype=np.int64)
+    feel.feel_run(mem, io, words, 0, 4, 6, 7, True)
+    assert feel.signed_variables(mem)["COMRAT"] == comrat
+    feel.feel_run(mem, io, words[:1], 0, 4, 6, 7, True)
+    assert feel.signed_variables(mem)["COMRAT"] == 2 * comrat  # the hold ran out
+    # a run of n updates executes n + 1 cycles: n < RATDLY is what stays at the rate
+    assert rate_hold_updates((RATE_HOLD_UPDATES - 1) / HZ, HZ) == RATE_HOLD_UPDATES - 1
+    with pytest.raises(SettingError, match="duration_s.*update_hz.*RATDLY"):
+        rate_hold_updates(RATE_HOLD_UPDATES / HZ, HZ)
+    with pytest.raises(SettingError, match="RATDLY"):
+        feel_memory(comrat, RATE_HOLD_UPDATES / HZ, HZ)
+
+
+def test_feel_clamps_the_rate_at_limitr_so_larger_rates_are_refused():
+    over = feel_response(DEFAULT_INTERFACE, LIMITR_COUNTS + 5, 0.0)
+    assert over["UPRATE"] == LIMITR_COUNTS
+    top = LIMITR_COUNTS * UNIT
+    assert comrat_for_rate(top, DEFAULT_INTERFACE, HZ).setting == LIMITR_COUNTS
+    with pytest.raises(SettingError, match=r"rate = .*LIMITR = 512"):
+        comrat_for_rate(top * 1.01, DEFAULT_INTERFACE, HZ)
+    # a finer D/A lowers the limit: the run is refused by the interface's own LIMITR
+    fine = {"rad_per_count": DEFAULT_INTERFACE.rad_per_count / 4, "rate": 0.5 * top}
+    with pytest.raises(SettingError, match="LIMITR"):
+        run_experiment("rig-collision", None, fine)
+
+
+@pytest.mark.parametrize("field, value", [
+    ("force_shift", 3.5), ("shftp", 7.0), ("adc_bits", True), ("read_shift", "6"),
+    ("adc_offset_counts", math.inf), ("lb_per_count", math.nan), ("force_shift", 18),
+    ("hum_lb", -1.0)])
+def test_rig_interface_refuses_bad_fields(field, value):
+    with pytest.raises(SettingError, match=field):
+        RigInterface(**{field: value})
 
 
 # ------------------------------------------------------------------ rule

@@ -71,28 +71,69 @@ digital experiments report it.
 Droop headroom
 --------------
 Leakage makes the position servo droop under load: holding F at the sensor needs a command
-lead ``(R F / D) / RL / KS / PG`` rad over the arm (:func:`droop_lead_rad`). The command must
-stay inside LIMITC: :func:`describe_interface` reports the largest contact force reachable
-inside LIMITC with the barrier where it is.
+lead over the arm of ``(1/K_static - 1/KC) F`` rad (:func:`droop_lead_rad`, from the servo's
+DC gain: with ``PF = FG1 = 0`` that is ``(R F / D) / RL / KS / PG``; load-pressure feedback
+``PF`` and the direct force path ``FG1`` add to it). The command must stay inside LIMITC:
+:func:`describe_interface` reports the largest contact force reachable inside LIMITC with the
+barrier where the experiment puts it.
+
+FEEL's other limits
+-------------------
+* **LIMITR** (listing: 0o1000 = 512 COMRAT counts) clamps UPRATE: a commanded rate above
+  ``LIMITR x rate_per_comrat`` is not realised in free space, so :func:`comrat_for_rate`
+  refuses it.
+* **RATDLY**: :func:`feel_memory` holds the rate with the largest word, 131071 updates
+  (65 s at 2000 updates/s); after that START's step of COMRAT repeats and the rate doubles,
+  so a run of ``duration_s x update_hz >= RATDLY`` updates is refused.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
+import numbers
 from dataclasses import dataclass
+from fractions import Fraction
 
 import numba
 import numpy as np
 
+from . import feel
+from .errors import SettingError
 from .parameters import ParameterSet
 
-#: The inferred rate per COMRAT count at 2000 updates/s, rad/s (0.0324/12 = 0.0135/5).
-CALIBRATION_RATE_PER_COUNT = 0.0027
+#: The calibration runs of spec/experiments.md: (run, rate rad/s, FG rad/(s lbf), limit
+#: cycle observed). The interface's scaling is inferred from this table (module docstring).
+CALIBRATION_RUNS = (
+    ("A", 0.0324, 0.0012, False),
+    ("B", 0.0324, 0.0024, False),
+    ("C", 0.0324, 0.0048, True),
+    ("D", 0.0324, 0.0096, True),
+    ("E", 0.0135, 0.0096, True),
+)
+
+
+def _largest_common_step(values) -> float:
+    """The largest step of which every value (a decimal as written) is a whole multiple."""
+    fractions = [Fraction(repr(float(v))) for v in values]
+    den = math.lcm(*(f.denominator for f in fractions))
+    num = math.gcd(*(int(f * den) for f in fractions))
+    return float(Fraction(num, den))
+
+
+#: The inferred rate per COMRAT count at 2000 updates/s, rad/s: the largest rate of which
+#: every commanded rate of the calibration table is a whole number of counts ("small binary
+#: words"; docstring, item 1).
+CALIBRATION_RATE_PER_COUNT = _largest_common_step(rate for _, rate, _, _ in CALIBRATION_RUNS)
 #: FEEL's initial LIMITC (octal 777), UPCOM units.
-LIMITC_UNITS = 0o777
+LIMITC_UNITS = feel.LISTING_INITIAL_VALUES["LIMITC"]
+#: FEEL's rate limit LIMITR (octal 1000): UPRATE is clamped to +-LIMITR COMRAT counts.
+LIMITR_COUNTS = feel.LISTING_INITIAL_VALUES["LIMITR"]
 #: The largest 18-bit positive word, used to hold the rate-command generator still.
 _MAX_WORD = 0o377777
+#: RATDLY as :func:`feel_memory` sets it: updates for which the commanded rate is held.
+RATE_HOLD_UPDATES = _MAX_WORD
 
 
 @dataclass(frozen=True)
@@ -115,8 +156,6 @@ class RigInterface:
         Hum frequency, Hz.
     rad_per_count : float
         Position command per count of the 10-bit D/A (four UPCOM units), rad.
-    da_bits : int
-        D/A resolution (10: SCALCM masks two of the 12 field bits).
     force_shift : int
         Right shift of FORCE into INTFOR (sets FG).
     read_shift : int
@@ -134,26 +173,38 @@ class RigInterface:
     hum_lb: float = 0.0
     hum_hz: float = 60.0
     rad_per_count: float = 6.912e-4
-    da_bits: int = 10
     force_shift: int = 4
     read_shift: int = 6
     shftp: int = 7
     delay: bool = False
 
     def __post_init__(self):
-        if not 1 <= self.adc_bits <= 18 - self.read_shift:
-            raise ValueError(f"adc_bits = {self.adc_bits} must lie in 1 .. {18 - self.read_shift} "
-                             f"(the count, shifted left by read_shift = {self.read_shift}, must "
-                             "fit the 18-bit A/D buffer)")
-        for name in ("lb_per_count", "rad_per_count"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name} = {getattr(self, name)} must be > 0")
-        for name in ("noise_lb", "hum_lb", "hum_hz"):
-            if not getattr(self, name) >= 0:
-                raise ValueError(f"{name} = {getattr(self, name)} must be >= 0")
+        for name in ("read_shift", "force_shift", "shftp", "adc_bits"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+                raise SettingError(f"{name} = {value!r}: must be a whole number (a shift or a "
+                                   "bit count of the 18-bit machine)")
         for name in ("force_shift", "read_shift", "shftp"):
             if not 0 <= getattr(self, name) <= 17:
-                raise ValueError(f"{name} = {getattr(self, name)} must lie in 0 .. 17")
+                raise SettingError(f"{name} = {getattr(self, name)}: must lie in 0 .. 17 (a "
+                                   "shift of an 18-bit word)")
+        if not 1 <= self.adc_bits <= 18 - self.read_shift:
+            raise SettingError(f"adc_bits = {self.adc_bits}: must lie in 1 .. "
+                               f"{18 - self.read_shift} (the count, shifted left by read_shift "
+                               f"= {self.read_shift}, must fit the 18-bit A/D buffer)")
+        for name in ("lb_per_count", "rad_per_count"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise SettingError(f"{name} = {value!r}: must be a finite number > 0")
+        for name in ("noise_lb", "hum_lb", "hum_hz"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise SettingError(f"{name} = {value!r}: must be a finite number >= 0")
+        if not math.isfinite(self.adc_offset_counts):
+            raise SettingError(f"adc_offset_counts = {self.adc_offset_counts!r}: must be a "
+                               "finite number of counts")
+        if not isinstance(self.delay, bool | np.bool_):
+            raise SettingError(f"delay = {self.delay!r}: must be true or false")
 
     @property
     def rad_per_upcom(self) -> float:
@@ -284,13 +335,15 @@ def shift_for_fg(FG: float, interface: RigInterface, update_hz: float,
     Quantised
         ``setting`` is the shift, ``realised`` its FG.
     """
-    if not FG > 0:
-        raise ValueError(f"FG = {FG} must be > 0 to be set by a shift")
+    if not (math.isfinite(FG) and FG > 0):
+        raise SettingError(f"FG = {FG!r}: the digital rig sets the force gain by FEEL's force "
+                           "shift, so it must be a finite number > 0 rad/(s lbf)")
     best = min(shifts, key=lambda s: abs(math.log(physical_fg(interface, update_hz, s) / FG)))
     return Quantised(FG, int(best), physical_fg(interface, update_hz, best))
 
 
-def comrat_for_rate(rate: float, interface: RigInterface, update_hz: float) -> Quantised:
+def comrat_for_rate(rate: float, interface: RigInterface, update_hz: float,
+                    setting: str = "rate") -> Quantised:
     """The COMRAT word nearest to a commanded rate.
 
     Parameters
@@ -299,20 +352,51 @@ def comrat_for_rate(rate: float, interface: RigInterface, update_hz: float) -> Q
         Commanded rate, rad/s.
     interface : RigInterface
     update_hz : float
+    setting : str
+        The name of the setting the rate comes from (for the error message).
 
     Returns
     -------
     Quantised
         ``setting`` is the signed COMRAT integer, ``realised`` its rate (rad/s).
+
+    Raises
+    ------
+    SettingError
+        When ``|rate|`` exceeds FEEL's rate limit, ``LIMITR x rate_per_comrat``: UPRATE is
+        clamped to +-LIMITR counts, so a larger rate would not be the one commanded.
     """
     unit = rate_per_comrat(interface, update_hz)
+    top = LIMITR_COUNTS * unit
+    if not math.isfinite(rate) or abs(rate) > top:
+        raise SettingError(f"{setting} = {rate!r} rad/s: above FEEL's rate limit LIMITR = "
+                           f"{LIMITR_COUNTS} COMRAT counts x {unit:.4g} rad/s per count = "
+                           f"{top:.4g} rad/s (UPRATE is clamped there)")
     word = int(round(rate / unit))
-    if not -_MAX_WORD <= word <= _MAX_WORD:
-        raise ValueError(f"rate {rate} rad/s needs COMRAT {word}: outside the 18-bit word")
     return Quantised(rate, word, word * unit)
 
 
-def feel_memory(comrat: int, **overrides: int) -> np.ndarray:
+def rate_hold_updates(duration_s: float, update_hz: float) -> int:
+    """Updates a run of ``duration_s`` takes, checked against the rate hold RATDLY.
+
+    Raises
+    ------
+    SettingError
+        When ``duration_s x update_hz >= RATDLY`` (:data:`RATE_HOLD_UPDATES`): after that many
+        updates START's step of COMRAT repeats and the commanded rate doubles.
+    """
+    n = duration_s * update_hz
+    if not n < RATE_HOLD_UPDATES:
+        raise SettingError(
+            f"duration_s = {duration_s:g} s at update_hz = {update_hz:g} updates/s is "
+            f"{n:.0f} updates: FEEL holds the commanded rate for RATDLY = {RATE_HOLD_UPDATES} "
+            "updates only (then COMRAT steps again and the rate doubles); keep duration_s x "
+            f"update_hz below {RATE_HOLD_UPDATES}")
+    return int(round(n))
+
+
+def feel_memory(comrat: int, duration_s: float | None = None, update_hz: float | None = None,
+                **overrides: int) -> np.ndarray:
     """FEEL's memory for a constant commanded rate of ``comrat`` counts, deadbands off.
 
     The triangle generator cannot hold a rate with ``INC = APL``: with ``RATDLY = 1`` it
@@ -331,6 +415,9 @@ def feel_memory(comrat: int, **overrides: int) -> np.ndarray:
     ----------
     comrat : int
         The rate word, >= 0.
+    duration_s, update_hz : float, optional
+        The run the memory is for: refused (:func:`rate_hold_updates`) when it outlasts the
+        rate hold.
     **overrides : int
         Other FEEL variables (:func:`hydroservo.feel.initial_memory`).
 
@@ -338,17 +425,39 @@ def feel_memory(comrat: int, **overrides: int) -> np.ndarray:
     -------
     numpy.ndarray
     """
-    from . import feel
-
     if comrat < 0:
-        raise ValueError(f"comrat = {comrat}: the rate generator starts on the positive slope; "
-                         "a negative constant rate needs a negative INC, which FEEL refuses")
-    values = {"APL": _MAX_WORD, "INC": int(comrat), "RATDLY": _MAX_WORD, "DEDBND": 0,
+        raise SettingError(f"comrat = {comrat}: the rate generator starts on the positive "
+                           "slope; a negative constant rate needs a negative INC, which FEEL "
+                           "refuses")
+    if duration_s is not None and update_hz is not None:
+        rate_hold_updates(duration_s, update_hz)
+    values = {"APL": _MAX_WORD, "INC": int(comrat), "RATDLY": RATE_HOLD_UPDATES, "DEDBND": 0,
               "FEDBND": 0}
     values.update(overrides)
     return feel.initial_memory(**values)
 
 
+def feel_response(interface: RigInterface, comrat: int, force_lb: float) -> dict[str, int]:
+    """FEEL's variables after one update with a held force on the sensor.
+
+    Runs :func:`hydroservo.feel.feel_cycle` once (START, then the update) on the A/D word of
+    ``force_lb`` (no hum or noise) with :func:`feel_memory` of ``comrat``: RFORCE, INTRAT and
+    UPRATE are what FEEL derives from that force, deadbands and limits included.
+
+    Returns
+    -------
+    dict of str to int
+        :func:`hydroservo.feel.signed_variables` after the cycle.
+    """
+    i = interface
+    mem, io = feel_memory(comrat), feel.initial_io()
+    word = adrb_word(adc_count(force_lb, i.lb_per_count, i.adc_offset_counts, i.adc_bits),
+                     i.read_shift)
+    feel.feel_cycle(mem, io, word, 0, i.force_shift, i.read_shift, i.shftp)
+    return feel.signed_variables(mem)
+
+
+@functools.lru_cache(maxsize=256)
 def static_contact_stiffness(p: ParameterSet) -> float:
     """Static contact force per rad of position command, F/thc, lbf/rad.
 
@@ -375,6 +484,11 @@ def static_contact_stiffness(p: ParameterSet) -> float:
 def droop_lead_rad(p: ParameterSet, force_lb: float) -> float:
     """Position-command lead over the arm needed to hold a force at the sensor, rad.
 
+    In steady contact ``thc = F / K_static`` and the arm sits ``F / KC`` into the sensor
+    spring, so the lead is ``(1/K_static - 1/KC) F`` with K_static the servo's DC gain
+    (:func:`static_contact_stiffness`): every path of the model that makes the servo droop
+    (seal leakage, load-pressure feedback ``PF``, the direct force path ``FG1``) is in it.
+
     Parameters
     ----------
     p : ParameterSet
@@ -383,9 +497,8 @@ def droop_lead_rad(p: ParameterSet, force_lb: float) -> float:
     Returns
     -------
     float
-        ``(R F / D) / RL / KS / PG``.
     """
-    return p.R * force_lb / p.D / p.RL / p.KS / p.PG
+    return (1.0 / static_contact_stiffness(p) - 1.0 / p.KC) * force_lb
 
 
 def limitc_rad(interface: RigInterface, limitc_units: int = LIMITC_UNITS) -> float:
@@ -396,9 +509,18 @@ def limitc_rad(interface: RigInterface, limitc_units: int = LIMITC_UNITS) -> flo
     return (limitc_units // 4) * interface.rad_per_count
 
 
+def calibration_forces_lb() -> tuple[float, ...]:
+    """Steady contact force of each calibration run, ``rate / FG`` (lbf), ascending.
+
+    In steady contact FEEL's integrator stops where RFORCE cancels COMRAT, that is where
+    ``FG F`` equals the commanded rate.
+    """
+    return tuple(sorted({rate / fg for _, rate, fg, _ in CALIBRATION_RUNS}))
+
+
 def describe_interface(interface: RigInterface, p: ParameterSet, update_hz: float | None = None,
-                       forces_lb: tuple[float, ...] = (1.4, 27.0, 50.0),
-                       barrier_rad: float = 0.005) -> dict[str, object]:
+                       forces_lb: tuple[float, ...] | None = None,
+                       barrier_rad: float | None = None) -> dict[str, object]:
     """The physical quantities an interface implies, for the report.
 
     Parameters
@@ -408,11 +530,12 @@ def describe_interface(interface: RigInterface, p: ParameterSet, update_hz: floa
         The servo (for the static contact stiffness and the droop).
     update_hz : float, optional
         Default ``p.update_hz``.
-    forces_lb : tuple of float
-        Forces at which to report the droop lead against LIMITC (the calibration runs reach
-        rate/FG: 0.0135/0.0096 = 1.4 lbf to 0.0324/0.0012 = 27 lbf).
-    barrier_rad : float
-        Barrier angle for the force reachable inside LIMITC.
+    forces_lb : tuple of float, optional
+        Forces at which to report the droop lead (and the headroom against LIMITC); default
+        the calibration runs' steady forces (:func:`calibration_forces_lb`).
+    barrier_rad : float, optional
+        Barrier angle for the force reachable inside LIMITC and the headroom; None (no
+        barrier) leaves those out.
 
     Returns
     -------
@@ -420,11 +543,14 @@ def describe_interface(interface: RigInterface, p: ParameterSet, update_hz: floa
         Plain numbers (JSON-able).
     """
     hz = p.update_hz if update_hz is None else update_hz
+    forces = calibration_forces_lb() if forces_lb is None else tuple(forces_lb)
     k_static = static_contact_stiffness(p)
     limit = limitc_rad(interface)
+    unit = rate_per_comrat(interface, hz)
     out: dict[str, object] = {
         "update_hz": hz,
-        "rate_per_comrat_rad_s": rate_per_comrat(interface, hz),
+        "rate_per_comrat_rad_s": unit,
+        "rate_limit_rad_s": LIMITR_COUNTS * unit,
         "rad_per_upcom": interface.rad_per_upcom,
         "rad_per_da_step": interface.rad_per_count,
         "lb_per_force_count": interface.lb_per_count,
@@ -433,30 +559,45 @@ def describe_interface(interface: RigInterface, p: ParameterSet, update_hz: floa
         "fg_per_shift": {int(s): physical_fg(interface, hz, s) for s in range(0, 8)},
         "static_contact_stiffness_lb_rad": k_static,
         "force_per_da_step_lb": k_static * interface.rad_per_count,
-        "delta_thF_lsb_per_fg": k_static * interface.rad_per_count / rate_per_comrat(interface,
-                                                                                       hz),
-        "max_force_inside_limitc_lb": max(limit - barrier_rad, 0.0) * k_static,
+        "delta_thF_lsb_per_fg": k_static * interface.rad_per_count / unit,
     }
-    out["droop_lead_rad"] = {float(f): droop_lead_rad(p, f) for f in forces_lb}
-    out["headroom_rad"] = {float(f): limit - barrier_rad - f / k_static for f in forces_lb}
+    out["droop_lead_rad"] = {float(f): droop_lead_rad(p, f) for f in forces}
+    if barrier_rad is not None:
+        out["barrier_rad"] = barrier_rad
+        out["max_force_inside_limitc_lb"] = max(limit - barrier_rad, 0.0) * k_static
+        out["headroom_rad"] = {float(f): limit - barrier_rad - f / k_static for f in forces}
     return out
 
 
-def interface_notes(interface: RigInterface, p: ParameterSet) -> list[str]:
-    """Sentences for the report: the inferred scaling and what it implies."""
-    d = describe_interface(interface, p)
+def interface_notes(interface: RigInterface, p: ParameterSet, barrier_rad: float | None = None
+                    ) -> list[str]:
+    """Sentences for the report: the inferred scaling and what it implies.
+
+    Parameters
+    ----------
+    interface : RigInterface
+    p : ParameterSet
+    barrier_rad : float, optional
+        The experiment's barrier (None: no barrier, no headroom sentence).
+    """
+    d = describe_interface(interface, p, barrier_rad=barrier_rad)
     fgs = ", ".join(f"{s}: {v:.4g}" for s, v in d["fg_per_shift"].items() if 1 <= s <= 6)
-    return [
+    notes = [
         f"Interface (inferred): {interface.adc_bits}-bit A/D at {interface.lb_per_count:g} "
         f"lbf/count (full scale {d['adc_full_scale_lb']:.4g} lbf); 10-bit D/A at "
         f"{interface.rad_per_count:.4g} rad/count; SHFTP {interface.shftp}; "
         f"{d['rate_per_comrat_rad_s']:.4g} rad/s per COMRAT count at {d['update_hz']:g} "
-        f"updates/s; LIMITC = {d['limitc_rad']:.4g} rad.",
+        f"updates/s (rate limit LIMITR: {d['rate_limit_rad_s']:.4g} rad/s); LIMITC = "
+        f"{d['limitc_rad']:.4g} rad.",
         f"FG per force shift (rad/(s lbf)): {fgs}.",
         f"Static contact stiffness F/thc = {d['static_contact_stiffness_lb_rad']:.4g} lbf/rad "
-        f"(sensor in series with the leakage droop): one D/A step is "
+        f"(sensor in series with the servo's droop): one D/A step is "
         f"{d['force_per_da_step_lb']:.3g} lbf, dthF = {d['delta_thF_lsb_per_fg']:.4g} x FG LSB.",
-        f"Droop headroom: the largest force inside LIMITC with the barrier at 0.005 rad is "
-        f"{d['max_force_inside_limitc_lb']:.4g} lbf; the calibration runs need at most "
-        "0.0324/0.0012 = 27 lbf.",
     ]
+    if barrier_rad is not None:
+        run, rate, fg, _ = max(CALIBRATION_RUNS, key=lambda r: r[1] / r[2])
+        notes.append(
+            f"Droop headroom: the largest force inside LIMITC with the barrier at "
+            f"{barrier_rad:g} rad is {d['max_force_inside_limitc_lb']:.4g} lbf; the "
+            f"calibration runs need at most {rate:g}/{fg:g} = {rate / fg:.4g} lbf (run {run}).")
+    return notes
