@@ -174,12 +174,17 @@ def test_rule_closed_form(worn):
     assert rule.limit_cycle == (by_hand >= 2.0)
 
 
-def test_map_fraction_matches_two_lsb_window(worn):
-    iface = DEFAULT_INTERFACE.replace(force_shift=2)
-    d = lc.rule_predicts_limit_cycle(worn, iface, FG=0.0096).delta_thF_lsb
-    frac = lc.limit_cycle_fraction(worn, iface, 12, 0.005, n_placements=200)
-    assert frac == pytest.approx(1 - 2 / d, abs=0.05)
-    assert lc.limit_cycle_fraction(worn, iface.replace(force_shift=4), 12, 0.005) == 0.0
+@pytest.mark.parametrize("zH, fg", [(1.921, 0.0096), (1.4, 0.0048), (2.5, 0.0192)])
+def test_map_share_is_one_minus_two_over_dthF(worn, zH, fg):
+    """A window of two LSB: the share of placements that hunt is 1 - 2/dthF, to within
+    the placement grid (each end of the hunting band is off by at most one placement)."""
+    p = worn.with_overrides({"zH": zH})
+    rule = lc.rule_predicts_limit_cycle(p, DEFAULT_INTERFACE, FG=fg)
+    iface = DEFAULT_INTERFACE.replace(force_shift=rule.fg_shift)
+    n = 200
+    frac = lc.limit_cycle_fraction(p, iface, 12, COLLISION_BARRIER, n_placements=n)
+    assert frac == pytest.approx(max(0.0, 1 - 2 / rule.delta_thF_lsb), abs=2 / n)
+
 
 
 # ------------------------------------------------------------------ detector
@@ -216,7 +221,24 @@ def test_detector_creeping_staircase_is_not_a_limit_cycle():
 def test_detector_no_contact_and_constant():
     t = np.linspace(0, 1, 500)
     assert not lc.detect_limit_cycle(t, np.zeros_like(t), math.nan).limit_cycle
-    assert not lc.detect_limit_cycle(t, 3 + 0 * t, 0.1).limit_cycle
+    settled = lc.detect_limit_cycle(t, 3 + 0 * t, 0.1)
+    assert not settled.limit_cycle
+    assert settled.threshold_lb == lc.SETTLED_ADC_COUNTS * DEFAULT_INTERFACE.lb_per_count
+
+
+def test_detector_refuses_a_window_too_short_to_judge():
+    t = np.arange(0, 1, 5e-4)
+    with pytest.raises(SettingError, match="duration_s.*settle_fraction"):
+        lc.detect_limit_cycle(t, np.ones_like(t), t[-lc.MIN_WINDOW_SAMPLES])
+
+
+def test_hum_average_removes_a_hum_of_whole_updates_per_period():
+    """Averaged over one period of an integer number of samples, a hum sums to zero."""
+    n = 40
+    t = np.arange(2000) / 2000.0
+    f = 3.0 + 0.5 * np.sin(2 * np.pi * (2000.0 / n) * t + 0.3)
+    avg = lc._hum_average(f, n)
+    assert np.allclose(avg[n:], 3.0, atol=1e-12)
 
 
 # ------------------------------------------------------------------ calibration runs

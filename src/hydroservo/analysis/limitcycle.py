@@ -20,6 +20,10 @@ controller:
     meets the barrier"): :func:`limit_cycle_fraction` averages over that placement. Two LSB
     of window is why the rule's threshold is 2: with ``dthF < 2`` some count always lands in
     the window.
+
+The detector is compiled (numba) and is the one classifier of the digital rig: a single
+trace (:func:`detect_limit_cycle`) and a whole batch of collision traces
+(:func:`classify_collision_traces`, used by every collision run) go through the same code.
 """
 
 from __future__ import annotations
@@ -27,13 +31,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
+from ..errors import SettingError
 from ..interfaces import (
+    DEFAULT_INTERFACE,
     LIMITC_UNITS,
     RigInterface,
     adc_count,
-    physical_fg,
     rate_per_comrat,
     shift_for_fg,
     static_contact_stiffness,
@@ -42,6 +48,33 @@ from ..parameters import ParameterSet
 
 #: dthF at or above which the thesis's rule says the arm may limit-cycle, LSB.
 RULE_THRESHOLD_LSB = 2.0
+
+# Detector constants. A limit cycle is a sustained, periodic oscillation after the transient:
+#: Fewest samples in the analysed window: the linear detrend, the two half-window
+#: peak-to-peaks and three upward crossings need a handful of samples to mean anything.
+MIN_WINDOW_SAMPLES = 8
+#: Upward crossings of the window mean needed to call the force periodic: two crossings give
+#: one period, three show that it repeats.
+MIN_CYCLES = 3
+#: Decaying: the second half of the window swings less than this share of the first (a
+#: transient ringing down loses half its size over half a window; a limit cycle does not).
+DECAY_RATIO = 0.5
+#: Sustained: the crossings span at least this share of the window (ringing after one step
+#: of an arm still creeping into the barrier bunches its crossings together).
+SUSTAINED_SPAN = 0.5
+#: A/D counts of peak-to-peak force below which the arm counts as settled: FEEL cannot be
+#: hunting on a swing its converter sees as one count of flicker; half a count more puts the
+#: line between one and two counts.
+SETTLED_ADC_COUNTS = 1.5
+#: Default settled threshold of :func:`detect_limit_cycle`: :data:`SETTLED_ADC_COUNTS` counts
+#: of the inferred A/D (:data:`hydroservo.interfaces.DEFAULT_INTERFACE`).
+DEFAULT_TOL_LB = SETTLED_ADC_COUNTS * DEFAULT_INTERFACE.lb_per_count
+
+# Columns of the float and integer outputs of the compiled collision classifier.
+_F_CONTACT, _F_AMP, _F_PP, _F_AMP_RAD, _F_PERIOD, _F_MEAN, _F_START, _F_PEAK, _F_FINAL = range(9)
+_N_FLOAT = 9
+_I_WINDOW, _I_CYCLING, _I_DECAYING, _I_CREEPING, _I_DA_COUNTS, _I_REVERSALS = range(6)
+_N_INT = 6
 
 
 @dataclass(frozen=True)
@@ -86,16 +119,82 @@ class LimitCycle:
     creeping: bool = False
 
 
-def _upward_crossings(t: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """Times where x crosses 0 upward (linear interpolation)."""
-    s = np.signbit(x)
-    k = np.flatnonzero(s[:-1] & ~s[1:])
-    return t[k] - x[k] * (t[k + 1] - t[k]) / (x[k + 1] - x[k])
+@numba.njit(cache=True)
+def _ptp(x):
+    return x.max() - x.min() if x.shape[0] else 0.0
+
+
+@numba.njit(cache=True)
+def _detect_core(t, force, position, has_position, contact_time, settle_fraction, tol,
+                 min_cycles):
+    """The detector on arrays: ``(n_window, cycling, amplitude, peak_to_peak, amplitude_rad,
+    period, mean, decaying, window_start, creeping)``; ``n_window`` -1 without contact."""
+    nan = np.nan
+    n = t.shape[0]
+    if not np.isfinite(contact_time) or contact_time >= t[n - 1]:
+        return -1, False, 0.0, 0.0, nan, nan, force[n - 1], False, nan, False
+    start = contact_time + settle_fraction * (t[n - 1] - contact_time)
+    i0 = np.searchsorted(t, start)
+    m = n - i0
+    if m < MIN_WINDOW_SAMPLES:
+        return m, False, 0.0, 0.0, nan, nan, nan, False, start, False
+    tw = t[i0:]
+    fw = force[i0:]
+    # Detrend by a least-squares line (a slow creep into the barrier is not an oscillation).
+    x = tw - tw[0]
+    xm = x.mean()
+    fm = fw.mean()
+    sxx = 0.0
+    sxy = 0.0
+    for k in range(m):
+        sxx += (x[k] - xm) * (x[k] - xm)
+        sxy += (x[k] - xm) * (fw[k] - fm)
+    slope = sxy / sxx if sxx > 0 else 0.0
+    resid = fw - (fm + slope * (x - xm))
+    pp = _ptp(fw)
+    pp_detrended = _ptp(resid)
+    half = m // 2
+    pp1 = _ptp(resid[:half])
+    pp2 = _ptp(resid[half:])
+    decaying = pp1 > tol and pp2 < DECAY_RATIO * pp1
+    # Periodicity from the crossings of the raw force through its mean: an arm still creeping
+    # into the barrier (a staircase, one D/A step after another) crosses it once, however
+    # periodic its detrended steps look; a limit cycle goes back and forth.
+    n_up = 0
+    first_up = nan
+    last_up = nan
+    for k in range(m - 1):
+        a = fw[k] - fm
+        b = fw[k + 1] - fm
+        if math.copysign(1.0, a) < 0 and not math.copysign(1.0, b) < 0:
+            tc = tw[k] - a * (tw[k + 1] - tw[k]) / (b - a)
+            if n_up == 0:
+                first_up = tc
+            last_up = tc
+            n_up += 1
+    period = (last_up - first_up) / (n_up - 1) if n_up >= 2 else nan
+    periodic = n_up >= min_cycles and (last_up - first_up) >= SUSTAINED_SPAN * (tw[m - 1]
+                                                                                 - tw[0])
+    cycling = pp_detrended > tol and periodic and not decaying
+    amp_rad = 0.5 * _ptp(position[i0:]) if has_position else nan
+    creeping = abs(slope) * (tw[m - 1] - tw[0]) > tol
+    return (m, cycling, 0.5 * pp, pp, amp_rad, period if cycling else nan, fm, decaying,
+            start, creeping)
+
+
+def _too_few_samples(n_window: int, contact_time: float, start: float, t_end: float,
+                     settle_fraction: float) -> SettingError:
+    return SettingError(
+        f"duration_s = {t_end:g} s: contact at {contact_time:.4g} s leaves {n_window} "
+        f"sample(s) after the transient (the window from {start:.4g} s, settle_fraction = "
+        f"{settle_fraction:g} of the time in contact skipped), fewer than the "
+        f"{MIN_WINDOW_SAMPLES} needed to judge a limit cycle: lengthen duration_s or lower "
+        "settle_fraction")
 
 
 def detect_limit_cycle(t, force, contact_time: float, settle_fraction: float = 0.5,
-                       tol_lb: float = 0.15, position=None, min_cycles: int = 3
-                       ) -> LimitCycle:
+                       tol_lb: float | None = None, position=None,
+                       min_cycles: int = MIN_CYCLES) -> LimitCycle:
     """Decide from a trace whether the arm settles or limit-cycles after contact.
 
     Parameters
@@ -109,10 +208,10 @@ def detect_limit_cycle(t, force, contact_time: float, settle_fraction: float = 0
     settle_fraction : float
         The analysed window is the last ``1 - settle_fraction`` of the record after contact
         (0.5: the second half of the time in contact), which skips the transient.
-    tol_lb : float
-        Peak-to-peak force below which the arm counts as settled, lbf. Tie it to the
-        quantisation: 1.5 A/D counts, or a fraction of the force of one D/A step (the
-        default 0.15 lbf is about two counts of the inferred A/D, a sixth of a D/A step).
+    tol_lb : float, optional
+        Peak-to-peak force below which the arm counts as settled, lbf (default
+        :data:`DEFAULT_TOL_LB`). Tie it to the quantisation, as
+        :func:`hydroservo.experiments.digital.detection_threshold_lb` does.
     position : array_like, optional
         Arm angle, rad, for ``amplitude_rad``.
     min_cycles : int
@@ -122,45 +221,172 @@ def detect_limit_cycle(t, force, contact_time: float, settle_fraction: float = 0
     Returns
     -------
     LimitCycle
+
+    Raises
+    ------
+    SettingError
+        When the window after the transient holds fewer than :data:`MIN_WINDOW_SAMPLES`
+        samples (the run ends too soon after contact).
     """
-    t = np.asarray(t, dtype=float)
-    force = np.asarray(force, dtype=float)
-    if t.shape != force.shape or t.ndim != 1:
-        raise ValueError("t and force must be 1-D arrays of the same length")
+    t = np.ascontiguousarray(t, dtype=float)
+    force = np.ascontiguousarray(force, dtype=float)
+    if t.shape != force.shape or t.ndim != 1 or t.shape[0] < 2:
+        raise ValueError("t and force must be 1-D arrays of the same length (at least 2)")
     if not 0.0 <= settle_fraction < 1.0:
-        raise ValueError(f"settle_fraction = {settle_fraction} must lie in [0, 1)")
-    nan = math.nan
-    if not np.isfinite(contact_time) or contact_time >= t[-1]:
-        return LimitCycle(False, 0.0, 0.0, nan, nan, float(force[-1]), tol_lb, False, nan)
-    start = contact_time + settle_fraction * (t[-1] - contact_time)
-    sel = t >= start
-    if sel.sum() < 8:
-        raise ValueError("too few samples after the transient to judge a limit cycle")
-    tw, fw = t[sel], force[sel]
-    # Detrend (a slow creep into the barrier is not an oscillation).
-    coef = np.polyfit(tw - tw[0], fw, 1)
-    x = fw - np.polyval(coef, tw - tw[0])
-    pp = float(fw.max() - fw.min())
-    pp_detrended = float(x.max() - x.min())
-    half = len(x) // 2
-    pp1, pp2 = float(np.ptp(x[:half])), float(np.ptp(x[half:]))
-    decaying = pp1 > tol_lb and pp2 < 0.5 * pp1
-    # Periodicity from the crossings of the raw force through its mean: an arm still
-    # creeping into the barrier (a staircase, one D/A step after another) crosses it once,
-    # however periodic its detrended steps look; a limit cycle goes back and forth.
-    ups = _upward_crossings(tw, fw - fw.mean())
-    period = float(np.mean(np.diff(ups))) if len(ups) >= 2 else nan
-    # Sustained: the crossings spread over at least half the window (ringing after one step
-    # of a creeping arm bunches them together).
-    periodic = len(ups) >= min_cycles and (ups[-1] - ups[0]) >= 0.5 * (tw[-1] - tw[0])
-    cycling = bool(pp_detrended > tol_lb and periodic and not decaying)
-    amp_rad = nan
-    if position is not None:
-        pw = np.asarray(position, dtype=float)[sel]
-        amp_rad = 0.5 * float(pw.max() - pw.min())
-    creeping = bool(abs(coef[0]) * (tw[-1] - tw[0]) > tol_lb)
-    return LimitCycle(cycling, 0.5 * pp, pp, amp_rad, period if cycling else nan,
-                      float(fw.mean()), tol_lb, bool(decaying), float(start), creeping)
+        raise SettingError(f"settle_fraction = {settle_fraction}: must lie in [0, 1)")
+    tol = DEFAULT_TOL_LB if tol_lb is None else float(tol_lb)
+    pos = t if position is None else np.ascontiguousarray(position, dtype=float)
+    if pos.shape != t.shape:
+        raise ValueError("position must have the shape of t")
+    (n_window, cycling, amp, pp, amp_rad, period, mean, decaying, start,
+     creeping) = _detect_core(t, force, pos, position is not None, float(contact_time),
+                              float(settle_fraction), tol, int(min_cycles))
+    if 0 <= n_window < MIN_WINDOW_SAMPLES:
+        raise _too_few_samples(n_window, contact_time, start, float(t[-1]), settle_fraction)
+    return LimitCycle(bool(cycling), amp, pp, amp_rad, period, mean, tol, bool(decaying),
+                      start, bool(creeping))
+
+
+@numba.njit(cache=True)
+def _hum_average(force, n):
+    """The force averaged over ``n`` samples (the first sample repeated before the start)."""
+    if n <= 1:
+        return force
+    out = np.empty_like(force)
+    for i in range(force.shape[0]):
+        acc = 0.0
+        for j in range(i - n + 1, i + 1):
+            acc += force[j] if j >= 0 else force[0]
+        out[i] = acc / n
+    return out
+
+
+@numba.njit(cache=True)
+def _collision_core(t, F, contact, thc, th, settle_fraction, tol, n_avg, rad_per_count,
+                    out_f, out_i):
+    n = t.shape[0]
+    first = -1
+    for k in range(n):
+        if contact[k] > 0.5:
+            first = k
+            break
+    contact_time = t[first] if first >= 0 else np.nan
+    (n_window, cycling, amp, pp, amp_rad, period, mean, decaying, start,
+     creeping) = _detect_core(t, _hum_average(F, n_avg), th, True, contact_time,
+                              settle_fraction, tol, MIN_CYCLES)
+    out_f[_F_CONTACT] = contact_time
+    out_f[_F_AMP] = amp
+    out_f[_F_PP] = pp
+    out_f[_F_AMP_RAD] = amp_rad
+    out_f[_F_PERIOD] = period
+    out_f[_F_MEAN] = mean
+    out_f[_F_START] = start
+    out_f[_F_PEAK] = F.max()
+    out_f[_F_FINAL] = F[n - 1]
+    out_i[_I_WINDOW] = n_window
+    out_i[_I_CYCLING] = cycling
+    out_i[_I_DECAYING] = decaying
+    out_i[_I_CREEPING] = creeping
+    # The D/A count after the transient: how many counts it visits and how often its steps
+    # change direction (a quantisation limit cycle hunts the D/A back and forth).
+    i0 = np.searchsorted(t, start) if np.isfinite(start) else np.searchsorted(t, 0.0, "right")
+    m = n - i0
+    da = np.empty(m)
+    for k in range(m):
+        da[k] = np.round(thc[i0 + k] / rad_per_count)
+    distinct = 0
+    if m:
+        s = np.sort(da)
+        distinct = 1
+        for k in range(1, m):
+            if s[k] != s[k - 1]:
+                distinct += 1
+    reversals = 0
+    last = 0.0
+    for k in range(1, m):
+        step = da[k] - da[k - 1]
+        if step != 0:
+            if last != 0 and (step > 0) != (last > 0):
+                reversals += 1
+            last = step
+    out_i[_I_DA_COUNTS] = distinct
+    out_i[_I_REVERSALS] = reversals
+
+
+@numba.njit(cache=True)
+def _classify_rows(t, F, contact, thc, th, settle_fraction, tol, n_avg, rad_per_count, run,
+                   out_f, out_i):
+    for i in range(F.shape[0]):
+        if run[i]:
+            _collision_core(t, F[i], contact[i], thc[i], th[i], settle_fraction[i], tol[i],
+                            n_avg[i], rad_per_count[i], out_f[i], out_i[i])
+
+
+def classify_collision_traces(t, F, contact, thc, th, settle_fraction, tol_lb, n_average,
+                              rad_per_count, run=None) -> list[dict | None]:
+    """Classify recorded barrier collisions, one row per case (compiled).
+
+    Per case: the first contact, :func:`detect_limit_cycle` on the force averaged over
+    ``n_average`` samples (one hum period) with the arm angle for the amplitude in rad, and
+    the D/A count (``thc / rad_per_count``) after the transient: how many counts it visits
+    and how often its steps reverse.
+
+    Parameters
+    ----------
+    t : array_like
+        Record times, s, ``(n_rec,)``.
+    F, contact, thc, th : array_like
+        Force (lbf), contact (1 in contact), command and arm angle (rad), ``(n, n_rec)``.
+    settle_fraction, tol_lb, n_average, rad_per_count : array_like
+        Per case, ``(n,)``.
+    run : array_like of bool, optional
+        Cases to classify (None: all); the others (diverged runs) give None.
+
+    Returns
+    -------
+    list of dict or None
+        Per case: ``contact_time_s``, ``amplitude_lb``, ``peak_to_peak_lb``,
+        ``amplitude_rad``, ``period_s``, ``mean_force_lb``, ``window_start_s``,
+        ``peak_force_lb``, ``final_force_lb``, ``n_window``, ``force_trace_oscillates``,
+        ``decaying``, ``creeping``, ``da_counts``, ``da_reversals``.
+
+    Raises
+    ------
+    SettingError
+        When a case's window after the transient is too short
+        (:data:`MIN_WINDOW_SAMPLES`).
+    """
+    t = np.ascontiguousarray(t, dtype=float)
+    arrays = [np.ascontiguousarray(a, dtype=float) for a in (F, contact, thc, th)]
+    n = arrays[0].shape[0]
+    run = np.ones(n, dtype=np.bool_) if run is None else np.asarray(run, dtype=np.bool_)
+    out_f = np.full((n, _N_FLOAT), np.nan)
+    out_i = np.zeros((n, _N_INT), dtype=np.int64)
+    sf = np.broadcast_to(np.asarray(settle_fraction, dtype=float), (n,)).copy()
+    _classify_rows(t, *arrays, sf,
+                   np.broadcast_to(np.asarray(tol_lb, dtype=float), (n,)).copy(),
+                   np.broadcast_to(np.asarray(n_average, dtype=np.int64), (n,)).copy(),
+                   np.broadcast_to(np.asarray(rad_per_count, dtype=float), (n,)).copy(),
+                   run, out_f, out_i)
+    rows: list[dict | None] = []
+    for i in range(n):
+        if not run[i]:
+            rows.append(None)
+            continue
+        f, k = out_f[i], out_i[i]
+        if 0 <= k[_I_WINDOW] < MIN_WINDOW_SAMPLES:
+            raise _too_few_samples(int(k[_I_WINDOW]), float(f[_F_CONTACT]), float(f[_F_START]),
+                                   float(t[-1]), float(sf[i]))
+        rows.append({
+            "contact_time_s": float(f[_F_CONTACT]), "amplitude_lb": float(f[_F_AMP]),
+            "peak_to_peak_lb": float(f[_F_PP]), "amplitude_rad": float(f[_F_AMP_RAD]),
+            "period_s": float(f[_F_PERIOD]), "mean_force_lb": float(f[_F_MEAN]),
+            "window_start_s": float(f[_F_START]), "peak_force_lb": float(f[_F_PEAK]),
+            "final_force_lb": float(f[_F_FINAL]), "n_window": int(k[_I_WINDOW]),
+            "force_trace_oscillates": bool(k[_I_CYCLING]), "decaying": bool(k[_I_DECAYING]),
+            "creeping": bool(k[_I_CREEPING]), "da_counts": int(k[_I_DA_COUNTS]),
+            "da_reversals": int(k[_I_REVERSALS])})
+    return rows
 
 
 @dataclass(frozen=True)
@@ -225,9 +451,29 @@ class MapPrediction:
     at_limit: bool
 
 
-def _adc_count(force_lb: float, interface: RigInterface) -> int:
-    return adc_count(force_lb, interface.lb_per_count, interface.adc_offset_counts,
-                     interface.adc_bits)
+@numba.njit(cache=True)
+def _map_walk(k, q, barrier_rad, comrat, lb_per_count, offset, bits, shift, dedbnd, n_max):
+    # The static map count by count, through the engine's own A/D converter.
+    rforce = 0
+    intrat = comrat
+    for n in range(0, n_max + 1):
+        force = max(k * (n * q - barrier_rad), 0.0)
+        rforce = adc_count(force, lb_per_count, offset, bits) >> shift
+        intrat = comrat - rforce
+        if intrat <= dedbnd:
+            return intrat < -dedbnd - 1, n, rforce, intrat, False
+    return False, n_max, rforce, intrat, True
+
+
+@numba.njit(cache=True)
+def _map_fraction(k, q, barrier_rad, comrat, lb_per_count, offset, bits, shift, dedbnd, n_max,
+                  n_placements):
+    hits = 0
+    for j in range(n_placements):
+        if _map_walk(k, q, barrier_rad + q * j / n_placements, comrat, lb_per_count, offset,
+                     bits, shift, dedbnd, n_max)[0]:
+            hits += 1
+    return hits / n_placements
 
 
 def static_map_prediction(p: ParameterSet, interface: RigInterface, comrat: int,
@@ -259,25 +505,21 @@ def static_map_prediction(p: ParameterSet, interface: RigInterface, comrat: int,
     MapPrediction
     """
     k = static_contact_stiffness(p) if k_static is None else k_static
-    q = interface.rad_per_count
-    n_max = LIMITC_UNITS // 4
-    shift = interface.force_shift
-    for n in range(0, n_max + 1):
-        force = max(k * (n * q - barrier_rad), 0.0)
-        rforce = _adc_count(force, interface) >> shift
-        intrat = comrat - rforce
-        if intrat <= dedbnd:
-            return MapPrediction(bool(intrat < -dedbnd - 1), n, int(rforce), int(intrat), False)
-    return MapPrediction(False, n_max, int(rforce), int(intrat), True)
+    i = interface
+    hunt, n, rforce, intrat, at_limit = _map_walk(
+        float(k), i.rad_per_count, float(barrier_rad), int(comrat), i.lb_per_count,
+        float(i.adc_offset_counts), i.adc_bits, i.force_shift, int(dedbnd), LIMITC_UNITS // 4)
+    return MapPrediction(bool(hunt), int(n), int(rforce), int(intrat), bool(at_limit))
 
 
 def limit_cycle_fraction(p: ParameterSet, interface: RigInterface, comrat: int,
-                         barrier_rad: float, n_placements: int = 64, dedbnd: int = 0) -> float:
+                         barrier_rad: float, n_placements: int = 64, dedbnd: int = 0,
+                         k_static: float | None = None) -> float:
     """Share of barrier placements within one D/A step for which the map predicts hunting.
 
     Parameters
     ----------
-    p, interface, comrat, barrier_rad, dedbnd
+    p, interface, comrat, barrier_rad, dedbnd, k_static
         As for :func:`static_map_prediction`; the barrier is moved over
         ``barrier_rad + [0, q)`` in ``n_placements`` steps.
     n_placements : int
@@ -287,16 +529,12 @@ def limit_cycle_fraction(p: ParameterSet, interface: RigInterface, comrat: int,
     float
         In [0, 1]. About ``max(0, 1 - 2 / dthF)`` for a window of two LSB.
     """
-    k = static_contact_stiffness(p)
-    q = interface.rad_per_count
-    hits = [static_map_prediction(p, interface, comrat, barrier_rad + q * j / n_placements,
-                                  dedbnd, k).limit_cycle for j in range(n_placements)]
-    return float(np.mean(hits))
-
-
-def realised_fg(p: ParameterSet, interface: RigInterface) -> float:
-    """FG realised by the interface's own force shift at ``p.update_hz``."""
-    return physical_fg(interface, p.update_hz)
+    k = static_contact_stiffness(p) if k_static is None else k_static
+    i = interface
+    return float(_map_fraction(float(k), i.rad_per_count, float(barrier_rad), int(comrat),
+                               i.lb_per_count, float(i.adc_offset_counts), i.adc_bits,
+                               i.force_shift, int(dedbnd), LIMITC_UNITS // 4,
+                               int(n_placements)))
 
 
 def zh_for_stiffness(p: ParameterSet, k_static: float, bracket: tuple[float, float] = (0.05, 20.0)
