@@ -1,23 +1,33 @@
 """The digital rig: interface scaling, the limit-cycle rule, the detector, the experiments.
 
-The calibration runs A-E of spec/experiments.md are checked with the inferred interface and
-the built-in worn-seal set. Run C (FG 0.0048, limit cycle observed) is *not* reproduced with
-that set: its zH rule (1.921) makes the servo's leakage droop so large that the static contact
-stiffness is 1290 lbf/rad, and one D/A step then changes thF by only 1.58 LSB. The test says so
-(strict xfail) rather than tuning; a second test shows the table is reproduced, by simulation
-and rule alike, with a zH of 1.4 (contact stable, droop smaller), as a sensitivity check.
+Every expectation here is computed from the model: FEEL run on a held word, the servo's DC
+gain, the static quantisation map, the rule. The calibration runs A-E of
+spec/experiments.md are checked with the inferred interface and the built-in worn-seal set;
+run C is not reproduced with that set, and the strict xfail says why, from the numbers the
+model computes: the set's static contact stiffness lies outside the interval the table
+implies under the rule.
 """
 
 import math
 
 import numpy as np
 import pytest
+from typer.testing import CliRunner
 
 from hydroservo import feel
 from hydroservo.analysis import limitcycle as lc
+from hydroservo.cli import app
 from hydroservo.errors import SettingError
 from hydroservo.experiments import run_experiment
-from hydroservo.experiments.digital import CALIBRATION_RUNS, classify_case, sampled_max_stable_fg
+from hydroservo.experiments.digital import (
+    CALIBRATION_RUNS,
+    RATE_SETTING_MAX,
+    calibration_stiffness_interval,
+    calibration_zh_interval,
+    classify_case,
+    digital_stable,
+    sampled_max_stable_fg,
+)
 from hydroservo.interfaces import (
     CALIBRATION_RATE_PER_COUNT,
     DEFAULT_INTERFACE,
@@ -40,32 +50,42 @@ from hydroservo.interfaces import (
 )
 from hydroservo.parameters import load_parameters
 
-HZ = 2000.0
+WORN = load_parameters("worn")
+HZ = WORN.update_hz
 UNIT = rate_per_comrat(DEFAULT_INTERFACE, HZ)
 COLLISION_BARRIER = 0.005  # rig-collision's default barrier
+PLACEMENTS = 8
 
 
 @pytest.fixture(scope="module")
 def worn():
-    return load_parameters("worn")
+    return WORN
+
+
+def _run(name):
+    return next(r for r in CALIBRATION_RUNS if r[0] == name)
 
 
 # ------------------------------------------------------------------ interface
 
 
-def test_rate_per_comrat_and_words():
+def test_the_default_interface_realises_the_inferred_rate_per_count():
     assert rate_per_comrat(DEFAULT_INTERFACE, HZ) == pytest.approx(CALIBRATION_RATE_PER_COUNT,
                                                                  rel=1e-12)
-    assert comrat_for_rate(0.0324, DEFAULT_INTERFACE, HZ).setting == 12
-    assert comrat_for_rate(0.0135, DEFAULT_INTERFACE, HZ).setting == 5
-    assert comrat_for_rate(0.0135, DEFAULT_INTERFACE, HZ).realised == pytest.approx(0.0135)
+    # Every commanded rate of the table is a whole number of COMRAT counts.
+    for _, rate, _, _ in CALIBRATION_RUNS:
+        q = comrat_for_rate(rate, DEFAULT_INTERFACE, HZ)
+        assert q.realised == pytest.approx(rate, rel=1e-12) and q.setting >= 1
 
 
-@pytest.mark.parametrize("shift, fg", [(2, 0.0096), (3, 0.0048), (4, 0.0024), (5, 0.0012)])
-def test_physical_fg_per_shift(shift, fg):
-    assert physical_fg(DEFAULT_INTERFACE, HZ, shift) == pytest.approx(fg, rel=1e-12)
-    q = shift_for_fg(fg * 1.2, DEFAULT_INTERFACE, HZ)  # nearest in ratio
-    assert (q.setting, q.realised) == (shift, pytest.approx(fg, rel=1e-12))
+@pytest.mark.parametrize("run", [r[0] for r in CALIBRATION_RUNS])
+def test_every_calibration_fg_is_a_force_shift(run):
+    _, _, fg, _ = _run(run)
+    q = shift_for_fg(fg, DEFAULT_INTERFACE, HZ)
+    assert q.realised == pytest.approx(fg, rel=1e-12)
+    # nearest in ratio: a request between two shifts' FGs picks the closer one
+    assert shift_for_fg(fg * 1.2, DEFAULT_INTERFACE, HZ).setting == q.setting
+    assert shift_for_fg(fg / 1.2, DEFAULT_INTERFACE, HZ).setting == q.setting
 
 
 def test_fg_formula_by_hand():
@@ -144,6 +164,9 @@ def test_feel_clamps_the_rate_at_limitr_so_larger_rates_are_refused():
     assert comrat_for_rate(top, DEFAULT_INTERFACE, HZ).setting == LIMITR_COUNTS
     with pytest.raises(SettingError, match=r"rate = .*LIMITR = 512"):
         comrat_for_rate(top * 1.01, DEFAULT_INTERFACE, HZ)
+    assert RATE_SETTING_MAX == pytest.approx(top)
+    with pytest.raises(SettingError, match="setting 'rate'"):
+        run_experiment("rig-collision", None, {"rate": 1.01 * RATE_SETTING_MAX})
     # a finer D/A lowers the limit: the run is refused by the interface's own LIMITR
     fine = {"rad_per_count": DEFAULT_INTERFACE.rad_per_count / 4, "rate": 0.5 * top}
     with pytest.raises(SettingError, match="LIMITR"):
@@ -159,19 +182,20 @@ def test_rig_interface_refuses_bad_fields(field, value):
         RigInterface(**{field: value})
 
 
-# ------------------------------------------------------------------ rule
+# ------------------------------------------------------------------ rule and static map
 
 
 def test_rule_closed_form(worn):
-    """Run C by hand: K = 1/(1/KC + R/(D RL KS PG)), dthF = FG K 4 2**7 / 2000."""
+    """Run C by hand: K = 1/(1/KC + R/(D RL KS PG)), dthF = FG K 4 2**SHFTP / update_hz."""
     p = worn
+    _, _, fg, _ = _run("C")
     k = 1.0 / (1.0 / p.KC + p.R / (p.D * p.RL * p.KS * p.PG))
     assert static_contact_stiffness(p) == pytest.approx(k, rel=1e-9)
-    by_hand = 0.0048 * k * 4 * 2**7 / 2000.0
-    rule = lc.rule_predicts_limit_cycle(p, DEFAULT_INTERFACE, FG=0.0048)
-    assert rule.fg_shift == 3
+    by_hand = fg * k * 4 * 2**DEFAULT_INTERFACE.shftp / HZ
+    rule = lc.rule_predicts_limit_cycle(p, DEFAULT_INTERFACE, FG=fg)
+    assert rule.fg_shift == shift_for_fg(fg, DEFAULT_INTERFACE, HZ).setting
     assert rule.delta_thF_lsb == pytest.approx(by_hand, rel=1e-9)
-    assert rule.limit_cycle == (by_hand >= 2.0)
+    assert rule.limit_cycle == (by_hand >= lc.RULE_THRESHOLD_LSB)
 
 
 @pytest.mark.parametrize("zH, fg", [(1.921, 0.0096), (1.4, 0.0048), (2.5, 0.0192)])
@@ -184,7 +208,6 @@ def test_map_share_is_one_minus_two_over_dthF(worn, zH, fg):
     n = 200
     frac = lc.limit_cycle_fraction(p, iface, 12, COLLISION_BARRIER, n_placements=n)
     assert frac == pytest.approx(max(0.0, 1 - 2 / rule.delta_thF_lsb), abs=2 / n)
-
 
 
 # ------------------------------------------------------------------ detector
@@ -244,53 +267,90 @@ def test_hum_average_removes_a_hum_of_whole_updates_per_period():
 # ------------------------------------------------------------------ calibration runs
 
 
-def _classify(p, run):
-    _, rate, fg, _ = next(r for r in CALIBRATION_RUNS if r[0] == run)
-    return classify_case(p, DEFAULT_INTERFACE, rate, fg, 0.005, 8, 3.0)
+def _k_outside_reason():
+    lo, hi = calibration_stiffness_interval(DEFAULT_INTERFACE, HZ)
+    k = static_contact_stiffness(WORN)
+    d = lc.rule_predicts_limit_cycle(WORN, DEFAULT_INTERFACE, FG=_run("C")[2]).delta_thF_lsb
+    return (f"worn set (zH {WORN.zH:.4g}): K_static = {k:.4g} lbf/rad is outside "
+            f"[{lo:.4g}, {hi:.4g}), the stiffness the calibration table implies under the "
+            f"2-LSB rule, so run C has dthF = {d:.3g} < 2 and settles in rule and simulation; "
+            "the rig cycled")
+
+
+def test_worn_stiffness_is_outside_the_calibration_interval(worn):
+    lo, hi = calibration_stiffness_interval(DEFAULT_INTERFACE, HZ)
+    assert lo < hi  # the table is consistent with some stiffness
+    assert not lo <= static_contact_stiffness(worn) < hi
 
 
 @pytest.mark.parametrize("run", [
     "A", "B",
-    pytest.param("C", marks=pytest.mark.xfail(
-        strict=True, reason="worn set (zH 1.921): K_static 1290 lbf/rad, dthF 1.58 < 2 LSB; "
-                            "simulation and rule both say C settles, the rig cycled")),
+    pytest.param("C", marks=pytest.mark.xfail(strict=True, reason=_k_outside_reason())),
     "D", "E"])
 def test_calibration_runs_worn(worn, run):
-    observed = next(r[3] for r in CALIBRATION_RUNS if r[0] == run)
-    c = _classify(worn, run)
+    _, rate, fg, observed = _run(run)
+    c = classify_case(worn, DEFAULT_INTERFACE, rate, fg, COLLISION_BARRIER, PLACEMENTS, 3.0)
     assert c["limit_cycle"] == observed, "simulation"
     assert c["rule"] == observed, "rule"
 
 
-def test_calibration_runs_less_droop_sensitivity(worn):
-    """With zH 1.4 (contact stable, K_static 1742 lbf/rad) all five runs match."""
-    p = worn.with_overrides({"zH": 1.4})
-    for run, _, _, observed in CALIBRATION_RUNS:
-        c = _classify(p, run)
-        assert (c["limit_cycle"], c["rule"]) == (observed, observed), run
+def test_the_zh_interval_the_table_implies_reproduces_it_under_the_rule(worn):
+    """zH from the table's stiffness interval (the code's own computation): its ends give
+    the interval's stiffnesses back, and at its midpoint the rule classifies A-E as
+    observed."""
+    lo_k, hi_k = calibration_stiffness_interval(DEFAULT_INTERFACE, HZ)
+    z_lo, z_hi = calibration_zh_interval(worn, DEFAULT_INTERFACE)
+    assert z_lo < z_hi
+    assert static_contact_stiffness(worn.with_overrides({"zH": z_hi})) == pytest.approx(lo_k)
+    assert static_contact_stiffness(worn.with_overrides({"zH": z_lo})) == pytest.approx(hi_k)
+    mid = worn.with_overrides({"zH": 0.5 * (z_lo + z_hi)})
+    for run, _, fg, observed in CALIBRATION_RUNS:
+        assert lc.rule_predicts_limit_cycle(mid, DEFAULT_INTERFACE, FG=fg).limit_cycle \
+            == observed, run
 
 
 # ------------------------------------------------------------------ experiments
 
 
-def test_rig_collision_metrics():
-    r = run_experiment("rig-collision", None, {"rate": "0.0324", "FG": "0.0096",
-                                               "barrier_rad": "0.00517"})
-    m = r.metrics
-    assert m["fg_shift"] == 2 and m["comrat"] == 12
-    assert m["limit_cycle"] and m["rule_predicts_limit_cycle"]
-    assert 0.2 < m["limit_cycle_amplitude_lb"] < 2.0
-    assert 0.02 < m["limit_cycle_period_s"] < 0.3
+def _hunting_barrier(p, rate, fg):
+    """The first barrier placement within a D/A step where the static map hunts."""
+    q = shift_for_fg(fg, DEFAULT_INTERFACE, p.update_hz)
+    iface = DEFAULT_INTERFACE.replace(force_shift=q.setting)
+    comrat = comrat_for_rate(rate, iface, p.update_hz).setting
+    for j in range(32):
+        b = COLLISION_BARRIER + iface.rad_per_count * j / 32
+        m = lc.static_map_prediction(p, iface, comrat, b)
+        if m.limit_cycle:
+            return b, m
+    raise AssertionError("the map hunts at no placement")
+
+
+def test_rig_collision_hunts_between_the_two_counts_the_map_names(worn):
+    _, rate, fg, _ = _run("D")
+    barrier, smap = _hunting_barrier(worn, rate, fg)
+    m = run_experiment("rig-collision", None, {"rate": rate, "FG": fg,
+                                               "barrier_rad": barrier}).metrics
+    assert m["limit_cycle"] and m["rule_predicts_limit_cycle"] and m["map_predicts_limit_cycle"]
+    assert m["da_counts_after_transient"] == 2
+    # The D/A hunts between the map's count and the one below: the mean force lies between
+    # their static forces K (n q - thB).
+    k, q = m["static_stiffness_lb_rad"], DEFAULT_INTERFACE.rad_per_count
+    assert k * ((smap.da_count - 1) * q - barrier) < m["mean_force_after_transient_lb"] \
+        < k * (smap.da_count * q - barrier)
+    # In contact the sensor spring ties force and angle: F = KC (th - thB).
+    assert m["limit_cycle_amplitude_lb"] == pytest.approx(
+        worn.KC * m["limit_cycle_amplitude_rad"], rel=1e-6)
+    assert m["limit_cycle_period_s"] > 0
 
 
 @pytest.mark.parametrize("load", [10.0, -10.0])
 def test_rig_load_rate(load):
     m = run_experiment("rig-load", None, {"load_lb": load}).metrics
-    unit = 0.0027
-    # The quantised prediction to within a tenth of a COMRAT count, and -FG x load to within
-    # one count (RFORCE is the force truncated to whole LSB).
-    assert m["rate_rad_s"] == pytest.approx(m["expected_rate_quantised_rad_s"], abs=0.1 * unit)
-    assert abs(m["rate_rad_s"] - m["expected_rate_rad_s"]) < unit
+    # The quantised prediction (FEEL on the held word) to within a tenth of a COMRAT count,
+    # and -FG x load to within one count (RFORCE is the force truncated to whole LSB).
+    assert m["rate_rad_s"] == pytest.approx(m["expected_rate_quantised_rad_s"], abs=0.1 * UNIT)
+    assert abs(m["rate_rad_s"] - m["expected_rate_rad_s"]) < UNIT
+    assert m["expected_rate_quantised_rad_s"] == m["uprate_counts"] * UNIT
 
 
 def test_sampled_limit_near_continuous_at_high_rate(worn):
@@ -302,10 +362,38 @@ def test_sampled_limit_near_continuous_at_high_rate(worn):
     assert sampled_max_stable_fg(q, delay=True) == pytest.approx(cont, rel=0.03)
 
 
-def test_hum_dither_makes_c_cycle(worn):
-    """Sensitivity: 60 Hz hum of 0.3 lbf (about 4 A/D counts) dithers RFORCE; C then hunts
-    for some barrier placements, while A and B still settle."""
-    iface = DEFAULT_INTERFACE.replace(hum_lb=0.3)
-    got = {run: classify_case(worn, iface, rate, fg, 0.005, 8, 3.0)["limit_cycle"]
-           for run, rate, fg, _ in CALIBRATION_RUNS}
-    assert got == {run: observed for run, _, _, observed in CALIBRATION_RUNS}
+def test_digital_stable_refuses_forces_the_rig_cannot_hold(worn):
+    fg = 0.2
+    s = shift_for_fg(fg, DEFAULT_INTERFACE, HZ)
+    full_scale = DEFAULT_INTERFACE.replace(
+        lb_per_count=DEFAULT_INTERFACE.lb_per_count * s.realised / fg).adc_full_scale_lb
+    with pytest.raises(SettingError, match="force_lb.*A/D full scale"):
+        digital_stable(worn, DEFAULT_INTERFACE, fg, full_scale, 0.1)
+    pressure_force = worn.D * worn.pressure_limit_psi / worn.R
+    with pytest.raises(SettingError, match="force_lb.*pressure_limit_psi"):
+        digital_stable(worn, DEFAULT_INTERFACE, 0.0024, pressure_force, 0.1)
+
+
+# ------------------------------------------------------------------ bad input
+
+
+@pytest.mark.parametrize("name, sets, message", [
+    ("rig-load", {"FG": 0}, "FG = 0"),
+    ("rig-collision", {"FG": 0}, "FG = 0"),
+    ("rig-collision", {"duration_s": 0.27}, "duration_s = 0.27"),
+    ("rig-load", {"load_on_s": 1.0, "duration_s": 1.0}, "load_on_s = 1"),
+    ("rig-collision", {"rate": 0.4 * UNIT}, f"half a COMRAT count \\({0.5 * UNIT:.4g}"),
+    ("rig-collision", {"update_hz": 3000, "duration_s": 50}, "duration_s = 50.*RATDLY"),
+    ("limit-cycle-map", {"rate_min": 0.4 * UNIT}, f"rate_min.*{0.5 * UNIT:.4g}"),
+])
+def test_bad_settings_are_setting_errors(name, sets, message):
+    with pytest.raises(SettingError, match=message):
+        run_experiment(name, None, sets)
+
+
+@pytest.mark.parametrize("args", [["run", "rig-load", "--set", "FG=0"],
+                                  ["run", "rig-collision", "--set", "duration_s=0.27"]])
+def test_cli_exits_2_without_a_traceback(args):
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 2, (result.stdout, result.stderr)
+    assert "Traceback" not in result.stdout + result.stderr

@@ -19,9 +19,10 @@ What they find with the defaults (worn set, inferred interface, no hum or noise)
   whether a case hunts depends on where the barrier sits within a D/A step, so a case is
   classified over several placements.
 * Runs A, B, D, E come out as observed; C (FG 0.0048) settles, because the worn set's zH
-  (1.921) leaves the servo too soft in contact (see :mod:`hydroservo.interfaces`).
-* 60 Hz hum of 0.3 lbf (or 0.1 lbf of white noise) dithers RFORCE and C then hunts for part
-  of the placements while A and B still settle (``--set hum_lb=0.3``).
+  (1.921) leaves the servo too soft in contact: its static contact stiffness lies outside
+  the interval the calibration table implies (:func:`calibration_stiffness_interval`).
+* Hum and noise on the force signal (``--set hum_lb=...``, ``noise_lb=...``) dither RFORCE;
+  the detector averages them over one hum period.
 """
 
 from __future__ import annotations
@@ -34,14 +35,16 @@ import numpy as np
 from ..analysis import limitcycle as lc
 from ..analysis import rootlocus as rl
 from ..engine import build_model, simulate
-from ..errors import SettingError, SimulationDivergedError
+from ..errors import SettingError, SimulationDivergedError, UnstableDesignError
 from ..interfaces import (
     CALIBRATION_RATE_PER_COUNT,
+    CALIBRATION_RUNS,
     DEFAULT_INTERFACE,
+    LIMITR_COUNTS,
     RigInterface,
-    adc_count,
     comrat_for_rate,
     feel_memory,
+    feel_response,
     interface_notes,
     limitc_rad,
     physical_fg,
@@ -56,16 +59,15 @@ from .registry import ExperimentResult, Setting, register
 
 GROUP = "digital computer"
 
-#: The calibration runs of spec/experiments.md: (run, rate rad/s, FG, limit cycle observed).
-CALIBRATION_RUNS = (
-    ("A", 0.0324, 0.0012, False),
-    ("B", 0.0324, 0.0024, False),
-    ("C", 0.0324, 0.0048, True),
-    ("D", 0.0324, 0.0096, True),
-    ("E", 0.0135, 0.0096, True),
-)
-
 _FAR = 1e3  # rad: a barrier never reached
+
+#: The largest commanded rate FEEL realises with the inferred interface at 2000 updates/s:
+#: LIMITR COMRAT counts (the bound of the rate settings; the exact limit for other scales
+#: is checked by :func:`hydroservo.interfaces.comrat_for_rate`).
+RATE_SETTING_MAX = LIMITR_COUNTS * CALIBRATION_RATE_PER_COUNT
+#: The kick of :func:`digital_stable`: the barrier starts this share of the held force's
+#: sensor deflection closer, a step of this share of the force at t = 0.
+KICK_FRACTION = 0.1
 
 
 def interface_settings() -> tuple[Setting, ...]:
@@ -165,7 +167,7 @@ def run_rig(p: ParameterSet, interface: RigInterface, comrat: int, duration_s: f
     barrier = _FAR if barrier_rad is None else barrier_rad
     z0 = model.initial_z(inputs={"thB": barrier})
     schedule = [(load_on_s, "F_load", load_lb)] if load_lb else None
-    controller = interface.controller(feel_memory(comrat), seed=seed)
+    controller = interface.controller(feel_memory(comrat, duration_s, p.update_hz), seed=seed)
     return simulate(model, duration_s, 1.0 / p.update_hz, z0, schedule=schedule,
                     controller=controller)
 
@@ -190,9 +192,9 @@ def collision_case(p: ParameterSet, interface: RigInterface, rate: float, FG: fl
     iface = interface.replace(force_shift=q.setting)
     cr = comrat_for_rate(rate, iface, hz)
     if cr.setting <= 0:
-        raise SettingError(f"rate = {rate} rad/s gives COMRAT {cr.setting}: a collision needs "
-                           f"a positive rate of at least half a count "
-                           f"({0.5 * cr.realised / max(cr.setting, 1) if cr.setting else 0:g})")
+        raise SettingError(f"rate = {rate:g} rad/s gives COMRAT {cr.setting}: a collision needs "
+                           "a positive rate of at least half a COMRAT count "
+                           f"({0.5 * rate_per_comrat(iface, hz):.4g} rad/s)")
     rule = lc.rule_predicts_limit_cycle(p, iface, FG=q.realised)
     smap = lc.static_map_prediction(p, iface, cr.setting, barrier_rad)
     fraction = lc.limit_cycle_fraction(p, iface, cr.setting, barrier_rad, n_placements=32)
@@ -278,7 +280,8 @@ def run_rig_collision(p: ParameterSet, settings: dict) -> ExperimentResult:
             f"{2 * case['detection'].amplitude_lb:.3g} lbf against a threshold of "
             f"{m['detection_threshold_lb']:.3g} lbf; {m['da_counts_after_transient']} D/A "
             "count(s) in use).")
-    notes += interface_notes(iface.replace(force_shift=m["fg_shift"]), p)
+    notes += interface_notes(iface.replace(force_shift=m["fg_shift"]), p,
+                             barrier_rad=settings["barrier_rad"])
     return ExperimentResult("rig-collision", metrics=m,
                             traces={"collision": case["trace"]} if case["trace"] else {},
                             notes=notes)
@@ -295,8 +298,8 @@ register(
     description="Barrier collision with FEEL in the loop (worn-seal gains, 2000 updates/s): "
                 "limit cycle or not, against the thesis's 2-LSB rule",
     settings=(
-        Setting("rate", 0.0324, "rad/s", "commanded rate (nearest COMRAT word)", low=0.0,
-                high=10.0),
+        Setting("rate", 0.0324, "rad/s", "commanded rate (nearest COMRAT word, at most "
+                "LIMITR counts)", low=0.0, high=RATE_SETTING_MAX),
         Setting("barrier_rad", 0.005, "rad", "barrier angle", low=1e-6, high=0.08),
         Setting("duration_s", 3.0, "s", "simulated time", low=0.01, high=60.0),
         Setting("settle_fraction", 0.5, "", "share of the time in contact skipped as transient",
@@ -309,29 +312,21 @@ register(
 
 # ------------------------------------------------------------------ rig-load
 
-def _outside(x: int) -> bool:
-    # FEEL's "|x| - band > 0" with band 0 and the hardware GSM: -1 counts as inside.
-    return x > 0 or x < -1
-
-
-def _feel_uprate(comrat: int, intfor: int, limit: int = 0o1000) -> int:
-    """UPRATE for a held INTFOR (FEDBND = DEDBND = 0, listing limits)."""
-    rforce = max(min(intfor, 0o10000), -0o10000) if _outside(intfor) else 0
-    intrat = comrat - rforce
-    return max(min(intrat, limit), -limit) if _outside(intrat) else 0
-
-
 def run_rig_load(p: ParameterSet, settings: dict) -> ExperimentResult:
     iface = interface_from(settings)
     hz = p.update_hz
+    on, duration = settings["load_on_s"], settings["duration_s"]
+    if not on < duration:
+        raise SettingError(f"load_on_s = {on:g} s: the load must come on before the end of the "
+                           f"run (duration_s = {duration:g} s)")
     q = shift_for_fg(p.FG, iface, hz)
     iface = iface.replace(force_shift=q.setting)
     load = settings["load_lb"]
-    sim = run_rig(p, iface, 0, settings["duration_s"], None, load_lb=load,
-                  load_on_s=settings["load_on_s"], seed=settings["seed"])
+    sim = run_rig(p, iface, 0, duration, None, load_lb=load, load_on_s=on,
+                  seed=settings["seed"])
     t, th, thc = sim.t, sim.signal("th"), sim.signal("thc")
-    on = settings["load_on_s"]
-    # The rate is read before the command reaches the excursion limit LIMITC, if it does.
+    # The rate is read before the command reaches the excursion limit LIMITC, if it does
+    # (within a D/A step and a half of it: the last step before the clamp).
     free = np.abs(thc) < limitc_rad(iface) - 1.5 * iface.rad_per_count
     at_limit = not bool(free.all())
     end = t[np.argmin(free)] if at_limit else t[-1]
@@ -340,20 +335,20 @@ def run_rig_load(p: ParameterSet, settings: dict) -> ExperimentResult:
         raise SettingError(f"load_lb = {load}: the command reaches LIMITC before a steady rate "
                            "can be read; use a smaller load or a shorter duration_s")
     rate = float(np.polyfit(t[steady], th[steady], 1)[0])
-    unit = physical_fg(iface, hz) * iface.lb_per_count * 2 ** iface.force_shift
-    count = adc_count(load, iface.lb_per_count, iface.adc_offset_counts, iface.adc_bits)
-    uprate = _feel_uprate(0, count >> iface.force_shift)
-    rforce = count >> iface.force_shift
+    unit = rate_per_comrat(iface, hz)
+    # What FEEL makes of the held load: one cycle of the program on its A/D word.
+    feel_vars = feel_response(iface, 0, load)
+    rforce, uprate = feel_vars["RFORCE"], feel_vars["UPRATE"]
     m = {"rate_rad_s": rate, "expected_rate_rad_s": -q.realised * load,
          "expected_rate_quantised_rad_s": uprate * unit,
          "command_rate_rad_s": float(np.polyfit(t[steady], thc[steady], 1)[0]),
          "fg_shift": q.setting, "fg_realised": q.realised, "load_lb": load,
-         "rforce_counts": int(rforce), "reached_limitc": at_limit,
-         "rate_read_until_s": float(end)}
-    notes = [f"A {load:g} lbf load reads {count} A/D counts; RFORCE = {rforce} COMRAT LSB, so "
-             f"the arm moves away at {m['expected_rate_quantised_rad_s']:.4g} rad/s (the "
-             f"unquantised -FG x load = {m['expected_rate_rad_s']:.4g} rad/s); simulated "
-             f"{rate:.4g} rad/s.",
+         "rforce_counts": int(rforce), "uprate_counts": int(uprate),
+         "reached_limitc": at_limit, "rate_read_until_s": float(end)}
+    notes = [f"A {load:g} lbf load reads {feel_vars['FORCE']} A/D counts; RFORCE = {rforce} "
+             f"COMRAT LSB and UPRATE = {uprate}, so the arm moves at "
+             f"{m['expected_rate_quantised_rad_s']:.4g} rad/s (the unquantised -FG x load = "
+             f"{m['expected_rate_rad_s']:.4g} rad/s); simulated {rate:.4g} rad/s.",
              "FEEL's shifts are arithmetic (they floor): a small positive load below "
              f"2**{iface.force_shift} counts gives RFORCE 0, a small negative one -1, which "
              "the hardware GSM then treats as inside the zero deadband."]
@@ -413,6 +408,42 @@ def classify_case(p: ParameterSet, interface: RigInterface, rate: float, FG: flo
             "diverged": bool(any(m.get("diverged") for m in cases))}
 
 
+def calibration_stiffness_interval(interface: RigInterface, update_hz: float
+                                   ) -> tuple[float, float]:
+    """The static contact stiffness for which the rule classifies A-E as observed, lbf/rad.
+
+    The rule says a run may limit-cycle when ``dthF = FG K_static q / rate_per_comrat`` is
+    at least :data:`~hydroservo.analysis.limitcycle.RULE_THRESHOLD_LSB`, so each run of
+    :data:`CALIBRATION_RUNS` (FG realised by its force shift) bounds K_static: from below if
+    it cycled, from above if it did not.
+
+    Returns
+    -------
+    (float, float)
+        ``[lo, hi)``; empty (``lo >= hi``) if no stiffness reproduces the table.
+    """
+    lo, hi = 0.0, math.inf
+    for _, _, fg, observed in CALIBRATION_RUNS:
+        realised = shift_for_fg(fg, interface, update_hz).realised
+        edge = lc.RULE_THRESHOLD_LSB / lc.delta_thF_lsb(realised, 1.0, interface, update_hz)
+        if observed:
+            lo = max(lo, edge)
+        else:
+            hi = min(hi, edge)
+    return lo, hi
+
+
+def calibration_zh_interval(p: ParameterSet, interface: RigInterface) -> tuple[float, float]:
+    """The zH (seal leakage, all else as in ``p``) whose stiffness the table implies.
+
+    More leakage (higher zH) makes the servo softer: the stiffness interval ``[lo, hi)`` of
+    :func:`calibration_stiffness_interval` is the zH interval ``(zH(hi), zH(lo)]``
+    (:func:`hydroservo.analysis.limitcycle.zh_for_stiffness`; NaN where no zH gives it).
+    """
+    lo_k, hi_k = calibration_stiffness_interval(interface, p.update_hz)
+    return lc.zh_for_stiffness(p, hi_k), lc.zh_for_stiffness(p, lo_k)
+
+
 def _track(iterable, description: str, total: int):
     """A rich progress bar on stderr when it is a terminal, else the plain iterable."""
     import sys
@@ -427,13 +458,16 @@ def _track(iterable, description: str, total: int):
 def run_limit_cycle_map(p: ParameterSet, settings: dict) -> ExperimentResult:
     iface = interface_from(settings)
     hz = p.update_hz
-    unit = comrat_for_rate(1.0, iface, hz).realised / max(comrat_for_rate(1.0, iface, hz)
-                                                          .setting, 1)
+    unit = rate_per_comrat(iface, hz)
     lo, hi = settings["rate_min"], settings["rate_max"]
     if not 0 < lo <= hi:
         raise SettingError(f"rate_min = {lo}, rate_max = {hi}: need 0 < rate_min <= rate_max")
-    words = sorted({max(1, int(round(w))) for w in
-                    np.linspace(lo / unit, hi / unit, settings["n_rates"])})
+    if round(lo / unit) < 1:
+        raise SettingError(f"rate_min = {lo:g} rad/s is below half a COMRAT count "
+                           f"({0.5 * unit:.4g} rad/s at {unit:.4g} rad/s per count): it would "
+                           "command no rate at all; raise rate_min")
+    comrat_for_rate(hi, iface, hz, setting="rate_max")  # refused above LIMITR
+    words = sorted({int(round(w)) for w in np.linspace(lo / unit, hi / unit, settings["n_rates"])})
     shifts = list(range(settings["fg_shift_max"], settings["fg_shift_max"] - settings["n_fg"],
                         -1))
     if shifts[-1] < 0:
@@ -477,50 +511,51 @@ def run_limit_cycle_map(p: ParameterSet, settings: dict) -> ExperimentResult:
         "rule_boundary_fg": fg_rule,
         "boundary_fg_per_rate": boundary,
         "static_stiffness_lb_rad": k,
-        "calibration_stiffness_range_lb_rad": [
-            lc.RULE_THRESHOLD_LSB / lc.delta_thF_lsb(0.0048, 1.0, iface, hz),
-            lc.RULE_THRESHOLD_LSB / lc.delta_thF_lsb(0.0024, 1.0, iface, hz)],
     }
-    lo_k, hi_k = m["calibration_stiffness_range_lb_rad"]
-    # Which leakage (zH, all else as in this set) would give that stiffness range, and where
-    # the contact loop of this set loses stability as zH falls.
-    z_hi, z_lo = lc.zh_for_stiffness(p, lo_k), lc.zh_for_stiffness(p, hi_k)
+    lo_k, hi_k = calibration_stiffness_interval(iface, hz)
+    z_lo, z_hi = calibration_zh_interval(p, iface)
+    # Which stiffness the table implies under the rule, which leakage (zH, all else as in
+    # this set) gives it, and where the contact loop of this set loses stability as zH falls.
+    m["calibration_stiffness_range_lb_rad"] = [lo_k, hi_k]
     m["calibration_zH_range"] = [z_lo, z_hi]
     m["zH_contact_stability_limit"] = _zh_stability_limit(p)
     notes = [
         f"Each cell: {n_pl} barrier placements within one D/A step from {bar:g} rad; a cell "
         "limit-cycles when any placement does (the thesis: it depends on where within an "
         "increment the arm meets the barrier).",
-        f"Rule boundary: dthF = 2 LSB at FG = {fg_rule:.4g} rad/(s lbf) for every rate "
-        f"(K_static = {k:.4g} lbf/rad).",
+        f"Rule boundary: dthF = {lc.RULE_THRESHOLD_LSB:g} LSB at FG = {fg_rule:.4g} "
+        f"rad/(s lbf) for every rate (K_static = {k:.4g} lbf/rad).",
         "Calibration runs (observed / simulated / rule): " + "; ".join(
             f"{c['run']} {'LC' if c['observed'] else 'none'} / "
             f"{'LC' if c['simulated'] else 'none'} ({100 * c['fraction']:.0f}%) / "
             f"{'LC' if c['rule'] else 'none'} (dthF {c['delta_thF_lsb']:.3g})" for c in calib),
-        f"The table (B settles, C cycles) puts K_static in [{lo_k:.4g}, {hi_k:.4g}) lbf/rad for "
-        f"the rule with SHFTP {iface.shftp} at {hz:g} updates/s; this set has {k:.4g}. "
-        f"With everything else as in this set that is zH in ({z_lo:.3g}, {z_hi:.3g}]; the "
-        f"contact loop is stable above zH {m['zH_contact_stability_limit']:.3g} (this set: "
-        f"{p.zH:.4g}).",
+        f"The table puts K_static in [{lo_k:.4g}, {hi_k:.4g}) lbf/rad for the rule with SHFTP "
+        f"{iface.shftp} at {hz:g} updates/s; this set has {k:.4g}. With everything else as in "
+        f"this set that is zH in ({z_lo:.3g}, {z_hi:.3g}]; the contact loop is stable above "
+        f"zH {m['zH_contact_stability_limit']:.3g} (this set: {p.zH:.4g}).",
     ]
     return ExperimentResult("limit-cycle-map", metrics=m, notes=notes,
                             data={"frac": frac, "amp": amp, "words": words, "unit": unit,
                                   "fgs": fgs, "calib": calib, "fg_rule": fg_rule})
 
 
+#: Bottom of the zH search for the contact loop's stability limit (:func:`_zh_stability_limit`).
+_ZH_SEARCH_LOW = 0.05
+
+
 def _zh_stability_limit(p: ParameterSet) -> float:
-    """Smallest zH (RL varied) at which the 9-state contact loop of ``p`` is stable."""
-    import scipy.optimize
+    """Smallest zH (RL varied) at which the 9-state contact loop of ``p`` is stable.
 
-    from ..design import contact_poles, min_damping
+    :func:`hydroservo.design.worn_seal`'s search (the smallest zH with contact damping
+    >= a margin), with a margin of zero, from :data:`_ZH_SEARCH_LOW` up. NaN when no zH
+    makes it stable.
+    """
+    from ..design import worn_seal
 
-    def f(z):
-        return min_damping(contact_poles(p.with_overrides({"zH": z})))
-
-    lo, hi = 0.05, 20.0
-    if f(lo) > 0 or f(hi) < 0:
+    try:
+        return worn_seal(p.with_overrides({"zH": _ZH_SEARCH_LOW}), min_damping_ratio=0.0).zH
+    except UnstableDesignError:
         return math.nan
-    return float(scipy.optimize.brentq(f, lo, hi, xtol=1e-4))
 
 
 def plot_limit_cycle_map(result: ExperimentResult):
@@ -571,8 +606,10 @@ register(
     description="Grid of collisions over commanded rate and FG (FEEL in the loop): where the "
                 "arm limit-cycles, with the calibration runs A-E and the rule's boundary",
     settings=(
-        Setting("rate_min", 0.0135, "rad/s", "smallest commanded rate", low=1e-6, high=10.0),
-        Setting("rate_max", 0.0324, "rad/s", "largest commanded rate", low=1e-6, high=10.0),
+        Setting("rate_min", 0.0135, "rad/s", "smallest commanded rate (at least half a "
+                "COMRAT count)", low=1e-6, high=RATE_SETTING_MAX),
+        Setting("rate_max", 0.0324, "rad/s", "largest commanded rate (at most LIMITR counts)",
+                low=1e-6, high=RATE_SETTING_MAX),
         Setting("n_rates", 6, "", "rates in the grid (distinct COMRAT words)", kind="int",
                 low=1, high=64),
         Setting("fg_shift_max", 5, "", "force shift of the smallest FG", kind="int", low=0,
@@ -620,8 +657,9 @@ def digital_stable(p: ParameterSet, interface: RigInterface, FG: float, force_lb
     """Is the sampled loop stable at FG? Start at rest in contact and watch the force.
 
     The arm starts at the static equilibrium holding ``force_lb`` with the D/A at zero and
-    COMRAT = FG F / (rate per count), so FEEL is balanced, and the barrier is moved in by a
-    tenth of the sensor deflection (a 10 % force step at t = 0) to excite the loop.
+    COMRAT equal to the RFORCE FEEL derives from that force (:func:`feel_response`), so FEEL
+    is balanced, and the barrier is moved in by :data:`KICK_FRACTION` of the sensor
+    deflection (a step of that share of the force at t = 0) to excite the loop.
     Unstable: the run diverges, loses contact, or the force oscillation in the last quarter
     exceeds both ``growth_steps`` D/A steps' worth of force and a quarter of the held force
     (below the linear limit the quantisation limit cycles stay within a few D/A steps).
@@ -634,21 +672,38 @@ def digital_stable(p: ParameterSet, interface: RigInterface, FG: float, force_lb
     -------
     (bool, float)
         Stable, and the force peak-to-peak in the last quarter (lbf).
+
+    Raises
+    ------
+    SettingError
+        When the kicked force, ``(1 + KICK_FRACTION) force_lb``, exceeds the trimmed A/D's
+        full scale or the force the load-pressure limit allows, ``D pressure_limit / R``.
     """
     hz = p.update_hz
     s = shift_for_fg(FG, interface, hz)
     lb = interface.lb_per_count * s.realised / FG
     iface = interface.replace(force_shift=s.setting, lb_per_count=lb)
+    kicked = (1.0 + KICK_FRACTION) * force_lb
+    if kicked > iface.adc_full_scale_lb:
+        raise SettingError(
+            f"force_lb = {force_lb:g} lbf: the kicked force {kicked:.4g} lbf exceeds the A/D "
+            f"full scale {iface.adc_full_scale_lb:.4g} lbf at FG = {FG:.4g} rad/(s lbf) (the "
+            f"A/D scale trimmed to {lb:.4g} lbf/count to realise it); lower force_lb or fg_max")
+    if p.pressure_limit_psi is not None and kicked > p.D * p.pressure_limit_psi / p.R:
+        raise SettingError(
+            f"force_lb = {force_lb:g} lbf: the kicked force {kicked:.4g} lbf exceeds what the "
+            f"load-pressure limit holds, D x pressure_limit_psi / R = "
+            f"{p.D * p.pressure_limit_psi / p.R:.4g} lbf; lower force_lb")
     k = static_contact_stiffness(p)
     model = _servo_model(p)
     z0 = contact_equilibrium(model, -force_lb / k)
-    # The kick: the barrier sits 10 % of the held force's sensor deflection closer, so the
-    # force steps up by a tenth at t = 0 and every mode of the contact loop is excited.
-    z0[model.index("thB")] -= 0.1 * force_lb / p.KC
-    comrat = comrat_for_rate(FG * force_lb, iface, hz).setting
+    # The kick: the barrier sits KICK_FRACTION of the held force's sensor deflection closer,
+    # so every mode of the contact loop is excited.
+    z0[model.index("thB")] -= KICK_FRACTION * force_lb / p.KC
+    comrat = feel_response(iface, 0, force_lb)["RFORCE"]
     try:
         sim = simulate(model, duration_s, 1.0 / hz, z0, controller=iface.controller(
-            feel_memory(comrat)))
+            feel_memory(comrat, duration_s, hz)))
     except SimulationDivergedError:
         return False, math.inf
     F = sim.output("F")
@@ -784,18 +839,22 @@ def run_update_rate_stability(p: ParameterSet, settings: dict) -> ExperimentResu
          "ratio_digital_to_continuous": [d / c if c and np.isfinite(c) else math.nan
                                          for d, c in zip(dig, cont, strict=True)]}
     notes = [
-        "Continuous: the 9-state FG loop with the update lag wUP = update_hz rad/s "
-        "(the thesis's model), largest FG before a pole crosses the imaginary axis.",
+        f"Continuous: the 9-state FG loop with the update lag wUP = "
+        f"{p.update_lag_factor:g} x update_hz ("
+        + ", ".join(f"{p.replace(update_hz=hz).wUP:g}" for hz in rates)
+        + " rad/s; the thesis's model), largest FG before a pole crosses the imaginary axis.",
         "Sampled linear: the exact zero-order-hold discretisation of the contact loop with "
         "FEEL's integrator, no quantisation" + (", one-update delay" if iface.delay else "")
         + ": spectral radius 1.",
         f"Digital: FEEL at each update rate, started at rest in contact holding "
-        f"{settings['force_lb']:g} lbf; unstable when it diverges, loses contact or the force "
+        f"{settings['force_lb']:g} lbf and kicked by {100 * KICK_FRACTION:g} %; unstable "
+        "when it diverges, loses contact or the force "
         "oscillation grows past four D/A steps' worth; FG set by the nearest shift with the A/D "
         "scale trimmed to realise it exactly (bisection in log FG).",
         f"D/A scale held at {iface.rad_per_count:g} rad/count; SHFTP "
         + (f"retuned per update rate ({', '.join(map(str, shftps))}) to keep the rate per "
-           "COMRAT count near 0.0027 rad/s" if settings["retune_shftp"] else
+           f"COMRAT count near {CALIBRATION_RATE_PER_COUNT:g} rad/s" if settings["retune_shftp"]
+           else
            f"held at {iface.shftp}: the rate per COMRAT count scales with the update rate")
         + f". A digital limit equal to fg_max = {settings['fg_max']:g} means stable up to "
         "the top of the scan; NaN, unstable at its bottom.",
