@@ -12,7 +12,10 @@ Three measurements, all in the same run on the same machine:
     the two answers; compile time (a fresh numba cache, in a subprocess) apart.
 (ii) a 10,000-case limit-cycle map (commanded rate, FEEL's COMRAT, x force gain FG,
     100 x 100) on this machine's cores: wall time, cases/s, the ratio to 10,000 times the
-    per-case ``solve_ivp`` cost of (i), and peak memory.
+    per-case ``solve_ivp`` cost of (i), and peak memory. The cases are ``rig-collision``
+    cases run a chunk at a time by its batch hook (:func:`hydroservo.sweep.collision_chunk`):
+    FG set by FEEL's force shift, each trace classified by the same classifier as
+    ``hydroservo run rig-collision`` (the table's rows are that experiment's metrics).
 (iii) the floating-point work of one update (one nz x nz matvec, 2 nz^2 flops, plus
     FEEL's integer word operations) and the engine's ns per update against a numpy/BLAS
     matvec loop and a compiled bare matvec loop measured here.
@@ -41,7 +44,7 @@ import numpy as np
 from hydroservo import feel
 from hydroservo.batch import simulate_batch, simulate_reference
 from hydroservo.engine import build_model, simulate
-from hydroservo.interfaces import DEFAULT_INTERFACE, feel_memory
+from hydroservo.interfaces import DEFAULT_INTERFACE, feel_memory, rate_per_comrat
 from hydroservo.parameters import load_parameters
 from hydroservo.sweep import collision_chunk, grid, run_sweep
 
@@ -88,7 +91,7 @@ import time
 t0 = time.perf_counter()
 from hydroservo.batch import simulate_batch
 from hydroservo.engine import build_model, simulate
-from hydroservo.interfaces import DEFAULT_INTERFACE, feel_memory
+from hydroservo.interfaces import DEFAULT_INTERFACE, feel_memory, rate_per_comrat
 from hydroservo.parameters import load_parameters
 t1 = time.perf_counter()
 p = load_parameters("worn"); m = build_model(p, "servo"); z0 = m.initial_z(inputs={"thB": 0.01})
@@ -145,10 +148,17 @@ def single_run():
             "F_peak_lb": float(sim.output("F").max()), "references": rows}
 
 
+#: The map's COMRAT words and force gains (FG realised by the nearest force shift).
+MAP_COMRAT = range(3, 103)
+MAP_FG = np.geomspace(1e-3, 1e-2, 100)
+
+
 def _map_cases():
-    """COMRAT 3..102 (0.008 to 0.28 rad/s) x FG 0.001..0.01 (log), barrier 2 mrad."""
-    return grid({"comrat": (3, 102, 100), "FG": list(np.geomspace(1e-3, 1e-2, 100)),
-                 "barrier_rad": [0.002]})
+    """``rig-collision`` cases: COMRAT 3..102 x FG 0.001..0.01 (log), barrier 2 mrad, 0.5 s."""
+    p = load_parameters("worn")
+    unit = rate_per_comrat(DEFAULT_INTERFACE, p.update_hz)
+    return grid({"rate": [w * unit for w in MAP_COMRAT], "FG": [float(f) for f in MAP_FG],
+                 "barrier_rad": [0.002], "duration_s": [T_END]})
 
 
 def limit_cycle_map(per_case_solve_ivp_s):
@@ -176,8 +186,10 @@ def limit_cycle_map(per_case_solve_ivp_s):
             "ratio": per_case_solve_ivp_s * len(cases) / best,
             "tracemalloc_peak_B": traced_peak, "maxrss_B": maxrss,
             "diverged": int(table["diverged"].sum()),
-            "hunting_da": int((table["da_reversals"] >= 2).sum()),
-            "F_peak_max_lb": float(table["F_peak_lb"].max())}, table
+            "limit_cycles": int(table["limit_cycle"].sum()),
+            "hunting_da": int((table["da_reversals_after_transient"] >= 2).sum()),
+            "distinct_fg_shifts": int(table["fg_shift"].nunique()),
+            "F_peak_max_lb": float(table["peak_force_lb"].max())}, table
 
 
 def map_on_local_cluster(table):
@@ -302,6 +314,10 @@ def _rows(res) -> list[tuple[str, str, str]]:
         (f"in-process, numba prange on {m['threads']} threads", f"{m['wall_s']:.2f} s",
          f"{m['cases_per_s']:,.0f} cases/s; target < {TARGET_MAP_S:.0f} s: "
          f"{_verdict(m['wall_s'] < TARGET_MAP_S)}"),
+        ("rig-collision's batch hook, set-up and classifier included",
+         f"{m['limit_cycles']} LC",
+         f"limit cycles classified; {m['hunting_da']} with the D/A hunting, "
+         f"{m['diverged']} diverged; FG by {m['distinct_fg_shifts']} force shifts"),
         ("vs 10,000 x restarted solve_ivp (rtol 1e-10)", f"{m['ratio']:.0f} x",
          f"{m['solve_ivp_estimate_s']:.0f} s estimated from (i)"),
         ("peak memory (process maxrss / tracemalloc in map)",

@@ -22,10 +22,12 @@ from hydroservo.experiments import run_experiment
 from hydroservo.experiments.digital import (
     CALIBRATION_RUNS,
     RATE_SETTING_MAX,
+    CollisionCase,
     calibration_stiffness_interval,
     calibration_zh_interval,
     classify_case,
     digital_stable,
+    run_collisions,
     sampled_max_stable_fg,
 )
 from hydroservo.interfaces import (
@@ -208,6 +210,29 @@ def test_map_share_is_one_minus_two_over_dthF(worn, zH, fg):
     n = 200
     frac = lc.limit_cycle_fraction(p, iface, 12, COLLISION_BARRIER, n_placements=n)
     assert frac == pytest.approx(max(0.0, 1 - 2 / rule.delta_thF_lsb), abs=2 / n)
+
+
+def _placement_runs(p, run, n=16):
+    _, rate, fg, _ = _run(run)
+    q = DEFAULT_INTERFACE.rad_per_count
+    return run_collisions([CollisionCase(p, DEFAULT_INTERFACE, rate, fg,
+                                         COLLISION_BARRIER + q * j / n, 3.0)
+                           for j in range(n)])
+
+
+@pytest.mark.parametrize("run", ["C", "D"])
+def test_simulation_hunts_wherever_the_static_map_does(worn, run):
+    """The map is the quasi-static limit of the simulation: every placement the map says
+    hunts, hunts in simulation, between two D/A counts; below the rule's 2 LSB (the map
+    never hunts) no placement does."""
+    results = [r["metrics"] for r in _placement_runs(worn, run)]
+    for m in results:
+        if m["map_predicts_limit_cycle"]:
+            assert m["limit_cycle"] and m["da_counts_after_transient"] == 2
+    if results[0]["delta_thF_lsb"] < lc.RULE_THRESHOLD_LSB:
+        assert not any(m["map_predicts_limit_cycle"] or m["limit_cycle"] for m in results)
+    else:
+        assert any(m["map_predicts_limit_cycle"] for m in results)
 
 
 # ------------------------------------------------------------------ detector

@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 
 from hydroservo import sweep
-from hydroservo.errors import SettingError
+from hydroservo.errors import ParameterError, SettingError
 
 # --------------------------------------------------------------------------- grids
 
@@ -110,20 +110,48 @@ def in_process():
     return sweep.run_sweep(sweep.collision_chunk, COLLISIONS, chunk_size=5, progress=False)
 
 
-def test_collision_map_metrics(in_process):
+def _same(a, b):
+    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
+        return True
+    return a == b and type(a) is type(b)
+
+
+def test_collision_map_rows_are_rig_collision_runs(in_process):
+    """The batch hook gives, case for case, the scalar metrics of run_experiment."""
+    from hydroservo.experiments import run_experiment
+
     table = in_process
     assert len(table) == len(COLLISIONS) == 12
     assert table[["rate", "FG", "zH"]].to_dict("records") == \
         [{k: c[k] for k in ("rate", "FG", "zH")} for c in COLLISIONS]
-    assert not table["diverged"].any() and not table["unstable"].any()
-    assert (table["F_peak_lb"] > 5).all() and (table["first_contact_s"] < 0.3).all()
-    assert table["comrat"].tolist() == [12] * 6 + [37] * 6  # 0.0027 rad/s per count
-    # a higher force gain holds a lower force for the same rate (F ~ rate / FG)
-    for (rate, zH), rows in table.groupby(["rate", "zH"]):
-        assert rows["F_mean_lb"].is_monotonic_decreasing, (rate, zH)
-    # the worn set as read is unstable in contact: flagged, not run, not a failure
-    flagged = sweep.collision_chunk([{"rate": 0.0324, "zH": 0.9}])[0]
-    assert flagged["unstable"] and flagged["diverged"] and math.isnan(flagged["F_peak_lb"])
+    for i in (0, 5, 7, 11):
+        single = sweep.scalar_metrics(run_experiment("rig-collision", None,
+                                                     COLLISIONS[i]).metrics)
+        row = table.iloc[i].to_dict()
+        for key, value in single.items():
+            got = row[f"result_{key}" if key in COLLISIONS[i] else key]
+            got = got.item() if isinstance(got, np.generic) else got
+            assert _same(got, value), (i, key, got, value)
+
+
+def test_collision_map_quantises_as_the_experiment_does(in_process):
+    from hydroservo.interfaces import DEFAULT_INTERFACE, rate_per_comrat, shift_for_fg
+    from hydroservo.parameters import load_parameters
+
+    hz = load_parameters("worn").update_hz
+    unit = rate_per_comrat(DEFAULT_INTERFACE, hz)
+    table = in_process
+    assert not table["diverged"].any() and "error" not in table
+    assert table["comrat"].tolist() == [round(r / unit) for r in table["rate"]]
+    assert table["fg_shift"].tolist() == [shift_for_fg(f, DEFAULT_INTERFACE, hz).setting
+                                          for f in table["FG"]]
+
+
+def test_an_unstable_case_is_recorded_as_a_per_case_sweep_does():
+    case = {"rate": 0.0324, "zH": 0.9, "duration_s": 0.3}  # worn-as-read: unstable in contact
+    flagged = sweep.collision_chunk([case])[0]
+    assert flagged == sweep.experiment_chunk("rig-collision", None, None, [case])[0]
+    assert "unstable" in flagged["error"]
 
 
 def test_local_cluster_gives_the_identical_table(in_process):
@@ -227,6 +255,28 @@ def test_sweep_command_refuses_bad_input_before_running(toy_experiments, grid_ar
 def test_sweep_command_unknown_experiment(toy_experiments):
     with pytest.raises(SettingError, match="unknown experiment"):
         sweep.sweep_command("no-such-experiment", ["gain=0:1:2"], progress=False)
+
+
+def test_collision_sweep_checks_every_case_before_running(monkeypatch):
+    def never(*args, **kwargs):
+        raise AssertionError("a case ran before every case was checked")
+
+    monkeypatch.setattr(sweep, "run_sweep", never)
+    with pytest.raises(SettingError, match="unknown key 'tail_s'"):
+        sweep.sweep_command("rig-collision", ["tail_s=-1,0.1"], progress=False)
+    with pytest.raises(SettingError, match="setting 'barrier_rad'"):
+        sweep.sweep_command("rig-collision", ["barrier_rad=0.002,0.5,0.003"], progress=False)
+    with pytest.raises(SettingError, match="setting 'duration_s'"):
+        sweep.sweep_command("rig-collision", ["duration_s=0.5,-1,0.5"], progress=False)
+    with pytest.raises(ParameterError, match="zH"):
+        sweep.sweep_command("rig-collision", ["zH=1.921,-1,2.5"], progress=False)
+    # within the setting's range, but above FEEL's LIMITR for a finer D/A: the middle case
+    with pytest.raises(SettingError, match="rate = 1.0 rad/s.*LIMITR"):
+        sweep.sweep_command("rig-collision", ["rate=0.0324,1.0,0.0324"], progress=False,
+                            overrides={"rad_per_count": "1e-4"})
+    with pytest.raises(SettingError, match="RATDLY"):
+        sweep.sweep_command("rig-collision", ["update_hz=2000,3000,2000"], progress=False,
+                            overrides={"duration_s": "50"})
 
 
 def test_case_functions_are_picklable():

@@ -14,8 +14,11 @@ computes: the table is the same whichever runs it.
 
 The case function must be picklable for dask (a top-level function, or a
 ``functools.partial`` of one). :func:`experiment_chunk` is the generic one (a registered
-experiment run per case); :func:`digital_collision_batch` runs a whole chunk of digital-rig
-collisions through :func:`hydroservo.batch.simulate_batch` (the limit-cycle map).
+experiment run per case); an experiment with a ``batch`` hook gets whole chunks instead.
+:func:`collision_chunk` is ``rig-collision``'s hook as a case function: a chunk of
+digital-rig collisions through :func:`hydroservo.batch.simulate_batch`, with the settings,
+the classifier and the results of ``run_experiment("rig-collision", ...)`` (the limit-cycle
+map of the benchmarks).
 
 :func:`sweep_command` is what ``hydroservo sweep`` calls.
 """
@@ -30,7 +33,6 @@ import os
 import re
 import time
 import uuid
-import warnings
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
@@ -38,8 +40,8 @@ import numpy as np
 
 from .errors import SettingError, SimulationDivergedError, UnstableDesignError
 
-__all__ = ["collision_chunk", "digital_collision_batch", "experiment_chunk", "grid",
-           "parse_grid_arg", "parse_grid_args", "run_sweep", "sweep_command", "write_table",
+__all__ = ["collision_chunk", "experiment_chunk", "grid", "parse_grid_arg",
+           "parse_grid_args", "run_sweep", "scalar_metrics", "sweep_command", "write_table",
            "TABLE_SUFFIXES"]
 
 #: How long to wait for a dask scheduler given by address.
@@ -374,7 +376,7 @@ def _table_kind(path: Path) -> str:
 
 # ----------------------------------------------------------------------------- case functions
 
-def _scalar_metrics(metrics: Mapping[str, object]) -> dict[str, object]:
+def scalar_metrics(metrics: Mapping[str, object]) -> dict[str, object]:
     """The metrics a table can hold: real numbers, booleans and strings."""
     out = {}
     for key, value in metrics.items():
@@ -418,7 +420,7 @@ def experiment_chunk(name: str, params, base: Mapping[str, object] | None,
         except (SimulationDivergedError, UnstableDesignError) as exc:
             rows.append({"error": str(exc)})
             continue
-        rows.append(_scalar_metrics(result.metrics))
+        rows.append(scalar_metrics(result.metrics))
     return rows
 
 
@@ -429,173 +431,17 @@ def _batch_hook_chunk(name: str, params, base, chunk: list[dict]) -> list[dict]:
     return list(hook(params, [{**(base or {}), **case} for case in chunk]))
 
 
-#: Interface keys of :func:`digital_collision_batch` (:class:`hydroservo.interfaces.RigInterface`).
-INTERFACE_KEYS = ("adc_bits", "lb_per_count", "adc_offset_counts", "rad_per_count", "noise_lb",
-                  "hum_lb", "hum_hz", "shftp", "delay", "force_shift")
-#: Keys :func:`digital_collision_batch` reads besides parameter overrides.
-COLLISION_KEYS = ("rate", "comrat", "FG", "barrier_rad", "duration_s", "tail_s", "seed",
-                  *INTERFACE_KEYS)
-
-
-@functools.lru_cache(maxsize=16)
-def _parameters(spec):
-    """:func:`~hydroservo.parameters.load_parameters`, once per process and spec.
-
-    ``"worn"`` is derived by a root-locus rule on every load (tens of ms): a sweep's
-    chunks share one result.
-    """
-    from .parameters import load_parameters
-
-    return load_parameters(spec)
-
-
-def _collision_setup(base, case):
-    """Parameter set, interface, COMRAT word and initial state of one collision case."""
-    from . import interfaces
-
-    overrides = {k: v for k, v in case.items() if k not in COLLISION_KEYS}
-    p = base.with_overrides(overrides, source="sweep case") if overrides else base
-    iface = interfaces.DEFAULT_INTERFACE.replace(
-        **{k: case[k] for k in INTERFACE_KEYS if k in case})
-    if "FG" in case:
-        # FG through the A/D scale: continuous, unlike the force shift's factors of two
-        fg = float(case["FG"])
-        if not fg > 0:
-            raise SettingError(f"FG = {fg!r}: the digital rig needs a force gain > 0")
-        lpc = interfaces.rate_per_comrat(iface, p.update_hz) / (fg * 2.0**iface.force_shift)
-        iface = iface.replace(lb_per_count=lpc)
-    if "comrat" in case:
-        comrat = int(case["comrat"])
-    else:
-        comrat = interfaces.comrat_for_rate(float(case.get("rate", 0.0324)), iface,
-                                            p.update_hz).setting
-    if comrat < 1:
-        raise SettingError(f"case {dict(case)}: COMRAT {comrat}: a collision needs a rate of "
-                           "at least one COMRAT count")
-    return p, iface, comrat
-
-
-def _reversals(counts: np.ndarray) -> np.ndarray:
-    """Per row, how often the steps of an integer sequence change direction."""
-    if counts.shape[1] < 3:
-        return np.zeros(counts.shape[0], dtype=np.int64)
-    sign = np.sign(np.nan_to_num(np.diff(counts, axis=1)))
-    # the sign of the last non-zero step at each position (0 before the first)
-    last = np.where(sign != 0, np.arange(sign.shape[1]), 0)
-    np.maximum.accumulate(last, axis=1, out=last)
-    held = np.take_along_axis(sign, last, axis=1)
-    held[:, 0] = sign[:, 0]
-    prev = held[:, :-1]
-    now = sign[:, 1:]
-    return np.sum((now != 0) & (prev != 0) & (now != prev), axis=1)
-
-
-def digital_collision_batch(params=None, cases: Sequence[Mapping] = (), threads=None
-                            ) -> list[dict]:
-    """A chunk of digital-rig collisions through :func:`hydroservo.batch.simulate_batch`.
-
-    The rig (the analog servo, FEEL on the PDP-9 at ``update_hz``, the A/D and D/A of
-    :class:`hydroservo.interfaces.RigInterface`) starts at rest ``barrier_rad`` short of
-    the barrier, FEEL commanding a constant rate (:func:`hydroservo.interfaces.feel_memory`)
-    that the force feedback cancels in contact. Per case:
-
-    ``rate`` (rad/s, default 0.0324) or ``comrat`` (the COMRAT word)
-        The commanded rate, to the nearest COMRAT count.
-    ``FG`` (rad/(s lbf), optional)
-        The force gain, realised through the A/D scale ``lb_per_count`` at the interface's
-        force shift (a continuous knob; the thesis changed the shift, factors of two).
-    ``adc_bits``, ``lb_per_count``, ``adc_offset_counts``, ``rad_per_count``, ``noise_lb``,
-    ``hum_lb``, ``hum_hz``, ``shftp``, ``delay``, ``force_shift``, ``seed``
-        The interface (default :data:`hydroservo.interfaces.DEFAULT_INTERFACE`).
-    ``barrier_rad`` (0.01), ``duration_s`` (0.5), ``tail_s`` (0.1)
-        Barrier, run length, the final window of the limit-cycle metrics.
-    any parameter (``zH``, ``KC``, ...)
-        Overrides of the parameter set (cases with equal sets share one model).
-
-    Parameters
-    ----------
-    params : str, PathLike or ParameterSet, optional
-        Default ``"worn"`` (2000 updates/s).
-    cases : sequence of mapping
-        The chunk.
-    threads : int, optional
-        Numba threads for the chunk.
-
-    Returns
-    -------
-    list of dict
-        Per case: ``F_peak_lb``, ``F_mean_lb``, ``F_ptp_lb`` (peak-to-peak force over the
-        tail: the limit cycle's amplitude), ``da_reversals`` (reversals of the D/A count
-        over the tail: a quantisation limit cycle hunts the D/A), ``contact_losses``
-        (contact to free after the first touch), ``first_contact_s`` (NaN if none),
-        ``comrat``, ``lb_per_count``, ``diverged`` and ``unstable`` (a set with an unstable
-        linear mode is not run).
-    """
-    from . import interfaces
-    from .batch import model_for, simulate_batch
-
-    base = _parameters("worn" if params is None else params)
-    cases = [dict(c) for c in cases]
-    rows: list[dict | None] = [None] * len(cases)
-    groups: dict[tuple, list[int]] = {}
-    for i, case in enumerate(cases):
-        shared = (float(case.get("duration_s", 0.5)), float(case.get("tail_s", 0.1)))
-        groups.setdefault(shared, []).append(i)
-    for (duration, tail), members in groups.items():
-        plants, z0s, ctrls, used = [], [], [], []
-        for i in members:
-            case = cases[i]
-            p, iface, comrat = _collision_setup(base, case)
-            plants.append(p)
-            ctrls.append(iface.controller(interfaces.feel_memory(comrat),
-                                          seed=int(case.get("seed", 0))))
-            used.append((comrat, iface))
-            z0s.append(model_for(p).initial_z(
-                inputs={"thB": float(case.get("barrier_rad", 0.01))}))
-        update_hz = plants[0].update_hz
-        if any(p.update_hz != update_hz for p in plants):
-            raise SettingError("update_hz must be the same in every case of a chunk with the "
-                               "same duration_s")
-        res = simulate_batch(plants, duration, 1.0 / update_hz, np.stack(z0s), ctrls,
-                             record=("F", "contact", "thc"), threads=threads)
-        F, contact = res.signals["F"], res.signals["contact"]
-        tail_mask = res.t >= res.t[-1] - tail
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN rows: diverged cases
-            touched = contact > 0.5
-            losses = np.sum(touched[:, :-1] & ~touched[:, 1:], axis=1)
-            first = np.where(touched.any(axis=1), res.t[np.argmax(touched, axis=1)], np.nan)
-            F_tail = F[:, tail_mask]
-            peak = np.nanmax(F, axis=1)
-            mean = np.nanmean(F_tail, axis=1)
-            ptp = np.nanmax(F_tail, axis=1) - np.nanmin(F_tail, axis=1)
-            rpc = np.array([iface.rad_per_count for _, iface in used])
-            reversals = _reversals(np.round(res.signals["thc"][:, tail_mask] / rpc[:, None]))
-        for j, i in enumerate(members):
-            comrat, iface = used[j]
-            bad = bool(res.diverged[j])
-            row = {
-                "F_peak_lb": math.nan if bad else float(peak[j]),
-                "F_mean_lb": math.nan if bad else float(mean[j]),
-                "F_ptp_lb": math.nan if bad else float(ptp[j]),
-                "da_reversals": -1 if bad else int(reversals[j]),
-                "contact_losses": int(losses[j]),
-                "first_contact_s": float(first[j]),
-                "comrat": comrat,
-                "lb_per_count": iface.lb_per_count,
-                "diverged": bad,
-                "unstable": bool(res.unstable[j]),
-            }
-            for key in ("comrat", "lb_per_count"):  # given by the case: not repeated
-                if key in cases[i]:
-                    del row[key]
-            rows[i] = row
-    return rows  # type: ignore[return-value]
-
-
 def collision_chunk(chunk: list[dict], params=None) -> list[dict]:
-    """:func:`digital_collision_batch` as a :func:`run_sweep` case function."""
-    return digital_collision_batch(params, chunk)
+    """``rig-collision``'s batch hook as a :func:`run_sweep` case function.
+
+    Each case is a dict of ``rig-collision`` settings and parameter overrides (``rate``,
+    ``FG``, ``barrier_rad``, ``duration_s``, ``zH``, ...); the rows are the scalar metrics
+    ``run_experiment("rig-collision", params, case)`` gives, computed a chunk at a time
+    (:func:`hydroservo.experiments.digital.collision_batch`).
+    """
+    from .experiments import get
+
+    return list(get("rig-collision").batch(params, chunk))
 
 
 # ----------------------------------------------------------------------------- the command
@@ -641,7 +487,14 @@ def sweep_command(experiment: str, grid_args: Sequence[str], workers: int | None
         On a bad ``--grid``, ``--out``, ``--workers`` or a key that is neither a setting
         nor a parameter of the experiment (checked before anything runs).
     ParameterError
-        On a bad parameter value in the grid's first or last case.
+        On a bad parameter value in any case.
+
+    Notes
+    -----
+    Every case is checked before anything runs: its settings against their rules, each
+    distinct combination of parameter overrides by building the set, and, when the batch
+    hook carries a ``validate(params, cases)`` attribute, by that (``rig-collision``'s sets
+    every case up: FEEL's rate limits, the rate hold).
     """
     from .experiments import get, resolve_settings
     from .parameters import load_parameters
@@ -658,12 +511,18 @@ def sweep_command(experiment: str, grid_args: Sequence[str], workers: int | None
         raise SettingError(f"--set and --grid both give {', '.join(both)}: sweep or fix a "
                            "key, not both")
     cases = grid(spec)
-    for case in {0: cases[0], len(cases) - 1: cases[-1]}.values():
+    pset = load_parameters(exp.default_params if params is None else params)
+    checked: set[tuple] = set()
+    for case in cases:
         _, param_overrides = resolve_settings(exp, {**base, **case})
-        if param_overrides:
-            load_parameters(exp.default_params if params is None else params
-                            ).with_overrides(param_overrides)
+        key = tuple(sorted((k, repr(v)) for k, v in param_overrides.items()))
+        if param_overrides and key not in checked:
+            pset.with_overrides(param_overrides)
+            checked.add(key)
     hook = getattr(exp, "batch", None)
+    validate = getattr(hook, "validate", None)
+    if callable(validate):
+        validate(params, [{**base, **case} for case in cases])
     fn = _batch_hook_chunk if callable(hook) else experiment_chunk
     case_fn = functools.partial(fn, experiment, params, base)
     table = run_sweep(case_fn, cases, workers=workers, scheduler=scheduler,

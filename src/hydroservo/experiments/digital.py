@@ -13,11 +13,18 @@ load in free space), ``limit-cycle-map`` (rate x FG grid with the calibration ru
 ``spec/experiments.md`` overlaid), ``update-rate-stability`` (largest stable FG against the
 update rate, continuous lag model and digital simulation).
 
+Collisions have one path: :func:`run_collisions` sets up every case (FG by the force shift,
+the rate by the COMRAT word, the rule and the static map), runs them all through
+:func:`hydroservo.batch.simulate_batch` and classifies each recorded trace with the one
+compiled classifier (:func:`hydroservo.analysis.limitcycle.classify_collision_traces`).
+``rig-collision`` runs one case through it, ``limit-cycle-map`` a grid of cases and
+placements, and a sweep of ``rig-collision`` whole chunks (:func:`collision_batch`, its
+``batch`` hook).
+
 What they find with the defaults (worn set, inferred interface, no hum or noise)
 ---------------------------------------------------------------------------------
-* A limit cycle hunts between two D/A counts (about 1.2 lbf peak-to-peak, 0.085 s period);
-  whether a case hunts depends on where the barrier sits within a D/A step, so a case is
-  classified over several placements.
+* A limit cycle hunts between two D/A counts; whether a case hunts depends on where the
+  barrier sits within a D/A step, so a case is classified over several placements.
 * Runs A, B, D, E come out as observed; C (FG 0.0048) settles, because the worn set's zH
   (1.921) leaves the servo too soft in contact: its static contact stiffness lies outside
   the interval the calibration table implies (:func:`calibration_stiffness_interval`).
@@ -29,12 +36,15 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..analysis import limitcycle as lc
 from ..analysis import rootlocus as rl
-from ..engine import build_model, simulate
+from ..batch import model_for, simulate_batch
+from ..engine import simulate
 from ..errors import SettingError, SimulationDivergedError, UnstableDesignError
 from ..interfaces import (
     CALIBRATION_RATE_PER_COUNT,
@@ -48,14 +58,20 @@ from ..interfaces import (
     interface_notes,
     limitc_rad,
     physical_fg,
+    rate_hold_updates,
     rate_per_comrat,
     shift_for_fg,
     static_contact_stiffness,
 )
 from ..loops import fg_loop_open
-from ..parameters import ParameterSet
+from ..parameters import ParameterSet, load_parameters
 from ..plots.time import time_traces_plot
-from .registry import ExperimentResult, Setting, register
+from .registry import ExperimentResult, Setting, get, register, resolve_settings
+
+__all__ = ["CALIBRATION_RUNS", "CollisionCase", "calibration_stiffness_interval",
+           "calibration_zh_interval", "classify_case", "classify_cases", "collision_batch",
+           "collision_case", "detection_threshold_lb", "digital_stable", "run_collisions",
+           "run_rig", "sampled_max_stable_fg"]
 
 GROUP = "digital computer"
 
@@ -65,6 +81,30 @@ _FAR = 1e3  # rad: a barrier never reached
 #: LIMITR COMRAT counts (the bound of the rate settings; the exact limit for other scales
 #: is checked by :func:`hydroservo.interfaces.comrat_for_rate`).
 RATE_SETTING_MAX = LIMITR_COUNTS * CALIBRATION_RATE_PER_COUNT
+
+# Detection threshold (:func:`detection_threshold_lb`); the reasoning is in the comments.
+#: A limit cycle moves the command by whole D/A steps, so its force swing is of the order of
+#: one step's force K_static q; a tenth of that is far below any hunting and above what the
+#: contact transient still rings with after ``settle_fraction`` of the time in contact.
+DA_STEP_FRACTION = 0.1
+#: White noise averaged over ``n`` samples has a standard deviation ``noise_lb / sqrt(n)``;
+#: a window of a few hundred samples stays inside +-3 of them (6 peak-to-peak) but for a
+#: chance of order 1e-3 per sample pair at the extremes.
+NOISE_SIGMAS = 6.0
+#: Hum left after averaging over one period rounded to whole updates: for 60 Hz at 2000
+#: updates/s (33 samples for 33.3) the residue is about 2 % of the amplitude peak-to-peak;
+#: a fifth leaves a tenfold margin for hum frequencies further off the update grid.
+HUM_RESIDUE_AVERAGED = 0.2
+#: Without averaging (hum period shorter than two updates) the hum passes in full: twice its
+#: amplitude peak-to-peak.
+HUM_RESIDUE_RAW = 2.0
+#: Barrier placements within one D/A step for the static map's share of hunting placements
+#: (:func:`hydroservo.analysis.limitcycle.limit_cycle_fraction`): the share is about
+#: ``1 - 2/dthF``, resolved to 1/32 (3 %) for 32 walks of at most 128 counts each.
+MAP_PLACEMENTS = 32
+#: A quantisation limit cycle hunts the D/A: after the transient the count must reverse at
+#: least twice (up, down, up) besides the force trace oscillating.
+HUNTING_REVERSALS = 2
 #: The kick of :func:`digital_stable`: the barrier starts this share of the held force's
 #: sensor deflection closer, a step of this share of the force at t = 0.
 KICK_FRACTION = 0.1
@@ -91,33 +131,18 @@ def interface_settings() -> tuple[Setting, ...]:
     )
 
 
+_INTERFACE_KEYS = ("adc_bits", "lb_per_count", "adc_offset_counts", "rad_per_count",
+                   "noise_lb", "hum_lb", "hum_hz", "shftp", "delay")
+
+
+@functools.lru_cache(maxsize=256)
+def _interface(values: tuple) -> RigInterface:
+    return DEFAULT_INTERFACE.replace(**dict(zip(_INTERFACE_KEYS, values, strict=True)))
+
+
 def interface_from(settings: dict) -> RigInterface:
     """A :class:`RigInterface` from the shared settings (force shift still the default)."""
-    return DEFAULT_INTERFACE.replace(
-        adc_bits=settings["adc_bits"], lb_per_count=settings["lb_per_count"],
-        adc_offset_counts=settings["adc_offset_counts"], rad_per_count=settings["rad_per_count"],
-        noise_lb=settings["noise_lb"], hum_lb=settings["hum_lb"], hum_hz=settings["hum_hz"],
-        shftp=settings["shftp"], delay=settings["delay"])
-
-
-@functools.lru_cache(maxsize=16)
-def _servo_model(p: ParameterSet):
-    return build_model(p, "servo")
-
-
-def detection_threshold_lb(p: ParameterSet, interface: RigInterface) -> float:
-    """Peak-to-peak force above which a post-contact oscillation counts, lbf.
-
-    The larger of 1.5 A/D counts and a tenth of the force of one D/A step (the limit cycle
-    hunts between two D/A counts, so its size is of the order of a D/A step's force), plus
-    what noise and hum alone would leave: the detector sees the force averaged over one hum
-    period (:func:`_without_hum`), so six standard deviations of the averaged noise and a
-    fifth of the hum amplitude (the residue of a period rounded to whole updates).
-    """
-    step = static_contact_stiffness(p) * interface.rad_per_count
-    n = _hum_window(p, interface)
-    return (max(1.5 * interface.lb_per_count, 0.1 * step) + 6.0 * interface.noise_lb / math.sqrt(n)
-            + (0.2 if n > 1 else 2.0) * interface.hum_lb)
+    return _interface(tuple(settings[k] for k in _INTERFACE_KEYS))
 
 
 def _hum_window(p: ParameterSet, interface: RigInterface) -> int:
@@ -131,13 +156,21 @@ def _hum_window(p: ParameterSet, interface: RigInterface) -> int:
     return max(1, int(round(p.update_hz / interface.hum_hz)))
 
 
-def _without_hum(force: np.ndarray, n: int) -> np.ndarray:
-    """The force averaged over one hum period (a moving average of ``n`` samples)."""
-    if n <= 1:
-        return force
-    kernel = np.ones(n) / n
-    padded = np.concatenate([np.full(n - 1, force[0]), force])
-    return np.convolve(padded, kernel, mode="valid")
+def detection_threshold_lb(p: ParameterSet, interface: RigInterface) -> float:
+    """Peak-to-peak force above which a post-contact oscillation counts, lbf.
+
+    The larger of :data:`~hydroservo.analysis.limitcycle.SETTLED_ADC_COUNTS` A/D counts and
+    :data:`DA_STEP_FRACTION` of the force of one D/A step, plus what noise and hum alone
+    would leave: the detector sees the force averaged over one hum period
+    (:func:`_hum_window`), so :data:`NOISE_SIGMAS` standard deviations of the averaged noise
+    and :data:`HUM_RESIDUE_AVERAGED` of the hum amplitude (:data:`HUM_RESIDUE_RAW` when
+    nothing is averaged).
+    """
+    step = static_contact_stiffness(p) * interface.rad_per_count
+    n = _hum_window(p, interface)
+    return (max(lc.SETTLED_ADC_COUNTS * interface.lb_per_count, DA_STEP_FRACTION * step)
+            + NOISE_SIGMAS * interface.noise_lb / math.sqrt(n)
+            + (HUM_RESIDUE_AVERAGED if n > 1 else HUM_RESIDUE_RAW) * interface.hum_lb)
 
 
 def run_rig(p: ParameterSet, interface: RigInterface, comrat: int, duration_s: float,
@@ -163,7 +196,7 @@ def run_rig(p: ParameterSet, interface: RigInterface, comrat: int, duration_s: f
     -------
     hydroservo.engine.Simulation
     """
-    model = _servo_model(p)
+    model = model_for(_servo_params(p))
     barrier = _FAR if barrier_rad is None else barrier_rad
     z0 = model.initial_z(inputs={"thB": barrier})
     schedule = [(load_on_s, "F_load", load_lb)] if load_lb else None
@@ -177,86 +210,282 @@ def _trace(sim) -> dict[str, np.ndarray]:
             "th_rad": sim.signal("th")}
 
 
-def collision_case(p: ParameterSet, interface: RigInterface, rate: float, FG: float,
-                   barrier_rad: float, duration_s: float, settle_fraction: float = 0.5,
-                   seed: int = 0, keep_trace: bool = True) -> dict:
-    """Run one barrier collision and classify it (simulation, rule, static map).
+# ------------------------------------------------------------------ collisions (one path)
 
-    Returns
-    -------
-    dict
-        ``metrics`` (JSON-able), ``trace`` (or None), ``detection`` (:class:`LimitCycle`).
+@functools.lru_cache(maxsize=256)
+def _servo_params(p: ParameterSet) -> ParameterSet:
+    """``p`` with FG at 0: the analog servo's model does not hold FG (FEEL applies it), so
+    cases that differ only in FG share one model and one static stiffness."""
+    return p if p.FG == 0.0 else p.replace(FG=0.0)
+
+
+@dataclass(frozen=True)
+class CollisionCase:
+    """One barrier collision of the digital rig.
+
+    ``FG`` is set by the nearest force shift, ``rate`` by the nearest COMRAT word; the
+    interface's own ``force_shift`` is replaced.
     """
-    hz = p.update_hz
-    q = shift_for_fg(FG, interface, hz)
-    iface = interface.replace(force_shift=q.setting)
-    cr = comrat_for_rate(rate, iface, hz)
-    if cr.setting <= 0:
-        raise SettingError(f"rate = {rate:g} rad/s gives COMRAT {cr.setting}: a collision needs "
-                           "a positive rate of at least half a COMRAT count "
-                           f"({0.5 * rate_per_comrat(iface, hz):.4g} rad/s)")
-    rule = lc.rule_predicts_limit_cycle(p, iface, FG=q.realised)
-    smap = lc.static_map_prediction(p, iface, cr.setting, barrier_rad)
-    fraction = lc.limit_cycle_fraction(p, iface, cr.setting, barrier_rad, n_placements=32)
-    metrics: dict[str, object] = {
-        "fg_requested": FG, "fg_shift": q.setting, "fg_realised": q.realised,
-        "comrat": cr.setting, "rate_requested": rate, "rate_realised": cr.realised,
+
+    p: ParameterSet
+    interface: RigInterface
+    rate: float
+    FG: float
+    barrier_rad: float
+    duration_s: float
+    settle_fraction: float = 0.5
+    seed: int = 0
+
+
+@functools.lru_cache(maxsize=1024)
+def _shifted(interface: RigInterface, FG: float, update_hz: float):
+    """The force shift nearest to FG and the interface with it."""
+    q = shift_for_fg(FG, interface, update_hz)
+    return q, interface.replace(force_shift=q.setting)
+
+
+@functools.lru_cache(maxsize=4096)
+def _predicted(servo: ParameterSet, interface: RigInterface, fg_realised: float, comrat: int,
+               barrier_rad: float):
+    """Rule, static map and detection threshold of a case (``interface`` with its shift)."""
+    rule = lc.rule_predicts_limit_cycle(servo, interface, FG=fg_realised)
+    k = rule.static_stiffness_lb_rad
+    smap = lc.static_map_prediction(servo, interface, comrat, barrier_rad, k_static=k)
+    fraction = lc.limit_cycle_fraction(servo, interface, comrat, barrier_rad,
+                                       n_placements=MAP_PLACEMENTS, k_static=k)
+    metrics = {
         "delta_thF_lsb": rule.delta_thF_lsb,
         "rule_predicts_limit_cycle": rule.limit_cycle,
         "map_predicts_limit_cycle": smap.limit_cycle,
         "map_limit_cycle_fraction": fraction,
-        "static_stiffness_lb_rad": rule.static_stiffness_lb_rad,
+        "static_stiffness_lb_rad": k,
         "force_per_da_step_lb": rule.force_per_da_step_lb,
     }
+    return metrics, detection_threshold_lb(servo, interface), _hum_window(servo, interface)
+
+
+def _prepare(case: CollisionCase):
+    """Everything about a case before it runs: (servo set, interface with the shift, COMRAT,
+    predicted metrics, detection threshold, averaging window). Raises SettingError on a case
+    FEEL cannot run."""
+    hz = float(case.p.update_hz)
+    rate_hold_updates(case.duration_s, hz)
+    servo = _servo_params(case.p)
+    q, iface = _shifted(case.interface, float(case.FG), hz)
+    cr = comrat_for_rate(float(case.rate), iface, hz)
+    if cr.setting <= 0:
+        raise SettingError(f"rate = {case.rate:g} rad/s gives COMRAT {cr.setting}: a collision "
+                           "needs a positive rate of at least half a COMRAT count "
+                           f"({0.5 * rate_per_comrat(iface, hz):.4g} rad/s)")
+    predicted, threshold, n_avg = _predicted(servo, iface, q.realised, cr.setting,
+                                             float(case.barrier_rad))
+    metrics = {"fg_requested": case.FG, "fg_shift": q.setting, "fg_realised": q.realised,
+               "comrat": cr.setting, "rate_requested": case.rate, "rate_realised": cr.realised,
+               **predicted}
+    return servo, iface, cr.setting, metrics, threshold, n_avg
+
+
+def _unstable_message(model) -> str:
     try:
-        sim = run_rig(p, iface, cr.setting, duration_s, barrier_rad, seed=seed)
-    except SimulationDivergedError as exc:
+        model.check_stable()
+    except UnstableDesignError as exc:
+        return str(exc)
+    return "the closed loop is unstable"  # pragma: no cover - simulate_batch flagged it
+
+
+def run_collisions(cases: Sequence[CollisionCase], keep_traces: bool = False) -> list[dict]:
+    """Run barrier collisions through :func:`hydroservo.batch.simulate_batch` and classify.
+
+    Every case is set up first (so a bad one is refused before anything runs), then the
+    cases run in batches of equal duration and update rate, each trace classified by
+    :func:`hydroservo.analysis.limitcycle.classify_collision_traces` as its chunk finishes.
+
+    Parameters
+    ----------
+    cases : sequence of CollisionCase
+    keep_traces : bool
+        Keep each case's force, command and arm traces.
+
+    Returns
+    -------
+    list of dict
+        Per case ``metrics`` (JSON-able), ``trace`` (or None), ``detection``
+        (:class:`~hydroservo.analysis.limitcycle.LimitCycle`, None when it diverged), and
+        ``unstable`` (None, or why the loop was not run: an unstable linear mode).
+
+    Raises
+    ------
+    SettingError
+        On a case FEEL cannot run (FG <= 0, a rate outside 0.5 .. LIMITR COMRAT counts, a run
+        longer than the rate hold) or a window after the transient too short to judge.
+    """
+    cases = list(cases)
+    prepared = [_prepare(c) for c in cases]
+    out: list[dict | None] = [None] * len(cases)
+    memories: dict[int, np.ndarray] = {}  # one FEEL memory per COMRAT word (the engine copies)
+    groups: dict[tuple[float, float], list[int]] = {}
+    for i, c in enumerate(cases):
+        groups.setdefault((float(c.duration_s), float(c.p.update_hz)), []).append(i)
+    for (duration, hz), members in groups.items():
+        models, z0s, ctrls = [], [], []
+        for i in members:
+            servo, iface, comrat = prepared[i][:3]
+            model = model_for(servo)
+            models.append(model)
+            z0s.append(model.initial_z(inputs={"thB": float(cases[i].barrier_rad)}))
+            if comrat not in memories:
+                memories[comrat] = feel_memory(comrat)
+            ctrls.append(iface.controller(memories[comrat], seed=int(cases[i].seed)))
+
+        def classify(chunk, members=members):
+            idx = [members[j] for j in chunk.cases]
+            s = chunk.signals
+            rows = lc.classify_collision_traces(
+                chunk.t, s["F"], s["contact"], s["thc"], s["th"],
+                [cases[i].settle_fraction for i in idx], [prepared[i][4] for i in idx],
+                [prepared[i][5] for i in idx], [prepared[i][1].rad_per_count for i in idx],
+                run=~chunk.diverged)
+            for j, i in enumerate(idx):
+                trace = None
+                if keep_traces:
+                    keep = np.isfinite(s["F"][j])
+                    trace = {"t_s": chunk.t[keep], "force_lb": s["F"][j][keep],
+                             "thc_rad": s["thc"][j][keep], "th_rad": s["th"][j][keep]}
+                out[i] = {"row": rows[j], "trace": trace}
+            return {}
+
+        res = simulate_batch(models, duration, 1.0 / hz, np.stack(z0s), ctrls, metric=classify,
+                             record=("F", "contact", "thc", "th"))
+        for j, i in enumerate(members):
+            if res.unstable[j]:
+                out[i] = {"unstable": _unstable_message(models[j])}
+            elif res.diverged[j]:
+                out[i]["diverged_at_s"] = float(res.steps[j] / hz)
+    return [_collision_result(prepared[i], out[i]) for i in range(len(cases))]
+
+
+def _collision_result(prepared, got: dict) -> dict:
+    metrics, threshold = dict(prepared[3]), prepared[4]
+    if "unstable" in got:
+        return {"metrics": metrics, "trace": None, "detection": None,
+                "unstable": got["unstable"]}
+    if "diverged_at_s" in got:
         metrics.update({"diverged": True, "limit_cycle": False,
                         "limit_cycle_amplitude_lb": math.nan, "limit_cycle_period_s": math.nan,
-                        "final_force_lb": math.nan, "note": str(exc)})
-        return {"metrics": metrics, "trace": None, "detection": None}
-    F = sim.output("F")
-    contact = sim.in_contact()
-    t_contact = float(sim.t[np.argmax(contact)]) if contact.any() else math.nan
-    det = lc.detect_limit_cycle(sim.t, _without_hum(F, _hum_window(p, iface)), t_contact,
-                                settle_fraction=settle_fraction,
-                                tol_lb=detection_threshold_lb(p, iface),
-                                position=sim.signal("th"))
-    thc = sim.signal("thc")
-    window = sim.t >= det.window_start_s if np.isfinite(det.window_start_s) else sim.t > 0
-    da = np.round(thc[window] / iface.rad_per_count)
-    counts = np.unique(da)
-    steps = np.diff(da)
-    steps = steps[steps != 0]
-    reversals = int(np.sum(np.sign(steps[1:]) != np.sign(steps[:-1]))) if len(steps) > 1 else 0
-    cycling = bool(det.limit_cycle and reversals >= 2)
+                        "final_force_lb": math.nan,
+                        "note": f"the simulation diverged at t = {got['diverged_at_s']:.4g} s: "
+                                "the loop is unstable with these parameters"})
+        return {"metrics": metrics, "trace": got["trace"], "detection": None, "unstable": None}
+    r = got["row"]
+    det = lc.LimitCycle(r["force_trace_oscillates"], r["amplitude_lb"], r["peak_to_peak_lb"],
+                        r["amplitude_rad"], r["period_s"], r["mean_force_lb"], threshold,
+                        r["decaying"], r["window_start_s"], r["creeping"])
+    cycling = bool(det.limit_cycle and r["da_reversals"] >= HUNTING_REVERSALS)
     metrics.update({
         "diverged": False,
-        # A quantisation limit cycle hunts the D/A: the trace detector must agree with at
-        # least two reversals of the D/A count after the transient.
+        # A quantisation limit cycle hunts the D/A: the trace detector must agree with the
+        # D/A count reversing after the transient.
         "limit_cycle": cycling,
         "force_trace_oscillates": det.limit_cycle,
         "limit_cycle_amplitude_lb": det.amplitude_lb if cycling else 0.0,
         "limit_cycle_amplitude_rad": det.amplitude_rad if cycling else 0.0,
         "limit_cycle_period_s": det.period_s if cycling else math.nan,
-        "final_force_lb": float(F[-1]),
+        "final_force_lb": r["final_force_lb"],
         "mean_force_after_transient_lb": det.mean_force_lb,
-        "peak_force_lb": float(F.max()),
-        "contact_time_s": t_contact,
-        "da_counts_after_transient": int(len(counts)),
-        "da_reversals_after_transient": reversals,
+        "force_peak_to_peak_after_transient_lb": det.peak_to_peak_lb,
+        "peak_force_lb": r["peak_force_lb"],
+        "contact_time_s": r["contact_time_s"],
+        "da_counts_after_transient": r["da_counts"],
+        "da_reversals_after_transient": r["da_reversals"],
         "still_creeping": det.creeping,
-        "detection_threshold_lb": det.threshold_lb,
+        "detection_threshold_lb": threshold,
     })
-    return {"metrics": metrics, "trace": _trace(sim) if keep_trace else None, "detection": det}
+    return {"metrics": metrics, "trace": got["trace"], "detection": det, "unstable": None}
+
+
+def collision_case(p: ParameterSet, interface: RigInterface, rate: float, FG: float,
+                   barrier_rad: float, duration_s: float, settle_fraction: float = 0.5,
+                   seed: int = 0, keep_trace: bool = True) -> dict:
+    """Run one barrier collision and classify it (simulation, rule, static map).
+
+    One case of :func:`run_collisions`.
+
+    Returns
+    -------
+    dict
+        ``metrics`` (JSON-able), ``trace`` (or None), ``detection`` (:class:`LimitCycle`).
+
+    Raises
+    ------
+    UnstableDesignError
+        When the servo has an unstable linear mode (it is not simulated).
+    """
+    res = run_collisions([CollisionCase(p, interface, rate, FG, barrier_rad, duration_s,
+                                        settle_fraction, seed)], keep_traces=keep_trace)[0]
+    if res["unstable"]:
+        raise UnstableDesignError(res["unstable"])
+    return res
+
+
+def _scalar(metrics: Mapping[str, object]) -> dict[str, object]:
+    from ..sweep import scalar_metrics
+
+    return scalar_metrics(metrics)
+
+
+def _collision_specs(params, cases: Sequence[Mapping]) -> list[CollisionCase]:
+    """The cases of a ``rig-collision`` sweep chunk (``--set`` dicts) as CollisionCases."""
+    exp = get("rig-collision")
+    base = load_parameters(exp.default_params if params is None else params)
+    sets: dict[tuple, ParameterSet] = {}
+    specs = []
+    for case in cases:
+        settings, overrides = resolve_settings(exp, case)
+        key = tuple(sorted((k, repr(v)) for k, v in overrides.items()))
+        if key not in sets:
+            sets[key] = base.with_overrides(overrides, source="--set") if overrides else base
+        p = sets[key]
+        specs.append(CollisionCase(p, interface_from(settings), settings["rate"], p.FG,
+                                   settings["barrier_rad"], settings["duration_s"],
+                                   settings["settle_fraction"], settings["seed"]))
+    return specs
+
+
+def collision_batch(params, cases: Sequence[Mapping]) -> list[dict]:
+    """``rig-collision``'s batch hook: a chunk of a sweep through :func:`run_collisions`.
+
+    Parameters
+    ----------
+    params : str, PathLike, ParameterSet or None
+        The parameter set (None: the experiment's default, ``worn``).
+    cases : sequence of mapping
+        ``--set`` style values per case: the experiment's settings and parameter overrides.
+
+    Returns
+    -------
+    list of dict
+        Per case the scalar metrics ``run_experiment("rig-collision", params, case)`` gives;
+        a case whose loop is unstable gets ``error`` (as a per-case sweep records it).
+    """
+    rows = []
+    for res in run_collisions(_collision_specs(params, cases)):
+        rows.append({"error": res["unstable"]} if res["unstable"] else _scalar(res["metrics"]))
+    return rows
+
+
+def _validate_collision_cases(params, cases: Sequence[Mapping]) -> None:
+    """Refuse a bad case of a sweep before anything runs (setup only, no simulation)."""
+    for spec in _collision_specs(params, cases):
+        _prepare(spec)
+
+
+collision_batch.validate = _validate_collision_cases
 
 
 # ------------------------------------------------------------------ rig-collision
 
 def run_rig_collision(p: ParameterSet, settings: dict) -> ExperimentResult:
     iface = interface_from(settings)
-    if p.FG <= 0:
-        raise SettingError(f"FG = {p.FG}: the digital rig sets FG by a shift; it must be > 0")
     case = collision_case(p, iface, settings["rate"], p.FG, settings["barrier_rad"],
                           settings["duration_s"], settings["settle_fraction"], settings["seed"])
     m = case["metrics"]
@@ -266,7 +495,7 @@ def run_rig_collision(p: ParameterSet, settings: dict) -> ExperimentResult:
         f"rate {settings['rate']:g} rad/s -> COMRAT {m['comrat']} (realised "
         f"{m['rate_realised']:.4g} rad/s).",
         f"Rule: one D/A step changes thF by {m['delta_thF_lsb']:.3g} LSB "
-        f"({'>=' if m['rule_predicts_limit_cycle'] else '<'} 2: "
+        f"({'>=' if m['rule_predicts_limit_cycle'] else '<'} {lc.RULE_THRESHOLD_LSB:g}: "
         f"{'may limit-cycle' if m['rule_predicts_limit_cycle'] else 'settles'}); the static "
         f"map hunts for {100 * m['map_limit_cycle_fraction']:.0f}% of barrier placements "
         f"within a D/A step ({this}).",
@@ -277,7 +506,7 @@ def run_rig_collision(p: ParameterSet, settings: dict) -> ExperimentResult:
         notes.append(
             f"Simulation: {'limit cycle' if m['limit_cycle'] else 'settles'} after contact at "
             f"{m['contact_time_s']:.3g} s (force peak-to-peak after the transient "
-            f"{2 * case['detection'].amplitude_lb:.3g} lbf against a threshold of "
+            f"{m['force_peak_to_peak_after_transient_lb']:.3g} lbf against a threshold of "
             f"{m['detection_threshold_lb']:.3g} lbf; {m['da_counts_after_transient']} D/A "
             "count(s) in use).")
     notes += interface_notes(iface.replace(force_shift=m["fg_shift"]), p,
@@ -306,7 +535,7 @@ register(
                 low=0.0, high=0.95),
         *interface_settings(),
     ),
-    plot=plot_rig, default_params="worn", group=GROUP,
+    plot=plot_rig, default_params="worn", group=GROUP, batch=collision_batch,
 )(run_rig_collision)
 
 
@@ -378,34 +607,56 @@ def _placements(barrier_rad: float, q: float, n: int) -> list[float]:
     return [barrier_rad + q * j / n for j in range(n)]
 
 
-def classify_case(p: ParameterSet, interface: RigInterface, rate: float, FG: float,
-                  barrier_rad: float, n_placements: int, duration_s: float) -> dict:
-    """Run a case at several barrier placements within one D/A step and summarise.
+def classify_cases(p: ParameterSet, interface: RigInterface, pairs: Sequence[tuple[float, float]],
+                   barrier_rad: float, n_placements: int, duration_s: float,
+                   settle_fraction: float = 0.5) -> list[dict]:
+    """Classify (rate, FG) cases, each at several barrier placements within one D/A step.
 
     The thesis: whether the arm limit-cycles "also depends on where, within an increment, the
     arm sits when it meets the barrier"; the rig's placements are unknown, so a case counts
-    as limit-cycling when any placement does.
+    as limit-cycling when any placement does. Every placement of every case runs in one
+    :func:`run_collisions`.
 
     Returns
     -------
-    dict
-        ``limit_cycle`` (any placement), ``fraction`` (share of placements),
+    list of dict
+        Per pair: ``limit_cycle`` (any placement), ``fraction`` (share of placements),
         ``amplitude_lb`` (largest), ``period_s`` (median of the cycling ones), the rule's
-        ``delta_thF_lsb`` and ``rule``, the map's ``map_fraction``, ``fg_realised``, ``comrat``.
+        ``delta_thF_lsb`` and ``rule``, the map's ``map_fraction``, ``fg_realised``,
+        ``fg_shift``, ``comrat``, ``rate_realised``, ``diverged`` (any placement) and
+        ``placements`` (each placement's metrics).
     """
-    cases = [collision_case(p, interface, rate, FG, b, duration_s, keep_trace=False)["metrics"]
-             for b in _placements(barrier_rad, interface.rad_per_count, n_placements)]
-    cyc = [m["limit_cycle"] for m in cases]
-    periods = [m["limit_cycle_period_s"] for m in cases if m["limit_cycle"]]
-    m0 = cases[0]
-    return {"limit_cycle": bool(any(cyc)), "fraction": float(np.mean(cyc)),
+    barriers = _placements(barrier_rad, interface.rad_per_count, n_placements)
+    specs = [CollisionCase(p, interface, rate, FG, b, duration_s, settle_fraction)
+             for rate, FG in pairs for b in barriers]
+    results = run_collisions(specs)
+    out = []
+    for k in range(len(pairs)):
+        chunk = results[k * n_placements:(k + 1) * n_placements]
+        if any(r["unstable"] for r in chunk):
+            raise UnstableDesignError(chunk[0]["unstable"])
+        cases = [r["metrics"] for r in chunk]
+        cyc = [m["limit_cycle"] for m in cases]
+        periods = [m["limit_cycle_period_s"] for m in cases if m["limit_cycle"]]
+        m0 = cases[0]
+        out.append({
+            "limit_cycle": bool(any(cyc)), "fraction": float(np.mean(cyc)),
             "amplitude_lb": float(max(m["limit_cycle_amplitude_lb"] for m in cases)),
             "period_s": float(np.median(periods)) if periods else math.nan,
             "delta_thF_lsb": m0["delta_thF_lsb"], "rule": m0["rule_predicts_limit_cycle"],
             "map_fraction": m0["map_limit_cycle_fraction"], "fg_realised": m0["fg_realised"],
             "fg_shift": m0["fg_shift"], "comrat": m0["comrat"],
             "rate_realised": m0["rate_realised"],
-            "diverged": bool(any(m.get("diverged") for m in cases))}
+            "diverged": bool(any(m.get("diverged") for m in cases)), "placements": cases})
+    return out
+
+
+def classify_case(p: ParameterSet, interface: RigInterface, rate: float, FG: float,
+                  barrier_rad: float, n_placements: int, duration_s: float,
+                  settle_fraction: float = 0.5) -> dict:
+    """One (rate, FG) case of :func:`classify_cases`."""
+    return classify_cases(p, interface, [(rate, FG)], barrier_rad, n_placements, duration_s,
+                          settle_fraction)[0]
 
 
 def calibration_stiffness_interval(interface: RigInterface, update_hz: float
@@ -441,7 +692,8 @@ def calibration_zh_interval(p: ParameterSet, interface: RigInterface) -> tuple[f
     (:func:`hydroservo.analysis.limitcycle.zh_for_stiffness`; NaN where no zH gives it).
     """
     lo_k, hi_k = calibration_stiffness_interval(interface, p.update_hz)
-    return lc.zh_for_stiffness(p, hi_k), lc.zh_for_stiffness(p, lo_k)
+    servo = _servo_params(p)
+    return lc.zh_for_stiffness(servo, hi_k), lc.zh_for_stiffness(servo, lo_k)
 
 
 def _track(iterable, description: str, total: int):
@@ -476,29 +728,33 @@ def run_limit_cycle_map(p: ParameterSet, settings: dict) -> ExperimentResult:
     fgs = [physical_fg(iface, hz, s) for s in shifts]
     n_pl, dur, bar = settings["n_placements"], settings["duration_s"], settings["barrier_rad"]
     grid = [(i, j) for i in range(len(words)) for j in range(len(fgs))]
+    pairs = [(words[i] * unit, fgs[j]) for i, j in grid]
+    calib_pairs = [(rate, FG) for _, rate, FG, _ in CALIBRATION_RUNS]
+    classified = classify_cases(p, iface, pairs + calib_pairs, bar, n_pl, dur)
     frac = np.zeros((len(words), len(fgs)))
     amp = np.zeros_like(frac)
     period = np.full_like(frac, math.nan)
     rule = np.zeros_like(frac, dtype=bool)
     map_frac = np.zeros_like(frac)
-    for i, j in _track(grid, "limit-cycle map", len(grid)):
-        c = classify_case(p, iface, words[i] * unit, fgs[j], bar, n_pl, dur)
+    for (i, j), c in zip(grid, classified[:len(grid)], strict=True):
         frac[i, j], amp[i, j], period[i, j] = c["fraction"], c["amplitude_lb"], c["period_s"]
         rule[i, j], map_frac[i, j] = c["rule"], c["map_fraction"]
     calib = []
-    for run, rate, FG, observed in CALIBRATION_RUNS:
-        c = classify_case(p, iface, rate, FG, bar, n_pl, dur)
+    for (run, rate, FG, observed), c in zip(CALIBRATION_RUNS, classified[len(grid):],
+                                            strict=True):
         calib.append({"run": run, "rate": rate, "FG": FG, "observed": observed,
                       "simulated": c["limit_cycle"], "fraction": c["fraction"],
                       "rule": c["rule"], "delta_thF_lsb": c["delta_thF_lsb"],
                       "map_fraction": c["map_fraction"], "amplitude_lb": c["amplitude_lb"],
                       "period_s": c["period_s"]})
-    k = static_contact_stiffness(p)
+    k = static_contact_stiffness(_servo_params(p))
     fg_rule = lc.RULE_THRESHOLD_LSB / lc.delta_thF_lsb(1.0, k, iface, hz)
     boundary = {}
     for i, w in enumerate(words):
         cyc = [fgs[j] for j in range(len(fgs)) if frac[i, j] > 0]
         boundary[f"{w * unit:.4g}"] = float(min(cyc)) if cyc else math.nan
+    lo_k, hi_k = calibration_stiffness_interval(iface, hz)
+    z_lo, z_hi = calibration_zh_interval(p, iface)
     m = {
         "rates_rad_s": [w * unit for w in words], "comrat_words": words,
         "fg_values": fgs, "fg_shifts": shifts,
@@ -511,14 +767,13 @@ def run_limit_cycle_map(p: ParameterSet, settings: dict) -> ExperimentResult:
         "rule_boundary_fg": fg_rule,
         "boundary_fg_per_rate": boundary,
         "static_stiffness_lb_rad": k,
+        # Which stiffness the table implies under the rule, which leakage (zH, all else as in
+        # this set) gives it, and where the contact loop of this set loses stability as zH
+        # falls.
+        "calibration_stiffness_range_lb_rad": [lo_k, hi_k],
+        "calibration_zH_range": [z_lo, z_hi],
+        "zH_contact_stability_limit": _zh_stability_limit(p),
     }
-    lo_k, hi_k = calibration_stiffness_interval(iface, hz)
-    z_lo, z_hi = calibration_zh_interval(p, iface)
-    # Which stiffness the table implies under the rule, which leakage (zH, all else as in
-    # this set) gives it, and where the contact loop of this set loses stability as zH falls.
-    m["calibration_stiffness_range_lb_rad"] = [lo_k, hi_k]
-    m["calibration_zH_range"] = [z_lo, z_hi]
-    m["zH_contact_stability_limit"] = _zh_stability_limit(p)
     notes = [
         f"Each cell: {n_pl} barrier placements within one D/A step from {bar:g} rad; a cell "
         "limit-cycles when any placement does (the thesis: it depends on where within an "
@@ -694,8 +949,9 @@ def digital_stable(p: ParameterSet, interface: RigInterface, FG: float, force_lb
             f"force_lb = {force_lb:g} lbf: the kicked force {kicked:.4g} lbf exceeds what the "
             f"load-pressure limit holds, D x pressure_limit_psi / R = "
             f"{p.D * p.pressure_limit_psi / p.R:.4g} lbf; lower force_lb")
-    k = static_contact_stiffness(p)
-    model = _servo_model(p)
+    servo = _servo_params(p)
+    k = static_contact_stiffness(servo)
+    model = model_for(servo)
     z0 = contact_equilibrium(model, -force_lb / k)
     # The kick: the barrier sits KICK_FRACTION of the held force's sensor deflection closer,
     # so every mode of the contact loop is excited.
