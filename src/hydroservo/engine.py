@@ -413,25 +413,58 @@ def _hermite_peak(g0, dg0, g1, dg1, h):
 
 
 @numba.njit(cache=True)
-def _guard_fires(g, z0, z1, dg0, dg1_row, z1_slope, h):
-    """Whether guard ``g`` may cross upward between z0 and z1 (end values or a graze).
-
-    ``dg0`` is the guard's slope at z0; the slope at z1 is ``dg1_row . z1_slope`` and is
-    computed only when a graze is possible (both ends below, rising at the start).
-    """
-    g0 = _dot(g, z0)
-    scale = 0.0
-    for c in range(z0.shape[0]):
-        scale += abs(g[c] * z0[c])
+def _crossing(g0, g1, dg0, dg1, scale, h):
+    """Whether a guard with values g0, g1 and slopes dg0, dg1 at a step's ends may cross
+    upward inside it (at the end, or in a graze that rises and falls back)."""
+    if g1 < 0.0 and (dg0 <= 0.0 or dg1 >= 0.0):
+        return False
     if not _armed(g0, dg0, max(scale, 1e-300)):
         return False
-    g1 = _dot(g, z1)
     if g1 >= 0.0:
         return True
-    if dg0 <= 0.0:
-        return False
-    dg1 = _dot(dg1_row, z1_slope)
-    return dg1 < 0.0 and _hermite_peak(g0, dg0, g1, dg1, h) >= 0.0
+    return _hermite_peak(g0, dg0, g1, dg1, h) >= 0.0
+
+
+@numba.njit(cache=True)
+def _guard_fires(G, GM, m, k, z0, z1, h):
+    """:func:`_crossing` for guard k of mode m, slopes from its row of ``GM = G M``.
+
+    Indexes the tables directly: array views in the hot loop cost reference counting.
+    """
+    g0 = g1 = dg0 = dg1 = scale = 0.0
+    for c in range(z0.shape[0]):
+        a, b = G[m, k, c], GM[m, k, c]
+        g0 += a * z0[c]
+        g1 += a * z1[c]
+        dg0 += b * z0[c]
+        dg1 += b * z1[c]
+        scale += abs(a * z0[c])
+    return _crossing(g0, g1, dg0, dg1, scale, h)
+
+
+@numba.njit(cache=True)
+def _guard_fires_rk4(G, m, k, z0, z1, dz0, dz1, h):
+    """:func:`_crossing` for guard k of mode m, slopes from the right-hand side values."""
+    g0 = g1 = dg0 = dg1 = scale = 0.0
+    for c in range(z0.shape[0]):
+        a = G[m, k, c]
+        g0 += a * z0[c]
+        g1 += a * z1[c]
+        dg0 += a * dz0[c]
+        dg1 += a * dz1[c]
+        scale += abs(a * z0[c])
+    return _crossing(g0, g1, dg0, dg1, scale, h)
+
+
+@numba.njit(cache=True)
+def _matvec_mode(E, m, z, out):
+    """out = E[m] z, indexing E directly (no view)."""
+    nz = z.shape[0]
+    for r in range(nz):
+        acc = 0.0
+        for c in range(nz):
+            acc += E[m, r, c] * z[c]
+        out[r] = acc
 
 
 @numba.njit(cache=True)
@@ -495,18 +528,18 @@ def _advance_linear(z, mode, Estep, Esub, n_sub, hsub, M, Mb, S, G, GM, n_g, g_t
     common step, with no crossing near, costs one transition matvec and a few dots.
     """
     nz = z.shape[0]
-    z1, zt, W = work[0], work[3], work[8:]
-    _matvec(Estep[mode], z, z1)
+    z1 = work[0]
+    _matvec_mode(Estep, mode, z, z1)
     fired = False
     for k in range(n_g[mode]):
-        if _guard_fires(G[mode, k], z, z1, _dot(GM[mode, k], z), GM[mode, k], z1,
-                        hsub * n_sub):
+        if _guard_fires(G, GM, mode, k, z, z1, hsub * n_sub):
             fired = True
             break
     if not fired:
         for c in range(nz):
             z[c] = z1[c]
         return mode
+    zt, W = work[3], work[8:]
     coef = np.empty(W.shape[0])
     for _ in range(n_sub):
         remaining = hsub
@@ -520,8 +553,7 @@ def _advance_linear(z, mode, Estep, Esub, n_sub, hsub, M, Mb, S, G, GM, n_g, g_t
             best_t, best_j = 2.0 * remaining, -1
             first = True
             for k in range(n_g[mode]):
-                if not _guard_fires(G[mode, k], z, z1, _dot(GM[mode, k], z), GM[mode, k], z1,
-                                    remaining):
+                if not _guard_fires(G, GM, mode, k, z, z1, remaining):
                     continue
                 if first:
                     _taylor_terms(Mb[mode], S[mode], z, W)
@@ -565,8 +597,7 @@ def _advance_rk4(z, mode, h, n_rk, M, G, n_g, g_target, g_clamp, g_value, nl_b, 
             _rhs(M[mode], z1, nl_b, nl_c, law, dz1)
             best_t, best_j = 2.0 * remaining, -1
             for k in range(n_g[mode]):
-                if not _guard_fires(G[mode, k], z, z1, _dot(G[mode, k], dz0), G[mode, k], dz1,
-                                    remaining):
+                if not _guard_fires_rk4(G, mode, k, z, z1, dz0, dz1, remaining):
                     continue
                 g0, g1 = _dot(G[mode, k], z), _dot(G[mode, k], z1)
                 d0, d1 = _dot(G[mode, k], dz0) * remaining, _dot(G[mode, k], dz1) * remaining
@@ -600,9 +631,9 @@ def _settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value):
     for _ in range(8):  # a jump crosses at most one guard per limit (contact, pressure, current)
         moved = False
         for k in range(n_g[mode]):
-            g = _dot(G[mode, k], z)
-            scale = 0.0
+            g = scale = 0.0
             for c in range(z.shape[0]):
+                g += G[mode, k, c] * z[c]
                 scale += abs(G[mode, k, c] * z[c])
             if g > 1e-12 * scale:
                 mode = _switch(z, mode, k, g_target, g_clamp, g_value)
@@ -640,7 +671,9 @@ def _run(z, mode, n_steps, h, Estep, Esub, n_sub, n_rk, M, Mb, S, G, GM, n_g, g_
         if controller == CONTROLLER_FEEL:
             # ctrl_int: thc index, force_shift, read_shift, shftp, switches, adc_bits, delay
             # ctrl_real: lb per count, rad per D/A count, hum lb, hum Hz, adc offset counts
-            force = _dot(F_row[mode], z)
+            force = 0.0
+            for c in range(nz):
+                force += F_row[mode, c] * z[c]
             t = k * h
             force += ctrl_real[2] * math.sin(2.0 * math.pi * ctrl_real[3] * t) + noise[k]
             count = adc_count(force, ctrl_real[0], ctrl_real[4], ctrl_int[5])
