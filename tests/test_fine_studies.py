@@ -13,10 +13,10 @@ from hydroservo.experiments.fine import run_fine, trace_of
 from hydroservo.experiments.fine_studies import (
     parse_kc_values,
     run_failure,
-    servo_contact_stiffness,
     time_to_reach,
     track_contact_mode,
 )
+from hydroservo.interfaces import static_contact_stiffness
 from hydroservo.loops import servo_loop
 from hydroservo.parameters import NOMINAL
 
@@ -178,7 +178,7 @@ def test_servo_contact_stiffness_is_the_leakage_droop_formula():
     for fg1 in (0.0, NOMINAL.FG1):
         p = NOMINAL.replace(FG1=fg1)
         droop = (fg1 + p.R / (p.D * p.RL * p.KS)) / p.PG
-        assert servo_contact_stiffness(p) == pytest.approx(1.0 / (1.0 / p.KC + droop),
+        assert static_contact_stiffness(p) == pytest.approx(1.0 / (1.0 / p.KC + droop),
                                                            rel=1e-9)
 
 

@@ -38,7 +38,8 @@ from ..analysis import metrics as response_metrics
 from ..analysis.metrics import _first_reach as first_reach
 from ..engine import build_model, simulate
 from ..errors import SettingError, SimulationDivergedError, UnstableDesignError
-from ..loops import fine_loop, servo_loop
+from ..interfaces import static_contact_stiffness
+from ..loops import fine_loop
 from ..parameters import ParameterSet
 from .fine import (
     check_barrier,
@@ -331,27 +332,6 @@ def pressure_note(p: ParameterSet, force_lb: float) -> list[str]:
             "not at rest, and their force metrics measure that."]
 
 
-def servo_contact_stiffness(p: ParameterSet) -> float:
-    """Static force per radian of command lead ``thc - thB`` of the servo in contact, lbf/rad.
-
-    The DC gain ``thc -> F`` of the analog servo (7 states) against a rigid barrier. At
-    rest the valve passes only the leakage flow ``dP/RL`` with ``D dP = R F``, so
-    ``thc - thB = F (1/KC + (FG1 + R/(D RL KS))/PG)``: the leakage droop makes the
-    position servo in contact far softer than the sensor.
-
-    Parameters
-    ----------
-    p : ParameterSet
-
-    Returns
-    -------
-    float
-    """
-    return float(ct.dcgain(servo_loop(p, contact=True)["F", "thc"]))
-
-
-# ----------------------------------------------------------------------------- sensor-stiffness
-
 def run_sensor_stiffness(p: ParameterSet, settings: dict) -> ExperimentResult:
     """Sweep KC: contact poles and a collision at each, and the optimal KC.
 
@@ -362,7 +342,7 @@ def run_sensor_stiffness(p: ParameterSet, settings: dict) -> ExperimentResult:
     accidental collision, and it penalises both ends of the thesis's trade: a stiff
     sensor's overshoot and lightly damped ringing, a compliant sensor's slow force build-up
     (time constant about ``1/(FG K)``, ``K`` the servo's static contact stiffness,
-    :func:`servo_contact_stiffness`). It is
+    :func:`hydroservo.interfaces.static_contact_stiffness`). It is
     smooth in KC (unlike a settling time, which jumps when a ringing peak leaves the band),
     so the grid minimum is refined by a bounded scalar search in log KC. The alternatives
     are reported too: the largest minimum damping (a plateau set by the servovalve pair,
@@ -773,8 +753,9 @@ def run_collision_safety(p: ParameterSet, settings: dict) -> ExperimentResult:
     ``<failure>_<limit|nolimit>_<fg1|nofg1>_...``: peak force after the failure, final
     force, the time from the failure to the sensor's full scale and to its safety-factor
     load, whether the force stays below them, and the peak pressure. With them the
-    computed bounds: the servo's static contact stiffness (:func:`servo_contact_stiffness`)
-    times the command lead at the failure (frozen command), the growth rate
+    computed bounds: the servo's static contact stiffness
+    (:func:`hydroservo.interfaces.static_contact_stiffness`) times the command lead at the
+    failure (frozen command), the growth rate
     ``rate x stiffness`` (force lost), and the force ``D P_limit / R`` the pressure limit
     allows.
 
@@ -828,7 +809,7 @@ def run_collision_safety(p: ParameterSet, settings: dict) -> ExperimentResult:
                             "pressure_limited_force_lb": limit * p.D / p.R}
     traces, curves = {}, {}
     for fg1_name, fg1 in (("fg1", fg1_on), ("nofg1", 0.0)):
-        stiffness = servo_contact_stiffness(p.replace(FG1=fg1))
+        stiffness = static_contact_stiffness(p.replace(FG1=fg1))
         m[f"servo_stiffness_{fg1_name}_lb_rad"] = stiffness
         m[f"lost_slope_predicted_{fg1_name}_lb_s"] = settings["rate"] * stiffness
         for lim_name, lim in (("limit", limit), ("nolimit", None)):
