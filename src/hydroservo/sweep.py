@@ -517,7 +517,7 @@ def sweep_command(experiment: str, grid_args: Sequence[str], workers: int | None
         _, param_overrides = resolve_settings(exp, {**base, **case})
         key = tuple(sorted((k, repr(v)) for k, v in param_overrides.items()))
         if param_overrides and key not in checked:
-            pset.with_overrides(param_overrides)
+            pset.with_overrides(param_overrides, source="--grid/--set")
             checked.add(key)
     hook = getattr(exp, "batch", None)
     validate = getattr(hook, "validate", None)
