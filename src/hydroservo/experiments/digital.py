@@ -485,6 +485,7 @@ collision_batch.validate = _validate_collision_cases
 # ------------------------------------------------------------------ rig-collision
 
 def run_rig_collision(p: ParameterSet, settings: dict) -> ExperimentResult:
+    """One barrier collision with FEEL in the loop: limit cycle or not, and the 2-LSB rule."""
     iface = interface_from(settings)
     case = collision_case(p, iface, settings["rate"], p.FG, settings["barrier_rad"],
                           settings["duration_s"], settings["settle_fraction"], settings["seed"])
@@ -517,6 +518,7 @@ def run_rig_collision(p: ParameterSet, settings: dict) -> ExperimentResult:
 
 
 def plot_rig(result: ExperimentResult):
+    """Force, and position command against arm angle, against time."""
     return [time_traces_plot(tr, columns=["force_lb", ("thc_rad", "th_rad")],
                              title=f"{result.experiment}: {name}")
             for name, tr in result.traces.items()]
@@ -542,6 +544,7 @@ register(
 # ------------------------------------------------------------------ rig-load
 
 def run_rig_load(p: ParameterSet, settings: dict) -> ExperimentResult:
+    """A constant load on the sensor with FEEL in the loop: the rate it drives."""
     iface = interface_from(settings)
     hz = p.update_hz
     on, duration = settings["load_on_s"], settings["duration_s"]
@@ -708,6 +711,7 @@ def _track(iterable, description: str, total: int):
 
 
 def run_limit_cycle_map(p: ParameterSet, settings: dict) -> ExperimentResult:
+    """Collisions over a grid of rate and FG, with calibration runs A-E."""
     iface = interface_from(settings)
     hz = p.update_hz
     unit = rate_per_comrat(iface, hz)
@@ -814,6 +818,7 @@ def _zh_stability_limit(p: ParameterSet) -> float:
 
 
 def plot_limit_cycle_map(result: ExperimentResult):
+    """The limit-cycle map with the rule's boundary and runs A-E."""
     from matplotlib.figure import Figure
 
     d = result.data
@@ -1075,6 +1080,7 @@ def _rates(text: str) -> list[float]:
 
 
 def run_update_rate_stability(p: ParameterSet, settings: dict) -> ExperimentResult:
+    """Largest stable FG against update rate: lag model, sampled, FEEL."""
     iface = interface_from(settings)
     rates = _rates(settings["update_rates"])
     cont, dig, shftps, samp = [], [], [], []
@@ -1119,6 +1125,7 @@ def run_update_rate_stability(p: ParameterSet, settings: dict) -> ExperimentResu
 
 
 def plot_update_rate_stability(result: ExperimentResult):
+    """The stability limits against update rate."""
     from matplotlib.figure import Figure
 
     m = result.metrics
