@@ -426,32 +426,21 @@ def _crossing(g0, g1, dg0, dg1, scale, h):
 
 
 @numba.njit(cache=True)
-def _guard_fires(G, GM, m, k, z0, z1, h):
-    """:func:`_crossing` for guard k of mode m, slopes from its row of ``GM = G M``.
+def _guard_fires(G, S, m, k, z0, z1, s0, s1, h):
+    """:func:`_crossing` for guard k of mode m between states z0 and z1.
 
-    Indexes the tables directly: array views in the hot loop cost reference counting.
+    The guard's slopes are ``S[m, k] . s0`` and ``S[m, k] . s1``: the exact path passes the
+    rows ``GM = G M`` and the states themselves; RK4 passes ``G`` and the right-hand side
+    values (which include the non-linear force law). Indexes the tables directly: array
+    views in the hot loop cost reference counting.
     """
     g0 = g1 = dg0 = dg1 = scale = 0.0
     for c in range(z0.shape[0]):
-        a, b = G[m, k, c], GM[m, k, c]
+        a, b = G[m, k, c], S[m, k, c]
         g0 += a * z0[c]
         g1 += a * z1[c]
-        dg0 += b * z0[c]
-        dg1 += b * z1[c]
-        scale += abs(a * z0[c])
-    return _crossing(g0, g1, dg0, dg1, scale, h)
-
-
-@numba.njit(cache=True)
-def _guard_fires_rk4(G, m, k, z0, z1, dz0, dz1, h):
-    """:func:`_crossing` for guard k of mode m, slopes from the right-hand side values."""
-    g0 = g1 = dg0 = dg1 = scale = 0.0
-    for c in range(z0.shape[0]):
-        a = G[m, k, c]
-        g0 += a * z0[c]
-        g1 += a * z1[c]
-        dg0 += a * dz0[c]
-        dg1 += a * dz1[c]
+        dg0 += b * s0[c]
+        dg1 += b * s1[c]
         scale += abs(a * z0[c])
     return _crossing(g0, g1, dg0, dg1, scale, h)
 
@@ -532,7 +521,7 @@ def _advance_linear(z, mode, Estep, Esub, n_sub, hsub, M, Mb, S, G, GM, n_g, g_t
     _matvec_mode(Estep, mode, z, z1)
     fired = False
     for k in range(n_g[mode]):
-        if _guard_fires(G, GM, mode, k, z, z1, hsub * n_sub):
+        if _guard_fires(G, GM, mode, k, z, z1, z, z1, hsub * n_sub):
             fired = True
             break
     if not fired:
@@ -553,7 +542,7 @@ def _advance_linear(z, mode, Estep, Esub, n_sub, hsub, M, Mb, S, G, GM, n_g, g_t
             best_t, best_j = 2.0 * remaining, -1
             first = True
             for k in range(n_g[mode]):
-                if not _guard_fires(G, GM, mode, k, z, z1, remaining):
+                if not _guard_fires(G, GM, mode, k, z, z1, z, z1, remaining):
                     continue
                 if first:
                     _taylor_terms(Mb[mode], S[mode], z, W)
@@ -597,7 +586,7 @@ def _advance_rk4(z, mode, h, n_rk, M, G, n_g, g_target, g_clamp, g_value, nl_b, 
             _rhs(M[mode], z1, nl_b, nl_c, law, dz1)
             best_t, best_j = 2.0 * remaining, -1
             for k in range(n_g[mode]):
-                if not _guard_fires_rk4(G, mode, k, z, z1, dz0, dz1, remaining):
+                if not _guard_fires(G, G, mode, k, z, z1, dz0, dz1, remaining):
                     continue
                 g0, g1 = _dot(G[mode, k], z), _dot(G[mode, k], z1)
                 d0, d1 = _dot(G[mode, k], dz0) * remaining, _dot(G[mode, k], dz1) * remaining

@@ -71,6 +71,13 @@ def _zeta_rays(ax, zetas, xlim, ylim):
         )
 
 
+def _draw_zeros(ax, z):
+    """Open circles at the zeros (nothing when there are none)."""
+    if z.size:
+        ax.plot(z.real, z.imag, "o", mfc="none", mec="k", ms=8, mew=1.4, ls="none", zorder=4,
+                label="zeros")
+
+
 def _marked(marked_gains, gain_label, gain_format):
     if marked_gains is None:
         return []
@@ -167,19 +174,7 @@ def root_locus_plot(
     ax.plot(
         p.real, p.imag, "x", color="k", ms=8, mew=1.6, ls="none", zorder=4, label="open-loop poles"
     )
-    if z.size:
-        ax.plot(
-            z.real,
-            z.imag,
-            "o",
-            mfc="none",
-            mec="k",
-            ms=8,
-            mew=1.4,
-            ls="none",
-            zorder=4,
-            label="zeros",
-        )
+    _draw_zeros(ax, z)
     for i, (label, poles) in enumerate(marked_poles):
         ax.plot(
             poles.real, poles.imag, "o", color=f"C{i + 1}", ms=6, ls="none", zorder=5, label=label
@@ -232,19 +227,7 @@ def pole_zero_plot(
     z = np.zeros(0, complex) if zeros is None else np.asarray(zeros, dtype=complex).reshape(-1)
     fig, ax = _axes(ax)
     ax.plot(p.real, p.imag, "x", color="k", ms=8, mew=1.6, ls="none", zorder=4, label=label)
-    if z.size:
-        ax.plot(
-            z.real,
-            z.imag,
-            "o",
-            mfc="none",
-            mec="k",
-            ms=8,
-            mew=1.4,
-            ls="none",
-            zorder=4,
-            label="zeros",
-        )
+    _draw_zeros(ax, z)
     auto_x, auto_y = _window(np.concatenate([p, z]))
     if zeta_lines is not None:
         _zeta_rays(
