@@ -57,10 +57,11 @@ def fine_settings(rate=0.25, barrier=0.05, duration=0.5, load=0.0, load_on=0.0,
 def force_law_from(settings: dict, kind: str | None = None) -> ForceLaw:
     """The force law the settings describe (``kind`` overrides ``force_law``)."""
     ref = settings.get("force_ref_lb")
-    if ref is None:
-        ref = settings["force_setpoint_lb"] if settings["force_setpoint_lb"] > 0 else 10.0
-    return ForceLaw(kind or settings["force_law"], ref, settings["force_deadband_lb"],
-                    settings["force_limit_lb"])
+    if ref is None and settings["force_setpoint_lb"] > 0:
+        ref = settings["force_setpoint_lb"]  # normalise the laws at the commanded force
+    extra = {} if ref is None else {"ref_lb": ref}  # else ForceLaw's own default
+    return ForceLaw(kind or settings["force_law"], deadband_lb=settings["force_deadband_lb"],
+                    limit_lb=settings["force_limit_lb"], **extra)
 
 
 def check_barrier(settings: dict) -> float:
