@@ -8,12 +8,12 @@ Three measurements, all in the same run on the same machine:
 
 (i) one 0.5 s digital-rig collision at 2000 updates/s (the worn set, FEEL in the loop):
     the engine against ``solve_ivp`` restarted at every update on the same model
-    (:func:`hydroservo.batch.simulate_reference`), with the largest difference between
+    (:func:`hydroservo.sim.reference.simulate_reference`), with the largest difference between
     the two answers; compile time (a fresh numba cache, in a subprocess) apart.
 (ii) a 10,000-case limit-cycle map (commanded rate, FEEL's COMRAT, x force gain FG,
     100 x 100) on this machine's cores: wall time, cases/s, the ratio to 10,000 times the
     per-case ``solve_ivp`` cost of (i), and peak memory. The cases are ``rig-collision``
-    cases run a chunk at a time by its batch hook (:func:`hydroservo.sweep.collision_chunk`):
+    cases run a chunk at a time by its batch hook (``get("rig-collision").batch``):
     FG set by FEEL's force shift, each trace classified by the same classifier as
     ``hydroservo run rig-collision`` (the table's rows are that experiment's metrics).
 (iii) the floating-point work of one update (one nz x nz matvec, 2 nz^2 flops, plus
@@ -27,6 +27,7 @@ be shared); the medians are in results.json.
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import platform
@@ -41,12 +42,16 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from hydroservo import feel
-from hydroservo.batch import simulate_batch, simulate_reference
-from hydroservo.engine import build_model, simulate
-from hydroservo.interfaces import DEFAULT_INTERFACE, feel_memory, rate_per_comrat
-from hydroservo.parameters import load_parameters
-from hydroservo.sweep import collision_chunk, grid, run_sweep
+from hydroservo.catalog import load_parameters
+from hydroservo.computer import feel
+from hydroservo.computer.interface import FeelController
+from hydroservo.computer.scaling import feel_memory, rate_per_comrat
+from hydroservo.experiments import get
+from hydroservo.sim.batch import simulate_batch
+from hydroservo.sim.hybrid import build_model
+from hydroservo.sim.reference import simulate_reference
+from hydroservo.sim.simulate import simulate
+from hydroservo.sweep import grid, run_sweep
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results.json"
@@ -54,6 +59,9 @@ T_END = 0.5
 TARGET_RATIO = 200.0
 TARGET_MAP_S = 5.0
 TARGET_MEMORY_B = 2**30
+
+#: ``rig-collision``'s batch hook as a sweep case function, on its default set (worn).
+collision_chunk = functools.partial(get("rig-collision").batch, None)
 
 
 def _timed(fn, repeat):
@@ -71,8 +79,8 @@ def _rig():
     p = load_parameters("worn")
     model = build_model(p, "servo")
     z0 = model.initial_z(inputs={"thB": 0.01})
-    ctrl = DEFAULT_INTERFACE.controller(feel_memory(37))
-    return p, model, z0, ctrl, 1.0 / p.update_hz
+    ctrl = FeelController(p.interface, feel_memory(37))
+    return p, model, z0, ctrl, ctrl.period_s
 
 
 def _max_relative_difference(sim, ref):
@@ -89,17 +97,19 @@ def _max_relative_difference(sim, ref):
 _COLD = """
 import time
 t0 = time.perf_counter()
-from hydroservo.batch import simulate_batch
-from hydroservo.engine import build_model, simulate
-from hydroservo.interfaces import DEFAULT_INTERFACE, feel_memory, rate_per_comrat
-from hydroservo.parameters import load_parameters
+from hydroservo.catalog import load_parameters
+from hydroservo.computer.interface import FeelController
+from hydroservo.computer.scaling import feel_memory
+from hydroservo.sim.batch import simulate_batch
+from hydroservo.sim.hybrid import build_model
+from hydroservo.sim.simulate import simulate
 t1 = time.perf_counter()
 p = load_parameters("worn"); m = build_model(p, "servo"); z0 = m.initial_z(inputs={"thB": 0.01})
-c = DEFAULT_INTERFACE.controller(feel_memory(37))
+c = FeelController(p.interface, feel_memory(37))
 t2 = time.perf_counter()
-simulate(m, 0.5, 1 / 2000, z0, controller=c)
+simulate(m, 0.5, z0=z0, controller=c)
 t3 = time.perf_counter()
-simulate_batch(m, 0.5, 1 / 2000, [z0, z0], c)
+simulate_batch(m, 0.5, z0s=[z0, z0], controllers=c)
 t4 = time.perf_counter()
 print(t1 - t0, t3 - t2, t4 - t3)
 """
@@ -117,24 +127,24 @@ def compile_times():
 
 def single_run():
     """(i): one collision, engine vs solve_ivp restarted at every update."""
-    p, model, z0, ctrl, dt = _rig()
+    _, model, z0, ctrl, _ = _rig()  # the step is the controller's update period
     t0 = time.perf_counter()
-    simulate(model, T_END, dt, z0, controller=ctrl)  # warm (numba cache load)
+    simulate(model, T_END, z0=z0, controller=ctrl)  # warm (numba cache load)
     warm = time.perf_counter() - t0
-    sim, best, median = _timed(lambda: simulate(model, T_END, dt, z0, controller=ctrl), 50)
+    sim, best, median = _timed(lambda: simulate(model, T_END, z0=z0, controller=ctrl), 50)
     n_steps = len(sim.t) - 1
-    # the same case through the batch kernel (the same _run, inside the prange body)
-    one = simulate_batch(model, T_END, dt, [z0], [ctrl], record="full")
+    # the same case through the batch kernel (the same run_steps, inside the prange body)
+    one = simulate_batch(model, T_END, z0s=[z0], controllers=[ctrl], record="full")
     assert np.array_equal(one.z[0], sim.z)
     _, b_best, b_median = _timed(
-        lambda: simulate_batch(model, T_END, dt, [z0], [ctrl], record="full"), 50)
+        lambda: simulate_batch(model, T_END, z0s=[z0], controllers=[ctrl], record="full"), 50)
     rows = []
     for label, method, rtol, atol, repeat in (
             ("solve_ivp DOP853 rtol 1e-10", "DOP853", 1e-10, 1e-13, 3),
             ("solve_ivp RK45 default tol", "RK45", 1e-3, 1e-6, 3)):
         ref, r_best, r_median = _timed(
             lambda m=method, r=rtol, a=atol: simulate_reference(
-                model, T_END, dt, z0, controller=ctrl, method=m, rtol=r, atol=a), repeat)
+                model, T_END, z0=z0, controller=ctrl, method=m, rtol=r, atol=a), repeat)
         worst, peak = _max_relative_difference(sim, ref)
         rows.append({"solver": label, "best_s": r_best, "median_s": r_median,
                      "per_restart_us": r_best / n_steps * 1e6,
@@ -156,7 +166,7 @@ MAP_FG = np.geomspace(1e-3, 1e-2, 100)
 def _map_cases():
     """``rig-collision`` cases: COMRAT 3..102 x FG 0.001..0.01 (log), barrier 2 mrad, 0.5 s."""
     p = load_parameters("worn")
-    unit = rate_per_comrat(DEFAULT_INTERFACE, p.update_hz)
+    unit = rate_per_comrat(p.interface, p.update_hz)
     return grid({"rate": [w * unit for w in MAP_COMRAT], "FG": [float(f) for f in MAP_FG],
                  "barrier_rad": [0.002], "duration_s": [T_END]})
 
@@ -217,15 +227,16 @@ def _bare_matvec_loop(E, z, n):
 
 
 def _feel_ops_per_cycle():
-    """machine18 word operations per FEEL cycle (nested calls included), by tracing."""
+    """pdp9 (was machine18) word operations per FEEL cycle (nested calls included), by
+    tracing."""
     code = (
         "import sys, collections\n"
-        "from hydroservo import feel\n"
+        "from hydroservo.computer import feel\n"
         "mem = feel.initial_memory(BIAS=-50); io = feel.initial_io()\n"
         "feel.feel_cycle(mem, io, 0, 0, 4, 6, 7)\n"
         "n = [0]\n"
         "def prof(frame, event, arg):\n"
-        "    if event == 'call' and frame.f_code.co_filename.endswith('machine18.py'):\n"
+        "    if event == 'call' and frame.f_code.co_filename.endswith('pdp9.py'):\n"
         "        n[0] += 1\n"
         "sys.setprofile(prof)\n"
         "for k in range(200):\n"

@@ -13,6 +13,8 @@ from typer.testing import CliRunner
 from hydroservo.cli import app
 from hydroservo.experiments import registry
 from hydroservo.experiments.registry import Experiment, ExperimentResult, Setting, register
+from hydroservo.plots import figures
+from hydroservo.plots.time import time_traces_plot
 
 runner = CliRunner()
 
@@ -33,13 +35,11 @@ def _step(params, settings):
 
 
 def _plot(result):
-    from hydroservo.plots.time import time_traces_plot
-
     return [time_traces_plot(trace, title=name) for name, trace in result.traces.items()]
 
 
 TOY = Experiment(
-    "cli-step", "toy first-order step (tests only)", _step, _plot,
+    "cli-step", "toy first-order step (tests only)", _step,
     (Setting("tau_s", 0.05, "s", "time constant", low=1e-3),
      Setting("duration_s", 0.5, "s", "simulated time", low=0.0),
      Setting("two_traces", False, "", "also an error trace", kind="bool")),
@@ -52,6 +52,7 @@ def toy_registry(monkeypatch):
     """Only the toy experiment is registered while these tests run."""
     monkeypatch.setattr(registry, "_REGISTRY", {})
     register(TOY)
+    monkeypatch.setitem(figures.FIGURES, "cli-step", _plot)
 
 
 def invoke(*args):

@@ -13,7 +13,8 @@ from hydroservo.cli import app
 from hydroservo.errors import HydroservoError, SimulationDivergedError
 from hydroservo.experiments import registry
 from hydroservo.experiments.registry import Experiment, ExperimentResult, Setting, register
-from hydroservo.io import to_jsonable, trace_paths, write_atomic, write_trace
+from hydroservo.files import to_jsonable, trace_paths, write_atomic, write_trace
+from hydroservo.plots import figures
 from hydroservo.plots.bode import bode_plot
 from hydroservo.plots.time import label_from_name, time_traces_plot
 from hydroservo.report import (
@@ -30,19 +31,17 @@ runner = CliRunner()
 def _lag(params, settings):
     tau = settings["tau_s"]
     t = np.linspace(0.0, 0.5, 51)
-    f = np.logspace(-1, 2, 60)
-    h = 1.0 / (1.0 + 2j * np.pi * f * tau)
     return ExperimentResult(
         "rep-lag",
         metrics={"bandwidth_hz": 1 / (2 * np.pi * tau), "poles": [complex(-1 / tau, 0.0)],
                  "stable": True},
         traces={"step": {"t_s": t, "th_rad": 1 - np.exp(-t / tau)}},
-        notes=["first-order lag, for the report tests"],
-        data={"f_hz": f, "h": h})
+        notes=["first-order lag, for the report tests"])
 
 
 def _lag_plot(result):
-    f, h = result.data["f_hz"], result.data["h"]
+    f = np.logspace(-1, 2, 60)
+    h = 1.0 / (1.0 + 2j * np.pi * f * result.settings["tau_s"])
     return [time_traces_plot(result.traces["step"], title="step"),
             bode_plot(f, np.abs(h), np.angle(h), markers={"bandwidth": 1.59})]
 
@@ -59,14 +58,14 @@ def _bad_plot(result):
     raise RuntimeError("plot broke")
 
 
-LAG = Experiment("rep-lag", "first-order lag, step and Bode", _lag, _lag_plot,
+LAG = Experiment("rep-lag", "first-order lag, step and Bode", _lag,
                  (Setting("tau_s", 0.1, "s", "time constant", low=1e-3),), group="gross motion")
-DIVERGES = Experiment("rep-diverges", "always diverges", _diverges, None, group="fine motion")
-BUG = Experiment("rep-bug", "raises a plain exception", _bug, None, group="fine motion")
+DIVERGES = Experiment("rep-diverges", "always diverges", _diverges, group="fine motion")
+BUG = Experiment("rep-bug", "raises a plain exception", _bug, group="fine motion")
 BAD_PLOT = Experiment("rep-bad-plot", "runs, but its plot raises",
                       lambda p, s: ExperimentResult("rep-bad-plot", metrics={"x": 1.0}),
-                      _bad_plot, group="fine motion")
-HIDDEN = Experiment("rep-hidden", "not in the report", _bug, None, in_report=False)
+                      group="fine motion")
+HIDDEN = Experiment("rep-hidden", "not in the report", _bug, in_report=False)
 
 
 @pytest.fixture(autouse=True)
@@ -74,6 +73,9 @@ def toy_registry(monkeypatch):
     monkeypatch.setattr(registry, "_REGISTRY", {})
     for exp in (LAG, DIVERGES, BUG, BAD_PLOT, HIDDEN):
         register(exp)
+    # Their figures, as plots.figures looks them up by experiment name.
+    monkeypatch.setitem(figures.FIGURES, "rep-lag", _lag_plot)
+    monkeypatch.setitem(figures.FIGURES, "rep-bad-plot", _bad_plot)
 
 
 # --------------------------------------------------------------------------- report via CLI

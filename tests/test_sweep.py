@@ -11,7 +11,10 @@ import pandas as pd
 import pytest
 
 from hydroservo import sweep
+from hydroservo.catalog import load_parameters
+from hydroservo.computer.scaling import rate_per_comrat, shift_for_fg
 from hydroservo.errors import ParameterError, SettingError
+from hydroservo.experiments import get, run_experiment, scalar_metrics
 
 # --------------------------------------------------------------------------- grids
 
@@ -98,16 +101,22 @@ def test_run_sweep_in_process_keeps_case_order_and_columns():
 def test_progress_bar_runs(capsys):
     sweep.run_sweep(_square, sweep.grid({"x": (0, 3, 4)}), chunk_size=1, progress=True)
     err = capsys.readouterr().err
-    assert "4/4" in err and "cases/s" in err
+    # the shared bar (hydroservo.progress): count, and the rate per case (case/s, or s/case
+    # when slower than one a second)
+    assert "4/4" in err and ("case/s" in err or "s/case" in err)
 
 
 COLLISIONS = sweep.grid({"rate": [0.0324, 0.1], "FG": (0.001, 0.004, 3),
                          "zH": [1.921, 3.0], "barrier_rad": [0.005], "duration_s": [0.3]})
 
+#: ``rig-collision``'s batch hook as a case function of run_sweep (its default set, worn);
+#: a partial of a module-level function, so dask pickles it by reference.
+COLLISION_CHUNK = functools.partial(get("rig-collision").batch, None)
+
 
 @pytest.fixture(scope="module")
 def in_process():
-    return sweep.run_sweep(sweep.collision_chunk, COLLISIONS, chunk_size=5, progress=False)
+    return sweep.run_sweep(COLLISION_CHUNK, COLLISIONS, chunk_size=5, progress=False)
 
 
 def _same(a, b):
@@ -118,15 +127,12 @@ def _same(a, b):
 
 def test_collision_map_rows_are_rig_collision_runs(in_process):
     """The batch hook gives, case for case, the scalar metrics of run_experiment."""
-    from hydroservo.experiments import run_experiment
-
     table = in_process
     assert len(table) == len(COLLISIONS) == 12
     assert table[["rate", "FG", "zH"]].to_dict("records") == \
         [{k: c[k] for k in ("rate", "FG", "zH")} for c in COLLISIONS]
     for i in (0, 5, 7, 11):
-        single = sweep.scalar_metrics(run_experiment("rig-collision", None,
-                                                     COLLISIONS[i]).metrics)
+        single = scalar_metrics(run_experiment("rig-collision", None, COLLISIONS[i]).metrics)
         row = table.iloc[i].to_dict()
         for key, value in single.items():
             got = row[f"result_{key}" if key in COLLISIONS[i] else key]
@@ -135,21 +141,19 @@ def test_collision_map_rows_are_rig_collision_runs(in_process):
 
 
 def test_collision_map_quantises_as_the_experiment_does(in_process):
-    from hydroservo.interfaces import DEFAULT_INTERFACE, rate_per_comrat, shift_for_fg
-    from hydroservo.parameters import load_parameters
-
-    hz = load_parameters("worn").update_hz
-    unit = rate_per_comrat(DEFAULT_INTERFACE, hz)
+    p = load_parameters("worn")  # rig-collision's default set; its interface is the rig's
+    hz, iface = p.update_hz, p.interface
+    unit = rate_per_comrat(iface, hz)
     table = in_process
     assert not table["diverged"].any() and "error" not in table
     assert table["comrat"].tolist() == [round(r / unit) for r in table["rate"]]
-    assert table["fg_shift"].tolist() == [shift_for_fg(f, DEFAULT_INTERFACE, hz).setting
+    assert table["fg_shift"].tolist() == [shift_for_fg(f, iface, hz).setting
                                           for f in table["FG"]]
 
 
 def test_an_unstable_case_is_recorded_as_a_per_case_sweep_does():
     case = {"rate": 0.0324, "zH": 0.9, "duration_s": 0.3}  # worn-as-read: unstable in contact
-    flagged = sweep.collision_chunk([case])[0]
+    flagged = get("rig-collision").batch(None, [case])[0]
     assert flagged == sweep.experiment_chunk("rig-collision", None, None, [case])[0]
     assert "unstable" in flagged["error"]
 
@@ -159,10 +163,10 @@ def test_local_cluster_gives_the_identical_table(in_process):
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=":0", env={"NUMBA_NUM_THREADS": "1"}
                                   ) as cluster:
-        on_cluster = sweep.run_sweep(sweep.collision_chunk, COLLISIONS, chunk_size=5,
+        on_cluster = sweep.run_sweep(COLLISION_CHUNK, COLLISIONS, chunk_size=5,
                                      scheduler=cluster.scheduler_address, progress=False)
         with distributed.Client(cluster) as client:  # a connected client works too
-            via_client = sweep.run_sweep(sweep.collision_chunk, COLLISIONS, chunk_size=2,
+            via_client = sweep.run_sweep(COLLISION_CHUNK, COLLISIONS, chunk_size=2,
                                          scheduler=client, progress=False)
     pd.testing.assert_frame_equal(on_cluster, in_process, check_exact=True)
     pd.testing.assert_frame_equal(via_client, in_process, check_exact=True)
@@ -284,4 +288,5 @@ def test_case_functions_are_picklable():
 
     fn = functools.partial(sweep.experiment_chunk, "sweep-toy", "nominal", {"PG": 10})
     assert pickle.loads(pickle.dumps(fn)).args == fn.args
-    assert pickle.loads(pickle.dumps(sweep.collision_chunk)) is sweep.collision_chunk
+    hook = pickle.loads(pickle.dumps(COLLISION_CHUNK))
+    assert hook.func is COLLISION_CHUNK.func and hook.args == COLLISION_CHUNK.args

@@ -1,28 +1,6 @@
 """The ``hydroservo`` command: a thin typer shell over the Python API.
 
-Commands: ``list``, ``params``, ``run``, ``report``, ``sweep``. Each only parses its options, calls
-the API (:mod:`hydroservo.experiments`, :mod:`hydroservo.report`, :mod:`hydroservo.io`)
-and prints. Conventions shared by every command:
-
-- input errors (every :class:`~hydroservo.errors.HydroservoError`, and unwritable output
-  files) print one ``error: ...`` paragraph on stderr and exit with code 2, never a
-  traceback; typer/click usage errors exit with code 2 too;
-- ``--json`` prints exactly one JSON object on stdout; anything else (progress, "wrote
-  FILE") goes to stderr;
-- output files are written atomically (:mod:`hydroservo.io`);
-- matplotlib runs headless (Agg).
-
-Adding a command (``sweep``, say) is one function that reuses the shared option types and
-helpers::
-
-    @app.command()
-    def sweep(name: NameArgument, params: ParamsOption = None, sets: SetOption = None,
-              json_out: JsonOption = False):
-        # its docstring is the --help text: say the units, give examples
-        with user_errors():
-            overrides = parse_sets(sets)
-            ...                       # call the API
-            emit_json(obj) if json_out else console().print(table)
+More in ``docs/cli.md``.
 """
 
 from __future__ import annotations
@@ -41,8 +19,8 @@ from rich.console import Console  # noqa: E402
 from rich.table import Table  # noqa: E402
 from rich.text import Text  # noqa: E402
 
-from . import __version__  # noqa: E402
 from .errors import HydroservoError  # noqa: E402
+from .version import __version__  # noqa: E402
 
 #: Figure formats ``--plot`` accepts, by suffix.
 PLOT_FORMATS = (".png", ".svg", ".pdf")
@@ -157,9 +135,9 @@ def emit_json(obj: object) -> None:
     Parameters
     ----------
     obj : object
-        Anything :func:`hydroservo.io.to_jsonable` accepts.
+        Anything :func:`hydroservo.files.to_jsonable` accepts.
     """
-    from .io import dumps_json
+    from .files import dumps_json
 
     typer.echo(dumps_json(obj))
 
@@ -202,7 +180,7 @@ def save_figures(figures: Sequence, path: Path) -> list[Path]:
     list of Path
         The files written.
     """
-    from .io import atomic_path
+    from .files import atomic_path
 
     fmt = path.suffix.lower().lstrip(".")
     written = []
@@ -252,9 +230,11 @@ def _setting_row(s) -> dict[str, object]:
 
 
 def _experiment_info(exp) -> dict[str, object]:
+    from .plots import figures
+
     return {"name": exp.name, "description": exp.description, "group": exp.group,
             "default_params": exp.default_params, "in_report": exp.in_report,
-            "has_plot": exp.plot is not None,
+            "has_plot": exp.name in figures.FIGURES,
             "settings": [_setting_row(s) for s in exp.settings]}
 
 
@@ -344,8 +324,9 @@ def params(
     * `hydroservo params --set zH=0.9`
     """
     with user_errors():
-        from .parameters import describe, load_parameters
-        from .report import DERIVED_PARAMETERS
+        from .catalog import load_parameters
+        from .params import DERIVED as DERIVED_PARAMETERS
+        from .params import describe
 
         pset = load_parameters(spec)
         overrides = parse_sets(sets)
@@ -415,12 +396,13 @@ def run(
     """
     with user_errors():
         from .experiments import get, run_experiment
+        from .plots import figures
 
         overrides = parse_sets(sets)
         exp = get(name)
         # Refuse bad output requests before spending time on the run.
         if plot is not None:
-            if exp.plot is None:
+            if exp.name not in figures.FIGURES:
                 raise HydroservoError(f"experiment {name!r} has no plot; drop --plot")
             if plot.suffix.lower() not in PLOT_FORMATS:
                 raise HydroservoError(f"--plot {str(plot)!r}: the file must end with one of "
@@ -434,7 +416,7 @@ def run(
             raise HydroservoError(f"experiment {name!r} produced no traces to write to "
                                   f"{csv or parquet}; drop --csv/--parquet")
         if plot is not None:
-            for path in save_figures(list(exp.plot(result) or []), plot):
+            for path in save_figures(figures.figures_for(result), plot):
                 wrote(path)
         for path, fmt in ((csv, "csv"), (parquet, "parquet")):
             if path is None:
@@ -442,7 +424,7 @@ def run(
             if not result.traces:
                 raise HydroservoError(f"experiment {name!r} produced no traces to write to "
                                       f"{path}")
-            from .io import write_traces
+            from .files import write_traces
 
             for written in write_traces(path, result.traces, fmt):
                 wrote(written)

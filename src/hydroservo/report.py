@@ -1,19 +1,6 @@
 """The report: every experiment run and written to one self-contained HTML page.
 
-:func:`run_report` runs the experiments (a failure is recorded, not raised) and
-:func:`build_report` writes ``out_dir/index.html``: the parameter sets at the top, then one
-section per experiment group, each experiment with its description, settings, metrics,
-notes and figures. Figures are inlined as base64 PNG; the page has no scripts and no
-external links, so it opens offline and can be mailed as one file.
-
-Later sections (sweeps, comparisons) plug in through ``build_report(...,
-extra_sections=[Section(title, html)])``.
-
-Examples
---------
->>> results = run_report(["step", "bode"], params="nominal")     # doctest: +SKIP
->>> build_report(results, "report").path                         # doctest: +SKIP
-PosixPath('report/index.html')
+More in ``docs/report.md``.
 """
 
 from __future__ import annotations
@@ -30,33 +17,22 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from rich.console import Console
 from rich.markup import escape
-from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
-    Progress,
-    ProgressColumn,
-    SpinnerColumn,
-    TextColumn,
-    TimeElapsedColumn,
-    TimeRemainingColumn,
-)
-from rich.text import Text
 
-from . import __version__
+from .catalog import load_parameters
 from .errors import HydroservoError, SettingError
-from .experiments.registry import Experiment, ExperimentResult, get
-from .io import to_jsonable, write_atomic
-from .parameters import DERIVED, describe, load_parameters
+from .experiments import Experiment, ExperimentResult, experiments, get, run_experiment
+from .files import to_jsonable, write_atomic
+from .params import DERIVED, describe
+from .plots.figures import FIGURES, figures_for
+from .progress import progress_bar
+from .version import __version__
 
 __all__ = ["ExperimentFailure", "Section", "BuiltReport", "run_report", "build_report",
            "failures", "format_value", "DEFAULT_TITLE"]
 
 DEFAULT_TITLE = "hydroservo report"
 
-#: Units and descriptions of the derived parameters in :meth:`ParameterSet.to_dict`.
-DERIVED_PARAMETERS = DERIVED
 
 
 @dataclass
@@ -166,8 +142,6 @@ def run_report(names: Sequence[str] | None = None, params: object = None,
     ParameterError
         On a bad parameter set (before anything runs).
     """
-    from .experiments import experiments, run_experiment
-
     selected = [get(n) for n in names] if names else [e for e in experiments() if e.in_report]
     pset = None if params is None else load_parameters(params)
     results: list[ExperimentResult | ExperimentFailure] = []
@@ -181,10 +155,7 @@ def run_report(names: Sequence[str] | None = None, params: object = None,
     if not progress:
         return [run_one(exp) for exp in selected]
 
-    columns = (SpinnerColumn(), TextColumn("{task.description:<24}"), BarColumn(),
-               MofNCompleteColumn(), _RateColumn(), TimeElapsedColumn(), TextColumn("ETA"),
-               TimeRemainingColumn())
-    with Progress(*columns, console=Console(stderr=True)) as bar:
+    with progress_bar("exp") as bar:
         task = bar.add_task("experiments", total=len(selected))
         for exp in selected:
             bar.update(task, description=exp.name)
@@ -196,17 +167,6 @@ def run_report(names: Sequence[str] | None = None, params: object = None,
             bar.advance(task)
         bar.update(task, description="done")
     return results
-
-
-class _RateColumn(ProgressColumn):
-    """Experiments per second (or seconds per experiment when slower than one a second)."""
-
-    def render(self, task):
-        speed = task.speed
-        if not speed:
-            return Text("? exp/s", style="progress.data.speed")
-        text = f"{speed:.2f} exp/s" if speed >= 1 else f"{1 / speed:.1f} s/exp"
-        return Text(text, style="progress.data.speed")
 
 
 # --------------------------------------------------------------------------- formatting
@@ -245,7 +205,7 @@ def format_value(value: object) -> str:
     ----------
     value : object
         A number, bool, string, None, complex, a list of ``[re, im]`` pairs (poles), a
-        list of numbers, or anything :func:`hydroservo.io.to_jsonable` accepts.
+        list of numbers, or anything :func:`hydroservo.files.to_jsonable` accepts.
 
     Returns
     -------
@@ -347,7 +307,7 @@ def _parameter_section(results: Sequence[ExperimentResult | ExperimentFailure]) 
     if not sets:
         return "<p>No experiment produced a parameter set.</p>"
     meta = {row["name"]: (row["unit"], row["doc"]) for row in describe()}
-    meta.update(DERIVED_PARAMETERS)
+    meta.update(DERIVED)
     keys: list[str] = []
     for _, values, _ in sets:
         keys += [k for k in values if k != "name" and k not in keys]
@@ -412,10 +372,9 @@ def _experiment_article(item: ExperimentResult | ExperimentFailure, failed: list
         parts += ["<h4>Metrics</h4>", _table(["metric", "value"], rows, numeric=[1])]
     if item.notes:
         parts += ["<h4>Notes</h4><ul>", *(f"<li>{_e(n)}</li>" for n in item.notes), "</ul>"]
-    if exp is not None and exp.plot is not None:
+    if item.experiment in FIGURES:
         try:
-            figures = list(exp.plot(item) or [])
-            images = [_figure_png(fig) for fig in figures]
+            images = [_figure_png(fig) for fig in figures_for(item)]
         except Exception as exc:  # a broken plot must not lose the other sections
             failed.append(name)
             parts.append(f'<p class="error">plot failed: {_e(type(exc).__name__)}: '

@@ -1,26 +1,6 @@
 """Parameter sweeps: grids of cases, run in chunks in-process or on dask.distributed.
 
-A sweep is a list of cases (dicts of ``--set`` style overrides, :func:`grid`) and a
-*case function* ``case_fn(chunk) -> list[dict]`` that computes one dict of metrics per
-case of a chunk. :func:`run_sweep` cuts the cases into chunks and runs them
-
-* in this process (``workers`` None or 1),
-* on a ``dask.distributed.LocalCluster`` of ``workers`` single-threaded processes, or
-* on an existing cluster, given its scheduler address (``scheduler="tcp://host:8786"``),
-
-with a progress bar over the chunks, and returns a table (pandas) of parameters and
-metrics in the order of the cases. The executor changes where a chunk runs, never what it
-computes: the table is the same whichever runs it.
-
-The case function must be picklable for dask (a top-level function, or a
-``functools.partial`` of one). :func:`experiment_chunk` is the generic one (a registered
-experiment run per case); an experiment with a ``batch`` hook gets whole chunks instead.
-:func:`collision_chunk` is ``rig-collision``'s hook as a case function: a chunk of
-digital-rig collisions through :func:`hydroservo.batch.simulate_batch`, with the settings,
-the classifier and the results of ``run_experiment("rig-collision", ...)`` (the limit-cycle
-map of the benchmarks).
-
-:func:`sweep_command` is what ``hydroservo sweep`` calls.
+More in ``docs/sweeps.md``.
 """
 
 from __future__ import annotations
@@ -31,17 +11,19 @@ import math
 import numbers
 import os
 import re
-import time
 import uuid
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
 
+from .catalog import load_parameters
 from .errors import SettingError, SimulationDivergedError, UnstableDesignError
+from .experiments import get, resolve_settings, run_experiment, scalar_metrics
+from .progress import progress_bar
 
-__all__ = ["collision_chunk", "experiment_chunk", "grid", "parse_grid_arg",
-           "parse_grid_args", "run_sweep", "scalar_metrics", "sweep_command", "write_table",
+__all__ = ["experiment_chunk", "grid", "parse_grid_arg",
+           "parse_grid_args", "run_sweep", "sweep_command", "write_table",
            "TABLE_SUFFIXES"]
 
 #: How long to wait for a dask scheduler given by address.
@@ -209,24 +191,6 @@ def _chunks(cases: Sequence[dict], size: int) -> list[list[dict]]:
     return [list(cases[i:i + size]) for i in range(0, len(cases), size)]
 
 
-def _progress(enabled: bool, n_cases: int):
-    from rich.console import Console
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
-
-    return Progress(TextColumn("[bold]{task.description}"), BarColumn(),
-                    MofNCompleteColumn(), TextColumn("chunks"),
-                    TextColumn("{task.fields[rate]}"), TimeElapsedColumn(),
-                    TextColumn("ETA"), TimeRemainingColumn(),
-                    console=Console(stderr=True), disable=not enabled, transient=False)
-
-
 def run_sweep(case_fn: Callable[[list[dict]], list[dict]], cases: Sequence[dict],
               workers: int | None = None, scheduler=None, chunk_size: int | None = None,
               progress: bool = True, description: str = "sweep"):
@@ -277,11 +241,8 @@ def run_sweep(case_fn: Callable[[list[dict]], list[dict]], cases: Sequence[dict]
     size = chunk_size or max(1, math.ceil(n / (8 * parallel)))
     chunks = _chunks(cases, size)
     results: list[list[dict] | None] = [None] * len(chunks)
-    started = time.perf_counter()
-    finished = [0]  # cases done
-
-    with _progress(progress, n) as bar:
-        task = bar.add_task(description, total=len(chunks), rate="")
+    with progress_bar("case", enabled=progress) as bar:
+        task = bar.add_task(description, total=n)
 
         def done(i: int, rows) -> None:
             rows = list(rows)
@@ -289,9 +250,7 @@ def run_sweep(case_fn: Callable[[list[dict]], list[dict]], cases: Sequence[dict]
                 raise ValueError(f"case_fn returned {len(rows)} rows for chunk {i} of "
                                  f"{len(chunks[i])} cases")
             results[i] = rows
-            finished[0] += len(rows)
-            rate = finished[0] / max(time.perf_counter() - started, 1e-9)
-            bar.update(task, advance=1, rate=f"{rate:,.0f} cases/s")
+            bar.advance(task, len(rows))
 
         if scheduler is None and (workers or 1) <= 1:
             for i, chunk in enumerate(chunks):
@@ -376,19 +335,6 @@ def _table_kind(path: Path) -> str:
 
 # ----------------------------------------------------------------------------- case functions
 
-def scalar_metrics(metrics: Mapping[str, object]) -> dict[str, object]:
-    """The metrics a table can hold: real numbers, booleans and strings."""
-    out = {}
-    for key, value in metrics.items():
-        if isinstance(value, np.generic):
-            value = value.item()
-        if value is None:
-            out[key] = math.nan
-        elif isinstance(value, bool | int | float | str):
-            out[key] = value
-    return out
-
-
 def experiment_chunk(name: str, params, base: Mapping[str, object] | None,
                      chunk: list[dict]) -> list[dict]:
     """The generic case function: run a registered experiment once per case.
@@ -411,8 +357,6 @@ def experiment_chunk(name: str, params, base: Mapping[str, object] | None,
         values are left out). A case whose loop is unstable or diverges gets an ``error``
         column with the reason instead of failing the sweep.
     """
-    from .experiments import run_experiment
-
     rows = []
     for case in chunk:
         try:
@@ -425,23 +369,8 @@ def experiment_chunk(name: str, params, base: Mapping[str, object] | None,
 
 
 def _batch_hook_chunk(name: str, params, base, chunk: list[dict]) -> list[dict]:
-    from .experiments import get
-
     hook = get(name).batch
     return list(hook(params, [{**(base or {}), **case} for case in chunk]))
-
-
-def collision_chunk(chunk: list[dict], params=None) -> list[dict]:
-    """``rig-collision``'s batch hook as a :func:`run_sweep` case function.
-
-    Each case is a dict of ``rig-collision`` settings and parameter overrides (``rate``,
-    ``FG``, ``barrier_rad``, ``duration_s``, ``zH``, ...); the rows are the scalar metrics
-    ``run_experiment("rig-collision", params, case)`` gives, computed a chunk at a time
-    (:func:`hydroservo.experiments.digital.collision_batch`).
-    """
-    from .experiments import get
-
-    return list(get("rig-collision").batch(params, chunk))
 
 
 # ----------------------------------------------------------------------------- the command
@@ -492,13 +421,10 @@ def sweep_command(experiment: str, grid_args: Sequence[str], workers: int | None
     Notes
     -----
     Every case is checked before anything runs: its settings against their rules, each
-    distinct combination of parameter overrides by building the set, and, when the batch
-    hook carries a ``validate(params, cases)`` attribute, by that (``rig-collision``'s sets
-    every case up: FEEL's rate limits, the rate hold).
+    distinct combination of parameter overrides by building the set, and by the
+    experiment's ``validate_batch`` where it has one (``rig-collision``'s sets every case
+    up: FEEL's rate limits, the rate hold).
     """
-    from .experiments import get, resolve_settings
-    from .parameters import load_parameters
-
     exp = get(experiment)
     if out is not None:
         _table_kind(Path(out))
@@ -520,8 +446,8 @@ def sweep_command(experiment: str, grid_args: Sequence[str], workers: int | None
             pset.with_overrides(param_overrides, source="--grid/--set")
             checked.add(key)
     hook = getattr(exp, "batch", None)
-    validate = getattr(hook, "validate", None)
-    if callable(validate):
+    validate = get(experiment).validate_batch
+    if validate is not None:
         validate(params, [{**base, **case} for case in cases])
     fn = _batch_hook_chunk if callable(hook) else experiment_chunk
     case_fn = functools.partial(fn, experiment, params, base)

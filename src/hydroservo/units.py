@@ -26,8 +26,10 @@ def registry() -> pint.UnitRegistry:
 
 
 def _hertz_power(units) -> float:
-    """Exponent of hertz (cycles per second) in a pint unit."""
-    return float(sum(power for name, power in units._units.items() if name == "hertz"))
+    """Exponent of hertz (cycles per second, with any prefix: kHz, MHz) in a pint unit."""
+    ureg = registry()
+    return float(sum(power for name, power in units._units.items()
+                     if any(root == "hertz" for _, root, _ in ureg.parse_unit_name(name))))
 
 
 def to_internal(value: object, unit: str, key: str, source: str | None = None) -> float:

@@ -1,10 +1,2 @@
-"""Design and analysis helpers that python-control does not provide.
-
-- :mod:`hydroservo.analysis.rootlocus`: closed-loop poles against a feedback gain, root-locus
-  data sorted into branches, breakaway points and gains, dominant poles, the gain for a damping
-  ratio, the largest stable gain.
-- :mod:`hydroservo.analysis.metrics`: step-response and frequency-response metrics from plain
-  arrays.
-
-Computing only; drawing lives in :mod:`hydroservo.plots`.
-"""
+"""Numbers from models and traces, numpy in and out: poles, root loci, responses, statics,
+sampled-data stability, limit cycles, contact studies and the rig's collision pipeline."""

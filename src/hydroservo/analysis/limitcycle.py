@@ -1,29 +1,6 @@
 """Limit cycles from quantisation: a trace detector, the thesis's rule, a static map.
 
-Three ways of deciding whether the arm limit-cycles against a barrier with the digital
-controller:
-
-:func:`detect_limit_cycle`
-    From a simulated (or measured) force trace: after the contact transient, is there a
-    sustained, periodic oscillation larger than the quantisation noise floor?
-:func:`rule_predicts_limit_cycle`
-    The thesis's analytic rule (its Section 4.3): one D/A step into the barrier changes the
-    force-derived rate thF = FG F by ``dthF`` LSB of COMRAT; ``dthF >= 2`` may limit-cycle.
-:func:`static_map_prediction`
-    The quantisation map behind the rule, walked count by count: the arm creeps into the
-    barrier one D/A count at a time while ``COMRAT - RFORCE > 0``; it settles if the first
-    count with ``COMRAT - RFORCE <= 0`` leaves INTRAT inside FEEL's deadband window (0, and
-    -1 because the hardware GSM takes the one's complement magnitude: with DEDBND = 0 the
-    window is two LSB wide, ``-1 <= INTRAT <= 0``). Otherwise the next count overshoots the
-    window and the integrator hunts between two D/A counts. Whether it does depends on where
-    the barrier sits within a D/A step ("where, within an increment, the arm sits when it
-    meets the barrier"): :func:`limit_cycle_fraction` averages over that placement. Two LSB
-    of window is why the rule's threshold is 2: with ``dthF < 2`` some count always lands in
-    the window.
-
-The detector is compiled (numba) and is the one classifier of the digital rig: a single
-trace (:func:`detect_limit_cycle`) and a whole batch of collision traces
-(:func:`classify_collision_traces`, used by every collision run) go through the same code.
+More in ``docs/limit-cycles.md``.
 """
 
 from __future__ import annotations
@@ -34,17 +11,21 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from ..errors import SettingError
-from ..interfaces import (
-    DEFAULT_INTERFACE,
+from ..computer.interface import DEFAULT_INTERFACE, RigInterface, adc_count
+from ..computer.scaling import (
+    CALIBRATION_RUNS,
     LIMITC_UNITS,
-    RigInterface,
-    adc_count,
+    LIMITR_COUNTS,
+    calibration_forces_lb,
+    limitc_rad,
+    physical_fg,
     rate_per_comrat,
     shift_for_fg,
-    static_contact_stiffness,
 )
-from ..parameters import ParameterSet
+from ..errors import SettingError
+from ..params import ParameterSet
+from ..sim.scenarios import servo_params
+from .statics import droop_lead_rad, static_contact_stiffness
 
 #: dthF at or above which the thesis's rule says the arm may limit-cycle, LSB.
 RULE_THRESHOLD_LSB = 2.0
@@ -67,7 +48,7 @@ SUSTAINED_SPAN = 0.5
 #: line between one and two counts.
 SETTLED_ADC_COUNTS = 1.5
 #: Default settled threshold of :func:`detect_limit_cycle`: :data:`SETTLED_ADC_COUNTS` counts
-#: of the inferred A/D (:data:`hydroservo.interfaces.DEFAULT_INTERFACE`).
+#: of the inferred A/D (:data:`hydroservo.computer.interface.DEFAULT_INTERFACE`).
 DEFAULT_TOL_LB = SETTLED_ADC_COUNTS * DEFAULT_INTERFACE.lb_per_count
 
 # Columns of the float and integer outputs of the compiled collision classifier.
@@ -211,7 +192,7 @@ def detect_limit_cycle(t, force, contact_time: float, settle_fraction: float = 0
     tol_lb : float, optional
         Peak-to-peak force below which the arm counts as settled, lbf (default
         :data:`DEFAULT_TOL_LB`). Tie it to the quantisation, as
-        :func:`hydroservo.experiments.digital.detection_threshold_lb` does.
+        :func:`hydroservo.analysis.limitcycle.detection_threshold_lb` does.
     position : array_like, optional
         Arm angle, rad, for ``amplitude_rad``.
     min_cycles : int
@@ -567,3 +548,153 @@ def zh_for_stiffness(p: ParameterSet, k_static: float, bracket: tuple[float, flo
         return math.nan
     return float(scipy.optimize.brentq(f, lo, hi, xtol=1e-6))
 
+
+# Detection threshold (:func:`detection_threshold_lb`); the reasoning is in the comments.
+#: A limit cycle moves the command by whole D/A steps, so its force swing is of the order of
+#: one step's force K_static q; a tenth of that is far below any hunting and above what the
+#: contact transient still rings with after ``settle_fraction`` of the time in contact.
+DA_STEP_FRACTION = 0.1
+
+
+#: White noise averaged over ``n`` samples has a standard deviation ``noise_lb / sqrt(n)``;
+#: a window of a few hundred samples stays inside +-3 of them (6 peak-to-peak) but for a
+#: chance of order 1e-3 per sample pair at the extremes.
+NOISE_SIGMAS = 6.0
+
+
+#: Hum left after averaging over one period rounded to whole updates: for 60 Hz at 2000
+#: updates/s (33 samples for 33.3) the residue is about 2 % of the amplitude peak-to-peak;
+#: a fifth leaves a tenfold margin for hum frequencies further off the update grid.
+HUM_RESIDUE_AVERAGED = 0.2
+
+
+#: Without averaging (hum period shorter than two updates) the hum passes in full: twice its
+#: amplitude peak-to-peak.
+HUM_RESIDUE_RAW = 2.0
+
+
+#: Barrier placements within one D/A step for the static map's share of hunting placements
+#: (:func:`hydroservo.analysis.limitcycle.limit_cycle_fraction`): the share is about
+#: ``1 - 2/dthF``, resolved to 1/32 (3 %) for 32 walks of at most 128 counts each.
+MAP_PLACEMENTS = 32
+
+
+#: A quantisation limit cycle hunts the D/A: after the transient the count must reverse at
+#: least twice (up, down, up) besides the force trace oscillating.
+HUNTING_REVERSALS = 2
+
+
+def hum_window(p: ParameterSet, interface: RigInterface) -> int:
+    """Samples in one hum period: the detector's averaging window (1: clean signal).
+
+    Also used with noise alone: one mains period (16.7 ms at 60 Hz) is short against the
+    limit cycles (tens of ms) and cuts the noise by its square root.
+    """
+    if (interface.hum_lb <= 0 and interface.noise_lb <= 0) or interface.hum_hz <= 0:
+        return 1
+    return max(1, int(round(p.update_hz / interface.hum_hz)))
+
+
+def detection_threshold_lb(p: ParameterSet, interface: RigInterface) -> float:
+    """Peak-to-peak force above which a post-contact oscillation counts, lbf.
+
+    The larger of :data:`~hydroservo.analysis.limitcycle.SETTLED_ADC_COUNTS` A/D counts and
+    :data:`DA_STEP_FRACTION` of the force of one D/A step, plus what noise and hum alone
+    would leave: the detector sees the force averaged over one hum period
+    (:func:`_hum_window`), so :data:`NOISE_SIGMAS` standard deviations of the averaged noise
+    and :data:`HUM_RESIDUE_AVERAGED` of the hum amplitude (:data:`HUM_RESIDUE_RAW` when
+    nothing is averaged).
+    """
+    step = static_contact_stiffness(p) * interface.rad_per_count
+    n = hum_window(p, interface)
+    return (max(SETTLED_ADC_COUNTS * interface.lb_per_count, DA_STEP_FRACTION * step)
+            + NOISE_SIGMAS * interface.noise_lb / math.sqrt(n)
+            + (HUM_RESIDUE_AVERAGED if n > 1 else HUM_RESIDUE_RAW) * interface.hum_lb)
+
+
+def calibration_stiffness_interval(interface: RigInterface, update_hz: float
+                                   ) -> tuple[float, float]:
+    """The static contact stiffness for which the rule classifies A-E as observed, lbf/rad.
+
+    The rule says a run may limit-cycle when ``dthF = FG K_static q / rate_per_comrat`` is
+    at least :data:`~hydroservo.analysis.limitcycle.RULE_THRESHOLD_LSB`, so each run of
+    :data:`CALIBRATION_RUNS` (FG realised by its force shift) bounds K_static: from below if
+    it cycled, from above if it did not.
+
+    Returns
+    -------
+    (float, float)
+        ``[lo, hi)``; empty (``lo >= hi``) if no stiffness reproduces the table.
+    """
+    lo, hi = 0.0, math.inf
+    for _, _, fg, observed in CALIBRATION_RUNS:
+        realised = shift_for_fg(fg, interface, update_hz).realised
+        edge = RULE_THRESHOLD_LSB / delta_thF_lsb(realised, 1.0, interface, update_hz)
+        if observed:
+            lo = max(lo, edge)
+        else:
+            hi = min(hi, edge)
+    return lo, hi
+
+
+def calibration_zh_interval(p: ParameterSet, interface: RigInterface) -> tuple[float, float]:
+    """The zH (seal leakage, all else as in ``p``) whose stiffness the table implies.
+
+    More leakage (higher zH) makes the servo softer: the stiffness interval ``[lo, hi)`` of
+    :func:`calibration_stiffness_interval` is the zH interval ``(zH(hi), zH(lo)]``
+    (:func:`hydroservo.analysis.limitcycle.zh_for_stiffness`; NaN where no zH gives it).
+    """
+    lo_k, hi_k = calibration_stiffness_interval(interface, p.update_hz)
+    servo = servo_params(p)
+    return zh_for_stiffness(servo, hi_k), zh_for_stiffness(servo, lo_k)
+
+
+def interface_summary(interface: RigInterface, p: ParameterSet, update_hz: float | None = None,
+                       forces_lb: tuple[float, ...] | None = None,
+                       barrier_rad: float | None = None) -> dict[str, object]:
+    """The physical quantities an interface implies, for the report.
+
+    Parameters
+    ----------
+    interface : RigInterface
+    p : ParameterSet
+        The servo (for the static contact stiffness and the droop).
+    update_hz : float, optional
+        Default ``p.update_hz``.
+    forces_lb : tuple of float, optional
+        Forces at which to report the droop lead (and the headroom against LIMITC); default
+        the calibration runs' steady forces (:func:`calibration_forces_lb`).
+    barrier_rad : float, optional
+        Barrier angle for the force reachable inside LIMITC and the headroom; None (no
+        barrier) leaves those out.
+
+    Returns
+    -------
+    dict
+        Plain numbers (JSON-able).
+    """
+    hz = p.update_hz if update_hz is None else update_hz
+    forces = calibration_forces_lb() if forces_lb is None else tuple(forces_lb)
+    k_static = static_contact_stiffness(p)
+    limit = limitc_rad(interface)
+    unit = rate_per_comrat(interface, hz)
+    out: dict[str, object] = {
+        "update_hz": hz,
+        "rate_per_comrat_rad_s": unit,
+        "rate_limit_rad_s": LIMITR_COUNTS * unit,
+        "rad_per_upcom": interface.rad_per_upcom,
+        "rad_per_da_step": interface.rad_per_count,
+        "lb_per_force_count": interface.lb_per_count,
+        "adc_full_scale_lb": interface.adc_full_scale_lb,
+        "limitc_rad": limit,
+        "fg_per_shift": {int(s): physical_fg(interface, hz, s) for s in range(0, 8)},
+        "static_contact_stiffness_lb_rad": k_static,
+        "force_per_da_step_lb": k_static * interface.rad_per_count,
+        "delta_thF_lsb_per_fg": k_static * interface.rad_per_count / unit,
+    }
+    out["droop_lead_rad"] = {float(f): droop_lead_rad(p, f) for f in forces}
+    if barrier_rad is not None:
+        out["barrier_rad"] = barrier_rad
+        out["max_force_inside_limitc_lb"] = max(limit - barrier_rad, 0.0) * k_static
+        out["headroom_rad"] = {float(f): limit - barrier_rad - f / k_static for f in forces}
+    return out

@@ -1,18 +1,6 @@
 """Root-locus computations python-control does not provide.
 
-The loop is a SISO, continuous-time open loop ``L(s)`` (any `control.LTI`: state space or
-transfer function) under negative feedback ``u = -K y``, so the closed-loop poles are the
-roots of ``1 + K L(s) = 0``. Gains are dimensionless multipliers of ``L``; when ``L`` carries
-units (mA per rad/s for the rate loop of the rig), ``K`` carries the inverse. Poles are in
-rad/s, time constants in s.
-
-Closed-loop poles are always the eigenvalues of the closed-loop state matrix
-``A - K B C / (1 + K D)``, never roots of ``den + K num``: for the 7- and 9-state models of the
-rig, the polynomial coefficients span many decades and their roots lose accuracy. Polynomials
-(through `control.tf`) are used only where the question is about polynomials: the breakaway
-condition ``N D' - N' D = 0``.
-
-Computing only: numpy arrays in and out. Drawing is in :mod:`hydroservo.plots.rootlocus`.
+More in ``docs/root-locus.md``.
 """
 
 from __future__ import annotations
@@ -23,6 +11,8 @@ import control as ct
 import numpy as np
 from scipy.optimize import brentq, linear_sum_assignment
 
+from .poles import damping_ratio, dominant_poles, frequency_scale
+
 __all__ = [
     "RootLocusData",
     "closed_loop_poles",
@@ -30,10 +20,6 @@ __all__ = [
     "breakaway_points",
     "breakaway_gain",
     "is_double_root",
-    "dominant_poles",
-    "damping_ratio",
-    "natural_frequency",
-    "pole_table",
     "gain_for_damping",
     "max_stable_gain",
 ]
@@ -127,14 +113,6 @@ def _num_den(L):
             num = num[num.size - (nz + 1) :]
     lead = den[0]
     return num / lead, den / lead
-
-
-def _scale(*arrays):
-    """A frequency scale (rad/s) for tolerances: the largest magnitude, at least 1."""
-    vals = [np.abs(np.asarray(a, dtype=complex)).ravel() for a in arrays]
-    vals = [v[np.isfinite(v)] for v in vals]
-    m = max((v.max() for v in vals if v.size), default=0.0)
-    return max(1.0, float(m))
 
 
 def _sort_branches(rows):
@@ -313,7 +291,7 @@ def root_locus_data(L, gains=None, *, num=200, max_points=4000):
         grid = grid[np.abs(grid - ks) > 1e-9 * ks]
     rows = _eigs_at(abcd, grid)
     rows = _sort_branches(rows)
-    scale = _scale(poles, zeros)
+    scale = frequency_scale(poles, zeros)
     for _ in range(12):
         if grid.size >= max_points:
             break
@@ -415,7 +393,7 @@ def is_double_root(poles, at=None, rtol=1e-5):
     False
     """
     p = np.asarray(poles, dtype=complex).reshape(-1)
-    tol = rtol * _scale(p)
+    tol = rtol * frequency_scale(p)
     for i in range(p.size):
         for j in range(i + 1, p.size):
             a, b = p[i], p[j]
@@ -473,7 +451,7 @@ def breakaway_gain(L, between=None, near=None, *, rtol=1e-5):
     bp = breakaway_points(L)
     if between is not None:
         ends = np.asarray(between, dtype=complex).reshape(-1)
-        if ends.size != 2 or np.any(np.abs(ends.imag) > 1e-12 * _scale(ends)):
+        if ends.size != 2 or np.any(np.abs(ends.imag) > 1e-12 * frequency_scale(ends)):
             raise ValueError(
                 f"between must be two real-axis points, not {between!r}; for a complex pair "
                 "coming down to the real axis use near=<real part>"
@@ -505,144 +483,6 @@ def _describe(bp):
     if bp.size == 0:
         return "none"
     return ", ".join(f"s = {s:.4g} (K = {k:.4g})" for s, k in zip(bp["s"], bp["gain"], strict=True))
-
-
-def dominant_poles(poles, zeros=None, cancel_tol=None, rtol=1e-6):
-    """The slowest poles: the rightmost real part, with its complex conjugate.
-
-    Rule: the dominant poles are those with the largest real part (for a stable set, the
-    smallest ``|Re|``, the slowest decay); poles whose real parts are within
-    ``rtol * max(1, max|p|)`` of it are returned together, so a complex pair comes back as the
-    pair and a double real root as both poles. A pole that is nearly cancelled by a zero hardly
-    shows in the response; to leave such poles out pass `zeros` and `cancel_tol`: each zero
-    removes the nearest remaining pole if it is within `cancel_tol`.
-
-    Parameters
-    ----------
-    poles : array_like of complex
-        Poles, rad/s.
-    zeros : array_like of complex, optional
-        Zeros that may cancel poles (for a unity-feedback loop, the zeros of L), rad/s.
-    cancel_tol : float, optional
-        Distance (rad/s) within which a zero cancels a pole. Needed with `zeros`.
-    rtol : float, optional
-        Relative tolerance for equal real parts (default 1e-6).
-
-    Returns
-    -------
-    ndarray of complex
-        The dominant pole(s), positive imaginary part first.
-
-    Examples
-    --------
-    >>> print(dominant_poles([-10, -2 + 3j, -2 - 3j, -5]))
-    [-2.+3.j -2.-3.j]
-    >>> print(dominant_poles([-1.01, -20, -5 + 5j, -5 - 5j], zeros=[-1.0], cancel_tol=0.05))
-    [-5.+5.j -5.-5.j]
-    """
-    p = np.asarray(poles, dtype=complex).reshape(-1)
-    if (zeros is None) != (cancel_tol is None):
-        raise ValueError("pole-zero cancellation needs both zeros and cancel_tol")
-    if zeros is not None:
-        keep = np.ones(p.size, dtype=bool)
-        for z in np.asarray(zeros, dtype=complex).reshape(-1):
-            d = np.where(keep, np.abs(p - z), np.inf)
-            j = int(np.argmin(d)) if d.size else 0
-            if d.size and d[j] <= float(cancel_tol):
-                keep[j] = False
-        p = p[keep]
-    if p.size == 0:
-        raise ValueError("no poles left to choose from")
-    re_max = p.real.max()
-    group = p[p.real >= re_max - rtol * _scale(p)]
-    return group[np.argsort(-group.imag, kind="stable")]
-
-
-def damping_ratio(p):
-    """Damping ratio ``zeta = -Re(p) / |p|`` of a pole (1 for a stable real pole).
-
-    Parameters
-    ----------
-    p : complex or array_like of complex
-        Pole(s), rad/s.
-
-    Returns
-    -------
-    float or ndarray
-        Damping ratio (negative for an unstable pole; NaN for a pole at the origin).
-
-    Examples
-    --------
-    >>> print(f"{damping_ratio(-3 + 4j):.2f}")
-    0.60
-    """
-    p = np.asarray(p, dtype=complex)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        z = -p.real / np.abs(p)
-    return float(z) if z.ndim == 0 else z
-
-
-def natural_frequency(p):
-    """Natural frequency ``wn = |p|`` of a pole, rad/s.
-
-    Parameters
-    ----------
-    p : complex or array_like of complex
-        Pole(s), rad/s.
-
-    Returns
-    -------
-    float or ndarray
-        Natural frequency, rad/s.
-
-    Examples
-    --------
-    >>> natural_frequency(-3 + 4j)
-    5.0
-    """
-    w = np.abs(np.asarray(p, dtype=complex))
-    return float(w) if w.ndim == 0 else w
-
-
-def pole_table(poles):
-    """One row per pole: real and imaginary part, natural frequency, damping, time constant.
-
-    Rows are sorted by ``|Re|`` (slowest first; for equal ``|Re|`` positive imaginary part
-    first). ``tau_s = -1/Re``: the decay time constant in s, negative for a growing mode
-    (its growth time constant), infinite on the imaginary axis.
-
-    Parameters
-    ----------
-    poles : array_like of complex
-        Poles, rad/s.
-
-    Returns
-    -------
-    list of dict
-        Keys ``re``, ``im`` (rad/s), ``wn_rad_s``, ``zeta``, ``tau_s``; values are floats.
-
-    Examples
-    --------
-    >>> rows = pole_table([-10, -3 + 4j, -3 - 4j])
-    >>> [round(rows[0][k], 3) for k in ("re", "im", "wn_rad_s", "zeta", "tau_s")]
-    [-3.0, 4.0, 5.0, 0.6, 0.333]
-    """
-    p = np.asarray(poles, dtype=complex).reshape(-1)
-    order = np.lexsort((-p.imag, np.abs(p.real)))
-    rows = []
-    for q in p[order]:
-        with np.errstate(divide="ignore"):
-            tau = -1.0 / q.real if q.real != 0 else np.inf
-        rows.append(
-            {
-                "re": float(q.real),
-                "im": float(q.imag),
-                "wn_rad_s": natural_frequency(q),
-                "zeta": damping_ratio(q),
-                "tau_s": float(tau),
-            }
-        )
-    return rows
 
 
 def _dominant_zeta(abcd, k, zeros, cancel_tol):
@@ -784,7 +624,7 @@ def max_stable_gain(L, gain_range=None, *, num=400):
     abcd = _abcd(L)
     lo, hi = _default_gain_range(L, abcd) if gain_range is None else _check_gain_range(gain_range)
     A = abcd[0]
-    atol = 1e-9 * _scale(np.linalg.eigvals(A) if A.size else [])
+    atol = 1e-9 * frequency_scale(np.linalg.eigvals(A) if A.size else [])
     ks = _singular_gain(abcd[3])
     grid = np.geomspace(lo, hi, num)
     if ks is not None:
@@ -806,3 +646,49 @@ def max_stable_gain(L, gain_range=None, *, num=400):
                 return float(grid[i + 1])  # on the axis to within rounding
             return float(brentq(f, grid[i], grid[i + 1], xtol=1e-14 * grid[i], rtol=1e-12))
     return np.inf
+
+
+def locus_columns(data: RootLocusData) -> dict[str, np.ndarray]:
+    """A root locus as plain columns (for an experiment's traces and saved results).
+
+    Parameters
+    ----------
+    data : RootLocusData
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``gain`` then ``b{j}_re``, ``b{j}_im`` per branch ``j``.
+    """
+    out = {"gain": np.asarray(data.gains, dtype=float)}
+    for j in range(data.loci.shape[1]):
+        out[f"b{j}_re"] = data.loci[:, j].real
+        out[f"b{j}_im"] = data.loci[:, j].imag
+    return out
+
+
+def locus_from_columns(columns, open_loop_poles, zeros) -> RootLocusData:
+    """The :class:`RootLocusData` that :func:`locus_columns` wrote (without ``sys``).
+
+    Parameters
+    ----------
+    columns : mapping of str to array_like
+    open_loop_poles, zeros : array_like of complex, or of [re, im] pairs
+
+    Returns
+    -------
+    RootLocusData
+    """
+    n = sum(1 for k in columns if k.endswith("_re"))
+    loci = np.stack([np.asarray(columns[f"b{j}_re"]) + 1j * np.asarray(columns[f"b{j}_im"])
+                     for j in range(n)], axis=1)
+    return RootLocusData(np.asarray(columns["gain"], dtype=float), loci,
+                         as_complex(open_loop_poles), as_complex(zeros))
+
+
+def as_complex(values) -> np.ndarray:
+    """Complex numbers from complex values or ``[re, im]`` pairs (as JSON stores them)."""
+    a = np.asarray(values)
+    if a.ndim == 2 and a.shape[1] == 2 and not np.iscomplexobj(a):
+        return a[:, 0] + 1j * a[:, 1]
+    return a.astype(complex).reshape(-1)

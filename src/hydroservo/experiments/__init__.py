@@ -1,21 +1,24 @@
 """The experiments of the thesis, run by name.
 
-Importing this package imports the registry API (:mod:`.registry`) and then the modules
-that declare the experiments (:data:`_MODULES`); each registers its experiments at import
-with :func:`register`. A module of that list that does not exist yet is skipped; any other
-import error (a bug in a module, a missing dependency of it) propagates.
+Importing this package imports the registry API (:mod:`.registry`) and the modules that
+declare the experiments; each registers its experiments at import, in the order of
+``hydroservo list`` and of the report.
 
 Examples
 --------
 >>> from hydroservo.experiments import experiments, run_experiment
->>> [e.name for e in experiments()]                         # doctest: +SKIP
->>> run_experiment("step", "nominal", {"PG": "20"}).metrics  # doctest: +SKIP
+>>> [e.name for e in experiments()][:2]
+['gross-design', 'gross-step']
 """
 
 from __future__ import annotations
 
-import importlib
-
+# The order of registration is the order of `hydroservo list` and of the report.
+# isort: off
+from . import gross_motion, gross_strategies  # noqa: F401
+from . import fine_motion, fine_tradeoffs  # noqa: F401
+from . import digital_rig  # noqa: F401
+# isort: on
 from .registry import (
     OVERRIDDEN_PARAMETERS,
     SETTING_KINDS,
@@ -28,28 +31,12 @@ from .registry import (
     register,
     resolve_settings,
     run_experiment,
+    scalar_metrics,
     unregister,
 )
 
 __all__ = [
     "OVERRIDDEN_PARAMETERS", "SETTING_KINDS", "Experiment", "ExperimentResult", "Setting",
     "experiments", "get", "parameter_keys", "register", "resolve_settings", "run_experiment",
-    "unregister",
+    "scalar_metrics", "unregister",
 ]
-
-#: The modules that register experiments, imported in this order (registration order is
-#: the order of ``hydroservo list`` and of the report).
-_MODULES = ("gross", "gross_studies", "fine", "fine_studies", "digital", "sweeps")
-
-
-def _import_experiment_modules() -> None:
-    for module in _MODULES:
-        qualified = f"{__name__}.{module}"
-        try:
-            importlib.import_module(qualified)
-        except ModuleNotFoundError as exc:
-            if exc.name != qualified:
-                raise
-
-
-_import_experiment_modules()

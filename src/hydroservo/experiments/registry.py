@@ -1,39 +1,6 @@
 """The experiment registry: named, declarative scenarios run by name.
 
-An :class:`Experiment` is a small description: a name, a one-line description, a
-``run(params, settings)`` function that returns an :class:`ExperimentResult` (metrics and
-traces, no drawing), an optional ``plot(result)`` function that draws it, and the
-:class:`Setting` knobs a user may change with ``--set name=value``. The CLI, the report and
-sweeps all go through :func:`run_experiment`, so an experiment module only declares.
-
-Registering an experiment (in ``hydroservo/experiments/<module>.py``)::
-
-    from .registry import ExperimentResult, Setting, register
-
-    def _plot(result):
-        from ..plots.time import time_traces_plot
-        return [time_traces_plot(result.traces["step"], title="Step response")]
-
-    @register(
-        name="step",
-        description="Step response to a 1.047 rad position command (RK4, 0-0.5 s)",
-        settings=(Setting("amplitude_rad", 1.047, "rad", "step size", low=0.0),
-                  Setting("duration_s", 0.5, "s", "simulated time", low=0.0)),
-        plot=_plot,
-        group="gross motion",
-    )
-    def step(params, settings):
-        ...
-        return ExperimentResult("step", metrics={"overshoot_pct": 4.3},
-                                traces={"step": {"t_s": t, "th_rad": th}})
-
-``register(Experiment(...))`` works as well. :func:`run_experiment` fills in the result's
-``parameters`` and ``settings`` when the run function leaves them empty.
-
-Besides every setting, the ``settings`` dict a run function receives holds the key
-:data:`OVERRIDDEN_PARAMETERS` (``"overridden_parameters"``): the tuple of parameter keys the
-user set with ``--set`` (``("PG",)``), so an experiment that designs a gain by a rule can
-keep the user's value instead. It is not a setting and is not recorded in the result.
+More in ``docs/experiments.md``.
 """
 
 from __future__ import annotations
@@ -42,21 +9,20 @@ import math
 import os
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
+from ..catalog import load_parameters
 from ..errors import ParameterError, SettingError
-from ..io import to_jsonable
-from ..parameters import DERIVED_INPUTS, ParameterSet, load_parameters, parameter_fields
-
-if TYPE_CHECKING:
-    from matplotlib.figure import Figure
+from ..files import to_jsonable
+from ..params import ParameterSet, parameter_keys
+from ..units import to_internal
 
 __all__ = [
     "SETTING_KINDS", "OVERRIDDEN_PARAMETERS", "Setting", "ExperimentResult", "Experiment",
     "register", "unregister", "get", "experiments", "run_experiment", "resolve_settings",
-    "parameter_keys",
+    "parameter_keys", "scalar_metrics",
 ]
 
 #: The kinds of :class:`Setting` values.
@@ -209,8 +175,6 @@ class Setting:
         return number
 
     def _with_unit(self, raw, experiment) -> float:
-        from ..units import to_internal
-
         try:
             return to_internal(raw, self.unit or "dimensionless", self.name, "--set")
         except ParameterError as exc:
@@ -238,8 +202,6 @@ class ExperimentResult:
         variable: time ``t_s`` for time traces (``f_hz`` for a frequency response).
     notes : list of str
         Plain sentences for the report: warnings, what was inferred, caveats.
-    data : dict
-        Anything else the plot function needs (not serialised).
     """
 
     experiment: str
@@ -248,7 +210,10 @@ class ExperimentResult:
     metrics: dict = field(default_factory=dict)
     traces: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
-    data: dict = field(default_factory=dict)
+
+    def scalar_metrics(self) -> dict[str, object]:
+        """The metrics a table can hold (:func:`scalar_metrics`)."""
+        return scalar_metrics(self.metrics)
 
     def summary(self) -> dict[str, Any]:
         """The JSON object of a run (``hydroservo run NAME --json``).
@@ -257,7 +222,7 @@ class ExperimentResult:
         -------
         dict
             Keys ``experiment``, ``parameters``, ``settings``, ``metrics``, ``notes``, all
-            JSON types (complex -> ``[re, im]``, NaN -> null; see :mod:`hydroservo.io`).
+            JSON types (complex -> ``[re, im]``, NaN -> null; see :mod:`hydroservo.files`).
         """
         return to_jsonable({"experiment": self.experiment, "parameters": self.parameters,
                             "settings": self.settings, "metrics": self.metrics,
@@ -277,9 +242,6 @@ class Experiment:
     run : callable
         ``run(params: ParameterSet, settings: dict) -> ExperimentResult``; ``settings``
         holds every :class:`Setting` by name, parsed, and :data:`OVERRIDDEN_PARAMETERS`.
-    plot : callable or None
-        ``plot(result) -> list[matplotlib.figure.Figure]``; use ``Figure`` directly (no
-        pyplot state).
     settings : tuple of Setting, optional
         The experiment's knobs.
     default_params : str, optional
@@ -292,17 +254,20 @@ class Experiment:
         ``batch(params, cases) -> list[dict]``: a whole chunk of a sweep at once (each case
         a dict of ``--set`` values, the result one dict of scalar metrics per case). Without
         it ``hydroservo sweep`` runs the cases one by one through :func:`run_experiment`.
+    validate_batch : callable or None, optional
+        ``validate_batch(params, cases)``: refuses a bad case of a sweep before anything
+        runs (setup only, no simulation).
     """
 
     name: str
     description: str
     run: Callable[[ParameterSet, dict], ExperimentResult]
-    plot: Callable[[ExperimentResult], list[Figure]] | None = None
     settings: tuple[Setting, ...] = ()
     default_params: str = "nominal"
     group: str = "gross motion"
     in_report: bool = True
     batch: Callable[[ParameterSet, list], list] | None = None
+    validate_batch: Callable[[ParameterSet, list], None] | None = None
 
     def setting(self, name: str) -> Setting:
         """The setting called ``name``.
@@ -329,16 +294,6 @@ class Experiment:
 _REGISTRY: dict[str, Experiment] = {}
 
 
-def parameter_keys() -> tuple[str, ...]:
-    """The keys ``--set`` accepts for the parameter set: every field plus wH, zH, KH.
-
-    Returns
-    -------
-    tuple of str
-    """
-    return (*(f.name for f in parameter_fields()), *DERIVED_INPUTS)
-
-
 def _check_declaration(exp: Experiment) -> None:
     if not isinstance(exp, Experiment):
         raise TypeError(f"register() takes an Experiment, got {type(exp).__name__}")
@@ -346,8 +301,8 @@ def _check_declaration(exp: Experiment) -> None:
         raise ValueError(f"experiment name {exp.name!r} must be non-empty without spaces")
     if exp.name in _REGISTRY:
         raise ValueError(f"an experiment named {exp.name!r} is already registered")
-    if not callable(exp.run) or (exp.plot is not None and not callable(exp.plot)):
-        raise TypeError(f"experiment {exp.name!r}: run and plot must be callables")
+    if not callable(exp.run):
+        raise TypeError(f"experiment {exp.name!r}: run must be a callable")
     names = [s.name for s in exp.settings]
     dupes = sorted({n for n in names if names.count(n) > 1})
     if dupes:
@@ -543,3 +498,25 @@ def _check_traces(name: str, result: ExperimentResult) -> None:
         if len(set(lengths.values())) > 1:
             raise ValueError(f"experiment {name!r}: trace {trace!r} has columns of unequal "
                              f"length {lengths}")
+
+
+def scalar_metrics(metrics: Mapping[str, object]) -> dict[str, object]:
+    """The metrics a table can hold: real numbers, booleans and strings (None as NaN).
+
+    Parameters
+    ----------
+    metrics : mapping
+
+    Returns
+    -------
+    dict
+    """
+    out = {}
+    for key, value in metrics.items():
+        if isinstance(value, np.generic):
+            value = value.item()
+        if value is None:
+            out[key] = math.nan
+        elif isinstance(value, bool | int | float | str):
+            out[key] = value
+    return out

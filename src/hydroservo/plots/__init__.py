@@ -1,1 +1,1 @@
-"""Drawing only: matplotlib figures of data computed by :mod:`hydroservo.analysis`."""
+"""All matplotlib: figures drawn from arrays (an experiment's metrics and traces)."""

@@ -111,6 +111,7 @@ def root_locus_plot(
     gain_format=".3g",
     xlim=None,
     ylim=None,
+    marked_poles=None,
 ):
     """Draw a root locus: branches, open-loop poles (x), zeros (o) and marked gains.
 
@@ -136,6 +137,9 @@ def root_locus_plot(
     xlim, ylim : (float, float), optional
         Axis limits, rad/s. Default: the open-loop poles, zeros and marked poles with a
         margin (branches running off toward the asymptotes are cut at the frame).
+    marked_poles : mapping of str to array_like of complex, optional
+        Closed-loop poles already computed, drawn as ``marked_gains`` draws its own (a
+        saved result has no ``data.sys``).
 
     Returns
     -------
@@ -154,7 +158,8 @@ def root_locus_plot(
     marks = _marked(marked_gains, gain_label, gain_format)
     if marks and data.sys is None:
         raise ValueError("marked_gains needs data.sys (root_locus_data stores it)")
-    marked_poles = [(label, closed_loop_poles(data.sys, g)) for label, g in marks]
+    marked = [(label, closed_loop_poles(data.sys, g)) for label, g in marks]
+    marked += [(label, np.asarray(q, dtype=complex)) for label, q in (marked_poles or {}).items()]
 
     fig, ax = _axes(ax)
     loci = np.asarray(data.loci)
@@ -175,12 +180,12 @@ def root_locus_plot(
         p.real, p.imag, "x", color="k", ms=8, mew=1.6, ls="none", zorder=4, label="open-loop poles"
     )
     _draw_zeros(ax, z)
-    for i, (label, poles) in enumerate(marked_poles):
+    for i, (label, poles) in enumerate(marked):
         ax.plot(
             poles.real, poles.imag, "o", color=f"C{i + 1}", ms=6, ls="none", zorder=5, label=label
         )
 
-    every = [p, z] + [q for _, q in marked_poles]
+    every = [p, z] + [q for _, q in marked]
     auto_x, auto_y = _window(np.concatenate([np.asarray(a, dtype=complex) for a in every]))
     if zeta_lines is not None:
         _zeta_rays(

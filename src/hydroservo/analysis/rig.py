@@ -1,0 +1,620 @@
+"""The digital rig's runs: collisions set up, run as one batch and classified (limit cycle
+or not), the limit-cycle map over COMRAT words and force shifts, and the rate a held load
+drives.
+
+One path for every collision: :func:`run_collisions` sets up each case (FG by the force
+shift, the rate by the COMRAT word, the rule and the static map), runs them through
+:func:`hydroservo.simulate_batch` and classifies each trace with the one compiled
+classifier (:func:`.limitcycle.classify_collision_traces`).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..computer.interface import RigInterface
+from ..computer.scaling import (
+    CALIBRATION_RUNS,
+    comrat_for_rate,
+    feel_memory,
+    feel_response,
+    limitc_rad,
+    physical_fg,
+    rate_hold_updates,
+    rate_per_comrat,
+    shift_for_fg,
+)
+from ..errors import SettingError, UnstableDesignError
+from ..params import ParameterSet
+from ..sim import scenarios
+from ..sim.batch import simulate_batch
+from ..sim.scenarios import servo_params
+from ..sim.simulate import Simulation, simulate
+from .limitcycle import (
+    HUNTING_REVERSALS,
+    MAP_PLACEMENTS,
+    RULE_THRESHOLD_LSB,
+    LimitCycle,
+    calibration_stiffness_interval,
+    calibration_zh_interval,
+    classify_collision_traces,
+    delta_thF_lsb,
+    detection_threshold_lb,
+    hum_window,
+    limit_cycle_fraction,
+    rule_predicts_limit_cycle,
+    static_map_prediction,
+)
+from .statics import static_contact_stiffness
+
+__all__ = ["CollisionCase", "LimitCycleMap", "LoadResponse", "classify_case", "classify_cases",
+           "collision_case", "limit_cycle_map", "load_response", "map_grid",
+           "prepare_collision", "run_collisions"]
+
+
+@dataclass(frozen=True)
+class CollisionCase:
+    """One barrier collision of the digital rig.
+
+    The computer is ``p.interface``; ``FG`` is set by the nearest force shift, ``rate`` by
+    the nearest COMRAT word.
+    """
+
+    p: ParameterSet
+    rate: float
+    FG: float
+    barrier_rad: float
+    duration_s: float
+    settle_fraction: float = 0.5
+    seed: int = 0
+
+
+@functools.lru_cache(maxsize=1024)
+def _shifted(interface: RigInterface, FG: float, update_hz: float):
+    """The force shift nearest to FG and the interface with it."""
+    q = shift_for_fg(FG, interface, update_hz)
+    return q, interface.replace(force_shift=q.setting)
+
+
+@functools.lru_cache(maxsize=4096)
+def _predicted(servo: ParameterSet, interface: RigInterface, fg_realised: float, comrat: int,
+               barrier_rad: float):
+    """Rule, static map and detection threshold of a case (``interface`` with its shift)."""
+    rule = rule_predicts_limit_cycle(servo, interface, FG=fg_realised)
+    k = rule.static_stiffness_lb_rad
+    smap = static_map_prediction(servo, interface, comrat, barrier_rad, k_static=k)
+    fraction = limit_cycle_fraction(servo, interface, comrat, barrier_rad,
+                                       n_placements=MAP_PLACEMENTS, k_static=k)
+    metrics = {
+        "delta_thF_lsb": rule.delta_thF_lsb,
+        "rule_predicts_limit_cycle": rule.limit_cycle,
+        "map_predicts_limit_cycle": smap.limit_cycle,
+        "map_limit_cycle_fraction": fraction,
+        "static_stiffness_lb_rad": k,
+        "force_per_da_step_lb": rule.force_per_da_step_lb,
+    }
+    return metrics, detection_threshold_lb(servo, interface), hum_window(servo, interface)
+
+
+def prepare_collision(case: CollisionCase):
+    """Everything about a case before it runs: (servo set, interface with the shift, COMRAT,
+    predicted metrics, detection threshold, averaging window). Raises SettingError on a case
+    FEEL cannot run."""
+    hz = float(case.p.update_hz)
+    rate_hold_updates(case.duration_s, hz)
+    servo = servo_params(case.p)
+    q, iface = _shifted(case.p.interface, float(case.FG), hz)
+    cr = comrat_for_rate(float(case.rate), iface, hz)
+    if cr.setting <= 0:
+        raise SettingError(f"rate = {case.rate:g} rad/s gives COMRAT {cr.setting}: a collision "
+                           "needs a positive rate of at least half a COMRAT count "
+                           f"({0.5 * rate_per_comrat(iface, hz):.4g} rad/s)")
+    predicted, threshold, n_avg = _predicted(servo, iface, q.realised, cr.setting,
+                                             float(case.barrier_rad))
+    metrics = {"fg_requested": case.FG, "fg_shift": q.setting, "fg_realised": q.realised,
+               "comrat": cr.setting, "rate_requested": case.rate, "rate_realised": cr.realised,
+               **predicted}
+    return servo, iface, cr.setting, metrics, threshold, n_avg
+
+
+def _unstable_message(model) -> str:
+    try:
+        model.check_stable()
+    except UnstableDesignError as exc:
+        return str(exc)
+    return "the closed loop is unstable"  # pragma: no cover - simulate_batch flagged it
+
+
+def run_collisions(cases: Sequence[CollisionCase], keep_traces: bool = False) -> list[dict]:
+    """Run barrier collisions through :func:`hydroservo.sim.batch.simulate_batch` and classify.
+
+    Every case is set up first (so a bad one is refused before anything runs), then the
+    cases run in batches of equal duration and update rate, each trace classified by
+    :func:`hydroservo.analysis.limitcycle.classify_collision_traces` as its chunk finishes.
+
+    Parameters
+    ----------
+    cases : sequence of CollisionCase
+    keep_traces : bool
+        Keep each case's force, command and arm traces.
+
+    Returns
+    -------
+    list of dict
+        Per case ``metrics`` (JSON-able), ``trace`` (or None), ``detection``
+        (:class:`~hydroservo.analysis.limitcycle.LimitCycle`, None when it diverged), and
+        ``unstable`` (None, or why the loop was not run: an unstable linear mode).
+
+    Raises
+    ------
+    SettingError
+        On a case FEEL cannot run (FG <= 0, a rate outside 0.5 .. LIMITR COMRAT counts, a run
+        longer than the rate hold) or a window after the transient too short to judge.
+    """
+    cases = list(cases)
+    prepared = [prepare_collision(c) for c in cases]
+    out: list[dict | None] = [None] * len(cases)
+    memories: dict[int, np.ndarray] = {}  # one FEEL memory per COMRAT word (the engine copies)
+    groups: dict[tuple[float, float], list[int]] = {}
+    for i, c in enumerate(cases):
+        groups.setdefault((float(c.duration_s), float(c.p.update_hz)), []).append(i)
+    for (duration, hz), members in groups.items():
+        models, z0s, ctrls = [], [], []
+        for i in members:
+            servo, iface, comrat = prepared[i][:3]
+            if comrat not in memories:
+                memories[comrat] = feel_memory(comrat)
+            s = scenarios.rig(servo, comrat, duration, float(cases[i].barrier_rad),
+                              seed=int(cases[i].seed), interface=iface,
+                              memory=memories[comrat])
+            models.append(s.model)
+            z0s.append(s.z0)
+            ctrls.append(s.controller)
+
+        def classify(chunk, members=members):
+            idx = [members[j] for j in chunk.cases]
+            s = chunk.signals
+            rows = classify_collision_traces(
+                chunk.t, s["F"], s["contact"], s["thc"], s["th"],
+                [cases[i].settle_fraction for i in idx], [prepared[i][4] for i in idx],
+                [prepared[i][5] for i in idx], [prepared[i][1].rad_per_count for i in idx],
+                run=~chunk.diverged)
+            for j, i in enumerate(idx):
+                trace = None
+                if keep_traces:
+                    keep = np.isfinite(s["F"][j])
+                    trace = {"t_s": chunk.t[keep], "force_lb": s["F"][j][keep],
+                             "thc_rad": s["thc"][j][keep], "th_rad": s["th"][j][keep]}
+                out[i] = {"row": rows[j], "trace": trace}
+            return {}
+
+        res = simulate_batch(models, duration, z0s=np.stack(z0s), controllers=ctrls,
+                             metric=classify, record=("F", "contact", "thc", "th"))
+        for j, i in enumerate(members):
+            if res.unstable[j]:
+                out[i] = {"unstable": _unstable_message(models[j])}
+            elif res.diverged[j]:
+                out[i]["diverged_at_s"] = float(res.steps[j] / hz)
+    return [_collision_result(prepared[i], out[i]) for i in range(len(cases))]
+
+
+def _collision_result(prepared, got: dict) -> dict:
+    metrics, threshold = dict(prepared[3]), prepared[4]
+    if "unstable" in got:
+        return {"metrics": metrics, "trace": None, "detection": None,
+                "unstable": got["unstable"]}
+    if "diverged_at_s" in got:
+        metrics.update({"diverged": True, "limit_cycle": False,
+                        "limit_cycle_amplitude_lb": math.nan, "limit_cycle_period_s": math.nan,
+                        "final_force_lb": math.nan,
+                        "note": f"the simulation diverged at t = {got['diverged_at_s']:.4g} s: "
+                                "the loop is unstable with these parameters"})
+        return {"metrics": metrics, "trace": got["trace"], "detection": None, "unstable": None}
+    r = got["row"]
+    det = LimitCycle(r["force_trace_oscillates"], r["amplitude_lb"], r["peak_to_peak_lb"],
+                        r["amplitude_rad"], r["period_s"], r["mean_force_lb"], threshold,
+                        r["decaying"], r["window_start_s"], r["creeping"])
+    cycling = bool(det.limit_cycle and r["da_reversals"] >= HUNTING_REVERSALS)
+    metrics.update({
+        "diverged": False,
+        # A quantisation limit cycle hunts the D/A: the trace detector must agree with the
+        # D/A count reversing after the transient.
+        "limit_cycle": cycling,
+        "force_trace_oscillates": det.limit_cycle,
+        "limit_cycle_amplitude_lb": det.amplitude_lb if cycling else 0.0,
+        "limit_cycle_amplitude_rad": det.amplitude_rad if cycling else 0.0,
+        "limit_cycle_period_s": det.period_s if cycling else math.nan,
+        "final_force_lb": r["final_force_lb"],
+        "mean_force_after_transient_lb": det.mean_force_lb,
+        "force_peak_to_peak_after_transient_lb": det.peak_to_peak_lb,
+        "peak_force_lb": r["peak_force_lb"],
+        "contact_time_s": r["contact_time_s"],
+        "da_counts_after_transient": r["da_counts"],
+        "da_reversals_after_transient": r["da_reversals"],
+        "still_creeping": det.creeping,
+        "detection_threshold_lb": threshold,
+    })
+    return {"metrics": metrics, "trace": got["trace"], "detection": det, "unstable": None}
+
+
+def collision_case(p: ParameterSet, rate: float, FG: float, barrier_rad: float,
+                   duration_s: float, settle_fraction: float = 0.5, seed: int = 0,
+                   keep_trace: bool = True) -> dict:
+    """Run one barrier collision and classify it (simulation, rule, static map).
+
+    One case of :func:`run_collisions`.
+
+    Returns
+    -------
+    dict
+        ``metrics`` (JSON-able), ``trace`` (or None), ``detection`` (:class:`LimitCycle`).
+
+    Raises
+    ------
+    UnstableDesignError
+        When the servo has an unstable linear mode (it is not simulated).
+    """
+    res = run_collisions([CollisionCase(p, rate, FG, barrier_rad, duration_s,
+                                        settle_fraction, seed)], keep_traces=keep_trace)[0]
+    if res["unstable"]:
+        raise UnstableDesignError(res["unstable"])
+    return res
+
+
+def _placements(barrier_rad: float, q: float, n: int) -> list[float]:
+    """``n`` barrier angles spread over one D/A step from ``barrier_rad``."""
+    return [barrier_rad + q * j / n for j in range(n)]
+
+
+def classify_cases(p: ParameterSet, pairs: Sequence[tuple[float, float]], barrier_rad: float,
+                   n_placements: int, duration_s: float, settle_fraction: float = 0.5
+                   ) -> list[dict]:
+    """Classify (rate, FG) cases, each at several barrier placements within one D/A step.
+
+    The thesis: whether the arm limit-cycles "also depends on where, within an increment, the
+    arm sits when it meets the barrier"; the rig's placements are unknown, so a case counts
+    as limit-cycling when any placement does. Every placement of every case runs in one
+    :func:`run_collisions`.
+
+    Returns
+    -------
+    list of dict
+        Per pair: ``limit_cycle`` (any placement), ``fraction`` (share of placements),
+        ``amplitude_lb`` (largest), ``period_s`` (median of the cycling ones), the rule's
+        ``delta_thF_lsb`` and ``rule``, the map's ``map_fraction``, ``fg_realised``,
+        ``fg_shift``, ``comrat``, ``rate_realised``, ``diverged`` (any placement) and
+        ``placements`` (each placement's metrics).
+    """
+    barriers = _placements(barrier_rad, p.interface.rad_per_count, n_placements)
+    specs = [CollisionCase(p, rate, FG, b, duration_s, settle_fraction)
+             for rate, FG in pairs for b in barriers]
+    results = run_collisions(specs)
+    out = []
+    for k in range(len(pairs)):
+        chunk = results[k * n_placements:(k + 1) * n_placements]
+        if any(r["unstable"] for r in chunk):
+            raise UnstableDesignError(chunk[0]["unstable"])
+        cases = [r["metrics"] for r in chunk]
+        cyc = [m["limit_cycle"] for m in cases]
+        periods = [m["limit_cycle_period_s"] for m in cases if m["limit_cycle"]]
+        m0 = cases[0]
+        out.append({
+            "limit_cycle": bool(any(cyc)), "fraction": float(np.mean(cyc)),
+            "amplitude_lb": float(max(m["limit_cycle_amplitude_lb"] for m in cases)),
+            "period_s": float(np.median(periods)) if periods else math.nan,
+            "delta_thF_lsb": m0["delta_thF_lsb"], "rule": m0["rule_predicts_limit_cycle"],
+            "map_fraction": m0["map_limit_cycle_fraction"], "fg_realised": m0["fg_realised"],
+            "fg_shift": m0["fg_shift"], "comrat": m0["comrat"],
+            "rate_realised": m0["rate_realised"],
+            "diverged": bool(any(m.get("diverged") for m in cases)), "placements": cases})
+    return out
+
+
+def classify_case(p: ParameterSet, rate: float, FG: float, barrier_rad: float,
+                  n_placements: int, duration_s: float, settle_fraction: float = 0.5) -> dict:
+    """One (rate, FG) case of :func:`classify_cases`."""
+    return classify_cases(p, [(rate, FG)], barrier_rad, n_placements, duration_s,
+                          settle_fraction)[0]
+
+
+# ------------------------------------------------------------------ the limit-cycle map
+
+
+def map_grid(p: ParameterSet, rate_min: float, rate_max: float, n_rates: int,
+             fg_shift_max: int, n_fg: int) -> tuple[list[int], list[int]]:
+    """The COMRAT words and force shifts of a limit-cycle map.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        Its interface and update rate set what a COMRAT count means.
+    rate_min, rate_max : float
+        The commanded rates spanned, rad/s.
+    n_rates : int
+        Rates spaced evenly between them, each rounded to its COMRAT word (duplicates
+        dropped).
+    fg_shift_max : int
+        The force shift of the smallest FG.
+    n_fg : int
+        Force shifts downwards from ``fg_shift_max``.
+
+    Returns
+    -------
+    words : list of int
+        Distinct COMRAT words, ascending.
+    shifts : list of int
+        Force shifts, descending (FG ascending).
+
+    Raises
+    ------
+    SettingError
+        When ``rate_min`` is not in ``(0, rate_max]`` or below half a COMRAT count,
+        ``rate_max`` is above LIMITR, or the shifts would go negative.
+    """
+    iface = p.interface
+    hz = p.update_hz
+    unit = rate_per_comrat(iface, hz)
+    lo, hi = rate_min, rate_max
+    if not 0 < lo <= hi:
+        raise SettingError(f"rate_min = {lo}, rate_max = {hi}: need 0 < rate_min <= rate_max")
+    if round(lo / unit) < 1:
+        raise SettingError(f"rate_min = {lo:g} rad/s is below half a COMRAT count "
+                           f"({0.5 * unit:.4g} rad/s at {unit:.4g} rad/s per count): it would "
+                           "command no rate at all; raise rate_min")
+    comrat_for_rate(hi, iface, hz, setting="rate_max")  # refused above LIMITR
+    words = sorted({int(round(w)) for w in np.linspace(lo / unit, hi / unit, n_rates)})
+    shifts = list(range(fg_shift_max, fg_shift_max - n_fg, -1))
+    if shifts[-1] < 0:
+        raise SettingError(f"n_fg = {n_fg} with fg_shift_max = {fg_shift_max} needs negative "
+                           "shifts")
+    return words, shifts
+
+
+@dataclass(frozen=True)
+class LimitCycleMap:
+    """Collisions over COMRAT words x force shifts, and the calibration runs A-E.
+
+    Attributes
+    ----------
+    words, shifts : list of int
+        The grid's COMRAT words and force shifts.
+    rates_rad_s, fg_values : list of float
+        The rates and FGs they realise.
+    fraction, amplitude_lb, period_s, map_fraction : np.ndarray
+        Per cell ``(word, shift)``: the share of barrier placements that limit-cycle, the
+        largest amplitude, the median period of the cycling placements, the static map's
+        share (:func:`classify_cases`).
+    rule : np.ndarray of bool
+        Per cell: the 2-LSB rule predicts a limit cycle.
+    calibration : list of dict
+        Per run of :data:`~hydroservo.computer.scaling.CALIBRATION_RUNS`: ``run``, ``rate``,
+        ``FG``, ``observed``, ``simulated``, ``fraction``, ``rule``, ``delta_thF_lsb``,
+        ``map_fraction``, ``amplitude_lb``, ``period_s``.
+    static_stiffness_lb_rad : float
+        The set's static contact stiffness.
+    rule_boundary_fg : float
+        The FG where the rule's dthF reaches 2 LSB (the same for every rate).
+    boundary_fg : list of float
+        Per rate: the smallest FG of the grid that limit-cycles (NaN: none).
+    calibration_stiffness_range : (float, float)
+        :func:`~.limitcycle.calibration_stiffness_interval`.
+    calibration_zh_range : (float, float)
+        :func:`~.limitcycle.calibration_zh_interval`.
+    """
+
+    words: list[int]
+    rates_rad_s: list[float]
+    shifts: list[int]
+    fg_values: list[float]
+    fraction: np.ndarray
+    amplitude_lb: np.ndarray
+    period_s: np.ndarray
+    rule: np.ndarray
+    map_fraction: np.ndarray
+    calibration: list[dict]
+    static_stiffness_lb_rad: float
+    rule_boundary_fg: float
+    boundary_fg: list[float]
+    calibration_stiffness_range: tuple[float, float]
+    calibration_zh_range: tuple[float, float]
+
+    @property
+    def n_cells(self) -> int:
+        """Cells of the grid."""
+        return len(self.words) * len(self.fg_values)
+
+    @property
+    def n_limit_cycle_cells(self) -> int:
+        """Cells where some placement limit-cycles in simulation."""
+        return int((self.fraction > 0).sum())
+
+    @property
+    def n_rule_limit_cycle_cells(self) -> int:
+        """Cells where the rule predicts a limit cycle."""
+        return int(self.rule.sum())
+
+    @property
+    def agreement_with_calibration(self) -> int:
+        """Calibration runs the simulation classifies as observed."""
+        return int(sum(c["simulated"] == c["observed"] for c in self.calibration))
+
+    @property
+    def rule_agreement_with_calibration(self) -> int:
+        """Calibration runs the rule classifies as observed."""
+        return int(sum(c["rule"] == c["observed"] for c in self.calibration))
+
+
+def limit_cycle_map(p: ParameterSet, words: Sequence[int], shifts: Sequence[int],
+                    barrier_rad: float, n_placements: int, duration_s: float) -> LimitCycleMap:
+    """Classify collisions over a grid of COMRAT words x force shifts, with runs A-E.
+
+    Every cell and every calibration run is a case of :func:`classify_cases` (all in one
+    batch): ``n_placements`` barrier placements within one D/A step from ``barrier_rad``.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        The servo and its interface.
+    words, shifts : sequence of int
+        The grid (:func:`map_grid`).
+    barrier_rad : float
+        The first barrier placement.
+    n_placements : int
+        Placements per cell.
+    duration_s : float
+        Simulated time per run.
+
+    Returns
+    -------
+    LimitCycleMap
+    """
+    iface = p.interface
+    hz = p.update_hz
+    unit = rate_per_comrat(iface, hz)
+    words, shifts = list(words), list(shifts)
+    fgs = [physical_fg(iface, hz, s) for s in shifts]
+    grid = [(i, j) for i in range(len(words)) for j in range(len(fgs))]
+    pairs = [(words[i] * unit, fgs[j]) for i, j in grid]
+    calib_pairs = [(rate, FG) for _, rate, FG, _ in CALIBRATION_RUNS]
+    classified = classify_cases(p, pairs + calib_pairs, barrier_rad, n_placements, duration_s)
+    frac = np.zeros((len(words), len(fgs)))
+    amp = np.zeros_like(frac)
+    period = np.full_like(frac, math.nan)
+    rule = np.zeros_like(frac, dtype=bool)
+    map_frac = np.zeros_like(frac)
+    for (i, j), c in zip(grid, classified[:len(grid)], strict=True):
+        frac[i, j], amp[i, j], period[i, j] = c["fraction"], c["amplitude_lb"], c["period_s"]
+        rule[i, j], map_frac[i, j] = c["rule"], c["map_fraction"]
+    calib = []
+    for (run, rate, FG, observed), c in zip(CALIBRATION_RUNS, classified[len(grid):],
+                                            strict=True):
+        calib.append({"run": run, "rate": rate, "FG": FG, "observed": observed,
+                      "simulated": c["limit_cycle"], "fraction": c["fraction"],
+                      "rule": c["rule"], "delta_thF_lsb": c["delta_thF_lsb"],
+                      "map_fraction": c["map_fraction"], "amplitude_lb": c["amplitude_lb"],
+                      "period_s": c["period_s"]})
+    k = static_contact_stiffness(servo_params(p))
+    fg_rule = RULE_THRESHOLD_LSB / delta_thF_lsb(1.0, k, iface, hz)
+    boundary = []
+    for i in range(len(words)):
+        cyc = [fgs[j] for j in range(len(fgs)) if frac[i, j] > 0]
+        boundary.append(float(min(cyc)) if cyc else math.nan)
+    return LimitCycleMap(
+        words=words, rates_rad_s=[w * unit for w in words], shifts=shifts, fg_values=fgs,
+        fraction=frac, amplitude_lb=amp, period_s=period, rule=rule, map_fraction=map_frac,
+        calibration=calib, static_stiffness_lb_rad=k, rule_boundary_fg=fg_rule,
+        boundary_fg=boundary,
+        calibration_stiffness_range=calibration_stiffness_interval(iface, hz),
+        calibration_zh_range=calibration_zh_interval(p, iface))
+
+
+# ------------------------------------------------------------------ a held load
+
+
+@dataclass(frozen=True)
+class LoadResponse:
+    """The rate a constant load on the sensor drives, FEEL in the loop (:func:`load_response`).
+
+    Attributes
+    ----------
+    interface : RigInterface
+        The interface with the force shift that realises FG.
+    fg_shift : int
+    fg_realised : float
+        FG of that shift, rad/(s lbf).
+    rate_rad_s, command_rate_rad_s : float
+        The arm's and the command's rate, a straight-line fit over the steady part.
+    expected_rate_rad_s : float
+        ``-FG x load`` with the realised FG.
+    expected_rate_quantised_rad_s : float
+        FEEL's UPRATE on the held load's A/D word, in rad/s.
+    force_counts, rforce_counts, uprate_counts : int
+        FEEL's FORCE, RFORCE and UPRATE for the held load (one cycle, :func:`feel_response`).
+    reached_limitc : bool
+        Whether the command reached the excursion limit LIMITC.
+    rate_read_until_s : float
+        The end of the fit: where the command reaches LIMITC, else the end of the run.
+    simulation : Simulation
+    """
+
+    interface: RigInterface
+    fg_shift: int
+    fg_realised: float
+    rate_rad_s: float
+    command_rate_rad_s: float
+    expected_rate_rad_s: float
+    expected_rate_quantised_rad_s: float
+    force_counts: int
+    rforce_counts: int
+    uprate_counts: int
+    reached_limitc: bool
+    rate_read_until_s: float
+    simulation: Simulation
+
+
+def load_response(p: ParameterSet, load_lb: float, load_on_s: float, duration_s: float,
+                  seed: int = 0) -> LoadResponse:
+    """A constant load on the sensor in free space, FEEL in the loop: the rate it drives.
+
+    FG is set by the nearest force shift. The rate is fitted (a straight line) from 40 % of
+    the way between ``load_on_s`` and the end of the read, which is the end of the run or,
+    if the command gets there, within a D/A step and a half of LIMITC (the last step before
+    the clamp).
+
+    Parameters
+    ----------
+    p : ParameterSet
+        The servo and its interface.
+    load_lb : float
+        The load, lbf (from ``load_on_s``).
+    load_on_s, duration_s : float
+    seed : int
+        Noise seed.
+
+    Returns
+    -------
+    LoadResponse
+
+    Raises
+    ------
+    SettingError
+        When the load comes on at or after the end, or the command reaches LIMITC before a
+        steady rate can be read.
+    """
+    iface = p.interface
+    hz = p.update_hz
+    on, duration = load_on_s, duration_s
+    if not on < duration:
+        raise SettingError(f"load_on_s = {on:g} s: the load must come on before the end of the "
+                           f"run (duration_s = {duration:g} s)")
+    q = shift_for_fg(p.FG, iface, hz)
+    iface = iface.replace(force_shift=q.setting)
+    load = load_lb
+    sim = simulate(scenarios.rig(p, 0, duration, None, load_lb=load, load_on_s=on,
+                                 seed=seed, interface=iface))
+    t, th, thc = sim.t, sim.signal("th"), sim.signal("thc")
+    # The rate is read before the command reaches the excursion limit LIMITC, if it does
+    # (within a D/A step and a half of it: the last step before the clamp).
+    free = np.abs(thc) < limitc_rad(iface) - 1.5 * iface.rad_per_count
+    at_limit = not bool(free.all())
+    end = t[np.argmin(free)] if at_limit else t[-1]
+    steady = (t > on + 0.4 * (end - on)) & (t <= end)
+    if steady.sum() < 10:
+        raise SettingError(f"load_lb = {load}: the command reaches LIMITC before a steady rate "
+                           "can be read; use a smaller load or a shorter duration_s")
+    rate = float(np.polyfit(t[steady], th[steady], 1)[0])
+    unit = rate_per_comrat(iface, hz)
+    # What FEEL makes of the held load: one cycle of the program on its A/D word.
+    feel_vars = feel_response(iface, 0, load)
+    rforce, uprate = feel_vars["RFORCE"], feel_vars["UPRATE"]
+    return LoadResponse(
+        interface=iface, fg_shift=q.setting, fg_realised=q.realised, rate_rad_s=rate,
+        command_rate_rad_s=float(np.polyfit(t[steady], thc[steady], 1)[0]),
+        expected_rate_rad_s=-q.realised * load, expected_rate_quantised_rad_s=uprate * unit,
+        force_counts=feel_vars["FORCE"], rforce_counts=int(rforce), uprate_counts=int(uprate),
+        reached_limitc=at_limit, rate_read_until_s=float(end), simulation=sim)

@@ -1,0 +1,157 @@
+"""The built-in parameter sets, and loading a set by name or from a TOML file.
+
+``nominal``
+    The bench rig of thesis Table 3-1.
+``worn-as-read``
+    The fine-motion gains after the vane seal wore, as read from the garbled figure legends
+    (zH 0.9, PG 30.1, TG 2.5, FG 0.0024, KC 30000, 2000 updates/s); unstable in contact.
+``worn``
+    ``worn-as-read`` made consistent by the rule of :func:`hydroservo.design.worn_seal`.
+"""
+
+from __future__ import annotations
+
+import functools
+import re
+import tomllib
+from collections.abc import Callable
+from pathlib import Path
+
+from .computer.interface import INTERFACE_KEYS, RigInterface
+from .design.rules import worn_seal
+from .errors import ParameterError
+from .params import ParameterSet, apply_values
+
+__all__ = ["BUILTIN_SETS", "NOMINAL", "WORN_AS_READ", "load_parameters"]
+
+
+#: Thesis Table 3-1, the bench rig as designed.
+NOMINAL = ParameterSet(
+    C=8.02e-5, D=1.88, I=57.1, RL=634.7, KS=4.324,
+    wV=502.0, zV=0.5,
+    wF=490.0, wD=29.53, wG=628.3, TG=0.5, PG=14.6,
+    KC=48165.37, R=30.0, FG1=0.00167, FG=0.0099,
+    pressure_limit_psi=1200.0, interface=RigInterface(update_hz=200.0),
+    name="nominal",
+)
+
+
+#: The worn-seal set exactly as read from the figure legends (zH about 0.9).
+WORN_AS_READ = apply_values(
+    NOMINAL,
+    {"zH": 0.9, "PG": 30.1, "TG": 2.5, "FG1": 0.0, "FG": 0.0024, "KC": 30000.0,
+     "update_hz": 2000.0},
+    "worn-as-read", name="worn-as-read",
+)
+
+
+@functools.cache
+def _worn() -> ParameterSet:
+    """The worn-seal set by the rule (computed once: it takes a root search)."""
+    return worn_seal(WORN_AS_READ).params
+
+
+BUILTIN_SETS: dict[str, Callable[[], ParameterSet]] = {
+    "nominal": lambda: NOMINAL,
+    "worn-as-read": lambda: WORN_AS_READ,
+    "worn": _worn,
+}
+
+
+def load_parameters(spec: str | Path | ParameterSet | None = None) -> ParameterSet:
+    """A parameter set by built-in name or from a TOML file.
+
+    Parameters
+    ----------
+    spec : str, Path or ParameterSet, optional
+        A built-in name (``"nominal"``, ``"worn"``, ``"worn-as-read"``), a path to a TOML
+        file, or a set (returned as is). Default ``"nominal"``.
+
+    Returns
+    -------
+    ParameterSet
+
+    Notes
+    -----
+    The TOML file holds ``key = value`` pairs, at the top level or in a ``[parameters]``
+    table. ``base = "worn"`` starts from a built-in set (default ``nominal``). Values are
+    numbers in the internal unit or strings with a unit, e.g. ``C = "8.02e-5 in**3/psi"``.
+
+    Examples
+    --------
+    >>> p = load_parameters("nominal")
+    >>> round(p.wH, 2), round(p.zH, 3)
+    (39.29, 0.5)
+    """
+    if isinstance(spec, ParameterSet):
+        return spec
+    if spec is None:
+        spec = "nominal"
+    if isinstance(spec, str) and spec in BUILTIN_SETS:
+        return BUILTIN_SETS[spec]()
+    path = Path(spec)
+    if not path.is_file():
+        raise ParameterError("params", str(spec),
+                             f"neither a built-in set ({', '.join(BUILTIN_SETS)}) nor a file")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ParameterError("params", str(path), f"cannot read it as UTF-8 text ({exc})"
+                             ) from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        # tomllib says "(at line L, column C)": the message keeps it.
+        raise ParameterError("params", str(path), f"not valid TOML: {exc}", str(path)) from None
+    base_name = data.pop("base", "nominal")
+    values: dict[str, object] = {}
+    lines: dict[str, int] = {}
+    tables = [(name, data.pop(name)) for name in ("parameters", "interface") if name in data]
+    if data and tables:
+        extra = ", ".join(sorted(data))
+        raise ParameterError(extra, "", "keys outside [parameters] and [interface] are not "
+                             "read: put them inside a table (only 'base' may stand above)",
+                             f"{path}:{_line_of(text, sorted(data)[0])}")
+    if not tables:
+        tables = [("", data)]
+    for name, table in tables:
+        section = _section_start(text, name) if name else 0
+        if not isinstance(table, dict):
+            raise ParameterError(name, table, f"must be a table ([{name}])",
+                                 f"{path}:{_line_of(text, name)}")
+        for key, value in table.items():
+            line = _line_of(text, key, section)
+            if isinstance(value, dict):
+                raise ParameterError(key, "table", "nested tables are not parameters",
+                                     f"{path}:{line or _section_start(text, f'{name}.{key}')}")
+            if name == "interface" and key not in INTERFACE_KEYS:
+                raise ParameterError(key, value, "not a field of the interface (fields: "
+                                     f"{', '.join(INTERFACE_KEYS)})", f"{path}:{line}")
+            if key in values:
+                raise ParameterError(key, value, "given twice (in [parameters] and "
+                                     "[interface])", f"{path}:{line}")
+            values[key] = value
+            if line:
+                lines[key] = line
+    if not isinstance(base_name, str) or base_name not in BUILTIN_SETS:
+        raise ParameterError("base", base_name, f"must be one of {', '.join(BUILTIN_SETS)}",
+                             f"{path}:{_line_of(text, 'base')}")
+    return apply_values(BUILTIN_SETS[base_name](), values, str(path), lines, name=path.stem)
+
+
+def _section_start(text: str, name: str) -> int:
+    """Line number of a ``[name]`` header (0 if none)."""
+    pattern = re.compile(rf"^\s*\[{re.escape(name)}\]\s*(#.*)?$")
+    for number, line in enumerate(text.splitlines(), start=1):
+        if pattern.match(line):
+            return number
+    return 0
+
+
+def _line_of(text: str, key: str, after: int = 0) -> int:
+    """Line number of ``key = ...`` after line ``after`` (0 if not found)."""
+    pattern = re.compile(rf"^\s*{re.escape(key)}\s*=")
+    for number, line in enumerate(text.splitlines(), start=1):
+        if number > after and pattern.match(line):
+            return number
+    return 0

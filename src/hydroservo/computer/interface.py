@@ -1,0 +1,253 @@
+"""The rig's converters and FEEL's constants: RigInterface, FeelController, one FEEL update.
+
+The reasoning behind the inferred defaults is in ``docs/interface.md``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import numbers
+from dataclasses import dataclass, field
+
+import numba
+import numpy as np
+
+from ..errors import ParameterError
+from . import feel
+
+__all__ = ["DEFAULT_INTERFACE", "INTERFACE_KEYS", "FeelController", "RigInterface",
+           "adc_count", "adrb_word", "feel_update"]
+
+
+def _f(unit: str, doc: str, low: float | None = None, high: float | None = None,
+       kind: str = "float"):
+    """Field metadata, in the form :mod:`hydroservo.params` reads for every parameter."""
+    return {"unit": unit, "doc": doc, "low": low, "high": high, "low_open": False,
+            "optional": False, "group": "interface", "kind": kind}
+
+
+@dataclass(frozen=True)
+class RigInterface:
+    """The digital computer as the servo sees it: A/D, D/A, FEEL's shifts, update rate.
+
+    Part of every :class:`~hydroservo.params.ParameterSet` (``p.interface``); its fields are
+    parameters (``--set shftp=7``, a TOML ``[interface]`` table) except ``force_shift``,
+    which a digital run sets from FG (the nearest shift).
+
+    Attributes
+    ----------
+    update_hz : float
+        Computer program updates per second.
+    adc_bits : int
+        A/D resolution (two's complement counts in ``-2**(bits-1) .. 2**(bits-1) - 1``).
+    lb_per_count : float
+        Force per A/D count, lbf.
+    adc_offset_counts : float
+        A/D offset (bias), counts.
+    noise_lb : float
+        Standard deviation of white noise on the force signal, lbf.
+    hum_lb : float
+        Amplitude of mains hum on the force signal, lbf.
+    hum_hz : float
+        Hum frequency, Hz.
+    rad_per_count : float
+        Position command per count of the 10-bit D/A (four UPCOM units), rad.
+    force_shift : int
+        Right shift of FORCE into INTFOR (sets FG; not a parameter).
+    read_shift : int
+        READ's right shift of the negated A/D buffer (6: a 12-bit A/D in an 18-bit buffer).
+    shftp : int
+        SHFTP, right shift of COMPOS into INTCO2.
+    delay : bool
+        One-update computation delay on the D/A output.
+    """
+
+    update_hz: float = field(default=2000.0, metadata=_f(
+        "Hz", "computer program update rate", low=1e-3, high=1e6))
+    adc_bits: int = field(default=12, metadata=_f("", "A/D resolution, bits", 1, 18, "int"))
+    lb_per_count: float = field(default=0.0703125, metadata=_f(
+        "lbf", "force per A/D count", low=1e-6))
+    adc_offset_counts: float = field(default=0.0, metadata=_f(
+        "", "A/D offset, counts", -100.0, 100.0))
+    noise_lb: float = field(default=0.0, metadata=_f(
+        "lbf", "white noise on the force signal (std)", low=0.0))
+    hum_lb: float = field(default=0.0, metadata=_f(
+        "lbf", "mains hum amplitude on the force signal", low=0.0))
+    hum_hz: float = field(default=60.0, metadata=_f("Hz", "mains hum frequency", low=0.0))
+    rad_per_count: float = field(default=6.912e-4, metadata=_f(
+        "rad", "position command per D/A count (four UPCOM units)", low=1e-9))
+    force_shift: int = field(default=4, metadata=_f(
+        "", "right shift of FORCE into INTFOR (set from FG)", 0, 17, "int"))
+    read_shift: int = field(default=6, metadata=_f(
+        "", "READ's right shift of the A/D buffer", 0, 17, "int"))
+    shftp: int = field(default=7, metadata=_f(
+        "", "SHFTP, right shift of COMPOS", 0, 17, "int"))
+    delay: bool = field(default=False, metadata=_f(
+        "", "one-update computation delay on the D/A", kind="bool"))
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            value, meta = getattr(self, f.name), f.metadata
+            if meta["kind"] == "bool":
+                if not isinstance(value, bool | np.bool_):
+                    raise ParameterError(f.name, value, "must be true or false", "interface")
+                continue
+            if meta["kind"] == "int" and (isinstance(value, bool)
+                                          or not isinstance(value, numbers.Integral)):
+                raise ParameterError(f.name, value, "must be a whole number (a shift or a "
+                                     "bit count of the 18-bit machine)", "interface")
+            if isinstance(value, bool) or not isinstance(value, numbers.Real) \
+                    or not math.isfinite(value):
+                raise ParameterError(f.name, value, f"must be a finite number ({meta['doc']})",
+                                     "interface")
+            low, high = meta["low"], meta["high"]
+            if (low is not None and value < low) or (high is not None and value > high):
+                bounds = (f"from {low:g} to {high:g}" if low is not None and high is not None
+                          else f">= {low:g}" if low is not None else f"<= {high:g}")
+                raise ParameterError(f.name, value, f"must lie {bounds} ({meta['doc']})",
+                                     "interface")
+        if not self.adc_bits <= 18 - self.read_shift:
+            raise ParameterError("adc_bits", self.adc_bits,
+                                 f"must lie in 1 .. {18 - self.read_shift} (the count, shifted "
+                                 f"left by read_shift = {self.read_shift}, must fit the 18-bit "
+                                 "A/D buffer)", "interface")
+
+    @property
+    def period_s(self) -> float:
+        """Time between two updates, s."""
+        return 1.0 / self.update_hz
+
+    @property
+    def rad_per_upcom(self) -> float:
+        """Position command per UPCOM unit (a quarter of a D/A count), rad."""
+        return self.rad_per_count / 4.0
+
+    @property
+    def adc_full_scale_lb(self) -> float:
+        """Largest positive force the A/D represents, lbf."""
+        return (2 ** (self.adc_bits - 1) - 1) * self.lb_per_count
+
+    def replace(self, **values) -> RigInterface:
+        """A copy with some fields replaced (validated)."""
+        return dataclasses.replace(self, **values)
+
+
+#: The interface fields that are parameters of a set (``force_shift`` follows FG).
+INTERFACE_KEYS = tuple(f.name for f in dataclasses.fields(RigInterface)
+                       if f.name != "force_shift")
+
+#: The inferred defaults (``docs/interface.md``).
+DEFAULT_INTERFACE = RigInterface()
+
+
+@dataclass
+class FeelController:
+    """The digital computer in the loop: FEEL behind the interface's A/D and D/A.
+
+    A discrete block that carries its period: :func:`hydroservo.simulate` takes the step
+    from ``interface.update_hz``. At every update the A/D samples the force (plus hum and
+    noise), FEEL runs one cycle and the D/A holds the position command until the next.
+
+    Attributes
+    ----------
+    interface : RigInterface
+        Converters, shifts and update rate.
+    memory : np.ndarray
+        FEEL's initial memory (:func:`hydroservo.computer.scaling.feel_memory`).
+    switches : int
+        Console switch register (bit 0 resets the integrator).
+    seed : int
+        Noise seed (the runs are reproducible).
+    """
+
+    interface: RigInterface
+    memory: np.ndarray
+    switches: int = 0
+    seed: int = 0
+
+    def __post_init__(self):
+        if not isinstance(self.interface, RigInterface):
+            raise TypeError("FeelController.interface must be a RigInterface")
+        mem = np.asarray(self.memory)
+        if mem.ndim != 1 or mem.shape[0] < feel.N_VARIABLES \
+                or not np.issubdtype(mem.dtype, np.integer):
+            raise ValueError(f"FeelController.memory must be FEEL's memory, {feel.N_VARIABLES}"
+                             " integer words (feel.initial_memory())")
+        if np.any((mem < 0) | (mem > 0o777777)):
+            raise ValueError("FeelController.memory holds 18-bit words, 0 .. 0o777777")
+
+    @property
+    def period_s(self) -> float:
+        """The update period, s."""
+        return self.interface.period_s
+
+    def int_row(self, thc_index: int) -> np.ndarray:
+        """The integer constants :func:`feel_update` takes (see its docstring)."""
+        i = self.interface
+        return np.array([thc_index, i.force_shift, i.read_shift, i.shftp, self.switches,
+                         i.adc_bits, int(i.delay)], dtype=np.int64)
+
+    def real_row(self) -> np.ndarray:
+        """The real constants :func:`feel_update` takes (see its docstring)."""
+        i = self.interface
+        return np.array([i.lb_per_count, i.rad_per_count, i.hum_lb, i.hum_hz,
+                         i.adc_offset_counts])
+
+    def noise(self, n: int) -> np.ndarray:
+        """The white noise added to the force at each of ``n`` updates, lbf."""
+        sigma = self.interface.noise_lb
+        return (np.random.default_rng(self.seed).normal(0.0, sigma, n) if sigma > 0
+                else np.zeros(n))
+
+    def started(self) -> tuple[np.ndarray, np.ndarray]:
+        """FEEL's memory and I/O words after START, ready for the first update."""
+        mem = np.array(self.memory, dtype=np.int64)
+        io = feel.initial_io()
+        feel.feel_start(mem, io)
+        return mem, io
+
+
+@numba.njit(cache=True)
+def adc_count(force_lb, lb_per_count, offset_counts, bits):
+    """The A/D converter: force (lbf) to a two's complement count, rounded and clipped.
+
+    The one definition of the converter, used by the engine's compiled loop, the
+    reference simulation and the static analyses alike.
+    """
+    count = math.floor(force_lb / lb_per_count + offset_counts + 0.5)
+    top = 2 ** (bits - 1)
+    return int(min(max(count, -top), top - 1))
+
+
+@numba.njit(cache=True)
+def adrb_word(count, read_shift):
+    """The 18-bit A/D buffer word READ sees for a count.
+
+    READ negates the buffer and shifts it right by ``read_shift``: the count sits
+    left-justified in the 18-bit buffer with the inverted sign READ undoes.
+    """
+    return (-(count << read_shift)) & 0o777777
+
+
+
+@numba.njit(cache=True)
+def feel_update(mem, io, force_lb, t, noise_lb, ctrl_int, ctrl_real):
+    """One computer update: A/D of the force, one FEEL cycle, the D/A's position command.
+
+    The one definition, used by the engine's compiled loop and the reference simulation.
+    ``ctrl_int``: thc index, force shift, read shift, SHFTP, switches, A/D bits, delay
+    (:meth:`FeelController.int_row`); ``ctrl_real``: lbf per count, rad per D/A count, hum
+    lbf, hum Hz, A/D offset counts (:meth:`FeelController.real_row`).
+
+    Returns
+    -------
+    float
+        The position command the D/A writes, rad.
+    """
+    # Parenthesised as the engine always summed it (results stay bitwise the same).
+    force = force_lb + (ctrl_real[2] * math.sin(2.0 * math.pi * ctrl_real[3] * t) + noise_lb)
+    count = adc_count(force, ctrl_real[0], ctrl_real[4], ctrl_int[5])
+    adrb = adrb_word(count, ctrl_int[2])
+    feel.feel_cycle(mem, io, adrb, ctrl_int[4], ctrl_int[1], ctrl_int[2], ctrl_int[3])
+    return feel.position_command_count(io) * ctrl_real[1]

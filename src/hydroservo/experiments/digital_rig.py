@@ -1,0 +1,351 @@
+"""The digital computer in the loop: FEEL, its A/D and D/A, quantisation and limit cycles.
+
+Every run is the analog servo stepped between updates at ``p.update_hz`` with FEEL in
+18-bit arithmetic behind ``p.interface`` (:func:`hydroservo.sim.scenarios.rig`). The numbers
+come from :mod:`hydroservo.analysis.rig` (collisions, the limit-cycle map, a held load) and
+:mod:`hydroservo.analysis.sampled` (stability against the update rate); this module declares
+the settings, names the metrics and writes the notes. What the defaults find is in
+``docs/findings.md``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+from ..analysis import limitcycle as lc
+from ..analysis.rig import (
+    CollisionCase,
+    collision_case,
+    limit_cycle_map,
+    load_response,
+    map_grid,
+    prepare_collision,
+    run_collisions,
+)
+from ..analysis.sampled import KICK_FRACTION, stability_limits
+from ..catalog import load_parameters
+from ..computer.interface import RigInterface
+from ..computer.scaling import CALIBRATION_RATE_PER_COUNT, CALIBRATION_RUNS, LIMITR_COUNTS
+from ..design import rules
+from ..params import ParameterSet
+from ..progress import track
+from .registry import ExperimentResult, Setting, get, register, resolve_settings, scalar_metrics
+from .settings import number_list
+
+GROUP = "digital computer"
+
+#: The largest commanded rate FEEL realises with the inferred interface at 2000 updates/s:
+#: LIMITR COMRAT counts (the bound of the rate settings; the exact limit for other scales
+#: is checked by :func:`hydroservo.computer.scaling.comrat_for_rate`).
+RATE_SETTING_MAX = LIMITR_COUNTS * CALIBRATION_RATE_PER_COUNT
+
+#: The noise seed, a setting of every digital experiment.
+SEED = Setting("seed", 0, "", "noise seed", kind="int", low=0)
+
+#: The columns of a digital-rig trace and the signals they hold.
+RIG_TRACE = {"force_lb": "F", "thc_rad": "thc", "th_rad": "th"}
+
+
+def interface_notes(interface: RigInterface, p: ParameterSet, barrier_rad: float | None = None
+                    ) -> list[str]:
+    """Sentences for the report: the inferred scaling and what it implies.
+
+    Parameters
+    ----------
+    interface : RigInterface
+    p : ParameterSet
+    barrier_rad : float, optional
+        The experiment's barrier (None: no barrier, no headroom sentence).
+    """
+    d = lc.interface_summary(interface, p, barrier_rad=barrier_rad)
+    fgs = ", ".join(f"{s}: {v:.4g}" for s, v in d["fg_per_shift"].items() if 1 <= s <= 6)
+    notes = [
+        f"Interface (inferred): {interface.adc_bits}-bit A/D at {interface.lb_per_count:g} "
+        f"lbf/count (full scale {d['adc_full_scale_lb']:.4g} lbf); 10-bit D/A at "
+        f"{interface.rad_per_count:.4g} rad/count; SHFTP {interface.shftp}; "
+        f"{d['rate_per_comrat_rad_s']:.4g} rad/s per COMRAT count at {d['update_hz']:g} "
+        f"updates/s (rate limit LIMITR: {d['rate_limit_rad_s']:.4g} rad/s); LIMITC = "
+        f"{d['limitc_rad']:.4g} rad.",
+        f"FG per force shift (rad/(s lbf)): {fgs}.",
+        f"Static contact stiffness F/thc = {d['static_contact_stiffness_lb_rad']:.4g} lbf/rad "
+        f"(sensor in series with the servo's droop): one D/A step is "
+        f"{d['force_per_da_step_lb']:.3g} lbf, dthF = {d['delta_thF_lsb_per_fg']:.4g} x FG LSB.",
+    ]
+    if barrier_rad is not None:
+        run, rate, fg, _ = max(CALIBRATION_RUNS, key=lambda r: r[1] / r[2])
+        notes.append(
+            f"Droop headroom: the largest force inside LIMITC with the barrier at "
+            f"{barrier_rad:g} rad is {d['max_force_inside_limitc_lb']:.4g} lbf; the "
+            f"calibration runs need at most {rate:g}/{fg:g} = {rate / fg:.4g} lbf (run {run}).")
+    return notes
+
+
+def _collision_specs(params, cases: Sequence[Mapping]) -> list[CollisionCase]:
+    """The cases of a ``rig-collision`` sweep chunk (``--set`` dicts) as CollisionCases."""
+    exp = get("rig-collision")
+    base = load_parameters(exp.default_params if params is None else params)
+    sets: dict[tuple, ParameterSet] = {}
+    specs = []
+    for case in cases:
+        settings, overrides = resolve_settings(exp, case)
+        key = tuple(sorted((k, repr(v)) for k, v in overrides.items()))
+        if key not in sets:
+            sets[key] = base.with_overrides(overrides, source="--set") if overrides else base
+        p = sets[key]
+        specs.append(CollisionCase(p, settings["rate"], p.FG, settings["barrier_rad"],
+                                   settings["duration_s"], settings["settle_fraction"],
+                                   settings["seed"]))
+    return specs
+
+
+def collision_batch(params, cases: Sequence[Mapping]) -> list[dict]:
+    """``rig-collision``'s batch hook: a chunk of a sweep through :func:`run_collisions`.
+
+    Parameters
+    ----------
+    params : str, PathLike, ParameterSet or None
+        The parameter set (None: the experiment's default, ``worn``).
+    cases : sequence of mapping
+        ``--set`` style values per case: the experiment's settings and parameter overrides.
+
+    Returns
+    -------
+    list of dict
+        Per case the scalar metrics ``run_experiment("rig-collision", params, case)`` gives;
+        a case whose loop is unstable gets ``error`` (as a per-case sweep records it).
+    """
+    return [{"error": res["unstable"]} if res["unstable"] else scalar_metrics(res["metrics"])
+            for res in run_collisions(_collision_specs(params, cases))]
+
+
+def _validate_collision_cases(params, cases: Sequence[Mapping]) -> None:
+    """Refuse a bad case of a sweep before anything runs (setup only, no simulation)."""
+    for spec in _collision_specs(params, cases):
+        prepare_collision(spec)
+
+
+# ------------------------------------------------------------------ rig-collision
+
+def run_rig_collision(p: ParameterSet, settings: dict) -> ExperimentResult:
+    """One barrier collision with FEEL in the loop: limit cycle or not, and the 2-LSB rule."""
+    iface = p.interface
+    case = collision_case(p, settings["rate"], p.FG, settings["barrier_rad"],
+                          settings["duration_s"], settings["settle_fraction"], settings["seed"])
+    m = case["metrics"]
+    this = "this one hunts" if m["map_predicts_limit_cycle"] else "not this one"
+    notes = [
+        f"FG {p.FG:g} -> force shift {m['fg_shift']} (realised {m['fg_realised']:.4g}); "
+        f"rate {settings['rate']:g} rad/s -> COMRAT {m['comrat']} (realised "
+        f"{m['rate_realised']:.4g} rad/s).",
+        f"Rule: one D/A step changes thF by {m['delta_thF_lsb']:.3g} LSB "
+        f"({'>=' if m['rule_predicts_limit_cycle'] else '<'} {lc.RULE_THRESHOLD_LSB:g}: "
+        f"{'may limit-cycle' if m['rule_predicts_limit_cycle'] else 'settles'}); the static "
+        f"map hunts for {100 * m['map_limit_cycle_fraction']:.0f}% of barrier placements "
+        f"within a D/A step ({this}).",
+    ]
+    if m.get("diverged"):
+        notes.append(f"The simulation diverged: {m['note']}")
+    else:
+        notes.append(
+            f"Simulation: {'limit cycle' if m['limit_cycle'] else 'settles'} after contact at "
+            f"{m['contact_time_s']:.3g} s (force peak-to-peak after the transient "
+            f"{m['force_peak_to_peak_after_transient_lb']:.3g} lbf against a threshold of "
+            f"{m['detection_threshold_lb']:.3g} lbf; {m['da_counts_after_transient']} D/A "
+            "count(s) in use).")
+    notes += interface_notes(iface.replace(force_shift=m["fg_shift"]), p,
+                             barrier_rad=settings["barrier_rad"])
+    return ExperimentResult("rig-collision", metrics=m,
+                            traces={"collision": case["trace"]} if case["trace"] else {},
+                            notes=notes)
+
+
+register(
+    name="rig-collision",
+    description="Barrier collision with FEEL in the loop (worn-seal gains, 2000 updates/s): "
+                "limit cycle or not, against the thesis's 2-LSB rule",
+    settings=(
+        Setting("rate", 0.0324, "rad/s", "commanded rate (nearest COMRAT word, at most "
+                "LIMITR counts)", low=0.0, high=RATE_SETTING_MAX),
+        Setting("barrier_rad", 0.005, "rad", "barrier angle", low=1e-6, high=0.08),
+        Setting("duration_s", 3.0, "s", "simulated time", low=0.01, high=60.0),
+        Setting("settle_fraction", 0.5, "", "share of the time in contact skipped as transient",
+                low=0.0, high=0.95),
+        SEED,
+    ),
+    default_params="worn", group=GROUP, batch=collision_batch,
+    validate_batch=_validate_collision_cases,
+)(run_rig_collision)
+
+
+# ------------------------------------------------------------------ rig-load
+
+def run_rig_load(p: ParameterSet, settings: dict) -> ExperimentResult:
+    """A constant load on the sensor with FEEL in the loop: the rate it drives."""
+    load = settings["load_lb"]
+    r = load_response(p, load, settings["load_on_s"], settings["duration_s"],
+                      seed=settings["seed"])
+    m = {"rate_rad_s": r.rate_rad_s, "expected_rate_rad_s": r.expected_rate_rad_s,
+         "expected_rate_quantised_rad_s": r.expected_rate_quantised_rad_s,
+         "command_rate_rad_s": r.command_rate_rad_s,
+         "fg_shift": r.fg_shift, "fg_realised": r.fg_realised, "load_lb": load,
+         "rforce_counts": r.rforce_counts, "uprate_counts": r.uprate_counts,
+         "reached_limitc": r.reached_limitc, "rate_read_until_s": r.rate_read_until_s}
+    notes = [f"A {load:g} lbf load reads {r.force_counts} A/D counts; RFORCE = "
+             f"{r.rforce_counts} COMRAT LSB and UPRATE = {r.uprate_counts}, so the arm moves at "
+             f"{m['expected_rate_quantised_rad_s']:.4g} rad/s (the unquantised -FG x load = "
+             f"{m['expected_rate_rad_s']:.4g} rad/s); simulated {r.rate_rad_s:.4g} rad/s.",
+             "FEEL's shifts are arithmetic (they floor): a small positive load below "
+             f"2**{r.interface.force_shift} counts gives RFORCE 0, a small negative one -1, "
+             "which the hardware GSM then treats as inside the zero deadband."]
+    if r.reached_limitc:
+        notes.append(f"The command reached LIMITC at {r.rate_read_until_s:.3g} s; the rate is "
+                     "read before.")
+    notes += interface_notes(r.interface, p)
+    return ExperimentResult("rig-load", metrics=m, traces={"load": r.simulation.trace(RIG_TRACE)},
+                            notes=notes)
+
+
+register(
+    name="rig-load",
+    description="Constant load on the sensor in free space with FEEL in the loop: the rate",
+    settings=(
+        Setting("load_lb", 10.0, "lbf", "constant load on the sensor", low=-140.0, high=140.0),
+        Setting("load_on_s", 0.05, "s", "load applied at", low=0.0),
+        Setting("duration_s", 1.0, "s", "simulated time", low=0.05, high=60.0),
+        SEED,
+    ),
+    default_params="worn", group=GROUP,
+)(run_rig_load)
+
+
+# ------------------------------------------------------------------ limit-cycle map
+
+
+def run_limit_cycle_map(p: ParameterSet, settings: dict) -> ExperimentResult:
+    """Collisions over a grid of rate and FG, with calibration runs A-E."""
+    words, shifts = map_grid(p, settings["rate_min"], settings["rate_max"], settings["n_rates"],
+                             settings["fg_shift_max"], settings["n_fg"])
+    n_pl, dur, bar = settings["n_placements"], settings["duration_s"], settings["barrier_rad"]
+    g = limit_cycle_map(p, words, shifts, bar, n_pl, dur)
+    k, fg_rule, calib = g.static_stiffness_lb_rad, g.rule_boundary_fg, g.calibration
+    (lo_k, hi_k), (z_lo, z_hi) = g.calibration_stiffness_range, g.calibration_zh_range
+    m = {
+        "rates_rad_s": g.rates_rad_s, "comrat_words": g.words,
+        "fg_values": g.fg_values, "fg_shifts": g.shifts,
+        "limit_cycle_fraction": g.fraction.tolist(),
+        "limit_cycle_amplitude_lb": g.amplitude_lb.tolist(),
+        "n_cells": g.n_cells, "n_limit_cycle_cells": g.n_limit_cycle_cells,
+        "n_rule_limit_cycle_cells": g.n_rule_limit_cycle_cells,
+        "agreement_with_calibration": g.agreement_with_calibration,
+        "rule_agreement_with_calibration": g.rule_agreement_with_calibration,
+        "calibration": calib,
+        "rule_boundary_fg": fg_rule,
+        "boundary_fg_per_rate": {f"{rate:.4g}": fg for rate, fg in zip(g.rates_rad_s,
+                                                                       g.boundary_fg,
+                                                                       strict=True)},
+        "static_stiffness_lb_rad": k,
+        # Which stiffness the table implies under the rule, which leakage (zH, all else as in
+        # this set) gives it, and where the contact loop of this set loses stability as zH
+        # falls.
+        "calibration_stiffness_range_lb_rad": [lo_k, hi_k],
+        "calibration_zH_range": [z_lo, z_hi],
+        "zH_contact_stability_limit": rules.zh_stability_limit(p),
+    }
+    notes = [
+        f"Each cell: {n_pl} barrier placements within one D/A step from {bar:g} rad; a cell "
+        "limit-cycles when any placement does (the thesis: it depends on where within an "
+        "increment the arm meets the barrier).",
+        f"Rule boundary: dthF = {lc.RULE_THRESHOLD_LSB:g} LSB at FG = {fg_rule:.4g} "
+        f"rad/(s lbf) for every rate (K_static = {k:.4g} lbf/rad).",
+        "Calibration runs (observed / simulated / rule): " + "; ".join(
+            f"{c['run']} {'LC' if c['observed'] else 'none'} / "
+            f"{'LC' if c['simulated'] else 'none'} ({100 * c['fraction']:.0f}%) / "
+            f"{'LC' if c['rule'] else 'none'} (dthF {c['delta_thF_lsb']:.3g})" for c in calib),
+        f"The table puts K_static in [{lo_k:.4g}, {hi_k:.4g}) lbf/rad for the rule with SHFTP "
+        f"{p.interface.shftp} at {p.update_hz:g} updates/s; this set has {k:.4g}. With "
+        f"everything else as in this set that is zH in ({z_lo:.3g}, {z_hi:.3g}]; the contact "
+        f"loop is stable above zH {m['zH_contact_stability_limit']:.3g} (this set: "
+        f"{p.zH:.4g}).",
+    ]
+    return ExperimentResult("limit-cycle-map", metrics=m, notes=notes)
+
+
+register(
+    name="limit-cycle-map",
+    description="Grid of collisions over commanded rate and FG (FEEL in the loop): where the "
+                "arm limit-cycles, with the calibration runs A-E and the rule's boundary",
+    settings=(
+        Setting("rate_min", 0.0135, "rad/s", "smallest commanded rate (at least half a "
+                "COMRAT count)", low=1e-6, high=RATE_SETTING_MAX),
+        Setting("rate_max", 0.0324, "rad/s", "largest commanded rate (at most LIMITR counts)",
+                low=1e-6, high=RATE_SETTING_MAX),
+        Setting("n_rates", 6, "", "rates in the grid (distinct COMRAT words)", kind="int",
+                low=1, high=64),
+        Setting("fg_shift_max", 5, "", "force shift of the smallest FG", kind="int", low=0,
+                high=17),
+        Setting("n_fg", 4, "", "FG values (force shifts downwards from fg_shift_max)",
+                kind="int", low=1, high=18),
+        Setting("n_placements", 4, "", "barrier placements within one D/A step per cell",
+                kind="int", low=1, high=64),
+        Setting("barrier_rad", 0.005, "rad", "first barrier placement", low=1e-6, high=0.08),
+        Setting("duration_s", 3.0, "s", "simulated time per run", low=0.1, high=60.0),
+    ),
+    default_params="worn", group=GROUP,
+)(run_limit_cycle_map)
+
+
+# ------------------------------------------------------------------ update-rate stability
+
+def run_update_rate_stability(p: ParameterSet, settings: dict) -> ExperimentResult:
+    """Largest stable FG against update rate: lag model, sampled, FEEL."""
+    iface = p.interface
+    rates = [float(v) for v in number_list(settings["update_rates"], "update_rates",
+                                           "update rates in Hz")]
+    limits = [stability_limits(p, hz, settings["force_lb"], settings["duration_s"],
+                               settings["fg_max"], retune_shftp=settings["retune_shftp"])
+              for hz in track(rates, "update rates", len(rates), unit="rate")]
+    shftps = [r.shftp for r in limits]
+    m = {"update_rates_hz": rates, "fg_limit_continuous": [r.continuous for r in limits],
+         "fg_limit_digital": [r.digital for r in limits],
+         "fg_limit_sampled_linear": [r.sampled for r in limits], "shftp": shftps,
+         "ratio_digital_to_continuous": [r.digital_to_continuous for r in limits]}
+    notes = [
+        f"Continuous: the 9-state FG loop with the update lag wUP = "
+        f"{p.update_lag_factor:g} x update_hz ("
+        + ", ".join(f"{p.replace(update_hz=hz).wUP:g}" for hz in rates)
+        + " rad/s; the thesis's model), largest FG before a pole crosses the imaginary axis.",
+        "Sampled linear: the exact zero-order-hold discretisation of the contact loop with "
+        "FEEL's integrator, no quantisation" + (", one-update delay" if iface.delay else "")
+        + ": spectral radius 1.",
+        f"Digital: FEEL at each update rate, started at rest in contact holding "
+        f"{settings['force_lb']:g} lbf and kicked by {100 * KICK_FRACTION:g} %; unstable "
+        "when it diverges, loses contact or the force "
+        "oscillation grows past four D/A steps' worth; FG set by the nearest shift with the A/D "
+        "scale trimmed to realise it exactly (bisection in log FG).",
+        f"D/A scale held at {iface.rad_per_count:g} rad/count; SHFTP "
+        + (f"retuned per update rate ({', '.join(map(str, shftps))}) to keep the rate per "
+           f"COMRAT count near {CALIBRATION_RATE_PER_COUNT:g} rad/s" if settings["retune_shftp"]
+           else
+           f"held at {iface.shftp}: the rate per COMRAT count scales with the update rate")
+        + f". A digital limit equal to fg_max = {settings['fg_max']:g} means stable up to "
+        "the top of the scan; NaN, unstable at its bottom.",
+    ]
+    return ExperimentResult("update-rate-stability", metrics=m, notes=notes)
+
+
+register(
+    name="update-rate-stability",
+    description="Largest stable FG against computer update rate: continuous lag model and "
+                "digital simulation",
+    settings=(
+        Setting("update_rates", "100,200,500,1000,2000,5000", "", "update rates, Hz, "
+                "comma-separated", kind="str"),
+        Setting("force_lb", 20.0, "lbf", "contact force held at the start", low=0.1,
+                high=100.0),
+        Setting("fg_max", 0.2, "rad/(s*lbf)", "top of the digital FG scan", low=1e-3,
+                high=10.0),
+        Setting("retune_shftp", True, "", "retune SHFTP with the update rate", kind="bool"),
+        Setting("duration_s", 1.0, "s", "simulated time per run", low=0.05, high=20.0),
+    ),
+    default_params="worn", group=GROUP,
+)(run_update_rate_stability)

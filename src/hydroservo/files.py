@@ -1,0 +1,291 @@
+"""Files out: atomic writes, JSON of numpy and complex values, traces as CSV or Parquet.
+
+More in ``docs/files.md``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import json
+import math
+import os
+import re
+import tempfile
+from collections.abc import Iterator, Mapping
+from pathlib import Path
+
+import numpy as np
+
+from .errors import HydroservoError
+
+#: Trace file formats by suffix.
+TRACE_FORMATS = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
+    """A temporary path that replaces ``path`` when the ``with`` block succeeds.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        The file to create or replace. Missing parent directories are created.
+
+    Yields
+    ------
+    Path
+        A path in the same directory to write to (its suffix is ``.tmp``: pass a format
+        explicitly to writers that guess it from the name).
+
+    Examples
+    --------
+    >>> with atomic_path("out.png") as tmp:          # doctest: +SKIP
+    ...     fig.savefig(tmp, format="png")
+    """
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp_name = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    os.close(fd)
+    tmp = Path(tmp_name)
+    try:
+        yield tmp
+        # mkstemp creates the file readable by its owner only; give it the usual mode.
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, target)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def write_atomic(path: str | os.PathLike, data: bytes | str, encoding: str = "utf-8") -> Path:
+    """Write bytes or text to ``path`` atomically (temporary file, then rename).
+
+    Parameters
+    ----------
+    path : str or PathLike
+        The file to create or replace; parent directories are created.
+    data : bytes or str
+        The content. Text is encoded with ``encoding``.
+    encoding : str, optional
+        Encoding of text data, default UTF-8.
+
+    Returns
+    -------
+    Path
+        The path written.
+    """
+    payload = data.encode(encoding) if isinstance(data, str) else bytes(data)
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as fh:
+            fh.write(payload)
+            fh.flush()
+            os.fsync(fh.fileno())
+    return Path(path)
+
+
+def to_jsonable(obj: object) -> object:
+    """A copy of ``obj`` made of JSON types only (see the module notes for the rules).
+
+    Parameters
+    ----------
+    obj : object
+        Nested dicts, lists, tuples, numbers (Python or numpy, real or complex), numpy
+        arrays, strings, booleans, None, paths, dataclasses and objects with ``to_dict()``.
+
+    Returns
+    -------
+    object
+        Dicts (string keys), lists, str, int, float (finite), bool and None.
+
+    Raises
+    ------
+    TypeError
+        For a value of another type, naming the type.
+
+    Examples
+    --------
+    >>> to_jsonable({"poles": [complex(-1, 2)], "bw": float("nan"), "n": np.int64(3)})
+    {'poles': [[-1.0, 2.0]], 'bw': None, 'n': 3}
+    """
+    if obj is None or isinstance(obj, bool | str):
+        return obj
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    if isinstance(obj, int | np.integer):
+        return int(obj)
+    if isinstance(obj, float | np.floating):
+        value = float(obj)
+        return value if math.isfinite(value) else None
+    if isinstance(obj, complex | np.complexfloating):
+        return [to_jsonable(float(obj.real)), to_jsonable(float(obj.imag))]
+    if isinstance(obj, np.ndarray):
+        return [to_jsonable(x) for x in obj.tolist()] if obj.ndim else to_jsonable(obj.item())
+    if isinstance(obj, Mapping):
+        return {str(k): to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple | set | frozenset):
+        return [to_jsonable(x) for x in obj]
+    if isinstance(obj, os.PathLike):
+        return os.fspath(obj)
+    if hasattr(obj, "to_dict") and callable(obj.to_dict):
+        return to_jsonable(obj.to_dict())
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return to_jsonable(dataclasses.asdict(obj))
+    raise TypeError(f"cannot encode a {type(obj).__name__} as JSON: {obj!r}")
+
+
+def dumps_json(obj: object, indent: int | None = 2) -> str:
+    """Strict JSON text of ``obj`` after :func:`to_jsonable` (no NaN, no inf).
+
+    Parameters
+    ----------
+    obj : object
+        Anything :func:`to_jsonable` accepts.
+    indent : int or None, optional
+        Indentation; None for one line.
+
+    Returns
+    -------
+    str
+    """
+    return json.dumps(to_jsonable(obj), indent=indent, allow_nan=False)
+
+
+def _trace_frame(columns: Mapping[str, object]):
+    import pandas as pd
+
+    if not columns:
+        raise HydroservoError("a trace needs at least one column")
+    arrays = {}
+    length = None
+    for name, values in columns.items():
+        array = np.asarray(values)
+        if array.ndim != 1:
+            raise HydroservoError(f"trace column {name!r} must be one-dimensional, "
+                                  f"got shape {array.shape}")
+        if np.iscomplexobj(array):
+            raise HydroservoError(f"trace column {name!r} is complex; store real and "
+                                  "imaginary parts as two columns")
+        if length is not None and len(array) != length:
+            raise HydroservoError(f"trace column {name!r} has {len(array)} rows, the first "
+                                  f"column has {length}")
+        length = len(array)
+        arrays[str(name)] = array
+    return pd.DataFrame(arrays)
+
+
+def trace_format(path: str | os.PathLike, fmt: str | None = None) -> str:
+    """The trace file format, ``"csv"`` or ``"parquet"``, given or from the suffix.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        The file name.
+    fmt : {"csv", "parquet"}, optional
+        Overrides the suffix.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    HydroservoError
+        On an unknown format or suffix.
+    """
+    if fmt is None:
+        suffix = Path(path).suffix.lower()
+        if suffix not in TRACE_FORMATS:
+            raise HydroservoError(
+                f"cannot tell the trace format of {os.fspath(path)!r} from its suffix "
+                f"{suffix!r}: use one of {', '.join(TRACE_FORMATS)}")
+        return TRACE_FORMATS[suffix]
+    if fmt not in ("csv", "parquet"):
+        raise HydroservoError(f"unknown trace format {fmt!r}: use 'csv' or 'parquet'")
+    return fmt
+
+
+def write_trace(path: str | os.PathLike, columns: Mapping[str, object],
+                fmt: str | None = None) -> Path:
+    """Write one trace (columns of equal length) as CSV or Parquet, atomically.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        The file; its suffix (``.csv``, ``.parquet``, ``.pq``) chooses the format unless
+        ``fmt`` is given.
+    columns : mapping of str to array_like
+        Column name -> 1-D real values; by convention the first is time ``t_s``.
+    fmt : {"csv", "parquet"}, optional
+        The format, overriding the suffix.
+
+    Returns
+    -------
+    Path
+        The path written.
+
+    Raises
+    ------
+    HydroservoError
+        On an unknown suffix or format, or columns that are not 1-D, real and of equal
+        length.
+    """
+    kind = trace_format(path, fmt)
+    frame = _trace_frame(columns)
+    with atomic_path(path) as tmp:
+        if kind == "csv":
+            frame.to_csv(tmp, index=False)
+        else:
+            frame.to_parquet(tmp, engine="pyarrow", index=False)
+    return Path(path)
+
+
+def trace_paths(path: str | os.PathLike, names: list[str]) -> dict[str, Path]:
+    """File names for several traces: ``path`` for one, ``stem-<trace>.suffix`` for more.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        The file name the user gave.
+    names : list of str
+        The trace names, in order.
+
+    Returns
+    -------
+    dict of str to Path
+        Trace name -> file.
+    """
+    path = Path(path)
+    if len(names) == 1:
+        return {names[0]: path}
+    return {name: path.with_name(f"{path.stem}-{_safe_name(name)}{path.suffix}")
+            for name in names}
+
+
+def write_traces(path: str | os.PathLike, traces: Mapping[str, Mapping[str, object]],
+                 fmt: str | None = None) -> list[Path]:
+    """Write every trace of an experiment, one file per trace (see :func:`trace_paths`).
+
+    Parameters
+    ----------
+    path : str or PathLike
+        The file name; with several traces, ``stem-<trace>.suffix`` files are written.
+    traces : mapping of str to mapping
+        Trace name -> columns (as :func:`write_trace`).
+    fmt : {"csv", "parquet"}, optional
+        The format, overriding the suffix.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    trace_format(path, fmt)  # fail on a bad suffix before writing anything
+    return [write_trace(p, traces[name], fmt)
+            for name, p in trace_paths(path, list(traces)).items()]
+
+
+def _safe_name(name: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.+-]+", "_", name).strip("._") or "trace"

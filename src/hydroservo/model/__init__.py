@@ -1,0 +1,1 @@
+"""The linear servo as python-control named blocks: plant, control laws, loops."""

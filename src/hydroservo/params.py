@@ -1,0 +1,325 @@
+"""Parameter sets of the servo: plain validated data with units.
+
+A :class:`ParameterSet` holds floats in the internal unit system (inch, lbf, second, mA,
+radian, psi; :mod:`hydroservo.units`) and the computer's :class:`RigInterface`. ``wH``, ``zH``
+and ``KH`` are derived, never stored. The built-in sets are in :mod:`hydroservo.catalog`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+from .computer.interface import INTERFACE_KEYS, RigInterface
+from .errors import ParameterError
+from .units import to_internal
+
+#: Relative tolerance of the thesis identities (wH^2 = 2 D^2/(I C), ...) when a file
+#: gives a derived value as well; the thesis's printed digits agree to about 1e-4.
+IDENTITY_RTOL = 2e-3
+
+
+def _p(unit: str, doc: str, low: float | None = 0.0, high: float | None = None,
+       low_open: bool = True, optional: bool = False, group: str = "plant"):
+    """Field metadata: internal unit, description, allowed range."""
+    return {"unit": unit, "doc": doc, "low": low, "high": high, "low_open": low_open,
+            "optional": optional, "group": group}
+
+
+@dataclass(frozen=True)
+class ParameterSet:
+    """The constants of one servo: plant, loop gains, computer and interface.
+
+    All values are floats in the internal units given in each field's metadata
+    (:func:`describe` lists them). Use :func:`load_parameters` or
+    :meth:`with_overrides` to build one from user input with units.
+    """
+
+    # --- hydraulics and load (thesis Table 3-1)
+    C: float = field(metadata=_p("inch**3/psi", "fluid capacitance of the actuator volume"))
+    D: float = field(metadata=_p("inch**3/radian", "vane displacement"))
+    I: float = field(metadata=_p("lbf*inch*s**2", "inertia of arm and sensor about the axis"))
+    RL: float = field(metadata=_p("psi*s/inch**3", "leakage resistance of the vane seal"))
+    KS: float = field(metadata=_p("inch**3/(mA*s)", "servovalve flow gain"))
+    # --- servovalve
+    wV: float = field(metadata=_p("rad/s", "servovalve resonance"))
+    zV: float = field(metadata=_p("", "servovalve damping ratio", high=10.0))
+    # --- rate and position loops (analog on the rig)
+    wF: float = field(metadata=_p("rad/s", "tachometer lag filter", group="loops"))
+    wD: float = field(metadata=_p("rad/s", "lead (zero) of the rate lead/lag", group="loops"))
+    wG: float = field(metadata=_p("rad/s", "lag (pole) of the rate lead/lag", group="loops"))
+    TG: float = field(metadata=_p("mA*s/rad", "rate feedback gain", low_open=False,
+                                  group="loops"))
+    PG: float = field(metadata=_p("mA/rad", "position feedback gain", low_open=False,
+                                  group="loops"))
+    # --- force sensor and force loops
+    KC: float = field(metadata=_p("lbf/rad", "force sensor stiffness (tip force per rad)",
+                                  group="force"))
+    R: float = field(metadata=_p("inch", "radius of the sensor tip", group="force"))
+    FG1: float = field(metadata=_p("mA/lbf", "direct force feedback gain to the valve",
+                                   low_open=False, group="force"))
+    FG: float = field(metadata=_p("rad/(s*lbf)", "force-to-rate gain in the computer",
+                                  low_open=False, group="force"))
+    PF: float = field(default=0.0, metadata=_p(
+        "mA/psi", "load-pressure feedback gain (0 on the rig; the thesis compared it)",
+        low_open=False, group="loops"))
+    update_lag_factor: float = field(default=1.0, metadata=_p(
+        "", "lag pole wUP = factor * update_hz (rad/s) in the continuous analysis; "
+        "the thesis uses 1", group="computer"))
+    # --- force sensor rating (thesis: 1000 microstrain at 100 lb, full scale 110 lb, FS 3)
+    sensor_full_scale_lb: float = field(default=110.0, metadata=_p(
+        "lbf", "force sensor full scale", group="force"))
+    sensor_safety_factor: float = field(default=3.0, metadata=_p(
+        "", "force sensor factor of safety (its load limit is full scale times this)",
+        low=1.0, low_open=False, group="force"))
+    # --- physical limits (None: no limit)
+    pressure_limit_psi: float | None = field(default=None, metadata=_p(
+        "psi", "load pressure limit (hardware maximum)", optional=True, group="limits"))
+    current_limit_mA: float | None = field(default=None, metadata=_p(
+        "mA", "servovalve current limit (rated current)", optional=True, group="limits"))
+
+    #: The computer: A/D, D/A, FEEL's shifts and the update rate (its fields are parameters
+    #: too: ``--set shftp=7``, a TOML ``[interface]`` table).
+    interface: RigInterface = field(default_factory=RigInterface)
+
+    name: str = field(default="custom", compare=False)
+
+    def __post_init__(self):
+        validate(self)
+
+    # --- derived quantities: computed, never stored
+    @property
+    def wH(self) -> float:
+        """Hydraulic resonance, rad/s: wH^2 = 2 D^2 / (I C)."""
+        return math.sqrt(2.0 * self.D**2 / (self.I * self.C))
+
+    @property
+    def zH(self) -> float:
+        """Hydraulic damping ratio: 2 zH wH = 2 / (RL C)."""
+        return 1.0 / (self.RL * self.C * self.wH)
+
+    @property
+    def KH(self) -> float:
+        """Actuator rate gain, rad/(s mA): KH = KS / D."""
+        return self.KS / self.D
+
+    @property
+    def update_hz(self) -> float:
+        """Computer program update rate, Hz (``interface.update_hz``)."""
+        return self.interface.update_hz
+
+    @property
+    def wUP(self) -> float:
+        """Update-rate lag pole of the continuous analysis, rad/s."""
+        return self.update_lag_factor * self.update_hz
+
+    def replace(self, **values: object) -> ParameterSet:
+        """A copy with some values replaced (internal units; interface fields too); validated."""
+        iface = {k: values.pop(k) for k in list(values) if k in INTERFACE_KEYS}
+        if iface:
+            values["interface"] = self.interface.replace(**iface)
+        return dataclasses.replace(self, **values)
+
+    def with_overrides(self, overrides: Mapping[str, object], source: str = "--set"
+                       ) -> ParameterSet:
+        """A copy with values from user input (numbers or strings with units).
+
+        Accepts every field name and the derived ``zH`` (sets RL) and ``wH`` is rejected
+        (it follows from C, D and I). ``"none"`` clears an optional limit.
+        """
+        return apply_values(self, overrides, source)
+
+    def to_dict(self) -> dict[str, float | None | str]:
+        """Plain values (internal units) plus the derived wH, zH, KH, for JSON."""
+        out: dict[str, float | None | str] = {"name": self.name}
+        for f in parameter_fields():
+            out[f.name] = getattr(self, f.name)
+        out.update({key: getattr(self.interface, key) for key in INTERFACE_KEYS})
+        out.update({key: getattr(self, key) for key in DERIVED})
+        return out
+
+
+def parameter_fields() -> tuple[dataclasses.Field, ...]:
+    """The fields of :class:`ParameterSet` that are physical values (not ``name``, not the
+    ``interface``, whose fields :func:`interface_fields` gives)."""
+    return tuple(f for f in dataclasses.fields(ParameterSet)
+                 if f.name not in ("name", "interface"))
+
+
+def interface_fields() -> tuple[dataclasses.Field, ...]:
+    """The fields of :class:`RigInterface` that are parameters (all but ``force_shift``)."""
+    return tuple(f for f in dataclasses.fields(RigInterface) if f.name in INTERFACE_KEYS)
+
+
+def parameter_keys() -> tuple[str, ...]:
+    """Every key a user may set: the fields, the interface's, and wH, zH, KH.
+
+    Returns
+    -------
+    tuple of str
+    """
+    return (*(f.name for f in parameter_fields()), *INTERFACE_KEYS, *DERIVED_INPUTS)
+
+
+def describe() -> list[dict[str, object]]:
+    """One row per parameter: name, internal unit, description, range."""
+    return [{"name": f.name, **f.metadata} for f in (*parameter_fields(), *interface_fields())]
+
+
+def validate(params: ParameterSet, source: str | None = None) -> None:
+    """Check every value's sign and range and the loop's structural rules.
+
+    Raises
+    ------
+    ParameterError
+        Naming the parameter, its value and the rule it breaks.
+    """
+    source = source or params.name
+    for f in parameter_fields():
+        value = getattr(params, f.name)
+        meta = f.metadata
+        if value is None:
+            if not meta["optional"]:
+                raise ParameterError(f.name, value, "a value is required", source)
+            continue
+        if not isinstance(value, int | float) or isinstance(value, bool) \
+                or not math.isfinite(value):
+            raise ParameterError(f.name, value, f"must be a finite number in {meta['unit']}",
+                                 source)
+        low, high = meta["low"], meta["high"]
+        if low is not None:
+            if meta["low_open"] and not value > low:
+                raise ParameterError(f.name, value, f"must be > {low} ({meta['doc']})", source)
+            if not meta["low_open"] and not value >= low:
+                raise ParameterError(f.name, value, f"must be >= {low} ({meta['doc']})", source)
+        if high is not None and value > high:
+            raise ParameterError(f.name, value, f"must be <= {high} ({meta['doc']})", source)
+    if not params.wD < params.wG:
+        raise ParameterError("wD", params.wD,
+                             f"the lead zero must lie below the lag pole wG = {params.wG} "
+                             "rad/s (a lead/lag filter)", source)
+
+
+# --------------------------------------------------------------------------- building
+
+#: The derived quantities: unit and description (computed from the fields, never stored).
+DERIVED = {
+    "wH": ("rad/s", "hydraulic resonance, wH^2 = 2 D^2/(I C) (derived)"),
+    "zH": ("", "hydraulic damping ratio, 2 zH wH = 2/(RL C) (derived)"),
+    "KH": ("rad/(s*mA)", "actuator rate gain, KH = KS/D (derived)"),
+    "wUP": ("rad/s", "update-rate lag pole, update_lag_factor * update_hz (derived)"),
+}
+#: Derived quantities a user may give: zH sets RL; wH and KH are checked against the rest.
+DERIVED_INPUTS = ("wH", "zH", "KH")
+
+
+def apply_values(base: ParameterSet, values: Mapping[str, object], source: str,
+                 lines: Mapping[str, int] | None = None, name: str | None = None
+                 ) -> ParameterSet:
+    """Apply user values (numbers or strings with units) to ``base``.
+
+    Parameters
+    ----------
+    base : ParameterSet
+    values : mapping of str to object
+        Parameter and interface keys (:func:`parameter_keys`); ``zH`` sets RL, ``wH`` and
+        ``KH`` are checked against the rest.
+    source : str
+        Where the values come from (``"--set"``, a file name), for the error message.
+    lines : mapping of str to int, optional
+        The line of each key in the file.
+    name : str, optional
+        The new set's name (default the base's).
+
+    Returns
+    -------
+    ParameterSet
+
+    Raises
+    ------
+    ParameterError
+        Naming the key, the value, the rule and ``source:line``.
+    """
+    lines = lines or {}
+    fields = {f.name: f for f in (*parameter_fields(), *interface_fields())}
+
+    def where(key):
+        return f"{source}:{lines[key]}" if key in lines else source
+
+    new: dict[str, float | None] = {}
+    derived: dict[str, float] = {}
+    for key, raw in values.items():
+        if key in DERIVED_INPUTS:
+            derived[key] = to_internal(raw, DERIVED[key][0] or "dimensionless", key,
+                                       where(key))
+            continue
+        if key not in fields:
+            known = ", ".join(sorted([*fields, *DERIVED_INPUTS]))
+            raise ParameterError(key, raw, f"unknown parameter (known: {known})", where(key))
+        meta = fields[key].metadata
+        kind = meta.get("kind", "float")
+        if kind in ("int", "bool"):
+            new[key] = _whole_or_bool(key, raw, kind, where(key))
+            continue
+        if meta["optional"] and isinstance(raw, str) and raw.strip().lower() in ("none", "off"):
+            new[key] = None
+            continue
+        new[key] = to_internal(raw, meta["unit"] or "dimensionless", key, where(key))
+    try:
+        params = base.replace(name=name or base.name, **new)
+    except ParameterError as exc:
+        raise ParameterError(exc.key, exc.value, exc.rule, where(exc.key)) from None
+    if "zH" in derived:
+        # zH is the seal leakage in disguise: 2 zH wH = 2/(RL C) fixes RL.
+        zH = derived.pop("zH")
+        if not zH > 0:
+            raise ParameterError("zH", zH, "must be > 0", where("zH"))
+        if "RL" in new:
+            _check_identity("zH", zH, params.zH, "2 zH wH = 2/(RL C)", where("zH"))
+        else:
+            params = params.replace(RL=1.0 / (zH * params.wH * params.C))
+    if "wH" in derived:
+        _check_identity("wH", derived["wH"], params.wH, "wH^2 = 2 D^2/(I C)", where("wH"))
+    if "KH" in derived:
+        _check_identity("KH", derived["KH"], params.KH, "KH = KS/D", where("KH"))
+    return params
+
+
+_TRUE = ("true", "yes", "on", "1")
+_FALSE = ("false", "no", "off", "0")
+
+
+def _whole_or_bool(key: str, raw: object, kind: str, source: str) -> int | bool:
+    """An integer or boolean interface value from user input."""
+    if kind == "bool":
+        if isinstance(raw, bool):
+            return raw
+        if isinstance(raw, str) and raw.strip().lower() in _TRUE + _FALSE:
+            return raw.strip().lower() in _TRUE
+        raise ParameterError(key, raw, "must be true or false (also yes/no, on/off, 1/0)",
+                             source)
+    if isinstance(raw, bool):
+        raise ParameterError(key, raw, "must be a whole number, not a boolean", source)
+    if isinstance(raw, int):
+        return raw
+    try:
+        number = float(raw.strip()) if isinstance(raw, str) else float(raw)
+    except (TypeError, ValueError):
+        raise ParameterError(key, raw, "must be a whole number", source) from None
+    if not (math.isfinite(number) and number.is_integer()):
+        raise ParameterError(key, raw, "must be a whole number", source)
+    return int(number)
+
+
+def _check_identity(key, given, computed, rule, source):
+    if not math.isclose(given, computed, rel_tol=IDENTITY_RTOL):
+        raise ParameterError(key, given,
+                             f"disagrees with the identity {rule}, which gives {computed:.6g} "
+                             f"from the other parameters (tolerance {IDENTITY_RTOL:.0e})", source)
+
+
+# --------------------------------------------------------------------------- built-in sets
+
+

@@ -1,0 +1,111 @@
+"""Figures of the gross-motion experiments, drawn from their metrics and traces."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..analysis import rootlocus as rl
+from ..design import rules
+from ..design.strategies import POPEYE_BANDWIDTH_HZ, STRATEGIES, STRATEGY_LABELS
+from ..experiments.registry import ExperimentResult
+from .bode import bode_plot
+from .rootlocus import root_locus_plot
+from .time import time_traces_plot
+
+
+def plot_gross_design(result: ExperimentResult):
+    """Root loci of the rate loop (TG) and the position loop (PG), gains marked."""
+    m, tr = result.metrics, result.traces
+    rate = rl.locus_from_columns(tr["rate_locus"], m["rate_loop_open_poles"],
+                                 m["rate_loop_zeros"])
+    pos = rl.locus_from_columns(tr["position_locus"], m["position_loop_open_poles"],
+                                m["position_loop_zeros"])
+    f1 = root_locus_plot(rate, marked_poles={f"TG = {m['TG']:.3g}": rl.as_complex(
+                             m["rate_loop_closed_poles"])},
+                         title="Rate loop root locus against TG (position loop open)",
+                         xlim=(-800, 50), ylim=(-500, 500))
+    f2 = root_locus_plot(pos, marked_poles={f"PG = {m['PG']:.3g}": rl.as_complex(
+                             m["closed_loop_poles"])},
+                         zeta_lines=rules.PG_ZETA_WINDOW,
+                         title="Position loop root locus against PG (rate loop closed at TG)",
+                         xlim=(-250, 20), ylim=(-150, 150))
+    return [f1, f2]
+
+
+def plot_gross_step(result: ExperimentResult):
+    """Command, position (exact and RK4), rate, pressure and current."""
+    tr = result.traces["step"]
+    return [time_traces_plot(tr, columns=[("thc_rad", "th_rad", "th_rk4_rad"), "th_dot_rad_s",
+                                          "dP_psi", "i_mA"],
+                             title="Step response of the position servo")]
+
+
+def plot_gross_frequency(result: ExperimentResult):
+    """Bode plot of th/thc with the bandwidth and -90 deg marked."""
+    m, bode = result.metrics, result.traces["bode"]
+    return [bode_plot(bode["f_hz"], bode["mag"], np.radians(bode["phase_deg"]),
+                      markers={"bandwidth": m["bandwidth_hz"], "-90 deg": m["phase90_hz"]},
+                      title="Closed-loop frequency response th/thc")]
+
+
+def plot_gross_strategies(result: ExperimentResult):
+    """Step responses overlaid, and the closed-loop Bode magnitudes (and phases) overlaid."""
+    step = result.traces["step"]
+    fig_step = time_traces_plot(
+        step, columns=[("thc_rad", *(f"th_{k}_rad" for k in STRATEGIES)),
+                       tuple(f"dP_{k}_psi" for k in STRATEGIES)],
+        title="Step response of the four gross-motion strategies")
+    ax_th, ax_dp = fig_step.axes[:2]
+    ax_th.lines[0].set(color="k", linestyle="--", linewidth=1.0, label="command thc")
+    for k, key in enumerate(STRATEGIES):  # the same colour for a strategy on both axes
+        for line in (ax_th.lines[k + 1], ax_dp.lines[k]):
+            line.set(color=f"C{k}", label=STRATEGY_LABELS[key])
+    ax_th.set_ylabel("th [rad]")
+    ax_dp.set_ylabel("dP [psi]")
+    ax_th.legend(loc="lower right", fontsize="small")
+    ax_dp.legend(loc="upper right", fontsize="small")
+    bode = result.traces["bode"]
+    f = bode["f_hz"]
+    first = STRATEGIES[0]
+    fig_bode = bode_plot(f, 10 ** (bode[f"mag_db_{first}"] / 20),
+                         np.radians(bode[f"phase_deg_{first}"]),
+                         title="Closed-loop frequency response th/thc of the strategies")
+    ax_mag, ax_ph = fig_bode.axes[:2]
+    ax_mag.lines[0].set_label(STRATEGY_LABELS[first])
+    for key in STRATEGIES[1:]:
+        ax_mag.semilogx(f, bode[f"mag_db_{key}"], label=STRATEGY_LABELS[key])
+        ax_ph.semilogx(f, bode[f"phase_deg_{key}"])
+    ax_mag.axhline(-3.0, color="0.5", linestyle=":", linewidth=1.0)
+    ax_mag.set_ylim(-40, 5)
+    ax_mag.legend(loc="lower left", fontsize="small")
+    return [fig_step, fig_bode]
+
+
+def plot_tach_quality(result: ExperimentResult):
+    """Bandwidth and -90 deg frequency, wD and PG against wF (log axis), 10 Hz marked."""
+    fig = time_traces_plot(result.traces["sweep"],
+                           columns=[("bandwidth_hz", "phase90_hz"), "wD_rad_s", "PG_mA_rad"],
+                           title="Tachometer quality: the loops re-designed for each tach lag")
+    axes = fig.axes
+    for ax in axes:
+        ax.set_xscale("log")
+        for line in ax.lines:
+            line.set_marker("o")
+    axes[0].lines[0].set_label("bandwidth (-3 dB)")
+    axes[0].lines[1].set_label("-90 deg phase")
+    axes[0].set_ylabel("frequency [Hz]")
+    axes[0].axhline(POPEYE_BANDWIDTH_HZ, color="0.4", linestyle="--", linewidth=1.0,
+                    label="POPEYE goal")
+    wF_goal = result.metrics["wF_for_10hz_rad_s"]
+    if math.isfinite(wF_goal):
+        axes[0].axvline(wF_goal, color="0.4", linestyle=":", linewidth=1.0)
+    axes[0].legend(loc="best", fontsize="small")
+    return [fig]
+
+
+#: Experiment name -> figure function.
+FIGURES = {"gross-design": plot_gross_design, "gross-step": plot_gross_step,
+           "gross-frequency": plot_gross_frequency, "gross-strategies": plot_gross_strategies,
+           "tach-quality": plot_tach_quality}

@@ -1,0 +1,1 @@
+"""The one simulation engine: hybrid model, compiled kernel, simulate, batch, reference."""

@@ -1,0 +1,411 @@
+"""The compiled stepping loop: exact transitions, located guard crossings, FEEL in the loop.
+
+The only stepping loop there is (:func:`run_steps`); ``docs/engine.md`` explains it.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from ..computer.interface import feel_update
+from ..model.control_laws import force_law_scalar
+
+__all__ = ["CONTROLLER_FEEL", "CONTROLLER_NONE", "DIVERGED", "RK4_NORM", "TAYLOR_TERMS",
+           "run_steps", "settle_mode"]
+
+TAYLOR_TERMS = 24
+
+
+RK4_NORM = 0.05  # ||M_balanced|| * RK4 step for the non-linear fallback
+
+
+DIVERGED = 1e12  # |state| beyond this is not physics any more
+
+
+@numba.njit(cache=True)
+def _matvec(E, z, out):
+    nz = z.shape[0]
+    for r in range(nz):
+        acc = 0.0
+        for c in range(nz):
+            acc += E[r, c] * z[c]
+        out[r] = acc
+
+
+@numba.njit(cache=True)
+def _dot(a, b):
+    acc = 0.0
+    for k in range(a.shape[0]):
+        acc += a[k] * b[k]
+    return acc
+
+
+@numba.njit(cache=True)
+def _rhs(M, z, nl_b, nl_c, law, out):
+    """z' = M z (+ the non-linear force-law correction FG (e - phi(e)))."""
+    _matvec(M, z, out)
+    if law[4] != 0.0:
+        e = _dot(nl_c, z)
+        corr = law[4] * (e - force_law_scalar(e, int(law[0]), law[1], law[2], law[3]))
+        for r in range(z.shape[0]):
+            out[r] += nl_b[r] * corr
+
+
+@numba.njit(cache=True)
+def _taylor_terms(Mb, s, z, W):
+    """W[k] = Mb^k (z / s) / k!  (balanced coordinates)."""
+    nz = z.shape[0]
+    for c in range(nz):
+        W[0, c] = z[c] / s[c]
+    for k in range(1, W.shape[0]):
+        for r in range(nz):
+            acc = 0.0
+            for c in range(nz):
+                acc += Mb[r, c] * W[k - 1, c]
+            W[k, r] = acc / k
+
+
+@numba.njit(cache=True)
+def _taylor_eval(W, s, tau, out):
+    nz = out.shape[0]
+    for c in range(nz):
+        acc = 0.0
+        for k in range(W.shape[0] - 1, -1, -1):
+            acc = acc * tau + W[k, c]
+        out[c] = acc * s[c]
+
+
+@numba.njit(cache=True)
+def _poly_eval(coef, tau):
+    acc = 0.0
+    for k in range(coef.shape[0] - 1, -1, -1):
+        acc = acc * tau + coef[k]
+    return acc
+
+
+@numba.njit(cache=True)
+def _armed(g0, dg0, scale):
+    """A guard can fire only from below; at zero, only if it is moving down (just entered)."""
+    tol = 1e-12 * scale
+    return g0 < -tol or (g0 <= tol and dg0 < 0.0)
+
+
+@numba.njit(cache=True)
+def _hermite_peak(g0, dg0, g1, dg1, h):
+    """Largest value of the cubic through (0, g0, dg0) and (h, g1, dg1), sampled."""
+    best = max(g0, g1)
+    for k in range(1, 16):
+        t = k / 16.0
+        h00 = 2 * t**3 - 3 * t**2 + 1
+        h10 = t**3 - 2 * t**2 + t
+        h01 = -2 * t**3 + 3 * t**2
+        h11 = t**3 - t**2
+        v = h00 * g0 + h10 * h * dg0 + h01 * g1 + h11 * h * dg1
+        best = max(best, v)
+    return best
+
+
+@numba.njit(cache=True)
+def _crossing(g0, g1, dg0, dg1, scale, h):
+    """Whether a guard with values g0, g1 and slopes dg0, dg1 at a step's ends may cross
+    upward inside it (at the end, or in a graze that rises and falls back)."""
+    if g1 < 0.0 and (dg0 <= 0.0 or dg1 >= 0.0):
+        return False
+    if not _armed(g0, dg0, max(scale, 1e-300)):
+        return False
+    if g1 >= 0.0:
+        return True
+    return _hermite_peak(g0, dg0, g1, dg1, h) >= 0.0
+
+
+@numba.njit(cache=True)
+def _guard_fires(G, S, m, k, z0, z1, s0, s1, h):
+    """:func:`_crossing` for guard k of mode m between states z0 and z1.
+
+    The guard's slopes are ``S[m, k] . s0`` and ``S[m, k] . s1``: the exact path passes the
+    rows ``GM = G M`` and the states themselves; RK4 passes ``G`` and the right-hand side
+    values (which include the non-linear force law). Indexes the tables directly: array
+    views in the hot loop cost reference counting.
+    """
+    g0 = g1 = dg0 = dg1 = scale = 0.0
+    for c in range(z0.shape[0]):
+        a, b = G[m, k, c], S[m, k, c]
+        g0 += a * z0[c]
+        g1 += a * z1[c]
+        dg0 += b * s0[c]
+        dg1 += b * s1[c]
+        scale += abs(a * z0[c])
+    return _crossing(g0, g1, dg0, dg1, scale, h)
+
+
+@numba.njit(cache=True)
+def _matvec_mode(E, m, z, out):
+    """out = E[m] z, indexing E directly (no view)."""
+    nz = z.shape[0]
+    for r in range(nz):
+        acc = 0.0
+        for c in range(nz):
+            acc += E[m, r, c] * z[c]
+        out[r] = acc
+
+
+@numba.njit(cache=True)
+def _first_root(coef, length, scale):
+    """First tau in (0, length] where the polynomial turns >= 0 after being < 0; -1 if none."""
+    n = 64
+    t_prev = 0.0
+    v_prev = _poly_eval(coef, 0.0)
+    seen_negative = v_prev < 0.0 or (v_prev <= 1e-12 * scale)
+    for k in range(1, n + 1):
+        t = length * k / n
+        v = _poly_eval(coef, t)
+        if v < 0.0:
+            seen_negative = True
+        elif seen_negative:
+            lo, hi = t_prev, t
+            for _ in range(80):  # bisection to round-off: robust, and the interval is tiny
+                mid = 0.5 * (lo + hi)
+                if _poly_eval(coef, mid) >= 0.0:
+                    hi = mid
+                else:
+                    lo = mid
+                if hi - lo <= 1e-16 * max(length, 1e-300):
+                    break
+            return hi
+        t_prev, v_prev = t, v
+    return -1.0
+
+
+@numba.njit(cache=True)
+def _rk4(M, z, h, nl_b, nl_c, law, out, k1, k2, k3, k4, tmp):
+    nz = z.shape[0]
+    _rhs(M, z, nl_b, nl_c, law, k1)
+    for c in range(nz):
+        tmp[c] = z[c] + 0.5 * h * k1[c]
+    _rhs(M, tmp, nl_b, nl_c, law, k2)
+    for c in range(nz):
+        tmp[c] = z[c] + 0.5 * h * k2[c]
+    _rhs(M, tmp, nl_b, nl_c, law, k3)
+    for c in range(nz):
+        tmp[c] = z[c] + h * k3[c]
+    _rhs(M, tmp, nl_b, nl_c, law, k4)
+    for c in range(nz):
+        out[c] = z[c] + h / 6.0 * (k1[c] + 2 * k2[c] + 2 * k3[c] + k4[c])
+
+
+@numba.njit(cache=True)
+def _switch(z, mode, j, g_target, g_clamp, g_value):
+    ci = g_clamp[mode, j]
+    if ci >= 0:
+        z[ci] = g_value[mode, j]
+    return g_target[mode, j]
+
+
+@numba.njit(cache=True)
+def _advance_linear(z, mode, Estep, Esub, n_sub, hsub, M, Mb, S, G, GM, n_g, g_target,
+                    g_clamp, g_value, work):
+    """One held-input step of the exact transition, with guard crossings located.
+
+    The guards' slopes come from the rows ``GM = G M`` (one dot product each), so the
+    common step, with no crossing near, costs one transition matvec and a few dots.
+    """
+    nz = z.shape[0]
+    z1 = work[0]
+    _matvec_mode(Estep, mode, z, z1)
+    fired = False
+    for k in range(n_g[mode]):
+        if _guard_fires(G, GM, mode, k, z, z1, z, z1, hsub * n_sub):
+            fired = True
+            break
+    if not fired:
+        for c in range(nz):
+            z[c] = z1[c]
+        return mode
+    zt, W = work[3], work[8:]
+    coef = np.empty(W.shape[0])
+    for _ in range(n_sub):
+        remaining = hsub
+        full = True
+        while remaining > 0.0:
+            if full:
+                _matvec(Esub[mode], z, z1)
+            else:
+                _taylor_terms(Mb[mode], S[mode], z, W)
+                _taylor_eval(W, S[mode], remaining, z1)
+            best_t, best_j = 2.0 * remaining, -1
+            first = True
+            for k in range(n_g[mode]):
+                if not _guard_fires(G, GM, mode, k, z, z1, z, z1, remaining):
+                    continue
+                if first:
+                    _taylor_terms(Mb[mode], S[mode], z, W)
+                    first = False
+                scale = 0.0
+                for c in range(nz):
+                    scale += abs(G[mode, k, c] * z[c])
+                for q in range(W.shape[0]):
+                    coef[q] = _dot(G[mode, k] * S[mode], W[q])
+                t = _first_root(coef, remaining, max(scale, 1e-300))
+                if t >= 0.0 and t < best_t:
+                    best_t, best_j = t, k
+            if best_j < 0:
+                for c in range(nz):
+                    z[c] = z1[c]
+                break
+            _taylor_eval(W, S[mode], best_t, zt)
+            for c in range(nz):
+                z[c] = zt[c]
+            mode = _switch(z, mode, best_j, g_target, g_clamp, g_value)
+            remaining -= best_t
+            full = False
+            if remaining <= 1e-14 * hsub:
+                break
+    return mode
+
+
+@numba.njit(cache=True)
+def _advance_rk4(z, mode, h, n_rk, M, G, n_g, g_target, g_clamp, g_value, nl_b, nl_c, law,
+                 work):
+    """One held-input step of fixed-step RK4 (non-linear force law), guards by Hermite."""
+    nz = z.shape[0]
+    z1, dz0, dz1, k1, k2, k3, k4, tmp = (work[0], work[1], work[2], work[4], work[5],
+                                         work[6], work[7], work[8])
+    hs = h / n_rk
+    for _ in range(n_rk):
+        remaining = hs
+        while remaining > 0.0:
+            _rk4(M[mode], z, remaining, nl_b, nl_c, law, z1, k1, k2, k3, k4, tmp)
+            _rhs(M[mode], z, nl_b, nl_c, law, dz0)
+            _rhs(M[mode], z1, nl_b, nl_c, law, dz1)
+            best_t, best_j = 2.0 * remaining, -1
+            for k in range(n_g[mode]):
+                if not _guard_fires(G, G, mode, k, z, z1, dz0, dz1, remaining):
+                    continue
+                g0, g1 = _dot(G[mode, k], z), _dot(G[mode, k], z1)
+                d0, d1 = _dot(G[mode, k], dz0) * remaining, _dot(G[mode, k], dz1) * remaining
+                coef = np.array([g0, d0, -3 * g0 - 2 * d0 + 3 * g1 - d1,
+                                 2 * g0 + d0 - 2 * g1 + d1])
+                t = _first_root(coef, 1.0, abs(g0) + abs(g1) + 1e-300)
+                if t >= 0.0 and t * remaining < best_t:
+                    best_t, best_j = t * remaining, k
+            if best_j < 0:
+                for c in range(nz):
+                    z[c] = z1[c]
+                break
+            _rk4(M[mode], z, best_t, nl_b, nl_c, law, tmp, k1, k2, k3, k4, work[3])
+            for c in range(nz):
+                z[c] = tmp[c]
+            mode = _switch(z, mode, best_j, g_target, g_clamp, g_value)
+            remaining -= best_t
+            if remaining <= 1e-14 * hs:
+                break
+    return mode
+
+
+@numba.njit(cache=True)
+def settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value):
+    """The mode a held-input jump puts the state in.
+
+    A mode's domain is where all its guards are negative. Guards fire on crossings while
+    the state moves; a jump of an input (a schedule, the D/A) can move a guard past zero
+    at once, so after a jump every guard already positive takes its transition.
+    """
+    for _ in range(8):  # a jump crosses at most one guard per limit (contact, pressure, current)
+        moved = False
+        for k in range(n_g[mode]):
+            g = scale = 0.0
+            for c in range(z.shape[0]):
+                g += G[mode, k, c] * z[c]
+                scale += abs(G[mode, k, c] * z[c])
+            if g > 1e-12 * scale:
+                mode = _switch(z, mode, k, g_target, g_clamp, g_value)
+                moved = True
+                break
+        if not moved:
+            break
+    return mode
+
+
+#: Controller kinds of :func:`run_steps`: none (continuous experiments) or FEEL.
+CONTROLLER_NONE = 0
+CONTROLLER_FEEL = 1
+
+
+@numba.njit(cache=True)
+def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk4):
+    """The stepping loop, the only one: ``n_steps`` held-input steps of length ``h``.
+
+    Parameters (grouped as :func:`hydroservo.sim.simulate.kernel_arguments` packs them)
+    ----------
+    z : float array (nz,)
+        The augmented state, advanced in place.
+    mode : int
+        Initial mode index.
+    plant : tuple
+        ``Estep, Esub, n_sub, n_rk, M, Mb, S, G, GM, n_g, g_target, g_clamp, g_value, nl_b,
+        nl_c, law``: transitions over a step and a sub-step, mode matrices (plain and
+        balanced with their scale), guard rows, their slope rows ``G M``, counts, targets and
+        clamps, and the non-linear force law.
+    schedule : tuple
+        ``sched_step, sched_index, sched_value``: held inputs written at given steps.
+    controller : tuple
+        ``kind, ctrl_int, ctrl_real, mem, io, noise, F_row`` (:data:`CONTROLLER_FEEL`: FEEL
+        through :func:`hydroservo.computer.interface.feel_update` at every step).
+    recorder : tuple
+        ``rec_every, rec_z, rec_mode``: keep every ``rec_every``-th step (0: none).
+    use_rk4 : bool
+        Fixed-step RK4 instead of the exact transitions.
+
+    Returns
+    -------
+    (int, int, int)
+        Steps done (< n_steps: diverged), final mode, records written.
+    """
+    (Estep, Esub, n_sub, n_rk, M, Mb, S, G, GM, n_g, g_target, g_clamp, g_value, nl_b, nl_c,
+     law) = plant
+    sched_step, sched_index, sched_value = schedule
+    kind, ctrl_int, ctrl_real, mem, io, noise, F_row = controller
+    rec_every, rec_z, rec_mode = recorder
+    nz = z.shape[0]
+    work = np.zeros((8 + TAYLOR_TERMS, nz))
+    linear = law[4] == 0.0 and not use_rk4
+    q = 0
+    n_rec = 0
+    pending = 0.0  # D/A value computed, applied one update later (computation delay)
+    for k in range(n_steps + 1):
+        jumped = False
+        while q < sched_step.shape[0] and sched_step[q] == k:
+            z[sched_index[q]] = sched_value[q]
+            q += 1
+            jumped = True
+        if jumped:
+            mode = settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value)
+        if kind == CONTROLLER_FEEL:
+            force = 0.0
+            for c in range(nz):
+                force += F_row[mode, c] * z[c]
+            value = feel_update(mem, io, force, k * h, noise[k], ctrl_int, ctrl_real)
+            if ctrl_int[6] > 0:
+                z[ctrl_int[0]] = pending
+                pending = value
+            else:
+                z[ctrl_int[0]] = value
+            mode = settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value)
+        if rec_every > 0 and k % rec_every == 0 and n_rec < rec_z.shape[0]:
+            for c in range(nz):
+                rec_z[n_rec, c] = z[c]
+            rec_mode[n_rec] = mode
+            n_rec += 1
+        if k == n_steps:
+            break
+        if linear:
+            mode = _advance_linear(z, mode, Estep, Esub, n_sub, h / n_sub, M, Mb, S, G, GM,
+                                   n_g, g_target, g_clamp, g_value, work)
+        else:
+            mode = _advance_rk4(z, mode, h, n_rk, M, G, n_g, g_target, g_clamp, g_value,
+                                nl_b, nl_c, law, work)
+        for c in range(nz):
+            if not abs(z[c]) < DIVERGED:
+                return k + 1, mode, n_rec
+    return n_steps, mode, n_rec

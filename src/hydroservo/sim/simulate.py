@@ -1,0 +1,291 @@
+"""Simulate one case: :func:`simulate`, the :class:`Simulation` it returns, :class:`Scenario`."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..computer import feel
+from ..computer.interface import FeelController
+from ..errors import SimulationDivergedError
+from .hybrid import CONTACT, FREE, HybridModel, Mode
+from .kernel import CONTROLLER_FEEL, CONTROLLER_NONE, DIVERGED, RK4_NORM, run_steps
+
+__all__ = ["Scenario", "Simulation", "simulate"]
+
+
+@dataclass
+class Scenario:
+    """What to simulate: a model, where it starts, what drives it, for how long.
+
+    The scenario builders of :mod:`hydroservo.sim.scenarios` return these;
+    :func:`simulate` runs one and :func:`hydroservo.simulate_batch` many.
+
+    Attributes
+    ----------
+    model : HybridModel
+    t_end : float
+        Duration, s.
+    dt : float or None
+        Output step, s; None with a controller (its update period).
+    z0 : np.ndarray
+        Initial augmented state.
+    schedule : list of (time_s, input_name, value)
+        Held inputs changed at given times.
+    controller : FeelController or None
+        The digital computer in the loop.
+    mode : Mode or None
+        Initial mode (default: the one ``z0`` is in).
+    """
+
+    model: HybridModel
+    t_end: float
+    dt: float | None
+    z0: np.ndarray
+    schedule: list = field(default_factory=list)
+    controller: FeelController | None = None
+    mode: Mode | None = None
+
+    @property
+    def step_s(self) -> float:
+        """The step the engine takes: the controller's period, else ``dt``."""
+        return self.controller.period_s if self.controller is not None else self.dt
+
+    def simulate(self, **options) -> Simulation:
+        """:func:`simulate` of this scenario (``options``: record_every, method, ...)."""
+        return simulate(self, **options)
+
+
+@dataclass
+class Simulation:
+    """What :func:`simulate` returns: time, the recorded ``z``, modes and outputs."""
+
+    model: HybridModel
+    t: np.ndarray
+    z: np.ndarray
+    mode: np.ndarray
+    memory: np.ndarray | None = None
+    io: np.ndarray | None = None
+
+    def state(self, name: str) -> np.ndarray:
+        return self.z[:, self.model.index(name)]
+
+    def output(self, name: str) -> np.ndarray:
+        rows = self.model.output_rows(name)[self.mode]
+        return np.einsum("ij,ij->i", rows, self.z)
+
+    def signal(self, name: str) -> np.ndarray:
+        """A state, an input or an output by name."""
+        if name in self.model.outputs:
+            return self.output(name)
+        return self.z[:, self.model.index(name)]
+
+    def in_contact(self) -> np.ndarray:
+        """Whether each record is in contact with the barrier."""
+        return np.array([self.model.modes[m].contact == CONTACT for m in self.mode])
+
+    def trace(self, columns: dict[str, str]) -> dict[str, np.ndarray]:
+        """Named columns, time first: ``{"t_s": t, column: signal(name), ...}``.
+
+        Parameters
+        ----------
+        columns : dict of str to str
+            Column name (with its unit, ``"force_lb"``) to signal name (``"F"``), or to
+            ``"contact"`` (1.0 in contact, else 0.0).
+        """
+        out = {"t_s": self.t}
+        for column, name in columns.items():
+            out[column] = (self.in_contact().astype(float) if name == "contact"
+                           else self.signal(name))
+        return out
+
+    def to_pandas(self):
+        """Every state, input and output against time, as a pandas DataFrame."""
+        import pandas as pd
+
+        names = self.model.states + self.model.inputs
+        data = {"t_s": self.t, **{n: self.signal(n) for n in names},
+                **{n: self.output(n) for n in self.model.outputs if n not in names}}
+        return pd.DataFrame(data)
+
+
+def simulate(model: HybridModel | Scenario, t_end: float | None = None,
+             dt: float | None = None, z0: np.ndarray | None = None,
+             mode: Mode | None = None, schedule: Sequence[tuple[float, str, float]] | None = None,
+             controller: FeelController | None = None, record_every: int = 1,
+             method: str = "exact", rk4_step_s: float | None = None) -> Simulation:
+    """Simulate one case.
+
+    Parameters
+    ----------
+    model : HybridModel or Scenario
+        From :func:`~hydroservo.sim.hybrid.build_model`, or a whole :class:`Scenario`
+        (its fields then fill ``dt`` ... ``mode``; ``t_end`` may still be given).
+    t_end : float
+        Duration, s.
+    dt : float, optional
+        Output step, s (the engine is exact between steps, so ``dt`` sets only where
+        results are seen). With a controller the step is its update period and ``dt`` may
+        be left out.
+    z0 : np.ndarray, optional
+        Initial augmented state (:meth:`HybridModel.initial_z`); default all zero.
+    mode : Mode, optional
+        Initial mode; default: from the sign of the contact gap at ``z0``.
+    schedule : list of (time_s, input_name, value)
+        Held inputs changed at given times (rounded to the step grid).
+    controller : FeelController, optional
+        The digital computer; it sets ``thc`` at every update.
+    record_every : int
+        Keep every n-th step (0: keep nothing but the end).
+    method : {"exact", "rk4"}
+        ``"exact"``: matrix-exponential transitions (the default; a non-linear force law
+        forces RK4). ``"rk4"``: fixed-step 4th-order Runge-Kutta inside each step, as the
+        thesis integrated (sub-steps keep ``||M|| h`` below 0.05).
+    rk4_step_s : float, optional
+        The RK4 step instead of that automatic one (rounded to divide ``dt``): to see what
+        a coarser fixed step, such as the thesis's, does to the answer.
+
+    Returns
+    -------
+    Simulation
+
+    Raises
+    ------
+    SimulationDivergedError
+        When the state leaves the physical range (an unstable loop).
+    """
+    if isinstance(model, Scenario):
+        s = model
+        model, t_end, z0 = s.model, s.t_end if t_end is None else t_end, s.z0
+        dt = s.dt if dt is None else dt
+        schedule, controller, mode = s.schedule, s.controller, s.mode
+    dt = step_of(controller, dt)
+    if t_end is None:
+        raise ValueError("simulate needs t_end")
+    if not (dt > 0 and t_end > 0):
+        raise ValueError("t_end and dt must be positive")
+    if method not in ("exact", "rk4"):
+        raise ValueError(f"method must be 'exact' or 'rk4', not {method!r}")
+    if record_every < 0:
+        raise ValueError(f"record_every = {record_every}: 0 (the end only) or more")
+    if controller is not None and "thc" not in model.inputs:
+        raise ValueError("the digital controller sets the position command thc: it needs the "
+                         "analog servo model, build_model(p, 'servo')")
+    n_steps = int(round(t_end / dt))
+    z = model.initial_z() if z0 is None else np.array(z0, dtype=float)
+    m0 = initial_mode(model, z, mode)
+    if rk4_step_s is not None and not 0 < rk4_step_s <= dt:
+        raise ValueError(f"rk4_step_s = {rk4_step_s}: must lie in (0, dt = {dt}]")
+    plant, sched, F_row = kernel_arguments(model, dt, schedule, rk4_step_s)
+    rec_every = max(record_every, 0)
+    n_rec = n_steps // rec_every + 1 if rec_every else 1
+    rec_z = np.zeros((n_rec, model.nz))
+    rec_mode = np.zeros(n_rec, dtype=np.int64)
+    ctrl_int, ctrl_real, mem, io, noise = controller_arrays(model, controller, n_steps)
+    ctrl = (CONTROLLER_FEEL if controller else CONTROLLER_NONE, ctrl_int, ctrl_real, mem, io,
+            noise, F_row)
+    done, mode_end, n_got = run_steps(z, m0, n_steps, dt, plant, sched, ctrl,
+                                      (rec_every, rec_z, rec_mode), method == "rk4")
+    if done < n_steps:
+        raise SimulationDivergedError(
+            f"the simulation diverged at t = {done * dt:.4g} s (a state passed "
+            f"{DIVERGED:.0e}): the loop is unstable with these parameters")
+    if not rec_every:
+        rec_z[0], rec_mode[0] = z, mode_end
+    t = np.arange(n_got) * dt * rec_every if rec_every else np.array([n_steps * dt])
+    return Simulation(model, t, rec_z[:n_got] if rec_every else rec_z, rec_mode[:len(t)],
+                      memory=mem if controller else None, io=io if controller else None)
+
+
+def initial_mode(model: HybridModel, z: np.ndarray, mode: Mode | None = None) -> int:
+    """Index of the initial mode: ``mode``, or the one the state ``z`` is in.
+
+    Contact from the sign of the gap; the pressure and current limits from the initial
+    pressure and the loops' initial current command (a step command saturates at once).
+    A pressure beyond its limit is clamped to it in ``z``.
+    """
+    if mode is None:
+        gap = z[model.index("th")] - z[model.index("thB")]
+        contact = CONTACT if gap > 0 else FREE
+        pressure = current = 0
+        p = model.params
+        if p is not None and p.pressure_limit_psi is not None:
+            dP = model.index("dP")
+            if abs(z[dP]) >= p.pressure_limit_psi:
+                pressure = 1 if z[dP] > 0 else -1
+                z[dP] = pressure * p.pressure_limit_psi
+        if p is not None and p.current_limit_mA is not None:
+            row = model.output_rows("i_cmd")[model.mode_index(Mode(contact))]
+            i_cmd = float(row @ z)
+            if abs(i_cmd) > p.current_limit_mA:
+                current = 1 if i_cmd > 0 else -1
+        mode = Mode(contact, pressure, current)
+    return model.mode_index(mode)
+
+
+def kernel_arguments(model: HybridModel, dt: float, schedule=None,
+                     rk4_step_s: float | None = None) -> tuple[tuple, tuple, np.ndarray]:
+    """The arguments of :func:`~hydroservo.sim.kernel.run_steps` that depend on the model,
+    the step and the schedule.
+
+    Shared by :func:`simulate` and :func:`hydroservo.sim.batch.simulate_batch`, so that both
+    hand the one stepping loop the same arrays.
+
+    Returns
+    -------
+    plant : tuple
+        ``Estep, Esub, n_sub, n_rk, M, Mb, S, G, GM, n_g, g_target, g_clamp, g_value,
+        nl_b, nl_c, law`` in the order of ``run_steps`` (``GM``: the guards' slope rows).
+    sched : tuple
+        ``sched_step, sched_index, sched_value``.
+    F_row : np.ndarray
+        The force output row of every mode (what the controller's A/D converts).
+    """
+    model.check_stable()
+    Estep, Esub, n_sub = model.tables(dt)
+    n_rk = (max(1, math.ceil(dt * model.norm / RK4_NORM)) if rk4_step_s is None
+            else max(1, round(dt / rk4_step_s)))
+    plant = (Estep, Esub, n_sub, n_rk, model.M, model.M_balanced, model.scale, model.guards,
+             model.guard_slopes, model.n_guards, model.guard_target, model.guard_clamp,
+             model.guard_value, model.nl_b, model.nl_c, np.array(model.nl_law, dtype=float))
+    events = sorted(schedule or [], key=lambda e: e[0])
+    sched = (np.array([int(round(t / dt)) for t, _, _ in events], dtype=np.int64),
+             np.array([model.index(name) for _, name, _ in events], dtype=np.int64),
+             np.array([v for _, _, v in events], dtype=float))
+    return plant, sched, model.output_rows("F").copy()
+
+
+def controller_arrays(model: HybridModel, controller: FeelController | None, n_steps: int
+                      ) -> tuple[np.ndarray, ...]:
+    """``ctrl_int, ctrl_real, mem, io, noise`` of a controller for ``run_steps``.
+
+    FEEL's memory and I/O words come back after START, the noise drawn for every update.
+    Without a controller, placeholders of the right types.
+    """
+    if controller is None:
+        return (np.zeros(7, dtype=np.int64), np.zeros(5), np.zeros(1, dtype=np.int64),
+                np.zeros(feel.IO_SIZE, dtype=np.int64), np.zeros(n_steps + 1))
+    mem, io = controller.started()
+    return (controller.int_row(model.index("thc")), controller.real_row(), mem, io,
+            controller.noise(n_steps + 1))
+
+
+def step_of(controller: FeelController | None, dt: float | None) -> float:
+    """The engine's step: the controller's update period, else ``dt``.
+
+    Raises
+    ------
+    ValueError
+        Without either, or when ``dt`` disagrees with the controller's period.
+    """
+    if controller is None:
+        if dt is None:
+            raise ValueError("dt is needed without a controller (the output step)")
+        return dt
+    if dt is not None and not math.isclose(dt, controller.period_s, rel_tol=1e-9):
+        raise ValueError(f"dt = {dt:g} s disagrees with the controller's update period "
+                         f"{controller.period_s:g} s (1/update_hz): leave dt out")
+    return controller.period_s
