@@ -40,7 +40,7 @@ def _plot(result):
 
 TOY = Experiment(
     "cli-step", "toy first-order step (tests only)", _step,
-    (Setting("tau_s", 0.05, "s", "time constant", low=1e-3),
+    settings=(Setting("tau_s", 0.05, "s", "time constant", low=1e-3),
      Setting("duration_s", 0.5, "s", "simulated time", low=0.0),
      Setting("two_traces", False, "", "also an error trace", kind="bool")),
     group="toy group",

@@ -59,7 +59,8 @@ def _bad_plot(result):
 
 
 LAG = Experiment("rep-lag", "first-order lag, step and Bode", _lag,
-                 (Setting("tau_s", 0.1, "s", "time constant", low=1e-3),), group="gross motion")
+                 settings=(Setting("tau_s", 0.1, "s", "time constant", low=1e-3),),
+                 group="gross motion")
 DIVERGES = Experiment("rep-diverges", "always diverges", _diverges, group="fine motion")
 BUG = Experiment("rep-bug", "raises a plain exception", _bug, group="fine motion")
 BAD_PLOT = Experiment("rep-bad-plot", "runs, but its plot raises",

@@ -11,13 +11,17 @@ Parameter sets
 Model (python-control named blocks)
     servo_loop -- the analog servo (rate and position loops closed), free or in contact.
     fine_loop -- the servo plus the continuous model of the computer (9 states).
-    rate_loop_open, position_loop_open -- open loops of the TG and PG root loci.
-    fg1_loop_open, fg_loop_open -- open loops of the FG1 and FG root loci.
+    rate_loop_open -- the open rate loop of the TG root locus.
+    position_loop_open -- the open position loop of the PG root locus.
+    fg1_loop_open -- the open direct-force loop of the FG1 root locus.
+    fg_loop_open -- the open computer force loop of the FG root locus.
 
 Design (gains by stated rules)
     gross_design -- TG by the breakaway rule, PG by the dominant damping.
-    rate_gain, position_gain -- the two gross-motion rules alone.
-    direct_force_gain, computer_force_gain -- FG1 and FG by a gain margin.
+    rate_gain -- TG alone: the hydraulic poles meet on the real axis.
+    position_gain -- PG alone: the dominant pair has the target damping.
+    direct_force_gain -- FG1 by a gain margin on the contact loop.
+    computer_force_gain -- FG by a gain margin on the 9-state loop.
     worn_seal -- the worn-seal set made consistent (smallest stable zH).
 
 Simulation (one engine)
@@ -25,23 +29,34 @@ Simulation (one engine)
     simulate -- one case: exact transitions, located guard crossings, FEEL in the loop.
     simulate_batch -- many cases through the same compiled loop, in parallel.
     simulate_reference -- the same case by scipy's solve_ivp (the independent check).
-    Scenario, Simulation -- what to simulate, and what a simulation returns.
+    Scenario -- what to simulate: model, start, inputs, controller, duration.
+    Simulation -- what a simulation returns: time, states, modes, outputs.
     FeelController -- the digital computer in the loop (FEEL behind the interface).
+    feel_memory -- FEEL's memory for a held commanded rate (COMRAT word).
     scenarios -- builders of the thesis's runs: step, approach, rig, computer_failure.
 
 Analysis
     step_metrics -- rise, overshoot, settling of a step response.
-    frequency_metrics, frequency_response, position_response -- bandwidth, -90 deg, roll-off.
-    root_locus_data, closed_loop_poles -- root loci sorted into branches.
-    breakaway_gain, gain_for_damping, max_stable_gain -- root-locus gain rules.
-    damping_ratio, natural_frequency, pole_table, contact_poles -- poles in words.
+    frequency_metrics -- bandwidth, -90 deg and roll-off of a frequency response.
+    position_response -- th/thc of a servo loop at given frequencies, with its metrics.
+    root_locus_data -- closed-loop poles over a grid of gains, sorted into branches.
+    closed_loop_poles -- the closed-loop poles at one gain.
+    breakaway_gain -- the gain where two branches meet on the real axis.
+    gain_for_damping -- the gain that gives the dominant poles a damping ratio.
+    max_stable_gain -- the largest gain before a pole crosses the imaginary axis.
+    damping_ratio -- the damping ratio of a pole.
+    natural_frequency -- the natural frequency of a pole, rad/s.
+    pole_table -- poles with their natural frequency, damping and time constant.
+    contact_poles -- the 9-state loop's poles with the sensor on a rigid barrier.
     static_contact_stiffness -- the servo's DC contact stiffness F/thc.
-    detect_limit_cycle, rule_predicts_limit_cycle -- limit cycles from quantisation.
+    detect_limit_cycle -- is a force trace a sustained oscillation after contact?
+    rule_predicts_limit_cycle -- the thesis's 2-LSB rule.
 
 Experiments, figures
     run_experiment -- run a named experiment of the thesis with --set style overrides.
     figures_for -- the figures of an experiment's result.
-    (``hydroservo.experiments.experiments()`` lists them.)
+
+``hydroservo.experiments.experiments()`` lists the experiments.
 """
 
 from __future__ import annotations
@@ -65,7 +80,7 @@ _HOMES = {
     "Simulation": "sim.simulate", "simulate_batch": "sim.batch",
     "simulate_reference": "sim.reference",
     "step_metrics": "analysis.response", "frequency_metrics": "analysis.response",
-    "frequency_response": "analysis.response", "position_response": "analysis.response",
+    "position_response": "analysis.response", "feel_memory": "computer.scaling",
     "root_locus_data": "analysis.rootlocus", "closed_loop_poles": "analysis.rootlocus",
     "breakaway_gain": "analysis.rootlocus", "gain_for_damping": "analysis.rootlocus",
     "max_stable_gain": "analysis.rootlocus", "damping_ratio": "analysis.poles",

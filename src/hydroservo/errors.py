@@ -40,6 +40,14 @@ class SettingError(HydroservoError):
     """An experiment setting (``--set rate=...``) is unknown or out of range."""
 
 
+class InterfaceError(ParameterError, SettingError):
+    """A field of the computer's interface (A/D, D/A, shifts, update rate) is out of range.
+
+    Both a parameter error (the interface is part of the parameter set) and a setting error
+    (the digital experiments' knobs it replaced raised that).
+    """
+
+
 class UnstableDesignError(HydroservoError):
     """A closed loop built from the parameters is unstable where stability is required."""
 

@@ -174,8 +174,11 @@ def test_feel_clamps_the_rate_at_limitr_so_larger_rates_are_refused():
     ("adc_offset_counts", math.inf), ("lb_per_count", math.nan), ("force_shift", 18),
     ("hum_lb", -1.0)])
 def test_rig_interface_refuses_bad_fields(field, value):
-    # the interface is part of the parameter set: a bad field is a ParameterError
+    # the interface is part of the parameter set: a bad field is a parameter error, and a
+    # setting error as the digital experiments' knobs raised before
     with pytest.raises(ParameterError, match=field):
+        RigInterface(**{field: value})
+    with pytest.raises(SettingError, match=field):
         RigInterface(**{field: value})
 
 

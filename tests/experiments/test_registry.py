@@ -55,7 +55,7 @@ def isolated_registry(monkeypatch):
 
 @pytest.fixture
 def toy():
-    return register(Experiment("toy-lag", "first-order lag step", _first_order, SETTINGS))
+    return register(Experiment("toy-lag", "first-order lag step", _first_order, settings=SETTINGS))
 
 
 # --------------------------------------------------------------------------- declaring
@@ -83,7 +83,7 @@ def test_duplicate_experiment_name_is_rejected(toy):
 def test_setting_named_like_a_parameter_is_rejected():
     with pytest.raises(ValueError, match="names of parameters"):
         register(Experiment("toy-shadow", "x", _first_order,
-                            (Setting("PG", 1.0, "mA/rad", "shadows PG"),)))
+                            settings=(Setting("PG", 1.0, "mA/rad", "shadows PG"),)))
 
 
 def test_setting_whose_default_breaks_its_range_is_rejected():
@@ -186,7 +186,7 @@ def test_run_function_is_told_which_parameters_the_user_set(toy):
         seen.update(settings)
         return ExperimentResult("toy-seen")
 
-    register(Experiment("toy-seen", "records its settings", run, SETTINGS[:1]))
+    register(Experiment("toy-seen", "records its settings", run, settings=SETTINGS[:1]))
     result = run_experiment("toy-seen", overrides={"PG": "20", "tau_s": "0.2"})
     assert seen[registry.OVERRIDDEN_PARAMETERS] == ("PG",)
     assert result.settings == {"tau_s": 0.2}  # the marker is not a setting
@@ -195,7 +195,8 @@ def test_run_function_is_told_which_parameters_the_user_set(toy):
 def test_setting_may_not_use_the_reserved_overridden_parameters_name():
     with pytest.raises(ValueError, match="reserved"):
         register(Experiment("toy-reserved", "x", _first_order,
-                            (Setting(registry.OVERRIDDEN_PARAMETERS, "", "", "x", kind="str"),)))
+                            settings=(Setting(registry.OVERRIDDEN_PARAMETERS, "", "", "x",
+                                              kind="str"),)))
 
 
 def test_params_argument_accepts_a_parameter_set_object(toy):

@@ -1,6 +1,6 @@
 """The engine against a tight solve_ivp reference: peak force and trajectories to 1e-6.
 
-The reference (:func:`hydroservo.batch.simulate_reference`) integrates the engine's own
+The reference (:func:`hydroservo.sim.reference.simulate_reference`) integrates the engine's own
 mode matrices ``model.M[mode]`` with DOP853 or Radau at rtol 1e-10 to 1e-12, stops at
 each guard crossing (a terminal ``solve_ivp`` event) and restarts in the new mode; on the
 digital rig it restarts at every update and runs FEEL in Python between the restarts.

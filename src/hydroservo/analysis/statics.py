@@ -60,7 +60,8 @@ def droop_lead_rad(p: ParameterSet, force_lb: float) -> float:
 def droop_rad_per_lb(sys: ct.StateSpace) -> float:
     """Static deflection of the servoed arm per lbf held at the sensor, rad/lbf (>= 0).
 
-    The DC gain th/F_load of a closed loop of :func:`strategy_loop` (or
+    The DC gain th/F_load of a closed servo loop (a strategy's of
+    :mod:`hydroservo.design.strategies`, or
     :func:`hydroservo.model.loops.servo_loop`): leakage, and load pressure fed back against the
     valve, make the position servo give way under a load.
     """

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numba
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import InterfaceError
 from . import feel
 
 __all__ = ["DEFAULT_INTERFACE", "INTERFACE_KEYS", "FeelController", "RigInterface",
@@ -21,9 +21,9 @@ __all__ = ["DEFAULT_INTERFACE", "INTERFACE_KEYS", "FeelController", "RigInterfac
 
 
 def _f(unit: str, doc: str, low: float | None = None, high: float | None = None,
-       kind: str = "float"):
+       kind: str = "float", low_open: bool = False):
     """Field metadata, in the form :mod:`hydroservo.params` reads for every parameter."""
-    return {"unit": unit, "doc": doc, "low": low, "high": high, "low_open": False,
+    return {"unit": unit, "doc": doc, "low": low, "high": high, "low_open": low_open,
             "optional": False, "group": "interface", "kind": kind}
 
 
@@ -64,8 +64,8 @@ class RigInterface:
     """
 
     update_hz: float = field(default=2000.0, metadata=_f(
-        "Hz", "computer program update rate", low=1e-3, high=1e6))
-    adc_bits: int = field(default=12, metadata=_f("", "A/D resolution, bits", 1, 18, "int"))
+        "Hz", "computer program update rate", low=0.0, low_open=True))
+    adc_bits: int = field(default=12, metadata=_f("", "A/D resolution, bits", 2, 18, "int"))
     lb_per_count: float = field(default=0.0703125, metadata=_f(
         "lbf", "force per A/D count", low=1e-6))
     adc_offset_counts: float = field(default=0.0, metadata=_f(
@@ -91,24 +91,26 @@ class RigInterface:
             value, meta = getattr(self, f.name), f.metadata
             if meta["kind"] == "bool":
                 if not isinstance(value, bool | np.bool_):
-                    raise ParameterError(f.name, value, "must be true or false", "interface")
+                    raise InterfaceError(f.name, value, "must be true or false", "interface")
                 continue
             if meta["kind"] == "int" and (isinstance(value, bool)
                                           or not isinstance(value, numbers.Integral)):
-                raise ParameterError(f.name, value, "must be a whole number (a shift or a "
+                raise InterfaceError(f.name, value, "must be a whole number (a shift or a "
                                      "bit count of the 18-bit machine)", "interface")
             if isinstance(value, bool) or not isinstance(value, numbers.Real) \
                     or not math.isfinite(value):
-                raise ParameterError(f.name, value, f"must be a finite number ({meta['doc']})",
+                raise InterfaceError(f.name, value, f"must be a finite number ({meta['doc']})",
                                      "interface")
             low, high = meta["low"], meta["high"]
-            if (low is not None and value < low) or (high is not None and value > high):
+            below = low is not None and (value <= low if meta["low_open"] else value < low)
+            if below or (high is not None and value > high):
+                lower = f"> {low:g}" if meta["low_open"] else f">= {low:g}"
                 bounds = (f"from {low:g} to {high:g}" if low is not None and high is not None
-                          else f">= {low:g}" if low is not None else f"<= {high:g}")
-                raise ParameterError(f.name, value, f"must lie {bounds} ({meta['doc']})",
+                          else lower if low is not None else f"<= {high:g}")
+                raise InterfaceError(f.name, value, f"must be {bounds} ({meta['doc']})",
                                      "interface")
         if not self.adc_bits <= 18 - self.read_shift:
-            raise ParameterError("adc_bits", self.adc_bits,
+            raise InterfaceError("adc_bits", self.adc_bits,
                                  f"must lie in 1 .. {18 - self.read_shift} (the count, shifted "
                                  f"left by read_shift = {self.read_shift}, must fit the 18-bit "
                                  "A/D buffer)", "interface")

@@ -89,7 +89,7 @@ def run_gross_step(p: ParameterSet, settings: dict) -> ExperimentResult:
                  "peak_time_s": m["peak_time_s"], "rk4_vs_exact_max_rel": diff,
                  "peak_pressure_psi": float(np.max(np.abs(dP))),
                  "peak_current_mA": float(np.max(np.abs(exact.output("i"))))},
-        traces={"step": {"t_s": exact.t, "thc_rad": exact.signal("thc"), "th_rad": th,
+        traces={"step": {"t_s": exact.t, "thc_rad": np.full_like(th, amp), "th_rad": th,
                          "th_rk4_rad": th_rk4, "th_dot_rad_s": exact.state("th_dot"),
                          "dP_psi": dP, "i_mA": exact.output("i")}},
         notes=[f"TG = {q.TG:.4g}, PG = {q.PG:.4g}. RK4 (the thesis's integrator; step "

@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import KW_ONLY, dataclass, field
 from typing import Any
 
 import numpy as np
@@ -231,7 +231,7 @@ class ExperimentResult:
 
 @dataclass(frozen=True)
 class Experiment:
-    """A named scenario: how to run it, how to draw it, its knobs.
+    """A named scenario: how to run it and its knobs (its figures: :mod:`hydroservo.plots`).
 
     Parameters
     ----------
@@ -262,6 +262,7 @@ class Experiment:
     name: str
     description: str
     run: Callable[[ParameterSet, dict], ExperimentResult]
+    _: KW_ONLY
     settings: tuple[Setting, ...] = ()
     default_params: str = "nominal"
     group: str = "gross motion"
@@ -322,7 +323,7 @@ def register(experiment: Experiment | None = None, /, **fields: Any):
     ----------
     experiment : Experiment, optional
         The experiment to add. Without it, returns a decorator: ``@register(name=...,
-        description=..., settings=..., plot=...)`` over the run function builds the
+        description=..., settings=...)`` over the run function builds the
         :class:`Experiment` from the keyword arguments and returns the function unchanged.
     **fields
         The :class:`Experiment` fields other than ``run`` (decorator form only).

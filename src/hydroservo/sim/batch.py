@@ -318,8 +318,13 @@ def simulate_batch(model: HybridModel | Sequence[HybridModel | ParameterSet | Sc
     (2, 1001)
     """
     if not isinstance(model, HybridModel) and any(isinstance(s, Scenario) for s in model):
+        given = [k for k, v in (("dt", dt), ("z0s", z0s), ("controllers", controllers),
+                                ("schedule", schedule), ("mode", mode)) if v is not None]
+        if given:
+            raise ValueError(f"simulate_batch(scenarios, ...): {', '.join(given)} come from "
+                             "the scenarios; change the scenarios instead")
         model, t_end, dt, z0s, controllers, schedule, mode = _unpack_scenarios(
-            list(model), t_end, mode)
+            list(model), t_end)
     ctrl_one = controllers if isinstance(controllers, FeelController) or controllers is None \
         else (controllers[0] if len(controllers) else None)
     dt = step_of(ctrl_one, dt)
@@ -435,7 +440,7 @@ def simulate_batch(model: HybridModel | Sequence[HybridModel | ParameterSet | Sc
                        memory_end, full_z, full_mode, models)
 
 
-def _unpack_scenarios(scenarios: list, t_end, mode):
+def _unpack_scenarios(scenarios: list, t_end):
     """The per-case arrays of a list of scenarios, checked to share what a batch shares."""
     if not all(isinstance(s, Scenario) for s in scenarios):
         raise TypeError("simulate_batch: a list of scenarios must hold only Scenario objects")
@@ -449,7 +454,7 @@ def _unpack_scenarios(scenarios: list, t_end, mode):
     dt = None if first.controller is not None else first.dt
     return ([s.model for s in scenarios], first.t_end if t_end is None else t_end, dt,
             np.stack([s.z0 for s in scenarios]), None if ctrls[0] is None else ctrls,
-            list(first.schedule), first.mode if mode is None else mode)
+            list(first.schedule), first.mode)
 
 
 def _case_models(model, loop, z0s, controllers):

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
+from ..computer.interface import DEFAULT_INTERFACE, RigInterface
 from ..errors import UnstableDesignError
 from ..model.control_laws import ForceLaw
 from ..model.loops import fine_loop, servo_loop
@@ -204,7 +205,12 @@ def build_model(p: ParameterSet, loop: str = "servo", breakaway_lb: float | None
     -------
     HybridModel
     """
-    return _built(p, loop, breakaway_lb, force_law, allow_unstable)
+    # The loops' matrices do not depend on the computer's converters and shifts (the fine
+    # loop only on its update rate, through wUP): models of sets that differ only there
+    # are one model, so a sweep over the interface builds one.
+    computer = RigInterface(update_hz=p.update_hz) if loop == "fine" else DEFAULT_INTERFACE
+    plant = p if p.interface == computer else p.replace(interface=computer)
+    return _built(plant, loop, breakaway_lb, force_law, allow_unstable)
 
 
 @functools.lru_cache(maxsize=64)

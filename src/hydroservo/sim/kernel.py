@@ -336,7 +336,10 @@ CONTROLLER_FEEL = 1
 def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk4):
     """The stepping loop, the only one: ``n_steps`` held-input steps of length ``h``.
 
-    Parameters (grouped as :func:`hydroservo.sim.simulate.kernel_arguments` packs them)
+    The plant and schedule groups are what :func:`hydroservo.sim.simulate.kernel_arguments`
+    packs; the controller group what :func:`~hydroservo.sim.simulate.controller_arrays` gives.
+
+    Parameters
     ----------
     z : float array (nz,)
         The augmented state, advanced in place.

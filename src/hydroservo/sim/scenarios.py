@@ -11,7 +11,7 @@ import functools
 import numpy as np
 
 from ..computer.interface import FeelController, RigInterface
-from ..computer.scaling import feel_memory
+from ..computer.scaling import feel_memory, shift_for_fg
 from ..model.control_laws import ForceLaw
 from ..model.plant import NO_BARRIER_RAD
 from ..params import ParameterSet
@@ -157,7 +157,8 @@ def rig(p: ParameterSet, comrat: int, duration_s: float, barrier_rad: float | No
     load_lb, load_on_s : float
         Constant load on the sensor from ``load_on_s``.
     force_shift : int, optional
-        FEEL's force shift (default the interface's).
+        FEEL's force shift. Default: with ``interface`` given, its own; else the shift
+        whose FG is nearest to ``p.FG`` (:func:`~hydroservo.computer.scaling.shift_for_fg`).
     seed : int
         Noise seed.
     interface : RigInterface, optional
@@ -170,6 +171,8 @@ def rig(p: ParameterSet, comrat: int, duration_s: float, barrier_rad: float | No
     Scenario
     """
     iface = p.interface if interface is None else interface
+    if force_shift is None and interface is None and p.FG > 0:
+        force_shift = shift_for_fg(p.FG, iface, iface.update_hz).setting
     if force_shift is not None and force_shift != iface.force_shift:
         iface = iface.replace(force_shift=force_shift)
     model = build_model(servo_params(p))

@@ -122,8 +122,9 @@ def simulate(model: HybridModel | Scenario, t_end: float | None = None,
     Parameters
     ----------
     model : HybridModel or Scenario
-        From :func:`~hydroservo.sim.hybrid.build_model`, or a whole :class:`Scenario`
-        (its fields then fill ``dt`` ... ``mode``; ``t_end`` may still be given).
+        From :func:`~hydroservo.sim.hybrid.build_model`, or a whole :class:`Scenario`:
+        its fields then give ``z0``, ``mode``, ``schedule`` and ``controller`` (passing them
+        too is an error), and ``t_end`` and ``dt`` unless given.
     t_end : float
         Duration, s.
     dt : float, optional
@@ -158,6 +159,11 @@ def simulate(model: HybridModel | Scenario, t_end: float | None = None,
         When the state leaves the physical range (an unstable loop).
     """
     if isinstance(model, Scenario):
+        given = [k for k, v in (("z0", z0), ("mode", mode), ("schedule", schedule),
+                                ("controller", controller)) if v is not None]
+        if given:
+            raise ValueError(f"simulate(scenario, ...): {', '.join(given)} come from the "
+                             "scenario; change the scenario instead")
         s = model
         model, t_end, z0 = s.model, s.t_end if t_end is None else t_end, s.z0
         dt = s.dt if dt is None else dt
