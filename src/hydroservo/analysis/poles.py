@@ -14,10 +14,10 @@ import numpy as np
 from ..model.loops import fine_loop
 from ..params import ParameterSet
 
-__all__ = ["ContactModes", "contact_poles", "damping_ratio", "dominant_poles",
-           "frequency_scale", "hydraulic_poles", "least_damped_pair", "min_damping",
-           "natural_frequency", "pole_table", "slowest_poles", "stability_degree",
-           "track_contact_mode"]
+__all__ = ["ContactModes", "contact_poles", "contact_resonance", "damping_ratio",
+           "dominant_poles", "frequency_scale", "hydraulic_poles", "least_damped_pair",
+           "min_damping", "natural_frequency", "pole_table", "sensor_and_oil_rad_s",
+           "slowest_poles", "stability_degree", "track_contact_mode"]
 
 
 def frequency_scale(*arrays):
@@ -345,3 +345,45 @@ def slowest_poles(poles, rtol: float = _DOMINANT_RTOL) -> np.ndarray:
     p = np.asarray(poles, dtype=complex).reshape(-1)
     sigma = stability_degree(p)
     return p[-p.real <= sigma * (1.0 + rtol)]
+
+
+def sensor_and_oil_rad_s(p: ParameterSet) -> float:
+    """The contact frequency of the sensor and oil springs alone, rad/s.
+
+    ``sqrt((R KC + I wH^2) / I)``: the sensor spring (``R KC`` at the axis) in parallel with
+    the oil's (``I wH^2``) on the arm's inertia, with no servo around them.
+
+    Parameters
+    ----------
+    p : ParameterSet
+
+    Returns
+    -------
+    float
+    """
+    return math.sqrt((p.R * p.KC + p.I * p.wH**2) / p.I)
+
+
+def contact_resonance(poles, p: ParameterSet) -> complex | None:
+    """The contact resonance among a contact loop's poles: the mode the sensor spring makes.
+
+    Of the complex pairs, the one nearest :func:`sensor_and_oil_rad_s` (the least damped
+    pair can be the servovalve's when the sensor is soft).
+
+    Parameters
+    ----------
+    poles : array_like of complex
+        Poles of a loop in contact, rad/s.
+    p : ParameterSet
+
+    Returns
+    -------
+    complex or None
+        The pole with positive imaginary part; None when no pole oscillates (an
+        overdamped contact).
+    """
+    poles = np.asarray(poles, dtype=complex)
+    cplx = poles[poles.imag > 1e-9]
+    if cplx.size == 0:
+        return None
+    return complex(cplx[np.argmin(np.abs(np.abs(cplx) - sensor_and_oil_rad_s(p)))])

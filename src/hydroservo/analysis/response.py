@@ -26,6 +26,8 @@ __all__ = [
     "time_to_reach",
     "ringing_hz",
     "contact_metrics",
+    "load_release_metrics",
+    "setpoint_metrics",
 ]
 
 
@@ -550,3 +552,54 @@ def position_response(sys, f_hz):
     _w, mag, phase = frequency_response(siso, f_hz)
     fm = frequency_metrics(2 * np.pi * np.asarray(f_hz, dtype=float), mag, phase, errors="nan")
     return mag, phase, fm
+
+
+def load_release_metrics(t, th, th_dot, on_s: float, off_s: float) -> dict[str, float]:
+    """The steady rate under a load held from ``on_s`` to ``off_s``, and the drift after.
+
+    Parameters
+    ----------
+    t, th, th_dot : array_like
+        Time (s), angle (rad) and rate (rad/s).
+    on_s, off_s : float
+        When the load came on and off, s (``off_s`` at the end: no release).
+
+    Returns
+    -------
+    dict
+        ``rate_rad_s`` (mean rate over the last 40 % of the load), ``position_at_release_rad``,
+        ``position_after_release_rad`` (at the end) and ``drift_after_release_rad`` (NaN
+        without a release).
+    """
+    t, th, v = (np.asarray(a, dtype=float) for a in (t, th, th_dot))
+    steady = (t > on_s + 0.6 * (off_s - on_s)) & (t < off_s)
+    after = t >= off_s
+    at_release = float(np.interp(off_s, t, th))
+    return {"rate_rad_s": float(np.mean(v[steady])),
+            "position_at_release_rad": at_release,
+            "position_after_release_rad": float(th[-1]),
+            "drift_after_release_rad": float(th[-1] - at_release) if after.any() else math.nan}
+
+
+def setpoint_metrics(force, contact, target_lb: float) -> dict[str, float]:
+    """How a force run ends against its setpoint, and how far it overshoots after contact.
+
+    Parameters
+    ----------
+    force : array_like
+        Contact force, lbf.
+    contact : array_like of bool
+        Whether each sample is in contact.
+    target_lb : float
+        The force setpoint, lbf.
+
+    Returns
+    -------
+    dict
+        ``final_force_lb``, ``force_error_lb`` (final minus setpoint) and ``overshoot_lb``
+        (largest force from first contact above the setpoint, or 0).
+    """
+    F, contact = np.asarray(force, dtype=float), np.asarray(contact, dtype=bool)
+    after = F[np.argmax(contact):] if contact.any() else F
+    return {"final_force_lb": float(F[-1]), "force_error_lb": float(F[-1] - target_lb),
+            "overshoot_lb": float(max(after.max() - target_lb, 0.0))}

@@ -38,15 +38,11 @@ def run_contact_poles(p: ParameterSet, settings: dict) -> ExperimentResult:
     """Poles in contact (7 states, FG1 = 0; and 9 states) and the FG1/FG rules."""
     poles7 = np.asarray(servo_loop(p.replace(FG1=0.0), contact=True).poles())
     poles9 = pl.contact_poles(p)
-    stiff = p.R * p.KC + p.I * p.wH**2
-    # The contact resonance is the mode the sensor spring creates: of the complex pairs,
-    # the one nearest the sensor-and-oil frequency sqrt((R KC + I wH^2) / I) (the least
-    # damped pair can be the servovalve's when the sensor is soft).
-    cplx = poles7[poles7.imag > 1e-9]
-    if cplx.size == 0:
+    resonance = pl.contact_resonance(poles7, p)
+    if resonance is None:
         raise SettingError("no oscillatory mode in contact: the contact is overdamped with "
                            "these parameters (no contact resonance)")
-    resonance = cplx[np.argmin(np.abs(np.abs(cplx) - math.sqrt(stiff / p.I)))]
+    springs = pl.sensor_and_oil_rad_s(p)
     fg1 = rules.direct_force_gain(p)
     fg = rules.computer_force_gain(p)
     return ExperimentResult(
@@ -54,7 +50,7 @@ def run_contact_poles(p: ParameterSet, settings: dict) -> ExperimentResult:
         metrics={"poles": pairs(poles7), "contact_resonance_rad_s": float(abs(resonance)),
                  "contact_resonance_hz": float(abs(resonance) / (2 * math.pi)),
                  "contact_damping": float(-resonance.real / abs(resonance)),
-                 "sensor_plus_hydraulic_rad_s": float(math.sqrt(stiff / p.I)),
+                 "sensor_plus_hydraulic_rad_s": springs,
                  "poles_9state": pairs(poles9),
                  "min_damping_9state": pl.min_damping(poles9),
                  "FG1_rule": fg1.value, "FG_rule": fg.value,
@@ -70,7 +66,7 @@ def run_contact_poles(p: ParameterSet, settings: dict) -> ExperimentResult:
         traces={"fg1_locus": rl.locus_columns(rl.root_locus_data(fg1.open_loop)),
                 "fg_locus": rl.locus_columns(rl.root_locus_data(fg.open_loop))},
         notes=[f"Contact resonance {abs(resonance):.4g} rad/s against "
-               f"sqrt((R KC + I wH^2)/I) = {math.sqrt(stiff / p.I):.4g} rad/s from the sensor "
+               f"sqrt((R KC + I wH^2)/I) = {springs:.4g} rad/s from the sensor "
                "and oil springs alone: the position loop stiffens it further.",
                f"FG1 by rule: {fg1.value:.4g} mA/lbf ({fg1.rule}); the thesis: 0.00167.",
                f"FG by rule: {fg.value:.4g} rad/(s lbf) ({fg.rule}); the thesis: 0.0099."],
@@ -135,15 +131,11 @@ def run_load_steady(p: ParameterSet, settings: dict) -> ExperimentResult:
     if settings["load_lb"] == 0:
         raise SettingError("load_lb = 0: a steady-load run needs a load")
     sim = simulate(approach_scenario(p, settings))
-    t, v, th = sim.t, sim.signal("th_dot"), sim.signal("th")
-    steady = (t > on + 0.6 * (off - on)) & (t < off)
-    after = t >= off
-    rate = float(np.mean(v[steady]))
+    released = response.load_release_metrics(sim.t, sim.signal("th"), sim.signal("th_dot"),
+                                              on, off)
+    rate = released["rate_rad_s"]
     m = {"rate_rad_s": rate, "expected_rate_rad_s": -p.FG * settings["load_lb"],
-         "position_at_release_rad": float(np.interp(off, t, th)),
-         "position_after_release_rad": float(th[-1]),
-         "drift_after_release_rad": float(th[-1] - np.interp(off, t, th)) if after.any()
-         else math.nan}
+         **{k: v for k, v in released.items() if k != "rate_rad_s"}}
     return ExperimentResult(
         "load-steady", metrics=m, traces={"load": fine_trace(sim)},
         notes=[f"A {settings['load_lb']:g} lbf load drives the arm away at "
@@ -164,13 +156,9 @@ def run_touch(p: ParameterSet, settings: dict) -> ExperimentResult:
     laws = FORCE_LAWS if settings["force_law"] == "all" else (settings["force_law"],)
     for kind in laws:
         sim = simulate(approach_scenario(p, settings, force_law_from(settings, kind)))
-        F = sim.output("F")
-        contact = sim.in_contact()
-        after = F[np.argmax(contact):] if contact.any() else F
         suffix = "" if kind == laws[0] else f"_{kind}"
-        metrics.update({f"final_force_lb{suffix}": float(F[-1]),
-                        f"force_error_lb{suffix}": float(F[-1] - target),
-                        f"overshoot_lb{suffix}": float(max(after.max() - target, 0.0))})
+        ends = response.setpoint_metrics(sim.output("F"), sim.in_contact(), target)
+        metrics.update({f"{name}{suffix}": value for name, value in ends.items()})
         traces[kind] = fine_trace(sim)
     return ExperimentResult(
         "touch", metrics=metrics, traces=traces,
