@@ -83,11 +83,12 @@ def test_help_mentions_units_and_examples():
     assert run_help.exit_code == 0 and "--set" in run_help.stdout and "--json" in run_help.stdout
 
 
-def test_list_shows_the_toy_with_description_and_group():
+def test_list_shows_the_toy_with_description_and_list_name_its_group():
     result = invoke("list")
     assert result.exit_code == 0
     assert "cli-step" in result.stdout and "toy first-order step" in result.stdout
-    assert "toy group" in result.stdout
+    detail = invoke("list", "cli-step")
+    assert detail.exit_code == 0 and "toy group" in detail.stdout
 
 
 def test_list_json_gives_names_groups_and_settings():
@@ -131,7 +132,7 @@ def test_run_json_prints_one_object_with_the_documented_keys():
 def test_run_without_json_prints_a_metrics_table():
     result = invoke("run", "cli-step")
     assert result.exit_code == 0
-    assert "final_rad" in result.stdout and "-2+3j" in result.stdout
+    assert "final_rad" in result.stdout and "-2 + 3j" in result.stdout
 
 
 def test_set_of_a_setting_changes_the_setting():

@@ -13,7 +13,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "hydroservo"
 #: The layers, from the ground up: a module may import only from its own layer and the
 #: layers before it (docs/layers.md; the README's Layout table).
 LAYERS = (
-    ("errors", "version"),
+    ("errors", "version", "thesis"),
     ("units", "files", "progress"),
     ("computer",),
     ("params",),
@@ -24,7 +24,7 @@ LAYERS = (
     ("catalog",),
     ("experiments",),
     ("plots",),
-    ("sweep", "report"),
+    ("sweep", "report", "comparison", "tables"),
     ("cli",),
 )
 #: Where the package imports itself at call time on purpose: the command line imports each

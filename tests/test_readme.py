@@ -20,3 +20,40 @@ def test_readme_starts_with_the_two_commands_ci_runs():
     assert len(commands) >= 2 and "hydroservo report" in commands[0]
     ci = (README.parent / ".ci" / "run").read_text()
     assert commands[1] in ci
+
+
+def readme_commands() -> list[str]:
+    """The indented command lines of the README's "Command line" section."""
+    text = README.read_text()
+    section = text.split("## Command line", 1)[1].split("\n## ", 1)[0]
+    return [line.strip().split("  #")[0].strip()
+            for line in re.findall(r"^    (\.venv/bin/hydroservo .*)$", section, flags=re.M)]
+
+
+def test_readme_commands_run_as_written_in_a_fresh_shell(tmp_path):
+    """Each command, literally, in a new shell with a bare environment, from a folder that
+    looks like the repository (its .venv and examples/). The report command is the one
+    CI runs (.ci/run) and tests/test_report.py builds; here its path check runs alone."""
+    import subprocess
+
+    root = README.parent
+    (tmp_path / ".venv").symlink_to(root / ".venv")
+    (tmp_path / "examples").symlink_to(root / "examples")
+    commands = readme_commands()
+    assert commands and not any(c.startswith("hydroservo ") for c in commands)
+    env = {"PATH": "/usr/bin:/bin", "HOME": str(tmp_path), "MPLBACKEND": "Agg",
+           "COLUMNS": "80"}
+    for command in commands:
+        if " report " in command + " ":
+            continue
+        done = subprocess.run(["bash", "-c", command], cwd=tmp_path, env=env,
+                              capture_output=True, text=True, timeout=600)
+        assert done.returncode == 0, f"{command}\n{done.stderr}"
+    assert (tmp_path / "step.png").stat().st_size > 0
+    assert (tmp_path / "map.parquet").stat().st_size > 0
+
+
+def test_readme_example_parameter_file_is_shipped():
+    assert "examples/my_servo.toml" in README.read_text()
+    assert (README.parent / "examples" / "my_servo.toml").is_file()
+    assert "../shared" not in README.read_text()

@@ -84,7 +84,7 @@ def toy_registry(monkeypatch):
 def test_report_writes_one_self_contained_html_with_an_inlined_image(tmp_path):
     result = runner.invoke(app, ["report", "--out", str(tmp_path), "--only", "rep-lag"])
     assert result.exit_code == 0, result.stderr
-    assert [p.name for p in tmp_path.iterdir()] == ["index.html"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["index.html", "summary.json"]
     page = (tmp_path / "index.html").read_text(encoding="utf-8")
     assert page.count('src="data:image/png;base64,') == 2
     assert not re.search(r"""(src|href)\s*=\s*["']?(https?:)?//""", page)
@@ -146,7 +146,8 @@ def test_report_parameter_table_has_one_column_per_set_used(tmp_path):
     results = [registry.run_experiment("rep-lag"),
                registry.run_experiment("rep-lag", overrides={"PG": "20"})]
     page = build_report(results, tmp_path).path.read_text(encoding="utf-8")
-    assert "<th>nominal</th>" in page and "<th>nominal #2</th>" in page
+    # each column says what it is: the built-in set, and the set changed by --set PG
+    assert "<th>nominal (as built in)</th>" in page and "<th>nominal with designed PG</th>" in page
 
 
 @pytest.mark.parametrize(("value", "text"), [

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from .computer.interface import INTERFACE_KEYS, RigInterface
 from .design.rules import worn_seal
-from .errors import ParameterError
+from .errors import ParameterError, did_you_mean
 from .params import ParameterSet, apply_values
 
 __all__ = ["BUILTIN_SETS", "NOMINAL", "WORN_AS_READ", "load_parameters"]
@@ -122,8 +122,11 @@ def load_parameters(spec: str | Path | ParameterSet | None = None) -> ParameterS
         for key, value in table.items():
             line = _line_of(text, key, section)
             if isinstance(value, dict):
-                raise ParameterError(key, "table", "nested tables are not parameters",
-                                     f"{path}:{line or _section_start(text, f'{name}.{key}')}")
+                header = _section_start(text, f"{name}.{key}" if name else key)
+                hint = "" if name else did_you_mean(key, ("parameters", "interface"))
+                raise ParameterError(key, "table", "not a table hydroservo reads (tables: "
+                                     f"[parameters], [interface]){hint}",
+                                     f"{path}:{line or header}")
             if name == "interface" and key not in INTERFACE_KEYS:
                 raise ParameterError(key, value, "not a field of the interface (fields: "
                                      f"{', '.join(INTERFACE_KEYS)})", f"{path}:{line}")

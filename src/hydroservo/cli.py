@@ -6,6 +6,7 @@ More in ``docs/cli.md``.
 from __future__ import annotations
 
 import contextlib
+import tempfile
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Annotated
@@ -18,6 +19,7 @@ import typer  # noqa: E402
 from rich.console import Console  # noqa: E402
 from rich.table import Table  # noqa: E402
 from rich.text import Text  # noqa: E402
+from typer.core import TyperCommand  # noqa: E402
 
 from .errors import HydroservoError  # noqa: E402
 from .version import __version__  # noqa: E402
@@ -89,6 +91,55 @@ def user_errors() -> Iterator[None]:
         fail(str(exc))
     except OSError as exc:  # an unwritable output path, a directory given for a file
         fail(f"cannot write or read {exc.filename or 'a file'}: {exc.strerror or exc}")
+
+
+def check_output(path: Path | None, flag: str, directory: bool = False) -> None:
+    """The one rule for every output flag, checked before any work starts.
+
+    The folder that holds the output must exist (it is never created: a typo in a path
+    should not leave folders behind) and be writable; a file output must not be a
+    folder. ``report --out DIR`` creates DIR itself, in an existing folder.
+
+    Parameters
+    ----------
+    path : Path or None
+        The path the user gave (None: the flag was not given).
+    flag : str
+        The flag, for the message (``--plot``).
+    directory : bool, optional
+        The output is a folder (created if missing) rather than a file.
+
+    Raises
+    ------
+    HydroservoError
+        Naming the flag and the user's path.
+    """
+    if path is None:
+        return
+    target = path.expanduser()
+    if directory and target.exists() and not target.is_dir():
+        raise HydroservoError(f"{flag} {path}: exists and is not a folder")
+    if not directory and target.is_dir():
+        raise HydroservoError(f"{flag} {path}: is a folder; give a file name")
+    folder = target if directory and target.is_dir() else target.absolute().parent
+    if not folder.is_dir():
+        raise HydroservoError(f"{flag} {path}: the folder {folder} does not exist; create "
+                              "it first")
+    try:  # the only sure test of writability (root, read-only mounts, /proc)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        raise HydroservoError(f"{flag} {path}: cannot write in {folder} "
+                              f"({exc.strerror or exc})") from None
+
+
+@contextlib.contextmanager
+def writing(path: Path, flag: str) -> Iterator[None]:
+    """Report a failed write by the user's path and flag, never a temporary file's."""
+    try:
+        yield
+    except OSError as exc:
+        fail(f"{flag} {path}: cannot write it ({exc.strerror or exc})")
 
 
 def _check_sets(values: list[str] | None) -> list[str] | None:
@@ -271,11 +322,7 @@ def list_experiments(
             if not exp.settings:
                 out.print("no settings")
                 return
-            table = Table("setting", "default", "unit", "rule", "description")
-            for s in exp.settings:
-                table.add_row(*(Text(str(x)) for x in (s.name, s.default, s.unit, s.rule(),
-                                                       s.doc)))
-            out.print(table)
+            out.print(settings_table(exp))
             return
         exps = experiments()
         if json_out:
@@ -284,11 +331,48 @@ def list_experiments(
         if not exps:
             typer.echo("no experiments registered", err=True)
             return
-        table = Table("name", "group", "description", "report")
+        table = Table("experiment", "what it does (hydroservo list NAME: its settings)",
+                      box=None, pad_edge=False, show_edge=False)
+        table.columns[0].no_wrap = True
+        table.columns[0].min_width = max(len(e.name) for e in exps)
+        table.columns[1].no_wrap = True
+        table.columns[1].overflow = "ellipsis"
         for e in exps:
-            table.add_row(Text(e.name, style="bold"), Text(e.group), Text(e.description),
-                          "yes" if e.in_report else "no")
+            table.add_row(Text(e.name, style="bold"), Text(e.description))
         console().print(table)
+
+
+def settings_table(exp) -> Table:
+    """An experiment's settings: name, default, unit and rule, its meaning below."""
+    table = Table("setting", "default", "rule", title=f"settings of {exp.name}",
+                  title_justify="left")
+    for st in exp.settings:
+        table.add_row(Text(st.name, style="bold"), Text(str(st.default)),
+                      Text(f"{st.rule()}: {st.doc}"))
+    return table
+
+
+class RunCommand(TyperCommand):
+    """``run NAME --help`` also lists NAME's settings."""
+
+    def parse_args(self, ctx, args):
+        ctx.meta["hydroservo_args"] = list(args)
+        return super().parse_args(ctx, args)
+
+    def format_help(self, ctx, formatter):
+        super().format_help(ctx, formatter)
+        from .experiments import experiments
+
+        names = {e.name: e for e in experiments()}
+        given = [a for a in ctx.meta.get("hydroservo_args", ()) if a in names]
+        if given:
+            out = console()
+            exp = names[given[0]]
+            out.print(Text(f"{exp.name}: {exp.description}", style="bold"))
+            if exp.settings:
+                out.print(settings_table(exp))
+            else:
+                out.print("no settings")
 
 
 # --------------------------------------------------------------------------- params
@@ -364,7 +448,7 @@ def params(
 # --------------------------------------------------------------------------- run
 
 
-@app.command()
+@app.command(cls=RunCommand)
 def run(
     name: NameArgument,
     params: ParamsOption = None,
@@ -407,17 +491,20 @@ def run(
             if plot.suffix.lower() not in PLOT_FORMATS:
                 raise HydroservoError(f"--plot {str(plot)!r}: the file must end with one of "
                                       f"{', '.join(PLOT_FORMATS)}")
-        for path in (plot, csv, parquet):
-            if path is not None and not path.resolve().parent.is_dir():
-                raise HydroservoError(f"{path}: the folder {path.resolve().parent} does not "
-                                      "exist")
+        if csv is not None and csv.suffix.lower() != ".csv":
+            raise HydroservoError(f"--csv {csv}: the file must end with .csv")
+        if parquet is not None and parquet.suffix.lower() != ".parquet":
+            raise HydroservoError(f"--parquet {parquet}: the file must end with .parquet")
+        for path, flag in ((plot, "--plot"), (csv, "--csv"), (parquet, "--parquet")):
+            check_output(path, flag)
         result = run_experiment(name, params, overrides)
         if (csv or parquet) and not result.traces:
             raise HydroservoError(f"experiment {name!r} produced no traces to write to "
                                   f"{csv or parquet}; drop --csv/--parquet")
         if plot is not None:
-            for path in save_figures(figures.figures_for(result), plot):
-                wrote(path)
+            with writing(plot, "--plot"):
+                for path in save_figures(figures.figures_for(result), plot):
+                    wrote(path)
         for path, fmt in ((csv, "csv"), (parquet, "parquet")):
             if path is None:
                 continue
@@ -426,8 +513,9 @@ def run(
                                       f"{path}")
             from .files import write_traces
 
-            for written in write_traces(path, result.traces, fmt):
-                wrote(written)
+            with writing(path, f"--{fmt}"):
+                for written in write_traces(path, result.traces, fmt):
+                    wrote(written)
         if json_out:
             emit_json(result.summary())
             return
@@ -435,20 +523,58 @@ def run(
 
 
 def _print_result(result) -> None:
-    from .report import format_value
+    from .tables import format_cell, result_tables
 
     out = console()
     pname = result.parameters.get("name", "?")
     out.print(Text(f"{result.experiment} (parameters: {pname})", style="bold"))
     if result.settings:
-        out.print(Text("settings: " + ", ".join(f"{k}={format_value(v)}"
+        out.print(Text("settings: " + ", ".join(f"{k}={format_cell(v, k)}"
                                                 for k, v in result.settings.items())))
-    table = Table("metric", "value", title="metrics")
-    for key, value in result.metrics.items():
-        table.add_row(Text(key), Text(format_value(value)))
-    out.print(table)
+    for table in result_tables(result):
+        for part in _fit_columns(out, table):
+            out.print(part)
     for note in result.notes:
         out.print(Text(f"note: {note}"))
+
+
+def _rich_table(table, columns: Sequence[int]) -> Table:
+    out = Table(title=table.title, title_justify="left")
+    for i in columns:
+        unit = table.units[i]
+        out.add_column(f"{table.columns[i]}\n[{unit}]" if unit else table.columns[i],
+                       justify="left" if i < table.keys else "right",
+                       no_wrap=i < table.keys and len(columns) > 2, overflow="fold")
+    for row in table.rows:
+        out.add_row(*(Text(row[i], style="bold" if i in table.verdicts else "")
+                      for i in columns))
+    return out
+
+
+def _fit_columns(out: Console, table) -> list[Table]:
+    """A wide table split into tables of its columns that fit the terminal, each
+    repeating the row's name (as pandas wraps a wide frame)."""
+    keys = list(range(table.keys))
+    rest = list(range(table.keys, len(table.columns)))
+    width = out.width
+    parts: list[list[int]] = []
+    current: list[int] = []
+    def col_width(i: int) -> int:
+        cells = [len(r[i]) for r in table.rows] or [0]
+        head = max(len(w) for w in (table.columns[i] + " " + table.units[i]).split()) \
+            if table.columns[i] else 0
+        return max(max(cells), head) + 3
+
+    base = sum(col_width(i) for i in keys) + 1
+    for i in rest:
+        if current and base + sum(col_width(j) for j in current + [i]) > width:
+            parts.append(current)
+            current = [i]
+        else:
+            current.append(i)
+    if current or not parts:
+        parts.append(current)
+    return [_rich_table(table, keys + p) for p in parts]
 
 
 # --------------------------------------------------------------------------- report
@@ -483,9 +609,13 @@ def report(
     with user_errors():
         from .report import build_report, run_report
 
+        check_output(out, "--out", directory=True)
         results = run_report(only or None, params, progress=progress)
-        built = build_report(results, out, title=title)
+        with writing(out, "--out"):
+            built = build_report(results, out, title=title, progress=progress)
     wrote(built.path)
+    if built.summary is not None:
+        wrote(built.summary)
     if built.failed:
         typer.echo(f"error: {len(built.failed)} experiment(s) failed: "
                    f"{', '.join(built.failed)} (see {built.path})", err=True)
@@ -496,9 +626,9 @@ def report(
 def sweep(
     name: NameArgument,
     grid: Annotated[list[str], typer.Option(
-        "--grid", metavar="KEY=START:STOP:NUM|KEY=V1,V2,...",
-        help="A swept setting or parameter (repeatable; the cases are the Cartesian product, "
-             "the last key fastest).")],
+        "--grid", metavar="KEY=SPEC",
+        help="A swept setting or parameter, SPEC start:stop:num or v1,v2,... (repeatable; "
+             "the cases are the Cartesian product, the last key fastest).")],
     workers: Annotated[int | None, typer.Option(
         "--workers", min=1, help="Worker processes on this machine (a dask LocalCluster "
                                  "when > 1).")] = None,
@@ -532,6 +662,7 @@ def sweep(
     with user_errors():
         from .sweep import sweep_command
 
+        check_output(out, "--out")
         table = sweep_command(name, grid, workers=workers, scheduler=scheduler, out=out,
                               params=params, overrides=parse_sets(sets), chunk_size=chunk_size,
                               progress=progress)
@@ -540,10 +671,39 @@ def sweep(
     if json_out:
         emit_json(table.to_dict(orient="records"))
         return
-    import pandas as pd
+    _print_sweep_summary(table, grid, out)
 
-    with pd.option_context("display.width", 160, "display.max_columns", 10):
-        console().print(table.to_string(max_rows=40, max_cols=10))
+
+def _print_sweep_summary(table, grid: Sequence[str], out_path: Path | None) -> None:
+    """Cases, failures grouped by message, the counts of each yes/no metric, a short
+    head, and where the whole table went."""
+    from .tables import format_cell
+
+    out = console()
+    swept = [g.partition("=")[0].strip() for g in grid]
+    n = len(table)
+    errors = table["error"].dropna() if "error" in table else []
+    out.print(Text(f"{n} cases over {', '.join(swept)}; {len(errors)} failed", style="bold"))
+    if len(errors):
+        groups = errors.astype(str).value_counts()
+        for message, count in groups.items():
+            first = message.split(": ")[0] if len(message) > 70 else message
+            out.print(Text(f"  {count} x {first[:70]}" + ("..." if len(first) > 70 else "")))
+    flags = [c for c in table.columns if c not in swept and table[c].dropna().map(
+        lambda v: isinstance(v, bool)).all() and table[c].notna().any()]
+    for col in flags[:4]:
+        yes = int(table[col].fillna(False).astype(bool).sum())
+        out.print(Text(f"  {col}: {yes} yes, {int(table[col].notna().sum()) - yes} no"))
+    shown = swept + [c for c in table.columns if c not in swept and c != "error"
+                     and c not in flags][:max(0, 5 - len(swept))] + flags[:1]
+    head = Table(*shown, title=f"first {min(n, 8)} of {n} cases", title_justify="left")
+    for _, row in table.head(8).iterrows():
+        head.add_row(*(format_cell(row[c], c) for c in shown))
+    out.print(head)
+    if out_path is not None:
+        out.print(Text(f"the whole table ({n} rows, {len(table.columns)} columns): {out_path}"))
+    else:
+        out.print(Text("the whole table: --out FILE.parquet|.csv, or --json"))
 
 
 def main() -> None:

@@ -7,6 +7,8 @@ never a traceback.
 
 from __future__ import annotations
 
+import difflib
+
 
 class HydroservoError(ValueError):
     """Base class of the errors the CLI reports as a plain message (exit code 2)."""
@@ -50,3 +52,27 @@ class DesignError(HydroservoError):
 
 class SimulationDivergedError(HydroservoError):
     """A simulation left the physically meaningful range (state blew up or became NaN)."""
+
+
+class VacuousResultError(SettingError):
+    """A run whose result would answer nothing (a collision that never touches the
+    barrier): refused with the fix; a sweep records it as the case's error."""
+
+
+def did_you_mean(name: str, known) -> str:
+    """``"; did you mean 'x'?"`` for the known names closest to a misspelt one, else "".
+
+    Parameters
+    ----------
+    name : str
+    known : iterable of str
+
+    Returns
+    -------
+    str
+    """
+    close = difflib.get_close_matches(name, list(known), n=3, cutoff=0.6)
+    if not close:
+        lowered = {k.lower(): k for k in known}
+        close = [lowered[name.lower()]] if name.lower() in lowered else []
+    return f"; did you mean {' or '.join(repr(c) for c in close)}?" if close else ""

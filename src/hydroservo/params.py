@@ -13,7 +13,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 from .computer.interface import INTERFACE_KEYS, RigInterface
-from .errors import ParameterError
+from .errors import ParameterError, did_you_mean
 from .units import to_internal
 
 #: Relative tolerance of the thesis identities (wH^2 = 2 D^2/(I C), ...) when a file
@@ -257,7 +257,9 @@ def apply_values(base: ParameterSet, values: Mapping[str, object], source: str,
             continue
         if key not in fields:
             known = ", ".join(sorted([*fields, *DERIVED_INPUTS]))
-            raise ParameterError(key, raw, f"unknown parameter (known: {known})", where(key))
+            hint = did_you_mean(key, [*fields, *DERIVED_INPUTS])
+            raise ParameterError(key, raw, f"unknown parameter{hint} (known: {known})",
+                                 where(key))
         meta = fields[key].metadata
         kind = meta.get("kind", "float")
         if kind in ("int", "bool"):

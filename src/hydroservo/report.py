@@ -19,17 +19,19 @@ from pathlib import Path
 
 from rich.markup import escape
 
-from .catalog import load_parameters
+from .catalog import BUILTIN_SETS, load_parameters
+from .comparison import Comparison, compare
 from .errors import HydroservoError, SettingError
 from .experiments import Experiment, ExperimentResult, experiments, get, run_experiment
-from .files import to_jsonable, write_atomic
+from .files import dumps_json, to_jsonable, write_atomic
 from .params import DERIVED, describe
-from .plots.figures import FIGURES, figures_for
+from .plots.figures import FIGURES, captions_for, figures_for
 from .progress import progress_bar
+from .tables import Table, format_number, result_tables
 from .version import __version__
 
 __all__ = ["ExperimentFailure", "Section", "BuiltReport", "run_report", "build_report",
-           "failures", "format_value", "DEFAULT_TITLE"]
+           "failures", "format_value", "summary_row", "DEFAULT_TITLE"]
 
 DEFAULT_TITLE = "hydroservo report"
 
@@ -106,10 +108,13 @@ class BuiltReport:
         The HTML file.
     failed : list of str
         Experiments that failed to run or to plot (shown as errors in the page).
+    summary : Path or None
+        ``summary.json`` beside the page: the comparison rows.
     """
 
     path: Path
     failed: list[str] = field(default_factory=list)
+    summary: Path | None = None
 
 
 # --------------------------------------------------------------------------- running
@@ -242,7 +247,7 @@ def format_value(value: object) -> str:
 
 _CSS = """
 body { font-family: system-ui, -apple-system, "Segoe UI", sans-serif; margin: 2em auto;
-       max-width: 70em; padding: 0 1em; color: #222; line-height: 1.4; }
+       max-width: 84em; padding: 0 1em; color: #222; line-height: 1.4; }
 h1 { border-bottom: 2px solid #345; padding-bottom: .2em; }
 h2 { border-bottom: 1px solid #aaa; margin-top: 2em; }
 h3 { margin-bottom: .2em; }
@@ -260,6 +265,17 @@ figure { margin: 1em 0; }
 figure img { max-width: 100%; border: 1px solid #ddd; }
 nav ul { columns: 2; }
 pre { font-size: .85em; overflow-x: auto; }
+tr.units th { background: #f6f8fa; font-weight: normal; font-style: italic; color: #555; }
+td.agrees { background: #e8f5e9; color: #1b5e20; font-weight: bold; }
+td.differs { background: #fff3e0; color: #bf360c; font-weight: bold; }
+td.neutral { color: #555; font-style: italic; }
+td.verdict { font-weight: bold; }
+td.no, td.UNSAFE { color: #b71c1c; }
+figcaption { font-size: .92em; color: #333; margin-top: .3em; max-width: 60em; }
+.arith li { margin-bottom: .4em; }
+.lead { font-size: 1.05em; }
+#summary table { font-size: .84em; width: 100%; }
+table caption { text-align: left; font-style: italic; color: #444; padding: .2em 0; }
 """
 
 
@@ -282,6 +298,75 @@ def _table(header: Sequence[str], rows: Sequence[Sequence[str]], numeric: Sequen
     return "".join(out)
 
 
+def _result_table(table: Table) -> str:
+    """A result table: a heading row, a unit row, verdict cells marked."""
+    head = "".join(f"<th>{_e(c)}</th>" for c in table.columns)
+    units = "".join(f"<th>{_e(u)}</th>" for u in table.units)
+    out = [f"<table><caption>{_e(table.title)}</caption><thead><tr>{head}</tr>"]
+    if any(table.units):
+        out.append(f'<tr class="units">{units}</tr>')
+    out.append("</thead><tbody>")
+    for row in table.rows:
+        cells = []
+        for i, c in enumerate(row):
+            if i in table.verdicts:
+                cells.append(f'<td class="verdict {_e(c)}">{_e(c)}</td>')
+            elif i < table.keys:
+                cells.append(f"<td>{_e(c)}</td>")
+            else:
+                cells.append(f'<td class="num">{_e(c)}</td>')
+        out.append("<tr>" + "".join(cells) + "</tr>")
+    out.append("</tbody></table>")
+    return "".join(out)
+
+
+def _summary_value(value: object) -> str:
+    if value is None:
+        return "not run"
+    if isinstance(value, float):
+        return format_number(value)
+    return str(value)
+
+
+def _summary_section(rows: Sequence[Comparison], ran: set[str]) -> str:
+    """The comparison with the thesis: the table, its counts, and the thesis's arithmetic."""
+    counts: dict[str, int] = {}
+    for r in rows:
+        counts[r.verdict] = counts.get(r.verdict, 0) + 1
+    said = ", ".join(f"{n} {v}" for v, n in counts.items())
+    out = ['<section id="summary"><h2>The model against the thesis</h2>',
+           f'<p class="lead">{len(rows)} quantities the thesis and its rig report, beside '
+           f"what hydroservo computes from the parameters: {_e(said)}. The thesis's values "
+           "are a comparison, never a target. Tolerance: ±2 % for a number the thesis "
+           "computed and printed, ±5 % for one read off a plot or an oscilloscope, or as "
+           "stated. The same rows are in <a href=\"summary.json\">summary.json</a>.</p>",
+           "<table><thead><tr>", *(f"<th>{h}</th>" for h in (
+               "quantity", "thesis", "hydroservo", "unit", "deviation", "verdict",
+               "tolerance", "reason", "section")), "</tr></thead><tbody>"]
+    for r in rows:
+        dev = "—" if r.deviation is None else f"{r.deviation:+.2g} %" \
+            if abs(r.deviation) < 10 else f"{r.deviation:+.0f} %"
+        css = {"agrees": "agrees", "differs": "differs"}.get(r.verdict, "neutral")
+        link = (f'<a href="#{_anchor(r.section)}">{_e(r.section)}</a>' if r.section in ran
+                else _e(r.section))
+        if r.arithmetic:
+            link += f' · <a href="#arith-{rows.index(r)}">arithmetic</a>'
+        out.append(f"<tr><td>{_e(r.quantity)}</td><td class=\"num\">"
+                   f"{_e(_summary_value(r.thesis))}</td><td class=\"num\">"
+                   f"{_e(_summary_value(r.model))}</td><td>{_e(r.unit)}</td>"
+                   f'<td class="num">{_e(dev)}</td><td class="{css}">{_e(r.verdict)}</td>'
+                   f"<td>{_e(r.tolerance)}</td><td>{_e(r.reason)}</td><td>{link}</td></tr>")
+    out.append("</tbody></table>")
+    arith = [(i, r) for i, r in enumerate(rows) if r.arithmetic]
+    if arith:
+        out.append("<h3>Where the thesis's own arithmetic explains a difference</h3>"
+                   '<ul class="arith">')
+        out += [f'<li id="arith-{i}"><b>{_e(r.quantity)}</b>: {_e(r.arithmetic)}.</li>'
+                for i, r in arith]
+        out.append("</ul>")
+    return "".join(out) + "</section>"
+
+
 def _figure_png(fig) -> str:
     buf = _io.BytesIO()
     fig.savefig(buf, format="png", dpi=100)
@@ -298,12 +383,8 @@ def _parameter_section(results: Sequence[ExperimentResult | ExperimentFailure]) 
                 users.append(r.experiment)
                 break
         else:
-            name = str(r.parameters.get("name", "custom"))
-            taken = {label for label, _, _ in sets}
-            label, n = name, 2
-            while label in taken:
-                label, n = f"{name} #{n}", n + 1
-            sets.append((label, r.parameters, [r.experiment]))
+            sets.append((_set_label(r.parameters, {lb for lb, _, _ in sets}), r.parameters,
+                         [r.experiment]))
     if not sets:
         return "<p>No experiment produced a parameter set.</p>"
     meta = {row["name"]: (row["unit"], row["doc"]) for row in describe()}
@@ -326,11 +407,32 @@ def _parameter_section(results: Sequence[ExperimentResult | ExperimentFailure]) 
     out.append("</tbody></table>")
     used = "".join(f"<li><b>{_e(label)}</b>: {_e(', '.join(users))}</li>"
                    for label, _, users in sets)
-    legend = ("<p>Columns are the sets the experiments ran with; <i>name #n</i> is a set of "
-              "that name changed by the experiment (a designed gain) or by --set. Values that "
-              "differ from the first column are in bold. Used by:</p>") if len(sets) > 1 \
-        else "<p>Used by:</p>"
+    legend = ("<p>Columns are the sets the experiments ran with: a built-in set as printed, "
+              "or one changed by the experiment (its designed gains) or by --set, named by "
+              "what changed. Values that differ from the first column are in bold. Used "
+              "by:</p>") if len(sets) > 1 else "<p>Used by:</p>"
     return "".join(out) + legend + f"<ul>{used}</ul>"
+
+
+def _set_label(values: dict, taken: set[str]) -> str:
+    """A parameter-set column's heading: the set's name, and what differs from it."""
+    name = str(values.get("name", "custom"))
+    changed: list[str] = []
+    if name in BUILTIN_SETS:
+        base = BUILTIN_SETS[name]().to_dict()
+        changed = [k for k, v in values.items() if k not in DERIVED and k != "name"
+                   and base.get(k) != v]
+    if not changed:
+        label = f"{name} (as built in)" if name in BUILTIN_SETS else name
+    elif set(changed) <= {"TG", "PG", "FG", "FG1", "PF"}:
+        label = f"{name} with designed {', '.join(changed)}"
+    else:
+        shown = ", ".join(changed[:3]) + (", ..." if len(changed) > 3 else "")
+        label = f"{name} with {shown} changed"
+    out, n = label, 2
+    while out in taken:
+        out, n = f"{label} ({n})", n + 1
+    return out
 
 
 def _fmt_parameter(value: object) -> str:
@@ -368,8 +470,8 @@ def _experiment_article(item: ExperimentResult | ExperimentFailure, failed: list
         parts += ["<h4>Settings</h4>", _table(["setting", "value", "unit", "description"],
                                               rows, numeric=[1])]
     if item.metrics:
-        rows = [[k, format_value(v)] for k, v in item.metrics.items()]
-        parts += ["<h4>Metrics</h4>", _table(["metric", "value"], rows, numeric=[1])]
+        parts.append("<h4>Results</h4>")
+        parts += [_result_table(t) for t in result_tables(item)]
     if item.notes:
         parts += ["<h4>Notes</h4><ul>", *(f"<li>{_e(n)}</li>" for n in item.notes), "</ul>"]
     if item.experiment in FIGURES:
@@ -380,15 +482,19 @@ def _experiment_article(item: ExperimentResult | ExperimentFailure, failed: list
             parts.append(f'<p class="error">plot failed: {_e(type(exc).__name__)}: '
                          f"{_e(exc)}</p>")
         else:
-            for i, data in enumerate(images, start=1):
+            captions = captions_for(item, len(images))
+            for i, (data, caption) in enumerate(zip(images, captions, strict=True), 1):
                 parts.append(f'<figure><img alt="{_e(name)}, figure {i}" '
-                             f'src="data:image/png;base64,{data}"></figure>')
+                             f'src="data:image/png;base64,{data}">'
+                             f"<figcaption><b>{_e(name)}, figure {i}.</b> {_e(caption)}"
+                             "</figcaption></figure>")
     return "".join(parts) + "</article>"
 
 
 def build_report(results: Sequence[ExperimentResult | ExperimentFailure],
                  out_dir: str | os.PathLike = "report", title: str = DEFAULT_TITLE,
-                 extra_sections: Sequence[Section] = ()) -> BuiltReport:
+                 extra_sections: Sequence[Section] = (), progress: bool = False
+                 ) -> BuiltReport:
     """Write the report of ``results`` to ``out_dir/index.html`` (one self-contained file).
 
     Parameters
@@ -401,16 +507,20 @@ def build_report(results: Sequence[ExperimentResult | ExperimentFailure],
         The page title.
     extra_sections : sequence of Section, optional
         Sections added after the experiments (sweeps, comparisons).
+    progress : bool, optional
+        Show a progress bar while the figures are drawn (on stderr).
 
     Returns
     -------
     BuiltReport
-        The file written and the experiments that failed (to run or to plot).
+        The file written, ``summary.json`` beside it, and the experiments that failed
+        (to run or to plot).
     """
     failed: list[str] = []
     groups: dict[str, list[str]] = {}
     toc: dict[str, list[tuple[str, bool]]] = {}
-    for item in results:
+
+    def add(item):
         if isinstance(item, ExperimentFailure):
             group = item.group or "other"
         else:
@@ -420,10 +530,26 @@ def build_report(results: Sequence[ExperimentResult | ExperimentFailure],
         toc.setdefault(group, []).append(
             (item.experiment, isinstance(item, ExperimentFailure)))
 
+    if progress and results:
+        with progress_bar("section") as bar:
+            task = bar.add_task("writing the page", total=len(results))
+            for item in results:
+                bar.update(task, description=f"drawing {item.experiment}")
+                add(item)
+                bar.advance(task)
+            bar.update(task, description="page written")
+    else:
+        for item in results:
+            add(item)
+    ran = {r.experiment for r in results if isinstance(r, ExperimentResult)}
+    comparison = compare(results) if ran else []
+
     now = _dt.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M %Z")
     summary = (f"{len(results)} experiments, {len(set(failed))} failed"
                if results else "no experiments")
-    nav = ["<nav><h2>Contents</h2><ul>", '<li><a href="#parameters">Parameter sets</a></li>']
+    nav = ["<nav><h2>Contents</h2><ul>",
+           '<li><a href="#summary">The model against the thesis</a></li>' if comparison
+           else "", '<li><a href="#parameters">Parameter sets</a></li>']
     for group, items in toc.items():
         links = ", ".join(f'<a href="#{_anchor(n)}">{_e(n)}</a>' + (" (failed)" if bad else "")
                           for n, bad in items)
@@ -434,7 +560,8 @@ def build_report(results: Sequence[ExperimentResult | ExperimentFailure],
 
     body = [f"<h1>{_e(title)}</h1>",
             f'<p class="meta">Generated {_e(now)} by hydroservo {_e(__version__)}: '
-            f"{_e(summary)}.</p>", *nav,
+            f"{_e(summary)}. API reference: <code>hydroservo docs</code>.</p>",
+            _summary_section(comparison, ran) if comparison else "", *nav,
             '<section id="parameters"><h2>Parameter sets</h2>', _parameter_section(results),
             "</section>"]
     for group, articles in groups.items():
@@ -446,8 +573,28 @@ def build_report(results: Sequence[ExperimentResult | ExperimentFailure],
             '<meta name="viewport" content="width=device-width, initial-scale=1">'
             f"<title>{_e(title)}</title><style>{_CSS}</style></head><body>\n"
             + "\n".join(body) + "\n</body></html>\n")
+    summary_path = write_atomic(Path(out_dir) / "summary.json",
+                                dumps_json([summary_row(r) for r in comparison]) + "\n")
     path = write_atomic(Path(out_dir) / "index.html", page)
-    return BuiltReport(path, sorted(set(failed), key=failed.index))
+    return BuiltReport(path, sorted(set(failed), key=failed.index), summary_path)
+
+
+def summary_row(row: Comparison) -> dict[str, object]:
+    """A comparison row as ``summary.json`` holds it.
+
+    Parameters
+    ----------
+    row : Comparison
+
+    Returns
+    -------
+    dict
+        ``quantity``, ``thesis``, ``model``, ``unit``, ``deviation`` (percent, or null),
+        ``verdict``, then ``tolerance``, ``reason``, ``section`` and ``arithmetic``.
+    """
+    return {k: row.to_dict()[k] for k in ("quantity", "thesis", "model", "unit", "deviation",
+                                          "verdict", "tolerance", "reason", "section",
+                                          "arithmetic")}
 
 
 def failures(results: Sequence[ExperimentResult | ExperimentFailure]

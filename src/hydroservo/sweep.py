@@ -18,7 +18,12 @@ from pathlib import Path
 import numpy as np
 
 from .catalog import load_parameters
-from .errors import SettingError, SimulationDivergedError, UnstableDesignError
+from .errors import (
+    SettingError,
+    SimulationDivergedError,
+    UnstableDesignError,
+    VacuousResultError,
+)
 from .experiments import get, resolve_settings, run_experiment, scalar_metrics
 from .progress import progress_bar
 
@@ -361,7 +366,7 @@ def experiment_chunk(name: str, params, base: Mapping[str, object] | None,
     for case in chunk:
         try:
             result = run_experiment(name, params, overrides={**(base or {}), **case})
-        except (SimulationDivergedError, UnstableDesignError) as exc:
+        except (SimulationDivergedError, UnstableDesignError, VacuousResultError) as exc:
             rows.append({"error": str(exc)})
             continue
         rows.append(scalar_metrics(result.metrics))

@@ -14,7 +14,7 @@ from ..analysis import poles as pl
 from ..analysis import response, statics
 from ..analysis import rootlocus as rl
 from ..design import rules
-from ..errors import SettingError
+from ..errors import SettingError, VacuousResultError
 from ..model.control_laws import FORCE_LAWS
 from ..model.loops import servo_loop
 from ..params import ParameterSet
@@ -84,6 +84,18 @@ register(name="contact-poles",
 
 # ------------------------------------------------------------------ collisions
 
+def require_contact(experiment: str, m: dict, settings: dict) -> None:
+    """Refuse a collision run whose sensor never meets the barrier: its forces would be
+    the free-space zeros, an answer to nothing."""
+    t_c = m.get("contact_time_s")
+    if settings.get("barrier_rad") is not None and (t_c is None or math.isnan(t_c)):
+        raise VacuousResultError(
+            f"{experiment}: no contact within the window (the sensor never reaches the "
+            f"barrier at {settings['barrier_rad']:g} rad in duration_s = "
+            f"{settings['duration_s']:g} s at rate {settings['rate']:g} rad/s): lengthen "
+            "duration_s, raise the rate or move the barrier closer (barrier_rad)")
+
+
 def run_collision_passive(p: ParameterSet, settings: dict) -> ExperimentResult:
     """Collision with FG = FG1 = 0, with the pressure limit and without it."""
     given = {"FG", "FG1"} & set(settings.get(OVERRIDDEN_PARAMETERS, ()))
@@ -94,6 +106,7 @@ def run_collision_passive(p: ParameterSet, settings: dict) -> ExperimentResult:
     q = p.replace(FG=0.0, FG1=0.0)
     sim = simulate(approach_scenario(q, settings))
     m = response.contact_metrics(sim)
+    require_contact("collision-passive", m, settings)
     unlimited = response.contact_metrics(simulate(approach_scenario(
         q.replace(pressure_limit_psi=None), settings)))
     limit = q.pressure_limit_psi
@@ -114,6 +127,7 @@ def run_collision_accommodation(p: ParameterSet, settings: dict) -> ExperimentRe
     law = force_law_from(settings)
     sim = simulate(approach_scenario(p, settings, law))
     m = response.contact_metrics(sim)
+    require_contact("collision-accommodation", m, settings)
     m["ringing_hz"] = response.ringing_hz(sim.t, sim.output("F"), m["contact_time_s"])
     # At rest in contact the computer's integrator stops: rate = FG phi(F - F_set).
     m["steady_force_lb"] = statics.static_force(p, settings["rate"],

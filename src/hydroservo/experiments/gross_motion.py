@@ -82,13 +82,22 @@ def run_gross_step(p: ParameterSet, settings: dict) -> ExperimentResult:
     m = response.step_metrics(exact.t, th, final_value=amp)
     diff = float(np.max(np.abs(th - th_rk4)) / amp)
     dP = exact.state("dP")
+    peak_dP = float(np.max(np.abs(dP)))
+    limit = q.pressure_limit_psi
+    beyond = limit is not None and peak_dP > limit
+    flags = {} if limit is None else {"peak_pressure_over_limit": peak_dP / limit,
+                                      "beyond_rig_limits": beyond}
+    beyond_note = ([f"Beyond the rig: the linear step asks {peak_dP:,.0f} psi, "
+                    f"{peak_dP / limit:.1f} times the {limit:g} psi supply; the rig would "
+                    "saturate, so its response would be slower than this one."]
+                   if beyond else [])
     return ExperimentResult(
         "gross-step", parameters=q.to_dict(),
         metrics={"rise_time_s": m["rise_time_s"], "overshoot_pct": m["overshoot_pct"],
                  "settling_time_s": m["settling_time_s"], "final_value_rad": float(th[-1]),
                  "peak_time_s": m["peak_time_s"], "rk4_vs_exact_max_rel": diff,
                  "peak_pressure_psi": float(np.max(np.abs(dP))),
-                 "peak_current_mA": float(np.max(np.abs(exact.output("i"))))},
+                 "peak_current_mA": float(np.max(np.abs(exact.output("i")))), **flags},
         traces={"step": {"t_s": exact.t, "thc_rad": exact.signal("thc"), "th_rad": th,
                          "th_rk4_rad": th_rk4, "th_dot_rad_s": exact.state("th_dot"),
                          "dP_psi": dP, "i_mA": exact.output("i")}},
@@ -100,7 +109,7 @@ def run_gross_step(p: ParameterSet, settings: dict) -> ExperimentResult:
                if settings["limits"] else
                "Linear model, as the thesis simulated it: the peak pressure and current show "
                "how far a real rig would saturate on this step (--set limits=true keeps the "
-               "pressure limit)."],
+               "pressure limit).", *beyond_note],
     )
 
 

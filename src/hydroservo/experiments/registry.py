@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from ..catalog import load_parameters
-from ..errors import ParameterError, SettingError
+from ..errors import ParameterError, SettingError, did_you_mean
 from ..files import to_jsonable
 from ..params import ParameterSet, parameter_keys
 from ..units import to_internal
@@ -381,7 +381,10 @@ def get(name: str) -> Experiment:
         return _REGISTRY[name]
     except KeyError:
         known = ", ".join(_REGISTRY) or "none registered"
-        raise SettingError(f"unknown experiment {name!r} (known: {known})") from None
+        raise SettingError(f"unknown experiment {name!r}{did_you_mean(name, _REGISTRY)} "
+                           f"(known: {known})") from None
+
+
 
 
 def experiments() -> tuple[Experiment, ...]:
@@ -430,8 +433,10 @@ def resolve_settings(experiment: Experiment | str, overrides: Mapping[str, objec
             param_overrides[key] = raw
         else:
             names = ", ".join(settings) or "none"
+            hint = did_you_mean(key, [*settings, *known_params])
             raise SettingError(
-                f"unknown key {key!r} = {raw!r} for experiment {exp.name!r}: it is neither a "
+                f"unknown key {key!r} = {raw!r} for experiment {exp.name!r}{hint or '.'} It is "
+                "neither a "
                 f"setting (settings: {names}) nor a parameter (parameters: "
                 f"{', '.join(known_params)})")
     return settings, param_overrides

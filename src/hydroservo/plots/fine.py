@@ -11,7 +11,7 @@ from ..analysis import rootlocus as rl
 from ..experiments.registry import ExperimentResult
 from ..sim import scenarios
 from .rootlocus import root_locus_plot
-from .time import time_traces_plot
+from .time import mark_pressure_limit, time_traces_plot
 
 
 def plot_fine(result: ExperimentResult):
@@ -26,9 +26,15 @@ def plot_fine(result: ExperimentResult):
     -------
     list of matplotlib.figure.Figure
     """
-    return [time_traces_plot(tr, columns=[("th_rad", "thc_rad"), "th_dot_rad_s", "force_lb",
-                                          "dP_psi"], title=f"{result.experiment}: {name}")
-            for name, tr in result.traces.items()]
+    figs = []
+    limit = result.parameters.get("pressure_limit_psi")
+    for name, tr in result.traces.items():
+        fig = time_traces_plot(tr, columns=[("th_rad", "thc_rad"), "th_dot_rad_s",
+                                            "force_lb", "dP_psi"],
+                               title=f"{result.experiment}: {name}")
+        mark_pressure_limit(fig, limit, 3, float(np.max(np.abs(tr["dP_psi"]))))
+        figs.append(fig)
+    return figs
 
 
 def plot_contact_poles(result: ExperimentResult):

@@ -10,9 +10,15 @@ from ..analysis import rootlocus as rl
 from ..design import rules
 from ..design.strategies import POPEYE_BANDWIDTH_HZ, STRATEGIES, STRATEGY_LABELS
 from ..experiments.registry import ExperimentResult
+from ..thesis import (
+    ANALYSIS_BANDWIDTH_HZ,
+    ANALYSIS_PHASE90_HZ,
+    RIG_BANDWIDTH_HZ,
+    RIG_PHASE90_HZ,
+)
 from .bode import bode_plot
 from .rootlocus import root_locus_plot
-from .time import time_traces_plot
+from .time import mark_pressure_limit, time_traces_plot
 
 
 def plot_gross_design(result: ExperimentResult):
@@ -37,17 +43,37 @@ def plot_gross_design(result: ExperimentResult):
 def plot_gross_step(result: ExperimentResult):
     """Command, position (exact and RK4), rate, pressure and current."""
     tr = result.traces["step"]
-    return [time_traces_plot(tr, columns=[("thc_rad", "th_rad", "th_rk4_rad"), "th_dot_rad_s",
-                                          "dP_psi", "i_mA"],
-                             title="Step response of the position servo")]
+    fig = time_traces_plot(tr, columns=[("thc_rad", "th_rad", "th_rk4_rad"), "th_dot_rad_s",
+                                        "dP_psi", "i_mA"],
+                           title="Step response of the position servo")
+    mark_pressure_limit(fig, result.parameters.get("pressure_limit_psi"), 2,
+                        float(np.max(np.abs(tr["dP_psi"]))))
+    return [fig]
 
 
 def plot_gross_frequency(result: ExperimentResult):
     """Bode plot of th/thc with the bandwidth and -90 deg marked."""
     m, bode = result.metrics, result.traces["bode"]
-    return [bode_plot(bode["f_hz"], bode["mag"], np.radians(bode["phase_deg"]),
-                      markers={"bandwidth": m["bandwidth_hz"], "-90 deg": m["phase90_hz"]},
-                      title="Closed-loop frequency response th/thc")]
+    fig = bode_plot(bode["f_hz"], bode["mag"], np.radians(bode["phase_deg"]),
+                    markers={"model bandwidth": m["bandwidth_hz"],
+                             "model -90 deg": m["phase90_hz"]},
+                    title="Closed-loop frequency response th/thc")
+    ax_mag, ax_ph = fig.axes[:2]
+    ax_mag.lines[0].set_label("model |th/thc|")
+    ax_ph.lines[0].set_label("model phase")
+    for freq, label, color, style in (
+            (RIG_BANDWIDTH_HZ, "rig bandwidth", "k", "-"),
+            (RIG_PHASE90_HZ, "rig -90 deg", "k", ":"),
+            (ANALYSIS_BANDWIDTH_HZ, "thesis analysis bandwidth", "0.55", "-"),
+            (ANALYSIS_PHASE90_HZ, "thesis analysis -90 deg", "0.55", ":")):
+        for ax in (ax_mag, ax_ph):
+            ax.axvline(freq, color=color, ls=style, lw=1.2,
+                       label=f"{label}: {freq:g} Hz" if ax is ax_mag else None)
+    ax_mag.axhline(-3.0, color="0.7", lw=0.8, label="-3 dB")
+    ax_ph.axhline(-90.0, color="0.7", lw=0.8, label="-90 deg")
+    ax_mag.legend(loc="lower left", fontsize="small")
+    ax_ph.legend(loc="lower left", fontsize="small")
+    return [fig]
 
 
 def plot_gross_strategies(result: ExperimentResult):

@@ -112,8 +112,7 @@ def time_traces_plot(trace: Mapping[str, np.ndarray],
             ax.plot(t, np.asarray(trace[name]),
                     label=_quantity(name) if units_from_names else name)
         ax.set_ylabel(label(group[0]))
-        if len(group) > 1:
-            ax.legend(loc="best", fontsize="small")
+        ax.legend(loc="best", fontsize="small")  # every trace named, even alone
         ax.grid(True, alpha=0.3)
     axes[-1].set_xlabel(label(time_key))
     if len(t) > 1 and t[-1] > t[0]:
@@ -121,3 +120,33 @@ def time_traces_plot(trace: Mapping[str, np.ndarray],
     if title:
         fig.suptitle(title)
     return fig
+
+
+def mark_pressure_limit(fig: Figure, limit_psi: float | None, column_axis: int,
+                        peak_psi: float | None = None) -> None:
+    """Draw the rig's pressure limit (dashed, both signs) on a pressure axis, and say so
+    when the trace goes beyond it.
+
+    Parameters
+    ----------
+    fig : Figure
+        From :func:`time_traces_plot`.
+    limit_psi : float or None
+        The supply / relief pressure; None draws nothing.
+    column_axis : int
+        The index of the pressure axis in ``fig.axes``.
+    peak_psi : float, optional
+        The trace's peak |dP|: beyond the limit, the axis says by how many times.
+    """
+    if limit_psi is None:
+        return
+    ax = fig.axes[column_axis]
+    ax.axhline(limit_psi, color="tab:red", ls="--", lw=1.0,
+               label=f"rig limit ±{limit_psi:.0f} psi")
+    ax.axhline(-limit_psi, color="tab:red", ls="--", lw=1.0)
+    if peak_psi is not None and peak_psi > limit_psi:
+        ax.text(0.99, 0.04, f"peak {peak_psi:,.0f} psi = {peak_psi / limit_psi:.1f} × the "
+                f"{limit_psi:.0f} psi limit: beyond the rig (linear model)",
+                transform=ax.transAxes, ha="right", va="bottom", color="tab:red",
+                fontsize="small", weight="bold")
+    ax.legend(loc="best", fontsize="small")

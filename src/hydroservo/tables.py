@@ -1,0 +1,479 @@
+"""An experiment's metrics as tables a person reads: scenarios as rows, metrics as columns,
+a unit row, verdict columns, numbers to their meaningful digits, no list or dict in a cell.
+
+The report and the command line draw the same tables. How a multi-scenario result is laid
+out is declared here per experiment (:data:`PIVOTS`, :data:`INDEX`); the metrics
+themselves stay as the experiments return them.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .design.strategies import STRATEGY_LABELS
+from .experiments.registry import ExperimentResult
+from .files import to_jsonable
+
+__all__ = ["Table", "result_tables", "format_number", "format_cell", "split_unit",
+           "PIVOTS", "INDEX"]
+
+
+@dataclass
+class Table:
+    """A table of formatted cells.
+
+    Parameters
+    ----------
+    title : str
+        What the rows are.
+    columns : list of str
+        Column headings (names without their unit).
+    units : list of str
+        The unit of each column ("" for none).
+    rows : list of list of str
+        Formatted cells.
+    verdicts : set of int
+        Indexes of the columns that answer a question (yes/no, safe/unsafe).
+    keys : int
+        How many leading columns name the row (the scenario).
+    """
+
+    title: str
+    columns: list[str]
+    units: list[str]
+    rows: list[list[str]] = field(default_factory=list)
+    verdicts: set[int] = field(default_factory=set)
+    keys: int = 1
+
+
+# --------------------------------------------------------------------------- units
+
+#: Unit suffixes of metric names, longest first, and how they print.
+_UNIT_SUFFIXES = (
+    ("_db_per_decade", "dB/decade"), ("_rad_per_lb", "rad/lb"),
+    ("_rad_s_lb", "rad/(s lb)"), ("_mA_lb", "mA/lb"),
+    ("_lb_rad", "lb/rad"), ("_mA_rad", "mA/rad"), ("_rad_s", "rad/s"), ("_lb_s", "lb/s"),
+    ("_in3_s", "in³/s"), ("_rad", "rad"), ("_lb", "lb"), ("_psi", "psi"), ("_hz", "Hz"),
+    ("_Hz", "Hz"), ("_mA", "mA"), ("_s", "s"), ("_pct", "%"), ("_db", "dB"),
+    ("_lsb", "LSB"), ("_in", "in"), ("_deg", "deg"),
+)
+#: Names whose suffix does not tell the unit, and their unit.
+_UNIT_OF = {"iae_lb_s": "lb s", "optimal_iae_lb_s": "lb s", "set_KC_iae_lb_s": "lb s",
+            "TG": "mA s/rad", "PG": "mA/rad", "PF": "mA/psi", "FG": "rad/(s lb)",
+            "FG1": "mA/lb", "rate": "rad/s", "update_rates_hz": "updates/s",
+            "update_hz": "updates/s", "fg_values": "rad/(s lb)", "fg_requested":
+            "rad/(s lb)", "fg_realised": "rad/(s lb)", "rate_requested": "rad/s",
+            "rate_realised": "rad/s", "FG1_rule": "mA/lb", "FG_rule": "rad/(s lb)",
+            "FG1_stability_limit": "mA/lb", "rule_boundary_fg": "rad/(s lb)",
+            "fg_limit_continuous": "rad/(s lb)", "fg_limit_digital": "rad/(s lb)",
+            "fg_limit_sampled_linear": "rad/(s lb)", "FG1_on_mA_lb": "mA/lb",
+            "fail_s": "s", "period_s": "s", "amplitude_lb": "lb",
+            "boundary_fg_per_rate": "rad/(s lb)"}
+#: Names that read badly split at their unit: name -> (words, unit).
+_NAMED = {"rates_rad_s": ("rate", "rad/s"), "fg_values": ("FG", "rad/(s lb)"),
+          "bandwidth_hz_at_95pct_wD": ("bandwidth at 0.95 wD", "Hz"),
+          "phase90_hz": ("-90 deg at", "Hz"), "delta_thF_lsb": ("dthF per D/A step", "LSB"),
+          "min_damping_9state": ("min damping (9 states)", ""),
+          "poles_9state": ("poles (9 states)", "rad/s")}
+#: Dict metrics: name -> (key heading, key unit).
+DICT_KEYS = {"boundary_fg_per_rate": ("rate", "rad/s")}
+_UNIT_OF_PREFIX = {"TG": "mA s/rad", "PG": "mA/rad", "PF": "mA/psi"}
+
+
+def split_unit(key: str) -> tuple[str, str]:
+    """A metric name as (quantity in words, unit).
+
+    Parameters
+    ----------
+    key : str
+        A metric name ending with its unit (``peak_force_lb``).
+
+    Returns
+    -------
+    name, unit : str
+
+    Examples
+    --------
+    >>> split_unit("peak_force_lb"), split_unit("rolloff_db_per_decade")
+    (('peak force', 'lb'), ('rolloff', 'dB/decade'))
+    """
+    if key in _NAMED:
+        return _NAMED[key]
+    if key in _UNIT_OF:
+        unit = _UNIT_OF[key]
+        for suffix, _ in _UNIT_SUFFIXES:
+            if key.endswith(suffix) and len(key) > len(suffix):
+                return key[:-len(suffix)].replace("_", " "), unit
+        return key.replace("_", " "), unit
+    for suffix, unit in _UNIT_SUFFIXES:
+        if key.endswith(suffix) and len(key) > len(suffix):
+            return key[:-len(suffix)].replace("_", " "), unit
+    return key.replace("_", " "), _UNIT_OF_PREFIX.get(key.split("_")[0], "")
+
+
+# --------------------------------------------------------------------------- cells
+
+_NEVER_WORDS = ("time_to", "_time_s", "period_s", "_at_s")
+
+
+def format_number(x: float, digits: int = 4) -> str:
+    """A number to ``digits`` significant digits, without float noise.
+
+    Examples
+    --------
+    >>> format_number(0.009600000000000001), format_number(14297.75), format_number(3.0)
+    ('0.0096', '14,300', '3')
+    """
+    if math.isnan(x):
+        return "—"
+    if math.isinf(x):
+        return "∞" if x > 0 else "-∞"
+    if x == 0:
+        return "0"
+    mag = math.floor(math.log10(abs(x)))
+    if 4 <= mag < 9:
+        return f"{round(x, digits - 1 - mag):,.0f}"
+    if -4 <= mag < 4:
+        text = f"{x:.{max(digits - 1 - mag, 0)}f}"
+        return text.rstrip("0").rstrip(".") if "." in text else text
+    return f"{x:.{digits - 1}e}"
+
+
+def _complex(re: float, im: float) -> str:
+    if im == 0:
+        return format_number(re)
+    return f"{format_number(re)} {'+' if im > 0 else '-'} {format_number(abs(im))}j"
+
+
+def format_cell(value: object, key: str = "") -> str:
+    """A value as a table cell: never a list or dict.
+
+    Parameters
+    ----------
+    value : object
+        A number, bool, string, None, complex or ``[re, im]`` pair.
+    key : str, optional
+        Its metric name: a missing time (``time_to_*``) reads "never".
+
+    Returns
+    -------
+    str
+    """
+    if isinstance(value, np.generic):
+        value = value.item()
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "never" if any(w in key for w in _NEVER_WORDS) else "—"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return format_number(value)
+    if isinstance(value, complex):
+        return _complex(value.real, value.imag)
+    if isinstance(value, str):
+        return value
+    value = to_jsonable(value)
+    if isinstance(value, list) and len(value) == 2 and all(
+            isinstance(v, int | float) for v in value) and ("pole" in key or "zero" in key):
+        return _complex(float(value[0]), float(value[1]))
+    if isinstance(value, list) and len(value) == 2 and "range" in key:
+        return f"{format_cell(value[0], key)} to {format_cell(value[1], key)}"
+    if isinstance(value, list):
+        return ", ".join(format_cell(v, key) for v in value)
+    if isinstance(value, dict):
+        return "; ".join(f"{k} {format_cell(v, k)}" for k, v in value.items())
+    return str(value)
+
+
+# --------------------------------------------------------------------------- layout
+
+
+@dataclass(frozen=True)
+class Pivot:
+    """Metrics named per scenario (``{metric}_{scenario}`` or ``{scenario}_{metric}``).
+
+    Parameters
+    ----------
+    where : {"suffix", "prefix"}
+        Where the scenario sits in the metric's name.
+    scenarios : tuple of str, or None
+        The scenario ids; None: the result's trace names.
+    labels : mapping
+        Scenario id (or one of its ``_`` parts, for ``split``) -> words.
+    heading : tuple of str
+        The scenario column headings (one per part with ``split``).
+    bare : str, optional
+        The scenario of a metric without a scenario in its name (``touch``'s first law).
+    split : bool
+        Show the scenario's ``_`` parts as separate columns.
+    verdict : tuple (metric, yes words, no words), optional
+        A boolean metric shown first as the answer to the experiment's question.
+    """
+
+    where: str
+    scenarios: tuple[str, ...] | None
+    labels: Mapping[str, str]
+    heading: tuple[str, ...]
+    bare: str | None = None
+    split: bool = False
+    verdict: tuple[str, str, str] | None = None
+
+
+#: Experiment -> how its per-scenario metrics pivot into a table.
+PIVOTS: dict[str, Pivot] = {
+    "gross-strategies": Pivot("suffix", ("position", "rate", "leadlag", "pressure",
+                                         "pressure_max_bandwidth"),
+                              {**STRATEGY_LABELS,
+                               "pressure_max_bandwidth": "(d) with PF for the largest "
+                                                         "bandwidth"}, ("strategy",)),
+    "touch": Pivot("suffix", ("square", "sqrt"), {"linear": "linear", "square": "square",
+                                                  "sqrt": "square root"}, ("force law",),
+                   bare="linear"),
+    "collision-safety": Pivot("prefix", None, {
+        "frozen": "command frozen", "lost": "force reading lost",
+        "limit": "1200 psi", "nolimit": "none", "fg1": "on", "nofg1": "off"},
+        ("failure", "pressure limit", "FG1"), split=True,
+        verdict=("below_safety_load", "safe", "UNSAFE")),
+}
+
+#: Experiment -> the metric whose list indexes its equal-length lists (the swept value).
+INDEX = {"fg1-tradeoff": "fg1_mA_lb", "sensor-stiffness": "kc_lb_rad",
+         "tach-quality": "wF_rad_s", "update-rate-stability": "update_rates_hz"}
+
+#: Experiment -> (matrix metrics, row axis, column axis).
+MATRICES = {"limit-cycle-map": (("limit_cycle_fraction", "limit_cycle_amplitude_lb"),
+                                "rates_rad_s", "fg_values")}
+#: Lists that label a matrix axis beside its values: axis -> (list, words).
+AXIS_COMPANIONS = {"rates_rad_s": ("comrat_words", "COMRAT"), "fg_values": ("fg_shifts",
+                                                                           "shift")}
+
+
+def _heading(key: str) -> tuple[str, str]:
+    return split_unit(key)
+
+
+def _pivot_table(exp: str, pivot: Pivot, metrics: dict, traces: Sequence[str]
+                 ) -> tuple[Table | None, set[str]]:
+    scenarios = list(pivot.scenarios if pivot.scenarios is not None else traces)
+    by_len = sorted(scenarios, key=len, reverse=True)
+    cells: dict[str, dict[str, object]] = {}
+    used: set[str] = set()
+    for key, value in metrics.items():
+        for s in by_len:
+            if pivot.where == "suffix" and key.endswith("_" + s):
+                base = key[:-len(s) - 1]
+            elif pivot.where == "prefix" and key.startswith(s + "_"):
+                base = key[len(s) + 1:]
+            else:
+                continue
+            cells.setdefault(base, {})[s] = value
+            used.add(key)
+            break
+    if pivot.bare is not None:
+        scenarios = [pivot.bare, *scenarios]
+        for base in list(cells):
+            if base in metrics:
+                cells[base][pivot.bare] = metrics[base]
+                used.add(base)
+    # a base named for one scenario only is a scalar of its own, not a column
+    for base in [b for b, v in cells.items() if len(v) < 2]:
+        for s in cells.pop(base):
+            used.discard(base if s == pivot.bare else
+                         f"{base}_{s}" if pivot.where == "suffix" else f"{s}_{base}")
+    if not cells:
+        return None, set()
+    bases = list(cells)
+    if pivot.verdict and pivot.verdict[0] in bases:
+        bases.remove(pivot.verdict[0])
+        bases.insert(0, pivot.verdict[0])
+    head = list(pivot.heading)
+    units = [""] * len(head)
+    verdicts = set()
+    for k, base in enumerate(bases):
+        name, unit = _heading(base)
+        if pivot.verdict and base == pivot.verdict[0]:
+            name = f"verdict ({name.replace('below', 'below the')})"
+        head.append(name)
+        units.append(unit)
+        if all(isinstance(v, bool) for v in cells[base].values()):
+            verdicts.add(len(pivot.heading) + k)
+    rows = []
+    for s in scenarios:
+        if not any(s in cells[b] for b in bases):
+            continue
+        label = ([pivot.labels.get(part, part) for part in s.split("_")] if pivot.split
+                 else [pivot.labels.get(s, s)])
+        row = label
+        for base in bases:
+            value = cells[base].get(s)
+            if pivot.verdict and base == pivot.verdict[0] and isinstance(value, bool):
+                row.append(pivot.verdict[1] if value else pivot.verdict[2])
+            else:
+                row.append(format_cell(value, base) if s in cells[base] else "—")
+        rows.append(row)
+    return Table("by scenario", head, units, rows, verdicts, len(pivot.heading)), used
+
+
+def _poleish(key: str) -> bool:
+    return "pole" in key or "zero" in key
+
+
+def _is_list(v) -> bool:
+    return isinstance(v, list | tuple | np.ndarray)
+
+
+def _list_tables(exp: str, metrics: dict, skip: set[str]) -> tuple[list[Table], set[str]]:
+    lists = {k: to_jsonable(v) for k, v in metrics.items()
+             if k not in skip and _is_list(v) and len(v) > 1 and "range" not in k
+             and not all(isinstance(x, dict) for x in v)
+             and not any(_is_list(x) and not (len(x) == 2 and _poleish(k)) for x in v)}
+    groups: dict[int, list[str]] = {}
+    for k, v in lists.items():
+        groups.setdefault(len(v), []).append(k)
+    tables, used = [], set()
+    index = INDEX.get(exp)
+    for n, keys in groups.items():
+        if index in keys:
+            keys = [index, *(k for k in keys if k != index)]
+            head, units, rows_key = [], [], []
+        else:
+            head, units, rows_key = ["#"], [""], [str(i + 1) for i in range(n)]
+        for k in keys:
+            name, unit = _heading(k)
+            head.append(name)
+            units.append("rad/s" if "pole" in k and not unit else unit)
+        verdicts = {i + len(rows_key and [1]) for i, k in enumerate(keys)
+                    if all(isinstance(x, bool) for x in lists[k])}
+        rows = []
+        for i in range(n):
+            row = [rows_key[i]] if rows_key else []
+            row += [format_cell(lists[k][i], k) for k in keys]
+            rows.append(row)
+        title = (f"against {_heading(index)[0]}" if index in keys else
+                 ", ".join(_heading(k)[0] for k in keys))
+        tables.append(Table(title, head, units, rows, verdicts, 1))
+        used |= set(keys)
+    return tables, used
+
+
+def _record_tables(metrics: dict, skip: set[str]) -> tuple[list[Table], set[str]]:
+    tables, used = [], set()
+    for key, value in metrics.items():
+        if key in skip:
+            continue
+        value = to_jsonable(value)
+        if isinstance(value, list) and value and all(isinstance(x, dict) for x in value):
+            cols = list(dict.fromkeys(c for row in value for c in row))
+            head, units = zip(*(_heading(c) for c in cols), strict=True)
+            rows = [[format_cell(row.get(c), c) for c in cols] for row in value]
+            verdicts = {i for i, c in enumerate(cols)
+                        if all(isinstance(row.get(c), bool) for row in value)}
+            tables.append(Table(split_unit(key)[0], list(head), list(units), rows, verdicts))
+            used.add(key)
+        elif isinstance(value, dict) and value:
+            name, unit = _heading(key)
+            kname, kunit = DICT_KEYS.get(key, ("key", ""))
+            rows = [[format_cell(_number_or_text(k)), format_cell(v, key)]
+                    for k, v in value.items()]
+            tables.append(Table(name, [kname, name], [kunit, unit], rows))
+            used.add(key)
+    return tables, used
+
+
+def _number_or_text(text: str) -> object:
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def _matrix_tables(exp: str, metrics: dict) -> tuple[list[Table], set[str]]:
+    spec = MATRICES.get(exp)
+    if spec is None:
+        return [], set()
+    keys, row_axis, col_axis = spec
+    if row_axis not in metrics or col_axis not in metrics:
+        return [], set()
+    rows_v, cols_v = list(metrics[row_axis]), list(metrics[col_axis])
+    rname, runit = _heading(row_axis)
+    cname, cunit = _heading(col_axis)
+    tables, used = [], {row_axis, col_axis}
+
+    def labelled(axis, values):
+        comp, word = AXIS_COMPANIONS.get(axis, (None, ""))
+        extra = metrics.get(comp)
+        if comp is None or extra is None or len(extra) != len(values):
+            return [format_cell(v) for v in values]
+        used.add(comp)
+        return [f"{format_cell(v)} ({word} {format_cell(e)})"
+                for v, e in zip(values, extra, strict=True)]
+
+    row_labels, col_labels = labelled(row_axis, rows_v), labelled(col_axis, cols_v)
+    for key in keys:
+        if key not in metrics:
+            continue
+        grid = to_jsonable(metrics[key])
+        name, unit = _heading(key)
+        head = [f"{rname} \\ {cname}"] + col_labels
+        units = [f"{runit} \\ {cunit}"] + [unit] * len(cols_v)
+        rows = [[row_labels[i]] + [format_cell(v, key) for v in grid[i]]
+                for i in range(len(rows_v))]
+        tables.append(Table(f"{name} by {rname} and {cname}", head, units, rows))
+        used.add(key)
+    return tables, used
+
+
+def result_tables(result: ExperimentResult) -> list[Table]:
+    """The tables of a result: the scalar metrics first, then each family of scenarios.
+
+    Parameters
+    ----------
+    result : ExperimentResult
+
+    Returns
+    -------
+    list of Table
+        The first holds the scalar metrics (metric, value, unit); then the per-scenario
+        tables (:data:`PIVOTS`), the swept lists side by side (:data:`INDEX`), the
+        matrices (:data:`MATRICES`), and lists of records.
+    """
+    metrics = dict(result.metrics)
+    used: set[str] = set()
+    tables: list[Table] = []
+    pivot = PIVOTS.get(result.experiment)
+    if pivot is not None:
+        table, taken = _pivot_table(result.experiment, pivot, metrics, list(result.traces))
+        if table is not None:
+            tables.append(table)
+            used |= taken
+    matrix, taken = _matrix_tables(result.experiment, metrics)
+    tables += matrix
+    used |= taken
+    records, taken = _record_tables(metrics, used)
+    tables += records
+    used |= taken
+    lists, taken = _list_tables(result.experiment, metrics, used)
+    tables += lists
+    used |= taken
+    scalar_rows = []
+    for key, value in metrics.items():
+        if key in used:
+            continue
+        value = to_jsonable(value)
+        if _is_list(value) and value and all(_is_list(x) and len(x) == 2 for x in value):
+            cell = ", ".join(format_cell(x, "pole") for x in value)
+        elif _is_list(value):
+            cell = ", ".join(format_cell(x, key) for x in value)
+        else:
+            cell = format_cell(value, key)
+        name, unit = _heading(key)
+        scalar_rows.append([key, cell, "rad/s" if "pole" in key and not unit else unit])
+    if scalar_rows:
+        tables.insert(0, Table("metrics", ["metric", "value", "unit"], ["", "", ""],
+                               scalar_rows))
+    return tables
