@@ -1,9 +1,10 @@
 """Many cases through the one engine at once: :func:`simulate_batch`.
 
-A second compiled function loops over the cases in parallel (``numba.prange``) and calls
-the kernel's :func:`~hydroservo.sim.kernel.run_steps` for each, in bounded chunks that keep
-only the signals asked for, or only a ``metric``'s per-case numbers. As Drake's
-``MonteCarloSimulation``: scenarios in, an output function per chunk, a table out.
+A second compiled function loops over the cases in parallel (``numba.prange``; serially for
+one case or one thread) and calls the kernel's :func:`~hydroservo.sim.kernel.run_steps` for
+each, in bounded chunks that keep only the signals asked for, or only a ``metric``'s
+per-case numbers. As Drake's ``MonteCarloSimulation``: scenarios in, an output function per
+chunk, a table out.
 """
 
 from __future__ import annotations
@@ -42,45 +43,72 @@ _LAUNCH = threading.Lock()
 
 # ----------------------------------------------------------------------------- compiled
 
-@numba.njit(parallel=True, cache=True)
-def _run_cases(z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int, ctrl_real, mem,
-               io, noise, ctrl_pick, noise_pick, F_row, rec_every, n_rec, use_rk4, sig_rows,
-               sig_out, keep_full, full_z, full_mode, z_end, mode_end, done):
-    """Run ``run_steps`` for every case (``prange``), reducing each trace to ``sig_rows``.
+@numba.njit(cache=True)
+def _run_case(i, z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int, ctrl_real, mem,
+              io, noise, ctrl_pick, noise_pick, F_row, rec_every, n_rec, use_rk4, sig_rows,
+              sig_out, keep_full, full_z, full_mode, z_end, mode_end, done):
+    """Run ``run_steps`` for case ``i``, reducing its trace to ``sig_rows``.
 
-    Per case ``i``: ``z0s[i]``, ``m0s[i]``, the controller rows ``ctrl_pick[i]`` of
-    ``ctrl_int`` ... ``io`` and the noise row ``noise_pick[i]``. ``sig_out[i, s, r]`` is signal
-    ``s`` (row ``sig_rows[s, mode]``) at record ``r``; records after a divergence keep
-    the caller's fill value.
+    ``z0s[i]``, ``m0s[i]``, the controller rows ``ctrl_pick[i]`` of ``ctrl_int`` ... ``io``
+    and the noise row ``noise_pick[i]``. ``sig_out[i, s, r]`` is signal ``s`` (row
+    ``sig_rows[s, mode]``) at record ``r``; records after a divergence keep the caller's
+    fill value.
     """
-    n = z0s.shape[0]
     nz = z0s.shape[1]
     n_sig = sig_rows.shape[0]
-    for i in numba.prange(n):
-        ci = ctrl_pick[i]
-        ni = noise_pick[i]
-        z = z0s[i].copy()
-        if keep_full:
-            rec_z = full_z[i]
-            rec_mode = full_mode[i]
-        else:
-            rec_z = np.zeros((n_rec, nz))
-            rec_mode = np.zeros(n_rec, dtype=np.int64)
-        steps, m_end, n_got = run_steps(
-            z, m0s[i], n_steps, h, plant, schedule,
-            (controller, ctrl_int[ci], ctrl_real[ci], mem[ci], io[ci], noise[ni], F_row),
-            (rec_every, rec_z, rec_mode), use_rk4)
-        done[i] = steps
-        mode_end[i] = m_end
-        for c in range(nz):
-            z_end[i, c] = z[c]
-        for r in range(n_got):
-            md = rec_mode[r]
-            for s in range(n_sig):
-                acc = 0.0
-                for c in range(nz):
-                    acc += sig_rows[s, md, c] * rec_z[r, c]
-                sig_out[i, s, r] = acc
+    ci = ctrl_pick[i]
+    ni = noise_pick[i]
+    z = z0s[i].copy()
+    if keep_full:
+        rec_z = full_z[i]
+        rec_mode = full_mode[i]
+    else:
+        rec_z = np.zeros((n_rec, nz))
+        rec_mode = np.zeros(n_rec, dtype=np.int64)
+    steps, m_end, n_got = run_steps(
+        z, m0s[i], n_steps, h, plant, schedule,
+        (controller, ctrl_int[ci], ctrl_real[ci], mem[ci], io[ci], noise[ni], F_row),
+        (rec_every, rec_z, rec_mode), use_rk4)
+    done[i] = steps
+    mode_end[i] = m_end
+    for c in range(nz):
+        z_end[i, c] = z[c]
+    for r in range(n_got):
+        md = rec_mode[r]
+        for s in range(n_sig):
+            acc = 0.0
+            for c in range(nz):
+                acc += sig_rows[s, md, c] * rec_z[r, c]
+            sig_out[i, s, r] = acc
+
+
+@numba.njit(parallel=True, cache=True)
+def _run_cases_parallel(z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int,
+                        ctrl_real, mem, io, noise, ctrl_pick, noise_pick, F_row, rec_every,
+                        n_rec, use_rk4, sig_rows, sig_out, keep_full, full_z, full_mode, z_end,
+                        mode_end, done):
+    """:func:`_run_case` for every case, on numba's threads (``prange``)."""
+    for i in numba.prange(z0s.shape[0]):
+        _run_case(i, z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int, ctrl_real,
+                  mem, io, noise, ctrl_pick, noise_pick, F_row, rec_every, n_rec, use_rk4,
+                  sig_rows, sig_out, keep_full, full_z, full_mode, z_end, mode_end, done)
+
+
+@numba.njit(cache=True)
+def _run_cases_serial(z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int,
+                      ctrl_real, mem, io, noise, ctrl_pick, noise_pick, F_row, rec_every,
+                      n_rec, use_rk4, sig_rows, sig_out, keep_full, full_z, full_mode, z_end,
+                      mode_end, done):
+    """:func:`_run_case` for every case, in this thread.
+
+    A parallel launch costs more than a whole short run (the other threads must wake and
+    meet again): a chunk of one case, or a process with one numba thread (a dask worker),
+    runs here. Both loops call the same :func:`_run_case`, so the results are the same.
+    """
+    for i in range(z0s.shape[0]):
+        _run_case(i, z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int, ctrl_real,
+                  mem, io, noise, ctrl_pick, noise_pick, F_row, rec_every, n_rec, use_rk4,
+                  sig_rows, sig_out, keep_full, full_z, full_mode, z_end, mode_end, done)
 
 
 # ----------------------------------------------------------------------------- results
@@ -504,8 +532,12 @@ def _run_chunk(model, idx, z0s, ctrl_list, with_ctrl, noisy, mode, n_steps, dt, 
     cases = np.arange(n, dtype=np.int64)
     ctrl_pick = cases if with_ctrl else np.zeros(n, dtype=np.int64)
     noise_pick = cases if noisy else np.zeros(n, dtype=np.int64)
+    if n < 2 or numba.get_num_threads() < 2:
+        run = _run_cases_serial
+    else:
+        run = _run_cases_parallel
     with _LAUNCH:
-        _run_cases(z0, m0, n_steps, dt, plant, sched, controller, ctrl_int, ctrl_real, mem,
+        run(z0, m0, n_steps, dt, plant, sched, controller, ctrl_int, ctrl_real, mem,
                    io, noise, ctrl_pick, noise_pick, F_row, rec_every, n_rec, method == "rk4",
                    rows, sig_out, full, full_z, full_mode, z_end, mode_end, done)
     return (sig_out, full_z if full else None, full_mode if full else None, z_end, mode_end,

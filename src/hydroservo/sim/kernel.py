@@ -141,13 +141,33 @@ def _guard_fires(G, S, m, k, z0, z1, s0, s1, h):
 
 @numba.njit(cache=True)
 def _matvec_mode(E, m, z, out):
-    """out = E[m] z, indexing E directly (no view)."""
+    """out = E[m] z, indexing E directly (no view).
+
+    Four rows at a time: four independent sums keep the floating-point units busy where one
+    row's sum waits on each addition. Each row is still summed over ``c`` in order, so the
+    result is bitwise the plain loop's.
+    """
     nz = z.shape[0]
-    for r in range(nz):
+    r = 0
+    while r + 4 <= nz:
+        a0 = a1 = a2 = a3 = 0.0
+        for c in range(nz):
+            zc = z[c]
+            a0 += E[m, r, c] * zc
+            a1 += E[m, r + 1, c] * zc
+            a2 += E[m, r + 2, c] * zc
+            a3 += E[m, r + 3, c] * zc
+        out[r] = a0
+        out[r + 1] = a1
+        out[r + 2] = a2
+        out[r + 3] = a3
+        r += 4
+    while r < nz:
         acc = 0.0
         for c in range(nz):
             acc += E[m, r, c] * z[c]
         out[r] = acc
+        r += 1
 
 
 @numba.njit(cache=True)
@@ -327,6 +347,55 @@ def settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value):
     return mode
 
 
+@numba.njit(cache=True)
+def _guard_rows(G, GM, m, n, z, g, dg, scale):
+    """Value, slope and magnitude (the tolerance's scale) of mode ``m``'s ``n`` guards at
+    ``z``: ``g = G z``, ``dg = G M z``, ``scale = sum |G_c z_c|``, each summed in the order
+    :func:`_guard_fires` and :func:`settle_mode` sum them (so the values are the same)."""
+    k = 0
+    while k + 2 <= n:  # two guards at a time: six independent sums (see _matvec_mode)
+        a0 = b0 = s0 = a1 = b1 = s1 = 0.0
+        for c in range(z.shape[0]):
+            zc = z[c]
+            p0 = G[m, k, c] * zc
+            p1 = G[m, k + 1, c] * zc
+            a0 += p0
+            b0 += GM[m, k, c] * zc
+            s0 += abs(p0)
+            a1 += p1
+            b1 += GM[m, k + 1, c] * zc
+            s1 += abs(p1)
+        g[k], dg[k], scale[k] = a0, b0, s0
+        g[k + 1], dg[k + 1], scale[k + 1] = a1, b1, s1
+        k += 2
+    if k < n:
+        a0 = b0 = s0 = 0.0
+        for c in range(z.shape[0]):
+            zc = z[c]
+            p0 = G[m, k, c] * zc
+            a0 += p0
+            b0 += GM[m, k, c] * zc
+            s0 += abs(p0)
+        g[k], dg[k], scale[k] = a0, b0, s0
+
+
+@numba.njit(cache=True)
+def _settle_known(z, mode, G, GM, n_g, g_target, g_clamp, g_value, g, dg, scale):
+    """:func:`settle_mode` with the guards' values at ``z`` already in ``g``, ``scale``
+    (kept up to date for the mode returned)."""
+    for _ in range(8):  # as settle_mode: at most one guard per limit
+        moved = False
+        for k in range(n_g[mode]):
+            if g[k] > 1e-12 * scale[k]:
+                mode = _switch(z, mode, k, g_target, g_clamp, g_value)
+                _guard_rows(G, GM, mode, n_g[mode], z, g, dg, scale)
+                moved = True
+                break
+        if not moved:
+            break
+    return mode
+
+
 #: Controller kinds of :func:`run_steps`: none (continuous experiments) or FEEL.
 CONTROLLER_NONE = 0
 CONTROLLER_FEEL = 1
@@ -361,6 +430,16 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
     -------
     (int, int, int)
         Steps done (< n_steps: diverged), final mode, records written.
+
+    Notes
+    -----
+    The exact path carries each guard's value, slope and scale from the end of one step to
+    the start of the next (``known``): they are what the step's end computed, on the same
+    state, unless a scheduled input jumped, the D/A wrote an input a guard reads, or a
+    crossing was located. So the common step costs one transition matvec and one pass over
+    the guard rows at its end; the mode settling after the D/A write reads the carried
+    values. The sums are the ones the guard checks always made, in the same order: the
+    results are bitwise those of checking every guard afresh.
     """
     (Estep, Esub, n_sub, n_rk, M, Mb, S, G, GM, n_g, g_target, g_clamp, g_value, nl_b, nl_c,
      law) = plant
@@ -370,6 +449,22 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
     nz = z.shape[0]
     work = np.zeros((8 + TAYLOR_TERMS, nz))
     linear = law[4] == 0.0 and not use_rk4
+    max_g = G.shape[1]
+    g0, dg0, s0 = np.empty(max_g), np.empty(max_g), np.empty(max_g)
+    g1, dg1, s1 = np.empty(max_g), np.empty(max_g), np.empty(max_g)
+    z1 = np.empty(nz)
+    known = False  # g0, dg0, s0 hold the guards of `mode` at `z`
+    h_step = h / n_sub * n_sub  # the span the guard checks use (as _advance_linear's)
+    thc = ctrl_int[0]
+    # Whether a guard reads the D/A's input: the servo's guards (contact, pressure, current)
+    # read states only, so the write leaves their carried values exact. (A zero column adds
+    # a signed zero to each sum, which may flip only the sign of a zero sum: no comparison
+    # the guard checks make tells the two apart.)
+    thc_read = False
+    for m in range(G.shape[0]):
+        for j in range(G.shape[1]):
+            if G[m, j, thc] != 0.0 or GM[m, j, thc] != 0.0:
+                thc_read = True
     q = 0
     n_rec = 0
     pending = 0.0  # D/A value computed, applied one update later (computation delay)
@@ -380,6 +475,7 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
             q += 1
             jumped = True
         if jumped:
+            known = False
             mode = settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value)
         if kind == CONTROLLER_FEEL:
             force = 0.0
@@ -387,11 +483,26 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
                 force += F_row[mode, c] * z[c]
             value = feel_update(mem, io, force, k * h, noise[k], ctrl_int, ctrl_real)
             if ctrl_int[6] > 0:
-                z[ctrl_int[0]] = pending
+                written = pending
                 pending = value
             else:
-                z[ctrl_int[0]] = value
-            mode = settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value)
+                written = value
+            z[thc] = written
+            if thc_read:
+                known = False
+            if linear:
+                if not known:
+                    _guard_rows(G, GM, mode, n_g[mode], z, g0, dg0, s0)
+                    known = True
+                inside = True  # the common case, checked here: a call costs its arrays'
+                for j in range(n_g[mode]):  # reference counts
+                    if g0[j] > 1e-12 * s0[j]:
+                        inside = False
+                if not inside:
+                    mode = _settle_known(z, mode, G, GM, n_g, g_target, g_clamp, g_value, g0,
+                                         dg0, s0)
+            else:
+                mode = settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value)
         if rec_every > 0 and k % rec_every == 0 and n_rec < rec_z.shape[0]:
             for c in range(nz):
                 rec_z[n_rec, c] = z[c]
@@ -400,8 +511,27 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
         if k == n_steps:
             break
         if linear:
-            mode = _advance_linear(z, mode, Estep, Esub, n_sub, h / n_sub, M, Mb, S, G, GM,
-                                   n_g, g_target, g_clamp, g_value, work)
+            if not known:
+                _guard_rows(G, GM, mode, n_g[mode], z, g0, dg0, s0)
+            _matvec_mode(Estep, mode, z, z1)
+            n = n_g[mode]
+            _guard_rows(G, GM, mode, n, z1, g1, dg1, s1)
+            fired = False
+            for j in range(n):
+                if _crossing(g0[j], g1[j], dg0[j], dg1[j], s0[j], h_step):
+                    fired = True
+                    break
+            if fired:
+                mode = _advance_linear(z, mode, Estep, Esub, n_sub, h / n_sub, M, Mb, S, G,
+                                       GM, n_g, g_target, g_clamp, g_value, work)
+                known = False
+            else:
+                for c in range(nz):
+                    z[c] = z1[c]
+                g0, g1 = g1, g0
+                dg0, dg1 = dg1, dg0
+                s0, s1 = s1, s0
+                known = True
         else:
             mode = _advance_rk4(z, mode, h, n_rk, M, G, n_g, g_target, g_clamp, g_value,
                                 nl_b, nl_c, law, work)
