@@ -59,6 +59,9 @@ T_END = 0.5
 TARGET_RATIO = 200.0
 TARGET_MAP_S = 5.0
 TARGET_MEMORY_B = 2**30
+#: Issue 13: the digital rig's update, and the 10,000-case map in this process.
+TARGET_NS_PER_UPDATE = 200.0
+TARGET_MAP_FAST_S = 1.0
 
 #: ``rig-collision``'s batch hook as a sweep case function, on its default set (worn).
 collision_chunk = functools.partial(get("rig-collision").batch, None)
@@ -288,15 +291,36 @@ def _verdict(ok: bool) -> str:
     return "met" if ok else "MISSED"
 
 
+def targets(res) -> dict[str, bool]:
+    """Every target the table states, met or not: the rows and the closing verdict both
+    read this, so the verdict cannot disagree with a row."""
+    s, m = res["single"], res["map"]
+    tight, loose = s["references"]
+    return {
+        "single_ratio_rtol_1e-10_ge_200": tight["ratio"] >= TARGET_RATIO,
+        "single_ratio_default_tol_ge_200": loose["ratio"] >= TARGET_RATIO,
+        "batch_one_ratio_rtol_1e-10_ge_200": tight["ratio_batch_one"] >= TARGET_RATIO,
+        "batch_one_ratio_default_tol_ge_200": loose["ratio_batch_one"] >= TARGET_RATIO,
+        "engine_le_200_ns_per_update": s["engine_ns_per_update"] <= TARGET_NS_PER_UPDATE,
+        "map_under_5_s": m["wall_s"] < TARGET_MAP_S,
+        "map_in_process_le_1_s": m["wall_s"] <= TARGET_MAP_FAST_S,
+        "memory_under_1_GiB": m["maxrss_B"] < TARGET_MEMORY_B,
+    }
+
+
 def _rows(res) -> list[tuple[str, str, str]]:
     """The table's rows: (measurement, value, notes); a section title has no value."""
     s, m, w, c = res["single"], res["map"], res["work"], res["compile"]
     tight, loose = s["references"]
     cluster = res.get("cluster")
+    met = targets(res)
+    floor = w["compiled_matvec_ns"] + w["feel_cycle_ns"]
     lines = [
         ("(i) one 0.5 s digital-rig collision, 2000 updates/s (1000 updates)", "", ""),
         ("hydroservo engine (simulate, warm)", f"{s['engine_best_s'] * 1e3:.3f} ms",
-         f"{s['engine_ns_per_update']:.0f} ns/update"),
+         f"{s['engine_ns_per_update']:.0f} ns/update (median "
+         f"{s['engine_median_s'] / s['n_steps'] * 1e9:.0f}); target <= "
+         f"{TARGET_NS_PER_UPDATE:.0f}: {_verdict(met['engine_le_200_ns_per_update'])}"),
     ]
     lines.append(("the same run as a one-case simulate_batch",
                   f"{s['batch_one_best_s'] * 1e3:.3f} ms",
@@ -309,14 +333,14 @@ def _rows(res) -> list[tuple[str, str, str]]:
                       f"{'yes' if ref['same_modes'] and ref['same_feel_memory'] else 'NO'}"))
     lines += [
         ("speed-up of simulate vs solve_ivp rtol 1e-10", f"{tight['ratio']:.0f} x",
-         f"target >= {TARGET_RATIO:.0f} x: {_verdict(tight['ratio'] >= TARGET_RATIO)}"),
+         f"target >= {TARGET_RATIO:.0f} x: {_verdict(met['single_ratio_rtol_1e-10_ge_200'])}"),
         ("speed-up of simulate vs solve_ivp default tol", f"{loose['ratio']:.0f} x",
-         f"target >= {TARGET_RATIO:.0f} x: {_verdict(loose['ratio'] >= TARGET_RATIO)}"),
+         f"target >= {TARGET_RATIO:.0f} x: {_verdict(met['single_ratio_default_tol_ge_200'])}"),
         ("speed-up of one-case batch vs rtol 1e-10 / default",
          f"{tight['ratio_batch_one']:.0f} x / {loose['ratio_batch_one']:.0f} x",
          f"target >= {TARGET_RATIO:.0f} x: "
-         f"{_verdict(tight['ratio_batch_one'] >= TARGET_RATIO)} / "
-         f"{_verdict(loose['ratio_batch_one'] >= TARGET_RATIO)}"),
+         f"{_verdict(met['batch_one_ratio_rtol_1e-10_ge_200'])} / "
+         f"{_verdict(met['batch_one_ratio_default_tol_ge_200'])}"),
         ("compile (empty numba cache): simulate / batch",
          f"{c['compile_simulate_s']:.1f} s / {c['compile_batch_s']:.1f} s",
          f"first call with the cache warm {s['engine_first_call_s'] * 1e3:.0f} ms"),
@@ -324,7 +348,8 @@ def _rows(res) -> list[tuple[str, str, str]]:
          "", ""),
         (f"in-process, numba prange on {m['threads']} threads", f"{m['wall_s']:.2f} s",
          f"{m['cases_per_s']:,.0f} cases/s; target < {TARGET_MAP_S:.0f} s: "
-         f"{_verdict(m['wall_s'] < TARGET_MAP_S)}"),
+         f"{_verdict(met['map_under_5_s'])}; <= {TARGET_MAP_FAST_S:.1f} s: "
+         f"{_verdict(met['map_in_process_le_1_s'])}"),
         ("rig-collision's batch hook, set-up and classifier included",
          f"{m['limit_cycles']} LC",
          f"limit cycles classified; {m['hunting_da']} with the D/A hunting, "
@@ -334,7 +359,7 @@ def _rows(res) -> list[tuple[str, str, str]]:
         ("peak memory (process maxrss / tracemalloc in map)",
          f"{m['maxrss_B'] / 2**20:.0f} MiB",
          f"{m['tracemalloc_peak_B'] / 2**20:.0f} MiB traced; target < 1 GiB: "
-         f"{_verdict(m['maxrss_B'] < TARGET_MEMORY_B)}"),
+         f"{_verdict(met['memory_under_1_GiB'])}"),
     ]
     if cluster is not None:
         lines.append(("same map on LocalCluster(2 workers x 1 thread)",
@@ -350,6 +375,8 @@ def _rows(res) -> list[tuple[str, str, str]]:
         ("compiled bare matvec loop (numba)", f"{w['compiled_matvec_ns']:.0f} ns",
          f"per matvec, {w['compiled_matvec_gflops']:.2f} GFLOP/s"),
         ("FEEL cycle alone (compiled)", f"{w['feel_cycle_ns']:.0f} ns", "per update"),
+        ("floor: bare matvec + FEEL cycle", f"{floor:.0f} ns",
+         f"engine / floor = {w['engine_ns_per_update'] / floor:.2f}"),
         ("engine, one run", f"{w['engine_ns_per_update']:.0f} ns",
          f"per update = {w['engine_ns_per_update'] / w['compiled_matvec_ns']:.1f} bare "
          f"matvecs = {w['engine_ns_per_update'] / w['numpy_matvec_ns']:.1f} numpy matvec "
@@ -404,17 +431,13 @@ def main(argv: list[str] | None = None) -> int:
     if not skip_cluster:
         res["cluster"] = map_on_local_cluster(table)
     res["work"] = work_per_update(res["single"], res["map"])
-    tight = res["single"]["references"][0]
-    res["targets"] = {
-        "single_ratio_ge_200": tight["ratio"] >= TARGET_RATIO,
-        "map_under_5_s": res["map"]["wall_s"] < TARGET_MAP_S,
-        "memory_under_1_GiB": res["map"]["maxrss_B"] < TARGET_MEMORY_B,
-    }
+    res["targets"] = targets(res)
     res["table"] = report(res)
     RESULTS.write_text(json.dumps(res, indent=2) + "\n", encoding="utf-8")
     _print_table(res)
     missed = [k for k, ok in res["targets"].items() if not ok]
-    print("targets missed: " + ", ".join(missed) if missed else "all targets met")
+    print(f"targets missed ({len(missed)} of {len(res['targets'])}): " + ", ".join(missed)
+          if missed else f"all {len(res['targets'])} targets met")
     print(f"results written to {RESULTS}")
     return 0
 

@@ -47,8 +47,36 @@ Experiments, figures
 from __future__ import annotations
 
 import importlib
+import os
+import sys
+from pathlib import Path
 
 from .version import __version__ as __version__
+
+
+def numba_cache_dir() -> Path:
+    """Where the compiled engine is cached: ``NUMBA_CACHE_DIR``, else the user's cache folder.
+
+    numba's default writes beside the sources, which a site-packages install may not allow;
+    a per-version folder in the user's cache works for any install and is dropped with it.
+    """
+    given = os.environ.get("NUMBA_CACHE_DIR")
+    if given:
+        return Path(given)
+    if sys.platform == "win32":
+        base = Path(os.environ.get("LOCALAPPDATA") or Path.home() / "AppData" / "Local")
+    elif sys.platform == "darwin":
+        base = Path.home() / "Library" / "Caches"
+    else:
+        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return base / "hydroservo" / f"numba-{__version__}"
+
+
+# Before any module compiles (every submodule import runs this file first). numba reads the
+# variable when it is imported; if the caller imported it already, its config is set too.
+os.environ["NUMBA_CACHE_DIR"] = str(numba_cache_dir())
+if "numba" in sys.modules:
+    sys.modules["numba"].config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]
 
 #: Public name -> the module that defines it (imported on first use: ``import hydroservo``
 #: stays quick, and the command line starts without the numerics).
@@ -77,7 +105,7 @@ _HOMES = {
 }
 _MODULES = {"scenarios": "sim.scenarios"}
 
-__all__ = sorted([*_HOMES, *_MODULES, "__version__"])
+__all__ = sorted([*_HOMES, *_MODULES, "__version__", "numba_cache_dir"])
 
 
 def __getattr__(name: str):

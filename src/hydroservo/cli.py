@@ -6,13 +6,13 @@ More in ``docs/cli.md``.
 from __future__ import annotations
 
 import contextlib
+import os
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Annotated
 
-import matplotlib
-
-matplotlib.use("Agg")
+# No display: matplotlib (imported only by the commands that draw) reads this when imported.
+os.environ.setdefault("MPLBACKEND", "Agg")
 
 import typer  # noqa: E402
 from rich.console import Console  # noqa: E402
@@ -398,6 +398,8 @@ def run(
         from .experiments import get, run_experiment
         from .plots import figures
 
+        compiling_notice()
+
         overrides = parse_sets(sets)
         exp = get(name)
         # Refuse bad output requests before spending time on the run.
@@ -483,6 +485,8 @@ def report(
     with user_errors():
         from .report import build_report, run_report
 
+        compiling_notice()
+
         results = run_report(only or None, params, progress=progress)
         built = build_report(results, out, title=title)
     wrote(built.path)
@@ -532,6 +536,7 @@ def sweep(
     with user_errors():
         from .sweep import sweep_command
 
+        compiling_notice()
         table = sweep_command(name, grid, workers=workers, scheduler=scheduler, out=out,
                               params=params, overrides=parse_sets(sets), chunk_size=chunk_size,
                               progress=progress)
@@ -544,6 +549,45 @@ def sweep(
 
     with pd.option_context("display.width", 160, "display.max_columns", 10):
         console().print(table.to_string(max_rows=40, max_cols=10))
+
+
+# --------------------------------------------------------------------------- warmup
+
+
+def compiling_notice() -> None:
+    """Say on stderr that this run compiles the engine, when numba's cache lacks it."""
+    from .sim.kernel import is_compiled
+
+    if not is_compiled():
+        err_console().print(
+            "first run after install: the simulation engine compiles when first used "
+            f"(cached in {os.environ.get('NUMBA_CACHE_DIR')}; `hydroservo warmup` compiles "
+            "it ahead, with a progress bar)")
+
+
+@app.command()
+def warmup() -> None:
+    """Compile the simulation engine into numba's cache (once after install).
+
+    Later runs load it from the cache (in the user's cache folder, or NUMBA_CACHE_DIR).
+
+    Examples:
+
+    * `hydroservo warmup`
+    """
+    with user_errors():
+        from .analysis.rig import warmup_steps
+        from .catalog import load_parameters
+        from .progress import progress_bar
+
+        steps = warmup_steps(load_parameters("worn"))
+        with progress_bar("step") as bar:
+            task = bar.add_task("compiling", total=len(steps))
+            for label, call in steps:
+                bar.update(task, description=label)
+                call()
+                bar.advance(task)
+    typer.echo(f"engine compiled and cached in {os.environ.get('NUMBA_CACHE_DIR')}")
 
 
 def main() -> None:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -54,7 +54,7 @@ from .statics import static_contact_stiffness
 
 __all__ = ["CollisionCase", "LimitCycleMap", "LoadResponse", "classify_case", "classify_cases",
            "collision_case", "limit_cycle_map", "load_response", "map_grid",
-           "prepare_collision", "run_collisions"]
+           "prepare_collision", "run_collisions", "warmup_steps"]
 
 
 @dataclass(frozen=True)
@@ -618,3 +618,22 @@ def load_response(p: ParameterSet, load_lb: float, load_on_s: float, duration_s:
         expected_rate_rad_s=-q.realised * load, expected_rate_quantised_rad_s=uprate * unit,
         force_counts=feel_vars["FORCE"], rforce_counts=int(rforce), uprate_counts=int(uprate),
         reached_limitc=at_limit, rate_read_until_s=float(end), simulation=sim)
+
+
+# ------------------------------------------------------------------ compiling ahead
+
+
+def warmup_steps(p: ParameterSet) -> list[tuple[str, Callable[[], object]]]:
+    """What ``hydroservo warmup`` runs to fill numba's cache: (label, call) pairs.
+
+    Each call compiles (or loads) one entry of the engine: :func:`simulate` (the stepping
+    loop, FEEL, the A/D), a one-case and a two-case collision batch (the serial and the
+    parallel loop over cases, the classifier) and a held load.
+    """
+    case = CollisionCase(p, 0.0324, p.FG, 0.005, 0.05)
+    rig = scenarios.rig(servo_params(p), 37, 0.05, 0.005)
+    return [
+        ("engine: one simulation (stepping loop, FEEL)", lambda: simulate(rig)),
+        ("one collision classified (serial batch)", lambda: run_collisions([case])),
+        ("two collisions (parallel batch)", lambda: run_collisions([case, case])),
+    ]

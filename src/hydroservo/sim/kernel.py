@@ -5,6 +5,10 @@ The only stepping loop there is (:func:`run_steps`); ``docs/engine.md`` explains
 
 from __future__ import annotations
 
+import os
+import sys
+from pathlib import Path
+
 import numba
 import numpy as np
 
@@ -12,7 +16,7 @@ from ..computer.interface import feel_update
 from ..model.control_laws import force_law_scalar
 
 __all__ = ["CONTROLLER_FEEL", "CONTROLLER_NONE", "DIVERGED", "RK4_NORM", "TAYLOR_TERMS",
-           "run_steps", "settle_mode"]
+           "is_compiled", "run_steps", "settle_mode"]
 
 TAYLOR_TERMS = 24
 
@@ -539,3 +543,17 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
             if not abs(z[c]) < DIVERGED:
                 return k + 1, mode, n_rec
     return n_steps, mode, n_rec
+
+
+def is_compiled() -> bool:
+    """Whether numba's cache holds the compiled stepping loop (else the first run compiles).
+
+    Looks for :func:`run_steps`'s index file (named by numba from the function and its first
+    line) in ``NUMBA_CACHE_DIR``, which :mod:`hydroservo` sets to a user cache folder.
+    """
+    root = os.environ.get("NUMBA_CACHE_DIR")
+    if not root:
+        return False
+    line = run_steps.py_func.__code__.co_firstlineno
+    pattern = f"kernel.run_steps-{line}.py{sys.version_info.major}{sys.version_info.minor}.nbi"
+    return any(Path(root).rglob(pattern))
