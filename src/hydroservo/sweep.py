@@ -19,7 +19,8 @@ import numpy as np
 
 from .catalog import load_parameters
 from .errors import SettingError, SimulationDivergedError, UnstableDesignError
-from .experiments import get, resolve_settings, run_experiment, scalar_metrics
+from .experiments import get, run_experiment, scalar_metrics
+from .experiments.registry import resolve_cases
 from .progress import progress_bar
 
 __all__ = ["experiment_chunk", "grid", "parse_grid_arg",
@@ -439,8 +440,7 @@ def sweep_command(experiment: str, grid_args: Sequence[str], workers: int | None
     cases = grid(spec)
     pset = load_parameters(exp.default_params if params is None else params)
     checked: set[tuple] = set()
-    for case in cases:
-        _, param_overrides = resolve_settings(exp, {**base, **case})
+    for _, param_overrides in resolve_cases(exp, [{**base, **case} for case in cases]):
         key = tuple(sorted((k, repr(v)) for k, v in param_overrides.items()))
         if param_overrides and key not in checked:
             pset.with_overrides(param_overrides, source="--grid/--set")

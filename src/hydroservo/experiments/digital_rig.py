@@ -29,7 +29,7 @@ from ..computer.scaling import CALIBRATION_RATE_PER_COUNT, CALIBRATION_RUNS, LIM
 from ..design import rules
 from ..params import ParameterSet
 from ..progress import track
-from .registry import ExperimentResult, Setting, get, register, resolve_settings, scalar_metrics
+from .registry import ExperimentResult, Setting, get, register, resolve_cases, scalar_metrics
 from .settings import number_list
 
 GROUP = "digital computer"
@@ -86,8 +86,7 @@ def _collision_specs(params, cases: Sequence[Mapping]) -> list[CollisionCase]:
     base = load_parameters(exp.default_params if params is None else params)
     sets: dict[tuple, ParameterSet] = {}
     specs = []
-    for case in cases:
-        settings, overrides = resolve_settings(exp, case)
+    for settings, overrides in resolve_cases(exp, cases):
         key = tuple(sorted((k, repr(v)) for k, v in overrides.items()))
         if key not in sets:
             sets[key] = base.with_overrides(overrides, source="--set") if overrides else base

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -436,6 +436,38 @@ def resolve_settings(experiment: Experiment | str, overrides: Mapping[str, objec
                 f"{', '.join(known_params)})")
     return settings, param_overrides
 
+
+
+def resolve_cases(experiment: Experiment | str, cases: Sequence[Mapping[str, object]]
+                  ) -> list[tuple[dict[str, object], dict[str, object]]]:
+    """:func:`resolve_settings` of many cases, each distinct ``(key, value)`` parsed once.
+
+    A sweep's cases repeat each axis value many times (100 x 100 cases hold 200 values):
+    parsing the values, not the cases, keeps a grid's set-up proportional to its axes. The
+    errors are :func:`resolve_settings`'s, for the first case that has the bad value.
+
+    Returns
+    -------
+    list of (settings, parameter_overrides)
+    """
+    exp = get(experiment) if isinstance(experiment, str) else experiment
+    defaults = exp.defaults()
+    parsed: dict[tuple[str, str], tuple[bool, object]] = {}
+    out = []
+    for case in cases:
+        settings, params = dict(defaults), {}
+        for key, raw in case.items():
+            memo = (key, repr(raw))
+            if memo not in parsed:
+                one, over = resolve_settings(exp, {key: raw})
+                parsed[memo] = (True, one[key]) if key in one else (False, over[key])
+            is_setting, value = parsed[memo]
+            if is_setting:
+                settings[key] = value
+            else:
+                params[key] = value
+        out.append((settings, params))
+    return out
 
 def run_experiment(name: str, params: str | os.PathLike | ParameterSet | None = None,
                    overrides: Mapping[str, object] | None = None) -> ExperimentResult:
