@@ -149,3 +149,21 @@ def test_pdp9_code_equals_the_port_for_any_constants_and_shifts(memory, shifts, 
     io_p, mem_p = port_run(mem0, adrb, switches, *shifts)
     np.testing.assert_array_equal(io_m, io_p)
     np.testing.assert_array_equal(mem_m, mem_p)
+
+
+@needs_pdp9
+def test_feel2s_cycle_budget_holds_the_most_instructions_a_feel_cycle_runs_on_simh():
+    """The FEEL part of FEEL2's cycle time (docs/feel2.md) is what the machine counts."""
+    from hydroservo.computer.feel2_interface import CYCLE_COSTS
+
+    rng = np.random.default_rng(11)
+    n = 2000
+    adrb = rng.integers(0, 2**18, n)
+    mem0 = feel.initial_memory(APL=20, INC=1, DEDBND=1, FEDBND=1)
+    _, counts = feel_code.run_feel_on_pdp9(mem0, adrb, random_switches(rng, n),
+                                           count_instructions=True)
+    # A/D select, done flag and read; five D/A words in a cycle (six when it turns around);
+    # the relay word.
+    served_iots = 10
+    assert counts.max() + served_iots <= CYCLE_COSTS["FEEL"][0]
+    assert counts.max() + served_iots >= CYCLE_COSTS["FEEL"][0] - 15

@@ -408,7 +408,8 @@ def run_feel_on_pdp9(memory: np.ndarray, adrb_words, switches=0,
                      read_shift: int = feel.DEFAULT_READ_SHIFT,
                      force_shift: int = feel.DEFAULT_FORCE_SHIFT,
                      shftp: int = feel.DEFAULT_SHFTP, dump_memory: bool = True,
-                     pdp9: str | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+                     pdp9: str | None = None, count_instructions: bool = False
+                     ) -> tuple[np.ndarray, np.ndarray | None]:
     """FEEL's code on SIMH's PDP-9, one A/D word per cycle, recorded as the port records it.
 
     Parameters
@@ -426,6 +427,9 @@ def run_feel_on_pdp9(memory: np.ndarray, adrb_words, switches=0,
         Also return the variable table after every cycle.
     pdp9 : str, optional
         The simulator binary.
+    count_instructions : bool
+        Return, instead of the memory, the instructions run from each A/D read to the next
+        (the device IOTs the harness serves not counted).
 
     Returns
     -------
@@ -451,7 +455,8 @@ def run_feel_on_pdp9(memory: np.ndarray, adrb_words, switches=0,
         cycle_marks=(program.address("STP"), program.address("STN")),
         skips={program.address("ADSEL"): 1, program.address("ADWAIT"): 2},
         switches=switches, memory=core,
-        dump=(base, base + feel.N_VARIABLES - 1) if dump_memory else None, pdp9=pdp9)
+        dump=(base, base + feel.N_VARIABLES - 1) if dump_memory else None, pdp9=pdp9,
+        count_instructions=count_instructions)
     n = len(adrb_words)
     io = np.zeros((n, feel.IO_SIZE), dtype=np.int64)
     slope_of = {program.address("STP"): feel.SLOPE_POSITIVE,
@@ -468,6 +473,8 @@ def run_feel_on_pdp9(memory: np.ndarray, adrb_words, switches=0,
         io[k, feel.IO_RELAY] = relay[-1] if relay else -1
         io[k, feel.IO_SLOPE] = slope_of[run.marks[k + 1]]
         io[k, feel.IO_CYCLE] = k + 1
+    if count_instructions:
+        return io, run.instructions
     mem = None
     if run.memory is not None:
         mem = run.memory[1:].copy()

@@ -57,11 +57,14 @@ class EmulatorRun:
     marks : list of int
         The cycle mark each cycle began at, ``n_cycles + 1`` of them (the last one begins the
         cycle whose A/D read ended the run).
+    instructions : numpy.ndarray or None
+        With ``count_instructions``: the instructions run from each A/D read to the next.
     """
 
     writes: list[list[tuple[str, int]]]
     memory: np.ndarray | None
     marks: list[int]
+    instructions: np.ndarray | None = None
 
     def last_da(self, cycle: int, channel: int) -> int | None:
         """The last D/A word written to ``channel`` in ``cycle`` (None if none)."""
@@ -92,7 +95,8 @@ def run_program(program: Program, adrb_words: Sequence[int], *, ad_read: int,
                 da_write: int, cycle_marks: Sequence[int], skips: dict[int, int],
                 relay_write: int | None = None, switches: Sequence[int] | int = 0,
                 memory: dict[int, int] | None = None, dump: tuple[int, int] | None = None,
-                pdp9: str | None = None, timeout_s: float = 600.0) -> EmulatorRun:
+                pdp9: str | None = None, timeout_s: float = 600.0,
+                count_instructions: bool = False) -> EmulatorRun:
     """Run a program on SIMH, one A/D sample per cycle.
 
     Parameters
@@ -123,6 +127,10 @@ def run_program(program: Program, adrb_words: Sequence[int], *, ad_read: int,
     pdp9 : str, optional
         The simulator binary (default :func:`find_pdp9`).
     timeout_s : float
+    count_instructions : bool
+        Also record SIMH's instruction count at every A/D read (``EmulatorRun.instructions``:
+        the instructions the machine ran between two reads, the IOTs the harness serves not
+        counted).
 
     Returns
     -------
@@ -163,8 +171,12 @@ def run_program(program: Program, adrb_words: Sequence[int], *, ad_read: int,
     lines.append(f"dep PC {program.start:o}")
     lines.append("go")
     for word, s in zip(adrb_words, sw, strict=True):
+        if count_instructions:
+            lines.append("show time")
         lines += [f"dep AC {int(word) & WORD_MASK:o}", f"dep SR {s & WORD_MASK:o}",
                   f"dep PC {ad_read + 1:o}", "cont"]
+    if count_instructions:
+        lines.append("show time")
     lines.append("quit")
     out = _run(pdp9, "\n".join(lines) + "\n", timeout_s)
     return _parse(out, n, ad_read, da_write, relay_write, set(cycle_marks), dump)
@@ -206,8 +218,10 @@ def _parse(out: str, n: int, ad_read: int, da_write: int, relay_write: int | Non
     if dump:
         addresses = range(dump[0], dump[1] + 1)
         memory = np.array([[d.get(a, -1) for a in addresses] for d in dumps], dtype=np.int64)
+    counts = [int(x) for x in re.findall(r"^Time:\s+(\d+)", out, flags=re.MULTILINE)]
+    instructions = np.diff(counts) if len(counts) > 1 else None
     # The machine stops at the read of cycle n: drop that cycle's beginning.
-    return EmulatorRun(writes[:n], memory, mark_list)
+    return EmulatorRun(writes[:n], memory, mark_list, instructions)
 
 
 def simh_disassemble(words: dict[int, int], pdp9: str | None = None) -> dict[int, str]:
