@@ -224,6 +224,8 @@ class _Assembler:
                     raise self.error(n, f"bad label {label!r}")
                 if not final and label in self.symbols:
                     raise self.error(n, f"label {label} is defined twice")
+                if label in PERMANENT_SYMBOLS:
+                    raise self.error(n, f"label {label} is the name of an instruction")
                 self.symbols[label] = here
             if "=" in body:
                 name, expr = (s.strip() for s in body.split("=", 1))
