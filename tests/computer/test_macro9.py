@@ -61,6 +61,7 @@ def test_negative_data_word_is_its_18_bit_twos_complement():
     ("        SZA* X\n", "indirect"),
     ("X       0\nX       1\n", "defined twice"),
     ("        TAD (1)\n", "LTORG"),
+    ("MULS    0\n", "name of an instruction"),
 ])
 def test_bad_source_is_refused_naming_the_line(src, says):
     with pytest.raises(m.AssemblyError, match=says) as err:
