@@ -54,3 +54,16 @@ def test_run_help_lists_the_experiments_settings():
     result = runner.invoke(app, ["run", "touch", "--help"], env={"COLUMNS": "80"})
     assert result.exit_code == 0
     assert "force_setpoint_lb" in result.stdout and "settings of touch" in result.stdout
+
+
+def test_docs_writes_the_api_reference_from_the_docstrings(tmp_path):
+    from typer.testing import CliRunner
+
+    from hydroservo.cli import app
+
+    out = tmp_path / "api"
+    result = CliRunner().invoke(app, ["docs", "--out", str(out)])
+    assert result.exit_code == 0, result.stderr
+    page = (out / "hydroservo" / "sim" / "simulate.html").read_text()
+    assert "def simulate(" in page or "simulate(" in page
+    assert (out / "index.html").is_file()

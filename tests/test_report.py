@@ -85,7 +85,8 @@ def toy_registry(monkeypatch):
 def test_report_writes_one_self_contained_html_with_an_inlined_image(tmp_path):
     result = runner.invoke(app, ["report", "--out", str(tmp_path), "--only", "rep-lag"])
     assert result.exit_code == 0, result.stderr
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["index.html", "summary.json"]
+    # the page, its comparison rows, and the API reference beside it
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["api", "index.html", "summary.json"]
     page = (tmp_path / "index.html").read_text(encoding="utf-8")
     assert page.count('src="data:image/png;base64,') == 2
     assert not re.search(r"""(src|href)\s*=\s*["']?(https?:)?//""", page)

@@ -617,6 +617,9 @@ def report(
         results = run_report(only or None, params, progress=progress)
         with writing(out, "--out"):
             built = build_report(results, out, title=title, progress=progress)
+            from .apiref import write_api_reference
+
+            write_api_reference(Path(out) / "api")
     wrote(built.path)
     if built.summary is not None:
         wrote(built.summary)
@@ -723,6 +726,27 @@ def compiling_notice() -> None:
             "first run after install: the simulation engine compiles when first used "
             f"(cached in {os.environ.get('NUMBA_CACHE_DIR')}; `hydroservo warmup` compiles "
             "it ahead, with a progress bar)")
+
+
+@app.command()
+def docs(out: Annotated[Path, typer.Option(
+        "--out", help="Folder for the API reference (created if missing).")] = Path("api"),
+         ) -> None:
+    """Write the API reference: HTML pages generated from the docstrings (pdoc).
+
+    `hydroservo report` writes the same pages into its folder's `api/`.
+
+    Examples:
+
+    * `hydroservo docs --out api` then open `api/index.html`
+    """
+    with user_errors():
+        check_output(out, "--out", directory=True)
+        from .apiref import write_api_reference
+
+        with writing(out, "--out"):
+            index = write_api_reference(out)
+    wrote(index)
 
 
 @app.command()

@@ -560,7 +560,8 @@ def build_report(results: Sequence[ExperimentResult | ExperimentFailure],
 
     body = [f"<h1>{_e(title)}</h1>",
             f'<p class="meta">Generated {_e(now)} by hydroservo {_e(__version__)}: '
-            f"{_e(summary)}.</p>",
+            f'{_e(summary)}. <a href="api/index.html">API reference</a> (written beside '
+            "the page by <code>hydroservo report</code> and <code>hydroservo docs</code>).</p>",
             _summary_section(comparison, ran) if comparison else "", *nav,
             '<section id="parameters"><h2>Parameter sets</h2>', _parameter_section(results),
             "</section>"]
