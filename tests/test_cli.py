@@ -43,7 +43,7 @@ TOY = Experiment(
     (Setting("tau_s", 0.05, "s", "time constant", low=1e-3),
      Setting("duration_s", 0.5, "s", "simulated time", low=0.0),
      Setting("two_traces", False, "", "also an error trace", kind="bool")),
-    group="toy group",
+    group="toy group", nullable_metrics=("limit_psi",),
 )
 
 
@@ -175,7 +175,7 @@ def test_parameter_with_wrong_unit_exits_2_naming_the_key():
 
 
 def test_negative_sensor_stiffness_exits_2_naming_the_key():
-    assert_input_error(invoke("run", "cli-step", "--set", "KC=-1"), "'KC'", "must be > 0")
+    assert_input_error(invoke("run", "cli-step", "--set", "KC=-1"), "'KC'", "must be >")
 
 
 def test_setting_out_of_range_exits_2_naming_the_rule():

@@ -530,8 +530,11 @@ def sweep(
     * `hydroservo sweep worn-collision --grid zH=1.3:2.5:13 --scheduler tcp://scheduler:8786`
     """
     with user_errors():
-        from .sweep import sweep_command
+        from .sweep import cap_workers, sweep_command
 
+        workers, capped = cap_workers(workers)
+        if capped:
+            typer.echo(f"note: {capped}", err=True)
         table = sweep_command(name, grid, workers=workers, scheduler=scheduler, out=out,
                               params=params, overrides=parse_sets(sets), chunk_size=chunk_size,
                               progress=progress)

@@ -50,3 +50,12 @@ class DesignError(HydroservoError):
 
 class SimulationDivergedError(HydroservoError):
     """A simulation left the physically meaningful range (state blew up or became NaN)."""
+
+
+class ResultError(HydroservoError):
+    """A run ended without the result it promises (a non-finite metric, a null where a
+    number is promised, no contact in the window): reported as failed, never as numbers."""
+
+
+class LimitError(HydroservoError):
+    """A run or sweep would exceed a stated limit (grid points, trace memory)."""

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 from .computer.interface import INTERFACE_KEYS, RigInterface
 from .errors import ParameterError
-from .units import to_internal
+from .units import parse_value
 
 #: Relative tolerance of the thesis identities (wH^2 = 2 D^2/(I C), ...) when a file
 #: gives a derived value as well; the thesis's printed digits agree to about 1e-4.
@@ -23,7 +23,12 @@ IDENTITY_RTOL = 2e-3
 
 def _p(unit: str, doc: str, low: float | None = 0.0, high: float | None = None,
        low_open: bool = True, optional: bool = False, group: str = "plant"):
-    """Field metadata: internal unit, description, allowed range."""
+    """Field metadata: internal unit, description, allowed range.
+
+    Every range is finite: decades either side of Table 3-1, wide enough for every study
+    of the thesis and its variations, narrow enough that no product, power or inverse
+    downstream overflows or divides by zero (``docs/units.md``).
+    """
     return {"unit": unit, "doc": doc, "low": low, "high": high, "low_open": low_open,
             "optional": optional, "group": group}
 
@@ -38,47 +43,54 @@ class ParameterSet:
     """
 
     # --- hydraulics and load (thesis Table 3-1)
-    C: float = field(metadata=_p("inch**3/psi", "fluid capacitance of the actuator volume"))
-    D: float = field(metadata=_p("inch**3/radian", "vane displacement"))
-    I: float = field(metadata=_p("lbf*inch*s**2", "inertia of arm and sensor about the axis"))
-    RL: float = field(metadata=_p("psi*s/inch**3", "leakage resistance of the vane seal"))
-    KS: float = field(metadata=_p("inch**3/(mA*s)", "servovalve flow gain"))
+    C: float = field(metadata=_p("inch**3/psi", "fluid capacitance of the actuator volume",
+                                  1e-9, 1.0))
+    D: float = field(metadata=_p("inch**3/radian", "vane displacement", 1e-3, 1e3))
+    I: float = field(metadata=_p("lbf*inch*s**2", "inertia of arm and sensor about the axis",
+                                  1e-3, 1e5))
+    RL: float = field(metadata=_p("psi*s/inch**3", "leakage resistance of the vane seal",
+                                   1e-2, 1e13))
+    KS: float = field(metadata=_p("inch**3/(mA*s)", "servovalve flow gain", 1e-3, 1e3))
     # --- servovalve
-    wV: float = field(metadata=_p("rad/s", "servovalve resonance"))
-    zV: float = field(metadata=_p("", "servovalve damping ratio", high=10.0))
+    wV: float = field(metadata=_p("rad/s", "servovalve resonance", 1.0, 1e5))
+    zV: float = field(metadata=_p("", "servovalve damping ratio", 1e-3, 10.0))
     # --- rate and position loops (analog on the rig)
-    wF: float = field(metadata=_p("rad/s", "tachometer lag filter", group="loops"))
-    wD: float = field(metadata=_p("rad/s", "lead (zero) of the rate lead/lag", group="loops"))
-    wG: float = field(metadata=_p("rad/s", "lag (pole) of the rate lead/lag", group="loops"))
-    TG: float = field(metadata=_p("mA*s/rad", "rate feedback gain", low_open=False,
+    wF: float = field(metadata=_p("rad/s", "tachometer lag filter", 1.0, 1e5, group="loops"))
+    wD: float = field(metadata=_p("rad/s", "lead (zero) of the rate lead/lag", 1e-2, 1e5,
+                                   group="loops"))
+    wG: float = field(metadata=_p("rad/s", "lag (pole) of the rate lead/lag", 1e-2, 1e5,
+                                   group="loops"))
+    TG: float = field(metadata=_p("mA*s/rad", "rate feedback gain", 0.0, 1e3, low_open=False,
                                   group="loops"))
-    PG: float = field(metadata=_p("mA/rad", "position feedback gain", low_open=False,
+    PG: float = field(metadata=_p("mA/rad", "position feedback gain", 0.0, 1e4, low_open=False,
                                   group="loops"))
     # --- force sensor and force loops
     KC: float = field(metadata=_p("lbf/rad", "force sensor stiffness (tip force per rad)",
-                                  group="force"))
-    R: float = field(metadata=_p("inch", "radius of the sensor tip", group="force"))
+                                  1.0, 1e9, group="force"))
+    R: float = field(metadata=_p("inch", "radius of the sensor tip", 1e-2, 1e3, group="force"))
     FG1: float = field(metadata=_p("mA/lbf", "direct force feedback gain to the valve",
-                                   low_open=False, group="force"))
+                                   0.0, 10.0, low_open=False, group="force"))
     FG: float = field(metadata=_p("rad/(s*lbf)", "force-to-rate gain in the computer",
-                                  low_open=False, group="force"))
+                                  0.0, 10.0, low_open=False, group="force"))
     PF: float = field(default=0.0, metadata=_p(
         "mA/psi", "load-pressure feedback gain (0 on the rig; the thesis compared it)",
-        low_open=False, group="loops"))
+        0.0, 10.0, low_open=False, group="loops"))
     update_lag_factor: float = field(default=1.0, metadata=_p(
         "", "lag pole wUP = factor * update_hz (rad/s) in the continuous analysis; "
-        "the thesis uses 1", group="computer"))
+        "the thesis uses 1", 1e-3, 1e3, group="computer"))
     # --- force sensor rating (thesis: 1000 microstrain at 100 lb, full scale 110 lb, FS 3)
     sensor_full_scale_lb: float = field(default=110.0, metadata=_p(
-        "lbf", "force sensor full scale", group="force"))
+        "lbf", "force sensor full scale", 1e-3, 1e6, group="force"))
     sensor_safety_factor: float = field(default=3.0, metadata=_p(
         "", "force sensor factor of safety (its load limit is full scale times this)",
-        low=1.0, low_open=False, group="force"))
+        low=1.0, high=1e3, low_open=False, group="force"))
     # --- physical limits (None: no limit)
     pressure_limit_psi: float | None = field(default=None, metadata=_p(
-        "psi", "load pressure limit (hardware maximum)", optional=True, group="limits"))
+        "psi", "load pressure limit (hardware maximum)", 0.0, 1e6, optional=True,
+        group="limits"))
     current_limit_mA: float | None = field(default=None, metadata=_p(
-        "mA", "servovalve current limit (rated current)", optional=True, group="limits"))
+        "mA", "servovalve current limit (rated current)", 0.0, 1e5, optional=True,
+        group="limits"))
 
     #: The computer: A/D, D/A, FEEL's shifts and the update rate (its fields are parameters
     #: too: ``--set shftp=7``, a TOML ``[interface]`` table).
@@ -252,21 +264,16 @@ def apply_values(base: ParameterSet, values: Mapping[str, object], source: str,
     derived: dict[str, float] = {}
     for key, raw in values.items():
         if key in DERIVED_INPUTS:
-            derived[key] = to_internal(raw, DERIVED[key][0] or "dimensionless", key,
-                                       where(key))
+            derived[key] = parse_value(raw, DERIVED[key][0], key, where(key), low=0.0,
+                                       low_open=True, doc=DERIVED[key][1])
             continue
         if key not in fields:
             known = ", ".join(sorted([*fields, *DERIVED_INPUTS]))
             raise ParameterError(key, raw, f"unknown parameter (known: {known})", where(key))
         meta = fields[key].metadata
-        kind = meta.get("kind", "float")
-        if kind in ("int", "bool"):
-            new[key] = _whole_or_bool(key, raw, kind, where(key))
-            continue
-        if meta["optional"] and isinstance(raw, str) and raw.strip().lower() in ("none", "off"):
-            new[key] = None
-            continue
-        new[key] = to_internal(raw, meta["unit"] or "dimensionless", key, where(key))
+        new[key] = parse_value(raw, meta["unit"], key, where(key), kind=meta.get("kind", "float"),
+                               low=meta["low"], high=meta["high"], low_open=meta["low_open"],
+                               optional=meta["optional"], doc=meta["doc"])
     try:
         params = base.replace(name=name or base.name, **new)
     except ParameterError as exc:
@@ -285,32 +292,6 @@ def apply_values(base: ParameterSet, values: Mapping[str, object], source: str,
     if "KH" in derived:
         _check_identity("KH", derived["KH"], params.KH, "KH = KS/D", where("KH"))
     return params
-
-
-_TRUE = ("true", "yes", "on", "1")
-_FALSE = ("false", "no", "off", "0")
-
-
-def _whole_or_bool(key: str, raw: object, kind: str, source: str) -> int | bool:
-    """An integer or boolean interface value from user input."""
-    if kind == "bool":
-        if isinstance(raw, bool):
-            return raw
-        if isinstance(raw, str) and raw.strip().lower() in _TRUE + _FALSE:
-            return raw.strip().lower() in _TRUE
-        raise ParameterError(key, raw, "must be true or false (also yes/no, on/off, 1/0)",
-                             source)
-    if isinstance(raw, bool):
-        raise ParameterError(key, raw, "must be a whole number, not a boolean", source)
-    if isinstance(raw, int):
-        return raw
-    try:
-        number = float(raw.strip()) if isinstance(raw, str) else float(raw)
-    except (TypeError, ValueError):
-        raise ParameterError(key, raw, "must be a whole number", source) from None
-    if not (math.isfinite(number) and number.is_integer()):
-        raise ParameterError(key, raw, "must be a whole number", source)
-    return int(number)
 
 
 def _check_identity(key, given, computed, rule, source):

@@ -12,17 +12,25 @@ import numbers
 import os
 import re
 import uuid
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
 
 from .catalog import load_parameters
-from .errors import SettingError, SimulationDivergedError, UnstableDesignError
+from .errors import (
+    LimitError,
+    ResultError,
+    SettingError,
+    SimulationDivergedError,
+    UnstableDesignError,
+)
 from .experiments import get, resolve_settings, run_experiment, scalar_metrics
 from .progress import progress_bar
+from .units import parse_number
 
-__all__ = ["experiment_chunk", "grid", "parse_grid_arg",
+__all__ = ["MAX_CASES", "cap_workers", "experiment_chunk", "grid", "parse_grid_arg",
            "parse_grid_args", "run_sweep", "sweep_command", "write_table",
            "TABLE_SUFFIXES"]
 
@@ -31,7 +39,9 @@ CONNECT_TIMEOUT = "20s"
 #: Output formats by file suffix.
 TABLE_SUFFIXES = {".parquet": "parquet", ".pq": "parquet", ".csv": "csv"}
 
-_INT_TEXT = re.compile(r"^[+-]?\d+$")
+_INT_TEXT = re.compile(r"^[+-]?[0-9]+$")
+#: The most cases a sweep may have: refused before any work beyond it.
+MAX_CASES = 1_000_000
 
 
 # ----------------------------------------------------------------------------- grids
@@ -48,6 +58,9 @@ def _axis(key: str, spec) -> list:
         start, stop, num = spec
         if not _is_int(num) or num < 1:
             raise SettingError(f"grid {key!r}: num = {num!r} must be a whole number >= 1")
+        if num > MAX_CASES:
+            raise LimitError(f"grid {key!r}: {num:,} points; a sweep holds at most "
+                             f"{MAX_CASES:,} cases")
         for name, v in (("start", start), ("stop", stop)):
             if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v):
                 raise SettingError(f"grid {key!r}: {name} = {v!r} must be a finite number")
@@ -91,18 +104,27 @@ def grid(spec: Mapping[str, tuple | Sequence]) -> list[dict]:
 {'a': 1.0, 'b': 1}, {'a': 1.0, 'b': 2}]
     """
     keys = list(spec)
+    sizes = [spec[k][2] if isinstance(spec[k], tuple) and len(spec[k]) == 3
+             and _is_int(spec[k][2]) else len(spec[k]) if isinstance(spec[k], Sequence) else 1
+             for k in keys]
+    count = math.prod(max(size, 1) for size in sizes)
+    if count > MAX_CASES:
+        raise LimitError(f"the grid has {count:,} cases ({' x '.join(map(str, sizes))}); a "
+                         f"sweep holds at most {MAX_CASES:,}: fewer points per axis")
     axes = [_axis(k, spec[k]) for k in keys]
     return [dict(zip(keys, combo, strict=True)) for combo in itertools.product(*axes)]
 
 
 def _number(text: str, what: str, arg: str):
+    """A grid's bare number, read by the one value parser (:func:`parse_number`)."""
     text = text.strip()
-    if _INT_TEXT.match(text):
+    if _INT_TEXT.match(text) and len(text) <= 20:
         return int(text)
-    try:
-        value = float(text)
-    except ValueError:
-        raise SettingError(f"--grid {arg!r}: {what} {text!r} is not a number") from None
+    value = parse_number(text)
+    if value is None and text.lower().lstrip("+-") in ("inf", "infinity", "nan"):
+        value = math.inf
+    if value is None:
+        raise SettingError(f"--grid {arg!r}: {what} {text!r} is not a number")
     if not math.isfinite(value):
         raise SettingError(f"--grid {arg!r}: {what} {text!r} must be finite")
     return value
@@ -186,6 +208,21 @@ def parse_grid_args(args: Sequence[str]) -> dict[str, tuple | list]:
 
 
 # ----------------------------------------------------------------------------- running
+
+def cap_workers(workers: int | None) -> tuple[int | None, str | None]:
+    """``workers`` capped at the machine's cores, and the message saying so (or None).
+
+    Returns
+    -------
+    workers : int or None
+    message : str or None
+    """
+    cores = os.cpu_count() or 1
+    if workers is None or not _is_int(workers) or workers <= cores:
+        return workers, None
+    return cores, (f"--workers {workers}: this machine has {cores} cores; using {cores} "
+                   "worker processes")
+
 
 def _chunks(cases: Sequence[dict], size: int) -> list[list[dict]]:
     return [list(cases[i:i + size]) for i in range(0, len(cases), size)]
@@ -361,7 +398,7 @@ def experiment_chunk(name: str, params, base: Mapping[str, object] | None,
     for case in chunk:
         try:
             result = run_experiment(name, params, overrides={**(base or {}), **case})
-        except (SimulationDivergedError, UnstableDesignError) as exc:
+        except (SimulationDivergedError, UnstableDesignError, ResultError) as exc:
             rows.append({"error": str(exc)})
             continue
         rows.append(scalar_metrics(result.metrics))
@@ -426,6 +463,9 @@ def sweep_command(experiment: str, grid_args: Sequence[str], workers: int | None
     up: FEEL's rate limits, the rate hold).
     """
     exp = get(experiment)
+    workers, capped = cap_workers(workers)
+    if capped:
+        warnings.warn(capped, UserWarning, stacklevel=2)
     if out is not None:
         _table_kind(Path(out))
     if not grid_args:

@@ -55,7 +55,8 @@ def isolated_registry(monkeypatch):
 
 @pytest.fixture
 def toy():
-    return register(Experiment("toy-lag", "first-order lag step", _first_order, SETTINGS))
+    return register(Experiment("toy-lag", "first-order lag step", _first_order, SETTINGS,
+                               nullable_metrics=("undefined_hz",)))
 
 
 # --------------------------------------------------------------------------- declaring

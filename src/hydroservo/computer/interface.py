@@ -67,16 +67,18 @@ class RigInterface:
         "Hz", "computer program update rate", low=1e-3, high=1e6))
     adc_bits: int = field(default=12, metadata=_f("", "A/D resolution, bits", 1, 18, "int"))
     lb_per_count: float = field(default=0.0703125, metadata=_f(
-        "lbf", "force per A/D count", low=1e-6))
+        "lbf", "force per A/D count", low=1e-6, high=1e3))
     adc_offset_counts: float = field(default=0.0, metadata=_f(
         "", "A/D offset, counts", -100.0, 100.0))
     noise_lb: float = field(default=0.0, metadata=_f(
-        "lbf", "white noise on the force signal (std)", low=0.0))
+        "lbf", "white noise on the force signal (std)", low=0.0, high=1e4))
     hum_lb: float = field(default=0.0, metadata=_f(
-        "lbf", "mains hum amplitude on the force signal", low=0.0))
-    hum_hz: float = field(default=60.0, metadata=_f("Hz", "mains hum frequency", low=0.0))
+        "lbf", "mains hum amplitude on the force signal", low=0.0, high=1e4))
+    hum_hz: float = field(default=60.0, metadata=_f("Hz", "mains hum frequency", low=0.0,
+                                                          high=1e6))
     rad_per_count: float = field(default=6.912e-4, metadata=_f(
-        "rad", "position command per D/A count (four UPCOM units)", low=1e-9))
+        "rad", "position command per D/A count (four UPCOM units)", low=1e-9,
+        high=1.0))
     force_shift: int = field(default=4, metadata=_f(
         "", "right shift of FORCE into INTFOR (set from FG)", 0, 17, "int"))
     read_shift: int = field(default=6, metadata=_f(

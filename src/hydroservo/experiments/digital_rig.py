@@ -161,6 +161,7 @@ def run_rig_collision(p: ParameterSet, settings: dict) -> ExperimentResult:
 
 register(
     name="rig-collision",
+    nullable_metrics=("limit_cycle_period_s",),
     description="Barrier collision with FEEL in the loop (worn-seal gains, 2000 updates/s): "
                 "limit cycle or not, against the thesis's 2-LSB rule",
     settings=(
@@ -272,6 +273,7 @@ def run_limit_cycle_map(p: ParameterSet, settings: dict) -> ExperimentResult:
 
 register(
     name="limit-cycle-map",
+    nullable_metrics=("boundary_fg_per_rate", "calibration"),
     description="Grid of collisions over commanded rate and FG (FEEL in the loop): where the "
                 "arm limit-cycles, with the calibration runs A-E and the rule's boundary",
     settings=(

@@ -187,25 +187,30 @@ register(name="collision-passive",
                      "1200 psi pressure limit", settings=_COLLISION,
          group=GROUP)(run_collision_passive)
 register(name="collision-accommodation",
+         nullable_metrics=("ringing_hz",),
          description="Collision at 0.25 rad/s with force feedback FG and FG1 (active "
                      "accommodation)", settings=_COLLISION,
          group=GROUP)(run_collision_accommodation)
 register(name="load-steady",
+         nullable_metrics=("contact_time_s", "ringing_hz"),
          description="Constant 50 lbf load on the sensor at rest in free space, then released",
          settings=fine_settings(rate=0.0, barrier=None, load=50.0, load_on=0.05,
                                 load_off=0.35),
          group=GROUP)(run_load_steady)
 register(name="worn-collision",
+         nullable_metrics=("ringing_hz",),
          description="Collision at 0.0324 rad/s with the worn-seal parameter set",
          settings=fine_settings(rate=0.0324, barrier=0.005, duration=3.0, dt=5e-4),
          default_params="worn", group=GROUP)(run_collision_accommodation)
 register(name="worn-load",
+         nullable_metrics=("contact_time_s", "ringing_hz"),
          description="Constant 50 lbf load on the sensor with the worn-seal parameter set",
          settings=fine_settings(rate=0.0, barrier=None, load=50.0, load_on=0.05,
                                 load_off=1.05, duration=1.5, dt=5e-4),
          default_params="worn",
          group=GROUP)(run_load_steady)
 register(name="touch",
+         nullable_metrics=("ringing_hz",),
          description="Approach and hold a commanded force, linear / square / sqrt force laws",
          settings=fine_settings(rate=0.0, barrier=0.02, duration=1.0, setpoint=10.0,
                                 law="all"), group=GROUP)(run_touch)

@@ -190,6 +190,8 @@ def _stiffness_notes(p: ParameterSet, settings: dict, m: dict,
 
 register(
     name="sensor-stiffness",
+    nullable_metrics=("contact_mode_*", "ringing_hz", "settling_time_s", "optimal_*",
+                      "peak_force_lb", "final_force_lb", "iae_lb_s", "set_KC_*"),
     description="Sensor stiffness sweep: contact resonance and damping, collision forces, "
                 "and the optimal compliance (minimum IAE of the collision force)",
     settings=fine_settings(rate=0.25, barrier=0.05, duration=1.0) + (
@@ -293,6 +295,7 @@ def _fg1_notes(p: ParameterSet, settings: dict, m: dict, top: float,
 
 register(
     name="fg1-tradeoff",
+    nullable_metrics=("ringing_hz", "contact_time_s"),
     description="Direct force gain FG1 from 0 to its gain-margin rule: contact damping "
                 "against collision peak and steady force",
     settings=fine_settings(rate=0.25, barrier=0.05, duration=0.5) + (
@@ -453,6 +456,7 @@ def _safety_notes(p: ParameterSet, settings: dict, m: dict, t_contact: float) ->
 
 register(
     name="collision-safety",
+    nullable_metrics=("*_time_to_full_scale_s", "*_time_to_safety_load_s"),
     description="The computer fails in contact (command frozen, or force reading lost), "
                 "with and without the pressure limit and FG1: is the sensor safe?",
     settings=fine_settings(rate=0.25, barrier=0.05, duration=1.3) + (

@@ -137,6 +137,7 @@ register(name="gross-design",
                      "(root loci, pole tables)",
          settings=(ZETA,), group=GROUP)(run_gross_design)
 register(name="gross-step",
+         nullable_metrics=("settling_time_s",),
          description="Step of the position command (1.047 rad), RK4 as the thesis and exact",
          group=GROUP,
          settings=(ZETA,

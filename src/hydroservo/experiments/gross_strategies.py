@@ -216,6 +216,7 @@ def run_tach_quality(p: ParameterSet, settings: dict) -> ExperimentResult:
 # ------------------------------------------------------------------------------ registration
 
 register(name="gross-strategies",
+         nullable_metrics=("*settling_time*",),
          description="The four gross-motion strategies (position; + rate; + rate through the "
                      "lead/lag; + rate and load pressure), gains by rules, compared",
          group="gross motion",
@@ -228,6 +229,7 @@ register(name="gross-strategies",
                            "about as well' (bandwidth and settling time)", low=0.0,
                            high=1.0)))(run_gross_strategies)
 register(name="tach-quality",
+         nullable_metrics=("wF_for_10hz_rad_s",),
          description="Bandwidth against the tach lag wF, wD as far left as the tach allows, "
                      "TG and PG re-designed; the wF for the 10 Hz POPEYE goal",
          group="gross motion",

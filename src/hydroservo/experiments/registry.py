@@ -5,8 +5,10 @@ More in ``docs/experiments.md``.
 
 from __future__ import annotations
 
+import fnmatch
 import math
 import os
+import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -14,10 +16,10 @@ from typing import Any
 import numpy as np
 
 from ..catalog import load_parameters
-from ..errors import ParameterError, SettingError
+from ..errors import ParameterError, ResultError, SettingError
 from ..files import to_jsonable
 from ..params import ParameterSet, parameter_keys
-from ..units import to_internal
+from ..units import parse_value
 
 __all__ = [
     "SETTING_KINDS", "OVERRIDDEN_PARAMETERS", "Setting", "ExperimentResult", "Experiment",
@@ -30,11 +32,6 @@ SETTING_KINDS = ("float", "int", "bool", "str", "optional_float")
 
 #: The key of the run function's settings dict naming the parameters set with ``--set``.
 OVERRIDDEN_PARAMETERS = "overridden_parameters"
-
-_TRUE = ("true", "yes", "on", "1")
-_FALSE = ("false", "no", "off", "0")
-_NONE = ("none", "off", "")
-
 
 @dataclass(frozen=True)
 class Setting:
@@ -102,6 +99,8 @@ class Setting:
     def parse(self, raw: object, experiment: str | None = None) -> object:
         """The value of ``raw`` (a string from the command line, or a Python value).
 
+        Read by the one value parser, :func:`hydroservo.units.parse_value`.
+
         Parameters
         ----------
         raw : object
@@ -119,11 +118,17 @@ class Setting:
         SettingError
             Naming the setting, the value and the rule it breaks.
         """
-        value = self._convert(raw, experiment)
-        if value is not None and self.kind in ("float", "int", "optional_float"):
-            if (self.low is not None and value < self.low) or \
-                    (self.high is not None and value > self.high):
-                raise self._error(raw, f"must be {self.rule()}", experiment)
+        if isinstance(raw, np.generic):
+            raw = raw.item()
+        kind = "float" if self.kind == "optional_float" else self.kind
+        try:
+            value = parse_value(raw, self.unit, self.name, kind=kind, low=self.low,
+                                high=self.high, optional=self.kind == "optional_float",
+                                choices=self.choices if kind == "str" else None)
+        except ParameterError as exc:
+            rule = f"must be {self.rule()}" + (
+                "" if exc.rule.startswith("must be") else f" ({exc.rule})")
+            raise self._error(raw, rule, experiment) from None
         if self.choices is not None and value not in self.choices:
             raise self._error(raw, f"must be one of {', '.join(map(str, self.choices))}",
                               experiment)
@@ -132,53 +137,6 @@ class Setting:
     def _error(self, raw, rule, experiment) -> SettingError:
         where = f" of experiment {experiment!r}" if experiment else ""
         return SettingError(f"setting {self.name!r}{where} = {raw!r}: {rule} ({self.doc})")
-
-    def _convert(self, raw, experiment):
-        kind = self.kind
-        text = raw.strip() if isinstance(raw, str) else None
-        if kind == "str":
-            if text is None:
-                raise self._error(raw, "must be a string", experiment)
-            return text
-        if kind == "bool":
-            if isinstance(raw, bool | np.bool_):
-                return bool(raw)
-            if text is not None and text.lower() in _TRUE + _FALSE:
-                return text.lower() in _TRUE
-            raise self._error(raw, "must be true or false (also yes/no, on/off, 1/0)",
-                              experiment)
-        if kind == "optional_float" and (raw is None or (text is not None
-                                                         and text.lower() in _NONE)):
-            return None
-        if isinstance(raw, bool | np.bool_):
-            raise self._error(raw, f"must be {self.rule()}, not a boolean", experiment)
-        if kind == "int":
-            try:
-                number = float(text) if text is not None else float(raw)
-            except (TypeError, ValueError):
-                raise self._error(raw, f"must be {self.rule()}", experiment) from None
-            if not number.is_integer():
-                raise self._error(raw, f"must be {self.rule()}", experiment)
-            return int(number)
-        # float and optional_float
-        if text is None:
-            if not isinstance(raw, int | float | np.integer | np.floating):
-                raise self._error(raw, f"must be {self.rule()}", experiment)
-            number = float(raw)
-        else:
-            try:
-                number = float(text)
-            except ValueError:
-                number = self._with_unit(raw, experiment)
-        if not math.isfinite(number):
-            raise self._error(raw, "must be a finite number", experiment)
-        return number
-
-    def _with_unit(self, raw, experiment) -> float:
-        try:
-            return to_internal(raw, self.unit or "dimensionless", self.name, "--set")
-        except ParameterError as exc:
-            raise self._error(raw, f"must be {self.rule()} ({exc.rule})", experiment) from None
 
 
 @dataclass
@@ -257,6 +215,10 @@ class Experiment:
     validate_batch : callable or None, optional
         ``validate_batch(params, cases)``: refuses a bad case of a sweep before anything
         runs (setup only, no simulation).
+    nullable_metrics : tuple of str, optional
+        The metrics that may be null or NaN by contract (``fnmatch`` patterns: a ringing
+        frequency when nothing rings, a limit cycle's period when none forms); any other
+        null, and any non-finite number, fails the run.
     """
 
     name: str
@@ -268,6 +230,7 @@ class Experiment:
     in_report: bool = True
     batch: Callable[[ParameterSet, list], list] | None = None
     validate_batch: Callable[[ParameterSet, list], None] | None = None
+    nullable_metrics: tuple[str, ...] = ()
 
     def setting(self, name: str) -> Setting:
         """The setting called ``name``.
@@ -477,7 +440,17 @@ def run_experiment(name: str, params: str | os.PathLike | ParameterSet | None = 
     pset = load_parameters(exp.default_params if params is None else params)
     if param_overrides:
         pset = pset.with_overrides(param_overrides, source="--set")
-    result = exp.run(pset, {**settings, OVERRIDDEN_PARAMETERS: tuple(param_overrides)})
+    with warnings.catch_warnings():
+        # A numpy warning inside a run (overflow, 0/0) means a number in the result is not
+        # one: the run fails with the warning's text instead of returning it.
+        warnings.simplefilter("error", RuntimeWarning)
+        try:
+            result = exp.run(pset, {**settings, OVERRIDDEN_PARAMETERS: tuple(param_overrides)})
+        except (RuntimeWarning, FloatingPointError, OverflowError, ZeroDivisionError,
+                np.linalg.LinAlgError) as exc:
+            raise ResultError(f"experiment {name!r} failed: the computation broke down with "
+                              f"these parameters and settings ({type(exc).__name__}: {exc})"
+                              ) from None
     if not isinstance(result, ExperimentResult):
         raise TypeError(f"experiment {name!r} returned {type(result).__name__}, "
                         "not an ExperimentResult")
@@ -487,7 +460,42 @@ def run_experiment(name: str, params: str | os.PathLike | ParameterSet | None = 
     if not result.settings:
         result.settings = settings
     _check_traces(name, result)
+    _check_metrics(exp, result)
     return result
+
+
+def _check_metrics(exp: Experiment, result: ExperimentResult) -> None:
+    """Refuse a result whose numbers are not numbers (before anything prints them)."""
+    for key, value in result.metrics.items():
+        if any(fnmatch.fnmatchcase(key, pattern) for pattern in exp.nullable_metrics):
+            continue
+        for number in _numbers_in(value):
+            if not math.isfinite(number):
+                raise ResultError(f"experiment {exp.name!r} failed: metric {key!r} is "
+                                  f"{number} (not a finite number) with these parameters "
+                                  "and settings")
+        if value is None:
+            raise ResultError(f"experiment {exp.name!r} failed: metric {key!r} has no value "
+                              "with these parameters and settings (the experiment promises "
+                              "a number)")
+
+
+def _numbers_in(value):
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    if isinstance(value, bool | str) or value is None:
+        return
+    if isinstance(value, int | float | np.integer | np.floating):
+        yield float(value)
+    elif isinstance(value, complex | np.complexfloating):
+        yield float(value.real)
+        yield float(value.imag)
+    elif isinstance(value, list | tuple):
+        for item in value:
+            yield from _numbers_in(item)
+    elif isinstance(value, Mapping):
+        for item in value.values():
+            yield from _numbers_in(item)
 
 
 def _check_traces(name: str, result: ExperimentResult) -> None:

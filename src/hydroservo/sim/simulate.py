@@ -10,7 +10,7 @@ import numpy as np
 
 from ..computer import feel
 from ..computer.interface import FeelController
-from ..errors import SimulationDivergedError
+from ..errors import LimitError, SimulationDivergedError
 from .hybrid import CONTACT, FREE, HybridModel, Mode
 from .kernel import CONTROLLER_FEEL, CONTROLLER_NONE, DIVERGED, RK4_NORM, run_steps
 
@@ -112,6 +112,30 @@ class Simulation:
         return pd.DataFrame(data)
 
 
+#: The most memory a run's recorded traces may take, bytes: the machine's share for one run
+#: (the arrays are copied again into traces, tables and plots afterwards).
+MAX_TRACE_BYTES = 512 * 2**20
+
+
+def check_trace_memory(n_records: int, n_columns: int, extra_values: int = 0) -> None:
+    """Refuse a run whose recorded traces would not fit :data:`MAX_TRACE_BYTES`.
+
+    The one place the size of a run is checked, before anything is allocated.
+
+    Raises
+    ------
+    LimitError
+        With the size asked for, the limit and the most records that fit.
+    """
+    size = 8 * (n_records * n_columns + extra_values)
+    if size > MAX_TRACE_BYTES:
+        most = max(1, (MAX_TRACE_BYTES // 8 - extra_values) // n_columns)
+        raise LimitError(
+            f"the run would record {n_records:,} steps of {n_columns} signals, "
+            f"{size / 2**30:.2f} GiB; the limit is {MAX_TRACE_BYTES / 2**30:.2f} GiB, about "
+            f"{most:,} steps: give a larger dt_s or a shorter duration_s")
+
+
 def simulate(model: HybridModel | Scenario, t_end: float | None = None,
              dt: float | None = None, z0: np.ndarray | None = None,
              mode: Mode | None = None, schedule: Sequence[tuple[float, str, float]] | None = None,
@@ -182,6 +206,7 @@ def simulate(model: HybridModel | Scenario, t_end: float | None = None,
     plant, sched, F_row = kernel_arguments(model, dt, schedule, rk4_step_s)
     rec_every = max(record_every, 0)
     n_rec = n_steps // rec_every + 1 if rec_every else 1
+    check_trace_memory(n_rec, model.nz + 1, n_steps + 1 if controller else 0)
     rec_z = np.zeros((n_rec, model.nz))
     rec_mode = np.zeros(n_rec, dtype=np.int64)
     ctrl_int, ctrl_real, mem, io, noise = controller_arrays(model, controller, n_steps)
