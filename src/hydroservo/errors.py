@@ -62,7 +62,16 @@ class SimulationDivergedError(HydroservoError):
     """A simulation left the physically meaningful range (state blew up or became NaN)."""
 
 
-class VacuousResultError(SettingError):
+class ResultError(HydroservoError):
+    """A run ended without the result it promises (a non-finite metric, a null where a
+    number is promised, no contact in the window): reported as failed, never as numbers."""
+
+
+class LimitError(HydroservoError):
+    """A run or sweep would exceed a stated limit (grid points, trace memory)."""
+
+
+class VacuousResultError(ResultError, SettingError):
     """A run whose result would answer nothing (a collision that never touches the
     barrier): refused with the fix; a sweep records it as the case's error."""
 
