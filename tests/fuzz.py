@@ -344,12 +344,17 @@ _DEFAULT_NULLS: dict[str, set] = {}
 
 
 def _default_numbers(experiment: str) -> set:
-    """The metrics that are numbers (not null) when the experiment runs at its defaults."""
+    """The metrics promised as numbers: not null at the defaults, not nullable by contract."""
     if experiment not in _DEFAULT_NULLS:
-        from hydroservo.experiments import run_experiment
+        import fnmatch
 
+        from hydroservo.experiments import get, run_experiment
+
+        nullable = get(experiment).nullable_metrics
         summary = run_experiment(experiment).summary()
-        _DEFAULT_NULLS[experiment] = {k for k, v in summary["metrics"].items() if v is not None}
+        _DEFAULT_NULLS[experiment] = {
+            k for k, v in summary["metrics"].items()
+            if v is not None and not any(fnmatch.fnmatchcase(k, p) for p in nullable)}
     return _DEFAULT_NULLS[experiment]
 
 

@@ -64,7 +64,7 @@ def _axis(key: str, spec) -> list:
         for name, v in (("start", start), ("stop", stop)):
             if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v):
                 raise SettingError(f"grid {key!r}: {name} = {v!r} must be a finite number")
-        values = np.linspace(start, stop, num)
+        values = np.linspace(float(start), float(stop), num)
         if _is_int(start) and _is_int(stop) and np.all(values == np.round(values)):
             return [int(v) for v in np.round(values)]
         return [float(v) for v in values]
@@ -118,7 +118,7 @@ def grid(spec: Mapping[str, tuple | Sequence]) -> list[dict]:
 def _number(text: str, what: str, arg: str):
     """A grid's bare number, read by the one value parser (:func:`parse_number`)."""
     text = text.strip()
-    if _INT_TEXT.match(text) and len(text) <= 20:
+    if _INT_TEXT.match(text) and abs(int(text[:30])) < 2**53:
         return int(text)
     value = parse_number(text)
     if value is None and text.lower().lstrip("+-") in ("inf", "infinity", "nan"):
