@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -290,3 +291,15 @@ def test_case_functions_are_picklable():
     assert pickle.loads(pickle.dumps(fn)).args == fn.args
     hook = pickle.loads(pickle.dumps(COLLISION_CHUNK))
     assert hook.func is COLLISION_CHUNK.func and hook.args == COLLISION_CHUNK.args
+
+
+def test_a_failed_table_write_leaves_no_partial_file(tmp_path):
+    class Broken:
+        def to_csv(self, path, index=False):
+            Path(path).write_text("half a tab")
+            raise OSError("disk full")
+
+    target = tmp_path / "map.csv"
+    with pytest.raises(OSError, match="disk full"):
+        sweep.write_table(Broken(), target)
+    assert list(tmp_path.iterdir()) == []

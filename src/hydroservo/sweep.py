@@ -28,6 +28,7 @@ from .errors import (
 )
 from .experiments import get, run_experiment, scalar_metrics
 from .experiments.registry import resolve_cases
+from .files import atomic_path
 from .progress import progress_bar
 from .units import parse_number
 
@@ -355,11 +356,11 @@ def write_table(table, path: str | os.PathLike) -> Path:
     """
     path = Path(path)
     kind = _table_kind(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    if kind == "parquet":
-        table.to_parquet(path, index=False)
-    else:
-        table.to_csv(path, index=False)
+    with atomic_path(path) as tmp:  # a failed write leaves no partial table
+        if kind == "parquet":
+            table.to_parquet(tmp, index=False)
+        else:
+            table.to_csv(tmp, index=False)
     return path
 
 
