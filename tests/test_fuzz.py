@@ -123,3 +123,17 @@ def test_fuzzed_output_paths_end_as_a_clean_run_or_refusal(case):
 @given(case=fuzz.run_cases())
 def test_fuzzed_runs_end_as_a_clean_run_or_refusal(case):
     _assert_clean(case)
+
+
+def test_every_listed_non_value_is_refused_for_every_unit():
+    # the sampled test above draws a few; this walks the whole list (a non-breaking space
+    # between number and unit was once let through)
+    accepted = []
+    for text in fuzz.NOT_A_VALUE:
+        for unit in sorted(fuzz.SAME_UNITS):
+            try:
+                parse_quantity(text, unit, "k")
+            except ParameterError:
+                continue
+            accepted.append((text, unit))
+    assert not accepted

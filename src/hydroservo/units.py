@@ -169,6 +169,11 @@ def parse_quantity(value: object, unit: str, key: str, source: str | None = None
     if len(text) > MAX_TEXT:
         raise ParameterError(key, value, f"longer than {MAX_TEXT} characters: expected a "
                              f"number, or a number and a unit, in {target_text}", source)
+    if any(c.isspace() and c not in " \t" for c in text):
+        # A non-breaking or other non-ASCII space, or a line break, would reach pint's parser
+        # as a separator it reads its own way: refuse it rather than guess.
+        raise ParameterError(key, value, "holds a line break or a non-ASCII space: write the "
+                             f"number and its unit ({target_text}) with plain spaces", source)
     match = _NUMBER.match(text)
     if match is None:
         lowered = text.lower()
