@@ -242,9 +242,9 @@ def feel_start(mem, io):
 
 
 @numba.njit(cache=True)
-def _outside_deadband(x, deadband, ones_complement_gsm):
-    # The listing's test "|x| - deadband > 0": GSM, TAD the negated deadband, and a zero
-    # difference counts as inside the band.
+def outside_deadband(x, deadband, ones_complement_gsm):
+    """The listing's test "|x| - deadband > 0": GSM, TAD the negated deadband; a zero
+    difference counts as inside the band (FEEL and FEEL2 share it)."""
     mag, _link = gsm(x, ones_complement_gsm)
     d = tad(mag, negate(deadband))
     return d != 0 and not is_negative(d)
@@ -266,8 +266,8 @@ def _soft_limit(x, deadband, limit):
 
 
 @numba.njit(cache=True)
-def _clamp(x, limit):
-    # CLIMIT: clamp to +-limit, no deadband.
+def clamp_word(x, limit):
+    """CLIMIT: clamp a word to +-limit, compares by TAD-and-test-sign (FEEL and FEEL2)."""
     if not is_negative(x):
         if is_negative(tad(x, negate(limit))):
             return to_word(x)
@@ -278,9 +278,9 @@ def _clamp(x, limit):
 
 
 @numba.njit(cache=True)
-def _integrate(eiteen, uprate):
-    # INTGRL: add, but saturate instead of wrapping when two operands of one sign give a sum
-    # of the other sign.
+def saturating_add(eiteen, uprate):
+    """INTGRL: add, but saturate instead of wrapping when two operands of one sign give a
+    sum of the other sign (FEEL and FEEL2)."""
     s = tad(eiteen, uprate)
     e_neg = is_negative(eiteen)
     u_neg = is_negative(uprate)
@@ -316,7 +316,7 @@ def _update(mem, io, switches, force_shift, shftp, ones_complement_gsm):
     mem[UPDCNT] = count
     if count == 0:
         mem[UPDCNT] = to_word(mem[UPDDLY])
-        if _outside_deadband(intfor, mem[FEDBND], ones_complement_gsm):
+        if outside_deadband(intfor, mem[FEDBND], ones_complement_gsm):
             intfor, rforce = _soft_limit(intfor, mem[FEDBND], mem[LIMITF])
             mem[INTFOR] = intfor
             mem[RFORCE] = rforce
@@ -324,14 +324,14 @@ def _update(mem, io, switches, force_shift, shftp, ones_complement_gsm):
             mem[RFORCE] = 0
         intrat = tad(mem[COMRAT], negate(mem[RFORCE]))
         mem[INTRAT] = intrat
-        if _outside_deadband(intrat, mem[DEDBND], ones_complement_gsm):
+        if outside_deadband(intrat, mem[DEDBND], ones_complement_gsm):
             # RLIMIT is "the same" as FLIMIT, so it overwrites INTRAT as FLIMIT does INTFOR.
             intrat, uprate = _soft_limit(intrat, mem[DEDBND], mem[LIMITR])
             mem[INTRAT] = intrat
             mem[UPRATE] = uprate
         else:
             mem[UPRATE] = 0
-        eiteen = _integrate(mem[EITEEN], mem[UPRATE])
+        eiteen = saturating_add(mem[EITEEN], mem[UPRATE])
         mem[EITEEN] = eiteen
         mem[COMPOS] = eiteen
     # Between updates RFORCE, INTRAT, UPRATE keep their last values and the integrator holds;
@@ -342,7 +342,7 @@ def _update(mem, io, switches, force_shift, shftp, ones_complement_gsm):
         mem[COMPOS] = 0
     intco2 = lrss(mem[COMPOS], shftp)
     mem[INTCO2] = intco2
-    upcom = _clamp(intco2, mem[LIMITC])
+    upcom = clamp_word(intco2, mem[LIMITC])
     mem[UPCOM] = upcom
     io[IO_DA2] = da_word(2, scalcm(upcom))
 

@@ -44,12 +44,14 @@ from .feel import (
     UPRATE,
     VMAX,
     VMIN,
+    clamp_word,
+    outside_deadband,
+    saturating_add,
 )
 from .pdp9 import (
     WORD_MASK,
     da_field_to_count,
     da_word,
-    gsm,
     is_negative,
     llss,
     lrss,
@@ -222,42 +224,11 @@ def force_law(x, law, ref):
 
 
 @numba.njit(cache=True)
-def _outside_deadband(x, deadband, ones):
-    mag, _link = gsm(x, ones)
-    d = tad(mag, negate(deadband))
-    return d != 0 and not is_negative(d)
-
-
-@numba.njit(cache=True)
 def _soft(x, deadband):
     # FLIMIT's deadband step: towards zero by the band.
     if not is_negative(x):
         return tad(x, negate(deadband))
     return tad(x, deadband)
-
-
-@numba.njit(cache=True)
-def _clamp(x, limit):
-    # The clamp of FLIMIT, RLIMIT and CLIMIT: compares are TAD-and-test-sign.
-    if not is_negative(x):
-        if is_negative(tad(x, negate(limit))):
-            return to_word(x)
-        return to_word(limit)
-    if is_negative(tad(x, limit)):
-        return negate(limit)
-    return to_word(x)
-
-
-@numba.njit(cache=True)
-def _integrate(eiteen, uprate):
-    s = tad(eiteen, uprate)
-    e_neg = is_negative(eiteen)
-    u_neg = is_negative(uprate)
-    if not e_neg and not u_neg and is_negative(s):
-        return _MAX
-    if e_neg and u_neg and not is_negative(s):
-        return _MIN
-    return s
 
 
 @numba.njit(cache=True)
@@ -283,7 +254,7 @@ def _software_loops(mem, ext, io):
     valve = sat_add(ext[PGW], negate(lrss(ivg, g)))
     if ext[MODE] & SW_FG1:
         valve = sat_add(valve, negate(ext[FG1W]))
-    valve = _clamp(valve, ext[LIMITV])
+    valve = clamp_word(valve, ext[LIMITV])
     ext[VALVE] = valve
     io[IO_DA5] = da_word(5, scalcm(valve))
 
@@ -303,22 +274,22 @@ def _update(mem, ext, io, switches, force_shift, shftp, ones):
     mem[UPDCNT] = count
     if count == 0:
         mem[UPDCNT] = to_word(mem[UPDDLY])
-        if _outside_deadband(intfor, mem[FEDBND], ones):
+        if outside_deadband(intfor, mem[FEDBND], ones):
             intfor = _soft(intfor, mem[FEDBND])
             mem[INTFOR] = intfor
             phi = force_law(intfor, ext[LAWK], ext[FREF]) if mode & SW_LAW else intfor
-            mem[RFORCE] = _clamp(phi, mem[LIMITF])
+            mem[RFORCE] = clamp_word(phi, mem[LIMITF])
         else:
             mem[RFORCE] = 0
         intrat = tad(mem[COMRAT], negate(mem[RFORCE]))
         mem[INTRAT] = intrat
-        if _outside_deadband(intrat, mem[DEDBND], ones):
+        if outside_deadband(intrat, mem[DEDBND], ones):
             intrat = _soft(intrat, mem[DEDBND])
             mem[INTRAT] = intrat
-            mem[UPRATE] = _clamp(intrat, mem[LIMITR])
+            mem[UPRATE] = clamp_word(intrat, mem[LIMITR])
         else:
             mem[UPRATE] = 0
-        eiteen = _integrate(mem[EITEEN], mem[UPRATE])
+        eiteen = saturating_add(mem[EITEEN], mem[UPRATE])
         mem[EITEEN] = eiteen
         mem[COMPOS] = eiteen
 
@@ -327,7 +298,7 @@ def _update(mem, ext, io, switches, force_shift, shftp, ones):
         mem[COMPOS] = 0
     intco2 = lrss(mem[COMPOS], shftp)
     mem[INTCO2] = intco2
-    upcom = _clamp(intco2, mem[LIMITC])
+    upcom = clamp_word(intco2, mem[LIMITC])
     mem[UPCOM] = upcom
     io[IO_DA2] = da_word(2, scalcm(upcom))
 
