@@ -17,32 +17,12 @@ import tomllib
 from collections.abc import Callable
 from pathlib import Path
 
-from .computer.interface import INTERFACE_KEYS, RigInterface
+from .computer.interface import INTERFACE_KEYS
 from .design.rules import worn_seal
 from .errors import ParameterError, did_you_mean
-from .params import ParameterSet, apply_values
+from .params import NOMINAL, WORN_AS_READ, ParameterSet, apply_values
 
 __all__ = ["BUILTIN_SETS", "NOMINAL", "WORN_AS_READ", "load_parameters"]
-
-
-#: Thesis Table 3-1, the bench rig as designed.
-NOMINAL = ParameterSet(
-    C=8.02e-5, D=1.88, I=57.1, RL=634.7, KS=4.324,
-    wV=502.0, zV=0.5,
-    wF=490.0, wD=29.53, wG=628.3, TG=0.5, PG=14.6,
-    KC=48165.37, R=30.0, FG1=0.00167, FG=0.0099,
-    pressure_limit_psi=1200.0, interface=RigInterface(update_hz=200.0),
-    name="nominal",
-)
-
-
-#: The worn-seal set exactly as read from the figure legends (zH about 0.9).
-WORN_AS_READ = apply_values(
-    NOMINAL,
-    {"zH": 0.9, "PG": 30.1, "TG": 2.5, "FG1": 0.0, "FG": 0.0024, "KC": 30000.0,
-     "update_hz": 2000.0},
-    "worn-as-read", name="worn-as-read",
-)
 
 
 @functools.cache

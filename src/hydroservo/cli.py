@@ -6,7 +6,9 @@ More in ``docs/cli.md``.
 from __future__ import annotations
 
 import contextlib
+import json
 import os
+import sys
 import tempfile
 from collections.abc import Iterator, Sequence
 from pathlib import Path
@@ -21,7 +23,7 @@ from rich.table import Table  # noqa: E402
 from rich.text import Text  # noqa: E402
 from typer.core import TyperCommand  # noqa: E402
 
-from .errors import HydroservoError  # noqa: E402
+from .errors import HydroservoError, SettingError, did_you_mean  # noqa: E402
 from .version import __version__  # noqa: E402
 
 #: Figure formats ``--plot`` accepts, by suffix.
@@ -289,6 +291,54 @@ def _experiment_info(exp) -> dict[str, object]:
             "settings": [_setting_row(s) for s in exp.settings]}
 
 
+#: The experiments as data (what `list`, `list --json` and `run NAME --help` print), so
+#: that those commands start without importing the experiments' numerics. Written from
+#: the registry by `hydroservo catalogue`; tests/test_catalogue_file.py checks it.
+CATALOGUE_FILE = Path(__file__).resolve().parent / "data" / "experiments.json"
+
+
+def live_catalogue() -> list[dict[str, object]]:
+    """The catalogue entries of the registered experiments (imports them all).
+
+    Returns
+    -------
+    list of dict
+        Per experiment ``info`` (what ``list --json`` prints) and ``table`` (the rows of
+        its settings table: name, default, rule and meaning), in JSON types only.
+    """
+    from .experiments import experiments
+    from .files import to_jsonable
+
+    return [to_jsonable({"info": _experiment_info(e),
+                         "table": [[s.name, str(s.default), f"{s.rule()}: {s.doc}"]
+                                   for s in e.settings]}) for e in experiments()]
+
+
+def catalogue() -> list[dict[str, object]]:
+    """The catalogue: the live registry when it is imported already (it then costs
+    nothing, and a test's own registrations show), else :data:`CATALOGUE_FILE`."""
+    if "hydroservo.experiments" in sys.modules:
+        return live_catalogue()
+    return json.loads(CATALOGUE_FILE.read_text(encoding="utf-8"))["experiments"]
+
+
+def catalogue_entry(name: str) -> dict[str, object]:
+    """The catalogue entry of experiment ``name``.
+
+    Raises
+    ------
+    SettingError
+        If no experiment has that name (the message of
+        :func:`hydroservo.experiments.get`).
+    """
+    entries = {e["info"]["name"]: e for e in catalogue()}
+    if name not in entries:
+        known = ", ".join(entries) or "none registered"
+        raise SettingError(f"unknown experiment {name!r}{did_you_mean(name, entries)} "
+                           f"(known: {known})")
+    return entries[name]
+
+
 @app.command("list")
 def list_experiments(
     name: Annotated[str | None, typer.Argument(
@@ -308,25 +358,25 @@ def list_experiments(
     * `hydroservo list --json`
     """
     with user_errors():
-        from .experiments import experiments, get
-
         if name is not None:
-            exp = get(name)
+            entry = catalogue_entry(name)
+            exp = entry["info"]
             if json_out:
-                emit_json(_experiment_info(exp))
+                emit_json(exp)
                 return
             out = console()
-            out.print(Text(f"{exp.name}: {exp.description}", style="bold"))
-            out.print(Text(f"group: {exp.group}; default parameters: {exp.default_params}; "
-                           f"in report: {'yes' if exp.in_report else 'no'}"))
-            if not exp.settings:
+            out.print(Text(f"{exp['name']}: {exp['description']}", style="bold"))
+            out.print(Text(f"group: {exp['group']}; default parameters: "
+                           f"{exp['default_params']}; "
+                           f"in report: {'yes' if exp['in_report'] else 'no'}"))
+            if not exp["settings"]:
                 out.print("no settings")
                 return
-            out.print(settings_table(exp))
+            out.print(settings_table(entry))
             return
-        exps = experiments()
+        exps = [e["info"] for e in catalogue()]
         if json_out:
-            emit_json({"experiments": [_experiment_info(e) for e in exps]})
+            emit_json({"experiments": exps})
             return
         if not exps:
             typer.echo("no experiments registered", err=True)
@@ -334,21 +384,43 @@ def list_experiments(
         table = Table("experiment", "what it does (hydroservo list NAME: its settings)",
                       box=None, pad_edge=False, show_edge=False)
         table.columns[0].no_wrap = True
-        table.columns[0].min_width = max(len(e.name) for e in exps)
+        table.columns[0].min_width = max(len(e["name"]) for e in exps)
         table.columns[1].no_wrap = True
         table.columns[1].overflow = "ellipsis"
         for e in exps:
-            table.add_row(Text(e.name, style="bold"), Text(e.description))
+            table.add_row(Text(e["name"], style="bold"), Text(e["description"]))
         console().print(table)
 
 
-def settings_table(exp) -> Table:
-    """An experiment's settings: name, default, unit and rule, its meaning below."""
-    table = Table("setting", "default", "rule", title=f"settings of {exp.name}",
+@app.command("catalogue", hidden=True)
+def write_catalogue() -> None:
+    """Rewrite the experiment catalogue file from the registry (after adding or changing an
+    experiment; `tests/test_catalogue_file.py` says when it is due).
+
+    Examples:
+
+    * `hydroservo catalogue`
+    """
+    from .files import atomic_path, dumps_json
+
+    with user_errors(), atomic_path(CATALOGUE_FILE) as tmp:
+        Path(tmp).write_text(dumps_json({"experiments": live_catalogue()}, indent=1) + "\n",
+                             encoding="utf-8")
+    wrote(CATALOGUE_FILE)
+
+
+def settings_table(entry: dict[str, object]) -> Table:
+    """An experiment's settings: name, default, unit and rule, its meaning below.
+
+    Parameters
+    ----------
+    entry : dict
+        A :func:`catalogue_entry`.
+    """
+    table = Table("setting", "default", "rule", title=f"settings of {entry['info']['name']}",
                   title_justify="left")
-    for st in exp.settings:
-        table.add_row(Text(st.name, style="bold"), Text(str(st.default)),
-                      Text(f"{st.rule()}: {st.doc}"))
+    for setting, default, rule in entry["table"]:
+        table.add_row(Text(setting, style="bold"), Text(default), Text(rule))
     return table
 
 
@@ -361,16 +433,15 @@ class RunCommand(TyperCommand):
 
     def format_help(self, ctx, formatter):
         super().format_help(ctx, formatter)
-        from .experiments import experiments
-
-        names = {e.name: e for e in experiments()}
+        names = {e["info"]["name"]: e for e in catalogue()}
         given = [a for a in ctx.meta.get("hydroservo_args", ()) if a in names]
         if given:
             out = console()
-            exp = names[given[0]]
-            out.print(Text(f"{exp.name}: {exp.description}", style="bold"))
-            if exp.settings:
-                out.print(settings_table(exp))
+            entry = names[given[0]]
+            out.print(Text(f"{entry['info']['name']}: {entry['info']['description']}",
+                           style="bold"))
+            if entry["table"]:
+                out.print(settings_table(entry))
             else:
                 out.print("no settings")
 
@@ -408,11 +479,14 @@ def params(
     * `hydroservo params --set zH=0.9`
     """
     with user_errors():
-        from .catalog import load_parameters
         from .params import DERIVED as DERIVED_PARAMETERS
-        from .params import describe
+        from .params import PLAIN_SETS, describe
 
-        pset = load_parameters(spec)
+        pset = PLAIN_SETS.get(spec)
+        if pset is None:  # worn (a design rule) or a file: the catalog, with the numerics
+            from .catalog import load_parameters
+
+            pset = load_parameters(spec)
         overrides = parse_sets(sets)
         if overrides:
             pset = pset.with_overrides(overrides, source="--set")
@@ -479,16 +553,11 @@ def run(
     * `hydroservo run collision-passive --params worn --plot c.png --csv c.csv`
     """
     with user_errors():
-        from .experiments import get, run_experiment
-        from .plots import figures
-
-        compiling_notice()
-
         overrides = parse_sets(sets)
-        exp = get(name)
+        exp = catalogue_entry(name)["info"]
         # Refuse bad output requests before spending time on the run.
         if plot is not None:
-            if exp.name not in figures.FIGURES:
+            if not exp["has_plot"]:
                 raise HydroservoError(f"experiment {name!r} has no plot; drop --plot")
             if plot.suffix.lower() not in PLOT_FORMATS:
                 raise HydroservoError(f"--plot {str(plot)!r}: the file must end with one of "
@@ -499,11 +568,16 @@ def run(
             raise HydroservoError(f"--parquet {parquet}: the file must end with .parquet")
         for path, flag in ((plot, "--plot"), (csv, "--csv"), (parquet, "--parquet")):
             check_output(path, flag)
+        from .experiments import run_experiment
+
+        compiling_notice()
         result = run_experiment(name, params, overrides)
         if (csv or parquet) and not result.traces:
             raise HydroservoError(f"experiment {name!r} produced no traces to write to "
                                   f"{csv or parquet}; drop --csv/--parquet")
         if plot is not None:
+            from .plots import figures
+
             with writing(plot, "--plot"):
                 for path in save_figures(figures.figures_for(result), plot):
                     wrote(path)

@@ -2,7 +2,9 @@
 
 A :class:`ParameterSet` holds floats in the internal unit system (inch, lbf, second, mA,
 radian, psi; :mod:`hydroservo.units`) and the computer's :class:`RigInterface`. ``wH``, ``zH``
-and ``KH`` are derived, never stored. The built-in sets are in :mod:`hydroservo.catalog`.
+and ``KH`` are derived, never stored. The built-in sets are in :mod:`hydroservo.catalog`;
+the two that need no design rule are defined here, so that reading them (``hydroservo
+params``) loads no numerics.
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
-from .computer.interface import INTERFACE_KEYS, RigInterface
+from .computer.rig_interface import INTERFACE_KEYS, RigInterface
 from .errors import ParameterError, did_you_mean
 from .units import parse_value
 
@@ -306,3 +308,25 @@ def _check_identity(key, given, computed, rule, source):
 # --------------------------------------------------------------------------- built-in sets
 
 
+#: Thesis Table 3-1, the bench rig as designed.
+NOMINAL = ParameterSet(
+    C=8.02e-5, D=1.88, I=57.1, RL=634.7, KS=4.324,
+    wV=502.0, zV=0.5,
+    wF=490.0, wD=29.53, wG=628.3, TG=0.5, PG=14.6,
+    KC=48165.37, R=30.0, FG1=0.00167, FG=0.0099,
+    pressure_limit_psi=1200.0, interface=RigInterface(update_hz=200.0),
+    name="nominal",
+)
+
+
+#: The worn-seal set exactly as read from the figure legends (zH about 0.9).
+WORN_AS_READ = apply_values(
+    NOMINAL,
+    {"zH": 0.9, "PG": 30.1, "TG": 2.5, "FG1": 0.0, "FG": 0.0024, "KC": 30000.0,
+     "update_hz": 2000.0},
+    "worn-as-read", name="worn-as-read",
+)
+
+
+#: The built-in sets defined without a design rule (``worn`` needs one: the catalog).
+PLAIN_SETS = {"nominal": NOMINAL, "worn-as-read": WORN_AS_READ}

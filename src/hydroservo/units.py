@@ -14,10 +14,12 @@ import functools
 import math
 import re
 from collections.abc import Sequence
-
-import pint
+from typing import TYPE_CHECKING
 
 from .errors import ParameterError
+
+if TYPE_CHECKING:
+    import pint
 
 __all__ = ["MAX_TEXT", "parse_number", "parse_quantity", "parse_value", "check_range",
            "registry"]
@@ -37,6 +39,10 @@ _FALSE = ("false", "no", "off", "0")
 @functools.cache
 def registry() -> pint.UnitRegistry:
     """The package's pint registry (built once; pint registries are costly)."""
+    # pint is imported here, when a value first carries a unit: its import costs about as
+    # much as a command's whole start-up, and most values are bare numbers.
+    import pint
+
     ureg = pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
     # The thesis counts the program cycle in "updates per second": an update is one cycle
     # (a turn), so "200 update/s" is 200 Hz, as a cycle per second is.
