@@ -222,7 +222,7 @@ def signed_variables(mem: np.ndarray) -> dict[str, int]:
 # --- pieces of the program ------------------------------------------------------------------
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def feel_start(mem, io):
     """START: COMRAT := 0; EITEEN := 0; RATCNT := 1; UPDCNT := 1; then the loop is at STP.
 
@@ -291,20 +291,23 @@ def saturating_add(eiteen, uprate):
     return s
 
 
-@numba.njit(cache=True)
+# The helpers FEEL's cycle calls with the memory and I/O arrays are inlined (numba IR):
+# a compiled call with array arguments costs their reference counts, a quarter of the
+# engine's update before (docs/engine.md). Inlining changes no operation: results are bitwise.
+@numba.njit(cache=True, inline="always")
 def _scope_command(mem, io):
     # D/A ch 0 <- SCALCM(COMRAT << 2): LLSS 2 makes COMRAT one D/A count per unit; the two MQ
     # bits it shifts in are dropped by SCALCM's mask.
     io[IO_DA0] = da_word(0, scalcm(llss(mem[COMRAT], 2)))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _read(mem, adrb, read_shift):
     # READ: the A/D buffer word, negated, shifted right; stored in FORCE.
     mem[FORCE] = lrss(negate(to_word(adrb)), read_shift)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _update(mem, io, switches, force_shift, shftp, ones_complement_gsm):
     # Subroutine UPDATE, in the order of the flow chart (Figure B-1).
     intfor = tad(lrss(mem[FORCE], force_shift), mem[BIAS])
@@ -347,7 +350,7 @@ def _update(mem, io, switches, force_shift, shftp, ones_complement_gsm):
     io[IO_DA2] = da_word(2, scalcm(upcom))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _timing_pulse(mem, io, positive):
     # D/A ch 4: a pulse of +-TIMER (scaled like COMRAT) then back to zero, so the scope can be
     # triggered on the cycle; its sign tells the slope.
@@ -356,7 +359,7 @@ def _timing_pulse(mem, io, positive):
     io[IO_DA4] = da_word(4, scalcm(0))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _relay(mem, io, switches, ones_complement_gsm):
     # RELAY: the lamps show the word at COMRAT + (switches AND 777), in sign-magnitude.
     address = tad(_COMRAT_ADDRESS, switches & _RELAY_SELECT_MASK)
@@ -365,7 +368,7 @@ def _relay(mem, io, switches, ones_complement_gsm):
     io[IO_RELAY] = sign_magnitude(value, ones_complement_gsm)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def feel_cycle(mem, io, adrb, switches, force_shift, read_shift, shftp):
     """One update of the computer: one trip around STP or STN, with the amplitude test.
 
@@ -410,7 +413,7 @@ def feel_cycle(mem, io, adrb, switches, force_shift, read_shift, shftp):
     return feel_cycle_gsm(mem, io, adrb, switches, force_shift, read_shift, shftp, True)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def feel_cycle_gsm(mem, io, adrb, switches, force_shift, read_shift, shftp, ones_complement_gsm):
     """:func:`feel_cycle` with the GSM semantics as an argument.
 
@@ -536,7 +539,7 @@ def decode_da(io, channel):
     return da_field_to_count(word)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def position_command_count(io):
     """Signed D/A count of the position command (channel 2) written by the last cycle.
 

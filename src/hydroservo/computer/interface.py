@@ -108,7 +108,7 @@ def adrb_word(count, read_shift):
 
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def feel_update(mem, io, force_lb, t, noise_lb, ctrl_int, ctrl_real):
     """One computer update: A/D of the force, one FEEL cycle, the D/A's position command.
 
@@ -122,8 +122,14 @@ def feel_update(mem, io, force_lb, t, noise_lb, ctrl_int, ctrl_real):
     float
         The position command the D/A writes, rad.
     """
-    # Parenthesised as the engine always summed it (results stay bitwise the same).
-    force = force_lb + (ctrl_real[2] * math.sin(2.0 * math.pi * ctrl_real[3] * t) + noise_lb)
+    hum = ctrl_real[2]
+    if hum == 0.0:
+        # No hum, no sine (a fifth of the update's cost): 0 * sin() adds a signed zero, which
+        # changes at most the sign of a zero force, and the A/D rounds both zeros alike.
+        force = force_lb + noise_lb
+    else:
+        # Parenthesised as the engine always summed it (results stay bitwise the same).
+        force = force_lb + (hum * math.sin(2.0 * math.pi * ctrl_real[3] * t) + noise_lb)
     count = adc_count(force, ctrl_real[0], ctrl_real[4], ctrl_int[5])
     adrb = adrb_word(count, ctrl_int[2])
     feel.feel_cycle(mem, io, adrb, ctrl_int[4], ctrl_int[1], ctrl_int[2], ctrl_int[3])

@@ -12,7 +12,6 @@ import math
 import numbers
 from dataclasses import dataclass, field
 
-
 from ..errors import InterfaceError
 
 __all__ = ["DEFAULT_INTERFACE", "INTERFACE_KEYS", "RigInterface"]

@@ -50,7 +50,7 @@ def _run_case(i, z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int, ct
     """Run ``run_steps`` for case ``i``, reducing its trace to ``sig_rows``.
 
     ``z0s[i]``, ``m0s[i]``, the controller rows ``ctrl_pick[i]`` of ``ctrl_int`` ... ``io``
-    and the noise row ``noise_pick[i]``. ``sig_out[i, s, r]`` is signal ``s`` (row
+    and the noise row ``noise_pick[i]``. ``sig_out[s, i, r]`` is signal ``s`` (row
     ``sig_rows[s, mode]``) at record ``r``; records after a divergence keep the caller's
     fill value.
     """
@@ -79,7 +79,7 @@ def _run_case(i, z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int, ct
             acc = 0.0
             for c in range(nz):
                 acc += sig_rows[s, md, c] * rec_z[r, c]
-            sig_out[i, s, r] = acc
+            sig_out[s, i, r] = acc
 
 
 @numba.njit(parallel=True, cache=True)
@@ -447,7 +447,7 @@ def simulate_batch(model: HybridModel | Sequence[HybridModel | ParameterSet | Sc
                     memory_end[idx] = c_mem
                 if full:
                     full_z[idx], full_mode[idx] = c_z, c_mode
-                chunk_signals = {name: c_sig[:, s, :] for s, name in enumerate(names)}
+                chunk_signals = {name: c_sig[s] for s, name in enumerate(names)}
                 if metric is None:
                     for name, values in chunk_signals.items():
                         signals[name][idx] = values
@@ -527,7 +527,9 @@ def _run_chunk(model, idx, z0s, ctrl_list, with_ctrl, noisy, mode, n_steps, dt, 
     else:
         ctrl_int, ctrl_real, mem, io, noise = (a[None] for a in controller_arrays(
             model, None, n_steps))
-    sig_out = np.full((n, rows.shape[0], n_rec), np.nan)
+    # signal-major: each signal of the chunk is one contiguous block, which a metric
+    # (the compiled classifier) reads without copying it
+    sig_out = np.full((rows.shape[0], n, n_rec), np.nan)
     full_z = np.full((n, n_rec, nz), np.nan) if full else np.zeros((0, 0, nz))
     full_mode = np.zeros((n, n_rec), dtype=np.int64) if full else np.zeros((0, 0), np.int64)
     z_end = np.zeros((n, nz))

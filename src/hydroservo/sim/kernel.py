@@ -143,7 +143,9 @@ def _guard_fires(G, S, m, k, z0, z1, s0, s1, h):
     return _crossing(g0, g1, dg0, dg1, scale, h)
 
 
-@numba.njit(cache=True)
+# Inlined into run_steps (as FEEL's cycle is): a call with array arguments costs their
+# reference counts, every step (docs/engine.md).
+@numba.njit(cache=True, inline="always")
 def _matvec_mode(E, m, z, out):
     """out = E[m] z, indexing E directly (no view).
 
@@ -351,7 +353,7 @@ def settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value):
     return mode
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _guard_rows(G, GM, m, n, z, g, dg, scale):
     """Value, slope and magnitude (the tolerance's scale) of mode ``m``'s ``n`` guards at
     ``z``: ``g = G z``, ``dg = G M z``, ``scale = sum |G_c z_c|``, each summed in the order
@@ -383,7 +385,7 @@ def _guard_rows(G, GM, m, n, z, g, dg, scale):
         g[k], dg[k], scale[k] = a0, b0, s0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _settle_known(z, mode, G, GM, n_g, g_target, g_clamp, g_value, g, dg, scale):
     """:func:`settle_mode` with the guards' values at ``z`` already in ``g``, ``scale``
     (kept up to date for the mode returned)."""
