@@ -20,7 +20,15 @@ Three measurements, all in the same run on the same machine:
     FEEL's integer word operations) and the engine's ns per update against a numpy/BLAS
     matvec loop and a compiled bare matvec loop measured here.
 
-Targets (issue 5): (i) >= 200 x faster, (ii) < 5 s, memory < 1 GiB. A missed target is
+(0) the start-up of ``hydroservo --help``, ``list`` and ``params`` against ``python -c
+    pass`` and importing typer alone; (ii) also runs the issue's ``hydroservo sweep``
+    command of the same 10,000 cases, start-up included.
+(iv) scale-out: a 100,000-case map on a dask LocalCluster of 1 and of 2 worker processes,
+    the parallel efficiency and the per-task overhead (``--no-cluster`` skips it).
+
+Targets (issue 5): (i) >= 200 x faster, (ii) < 5 s, memory < 1 GiB. Issue 13: start-up
+<= 0.5 s, engine <= 200 ns/update, the map <= 1.0 s in process and <= 2.5 s through the
+command line, parallel efficiency >= 85 %. A missed target is
 printed as MISSED, never hidden. Timings are the best of several repeats (the machine may
 be shared); the medians are in results.json.
 """
@@ -29,12 +37,14 @@ from __future__ import annotations
 
 import functools
 import json
+import math
 import os
 import platform
 import resource
 import subprocess
 import sys
 import tempfile
+import textwrap
 import time
 import tracemalloc
 from pathlib import Path
@@ -287,6 +297,102 @@ def work_per_update(single, batch_map):
             "compiled_matvec_gflops": flops / bare_ns}
 
 
+#: Issue 13: the quick commands' start-up, the 10,000-case CLI sweep, scale-out efficiency.
+TARGET_STARTUP_S = 0.5
+TARGET_CLI_SWEEP_S = 2.5
+TARGET_EFFICIENCY = 0.85
+#: The quick commands, as a user types them.
+STARTUP_COMMANDS = (("--help",), ("list",), ("params",))
+#: The issue's sweep command (the map of (ii) through the command line, start-up included).
+CLI_SWEEP = ("sweep", "rig-collision", "--grid", "rate=0.0081:0.2754:100", "--grid",
+             "FG=0.001:0.01:100", "--set", "barrier_rad=0.002", "--set", "duration_s=0.5",
+             "--no-progress")
+
+
+def _hydroservo(*args: str) -> list[str]:
+    """The installed ``hydroservo`` command (beside this Python), with arguments."""
+    return [str(Path(sys.executable).with_name("hydroservo")), *args]
+
+
+def _wall(command: list[str], repeat: int, **kwargs) -> tuple[float, float]:
+    """Best and median wall time of a subprocess, s."""
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        subprocess.run(command, capture_output=True, check=True, **kwargs)
+        times.append(time.perf_counter() - t0)
+    return float(np.min(times)), float(np.median(times))
+
+
+def startup():
+    """The quick commands' wall time, against ``python -c pass`` and importing typer (the
+    CLI framework alone), measured in the same run (best of 5)."""
+    out = {"python_pass_s": _wall([sys.executable, "-c", "pass"], 5)[0],
+           "import_typer_s": _wall([sys.executable, "-c", "import typer, rich.console"], 5)[0],
+           "commands": {}}
+    for args in STARTUP_COMMANDS:
+        best, median = _wall(_hydroservo(*args), 5)
+        out["commands"][" ".join(args)] = {"best_s": best, "median_s": median}
+    return out
+
+
+def cli_sweep():
+    """The issue's 10,000-case sweep command, wall time with start-up (best of 2), and
+    the command's peak memory."""
+    with tempfile.TemporaryDirectory() as folder:
+        out = Path(folder) / "m.parquet"
+        best, median = _wall(_hydroservo(*CLI_SWEEP, "--out", str(out)), 2)
+    return {"best_s": best, "median_s": median,
+            "maxrss_children_B": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024}
+
+
+def _noop(chunk):
+    return [{} for _ in chunk]
+
+
+#: The scale-out map: 100,000 rig-collision cases of 0.5 s (1000 rates x 100 FG).
+SCALE_CASES = 100_000
+
+
+def _scale_cases():
+    p = load_parameters("worn")
+    unit = rate_per_comrat(p.interface, p.update_hz)
+    rates = np.linspace(3 * unit, 102 * unit, SCALE_CASES // len(MAP_FG))
+    return grid({"rate": [float(r) for r in rates], "FG": [float(f) for f in MAP_FG],
+                 "barrier_rad": [0.002], "duration_s": [T_END]})
+
+
+def scale_out():
+    """(iv): the 100,000-case map on a dask LocalCluster of 1 and of 2 single-threaded
+    worker processes: wall time without the cluster's start (each cluster warmed by a small
+    chunk first), parallel efficiency T1 / (2 T2), and the per-task overhead (no-op tasks
+    through the same scheduler)."""
+    from distributed import Client, LocalCluster
+
+    cases = _scale_cases()
+    single = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+    out = {"cases": len(cases), "chunk_size": 1000}
+    tables = {}
+    for workers in (1, 2):
+        with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                          dashboard_address=":0", env=single) as cluster, \
+                Client(cluster) as client:
+            client.run(collision_chunk, cases[:2])  # every worker loads the compiled engine
+            t0 = time.perf_counter()
+            tables[workers] = run_sweep(collision_chunk, cases, scheduler=client,
+                                        chunk_size=out["chunk_size"], progress=False)
+            wall = time.perf_counter() - t0
+            n_noop = 400
+            t0 = time.perf_counter()
+            client.gather([client.submit(_noop, [i], pure=False) for i in range(n_noop)])
+            per_task = (time.perf_counter() - t0) / n_noop
+        out[f"wall_{workers}_s"] = wall
+        out[f"task_overhead_{workers}_s"] = per_task
+    out["efficiency"] = out["wall_1_s"] / (2 * out["wall_2_s"])
+    out["identical"] = bool(tables[1].equals(tables[2]))
+    return out
+
+
 def _verdict(ok: bool) -> str:
     return "met" if ok else "MISSED"
 
@@ -305,6 +411,14 @@ def targets(res) -> dict[str, bool]:
         "map_under_5_s": m["wall_s"] < TARGET_MAP_S,
         "map_in_process_le_1_s": m["wall_s"] <= TARGET_MAP_FAST_S,
         "memory_under_1_GiB": m["maxrss_B"] < TARGET_MEMORY_B,
+        **{f"startup_{name.lstrip('-')}_le_0.5_s": c["best_s"] <= TARGET_STARTUP_S
+           for name, c in res["startup"]["commands"].items()},
+        **({"cli_sweep_le_2.5_s": res["cli_sweep"]["best_s"] <= TARGET_CLI_SWEEP_S,
+            "cli_sweep_memory_under_1_GiB":
+                res["cli_sweep"]["maxrss_children_B"] < TARGET_MEMORY_B}
+           if "cli_sweep" in res else {}),
+        **({"scale_out_efficiency_ge_85_pct": res["scale_out"]["efficiency"]
+            >= TARGET_EFFICIENCY} if "scale_out" in res else {}),
     }
 
 
@@ -315,7 +429,17 @@ def _rows(res) -> list[tuple[str, str, str]]:
     cluster = res.get("cluster")
     met = targets(res)
     floor = w["compiled_matvec_ns"] + w["feel_cycle_ns"]
-    lines = [
+    st = res["startup"]
+    lines = [("(0) start-up of the command line, best of 5 runs", "", ""),
+             ("python -c pass", f"{st['python_pass_s'] * 1e3:.0f} ms", "the interpreter"),
+             ("python -c 'import typer, rich.console'", f"{st['import_typer_s'] * 1e3:.0f} ms",
+              "the CLI framework alone")]
+    for name, cmd in st["commands"].items():
+        ok = met[f"startup_{name.lstrip('-')}_le_0.5_s"]
+        lines.append((f"hydroservo {name}", f"{cmd['best_s'] * 1e3:.0f} ms",
+                      f"median {cmd['median_s'] * 1e3:.0f} ms; target <= "
+                      f"{TARGET_STARTUP_S:.1f} s: {_verdict(ok)}"))
+    lines += [
         ("(i) one 0.5 s digital-rig collision, 2000 updates/s (1000 updates)", "", ""),
         ("hydroservo engine (simulate, warm)", f"{s['engine_best_s'] * 1e3:.3f} ms",
          f"{s['engine_ns_per_update']:.0f} ns/update (median "
@@ -361,11 +485,38 @@ def _rows(res) -> list[tuple[str, str, str]]:
          f"{m['tracemalloc_peak_B'] / 2**20:.0f} MiB traced; target < 1 GiB: "
          f"{_verdict(met['memory_under_1_GiB'])}"),
     ]
+    if "cli_sweep" in res:
+        cs = res["cli_sweep"]
+        lines.append(("the same map through the command line (hydroservo sweep)",
+                      f"{cs['best_s']:.2f} s",
+                      f"start-up and Parquet included; target <= {TARGET_CLI_SWEEP_S:.1f} s: "
+                      f"{_verdict(met['cli_sweep_le_2.5_s'])}; peak memory "
+                      f"{cs['maxrss_children_B'] / 2**20:.0f} MiB: target < 1 GiB: "
+                      f"{_verdict(met['cli_sweep_memory_under_1_GiB'])}"))
     if cluster is not None:
         lines.append(("same map on LocalCluster(2 workers x 1 thread)",
                       f"{cluster['wall_s_with_startup']:.2f} s",
                       f"incl. cluster start; table identical: "
                       f"{'yes' if cluster['identical'] else 'NO'}"))
+    if "scale_out" in res:
+        so = res["scale_out"]
+        lines += [
+            (f"(iv) scale-out: {so['cases']:,} cases of 0.5 s on a dask LocalCluster", "", ""),
+            ("1 worker process x 1 thread", f"{so['wall_1_s']:.1f} s",
+             f"{so['cases'] / so['wall_1_s']:,.0f} cases/s; chunks of {so['chunk_size']}; "
+             "cluster start excluded"),
+            ("2 worker processes x 1 thread", f"{so['wall_2_s']:.1f} s",
+             f"{so['cases'] / so['wall_2_s']:,.0f} cases/s; tables identical: "
+             f"{'yes' if so['identical'] else 'NO'}"),
+            ("parallel efficiency T1 / (2 T2)", f"{100 * so['efficiency']:.0f} %",
+             f"target >= {100 * TARGET_EFFICIENCY:.0f} %: "
+             f"{_verdict(met['scale_out_efficiency_ge_85_pct'])}"),
+            ("per-task overhead (no-op tasks, 1 / 2 workers)",
+             f"{so['task_overhead_1_s'] * 1e3:.1f} ms",
+             f"/ {so['task_overhead_2_s'] * 1e3:.1f} ms a task: "
+             f"{so['cases'] // so['chunk_size']} tasks cost about "
+             f"{so['task_overhead_2_s'] * so['cases'] / so['chunk_size']:.2f} s"),
+        ]
     lines += [
         ("(iii) work per update", "", ""),
         (f"one {w['nz']}x{w['nz']} matvec (2 nz^2) + FEEL", f"{w['flops_per_update']} flops",
@@ -388,33 +539,29 @@ def _rows(res) -> list[tuple[str, str, str]]:
 
 
 def report(res) -> str:
-    """The table as plain text."""
-    lines = _rows(res)
-    width = max(len(a) for a, _, _ in lines)
+    """The table as plain text, 80 columns: each measurement and its value on a line, the
+    notes wrapped below it."""
+    value_width = 14
+    name_width = 80 - 2 - 1 - value_width
     out = []
-    for a, b, d in lines:
-        out.append(a if not b and not d else f"  {a:<{width}}  {b:>16}  {d}")
+    for a, b, d in _rows(res):
+        if not b and not d:
+            out.extend(textwrap.wrap(a, 80))
+            continue
+        width = min(name_width, 80 - 3 - len(b))  # a long value takes from the name
+        names = textwrap.wrap(a, width) or [""]
+        out.extend(f"  {n}" for n in names[:-1])
+        out.append(f"  {names[-1]:<{width}} {b:>{80 - 3 - width}}")
+        out.extend(textwrap.wrap(d, 80, initial_indent=" " * 6, subsequent_indent=" " * 6))
     return "\n".join(out)
 
 
 def _print_table(res) -> None:
-    try:
-        from rich.console import Console
-        from rich.table import Table
-    except ImportError:  # pragma: no cover - rich is a dependency
-        print(report(res))
-        return
-    table = Table(title="hydroservo benchmarks", show_lines=False)
-    table.add_column("measurement")
-    table.add_column("value", justify="right")
-    table.add_column("notes")
-    for a, b, d in _rows(res):
-        if not b and not d:
-            table.add_section()
-            table.add_row(f"[bold]{a}[/bold]", "", "")
-        else:
-            table.add_row(a, b, d)
-    Console(width=160).print(table)
+    m = res["machine"]
+    print(f"hydroservo benchmarks: {m['cpus']} cores, load average "
+          f"{m.get('load_average_start', math.nan):.1f} at the start, "
+          f"{m.get('load_average_end', math.nan):.1f} at the end")
+    print(report(res))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -422,22 +569,30 @@ def main(argv: list[str] | None = None) -> int:
     skip_cluster = "--no-cluster" in argv
     res = {"machine": {"python": platform.python_version(), "numpy": np.__version__,
                        "numba": numba.__version__, "cpus": os.cpu_count(),
-                       "platform": platform.platform()}}
+                       "platform": platform.platform(),
+                       # other work on the machine: every figure is measured beside it
+                       "load_average_start": os.getloadavg()[0]}}
+    res["startup"] = startup()
     res["compile"] = compile_times()
     res["single"] = single_run()
     per_case = res["single"]["references"][0]["best_s"]
     res["map"], table = limit_cycle_map(per_case)
     res["machine"]["numba_threading_layer"] = numba.threading_layer()
+    if "--no-cli" not in argv:
+        res["cli_sweep"] = cli_sweep()
     if not skip_cluster:
         res["cluster"] = map_on_local_cluster(table)
+        res["scale_out"] = scale_out()
     res["work"] = work_per_update(res["single"], res["map"])
+    res["machine"]["load_average_end"] = os.getloadavg()[0]
     res["targets"] = targets(res)
     res["table"] = report(res)
     RESULTS.write_text(json.dumps(res, indent=2) + "\n", encoding="utf-8")
     _print_table(res)
     missed = [k for k, ok in res["targets"].items() if not ok]
-    print(f"targets missed ({len(missed)} of {len(res['targets'])}): " + ", ".join(missed)
-          if missed else f"all {len(res['targets'])} targets met")
+    print(textwrap.fill(f"targets missed ({len(missed)} of {len(res['targets'])}): "
+                        + ", ".join(missed) if missed
+                        else f"all {len(res['targets'])} targets met", 80))
     print(f"results written to {RESULTS}")
     return 0
 
