@@ -51,6 +51,7 @@ Analysis
     static_contact_stiffness -- the servo's DC contact stiffness F/thc.
     detect_limit_cycle -- is a force trace a sustained oscillation after contact?
     rule_predicts_limit_cycle -- the thesis's 2-LSB rule.
+    limit_cycle_verdict -- can a setting limit-cycle? some barrier placement hunts.
 
 Experiments, figures
     run_experiment -- run a named experiment of the thesis with --set style overrides.
@@ -119,6 +120,7 @@ _HOMES = {
     "contact_poles": "analysis.poles", "static_contact_stiffness": "analysis.statics",
     "detect_limit_cycle": "analysis.limitcycle",
     "rule_predicts_limit_cycle": "analysis.limitcycle",
+    "limit_cycle_verdict": "analysis.limitcycle",
     "run_experiment": "experiments", "figures_for": "plots.figures",
 }
 _MODULES = {"scenarios": "sim.scenarios"}

@@ -584,6 +584,63 @@ MAP_PLACEMENTS = 32
 HUNTING_REVERSALS = 2
 
 
+#: Barrier placements within one D/A step that ``rig-collision`` runs when no barrier is
+#: given: the verdict resolves a share of hunting placements down to 1/16 (6 %).
+COLLISION_PLACEMENTS = 16
+
+#: Where the spread of barrier placements starts, rad (``rig-collision`` and
+#: ``limit-cycle-map``): the static map is periodic in the barrier angle with the period of
+#: one D/A step, so any start gives the same shares.
+PLACEMENT_START_RAD = 0.005
+
+
+@dataclass(frozen=True)
+class PlacementVerdict:
+    """Whether a setting can limit-cycle on contact, from barrier placements it was run at.
+
+    Attributes
+    ----------
+    limit_cycle : bool
+        Some placement hunts (:func:`limit_cycle_verdict`).
+    share : float
+        Share of the placements that hunt.
+    n_placements, n_hunting : int
+    resolution : float
+        ``1 / n_placements``: a share below it can be missed.
+    """
+
+    limit_cycle: bool
+    share: float
+    n_placements: int
+    n_hunting: int
+    resolution: float
+
+
+def limit_cycle_verdict(hunting) -> PlacementVerdict:
+    """"Can this setting limit-cycle on contact?" from runs at spread barrier placements.
+
+    The rig's user does not control where within a D/A step the barrier sits (the thesis:
+    a limit cycle "may occur" depending on it). The rule: the setting limit-cycles when at
+    least one placement hunts, share > 0, resolved to one placement in ``n``. The one
+    verdict of ``rig-collision``, ``limit-cycle-map`` and their sweeps.
+
+    Parameters
+    ----------
+    hunting : array_like of bool
+        Per placement, whether it hunts (placements spread evenly over one D/A step).
+
+    Returns
+    -------
+    PlacementVerdict
+    """
+    h = np.asarray(hunting, dtype=bool).ravel()
+    if h.size == 0:
+        raise ValueError("limit_cycle_verdict needs at least one placement")
+    n_hunting = int(h.sum())
+    return PlacementVerdict(n_hunting > 0, n_hunting / h.size, int(h.size), n_hunting,
+                            1.0 / h.size)
+
+
 def hum_window(p: ParameterSet, interface: RigInterface) -> int:
     """Samples in one hum period: the detector's averaging window (1: clean signal).
 

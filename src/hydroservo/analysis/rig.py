@@ -10,6 +10,7 @@ classifier (:func:`.limitcycle.classify_collision_traces`).
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from collections.abc import Callable, Sequence
@@ -47,6 +48,7 @@ from .limitcycle import (
     detection_threshold_lb,
     hum_window,
     limit_cycle_fraction,
+    limit_cycle_verdict,
     rule_predicts_limit_cycle,
     static_map_prediction,
 )
@@ -54,7 +56,7 @@ from .statics import static_contact_stiffness
 
 __all__ = ["CollisionCase", "LimitCycleMap", "LoadResponse", "classify_case", "classify_cases",
            "collision_case", "limit_cycle_map", "load_response", "map_grid",
-           "prepare_collision", "run_collisions", "warmup_steps"]
+           "placed_collisions", "prepare_collision", "run_collisions", "warmup_steps"]
 
 
 @dataclass(frozen=True)
@@ -271,6 +273,51 @@ def _placements(barrier_rad: float, q: float, n: int) -> list[float]:
     return [barrier_rad + q * j / n for j in range(n)]
 
 
+def placed_collisions(cases: Sequence[CollisionCase], n_placements: Sequence[int],
+                      keep_traces: bool = False) -> list[dict]:
+    """Run each collision at barrier placements spread over one D/A step, and judge it.
+
+    Case ``i`` runs at ``n_placements[i]`` barriers ``barrier_rad + q j / n`` (q the D/A
+    step; 1: the case's own barrier only), all in one :func:`run_collisions`. The verdict is
+    :func:`~.limitcycle.limit_cycle_verdict`; the other metrics are those of one placement
+    shown: the first that diverged, else the first that hunts, else the first.
+
+    Returns
+    -------
+    list of dict
+        Per case, as :func:`run_collisions`, the metrics with ``limit_cycle`` (the verdict),
+        ``limit_cycle_share``, ``n_placements``, ``n_hunting_placements``,
+        ``placement_step_rad`` (q / n), ``barrier_rad`` (the placement shown) and
+        ``first_barrier_rad``.
+    """
+    cases, counts = list(cases), [int(n) for n in n_placements]
+    expanded = [dataclasses.replace(c, barrier_rad=b) for c, n in zip(cases, counts, strict=True)
+                for b in _placements(c.barrier_rad, c.p.interface.rad_per_count, n)]
+    results = run_collisions(expanded, keep_traces=keep_traces)
+    out, start = [], 0
+    for case, n in zip(cases, counts, strict=True):
+        chunk, barriers = results[start:start + n], expanded[start:start + n]
+        start += n
+        unstable = next((r["unstable"] for r in chunk if r["unstable"]), None)
+        if unstable:
+            out.append({"metrics": dict(chunk[0]["metrics"]), "trace": None,
+                        "detection": None, "unstable": unstable})
+            continue
+        ms = [r["metrics"] for r in chunk]
+        verdict = limit_cycle_verdict([m["limit_cycle"] for m in ms])
+        shown = next((j for j, m in enumerate(ms) if m.get("diverged")),
+                     next((j for j, m in enumerate(ms) if m["limit_cycle"]), 0))
+        metrics = dict(ms[shown])
+        metrics.update({
+            "limit_cycle": verdict.limit_cycle, "limit_cycle_share": verdict.share,
+            "n_placements": n, "n_hunting_placements": verdict.n_hunting,
+            "placement_step_rad": case.p.interface.rad_per_count / n,
+            "first_barrier_rad": float(case.barrier_rad),
+            "barrier_rad": float(barriers[shown].barrier_rad)})
+        out.append({**chunk[shown], "metrics": metrics})
+    return out
+
+
 def classify_cases(p: ParameterSet, pairs: Sequence[tuple[float, float]], barrier_rad: float,
                    n_placements: int, duration_s: float, settle_fraction: float = 0.5
                    ) -> list[dict]:
@@ -278,8 +325,8 @@ def classify_cases(p: ParameterSet, pairs: Sequence[tuple[float, float]], barrie
 
     The thesis: whether the arm limit-cycles "also depends on where, within an increment, the
     arm sits when it meets the barrier"; the rig's placements are unknown, so a case counts
-    as limit-cycling when any placement does. Every placement of every case runs in one
-    :func:`run_collisions`.
+    as limit-cycling by :func:`~.limitcycle.limit_cycle_verdict` (some placement hunts).
+    Every placement of every case runs in one :func:`run_collisions`.
 
     Returns
     -------
@@ -301,10 +348,11 @@ def classify_cases(p: ParameterSet, pairs: Sequence[tuple[float, float]], barrie
             raise UnstableDesignError(chunk[0]["unstable"])
         cases = [r["metrics"] for r in chunk]
         cyc = [m["limit_cycle"] for m in cases]
+        verdict = limit_cycle_verdict(cyc)
         periods = [m["limit_cycle_period_s"] for m in cases if m["limit_cycle"]]
         m0 = cases[0]
         out.append({
-            "limit_cycle": bool(any(cyc)), "fraction": float(np.mean(cyc)),
+            "limit_cycle": verdict.limit_cycle, "fraction": verdict.share,
             "amplitude_lb": float(max(m["limit_cycle_amplitude_lb"] for m in cases)),
             "period_s": float(np.median(periods)) if periods else math.nan,
             "delta_thF_lsb": m0["delta_thF_lsb"], "rule": m0["rule_predicts_limit_cycle"],
@@ -405,6 +453,8 @@ class LimitCycleMap:
         :func:`~.limitcycle.calibration_stiffness_interval`.
     calibration_zh_range : (float, float)
         :func:`~.limitcycle.calibration_zh_interval`.
+    limit_cycle : np.ndarray of bool
+        Per cell: the verdict (:func:`~.limitcycle.limit_cycle_verdict`).
     """
 
     words: list[int]
@@ -422,6 +472,7 @@ class LimitCycleMap:
     boundary_fg: list[float]
     calibration_stiffness_range: tuple[float, float]
     calibration_zh_range: tuple[float, float]
+    limit_cycle: np.ndarray | None = None
 
     @property
     def n_cells(self) -> int:
@@ -430,8 +481,8 @@ class LimitCycleMap:
 
     @property
     def n_limit_cycle_cells(self) -> int:
-        """Cells where some placement limit-cycles in simulation."""
-        return int((self.fraction > 0).sum())
+        """Cells where the verdict is a limit cycle (some placement hunts in simulation)."""
+        return int(np.asarray(self.limit_cycle).sum())
 
     @property
     def n_rule_limit_cycle_cells(self) -> int:
@@ -487,8 +538,10 @@ def limit_cycle_map(p: ParameterSet, words: Sequence[int], shifts: Sequence[int]
     period = np.full_like(frac, math.nan)
     rule = np.zeros_like(frac, dtype=bool)
     map_frac = np.zeros_like(frac)
+    hunts = np.zeros_like(frac, dtype=bool)
     for (i, j), c in zip(grid, classified[:len(grid)], strict=True):
         frac[i, j], amp[i, j], period[i, j] = c["fraction"], c["amplitude_lb"], c["period_s"]
+        hunts[i, j] = c["limit_cycle"]
         rule[i, j], map_frac[i, j] = c["rule"], c["map_fraction"]
     calib = []
     for (run, rate, FG, observed), c in zip(CALIBRATION_RUNS, classified[len(grid):],
@@ -502,7 +555,7 @@ def limit_cycle_map(p: ParameterSet, words: Sequence[int], shifts: Sequence[int]
     fg_rule = RULE_THRESHOLD_LSB / delta_thF_lsb(1.0, k, iface, hz)
     boundary = []
     for i in range(len(words)):
-        cyc = [fgs[j] for j in range(len(fgs)) if frac[i, j] > 0]
+        cyc = [fgs[j] for j in range(len(fgs)) if hunts[i, j]]
         boundary.append(float(min(cyc)) if cyc else math.nan)
     return LimitCycleMap(
         words=words, rates_rad_s=[w * unit for w in words], shifts=shifts, fg_values=fgs,
@@ -510,7 +563,7 @@ def limit_cycle_map(p: ParameterSet, words: Sequence[int], shifts: Sequence[int]
         calibration=calib, static_stiffness_lb_rad=k, rule_boundary_fg=fg_rule,
         boundary_fg=boundary,
         calibration_stiffness_range=calibration_stiffness_interval(iface, hz),
-        calibration_zh_range=calibration_zh_interval(p, iface))
+        calibration_zh_range=calibration_zh_interval(p, iface), limit_cycle=hunts)
 
 
 # ------------------------------------------------------------------ a held load

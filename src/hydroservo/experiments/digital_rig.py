@@ -15,18 +15,18 @@ from collections.abc import Mapping, Sequence
 from ..analysis import limitcycle as lc
 from ..analysis.rig import (
     CollisionCase,
-    collision_case,
     limit_cycle_map,
     load_response,
     map_grid,
+    placed_collisions,
     prepare_collision,
-    run_collisions,
 )
 from ..analysis.sampled import KICK_FRACTION, stability_limits
 from ..catalog import load_parameters
 from ..computer.interface import RigInterface
 from ..computer.scaling import CALIBRATION_RATE_PER_COUNT, CALIBRATION_RUNS, LIMITR_COUNTS
 from ..design import rules
+from ..errors import UnstableDesignError
 from ..params import ParameterSet
 from ..progress import track
 from .registry import ExperimentResult, Setting, get, register, resolve_cases, scalar_metrics
@@ -80,8 +80,18 @@ def interface_notes(interface: RigInterface, p: ParameterSet, barrier_rad: float
     return notes
 
 
-def _collision_specs(params, cases: Sequence[Mapping]) -> list[CollisionCase]:
-    """The cases of a ``rig-collision`` sweep chunk (``--set`` dicts) as CollisionCases."""
+def _placement_plan(settings: Mapping) -> tuple[float, int]:
+    """The first barrier and the placement count of a ``rig-collision`` case: the barrier
+    given (one placement), or :data:`~.limitcycle.COLLISION_PLACEMENTS`-style spread over
+    one D/A step from :data:`~.limitcycle.PLACEMENT_START_RAD` (``barrier_rad`` none)."""
+    if settings["barrier_rad"] is not None:
+        return float(settings["barrier_rad"]), 1
+    return lc.PLACEMENT_START_RAD, int(settings["n_placements"])
+
+
+def _collision_specs(params, cases: Sequence[Mapping]) -> list[tuple[CollisionCase, int]]:
+    """The cases of a ``rig-collision`` sweep chunk (``--set`` dicts) as CollisionCases, each
+    with its number of barrier placements."""
     exp = get("rig-collision")
     base = load_parameters(exp.default_params if params is None else params)
     sets: dict[tuple, ParameterSet] = {}
@@ -91,9 +101,9 @@ def _collision_specs(params, cases: Sequence[Mapping]) -> list[CollisionCase]:
         if key not in sets:
             sets[key] = base.with_overrides(overrides, source="--set") if overrides else base
         p = sets[key]
-        specs.append(CollisionCase(p, settings["rate"], p.FG, settings["barrier_rad"],
-                                   settings["duration_s"], settings["settle_fraction"],
-                                   settings["seed"]))
+        first, n = _placement_plan(settings)
+        specs.append((CollisionCase(p, settings["rate"], p.FG, first, settings["duration_s"],
+                                    settings["settle_fraction"], settings["seed"]), n))
     return specs
 
 
@@ -113,26 +123,44 @@ def collision_batch(params, cases: Sequence[Mapping]) -> list[dict]:
         Per case the scalar metrics ``run_experiment("rig-collision", params, case)`` gives;
         a case whose loop is unstable gets ``error`` (as a per-case sweep records it).
     """
+    specs = _collision_specs(params, cases)
     return [{"error": res["unstable"]} if res["unstable"] else scalar_metrics(res["metrics"])
-            for res in run_collisions(_collision_specs(params, cases))]
+            for res in placed_collisions([c for c, _ in specs], [n for _, n in specs])]
 
 
 def _validate_collision_cases(params, cases: Sequence[Mapping]) -> None:
     """Refuse a bad case of a sweep before anything runs (setup only, no simulation)."""
-    for spec in _collision_specs(params, cases):
+    for spec, _ in _collision_specs(params, cases):
         prepare_collision(spec)
 
 
 # ------------------------------------------------------------------ rig-collision
 
 def run_rig_collision(p: ParameterSet, settings: dict) -> ExperimentResult:
-    """One barrier collision with FEEL in the loop: limit cycle or not, and the 2-LSB rule."""
+    """A barrier collision with FEEL in the loop, at spread barrier placements (or one):
+    can it limit-cycle, and the 2-LSB rule."""
     iface = p.interface
-    case = collision_case(p, settings["rate"], p.FG, settings["barrier_rad"],
-                          settings["duration_s"], settings["settle_fraction"], settings["seed"])
+    first, n = _placement_plan(settings)
+    case = placed_collisions([CollisionCase(p, settings["rate"], p.FG, first,
+                                            settings["duration_s"],
+                                            settings["settle_fraction"], settings["seed"])],
+                             [n], keep_traces=True)[0]
+    if case["unstable"]:
+        raise UnstableDesignError(case["unstable"])
     m = case["metrics"]
     this = "this one hunts" if m["map_predicts_limit_cycle"] else "not this one"
+    if n > 1:
+        verdict = (f"Verdict: {'may limit-cycle' if m['limit_cycle'] else 'no limit cycle'}"
+                   f" on contact: {m['n_hunting_placements']} of {n} barrier placements "
+                   f"spread evenly over one D/A step from {first:g} rad hunt (share "
+                   f"{100 * m['limit_cycle_share']:.0f} %; the rule: some placement hunts, "
+                   f"resolved to 1/{n}). The rig's user does not choose the placement. "
+                   f"Shown: the placement at {m['barrier_rad']:.6g} rad.")
+    else:
+        verdict = (f"One barrier placement, {first:g} rad (--set barrier_rad=none spreads "
+                   "them over a D/A step).")
     notes = [
+        verdict,
         f"FG {p.FG:g} -> force shift {m['fg_shift']} (realised {m['fg_realised']:.4g}); "
         f"rate {settings['rate']:g} rad/s -> COMRAT {m['comrat']} (realised "
         f"{m['rate_realised']:.4g} rad/s).",
@@ -146,13 +174,14 @@ def run_rig_collision(p: ParameterSet, settings: dict) -> ExperimentResult:
         notes.append(f"The simulation diverged: {m['note']}")
     else:
         notes.append(
-            f"Simulation: {'limit cycle' if m['limit_cycle'] else 'settles'} after contact at "
+            f"Simulation{' (the placement shown)' if n > 1 else ''}: "
+            f"{'limit cycle' if m['limit_cycle'] else 'settles'} after contact at "
             f"{m['contact_time_s']:.3g} s (force peak-to-peak after the transient "
             f"{m['force_peak_to_peak_after_transient_lb']:.3g} lbf against a threshold of "
             f"{m['detection_threshold_lb']:.3g} lbf; {m['da_counts_after_transient']} D/A "
             "count(s) in use).")
     notes += interface_notes(iface.replace(force_shift=m["fg_shift"]), p,
-                             barrier_rad=settings["barrier_rad"])
+                             barrier_rad=m["barrier_rad"])
     return ExperimentResult("rig-collision", metrics=m,
                             traces={"collision": case["trace"]} if case["trace"] else {},
                             notes=notes)
@@ -161,12 +190,17 @@ def run_rig_collision(p: ParameterSet, settings: dict) -> ExperimentResult:
 register(
     name="rig-collision",
     nullable_metrics=("limit_cycle_period_s",),
-    description="Barrier collision with FEEL in the loop (worn-seal gains, 2000 updates/s): "
-                "limit cycle or not, against the thesis's 2-LSB rule",
+    description="Barrier collision with FEEL in the loop (worn-seal gains, 2000 updates/s), "
+                "over barrier placements within a D/A step: can it limit-cycle, against the "
+                "thesis's 2-LSB rule",
     settings=(
         Setting("rate", 0.0324, "rad/s", "commanded rate (nearest COMRAT word, at most "
                 "LIMITR counts)", low=0.0, high=RATE_SETTING_MAX),
-        Setting("barrier_rad", 0.005, "rad", "barrier angle", low=1e-6, high=0.08),
+        Setting("barrier_rad", None, "rad", "barrier angle of a single run ('none': "
+                "n_placements spread over one D/A step)", kind="optional_float", low=1e-6,
+                high=0.08),
+        Setting("n_placements", lc.COLLISION_PLACEMENTS, "", "barrier placements within one "
+                "D/A step when barrier_rad is none", kind="int", low=1, high=64),
         Setting("duration_s", 3.0, "s", "simulated time", low=0.01, high=60.0),
         Setting("settle_fraction", 0.5, "", "share of the time in contact skipped as transient",
                 low=0.0, high=0.95),
