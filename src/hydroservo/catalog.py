@@ -7,6 +7,10 @@
     (zH 0.9, PG 30.1, TG 2.5, FG 0.0024, KC 30000, 2000 updates/s); unstable in contact.
 ``worn``
     ``worn-as-read`` made consistent by the rule of :func:`hydroservo.design.worn_seal`.
+``worn-calibrated``
+    ``worn-as-read`` with the zH that the rig's calibration table gives by maximum
+    likelihood (:func:`hydroservo.analysis.calibration.calibrate`; ``docs/calibration.md``):
+    the rig as its data say it was. The default of the digital experiments.
 """
 
 from __future__ import annotations
@@ -20,9 +24,10 @@ from pathlib import Path
 from .computer.interface import INTERFACE_KEYS, RigInterface
 from .design.rules import worn_seal
 from .errors import ParameterError, did_you_mean
-from .params import ParameterSet, apply_values
+from .params import ParameterSet, apply_values, parameter_fields
 
-__all__ = ["BUILTIN_SETS", "NOMINAL", "WORN_AS_READ", "load_parameters"]
+__all__ = ["BUILTIN_SETS", "NOMINAL", "WORN_AS_READ", "WORN_CALIBRATED_ZH", "load_parameters",
+           "parameters_toml"]
 
 
 #: Thesis Table 3-1, the bench rig as designed.
@@ -51,11 +56,49 @@ def _worn() -> ParameterSet:
     return worn_seal(WORN_AS_READ).params
 
 
+#: zH of ``worn-calibrated``: the fixed result of the rule, ``calibrate(worn,
+#: calibration_table())`` with its default scan (zH 1.0 to 2.5 in steps of 0.05, 16 barrier
+#: placements per run); it takes about ten seconds of simulation, so the value is kept here
+#: and ``tests/analysis/test_calibration.py`` recomputes it. The estimate sits at the
+#: smallest zH of the scan at which the contact loop is stable (``docs/calibration.md``).
+WORN_CALIBRATED_ZH = 1.25
+
+
+@functools.cache
+def _worn_calibrated() -> ParameterSet:
+    """``worn-as-read`` with the calibrated zH (RL follows)."""
+    return apply_values(WORN_AS_READ, {"zH": WORN_CALIBRATED_ZH}, "worn-calibrated",
+                        name="worn-calibrated")
+
+
 BUILTIN_SETS: dict[str, Callable[[], ParameterSet]] = {
     "nominal": lambda: NOMINAL,
     "worn-as-read": lambda: WORN_AS_READ,
     "worn": _worn,
+    "worn-calibrated": _worn_calibrated,
 }
+
+
+def parameters_toml(p: ParameterSet, comment: str = "") -> str:
+    """A TOML file that :func:`load_parameters` reads back as ``p`` (internal units).
+
+    Every field is written (``[parameters]`` and ``[interface]``), floats by ``repr`` so the
+    round trip is exact; an unset optional limit is ``"none"``.
+    """
+    def value(v):
+        if v is None:
+            return '"none"'
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        return repr(v) if isinstance(v, float) else str(v)
+
+    lines = [f"# {line}" for line in comment.splitlines()]
+    lines += ['base = "nominal"', "", "[parameters]"]
+    lines += [f"{f.name} = {value(getattr(p, f.name))}" for f in parameter_fields()]
+    lines += ["", "[interface]"]
+    lines += [f"{key} = {value(getattr(p.interface, key))}" for key in INTERFACE_KEYS]
+    return "\n".join(lines) + "\n"
+
 
 
 def load_parameters(spec: str | Path | ParameterSet | None = None) -> ParameterSet:
@@ -64,7 +107,8 @@ def load_parameters(spec: str | Path | ParameterSet | None = None) -> ParameterS
     Parameters
     ----------
     spec : str, Path or ParameterSet, optional
-        A built-in name (``"nominal"``, ``"worn"``, ``"worn-as-read"``), a path to a TOML
+        A built-in name (``"nominal"``, ``"worn"``, ``"worn-as-read"``,
+        ``"worn-calibrated"``), a path to a TOML
         file, or a set (returned as is). Default ``"nominal"``.
 
     Returns

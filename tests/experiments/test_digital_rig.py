@@ -2,10 +2,12 @@
 
 Every expectation here is computed from the model: FEEL run on a held word, the servo's DC
 gain, the static quantisation map, the rule. The calibration runs A-E of
-spec/experiments.md are checked with the inferred interface and the built-in worn-seal set;
-run C is not reproduced with that set, and the strict xfail says why, from the numbers the
-model computes: the set's static contact stiffness lies outside the interval the table
-implies under the rule.
+spec/experiments.md are checked with the inferred interface and two worn-seal sets. With
+``worn`` (zH by the damping rule) run C is not reproduced, and the strict xfail says why,
+from the numbers the model computes: the set's static contact stiffness lies outside the
+interval the table implies under the rule. ``worn-calibrated`` (zH fitted to the same table
+by maximum likelihood, the digital experiments' default) reproduces all five; since that
+set was fitted to A-E this is a consistency check, not an independent test.
 """
 
 import json
@@ -46,7 +48,7 @@ from hydroservo.computer.scaling import (
     shift_for_fg,
 )
 from hydroservo.errors import ParameterError, SettingError
-from hydroservo.experiments import run_experiment
+from hydroservo.experiments import get, run_experiment
 from hydroservo.experiments.digital_rig import RATE_SETTING_MAX, interface_notes
 from hydroservo.model.loops import fg_loop_open
 from hydroservo.plots.digital import FIGURES
@@ -316,6 +318,19 @@ def test_calibration_runs_worn(worn, run):
     assert c["rule"] == observed, "rule"
 
 
+@pytest.mark.parametrize("run", [r[0] for r in CALIBRATION_RUNS])
+def test_calibration_runs_worn_calibrated(run):
+    """The set fitted to A-E classifies all five as observed, run C included, in simulation
+    and by the rule; its stiffness lies inside the table's interval."""
+    p = load_parameters("worn-calibrated")
+    lo, hi = calibration_stiffness_interval(DEFAULT_INTERFACE, HZ)
+    assert lo <= static_contact_stiffness(p) < hi
+    _, rate, fg, observed = _run(run)
+    c = classify_case(p, rate, fg, COLLISION_BARRIER, PLACEMENTS, 3.0)
+    assert c["limit_cycle"] == observed, "simulation"
+    assert c["rule"] == observed, "rule"
+
+
 def test_the_zh_interval_the_table_implies_reproduces_it_under_the_rule(worn):
     """zH from the table's stiffness interval (the code's own computation): its ends give
     the interval's stiffnesses back, and at its midpoint the rule classifies A-E as
@@ -347,7 +362,8 @@ def _hunting_barrier(p, rate, fg):
     raise AssertionError("the map hunts at no placement")
 
 
-def test_rig_collision_hunts_between_the_two_counts_the_map_names(worn):
+def test_rig_collision_hunts_between_the_two_counts_the_map_names():
+    worn = load_parameters(get("rig-collision").default_params)
     _, rate, fg, _ = _run("D")
     barrier, smap = _hunting_barrier(worn, rate, fg)
     m = run_experiment("rig-collision", None, {"rate": rate, "FG": fg,

@@ -113,7 +113,7 @@ def collision_batch(params, cases: Sequence[Mapping]) -> list[dict]:
     Parameters
     ----------
     params : str, PathLike, ParameterSet or None
-        The parameter set (None: the experiment's default, ``worn``).
+        The parameter set (None: the experiment's default, ``worn-calibrated``).
     cases : sequence of mapping
         ``--set`` style values per case: the experiment's settings and parameter overrides.
 
@@ -206,7 +206,7 @@ register(
                 low=0.0, high=0.95),
         SEED,
     ),
-    default_params="worn", group=GROUP, batch=collision_batch,
+    default_params="worn-calibrated", group=GROUP, batch=collision_batch,
     validate_batch=_validate_collision_cases,
 )(run_rig_collision)
 
@@ -248,7 +248,7 @@ register(
         Setting("duration_s", 1.0, "s", "simulated time", low=0.05, high=60.0),
         SEED,
     ),
-    default_params="worn", group=GROUP,
+    default_params="worn-calibrated", group=GROUP,
 )(run_rig_load)
 
 
@@ -325,7 +325,7 @@ register(
         Setting("barrier_rad", 0.005, "rad", "first barrier placement", low=1e-6, high=0.08),
         Setting("duration_s", 3.0, "s", "simulated time per run", low=0.1, high=60.0),
     ),
-    default_params="worn", group=GROUP,
+    default_params="worn-calibrated", group=GROUP,
 )(run_limit_cycle_map)
 
 
@@ -382,5 +382,5 @@ register(
         Setting("retune_shftp", True, "", "retune SHFTP with the update rate", kind="bool"),
         Setting("duration_s", 1.0, "s", "simulated time per run", low=0.05, high=20.0),
     ),
-    default_params="worn", group=GROUP,
+    default_params="worn-calibrated", group=GROUP,
 )(run_update_rate_stability)

@@ -1,0 +1,418 @@
+"""Calibration from categorical observations: maximum likelihood over the barrier placement.
+
+More in ``docs/calibration.md``.
+"""
+
+from __future__ import annotations
+
+import csv
+import tomllib
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..computer.interface import INTERFACE_KEYS
+from ..computer.scaling import CALIBRATION_RUNS
+from ..errors import ParameterError, SettingError, VacuousResultError
+from ..params import DERIVED, ParameterSet, parameter_fields, parameter_keys
+from ..progress import track
+from ..units import parse_value
+from .limitcycle import COLLISION_PLACEMENTS, PLACEMENT_START_RAD
+from .rig import CollisionCase, placed_collisions
+
+__all__ = ["Calibration", "Observation", "calibrate", "calibration_summary",
+           "calibration_table", "hunting_shares", "likelihood_interval", "log_likelihood",
+           "read_observations", "scan_values"]
+
+#: How often each run of the calibration table was seen (spec/experiments.md: run E
+#: "limit cycle (two runs)"; every other row once).
+CALIBRATION_REPEATS = {"E": 2}
+
+#: Simulated time of each calibration collision, s (``rig-collision``'s default).
+CALIBRATION_DURATION_S = 3.0
+
+#: Level of the likelihood-ratio interval, and its threshold on 2 (l_max - l): the 0.95
+#: quantile of chi-square with one degree of freedom (Wilks), scipy.stats.chi2.ppf(0.95, 1).
+LR_LEVEL = 0.95
+LR_THRESHOLD = 3.841458820694124
+
+#: Default scan of each parameter calibrate knows a range for (else a factor of two either
+#: side of the set's value, log-spaced).
+DEFAULT_RANGES = {"zH": (1.0, 2.5)}
+DEFAULT_POINTS = 31
+
+#: Columns of an observation table (CSV header, keys of a TOML ``[[run]]``); any other
+#: column is a parameter set for that run.
+RUN_COLUMNS = ("run", "rate_rad_s", "FG", "limit_cycle", "count")
+
+
+@dataclass(frozen=True)
+class Observation:
+    """One run of the rig: its settings and whether it limit-cycled.
+
+    Attributes
+    ----------
+    run : str
+        Its label.
+    rate : float
+        Commanded rate, rad/s.
+    FG : float
+        Force gain, rad/(s lbf) (realised by the nearest force shift).
+    limit_cycle : bool
+        What was seen.
+    count : int
+        How many times it was run with that outcome.
+    overrides : tuple of (str, object)
+        Parameters set for this run only.
+    source : str
+        Where it was read (``file:line``).
+    """
+
+    run: str
+    rate: float
+    FG: float
+    limit_cycle: bool
+    count: int = 1
+    overrides: tuple[tuple[str, object], ...] = ()
+    source: str = ""
+
+
+def calibration_table() -> tuple[Observation, ...]:
+    """The calibration rows A-E of spec/experiments.md (run E counted twice)."""
+    return tuple(Observation(run, rate, fg, seen, CALIBRATION_REPEATS.get(run, 1), (),
+                             "spec/experiments.md, calibration table")
+                 for run, rate, fg, seen in CALIBRATION_RUNS)
+
+
+def _observation(row: dict, where, label: str) -> Observation:
+    """One run from a row of strings or TOML values; ``where(key)`` says where it was."""
+    missing = [c for c in RUN_COLUMNS[1:4] if c not in row or row[c] in ("", None)]
+    if missing:
+        raise SettingError(f"{where(missing[0])}: run {label}: no value for "
+                           f"{', '.join(missing)} (columns: {', '.join(RUN_COLUMNS)})")
+    rate = parse_value(row["rate_rad_s"], "rad/s", "rate_rad_s", where("rate_rad_s"),
+                       low=0.0, low_open=True)
+    fg = parse_value(row["FG"], "rad/(s*lbf)", "FG", where("FG"), low=0.0, low_open=True)
+    seen = parse_value(row["limit_cycle"], "", "limit_cycle", where("limit_cycle"),
+                       kind="bool")
+    count = row.get("count")
+    count = 1 if count in (None, "") else parse_value(count, "", "count", where("count"),
+                                                      kind="int", low=1)
+    known = parameter_keys()
+    overrides = []
+    for key, value in row.items():
+        if key in RUN_COLUMNS or value in ("", None):
+            continue
+        if key not in known:
+            raise SettingError(f"{where(key)}: column {key!r} is neither a run column "
+                               f"({', '.join(RUN_COLUMNS)}) nor a parameter")
+        overrides.append((key, value))
+    return Observation(str(row.get("run") or label), float(rate), float(fg), bool(seen),
+                       int(count), tuple(overrides), where("run"))
+
+
+def read_observations(path: str | Path) -> tuple[Observation, ...]:
+    """Runs of the rig from a CSV (header row) or TOML (``[[run]]`` tables) file.
+
+    Columns: ``run`` (label), ``rate_rad_s``, ``FG`` (rad/(s lbf)), ``limit_cycle``
+    (yes/no), optionally ``count`` (times seen) and any parameter of the set for that run
+    (``update_hz``, ``KC`` ...). Values may carry units (``"32.4 mrad/s"``).
+
+    Raises
+    ------
+    SettingError
+        Naming the file, the line and the column of a bad or missing value.
+    ParameterError
+        A bad parameter value of a run (checked when the run is set up).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise SettingError(f"runs file {path}: does not exist")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SettingError(f"runs file {path}: cannot read it as UTF-8 text ({exc})") from None
+    runs: list[Observation] = []
+    if path.suffix.lower() == ".toml":
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise SettingError(f"runs file {path}: not valid TOML: {exc}") from None
+        tables = data.get("run")
+        if not isinstance(tables, list) or not tables or set(data) - {"run"}:
+            raise SettingError(f"runs file {path}: expected [[run]] tables only (keys "
+                               f"{', '.join(RUN_COLUMNS)} and parameters)")
+        headers = [n for n, line in enumerate(text.splitlines(), 1)
+                   if line.strip().startswith("[[run]]")]
+        for i, table in enumerate(tables):
+            line = headers[i] if i < len(headers) else 0
+
+            def where(key, line=line, i=i):
+                return f"{path}:{line}: [[run]] {i + 1}, key {key!r}"
+
+            runs.append(_observation(table, where, str(i + 1)))
+    else:
+        lines = text.splitlines()
+        reader = csv.reader(lines)
+        try:
+            header = [h.strip() for h in next(reader)]
+        except StopIteration:
+            raise SettingError(f"runs file {path}: empty (a header row "
+                               f"{','.join(RUN_COLUMNS)} first)") from None
+        for i, row in enumerate(reader, start=2):
+            if not any(c.strip() for c in row):
+                continue
+            if len(row) != len(header):
+                raise SettingError(f"{path}:{i}: {len(row)} fields, the header has "
+                                   f"{len(header)}")
+            values = dict(zip(header, (c.strip() for c in row), strict=True))
+
+            def where(key, i=i):
+                col = header.index(key) + 1 if key in header else 0
+                return f"{path}:{i}:{col} (column {key!r})" if col else f"{path}:{i}"
+
+            runs.append(_observation(values, where, str(i - 1)))
+    if not runs:
+        raise SettingError(f"runs file {path}: holds no runs")
+    return tuple(runs)
+
+
+def _free_value_checked(p: ParameterSet, name: str) -> float:
+    """The set's value of the free parameter; refuse one calibrate cannot vary."""
+    fields = {f.name for f in parameter_fields()}
+    if name == "zH" or name in fields or name in INTERFACE_KEYS:
+        value = getattr(p, name) if name in fields or name in DERIVED else \
+            getattr(p.interface, name)
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ParameterError(name, value, "calibrate varies a number; this one is not")
+        return float(value)
+    raise ParameterError(name, "", "not a parameter calibrate can free (a field of the set, "
+                         "an interface field, or zH)")
+
+
+def hunting_shares(p: ParameterSet, observations: Sequence[Observation], name: str,
+                   values, n_placements: int = COLLISION_PLACEMENTS,
+                   duration_s: float = CALIBRATION_DURATION_S,
+                   first_barrier_rad: float = PLACEMENT_START_RAD, progress: bool = True
+                   ) -> tuple[np.ndarray, list[str | None]]:
+    """Each run's share of hunting barrier placements at each value of one parameter.
+
+    Every run is ``rig-collision``'s verdict (:func:`~.rig.placed_collisions`) at
+    ``n_placements`` placements spread over one D/A step.
+
+    Returns
+    -------
+    shares : np.ndarray
+        ``(len(values), len(observations))``; NaN rows where the set is inadmissible.
+    reasons : list of str or None
+        Per value, why it is inadmissible (an unstable loop, a diverged run) or None.
+    """
+    values = [float(v) for v in values]
+    shares = np.full((len(values), len(observations)), np.nan)
+    reasons: list[str | None] = []
+    items = track(values, f"likelihood over {name}", len(values), unit="value") \
+        if progress else values
+    for i, v in enumerate(items):
+        q = p.with_overrides({name: v}, source=f"calibrate {name}")
+        cases = []
+        for ob in observations:
+            po = q.with_overrides(dict(ob.overrides), source=ob.source) if ob.overrides else q
+            cases.append(CollisionCase(po, ob.rate, ob.FG, first_barrier_rad, duration_s))
+        got = placed_collisions(cases, [n_placements] * len(cases))
+        bad = next((r["unstable"] for r in got if r["unstable"]), None)
+        if bad is None and any(r["metrics"].get("diverged") for r in got):
+            bad = "a collision diverged"
+        reasons.append(bad)
+        if bad is None:
+            shares[i] = [r["metrics"]["limit_cycle_share"] for r in got]
+    return shares, reasons
+
+
+def log_likelihood(shares, observations: Sequence[Observation]) -> np.ndarray:
+    """Log-likelihood of the observations per row of shares.
+
+    Each run hunts with the probability of its share (the placement is unknown and
+    uniform over a D/A step); runs are independent. A NaN row (inadmissible) and an outcome
+    of probability 0 give -inf.
+    """
+    s = np.atleast_2d(np.asarray(shares, dtype=float))
+    seen = np.array([ob.limit_cycle for ob in observations])
+    count = np.array([ob.count for ob in observations], dtype=float)
+    prob = np.where(seen, s, 1.0 - s)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        terms = count * np.log(prob)
+    ll = terms.sum(axis=1)
+    return np.where(np.isnan(ll), -np.inf, ll)
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """What :func:`calibrate` found.
+
+    Attributes
+    ----------
+    name : str
+        The free parameter.
+    values, log_likelihood : np.ndarray
+        The scan and the log-likelihood at each value (-inf: impossible or inadmissible).
+    shares : np.ndarray
+        ``(values, runs)``: each run's share of hunting placements.
+    reasons : list of str or None
+        Per value, why it is inadmissible.
+    estimate : float
+        The maximum-likelihood value of the scan (the smallest if several tie).
+    interval : (float, float)
+        The likelihood-ratio interval: the scan values with ``2 (l_max - l) <= LR_THRESHOLD``
+        (their smallest and largest).
+    interval_open : (bool, bool)
+        The interval reaches the scan's low or high end (widen the scan to close it).
+    at_admissible_edge : bool
+        The estimate is next to an inadmissible value (its likelihood still rises there).
+    observations : tuple of Observation
+    n_placements : int
+    base : ParameterSet
+        The set with every other parameter.
+    """
+
+    name: str
+    values: np.ndarray
+    log_likelihood: np.ndarray
+    shares: np.ndarray
+    reasons: list
+    estimate: float
+    interval: tuple[float, float]
+    interval_open: tuple[bool, bool]
+    at_admissible_edge: bool
+    observations: tuple
+    n_placements: int
+    base: ParameterSet
+    level: float = LR_LEVEL
+
+    @property
+    def estimate_index(self) -> int:
+        """Index of the estimate in ``values``."""
+        return int(np.argmax(self.log_likelihood))
+
+    @property
+    def params(self) -> ParameterSet:
+        """The base set with the estimate."""
+        return self.base.with_overrides({self.name: self.estimate}, source="calibrate")
+
+
+def scan_values(p: ParameterSet, name: str, low: float | None = None,
+                high: float | None = None, points: int = DEFAULT_POINTS) -> np.ndarray:
+    """The default scan of ``name``: :data:`DEFAULT_RANGES`, else the set's value / 2 to x 2.
+
+    Linear for a known range, log-spaced otherwise.
+    """
+    value = _free_value_checked(p, name)
+    if points < 2:
+        raise SettingError(f"points = {points}: a scan needs at least 2")
+    lo, hi = DEFAULT_RANGES.get(name, (value / 2, value * 2))
+    lo = lo if low is None else low
+    hi = hi if high is None else high
+    if not 0 < lo < hi:
+        raise SettingError(f"scan of {name}: need 0 < low < high (got {lo:g}, {hi:g})")
+    if name in DEFAULT_RANGES:
+        return np.linspace(lo, hi, points)
+    return np.geomspace(lo, hi, points)
+
+
+def likelihood_interval(log_likelihood) -> tuple[int, int, int]:
+    """The maximum and the likelihood-ratio interval of a scanned log-likelihood.
+
+    Returns
+    -------
+    (int, int, int)
+        Indices of the estimate (the first maximum) and of the smallest and largest scan
+        values with ``2 (l_max - l) <= LR_THRESHOLD``.
+    """
+    ll = np.asarray(log_likelihood, dtype=float)
+    k = int(np.argmax(ll))
+    inside = np.flatnonzero(2.0 * (ll[k] - ll) <= LR_THRESHOLD)
+    return k, int(inside.min()), int(inside.max())
+
+
+def calibrate(p: ParameterSet, observations: Sequence[Observation] | None = None,
+              name: str = "zH", values=None, n_placements: int = COLLISION_PLACEMENTS,
+              duration_s: float = CALIBRATION_DURATION_S, progress: bool = True
+              ) -> Calibration:
+    """Fit one parameter to yes/no limit-cycle observations by maximum likelihood.
+
+    Each run's probability of hunting is the share of barrier placements, spread over one
+    D/A step, at which the simulated rig hunts (:func:`hunting_shares`); the likelihood is
+    their product over the runs (:func:`log_likelihood`), scanned over ``values``. A value
+    at which the loop is unstable or a run diverges is inadmissible (the rig ran).
+
+    Parameters
+    ----------
+    p : ParameterSet
+        Everything but the free parameter.
+    observations : sequence of Observation, optional
+        Default :func:`calibration_table`.
+    name : str
+        The free parameter (``zH``; any number of the set or of its interface).
+    values : array_like, optional
+        The scan (default :func:`scan_values`).
+    n_placements : int
+        Placements per run.
+    duration_s : float
+    progress : bool
+        Show a bar over the scan.
+
+    Returns
+    -------
+    Calibration
+
+    Raises
+    ------
+    VacuousResultError
+        When no value of the scan makes the observations possible.
+    """
+    obs = tuple(calibration_table() if observations is None else observations)
+    if not obs:
+        raise SettingError("calibrate needs at least one observed run")
+    _free_value_checked(p, name)
+    vals = scan_values(p, name) if values is None else np.asarray(values, dtype=float)
+    if vals.ndim != 1 or vals.size < 2 or not np.all(np.diff(vals) > 0):
+        raise SettingError(f"scan of {name}: need at least 2 increasing values")
+    if not 1 <= int(n_placements) <= 256:
+        raise SettingError(f"n_placements = {n_placements}: must lie in 1 .. 256")
+    shares, reasons = hunting_shares(p, obs, name, vals, int(n_placements), duration_s,
+                                     progress=progress)
+    ll = log_likelihood(shares, obs)
+    if not np.isfinite(ll).any():
+        why = sorted({r for r in reasons if r}) or ["an observed outcome has share 0 (or 1) "
+                                                    "at every value"]
+        raise VacuousResultError(
+            f"calibrate {name}: no value in [{vals[0]:.4g}, {vals[-1]:.4g}] makes the "
+            f"observations possible ({'; '.join(why)[:300]}); widen the scan")
+    k, lo, hi = likelihood_interval(ll)
+    edge = (k > 0 and not np.isfinite(ll[k - 1]) and reasons[k - 1] is not None) or \
+        (k < len(vals) - 1 and not np.isfinite(ll[k + 1]) and reasons[k + 1] is not None)
+    return Calibration(name, vals, ll, shares, reasons, float(vals[k]),
+                       (float(vals[lo]), float(vals[hi])), (lo == 0, hi == len(vals) - 1),
+                       bool(edge), obs, int(n_placements), p)
+
+
+def calibration_summary(c: Calibration) -> dict[str, object]:
+    """The JSON object of a calibration (``hydroservo calibrate --json``)."""
+    k = c.estimate_index
+    return {
+        "parameter": c.name, "estimate": c.estimate, "interval": list(c.interval),
+        "interval_level": c.level, "interval_rule": f"likelihood ratio: 2 (l_max - l) <= "
+        f"{LR_THRESHOLD:.4g} (chi-square 1 dof, {c.level:g})",
+        "interval_open": list(c.interval_open), "at_admissible_edge": c.at_admissible_edge,
+        "n_placements": c.n_placements, "log_likelihood_max": float(c.log_likelihood[k]),
+        "scan": {"values": c.values.tolist(), "log_likelihood": c.log_likelihood.tolist(),
+                 "inadmissible": [r for r in c.reasons]},
+        "runs": [{"run": ob.run, "rate_rad_s": ob.rate, "FG": ob.FG,
+                  "limit_cycle": ob.limit_cycle, "count": ob.count,
+                  "overrides": dict(ob.overrides), "source": ob.source,
+                  "share_at_estimate": float(c.shares[k, j])}
+                 for j, ob in enumerate(c.observations)],
+        "base": c.base.name,
+    }
+
