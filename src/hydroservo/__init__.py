@@ -4,7 +4,8 @@ The one-joint bench rig of Jilani (MIT, 1974) for the Draper Laboratory POPEYE a
 user API, one import away (``import hydroservo as hs``):
 
 Parameter sets
-    load_parameters -- a built-in set ("nominal", "worn", "worn-as-read") or a TOML file.
+    load_parameters -- a built-in set ("nominal", "worn", "worn-calibrated"...) or a TOML file.
+    parameters_toml -- a set as a TOML file that load_parameters reads back.
     ParameterSet -- the servo's constants (plant, gains, computer), validated, with units.
     RigInterface -- the computer as the servo sees it: A/D, D/A, shifts, update rate.
 
@@ -23,6 +24,7 @@ Design (gains by stated rules)
     direct_force_gain -- FG1 by a gain margin on the contact loop.
     computer_force_gain -- FG by a gain margin on the 9-state loop.
     worn_seal -- the worn-seal set made consistent (smallest stable zH).
+    retune -- TG, PG and FG of a set re-set by the rules (FG also by the 2-LSB rule).
 
 Simulation (one engine)
     build_model -- the hybrid servo model (modes, guards) the engine advances.
@@ -52,6 +54,9 @@ Analysis
     detect_limit_cycle -- is a force trace a sustained oscillation after contact?
     rule_predicts_limit_cycle -- the thesis's 2-LSB rule.
     limit_cycle_verdict -- can a setting limit-cycle? some barrier placement hunts.
+    calibrate -- fit a parameter to yes/no limit-cycle runs by maximum likelihood.
+    read_observations -- the rig's runs (settings, limit cycle seen) from CSV or TOML.
+    calibration_table -- the calibration runs A-E of the thesis as observations.
 
 Experiments, figures
     run_experiment -- run a named experiment of the thesis with --set style overrides.
@@ -121,6 +126,9 @@ _HOMES = {
     "detect_limit_cycle": "analysis.limitcycle",
     "rule_predicts_limit_cycle": "analysis.limitcycle",
     "limit_cycle_verdict": "analysis.limitcycle",
+    "calibrate": "analysis.calibration", "read_observations": "analysis.calibration",
+    "calibration_table": "analysis.calibration", "retune": "design.retune",
+    "parameters_toml": "catalog",
     "run_experiment": "experiments", "figures_for": "plots.figures",
 }
 _MODULES = {"scenarios": "sim.scenarios"}

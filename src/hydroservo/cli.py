@@ -717,6 +717,198 @@ def _print_sweep_summary(table, grid: Sequence[str], out_path: Path | None) -> N
         out.print(Text("the whole table: --out FILE.parquet|.csv, or --json"))
 
 
+# --------------------------------------------------------------------------- calibrate
+
+
+def _check_toml_out(out: Path | None) -> None:
+    if out is not None and out.suffix.lower() != ".toml":
+        raise HydroservoError(f"--out {out}: the file must end with .toml")
+    check_output(out, "--out")
+
+
+def _write_set(out: Path, pset, comment: str) -> None:
+    from .catalog import parameters_toml
+    from .files import write_atomic
+
+    with writing(out, "--out"):
+        write_atomic(out, parameters_toml(pset, comment))
+    wrote(out)
+
+
+@app.command()
+def calibrate(
+    runs: Annotated[Path | None, typer.Argument(
+        metavar="[RUNS.csv|RUNS.toml]", show_default=False,
+        help="The observed runs: columns run, rate_rad_s, FG, limit_cycle (yes/no), "
+             "optional count and parameters. Default: the calibration table A-E.")] = None,
+    params: Annotated[str, typer.Option(
+        "--params", "-p", metavar="SET|FILE",
+        help="The set with every parameter but the free one.")] = "worn",
+    free: Annotated[str, typer.Option(
+        "--free", metavar="NAME",
+        help="The unknown: zH, or an interface scale (lb_per_count, rad_per_count) or any "
+             "number of the set.")] = "zH",
+    low: Annotated[float | None, typer.Option(
+        "--low", help="Bottom of the scan (default zH 1.0, else half the set's value).",
+        show_default=False)] = None,
+    high: Annotated[float | None, typer.Option(
+        "--high", help="Top of the scan (default zH 2.5, else twice the set's value).",
+        show_default=False)] = None,
+    points: Annotated[int, typer.Option("--points", help="Values in the scan.")] = 31,
+    placements: Annotated[int, typer.Option(
+        "--placements", help="Barrier placements per run within one D/A step.")] = 16,
+    plot: Annotated[Path | None, typer.Option(
+        "--plot", metavar="FILE.png|.svg|.pdf", show_default=False,
+        help="Save the likelihood curve.")] = None,
+    out: Annotated[Path | None, typer.Option(
+        "--out", metavar="FILE.toml", show_default=False,
+        help="Write the calibrated set (the estimate) as a TOML file --params reads.")] = None,
+    json_out: JsonOption = False,
+) -> None:
+    """Fit an unknown parameter to yes/no limit-cycle runs of the rig.
+
+    Maximum likelihood over the unknown barrier placement: each run hunts with the
+    probability of the share of placements (spread over one D/A step) at which the
+    simulated rig hunts; the interval is the likelihood-ratio one (95 %). A value where the
+    loop is unstable is inadmissible (the rig ran). More in docs/calibration.md.
+
+    Examples:
+
+    * `hydroservo calibrate`
+    * `hydroservo calibrate runs.csv --params worn --plot likelihood.png --json`
+    * `hydroservo calibrate --free lb_per_count --points 21`
+    """
+    with user_errors():
+        from .analysis import calibration as cal
+        from .catalog import load_parameters
+
+        if plot is not None and plot.suffix.lower() not in PLOT_FORMATS:
+            raise HydroservoError(f"--plot {str(plot)!r}: the file must end with one of "
+                                  f"{', '.join(PLOT_FORMATS)}")
+        check_output(plot, "--plot")
+        _check_toml_out(out)
+        base = load_parameters(params)
+        observations = cal.calibration_table() if runs is None else \
+            cal.read_observations(runs)
+        values = cal.scan_values(base, free, low, high, points)
+        compiling_notice()
+        c = cal.calibrate(base, observations, free, values, n_placements=placements,
+                          progress=not json_out)
+        summary = cal.calibration_summary(c)
+        if plot is not None:
+            from .plots.calibration import plot_likelihood
+
+            fig = plot_likelihood(c.values, c.log_likelihood, c.estimate, c.interval, free,
+                                  cal.LR_THRESHOLD, f"calibration of {free} ({base.name})")
+            with writing(plot, "--plot"):
+                for path in save_figures([fig], plot):
+                    wrote(path)
+        if out is not None:
+            _write_set(out, c.params, f"{free} = {c.estimate:.6g} by hydroservo calibrate "
+                       f"(maximum likelihood, base {base.name})")
+        if json_out:
+            emit_json(summary)
+            return
+        table = Table("run", "rate rad/s", "FG", "seen", "times", "share at est.",
+                      title=f"runs used ({len(observations)})")
+        for r in summary["runs"]:
+            table.add_row(r["run"], f"{r['rate_rad_s']:.4g}", f"{r['FG']:.4g}",
+                          "limit cycle" if r["limit_cycle"] else "none", str(r["count"]),
+                          f"{r['share_at_estimate']:.3g}")
+        out_console = console()
+        out_console.print(table)
+        lo, hi = c.interval
+        lines = [f"{free} = {c.estimate:.6g} (maximum likelihood over {len(c.values)} "
+                 f"values, {c.n_placements} placements per run); 95 % likelihood-ratio "
+                 f"interval [{lo:.6g}, {hi:.6g}] (2 (l_max - l) <= {cal.LR_THRESHOLD:.3g})."]
+        if c.at_admissible_edge:
+            lines.append("The estimate is next to an inadmissible value (an unstable loop): "
+                         "the likelihood still rises toward it, so the data put the value at "
+                         "the edge of what the model can run.")
+        for end, is_open in zip(("low", "high"), c.interval_open, strict=True):
+            if is_open:
+                lines.append(f"The interval reaches the scan's {end} end: widen the scan "
+                             f"(--{end}) to close it.")
+        for line in lines:
+            out_console.print(line)
+
+
+# --------------------------------------------------------------------------- retune
+
+
+def _pole_text(z: complex) -> str:
+    if abs(z.imag) < 1e-9 * max(1.0, abs(z)):
+        return f"{z.real:.4g}"
+    return f"{z.real:.4g} ± {abs(z.imag):.4g}j"
+
+
+def _pole_rows(poles) -> list[str]:
+    import numpy as np
+
+    return [_pole_text(z) for z in np.sort_complex(np.asarray(poles)) if z.imag >= 0]
+
+
+@app.command()
+def retune(
+    params: Annotated[str, typer.Option(
+        "--params", "-p", metavar="SET|FILE",
+        help="The identified or calibrated set to re-tune.")] = "worn-calibrated",
+    sets: SetOption = None,
+    zeta: Annotated[float, typer.Option(
+        "--zeta", help="Dominant damping the PG rule aims at.")] = 0.75,
+    margin_db: Annotated[float, typer.Option(
+        "--margin-db", help="Gain margin the FG rule keeps, dB.")] = 10.0,
+    out: Annotated[Path | None, typer.Option(
+        "--out", metavar="FILE.toml", show_default=False,
+        help="Write the re-tuned set as a TOML file --params reads.")] = None,
+    json_out: JsonOption = False,
+) -> None:
+    """Re-set the gains of a set by the design rules, the worn-seal story as a command.
+
+    TG by the breakaway of the hydraulic poles (kept when they are real, zH >= 1), PG by
+    the dominant damping, FG by the gain margin of the contact loop and below the 2-LSB
+    limit-cycle rule on the set's interface. Prints the gains before and after and the
+    closed-loop poles (free motion, and in contact) before and after.
+
+    Examples:
+
+    * `hydroservo retune --params worn-calibrated`
+    * `hydroservo retune --params worn-as-read --out retuned.toml --json`
+    """
+    with user_errors():
+        from .catalog import load_parameters
+        from .design.retune import retune as retune_set
+        from .design.retune import retune_summary
+
+        _check_toml_out(out)
+        base = load_parameters(params)
+        overrides = parse_sets(sets)
+        if overrides:
+            base = base.with_overrides(overrides, source="--set")
+        r = retune_set(base, zeta=zeta, margin_db=margin_db)
+        if out is not None:
+            _write_set(out, r.after, f"{base.name} re-tuned by hydroservo retune (zeta "
+                       f"{zeta:g}, margin {margin_db:g} dB)")
+        if json_out:
+            emit_json(retune_summary(r))
+            return
+        out_console = console()
+        gains = Table("gain", "before", "after", "rule", title=f"gains of {base.name}",
+                      width=min(80, out_console.width))
+        for g in r.gains:
+            gains.add_row(g.name, f"{g.before:.5g}", f"{g.after:.5g}", g.rule)
+        out_console.print(gains)
+        for label, before, after in (("free motion", r.free_before, r.free_after),
+                                     ("in contact", r.contact_before, r.contact_after)):
+            table = Table("before (rad/s)", "after (rad/s)",
+                          title=f"closed-loop poles, {label}")
+            rows_b, rows_a = _pole_rows(before), _pole_rows(after)
+            for i in range(max(len(rows_b), len(rows_a))):
+                table.add_row(rows_b[i] if i < len(rows_b) else "",
+                              rows_a[i] if i < len(rows_a) else "")
+            out_console.print(table)
+
+
 # --------------------------------------------------------------------------- warmup
 
 
