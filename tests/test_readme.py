@@ -51,6 +51,7 @@ def test_readme_commands_run_as_written_in_a_fresh_shell(tmp_path):
         assert done.returncode == 0, f"{command}\n{done.stderr}"
     assert (tmp_path / "step.png").stat().st_size > 0
     assert (tmp_path / "map.parquet").stat().st_size > 0
+    assert (tmp_path / "likelihood.png").stat().st_size > 0
 
 
 def test_readme_example_parameter_file_is_shipped():

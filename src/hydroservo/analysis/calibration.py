@@ -316,7 +316,7 @@ def scan_values(p: ParameterSet, name: str, low: float | None = None,
     if not 0 < lo < hi:
         raise SettingError(f"scan of {name}: need 0 < low < high (got {lo:g}, {hi:g})")
     if name in DEFAULT_RANGES:
-        return np.linspace(lo, hi, points)
+        return np.round(np.linspace(lo, hi, points), 12)  # 1.7, not 1.7000000000000002
     return np.geomspace(lo, hi, points)
 
 
