@@ -63,7 +63,8 @@ TARGET_MEMORY_B = 2**30
 TARGET_NS_PER_UPDATE = 200.0
 TARGET_MAP_FAST_S = 1.0
 
-#: ``rig-collision``'s batch hook as a sweep case function, on its default set (worn).
+#: ``rig-collision``'s batch hook as a sweep case function, on its default set
+#: (worn-calibrated).
 collision_chunk = functools.partial(get("rig-collision").batch, None)
 
 

@@ -110,7 +110,8 @@ def test_progress_bar_runs(capsys):
 COLLISIONS = sweep.grid({"rate": [0.0324, 0.1], "FG": (0.001, 0.004, 3),
                          "zH": [1.921, 3.0], "barrier_rad": [0.005], "duration_s": [0.3]})
 
-#: ``rig-collision``'s batch hook as a case function of run_sweep (its default set, worn);
+#: ``rig-collision``'s batch hook as a case function of run_sweep (its default set,
+#: worn-calibrated; the cases set zH);
 #: a partial of a module-level function, so dask pickles it by reference.
 COLLISION_CHUNK = functools.partial(get("rig-collision").batch, None)
 
@@ -142,7 +143,7 @@ def test_collision_map_rows_are_rig_collision_runs(in_process):
 
 
 def test_collision_map_quantises_as_the_experiment_does(in_process):
-    p = load_parameters("worn")  # rig-collision's default set; its interface is the rig's
+    p = load_parameters(get("rig-collision").default_params)  # its interface is the rig's
     hz, iface = p.update_hz, p.interface
     unit = rate_per_comrat(iface, hz)
     table = in_process
