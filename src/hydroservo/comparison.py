@@ -402,6 +402,7 @@ def _rows_rig(results: Results) -> list[Comparison]:
                           f"rule holds on {len(cal)} runs", f"holds on {n_rule} of {len(cal)}",
                           n_rule == len(cal), "every run", "limit-cycle-map",
                           "the rule with the inferred interface scaling"))
+        fitted = lc.parameters.get("name") == "worn-calibrated"
         for c in cal:
             word = {True: "limit cycle", False: "no limit cycle"}
             rows.append(_fact(
@@ -409,7 +410,9 @@ def _rows_rig(results: Results) -> list[Comparison]:
                 f"{c['FG']:g})", word[c["observed"]],
                 word[bool(c["simulated"])] + f" ({c['fraction'] * 100:.0f} % of placements)",
                 bool(c["simulated"]) == c["observed"], "same outcome", "limit-cycle-map",
-                "FEEL in the loop at 2000 updates/s, worn-seal gains"))
+                "FEEL in the loop at 2000 updates/s, worn-seal gains"
+                + ("; zH fitted to these runs (worn-calibrated): consistency, not a "
+                   "prediction" if fitted else "")))
     else:
         rows.append(_not_run("rig: limit-cycle runs", "calibration rows A-E", "",
                              "limit-cycle-map"))
