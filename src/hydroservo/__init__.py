@@ -35,6 +35,14 @@ Simulation (one engine)
     feel_memory -- FEEL's memory for a held commanded rate (COMRAT word).
     scenarios -- builders of the thesis's runs: step, approach, rig, computer_failure.
 
+The nonlinear servo (orifices, chambers, friction, stops: build_model(..., plant="nonlinear"))
+    physics_coefficients -- the nonlinear plant's coefficients derived from KS, C, RL.
+    equivalent_linear -- the linear set with the nonlinear plant's null behaviour.
+    stall_pressure -- load pressure with the valve open and the arm held, Ps - Pr.
+    no_load_speed -- arm speed at a held spool opening, KS i / D.
+    loaded_speed -- steady speed against a load pressure (the square-root law).
+    linearize_physics -- the nonlinear plant linearized at null (python-control).
+
 Analysis
     step_metrics -- rise, overshoot, settling of a step response.
     frequency_metrics -- bandwidth, -90 deg and roll-off of a frequency response.
@@ -110,6 +118,9 @@ _HOMES = {
     "build_model": "sim.hybrid", "simulate": "sim.simulate", "Scenario": "sim.simulate",
     "Simulation": "sim.simulate", "simulate_batch": "sim.batch",
     "simulate_reference": "sim.reference",
+    "physics_coefficients": "model.physics", "equivalent_linear": "model.physics",
+    "stall_pressure": "model.physics", "no_load_speed": "model.physics",
+    "loaded_speed": "model.physics", "linearize_physics": "sim.linearize",
     "step_metrics": "analysis.response", "frequency_metrics": "analysis.response",
     "position_response": "analysis.response", "feel_memory": "computer.scaling",
     "root_locus_data": "analysis.rootlocus", "closed_loop_poles": "analysis.rootlocus",

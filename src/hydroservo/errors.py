@@ -67,6 +67,11 @@ class ResultError(HydroservoError):
     number is promised, no contact in the window): reported as failed, never as numbers."""
 
 
+class PhysicalRangeError(ResultError):
+    """A run of the nonlinear plant left its physical range (a chamber cavitated or passed
+    the supply, the vane overran a stop): reported with what and when, never as numbers."""
+
+
 class LimitError(HydroservoError):
     """A run or sweep would exceed a stated limit (grid points, trace memory)."""
 

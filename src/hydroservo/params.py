@@ -92,6 +92,59 @@ class ParameterSet:
         "mA", "servovalve current limit (rated current)", 0.0, 1e5, optional=True,
         group="limits"))
 
+    # --- the servo's own physics: the nonlinear plant (docs/nonlinear.md has every source)
+    Ps: float = field(default=1200.0, metadata=_p(
+        "psi", "supply pressure (the rig's stated maximum; a valve cannot exceed it)",
+        1.0, 1e6, group="physics"))
+    Pr: float = field(default=0.0, metadata=_p(
+        "psi", "return pressure (gauge; the tank)", 0.0, 1e6, low_open=False,
+        group="physics"))
+    beta: float = field(default=378e3, metadata=_p(
+        "psi", "effective bulk modulus of the fluid (FYRQUEL 220)", 1e2, 1e8,
+        group="physics"))
+    V0: float | None = field(default=None, metadata=_p(
+        "inch**3", "chamber volume at null ('none': beta C, which fixes C)", 1e-9, 1e6,
+        optional=True, group="physics"))
+    leak_external_share: float = field(default=0.0, metadata=_p(
+        "", "share of the leakage 1/RL through the shaft seals (0: all across the vane)",
+        0.0, 1.0, low_open=False, group="physics"))
+    clearance_ratio: float = field(default=1.0, metadata=_p(
+        "", "vane seal clearance over the nominal (wear; leakage grows as its cube)",
+        0.0, 100.0, group="physics"))
+    Tc: float = field(default=0.0, metadata=_p(
+        "lbf*inch", "Coulomb friction torque of the vane seal (0: none)", 0.0, 1e6,
+        low_open=False, group="physics"))
+    Ts: float = field(default=0.0, metadata=_p(
+        "lbf*inch", "breakaway (static) friction torque of the vane seal, >= Tc", 0.0, 1e6,
+        low_open=False, group="physics"))
+    ws: float = field(default=0.05, metadata=_p(
+        "rad/s", "Stribeck speed: breakaway falls to Coulomb over about this speed",
+        1e-6, 1e3, group="physics"))
+    b_viscous: float = field(default=0.0, metadata=_p(
+        "lbf*inch*s/radian", "viscous friction of the vane seal", 0.0, 1e7, low_open=False,
+        group="physics"))
+    w_stick: float = field(default=1e-3, metadata=_p(
+        "rad/s", "stick band: below this speed the seal holds (creep at most this fast)",
+        1e-7, 1.0, group="physics"))
+    vane_stop_rad: float = field(default=2.443, metadata=_p(
+        "rad", "hard stops at +- this angle (140 deg: the ROTAC single vane's 280 deg)",
+        1e-3, 3.2, group="physics"))
+    stop_stiffness: float = field(default=1.68e6, metadata=_p(
+        "lbf*inch/radian", "stiffness of the vane stops (rated torque over 1 mrad)", 1.0,
+        1e10, group="physics"))
+    stop_damping_ratio: float = field(default=0.5, metadata=_p(
+        "", "damping ratio of the arm on a stop", 0.0, 10.0, low_open=False,
+        group="physics"))
+    relief_crack_psi: float | None = field(default=None, metadata=_p(
+        "psi", "cracking load pressure of a cross-port relief ('none': no relief)", 0.0,
+        1e6, optional=True, group="physics"))
+    relief_slope: float = field(default=0.1, metadata=_p(
+        "inch**3/(psi*s)", "relief flow per psi above cracking", 1e-9, 1e3,
+        group="physics"))
+    orifice_laminar_psi: float = field(default=10.0, metadata=_p(
+        "psi", "orifice drop below which the square-root law turns laminar (regularised)",
+        1e-3, 1e4, group="physics"))
+
     #: The computer: A/D, D/A, FEEL's shifts and the update rate (its fields are parameters
     #: too: ``--set shftp=7``, a TOML ``[interface]`` table).
     interface: RigInterface = field(default_factory=RigInterface)
@@ -208,6 +261,12 @@ def validate(params: ParameterSet, source: str | None = None) -> None:
                 raise ParameterError(f.name, value, f"must be >= {low} ({meta['doc']})", source)
         if high is not None and value > high:
             raise ParameterError(f.name, value, f"must be <= {high} ({meta['doc']})", source)
+    if not params.Ps > params.Pr:
+        raise ParameterError("Ps", params.Ps, f"the supply must lie above the return "
+                             f"pressure Pr = {params.Pr} psi", source)
+    if not params.Ts >= params.Tc:
+        raise ParameterError("Ts", params.Ts, f"the breakaway torque must be at least the "
+                             f"Coulomb torque Tc = {params.Tc} lbf in", source)
     if not params.wD < params.wG:
         raise ParameterError("wD", params.wD,
                              f"the lead zero must lie below the lag pole wG = {params.wG} "

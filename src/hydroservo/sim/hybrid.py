@@ -16,9 +16,14 @@ from ..computer.interface import DEFAULT_INTERFACE, RigInterface
 from ..errors import UnstableDesignError
 from ..model.control_laws import ForceLaw
 from ..model.loops import fine_loop, servo_loop
+from ..model.physics import PhysicsCoefficients, physics_coefficients
 from ..params import ParameterSet
+from .servo import PHYSICS_STATES, empty_physics
 
-__all__ = ["BROKEN", "CONTACT", "FREE", "HybridModel", "Mode", "build_model"]
+__all__ = ["BROKEN", "CONTACT", "FREE", "PLANTS", "HybridModel", "Mode", "build_model"]
+
+#: The plants :func:`build_model` builds: the thesis's linear one, or the servo's own physics.
+PLANTS = ("linear", "nonlinear")
 
 FREE, CONTACT, BROKEN = 0, 1, 2
 SUBSTEP_NORM = 0.5  # ||M_balanced|| * substep: the Taylor series then converges fast
@@ -71,7 +76,17 @@ class HybridModel:
     allow_unstable: bool = False
     loop: str = "servo"
     breakaway_lb: float | None = None
+    #: The nonlinear plant (None: the linear one): its coefficients, the indices of
+    #: ``PHYSICS_STATES`` in ``z`` and the kernel's parameter array.
+    physics: PhysicsCoefficients | None = None
+    phys_idx: np.ndarray = field(default_factory=lambda: empty_physics()[0])
+    phys_par: np.ndarray = field(default_factory=lambda: empty_physics()[1])
     _tables: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def plant(self) -> str:
+        """``"linear"`` or ``"nonlinear"`` (:data:`PLANTS`)."""
+        return "linear" if self.physics is None else "nonlinear"
 
     @property
     def nz(self) -> int:
@@ -79,7 +94,7 @@ class HybridModel:
 
     @property
     def is_linear(self) -> bool:
-        return not np.any(self.nl_b)
+        return not np.any(self.nl_b) and self.physics is None
 
     def index(self, name: str) -> int:
         """Position of a state or input in ``z``."""
@@ -113,7 +128,11 @@ class HybridModel:
 
         Saturated modes are left out: there the clamped state gives a zero pole and the arm
         may ring undamped on the sensor spring, which is the physics of an ideal limit.
+        The nonlinear plant has no linear modes to check (none: its runs are checked as they
+        go, for divergence, cavitation and the travel).
         """
+        if self.physics is not None:
+            return {}
         n = len(self.states)
         found = {}
         for k, mode in enumerate(self.modes):
@@ -167,6 +186,9 @@ class HybridModel:
         np.ndarray
             ``z`` with the states solving ``A x + B u = 0`` in that mode.
         """
+        if self.physics is not None:
+            raise ValueError("equilibrium() solves the linear modes; the nonlinear plant's "
+                             "rest state needs a run (simulate it from rest)")
         M = self.M[self.mode_index(mode)]
         n = len(self.states)
         z = self.initial_z(inputs=inputs)
@@ -179,8 +201,8 @@ class HybridModel:
 
 
 def build_model(p: ParameterSet, loop: str = "servo", breakaway_lb: float | None = None,
-                force_law: ForceLaw | None = None, allow_unstable: bool = False
-                ) -> HybridModel:
+                force_law: ForceLaw | None = None, allow_unstable: bool = False,
+                plant: str = "linear") -> HybridModel:
     """The hybrid servo model for the engine, built once per distinct set of arguments.
 
     Equal parameter sets (whatever their names) give the same :class:`HybridModel`, so its
@@ -200,17 +222,85 @@ def build_model(p: ParameterSet, loop: str = "servo", breakaway_lb: float | None
         Non-linear force law of the continuous computer model (``loop="fine"`` only).
     allow_unstable : bool
         Simulate even when a linear mode is unstable (default: refuse, with the poles).
+    plant : {"linear", "nonlinear"}
+        ``"linear"``: the thesis's linearized plant with the set's ideal pressure and current
+        limits. ``"nonlinear"``: the servo's own physics (``docs/nonlinear.md``): orifices
+        between ``Ps`` and ``Pr``, two chambers, leakage, seal friction, stops, relief; the
+        pressure limit then emerges from the supply (no ideal clamp) and ``current_limit_mA``
+        limits the spool's opening. It adds the state ``P_mean`` and the outputs ``P1, P2``.
 
     Returns
     -------
     HybridModel
+
+    Raises
+    ------
+    ParameterError
+        For a nonlinear plant that is not physical (a chamber volume negative in the travel).
     """
+    if plant not in PLANTS:
+        raise ValueError(f"plant must be one of {', '.join(PLANTS)}, not {plant!r}")
     # The loops' matrices do not depend on the computer's converters and shifts (the fine
     # loop only on its update rate, through wUP): models of sets that differ only there
     # are one model, so a sweep over the interface builds one.
     computer = RigInterface(update_hz=p.update_hz) if loop == "fine" else DEFAULT_INTERFACE
-    plant = p if p.interface == computer else p.replace(interface=computer)
-    return _built(plant, loop, breakaway_lb, force_law, allow_unstable)
+    q = p if p.interface == computer else p.replace(interface=computer)
+    if plant == "nonlinear":
+        return _nonlinear(q, loop, breakaway_lb, force_law)
+    return _built(q, loop, breakaway_lb, force_law, allow_unstable)
+
+
+@functools.lru_cache(maxsize=64)
+def _nonlinear(p: ParameterSet, loop: str, breakaway_lb: float | None,
+               force_law: ForceLaw | None) -> HybridModel:
+    """The nonlinear plant: the linear model's loop with its ``dP`` row handed to
+    :func:`hydroservo.sim.servo.servo_rhs` and the state ``P_mean`` added after the others.
+
+    The loop around the plant (valve, tachometer, controllers, sensor, computer model) and
+    the guards stay the linear model's; the ideal limits go (the physics has its own).
+    """
+    coefficients = physics_coefficients(p)
+    base = _built(p.replace(pressure_limit_psi=None, current_limit_mA=None), loop, breakaway_lb,
+                  force_law, True)
+    n = len(base.states)
+    nz = base.nz + 1
+    old = np.r_[np.arange(n), np.arange(n + 1, nz)]  # where each old z entry goes
+
+    def widen(a):  # insert a zero entry for P_mean along the last axis
+        out = np.zeros(a.shape[:-1] + (nz,))
+        out[..., old] = a
+        return out
+
+    M = np.zeros((len(base.modes), nz, nz))
+    M[:, old[:, None], old[None, :]] = base.M
+    dP = base.index("dP")
+    M[:, dP, :] = 0.0  # the chambers' flow balance is servo_rhs's
+    states = base.states + ("P_mean",)
+    C = widen(base.C)
+    mid = 0.5 * (p.Ps + p.Pr)
+    pressures = np.zeros((len(base.modes), 2, nz))
+    for row, sign in ((0, 1.0), (1, -1.0)):
+        pressures[:, row, dP] = 0.5 * sign
+        pressures[:, row, n] = 1.0
+        pressures[:, row, -1] = mid
+    C = np.concatenate([C, pressures], axis=1)
+    scale = np.ones((len(base.modes), nz))
+    Mb = np.empty_like(M)
+    for k in range(len(base.modes)):
+        _, (s, _perm) = scipy.linalg.matrix_balance(M[k], permute=False, separate=True)
+        scale[k] = s
+        Mb[k] = M[k] * s[None, :] / s[:, None]
+    names = states + base.inputs
+    idx = np.array([names.index(name) for name in PHYSICS_STATES], dtype=np.int64)
+    # The RK4 step of the loop's linear part keeps the linear model's norm (its hydraulic
+    # rows included); the plant's own rates set the rest, step by step (servo_substeps).
+    return HybridModel(states, base.inputs, base.outputs + ("P1", "P2"), base.modes, M, C,
+                       widen(base.guards), base.n_guards, base.guard_target,
+                       np.where(base.guard_clamp >= n, base.guard_clamp + 1, base.guard_clamp),
+                       base.guard_value, widen(base.nl_b), widen(base.nl_c), base.nl_law, scale,
+                       Mb, base.norm, params=base.params, allow_unstable=True, loop=loop,
+                       breakaway_lb=breakaway_lb, physics=coefficients, phys_idx=idx,
+                       phys_par=coefficients.array)
 
 
 @functools.lru_cache(maxsize=64)

@@ -14,9 +14,10 @@ import numpy as np
 
 from ..computer.interface import feel_update
 from ..model.control_laws import force_law_scalar
+from .servo import servo_rhs, servo_substeps, servo_violation
 
 __all__ = ["CONTROLLER_FEEL", "CONTROLLER_NONE", "DIVERGED", "RK4_NORM", "TAYLOR_TERMS",
-           "is_compiled", "run_steps", "settle_mode"]
+           "is_compiled", "plant_rhs", "run_steps", "settle_mode"]
 
 TAYLOR_TERMS = 24
 
@@ -46,14 +47,25 @@ def _dot(a, b):
 
 
 @numba.njit(cache=True)
-def _rhs(M, z, nl_b, nl_c, law, out):
-    """z' = M z (+ the non-linear force-law correction FG (e - phi(e)))."""
+def _rhs(M, z, nl_b, nl_c, law, phys_idx, phys_par, out):
+    """z' = M z (+ the non-linear force-law correction FG (e - phi(e))) (+ the nonlinear
+    servo plant, :func:`hydroservo.sim.servo.servo_rhs`, when the model has one)."""
     _matvec(M, z, out)
     if law[4] != 0.0:
         e = _dot(nl_c, z)
         corr = law[4] * (e - force_law_scalar(e, int(law[0]), law[1], law[2], law[3]))
         for r in range(z.shape[0]):
             out[r] += nl_b[r] * corr
+    if phys_par.shape[0]:
+        servo_rhs(z, phys_idx, phys_par, out)
+
+
+@numba.njit(cache=True)
+def plant_rhs(M, z, nl_b, nl_c, law, phys_idx, phys_par, out):
+    """The right-hand side the RK4 path integrates, for one mode's ``M``: what
+    :func:`hydroservo.sim.reference.simulate_reference` hands ``solve_ivp`` (the same
+    equations)."""
+    _rhs(M, z, nl_b, nl_c, law, phys_idx, phys_par, out)
 
 
 @numba.njit(cache=True)
@@ -202,18 +214,18 @@ def _first_root(coef, length, scale):
 
 
 @numba.njit(cache=True)
-def _rk4(M, z, h, nl_b, nl_c, law, out, k1, k2, k3, k4, tmp):
+def _rk4(M, z, h, nl_b, nl_c, law, phys_idx, phys_par, out, k1, k2, k3, k4, tmp):
     nz = z.shape[0]
-    _rhs(M, z, nl_b, nl_c, law, k1)
+    _rhs(M, z, nl_b, nl_c, law, phys_idx, phys_par, k1)
     for c in range(nz):
         tmp[c] = z[c] + 0.5 * h * k1[c]
-    _rhs(M, tmp, nl_b, nl_c, law, k2)
+    _rhs(M, tmp, nl_b, nl_c, law, phys_idx, phys_par, k2)
     for c in range(nz):
         tmp[c] = z[c] + 0.5 * h * k2[c]
-    _rhs(M, tmp, nl_b, nl_c, law, k3)
+    _rhs(M, tmp, nl_b, nl_c, law, phys_idx, phys_par, k3)
     for c in range(nz):
         tmp[c] = z[c] + h * k3[c]
-    _rhs(M, tmp, nl_b, nl_c, law, k4)
+    _rhs(M, tmp, nl_b, nl_c, law, phys_idx, phys_par, k4)
     for c in range(nz):
         out[c] = z[c] + h / 6.0 * (k1[c] + 2 * k2[c] + 2 * k3[c] + k4[c])
 
@@ -290,8 +302,9 @@ def _advance_linear(z, mode, Estep, Esub, n_sub, hsub, M, Mb, S, G, GM, n_g, g_t
 
 @numba.njit(cache=True)
 def _advance_rk4(z, mode, h, n_rk, M, G, n_g, g_target, g_clamp, g_value, nl_b, nl_c, law,
-                 work):
-    """One held-input step of fixed-step RK4 (non-linear force law), guards by Hermite."""
+                 phys_idx, phys_par, work):
+    """One held-input step of fixed-step RK4 (non-linear force law, nonlinear plant), guards
+    by Hermite."""
     nz = z.shape[0]
     z1, dz0, dz1, k1, k2, k3, k4, tmp = (work[0], work[1], work[2], work[4], work[5],
                                          work[6], work[7], work[8])
@@ -299,9 +312,10 @@ def _advance_rk4(z, mode, h, n_rk, M, G, n_g, g_target, g_clamp, g_value, nl_b, 
     for _ in range(n_rk):
         remaining = hs
         while remaining > 0.0:
-            _rk4(M[mode], z, remaining, nl_b, nl_c, law, z1, k1, k2, k3, k4, tmp)
-            _rhs(M[mode], z, nl_b, nl_c, law, dz0)
-            _rhs(M[mode], z1, nl_b, nl_c, law, dz1)
+            _rk4(M[mode], z, remaining, nl_b, nl_c, law, phys_idx, phys_par, z1, k1, k2, k3,
+                 k4, tmp)
+            _rhs(M[mode], z, nl_b, nl_c, law, phys_idx, phys_par, dz0)
+            _rhs(M[mode], z1, nl_b, nl_c, law, phys_idx, phys_par, dz1)
             best_t, best_j = 2.0 * remaining, -1
             for k in range(n_g[mode]):
                 if not _guard_fires(G, G, mode, k, z, z1, dz0, dz1, remaining):
@@ -317,7 +331,8 @@ def _advance_rk4(z, mode, h, n_rk, M, G, n_g, g_target, g_clamp, g_value, nl_b, 
                 for c in range(nz):
                     z[c] = z1[c]
                 break
-            _rk4(M[mode], z, best_t, nl_b, nl_c, law, tmp, k1, k2, k3, k4, work[3])
+            _rk4(M[mode], z, best_t, nl_b, nl_c, law, phys_idx, phys_par, tmp, k1, k2, k3, k4,
+                 work[3])
             for c in range(nz):
                 z[c] = tmp[c]
             mode = _switch(z, mode, best_j, g_target, g_clamp, g_value)
@@ -420,9 +435,10 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
         Initial mode index.
     plant : tuple
         ``Estep, Esub, n_sub, n_rk, M, Mb, S, G, GM, n_g, g_target, g_clamp, g_value, nl_b,
-        nl_c, law``: transitions over a step and a sub-step, mode matrices (plain and
-        balanced with their scale), guard rows, their slope rows ``G M``, counts, targets and
-        clamps, and the non-linear force law.
+        nl_c, law, phys_idx, phys_par``: transitions over a step and a sub-step, mode
+        matrices (plain and balanced with their scale), guard rows, their slope rows ``G M``,
+        counts, targets and clamps, the non-linear force law, and the nonlinear servo plant
+        (its state indices and parameters; empty arrays: the linear plant).
     schedule : tuple
         ``sched_step, sched_index, sched_value``: held inputs written at given steps.
     controller : tuple
@@ -436,7 +452,9 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
     Returns
     -------
     (int, int, int)
-        Steps done (< n_steps: diverged), final mode, records written.
+        Steps done (< n_steps: diverged, or the nonlinear plant left its physical range:
+        :func:`hydroservo.sim.servo.servo_violation` of the final ``z`` tells), final mode,
+        records written.
 
     Notes
     -----
@@ -449,13 +467,14 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
     results are bitwise those of checking every guard afresh.
     """
     (Estep, Esub, n_sub, n_rk, M, Mb, S, G, GM, n_g, g_target, g_clamp, g_value, nl_b, nl_c,
-     law) = plant
+     law, phys_idx, phys_par) = plant
+    physics = phys_par.shape[0] > 0
     sched_step, sched_index, sched_value = schedule
     kind, ctrl_int, ctrl_real, mem, io, noise, F_row = controller
     rec_every, rec_z, rec_mode = recorder
     nz = z.shape[0]
     work = np.zeros((8 + TAYLOR_TERMS, nz))
-    linear = law[4] == 0.0 and not use_rk4
+    linear = law[4] == 0.0 and not use_rk4 and not physics
     max_g = G.shape[1]
     g0, dg0, s0 = np.empty(max_g), np.empty(max_g), np.empty(max_g)
     g1, dg1, s1 = np.empty(max_g), np.empty(max_g), np.empty(max_g)
@@ -540,8 +559,11 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
                 s0, s1 = s1, s0
                 known = True
         else:
-            mode = _advance_rk4(z, mode, h, n_rk, M, G, n_g, g_target, g_clamp, g_value,
-                                nl_b, nl_c, law, work)
+            n_here = max(n_rk, servo_substeps(z, phys_idx, phys_par, h)) if physics else n_rk
+            mode = _advance_rk4(z, mode, h, n_here, M, G, n_g, g_target, g_clamp, g_value,
+                                nl_b, nl_c, law, phys_idx, phys_par, work)
+            if physics and servo_violation(z, phys_idx, phys_par):
+                return k + 1, mode, n_rec
         for c in range(nz):
             if not abs(z[c]) < DIVERGED:
                 return k + 1, mode, n_rec

@@ -11,8 +11,8 @@ import scipy.integrate
 from ..computer.interface import FeelController, feel_update
 from ..errors import SimulationDivergedError
 from .hybrid import HybridModel, Mode
-from .kernel import DIVERGED, settle_mode
-from .simulate import Simulation, controller_arrays, initial_mode, step_of
+from .kernel import DIVERGED, plant_rhs, settle_mode
+from .simulate import Simulation, check_physical, controller_arrays, initial_mode, step_of
 
 __all__ = ["simulate_reference"]
 
@@ -36,7 +36,10 @@ def simulate_reference(model: HybridModel, t_end: float, dt: float | None = None
     Parameters
     ----------
     model : HybridModel
-        A linear model (no non-linear force law).
+        A linear model (no non-linear force law), or the nonlinear plant
+        (``build_model(..., plant="nonlinear")``): then ``solve_ivp`` integrates the engine's
+        own right-hand side (:func:`hydroservo.sim.kernel.plant_rhs`), and a state outside
+        the physical range stops the run as it stops the engine's.
     t_end, dt, z0, mode, controller, schedule
         As for :func:`hydroservo.sim.simulate.simulate`.
     method : str
@@ -53,12 +56,14 @@ def simulate_reference(model: HybridModel, t_end: float, dt: float | None = None
     Raises
     ------
     ValueError
-        For a non-linear model.
+        For a non-linear force law.
     SimulationDivergedError
         When the state leaves the physical range.
+    PhysicalRangeError
+        When the nonlinear plant cavitates, passes the supply or overruns a stop.
     """
-    if not model.is_linear:
-        raise ValueError("simulate_reference handles linear models only (no force law)")
+    if np.any(model.nl_b):
+        raise ValueError("simulate_reference handles no non-linear force law")
     atol = 1e-3 * rtol if atol is None else atol
     dt = step_of(controller, dt)
     n_steps = int(round(t_end / dt))
@@ -75,6 +80,8 @@ def simulate_reference(model: HybridModel, t_end: float, dt: float | None = None
         grid = np.arange(n_steps + 1) * dt
         rec_z[0], rec_mode[0] = z, m
         integrator.run(m, z, 0.0, n_steps * dt, grid[1:], rec_z[1:], rec_mode[1:])
+        for k in range(1, n_steps + 1):
+            check_physical(model, rec_z[k], k * dt)
         return Simulation(model, grid, rec_z, rec_mode)
 
     feel = _PythonFeel(model, controller, n_steps) if controller is not None else None
@@ -97,6 +104,7 @@ def simulate_reference(model: HybridModel, t_end: float, dt: float | None = None
         if k == n_steps:
             break
         z, m = integrator.run(m, z, k * dt, (k + 1) * dt)
+        check_physical(model, z, (k + 1) * dt)
         if not np.all(np.abs(z) < DIVERGED):
             raise SimulationDivergedError(f"the reference diverged at t = {(k + 1) * dt:.4g} s")
     return Simulation(model, np.arange(n_steps + 1) * dt, rec_z, rec_mode,
@@ -110,7 +118,8 @@ class _ModeIntegrator:
     def __init__(self, model, method, rtol, atol):
         self.model, self.method, self.rtol, self.atol = model, method, rtol, atol
         self._events = {}
-        self._jac = method in ("Radau", "BDF", "LSODA")
+        self._jac = method in ("Radau", "BDF", "LSODA") and model.physics is None
+        self._law = np.array(model.nl_law, dtype=float)
 
     def _mode_events(self, m):
         if m not in self._events:
@@ -124,6 +133,18 @@ class _ModeIntegrator:
             self._events[m] = evs
         return self._events[m]
 
+    def _rhs(self, Mm):
+        model = self.model
+        if model.physics is None:
+            return lambda t, y: Mm @ y
+
+        def rhs(t, y):
+            out = np.empty_like(y)
+            plant_rhs(Mm, np.ascontiguousarray(y), model.nl_b, model.nl_c, self._law,
+                      model.phys_idx, model.phys_par, out)
+            return out
+        return rhs
+
     def run(self, m, z, t0, t1, t_eval=None, out_z=None, out_mode=None):
         """Advance from ``t0`` to ``t1``; fill ``out_z``/``out_mode`` at ``t_eval``."""
         model = self.model
@@ -135,7 +156,7 @@ class _ModeIntegrator:
             te_eval = None if t_eval is None else t_eval[filled:]
             kwargs = {"jac": Mm} if self._jac else {}
             sol = scipy.integrate.solve_ivp(
-                lambda t, y, Mm=Mm: Mm @ y, (t0, t1), z, method=self.method,
+                self._rhs(Mm), (t0, t1), z, method=self.method,
                 t_eval=te_eval, events=evs or None, rtol=self.rtol, atol=self.atol, **kwargs)
             if sol.status < 0:
                 raise SimulationDivergedError(f"the reference failed: {sol.message}")

@@ -10,9 +10,10 @@ import numpy as np
 
 from ..computer import feel
 from ..computer.interface import FeelController
-from ..errors import LimitError, SimulationDivergedError
+from ..errors import LimitError, PhysicalRangeError, SimulationDivergedError
 from .hybrid import CONTACT, FREE, HybridModel, Mode
 from .kernel import CONTROLLER_FEEL, CONTROLLER_NONE, DIVERGED, RK4_NORM, run_steps
+from .servo import describe_violation, servo_violation
 
 __all__ = ["Scenario", "Simulation", "simulate"]
 
@@ -221,6 +222,7 @@ def simulate(model: HybridModel | Scenario, t_end: float | None = None,
     done, mode_end, n_got = run_steps(z, m0, n_steps, dt, plant, sched, ctrl,
                                       (rec_every, rec_z, rec_mode), method == "rk4")
     if done < n_steps:
+        check_physical(model, z, done * dt)
         raise SimulationDivergedError(
             f"the simulation diverged at t = {done * dt:.4g} s (a state passed "
             f"{DIVERGED:.0e}): the loop is unstable with these parameters")
@@ -229,6 +231,21 @@ def simulate(model: HybridModel | Scenario, t_end: float | None = None,
     t = np.arange(n_got) * dt * rec_every if rec_every else np.array([n_steps * dt])
     return Simulation(model, t, rec_z[:n_got] if rec_every else rec_z, rec_mode[:len(t)],
                       memory=mem if controller else None, io=io if controller else None)
+
+
+def check_physical(model: HybridModel, z: np.ndarray, t_s: float) -> None:
+    """Raise :class:`~hydroservo.errors.PhysicalRangeError` if the nonlinear plant's state
+    ``z`` (where a run stopped, at ``t_s``) has left its physical range."""
+    if model.physics is None:
+        return
+    code = servo_violation(z, model.phys_idx, model.phys_par)
+    if code:
+        p1, p2 = (float(row @ z) for row in model.C[0, -2:])
+        raise PhysicalRangeError(
+            f"the nonlinear plant stopped at t = {t_s:.4g} s: {describe_violation(code)}; "
+            f"P1 = {p1:.5g} psi, P2 = {p2:.5g} psi (supply {model.physics.params.Ps:g}, "
+            f"return {model.physics.params.Pr:g}), th = {z[model.index('th')]:.4g} rad "
+            f"(stops at +-{model.physics.params.vane_stop_rad:g})")
 
 
 def initial_mode(model: HybridModel, z: np.ndarray, mode: Mode | None = None) -> int:
@@ -269,7 +286,8 @@ def kernel_arguments(model: HybridModel, dt: float, schedule=None,
     -------
     plant : tuple
         ``Estep, Esub, n_sub, n_rk, M, Mb, S, G, GM, n_g, g_target, g_clamp, g_value,
-        nl_b, nl_c, law`` in the order of ``run_steps`` (``GM``: the guards' slope rows).
+        nl_b, nl_c, law, phys_idx, phys_par`` in the order of ``run_steps`` (``GM``: the
+        guards' slope rows).
     sched : tuple
         ``sched_step, sched_index, sched_value``.
     F_row : np.ndarray
@@ -281,7 +299,8 @@ def kernel_arguments(model: HybridModel, dt: float, schedule=None,
             else max(1, round(dt / rk4_step_s)))
     plant = (Estep, Esub, n_sub, n_rk, model.M, model.M_balanced, model.scale, model.guards,
              model.guard_slopes, model.n_guards, model.guard_target, model.guard_clamp,
-             model.guard_value, model.nl_b, model.nl_c, np.array(model.nl_law, dtype=float))
+             model.guard_value, model.nl_b, model.nl_c, np.array(model.nl_law, dtype=float),
+             model.phys_idx, model.phys_par)
     events = sorted(schedule or [], key=lambda e: e[0])
     sched = (np.array([int(round(t / dt)) for t, _, _ in events], dtype=np.int64),
              np.array([model.index(name) for _, name, _ in events], dtype=np.int64),

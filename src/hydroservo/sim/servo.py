@@ -1,0 +1,178 @@
+"""The nonlinear servo's right-hand side (orifices, chambers, leakage, friction, stops).
+
+The kernel adds it to the loop's linear part ``M z``; ``docs/nonlinear.md`` has the
+equations and the step rule.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from ..model.physics import PHYSICS_FIELDS
+
+__all__ = ["CAVITATION", "OVER_PRESSURE", "PHYSICS_STATES", "RK4_RATE_STEP", "TRAVEL",
+           "VIOLATIONS", "chamber_pressures", "servo_rate", "servo_rhs", "servo_substeps",
+           "servo_violation"]
+
+#: The step rule of the nonlinear plant: RK4 sub-steps with h * rate <= this, ``rate`` the
+#: bound of :func:`servo_rate` (RK4 is stable to h |lambda| = 2.78 on the real axis; 0.5
+#: keeps its error per step near 1e-4 of the mode's change).
+RK4_RATE_STEP = 0.5
+
+#: The states the nonlinear plant reads and writes, in the order of its index array.
+PHYSICS_STATES = ("th", "th_dot", "dP", "xs", "P_mean")
+
+#: Codes of :func:`servo_violation`.
+CAVITATION, OVER_PRESSURE, TRAVEL = 1, 2, 3
+VIOLATIONS = {CAVITATION: "cavitation (a chamber pressure fell below the return)",
+              OVER_PRESSURE: "over-pressure (a chamber pressure rose above the supply, and "
+                             "no relief is set)",
+              TRAVEL: "the vane left its travel (a stop was overrun)"}
+
+(_PS, _PR, _BETA, _V0, _D, _K, _GI, _GE, _TC, _TS, _WS, _BV, _WSTICK, _STOP, _KSTOP, _BSTOP,
+ _RELIEF, _RSLOPE, _XSMAX, _PLAM, _I, _PTOL, _OVERRUN) = range(len(PHYSICS_FIELDS))
+
+
+@numba.njit(cache=True)
+def signed_root(dp, p_laminar):
+    """``sign(dp) sqrt(|dp|)``, turned into a cubic below ``p_laminar`` that matches its
+    value and slope there (finite slope ``1.25/sqrt(p_laminar)`` at zero drop)."""
+    a = abs(dp)
+    if a >= p_laminar:
+        r = math.sqrt(a)
+        return r if dp >= 0.0 else -r
+    x = dp / p_laminar
+    return math.sqrt(p_laminar) * x * (1.25 - 0.25 * x * x)
+
+
+@numba.njit(cache=True)
+def chamber_pressures(z, idx, par):
+    """``P1, P2`` from the load pressure and the mean pressure's offset from mid-supply."""
+    mid = 0.5 * (par[_PS] + par[_PR]) + z[idx[4]]
+    half = 0.5 * z[idx[2]]
+    return mid + half, mid - half
+
+
+@numba.njit(cache=True)
+def servo_rhs(z, idx, par, out):
+    """Add the nonlinear plant to ``out`` (which holds ``M z``, whose ``dP`` and ``P_mean``
+    rows are zero and whose ``th_dot`` row holds ``(D dP - T_ext)/I``).
+
+    Orifices of a critically centred four-way spool (opening capped at ``xs_max``), chambers
+    with angle-dependent volumes, leakage across the vane and at the shaft, a cross-port
+    relief, seal friction (Stribeck curve times a stick band) and the vane's stops.
+    """
+    th = z[idx[0]]
+    w = z[idx[1]]
+    xs = min(max(z[idx[3]], -par[_XSMAX]), par[_XSMAX])
+    p1, p2 = chamber_pressures(z, idx, par)
+    ps, pr, lam = par[_PS], par[_PR], par[_PLAM]
+    k = par[_K]
+    if xs >= 0.0:
+        q1 = k * xs * signed_root(ps - p1, lam)  # supply -> chamber 1
+        q2 = k * xs * signed_root(p2 - pr, lam)  # chamber 2 -> return
+    else:
+        q1 = k * xs * signed_root(p1 - pr, lam)  # (negative) chamber 1 -> return
+        q2 = k * xs * signed_root(ps - p2, lam)  # (negative) supply -> chamber 2
+    dp = p1 - p2
+    q_int = par[_GI] * dp
+    relief = par[_RELIEF]
+    if dp > relief:
+        q_int += par[_RSLOPE] * (dp - relief)
+    elif dp < -relief:
+        q_int += par[_RSLOPE] * (dp + relief)
+    d = par[_D]
+    v1 = par[_V0] + d * th
+    v2 = par[_V0] - d * th
+    beta = par[_BETA]
+    dp1 = beta / v1 * (q1 - d * w - q_int - par[_GE] * (p1 - pr))
+    dp2 = beta / v2 * (-q2 + d * w + q_int - par[_GE] * (p2 - pr))
+    out[idx[2]] += dp1 - dp2
+    out[idx[4]] += 0.5 * (dp1 + dp2)
+    # Seal friction: the Stribeck curve from breakaway Ts down to Coulomb Tc, times a stick
+    # band (|w| < w_stick) in which it grows linearly with speed: below breakaway the arm
+    # creeps at most at w_stick, and the law is continuous (no chatter, no event).
+    torque = par[_BV] * w
+    if par[_TS] > 0.0:
+        ratio = w / par[_WS]
+        level = par[_TC] + (par[_TS] - par[_TC]) * math.exp(-ratio * ratio)
+        band = min(max(w / par[_WSTICK], -1.0), 1.0)
+        torque += level * band
+    stop = par[_STOP]
+    if th > stop:
+        torque += max(0.0, par[_KSTOP] * (th - stop) + par[_BSTOP] * w)
+    elif th < -stop:
+        torque += min(0.0, par[_KSTOP] * (th + stop) + par[_BSTOP] * w)
+    out[idx[1]] -= torque / par[_I]
+
+
+@numba.njit(cache=True)
+def _root_slope(dp, p_laminar):
+    """Slope of :func:`signed_root` at a drop ``dp >= 0``."""
+    if dp >= p_laminar:
+        return 0.5 / math.sqrt(dp)
+    x = dp / p_laminar
+    return (1.25 - 0.75 * x * x) / math.sqrt(p_laminar)
+
+
+@numba.njit(cache=True)
+def servo_rate(z, idx, par):
+    """A bound of the plant's fastest local rate at ``z``, 1/s (Gershgorin on the
+    chambers' and the arm's rows of the Jacobian).
+
+    Pressure: the open orifices' flow-pressure slopes, evaluated at a quarter of the
+    smallest drop now (a drop may shrink fourfold within a step; near zero drop the
+    regularised slope is at most ``1.25/sqrt(p_laminar)``), the leakage and the relief, at
+    the smaller chamber volume. Arm: the stick band's slope ``Ts/(w_stick I)``, the viscous
+    ``b/I`` and a stop's ``sqrt(K/I) + B/I``.
+    """
+    xs = min(abs(z[idx[3]]), par[_XSMAX])
+    p1, p2 = chamber_pressures(z, idx, par)
+    ps, pr, lam = par[_PS], par[_PR], par[_PLAM]
+    drop = min(min(ps - p1, p2 - pr), min(p1 - pr, ps - p2))
+    slope = 2.0 * par[_K] * xs * _root_slope(max(0.25 * drop, 0.0), lam)
+    leak = 2.0 * par[_GI] + par[_GE]
+    if not math.isinf(par[_RELIEF]):
+        leak += 2.0 * par[_RSLOPE]
+    th = z[idx[0]]
+    v_min = par[_V0] - par[_D] * abs(th)
+    rate = par[_BETA] / max(v_min, 1e-300) * (slope + leak)
+    arm = par[_BV] / par[_I]
+    if par[_TS] > 0.0:
+        arm += par[_TS] / (par[_WSTICK] * par[_I])
+    arm += math.sqrt(par[_KSTOP] / par[_I]) + par[_BSTOP] / par[_I]  # a stop may be met
+    return max(rate, arm)
+
+
+@numba.njit(cache=True)
+def servo_substeps(z, idx, par, h):
+    """RK4 sub-steps of a held-input step ``h`` by the step rule :data:`RK4_RATE_STEP`."""
+    return max(1, int(math.ceil(h * servo_rate(z, idx, par) / RK4_RATE_STEP)))
+
+
+@numba.njit(cache=True)
+def servo_violation(z, idx, par):
+    """0 while the state is physical, else :data:`CAVITATION`, :data:`OVER_PRESSURE` or
+    :data:`TRAVEL` (a stop overrun by more than ten rated torques' deflection)."""
+    p1, p2 = chamber_pressures(z, idx, par)
+    tol = par[_PTOL]
+    if not (p1 >= par[_PR] - tol and p2 >= par[_PR] - tol):
+        return CAVITATION
+    if math.isinf(par[_RELIEF]) and not (p1 <= par[_PS] + tol and p2 <= par[_PS] + tol):
+        return OVER_PRESSURE
+    if not abs(z[idx[0]]) <= par[_STOP] + par[_OVERRUN]:
+        return TRAVEL
+    return 0
+
+
+def describe_violation(code: int) -> str:
+    """The words for a :func:`servo_violation` code."""
+    return VIOLATIONS.get(int(code), f"violation {code}")
+
+
+def empty_physics() -> tuple[np.ndarray, np.ndarray]:
+    """The physics block of a linear model: no indices, no parameters."""
+    return np.zeros(0, dtype=np.int64), np.zeros(0)
