@@ -141,6 +141,10 @@ class ParameterSet:
     relief_slope: float = field(default=0.1, metadata=_p(
         "inch**3/(psi*s)", "relief flow per psi above cracking", 1e-9, 1e3,
         group="physics"))
+    overpressure_margin_psi: float = field(default=120.0, metadata=_p(
+        "psi", "how far a chamber may rise above the supply (pumping back into it) before "
+        "the run is flagged; 10% of Ps, a supply relief's usual setting", 0.0, 1e6,
+        low_open=False, group="physics"))
     orifice_laminar_psi: float = field(default=10.0, metadata=_p(
         "psi", "orifice drop below which the square-root law turns laminar (regularised)",
         1e-3, 1e4, group="physics"))

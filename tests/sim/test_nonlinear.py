@@ -1,13 +1,15 @@
 """The nonlinear servo plant: the checks of physics.md (linearization, small-amplitude
 limit, closed forms, physical range) and the engine against solve_ivp on its equations."""
 
+import warnings
+
 import control as ct
 import numpy as np
 import pytest
 
 import hydroservo as hs
 from hydroservo.errors import ParameterError, PhysicalRangeError
-from hydroservo.model.physics import equivalent_linear, physics_coefficients
+from hydroservo.model.physics import ATMOSPHERE_PSI, equivalent_linear, physics_coefficients
 from hydroservo.model.plant import NO_BARRIER_RAD, actuator, servovalve
 from hydroservo.sim.hybrid import build_model
 from hydroservo.sim.linearize import linearize_physics
@@ -17,8 +19,10 @@ NOMINAL = hs.load_parameters("nominal")
 
 def linear_plant(p):
     """The thesis's plant, inputs i and T_ext, outputs th and dP."""
-    return ct.interconnect([actuator(p), servovalve(p)], inplist=["i", "T_ext"],
-                           outlist=["th", "dP"])
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Unused", category=UserWarning)
+        return ct.interconnect([actuator(p), servovalve(p)], inplist=["i", "T_ext"],
+                               outlist=["th", "dP"])
 
 
 @pytest.mark.parametrize("name", ["nominal", "worn", "worn-as-read"])
@@ -73,3 +77,131 @@ def test_unphysical_sets_are_refused_naming_the_rule(key, overrides):
 def test_a_chamber_volume_negative_inside_the_travel_is_refused():
     with pytest.raises(ParameterError, match="V0"):
         build_model(NOMINAL.replace(V0=3.0), plant="nonlinear")
+
+
+def step_run(p, amplitude, plant, t_end=0.4, dt=1e-3, limits=False):
+    return hs.scenarios.step(p, amplitude, t_end, dt, limits=limits, plant=plant).simulate()
+
+
+def test_small_steps_approach_the_linear_response_as_the_amplitude_goes_to_zero():
+    errors = []
+    for a in (1e-1, 1e-2, 1e-3):
+        lin = step_run(NOMINAL, a, "linear")
+        nl = step_run(NOMINAL, a, "nonlinear")
+        errors.append(np.max(np.abs(nl.state("th") - lin.state("th"))) / a)
+    # The relative difference shrinks with the amplitude, about in proportion (the square
+    # root's curvature is the first nonlinear term).
+    assert errors[0] > errors[1] > errors[2]
+    assert errors[2] < 0.02 * errors[0]
+
+
+def stick_threshold(p):
+    """The step below which the arm never breaks away: stuck, the loop's current
+    PG a builds the load pressure KS PG a RL against the leakage (TG's loop sees no
+    rate), and the torque D dP must reach the breakaway Ts."""
+    return p.Ts / (p.D * p.KS * p.PG * p.RL)
+
+
+def test_with_friction_small_steps_stick_below_breakaway():
+    p = NOMINAL.replace(Tc=40.0, Ts=50.0)
+    a_star = stick_threshold(p)
+    below = step_run(p, 0.5 * a_star, "nonlinear", t_end=1.0)
+    above = step_run(p, 3.0 * a_star, "nonlinear", t_end=1.0)
+    lin = step_run(p, 0.5 * a_star, "linear", t_end=1.0)
+    assert abs(lin.state("th")[-1]) > 0.9 * 0.5 * a_star
+    # Stuck: the arm does not move at all (the seal holds the torque, no creep).
+    assert np.max(np.abs(below.state("th"))) < 1e-12
+    assert np.max(np.abs(below.state("th_dot"))) <= p.w_stick
+    assert above.state("th")[-1] > 0.5 * 3.0 * a_star
+
+
+def test_no_load_and_loaded_speed_follow_the_closed_forms():
+    # The spool's travel limit holds the opening at 0.5 mA while the position error asks
+    # for far more: the arm runs at the valve's speed.
+    p = NOMINAL.replace(current_limit_mA=0.5, TG=0.0, FG1=0.0)
+    for load_lb in (0.0, 20.0):
+        model = build_model(p, plant="nonlinear")
+        z0 = model.initial_z(inputs={"thc": 2.0, "thB": NO_BARRIER_RAD, "F_load": load_lb})
+        sim = hs.simulate(model, 1.0, 1e-3, z0)
+        speed = sim.state("th_dot")[-1]
+        dP = sim.state("dP")[-1]
+        # Steady: the load torque R F is carried by D dP.
+        assert abs(dP * p.D - load_lb * p.R) < 1e-5 * p.D * p.Ps
+        assert np.isclose(speed, hs.loaded_speed(p, 0.5, dP), rtol=1e-6)
+        if load_lb == 0.0:
+            assert np.isclose(speed, hs.no_load_speed(p, 0.5), rtol=1e-5)
+            assert np.isclose(hs.no_load_speed(p, 0.5), p.KS * 0.5 / p.D, rtol=1e-15)
+
+
+def test_stall_pressure_is_the_supply_span():
+    # No leakage: held against a stiff barrier with the valve open, the chambers reach
+    # supply and return.
+    p = NOMINAL.replace(RL=1e13)
+    model = build_model(p, plant="nonlinear")
+    z0 = model.initial_z(inputs={"thc": 0.5, "thB": 1e-3})
+    sim = hs.simulate(model, 1.0, 1e-3, z0)
+    # The arm rings a little on the sensor spring about its stall (only the orifices damp
+    # it): the mean over the last half second is the stall pressure.
+    assert np.isclose(sim.state("dP")[500:].mean(), hs.stall_pressure(p), rtol=1e-3)
+    assert hs.stall_pressure(p) == p.Ps - p.Pr
+
+
+def test_pressures_stay_between_return_and_supply_and_the_vane_inside_its_stops():
+    p = NOMINAL
+    sim = step_run(p, 0.3, "nonlinear", t_end=1.0)
+    for name in ("P1", "P2"):
+        trace = sim.output(name)
+        assert np.all(trace >= p.Pr) and np.all(trace <= p.Ps), name
+    # A command past the stops, the spool's travel limited (the arm arrives at 1.2 rad/s):
+    # the vane rests on its stop, pressed by the stall pressure.
+    q = p.replace(current_limit_mA=0.5)
+    sim = step_run(q, 3.0, "nonlinear", t_end=2.5, limits=True)
+    th = sim.state("th")
+    overrun = physics_coefficients(q).array[-1]
+    assert q.vane_stop_rad < np.max(th) < q.vane_stop_rad + overrun
+    # At rest on the stop, the stop carries the load torque D dP.
+    assert np.isclose(th[-1] - q.vane_stop_rad, q.D * sim.state("dP")[-1] / q.stop_stiffness,
+                      rtol=1e-3)
+    for name in ("P1", "P2"):
+        trace = sim.output(name)
+        assert np.all(trace >= q.Pr - ATMOSPHERE_PSI), name
+        assert np.all(trace <= q.Ps + q.overpressure_margin_psi), name
+
+
+def test_the_big_step_cavitates_and_is_reported_so():
+    # The step that asks the linear model for about 14,300 psi: on the nonlinear plant the
+    # arm overruns the valve's flow as it slows, and the expanding chamber falls to vacuum.
+    lin = step_run(NOMINAL, 1.047, "linear", t_end=1.0)
+    assert np.max(np.abs(lin.state("dP"))) > 5 * NOMINAL.Ps
+    with pytest.raises(PhysicalRangeError, match="cavitation"):
+        step_run(NOMINAL, 1.047, "nonlinear", t_end=1.0)
+
+
+def test_cavitation_and_over_pressure_are_reported_not_returned():
+    # A load far beyond the stall torque drives the arm: one chamber is squeezed past the
+    # supply (no relief), the other cavitates.
+    model = build_model(NOMINAL, plant="nonlinear")
+    z0 = model.initial_z(inputs={"thB": NO_BARRIER_RAD, "F_load": 2000.0})
+    with pytest.raises(PhysicalRangeError, match="cavitation|over-pressure"):
+        hs.simulate(model, 0.2, 1e-3, z0)
+
+
+def test_the_engine_matches_solve_ivp_on_the_same_equations():
+    p = NOMINAL.replace(Tc=20.0, Ts=30.0, b_viscous=5.0)
+    scenario = hs.scenarios.step(p, 0.3, 0.2, 1e-3, plant="nonlinear")
+    got = scenario.simulate()
+    ref = hs.simulate_reference(scenario.model, 0.2, 1e-3, scenario.z0, method="DOP853",
+                                rtol=1e-10, atol=1e-10)
+    for name, scale in (("th", 0.3), ("dP", p.Ps)):
+        err = np.max(np.abs(got.state(name) - ref.state(name)))
+        assert err < 1e-5 * scale, (name, err)
+
+
+def test_the_engine_matches_solve_ivp_with_feel_in_the_loop():
+    p = hs.load_parameters("worn")
+    scenario = hs.scenarios.rig(p, 200, 0.05, barrier_rad=0.002, plant="nonlinear")
+    got = scenario.simulate()
+    ref = hs.simulate_reference(scenario.model, scenario.t_end, z0=scenario.z0,
+                                controller=scenario.controller, rtol=1e-10, atol=1e-9)
+    assert np.max(np.abs(got.output("F") - ref.output("F"))) < 1e-4
+    assert np.array_equal(got.io, ref.io)

@@ -18,13 +18,14 @@ __all__ = ["PHYSICS_FIELDS", "PhysicsCoefficients", "equivalent_linear", "loaded
 #: The order of the kernel's float parameter array (:attr:`PhysicsCoefficients.array`).
 PHYSICS_FIELDS = ("Ps", "Pr", "beta", "V0", "D", "k", "G_int", "G_ext", "Tc", "Ts", "ws",
                   "b_viscous", "w_stick", "stop", "K_stop", "B_stop", "relief", "relief_slope",
-                  "xs_max", "p_laminar", "I", "p_tolerance", "stop_overrun")
+                  "xs_max", "p_laminar", "I", "p_vacuum", "p_over", "stop_overrun")
 
 #: Rated torque of the ROTAC RN-32-1V at 1000 psi, lbf in (the thesis's actuator data).
 RATED_TORQUE = 1680.0
-#: How far outside [Pr, Ps] a chamber pressure may stray before the run is flagged, as a
-#: share of Ps - Pr: the regularised orifices and the integrator overshoot by far less.
-PRESSURE_TOLERANCE_SHARE = 0.01
+#: One atmosphere, psi: Pr is a gauge pressure, and a chamber cannot fall below vacuum,
+#: ``Pr - 14.7 psi`` for a tank at atmosphere (the fluid cavitates, the law of the chambers
+#: no longer holds).
+ATMOSPHERE_PSI = 14.696
 #: A stop pressed by more than this many rated torques has broken: the vane left its travel.
 STOP_OVERRUN_TORQUES = 10.0
 
@@ -76,7 +77,7 @@ class PhysicsCoefficients:
             "relief_slope": p.relief_slope,
             "xs_max": math.inf if p.current_limit_mA is None else p.current_limit_mA,
             "p_laminar": p.orifice_laminar_psi, "I": p.I,
-            "p_tolerance": PRESSURE_TOLERANCE_SHARE * span,
+            "p_vacuum": p.Pr - ATMOSPHERE_PSI, "p_over": p.Ps + p.overpressure_margin_psi,
             "stop_overrun": STOP_OVERRUN_TORQUES * RATED_TORQUE / p.stop_stiffness,
         }
         self.array = np.array([values[name] for name in PHYSICS_FIELDS], dtype=float)

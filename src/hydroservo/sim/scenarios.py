@@ -35,7 +35,8 @@ def servo_params(p: ParameterSet) -> ParameterSet:
 
 
 def step(p: ParameterSet, amplitude_rad: float, t_end: float, dt: float,
-         limits: bool = False, allow_unstable: bool = False) -> Scenario:
+         limits: bool = False, allow_unstable: bool = False, plant: str = "linear"
+         ) -> Scenario:
     """A step of the position command through the analog servo in free space.
 
     Parameters
@@ -50,13 +51,16 @@ def step(p: ParameterSet, amplitude_rad: float, t_end: float, dt: float,
     allow_unstable : bool
         Skip the engine's stability check (a strategy whose contact mode, never entered
         here, is unstable).
+    plant : {"linear", "nonlinear"}
+        The plant (:func:`~hydroservo.sim.hybrid.build_model`); ``limits`` keeps the
+        nonlinear plant's spool travel limit (``current_limit_mA``).
 
     Returns
     -------
     Scenario
     """
     q = p if limits else p.replace(pressure_limit_psi=None, current_limit_mA=None)
-    model = build_model(q, "servo", allow_unstable=allow_unstable)
+    model = build_model(q, "servo", allow_unstable=allow_unstable, plant=plant)
     z0 = model.initial_z(inputs={"thc": amplitude_rad, "thB": NO_BARRIER_RAD})
     return Scenario(model, t_end, dt, z0)
 
@@ -64,7 +68,8 @@ def step(p: ParameterSet, amplitude_rad: float, t_end: float, dt: float,
 def approach(p: ParameterSet, rate: float, barrier_rad: float | None, t_end: float,
              dt: float, breakaway_lb: float | None = None, load_lb: float = 0.0,
              load_on_s: float = 0.0, load_off_s: float | None = None,
-             force_setpoint_lb: float = 0.0, force_law: ForceLaw | None = None) -> Scenario:
+             force_setpoint_lb: float = 0.0, force_law: ForceLaw | None = None,
+             plant: str = "linear") -> Scenario:
     """A fine-motion run with the thesis's continuous computer model (9 states).
 
     The computer integrates ``rate - FG phi(F - F_set)``; the arm meets a barrier (or
@@ -87,12 +92,15 @@ def approach(p: ParameterSet, rate: float, barrier_rad: float | None, t_end: flo
         Force setpoint ``F_set``, lbf.
     force_law : ForceLaw, optional
         The force-feedback law (default linear).
+    plant : {"linear", "nonlinear"}
+        The plant (:func:`~hydroservo.sim.hybrid.build_model`).
 
     Returns
     -------
     Scenario
     """
-    model = build_model(p, "fine", breakaway_lb=breakaway_lb, force_law=force_law)
+    model = build_model(p, "fine", breakaway_lb=breakaway_lb, force_law=force_law,
+                        plant=plant)
     barrier = NO_BARRIER_RAD if barrier_rad is None else barrier_rad
     z0 = model.initial_z(inputs={"thc_rate": rate, "thB": barrier, "F_set": force_setpoint_lb})
     schedule = []
@@ -130,7 +138,8 @@ def computer_failure(p: ParameterSet, failure: str, fail_s: float, scenario: Sce
     before = simulate(scenario, t_end=fail_s)
     # After the failure the computer no longer sees the force (FG = 0); the integrator
     # either stops (thc_rate = 0: thc holds) or drives on at the commanded rate.
-    model = build_model(p.replace(FG=0.0), "fine", breakaway_lb=scenario.model.breakaway_lb)
+    model = build_model(p.replace(FG=0.0), "fine", breakaway_lb=scenario.model.breakaway_lb,
+                        plant=scenario.model.plant)
     z = before.z[-1].copy()
     if failure == "frozen":
         z[model.index("thc_rate")] = 0.0
@@ -142,7 +151,7 @@ def computer_failure(p: ParameterSet, failure: str, fail_s: float, scenario: Sce
 def rig(p: ParameterSet, comrat: int, duration_s: float, barrier_rad: float | None = None,
         load_lb: float = 0.0, load_on_s: float = 0.0, force_shift: int | None = None,
         seed: int = 0, interface: RigInterface | None = None,
-        memory: np.ndarray | None = None) -> Scenario:
+        memory: np.ndarray | None = None, plant: str = "linear") -> Scenario:
     """The digital rig: FEEL at ``interface.update_hz`` driving the analog servo.
 
     Parameters
@@ -165,6 +174,8 @@ def rig(p: ParameterSet, comrat: int, duration_s: float, barrier_rad: float | No
         Default ``p.interface``.
     memory : np.ndarray, optional
         FEEL's memory (default :func:`feel_memory` of ``comrat``, checked against the run).
+    plant : {"linear", "nonlinear"}
+        The servo's plant (:func:`~hydroservo.sim.hybrid.build_model`).
 
     Returns
     -------
@@ -175,7 +186,7 @@ def rig(p: ParameterSet, comrat: int, duration_s: float, barrier_rad: float | No
         force_shift = shift_for_fg(p.FG, iface, iface.update_hz).setting
     if force_shift is not None and force_shift != iface.force_shift:
         iface = iface.replace(force_shift=force_shift)
-    model = build_model(servo_params(p))
+    model = build_model(servo_params(p), plant=plant)
     barrier = NO_BARRIER_RAD if barrier_rad is None else barrier_rad
     z0 = model.initial_z(inputs={"thB": barrier})
     schedule = [(load_on_s, "F_load", load_lb)] if load_lb else []

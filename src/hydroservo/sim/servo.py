@@ -27,13 +27,14 @@ PHYSICS_STATES = ("th", "th_dot", "dP", "xs", "P_mean")
 
 #: Codes of :func:`servo_violation`.
 CAVITATION, OVER_PRESSURE, TRAVEL = 1, 2, 3
-VIOLATIONS = {CAVITATION: "cavitation (a chamber pressure fell below the return)",
-              OVER_PRESSURE: "over-pressure (a chamber pressure rose above the supply, and "
-                             "no relief is set)",
+VIOLATIONS = {CAVITATION: "cavitation (a chamber pressure fell below vacuum, the return "
+                          "less one atmosphere)",
+              OVER_PRESSURE: "over-pressure (a chamber pressure rose above the supply by "
+                             "more than overpressure_margin_psi, and no relief is set)",
               TRAVEL: "the vane left its travel (a stop was overrun)"}
 
 (_PS, _PR, _BETA, _V0, _D, _K, _GI, _GE, _TC, _TS, _WS, _BV, _WSTICK, _STOP, _KSTOP, _BSTOP,
- _RELIEF, _RSLOPE, _XSMAX, _PLAM, _I, _PTOL, _OVERRUN) = range(len(PHYSICS_FIELDS))
+ _RELIEF, _RSLOPE, _XSMAX, _PLAM, _I, _PVAC, _POVER, _OVERRUN) = range(len(PHYSICS_FIELDS))
 
 
 @numba.njit(cache=True)
@@ -63,7 +64,7 @@ def servo_rhs(z, idx, par, out):
 
     Orifices of a critically centred four-way spool (opening capped at ``xs_max``), chambers
     with angle-dependent volumes, leakage across the vane and at the shaft, a cross-port
-    relief, seal friction (Stribeck curve times a stick band) and the vane's stops.
+    relief, seal friction (Karnopp: Stribeck slip, a stick band) and the vane's stops.
     """
     th = z[idx[0]]
     w = z[idx[1]]
@@ -92,20 +93,28 @@ def servo_rhs(z, idx, par, out):
     dp2 = beta / v2 * (-q2 + d * w + q_int - par[_GE] * (p2 - pr))
     out[idx[2]] += dp1 - dp2
     out[idx[4]] += 0.5 * (dp1 + dp2)
-    # Seal friction: the Stribeck curve from breakaway Ts down to Coulomb Tc, times a stick
-    # band (|w| < w_stick) in which it grows linearly with speed: below breakaway the arm
-    # creeps at most at w_stick, and the law is continuous (no chatter, no event).
-    torque = par[_BV] * w
-    if par[_TS] > 0.0:
-        ratio = w / par[_WS]
-        level = par[_TC] + (par[_TS] - par[_TC]) * math.exp(-ratio * ratio)
-        band = min(max(w / par[_WSTICK], -1.0), 1.0)
-        torque += level * band
     stop = par[_STOP]
+    on_stop = 0.0
     if th > stop:
-        torque += max(0.0, par[_KSTOP] * (th - stop) + par[_BSTOP] * w)
+        on_stop = max(0.0, par[_KSTOP] * (th - stop) + par[_BSTOP] * w)
     elif th < -stop:
-        torque += min(0.0, par[_KSTOP] * (th + stop) + par[_BSTOP] * w)
+        on_stop = min(0.0, par[_KSTOP] * (th + stop) + par[_BSTOP] * w)
+    torque = on_stop + par[_BV] * w
+    ts = par[_TS]
+    if ts > 0.0:
+        # Seal friction, Karnopp's model with a velocity band: slipping, the Stribeck curve
+        # from breakaway Ts down to Coulomb Tc; inside the band |w| < w_stick the seal
+        # holds the applied torque up to Ts and brings the speed to rest at the band's
+        # slope Ts/w_stick (so a stuck arm does not creep). No event, no chatter: both
+        # sides of the band's edge push the speed the same way.
+        band = par[_WSTICK]
+        if abs(w) < band:
+            applied = par[_I] * out[idx[1]] - on_stop
+            torque += min(max(applied + ts / band * w, -ts), ts)
+        else:
+            ratio = w / par[_WS]
+            level = par[_TC] + (ts - par[_TC]) * math.exp(-ratio * ratio)
+            torque += level if w > 0.0 else -level
     out[idx[1]] -= torque / par[_I]
 
 
@@ -155,13 +164,13 @@ def servo_substeps(z, idx, par, h):
 
 @numba.njit(cache=True)
 def servo_violation(z, idx, par):
-    """0 while the state is physical, else :data:`CAVITATION`, :data:`OVER_PRESSURE` or
-    :data:`TRAVEL` (a stop overrun by more than ten rated torques' deflection)."""
+    """0 while the state is physical, else :data:`CAVITATION` (a chamber below vacuum,
+    ``Pr - 1 atm``), :data:`OVER_PRESSURE` (above ``Ps + overpressure_margin_psi`` with no
+    relief) or :data:`TRAVEL` (a stop overrun by more than ten rated torques' deflection)."""
     p1, p2 = chamber_pressures(z, idx, par)
-    tol = par[_PTOL]
-    if not (p1 >= par[_PR] - tol and p2 >= par[_PR] - tol):
+    if not (p1 >= par[_PVAC] and p2 >= par[_PVAC]):
         return CAVITATION
-    if math.isinf(par[_RELIEF]) and not (p1 <= par[_PS] + tol and p2 <= par[_PS] + tol):
+    if math.isinf(par[_RELIEF]) and not (p1 <= par[_POVER] and p2 <= par[_POVER]):
         return OVER_PRESSURE
     if not abs(z[idx[0]]) <= par[_STOP] + par[_OVERRUN]:
         return TRAVEL
