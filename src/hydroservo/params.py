@@ -93,6 +93,10 @@ class ParameterSet:
         group="limits"))
 
     # --- the servo's own physics: the nonlinear plant (docs/nonlinear.md has every source)
+    plant: str = field(default="linear", metadata={
+        **_p("", "the plant simulations use: 'linear' (the thesis's model, with its ideal "
+             "limits) or 'nonlinear' (orifices, chambers, friction, stops)", None,
+             group="physics"), "kind": "str", "choices": ("linear", "nonlinear")})
     Ps: float = field(default=1200.0, metadata=_p(
         "psi", "supply pressure (the rig's stated maximum; a valve cannot exceed it)",
         1.0, 1e6, group="physics"))
@@ -252,6 +256,11 @@ def validate(params: ParameterSet, source: str | None = None) -> None:
         if value is None:
             if not meta["optional"]:
                 raise ParameterError(f.name, value, "a value is required", source)
+            continue
+        if meta.get("kind") == "str":
+            if value not in meta["choices"]:
+                raise ParameterError(f.name, value, f"must be one of "
+                                     f"{', '.join(meta['choices'])} ({meta['doc']})", source)
             continue
         if not isinstance(value, int | float) or isinstance(value, bool) \
                 or not math.isfinite(value):

@@ -205,3 +205,30 @@ def test_the_engine_matches_solve_ivp_with_feel_in_the_loop():
                                 controller=scenario.controller, rtol=1e-10, atol=1e-9)
     assert np.max(np.abs(got.output("F") - ref.output("F"))) < 1e-4
     assert np.array_equal(got.io, ref.io)
+
+
+def test_a_batch_of_nonlinear_cases_is_each_case_alone():
+    amplitudes = (0.05, 0.2, 1.047)
+    scenarios = [hs.scenarios.step(NOMINAL, a, 0.4, 1e-3, plant="nonlinear")
+                 for a in amplitudes]
+    batch = hs.simulate_batch(scenarios, record=("th", "P1"))
+    for k, s in enumerate(scenarios[:2]):
+        alone = s.simulate()
+        assert np.array_equal(batch.signals["th"][k], alone.state("th"))
+    assert list(batch.diverged) == [False, False, True]
+    assert list(batch.violation) == [0, 0, 1]  # the big step cavitates
+    with pytest.raises(PhysicalRangeError, match="case 2: .*cavitation"):
+        hs.simulate_batch(scenarios, record=("th",), on_divergence="raise")
+
+
+def test_plant_is_a_parameter_every_simulation_follows():
+    from hydroservo.experiments import run_experiment
+
+    q = NOMINAL.with_overrides({"plant": "nonlinear"})
+    assert build_model(q).plant == "nonlinear" and build_model(NOMINAL).plant == "linear"
+    with pytest.raises(ParameterError, match="plant"):
+        NOMINAL.with_overrides({"plant": "wobbly"})
+    lin = run_experiment("collision-passive")
+    nl = run_experiment("collision-passive", overrides={"plant": "nonlinear"})
+    assert nl.parameters["plant"] == "nonlinear" and lin.parameters["plant"] == "linear"
+    assert nl.metrics["peak_force_lb"] != lin.metrics["peak_force_lb"]

@@ -17,13 +17,15 @@ import numba
 import numpy as np
 
 from ..computer.interface import FeelController
-from ..errors import SimulationDivergedError, UnstableDesignError
+from ..errors import PhysicalRangeError, SimulationDivergedError, UnstableDesignError
 from ..params import ParameterSet
 from .hybrid import CONTACT, HybridModel, Mode, build_model
 from .kernel import CONTROLLER_FEEL, CONTROLLER_NONE, run_steps
+from .servo import servo_violation
 from .simulate import (
     Scenario,
     Simulation,
+    check_physical,
     controller_arrays,
     initial_mode,
     kernel_arguments,
@@ -197,8 +199,18 @@ class BatchResult:
 
     @property
     def diverged(self) -> np.ndarray:
-        """Whether each case left the physical range (an unstable loop)."""
+        """Whether each case left the physical range (an unstable loop, or a nonlinear
+        plant's chamber or vane out of its range: :attr:`violation` tells which)."""
         return self.steps < self.n_steps
+
+    @property
+    def violation(self) -> np.ndarray:
+        """Per case, the nonlinear plant's :func:`~hydroservo.sim.servo.servo_violation`
+        code where the case stopped (0: none, or a linear plant)."""
+        return np.array([servo_violation(z, m.phys_idx, m.phys_par) if m.physics is not None
+                         and done else 0 for z, m, done in
+                         zip(self.z_end, self.models, self.diverged, strict=True)],
+                        dtype=np.int64)
 
     def __len__(self) -> int:
         return len(self.steps)
@@ -460,6 +472,10 @@ def simulate_batch(model: HybridModel | Sequence[HybridModel | ParameterSet | Sc
 
     if on_divergence == "raise" and np.any(steps < n_steps):
         first = int(np.argmax(steps < n_steps))
+        try:
+            check_physical(models[first], z_end[first], steps[first] * dt)
+        except PhysicalRangeError as exc:
+            raise PhysicalRangeError(f"case {first}: {exc}") from None
         raise SimulationDivergedError(
             f"case {first} diverged at t = {steps[first] * dt:.4g} s: the loop is unstable "
             "with its parameters")

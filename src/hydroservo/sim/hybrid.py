@@ -202,7 +202,7 @@ class HybridModel:
 
 def build_model(p: ParameterSet, loop: str = "servo", breakaway_lb: float | None = None,
                 force_law: ForceLaw | None = None, allow_unstable: bool = False,
-                plant: str = "linear") -> HybridModel:
+                plant: str | None = None) -> HybridModel:
     """The hybrid servo model for the engine, built once per distinct set of arguments.
 
     Equal parameter sets (whatever their names) give the same :class:`HybridModel`, so its
@@ -222,8 +222,9 @@ def build_model(p: ParameterSet, loop: str = "servo", breakaway_lb: float | None
         Non-linear force law of the continuous computer model (``loop="fine"`` only).
     allow_unstable : bool
         Simulate even when a linear mode is unstable (default: refuse, with the poles).
-    plant : {"linear", "nonlinear"}
-        ``"linear"``: the thesis's linearized plant with the set's ideal pressure and current
+    plant : {"linear", "nonlinear"}, optional
+        Default ``p.plant`` (``--set plant=nonlinear``). ``"linear"``: the thesis's
+        linearized plant with the set's ideal pressure and current
         limits. ``"nonlinear"``: the servo's own physics (``docs/nonlinear.md``): orifices
         between ``Ps`` and ``Pr``, two chambers, leakage, seal friction, stops, relief; the
         pressure limit then emerges from the supply (no ideal clamp) and ``current_limit_mA``
@@ -238,6 +239,7 @@ def build_model(p: ParameterSet, loop: str = "servo", breakaway_lb: float | None
     ParameterError
         For a nonlinear plant that is not physical (a chamber volume negative in the travel).
     """
+    plant = p.plant if plant is None else plant
     if plant not in PLANTS:
         raise ValueError(f"plant must be one of {', '.join(PLANTS)}, not {plant!r}")
     # The loops' matrices do not depend on the computer's converters and shifts (the fine

@@ -35,7 +35,7 @@ def servo_params(p: ParameterSet) -> ParameterSet:
 
 
 def step(p: ParameterSet, amplitude_rad: float, t_end: float, dt: float,
-         limits: bool = False, allow_unstable: bool = False, plant: str = "linear"
+         limits: bool = False, allow_unstable: bool = False, plant: str | None = None
          ) -> Scenario:
     """A step of the position command through the analog servo in free space.
 
@@ -51,8 +51,9 @@ def step(p: ParameterSet, amplitude_rad: float, t_end: float, dt: float,
     allow_unstable : bool
         Skip the engine's stability check (a strategy whose contact mode, never entered
         here, is unstable).
-    plant : {"linear", "nonlinear"}
-        The plant (:func:`~hydroservo.sim.hybrid.build_model`); ``limits`` keeps the
+    plant : {"linear", "nonlinear"}, optional
+        The plant (default ``p.plant``; :func:`~hydroservo.sim.hybrid.build_model`);
+        ``limits`` keeps the
         nonlinear plant's spool travel limit (``current_limit_mA``).
 
     Returns
@@ -69,7 +70,7 @@ def approach(p: ParameterSet, rate: float, barrier_rad: float | None, t_end: flo
              dt: float, breakaway_lb: float | None = None, load_lb: float = 0.0,
              load_on_s: float = 0.0, load_off_s: float | None = None,
              force_setpoint_lb: float = 0.0, force_law: ForceLaw | None = None,
-             plant: str = "linear") -> Scenario:
+             plant: str | None = None) -> Scenario:
     """A fine-motion run with the thesis's continuous computer model (9 states).
 
     The computer integrates ``rate - FG phi(F - F_set)``; the arm meets a barrier (or
@@ -92,8 +93,8 @@ def approach(p: ParameterSet, rate: float, barrier_rad: float | None, t_end: flo
         Force setpoint ``F_set``, lbf.
     force_law : ForceLaw, optional
         The force-feedback law (default linear).
-    plant : {"linear", "nonlinear"}
-        The plant (:func:`~hydroservo.sim.hybrid.build_model`).
+    plant : {"linear", "nonlinear"}, optional
+        The plant (default ``p.plant``; :func:`~hydroservo.sim.hybrid.build_model`).
 
     Returns
     -------
@@ -151,7 +152,7 @@ def computer_failure(p: ParameterSet, failure: str, fail_s: float, scenario: Sce
 def rig(p: ParameterSet, comrat: int, duration_s: float, barrier_rad: float | None = None,
         load_lb: float = 0.0, load_on_s: float = 0.0, force_shift: int | None = None,
         seed: int = 0, interface: RigInterface | None = None,
-        memory: np.ndarray | None = None, plant: str = "linear") -> Scenario:
+        memory: np.ndarray | None = None, plant: str | None = None) -> Scenario:
     """The digital rig: FEEL at ``interface.update_hz`` driving the analog servo.
 
     Parameters
@@ -174,8 +175,8 @@ def rig(p: ParameterSet, comrat: int, duration_s: float, barrier_rad: float | No
         Default ``p.interface``.
     memory : np.ndarray, optional
         FEEL's memory (default :func:`feel_memory` of ``comrat``, checked against the run).
-    plant : {"linear", "nonlinear"}
-        The servo's plant (:func:`~hydroservo.sim.hybrid.build_model`).
+    plant : {"linear", "nonlinear"}, optional
+        The servo's plant (default ``p.plant``; :func:`~hydroservo.sim.hybrid.build_model`).
 
     Returns
     -------
