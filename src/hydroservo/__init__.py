@@ -42,6 +42,7 @@ The nonlinear servo (orifices, chambers, friction, stops: build_model(..., plant
     no_load_speed -- arm speed at a held spool opening, KS i / D.
     loaded_speed -- steady speed against a load pressure (the square-root law).
     linearize_physics -- the nonlinear plant linearized at null (python-control).
+    measured_position_response -- th/thc measured with a sine command through the engine.
 
 Analysis
     step_metrics -- rise, overshoot, settling of a step response.
@@ -121,6 +122,7 @@ _HOMES = {
     "physics_coefficients": "model.physics", "equivalent_linear": "model.physics",
     "stall_pressure": "model.physics", "no_load_speed": "model.physics",
     "loaded_speed": "model.physics", "linearize_physics": "sim.linearize",
+    "measured_position_response": "analysis.measured",
     "step_metrics": "analysis.response", "frequency_metrics": "analysis.response",
     "position_response": "analysis.response", "feel_memory": "computer.scaling",
     "root_locus_data": "analysis.rootlocus", "closed_loop_poles": "analysis.rootlocus",

@@ -232,3 +232,31 @@ def test_plant_is_a_parameter_every_simulation_follows():
     nl = run_experiment("collision-passive", overrides={"plant": "nonlinear"})
     assert nl.parameters["plant"] == "nonlinear" and lin.parameters["plant"] == "linear"
     assert nl.metrics["peak_force_lb"] != lin.metrics["peak_force_lb"]
+
+
+def test_the_measured_response_of_the_linear_plant_is_its_transfer_function():
+    from hydroservo.analysis.measured import measured_position_response
+    from hydroservo.analysis.response import position_response
+
+    f = np.array([0.3, 2.0, 4.0, 8.0])
+    mag, phase, _ = measured_position_response(NOMINAL, f, 0.01, plant="linear")
+    ref_mag, ref_phase, _ = position_response(hs.servo_loop(NOMINAL), f)
+    assert np.allclose(mag, ref_mag, rtol=1e-4)
+    assert np.allclose(phase, ref_phase, atol=1e-3)
+
+
+def test_gross_frequency_on_the_nonlinear_plant_is_measured_at_an_amplitude():
+    from hydroservo.experiments import run_experiment
+
+    small = run_experiment("gross-frequency", overrides={
+        "plant": "nonlinear", "amplitude_rad": "1e-4", "n_measured": "12"})
+    assert any("measured" in n for n in small.notes)
+    # At a small amplitude the measured nonlinear response is the linear one (on the same
+    # frequencies: the metrics interpolate between them).
+    from hydroservo.analysis.response import position_response
+
+    q = NOMINAL.replace(TG=small.parameters["TG"], PG=small.parameters["PG"])
+    f = np.logspace(np.log10(0.1), np.log10(20.0), 12)
+    _, _, linear = position_response(hs.servo_loop(q), f)
+    for key in ("bandwidth_hz", "phase90_hz"):
+        assert np.isclose(small.metrics[key], linear[key], rtol=2e-3), key

@@ -11,6 +11,7 @@ import numpy as np
 from ..analysis import poles as pl
 from ..analysis import response
 from ..analysis import rootlocus as rl
+from ..analysis.measured import measured_position_response
 from ..design import rules
 from ..errors import SettingError
 from ..model.loops import servo_loop
@@ -119,9 +120,19 @@ def run_gross_frequency(p: ParameterSet, settings: dict) -> ExperimentResult:
     if not settings["f_min_hz"] * 10 <= settings["f_max_hz"]:
         raise SettingError(f"f_min_hz = {settings['f_min_hz']}, f_max_hz = "
                            f"{settings['f_max_hz']}: the range must span at least a decade")
-    f = np.logspace(np.log10(settings["f_min_hz"]), np.log10(settings["f_max_hz"]), 400)
-    mag, phase, fm = response.position_response(servo_loop(q, contact=False), f)
-    notes = [f"TG = {q.TG:.4g}, PG = {q.PG:.4g}.",
+    if q.plant == "nonlinear":
+        # The nonlinear plant's response depends on the amplitude: measured, as on the rig.
+        f = np.logspace(np.log10(settings["f_min_hz"]), np.log10(settings["f_max_hz"]),
+                        settings["n_measured"])
+        amp = settings["amplitude_rad"]
+        mag, phase, fm = measured_position_response(q, f, amp)
+        how = [f"Nonlinear plant: measured with a {amp:g} rad sine command at {len(f)} "
+               "frequencies (the engine's simulated response, not a linearization)."]
+    else:
+        f = np.logspace(np.log10(settings["f_min_hz"]), np.log10(settings["f_max_hz"]), 400)
+        mag, phase, fm = response.position_response(servo_loop(q, contact=False), f)
+        how = []
+    notes = [f"TG = {q.TG:.4g}, PG = {q.PG:.4g}.", *how,
              "The rig measured a 5.2 Hz bandwidth, -90 deg at 4.5 Hz and -20 dB/decade "
              "roll-off; the thesis blames unchecked valve data and a strip-chart reading of "
              "wH and zH for the model being slower."]
@@ -165,4 +176,8 @@ register(name="gross-frequency",
          settings=(ZETA,
                    Setting("f_min_hz", 0.1, "Hz", "lowest frequency", low=1e-3, high=1e3),
                    Setting("f_max_hz", 20.0, "Hz", "highest frequency", low=1e-2,
-                           high=1e4)))(run_gross_frequency)
+                           high=1e4),
+                   Setting("amplitude_rad", 0.01, "rad", "sine command amplitude (the "
+                           "nonlinear plant's measured response)", low=1e-6, high=3.2),
+                   Setting("n_measured", 30, "", "frequencies measured (nonlinear plant)",
+                           kind="int", low=4, high=400)))(run_gross_frequency)

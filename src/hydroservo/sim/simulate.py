@@ -13,7 +13,7 @@ from ..computer.interface import FeelController
 from ..errors import LimitError, PhysicalRangeError, SimulationDivergedError
 from .hybrid import CONTACT, FREE, HybridModel, Mode
 from .kernel import CONTROLLER_FEEL, CONTROLLER_NONE, DIVERGED, RK4_NORM, run_steps
-from .servo import describe_violation, servo_violation
+from .servo import RK4_RATE_STEP, describe_violation, servo_violation
 
 __all__ = ["Scenario", "Simulation", "simulate"]
 
@@ -295,7 +295,10 @@ def kernel_arguments(model: HybridModel, dt: float, schedule=None,
     """
     model.check_stable()
     Estep, Esub, n_sub = model.tables(dt)
-    n_rk = (max(1, math.ceil(dt * model.norm / RK4_NORM)) if rk4_step_s is None
+    # The nonlinear plant's step rule (docs/nonlinear.md): h ||M|| <= RK4_RATE_STEP for the
+    # loop's linear part here, and the plant's own rates step by step (servo_substeps).
+    norm_step = RK4_NORM if model.physics is None else RK4_RATE_STEP
+    n_rk = (max(1, math.ceil(dt * model.norm / norm_step)) if rk4_step_s is None
             else max(1, round(dt / rk4_step_s)))
     plant = (Estep, Esub, n_sub, n_rk, model.M, model.M_balanced, model.scale, model.guards,
              model.guard_slopes, model.n_guards, model.guard_target, model.guard_clamp,
