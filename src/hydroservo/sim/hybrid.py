@@ -81,6 +81,9 @@ class HybridModel:
     physics: PhysicsCoefficients | None = None
     phys_idx: np.ndarray = field(default_factory=lambda: empty_physics()[0])
     phys_par: np.ndarray = field(default_factory=lambda: empty_physics()[1])
+    #: The nonlinear plant's step rule reads the loop's stiffest mode, 1/s: the largest
+    #: |eigenvalue| of the linear model's modes (the plant's own rates are added per step).
+    stiffest_rate: float = 0.0
     _tables: dict = field(default_factory=dict, repr=False)
 
     @property
@@ -294,15 +297,16 @@ def _nonlinear(p: ParameterSet, loop: str, breakaway_lb: float | None,
         Mb[k] = M[k] * s[None, :] / s[:, None]
     names = states + base.inputs
     idx = np.array([names.index(name) for name in PHYSICS_STATES], dtype=np.int64)
-    # The RK4 step of the loop's linear part keeps the linear model's norm (its hydraulic
-    # rows included); the plant's own rates set the rest, step by step (servo_substeps).
+    # The step rule: the loop's stiffest mode is the linear model's (its hydraulic rows
+    # included); the plant's own rates are added step by step (servo_substeps).
+    stiffest = max(float(np.max(np.abs(np.linalg.eigvals(m[:n, :n])))) for m in base.M)
     return HybridModel(states, base.inputs, base.outputs + ("P1", "P2"), base.modes, M, C,
                        widen(base.guards), base.n_guards, base.guard_target,
                        np.where(base.guard_clamp >= n, base.guard_clamp + 1, base.guard_clamp),
                        base.guard_value, widen(base.nl_b), widen(base.nl_c), base.nl_law, scale,
                        Mb, base.norm, params=base.params, allow_unstable=True, loop=loop,
                        breakaway_lb=breakaway_lb, physics=coefficients, phys_idx=idx,
-                       phys_par=coefficients.array)
+                       phys_par=coefficients.array, stiffest_rate=stiffest)
 
 
 @functools.lru_cache(maxsize=64)

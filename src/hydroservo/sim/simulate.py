@@ -295,11 +295,15 @@ def kernel_arguments(model: HybridModel, dt: float, schedule=None,
     """
     model.check_stable()
     Estep, Esub, n_sub = model.tables(dt)
-    # The nonlinear plant's step rule (docs/nonlinear.md): h ||M|| <= RK4_RATE_STEP for the
-    # loop's linear part here, and the plant's own rates step by step (servo_substeps).
-    norm_step = RK4_NORM if model.physics is None else RK4_RATE_STEP
-    n_rk = (max(1, math.ceil(dt * model.norm / norm_step)) if rk4_step_s is None
-            else max(1, round(dt / rk4_step_s)))
+    if rk4_step_s is not None:
+        n_rk = max(1, round(dt / rk4_step_s))
+    elif model.physics is None:
+        n_rk = max(1, math.ceil(dt * model.norm / RK4_NORM))
+    else:
+        # The nonlinear plant's step rule (docs/nonlinear.md): h |lambda| <= RK4_RATE_STEP
+        # for the loop's stiffest mode here, and for the plant's own rates step by step
+        # (servo_substeps).
+        n_rk = max(1, math.ceil(dt * model.stiffest_rate / RK4_RATE_STEP))
     plant = (Estep, Esub, n_sub, n_rk, model.M, model.M_balanced, model.scale, model.guards,
              model.guard_slopes, model.n_guards, model.guard_target, model.guard_clamp,
              model.guard_value, model.nl_b, model.nl_c, np.array(model.nl_law, dtype=float),
