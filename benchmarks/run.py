@@ -20,7 +20,12 @@ Three measurements, all in the same run on the same machine:
     FEEL's integer word operations) and the engine's ns per update against a numpy/BLAS
     matvec loop and a compiled bare matvec loop measured here.
 
-Targets (issue 5): (i) >= 200 x faster, (ii) < 5 s, memory < 1 GiB. A missed target is
+(iv) the nonlinear plant (issue 9, ``plant=nonlinear``): the collision of (i) on it, the
+    engine against ``solve_ivp`` restarted at every update on the same equations (the
+    engine's own right-hand side), and the map of (ii) on it: wall time and memory.
+
+Targets (issue 5): (i) >= 200 x faster, (ii) < 5 s, memory < 1 GiB; (issue 9): (iv) >= 100 x
+faster, the nonlinear map's memory < 1 GiB. A missed target is
 printed as MISSED, never hidden. Timings are the best of several repeats (the machine may
 be shared); the medians are in results.json.
 """
@@ -62,6 +67,8 @@ TARGET_MEMORY_B = 2**30
 #: Issue 13: the digital rig's update, and the 10,000-case map in this process.
 TARGET_NS_PER_UPDATE = 200.0
 TARGET_MAP_FAST_S = 1.0
+#: Issue 9: the nonlinear plant's collision against solve_ivp on its equations.
+TARGET_NONLINEAR_RATIO = 100.0
 
 #: ``rig-collision``'s batch hook as a sweep case function, on its default set (worn).
 collision_chunk = functools.partial(get("rig-collision").batch, None)
@@ -205,6 +212,49 @@ def limit_cycle_map(per_case_solve_ivp_s):
             "F_peak_max_lb": float(table["peak_force_lb"].max())}, table
 
 
+def nonlinear_single():
+    """(iv): the collision of (i) on the nonlinear plant, engine vs solve_ivp restarted at
+    every update on the same equations."""
+    p, _, _, ctrl, _ = _rig()
+    model = build_model(p, "servo", plant="nonlinear")
+    z0 = model.initial_z(inputs={"thB": 0.01})
+    simulate(model, T_END, z0=z0, controller=ctrl)  # warm
+    sim, best, median = _timed(lambda: simulate(model, T_END, z0=z0, controller=ctrl), 20)
+    n_steps = len(sim.t) - 1
+    rows = []
+    for label, method, rtol, atol in (("solve_ivp DOP853 rtol 1e-8", "DOP853", 1e-8, 1e-9),
+                                      ("solve_ivp RK45 default tol", "RK45", 1e-3, 1e-6)):
+        ref, r_best, r_median = _timed(
+            lambda m=method, r=rtol, a=atol: simulate_reference(
+                model, T_END, z0=z0, controller=ctrl, method=m, rtol=r, atol=a), 2)
+        worst, peak = _max_relative_difference(sim, ref)
+        rows.append({"solver": label, "best_s": r_best, "median_s": r_median,
+                     "per_restart_us": r_best / n_steps * 1e6, "max_rel_difference": worst,
+                     "peak_force_rel_difference": peak,
+                     "same_feel_memory": bool(np.array_equal(sim.memory, ref.memory)),
+                     "ratio": r_best / best})
+    return {"n_steps": n_steps, "engine_best_s": best, "engine_median_s": median,
+            "engine_us_per_update": best / n_steps * 1e6, "nz": model.nz,
+            "F_peak_lb": float(sim.output("F").max()), "references": rows}
+
+
+def nonlinear_map():
+    """(iv): the map of (ii) on the nonlinear plant (``plant=nonlinear`` in every case)."""
+    cases = [{**c, "plant": "nonlinear"} for c in _map_cases()]
+    collision_chunk(cases[:4])  # warm
+    tracemalloc.start()
+    t0 = time.perf_counter()
+    table = run_sweep(collision_chunk, cases, chunk_size=1000, progress=False)
+    wall = time.perf_counter() - t0
+    _, traced_peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    maxrss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    errors = int(table["error"].notna().sum()) if "error" in table else 0
+    return {"cases": len(cases), "wall_s_traced": wall, "cases_per_s": len(cases) / wall,
+            "tracemalloc_peak_B": traced_peak, "maxrss_B": maxrss, "errors": errors,
+            "limit_cycles": int(table["limit_cycle"].sum())}
+
+
 def map_on_local_cluster(table):
     """(ii, scale-out): the same map on a LocalCluster of 2 single-threaded workers."""
     cases = _map_cases()
@@ -305,6 +355,13 @@ def targets(res) -> dict[str, bool]:
         "map_under_5_s": m["wall_s"] < TARGET_MAP_S,
         "map_in_process_le_1_s": m["wall_s"] <= TARGET_MAP_FAST_S,
         "memory_under_1_GiB": m["maxrss_B"] < TARGET_MEMORY_B,
+        **({} if "nonlinear" not in res else {
+            "nonlinear_ratio_rtol_1e-8_ge_100": res["nonlinear"]["references"][0]["ratio"]
+            >= TARGET_NONLINEAR_RATIO,
+            "nonlinear_ratio_default_tol_ge_100": res["nonlinear"]["references"][1]["ratio"]
+            >= TARGET_NONLINEAR_RATIO,
+            "nonlinear_map_memory_under_1_GiB": res["nonlinear_map"]["maxrss_B"]
+            < TARGET_MEMORY_B}),
     }
 
 
@@ -384,6 +441,29 @@ def _rows(res) -> list[tuple[str, str, str]]:
         ("engine in the map (wall x threads / updates)",
          f"{w['batch_core_ns_per_update']:.0f} ns", "per update, Python set-up included"),
     ]
+    if "nonlinear" in res:
+        n, nm = res["nonlinear"], res["nonlinear_map"]
+        lines += [("(iv) the nonlinear plant (plant=nonlinear): the collision of (i), the map "
+                   "of (ii)", "", ""),
+                  (f"engine (RK4 by the step rule, nz {n['nz']})",
+                   f"{n['engine_best_s'] * 1e3:.2f} ms",
+                   f"{n['engine_us_per_update']:.1f} us/update; peak F {n['F_peak_lb']:.1f} lbf")]
+        for ref, key in zip(n["references"], ("nonlinear_ratio_rtol_1e-8_ge_100",
+                                              "nonlinear_ratio_default_tol_ge_100"),
+                            strict=True):
+            lines.append((f"{ref['solver']}, restarted at every update",
+                          f"{ref['best_s'] * 1e3:.0f} ms",
+                          f"{ref['ratio']:.0f} x slower (target >= "
+                          f"{TARGET_NONLINEAR_RATIO:.0f} x: {_verdict(met[key])}); max rel "
+                          f"diff {ref['max_rel_difference']:.1e}"))
+        lines.append(("10,000-case nonlinear map (rig-collision hook)",
+                      f"{nm['wall_s_traced']:.1f} s",
+                      f"{nm['cases_per_s']:,.0f} cases/s (tracemalloc on); {nm['errors']} "
+                      f"errors, {nm['limit_cycles']} LC"))
+        lines.append(("peak memory after it (process maxrss / traced)",
+                      f"{nm['maxrss_B'] / 2**20:.0f} MiB",
+                      f"{nm['tracemalloc_peak_B'] / 2**20:.0f} MiB traced; target < 1 GiB: "
+                      f"{_verdict(met['nonlinear_map_memory_under_1_GiB'])}"))
     return lines
 
 
@@ -431,6 +511,8 @@ def main(argv: list[str] | None = None) -> int:
     if not skip_cluster:
         res["cluster"] = map_on_local_cluster(table)
     res["work"] = work_per_update(res["single"], res["map"])
+    res["nonlinear"] = nonlinear_single()
+    res["nonlinear_map"] = nonlinear_map()
     res["targets"] = targets(res)
     res["table"] = report(res)
     RESULTS.write_text(json.dumps(res, indent=2) + "\n", encoding="utf-8")
