@@ -234,6 +234,11 @@ def test_plant_is_a_parameter_every_simulation_follows():
     nl = run_experiment("collision-passive", overrides={"plant": "nonlinear"})
     assert nl.parameters["plant"] == "nonlinear" and lin.parameters["plant"] == "linear"
     assert nl.metrics["peak_force_lb"] != lin.metrics["peak_force_lb"]
+    step = run_experiment("gross-step", overrides={"plant": "nonlinear", "amplitude_rad": "0.2"})
+    assert "Nonlinear plant" in step.notes[0]
+    assert step.metrics["peak_pressure_psi"] < NOMINAL.Ps
+    with pytest.raises(PhysicalRangeError, match="cavitation"):
+        run_experiment("gross-step", overrides={"plant": "nonlinear"})
 
 
 def test_the_measured_response_of_the_linear_plant_is_its_transfer_function():

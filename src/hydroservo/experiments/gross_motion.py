@@ -102,16 +102,31 @@ def run_gross_step(p: ParameterSet, settings: dict) -> ExperimentResult:
         traces={"step": {"t_s": exact.t, "thc_rad": np.full_like(th, amp), "th_rad": th,
                          "th_rk4_rad": th_rk4, "th_dot_rad_s": exact.state("th_dot"),
                          "dP_psi": dP, "i_mA": exact.output("i")}},
-        notes=[f"TG = {q.TG:.4g}, PG = {q.PG:.4g}. RK4 (the thesis's integrator; step "
-               + ("chosen fine enough for round-off" if rk4_step is None
-                  else f"{rk4_step:g} s") +
-               f") and the exact transition agree to {diff:.1e} of the step.",
-               "With the pressure and current limits of the parameter set."
-               if settings["limits"] else
-               "Linear model, as the thesis simulated it: the peak pressure and current show "
-               "how far a real rig would saturate on this step (--set limits=true keeps the "
-               "pressure limit).", *beyond_note],
+        notes=_step_notes(q, settings, rk4_step, diff, beyond_note),
     )
+
+
+def _step_notes(q: ParameterSet, settings: dict, rk4_step, diff: float, beyond_note: list
+                ) -> list[str]:
+    """The notes of gross-step: how it was integrated, and which plant."""
+    if q.plant == "nonlinear":
+        return [f"TG = {q.TG:.4g}, PG = {q.PG:.4g}. Nonlinear plant (docs/nonlinear.md): "
+                "RK4 by its step rule in both runs"
+                + ("" if rk4_step is None else f" (the second at most {rk4_step:g} s)")
+                + f", which agree to {diff:.1e} of the step; the pressure is bounded by the "
+                "supply, not clamped.",
+                "With the spool travel limit (current_limit_mA) of the parameter set."
+                if settings["limits"] else "No spool travel limit (--set limits=true keeps "
+                "the set's current_limit_mA)."]
+    return [f"TG = {q.TG:.4g}, PG = {q.PG:.4g}. RK4 (the thesis's integrator; step "
+            + ("chosen fine enough for round-off" if rk4_step is None
+               else f"{rk4_step:g} s") +
+            f") and the exact transition agree to {diff:.1e} of the step.",
+            "With the pressure and current limits of the parameter set."
+            if settings["limits"] else
+            "Linear model, as the thesis simulated it: the peak pressure and current show "
+            "how far a real rig would saturate on this step (--set limits=true keeps the "
+            "pressure limit).", *beyond_note]
 
 
 def run_gross_frequency(p: ParameterSet, settings: dict) -> ExperimentResult:
