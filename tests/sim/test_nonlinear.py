@@ -267,3 +267,11 @@ def test_gross_frequency_on_the_nonlinear_plant_is_measured_at_an_amplitude():
     _, _, linear = position_response(hs.servo_loop(q), f)
     for key in ("bandwidth_hz", "phase90_hz"):
         assert np.isclose(small.metrics[key], linear[key], rtol=2e-3), key
+
+
+def test_an_experiment_that_needs_the_linear_equilibrium_refuses_the_nonlinear_plant():
+    from hydroservo.errors import SettingError
+
+    model = build_model(NOMINAL, plant="nonlinear")
+    with pytest.raises(SettingError, match="plant"):
+        model.equilibrium(model.modes[1])

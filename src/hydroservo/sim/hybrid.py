@@ -13,7 +13,7 @@ import numpy as np
 import scipy.linalg
 
 from ..computer.interface import DEFAULT_INTERFACE, RigInterface
-from ..errors import UnstableDesignError
+from ..errors import SettingError, UnstableDesignError
 from ..model.control_laws import ForceLaw
 from ..model.loops import fine_loop, servo_loop
 from ..model.physics import PhysicsCoefficients, physics_coefficients
@@ -190,8 +190,10 @@ class HybridModel:
             ``z`` with the states solving ``A x + B u = 0`` in that mode.
         """
         if self.physics is not None:
-            raise ValueError("equilibrium() solves the linear modes; the nonlinear plant's "
-                             "rest state needs a run (simulate it from rest)")
+            raise SettingError("plant = nonlinear: this starts from the linear modes' "
+                               "equilibrium (equilibrium() solves A x + B u = 0), which the "
+                               "nonlinear plant does not have in closed form; run it with "
+                               "plant=linear, or simulate the nonlinear plant from rest")
         M = self.M[self.mode_index(mode)]
         n = len(self.states)
         z = self.initial_z(inputs=inputs)
