@@ -11,6 +11,7 @@ import numpy as np
 from ..analysis import poles as pl
 from ..analysis import response
 from ..analysis import rootlocus as rl
+from ..analysis.measured import measured_position_response
 from ..design import rules
 from ..errors import SettingError
 from ..model.loops import servo_loop
@@ -101,16 +102,31 @@ def run_gross_step(p: ParameterSet, settings: dict) -> ExperimentResult:
         traces={"step": {"t_s": exact.t, "thc_rad": np.full_like(th, amp), "th_rad": th,
                          "th_rk4_rad": th_rk4, "th_dot_rad_s": exact.state("th_dot"),
                          "dP_psi": dP, "i_mA": exact.output("i")}},
-        notes=[f"TG = {q.TG:.4g}, PG = {q.PG:.4g}. RK4 (the thesis's integrator; step "
-               + ("chosen fine enough for round-off" if rk4_step is None
-                  else f"{rk4_step:g} s") +
-               f") and the exact transition agree to {diff:.1e} of the step.",
-               "With the pressure and current limits of the parameter set."
-               if settings["limits"] else
-               "Linear model, as the thesis simulated it: the peak pressure and current show "
-               "how far a real rig would saturate on this step (--set limits=true keeps the "
-               "pressure limit).", *beyond_note],
+        notes=_step_notes(q, settings, rk4_step, diff, beyond_note),
     )
+
+
+def _step_notes(q: ParameterSet, settings: dict, rk4_step, diff: float, beyond_note: list
+                ) -> list[str]:
+    """The notes of gross-step: how it was integrated, and which plant."""
+    if q.plant == "nonlinear":
+        return [f"TG = {q.TG:.4g}, PG = {q.PG:.4g}. Nonlinear plant (docs/nonlinear.md): "
+                "RK4 by its step rule in both runs"
+                + ("" if rk4_step is None else f" (the second at most {rk4_step:g} s)")
+                + f", which agree to {diff:.1e} of the step; the pressure is bounded by the "
+                "supply, not clamped.",
+                "With the spool travel limit (current_limit_mA) of the parameter set."
+                if settings["limits"] else "No spool travel limit (--set limits=true keeps "
+                "the set's current_limit_mA)."]
+    return [f"TG = {q.TG:.4g}, PG = {q.PG:.4g}. RK4 (the thesis's integrator; step "
+            + ("chosen fine enough for round-off" if rk4_step is None
+               else f"{rk4_step:g} s") +
+            f") and the exact transition agree to {diff:.1e} of the step.",
+            "With the pressure and current limits of the parameter set."
+            if settings["limits"] else
+            "Linear model, as the thesis simulated it: the peak pressure and current show "
+            "how far a real rig would saturate on this step (--set limits=true keeps the "
+            "pressure limit).", *beyond_note]
 
 
 def run_gross_frequency(p: ParameterSet, settings: dict) -> ExperimentResult:
@@ -119,9 +135,19 @@ def run_gross_frequency(p: ParameterSet, settings: dict) -> ExperimentResult:
     if not settings["f_min_hz"] * 10 <= settings["f_max_hz"]:
         raise SettingError(f"f_min_hz = {settings['f_min_hz']}, f_max_hz = "
                            f"{settings['f_max_hz']}: the range must span at least a decade")
-    f = np.logspace(np.log10(settings["f_min_hz"]), np.log10(settings["f_max_hz"]), 400)
-    mag, phase, fm = response.position_response(servo_loop(q, contact=False), f)
-    notes = [f"TG = {q.TG:.4g}, PG = {q.PG:.4g}.",
+    if q.plant == "nonlinear":
+        # The nonlinear plant's response depends on the amplitude: measured, as on the rig.
+        f = np.logspace(np.log10(settings["f_min_hz"]), np.log10(settings["f_max_hz"]),
+                        settings["n_measured"])
+        amp = settings["amplitude_rad"]
+        mag, phase, fm = measured_position_response(q, f, amp)
+        how = [f"Nonlinear plant: measured with a {amp:g} rad sine command at {len(f)} "
+               "frequencies (the engine's simulated response, not a linearization)."]
+    else:
+        f = np.logspace(np.log10(settings["f_min_hz"]), np.log10(settings["f_max_hz"]), 400)
+        mag, phase, fm = response.position_response(servo_loop(q, contact=False), f)
+        how = []
+    notes = [f"TG = {q.TG:.4g}, PG = {q.PG:.4g}.", *how,
              "The rig measured a 5.2 Hz bandwidth, -90 deg at 4.5 Hz and -20 dB/decade "
              "roll-off; the thesis blames unchecked valve data and a strip-chart reading of "
              "wH and zH for the model being slower."]
@@ -165,4 +191,8 @@ register(name="gross-frequency",
          settings=(ZETA,
                    Setting("f_min_hz", 0.1, "Hz", "lowest frequency", low=1e-3, high=1e3),
                    Setting("f_max_hz", 20.0, "Hz", "highest frequency", low=1e-2,
-                           high=1e4)))(run_gross_frequency)
+                           high=1e4),
+                   Setting("amplitude_rad", 0.01, "rad", "sine command amplitude (the "
+                           "nonlinear plant's measured response)", low=1e-6, high=3.2),
+                   Setting("n_measured", 30, "", "frequencies measured (nonlinear plant)",
+                           kind="int", low=4, high=400)))(run_gross_frequency)
