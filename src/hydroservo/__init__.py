@@ -79,6 +79,7 @@ Set-up
 
 from __future__ import annotations
 
+import hashlib
 import importlib
 import os
 import sys
@@ -91,7 +92,10 @@ def numba_cache_dir() -> Path:
     """Where the compiled engine is cached: ``NUMBA_CACHE_DIR``, else the user's cache folder.
 
     numba's default writes beside the sources, which a site-packages install may not allow;
-    a per-version folder in the user's cache works for any install and is dropped with it.
+    a folder in the user's cache works for any install. The folder is named by the version
+    and a digest of the compiled layers' sources: numba checks only the timestamp of a
+    function's own file, so a cached engine would keep the code of a changed module it calls
+    (FEEL, the plant's right-hand side) -- with the digest, any change compiles afresh.
     """
     given = os.environ.get("NUMBA_CACHE_DIR")
     if given:
@@ -102,7 +106,18 @@ def numba_cache_dir() -> Path:
         base = Path.home() / "Library" / "Caches"
     else:
         base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-    return base / "hydroservo" / f"numba-{__version__}"
+    return base / "hydroservo" / f"numba-{__version__}-{_compiled_sources_digest()}"
+
+
+def _compiled_sources_digest() -> str:
+    """A short digest of the sources of the layers that hold numba code (about 1 ms)."""
+    digest = hashlib.blake2b(digest_size=6)
+    root = Path(__file__).parent
+    for layer in ("computer", "model", "sim", "analysis"):
+        for path in sorted((root / layer).glob("*.py")):
+            digest.update(path.name.encode())
+            digest.update(path.read_bytes())
+    return digest.hexdigest()
 
 
 # Before any module compiles (every submodule import runs this file first). numba reads the
