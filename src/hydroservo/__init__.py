@@ -11,6 +11,7 @@ Parameter sets
 Model (python-control named blocks)
     servo_loop -- the analog servo (rate and position loops closed), free or in contact.
     fine_loop -- the servo plus the continuous model of the computer (9 states).
+    valve_loop -- the plant with no analog loops: the valve current is an input.
     rate_loop_open -- the open rate loop of the TG root locus.
     position_loop_open -- the open position loop of the PG root locus.
     fg1_loop_open -- the open direct-force loop of the FG1 root locus.
@@ -32,6 +33,9 @@ Simulation (one engine)
     Scenario -- what to simulate: model, start, inputs, controller, duration.
     Simulation -- what a simulation returns: time, states, modes, outputs.
     FeelController -- the digital computer in the loop (FEEL behind the interface).
+    Feel2Controller -- FEEL2 in the loop, with the safety layer and an injected fault.
+    Fault -- a fault injected at a stated time (stall, A/D, D/A, valve, supply, barrier).
+    fault_scenario -- one case of the fault campaign (all loops in software).
     feel_memory -- FEEL's memory for a held commanded rate (COMRAT word).
     scenarios -- builders of the thesis's runs: step, approach, rig, computer_failure.
 
@@ -101,7 +105,8 @@ if "numba" in sys.modules:
 _HOMES = {
     "load_parameters": "catalog", "ParameterSet": "params",
     "RigInterface": "computer.interface", "FeelController": "computer.interface",
-    "servo_loop": "model.loops", "fine_loop": "model.loops",
+    "servo_loop": "model.loops", "fine_loop": "model.loops", "valve_loop": "model.loops",
+    "Feel2Controller": "sim.faults", "Fault": "sim.faults", "fault_scenario": "sim.campaign",
     "rate_loop_open": "model.loops", "position_loop_open": "model.loops",
     "fg1_loop_open": "model.loops", "fg_loop_open": "model.loops",
     "gross_design": "design.rules", "rate_gain": "design.rules",

@@ -89,6 +89,25 @@ def servo_loop(p: ParameterSet, contact: bool = False) -> ct.StateSpace:
 
 
 @functools.lru_cache(maxsize=256)
+def valve_loop(p: ParameterSet, contact: bool = False) -> ct.StateSpace:
+    """The plant with no analog loops: the valve current is an input (all loops in software).
+
+    The computer closes the position and rate loops and drives the valve through a D/A
+    (FEEL2 with its loops in software, ``docs/feel2.md``); ``i_da`` is that D/A's current.
+
+    Returns
+    -------
+    control.StateSpace
+        Inputs ``i_da`` (mA), ``thB`` (rad), ``F_load`` (lbf); outputs
+        ``th, th_dot, dP, F, i, xs``; states ``th, th_dot, dP, xs, xs_dot``.
+    """
+    driver = ct.ss([], [], [], [[1.0]], inputs="i_da", outputs="i", name="valve_driver")
+    return connect([actuator(p), servovalve(p), force_sensor(p, contact), driver],
+                   ["i_da", "thB", "F_load"], ["th", "th_dot", "dP", "F", "i", "xs"],
+                   "valve")
+
+
+@functools.lru_cache(maxsize=256)
 def fine_loop(p: ParameterSet, contact: bool = True) -> ct.StateSpace:
     """The servo with the computer's force-to-rate integrator (continuous analysis).
 

@@ -20,11 +20,12 @@ from ..computer.interface import FeelController
 from ..errors import SimulationDivergedError, UnstableDesignError
 from ..params import ParameterSet
 from .hybrid import CONTACT, HybridModel, Mode, build_model
-from .kernel import CONTROLLER_FEEL, CONTROLLER_NONE, run_steps
+from .kernel import run_steps
 from .simulate import (
     Scenario,
     Simulation,
     controller_arrays,
+    controller_kind,
     initial_mode,
     kernel_arguments,
     step_of,
@@ -387,6 +388,9 @@ def simulate_batch(model: HybridModel | Sequence[HybridModel | ParameterSet | Sc
     with_ctrl = n_cases > 0 and ctrl_list[0] is not None
     if with_ctrl and len({len(c.memory) for c in ctrl_list}) > 1:
         raise ValueError("the controllers' FEEL memories differ in length")
+    if with_ctrl and len({controller_kind(c) for c in ctrl_list}) > 1:
+        raise ValueError("the controllers run different programs (FEEL, FEEL2): batch "
+                         "cases of one program")
 
     n_steps = int(round(t_end / dt))
     n_rec = n_steps // record_every + 1 if (names or full) else 0
@@ -410,7 +414,8 @@ def simulate_batch(model: HybridModel | Sequence[HybridModel | ParameterSet | Sc
     full_z = np.full((n_cases, n_rec, nz), np.nan) if full else None
     full_mode = np.zeros((n_cases, n_rec), dtype=np.int64) if full else None
 
-    noisy = with_ctrl and any(c.interface.noise_lb > 0 for c in ctrl_list)
+    noisy = with_ctrl and any(c.interface.noise_lb > 0 or getattr(c, "fault", None) is not None
+                              for c in ctrl_list)
     per_case = 8 * (len(names) * n_rec + (n_steps + 1 if noisy else 0) + nz + 64)
     if chunk_size is not None and not (isinstance(chunk_size, int | np.integer)
                                        and chunk_size >= 1):
@@ -444,7 +449,7 @@ def simulate_batch(model: HybridModel | Sequence[HybridModel | ParameterSet | Sc
                 c_sig, c_z, c_mode, c_zend, c_mend, c_done, c_mem = chunk
                 steps[idx], mode_end[idx], z_end[idx] = c_done, c_mend, c_zend
                 if memory_end is not None:
-                    memory_end[idx] = c_mem
+                    memory_end[idx] = c_mem[:, :memory_end.shape[1]]
                 if full:
                     full_z[idx], full_mode[idx] = c_z, c_mode
                 chunk_signals = {name: c_sig[:, s, :] for s, name in enumerate(names)}
@@ -533,7 +538,7 @@ def _run_chunk(model, idx, z0s, ctrl_list, with_ctrl, noisy, mode, n_steps, dt, 
     z_end = np.zeros((n, nz))
     mode_end = np.zeros(n, dtype=np.int64)
     done = np.zeros(n, dtype=np.int64)
-    controller = CONTROLLER_FEEL if with_ctrl else CONTROLLER_NONE
+    controller = controller_kind(ctrl_list[idx[0]]) if with_ctrl else controller_kind(None)
     cases = np.arange(n, dtype=np.int64)
     ctrl_pick = cases if with_ctrl else np.zeros(n, dtype=np.int64)
     noise_pick = cases if noisy else np.zeros(n, dtype=np.int64)

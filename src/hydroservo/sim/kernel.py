@@ -14,9 +14,10 @@ import numpy as np
 
 from ..computer.interface import feel_update
 from ..model.control_laws import force_law_scalar
+from .faults import feel2_engine_update
 
-__all__ = ["CONTROLLER_FEEL", "CONTROLLER_NONE", "DIVERGED", "RK4_NORM", "TAYLOR_TERMS",
-           "is_compiled", "run_steps", "settle_mode"]
+__all__ = ["CONTROLLER_FEEL", "CONTROLLER_FEEL2", "CONTROLLER_NONE", "DIVERGED", "RK4_NORM",
+           "TAYLOR_TERMS", "is_compiled", "run_steps", "settle_mode"]
 
 TAYLOR_TERMS = 24
 
@@ -400,9 +401,28 @@ def _settle_known(z, mode, G, GM, n_g, g_target, g_clamp, g_value, g, dg, scale)
     return mode
 
 
-#: Controller kinds of :func:`run_steps`: none (continuous experiments) or FEEL.
+#: Controller kinds of :func:`run_steps`: none (continuous experiments), FEEL, or FEEL2 with
+#: the safety layer and a fault (:mod:`hydroservo.sim.faults`).
 CONTROLLER_NONE = 0
 CONTROLLER_FEEL = 1
+CONTROLLER_FEEL2 = 2
+
+
+@numba.njit(cache=True)
+def _settle_written(z, mode, linear, known, G, GM, n_g, g_target, g_clamp, g_value, g0, dg0,
+                    s0):
+    """The mode after the controller wrote ``z`` (as the FEEL branch settles it), and
+    whether ``g0, dg0, s0`` hold the guards of that mode at ``z``."""
+    if linear:
+        if not known:
+            _guard_rows(G, GM, mode, n_g[mode], z, g0, dg0, s0)
+            known = True
+        for j in range(n_g[mode]):
+            if g0[j] > 1e-12 * s0[j]:
+                return _settle_known(z, mode, G, GM, n_g, g_target, g_clamp, g_value, g0,
+                                     dg0, s0), True
+        return mode, True
+    return settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value), known
 
 
 @numba.njit(cache=True)
@@ -427,7 +447,9 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
         ``sched_step, sched_index, sched_value``: held inputs written at given steps.
     controller : tuple
         ``kind, ctrl_int, ctrl_real, mem, io, noise, F_row`` (:data:`CONTROLLER_FEEL`: FEEL
-        through :func:`hydroservo.computer.interface.feel_update` at every step).
+        through :func:`hydroservo.computer.interface.feel_update` at every step;
+        :data:`CONTROLLER_FEEL2`: :func:`hydroservo.sim.faults.feel2_engine_update`, its
+        arrays packed by :meth:`~hydroservo.sim.faults.Feel2Controller.engine_arrays`).
     recorder : tuple
         ``rec_every, rec_z, rec_mode``: keep every ``rec_every``-th step (0: none).
     use_rk4 : bool
@@ -510,6 +532,12 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
                                          dg0, s0)
             else:
                 mode = settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value)
+        elif kind == CONTROLLER_FEEL2:
+            if feel2_engine_update(mem, io, z, mode, k, k * h, noise[k], F_row, ctrl_int,
+                                   ctrl_real) or thc_read:
+                known = False
+            mode, known = _settle_written(z, mode, linear, known, G, GM, n_g, g_target,
+                                          g_clamp, g_value, g0, dg0, s0)
         if rec_every > 0 and k % rec_every == 0 and n_rec < rec_z.shape[0]:
             for c in range(nz):
                 rec_z[n_rec, c] = z[c]

@@ -11,8 +11,16 @@ import numpy as np
 from ..computer import feel
 from ..computer.interface import FeelController
 from ..errors import LimitError, SimulationDivergedError
+from .faults import Feel2Controller
 from .hybrid import CONTACT, FREE, HybridModel, Mode
-from .kernel import CONTROLLER_FEEL, CONTROLLER_NONE, DIVERGED, RK4_NORM, run_steps
+from .kernel import (
+    CONTROLLER_FEEL,
+    CONTROLLER_FEEL2,
+    CONTROLLER_NONE,
+    DIVERGED,
+    RK4_NORM,
+    run_steps,
+)
 
 __all__ = ["Scenario", "Simulation", "simulate"]
 
@@ -201,7 +209,11 @@ def simulate(model: HybridModel | Scenario, t_end: float | None = None,
         raise ValueError(f"method must be 'exact' or 'rk4', not {method!r}")
     if record_every < 0:
         raise ValueError(f"record_every = {record_every}: 0 (the end only) or more")
-    if controller is not None and "thc" not in model.inputs:
+    if controller is not None and getattr(controller, "da_input", "thc") not in model.inputs:
+        raise ValueError(f"the controller's D/A drives {controller.da_input}: it needs "
+                         f"build_model(p, {controller.model_loop!r})")
+    if controller is not None and not hasattr(controller, "da_input") \
+            and "thc" not in model.inputs:
         raise ValueError("the digital controller sets the position command thc: it needs the "
                          "analog servo model, build_model(p, 'servo')")
     n_steps = int(round(t_end / dt))
@@ -216,8 +228,7 @@ def simulate(model: HybridModel | Scenario, t_end: float | None = None,
     rec_z = np.zeros((n_rec, model.nz))
     rec_mode = np.zeros(n_rec, dtype=np.int64)
     ctrl_int, ctrl_real, mem, io, noise = controller_arrays(model, controller, n_steps)
-    ctrl = (CONTROLLER_FEEL if controller else CONTROLLER_NONE, ctrl_int, ctrl_real, mem, io,
-            noise, F_row)
+    ctrl = (controller_kind(controller), ctrl_int, ctrl_real, mem, io, noise, F_row)
     done, mode_end, n_got = run_steps(z, m0, n_steps, dt, plant, sched, ctrl,
                                       (rec_every, rec_z, rec_mode), method == "rk4")
     if done < n_steps:
@@ -299,9 +310,18 @@ def controller_arrays(model: HybridModel, controller: FeelController | None, n_s
     if controller is None:
         return (np.zeros(7, dtype=np.int64), np.zeros(5), np.zeros(1, dtype=np.int64),
                 np.zeros(feel.IO_SIZE, dtype=np.int64), np.zeros(n_steps + 1))
+    if isinstance(controller, Feel2Controller):
+        return controller.engine_arrays(model, n_steps)
     mem, io = controller.started()
     return (controller.int_row(model.index("thc")), controller.real_row(), mem, io,
             controller.noise(n_steps + 1))
+
+
+def controller_kind(controller: FeelController | None) -> int:
+    """The kernel's controller kind for a controller (none, FEEL or FEEL2)."""
+    if controller is None:
+        return CONTROLLER_NONE
+    return CONTROLLER_FEEL2 if isinstance(controller, Feel2Controller) else CONTROLLER_FEEL
 
 
 def step_of(controller: FeelController | None, dt: float | None) -> float:

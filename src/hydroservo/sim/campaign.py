@@ -1,0 +1,107 @@
+"""The fault campaign's cases: FEEL2 with all loops in software meeting a barrier, a fault
+injected in contact or in free motion, with or without the safety layer. ``docs/safety.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..computer.feel2_interface import SuccessorInterface
+from ..computer.safety import SafetyConfig
+from ..computer.scaling import comrat_for_rate, feel_memory, shift_for_fg
+from ..errors import ParameterError
+from ..params import ParameterSet
+from .faults import FAULTS, Fault, Feel2Controller
+from .hybrid import build_model
+from .simulate import Scenario
+
+__all__ = ["SITUATIONS", "CampaignSetup", "fault_scenario"]
+
+#: The two situations a fault meets: pressing on the barrier, or moving towards it.
+SITUATIONS = ("contact", "free motion")
+
+
+@dataclass(frozen=True)
+class CampaignSetup:
+    """The run every case of a fault campaign shares (:func:`fault_scenario`).
+
+    Attributes
+    ----------
+    update_hz : float
+        FEEL2's update rate (the all-software loops run at most about 1100 updates/s).
+    rate_rad_s : float
+        The commanded rate towards the barrier, rad/s.
+    barrier_rad : float
+        Where the barrier is (the arm starts at 0), rad.
+    duration_s : float
+        Length of every run, s.
+    contact_fault_s, free_fault_s : float
+        When the fault starts in contact (the force settled) and in free motion (before
+        the arm reaches the barrier), s.
+    """
+
+    update_hz: float = 1000.0
+    rate_rad_s: float = 0.03
+    barrier_rad: float = 0.01
+    duration_s: float = 1.5
+    contact_fault_s: float = 0.8
+    free_fault_s: float = 0.1
+
+    def __post_init__(self):
+        for name in ("update_hz", "rate_rad_s", "barrier_rad", "duration_s"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise ParameterError(name, v, "must be a finite number > 0")
+        for name in ("contact_fault_s", "free_fault_s"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and 0 <= v < self.duration_s):
+                raise ParameterError(name, v, f"must lie in 0 .. duration_s = "
+                                     f"{self.duration_s:g} s")
+
+    def fault_s(self, situation: str) -> float:
+        """The fault's time in a situation."""
+        if situation not in SITUATIONS:
+            raise ParameterError("situation", situation,
+                                 f"must be one of {', '.join(SITUATIONS)}")
+        return self.contact_fault_s if situation == "contact" else self.free_fault_s
+
+
+def fault_scenario(p: ParameterSet, fault: str, situation: str, protected: bool,
+                   setup: CampaignSetup | None = None,
+                   protection: SafetyConfig | None = None) -> Scenario:
+    """One case of a fault campaign: FEEL2 with all loops in software, and a fault.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        The plant (its pressure and current limits apply); the software loops' gains are
+        its PG, TG, wF, wD, wG; FEEL's FG the nearest force shift to its FG.
+    fault : str
+        One of :data:`~hydroservo.sim.faults.FAULTS`.
+    situation : {"contact", "free motion"}
+    protected : bool
+        Whether the safety layer runs.
+    setup : CampaignSetup, optional
+    protection : SafetyConfig, optional
+        The safety layer when protected (default :class:`SafetyConfig`).
+
+    Returns
+    -------
+    Scenario
+    """
+    setup = CampaignSetup() if setup is None else setup
+    at_s = setup.fault_s(situation)
+    rig = p.interface.replace(update_hz=setup.update_hz)
+    rig = rig.replace(force_shift=shift_for_fg(p.FG, rig, rig.update_hz).setting)
+    successor = SuccessorInterface(rig=rig, software_loops=True, PG=p.PG, TG=p.TG, wF=p.wF,
+                                   wD=p.wD, wG=p.wG)
+    comrat = comrat_for_rate(setup.rate_rad_s, rig, rig.update_hz).setting
+    mem = feel_memory(comrat, setup.duration_s, rig.update_hz)
+    guard = (protection if protection is not None else SafetyConfig()) if protected \
+        else SafetyConfig(enabled=False)
+    ctrl = Feel2Controller(rig, mem, successor=successor, safety=guard,
+                           fault=Fault(fault if fault in FAULTS else fault, at_s))
+    model = build_model(p.replace(FG=0.0, FG1=0.0), "valve")
+    z0 = model.initial_z(inputs={"thB": setup.barrier_rad})
+    return Scenario(model, setup.duration_s, None, z0, [], ctrl)
