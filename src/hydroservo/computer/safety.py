@@ -17,7 +17,8 @@ from ..errors import ParameterError
 from .interface import DEFAULT_INTERFACE, RigInterface
 from .pdp9 import is_negative, lrss, negate, tad, to_signed, to_word
 
-__all__ = ["FAULT_NAMES", "SafetyConfig", "initial_safety_state", "safety_update"]
+__all__ = ["FAULT_NAMES", "SafetyConfig", "initial_safety_state", "motion_check",
+           "safety_update"]
 
 # Faults, in the order the checks run.
 FAULT_NONE = 0
@@ -28,8 +29,10 @@ FAULT_OUT_OF_RANGE = 4
 FAULT_STUCK = 5
 FAULT_JUMP = 6
 FAULT_FORCE_LIMIT = 7
+FAULT_FOLLOWING = 8   # the loops in software: position error beyond what contact explains
+FAULT_OVERSPEED = 9   # the loops in software: the tachometer beyond the fastest motion
 FAULT_NAMES = ("none", "watchdog", "not finite", "saturated", "out of range", "stuck",
-               "jump", "force limit")
+               "jump", "force limit", "following error", "overspeed")
 
 #: IEC 60204-1 stop categories.
 STOP_0 = 0  # remove power now: null the valve
@@ -48,8 +51,10 @@ C_STUCK_FLOOR = 7     # |F| counts below which an unchanged reading is plausible
 C_JUMP = 8            # largest plausible change of F in one update, counts
 C_STOP_UPDATES = 9    # category 1: updates of controlled stop before the valve is nulled
 C_READ_SHIFT = 10
-C_CATEGORY = 11       # 8 slots: category per fault code
-CFG_SIZE = C_CATEGORY + len(FAULT_NAMES)
+C_CATEGORY = 11       # one slot per fault code: its category
+C_FOLLOW = C_CATEGORY + len(FAULT_NAMES)  # following-error limit, UPCOM units (0: off)
+C_SPEED = C_FOLLOW + 1                    # overspeed limit, tach counts (0: off)
+CFG_SIZE = C_SPEED + 1
 
 # --- state layout ---------------------------------------------------------------------------
 S_FAULT = 0          # first fault (code), 0 while running
@@ -190,6 +195,24 @@ def safety_update(state, cfg, ran, adrb, finite, da_word):
     return state[S_HELD_WORD], state[S_VALVE_ON]
 
 
+@numba.njit(cache=True)
+def motion_check(state, cfg, error, tach):
+    """The checks the loops in software make possible, before :func:`safety_update`.
+
+    ``error`` is the position error word ``UPCOM - POS`` and ``tach`` the tachometer word of
+    this update (FEEL2's ``ext``). A position error beyond ``cfg[C_FOLLOW]`` means the arm
+    is held by more force than the reading shows (a lost reading in contact); a rate beyond
+    ``cfg[C_SPEED]`` a motion the program never commands (a valve driven open). Each trips
+    its fault; a limit of 0 is off, and so is the whole layer when it is disabled.
+    """
+    if cfg[C_ENABLED] == 0:
+        return
+    if cfg[C_FOLLOW] > 0 and _above(_mag(error), cfg[C_FOLLOW]):
+        _trip(state, cfg, FAULT_FOLLOWING)
+    if cfg[C_SPEED] > 0 and _above(_mag(tach), cfg[C_SPEED]):
+        _trip(state, cfg, FAULT_OVERSPEED)
+
+
 def _f(unit, doc, low=None, high=None, kind="float"):
     return {"unit": unit, "doc": doc, "low": low, "high": high, "kind": kind}
 
@@ -217,6 +240,13 @@ class SafetyConfig:
         The largest plausible change of the force reading in one update, lbf.
     stop_s : float
         Category 1: controlled stop before the valve is nulled, s.
+    following_error_rad : float
+        With the loops in software: the largest position error, rad (0: not checked).
+    overspeed_rad_s : float
+        With the loops in software: the largest rate the tachometer may read, rad/s (0: not
+        checked).
+    tach_rad_s_per_count : float
+        The tachometer A/D's scale, rad/s per count (FEEL2's interface sets it).
     categories : dict
         Fault name to stop category (0, 1 or 2).
     """
@@ -233,6 +263,11 @@ class SafetyConfig:
     stuck_floor_lb: float = field(default=2.0, metadata=_f("lbf", "stuck force floor", 0.0))
     jump_lb: float = field(default=2.0, metadata=_f("lbf", "largest step per update", 1e-9))
     stop_s: float = field(default=0.1, metadata=_f("s", "controlled stop", 0.0))
+    following_error_rad: float = field(default=0.0, metadata=_f("rad", "following error",
+                                                                0.0))
+    overspeed_rad_s: float = field(default=0.0, metadata=_f("rad/s", "overspeed", 0.0))
+    tach_rad_s_per_count: float = field(default=0.0027, metadata=_f(
+        "rad/s", "tach A/D scale", 1e-12))
     categories: dict = field(default_factory=lambda: {
         "watchdog": STOP_0, "not finite": STOP_1, "saturated": STOP_1,
         "out of range": STOP_1, "stuck": STOP_1, "jump": STOP_1, "force limit": STOP_1})
@@ -287,6 +322,10 @@ class SafetyConfig:
         cfg[C_JUMP] = max(1, self.counts(self.jump_lb))
         cfg[C_STOP_UPDATES] = round(self.stop_s * i.update_hz)
         cfg[C_READ_SHIFT] = i.read_shift
+        cfg[C_FOLLOW] = (max(1, math.floor(self.following_error_rad / i.rad_per_upcom))
+                         if self.following_error_rad > 0 else 0)
+        cfg[C_SPEED] = (max(1, math.floor(self.overspeed_rad_s / self.tach_rad_s_per_count))
+                        if self.overspeed_rad_s > 0 else 0)
         cats = {n: STOP_1 for n in FAULT_NAMES[1:]}
         cats["watchdog"] = STOP_0
         cats.update(self.categories)

@@ -12,11 +12,11 @@ from ..computer.safety import SafetyConfig
 from ..computer.scaling import comrat_for_rate, feel_memory, shift_for_fg
 from ..errors import ParameterError
 from ..params import ParameterSet
-from .faults import FAULTS, Fault, Feel2Controller
+from .faults import Fault, Feel2Controller
 from .hybrid import build_model
 from .simulate import Scenario
 
-__all__ = ["SITUATIONS", "CampaignSetup", "fault_scenario"]
+__all__ = ["SITUATIONS", "CampaignSetup", "campaign_protection", "fault_scenario"]
 
 #: The two situations a fault meets: pressing on the barrier, or moving towards it.
 SITUATIONS = ("contact", "free motion")
@@ -44,7 +44,7 @@ class CampaignSetup:
     update_hz: float = 1000.0
     rate_rad_s: float = 0.03
     barrier_rad: float = 0.01
-    duration_s: float = 1.5
+    duration_s: float = 3.0
     contact_fault_s: float = 0.8
     free_fault_s: float = 0.1
 
@@ -67,6 +67,24 @@ class CampaignSetup:
         return self.contact_fault_s if situation == "contact" else self.free_fault_s
 
 
+def campaign_protection(p: ParameterSet, setup: CampaignSetup | None = None) -> SafetyConfig:
+    """The safety layer the campaign runs when protected: the defaults plus the two checks
+    the loops in software make possible.
+
+    - Following error: the position error that holds the force limit against the barrier
+      at rest, ``F_limit R / (D KS RL PG)`` (the valve's flow balancing the leakage); a
+      larger error with a reading below the limit is a force the reading does not show.
+    - Overspeed: three times the commanded approach rate.
+    - A jump and an overspeed stop in category 0 (null the valve and dump the supply): both
+      can mean the valve or the barrier is gone, where a controlled stop needs both.
+    """
+    setup = CampaignSetup() if setup is None else setup
+    base = SafetyConfig()
+    error = base.limit_lb * p.R / (p.D * p.KS * p.RL * p.PG)
+    return SafetyConfig(following_error_rad=error, overspeed_rad_s=3.0 * setup.rate_rad_s,
+                        categories={**base.categories, "jump": 0, "overspeed": 0})
+
+
 def fault_scenario(p: ParameterSet, fault: str, situation: str, protected: bool,
                    setup: CampaignSetup | None = None,
                    protection: SafetyConfig | None = None) -> Scenario:
@@ -84,7 +102,7 @@ def fault_scenario(p: ParameterSet, fault: str, situation: str, protected: bool,
         Whether the safety layer runs.
     setup : CampaignSetup, optional
     protection : SafetyConfig, optional
-        The safety layer when protected (default :class:`SafetyConfig`).
+        The safety layer when protected (default :func:`campaign_protection`).
 
     Returns
     -------
@@ -98,10 +116,10 @@ def fault_scenario(p: ParameterSet, fault: str, situation: str, protected: bool,
                                    wD=p.wD, wG=p.wG)
     comrat = comrat_for_rate(setup.rate_rad_s, rig, rig.update_hz).setting
     mem = feel_memory(comrat, setup.duration_s, rig.update_hz)
-    guard = (protection if protection is not None else SafetyConfig()) if protected \
-        else SafetyConfig(enabled=False)
+    guard = (protection if protection is not None else campaign_protection(p, setup)) \
+        if protected else SafetyConfig(enabled=False)
     ctrl = Feel2Controller(rig, mem, successor=successor, safety=guard,
-                           fault=Fault(fault if fault in FAULTS else fault, at_s))
+                           fault=Fault(fault, at_s))
     model = build_model(p.replace(FG=0.0, FG1=0.0), "valve")
     z0 = model.initial_z(inputs={"thB": setup.barrier_rad})
     return Scenario(model, setup.duration_s, None, z0, [], ctrl)

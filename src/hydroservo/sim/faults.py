@@ -17,7 +17,7 @@ import numpy as np
 from ..computer import feel, feel2, safety
 from ..computer.feel2_interface import SuccessorInterface
 from ..computer.interface import FeelController, adc_count, adrb_word
-from ..computer.pdp9 import da_field_to_count
+from ..computer.pdp9 import da_field_to_count, negate, tad
 from ..errors import ParameterError
 from ..model.plant import NO_BARRIER_RAD
 
@@ -34,7 +34,7 @@ VALVE_FAULTS = ("valve stuck open", "supply lost")
 
 # ctrl_int: FEEL's 7 words (feel_update's), then these, then the safety layer's cfg.
 I_EXT, I_SAFETY, I_SCRATCH, I_TH, I_THDOT, I_LOOPS, I_FAULT, I_FAULT_STEP, I_PERIOD, \
-    I_THB, I_XS, I_XS_DOT, I_CFG = range(7, 20)
+    I_THB, I_XS, I_XS_DOT, I_DP, I_CFG = range(7, 21)
 # ctrl_real: FEEL's 5 reals, then these.
 R_RAD_PER_UPCOM, R_TACH, R_VALVE_MA = range(5, 8)
 # The scratch words after the safety state: the last force count read, and
@@ -116,7 +116,9 @@ class Feel2Controller(FeelController):
             raise ParameterError("fault", self.fault.name, "acts on the valve current, which "
                                  "the computer drives only with the loops in software")
         self.successor = self.successor.replace(rig=self.interface)
-        self.safety = dataclasses.replace(self.safety, interface=self.interface)
+        self.safety = dataclasses.replace(
+            self.safety, interface=self.interface,
+            tach_rad_s_per_count=self.successor.tach_rad_s_per_count)
 
     @property
     def da_input(self) -> str:
@@ -165,12 +167,12 @@ class Feel2Controller(FeelController):
         packed = np.concatenate([mem, ext, state, np.zeros(X_SIZE, dtype=np.int64)])
         i = self.interface
         idx = {n: (model.index(n) if n in model.states + model.inputs else -1)
-               for n in ("th", "th_dot", "thB", "xs", "xs_dot")}
+               for n in ("th", "th_dot", "thB", "xs", "xs_dot", "dP")}
         head = [model.index(self.da_input), i.force_shift, i.read_shift, i.shftp,
                 self.switches, i.adc_bits, 0]
         tail = [e0, s0, x0, idx["th"], idx["th_dot"], int(self.successor.software_loops),
                 self.fault.code, self.fault_step(), self.fault.every, idx["thB"], idx["xs"],
-                idx["xs_dot"]]
+                idx["xs_dot"], idx["dP"]]
         ctrl_int = np.concatenate([np.array(head + tail, dtype=np.int64), self.safety.cfg()])
         ctrl_real = np.concatenate([self.real_row(), [i.rad_per_upcom,
                                                       self.successor.tach_rad_s_per_count,
@@ -193,8 +195,10 @@ def feel2_engine_update(mem, io, z, mode, k, t, noise_k, F_row, ctrl_int, ctrl_r
     :func:`~hydroservo.computer.feel2.feel2_cycle` unless the fault stops it, then
     :func:`~hydroservo.computer.safety.safety_update`, and writes the D/A's input
     ``z[ctrl_int[0]]``. A stop of category 1 or 2 zeroes the program's rate limit LIMITR
-    (the command holds); a nulled valve (category 0, or the end of category 1) also dumps
-    the supply: the valve passes no flow from then on (its spool at null, its current 0).
+    (the command holds). A nulled valve (category 0, or the end of category 1) cuts the
+    supply and opens a dump valve: the valve passes no flow from then on (its spool at
+    null, its current 0) and the actuator's lines are equalised once (``dP = 0``), then
+    blocked. A lost supply alone (the fault) stops the flow but leaves ``dP``.
 
     Returns
     -------
@@ -248,6 +252,9 @@ def feel2_engine_update(mem, io, z, mode, k, t, noise_k, F_row, ctrl_int, ctrl_r
                                feel.DEFAULT_READ_SHIFT)
         feel2.feel2_cycle(fmem, ext, io, adrb, pos_w, tach_w, ctrl_int[4], ctrl_int[1],
                           ctrl_int[2], ctrl_int[3], True)
+        if loops:
+            safety.motion_check(state, cfg, tad(fmem[feel.UPCOM], negate(ext[feel2.POS])),
+                                ext[feel2.TACH])
     word, valve_on = safety.safety_update(state, cfg, ran, adrb, finite, io[feel.IO_DA2])
     if state[safety.S_CATEGORY] >= 0 and state[safety.S_CATEGORY] != safety.STOP_0:
         fmem[feel.LIMITR] = 0  # the program's controlled stop: no more rate, command held
@@ -263,11 +270,18 @@ def feel2_engine_update(mem, io, z, mode, k, t, noise_k, F_row, ctrl_int, ctrl_r
             value = 511 * ctrl_real[R_VALVE_MA]  # the spool driven fully open, towards contact
         if (active and code == F_SUPPLY) or valve_on == 0:
             if scratch[X_DUMPED] == 0:
+                # No supply (KS -> 0): the valve passes no flow; the spool at null stands
+                # for that, as it adds no flow while the current stays 0.
                 z[ctrl_int[I_XS]] = 0.0
                 z[ctrl_int[I_XS_DOT]] = 0.0
                 scratch[X_DUMPED] = 1
                 jumped = True
-            value = 0.0  # no supply: the valve passes no flow, its spool stays at null
+            if valve_on == 0 and scratch[X_DUMPED] == 1:
+                # The stop's dump valve: the actuator's lines equalised once, then blocked.
+                z[ctrl_int[I_DP]] = 0.0
+                scratch[X_DUMPED] = 2
+                jumped = True
+            value = 0.0
     z[ctrl_int[0]] = value
     return jumped
 

@@ -1,0 +1,103 @@
+"""fault-campaign: every fault, protected and not, as one batch; the verdicts follow the
+definition of safe; protection ends every fault safe; a lost reading needs the limit."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from hydroservo.analysis.faults import CAMPAIGN_FAULTS, campaign_cases, fault_outcome
+from hydroservo.errors import SettingError
+from hydroservo.experiments import get, run_experiment
+from hydroservo.files import to_jsonable
+
+
+@pytest.fixture(scope="module")
+def campaign():
+    return run_experiment("fault-campaign")
+
+
+def test_every_fault_meets_both_situations_with_and_without_protection(campaign):
+    rows = campaign.metrics["rows"]
+    assert len(rows) == len(campaign_cases())
+    seen = {(r["fault"], r["situation"], r["protected"], r["pressure_limit"]) for r in rows}
+    assert len(seen) == len(rows)
+    for fault in CAMPAIGN_FAULTS:
+        situations = ("contact",) if fault == "barrier breaks away" else ("contact",
+                                                                         "free motion")
+        for s in situations:
+            for prot in (True, False):
+                assert (fault, s, prot, True) in seen and (fault, s, prot, False) in seen
+
+
+def test_with_protection_every_fault_ends_safe(campaign):
+    protected = [r for r in campaign.metrics["rows"] if r["protected"]]
+    assert protected and all(r["safe"] for r in protected), [
+        (r["fault"], r["situation"]) for r in protected if not r["safe"]]
+    rating = campaign.metrics["sensor_rating_lb"]
+    assert all(r["peak_force_lb"] < rating and r["time_to_safe_s"] is not None
+               for r in protected)
+
+
+def test_a_lost_force_reading_is_unsafe_without_the_pressure_limit(campaign):
+    rows = campaign.metrics["rows"]
+    rating = campaign.metrics["sensor_rating_lb"]
+    for fault in ("A/D zero", "broken wire"):
+        bare = {(r["situation"], r["pressure_limit"]): r for r in rows
+                if r["fault"] == fault and not r["protected"]}
+        assert not bare["contact", False]["safe"]
+        assert bare["contact", False]["peak_force_lb"] >= rating
+        assert bare["contact", False]["time_to_safe_s"] is None
+        # With the limit the force stops where the limited pressure holds it: safe.
+        assert bare["contact", True]["safe"]
+
+
+def test_verdicts_follow_the_definition(campaign):
+    rating = campaign.metrics["sensor_rating_lb"]
+    for r in campaign.metrics["rows"]:
+        if r["safe"]:
+            assert r["peak_force_lb"] < rating and r["time_to_safe_s"] is not None
+        assert (r["time_to_safe_s"] is None) == ("moving on" in r["final_state"]
+                                                 or "over rating" in r["final_state"])
+
+
+def test_json_rows_carry_the_promised_keys(campaign):
+    text = json.dumps(to_jsonable(campaign.summary()), allow_nan=False)
+    rows = json.loads(text)["metrics"]["rows"]
+    for row in rows:
+        assert {"fault", "protected", "peak_force_lb", "time_to_safe_s", "safe"} <= set(row)
+    assert any(row["time_to_safe_s"] is None for row in rows)
+    assert "rows" in get("fault-campaign").nullable_metrics
+
+
+def test_a_figure_trace_per_dangerous_fault(campaign):
+    dangerous = [r for r in campaign.metrics["rows"] if not r["protected"] and not r["safe"]]
+    assert len(campaign.traces) == len(dangerous) > 0
+    for trace in campaign.traces.values():
+        assert len({len(v) for v in trace.values()}) == 1
+
+
+def test_outcome_of_made_up_traces():
+    t = np.arange(6) * 0.1
+    force = np.array([1.0, 1.0, 200.0, 50.0, 5.0, 5.0])
+    rate = np.array([0.0, 0.0, 0.2, -0.1, 0.0, 0.0])
+    out = fault_outcome(t, force, rate, np.zeros(6), 0.1, 110.0, 0.005)
+    assert out["peak_force_lb"] == 200.0 and not out["safe"]
+    assert out["time_to_safe_s"] == pytest.approx(0.2)  # from 0.3 s on, every record is safe
+    assert out["final_state"] == "at rest, in contact"
+    ok = fault_outcome(t, np.ones(6), -np.ones(6), np.zeros(6), 0.0, 110.0, 0.005)
+    assert ok["safe"] and ok["time_to_safe_s"] == 0.0 and ok["final_state"].startswith(
+        "moving away")
+    never = fault_outcome(t, np.ones(6), np.ones(6), np.zeros(6), 0.0, 110.0, 0.005)
+    assert never["time_to_safe_s"] is None and not never["safe"]
+
+
+def test_refusals():
+    with pytest.raises(SettingError, match="in contact"):
+        run_experiment("fault-campaign", None, {"contact_fault_s": "0.05"})
+    with pytest.raises(SettingError, match="pressure_limit_psi"):
+        run_experiment("fault-campaign", None, {"pressure_limit_psi": "none"})
+    with pytest.raises(Exception, match="update_hz"):
+        run_experiment("fault-campaign", None, {"software_update_hz": "2000"})
