@@ -52,6 +52,9 @@ def run_fault_campaign_experiment(p: ParameterSet, settings: dict) -> Experiment
                 f"{'not ' if r['situation'] == 'contact' else ''}in contact (force "
                 f"{r['force_at_fault_lb']:.3g} lbf), so the {r['situation']} faults would not "
                 "meet that situation: move contact_fault_s, free_fault_s or barrier_rad")
+    for r in rows:  # in the notes and the checks; the table keeps what a reader compares
+        for key in ("fault_s", "final_force_lb", "force_at_fault_lb"):
+            r.pop(key)
     protection = campaign_protection(p, setup)
     protected = [r for r in rows if r["protected"]]
     bare = [r for r in rows if not r["protected"]]

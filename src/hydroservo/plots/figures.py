@@ -7,12 +7,12 @@ from matplotlib.figure import Figure
 
 from ..experiments.registry import ExperimentResult
 from ..thesis import FIGURES as THESIS_FIGURES
-from . import digital, fine, gross
+from . import digital, faults, fine, gross
 
 __all__ = ["FIGURES", "figures_for", "captions_for", "CAPTIONS"]
 
 #: Experiment name -> function of an ExperimentResult returning a list of figures.
-FIGURES = {**gross.FIGURES, **fine.FIGURES, **digital.FIGURES}
+FIGURES = {**gross.FIGURES, **fine.FIGURES, **digital.FIGURES, **faults.FIGURES}
 
 
 def figures_for(result: ExperimentResult) -> list[Figure]:
@@ -79,6 +79,9 @@ CAPTIONS: dict[str, tuple[str, ...]] = {
                         "(X: limit cycle observed on the rig).",),
     "update-rate-stability": ("The largest stable FG against the computer's update rate: "
                               "continuous, sampled-data and digital models.",),
+    "fault-campaign": ("A fault that ends unsafe without protection ({trace}): contact force "
+                       "unprotected and protected, with the sensor's rating and the force "
+                       "limit; the unprotected run's rate and valve current.",),
 }
 
 
