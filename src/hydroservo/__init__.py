@@ -55,6 +55,8 @@ Analysis
     static_contact_stiffness -- the servo's DC contact stiffness F/thc.
     detect_limit_cycle -- is a force trace a sustained oscillation after contact?
     rule_predicts_limit_cycle -- the thesis's 2-LSB rule.
+    run_fault_campaign -- every fault, with and without protection, as one batch; verdicts.
+    software_loop_closed -- the all-software servo as a sampled-data system th/thc.
 
 Experiments, figures
     run_experiment -- run a named experiment of the thesis with --set style overrides.
@@ -124,6 +126,7 @@ _HOMES = {
     "contact_poles": "analysis.poles", "static_contact_stiffness": "analysis.statics",
     "detect_limit_cycle": "analysis.limitcycle",
     "rule_predicts_limit_cycle": "analysis.limitcycle",
+    "run_fault_campaign": "analysis.faults", "software_loop_closed": "analysis.sampled",
     "run_experiment": "experiments", "figures_for": "plots.figures",
 }
 _MODULES = {"scenarios": "sim.scenarios"}

@@ -243,7 +243,8 @@ PIVOTS: dict[str, Pivot] = {
 
 #: Experiment -> the metric whose list indexes its equal-length lists (the swept value).
 INDEX = {"fg1-tradeoff": "fg1_mA_lb", "sensor-stiffness": "kc_lb_rad",
-         "tach-quality": "wF_rad_s", "update-rate-stability": "update_rates_hz"}
+         "tach-quality": "wF_rad_s", "update-rate-stability": "update_rates_hz",
+         "software-loop-stability": "update_rates_hz"}
 
 #: Experiment -> (matrix metrics, row axis, column axis).
 MATRICES = {"limit-cycle-map": (("limit_cycle_fraction", "limit_cycle_amplitude_lb"),

@@ -1,0 +1,82 @@
+"""All loops in software: stability and bandwidth against the update rate,
+``software-loop-stability`` (the sibling of ``update-rate-stability`` for FEEL2's loops).
+
+Numbers from :mod:`hydroservo.analysis.sampled`; reasoning in ``docs/feel2.md``.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..analysis import sampled
+from ..params import ParameterSet
+from ..progress import track
+from .registry import ExperimentResult, Setting, register
+from .settings import number_list
+
+GROUP = "digital computer"
+
+
+def run_software_loop_stability(p: ParameterSet, settings: dict) -> ExperimentResult:
+    """Largest stable PG and TG factors and the bandwidth of the all-software servo against
+    the update rate, by sampled-data analysis and through the engine; the analog loops'
+    for comparison; the update rate that matches the analog bandwidth."""
+    rates = [float(v) for v in number_list(settings["update_rates"], "update_rates",
+                                           "update rates in Hz")]
+    bw_analog = sampled.analog_bandwidth_hz(p)
+    rows = {k: [] for k in ("pg_sampled", "tg_sampled", "pg_engine", "tg_engine", "bw")}
+    for hz in track(rates, "update rates", len(rates), unit="rate"):
+        rows["pg_sampled"].append(sampled.software_max_stable_scale(p, hz, "PG"))
+        rows["tg_sampled"].append(sampled.software_max_stable_scale(p, hz, "TG"))
+        rows["pg_engine"].append(sampled.software_max_stable_scale_engine(p, hz, "PG"))
+        rows["tg_engine"].append(sampled.software_max_stable_scale_engine(p, hz, "TG"))
+        rows["bw"].append(sampled.discrete_bandwidth_hz(sampled.software_loop_closed(p, hz)))
+    tol = settings["match_tolerance"]
+    need = sampled.update_rate_for_bandwidth(p, bw_analog, tol)
+    m = {
+        "update_rates_hz": rates,
+        "pg_factor_sampled": rows["pg_sampled"], "pg_factor_engine": rows["pg_engine"],
+        "tg_factor_sampled": rows["tg_sampled"], "tg_factor_engine": rows["tg_engine"],
+        "bandwidth_software_hz": rows["bw"],
+        "bandwidth_analog_hz": bw_analog,
+        "pg_factor_analog": sampled.analog_max_stable_scale(p, "PG"),
+        "tg_factor_analog": sampled.analog_max_stable_scale(p, "TG"),
+        "update_rate_to_match_analog_hz": None if math.isnan(need) else need,
+    }
+    notes = [
+        "The servo with every loop in software (FEEL2, docs/feel2.md): the plant with no "
+        "analog loops under a zero-order hold of the valve current; PG on the sampled angle, "
+        "the tach lag and the lead/lag on the sampled rate, discretised by Tustin's rule "
+        "(bilinear, no prewarping) as FEEL2 computes them; the valve word written at the "
+        "update that read the samples. Free motion.",
+        "Factors: the largest multiple of the set's PG (TG held) and of its TG (PG held) "
+        "that keeps the loop stable. Sampled: spectral radius 1 (exact discretisation, no "
+        "quantisation, bisection). Engine: FEEL2 in the compiled loop with 18-bit words and "
+        "quantised A/Ds, kicked 5 mrad from its command, over factors 1 to 16 in steps of "
+        "x1.12 (the last stable one); above about 1100 updates/s the PDP-9 cannot run the "
+        "loops, and the engine runs them as on a machine fast enough. Analog: the same loops "
+        "continuous.",
+        f"Bandwidth (-3 dB of th/thc): analog {bw_analog:.4g} Hz; the software servo's "
+        + ", ".join(f"{b:.4g} Hz at {r:g}" for r, b in zip(rates, rows["bw"], strict=True))
+        + " updates/s. "
+        + (f"It matches the analog bandwidth within {100 * tol:g} % from "
+           f"{need:.4g} updates/s up." if not math.isnan(need) else
+           f"It does not come within {100 * tol:g} % of the analog bandwidth by 5000 "
+           "updates/s."),
+    ]
+    return ExperimentResult("software-loop-stability", metrics=m, notes=notes)
+
+
+register(
+    name="software-loop-stability",
+    description="All loops in software (FEEL2): largest stable PG and TG and the bandwidth "
+                "against the update rate, sampled-data and through the engine",
+    settings=(
+        Setting("update_rates", "100,200,500,1000,2000,5000", "", "update rates, Hz, "
+                "comma-separated", kind="str"),
+        Setting("match_tolerance", 0.05, "", "how close the bandwidth must come to the "
+                "analog loops' (a share)", low=0.001, high=0.5),
+    ),
+    nullable_metrics=("update_rate_to_match_analog_hz", "*_factor_engine"),
+    group=GROUP,
+)(run_software_loop_stability)
