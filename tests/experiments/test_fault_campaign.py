@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from hydroservo.analysis.faults import CAMPAIGN_FAULTS, campaign_cases, fault_outcome
-from hydroservo.errors import SettingError
+from hydroservo.errors import SettingError, UnstableDesignError
 from hydroservo.experiments import get, run_experiment
 from hydroservo.files import to_jsonable
 
@@ -101,3 +101,8 @@ def test_refusals():
         run_experiment("fault-campaign", None, {"pressure_limit_psi": "none"})
     with pytest.raises(Exception, match="update_hz"):
         run_experiment("fault-campaign", None, {"software_update_hz": "2000"})
+
+
+def test_unstable_software_loops_are_refused():
+    with pytest.raises(UnstableDesignError, match="spectral radius"):
+        run_experiment("fault-campaign", None, {"TG": "400"})

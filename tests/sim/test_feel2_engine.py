@@ -8,6 +8,7 @@ import pytest
 
 from hydroservo.catalog import NOMINAL
 from hydroservo.computer import safety
+from hydroservo.computer.feel2_interface import SuccessorInterface
 from hydroservo.computer.scaling import comrat_for_rate
 from hydroservo.errors import ParameterError
 from hydroservo.sim.batch import simulate_batch
@@ -110,3 +111,14 @@ def test_what_the_engine_refuses(worn):
     loops = fault_scenario(NOMINAL, "none", "contact", False).controller
     with pytest.raises(ValueError, match="valve"):
         simulate(build_model(NOMINAL.replace(FG=0.0)), 0.01, controller=loops)
+
+
+def test_what_the_computer_cannot_run_is_refused_with_the_physical_gain():
+    with pytest.raises(ParameterError, match=r"'PG' = 3000.*overflows 18 bits at full scale"):
+        SuccessorInterface(software_loops=True, PG=3000.0).ext()
+    with pytest.raises(ParameterError, match=r"'FG1' = 5.0.*overflows 18 bits"):
+        SuccessorInterface(fg1_software=True, FG1=5.0).ext()
+    with pytest.raises(ParameterError, match="outside the 18-bit word"):
+        SuccessorInterface(software_loops=True, pg_shift=18).ext()
+    with pytest.raises(ParameterError, match="update_hz.*cannot meet"):
+        SuccessorInterface(software_loops=True).ext()  # FEEL's 2000 updates/s

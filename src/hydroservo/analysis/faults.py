@@ -11,11 +11,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import ParameterError, UnstableDesignError
 from ..params import ParameterSet
 from ..sim.batch import simulate_batch
 from ..sim.campaign import SITUATIONS, CampaignSetup, campaign_protection, fault_scenario
 from ..sim.faults import FAULTS
+from .sampled import software_loop_closed, spectral_radius
 
 __all__ = ["CAMPAIGN_FAULTS", "CampaignCase", "fault_outcome", "run_fault_campaign"]
 
@@ -118,6 +119,12 @@ def run_fault_campaign(p: ParameterSet, setup: CampaignSetup | None = None,
     if any(c.pressure_limit for c in cases) and p.pressure_limit_psi is None:
         raise ParameterError("pressure_limit_psi", None, "the campaign's cases with the "
                              "pressure limit need the set to have one")
+    radius = spectral_radius(software_loop_closed(p, setup.update_hz))
+    if radius >= 1.0:
+        raise UnstableDesignError(
+            f"the loops in software are unstable at {setup.update_hz:g} updates/s with PG = "
+            f"{p.PG:g} mA/rad and TG = {p.TG:g} mA s/rad (sampled-data spectral radius "
+            f"{radius:.4g} >= 1): a campaign would only show the loop diverge")
     sets = {True: p, False: p.replace(pressure_limit_psi=None)}
     protection = {lim: campaign_protection(q, setup) for lim, q in sets.items()}
     scenarios = [fault_scenario(sets[c.pressure_limit], c.fault, c.situation, c.protected,

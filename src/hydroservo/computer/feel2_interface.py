@@ -105,6 +105,17 @@ def gain_word(name: str, gain: float, full_scale_input: int, shift: int | None =
     return WordGain(gain, int(m), s)
 
 
+def _physical(word_of, name, value, unit, gain, full_scale, shift):
+    """``word_of(name, gain, ...)``, its refusal naming the physical gain the user gave."""
+    try:
+        return word_of(name, gain, full_scale, shift)
+    except ParameterError as exc:
+        if exc.key != name:  # a shift's refusal names the shift
+            raise
+        raise ParameterError(name, value, f"({gain:.4g} valve word units in the computer, "
+                             f"{unit} given) {exc.rule}") from None
+
+
 def _f(unit, doc, low=None, high=None, kind="float"):
     return {"unit": unit, "doc": doc, "low": low, "high": high, "kind": kind}
 
@@ -234,13 +245,15 @@ class SuccessorInterface:
     def fg1_word(self) -> WordGain:
         """FG1 as valve word units per A/D count: multiplier and shift."""
         gain = self.FG1 * self.rig.lb_per_count / self.valve_mA_per_unit
-        return gain_word("FG1", gain, self.full_scale_force_counts, self.fg1_shift)
+        return _physical(gain_word, "FG1", self.FG1, "mA/lbf", gain,
+                         self.full_scale_force_counts, self.fg1_shift)
 
     def pg_word(self) -> WordGain:
         """PG as valve word units per UPCOM unit (error = UPCOM - position read)."""
         gain = self.PG * self.rig.rad_per_upcom / self.valve_mA_per_unit
         # |UPCOM| <= LIMITC's largest sensible value, the position read <= 2048.
-        return gain_word("PG", gain, 0o777 + 2048, self.pg_shift)
+        return _physical(gain_word, "PG", self.PG, "mA/rad", gain, 0o777 + 2048,
+                         self.pg_shift)
 
     def filter_coefficients(self) -> dict[str, float]:
         """The tach lag and the lead/lag by Tustin's rule (no prewarping), real-valued.
