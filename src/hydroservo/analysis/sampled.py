@@ -285,6 +285,27 @@ def _software_closed(Ad, Bd, C, rate, pg):
     return Acl, Bcl, Ccl
 
 
+def _largest_stable(stable, hi):
+    """The largest factor from 1 up to ``hi`` where ``stable`` holds (bisection in log)."""
+    lo = 1.0
+    if not stable(lo):
+        return math.nan
+    if stable(hi):
+        return math.inf
+    return _log_bisect(lo, hi, stable, 60)
+
+
+def _log_bisect(good, bad, is_good, steps):
+    """Bisection in log between a ``good`` and a ``bad`` end (either order): the good end."""
+    for _ in range(steps):
+        mid = math.sqrt(good * bad)
+        if is_good(mid):
+            good = mid
+        else:
+            bad = mid
+    return float(good)
+
+
 def spectral_radius(sys: ct.StateSpace) -> float:
     """The largest eigenvalue magnitude of a discrete system (stable below 1)."""
     return float(np.max(np.abs(np.linalg.eigvals(np.asarray(sys.A, float)))))
@@ -301,19 +322,7 @@ def software_max_stable_scale(p: ParameterSet, update_hz: float, gain: str,
 
     if gain not in ("PG", "TG"):
         raise ValueError(f"gain must be 'PG' or 'TG', not {gain!r}")
-    lo = 1.0
-    if not stable(lo):
-        return math.nan
-    if stable(hi):
-        return math.inf
-    top = hi
-    for _ in range(60):
-        mid = math.sqrt(lo * top)
-        if stable(mid):
-            lo = mid
-        else:
-            top = mid
-    return float(lo)
+    return _largest_stable(stable, hi)
 
 
 def analog_max_stable_scale(p: ParameterSet, gain: str, hi: float = 1e3) -> float:
@@ -327,19 +336,7 @@ def analog_max_stable_scale(p: ParameterSet, gain: str, hi: float = 1e3) -> floa
         poles = np.linalg.eigvals(Acl)
         return bool(np.all(poles.real < 1e-9 * max(1.0, float(np.max(np.abs(poles))))))
 
-    lo = 1.0
-    if not stable(lo):
-        return math.nan
-    if stable(hi):
-        return math.inf
-    top = hi
-    for _ in range(60):
-        mid = math.sqrt(lo * top)
-        if stable(mid):
-            lo = mid
-        else:
-            top = mid
-    return float(lo)
+    return _largest_stable(stable, hi)
 
 
 def discrete_bandwidth_hz(sys: ct.StateSpace, drop_db: float = 3.0) -> float:
@@ -387,14 +384,7 @@ def update_rate_for_bandwidth(p: ParameterSet, target_hz: float, tolerance: floa
         k -= 1
     if k == 0:
         return float(grid[0])
-    a, b = grid[k - 1], grid[k]
-    for _ in range(40):
-        mid = math.sqrt(a * b)
-        if matches(mid):
-            b = mid
-        else:
-            a = mid
-    return float(b)
+    return _log_bisect(grid[k], grid[k - 1], matches, 40)
 
 
 def discrete_peak_db(sys: ct.StateSpace) -> float:
