@@ -9,12 +9,16 @@ from __future__ import annotations
 import math
 
 from ..analysis import sampled
+from ..errors import SettingError
 from ..params import ParameterSet
 from ..progress import track
 from .registry import ExperimentResult, Setting, register
 from .settings import number_list
 
 GROUP = "digital computer"
+
+#: The update rates the experiment accepts (the engine steps every update).
+RATE_RANGE_HZ = (10.0, 20000.0)
 
 
 def run_software_loop_stability(p: ParameterSet, settings: dict) -> ExperimentResult:
@@ -23,6 +27,10 @@ def run_software_loop_stability(p: ParameterSet, settings: dict) -> ExperimentRe
     for comparison; the update rate that matches the analog bandwidth."""
     rates = [float(v) for v in number_list(settings["update_rates"], "update_rates",
                                            "update rates in Hz")]
+    bad = [r for r in rates if not RATE_RANGE_HZ[0] <= r <= RATE_RANGE_HZ[1]]
+    if bad:
+        raise SettingError(f"setting 'update_rates': {bad[0]:g} Hz is outside "
+                           f"{RATE_RANGE_HZ[0]:g} .. {RATE_RANGE_HZ[1]:g} updates/s")
     bw_analog = sampled.analog_bandwidth_hz(p)
     rows = {k: [] for k in ("pg_sampled", "tg_sampled", "pg_engine", "tg_engine", "bw")}
     for hz in track(rates, "update rates", len(rates), unit="rate"):
