@@ -12,6 +12,7 @@ Parameter sets
 Model (python-control named blocks)
     servo_loop -- the analog servo (rate and position loops closed), free or in contact.
     fine_loop -- the servo plus the continuous model of the computer (9 states).
+    valve_loop -- the plant with no analog loops: the valve current is an input.
     rate_loop_open -- the open rate loop of the TG root locus.
     position_loop_open -- the open position loop of the PG root locus.
     fg1_loop_open -- the open direct-force loop of the FG1 root locus.
@@ -34,6 +35,9 @@ Simulation (one engine)
     Scenario -- what to simulate: model, start, inputs, controller, duration.
     Simulation -- what a simulation returns: time, states, modes, outputs.
     FeelController -- the digital computer in the loop (FEEL behind the interface).
+    Feel2Controller -- FEEL2 in the loop, with the safety layer and an injected fault.
+    Fault -- a fault injected at a stated time (stall, A/D, D/A, valve, supply, barrier).
+    fault_scenario -- one case of the fault campaign (all loops in software).
     feel_memory -- FEEL's memory for a held commanded rate (COMRAT word).
     scenarios -- builders of the thesis's runs: step, approach, rig, computer_failure.
 
@@ -66,6 +70,8 @@ Analysis
     calibrate -- fit a parameter to yes/no limit-cycle runs by maximum likelihood.
     read_observations -- the rig's runs (settings, limit cycle seen) from CSV or TOML.
     calibration_table -- the calibration runs A-E of the thesis as observations.
+    run_fault_campaign -- every fault, with and without protection, as one batch; verdicts.
+    software_loop_closed -- the all-software servo as a sampled-data system th/thc.
 
 Experiments, figures
     run_experiment -- run a named experiment of the thesis with --set style overrides.
@@ -131,7 +137,8 @@ if "numba" in sys.modules:
 _HOMES = {
     "load_parameters": "catalog", "ParameterSet": "params",
     "RigInterface": "computer.interface", "FeelController": "computer.interface",
-    "servo_loop": "model.loops", "fine_loop": "model.loops",
+    "servo_loop": "model.loops", "fine_loop": "model.loops", "valve_loop": "model.loops",
+    "Feel2Controller": "sim.faults", "Fault": "sim.faults", "fault_scenario": "sim.campaign",
     "rate_loop_open": "model.loops", "position_loop_open": "model.loops",
     "fg1_loop_open": "model.loops", "fg_loop_open": "model.loops",
     "gross_design": "design.rules", "rate_gain": "design.rules",
@@ -157,6 +164,7 @@ _HOMES = {
     "calibrate": "analysis.calibration", "read_observations": "analysis.calibration",
     "calibration_table": "analysis.calibration", "retune": "design.retune",
     "parameters_toml": "catalog",
+    "run_fault_campaign": "analysis.faults", "software_loop_closed": "analysis.sampled",
     "run_experiment": "experiments", "figures_for": "plots.figures",
 }
 _MODULES = {"scenarios": "sim.scenarios"}
