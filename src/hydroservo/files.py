@@ -289,3 +289,48 @@ def write_traces(path: str | os.PathLike, traces: Mapping[str, Mapping[str, obje
 
 def _safe_name(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.+-]+", "_", name).strip("._") or "trace"
+
+
+def read_trace(path: str | os.PathLike, fmt: str | None = None) -> dict[str, np.ndarray]:
+    """Read a trace written by :func:`write_trace` (or by hand in its format).
+
+    Parameters
+    ----------
+    path : str or PathLike
+        A CSV or Parquet file; the first column is by convention time ``t_s``.
+    fmt : {"csv", "parquet"}, optional
+        The format, overriding the suffix.
+
+    Returns
+    -------
+    dict of str to np.ndarray
+        Column name -> float values (missing cells are NaN), in file order.
+
+    Raises
+    ------
+    HydroservoError
+        On a missing or unreadable file, no columns, or a column that is not numeric,
+        naming the file and the column.
+    """
+    import pandas as pd
+
+    kind = trace_format(path, fmt)
+    where = os.fspath(path)
+    if not Path(path).is_file():
+        raise HydroservoError(f"record {where}: no such file")
+    try:
+        frame = (pd.read_csv(path) if kind == "csv"
+                 else pd.read_parquet(path, engine="pyarrow"))
+    except Exception as exc:  # pandas and pyarrow raise many unrelated types on bad files
+        raise HydroservoError(f"record {where}: cannot read it as {kind} ({exc})") from None
+    if frame.shape[1] == 0:
+        raise HydroservoError(f"record {where}: no columns")
+    out: dict[str, np.ndarray] = {}
+    for name in frame.columns:
+        values = pd.to_numeric(frame[name], errors="coerce").to_numpy(dtype=float)
+        bad = np.flatnonzero(np.isnan(values) & frame[name].notna().to_numpy())
+        if bad.size:
+            raise HydroservoError(f"record {where}: column {name!r} row {bad[0] + 1} is "
+                                  f"{frame[name].iloc[bad[0]]!r}, not a number")
+        out[str(name)] = values
+    return out

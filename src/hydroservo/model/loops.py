@@ -103,6 +103,30 @@ def fine_loop(p: ParameterSet, contact: bool = True) -> ct.StateSpace:
                     "fine")
 
 
+@functools.lru_cache(maxsize=256)
+def valve_plant(p: ParameterSet, contact: bool = False) -> ct.StateSpace:
+    """The plant driven by a valve current, every loop open (the thesis's impulse test).
+
+    The tachometer and its lag are there as instruments (their states ``iL``, ``iv`` are
+    read, not fed back): ``i = i_in``.
+
+    Parameters
+    ----------
+    p : ParameterSet
+    contact : bool
+        Whether the sensor is against the barrier.
+
+    Returns
+    -------
+    control.StateSpace
+        Inputs ``i_in`` (mA), ``thB`` (rad), ``F_load`` (lbf); the outputs and states of
+        :func:`servo_loop`.
+    """
+    current = ct.ss([], [], [], [[1.0]], inputs="i_in", outputs="i", name="valve_current")
+    blocks = [actuator(p), servovalve(p), rate_feedback(p), force_sensor(p, contact), current]
+    return connect(blocks, ["i_in", "thB", "F_load"], _SERVO_OUTPUTS, "valve_plant")
+
+
 def rate_loop_open(p: ParameterSet) -> ct.StateSpace:
     """Open rate loop v -> iv with TG = 1 (position loop open): a root locus in TG.
 

@@ -15,7 +15,7 @@ import scipy.linalg
 from ..computer.interface import DEFAULT_INTERFACE, RigInterface
 from ..errors import UnstableDesignError
 from ..model.control_laws import ForceLaw
-from ..model.loops import fine_loop, servo_loop
+from ..model.loops import fine_loop, servo_loop, valve_plant
 from ..params import ParameterSet
 
 __all__ = ["BROKEN", "CONTACT", "FREE", "HybridModel", "Mode", "build_model"]
@@ -190,10 +190,11 @@ def build_model(p: ParameterSet, loop: str = "servo", breakaway_lb: float | None
     ----------
     p : ParameterSet
         ``pressure_limit_psi`` and ``current_limit_mA`` (None: no limit) enable those modes.
-    loop : {"servo", "fine"}
+    loop : {"servo", "fine", "valve"}
         ``"servo"``: the analog servo with input ``thc`` (the digital rig: the computer
         sets ``thc`` through the D/A). ``"fine"``: the servo plus the continuous model of
-        the computer (inputs ``thc_rate, thB, F_load, F_set``).
+        the computer (inputs ``thc_rate, thB, F_load, F_set``). ``"valve"``: the plant
+        driven by a valve current ``i_in``, every loop open (identification records).
     breakaway_lb : float, optional
         The barrier falls away when the contact force exceeds it.
     force_law : ForceLaw, optional
@@ -217,7 +218,7 @@ def build_model(p: ParameterSet, loop: str = "servo", breakaway_lb: float | None
 def _built(p: ParameterSet, loop: str, breakaway_lb: float | None, force_law: ForceLaw | None,
            allow_unstable: bool) -> HybridModel:
     """:func:`build_model`, cached on its arguments in one order (equal sets share one)."""
-    build = {"servo": servo_loop, "fine": fine_loop}[loop]
+    build = {"servo": servo_loop, "fine": fine_loop, "valve": valve_plant}[loop]
     systems = {c: build(p, contact=bool(c == CONTACT)) for c in (FREE, CONTACT)}
     base = systems[FREE]
     states = tuple(base.state_labels)

@@ -1,0 +1,748 @@
+"""Gray-box identification from a time record: least squares through the one engine.
+
+More in ``docs/identification.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.optimize
+import scipy.stats
+
+from ..computer.interface import INTERFACE_KEYS
+from ..errors import ParameterError, ResultError, did_you_mean
+from ..files import read_trace
+from ..model.plant import NO_BARRIER_RAD
+from ..params import DERIVED, ParameterSet, interface_fields, parameter_fields
+from ..progress import track
+from ..sim.batch import simulate_batch
+from ..sim.hybrid import build_model
+from ..units import parse_quantity
+
+__all__ = ["COND_LIMIT", "DERIVED_MOVES", "Identification", "Record", "SIGNAL_UNITS",
+           "apply_free", "free_parameters", "identify", "log_decrement", "parameters_toml",
+           "read_record", "record_from_columns", "simulate_record"]
+
+#: The internal unit of every signal a record column may hold.
+SIGNAL_UNITS = {
+    "th": "rad", "th_dot": "rad/s", "dP": "psi", "F": "lbf", "i": "mA", "xs": "mA",
+    "xs_dot": "mA/s", "iv": "mA", "iL": "rad/s", "thc": "rad", "F_load": "lbf",
+}
+#: Other names a column may use for a signal (the project's own trace columns).
+SIGNAL_ALIASES = {"force": "F", "thdot": "th_dot", "tach": "iL", "pressure": "dP"}
+#: Where an input enters, by the signal its column names: (loop, model input).
+#: A position command drives the gross loops closed with the set's gains, a valve current
+#: the open plant, a force loads the sensor (in whichever loop the other inputs ask for).
+INPUT_SIGNALS = {"thc": ("servo", "thc"), "i": ("valve", "i_in"), "F": (None, "F_load"),
+                 "F_load": (None, "F_load")}
+#: The base parameters each derived quantity moves when it is freed (and those it is
+#: defined from, which may not be freed beside it).
+DERIVED_MOVES = {"wH": ("C", "RL"), "zH": ("RL",), "KH": ("KS",)}
+DERIVED_FROM = {"wH": ("C", "D", "I"), "zH": ("RL", "C", "D", "I"), "KH": ("KS", "D")}
+#: Refuse a fit whose column-equilibrated Jacobian has a larger condition number: the
+#: worst-determined combination of the parameters would then be known this many times
+#: less well than the best one, and round-off in the simulation alone moves it.
+COND_LIMIT = 1e6
+#: Relative step of the central differences of the Jacobian, in the scaled parameters.
+JAC_STEP = 1e-6
+#: A component of the weakest direction at least this share of its largest one names a
+#: parameter that trades off.
+TRADE_OFF_SHARE = 0.2
+#: Weighted residual that stands for a trial point the engine refuses (unstable, out of
+#: range): far worse than any fit, finite so that the optimizer steps back.
+PENALTY = 1e3
+
+
+# --------------------------------------------------------------------------- records
+
+@dataclass(frozen=True)
+class Record:
+    """A time record read for identification, in internal units.
+
+    Attributes
+    ----------
+    t : np.ndarray
+        Time from the first sample, s (uniform steps of ``dt``).
+    dt : float
+    inputs : dict of str to np.ndarray
+        Model input (``thc``, ``i_in``, ``F_load``) -> held values.
+    outputs : dict of str to np.ndarray
+        Signal -> measured values.
+    columns : dict of str to str
+        Signal or input -> the record's column name.
+    factors : dict of str to float
+        Signal or input -> internal units per column unit.
+    loop : str
+        The engine's loop the inputs drive (``"servo"`` or ``"valve"``).
+    source : str
+        Where the record came from, for messages.
+    """
+
+    t: np.ndarray
+    dt: float
+    inputs: dict[str, np.ndarray]
+    outputs: dict[str, np.ndarray]
+    columns: dict[str, str]
+    factors: dict[str, float]
+    loop: str
+    source: str = "record"
+
+    @property
+    def n_samples(self) -> int:
+        return len(self.t)
+
+
+def column_signal(column: str, source: str = "record") -> tuple[str, float]:
+    """The signal a column holds and the factor from its unit to the internal one.
+
+    The name is the signal (or an alias: ``force``, ``tach``), ``_``, then the unit:
+    ``th_rad``, ``dP_psi``, ``F_lb``, ``tach_rad_s`` (``_s`` last: per second, as the
+    project's columns write it), ``dP_MPa``, ``th_deg``.
+
+    Raises
+    ------
+    ParameterError
+        Naming the column: no known signal, no unit, or a unit that does not convert.
+    """
+    names = sorted([*SIGNAL_UNITS, *SIGNAL_ALIASES], key=len, reverse=True)
+    for name in names:
+        if column.startswith(name + "_") or column == name:
+            signal = SIGNAL_ALIASES.get(name, name)
+            unit_text = column[len(name) + 1:]
+            break
+    else:
+        raise ParameterError(column, column, "a record column names a signal ("
+                             f"{', '.join([*SIGNAL_UNITS, *SIGNAL_ALIASES])}) and its unit, "
+                             "e.g. th_rad, dP_psi", source)
+    if not unit_text:
+        raise ParameterError(column, column, f"the column has no unit in its name (e.g. "
+                             f"{name}_{SIGNAL_UNITS[signal].replace('/', '_')})", source)
+    return signal, unit_factor(column, signal, unit_text, source)
+
+
+def unit_factor(column: str, signal: str, unit_text: str, source: str) -> float:
+    """Internal units of ``signal`` per unit of ``unit_text`` (``rad_s``, ``lb``, ``MPa``)."""
+    tokens = unit_text.split("_")
+    unit = ""
+    divide = False
+    for k, token in enumerate(tokens):
+        token = {"lb": "lbf", "in": "inch"}.get(token, token)
+        if token == "per":
+            divide = True
+            continue
+        if k and token == "s" and not divide:
+            divide = True  # rad_s: radian per second, as the project writes rates
+        unit = token if not unit else f"{unit}{'/' if divide else '*'}{token}"
+        divide = False
+    try:
+        return parse_quantity(f"1 {unit}", SIGNAL_UNITS[signal], column, source)
+    except ParameterError as exc:
+        raise ParameterError(column, unit_text, f"the unit in the column's name does not "
+                             f"convert to {SIGNAL_UNITS[signal]} ({exc.rule})", source
+                             ) from None
+
+
+def record_from_columns(columns: Mapping[str, Sequence[float]], inputs: Sequence[str],
+                        outputs: Sequence[str], source: str = "record") -> Record:
+    """Check a record's columns and read the inputs and outputs named.
+
+    Parameters
+    ----------
+    columns : mapping of str to array_like
+        Column name -> values; the first is time ``t_s``.
+    inputs : sequence of str
+        Input column names (``thc_rad``, ``i_mA``, ``F_lb``).
+    outputs : sequence of str
+        Measured output column names (``th_rad``, ``dP_psi``).
+    source : str
+        The record's name, for messages.
+
+    Returns
+    -------
+    Record
+
+    Raises
+    ------
+    ParameterError
+        Naming the column (and the row): no ``t_s`` first, missing, non-finite, unsorted
+        or unevenly spaced times, a column not in the record, a unit that does not
+        convert, an input that enters nowhere, a non-finite value.
+    """
+    names = list(columns)
+    if not names or names[0] != "t_s":
+        raise ParameterError("t_s", names[0] if names else None,
+                             "the record's first column must be the time t_s", source)
+    t = np.asarray(columns["t_s"], dtype=float)
+    if t.size < 2:
+        raise ParameterError("t_s", t.size, "a record needs at least two samples", source)
+    bad = np.flatnonzero(~np.isfinite(t))
+    if bad.size:
+        raise ParameterError("t_s", t[bad[0]], f"time is missing or not finite at row "
+                             f"{bad[0] + 1}", source)
+    steps = np.diff(t)
+    if np.any(steps <= 0):
+        row = int(np.flatnonzero(steps <= 0)[0]) + 2
+        raise ParameterError("t_s", t[row - 1], f"times must increase strictly: row {row} "
+                             f"does not come after row {row - 1}", source)
+    dt = float((t[-1] - t[0]) / (t.size - 1))
+    if np.max(np.abs(steps - dt)) > 1e-6 * dt:
+        row = int(np.argmax(np.abs(steps - dt))) + 2
+        raise ParameterError("t_s", t[row - 1], f"the samples must be evenly spaced "
+                             f"(dt = {dt:.6g} s): row {row} is off the grid", source)
+    if not inputs:
+        raise ParameterError("input", "", "name at least one input column", source)
+    if not outputs:
+        raise ParameterError("output", "", "name at least one output column", source)
+
+    def values(column):
+        if column not in columns:
+            raise ParameterError(column, None, f"no such column in the record"
+                                 f"{did_you_mean(column, names)} (columns: "
+                                 f"{', '.join(names)})", source)
+        v = np.asarray(columns[column], dtype=float)
+        bad = np.flatnonzero(~np.isfinite(v))
+        if bad.size:
+            raise ParameterError(column, v[bad[0]], f"missing or not finite at row "
+                                 f"{bad[0] + 1}", source)
+        return v
+
+    loops, ins, outs, cols, factors = set(), {}, {}, {}, {}
+    for column in inputs:
+        signal, factor = column_signal(column, source)
+        if signal not in INPUT_SIGNALS:
+            raise ParameterError(column, column, "not an input: a record's input is a "
+                                 "position command (thc_...), a valve current (i_...) or a "
+                                 "force on the sensor (F_...)", source)
+        loop, name = INPUT_SIGNALS[signal]
+        if name in ins:
+            raise ParameterError(column, column, f"a second column for input {name}", source)
+        loops.discard(None)
+        if loop is not None:
+            loops.add(loop)
+        ins[name], cols[name], factors[name] = values(column) * factor, column, factor
+    if len(loops) > 1:
+        raise ParameterError(",".join(inputs), "", "a position command drives the closed "
+                             "loops and a valve current the open plant: give one of them",
+                             source)
+    loop = loops.pop() if loops else "servo"
+    for column in outputs:
+        signal, factor = column_signal(column, source)
+        if signal in ins or signal == "F_load" or (signal == "thc" and loop == "valve"):
+            raise ParameterError(column, column, "an input of this record cannot be one of "
+                                 "its outputs", source)
+        if signal in outs:
+            raise ParameterError(column, column, f"a second column for output {signal}",
+                                 source)
+        outs[signal], cols[signal], factors[signal] = values(column) * factor, column, factor
+    return Record(t - t[0], dt, ins, outs, cols, factors, loop, source)
+
+
+def read_record(path, inputs: Sequence[str], outputs: Sequence[str]) -> Record:
+    """:func:`record_from_columns` of a CSV or Parquet trace file."""
+    return record_from_columns(read_trace(path), inputs, outputs, source=str(path))
+
+
+# --------------------------------------------------------------------------- simulation
+
+def _scenario_arrays(record: Record, model):
+    z0 = model.initial_z(inputs={"thB": NO_BARRIER_RAD,
+                                 **{name: float(u[0]) for name, u in record.inputs.items()}})
+    schedule = []
+    for name, u in record.inputs.items():
+        changes = np.flatnonzero(np.diff(u) != 0.0) + 1
+        schedule += [(float(record.t[k]), name, float(u[k])) for k in changes]
+    return z0, schedule
+
+
+def simulate_record(sets: Sequence[ParameterSet], record: Record,
+                    signals: Sequence[str] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Simulate the record's inputs on each parameter set through the one engine.
+
+    The arm starts at rest at the origin, free of the barrier; the inputs are held between
+    samples; the sets' pressure and current limits are dropped (the linear model).
+
+    Returns
+    -------
+    outputs : np.ndarray
+        ``(len(sets), len(signals), n_samples)``; NaN where a case diverged.
+    failed : np.ndarray
+        Whether each case diverged or its loop is unstable.
+    """
+    signals = list(record.outputs) if signals is None else list(signals)
+    linear = [p.replace(pressure_limit_psi=None, current_limit_mA=None)
+              if p.pressure_limit_psi is not None or p.current_limit_mA is not None else p
+              for p in sets]
+    models = [build_model(p, record.loop, allow_unstable=True) for p in linear]
+    stable = np.array([not m.unstable_poles() for m in models])
+    z0, schedule = _scenario_arrays(record, models[0])
+    t_end = record.dt * (record.n_samples - 1)
+    out = np.full((len(sets), len(signals), record.n_samples), np.nan)
+    run = [k for k in range(len(sets)) if stable[k]]
+    if run:
+        res = simulate_batch([models[k] for k in run], t_end, record.dt,
+                             z0s=np.tile(z0, (len(run), 1)), record=signals,
+                             schedule=schedule)
+        for s, name in enumerate(signals):
+            out[run, s, :] = res.signals[name][:, :record.n_samples]
+    failed = ~stable | np.any(~np.isfinite(out), axis=(1, 2))
+    return out, failed
+
+
+# --------------------------------------------------------------------------- parameters
+
+@dataclass(frozen=True)
+class FreeParameter:
+    """One parameter the fit moves: its unit, range and scaling.
+
+    ``log``: the fit moves ``ln(value / start)`` (a positive quantity, relative steps);
+    else ``(value - start) / scale`` (a gain that may be zero).
+    """
+
+    name: str
+    unit: str
+    start: float
+    low: float
+    high: float
+    log: bool
+    scale: float = 1.0
+
+    def to_scaled(self, value: float) -> float:
+        return math.log(value / self.start) if self.log else (value - self.start) / self.scale
+
+    def from_scaled(self, u: float) -> float:
+        return self.start * math.exp(u) if self.log else self.start + u * self.scale
+
+    def bounds(self) -> tuple[float, float]:
+        if self.log:
+            lo = math.log(self.low / self.start) if self.low > 0 else -np.inf
+            hi = math.log(self.high / self.start) if math.isfinite(self.high) else np.inf
+            return lo, hi
+        return self.to_scaled(self.low), (self.to_scaled(self.high)
+                                          if math.isfinite(self.high) else np.inf)
+
+
+def free_parameters(base: ParameterSet, names: Sequence[str]) -> list[FreeParameter]:
+    """The free parameters by name, with ranges from the parameter rules of ``base``.
+
+    Any float field of :class:`~hydroservo.params.ParameterSet` (and of its interface)
+    that has a value, and the derived ``wH``, ``zH``, ``KH`` (:data:`DERIVED_MOVES`).
+
+    Raises
+    ------
+    ParameterError
+        On an unknown name, a name given twice, an optional limit without a value, a
+        whole-number or boolean field, or a derived quantity freed beside a parameter it is
+        defined from.
+    """
+    fields = {f.name: f for f in (*parameter_fields(), *interface_fields())}
+    known = [*fields, *DERIVED_MOVES]
+    out = []
+    for name in names:
+        if names.count(name) > 1:
+            raise ParameterError(name, name, "freed twice", "--free")
+        if name in DERIVED_MOVES:
+            clash = [b for b in DERIVED_FROM[name] if b in names]
+            if clash:
+                raise ParameterError(name, name, f"defined from {', '.join(clash)}, which "
+                                     f"are free too: free one of them ({name} moves "
+                                     f"{', '.join(DERIVED_MOVES[name])})", "--free")
+            value = getattr(base, name)
+            out.append(FreeParameter(name, DERIVED[name][0], value, value * 1e-3,
+                                     value * 1e3, True))
+            continue
+        if name not in fields:
+            raise ParameterError(name, name, f"no such parameter{did_you_mean(name, known)} "
+                                 f"(parameters: {', '.join(known)})", "--free")
+        meta = fields[name].metadata
+        if meta.get("kind", "float") != "float":
+            raise ParameterError(name, name, f"a {meta['kind']} setting of the interface: "
+                                 "least squares moves real numbers only", "--free")
+        value = getattr(base.interface if name in INTERFACE_KEYS else base, name)
+        if value is None:
+            raise ParameterError(name, value, "has no value in the base set (an optional "
+                                 "limit that is off): give it one with --set first", "--free")
+        low = meta["low"] if meta["low"] is not None else -np.inf
+        high = meta["high"] if meta["high"] is not None else np.inf
+        log = value > 0 and (low > 0 or (low == 0 and meta["low_open"]))
+        out.append(FreeParameter(name, meta["unit"], float(value), low, high, log,
+                                 scale=abs(value) if value else 1.0))
+    return out
+
+
+def apply_free(base: ParameterSet, values: Mapping[str, float]) -> ParameterSet:
+    """``base`` with the free parameters set; derived ones move their base parameters.
+
+    ``KH`` sets ``KS = KH D``; ``wH`` sets ``C = 2 D^2 / (I wH^2)`` and then ``RL`` so that
+    zH keeps its value (the base's, or the free zH); ``zH`` sets ``RL = 1/(zH wH C)``.
+
+    Raises
+    ------
+    ParameterError
+        When a value breaks a parameter rule.
+    """
+    plain = {k: v for k, v in values.items() if k not in DERIVED_MOVES}
+    q = base.replace(**plain) if plain else base
+    if "KH" in values:
+        q = q.replace(KS=values["KH"] * q.D)
+    zH = values.get("zH", base.zH if "wH" in values else None)
+    if "wH" in values:
+        q = q.replace(C=2.0 * q.D**2 / (q.I * values["wH"] ** 2))
+    if zH is not None:
+        q = q.replace(RL=1.0 / (zH * q.wH * q.C))
+    return q
+
+
+# --------------------------------------------------------------------------- the fit
+
+@dataclass
+class Identification:
+    """What :func:`identify` returns: estimates, intervals, the fit and the new set.
+
+    Attributes
+    ----------
+    names, units : list of str
+    values : np.ndarray
+        The estimates, internal units.
+    ci95 : np.ndarray
+        ``(n, 2)`` 95 % intervals from the Jacobian.
+    ci95_bootstrap : np.ndarray or None
+        ``(n, 2)`` percentile intervals of the residual bootstrap.
+    correlation : np.ndarray
+        Correlation of the estimates.
+    condition : float
+        Condition number of the column-equilibrated Jacobian at the estimate.
+    rms : dict of str to float
+        Residual RMS per output, in the record's column unit.
+    cost, nfev : float, int
+        Final cost (half the sum of squared weighted residuals), evaluations.
+    params : ParameterSet
+        The identified set.
+    record : Record
+    fitted : dict of str to np.ndarray
+        Simulated outputs of the identified set, internal units.
+    """
+
+    names: list[str]
+    units: list[str]
+    values: np.ndarray
+    ci95: np.ndarray
+    correlation: np.ndarray
+    condition: float
+    rms: dict[str, float]
+    cost: float
+    nfev: int
+    params: ParameterSet
+    record: Record
+    fitted: dict[str, np.ndarray]
+    ci95_bootstrap: np.ndarray | None = None
+    bootstrap_values: np.ndarray | None = field(default=None, repr=False)
+
+    def estimate(self, name: str) -> tuple[float, float, float]:
+        """``(value, low, high)`` of one estimate (the Jacobian interval)."""
+        k = self.names.index(name)
+        return float(self.values[k]), float(self.ci95[k, 0]), float(self.ci95[k, 1])
+
+    def to_dict(self) -> dict:
+        """``{"estimates": ..., "fit": ..., "parameters": ...}`` for ``--json``."""
+        estimates = {}
+        for k, name in enumerate(self.names):
+            row = {"value": float(self.values[k]), "ci95": [float(x) for x in self.ci95[k]],
+                   "unit": self.units[k]}
+            if self.ci95_bootstrap is not None:
+                row["ci95_bootstrap"] = [float(x) for x in self.ci95_bootstrap[k]]
+            estimates[name] = row
+        fit = {"residual_rms": {self.record.columns[s]: v for s, v in self.rms.items()},
+               "cost": self.cost, "nfev": self.nfev, "condition": self.condition,
+               "correlation": {a: {b: float(self.correlation[i, j])
+                                   for j, b in enumerate(self.names)}
+                               for i, a in enumerate(self.names)},
+               "n_samples": self.record.n_samples, "loop": self.record.loop,
+               "converged": True}
+        if self.bootstrap_values is not None:
+            fit["bootstrap_resamples"] = int(self.bootstrap_values.shape[0])
+        return {"estimates": estimates, "fit": fit, "parameters": self.params.to_dict()}
+
+
+class _Problem:
+    """The weighted residual of a record and a set of free parameters."""
+
+    def __init__(self, base, record, free, measured=None):
+        self.base, self.record, self.free = base, record, free
+        self.signals = list(record.outputs)
+        self.measured = (np.stack([record.outputs[s] for s in self.signals])
+                         if measured is None else measured)
+        spread = [float(np.std(m)) or float(np.max(np.abs(m))) or 1.0 for m in self.measured]
+        self.sigma = np.array(spread)
+        self.nfev = 0
+
+    def params_at(self, u) -> ParameterSet:
+        return apply_free(self.base, {f.name: f.from_scaled(x) for f, x in zip(self.free, u)})
+
+    def outputs(self, us) -> tuple[np.ndarray, np.ndarray]:
+        sets, ok = [], []
+        for u in us:
+            try:
+                sets.append(self.params_at(u))
+                ok.append(True)
+            except ParameterError:
+                sets.append(self.base)
+                ok.append(False)
+        y, failed = simulate_record(sets, self.record, self.signals)
+        self.nfev += len(us)
+        return y, failed | ~np.array(ok)
+
+    def weighted(self, y, failed):
+        r = (y - self.measured[None]) / self.sigma[None, :, None]
+        r[failed] = PENALTY
+        return r.reshape(len(y), -1)
+
+    def residual(self, u):
+        y, failed = self.outputs([u])
+        return self.weighted(y, failed)[0]
+
+    def jacobian(self, u, central: bool = False):
+        """Finite differences of the weighted residual: one batch of perturbed cases.
+
+        Forward differences while the optimizer walks (one case per parameter), central
+        ones for the intervals (two per parameter; the engine is exact, so only round-off
+        and the step's curvature limit them).
+        """
+        n = len(u)
+        steps = JAC_STEP * np.maximum(1.0, np.abs(u))
+        signs = (1.0, -1.0) if central else (1.0,)
+        us = [] if central else [np.array(u, dtype=float)]
+        for j in range(n):
+            for sign in signs:
+                v = np.array(u, dtype=float)
+                v[j] += sign * steps[j]
+                us.append(v)
+        r = self.weighted(*self.outputs(us))
+        if central:
+            cols = [(r[2 * j] - r[2 * j + 1]) / (2 * steps[j]) for j in range(n)]
+        else:
+            cols = [(r[j + 1] - r[0]) / steps[j] for j in range(n)]
+        return np.stack(cols, axis=1)
+
+
+def _check_identifiable(J, names, where):
+    norms = np.linalg.norm(J, axis=0)
+    dead = [n for n, v in zip(names, norms) if not v > 0]
+    if dead:
+        raise ResultError(f"cannot identify {', '.join(dead)} from this record: the "
+                          f"outputs do not depend on {'it' if len(dead) == 1 else 'them'} "
+                          f"({where})")
+    s, vt = np.linalg.svd(J / norms, full_matrices=False)[1:]
+    cond = float(s[0] / s[-1]) if s[-1] > 0 else math.inf
+    if cond > COND_LIMIT:
+        v = np.abs(vt[-1])
+        trade = [n for n, x in zip(names, v) if x >= TRADE_OFF_SHARE * v.max()]
+        raise ResultError(f"cannot identify {', '.join(names)} from this record: "
+                          f"{' and '.join(trade)} trade off against each other (the "
+                          f"Jacobian's condition number is {cond:.3g} {where}, limit "
+                          f"{COND_LIMIT:.0e}); fix one of them or record an output that "
+                          "tells them apart")
+    return cond
+
+
+def _solve(problem, u0, bounds, max_nfev):
+    res = scipy.optimize.least_squares(problem.residual, u0, jac=problem.jacobian,
+                                       bounds=bounds, x_scale=1.0, max_nfev=max_nfev,
+                                       xtol=1e-10, ftol=1e-10, gtol=1e-10)
+    at_bound = [f"{f.name} = {f.from_scaled(x):.6g} {f.unit}".rstrip()
+                for f, x, a in zip(problem.free, res.x, res.active_mask) if a]
+    if res.status <= 0 or at_bound:
+        why = (f"did not converge ({res.message})" if res.status <= 0 else
+               "ended at the edge of the parameter rules")
+        bound = (f"; at a bound: {', '.join(at_bound)}" if at_bound else
+                 "; no parameter at a bound")
+        raise ResultError(f"the fit {why} after {res.nfev} evaluations; last cost "
+                          f"{res.cost:.6g}{bound}. No estimates are reported")
+    return res
+
+
+def identify(record: Record, base: ParameterSet, free: Sequence[str],
+             bootstrap: int = 0, seed: int = 0, max_nfev: int | None = 100,
+             progress: bool = False) -> Identification:
+    """Fit the free parameters so that the simulated outputs match the record.
+
+    Weighted least squares (:func:`scipy.optimize.least_squares`) of the simulated outputs
+    to the measured ones, each output weighted by its residual noise (estimated from a
+    first fit), through the one engine; parameters scaled (logarithms of positive ones),
+    bounded by the parameter rules.
+
+    Parameters
+    ----------
+    record : Record
+        From :func:`read_record` or :func:`record_from_columns`.
+    base : ParameterSet
+        The set the fit starts from; the parameters not freed keep its values.
+    free : sequence of str
+        The parameters to fit (:func:`free_parameters`).
+    bootstrap : int
+        Residual-bootstrap resamples for percentile intervals (0: none).
+    seed : int
+        Seed of the bootstrap.
+    max_nfev : int, optional
+        Most iterations of the optimizer.
+    progress : bool
+        Show a bar for the bootstrap on a terminal.
+
+    Returns
+    -------
+    Identification
+
+    Raises
+    ------
+    ParameterError
+        On an unknown free parameter, or fewer samples than parameters.
+    ResultError
+        When the record cannot identify the free set (naming the parameters that trade
+        off), or the fit does not converge (with its last cost and any parameter at a
+        bound).
+    """
+    free = list(free)
+    if not free:
+        raise ParameterError("free", "", "name at least one parameter to fit", "--free")
+    fp = free_parameters(base, free)
+    n_data = record.n_samples * len(record.outputs)
+    if record.n_samples <= len(fp):
+        raise ParameterError("t_s", record.n_samples, f"{record.n_samples} samples for "
+                             f"{len(fp)} free parameters: a fit needs more samples than "
+                             "parameters", record.source)
+    problem = _Problem(base, record, fp)
+    lo, hi = zip(*(f.bounds() for f in fp))
+    u0 = np.zeros(len(fp))
+    _check_identifiable(problem.jacobian(u0), free, "at the start")
+    res = _solve(problem, u0, (np.array(lo), np.array(hi)), max_nfev)
+    if len(record.outputs) > 1:
+        # Weight each output by its own residual noise, then fit again from there.
+        r = res.fun.reshape(len(problem.signals), -1) * problem.sigma[:, None]
+        problem.sigma = np.sqrt(np.mean(r**2, axis=1)) + 1e-300
+        res = _solve(problem, res.x, (np.array(lo), np.array(hi)), max_nfev)
+    J = problem.jacobian(res.x, central=True)
+    cond = _check_identifiable(J, free, "at the estimate")
+    dof = n_data - len(fp)
+    s2 = 2.0 * res.cost / dof
+    cov = s2 * np.linalg.inv(J.T @ J)
+    sd = np.sqrt(np.diag(cov))
+    q = float(scipy.stats.t.ppf(0.975, dof))
+    values = np.array([f.from_scaled(x) for f, x in zip(fp, res.x)])
+    ci = np.array([[f.from_scaled(x - q * s), f.from_scaled(x + q * s)]
+                   for f, x, s in zip(fp, res.x, sd)])
+    corr = cov / np.outer(sd, sd)
+    params = problem.params_at(res.x)
+    y, _ = simulate_record([params], record, problem.signals)
+    fitted = {s: y[0, k] for k, s in enumerate(problem.signals)}
+    rms = {s: float(np.sqrt(np.mean((fitted[s] - record.outputs[s]) ** 2))
+                    / record.factors[s]) for s in problem.signals}
+    out = Identification(free, [f.unit for f in fp], values, ci, corr, cond, rms,
+                         float(res.cost), int(problem.nfev), params, record, fitted)
+    if bootstrap:
+        out.bootstrap_values = _bootstrap(problem, res.x, y[0], bootstrap, seed,
+                                          (np.array(lo), np.array(hi)), max_nfev, progress)
+        out.ci95_bootstrap = np.percentile(out.bootstrap_values, [2.5, 97.5], axis=0).T
+    return out
+
+
+def _bootstrap(problem, u_hat, y_hat, n, seed, bounds, max_nfev, progress):
+    """Refit ``n`` records made of the fit plus resampled residuals (per output)."""
+    rng = np.random.default_rng(seed)
+    resid = problem.measured - y_hat
+    fp = problem.free
+    values = np.empty((n, len(fp)))
+    rows = track(range(n), "bootstrap", n, "fit") if progress else range(n)
+    for b in rows:
+        pick = rng.integers(0, resid.shape[1], size=resid.shape)
+        fake = y_hat + np.take_along_axis(resid, pick, axis=1)
+        sub = _Problem(problem.base, problem.record, fp, measured=fake)
+        sub.sigma = problem.sigma
+        res = _solve(sub, u_hat, bounds, max_nfev)
+        values[b] = [f.from_scaled(x) for f, x in zip(fp, res.x)]
+    return values
+
+
+# --------------------------------------------------------------------------- by eye
+
+def log_decrement(t: np.ndarray, y: np.ndarray) -> dict[str, float]:
+    """wH and zH read as the thesis read them off a strip chart: the logarithmic decrement.
+
+    The first peak of the impulse response and the trough after it: their ratio gives the
+    half-period decrement ``delta/2 = ln |y1 / y2|`` and their spacing the half damped
+    period; ``zH = delta / sqrt(4 pi^2 + delta^2)``, ``wH = wd / sqrt(1 - zH^2)``.
+
+    Returns
+    -------
+    dict
+        ``decrement``, ``period_s``, ``zH``, ``wH_rad_s``, ``peak_s``, ``trough_s``.
+
+    Raises
+    ------
+    ResultError
+        When the trace has no peak followed by a trough (nothing rings).
+    """
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    k1 = int(np.argmax(y))
+    k2 = k1 + int(np.argmin(y[k1:]))
+    if not 0 < k1 < k2 < len(y) - 1 or not y[k2] < 0:
+        raise ResultError("the impulse response does not ring (no peak followed by an "
+                          "undershoot): the log-decrement reading needs an oscillation")
+    # The eye reads the middle of the trace's band: a parabola through a tenth of the half
+    # period either side of each extremum.
+    half = max(1, (k2 - k1) // 10)
+    t1, y1 = _vertex(t, y, k1, half)
+    t2, y2 = _vertex(t, y, k2, half)
+    return decrement_reading(2.0 * math.log(abs(y1 / y2)), 2.0 * (t2 - t1)) | {
+        "peak_s": t1, "trough_s": t2}
+
+
+def decrement_reading(decrement: float, period_s: float) -> dict[str, float]:
+    """zH and wH from a decrement per period and a damped period (the by-eye formulas)."""
+    zH = decrement / math.sqrt(4.0 * math.pi**2 + decrement**2)
+    wH = 2.0 * math.pi / period_s / math.sqrt(1.0 - zH**2)
+    return {"decrement": decrement, "period_s": period_s, "zH": zH, "wH_rad_s": wH}
+
+
+def _vertex(t, y, k, half):
+    """The extremum near sample ``k``: a least-squares parabola over ``k +- half``."""
+    lo, hi = max(0, k - half), min(len(y), k + half + 1)
+    if hi - lo < 3:
+        return float(t[k]), float(y[k])
+    x = t[lo:hi] - t[k]
+    c2, c1, c0 = np.polyfit(x, y[lo:hi], 2)
+    if c2 == 0:
+        return float(t[k]), float(y[k])
+    x0 = float(np.clip(-c1 / (2 * c2), x[0], x[-1]))
+    return float(t[k] + x0), float(c0 + c1 * x0 + c2 * x0**2)
+
+
+# --------------------------------------------------------------------------- files
+
+def parameters_toml(p: ParameterSet, comment: str = "") -> str:
+    """A TOML file of every value of ``p`` that ``--params`` reads back to an equal set."""
+    lines = [f"# {line}" for line in comment.splitlines()] + ["[parameters]"]
+    for f in parameter_fields():
+        value = getattr(p, f.name)
+        lines.append(f'{f.name} = "none"' if value is None else f"{f.name} = {value!r}")
+    lines.append("")
+    lines.append("[interface]")
+    for key in INTERFACE_KEYS:
+        value = getattr(p.interface, key)
+        lines.append(f"{key} = {str(value).lower() if isinstance(value, bool) else repr(value)}")
+    return "\n".join(lines) + "\n"
+
+
+def fitted_columns(fit: Identification) -> dict[str, np.ndarray]:
+    """Time, each measured output and its fit, in the record's column units (for plots)."""
+    rec = fit.record
+    out = {"t_s": rec.t}
+    for s in rec.outputs:
+        col = rec.columns[s]
+        out[col] = rec.outputs[s] / rec.factors[s]
+        out[f"{col}_fit"] = fit.fitted[s] / rec.factors[s]
+    return out
+
