@@ -579,6 +579,127 @@ def _fit_columns(out: Console, table) -> list[Table]:
     return [_rich_table(table, keys + p) for p in parts]
 
 
+# --------------------------------------------------------------------------- identify
+
+
+def _names(text: str, flag: str) -> list[str]:
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    if not names:
+        raise HydroservoError(f"{flag} {text!r}: give one or more names, comma separated")
+    return names
+
+
+@app.command()
+def identify(
+    record: Annotated[Path, typer.Argument(
+        metavar="RECORD", show_default=False,
+        help="A trace (CSV or Parquet): t_s first, then columns with units in their names.")],
+    input_: Annotated[str, typer.Option(
+        "--input", "-i", metavar="COLUMNS", show_default=False,
+        help="Input columns: a position command thc_rad (the gross loops closed with the "
+             "set's gains), a valve current i_mA (the open plant) and/or a force on the "
+             "sensor F_lb.")],
+    output: Annotated[str, typer.Option(
+        "--output", "-y", metavar="COLUMNS", show_default=False,
+        help="Measured output columns, comma separated: th_rad,dP_psi,tach_rad_s...")],
+    free: Annotated[str, typer.Option(
+        "--free", metavar="NAMES",
+        help="Parameters to fit: any parameter, or the derived wH (moves C, holding zH), "
+             "zH (moves RL), KH (moves KS).")] = "wH,zH,KH",
+    params: Annotated[str, typer.Option(
+        "--params", "-p", metavar="SET|FILE",
+        help="The base set the fit starts from (built-in name or TOML file).")] = "nominal",
+    sets: SetOption = None,
+    bootstrap: Annotated[int, typer.Option(
+        "--bootstrap", min=0, max=10000,
+        help="Residual-bootstrap refits for percentile intervals (0: none).")] = 0,
+    seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the bootstrap.")] = 0,
+    max_iterations: Annotated[int, typer.Option(
+        "--max-iterations", min=1, help="Most evaluations of the least-squares solver.")]
+        = 100,
+    out: Annotated[Path | None, typer.Option(
+        "--out", "-o", metavar="DIR", show_default=False,
+        help="Write DIR/identified.toml (a set --params reads) and DIR/fit.png, "
+             "DIR/fit.svg (measured against fitted, with residuals).")] = None,
+    json_out: JsonOption = False,
+) -> None:
+    """Identify parameters from a measured time record by gray-box least squares.
+
+    The record's inputs drive the model through the one engine; the free parameters are
+    fitted so that the simulated outputs match the measured ones. Each estimate has a
+    95 % interval from the Jacobian (and from a bootstrap with `--bootstrap N`). A set
+    the record cannot identify is refused, naming the parameters that trade off; a fit
+    that does not converge says so and reports no numbers.
+
+    Examples:
+
+    * `hydroservo identify impulse.csv --input i_mA --output tach_rad_s`
+    * `hydroservo identify step.csv -i thc_rad -y th_rad,dP_psi --free zH,KS --json`
+    * `hydroservo identify r.parquet -i i_mA -y tach_rad_s --out fit --bootstrap 50`
+    """
+    with user_errors():
+        from .analysis.identify import fitted_columns, parameters_toml, read_record
+        from .analysis.identify import identify as fit_record
+        from .catalog import load_parameters
+        from .files import write_atomic
+
+        check_output(out, "--out", directory=True)
+        compiling_notice()
+        base = load_parameters(params)
+        overrides = parse_sets(sets)
+        if overrides:
+            base = base.with_overrides(overrides, source="--set")
+        rec = read_record(record, _names(input_, "--input"), _names(output, "--output"))
+        fit = fit_record(rec, base, _names(free, "--free"), bootstrap=bootstrap, seed=seed,
+                         max_nfev=max_iterations, progress=True)
+        if out is not None:
+            from .plots.identify import fit_plot
+
+            cols = fitted_columns(fit)
+            measured = {rec.columns[s]: cols[rec.columns[s]] for s in rec.outputs}
+            fitted = {rec.columns[s]: cols[f"{rec.columns[s]}_fit"] for s in rec.outputs}
+            fig = fit_plot(cols["t_s"], measured, fitted,
+                           title=f"{record.name}: measured and fitted ({', '.join(fit.names)})")
+            with writing(out, "--out"):
+                toml = Path(out) / "identified.toml"
+                write_atomic(toml, parameters_toml(
+                    fit.params, f"identified from {record} (free: {', '.join(fit.names)}; "
+                    f"base {base.name})"))
+                wrote(toml)
+                for path in save_figures([fig], Path(out) / "fit.png") + \
+                        save_figures([fig], Path(out) / "fit.svg"):
+                    wrote(path)
+        if json_out:
+            emit_json(fit.to_dict())
+            return
+        _print_identification(fit)
+
+
+def _print_identification(fit) -> None:
+    out = console()
+    boot = fit.ci95_bootstrap is not None
+    table = Table("name", "value", "95 % low", "95 % high", *(["boot low", "boot high"]
+                                                               if boot else []), "unit",
+                  title=f"identified from {fit.record.source} ({fit.record.n_samples} "
+                        "samples)", title_justify="left")
+    for k, name in enumerate(fit.names):
+        extra = [f"{x:.5g}" for x in fit.ci95_bootstrap[k]] if boot else []
+        table.add_row(Text(name, style="bold"), f"{fit.values[k]:.5g}",
+                      f"{fit.ci95[k, 0]:.5g}", f"{fit.ci95[k, 1]:.5g}", *extra,
+                      Text(fit.units[k]))
+    out.print(table)
+    for signal, rms in fit.rms.items():
+        out.print(Text(f"residual RMS {fit.record.columns[signal]}: {rms:.4g}"))
+    out.print(Text(f"cost {fit.cost:.4g}, {fit.nfev} simulations, condition number "
+                   f"{fit.condition:.3g}"))
+    if len(fit.names) > 1:
+        corr = Table("correlation", *fit.names, title_justify="left")
+        for i, name in enumerate(fit.names):
+            corr.add_row(name, *(f"{fit.correlation[i, j]:+.3f}"
+                                 for j in range(len(fit.names))))
+        out.print(corr)
+
+
 # --------------------------------------------------------------------------- report
 
 

@@ -480,7 +480,8 @@ class _Problem:
         self.nfev = 0
 
     def params_at(self, u) -> ParameterSet:
-        return apply_free(self.base, {f.name: f.from_scaled(x) for f, x in zip(self.free, u)})
+        return apply_free(self.base, {f.name: f.from_scaled(x)
+                                      for f, x in zip(self.free, u, strict=True)})
 
     def outputs(self, us) -> tuple[np.ndarray, np.ndarray]:
         sets, ok = [], []
@@ -530,7 +531,7 @@ class _Problem:
 
 def _check_identifiable(J, names, where):
     norms = np.linalg.norm(J, axis=0)
-    dead = [n for n, v in zip(names, norms) if not v > 0]
+    dead = [n for n, v in zip(names, norms, strict=True) if not v > 0]
     if dead:
         raise ResultError(f"cannot identify {', '.join(dead)} from this record: the "
                           f"outputs do not depend on {'it' if len(dead) == 1 else 'them'} "
@@ -539,7 +540,7 @@ def _check_identifiable(J, names, where):
     cond = float(s[0] / s[-1]) if s[-1] > 0 else math.inf
     if cond > COND_LIMIT:
         v = np.abs(vt[-1])
-        trade = [n for n, x in zip(names, v) if x >= TRADE_OFF_SHARE * v.max()]
+        trade = [n for n, x in zip(names, v, strict=True) if x >= TRADE_OFF_SHARE * v.max()]
         raise ResultError(f"cannot identify {', '.join(names)} from this record: "
                           f"{' and '.join(trade)} trade off against each other (the "
                           f"Jacobian's condition number is {cond:.3g} {where}, limit "
@@ -553,7 +554,7 @@ def _solve(problem, u0, bounds, max_nfev):
                                        bounds=bounds, x_scale=1.0, max_nfev=max_nfev,
                                        xtol=1e-10, ftol=1e-10, gtol=1e-10)
     at_bound = [f"{f.name} = {f.from_scaled(x):.6g} {f.unit}".rstrip()
-                for f, x, a in zip(problem.free, res.x, res.active_mask) if a]
+                for f, x, a in zip(problem.free, res.x, res.active_mask, strict=True) if a]
     if res.status <= 0 or at_bound:
         why = (f"did not converge ({res.message})" if res.status <= 0 else
                "ended at the edge of the parameter rules")
@@ -614,14 +615,15 @@ def identify(record: Record, base: ParameterSet, free: Sequence[str],
                              f"{len(fp)} free parameters: a fit needs more samples than "
                              "parameters", record.source)
     problem = _Problem(base, record, fp)
-    lo, hi = zip(*(f.bounds() for f in fp))
+    lo, hi = zip(*(f.bounds() for f in fp), strict=True)
     u0 = np.zeros(len(fp))
     _check_identifiable(problem.jacobian(u0), free, "at the start")
     res = _solve(problem, u0, (np.array(lo), np.array(hi)), max_nfev)
     if len(record.outputs) > 1:
         # Weight each output by its own residual noise, then fit again from there.
         r = res.fun.reshape(len(problem.signals), -1) * problem.sigma[:, None]
-        problem.sigma = np.sqrt(np.mean(r**2, axis=1)) + 1e-300
+        # A floor far below any real noise keeps a noise-free output's weight finite.
+        problem.sigma = np.maximum(np.sqrt(np.mean(r**2, axis=1)), 1e-12 * problem.sigma)
         res = _solve(problem, res.x, (np.array(lo), np.array(hi)), max_nfev)
     J = problem.jacobian(res.x, central=True)
     cond = _check_identifiable(J, free, "at the estimate")
@@ -630,9 +632,9 @@ def identify(record: Record, base: ParameterSet, free: Sequence[str],
     cov = s2 * np.linalg.inv(J.T @ J)
     sd = np.sqrt(np.diag(cov))
     q = float(scipy.stats.t.ppf(0.975, dof))
-    values = np.array([f.from_scaled(x) for f, x in zip(fp, res.x)])
+    values = np.array([f.from_scaled(x) for f, x in zip(fp, res.x, strict=True)])
     ci = np.array([[f.from_scaled(x - q * s), f.from_scaled(x + q * s)]
-                   for f, x, s in zip(fp, res.x, sd)])
+                   for f, x, s in zip(fp, res.x, sd, strict=True)])
     corr = cov / np.outer(sd, sd)
     params = problem.params_at(res.x)
     y, _ = simulate_record([params], record, problem.signals)
@@ -661,7 +663,7 @@ def _bootstrap(problem, u_hat, y_hat, n, seed, bounds, max_nfev, progress):
         sub = _Problem(problem.base, problem.record, fp, measured=fake)
         sub.sigma = problem.sigma
         res = _solve(sub, u_hat, bounds, max_nfev)
-        values[b] = [f.from_scaled(x) for f, x in zip(fp, res.x)]
+        values[b] = [f.from_scaled(x) for f, x in zip(fp, res.x, strict=True)]
     return values
 
 

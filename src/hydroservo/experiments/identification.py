@@ -106,11 +106,11 @@ def run_rig_frequency_fit(p: ParameterSet, settings: dict) -> ExperimentResult:
         ident.free_parameters(p, [n])  # an unknown name fails here, naming it
     bw, f90 = settings["rig_bandwidth_hz"], settings["rig_phase90_hz"]
     model = hid.bandwidth_of(p)
-    ratios = np.logspace(np.log10(0.25), np.log10(4.0), 33)
+    ratios = np.logspace(-1.0, 1.0, 41)  # the decade either side the fit searches
     scan = {"ratio": ratios}
     metrics = {"model_bandwidth_hz": model["bandwidth_hz"],
                "model_phase90_hz": model["phase90_hz"], "rig_bandwidth_hz": bw,
-               "rig_phase90_hz": f90}
+               "rig_phase90_hz": f90, "plausible_rel": hid.PLAUSIBLE_REL}
     rows = []
     for n in names:
         r = hid.single_parameter_fit(p, n, bw, f90)

@@ -8,11 +8,12 @@ from matplotlib.figure import Figure
 from ..experiments.registry import ExperimentResult
 from ..thesis import FIGURES as THESIS_FIGURES
 from . import digital, fine, gross
+from . import identify as identification
 
 __all__ = ["FIGURES", "figures_for", "captions_for", "CAPTIONS"]
 
 #: Experiment name -> function of an ExperimentResult returning a list of figures.
-FIGURES = {**gross.FIGURES, **fine.FIGURES, **digital.FIGURES}
+FIGURES = {**gross.FIGURES, **fine.FIGURES, **digital.FIGURES, **identification.FIGURES}
 
 
 def figures_for(result: ExperimentResult) -> list[Figure]:
@@ -79,6 +80,12 @@ CAPTIONS: dict[str, tuple[str, ...]] = {
                         "(X: limit cycle observed on the rig).",),
     "update-rate-stability": ("The largest stable FG against the computer's update rate: "
                               "continuous, sampled-data and digital models.",),
+    "hydraulic-impulse": ("The thesis's impulse test: tachometer record of a valve-current "
+                          "pulse, the least-squares fit and its residual.",
+                          "The closed-loop bandwidth the model predicts when the strip "
+                          "chart's decrement or period is misread."),
+    "rig-frequency-fit": ("Bandwidth and -90 deg frequency as each candidate parameter moves "
+                          "alone; the rig's 5.2 Hz and 4.5 Hz dashed, each fit marked.",),
 }
 
 
