@@ -96,6 +96,13 @@ class Record:
         return len(self.t)
 
 
+def column_error(column: str, value: object, rule: str, source: str) -> ParameterError:
+    """A :class:`~hydroservo.errors.ParameterError` whose message names a record's column."""
+    exc = ParameterError(column, value, rule, source)
+    exc.args = (f"{source}: column {column!r}: {rule}",)
+    return exc
+
+
 def column_signal(column: str, source: str = "record") -> tuple[str, float]:
     """The signal a column holds and the factor from its unit to the internal one.
 
@@ -115,11 +122,11 @@ def column_signal(column: str, source: str = "record") -> tuple[str, float]:
             unit_text = column[len(name) + 1:]
             break
     else:
-        raise ParameterError(column, column, "a record column names a signal ("
+        raise column_error(column, column, "a record column names a signal ("
                              f"{', '.join([*SIGNAL_UNITS, *SIGNAL_ALIASES])}) and its unit, "
                              "e.g. th_rad, dP_psi", source)
     if not unit_text:
-        raise ParameterError(column, column, f"the column has no unit in its name (e.g. "
+        raise column_error(column, column, f"the column has no unit in its name (e.g. "
                              f"{name}_{SIGNAL_UNITS[signal].replace('/', '_')})", source)
     return signal, unit_factor(column, signal, unit_text, source)
 
@@ -141,7 +148,7 @@ def unit_factor(column: str, signal: str, unit_text: str, source: str) -> float:
     try:
         return parse_quantity(f"1 {unit}", SIGNAL_UNITS[signal], column, source)
     except ParameterError as exc:
-        raise ParameterError(column, unit_text, f"the unit in the column's name does not "
+        raise column_error(column, unit_text, f"the unit in the column's name does not "
                              f"convert to {SIGNAL_UNITS[signal]} ({exc.rule})", source
                              ) from None
 
@@ -174,39 +181,39 @@ def record_from_columns(columns: Mapping[str, Sequence[float]], inputs: Sequence
     """
     names = list(columns)
     if not names or names[0] != "t_s":
-        raise ParameterError("t_s", names[0] if names else None,
+        raise column_error("t_s", names[0] if names else None,
                              "the record's first column must be the time t_s", source)
     t = np.asarray(columns["t_s"], dtype=float)
     if t.size < 2:
-        raise ParameterError("t_s", t.size, "a record needs at least two samples", source)
+        raise column_error("t_s", t.size, "a record needs at least two samples", source)
     bad = np.flatnonzero(~np.isfinite(t))
     if bad.size:
-        raise ParameterError("t_s", t[bad[0]], f"time is missing or not finite at row "
+        raise column_error("t_s", t[bad[0]], f"time is missing or not finite at row "
                              f"{bad[0] + 1}", source)
     steps = np.diff(t)
     if np.any(steps <= 0):
         row = int(np.flatnonzero(steps <= 0)[0]) + 2
-        raise ParameterError("t_s", t[row - 1], f"times must increase strictly: row {row} "
+        raise column_error("t_s", t[row - 1], f"times must increase strictly: row {row} "
                              f"does not come after row {row - 1}", source)
     dt = float((t[-1] - t[0]) / (t.size - 1))
     if np.max(np.abs(steps - dt)) > 1e-6 * dt:
         row = int(np.argmax(np.abs(steps - dt))) + 2
-        raise ParameterError("t_s", t[row - 1], f"the samples must be evenly spaced "
+        raise column_error("t_s", t[row - 1], f"the samples must be evenly spaced "
                              f"(dt = {dt:.6g} s): row {row} is off the grid", source)
     if not inputs:
-        raise ParameterError("input", "", "name at least one input column", source)
+        raise column_error("input", "", "name at least one input column", source)
     if not outputs:
-        raise ParameterError("output", "", "name at least one output column", source)
+        raise column_error("output", "", "name at least one output column", source)
 
     def values(column):
         if column not in columns:
-            raise ParameterError(column, None, f"no such column in the record"
+            raise column_error(column, None, f"no such column in the record"
                                  f"{did_you_mean(column, names)} (columns: "
                                  f"{', '.join(names)})", source)
         v = np.asarray(columns[column], dtype=float)
         bad = np.flatnonzero(~np.isfinite(v))
         if bad.size:
-            raise ParameterError(column, v[bad[0]], f"missing or not finite at row "
+            raise column_error(column, v[bad[0]], f"missing or not finite at row "
                                  f"{bad[0] + 1}", source)
         return v
 
@@ -214,28 +221,28 @@ def record_from_columns(columns: Mapping[str, Sequence[float]], inputs: Sequence
     for column in inputs:
         signal, factor = column_signal(column, source)
         if signal not in INPUT_SIGNALS:
-            raise ParameterError(column, column, "not an input: a record's input is a "
+            raise column_error(column, column, "not an input: a record's input is a "
                                  "position command (thc_...), a valve current (i_...) or a "
                                  "force on the sensor (F_...)", source)
         loop, name = INPUT_SIGNALS[signal]
         if name in ins:
-            raise ParameterError(column, column, f"a second column for input {name}", source)
+            raise column_error(column, column, f"a second column for input {name}", source)
         loops.discard(None)
         if loop is not None:
             loops.add(loop)
         ins[name], cols[name], factors[name] = values(column) * factor, column, factor
     if len(loops) > 1:
-        raise ParameterError(",".join(inputs), "", "a position command drives the closed "
+        raise column_error(",".join(inputs), "", "a position command drives the closed "
                              "loops and a valve current the open plant: give one of them",
                              source)
     loop = loops.pop() if loops else "servo"
     for column in outputs:
         signal, factor = column_signal(column, source)
         if signal in ins or signal == "F_load" or (signal == "thc" and loop == "valve"):
-            raise ParameterError(column, column, "an input of this record cannot be one of "
+            raise column_error(column, column, "an input of this record cannot be one of "
                                  "its outputs", source)
         if signal in outs:
-            raise ParameterError(column, column, f"a second column for output {signal}",
+            raise column_error(column, column, f"a second column for output {signal}",
                                  source)
         outs[signal], cols[signal], factors[signal] = values(column) * factor, column, factor
     return Record(t - t[0], dt, ins, outs, cols, factors, loop, source)
@@ -347,8 +354,8 @@ def free_parameters(base: ParameterSet, names: Sequence[str]) -> list[FreeParame
         if name in DERIVED_MOVES:
             clash = [b for b in DERIVED_FROM[name] if b in names]
             if clash:
-                raise ParameterError(name, name, f"defined from {', '.join(clash)}, which "
-                                     f"are free too: free one of them ({name} moves "
+                raise ParameterError(name, name, f"defined from {', '.join(clash)}, free "
+                                     f"too: free one or the other ({name} moves "
                                      f"{', '.join(DERIVED_MOVES[name])})", "--free")
             value = getattr(base, name)
             out.append(FreeParameter(name, DERIVED[name][0], value, value * 1e-3,
@@ -552,7 +559,7 @@ def _check_identifiable(J, names, where):
 def _solve(problem, u0, bounds, max_nfev):
     res = scipy.optimize.least_squares(problem.residual, u0, jac=problem.jacobian,
                                        bounds=bounds, x_scale=1.0, max_nfev=max_nfev,
-                                       xtol=1e-10, ftol=1e-10, gtol=1e-10)
+                                       xtol=1e-9, ftol=1e-9, gtol=1e-9)
     at_bound = [f"{f.name} = {f.from_scaled(x):.6g} {f.unit}".rstrip()
                 for f, x, a in zip(problem.free, res.x, res.active_mask, strict=True) if a]
     if res.status <= 0 or at_bound:

@@ -1,0 +1,252 @@
+"""Identification: round trips through the engine, interval coverage, identifiability,
+non-convergence and the record's rules. No value here is a thesis number: every truth is
+a set made up for the test and checked against what the fit computes from it."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.stats
+
+from hydroservo.analysis import identify as idf
+from hydroservo.catalog import load_parameters
+from hydroservo.errors import ParameterError, ResultError
+
+ROOT = Path(__file__).resolve().parents[2]
+#: A servo unlike the built-in sets: stiffer oil, more leakage, a stronger valve.
+TRUTH_VALUES = {"wH": 47.0, "zH": 0.63, "KH": 1.8}
+
+
+@pytest.fixture(scope="module")
+def truth(nominal):
+    return idf.apply_free(nominal, TRUTH_VALUES)
+
+
+def pulse_columns(n=400, dt=1e-3, amplitude=15.0, width=3):
+    t = np.arange(n) * dt
+    i = np.zeros(n)
+    i[1:1 + width] = amplitude
+    return {"t_s": t, "i_mA": i}
+
+
+def noisy_record(p, columns, inputs, outputs, rel_noise, seed):
+    """The record ``p`` gives on ``columns``' inputs, white noise of ``rel_noise`` of each
+    output's peak added; returns the record and the noise levels."""
+    blank = {**columns, **{c: np.zeros(len(columns["t_s"])) for c in outputs}}
+    rec = idf.record_from_columns(blank, inputs, outputs)
+    y, failed = idf.simulate_record([p], rec)
+    assert not failed[0]
+    rng = np.random.default_rng(seed)
+    out = dict(columns)
+    for k, c in enumerate(outputs):
+        out[c] = y[0, k] + rng.normal(0.0, rel_noise * np.max(np.abs(y[0, k])), y.shape[2])
+    return idf.record_from_columns(out, inputs, outputs)
+
+
+# --------------------------------------------------------------------------- identities
+
+def test_derived_quantities_move_their_base_parameters(nominal):
+    q = idf.apply_free(nominal, {"wH": 50.0})
+    assert math.isclose(q.wH, 50.0, rel_tol=1e-12)
+    assert math.isclose(q.zH, nominal.zH, rel_tol=1e-12)  # wH holds zH (RL follows)
+    assert (q.D, q.I, q.KS) == (nominal.D, nominal.I, nominal.KS)
+    q = idf.apply_free(nominal, {"zH": 0.7, "KH": 3.0})
+    assert math.isclose(q.zH, 0.7, rel_tol=1e-12) and math.isclose(q.KH, 3.0, rel_tol=1e-12)
+    assert (q.C, q.D, q.wH) == (nominal.C, nominal.D, nominal.wH)
+
+
+def test_scaling_round_trips_and_bounds_follow_the_rules(nominal):
+    for fp in [*idf.free_parameters(nominal, ["C", "TG", "zV"]),
+               *idf.free_parameters(nominal, ["wH"])]:
+        for v in (fp.start * 0.5, fp.start * 2.0):
+            assert math.isclose(fp.from_scaled(fp.to_scaled(v)), v, rel_tol=1e-12)
+    tg = idf.free_parameters(nominal, ["TG"])[0]
+    assert not tg.log and tg.from_scaled(tg.bounds()[0]) == 0.0  # TG may be 0: linear
+    c = idf.free_parameters(nominal, ["C"])[0]
+    assert c.log and math.isclose(c.from_scaled(c.bounds()[1]), 1.0)  # C's rule, <= 1
+
+
+def test_free_parameter_mechanism_is_generic_over_the_fields(nominal):
+    names = [fp.name for fp in idf.free_parameters(nominal, ["KC", "R", "update_hz"])]
+    assert names == ["KC", "R", "update_hz"]
+    with pytest.raises(ParameterError, match="'wHH'.*did you mean 'wH'"):
+        idf.free_parameters(nominal, ["wHH"])
+    with pytest.raises(ParameterError, match="'wH'.*defined from C"):
+        idf.free_parameters(nominal, ["wH", "C"])
+    with pytest.raises(ParameterError, match="current_limit_mA.*no value"):
+        idf.free_parameters(nominal, ["current_limit_mA"])
+
+
+def test_parameters_toml_reads_back_to_an_equal_set(tmp_path, truth):
+    path = tmp_path / "fitted.toml"
+    path.write_text(idf.parameters_toml(truth, "a comment\nover two lines"))
+    back = load_parameters(path)
+    assert back == truth and back.name == "fitted"
+
+
+def test_log_decrement_of_a_second_order_impulse_response_is_exact():
+    wn, zeta = 40.0, 0.3
+    t = np.arange(4000) * 1e-4
+    wd = wn * math.sqrt(1 - zeta**2)
+    y = np.exp(-zeta * wn * t) * np.sin(wd * t)
+    r = idf.log_decrement(t, y)
+    assert r["zH"] == pytest.approx(zeta, rel=1e-4)
+    assert r["wH_rad_s"] == pytest.approx(wn, rel=1e-4)
+    with pytest.raises(ResultError, match="does not ring"):
+        idf.log_decrement(t, np.exp(-t))
+
+
+# --------------------------------------------------------------------------- round trips
+
+def test_valve_impulse_round_trip_lies_within_its_intervals(nominal, truth):
+    rec = noisy_record(truth, pulse_columns(), ["i_mA"], ["tach_rad_s"], 0.01, seed=3)
+    fit = idf.identify(rec, nominal, ["wH", "zH", "KH"])
+    for name, value in TRUTH_VALUES.items():
+        _, lo, hi = fit.estimate(name)
+        assert lo <= value <= hi, (name, lo, value, hi)
+    assert fit.params.wH == pytest.approx(fit.estimate("wH")[0], rel=1e-12)
+    assert fit.condition < idf.COND_LIMIT
+    assert np.allclose(np.diag(fit.correlation), 1.0)
+    # The residual RMS is the noise put in (1 % of the peak), to within its own scatter.
+    peak = np.max(np.abs(fit.fitted["iL"]))
+    assert fit.rms["iL"] == pytest.approx(0.01 * peak, rel=0.15)
+    d = fit.to_dict()
+    assert set(d) == {"estimates", "fit", "parameters"}
+    assert d["estimates"]["zH"]["unit"] == "" and len(d["estimates"]["KH"]["ci95"]) == 2
+    assert set(d["fit"]["residual_rms"]) == {"tach_rad_s"}
+
+
+def test_closed_loop_round_trip_with_two_outputs(nominal):
+    truth = nominal.replace(KS=5.1, RL=520.0)
+    n, dt = 300, 1e-3
+    cols = {"t_s": np.arange(n) * dt, "thc_rad": np.where(np.arange(n) >= 5, 0.2, 0.0)}
+    rec = noisy_record(truth, cols, ["thc_rad"], ["th_rad", "dP_psi"], 0.005, seed=11)
+    assert rec.loop == "servo"
+    fit = idf.identify(rec, nominal, ["KS", "RL"])
+    for name in ("KS", "RL"):
+        _, lo, hi = fit.estimate(name)
+        assert lo <= getattr(truth, name) <= hi, name
+    assert set(fit.rms) == {"th", "dP"}
+
+
+def test_bootstrap_intervals_bracket_the_estimate(nominal, truth):
+    rec = noisy_record(truth, pulse_columns(n=150), ["i_mA"], ["tach_rad_s"], 0.02, seed=5)
+    fit = idf.identify(rec, nominal, ["zH"], bootstrap=10, seed=1)
+    lo, hi = fit.ci95_bootstrap[0]
+    assert lo < fit.values[0] < hi
+    assert fit.bootstrap_values.shape == (10, 1)
+    assert "ci95_bootstrap" in fit.to_dict()["estimates"]["zH"]
+
+
+def coverage_study(n_seeds: int, free: tuple[str, ...] = ("zH",), n: int = 120,
+                   rel_noise: float = 0.03) -> dict[str, int]:
+    """How often the 95 % intervals of ``n_seeds`` noisy records cover the truth.
+
+    Each record: a valve-current pulse into the plant of :data:`TRUTH_VALUES`, the
+    tachometer with white noise of ``rel_noise`` of its peak, a seed of its own.
+    """
+    nominal = load_parameters("nominal")
+    truth = idf.apply_free(nominal, TRUTH_VALUES)
+    cols = pulse_columns(n=n, dt=2e-3, width=2)
+    blank = {**cols, "tach_rad_s": np.zeros(n)}
+    rec0 = idf.record_from_columns(blank, ["i_mA"], ["tach_rad_s"])
+    y = idf.simulate_record([truth], rec0)[0][0, 0]
+    sigma = rel_noise * np.max(np.abs(y))
+    # The parameters not freed are the truth's; the fit starts at the nominal set's values.
+    start = idf.apply_free(truth, {k: getattr(nominal, k) for k in free})
+    covered = dict.fromkeys(free, 0)
+    for seed in range(n_seeds):
+        noise = np.random.default_rng(1000 + seed).normal(0.0, sigma, y.size)
+        rec = idf.record_from_columns({**cols, "tach_rad_s": y + noise}, ["i_mA"],
+                                      ["tach_rad_s"])
+        fit = idf.identify(rec, start, list(free))
+        for k in free:
+            _, lo, hi = fit.estimate(k)
+            covered[k] += lo <= TRUTH_VALUES[k] <= hi
+    return covered
+
+
+def test_interval_coverage_over_200_seeds():
+    """A 95 % interval covers the truth about 95 % of the time: binomial tolerance.
+
+    The study runs in a child process with one BLAS thread: on a loaded machine
+    OpenBLAS's threads make each of the engine's small matrix exponentials a hundred times
+    slower, and this study builds about two thousand models.
+    """
+    n_seeds = 200
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+    code = ("import json; from tests.analysis.test_identify import coverage_study; "
+            f"print(json.dumps(coverage_study({n_seeds})))")
+    done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=1200)
+    assert done.returncode == 0, done.stderr
+    covered = json.loads(done.stdout.strip().splitlines()[-1])["zH"]
+    # Two-sided 99.9 % acceptance band of a binomial(200, 0.95).
+    low, high = scipy.stats.binom.ppf([0.0005, 0.9995], n_seeds, 0.95)
+    assert low <= covered <= high, f"{covered} of {n_seeds} intervals cover the truth"
+
+
+# --------------------------------------------------------------------------- refusals
+
+def test_parameters_that_trade_off_are_refused_by_name(nominal, truth):
+    # From the tachometer alone, KS, D and I reach the outputs only as KS/D and D/sqrt(I).
+    rec = noisy_record(truth, pulse_columns(n=200), ["i_mA"], ["tach_rad_s"], 0.01, seed=2)
+    with pytest.raises(ResultError, match=r"cannot identify KS, D, I.*trade off"):
+        idf.identify(rec, nominal, ["KS", "D", "I"])
+
+
+def test_a_parameter_the_outputs_do_not_see_is_refused(nominal, truth):
+    rec = noisy_record(truth, pulse_columns(n=200), ["i_mA"], ["tach_rad_s"], 0.01, seed=2)
+    with pytest.raises(ResultError, match="cannot identify PG.*do not depend"):
+        idf.identify(rec, nominal, ["zH", "PG"])  # the loops are open
+
+
+def test_a_fit_that_does_not_converge_says_so_without_numbers(nominal, truth):
+    rec = noisy_record(truth, pulse_columns(), ["i_mA"], ["tach_rad_s"], 0.01, seed=4)
+    with pytest.raises(ResultError, match=r"did not converge.*last cost [0-9.e+-]+.*"
+                                          r"No estimates"):
+        idf.identify(rec, nominal, ["wH", "zH", "KH"], max_nfev=1)
+
+
+def test_fewer_samples_than_parameters_are_refused(nominal):
+    cols = {"t_s": [0.0, 1e-3, 2e-3], "i_mA": [0.0, 1.0, 0.0], "tach_rad_s": [0.0, 0.1, 0.2]}
+    rec = idf.record_from_columns(cols, ["i_mA"], ["tach_rad_s"])
+    with pytest.raises(ParameterError, match="3 samples for 3 free parameters"):
+        idf.identify(rec, nominal, ["wH", "zH", "KH"])
+
+
+@pytest.mark.parametrize("change, match", [
+    (lambda c: c.update(t_s=[0.0, np.nan, 2e-3, 3e-3]), r"'t_s'.*row 2"),
+    (lambda c: c.update(t_s=[0.0, 2e-3, 1e-3, 3e-3]), r"'t_s'.*increase strictly: row 3"),
+    (lambda c: c.update(t_s=[0.0, 1e-3, 2.5e-3, 3e-3]), r"'t_s'.*evenly spaced"),
+    (lambda c: c.update(th_rad=[0.0, np.inf, 0.0, 0.0]), r"'th_rad'.*row 2"),
+    (lambda c: c.update(th_psi=c.pop("th_rad")), r"'th_psi'.*does not convert to rad"),
+])
+def test_bad_records_name_the_column(change, match):
+    cols = {"t_s": [0.0, 1e-3, 2e-3, 3e-3], "i_mA": [0.0, 1.0, 0.0, 0.0],
+            "th_rad": [0.0, 0.0, 0.1, 0.2]}
+    change(cols)
+    outputs = ["th_psi"] if "th_psi" in cols else ["th_rad"]
+    with pytest.raises(ParameterError, match=match):
+        idf.record_from_columns(cols, ["i_mA"], outputs)
+
+
+def test_column_units_convert_through_pint():
+    cols = {"t_s": [0.0, 1e-3, 2e-3], "i_mA": [0.0, 1.0, 0.0], "th_deg": [0.0, 90.0, 180.0],
+            "dP_MPa": [0.0, 1.0, 2.0], "tach_rad_per_s": [0.0, 1.0, 2.0]}
+    rec = idf.record_from_columns(cols, ["i_mA"], ["th_deg", "dP_MPa", "tach_rad_per_s"])
+    assert rec.outputs["th"][1] == pytest.approx(math.pi / 2)
+    assert rec.outputs["dP"][1] == pytest.approx(145.0377, rel=1e-5)
+    assert rec.outputs["iL"][2] == 2.0 and rec.loop == "valve"
+    with pytest.raises(ParameterError, match="'th_rad'.*no such column.*columns: t_s"):
+        idf.record_from_columns(cols, ["i_mA"], ["th_rad"])
+    with pytest.raises(ParameterError, match="position command.*valve current"):
+        idf.record_from_columns({**cols, "thc_rad": [0.0] * 3}, ["i_mA", "thc_rad"],
+                                ["th_deg"])
