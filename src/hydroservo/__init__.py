@@ -52,6 +52,13 @@ Analysis
     detect_limit_cycle -- is a force trace a sustained oscillation after contact?
     rule_predicts_limit_cycle -- the thesis's 2-LSB rule.
 
+Identification
+    identify -- fit free parameters to a measured record by least squares through the engine.
+    read_record -- a CSV/Parquet trace as a record: inputs and outputs in internal units.
+    record_from_columns -- a record from columns (t_s first, units in the names).
+    Identification -- what identify returns: estimates, 95 % intervals, fit, the new set.
+    parameters_toml -- a parameter set as a TOML file that --params reads back.
+
 Experiments, figures
     run_experiment -- run a named experiment of the thesis with --set style overrides.
     figures_for -- the figures of an experiment's result.
@@ -120,6 +127,9 @@ _HOMES = {
     "detect_limit_cycle": "analysis.limitcycle",
     "rule_predicts_limit_cycle": "analysis.limitcycle",
     "run_experiment": "experiments", "figures_for": "plots.figures",
+    "identify": "analysis.identify", "read_record": "analysis.identify",
+    "record_from_columns": "analysis.identify", "Identification": "analysis.identify",
+    "parameters_toml": "analysis.identify",
 }
 _MODULES = {"scenarios": "sim.scenarios"}
 
