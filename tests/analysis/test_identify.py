@@ -136,6 +136,17 @@ def test_closed_loop_round_trip_with_two_outputs(nominal):
     assert set(fit.rms) == {"th", "dP"}
 
 
+def test_a_force_on_the_sensor_loads_the_closed_loop(nominal):
+    truth = nominal.replace(PG=18.0)
+    n = 300
+    t = np.arange(n) * 1e-3
+    cols = {"t_s": t, "thc_rad": np.zeros(n), "F_lb": np.where(t > 0.05, 20.0, 0.0)}
+    rec = noisy_record(truth, cols, ["thc_rad", "F_lb"], ["th_rad"], 0.01, seed=6)
+    assert rec.loop == "servo" and set(rec.inputs) == {"thc", "F_load"}
+    _, lo, hi = idf.identify(rec, nominal, ["PG"]).estimate("PG")
+    assert lo <= 18.0 <= hi
+
+
 def test_bootstrap_intervals_bracket_the_estimate(nominal, truth):
     rec = noisy_record(truth, pulse_columns(n=150), ["i_mA"], ["tach_rad_s"], 0.02, seed=5)
     fit = idf.identify(rec, nominal, ["zH"], bootstrap=10, seed=1)
