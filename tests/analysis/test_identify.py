@@ -226,6 +226,15 @@ def test_a_fit_that_does_not_converge_says_so_without_numbers(nominal, truth):
         idf.identify(rec, nominal, ["wH", "zH", "KH"], max_nfev=1)
 
 
+def test_a_start_set_that_cannot_run_the_record_is_refused(nominal, truth):
+    n = 200
+    cols = {"t_s": np.arange(n) * 1e-3, "thc_rad": np.where(np.arange(n) > 5, 0.1, 0.0)}
+    rec = noisy_record(nominal, cols, ["thc_rad"], ["th_rad"], 0.01, seed=1)
+    unstable = nominal.replace(PG=5000.0)
+    with pytest.raises(ResultError, match="cannot simulate this record"):
+        idf.identify(rec, unstable, ["zH"])
+
+
 def test_fewer_samples_than_parameters_are_refused(nominal):
     cols = {"t_s": [0.0, 1e-3, 2e-3], "i_mA": [0.0, 1.0, 0.0], "tach_rad_s": [0.0, 0.1, 0.2]}
     rec = idf.record_from_columns(cols, ["i_mA"], ["tach_rad_s"])

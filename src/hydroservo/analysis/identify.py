@@ -624,6 +624,9 @@ def identify(record: Record, base: ParameterSet, free: Sequence[str],
     problem = _Problem(base, record, fp)
     lo, hi = zip(*(f.bounds() for f in fp), strict=True)
     u0 = np.zeros(len(fp))
+    if problem.outputs([u0])[1][0]:
+        raise ResultError(f"the start set {base.name!r} cannot simulate this record (its "
+                          "loop is unstable or the run diverges): start from another set")
     _check_identifiable(problem.jacobian(u0), free, "at the start")
     res = _solve(problem, u0, (np.array(lo), np.array(hi)), max_nfev)
     if len(record.outputs) > 1:
@@ -643,7 +646,7 @@ def identify(record: Record, base: ParameterSet, free: Sequence[str],
     ci = np.array([[f.from_scaled(x - q * s), f.from_scaled(x + q * s)]
                    for f, x, s in zip(fp, res.x, sd, strict=True)])
     corr = cov / np.outer(sd, sd)
-    params = problem.params_at(res.x)
+    params = problem.params_at(res.x).replace(name=f"{base.name}-identified")
     y, _ = simulate_record([params], record, problem.signals)
     fitted = {s: y[0, k] for k, s in enumerate(problem.signals)}
     rms = {s: float(np.sqrt(np.mean((fitted[s] - record.outputs[s]) ** 2))
