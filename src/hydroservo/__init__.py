@@ -73,6 +73,12 @@ Analysis
     run_fault_campaign -- every fault, with and without protection, as one batch; verdicts.
     software_loop_closed -- the all-software servo as a sampled-data system th/thc.
 
+Identification
+    identify -- fit free parameters to a measured record by least squares through the engine.
+    read_record -- a CSV/Parquet trace as a record: inputs and outputs in internal units.
+    record_from_columns -- a record from columns (t_s first, units in the names).
+    Identification -- what identify returns: estimates, 95 % intervals, fit, the new set.
+
 Experiments, figures
     run_experiment -- run a named experiment of the thesis with --set style overrides.
     figures_for -- the figures of an experiment's result.
@@ -166,6 +172,8 @@ _HOMES = {
     "parameters_toml": "catalog",
     "run_fault_campaign": "analysis.faults", "software_loop_closed": "analysis.sampled",
     "run_experiment": "experiments", "figures_for": "plots.figures",
+    "identify": "analysis.identify", "read_record": "analysis.identify",
+    "record_from_columns": "analysis.identify", "Identification": "analysis.identify",
 }
 _MODULES = {"scenarios": "sim.scenarios"}
 

@@ -16,6 +16,7 @@
 from __future__ import annotations
 
 import functools
+import json
 import re
 import tomllib
 from collections.abc import Callable
@@ -70,6 +71,8 @@ def parameters_toml(p: ParameterSet, comment: str = "") -> str:
             return '"none"'
         if isinstance(v, bool):
             return "true" if v else "false"
+        if isinstance(v, str):
+            return json.dumps(v)  # a TOML basic string
         return repr(v) if isinstance(v, float) else str(v)
 
     lines = [f"# {line}" for line in comment.splitlines()]

@@ -90,21 +90,23 @@ def servo_loop(p: ParameterSet, contact: bool = False) -> ct.StateSpace:
 
 @functools.lru_cache(maxsize=256)
 def valve_loop(p: ParameterSet, contact: bool = False) -> ct.StateSpace:
-    """The plant with no analog loops: the valve current is an input (all loops in software).
+    """The plant with no analog loops: the valve current ``i_da`` is an input.
 
-    The computer closes the position and rate loops and drives the valve through a D/A
-    (FEEL2 with its loops in software, ``docs/feel2.md``); ``i_da`` is that D/A's current.
+    Two uses: the computer closes the position and rate loops and drives the valve through
+    a D/A (FEEL2 with its loops in software, ``docs/feel2.md``), and the thesis's impulse
+    test drives the open plant with a test current (``docs/identification.md``). The
+    tachometer and its lag are there as instruments: their states ``iL``, ``iv`` are read,
+    never fed back, so they change neither use's dynamics.
 
     Returns
     -------
     control.StateSpace
         Inputs ``i_da`` (mA), ``thB`` (rad), ``F_load`` (lbf); outputs
-        ``th, th_dot, dP, F, i, xs``; states ``th, th_dot, dP, xs, xs_dot``.
+        ``th, th_dot, dP, F, i, xs, iv``; the states of :func:`servo_loop`.
     """
     driver = ct.ss([], [], [], [[1.0]], inputs="i_da", outputs="i", name="valve_driver")
-    return connect([actuator(p), servovalve(p), force_sensor(p, contact), driver],
-                   ["i_da", "thB", "F_load"], ["th", "th_dot", "dP", "F", "i", "xs"],
-                   "valve")
+    blocks = [actuator(p), servovalve(p), rate_feedback(p), force_sensor(p, contact), driver]
+    return connect(blocks, ["i_da", "thB", "F_load"], _SERVO_OUTPUTS, "valve")
 
 
 @functools.lru_cache(maxsize=256)

@@ -8,11 +8,13 @@ from matplotlib.figure import Figure
 from ..experiments.registry import ExperimentResult
 from ..thesis import FIGURES as THESIS_FIGURES
 from . import digital, faults, fine, gross
+from . import identify as identification
 
 __all__ = ["FIGURES", "figures_for", "captions_for", "CAPTIONS"]
 
 #: Experiment name -> function of an ExperimentResult returning a list of figures.
-FIGURES = {**gross.FIGURES, **fine.FIGURES, **digital.FIGURES, **faults.FIGURES}
+FIGURES = {**gross.FIGURES, **fine.FIGURES, **digital.FIGURES, **faults.FIGURES,
+           **identification.FIGURES}
 
 
 def figures_for(result: ExperimentResult) -> list[Figure]:
@@ -82,6 +84,12 @@ CAPTIONS: dict[str, tuple[str, ...]] = {
     "fault-campaign": ("A fault that ends unsafe without protection ({trace}): contact force "
                        "unprotected and protected, with the sensor's rating and the force "
                        "limit; the unprotected run's rate and valve current.",),
+    "hydraulic-impulse": ("The thesis's impulse test: tachometer record of a valve-current "
+                          "pulse, the least-squares fit and its residual.",
+                          "The closed-loop bandwidth the model predicts when the strip "
+                          "chart's decrement or period is misread."),
+    "rig-frequency-fit": ("Bandwidth and -90 deg frequency as each candidate parameter moves "
+                          "alone; the rig's 5.2 Hz and 4.5 Hz dashed, each fit marked.",),
 }
 
 

@@ -221,7 +221,8 @@ def build_model(p: ParameterSet, loop: str = "servo", breakaway_lb: float | None
         ``"servo"``: the analog servo with input ``thc`` (the digital rig: the computer
         sets ``thc`` through the D/A). ``"fine"``: the servo plus the continuous model of
         the computer (inputs ``thc_rate, thB, F_load, F_set``). ``"valve"``: no analog loops,
-        the valve current ``i_da`` an input (FEEL2 with its loops in software).
+        the valve current ``i_da`` an input (FEEL2 with its loops in software; the
+        impulse test of identification records).
     breakaway_lb : float, optional
         The barrier falls away when the contact force exceeds it.
     force_law : ForceLaw, optional
