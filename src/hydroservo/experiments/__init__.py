@@ -18,6 +18,7 @@ from __future__ import annotations
 from . import gross_motion, gross_strategies  # noqa: F401
 from . import fine_motion, fine_tradeoffs  # noqa: F401
 from . import digital_rig  # noqa: F401
+from . import nonlinear  # noqa: F401
 # isort: on
 from .registry import (
     OVERRIDDEN_PARAMETERS,

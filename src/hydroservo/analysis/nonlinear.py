@@ -1,0 +1,348 @@
+"""The nonlinear plant's effects: describing functions by simulated sines, and the thesis's
+runs with each physical effect switched on alone and together.
+
+The reasoning (why a Fourier projection, which effects, which values) is in
+``docs/nonlinear-effects.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import PhysicalRangeError, SimulationDivergedError, UnstableDesignError
+from ..model.loops import servo_loop
+from ..model.physics import RATED_TORQUE
+from ..model.plant import NO_BARRIER_RAD
+from ..params import ParameterSet
+from ..progress import track
+from ..sim.hybrid import build_model
+from ..sim.simulate import Scenario, simulate
+from .response import contact_metrics, frequency_metrics, position_response, step_metrics
+
+__all__ = ["EFFECTS", "FRICTION_SCAN", "FRICTION_SHARES", "RELIEF_SHARE", "Effect", "amplitude_response",
+           "collision_ringing", "effect_params", "first_harmonic", "friction_overrides", "sine_response",
+           "step_effect", "wear_clearance_ratio", "worn_contact"]
+
+#: Vane-seal friction at a plausible value, as shares of the rated torque (1680 lbf in at
+#: 1000 psi): Coulomb 2 %, breakaway 3 %. Assumed (the thesis gives no number): elastomer
+#: vane seals of small rotary actuators are usually quoted at 1-5 % of rated torque.
+FRICTION_SHARES = (0.02, 0.03)
+#: Coulomb shares of the worn-seal friction scan (breakaway 1.5 times Coulomb, as above).
+FRICTION_SCAN = (0.005, 0.01, 0.02, 0.05)
+#: Cross-port relief cracking at the actuator's rated operating pressure, as a share of the
+#: supply: 1000 psi of 1200 (the ROTAC's rating, thesis Section 3).
+RELIEF_SHARE = 1000.0 / 1200.0
+#: Volume factor of the "volumes held constant" plant: V0 this many times beta C (with beta
+#: = V0/C the oil spring at null is unchanged; D th / V0 shrinks by the factor).
+CONSTANT_VOLUME_FACTOR = 100.0
+
+
+def wear_clearance_ratio(nominal: ParameterSet, worn: ParameterSet) -> float:
+    """The seal clearance ratio that the thesis's wear (nominal -> worn zH) stands for.
+
+    Laminar leakage grows with the cube of the clearance and zH with the leakage
+    (``2 zH wH = 2/(RL C)``), so the ratio is ``(zH_worn / zH_nominal)**(1/3)``.
+    """
+    return float((worn.zH / nominal.zH) ** (1.0 / 3.0))
+
+
+@dataclass(frozen=True)
+class Effect:
+    """One physical effect of the nonlinear plant, switched on over the plain orifice plant.
+
+    Attributes
+    ----------
+    name : str
+    doc : str
+        What it is and the value used, in words.
+    overrides : callable
+        ``overrides(p, clearance_ratio) -> dict`` of physics parameters for the effect.
+    """
+
+    name: str
+    doc: str
+    overrides: Callable[[ParameterSet, float], dict]
+
+
+def _constant_volumes(p: ParameterSet) -> dict:
+    return {"V0": CONSTANT_VOLUME_FACTOR * p.beta * p.C}
+
+
+def friction_overrides(coulomb_share: float = FRICTION_SHARES[0],
+                       breakaway_share: float = FRICTION_SHARES[1]) -> dict:
+    """Seal friction ``Tc``, ``Ts`` at shares of the rated torque."""
+    return {"Tc": coulomb_share * RATED_TORQUE, "Ts": breakaway_share * RATED_TORQUE}
+
+
+def _friction(p: ParameterSet) -> dict:
+    return friction_overrides()
+
+
+def _relief(p: ParameterSet) -> dict:
+    return {"relief_crack_psi": RELIEF_SHARE * (p.Ps - p.Pr)}
+
+
+#: The effects, in table order. ``linear`` is the thesis's plant (with the set's ideal
+#: clamp); ``orifices`` the nonlinear plant with nothing but orifices between the supply
+#: and return and chambers of constant volume; each other row adds one effect to it;
+#: ``all`` adds every one.
+EFFECTS: tuple[Effect, ...] = (
+    Effect("linear", "the thesis's linear plant (the set's ideal pressure clamp)",
+           lambda p, c: {}),
+    Effect("orifices", "square-root orifices between Ps and Pr; chamber volumes held constant",
+           lambda p, c: _constant_volumes(p)),
+    Effect("chambers", "+ chamber volumes V0 +- D th (V0 = beta C)", lambda p, c: {}),
+    Effect("wear", "+ seal wear: the thesis's wear step again as a clearance ratio "
+           "(leakage x ratio**3)", lambda p, c: {**_constant_volumes(p), "clearance_ratio": c}),
+    Effect("friction", f"+ seal friction: Coulomb {FRICTION_SHARES[0]:.0%}, breakaway "
+           f"{FRICTION_SHARES[1]:.0%} of rated torque",
+           lambda p, c: {**_constant_volumes(p), **_friction(p)}),
+    Effect("relief", f"+ cross-port relief cracking at {RELIEF_SHARE:.0%} of the supply",
+           lambda p, c: {**_constant_volumes(p), **_relief(p)}),
+    Effect("all", "every effect above together",
+           lambda p, c: {"clearance_ratio": c, **_friction(p), **_relief(p)}),
+)
+
+
+def effect_params(p: ParameterSet, effect: Effect, clearance_ratio: float
+                  ) -> tuple[ParameterSet, str]:
+    """The set and plant (``"linear"`` or ``"nonlinear"``) of one effect on ``p``."""
+    if effect.name == "linear":
+        return p, "linear"
+    return p.replace(**effect.overrides(p, clearance_ratio)), "nonlinear"
+
+
+# ------------------------------------------------------------------ describing functions
+
+def first_harmonic(t: np.ndarray, y: np.ndarray, f_hz: float) -> complex:
+    """Complex amplitude ``a e^{j phi}`` of ``y = a sin(2 pi f t + phi) + ...``.
+
+    The samples must cover whole periods at an integer number of samples per period: the
+    discrete projection is then exact for every harmonic below the Nyquist rate.
+
+    Parameters
+    ----------
+    t, y : np.ndarray
+        Uniform samples.
+    f_hz : float
+
+    Returns
+    -------
+    complex
+    """
+    w = 2.0 * math.pi * f_hz
+    return complex(2j / len(y) * np.sum(np.asarray(y) * np.exp(-1j * w * np.asarray(t))))
+
+
+def sine_response(p: ParameterSet, plant: str, amplitude_rad: float, f_hz: float,
+                  settle_s: float = 0.3, periods: int = 2, steps_per_period: int = 64
+                  ) -> dict:
+    """First-harmonic gain and phase of th/thc for a sine command, through the engine.
+
+    The command is held over each of ``steps_per_period`` steps at its mid-step value,
+    so its fundamental is ``A sinc(pi / N)`` in phase with the sine (divided out). After
+    ``settle_s`` (rounded up to whole periods) the output is projected over ``periods``
+    whole periods.
+
+    Returns
+    -------
+    dict
+        ``gain`` (complex), ``peak_pressure_psi`` and ``peak_current_mA`` over the run.
+
+    Raises
+    ------
+    PhysicalRangeError, SimulationDivergedError
+        As :func:`hydroservo.simulate`.
+    """
+    q = p if plant == "nonlinear" else p.replace(pressure_limit_psi=None, current_limit_mA=None)
+    model = build_model(q, "servo", plant=plant)
+    period = 1.0 / f_hz
+    dt = period / steps_per_period
+    n_settle = math.ceil(settle_s / period - 1e-9)
+    n_total = (n_settle + periods) * steps_per_period
+    w = 2.0 * math.pi * f_hz
+    values = amplitude_rad * np.sin(w * (np.arange(n_total) + 0.5) * dt)
+    schedule = [(k * dt, "thc", float(v)) for k, v in enumerate(values)]
+    z0 = model.initial_z(inputs={"thc": 0.0, "thB": NO_BARRIER_RAD})
+    sim = simulate(Scenario(model, n_total * dt, dt, z0, schedule),
+                   method="rk4" if plant == "nonlinear" else "exact")
+    start = n_settle * steps_per_period
+    window = slice(start, start + periods * steps_per_period)
+    th = first_harmonic(sim.t[window], sim.state("th")[window], f_hz)
+    hold = math.sin(math.pi / steps_per_period) / (math.pi / steps_per_period)
+    return {"gain": th / (amplitude_rad * hold),
+            "peak_pressure_psi": float(np.max(np.abs(sim.state("dP")))),
+            "peak_current_mA": float(np.max(np.abs(sim.output("i"))))}
+
+
+def amplitude_response(p: ParameterSet, amplitudes_rad: Sequence[float],
+                       f_hz: Sequence[float], plant: str = "nonlinear",
+                       settle_s: float = 0.3, periods: int = 2, progress: bool = True
+                       ) -> dict:
+    """Bandwidth, -90 deg frequency and roll-off of th/thc against command amplitude.
+
+    Every (amplitude, frequency) case is a simulated sine (:func:`sine_response`); the
+    metrics of each amplitude's first-harmonic response are
+    :func:`~hydroservo.analysis.response.frequency_metrics` (NaN where not reached in the
+    range). The linear model's transfer function at the same frequencies is the
+    small-amplitude reference.
+
+    Returns
+    -------
+    dict
+        ``gain`` (complex, amplitudes x frequencies), ``peak_pressure_psi`` (same shape),
+        ``metrics`` (one dict per amplitude), ``failure`` (per amplitude None, or where and
+        how its run left the physical range: its gains and metrics are then NaN, never
+        numbers), ``linear_gain`` and ``linear_metrics``.
+    """
+    amps = [float(a) for a in amplitudes_rad]
+    f = np.asarray(f_hz, dtype=float)
+    gain = np.full((len(amps), len(f)), np.nan, dtype=complex)
+    pressure = np.full((len(amps), len(f)), np.nan)
+    failure: list[str | None] = [None] * len(amps)
+    cases = [(i, j) for i in range(len(amps)) for j in range(len(f))]
+    items = track(cases, "sine responses", len(cases), "case") if progress else cases
+    for i, j in items:
+        if failure[i] is not None:
+            continue  # this amplitude left the physical range at a lower frequency
+        try:
+            r = sine_response(p, plant, amps[i], float(f[j]), settle_s, periods)
+        except (PhysicalRangeError, SimulationDivergedError) as exc:
+            failure[i] = f"at {f[j]:g} Hz: {exc}"
+            continue
+        gain[i, j], pressure[i, j] = r["gain"], r["peak_pressure_psi"]
+    w = 2.0 * math.pi * f
+    nan = dict.fromkeys(("bandwidth_hz", "phase90_hz", "rolloff_db_per_decade", "dc_gain_db",
+                         "peak_db", "resonant_hz"), math.nan)
+    metrics = [nan if failure[i] else
+               frequency_metrics(w, np.abs(g), np.unwrap(np.angle(g)), errors="nan")
+               for i, g in enumerate(gain)]
+    lin_mag, lin_phase, linear = position_response(servo_loop(p, contact=False), f)
+    return {"gain": gain, "peak_pressure_psi": pressure, "metrics": metrics,
+            "failure": failure, "linear_gain": lin_mag * np.exp(1j * lin_phase),
+            "linear_metrics": linear}
+
+
+# ------------------------------------------------------------------ the thesis's runs
+
+def _outcome(run: Callable[[], dict]) -> dict:
+    """A run's metrics, or its failure as a verdict (never as numbers)."""
+    try:
+        return run()
+    except PhysicalRangeError as exc:
+        what = str(exc).split(";")[0].replace("the nonlinear plant stopped ", "")
+        return {"verdict": f"leaves the range {what}", "failure": str(exc)}
+    except SimulationDivergedError as exc:
+        return {"verdict": "diverges", "failure": str(exc)}
+    except UnstableDesignError as exc:
+        return {"verdict": "unstable in contact (linear mode)", "failure": str(exc)}
+
+
+def _approach(p: ParameterSet, plant: str, rate: float, barrier_rad: float, t_end: float,
+              dt: float):
+    model = build_model(p, "fine", plant=plant)
+    z0 = model.initial_z(inputs={"thc_rate": rate, "thB": barrier_rad})
+    return simulate(Scenario(model, t_end, dt, z0), method="rk4" if plant == "nonlinear"
+                    else "exact")
+
+
+def _peak_to_peak(t: np.ndarray, y: np.ndarray, t0: float, t1: float) -> float:
+    sel = (t >= t0) & (t <= t1)
+    return float(np.ptp(y[sel])) if np.any(sel) else math.nan
+
+
+def collision_ringing(p: ParameterSet, plant: str, rate: float = 0.25,
+                      barrier_rad: float = 0.05, t_end: float = 0.8, dt: float = 1e-4,
+                      window_s: float = 0.1) -> dict:
+    """The passive collision (FG = FG1 = 0) held at the pressure limit: does it ring on?
+
+    Returns
+    -------
+    dict
+        ``peak_force_lb``, ``end_min_lb``, ``end_max_lb``, ``end_pp_lb`` (peak to peak over
+        the last ``window_s``), ``early_pp_lb`` (over the ``window_s`` before), ``decay``
+        (their ratio), ``verdict``: ``rings on`` (decay > 0.9), ``decays`` or ``damped``
+        (end_pp below 1 % of the end mean), and ``trace``.
+    """
+    def run():
+        sim = _approach(p.replace(FG=0.0, FG1=0.0), plant, rate, barrier_rad, t_end, dt)
+        F = sim.output("F")
+        m = contact_metrics(sim)
+        if not np.isfinite(m["contact_time_s"]):
+            raise ValueError("collision_ringing: no contact within the run")
+        t = sim.t
+        end = t >= t[-1] - window_s
+        mean_end = float(np.mean(F[end]))
+        early = _peak_to_peak(t, F, t[-1] - 2 * window_s, t[-1] - window_s)
+        late = float(np.ptp(F[end]))
+        decay = late / early if early > 0 else 0.0
+        verdict = ("damped" if late <= 0.01 * abs(mean_end)
+                   else "rings on" if decay > 0.9 else "decays")
+        return {"peak_force_lb": float(np.max(F)), "end_min_lb": float(np.min(F[end])),
+                "end_max_lb": float(np.max(F[end])), "end_mean_lb": mean_end,
+                "early_pp_lb": early, "end_pp_lb": late, "decay": decay,
+                "peak_pressure_psi": float(np.max(np.abs(sim.state("dP")))),
+                "verdict": verdict, "trace": {"t_s": t, "force_lb": F}}
+    return _outcome(run)
+
+
+def worn_contact(p: ParameterSet, plant: str, rate: float = 0.0324,
+                 barrier_rad: float = 0.005, t_end: float = 1.0, dt: float = 5e-4,
+                 window_s: float = 0.2) -> dict:
+    """The worn-seal collision at the set's own gains: stable in contact, or not?
+
+    The linear plant is judged by its contact mode's poles (the engine refuses an unstable
+    one); the nonlinear plant by the run: ``stable`` when the force's peak to peak over
+    the last ``window_s`` is under 2 % of its mean, ``limit cycle`` otherwise.
+
+    Returns
+    -------
+    dict
+        ``end_mean_lb``, ``end_pp_lb``, ``peak_force_lb``, ``verdict``, ``trace``.
+    """
+    def run():
+        sim = _approach(p, plant, rate, barrier_rad, t_end, dt)
+        F = sim.output("F")
+        end = sim.t >= sim.t[-1] - window_s
+        mean, pp = float(np.mean(F[end])), float(np.ptp(F[end]))
+        if not np.any(sim.in_contact()):
+            raise ValueError("worn_contact: no contact within the run")
+        return {"peak_force_lb": float(np.max(F)), "end_mean_lb": mean, "end_pp_lb": pp,
+                "verdict": "stable" if pp <= 0.02 * abs(mean) else "limit cycle",
+                "trace": {"t_s": sim.t, "force_lb": F}}
+    return _outcome(run)
+
+
+def step_effect(p: ParameterSet, plant: str, amplitude_rad: float = 1.047,
+                t_end: float = 0.5, dt: float = 1e-3) -> dict:
+    """The gross step (1.047 rad): peak pressure, rise, overshoot, against the supply.
+
+    Returns
+    -------
+    dict
+        ``peak_pressure_psi``, ``pressure_over_supply`` (peak over ``Ps - Pr``),
+        ``rise_time_s``, ``overshoot_pct``, ``final_value_rad``, ``verdict`` (``within the
+        supply`` or ``asks N x the supply``).
+    """
+    def run():
+        q = p if plant == "nonlinear" else p.replace(pressure_limit_psi=None,
+                                                     current_limit_mA=None)
+        model = build_model(q, "servo", plant=plant)
+        z0 = model.initial_z(inputs={"thc": amplitude_rad, "thB": NO_BARRIER_RAD})
+        sim = simulate(Scenario(model, t_end, dt, z0),
+                       method="rk4" if plant == "nonlinear" else "exact")
+        th, dP = sim.state("th"), sim.state("dP")
+        sm = step_metrics(sim.t, th, final_value=amplitude_rad)
+        peak = float(np.max(np.abs(dP)))
+        share = peak / (p.Ps - p.Pr)
+        return {"peak_pressure_psi": peak, "pressure_over_supply": share,
+                "rise_time_s": sm["rise_time_s"], "overshoot_pct": sm["overshoot_pct"],
+                "final_value_rad": float(th[-1]),
+                "verdict": ("within the supply" if share <= 1.0 + 1e-6
+                            else f"asks {share:.1f} x the supply"),
+                "trace": {"t_s": sim.t, "th_rad": th, "dP_psi": dP}}
+    return _outcome(run)

@@ -1,0 +1,241 @@
+"""The nonlinear plant against the linear one and the rig: the describing-function view
+(``amplitude-response``) and each physical effect on the thesis's runs
+(``nonlinear-effects``). Numerics: :mod:`hydroservo.analysis.nonlinear`; reasoning:
+``docs/nonlinear-effects.md``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..analysis import nonlinear as nl
+from ..catalog import load_parameters
+from ..errors import SettingError
+from ..params import ParameterSet
+from .registry import ExperimentResult, Setting, register
+from .settings import ZETA, designed, number_list
+
+GROUP = "nonlinear plant"
+
+#: The metrics of one amplitude, listed per amplitude (NaN where its run left the range).
+AMPLITUDE_METRICS = ("bandwidth_hz", "phase90_hz", "rolloff_db_per_decade", "dc_gain_db")
+
+#: Relative bandwidth drop that marks the onset of saturation.
+SATURATION_DROP = 0.1
+
+
+def _frequencies(settings: dict) -> np.ndarray:
+    lo, hi, n = settings["f_min_hz"], settings["f_max_hz"], settings["n_frequencies"]
+    if not lo * 5 <= hi:
+        raise SettingError(f"f_min_hz = {lo}, f_max_hz = {hi}: the range must span at least a "
+                           "factor of 5 (the bandwidth, -90 deg and roll-off lie in it)")
+    return np.geomspace(lo, hi, n)
+
+
+def run_amplitude_response(p: ParameterSet, settings: dict) -> ExperimentResult:
+    """Bandwidth, -90 deg and roll-off against command amplitude (sine responses)."""
+    q = designed(p, settings).params
+    amps = number_list(settings["amplitudes_rad"], "amplitudes_rad", "amplitudes in rad",
+                       unique=True)
+    f = _frequencies(settings)
+    r = nl.amplitude_response(q, amps, f, settings["plant"], settings["settle_s"],
+                              settings["periods"])
+    lin = r["linear_metrics"]
+    per = {k: [float(m[k]) for m in r["metrics"]] for k in AMPLITUDE_METRICS}
+    left = [fail is not None for fail in r["failure"]]
+    peak_p = [math.nan if bad else float(np.nanmax(row))
+              for bad, row in zip(left, r["peak_pressure_psi"], strict=True)]
+    bw = np.array(per["bandwidth_hz"])
+    ran = ~np.array(left)
+    drop = [a for a, b, ok in zip(amps, bw, ran, strict=True)
+            if ok and b < (1.0 - SATURATION_DROP) * lin["bandwidth_hz"]]
+    out_of_range = [a for a, bad in zip(amps, left, strict=True) if bad]
+    metrics = {
+        "amplitude_rad": [float(a) for a in amps], **per,
+        "peak_pressure_psi": peak_p, "left_physical_range": left,
+        "linear_bandwidth_hz": lin["bandwidth_hz"], "linear_phase90_hz": lin["phase90_hz"],
+        "linear_rolloff_db_per_decade": lin["rolloff_db_per_decade"],
+        "small_amplitude_bandwidth_hz": per["bandwidth_hz"][0],
+        "small_amplitude_phase90_hz": per["phase90_hz"][0],
+        "fastest_bandwidth_hz": float(np.nanmax(bw)) if ran.any() else math.nan,
+        "fastest_phase90_hz": (float(np.nanmax(np.array(per["phase90_hz"])[ran]))
+                               if ran.any() else math.nan),
+        "saturation_amplitude_rad": float(drop[0]) if drop else math.nan,
+        "first_out_of_range_amplitude_rad": float(out_of_range[0]) if out_of_range
+        else math.nan,
+    }
+    n_a, n_f = len(amps), len(f)
+    gain = r["gain"]
+    traces = {
+        "describing_function": {
+            "f_hz": np.tile(f, n_a), "amplitude_rad": np.repeat(amps, n_f),
+            "mag_db": 20 * np.log10(np.abs(gain)).ravel(),
+            "phase_deg": np.degrees(np.unwrap(np.angle(gain), axis=1)).ravel()},
+        "linear": {"f_hz": f, "mag_db": 20 * np.log10(np.abs(r["linear_gain"])),
+                   "phase_deg": np.degrees(np.unwrap(np.angle(r["linear_gain"])))},
+    }
+    notes = [f"TG = {q.TG:.4g}, PG = {q.PG:.4g}; plant {settings['plant']}. Each point is a "
+             f"simulated sine: {settings['settle_s']:g} s (whole periods) to settle, then the "
+             f"first harmonic over {settings['periods']} periods (docs/nonlinear-effects.md).",
+             f"The linear model at the same {n_f} frequencies: bandwidth "
+             f"{lin['bandwidth_hz']:.3g} Hz, -90 deg at {lin['phase90_hz']:.3g} Hz."]
+    for a, fail in zip(amps, r["failure"], strict=True):
+        if fail:
+            notes.append(f"Amplitude {a:g} rad left the physical range {fail} (no numbers "
+                         "for it; a relief, --set relief_crack_psi=1000, lets the plant "
+                         "spill instead).")
+    if drop:
+        notes.append(f"From {drop[0]:g} rad the bandwidth is more than "
+                     f"{SATURATION_DROP:.0%} below the linear one: the supply saturates.")
+    return ExperimentResult("amplitude-response", parameters=q.to_dict(), metrics=metrics,
+                            traces=traces, notes=notes)
+
+
+register(
+    name="amplitude-response",
+    description="Bandwidth, -90 deg and roll-off against command amplitude on the "
+                "nonlinear plant (sine responses, first harmonic)",
+    group=GROUP,
+    nullable_metrics=(*AMPLITUDE_METRICS, "peak_pressure_psi", "saturation_amplitude_rad",
+                      "first_out_of_range_amplitude_rad", "fastest_*", "small_amplitude_*",
+                      "linear_*"),
+    settings=(ZETA,
+              Setting("plant", "nonlinear", "", "plant of the sine runs", kind="str",
+                      choices=("linear", "nonlinear")),
+              Setting("amplitudes_rad", "0.001,0.01,0.03,0.1", "",
+                      "command amplitudes, rad (comma-separated)", kind="str"),
+              Setting("f_min_hz", 1.0, "Hz", "lowest frequency", low=0.05, high=100.0),
+              Setting("f_max_hz", 20.0, "Hz", "highest frequency", low=0.5, high=200.0),
+              Setting("n_frequencies", 9, "", "frequencies (log spaced)", kind="int",
+                      low=4, high=200),
+              Setting("settle_s", 0.3, "s", "time to settle before the projection",
+                      low=0.0, high=100.0),
+              Setting("periods", 2, "", "whole periods projected", kind="int", low=1,
+                      high=100)))(run_amplitude_response)
+
+
+# ------------------------------------------------------------------ nonlinear-effects
+
+#: The runs of nonlinear-effects and the parameter set each starts from.
+RUNS = ("ringing", "worn-contact", "worn-friction", "step", "bandwidth")
+RUN_SETS = {"ringing": "nominal", "worn-contact": "worn-as-read",
+            "worn-friction": "worn-as-read", "step": "nominal", "bandwidth": "nominal"}
+#: The numbers kept per row of each run (the rest of a run's output is its trace).
+RUN_METRICS = {
+    "ringing": ("peak_force_lb", "end_min_lb", "end_max_lb", "end_pp_lb", "decay",
+                "peak_pressure_psi"),
+    "worn-contact": ("peak_force_lb", "end_mean_lb", "end_pp_lb"),
+    "worn-friction": ("peak_force_lb", "end_mean_lb", "end_pp_lb", "coulomb_share"),
+    "step": ("peak_pressure_psi", "pressure_over_supply", "rise_time_s", "overshoot_pct",
+             "final_value_rad"),
+    "bandwidth": ("bandwidth_hz", "phase90_hz", "rolloff_db_per_decade"),
+}
+
+
+def _bandwidth_run(p: ParameterSet, plant: str, amplitude: float, f: np.ndarray) -> dict:
+    r = nl.amplitude_response(p, [amplitude], f, plant, progress=False)
+    if r["failure"][0]:
+        return {"verdict": "leaves the physical range", "failure": r["failure"][0]}
+    m = r["metrics"][0]
+    return {"bandwidth_hz": m["bandwidth_hz"], "phase90_hz": m["phase90_hz"],
+            "rolloff_db_per_decade": m["rolloff_db_per_decade"], "verdict": "ran"}
+
+
+def run_nonlinear_effects(p: ParameterSet, settings: dict) -> ExperimentResult:
+    """Each effect alone over the plain orifice plant, and all together, on the runs."""
+    runs = RUNS if settings["runs"] == "all" else tuple(
+        r.strip() for r in settings["runs"].split(","))
+    bad = [r for r in runs if r not in RUNS]
+    if bad:
+        raise SettingError(f"setting 'runs' = {settings['runs']!r}: unknown run(s) "
+                           f"{', '.join(bad)} (runs: {', '.join(RUNS)}, or all)")
+    nominal, worn = load_parameters("nominal"), load_parameters("worn-as-read")
+    clearance = nl.wear_clearance_ratio(nominal, worn)
+    gains = designed(nominal, settings).params
+    f = _frequencies(settings)
+    rows, traces = [], {}
+    for run in runs:
+        base = gains if run in ("step", "bandwidth") else (
+            nominal if RUN_SETS[run] == "nominal" else worn)
+        if run == "worn-friction":
+            # How much friction the printed worn set needs to sit still in contact.
+            for share in nl.FRICTION_SCAN:
+                got = nl.worn_contact(base.replace(**nl.friction_overrides(
+                    share, 1.5 * share)), "nonlinear")
+                rows.append({"run": run, "effect": f"friction {share:.1%}",
+                             "verdict": got["verdict"], "coulomb_share": share,
+                             **{k: float(got.get(k, math.nan)) for k in RUN_METRICS[run]
+                                if k != "coulomb_share"}})
+            continue
+        for effect in nl.EFFECTS:
+            q, plant = nl.effect_params(base, effect, clearance)
+            if run == "ringing":
+                got = nl.collision_ringing(q, plant)
+            elif run == "worn-contact":
+                got = nl.worn_contact(q, plant)
+            elif run == "step":
+                got = nl.step_effect(q, plant)
+            else:
+                got = _bandwidth_run(q, plant, settings["amplitude_rad"], f)
+            row = {"run": run, "effect": effect.name, "verdict": got["verdict"],
+                   **{k: float(got.get(k, math.nan)) for k in RUN_METRICS[run]}}
+            rows.append(row)
+            if "trace" in got and run in ("ringing", "worn-contact"):
+                traces[f"{run}_{effect.name}"] = got["trace"]
+    metrics = {"rows": rows, "clearance_ratio": clearance,
+               "friction_coulomb_share": nl.FRICTION_SHARES[0],
+               "friction_breakaway_share": nl.FRICTION_SHARES[1],
+               "relief_share": nl.RELIEF_SHARE, "amplitude_rad": settings["amplitude_rad"]}
+    metrics.update(_answers(rows))
+    notes = [f"{e.name}: {e.doc}." for e in nl.EFFECTS]
+    notes.append(f"Wear: clearance ratio {clearance:.3g} = (zH worn-as-read / zH nominal)"
+                 "^(1/3), the thesis's own wear step once more.")
+    notes.append("Backlash from seal flexion is not in the plant yet: no row.")
+    return ExperimentResult("nonlinear-effects", metrics=metrics, traces=traces, notes=notes)
+
+
+def _answers(rows: list[dict]) -> dict:
+    """The scalar answers the report states (computed from the rows)."""
+    def verdict(run, effect):
+        return next((r["verdict"] for r in rows if r["run"] == run and r["effect"] == effect),
+                    "not run")
+
+    out = {}
+    ringing = [r["effect"] for r in rows if r["run"] == "ringing" and r["effect"] != "linear"
+               and r["verdict"] in ("damped", "decays")]
+    out["ringing_damped_by"] = ", ".join(ringing) if ringing else "none"
+    out["ringing_linear_verdict"] = verdict("ringing", "linear")
+    out["worn_linear_verdict"] = verdict("worn-contact", "linear")
+    out["worn_friction_verdict"] = verdict("worn-contact", "friction")
+    out["worn_all_verdict"] = verdict("worn-contact", "all")
+    stable = [r["coulomb_share"] for r in rows
+              if r["run"] == "worn-friction" and r["verdict"] == "stable"]
+    out["worn_stable_from_coulomb_share"] = min(stable) if stable else math.nan
+    bw = [r for r in rows if r["run"] == "bandwidth" and np.isfinite(r["bandwidth_hz"])]
+    if bw:
+        best = max(bw, key=lambda r: r["bandwidth_hz"])
+        out["fastest_effect"] = best["effect"]
+        out["fastest_effect_bandwidth_hz"] = best["bandwidth_hz"]
+        out["fastest_effect_phase90_hz"] = best["phase90_hz"]
+    return out
+
+
+register(
+    name="nonlinear-effects",
+    description="What each effect of the nonlinear plant (orifices, chambers, wear, "
+                "friction, relief) changes on the thesis's runs, one at a time and together",
+    group=GROUP,
+    nullable_metrics=("rows", "fastest_effect*", "worn_stable_from_coulomb_share"),
+    settings=(ZETA,
+              Setting("runs", "all", "", "runs, comma-separated: ringing, worn-contact, step, "
+                      "bandwidth (or all)", kind="str"),
+              Setting("amplitude_rad", 0.01, "rad", "command amplitude of the bandwidth run",
+                      low=1e-6, high=1.0),
+              Setting("f_min_hz", 1.0, "Hz", "lowest frequency of the bandwidth run",
+                      low=0.05, high=100.0),
+              Setting("f_max_hz", 20.0, "Hz", "highest frequency of the bandwidth run",
+                      low=0.5, high=200.0),
+              Setting("n_frequencies", 9, "", "frequencies of the bandwidth run",
+                      kind="int", low=4, high=200)))(run_nonlinear_effects)
