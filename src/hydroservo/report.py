@@ -20,7 +20,7 @@ from pathlib import Path
 from rich.markup import escape
 
 from .catalog import BUILTIN_SETS, load_parameters
-from .comparison import Comparison, compare
+from .comparison import Comparison, compare, side_by_side
 from .errors import HydroservoError, SettingError
 from .experiments import Experiment, ExperimentResult, experiments, get, run_experiment
 from .files import dumps_json, to_jsonable, write_atomic
@@ -543,6 +543,9 @@ def build_report(results: Sequence[ExperimentResult | ExperimentFailure],
             add(item)
     ran = {r.experiment for r in results if isinstance(r, ExperimentResult)}
     comparison = compare(results) if ran else []
+    rig_section = nonlinear_section(results)
+    if rig_section is not None:
+        extra_sections = (rig_section, *extra_sections)
 
     now = _dt.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M %Z")
     summary = (f"{len(results)} experiments, {len(set(failed))} failed"
@@ -578,6 +581,20 @@ def build_report(results: Sequence[ExperimentResult | ExperimentFailure],
                                 dumps_json([summary_row(r) for r in comparison]) + "\n")
     path = write_atomic(Path(out_dir) / "index.html", page)
     return BuiltReport(path, sorted(set(failed), key=failed.index), summary_path)
+
+
+def nonlinear_section(results: Sequence[ExperimentResult | ExperimentFailure]
+                      ) -> Section | None:
+    """"Linear, nonlinear and rig side by side": the table and the answers of
+    :func:`hydroservo.comparison.side_by_side` (None when its experiments did not run)."""
+    got = side_by_side(results)
+    if got is None:
+        return None
+    answers = "".join(f"<p>{_e(a)}</p>" for a in got.answers)
+    return Section("Linear, nonlinear and rig side by side",
+                   "<p>The rig's values are a comparison column, never a target "
+                   "(docs/nonlinear-effects.md).</p>"
+                   + _table(got.header, [list(r) for r in got.rows]) + answers)
 
 
 def summary_row(row: Comparison) -> dict[str, object]:

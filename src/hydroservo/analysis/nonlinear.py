@@ -16,16 +16,16 @@ import numpy as np
 from ..errors import PhysicalRangeError, SimulationDivergedError, UnstableDesignError
 from ..model.loops import servo_loop
 from ..model.physics import RATED_TORQUE
-from ..model.plant import NO_BARRIER_RAD
 from ..params import ParameterSet
 from ..progress import track
-from ..sim.hybrid import build_model
+from ..sim import scenarios
 from ..sim.simulate import Scenario, simulate
 from .response import contact_metrics, frequency_metrics, position_response, step_metrics
 
-__all__ = ["EFFECTS", "FRICTION_SCAN", "FRICTION_SHARES", "RELIEF_SHARE", "Effect", "amplitude_response",
-           "collision_ringing", "effect_params", "first_harmonic", "friction_overrides", "sine_response",
-           "step_effect", "wear_clearance_ratio", "worn_contact"]
+__all__ = ["EFFECTS", "FRICTION_SCAN", "FRICTION_SHARES", "RELIEF_SHARE", "Effect",
+           "amplitude_response", "collision_ringing", "effect_params", "first_harmonic",
+           "friction_overrides", "sine_response", "step_effect", "wear_clearance_ratio",
+           "worn_contact"]
 
 #: Vane-seal friction at a plausible value, as shares of the rated torque (1680 lbf in at
 #: 1000 psi): Coulomb 2 %, breakaway 3 %. Assumed (the thesis gives no number): elastomer
@@ -158,8 +158,6 @@ def sine_response(p: ParameterSet, plant: str, amplitude_rad: float, f_hz: float
     PhysicalRangeError, SimulationDivergedError
         As :func:`hydroservo.simulate`.
     """
-    q = p if plant == "nonlinear" else p.replace(pressure_limit_psi=None, current_limit_mA=None)
-    model = build_model(q, "servo", plant=plant)
     period = 1.0 / f_hz
     dt = period / steps_per_period
     n_settle = math.ceil(settle_s / period - 1e-9)
@@ -167,9 +165,9 @@ def sine_response(p: ParameterSet, plant: str, amplitude_rad: float, f_hz: float
     w = 2.0 * math.pi * f_hz
     values = amplitude_rad * np.sin(w * (np.arange(n_total) + 0.5) * dt)
     schedule = [(k * dt, "thc", float(v)) for k, v in enumerate(values)]
-    z0 = model.initial_z(inputs={"thc": 0.0, "thB": NO_BARRIER_RAD})
-    sim = simulate(Scenario(model, n_total * dt, dt, z0, schedule),
-                   method="rk4" if plant == "nonlinear" else "exact")
+    rest = scenarios.step(p, 0.0, n_total * dt, dt, plant=plant)
+    sim = simulate(Scenario(rest.model, rest.t_end, dt, rest.z0, schedule),
+                   method=_method(plant))
     start = n_settle * steps_per_period
     window = slice(start, start + periods * steps_per_period)
     th = first_harmonic(sim.t[window], sim.state("th")[window], f_hz)
@@ -242,12 +240,15 @@ def _outcome(run: Callable[[], dict]) -> dict:
         return {"verdict": "unstable in contact (linear mode)", "failure": str(exc)}
 
 
+def _method(plant: str) -> str:
+    """The engine's method: RK4 sub-steps for the nonlinear plant, exact transitions else."""
+    return "rk4" if plant == "nonlinear" else "exact"
+
+
 def _approach(p: ParameterSet, plant: str, rate: float, barrier_rad: float, t_end: float,
               dt: float):
-    model = build_model(p, "fine", plant=plant)
-    z0 = model.initial_z(inputs={"thc_rate": rate, "thB": barrier_rad})
-    return simulate(Scenario(model, t_end, dt, z0), method="rk4" if plant == "nonlinear"
-                    else "exact")
+    return simulate(scenarios.approach(p, rate, barrier_rad, t_end, dt, plant=plant),
+                    method=_method(plant))
 
 
 def _peak_to_peak(t: np.ndarray, y: np.ndarray, t0: float, t1: float) -> float:
@@ -329,12 +330,8 @@ def step_effect(p: ParameterSet, plant: str, amplitude_rad: float = 1.047,
         supply`` or ``asks N x the supply``).
     """
     def run():
-        q = p if plant == "nonlinear" else p.replace(pressure_limit_psi=None,
-                                                     current_limit_mA=None)
-        model = build_model(q, "servo", plant=plant)
-        z0 = model.initial_z(inputs={"thc": amplitude_rad, "thB": NO_BARRIER_RAD})
-        sim = simulate(Scenario(model, t_end, dt, z0),
-                       method="rk4" if plant == "nonlinear" else "exact")
+        sim = simulate(scenarios.step(p, amplitude_rad, t_end, dt, plant=plant),
+                       method=_method(plant))
         th, dP = sim.state("th"), sim.state("dP")
         sm = step_metrics(sim.t, th, final_value=amplitude_rad)
         peak = float(np.max(np.abs(dP)))

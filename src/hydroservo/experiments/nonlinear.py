@@ -104,7 +104,7 @@ register(
     settings=(ZETA,
               Setting("plant", "nonlinear", "", "plant of the sine runs", kind="str",
                       choices=("linear", "nonlinear")),
-              Setting("amplitudes_rad", "0.001,0.01,0.03,0.1", "",
+              Setting("amplitudes_rad", "0.001,0.01,0.03,0.06,0.1", "",
                       "command amplitudes, rad (comma-separated)", kind="str"),
               Setting("f_min_hz", 1.0, "Hz", "lowest frequency", low=0.05, high=100.0),
               Setting("f_max_hz", 20.0, "Hz", "highest frequency", low=0.5, high=200.0),

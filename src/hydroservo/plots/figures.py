@@ -8,11 +8,12 @@ from matplotlib.figure import Figure
 from ..experiments.registry import ExperimentResult
 from ..thesis import FIGURES as THESIS_FIGURES
 from . import digital, fine, gross
+from . import nonlinear as nonlinear_figures
 
 __all__ = ["FIGURES", "figures_for", "captions_for", "CAPTIONS"]
 
 #: Experiment name -> function of an ExperimentResult returning a list of figures.
-FIGURES = {**gross.FIGURES, **fine.FIGURES, **digital.FIGURES}
+FIGURES = {**gross.FIGURES, **fine.FIGURES, **digital.FIGURES, **nonlinear_figures.FIGURES}
 
 
 def figures_for(result: ExperimentResult) -> list[Figure]:
@@ -77,6 +78,15 @@ CAPTIONS: dict[str, tuple[str, ...]] = {
     "limit-cycle-map": ("Limit cycles against commanded rate and FG, FEEL in the loop; the "
                         "2-LSB rule dashed; the thesis's calibration runs A-E marked "
                         "(X: limit cycle observed on the rig).",),
+    "amplitude-response": ("Bandwidth and -90 deg frequency of th/thc against command "
+                           "amplitude, nonlinear plant; the linear model dashed, the rig's "
+                           "oscilloscope values dotted (a comparison, not a target).",
+                           "First-harmonic gain and phase of th/thc per amplitude; the "
+                           "linear model dashed."),
+    "nonlinear-effects": ("The passive collision (0.25 rad/s) held at the pressure limit, "
+                          "one curve per effect.",
+                          "The worn-seal set as printed (zH 0.9) in contact at 0.0324 "
+                          "rad/s, one curve per effect."),
     "update-rate-stability": ("The largest stable FG against the computer's update rate: "
                               "continuous, sampled-data and digital models.",),
 }

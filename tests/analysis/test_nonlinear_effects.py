@@ -1,0 +1,154 @@
+"""The nonlinear plant's experiments: identities and physics, not numbers from the thesis."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hydroservo.analysis import nonlinear as nl
+from hydroservo.analysis.response import position_response
+from hydroservo.catalog import load_parameters
+from hydroservo.comparison import side_by_side
+from hydroservo.design import rules
+from hydroservo.experiments import ExperimentResult, run_experiment
+from hydroservo.model.loops import servo_loop
+
+F_HZ = np.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 12.0, 20.0])
+
+
+@pytest.fixture(scope="module")
+def gains():
+    return rules.gross_design(load_parameters("nominal")).params
+
+
+def test_first_harmonic_recovers_amplitude_and_phase_of_a_sampled_sine():
+    t = np.arange(128) / 64.0  # two periods of 1 Hz, 64 samples each
+    y = 0.3 * np.sin(2 * np.pi * t + 0.7) + 0.1 * np.sin(6 * np.pi * t) + 2.0
+    assert nl.first_harmonic(t, y, 1.0) == pytest.approx(0.3 * np.exp(0.7j), abs=1e-12)
+
+
+def test_linear_plant_sine_response_is_its_transfer_function(gains):
+    mag, phase, _ = position_response(servo_loop(gains, contact=False), F_HZ)
+    for f, m, ph in zip(F_HZ, mag, phase, strict=True):
+        g = nl.sine_response(gains, "linear", 0.01, float(f))["gain"]
+        assert abs(g / (m * np.exp(1j * ph)) - 1) < 5e-3
+
+
+def test_vanishing_amplitude_bandwidth_tends_to_the_linear_one(gains):
+    r = nl.amplitude_response(gains, [1e-4, 1e-2], F_HZ, progress=False)
+    lin = r["linear_metrics"]
+    small, larger = r["metrics"]
+    err_small = abs(small["bandwidth_hz"] / lin["bandwidth_hz"] - 1)
+    err_large = abs(larger["bandwidth_hz"] / lin["bandwidth_hz"] - 1)
+    assert err_small < 5e-3 and err_small < err_large
+    assert abs(small["phase90_hz"] / lin["phase90_hz"] - 1) < 5e-3
+
+
+def test_a_run_that_leaves_the_physical_range_gives_no_numbers(gains):
+    r = nl.amplitude_response(gains, [0.5], np.array([2.0, 4.0, 8.0, 16.0]), progress=False)
+    assert r["failure"][0] is not None
+    assert math.isnan(r["metrics"][0]["bandwidth_hz"])
+    assert np.all(np.isnan(r["gain"][0]))
+
+
+def test_wear_clearance_is_the_cube_root_of_the_zH_ratio():
+    nom, worn = load_parameters("nominal"), load_parameters("worn-as-read")
+    c = nl.wear_clearance_ratio(nom, worn)
+    assert c**3 == pytest.approx(worn.zH / nom.zH)
+
+
+def test_each_effect_changes_only_its_own_parameters():
+    p = load_parameters("nominal")
+    for effect in nl.EFFECTS:
+        q, plant = nl.effect_params(p, effect, 1.2)
+        assert plant == ("linear" if effect.name == "linear" else "nonlinear")
+        changed = {k for k, v in q.to_dict().items() if p.to_dict().get(k) != v}
+        allowed = {"V0", "clearance_ratio", "Tc", "Ts", "relief_crack_psi", "beta", "zH",
+                   "RL", "wH", "KH"}
+        assert changed <= allowed, (effect.name, changed)
+
+
+def test_the_chambers_row_is_the_default_nonlinear_plant():
+    p = load_parameters("nominal")
+    chambers = next(e for e in nl.EFFECTS if e.name == "chambers")
+    assert nl.effect_params(p, chambers, 1.2) == (p, "nonlinear")
+
+
+def test_constant_volumes_keep_the_oil_spring_at_null():
+    p = load_parameters("nominal")
+    orifices = next(e for e in nl.EFFECTS if e.name == "orifices")
+    q, _ = nl.effect_params(p, orifices, 1.0)
+    assert q.V0 / q.C == pytest.approx(nl.CONSTANT_VOLUME_FACTOR * p.beta)
+
+
+def test_ringing_verdict_follows_the_decay_of_the_force():
+    p = load_parameters("nominal")
+    linear = nl.collision_ringing(p, "linear")
+    # The ideal clamp leaves the sensor spring undamped: each window rings as the last.
+    assert linear["verdict"] == "rings on" and linear["decay"] > 0.9
+    assert linear["end_max_lb"] > linear["end_min_lb"]
+
+
+def test_worn_set_as_printed_is_refused_by_the_linear_engine():
+    got = nl.worn_contact(load_parameters("worn-as-read"), "linear")
+    assert got["verdict"].startswith("unstable") and "trace" not in got
+
+
+def test_nonlinear_step_with_relief_stays_within_the_supply(gains):
+    q = gains.replace(relief_crack_psi=1000.0)
+    got = nl.step_effect(q, "nonlinear")
+    assert got["verdict"] == "within the supply"
+    assert got["peak_pressure_psi"] <= q.Ps - q.Pr
+
+
+@pytest.fixture(scope="module")
+def amplitude_result():
+    return run_experiment("amplitude-response")
+
+
+@pytest.fixture(scope="module")
+def effects_result():
+    return run_experiment("nonlinear-effects", overrides={"runs": "ringing,worn-contact"})
+
+
+def test_amplitude_response_runs_with_its_defaults(amplitude_result):
+    m = amplitude_result.metrics
+    assert len(m["bandwidth_hz"]) == len(m["amplitude_rad"]) == len(m["left_physical_range"])
+    assert m["small_amplitude_bandwidth_hz"] == pytest.approx(m["linear_bandwidth_hz"],
+                                                              rel=5e-3)
+    ran = [b for b, bad in zip(m["bandwidth_hz"], m["left_physical_range"], strict=True)
+           if not bad]
+    # The supply only takes away: the bandwidth never rises with the amplitude.
+    assert all(b1 <= b0 * (1 + 1e-3) for b0, b1 in zip(ran, ran[1:], strict=False))
+
+
+def test_nonlinear_effects_rows_and_answers(effects_result):
+    rows = effects_result.metrics["rows"]
+    assert {r["run"] for r in rows} == {"ringing", "worn-contact"}
+    assert {r["effect"] for r in rows} == {e.name for e in nl.EFFECTS}
+    assert effects_result.metrics["ringing_linear_verdict"] == "rings on"
+
+
+def test_side_by_side_answers_are_computed_from_the_metrics(effects_result):
+    got = side_by_side([effects_result])
+    assert got is not None and len(got.answers) == 2
+    verdict = effects_result.metrics["worn_friction_verdict"]
+    assert got.answers[1].split("?")[1].strip().startswith(
+        "Yes" if verdict == "stable" else "No")
+    # The bandwidth question was not run here: it says so instead of answering.
+    assert "not run" in got.answers[0]
+
+
+def test_side_by_side_says_no_when_no_effect_reaches_the_rig():
+    rows = [{"run": "bandwidth", "effect": "linear", "verdict": "ran", "bandwidth_hz": 4.0,
+             "phase90_hz": 3.5, "rolloff_db_per_decade": -40.0},
+            {"run": "bandwidth", "effect": "friction", "verdict": "ran", "bandwidth_hz": 3.0,
+             "phase90_hz": 2.5, "rolloff_db_per_decade": -40.0}]
+    fake = ExperimentResult("nonlinear-effects", metrics={
+        "rows": rows, "friction_coulomb_share": 0.02, "friction_breakaway_share": 0.03})
+    answer = side_by_side([fake]).answers[0]
+    assert "No." in answer and "friction" in answer
+    rows[1].update(bandwidth_hz=5.2, phase90_hz=4.5)
+    assert "Yes" in side_by_side([fake]).answers[0]
