@@ -81,6 +81,9 @@ class HybridModel:
     physics: PhysicsCoefficients | None = None
     phys_idx: np.ndarray = field(default_factory=lambda: empty_physics()[0])
     phys_par: np.ndarray = field(default_factory=lambda: empty_physics()[1])
+    #: The nonlinear plant's step rule reads the loop's stiffest mode, 1/s: the largest
+    #: |eigenvalue| of the linear model's modes (the plant's own rates are added per step).
+    stiffest_rate: float = 0.0
     _tables: dict = field(default_factory=dict, repr=False)
 
     @property
@@ -202,7 +205,7 @@ class HybridModel:
 
 def build_model(p: ParameterSet, loop: str = "servo", breakaway_lb: float | None = None,
                 force_law: ForceLaw | None = None, allow_unstable: bool = False,
-                plant: str = "linear") -> HybridModel:
+                plant: str | None = None) -> HybridModel:
     """The hybrid servo model for the engine, built once per distinct set of arguments.
 
     Equal parameter sets (whatever their names) give the same :class:`HybridModel`, so its
@@ -222,8 +225,9 @@ def build_model(p: ParameterSet, loop: str = "servo", breakaway_lb: float | None
         Non-linear force law of the continuous computer model (``loop="fine"`` only).
     allow_unstable : bool
         Simulate even when a linear mode is unstable (default: refuse, with the poles).
-    plant : {"linear", "nonlinear"}
-        ``"linear"``: the thesis's linearized plant with the set's ideal pressure and current
+    plant : {"linear", "nonlinear"}, optional
+        Default ``p.plant`` (``--set plant=nonlinear``). ``"linear"``: the thesis's
+        linearized plant with the set's ideal pressure and current
         limits. ``"nonlinear"``: the servo's own physics (``docs/nonlinear.md``): orifices
         between ``Ps`` and ``Pr``, two chambers, leakage, seal friction, stops, relief; the
         pressure limit then emerges from the supply (no ideal clamp) and ``current_limit_mA``
@@ -238,6 +242,7 @@ def build_model(p: ParameterSet, loop: str = "servo", breakaway_lb: float | None
     ParameterError
         For a nonlinear plant that is not physical (a chamber volume negative in the travel).
     """
+    plant = p.plant if plant is None else plant
     if plant not in PLANTS:
         raise ValueError(f"plant must be one of {', '.join(PLANTS)}, not {plant!r}")
     # The loops' matrices do not depend on the computer's converters and shifts (the fine
@@ -292,15 +297,16 @@ def _nonlinear(p: ParameterSet, loop: str, breakaway_lb: float | None,
         Mb[k] = M[k] * s[None, :] / s[:, None]
     names = states + base.inputs
     idx = np.array([names.index(name) for name in PHYSICS_STATES], dtype=np.int64)
-    # The RK4 step of the loop's linear part keeps the linear model's norm (its hydraulic
-    # rows included); the plant's own rates set the rest, step by step (servo_substeps).
+    # The step rule: the loop's stiffest mode is the linear model's (its hydraulic rows
+    # included); the plant's own rates are added step by step (servo_substeps).
+    stiffest = max(float(np.max(np.abs(np.linalg.eigvals(m[:n, :n])))) for m in base.M)
     return HybridModel(states, base.inputs, base.outputs + ("P1", "P2"), base.modes, M, C,
                        widen(base.guards), base.n_guards, base.guard_target,
                        np.where(base.guard_clamp >= n, base.guard_clamp + 1, base.guard_clamp),
                        base.guard_value, widen(base.nl_b), widen(base.nl_c), base.nl_law, scale,
                        Mb, base.norm, params=base.params, allow_unstable=True, loop=loop,
                        breakaway_lb=breakaway_lb, physics=coefficients, phys_idx=idx,
-                       phys_par=coefficients.array)
+                       phys_par=coefficients.array, stiffest_rate=stiffest)
 
 
 @functools.lru_cache(maxsize=64)
