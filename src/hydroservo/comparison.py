@@ -16,6 +16,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from .computer.scaling import CALIBRATION_RUNS
 from .experiments.registry import ExperimentResult
 from .thesis import (
     ANALYSIS_BANDWIDTH_HZ,
@@ -583,6 +584,15 @@ def side_by_side(results: Sequence[object] | Results) -> SideBySide | None:
             rows_out.append(("worn set as printed (zH 0.9) in contact", "ran (stable)",
                              _row(effect_rows, "worn-contact", "linear").get("verdict", ""),
                              cells))
+        rig = [r for r in effect_rows if r["run"] == "rig"]
+        if rig:
+            lin = _row(effect_rows, "rig", "linear")
+            observed = " ".join(name for name, *_, seen in CALIBRATION_RUNS if seen)
+            cells = "; ".join(f"{r['effect']}: {r.get('limit_cycle_runs') or r['verdict']}"
+                              for r in rig if r["effect"] != "linear")
+            rows_out.append(("limit cycles in calibration runs A-E (FEEL in the loop)",
+                             observed, lin.get("limit_cycle_runs") or lin.get("verdict", ""),
+                             cells))
         step = [r for r in effect_rows if r["run"] == "step"]
         if step:
             lin = _row(effect_rows, "step", "linear")
@@ -650,15 +660,15 @@ def _worn_answer(eff) -> list[str]:
     yes = fr.get("verdict") == "stable"
     text = (f"Does friction make the printed worn set (zH 0.9) stable in contact, as the rig "
             f"was? {'Yes' if yes else 'No'}: the linear model is "
-            f"{m['worn_linear_verdict']}; the nonlinear plant without friction "
+            f"{m['worn_linear_verdict']}; the nonlinear plant without friction: "
             f"{plain.get('verdict', 'not run')} ({plain.get('end_pp_lb', math.nan):.3g} lbf "
             f"peak to peak); with Coulomb friction at {m['friction_coulomb_share']:.0%} of "
-            f"rated torque it is {fr.get('verdict', 'not run')} "
+            f"rated torque: {fr.get('verdict', 'not run')} "
             f"({fr.get('end_pp_lb', math.nan):.3g} lbf peak to peak).")
     if math.isfinite(share):
         text += f" In the scan it sits still from a Coulomb share of {share:.1%}."
     if together and together.get("verdict") != fr.get("verdict"):
-        text += (f" With every effect together (wear and relief too) it is "
+        text += (f" With every effect together (wear and relief too): "
                  f"{together['verdict']} ({together.get('end_pp_lb', math.nan):.3g} lbf peak "
                  "to peak): the answer depends on the wear assumed.")
     return [text]

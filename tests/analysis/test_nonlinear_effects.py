@@ -11,6 +11,7 @@ from hydroservo.analysis import nonlinear as nl
 from hydroservo.analysis.response import position_response
 from hydroservo.catalog import load_parameters
 from hydroservo.comparison import side_by_side
+from hydroservo.computer.scaling import CALIBRATION_RUNS
 from hydroservo.design import rules
 from hydroservo.experiments import ExperimentResult, run_experiment
 from hydroservo.model.loops import servo_loop
@@ -152,3 +153,10 @@ def test_side_by_side_says_no_when_no_effect_reaches_the_rig():
     assert "No." in answer and "friction" in answer
     rows[1].update(bandwidth_hz=5.2, phase90_hz=4.5)
     assert "Yes" in side_by_side([fake]).answers[0]
+
+
+def test_rig_calibration_agreement_counts_the_matching_runs():
+    got = nl.rig_limit_cycles(load_parameters("worn"), "nonlinear")
+    cycling = set(got["limit_cycle_runs"].split()) - {"none"}
+    expected = sum((name in cycling) == seen for name, *_, seen in CALIBRATION_RUNS)
+    assert got["agreement"] == expected

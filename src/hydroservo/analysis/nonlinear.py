@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..computer.scaling import CALIBRATION_RUNS
 from ..errors import PhysicalRangeError, SimulationDivergedError, UnstableDesignError
 from ..model.loops import servo_loop
 from ..model.physics import RATED_TORQUE
@@ -21,11 +22,12 @@ from ..progress import track
 from ..sim import scenarios
 from ..sim.simulate import Scenario, simulate
 from .response import contact_metrics, frequency_metrics, position_response, step_metrics
+from .rig import classify_cases
 
 __all__ = ["EFFECTS", "FRICTION_SCAN", "FRICTION_SHARES", "RELIEF_SHARE", "Effect",
            "amplitude_response", "collision_ringing", "effect_params", "first_harmonic",
-           "friction_overrides", "sine_response", "step_effect", "wear_clearance_ratio",
-           "worn_contact"]
+           "friction_overrides", "rig_limit_cycles", "sine_response", "step_effect",
+           "wear_clearance_ratio", "worn_contact"]
 
 #: Vane-seal friction at a plausible value, as shares of the rated torque (1680 lbf in at
 #: 1000 psi): Coulomb 2 %, breakaway 3 %. Assumed (the thesis gives no number): elastomer
@@ -342,4 +344,31 @@ def step_effect(p: ParameterSet, plant: str, amplitude_rad: float = 1.047,
                 "verdict": ("within the supply" if share <= 1.0 + 1e-6
                             else f"asks {share:.1f} x the supply"),
                 "trace": {"t_s": sim.t, "th_rad": th, "dP_psi": dP}}
+    return _outcome(run)
+
+
+def rig_limit_cycles(p: ParameterSet, plant: str, barrier_rad: float = 0.005,
+                     n_placements: int = 2, duration_s: float = 1.5) -> dict:
+    """The thesis's calibration collisions A-E on the digital rig (FEEL in the loop).
+
+    Each run is classified by :func:`hydroservo.analysis.rig.classify_cases` (a limit
+    cycle at any of ``n_placements`` barrier placements within one D/A step).
+
+    Returns
+    -------
+    dict
+        ``limit_cycle_runs`` (the runs that cycle, e.g. ``"C D E"``), ``agreement`` (runs
+        that match the rig's observation, of 5), ``max_amplitude_lb``, ``verdict``.
+    """
+    def run():
+        pairs = [(rate, fg) for _, rate, fg, _ in CALIBRATION_RUNS]
+        got = classify_cases(p.replace(plant=plant), pairs, barrier_rad, n_placements,
+                             duration_s)
+        cycling = [name for (name, *_), g in zip(CALIBRATION_RUNS, got, strict=True)
+                   if g["limit_cycle"]]
+        agree = sum(g["limit_cycle"] == seen for (*_, seen), g in
+                    zip(CALIBRATION_RUNS, got, strict=True))
+        return {"limit_cycle_runs": " ".join(cycling) or "none", "agreement": agree,
+                "max_amplitude_lb": float(max(g["amplitude_lb"] for g in got)),
+                "verdict": f"agrees with the rig on {agree} of {len(CALIBRATION_RUNS)}"}
     return _outcome(run)

@@ -14,7 +14,7 @@ from ..analysis import nonlinear as nl
 from ..catalog import load_parameters
 from ..errors import SettingError
 from ..params import ParameterSet
-from .registry import ExperimentResult, Setting, register
+from .registry import OVERRIDDEN_PARAMETERS, ExperimentResult, Setting, register
 from .settings import ZETA, designed, number_list
 
 GROUP = "nonlinear plant"
@@ -40,8 +40,10 @@ def run_amplitude_response(p: ParameterSet, settings: dict) -> ExperimentResult:
     amps = number_list(settings["amplitudes_rad"], "amplitudes_rad", "amplitudes in rad",
                        unique=True)
     f = _frequencies(settings)
-    r = nl.amplitude_response(q, amps, f, settings["plant"], settings["settle_s"],
-                              settings["periods"])
+    # The nonlinear plant is the point of this experiment: it runs on it unless the user
+    # asks for the other with --set plant=linear (then the sine runs check the method).
+    plant = q.plant if "plant" in settings.get(OVERRIDDEN_PARAMETERS, ()) else "nonlinear"
+    r = nl.amplitude_response(q, amps, f, plant, settings["settle_s"], settings["periods"])
     lin = r["linear_metrics"]
     per = {k: [float(m[k]) for m in r["metrics"]] for k in AMPLITUDE_METRICS}
     left = [fail is not None for fail in r["failure"]]
@@ -76,7 +78,7 @@ def run_amplitude_response(p: ParameterSet, settings: dict) -> ExperimentResult:
         "linear": {"f_hz": f, "mag_db": 20 * np.log10(np.abs(r["linear_gain"])),
                    "phase_deg": np.degrees(np.unwrap(np.angle(r["linear_gain"])))},
     }
-    notes = [f"TG = {q.TG:.4g}, PG = {q.PG:.4g}; plant {settings['plant']}. Each point is a "
+    notes = [f"TG = {q.TG:.4g}, PG = {q.PG:.4g}; plant {plant}. Each point is a "
              f"simulated sine: {settings['settle_s']:g} s (whole periods) to settle, then the "
              f"first harmonic over {settings['periods']} periods (docs/nonlinear-effects.md).",
              f"The linear model at the same {n_f} frequencies: bandwidth "
@@ -102,8 +104,6 @@ register(
                       "first_out_of_range_amplitude_rad", "fastest_*", "small_amplitude_*",
                       "linear_*"),
     settings=(ZETA,
-              Setting("plant", "nonlinear", "", "plant of the sine runs", kind="str",
-                      choices=("linear", "nonlinear")),
               Setting("amplitudes_rad", "0.001,0.01,0.03,0.06,0.1", "",
                       "command amplitudes, rad (comma-separated)", kind="str"),
               Setting("f_min_hz", 1.0, "Hz", "lowest frequency", low=0.05, high=100.0),
@@ -119,9 +119,10 @@ register(
 # ------------------------------------------------------------------ nonlinear-effects
 
 #: The runs of nonlinear-effects and the parameter set each starts from.
-RUNS = ("ringing", "worn-contact", "worn-friction", "step", "bandwidth")
+RUNS = ("ringing", "worn-contact", "worn-friction", "step", "bandwidth", "rig")
 RUN_SETS = {"ringing": "nominal", "worn-contact": "worn-as-read",
-            "worn-friction": "worn-as-read", "step": "nominal", "bandwidth": "nominal"}
+            "worn-friction": "worn-as-read", "step": "nominal", "bandwidth": "nominal",
+            "rig": "worn"}
 #: The numbers kept per row of each run (the rest of a run's output is its trace).
 RUN_METRICS = {
     "ringing": ("peak_force_lb", "end_min_lb", "end_max_lb", "end_pp_lb", "decay",
@@ -131,6 +132,7 @@ RUN_METRICS = {
     "step": ("peak_pressure_psi", "pressure_over_supply", "rise_time_s", "overshoot_pct",
              "final_value_rad"),
     "bandwidth": ("bandwidth_hz", "phase90_hz", "rolloff_db_per_decade"),
+    "rig": ("agreement", "max_amplitude_lb"),
 }
 
 
@@ -151,14 +153,14 @@ def run_nonlinear_effects(p: ParameterSet, settings: dict) -> ExperimentResult:
     if bad:
         raise SettingError(f"setting 'runs' = {settings['runs']!r}: unknown run(s) "
                            f"{', '.join(bad)} (runs: {', '.join(RUNS)}, or all)")
-    nominal, worn = load_parameters("nominal"), load_parameters("worn-as-read")
+    sets = {name: load_parameters(name) for name in set(RUN_SETS.values())}
+    nominal, worn = sets["nominal"], sets["worn-as-read"]
     clearance = nl.wear_clearance_ratio(nominal, worn)
     gains = designed(nominal, settings).params
     f = _frequencies(settings)
     rows, traces = [], {}
     for run in runs:
-        base = gains if run in ("step", "bandwidth") else (
-            nominal if RUN_SETS[run] == "nominal" else worn)
+        base = gains if run in ("step", "bandwidth") else sets[RUN_SETS[run]]
         if run == "worn-friction":
             # How much friction the printed worn set needs to sit still in contact.
             for share in nl.FRICTION_SCAN:
@@ -177,10 +179,14 @@ def run_nonlinear_effects(p: ParameterSet, settings: dict) -> ExperimentResult:
                 got = nl.worn_contact(q, plant)
             elif run == "step":
                 got = nl.step_effect(q, plant)
+            elif run == "rig":
+                got = nl.rig_limit_cycles(q, plant)
             else:
                 got = _bandwidth_run(q, plant, settings["amplitude_rad"], f)
             row = {"run": run, "effect": effect.name, "verdict": got["verdict"],
                    **{k: float(got.get(k, math.nan)) for k in RUN_METRICS[run]}}
+            if run == "rig":
+                row["limit_cycle_runs"] = got.get("limit_cycle_runs", "")
             rows.append(row)
             if "trace" in got and run in ("ringing", "worn-contact"):
                 traces[f"{run}_{effect.name}"] = got["trace"]
@@ -229,8 +235,8 @@ register(
     group=GROUP,
     nullable_metrics=("rows", "fastest_effect*", "worn_stable_from_coulomb_share"),
     settings=(ZETA,
-              Setting("runs", "all", "", "runs, comma-separated: ringing, worn-contact, step, "
-                      "bandwidth (or all)", kind="str"),
+              Setting("runs", "all", "", "runs, comma-separated: ringing, worn-contact, "
+                      "worn-friction, step, bandwidth, rig (or all)", kind="str"),
               Setting("amplitude_rad", 0.01, "rad", "command amplitude of the bandwidth run",
                       low=1e-6, high=1.0),
               Setting("f_min_hz", 1.0, "Hz", "lowest frequency of the bandwidth run",
