@@ -15,6 +15,7 @@ from hydroservo.computer.scaling import CALIBRATION_RUNS
 from hydroservo.design import rules
 from hydroservo.experiments import ExperimentResult, run_experiment
 from hydroservo.model.loops import servo_loop
+from hydroservo.report import build_report
 
 F_HZ = np.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 12.0, 20.0])
 
@@ -160,3 +161,9 @@ def test_rig_calibration_agreement_counts_the_matching_runs():
     cycling = set(got["limit_cycle_runs"].split()) - {"none"}
     expected = sum((name in cycling) == seen for name, *_, seen in CALIBRATION_RUNS)
     assert got["agreement"] == expected
+
+
+def test_report_carries_the_side_by_side_section(effects_result, tmp_path):
+    page = build_report([effects_result], tmp_path).path.read_text()
+    assert "Linear, nonlinear and rig side by side" in page
+    assert "Does friction make the printed worn set" in page

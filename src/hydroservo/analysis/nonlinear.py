@@ -253,9 +253,14 @@ def _approach(p: ParameterSet, plant: str, rate: float, barrier_rad: float, t_en
                     method=_method(plant))
 
 
-def _peak_to_peak(t: np.ndarray, y: np.ndarray, t0: float, t1: float) -> float:
+def _ripple(t: np.ndarray, y: np.ndarray, t0: float, t1: float) -> float:
+    """Peak to peak of ``y`` over ``[t0, t1]`` about its straight-line fit: the ringing,
+    not the slow creep of the force toward its stall value."""
     sel = (t >= t0) & (t <= t1)
-    return float(np.ptp(y[sel])) if np.any(sel) else math.nan
+    if np.count_nonzero(sel) < 3:
+        return math.nan
+    slope, offset = np.polyfit(t[sel], y[sel], 1)
+    return float(np.ptp(y[sel] - (slope * t[sel] + offset)))
 
 
 def collision_ringing(p: ParameterSet, plant: str, rate: float = 0.25,
@@ -267,7 +272,8 @@ def collision_ringing(p: ParameterSet, plant: str, rate: float = 0.25,
     -------
     dict
         ``peak_force_lb``, ``end_min_lb``, ``end_max_lb``, ``end_pp_lb`` (peak to peak over
-        the last ``window_s``), ``early_pp_lb`` (over the ``window_s`` before), ``decay``
+        the last ``window_s`` about a straight-line fit, so that the force's slow creep is
+        not counted as ringing), ``early_pp_lb`` (over the ``window_s`` before), ``decay``
         (their ratio), ``verdict``: ``rings on`` (decay > 0.9), ``decays`` or ``damped``
         (end_pp below 1 % of the end mean), and ``trace``.
     """
@@ -280,8 +286,8 @@ def collision_ringing(p: ParameterSet, plant: str, rate: float = 0.25,
         t = sim.t
         end = t >= t[-1] - window_s
         mean_end = float(np.mean(F[end]))
-        early = _peak_to_peak(t, F, t[-1] - 2 * window_s, t[-1] - window_s)
-        late = float(np.ptp(F[end]))
+        early = _ripple(t, F, t[-1] - 2 * window_s, t[-1] - window_s)
+        late = _ripple(t, F, t[-1] - window_s, t[-1])
         decay = late / early if early > 0 else 0.0
         verdict = ("damped" if late <= 0.01 * abs(mean_end)
                    else "rings on" if decay > 0.9 else "decays")

@@ -14,7 +14,13 @@ from ..analysis import nonlinear as nl
 from ..catalog import load_parameters
 from ..errors import SettingError
 from ..params import ParameterSet
-from .registry import OVERRIDDEN_PARAMETERS, ExperimentResult, Setting, register
+from .registry import (
+    OVERRIDDEN_PARAMETERS,
+    ExperimentResult,
+    Setting,
+    register,
+    resolve_cases,
+)
 from .settings import ZETA, designed, number_list
 
 GROUP = "nonlinear plant"
@@ -26,6 +32,14 @@ AMPLITUDE_METRICS = ("bandwidth_hz", "phase90_hz", "rolloff_db_per_decade", "dc_
 SATURATION_DROP = 0.1
 
 
+def frequency_settings(of: str) -> tuple[Setting, ...]:
+    """The sine runs' frequency grid: lowest, highest, how many (log spaced)."""
+    return (Setting("f_min_hz", 1.0, "Hz", f"lowest frequency{of}", low=0.05, high=100.0),
+            Setting("f_max_hz", 20.0, "Hz", f"highest frequency{of}", low=0.5, high=200.0),
+            Setting("n_frequencies", 9, "", f"frequencies{of} (log spaced)", kind="int",
+                    low=4, high=200))
+
+
 def _frequencies(settings: dict) -> np.ndarray:
     lo, hi, n = settings["f_min_hz"], settings["f_max_hz"], settings["n_frequencies"]
     if not lo * 5 <= hi:
@@ -34,11 +48,35 @@ def _frequencies(settings: dict) -> np.ndarray:
     return np.geomspace(lo, hi, n)
 
 
+def _amplitudes(settings: dict) -> np.ndarray:
+    return number_list(settings["amplitudes_rad"], "amplitudes_rad", "amplitudes in rad",
+                       unique=True)
+
+
+def _runs(settings: dict) -> tuple[str, ...]:
+    runs = RUNS if settings["runs"] == "all" else tuple(
+        r.strip() for r in settings["runs"].split(",") if r.strip())
+    bad = [r for r in runs if r not in RUNS]
+    if bad or not runs:
+        raise SettingError(f"setting 'runs' = {settings['runs']!r}: unknown run(s) "
+                           f"{', '.join(bad) or 'none given'} (runs: {', '.join(RUNS)}, or "
+                           "all)")
+    return runs
+
+
+def _validator(name: str, *checks):
+    """A sweep's ``validate_batch``: each case's settings through ``checks`` (no runs)."""
+    def validate(params, cases) -> None:
+        for settings, _ in resolve_cases(name, cases):
+            for check in checks:
+                check(settings)
+    return validate
+
+
 def run_amplitude_response(p: ParameterSet, settings: dict) -> ExperimentResult:
     """Bandwidth, -90 deg and roll-off against command amplitude (sine responses)."""
     q = designed(p, settings).params
-    amps = number_list(settings["amplitudes_rad"], "amplitudes_rad", "amplitudes in rad",
-                       unique=True)
+    amps = _amplitudes(settings)
     f = _frequencies(settings)
     # The nonlinear plant is the point of this experiment: it runs on it unless the user
     # asks for the other with --set plant=linear (then the sine runs check the method).
@@ -100,16 +138,14 @@ register(
     description="Bandwidth, -90 deg and roll-off against command amplitude on the "
                 "nonlinear plant (sine responses, first harmonic)",
     group=GROUP,
+    validate_batch=_validator("amplitude-response", _amplitudes, _frequencies),
     nullable_metrics=(*AMPLITUDE_METRICS, "peak_pressure_psi", "saturation_amplitude_rad",
                       "first_out_of_range_amplitude_rad", "fastest_*", "small_amplitude_*",
                       "linear_*"),
     settings=(ZETA,
               Setting("amplitudes_rad", "0.001,0.01,0.03,0.06,0.1", "",
                       "command amplitudes, rad (comma-separated)", kind="str"),
-              Setting("f_min_hz", 1.0, "Hz", "lowest frequency", low=0.05, high=100.0),
-              Setting("f_max_hz", 20.0, "Hz", "highest frequency", low=0.5, high=200.0),
-              Setting("n_frequencies", 9, "", "frequencies (log spaced)", kind="int",
-                      low=4, high=200),
+              *frequency_settings(""),
               Setting("settle_s", 0.3, "s", "time to settle before the projection",
                       low=0.0, high=100.0),
               Setting("periods", 2, "", "whole periods projected", kind="int", low=1,
@@ -147,12 +183,7 @@ def _bandwidth_run(p: ParameterSet, plant: str, amplitude: float, f: np.ndarray)
 
 def run_nonlinear_effects(p: ParameterSet, settings: dict) -> ExperimentResult:
     """Each effect alone over the plain orifice plant, and all together, on the runs."""
-    runs = RUNS if settings["runs"] == "all" else tuple(
-        r.strip() for r in settings["runs"].split(","))
-    bad = [r for r in runs if r not in RUNS]
-    if bad:
-        raise SettingError(f"setting 'runs' = {settings['runs']!r}: unknown run(s) "
-                           f"{', '.join(bad)} (runs: {', '.join(RUNS)}, or all)")
+    runs = _runs(settings)
     sets = {name: load_parameters(name) for name in set(RUN_SETS.values())}
     nominal, worn = sets["nominal"], sets["worn-as-read"]
     clearance = nl.wear_clearance_ratio(nominal, worn)
@@ -233,15 +264,11 @@ register(
     description="What each effect of the nonlinear plant (orifices, chambers, wear, "
                 "friction, relief) changes on the thesis's runs, one at a time and together",
     group=GROUP,
+    validate_batch=_validator("nonlinear-effects", _runs, _frequencies),
     nullable_metrics=("rows", "fastest_effect*", "worn_stable_from_coulomb_share"),
     settings=(ZETA,
               Setting("runs", "all", "", "runs, comma-separated: ringing, worn-contact, "
                       "worn-friction, step, bandwidth, rig (or all)", kind="str"),
               Setting("amplitude_rad", 0.01, "rad", "command amplitude of the bandwidth run",
                       low=1e-6, high=1.0),
-              Setting("f_min_hz", 1.0, "Hz", "lowest frequency of the bandwidth run",
-                      low=0.05, high=100.0),
-              Setting("f_max_hz", 20.0, "Hz", "highest frequency of the bandwidth run",
-                      low=0.5, high=200.0),
-              Setting("n_frequencies", 9, "", "frequencies of the bandwidth run",
-                      kind="int", low=4, high=200)))(run_nonlinear_effects)
+              *frequency_settings(" of the bandwidth run")))(run_nonlinear_effects)
