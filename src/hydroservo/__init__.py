@@ -60,8 +60,6 @@ Analysis
     static_contact_stiffness -- the servo's DC contact stiffness F/thc.
     detect_limit_cycle -- is a force trace a sustained oscillation after contact?
     amplitude_response -- describing functions of th/thc against command amplitude.
-    sine_response -- first-harmonic gain of th/thc for one simulated sine command.
-    first_harmonic -- complex amplitude of a sampled signal's fundamental.
     rule_predicts_limit_cycle -- the thesis's 2-LSB rule.
 
 Experiments, figures
@@ -127,8 +125,7 @@ _HOMES = {
     "loaded_speed": "model.physics", "linearize_physics": "sim.linearize",
     "measured_position_response": "analysis.measured",
     "step_metrics": "analysis.response", "frequency_metrics": "analysis.response",
-    "amplitude_response": "analysis.nonlinear", "sine_response": "analysis.nonlinear",
-    "first_harmonic": "analysis.nonlinear",
+    "amplitude_response": "analysis.nonlinear",
     "position_response": "analysis.response", "feel_memory": "computer.scaling",
     "root_locus_data": "analysis.rootlocus", "closed_loop_poles": "analysis.rootlocus",
     "breakaway_gain": "analysis.rootlocus", "gain_for_damping": "analysis.rootlocus",

@@ -8,13 +8,11 @@ import numpy as np
 import pytest
 
 from hydroservo.analysis import nonlinear as nl
-from hydroservo.analysis.response import position_response
 from hydroservo.catalog import load_parameters
 from hydroservo.comparison import side_by_side
 from hydroservo.computer.scaling import CALIBRATION_RUNS
 from hydroservo.design import rules
 from hydroservo.experiments import ExperimentResult, run_experiment
-from hydroservo.model.loops import servo_loop
 from hydroservo.report import build_report
 
 F_HZ = np.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 12.0, 20.0])
@@ -23,19 +21,6 @@ F_HZ = np.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 12.0, 20.0])
 @pytest.fixture(scope="module")
 def gains():
     return rules.gross_design(load_parameters("nominal")).params
-
-
-def test_first_harmonic_recovers_amplitude_and_phase_of_a_sampled_sine():
-    t = np.arange(128) / 64.0  # two periods of 1 Hz, 64 samples each
-    y = 0.3 * np.sin(2 * np.pi * t + 0.7) + 0.1 * np.sin(6 * np.pi * t) + 2.0
-    assert nl.first_harmonic(t, y, 1.0) == pytest.approx(0.3 * np.exp(0.7j), abs=1e-12)
-
-
-def test_linear_plant_sine_response_is_its_transfer_function(gains):
-    mag, phase, _ = position_response(servo_loop(gains, contact=False), F_HZ)
-    for f, m, ph in zip(F_HZ, mag, phase, strict=True):
-        g = nl.sine_response(gains, "linear", 0.01, float(f))["gain"]
-        assert abs(g / (m * np.exp(1j * ph)) - 1) < 5e-3
 
 
 def test_vanishing_amplitude_bandwidth_tends_to_the_linear_one(gains):

@@ -20,13 +20,19 @@ from ..model.physics import RATED_TORQUE
 from ..params import ParameterSet
 from ..progress import track
 from ..sim import scenarios
-from ..sim.simulate import Scenario, simulate
-from .response import contact_metrics, frequency_metrics, position_response, step_metrics
+from ..sim.simulate import simulate
+from .measured import measured_position_response
+from .response import (
+    contact_metrics,
+    frequency_response,
+    position_response,
+    step_metrics,
+)
 from .rig import classify_cases
 
 __all__ = ["EFFECTS", "FRICTION_SCAN", "FRICTION_SHARES", "RELIEF_SHARE", "Effect",
-           "amplitude_response", "collision_ringing", "effect_params", "first_harmonic",
-           "friction_overrides", "rig_limit_cycles", "sine_response", "step_effect",
+           "amplitude_response", "collision_ringing", "effect_params",
+           "friction_overrides", "rig_limit_cycles", "step_effect",
            "wear_clearance_ratio", "worn_contact"]
 
 #: Vane-seal friction at a plausible value, as shares of the rated torque (1680 lbf in at
@@ -120,111 +126,50 @@ def effect_params(p: ParameterSet, effect: Effect, clearance_ratio: float
 
 # ------------------------------------------------------------------ describing functions
 
-def first_harmonic(t: np.ndarray, y: np.ndarray, f_hz: float) -> complex:
-    """Complex amplitude ``a e^{j phi}`` of ``y = a sin(2 pi f t + phi) + ...``.
-
-    The samples must cover whole periods at an integer number of samples per period: the
-    discrete projection is then exact for every harmonic below the Nyquist rate.
-
-    Parameters
-    ----------
-    t, y : np.ndarray
-        Uniform samples.
-    f_hz : float
-
-    Returns
-    -------
-    complex
-    """
-    w = 2.0 * math.pi * f_hz
-    return complex(2j / len(y) * np.sum(np.asarray(y) * np.exp(-1j * w * np.asarray(t))))
-
-
-def sine_response(p: ParameterSet, plant: str, amplitude_rad: float, f_hz: float,
-                  settle_s: float = 0.3, periods: int = 2, steps_per_period: int = 64
-                  ) -> dict:
-    """First-harmonic gain and phase of th/thc for a sine command, through the engine.
-
-    The command is held over each of ``steps_per_period`` steps at its mid-step value,
-    so its fundamental is ``A sinc(pi / N)`` in phase with the sine (divided out). After
-    ``settle_s`` (rounded up to whole periods) the output is projected over ``periods``
-    whole periods.
-
-    Returns
-    -------
-    dict
-        ``gain`` (complex), ``peak_pressure_psi`` and ``peak_current_mA`` over the run.
-
-    Raises
-    ------
-    PhysicalRangeError, SimulationDivergedError
-        As :func:`hydroservo.simulate`.
-    """
-    period = 1.0 / f_hz
-    dt = period / steps_per_period
-    n_settle = math.ceil(settle_s / period - 1e-9)
-    n_total = (n_settle + periods) * steps_per_period
-    w = 2.0 * math.pi * f_hz
-    values = amplitude_rad * np.sin(w * (np.arange(n_total) + 0.5) * dt)
-    schedule = [(k * dt, "thc", float(v)) for k, v in enumerate(values)]
-    rest = scenarios.step(p, 0.0, n_total * dt, dt, plant=plant)
-    sim = simulate(Scenario(rest.model, rest.t_end, dt, rest.z0, schedule),
-                   method=_method(plant))
-    start = n_settle * steps_per_period
-    window = slice(start, start + periods * steps_per_period)
-    th = first_harmonic(sim.t[window], sim.state("th")[window], f_hz)
-    hold = math.sin(math.pi / steps_per_period) / (math.pi / steps_per_period)
-    return {"gain": th / (amplitude_rad * hold),
-            "peak_pressure_psi": float(np.max(np.abs(sim.state("dP")))),
-            "peak_current_mA": float(np.max(np.abs(sim.output("i"))))}
-
-
 def amplitude_response(p: ParameterSet, amplitudes_rad: Sequence[float],
                        f_hz: Sequence[float], plant: str = "nonlinear",
-                       settle_s: float = 0.3, periods: int = 2, progress: bool = True
-                       ) -> dict:
+                       progress: bool = True) -> dict:
     """Bandwidth, -90 deg frequency and roll-off of th/thc against command amplitude.
 
-    Every (amplitude, frequency) case is a simulated sine (:func:`sine_response`); the
-    metrics of each amplitude's first-harmonic response are
+    Each amplitude is a sine response measured through the engine at every frequency
+    (:func:`hydroservo.analysis.measured.measured_position_response`); its metrics are
     :func:`~hydroservo.analysis.response.frequency_metrics` (NaN where not reached in the
     range). The linear model's transfer function at the same frequencies is the
-    small-amplitude reference.
+    small-amplitude reference, and its load pressure per radian of command,
+    ``max |dP/thc|`` over the frequencies, times an amplitude is what the linear model
+    would ask of the supply at that amplitude.
 
     Returns
     -------
     dict
-        ``gain`` (complex, amplitudes x frequencies), ``peak_pressure_psi`` (same shape),
-        ``metrics`` (one dict per amplitude), ``failure`` (per amplitude None, or where and
-        how its run left the physical range: its gains and metrics are then NaN, never
-        numbers), ``linear_gain`` and ``linear_metrics``.
+        ``gain`` (complex, amplitudes x frequencies), ``metrics`` (one dict per amplitude),
+        ``failure`` (per amplitude None, or how its run left the physical range: its gains
+        and metrics are then NaN, never numbers), ``linear_gain``, ``linear_metrics`` and
+        ``linear_demand_psi`` (per amplitude).
     """
     amps = [float(a) for a in amplitudes_rad]
     f = np.asarray(f_hz, dtype=float)
     gain = np.full((len(amps), len(f)), np.nan, dtype=complex)
-    pressure = np.full((len(amps), len(f)), np.nan)
     failure: list[str | None] = [None] * len(amps)
-    cases = [(i, j) for i in range(len(amps)) for j in range(len(f))]
-    items = track(cases, "sine responses", len(cases), "case") if progress else cases
-    for i, j in items:
-        if failure[i] is not None:
-            continue  # this amplitude left the physical range at a lower frequency
-        try:
-            r = sine_response(p, plant, amps[i], float(f[j]), settle_s, periods)
-        except (PhysicalRangeError, SimulationDivergedError) as exc:
-            failure[i] = f"at {f[j]:g} Hz: {exc}"
-            continue
-        gain[i, j], pressure[i, j] = r["gain"], r["peak_pressure_psi"]
-    w = 2.0 * math.pi * f
     nan = dict.fromkeys(("bandwidth_hz", "phase90_hz", "rolloff_db_per_decade", "dc_gain_db",
                          "peak_db", "resonant_hz"), math.nan)
-    metrics = [nan if failure[i] else
-               frequency_metrics(w, np.abs(g), np.unwrap(np.angle(g)), errors="nan")
-               for i, g in enumerate(gain)]
-    lin_mag, lin_phase, linear = position_response(servo_loop(p, contact=False), f)
-    return {"gain": gain, "peak_pressure_psi": pressure, "metrics": metrics,
-            "failure": failure, "linear_gain": lin_mag * np.exp(1j * lin_phase),
-            "linear_metrics": linear}
+    metrics = []
+    items = track(amps, "amplitudes", len(amps), "amplitude") if progress else amps
+    for i, a in enumerate(items):
+        try:
+            mag, phase, m = measured_position_response(p, f, a, plant)
+        except (PhysicalRangeError, SimulationDivergedError) as exc:
+            failure[i] = str(exc)
+            metrics.append(nan)
+            continue
+        gain[i] = mag * np.exp(1j * phase)
+        metrics.append(m)
+    loop = servo_loop(p, contact=False)
+    lin_mag, lin_phase, linear = position_response(loop, f)
+    _, dp_mag, _ = frequency_response(loop["dP", "thc"], f)
+    return {"gain": gain, "metrics": metrics, "failure": failure,
+            "linear_gain": lin_mag * np.exp(1j * lin_phase), "linear_metrics": linear,
+            "linear_demand_psi": [a * float(np.max(dp_mag)) for a in amps]}
 
 
 # ------------------------------------------------------------------ the thesis's runs

@@ -81,12 +81,10 @@ def run_amplitude_response(p: ParameterSet, settings: dict) -> ExperimentResult:
     # The nonlinear plant is the point of this experiment: it runs on it unless the user
     # asks for the other with --set plant=linear (then the sine runs check the method).
     plant = q.plant if "plant" in settings.get(OVERRIDDEN_PARAMETERS, ()) else "nonlinear"
-    r = nl.amplitude_response(q, amps, f, plant, settings["settle_s"], settings["periods"])
+    r = nl.amplitude_response(q, amps, f, plant)
     lin = r["linear_metrics"]
     per = {k: [float(m[k]) for m in r["metrics"]] for k in AMPLITUDE_METRICS}
     left = [fail is not None for fail in r["failure"]]
-    peak_p = [math.nan if bad else float(np.nanmax(row))
-              for bad, row in zip(left, r["peak_pressure_psi"], strict=True)]
     bw = np.array(per["bandwidth_hz"])
     ran = ~np.array(left)
     drop = [a for a, b, ok in zip(amps, bw, ran, strict=True)
@@ -94,7 +92,7 @@ def run_amplitude_response(p: ParameterSet, settings: dict) -> ExperimentResult:
     out_of_range = [a for a, bad in zip(amps, left, strict=True) if bad]
     metrics = {
         "amplitude_rad": [float(a) for a in amps], **per,
-        "peak_pressure_psi": peak_p, "left_physical_range": left,
+        "linear_demand_psi": r["linear_demand_psi"], "left_physical_range": left,
         "linear_bandwidth_hz": lin["bandwidth_hz"], "linear_phase90_hz": lin["phase90_hz"],
         "linear_rolloff_db_per_decade": lin["rolloff_db_per_decade"],
         "small_amplitude_bandwidth_hz": per["bandwidth_hz"][0],
@@ -117,8 +115,8 @@ def run_amplitude_response(p: ParameterSet, settings: dict) -> ExperimentResult:
                    "phase_deg": np.degrees(np.unwrap(np.angle(r["linear_gain"])))},
     }
     notes = [f"TG = {q.TG:.4g}, PG = {q.PG:.4g}; plant {plant}. Each point is a "
-             f"simulated sine: {settings['settle_s']:g} s (whole periods) to settle, then the "
-             f"first harmonic over {settings['periods']} periods (docs/nonlinear-effects.md).",
+             "simulated sine, its first harmonic after the transient "
+             "(analysis/measured.py, docs/nonlinear-effects.md).",
              f"The linear model at the same {n_f} frequencies: bandwidth "
              f"{lin['bandwidth_hz']:.3g} Hz, -90 deg at {lin['phase90_hz']:.3g} Hz."]
     for a, fail in zip(amps, r["failure"], strict=True):
@@ -139,17 +137,14 @@ register(
                 "nonlinear plant (sine responses, first harmonic)",
     group=GROUP,
     validate_batch=_validator("amplitude-response", _amplitudes, _frequencies),
-    nullable_metrics=(*AMPLITUDE_METRICS, "peak_pressure_psi", "saturation_amplitude_rad",
+    nullable_metrics=(*AMPLITUDE_METRICS, "saturation_amplitude_rad",
                       "first_out_of_range_amplitude_rad", "fastest_*", "small_amplitude_*",
                       "linear_*"),
     settings=(ZETA,
               Setting("amplitudes_rad", "0.001,0.01,0.03,0.06,0.1", "",
                       "command amplitudes, rad (comma-separated)", kind="str"),
               *frequency_settings(""),
-              Setting("settle_s", 0.3, "s", "time to settle before the projection",
-                      low=0.0, high=100.0),
-              Setting("periods", 2, "", "whole periods projected", kind="int", low=1,
-                      high=100)))(run_amplitude_response)
+              ))(run_amplitude_response)
 
 
 # ------------------------------------------------------------------ nonlinear-effects
