@@ -667,6 +667,11 @@ def _worn_answer(eff) -> list[str]:
             f"({fr.get('end_pp_lb', math.nan):.3g} lbf peak to peak).")
     if math.isfinite(share):
         text += f" In the scan it sits still from a Coulomb share of {share:.1%}."
+    others = [r["effect"] for r in rows if r["run"] == "worn-contact"
+              and r["effect"] not in ("linear", "friction", "all") and r["verdict"] == "stable"]
+    if others:
+        text += (f" Friction is not the only way there: {', '.join(others)} alone also "
+                 "holds it still.")
     if together and together.get("verdict") != fr.get("verdict"):
         text += (f" With every effect together (wear and relief too): "
                  f"{together['verdict']} ({together.get('end_pp_lb', math.nan):.3g} lbf peak "

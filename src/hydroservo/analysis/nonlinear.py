@@ -250,7 +250,8 @@ def worn_contact(p: ParameterSet, plant: str, rate: float = 0.0324,
     """The worn-seal collision at the set's own gains: stable in contact, or not?
 
     The linear plant is judged by its contact mode's poles (the engine refuses an unstable
-    one); the nonlinear plant by the run: ``stable`` when the force's peak to peak over
+    one); the nonlinear plant by the run: ``stable`` when the force's ripple (peak to peak
+    about its straight-line fit: the force may still creep toward its steady value) over
     the last ``window_s`` is under 2 % of its mean, ``limit cycle`` otherwise.
 
     Returns
@@ -262,7 +263,7 @@ def worn_contact(p: ParameterSet, plant: str, rate: float = 0.0324,
         sim = _approach(p, plant, rate, barrier_rad, t_end, dt)
         F = sim.output("F")
         end = sim.t >= sim.t[-1] - window_s
-        mean, pp = float(np.mean(F[end])), float(np.ptp(F[end]))
+        mean, pp = float(np.mean(F[end])), _ripple(sim.t, F, sim.t[-1] - window_s, sim.t[-1])
         if not np.any(sim.in_contact()):
             raise ValueError("worn_contact: no contact within the run")
         return {"peak_force_lb": float(np.max(F)), "end_mean_lb": mean, "end_pp_lb": pp,
