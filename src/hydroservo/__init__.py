@@ -65,6 +65,7 @@ Analysis
     contact_poles -- the 9-state loop's poles with the sensor on a rigid barrier.
     static_contact_stiffness -- the servo's DC contact stiffness F/thc.
     detect_limit_cycle -- is a force trace a sustained oscillation after contact?
+    amplitude_response -- describing functions of th/thc against command amplitude.
     rule_predicts_limit_cycle -- the thesis's 2-LSB rule.
     limit_cycle_verdict -- can a setting limit-cycle? some barrier placement hunts.
     calibrate -- fit a parameter to yes/no limit-cycle runs by maximum likelihood.
@@ -158,6 +159,7 @@ _HOMES = {
     "loaded_speed": "model.physics", "linearize_physics": "sim.linearize",
     "measured_position_response": "analysis.measured",
     "step_metrics": "analysis.response", "frequency_metrics": "analysis.response",
+    "amplitude_response": "analysis.nonlinear",
     "position_response": "analysis.response", "feel_memory": "computer.scaling",
     "root_locus_data": "analysis.rootlocus", "closed_loop_poles": "analysis.rootlocus",
     "breakaway_gain": "analysis.rootlocus", "gain_for_damping": "analysis.rootlocus",
