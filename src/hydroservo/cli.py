@@ -766,6 +766,9 @@ def _print_identification(fit) -> None:
         out.print(Text(f"residual RMS {fit.record.columns[signal]}: {rms:.4g}"))
     out.print(Text(f"cost {fit.cost:.4g}, {fit.nfev} simulations, condition number "
                    f"{fit.condition:.3g}"))
+    if fit.refused:
+        out.print(Text(f"{fit.refused} trial sets could not run the record (unstable, "
+                       "outside the rules or the plant's physical range): stepped back"))
     if len(fit.names) > 1:
         corr = Table("correlation", *fit.names, title_justify="left")
         for i, name in enumerate(fit.names):

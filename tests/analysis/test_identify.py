@@ -270,3 +270,45 @@ def test_column_units_convert_through_pint():
     with pytest.raises(ParameterError, match="position command.*valve current"):
         idf.record_from_columns({**cols, "thc_rad": [0.0] * 3}, ["i_mA", "thc_rad"],
                                 ["th_deg"])
+
+
+# --------------------------------------------------------------------------- nonlinear plant
+
+#: A worn, rubbing seal on the nonlinear plant, unlike every built-in set (whose seal is
+#: nominal and frictionless): the fit starts from the nominal seal.
+NL_TRUTH = {"clearance_ratio": 1.25, "Tc": 35.0}
+NL_BREAKAWAY = 60.0
+
+
+@pytest.fixture(scope="module")
+def nl_start(nominal):
+    return nominal.replace(plant="nonlinear", Ts=NL_BREAKAWAY, Tc=20.0)
+
+
+def test_nonlinear_round_trip_lies_within_its_intervals(nl_start):
+    truth = nl_start.replace(**NL_TRUTH)
+    rec = noisy_record(truth, pulse_columns(n=300, amplitude=20.0), ["i_mA"],
+                       ["tach_rad_s"], 0.01, seed=3)
+    # One seed: a 95 % interval misses 1 in 20 (over seeds 0-29 these covered the truth
+    # 29 and 27 times of 30; docs/identification.md).
+    fit = idf.identify(rec, nl_start, list(NL_TRUTH))
+    for name, value in NL_TRUTH.items():
+        _, lo, hi = fit.estimate(name)
+        assert lo <= value <= hi, (name, lo, value, hi)
+    assert fit.params.plant == "nonlinear"
+    assert fit.params.clearance_ratio == fit.estimate("clearance_ratio")[0]
+    assert fit.to_dict()["fit"]["plant"] == "nonlinear"
+    assert fit.condition < idf.COND_LIMIT
+
+
+def test_nonlinear_trials_out_of_the_physical_range_are_penalized(nl_start):
+    rec = noisy_record(nl_start, pulse_columns(n=300, amplitude=20.0), ["i_mA"],
+                       ["tach_rad_s"], 0.01, seed=6)
+    free = idf.free_parameters(nl_start, ["Ps"])
+    problem = idf._Problem(nl_start, rec, free)
+    starved = free[0].to_scaled(2.0)  # a supply too low for the pulse: it cavitates
+    y, failed = problem.outputs([np.zeros(1), np.array([starved])])
+    assert list(failed) == [False, True] and problem.n_refused == 1
+    assert np.all(problem.weighted(y, failed)[1] == idf.PENALTY)
+    with pytest.raises(ResultError, match="cannot simulate this record.*physical range"):
+        idf.identify(rec, nl_start.replace(Ps=2.0), ["clearance_ratio"])

@@ -14,7 +14,8 @@ import scipy.optimize
 import scipy.stats
 
 from ..computer.interface import INTERFACE_KEYS
-from ..errors import ParameterError, ResultError, did_you_mean
+from ..errors import (ParameterError, PhysicalRangeError, ResultError,
+                      SimulationDivergedError, did_you_mean)
 from ..files import read_trace
 from ..model.plant import NO_BARRIER_RAD
 from ..params import DERIVED, ParameterSet, interface_fields, parameter_fields
@@ -266,22 +267,32 @@ def _scenario_arrays(record: Record, model):
 
 
 def simulate_record(sets: Sequence[ParameterSet], record: Record,
-                    signals: Sequence[str] | None = None) -> tuple[np.ndarray, np.ndarray]:
+                    signals: Sequence[str] | None = None, on_divergence: str = "flag"
+                    ) -> tuple[np.ndarray, np.ndarray]:
     """Simulate the record's inputs on each parameter set through the one engine.
 
     The arm starts at rest at the origin, free of the barrier; the inputs are held between
-    samples; the sets' pressure and current limits are dropped (the linear model).
+    samples. Each set runs its own ``plant``: on the linear one the set's ideal pressure and
+    current limits are dropped (the linear model); the nonlinear plant keeps its physics
+    (supply, spool travel, friction, stops), and a run that leaves its physical range
+    (cavitation, past the supply, a stop overrun) counts as failed.
+
+    Parameters
+    ----------
+    on_divergence : {"flag", "raise"}
+        ``"raise"``: a failed case raises (with what left the range, and when).
 
     Returns
     -------
     outputs : np.ndarray
         ``(len(sets), len(signals), n_samples)``; NaN where a case diverged.
     failed : np.ndarray
-        Whether each case diverged or its loop is unstable.
+        Whether each case diverged, left the physical range or its loop is unstable.
     """
     signals = list(record.outputs) if signals is None else list(signals)
     linear = [p.replace(pressure_limit_psi=None, current_limit_mA=None)
-              if p.pressure_limit_psi is not None or p.current_limit_mA is not None else p
+              if p.plant == "linear" and (p.pressure_limit_psi is not None
+                                          or p.current_limit_mA is not None) else p
               for p in sets]
     models = [build_model(p, record.loop, allow_unstable=True) for p in linear]
     stable = np.array([not m.unstable_poles() for m in models])
@@ -292,7 +303,7 @@ def simulate_record(sets: Sequence[ParameterSet], record: Record,
     if run:
         res = simulate_batch([models[k] for k in run], t_end, record.dt,
                              z0s=np.tile(z0, (len(run), 1)), record=signals,
-                             schedule=schedule)
+                             schedule=schedule, on_divergence=on_divergence)
         for s, name in enumerate(signals):
             out[run, s, :] = res.signals[name][:, :record.n_samples]
     failed = ~stable | np.any(~np.isfinite(out), axis=(1, 2))
@@ -426,6 +437,9 @@ class Identification:
         Residual RMS per output, in the record's column unit.
     cost, nfev : float, int
         Final cost (half the sum of squared weighted residuals), evaluations.
+    refused : int
+        Trial points the engine could not run (unstable, outside the parameter rules, or
+        outside the nonlinear plant's physical range): penalized, the fit stepped back.
     params : ParameterSet
         The identified set.
     record : Record
@@ -447,6 +461,7 @@ class Identification:
     fitted: dict[str, np.ndarray]
     ci95_bootstrap: np.ndarray | None = None
     bootstrap_values: np.ndarray | None = field(default=None, repr=False)
+    refused: int = 0
 
     def estimate(self, name: str) -> tuple[float, float, float]:
         """``(value, low, high)`` of one estimate (the Jacobian interval)."""
@@ -468,6 +483,7 @@ class Identification:
                                    for j, b in enumerate(self.names)}
                                for i, a in enumerate(self.names)},
                "n_samples": self.record.n_samples, "loop": self.record.loop,
+               "plant": self.params.plant, "refused_trials": self.refused,
                "converged": True}
         if self.bootstrap_values is not None:
             fit["bootstrap_resamples"] = int(self.bootstrap_values.shape[0])
@@ -485,6 +501,9 @@ class _Problem:
         spread = [float(np.std(m)) or float(np.max(np.abs(m))) or 1.0 for m in self.measured]
         self.sigma = np.array(spread)
         self.nfev = 0
+        #: Trial points the engine refused (unstable, out of the rules or, on the nonlinear
+        #: plant, out of its physical range): each got the penalty and the fit stepped back.
+        self.n_refused = 0
 
     def params_at(self, u) -> ParameterSet:
         return apply_free(self.base, {f.name: f.from_scaled(x)
@@ -501,7 +520,9 @@ class _Problem:
                 ok.append(False)
         y, failed = simulate_record(sets, self.record, self.signals)
         self.nfev += len(us)
-        return y, failed | ~np.array(ok)
+        failed = failed | ~np.array(ok)
+        self.n_refused += int(np.count_nonzero(failed))
+        return y, failed
 
     def weighted(self, y, failed):
         r = (y - self.measured[None]) / self.sigma[None, :, None]
@@ -625,8 +646,8 @@ def identify(record: Record, base: ParameterSet, free: Sequence[str],
     lo, hi = zip(*(f.bounds() for f in fp), strict=True)
     u0 = np.zeros(len(fp))
     if problem.outputs([u0])[1][0]:
-        raise ResultError(f"the start set {base.name!r} cannot simulate this record (its "
-                          "loop is unstable or the run diverges): start from another set")
+        raise ResultError(f"the start set {base.name!r} cannot simulate this record "
+                          f"({_why_failed(base, record)}): start from another set")
     _check_identifiable(problem.jacobian(u0), free, "at the start")
     res = _solve(problem, u0, (np.array(lo), np.array(hi)), max_nfev)
     if len(record.outputs) > 1:
@@ -647,17 +668,32 @@ def identify(record: Record, base: ParameterSet, free: Sequence[str],
                    for f, x, s in zip(fp, res.x, sd, strict=True)])
     corr = cov / np.outer(sd, sd)
     params = problem.params_at(res.x).replace(name=f"{base.name}-identified")
-    y, _ = simulate_record([params], record, problem.signals)
+    y, failed = simulate_record([params], record, problem.signals)
+    if failed[0]:
+        raise ResultError(f"the fit ended on a set that cannot simulate this record "
+                          f"({_why_failed(params, record)}). No estimates are reported")
     fitted = {s: y[0, k] for k, s in enumerate(problem.signals)}
     rms = {s: float(np.sqrt(np.mean((fitted[s] - record.outputs[s]) ** 2))
                     / record.factors[s]) for s in problem.signals}
     out = Identification(free, [f.unit for f in fp], values, ci, corr, cond, rms,
-                         float(res.cost), int(problem.nfev), params, record, fitted)
+                         float(res.cost), int(problem.nfev), params, record, fitted,
+                         refused=problem.n_refused)
     if bootstrap:
         out.bootstrap_values = _bootstrap(problem, res.x, y[0], bootstrap, seed,
                                           (np.array(lo), np.array(hi)), max_nfev, progress)
         out.ci95_bootstrap = np.percentile(out.bootstrap_values, [2.5, 97.5], axis=0).T
     return out
+
+
+def _why_failed(p: ParameterSet, record: Record) -> str:
+    """Why the record's simulation on ``p`` fails, for a message."""
+    try:
+        failed = simulate_record([p], record, on_divergence="raise")[1][0]
+    except PhysicalRangeError as exc:
+        return f"the nonlinear plant leaves its physical range: {exc}"
+    except SimulationDivergedError:
+        failed = True
+    return "its loop is unstable or the run diverges" if failed else "it ran this time"
 
 
 def _bootstrap(problem, u_hat, y_hat, n, seed, bounds, max_nfev, progress):
