@@ -120,3 +120,28 @@ def test_parameters_that_trade_off_exit_2_naming_them(record):
     res = run(record, "-i", "i_mA", "-y", "tach_rad_s", "--free", "KS,D,I")
     assert res.exit_code == 2
     assert "trade off" in res.stderr and "KS" in res.stderr
+
+
+def test_identify_on_the_nonlinear_plant_with_set_and_a_nonlinear_free_parameter(tmp_path):
+    base = NOMINAL.replace(plant="nonlinear")
+    truth = base.replace(clearance_ratio=1.3)
+    n = 300
+    t = np.arange(n) * 1e-3
+    i = np.zeros(n)
+    i[1:4] = 15.0
+    rec = idf.record_from_columns({"t_s": t, "i_mA": i, "tach_rad_s": np.zeros(n)},
+                                  ["i_mA"], ["tach_rad_s"])
+    y = idf.simulate_record([truth], rec)[0][0, 0]
+    y = y + np.random.default_rng(2).normal(0.0, 0.01 * np.max(np.abs(y)), n)
+    path = tmp_path / "nl.csv"
+    write_trace(path, {"t_s": t, "i_mA": i, "tach_rad_s": y})
+    res = run(path, "-i", "i_mA", "-y", "tach_rad_s", "--set", "plant=nonlinear",
+              "--free", "clearance_ratio", "--out", tmp_path / "fit", "--json")
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout)
+    lo, hi = out["estimates"]["clearance_ratio"]["ci95"]
+    assert lo <= truth.clearance_ratio <= hi
+    assert out["fit"]["plant"] == "nonlinear" and out["parameters"]["plant"] == "nonlinear"
+    back = load_parameters(tmp_path / "fit" / "identified.toml")
+    assert back.plant == "nonlinear"
+    assert back.clearance_ratio == out["estimates"]["clearance_ratio"]["value"]
