@@ -12,14 +12,17 @@ from collections.abc import Sequence
 import numpy as np
 import scipy.optimize
 
-from ..errors import ResultError, UnstableDesignError
+from ..errors import PhysicalRangeError, ResultError, UnstableDesignError
 from ..model.loops import servo_loop
+from ..model.physics import RATED_TORQUE, equivalent_linear
 from ..params import ParameterSet
 from . import identify as ident
+from .measured import measured_position_response
 from .response import position_response
 
-__all__ = ["PLAUSIBLE_REL", "RIG_FIT_PARAMETERS", "bandwidth_of", "impulse_record",
-           "eye_reading", "reading_error_bandwidths", "single_parameter_fit"]
+__all__ = ["NONLINEAR_FIT_PARAMETERS", "NONLINEAR_PLAUSIBLE", "PLAUSIBLE_REL",
+           "RIG_FIT_PARAMETERS", "bandwidth_of", "impulse_record", "eye_reading",
+           "nonlinear_parameter_fit", "reading_error_bandwidths", "single_parameter_fit"]
 
 #: Record columns of the impulse test: the valve current, the tachometer after its lag,
 #: the arm angle.
@@ -177,3 +180,138 @@ def scan_parameter(p: ParameterSet, name: str, ratios: Sequence[float]) -> dict[
         bw.append(m["bandwidth_hz"])
         f90.append(m["phase90_hz"])
     return {"bandwidth_hz": np.array(bw), "phase90_hz": np.array(f90)}
+
+
+# --------------------------------------------------------------------------- nonlinear effects
+
+#: The nonlinear plant's effects :func:`nonlinear_parameter_fit` tries, one at a time.
+NONLINEAR_FIT_PARAMETERS = ("clearance_ratio", "Tc", "Ps", "beta")
+#: Plausible range of each, ``(low, high, rule)``: its source or reason.
+NONLINEAR_PLAUSIBLE = {
+    "clearance_ratio": (1.0, 1.5, "a seal wears open, never tighter than new (>= 1); 1.5 "
+                        "leaks 3.4 times the nominal, beyond the thesis's worn seal (1.29, "
+                        "docs/nonlinear.md)"),
+    "Tc": (0.0, 0.05 * RATED_TORQUE, "elastomer vane seals of small rotary actuators are "
+           "quoted at 1-5 % of rated torque (1680 lbf in), as in nonlinear-effects"),
+    "Ps": (1000.0, 1200.0, "between the actuator's rated operating 1000 psi and the rig's "
+           "stated maximum supply 1200 psi"),
+    "beta": (0.3 * 378e3, 378e3, "FYRQUEL 220's 378e3 psi at most; hoses and entrained air "
+             "lower the effective value, to 30 % of it at the very worst"),
+}
+#: Search range of each (the plausible range widened), and the grid it is scanned on.
+NONLINEAR_SEARCH = {"clearance_ratio": (0.5, 3.0), "Tc": (0.0, 0.15 * RATED_TORQUE),
+                    "Ps": (300.0, 3000.0), "beta": (0.05 * 378e3, 2.0 * 378e3)}
+NONLINEAR_GRID = 7
+#: The friction candidate's scan is measured (a sine per frequency, about 1-2 s a value):
+#: fewer values.
+MEASURED_GRID = 4
+#: Breakaway over Coulomb friction of the friction candidate (nonlinear-effects' ratio).
+BREAKAWAY_OVER_COULOMB = 1.5
+#: Frequencies of the measured (amplitude-dependent) response, Hz.
+MEASURED_FREQUENCIES_HZ = np.logspace(0.0, np.log10(15.0), 12)
+#: A response that moves less than this share over the whole search does not move.
+NO_EFFECT_REL = 1e-9
+
+
+def _nonlinear_set(p: ParameterSet, name: str, value: float) -> ParameterSet:
+    if name == "Tc":
+        return p.replace(Tc=value, Ts=max(p.Ts, BREAKAWAY_OVER_COULOMB * value))
+    return p.replace(**{name: value})
+
+
+def nonlinear_response(p: ParameterSet, name: str, value: float, amplitude_rad: float
+                       ) -> dict[str, float]:
+    """Bandwidth and -90 deg frequency of the nonlinear plant with one effect at ``value``.
+
+    Friction (``Tc``, breakaway ``BREAKAWAY_OVER_COULOMB`` times it) acts only in motion,
+    at any amplitude: the response is measured with a sine of ``amplitude_rad`` through the
+    engine. The others act at null through the equivalent linear set (the orifice
+    constraint ties the valve's flow gain to KS whatever the supply, the volume one C to
+    ``V0/beta``): the small-signal response.
+    """
+    q = _nonlinear_set(p.replace(plant="nonlinear"), name, value)
+    if name == "Tc":
+        _mag, _phase, fm = measured_position_response(q, MEASURED_FREQUENCIES_HZ,
+                                                      amplitude_rad, plant="nonlinear")
+        return {"bandwidth_hz": float(fm["bandwidth_hz"]),
+                "phase90_hz": float(fm["phase90_hz"])}
+    return bandwidth_of(equivalent_linear(q))
+
+
+def nonlinear_parameter_fit(p: ParameterSet, name: str, bandwidth_hz: float,
+                            phase90_hz: float, amplitude_rad: float = 0.01
+                            ) -> dict[str, object]:
+    """The value of one nonlinear effect that best gives the rig's two frequencies, or why
+    none does.
+
+    The effect is scanned over :data:`NONLINEAR_SEARCH` (``NONLINEAR_GRID`` values); when
+    the response does not move (``finding = "no effect"``), or both frequencies stay on
+    one side of the targets over the whole scan (``"wrong way"``: they move, but never to
+    the rig's), no value is fitted. Otherwise the RMS of the two relative errors is
+    minimized between the best scan point's neighbours (``"fit"``).
+
+    Returns
+    -------
+    dict
+        ``name``, ``unit``, ``start``, ``finding``, ``reason``, ``rule``,
+        ``plausible_low``, ``plausible_high``, ``scan_value``, ``scan_bandwidth_hz``,
+        ``scan_phase90_hz``; with ``finding = "fit"`` also ``value``, ``bandwidth_hz``,
+        ``phase90_hz``, ``residual_rms``, ``plausible``, ``at_bound``.
+    """
+    fp = ident.free_parameters(p, [name])[0]
+    lo, hi = NONLINEAR_SEARCH[name]
+    n_grid = MEASURED_GRID if name == "Tc" else NONLINEAR_GRID
+    grid = np.linspace(lo, hi, n_grid) if lo == 0.0 else np.geomspace(lo, hi, n_grid)
+    target = np.array([bandwidth_hz, phase90_hz])
+
+    def response(value):
+        try:
+            m = nonlinear_response(p, name, float(value), amplitude_rad)
+        except (ValueError, np.linalg.LinAlgError, PhysicalRangeError):
+            return np.array([math.nan, math.nan])  # unstable, out of range: no response
+        return np.array([m["bandwidth_hz"], m["phase90_hz"]])
+
+    scan = np.array([response(v) for v in grid])
+    p_low, p_high, rule = NONLINEAR_PLAUSIBLE[name]
+    out = {"name": name, "unit": fp.unit, "start": fp.start, "rule": rule,
+           "plausible_low": p_low, "plausible_high": p_high, "scan_value": grid,
+           "scan_bandwidth_hz": scan[:, 0], "scan_phase90_hz": scan[:, 1]}
+    ok = np.all(np.isfinite(scan), axis=1)
+    if not np.any(ok):
+        return out | {"finding": "no response", "reason": "no value in the search gives a "
+                      "stable response inside the physical range"}
+    spread = np.ptp(scan[ok], axis=0) / np.abs(scan[ok]).max(axis=0)
+    if np.all(spread <= NO_EFFECT_REL):
+        return out | {"finding": "no effect", "reason": (
+            f"the response does not move with {name} over {lo:.4g}-{hi:.4g} {fp.unit}: "
+            + ("the orifice constraint holds the valve's flow gain at KS whatever the "
+               "supply; it acts only at large signals" if name == "Ps" else
+               "the volume constraint V0 = beta C holds C (give V0 to let beta move it)"
+               if name == "beta" else "at null the plant does not depend on it"))}
+    above = scan[ok] > target[None, :]
+    if np.all(above) or not np.any(above):
+        side = "above" if np.all(above) else "below"
+        return out | {"finding": "wrong way", "reason": (
+            f"over {lo:.4g}-{hi:.4g} {fp.unit} the bandwidth stays {side} the rig's "
+            f"({np.nanmin(scan[:, 0]):.3g}-{np.nanmax(scan[:, 0]):.3g} Hz against "
+            f"{bandwidth_hz:g}), and so does the -90 deg frequency: no value reaches it")}
+    costs = np.where(ok, np.sqrt(np.mean((scan / target[None, :] - 1.0) ** 2, axis=1)),
+                     np.inf)
+    k = int(np.argmin(costs))
+    a, b = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
+
+    def cost(v):
+        got = response(v)
+        return float(np.sqrt(np.mean((got / target - 1.0) ** 2))) if np.all(
+            np.isfinite(got)) else ident.PENALTY
+
+    res = scipy.optimize.minimize_scalar(cost, bounds=(a, b), method="bounded",
+                                         options={"xatol": 1e-4 * (b - a)})
+    value = float(res.x) if res.fun <= costs[k] else float(grid[k])
+    got = response(value)
+    edge = 1e-3 * (hi - lo)
+    return out | {"finding": "fit", "reason": "", "value": value,
+                  "bandwidth_hz": float(got[0]), "phase90_hz": float(got[1]),
+                  "residual_rms": float(np.sqrt(np.mean((got / target - 1.0) ** 2))),
+                  "plausible": bool(p_low <= value <= p_high),
+                  "at_bound": bool(value - lo <= edge or hi - value <= edge)}

@@ -6,6 +6,7 @@ More in ``docs/identification.md``.
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -14,12 +15,17 @@ import scipy.optimize
 import scipy.stats
 
 from ..computer.interface import INTERFACE_KEYS
-from ..errors import (ParameterError, PhysicalRangeError, ResultError,
-                      SimulationDivergedError, did_you_mean)
+from ..errors import (
+    ParameterError,
+    PhysicalRangeError,
+    ResultError,
+    SimulationDivergedError,
+    did_you_mean,
+)
 from ..files import read_trace
 from ..model.plant import NO_BARRIER_RAD
 from ..params import DERIVED, ParameterSet, interface_fields, parameter_fields
-from ..progress import track
+from ..progress import progress_bar, track
 from ..sim.batch import simulate_batch
 from ..sim.hybrid import build_model
 from ..units import parse_quantity
@@ -504,6 +510,8 @@ class _Problem:
         #: Trial points the engine refused (unstable, out of the rules or, on the nonlinear
         #: plant, out of its physical range): each got the penalty and the fit stepped back.
         self.n_refused = 0
+        #: Called with the number of simulations each evaluation ran (a progress bar).
+        self.on_simulations = None
 
     def params_at(self, u) -> ParameterSet:
         return apply_free(self.base, {f.name: f.from_scaled(x)
@@ -520,6 +528,8 @@ class _Problem:
                 ok.append(False)
         y, failed = simulate_record(sets, self.record, self.signals)
         self.nfev += len(us)
+        if self.on_simulations is not None:
+            self.on_simulations(len(us))
         failed = failed | ~np.array(ok)
         self.n_refused += int(np.count_nonzero(failed))
         return y, failed
@@ -618,7 +628,7 @@ def identify(record: Record, base: ParameterSet, free: Sequence[str],
     max_nfev : int, optional
         Most iterations of the optimizer.
     progress : bool
-        Show a bar for the bootstrap on a terminal.
+        Show bars for the fit (simulations run) and the bootstrap on a terminal.
 
     Returns
     -------
@@ -645,18 +655,15 @@ def identify(record: Record, base: ParameterSet, free: Sequence[str],
     problem = _Problem(base, record, fp)
     lo, hi = zip(*(f.bounds() for f in fp), strict=True)
     u0 = np.zeros(len(fp))
-    if problem.outputs([u0])[1][0]:
-        raise ResultError(f"the start set {base.name!r} cannot simulate this record "
-                          f"({_why_failed(base, record)}): start from another set")
-    _check_identifiable(problem.jacobian(u0), free, "at the start")
-    res = _solve(problem, u0, (np.array(lo), np.array(hi)), max_nfev)
-    if len(record.outputs) > 1:
-        # Weight each output by its own residual noise, then fit again from there.
-        r = res.fun.reshape(len(problem.signals), -1) * problem.sigma[:, None]
-        # A floor far below any real noise keeps a noise-free output's weight finite.
-        problem.sigma = np.maximum(np.sqrt(np.mean(r**2, axis=1)), 1e-12 * problem.sigma)
-        res = _solve(problem, res.x, (np.array(lo), np.array(hi)), max_nfev)
-    J = problem.jacobian(res.x, central=True)
+    show = progress and sys.stderr.isatty()
+    with progress_bar("sim", enabled=show, transient=True) as bar:
+        # The total is unknown: each solver evaluation runs one case, each Jacobian one per
+        # parameter (two for the intervals'); the bar counts simulations as they run.
+        task = bar.add_task("least squares", total=None)
+        problem.on_simulations = lambda n: bar.advance(task, n)
+        res = _fit(problem, record, base, free, u0, (np.array(lo), np.array(hi)), max_nfev)
+        J = problem.jacobian(res.x, central=True)
+        problem.on_simulations = None
     cond = _check_identifiable(J, free, "at the estimate")
     dof = n_data - len(fp)
     s2 = 2.0 * res.cost / dof
@@ -683,6 +690,22 @@ def identify(record: Record, base: ParameterSet, free: Sequence[str],
                                           (np.array(lo), np.array(hi)), max_nfev, progress)
         out.ci95_bootstrap = np.percentile(out.bootstrap_values, [2.5, 97.5], axis=0).T
     return out
+
+
+def _fit(problem, record, base, free, u0, bounds, max_nfev):
+    """The least-squares fit from ``u0``: checked start, then reweighted per output."""
+    if problem.outputs([u0])[1][0]:
+        raise ResultError(f"the start set {base.name!r} cannot simulate this record "
+                          f"({_why_failed(base, record)}): start from another set")
+    _check_identifiable(problem.jacobian(u0), free, "at the start")
+    res = _solve(problem, u0, bounds, max_nfev)
+    if len(record.outputs) > 1:
+        # Weight each output by its own residual noise, then fit again from there.
+        r = res.fun.reshape(len(problem.signals), -1) * problem.sigma[:, None]
+        # A floor far below any real noise keeps a noise-free output's weight finite.
+        problem.sigma = np.maximum(np.sqrt(np.mean(r**2, axis=1)), 1e-12 * problem.sigma)
+        res = _solve(problem, res.x, bounds, max_nfev)
+    return res
 
 
 def _why_failed(p: ParameterSet, record: Record) -> str:

@@ -120,6 +120,25 @@ def run_rig_frequency_fit(p: ParameterSet, settings: dict) -> ExperimentResult:
             metrics[f"{n}_{key}"] = r[key]
         s = hid.scan_parameter(p, n, ratios)
         scan[f"{n}_bandwidth_hz"], scan[f"{n}_phase90_hz"] = s["bandwidth_hz"], s["phase90_hz"]
+    nl_names = [n.strip() for n in settings["nonlinear_candidates"].split(",") if n.strip()]
+    for n in nl_names:
+        if n not in hid.NONLINEAR_FIT_PARAMETERS:
+            raise SettingError(f"nonlinear_candidates: {n!r} is not a nonlinear effect the "
+                               f"fit tries ({', '.join(hid.NONLINEAR_FIT_PARAMETERS)})")
+    nl_rows, nl_scans = [], {}
+    for n in nl_names:
+        r = hid.nonlinear_parameter_fit(p, n, bw, f90, settings["amplitude_rad"])
+        nl_rows.append(r)
+        metrics[f"{n}_finding"] = r["finding"]
+        metrics[f"{n}_plausible_range"] = [r["plausible_low"], r["plausible_high"]]
+        if r["finding"] == "fit":
+            rows.append(r)
+            for key in ("value", "bandwidth_hz", "phase90_hz", "residual_rms", "plausible",
+                        "at_bound"):
+                metrics[f"{n}_{key}"] = r[key]
+        nl_scans[f"scan_{n}"] = {"value": r["scan_value"],
+                                 "bandwidth_hz": r["scan_bandwidth_hz"],
+                                 "phase90_hz": r["scan_phase90_hz"]}
     best = min(rows, key=lambda r: r["residual_rms"])
     good = [r for r in rows if r["residual_rms"] <= REPRODUCES_REL and r["plausible"]]
     metrics["best_parameter"] = best["name"]
@@ -127,17 +146,29 @@ def run_rig_frequency_fit(p: ParameterSet, settings: dict) -> ExperimentResult:
     metrics["reproduced_by_plausible"] = ",".join(r["name"] for r in good) or "none"
     notes = [f"The model with {p.name}'s gains gives {model['bandwidth_hz']:.3g} Hz and "
              f"-90 deg at {model['phase90_hz']:.3g} Hz; the rig gave {bw:g} and {f90:g} Hz."]
-    for r in rows:
+    for r in rows[:len(names)]:
         notes.append(f"{r['name']} = {r['value']:.4g} {r['unit']} ({r['ratio']:.3g} x the "
                      f"set's): {r['bandwidth_hz']:.3g} Hz, -90 deg at {r['phase90_hz']:.3g} "
                      f"Hz, residual {100 * r['residual_rms']:.1f} %; "
                      + ("plausible" if r["plausible"] else "implausible")
                      + f" (rule: within {100 * hid.PLAUSIBLE_REL:.0f} % of the set's value)"
                      + ("; at the edge of the search" if r["at_bound"] else "") + ".")
+    for r in nl_rows:
+        head = f"{r['name']} (nonlinear plant): "
+        if r["finding"] != "fit":
+            notes.append(head + f"{r['finding']}: {r['reason']}.")
+            continue
+        notes.append(head + f"{r['value']:.4g} {r['unit']}: {r['bandwidth_hz']:.3g} Hz, "
+                     f"-90 deg at {r['phase90_hz']:.3g} Hz, residual "
+                     f"{100 * r['residual_rms']:.1f} %; "
+                     + ("plausible" if r["plausible"] else "implausible")
+                     + f" (rule: {r['plausible_low']:.4g}-{r['plausible_high']:.4g} "
+                     f"{r['unit']}, {r['rule']})"
+                     + ("; at the edge of the search" if r["at_bound"] else "") + ".")
     notes.append(f"Reproduces both numbers (within {100 * REPRODUCES_REL:.0f} %) with a "
                  f"plausible value: {metrics['reproduced_by_plausible']}.")
     return ExperimentResult("rig-frequency-fit", parameters=p.to_dict(), metrics=metrics,
-                            traces={"scan": scan}, notes=notes)
+                            traces={"scan": scan, **nl_scans}, notes=notes)
 
 
 register(name="hydraulic-impulse", group=GROUP, in_report=False,
@@ -165,4 +196,10 @@ register(name="rig-frequency-fit", group=GROUP, in_report=False,
              Setting("rig_bandwidth_hz", RIG_BANDWIDTH_HZ, "Hz", "the rig's measured "
                      "bandwidth", low=0.1, high=100.0),
              Setting("rig_phase90_hz", RIG_PHASE90_HZ, "Hz", "the rig's -90 deg frequency",
-                     low=0.1, high=100.0)))(run_rig_frequency_fit)
+                     low=0.1, high=100.0),
+             Setting("nonlinear_candidates", ",".join(hid.NONLINEAR_FIT_PARAMETERS), "",
+                     "nonlinear effects tried one at a time on the nonlinear plant (comma "
+                     "separated; '' for none)", kind="str"),
+             Setting("amplitude_rad", 0.01, "rad", "sine amplitude of the friction "
+                     "candidate's measured response", low=1e-4, high=0.5)))(
+    run_rig_frequency_fit)
