@@ -5,12 +5,13 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from hydroservo.analysis import hydraulic_id as hid
 from hydroservo.analysis import identify as idf
 from hydroservo.catalog import NOMINAL
-from hydroservo.errors import ParameterError
+from hydroservo.errors import ParameterError, SettingError
 from hydroservo.experiments import run_experiment
 from hydroservo.plots.figures import captions_for, figures_for
 
@@ -62,7 +63,8 @@ def test_reading_error_bandwidths_are_the_bandwidths_of_the_misread_sets(impulse
 
 @pytest.fixture(scope="module")
 def rig_fit():
-    return run_experiment("rig-frequency-fit", "nominal", {"candidates": "wH,KS"})
+    return run_experiment("rig-frequency-fit", "nominal", {"candidates": "wH,KS",
+                                                           "nonlinear_candidates": ""})
 
 
 def test_rig_fit_values_give_the_frequencies_they_report(rig_fit):
@@ -91,3 +93,48 @@ def test_rig_fit_with_the_model_own_numbers_finds_the_set_value():
 def test_rig_fit_refuses_an_unknown_candidate():
     with pytest.raises(ParameterError, match="'wX'"):
         run_experiment("rig-frequency-fit", "nominal", {"candidates": "wX"})
+
+
+# --------------------------------------------------------------------------- nonlinear effects
+
+def test_nonlinear_candidates_report_a_fit_or_why_there_is_none():
+    own = hid.bandwidth_of(NOMINAL)
+    res = run_experiment("rig-frequency-fit", "nominal",
+                         {"candidates": "zH", "nonlinear_candidates": "clearance_ratio,Ps"})
+    m = res.metrics
+    for name in ("clearance_ratio", "Ps"):
+        assert m[f"{name}_finding"] in ("fit", "wrong way", "no effect", "no response")
+        scan = res.traces[f"scan_{name}"]
+        assert len(scan["value"]) == len(scan["bandwidth_hz"]) == len(scan["phase90_hz"])
+        if m[f"{name}_finding"] == "fit":
+            q = NOMINAL.replace(**{name: m[f"{name}_value"]})
+            got = hid.nonlinear_response(q, name, m[f"{name}_value"], 0.01)
+            assert got["bandwidth_hz"] == pytest.approx(m[f"{name}_bandwidth_hz"], rel=1e-9)
+            low, high = m[f"{name}_plausible_range"]
+            assert m[f"{name}_plausible"] == (low <= m[f"{name}_value"] <= high)
+        else:
+            assert f"{name}_value" not in m
+    # The orifice constraint ties the flow gain to KS: at null the supply moves nothing.
+    assert m["Ps_finding"] == "no effect"
+    assert np.allclose(res.traces["scan_Ps"]["bandwidth_hz"], own["bandwidth_hz"])
+    # The seal at its nominal clearance is the linear set itself.
+    assert hid.nonlinear_response(NOMINAL, "clearance_ratio", 1.0, 0.01)["bandwidth_hz"] \
+        == pytest.approx(own["bandwidth_hz"], rel=1e-12)
+
+
+def test_a_nonlinear_candidate_that_moves_the_wrong_way_gets_no_value():
+    # Targets below everything the leakage scan reaches from above, and above it: the
+    # logic, not the rig's numbers.
+    scan = hid.nonlinear_parameter_fit(NOMINAL, "clearance_ratio", 1.0, 1.0)
+    top = float(np.nanmax(scan["scan_bandwidth_hz"]))
+    low = float(np.nanmin(scan["scan_bandwidth_hz"]))
+    assert scan["finding"] == "fit" or top < 1.0 or low > 1.0
+    high = hid.nonlinear_parameter_fit(NOMINAL, "clearance_ratio", 10 * top, 10 * top)
+    assert high["finding"] == "wrong way" and "value" not in high
+    assert "stays below" in high["reason"]
+
+
+def test_an_unknown_nonlinear_candidate_is_refused():
+    with pytest.raises(SettingError, match="'wH'"):
+        run_experiment("rig-frequency-fit", "nominal",
+                       {"candidates": "zH", "nonlinear_candidates": "wH"})
