@@ -154,6 +154,19 @@ class ParameterSet:
     orifice_laminar_psi: float = field(default=10.0, metadata=_p(
         "psi", "orifice drop below which the square-root law turns laminar (regularised)",
         1e-3, 1e4, group="physics"))
+    backlash_rad: float = field(default=0.0, metadata=_p(
+        "rad", "backlash from seal flexion: total dead band between vane and bar (0: a "
+        "rigid vane-bar coupling, the plant without the vane's own state)", 0.0, 0.5,
+        low_open=False, group="physics"))
+    seal_stiffness: float = field(default=1.68e6, metadata=_p(
+        "lbf*inch/radian", "vane-bar coupling stiffness outside the backlash band (rated "
+        "torque over 1 mrad)", 1.0, 1e10, group="physics"))
+    seal_damping_ratio: float = field(default=0.5, metadata=_p(
+        "", "damping ratio of the vane-bar coupling outside the backlash band", 0.0, 10.0,
+        low_open=False, group="physics"))
+    vane_inertia_share: float = field(default=0.1, metadata=_p(
+        "", "share of the inertia I on the vane's side of the backlash (the rest: bar and "
+        "sensor)", 1e-3, 0.999, group="physics"))
 
     #: The computer: A/D, D/A, FEEL's shifts and the update rate (its fields are parameters
     #: too: ``--set shftp=7``, a TOML ``[interface]`` table).

@@ -9,7 +9,8 @@ import pytest
 
 import hydroservo as hs
 from hydroservo.errors import ParameterError, PhysicalRangeError
-from hydroservo.model.physics import ATMOSPHERE_PSI, equivalent_linear, physics_coefficients
+from hydroservo.model.physics import (ATMOSPHERE_PSI, PHYSICS_FIELDS, equivalent_linear,
+                                      physics_coefficients)
 from hydroservo.model.plant import NO_BARRIER_RAD, actuator, servovalve
 from hydroservo.sim.hybrid import build_model
 from hydroservo.sim.linearize import linearize_physics
@@ -157,7 +158,7 @@ def test_pressures_stay_between_return_and_supply_and_the_vane_inside_its_stops(
     q = p.replace(current_limit_mA=0.5)
     sim = step_run(q, 3.0, "nonlinear", t_end=2.5, limits=True)
     th = sim.state("th")
-    overrun = physics_coefficients(q).array[-1]
+    overrun = physics_coefficients(q).array[PHYSICS_FIELDS.index("stop_overrun")]
     assert q.vane_stop_rad < np.max(th) < q.vane_stop_rad + overrun
     # At rest on the stop, the stop carries the load torque D dP.
     assert np.isclose(th[-1] - q.vane_stop_rad, q.D * sim.state("dP")[-1] / q.stop_stiffness,

@@ -18,7 +18,8 @@ __all__ = ["PHYSICS_FIELDS", "PhysicsCoefficients", "equivalent_linear", "loaded
 #: The order of the kernel's float parameter array (:attr:`PhysicsCoefficients.array`).
 PHYSICS_FIELDS = ("Ps", "Pr", "beta", "V0", "D", "k", "G_int", "G_ext", "Tc", "Ts", "ws",
                   "b_viscous", "w_stick", "stop", "K_stop", "B_stop", "relief", "relief_slope",
-                  "xs_max", "p_laminar", "I", "p_vacuum", "p_over", "stop_overrun")
+                  "xs_max", "p_laminar", "I", "p_vacuum", "p_over", "stop_overrun",
+                  "backlash", "K_seal", "B_seal", "I_vane", "I_bar")
 
 #: Rated torque of the ROTAC RN-32-1V at 1000 psi, lbf in (the thesis's actuator data).
 RATED_TORQUE = 1680.0
@@ -46,6 +47,9 @@ class PhysicsCoefficients:
         ``G_int + G_ext/2 = clearance_ratio**3 / RL`` for the internal share.
     array : np.ndarray
         The values in :data:`PHYSICS_FIELDS` order, for the compiled right-hand side.
+    I_vane, I_bar, K_seal, B_seal : float
+        With backlash (``backlash_rad > 0``): the inertias either side of the dead band,
+        lbf in s**2, and the coupling's stiffness and damping outside it.
     """
 
     def __init__(self, p: ParameterSet):
@@ -67,6 +71,14 @@ class PhysicsCoefficients:
         self.G_ext = 2.0 * p.leak_external_share * conductance
         self.K_stop = p.stop_stiffness
         self.B_stop = 2.0 * p.stop_damping_ratio * math.sqrt(p.stop_stiffness * p.I)
+        # Backlash (off at 0): the vane (share of I, the chambers, friction and stops) and
+        # the bar (the rest, the sensor and the load) coupled by a dead-band spring-damper
+        # damped at seal_damping_ratio on the two inertias' reduced inertia.
+        self.I_vane = p.vane_inertia_share * p.I
+        self.I_bar = p.I - self.I_vane
+        reduced = self.I_vane * self.I_bar / p.I
+        self.K_seal = p.seal_stiffness
+        self.B_seal = 2.0 * p.seal_damping_ratio * math.sqrt(p.seal_stiffness * reduced)
         self.params = p
         values = {
             "Ps": p.Ps, "Pr": p.Pr, "beta": self.beta, "V0": self.V0, "D": p.D, "k": self.k,
@@ -79,6 +91,8 @@ class PhysicsCoefficients:
             "p_laminar": p.orifice_laminar_psi, "I": p.I,
             "p_vacuum": p.Pr - ATMOSPHERE_PSI, "p_over": p.Ps + p.overpressure_margin_psi,
             "stop_overrun": STOP_OVERRUN_TORQUES * RATED_TORQUE / p.stop_stiffness,
+            "backlash": p.backlash_rad, "K_seal": self.K_seal, "B_seal": self.B_seal,
+            "I_vane": self.I_vane, "I_bar": self.I_bar,
         }
         self.array = np.array([values[name] for name in PHYSICS_FIELDS], dtype=float)
 

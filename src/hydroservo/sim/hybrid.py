@@ -18,7 +18,7 @@ from ..model.control_laws import ForceLaw
 from ..model.loops import fine_loop, servo_loop, valve_loop
 from ..model.physics import PhysicsCoefficients, physics_coefficients
 from ..params import ParameterSet
-from .servo import PHYSICS_STATES, empty_physics
+from .servo import PHYSICS_STATES, VANE_STATES, empty_physics
 
 __all__ = ["BROKEN", "CONTACT", "FREE", "PLANTS", "HybridModel", "Mode", "build_model"]
 
@@ -235,7 +235,8 @@ def build_model(p: ParameterSet, loop: str = "servo", breakaway_lb: float | None
         limits. ``"nonlinear"``: the servo's own physics (``docs/nonlinear.md``): orifices
         between ``Ps`` and ``Pr``, two chambers, leakage, seal friction, stops, relief; the
         pressure limit then emerges from the supply (no ideal clamp) and ``current_limit_mA``
-        limits the spool's opening. It adds the state ``P_mean`` and the outputs ``P1, P2``.
+        limits the spool's opening. It adds the state ``P_mean`` and the outputs ``P1, P2``
+        (and, with ``backlash_rad > 0``, the vane's states ``th_vane, w_vane``).
 
     Returns
     -------
@@ -267,15 +268,18 @@ def _nonlinear(p: ParameterSet, loop: str, breakaway_lb: float | None,
 
     The loop around the plant (valve, tachometer, controllers, sensor, computer model) and
     the guards stay the linear model's; the ideal limits go (the physics has its own).
+    With backlash the vane's states ``th_vane, w_vane`` follow ``P_mean``.
     """
     coefficients = physics_coefficients(p)
     base = _built(p.replace(pressure_limit_psi=None, current_limit_mA=None), loop, breakaway_lb,
                   force_law, True)
     n = len(base.states)
-    nz = base.nz + 1
-    old = np.r_[np.arange(n), np.arange(n + 1, nz)]  # where each old z entry goes
+    # Backlash: the vane's angle and rate after P_mean (th, th_dot are then the bar's).
+    added = ("P_mean",) + (VANE_STATES if p.backlash_rad > 0.0 else ())
+    nz = base.nz + len(added)
+    old = np.r_[np.arange(n), np.arange(n + len(added), nz)]  # where each old z entry goes
 
-    def widen(a):  # insert a zero entry for P_mean along the last axis
+    def widen(a):  # insert zero entries for the added states along the last axis
         out = np.zeros(a.shape[:-1] + (nz,))
         out[..., old] = a
         return out
@@ -284,7 +288,9 @@ def _nonlinear(p: ParameterSet, loop: str, breakaway_lb: float | None,
     M[:, old[:, None], old[None, :]] = base.M
     dP = base.index("dP")
     M[:, dP, :] = 0.0  # the chambers' flow balance is servo_rhs's
-    states = base.states + ("P_mean",)
+    if p.backlash_rad > 0.0:
+        M[:, base.index("th_dot"), dP] = 0.0  # D dP drives the vane (servo_rhs)
+    states = base.states + added
     C = widen(base.C)
     mid = 0.5 * (p.Ps + p.Pr)
     pressures = np.zeros((len(base.modes), 2, nz))
@@ -300,13 +306,15 @@ def _nonlinear(p: ParameterSet, loop: str, breakaway_lb: float | None,
         scale[k] = s
         Mb[k] = M[k] * s[None, :] / s[:, None]
     names = states + base.inputs
-    idx = np.array([names.index(name) for name in PHYSICS_STATES], dtype=np.int64)
+    idx = np.array([names.index(name) for name in PHYSICS_STATES + added[1:]],
+                   dtype=np.int64)
     # The step rule: the loop's stiffest mode is the linear model's (its hydraulic rows
     # included); the plant's own rates are added step by step (servo_substeps).
     stiffest = max(float(np.max(np.abs(np.linalg.eigvals(m[:n, :n])))) for m in base.M)
     return HybridModel(states, base.inputs, base.outputs + ("P1", "P2"), base.modes, M, C,
                        widen(base.guards), base.n_guards, base.guard_target,
-                       np.where(base.guard_clamp >= n, base.guard_clamp + 1, base.guard_clamp),
+                       np.where(base.guard_clamp >= n, base.guard_clamp + len(added),
+                                base.guard_clamp),
                        base.guard_value, widen(base.nl_b), widen(base.nl_c), base.nl_law, scale,
                        Mb, base.norm, params=base.params, allow_unstable=True, loop=loop,
                        breakaway_lb=breakaway_lb, physics=coefficients, phys_idx=idx,

@@ -14,8 +14,8 @@ import numpy as np
 from ..model.physics import PHYSICS_FIELDS
 
 __all__ = ["CAVITATION", "OVER_PRESSURE", "PHYSICS_STATES", "RK4_RATE_STEP", "TRAVEL",
-           "VIOLATIONS", "chamber_pressures", "servo_rate", "servo_rhs", "servo_substeps",
-           "servo_violation"]
+           "VANE_STATES", "VIOLATIONS", "chamber_pressures", "coupling_torque", "servo_rate",
+           "servo_rhs", "servo_substeps", "servo_violation"]
 
 #: The step rule of the nonlinear plant: RK4 sub-steps with h * rate <= this, ``rate`` the
 #: bound of :func:`servo_rate` (RK4 is stable to h |lambda| = 2.78 on the real axis; 0.5
@@ -24,6 +24,9 @@ RK4_RATE_STEP = 0.5
 
 #: The states the nonlinear plant reads and writes, in the order of its index array.
 PHYSICS_STATES = ("th", "th_dot", "dP", "xs", "P_mean")
+#: The vane's own states, after ``P_mean`` and in the index array, when backlash is on
+#: (``th``, ``th_dot`` are then the bar's).
+VANE_STATES = ("th_vane", "w_vane")
 
 #: Codes of :func:`servo_violation`.
 CAVITATION, OVER_PRESSURE, TRAVEL = 1, 2, 3
@@ -34,7 +37,8 @@ VIOLATIONS = {CAVITATION: "cavitation (a chamber pressure fell below vacuum, the
               TRAVEL: "the vane left its travel (a stop was overrun)"}
 
 (_PS, _PR, _BETA, _V0, _D, _K, _GI, _GE, _TC, _TS, _WS, _BV, _WSTICK, _STOP, _KSTOP, _BSTOP,
- _RELIEF, _RSLOPE, _XSMAX, _PLAM, _I, _PVAC, _POVER, _OVERRUN) = range(len(PHYSICS_FIELDS))
+ _RELIEF, _RSLOPE, _XSMAX, _PLAM, _I, _PVAC, _POVER, _OVERRUN, _BACKLASH, _KSEAL, _BSEAL,
+ _IVANE, _IBAR) = range(len(PHYSICS_FIELDS))
 
 
 @numba.njit(cache=True)
@@ -58,16 +62,8 @@ def chamber_pressures(z, idx, par):
 
 
 @numba.njit(cache=True)
-def servo_rhs(z, idx, par, out):
-    """Add the nonlinear plant to ``out`` (which holds ``M z``, whose ``dP`` and ``P_mean``
-    rows are zero and whose ``th_dot`` row holds ``(D dP - T_ext)/I``).
-
-    Orifices of a critically centred four-way spool (opening capped at ``xs_max``), chambers
-    with angle-dependent volumes, leakage across the vane and at the shaft, a cross-port
-    relief, seal friction (Karnopp: Stribeck slip, a stick band) and the vane's stops.
-    """
-    th = z[idx[0]]
-    w = z[idx[1]]
+def _chamber_rates(z, idx, par, th, w):
+    """``P1', P2'`` with the vane at angle ``th`` and rate ``w``."""
     xs = min(max(z[idx[3]], -par[_XSMAX]), par[_XSMAX])
     p1, p2 = chamber_pressures(z, idx, par)
     ps, pr, lam = par[_PS], par[_PR], par[_PLAM]
@@ -91,31 +87,96 @@ def servo_rhs(z, idx, par, out):
     beta = par[_BETA]
     dp1 = beta / v1 * (q1 - d * w - q_int - par[_GE] * (p1 - pr))
     dp2 = beta / v2 * (-q2 + d * w + q_int - par[_GE] * (p2 - pr))
-    out[idx[2]] += dp1 - dp2
-    out[idx[4]] += 0.5 * (dp1 + dp2)
+    return dp1, dp2
+
+
+@numba.njit(cache=True)
+def _stop_torque(th, w, par):
+    """The vane's stops, pushing out only."""
     stop = par[_STOP]
     on_stop = 0.0
     if th > stop:
         on_stop = max(0.0, par[_KSTOP] * (th - stop) + par[_BSTOP] * w)
     elif th < -stop:
         on_stop = min(0.0, par[_KSTOP] * (th + stop) + par[_BSTOP] * w)
-    torque = on_stop + par[_BV] * w
+    return on_stop
+
+
+@numba.njit(cache=True)
+def _friction_torque(w, applied, par):
+    """Seal friction, Karnopp's model with a velocity band: slipping, the Stribeck curve
+    from breakaway Ts down to Coulomb Tc; inside the band |w| < w_stick the seal holds the
+    ``applied`` torque up to Ts and brings the speed to rest at the band's slope
+    Ts/w_stick (so a stuck arm does not creep). No event, no chatter: both sides of the
+    band's edge push the speed the same way."""
     ts = par[_TS]
-    if ts > 0.0:
-        # Seal friction, Karnopp's model with a velocity band: slipping, the Stribeck curve
-        # from breakaway Ts down to Coulomb Tc; inside the band |w| < w_stick the seal
-        # holds the applied torque up to Ts and brings the speed to rest at the band's
-        # slope Ts/w_stick (so a stuck arm does not creep). No event, no chatter: both
-        # sides of the band's edge push the speed the same way.
-        band = par[_WSTICK]
-        if abs(w) < band:
-            applied = par[_I] * out[idx[1]] - on_stop
-            torque += min(max(applied + ts / band * w, -ts), ts)
-        else:
-            ratio = w / par[_WS]
-            level = par[_TC] + (ts - par[_TC]) * math.exp(-ratio * ratio)
-            torque += level if w > 0.0 else -level
+    band = par[_WSTICK]
+    if abs(w) < band:
+        return min(max(applied + ts / band * w, -ts), ts)
+    ratio = w / par[_WS]
+    level = par[_TC] + (ts - par[_TC]) * math.exp(-ratio * ratio)
+    return level if w > 0.0 else -level
+
+
+@numba.njit(cache=True)
+def servo_rhs(z, idx, par, out):
+    """Add the nonlinear plant to ``out`` (which holds ``M z``, whose ``dP`` and ``P_mean``
+    rows are zero and whose ``th_dot`` row holds ``(D dP - T_ext)/I``; with backlash,
+    ``-T_ext/I`` and zero rows for the vane's states).
+
+    Orifices of a critically centred four-way spool (opening capped at ``xs_max``), chambers
+    with angle-dependent volumes, leakage across the vane and at the shaft, a cross-port
+    relief, seal friction (Karnopp: Stribeck slip, a stick band), the vane's stops and,
+    when ``backlash > 0``, the dead band between vane and bar.
+    """
+    if par[_BACKLASH] > 0.0:
+        _backlash_rhs(z, idx, par, out)
+        return
+    th = z[idx[0]]
+    w = z[idx[1]]
+    dp1, dp2 = _chamber_rates(z, idx, par, th, w)
+    out[idx[2]] += dp1 - dp2
+    out[idx[4]] += 0.5 * (dp1 + dp2)
+    on_stop = _stop_torque(th, w, par)
+    torque = on_stop + par[_BV] * w
+    if par[_TS] > 0.0:
+        torque += _friction_torque(w, par[_I] * out[idx[1]] - on_stop, par)
     out[idx[1]] -= torque / par[_I]
+
+
+@numba.njit(cache=True)
+def coupling_torque(z, idx, par):
+    """The torque the vane passes to the bar through the backlash band (zero inside it):
+    a spring-damper on the deflection beyond half the band, pushing only."""
+    half = 0.5 * par[_BACKLASH]
+    gap = z[idx[5]] - z[idx[0]]
+    rel = z[idx[6]] - z[idx[1]]
+    if gap > half:
+        return max(0.0, par[_KSEAL] * (gap - half) + par[_BSEAL] * rel)
+    if gap < -half:
+        return min(0.0, par[_KSEAL] * (gap + half) + par[_BSEAL] * rel)
+    return 0.0
+
+
+@numba.njit(cache=True)
+def _backlash_rhs(z, idx, par, out):
+    """The plant with the vane (``th_vane``, ``w_vane``: the chambers, friction, stops)
+    and the bar (``th``, ``th_dot``: the sensor, the load, the loop's feedback) apart."""
+    th = z[idx[5]]
+    w = z[idx[6]]
+    dp1, dp2 = _chamber_rates(z, idx, par, th, w)
+    out[idx[2]] += dp1 - dp2
+    out[idx[4]] += 0.5 * (dp1 + dp2)
+    coupling = coupling_torque(z, idx, par)
+    # The bar: M's row holds -T_ext/I (its D dP/I moved to the vane).
+    out[idx[1]] = (par[_I] * out[idx[1]] + coupling) / par[_IBAR]
+    drive = par[_D] * z[idx[2]] - coupling
+    on_stop = _stop_torque(th, w, par)
+    torque = on_stop + par[_BV] * w
+    if par[_TS] > 0.0:
+        torque += _friction_torque(w, drive - on_stop, par)
+    out[idx[5]] += w
+    out[idx[6]] += (drive - torque) / par[_IVANE]
 
 
 @numba.njit(cache=True)
@@ -146,13 +207,18 @@ def servo_rate(z, idx, par):
     leak = 2.0 * par[_GI] + par[_GE]
     if not math.isinf(par[_RELIEF]):
         leak += 2.0 * par[_RSLOPE]
-    th = z[idx[0]]
+    backlash = par[_BACKLASH] > 0.0
+    th = z[idx[5]] if backlash else z[idx[0]]
     v_min = par[_V0] - par[_D] * abs(th)
     rate = par[_BETA] / max(v_min, 1e-300) * (slope + leak)
-    arm = par[_BV] / par[_I]
+    vane = par[_IVANE] if backlash else par[_I]
+    arm = par[_BV] / vane
     if par[_TS] > 0.0:
-        arm += par[_TS] / (par[_WSTICK] * par[_I])
-    arm += math.sqrt(par[_KSTOP] / par[_I]) + par[_BSTOP] / par[_I]  # a stop may be met
+        arm += par[_TS] / (par[_WSTICK] * vane)
+    arm += math.sqrt(par[_KSTOP] / vane) + par[_BSTOP] / vane  # a stop may be met
+    if backlash:  # the coupling, on the two inertias' reduced inertia (may engage)
+        reduced = par[_IVANE] * par[_IBAR] / par[_I]
+        arm += math.sqrt(par[_KSEAL] / reduced) + par[_BSEAL] / reduced
     return max(rate, arm)
 
 
@@ -172,7 +238,8 @@ def servo_violation(z, idx, par):
         return CAVITATION
     if math.isinf(par[_RELIEF]) and not (p1 <= par[_POVER] and p2 <= par[_POVER]):
         return OVER_PRESSURE
-    if not abs(z[idx[0]]) <= par[_STOP] + par[_OVERRUN]:
+    th = z[idx[5]] if par[_BACKLASH] > 0.0 else z[idx[0]]
+    if not abs(th) <= par[_STOP] + par[_OVERRUN]:
         return TRAVEL
     return 0
 
