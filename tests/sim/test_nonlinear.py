@@ -9,8 +9,12 @@ import pytest
 
 import hydroservo as hs
 from hydroservo.errors import ParameterError, PhysicalRangeError
-from hydroservo.model.physics import (ATMOSPHERE_PSI, PHYSICS_FIELDS, equivalent_linear,
-                                      physics_coefficients)
+from hydroservo.model.physics import (
+    ATMOSPHERE_PSI,
+    PHYSICS_FIELDS,
+    equivalent_linear,
+    physics_coefficients,
+)
 from hydroservo.model.plant import NO_BARRIER_RAD, actuator, servovalve
 from hydroservo.sim.hybrid import build_model
 from hydroservo.sim.linearize import linearize_physics
