@@ -53,7 +53,7 @@ def test_each_effect_changes_only_its_own_parameters():
         assert plant == ("linear" if effect.name == "linear" else "nonlinear")
         changed = {k for k, v in q.to_dict().items() if p.to_dict().get(k) != v}
         allowed = {"V0", "clearance_ratio", "Tc", "Ts", "relief_crack_psi", "beta", "zH",
-                   "RL", "wH", "KH"}
+                   "RL", "wH", "KH", "backlash_rad"}
         assert changed <= allowed, (effect.name, changed)
 
 

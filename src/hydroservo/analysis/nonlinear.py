@@ -30,8 +30,8 @@ from .response import (
 )
 from .rig import classify_cases
 
-__all__ = ["EFFECTS", "FRICTION_SCAN", "FRICTION_SHARES", "RELIEF_SHARE", "Effect",
-           "amplitude_response", "collision_ringing", "effect_params",
+__all__ = ["BACKLASH_RAD", "EFFECTS", "FRICTION_SCAN", "FRICTION_SHARES", "RELIEF_SHARE",
+           "Effect", "amplitude_response", "collision_ringing", "effect_params",
            "friction_overrides", "rig_limit_cycles", "step_effect",
            "wear_clearance_ratio", "worn_contact"]
 
@@ -44,6 +44,11 @@ FRICTION_SCAN = (0.005, 0.01, 0.02, 0.05)
 #: Cross-port relief cracking at the actuator's rated operating pressure, as a share of the
 #: supply: 1000 psi of 1200 (the ROTAC's rating, thesis Section 3).
 RELIEF_SHARE = 1000.0 / 1200.0
+#: Backlash from seal flexion at a plausible value, rad (total dead band between vane and
+#: bar). Assumed (the thesis names the backlash, gives no number): 1 mrad, about one and a
+#: half counts of the rig's position A/D (0.69 mrad), a play the rig's own records would
+#: just resolve; a seal lip flexing 0.001 in at the vane's inch-scale radius gives as much.
+BACKLASH_RAD = 1e-3
 #: Volume factor of the "volumes held constant" plant: V0 this many times beta C (with beta
 #: = V0/C the oil spring at null is unchanged; D th / V0 shrinks by the factor).
 CONSTANT_VOLUME_FACTOR = 100.0
@@ -111,6 +116,9 @@ EFFECTS: tuple[Effect, ...] = (
            lambda p, c: {**_constant_volumes(p), **_friction(p)}),
     Effect("relief", f"+ cross-port relief cracking at {RELIEF_SHARE:.0%} of the supply",
            lambda p, c: {**_constant_volumes(p), **_relief(p)}),
+    Effect("backlash", f"+ backlash from seal flexion: a {BACKLASH_RAD * 1e3:g} mrad dead "
+           "band between vane and bar",
+           lambda p, c: {**_constant_volumes(p), "backlash_rad": BACKLASH_RAD}),
     Effect("all", "every effect above together",
            lambda p, c: {"clearance_ratio": c, **_friction(p), **_relief(p)}),
 )

@@ -224,7 +224,8 @@ def run_nonlinear_effects(p: ParameterSet, settings: dict) -> ExperimentResult:
     notes = [f"{e.name}: {e.doc}." for e in nl.EFFECTS]
     notes.append(f"Wear: clearance ratio {clearance:.3g} = (zH worn-as-read / zH nominal)"
                  "^(1/3), the thesis's own wear step once more.")
-    notes.append("Backlash from seal flexion is not in the plant yet: no row.")
+    notes.append("Backlash is not in the 'all' row: 'all' stays the effects it had before "
+                 "backlash was modelled.")
     return ExperimentResult("nonlinear-effects", metrics=metrics, traces=traces, notes=notes)
 
 
@@ -257,7 +258,8 @@ def _answers(rows: list[dict]) -> dict:
 register(
     name="nonlinear-effects",
     description="What each effect of the nonlinear plant (orifices, chambers, wear, "
-                "friction, relief) changes on the thesis's runs, one at a time and together",
+                "friction, relief, backlash) changes on the thesis's runs, one at a time and "
+                "together",
     group=GROUP,
     validate_batch=_validator("nonlinear-effects", _runs, _frequencies),
     nullable_metrics=("rows", "fastest_effect*", "worn_stable_from_coulomb_share"),
