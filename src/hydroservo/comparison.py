@@ -635,6 +635,8 @@ def _speed_answer(amp, eff, bw_rows) -> list[str]:
               "1000 psi rating").format(*(eff.metrics["friction_coulomb_share"],
                                           eff.metrics["friction_breakaway_share"])) \
         if eff else "the plant's defaults"
+    if eff and "backlash_rad" in eff.metrics:
+        source += f", backlash of {eff.metrics['backlash_rad'] * 1e3:g} mrad (assumed)"
     if match:
         names = ", ".join(c[0] for c in match)
         return [f"Does a stated effect account for the rig's {RIG_BANDWIDTH_HZ:g} Hz / "

@@ -219,7 +219,8 @@ def run_nonlinear_effects(p: ParameterSet, settings: dict) -> ExperimentResult:
     metrics = {"rows": rows, "clearance_ratio": clearance,
                "friction_coulomb_share": nl.FRICTION_SHARES[0],
                "friction_breakaway_share": nl.FRICTION_SHARES[1],
-               "relief_share": nl.RELIEF_SHARE, "amplitude_rad": settings["amplitude_rad"]}
+               "relief_share": nl.RELIEF_SHARE, "amplitude_rad": settings["amplitude_rad"],
+               "backlash_rad": nl.BACKLASH_RAD}
     metrics.update(_answers(rows))
     notes = [f"{e.name}: {e.doc}." for e in nl.EFFECTS]
     notes.append(f"Wear: clearance ratio {clearance:.3g} = (zH worn-as-read / zH nominal)"
