@@ -132,16 +132,23 @@ def servo_rhs(z, idx, par, out):
     if par[_BACKLASH] > 0.0:
         _backlash_rhs(z, idx, par, out)
         return
-    th = z[idx[0]]
     w = z[idx[1]]
+    torque = _vane_rates(z, idx, par, out, z[idx[0]], w, par[_I] * out[idx[1]])
+    out[idx[1]] -= torque / par[_I]
+
+
+@numba.njit(cache=True)
+def _vane_rates(z, idx, par, out, th, w, drive):
+    """Add the chambers' pressure rates to ``out``; return the vane's resisting torque
+    (stops, viscous, friction) under the ``drive`` torque of the rest."""
     dp1, dp2 = _chamber_rates(z, idx, par, th, w)
     out[idx[2]] += dp1 - dp2
     out[idx[4]] += 0.5 * (dp1 + dp2)
     on_stop = _stop_torque(th, w, par)
     torque = on_stop + par[_BV] * w
     if par[_TS] > 0.0:
-        torque += _friction_torque(w, par[_I] * out[idx[1]] - on_stop, par)
-    out[idx[1]] -= torque / par[_I]
+        torque += _friction_torque(w, drive - on_stop, par)
+    return torque
 
 
 @numba.njit(cache=True)
@@ -162,19 +169,12 @@ def coupling_torque(z, idx, par):
 def _backlash_rhs(z, idx, par, out):
     """The plant with the vane (``th_vane``, ``w_vane``: the chambers, friction, stops)
     and the bar (``th``, ``th_dot``: the sensor, the load, the loop's feedback) apart."""
-    th = z[idx[5]]
     w = z[idx[6]]
-    dp1, dp2 = _chamber_rates(z, idx, par, th, w)
-    out[idx[2]] += dp1 - dp2
-    out[idx[4]] += 0.5 * (dp1 + dp2)
     coupling = coupling_torque(z, idx, par)
     # The bar: M's row holds -T_ext/I (its D dP/I moved to the vane).
     out[idx[1]] = (par[_I] * out[idx[1]] + coupling) / par[_IBAR]
     drive = par[_D] * z[idx[2]] - coupling
-    on_stop = _stop_torque(th, w, par)
-    torque = on_stop + par[_BV] * w
-    if par[_TS] > 0.0:
-        torque += _friction_torque(w, drive - on_stop, par)
+    torque = _vane_rates(z, idx, par, out, z[idx[5]], w, drive)
     out[idx[5]] += w
     out[idx[6]] += (drive - torque) / par[_IVANE]
 
