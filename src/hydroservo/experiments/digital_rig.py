@@ -30,7 +30,7 @@ from ..errors import UnstableDesignError
 from ..params import ParameterSet
 from ..progress import track
 from .registry import ExperimentResult, Setting, get, register, resolve_cases, scalar_metrics
-from .settings import number_list
+from .settings import UPDATE_RATES, number_list
 
 GROUP = "digital computer"
 
@@ -373,8 +373,7 @@ register(
     description="Largest stable FG against computer update rate: continuous lag model and "
                 "digital simulation",
     settings=(
-        Setting("update_rates", "100,200,500,1000,2000,5000", "", "update rates, Hz, "
-                "comma-separated", kind="str"),
+        UPDATE_RATES,
         Setting("force_lb", 20.0, "lbf", "contact force held at the start", low=0.1,
                 high=100.0),
         Setting("fg_max", 0.2, "rad/(s*lbf)", "top of the digital FG scan", low=1e-3,

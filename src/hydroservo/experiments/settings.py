@@ -16,12 +16,15 @@ from ..sim import scenarios
 from ..sim.simulate import Scenario
 from .registry import OVERRIDDEN_PARAMETERS, Setting
 
-__all__ = ["ZETA", "approach_scenario", "check_barrier", "collision_barrier", "designed",
-           "fine_settings", "force_law_from", "number_list", "pairs"]
+__all__ = ["UPDATE_RATES", "ZETA", "approach_scenario", "check_barrier", "collision_barrier",
+           "designed", "fine_settings", "force_law_from", "number_list", "pairs"]
 
 #: The PG rule's target damping, a setting of every gross-motion experiment.
 ZETA = Setting("zeta", rules.PG_TARGET_ZETA, "", "target dominant damping ratio of the PG "
                "rule", low=0.05, high=0.99)
+#: The update rates both update-rate scans run over (FEEL's FG, the software loops' gains).
+UPDATE_RATES = Setting("update_rates", "100,200,500,1000,2000,5000", "", "update rates, Hz, "
+                       "comma-separated", kind="str")
 
 
 def designed(p: ParameterSet, settings: dict) -> rules.GrossDesign:

@@ -13,7 +13,7 @@ from ..errors import SettingError
 from ..params import ParameterSet
 from ..progress import track
 from .registry import ExperimentResult, Setting, register
-from .settings import number_list
+from .settings import UPDATE_RATES, number_list
 
 GROUP = "digital computer"
 
@@ -80,8 +80,7 @@ register(
     description="All loops in software (FEEL2): largest stable PG and TG and the bandwidth "
                 "against the update rate, sampled-data and through the engine",
     settings=(
-        Setting("update_rates", "100,200,500,1000,2000,5000", "", "update rates, Hz, "
-                "comma-separated", kind="str"),
+        UPDATE_RATES,
         Setting("match_tolerance", 0.05, "", "how close the bandwidth must come to the "
                 "analog loops' (a share)", low=0.001, high=0.5),
     ),
