@@ -7,12 +7,15 @@ that running it on SIMH's PDP-9 checks :mod:`hydroservo.computer.feel` bit for b
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from . import feel, simh9
 from .macro9 import Program, assemble
 
-__all__ = ["DEVICE_IOTS", "LISTING_OCTAL", "assemble_feel", "feel_source", "run_feel_on_pdp9"]
+__all__ = ["DEVICE_IOTS", "LISTING_OCTAL", "Additions", "assemble_feel", "clamp_routine",
+           "feel_source", "run_feel_on_pdp9", "soft_limit_routine"]
 
 #: The rig's device IOTs. The listing names only ADRB; the device codes are DEC's AF01B A/D
 #: (device 13) and, for the D/A and the relay lamps, devices 45 and 56, which no SIMH PDP-9
@@ -52,7 +55,7 @@ _VARIABLE_COMMENTS = {
 }
 
 
-def _soft_limit(name: str, tag: str, x: str, band: str, limit: str, out: str) -> str:
+def soft_limit_routine(name: str, tag: str, x: str, band: str, limit: str, out: str) -> str:
     """FLIMIT / RLIMIT: x := x -+ band (towards zero), out := x clamped to +-limit."""
     return f"""
 / {name}: soft deadband on {x}, then clamp to +-{limit}; result in {out}
@@ -87,6 +90,63 @@ def _soft_limit(name: str, tag: str, x: str, band: str, limit: str, out: str) ->
 """
 
 
+def clamp_routine(name: str, tag: str, x: str, limit: str, out: str) -> str:
+    """CLIMIT's shape: ``out := x`` clamped to +-limit, compares by TAD and a sign skip."""
+    return f"""/ {name}: {out} := {x} clamped to +-{limit}
+{name}  0
+        LAC {x}
+        SMA
+        JMP {tag}P
+        TAD {limit}
+        SMA
+        JMP {tag}K
+        LAC {limit}
+        JMS NGTIVE
+        DAC {out}
+        JMP* {name}
+{tag}P     LAC {limit}
+        JMS NGTIVE
+        TAD {x}
+        SPA
+        JMP {tag}K
+        LAC {limit}
+        DAC {out}
+        JMP* {name}
+{tag}K     LAC {x}
+        DAC {out}
+        JMP* {name}
+"""
+
+
+@dataclass(frozen=True)
+class Additions:
+    """Code a successor program adds to FEEL's, at the places FEEL's flow leaves for it.
+
+    Every field empty (the default) is FEEL's own source, character for character.
+
+    Attributes
+    ----------
+    read : str
+        Statements in READ after the force is stored, interrupts still off.
+    force_shown : str
+        Statements in UPDATE after INTFOR has gone to D/A channel 3.
+    flimit : str or None
+        A routine to stand in for FLIMIT (called as FLIMIT, same contract: INTFOR beyond
+        its deadband to RFORCE); None keeps FEEL's.
+    update_end : str
+        Statements at the end of UPDATE, after the position command has gone out.
+    routines : str
+        Further routines, constants and tables, placed just before FEEL's variable table
+        (so that RELAY's reads past the table still meet empty core).
+    """
+
+    read: str = ""
+    force_shown: str = ""
+    flimit: str | None = None
+    update_end: str = ""
+    routines: str = ""
+
+
 def _deadband_test(x: str, band: str, then: str, zero: str, label: str) -> str:
     """``if |x| - band > 0: JMS then else zero := 0`` (GSM: the hardware magnitude)."""
     return f"""        LAC {band}
@@ -106,7 +166,8 @@ def _deadband_test(x: str, band: str, then: str, zero: str, label: str) -> str:
 
 def feel_source(read_shift: int = feel.DEFAULT_READ_SHIFT,
                 force_shift: int = feel.DEFAULT_FORCE_SHIFT,
-                shftp: int = feel.DEFAULT_SHFTP, origin: int = 0o100) -> str:
+                shftp: int = feel.DEFAULT_SHFTP, origin: int = 0o100,
+                additions: Additions | None = None) -> str:
     """FEEL as MACRO-9 style source, with its three assembly-constant shifts.
 
     Parameters
@@ -116,6 +177,8 @@ def feel_source(read_shift: int = feel.DEFAULT_READ_SHIFT,
         :func:`hydroservo.computer.feel.feel_cycle`).
     origin : int
         Where the program starts in core.
+    additions : Additions, optional
+        A successor's code at FEEL's seams (:class:`Additions`); None: FEEL alone.
 
     Returns
     -------
@@ -124,6 +187,9 @@ def feel_source(read_shift: int = feel.DEFAULT_READ_SHIFT,
         last, in the listing's order, so that RELAY's ``COMRAT + (switches AND 777)`` past it
         reads empty core, as the port's "dark lamps" do.
     """
+    a = Additions() if additions is None else additions
+    flimit = a.flimit if a.flimit is not None else soft_limit_routine(
+        "FLIMIT", "FL", "INTFOR", "FEDBND", "LIMITF", "RFORCE")
     devices = "\n".join(f"{k}={v:o}" for k, v in DEVICE_IOTS.items())
     table = "\n".join(
         f"{name:<7} {feel.LISTING_INITIAL_VALUES.get(name, 0):o}"
@@ -222,7 +288,7 @@ UPDATE  0
         JMS SCALCM
         TAD K30000
         JMS LOAD               / D/A ch 3: INTFOR (scope)
-        LAW -1
+{a.force_shown}        LAW -1
         TAD UPDCNT
         DAC UPDCNT
         SZA
@@ -249,7 +315,7 @@ UPDC    LAC COMPOS
         JMS SCALCM
         TAD K20000
         JMS LOAD               / D/A ch 2: the position command
-        JMP* UPDATE
+{a.update_end}        JMP* UPDATE
 
 / READ: A/D channel CHAN, negated, shifted right
 READ    0
@@ -262,34 +328,11 @@ ADREAD  ADRB
         JMS NGTIVE
         LRSS RSHIFT
         DAC FORCE
-        ION
+{a.read}        ION
         JMP* READ
-{_soft_limit("FLIMIT", "FL", "INTFOR", "FEDBND", "LIMITF", "RFORCE")}
-{_soft_limit("RLIMIT", "RL", "INTRAT", "DEDBND", "LIMITR", "UPRATE")}
-/ CLIMIT: UPCOM := INTCO2 clamped to +-LIMITC
-CLIMIT  0
-        LAC INTCO2
-        SMA
-        JMP CLP
-        TAD LIMITC
-        SMA
-        JMP CLK
-        LAC LIMITC
-        JMS NGTIVE
-        DAC UPCOM
-        JMP* CLIMIT
-CLP     LAC LIMITC
-        JMS NGTIVE
-        TAD INTCO2
-        SPA
-        JMP CLK
-        LAC LIMITC
-        DAC UPCOM
-        JMP* CLIMIT
-CLK     LAC INTCO2
-        DAC UPCOM
-        JMP* CLIMIT
-
+{flimit}
+{soft_limit_routine("RLIMIT", "RL", "INTRAT", "DEDBND", "LIMITR", "UPRATE")}
+{clamp_routine("CLIMIT", "CL", "INTCO2", "LIMITC", "UPCOM")}
 / INTGRL: EITEEN := EITEEN + UPRATE, saturating; COMPOS := EITEEN
 INTGRL  0
         LAC EITEEN
@@ -390,7 +433,7 @@ K777    777
 KSIGN   400000
 KCOMRA  COMRAT
 TEMP    0
-
+{a.routines}
 / the variable table, in the listing's order (octal initial values)
 {table}
         .END START

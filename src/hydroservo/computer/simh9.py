@@ -91,7 +91,7 @@ def _run(pdp9: str, script: str, timeout_s: float) -> str:
     return done.stdout
 
 
-def run_program(program: Program, adrb_words: Sequence[int], *, ad_read: int,
+def run_program(program: Program, adrb_words: Sequence[int], *, ad_read: int | Sequence[int],
                 da_write: int, cycle_marks: Sequence[int], skips: dict[int, int],
                 relay_write: int | None = None, switches: Sequence[int] | int = 0,
                 memory: dict[int, int] | None = None, dump: tuple[int, int] | None = None,
@@ -104,10 +104,12 @@ def run_program(program: Program, adrb_words: Sequence[int], *, ad_read: int,
     program : Program
         Assembled code; its ``start`` is where the run begins.
     adrb_words : sequence of int
-        The A/D buffer word the read IOT returns, one per cycle.
-    ad_read : int
+        The A/D buffer word each read IOT returns, in the order the program reads them: one
+        per cycle, or with several reads a cycle, each cycle's words in turn.
+    ad_read : int or sequence of int
         Address of the A/D read IOT: the machine stops there, the sample is deposited into
-        the AC and the run resumes after it.
+        the AC and the run resumes after it. A sequence: the read IOTs one cycle executes,
+        in order (an address may repeat: one read routine for several channels).
     da_write : int
         Address of the D/A IOT (the AC is recorded).
     cycle_marks : sequence of int
@@ -119,7 +121,7 @@ def run_program(program: Program, adrb_words: Sequence[int], *, ad_read: int,
     relay_write : int, optional
         Address of the relay-lamp IOT (the AC is recorded).
     switches : int or sequence of int
-        The console switch register, held or one per cycle (set at the A/D read).
+        The console switch register, held or one per cycle (set at every A/D read).
     memory : dict of int to int, optional
         Core words deposited over the program's (initial values of variables).
     dump : (int, int), optional
@@ -128,9 +130,9 @@ def run_program(program: Program, adrb_words: Sequence[int], *, ad_read: int,
         The simulator binary (default :func:`find_pdp9`).
     timeout_s : float
     count_instructions : bool
-        Also record SIMH's instruction count at every A/D read (``EmulatorRun.instructions``:
-        the instructions the machine ran between two reads, the IOTs the harness serves not
-        counted).
+        Also record SIMH's instruction count at every cycle's first A/D read
+        (``EmulatorRun.instructions``: the instructions the machine ran between two such
+        reads, the IOTs the harness serves not counted).
 
     Returns
     -------
@@ -145,10 +147,15 @@ def run_program(program: Program, adrb_words: Sequence[int], *, ad_read: int,
     if pdp9 is None:
         raise EmulatorError("SIMH's PDP-9 simulator (pdp9, Debian package simh) is not "
                             "installed")
-    n = len(adrb_words)
+    reads = (ad_read,) if isinstance(ad_read, int | np.integer) else tuple(ad_read)
+    per_cycle = len(reads)
+    if per_cycle == 0 or len(adrb_words) % per_cycle:
+        raise EmulatorError(f"{len(adrb_words)} A/D words do not fill cycles of "
+                            f"{per_cycle} reads")
+    n = len(adrb_words) // per_cycle
     sw = [int(switches)] * n if isinstance(switches, int | np.integer) else list(switches)
     if len(sw) != n:
-        raise EmulatorError(f"switches has {len(sw)} entries for {n} samples")
+        raise EmulatorError(f"switches has {len(sw)} entries for {n} cycles")
     core = dict(program.words)
     core.update(memory or {})
     lines = ["set cpu eae", "set cpu 32k"]
@@ -167,23 +174,26 @@ def run_program(program: Program, adrb_words: Sequence[int], *, ad_read: int,
             raise EmulatorError(f"the cycle mark at {a:o} holds {word:06o}, not a LAW: the "
                                 "harness can only step over a LAW")
         lines.append(f"break {a:o}{mark_action};dep AC {word:o};dep PC {a + 1:o};cont")
-    lines.append(f"break {ad_read:o}")
+    for a in sorted(set(reads)):
+        lines.append(f"break {a:o}")
     lines.append(f"dep PC {program.start:o}")
     lines.append("go")
-    for word, s in zip(adrb_words, sw, strict=True):
-        if count_instructions:
+    for i, word in enumerate(adrb_words):
+        if count_instructions and i % per_cycle == 0:
             lines.append("show time")
-        lines += [f"dep AC {int(word) & WORD_MASK:o}", f"dep SR {s & WORD_MASK:o}",
-                  f"dep PC {ad_read + 1:o}", "cont"]
+        lines += [f"dep AC {int(word) & WORD_MASK:o}", f"dep SR {sw[i // per_cycle] & WORD_MASK:o}",
+                  f"dep PC {reads[i % per_cycle] + 1:o}", "cont"]
     if count_instructions:
         lines.append("show time")
     lines.append("quit")
     out = _run(pdp9, "\n".join(lines) + "\n", timeout_s)
-    return _parse(out, n, ad_read, da_write, relay_write, set(cycle_marks), dump)
+    return _parse(out, n, len(adrb_words), set(reads), da_write, relay_write,
+                  set(cycle_marks), dump)
 
 
-def _parse(out: str, n: int, ad_read: int, da_write: int, relay_write: int | None,
-           marks: set[int], dump: tuple[int, int] | None) -> EmulatorRun:
+def _parse(out: str, n: int, n_reads: int, ad_reads: set[int], da_write: int,
+           relay_write: int | None, marks: set[int], dump: tuple[int, int] | None
+           ) -> EmulatorRun:
     writes: list[list[tuple[str, int]]] = []
     mark_list: list[int] = []
     dumps: list[dict[int, int]] = []
@@ -196,7 +206,7 @@ def _parse(out: str, n: int, ad_read: int, da_write: int, relay_write: int | Non
                 mark_list.append(where)
                 writes.append([])
                 dumps.append({})
-            elif where == ad_read:
+            elif where in ad_reads:
                 reads += 1
             continue
         v = _VALUE.match(line)
@@ -210,10 +220,10 @@ def _parse(out: str, n: int, ad_read: int, da_write: int, relay_write: int | Non
                 writes[-1].append((kind, int(v.group(2), 8)))
         elif where in marks and dumps:
             dumps[-1][int(v.group(1), 8)] = int(v.group(2), 8)
-    if reads != n + 1 or len(writes) != n + 1:
+    if reads != n_reads + 1 or len(writes) != n + 1:
         tail = "\n".join(out.splitlines()[-5:])
-        raise EmulatorError(f"expected {n + 1} A/D reads and cycle marks, got {reads} and "
-                            f"{len(writes)}; the simulator's last lines:\n{tail}")
+        raise EmulatorError(f"expected {n_reads + 1} A/D reads and {n + 1} cycle marks, got "
+                            f"{reads} and {len(writes)}; the simulator's last lines:\n{tail}")
     memory = None
     if dump:
         addresses = range(dump[0], dump[1] + 1)
