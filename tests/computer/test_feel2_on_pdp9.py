@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from hydroservo.computer import feel, feel2, feel2_code, feel_code, simh9
@@ -101,6 +101,9 @@ def test_feel2s_code_is_feels_with_the_additions_at_its_seams():
 @settings(max_examples=25, deadline=None)
 @given(m=st.integers(-(2**17) + 1, 2**17 - 1), s=st.integers(0, 17),
        seed=st.integers(0, 2**32 - 1))
+@example(m=0, s=3, seed=1)
+@example(m=2**17 - 1, s=0, seed=2)
+@example(m=-(2**17) + 1, s=17, seed=3)
 def test_mulsh_on_the_eae_equals_mul_shift(m, s, seed):
     """Every gain FEEL2 applies (FG1, PG, the filter coefficients, the guard bits) is this
     product, a zero multiplier included."""
@@ -108,6 +111,22 @@ def test_mulsh_on_the_eae_equals_mul_shift(m, s, seed):
     got = feel2_code.run_mulsh_on_pdp9(xs, m, s)
     want = [feel2.mul_shift(int(x), to_word(m), s) for x in xs]
     np.testing.assert_array_equal(got, want)
+
+
+@needs_pdp9
+@settings(max_examples=10, deadline=None)
+@given(y=st.integers(0, 2**18 - 1), seed=st.integers(0, 2**32 - 1))
+@example(y=0o600000, seed=1)  # -2**16: with x = -2**16 the sum is 400000, no overflow
+@example(y=0o377777, seed=2)
+@example(y=0o400000, seed=3)
+def test_satadd_on_the_machine_equals_sat_add(y, seed):
+    """Every sum of FEEL2's loops saturates at +-377777: an overflow, or a sum of exactly
+    400000 (no opposite), gives the bound."""
+    near = [(y ^ 0o400000) + d for d in range(-3, 4)] + [(-y) + d for d in range(-3, 4)]
+    xs = np.concatenate([np.random.default_rng(seed).integers(0, 2**18, 200), EDGES,
+                         np.array(near) & 0o777777, [0o600000]])
+    got = feel2_code.run_satadd_on_pdp9(xs, y)
+    np.testing.assert_array_equal(got, [feel2.sat_add(int(x), y) for x in xs])
 
 
 @needs_pdp9
@@ -164,6 +183,29 @@ def test_pdp9_code_equals_the_port_for_every_switch_combination(combo):
         off[feel2.LAWK] = feel2.LAW_LINEAR
         _, mem_linear, _ = port_run(mem0, off, adrb, pos, tach, switches, *shifts)
         assert np.any(mem[:, feel.RFORCE] != mem_linear[:, feel.RFORCE])
+
+
+@needs_pdp9
+@pytest.mark.parametrize("law", [feel2.LAW_SQUARE, feel2.LAW_SQRT])
+def test_the_force_laws_on_the_machine_at_the_edges_of_the_word(law):
+    """No shifts, so INTFOR is any word: the square law's quotient past 17 and 18 bits (it
+    saturates), the root of products up to 2**34, the references 1 and 377777."""
+    rng = np.random.default_rng(law)
+    n = 600
+    adrb = np.concatenate([rng.integers(0, 2**18, n - len(EDGES)), EDGES])
+    rforce = []
+    for fref in (1, 2**12, 2**17 - 1):
+        ext0 = feel2.initial_ext(MODE=feel2.SW_LAW, LAWK=law, FREF=fref, FSET=rng.integers(
+            -500, 500))
+        mem0 = feel.initial_memory(APL=50, INC=1, LIMITF=0o377777, LIMITR=0o377777,
+                                   LIMITC=0o377777, FEDBND=0, DEDBND=0)
+        zeros = np.zeros(n, dtype=np.int64)
+        _, mem = assert_machine_equals_port(mem0, ext0, adrb, zeros, zeros, 0, (0, 0, 7))
+        rforce.append(mem[:, feel.RFORCE])
+    rforce = np.concatenate(rforce)
+    assert len(set(rforce)) > n
+    if law == feel2.LAW_SQUARE:  # the quotient beyond the word saturated, both signs
+        assert {0o377777, 0o400001} <= set(rforce)
 
 
 signed = st.integers(-(2**17) + 1, 2**17 - 1)

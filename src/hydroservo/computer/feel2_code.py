@@ -14,9 +14,9 @@ from . import feel, feel2, simh9
 from .feel_code import DEVICE_IOTS, Additions, clamp_routine, feel_source
 from .macro9 import Program, assemble
 
-__all__ = ["FEEL2_ADDITIONS", "MULSH_SOURCE", "POS_CHANNEL", "TACH_CHANNEL",
-           "assemble_feel2", "assemble_mulsh_test", "feel2_source", "run_feel2_on_pdp9",
-           "run_mulsh_on_pdp9"]
+__all__ = ["FEEL2_ADDITIONS", "MULSH_SOURCE", "POS_CHANNEL", "SATADD_SOURCE", "TACH_CHANNEL",
+           "assemble_feel2", "assemble_primitive_test", "feel2_source", "run_feel2_on_pdp9",
+           "run_mulsh_on_pdp9", "run_satadd_on_pdp9"]
 
 #: The A/D channels of the position potentiometer and the tachometer (the force is FEEL's
 #: CHAN, 0). The harness serves the A/D by address, so the numbers change nothing computed.
@@ -25,8 +25,7 @@ POS_CHANNEL, TACH_CHANNEL = 1, 2
 #: MULSH: AC := sign(AC m) (|AC| |m| >> s), saturated at 377777 (feel2.mul_shift). Called
 #: ``JMS MULSH`` followed by two words, the addresses of m and of s (a PDP-9 subroutine's
 #: in-line arguments); it sets the EAE's multiplier and shift count in its own code
-#: (self-modifying, as PDP-9 programs set an EAE operand). A zero multiplier gives 0 at
-#: once: SIMH's MUL by zero leaves the multiplicand in the MQ.
+#: (self-modifying, as PDP-9 programs set an EAE operand).
 MULSH_SOURCE = """
 / MULSH: sign-magnitude multiply and shift of the AC; JMS MULSH, address of m, of s
 MULSH   0
@@ -41,8 +40,6 @@ MULSH   0
         TAD KLRS
         DAC MULSHF             / LRS s
         LAC* MPTR
-        SNA
-        JMP* MULSH             / m = 0: the product is 0
         XOR MX
         DAC MSIGN              / sign bit: the result's sign
         LAC* MPTR
@@ -528,20 +525,20 @@ def run_feel2_on_pdp9(memory: np.ndarray, ext: np.ndarray, adrb_words, pos_words
     return io, mem, dumped[:, :feel2.N_EXT].copy()
 
 
-def assemble_mulsh_test() -> Program:
-    """A loop around MULSH: read x from the A/D, write MULSH(x) by GAINM, GAINS to the D/A."""
+def assemble_primitive_test(call: str) -> Program:
+    """A loop around one of FEEL2's primitives: read x from the A/D into the AC, run
+    ``call`` (``JMS MULSH`` with GAINM, GAINS; ``JMS SATADD`` with OPND), write the AC to
+    the D/A."""
     devices = "\n".join(f"{k}={v:o}" for k, v in DEVICE_IOTS.items())
     return assemble(f"""{devices}
         .LOC 100
 START   LAW -1                 / (the start)
 LOOP    LAW -1                 / the cycle mark
 ADREAD  ADRB
-        JMS MULSH
-        GAINM
-        GAINS
+{call}
 DAOUT   DALD
         JMP LOOP
-{MULSH_SOURCE}
+{MULSH_SOURCE}{SATADD_SOURCE}
 NGTIVE  0
         CMA
         TAD K1
@@ -549,14 +546,30 @@ NGTIVE  0
 K1      1
 KLRS    LRS 0
 KMAXW   377777
+KMINW   400001
+KMIN    400000
 MX      0
 MSIGN   0
 MPTR    0
 SPTR    0
+SA      0
+SB      0
+SS      0
 GAINM   0
 GAINS   0
+OPND    0
         .END START
-""", "MULSH")
+""", "PRIMITIVE")
+
+
+def _run_primitive(call: str, x_words, core: dict[str, int], pdp9: str | None) -> np.ndarray:
+    program = assemble_primitive_test(call)
+    run = simh9.run_program(
+        program, x_words, ad_read=program.address("ADREAD"), da_write=program.address("DAOUT"),
+        cycle_marks=(program.address("LOOP"),), skips={},
+        memory={program.address(k): v & 0o777777 for k, v in core.items()}, pdp9=pdp9)
+    return np.array([w for cycle in run.writes for kind, w in cycle if kind == "DA"],
+                    dtype=np.int64)
 
 
 def run_mulsh_on_pdp9(x_words, multiplier: int, shift: int,
@@ -568,11 +581,10 @@ def run_mulsh_on_pdp9(x_words, multiplier: int, shift: int,
     numpy.ndarray
         The result word of each x.
     """
-    program = assemble_mulsh_test()
-    core = {program.address("GAINM"): multiplier & 0o777777, program.address("GAINS"): shift}
-    run = simh9.run_program(program, x_words, ad_read=program.address("ADREAD"),
-                            da_write=program.address("DAOUT"),
-                            cycle_marks=(program.address("LOOP"),), skips={}, memory=core,
-                            pdp9=pdp9)
-    return np.array([w for cycle in run.writes for kind, w in cycle if kind == "DA"],
-                    dtype=np.int64)
+    return _run_primitive("        JMS MULSH\n        GAINM\n        GAINS", x_words,
+                          {"GAINM": multiplier, "GAINS": shift}, pdp9)
+
+
+def run_satadd_on_pdp9(x_words, operand: int, pdp9: str | None = None) -> np.ndarray:
+    """SATADD on SIMH for each word of ``x_words`` plus ``operand``: the result words."""
+    return _run_primitive("        JMS SATADD\n        OPND", x_words, {"OPND": operand}, pdp9)
