@@ -237,31 +237,53 @@ def test_pdp9_code_equals_the_port_for_any_words_and_shifts(memory, ext, shifts,
                                *words, random_switches(rng, n), shifts)
 
 
-@needs_pdp9
-def test_with_its_switches_off_feel2s_code_gives_feels_words():
-    """MODE 0 with every other word of FEEL2's table set: the machine gives FEEL's D/A
-    words, relay words and table (feel.feel_cycle_gsm), and writes neither channel 1 nor 5."""
+FEEL_COLLISION = json.loads((Path(__file__).with_name("data") / "collision_run_d.json")
+                            .read_text())
+
+
+def _feel_random_run():
     rng = np.random.default_rng(5)
-    n = 5000
-    adrb = ad_words(rng, n, 40)
-    switches = random_switches(rng, n)
+    n = 3000
     mem0 = feel.initial_memory(APL=1000, INC=37, BIAS=-5, LIMITF=200, LIMITR=100, LIMITC=300,
                                DEDBND=3, FEDBND=2, UPDDLY=3)
+    return mem0, ad_words(rng, n, 40), random_switches(rng, n), (6, 6, 7)
+
+
+def _feel_collision_run():
+    c = FEEL_COLLISION
+    mem0 = feel.initial_memory(APL=0o377777, INC=c["comrat"], RATDLY=0o377777, DEDBND=0,
+                               FEDBND=0)
+    n = len(c["adrb_words"])
+    return mem0, c["adrb_words"], np.zeros(n, dtype=np.int64), (c["read_shift"],
+                                                                 c["force_shift"], c["shftp"])
+
+
+@needs_pdp9
+@pytest.mark.parametrize("run", [_feel_random_run, _feel_collision_run],
+                         ids=["random-words", "feels-recorded-collision"])
+def test_with_its_switches_off_feel2s_code_gives_feels_words(run):
+    """MODE 0 with every other word of FEEL2's table set: the machine gives FEEL's D/A
+    words, relay words and table (feel.feel_cycle_gsm), over random words and over the
+    collision FEEL's own check replays, and writes neither channel 1 nor 5."""
+    mem0, adrb, switches, shifts = run()
+    n = len(adrb)
     ext0 = SuccessorInterface(rig=SLOW_RIG, fg1_software=True, force_law="sqrt",
                               force_setpoint_lb=5.0, software_loops=True).ext()
     ext0[feel2.MODE] = 0
-    io_m, mem_m, _ = feel2_code.run_feel2_on_pdp9(mem0, ext0, adrb, ad_words(rng, n, 9),
-                                                  ad_words(rng, n, 9), switches)
+    rng = np.random.default_rng(6)
+    io_m, mem_m, ext_m = feel2_code.run_feel2_on_pdp9(
+        mem0, ext0, adrb, ad_words(rng, n, 9), ad_words(rng, n, 9), switches, *shifts)
     mem, io = mem0.copy(), feel.initial_io()
     ios, mems = [], []
     for k in range(n):
-        feel.feel_cycle_gsm(mem, io, int(adrb[k]), int(switches[k]), feel.DEFAULT_FORCE_SHIFT,
-                            feel.DEFAULT_READ_SHIFT, feel.DEFAULT_SHFTP, True)
+        feel.feel_cycle_gsm(mem, io, int(adrb[k]), int(switches[k]), shifts[1], shifts[0],
+                            shifts[2], True)
         ios.append(io.copy())
         mems.append(mem.copy())
     np.testing.assert_array_equal(io_m[:, :feel.IO_SIZE], ios)
     np.testing.assert_array_equal(mem_m, mems)
     assert not io_m[:, feel2.IO_DA1].any() and not io_m[:, feel2.IO_DA5].any()
+    np.testing.assert_array_equal(ext_m, np.broadcast_to(ext0, ext_m.shape))
 
 
 @needs_pdp9
