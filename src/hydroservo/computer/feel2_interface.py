@@ -31,8 +31,9 @@ VALVE_WORD_LIMIT = 0o3774
 #: Cycle cost of each part, as (instructions, multiplies, divides, A/D conversions). FEEL's
 #: own is counted on SIMH (the most instructions a cycle ran over random runs, 227, rounded
 #: up to 230, plus the 10 device IOTs of a turn-around cycle, which the harness serves); the
-#: additions' are the instructions of routines written the way FEEL's are (an estimate until
-#: FEEL2 is written out as code).
+#: additions' are the instructions of routines written the way FEEL's are (estimates made
+#: before FEEL2 was written out as code; SIMH counts more for feel2_code's routines, see
+#: docs/pdp9-code.md, and which to refuse by is still to be decided).
 CYCLE_COSTS = {
     "FEEL": (240, 0, 0, 1),
     "FG1": (25, 1, 0, 0),
