@@ -2,7 +2,7 @@
 
 import pytest
 
-from hydroservo.computer import feel_code, simh9
+from hydroservo.computer import feel2_code, feel_code, simh9
 from hydroservo.computer import macro9 as m
 
 needs_pdp9 = pytest.mark.skipif(
@@ -97,10 +97,13 @@ def _expected_simh_text(program, source_body, address_here):
 
 
 @needs_pdp9
-def test_every_instruction_of_feel_reads_back_as_its_mnemonic_in_simh():
+@pytest.mark.parametrize("assemble", [feel_code.assemble_feel, feel2_code.assemble_feel2],
+                         ids=["FEEL", "FEEL2"])
+def test_every_instruction_of_feel_reads_back_as_its_mnemonic_in_simh(assemble):
     """SIMH's disassembler, written from DEC's manuals apart from this assembler, reads each
-    instruction word of the FEEL code as the mnemonic and address the source wrote."""
-    program = feel_code.assemble_feel()
+    instruction word of the FEEL code (and of FEEL2's: its MUL, DIV, LMQ, ALS, SAD, RAR...)
+    as the mnemonic and address the source wrote."""
+    program = assemble()
     shown = simh9.simh_disassemble(program.words)
     checked = 0
     for address, word, text in program.lines:
