@@ -11,10 +11,11 @@ from __future__ import annotations
 import numpy as np
 
 from . import feel, feel2, simh9
-from .feel_code import DEVICE_IOTS, Additions, clamp_routine, feel_source
+from .feel_code import DEVICE_IOTS, Additions, clamp_routine, feel_io, feel_source
 from .macro9 import Program, assemble
 
-__all__ = ["FEEL2_ADDITIONS", "MULSH_SOURCE", "POS_CHANNEL", "SATADD_SOURCE", "TACH_CHANNEL",
+__all__ = ["FEEL2_ADDITIONS", "MULSH_SOURCE", "POS_CHANNEL", "PRIMITIVE_WORDS", "SATADD_SOURCE",
+           "TACH_CHANNEL",
            "assemble_feel2", "assemble_primitive_test", "feel2_source", "run_feel2_on_pdp9",
            "run_mulsh_on_pdp9", "run_satadd_on_pdp9"]
 
@@ -104,6 +105,18 @@ SANOV   LAC SS
         SAD KMIN               / 400000 has no opposite: -377777
         LAC KMINW
         JMP* SATADD
+"""
+
+#: The constants and scratch words MULSH and SATADD use (beside K1, KMIN, KMAXW and NGTIVE).
+PRIMITIVE_WORDS = """KLRS    LRS 0
+KMINW   400001
+MX      0
+MSIGN   0
+MPTR    0
+SPTR    0
+SA      0
+SB      0
+SS      0
 """
 
 _MODE_BITS = {"KSWFG1": feel2.SW_FG1, "KSWLAW": feel2.SW_LAW, "KSWLP": feel2.SW_LOOPS}
@@ -371,19 +384,10 @@ KTCHCH  {tach:o}
 K10000  10000
 K50000  50000
 KMAXW=KMAX
-KMINW   400001
 KZERO   0
-KLRS    LRS 0
 KLRSS   LRSS 0
 KALS    ALS 0
-MX      0
-MSIGN   0
-MPTR    0
-SPTR    0
-SA      0
-SB      0
-SS      0
-PHI     0
+{primitive_words}PHI     0
 LMAG    0
 NHI     0
 NLO     0
@@ -402,7 +406,7 @@ FEEL2_ADDITIONS = Additions(
     routines=_ROUTINES.format(
         fclamp=clamp_routine("FCLAMP", "FC", "PHI", "LIMITF", "RFORCE"),
         vclamp=clamp_routine("VCLAMP", "VC", "VALVE", "LIMITV", "VALVE"),
-        mulsh=MULSH_SOURCE, satadd=SATADD_SOURCE,
+        mulsh=MULSH_SOURCE, satadd=SATADD_SOURCE, primitive_words=PRIMITIVE_WORDS,
         mode_bits="\n".join(f"{k:<7} {v:o}" for k, v in _MODE_BITS.items()),
         pos=POS_CHANNEL, tach=TACH_CHANNEL,
         table="\n".join(f"{name:<7} {int(w):o}"
@@ -495,26 +499,13 @@ def run_feel2_on_pdp9(memory: np.ndarray, ext: np.ndarray, adrb_words, pos_words
         switches=switches, memory=core,
         dump=(ext_base, base + feel.N_VARIABLES - 1) if dump_memory else None, pdp9=pdp9,
         count_instructions=count_instructions)
-    io = np.zeros((n, feel2.IO_SIZE), dtype=np.int64)
-    slope_of = {program.address("STP"): feel.SLOPE_POSITIVE,
-                program.address("STN"): feel.SLOPE_NEGATIVE}
+    io = feel_io(run, program, n, feel2.IO_SIZE)
     last = {1: 0, 5: 0}
     for k in range(n):
-        da = [w for kind, w in run.writes[k] if kind == "DA"]
-        ch4 = [w for w in da if (w >> 12) & 7 == 4]
-        relay = [w for kind, w in run.writes[k] if kind == "RELAY"]
-        for slot, channel in ((feel.IO_DA0, 0), (feel.IO_DA2, 2), (feel.IO_DA3, 3),
-                              (feel.IO_DA4, 4)):
-            word = run.last_da(k, channel)
-            io[k, slot] = -1 if word is None else word
         for slot, channel in ((feel2.IO_DA1, 1), (feel2.IO_DA5, 5)):
             word = run.last_da(k, channel)
             last[channel] = last[channel] if word is None else word
             io[k, slot] = last[channel]
-        io[k, feel.IO_DA4_PULSE] = ch4[0] if ch4 else -1
-        io[k, feel.IO_RELAY] = relay[-1] if relay else -1
-        io[k, feel.IO_SLOPE] = slope_of[run.marks[k + 1]]
-        io[k, feel.IO_CYCLE] = k + 1
     if count_instructions:
         return io, run.instructions, None
     if run.memory is None:
@@ -544,18 +535,9 @@ NGTIVE  0
         TAD K1
         JMP* NGTIVE
 K1      1
-KLRS    LRS 0
 KMAXW   377777
-KMINW   400001
 KMIN    400000
-MX      0
-MSIGN   0
-MPTR    0
-SPTR    0
-SA      0
-SB      0
-SS      0
-GAINM   0
+{PRIMITIVE_WORDS}GAINM   0
 GAINS   0
 OPND    0
         .END START

@@ -15,7 +15,7 @@ from . import feel, simh9
 from .macro9 import Program, assemble
 
 __all__ = ["DEVICE_IOTS", "LISTING_OCTAL", "Additions", "assemble_feel", "clamp_routine",
-           "feel_source", "run_feel_on_pdp9", "soft_limit_routine"]
+           "feel_io", "feel_source", "run_feel_on_pdp9", "soft_limit_routine"]
 
 #: The rig's device IOTs. The listing names only ADRB; the device codes are DEC's AF01B A/D
 #: (device 13) and, for the D/A and the relay lamps, devices 45 and 56, which no SIMH PDP-9
@@ -440,6 +440,30 @@ TEMP    0
 """
 
 
+def feel_io(run: simh9.EmulatorRun, program: Program, n: int,
+            width: int = feel.IO_SIZE) -> np.ndarray:
+    """FEEL's I/O slots after each of ``n`` cycles of a run of FEEL's code (or of code built
+    on it), as :func:`hydroservo.computer.feel.feel_run` records them: the last word per
+    D/A channel (-1 when none), the timing pulse, the relay word, the slope the next cycle
+    starts on, the cycle count. Slots past FEEL's, up to ``width``, are left 0."""
+    io = np.zeros((n, width), dtype=np.int64)
+    slope_of = {program.address("STP"): feel.SLOPE_POSITIVE,
+                program.address("STN"): feel.SLOPE_NEGATIVE}
+    for k in range(n):
+        da = [w for kind, w in run.writes[k] if kind == "DA"]
+        ch4 = [w for w in da if (w >> 12) & 7 == 4]
+        relay = [w for kind, w in run.writes[k] if kind == "RELAY"]
+        for slot, channel in ((feel.IO_DA0, 0), (feel.IO_DA2, 2), (feel.IO_DA3, 3),
+                              (feel.IO_DA4, 4)):
+            word = run.last_da(k, channel)
+            io[k, slot] = -1 if word is None else word
+        io[k, feel.IO_DA4_PULSE] = ch4[0] if ch4 else -1
+        io[k, feel.IO_RELAY] = relay[-1] if relay else -1
+        io[k, feel.IO_SLOPE] = slope_of[run.marks[k + 1]]
+        io[k, feel.IO_CYCLE] = k + 1
+    return io
+
+
 def assemble_feel(read_shift: int = feel.DEFAULT_READ_SHIFT,
                   force_shift: int = feel.DEFAULT_FORCE_SHIFT,
                   shftp: int = feel.DEFAULT_SHFTP, origin: int = 0o100) -> Program:
@@ -500,22 +524,7 @@ def run_feel_on_pdp9(memory: np.ndarray, adrb_words, switches=0,
         switches=switches, memory=core,
         dump=(base, base + feel.N_VARIABLES - 1) if dump_memory else None, pdp9=pdp9,
         count_instructions=count_instructions)
-    n = len(adrb_words)
-    io = np.zeros((n, feel.IO_SIZE), dtype=np.int64)
-    slope_of = {program.address("STP"): feel.SLOPE_POSITIVE,
-                program.address("STN"): feel.SLOPE_NEGATIVE}
-    for k in range(n):
-        da = [w for kind, w in run.writes[k] if kind == "DA"]
-        ch4 = [w for w in da if (w >> 12) & 7 == 4]
-        relay = [w for kind, w in run.writes[k] if kind == "RELAY"]
-        for slot, channel in ((feel.IO_DA0, 0), (feel.IO_DA2, 2), (feel.IO_DA3, 3),
-                              (feel.IO_DA4, 4)):
-            word = run.last_da(k, channel)
-            io[k, slot] = -1 if word is None else word
-        io[k, feel.IO_DA4_PULSE] = ch4[0] if ch4 else -1
-        io[k, feel.IO_RELAY] = relay[-1] if relay else -1
-        io[k, feel.IO_SLOPE] = slope_of[run.marks[k + 1]]
-        io[k, feel.IO_CYCLE] = k + 1
+    io = feel_io(run, program, len(adrb_words))
     if count_instructions:
         return io, run.instructions
     mem = None
