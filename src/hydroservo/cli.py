@@ -614,17 +614,32 @@ def _print_result(result) -> None:
         out.print(Text(f"note: {note}"))
 
 
-def _rich_table(table, columns: Sequence[int]) -> Table:
+def _rich_table(table, columns: Sequence[int], narrow: bool = False) -> Table:
     out = Table(title=table.title, title_justify="left")
     for i in columns:
         unit = table.units[i]
-        out.add_column(f"{table.columns[i]}\n[{unit}]" if unit else table.columns[i],
-                       justify="left" if i < table.keys else "right",
-                       no_wrap=i < table.keys and len(columns) > 2, overflow="fold")
+        # Text, not markup: "[lb]" or "[s]" would be read as a style and vanish
+        out.add_column(Text(f"{table.columns[i]}\n[{unit}]" if unit else table.columns[i]),
+                       justify="left" if i < table.keys or i in table.wrap else "right",
+                       no_wrap=i < table.keys and len(columns) > 2, overflow="fold",
+                       # too wide, a text wraps and the other columns keep their width
+                       width=_column_width(table, i) - 3
+                       if narrow and i not in table.wrap else None)
     for row in table.rows:
         out.add_row(*(Text(row[i], style="bold" if i in table.verdicts else "")
                       for i in columns))
     return out
+
+
+def _column_width(table, i: int, wrapped: bool = True) -> int:
+    """Column ``i``'s width in a terminal, padding and rule included: its widest cell (a
+    text that may wrap: its longest word) or heading word; unwrapped: its widest cell or
+    heading line."""
+    cells = [max(map(len, r[i].split()), default=0) if i in table.wrap and wrapped
+             else len(r[i]) for r in table.rows] or [0]
+    unit = f" [{table.units[i]}]" if table.units[i] else ""
+    head = (table.columns[i] + unit).split() if wrapped else [table.columns[i], unit]
+    return max(max(cells), max(map(len, head)) if table.columns[i] else 0) + 3
 
 
 def _fit_columns(out: Console, table) -> list[Table]:
@@ -635,22 +650,17 @@ def _fit_columns(out: Console, table) -> list[Table]:
     width = out.width
     parts: list[list[int]] = []
     current: list[int] = []
-    def col_width(i: int) -> int:
-        cells = [len(r[i]) for r in table.rows] or [0]
-        head = max(len(w) for w in (table.columns[i] + " " + table.units[i]).split()) \
-            if table.columns[i] else 0
-        return max(max(cells), head) + 3
-
-    base = sum(col_width(i) for i in keys) + 1
+    base = sum(_column_width(table, i) for i in keys) + 1
     for i in rest:
-        if current and base + sum(col_width(j) for j in current + [i]) > width:
+        if current and base + sum(_column_width(table, j) for j in current + [i]) > width:
             parts.append(current)
             current = [i]
         else:
             current.append(i)
     if current or not parts:
         parts.append(current)
-    return [_rich_table(table, keys + p) for p in parts]
+    return [_rich_table(table, keys + p, narrow=table.wrap and 1 + sum(
+        _column_width(table, i, wrapped=False) for i in keys + p) > width) for p in parts]
 
 
 # --------------------------------------------------------------------------- identify

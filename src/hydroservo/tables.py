@@ -19,7 +19,7 @@ from .experiments.registry import ExperimentResult
 from .files import to_jsonable
 
 __all__ = ["Table", "result_tables", "format_number", "format_cell", "split_unit",
-           "PIVOTS", "INDEX"]
+           "PIVOTS", "INDEX", "RECORDS"]
 
 
 @dataclass
@@ -40,6 +40,9 @@ class Table:
         Indexes of the columns that answer a question (yes/no, safe/unsafe).
     keys : int
         How many leading columns name the row (the scenario).
+    wrap : set of int
+        Indexes of the text columns that may wrap onto several lines in a narrow terminal
+        (sentences, not numbers).
     """
 
     title: str
@@ -48,6 +51,7 @@ class Table:
     rows: list[list[str]] = field(default_factory=list)
     verdicts: set[int] = field(default_factory=set)
     keys: int = 1
+    wrap: set[int] = field(default_factory=set)
 
 
 # --------------------------------------------------------------------------- units
@@ -72,7 +76,8 @@ _UNIT_OF = {"iae_lb_s": "lb s", "optimal_iae_lb_s": "lb s", "set_KC_iae_lb_s": "
             "fg_limit_continuous": "rad/(s lb)", "fg_limit_digital": "rad/(s lb)",
             "fg_limit_sampled_linear": "rad/(s lb)", "FG1_on_mA_lb": "mA/lb",
             "fail_s": "s", "period_s": "s", "amplitude_lb": "lb",
-            "boundary_fg_per_rate": "rad/(s lb)"}
+            "boundary_fg_per_rate": "rad/(s lb)",
+            "update_rate_to_match_analog_hz": "updates/s"}
 #: Names that read badly split at their unit: name -> (words, unit).
 _NAMED = {"rates_rad_s": ("rate", "rad/s"), "fg_values": ("FG", "rad/(s lb)"),
           "bandwidth_hz_at_95pct_wD": ("bandwidth at 0.95 wD", "Hz"),
@@ -254,6 +259,67 @@ AXIS_COMPANIONS = {"rates_rad_s": ("comrat_words", "COMRAT"), "fg_values": ("fg_
                                                                            "shift")}
 
 
+@dataclass(frozen=True)
+class Records:
+    """How a list of records (one dict per case) is laid out: which fields split it into
+    tables, which name a row, and the headings that read better than the field's name.
+
+    Parameters
+    ----------
+    by : tuple of str
+        Fields whose values split the records into tables, one per distinct combination,
+        named in the table's title and not repeated as columns.
+    keys : tuple of str
+        Fields that name a row, as the first columns (a table split to fit a terminal
+        repeats them).
+    labels : mapping
+        Field -> (value -> words), for the titles and the key cells.
+    headings : mapping
+        Field -> (heading, unit), where :func:`split_unit` of the field reads badly.
+    wrap : tuple of str
+        Text fields that may wrap in a narrow terminal.
+    never : bool
+        Whether a missing time (``time_to_*``, ``*_time_s``) reads "never" (a time that
+        never came); False: a dash (the run gave no numbers).
+    """
+
+    by: tuple[str, ...] = ()
+    keys: tuple[str, ...] = ()
+    labels: Mapping[str, Mapping[object, str]] = field(default_factory=dict)
+    headings: Mapping[str, tuple[str, str]] = field(default_factory=dict)
+    wrap: tuple[str, ...] = ()
+    never: bool = True
+
+
+#: (experiment, metric) -> how its list of records is laid out (default: one table, the
+#: fields as columns in their order, the first naming the row).
+RECORDS: dict[tuple[str, str], Records] = {
+    ("nonlinear-effects", "rows"): Records(
+        by=("run",), keys=("effect",),
+        labels={"run": {
+            "ringing": "ringing: the passive collision held at the pressure limit",
+            "worn-contact": "worn-contact: the worn-seal set as printed, in contact",
+            "worn-friction": "worn-friction: the worn seal in contact against the friction",
+            "step": "step: the gross step",
+            "bandwidth": "bandwidth: the first-harmonic frequency response",
+            "rig": "rig: the calibration collisions A-E on the digital rig"}},
+        headings={"end_pp_lb": ("end ripple", "lb"), "decay": ("ripple ratio", ""),
+                  "peak_pressure_psi": ("peak |dP|", "psi"),
+                  "pressure_over_supply": ("|dP| / supply", ""),
+                  "coulomb_share": ("Coulomb share", ""),
+                  "agreement": ("runs agreeing", "of 5"),
+                  "limit_cycle_runs": ("cycling runs", "")},
+        wrap=("verdict",), never=False),
+    ("fault-campaign", "rows"): Records(
+        by=("situation", "pressure_limit"), keys=("fault", "protected"),
+        labels={"situation": {"contact": "in contact", "free motion": "in free motion"},
+                "pressure_limit": {True: "with the pressure limit",
+                                   False: "without a pressure limit"}},
+        headings={"peak_pressure_psi": ("peak |dP|", "psi")},
+        wrap=("final_state",)),
+}
+
+
 def _heading(key: str) -> tuple[str, str]:
     return split_unit(key)
 
@@ -362,19 +428,16 @@ def _list_tables(exp: str, metrics: dict, skip: set[str]) -> tuple[list[Table], 
     return tables, used
 
 
-def _record_tables(metrics: dict, skip: set[str]) -> tuple[list[Table], set[str]]:
+def _record_tables(exp: str, metrics: dict, skip: set[str]
+                   ) -> tuple[list[Table], set[str]]:
     tables, used = [], set()
     for key, value in metrics.items():
         if key in skip:
             continue
         value = to_jsonable(value)
         if isinstance(value, list) and value and all(isinstance(x, dict) for x in value):
-            cols = list(dict.fromkeys(c for row in value for c in row))
-            head, units = zip(*(_heading(c) for c in cols), strict=True)
-            rows = [[format_cell(row.get(c), c) for c in cols] for row in value]
-            verdicts = {i for i, c in enumerate(cols)
-                        if all(isinstance(row.get(c), bool) for row in value)}
-            tables.append(Table(split_unit(key)[0], list(head), list(units), rows, verdicts))
+            tables += _records_as_tables(split_unit(key)[0], value,
+                                         RECORDS.get((exp, key), Records()))
             used.add(key)
         elif isinstance(value, dict) and value:
             name, unit = _heading(key)
@@ -384,6 +447,61 @@ def _record_tables(metrics: dict, skip: set[str]) -> tuple[list[Table], set[str]
             tables.append(Table(name, [kname, name], [kunit, unit], rows))
             used.add(key)
     return tables, used
+
+
+def _records_as_tables(name: str, records: list[dict], layout: Records) -> list[Table]:
+    """A list of records as tables: one per combination of the ``by`` fields' values."""
+    groups: dict[tuple, list[dict]] = {}
+    for row in records:
+        groups.setdefault(tuple(row.get(f) for f in layout.by), []).append(row)
+    tables = []
+    for group, rows in groups.items():
+        fields = list(dict.fromkeys(c for row in rows for c in row if c not in layout.by))
+        keys = [f for f in layout.keys if f in fields]
+        cols = keys + [c for c in fields if c not in keys]
+        head, units = zip(*(layout.headings.get(c) or _heading(c) for c in cols),
+                          strict=True)
+        cells = [[_label(layout, c, row.get(c)) for c in cols] for row in rows]
+        verdicts = {i for i, c in enumerate(cols) if i >= len(keys)
+                    and all(isinstance(row.get(c), bool) for row in rows)}
+        wrap = {i for i, c in enumerate(cols) if c in layout.wrap}
+        title = ", ".join(_label(layout, f, v, named=True)
+                          for f, v in zip(layout.by, group, strict=True)) or name
+        title = _said_once(title, cells, wrap)
+        tables.append(Table(title, list(head), list(units), cells, verdicts,
+                            max(len(keys), 1), wrap))
+    return tables
+
+
+def _label(layout: Records, key: str, value: object, named: bool = False) -> str:
+    """A field's value in words: its label, else its cell (after its name, in a title)."""
+    words = layout.labels.get(key)
+    if words is not None and isinstance(value, str | bool | int | float) and value in words:
+        return words[value]
+    if value is None and not layout.never:
+        return "—"
+    return f"{key} {format_cell(value, key)}" if named else format_cell(value, key)
+
+
+def _said_once(title: str, cells: list[list[str]], wrap: set[int]) -> str:
+    """A parenthesis that ends two or more cells of a text column alike is said once, in
+    the title (``cavitation (a chamber pressure fell below vacuum, ...)``)."""
+    for i in sorted(wrap):
+        endings: dict[str, int] = {}
+        for row in cells:
+            if row[i].endswith(")") and " (" in row[i]:
+                said = row[i][row[i].rindex(" ("):]
+                endings[said] = endings.get(said, 0) + 1
+        for said, n in endings.items():
+            if n < 2:
+                continue
+            head = next(row[i][:-len(said)] for row in cells if row[i].endswith(said))
+            word = head.split()[-1] if head.split() else ""
+            for row in cells:
+                if row[i].endswith(said):
+                    row[i] = row[i][:-len(said)]
+            title += f"; {word}: {said[2:-1]}" if word else f"; {said[2:-1]}"
+    return title
 
 
 def _number_or_text(text: str) -> object:
@@ -455,7 +573,7 @@ def result_tables(result: ExperimentResult) -> list[Table]:
     matrix, taken = _matrix_tables(result.experiment, metrics)
     tables += matrix
     used |= taken
-    records, taken = _record_tables(metrics, used)
+    records, taken = _record_tables(result.experiment, metrics, used)
     tables += records
     used |= taken
     lists, taken = _list_tables(result.experiment, metrics, used)
@@ -476,5 +594,5 @@ def result_tables(result: ExperimentResult) -> list[Table]:
         scalar_rows.append([key, cell, "rad/s" if "pole" in key and not unit else unit])
     if scalar_rows:
         tables.insert(0, Table("metrics", ["metric", "value", "unit"], ["", "", ""],
-                               scalar_rows))
+                               scalar_rows, wrap={1}))
     return tables

@@ -6,14 +6,17 @@ import math
 
 import numpy as np
 import pytest
+from typer.testing import CliRunner
 
 from hydroservo.analysis import nonlinear as nl
 from hydroservo.catalog import load_parameters
+from hydroservo.cli import app
 from hydroservo.comparison import side_by_side
 from hydroservo.computer.scaling import CALIBRATION_RUNS
 from hydroservo.design import rules
 from hydroservo.experiments import ExperimentResult, run_experiment
 from hydroservo.report import build_report
+from hydroservo.tables import result_tables
 
 F_HZ = np.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 12.0, 20.0])
 
@@ -146,6 +149,28 @@ def test_rig_calibration_agreement_counts_the_matching_runs():
     cycling = set(got["limit_cycle_runs"].split()) - {"none"}
     expected = sum((name in cycling) == seen for name, *_, seen in CALIBRATION_RUNS)
     assert got["agreement"] == expected
+
+
+def test_rows_are_one_table_per_run_keyed_by_effect_with_only_that_runs_fields(
+        effects_result):
+    rows = effects_result.metrics["rows"]
+    got = [t for t in result_tables(effects_result) if t.columns[:1] == ["effect"]]
+    assert [t.title.split(":")[0] for t in got] == ["ringing", "worn-contact"]
+    for table, run in zip(got, ("ringing", "worn-contact"), strict=True):
+        mine = [r for r in rows if r["run"] == run]
+        assert [r[0] for r in table.rows] == [r["effect"] for r in mine]
+        assert len(table.columns) == len(set().union(*mine)) - 1  # "run" is the title
+        units = dict(zip(table.columns, table.units, strict=True))
+        assert units["peak force"] == "lb" and units["end ripple"] == "lb"
+
+
+def test_the_command_line_tables_fit_80_columns():
+    got = CliRunner().invoke(app, ["run", "nonlinear-effects", "--set", "runs=step"],
+                             env={"COLUMNS": "80"})
+    assert got.exit_code == 0, got.output
+    assert max(map(len, got.output.splitlines())) <= 80
+    assert "[psi]" in got.output
+    assert got.output.count("cavitation:") == 1  # the why of a repeated verdict: once
 
 
 def test_report_carries_the_side_by_side_section(effects_result, tmp_path):

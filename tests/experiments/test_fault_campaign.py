@@ -7,11 +7,14 @@ import json
 
 import numpy as np
 import pytest
+from typer.testing import CliRunner
 
 from hydroservo.analysis.faults import CAMPAIGN_FAULTS, campaign_cases, fault_outcome
+from hydroservo.cli import app
 from hydroservo.errors import SettingError, UnstableDesignError
 from hydroservo.experiments import get, run_experiment
 from hydroservo.files import to_jsonable
+from hydroservo.tables import result_tables
 
 
 @pytest.fixture(scope="module")
@@ -70,6 +73,27 @@ def test_json_rows_carry_the_promised_keys(campaign):
         assert {"fault", "protected", "peak_force_lb", "time_to_safe_s", "safe"} <= set(row)
     assert any(row["time_to_safe_s"] is None for row in rows)
     assert "rows" in get("fault-campaign").nullable_metrics
+
+
+def test_tables_are_one_per_situation_and_pressure_limit_keyed_by_fault_and_protection(
+        campaign):
+    got = result_tables(campaign)[1:]
+    rows = campaign.metrics["rows"]
+    assert len(got) == len({(r["situation"], r["pressure_limit"]) for r in rows}) == 4
+    assert sum(len(t.rows) for t in got) == len(rows)
+    for table in got:
+        assert table.columns[:2] == ["fault", "protected"] and table.keys == 2
+        units = dict(zip(table.columns, table.units, strict=True))
+        assert units["peak force"] == "lb" and units["time to safe"] == "s"
+        assert units["peak |dP|"] == "psi"
+
+
+def test_the_command_line_table_fits_80_columns_with_units_in_its_headings():
+    got = CliRunner().invoke(app, ["run", "fault-campaign"], env={"COLUMNS": "80"})
+    assert got.exit_code == 0, got.output
+    assert max(map(len, got.output.splitlines())) <= 80
+    assert all(unit in got.output for unit in ("[lb]", "[psi]", "[s]"))
+    assert got.output.count("┏") == 5  # the metrics, and one table per condition
 
 
 def test_a_figure_trace_per_dangerous_fault(campaign):

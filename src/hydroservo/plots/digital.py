@@ -87,7 +87,50 @@ def plot_update_rate_stability(result: ExperimentResult):
     return [fig]
 
 
+def plot_software_loop_stability(result: ExperimentResult):
+    """The largest stable PG and TG factors and the bandwidth of the all-software servo
+    against the update rate, sampled-data and through the engine, the analog loops
+    dashed, and the update rate that matches the analog bandwidth."""
+    m = result.metrics
+    rates = _floats(m["update_rates_hz"])
+    fig = Figure(figsize=(7.5, 7.0), layout="constrained")
+    gains, speed = fig.subplots(2, 1, sharex=True)
+    for gain, color in (("pg", "tab:blue"), ("tg", "tab:orange")):
+        name = gain.upper()
+        gains.semilogx(rates, _floats(m[f"{gain}_factor_sampled"]), "o-", color=color,
+                       label=f"{name}: sampled-data (exact ZOH, no quantisation)")
+        gains.semilogx(rates, _floats(m[f"{gain}_factor_engine"]), "s--", color=color,
+                       mfc="white", label=f"{name}: engine (FEEL2, steps of x1.12)")
+        gains.axhline(m[f"{gain}_factor_analog"], color=color, ls=":",
+                      label=f"{name}: analog loops ({m[f'{gain}_factor_analog']:.3g})")
+    gains.set_ylabel("largest stable factor\n(of the set's gain)")
+    gains.set_ylim(bottom=0.0)
+    gains.grid(True, which="both", alpha=0.3)
+    gains.legend(fontsize="small", ncol=2, loc="lower right")
+    gains.set_title("All loops in software: stability and bandwidth against update rate")
+    analog = m["bandwidth_analog_hz"]
+    speed.semilogx(rates, _floats(m["bandwidth_software_hz"]), "o-", color="tab:green",
+                   label="software servo (sampled-data)")
+    speed.axhline(analog, color="tab:green", ls=":", label=f"analog loops ({analog:.4g} Hz)")
+    tol = result.settings.get("match_tolerance")
+    if tol is not None:
+        speed.axhspan(analog * (1 - tol), analog * (1 + tol), color="tab:green", alpha=0.1,
+                      label=f"within {100 * tol:g} % of the analog")
+    need = m.get("update_rate_to_match_analog_hz")
+    if need is not None and math.isfinite(need):
+        speed.axvline(need, color="tab:red", ls="--",
+                      label=f"matches the analog from {need:.4g} updates/s")
+    speed.set_xticks(rates, [f"{r:g}" for r in rates])
+    speed.minorticks_off()
+    speed.set_xlabel("update rate [updates/s]")
+    speed.set_ylabel("bandwidth (-3 dB of th/thc) [Hz]")
+    speed.grid(True, which="both", alpha=0.3)
+    speed.legend(fontsize="small")
+    return [fig]
+
+
 #: Experiment name -> figure function.
 FIGURES = {"rig-collision": plot_rig, "rig-load": plot_rig,
            "limit-cycle-map": plot_limit_cycle_map,
-           "update-rate-stability": plot_update_rate_stability}
+           "update-rate-stability": plot_update_rate_stability,
+           "software-loop-stability": plot_software_loop_stability}

@@ -91,6 +91,12 @@ CAPTIONS: dict[str, tuple[str, ...]] = {
                           "rad/s, one curve per effect."),
     "update-rate-stability": ("The largest stable FG against the computer's update rate: "
                               "continuous, sampled-data and digital models.",),
+    "software-loop-stability": ("All loops in software (FEEL2): the largest stable multiple "
+                                "of PG and of TG against the update rate, by sampled-data "
+                                "analysis and through the engine, the analog loops' dotted "
+                                "(top); the bandwidth against the update rate, the analog "
+                                "loops' dotted, and the rate from which it matches them "
+                                "(bottom).",),
     "fault-campaign": ("A fault that ends unsafe without protection ({trace}): contact force "
                        "unprotected and protected, with the sensor's rating and the force "
                        "limit; the unprotected run's rate and valve current.",),
