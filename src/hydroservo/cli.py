@@ -620,7 +620,8 @@ def _rich_table(table, columns: Sequence[int], narrow: bool = False) -> Table:
         unit = table.units[i]
         # Text, not markup: "[lb]" or "[s]" would be read as a style and vanish
         out.add_column(Text(f"{table.columns[i]}\n[{unit}]" if unit else table.columns[i]),
-                       justify="left" if i < table.keys or i in table.wrap else "right",
+                       justify="left" if i < table.keys or narrow and i in table.wrap
+                       else "right",
                        no_wrap=i < table.keys and len(columns) > 2, overflow="fold",
                        # too wide, a text wraps and the other columns keep their width
                        width=_column_width(table, i) - 3
