@@ -19,7 +19,7 @@ from .experiments.registry import ExperimentResult
 from .files import to_jsonable
 
 __all__ = ["Table", "result_tables", "format_number", "format_cell", "split_unit",
-           "PIVOTS", "INDEX", "RECORDS"]
+           "PIVOTS", "INDEX", "RECORDS", "Records"]
 
 
 @dataclass
