@@ -155,7 +155,7 @@ def test_collision_map_quantises_as_the_experiment_does(in_process):
 
 def test_an_unstable_case_is_recorded_as_a_per_case_sweep_does():
     case = {"rate": 0.0324, "zH": 0.9, "duration_s": 0.3}  # worn-as-read: unstable in contact
-    flagged = get("rig-collision").batch(None, [case])[0]
+    flagged = sweep.chunk_rows(get("rig-collision").batch(None, [case]))[0]
     assert flagged == sweep.experiment_chunk("rig-collision", None, None, [case])[0]
     assert "unstable" in flagged["error"]
 

@@ -27,12 +27,12 @@ from .errors import (
     UnstableDesignError,
 )
 from .experiments import get, run_experiment, scalar_metrics
-from .experiments.registry import resolve_cases
+from .experiments.registry import resolve_columns
 from .files import atomic_path
 from .progress import progress_bar
 from .units import parse_number
 
-__all__ = ["MAX_CASES", "cap_workers", "experiment_chunk", "grid", "parse_grid_arg",
+__all__ = ["MAX_CASES", "cap_workers", "chunk_rows", "experiment_chunk", "grid", "parse_grid_arg",
            "parse_grid_args", "run_sweep", "sweep_command", "write_table",
            "TABLE_SUFFIXES"]
 
@@ -261,6 +261,13 @@ def run_sweep(case_fn: Callable[[list[dict]], list[dict]], cases: Sequence[dict]
         One row per case, in the order of ``cases``: the case's keys, then the metrics (a
         metric named like a case key is prefixed ``result_``).
 
+    Notes
+    -----
+    ``case_fn`` may return a chunk as columns instead of rows: a mapping of metric name to
+    an array of one entry a case (a ``numpy.ma.MaskedArray`` where some cases lack the
+    metric), or a DataFrame. The table is then assembled column by column, and is the
+    one the same metrics as rows give (:func:`chunk_rows`).
+
     Raises
     ------
     ValueError
@@ -284,12 +291,13 @@ def run_sweep(case_fn: Callable[[list[dict]], list[dict]], cases: Sequence[dict]
         task = bar.add_task(description, total=n)
 
         def done(i: int, rows) -> None:
-            rows = list(rows)
-            if len(rows) != len(chunks[i]):
-                raise ValueError(f"case_fn returned {len(rows)} rows for chunk {i} of "
+            rows = _columns_of(rows) if _is_columnar(rows) else list(rows)
+            got = _chunk_length(rows)
+            if got != len(chunks[i]):
+                raise ValueError(f"case_fn returned {got} rows for chunk {i} of "
                                  f"{len(chunks[i])} cases")
             results[i] = rows
-            bar.advance(task, len(rows))
+            bar.advance(task, got)
 
         if scheduler is None and (workers or 1) <= 1:
             for i, chunk in enumerate(chunks):
@@ -297,6 +305,10 @@ def run_sweep(case_fn: Callable[[list[dict]], list[dict]], cases: Sequence[dict]
         else:
             _run_on_dask(case_fn, chunks, workers, scheduler, done)
 
+    if results and all(isinstance(r, dict) for r in results) and \
+            all(list(c) == list(cases[0]) for c in cases):
+        return _columnar_table(cases, results)
+    results = [chunk_rows(r) if isinstance(r, dict) else r for r in results]
     rows = []
     for case, metrics in zip(cases, itertools.chain.from_iterable(results), strict=True):
         row = dict(case)
@@ -304,6 +316,115 @@ def run_sweep(case_fn: Callable[[list[dict]], list[dict]], cases: Sequence[dict]
             row[f"result_{key}" if key in case else key] = value
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def _is_columnar(result) -> bool:
+    """A chunk given as columns (a mapping of arrays, or a DataFrame), not rows."""
+    return isinstance(result, Mapping) or (hasattr(result, "columns")
+                                           and hasattr(result, "to_dict"))
+
+
+def _columns_of(result) -> dict[str, np.ndarray]:
+    if not isinstance(result, Mapping):  # a DataFrame
+        return {str(k): result[k].to_numpy() for k in result.columns}
+    return {str(k): v if isinstance(v, np.ndarray) else np.asarray(v)
+            for k, v in result.items()}
+
+
+def _chunk_length(result) -> int:
+    if not isinstance(result, dict):
+        return len(result)
+    lengths = {len(v) for v in result.values()}
+    if len(lengths) > 1:
+        raise ValueError(f"case_fn returned columns of unequal lengths {sorted(lengths)}")
+    return lengths.pop() if lengths else 0
+
+
+def chunk_rows(columns: Mapping[str, np.ndarray]) -> list[dict]:
+    """A chunk given as columns, as the rows it stands for.
+
+    Parameters
+    ----------
+    columns : mapping of str to array
+        One array per metric, one entry a case; masked entries (``numpy.ma``) are metrics
+        the case does not have.
+
+    Returns
+    -------
+    list of dict
+        Per case its metrics, as Python numbers, bools and strings, in the columns' order.
+    """
+    columns = _columns_of(columns)
+    n = _chunk_length(columns)
+    rows: list[dict] = [{} for _ in range(n)]
+    for key, column in columns.items():
+        mask = np.ma.getmaskarray(column) if np.ma.isMaskedArray(column) else None
+        values = np.ma.getdata(column).tolist()
+        for i, row in enumerate(rows):
+            if mask is None or not mask[i]:
+                row[key] = values[i]
+    return rows
+
+
+def _column(parts: list[np.ndarray | None], sizes: list[int]):
+    """One metric's column over the chunks (None: a chunk without it), typed as a table of
+    the rows would type it: numbers stay numbers (ints with gaps become floats with NaN),
+    anything else goes through pandas's own inference of Python objects."""
+    import pandas as pd
+
+    present = [p for p in parts if p is not None]
+    kinds = {p.dtype.kind for p in present}
+    masked = len(present) < len(parts) or any(
+        np.ma.isMaskedArray(p) and np.ma.getmaskarray(p).any() for p in present)
+    if kinds and kinds <= set("iuf"):
+        if not masked:
+            return np.concatenate([np.ma.getdata(p) for p in present])
+        out = []
+        for p, size in zip(parts, sizes, strict=True):
+            if p is None:
+                out.append(np.full(size, np.nan))
+            else:
+                data = np.ma.getdata(p).astype(float)
+                out.append(np.where(np.ma.getmaskarray(p), np.nan, data))
+        return np.concatenate(out)
+    if kinds == {"b"} and not masked:
+        return np.concatenate([np.ma.getdata(p) for p in present])
+    values: list = []
+    for p, size in zip(parts, sizes, strict=True):
+        if p is None:
+            values += [math.nan] * size
+            continue
+        data = np.ma.getdata(p).tolist()
+        if np.ma.isMaskedArray(p):
+            mask = np.ma.getmaskarray(p)
+            data = [math.nan if m else v for v, m in zip(data, mask.tolist(), strict=True)]
+        values += data
+    return pd.Series(values).to_numpy() if values else np.array([], dtype=object)
+
+
+def _columnar_table(cases: list[dict], results: list[dict]):
+    """The table of :func:`run_sweep` from columnar chunks (every case with the same keys)."""
+    import pandas as pd
+
+    sizes = [_chunk_length(r) for r in results]
+    # the columns in the order rows would bring them: by the first case that has each
+    # (chunk, row), then by the chunk's own order
+    first: dict[str, tuple[int, int, int]] = {}
+    for c, r in enumerate(results):
+        for pos, (k, v) in enumerate(r.items()):
+            if k in first:
+                continue
+            held = ~np.ma.getmaskarray(v) if np.ma.isMaskedArray(v) else None
+            if held is None or held.any():
+                first[k] = (c, 0 if held is None else int(np.argmax(held)), pos)
+    names = sorted(first, key=first.__getitem__)
+    table = pd.DataFrame(cases)
+    keys = set(cases[0]) if cases else set()
+    metrics = {f"result_{k}" if k in keys else k: _column([r.get(k) for r in results], sizes)
+               for k in names}
+    if not metrics:
+        return table
+    return pd.concat([table, pd.DataFrame(metrics, index=table.index)], axis=1)
 
 
 def _run_on_dask(case_fn, chunks, workers, scheduler, done) -> None:
@@ -407,9 +528,10 @@ def experiment_chunk(name: str, params, base: Mapping[str, object] | None,
     return rows
 
 
-def _batch_hook_chunk(name: str, params, base, chunk: list[dict]) -> list[dict]:
+def _batch_hook_chunk(name: str, params, base, chunk: list[dict]):
     hook = get(name).batch
-    return list(hook(params, [{**(base or {}), **case} for case in chunk]))
+    got = hook(params, [{**(base or {}), **case} for case in chunk])
+    return got if _is_columnar(got) else list(got)
 
 
 # ----------------------------------------------------------------------------- the command
@@ -480,16 +602,16 @@ def sweep_command(experiment: str, grid_args: Sequence[str], workers: int | None
                            "key, not both")
     cases = grid(spec)
     pset = load_parameters(exp.default_params if params is None else params)
-    checked: set[tuple] = set()
-    for _, param_overrides in resolve_cases(exp, [{**base, **case} for case in cases]):
-        key = tuple(sorted((k, repr(v)) for k, v in param_overrides.items()))
-        if param_overrides and key not in checked:
+    merged = [{**base, **case} for case in cases]
+    # every setting parsed once per distinct value, every distinct combination of
+    # parameter overrides built once (in the order they first appear)
+    for param_overrides in resolve_columns(exp, merged).parameter_overrides:
+        if param_overrides:
             pset.with_overrides(param_overrides, source="--grid/--set")
-            checked.add(key)
     hook = getattr(exp, "batch", None)
     validate = get(experiment).validate_batch
     if validate is not None:
-        validate(params, [{**base, **case} for case in cases])
+        validate(params, merged)
     fn = _batch_hook_chunk if callable(hook) else experiment_chunk
     case_fn = functools.partial(fn, experiment, params, base)
     table = run_sweep(case_fn, cases, workers=workers, scheduler=scheduler,

@@ -11,6 +11,7 @@ from hydroservo.analysis import limitcycle as lc
 from hydroservo.computer.scaling import CALIBRATION_RUNS
 from hydroservo.experiments import get, run_experiment
 from hydroservo.experiments.registry import scalar_metrics
+from hydroservo.sweep import chunk_rows
 
 N = 4  # placements: enough to see a share between 0 and 1, few enough to stay quick
 
@@ -64,7 +65,7 @@ def test_rig_collision_and_the_map_give_one_answer():
 
 def test_the_sweep_hook_gives_the_experiments_verdict():
     case = {"rate": _run("D")[1], "FG": _run("D")[2], "n_placements": N}
-    row = get("rig-collision").batch(None, [case])[0]
+    row = chunk_rows(get("rig-collision").batch(None, [case]))[0]
     single = scalar_metrics(run_experiment("rig-collision", None, case).metrics)
     assert row == single
     assert row["limit_cycle_share"] > 0 and row["limit_cycle"]

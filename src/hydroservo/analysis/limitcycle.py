@@ -303,6 +303,50 @@ def _classify_rows(t, F, contact, thc, th, settle_fraction, tol, n_avg, rad_per_
                             n_avg[i], rad_per_count[i], out_f[i], out_i[i])
 
 
+def classify_collision_arrays(t, F, contact, thc, th, settle_fraction, tol_lb, n_average,
+                              rad_per_count, run=None) -> dict[str, np.ndarray]:
+    """:func:`classify_collision_traces` as columns: one array per quantity, one entry a case.
+
+    Returns
+    -------
+    dict of str to np.ndarray
+        The quantities of :func:`classify_collision_traces`, shape ``(n,)`` each (floats,
+        ints and bools); a case not run has NaN and zeros.
+
+    Raises
+    ------
+    SettingError
+        As :func:`classify_collision_traces` (the first case with too short a window).
+    """
+    t = np.ascontiguousarray(t, dtype=float)
+    arrays = [np.ascontiguousarray(a, dtype=float) for a in (F, contact, thc, th)]
+    n = arrays[0].shape[0]
+    run = np.ones(n, dtype=np.bool_) if run is None else np.asarray(run, dtype=np.bool_)
+    out_f = np.full((n, _N_FLOAT), np.nan)
+    out_i = np.zeros((n, _N_INT), dtype=np.int64)
+    sf = np.broadcast_to(np.asarray(settle_fraction, dtype=float), (n,)).copy()
+    _classify_rows(t, *arrays, sf,
+                   np.broadcast_to(np.asarray(tol_lb, dtype=float), (n,)).copy(),
+                   np.broadcast_to(np.asarray(n_average, dtype=np.int64), (n,)).copy(),
+                   np.broadcast_to(np.asarray(rad_per_count, dtype=float), (n,)).copy(),
+                   run, out_f, out_i)
+    window = out_i[:, _I_WINDOW]
+    short = run & (window >= 0) & (window < MIN_WINDOW_SAMPLES)
+    if short.any():
+        i = int(np.argmax(short))
+        raise _too_few_samples(int(window[i]), float(out_f[i, _F_CONTACT]),
+                               float(out_f[i, _F_START]), float(t[-1]), float(sf[i]))
+    return {"contact_time_s": out_f[:, _F_CONTACT], "amplitude_lb": out_f[:, _F_AMP],
+            "peak_to_peak_lb": out_f[:, _F_PP], "amplitude_rad": out_f[:, _F_AMP_RAD],
+            "period_s": out_f[:, _F_PERIOD], "mean_force_lb": out_f[:, _F_MEAN],
+            "window_start_s": out_f[:, _F_START], "peak_force_lb": out_f[:, _F_PEAK],
+            "final_force_lb": out_f[:, _F_FINAL], "n_window": window,
+            "force_trace_oscillates": out_i[:, _I_CYCLING].astype(bool),
+            "decaying": out_i[:, _I_DECAYING].astype(bool),
+            "creeping": out_i[:, _I_CREEPING].astype(bool),
+            "da_counts": out_i[:, _I_DA_COUNTS], "da_reversals": out_i[:, _I_REVERSALS]}
+
+
 def classify_collision_traces(t, F, contact, thc, th, settle_fraction, tol_lb, n_average,
                               rad_per_count, run=None) -> list[dict | None]:
     """Classify recorded barrier collisions, one row per case (compiled).
@@ -329,7 +373,8 @@ def classify_collision_traces(t, F, contact, thc, th, settle_fraction, tol_lb, n
         Per case: ``contact_time_s``, ``amplitude_lb``, ``peak_to_peak_lb``,
         ``amplitude_rad``, ``period_s``, ``mean_force_lb``, ``window_start_s``,
         ``peak_force_lb``, ``final_force_lb``, ``n_window``, ``force_trace_oscillates``,
-        ``decaying``, ``creeping``, ``da_counts``, ``da_reversals``.
+        ``decaying``, ``creeping``, ``da_counts``, ``da_reversals``
+        (:func:`classify_collision_arrays`, as Python numbers).
 
     Raises
     ------
@@ -337,37 +382,12 @@ def classify_collision_traces(t, F, contact, thc, th, settle_fraction, tol_lb, n
         When a case's window after the transient is too short
         (:data:`MIN_WINDOW_SAMPLES`).
     """
-    t = np.ascontiguousarray(t, dtype=float)
-    arrays = [np.ascontiguousarray(a, dtype=float) for a in (F, contact, thc, th)]
-    n = arrays[0].shape[0]
+    columns = classify_collision_arrays(t, F, contact, thc, th, settle_fraction, tol_lb,
+                                        n_average, rad_per_count, run)
+    n = len(columns["n_window"])
     run = np.ones(n, dtype=np.bool_) if run is None else np.asarray(run, dtype=np.bool_)
-    out_f = np.full((n, _N_FLOAT), np.nan)
-    out_i = np.zeros((n, _N_INT), dtype=np.int64)
-    sf = np.broadcast_to(np.asarray(settle_fraction, dtype=float), (n,)).copy()
-    _classify_rows(t, *arrays, sf,
-                   np.broadcast_to(np.asarray(tol_lb, dtype=float), (n,)).copy(),
-                   np.broadcast_to(np.asarray(n_average, dtype=np.int64), (n,)).copy(),
-                   np.broadcast_to(np.asarray(rad_per_count, dtype=float), (n,)).copy(),
-                   run, out_f, out_i)
-    rows: list[dict | None] = []
-    for i in range(n):
-        if not run[i]:
-            rows.append(None)
-            continue
-        f, k = out_f[i], out_i[i]
-        if 0 <= k[_I_WINDOW] < MIN_WINDOW_SAMPLES:
-            raise _too_few_samples(int(k[_I_WINDOW]), float(f[_F_CONTACT]), float(f[_F_START]),
-                                   float(t[-1]), float(sf[i]))
-        rows.append({
-            "contact_time_s": float(f[_F_CONTACT]), "amplitude_lb": float(f[_F_AMP]),
-            "peak_to_peak_lb": float(f[_F_PP]), "amplitude_rad": float(f[_F_AMP_RAD]),
-            "period_s": float(f[_F_PERIOD]), "mean_force_lb": float(f[_F_MEAN]),
-            "window_start_s": float(f[_F_START]), "peak_force_lb": float(f[_F_PEAK]),
-            "final_force_lb": float(f[_F_FINAL]), "n_window": int(k[_I_WINDOW]),
-            "force_trace_oscillates": bool(k[_I_CYCLING]), "decaying": bool(k[_I_DECAYING]),
-            "creeping": bool(k[_I_CREEPING]), "da_counts": int(k[_I_DA_COUNTS]),
-            "da_reversals": int(k[_I_REVERSALS])})
-    return rows
+    values = {k: v.tolist() for k, v in columns.items()}
+    return [{k: v[i] for k, v in values.items()} if run[i] else None for i in range(n)]
 
 
 @dataclass(frozen=True)

@@ -43,6 +43,7 @@ from .limitcycle import (
     LimitCycle,
     calibration_stiffness_interval,
     calibration_zh_interval,
+    classify_collision_arrays,
     classify_collision_traces,
     delta_thF_lsb,
     detection_threshold_lb,
@@ -54,9 +55,11 @@ from .limitcycle import (
 )
 from .statics import static_contact_stiffness
 
-__all__ = ["CollisionCase", "LimitCycleMap", "LoadResponse", "classify_case", "classify_cases",
+__all__ = ["CollisionArrays", "CollisionColumns", "CollisionCase", "LimitCycleMap",
+           "LoadResponse", "classify_case", "classify_cases",
            "collision_case", "limit_cycle_map", "load_response", "map_grid",
-           "placed_collisions", "prepare_collision", "run_collisions", "warmup_steps"]
+           "placed_collision_columns", "placed_collisions", "prepare_collision",
+           "prepare_collision_arrays", "run_collisions", "warmup_steps"]
 
 
 @dataclass(frozen=True)
@@ -316,6 +319,363 @@ def placed_collisions(cases: Sequence[CollisionCase], n_placements: Sequence[int
             "barrier_rad": float(barriers[shown].barrier_rad)})
         out.append({**chunk[shown], "metrics": metrics})
     return out
+
+
+# ------------------------------------------------------------------ collisions as columns
+
+@dataclass(frozen=True)
+class CollisionArrays:
+    """Barrier collisions as arrays, one entry a case: the columnar form of a list of
+    :class:`CollisionCase` with their barrier placements (:func:`placed_collisions`).
+
+    Attributes
+    ----------
+    params : tuple of ParameterSet
+        The distinct parameter sets (each case's FG is its set's).
+    param_index : np.ndarray of int
+        Per case, its set in ``params``.
+    rate, barrier_rad, duration_s, settle_fraction : np.ndarray of float
+        Per case: commanded rate, the first barrier placement, simulated time, transient
+        share.
+    seed, n_placements : np.ndarray of int
+        Per case: noise seed, barrier placements over one D/A step from ``barrier_rad``.
+    """
+
+    params: tuple[ParameterSet, ...]
+    param_index: np.ndarray
+    rate: np.ndarray
+    barrier_rad: np.ndarray
+    duration_s: np.ndarray
+    settle_fraction: np.ndarray
+    seed: np.ndarray
+    n_placements: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.rate)
+
+
+@dataclass(frozen=True)
+class CollisionColumns:
+    """What :func:`placed_collision_columns` returns: the cases' metrics as columns.
+
+    Attributes
+    ----------
+    kind : np.ndarray of int
+        Per case: :data:`UNSTABLE`, :data:`DIVERGED` or :data:`SETTLED_OR_CYCLING` (an
+        index into ``layouts``).
+    layouts : tuple of tuple of str
+        Per kind, the metrics its cases hold, in the order of :func:`placed_collisions`'s
+        metrics dict (an unstable case: the set-up's metrics).
+    values : dict of str to np.ndarray
+        Every metric, one entry a case (meaningless where the case's kind lacks it).
+    unstable : np.ndarray of object
+        Per case, why its loop was not run (None: it ran).
+    """
+
+    kind: np.ndarray
+    layouts: tuple[tuple[str, ...], ...]
+    values: dict[str, np.ndarray]
+    unstable: np.ndarray
+
+
+#: The kinds of :class:`CollisionColumns`.
+UNSTABLE, DIVERGED, SETTLED_OR_CYCLING = 0, 1, 2
+#: The metrics every collision's set-up gives (:func:`prepare_collision`).
+PREPARED_METRICS = ("fg_requested", "fg_shift", "fg_realised", "comrat", "rate_requested",
+                    "rate_realised", "delta_thF_lsb", "rule_predicts_limit_cycle",
+                    "map_predicts_limit_cycle", "map_limit_cycle_fraction",
+                    "static_stiffness_lb_rad", "force_per_da_step_lb")
+#: What :func:`placed_collisions` adds (``limit_cycle`` is already there).
+PLACEMENT_METRICS = ("limit_cycle_share", "n_placements", "n_hunting_placements",
+                     "placement_step_rad", "first_barrier_rad", "barrier_rad")
+DIVERGED_METRICS = ("diverged", "limit_cycle", "limit_cycle_amplitude_lb",
+                    "limit_cycle_period_s", "final_force_lb", "note")
+RUN_METRICS = ("diverged", "limit_cycle", "force_trace_oscillates", "limit_cycle_amplitude_lb",
+               "limit_cycle_amplitude_rad", "limit_cycle_period_s", "final_force_lb",
+               "mean_force_after_transient_lb", "force_peak_to_peak_after_transient_lb",
+               "peak_force_lb", "contact_time_s", "da_counts_after_transient",
+               "da_reversals_after_transient", "still_creeping", "detection_threshold_lb")
+
+
+def _distinct(*columns: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The first case of each distinct combination of the columns (floats by their bits),
+    and per case the index of its combination."""
+    keys = np.stack([c.view(np.int64) if c.dtype.kind == "f" else c.astype(np.int64)
+                     for c in (np.ascontiguousarray(c) for c in columns)], axis=1)
+    _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    order = np.argsort(first, kind="stable")  # in the order the combinations first appear
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    return first[order], rank[inverse.ravel()]
+
+
+class _Checks:
+    """Set-up errors per case, stage by stage: the first case's first error is raised, as
+    a loop over the cases calling :func:`prepare_collision` would raise it."""
+
+    def __init__(self, n: int):
+        self.bad = np.zeros(n, dtype=bool)
+        self.found: list[tuple[int, int, SettingError]] = []
+        self.stage = 0
+
+    def each(self, fn, first: np.ndarray, inverse: np.ndarray, skip=None) -> list:
+        """``fn(case)`` for each distinct combination's first case (None where it fails or
+        its first case failed an earlier stage that ``fn`` needs: ``skip``)."""
+        self.stage += 1
+        out = []
+        for k, i in enumerate(first):
+            if skip is not None and skip[i]:
+                out.append(None)
+                continue
+            try:
+                out.append(fn(int(i)))
+            except SettingError as exc:
+                members = inverse == k
+                self.bad |= members
+                self.found.append((int(np.argmax(members)), self.stage, exc))
+                out.append(None)
+        return out
+
+    def raise_first(self) -> None:
+        if self.found:
+            raise min(self.found, key=lambda f: f[:2])[2]
+
+
+def prepare_collision_arrays(cases: CollisionArrays, barrier_rad: np.ndarray | None = None,
+                             case_of: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """:func:`prepare_collision` of every case at once (each distinct value computed once).
+
+    Parameters
+    ----------
+    cases : CollisionArrays
+    barrier_rad : np.ndarray, optional
+        The barriers (default each case's first); with ``case_of``, one per run.
+    case_of : np.ndarray of int, optional
+        Per run, its case (default one run a case).
+
+    Returns
+    -------
+    dict of str to np.ndarray
+        Per run: the set-up metrics (:data:`PREPARED_METRICS`), ``threshold_lb``,
+        ``n_average``, ``rad_per_count`` (the D/A step), ``hz``, ``servo_key`` and
+        ``iface_key`` (its analog servo in ``servos``, its interface with the force shift in
+        ``interfaces``: lists of the distinct ones).
+
+    Raises
+    ------
+    SettingError
+        The error :func:`prepare_collision` raises for the first case that has one.
+    """
+    n = len(cases)
+    case_of = np.arange(n) if case_of is None else np.asarray(case_of)
+    barrier = cases.barrier_rad[case_of] if barrier_rad is None else np.asarray(barrier_rad,
+                                                                               dtype=float)
+    g = np.asarray(cases.param_index, dtype=np.int64)
+    sets = cases.params
+    hz_set = np.array([float(p.update_hz) for p in sets])
+    hz = hz_set[g]
+    checks = _Checks(n)
+    # the stages of prepare_collision, in its order
+    first, inverse = _distinct(cases.duration_s, hz)
+    checks.each(lambda i: rate_hold_updates(float(cases.duration_s[i]), float(hz[i])),
+                first, inverse)
+    first, gi = _distinct(g)
+    shifted = checks.each(lambda i: _shifted(sets[g[i]].interface, float(sets[g[i]].FG),
+                                             float(hz[i])), first, gi)
+    no_shift = np.array([s is None for s in shifted])[gi]
+    # equal servos and equal shifted interfaces (sets that differ in FG alone) share one
+    # set-up: keys by value
+    servos, servo_key = _by_value([servo_params(sets[g[i]]) for i in first])
+    interfaces, iface_key = _by_value([s[1] if s is not None else None for s in shifted])
+    servo_key, iface_key = servo_key[gi], iface_key[gi]
+
+    def comrat(i):
+        iface = interfaces[iface_key[i]]
+        cr = comrat_for_rate(float(cases.rate[i]), iface, float(hz[i]))
+        if cr.setting <= 0:
+            raise SettingError(f"rate = {cases.rate[i]:g} rad/s gives COMRAT {cr.setting}: a "
+                               "collision needs a positive rate of at least half a COMRAT "
+                               f"count ({0.5 * rate_per_comrat(iface, float(hz[i])):.4g} "
+                               "rad/s)")
+        return cr
+
+    first, ri = _distinct(iface_key, hz, cases.rate)
+    words = checks.each(comrat, first, ri, skip=no_shift)
+    checks.raise_first()
+    # per run (a case's placements share its set-up but the barrier)
+    shift_of = [q for q, _ in shifted]
+    word = np.array([w.setting for w in words], dtype=np.int64)[ri][case_of]
+    servo_run, iface_run = servo_key[case_of], iface_key[case_of]
+    first, pi = _distinct(servo_run, iface_run, word, barrier)
+    predicted = [_predicted(servos[servo_run[j]], interfaces[iface_run[j]],
+                            shift_of[gi[case_of[j]]].realised, int(word[j]), float(barrier[j]))
+                 for j in first]
+    gr = gi[case_of]
+    out = {"fg_requested": np.array([float(p.FG) for p in sets])[g][case_of],
+           "fg_shift": np.array([q.setting for q in shift_of], dtype=np.int64)[gr],
+           "fg_realised": np.array([q.realised for q in shift_of])[gr],
+           "comrat": word,
+           "rate_requested": cases.rate[case_of],
+           "rate_realised": np.array([w.realised for w in words])[ri][case_of]}
+    for key in PREPARED_METRICS[6:]:
+        column = np.array([m[key] for m, _, _ in predicted])
+        out[key] = column[pi]
+    out["threshold_lb"] = np.array([t for _, t, _ in predicted], dtype=float)[pi]
+    out["n_average"] = np.array([a for _, _, a in predicted], dtype=np.int64)[pi]
+    out["rad_per_count"] = np.array([i.rad_per_count for i in interfaces])[iface_run]
+    out["servo_key"], out["iface_key"], out["hz"] = servo_run, iface_run, hz[case_of]
+    out["servos"], out["interfaces"] = servos, interfaces
+    return out
+
+
+def _by_value(items: list) -> tuple[list, np.ndarray]:
+    """The distinct items (equal ones once, in order) and each item's index among them."""
+    index: dict = {}
+    keys = np.array([index.setdefault(item, len(index)) for item in items], dtype=np.int64)
+    return list(index), keys
+
+
+def _segment_first(flag: np.ndarray, local: np.ndarray, starts: np.ndarray, big: int
+                   ) -> np.ndarray:
+    """Per segment, the local index of its first flagged run (``big``: none)."""
+    return np.minimum.reduceat(np.where(flag, local, big), starts)
+
+
+def placed_collision_columns(cases: CollisionArrays) -> CollisionColumns:
+    """:func:`placed_collisions` of every case, as columns, without a loop over the cases.
+
+    The same runs, through the same :func:`~hydroservo.sim.batch.simulate_batch` and the
+    same compiled classifier (:func:`~.limitcycle.classify_collision_arrays`): the set-up
+    once per distinct value (:func:`prepare_collision_arrays`), one scenario per distinct
+    controller (set, force shift, COMRAT word, seed) whose state the cases share, the
+    barriers as a column of the initial states, the verdict over each case's placements by
+    segment reductions. Every value is the one :func:`placed_collisions` gives.
+
+    Returns
+    -------
+    CollisionColumns
+
+    Raises
+    ------
+    SettingError
+        As :func:`placed_collisions`.
+    """
+    n = len(cases)
+    counts = np.asarray(cases.n_placements, dtype=np.int64)
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
+    case_of = np.repeat(np.arange(n), counts)
+    local = np.arange(len(case_of)) - starts[case_of]
+    q = np.array([p.interface.rad_per_count for p in cases.params])[cases.param_index]
+    barrier = cases.barrier_rad[case_of] + q[case_of] * local / counts[case_of]
+    prep = prepare_collision_arrays(cases, barrier, case_of)
+    runs = len(case_of)
+    duration = cases.duration_s[case_of]
+    seed = np.asarray(cases.seed, dtype=np.int64)[case_of]
+    cls = {}
+    steps = np.zeros(runs, dtype=np.int64)
+    unstable = np.full(runs, None, dtype=object)
+    ran = np.zeros(runs, dtype=bool)
+    n_steps_of = np.zeros(runs, dtype=np.int64)
+    first, groups = _distinct(duration, prep["hz"])
+    for k in range(len(first)):
+        members = np.flatnonzero(groups == k)
+        dur = float(duration[members[0]])
+        # one scenario per distinct controller: its model, initial state and FEEL memory
+        cfirst, ci = _distinct(prep["servo_key"][members], prep["iface_key"][members],
+                               prep["comrat"][members], seed[members])
+        memories: dict[int, np.ndarray] = {}
+        scen = []
+        for j in members[cfirst]:
+            word = int(prep["comrat"][j])
+            if word not in memories:
+                memories[word] = feel_memory(word)
+            scen.append(scenarios.rig(prep["servos"][prep["servo_key"][j]], word, dur,
+                                      float(barrier[j]), seed=int(seed[j]),
+                                      interface=prep["interfaces"][prep["iface_key"][j]],
+                                      memory=memories[word]))
+        model_of = [s.model for s in scen]
+        z0s = np.stack([s.z0 for s in scen])[ci]
+        z0s[:, model_of[0].index("thB")] = barrier[members]
+        models = [model_of[c] for c in ci.tolist()]
+
+        def classify(chunk, members=members):
+            idx = members[chunk.cases]
+            s = chunk.signals
+            got = classify_collision_arrays(
+                chunk.t, s["F"], s["contact"], s["thc"], s["th"],
+                cases.settle_fraction[case_of[idx]], prep["threshold_lb"][idx],
+                prep["n_average"][idx], prep["rad_per_count"][idx], run=~chunk.diverged)
+            for name, values in got.items():
+                if name not in cls:
+                    cls[name] = np.zeros(runs, dtype=values.dtype)
+                    if values.dtype.kind == "f":
+                        cls[name][:] = np.nan
+                cls[name][idx] = values
+            return {}
+
+        res = simulate_batch(models, dur, z0s=z0s, controllers=[s.controller for s in scen],
+                             controller_index=ci, metric=classify,
+                             record=("F", "contact", "thc", "th"))
+        steps[members], n_steps_of[members] = res.steps, res.n_steps
+        ran[members] = ~res.unstable
+        for j in np.flatnonzero(res.unstable):
+            unstable[members[j]] = _unstable_message(models[j])
+    diverged = ran & (steps < n_steps_of)
+    kind_run = np.where(~ran, UNSTABLE, np.where(diverged, DIVERGED, SETTLED_OR_CYCLING))
+    c = {name: cls.get(name, np.zeros(runs, dtype=bool)) for name in
+         ("force_trace_oscillates", "creeping")}
+    c |= {name: cls.get(name, np.zeros(runs, dtype=np.int64)) for name in
+          ("da_reversals", "da_counts")}
+    c |= {name: cls.get(name, np.full(runs, np.nan)) for name in
+          ("amplitude_lb", "amplitude_rad", "period_s", "final_force_lb", "mean_force_lb",
+           "peak_to_peak_lb", "peak_force_lb", "contact_time_s")}
+    oscillates = c["force_trace_oscillates"] & (kind_run == SETTLED_OR_CYCLING)
+    cycling = oscillates & (c["da_reversals"] >= HUNTING_REVERSALS)
+    values = {key: prep[key] for key in PREPARED_METRICS}
+    values.update({
+        "diverged": diverged,
+        "limit_cycle": cycling,
+        "force_trace_oscillates": oscillates,
+        "limit_cycle_amplitude_lb": np.where(diverged, np.nan,
+                                             np.where(cycling, c["amplitude_lb"], 0.0)),
+        "limit_cycle_amplitude_rad": np.where(cycling, c["amplitude_rad"], 0.0),
+        "limit_cycle_period_s": np.where(cycling, c["period_s"], np.nan),
+        "final_force_lb": np.where(diverged, np.nan, c["final_force_lb"]),
+        "mean_force_after_transient_lb": c["mean_force_lb"],
+        "force_peak_to_peak_after_transient_lb": c["peak_to_peak_lb"],
+        "peak_force_lb": c["peak_force_lb"],
+        "contact_time_s": c["contact_time_s"],
+        "da_counts_after_transient": c["da_counts"],
+        "da_reversals_after_transient": c["da_reversals"],
+        "still_creeping": c["creeping"],
+        "detection_threshold_lb": prep["threshold_lb"],
+    })
+    note = np.full(runs, None, dtype=object)
+    for j in np.flatnonzero(diverged):
+        note[j] = (f"the simulation diverged at t = {float(steps[j] / prep['hz'][j]):.4g} s: "
+                   "the loop is unstable with these parameters")
+    values["note"] = note
+    # the verdict over each case's placements, and the placement shown: the first that
+    # diverged, else the first that hunts, else the first
+    big = int(counts.max()) if n else 0
+    n_hunting = np.add.reduceat(cycling.astype(np.int64), starts) if n else counts
+    first_div = _segment_first(diverged, local, starts, big) if n else counts
+    first_hunt = _segment_first(cycling, local, starts, big) if n else counts
+    any_unstable = np.maximum.reduceat(kind_run == UNSTABLE, starts) if n else counts > 0
+    # an unstable case shows its first placement's set-up (as placed_collisions)
+    shown = starts + np.where(any_unstable | (first_div >= big) & (first_hunt >= big), 0,
+                              np.where(first_div < big, first_div, first_hunt))
+    out = {key: v[shown] for key, v in values.items()}
+    out.update({
+        "limit_cycle": n_hunting > 0, "limit_cycle_share": n_hunting / counts,
+        "n_placements": counts, "n_hunting_placements": n_hunting,
+        "placement_step_rad": q / counts, "first_barrier_rad": cases.barrier_rad,
+        "barrier_rad": barrier[shown]})
+    kind = np.where(any_unstable, UNSTABLE, kind_run[shown])
+    layouts = (PREPARED_METRICS,
+               PREPARED_METRICS + DIVERGED_METRICS + PLACEMENT_METRICS,
+               PREPARED_METRICS + RUN_METRICS + PLACEMENT_METRICS)
+    return CollisionColumns(kind, layouts, out, unstable[starts])
 
 
 def classify_cases(p: ParameterSet, pairs: Sequence[tuple[float, float]], barrier_rad: float,

@@ -10,16 +10,21 @@ the settings, names the metrics and writes the notes. What the defaults find is 
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping, Sequence
+
+import numpy as np
 
 from ..analysis import limitcycle as lc
 from ..analysis.rig import (
+    CollisionArrays,
     CollisionCase,
     limit_cycle_map,
     load_response,
     map_grid,
+    placed_collision_columns,
     placed_collisions,
-    prepare_collision,
+    prepare_collision_arrays,
 )
 from ..analysis.sampled import KICK_FRACTION, stability_limits
 from ..catalog import load_parameters
@@ -29,7 +34,14 @@ from ..design import rules
 from ..errors import UnstableDesignError
 from ..params import ParameterSet
 from ..progress import track
-from .registry import ExperimentResult, Setting, get, register, resolve_cases, scalar_metrics
+from .registry import (
+    ExperimentResult,
+    Setting,
+    get,
+    metric_columns,
+    register,
+    resolve_columns,
+)
 from .settings import UPDATE_RATES, number_list
 
 GROUP = "digital computer"
@@ -89,26 +101,43 @@ def _placement_plan(settings: Mapping) -> tuple[float, int]:
     return lc.PLACEMENT_START_RAD, int(settings["n_placements"])
 
 
-def _collision_specs(params, cases: Sequence[Mapping]) -> list[tuple[CollisionCase, int]]:
-    """The cases of a ``rig-collision`` sweep chunk (``--set`` dicts) as CollisionCases, each
-    with its number of barrier placements."""
+@functools.lru_cache(maxsize=4096)
+def _overridden(base: ParameterSet, overrides: tuple[tuple[str, object], ...]) -> ParameterSet:
+    """``base`` with ``--set`` overrides, built once for every chunk of a sweep."""
+    return base.with_overrides(dict(overrides), source="--set")
+
+
+def _hashable(values: Mapping) -> bool:
+    try:
+        hash(tuple(values.items()))
+    except TypeError:
+        return False
+    return True
+
+
+def _collision_arrays(params, cases: Sequence[Mapping]) -> CollisionArrays:
+    """The cases of a ``rig-collision`` sweep chunk (``--set`` dicts) as arrays: settings
+    parsed once per distinct value, one parameter set per distinct combination of
+    overrides, the barrier plan of :func:`_placement_plan` per case."""
     exp = get("rig-collision")
     base = load_parameters(exp.default_params if params is None else params)
-    sets: dict[tuple, ParameterSet] = {}
-    specs = []
-    for settings, overrides in resolve_cases(exp, cases):
-        key = tuple(sorted((k, repr(v)) for k, v in overrides.items()))
-        if key not in sets:
-            sets[key] = base.with_overrides(overrides, source="--set") if overrides else base
-        p = sets[key]
-        first, n = _placement_plan(settings)
-        specs.append((CollisionCase(p, settings["rate"], p.FG, first, settings["duration_s"],
-                                    settings["settle_fraction"], settings["seed"]), n))
-    return specs
+    resolved = resolve_columns(exp, cases)
+    sets = tuple(_overridden(base, tuple(o.items())) if o and _hashable(o) else
+                 base.with_overrides(o, source="--set") if o else base
+                 for o in resolved.parameter_overrides)
+    barriers, codes = resolved.settings["barrier_rad"]
+    given = np.array([b is not None for b in barriers])[codes]
+    first = np.array([lc.PLACEMENT_START_RAD if b is None else float(b)
+                      for b in barriers])[codes]
+    n = np.where(given, 1, resolved.column("n_placements", np.int64))
+    return CollisionArrays(sets, resolved.parameter_index, resolved.column("rate"), first,
+                           resolved.column("duration_s"), resolved.column("settle_fraction"),
+                           resolved.column("seed", np.int64), n)
 
 
-def collision_batch(params, cases: Sequence[Mapping]) -> list[dict]:
-    """``rig-collision``'s batch hook: a chunk of a sweep through :func:`run_collisions`.
+def collision_batch(params, cases: Sequence[Mapping]) -> dict[str, np.ndarray]:
+    """``rig-collision``'s batch hook: a chunk of a sweep as columns, through
+    :func:`~hydroservo.analysis.rig.placed_collision_columns` (no loop over the cases).
 
     Parameters
     ----------
@@ -119,19 +148,21 @@ def collision_batch(params, cases: Sequence[Mapping]) -> list[dict]:
 
     Returns
     -------
-    list of dict
-        Per case the scalar metrics ``run_experiment("rig-collision", params, case)`` gives;
-        a case whose loop is unstable gets ``error`` (as a per-case sweep records it).
+    dict of str to np.ndarray
+        One column per metric, one entry a case (a columnar chunk of
+        :func:`hydroservo.sweep.run_sweep`): per case the scalar metrics
+        ``run_experiment("rig-collision", params, case)`` gives, and ``error`` for a case
+        whose loop is unstable (as a per-case sweep records it); a column that some cases
+        lack is masked there (``numpy.ma``).
     """
-    specs = _collision_specs(params, cases)
-    return [{"error": res["unstable"]} if res["unstable"] else scalar_metrics(res["metrics"])
-            for res in placed_collisions([c for c, _ in specs], [n for _, n in specs])]
+    got = placed_collision_columns(_collision_arrays(params, cases))
+    layouts = (("error",), *got.layouts[1:])
+    return metric_columns(got.kind, layouts, {**got.values, "error": got.unstable})
 
 
 def _validate_collision_cases(params, cases: Sequence[Mapping]) -> None:
     """Refuse a bad case of a sweep before anything runs (setup only, no simulation)."""
-    for spec, _ in _collision_specs(params, cases):
-        prepare_collision(spec)
+    prepare_collision_arrays(_collision_arrays(params, cases))
 
 
 # ------------------------------------------------------------------ rig-collision

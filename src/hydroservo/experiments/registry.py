@@ -24,7 +24,7 @@ from ..units import parse_value
 __all__ = [
     "SETTING_KINDS", "OVERRIDDEN_PARAMETERS", "Setting", "ExperimentResult", "Experiment",
     "register", "unregister", "get", "experiments", "run_experiment", "resolve_settings",
-    "parameter_keys", "scalar_metrics",
+    "parameter_keys", "scalar_metrics", "ResolvedColumns", "resolve_columns", "metric_columns",
 ]
 
 #: The kinds of :class:`Setting` values.
@@ -437,6 +437,158 @@ def resolve_cases(experiment: Experiment | str, cases: Sequence[Mapping[str, obj
                 params[key] = value
         out.append((settings, params))
     return out
+
+@dataclass(frozen=True)
+class ResolvedColumns:
+    """A sweep's cases resolved as columns (:func:`resolve_columns`).
+
+    Attributes
+    ----------
+    n : int
+        Cases.
+    settings : dict of str to (list, np.ndarray)
+        Per setting of the experiment: its distinct parsed values and, per case, the index
+        of its value (a setting no case gives: its default, index 0 everywhere).
+    parameter_overrides : list of dict
+        The distinct combinations of parameter overrides, in the order they first appear.
+    parameter_index : np.ndarray
+        Per case, the index of its combination.
+    """
+
+    n: int
+    settings: dict[str, tuple[list, np.ndarray]]
+    parameter_overrides: list[dict[str, object]]
+    parameter_index: np.ndarray
+
+    def column(self, name: str, dtype=float) -> np.ndarray:
+        """Setting ``name`` per case, as an array of ``dtype``."""
+        values, codes = self.settings[name]
+        return np.asarray(values, dtype=dtype)[codes]
+
+
+def _factorize(column: list) -> tuple[list, np.ndarray]:
+    """Distinct raw values (in order of first appearance) and each case's index of its value;
+    floats are told apart by their bits (0.0 and -0.0 are two values, as their reprs are)."""
+    if column and all(type(v) is float for v in column):
+        bits = np.array(column, dtype=float).view(np.int64)
+        _, first, inverse = np.unique(bits, return_index=True, return_inverse=True)
+        order = np.argsort(first, kind="stable")
+        rank = np.empty_like(order)
+        rank[order] = np.arange(len(order))
+        return [column[first[k]] for k in order], rank[inverse.ravel()]
+    index: dict = {}
+    distinct: list = []
+    codes = np.empty(len(column), dtype=np.int64)
+    for i, raw in enumerate(column):
+        try:
+            key = (type(raw), raw)
+            hash(key)
+        except TypeError:
+            key = (type(raw), repr(raw))
+        k = index.get(key)
+        if k is None:
+            k = index[key] = len(distinct)
+            distinct.append(raw)
+        codes[i] = k
+    return distinct, codes
+
+
+#: A key a case does not give.
+_ABSENT = object()
+
+
+def resolve_columns(experiment: Experiment | str, cases: Sequence[Mapping[str, object]]
+                    ) -> ResolvedColumns:
+    """:func:`resolve_cases` as columns: each distinct ``(key, value)`` parsed once, the
+    settings as indices into their distinct values, the parameter overrides grouped by
+    distinct combination.
+
+    Raises
+    ------
+    SettingError
+        :func:`resolve_settings`'s error for the first case (and in it the first key) that
+        has a bad key or value, as :func:`resolve_cases` raises it.
+    """
+    exp = get(experiment) if isinstance(experiment, str) else experiment
+    cases = list(cases)
+    n = len(cases)
+    keys = list(dict.fromkeys(k for case in cases[:1] for k in case))
+    if any(len(case) != len(keys) or list(case) != keys for case in cases):
+        keys = list(dict.fromkeys(k for case in cases for k in case))
+    defaults = exp.defaults()
+    settings = {name: ([value], np.zeros(n, dtype=np.int64)) for name, value in
+                defaults.items()}
+    failures = []  # (first case, position of the key in it, error)
+    param_codes = []
+    for key in keys:
+        column = [case.get(key, _ABSENT) for case in cases]
+        distinct, codes = _factorize(column)
+        parsed, is_setting = [], key in defaults
+        for k, raw in enumerate(distinct):
+            if raw is _ABSENT:
+                parsed.append(defaults.get(key))
+                continue
+            try:
+                one, over = resolve_settings(exp, {key: raw})
+            except SettingError as exc:
+                first = int(np.argmax(codes == k))
+                failures.append((first, list(cases[first]).index(key), exc))
+                parsed.append(None)
+                continue
+            parsed.append(one[key] if is_setting else over[key])
+        if is_setting:
+            settings[key] = (parsed, codes)
+        else:
+            absent = [k for k, raw in enumerate(distinct) if raw is _ABSENT]
+            param_codes.append((key, distinct, np.where(np.isin(codes, absent), -1, codes)))
+    if failures:
+        raise min(failures, key=lambda f: f[:2])[2]
+    if param_codes:
+        stacked = np.stack([codes for _, _, codes in param_codes], axis=1)
+        _, first, inverse = np.unique(stacked, axis=0, return_index=True, return_inverse=True)
+        order = np.argsort(first, kind="stable")
+        rank = np.empty_like(order)
+        rank[order] = np.arange(len(order))
+        index = rank[inverse.ravel()]
+        overrides = [{k: cases[first[g]][k] for k in cases[first[g]] if k not in defaults}
+                     for g in order]
+    else:
+        index, overrides = np.zeros(n, dtype=np.int64), [{}]
+    return ResolvedColumns(n, settings, overrides, index)
+
+
+def metric_columns(kind: np.ndarray, layouts: Sequence[Sequence[str]],
+                   values: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """A chunk's metrics as columns, for cases of a few kinds that hold different metrics.
+
+    Parameters
+    ----------
+    kind : np.ndarray of int
+        Per case, its kind (an index into ``layouts``).
+    layouts : sequence of sequence of str
+        Per kind, the metrics its cases hold, in the order a case's dict of metrics would
+        hold them.
+    values : mapping of str to np.ndarray
+        Every metric for every case (what a case of another kind holds there is ignored).
+
+    Returns
+    -------
+    dict of str to np.ndarray
+        The columns in the order a table of the cases' dicts has them (the order of first
+        appearance); a column that some cases do not hold is a ``numpy.ma.MaskedArray``,
+        masked there.
+    """
+    kind = np.asarray(kind)
+    order: list[str] = []
+    for k in sorted({int(k) for k in np.unique(kind)}, key=lambda k: int(np.argmax(kind == k))):
+        order += [name for name in layouts[k] if name not in order]
+    out = {}
+    for name in order:
+        holds = np.isin(kind, [k for k, names in enumerate(layouts) if name in names])
+        column = np.asarray(values[name])
+        out[name] = column if holds.all() else np.ma.MaskedArray(column, mask=~holds)
+    return out
+
 
 def run_experiment(name: str, params: str | os.PathLike | ParameterSet | None = None,
                    overrides: Mapping[str, object] | None = None) -> ExperimentResult:

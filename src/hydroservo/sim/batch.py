@@ -280,7 +280,8 @@ def simulate_batch(model: HybridModel | Sequence[HybridModel | ParameterSet | Sc
                    schedule: list[tuple[float, str, float]] | None = None,
                    method: str = "exact", chunk_size: int | None = None,
                    threads: int | None = None, loop: str = "servo",
-                   on_divergence: str = "flag") -> BatchResult:
+                   on_divergence: str = "flag",
+                   controller_index: np.ndarray | None = None) -> BatchResult:
     """Simulate many cases through the engine's one compiled loop, in parallel.
 
     Each case is exactly what :func:`hydroservo.sim.simulate.simulate` computes for it (the
@@ -333,6 +334,10 @@ def simulate_batch(model: HybridModel | Sequence[HybridModel | ParameterSet | Sc
         mode (which :func:`~hydroservo.sim.simulate.simulate` refuses) is not run and is marked
         in :attr:`BatchResult.unstable` (and ``diverged``). ``"raise"``: raise the error
         ``simulate`` would, naming the first such case.
+    controller_index : np.ndarray of int, optional
+        Per case, the controller it runs (an index into ``controllers``, which then holds
+        the distinct controllers): cases that share a controller are set up from it once
+        (each still starts from its own copy of the memory).
 
     Returns
     -------
@@ -387,7 +392,18 @@ def simulate_batch(model: HybridModel | Sequence[HybridModel | ParameterSet | Sc
     z0s = np.array(z0s, dtype=float, ndmin=2)
     if z0s.shape[0] != n_cases:
         raise ValueError(f"z0s has {z0s.shape[0]} rows for {n_cases} cases")
-    if isinstance(controllers, FeelController) or controllers is None:
+    if controller_index is not None:
+        case_ctrl = np.asarray(controller_index, dtype=np.int64)
+        ctrl_list = list(controllers) if controllers is not None else []
+        if case_ctrl.shape != (n_cases,) or n_cases and not (
+                0 <= case_ctrl.min() and case_ctrl.max() < len(ctrl_list)):
+            raise ValueError(f"controller_index must hold {n_cases} indices into the "
+                             f"{len(ctrl_list)} controllers")
+        if any(c is None for c in ctrl_list):
+            raise ValueError("controllers: with controller_index, give every controller")
+        if any(c.period_s != dt for c in ctrl_list):
+            raise ValueError("the controllers' update rates differ: batch cases of one rate")
+    elif isinstance(controllers, FeelController) or controllers is None:
         ctrl_list = [controllers] * n_cases
     else:
         ctrl_list = list(controllers)
@@ -397,6 +413,8 @@ def simulate_batch(model: HybridModel | Sequence[HybridModel | ParameterSet | Sc
             raise ValueError("controllers: give one for every case or none at all")
         if any(c is not None and c.period_s != dt for c in ctrl_list):
             raise ValueError("the controllers' update rates differ: batch cases of one rate")
+    if controller_index is None:
+        case_ctrl = np.arange(n_cases, dtype=np.int64)
     with_ctrl = n_cases > 0 and ctrl_list[0] is not None
     if with_ctrl and len({len(c.memory) for c in ctrl_list}) > 1:
         raise ValueError("the controllers' FEEL memories differ in length")
@@ -457,7 +475,7 @@ def simulate_batch(model: HybridModel | Sequence[HybridModel | ParameterSet | Sc
                 idx = np.array(members[start:start + size], dtype=np.int64)
                 chunk = _run_chunk(m, idx, z0s, ctrl_list, with_ctrl, noisy, mode, n_steps,
                                    dt, plant, sched, F_row, rec_every, n_rec, method, rows,
-                                   full)
+                                   full, case_ctrl)
                 c_sig, c_z, c_mode, c_zend, c_mend, c_done, c_mem = chunk
                 steps[idx], mode_end[idx], z_end[idx] = c_done, c_mend, c_zend
                 if memory_end is not None:
@@ -533,18 +551,21 @@ def _case_models(model, loop, z0s, controllers):
 
 
 def _run_chunk(model, idx, z0s, ctrl_list, with_ctrl, noisy, mode, n_steps, dt, plant, sched,
-               F_row, rec_every, n_rec, method, rows, full):
+               F_row, rec_every, n_rec, method, rows, full, case_ctrl):
     n = len(idx)
     nz = model.nz
     z0 = np.ascontiguousarray(z0s[idx])
-    m0 = np.array([initial_mode(model, z, mode) for z in z0], dtype=np.int64)
+    m0 = _initial_modes(model, z0, mode)
     if with_ctrl:
-        packed = [controller_arrays(model, ctrl_list[i], n_steps) for i in idx]
-        ctrl_int = np.stack([p[0] for p in packed])
-        ctrl_real = np.stack([p[1] for p in packed])
-        mem = np.stack([p[2] for p in packed])
-        io = np.stack([p[3] for p in packed])
-        noise = np.stack([p[4] for p in packed]) if noisy else packed[0][4][None, :]
+        # each distinct controller packed once, its rows copied to the cases that run it
+        used, pick = np.unique(case_ctrl[idx], return_inverse=True)
+        pick = pick.ravel()
+        packed = [controller_arrays(model, ctrl_list[i], n_steps) for i in used]
+        ctrl_int = np.stack([p[0] for p in packed])[pick]
+        ctrl_real = np.stack([p[1] for p in packed])[pick]
+        mem = np.stack([p[2] for p in packed])[pick]
+        io = np.stack([p[3] for p in packed])[pick]
+        noise = np.stack([p[4] for p in packed])[pick] if noisy else packed[0][4][None, :]
     else:
         ctrl_int, ctrl_real, mem, io, noise = (a[None] for a in controller_arrays(
             model, None, n_steps))
@@ -556,7 +577,8 @@ def _run_chunk(model, idx, z0s, ctrl_list, with_ctrl, noisy, mode, n_steps, dt, 
     z_end = np.zeros((n, nz))
     mode_end = np.zeros(n, dtype=np.int64)
     done = np.zeros(n, dtype=np.int64)
-    controller = controller_kind(ctrl_list[idx[0]]) if with_ctrl else controller_kind(None)
+    controller = controller_kind(ctrl_list[case_ctrl[idx[0]]]) if with_ctrl \
+        else controller_kind(None)
     cases = np.arange(n, dtype=np.int64)
     ctrl_pick = cases if with_ctrl else np.zeros(n, dtype=np.int64)
     noise_pick = cases if noisy else np.zeros(n, dtype=np.int64)
@@ -570,6 +592,19 @@ def _run_chunk(model, idx, z0s, ctrl_list, with_ctrl, noisy, mode, n_steps, dt, 
                    rows, sig_out, full, full_z, full_mode, z_end, mode_end, done)
     return (sig_out, full_z if full else None, full_mode if full else None, z_end, mode_end,
             done, mem if with_ctrl else None)
+
+
+def _initial_modes(model, z0: np.ndarray, mode) -> np.ndarray:
+    """:func:`initial_mode` of each row of ``z0`` (clamping it in place), once per
+    bitwise-distinct row."""
+    if len(z0) < 2:
+        return np.array([initial_mode(model, z, mode) for z in z0], dtype=np.int64)
+    rows = np.ascontiguousarray(z0).view(np.dtype((np.void, z0.dtype.itemsize * z0.shape[1])))
+    _, first, inverse = np.unique(rows.ravel(), return_index=True, return_inverse=True)
+    distinct = z0[first]
+    modes = np.array([initial_mode(model, z, mode) for z in distinct], dtype=np.int64)
+    z0[:] = distinct[inverse.ravel()]
+    return modes[inverse.ravel()]
 
 
 def _metric_arrays(values, n: int) -> dict[str, np.ndarray]:

@@ -1,0 +1,153 @@
+"""Sweeps as columns: a chunk's metrics as arrays give the table its rows give, and
+``rig-collision``'s columnar hook gives the table of ``run_experiment`` case by case."""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from hydroservo import sweep
+from hydroservo.analysis import limitcycle as lc
+from hydroservo.analysis import rig
+from hydroservo.catalog import load_parameters
+from hydroservo.errors import SettingError
+from hydroservo.experiments import get
+from hydroservo.experiments.registry import resolve_cases, resolve_columns, scalar_metrics
+
+
+def _as_rows(columns):
+    def case_fn(chunk, columns=columns):
+        return sweep.chunk_rows({k: v[chunk[0]["i"]:chunk[-1]["i"] + 1]
+                                 for k, v in columns.items()})
+    return case_fn
+
+
+def _as_columns(columns):
+    def case_fn(chunk, columns=columns):
+        return {k: v[chunk[0]["i"]:chunk[-1]["i"] + 1] for k, v in columns.items()}
+    return case_fn
+
+
+def test_columns_give_the_table_their_rows_give():
+    n = 7
+    hole = np.array([False, True, False, False, True, True, False])
+    columns = {
+        "x": np.arange(n) * 0.5,
+        "count": np.arange(n),
+        "gappy_count": np.ma.MaskedArray(np.arange(n), mask=hole),
+        "flag": np.arange(n) % 2 == 0,
+        "gappy_flag": np.ma.MaskedArray(np.arange(n) % 3 == 0, mask=hole),
+        "note": np.ma.MaskedArray(np.array([f"n{i}" for i in range(n)], dtype=object),
+                                  mask=~hole),
+        "i": np.arange(n) * 10,  # named like a case key: result_i
+    }
+    cases = sweep.grid({"i": (0, n - 1, n)})
+    for size in (1, 3, n):
+        by_columns = sweep.run_sweep(_as_columns(columns), cases, chunk_size=size,
+                                     progress=False)
+        by_rows = sweep.run_sweep(_as_rows(columns), cases, chunk_size=size, progress=False)
+        pd.testing.assert_frame_equal(by_columns, by_rows, check_exact=True)
+    assert "result_i" in by_columns and by_columns["gappy_count"].isna().sum() == 3
+
+
+def test_columns_of_the_wrong_length_are_refused():
+    with pytest.raises(ValueError, match="2 rows for chunk 0 of 3"):
+        sweep.run_sweep(lambda chunk: {"y": np.zeros(2)}, sweep.grid({"x": (0, 2, 3)}),
+                        chunk_size=3, progress=False)
+
+
+def test_resolve_columns_raises_what_resolve_cases_raises():
+    exp = get("rig-collision")
+    bad = [{"rate": 0.03, "duration_s": 0.5}, {"rate": 0.03, "duration_s": -1.0},
+           {"rate": -5.0, "duration_s": 0.5}, {"rate": "fast", "duration_s": -1.0}]
+    for cases in (bad, bad[::-1], [bad[0], {"duration_s": 0.5, "rate": -5, "tail": 1}]):
+        with pytest.raises(SettingError) as per_case:
+            resolve_cases(exp, cases)
+        with pytest.raises(SettingError) as columns:
+            resolve_columns(exp, cases)
+        assert str(columns.value) == str(per_case.value)
+
+
+def test_resolve_columns_groups_parameters_by_combination():
+    cases = sweep.grid({"FG": [0.001, 0.002], "rate": [0.03, 0.04], "zH": [1.5, 2.0]})
+    got = resolve_columns("rig-collision", cases)
+    assert got.parameter_overrides == [{"FG": f, "zH": z} for f in (0.001, 0.002)
+                                       for z in (1.5, 2.0)]
+    per_case = resolve_cases("rig-collision", cases)
+    assert [got.parameter_overrides[k] for k in got.parameter_index] == \
+        [over for _, over in per_case]
+    assert got.column("rate").tolist() == [s["rate"] for s, _ in per_case]
+
+
+#: Barriers at which the test makes a run diverge (the linear rig does not diverge by
+#: itself on a 0.3 s collision): a barrier given, and the second of three placements.
+Q = load_parameters("worn-calibrated").interface.rad_per_count
+DIVERGING = (0.0042, lc.PLACEMENT_START_RAD + Q * 1 / 3)
+
+
+def _diverging(real):
+    """simulate_batch, with the runs whose barrier is in DIVERGING stopped half-way."""
+    def simulate_batch(models, t_end, **kw):
+        z0s = kw["z0s"]
+        forced = np.isin(z0s[:, models[0].index("thB")], DIVERGING)
+        metric = kw.pop("metric")
+
+        def wrapped(chunk):
+            chunk.diverged = chunk.diverged | forced[chunk.cases]
+            for name in chunk.signals:
+                chunk.signals[name][forced[chunk.cases], 100:] = np.nan
+            return metric(chunk)
+
+        res = real(models, t_end, metric=wrapped, **kw)
+        res.steps[forced & ~res.unstable] = res.n_steps // 2
+        return res
+    return simulate_batch
+
+
+def _placed_one_by_one(params, cases):
+    """The hook as it was: a CollisionCase per case through placed_collisions, a dict of
+    scalar metrics per case (``error`` for an unstable loop)."""
+    exp = get("rig-collision")
+    base = load_parameters(exp.default_params if params is None else params)
+    specs, counts = [], []
+    for settings, overrides in resolve_cases(exp, cases):
+        p = base.with_overrides(overrides, source="--set") if overrides else base
+        given = settings["barrier_rad"] is not None
+        specs.append(rig.CollisionCase(
+            p, settings["rate"], p.FG,
+            settings["barrier_rad"] if given else lc.PLACEMENT_START_RAD,
+            settings["duration_s"], settings["settle_fraction"], settings["seed"]))
+        counts.append(1 if given else settings["n_placements"])
+    return [{"error": r["unstable"]} if r["unstable"] else scalar_metrics(r["metrics"])
+            for r in rig.placed_collisions(specs, counts)]
+
+
+CASES = sweep.grid({"rate": [0.0324, 0.1], "FG": [0.001, 0.004],
+                    "zH": [1.921, 0.9],  # 0.9: unstable in contact, an error row
+                    "barrier_rad": [DIVERGING[0], 0.005, "none"],
+                    "n_placements": [3], "duration_s": [0.3]})
+
+
+def test_the_columnar_hook_gives_the_per_case_table(monkeypatch):
+    monkeypatch.setattr(rig, "simulate_batch", _diverging(rig.simulate_batch))
+    hook = functools.partial(get("rig-collision").batch, None)
+    columns = sweep.run_sweep(hook, CASES, chunk_size=7, progress=False)
+    one_by_one = sweep.run_sweep(functools.partial(_placed_one_by_one, None), CASES,
+                                 chunk_size=7, progress=False)
+    pd.testing.assert_frame_equal(columns, one_by_one, check_exact=True)
+    assert columns["error"].notna().sum() == 12
+    assert columns["diverged"].eq(True).sum() == 8  # barrier 4.2 mrad, and a placement
+    assert set(columns["result_n_placements"].dropna()) == {1.0, 3.0}
+    # run_experiment refuses a diverged run (its NaN metrics), which a sweep records as
+    # an error; every other case is the experiment's own
+    per_case = sweep.run_sweep(functools.partial(sweep.experiment_chunk, "rig-collision",
+                                                 None, None), CASES, chunk_size=7,
+                               progress=False)
+    ran = columns["diverged"].ne(True).to_numpy()
+    assert per_case["error"][~ran].str.contains("is nan").all()
+    keep = [c for c in per_case.columns if c in columns]
+    pd.testing.assert_frame_equal(columns.loc[ran, keep], per_case.loc[ran, keep],
+                                  check_exact=True)
