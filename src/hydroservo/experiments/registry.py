@@ -524,18 +524,19 @@ def resolve_columns(experiment: Experiment | str, cases: Sequence[Mapping[str, o
         column = [case.get(key, _ABSENT) for case in cases]
         distinct, codes = _factorize(column)
         parsed, is_setting = [], key in defaults
+        known = is_setting or key in parameter_keys()
         for k, raw in enumerate(distinct):
             if raw is _ABSENT:
                 parsed.append(defaults.get(key))
                 continue
             try:
-                one, over = resolve_settings(exp, {key: raw})
+                # what resolve_settings does with the key (and its error for an unknown one)
+                parsed.append(exp.setting(key).parse(raw, exp.name) if is_setting else raw
+                              if known else resolve_settings(exp, {key: raw}))
             except SettingError as exc:
                 first = int(np.argmax(codes == k))
                 failures.append((first, list(cases[first]).index(key), exc))
                 parsed.append(None)
-                continue
-            parsed.append(one[key] if is_setting else over[key])
         if is_setting:
             settings[key] = (parsed, codes)
         else:
