@@ -6,6 +6,7 @@ More in ``docs/cli.md``.
 from __future__ import annotations
 
 import contextlib
+import gc
 import json
 import os
 import sys
@@ -867,6 +868,9 @@ def sweep(
     with user_errors():
         from .sweep import cap_workers, sweep_command
 
+        # The imports leave millions of objects that never become garbage; every full
+        # collection during the sweep (its arrays and tables) would walk them all again.
+        gc.freeze()
         check_output(out, "--out")
         compiling_notice()
         workers, capped = cap_workers(workers)
