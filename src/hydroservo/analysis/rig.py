@@ -561,6 +561,12 @@ def placed_collision_columns(cases: CollisionArrays) -> CollisionColumns:
         As :func:`placed_collisions`.
     """
     n = len(cases)
+    layouts = (PREPARED_METRICS,
+               PREPARED_METRICS + DIVERGED_METRICS + PLACEMENT_METRICS,
+               PREPARED_METRICS + RUN_METRICS + PLACEMENT_METRICS)
+    if n == 0:
+        return CollisionColumns(np.zeros(0, dtype=np.int64), layouts,
+                                {k: np.zeros(0) for k in layouts[2]}, np.zeros(0, object))
     counts = np.asarray(cases.n_placements, dtype=np.int64)
     starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
     case_of = np.repeat(np.arange(n), counts)
@@ -657,11 +663,11 @@ def placed_collision_columns(cases: CollisionArrays) -> CollisionColumns:
     values["note"] = note
     # the verdict over each case's placements, and the placement shown: the first that
     # diverged, else the first that hunts, else the first
-    big = int(counts.max()) if n else 0
-    n_hunting = np.add.reduceat(cycling.astype(np.int64), starts) if n else counts
-    first_div = _segment_first(diverged, local, starts, big) if n else counts
-    first_hunt = _segment_first(cycling, local, starts, big) if n else counts
-    any_unstable = np.maximum.reduceat(kind_run == UNSTABLE, starts) if n else counts > 0
+    big = int(counts.max())
+    n_hunting = np.add.reduceat(cycling.astype(np.int64), starts)
+    first_div = _segment_first(diverged, local, starts, big)
+    first_hunt = _segment_first(cycling, local, starts, big)
+    any_unstable = np.maximum.reduceat(kind_run == UNSTABLE, starts)
     # an unstable case shows its first placement's set-up (as placed_collisions)
     shown = starts + np.where(any_unstable | (first_div >= big) & (first_hunt >= big), 0,
                               np.where(first_div < big, first_div, first_hunt))
@@ -672,9 +678,6 @@ def placed_collision_columns(cases: CollisionArrays) -> CollisionColumns:
         "placement_step_rad": q / counts, "first_barrier_rad": cases.barrier_rad,
         "barrier_rad": barrier[shown]})
     kind = np.where(any_unstable, UNSTABLE, kind_run[shown])
-    layouts = (PREPARED_METRICS,
-               PREPARED_METRICS + DIVERGED_METRICS + PLACEMENT_METRICS,
-               PREPARED_METRICS + RUN_METRICS + PLACEMENT_METRICS)
     return CollisionColumns(kind, layouts, out, unstable[starts])
 
 
