@@ -546,7 +546,8 @@ def sweep_command(experiment: str, grid_args: Sequence[str], workers: int | None
     ----------
     experiment : str
         A registered experiment. If it declares a batch hook (an attribute ``batch``:
-        ``batch(params, cases) -> list[dict]``, the cases with ``overrides`` merged in),
+        ``batch(params, cases) -> list[dict]`` or columns (see :func:`run_sweep`), the
+        cases with ``overrides`` merged in),
         whole chunks go to it; otherwise each case runs through
         :func:`hydroservo.experiments.run_experiment` (:func:`experiment_chunk`).
     grid_args : sequence of str

@@ -210,8 +210,10 @@ class Experiment:
         Whether ``hydroservo report`` runs it.
     batch : callable or None, optional
         ``batch(params, cases) -> list[dict]``: a whole chunk of a sweep at once (each case
-        a dict of ``--set`` values, the result one dict of scalar metrics per case). Without
-        it ``hydroservo sweep`` runs the cases one by one through :func:`run_experiment`.
+        a dict of ``--set`` values, the result one dict of scalar metrics per case, or the
+        same as columns: a mapping of metric to an array, masked where a case lacks it;
+        :func:`metric_columns`). Without it ``hydroservo sweep`` runs the cases one by one
+        through :func:`run_experiment`.
     validate_batch : callable or None, optional
         ``validate_batch(params, cases)``: refuses a bad case of a sweep before anything
         runs (setup only, no simulation).
