@@ -93,7 +93,7 @@ def adc_count(force_lb, lb_per_count, offset_counts, bits):
     reference simulation and the static analyses alike.
     """
     count = math.floor(force_lb / lb_per_count + offset_counts + 0.5)
-    top = 2 ** (bits - 1)
+    top = 1 << (bits - 1)  # 2 ** (bits - 1); numba's integer power is a loop
     return int(min(max(count, -top), top - 1))
 
 

@@ -190,6 +190,75 @@ def _matvec_mode(E, m, z, out):
 
 
 @numba.njit(cache=True)
+def transposed_transitions(E):
+    """The transitions ``E`` ``(modes, nz, nz)`` laid out for :func:`_matvec_blocks`: one
+    flat array, each mode's matrix transposed, its rows padded to ``width`` (a multiple of
+    four): ``flat[(m nz + c) width + r] = E[m, r, c]``."""
+    n_m, nz, _ = E.shape
+    width = (nz + 3) // 4 * 4
+    flat = np.zeros(n_m * nz * width)
+    for m in range(n_m):
+        for c in range(nz):
+            for r in range(nz):
+                flat[(m * nz + c) * width + r] = E[m, r, c]
+    return flat, width
+
+
+@numba.njit(cache=True, inline="always")
+def _matvec_blocks(ET, width, m, z, out):
+    """``out[:nz] = E[m] z`` from :func:`transposed_transitions` (``out`` has ``width``).
+
+    Eight (then four) rows at a time, their coefficients of one column adjacent in
+    memory; each row is still summed over ``c`` in order from +0.0, so the result is
+    bitwise the plain loop's (:func:`_matvec_mode`). The offsets are unsigned: numba
+    checks every signed index for wrap-around, which here cost a third of the matvec.
+    """
+    one = numba.uint64(1)
+    nz = numba.uint64(z.shape[0])
+    step = numba.uint64(width)
+    base = numba.uint64(m) * nz * step
+    r = numba.uint64(0)
+    while r + numba.uint64(8) <= step:
+        a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = 0.0
+        off = base + r
+        for c in range(nz):
+            zc = z[c]
+            a0 += ET[off] * zc
+            a1 += ET[off + one] * zc
+            a2 += ET[off + numba.uint64(2)] * zc
+            a3 += ET[off + numba.uint64(3)] * zc
+            a4 += ET[off + numba.uint64(4)] * zc
+            a5 += ET[off + numba.uint64(5)] * zc
+            a6 += ET[off + numba.uint64(6)] * zc
+            a7 += ET[off + numba.uint64(7)] * zc
+            off += step
+        out[r] = a0
+        out[r + one] = a1
+        out[r + numba.uint64(2)] = a2
+        out[r + numba.uint64(3)] = a3
+        out[r + numba.uint64(4)] = a4
+        out[r + numba.uint64(5)] = a5
+        out[r + numba.uint64(6)] = a6
+        out[r + numba.uint64(7)] = a7
+        r += numba.uint64(8)
+    while r < step:
+        a0 = a1 = a2 = a3 = 0.0
+        off = base + r
+        for c in range(nz):
+            zc = z[c]
+            a0 += ET[off] * zc
+            a1 += ET[off + one] * zc
+            a2 += ET[off + numba.uint64(2)] * zc
+            a3 += ET[off + numba.uint64(3)] * zc
+            off += step
+        out[r] = a0
+        out[r + one] = a1
+        out[r + numba.uint64(2)] = a2
+        out[r + numba.uint64(3)] = a3
+        r += numba.uint64(4)
+
+
+@numba.njit(cache=True)
 def _first_root(coef, length, scale):
     """First tau in (0, length] where the polynomial turns >= 0 after being < 0; -1 if none."""
     n = 64
@@ -369,36 +438,59 @@ def settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value):
     return mode
 
 
+@numba.njit(cache=True)
+def nonzero_terms(rows):
+    """The non-zero coefficients of each row of ``rows`` ``(modes, k, nz)``, packed:
+    ``(count, column, value)``, ``count[m, j]`` terms of row ``(m, j)`` at
+    ``column[m, j, :count]`` (in increasing order) with ``value[m, j, :count]``.
+
+    A sum over these terms is bitwise the sum over the whole row, in the same order, for
+    a finite ``z`` (``docs/engine.md``): a zero coefficient's term is a signed zero, and a
+    sum started at +0.0 that adds a signed zero keeps its bits.
+    """
+    n_m, n_k, nz = rows.shape
+    count = np.zeros((n_m, n_k), dtype=np.int64)
+    column = np.zeros((n_m, n_k, nz), dtype=np.int64)
+    value = np.zeros((n_m, n_k, nz))
+    for m in range(n_m):
+        for k in range(n_k):
+            n = 0
+            for c in range(nz):
+                if rows[m, k, c] != 0.0:
+                    column[m, k, n] = c
+                    value[m, k, n] = rows[m, k, c]
+                    n += 1
+            count[m, k] = n
+    return count, column, value
+
+
+@numba.njit(cache=True, inline="always")
+def _terms_dot(terms, m, k, z):
+    """``rows[m, k] . z`` over the row's non-zero terms (:func:`nonzero_terms`)."""
+    count, column, value = terms
+    acc = 0.0
+    for j in range(count[m, k]):
+        acc += value[m, k, j] * z[column[m, k, j]]
+    return acc
+
+
 @numba.njit(cache=True, inline="always")
 def _guard_rows(G, GM, m, n, z, g, dg, scale):
     """Value, slope and magnitude (the tolerance's scale) of mode ``m``'s ``n`` guards at
-    ``z``: ``g = G z``, ``dg = G M z``, ``scale = sum |G_c z_c|``, each summed in the order
-    :func:`_guard_fires` and :func:`settle_mode` sum them (so the values are the same)."""
-    k = 0
-    while k + 2 <= n:  # two guards at a time: six independent sums (see _matvec_mode)
-        a0 = b0 = s0 = a1 = b1 = s1 = 0.0
-        for c in range(z.shape[0]):
-            zc = z[c]
-            p0 = G[m, k, c] * zc
-            p1 = G[m, k + 1, c] * zc
-            a0 += p0
-            b0 += GM[m, k, c] * zc
-            s0 += abs(p0)
-            a1 += p1
-            b1 += GM[m, k + 1, c] * zc
-            s1 += abs(p1)
-        g[k], dg[k], scale[k] = a0, b0, s0
-        g[k + 1], dg[k + 1], scale[k + 1] = a1, b1, s1
-        k += 2
-    if k < n:
-        a0 = b0 = s0 = 0.0
-        for c in range(z.shape[0]):
-            zc = z[c]
-            p0 = G[m, k, c] * zc
-            a0 += p0
-            b0 += GM[m, k, c] * zc
-            s0 += abs(p0)
-        g[k], dg[k], scale[k] = a0, b0, s0
+    ``z``: ``g = G z``, ``dg = G M z``, ``scale = sum |G_c z_c|``, from the rows' non-zero
+    terms (``G``, ``GM``: :func:`nonzero_terms` of the guard and slope rows), summed in the
+    order :func:`_guard_fires` and :func:`settle_mode` sum them: the values are bitwise
+    theirs (``docs/engine.md``)."""
+    g_count, g_column, g_value = G
+    for k in range(n):
+        a = s = 0.0
+        for j in range(g_count[m, k]):
+            p = g_value[m, k, j] * z[g_column[m, k, j]]
+            a += p
+            s += abs(p)
+        g[k] = a
+        dg[k] = _terms_dot(GM, m, k, z)
+        scale[k] = s
 
 
 @numba.njit(cache=True, inline="always")
@@ -426,18 +518,18 @@ CONTROLLER_FEEL2 = 2
 
 
 @numba.njit(cache=True)
-def _settle_written(z, mode, linear, known, G, GM, n_g, g_target, g_clamp, g_value, g0, dg0,
-                    s0):
+def _settle_written(z, mode, linear, known, G, G_terms, GM_terms, n_g, g_target, g_clamp,
+                    g_value, g0, dg0, s0):
     """The mode after the controller wrote ``z`` (as the FEEL branch settles it), and
     whether ``g0, dg0, s0`` hold the guards of that mode at ``z``."""
     if linear:
         if not known:
-            _guard_rows(G, GM, mode, n_g[mode], z, g0, dg0, s0)
+            _guard_rows(G_terms, GM_terms, mode, n_g[mode], z, g0, dg0, s0)
             known = True
         for j in range(n_g[mode]):
             if g0[j] > 1e-12 * s0[j]:
-                return _settle_known(z, mode, G, GM, n_g, g_target, g_clamp, g_value, g0,
-                                     dg0, s0), True
+                return _settle_known(z, mode, G_terms, GM_terms, n_g, g_target, g_clamp,
+                                     g_value, g0, dg0, s0), True
         return mode, True
     return settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value), known
 
@@ -502,7 +594,12 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
     max_g = G.shape[1]
     g0, dg0, s0 = np.empty(max_g), np.empty(max_g), np.empty(max_g)
     g1, dg1, s1 = np.empty(max_g), np.empty(max_g), np.empty(max_g)
-    z1 = np.empty(nz)
+    ET, width = transposed_transitions(Estep)
+    z1 = np.zeros(width)
+    # The guard rows by their non-zero terms: the servo's guards read two or three states
+    # each, so the checks cost a few products instead of two dense rows (bitwise the same).
+    G_terms, GM_terms = nonzero_terms(G), nonzero_terms(GM)
+    F_terms = nonzero_terms(F_row.reshape((F_row.shape[0], 1, nz)))  # the A/D's force row
     known = False  # g0, dg0, s0 hold the guards of `mode` at `z`
     h_step = h / n_sub * n_sub  # the span the guard checks use (as _advance_linear's)
     thc = ctrl_int[0]
@@ -517,6 +614,7 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
                 thc_read = True
     q = 0
     n_rec = 0
+    rec_next = 0  # the next step recorded (a counter, not k % rec_every: a division a step)
     pending = 0.0  # D/A value computed, applied one update later (computation delay)
     for k in range(n_steps + 1):
         jumped = False
@@ -528,9 +626,7 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
             known = False
             mode = settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value)
         if kind == CONTROLLER_FEEL:
-            force = 0.0
-            for c in range(nz):
-                force += F_row[mode, c] * z[c]
+            force = _terms_dot(F_terms, mode, 0, z)
             value = feel_update(mem, io, force, k * h, noise[k], ctrl_int, ctrl_real)
             if ctrl_int[6] > 0:
                 written = pending
@@ -542,36 +638,37 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
                 known = False
             if linear:
                 if not known:
-                    _guard_rows(G, GM, mode, n_g[mode], z, g0, dg0, s0)
+                    _guard_rows(G_terms, GM_terms, mode, n_g[mode], z, g0, dg0, s0)
                     known = True
                 inside = True  # the common case, checked here: a call costs its arrays'
                 for j in range(n_g[mode]):  # reference counts
                     if g0[j] > 1e-12 * s0[j]:
                         inside = False
                 if not inside:
-                    mode = _settle_known(z, mode, G, GM, n_g, g_target, g_clamp, g_value, g0,
-                                         dg0, s0)
+                    mode = _settle_known(z, mode, G_terms, GM_terms, n_g, g_target, g_clamp,
+                                         g_value, g0, dg0, s0)
             else:
                 mode = settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value)
         elif kind == CONTROLLER_FEEL2:
             if feel2_engine_update(mem, io, z, mode, k, k * h, noise[k], F_row, ctrl_int,
                                    ctrl_real) or thc_read:
                 known = False
-            mode, known = _settle_written(z, mode, linear, known, G, GM, n_g, g_target,
-                                          g_clamp, g_value, g0, dg0, s0)
-        if rec_every > 0 and k % rec_every == 0 and n_rec < rec_z.shape[0]:
+            mode, known = _settle_written(z, mode, linear, known, G, G_terms, GM_terms, n_g,
+                                          g_target, g_clamp, g_value, g0, dg0, s0)
+        if rec_every > 0 and k == rec_next and n_rec < rec_z.shape[0]:
             for c in range(nz):
                 rec_z[n_rec, c] = z[c]
             rec_mode[n_rec] = mode
             n_rec += 1
+            rec_next += rec_every
         if k == n_steps:
             break
         if linear:
             if not known:
-                _guard_rows(G, GM, mode, n_g[mode], z, g0, dg0, s0)
-            _matvec_mode(Estep, mode, z, z1)
+                _guard_rows(G_terms, GM_terms, mode, n_g[mode], z, g0, dg0, s0)
+            _matvec_blocks(ET, width, mode, z, z1)
             n = n_g[mode]
-            _guard_rows(G, GM, mode, n, z1, g1, dg1, s1)
+            _guard_rows(G_terms, GM_terms, mode, n, z1, g1, dg1, s1)
             fired = False
             for j in range(n):
                 if _crossing(g0[j], g1[j], dg0[j], dg1[j], s0[j], h_step):
