@@ -473,7 +473,8 @@ def simulate_batch(model: HybridModel | Sequence[HybridModel | ParameterSet | Sc
                                       c_done < n_steps, c_mem)
                     metric_parts.append((idx, _metric_arrays(metric(view), len(idx))))
     finally:
-        numba.set_num_threads(saved_threads)
+        if threads is not None:
+            numba.set_num_threads(saved_threads)
 
     if on_divergence == "raise" and np.any(steps < n_steps):
         first = int(np.argmax(steps < n_steps))
@@ -540,11 +541,8 @@ def _run_chunk(model, idx, z0s, ctrl_list, with_ctrl, noisy, mode, n_steps, dt, 
     m0 = np.array([initial_mode(model, z, mode) for z in z0], dtype=np.int64)
     if with_ctrl:
         packed = [controller_arrays(model, ctrl_list[i], n_steps) for i in idx]
-        ctrl_int = np.stack([p[0] for p in packed])
-        ctrl_real = np.stack([p[1] for p in packed])
-        mem = np.stack([p[2] for p in packed])
-        io = np.stack([p[3] for p in packed])
-        noise = np.stack([p[4] for p in packed]) if noisy else packed[0][4][None, :]
+        ctrl_int, ctrl_real, mem, io = (_stacked([p[j] for p in packed]) for j in range(4))
+        noise = _stacked([p[4] for p in packed]) if noisy else packed[0][4][None, :]
     else:
         ctrl_int, ctrl_real, mem, io, noise = (a[None] for a in controller_arrays(
             model, None, n_steps))
@@ -570,6 +568,12 @@ def _run_chunk(model, idx, z0s, ctrl_list, with_ctrl, noisy, mode, n_steps, dt, 
                    rows, sig_out, full, full_z, full_mode, z_end, mode_end, done)
     return (sig_out, full_z if full else None, full_mode if full else None, z_end, mode_end,
             done, mem if with_ctrl else None)
+
+
+def _stacked(arrays: list[np.ndarray]) -> np.ndarray:
+    """``np.stack(arrays)``; one array as a view (a one-case batch's set-up was a third of
+    simulate's cost: the arrays are fresh, the kernel may write them)."""
+    return arrays[0][None] if len(arrays) == 1 else np.stack(arrays)
 
 
 def _metric_arrays(values, n: int) -> dict[str, np.ndarray]:

@@ -119,6 +119,13 @@ class HybridModel:
             self._tables[key] = (step, sub, n_sub)
         return self._tables[key]
 
+    def cached(self, key, build):
+        """``build()``, computed once per model and ``key`` (what the engine derives from
+        the model for a step: :func:`hydroservo.sim.simulate.kernel_arguments`)."""
+        if key not in self._tables:
+            self._tables[key] = build()
+        return self._tables[key]
+
     @property
     def guard_slopes(self) -> np.ndarray:
         """Rows ``G M`` per mode: a guard's time derivative is ``guard_slopes . z``."""

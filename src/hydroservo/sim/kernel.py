@@ -450,7 +450,7 @@ def nonzero_terms(rows):
     """
     n_m, n_k, nz = rows.shape
     count = np.zeros((n_m, n_k), dtype=np.int64)
-    column = np.zeros((n_m, n_k, nz), dtype=np.int64)
+    column = np.zeros((n_m, n_k, nz), dtype=np.uint64)  # unsigned: no wrap-around test
     value = np.zeros((n_m, n_k, nz))
     for m in range(n_m):
         for k in range(n_k):
@@ -595,6 +595,7 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
     g0, dg0, s0 = np.empty(max_g), np.empty(max_g), np.empty(max_g)
     g1, dg1, s1 = np.empty(max_g), np.empty(max_g), np.empty(max_g)
     ET, width = transposed_transitions(Estep)
+    unz = numba.uint64(nz)  # unsigned loop indices: numba tests signed ones for wrap-around
     z1 = np.zeros(width)
     # The guard rows by their non-zero terms: the servo's guards read two or three states
     # each, so the checks cost a few products instead of two dense rows (bitwise the same).
@@ -656,7 +657,7 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
             mode, known = _settle_written(z, mode, linear, known, G, G_terms, GM_terms, n_g,
                                           g_target, g_clamp, g_value, g0, dg0, s0)
         if rec_every > 0 and k == rec_next and n_rec < rec_z.shape[0]:
-            for c in range(nz):
+            for c in range(unz):
                 rec_z[n_rec, c] = z[c]
             rec_mode[n_rec] = mode
             n_rec += 1
@@ -679,7 +680,7 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
                                        GM, n_g, g_target, g_clamp, g_value, work)
                 known = False
             else:
-                for c in range(nz):
+                for c in range(unz):
                     z[c] = z1[c]
                 g0, g1 = g1, g0
                 dg0, dg1 = dg1, dg0
@@ -691,7 +692,7 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
                                 nl_b, nl_c, law, phys_idx, phys_par, work)
             if physics and servo_violation(z, phys_idx, phys_par):
                 return k + 1, mode, n_rec
-        for c in range(nz):
+        for c in range(unz):
             if not abs(z[c]) < DIVERGED:
                 return k + 1, mode, n_rec
     return n_steps, mode, n_rec

@@ -305,6 +305,26 @@ def kernel_arguments(model: HybridModel, dt: float, schedule=None,
         The force output row of every mode (what the controller's A/D converts).
     """
     model.check_stable()
+    # Built once per model and step (a run's set-up was a tenth of a 0.5 s run's time); the
+    # kernel only reads these arrays.
+    plant, F_row = model.cached(("kernel arguments", round(dt, 15), rk4_step_s),
+                                lambda: _plant_arrays(model, dt, rk4_step_s))
+    if not schedule:
+        return plant, NO_SCHEDULE, F_row
+    events = sorted(schedule, key=lambda e: e[0])
+    sched = (np.array([int(round(t / dt)) for t, _, _ in events], dtype=np.int64),
+             np.array([model.index(name) for _, name, _ in events], dtype=np.int64),
+             np.array([v for _, _, v in events], dtype=float))
+    return plant, sched, F_row
+
+
+#: The schedule of a run without one (``sched_step, sched_index, sched_value``).
+NO_SCHEDULE = (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0))
+
+
+def _plant_arrays(model: HybridModel, dt: float, rk4_step_s: float | None
+                  ) -> tuple[tuple, np.ndarray]:
+    """The plant group of :func:`kernel_arguments` and the force rows, for one step."""
     Estep, Esub, n_sub = model.tables(dt)
     if rk4_step_s is not None:
         n_rk = max(1, round(dt / rk4_step_s))
@@ -319,11 +339,7 @@ def kernel_arguments(model: HybridModel, dt: float, schedule=None,
              model.guard_slopes, model.n_guards, model.guard_target, model.guard_clamp,
              model.guard_value, model.nl_b, model.nl_c, np.array(model.nl_law, dtype=float),
              model.phys_idx, model.phys_par)
-    events = sorted(schedule or [], key=lambda e: e[0])
-    sched = (np.array([int(round(t / dt)) for t, _, _ in events], dtype=np.int64),
-             np.array([model.index(name) for _, name, _ in events], dtype=np.int64),
-             np.array([v for _, _, v in events], dtype=float))
-    return plant, sched, model.output_rows("F").copy()
+    return plant, model.output_rows("F").copy()
 
 
 def controller_arrays(model: HybridModel, controller: FeelController | None, n_steps: int
