@@ -208,39 +208,16 @@ def transposed_transitions(E):
 def _matvec_blocks(ET, width, m, z, out):
     """``out[:nz] = E[m] z`` from :func:`transposed_transitions` (``out`` has ``width``).
 
-    Eight (then four) rows at a time, their coefficients of one column adjacent in
-    memory; each row is still summed over ``c`` in order from +0.0, so the result is
-    bitwise the plain loop's (:func:`_matvec_mode`). The offsets are unsigned: numba
-    checks every signed index for wrap-around, which here cost a third of the matvec.
+    Four rows at a time, their coefficients of one column adjacent in memory; each row is
+    still summed over ``c`` in order from +0.0, so the result is bitwise the plain loop's
+    (:func:`_matvec_mode`). The offsets are unsigned: numba tests every signed index for
+    wrap-around, which here cost a third of the matvec (``docs/engine.md``).
     """
-    one = numba.uint64(1)
+    one, two, three = numba.uint64(1), numba.uint64(2), numba.uint64(3)
     nz = numba.uint64(z.shape[0])
     step = numba.uint64(width)
     base = numba.uint64(m) * nz * step
     r = numba.uint64(0)
-    while r + numba.uint64(8) <= step:
-        a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = 0.0
-        off = base + r
-        for c in range(nz):
-            zc = z[c]
-            a0 += ET[off] * zc
-            a1 += ET[off + one] * zc
-            a2 += ET[off + numba.uint64(2)] * zc
-            a3 += ET[off + numba.uint64(3)] * zc
-            a4 += ET[off + numba.uint64(4)] * zc
-            a5 += ET[off + numba.uint64(5)] * zc
-            a6 += ET[off + numba.uint64(6)] * zc
-            a7 += ET[off + numba.uint64(7)] * zc
-            off += step
-        out[r] = a0
-        out[r + one] = a1
-        out[r + numba.uint64(2)] = a2
-        out[r + numba.uint64(3)] = a3
-        out[r + numba.uint64(4)] = a4
-        out[r + numba.uint64(5)] = a5
-        out[r + numba.uint64(6)] = a6
-        out[r + numba.uint64(7)] = a7
-        r += numba.uint64(8)
     while r < step:
         a0 = a1 = a2 = a3 = 0.0
         off = base + r
@@ -248,13 +225,13 @@ def _matvec_blocks(ET, width, m, z, out):
             zc = z[c]
             a0 += ET[off] * zc
             a1 += ET[off + one] * zc
-            a2 += ET[off + numba.uint64(2)] * zc
-            a3 += ET[off + numba.uint64(3)] * zc
+            a2 += ET[off + two] * zc
+            a3 += ET[off + three] * zc
             off += step
         out[r] = a0
         out[r + one] = a1
-        out[r + numba.uint64(2)] = a2
-        out[r + numba.uint64(3)] = a3
+        out[r + two] = a2
+        out[r + three] = a3
         r += numba.uint64(4)
 
 
