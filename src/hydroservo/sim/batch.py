@@ -491,7 +491,8 @@ def simulate_batch(model: HybridModel | Sequence[HybridModel | ParameterSet | Sc
                                       c_done < n_steps, c_mem)
                     metric_parts.append((idx, _metric_arrays(metric(view), len(idx))))
     finally:
-        numba.set_num_threads(saved_threads)
+        if threads is not None:
+            numba.set_num_threads(saved_threads)
 
     if on_divergence == "raise" and np.any(steps < n_steps):
         first = int(np.argmax(steps < n_steps))
@@ -561,11 +562,9 @@ def _run_chunk(model, idx, z0s, ctrl_list, with_ctrl, noisy, mode, n_steps, dt, 
         used, pick = np.unique(case_ctrl[idx], return_inverse=True)
         pick = pick.ravel()
         packed = [controller_arrays(model, ctrl_list[i], n_steps) for i in used]
-        ctrl_int = np.stack([p[0] for p in packed])[pick]
-        ctrl_real = np.stack([p[1] for p in packed])[pick]
-        mem = np.stack([p[2] for p in packed])[pick]
-        io = np.stack([p[3] for p in packed])[pick]
-        noise = np.stack([p[4] for p in packed])[pick] if noisy else packed[0][4][None, :]
+        ctrl_int, ctrl_real, mem, io = (_gathered([p[j] for p in packed], pick)
+                                        for j in range(4))
+        noise = _gathered([p[4] for p in packed], pick) if noisy else packed[0][4][None, :]
     else:
         ctrl_int, ctrl_real, mem, io, noise = (a[None] for a in controller_arrays(
             model, None, n_steps))
@@ -605,6 +604,13 @@ def _initial_modes(model, z0: np.ndarray, mode) -> np.ndarray:
     modes = np.array([initial_mode(model, z, mode) for z in distinct], dtype=np.int64)
     z0[:] = distinct[inverse.ravel()]
     return modes[inverse.ravel()]
+
+
+def _gathered(arrays: list[np.ndarray], pick: np.ndarray) -> np.ndarray:
+    """``np.stack(arrays)[pick]``; a one-case chunk's one array as a view (a one-case
+    batch's set-up was a third of simulate's cost: the arrays are fresh, the kernel may
+    write them)."""
+    return arrays[0][None] if len(pick) == 1 else np.stack(arrays)[pick]
 
 
 def _metric_arrays(values, n: int) -> dict[str, np.ndarray]:
