@@ -68,6 +68,7 @@ Analysis
     amplitude_response -- describing functions of th/thc against command amplitude.
     rule_predicts_limit_cycle -- the thesis's 2-LSB rule.
     limit_cycle_verdict -- can a setting limit-cycle? some barrier placement hunts.
+    limit_cycle_verdicts -- the same rule for many cases at once, from their counts.
     calibrate -- fit a parameter to yes/no limit-cycle runs by maximum likelihood.
     read_observations -- the rig's runs (settings, limit cycle seen) from CSV or TOML.
     calibration_table -- the calibration runs A-E of the thesis as observations.
@@ -169,6 +170,7 @@ _HOMES = {
     "detect_limit_cycle": "analysis.limitcycle",
     "rule_predicts_limit_cycle": "analysis.limitcycle",
     "limit_cycle_verdict": "analysis.limitcycle",
+    "limit_cycle_verdicts": "analysis.limitcycle",
     "calibrate": "analysis.calibration", "read_observations": "analysis.calibration",
     "calibration_table": "analysis.calibration", "retune": "design.retune",
     "parameters_toml": "catalog",

@@ -654,11 +654,37 @@ def limit_cycle_verdict(hunting) -> PlacementVerdict:
     PlacementVerdict
     """
     h = np.asarray(hunting, dtype=bool).ravel()
-    if h.size == 0:
-        raise ValueError("limit_cycle_verdict needs at least one placement")
     n_hunting = int(h.sum())
-    return PlacementVerdict(n_hunting > 0, n_hunting / h.size, int(h.size), n_hunting,
+    limit_cycle, share = limit_cycle_verdicts(n_hunting, h.size)
+    return PlacementVerdict(bool(limit_cycle), float(share), int(h.size), n_hunting,
                             1.0 / h.size)
+
+
+def limit_cycle_verdicts(n_hunting, n_placements) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`limit_cycle_verdict`'s rule for many cases at once, from their counts.
+
+    Parameters
+    ----------
+    n_hunting, n_placements : array_like of int
+        Per case, the placements that hunt and the placements run.
+
+    Returns
+    -------
+    limit_cycle : numpy.ndarray of bool
+        Some placement hunts.
+    share : numpy.ndarray of float
+        The share of placements that hunt.
+
+    Raises
+    ------
+    ValueError
+        If a case has no placement.
+    """
+    n_hunting = np.asarray(n_hunting, dtype=np.int64)
+    n = np.asarray(n_placements, dtype=np.int64)
+    if np.any(n < 1):
+        raise ValueError("limit_cycle_verdict needs at least one placement")
+    return n_hunting > 0, n_hunting / n
 
 
 def hum_window(p: ParameterSet, interface: RigInterface) -> int:

@@ -50,6 +50,7 @@ from .limitcycle import (
     hum_window,
     limit_cycle_fraction,
     limit_cycle_verdict,
+    limit_cycle_verdicts,
     rule_predicts_limit_cycle,
     static_map_prediction,
 )
@@ -568,6 +569,8 @@ def placed_collision_columns(cases: CollisionArrays) -> CollisionColumns:
         return CollisionColumns(np.zeros(0, dtype=np.int64), layouts,
                                 {k: np.zeros(0) for k in layouts[2]}, np.zeros(0, object))
     counts = np.asarray(cases.n_placements, dtype=np.int64)
+    if np.any(counts < 1):  # the segment reductions below need one placement a case
+        raise ValueError("limit_cycle_verdict needs at least one placement")
     starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
     case_of = np.repeat(np.arange(n), counts)
     local = np.arange(len(case_of)) - starts[case_of]
@@ -672,8 +675,9 @@ def placed_collision_columns(cases: CollisionArrays) -> CollisionColumns:
     shown = starts + np.where(any_unstable | (first_div >= big) & (first_hunt >= big), 0,
                               np.where(first_div < big, first_div, first_hunt))
     out = {key: v[shown] for key, v in values.items()}
+    limit_cycle, share = limit_cycle_verdicts(n_hunting, counts)
     out.update({
-        "limit_cycle": n_hunting > 0, "limit_cycle_share": n_hunting / counts,
+        "limit_cycle": limit_cycle, "limit_cycle_share": share,
         "n_placements": counts, "n_hunting_placements": n_hunting,
         "placement_step_rad": q / counts, "first_barrier_rad": cases.barrier_rad,
         "barrier_rad": barrier[shown]})

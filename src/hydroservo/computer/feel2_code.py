@@ -476,7 +476,9 @@ def run_feel2_on_pdp9(memory: np.ndarray, ext: np.ndarray, adrb_words, pos_words
     program = assemble_feel2(read_shift, force_shift, shftp)
     base = program.address("COMRAT")
     ext_base = program.address(feel2.EXT_NAMES[0])
-    assert base - ext_base == feel2.N_EXT  # the two tables adjoin: one dump
+    if base - ext_base != feel2.N_EXT:  # the two tables adjoin: one dump reads both
+        raise simh9.EmulatorError(f"FEEL2's tables do not adjoin in core (FEEL's at "
+                                  f"{base:o}, FEEL2's at {ext_base:o})")
     loops = bool(int(ext[feel2.MODE]) & feel2.SW_LOOPS)
     n = len(adrb_words)
     core = {base + i: int(w) for i, w in enumerate(np.asarray(memory)[: feel.N_VARIABLES])}

@@ -89,8 +89,8 @@ def plot_update_rate_stability(result: ExperimentResult):
 
 def plot_software_loop_stability(result: ExperimentResult):
     """The largest stable PG and TG factors and the bandwidth of the all-software servo
-    against the update rate, sampled-data and through the engine, the analog loops
-    dashed, and the update rate that matches the analog bandwidth."""
+    against the update rate, sampled-data (solid) and through the engine (dashed), the
+    analog loops dotted, and the update rate that matches the analog bandwidth."""
     m = result.metrics
     rates = _floats(m["update_rates_hz"])
     fig = Figure(figsize=(7.5, 7.0), layout="constrained")

@@ -610,7 +610,14 @@ def _gathered(arrays: list[np.ndarray], pick: np.ndarray) -> np.ndarray:
     """``np.stack(arrays)[pick]``; a one-case chunk's one array as a view (a one-case
     batch's set-up was a third of simulate's cost: the arrays are fresh, the kernel may
     write them)."""
-    return arrays[0][None] if len(pick) == 1 else np.stack(arrays)[pick]
+    if len(pick) == 1:
+        return arrays[0][None]
+    stacked = np.stack(arrays)
+    # every case its own controller, in order (a sweep without shared controllers): the
+    # stack is already the chunk's, no second copy
+    if len(arrays) == len(pick) and np.array_equal(pick, np.arange(len(pick))):
+        return stacked
+    return stacked[pick]
 
 
 def _metric_arrays(values, n: int) -> dict[str, np.ndarray]:

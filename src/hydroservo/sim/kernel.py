@@ -156,8 +156,8 @@ def _guard_fires(G, S, m, k, z0, z1, s0, s1, h):
     return _crossing(g0, g1, dg0, dg1, scale, h)
 
 
-# Inlined into run_steps (as FEEL's cycle is): a call with array arguments costs their
-# reference counts, every step (docs/engine.md).
+# Inlined into _advance_linear; run_steps' own matvec is _matvec_blocks (the transposed
+# layout, docs/engine.md).
 @numba.njit(cache=True, inline="always")
 def _matvec_mode(E, m, z, out):
     """out = E[m] z, indexing E directly (no view).
