@@ -17,6 +17,7 @@ Model (python-control named blocks)
     position_loop_open -- the open position loop of the PG root locus.
     fg1_loop_open -- the open direct-force loop of the FG1 root locus.
     fg_loop_open -- the open computer force loop of the FG root locus.
+    loop_matrices -- a loop's matrices and signal names, from the on-disk cache when it has them.
 
 Design (gains by stated rules)
     gross_design -- TG by the breakaway rule, PG by the dominant damping.
@@ -87,6 +88,7 @@ Experiments, figures
 
 Set-up
     numba_cache_dir -- where the compiled engine is cached (``hydroservo warmup`` fills it).
+    model_cache_dir -- where the loops' matrices are cached (HYDROSERVO_MODEL_CACHE; None: off).
 
 ``hydroservo.experiments.experiments()`` lists the experiments.
 """
@@ -99,6 +101,7 @@ import os
 import sys
 from pathlib import Path
 
+from .caches import user_cache_dir
 from .version import __version__ as __version__
 
 
@@ -114,13 +117,7 @@ def numba_cache_dir() -> Path:
     given = os.environ.get("NUMBA_CACHE_DIR")
     if given:
         return Path(given)
-    if sys.platform == "win32":
-        base = Path(os.environ.get("LOCALAPPDATA") or Path.home() / "AppData" / "Local")
-    elif sys.platform == "darwin":
-        base = Path.home() / "Library" / "Caches"
-    else:
-        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-    return base / "hydroservo" / f"numba-{__version__}-{_compiled_sources_digest()}"
+    return user_cache_dir() / f"numba-{__version__}-{_compiled_sources_digest()}"
 
 
 def _compiled_sources_digest() -> str:
@@ -149,6 +146,7 @@ _HOMES = {
     "Feel2Controller": "sim.faults", "Fault": "sim.faults", "fault_scenario": "sim.campaign",
     "rate_loop_open": "model.loops", "position_loop_open": "model.loops",
     "fg1_loop_open": "model.loops", "fg_loop_open": "model.loops",
+    "loop_matrices": "model.loops", "model_cache_dir": "caches",
     "gross_design": "design.rules", "rate_gain": "design.rules",
     "position_gain": "design.rules", "direct_force_gain": "design.rules",
     "computer_force_gain": "design.rules", "worn_seal": "design.rules",

@@ -913,8 +913,7 @@ def _print_sweep_summary(table, grid: Sequence[str], out_path: Path | None) -> N
         for message, count in groups.items():
             first = message.split(": ")[0] if len(message) > 70 else message
             out.print(Text(f"  {count} x {first[:70]}" + ("..." if len(first) > 70 else "")))
-    flags = [c for c in table.columns if c not in swept and table[c].dropna().map(
-        lambda v: isinstance(v, bool)).all() and table[c].notna().any()]
+    flags = [c for c in table.columns if c not in swept and _is_flag(table[c])]
     for col in flags[:4]:
         yes = int(table[col].fillna(False).astype(bool).sum())
         out.print(Text(f"  {col}: {yes} yes, {int(table[col].notna().sum()) - yes} no"))
@@ -928,6 +927,19 @@ def _print_sweep_summary(table, grid: Sequence[str], out_path: Path | None) -> N
         out.print(Text(f"the whole table ({n} rows, {len(table.columns)} columns): {out_path}"))
     else:
         out.print(Text("the whole table: --out FILE.parquet|.csv, or --json"))
+
+
+def _is_flag(column) -> bool:
+    """A yes/no column of a sweep's table: it holds a value, and every value it holds is a
+    bool. Decided by the dtype where that settles it (a bool array holds only bools, a
+    number array none), else value by value."""
+    kind = column.dtype.kind
+    if kind == "b":
+        return len(column) > 0
+    if kind in "iufcmM":
+        return False
+    held = column.dropna()
+    return len(held) > 0 and all(isinstance(v, bool) for v in held)
 
 
 # --------------------------------------------------------------------------- calibrate
@@ -1162,17 +1174,23 @@ def warmup() -> None:
     """Compile the simulation engine into numba's cache (once after install).
 
     Later runs load it from the cache (in the user's cache folder, or NUMBA_CACHE_DIR).
+    It also files the loops' matrices of the built-in parameter sets in the user's cache
+    folder (or HYDROSERVO_MODEL_CACHE), so that a run needs no python-control to build them.
 
     Examples:
 
     * `hydroservo warmup`
     """
     with user_errors():
-        from .analysis.rig import warmup_steps
-        from .catalog import load_parameters
+        from .analysis.rig import loop_cache_steps, warmup_steps
+        from .caches import MODEL_CACHE_ENV, model_cache_dir
+        from .catalog import BUILTIN_SETS, load_parameters
         from .progress import progress_bar
 
-        steps = warmup_steps(load_parameters("worn"))
+        folder = model_cache_dir()
+
+        steps = warmup_steps(load_parameters("worn")) + loop_cache_steps(
+            {name: load_parameters(name) for name in BUILTIN_SETS})
         with progress_bar("step") as bar:
             task = bar.add_task("compiling", total=len(steps))
             for label, call in steps:
@@ -1180,6 +1198,8 @@ def warmup() -> None:
                 call()
                 bar.advance(task)
     typer.echo(f"engine compiled and cached in {os.environ.get('NUMBA_CACHE_DIR')}")
+    typer.echo(f"loop matrices cached in {folder}" if folder is not None else
+               f"loop matrices not cached ({MODEL_CACHE_ENV}=off)")
 
 
 def main() -> None:

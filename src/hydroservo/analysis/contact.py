@@ -10,11 +10,14 @@ import math
 from collections.abc import Callable, Sequence
 from typing import NamedTuple
 
-import control as ct
 import numpy as np
-import scipy.optimize
+
+# scipy loads its submodules when first read (scipy.optimize.brentq): importing the
+# package alone costs nothing here (docs/sweeps.md).
+import scipy
 
 from ..errors import SimulationDivergedError, UnstableDesignError
+from ..lazy import lazy_import
 from ..model.control_laws import ForceLaw
 from ..model.loops import fine_loop
 from ..params import ParameterSet
@@ -23,6 +26,10 @@ from ..sim.simulate import Scenario, Simulation, simulate
 from .poles import contact_poles, least_damped_pair, min_damping, track_contact_mode
 from .response import contact_metrics, ringing_hz, settling_time, time_to_reach
 from .statics import static_contact_stiffness, static_force
+
+# python-control runs only inside functions: imported when first used (a sweep
+# reads its loops from the matrix cache and never needs it; docs/sweeps.md).
+ct = lazy_import("control")
 
 __all__ = ["FG1Failures", "FG1Sweep", "FailureRun", "IAEOptimum", "KCSweep", "collision_study",
            "damping_plateau", "exceeds_pressure_limit", "failure_outcome", "failure_study",

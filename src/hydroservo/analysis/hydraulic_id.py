@@ -10,7 +10,10 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-import scipy.optimize
+
+# scipy loads its submodules when first read (scipy.optimize.brentq): importing the
+# package alone costs nothing here (docs/sweeps.md).
+import scipy
 
 from ..errors import PhysicalRangeError, ResultError, UnstableDesignError
 from ..model.loops import servo_loop

@@ -11,8 +11,10 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.optimize
-import scipy.stats
+
+# scipy loads its submodules when first read (scipy.optimize.brentq): importing the
+# package alone costs nothing here (docs/sweeps.md).
+import scipy
 
 from ..computer.interface import INTERFACE_KEYS
 from ..errors import (

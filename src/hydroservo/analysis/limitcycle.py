@@ -229,12 +229,13 @@ def detect_limit_cycle(t, force, contact_time: float, settle_fraction: float = 0
 
 
 @numba.njit(cache=True)
-def _hum_average(force, n):
-    """The force averaged over ``n`` samples (the first sample repeated before the start)."""
+def _hum_average(force, n, first=0):
+    """The force averaged over ``n`` samples (the first sample repeated before the start),
+    from sample ``first`` on (before it, the force as it is)."""
     if n <= 1:
         return force
-    out = np.empty_like(force)
-    for i in range(force.shape[0]):
+    out = force.copy()
+    for i in range(first, force.shape[0]):
         acc = 0.0
         for j in range(i - n + 1, i + 1):
             acc += force[j] if j >= 0 else force[0]
@@ -252,9 +253,16 @@ def _collision_core(t, F, contact, thc, th, settle_fraction, tol, n_avg, rad_per
             first = k
             break
     contact_time = t[first] if first >= 0 else np.nan
+    # The detector reads the averaged force only in its window after the transient (or
+    # the last sample, without contact): average from a sample before the window's start,
+    # each sample by the same sum as over the whole record.
+    needed = n - 1
+    if np.isfinite(contact_time) and contact_time < t[n - 1]:
+        needed = min(needed, np.searchsorted(
+            t, contact_time + settle_fraction * (t[n - 1] - contact_time)))
     (n_window, cycling, amp, pp, amp_rad, period, mean, decaying, start,
-     creeping) = _detect_core(t, _hum_average(F, n_avg), th, True, contact_time,
-                              settle_fraction, tol, MIN_CYCLES)
+     creeping) = _detect_core(t, _hum_average(F, n_avg, max(needed - 1, 0)), th, True,
+                              contact_time, settle_fraction, tol, MIN_CYCLES)
     out_f[_F_CONTACT] = contact_time
     out_f[_F_AMP] = amp
     out_f[_F_PP] = pp

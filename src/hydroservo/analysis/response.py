@@ -10,8 +10,13 @@ from __future__ import annotations
 
 import math
 
-import control as ct
 import numpy as np
+
+from ..lazy import lazy_import
+
+# python-control runs only inside functions: imported when first used (a sweep
+# reads its loops from the matrix cache and never needs it; docs/sweeps.md).
+ct = lazy_import("control")
 
 __all__ = [
     "step_metrics",

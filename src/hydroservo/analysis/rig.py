@@ -13,7 +13,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -31,9 +31,11 @@ from ..computer.scaling import (
     shift_for_fg,
 )
 from ..errors import SettingError, UnstableDesignError
+from ..model.loops import ENGINE_LOOPS
 from ..params import ParameterSet
 from ..sim import scenarios
 from ..sim.batch import simulate_batch
+from ..sim.hybrid import build_model
 from ..sim.scenarios import servo_params
 from ..sim.simulate import Simulation, simulate
 from .limitcycle import (
@@ -57,7 +59,7 @@ from .limitcycle import (
 from .statics import static_contact_stiffness
 
 __all__ = ["CollisionArrays", "CollisionColumns", "CollisionCase", "LimitCycleMap",
-           "LoadResponse", "classify_case", "classify_cases",
+           "LoadResponse", "classify_case", "classify_cases", "loop_cache_steps",
            "collision_case", "limit_cycle_map", "load_response", "map_grid",
            "placed_collision_columns", "placed_collisions", "prepare_collision",
            "prepare_collision_arrays", "run_collisions", "warmup_steps"]
@@ -1041,6 +1043,25 @@ def load_response(p: ParameterSet, load_lb: float, load_on_s: float, duration_s:
 
 
 # ------------------------------------------------------------------ compiling ahead
+
+
+def loop_cache_steps(sets: Mapping[str, ParameterSet]) -> list[tuple[str, Callable[[], object]]]:
+    """What ``hydroservo warmup`` runs to file the loops of parameter sets in the matrix
+    cache (:func:`hydroservo.model.loops.loop_matrices`): (label, call) pairs, one a set.
+
+    Per set: the models the engine builds for it (the servo, valve and fine loops, free and
+    in contact, of the set and of its analog servo under the computer, FG at 0) and the
+    static contact stiffness the digital rig's rule reads.
+    """
+    def cache(p: ParameterSet) -> None:
+        servo = servo_params(p)
+        for q in dict.fromkeys((p, servo)):
+            for loop in ENGINE_LOOPS:
+                build_model(q, loop)
+        static_contact_stiffness(servo)
+
+    return [(f"loops of {name!r} (matrix cache)", functools.partial(cache, p))
+            for name, p in sets.items()]
 
 
 def warmup_steps(p: ParameterSet) -> list[tuple[str, Callable[[], object]]]:

@@ -7,11 +7,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import control as ct
 import numpy as np
-from scipy.optimize import brentq, linear_sum_assignment
 
+# scipy loads its submodules when first read (scipy.optimize.brentq): importing the
+# package alone costs nothing here (docs/sweeps.md).
+import scipy
+
+from ..lazy import lazy_import
 from .poles import damping_ratio, dominant_poles, frequency_scale
+
+# python-control runs only inside functions: imported when first used (a sweep
+# reads its loops from the matrix cache and never needs it; docs/sweeps.md).
+ct = lazy_import("control")
 
 __all__ = [
     "RootLocusData",
@@ -121,7 +128,7 @@ def _sort_branches(rows):
     for i in range(1, out.shape[0]):
         prev = out[i - 1]
         cost = np.abs(prev[:, None] - out[i][None, :])
-        _, cols = linear_sum_assignment(cost)
+        _, cols = scipy.optimize.linear_sum_assignment(cost)
         out[i] = out[i][cols]
     return out
 
@@ -568,7 +575,7 @@ def gain_for_damping(L, zeta, gain_range=None, *, which="smallest", cancel_tol=N
             continue
         if ks is not None and grid[i] < ks < grid[i + 1]:
             continue
-        k = brentq(f, grid[i], grid[i + 1], xtol=1e-14 * grid[i], rtol=1e-12)
+        k = scipy.optimize.brentq(f, grid[i], grid[i + 1], xtol=1e-14 * grid[i], rtol=1e-12)
         if abs(f(k)) <= 1e-6:
             found.append(k)
     if vals.size and vals[-1] == 0:
@@ -644,7 +651,8 @@ def max_stable_gain(L, gain_range=None, *, num=400):
                 return float(ks)  # poles leave through infinity
             if vals[i + 1] < 0:
                 return float(grid[i + 1])  # on the axis to within rounding
-            return float(brentq(f, grid[i], grid[i + 1], xtol=1e-14 * grid[i], rtol=1e-12))
+            return float(scipy.optimize.brentq(f, grid[i], grid[i + 1], xtol=1e-14 * grid[i],
+                                               rtol=1e-12))
     return np.inf
 
 

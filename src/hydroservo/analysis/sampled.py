@@ -5,13 +5,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import control as ct
 import numpy as np
 
 from ..computer.feel2_interface import SuccessorInterface
 from ..computer.interface import FeelController, RigInterface
 from ..computer.scaling import feel_memory, feel_response, shftp_for_update_rate, shift_for_fg
 from ..errors import ParameterError, SettingError, SimulationDivergedError
+from ..lazy import lazy_import
 from ..model.control_laws import rate_feedback
 from ..model.loops import fg_loop_open, servo_loop, valve_loop
 from ..model.plant import NO_BARRIER_RAD
@@ -24,6 +24,10 @@ from ..sim.simulate import Scenario, simulate
 from .response import position_response
 from .rootlocus import max_stable_gain
 from .statics import static_contact_stiffness
+
+# python-control runs only inside functions: imported when first used (a sweep
+# reads its loops from the matrix cache and never needs it; docs/sweeps.md).
+ct = lazy_import("control")
 
 __all__ = ["KICK_FRACTION", "StabilityLimits", "digital_stable", "max_stable_fg_digital",
            "sampled_max_stable_fg", "stability_limits"]

@@ -5,12 +5,16 @@ from __future__ import annotations
 import functools
 import math
 
-import control as ct
 import numpy as np
 
+from ..lazy import lazy_import
 from ..model.control_laws import ForceLaw
-from ..model.loops import servo_loop
+from ..model.loops import loop_matrices
 from ..params import ParameterSet
+
+# python-control runs only inside functions: imported when first used (a sweep
+# reads its loops from the matrix cache and never needs it; docs/sweeps.md).
+ct = lazy_import("control")
 
 __all__ = ["droop_lead_rad", "droop_rad_per_lb", "static_contact_stiffness", "static_force"]
 
@@ -31,10 +35,9 @@ def static_contact_stiffness(p: ParameterSet) -> float:
     -------
     float
     """
-    sys = servo_loop(p, contact=True)
-    A, B, C, D = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
-    dc = D - C @ np.linalg.solve(A, B)
-    return float(dc[sys.output_labels.index("F"), sys.input_labels.index("thc")])
+    sys = loop_matrices(p, "servo", contact=True)
+    dc = sys.D - sys.C @ np.linalg.solve(sys.A, sys.B)
+    return float(dc[sys.outputs.index("F"), sys.inputs.index("thc")])
 
 
 def droop_lead_rad(p: ParameterSet, force_lb: float) -> float:

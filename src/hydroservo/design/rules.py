@@ -9,7 +9,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.optimize
+
+# scipy loads its submodules when first read (scipy.optimize.brentq): importing the
+# package alone costs nothing here (docs/sweeps.md).
+import scipy
 
 from ..analysis import poles as pl
 from ..analysis import rootlocus as rl

@@ -12,9 +12,11 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
-import control as ct
 import numpy as np
-import scipy.optimize
+
+# scipy loads its submodules when first read (scipy.optimize.brentq): importing the
+# package alone costs nothing here (docs/sweeps.md).
+import scipy
 
 from ..analysis import poles as pl
 from ..analysis import rootlocus as rl
@@ -22,6 +24,7 @@ from ..analysis.poles import hydraulic_poles, min_damping, stability_degree
 from ..analysis.response import position_response, step_metrics
 from ..analysis.statics import droop_rad_per_lb
 from ..errors import UnstableDesignError
+from ..lazy import lazy_import
 from ..model import loops
 from ..model.control_laws import position_controller, rate_feedback
 from ..model.plant import actuator, servovalve
@@ -29,6 +32,10 @@ from ..params import ParameterSet
 from ..sim import scenarios
 from ..sim.simulate import simulate
 from . import rules
+
+# python-control runs only inside functions: imported when first used (a sweep
+# reads its loops from the matrix cache and never needs it; docs/sweeps.md).
+ct = lazy_import("control")
 
 #: Frequencies of the strategies' and the tachometer study's responses, Hz.
 STRATEGY_F_HZ = np.logspace(-1, np.log10(50.0), 500)

@@ -10,12 +10,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import control as ct
 import numba
 import numpy as np
 
 from ..errors import SettingError
+from ..lazy import lazy_import
 from ..params import ParameterSet
+
+# python-control runs only inside functions: imported when first used (a sweep
+# reads its loops from the matrix cache and never needs it; docs/sweeps.md).
+ct = lazy_import("control")
 
 
 def rate_feedback(p: ParameterSet, TG: float | None = None) -> ct.StateSpace:

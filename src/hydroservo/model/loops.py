@@ -8,12 +8,17 @@ from __future__ import annotations
 import functools
 import warnings
 
-import control as ct
 import numpy as np
 
+from ..lazy import lazy_import
 from ..params import ParameterSet
 from .control_laws import computer_model, position_controller, rate_feedback
+from .matrix_cache import LoopMatrices, cached_loop
 from .plant import actuator, force_sensor, servovalve
+
+# python-control runs only inside functions: imported when first used (a sweep
+# reads its loops from the matrix cache and never needs it; docs/sweeps.md).
+ct = lazy_import("control")
 
 _SERVO_OUTPUTS = ["th", "th_dot", "dP", "F", "i", "xs", "iv"]
 
@@ -173,3 +178,34 @@ def fg_loop_open(p: ParameterSet) -> ct.StateSpace:
                 states="iF", name="update_lag")
     return connect(_blocks(p, True) + [lag, integrator], ["v"], ["iF"], "fg_loop_open",
                     ignore=["thB", "F_load"])
+
+
+#: The loops the engine builds its models from, by name (:func:`loop_matrices`).
+ENGINE_LOOPS = {"servo": servo_loop, "valve": valve_loop, "fine": fine_loop}
+
+
+@functools.lru_cache(maxsize=256)
+def loop_matrices(p: ParameterSet, loop: str = "servo", contact: bool = False) -> LoopMatrices:
+    """The matrices and signal names of :func:`servo_loop`, :func:`valve_loop` or
+    :func:`fine_loop`, from the cache on disk when an earlier run built them.
+
+    The engine's models and the static stiffness read these, so a run that only simulates
+    (a sweep) never imports python-control once the cache holds its loops
+    (:mod:`hydroservo.model.matrix_cache`; ``hydroservo warmup`` fills it for the built-in
+    sets).
+
+    Parameters
+    ----------
+    p : ParameterSet
+    loop : {"servo", "valve", "fine"}
+    contact : bool
+        Whether the sensor is against the barrier.
+
+    Returns
+    -------
+    LoopMatrices
+        Bitwise the matrices of the python-control loop.
+    """
+    if loop not in ENGINE_LOOPS:
+        raise ValueError(f"loop must be one of {', '.join(ENGINE_LOOPS)}, not {loop!r}")
+    return cached_loop(p, loop, bool(contact), ENGINE_LOOPS[loop])

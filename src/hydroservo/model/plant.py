@@ -5,10 +5,14 @@ More in ``docs/plant.md``.
 
 from __future__ import annotations
 
-import control as ct
 import numpy as np
 
+from ..lazy import lazy_import
 from ..params import ParameterSet
+
+# python-control runs only inside functions: imported when first used (a sweep
+# reads its loops from the matrix cache and never needs it; docs/sweeps.md).
+ct = lazy_import("control")
 
 #: Barrier angle that stands for "no barrier": far beyond any angle the arm can reach, rad.
 NO_BARRIER_RAD = 1e3

@@ -15,7 +15,8 @@ import scipy.linalg
 from ..computer.interface import DEFAULT_INTERFACE, RigInterface
 from ..errors import SettingError, UnstableDesignError
 from ..model.control_laws import ForceLaw
-from ..model.loops import fine_loop, servo_loop, valve_loop
+from ..model.loops import loop_matrices
+from ..model.matrix_cache import cached_arrays
 from ..model.physics import PhysicsCoefficients, physics_coefficients
 from ..params import ParameterSet
 from .servo import PHYSICS_STATES, VANE_STATES, empty_physics
@@ -114,9 +115,13 @@ class HybridModel:
         key = round(h, 15)
         if key not in self._tables:
             n_sub = max(1, 2 ** math.ceil(math.log2(max(h * self.norm / SUBSTEP_NORM, 1.0))))
-            step = np.stack([scipy.linalg.expm(m * h) for m in self.M])
-            sub = np.stack([scipy.linalg.expm(m * (h / n_sub)) for m in self.M])
-            self._tables[key] = (step, sub, n_sub)
+            got = cached_arrays(
+                "transitions", {"M": self.M, "h": h, "n_sub": n_sub},
+                lambda: {"step": np.stack([scipy.linalg.expm(m * h) for m in self.M]),
+                         "sub": np.stack([scipy.linalg.expm(m * (h / n_sub))
+                                          for m in self.M])},
+                {"step": self.M.shape, "sub": self.M.shape})
+            self._tables[key] = (got["step"], got["sub"], n_sub)
         return self._tables[key]
 
     def cached(self, key, build):
@@ -267,6 +272,23 @@ def build_model(p: ParameterSet, loop: str = "servo", breakaway_lb: float | None
     return _built(q, loop, breakaway_lb, force_law, allow_unstable)
 
 
+def _balanced(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per mode the diagonal balancing of ``M`` (scipy's, no permutation) and the balanced
+    matrix ``M s / s^T``; the scales from the cache when the same ``M`` gave them before."""
+    def scales():
+        out = np.ones(M.shape[:2])
+        for k in range(M.shape[0]):
+            _, (s, _perm) = scipy.linalg.matrix_balance(M[k], permute=False, separate=True)
+            out[k] = s
+        return {"scale": out}
+
+    scale = cached_arrays("balancing", {"M": M}, scales, {"scale": M.shape[:2]})["scale"]
+    Mb = np.empty_like(M)
+    for k in range(M.shape[0]):
+        Mb[k] = M[k] * scale[k][None, :] / scale[k][:, None]
+    return scale, Mb
+
+
 @functools.lru_cache(maxsize=64)
 def _nonlinear(p: ParameterSet, loop: str, breakaway_lb: float | None,
                force_law: ForceLaw | None) -> HybridModel:
@@ -306,12 +328,7 @@ def _nonlinear(p: ParameterSet, loop: str, breakaway_lb: float | None,
         pressures[:, row, n] = 1.0
         pressures[:, row, -1] = mid
     C = np.concatenate([C, pressures], axis=1)
-    scale = np.ones((len(base.modes), nz))
-    Mb = np.empty_like(M)
-    for k in range(len(base.modes)):
-        _, (s, _perm) = scipy.linalg.matrix_balance(M[k], permute=False, separate=True)
-        scale[k] = s
-        Mb[k] = M[k] * s[None, :] / s[:, None]
+    scale, Mb = _balanced(M)
     names = states + base.inputs
     idx = np.array([names.index(name) for name in PHYSICS_STATES + added[1:]],
                    dtype=np.int64)
@@ -332,12 +349,10 @@ def _nonlinear(p: ParameterSet, loop: str, breakaway_lb: float | None,
 def _built(p: ParameterSet, loop: str, breakaway_lb: float | None, force_law: ForceLaw | None,
            allow_unstable: bool) -> HybridModel:
     """:func:`build_model`, cached on its arguments in one order (equal sets share one)."""
-    build = {"servo": servo_loop, "fine": fine_loop, "valve": valve_loop}[loop]
-    systems = {c: build(p, contact=bool(c == CONTACT)) for c in (FREE, CONTACT)}
+    systems = {c: loop_matrices(p, loop, contact=bool(c == CONTACT)) for c in (FREE, CONTACT)}
     base = systems[FREE]
-    states = tuple(base.state_labels)
-    inputs = tuple(base.input_labels)
-    outputs = tuple(base.output_labels) + ("i_cmd",)
+    states, inputs = base.states, base.inputs
+    outputs = base.outputs + ("i_cmd",)
     n, m = len(states), len(inputs)
     nz = n + m + 1
     one = nz - 1
@@ -442,12 +457,7 @@ def _built(p: ParameterSet, loop: str, breakaway_lb: float | None, force_law: Fo
                math.inf if force_law.limit_lb is None else force_law.limit_lb, p.FG)
 
     M = np.stack(Ms)
-    scale = np.ones((len(modes), nz))
-    Mb = np.empty_like(M)
-    for k in range(len(modes)):
-        _, (s, _perm) = scipy.linalg.matrix_balance(M[k], permute=False, separate=True)
-        scale[k] = s
-        Mb[k] = M[k] * s[None, :] / s[:, None]
+    scale, Mb = _balanced(M)
     norm = float(max(np.abs(mb).sum(axis=0).max() for mb in Mb))
     return HybridModel(states, inputs, outputs, modes, M, np.stack(Cs), guards, n_guards,
                        target, clamp, value, nl_b, nl_c, law, scale, Mb, norm, params=p,

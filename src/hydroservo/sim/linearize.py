@@ -5,13 +5,17 @@
 
 from __future__ import annotations
 
-import control as ct
 import numpy as np
 
+from ..lazy import lazy_import
 from ..model.physics import physics_coefficients
 from ..model.plant import actuator, servovalve
 from ..params import ParameterSet
 from .kernel import plant_rhs
+
+# python-control runs only inside functions: imported when first used (a sweep
+# reads its loops from the matrix cache and never needs it; docs/sweeps.md).
+ct = lazy_import("control")
 
 __all__ = ["PLANT_INPUTS", "PLANT_STATES", "linearize_physics"]
 
