@@ -24,8 +24,7 @@ def report():
     lazy = {name: type(sys.modules[name]) is not types.ModuleType
             for name in ("control",) if name in sys.modules}
     print(json.dumps({"loaded": sorted(m for m in NOT if m in sys.modules), "lazy": lazy}))
-NOT = %r
-""" % (NOT_ON_A_SWEEP,)
+NOT = """ + repr(NOT_ON_A_SWEEP) + "\n"
 
 
 def _run(code: str, env: dict | None = None) -> dict:
