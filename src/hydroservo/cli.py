@@ -839,6 +839,23 @@ def report(
         raise typer.Exit(1)
 
 
+@contextlib.contextmanager
+def collections_off() -> Iterator[None]:
+    """The garbage collector off inside the block (on again after it).
+
+    A sweep's imports leave millions of objects that never become garbage: collections while
+    they load (a fifth of the start-up, measured) and during the sweep (its arrays and
+    tables) would walk them all again, and the sweep makes next to no cyclic garbage.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
 @app.command()
 def sweep(
     name: NameArgument,
@@ -876,11 +893,9 @@ def sweep(
     * `hydroservo sweep collision-accommodation --grid FG=0.002:0.02:10 --workers 2 --out fg.csv`
     * `hydroservo sweep worn-collision --grid zH=1.3:2.5:13 --scheduler tcp://scheduler:8786`
     """
-    with user_errors():
+    with collections_off(), user_errors():
         from .sweep import cap_workers, sweep_command
 
-        # The imports leave millions of objects that never become garbage; every full
-        # collection during the sweep (its arrays and tables) would walk them all again.
         gc.freeze()
         check_output(out, "--out")
         compiling_notice()

@@ -193,8 +193,8 @@ _writes = 0
 
 def prune(folder: Path, keep: int = MAX_CACHE_FILES) -> int:
     """Remove the least recently used cache files of ``folder`` when it holds more than
-    ``keep``, down to three quarters of it; how many went (0 when a file cannot be
-    removed: another process may be pruning too)."""
+    ``keep``, down to three quarters of ``keep``; returns how many it removed (a file that
+    another process removed first is not counted)."""
     try:
         files = [(e.stat().st_mtime, e.path) for e in os.scandir(folder)
                  if e.name.endswith(".npz")]
