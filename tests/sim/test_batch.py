@@ -10,7 +10,7 @@ import pytest
 from hydroservo.catalog import NOMINAL, WORN_AS_READ
 from hydroservo.computer import feel
 from hydroservo.computer.interface import DEFAULT_INTERFACE, FeelController
-from hydroservo.errors import SimulationDivergedError, UnstableDesignError
+from hydroservo.errors import SettingError, SimulationDivergedError, UnstableDesignError
 from hydroservo.sim.batch import BatchChunk, signal_rows, simulate_batch
 from hydroservo.sim.hybrid import CONTACT, build_model
 from hydroservo.sim.simulate import simulate
@@ -198,3 +198,11 @@ def test_signal_rows_pseudo_signals(rig):
         assert rows[0, k] @ z == (1.0 if mode.contact == CONTACT else 0.0)
         assert rows[1, k] @ z == k
         assert rows[2, k] @ z == 0.3
+
+
+def test_a_batch_of_models_with_different_state_counts_names_them():
+    servo, fine = build_model(NOMINAL, "servo"), build_model(NOMINAL, "fine")
+    assert servo.nz != fine.nz
+    with pytest.raises(SettingError, match=r"case 0: nz = \d+ \(servo loop.*case 2: nz = "
+                                           r"\d+ \(fine loop"):
+        simulate_batch([servo, servo, fine], 0.01, dt=1e-3)

@@ -17,10 +17,15 @@ import numba
 import numpy as np
 
 from ..computer.interface import FeelController
-from ..errors import PhysicalRangeError, SimulationDivergedError, UnstableDesignError
+from ..errors import (
+    PhysicalRangeError,
+    SettingError,
+    SimulationDivergedError,
+    UnstableDesignError,
+)
 from ..params import ParameterSet
 from .hybrid import CONTACT, HybridModel, Mode, build_model
-from .kernel import run_steps
+from .kernel import nonzero_terms, run_steps
 from .servo import servo_violation
 from .simulate import (
     Scenario,
@@ -49,59 +54,55 @@ _LAUNCH = threading.Lock()
 @numba.njit(cache=True)
 def _run_case(i, z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int, ctrl_real, mem,
               io, noise, ctrl_pick, noise_pick, F_row, rec_every, n_rec, use_rk4, sig_rows,
-              sig_out, keep_full, full_z, full_mode, z_end, mode_end, done):
-    """Run ``run_steps`` for case ``i``, reducing its trace to ``sig_rows``.
+              sig_count, sig_column, sig_value, sig_out, keep_full, full_z, full_mode, z_end,
+              mode_end, done):
+    """Run ``run_steps`` for case ``i``, recording the signals ``sig_rows`` as it goes.
 
     ``z0s[i]``, ``m0s[i]``, the controller rows ``ctrl_pick[i]`` of ``ctrl_int`` ... ``io``
     and the noise row ``noise_pick[i]``. ``sig_out[s, i, r]`` is signal ``s`` (row
-    ``sig_rows[s, mode]``) at record ``r``; records after a divergence keep the caller's
-    fill value.
+    ``sig_rows[s, mode]``, its non-zero terms ``sig_count``, ``sig_column``,
+    ``sig_value``: :func:`~hydroservo.sim.kernel.nonzero_terms`) at record ``r``, which
+    ``run_steps`` writes; records after a divergence keep the caller's fill value.
     """
     nz = z0s.shape[1]
-    n_sig = sig_rows.shape[0]
     ci = ctrl_pick[i]
     ni = noise_pick[i]
     z = z0s[i].copy()
     if keep_full:
         rec_z = full_z[i]
         rec_mode = full_mode[i]
-    else:
-        rec_z = np.zeros((n_rec, nz))
-        rec_mode = np.zeros(n_rec, dtype=np.int64)
+    else:  # the signals only, written by run_steps: no trace of z to keep and reduce
+        rec_z = np.zeros((0, nz))
+        rec_mode = np.zeros(0, dtype=np.int64)
     steps, m_end, n_got = run_steps(
         z, m0s[i], n_steps, h, plant, schedule,
         (controller, ctrl_int[ci], ctrl_real[ci], mem[ci], io[ci], noise[ni], F_row),
-        (rec_every, rec_z, rec_mode), use_rk4)
+        (rec_every, rec_z, rec_mode, sig_rows, (sig_count, sig_column, sig_value),
+         sig_out, i), use_rk4)
     done[i] = steps
     mode_end[i] = m_end
     for c in range(nz):
         z_end[i, c] = z[c]
-    for r in range(n_got):
-        md = rec_mode[r]
-        for s in range(n_sig):
-            acc = 0.0
-            for c in range(nz):
-                acc += sig_rows[s, md, c] * rec_z[r, c]
-            sig_out[s, i, r] = acc
 
 
 @numba.njit(parallel=True, cache=True)
 def _run_cases_parallel(z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int,
                         ctrl_real, mem, io, noise, ctrl_pick, noise_pick, F_row, rec_every,
-                        n_rec, use_rk4, sig_rows, sig_out, keep_full, full_z, full_mode, z_end,
-                        mode_end, done):
+                        n_rec, use_rk4, sig_rows, sig_count, sig_column, sig_value, sig_out,
+                        keep_full, full_z, full_mode, z_end, mode_end, done):
     """:func:`_run_case` for every case, on numba's threads (``prange``)."""
     for i in numba.prange(z0s.shape[0]):
         _run_case(i, z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int, ctrl_real,
                   mem, io, noise, ctrl_pick, noise_pick, F_row, rec_every, n_rec, use_rk4,
-                  sig_rows, sig_out, keep_full, full_z, full_mode, z_end, mode_end, done)
+                  sig_rows, sig_count, sig_column, sig_value, sig_out, keep_full, full_z,
+                  full_mode, z_end, mode_end, done)
 
 
 @numba.njit(cache=True)
 def _run_cases_serial(z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int,
                       ctrl_real, mem, io, noise, ctrl_pick, noise_pick, F_row, rec_every,
-                      n_rec, use_rk4, sig_rows, sig_out, keep_full, full_z, full_mode, z_end,
-                      mode_end, done):
+                      n_rec, use_rk4, sig_rows, sig_count, sig_column, sig_value, sig_out,
+                      keep_full, full_z, full_mode, z_end, mode_end, done):
     """:func:`_run_case` for every case, in this thread.
 
     A parallel launch costs more than a whole short run (the other threads must wake and
@@ -111,7 +112,8 @@ def _run_cases_serial(z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_in
     for i in range(z0s.shape[0]):
         _run_case(i, z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int, ctrl_real,
                   mem, io, noise, ctrl_pick, noise_pick, F_row, rec_every, n_rec, use_rk4,
-                  sig_rows, sig_out, keep_full, full_z, full_mode, z_end, mode_end, done)
+                  sig_rows, sig_count, sig_column, sig_value, sig_out, keep_full, full_z,
+                  full_mode, z_end, mode_end, done)
 
 
 # ----------------------------------------------------------------------------- results
@@ -347,6 +349,9 @@ def simulate_batch(model: HybridModel | Sequence[HybridModel | ParameterSet | Sc
     ------
     ValueError
         On inconsistent shapes, an unknown option or a signal name that does not exist.
+    SettingError
+        When the cases' models differ in their number of states (a fine-loop model with
+        a servo one, the linear plant with the nonlinear one): the message names them.
     SimulationDivergedError, UnstableDesignError
         With ``on_divergence="raise"``.
 
@@ -387,6 +392,7 @@ def simulate_batch(model: HybridModel | Sequence[HybridModel | ParameterSet | Sc
                                               else tuple(record))
 
     models, n_cases = _case_models(model, loop, z0s, controllers)
+    _check_state_counts(models)
     if z0s is None:
         z0s = np.stack([m.initial_z() for m in models]) if n_cases else np.zeros((0, 1))
     z0s = np.array(z0s, dtype=float, ndmin=2)
@@ -551,6 +557,19 @@ def _case_models(model, loop, z0s, controllers):
     return models, len(models)
 
 
+def _check_state_counts(models: list[HybridModel]) -> None:
+    """Refuse a batch whose models differ in their state count (one array of states for
+    all the cases), naming the first case of each count and its loop and plant."""
+    first: dict[int, int] = {}
+    for i, m in enumerate(models):
+        first.setdefault(m.nz, i)
+    if len(first) > 1:
+        kinds = "; ".join(f"case {i}: nz = {nz} ({models[i].loop} loop, "
+                          f"{models[i].plant} plant)" for nz, i in first.items())
+        raise SettingError(f"a batch's cases must share one state vector, but their models "
+                           f"differ: {kinds}; batch each kind of model separately")
+
+
 def _run_chunk(model, idx, z0s, ctrl_list, with_ctrl, noisy, mode, n_steps, dt, plant, sched,
                F_row, rec_every, n_rec, method, rows, full, case_ctrl):
     n = len(idx)
@@ -588,7 +607,8 @@ def _run_chunk(model, idx, z0s, ctrl_list, with_ctrl, noisy, mode, n_steps, dt, 
     with _LAUNCH:
         run(z0, m0, n_steps, dt, plant, sched, controller, ctrl_int, ctrl_real, mem,
                    io, noise, ctrl_pick, noise_pick, F_row, rec_every, n_rec, method == "rk4",
-                   rows, sig_out, full, full_z, full_mode, z_end, mode_end, done)
+                   rows, *nonzero_terms(rows), sig_out, full, full_z, full_mode, z_end,
+                   mode_end, done)
     return (sig_out, full_z if full else None, full_mode if full else None, z_end, mode_end,
             done, mem if with_ctrl else None)
 

@@ -5,6 +5,7 @@ The only stepping loop there is (:func:`run_steps`); ``docs/engine.md`` explains
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 from pathlib import Path
@@ -441,6 +442,21 @@ def nonzero_terms(rows):
     return count, column, value
 
 
+def plant_tables(Estep, G, GM, F_row):
+    """The tables :func:`run_steps` reads in place of ``Estep``, ``G``, ``GM`` and the
+    force row, flat: ``ET, width`` (:func:`transposed_transitions`), then the three arrays
+    of :func:`nonzero_terms` of ``G``, of ``GM`` and of the force row (flat: numba's
+    parallel loop takes no tuple of arrays inside its arguments).
+
+    Built once per model and step with the plant group
+    (:func:`hydroservo.sim.simulate.kernel_arguments`), not once per run: a batch's cases
+    share them.
+    """
+    ET, width = transposed_transitions(Estep)
+    F_rows = np.ascontiguousarray(F_row).reshape((F_row.shape[0], 1, F_row.shape[1]))
+    return (ET, int(width)) + nonzero_terms(G) + nonzero_terms(GM) + nonzero_terms(F_rows)
+
+
 @numba.njit(cache=True, inline="always")
 def _terms_dot(terms, m, k, z):
     """``rows[m, k] . z`` over the row's non-zero terms (:func:`nonzero_terms`)."""
@@ -526,10 +542,12 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
         Initial mode index.
     plant : tuple
         ``Estep, Esub, n_sub, n_rk, M, Mb, S, G, GM, n_g, g_target, g_clamp, g_value, nl_b,
-        nl_c, law, phys_idx, phys_par``: transitions over a step and a sub-step, mode
-        matrices (plain and balanced with their scale), guard rows, their slope rows ``G M``,
-        counts, targets and clamps, the non-linear force law, and the nonlinear servo plant
-        (its state indices and parameters; empty arrays: the linear plant).
+        nl_c, law, phys_idx, phys_par, ET, width`` and the terms of ``G``, ``GM`` and the
+        force row (three arrays each, :func:`nonzero_terms`): transitions
+        over a step and a sub-step, mode matrices (plain and balanced with their scale),
+        guard rows, their slope rows ``G M``, counts, targets and clamps, the non-linear
+        force law, the nonlinear servo plant (its state indices and parameters; empty
+        arrays: the linear plant), and the tables :func:`plant_tables` derives from them.
     schedule : tuple
         ``sched_step, sched_index, sched_value``: held inputs written at given steps.
     controller : tuple
@@ -538,7 +556,11 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
         :data:`CONTROLLER_FEEL2`: :func:`hydroservo.sim.faults.feel2_engine_update`, its
         arrays packed by :meth:`~hydroservo.sim.faults.Feel2Controller.engine_arrays`).
     recorder : tuple
-        ``rec_every, rec_z, rec_mode``: keep every ``rec_every``-th step (0: none).
+        ``rec_every, rec_z, rec_mode, sig_rows, sig_terms, sig_out, case``: at every
+        ``rec_every``-th step (0: none) keep ``z`` in ``rec_z``, the mode in ``rec_mode``,
+        and signal ``s`` (``sig_rows[s, mode] . z``, summed over its non-zero terms
+        ``sig_terms``, :func:`nonzero_terms`) in ``sig_out[s, case]``; each as far as its
+        length goes (a zero-length array keeps nothing).
     use_rk4 : bool
         Fixed-step RK4 instead of the exact transitions.
 
@@ -548,6 +570,11 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
         Steps done (< n_steps: diverged, or the nonlinear plant left its physical range:
         :func:`hydroservo.sim.servo.servo_violation` of the final ``z`` tells), final mode,
         records written.
+
+    A recorded signal is bitwise the dense row's sum (the argument of
+    :func:`nonzero_terms`) wherever ``z`` is finite, which the divergence test after every
+    step guarantees; at a record it does not (the first, after a scheduled jump, FEEL2's
+    writes) ``z`` is tested and a non-finite one summed over the dense row.
 
     Notes
     -----
@@ -560,24 +587,29 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
     results are bitwise those of checking every guard afresh.
     """
     (Estep, Esub, n_sub, n_rk, M, Mb, S, G, GM, n_g, g_target, g_clamp, g_value, nl_b, nl_c,
-     law, phys_idx, phys_par) = plant
+     law, phys_idx, phys_par, ET, width, g_count, g_column, g_coef, gm_count, gm_column,
+     gm_coef, f_count, f_column, f_coef) = plant
+    G_terms = (g_count, g_column, g_coef)
+    GM_terms = (gm_count, gm_column, gm_coef)
+    F_terms = (f_count, f_column, f_coef)
     physics = phys_par.shape[0] > 0
     sched_step, sched_index, sched_value = schedule
     kind, ctrl_int, ctrl_real, mem, io, noise, F_row = controller
-    rec_every, rec_z, rec_mode = recorder
+    rec_every, rec_z, rec_mode, sig_rows, sig_terms, sig_out, case = recorder
+    n_cap = max(rec_z.shape[0], rec_mode.shape[0], sig_out.shape[2])
+    n_sig = sig_out.shape[0]
+    finite = False  # z has passed the divergence test since it was last written
     nz = z.shape[0]
     work = np.zeros((8 + TAYLOR_TERMS, nz))
     linear = law[4] == 0.0 and not use_rk4 and not physics
     max_g = G.shape[1]
     g0, dg0, s0 = np.empty(max_g), np.empty(max_g), np.empty(max_g)
     g1, dg1, s1 = np.empty(max_g), np.empty(max_g), np.empty(max_g)
-    ET, width = transposed_transitions(Estep)
     unz = numba.uint64(nz)  # unsigned loop indices: numba tests signed ones for wrap-around
     z1 = np.zeros(width)
-    # The guard rows by their non-zero terms: the servo's guards read two or three states
-    # each, so the checks cost a few products instead of two dense rows (bitwise the same).
-    G_terms, GM_terms = nonzero_terms(G), nonzero_terms(GM)
-    F_terms = nonzero_terms(F_row.reshape((F_row.shape[0], 1, nz)))  # the A/D's force row
+    # The guard rows by their non-zero terms (G_terms, GM_terms, F_terms: the servo's guards
+    # read two or three states each, so the checks cost a few products instead of two dense
+    # rows, bitwise the same).
     known = False  # g0, dg0, s0 hold the guards of `mode` at `z`
     h_step = h / n_sub * n_sub  # the span the guard checks use (as _advance_linear's)
     thc = ctrl_int[0]
@@ -602,6 +634,7 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
             jumped = True
         if jumped:
             known = False
+            finite = False
             mode = settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value)
         if kind == CONTROLLER_FEEL:
             force = _terms_dot(F_terms, mode, 0, z)
@@ -631,12 +664,29 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
             if feel2_engine_update(mem, io, z, mode, k, k * h, noise[k], F_row, ctrl_int,
                                    ctrl_real) or thc_read:
                 known = False
+            finite = False
             mode, known = _settle_written(z, mode, linear, known, G, G_terms, GM_terms, n_g,
                                           g_target, g_clamp, g_value, g0, dg0, s0)
-        if rec_every > 0 and k == rec_next and n_rec < rec_z.shape[0]:
-            for c in range(unz):
-                rec_z[n_rec, c] = z[c]
-            rec_mode[n_rec] = mode
+        if rec_every > 0 and k == rec_next and n_rec < n_cap:
+            if n_rec < rec_z.shape[0]:
+                for c in range(unz):
+                    rec_z[n_rec, c] = z[c]
+            if n_rec < rec_mode.shape[0]:
+                rec_mode[n_rec] = mode
+            if n_sig and n_rec < sig_out.shape[2]:
+                if not finite:
+                    finite = True
+                    for c in range(unz):
+                        if not math.isfinite(z[c]):
+                            finite = False
+                for s in range(n_sig):
+                    if finite:
+                        acc = _terms_dot(sig_terms, s, mode, z)
+                    else:
+                        acc = 0.0
+                        for c in range(unz):
+                            acc += sig_rows[s, mode, c] * z[c]
+                    sig_out[s, case, n_rec] = acc
             n_rec += 1
             rec_next += rec_every
         if k == n_steps:
@@ -672,6 +722,7 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
         for c in range(unz):
             if not abs(z[c]) < DIVERGED:
                 return k + 1, mode, n_rec
+        finite = True
     return n_steps, mode, n_rec
 
 

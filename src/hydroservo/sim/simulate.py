@@ -19,6 +19,7 @@ from .kernel import (
     CONTROLLER_NONE,
     DIVERGED,
     RK4_NORM,
+    plant_tables,
     run_steps,
 )
 from .servo import RK4_RATE_STEP, describe_violation, servo_violation
@@ -231,7 +232,8 @@ def simulate(model: HybridModel | Scenario, t_end: float | None = None,
     ctrl_int, ctrl_real, mem, io, noise = controller_arrays(model, controller, n_steps)
     ctrl = (controller_kind(controller), ctrl_int, ctrl_real, mem, io, noise, F_row)
     done, mode_end, n_got = run_steps(z, m0, n_steps, dt, plant, sched, ctrl,
-                                      (rec_every, rec_z, rec_mode), method == "rk4")
+                                      (rec_every, rec_z, rec_mode) + NO_SIGNALS,
+                                      method == "rk4")
     if done < n_steps:
         check_physical(model, z, done * dt)
         raise SimulationDivergedError(
@@ -298,7 +300,8 @@ def kernel_arguments(model: HybridModel, dt: float, schedule=None,
     plant : tuple
         ``Estep, Esub, n_sub, n_rk, M, Mb, S, G, GM, n_g, g_target, g_clamp, g_value,
         nl_b, nl_c, law, phys_idx, phys_par`` in the order of ``run_steps`` (``GM``: the
-        guards' slope rows).
+        guards' slope rows), then the tables :func:`~hydroservo.sim.kernel.plant_tables`
+        derives from them.
     sched : tuple
         ``sched_step, sched_index, sched_value``.
     F_row : np.ndarray
@@ -320,6 +323,11 @@ def kernel_arguments(model: HybridModel, dt: float, schedule=None,
 
 #: The schedule of a run without one (``sched_step, sched_index, sched_value``).
 NO_SCHEDULE = (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0))
+#: The signal part of the recorder of a run that records none (``sig_rows, sig_terms,
+#: sig_out, case``: :func:`~hydroservo.sim.kernel.run_steps`).
+NO_SIGNALS = (np.zeros((0, 1, 1)), (np.zeros((0, 1), dtype=np.int64),
+                                    np.zeros((0, 1, 1), dtype=np.uint64), np.zeros((0, 1, 1))),
+              np.zeros((0, 1, 0)), 0)
 
 
 def _plant_arrays(model: HybridModel, dt: float, rk4_step_s: float | None
@@ -335,11 +343,13 @@ def _plant_arrays(model: HybridModel, dt: float, rk4_step_s: float | None
         # for the loop's stiffest mode here, and for the plant's own rates step by step
         # (servo_substeps).
         n_rk = max(1, math.ceil(dt * model.stiffest_rate / RK4_RATE_STEP))
+    F_row = model.output_rows("F").copy()
     plant = (Estep, Esub, n_sub, n_rk, model.M, model.M_balanced, model.scale, model.guards,
              model.guard_slopes, model.n_guards, model.guard_target, model.guard_clamp,
              model.guard_value, model.nl_b, model.nl_c, np.array(model.nl_law, dtype=float),
-             model.phys_idx, model.phys_par)
-    return plant, model.output_rows("F").copy()
+             model.phys_idx, model.phys_par) + plant_tables(Estep, model.guards,
+                                                            model.guard_slopes, F_row)
+    return plant, F_row
 
 
 def controller_arrays(model: HybridModel, controller: FeelController | None, n_steps: int
