@@ -51,7 +51,7 @@ _LAUNCH = threading.Lock()
 
 # ----------------------------------------------------------------------------- compiled
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _run_case(i, z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int, ctrl_real, mem,
               io, noise, ctrl_pick, noise_pick, F_row, rec_every, n_rec, use_rk4, sig_rows,
               sig_count, sig_column, sig_value, sig_out, keep_full, full_z, full_mode, z_end,
@@ -62,7 +62,8 @@ def _run_case(i, z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int, ct
     and the noise row ``noise_pick[i]``. ``sig_out[s, i, r]`` is signal ``s`` (row
     ``sig_rows[s, mode]``, its non-zero terms ``sig_count``, ``sig_column``,
     ``sig_value``: :func:`~hydroservo.sim.kernel.nonzero_terms`) at record ``r``, which
-    ``run_steps`` writes; records after a divergence keep the caller's fill value.
+    ``run_steps`` writes; records after a divergence are NaN (``sig_out`` comes
+    uninitialised: a fill of the whole chunk first was a second pass over its memory).
     """
     nz = z0s.shape[1]
     ci = ctrl_pick[i]
@@ -83,22 +84,30 @@ def _run_case(i, z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int, ct
     mode_end[i] = m_end
     for c in range(nz):
         z_end[i, c] = z[c]
+    for s in range(sig_out.shape[0]):  # records after a divergence: none
+        for r in range(n_got, sig_out.shape[2]):
+            sig_out[s, i, r] = np.nan
 
 
-@numba.njit(parallel=True, cache=True)
+@numba.njit(parallel=True, cache=True, error_model="numpy")
 def _run_cases_parallel(z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int,
                         ctrl_real, mem, io, noise, ctrl_pick, noise_pick, F_row, rec_every,
                         n_rec, use_rk4, sig_rows, sig_count, sig_column, sig_value, sig_out,
                         keep_full, full_z, full_mode, z_end, mode_end, done):
-    """:func:`_run_case` for every case, on numba's threads (``prange``)."""
+    """:func:`_run_case` for every case, on numba's threads (``prange``).
+
+    ``prange``'s index is unsigned; cast to the serial loop's signed one, the two loops
+    share one compiled :func:`_run_case` (and one ``run_steps``): two were half the
+    batch's compile time (``docs/engine.md``).
+    """
     for i in numba.prange(z0s.shape[0]):
-        _run_case(i, z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int, ctrl_real,
+        _run_case(numba.int64(i), z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int, ctrl_real,
                   mem, io, noise, ctrl_pick, noise_pick, F_row, rec_every, n_rec, use_rk4,
                   sig_rows, sig_count, sig_column, sig_value, sig_out, keep_full, full_z,
                   full_mode, z_end, mode_end, done)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _run_cases_serial(z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int,
                       ctrl_real, mem, io, noise, ctrl_pick, noise_pick, F_row, rec_every,
                       n_rec, use_rk4, sig_rows, sig_count, sig_column, sig_value, sig_out,
@@ -589,7 +598,7 @@ def _run_chunk(model, idx, z0s, ctrl_list, with_ctrl, noisy, mode, n_steps, dt, 
             model, None, n_steps))
     # signal-major: each signal of the chunk is one contiguous block, which a metric
     # (the compiled classifier) reads without copying it
-    sig_out = np.full((rows.shape[0], n, n_rec), np.nan)
+    sig_out = np.empty((rows.shape[0], n, n_rec))  # every record written by _run_case
     full_z = np.full((n, n_rec, nz), np.nan) if full else np.zeros((0, 0, nz))
     full_mode = np.zeros((n, n_rec), dtype=np.int64) if full else np.zeros((0, 0), np.int64)
     z_end = np.zeros((n, nz))

@@ -288,26 +288,30 @@ def _switch(z, mode, j, g_target, g_clamp, g_value):
     return g_target[mode, j]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _advance_linear(z, mode, Estep, Esub, n_sub, hsub, M, Mb, S, G, GM, n_g, g_target,
-                    g_clamp, g_value, work):
+                    g_clamp, g_value, work, fires):
     """One held-input step of the exact transition, with guard crossings located.
 
     The guards' slopes come from the rows ``GM = G M`` (one dot product each), so the
     common step, with no crossing near, costs one transition matvec and a few dots.
+    ``fires``: the caller has found that a guard may fire over the step (from the same
+    sums :func:`_guard_fires` makes, on a finite ``z``), so the whole-step check is not
+    made again.
     """
     nz = z.shape[0]
     z1 = work[0]
-    _matvec_mode(Estep, mode, z, z1)
-    fired = False
-    for k in range(n_g[mode]):
-        if _guard_fires(G, GM, mode, k, z, z1, z, z1, hsub * n_sub):
-            fired = True
-            break
-    if not fired:
-        for c in range(nz):
-            z[c] = z1[c]
-        return mode
+    if not fires:
+        _matvec_mode(Estep, mode, z, z1)
+        fired = False
+        for k in range(n_g[mode]):
+            if _guard_fires(G, GM, mode, k, z, z1, z, z1, hsub * n_sub):
+                fired = True
+                break
+        if not fired:
+            for c in range(nz):
+                z[c] = z1[c]
+            return mode
     zt, W = work[3], work[8:]
     coef = np.empty(W.shape[0])
     for _ in range(n_sub):
@@ -392,7 +396,7 @@ def _advance_rk4(z, mode, h, n_rk, M, G, n_g, g_target, g_clamp, g_value, nl_b, 
     return mode
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value):
     """The mode a held-input jump puts the state in.
 
@@ -486,7 +490,15 @@ def _guard_rows(G, GM, m, n, z, g, dg, scale):
         scale[k] = s
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True, error_model="numpy")
+def _guard_rows_afresh(G, GM, m, n, z, g, dg, scale):
+    """:func:`_guard_rows` as a call, for the loop's rare paths (after a jump, a crossing, a
+    write a guard reads): inlined only where every step passes, the loop compiles in less
+    time (``docs/engine.md``)."""
+    _guard_rows(G, GM, m, n, z, g, dg, scale)
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _settle_known(z, mode, G, GM, n_g, g_target, g_clamp, g_value, g, dg, scale):
     """:func:`settle_mode` with the guards' values at ``z`` already in ``g``, ``scale``
     (kept up to date for the mode returned)."""
@@ -495,7 +507,7 @@ def _settle_known(z, mode, G, GM, n_g, g_target, g_clamp, g_value, g, dg, scale)
         for k in range(n_g[mode]):
             if g[k] > 1e-12 * scale[k]:
                 mode = _switch(z, mode, k, g_target, g_clamp, g_value)
-                _guard_rows(G, GM, mode, n_g[mode], z, g, dg, scale)
+                _guard_rows_afresh(G, GM, mode, n_g[mode], z, g, dg, scale)
                 moved = True
                 break
         if not moved:
@@ -517,7 +529,7 @@ def _settle_written(z, mode, linear, known, G, G_terms, GM_terms, n_g, g_target,
     whether ``g0, dg0, s0`` hold the guards of that mode at ``z``."""
     if linear:
         if not known:
-            _guard_rows(G_terms, GM_terms, mode, n_g[mode], z, g0, dg0, s0)
+            _guard_rows_afresh(G_terms, GM_terms, mode, n_g[mode], z, g0, dg0, s0)
             known = True
         for j in range(n_g[mode]):
             if g0[j] > 1e-12 * s0[j]:
@@ -527,7 +539,7 @@ def _settle_written(z, mode, linear, known, G, G_terms, GM_terms, n_g, g_target,
     return settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value), known
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk4):
     """The stepping loop, the only one: ``n_steps`` held-input steps of length ``h``.
 
@@ -649,7 +661,7 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
                 known = False
             if linear:
                 if not known:
-                    _guard_rows(G_terms, GM_terms, mode, n_g[mode], z, g0, dg0, s0)
+                    _guard_rows_afresh(G_terms, GM_terms, mode, n_g[mode], z, g0, dg0, s0)
                     known = True
                 inside = True  # the common case, checked here: a call costs its arrays'
                 for j in range(n_g[mode]):  # reference counts
@@ -693,7 +705,7 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
             break
         if linear:
             if not known:
-                _guard_rows(G_terms, GM_terms, mode, n_g[mode], z, g0, dg0, s0)
+                _guard_rows_afresh(G_terms, GM_terms, mode, n_g[mode], z, g0, dg0, s0)
             _matvec_blocks(ET, width, mode, z, z1)
             n = n_g[mode]
             _guard_rows(G_terms, GM_terms, mode, n, z1, g1, dg1, s1)
@@ -703,8 +715,10 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
                     fired = True
                     break
             if fired:
+                # run_steps' sums are _guard_fires' on a finite z (docs/engine.md): the
+                # whole step need not be checked again
                 mode = _advance_linear(z, mode, Estep, Esub, n_sub, h / n_sub, M, Mb, S, G,
-                                       GM, n_g, g_target, g_clamp, g_value, work)
+                                       GM, n_g, g_target, g_clamp, g_value, work, finite)
                 known = False
             else:
                 for c in range(unz):
