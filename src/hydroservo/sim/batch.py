@@ -101,8 +101,9 @@ def _run_cases_parallel(z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_
     batch's compile time (``docs/engine.md``).
     """
     for i in numba.prange(z0s.shape[0]):
-        _run_case(numba.int64(i), z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int, ctrl_real,
-                  mem, io, noise, ctrl_pick, noise_pick, F_row, rec_every, n_rec, use_rk4,
+        _run_case(numba.int64(i), z0s, m0s, n_steps, h, plant, schedule, controller,
+                  ctrl_int, ctrl_real, mem, io, noise, ctrl_pick, noise_pick, F_row, rec_every,
+                  n_rec, use_rk4,
                   sig_rows, sig_count, sig_column, sig_value, sig_out, keep_full, full_z,
                   full_mode, z_end, mode_end, done)
 
