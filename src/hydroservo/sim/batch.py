@@ -468,7 +468,7 @@ def simulate_batch(model: HybridModel | Sequence[HybridModel | ParameterSet | Sc
         raise ValueError(f"chunk_size must be an integer >= 1, not {chunk_size!r}")
     size = int(chunk_size) if chunk_size is not None else max(1, CHUNK_BYTES // per_case)
 
-    saved_threads = numba.get_num_threads()
+    saved_threads = numba.get_num_threads() if threads is not None else None
     if threads is not None:
         numba.set_num_threads(int(threads))
     unstable = np.zeros(n_cases, dtype=bool)
@@ -487,11 +487,12 @@ def simulate_batch(model: HybridModel | Sequence[HybridModel | ParameterSet | Sc
                     metric_parts.append((np.array(members), {}))
                 continue
             rows = signal_rows(m, names)
+            terms = nonzero_terms(rows)  # the signals' terms, once per model
             for start in range(0, len(members), size):
                 idx = np.array(members[start:start + size], dtype=np.int64)
                 chunk = _run_chunk(m, idx, z0s, ctrl_list, with_ctrl, noisy, mode, n_steps,
                                    dt, plant, sched, F_row, rec_every, n_rec, method, rows,
-                                   full, case_ctrl)
+                                   terms, full, case_ctrl)
                 c_sig, c_z, c_mode, c_zend, c_mend, c_done, c_mem = chunk
                 steps[idx], mode_end[idx], z_end[idx] = c_done, c_mend, c_zend
                 if memory_end is not None:
@@ -581,15 +582,18 @@ def _check_state_counts(models: list[HybridModel]) -> None:
 
 
 def _run_chunk(model, idx, z0s, ctrl_list, with_ctrl, noisy, mode, n_steps, dt, plant, sched,
-               F_row, rec_every, n_rec, method, rows, full, case_ctrl):
+               F_row, rec_every, n_rec, method, rows, terms, full, case_ctrl):
     n = len(idx)
     nz = model.nz
     z0 = np.ascontiguousarray(z0s[idx])
     m0 = _initial_modes(model, z0, mode)
     if with_ctrl:
         # each distinct controller packed once, its rows copied to the cases that run it
-        used, pick = np.unique(case_ctrl[idx], return_inverse=True)
-        pick = pick.ravel()
+        if n == 1:  # a one-case chunk (simulate's case as a batch): nothing to share
+            used, pick = case_ctrl[idx], np.zeros(1, dtype=np.int64)
+        else:
+            used, pick = np.unique(case_ctrl[idx], return_inverse=True)
+            pick = pick.ravel()
         packed = [controller_arrays(model, ctrl_list[i], n_steps) for i in used]
         ctrl_int, ctrl_real, mem, io = (_gathered([p[j] for p in packed], pick)
                                         for j in range(4))
@@ -617,7 +621,7 @@ def _run_chunk(model, idx, z0s, ctrl_list, with_ctrl, noisy, mode, n_steps, dt, 
     with _LAUNCH:
         run(z0, m0, n_steps, dt, plant, sched, controller, ctrl_int, ctrl_real, mem,
                    io, noise, ctrl_pick, noise_pick, F_row, rec_every, n_rec, method == "rk4",
-                   rows, *nonzero_terms(rows), sig_out, full, full_z, full_mode, z_end,
+                   rows, *terms, sig_out, full, full_z, full_mode, z_end,
                    mode_end, done)
     return (sig_out, full_z if full else None, full_mode if full else None, z_end, mode_end,
             done, mem if with_ctrl else None)
