@@ -159,6 +159,14 @@ def test_divergence_and_unstable_modes_are_flagged_or_raised(worn):
     assert res.diverged.tolist() == [True, False]
     assert not res.unstable.any()
     assert np.isnan(res.signals["F"][0, -1]) and np.isfinite(res.signals["F"][1]).all()
+    # the records a metric sees: finite up to the divergence, NaN after it (each case
+    # writes its own tail: the chunk's buffer is not filled beforehand)
+    seen = simulate_batch([model, stable], 1.0, 1 / 2000, [z0, z0], ctrl,
+                          metric=lambda c: {"n_finite": np.isfinite(c.signals["F"]).sum(1),
+                                            "n_nan": np.isnan(c.signals["F"]).sum(1)})
+    n_rec = len(res.t)
+    assert seen.metrics["n_finite"].tolist() == [res.steps[0], n_rec]
+    assert seen.metrics["n_nan"].tolist() == [n_rec - res.steps[0], 0]
     with pytest.raises(SimulationDivergedError, match="case 0"):
         simulate_batch([model, stable], 1.0, 1 / 2000, [z0, z0], ctrl, on_divergence="raise")
     # the worn set as read is unstable in contact (parameters.py says so): without
