@@ -10,7 +10,7 @@ import pytest
 from hydroservo.catalog import NOMINAL, WORN_AS_READ
 from hydroservo.computer import feel
 from hydroservo.computer.interface import DEFAULT_INTERFACE, FeelController
-from hydroservo.errors import SimulationDivergedError, UnstableDesignError
+from hydroservo.errors import SettingError, SimulationDivergedError, UnstableDesignError
 from hydroservo.sim.batch import BatchChunk, signal_rows, simulate_batch
 from hydroservo.sim.hybrid import CONTACT, build_model
 from hydroservo.sim.simulate import simulate
@@ -159,6 +159,14 @@ def test_divergence_and_unstable_modes_are_flagged_or_raised(worn):
     assert res.diverged.tolist() == [True, False]
     assert not res.unstable.any()
     assert np.isnan(res.signals["F"][0, -1]) and np.isfinite(res.signals["F"][1]).all()
+    # the records a metric sees: finite up to the divergence, NaN after it (each case
+    # writes its own tail: the chunk's buffer is not filled beforehand)
+    seen = simulate_batch([model, stable], 1.0, 1 / 2000, [z0, z0], ctrl,
+                          metric=lambda c: {"n_finite": np.isfinite(c.signals["F"]).sum(1),
+                                            "n_nan": np.isnan(c.signals["F"]).sum(1)})
+    n_rec = len(res.t)
+    assert seen.metrics["n_finite"].tolist() == [res.steps[0], n_rec]
+    assert seen.metrics["n_nan"].tolist() == [n_rec - res.steps[0], 0]
     with pytest.raises(SimulationDivergedError, match="case 0"):
         simulate_batch([model, stable], 1.0, 1 / 2000, [z0, z0], ctrl, on_divergence="raise")
     # the worn set as read is unstable in contact (parameters.py says so): without
@@ -198,3 +206,11 @@ def test_signal_rows_pseudo_signals(rig):
         assert rows[0, k] @ z == (1.0 if mode.contact == CONTACT else 0.0)
         assert rows[1, k] @ z == k
         assert rows[2, k] @ z == 0.3
+
+
+def test_a_batch_of_models_with_different_state_counts_names_them():
+    servo, fine = build_model(NOMINAL, "servo"), build_model(NOMINAL, "fine")
+    assert servo.nz != fine.nz
+    with pytest.raises(SettingError, match=r"case 0: nz = \d+ \(servo loop.*case 2: nz = "
+                                           r"\d+ \(fine loop"):
+        simulate_batch([servo, servo, fine], 0.01, dt=1e-3)

@@ -17,10 +17,15 @@ import numba
 import numpy as np
 
 from ..computer.interface import FeelController
-from ..errors import PhysicalRangeError, SimulationDivergedError, UnstableDesignError
+from ..errors import (
+    PhysicalRangeError,
+    SettingError,
+    SimulationDivergedError,
+    UnstableDesignError,
+)
 from ..params import ParameterSet
 from .hybrid import CONTACT, HybridModel, Mode, build_model
-from .kernel import run_steps
+from .kernel import nonzero_terms, run_steps
 from .servo import servo_violation
 from .simulate import (
     Scenario,
@@ -46,62 +51,68 @@ _LAUNCH = threading.Lock()
 
 # ----------------------------------------------------------------------------- compiled
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _run_case(i, z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int, ctrl_real, mem,
               io, noise, ctrl_pick, noise_pick, F_row, rec_every, n_rec, use_rk4, sig_rows,
-              sig_out, keep_full, full_z, full_mode, z_end, mode_end, done):
-    """Run ``run_steps`` for case ``i``, reducing its trace to ``sig_rows``.
+              sig_count, sig_column, sig_value, sig_out, keep_full, full_z, full_mode, z_end,
+              mode_end, done):
+    """Run ``run_steps`` for case ``i``, recording the signals ``sig_rows`` as it goes.
 
     ``z0s[i]``, ``m0s[i]``, the controller rows ``ctrl_pick[i]`` of ``ctrl_int`` ... ``io``
     and the noise row ``noise_pick[i]``. ``sig_out[s, i, r]`` is signal ``s`` (row
-    ``sig_rows[s, mode]``) at record ``r``; records after a divergence keep the caller's
-    fill value.
+    ``sig_rows[s, mode]``, its non-zero terms ``sig_count``, ``sig_column``,
+    ``sig_value``: :func:`~hydroservo.sim.kernel.nonzero_terms`) at record ``r``, which
+    ``run_steps`` writes; records after a divergence are NaN (``sig_out`` comes
+    uninitialised: a fill of the whole chunk first was a second pass over its memory).
     """
     nz = z0s.shape[1]
-    n_sig = sig_rows.shape[0]
     ci = ctrl_pick[i]
     ni = noise_pick[i]
     z = z0s[i].copy()
     if keep_full:
         rec_z = full_z[i]
         rec_mode = full_mode[i]
-    else:
-        rec_z = np.zeros((n_rec, nz))
-        rec_mode = np.zeros(n_rec, dtype=np.int64)
+    else:  # the signals only, written by run_steps: no trace of z to keep and reduce
+        rec_z = np.zeros((0, nz))
+        rec_mode = np.zeros(0, dtype=np.int64)
     steps, m_end, n_got = run_steps(
         z, m0s[i], n_steps, h, plant, schedule,
         (controller, ctrl_int[ci], ctrl_real[ci], mem[ci], io[ci], noise[ni], F_row),
-        (rec_every, rec_z, rec_mode), use_rk4)
+        (rec_every, rec_z, rec_mode, sig_rows, (sig_count, sig_column, sig_value),
+         sig_out, i), use_rk4)
     done[i] = steps
     mode_end[i] = m_end
     for c in range(nz):
         z_end[i, c] = z[c]
-    for r in range(n_got):
-        md = rec_mode[r]
-        for s in range(n_sig):
-            acc = 0.0
-            for c in range(nz):
-                acc += sig_rows[s, md, c] * rec_z[r, c]
-            sig_out[s, i, r] = acc
+    for s in range(sig_out.shape[0]):  # records after a divergence: none
+        for r in range(n_got, sig_out.shape[2]):
+            sig_out[s, i, r] = np.nan
 
 
-@numba.njit(parallel=True, cache=True)
+@numba.njit(parallel=True, cache=True, error_model="numpy")
 def _run_cases_parallel(z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int,
                         ctrl_real, mem, io, noise, ctrl_pick, noise_pick, F_row, rec_every,
-                        n_rec, use_rk4, sig_rows, sig_out, keep_full, full_z, full_mode, z_end,
-                        mode_end, done):
-    """:func:`_run_case` for every case, on numba's threads (``prange``)."""
+                        n_rec, use_rk4, sig_rows, sig_count, sig_column, sig_value, sig_out,
+                        keep_full, full_z, full_mode, z_end, mode_end, done):
+    """:func:`_run_case` for every case, on numba's threads (``prange``).
+
+    ``prange``'s index is unsigned; cast to the serial loop's signed one, the two loops
+    share one compiled :func:`_run_case` (and one ``run_steps``): two were half the
+    batch's compile time (``docs/engine.md``).
+    """
     for i in numba.prange(z0s.shape[0]):
-        _run_case(i, z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int, ctrl_real,
-                  mem, io, noise, ctrl_pick, noise_pick, F_row, rec_every, n_rec, use_rk4,
-                  sig_rows, sig_out, keep_full, full_z, full_mode, z_end, mode_end, done)
+        _run_case(numba.int64(i), z0s, m0s, n_steps, h, plant, schedule, controller,
+                  ctrl_int, ctrl_real, mem, io, noise, ctrl_pick, noise_pick, F_row, rec_every,
+                  n_rec, use_rk4,
+                  sig_rows, sig_count, sig_column, sig_value, sig_out, keep_full, full_z,
+                  full_mode, z_end, mode_end, done)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def _run_cases_serial(z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int,
                       ctrl_real, mem, io, noise, ctrl_pick, noise_pick, F_row, rec_every,
-                      n_rec, use_rk4, sig_rows, sig_out, keep_full, full_z, full_mode, z_end,
-                      mode_end, done):
+                      n_rec, use_rk4, sig_rows, sig_count, sig_column, sig_value, sig_out,
+                      keep_full, full_z, full_mode, z_end, mode_end, done):
     """:func:`_run_case` for every case, in this thread.
 
     A parallel launch costs more than a whole short run (the other threads must wake and
@@ -111,7 +122,8 @@ def _run_cases_serial(z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_in
     for i in range(z0s.shape[0]):
         _run_case(i, z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int, ctrl_real,
                   mem, io, noise, ctrl_pick, noise_pick, F_row, rec_every, n_rec, use_rk4,
-                  sig_rows, sig_out, keep_full, full_z, full_mode, z_end, mode_end, done)
+                  sig_rows, sig_count, sig_column, sig_value, sig_out, keep_full, full_z,
+                  full_mode, z_end, mode_end, done)
 
 
 # ----------------------------------------------------------------------------- results
@@ -347,6 +359,9 @@ def simulate_batch(model: HybridModel | Sequence[HybridModel | ParameterSet | Sc
     ------
     ValueError
         On inconsistent shapes, an unknown option or a signal name that does not exist.
+    SettingError
+        When the cases' models differ in their number of states (a fine-loop model with
+        a servo one, the linear plant with the nonlinear one): the message names them.
     SimulationDivergedError, UnstableDesignError
         With ``on_divergence="raise"``.
 
@@ -387,6 +402,7 @@ def simulate_batch(model: HybridModel | Sequence[HybridModel | ParameterSet | Sc
                                               else tuple(record))
 
     models, n_cases = _case_models(model, loop, z0s, controllers)
+    _check_state_counts(models)
     if z0s is None:
         z0s = np.stack([m.initial_z() for m in models]) if n_cases else np.zeros((0, 1))
     z0s = np.array(z0s, dtype=float, ndmin=2)
@@ -452,7 +468,7 @@ def simulate_batch(model: HybridModel | Sequence[HybridModel | ParameterSet | Sc
         raise ValueError(f"chunk_size must be an integer >= 1, not {chunk_size!r}")
     size = int(chunk_size) if chunk_size is not None else max(1, CHUNK_BYTES // per_case)
 
-    saved_threads = numba.get_num_threads()
+    saved_threads = numba.get_num_threads() if threads is not None else None
     if threads is not None:
         numba.set_num_threads(int(threads))
     unstable = np.zeros(n_cases, dtype=bool)
@@ -471,11 +487,12 @@ def simulate_batch(model: HybridModel | Sequence[HybridModel | ParameterSet | Sc
                     metric_parts.append((np.array(members), {}))
                 continue
             rows = signal_rows(m, names)
+            terms = nonzero_terms(rows)  # the signals' terms, once per model
             for start in range(0, len(members), size):
                 idx = np.array(members[start:start + size], dtype=np.int64)
                 chunk = _run_chunk(m, idx, z0s, ctrl_list, with_ctrl, noisy, mode, n_steps,
                                    dt, plant, sched, F_row, rec_every, n_rec, method, rows,
-                                   full, case_ctrl)
+                                   terms, full, case_ctrl)
                 c_sig, c_z, c_mode, c_zend, c_mend, c_done, c_mem = chunk
                 steps[idx], mode_end[idx], z_end[idx] = c_done, c_mend, c_zend
                 if memory_end is not None:
@@ -551,16 +568,32 @@ def _case_models(model, loop, z0s, controllers):
     return models, len(models)
 
 
+def _check_state_counts(models: list[HybridModel]) -> None:
+    """Refuse a batch whose models differ in their state count (one array of states for
+    all the cases), naming the first case of each count and its loop and plant."""
+    first: dict[int, int] = {}
+    for i, m in enumerate(models):
+        first.setdefault(m.nz, i)
+    if len(first) > 1:
+        kinds = "; ".join(f"case {i}: nz = {nz} ({models[i].loop} loop, "
+                          f"{models[i].plant} plant)" for nz, i in first.items())
+        raise SettingError(f"a batch's cases must share one state vector, but their models "
+                           f"differ: {kinds}; batch each kind of model separately")
+
+
 def _run_chunk(model, idx, z0s, ctrl_list, with_ctrl, noisy, mode, n_steps, dt, plant, sched,
-               F_row, rec_every, n_rec, method, rows, full, case_ctrl):
+               F_row, rec_every, n_rec, method, rows, terms, full, case_ctrl):
     n = len(idx)
     nz = model.nz
     z0 = np.ascontiguousarray(z0s[idx])
     m0 = _initial_modes(model, z0, mode)
     if with_ctrl:
         # each distinct controller packed once, its rows copied to the cases that run it
-        used, pick = np.unique(case_ctrl[idx], return_inverse=True)
-        pick = pick.ravel()
+        if n == 1:  # a one-case chunk (simulate's case as a batch): nothing to share
+            used, pick = case_ctrl[idx], np.zeros(1, dtype=np.int64)
+        else:
+            used, pick = np.unique(case_ctrl[idx], return_inverse=True)
+            pick = pick.ravel()
         packed = [controller_arrays(model, ctrl_list[i], n_steps) for i in used]
         ctrl_int, ctrl_real, mem, io = (_gathered([p[j] for p in packed], pick)
                                         for j in range(4))
@@ -570,7 +603,7 @@ def _run_chunk(model, idx, z0s, ctrl_list, with_ctrl, noisy, mode, n_steps, dt, 
             model, None, n_steps))
     # signal-major: each signal of the chunk is one contiguous block, which a metric
     # (the compiled classifier) reads without copying it
-    sig_out = np.full((rows.shape[0], n, n_rec), np.nan)
+    sig_out = np.empty((rows.shape[0], n, n_rec))  # every record written by _run_case
     full_z = np.full((n, n_rec, nz), np.nan) if full else np.zeros((0, 0, nz))
     full_mode = np.zeros((n, n_rec), dtype=np.int64) if full else np.zeros((0, 0), np.int64)
     z_end = np.zeros((n, nz))
@@ -588,7 +621,8 @@ def _run_chunk(model, idx, z0s, ctrl_list, with_ctrl, noisy, mode, n_steps, dt, 
     with _LAUNCH:
         run(z0, m0, n_steps, dt, plant, sched, controller, ctrl_int, ctrl_real, mem,
                    io, noise, ctrl_pick, noise_pick, F_row, rec_every, n_rec, method == "rk4",
-                   rows, sig_out, full, full_z, full_mode, z_end, mode_end, done)
+                   rows, *terms, sig_out, full, full_z, full_mode, z_end,
+                   mode_end, done)
     return (sig_out, full_z if full else None, full_mode if full else None, z_end, mode_end,
             done, mem if with_ctrl else None)
 
