@@ -304,3 +304,49 @@ def test_a_failed_table_write_leaves_no_partial_file(tmp_path):
     with pytest.raises(OSError, match="disk full"):
         sweep.write_table(Broken(), target)
     assert list(tmp_path.iterdir()) == []
+
+
+def _numba_threads(chunk):
+    import numba
+    return [{"threads": numba.get_num_threads()} for _ in chunk]
+
+
+def test_a_worker_task_runs_numba_on_the_threads_its_environment_gives(monkeypatch):
+    """numba imported before the variable was set (as in a spawned worker whose driver's
+    main module imports numba): the task still runs on NUMBA_NUM_THREADS threads."""
+    import threading
+
+    monkeypatch.setenv("NUMBA_NUM_THREADS", "1")
+    got = []  # set_num_threads holds for the calling thread: a thread of its own
+    thread = threading.Thread(target=lambda: got.extend(
+        sweep._chunk_on_worker(_numba_threads, sweep._Cases([{}, {}]))))
+    thread.start()
+    thread.join()
+    assert got == [{"threads": 1}, {"threads": 1}]
+
+
+DRIVER = """
+import numba  # the driver imports numba first, as a script or the benchmark does
+from hydroservo import sweep
+
+def threads(chunk):
+    import numba
+    return [{"threads": numba.get_num_threads()} for _ in chunk]
+
+if __name__ == "__main__":
+    table = sweep.run_sweep(threads, sweep.grid({"x": (0, 3, 4)}), workers=2, chunk_size=1,
+                            progress=False)
+    print(sorted(set(table["threads"])))
+"""
+
+
+def test_local_workers_are_single_threaded_when_the_driver_imported_numba(tmp_path):
+    import subprocess
+    import sys
+
+    script = tmp_path / "driver.py"
+    script.write_text(DRIVER, encoding="utf-8")
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                         timeout=300, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip().splitlines()[-1] == "[1]"

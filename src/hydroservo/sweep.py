@@ -11,6 +11,7 @@ import math
 import numbers
 import os
 import re
+import sys
 import uuid
 import warnings
 from collections.abc import Callable, Mapping, Sequence
@@ -450,9 +451,12 @@ def _run_on_dask(case_fn, chunks, workers, scheduler, done) -> None:
     else:
         client, own_client = scheduler, False
     token = uuid.uuid4().hex[:8]
+    on_worker = functools.partial(_chunk_on_worker, case_fn)
     try:
-        futures = [client.submit(case_fn, chunk, key=f"hydroservo-sweep-{token}-{i}",
-                                 pure=False) for i, chunk in enumerate(chunks)]
+        # one graph for all the chunks, each chunk's cases opaque to dask
+        futures = client.map(on_worker, [_Cases(chunk) for chunk in chunks],
+                             key=[f"hydroservo-sweep-{token}-{i}" for i in range(len(chunks))],
+                             pure=False)
         index = {f.key: i for i, f in enumerate(futures)}
         try:
             for future in as_completed(futures):
@@ -465,6 +469,35 @@ def _run_on_dask(case_fn, chunks, workers, scheduler, done) -> None:
             client.close()
         if cluster is not None:
             cluster.close()
+
+
+class _Cases:
+    """A chunk's case dicts as one argument that dask does not look inside: a list of
+    dicts it walks dict by dict for futures, five calls a case, in the client."""
+
+    def __init__(self, cases: list[dict]):
+        self.cases = cases
+
+
+def _chunk_on_worker(case_fn, chunk: _Cases):
+    """``case_fn(chunk)`` on a dask worker, with numba's threads as the worker's
+    ``NUMBA_NUM_THREADS`` says.
+
+    numba reads that variable once, when it is imported. A nanny sets a LocalCluster's
+    ``env`` in a spawned worker only after the worker has re-imported the driver's main
+    module, and a main module that imports numba (a script, the benchmark) has then fixed
+    numba's threads at the core count: every worker would run the engine's ``prange`` on
+    all the cores, and two workers on two cores would fight over them (docs/sweeps.md,
+    "Scale-out, measured"). ``numba.set_num_threads`` holds for the calling thread, the
+    worker's task thread, which is why it is set here and not by ``client.run``.
+    """
+    threads = os.environ.get("NUMBA_NUM_THREADS", "")
+    numba = sys.modules.get("numba")  # not imported yet: it will read the variable itself
+    if numba is not None and threads.isdigit() and int(threads) >= 1:
+        wanted = min(int(threads), numba.config.NUMBA_NUM_THREADS)
+        if numba.get_num_threads() != wanted:
+            numba.set_num_threads(wanted)
+    return case_fn(chunk.cases)
 
 
 def write_table(table, path: str | os.PathLike) -> Path:
