@@ -121,14 +121,16 @@ def _placed_one_by_one(params, cases):
             settings["barrier_rad"] if given else lc.PLACEMENT_START_RAD,
             settings["duration_s"], settings["settle_fraction"], settings["seed"]))
         counts.append(1 if given else settings["n_placements"])
-    return [{"error": r["unstable"]} if r["unstable"] else scalar_metrics(r["metrics"])
+    return [{"error": r["unstable"]} if r["unstable"] else
+            {"error": f"{r['metrics']['note']} (barrier at {r['metrics']['barrier_rad']:.6g} "
+                      "rad)"} if r["metrics"]["diverged"] else scalar_metrics(r["metrics"])
             for r in rig.placed_collisions(specs, counts)]
 
 
 CASES = sweep.grid({"rate": [0.0324, 0.1], "FG": [0.001, 0.004],
                     "zH": [1.921, 0.9],  # 0.9: unstable in contact, an error row
                     "barrier_rad": [DIVERGING[0], 0.005, "none"],
-                    "n_placements": [3], "duration_s": [0.3]})
+                    "n_placements": [2, 3], "duration_s": [0.3]})
 
 
 def test_the_columnar_hook_gives_the_per_case_table(monkeypatch):
@@ -138,16 +140,19 @@ def test_the_columnar_hook_gives_the_per_case_table(monkeypatch):
     one_by_one = sweep.run_sweep(functools.partial(_placed_one_by_one, None), CASES,
                                  chunk_size=7, progress=False)
     pd.testing.assert_frame_equal(columns, one_by_one, check_exact=True)
-    assert columns["error"].notna().sum() == 12
-    assert columns["diverged"].eq(True).sum() == 8  # barrier 4.2 mrad, and a placement
-    assert set(columns["result_n_placements"].dropna()) == {1.0, 3.0}
-    # run_experiment refuses a diverged run (its NaN metrics), which a sweep records as
-    # an error; every other case is the experiment's own
+    # zH 0.9 is unstable in contact; with zH 1.921 the barrier 4.2 mrad diverges, and the
+    # second of three placements of barrier_rad none (not two)
+    unstable = np.array([c["zH"] == 0.9 for c in CASES])
+    diverges = ~unstable & np.array([c["barrier_rad"] == DIVERGING[0] or c["barrier_rad"]
+                                     == "none" and c["n_placements"] == 3 for c in CASES])
+    said_diverged = columns["error"].str.contains("the simulation diverged at t = ", na=False)
+    assert (columns["error"].notna().to_numpy() == (unstable | diverges)).all()
+    assert (said_diverged.to_numpy() == diverges).all() and diverges.any()
+    assert not columns["diverged"].any()  # a run that diverged is an error, not numbers
+    assert set(columns["result_n_placements"].dropna()) == {1.0, 2.0}
+    # run_experiment refuses the unstable and the diverged runs, and a per-case sweep
+    # records the same errors: the two paths give one table
     per_case = sweep.run_sweep(functools.partial(sweep.experiment_chunk, "rig-collision",
                                                  None, None), CASES, chunk_size=7,
                                progress=False)
-    ran = columns["diverged"].ne(True).to_numpy()
-    assert per_case["error"][~ran].str.contains("is nan").all()
-    keep = [c for c in per_case.columns if c in columns]
-    pd.testing.assert_frame_equal(columns.loc[ran, keep], per_case.loc[ran, keep],
-                                  check_exact=True)
+    pd.testing.assert_frame_equal(columns, per_case, check_exact=True)

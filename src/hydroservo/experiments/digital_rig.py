@@ -17,6 +17,7 @@ import numpy as np
 
 from ..analysis import limitcycle as lc
 from ..analysis.rig import (
+    DIVERGED,
     CollisionArrays,
     CollisionCase,
     limit_cycle_map,
@@ -31,7 +32,7 @@ from ..catalog import load_parameters
 from ..computer.interface import RigInterface
 from ..computer.scaling import CALIBRATION_RATE_PER_COUNT, CALIBRATION_RUNS, LIMITR_COUNTS
 from ..design import rules
-from ..errors import UnstableDesignError
+from ..errors import SimulationDivergedError, UnstableDesignError
 from ..params import ParameterSet
 from ..progress import track
 from .registry import (
@@ -151,13 +152,23 @@ def collision_batch(params, cases: Sequence[Mapping]) -> dict[str, np.ndarray]:
     dict of str to np.ndarray
         One column per metric, one entry a case (a columnar chunk of
         :func:`hydroservo.sweep.run_sweep`): per case the scalar metrics
-        ``run_experiment("rig-collision", params, case)`` gives, and ``error`` for a case
-        whose loop is unstable (as a per-case sweep records it); a column that some cases
-        lack is masked there (``numpy.ma``).
+        ``run_experiment("rig-collision", params, case)`` gives, and only ``error`` for a
+        case whose loop is unstable or whose run diverged (as a per-case sweep records
+        it: ``run_experiment`` refuses both); a column that some cases lack is masked
+        there (``numpy.ma``).
     """
     got = placed_collision_columns(_collision_arrays(params, cases))
-    layouts = (("error",), *got.layouts[1:])
-    return metric_columns(got.kind, layouts, {**got.values, "error": got.unstable})
+    # a run that diverged holds no numbers: its error, as run_experiment refuses it
+    error = got.unstable.copy()
+    for i in np.flatnonzero(got.kind == DIVERGED):
+        error[i] = _diverged_message(got.values["note"][i], got.values["barrier_rad"][i])
+    layouts = (("error",), ("error",), *got.layouts[2:])
+    return metric_columns(got.kind, layouts, {**got.values, "error": error})
+
+
+def _diverged_message(note: str, barrier_rad: float) -> str:
+    """Why a collision is refused: it diverged (the placement that did)."""
+    return f"{note} (barrier at {barrier_rad:.6g} rad)"
 
 
 def _validate_collision_cases(params, cases: Sequence[Mapping]) -> None:
@@ -179,6 +190,8 @@ def run_rig_collision(p: ParameterSet, settings: dict) -> ExperimentResult:
     if case["unstable"]:
         raise UnstableDesignError(case["unstable"])
     m = case["metrics"]
+    if m["diverged"]:
+        raise SimulationDivergedError(_diverged_message(m["note"], m["barrier_rad"]))
     this = "this one hunts" if m["map_predicts_limit_cycle"] else "not this one"
     if n > 1:
         verdict = (f"Verdict: {'may limit-cycle' if m['limit_cycle'] else 'no limit cycle'}"
@@ -201,16 +214,13 @@ def run_rig_collision(p: ParameterSet, settings: dict) -> ExperimentResult:
         f"map hunts for {100 * m['map_limit_cycle_fraction']:.0f}% of barrier placements "
         f"within a D/A step ({this}).",
     ]
-    if m.get("diverged"):
-        notes.append(f"The simulation diverged: {m['note']}")
-    else:
-        notes.append(
-            f"Simulation{' (the placement shown)' if n > 1 else ''}: "
-            f"{'limit cycle' if m['limit_cycle'] else 'settles'} after contact at "
-            f"{m['contact_time_s']:.3g} s (force peak-to-peak after the transient "
-            f"{m['force_peak_to_peak_after_transient_lb']:.3g} lbf against a threshold of "
-            f"{m['detection_threshold_lb']:.3g} lbf; {m['da_counts_after_transient']} D/A "
-            "count(s) in use).")
+    notes.append(
+        f"Simulation{' (the placement shown)' if n > 1 else ''}: "
+        f"{'limit cycle' if m['limit_cycle'] else 'settles'} after contact at "
+        f"{m['contact_time_s']:.3g} s (force peak-to-peak after the transient "
+        f"{m['force_peak_to_peak_after_transient_lb']:.3g} lbf against a threshold of "
+        f"{m['detection_threshold_lb']:.3g} lbf; {m['da_counts_after_transient']} D/A "
+        "count(s) in use).")
     notes += interface_notes(iface.replace(force_shift=m["fg_shift"]), p,
                              barrier_rad=m["barrier_rad"])
     return ExperimentResult("rig-collision", metrics=m,
