@@ -13,8 +13,8 @@ from hydroservo import sweep
 from hydroservo.analysis import limitcycle as lc
 from hydroservo.analysis import rig
 from hydroservo.catalog import load_parameters
-from hydroservo.errors import SettingError
-from hydroservo.experiments import get
+from hydroservo.errors import ParameterError, SettingError
+from hydroservo.experiments import digital_rig, get
 from hydroservo.experiments.registry import resolve_cases, resolve_columns, scalar_metrics
 
 
@@ -156,3 +156,13 @@ def test_the_columnar_hook_gives_the_per_case_table(monkeypatch):
                                                  None, None), CASES, chunk_size=7,
                                progress=False)
     pd.testing.assert_frame_equal(columns, per_case, check_exact=True)
+
+
+def test_the_parameter_memo_tells_one_apart_from_true():
+    """1 == 1.0 == True, with one hash: the memo of built sets must not hand the set built
+    for zH = 1 to zH = True, which the parameter rules refuse."""
+    base = load_parameters("worn-calibrated")
+    assert digital_rig._with_overrides(base, {"zH": 1}).zH == 1.0
+    assert digital_rig._with_overrides(base, {"zH": 1.0}).zH == 1.0
+    with pytest.raises(ParameterError, match="boolean"):
+        digital_rig._with_overrides(base, {"zH": True})

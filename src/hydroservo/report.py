@@ -12,6 +12,7 @@ import io as _io
 import json
 import math
 import os
+import re
 import traceback
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -298,6 +299,12 @@ def _table(header: Sequence[str], rows: Sequence[Sequence[str]], numeric: Sequen
     return "".join(out)
 
 
+#: A cell that is a number (as :func:`~hydroservo.tables.format_cell` writes one: digits,
+#: thousands commas, an exponent, a complex pair, a range, infinity, or the dash of none):
+#: set in the number font; words (yes, no, safe, never, at rest) are not.
+_NUMBER_CELL = re.compile(r"^(?=.*[0-9∞—])[-+0-9.,e∞j —]+(?: to [-+0-9.,e∞j —]+)?$")
+
+
 def _result_table(table: Table) -> str:
     """A result table: a heading row, a unit row, verdict cells marked."""
     head = "".join(f"<th>{_e(c)}</th>" for c in table.columns)
@@ -311,8 +318,8 @@ def _result_table(table: Table) -> str:
         for i, c in enumerate(row):
             if i in table.verdicts:
                 cells.append(f'<td class="verdict {_e(c)}">{_e(c)}</td>')
-            elif i < table.keys:
-                cells.append(f"<td>{_e(c)}</td>")
+            elif i < table.keys or not _NUMBER_CELL.match(c):
+                cells.append(f"<td>{_e(c)}</td>")  # words, in the text's font
             else:
                 cells.append(f'<td class="num">{_e(c)}</td>')
         out.append("<tr>" + "".join(cells) + "</tr>")

@@ -273,7 +273,8 @@ class Records:
         Fields that name a row, as the first columns (a table split to fit a terminal
         repeats them).
     labels : mapping
-        Field -> (value -> words), for the titles and the key cells.
+        Field -> (value -> words), for the titles and the key cells; ``{name}`` in the
+        words is the result's parameter ``name`` (a number, as a cell shows it).
     headings : mapping
         Field -> (heading, unit), where :func:`split_unit` of the field reads badly.
     wrap : tuple of str
@@ -313,7 +314,7 @@ RECORDS: dict[tuple[str, str], Records] = {
     ("fault-campaign", "rows"): Records(
         by=("situation", "pressure_limit"), keys=("fault", "protected"),
         labels={"situation": {"contact": "in contact", "free motion": "in free motion"},
-                "pressure_limit": {True: "with the pressure limit",
+                "pressure_limit": {True: "with the {pressure_limit_psi} psi pressure limit",
                                    False: "without a pressure limit"}},
         headings={"peak_pressure_psi": ("peak |dP|", "psi")},
         wrap=("final_state",)),
@@ -428,7 +429,7 @@ def _list_tables(exp: str, metrics: dict, skip: set[str]) -> tuple[list[Table], 
     return tables, used
 
 
-def _record_tables(exp: str, metrics: dict, skip: set[str]
+def _record_tables(exp: str, metrics: dict, skip: set[str], parameters: Mapping | None = None
                    ) -> tuple[list[Table], set[str]]:
     tables, used = [], set()
     for key, value in metrics.items():
@@ -437,7 +438,7 @@ def _record_tables(exp: str, metrics: dict, skip: set[str]
         value = to_jsonable(value)
         if isinstance(value, list) and value and all(isinstance(x, dict) for x in value):
             tables += _records_as_tables(split_unit(key)[0], value,
-                                         RECORDS.get((exp, key), Records()))
+                                         RECORDS.get((exp, key), Records()), parameters)
             used.add(key)
         elif isinstance(value, dict) and value:
             name, unit = _heading(key)
@@ -449,7 +450,8 @@ def _record_tables(exp: str, metrics: dict, skip: set[str]
     return tables, used
 
 
-def _records_as_tables(name: str, records: list[dict], layout: Records) -> list[Table]:
+def _records_as_tables(name: str, records: list[dict], layout: Records,
+                       parameters: Mapping | None = None) -> list[Table]:
     """A list of records as tables: one per combination of the ``by`` fields' values."""
     groups: dict[tuple, list[dict]] = {}
     for row in records:
@@ -465,7 +467,7 @@ def _records_as_tables(name: str, records: list[dict], layout: Records) -> list[
         verdicts = {i for i, c in enumerate(cols) if i >= len(keys)
                     and all(isinstance(row.get(c), bool) for row in rows)}
         wrap = {i for i, c in enumerate(cols) if c in layout.wrap}
-        title = ", ".join(_label(layout, f, v, named=True)
+        title = ", ".join(_label(layout, f, v, named=True, parameters=parameters)
                           for f, v in zip(layout.by, group, strict=True)) or name
         title = _said_once(title, cells, wrap)
         tables.append(Table(title, list(head), list(units), cells, verdicts,
@@ -473,11 +475,15 @@ def _records_as_tables(name: str, records: list[dict], layout: Records) -> list[
     return tables
 
 
-def _label(layout: Records, key: str, value: object, named: bool = False) -> str:
-    """A field's value in words: its label, else its cell (after its name, in a title)."""
+def _label(layout: Records, key: str, value: object, named: bool = False,
+           parameters: Mapping | None = None) -> str:
+    """A field's value in words: its label (its ``{parameter}`` filled in), else its cell
+    (after its name, in a title)."""
     words = layout.labels.get(key)
     if words is not None and isinstance(value, str | bool | int | float) and value in words:
-        return words[value]
+        numbers = {k: format_cell(v, k) for k, v in (parameters or {}).items()
+                   if isinstance(v, int | float) and not isinstance(v, bool)}
+        return words[value].format_map(numbers) if "{" in words[value] else words[value]
     if value is None and not layout.never:
         return "—"
     return f"{key} {format_cell(value, key)}" if named else format_cell(value, key)
@@ -573,7 +579,7 @@ def result_tables(result: ExperimentResult) -> list[Table]:
     matrix, taken = _matrix_tables(result.experiment, metrics)
     tables += matrix
     used |= taken
-    records, taken = _record_tables(result.experiment, metrics, used)
+    records, taken = _record_tables(result.experiment, metrics, used, result.parameters)
     tables += records
     used |= taken
     lists, taken = _list_tables(result.experiment, metrics, used)

@@ -280,3 +280,16 @@ def test_an_experiment_that_needs_the_linear_equilibrium_refuses_the_nonlinear_p
     model = build_model(NOMINAL, plant="nonlinear")
     with pytest.raises(SettingError, match="plant"):
         model.equilibrium(model.modes[1])
+
+
+def test_the_nonlinear_plant_refuses_exact_transitions_it_does_not_have():
+    """Its M leaves dP's flow balance to the right-hand side: expm(M h) is no transition of
+    it, so tables() refuses; the linear plant's are still there, and the engine runs both."""
+    p = hs.load_parameters("worn")
+    nonlinear = build_model(p, "servo", plant="nonlinear")
+    with pytest.raises(ValueError, match="no exact transitions"):
+        nonlinear.tables(1 / p.update_hz)
+    step, sub, n_sub = build_model(p, "servo").tables(1 / p.update_hz)
+    assert step.shape == sub.shape and n_sub >= 1
+    run = hs.simulate(nonlinear, 0.01, z0=nonlinear.initial_z(), dt=1 / p.update_hz)
+    assert np.isfinite(run.z).all()

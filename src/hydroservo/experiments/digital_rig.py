@@ -103,9 +103,20 @@ def _placement_plan(settings: Mapping) -> tuple[float, int]:
 
 
 @functools.lru_cache(maxsize=4096)
-def _overridden(base: ParameterSet, overrides: tuple[tuple[str, object], ...]) -> ParameterSet:
-    """``base`` with ``--set`` overrides, built once for every chunk of a sweep."""
-    return base.with_overrides(dict(overrides), source="--set")
+def _overridden(base: ParameterSet, overrides: tuple[tuple[str, type, object], ...]
+                ) -> ParameterSet:
+    """``base`` with ``--set`` overrides (name, type, value), built once for every chunk of
+    a sweep."""
+    return base.with_overrides({k: v for k, _, v in overrides}, source="--set")
+
+
+def _with_overrides(base: ParameterSet, overrides: Mapping) -> ParameterSet:
+    """``base`` with ``overrides``, through the memo where they hash. The memo's key holds
+    each value's type: 1, 1.0 and True are equal and hash alike, but True is refused
+    where 1 is a number."""
+    if not _hashable(overrides):
+        return base.with_overrides(dict(overrides), source="--set")
+    return _overridden(base, tuple((k, type(v), v) for k, v in overrides.items()))
 
 
 def _hashable(values: Mapping) -> bool:
@@ -123,9 +134,7 @@ def _collision_arrays(params, cases: Sequence[Mapping]) -> CollisionArrays:
     exp = get("rig-collision")
     base = load_parameters(exp.default_params if params is None else params)
     resolved = resolve_columns(exp, cases)
-    sets = tuple(_overridden(base, tuple(o.items())) if o and _hashable(o) else
-                 base.with_overrides(o, source="--set") if o else base
-                 for o in resolved.parameter_overrides)
+    sets = tuple(_with_overrides(base, o) if o else base for o in resolved.parameter_overrides)
     barriers, codes = resolved.settings["barrier_rad"]
     given = np.array([b is not None for b in barriers])[codes]
     first = np.array([lc.PLACEMENT_START_RAD if b is None else float(b)

@@ -110,7 +110,17 @@ class HybridModel:
         return self.modes.index(mode)
 
     def tables(self, h: float) -> tuple[np.ndarray, np.ndarray, int]:
-        """Exact transitions over a step ``h`` and its sub-step ``h/N``, cached by ``h``."""
+        """Exact transitions over a step ``h`` and its sub-step ``h/N``, cached by ``h``.
+
+        Raises
+        ------
+        ValueError
+            For the nonlinear plant: its ``M`` leaves the chambers' flow balance to the
+            right-hand side, so ``expm(M h)`` is no transition of it.
+        """
+        if self.physics is not None:
+            raise ValueError("the nonlinear plant has no exact transitions: the engine "
+                             "integrates it (RK4 by the step rule of docs/nonlinear.md)")
         key = round(h, 15)
         if key not in self._tables:
             n_sub = max(1, 2 ** math.ceil(math.log2(max(h * self.norm / SUBSTEP_NORM, 1.0))))

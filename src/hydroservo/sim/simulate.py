@@ -325,7 +325,11 @@ NO_SCHEDULE = (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zero
 def _plant_arrays(model: HybridModel, dt: float, rk4_step_s: float | None
                   ) -> tuple[tuple, np.ndarray]:
     """The plant group of :func:`kernel_arguments` and the force rows, for one step."""
-    Estep, Esub, n_sub = model.tables(dt)
+    if model.physics is None:
+        Estep, Esub, n_sub = model.tables(dt)
+    else:  # integrated only: zeros hold the transitions' place, which the kernel never reads
+        Estep = Esub = np.zeros_like(model.M)
+        n_sub = 1
     if rk4_step_s is not None:
         n_rk = max(1, round(dt / rk4_step_s))
     elif model.physics is None:
