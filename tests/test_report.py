@@ -253,3 +253,18 @@ def test_bode_plot_draws_magnitude_in_db_and_marker_lines():
     assert np.allclose(ax_ph.get_lines()[0].get_ydata(), -90.0)
     assert ax_mag.get_xscale() == "log"
     assert len(ax_mag.get_lines()) == 3  # the response and two markers (NaN skipped)
+
+
+def test_only_number_cells_are_set_in_the_number_font():
+    from hydroservo import report
+    from hydroservo.tables import Table
+
+    table = Table("t", ["case", "peak", "state", "safe", "when"], ["", "lb", "", "", "s"],
+                  [["a", "1,200", "at rest, in contact", "yes", "never"],
+                   ["b", "-3.2e-05", "moving on", "no", "0.5 to 1.2"]], verdicts={3})
+    html = report._result_table(table)
+    for number in ("1,200", "-3.2e-05", "0.5 to 1.2"):
+        assert f'<td class="num">{number}</td>' in html
+    for words in ("at rest, in contact", "moving on", "never", "a", "b"):
+        assert f"<td>{words}</td>" in html
+    assert '<td class="verdict yes">yes</td>' in html

@@ -106,3 +106,12 @@ def test_the_command_line_prints_the_tables_within_80_columns_with_units(toy_cli
         assert unit in got.output
     assert got.output.count("cavitation:") == 2  # once per table, in its title
     assert "0.218 s:" in got.output and "within the supply" in got.output  # wrapped, whole
+
+
+def test_a_narrow_text_cell_wraps_after_its_commas_not_inside_a_phrase():
+    from hydroservo.cli import _wrap_phrases
+
+    assert _wrap_phrases("at rest, in contact", 11) == "at rest,\nin contact"
+    assert _wrap_phrases("at rest, in contact", 19) == "at rest, in contact"
+    assert _wrap_phrases("a, b, over rating", 11) == "a, b,\nover rating"
+    assert _wrap_phrases("at rest", 3) == "at rest"  # one phrase: rich wraps its words

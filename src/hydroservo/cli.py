@@ -615,8 +615,13 @@ def _print_result(result) -> None:
         out.print(Text(f"note: {note}"))
 
 
-def _rich_table(table, columns: Sequence[int], narrow: bool = False) -> Table:
+def _rich_table(table, columns: Sequence[int], narrow: bool = False, width: int = 80
+                ) -> Table:
     out = Table(title=table.title, title_justify="left")
+    wrapped = [i for i in columns if i in table.wrap]
+    # a narrow table's one text column gets what the fixed columns leave of the width
+    room = width - 1 - sum(_column_width(table, j) for j in columns if j not in wrapped) - 3 \
+        if narrow and len(wrapped) == 1 else 0
     for i in columns:
         unit = table.units[i]
         # Text, not markup: "[lb]" or "[s]" would be read as a style and vanish
@@ -628,9 +633,26 @@ def _rich_table(table, columns: Sequence[int], narrow: bool = False) -> Table:
                        width=_column_width(table, i) - 3
                        if narrow and i not in table.wrap else None)
     for row in table.rows:
-        out.add_row(*(Text(row[i], style="bold" if i in table.verdicts else "")
-                      for i in columns))
+        out.add_row(*(Text(_wrap_phrases(row[i], room) if i in wrapped and room > 0 else row[i],
+                           style="bold" if i in table.verdicts else "") for i in columns))
     return out
+
+
+def _wrap_phrases(text: str, width: int) -> str:
+    """``text`` broken after its commas where it is wider than ``width``, so that a phrase
+    ("at rest, in contact") wraps after the comma, not inside "in contact"; rich wraps a
+    phrase wider than ``width`` at its words."""
+    if len(text) <= width or ", " not in text:
+        return text
+    phrases = text.split(", ")
+    lines = [phrases[0]]
+    for phrase in phrases[1:]:
+        lines[-1] += ","
+        if len(lines[-1]) + 1 + len(phrase) > width:
+            lines.append(phrase)
+        else:
+            lines[-1] += " " + phrase
+    return "\n".join(lines)
 
 
 def _column_width(table, i: int, wrapped: bool = True) -> int:
@@ -662,7 +684,8 @@ def _fit_columns(out: Console, table) -> list[Table]:
     if current or not parts:
         parts.append(current)
     return [_rich_table(table, keys + p, narrow=table.wrap and 1 + sum(
-        _column_width(table, i, wrapped=False) for i in keys + p) > width) for p in parts]
+        _column_width(table, i, wrapped=False) for i in keys + p) > width, width=width)
+        for p in parts]
 
 
 # --------------------------------------------------------------------------- identify

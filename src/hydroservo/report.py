@@ -292,8 +292,7 @@ def _table(header: Sequence[str], rows: Sequence[Sequence[str]], numeric: Sequen
            ) -> str:
     out = ["<table><thead><tr>", *(f"<th>{_e(h)}</th>" for h in header), "</tr></thead><tbody>"]
     for row in rows:
-        cells = (f'<td class="num">{_e(c)}</td>' if i in numeric else f"<td>{_e(c)}</td>"
-                 for i, c in enumerate(row))
+        cells = (_cell(c) if i in numeric else f"<td>{_e(c)}</td>" for i, c in enumerate(row))
         out.append("<tr>" + "".join(cells) + "</tr>")
     out.append("</tbody></table>")
     return "".join(out)
@@ -302,7 +301,13 @@ def _table(header: Sequence[str], rows: Sequence[Sequence[str]], numeric: Sequen
 #: A cell that is a number (as :func:`~hydroservo.tables.format_cell` writes one: digits,
 #: thousands commas, an exponent, a complex pair, a range, infinity, or the dash of none):
 #: set in the number font; words (yes, no, safe, never, at rest) are not.
-_NUMBER_CELL = re.compile(r"^(?=.*[0-9∞—])[-+0-9.,e∞j —]+(?: to [-+0-9.,e∞j —]+)?$")
+_NUMBER_CELL = re.compile(r"^(?=.*[0-9∞—])[-+0-9.,e∞j —%]+(?: to [-+0-9.,e∞j —%]+)?$")
+
+
+def _cell(text: str, css: str = "") -> str:
+    """A table cell: a number in the number font (class ``num``), words in the text's."""
+    classes = " ".join(c for c in (css, "num" if _NUMBER_CELL.match(text) else "") if c)
+    return f'<td class="{classes}">{_e(text)}</td>' if classes else f"<td>{_e(text)}</td>"
 
 
 def _result_table(table: Table) -> str:
@@ -318,10 +323,10 @@ def _result_table(table: Table) -> str:
         for i, c in enumerate(row):
             if i in table.verdicts:
                 cells.append(f'<td class="verdict {_e(c)}">{_e(c)}</td>')
-            elif i < table.keys or not _NUMBER_CELL.match(c):
-                cells.append(f"<td>{_e(c)}</td>")  # words, in the text's font
+            elif i < table.keys:
+                cells.append(f"<td>{_e(c)}</td>")
             else:
-                cells.append(f'<td class="num">{_e(c)}</td>')
+                cells.append(_cell(c))
         out.append("<tr>" + "".join(cells) + "</tr>")
     out.append("</tbody></table>")
     return "".join(out)
@@ -358,10 +363,9 @@ def _summary_section(rows: Sequence[Comparison], ran: set[str]) -> str:
                 else _e(r.section))
         if r.arithmetic:
             link += f' · <a href="#arith-{rows.index(r)}">arithmetic</a>'
-        out.append(f"<tr><td>{_e(r.quantity)}</td><td class=\"num\">"
-                   f"{_e(_summary_value(r.thesis))}</td><td class=\"num\">"
-                   f"{_e(_summary_value(r.model))}</td><td>{_e(r.unit)}</td>"
-                   f'<td class="num">{_e(dev)}</td><td class="{css}">{_e(r.verdict)}</td>'
+        out.append(f"<tr><td>{_e(r.quantity)}</td>{_cell(_summary_value(r.thesis))}"
+                   f"{_cell(_summary_value(r.model))}<td>{_e(r.unit)}</td>"
+                   f'{_cell(dev)}<td class="{css}">{_e(r.verdict)}</td>'
                    f"<td>{_e(r.tolerance)}</td><td>{_e(r.reason)}</td><td>{link}</td></tr>")
     out.append("</tbody></table>")
     arith = [(i, r) for i, r in enumerate(rows) if r.arithmetic]
@@ -408,8 +412,7 @@ def _parameter_section(results: Sequence[ExperimentResult | ExperimentFailure]) 
         cells = [f"<td>{_e(key)}</td><td>{_e(unit)}</td><td>{_e(doc)}</td>"]
         for _, values, _ in sets:
             value = values.get(key)
-            css = "num diff" if value != first.get(key) else "num"
-            cells.append(f'<td class="{css}">{_e(_fmt_parameter(value))}</td>')
+            cells.append(_cell(_fmt_parameter(value), "diff" if value != first.get(key) else ""))
         out.append("<tr>" + "".join(cells) + "</tr>")
     out.append("</tbody></table>")
     used = "".join(f"<li><b>{_e(label)}</b>: {_e(', '.join(users))}</li>"

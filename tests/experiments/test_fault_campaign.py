@@ -88,6 +88,15 @@ def test_tables_are_one_per_situation_and_pressure_limit_keyed_by_fault_and_prot
         assert units["peak |dP|"] == "psi"
 
 
+def test_a_table_with_the_pressure_limit_names_its_value(campaign):
+    limit = campaign.parameters["pressure_limit_psi"]
+    titles = [t.title for t in result_tables(campaign)[1:]]
+    with_limit = [t for t in titles if "with the" in t]
+    assert with_limit and all(f"with the {limit:g} psi pressure limit" in t
+                              for t in with_limit)
+    assert all("psi" not in t for t in titles if t not in with_limit)
+
+
 def test_the_command_line_table_fits_80_columns_with_units_in_its_headings():
     got = CliRunner().invoke(app, ["run", "fault-campaign"], env={"COLUMNS": "80"})
     assert got.exit_code == 0, got.output
