@@ -214,7 +214,9 @@ def limit_cycle_map(per_case_solve_ivp_s):
             "solve_ivp_estimate_s": per_case_solve_ivp_s * len(cases),
             "ratio": per_case_solve_ivp_s * len(cases) / best,
             "tracemalloc_peak_B": traced_peak, "maxrss_B": maxrss,
-            "diverged": int(table["diverged"].sum()),
+            # a run that diverged is an error row (no numbers), saying so
+            "diverged": int(table["error"].str.contains("diverged", na=False).sum())
+            if "error" in table else 0,
             "limit_cycles": int(table["limit_cycle"].sum()),
             "hunting_da": int((table["da_reversals_after_transient"] >= 2).sum()),
             "distinct_fg_shifts": int(table["fg_shift"].nunique()),
@@ -411,32 +413,63 @@ def _scale_cases():
                  "barrier_rad": [0.002], "duration_s": [T_END]})
 
 
+#: (iv) runs in a fresh interpreter started with ``-c``: the parent's state after (i) to
+#: (iii) is not measured, and a spawned dask worker re-imports no main module of ours
+#: (this file imports numba, which would then fix its threads before the nanny's env).
+_SCALE_OUT = ("import json; from benchmarks.run import scale_out_here; "
+              "print(json.dumps(scale_out_here()))")
+#: The scale-out's repeats: the 1-worker and the 2-worker clusters in the order 1, 2, 2, 1
+#: (a drift in the machine's other load falls on both), the best of each kept.
+SCALE_ORDER = (1, 2, 2, 1)
+
+
 def scale_out():
+    """(iv), measured by :func:`scale_out_here` in a fresh interpreter."""
+    out = subprocess.run([sys.executable, "-c", _SCALE_OUT], cwd=HERE.parent,
+                         capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def scale_out_here():
     """(iv): the 100,000-case map on a dask LocalCluster of 1 and of 2 single-threaded
-    worker processes: wall time without the cluster's start (each cluster warmed by a small
-    chunk first), parallel efficiency T1 / (2 T2), and the per-task overhead (no-op tasks
-    through the same scheduler)."""
+    worker processes: wall time without the cluster's start (each worker warmed by a small
+    chunk first), best of two runs each (:data:`SCALE_ORDER`), the parallel efficiency
+    T1 / (2 T2), the CPU time the workers and this process (client, scheduler, nannies)
+    spent, and the per-task overhead (one-case chunks of a no-op case function through the
+    same ``run_sweep``)."""
     from distributed import Client, LocalCluster
 
     cases = _scale_cases()
     single = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
-    out = {"cases": len(cases), "chunk_size": 1000}
+    out = {"cases": len(cases), "chunk_size": 1000, "order": list(SCALE_ORDER)}
     tables = {}
-    for workers in (1, 2):
+    walls: dict[int, list[float]] = {1: [], 2: []}
+    cpu: dict[int, list[tuple[float, float]]] = {1: [], 2: []}
+    overhead: dict[int, list[float]] = {1: [], 2: []}
+    n_noop = 400
+    for workers in SCALE_ORDER:
         with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                           dashboard_address=":0", env=single) as cluster, \
                 Client(cluster) as client:
             client.run(collision_chunk, cases[:2])  # every worker loads the compiled engine
+            worker_cpu = client.run(time.process_time)
+            own_cpu = time.process_time()
             t0 = time.perf_counter()
             tables[workers] = run_sweep(collision_chunk, cases, scheduler=client,
                                         chunk_size=out["chunk_size"], progress=False)
-            wall = time.perf_counter() - t0
-            n_noop = 400
+            walls[workers].append(time.perf_counter() - t0)
+            after = client.run(time.process_time)
+            cpu[workers].append((sum(after[w] - worker_cpu[w] for w in after),
+                                 time.process_time() - own_cpu))
             t0 = time.perf_counter()
-            client.gather([client.submit(_noop, [i], pure=False) for i in range(n_noop)])
-            per_task = (time.perf_counter() - t0) / n_noop
-        out[f"wall_{workers}_s"] = wall
-        out[f"task_overhead_{workers}_s"] = per_task
+            run_sweep(_noop, cases[:n_noop], scheduler=client, chunk_size=1, progress=False)
+            overhead[workers].append((time.perf_counter() - t0) / n_noop)
+    for workers in (1, 2):
+        best = int(np.argmin(walls[workers]))
+        out[f"wall_{workers}_s"] = walls[workers][best]
+        out[f"walls_{workers}_s"] = walls[workers]
+        out[f"worker_cpu_{workers}_s"], out[f"client_cpu_{workers}_s"] = cpu[workers][best]
+        out[f"task_overhead_{workers}_s"] = min(overhead[workers])
     out["efficiency"] = out["wall_1_s"] / (2 * out["wall_2_s"])
     out["identical"] = bool(tables[1].equals(tables[2]))
     return out
@@ -567,6 +600,11 @@ def _rows(res) -> list[tuple[str, str, str]]:
             ("parallel efficiency T1 / (2 T2)", f"{100 * so['efficiency']:.0f} %",
              f"target >= {100 * TARGET_EFFICIENCY:.0f} %: "
              f"{_verdict(met['scale_out_efficiency_ge_85_pct'])}"),
+            ("worker CPU, 1 / 2 workers (client's CPU)",
+             f"{so['worker_cpu_1_s']:.1f} s",
+             f"/ {so['worker_cpu_2_s']:.1f} s (the client, scheduler and nannies "
+             f"{so['client_cpu_1_s']:.1f} s / {so['client_cpu_2_s']:.1f} s); fresh "
+             "interpreter, best of 2 each"),
             ("per-task overhead (no-op tasks, 1 / 2 workers)",
              f"{so['task_overhead_1_s'] * 1e3:.1f} ms",
              f"/ {so['task_overhead_2_s'] * 1e3:.1f} ms a task: "

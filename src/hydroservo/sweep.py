@@ -459,8 +459,9 @@ def _run_on_dask(case_fn, chunks, workers, scheduler, done) -> None:
                              pure=False)
         index = {f.key: i for i, f in enumerate(futures)}
         try:
-            for future in as_completed(futures):
-                done(index[future.key], future.result())
+            # results with the iterator: a future's result() is a round trip of its own
+            for future, rows in as_completed(futures, with_results=True):
+                done(index[future.key], rows)
         except BaseException:
             client.cancel(futures)
             raise
