@@ -21,9 +21,8 @@ NOT_ON_A_SWEEP = ("control.statesp", "control.iosys", "scipy.signal", "scipy.sta
 _REPORT = """
 import importlib.util, json, sys, types
 def report():
-    lazy = {name: type(sys.modules[name]) is not types.ModuleType
-            for name in ("control",) if name in sys.modules}
-    print(json.dumps({"loaded": sorted(m for m in NOT if m in sys.modules), "lazy": lazy}))
+    print(json.dumps({"loaded": sorted(m for m in NOT if m in sys.modules),
+                      "control": "control" in sys.modules}))
 NOT = """ + repr(NOT_ON_A_SWEEP) + "\n"
 
 
@@ -35,9 +34,7 @@ def _run(code: str, env: dict | None = None) -> dict:
 
 def test_importing_the_sweep_executes_none_of_them():
     got = _run("import hydroservo.sweep, hydroservo.experiments\nreport()")
-    assert got["loaded"] == []
-    # python-control is in sys.modules as a lazy module, not executed
-    assert got["lazy"] == {"control": True}
+    assert got["loaded"] == [] and not got["control"]
 
 
 def test_a_rig_collision_sweep_from_the_matrix_cache_executes_none_of_them(tmp_path):
@@ -49,18 +46,52 @@ def test_a_rig_collision_sweep_from_the_matrix_cache_executes_none_of_them(tmp_p
     first = _run(code, env)  # builds the loops with python-control and files them
     assert "control.statesp" in first["loaded"]
     again = _run(code, env)
-    assert again["loaded"] == [] and again["lazy"] == {"control": True}
+    assert again["loaded"] == [] and not again["control"]
 
 
 def test_a_lazy_module_runs_when_first_used():
     got = _run("from hydroservo.lazy import lazy_import\n"
                "ct = lazy_import('control')\n"
-               "before = type(sys.modules['control']) is not types.ModuleType\n"
+               "before = 'control' in sys.modules\n"
                "sys_ = ct.ss([[-1.0]], [[1.0]], [[1.0]], [[0.0]])\n"
-               "print(json.dumps({'before': before, 'after': type(ct) is types.ModuleType,"
-               " 'statesp': 'control.statesp' in sys.modules, 'same': sys.modules['control']"
-               " is ct, 'dc': float(ct.dcgain(sys_))}))")
-    assert got == {"before": True, "after": True, "statesp": True, "same": True, "dc": 1.0}
+               "print(json.dumps({'before': before, 'statesp': 'control.statesp' in"
+               " sys.modules, 'same': ct.StateSpace is sys.modules['control'].StateSpace,"
+               " 'dc': float(ct.dcgain(sys_))}))")
+    assert got == {"before": False, "statesp": True, "same": True, "dc": 1.0}
+
+
+def test_threads_that_first_use_a_lazy_module_at_once_all_see_it_whole():
+    # LazyLoader on Python 3.11 gave some of them AttributeError (gh-114763)
+    got = _run("import threading\n"
+               "from hydroservo.lazy import lazy_import\n"
+               "ct = lazy_import('control')\n"
+               "seen, start = [], threading.Barrier(8)\n"
+               "def use():\n"
+               "    start.wait()\n"
+               "    try:\n"
+               "        seen.append(ct.interconnect.__name__)\n"
+               "    except Exception as e:\n"
+               "        seen.append(repr(e))\n"
+               "threads = [threading.Thread(target=use) for _ in range(8)]\n"
+               "[t.start() for t in threads]; [t.join() for t in threads]\n"
+               "print(json.dumps(seen))")
+    assert got == ["interconnect"] * 8
+
+
+def test_a_failed_first_import_raises_again_and_leaves_nothing_behind(tmp_path):
+    (tmp_path / "breaks_once.py").write_text("raise ImportError('not today')\n")
+    got = _run("import sys\n"
+               f"sys.path.insert(0, {str(tmp_path)!r})\n"
+               "from hydroservo.lazy import lazy_import\n"
+               "m = lazy_import('breaks_once')\n"
+               "errors = []\n"
+               "for _ in range(2):\n"
+               "    try:\n"
+               "        m.anything\n"
+               "    except ImportError as e:\n"
+               "        errors.append(str(e))\n"
+               "print(json.dumps([errors, 'breaks_once' in sys.modules]))")
+    assert got == [["not today", "not today"], False]
 
 
 def test_an_imported_module_is_returned_as_it_is():
@@ -71,3 +102,5 @@ def test_an_imported_module_is_returned_as_it_is():
 def test_a_missing_module_is_refused_at_once():
     with pytest.raises(ModuleNotFoundError, match="surely_not_a_module"):
         lazy_import("surely_not_a_module")
+    with pytest.raises(ValueError, match="top-level"):
+        lazy_import("scipy.optimize")

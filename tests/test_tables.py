@@ -115,3 +115,15 @@ def test_a_narrow_text_cell_wraps_after_its_commas_not_inside_a_phrase():
     assert _wrap_phrases("at rest, in contact", 19) == "at rest, in contact"
     assert _wrap_phrases("a, b, over rating", 11) == "a, b,\nover rating"
     assert _wrap_phrases("at rest", 3) == "at rest"  # one phrase: rich wraps its words
+
+
+def test_a_label_naming_a_parameter_the_result_lacks_reads_without_its_value(monkeypatch):
+    layout = Records(by=("limit",), keys=("case",),
+                     labels={"limit": {True: "with the {relief_psi} psi limit"}})
+    monkeypatch.setitem(tables.RECORDS, ("toy-records", "rows"), layout)
+    rows = [{"limit": True, "case": "a", "peak_force_lb": 1.0}]
+    given = result_tables(ExperimentResult("toy-records", metrics={"rows": rows},
+                                           parameters={"relief_psi": 900.0}))
+    bare = result_tables(ExperimentResult("toy-records", metrics={"rows": rows}))
+    assert "with the 900 psi limit" in given[-1].title
+    assert "with the limit" in bare[-1].title

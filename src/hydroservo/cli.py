@@ -867,8 +867,8 @@ def collections_off() -> Iterator[None]:
     """The garbage collector off inside the block (on again after it).
 
     A sweep's imports leave millions of objects that never become garbage: collections while
-    they load (a fifth of the start-up, measured) and during the sweep (its arrays and
-    tables) would walk them all again, and the sweep makes next to no cyclic garbage.
+    they load walk them again and again (a fifth of the start-up, measured); after them
+    ``gc.freeze`` keeps later collections off them.
     """
     enabled = gc.isenabled()
     gc.disable()
@@ -916,9 +916,11 @@ def sweep(
     * `hydroservo sweep collision-accommodation --grid FG=0.002:0.02:10 --workers 2 --out fg.csv`
     * `hydroservo sweep worn-collision --grid zH=1.3:2.5:13 --scheduler tcp://scheduler:8786`
     """
-    with collections_off(), user_errors():
-        from .sweep import cap_workers, sweep_command
-
+    with user_errors():
+        with collections_off():
+            from .sweep import cap_workers, sweep_command
+        # Collected again from here (a long sweep on dask makes cyclic garbage of its
+        # own), but never over the imports' objects again.
         gc.freeze()
         check_output(out, "--out")
         compiling_notice()

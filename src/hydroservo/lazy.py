@@ -1,24 +1,47 @@
-"""Third-party modules imported when first used: the standard library's lazy loader.
+"""Third-party modules imported when first used: a stand-in module that imports the real
+one at its first attribute read.
 
-More in ``docs/sweeps.md`` ("Start-up of a sweep").
+Written here because the standard library's ``importlib.util.LazyLoader`` is not safe on
+Python 3.11 when two threads (a dask worker's) first touch the module at once, and leaves a
+half-run module in ``sys.modules`` when its first load fails (CPython gh-114763, fixed in
+3.12.3). More in ``docs/sweeps.md`` ("Start-up of a sweep").
 """
 
 from __future__ import annotations
 
+import importlib
 import importlib.util
 import sys
 import types
 
-__all__ = ["lazy_import"]
+__all__ = ["DeferredModule", "lazy_import"]
+
+
+class DeferredModule(types.ModuleType):
+    """A stand-in for the module of its name: every attribute read imports that module
+    (once; ``importlib.import_module``, under the import system's own per-module lock, so
+    other threads wait for the whole load) and reads the attribute there.
+
+    Nothing is put in ``sys.modules`` until the real import runs, so a failed import
+    raises again at the next use instead of leaving a broken module behind.
+    """
+
+    def __getattr__(self, attr: str):
+        if attr.startswith("__") and attr.endswith("__"):
+            raise AttributeError(attr)  # copy, pickle and inspect probe these; no import
+        return getattr(importlib.import_module(self.__name__), attr)
+
+    def __repr__(self) -> str:
+        return f"<deferred module {self.__name__!r}>"
 
 
 def lazy_import(name: str) -> types.ModuleType:
-    """The module ``name``, executed only when one of its attributes is first read.
+    """The module ``name``, imported only when one of its attributes is first read.
 
-    ``importlib.util.LazyLoader`` (as scipy and the scientific-python ``lazy_loader`` use
-    it): ``sys.modules[name]`` holds the module at once, unexecuted; the first attribute
-    read (``ct.ss``) runs it, and it is then the ordinary module. For a module a file only
-    uses inside its functions, so that importing the file costs nothing.
+    For a module a file uses only inside its functions (``ct.ss(...)``), so that importing
+    the file costs nothing. Attribute reads go through the real module every time, so a
+    stand-in sees what the module holds (a test's monkeypatch included); none of its uses
+    is in a hot loop.
 
     Parameters
     ----------
@@ -28,21 +51,20 @@ def lazy_import(name: str) -> types.ModuleType:
     Returns
     -------
     types.ModuleType
+        The module itself when it is imported, else a :class:`DeferredModule`.
 
     Raises
     ------
+    ValueError
+        For a dotted name (a submodule would not be set on its package).
     ModuleNotFoundError
         When no such module is installed (at once, not at first use).
     """
+    if "." in name:
+        raise ValueError(f"lazy_import takes a top-level module, not {name!r}")
     module = sys.modules.get(name)
     if module is not None:
         return module
-    spec = importlib.util.find_spec(name)
-    if spec is None or spec.loader is None:
+    if importlib.util.find_spec(name) is None:
         raise ModuleNotFoundError(f"No module named {name!r}", name=name)
-    loader = importlib.util.LazyLoader(spec.loader)
-    spec.loader = loader
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    loader.exec_module(module)
-    return module
+    return DeferredModule(name)

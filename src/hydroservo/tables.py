@@ -9,6 +9,7 @@ themselves stay as the experiments return them.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -483,7 +484,12 @@ def _label(layout: Records, key: str, value: object, named: bool = False,
     if words is not None and isinstance(value, str | bool | int | float) and value in words:
         numbers = {k: format_cell(v, k) for k, v in (parameters or {}).items()
                    if isinstance(v, int | float) and not isinstance(v, bool)}
-        return words[value].format_map(numbers) if "{" in words[value] else words[value]
+        if "{" not in words[value]:
+            return words[value]
+        try:
+            return words[value].format_map(numbers)
+        except KeyError:  # a result without that value (run outside the CLI): the words
+            return re.sub(r"\s*\{\w+\}(\s+\w+)?", "", words[value])  # less value, unit
     if value is None and not layout.never:
         return "—"
     return f"{key} {format_cell(value, key)}" if named else format_cell(value, key)

@@ -8,6 +8,7 @@ import os
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -242,3 +243,33 @@ def test_a_full_folder_loses_its_least_recently_used_files(tmp_path):
     assert mc.prune(tmp_path, keep=8) == 6
     assert sorted(f.name for f in tmp_path.iterdir()) == sorted(
         [f"f{k}.npz" for k in range(6, 12)] + ["other.txt"])
+
+
+def test_the_sources_in_the_key_cover_every_module_a_loop_is_built_from():
+    # LOOP_SOURCES is a list kept by hand: a module the loops come to import is caught here
+    code = ("import json, sys, hydroservo.model.loops\n"
+            "print(json.dumps(sorted(m for m in sys.modules if m.startswith('hydroservo.'))))")
+    loaded = json.loads(subprocess.run([sys.executable, "-c", code], capture_output=True,
+                                       text=True, check=True).stdout)
+    root = os.path.dirname(mc.__file__).rsplit(os.sep, 1)[0]
+    covered = {os.path.relpath(str(p), root) for pattern in mc.LOOP_SOURCES
+               for p in Path(root).glob(pattern)}
+    # the modules a loop's matrices cannot follow from: messages, the stand-in importer,
+    # the cache's own folder, unit parsing at the input boundary, the version string
+    allowed = {"errors.py", "lazy.py", "caches.py", "units.py", "version.py"}
+    for name in loaded:
+        rel = name.removeprefix("hydroservo.").replace(".", os.sep)
+        files = {rel + ".py", os.path.join(rel, "__init__.py")}
+        if os.path.isdir(os.path.join(root, rel)):
+            continue  # a package's __init__ re-exports; its modules are listed themselves
+        assert files & (covered | allowed), f"{name} is not in LOOP_SOURCES"
+
+
+def test_an_array_is_filed_under_the_source_of_the_code_that_computes_it(folder, tmp_path):
+    a = np.arange(4.0)
+    here = mc.array_key("toy", {"a": a}, __file__)
+    other = tmp_path / "other.py"
+    other.write_text("# another computation\n")
+    assert mc.array_key("toy", {"a": a}, str(other)) != here
+    assert mc.array_key("toy", {"a": a}, __file__) == here
+    assert mc.machine_key() in here

@@ -18,6 +18,7 @@ import numpy as np
 from ..analysis import limitcycle as lc
 from ..analysis.rig import (
     DIVERGED,
+    UNSTABLE,
     CollisionArrays,
     CollisionCase,
     limit_cycle_map,
@@ -171,7 +172,8 @@ def collision_batch(params, cases: Sequence[Mapping]) -> dict[str, np.ndarray]:
     error = got.unstable.copy()
     for i in np.flatnonzero(got.kind == DIVERGED):
         error[i] = _diverged_message(got.values["note"][i], got.values["barrier_rad"][i])
-    layouts = (("error",), ("error",), *got.layouts[2:])
+    layouts = list(got.layouts)
+    layouts[UNSTABLE] = layouts[DIVERGED] = ("error",)
     return metric_columns(got.kind, layouts, {**got.values, "error": error})
 
 

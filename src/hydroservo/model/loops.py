@@ -10,6 +10,7 @@ import warnings
 
 import numpy as np
 
+from ..errors import SettingError
 from ..lazy import lazy_import
 from ..params import ParameterSet
 from .control_laws import computer_model, position_controller, rate_feedback
@@ -185,7 +186,7 @@ ENGINE_LOOPS = {"servo": servo_loop, "valve": valve_loop, "fine": fine_loop}
 
 
 @functools.lru_cache(maxsize=256)
-def loop_matrices(p: ParameterSet, loop: str = "servo", contact: bool = False) -> LoopMatrices:
+def loop_matrices(p: ParameterSet, loop: str, *, contact: bool) -> LoopMatrices:
     """The matrices and signal names of :func:`servo_loop`, :func:`valve_loop` or
     :func:`fine_loop`, from the cache on disk when an earlier run built them.
 
@@ -199,7 +200,8 @@ def loop_matrices(p: ParameterSet, loop: str = "servo", contact: bool = False) -
     p : ParameterSet
     loop : {"servo", "valve", "fine"}
     contact : bool
-        Whether the sensor is against the barrier.
+        Whether the sensor is against the barrier (keyword, no default: the loop builders'
+        own defaults differ, ``fine_loop`` in contact and the others free).
 
     Returns
     -------
@@ -207,5 +209,5 @@ def loop_matrices(p: ParameterSet, loop: str = "servo", contact: bool = False) -
         Bitwise the matrices of the python-control loop.
     """
     if loop not in ENGINE_LOOPS:
-        raise ValueError(f"loop must be one of {', '.join(ENGINE_LOOPS)}, not {loop!r}")
+        raise SettingError(f"loop must be one of {', '.join(ENGINE_LOOPS)}, not {loop!r}")
     return cached_loop(p, loop, bool(contact), ENGINE_LOOPS[loop])

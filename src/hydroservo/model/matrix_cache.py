@@ -13,7 +13,10 @@ import functools
 import hashlib
 import importlib.metadata
 import os
+import platform
+import sys
 import tempfile
+import time
 import zipfile
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -25,15 +28,17 @@ import scipy  # its version (scipy loads its submodules only when first read)
 from ..caches import model_cache_dir
 from ..params import ParameterSet
 
-__all__ = ["CACHE_FORMAT", "LOOP_SOURCES", "MAX_CACHE_FILES", "LoopMatrices", "array_key",
-           "cache_key", "cache_path", "cached_arrays", "cached_loop", "prune", "read_loop",
-           "sources_digest", "write_loop"]
+__all__ = ["CACHE_FORMAT", "LOOP_SOURCES", "MAX_CACHE_FILES", "STALE_TEMP_S", "LoopMatrices",
+           "array_key", "cache_key", "cache_path", "cached_arrays", "cached_loop",
+           "machine_key", "prune", "read_loop", "sources_digest", "write_loop"]
 
 #: The layout of a cache file; a change of layout changes every key.
 CACHE_FORMAT = 1
 #: The most files the folder keeps: past it, the least recently used go (a fit through the
 #: engine builds a loop for every trial value, each filed once).
 MAX_CACHE_FILES = 2048
+#: How old a half-written temporary file is when pruning removes it (its writer is gone).
+STALE_TEMP_S = 3600.0
 
 #: What a loop's matrices follow from besides the parameter values and the libraries: the
 #: sources that build them (the blocks, the interconnections, the derived parameters), as
@@ -105,13 +110,30 @@ def sources_digest(root: Path | None = None) -> str:
 
 
 @functools.cache
+def machine_key() -> str:
+    """The host, its architecture and platform, and numpy's BLAS/LAPACK (name, version,
+    configuration): the last bits of python-control's and scipy's results may differ from
+    one CPU or BLAS build to another (OpenBLAS picks its kernels per CPU), so a cache folder
+    shared between hosts (a network home, a cluster's workers) keeps one file per host."""
+    try:
+        build = np.show_config(mode="dicts")["Build Dependencies"]
+        blas = "; ".join(f"{k} {build[k].get('name')} {build[k].get('version')} "
+                         f"{build[k].get('openblas configuration', '')}".strip()
+                         for k in ("blas", "lapack") if k in build)
+    except Exception:  # an older or unusual numpy build: its version is in the key anyway
+        blas = "unknown"
+    return f"host {platform.node()} {platform.machine()} {sys.platform}\nblas {blas}"
+
+
+@functools.cache
 def _environment() -> str:
     """The part of every key that is the same for the whole process: the format, the
-    sources' digest, and the versions of the libraries that compute the matrices."""
+    sources' digest, the versions of the libraries that compute the matrices, and the
+    machine."""
     versions = (f"numpy {np.__version__}", f"scipy {scipy.__version__}",
                 f"control {importlib.metadata.version('control')}")
     return (f"hydroservo loop matrices, format {CACHE_FORMAT}\nsources {sources_digest()}\n"
-            + "\n".join(versions))
+            + "\n".join(versions) + f"\n{machine_key()}")
 
 
 def cache_key(p: ParameterSet, loop: str, contact: bool) -> str:
@@ -193,13 +215,18 @@ _writes = 0
 
 def prune(folder: Path, keep: int = MAX_CACHE_FILES) -> int:
     """Remove the least recently used cache files of ``folder`` when it holds more than
-    ``keep``, down to three quarters of ``keep``; returns how many it removed (a file that
-    another process removed first is not counted)."""
+    ``keep``, down to three quarters of ``keep``, and temporary files older than
+    :data:`STALE_TEMP_S`; returns how many cache files it removed (a file that another
+    process removed first is not counted)."""
     try:
-        files = [(e.stat().st_mtime, e.path) for e in os.scandir(folder)
-                 if e.name.endswith(".npz")]
+        entries = [(e.stat().st_mtime, e.name, e.path) for e in os.scandir(folder)]
     except OSError:
         return 0
+    for mtime, name, path in entries:  # left by a process killed while it wrote
+        if name.endswith(".tmp") and mtime < time.time() - STALE_TEMP_S:
+            with contextlib.suppress(OSError):
+                os.remove(path)
+    files = [(mtime, path) for mtime, name, path in entries if name.endswith(".npz")]
     if len(files) <= keep:
         return 0
     gone = 0
@@ -263,12 +290,24 @@ def cached_loop(p: ParameterSet, loop: str, contact: bool,
     return got
 
 
-def array_key(kind: str, inputs: Mapping[str, np.ndarray | float | int]) -> str:
-    """The text :func:`cached_arrays` files a result under: what it is, the versions of
-    numpy and scipy, and each input by its dtype, shape and a digest of its bytes (a
+@functools.cache
+def _file_digest(filename: str) -> str:
+    """A digest of a source file's bytes ("" for code without a file)."""
+    try:
+        return hashlib.blake2b(Path(filename).read_bytes(), digest_size=16).hexdigest()
+    except OSError:
+        return ""
+
+
+def array_key(kind: str, inputs: Mapping[str, np.ndarray | float | int],
+              code: str = "") -> str:
+    """The text :func:`cached_arrays` files a result under: what it is, a digest of the
+    source file ``code`` that computes it, the versions of numpy and scipy, the machine
+    (:func:`machine_key`), and each input by its dtype, shape and a digest of its bytes (a
     number by ``repr``)."""
     lines = [f"hydroservo cached arrays, format {CACHE_FORMAT}", kind,
-             f"numpy {np.__version__}", f"scipy {scipy.__version__}"]
+             f"code {_file_digest(code) if code else ''}",
+             f"numpy {np.__version__}", f"scipy {scipy.__version__}", machine_key()]
     for name, value in inputs.items():
         if isinstance(value, np.ndarray):
             a = np.ascontiguousarray(value)
@@ -283,7 +322,8 @@ def cached_arrays(kind: str, inputs: Mapping[str, np.ndarray | float | int],
                   compute: Callable[[], Mapping[str, np.ndarray]],
                   shapes: Mapping[str, tuple[int, ...]]) -> dict[str, np.ndarray]:
     """Float arrays computed from ``inputs`` alone, from the cache folder when the same
-    inputs (bit for bit) gave them before: never stale, since the key is the inputs.
+    inputs (bit for bit) gave them before, by the same source file of ``compute`` (its
+    bytes are in the key, so an edit of the code that computes them files anew).
 
     Parameters
     ----------
@@ -292,7 +332,8 @@ def cached_arrays(kind: str, inputs: Mapping[str, np.ndarray | float | int],
     inputs : mapping of str to array or number
         Everything the result follows from besides numpy's and scipy's versions.
     compute : callable
-        Gives the arrays on a miss (they are then filed).
+        Gives the arrays on a miss (they are then filed). The file it is written in is
+        part of the key; what it calls elsewhere is not, beyond numpy and scipy.
     shapes : mapping of str to tuple
         The arrays it gives and their shapes (float64): a file that does not hold them so
         is refused.
@@ -305,7 +346,7 @@ def cached_arrays(kind: str, inputs: Mapping[str, np.ndarray | float | int],
     folder = model_cache_dir()
     if folder is None:
         return dict(compute())
-    key = array_key(kind, inputs)
+    key = array_key(kind, inputs, compute.__code__.co_filename)
     path = folder / f"{kind}-{hashlib.blake2b(key.encode(), digest_size=16).hexdigest()}.npz"
     got = _read(path, key, tuple(shapes))
     if got is not None and all(got[k].dtype == np.float64 and got[k].shape == tuple(shape)

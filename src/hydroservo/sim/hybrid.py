@@ -115,12 +115,12 @@ class HybridModel:
 
         Raises
         ------
-        ValueError
+        SettingError
             For the nonlinear plant: its ``M`` leaves the chambers' flow balance to the
             right-hand side, so ``expm(M h)`` is no transition of it.
         """
         if self.physics is not None:
-            raise ValueError("the nonlinear plant has no exact transitions: the engine "
+            raise SettingError("the nonlinear plant has no exact transitions: the engine "
                              "integrates it (RK4 by the step rule of docs/nonlinear.md)")
         key = round(h, 15)
         if key not in self._tables:

@@ -19,7 +19,8 @@ from .faults import feel2_engine_update
 from .servo import servo_rhs, servo_substeps, servo_violation
 
 __all__ = ["CONTROLLER_FEEL", "CONTROLLER_FEEL2", "CONTROLLER_NONE", "DIVERGED", "RK4_NORM",
-           "TAYLOR_TERMS", "is_compiled", "plant_rhs", "run_steps", "settle_mode"]
+           "TAYLOR_TERMS", "is_compiled", "nonzero_terms", "plant_rhs", "plant_tables",
+           "run_steps", "settle_mode"]
 
 TAYLOR_TERMS = 24
 
