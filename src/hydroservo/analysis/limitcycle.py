@@ -24,6 +24,7 @@ from ..computer.scaling import (
 )
 from ..errors import SettingError
 from ..params import ParameterSet
+from ..sim.batch import PARALLEL_LAUNCH
 from ..sim.scenarios import servo_params
 from .statics import droop_lead_rad, static_contact_stiffness
 
@@ -311,6 +312,18 @@ def _classify_rows(t, F, contact, thc, th, settle_fraction, tol, n_avg, rad_per_
                             n_avg[i], rad_per_count[i], out_f[i], out_i[i])
 
 
+@numba.njit(cache=True, parallel=True)
+def _classify_rows_parallel(t, F, contact, thc, th, settle_fraction, tol, n_avg,
+                            rad_per_count, run, out_f, out_i):
+    # the rows are independent: each is classified by the same serial code, so the
+    # results are bitwise those of _classify_rows
+    for j in numba.prange(F.shape[0]):
+        i = np.int64(j)
+        if run[i]:
+            _collision_core(t, F[i], contact[i], thc[i], th[i], settle_fraction[i], tol[i],
+                            n_avg[i], rad_per_count[i], out_f[i], out_i[i])
+
+
 def classify_collision_arrays(t, F, contact, thc, th, settle_fraction, tol_lb, n_average,
                               rad_per_count, run=None) -> dict[str, np.ndarray]:
     """:func:`classify_collision_traces` as columns: one array per quantity, one entry a case.
@@ -333,11 +346,15 @@ def classify_collision_arrays(t, F, contact, thc, th, settle_fraction, tol_lb, n
     out_f = np.full((n, _N_FLOAT), np.nan)
     out_i = np.zeros((n, _N_INT), dtype=np.int64)
     sf = np.broadcast_to(np.asarray(settle_fraction, dtype=float), (n,)).copy()
-    _classify_rows(t, *arrays, sf,
-                   np.broadcast_to(np.asarray(tol_lb, dtype=float), (n,)).copy(),
-                   np.broadcast_to(np.asarray(n_average, dtype=np.int64), (n,)).copy(),
-                   np.broadcast_to(np.asarray(rad_per_count, dtype=float), (n,)).copy(),
-                   run, out_f, out_i)
+    rows = (t, *arrays, sf, np.broadcast_to(np.asarray(tol_lb, dtype=float), (n,)).copy(),
+            np.broadcast_to(np.asarray(n_average, dtype=np.int64), (n,)).copy(),
+            np.broadcast_to(np.asarray(rad_per_count, dtype=float), (n,)).copy(),
+            run, out_f, out_i)
+    if n < 2 or numba.get_num_threads() < 2:
+        _classify_rows(*rows)
+    else:
+        with PARALLEL_LAUNCH:
+            _classify_rows_parallel(*rows)
     window = out_i[:, _I_WINDOW]
     short = run & (window >= 0) & (window < MIN_WINDOW_SAMPLES)
     if short.any():

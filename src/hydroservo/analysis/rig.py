@@ -1069,7 +1069,7 @@ def warmup_steps(p: ParameterSet) -> list[tuple[str, Callable[[], object]]]:
 
     Each call compiles (or loads) one entry of the engine: :func:`simulate` (the stepping
     loop, FEEL, the A/D), a one-case and a two-case collision batch (the serial and the
-    parallel loop over cases, the classifier) and a held load.
+    parallel loop over cases, the serial and the parallel classifier) and a held load.
     """
     case = CollisionCase(p, 0.0324, p.FG, 0.005, 0.05)
     rig = scenarios.rig(servo_params(p), 37, 0.05, 0.005)

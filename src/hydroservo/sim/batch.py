@@ -38,15 +38,17 @@ from .simulate import (
     step_of,
 )
 
-__all__ = ["BatchChunk", "BatchResult", "signal_rows", "simulate_batch"]
+__all__ = ["PARALLEL_LAUNCH", "BatchChunk", "BatchResult", "signal_rows", "simulate_batch"]
 
 #: Memory a chunk's recorded signals (and noise sequences) may take, bytes.
 CHUNK_BYTES = 64 * 2**20
 #: Pseudo-signals besides the model's states, inputs and outputs.
 PSEUDO_SIGNALS = ("contact", "mode")
-# One parallel launch at a time: numba's workqueue threading layer must not be entered by
-# two threads at once (a threaded dask worker, say); each launch uses every core anyway.
-_LAUNCH = threading.Lock()
+#: One parallel launch at a time: numba's workqueue threading layer must not be entered by
+#: two threads at once (a threaded dask worker, say); each launch uses every core anyway.
+#: Every compiled ``prange`` loop of the package (the batch, the limit-cycle classifier)
+#: runs under it.
+PARALLEL_LAUNCH = threading.Lock()
 
 
 # ----------------------------------------------------------------------------- compiled
@@ -618,7 +620,7 @@ def _run_chunk(model, idx, z0s, ctrl_list, with_ctrl, noisy, mode, n_steps, dt, 
         run = _run_cases_serial
     else:
         run = _run_cases_parallel
-    with _LAUNCH:
+    with PARALLEL_LAUNCH:
         run(z0, m0, n_steps, dt, plant, sched, controller, ctrl_int, ctrl_real, mem,
                    io, noise, ctrl_pick, noise_pick, F_row, rec_every, n_rec, method == "rk4",
                    rows, *terms, sig_out, full, full_z, full_mode, z_end,
