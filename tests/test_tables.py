@@ -3,6 +3,8 @@ headings, a repeated explanation said once; and printed within 80 columns."""
 
 from __future__ import annotations
 
+import re
+
 import pytest
 from typer.testing import CliRunner
 
@@ -127,3 +129,24 @@ def test_a_label_naming_a_parameter_the_result_lacks_reads_without_its_value(mon
     bare = result_tables(ExperimentResult("toy-records", metrics={"rows": rows}))
     assert "with the 900 psi limit" in given[-1].title
     assert "with the limit" in bare[-1].title
+
+
+def _safety_result(**metrics) -> ExperimentResult:
+    names = [f"{f}_{lim}_{g}" for f in ("frozen", "lost") for lim in ("limit", "nolimit")
+             for g in ("fg1", "nofg1")]
+    runs = {f"{n}_{k}": v for n in names for k, v in (("peak_force_lb", 1.0),
+                                                      ("below_safety_load", True))}
+    return ExperimentResult("collision-safety", metrics={**metrics, **runs},
+                            traces={n: {} for n in names})
+
+
+def test_the_collision_safety_table_names_the_pressure_limit_it_ran_with():
+    cells = [c for t in result_tables(_safety_result(relief_psi=900.0)) for r in t.rows
+             for c in r]
+    assert cells.count("900 psi") == 4 and not any("1200" in c for c in cells)
+    bare = [c for t in result_tables(_safety_result()) for r in t.rows for c in r]
+    assert bare.count("limit") == 4  # a result without the value: the scenario's name
+
+
+def test_no_description_names_a_pressure_that_a_parameter_sets():
+    assert not [e.name for e in registry.experiments() if re.search(r"\d psi", e.description)]

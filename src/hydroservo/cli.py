@@ -617,11 +617,16 @@ def _print_result(result) -> None:
 
 def _rich_table(table, columns: Sequence[int], narrow: bool = False, width: int = 80
                 ) -> Table:
-    out = Table(title=table.title, title_justify="left")
     wrapped = [i for i in columns if i in table.wrap]
     # a narrow table's one text column gets what the fixed columns leave of the width
     room = width - 1 - sum(_column_width(table, j) for j in columns if j not in wrapped) - 3 \
         if narrow and len(wrapped) == 1 else 0
+    # a phrase ("moving away,") wider than that: the edge cells' outer padding goes to it,
+    # so that the text breaks only after its commas
+    tight = 0 < room < max((_longest_phrase(r[i]) for i in wrapped for r in table.rows),
+                           default=0)
+    room += 2 if tight else 0
+    out = Table(title=table.title, title_justify="left", pad_edge=not tight)
     for i in columns:
         unit = table.units[i]
         # Text, not markup: "[lb]" or "[s]" would be read as a style and vanish
@@ -653,6 +658,12 @@ def _wrap_phrases(text: str, width: int) -> str:
         else:
             lines[-1] += " " + phrase
     return "\n".join(lines)
+
+
+def _longest_phrase(text: str) -> int:
+    """The widest line :func:`_wrap_phrases` can give ``text``: a phrase with its comma."""
+    phrases = text.split(", ")
+    return max(len(p) + (k < len(phrases) - 1) for k, p in enumerate(phrases))
 
 
 def _column_width(table, i: int, wrapped: bool = True) -> int:

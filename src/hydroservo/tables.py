@@ -242,7 +242,7 @@ PIVOTS: dict[str, Pivot] = {
                    bare="linear"),
     "collision-safety": Pivot("prefix", None, {
         "frozen": "command frozen", "lost": "force reading lost",
-        "limit": "1200 psi", "nolimit": "none", "fg1": "on", "nofg1": "off"},
+        "limit": "{relief_psi} psi", "nolimit": "none", "fg1": "on", "nofg1": "off"},
         ("failure", "pressure limit", "FG1"), split=True,
         verdict=("below_safety_load", "safe", "UNSAFE")),
 }
@@ -371,12 +371,13 @@ def _pivot_table(exp: str, pivot: Pivot, metrics: dict, traces: Sequence[str]
         units.append(unit)
         if all(isinstance(v, bool) for v in cells[base].values()):
             verdicts.add(len(pivot.heading) + k)
+    numbers = _numbers(metrics)  # a label's {metric} (the pressure limit it ran with)
     rows = []
     for s in scenarios:
         if not any(s in cells[b] for b in bases):
             continue
-        label = ([pivot.labels.get(part, part) for part in s.split("_")] if pivot.split
-                 else [pivot.labels.get(s, s)])
+        label = [_filled(pivot.labels.get(part, part), numbers) or part
+                 for part in (s.split("_") if pivot.split else [s])]
         row = label
         for base in bases:
             value = cells[base].get(s)
@@ -482,17 +483,27 @@ def _label(layout: Records, key: str, value: object, named: bool = False,
     (after its name, in a title)."""
     words = layout.labels.get(key)
     if words is not None and isinstance(value, str | bool | int | float) and value in words:
-        numbers = {k: format_cell(v, k) for k, v in (parameters or {}).items()
-                   if isinstance(v, int | float) and not isinstance(v, bool)}
-        if "{" not in words[value]:
-            return words[value]
-        try:
-            return words[value].format_map(numbers)
-        except KeyError:  # a result without that value (run outside the CLI): the words
-            return re.sub(r"\s*\{\w+\}(\s+\w+)?", "", words[value])  # less value, unit
+        return _filled(words[value], _numbers(parameters or {}))
     if value is None and not layout.never:
         return "—"
     return f"{key} {format_cell(value, key)}" if named else format_cell(value, key)
+
+
+def _numbers(values: Mapping) -> dict[str, str]:
+    """The numbers among ``values`` (parameters or metrics), as their cells show them."""
+    return {k: format_cell(v, k) for k, v in values.items()
+            if isinstance(v, int | float) and not isinstance(v, bool)}
+
+
+def _filled(words: str, numbers: Mapping[str, str]) -> str:
+    """``words`` with each ``{name}`` replaced by its number; without that number (a result
+    run outside the CLI), the words less the value and its unit."""
+    if "{" not in words:
+        return words
+    try:
+        return words.format_map(numbers)
+    except KeyError:
+        return re.sub(r"\s*\{\w+\}(\s+\w+)?", "", words).strip()
 
 
 def _said_once(title: str, cells: list[list[str]], wrap: set[int]) -> str:

@@ -97,12 +97,29 @@ def test_a_table_with_the_pressure_limit_names_its_value(campaign):
     assert all("psi" not in t for t in titles if t not in with_limit)
 
 
-def test_the_command_line_table_fits_80_columns_with_units_in_its_headings():
+@pytest.fixture(scope="module")
+def printed():
     got = CliRunner().invoke(app, ["run", "fault-campaign"], env={"COLUMNS": "80"})
     assert got.exit_code == 0, got.output
-    assert max(map(len, got.output.splitlines())) <= 80
-    assert all(unit in got.output for unit in ("[lb]", "[psi]", "[s]"))
-    assert got.output.count("┏") == 5  # the metrics, and one table per condition
+    return got.output
+
+
+def test_the_command_line_table_fits_80_columns_with_units_in_its_headings(printed):
+    assert max(map(len, printed.splitlines())) <= 80
+    assert all(unit in printed for unit in ("[lb]", "[psi]", "[s]"))
+    assert printed.count("┏") == 5  # the metrics, and one table per condition
+
+
+def test_a_final_state_breaks_only_after_its_commas_at_80_columns(campaign, printed):
+    # the final-state column's cells, line by line ("moving away, over rating" in 11
+    # columns broke inside "moving away")
+    cells = [line.split("│")[-3].strip() for line in printed.splitlines()
+             if line.count("│") == 8]
+    states = {r["final_state"] for r in campaign.metrics["rows"]}
+    phrases = {p for s in states for p in s.split(", ")}
+    assert "moving away, over rating" in states and "moving on, over rating" in states
+    for cell in filter(None, cells):
+        assert cell.rstrip(",") in phrases or cell in states, cell
 
 
 def test_a_figure_trace_per_dangerous_fault(campaign):

@@ -186,7 +186,7 @@ def run_touch(p: ParameterSet, settings: dict) -> ExperimentResult:
 _COLLISION = fine_settings(rate=0.25, barrier=0.05)
 register(name="collision-passive",
          description="Collision at 0.25 rad/s with no force feedback, with and without the "
-                     "1200 psi pressure limit", settings=_COLLISION,
+                     "set's pressure limit (pressure_limit_psi)", settings=_COLLISION,
          group=GROUP)(run_collision_passive)
 register(name="collision-accommodation",
          nullable_metrics=("ringing_hz",),
