@@ -30,6 +30,7 @@ from ..computer.scaling import (
     rate_per_comrat,
     shift_for_fg,
 )
+from ..distinct import in_order_of_appearance
 from ..errors import SettingError, UnstableDesignError
 from ..model.loops import ENGINE_LOOPS
 from ..params import ParameterSet
@@ -405,11 +406,7 @@ def _distinct(*columns: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     and per case the index of its combination."""
     keys = np.stack([c.view(np.int64) if c.dtype.kind == "f" else c.astype(np.int64)
                      for c in (np.ascontiguousarray(c) for c in columns)], axis=1)
-    _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
-    order = np.argsort(first, kind="stable")  # in the order the combinations first appear
-    rank = np.empty_like(order)
-    rank[order] = np.arange(len(order))
-    return first[order], rank[inverse.ravel()]
+    return in_order_of_appearance(keys)
 
 
 class _Checks:
@@ -533,9 +530,8 @@ def prepare_collision_arrays(cases: CollisionArrays, barrier_rad: np.ndarray | N
 
 def _by_value(items: list) -> tuple[list, np.ndarray]:
     """The distinct items (equal ones once, in order) and each item's index among them."""
-    index: dict = {}
-    keys = np.array([index.setdefault(item, len(index)) for item in items], dtype=np.int64)
-    return list(index), keys
+    first, keys = in_order_of_appearance(items)
+    return [items[i] for i in first], keys
 
 
 def _segment_first(flag: np.ndarray, local: np.ndarray, starts: np.ndarray, big: int

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from ..catalog import load_parameters
+from ..distinct import in_order_of_appearance
 from ..errors import ParameterError, ResultError, SettingError, did_you_mean
 from ..files import to_jsonable
 from ..params import ParameterSet, parameter_keys
@@ -472,27 +473,21 @@ def _factorize(column: list) -> tuple[list, np.ndarray]:
     """Distinct raw values (in order of first appearance) and each case's index of its value;
     floats are told apart by their bits (0.0 and -0.0 are two values, as their reprs are)."""
     if column and all(type(v) is float for v in column):
-        bits = np.array(column, dtype=float).view(np.int64)
-        _, first, inverse = np.unique(bits, return_index=True, return_inverse=True)
-        order = np.argsort(first, kind="stable")
-        rank = np.empty_like(order)
-        rank[order] = np.arange(len(order))
-        return [column[first[k]] for k in order], rank[inverse.ravel()]
-    index: dict = {}
-    distinct: list = []
-    codes = np.empty(len(column), dtype=np.int64)
-    for i, raw in enumerate(column):
-        try:
-            key = (type(raw), raw)
-            hash(key)
-        except TypeError:
-            key = (type(raw), repr(raw))
-        k = index.get(key)
-        if k is None:
-            k = index[key] = len(distinct)
-            distinct.append(raw)
-        codes[i] = k
-    return distinct, codes
+        first, codes = in_order_of_appearance(np.array(column, dtype=float))
+    else:
+        first, codes = in_order_of_appearance([_value_key(raw) for raw in column])
+    return [column[i] for i in first], codes
+
+
+def _value_key(raw) -> tuple:
+    """A raw value as a dict key: with its type (1, 1.0 and True are three values), by its
+    repr where it does not hash."""
+    try:
+        key = (type(raw), raw)
+        hash(key)
+    except TypeError:
+        key = (type(raw), repr(raw))
+    return key
 
 
 #: A key a case does not give.
@@ -547,14 +542,9 @@ def resolve_columns(experiment: Experiment | str, cases: Sequence[Mapping[str, o
     if failures:
         raise min(failures, key=lambda f: f[:2])[2]
     if param_codes:
-        stacked = np.stack([codes for _, _, codes in param_codes], axis=1)
-        _, first, inverse = np.unique(stacked, axis=0, return_index=True, return_inverse=True)
-        order = np.argsort(first, kind="stable")
-        rank = np.empty_like(order)
-        rank[order] = np.arange(len(order))
-        index = rank[inverse.ravel()]
-        overrides = [{k: cases[first[g]][k] for k in cases[first[g]] if k not in defaults}
-                     for g in order]
+        first, index = in_order_of_appearance(
+            np.stack([codes for _, _, codes in param_codes], axis=1))
+        overrides = [{k: cases[i][k] for k in cases[i] if k not in defaults} for i in first]
     else:
         index, overrides = np.zeros(n, dtype=np.int64), [{}]
     return ResolvedColumns(n, settings, overrides, index)
