@@ -14,7 +14,7 @@ from hydroservo.analysis import limitcycle as lc
 from hydroservo.analysis import rig
 from hydroservo.catalog import load_parameters
 from hydroservo.errors import ParameterError, SettingError
-from hydroservo.experiments import digital_rig, get
+from hydroservo.experiments import get, registry
 from hydroservo.experiments.registry import resolve_cases, resolve_columns, scalar_metrics
 
 
@@ -162,7 +162,7 @@ def test_the_parameter_memo_tells_one_apart_from_true():
     """1 == 1.0 == True, with one hash: the memo of built sets must not hand the set built
     for zH = 1 to zH = True, which the parameter rules refuse."""
     base = load_parameters("worn-calibrated")
-    assert digital_rig._with_overrides(base, {"zH": 1}).zH == 1.0
-    assert digital_rig._with_overrides(base, {"zH": 1.0}).zH == 1.0
+    assert registry.overridden(base, {"zH": 1}).zH == 1.0
+    assert registry.overridden(base, {"zH": 1.0}).zH == 1.0
     with pytest.raises(ParameterError, match="boolean"):
-        digital_rig._with_overrides(base, {"zH": True})
+        registry.overridden(base, {"zH": True})

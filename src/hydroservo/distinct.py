@@ -38,9 +38,8 @@ def in_order_of_appearance(keys: np.ndarray | Sequence[Hashable]
     if isinstance(keys, np.ndarray):
         if len(keys) == 0:
             return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
-        rows = np.ascontiguousarray(keys).reshape(len(keys), -1)
-        bits = rows.view(np.dtype((np.void, rows.dtype.itemsize * rows.shape[1]))).ravel()
-        _, first, inverse = np.unique(bits, return_index=True, return_inverse=True)
+        _, first, inverse = np.unique(_one_key(np.ascontiguousarray(keys).reshape(
+            len(keys), -1)), return_index=True, return_inverse=True)
         order = np.argsort(first, kind="stable")
         rank = np.empty_like(order)
         rank[order] = np.arange(len(order))
@@ -55,3 +54,22 @@ def in_order_of_appearance(keys: np.ndarray | Sequence[Hashable]
             first_of.append(i)
         index[i] = k
     return np.array(first_of, dtype=np.int64), index
+
+
+def _one_key(rows: np.ndarray) -> np.ndarray:
+    """Rows as one 1-D key each, equal where the rows' bits are: 8-byte columns by their
+    bits as int64 and several combined by their codes (a sort of int64 is about five
+    times quicker than one of the rows as bytes), else the rows' bytes."""
+    if rows.dtype.itemsize != 8:
+        return rows.view(np.dtype((np.void, rows.dtype.itemsize * rows.shape[1]))).ravel()
+    columns = rows.view(np.int64).T
+    if len(columns) == 1:
+        return columns[0]
+    key, size = np.zeros(len(rows), dtype=np.int64), 1
+    for column in columns:
+        values, codes = np.unique(column, return_inverse=True)
+        size *= len(values)
+        if size >= 2**62:  # the codes would not fit: the rows' bytes
+            return _one_key(rows.view(np.uint8))
+        key = key * len(values) + codes.ravel()
+    return key

@@ -28,7 +28,7 @@ from .errors import (
     UnstableDesignError,
 )
 from .experiments import get, run_experiment, scalar_metrics
-from .experiments.registry import resolve_columns
+from .experiments.registry import overridden, resolve_columns
 from .files import atomic_path
 from .progress import progress_bar
 from .units import parse_number
@@ -641,8 +641,8 @@ def sweep_command(experiment: str, grid_args: Sequence[str], workers: int | None
     # every setting parsed once per distinct value, every distinct combination of
     # parameter overrides built once (in the order they first appear)
     for param_overrides in resolve_columns(exp, merged).parameter_overrides:
-        if param_overrides:
-            pset.with_overrides(param_overrides, source="--grid/--set")
+        if param_overrides:  # built once: the chunks' set-up finds it built
+            overridden(pset, param_overrides, source="--grid/--set")
     hook = getattr(exp, "batch", None)
     validate = get(experiment).validate_batch
     if validate is not None:

@@ -90,24 +90,41 @@ def _shifted(interface: RigInterface, FG: float, update_hz: float):
     return q, interface.replace(force_shift=q.setting)
 
 
+@functools.lru_cache(maxsize=1024)
+def _ruled(servo: ParameterSet, interface: RigInterface, fg_realised: float):
+    """The rule, detection threshold and averaging window of a servo and interface (with
+    its shift): shared by every COMRAT word and barrier."""
+    rule = rule_predicts_limit_cycle(servo, interface, FG=fg_realised)
+    return rule, detection_threshold_lb(servo, interface), hum_window(servo, interface)
+
+
 @functools.lru_cache(maxsize=4096)
+def _mapped(servo: ParameterSet, interface: RigInterface, k_static: float, comrat: int,
+            barrier_rad: float) -> tuple[bool, float]:
+    """The static map's verdict at the barrier, and its share over a D/A step."""
+    smap = static_map_prediction(servo, interface, comrat, barrier_rad, k_static=k_static)
+    fraction = limit_cycle_fraction(servo, interface, comrat, barrier_rad,
+                                    n_placements=MAP_PLACEMENTS, k_static=k_static)
+    return smap.limit_cycle, fraction
+
+
 def _predicted(servo: ParameterSet, interface: RigInterface, fg_realised: float, comrat: int,
                barrier_rad: float):
     """Rule, static map and detection threshold of a case (``interface`` with its shift)."""
-    rule = rule_predicts_limit_cycle(servo, interface, FG=fg_realised)
-    k = rule.static_stiffness_lb_rad
-    smap = static_map_prediction(servo, interface, comrat, barrier_rad, k_static=k)
-    fraction = limit_cycle_fraction(servo, interface, comrat, barrier_rad,
-                                       n_placements=MAP_PLACEMENTS, k_static=k)
-    metrics = {
+    rule, threshold, n_avg = _ruled(servo, interface, fg_realised)
+    return _prediction(rule, *_mapped(servo, interface, rule.static_stiffness_lb_rad, comrat,
+                                      barrier_rad)), threshold, n_avg
+
+
+def _prediction(rule, map_hunts: bool, fraction: float) -> dict:
+    return {
         "delta_thF_lsb": rule.delta_thF_lsb,
         "rule_predicts_limit_cycle": rule.limit_cycle,
-        "map_predicts_limit_cycle": smap.limit_cycle,
+        "map_predicts_limit_cycle": map_hunts,
         "map_limit_cycle_fraction": fraction,
-        "static_stiffness_lb_rad": k,
+        "static_stiffness_lb_rad": rule.static_stiffness_lb_rad,
         "force_per_da_step_lb": rule.force_per_da_step_lb,
     }
-    return metrics, detection_threshold_lb(servo, interface), hum_window(servo, interface)
 
 
 def prepare_collision(case: CollisionCase):
@@ -506,14 +523,20 @@ def prepare_collision_arrays(cases: CollisionArrays, barrier_rad: np.ndarray | N
     shift_of = [q for q, _ in shifted]
     word = np.array([w.setting for w in words], dtype=np.int64)[ri][case_of]
     servo_run, iface_run = servo_key[case_of], iface_key[case_of]
-    first, pi = _distinct(servo_run, iface_run, word, barrier)
-    predicted = [_predicted(servos[servo_run[j]], interfaces[iface_run[j]],
-                            shift_of[gi[case_of[j]]].realised, int(word[j]), float(barrier[j]))
-                 for j in first]
     gr = gi[case_of]
+    realised = np.array([q.realised for q in shift_of])[gr]
+    # the rule, threshold and window once per servo and shifted interface, the static map
+    # once per word and barrier of each
+    first, ki = _distinct(servo_run, iface_run, realised)
+    ruled = [_ruled(servos[servo_run[j]], interfaces[iface_run[j]], float(realised[j]))
+             for j in first]
+    first, pi = _distinct(servo_run, iface_run, word, barrier)
+    predicted = [(_prediction(ruled[ki[j]][0], *_mapped(
+        servos[servo_run[j]], interfaces[iface_run[j]], ruled[ki[j]][0].static_stiffness_lb_rad,
+        int(word[j]), float(barrier[j]))), *ruled[ki[j]][1:]) for j in first]
     out = {"fg_requested": np.array([float(p.FG) for p in sets])[g][case_of],
            "fg_shift": np.array([q.setting for q in shift_of], dtype=np.int64)[gr],
-           "fg_realised": np.array([q.realised for q in shift_of])[gr],
+           "fg_realised": realised,
            "comrat": word,
            "rate_requested": cases.rate[case_of],
            "rate_realised": np.array([w.realised for w in words])[ri][case_of]}

@@ -10,7 +10,6 @@ the settings, names the metrics and writes the notes. What the defaults find is 
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -41,6 +40,7 @@ from .registry import (
     Setting,
     get,
     metric_columns,
+    overridden,
     register,
     resolve_columns,
 )
@@ -103,31 +103,6 @@ def _placement_plan(settings: Mapping) -> tuple[float, int]:
     return lc.PLACEMENT_START_RAD, int(settings["n_placements"])
 
 
-@functools.lru_cache(maxsize=4096)
-def _overridden(base: ParameterSet, overrides: tuple[tuple[str, type, object], ...]
-                ) -> ParameterSet:
-    """``base`` with ``--set`` overrides (name, type, value), built once for every chunk of
-    a sweep."""
-    return base.with_overrides({k: v for k, _, v in overrides}, source="--set")
-
-
-def _with_overrides(base: ParameterSet, overrides: Mapping) -> ParameterSet:
-    """``base`` with ``overrides``, through the memo where they hash. The memo's key holds
-    each value's type: 1, 1.0 and True are equal and hash alike, but True is refused
-    where 1 is a number."""
-    if not _hashable(overrides):
-        return base.with_overrides(dict(overrides), source="--set")
-    return _overridden(base, tuple((k, type(v), v) for k, v in overrides.items()))
-
-
-def _hashable(values: Mapping) -> bool:
-    try:
-        hash(tuple(values.items()))
-    except TypeError:
-        return False
-    return True
-
-
 def _collision_arrays(params, cases: Sequence[Mapping]) -> CollisionArrays:
     """The cases of a ``rig-collision`` sweep chunk (``--set`` dicts) as arrays: settings
     parsed once per distinct value, one parameter set per distinct combination of
@@ -135,7 +110,7 @@ def _collision_arrays(params, cases: Sequence[Mapping]) -> CollisionArrays:
     exp = get("rig-collision")
     base = load_parameters(exp.default_params if params is None else params)
     resolved = resolve_columns(exp, cases)
-    sets = tuple(_with_overrides(base, o) if o else base for o in resolved.parameter_overrides)
+    sets = tuple(overridden(base, o) if o else base for o in resolved.parameter_overrides)
     barriers, codes = resolved.settings["barrier_rad"]
     given = np.array([b is not None for b in barriers])[codes]
     first = np.array([lc.PLACEMENT_START_RAD if b is None else float(b)

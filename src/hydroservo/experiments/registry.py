@@ -472,7 +472,7 @@ class ResolvedColumns:
 def _factorize(column: list) -> tuple[list, np.ndarray]:
     """Distinct raw values (in order of first appearance) and each case's index of its value;
     floats are told apart by their bits (0.0 and -0.0 are two values, as their reprs are)."""
-    if column and all(type(v) is float for v in column):
+    if column and set(map(type, column)) == {float}:
         first, codes = in_order_of_appearance(np.array(column, dtype=float))
     else:
         first, codes = in_order_of_appearance([_value_key(raw) for raw in column])
@@ -581,6 +581,43 @@ def metric_columns(kind: np.ndarray, layouts: Sequence[Sequence[str]],
         column = np.asarray(values[name])
         out[name] = column if holds.all() else np.ma.MaskedArray(column, mask=~holds)
     return out
+
+
+#: Parameter sets built from overrides (:func:`overridden`), the oldest dropped first.
+_BUILT: dict[tuple, ParameterSet] = {}
+_BUILT_MAX = 4096
+
+
+def overridden(base: ParameterSet, overrides: Mapping[str, object], source: str = "--set"
+               ) -> ParameterSet:
+    """``base.with_overrides(overrides, source)``, built once per distinct ``(base,
+    overrides)`` in a process: a sweep checks its grid's sets, then each chunk asks again.
+
+    The memo's key holds each value's type: 1, 1.0 and True are equal and hash alike, but
+    True is refused where 1 is a number. ``source`` only names the input in an error, and an
+    error is not memoised (the next call raises it again with its own ``source``);
+    overrides that do not hash are built each time.
+
+    Returns
+    -------
+    ParameterSet
+
+    Raises
+    ------
+    ParameterError
+        As :meth:`ParameterSet.with_overrides`.
+    """
+    try:
+        key = (base, tuple((k, type(v), v) for k, v in overrides.items()))
+        got = _BUILT.get(key)
+    except TypeError:
+        return base.with_overrides(dict(overrides), source=source)
+    if got is None:
+        got = base.with_overrides(dict(overrides), source=source)
+        if len(_BUILT) >= _BUILT_MAX:
+            _BUILT.pop(next(iter(_BUILT)), None)
+        _BUILT[key] = got
+    return got
 
 
 def run_experiment(name: str, params: str | os.PathLike | ParameterSet | None = None,
