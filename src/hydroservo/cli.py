@@ -5,12 +5,14 @@ More in ``docs/cli.md``.
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import gc
 import json
 import os
 import sys
 import tempfile
+import threading
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Annotated
@@ -1255,8 +1257,35 @@ def warmup() -> None:
 
 def main() -> None:
     """Entry point of the ``hydroservo`` command."""
+    try:
+        app(prog_name="hydroservo")
+    except SystemExit as done:
+        _exit(done.code)
+    _exit(0)
+
+
+def _exit(code: object) -> None:
+    """End the process with ``code``, without tearing the interpreter down.
+
+    The command's work is done and written; what Python's own exit would do next is free
+    every object of the imports (numba, pandas, pyarrow: a tenth of a second of a sweep,
+    docs/cli.md). The exit handlers still run and the output is flushed first. A process
+    with other threads, a tracer or profiler, or a code that is not a number exits the
+    usual way.
+    """
+    if (not isinstance(code, int | None) or threading.active_count() > 1
+            or sys.gettrace() is not None or sys.getprofile() is not None):
+        raise SystemExit(code)
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        atexit._run_exitfuncs()  # what an exit runs (logging, finalizers, temporary folders)
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except OSError:  # a closed pipe: Python's exit reports it
+        raise SystemExit(code) from None
+    os._exit(code or 0)
+
+
+if __name__ == "__main__":  # pragma: no cover - python -m: the usual exit (profilers)
     app(prog_name="hydroservo")
-
-
-if __name__ == "__main__":  # pragma: no cover
-    main()
