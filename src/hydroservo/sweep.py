@@ -306,8 +306,9 @@ def run_sweep(case_fn: Callable[[list[dict]], list[dict]], cases: Sequence[dict]
         else:
             _run_on_dask(case_fn, chunks, workers, scheduler, done)
 
+    keys = list(cases[0]) if cases else []
     if results and all(isinstance(r, dict) for r in results) and \
-            all(list(c) == list(cases[0]) for c in cases):
+            all(list(c) == keys for c in cases):
         return _columnar_table(cases, results)
     results = [chunk_rows(r) if isinstance(r, dict) else r for r in results]
     rows = []

@@ -576,10 +576,15 @@ def metric_columns(kind: np.ndarray, layouts: Sequence[Sequence[str]],
     for k in sorted({int(k) for k in np.unique(kind)}, key=lambda k: int(np.argmax(kind == k))):
         order += [name for name in layouts[k] if name not in order]
     out = {}
+    lacks: dict[tuple[int, ...], np.ndarray | None] = {}  # per set of kinds holding a metric
     for name in order:
-        holds = np.isin(kind, [k for k, names in enumerate(layouts) if name in names])
+        kinds = tuple(k for k, names in enumerate(layouts) if name in names)
+        if kinds not in lacks:
+            holds = np.isin(kind, kinds)
+            lacks[kinds] = None if holds.all() else ~holds
         column = np.asarray(values[name])
-        out[name] = column if holds.all() else np.ma.MaskedArray(column, mask=~holds)
+        mask = lacks[kinds]
+        out[name] = column if mask is None else np.ma.MaskedArray(column, mask=mask.copy())
     return out
 
 
