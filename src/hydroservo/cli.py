@@ -931,10 +931,14 @@ def sweep(
     """
     with user_errors():
         with collections_off():
+            import pandas  # noqa: F401 - the table's: its import too, with the rest
+
             from .sweep import cap_workers, sweep_command
-        # Collected again from here (a long sweep on dask makes cyclic garbage of its
-        # own), but never over the imports' objects again.
-        gc.freeze()
+
+            # Frozen before the collector is on again: its first collection would walk
+            # every object the imports made (25 ms). Collected again from here (a long
+            # sweep on dask makes cyclic garbage of its own), never over those.
+            gc.freeze()
         check_output(out, "--out")
         compiling_notice()
         workers, capped = cap_workers(workers)
