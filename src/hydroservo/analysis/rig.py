@@ -117,6 +117,7 @@ def _predicted(servo: ParameterSet, interface: RigInterface, fg_realised: float,
 
 
 def _prediction(rule, map_hunts: bool, fraction: float) -> dict:
+    """The set-up's predicted metrics: the rule's and the static map's."""
     return {
         "delta_thF_lsb": rule.delta_thF_lsb,
         "rule_predicts_limit_cycle": rule.limit_cycle,
@@ -531,9 +532,12 @@ def prepare_collision_arrays(cases: CollisionArrays, barrier_rad: np.ndarray | N
     ruled = [_ruled(servos[servo_run[j]], interfaces[iface_run[j]], float(realised[j]))
              for j in first]
     first, pi = _distinct(servo_run, iface_run, word, barrier)
-    predicted = [(_prediction(ruled[ki[j]][0], *_mapped(
-        servos[servo_run[j]], interfaces[iface_run[j]], ruled[ki[j]][0].static_stiffness_lb_rad,
-        int(word[j]), float(barrier[j]))), *ruled[ki[j]][1:]) for j in first]
+    predicted = []
+    for j in first:
+        rule, threshold, n_avg = ruled[ki[j]]
+        hunts, fraction = _mapped(servos[servo_run[j]], interfaces[iface_run[j]],
+                                  rule.static_stiffness_lb_rad, int(word[j]), float(barrier[j]))
+        predicted.append((_prediction(rule, hunts, fraction), threshold, n_avg))
     out = {"fg_requested": np.array([float(p.FG) for p in sets])[g][case_of],
            "fg_shift": np.array([q.setting for q in shift_of], dtype=np.int64)[gr],
            "fg_realised": realised,
