@@ -5,12 +5,14 @@ More in ``docs/cli.md``.
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import gc
 import json
 import os
 import sys
 import tempfile
+import threading
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Annotated
@@ -617,11 +619,16 @@ def _print_result(result) -> None:
 
 def _rich_table(table, columns: Sequence[int], narrow: bool = False, width: int = 80
                 ) -> Table:
-    out = Table(title=table.title, title_justify="left")
     wrapped = [i for i in columns if i in table.wrap]
     # a narrow table's one text column gets what the fixed columns leave of the width
     room = width - 1 - sum(_column_width(table, j) for j in columns if j not in wrapped) - 3 \
         if narrow and len(wrapped) == 1 else 0
+    # a phrase ("moving away,") wider than that: the edge cells' outer padding goes to it,
+    # so that the text breaks only after its commas
+    tight = 0 < room < max((_longest_phrase(r[i]) for i in wrapped for r in table.rows),
+                           default=0)
+    room += 2 if tight else 0
+    out = Table(title=table.title, title_justify="left", pad_edge=not tight)
     for i in columns:
         unit = table.units[i]
         # Text, not markup: "[lb]" or "[s]" would be read as a style and vanish
@@ -653,6 +660,12 @@ def _wrap_phrases(text: str, width: int) -> str:
         else:
             lines[-1] += " " + phrase
     return "\n".join(lines)
+
+
+def _longest_phrase(text: str) -> int:
+    """The widest line :func:`_wrap_phrases` can give ``text``: a phrase with its comma."""
+    phrases = text.split(", ")
+    return max(len(p) + (k < len(phrases) - 1) for k, p in enumerate(phrases))
 
 
 def _column_width(table, i: int, wrapped: bool = True) -> int:
@@ -918,10 +931,14 @@ def sweep(
     """
     with user_errors():
         with collections_off():
+            import pandas  # noqa: F401 - the table's: its import too, with the rest
+
             from .sweep import cap_workers, sweep_command
-        # Collected again from here (a long sweep on dask makes cyclic garbage of its
-        # own), but never over the imports' objects again.
-        gc.freeze()
+
+            # Frozen before the collector is on again: its first collection would walk
+            # every object the imports made (25 ms). Collected again from here (a long
+            # sweep on dask makes cyclic garbage of its own), never over those.
+            gc.freeze()
         check_output(out, "--out")
         compiling_notice()
         workers, capped = cap_workers(workers)
@@ -1244,8 +1261,35 @@ def warmup() -> None:
 
 def main() -> None:
     """Entry point of the ``hydroservo`` command."""
+    try:
+        app(prog_name="hydroservo")
+    except SystemExit as done:
+        _exit(done.code)
+    _exit(0)
+
+
+def _exit(code: object) -> None:
+    """End the process with ``code``, without tearing the interpreter down.
+
+    The command's work is done and written; what Python's own exit would do next is free
+    every object of the imports (numba, pandas, pyarrow: a tenth of a second of a sweep,
+    docs/cli.md). The exit handlers still run and the output is flushed first. A process
+    with other threads, a tracer or profiler, or a code that is not a number exits the
+    usual way.
+    """
+    if (not isinstance(code, int | None) or threading.active_count() > 1
+            or sys.gettrace() is not None or sys.getprofile() is not None):
+        raise SystemExit(code)
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        atexit._run_exitfuncs()  # what an exit runs (logging, finalizers, temporary folders)
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except OSError:  # a closed pipe: Python's exit reports it
+        raise SystemExit(code) from None
+    os._exit(code or 0)
+
+
+if __name__ == "__main__":  # pragma: no cover - python -m: the usual exit (profilers)
     app(prog_name="hydroservo")
-
-
-if __name__ == "__main__":  # pragma: no cover
-    main()
