@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
 import pandas as pd
@@ -166,3 +167,11 @@ def test_the_parameter_memo_tells_one_apart_from_true():
     assert registry.overridden(base, {"zH": 1.0}).zH == 1.0
     with pytest.raises(ParameterError, match="boolean"):
         registry.overridden(base, {"zH": True})
+
+
+def test_the_parameter_memo_tells_a_zero_from_a_negative_zero():
+    """0.0 == -0.0, with one hash: the memo must hand each its own set (a zero's sign can
+    reach a result's bits)."""
+    base = load_parameters("worn-calibrated")
+    plus, minus = registry.overridden(base, {"TG": 0.0}), registry.overridden(base, {"TG": -0.0})
+    assert math.copysign(1.0, plus.TG) == 1.0 and math.copysign(1.0, minus.TG) == -1.0

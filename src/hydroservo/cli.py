@@ -1260,12 +1260,35 @@ def warmup() -> None:
 
 
 def main() -> None:
-    """Entry point of the ``hydroservo`` command."""
+    """Run the command line (``sys.argv``); ends with ``SystemExit``, as a typer app does.
+
+    For a program that embeds the command (its ``try``, ``finally`` and ``with`` blocks
+    run); the installed ``hydroservo`` script is :func:`script`.
+    """
+    app(prog_name="hydroservo")
+
+
+def script() -> None:
+    """Entry point of the installed ``hydroservo`` command: :func:`main`, then the process
+    ends without tearing the interpreter down (:func:`_exit`, ``docs/cli.md``)."""
     try:
-        app(prog_name="hydroservo")
+        main()
     except SystemExit as done:
         _exit(done.code)
     _exit(0)
+
+
+def _observed() -> bool:
+    """Whether a tracer, profiler or monitoring tool (``sys.monitoring``: cProfile and
+    coverage on Python 3.12 and later) watches the process, or it stays for inspection
+    (``python -i``) or runs in development mode: then it ends the usual way, for them."""
+    if sys.gettrace() is not None or sys.getprofile() is not None:
+        return True
+    if sys.flags.inspect or sys.flags.dev_mode:
+        return True
+    monitoring = getattr(sys, "monitoring", None)
+    return monitoring is not None and any(monitoring.get_tool(i) is not None
+                                          for i in range(6))
 
 
 def _exit(code: object) -> None:
@@ -1273,22 +1296,27 @@ def _exit(code: object) -> None:
 
     The command's work is done and written; what Python's own exit would do next is free
     every object of the imports (numba, pandas, pyarrow: a tenth of a second of a sweep,
-    docs/cli.md). The exit handlers still run and the output is flushed first. A process
-    with other threads, a tracer or profiler, or a code that is not a number exits the
-    usual way.
+    docs/cli.md). The exit handlers still run and the output is flushed first (Python's
+    own streams; C's stdio buffers are not, and nothing here writes through them). A
+    process with other threads, one that is observed (:func:`_observed`), or a code that
+    is not a number exits the usual way.
     """
-    if (not isinstance(code, int | None) or threading.active_count() > 1
-            or sys.gettrace() is not None or sys.getprofile() is not None):
+    if not isinstance(code, int | None) or threading.active_count() > 1 or _observed():
         raise SystemExit(code)
     try:
-        sys.stdout.flush()
-        sys.stderr.flush()
+        _flush_streams()
         atexit._run_exitfuncs()  # what an exit runs (logging, finalizers, temporary folders)
-        sys.stdout.flush()
-        sys.stderr.flush()
-    except OSError:  # a closed pipe: Python's exit reports it
+        _flush_streams()
+    except (OSError, ValueError):  # a closed pipe or stream: Python's exit reports it
         raise SystemExit(code) from None
     os._exit(code or 0)
+
+
+def _flush_streams() -> None:
+    """Flush stdout and stderr as Python's exit does: a stream that is gone is skipped."""
+    for stream in (sys.stdout, sys.stderr):
+        if stream is not None and not stream.closed:
+            stream.flush()
 
 
 if __name__ == "__main__":  # pragma: no cover - python -m: the usual exit (profilers)

@@ -18,9 +18,10 @@ def in_order_of_appearance(keys: np.ndarray | Sequence[Hashable]
     Parameters
     ----------
     keys : np.ndarray or sequence of hashable
-        An array: its entries (1-D) or its rows (2-D) are the keys, equal when their bits
-        are (``0.0`` and ``-0.0`` are two keys, a NaN equals a NaN of the same bits). A
-        sequence: Python objects, equal when ``==`` says so (as dict keys).
+        An array of a fixed-width dtype (not ``object``): its entries (1-D) or its rows
+        (2-D) are the keys, equal when their bits are (``0.0`` and ``-0.0`` are two keys,
+        a NaN equals a NaN of the same bits). A sequence: Python objects, equal when
+        ``==`` says so (as dict keys).
 
     Returns
     -------

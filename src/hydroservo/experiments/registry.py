@@ -8,6 +8,7 @@ from __future__ import annotations
 import fnmatch
 import math
 import os
+import threading
 import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import KW_ONLY, dataclass, field
@@ -591,6 +592,7 @@ def metric_columns(kind: np.ndarray, layouts: Sequence[Sequence[str]],
 #: Parameter sets built from overrides (:func:`overridden`), the oldest dropped first.
 _BUILT: dict[tuple, ParameterSet] = {}
 _BUILT_MAX = 4096
+_BUILT_LOCK = threading.Lock()
 
 
 def overridden(base: ParameterSet, overrides: Mapping[str, object], source: str = "--set"
@@ -598,10 +600,11 @@ def overridden(base: ParameterSet, overrides: Mapping[str, object], source: str 
     """``base.with_overrides(overrides, source)``, built once per distinct ``(base,
     overrides)`` in a process: a sweep checks its grid's sets, then each chunk asks again.
 
-    The memo's key holds each value's type: 1, 1.0 and True are equal and hash alike, but
-    True is refused where 1 is a number. ``source`` only names the input in an error, and an
-    error is not memoised (the next call raises it again with its own ``source``);
-    overrides that do not hash are built each time.
+    The memo's key holds each value's type, and a float's bits: 1, 1.0 and True are equal
+    and hash alike, but True is refused where 1 is a number; 0.0 and -0.0 are equal, but
+    their sets may give results that differ in a zero's sign. ``source`` only names the
+    input in an error, and an error is not memoised (the next call raises it again with its
+    own ``source``); overrides that do not hash are built each time.
 
     Returns
     -------
@@ -613,15 +616,17 @@ def overridden(base: ParameterSet, overrides: Mapping[str, object], source: str 
         As :meth:`ParameterSet.with_overrides`.
     """
     try:
-        key = (base, tuple((k, type(v), v) for k, v in overrides.items()))
+        key = (base, tuple((k, type(v), v.hex() if type(v) is float else v)
+                           for k, v in overrides.items()))
         got = _BUILT.get(key)
     except TypeError:
         return base.with_overrides(dict(overrides), source=source)
     if got is None:
         got = base.with_overrides(dict(overrides), source=source)
-        if len(_BUILT) >= _BUILT_MAX:
-            _BUILT.pop(next(iter(_BUILT)), None)
-        _BUILT[key] = got
+        with _BUILT_LOCK:  # a threaded dask worker's chunks share the memo
+            if len(_BUILT) >= _BUILT_MAX:
+                _BUILT.pop(next(iter(_BUILT)), None)
+            _BUILT[key] = got
     return got
 
 
