@@ -193,10 +193,12 @@ def _map_cases():
 def limit_cycle_map(per_case_solve_ivp_s):
     """(ii): 10,000 collisions, rate x FG, in this process on numba's threads."""
     cases = _map_cases()
-    collision_chunk(cases[:4])  # warm
+    # warm: the compiled code, and the sweep's own imports (pandas: 0.2 to 0.5 s, once a
+    # process), which a map in a session pays once
+    run_sweep(collision_chunk, cases[:4], progress=False)
     walls = []
     table = None
-    for _ in range(2):
+    for _ in range(3):  # the best of three: this machine's speed moves from minute to minute
         t0 = time.perf_counter()
         again = run_sweep(collision_chunk, cases, chunk_size=1000, progress=False)
         walls.append(time.perf_counter() - t0)
@@ -388,11 +390,11 @@ def startup():
 
 
 def cli_sweep():
-    """The issue's 10,000-case sweep command, wall time with start-up (best of 2), and
+    """The issue's 10,000-case sweep command, wall time with start-up (best of 3), and
     the command's peak memory."""
     with tempfile.TemporaryDirectory() as folder:
         out = Path(folder) / "m.parquet"
-        best, median = _wall(_hydroservo(*CLI_SWEEP, "--out", str(out)), 2)
+        best, median = _wall(_hydroservo(*CLI_SWEEP, "--out", str(out)), 3)
     return {"best_s": best, "median_s": median,
             "maxrss_children_B": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024}
 
