@@ -10,20 +10,23 @@ Three measurements, all in the same run on the same machine:
     the engine against ``solve_ivp`` restarted at every update on the same model
     (:func:`hydroservo.sim.reference.simulate_reference`), with the largest difference between
     the two answers; compile time (a fresh numba cache, in a subprocess) apart.
-(ii) a 10,000-case limit-cycle map (commanded rate, FEEL's COMRAT, x force gain FG,
-    100 x 100) on this machine's cores: wall time, cases/s, the ratio to 10,000 times the
-    per-case ``solve_ivp`` cost of (i), and peak memory. The cases are ``rig-collision``
-    cases run a chunk at a time by its batch hook (``get("rig-collision").batch``):
-    FG set by FEEL's force shift, each trace classified by the same classifier as
-    ``hydroservo run rig-collision`` (the table's rows are that experiment's metrics).
+(ii) the issue's 10,000-case limit-cycle map (commanded rate, FEEL's COMRAT, x force
+    gain FG, 100 x 100) on this machine's cores: its 10,000 cases are 400 runs (FG is set
+    by FEEL's force shift: the 100 values fall on 4), which the batch hook simulates once
+    each. Then 10,000 distinct runs (COMRAT x the 4 realised FG x 25 barrier placements):
+    wall time, runs/s, the ratio to 10,000 times the per-run ``solve_ivp`` cost of (i),
+    and peak memory. The cases are ``rig-collision`` cases run a chunk at a time by its
+    batch hook (``get("rig-collision").batch``), each trace classified by the same
+    classifier as ``hydroservo run rig-collision`` (the table's rows are that
+    experiment's metrics).
 (iii) the floating-point work of one update (one nz x nz matvec, 2 nz^2 flops, plus
     FEEL's integer word operations) and the engine's ns per update against a numpy/BLAS
     matvec loop and a compiled bare matvec loop measured here.
 
 (0) the start-up of ``hydroservo --help``, ``list`` and ``params`` against ``python -c
     pass`` and importing typer alone; (ii) also runs the issue's ``hydroservo sweep``
-    command of the same 10,000 cases, start-up included.
-(iv) scale-out: a 100,000-case map on a dask LocalCluster of 1 and of 2 worker processes,
+    command of the same 10,000 cases, and the distinct runs, start-up included.
+(iv) scale-out: 100,000 distinct runs on a dask LocalCluster of 1 and of 2 worker processes,
     the parallel efficiency and the per-task overhead (``--no-cluster`` skips it).
 (v) the nonlinear plant (issue 9, ``plant=nonlinear``): the collision of (i) on it, the
     engine against ``solve_ivp`` restarted at every update on the same equations (the
@@ -190,28 +193,67 @@ def _map_cases():
                  "barrier_rad": [0.002], "duration_s": [T_END]})
 
 
-def limit_cycle_map(per_case_solve_ivp_s):
-    """(ii): 10,000 collisions, rate x FG, in this process on numba's threads."""
-    cases = _map_cases()
-    # warm: the compiled code, and the sweep's own imports (pandas: 0.2 to 0.5 s, once a
-    # process), which a map in a session pays once
-    run_sweep(collision_chunk, cases[:4], progress=False)
+#: The map's realised force gains: one FG per force shift (the 100 of MAP_FG fall on them).
+DISTINCT_FG = (0.0012, 0.0024, 0.0048, 0.0096)
+#: Barrier placements per (COMRAT, FG) of the map of distinct runs, over one D/A step.
+DISTINCT_BARRIERS = 25
+
+
+def _distinct_cases(barriers=DISTINCT_BARRIERS):
+    """``rig-collision`` cases that are each their own run: COMRAT 3..102 x the four
+    realised FG x ``barriers`` barrier placements 2 mrad + k q / barriers (q the D/A
+    step), 0.5 s: 100 x 4 x 25 = 10,000 runs, none the same as another."""
+    p = load_parameters("worn")
+    unit = rate_per_comrat(p.interface, p.update_hz)
+    q = p.interface.rad_per_count
+    return grid({"rate": [w * unit for w in MAP_COMRAT], "FG": list(DISTINCT_FG),
+                 "barrier_rad": [0.002 + q * k / barriers for k in range(barriers)],
+                 "duration_s": [T_END]})
+
+
+def _runs(table, chunk_size):
+    """The runs the sweep simulated: per chunk, its distinct (COMRAT, force shift,
+    barrier) cases (the batch hook runs each once a chunk: docs/sweeps.md)."""
+    key = table[["comrat", "fg_shift", "first_barrier_rad"]]
+    return int(sum(len(key.iloc[i:i + chunk_size].drop_duplicates())
+                   for i in range(0, len(key), chunk_size)))
+
+
+def _best_map(cases, repeat=3):
+    """Best wall time of the sweep of ``cases`` in this process, and its table."""
     walls = []
     table = None
-    for _ in range(3):  # the best of three: this machine's speed moves from minute to minute
+    for _ in range(repeat):  # the best: this machine's speed moves from minute to minute
         t0 = time.perf_counter()
         again = run_sweep(collision_chunk, cases, chunk_size=1000, progress=False)
         walls.append(time.perf_counter() - t0)
         assert table is None or again.equals(table)
         table = again
-    best = min(walls)
+    return min(walls), walls, table
+
+
+def limit_cycle_map(per_case_solve_ivp_s):
+    """(ii): the issue's 10,000 collisions, rate x FG, in this process on numba's threads,
+    and 10,000 distinct runs (rate x FG x barrier): the engine's own throughput."""
+    cases = _map_cases()
+    # warm: the compiled code, and the sweep's own imports (pandas: 0.2 to 0.5 s, once a
+    # process), which a map in a session pays once
+    run_sweep(collision_chunk, cases[:4], progress=False)
+    issue_best, issue_walls, issue_table = _best_map(cases)
+    cases = _distinct_cases()
+    best, walls, table = _best_map(cases)
     # memory in a separate run: tracemalloc slows Python's allocations down
     tracemalloc.start()
     run_sweep(collision_chunk, cases, chunk_size=1000, progress=False)
     _, traced_peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     maxrss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-    return {"cases": len(cases), "threads": numba.get_num_threads(), "wall_s": best,
+    return {"issue": {"cases": len(issue_table), "runs": _runs(issue_table, 1000),
+                      "wall_s": issue_best, "walls_s": issue_walls,
+                      "distinct_fg_shifts": int(issue_table["fg_shift"].nunique()),
+                      "limit_cycles": int(issue_table["limit_cycle"].sum())},
+            "cases": len(cases), "runs": _runs(table, 1000),
+            "threads": numba.get_num_threads(), "wall_s": best,
             "walls_s": walls, "cases_per_s": len(cases) / best,
             "solve_ivp_estimate_s": per_case_solve_ivp_s * len(cases),
             "ratio": per_case_solve_ivp_s * len(cases) / best,
@@ -253,7 +295,7 @@ def nonlinear_single():
 
 def nonlinear_map():
     """(v): the map of (ii) on the nonlinear plant (``plant=nonlinear`` in every case)."""
-    cases = [{**c, "plant": "nonlinear"} for c in _map_cases()]
+    cases = [{**c, "plant": "nonlinear"} for c in _distinct_cases()]
     collision_chunk(cases[:4])  # warm
     tracemalloc.start()
     t0 = time.perf_counter()
@@ -269,8 +311,9 @@ def nonlinear_map():
 
 
 def map_on_local_cluster(table):
-    """(ii, scale-out): the same map on a LocalCluster of 2 single-threaded workers."""
-    cases = _map_cases()
+    """(ii, scale-out): the map of distinct runs on a LocalCluster of 2 single-threaded
+    workers."""
+    cases = _distinct_cases()
     t0 = time.perf_counter()
     remote = run_sweep(collision_chunk, cases, workers=2, chunk_size=500, progress=False)
     wall = time.perf_counter() - t0
@@ -360,6 +403,12 @@ STARTUP_COMMANDS = (("--help",), ("list",), ("params",))
 CLI_SWEEP = ("sweep", "rig-collision", "--grid", "rate=0.0081:0.2754:100", "--grid",
              "FG=0.001:0.01:100", "--set", "barrier_rad=0.002", "--set", "duration_s=0.5",
              "--no-progress")
+#: The same command over 10,000 distinct runs (COMRAT x the four realised FG x 25
+#: barriers): what the command line costs when no case repeats another's run.
+CLI_SWEEP_DISTINCT = ("sweep", "rig-collision", "--grid", "rate=0.0081:0.2754:100", "--grid",
+                      "FG=0.0012,0.0024,0.0048,0.0096", "--grid",
+                      "barrier_rad=0.002:0.0026:25", "--set", "duration_s=0.5",
+                      "--no-progress")
 
 
 def _hydroservo(*args: str) -> list[str]:
@@ -395,7 +444,10 @@ def cli_sweep():
     with tempfile.TemporaryDirectory() as folder:
         out = Path(folder) / "m.parquet"
         best, median = _wall(_hydroservo(*CLI_SWEEP, "--out", str(out)), 3)
-    return {"best_s": best, "median_s": median,
+        distinct, distinct_median = _wall(_hydroservo(*CLI_SWEEP_DISTINCT, "--out",
+                                                      str(out)), 3)
+    return {"best_s": best, "median_s": median, "distinct_best_s": distinct,
+            "distinct_median_s": distinct_median,
             "maxrss_children_B": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024}
 
 
@@ -403,16 +455,14 @@ def _noop(chunk):
     return [{} for _ in chunk]
 
 
-#: The scale-out map: 100,000 rig-collision cases of 0.5 s (1000 rates x 100 FG).
+#: The scale-out map: 100,000 rig-collision runs of 0.5 s, each its own (100 COMRAT x 4 FG
+#: x 250 barrier placements): 1000 rates x 100 FG would be 400 runs
+#: (docs/sweeps.md, "Runs the rig cannot tell apart").
 SCALE_CASES = 100_000
 
 
 def _scale_cases():
-    p = load_parameters("worn")
-    unit = rate_per_comrat(p.interface, p.update_hz)
-    rates = np.linspace(3 * unit, 102 * unit, SCALE_CASES // len(MAP_FG))
-    return grid({"rate": [float(r) for r in rates], "FG": [float(f) for f in MAP_FG],
-                 "barrier_rad": [0.002], "duration_s": [T_END]})
+    return _distinct_cases(SCALE_CASES // (len(MAP_COMRAT) * len(DISTINCT_FG)))
 
 
 #: (iv) runs in a fresh interpreter started with ``-c``: the parent's state after (i) to
@@ -493,11 +543,14 @@ def targets(res) -> dict[str, bool]:
         "batch_one_ratio_default_tol_ge_200": loose["ratio_batch_one"] >= TARGET_RATIO,
         "engine_le_200_ns_per_update": s["engine_ns_per_update"] <= TARGET_NS_PER_UPDATE,
         "map_under_5_s": m["wall_s"] < TARGET_MAP_S,
-        "map_in_process_le_1_s": m["wall_s"] <= TARGET_MAP_FAST_S,
+        "map_in_process_le_1_s": m["issue"]["wall_s"] <= TARGET_MAP_FAST_S,
+        "distinct_runs_in_process_le_1_s": m["wall_s"] <= TARGET_MAP_FAST_S,
         "memory_under_1_GiB": m["maxrss_B"] < TARGET_MEMORY_B,
         **{f"startup_{name.lstrip('-')}_le_0.5_s": c["best_s"] <= TARGET_STARTUP_S
            for name, c in res["startup"]["commands"].items()},
         **({"cli_sweep_le_2.5_s": res["cli_sweep"]["best_s"] <= TARGET_CLI_SWEEP_S,
+            "cli_sweep_distinct_runs_le_2.5_s":
+                res["cli_sweep"]["distinct_best_s"] <= TARGET_CLI_SWEEP_S,
             "cli_sweep_memory_under_1_GiB":
                 res["cli_sweep"]["maxrss_children_B"] < TARGET_MEMORY_B}
            if "cli_sweep" in res else {}),
@@ -559,18 +612,25 @@ def _rows(res) -> list[tuple[str, str, str]]:
         ("compile (empty numba cache): simulate / batch",
          f"{c['compile_simulate_s']:.1f} s / {c['compile_batch_s']:.1f} s",
          f"first call with the cache warm {s['engine_first_call_s'] * 1e3:.0f} ms"),
-        ("(ii) limit-cycle map, rate (COMRAT) x FG = 100 x 100 = 10,000 cases of 0.5 s",
-         "", ""),
-        (f"in-process, numba prange on {m['threads']} threads", f"{m['wall_s']:.2f} s",
-         f"{m['cases_per_s']:,.0f} cases/s; target < {TARGET_MAP_S:.0f} s: "
-         f"{_verdict(met['map_under_5_s'])}; <= {TARGET_MAP_FAST_S:.1f} s: "
+        (f"(ii) limit-cycle maps of 0.5 s collisions, in process (numba prange on "
+         f"{m['threads']} threads)", "", ""),
+        ("the issue's map: rate (COMRAT) x FG = 100 x 100 = 10,000 cases",
+         f"{m['issue']['wall_s']:.2f} s",
+         f"{m['issue']['runs']:,} runs: the 100 FG fall on {m['issue']['distinct_fg_shifts']} "
+         "force shifts, so the cases repeat (COMRAT, shift) runs, each simulated once a "
+         f"chunk; {m['issue']['limit_cycles']} LC; target <= {TARGET_MAP_FAST_S:.1f} s: "
          f"{_verdict(met['map_in_process_le_1_s'])}"),
+        ("10,000 distinct runs: COMRAT x the 4 realised FG x 25 barriers",
+         f"{m['wall_s']:.2f} s",
+         f"{m['runs']:,} runs, {m['cases_per_s']:,.0f} runs/s; target < {TARGET_MAP_S:.0f} s: "
+         f"{_verdict(met['map_under_5_s'])}; <= {TARGET_MAP_FAST_S:.1f} s (the issue's "
+         f"figure, on runs): {_verdict(met['distinct_runs_in_process_le_1_s'])}"),
         ("rig-collision's batch hook, set-up and classifier included",
          f"{m['limit_cycles']} LC",
-         f"limit cycles classified; {m['hunting_da']} with the D/A hunting, "
-         f"{m['diverged']} diverged; FG by {m['distinct_fg_shifts']} force shifts"),
+         f"limit cycles classified in the distinct runs; {m['hunting_da']} with the D/A "
+         f"hunting, {m['diverged']} diverged"),
         ("vs 10,000 x restarted solve_ivp (rtol 1e-10)", f"{m['ratio']:.0f} x",
-         f"{m['solve_ivp_estimate_s']:.0f} s estimated from (i)"),
+         f"the distinct runs; {m['solve_ivp_estimate_s']:.0f} s estimated from (i)"),
         ("peak memory (process maxrss / tracemalloc in map)",
          f"{m['maxrss_B'] / 2**20:.0f} MiB",
          f"{m['tracemalloc_peak_B'] / 2**20:.0f} MiB traced; target < 1 GiB: "
@@ -578,21 +638,27 @@ def _rows(res) -> list[tuple[str, str, str]]:
     ]
     if "cli_sweep" in res:
         cs = res["cli_sweep"]
-        lines.append(("the same map through the command line (hydroservo sweep)",
+        lines.append(("the issue's map through the command line (hydroservo sweep)",
                       f"{cs['best_s']:.2f} s",
                       f"start-up and Parquet included; target <= {TARGET_CLI_SWEEP_S:.1f} s: "
                       f"{_verdict(met['cli_sweep_le_2.5_s'])}; peak memory "
                       f"{cs['maxrss_children_B'] / 2**20:.0f} MiB: target < 1 GiB: "
                       f"{_verdict(met['cli_sweep_memory_under_1_GiB'])}"))
+        lines.append(("the distinct runs through the command line",
+                      f"{cs['distinct_best_s']:.2f} s",
+                      f"median {cs['distinct_median_s']:.2f} s; <= "
+                      f"{TARGET_CLI_SWEEP_S:.1f} s (the issue's figure, on runs): "
+                      f"{_verdict(met['cli_sweep_distinct_runs_le_2.5_s'])}"))
     if cluster is not None:
-        lines.append(("same map on LocalCluster(2 workers x 1 thread)",
+        lines.append(("the distinct runs on LocalCluster(2 workers x 1 thread)",
                       f"{cluster['wall_s_with_startup']:.2f} s",
                       f"incl. cluster start; table identical: "
                       f"{'yes' if cluster['identical'] else 'NO'}"))
     if "scale_out" in res:
         so = res["scale_out"]
         lines += [
-            (f"(iv) scale-out: {so['cases']:,} cases of 0.5 s on a dask LocalCluster", "", ""),
+            (f"(iv) scale-out: {so['cases']:,} distinct runs of 0.5 s on a dask "
+             "LocalCluster", "", ""),
             ("1 worker process x 1 thread", f"{so['wall_1_s']:.1f} s",
              f"{so['cases'] / so['wall_1_s']:,.0f} cases/s; chunks of {so['chunk_size']}; "
              "cluster start excluded"),
@@ -646,7 +712,7 @@ def _rows(res) -> list[tuple[str, str, str]]:
                           f"{ref['ratio']:.0f} x slower (target >= "
                           f"{TARGET_NONLINEAR_RATIO:.0f} x: {_verdict(met[key])}); max rel "
                           f"diff {ref['max_rel_difference']:.1e}"))
-        lines.append(("10,000-case nonlinear map (rig-collision hook)",
+        lines.append(("10,000 distinct nonlinear runs (rig-collision hook)",
                       f"{nm['wall_s_traced']:.1f} s",
                       f"{nm['cases_per_s']:,.0f} cases/s (tracemalloc on); {nm['errors']} "
                       f"errors, {nm['limit_cycles']} LC"))

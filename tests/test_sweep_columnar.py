@@ -14,6 +14,7 @@ from hydroservo import sweep
 from hydroservo.analysis import limitcycle as lc
 from hydroservo.analysis import rig
 from hydroservo.catalog import load_parameters
+from hydroservo.computer.scaling import comrat_for_rate, shift_for_fg
 from hydroservo.errors import ParameterError, SettingError
 from hydroservo.experiments import get, registry
 from hydroservo.experiments.registry import resolve_cases, resolve_columns, scalar_metrics
@@ -175,3 +176,31 @@ def test_the_parameter_memo_tells_a_zero_from_a_negative_zero():
     base = load_parameters("worn-calibrated")
     plus, minus = registry.overridden(base, {"TG": 0.0}), registry.overridden(base, {"TG": -0.0})
     assert math.copysign(1.0, plus.TG) == 1.0 and math.copysign(1.0, minus.TG) == -1.0
+
+
+def test_runs_the_rig_cannot_tell_apart_are_simulated_once(monkeypatch):
+    """Requested values the rig realises alike (FG by one force shift, rates by one COMRAT
+    word) repeat a run: the hook simulates it once and gives every case its results, the
+    table of running each case by itself."""
+    real, simulated = rig.simulate_batch, []
+
+    def counting(models, t_end, **kw):
+        simulated.append(len(kw["z0s"]))
+        return real(models, t_end, **kw)
+
+    monkeypatch.setattr(rig, "simulate_batch", counting)
+    p = load_parameters("worn-calibrated")
+    shift = [shift_for_fg(fg, p.interface, p.update_hz).setting
+             for fg in (0.001, 0.0011, 0.004)]
+    assert shift[0] == shift[1] != shift[2]
+    rates = (0.0324, 0.0325)
+    assert len({comrat_for_rate(r, p.interface, p.update_hz).setting for r in rates}) == 1
+    cases = sweep.grid({"rate": list(rates), "FG": [0.001, 0.0011, 0.004],
+                        "barrier_rad": [0.002, 0.0021], "duration_s": [0.3]})
+    hook = functools.partial(get("rig-collision").batch, None)
+    columns = sweep.run_sweep(hook, cases, chunk_size=len(cases), progress=False)
+    # one word, two shifts, two barriers: 4 runs for 12 cases
+    assert sum(simulated) == 4
+    one_by_one = sweep.run_sweep(functools.partial(_placed_one_by_one, None), cases,
+                                 chunk_size=1, progress=False)
+    pd.testing.assert_frame_equal(columns, one_by_one, check_exact=True)

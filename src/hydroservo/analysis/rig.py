@@ -574,7 +574,8 @@ def placed_collision_columns(cases: CollisionArrays) -> CollisionColumns:
     same compiled classifier (:func:`~.limitcycle.classify_collision_arrays`): the set-up
     once per distinct value (:func:`prepare_collision_arrays`), one scenario per distinct
     controller (set, force shift, COMRAT word, seed) whose state the cases share, the
-    barriers as a column of the initial states, the verdict over each case's placements by
+    barriers as a column of the initial states, each distinct run once (runs the rig
+    cannot tell apart, ``docs/sweeps.md``), the verdict over each case's placements by
     segment reductions. Every value is the one :func:`placed_collisions` gives.
 
     Returns
@@ -610,9 +611,19 @@ def placed_collision_columns(cases: CollisionArrays) -> CollisionColumns:
     unstable = np.full(runs, None, dtype=object)
     ran = np.zeros(runs, dtype=bool)
     n_steps_of = np.zeros(runs, dtype=np.int64)
-    first, groups = _distinct(duration, prep["hz"])
+    # Runs whose inputs are all the same (the simulation's: rate, set-up, controller, seed,
+    # barrier; the classifier's: transient share, threshold, averaging) are one run: the
+    # engine is deterministic, so each is simulated and classified once and its results
+    # copied to the others. A grid of requested values that the rig realises alike (FG by
+    # a force shift, a rate by a COMRAT word) repeats runs: the 10,000-case map is
+    # 400 runs (docs/sweeps.md, "Runs the rig cannot tell apart").
+    run_first, run_of = _distinct(duration, prep["hz"], prep["servo_key"], prep["iface_key"],
+                                  prep["comrat"], seed, barrier,
+                                  cases.settle_fraction[case_of], prep["threshold_lb"],
+                                  prep["n_average"])
+    first, groups = _distinct(duration[run_first], prep["hz"][run_first])
     for k in range(len(first)):
-        members = np.flatnonzero(groups == k)
+        members = run_first[groups == k]
         dur = float(duration[members[0]])
         # one scenario per distinct controller: its model, initial state and FEEL memory
         cfirst, ci = _distinct(prep["servo_key"][members], prep["iface_key"][members],
@@ -654,6 +665,9 @@ def placed_collision_columns(cases: CollisionArrays) -> CollisionColumns:
         ran[members] = ~res.unstable
         for j in np.flatnonzero(res.unstable):
             unstable[members[j]] = _unstable_message(models[j])
+    rep = run_first[run_of]  # per run, the run simulated for it
+    steps, n_steps_of, ran, unstable = steps[rep], n_steps_of[rep], ran[rep], unstable[rep]
+    cls = {name: values[rep] for name, values in cls.items()}
     diverged = ran & (steps < n_steps_of)
     kind_run = np.where(~ran, UNSTABLE, np.where(diverged, DIVERGED, SETTLED_OR_CYCLING))
     c = {name: cls.get(name, np.zeros(runs, dtype=bool)) for name in
