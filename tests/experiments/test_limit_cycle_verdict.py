@@ -69,3 +69,29 @@ def test_the_sweep_hook_gives_the_experiments_verdict():
     single = scalar_metrics(run_experiment("rig-collision", None, case).metrics)
     assert row == single
     assert row["limit_cycle_share"] > 0 and row["limit_cycle"]
+
+
+def test_the_static_map_of_many_cases_is_the_one_of_each():
+    """static_map_verdicts (a sweep's set-up, in one compiled loop) gives each case the
+    verdict of static_map_prediction and the share of limit_cycle_fraction, bit for bit."""
+    import numpy as np
+
+    from hydroservo.catalog import load_parameters
+
+    p = load_parameters("worn")
+    interfaces = [p.interface.replace(force_shift=s) for s in (3, 4, 5)]
+    rng = np.random.default_rng(7)
+    n = 60
+    k = rng.uniform(800.0, 4000.0, n)
+    which = rng.integers(0, 3, n)
+    word = rng.integers(1, 120, n)
+    barrier = 0.002 + rng.uniform(0.0, 0.004, n)
+    hunts, share = lc.static_map_verdicts(k, interfaces, which, word, barrier, 16)
+    for i in range(n):
+        iface = interfaces[which[i]]
+        one = lc.static_map_prediction(p, iface, int(word[i]), float(barrier[i]),
+                                       k_static=float(k[i]))
+        assert hunts[i] == one.limit_cycle
+        assert share[i] == lc.limit_cycle_fraction(p, iface, int(word[i]), float(barrier[i]),
+                                                   n_placements=16, k_static=float(k[i]))
+    assert hunts.any() and not hunts.all()

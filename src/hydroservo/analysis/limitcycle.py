@@ -6,6 +6,7 @@ More in ``docs/limit-cycles.md``.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numba
@@ -561,6 +562,61 @@ def limit_cycle_fraction(p: ParameterSet, interface: RigInterface, comrat: int,
                                i.lb_per_count, float(i.adc_offset_counts), i.adc_bits,
                                i.force_shift, int(dedbnd), LIMITC_UNITS // 4,
                                int(n_placements)))
+
+
+@numba.njit(cache=True, parallel=True)
+def _map_verdicts(k, q, barrier_rad, comrat, lb_per_count, offset, bits, shift, dedbnd, n_max,
+                  n_placements):
+    n = k.shape[0]
+    hunts = np.zeros(n, dtype=np.bool_)
+    fraction = np.zeros(n)
+    for i in numba.prange(n):
+        hunts[i] = _map_walk(k[i], q[i], barrier_rad[i], comrat[i], lb_per_count[i], offset[i],
+                             bits[i], shift[i], dedbnd, n_max)[0]
+        fraction[i] = _map_fraction(k[i], q[i], barrier_rad[i], comrat[i], lb_per_count[i],
+                                    offset[i], bits[i], shift[i], dedbnd, n_max, n_placements)
+    return hunts, fraction
+
+
+def static_map_verdicts(k_static: np.ndarray, interfaces: Sequence[RigInterface],
+                        interface_index: np.ndarray, comrat: np.ndarray,
+                        barrier_rad: np.ndarray, n_placements: int = 64, dedbnd: int = 0
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`static_map_prediction`'s verdict and :func:`limit_cycle_fraction` of many
+    cases, in one compiled loop.
+
+    Parameters
+    ----------
+    k_static : np.ndarray of float
+        Per case, the static contact stiffness, lbf/rad.
+    interfaces : sequence of RigInterface
+        The distinct interfaces (each ``force_shift`` used as is).
+    interface_index : np.ndarray of int
+        Per case, its interface in ``interfaces``.
+    comrat : np.ndarray of int
+        Per case, the commanded rate word.
+    barrier_rad : np.ndarray of float
+        Per case, the barrier angle, rad.
+    n_placements, dedbnd : int
+        As for :func:`limit_cycle_fraction`.
+
+    Returns
+    -------
+    hunts : np.ndarray of bool
+        Per case, ``static_map_prediction(...).limit_cycle``.
+    fraction : np.ndarray of float
+        Per case, ``limit_cycle_fraction(...)``: the same values, bit for bit.
+    """
+    def column(name, dtype):
+        return np.array([getattr(i, name) for i in interfaces], dtype=dtype)[interface_index]
+
+    with PARALLEL_LAUNCH:  # its cases over the cores, each by the serial walks
+        return _map_verdicts(np.asarray(k_static, dtype=float), column("rad_per_count", float),
+                             np.asarray(barrier_rad, dtype=float),
+                             np.asarray(comrat, dtype=np.int64), column("lb_per_count", float),
+                             column("adc_offset_counts", float), column("adc_bits", np.int64),
+                             column("force_shift", np.int64), int(dedbnd), LIMITC_UNITS // 4,
+                             int(n_placements))
 
 
 def zh_for_stiffness(p: ParameterSet, k_static: float, bracket: tuple[float, float] = (0.05, 20.0)

@@ -56,6 +56,7 @@ from .limitcycle import (
     limit_cycle_verdicts,
     rule_predicts_limit_cycle,
     static_map_prediction,
+    static_map_verdicts,
 )
 from .statics import static_contact_stiffness
 
@@ -532,23 +533,22 @@ def prepare_collision_arrays(cases: CollisionArrays, barrier_rad: np.ndarray | N
     ruled = [_ruled(servos[servo_run[j]], interfaces[iface_run[j]], float(realised[j]))
              for j in first]
     first, pi = _distinct(servo_run, iface_run, word, barrier)
-    predicted = []
-    for j in first:
-        rule, threshold, n_avg = ruled[ki[j]]
-        hunts, fraction = _mapped(servos[servo_run[j]], interfaces[iface_run[j]],
-                                  rule.static_stiffness_lb_rad, int(word[j]), float(barrier[j]))
-        predicted.append((_prediction(rule, hunts, fraction), threshold, n_avg))
+    stiffness = np.array([rule.static_stiffness_lb_rad for rule, _, _ in ruled])
+    hunts, fraction = static_map_verdicts(stiffness[ki[first]], interfaces, iface_run[first],
+                                          word[first], barrier[first], MAP_PLACEMENTS)
+    rule_metrics = [_prediction(rule, False, 0.0) for rule, _, _ in ruled]
     out = {"fg_requested": np.array([float(p.FG) for p in sets])[g][case_of],
            "fg_shift": np.array([q.setting for q in shift_of], dtype=np.int64)[gr],
            "fg_realised": realised,
            "comrat": word,
            "rate_requested": cases.rate[case_of],
            "rate_realised": np.array([w.realised for w in words])[ri][case_of]}
-    for key in PREPARED_METRICS[6:]:
-        column = np.array([m[key] for m, _, _ in predicted])
-        out[key] = column[pi]
-    out["threshold_lb"] = np.array([t for _, t, _ in predicted], dtype=float)[pi]
-    out["n_average"] = np.array([a for _, _, a in predicted], dtype=np.int64)[pi]
+    for key in PREPARED_METRICS[6:]:  # the rule's per servo and interface, the map's per run
+        out[key] = np.array([m[key] for m in rule_metrics])[ki]
+    out["map_predicts_limit_cycle"] = hunts[pi]
+    out["map_limit_cycle_fraction"] = fraction[pi]
+    out["threshold_lb"] = np.array([t for _, t, _ in ruled], dtype=float)[ki]
+    out["n_average"] = np.array([a for _, _, a in ruled], dtype=np.int64)[ki]
     out["rad_per_count"] = np.array([i.rad_per_count for i in interfaces])[iface_run]
     out["servo_key"], out["iface_key"], out["hz"] = servo_run, iface_run, hz[case_of]
     out["servos"], out["interfaces"] = servos, interfaces
