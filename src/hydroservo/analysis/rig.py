@@ -1106,12 +1106,18 @@ def warmup_steps(p: ParameterSet) -> list[tuple[str, Callable[[], object]]]:
 
     Each call compiles (or loads) one entry of the engine: :func:`simulate` (the stepping
     loop, FEEL, the A/D), a one-case and a two-case collision batch (the serial and the
-    parallel loop over cases, the serial and the parallel classifier) and a held load.
+    parallel loop over cases, the serial and the parallel classifier) and a sweep's
+    static map of many cases (:func:`~.limitcycle.static_map_verdicts`).
     """
     case = CollisionCase(p, 0.0324, p.FG, 0.005, 0.05)
+    other = dataclasses.replace(case, barrier_rad=0.006)  # two runs: the parallel loop
     rig = scenarios.rig(servo_params(p), 37, 0.05, 0.005)
+    two = np.zeros(2, dtype=np.int64)
     return [
         ("engine: one simulation (stepping loop, FEEL)", lambda: simulate(rig)),
         ("one collision classified (serial batch)", lambda: run_collisions([case])),
-        ("two collisions (parallel batch)", lambda: run_collisions([case, case])),
+        ("two collisions (parallel batch)", lambda: run_collisions([case, other])),
+        ("a sweep's set-up (the static map of many cases)",
+         lambda: static_map_verdicts(np.full(2, 2000.0), [p.interface], two, two + 37,
+                                     np.full(2, 0.005), MAP_PLACEMENTS)),
     ]
