@@ -104,3 +104,25 @@ def test_a_missing_module_is_refused_at_once():
         lazy_import("surely_not_a_module")
     with pytest.raises(ValueError, match="top-level"):
         lazy_import("scipy.optimize")
+
+
+def test_the_command_line_sweep_of_a_table_of_numbers_imports_no_pandas(tmp_path):
+    """pandas takes 0.3 s to import: a sweep whose chunks come as columns of numbers and
+    bools is tabulated, written and summed up without it (its Parquet by pyarrow)."""
+    out = tmp_path / "m.parquet"
+    code = ("from hydroservo.cli import main\n"
+            "try:\n"
+            "    main()\n"
+            "except SystemExit as done:\n"
+            "    assert done.code in (0, None), done.code\n"
+            "print(json.dumps({'pandas': 'pandas' in sys.modules}))")
+    argv = ["sweep", "rig-collision", "--grid", "rate=0.03,0.06", "--set", "barrier_rad=0.002",
+            "--set", "duration_s=0.1", "--no-progress", "--out", str(out)]
+    done = subprocess.run([sys.executable, "-c", "import json, sys\nsys.argv[1:] = "
+                           + repr(argv) + "\n" + code], capture_output=True, text=True,
+                          check=True)
+    assert json.loads(done.stdout.strip().splitlines()[-1]) == {"pandas": False}
+    import pandas as pd
+
+    table = pd.read_parquet(out)
+    assert len(table) == 2 and table["limit_cycle"].dtype == bool

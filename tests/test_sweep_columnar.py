@@ -204,3 +204,36 @@ def test_runs_the_rig_cannot_tell_apart_are_simulated_once(monkeypatch):
     one_by_one = sweep.run_sweep(functools.partial(_placed_one_by_one, None), cases,
                                  chunk_size=1, progress=False)
     pd.testing.assert_frame_equal(columns, one_by_one, check_exact=True)
+
+
+def test_sweep_columns_are_the_columns_of_run_sweeps_table(tmp_path):
+    """sweep_columns (the command line's table) is run_sweep's table as arrays, from
+    columns and from rows; written from either, the Parquet file reads back the same."""
+    n = 7
+    hole = np.array([False, True, False, False, True, True, False])
+    columns = {
+        "x": np.where(hole, np.nan, np.arange(n) * 0.5),
+        "count": np.arange(n),
+        "gappy_count": np.ma.MaskedArray(np.arange(n), mask=hole),
+        "flag": np.arange(n) % 2 == 0,
+        "gappy_flag": np.ma.MaskedArray(np.arange(n) % 3 == 0, mask=hole),
+        "note": np.ma.MaskedArray(np.array([f"n{i}" for i in range(n)], dtype=object),
+                                  mask=~hole),
+    }
+    cases = sweep.grid({"i": (0, n - 1, n), "label": ["a"]})
+    for fn in (_as_columns(columns), _as_rows(columns)):
+        table = sweep.run_sweep(fn, cases, chunk_size=3, progress=False)
+        got = sweep.sweep_columns(fn, cases, chunk_size=3, progress=False)
+        assert list(got) == list(table.columns)
+        pd.testing.assert_frame_equal(pd.DataFrame(got), table, check_exact=True)
+        sweep.write_table(got, tmp_path / "columns.parquet")
+        sweep.write_table(table, tmp_path / "frame.parquet")
+        pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "columns.parquet"),
+                                      pd.read_parquet(tmp_path / "frame.parquet"),
+                                      check_exact=True)
+        sweep.write_table(got, tmp_path / "columns.csv")
+        assert (tmp_path / "columns.csv").read_text() == table.to_csv(index=False)
+    # a float's NaN is a missing value in the file, as pandas's to_parquet writes it
+    import pyarrow.parquet as pq
+
+    assert pq.read_table(tmp_path / "columns.parquet").column("x").null_count == 3

@@ -9,6 +9,7 @@ import atexit
 import contextlib
 import gc
 import json
+import math
 import os
 import sys
 import tempfile
@@ -931,8 +932,6 @@ def sweep(
     """
     with user_errors():
         with collections_off():
-            import pandas  # noqa: F401 - the table's: its import too, with the rest
-
             from .sweep import cap_workers, sweep_command
 
             # Frozen before the collector is on again: its first collection would walk
@@ -944,44 +943,52 @@ def sweep(
         workers, capped = cap_workers(workers)
         if capped:
             typer.echo(f"note: {capped}", err=True)
+        # the table as columns: pandas is not imported for a table of numbers (0.3 s)
         table = sweep_command(name, grid, workers=workers, scheduler=scheduler, out=out,
                               params=params, overrides=parse_sets(sets), chunk_size=chunk_size,
-                              progress=progress)
+                              progress=progress, as_columns=True)
     if out is not None:
         wrote(out)
     if json_out:
-        emit_json(table.to_dict(orient="records"))
+        values = [column.tolist() for column in table.values()]
+        emit_json([dict(zip(table, row, strict=True)) for row in zip(*values, strict=True)])
         return
     _print_sweep_summary(table, grid, out)
 
 
-def _print_sweep_summary(table, grid: Sequence[str], out_path: Path | None) -> None:
+def _held(value) -> bool:
+    """A value a table's cell holds: not None, not NaN (what pandas's ``notna`` says)."""
+    return value is not None and not (isinstance(value, float) and math.isnan(value))
+
+
+def _print_sweep_summary(table: dict, grid: Sequence[str], out_path: Path | None) -> None:
     """Cases, failures grouped by message, the counts of each yes/no metric, a short
-    head, and where the whole table went."""
+    head, and where the whole table went (``table``: the sweep's columns)."""
+    from collections import Counter
+
     from .tables import format_cell
 
     out = console()
     swept = [g.partition("=")[0].strip() for g in grid]
-    n = len(table)
-    errors = table["error"].dropna() if "error" in table else []
+    n = len(next(iter(table.values()))) if table else 0
+    errors = [str(v) for v in table["error"].tolist() if _held(v)] if "error" in table else []
     out.print(Text(f"{n} cases over {', '.join(swept)}; {len(errors)} failed", style="bold"))
-    if len(errors):
-        groups = errors.astype(str).value_counts()
-        for message, count in groups.items():
-            first = message.split(": ")[0] if len(message) > 70 else message
-            out.print(Text(f"  {count} x {first[:70]}" + ("..." if len(first) > 70 else "")))
-    flags = [c for c in table.columns if c not in swept and _is_flag(table[c])]
+    for message, count in Counter(errors).most_common():  # ties: first seen first
+        first = message.split(": ")[0] if len(message) > 70 else message
+        out.print(Text(f"  {count} x {first[:70]}" + ("..." if len(first) > 70 else "")))
+    flags = [c for c in table if c not in swept and _is_flag(table[c])]
     for col in flags[:4]:
-        yes = int(table[col].fillna(False).astype(bool).sum())
-        out.print(Text(f"  {col}: {yes} yes, {int(table[col].notna().sum()) - yes} no"))
-    shown = swept + [c for c in table.columns if c not in swept and c != "error"
+        held = [v for v in table[col].tolist() if _held(v)]
+        yes = sum(bool(v) for v in held)
+        out.print(Text(f"  {col}: {yes} yes, {len(held) - yes} no"))
+    shown = swept + [c for c in table if c not in swept and c != "error"
                      and c not in flags][:max(0, 5 - len(swept))] + flags[:1]
     head = Table(*shown, title=f"first {min(n, 8)} of {n} cases", title_justify="left")
-    for _, row in table.head(8).iterrows():
-        head.add_row(*(format_cell(row[c], c) for c in shown))
+    for i in range(min(n, 8)):
+        head.add_row(*(format_cell(table[c][i], c) for c in shown))
     out.print(head)
     if out_path is not None:
-        out.print(Text(f"the whole table ({n} rows, {len(table.columns)} columns): {out_path}"))
+        out.print(Text(f"the whole table ({n} rows, {len(table)} columns): {out_path}"))
     else:
         out.print(Text("the whole table: --out FILE.parquet|.csv, or --json"))
 
@@ -995,7 +1002,7 @@ def _is_flag(column) -> bool:
         return len(column) > 0
     if kind in "iufcmM":
         return False
-    held = column.dropna()
+    held = [v for v in column.tolist() if _held(v)]
     return len(held) > 0 and all(isinstance(v, bool) for v in held)
 
 

@@ -34,7 +34,7 @@ from .progress import progress_bar
 from .units import parse_number
 
 __all__ = ["MAX_CASES", "cap_workers", "chunk_rows", "experiment_chunk", "grid", "parse_grid_arg",
-           "parse_grid_args", "run_sweep", "sweep_command", "write_table",
+           "parse_grid_args", "run_sweep", "sweep_columns", "sweep_command", "write_table",
            "TABLE_SUFFIXES"]
 
 #: How long to wait for a dask scheduler given by address.
@@ -236,6 +236,9 @@ def run_sweep(case_fn: Callable[[list[dict]], list[dict]], cases: Sequence[dict]
               progress: bool = True, description: str = "sweep"):
     """Run ``case_fn`` over the cases in chunks, and tabulate cases and metrics.
 
+    :func:`sweep_columns` gives the same table as numpy arrays (what the command line
+    writes, without importing pandas where every chunk comes as columns).
+
     Parameters
     ----------
     case_fn : callable
@@ -278,6 +281,46 @@ def run_sweep(case_fn: Callable[[list[dict]], list[dict]], cases: Sequence[dict]
     """
     import pandas as pd
 
+    cases, results = _run_chunks(case_fn, cases, workers, scheduler, chunk_size, progress,
+                                 description)
+    if _all_columnar(cases, results):
+        return pd.DataFrame(_columnar_columns(cases, results))
+    return _rows_table(cases, results)
+
+
+def sweep_columns(case_fn: Callable[[list[dict]], list[dict]], cases: Sequence[dict],
+                  workers: int | None = None, scheduler=None, chunk_size: int | None = None,
+                  progress: bool = True, description: str = "sweep") -> dict[str, np.ndarray]:
+    """:func:`run_sweep`'s table as columns: one numpy array a column, in its order.
+
+    Parameters
+    ----------
+    case_fn, cases, workers, scheduler, chunk_size, progress, description
+        As for :func:`run_sweep`.
+
+    Returns
+    -------
+    dict of str to np.ndarray
+        The columns of :func:`run_sweep`'s table (``pandas.DataFrame(columns)`` is that
+        table): numbers and bools as typed arrays, anything else as ``object`` arrays
+        with NaN where a case lacks the value. pandas is imported only for a column of
+        other values than numbers and bools, or for chunks given as rows.
+
+    Raises
+    ------
+    ValueError, Exception
+        As :func:`run_sweep`.
+    """
+    cases, results = _run_chunks(case_fn, cases, workers, scheduler, chunk_size, progress,
+                                 description)
+    if _all_columnar(cases, results):
+        return _columnar_columns(cases, results)
+    table = _rows_table(cases, results)
+    return {str(k): table[k].to_numpy() for k in table.columns}
+
+
+def _run_chunks(case_fn, cases, workers, scheduler, chunk_size, progress, description):
+    """The cases as a list, and per chunk what ``case_fn`` returned (rows, or columns)."""
     cases = list(cases)
     n = len(cases)
     if workers is not None and (not _is_int(workers) or workers < 1):
@@ -305,11 +348,21 @@ def run_sweep(case_fn: Callable[[list[dict]], list[dict]], cases: Sequence[dict]
                 done(i, case_fn(chunk))
         else:
             _run_on_dask(case_fn, chunks, workers, scheduler, done)
+    return cases, results
 
+
+def _all_columnar(cases: list[dict], results: list) -> bool:
+    """Every chunk came as columns and every case has the same keys: the table is
+    assembled column by column (:func:`_columnar_columns`)."""
     keys = list(cases[0]) if cases else []
-    if results and all(isinstance(r, dict) for r in results) and \
-            all(list(c) == keys for c in cases):
-        return _columnar_table(cases, results)
+    return bool(results) and all(isinstance(r, dict) for r in results) and \
+        all(list(c) == keys for c in cases)
+
+
+def _rows_table(cases: list[dict], results: list):
+    """The table of chunks given as rows (or a mix of rows and columns), row by row."""
+    import pandas as pd
+
     results = [chunk_rows(r) if isinstance(r, dict) else r for r in results]
     rows = []
     for case, metrics in zip(cases, itertools.chain.from_iterable(results), strict=True):
@@ -372,8 +425,6 @@ def _column(parts: list[np.ndarray | None], sizes: list[int]):
     """One metric's column over the chunks (None: a chunk without it), typed as a table of
     the rows would type it: numbers stay numbers (ints with gaps become floats with NaN),
     anything else goes through pandas's own inference of Python objects."""
-    import pandas as pd
-
     present = [p for p in parts if p is not None]
     kinds = {p.dtype.kind for p in present}
     masked = len(present) < len(parts) or any(
@@ -401,13 +452,29 @@ def _column(parts: list[np.ndarray | None], sizes: list[int]):
             mask = np.ma.getmaskarray(p)
             data = [math.nan if m else v for v, m in zip(data, mask.tolist(), strict=True)]
         values += data
-    return pd.Series(values).to_numpy() if values else np.array([], dtype=object)
+    return _inferred(values)
 
 
-def _columnar_table(cases: list[dict], results: list[dict]):
-    """The table of :func:`run_sweep` from columnar chunks (every case with the same keys)."""
+def _inferred(values: list) -> np.ndarray:
+    """Python values as the column pandas makes of them: all ints (no bools) int64, all
+    numbers float64, all bools bool (those without pandas), else pandas's own inference
+    (``pandas.Series(values).to_numpy()``: strings, gaps, mixtures)."""
+    if not values:
+        return np.array([], dtype=object)
+    if all(type(v) is bool for v in values):
+        return np.array(values, dtype=bool)
+    if all(type(v) is int for v in values) and all(-2**63 <= v < 2**63 for v in values):
+        return np.array(values, dtype=np.int64)
+    if all(type(v) in (int, float) for v in values):
+        return np.array(values, dtype=float)
     import pandas as pd
 
+    return pd.Series(values).to_numpy()
+
+
+def _columnar_columns(cases: list[dict], results: list[dict]) -> dict[str, np.ndarray]:
+    """The columns of :func:`run_sweep`'s table from columnar chunks (every case with the
+    same keys): the cases' keys, then the metrics."""
     sizes = [_chunk_length(r) for r in results]
     # the columns in the order rows would bring them: by the first case that has each
     # (chunk, row), then by the chunk's own order
@@ -420,13 +487,11 @@ def _columnar_table(cases: list[dict], results: list[dict]):
             if held is None or held.any():
                 first[k] = (c, 0 if held is None else int(np.argmax(held)), pos)
     names = sorted(first, key=first.__getitem__)
-    table = pd.DataFrame(cases)
-    keys = set(cases[0]) if cases else set()
-    metrics = {f"result_{k}" if k in keys else k: _column([r.get(k) for r in results], sizes)
-               for k in names}
-    if not metrics:
-        return table
-    return pd.concat([table, pd.DataFrame(metrics, index=table.index)], axis=1)
+    keys = list(cases[0]) if cases else []
+    columns = {k: _inferred([c[k] for c in cases]) for k in keys}
+    columns.update({f"result_{k}" if k in keys else k:
+                    _column([r.get(k) for r in results], sizes) for k in names})
+    return columns
 
 
 def _run_on_dask(case_fn, chunks, workers, scheduler, done) -> None:
@@ -505,19 +570,65 @@ def _chunk_on_worker(case_fn, chunk: _Cases):
 def write_table(table, path: str | os.PathLike) -> Path:
     """Write a sweep's table as Parquet or CSV, by the file's suffix.
 
+    Parameters
+    ----------
+    table : pandas.DataFrame or mapping of str to np.ndarray
+        The table, or its columns (:func:`sweep_columns`).
+    path : str or PathLike
+
+    Returns
+    -------
+    Path
+
     Raises
     ------
     SettingError
         For a suffix other than ``.parquet``, ``.pq`` or ``.csv``.
+
+    Notes
+    -----
+    Parquet is written by pyarrow from the columns (a DataFrame's by its columns' arrays),
+    CSV by pandas. The Parquet file holds no pandas metadata: its table reads back with
+    a default index, as one written with ``to_parquet(index=False)`` does.
     """
     path = Path(path)
     kind = _table_kind(path)
     with atomic_path(path) as tmp:  # a failed write leaves no partial table
         if kind == "parquet":
-            table.to_parquet(tmp, index=False)
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+
+            columns = table if isinstance(table, Mapping) else \
+                {str(k): table[k].to_numpy() for k in table.columns}
+            pq.write_table(pa.Table.from_arrays([_arrow_array(v) for v in columns.values()],
+                                                names=list(columns)), tmp)
         else:
-            table.to_csv(tmp, index=False)
+            import pandas as pd
+
+            frame = pd.DataFrame(table) if isinstance(table, Mapping) else table
+            frame.to_csv(tmp, index=False)
     return path
+
+
+def _arrow_array(values: np.ndarray):
+    """A column as the arrow array pandas's ``to_parquet`` makes of it: a float's NaN is a
+    missing value. float64, int64 and bool columns are built from their buffers:
+    ``pyarrow.array`` imports pandas to look at whatever it is given (0.3 s of a command
+    line sweep); other columns (strings, gaps) go through it."""
+    import pyarrow as pa
+
+    values = np.asarray(values)
+    if values.ndim == 1 and values.dtype in (np.float64, np.int64, np.bool_):
+        data = np.ascontiguousarray(values)
+        valid = None
+        if data.dtype == np.float64 and np.isnan(data).any():
+            valid = pa.py_buffer(np.packbits(~np.isnan(data), bitorder="little"))
+        if data.dtype == np.bool_:
+            return pa.Array.from_buffers(pa.bool_(), len(data), [
+                None, pa.py_buffer(np.packbits(data, bitorder="little"))])
+        kind = pa.float64() if data.dtype == np.float64 else pa.int64()
+        return pa.Array.from_buffers(kind, len(data), [valid, pa.py_buffer(data)])
+    return pa.array(values, from_pandas=True)  # NaN in a column of objects: missing
 
 
 def _table_kind(path: Path) -> str:
@@ -574,7 +685,8 @@ def _batch_hook_chunk(name: str, params, base, chunk: list[dict]):
 def sweep_command(experiment: str, grid_args: Sequence[str], workers: int | None = None,
                   scheduler: str | None = None, out: str | os.PathLike | None = None,
                   params=None, overrides: Mapping[str, object] | None = None,
-                  chunk_size: int | None = None, progress: bool = True):
+                  chunk_size: int | None = None, progress: bool = True,
+                  as_columns: bool = False):
     """``hydroservo sweep EXPERIMENT --grid key=start:stop:num ...``: run and write a sweep.
 
     Parameters
@@ -601,11 +713,14 @@ def sweep_command(experiment: str, grid_args: Sequence[str], workers: int | None
         Cases per chunk.
     progress : bool
         Show the progress bar.
+    as_columns : bool
+        Return the table as columns (:func:`sweep_columns`), as the command line does:
+        no pandas import where the experiment's chunks come as columns.
 
     Returns
     -------
-    pandas.DataFrame
-        The table (also written to ``out``).
+    pandas.DataFrame or dict of str to np.ndarray
+        The table (also written to ``out``), or its columns.
 
     Raises
     ------
@@ -650,8 +765,9 @@ def sweep_command(experiment: str, grid_args: Sequence[str], workers: int | None
         validate(params, merged)
     fn = _batch_hook_chunk if callable(hook) else experiment_chunk
     case_fn = functools.partial(fn, experiment, params, base)
-    table = run_sweep(case_fn, cases, workers=workers, scheduler=scheduler,
-                      chunk_size=chunk_size, progress=progress, description=experiment)
+    table = (sweep_columns if as_columns else run_sweep)(
+        case_fn, cases, workers=workers, scheduler=scheduler, chunk_size=chunk_size,
+        progress=progress, description=experiment)
     if out is not None:
         write_table(table, out)
     return table
