@@ -33,10 +33,14 @@ def _as_columns(columns):
     return case_fn
 
 
-def test_columns_give_the_table_their_rows_give():
-    n = 7
-    hole = np.array([False, True, False, False, True, True, False])
-    columns = {
+#: Seven cases' worth of metric columns of every kind, with gaps at HOLE.
+N_MIXED = 7
+HOLE = np.array([False, True, False, False, True, True, False])
+
+
+def _mixed_columns():
+    n, hole = N_MIXED, HOLE
+    return {
         "x": np.arange(n) * 0.5,
         "count": np.arange(n),
         "gappy_count": np.ma.MaskedArray(np.arange(n), mask=hole),
@@ -44,8 +48,12 @@ def test_columns_give_the_table_their_rows_give():
         "gappy_flag": np.ma.MaskedArray(np.arange(n) % 3 == 0, mask=hole),
         "note": np.ma.MaskedArray(np.array([f"n{i}" for i in range(n)], dtype=object),
                                   mask=~hole),
-        "i": np.arange(n) * 10,  # named like a case key: result_i
     }
+
+
+def test_columns_give_the_table_their_rows_give():
+    n = N_MIXED
+    columns = _mixed_columns() | {"i": np.arange(n) * 10}  # named like a case key: result_i
     cases = sweep.grid({"i": (0, n - 1, n)})
     for size in (1, 3, n):
         by_columns = sweep.run_sweep(_as_columns(columns), cases, chunk_size=size,
@@ -209,17 +217,9 @@ def test_runs_the_rig_cannot_tell_apart_are_simulated_once(monkeypatch):
 def test_sweep_columns_are_the_columns_of_run_sweeps_table(tmp_path):
     """sweep_columns (the command line's table) is run_sweep's table as arrays, from
     columns and from rows; written from either, the Parquet file reads back the same."""
-    n = 7
-    hole = np.array([False, True, False, False, True, True, False])
-    columns = {
-        "x": np.where(hole, np.nan, np.arange(n) * 0.5),
-        "count": np.arange(n),
-        "gappy_count": np.ma.MaskedArray(np.arange(n), mask=hole),
-        "flag": np.arange(n) % 2 == 0,
-        "gappy_flag": np.ma.MaskedArray(np.arange(n) % 3 == 0, mask=hole),
-        "note": np.ma.MaskedArray(np.array([f"n{i}" for i in range(n)], dtype=object),
-                                  mask=~hole),
-    }
+    n = N_MIXED
+    columns = _mixed_columns()
+    columns["x"] = np.where(HOLE, np.nan, columns["x"])
     cases = sweep.grid({"i": (0, n - 1, n), "label": ["a"]})
     for fn in (_as_columns(columns), _as_rows(columns)):
         table = sweep.run_sweep(fn, cases, chunk_size=3, progress=False)
