@@ -213,9 +213,12 @@ def _distinct_cases(barriers=DISTINCT_BARRIERS):
 
 def _runs(table, chunk_size):
     """The runs the sweep simulated: per chunk, its distinct (COMRAT, force shift,
-    barrier) cases (the batch hook runs each once a chunk: docs/sweeps.md)."""
+    barrier) cases (the batch hook runs each once a chunk: docs/sweeps.md); a case that
+    failed (its row an error, without those numbers) counted as a run of its own."""
     key = table[["comrat", "fg_shift", "first_barrier_rad"]]
-    return int(sum(len(key.iloc[i:i + chunk_size].drop_duplicates())
+    failed = key.isna().any(axis=1)
+    return int(sum(len(key.iloc[i:i + chunk_size][~failed.iloc[i:i + chunk_size]]
+                       .drop_duplicates()) + int(failed.iloc[i:i + chunk_size].sum())
                    for i in range(0, len(key), chunk_size)))
 
 
@@ -254,7 +257,7 @@ def limit_cycle_map(per_case_solve_ivp_s):
                       "limit_cycles": int(issue_table["limit_cycle"].sum())},
             "cases": len(cases), "runs": _runs(table, 1000),
             "threads": numba.get_num_threads(), "wall_s": best,
-            "walls_s": walls, "cases_per_s": len(cases) / best,
+            "walls_s": walls, "runs_per_s": len(cases) / best,
             "solve_ivp_estimate_s": per_case_solve_ivp_s * len(cases),
             "ratio": per_case_solve_ivp_s * len(cases) / best,
             "tracemalloc_peak_B": traced_peak, "maxrss_B": maxrss,
@@ -305,7 +308,7 @@ def nonlinear_map():
     tracemalloc.stop()
     maxrss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     errors = int(table["error"].notna().sum()) if "error" in table else 0
-    return {"cases": len(cases), "wall_s_traced": wall, "cases_per_s": len(cases) / wall,
+    return {"cases": len(cases), "wall_s_traced": wall, "runs_per_s": len(cases) / wall,
             "tracemalloc_peak_B": traced_peak, "maxrss_B": maxrss, "errors": errors,
             "limit_cycles": int(table["limit_cycle"].sum())}
 
@@ -404,10 +407,12 @@ CLI_SWEEP = ("sweep", "rig-collision", "--grid", "rate=0.0081:0.2754:100", "--gr
              "FG=0.001:0.01:100", "--set", "barrier_rad=0.002", "--set", "duration_s=0.5",
              "--no-progress")
 #: The same command over 10,000 distinct runs (COMRAT x the four realised FG x 25
-#: barriers): what the command line costs when no case repeats another's run.
+#: barriers over one D/A step, q = 0.6912 mrad: 2 mrad + q k / 25, a grid of equal
+#: steps to 2 mrad + 24 q / 25): what the command line costs when no case repeats
+#: another's run, the cases of _distinct_cases (their barriers equal to round-off).
 CLI_SWEEP_DISTINCT = ("sweep", "rig-collision", "--grid", "rate=0.0081:0.2754:100", "--grid",
                       "FG=0.0012,0.0024,0.0048,0.0096", "--grid",
-                      "barrier_rad=0.002:0.0026:25", "--set", "duration_s=0.5",
+                      "barrier_rad=0.002:0.002663552:25", "--set", "duration_s=0.5",
                       "--no-progress")
 
 
@@ -622,7 +627,7 @@ def _rows(res) -> list[tuple[str, str, str]]:
          f"{_verdict(met['map_in_process_le_1_s'])}"),
         ("10,000 distinct runs: COMRAT x the 4 realised FG x 25 barriers",
          f"{m['wall_s']:.2f} s",
-         f"{m['runs']:,} runs, {m['cases_per_s']:,.0f} runs/s; target < {TARGET_MAP_S:.0f} s: "
+         f"{m['runs']:,} runs, {m['runs_per_s']:,.0f} runs/s; target < {TARGET_MAP_S:.0f} s: "
          f"{_verdict(met['map_under_5_s'])}; <= {TARGET_MAP_FAST_S:.1f} s (the issue's "
          f"figure, on runs): {_verdict(met['distinct_runs_in_process_le_1_s'])}"),
         ("rig-collision's batch hook, set-up and classifier included",
@@ -660,10 +665,10 @@ def _rows(res) -> list[tuple[str, str, str]]:
             (f"(iv) scale-out: {so['cases']:,} distinct runs of 0.5 s on a dask "
              "LocalCluster", "", ""),
             ("1 worker process x 1 thread", f"{so['wall_1_s']:.1f} s",
-             f"{so['cases'] / so['wall_1_s']:,.0f} cases/s; chunks of {so['chunk_size']}; "
+             f"{so['cases'] / so['wall_1_s']:,.0f} runs/s; chunks of {so['chunk_size']}; "
              "cluster start excluded"),
             ("2 worker processes x 1 thread", f"{so['wall_2_s']:.1f} s",
-             f"{so['cases'] / so['wall_2_s']:,.0f} cases/s; tables identical: "
+             f"{so['cases'] / so['wall_2_s']:,.0f} runs/s; tables identical: "
              f"{'yes' if so['identical'] else 'NO'}"),
             ("parallel efficiency T1 / (2 T2)", f"{100 * so['efficiency']:.0f} %",
              f"target >= {100 * TARGET_EFFICIENCY:.0f} %: "
@@ -714,7 +719,7 @@ def _rows(res) -> list[tuple[str, str, str]]:
                           f"diff {ref['max_rel_difference']:.1e}"))
         lines.append(("10,000 distinct nonlinear runs (rig-collision hook)",
                       f"{nm['wall_s_traced']:.1f} s",
-                      f"{nm['cases_per_s']:,.0f} cases/s (tracemalloc on); {nm['errors']} "
+                      f"{nm['runs_per_s']:,.0f} runs/s (tracemalloc on); {nm['errors']} "
                       f"errors, {nm['limit_cycles']} LC"))
         lines.append(("peak memory after it (process maxrss / traced)",
                       f"{nm['maxrss_B'] / 2**20:.0f} MiB",

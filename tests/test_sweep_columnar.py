@@ -237,3 +237,25 @@ def test_sweep_columns_are_the_columns_of_run_sweeps_table(tmp_path):
     import pyarrow.parquet as pq
 
     assert pq.read_table(tmp_path / "columns.parquet").column("x").null_count == 3
+
+
+def test_columns_type_python_values_as_pandas_does():
+    """Case and metric values without pandas where they are numbers or bools, by pandas
+    where they are not (ints beyond int64 among them)."""
+    for values in ([1, 2], [1, 2.5], [True, False], [0.5, math.nan], [2**63 + 5, 1],
+                   [2**70, 1.5], [-2**63 - 1, 0.5], ["a", math.nan], [True, 1.0], [None, 2]):
+        got, want = sweep._inferred(values), pd.Series(values).to_numpy()
+        assert got.dtype == want.dtype, values
+        assert pd.Series(got).equals(pd.Series(want)), values
+
+
+def test_masked_entries_of_columns_are_missing_in_either_file(tmp_path):
+    columns = {"x": np.ma.MaskedArray([1.0, 2.0, np.nan], mask=[False, True, False]),
+               "n": np.ma.MaskedArray(np.arange(3), mask=[True, False, False]),
+               "f32": np.arange(3, dtype=np.float32), "u8": np.arange(3, dtype=np.uint8)}
+    for name in ("t.parquet", "t.csv"):
+        sweep.write_table(columns, tmp_path / name)
+        back = (pd.read_parquet if name.endswith("parquet") else pd.read_csv)(tmp_path / name)
+        assert back["x"].isna().tolist() == [False, True, True]
+        assert back["n"].isna().tolist() == [True, False, False]
+        assert back["f32"].tolist() == [0.0, 1.0, 2.0] and back["u8"].tolist() == [0, 1, 2]

@@ -957,8 +957,13 @@ def sweep(
 
 
 def _held(value) -> bool:
-    """A value a table's cell holds: not None, not NaN (what pandas's ``notna`` says)."""
-    return value is not None and not (isinstance(value, float) and math.isnan(value))
+    """A value a table's cell holds: not None, not NaN, and not one of pandas's missing
+    values (``pd.NA``, ``NaT``: a table of rows may hold them, and pandas is then loaded)."""
+    if value is None or isinstance(value, float) and math.isnan(value):
+        return False
+    pandas = sys.modules.get("pandas")
+    return pandas is None or isinstance(value, str | bool | int | float) or \
+        pandas.isna(value) is not True
 
 
 def _print_sweep_summary(table: dict, grid: Sequence[str], out_path: Path | None) -> None:

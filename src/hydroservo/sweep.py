@@ -308,15 +308,18 @@ def sweep_columns(case_fn: Callable[[list[dict]], list[dict]], cases: Sequence[d
 
     Raises
     ------
-    ValueError, Exception
-        As :func:`run_sweep`.
+    ValueError
+        If ``case_fn`` returns the wrong number of rows for a chunk.
+    Exception
+        Whatever ``case_fn`` raises (the other chunks are cancelled).
     """
     cases, results = _run_chunks(case_fn, cases, workers, scheduler, chunk_size, progress,
                                  description)
     if _all_columnar(cases, results):
         return _columnar_columns(cases, results)
     table = _rows_table(cases, results)
-    return {str(k): table[k].to_numpy() for k in table.columns}
+    # copies: pandas hands out read-only views of its columns (copy on write)
+    return {str(k): np.array(table[k].to_numpy(), copy=True) for k in table.columns}
 
 
 def _run_chunks(case_fn, cases, workers, scheduler, chunk_size, progress, description):
@@ -456,17 +459,17 @@ def _column(parts: list[np.ndarray | None], sizes: list[int]):
 
 
 def _inferred(values: list) -> np.ndarray:
-    """Python values as the column pandas makes of them: all ints (no bools) int64, all
-    numbers float64, all bools bool (those without pandas), else pandas's own inference
-    (``pandas.Series(values).to_numpy()``: strings, gaps, mixtures)."""
+    """Python values as the column pandas makes of them. Without pandas: all bools bool,
+    all ints of int64's range int64, all floats and such ints float64. Else pandas's own
+    inference (``pandas.Series(values).to_numpy()``: strings, gaps, mixtures, ints beyond
+    int64)."""
     if not values:
         return np.array([], dtype=object)
     if all(type(v) is bool for v in values):
         return np.array(values, dtype=bool)
-    if all(type(v) is int for v in values) and all(-2**63 <= v < 2**63 for v in values):
-        return np.array(values, dtype=np.int64)
-    if all(type(v) in (int, float) for v in values):
-        return np.array(values, dtype=float)
+    if all(type(v) is float or type(v) is int and -2**63 <= v < 2**63 for v in values):
+        ints = all(type(v) is int for v in values)
+        return np.array(values, dtype=np.int64 if ints else float)
     import pandas as pd
 
     return pd.Series(values).to_numpy()
@@ -573,12 +576,15 @@ def write_table(table, path: str | os.PathLike) -> Path:
     Parameters
     ----------
     table : pandas.DataFrame or mapping of str to np.ndarray
-        The table, or its columns (:func:`sweep_columns`).
+        The table, or its columns (:func:`sweep_columns`; a ``numpy.ma`` array's masked
+        entries are missing values).
     path : str or PathLike
+        The file: ``.parquet``, ``.pq`` or ``.csv``.
 
     Returns
     -------
     Path
+        ``path``.
 
     Raises
     ------
@@ -587,48 +593,68 @@ def write_table(table, path: str | os.PathLike) -> Path:
 
     Notes
     -----
-    Parquet is written by pyarrow from the columns (a DataFrame's by its columns' arrays),
-    CSV by pandas. The Parquet file holds no pandas metadata: its table reads back with
-    a default index, as one written with ``to_parquet(index=False)`` does.
+    A DataFrame is written by pandas (``to_parquet``, ``to_csv``). Columns are written to
+    Parquet by pyarrow, without pandas where they are numbers and bools, the way
+    ``to_parquet`` writes them (a float's NaN is a missing value); their file holds no
+    pandas metadata and reads back with a default index, as ``to_parquet(index=False)``
+    does. Columns go to CSV through a DataFrame.
     """
     path = Path(path)
     kind = _table_kind(path)
     with atomic_path(path) as tmp:  # a failed write leaves no partial table
-        if kind == "parquet":
+        if not isinstance(table, Mapping):
+            if kind == "parquet":
+                table.to_parquet(tmp, index=False)
+            else:
+                table.to_csv(tmp, index=False)
+        elif kind == "parquet":
             import pyarrow as pa
             import pyarrow.parquet as pq
 
-            columns = table if isinstance(table, Mapping) else \
-                {str(k): table[k].to_numpy() for k in table.columns}
-            pq.write_table(pa.Table.from_arrays([_arrow_array(v) for v in columns.values()],
-                                                names=list(columns)), tmp)
+            pq.write_table(pa.Table.from_arrays([_arrow_array(v) for v in table.values()],
+                                                names=[str(k) for k in table]), tmp)
         else:
             import pandas as pd
 
-            frame = pd.DataFrame(table) if isinstance(table, Mapping) else table
-            frame.to_csv(tmp, index=False)
+            pd.DataFrame({k: _gaps_as_nan(v) for k, v in table.items()}).to_csv(
+                tmp, index=False)
     return path
 
 
+def _gaps_as_nan(values: np.ndarray) -> np.ndarray:
+    """A column with its masked entries NaN, typed as :func:`_column` types a column with
+    gaps (ints as floats, bools as objects)."""
+    if not np.ma.isMaskedArray(values):
+        return values
+    kind = values.dtype.kind
+    widened = values.astype(float) if kind in "iu" else \
+        values.astype(object) if kind == "b" else values
+    return np.ma.filled(widened, np.nan)
+
+
 def _arrow_array(values: np.ndarray):
-    """A column as the arrow array pandas's ``to_parquet`` makes of it: a float's NaN is a
-    missing value. float64, int64 and bool columns are built from their buffers:
-    ``pyarrow.array`` imports pandas to look at whatever it is given (0.3 s of a command
-    line sweep); other columns (strings, gaps) go through it."""
+    """A column as the arrow array pandas's ``to_parquet`` makes of it: a float's NaN, and
+    a masked entry, is a missing value. Columns of bools and of native fixed-width ints and
+    floats are built from their buffers: ``pyarrow.array`` imports pandas to look at
+    whatever it is given (0.3 s of a command line sweep); others (strings, gaps in
+    objects) go through it."""
     import pyarrow as pa
 
-    values = np.asarray(values)
-    if values.ndim == 1 and values.dtype in (np.float64, np.int64, np.bool_):
-        data = np.ascontiguousarray(values)
-        valid = None
-        if data.dtype == np.float64 and np.isnan(data).any():
-            valid = pa.py_buffer(np.packbits(~np.isnan(data), bitorder="little"))
-        if data.dtype == np.bool_:
+    missing = np.ma.getmaskarray(values) if np.ma.isMaskedArray(values) else None
+    data = np.ascontiguousarray(np.ma.getdata(values))
+    if data.ndim == 1 and data.dtype.isnative and data.dtype.kind in "biuf":
+        if data.dtype.kind == "f":
+            nan = np.isnan(data)
+            missing = nan if missing is None else missing | nan
+        valid = None if missing is None or not missing.any() else \
+            pa.py_buffer(np.packbits(~missing, bitorder="little"))
+        if data.dtype.kind == "b":
             return pa.Array.from_buffers(pa.bool_(), len(data), [
-                None, pa.py_buffer(np.packbits(data, bitorder="little"))])
-        kind = pa.float64() if data.dtype == np.float64 else pa.int64()
-        return pa.Array.from_buffers(kind, len(data), [valid, pa.py_buffer(data)])
-    return pa.array(values, from_pandas=True)  # NaN in a column of objects: missing
+                valid, pa.py_buffer(np.packbits(data, bitorder="little"))])
+        return pa.Array.from_buffers(pa.from_numpy_dtype(data.dtype), len(data),
+                                     [valid, pa.py_buffer(data)])
+    # NaN in a column of objects is missing (from_pandas), and so is a masked entry
+    return pa.array(data, from_pandas=True, mask=missing)
 
 
 def _table_kind(path: Path) -> str:

@@ -95,3 +95,21 @@ def test_the_static_map_of_many_cases_is_the_one_of_each():
         assert share[i] == lc.limit_cycle_fraction(p, iface, int(word[i]), float(barrier[i]),
                                                    n_placements=16, k_static=float(k[i]))
     assert hunts.any() and not hunts.all()
+
+
+def test_the_static_map_of_many_cases_refuses_arrays_that_do_not_fit():
+    import numpy as np
+
+    from hydroservo.catalog import load_parameters
+
+    iface = [load_parameters("worn").interface]
+    two, k = np.zeros(2, dtype=np.int64), np.full(2, 2000.0)
+    barrier = np.full(2, 0.005)
+    with pytest.raises(ValueError, match="one length"):
+        lc.static_map_verdicts(np.full(4, 2000.0), iface, two, two + 37, barrier)
+    with pytest.raises(ValueError, match="index the 1 interfaces"):
+        lc.static_map_verdicts(k, iface, two + 1, two + 37, barrier)
+    with pytest.raises(ValueError, match="whole COMRAT words"):
+        lc.static_map_verdicts(k, iface, two, np.array([37.5, 38.0]), barrier)
+    with pytest.raises(ValueError, match="n_placements = 0"):
+        lc.static_map_verdicts(k, iface, two, two + 37, barrier, 0)

@@ -606,14 +606,39 @@ def static_map_verdicts(k_static: np.ndarray, interfaces: Sequence[RigInterface]
         Per case, ``static_map_prediction(...).limit_cycle``.
     fraction : np.ndarray of float
         Per case, ``limit_cycle_fraction(...)``: the same values, bit for bit.
+
+    Raises
+    ------
+    ValueError
+        When the per-case arrays differ in length, ``interface_index`` is not an index
+        into ``interfaces``, ``comrat`` holds a number that is not a whole one, or
+        ``n_placements < 1``.
     """
+    # contiguous float64 and int64: the one signature warmup compiles
+    k_static = np.ascontiguousarray(k_static, dtype=float)
+    index = np.asarray(interface_index)
+    word = np.asarray(comrat)
+    barrier_rad = np.ascontiguousarray(barrier_rad, dtype=float)
+    n = len(k_static)
+    if any(a.shape != (n,) for a in (index, word, barrier_rad)):
+        raise ValueError("static_map_verdicts: k_static, interface_index, comrat and "
+                         "barrier_rad must be 1-D arrays of one length, got shapes "
+                         f"{[a.shape for a in (k_static, index, word, barrier_rad)]}")
+    if n and (index.dtype.kind not in "iu" or index.min() < 0 or
+              index.max() >= len(interfaces)):
+        raise ValueError(f"static_map_verdicts: interface_index must index the "
+                         f"{len(interfaces)} interfaces")
+    if word.dtype.kind not in "iu" and not np.array_equal(word, np.round(word)):
+        raise ValueError("static_map_verdicts: comrat must hold whole COMRAT words")
+    if int(n_placements) < 1:
+        raise ValueError(f"static_map_verdicts: n_placements = {n_placements}: must be >= 1")
+
     def column(name, dtype):
-        return np.array([getattr(i, name) for i in interfaces], dtype=dtype)[interface_index]
+        return np.array([getattr(i, name) for i in interfaces], dtype=dtype)[index]
 
     with PARALLEL_LAUNCH:  # its cases over the cores, each by the serial walks
-        return _map_verdicts(np.asarray(k_static, dtype=float), column("rad_per_count", float),
-                             np.asarray(barrier_rad, dtype=float),
-                             np.asarray(comrat, dtype=np.int64), column("lb_per_count", float),
+        return _map_verdicts(k_static, column("rad_per_count", float), barrier_rad,
+                             word.astype(np.int64), column("lb_per_count", float),
                              column("adc_offset_counts", float), column("adc_bits", np.int64),
                              column("force_shift", np.int64), int(dedbnd), LIMITC_UNITS // 4,
                              int(n_placements))

@@ -423,8 +423,9 @@ RUN_METRICS = ("diverged", "limit_cycle", "force_trace_oscillates", "limit_cycle
 def _distinct(*columns: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The first case of each distinct combination of the columns (floats by their bits),
     and per case the index of its combination."""
-    keys = np.stack([c.view(np.int64) if c.dtype.kind == "f" else c.astype(np.int64)
-                     for c in (np.ascontiguousarray(c) for c in columns)], axis=1)
+    keys = np.stack([np.ascontiguousarray(c, dtype=np.float64).view(np.int64)
+                     if c.dtype.kind == "f" else c.astype(np.int64)
+                     for c in (np.asarray(c) for c in columns)], axis=1)
     return in_order_of_appearance(keys)
 
 
