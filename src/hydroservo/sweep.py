@@ -281,11 +281,8 @@ def run_sweep(case_fn: Callable[[list[dict]], list[dict]], cases: Sequence[dict]
     """
     import pandas as pd
 
-    cases, results = _run_chunks(case_fn, cases, workers, scheduler, chunk_size, progress,
-                                 description)
-    if _all_columnar(cases, results):
-        return pd.DataFrame(_columnar_columns(cases, results))
-    return _rows_table(cases, results)
+    return pd.DataFrame(sweep_columns(case_fn, cases, workers, scheduler, chunk_size,
+                                      progress, description))
 
 
 def sweep_columns(case_fn: Callable[[list[dict]], list[dict]], cases: Sequence[dict],
@@ -308,10 +305,8 @@ def sweep_columns(case_fn: Callable[[list[dict]], list[dict]], cases: Sequence[d
 
     Raises
     ------
-    ValueError
-        If ``case_fn`` returns the wrong number of rows for a chunk.
-    Exception
-        Whatever ``case_fn`` raises (the other chunks are cancelled).
+    ValueError, Exception
+        As :func:`run_sweep`: a chunk of the wrong length, or what ``case_fn`` raises.
     """
     cases, results = _run_chunks(case_fn, cases, workers, scheduler, chunk_size, progress,
                                  description)
