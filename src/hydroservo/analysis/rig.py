@@ -537,6 +537,8 @@ def prepare_collision_arrays(cases: CollisionArrays, barrier_rad: np.ndarray | N
     stiffness = np.array([rule.static_stiffness_lb_rad for rule, _, _ in ruled])
     hunts, fraction = static_map_verdicts(stiffness[ki[first]], interfaces, iface_run[first],
                                           word[first], barrier[first], MAP_PLACEMENTS)
+    # the rule's metrics per servo and interface, the map's per run
+    map_metrics = {"map_predicts_limit_cycle": hunts[pi], "map_limit_cycle_fraction": fraction[pi]}
     rule_metrics = [_prediction(rule, False, 0.0) for rule, _, _ in ruled]
     out = {"fg_requested": np.array([float(p.FG) for p in sets])[g][case_of],
            "fg_shift": np.array([q.setting for q in shift_of], dtype=np.int64)[gr],
@@ -544,10 +546,9 @@ def prepare_collision_arrays(cases: CollisionArrays, barrier_rad: np.ndarray | N
            "comrat": word,
            "rate_requested": cases.rate[case_of],
            "rate_realised": np.array([w.realised for w in words])[ri][case_of]}
-    for key in PREPARED_METRICS[6:]:  # the rule's per servo and interface, the map's per run
-        out[key] = np.array([m[key] for m in rule_metrics])[ki]
-    out["map_predicts_limit_cycle"] = hunts[pi]
-    out["map_limit_cycle_fraction"] = fraction[pi]
+    for key in PREPARED_METRICS[6:]:
+        out[key] = map_metrics[key] if key in map_metrics else \
+            np.array([m[key] for m in rule_metrics])[ki]
     out["threshold_lb"] = np.array([t for _, t, _ in ruled], dtype=float)[ki]
     out["n_average"] = np.array([a for _, _, a in ruled], dtype=np.int64)[ki]
     out["rad_per_count"] = np.array([i.rad_per_count for i in interfaces])[iface_run]
