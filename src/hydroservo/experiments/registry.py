@@ -606,14 +606,24 @@ def overridden(base: ParameterSet, overrides: Mapping[str, object], source: str 
     input in an error, and an error is not memoised (the next call raises it again with its
     own ``source``); overrides that do not hash are built each time.
 
+    Parameters
+    ----------
+    base : ParameterSet
+        The set the overrides apply to.
+    overrides : mapping of str to object
+        Parameter and interface values, as :meth:`ParameterSet.with_overrides` takes them.
+    source : str
+        Where the values come from, for an error message.
+
     Returns
     -------
     ParameterSet
+        The built set, the same object for the same ``(base, overrides)``.
 
     Raises
     ------
     ParameterError
-        As :meth:`ParameterSet.with_overrides`.
+        As :meth:`ParameterSet.with_overrides`, naming ``source``.
     """
     try:
         key = (base, tuple((k, type(v), v.hex() if type(v) is float else v)
