@@ -25,7 +25,7 @@ from ..errors import (
 )
 from ..params import ParameterSet
 from .hybrid import CONTACT, HybridModel, Mode, build_model
-from .kernel import nonzero_terms, run_steps
+from .kernel import row_terms, run_steps
 from .servo import servo_violation
 from .simulate import (
     Scenario,
@@ -56,14 +56,14 @@ PARALLEL_LAUNCH = threading.Lock()
 @numba.njit(cache=True, error_model="numpy")
 def _run_case(i, z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int, ctrl_real, mem,
               io, noise, ctrl_pick, noise_pick, F_row, rec_every, n_rec, use_rk4, sig_rows,
-              sig_count, sig_column, sig_value, sig_out, keep_full, full_z, full_mode, z_end,
+              sig_code, sig_coef, sig_out, keep_full, full_z, full_mode, z_end,
               mode_end, done):
     """Run ``run_steps`` for case ``i``, recording the signals ``sig_rows`` as it goes.
 
     ``z0s[i]``, ``m0s[i]``, the controller rows ``ctrl_pick[i]`` of ``ctrl_int`` ... ``io``
     and the noise row ``noise_pick[i]``. ``sig_out[s, i, r]`` is signal ``s`` (row
-    ``sig_rows[s, mode]``, its non-zero terms ``sig_count``, ``sig_column``,
-    ``sig_value``: :func:`~hydroservo.sim.kernel.nonzero_terms`) at record ``r``, which
+    ``sig_rows[s, mode]``, its non-zero terms ``sig_code``, ``sig_coef``:
+    :func:`~hydroservo.sim.kernel.row_terms`) at record ``r``, which
     ``run_steps`` writes; records after a divergence are NaN (``sig_out`` comes
     uninitialised: a fill of the whole chunk first was a second pass over its memory).
     """
@@ -80,7 +80,7 @@ def _run_case(i, z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int, ct
     steps, m_end, n_got = run_steps(
         z, m0s[i], n_steps, h, plant, schedule,
         (controller, ctrl_int[ci], ctrl_real[ci], mem[ci], io[ci], noise[ni], F_row),
-        (rec_every, rec_z, rec_mode, sig_rows, (sig_count, sig_column, sig_value),
+        (rec_every, rec_z, rec_mode, sig_rows, (sig_code, sig_coef),
          sig_out, i), use_rk4)
     done[i] = steps
     mode_end[i] = m_end
@@ -94,7 +94,7 @@ def _run_case(i, z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int, ct
 @numba.njit(parallel=True, cache=True, error_model="numpy")
 def _run_cases_parallel(z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int,
                         ctrl_real, mem, io, noise, ctrl_pick, noise_pick, F_row, rec_every,
-                        n_rec, use_rk4, sig_rows, sig_count, sig_column, sig_value, sig_out,
+                        n_rec, use_rk4, sig_rows, sig_code, sig_coef, sig_out,
                         keep_full, full_z, full_mode, z_end, mode_end, done):
     """:func:`_run_case` for every case, on numba's threads (``prange``).
 
@@ -106,14 +106,14 @@ def _run_cases_parallel(z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_
         _run_case(numba.int64(i), z0s, m0s, n_steps, h, plant, schedule, controller,
                   ctrl_int, ctrl_real, mem, io, noise, ctrl_pick, noise_pick, F_row, rec_every,
                   n_rec, use_rk4,
-                  sig_rows, sig_count, sig_column, sig_value, sig_out, keep_full, full_z,
+                  sig_rows, sig_code, sig_coef, sig_out, keep_full, full_z,
                   full_mode, z_end, mode_end, done)
 
 
 @numba.njit(cache=True, error_model="numpy")
 def _run_cases_serial(z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int,
                       ctrl_real, mem, io, noise, ctrl_pick, noise_pick, F_row, rec_every,
-                      n_rec, use_rk4, sig_rows, sig_count, sig_column, sig_value, sig_out,
+                      n_rec, use_rk4, sig_rows, sig_code, sig_coef, sig_out,
                       keep_full, full_z, full_mode, z_end, mode_end, done):
     """:func:`_run_case` for every case, in this thread.
 
@@ -124,7 +124,7 @@ def _run_cases_serial(z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_in
     for i in range(z0s.shape[0]):
         _run_case(i, z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int, ctrl_real,
                   mem, io, noise, ctrl_pick, noise_pick, F_row, rec_every, n_rec, use_rk4,
-                  sig_rows, sig_count, sig_column, sig_value, sig_out, keep_full, full_z,
+                  sig_rows, sig_code, sig_coef, sig_out, keep_full, full_z,
                   full_mode, z_end, mode_end, done)
 
 
@@ -489,7 +489,8 @@ def simulate_batch(model: HybridModel | Sequence[HybridModel | ParameterSet | Sc
                     metric_parts.append((np.array(members), {}))
                 continue
             rows = signal_rows(m, names)
-            terms = nonzero_terms(rows)  # the signals' terms, once per model
+            # the signals' terms, once per model, mode by mode (the loop reads a mode's in turn)
+            terms = row_terms(np.ascontiguousarray(rows.transpose(1, 0, 2)))
             for start in range(0, len(members), size):
                 idx = np.array(members[start:start + size], dtype=np.int64)
                 chunk = _run_chunk(m, idx, z0s, ctrl_list, with_ctrl, noisy, mode, n_steps,

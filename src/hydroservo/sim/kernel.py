@@ -19,7 +19,7 @@ from .faults import feel2_engine_update
 from .servo import servo_rhs, servo_substeps, servo_violation
 
 __all__ = ["CONTROLLER_FEEL", "CONTROLLER_FEEL2", "CONTROLLER_NONE", "DIVERGED", "RK4_NORM",
-           "TAYLOR_TERMS", "is_compiled", "nonzero_terms", "plant_rhs", "plant_tables",
+           "TAYLOR_TERMS", "is_compiled", "plant_rhs", "plant_tables", "row_terms",
            "run_steps", "settle_mode"]
 
 TAYLOR_TERMS = 24
@@ -422,36 +422,62 @@ def settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value):
 
 
 @numba.njit(cache=True)
-def nonzero_terms(rows):
-    """The non-zero coefficients of each row of ``rows`` ``(modes, k, nz)``, packed:
-    ``(count, column, value)``, ``count[m, j]`` terms of row ``(m, j)`` at
-    ``column[m, j, :count]`` (in increasing order) with ``value[m, j, :count]``.
+def row_terms(rows):
+    """The non-zero coefficients of the rows ``rows`` ``(n_a, n_b, nz)``, as one flat
+    program the loop reads front to back: ``code[a]`` is where the rows ``(a, 0)``,
+    ``(a, 1)``, ... start, one after another; each is the count of its non-zero terms,
+    then their columns (increasing), each term's coefficient in ``coef`` at its column's
+    position (0 at the counts and the header). :func:`_row_dot` reads one row.
+
+    The loop reads a mode's rows in this order (its guards' value and slope rows, its
+    recorded signals), so one offset walks them: two arrays indexed once a term, where
+    per-row counts, columns and values were three arrays of three indices
+    (``docs/engine.md``, fifth pass).
 
     A sum over these terms is bitwise the sum over the whole row, in the same order, for
-    a finite ``z`` (``docs/engine.md``): a zero coefficient's term is a signed zero, and a
-    sum started at +0.0 that adds a signed zero keeps its bits.
+    a finite ``z``: a zero coefficient's term is a signed zero, and a sum started at +0.0
+    that adds a signed zero keeps its bits.
     """
-    n_m, n_k, nz = rows.shape
-    count = np.zeros((n_m, n_k), dtype=np.int64)
-    column = np.zeros((n_m, n_k, nz), dtype=np.uint64)  # unsigned: no wrap-around test
-    value = np.zeros((n_m, n_k, nz))
-    for m in range(n_m):
-        for k in range(n_k):
-            n = 0
+    n_a, n_b, nz = rows.shape
+    size = n_a
+    for a in range(n_a):
+        for b in range(n_b):
+            size += 1
             for c in range(nz):
-                if rows[m, k, c] != 0.0:
-                    column[m, k, n] = c
-                    value[m, k, n] = rows[m, k, c]
-                    n += 1
-            count[m, k] = n
-    return count, column, value
+                size += rows[a, b, c] != 0.0
+    code = np.zeros(size, dtype=np.uint64)  # unsigned: no wrap-around test
+    coef = np.zeros(size)
+    p = n_a
+    for a in range(n_a):
+        code[a] = p
+        for b in range(n_b):
+            head = p
+            p += 1
+            for c in range(nz):
+                if rows[a, b, c] != 0.0:
+                    code[p] = c
+                    coef[p] = rows[a, b, c]
+                    p += 1
+            code[head] = p - head - 1
+    return code, coef
+
+
+def guard_program(G, GM):
+    """The guard rows ``G`` and their slope rows ``GM`` ``(modes, k, nz)`` as the
+    :func:`row_terms` of mode by mode, guard by guard: ``G[m, 0]``, ``GM[m, 0]``,
+    ``G[m, 1]``, ... (the order :func:`_guard_rows` reads them)."""
+    n_m, n_k, nz = G.shape
+    rows = np.empty((n_m, 2 * n_k, nz))
+    rows[:, 0::2] = G
+    rows[:, 1::2] = GM
+    return row_terms(rows)
 
 
 def plant_tables(Estep, G, GM, F_row):
     """The tables :func:`run_steps` reads in place of ``Estep``, ``G``, ``GM`` and the
-    force row, flat: ``ET, width`` (:func:`transposed_transitions`), then the three arrays
-    of :func:`nonzero_terms` of ``G``, of ``GM`` and of the force row (flat: numba's
-    parallel loop takes no tuple of arrays inside its arguments).
+    force row, flat: ``ET, width`` (:func:`transposed_transitions`), the guards' program
+    ``code, coef`` (:func:`guard_program`), then the force rows' (:func:`row_terms`): flat,
+    as numba's parallel loop takes no tuple of arrays inside its arguments.
 
     Built once per model and step with the plant group
     (:func:`hydroservo.sim.simulate.kernel_arguments`), not once per run: a batch's cases
@@ -459,48 +485,56 @@ def plant_tables(Estep, G, GM, F_row):
     """
     ET, width = transposed_transitions(Estep)
     F_rows = np.ascontiguousarray(F_row).reshape((F_row.shape[0], 1, F_row.shape[1]))
-    return (ET, int(width)) + nonzero_terms(G) + nonzero_terms(GM) + nonzero_terms(F_rows)
+    return (ET, int(width)) + guard_program(G, GM) + row_terms(F_rows)
 
 
 @numba.njit(cache=True, inline="always")
-def _terms_dot(terms, m, k, z):
-    """``rows[m, k] . z`` over the row's non-zero terms (:func:`nonzero_terms`)."""
-    count, column, value = terms
+def _row_dot(code, coef, p, z):
+    """The :func:`row_terms` row at offset ``p`` dotted with ``z``, over its non-zero
+    terms, and the offset of the row after it."""
+    one = numba.uint64(1)
+    end = p + one + code[p]
+    p += one
     acc = 0.0
-    for j in range(count[m, k]):
-        acc += value[m, k, j] * z[column[m, k, j]]
-    return acc
+    while p < end:
+        acc += coef[p] * z[code[p]]
+        p += one
+    return acc, p
 
 
 @numba.njit(cache=True, inline="always")
-def _guard_rows(G, GM, m, n, z, g, dg, scale):
+def _guard_rows(code, coef, m, n, z, g, dg, scale):
     """Value, slope and magnitude (the tolerance's scale) of mode ``m``'s ``n`` guards at
-    ``z``: ``g = G z``, ``dg = G M z``, ``scale = sum |G_c z_c|``, from the rows' non-zero
-    terms (``G``, ``GM``: :func:`nonzero_terms` of the guard and slope rows), summed in the
-    order :func:`_guard_fires` and :func:`settle_mode` sum them: the values are bitwise
-    theirs (``docs/engine.md``)."""
-    g_count, g_column, g_value = G
+    ``z``: ``g = G z``, ``dg = G M z``, ``scale = sum |G_c z_c|``, from the guards'
+    program (:func:`guard_program`), summed in the order :func:`_guard_fires` and
+    :func:`settle_mode` sum them: the values are bitwise theirs (``docs/engine.md``)."""
+    one = numba.uint64(1)
+    p = code[m]
     for k in range(n):
         a = s = 0.0
-        for j in range(g_count[m, k]):
-            p = g_value[m, k, j] * z[g_column[m, k, j]]
-            a += p
-            s += abs(p)
+        end = p + one + code[p]
+        p += one
+        while p < end:
+            t = coef[p] * z[code[p]]
+            a += t
+            s += abs(t)
+            p += one
+        d, p = _row_dot(code, coef, p, z)
         g[k] = a
-        dg[k] = _terms_dot(GM, m, k, z)
+        dg[k] = d
         scale[k] = s
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _guard_rows_afresh(G, GM, m, n, z, g, dg, scale):
+def _guard_rows_afresh(code, coef, m, n, z, g, dg, scale):
     """:func:`_guard_rows` as a call, for the loop's rare paths (after a jump, a crossing, a
     write a guard reads): inlined only where every step passes, the loop compiles in less
     time (``docs/engine.md``)."""
-    _guard_rows(G, GM, m, n, z, g, dg, scale)
+    _guard_rows(code, coef, m, n, z, g, dg, scale)
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _settle_known(z, mode, G, GM, n_g, g_target, g_clamp, g_value, g, dg, scale):
+def _settle_known(z, mode, code, coef, n_g, g_target, g_clamp, g_value, g, dg, scale):
     """:func:`settle_mode` with the guards' values at ``z`` already in ``g``, ``scale``
     (kept up to date for the mode returned)."""
     for _ in range(8):  # as settle_mode: at most one guard per limit
@@ -508,7 +542,7 @@ def _settle_known(z, mode, G, GM, n_g, g_target, g_clamp, g_value, g, dg, scale)
         for k in range(n_g[mode]):
             if g[k] > 1e-12 * scale[k]:
                 mode = _switch(z, mode, k, g_target, g_clamp, g_value)
-                _guard_rows_afresh(G, GM, mode, n_g[mode], z, g, dg, scale)
+                _guard_rows_afresh(code, coef, mode, n_g[mode], z, g, dg, scale)
                 moved = True
                 break
         if not moved:
@@ -524,17 +558,17 @@ CONTROLLER_FEEL2 = 2
 
 
 @numba.njit(cache=True)
-def _settle_written(z, mode, linear, known, G, G_terms, GM_terms, n_g, g_target, g_clamp,
+def _settle_written(z, mode, linear, known, G, g_code, g_coef, n_g, g_target, g_clamp,
                     g_value, g0, dg0, s0):
     """The mode after the controller wrote ``z`` (as the FEEL branch settles it), and
     whether ``g0, dg0, s0`` hold the guards of that mode at ``z``."""
     if linear:
         if not known:
-            _guard_rows_afresh(G_terms, GM_terms, mode, n_g[mode], z, g0, dg0, s0)
+            _guard_rows_afresh(g_code, g_coef, mode, n_g[mode], z, g0, dg0, s0)
             known = True
         for j in range(n_g[mode]):
             if g0[j] > 1e-12 * s0[j]:
-                return _settle_known(z, mode, G_terms, GM_terms, n_g, g_target, g_clamp,
+                return _settle_known(z, mode, g_code, g_coef, n_g, g_target, g_clamp,
                                      g_value, g0, dg0, s0), True
         return mode, True
     return settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value), known
@@ -556,7 +590,7 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
     plant : tuple
         ``Estep, Esub, n_sub, n_rk, M, Mb, S, G, GM, n_g, g_target, g_clamp, g_value, nl_b,
         nl_c, law, phys_idx, phys_par, ET, width`` and the terms of ``G``, ``GM`` and the
-        force row (three arrays each, :func:`nonzero_terms`): transitions
+        force row (:func:`guard_program`, :func:`row_terms`): transitions
         over a step and a sub-step, mode matrices (plain and balanced with their scale),
         guard rows, their slope rows ``G M``, counts, targets and clamps, the non-linear
         force law, the nonlinear servo plant (its state indices and parameters; empty
@@ -572,7 +606,7 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
         ``rec_every, rec_z, rec_mode, sig_rows, sig_terms, sig_out, case``: at every
         ``rec_every``-th step (0: none) keep ``z`` in ``rec_z``, the mode in ``rec_mode``,
         and signal ``s`` (``sig_rows[s, mode] . z``, summed over its non-zero terms
-        ``sig_terms``, :func:`nonzero_terms`) in ``sig_out[s, case]``; each as far as its
+        ``sig_terms``, :func:`row_terms`) in ``sig_out[s, case]``; each as far as its
         length goes (a zero-length array keeps nothing).
     use_rk4 : bool
         Fixed-step RK4 instead of the exact transitions.
@@ -585,7 +619,7 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
         records written.
 
     A recorded signal is bitwise the dense row's sum (the argument of
-    :func:`nonzero_terms`) wherever ``z`` is finite, which the divergence test after every
+    :func:`row_terms`) wherever ``z`` is finite, which the divergence test after every
     step guarantees; at a record it does not (the first, after a scheduled jump, FEEL2's
     writes) ``z`` is tested and a non-finite one summed over the dense row.
 
@@ -600,15 +634,11 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
     results are bitwise those of checking every guard afresh.
     """
     (Estep, Esub, n_sub, n_rk, M, Mb, S, G, GM, n_g, g_target, g_clamp, g_value, nl_b, nl_c,
-     law, phys_idx, phys_par, ET, width, g_count, g_column, g_coef, gm_count, gm_column,
-     gm_coef, f_count, f_column, f_coef) = plant
-    G_terms = (g_count, g_column, g_coef)
-    GM_terms = (gm_count, gm_column, gm_coef)
-    F_terms = (f_count, f_column, f_coef)
+     law, phys_idx, phys_par, ET, width, g_code, g_coef, f_code, f_coef) = plant
     physics = phys_par.shape[0] > 0
     sched_step, sched_index, sched_value = schedule
     kind, ctrl_int, ctrl_real, mem, io, noise, F_row = controller
-    rec_every, rec_z, rec_mode, sig_rows, sig_terms, sig_out, case = recorder
+    rec_every, rec_z, rec_mode, sig_rows, (sig_code, sig_coef), sig_out, case = recorder
     n_cap = max(rec_z.shape[0], rec_mode.shape[0], sig_out.shape[2])
     n_sig = sig_out.shape[0]
     finite = False  # z has passed the divergence test since it was last written
@@ -620,7 +650,7 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
     g1, dg1, s1 = np.empty(max_g), np.empty(max_g), np.empty(max_g)
     unz = numba.uint64(nz)  # unsigned loop indices: numba tests signed ones for wrap-around
     z1 = np.zeros(width)
-    # The guard rows by their non-zero terms (G_terms, GM_terms, F_terms: the servo's guards
+    # The guard rows by their non-zero terms (g_code, g_coef, f_code: the servo's guards
     # read two or three states each, so the checks cost a few products instead of two dense
     # rows, bitwise the same).
     known = False  # g0, dg0, s0 hold the guards of `mode` at `z`
@@ -650,7 +680,7 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
             finite = False
             mode = settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value)
         if kind == CONTROLLER_FEEL:
-            force = _terms_dot(F_terms, mode, 0, z)
+            force, _ = _row_dot(f_code, f_coef, f_code[mode], z)
             value = feel_update(mem, io, force, k * h, noise[k], ctrl_int, ctrl_real)
             if ctrl_int[6] > 0:
                 written = pending
@@ -662,14 +692,14 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
                 known = False
             if linear:
                 if not known:
-                    _guard_rows_afresh(G_terms, GM_terms, mode, n_g[mode], z, g0, dg0, s0)
+                    _guard_rows_afresh(g_code, g_coef, mode, n_g[mode], z, g0, dg0, s0)
                     known = True
                 inside = True  # the common case, checked here: a call costs its arrays'
                 for j in range(n_g[mode]):  # reference counts
                     if g0[j] > 1e-12 * s0[j]:
                         inside = False
                 if not inside:
-                    mode = _settle_known(z, mode, G_terms, GM_terms, n_g, g_target, g_clamp,
+                    mode = _settle_known(z, mode, g_code, g_coef, n_g, g_target, g_clamp,
                                          g_value, g0, dg0, s0)
             else:
                 mode = settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value)
@@ -678,7 +708,7 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
                                    ctrl_real) or thc_read:
                 known = False
             finite = False
-            mode, known = _settle_written(z, mode, linear, known, G, G_terms, GM_terms, n_g,
+            mode, known = _settle_written(z, mode, linear, known, G, g_code, g_coef, n_g,
                                           g_target, g_clamp, g_value, g0, dg0, s0)
         if rec_every > 0 and k == rec_next and n_rec < n_cap:
             if n_rec < rec_z.shape[0]:
@@ -692,10 +722,10 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
                     for c in range(unz):
                         if not math.isfinite(z[c]):
                             finite = False
+                p = sig_code[mode]  # the mode's signals, one row after another
                 for s in range(n_sig):
-                    if finite:
-                        acc = _terms_dot(sig_terms, s, mode, z)
-                    else:
+                    acc, p = _row_dot(sig_code, sig_coef, p, z)
+                    if not finite:
                         acc = 0.0
                         for c in range(unz):
                             acc += sig_rows[s, mode, c] * z[c]
@@ -706,10 +736,10 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
             break
         if linear:
             if not known:
-                _guard_rows_afresh(G_terms, GM_terms, mode, n_g[mode], z, g0, dg0, s0)
+                _guard_rows_afresh(g_code, g_coef, mode, n_g[mode], z, g0, dg0, s0)
             _matvec_blocks(ET, width, mode, z, z1)
             n = n_g[mode]
-            _guard_rows(G_terms, GM_terms, mode, n, z1, g1, dg1, s1)
+            _guard_rows(g_code, g_coef, mode, n, z1, g1, dg1, s1)
             fired = False
             for j in range(n):
                 if _crossing(g0[j], g1[j], dg0[j], dg1[j], s0[j], h_step):

@@ -325,8 +325,7 @@ def kernel_arguments(model: HybridModel, dt: float, schedule=None,
 NO_SCHEDULE = (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0))
 #: The signal part of the recorder of a run that records none (``sig_rows, sig_terms,
 #: sig_out, case``: :func:`~hydroservo.sim.kernel.run_steps`).
-NO_SIGNALS = (np.zeros((0, 1, 1)), (np.zeros((0, 1), dtype=np.int64),
-                                    np.zeros((0, 1, 1), dtype=np.uint64), np.zeros((0, 1, 1))),
+NO_SIGNALS = (np.zeros((0, 1, 1)), (np.zeros(0, dtype=np.uint64), np.zeros(0)),
               np.zeros((0, 1, 0)), 0)
 
 
