@@ -150,3 +150,26 @@ def test_the_collision_safety_table_names_the_pressure_limit_it_ran_with():
 
 def test_no_description_names_a_pressure_that_a_parameter_sets():
     assert not [e.name for e in registry.experiments() if re.search(r"\d psi", e.description)]
+
+
+def test_a_number_is_never_split_across_lines_when_the_row_names_have_long_headings():
+    # The row's names do not wrap: a name column is as wide as its whole heading ("pressure
+    # limit"), and a split that counted its widest word left the rest too little room
+    # (the collision-safety table printed "0.668" over "5", "verdic" over "t").
+    from rich.console import Console
+
+    from hydroservo.cli import _fit_columns
+
+    heads = ["failure", "pressure limit", "FG1", "verdict (below the safety load)",
+             "force at failure", "peak force", "final force", "time to safety load"]
+    units = ["", "", "", "", "lb", "lb", "lb", "s"]
+    rows = [["force reading lost", "none", "off", "UNSAFE", "37.79", "611.5", "611.5",
+             "0.5281"], ["command frozen", "1200 psi", "on", "safe", "22.3", "53.92",
+                         "27.45", "never"]]
+    out = Console(width=80, record=True, color_system=None)
+    for part in _fit_columns(out, tables.Table("by scenario", heads, units, rows, {3}, 3)):
+        out.print(part)
+    text = out.export_text()
+    assert max(map(len, text.splitlines())) <= 80
+    for cell in ("0.5281", "611.5", "37.79", "UNSAFE", "pressure limit", "verdict", "failure"):
+        assert cell in text, cell

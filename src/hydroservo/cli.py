@@ -622,7 +622,8 @@ def _rich_table(table, columns: Sequence[int], narrow: bool = False, width: int 
                 ) -> Table:
     wrapped = [i for i in columns if i in table.wrap]
     # a narrow table's one text column gets what the fixed columns leave of the width
-    room = width - 1 - sum(_column_width(table, j) for j in columns if j not in wrapped) - 3 \
+    room = width - 1 - sum(_column_width(table, j, wrapped=j >= table.keys) for j in columns
+                           if j not in wrapped) - 3 \
         if narrow and len(wrapped) == 1 else 0
     # a phrase ("moving away,") wider than that: the edge cells' outer padding goes to it,
     # so that the text breaks only after its commas
@@ -688,7 +689,8 @@ def _fit_columns(out: Console, table) -> list[Table]:
     width = out.width
     parts: list[list[int]] = []
     current: list[int] = []
-    base = sum(_column_width(table, i) for i in keys) + 1
+    # the row's names do not wrap (_rich_table): their whole heading and cells
+    base = sum(_column_width(table, i, wrapped=False) for i in keys) + 1
     for i in rest:
         if current and base + sum(_column_width(table, j) for j in current + [i]) > width:
             parts.append(current)
