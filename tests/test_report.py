@@ -265,6 +265,12 @@ def test_only_number_cells_are_set_in_the_number_font():
     html = report._result_table(table)
     for number in ("1,200", "-3.2e-05", "0.5 to 1.2"):
         assert f'<td class="num">{number}</td>' in html
-    for words in ("at rest, in contact", "moving on", "never", "a", "b"):
+    for words in ("at rest, in contact", "moving on", "never"):
         assert f"<td>{words}</td>" in html
+    for name in ("a", "b"):  # the row's name: words, on one line
+        assert f'<td class="key">{name}</td>' in html
     assert '<td class="verdict yes">yes</td>' in html
+    # a table wider than the page scrolls in its own box, numbers unbroken
+    assert html.startswith('<div class="wide"><table>') and html.endswith("</table></div>")
+    assert ".wide { overflow-x: auto;" in report._CSS
+    assert "white-space: nowrap" in report._CSS.split("td.num")[1].split("}")[0]

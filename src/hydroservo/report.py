@@ -256,7 +256,7 @@ article { margin: 1.5em 0 2.5em; }
 table { border-collapse: collapse; margin: .5em 0 1em; font-size: .92em; }
 th, td { border: 1px solid #ccc; padding: .2em .6em; text-align: left; vertical-align: top; }
 th { background: #eef2f5; }
-td.num { font-family: ui-monospace, monospace; }
+td.num { font-family: ui-monospace, monospace; white-space: nowrap; }
 td.diff { font-weight: bold; background: #fff8e0; }
 .meta, .desc { color: #555; }
 .error { color: #a00; background: #fff0f0; border-left: 4px solid #a00; padding: .4em .8em;
@@ -266,6 +266,8 @@ figure { margin: 1em 0; }
 figure img { max-width: 100%; border: 1px solid #ddd; }
 nav ul { columns: 2; }
 pre { font-size: .85em; overflow-x: auto; }
+.wide { overflow-x: auto; max-width: 100%; }
+td.key { white-space: nowrap; }
 tr.units th { background: #f6f8fa; font-weight: normal; font-style: italic; color: #555; }
 td.agrees { background: #e8f5e9; color: #1b5e20; font-weight: bold; }
 td.differs { background: #fff3e0; color: #bf360c; font-weight: bold; }
@@ -314,7 +316,10 @@ def _result_table(table: Table) -> str:
     """A result table: a heading row, a unit row, verdict cells marked."""
     head = "".join(f"<th>{_e(c)}</th>" for c in table.columns)
     units = "".join(f"<th>{_e(u)}</th>" for u in table.units)
-    out = [f"<table><caption>{_e(table.title)}</caption><thead><tr>{head}</tr>"]
+    # in a box of its own that scrolls sideways: a table of many columns (collision-safety
+    # has fifteen) wider than the page must not widen the page with it
+    out = [f'<div class="wide"><table><caption>{_e(table.title)}</caption>'
+           f"<thead><tr>{head}</tr>"]
     if any(table.units):
         out.append(f'<tr class="units">{units}</tr>')
     out.append("</thead><tbody>")
@@ -323,12 +328,12 @@ def _result_table(table: Table) -> str:
         for i, c in enumerate(row):
             if i in table.verdicts:
                 cells.append(f'<td class="verdict {_e(c)}">{_e(c)}</td>')
-            elif i < table.keys:
-                cells.append(f"<td>{_e(c)}</td>")
+            elif i < table.keys:  # the row's name, on one line
+                cells.append(f'<td class="key">{_e(c)}</td>')
             else:
                 cells.append(_cell(c))
         out.append("<tr>" + "".join(cells) + "</tr>")
-    out.append("</tbody></table>")
+    out.append("</tbody></table></div>")
     return "".join(out)
 
 
