@@ -35,7 +35,9 @@ Three measurements, all in the same run on the same machine:
 Targets (issue 5): (i) >= 200 x faster, (ii) < 5 s, memory < 1 GiB. Issue 13: start-up
 <= 0.5 s, engine <= 200 ns/update, the map <= 1.0 s in process and <= 2.5 s through the
 command line, parallel efficiency >= 85 %. Issue 9: (v) >= 100 x faster, the nonlinear
-map's memory < 1 GiB. A missed target is printed as MISSED, never hidden. Timings are the
+map's memory < 1 GiB. Stricter readings of ours (``STRICTER``): issue 13's 1.0 s and 2.5 s
+on the distinct runs too, counted apart in the closing verdict. A missed target is printed
+as MISSED, never hidden. Timings are the
 best of several repeats (the machine may be shared); the medians are in results.json.
 """
 
@@ -536,9 +538,18 @@ def _verdict(ok: bool) -> str:
     return "met" if ok else "MISSED"
 
 
+#: Targets of ours beyond the issues' text: issue 13's 1.0 s and 2.5 s applied to 10,000
+#: distinct runs, where the issue's map is 400 runs. Its 1.0 s is its engine target at
+#: full use of both cores (10,000 runs x 1000 updates x 200 ns / 2 = 1.0 s) with nothing
+#: else: distinct runs meet it only with the engine well under its own target. Printed
+#: with their verdict and counted apart, in the closing verdict's second line.
+STRICTER = ("distinct_runs_in_process_le_1_s", "cli_sweep_distinct_runs_le_2.5_s")
+
+
 def targets(res) -> dict[str, bool]:
     """Every target the table states, met or not: the rows and the closing verdict both
-    read this, so the verdict cannot disagree with a row."""
+    read this, so the verdict cannot disagree with a row (:data:`STRICTER` names the ones
+    that are readings of ours, not the issues')."""
     s, m = res["single"], res["map"]
     tight, loose = s["references"]
     return {
@@ -569,6 +580,20 @@ def targets(res) -> dict[str, bool]:
             "nonlinear_map_memory_under_1_GiB": res["nonlinear_map"]["maxrss_B"]
             < TARGET_MEMORY_B}),
     }
+
+
+def closing_verdict(met: dict[str, bool]) -> str:
+    """Two lines: the issues' targets, met or which missed; then the stricter readings
+    (:data:`STRICTER`) the same way."""
+    lines = []
+    for label, keys in (("the issues' targets", [k for k in met if k not in STRICTER]),
+                        ("stricter readings of ours (distinct runs)",
+                         [k for k in met if k in STRICTER])):
+        missed = [k for k in keys if not met[k]]
+        lines.append(textwrap.fill(f"{label}: {len(missed)} of {len(keys)} missed: "
+                                   + ", ".join(missed) if missed
+                                   else f"{label}: all {len(keys)} met", 80))
+    return "\n".join(lines)
 
 
 def _rows(res) -> list[tuple[str, str, str]]:
@@ -628,8 +653,8 @@ def _rows(res) -> list[tuple[str, str, str]]:
         ("10,000 distinct runs: COMRAT x the 4 realised FG x 25 barriers",
          f"{m['wall_s']:.2f} s",
          f"{m['runs']:,} runs, {m['runs_per_s']:,.0f} runs/s; target < {TARGET_MAP_S:.0f} s: "
-         f"{_verdict(met['map_under_5_s'])}; <= {TARGET_MAP_FAST_S:.1f} s (the issue's "
-         f"figure, on runs): {_verdict(met['distinct_runs_in_process_le_1_s'])}"),
+         f"{_verdict(met['map_under_5_s'])}; <= {TARGET_MAP_FAST_S:.1f} s (stricter: "
+         f"the issue's figure on runs): {_verdict(met['distinct_runs_in_process_le_1_s'])}"),
         ("rig-collision's batch hook, set-up and classifier included",
          f"{m['limit_cycles']} LC",
          f"limit cycles classified in the distinct runs; {m['hunting_da']} with the D/A "
@@ -652,7 +677,7 @@ def _rows(res) -> list[tuple[str, str, str]]:
         lines.append(("the distinct runs through the command line",
                       f"{cs['distinct_best_s']:.2f} s",
                       f"median {cs['distinct_median_s']:.2f} s; <= "
-                      f"{TARGET_CLI_SWEEP_S:.1f} s (the issue's figure, on runs): "
+                      f"{TARGET_CLI_SWEEP_S:.1f} s (stricter: the issue's figure on runs): "
                       f"{_verdict(met['cli_sweep_distinct_runs_le_2.5_s'])}"))
     if cluster is not None:
         lines.append(("the distinct runs on LocalCluster(2 workers x 1 thread)",
@@ -781,10 +806,7 @@ def main(argv: list[str] | None = None) -> int:
     res["table"] = report(res)
     RESULTS.write_text(json.dumps(res, indent=2) + "\n", encoding="utf-8")
     _print_table(res)
-    missed = [k for k, ok in res["targets"].items() if not ok]
-    print(textwrap.fill(f"targets missed ({len(missed)} of {len(res['targets'])}): "
-                        + ", ".join(missed) if missed
-                        else f"all {len(res['targets'])} targets met", 80))
+    print(closing_verdict(res["targets"]))
     print(f"results written to {RESULTS}")
     return 0
 
