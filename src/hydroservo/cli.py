@@ -639,7 +639,7 @@ def _rich_table(table, columns: Sequence[int], narrow: bool = False, width: int 
                        else "right",
                        no_wrap=i < table.keys and len(columns) > 2, overflow="fold",
                        # too wide, a text wraps and the other columns keep their width
-                       width=_column_width(table, i) - 3
+                       width=_column_width(table, i, wrapped=i >= table.keys) - 3
                        if narrow and i not in table.wrap else None)
     for row in table.rows:
         out.add_row(*(Text(_wrap_phrases(row[i], room) if i in wrapped and room > 0 else row[i],
@@ -676,8 +676,8 @@ def _column_width(table, i: int, wrapped: bool = True) -> int:
     heading line."""
     cells = [max(map(len, r[i].split()), default=0) if i in table.wrap and wrapped
              else len(r[i]) for r in table.rows] or [0]
-    unit = f" [{table.units[i]}]" if table.units[i] else ""
-    head = (table.columns[i] + unit).split() if wrapped else [table.columns[i], unit]
+    unit = f"[{table.units[i]}]" if table.units[i] else ""  # on a line of its own
+    head = f"{table.columns[i]} {unit}".split() if wrapped else [table.columns[i], unit]
     return max(max(cells), max(map(len, head)) if table.columns[i] else 0) + 3
 
 
