@@ -606,8 +606,10 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
         ``rec_every, rec_z, rec_mode, sig_rows, sig_terms, sig_out, case``: at every
         ``rec_every``-th step (0: none) keep ``z`` in ``rec_z``, the mode in ``rec_mode``,
         and signal ``s`` (``sig_rows[s, mode] . z``, summed over its non-zero terms
-        ``sig_terms``, :func:`row_terms`) in ``sig_out[s, case]``; each as far as its
-        length goes (a zero-length array keeps nothing).
+        ``sig_terms``) in ``sig_out[s, case]``; each as far as its length goes (a
+        zero-length array keeps nothing). ``sig_terms`` is the :func:`row_terms` of
+        ``sig_rows`` mode by mode, ``sig_rows.transpose(1, 0, 2)``: the loop reads a
+        mode's signals one after another (``sig_rows`` itself serves a non-finite ``z``).
     use_rk4 : bool
         Fixed-step RK4 instead of the exact transitions.
 
