@@ -367,10 +367,10 @@ def _feel_ops_per_cycle():
 
 def work_per_update(single, batch_map):
     """(iii): flops of one update, and ns per update against matvec baselines."""
-    _, model, _, _, dt = _rig()
+    _, model, z0, ctrl, dt = _rig()
     nz = model.nz
     E = model.tables(dt)[0][0].copy()
-    z = model.initial_z(inputs={"thB": 0.01})
+    z = z0.copy()
     n = 100_000
     _bare_matvec_loop(E, z.copy(), 10)
 
@@ -388,24 +388,24 @@ def work_per_update(single, batch_map):
     # The engine again, in rounds alternating with the floor's two parts: the machine's
     # speed drifts by tens of percent between minutes, and engine / floor must compare
     # one minute. The best of each, as timeit reads repeats.
-    _, model_i, z0, ctrl, _ = _rig()
+    simulate(model, T_END, z0=z0, controller=ctrl)  # its tables, as (i)'s warm call
     bare_best = feel_best = engine_best = math.inf
     for _ in range(5):
         _, b, _ = _timed(lambda: _bare_matvec_loop(E, z.copy(), n), 1)
         _, f, _ = _timed(lambda: feel.feel_run(mem, io, words, 0, 4, 6, 7, True), 1)
-        _, e, _ = _timed(lambda: simulate(model_i, T_END, z0=z0, controller=ctrl), 10)
+        _, e, _ = _timed(lambda: simulate(model, T_END, z0=z0, controller=ctrl), 10)
         bare_best, feel_best, engine_best = min(bare_best, b), min(feel_best, f), \
             min(engine_best, e)
     flops = 2 * nz * nz
-    engine_ns = engine_best / single["n_steps"] * 1e9
+    ns_per_update = engine_best / single["n_steps"] * 1e9
     batch_ns = (batch_map["wall_s"] * batch_map["threads"]
                 / (batch_map["cases"] * single["n_steps"]) * 1e9)
     bare_ns = bare_best / n * 1e9
     return {"nz": nz, "flops_per_update": flops,
             "feel_word_ops_per_update": _feel_ops_per_cycle(),
             "numpy_matvec_ns": np_best / 20_000 * 1e9, "compiled_matvec_ns": bare_ns,
-            "feel_cycle_ns": feel_best / n * 1e9, "engine_ns_per_update": engine_ns,
-            "batch_core_ns_per_update": batch_ns, "engine_gflops": flops / engine_ns,
+            "feel_cycle_ns": feel_best / n * 1e9, "engine_ns_per_update": ns_per_update,
+            "batch_core_ns_per_update": batch_ns, "engine_gflops": flops / ns_per_update,
             "compiled_matvec_gflops": flops / bare_ns}
 
 
@@ -570,7 +570,7 @@ def targets(res) -> dict[str, bool]:
     that are readings of ours, not the issues')."""
     s, m = res["single"], res["map"]
     tight, loose = s["references"]
-    return {
+    met = {
         "single_ratio_rtol_1e-10_ge_200": tight["ratio"] >= TARGET_RATIO,
         "single_ratio_default_tol_ge_200": loose["ratio"] >= TARGET_RATIO,
         "batch_one_ratio_rtol_1e-10_ge_200": tight["ratio_batch_one"] >= TARGET_RATIO,
@@ -598,6 +598,12 @@ def targets(res) -> dict[str, bool]:
             "nonlinear_map_memory_under_1_GiB": res["nonlinear_map"]["maxrss_B"]
             < TARGET_MEMORY_B}),
     }
+    # a misspelt STRICTER name would move a target of ours into the issues' line unseen
+    unknown = [k for k in STRICTER if k not in met and not (k.startswith("cli_sweep")
+                                                            and "cli_sweep" not in res)]
+    if unknown:
+        raise KeyError(f"STRICTER names no target: {', '.join(unknown)}")
+    return met
 
 
 def closing_verdict(met: dict[str, bool]) -> str:
