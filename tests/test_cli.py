@@ -13,7 +13,6 @@ from typer.testing import CliRunner
 from hydroservo.cli import app
 from hydroservo.experiments import registry
 from hydroservo.experiments.registry import Experiment, ExperimentResult, Setting, register
-from hydroservo.plots import figures
 from hydroservo.plots.time import time_traces_plot
 
 runner = CliRunner()
@@ -43,7 +42,7 @@ TOY = Experiment(
     settings=(Setting("tau_s", 0.05, "s", "time constant", low=1e-3),
      Setting("duration_s", 0.5, "s", "simulated time", low=0.0),
      Setting("two_traces", False, "", "also an error trace", kind="bool")),
-    group="toy group", nullable_metrics=("limit_psi",),
+    group="toy group", nullable_metrics=("limit_psi",), figures=_plot,
 )
 
 
@@ -52,7 +51,6 @@ def toy_registry(monkeypatch):
     """Only the toy experiment is registered while these tests run."""
     monkeypatch.setattr(registry, "_REGISTRY", {})
     register(TOY)
-    monkeypatch.setitem(figures.FIGURES, "cli-step", _plot)
 
 
 def invoke(*args):

@@ -22,8 +22,8 @@ LAYERS = (
     ("analysis",),
     ("design",),
     ("catalog",),
-    ("experiments",),
     ("plots",),
+    ("experiments",),
     ("sweep", "report", "comparison", "tables", "apiref"),
     ("cli",),
 )

@@ -14,7 +14,6 @@ from hydroservo.errors import HydroservoError, SimulationDivergedError
 from hydroservo.experiments import registry
 from hydroservo.experiments.registry import Experiment, ExperimentResult, Setting, register
 from hydroservo.files import to_jsonable, trace_paths, write_atomic, write_trace
-from hydroservo.plots import figures
 from hydroservo.plots.bode import bode_plot
 from hydroservo.plots.time import label_from_name, time_traces_plot
 from hydroservo.report import (
@@ -60,12 +59,12 @@ def _bad_plot(result):
 
 LAG = Experiment("rep-lag", "first-order lag, step and Bode", _lag,
                  settings=(Setting("tau_s", 0.1, "s", "time constant", low=1e-3),),
-                 group="gross motion")
+                 group="gross motion", figures=_lag_plot)
 DIVERGES = Experiment("rep-diverges", "always diverges", _diverges, group="fine motion")
 BUG = Experiment("rep-bug", "raises a plain exception", _bug, group="fine motion")
 BAD_PLOT = Experiment("rep-bad-plot", "runs, but its plot raises",
                       lambda p, s: ExperimentResult("rep-bad-plot", metrics={"x": 1.0}),
-                      group="fine motion")
+                      group="fine motion", figures=_bad_plot)
 HIDDEN = Experiment("rep-hidden", "not in the report", _bug, in_report=False)
 
 
@@ -74,9 +73,6 @@ def toy_registry(monkeypatch):
     monkeypatch.setattr(registry, "_REGISTRY", {})
     for exp in (LAG, DIVERGES, BUG, BAD_PLOT, HIDDEN):
         register(exp)
-    # Their figures, as plots.figures looks them up by experiment name.
-    monkeypatch.setitem(figures.FIGURES, "rep-lag", _lag_plot)
-    monkeypatch.setitem(figures.FIGURES, "rep-bad-plot", _bad_plot)
 
 
 # --------------------------------------------------------------------------- report via CLI

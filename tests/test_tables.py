@@ -11,8 +11,9 @@ from typer.testing import CliRunner
 from hydroservo import tables
 from hydroservo.cli import app
 from hydroservo.experiments import registry
+from hydroservo.experiments.layout import Records, TableLayout
 from hydroservo.experiments.registry import Experiment, ExperimentResult, register
-from hydroservo.tables import Records, format_cell, result_tables
+from hydroservo.tables import format_cell, result_tables
 
 WHY = " (a chamber pressure fell below vacuum, the return less one atmosphere)"
 ROWS = [
@@ -28,9 +29,9 @@ LAYOUT = Records(by=("run",), keys=("case", "flag"), labels={"run": {"first": "t
 
 
 @pytest.fixture
-def laid_out(monkeypatch):
-    monkeypatch.setitem(tables.RECORDS, ("toy-records", "rows"), LAYOUT)
-    return result_tables(ExperimentResult("toy-records", metrics={"rows": ROWS}))
+def laid_out():
+    return result_tables(ExperimentResult("toy-records", metrics={"rows": ROWS}),
+                         TableLayout(records={"rows": LAYOUT}))
 
 
 def test_records_split_into_one_table_per_value_of_the_by_field(laid_out):
@@ -73,14 +74,11 @@ def test_an_explanation_repeated_in_a_text_column_is_said_once_in_the_title(laid
     assert table.wrap == {2}
 
 
-def test_a_missing_time_reads_never_unless_the_layout_says_the_run_gave_no_numbers(
-        monkeypatch):
+def test_a_missing_time_reads_never_unless_the_layout_says_the_run_gave_no_numbers():
     result = ExperimentResult("toy-records", metrics={"rows": ROWS})
-    monkeypatch.setitem(tables.RECORDS, ("toy-records", "rows"), LAYOUT)
-    assert result_tables(result)[0].rows[0][4] == "never"
-    monkeypatch.setitem(tables.RECORDS, ("toy-records", "rows"),
-                        Records(by=LAYOUT.by, keys=LAYOUT.keys, never=False))
-    assert result_tables(result)[0].rows[0][4] == "—"
+    assert result_tables(result, TableLayout(records={"rows": LAYOUT}))[0].rows[0][4] == "never"
+    gave_none = Records(by=LAYOUT.by, keys=LAYOUT.keys, never=False)
+    assert result_tables(result, TableLayout(records={"rows": gave_none}))[0].rows[0][4] == "—"
 
 
 def test_records_without_a_layout_stay_one_table_of_their_fields_in_order():
@@ -95,9 +93,9 @@ def test_records_without_a_layout_stay_one_table_of_their_fields_in_order():
 @pytest.fixture
 def toy_cli(monkeypatch):
     monkeypatch.setattr(registry, "_REGISTRY", {})
-    monkeypatch.setitem(tables.RECORDS, ("toy-records", "rows"), LAYOUT)
     register(Experiment("toy-records", "records (tests only)",
-                        lambda p, s: ExperimentResult("toy-records", metrics={"rows": ROWS})))
+                        lambda p, s: ExperimentResult("toy-records", metrics={"rows": ROWS}),
+                        table=TableLayout(records={"rows": LAYOUT})))
 
 
 def test_the_command_line_prints_the_tables_within_80_columns_with_units(toy_cli):
@@ -119,14 +117,14 @@ def test_a_narrow_text_cell_wraps_after_its_commas_not_inside_a_phrase():
     assert _wrap_phrases("at rest", 3) == "at rest"  # one phrase: rich wraps its words
 
 
-def test_a_label_naming_a_parameter_the_result_lacks_reads_without_its_value(monkeypatch):
-    layout = Records(by=("limit",), keys=("case",),
-                     labels={"limit": {True: "with the {relief_psi} psi limit"}})
-    monkeypatch.setitem(tables.RECORDS, ("toy-records", "rows"), layout)
+def test_a_label_naming_a_parameter_the_result_lacks_reads_without_its_value():
+    layout = TableLayout(records={"rows": Records(
+        by=("limit",), keys=("case",),
+        labels={"limit": {True: "with the {relief_psi} psi limit"}})})
     rows = [{"limit": True, "case": "a", "peak_force_lb": 1.0}]
     given = result_tables(ExperimentResult("toy-records", metrics={"rows": rows},
-                                           parameters={"relief_psi": 900.0}))
-    bare = result_tables(ExperimentResult("toy-records", metrics={"rows": rows}))
+                                           parameters={"relief_psi": 900.0}), layout)
+    bare = result_tables(ExperimentResult("toy-records", metrics={"rows": rows}), layout)
     assert "with the 900 psi limit" in given[-1].title
     assert "with the limit" in bare[-1].title
 

@@ -173,7 +173,7 @@ _HOMES = {
     "calibration_table": "analysis.calibration", "retune": "design.retune",
     "parameters_toml": "catalog",
     "run_fault_campaign": "analysis.faults", "software_loop_closed": "analysis.sampled",
-    "run_experiment": "experiments", "figures_for": "plots.figures",
+    "run_experiment": "experiments", "figures_for": "experiments",
     "identify": "analysis.identify", "read_record": "analysis.identify",
     "record_from_columns": "analysis.identify", "Identification": "analysis.identify",
 }

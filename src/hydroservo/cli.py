@@ -287,11 +287,9 @@ def _setting_row(s) -> dict[str, object]:
 
 
 def _experiment_info(exp) -> dict[str, object]:
-    from .plots import figures
-
     return {"name": exp.name, "description": exp.description, "group": exp.group,
             "default_params": exp.default_params, "in_report": exp.in_report,
-            "has_plot": exp.name in figures.FIGURES,
+            "has_plot": exp.figures is not None,
             "settings": [_setting_row(s) for s in exp.settings]}
 
 
@@ -580,10 +578,10 @@ def run(
             raise HydroservoError(f"experiment {name!r} produced no traces to write to "
                                   f"{csv or parquet}; drop --csv/--parquet")
         if plot is not None:
-            from .plots import figures
+            from .experiments import figures_for
 
             with writing(plot, "--plot"):
-                for path in save_figures(figures.figures_for(result), plot):
+                for path in save_figures(figures_for(result), plot):
                     wrote(path)
         for path, fmt in ((csv, "csv"), (parquet, "parquet")):
             if path is None:

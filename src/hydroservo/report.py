@@ -23,10 +23,17 @@ from rich.markup import escape
 from .catalog import BUILTIN_SETS, load_parameters
 from .comparison import Comparison, compare, side_by_side
 from .errors import HydroservoError, SettingError
-from .experiments import Experiment, ExperimentResult, experiments, get, run_experiment
+from .experiments import (
+    Experiment,
+    ExperimentResult,
+    captions_for,
+    experiments,
+    figures_for,
+    get,
+    run_experiment,
+)
 from .files import dumps_json, to_jsonable, write_atomic
 from .params import DERIVED, describe
-from .plots.figures import FIGURES, captions_for, figures_for
 from .progress import progress_bar
 from .tables import Table, format_number, result_tables
 from .version import __version__
@@ -489,7 +496,7 @@ def _experiment_article(item: ExperimentResult | ExperimentFailure, failed: list
         parts += [_result_table(t) for t in result_tables(item)]
     if item.notes:
         parts += ["<h4>Notes</h4><ul>", *(f"<li>{_e(n)}</li>" for n in item.notes), "</ul>"]
-    if item.experiment in FIGURES:
+    if get(item.experiment).figures is not None:
         try:
             images = [_figure_png(fig) for fig in figures_for(item)]
         except Exception as exc:  # a broken plot must not lose the other sections

@@ -2,8 +2,8 @@
 a unit row, verdict columns, numbers to their meaningful digits, no list or dict in a cell.
 
 The report and the command line draw the same tables. How a multi-scenario result is laid
-out is declared here per experiment (:data:`PIVOTS`, :data:`INDEX`); the metrics
-themselves stay as the experiments return them.
+out is declared on its experiment (:class:`~hydroservo.experiments.layout.TableLayout`);
+the metrics themselves stay as the experiments return them.
 """
 
 from __future__ import annotations
@@ -15,12 +15,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .design.strategies import STRATEGY_LABELS
-from .experiments.registry import ExperimentResult
+from .errors import SettingError
+from .experiments.layout import Matrix, Pivot, Records, TableLayout
+from .experiments.registry import ExperimentResult, get
 from .files import to_jsonable
 
-__all__ = ["Table", "result_tables", "format_number", "format_cell", "split_unit",
-           "PIVOTS", "INDEX", "RECORDS", "Records"]
+__all__ = ["Table", "result_tables", "format_number", "format_cell", "split_unit", "layout_of"]
 
 
 @dataclass
@@ -199,134 +199,16 @@ def format_cell(value: object, key: str = "") -> str:
 # --------------------------------------------------------------------------- layout
 
 
-@dataclass(frozen=True)
-class Pivot:
-    """Metrics named per scenario (``{metric}_{scenario}`` or ``{scenario}_{metric}``).
-
-    Parameters
-    ----------
-    where : {"suffix", "prefix"}
-        Where the scenario sits in the metric's name.
-    scenarios : tuple of str, or None
-        The scenario ids; None: the result's trace names.
-    labels : mapping
-        Scenario id (or one of its ``_`` parts, for ``split``) -> words.
-    heading : tuple of str
-        The scenario column headings (one per part with ``split``).
-    bare : str, optional
-        The scenario of a metric without a scenario in its name (``touch``'s first law).
-    split : bool
-        Show the scenario's ``_`` parts as separate columns.
-    verdict : tuple (metric, yes words, no words), optional
-        A boolean metric shown first as the answer to the experiment's question.
-    """
-
-    where: str
-    scenarios: tuple[str, ...] | None
-    labels: Mapping[str, str]
-    heading: tuple[str, ...]
-    bare: str | None = None
-    split: bool = False
-    verdict: tuple[str, str, str] | None = None
-
-
-#: Experiment -> how its per-scenario metrics pivot into a table.
-PIVOTS: dict[str, Pivot] = {
-    "gross-strategies": Pivot("suffix", ("position", "rate", "leadlag", "pressure",
-                                         "pressure_max_bandwidth"),
-                              {**STRATEGY_LABELS,
-                               "pressure_max_bandwidth": "(d) with PF for the largest "
-                                                         "bandwidth"}, ("strategy",)),
-    "touch": Pivot("suffix", ("square", "sqrt"), {"linear": "linear", "square": "square",
-                                                  "sqrt": "square root"}, ("force law",),
-                   bare="linear"),
-    "collision-safety": Pivot("prefix", None, {
-        "frozen": "command frozen", "lost": "force reading lost",
-        "limit": "{relief_psi} psi", "nolimit": "none", "fg1": "on", "nofg1": "off"},
-        ("failure", "pressure limit", "FG1"), split=True,
-        verdict=("below_safety_load", "safe", "UNSAFE")),
-}
-
-#: Experiment -> the metric whose list indexes its equal-length lists (the swept value).
-INDEX = {"fg1-tradeoff": "fg1_mA_lb", "sensor-stiffness": "kc_lb_rad",
-         "tach-quality": "wF_rad_s", "update-rate-stability": "update_rates_hz",
-         "software-loop-stability": "update_rates_hz"}
-
-#: Experiment -> (matrix metrics, row axis, column axis).
-MATRICES = {"limit-cycle-map": (("limit_cycle_fraction", "limit_cycle_amplitude_lb"),
-                                "rates_rad_s", "fg_values")}
 #: Lists that label a matrix axis beside its values: axis -> (list, words).
 AXIS_COMPANIONS = {"rates_rad_s": ("comrat_words", "COMRAT"), "fg_values": ("fg_shifts",
                                                                            "shift")}
-
-
-@dataclass(frozen=True)
-class Records:
-    """How a list of records (one dict per case) is laid out: which fields split it into
-    tables, which name a row, and the headings that read better than the field's name.
-
-    Parameters
-    ----------
-    by : tuple of str
-        Fields whose values split the records into tables, one per distinct combination,
-        named in the table's title and not repeated as columns.
-    keys : tuple of str
-        Fields that name a row, as the first columns (a table split to fit a terminal
-        repeats them).
-    labels : mapping
-        Field -> (value -> words), for the titles and the key cells; ``{name}`` in the
-        words is the result's parameter ``name`` (a number, as a cell shows it).
-    headings : mapping
-        Field -> (heading, unit), where :func:`split_unit` of the field reads badly.
-    wrap : tuple of str
-        Text fields that may wrap in a narrow terminal.
-    never : bool
-        Whether a missing time (``time_to_*``, ``*_time_s``) reads "never" (a time that
-        never came); False: a dash (the run gave no numbers).
-    """
-
-    by: tuple[str, ...] = ()
-    keys: tuple[str, ...] = ()
-    labels: Mapping[str, Mapping[object, str]] = field(default_factory=dict)
-    headings: Mapping[str, tuple[str, str]] = field(default_factory=dict)
-    wrap: tuple[str, ...] = ()
-    never: bool = True
-
-
-#: (experiment, metric) -> how its list of records is laid out (default: one table, the
-#: fields as columns in their order, the first naming the row).
-RECORDS: dict[tuple[str, str], Records] = {
-    ("nonlinear-effects", "rows"): Records(
-        by=("run",), keys=("effect",),
-        labels={"run": {
-            "ringing": "ringing: the passive collision held at the pressure limit",
-            "worn-contact": "worn-contact: the worn-seal set as printed, in contact",
-            "worn-friction": "worn-friction: the worn seal in contact against the friction",
-            "step": "step: the gross step",
-            "bandwidth": "bandwidth: the first-harmonic frequency response",
-            "rig": "rig: the calibration collisions A-E on the digital rig"}},
-        headings={"end_pp_lb": ("end ripple", "lb"), "decay": ("ripple ratio", ""),
-                  "peak_pressure_psi": ("peak |dP|", "psi"),
-                  "pressure_over_supply": ("|dP| / supply", ""),
-                  "coulomb_share": ("Coulomb share", ""),
-                  "agreement": ("runs agreeing", "of 5"),
-                  "limit_cycle_runs": ("cycling runs", "")},
-        wrap=("verdict",), never=False),
-    ("fault-campaign", "rows"): Records(
-        by=("situation", "pressure_limit"), keys=("fault", "protected"),
-        labels={"situation": {"contact": "in contact", "free motion": "in free motion"},
-                "pressure_limit": {True: "with the {pressure_limit_psi} psi pressure limit",
-                                   False: "without a pressure limit"}},
-        headings={"peak_pressure_psi": ("peak |dP|", "psi")},
-        wrap=("final_state",)),
-}
 
 
 def _heading(key: str) -> tuple[str, str]:
     return split_unit(key)
 
 
-def _pivot_table(exp: str, pivot: Pivot, metrics: dict, traces: Sequence[str]
+def _pivot_table(pivot: Pivot, metrics: dict, traces: Sequence[str]
                  ) -> tuple[Table | None, set[str]]:
     scenarios = list(pivot.scenarios if pivot.scenarios is not None else traces)
     by_len = sorted(scenarios, key=len, reverse=True)
@@ -397,7 +279,8 @@ def _is_list(v) -> bool:
     return isinstance(v, list | tuple | np.ndarray)
 
 
-def _list_tables(exp: str, metrics: dict, skip: set[str]) -> tuple[list[Table], set[str]]:
+def _list_tables(index: str | None, metrics: dict, skip: set[str]
+                 ) -> tuple[list[Table], set[str]]:
     lists = {k: to_jsonable(v) for k, v in metrics.items()
              if k not in skip and _is_list(v) and len(v) > 1 and "range" not in k
              and not all(isinstance(x, dict) for x in v)
@@ -406,7 +289,6 @@ def _list_tables(exp: str, metrics: dict, skip: set[str]) -> tuple[list[Table], 
     for k, v in lists.items():
         groups.setdefault(len(v), []).append(k)
     tables, used = [], set()
-    index = INDEX.get(exp)
     for n, keys in groups.items():
         if index in keys:
             keys = [index, *(k for k in keys if k != index)]
@@ -431,8 +313,8 @@ def _list_tables(exp: str, metrics: dict, skip: set[str]) -> tuple[list[Table], 
     return tables, used
 
 
-def _record_tables(exp: str, metrics: dict, skip: set[str], parameters: Mapping | None = None
-                   ) -> tuple[list[Table], set[str]]:
+def _record_tables(layouts: Mapping[str, Records], metrics: dict, skip: set[str],
+                   parameters: Mapping | None = None) -> tuple[list[Table], set[str]]:
     tables, used = [], set()
     for key, value in metrics.items():
         if key in skip:
@@ -440,7 +322,7 @@ def _record_tables(exp: str, metrics: dict, skip: set[str], parameters: Mapping 
         value = to_jsonable(value)
         if isinstance(value, list) and value and all(isinstance(x, dict) for x in value):
             tables += _records_as_tables(split_unit(key)[0], value,
-                                         RECORDS.get((exp, key), Records()), parameters)
+                                         layouts.get(key, Records()), parameters)
             used.add(key)
         elif isinstance(value, dict) and value:
             name, unit = _heading(key)
@@ -534,11 +416,10 @@ def _number_or_text(text: str) -> object:
         return text
 
 
-def _matrix_tables(exp: str, metrics: dict) -> tuple[list[Table], set[str]]:
-    spec = MATRICES.get(exp)
+def _matrix_tables(spec: Matrix | None, metrics: dict) -> tuple[list[Table], set[str]]:
     if spec is None:
         return [], set()
-    keys, row_axis, col_axis = spec
+    keys, row_axis, col_axis = spec.metrics, spec.rows, spec.columns
     if row_axis not in metrics or col_axis not in metrics:
         return [], set()
     rows_v, cols_v = list(metrics[row_axis]), list(metrics[col_axis])
@@ -570,36 +451,50 @@ def _matrix_tables(exp: str, metrics: dict) -> tuple[list[Table], set[str]]:
     return tables, used
 
 
-def result_tables(result: ExperimentResult) -> list[Table]:
+def layout_of(experiment: str) -> TableLayout:
+    """The table layout its declaration gives an experiment (the default for a name that
+    is not registered: a result read back from a file of another version)."""
+    try:
+        return get(experiment).table
+    except SettingError:
+        return TableLayout()
+
+
+def result_tables(result: ExperimentResult, layout: TableLayout | None = None
+                  ) -> list[Table]:
     """The tables of a result: the scalar metrics first, then each family of scenarios.
 
     Parameters
     ----------
     result : ExperimentResult
+    layout : TableLayout, optional
+        How its metrics lay out (default: as its experiment declares, :func:`layout_of`).
 
     Returns
     -------
     list of Table
-        The first holds the scalar metrics (metric, value, unit); then the per-scenario
-        tables (:data:`PIVOTS`), the swept lists side by side (:data:`INDEX`), the
-        matrices (:data:`MATRICES`), and lists of records.
+        The first holds the scalar metrics (metric, value, unit); then, by the
+        experiment's :class:`~hydroservo.experiments.layout.TableLayout`, the per-scenario
+        table (its pivot), the matrices, the lists of records and the swept lists side by
+        side (its index first).
     """
+    if layout is None:
+        layout = layout_of(result.experiment)
     metrics = dict(result.metrics)
     used: set[str] = set()
     tables: list[Table] = []
-    pivot = PIVOTS.get(result.experiment)
-    if pivot is not None:
-        table, taken = _pivot_table(result.experiment, pivot, metrics, list(result.traces))
+    if layout.pivot is not None:
+        table, taken = _pivot_table(layout.pivot, metrics, list(result.traces))
         if table is not None:
             tables.append(table)
             used |= taken
-    matrix, taken = _matrix_tables(result.experiment, metrics)
+    matrix, taken = _matrix_tables(layout.matrix, metrics)
     tables += matrix
     used |= taken
-    records, taken = _record_tables(result.experiment, metrics, used, result.parameters)
+    records, taken = _record_tables(layout.records, metrics, used, result.parameters)
     tables += records
     used |= taken
-    lists, taken = _list_tables(result.experiment, metrics, used)
+    lists, taken = _list_tables(layout.index, metrics, used)
     tables += lists
     used |= taken
     scalar_rows = []

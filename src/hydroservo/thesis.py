@@ -1,5 +1,6 @@
 """What the thesis and its rig report, as data: the comparison column of the report and the
-reference marks on the figures. Never a target: the model computes its own values.
+reference marks on the figures (the thesis's figure numbers sit on each experiment). Never
+a target: the model computes its own values.
 
 The values are transcribed from the thesis (Jilani 1974) as distilled in the project's
 specification (``thesis-results.md``, ``experiments.md``); the figure numbers are the
@@ -11,7 +12,7 @@ from __future__ import annotations
 __all__ = ["RIG_BANDWIDTH_HZ", "RIG_PHASE90_HZ", "RIG_ROLLOFF_DB_PER_DECADE",
            "ANALYSIS_BANDWIDTH_HZ", "ANALYSIS_PHASE90_HZ", "ANALYSIS_ROLLOFF_DB_PER_DECADE",
            "THESIS_BANDWIDTH_ERROR_PCT", "COLLISION_FF_PEAK_LB", "COLLISION_FF_STEADY_LB",
-           "LOAD_50LB_RATE_RAD_S", "RIG_UPDATE_HZ", "FIGURES"]
+           "LOAD_50LB_RATE_RAD_S", "RIG_UPDATE_HZ"]
 
 #: The rig's closed-loop frequency response, measured with an oscilloscope (3.4).
 RIG_BANDWIDTH_HZ = 5.2
@@ -34,20 +35,3 @@ LOAD_50LB_RATE_RAD_S = 0.39
 
 #: The update rate of every rig run (4.3).
 RIG_UPDATE_HZ = 2000.0
-
-#: Experiment name -> the thesis's figure numbers its figures re-create, in figure order
-#: (None: a figure of the model's own, beyond the thesis).
-FIGURES: dict[str, tuple[str | None, ...]] = {
-    "gross-design": ("Fig 3-6", "Fig 3-8"),
-    "gross-step": ("Fig 3-10",),
-    "gross-frequency": ("Figs 3-11, 3-12",),
-    "contact-poles": ("Fig 4-4", "Fig 4-5"),
-    "collision-passive": ("Fig 4-7",),
-    "collision-accommodation": ("Fig 4-8",),
-    "load-steady": ("Fig 4-9",),
-    "worn-collision": ("Fig 4-10",),
-    "worn-load": ("Fig 4-11",),
-    "rig-collision": ("Figs 4-12 to 4-20",),
-    "limit-cycle-map": ("Figs 4-12 to 4-20",),
-    "rig-load": ("Figs 4-21, 4-22",),
-}

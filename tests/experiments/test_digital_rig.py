@@ -51,7 +51,6 @@ from hydroservo.errors import ParameterError, SettingError
 from hydroservo.experiments import get, run_experiment
 from hydroservo.experiments.digital_rig import RATE_SETTING_MAX, interface_notes
 from hydroservo.model.loops import fg_loop_open
-from hydroservo.plots.digital import FIGURES
 
 WORN = load_parameters("worn")
 HZ = WORN.update_hz
@@ -448,6 +447,6 @@ def test_figures_draw_from_the_saved_metrics_and_traces(name, sets):
     null), the traces and the parameters."""
     r = run_experiment(name, None, sets)
     saved = json.loads(json.dumps(r.summary()))
-    figs = FIGURES[name](SimpleNamespace(metrics=saved["metrics"], traces=r.traces,
-                                         parameters=saved["parameters"]))
+    figs = get(name).figures(SimpleNamespace(metrics=saved["metrics"], traces=r.traces,
+                                             parameters=saved["parameters"]))
     assert len(figs) == max(1, len(r.traces)) and all(f.axes for f in figs)

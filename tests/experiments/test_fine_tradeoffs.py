@@ -14,13 +14,12 @@ from hydroservo.analysis.response import time_to_reach
 from hydroservo.analysis.statics import static_contact_stiffness
 from hydroservo.catalog import NOMINAL
 from hydroservo.errors import SettingError
-from hydroservo.experiments import ExperimentResult, get, run_experiment
-from hydroservo.experiments.fine_motion import FINE_TRACE, fine_trace
+from hydroservo.experiments import ExperimentResult, figures_for, get, run_experiment
+from hydroservo.experiments.settings import FINE_TRACE, fine_trace
 from hydroservo.experiments.fine_tradeoffs import parse_kc_values
 from hydroservo.experiments.settings import approach_scenario
 from hydroservo.files import to_jsonable
 from hydroservo.model.loops import servo_loop
-from hydroservo.plots.figures import figures_for
 from hydroservo.sim import scenarios
 from hydroservo.sim.simulate import simulate
 

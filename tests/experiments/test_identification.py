@@ -12,8 +12,7 @@ from hydroservo.analysis import hydraulic_id as hid
 from hydroservo.analysis import identify as idf
 from hydroservo.catalog import NOMINAL
 from hydroservo.errors import ParameterError, SettingError
-from hydroservo.experiments import run_experiment
-from hydroservo.plots.figures import captions_for, figures_for
+from hydroservo.experiments import captions_for, figures_for, run_experiment
 
 #: A plant other than the built-in sets, for the impulse test's round trip.
 OTHER = {"zH": "0.62", "KS": "3.7", "C": "6.5e-5"}

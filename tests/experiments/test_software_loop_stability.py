@@ -9,8 +9,7 @@ import numpy as np
 import pytest
 
 from hydroservo.errors import SettingError
-from hydroservo.experiments import ExperimentResult, run_experiment
-from hydroservo.plots.figures import captions_for, figures_for
+from hydroservo.experiments import ExperimentResult, captions_for, figures_for, run_experiment
 
 
 @pytest.fixture(scope="module")

@@ -1,34 +1,40 @@
 """The experiments of the thesis, run by name.
 
-Importing this package imports the registry API (:mod:`.registry`) and the modules that
-declare the experiments; each registers its experiments at import, in the order of
+Each module below declares its experiments as :class:`~.registry.Experiment` objects,
+one declaration each (name, settings, run, table layout, figures and captions, rows of the
+thesis comparison); importing this package registers them, in the order of
 ``hydroservo list`` and of the report.
 
 Examples
 --------
->>> from hydroservo.experiments import experiments, run_experiment
->>> [e.name for e in experiments()][:2]
-['gross-design', 'gross-step']
+>>> from hydroservo.experiments import experiments
+>>> names = [e.name for e in experiments()]
+>>> len(names) == len(set(names)) > 20
+True
 """
 
 from __future__ import annotations
 
-# The order of registration is the order of `hydroservo list` and of the report.
-# isort: off
-from . import gross_motion, gross_strategies  # noqa: F401
-from . import fine_motion, fine_tradeoffs  # noqa: F401
-from . import digital_rig  # noqa: F401
-from . import nonlinear  # noqa: F401
-from . import fault_campaign, software_loops  # noqa: F401
-from . import identification  # noqa: F401
-# isort: on
+from . import (
+    digital_rig,
+    fault_campaign,
+    fine_motion,
+    fine_tradeoffs,
+    gross_motion,
+    gross_strategies,
+    identification,
+    nonlinear,
+    software_loops,
+)
 from .registry import (
     OVERRIDDEN_PARAMETERS,
     SETTING_KINDS,
     Experiment,
     ExperimentResult,
     Setting,
+    captions_for,
     experiments,
+    figures_for,
     get,
     parameter_keys,
     register,
@@ -41,5 +47,12 @@ from .registry import (
 __all__ = [
     "OVERRIDDEN_PARAMETERS", "SETTING_KINDS", "Experiment", "ExperimentResult", "Setting",
     "experiments", "get", "parameter_keys", "register", "resolve_settings", "run_experiment",
-    "scalar_metrics", "unregister",
+    "scalar_metrics", "unregister", "figures_for", "captions_for",
 ]
+
+# The order of registration is the order of `hydroservo list` and of the report.
+for _module in (gross_motion, gross_strategies, fine_motion, fine_tradeoffs, digital_rig,
+                nonlinear, fault_campaign, software_loops, identification):
+    for _experiment in _module.EXPERIMENTS:
+        register(_experiment)
+del _module, _experiment

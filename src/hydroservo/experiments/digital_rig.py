@@ -34,14 +34,18 @@ from ..computer.scaling import CALIBRATION_RATE_PER_COUNT, CALIBRATION_RUNS, LIM
 from ..design import rules
 from ..errors import SimulationDivergedError, UnstableDesignError
 from ..params import ParameterSet
+from ..plots import digital as digital_plots
 from ..progress import track
+from ..thesis import RIG_UPDATE_HZ
+from .evidence import Comparison, Results, fact_row, info_row, not_run_row, number_row
+from .layout import Matrix, TableLayout
 from .registry import (
+    Experiment,
     ExperimentResult,
     Setting,
     get,
     metric_columns,
     overridden,
-    register,
     resolve_columns,
 )
 from .settings import UPDATE_RATES, number_list
@@ -107,7 +111,7 @@ def _collision_arrays(params, cases: Sequence[Mapping]) -> CollisionArrays:
     """The cases of a ``rig-collision`` sweep chunk (``--set`` dicts) as arrays: settings
     parsed once per distinct value, one parameter set per distinct combination of
     overrides, the barrier plan of :func:`_placement_plan` per case."""
-    exp = get("rig-collision")
+    exp = get(RIG_COLLISION.name)
     base = load_parameters(exp.default_params if params is None else params)
     resolved = resolve_columns(exp, cases)
     sets = tuple(overridden(base, o) if o else base for o in resolved.parameter_overrides)
@@ -137,7 +141,7 @@ def collision_batch(params, cases: Sequence[Mapping]) -> dict[str, np.ndarray]:
     dict of str to np.ndarray
         One column per metric, one entry a case (a columnar chunk of
         :func:`hydroservo.sweep.run_sweep`): per case the scalar metrics
-        ``run_experiment("rig-collision", params, case)`` gives, and only ``error`` for a
+        ``run_experiment(RIG_COLLISION.name, params, case)`` gives, and only ``error`` for a
         case whose loop is unstable or whose run diverged (as a per-case sweep records
         it: ``run_experiment`` refuses both); a column that some cases lack is masked
         there (``numpy.ma``).
@@ -209,13 +213,13 @@ def run_rig_collision(p: ParameterSet, settings: dict) -> ExperimentResult:
         "count(s) in use).")
     notes += interface_notes(iface.replace(force_shift=m["fg_shift"]), p,
                              barrier_rad=m["barrier_rad"])
-    return ExperimentResult("rig-collision", metrics=m,
+    return ExperimentResult(metrics=m,
                             traces={"collision": case["trace"]} if case["trace"] else {},
                             notes=notes)
 
 
-register(
-    name="rig-collision",
+RIG_COLLISION = Experiment(
+    name="rig-collision", run=run_rig_collision,
     nullable_metrics=("limit_cycle_period_s",),
     description="Barrier collision with FEEL in the loop (worn-seal gains, 2000 updates/s), "
                 "over barrier placements within a D/A step: can it limit-cycle, against the "
@@ -235,7 +239,11 @@ register(
     ),
     default_params="worn-calibrated", group=GROUP, batch=collision_batch,
     validate_batch=_validate_collision_cases,
-)(run_rig_collision)
+    figures=digital_plots.plot_rig,
+    captions=(
+        "Collision on the digital rig, FEEL in the loop at 2000 updates/s ({trace}): "
+        "force, command and arm angle.",),
+    thesis_figures=("Figs 4-12 to 4-20",))
 
 
 # ------------------------------------------------------------------ rig-load
@@ -262,12 +270,12 @@ def run_rig_load(p: ParameterSet, settings: dict) -> ExperimentResult:
         notes.append(f"The command reached LIMITC at {r.rate_read_until_s:.3g} s; the rate is "
                      "read before.")
     notes += interface_notes(r.interface, p)
-    return ExperimentResult("rig-load", metrics=m, traces={"load": r.simulation.trace(RIG_TRACE)},
+    return ExperimentResult(metrics=m, traces={"load": r.simulation.trace(RIG_TRACE)},
                             notes=notes)
 
 
-register(
-    name="rig-load",
+RIG_LOAD = Experiment(
+    name="rig-load", run=run_rig_load,
     description="Constant load on the sensor in free space with FEEL in the loop: the rate",
     settings=(
         Setting("load_lb", 10.0, "lbf", "constant load on the sensor", low=-140.0, high=140.0),
@@ -276,7 +284,10 @@ register(
         SEED,
     ),
     default_params="worn-calibrated", group=GROUP,
-)(run_rig_load)
+    figures=digital_plots.plot_rig,
+    captions=(
+        "A steady load on the digital rig ({trace}): the rate the arm moves at.",),
+    thesis_figures=("Figs 4-21, 4-22",))
 
 
 # ------------------------------------------------------------------ limit-cycle map
@@ -328,11 +339,57 @@ def run_limit_cycle_map(p: ParameterSet, settings: dict) -> ExperimentResult:
         f"loop is stable above zH {m['zH_contact_stability_limit']:.3g} (this set: "
         f"{p.zH:.4g}).",
     ]
-    return ExperimentResult("limit-cycle-map", metrics=m, notes=notes)
+    return ExperimentResult(metrics=m, notes=notes)
 
 
-register(
-    name="limit-cycle-map",
+# ------------------------------------------------------------------ rows of the summary
+
+def _thesis_rows_rig(lc: ExperimentResult | None, results: Results) -> list[Comparison]:
+    rows = []
+    if lc is not None:
+        cal = lc.metrics["calibration"]
+        n_rule = sum(c["rule"] == c["observed"] for c in cal)
+        rows.append(fact_row("rig: limit cycle on contact: the 2-LSB rule against runs A-E",
+                             f"rule holds on {len(cal)} runs", f"holds on {n_rule} of {len(cal)}",
+                             n_rule == len(cal), "every run", LIMIT_CYCLE_MAP.name,
+                             "the rule with the inferred interface scaling"))
+        fitted = lc.parameters.get("name") == "worn-calibrated"
+        for c in cal:
+            word = {True: "limit cycle", False: "no limit cycle"}
+            rows.append(fact_row(
+                f"rig: limit-cycle runs: run {c['run']} (rate {c['rate']:g} rad/s, FG "
+                f"{c['FG']:g})", word[c["observed"]],
+                word[bool(c["simulated"])] + f" ({c['fraction'] * 100:.0f} % of placements)",
+                bool(c["simulated"]) == c["observed"], "same outcome", LIMIT_CYCLE_MAP.name,
+                "FEEL in the loop at 2000 updates/s, worn-seal gains"
+                + ("; zH fitted to these runs (worn-calibrated): consistency, not a "
+                   "prediction" if fitted else "")))
+    else:
+        rows.append(not_run_row("rig: limit-cycle runs", "calibration rows A-E", "",
+                                LIMIT_CYCLE_MAP.name))
+    rows.append(info_row("rig: a slight force pulse at contact", "a jolt of the barrier",
+                         "the model's barrier is rigid from the first contact", "not modelled",
+                         RIG_COLLISION.name, "the barrier's own compliance is not a parameter"))
+    load = results.get(RIG_LOAD.name)
+    if load is not None:
+        m = load.metrics
+        rows.append(info_row("rig: steady-state loading", "withheld",
+                             f"{abs(m['rate_rad_s']):.3g} rad/s under {m['load_lb']:g} lb "
+                             "(a prediction)", "withheld", RIG_LOAD.name,
+                             "the thesis's figures are withheld; the model predicts",
+                             unit="rad/s"))
+    digital = load or lc
+    update = digital.parameters.get("update_hz") if digital else None
+    if update is not None:
+        rows.append(number_row("update rate of all rig runs", RIG_UPDATE_HZ, update,
+                               "updates/s", 0.0, RIG_COLLISION.name, "the rig set's update rate",
+                               tol_words="equal"))
+    return rows
+
+
+
+LIMIT_CYCLE_MAP = Experiment(
+    name="limit-cycle-map", run=run_limit_cycle_map,
     nullable_metrics=("boundary_fg_per_rate", "calibration"),
     description="Grid of collisions over commanded rate and FG (FEEL in the loop): where the "
                 "arm limit-cycles, with the calibration runs A-E and the rule's boundary",
@@ -353,7 +410,15 @@ register(
         Setting("duration_s", 3.0, "s", "simulated time per run", low=0.1, high=60.0),
     ),
     default_params="worn-calibrated", group=GROUP,
-)(run_limit_cycle_map)
+    table=TableLayout(matrix=Matrix(("limit_cycle_fraction", "limit_cycle_amplitude_lb"),
+                                      "rates_rad_s", "fg_values")),
+    figures=digital_plots.plot_limit_cycle_map,
+    captions=(
+        "Limit cycles against commanded rate and FG, FEEL in the loop; the 2-LSB rule "
+        "dashed; the thesis's calibration runs A-E marked (X: limit cycle observed on "
+        "the rig).",),
+    thesis_figures=("Figs 4-12 to 4-20",),
+    thesis_rows=_thesis_rows_rig)
 
 
 # ------------------------------------------------------------------ update-rate stability
@@ -392,11 +457,11 @@ def run_update_rate_stability(p: ParameterSet, settings: dict) -> ExperimentResu
         + f". A digital limit equal to fg_max = {settings['fg_max']:g} means stable up to "
         "the top of the scan; NaN, unstable at its bottom.",
     ]
-    return ExperimentResult("update-rate-stability", metrics=m, notes=notes)
+    return ExperimentResult(metrics=m, notes=notes)
 
 
-register(
-    name="update-rate-stability",
+UPDATE_RATE_STABILITY = Experiment(
+    name="update-rate-stability", run=run_update_rate_stability,
     description="Largest stable FG against computer update rate: continuous lag model and "
                 "digital simulation",
     settings=(
@@ -409,4 +474,12 @@ register(
         Setting("duration_s", 1.0, "s", "simulated time per run", low=0.05, high=20.0),
     ),
     default_params="worn-calibrated", group=GROUP,
-)(run_update_rate_stability)
+    table=TableLayout(index="update_rates_hz"),
+    figures=digital_plots.plot_update_rate_stability,
+    captions=(
+        "The largest stable FG against the computer's update rate: continuous, "
+        "sampled-data and digital models.",))
+
+
+#: This module's experiments, in the order of ``hydroservo list`` and of the report.
+EXPERIMENTS = (RIG_COLLISION, RIG_LOAD, LIMIT_CYCLE_MAP, UPDATE_RATE_STABILITY)

@@ -10,8 +10,10 @@ from __future__ import annotations
 from ..analysis.faults import run_fault_campaign
 from ..errors import SettingError
 from ..params import ParameterSet
+from ..plots import faults as fault_plots
 from ..sim.campaign import CampaignSetup, campaign_protection
-from .registry import ExperimentResult, Setting, register
+from .layout import Records, TableLayout
+from .registry import Experiment, ExperimentResult, Setting
 
 GROUP = "digital computer"
 
@@ -81,7 +83,7 @@ def run_fault_campaign_experiment(p: ParameterSet, settings: dict) -> Experiment
             trace["protected_force_lb"] = traces[mate]["force_lb"]
             dangerous[name] = trace
     notes = _notes(p, setup, m, protected, bare)
-    return ExperimentResult("fault-campaign", metrics=m, traces=dangerous, notes=notes)
+    return ExperimentResult(metrics=m, traces=dangerous, notes=notes)
 
 
 def _notes(p, setup, m, protected, bare) -> list[str]:
@@ -113,8 +115,8 @@ def _notes(p, setup, m, protected, bare) -> list[str]:
     ]
 
 
-register(
-    name="fault-campaign",
+FAULT_CAMPAIGN = Experiment(
+    name="fault-campaign", run=run_fault_campaign_experiment,
     description="Each fault (stall, dropped updates, A/D, wire, noise, D/A, valve, supply, "
                 "barrier) in contact and in free motion, with and without protection",
     settings=(
@@ -128,4 +130,18 @@ register(
     ),
     nullable_metrics=("rows",),  # a row's time_to_safe_s is null when never safe
     group=GROUP,
-)(run_fault_campaign_experiment)
+    table=TableLayout(records={"rows": Records(
+        by=("situation", "pressure_limit"), keys=("fault", "protected"),
+        labels={"situation": {"contact": "in contact", "free motion": "in free motion"},
+                "pressure_limit": {True: "with the {pressure_limit_psi} psi pressure limit",
+                                   False: "without a pressure limit"}},
+        headings={"peak_pressure_psi": ("peak |dP|", "psi")},
+        wrap=("final_state",))}),
+    figures=fault_plots.plot_dangerous_faults,
+    captions=(
+        "A fault that ends unsafe without protection ({trace}): contact force "
+        "unprotected and protected, with the sensor's rating and the force limit; the "
+        "unprotected run's rate and valve current.",))
+
+#: This module's experiments, in the order of ``hydroservo list`` and of the report.
+EXPERIMENTS = (FAULT_CAMPAIGN,)

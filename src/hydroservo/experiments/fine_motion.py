@@ -18,20 +18,33 @@ from ..errors import SettingError, VacuousResultError
 from ..model.control_laws import FORCE_LAWS
 from ..model.loops import servo_loop
 from ..params import ParameterSet
-from ..sim.simulate import Simulation, simulate
-from .registry import OVERRIDDEN_PARAMETERS, ExperimentResult, register
-from .settings import approach_scenario, fine_settings, force_law_from, pairs
+from ..plots import fine as fine_plots
+from ..sim.simulate import simulate
+from ..thesis import COLLISION_FF_PEAK_LB, COLLISION_FF_STEADY_LB, LOAD_50LB_RATE_RAD_S
+from .evidence import (
+    COMPUTED_TOL_PCT,
+    READ_TOL_PCT,
+    Comparison,
+    Results,
+    fact_row,
+    info_row,
+    not_run_rows,
+    number_row,
+    pole_row,
+)
+from .fine_tradeoffs import COLLISION_SAFETY, FG1_TRADEOFF
+from .layout import Pivot, TableLayout
+from .registry import OVERRIDDEN_PARAMETERS, Experiment, ExperimentResult
+from .settings import (
+    approach_scenario,
+    fine_settings,
+    fine_trace,
+    force_law_from,
+    pairs,
+)
 
 GROUP = "fine motion"
 
-#: The columns of a fine-motion trace and the signals they hold.
-FINE_TRACE = {"th_rad": "th", "thc_rad": "thc", "th_dot_rad_s": "th_dot", "force_lb": "F",
-              "dP_psi": "dP", "i_mA": "i", "contact": "contact"}
-
-
-def fine_trace(sim: Simulation) -> dict[str, np.ndarray]:
-    """The time trace a fine-motion experiment stores: position, command, rate, force..."""
-    return sim.trace(FINE_TRACE)
 
 
 def run_contact_poles(p: ParameterSet, settings: dict) -> ExperimentResult:
@@ -46,7 +59,6 @@ def run_contact_poles(p: ParameterSet, settings: dict) -> ExperimentResult:
     fg1 = rules.direct_force_gain(p)
     fg = rules.computer_force_gain(p)
     return ExperimentResult(
-        "contact-poles",
         metrics={"poles": pairs(poles7), "contact_resonance_rad_s": float(abs(resonance)),
                  "contact_resonance_hz": float(abs(resonance) / (2 * math.pi)),
                  "contact_damping": float(-resonance.real / abs(resonance)),
@@ -73,9 +85,6 @@ def run_contact_poles(p: ParameterSet, settings: dict) -> ExperimentResult:
     )
 
 
-register(name="contact-poles",
-         description="Poles with the sensor on a rigid barrier; root loci against FG1 and FG",
-         group=GROUP)(run_contact_poles)
 
 
 # ------------------------------------------------------------------ collisions
@@ -96,13 +105,14 @@ def run_collision_passive(p: ParameterSet, settings: dict) -> ExperimentResult:
     """Collision with FG = FG1 = 0, with the pressure limit and without it."""
     given = {"FG", "FG1"} & set(settings.get(OVERRIDDEN_PARAMETERS, ()))
     if given:
-        raise SettingError(f"collision-passive runs without force feedback (FG = FG1 = 0): "
+        raise SettingError(f"{COLLISION_PASSIVE.name} runs without force feedback "
+                           "(FG = FG1 = 0): "
                            f"drop --set {', '.join(sorted(given))}, or run "
-                           "collision-accommodation")
+                           f"{COLLISION_ACCOMMODATION.name}")
     q = p.replace(FG=0.0, FG1=0.0)
     sim = simulate(approach_scenario(q, settings))
     m = response.contact_metrics(sim)
-    require_contact("collision-passive", m, settings)
+    require_contact(COLLISION_PASSIVE.name, m, settings)
     unlimited = response.contact_metrics(simulate(approach_scenario(
         q.replace(pressure_limit_psi=None), settings)))
     limit = q.pressure_limit_psi
@@ -114,7 +124,7 @@ def run_collision_passive(p: ParameterSet, settings: dict) -> ExperimentResult:
                      f"{m['peak_force_lb']:.4g} lbf (R F = D dP gives "
                      f"{limit * p.D / p.R:.4g} lbf); without it, as in the thesis's run, it "
                      f"reaches {unlimited['peak_force_lb']:.4g} lbf in the same time.")
-    return ExperimentResult("collision-passive", parameters=q.to_dict(), metrics=m,
+    return ExperimentResult(parameters=q.to_dict(), metrics=m,
                             traces={"collision": fine_trace(sim)}, notes=notes)
 
 
@@ -123,13 +133,13 @@ def run_collision_accommodation(p: ParameterSet, settings: dict) -> ExperimentRe
     law = force_law_from(settings)
     sim = simulate(approach_scenario(p, settings, law))
     m = response.contact_metrics(sim)
-    require_contact("collision-accommodation", m, settings)
+    require_contact(COLLISION_ACCOMMODATION.name, m, settings)
     m["ringing_hz"] = response.ringing_hz(sim.t, sim.output("F"), m["contact_time_s"])
     # At rest in contact the computer's integrator stops: rate = FG phi(F - F_set).
     m["steady_force_lb"] = statics.static_force(p, settings["rate"],
                                                 settings["force_setpoint_lb"], law)
     return ExperimentResult(
-        "collision-accommodation", metrics=m, traces={"collision": fine_trace(sim)},
+        metrics=m, traces={"collision": fine_trace(sim)},
         notes=[f"FG = {p.FG:g}, FG1 = {p.FG1:g}, {law.kind} law: at rest in contact "
                f"rate = FG phi(F - F_set), so the steady force is {m['steady_force_lb']:.4g} "
                "lbf (rate/FG for the linear law)."])
@@ -151,7 +161,7 @@ def run_load_steady(p: ParameterSet, settings: dict) -> ExperimentResult:
     m = {"rate_rad_s": rate, "expected_rate_rad_s": -p.FG * settings["load_lb"],
          **{k: v for k, v in released.items() if k != "rate_rad_s"}}
     return ExperimentResult(
-        "load-steady", metrics=m, traces={"load": fine_trace(sim)},
+        metrics=m, traces={"load": fine_trace(sim)},
         notes=[f"A {settings['load_lb']:g} lbf load drives the arm away at "
                f"{abs(rate):.4g} rad/s, against FG x load = {p.FG * settings['load_lb']:.4g} "
                "rad/s (damper-like accommodation).",
@@ -175,7 +185,7 @@ def run_touch(p: ParameterSet, settings: dict) -> ExperimentResult:
         metrics.update({f"{name}{suffix}": value for name, value in ends.items()})
         traces[kind] = fine_trace(sim)
     return ExperimentResult(
-        "touch", metrics=metrics, traces=traces,
+        metrics=metrics, traces=traces,
         notes=["Touch with a commanded force: with thc_rate = 0 the setpoint alone drives the "
                "approach (rate FG phi(F_set)) and the integrator settles where F = F_set.",
                "Local gains at the setpoint: linear 1, square 2|e|/ref (0 at e = 0: slow "
@@ -184,35 +194,232 @@ def run_touch(p: ParameterSet, settings: dict) -> ExperimentResult:
 
 
 _COLLISION = fine_settings(rate=0.25, barrier=0.05)
-register(name="collision-passive",
-         description="Collision at 0.25 rad/s with no force feedback, with and without the "
-                     "set's pressure limit (pressure_limit_psi)", settings=_COLLISION,
-         group=GROUP)(run_collision_passive)
-register(name="collision-accommodation",
-         nullable_metrics=("ringing_hz",),
-         description="Collision at 0.25 rad/s with force feedback FG and FG1 (active "
-                     "accommodation)", settings=_COLLISION,
-         group=GROUP)(run_collision_accommodation)
-register(name="load-steady",
-         nullable_metrics=("contact_time_s", "ringing_hz"),
-         description="Constant 50 lbf load on the sensor at rest in free space, then released",
-         settings=fine_settings(rate=0.0, barrier=None, load=50.0, load_on=0.05,
-                                load_off=0.35),
-         group=GROUP)(run_load_steady)
-register(name="worn-collision",
-         nullable_metrics=("ringing_hz",),
-         description="Collision at 0.0324 rad/s with the worn-seal parameter set",
-         settings=fine_settings(rate=0.0324, barrier=0.005, duration=3.0, dt=5e-4),
-         default_params="worn", group=GROUP)(run_collision_accommodation)
-register(name="worn-load",
-         nullable_metrics=("contact_time_s", "ringing_hz"),
-         description="Constant 50 lbf load on the sensor with the worn-seal parameter set",
-         settings=fine_settings(rate=0.0, barrier=None, load=50.0, load_on=0.05,
-                                load_off=1.05, duration=1.5, dt=5e-4),
-         default_params="worn",
-         group=GROUP)(run_load_steady)
-register(name="touch",
-         nullable_metrics=("ringing_hz",),
-         description="Approach and hold a commanded force, linear / square / sqrt force laws",
-         settings=fine_settings(rate=0.0, barrier=0.02, duration=1.0, setpoint=10.0,
-                                law="all"), group=GROUP)(run_touch)
+
+# ------------------------------------------------------------------ rows of the summary
+
+def _thesis_rows_contact(r: ExperimentResult | None, results: Results) -> list[Comparison]:
+    if r is None:
+        return not_run_rows(CONTACT_POLES.name, [("poles in contact (7 states, FG1 = 0)",
+                                                  "rad/s")])
+    fg1 = results.get(FG1_TRADEOFF.name)
+    fg1_limit = fg1.metrics.get("FG1_stability_limit") if fg1 else None
+    m, s = r.metrics, r.experiment
+    poles, p = m["poles"], r.parameters
+    fg1_arith = ""
+    if fg1_limit:
+        fg1_arith = (f"the FG1 locus crosses into the right half-plane at {fg1_limit:.4g} "
+                     f"mA/lb: the thesis's 0.00167 leaves a gain margin of "
+                     f"{20 * math.log10(fg1_limit / 0.00167):.3g} dB, the rule's "
+                     f"{m['FG1_rule']:.3g} one of "
+                     f"{20 * math.log10(fg1_limit / m['FG1_rule']):.3g} dB")
+    return [
+        pole_row("poles in contact (7 states, FG1 = 0): lag of the lead/lag", complex(-704.0, 0),
+                 poles, COMPUTED_TOL_PCT, s),
+        pole_row("poles in contact (7 states, FG1 = 0): servovalve",
+                 complex(-292.0, 418.4), poles, COMPUTED_TOL_PCT, s),
+        pole_row("poles in contact (7 states, FG1 = 0): hydraulics",
+                 complex(-18.4, 192.7), poles, COMPUTED_TOL_PCT, s),
+        pole_row("poles in contact (7 states, FG1 = 0): lag of the rate filter",
+                 complex(-292.7, 0), poles, COMPUTED_TOL_PCT, s),
+        pole_row("poles in contact (7 states, FG1 = 0): lead of the rate lead/lag",
+                 complex(-40.27, 0), poles, COMPUTED_TOL_PCT, s),
+        number_row("contact natural frequency", 193.58, m["contact_resonance_rad_s"], "rad/s",
+                   COMPUTED_TOL_PCT, s, "the hydraulic pair in contact"),
+        fact_row("contact natural frequency: damping", "very low damping",
+                 f"ζ = {m['contact_damping']:.3g}", m["contact_damping"] < 0.2, "ζ < 0.2", s,
+                 "the sensor's stiffness makes a lightly damped contact resonance"),
+        number_row("FG1 (root locus, Fig 4-4, order 7)", p.get("FG1", 0.00167) or 0.00167,
+                   m["FG1_rule"], "mA/lb", READ_TOL_PCT, s,
+                   "the model's rule: a 10 dB gain margin; the thesis chose \"very low\" by eye",
+                   fg1_arith),
+        number_row("FG (root locus, Fig 4-5, order 9)", 0.0099, m["FG_rule"], "rad/(s lb)",
+                   READ_TOL_PCT, s, "the model's rule: a 10 dB gain margin; the thesis's FG "
+                   "keeps more"),
+    ]
+
+
+def _thesis_rows_passive(r: ExperimentResult | None, results: Results) -> list[Comparison]:
+    if r is None:
+        return not_run_rows(COLLISION_PASSIVE.name, [
+            ("collision, no force feedback, 0.25 rad/s, KC 48165.37 lb/rad", "lb")])
+    contact = results.get(CONTACT_POLES.name)
+    resonance_hz = contact.metrics["contact_resonance_hz"] if contact else None
+    safety = results.get(COLLISION_SAFETY.name)
+    safety_lb = safety.metrics.get("safety_load_lb") if safety else None
+    m, s = r.metrics, r.experiment
+    q = "collision, no force feedback, 0.25 rad/s, KC 48165.37 lb/rad"
+    unlimited, limited = m["peak_force_unlimited_lb"], m["peak_force_lb"]
+    p = r.parameters
+    limit = p.get("pressure_limit_psi") or 1200.0
+    f_lim = (p["D"] * limit / p["R"]) if "D" in p and "R" in p else math.nan
+    arith = (f"the thesis's run forgot the {limit:.0f} psi limit: R F = D ΔP caps the "
+             f"static force at D × {limit:.0f} psi / R = {f_lim:.3g} lb; without the limit "
+             f"the model reaches {unlimited:.4g} lb by 0.5 s, with it {limited:.4g} lb")
+    rows = [Comparison(f"{q}: force keeps building (pressure limit forgotten)",
+                       "keeps building", f"{unlimited:.4g} lb at 0.5 s without the limit; "
+                       f"{limited:.4g} lb with it", "", None,
+                       "agrees" if unlimited > limited else "differs",
+                       "grows past the pressure-limited force",
+                       "the thesis's run had no pressure limit; the model runs both", s,
+                       arith)]
+    if resonance_hz is not None:
+        rows.append(number_row(f"{q}: about 30 Hz ringing of the sensor", 30.0, resonance_hz,
+                               "Hz", 10.0, CONTACT_POLES.name, "the contact resonance of the "
+                               "7-state loop", tol_words="±10 % (\"about\")"))
+    if safety_lb is not None:
+        rows.append(fact_row(f"{q}: contact forces within the sensor's safe limits",
+                             "within safe limits", f"peak {unlimited:.4g} lb against "
+                             f"{safety_lb:.4g} lb", unlimited < safety_lb,
+                             "peak below full scale × factor of safety", s,
+                             "the sensor's safety load from the parameter set"))
+    return rows
+
+
+def _thesis_rows_accommodation(r: ExperimentResult | None, results: Results
+                               ) -> list[Comparison]:
+    if r is None:
+        return not_run_rows(COLLISION_ACCOMMODATION.name, [
+            ("collision with force feedback, barrier 0.05 rad, 0.25 rad/s", "lb")])
+    m, s, p = r.metrics, r.experiment, r.parameters
+    q = "collision with force feedback, barrier 0.05 rad, 0.25 rad/s"
+    rate, fg = r.settings.get("rate", 0.25), p.get("FG", 0.0099)
+    law = rate / fg
+    return [
+        number_row(f"{q}: peak", COLLISION_FF_PEAK_LB, m["peak_force_lb"], "lb",
+                   READ_TOL_PCT, s, "the first impact, before the integrator backs off"),
+        number_row(f"{q}: steady", COLLISION_FF_STEADY_LB, m["final_force_lb"], "lb",
+                   READ_TOL_PCT, s, "the integrator rests where FG × F = rate",
+                   f"the law rests at F = rate/FG = {rate:g}/{fg:g} = {law:.4g} lb; the thesis's "
+                   f"{COLLISION_FF_STEADY_LB:g} lb is "
+                   f"{(law - COLLISION_FF_STEADY_LB) / law * 100:.2g} % below its own "
+                   "law"),
+        fact_row(f"{q}: high-frequency ringing", "high-frequency ringing",
+                 f"{m['ringing_hz']:.3g} Hz" if m.get("ringing_hz") else "none",
+                 bool(m.get("ringing_hz")), "ringing present", s, "the contact resonance"),
+    ]
+
+
+def _thesis_rows_load(r: ExperimentResult | None, results: Results) -> list[Comparison]:
+    if r is None:
+        return not_run_rows(LOAD_STEADY.name, [("50 lb load on the sensor, arm at rest",
+                                                "rad/s")])
+    m, s, p = r.metrics, r.experiment, r.parameters
+    q = "50 lb load on the sensor, arm at rest"
+    fg = p.get("FG", 0.0099)
+    law = abs(m["expected_rate_rad_s"])
+    travel = abs(m["position_at_release_rad"])
+    drift = abs(m["drift_after_release_rad"])
+    return [
+        number_row(f"{q}: moves away at constant rate", LOAD_50LB_RATE_RAD_S,
+                   abs(m["rate_rad_s"]), "rad/s", READ_TOL_PCT, s,
+                   "the damper law gives FG × F; the thesis's 0.39 is below it",
+                   f"FG × F = {fg:g} × 50 lb = {law:.3g} rad/s; the thesis's 0.39 rad/s is "
+                   f"{(law - 0.39) / law * 100:.2g} % below its own law"),
+        fact_row(f"{q}: stays where it is when the load is removed", "stays",
+                 f"drifts {drift:.2g} rad ({drift / travel * 100:.2g} % of its {travel:.3g} rad "
+                 "travel)", drift < 0.1 * travel, "drift < 10 % of the travel", s,
+                 "the leakage droop of the position loop moves it a little"),
+    ]
+
+
+def _thesis_rows_worn(coll: ExperimentResult | None, results: Results) -> list[Comparison]:
+    rows = []
+    p = coll.parameters if coll else {}
+    q = "worn seal"
+    if p:
+        gains = ", ".join(f"{k} {p[k]:g}" for k in ("TG", "PG", "FG", "FG1", "KC"))
+        rows.append(fact_row(f"{q}: gains re-set", "TG 2.5, PG 30.1, FG 0.0024, FG1 0, KC 30000",
+                             gains, all(math.isclose(p[k], v) for k, v in
+                                     (("TG", 2.5), ("PG", 30.1), ("FG", 0.0024),
+                                      ("FG1", 0.0), ("KC", 30000.0))),
+                             "equal (an input)", WORN_COLLISION.name,
+                             "the worn set carries the thesis's gains as read"))
+        rows.append(number_row(f"{q}: the figures print zH 0.9", 0.9, p["zH"], "", READ_TOL_PCT,
+                               WORN_COLLISION.name, "with zH 0.9 the contact loop is unstable; "
+                               "the set takes the smallest zH with contact damping 0.05",
+                               "the worn-as-read set (zH 0.9) is refused as unstable in contact: "
+                               f"the model needs zH ≥ {p['zH']:.4g} for damping 0.05"))
+        m = coll.metrics
+        rows.append(info_row("worn-seal simulated collision", "curve only (Fig 4-10)",
+                             f"peak {m['peak_force_lb']:.4g} lb, final "
+                             f"{m['final_force_lb']:.4g} lb", "curve only", WORN_COLLISION.name,
+                             "the thesis gives the curve at 0.0324 rad/s"))
+    return rows or not_run_rows(WORN_COLLISION.name, [
+        ("worn seal", ""), ("worn-seal simulated collision", "lb")])
+
+
+
+# ------------------------------------------------------------------ the declarations
+
+CONTACT_POLES = Experiment(
+    name="contact-poles", run=run_contact_poles,
+    description="Poles with the sensor on a rigid barrier; root loci against FG1 and FG",
+    group=GROUP,
+    figures=fine_plots.plot_contact_poles,
+    captions=("Root locus against the direct force gain FG1, sensor in contact "
+         "(order 7): the rule's and the set's FG1 marked.",
+         "Root locus against the computer's force gain FG (order 9): the rule's "
+         "and the set's FG marked."),
+    thesis_figures=("Fig 4-4", "Fig 4-5"),
+    thesis_rows=_thesis_rows_contact)
+COLLISION_PASSIVE = Experiment(
+    name="collision-passive", run=run_collision_passive,
+    description="Collision at 0.25 rad/s with no force feedback, with and without the "
+                "set's pressure limit (pressure_limit_psi)", settings=_COLLISION,
+    group=GROUP, figures=fine_plots.plot_fine,
+    captions=("Collision without force feedback at 0.25 rad/s ({trace}): "
+              "position, rate, contact force and load pressure.",),
+    thesis_figures=("Fig 4-7",), thesis_rows=_thesis_rows_passive)
+COLLISION_ACCOMMODATION = Experiment(
+    name="collision-accommodation", run=run_collision_accommodation,
+    nullable_metrics=("ringing_hz",),
+    description="Collision at 0.25 rad/s with force feedback FG and FG1 (active "
+                "accommodation)", settings=_COLLISION,
+    group=GROUP, figures=fine_plots.plot_fine,
+    captions=("Collision with force feedback (FG 0.0099, FG1 0.00167), "
+              "barrier at 0.05 rad, 0.25 rad/s ({trace}).",),
+    thesis_figures=("Fig 4-8",), thesis_rows=_thesis_rows_accommodation)
+LOAD_STEADY = Experiment(
+    name="load-steady", run=run_load_steady,
+    nullable_metrics=("contact_time_s", "ringing_hz"),
+    description="Constant 50 lbf load on the sensor at rest in free space, then released",
+    settings=fine_settings(rate=0.0, barrier=None, load=50.0, load_on=0.05,
+                           load_off=0.35),
+    group=GROUP, figures=fine_plots.plot_fine,
+    captions=("A 50 lb load on the sensor, arm at rest in free space ({trace}): the "
+              "arm moves away at FG × F and stops when the load goes.",),
+    thesis_figures=("Fig 4-9",), thesis_rows=_thesis_rows_load)
+WORN_COLLISION = Experiment(
+    name="worn-collision", run=run_collision_accommodation,
+    nullable_metrics=("ringing_hz",),
+    description="Collision at 0.0324 rad/s with the worn-seal parameter set",
+    settings=fine_settings(rate=0.0324, barrier=0.005, duration=3.0, dt=5e-4),
+    default_params="worn", group=GROUP, figures=fine_plots.plot_fine,
+    captions=("Collision with the worn-seal set at 0.0324 rad/s ({trace}).",),
+    thesis_figures=("Fig 4-10",), thesis_rows=_thesis_rows_worn)
+WORN_LOAD = Experiment(
+    name="worn-load", run=run_load_steady,
+    nullable_metrics=("contact_time_s", "ringing_hz"),
+    description="Constant 50 lbf load on the sensor with the worn-seal parameter set",
+    settings=fine_settings(rate=0.0, barrier=None, load=50.0, load_on=0.05,
+                           load_off=1.05, duration=1.5, dt=5e-4),
+    default_params="worn",
+    group=GROUP, figures=fine_plots.plot_fine,
+    captions=("A steady load on the sensor with the worn-seal set ({trace}).",),
+    thesis_figures=("Fig 4-11",))
+TOUCH = Experiment(
+    name="touch", run=run_touch,
+    nullable_metrics=("ringing_hz",),
+    description="Approach and hold a commanded force, linear / square / sqrt force laws",
+    settings=fine_settings(rate=0.0, barrier=0.02, duration=1.0, setpoint=10.0,
+                           law="all"), group=GROUP,
+    table=TableLayout(pivot=Pivot("suffix", ("square", "sqrt"),
+                                  {"linear": "linear", "square": "square",
+                                   "sqrt": "square root"}, ("force law",),
+                                  bare="linear")),
+    figures=fine_plots.plot_fine,
+    captions=("Touching with a commanded force, the {trace} force law.",))
+
+#: This module's experiments, in the order of ``hydroservo list`` and of the report.
+EXPERIMENTS = (CONTACT_POLES, COLLISION_PASSIVE, COLLISION_ACCOMMODATION, LOAD_STEADY,
+               WORN_COLLISION, WORN_LOAD, TOUCH)

@@ -14,13 +14,16 @@ from ..analysis import contact
 from ..design import rules
 from ..errors import SettingError
 from ..params import ParameterSet
+from ..plots import fine as fine_plots
 from ..sim import scenarios
-from .fine_motion import FINE_TRACE, fine_trace
-from .registry import ExperimentResult, Setting, register
+from .layout import Pivot, TableLayout
+from .registry import Experiment, ExperimentResult, Setting
 from .settings import (
+    FINE_TRACE,
     approach_scenario,
     collision_barrier,
     fine_settings,
+    fine_trace,
     force_law_from,
     number_list,
 )
@@ -101,7 +104,7 @@ def run_sensor_stiffness(p: ParameterSet, settings: dict) -> ExperimentResult:
     ExperimentResult
     """
     kcs = parse_kc_values(settings["kc_lb_rad"], settings["n_kc"])
-    collision_barrier(settings, "sensor-stiffness")
+    collision_barrier(settings, SENSOR_STIFFNESS.name)
     collision = {**_collision_of(settings), "band": settings["settle_band"]}
     sweep = contact.kc_sweep(p, kcs, **collision)
     c = sweep.columns
@@ -139,7 +142,7 @@ def run_sensor_stiffness(p: ParameterSet, settings: dict) -> ExperimentResult:
         c["kc"], c["min_damping"])
     m["contact_mode_split_KC_lb_rad"] = sweep.split_kc
     notes = _stiffness_notes(p, settings, m, opt)
-    return ExperimentResult("sensor-stiffness", metrics=m, traces=traces, notes=notes)
+    return ExperimentResult(metrics=m, traces=traces, notes=notes)
 
 
 def _stiffness_notes(p: ParameterSet, settings: dict, m: dict,
@@ -188,8 +191,8 @@ def _stiffness_notes(p: ParameterSet, settings: dict, m: dict,
     return notes
 
 
-register(
-    name="sensor-stiffness",
+SENSOR_STIFFNESS = Experiment(
+    name="sensor-stiffness", run=run_sensor_stiffness,
     nullable_metrics=("contact_mode_*", "ringing_hz", "settling_time_s", "optimal_*",
                       "peak_force_lb", "final_force_lb", "iae_lb_s", "set_KC_*"),
     description="Sensor stiffness sweep: contact resonance and damping, collision forces, "
@@ -203,7 +206,12 @@ register(
                 low=1e-4, high=1.0),
     ),
     group=GROUP,
-)(run_sensor_stiffness)
+    table=TableLayout(index="kc_lb_rad"),
+    figures=fine_plots.plot_sensor_stiffness,
+    captions=(
+        "Contact damping and resonance against the sensor's stiffness KC.",
+        "Collision peak force and IAE against KC.",
+        "The collision: {trace}."))
 
 
 # ----------------------------------------------------------------------------- fg1-tradeoff
@@ -227,7 +235,7 @@ def run_fg1_tradeoff(p: ParameterSet, settings: dict) -> ExperimentResult:
     -------
     ExperimentResult
     """
-    collision_barrier(settings, "fg1-tradeoff")
+    collision_barrier(settings, FG1_TRADEOFF.name)
     rule = rules.direct_force_gain(p)
     top = settings["fg1_max_mA_lb"] if settings["fg1_max_mA_lb"] is not None else rule.value
     sweep = contact.fg1_sweep(p, top, settings["n_fg1"], **_collision_of(settings),
@@ -250,7 +258,7 @@ def run_fg1_tradeoff(p: ParameterSet, settings: dict) -> ExperimentResult:
         "thesis_steady_force_statement_holds": sweep.steady_force_higher_at_zero,
     }
     notes = _fg1_notes(p, settings, m, top, rule)
-    return ExperimentResult("fg1-tradeoff", metrics=m, traces=traces, notes=notes)
+    return ExperimentResult(metrics=m, traces=traces, notes=notes)
 
 
 def _fg1_notes(p: ParameterSet, settings: dict, m: dict, top: float,
@@ -293,8 +301,8 @@ def _fg1_notes(p: ParameterSet, settings: dict, m: dict, top: float,
     return notes
 
 
-register(
-    name="fg1-tradeoff",
+FG1_TRADEOFF = Experiment(
+    name="fg1-tradeoff", run=run_fg1_tradeoff,
     nullable_metrics=("ringing_hz", "contact_time_s"),
     description="Direct force gain FG1 from 0 to its gain-margin rule: contact damping "
                 "against collision peak and steady force",
@@ -306,7 +314,11 @@ register(
                 "the quasi-steady force", low=0.01, high=1.0),
     ),
     group=GROUP,
-)(run_fg1_tradeoff)
+    table=TableLayout(index="fg1_mA_lb"),
+    figures=fine_plots.plot_fg1_tradeoff,
+    captions=(
+        "Contact damping, peak force and steady force against FG1.",
+        "The collision at {trace}."))
 
 
 # ----------------------------------------------------------------------------- collision-safety
@@ -355,12 +367,12 @@ def run_collision_safety(p: ParameterSet, settings: dict) -> ExperimentResult:
                 m.update({f"{name}_{k}": v for k, v in run.metrics.items()})
                 traces[name] = run.trace
     notes = _safety_notes(p, settings, m, t_contact)
-    return ExperimentResult("collision-safety", metrics=m, traces=traces, notes=notes)
+    return ExperimentResult(metrics=m, traces=traces, notes=notes)
 
 
 def _failure_settings(p: ParameterSet, settings: dict) -> tuple[float, float, float, float]:
     """The barrier, failure time and pressure limit of collision-safety, checked; first contact."""
-    barrier = collision_barrier(settings, "collision-safety")
+    barrier = collision_barrier(settings, COLLISION_SAFETY.name)
     fail_s, dt, end = settings["fail_s"], settings["dt_s"], settings["duration_s"]
     if not dt <= fail_s <= end - dt:
         raise SettingError(
@@ -454,8 +466,8 @@ def _safety_notes(p: ParameterSet, settings: dict, m: dict, t_contact: float) ->
     return notes
 
 
-register(
-    name="collision-safety",
+COLLISION_SAFETY = Experiment(
+    name="collision-safety", run=run_collision_safety,
     nullable_metrics=("*_time_to_full_scale_s", "*_time_to_safety_load_s"),
     description="The computer fails in contact (command frozen, or force reading lost), "
                 "with and without the pressure limit and FG1: is the sensor safe?",
@@ -468,4 +480,15 @@ register(
                 "('none': the set's pressure_limit_psi)", kind="optional_float", low=0.0),
     ),
     group=GROUP,
-)(run_collision_safety)
+    table=TableLayout(pivot=Pivot("prefix", None, {
+        "frozen": "command frozen", "lost": "force reading lost",
+        "limit": "{relief_psi} psi", "nolimit": "none", "fg1": "on", "nofg1": "off"},
+        ("failure", "pressure limit", "FG1"), split=True,
+        verdict=("below_safety_load", "safe", "UNSAFE"))),
+    figures=fine_plots.plot_collision_safety,
+    captions=(
+        "Contact force when the computer fails during a collision: the command frozen "
+        "(top) and the force reading lost (bottom).",))
+
+#: This module's experiments, in the order of ``hydroservo list`` and of the report.
+EXPERIMENTS = (SENSOR_STIFFNESS, FG1_TRADEOFF, COLLISION_SAFETY)

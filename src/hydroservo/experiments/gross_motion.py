@@ -6,6 +6,8 @@ user gives them (``--set TG=0.5 --set PG=14.6``): then it evaluates those gains.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..analysis import poles as pl
@@ -16,9 +18,30 @@ from ..design import rules
 from ..errors import SettingError
 from ..model.loops import servo_loop
 from ..params import ParameterSet
+from ..plots import gross as gross_plots
 from ..sim import scenarios
 from ..sim.simulate import simulate
-from .registry import ExperimentResult, Setting, register
+from ..thesis import (
+    ANALYSIS_BANDWIDTH_HZ,
+    ANALYSIS_PHASE90_HZ,
+    ANALYSIS_ROLLOFF_DB_PER_DECADE,
+    RIG_BANDWIDTH_HZ,
+    RIG_PHASE90_HZ,
+    RIG_ROLLOFF_DB_PER_DECADE,
+    THESIS_BANDWIDTH_ERROR_PCT,
+)
+from .evidence import (
+    COMPUTED_TOL_PCT,
+    READ_TOL_PCT,
+    Comparison,
+    Results,
+    fact_row,
+    info_row,
+    not_run_rows,
+    number_row,
+    pole_row,
+)
+from .registry import Experiment, ExperimentResult, Setting
 from .settings import ZETA, designed, pairs
 
 GROUP = "gross motion"
@@ -41,7 +64,6 @@ def run_gross_design(p: ParameterSet, settings: dict) -> ExperimentResult:
                      f"{lo}-{hi}.")
     L_pos = g.PG.open_loop
     return ExperimentResult(
-        "gross-design",
         parameters=g.params.to_dict(),
         metrics={
             "TG": g.TG.value, "PG": g.PG.value,
@@ -93,7 +115,7 @@ def run_gross_step(p: ParameterSet, settings: dict) -> ExperimentResult:
                     "saturate, so its response would be slower than this one."]
                    if beyond else [])
     return ExperimentResult(
-        "gross-step", parameters=q.to_dict(),
+        parameters=q.to_dict(),
         metrics={"rise_time_s": m["rise_time_s"], "overshoot_pct": m["overshoot_pct"],
                  "settling_time_s": m["settling_time_s"], "final_value_rad": float(th[-1]),
                  "peak_time_s": m["peak_time_s"], "rk4_vs_exact_max_rel": diff,
@@ -157,7 +179,7 @@ def run_gross_frequency(p: ParameterSet, settings: dict) -> ExperimentResult:
         notes.append(f"Not reached in {settings['f_min_hz']:g}-{settings['f_max_hz']:g} Hz: "
                      f"{', '.join(missing)} (widen the range).")
     return ExperimentResult(
-        "gross-frequency", parameters=q.to_dict(),
+        parameters=q.to_dict(),
         metrics={"bandwidth_hz": fm["bandwidth_hz"], "phase90_hz": fm["phase90_hz"],
                  "rolloff_db_per_decade": fm["rolloff_db_per_decade"],
                  "dc_gain_db": fm["dc_gain_db"], "peak_db": fm["peak_db"]},
@@ -167,32 +189,180 @@ def run_gross_frequency(p: ParameterSet, settings: dict) -> ExperimentResult:
     )
 
 
-register(name="gross-design",
-         description="Rate loop TG by the breakaway rule, position loop PG by target damping "
-                     "(root loci, pole tables)",
-         settings=(ZETA,), group=GROUP)(run_gross_design)
-register(name="gross-step",
-         nullable_metrics=("settling_time_s",),
-         description="Step of the position command (1.047 rad), RK4 as the thesis and exact",
-         group=GROUP,
-         settings=(ZETA,
-                   Setting("amplitude_rad", 1.047, "rad", "position command step",
-                           low=-3.2, high=3.2),
-                   Setting("duration_s", 0.5, "s", "simulated time", low=0.01, high=100.0),
-                   Setting("dt_s", 1e-3, "s", "output step", low=1e-6, high=0.1),
-                   Setting("limits", False, "", "keep the pressure/current limits",
-                           kind="bool"),
-                   Setting("rk4_step_s", None, "s", "fixed RK4 step ('none': fine enough to "
-                           "be exact to round-off)", kind="optional_float", low=1e-7)))(
-    run_gross_step)
-register(name="gross-frequency",
-         description="Closed-loop frequency response th/thc: bandwidth, -90 deg, roll-off",
-         group=GROUP,
-         settings=(ZETA,
-                   Setting("f_min_hz", 0.1, "Hz", "lowest frequency", low=1e-3, high=1e3),
-                   Setting("f_max_hz", 20.0, "Hz", "highest frequency", low=1e-2,
-                           high=1e4),
-                   Setting("amplitude_rad", 0.01, "rad", "sine command amplitude (the "
-                           "nonlinear plant's measured response)", low=1e-6, high=3.2),
-                   Setting("n_measured", 30, "", "frequencies measured (nonlinear plant)",
-                           kind="int", low=4, high=400)))(run_gross_frequency)
+
+# ------------------------------------------------------------------ rows of the summary
+
+def _thesis_rows_design(r: ExperimentResult | None, results: Results) -> list[Comparison]:
+    if r is None:
+        return not_run_rows(GROSS_DESIGN.name,
+                            [("rate-loop open-loop poles: hydraulics", "rad/s")])
+    m, s = r.metrics, r.experiment
+    open_poles = m["rate_loop_open_poles"]
+    zeta, wn = m["dominant_zeta"], m["dominant_wn_rad_s"]
+    dominant = max((complex(re, im) for re, im in m["closed_loop_poles"]),
+                   key=lambda z: (z.real, z.imag))
+    meet = max(re for re, im in m["rate_loop_closed_poles"] if re > -200)
+    wd_thesis = 29.62 * math.sqrt(1 - 0.746 ** 2)
+    return [
+        pole_row("rate-loop open-loop poles: hydraulics", complex(-19.6, 34.0), open_poles,
+                 COMPUTED_TOL_PCT, s),
+        pole_row("rate-loop open-loop poles: servovalve",
+                 complex(-251, 435), open_poles, COMPUTED_TOL_PCT, s),
+        pole_row("rate-loop open-loop poles: tachometer lag filter",
+                 complex(-490.0, 0), open_poles, COMPUTED_TOL_PCT, s),
+        pole_row("rate-loop open-loop poles: lead zero of the rate lead/lag",
+                 complex(-29.5, 0), m["rate_loop_zeros"],
+                 COMPUTED_TOL_PCT, s),
+        pole_row("rate-loop open-loop poles: lag pole of the rate lead/lag",
+                 complex(-628.0, 0), open_poles,
+                 COMPUTED_TOL_PCT, s),
+        fact_row("order of the rate loop", "6", str(len(open_poles)), len(open_poles) == 6,
+                 "equal", s, "six open-loop poles: hydraulics, valve, tach lag, lead/lag lag"),
+        number_row("TG chosen where the hydraulic poles meet on the real axis", 0.5, m["TG"],
+                   "mA s/rad", COMPUTED_TOL_PCT, s, "the same breakaway rule, solved instead "
+                   "of read off the locus"),
+        number_row("TG chosen where the hydraulic poles meet on the real axis: the meeting "
+                   "point", -83.2, meet, "rad/s", COMPUTED_TOL_PCT, s,
+                   "the double real pole at the breakaway gain"),
+        pole_row("lag pole of the lead/lag with TG 0.5 (rate loop closed)", complex(-706.0, 0),
+                 m["rate_loop_closed_poles"], COMPUTED_TOL_PCT, s),
+        number_row("PG for a dominant damping between 0.7 and 0.8", 14.6, m["PG"], "mA/rad",
+                   COMPUTED_TOL_PCT, s, "PG for damping 0.75 exactly, the middle of the "
+                   "thesis's window"),
+        number_row("dominant damping ratio, natural frequency: damping", 0.746, zeta, "",
+                   COMPUTED_TOL_PCT, s, "the rule aims at 0.75; the thesis's PG 14.6 gives "
+                   "0.746"),
+        number_row("dominant damping ratio, natural frequency: natural frequency", 29.62, wn,
+                   "rad/s", COMPUTED_TOL_PCT, s, "the dominant pair at the rule's PG"),
+        number_row("time constant", 0.05, m["time_constant_s"], "s", 10.0, s,
+                   "1/(ζ ωn) of the dominant pair; the thesis prints one digit",
+                   "1/(ζ ωn) = 1/(0.746 × 29.62 rad/s) = 0.0453 s: the thesis's own numbers "
+                   "give 0.045 s, printed as 0.05 s", "±10 % (one printed digit)"),
+        number_row("damped frequency", 22.1, abs(dominant.imag), "rad/s", COMPUTED_TOL_PCT, s,
+                   "the thesis's 22.1 rad/s is not ωn √(1-ζ²) of its own ζ and ωn",
+                   f"ωn √(1-ζ²) = 29.62 × √(1 - 0.746²) = {wd_thesis:.2f} rad/s "
+                   f"= {wd_thesis / (2 * math.pi):.2f} Hz, not 22.1 rad/s = 3.52 Hz: the "
+                   "thesis's damped frequency does not follow from its own damping and "
+                   "natural frequency; the model's agrees with the former"),
+    ]
+
+
+def _thesis_rows_step(r: ExperimentResult | None, results: Results) -> list[Comparison]:
+    if r is None:
+        return not_run_rows(GROSS_STEP.name, [("step response", "")])
+    m = r.metrics
+    return [info_row("step response", "curve only (Fig 3-10)",
+                     f"overshoot {m['overshoot_pct']:.3g} %, peak at {m['peak_time_s']:.3g} s, "
+                     f"2 % settling {m['settling_time_s']:.3g} s", "curve only", r.experiment,
+                     "the thesis gives the curve, no number to compare")]
+
+
+def _slope_near_bandwidth(r: ExperimentResult) -> float:
+    """dB/decade of |th/thc| from the bandwidth to one octave above it (the Bode trace)."""
+    bode, bw = r.traces["bode"], r.metrics["bandwidth_hz"]
+    logf = np.log10(np.asarray(bode["f_hz"], dtype=float))
+    db = np.asarray(bode["mag_db"], dtype=float)
+    lo, hi = math.log10(bw), math.log10(2 * bw)
+    return float((np.interp(hi, logf, db) - np.interp(lo, logf, db)) / (hi - lo))
+
+
+def _thesis_rows_frequency(r: ExperimentResult | None, results: Results) -> list[Comparison]:
+    if r is None:
+        return not_run_rows(GROSS_FREQUENCY.name, [
+            ("frequency response, analysis", "Hz"),
+            ("frequency response, rig (oscilloscope)", "Hz"),
+            ("analysis against rig", "%"), ("reasons offered", "")])
+    m, s = r.metrics, r.experiment
+    bw, p90, far = m["bandwidth_hz"], m["phase90_hz"], m["rolloff_db_per_decade"]
+    near = _slope_near_bandwidth(r)
+    rolloff_arith = (f"just above the bandwidth (from {bw:.3g} to {2 * bw:.3g} Hz) the model "
+                     f"falls at {near:.3g} dB/decade; a decade out at {far:.3g} dB/decade, "
+                     "the -40 of the dominant second-order pair. A slope read just above "
+                     "the bandwidth is shallower than the asymptote")
+    err_model = (RIG_BANDWIDTH_HZ - bw) / RIG_BANDWIDTH_HZ * 100
+    return [
+        number_row("frequency response, analysis: bandwidth", ANALYSIS_BANDWIDTH_HZ, bw,
+                   "Hz", READ_TOL_PCT, s, "the -3 dB point of the same linear model"),
+        number_row("frequency response, analysis: -90 deg", ANALYSIS_PHASE90_HZ, p90, "Hz",
+                   READ_TOL_PCT, s, "read off the thesis's phase plot"),
+        number_row("frequency response, analysis: roll-off",
+                   ANALYSIS_ROLLOFF_DB_PER_DECADE, far, "dB/decade", 10.0, s,
+                   "the thesis's slope is read just above the bandwidth, the model's a decade "
+                   "out", rolloff_arith, "±10 %"),
+        number_row("frequency response, rig (oscilloscope): bandwidth", RIG_BANDWIDTH_HZ,
+                   bw, "Hz", READ_TOL_PCT, s, "the rig was faster than the model; the thesis "
+                   "blames valve data and a strip-chart reading of wH, zH"),
+        number_row("frequency response, rig (oscilloscope): -90 deg", RIG_PHASE90_HZ, p90,
+                   "Hz", READ_TOL_PCT, s, "the same gap as the bandwidth"),
+        number_row("frequency response, rig (oscilloscope): roll-off",
+                   RIG_ROLLOFF_DB_PER_DECADE, near, "dB/decade", 10.0, s,
+                   "the model's slope over the octave above the bandwidth, against the "
+                   "scope's", rolloff_arith, "±10 %"),
+        number_row("analysis against rig", THESIS_BANDWIDTH_ERROR_PCT, err_model, "%",
+                   READ_TOL_PCT, s, "the model's bandwidth short of the rig's 5.2 Hz",
+                   f"(5.2 - 4.3)/5.2 = 17.3 % (the thesis); (5.2 - {bw:.3g})/5.2 = "
+                   f"{err_model:.3g} % (the model)"),
+        info_row("reasons offered", "servovalve data unchecked; wH and zH read by eye",
+                 f"the model uses the set's wH {r.parameters.get('wH', math.nan):.4g} rad/s and "
+                 f"zH {r.parameters.get('zH', math.nan):.3g} as printed", "not modelled", s,
+                 "the thesis's explanations, not numbers: a sweep over zH or wV tests them"),
+    ]
+
+
+
+# ------------------------------------------------------------------ the declarations
+
+GROSS_DESIGN = Experiment(
+    name="gross-design", run=run_gross_design,
+    description="Rate loop TG by the breakaway rule, position loop PG by target damping "
+                "(root loci, pole tables)",
+    settings=(ZETA,), group=GROUP,
+    figures=gross_plots.plot_gross_design,
+    captions=(
+        "Root locus of the rate loop against TG (position loop open): TG is where the "
+        "hydraulic poles meet on the real axis.",
+        "Root locus of the position loop against PG (rate loop closed at TG): PG gives "
+        "the dominant pair the rule's damping; the rays are the damping window."),
+    thesis_figures=("Fig 3-6", "Fig 3-8"),
+    thesis_rows=_thesis_rows_design)
+GROSS_STEP = Experiment(
+    name="gross-step", run=run_gross_step,
+    nullable_metrics=("settling_time_s",),
+    description="Step of the position command (1.047 rad), RK4 as the thesis and exact",
+    group=GROUP,
+    settings=(ZETA,
+              Setting("amplitude_rad", 1.047, "rad", "position command step",
+                      low=-3.2, high=3.2),
+              Setting("duration_s", 0.5, "s", "simulated time", low=0.01, high=100.0),
+              Setting("dt_s", 1e-3, "s", "output step", low=1e-6, high=0.1),
+              Setting("limits", False, "", "keep the pressure/current limits",
+                      kind="bool"),
+              Setting("rk4_step_s", None, "s", "fixed RK4 step ('none': fine enough to "
+                      "be exact to round-off)", kind="optional_float", low=1e-7)),
+    figures=gross_plots.plot_gross_step,
+    captions=("Step response to a 1.047 rad command, 0 to 0.5 s, exact and RK4: "
+              "command and position, rate, load pressure (the rig's supply pressure "
+              "dashed) and valve current.",),
+    thesis_figures=("Fig 3-10",),
+    thesis_rows=_thesis_rows_step)
+GROSS_FREQUENCY = Experiment(
+    name="gross-frequency", run=run_gross_frequency,
+    description="Closed-loop frequency response th/thc: bandwidth, -90 deg, roll-off",
+    group=GROUP,
+    settings=(ZETA,
+              Setting("f_min_hz", 0.1, "Hz", "lowest frequency", low=1e-3, high=1e3),
+              Setting("f_max_hz", 20.0, "Hz", "highest frequency", low=1e-2,
+                      high=1e4),
+              Setting("amplitude_rad", 0.01, "rad", "sine command amplitude (the "
+                      "nonlinear plant's measured response)", low=1e-6, high=3.2),
+              Setting("n_measured", 30, "", "frequencies measured (nonlinear plant)",
+                      kind="int", low=4, high=400)),
+    figures=gross_plots.plot_gross_frequency,
+    captions=("Closed-loop frequency response th/thc, 0.1 to 20 Hz: the model's "
+              "bandwidth and -90 deg frequency, beside the thesis's analysis and "
+              "the rig's oscilloscope measurement.",),
+    thesis_figures=("Figs 3-11, 3-12",),
+    thesis_rows=_thesis_rows_frequency)
+
+#: This module's experiments, in the order of ``hydroservo list`` and of the report.
+EXPERIMENTS = (GROSS_DESIGN, GROSS_STEP, GROSS_FREQUENCY)

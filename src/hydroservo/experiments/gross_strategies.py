@@ -23,7 +23,11 @@ from ..design.strategies import (
     tach_sweep,
 )
 from ..params import ParameterSet
-from .registry import OVERRIDDEN_PARAMETERS, ExperimentResult, Setting, register
+from ..plots import gross as gross_plots
+from ..thesis import RIG_BANDWIDTH_HZ
+from .evidence import READ_TOL_PCT, Comparison, Results, fact_row, not_run_rows, number_row
+from .layout import Pivot, TableLayout
+from .registry import OVERRIDDEN_PARAMETERS, Experiment, ExperimentResult, Setting
 from .settings import ZETA, designed, number_list
 
 # ------------------------------------------------------------------------------ gross-strategies
@@ -134,7 +138,7 @@ def run_gross_strategies(p: ParameterSet, settings: dict) -> ExperimentResult:
     notes.append("Linear model (no pressure or current limits), free space, the step of "
                  f"{amp:g} rad; the FG1 force path is left out (gross motion, Figure 3-4).")
     return ExperimentResult(
-        "gross-strategies", parameters=p.to_dict(), metrics=metrics,
+        parameters=p.to_dict(), metrics=metrics,
         traces={"step": step, "bode": bode}, notes=notes)
 
 
@@ -209,32 +213,76 @@ def run_tach_quality(p: ParameterSet, settings: dict) -> ExperimentResult:
     trace = {c: np.asarray(metrics[c], dtype=float) for c in
              ("wF_rad_s", "bandwidth_hz", "phase90_hz", "wD_rad_s", "TG", "PG")}
     trace["PG_mA_rad"] = trace.pop("PG")
-    return ExperimentResult("tach-quality", parameters=p.to_dict(), metrics=metrics,
+    return ExperimentResult(parameters=p.to_dict(), metrics=metrics,
                             traces={"sweep": trace}, notes=notes)
 
 
 # ------------------------------------------------------------------------------ registration
 
-register(name="gross-strategies",
-         nullable_metrics=("*settling_time*",),
-         description="The four gross-motion strategies (position; + rate; + rate through the "
-                     "lead/lag; + rate and load pressure), gains by rules, compared",
-         group="gross motion",
-         settings=(ZETA,
-                   Setting("amplitude_rad", 1.047, "rad", "position command step",
-                           low=-3.2, high=3.2),
-                   Setting("duration_s", 0.5, "s", "simulated time", low=0.01, high=100.0),
-                   Setting("dt_s", 1e-3, "s", "output step", low=1e-6, high=0.1),
-                   Setting("as_well_tol", AS_WELL_TOL, "", "relative tolerance of 'performs "
-                           "about as well' (bandwidth and settling time)", low=0.0,
-                           high=1.0)))(run_gross_strategies)
-register(name="tach-quality",
-         nullable_metrics=("wF_for_10hz_rad_s",),
-         description="Bandwidth against the tach lag wF, wD as far left as the tach allows, "
-                     "TG and PG re-designed; the wF for the 10 Hz POPEYE goal",
-         group="gross motion",
-         settings=(ZETA,
-                   Setting("wF_values_rad_s", "490,1000,2000,5000,10000", "",
-                           "tach lags swept, rad/s, comma-separated", kind="str"),
-                   Setting("wD_fraction", 1.0, "", "lead zero wD as a fraction of the "
-                           "largest wD with a breakaway", low=0.05, high=1.0)))(run_tach_quality)
+
+# ------------------------------------------------------------------ rows of the summary
+
+def _thesis_rows_tach(r: ExperimentResult | None, results: Results) -> list[Comparison]:
+    if r is None:
+        return not_run_rows(TACH_QUALITY.name, [("the tachometer limit", "Hz")])
+    m, s = r.metrics, r.experiment
+    wf = list(m["wF_rad_s"])
+    bw490 = m["bandwidth_hz"][wf.index(490.0)] if 490.0 in wf else math.nan
+    goal = m["wF_for_10hz_rad_s"]
+    return [
+        number_row("the tachometer limit: the best bandwidth with the tach lag at 490 rad/s",
+                   RIG_BANDWIDTH_HZ, bw490, "Hz", READ_TOL_PCT, s,
+                   "the loops re-designed with the lead zero as far left as the tach allows"),
+        fact_row("the tachometer limit: a better tach would allow 10 Hz", "10 Hz possible",
+                 f"10 Hz at wF = {goal:.4g} rad/s" if math.isfinite(goal) else "never",
+                 math.isfinite(goal), "10 Hz reached in the sweep", s,
+                 "the bandwidth rises with the tach's bandwidth wF"),
+    ]
+
+
+
+# ------------------------------------------------------------------ the declarations
+
+GROSS_STRATEGIES = Experiment(
+    name="gross-strategies", run=run_gross_strategies,
+    nullable_metrics=("*settling_time*",),
+    description="The four gross-motion strategies (position; + rate; + rate through the "
+                "lead/lag; + rate and load pressure), gains by rules, compared",
+    group="gross motion",
+    settings=(ZETA,
+              Setting("amplitude_rad", 1.047, "rad", "position command step",
+                      low=-3.2, high=3.2),
+              Setting("duration_s", 0.5, "s", "simulated time", low=0.01, high=100.0),
+              Setting("dt_s", 1e-3, "s", "output step", low=1e-6, high=0.1),
+              Setting("as_well_tol", AS_WELL_TOL, "", "relative tolerance of 'performs "
+                      "about as well' (bandwidth and settling time)", low=0.0,
+                      high=1.0)),
+    table=TableLayout(pivot=Pivot(
+        "suffix", ("position", "rate", "leadlag", "pressure", "pressure_max_bandwidth"),
+        {**STRATEGY_LABELS,
+         "pressure_max_bandwidth": "(d) with PF for the largest bandwidth"},
+        ("strategy",))),
+    figures=gross_plots.plot_gross_strategies,
+    captions=("Step responses of the four gross-motion strategies: position and "
+              "load pressure.",
+              "Closed-loop frequency responses of the strategies."))
+TACH_QUALITY = Experiment(
+    name="tach-quality", run=run_tach_quality,
+    nullable_metrics=("wF_for_10hz_rad_s",),
+    description="Bandwidth against the tach lag wF, wD as far left as the tach allows, "
+                "TG and PG re-designed; the wF for the 10 Hz POPEYE goal",
+    group="gross motion",
+    settings=(ZETA,
+              Setting("wF_values_rad_s", "490,1000,2000,5000,10000", "",
+                      "tach lags swept, rad/s, comma-separated", kind="str"),
+              Setting("wD_fraction", 1.0, "", "lead zero wD as a fraction of the "
+                      "largest wD with a breakaway", low=0.05, high=1.0)),
+    table=TableLayout(index="wF_rad_s"),
+    figures=gross_plots.plot_tach_quality,
+    captions=("Bandwidth, -90 deg frequency, lead zero wD and PG against the "
+              "tachometer's bandwidth wF, the loops re-designed at each wF; POPEYE's "
+              "10 Hz goal dashed.",),
+    thesis_rows=_thesis_rows_tach)
+
+#: This module's experiments, in the order of ``hydroservo list`` and of the report.
+EXPERIMENTS = (GROSS_STRATEGIES, TACH_QUALITY)

@@ -11,8 +11,9 @@ from ..analysis import hydraulic_id as hid
 from ..analysis import identify as ident
 from ..errors import SettingError
 from ..params import ParameterSet
+from ..plots import identify as identify_plots
 from ..thesis import RIG_BANDWIDTH_HZ, RIG_PHASE90_HZ
-from .registry import ExperimentResult, Setting, register
+from .registry import Experiment, ExperimentResult, Setting
 
 GROUP = "identification"
 #: The wH, zH, KH of the thesis's impulse test, in the order they are reported.
@@ -83,7 +84,7 @@ def run_hydraulic_impulse(p: ParameterSet, settings: dict) -> ExperimentResult:
         f"% (from {bw_eye:.3g} Hz, gains held); the thesis's gap to the rig is 17 %.",
     ]
     return ExperimentResult(
-        "hydraulic-impulse", parameters=p.to_dict(), metrics=metrics,
+        parameters=p.to_dict(), metrics=metrics,
         traces={"impulse": {"t_s": cols["t_s"], "i_mA": cols["i_mA"],
                             "tach_rad_s": cols["tach_rad_s"], "tach_fit_rad_s": fitted,
                             "th_rad": cols["th_rad"]},
@@ -167,39 +168,55 @@ def run_rig_frequency_fit(p: ParameterSet, settings: dict) -> ExperimentResult:
                      + ("; at the edge of the search" if r["at_bound"] else "") + ".")
     notes.append(f"Reproduces both numbers (within {100 * REPRODUCES_REL:.0f} %) with a "
                  f"plausible value: {metrics['reproduced_by_plausible']}.")
-    return ExperimentResult("rig-frequency-fit", parameters=p.to_dict(), metrics=metrics,
+    return ExperimentResult(parameters=p.to_dict(), metrics=metrics,
                             traces={"scan": scan, **nl_scans}, notes=notes)
 
 
-register(name="hydraulic-impulse", group=GROUP, in_report=False,
-         description="The thesis's impulse test: valve-current pulse, tachometer record; wH, "
-                     "zH, KH by least squares and by log decrement; reading error vs bandwidth",
-         settings=(
-             Setting("amplitude_mA", 20.0, "mA", "valve-current pulse height",
-                     low=1e-3, high=1e3),
-             Setting("width_s", 2e-3, "s", "pulse width", low=1e-5, high=0.1),
-             Setting("duration_s", 0.5, "s", "record length", low=0.01, high=10.0),
-             Setting("dt_s", 1e-3, "s", "sample step", low=1e-5, high=0.01),
-             Setting("noise_rad_s", 0.01, "rad/s", "white noise on the tachometer record",
-                     low=0.0, high=10.0),
-             Setting("seed", 0, "", "noise seed", kind="int", low=0, high=2**31),
-             Setting("start_error", 0.2, "", "the fit starts with wH, zH, KH off by this "
-                     "share", low=-0.5, high=1.0),
-             Setting("reading_error", 0.1, "", "relative error of the by-eye decrement and "
-                     "period", low=0.0, high=0.5)))(run_hydraulic_impulse)
-register(name="rig-frequency-fit", group=GROUP, in_report=False,
-         description="Which single parameter, at what value, gives the rig's 5.2 Hz bandwidth "
-                     "and -90 deg at 4.5 Hz; is it plausible",
-         settings=(
-             Setting("candidates", ",".join(hid.RIG_FIT_PARAMETERS), "", "parameters tried "
-                     "one at a time (comma separated)", kind="str"),
-             Setting("rig_bandwidth_hz", RIG_BANDWIDTH_HZ, "Hz", "the rig's measured "
-                     "bandwidth", low=0.1, high=100.0),
-             Setting("rig_phase90_hz", RIG_PHASE90_HZ, "Hz", "the rig's -90 deg frequency",
-                     low=0.1, high=100.0),
-             Setting("nonlinear_candidates", ",".join(hid.NONLINEAR_FIT_PARAMETERS), "",
-                     "nonlinear effects tried one at a time on the nonlinear plant (comma "
-                     "separated; '' for none)", kind="str"),
-             Setting("amplitude_rad", 0.01, "rad", "sine amplitude of the friction "
-                     "candidate's measured response", low=1e-4, high=0.5)))(
-    run_rig_frequency_fit)
+HYDRAULIC_IMPULSE = Experiment(
+    name="hydraulic-impulse", run=run_hydraulic_impulse,
+    group=GROUP, in_report=False,
+    description="The thesis's impulse test: valve-current pulse, tachometer record; wH, "
+                "zH, KH by least squares and by log decrement; reading error vs bandwidth",
+    settings=(
+        Setting("amplitude_mA", 20.0, "mA", "valve-current pulse height",
+                low=1e-3, high=1e3),
+        Setting("width_s", 2e-3, "s", "pulse width", low=1e-5, high=0.1),
+        Setting("duration_s", 0.5, "s", "record length", low=0.01, high=10.0),
+        Setting("dt_s", 1e-3, "s", "sample step", low=1e-5, high=0.01),
+        Setting("noise_rad_s", 0.01, "rad/s", "white noise on the tachometer record",
+                low=0.0, high=10.0),
+        Setting("seed", 0, "", "noise seed", kind="int", low=0, high=2**31),
+        Setting("start_error", 0.2, "", "the fit starts with wH, zH, KH off by this "
+                "share", low=-0.5, high=1.0),
+        Setting("reading_error", 0.1, "", "relative error of the by-eye decrement and "
+                "period", low=0.0, high=0.5)),
+    figures=identify_plots.plot_hydraulic_impulse,
+    captions=(
+        "The thesis's impulse test: tachometer record of a valve-current pulse, the "
+        "least-squares fit and its residual.",
+        "The closed-loop bandwidth the model predicts when the strip chart's decrement "
+        "or period is misread."))
+RIG_FREQUENCY_FIT = Experiment(
+    name="rig-frequency-fit", run=run_rig_frequency_fit,
+    group=GROUP, in_report=False,
+    description="Which single parameter, at what value, gives the rig's 5.2 Hz bandwidth "
+                "and -90 deg at 4.5 Hz; is it plausible",
+    settings=(
+        Setting("candidates", ",".join(hid.RIG_FIT_PARAMETERS), "", "parameters tried "
+                "one at a time (comma separated)", kind="str"),
+        Setting("rig_bandwidth_hz", RIG_BANDWIDTH_HZ, "Hz", "the rig's measured "
+                "bandwidth", low=0.1, high=100.0),
+        Setting("rig_phase90_hz", RIG_PHASE90_HZ, "Hz", "the rig's -90 deg frequency",
+                low=0.1, high=100.0),
+        Setting("nonlinear_candidates", ",".join(hid.NONLINEAR_FIT_PARAMETERS), "",
+                "nonlinear effects tried one at a time on the nonlinear plant (comma "
+                "separated; '' for none)", kind="str"),
+        Setting("amplitude_rad", 0.01, "rad", "sine amplitude of the friction "
+                "candidate's measured response", low=1e-4, high=0.5)),
+    figures=identify_plots.plot_rig_frequency_fit,
+    captions=(
+        "Bandwidth and -90 deg frequency as each candidate parameter moves alone; the "
+        "rig's 5.2 Hz and 4.5 Hz dashed, each fit marked.",))
+
+#: This module's experiments, in the order of ``hydroservo list`` and of the report.
+EXPERIMENTS = (HYDRAULIC_IMPULSE, RIG_FREQUENCY_FIT)

@@ -14,11 +14,13 @@ from ..analysis import nonlinear as nl
 from ..catalog import load_parameters
 from ..errors import SettingError
 from ..params import ParameterSet
+from ..plots import nonlinear as nonlinear_plots
+from .layout import Records, TableLayout
 from .registry import (
     OVERRIDDEN_PARAMETERS,
+    Experiment,
     ExperimentResult,
     Setting,
-    register,
     resolve_cases,
 )
 from .settings import ZETA, designed, number_list
@@ -64,13 +66,16 @@ def _runs(settings: dict) -> tuple[str, ...]:
     return runs
 
 
-def _validator(name: str, *checks):
-    """A sweep's ``validate_batch``: each case's settings through ``checks`` (no runs)."""
-    def validate(params, cases) -> None:
-        for settings, _ in resolve_cases(name, cases):
-            for check in checks:
-                check(settings)
-    return validate
+def _check_cases(name: str, cases, *checks) -> None:
+    """Each case's settings of a sweep of ``name`` through ``checks`` (no runs)."""
+    for settings, _ in resolve_cases(name, cases):
+        for check in checks:
+            check(settings)
+
+
+def _validate_amplitude_cases(params, cases) -> None:
+    """``amplitude-response``'s ``validate_batch``: amplitudes and frequencies."""
+    _check_cases(AMPLITUDE_RESPONSE.name, cases, _amplitudes, _frequencies)
 
 
 def run_amplitude_response(p: ParameterSet, settings: dict) -> ExperimentResult:
@@ -127,16 +132,16 @@ def run_amplitude_response(p: ParameterSet, settings: dict) -> ExperimentResult:
     if drop:
         notes.append(f"From {drop[0]:g} rad the bandwidth is more than "
                      f"{SATURATION_DROP:.0%} below the linear one: the supply saturates.")
-    return ExperimentResult("amplitude-response", parameters=q.to_dict(), metrics=metrics,
+    return ExperimentResult(parameters=q.to_dict(), metrics=metrics,
                             traces=traces, notes=notes)
 
 
-register(
-    name="amplitude-response",
+AMPLITUDE_RESPONSE = Experiment(
+    name="amplitude-response", run=run_amplitude_response,
     description="Bandwidth, -90 deg and roll-off against command amplitude on the "
                 "nonlinear plant (sine responses, first harmonic)",
     group=GROUP,
-    validate_batch=_validator("amplitude-response", _amplitudes, _frequencies),
+    validate_batch=_validate_amplitude_cases,
     nullable_metrics=(*AMPLITUDE_METRICS, "saturation_amplitude_rad",
                       "first_out_of_range_amplitude_rad", "fastest_*", "small_amplitude_*",
                       "linear_*"),
@@ -144,7 +149,14 @@ register(
               Setting("amplitudes_rad", "0.001,0.01,0.03,0.06,0.1", "",
                       "command amplitudes, rad (comma-separated)", kind="str"),
               *frequency_settings(""),
-              ))(run_amplitude_response)
+              ),
+    figures=nonlinear_plots.plot_amplitude_response,
+    captions=(
+        "Bandwidth and -90 deg frequency of th/thc against command amplitude, nonlinear "
+        "plant; the linear model dashed, the rig's oscilloscope values dotted (a "
+        "comparison, not a target).",
+        "First-harmonic gain and phase of th/thc per amplitude; the linear model "
+        "dashed."))
 
 
 # ------------------------------------------------------------------ nonlinear-effects
@@ -227,7 +239,7 @@ def run_nonlinear_effects(p: ParameterSet, settings: dict) -> ExperimentResult:
                  "^(1/3), the thesis's own wear step once more.")
     notes.append("Backlash is not in the 'all' row: 'all' stays the effects it had before "
                  "backlash was modelled.")
-    return ExperimentResult("nonlinear-effects", metrics=metrics, traces=traces, notes=notes)
+    return ExperimentResult(metrics=metrics, traces=traces, notes=notes)
 
 
 def _answers(rows: list[dict]) -> dict:
@@ -256,17 +268,47 @@ def _answers(rows: list[dict]) -> dict:
     return out
 
 
-register(
-    name="nonlinear-effects",
+def _validate_effects_cases(params, cases) -> None:
+    """``nonlinear-effects``'s ``validate_batch``: runs and frequencies."""
+    _check_cases(NONLINEAR_EFFECTS.name, cases, _runs, _frequencies)
+
+
+NONLINEAR_EFFECTS = Experiment(
+    name="nonlinear-effects", run=run_nonlinear_effects,
     description="What each effect of the nonlinear plant (orifices, chambers, wear, "
                 "friction, relief, backlash) changes on the thesis's runs, one at a time and "
                 "together",
     group=GROUP,
-    validate_batch=_validator("nonlinear-effects", _runs, _frequencies),
+    validate_batch=_validate_effects_cases,
     nullable_metrics=("rows", "fastest_effect*", "worn_stable_from_coulomb_share"),
     settings=(ZETA,
               Setting("runs", "all", "", "runs, comma-separated: ringing, worn-contact, "
                       "worn-friction, step, bandwidth, rig (or all)", kind="str"),
               Setting("amplitude_rad", 0.01, "rad", "command amplitude of the bandwidth run",
                       low=1e-6, high=1.0),
-              *frequency_settings(" of the bandwidth run")))(run_nonlinear_effects)
+              *frequency_settings(" of the bandwidth run")),
+    table=TableLayout(records={"rows": Records(
+        by=("run",), keys=("effect",),
+        labels={"run": {
+            "ringing": "ringing: the passive collision held at the pressure limit",
+            "worn-contact": "worn-contact: the worn-seal set as printed, in contact",
+            "worn-friction": "worn-friction: the worn seal in contact against the friction",
+            "step": "step: the gross step",
+            "bandwidth": "bandwidth: the first-harmonic frequency response",
+            "rig": "rig: the calibration collisions A-E on the digital rig"}},
+        headings={"end_pp_lb": ("end ripple", "lb"), "decay": ("ripple ratio", ""),
+                  "peak_pressure_psi": ("peak |dP|", "psi"),
+                  "pressure_over_supply": ("|dP| / supply", ""),
+                  "coulomb_share": ("Coulomb share", ""),
+                  "agreement": ("runs agreeing", "of 5"),
+                  "limit_cycle_runs": ("cycling runs", "")},
+        wrap=("verdict",), never=False)}),
+    figures=nonlinear_plots.plot_nonlinear_effects,
+    captions=(
+        "The passive collision (0.25 rad/s) held at the pressure limit, one curve per "
+        "effect.",
+        "The worn-seal set as printed (zH 0.9) in contact at 0.0324 rad/s, one curve "
+        "per effect."))
+
+#: This module's experiments, in the order of ``hydroservo list`` and of the report.
+EXPERIMENTS = (AMPLITUDE_RESPONSE, NONLINEAR_EFFECTS)

@@ -22,11 +22,13 @@ from ..errors import ParameterError, ResultError, SettingError, did_you_mean
 from ..files import to_jsonable
 from ..params import ParameterSet, parameter_keys
 from ..units import parse_value
+from .layout import TableLayout
 
 __all__ = [
     "SETTING_KINDS", "OVERRIDDEN_PARAMETERS", "Setting", "ExperimentResult", "Experiment",
     "register", "unregister", "get", "experiments", "run_experiment", "resolve_settings",
     "parameter_keys", "scalar_metrics", "ResolvedColumns", "resolve_columns", "metric_columns",
+    "figures_for", "captions_for",
 ]
 
 #: The kinds of :class:`Setting` values.
@@ -148,7 +150,7 @@ class ExperimentResult:
     Parameters
     ----------
     experiment : str
-        The experiment's name.
+        The experiment's name (filled in by :func:`run_experiment`).
     parameters : dict
         :meth:`ParameterSet.to_dict` of the set used (filled in by :func:`run_experiment`
         when left empty).
@@ -164,7 +166,7 @@ class ExperimentResult:
         Plain sentences for the report: warnings, what was inferred, caveats.
     """
 
-    experiment: str
+    experiment: str = ""
     parameters: dict = field(default_factory=dict)
     settings: dict = field(default_factory=dict)
     metrics: dict = field(default_factory=dict)
@@ -191,7 +193,8 @@ class ExperimentResult:
 
 @dataclass(frozen=True)
 class Experiment:
-    """A named scenario: how to run it and its knobs (its figures: :mod:`hydroservo.plots`).
+    """A named scenario, declared once: how to run it, its knobs, how its metrics lay out,
+    its figures with their captions, and its rows of the thesis comparison.
 
     Parameters
     ----------
@@ -223,6 +226,22 @@ class Experiment:
         The metrics that may be null or NaN by contract (``fnmatch`` patterns: a ringing
         frequency when nothing rings, a limit cycle's period when none forms); any other
         null, and any non-finite number, fails the run.
+    table : TableLayout, optional
+        How its metrics lay out as tables (:func:`hydroservo.tables.result_tables`).
+    figures : callable or None, optional
+        ``figures(result) -> list of Figure``: its figures, drawn from a result's metrics
+        and traces only (so a saved result draws again); a function of
+        :mod:`hydroservo.plots`.
+    captions : tuple of str, optional
+        What each figure shows, in figure order; a caption with ``{trace}`` is the one of a
+        figure drawn once per trace (:func:`captions_for`).
+    thesis_figures : tuple of str or None, optional
+        The thesis's figure numbers its figures re-create, in figure order (None: a figure
+        of the model's own).
+    thesis_rows : callable or None, optional
+        ``thesis_rows(result, results) -> list of Comparison``: its rows of the summary that
+        sets the model beside the thesis (:mod:`.evidence`), from its own result (None when
+        it did not run: the rows then say "not run") and the report's results by name.
     """
 
     name: str
@@ -236,6 +255,12 @@ class Experiment:
     batch: Callable[[ParameterSet, list], list] | None = None
     validate_batch: Callable[[ParameterSet, list], None] | None = None
     nullable_metrics: tuple[str, ...] = ()
+    table: TableLayout = TableLayout()
+    figures: Callable[[ExperimentResult], Sequence[Any]] | None = None
+    captions: tuple[str, ...] = ()
+    thesis_figures: tuple[str | None, ...] = ()
+    thesis_rows: Callable[[ExperimentResult | None, Mapping[str, ExperimentResult]],
+                          list[Any]] | None = None
 
     def setting(self, name: str) -> Setting:
         """The setting called ``name``.
@@ -767,4 +792,61 @@ def scalar_metrics(metrics: Mapping[str, object]) -> dict[str, object]:
             out[key] = math.nan
         elif isinstance(value, bool | int | float | str):
             out[key] = value
+    return out
+
+
+def figures_for(result: ExperimentResult) -> list[Any]:
+    """The figures of a result (none for an experiment that draws none, or is unknown).
+
+    Parameters
+    ----------
+    result : ExperimentResult
+        A run's result, or one read back from its JSON (metrics and traces).
+
+    Returns
+    -------
+    list of Figure
+        As :mod:`hydroservo.plots` draws them.
+    """
+    exp = _REGISTRY.get(result.experiment)
+    return [] if exp is None or exp.figures is None else list(exp.figures(result))
+
+
+def captions_for(result: ExperimentResult, count: int | None = None) -> list[str]:
+    """The captions of a result's figures: the thesis's figure number, then what it shows.
+
+    Parameters
+    ----------
+    result : ExperimentResult
+    count : int, optional
+        How many figures there are (default: as many as :func:`figures_for` draws).
+
+    Returns
+    -------
+    list of str
+        One per figure; "Fig 3-10 (thesis). ..." where the figure re-creates one of the
+        thesis's, "Beyond the thesis. ..." otherwise.
+    """
+    if count is None:
+        count = len(figures_for(result))
+    exp = _REGISTRY.get(result.experiment)
+    texts = exp.captions if exp else ()
+    numbers = exp.thesis_figures if exp else ()
+    traces = list(result.traces)
+    fixed = [t for t in texts if "{trace}" not in t]
+    out = []
+    for i in range(count):
+        if i < len(fixed) and (i < len(texts) and "{trace}" not in texts[i]):
+            text = texts[i]
+        else:
+            template = next((t for t in texts if "{trace}" in t), "")
+            k = i - len(fixed)
+            name = traces[k] if 0 <= k < len(traces) else ""
+            if len(traces) == 1:
+                template = template.replace(" ({trace})", "")
+            text = template.format(trace=name.replace("_", " ")) if template else ""
+        number = numbers[i] if i < len(numbers) else (numbers[-1] if numbers and
+                                                      len(fixed) == 0 else None)
+        prefix = f"{number} (thesis)." if number else "Beyond the thesis."
+        out.append(f"{prefix} {text}".strip())
     return out

@@ -13,11 +13,12 @@ from ..errors import SettingError
 from ..model.control_laws import FORCE_LAWS, ForceLaw
 from ..params import ParameterSet
 from ..sim import scenarios
-from ..sim.simulate import Scenario
+from ..sim.simulate import Scenario, Simulation
 from .registry import OVERRIDDEN_PARAMETERS, Setting
 
-__all__ = ["UPDATE_RATES", "ZETA", "approach_scenario", "check_barrier", "collision_barrier",
-           "designed", "fine_settings", "force_law_from", "number_list", "pairs"]
+__all__ = ["FINE_TRACE", "UPDATE_RATES", "ZETA", "fine_trace", "approach_scenario",
+           "check_barrier", "collision_barrier", "designed", "fine_settings", "force_law_from",
+           "number_list", "pairs"]
 
 #: The PG rule's target damping, a setting of every gross-motion experiment.
 ZETA = Setting("zeta", rules.PG_TARGET_ZETA, "", "target dominant damping ratio of the PG "
@@ -174,3 +175,12 @@ def number_list(text: str, setting: str, what: str, unique: bool = False,
         return np.unique(values)
     return np.sort(values) if sort else values
 
+
+#: The columns of a fine-motion trace and the signals they hold.
+FINE_TRACE = {"th_rad": "th", "thc_rad": "thc", "th_dot_rad_s": "th_dot", "force_lb": "F",
+              "dP_psi": "dP", "i_mA": "i", "contact": "contact"}
+
+
+def fine_trace(sim: Simulation) -> dict[str, np.ndarray]:
+    """The time trace a fine-motion experiment stores: position, command, rate, force..."""
+    return sim.trace(FINE_TRACE)

@@ -1,5 +1,6 @@
 """All loops in software: stability and bandwidth against the update rate,
-``software-loop-stability`` (the sibling of ``update-rate-stability`` for FEEL2's loops).
+``software-loop-stability`` (the sibling, for FEEL2's loops, of FEEL's update-rate study
+in :mod:`.digital_rig`).
 
 Numbers from :mod:`hydroservo.analysis.sampled`; reasoning in ``docs/feel2.md``.
 """
@@ -11,8 +12,10 @@ import math
 from ..analysis import sampled
 from ..errors import SettingError
 from ..params import ParameterSet
+from ..plots import digital as digital_plots
 from ..progress import track
-from .registry import ExperimentResult, Setting, register
+from .layout import TableLayout
+from .registry import Experiment, ExperimentResult, Setting
 from .settings import UPDATE_RATES, number_list
 
 GROUP = "digital computer"
@@ -72,11 +75,11 @@ def run_software_loop_stability(p: ParameterSet, settings: dict) -> ExperimentRe
            f"It does not come within {100 * tol:g} % of the analog bandwidth by 5000 "
            "updates/s."),
     ]
-    return ExperimentResult("software-loop-stability", metrics=m, notes=notes)
+    return ExperimentResult(metrics=m, notes=notes)
 
 
-register(
-    name="software-loop-stability",
+SOFTWARE_LOOP_STABILITY = Experiment(
+    name="software-loop-stability", run=run_software_loop_stability,
     description="All loops in software (FEEL2): largest stable PG and TG and the bandwidth "
                 "against the update rate, sampled-data and through the engine",
     settings=(
@@ -86,4 +89,13 @@ register(
     ),
     nullable_metrics=("update_rate_to_match_analog_hz", "*_factor_engine"),
     group=GROUP,
-)(run_software_loop_stability)
+    table=TableLayout(index="update_rates_hz"),
+    figures=digital_plots.plot_software_loop_stability,
+    captions=(
+        "All loops in software (FEEL2): the largest stable multiple of PG and of TG "
+        "against the update rate, by sampled-data analysis and through the engine, the "
+        "analog loops' dotted (top); the bandwidth against the update rate, the analog "
+        "loops' dotted, and the rate from which it matches them (bottom).",))
+
+#: This module's experiments, in the order of ``hydroservo list`` and of the report.
+EXPERIMENTS = (SOFTWARE_LOOP_STABILITY,)

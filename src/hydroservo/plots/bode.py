@@ -4,9 +4,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.figure import Figure
+
+from .canvas import new_figure
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 
 def bode_plot(f_hz: np.ndarray, mag: np.ndarray, phase_rad: np.ndarray,
@@ -50,7 +55,7 @@ def bode_plot(f_hz: np.ndarray, mag: np.ndarray, phase_rad: np.ndarray,
         mag_db = 20.0 * np.log10(m)
     phase_deg = np.degrees(np.unwrap(ph))
 
-    fig = Figure(figsize=(8.0, 6.0), layout="constrained")
+    fig = new_figure(figsize=(8.0, 6.0), layout="constrained")
     ax_mag, ax_ph = fig.subplots(2, 1, sharex=True)
     ax_mag.semilogx(f, mag_db)
     ax_mag.set_ylabel("magnitude [dB]")

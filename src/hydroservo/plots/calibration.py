@@ -2,8 +2,14 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-from matplotlib.figure import Figure
+
+from .canvas import new_figure
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 
 def plot_likelihood(values, log_likelihood, estimate: float, interval: tuple[float, float],
@@ -31,7 +37,7 @@ def plot_likelihood(values, log_likelihood, estimate: float, interval: tuple[flo
     rel = ll - np.max(ll)
     finite = np.isfinite(rel)
     floor = min(float(rel[finite].min()) if finite.any() else 0.0, -threshold) - 1.0
-    fig = Figure(figsize=(7.0, 4.2), layout="constrained")
+    fig = new_figure(figsize=(7.0, 4.2), layout="constrained")
     ax = fig.subplots()
     ax.plot(v[finite], rel[finite], "o-", ms=3, label="log-likelihood - max")
     if (~finite).any():

@@ -4,12 +4,15 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.figure import Figure
 
-from ..experiments.registry import ExperimentResult
+from .canvas import Result, new_figure
 from .time import time_traces_plot
+
+if TYPE_CHECKING:
+    pass
 
 
 def _floats(values) -> np.ndarray:
@@ -17,20 +20,20 @@ def _floats(values) -> np.ndarray:
     return np.array([math.nan if v is None else v for v in values], dtype=float)
 
 
-def plot_rig(result: ExperimentResult):
+def plot_rig(result: Result):
     """Force, and position command against arm angle, against time."""
     return [time_traces_plot(tr, columns=["force_lb", ("thc_rad", "th_rad")],
                              title=f"digital rig: {name}")
             for name, tr in result.traces.items()]
 
 
-def plot_limit_cycle_map(result: ExperimentResult):
+def plot_limit_cycle_map(result: Result):
     """The limit-cycle map with the rule's boundary and runs A-E."""
     m = result.metrics
     rates = np.array(m["rates_rad_s"], dtype=float)
     fgs = np.array(m["fg_values"], dtype=float)
     frac = np.array(m["limit_cycle_fraction"], dtype=float)
-    fig = Figure(figsize=(8.0, 5.5), layout="constrained")
+    fig = new_figure(figsize=(8.0, 5.5), layout="constrained")
     ax = fig.subplots()
 
     def edges(v, log):
@@ -67,10 +70,10 @@ def plot_limit_cycle_map(result: ExperimentResult):
     return [fig]
 
 
-def plot_update_rate_stability(result: ExperimentResult):
+def plot_update_rate_stability(result: Result):
     """The stability limits against update rate."""
     m = result.metrics
-    fig = Figure(figsize=(7.5, 4.5), layout="constrained")
+    fig = new_figure(figsize=(7.5, 4.5), layout="constrained")
     ax = fig.subplots()
     rates = _floats(m["update_rates_hz"])
     ax.loglog(rates, _floats(m["fg_limit_continuous"]), "o-",
@@ -87,13 +90,13 @@ def plot_update_rate_stability(result: ExperimentResult):
     return [fig]
 
 
-def plot_software_loop_stability(result: ExperimentResult):
+def plot_software_loop_stability(result: Result):
     """The largest stable PG and TG factors and the bandwidth of the all-software servo
     against the update rate, sampled-data (solid) and through the engine (dashed), the
     analog loops dotted, and the update rate that matches the analog bandwidth."""
     m = result.metrics
     rates = _floats(m["update_rates_hz"])
-    fig = Figure(figsize=(7.5, 7.0), layout="constrained")
+    fig = new_figure(figsize=(7.5, 7.0), layout="constrained")
     gains, speed = fig.subplots(2, 1, sharex=True)
     for gain, color in (("pg", "tab:blue"), ("tg", "tab:orange")):
         name = gain.upper()
@@ -128,9 +131,3 @@ def plot_software_loop_stability(result: ExperimentResult):
     speed.legend(fontsize="small")
     return [fig]
 
-
-#: Experiment name -> figure function.
-FIGURES = {"rig-collision": plot_rig, "rig-load": plot_rig,
-           "limit-cycle-map": plot_limit_cycle_map,
-           "update-rate-stability": plot_update_rate_stability,
-           "software-loop-stability": plot_software_loop_stability}

@@ -2,21 +2,25 @@
 
 from __future__ import annotations
 
-from matplotlib.figure import Figure
+from typing import TYPE_CHECKING
 
-from ..experiments.registry import ExperimentResult
+from .canvas import Result, new_figure
 
-__all__ = ["FIGURES", "plot_dangerous_faults"]
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+__all__ = ["plot_dangerous_faults"]
 
 
-def plot_dangerous_faults(result: ExperimentResult) -> list[Figure]:
+def plot_dangerous_faults(result: Result) -> list[Figure]:
     """For each fault that ends unsafe without protection: force, rate and valve current
     against time, and the force with protection.
 
     Parameters
     ----------
-    result : ExperimentResult
-        A ``fault-campaign`` result, or one read back from its JSON.
+    result : Result
+        A fault campaign's result (:mod:`hydroservo.experiments.fault_campaign`), or one
+        read back from its JSON.
 
     Returns
     -------
@@ -25,7 +29,7 @@ def plot_dangerous_faults(result: ExperimentResult) -> list[Figure]:
     m = result.metrics
     figs = []
     for name, trace in result.traces.items():
-        fig = Figure(figsize=(8.0, 6.0), layout="constrained")
+        fig = new_figure(figsize=(8.0, 6.0), layout="constrained")
         top, mid, low = fig.subplots(3, 1, sharex=True)
         top.plot(trace["t_s"], trace["force_lb"], label="unprotected")
         top.plot(trace["t_s"], trace["protected_force_lb"], label="protected")
@@ -44,6 +48,3 @@ def plot_dangerous_faults(result: ExperimentResult) -> list[Figure]:
         figs.append(fig)
     return figs
 
-
-#: Experiment name -> figure function.
-FIGURES = {"fault-campaign": plot_dangerous_faults}

@@ -3,23 +3,26 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.figure import Figure
 
 from ..analysis import rootlocus as rl
-from ..experiments.registry import ExperimentResult
 from ..sim import scenarios
+from .canvas import Result, new_figure
 from .rootlocus import root_locus_plot
 from .time import mark_pressure_limit, time_traces_plot
 
+if TYPE_CHECKING:
+    pass
 
-def plot_fine(result: ExperimentResult):
+
+def plot_fine(result: Result):
     """Position, rate, force and pressure against time, one figure per trace.
 
     Parameters
     ----------
-    result : ExperimentResult
+    result : Result
         A run's result, or one read back from its JSON: its traces.
 
     Returns
@@ -37,12 +40,12 @@ def plot_fine(result: ExperimentResult):
     return figs
 
 
-def plot_contact_poles(result: ExperimentResult):
+def plot_contact_poles(result: Result):
     """Root loci against FG1 and FG, with the rules' and the set's gains marked.
 
     Parameters
     ----------
-    result : ExperimentResult
+    result : Result
         A run's result, or one read back from its JSON: its metrics, traces and parameters.
 
     Returns
@@ -69,12 +72,12 @@ def plot_contact_poles(result: ExperimentResult):
     return [f1, f2]
 
 
-def plot_sensor_stiffness(result: ExperimentResult):
+def plot_sensor_stiffness(result: Result):
     """Damping and resonance against KC; peak force and IAE against KC; the collisions.
 
     Parameters
     ----------
-    result : ExperimentResult
+    result : Result
         A run's result, or one read back from its JSON: its metrics and traces.
 
     Returns
@@ -91,7 +94,7 @@ def plot_sensor_stiffness(result: ExperimentResult):
         ax.axvline(m["set_KC_lb_rad"], color="gray", ls=":", label="the set's KC")
         ax.grid(True, which="both", alpha=0.3)
 
-    f1 = Figure(figsize=(8.0, 6.0), layout="constrained")
+    f1 = new_figure(figsize=(8.0, 6.0), layout="constrained")
     a1, a2 = f1.subplots(2, 1, sharex=True)
     a1.semilogx(kc, m["min_damping_9state"], "o-", label="min damping (9-state loop)")
     a1.semilogx(kc, m["contact_mode_zeta"], "s--", label="contact mode")
@@ -108,7 +111,7 @@ def plot_sensor_stiffness(result: ExperimentResult):
     a2.legend(fontsize="small")
     f1.suptitle("Contact resonance against sensor stiffness")
 
-    f2 = Figure(figsize=(8.0, 6.0), layout="constrained")
+    f2 = new_figure(figsize=(8.0, 6.0), layout="constrained")
     b1, b2 = f2.subplots(2, 1, sharex=True)
     b1.semilogx(kc, m["peak_force_lb"], "o-", label="peak force")
     b1.semilogx(kc, m["final_force_lb"], "s--", label="final force")
@@ -124,12 +127,12 @@ def plot_sensor_stiffness(result: ExperimentResult):
     return [f1, f2, *plot_fine(result)]
 
 
-def plot_fg1_tradeoff(result: ExperimentResult):
+def plot_fg1_tradeoff(result: Result):
     """Damping and forces against FG1, and the collisions at its two ends.
 
     Parameters
     ----------
-    result : ExperimentResult
+    result : Result
         A run's result, or one read back from its JSON: its metrics and traces.
 
     Returns
@@ -138,7 +141,7 @@ def plot_fg1_tradeoff(result: ExperimentResult):
     """
     m = result.metrics
     fg1 = np.array(m["fg1_mA_lb"])
-    fig = Figure(figsize=(8.0, 7.5), layout="constrained")
+    fig = new_figure(figsize=(8.0, 7.5), layout="constrained")
     a1, a2, a3 = fig.subplots(3, 1, sharex=True)
     a1.plot(fg1, m["min_damping_9state"], "o-")
     a1.set_ylabel("min damping (9-state)")
@@ -156,12 +159,12 @@ def plot_fg1_tradeoff(result: ExperimentResult):
     return [fig, *plot_fine(result)]
 
 
-def plot_collision_safety(result: ExperimentResult):
+def plot_collision_safety(result: Result):
     """Force against time for every failure scenario, frozen command above, lost below.
 
     Parameters
     ----------
-    result : ExperimentResult
+    result : Result
         A run's result, or one read back from its JSON: its metrics and traces.
 
     Returns
@@ -169,7 +172,7 @@ def plot_collision_safety(result: ExperimentResult):
     list of matplotlib.figure.Figure
     """
     m = result.metrics
-    fig = Figure(figsize=(8.0, 7.0), layout="constrained")
+    fig = new_figure(figsize=(8.0, 7.0), layout="constrained")
     axes = fig.subplots(2, 1, sharex=True)
     for ax, failure, title in zip(axes, scenarios.FAILURES, ("computer stops: command frozen",
                                                    "force reading lost: integrator drives "
@@ -191,10 +194,3 @@ def plot_collision_safety(result: ExperimentResult):
     fig.suptitle("Collision safety when the computer fails")
     return [fig]
 
-
-#: Experiment name -> figure function.
-FIGURES = {"contact-poles": plot_contact_poles, "collision-passive": plot_fine,
-           "collision-accommodation": plot_fine, "load-steady": plot_fine,
-           "worn-collision": plot_fine, "worn-load": plot_fine, "touch": plot_fine,
-           "sensor-stiffness": plot_sensor_stiffness, "fg1-tradeoff": plot_fg1_tradeoff,
-           "collision-safety": plot_collision_safety}

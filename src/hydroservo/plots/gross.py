@@ -9,7 +9,6 @@ import numpy as np
 from ..analysis import rootlocus as rl
 from ..design import rules
 from ..design.strategies import POPEYE_BANDWIDTH_HZ, STRATEGIES, STRATEGY_LABELS
-from ..experiments.registry import ExperimentResult
 from ..thesis import (
     ANALYSIS_BANDWIDTH_HZ,
     ANALYSIS_PHASE90_HZ,
@@ -17,11 +16,12 @@ from ..thesis import (
     RIG_PHASE90_HZ,
 )
 from .bode import bode_plot
+from .canvas import Result
 from .rootlocus import root_locus_plot
 from .time import mark_pressure_limit, time_traces_plot
 
 
-def plot_gross_design(result: ExperimentResult):
+def plot_gross_design(result: Result):
     """Root loci of the rate loop (TG) and the position loop (PG), gains marked."""
     m, tr = result.metrics, result.traces
     rate = rl.locus_from_columns(tr["rate_locus"], m["rate_loop_open_poles"],
@@ -40,7 +40,7 @@ def plot_gross_design(result: ExperimentResult):
     return [f1, f2]
 
 
-def plot_gross_step(result: ExperimentResult):
+def plot_gross_step(result: Result):
     """Command, position (exact and RK4), rate, pressure and current."""
     tr = result.traces["step"]
     fig = time_traces_plot(tr, columns=[("thc_rad", "th_rad", "th_rk4_rad"), "th_dot_rad_s",
@@ -51,7 +51,7 @@ def plot_gross_step(result: ExperimentResult):
     return [fig]
 
 
-def plot_gross_frequency(result: ExperimentResult):
+def plot_gross_frequency(result: Result):
     """Bode plot of th/thc with the bandwidth and -90 deg marked."""
     m, bode = result.metrics, result.traces["bode"]
     fig = bode_plot(bode["f_hz"], bode["mag"], np.radians(bode["phase_deg"]),
@@ -76,7 +76,7 @@ def plot_gross_frequency(result: ExperimentResult):
     return [fig]
 
 
-def plot_gross_strategies(result: ExperimentResult):
+def plot_gross_strategies(result: Result):
     """Step responses overlaid, and the closed-loop Bode magnitudes (and phases) overlaid."""
     step = result.traces["step"]
     fig_step = time_traces_plot(
@@ -109,7 +109,7 @@ def plot_gross_strategies(result: ExperimentResult):
     return [fig_step, fig_bode]
 
 
-def plot_tach_quality(result: ExperimentResult):
+def plot_tach_quality(result: Result):
     """Bandwidth and -90 deg frequency, wD and PG against wF (log axis), 10 Hz marked."""
     fig = time_traces_plot(result.traces["sweep"],
                            columns=[("bandwidth_hz", "phase90_hz"), "wD_rad_s", "PG_mA_rad"],
@@ -130,8 +130,3 @@ def plot_tach_quality(result: ExperimentResult):
     axes[0].legend(loc="best", fontsize="small")
     return [fig]
 
-
-#: Experiment name -> figure function.
-FIGURES = {"gross-design": plot_gross_design, "gross-step": plot_gross_step,
-           "gross-frequency": plot_gross_frequency, "gross-strategies": plot_gross_strategies,
-           "tach-quality": plot_tach_quality}

@@ -4,12 +4,15 @@ the single-parameter fits to the rig's frequency response. Arrays in, figures ou
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.figure import Figure
 
-from ..experiments.registry import ExperimentResult
+from .canvas import Result, new_figure
 from .time import label_from_name
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 
 def fit_plot(t: np.ndarray, measured: Mapping[str, np.ndarray],
@@ -29,7 +32,7 @@ def fit_plot(t: np.ndarray, measured: Mapping[str, np.ndarray],
     matplotlib.figure.Figure
     """
     names = list(measured)
-    fig = Figure(figsize=(8, 2.6 * len(names) + 0.8), layout="constrained")
+    fig = new_figure(figsize=(8, 2.6 * len(names) + 0.8), layout="constrained")
     axes = fig.subplots(2 * len(names), 1, sharex=True,
                         gridspec_kw={"height_ratios": [3, 1] * len(names)})
     for k, name in enumerate(names):
@@ -47,7 +50,7 @@ def fit_plot(t: np.ndarray, measured: Mapping[str, np.ndarray],
     return fig
 
 
-def plot_hydraulic_impulse(result: ExperimentResult) -> list[Figure]:
+def plot_hydraulic_impulse(result: Result) -> list[Figure]:
     """The impulse record against the least-squares fit; bandwidth against reading error."""
     m, tr = result.metrics, result.traces
     imp = tr["impulse"]
@@ -57,7 +60,7 @@ def plot_hydraulic_impulse(result: ExperimentResult) -> list[Figure]:
                         f"{m['ls_wH_rad_s']:.3g} rad/s, zH {m['ls_zH']:.3g}; by eye: wH "
                         f"{m['eye_wH_rad_s']:.3g} rad/s, zH {m['eye_zH']:.3g}")
     rd = tr["reading"]
-    f2 = Figure(figsize=(7, 4), layout="constrained")
+    f2 = new_figure(figsize=(7, 4), layout="constrained")
     ax = f2.subplots()
     ax.plot(rd["error_pct"], rd["bandwidth_decrement_hz"], "o-", label="decrement misread")
     ax.plot(rd["error_pct"], rd["bandwidth_period_hz"], "s-", label="period misread")
@@ -90,7 +93,7 @@ def scan_plot(ratio: np.ndarray, curves: Mapping[str, tuple[np.ndarray, np.ndarr
     -------
     matplotlib.figure.Figure
     """
-    fig = Figure(figsize=(8, 6), layout="constrained")
+    fig = new_figure(figsize=(8, 6), layout="constrained")
     axes = fig.subplots(2, 1, sharex=True)
     for k, (name, (bw, f90)) in enumerate(curves.items()):
         color = f"C{k}"
@@ -111,7 +114,7 @@ def scan_plot(ratio: np.ndarray, curves: Mapping[str, tuple[np.ndarray, np.ndarr
     return fig
 
 
-def plot_rig_frequency_fit(result: ExperimentResult) -> list[Figure]:
+def plot_rig_frequency_fit(result: Result) -> list[Figure]:
     """The scan of each candidate with its fitted value and the rig's two numbers."""
     m, scan = result.metrics, result.traces["scan"]
     names = [c[:-len("_bandwidth_hz")] for c in scan if c.endswith("_bandwidth_hz")]
@@ -120,6 +123,3 @@ def plot_rig_frequency_fit(result: ExperimentResult) -> list[Figure]:
     return [scan_plot(scan["ratio"], curves, (m["rig_bandwidth_hz"], m["rig_phase90_hz"]),
                       fitted, m.get("plausible_rel"))]
 
-
-FIGURES = {"hydraulic-impulse": plot_hydraulic_impulse,
-           "rig-frequency-fit": plot_rig_frequency_fit}

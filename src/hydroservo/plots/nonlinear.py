@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
-import numpy as np
-from matplotlib.figure import Figure
+from typing import TYPE_CHECKING
 
-from ..experiments.registry import ExperimentResult
+import numpy as np
+
 from ..thesis import RIG_BANDWIDTH_HZ, RIG_PHASE90_HZ
+from .canvas import Result, new_figure
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 
 def amplitude_plot(amplitude_rad, bandwidth_hz, phase90_hz, linear_bandwidth_hz: float,
@@ -29,7 +33,7 @@ def amplitude_plot(amplitude_rad, bandwidth_hz, phase90_hz, linear_bandwidth_hz:
     matplotlib.figure.Figure
     """
     a = np.asarray(amplitude_rad, dtype=float)
-    fig = Figure(figsize=(7.0, 4.0), layout="constrained")
+    fig = new_figure(figsize=(7.0, 4.0), layout="constrained")
     ax = fig.add_subplot()
     ax.semilogx(a, np.asarray(bandwidth_hz, dtype=float), "o-", color="C0",
                 label="bandwidth, nonlinear")
@@ -67,7 +71,7 @@ def describing_function_plot(f_hz, amplitude_rad, mag_db, phase_deg, linear_f_hz
     matplotlib.figure.Figure
     """
     f, a = np.asarray(f_hz, dtype=float), np.asarray(amplitude_rad, dtype=float)
-    fig = Figure(figsize=(7.0, 5.5), layout="constrained")
+    fig = new_figure(figsize=(7.0, 5.5), layout="constrained")
     ax_m, ax_p = fig.subplots(2, 1, sharex=True)
     for amp in np.unique(a):
         sel = a == amp
@@ -89,7 +93,7 @@ def describing_function_plot(f_hz, amplitude_rad, mag_db, phase_deg, linear_f_hz
 def force_traces_plot(traces: dict[str, dict[str, np.ndarray]], title: str | None = None
                       ) -> Figure:
     """Contact force against time, one curve per labelled trace (``t_s``, ``force_lb``)."""
-    fig = Figure(figsize=(7.0, 4.0), layout="constrained")
+    fig = new_figure(figsize=(7.0, 4.0), layout="constrained")
     ax = fig.add_subplot()
     for label, tr in traces.items():
         ax.plot(tr["t_s"], tr["force_lb"], lw=1, label=label)
@@ -102,7 +106,7 @@ def force_traces_plot(traces: dict[str, dict[str, np.ndarray]], title: str | Non
     return fig
 
 
-def plot_amplitude_response(result: ExperimentResult):
+def plot_amplitude_response(result: Result):
     """Bandwidth and -90 deg against amplitude; the describing functions."""
     m, tr = result.metrics, result.traces
     f1 = amplitude_plot(m["amplitude_rad"], m["bandwidth_hz"], m["phase90_hz"],
@@ -116,7 +120,7 @@ def plot_amplitude_response(result: ExperimentResult):
     return [f1, f2]
 
 
-def plot_nonlinear_effects(result: ExperimentResult):
+def plot_nonlinear_effects(result: Result):
     """The ringing at the pressure limit and the worn-seal contact, one curve per effect."""
     figs = []
     for run, title in (("ringing", "Passive collision held at the pressure limit"),
@@ -127,6 +131,3 @@ def plot_nonlinear_effects(result: ExperimentResult):
             figs.append(force_traces_plot(group, title=title))
     return figs
 
-
-FIGURES = {"amplitude-response": plot_amplitude_response,
-           "nonlinear-effects": plot_nonlinear_effects}

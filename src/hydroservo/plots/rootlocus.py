@@ -8,18 +8,23 @@ state, so they work headless) and return the figure. Axes are in rad/s.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.figure import Figure
 
 from hydroservo.analysis.rootlocus import closed_loop_poles
+
+from .canvas import new_figure
+
+if TYPE_CHECKING:
+    pass
 
 __all__ = ["root_locus_plot", "pole_zero_plot"]
 
 
 def _axes(ax):
     if ax is None:
-        fig = Figure(figsize=(6.4, 4.8), layout="constrained")
+        fig = new_figure(figsize=(6.4, 4.8), layout="constrained")
         return fig, fig.add_subplot()
     return ax.figure, ax
 

@@ -8,9 +8,14 @@ Trace columns carry their unit in the name (``th_rad``, ``force_lb``, ``dP_psi``
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.figure import Figure
+
+from .canvas import new_figure
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 #: Unit suffixes of column names and how they are printed.
 UNIT_TOKENS = {
@@ -105,7 +110,7 @@ def time_traces_plot(trace: Mapping[str, np.ndarray],
                 raise KeyError(f"column {name!r} not in trace (columns: {', '.join(trace)})")
 
     label = label_from_name if units_from_names else str
-    fig = Figure(figsize=(8.0, 1.2 + 1.9 * len(groups)), layout="constrained")
+    fig = new_figure(figsize=(8.0, 1.2 + 1.9 * len(groups)), layout="constrained")
     axes = fig.subplots(len(groups), 1, sharex=True, squeeze=False)[:, 0]
     for ax, group in zip(axes, groups, strict=True):
         for name in group:

@@ -1,0 +1,124 @@
+"""The thesis beside the model, one row per quantity: the row type and its builders, which
+each experiment's declaration uses for its rows of the summary
+(:attr:`~hydroservo.experiments.registry.Experiment.thesis_rows`).
+
+The tolerances: 2 % for a number the thesis computed and printed, 5 % for one read off a
+plot or an oscilloscope, the printed precision where it prints fewer digits.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass
+
+__all__ = ["Comparison", "VERDICTS", "COMPUTED_TOL_PCT", "READ_TOL_PCT", "deviation_pct",
+           "number_row", "pole_row", "fact_row", "info_row", "not_run_row", "not_run_rows",
+           "Results"]
+
+#: The verdicts a row can carry.
+VERDICTS = ("agrees", "differs", "curve only", "withheld", "not modelled", "not run")
+
+#: Printed values (2 %) and values read off a figure or a scope (5 %).
+COMPUTED_TOL_PCT = 2.0
+READ_TOL_PCT = 5.0
+
+#: The results of a report by experiment name (what a row builder reads).
+Results = Mapping[str, object]
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """One row of the summary: a quantity of the thesis beside the model's.
+
+    Parameters
+    ----------
+    quantity : str
+        The quantity, as ``thesis-results.md`` names it (a part after a colon).
+    thesis, model : float, int, str or None
+        The values: numbers where both are numbers, else words. None: not run.
+    unit : str
+        The unit of both values ("" for a ratio, a count or words).
+    deviation : float or None
+        ``(model - thesis) / |thesis|`` in percent (for a pole, ``|model - thesis| /
+        |thesis|``); None where the values are not numbers.
+    verdict : str
+        One of :data:`VERDICTS`.
+    tolerance : str
+        The tolerance the verdict used, in words.
+    reason : str
+        One line: why they agree or differ.
+    section : str
+        The experiment whose report section explains it.
+    arithmetic : str
+        The thesis's own arithmetic where it explains a difference ("" if none).
+    """
+
+    quantity: str
+    thesis: float | int | str | None
+    model: float | int | str | None
+    unit: str
+    deviation: float | None
+    verdict: str
+    tolerance: str
+    reason: str
+    section: str
+    arithmetic: str = ""
+
+    def to_dict(self) -> dict[str, object]:
+        """The row as JSON-able data (the keys of ``summary.json``)."""
+        return asdict(self)
+
+
+def deviation_pct(model: float, ref: float) -> float:
+    """``(model - ref) / |ref|`` in percent."""
+    return (model - ref) / abs(ref) * 100.0
+
+
+def number_row(quantity, ref, model, unit, tol_pct, section, reason, arithmetic="",
+               tol_words=None) -> Comparison:
+    """A number beside the thesis's: agrees within ``tol_pct`` percent."""
+    dev = deviation_pct(model, ref)
+    ok = abs(dev) <= tol_pct
+    return Comparison(quantity, ref, model, unit, dev, "agrees" if ok else "differs",
+                      tol_words or f"±{tol_pct:g} %", reason, section, arithmetic)
+
+
+def _pole_text(z: complex) -> str:
+    if abs(z.imag) < 1e-9 * max(1.0, abs(z)):
+        return f"{z.real:.4g}"
+    return f"{z.real:.4g} ± {abs(z.imag):.4g}j"
+
+
+def pole_row(quantity, ref: complex, poles, tol_pct, section, reason="") -> Comparison:
+    """The model's pole nearest the thesis's (upper half-plane), as ``a ± bj``."""
+    zs = [complex(re, abs(im)) for re, im in poles]
+    near = min(zs, key=lambda z: abs(z - ref))
+    dev = abs(near - ref) / abs(ref) * 100.0
+    ok = dev <= tol_pct
+    return Comparison(quantity, _pole_text(ref), _pole_text(near), "rad/s", dev,
+                      "agrees" if ok else "differs", f"±{tol_pct:g} % of |s|",
+                      reason or "the model's pole nearest the thesis's", section)
+
+
+def fact_row(quantity, ref: str, model: str, holds: bool, criterion: str, section, reason
+             ) -> Comparison:
+    """A statement of the thesis's, held or not by the model under ``criterion``."""
+    return Comparison(quantity, ref, model, "", None, "agrees" if holds else "differs",
+                      criterion, reason, section)
+
+
+def info_row(quantity, ref: str, model: str, verdict: str, section, reason, unit=""
+             ) -> Comparison:
+    """A row with no tolerance (a curve only, a withheld value, what is not modelled)."""
+    return Comparison(quantity, ref, model, unit, None, verdict, "—", reason, section)
+
+
+def not_run_row(quantity, ref, unit, section) -> Comparison:
+    """The row of a quantity whose experiment did not run."""
+    return Comparison(quantity, ref, None, unit, None, "not run", "—",
+                      f"the experiment {section!r} was not run", section)
+
+
+def not_run_rows(section: str, quantities) -> list[Comparison]:
+    """The rows of an experiment that did not run: one per (quantity, unit)."""
+    return [not_run_row(q, None, u, section) for q, u in quantities]

@@ -1,0 +1,117 @@
+"""How an experiment's metrics lay out as tables: declared on the experiment
+(:attr:`~hydroservo.experiments.registry.Experiment.table`), drawn by
+:func:`hydroservo.tables.result_tables`."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+__all__ = ["Pivot", "Records", "Matrix", "TableLayout"]
+
+
+@dataclass(frozen=True)
+class Pivot:
+    """Metrics named per scenario (``{metric}_{scenario}`` or ``{scenario}_{metric}``).
+
+    Parameters
+    ----------
+    where : {"suffix", "prefix"}
+        Where the scenario sits in the metric's name.
+    scenarios : tuple of str, or None
+        The scenario ids; None: the result's trace names.
+    labels : mapping
+        Scenario id (or one of its ``_`` parts, for ``split``) -> words.
+    heading : tuple of str
+        The scenario column headings (one per part with ``split``).
+    bare : str, optional
+        The scenario of a metric without a scenario in its name (the first of a study's
+        force laws, say).
+    split : bool
+        Show the scenario's ``_`` parts as separate columns.
+    verdict : tuple (metric, yes words, no words), optional
+        A boolean metric shown first as the answer to the experiment's question.
+    """
+
+    where: str
+    scenarios: tuple[str, ...] | None
+    labels: Mapping[str, str]
+    heading: tuple[str, ...]
+    bare: str | None = None
+    split: bool = False
+    verdict: tuple[str, str, str] | None = None
+
+
+@dataclass(frozen=True)
+class Records:
+    """How a list of records (one dict per case) is laid out: which fields split it into
+    tables, which name a row, and the headings that read better than the field's name.
+
+    Parameters
+    ----------
+    by : tuple of str
+        Fields whose values split the records into tables, one per distinct combination,
+        named in the table's title and not repeated as columns.
+    keys : tuple of str
+        Fields that name a row, as the first columns (a table split to fit a terminal
+        repeats them).
+    labels : mapping
+        Field -> (value -> words), for the titles and the key cells; ``{name}`` in the
+        words is the result's parameter ``name`` (a number, as a cell shows it).
+    headings : mapping
+        Field -> (heading, unit), where :func:`~hydroservo.tables.split_unit` of the field
+        reads badly.
+    wrap : tuple of str
+        Text fields that may wrap in a narrow terminal.
+    never : bool
+        Whether a missing time (``time_to_*``, ``*_time_s``) reads "never" (a time that
+        never came); False: a dash (the run gave no numbers).
+    """
+
+    by: tuple[str, ...] = ()
+    keys: tuple[str, ...] = ()
+    labels: Mapping[str, Mapping[object, str]] = field(default_factory=dict)
+    headings: Mapping[str, tuple[str, str]] = field(default_factory=dict)
+    wrap: tuple[str, ...] = ()
+    never: bool = True
+
+
+@dataclass(frozen=True)
+class Matrix:
+    """Metrics that are matrices over two swept axes (one table each).
+
+    Parameters
+    ----------
+    metrics : tuple of str
+        The matrix metrics (rows along ``rows``, columns along ``columns``).
+    rows, columns : str
+        The metrics that hold the axes' values.
+    """
+
+    metrics: tuple[str, ...]
+    rows: str
+    columns: str
+
+
+@dataclass(frozen=True)
+class TableLayout:
+    """How one experiment's metrics become tables (the default: scalars, lists side by
+    side by length, records as they come).
+
+    Parameters
+    ----------
+    pivot : Pivot, optional
+        Per-scenario metrics pivoted into one table.
+    index : str, optional
+        The metric whose list indexes the experiment's equal-length lists (the swept
+        value).
+    matrix : Matrix, optional
+        Matrix metrics over two axes.
+    records : mapping of str to Records, optional
+        Metric -> how its list of records is laid out.
+    """
+
+    pivot: Pivot | None = None
+    index: str | None = None
+    matrix: Matrix | None = None
+    records: Mapping[str, Records] = field(default_factory=dict)
