@@ -4,6 +4,7 @@ private names across files, no function-level imports of the package but the CLI
 from __future__ import annotations
 
 import ast
+import textwrap
 from pathlib import Path
 
 import pytest
@@ -11,21 +12,38 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / "src" / "hydroservo"
 
 #: The layers, from the ground up: a module may import only from its own layer and the
-#: layers before it (docs/layers.md; the README's Layout table).
+#: layers before it. Each layer: its folders and top-level modules, and what it holds.
+#: docs/layers.md's map and the README's Layout table are generated from this
+#: (``python -m tests.test_layers --write``) and checked against it below.
 LAYERS = (
-    ("errors", "version", "thesis", "lazy", "caches", "distinct"),
-    ("units", "files", "progress"),
-    ("computer",),
-    ("params",),
-    ("model",),
-    ("sim",),
-    ("analysis",),
-    ("design",),
-    ("catalog",),
-    ("plots",),
-    ("experiments",),
-    ("sweep", "report", "comparison", "tables", "apiref"),
-    ("cli",),
+    (("errors", "version", "thesis", "lazy", "caches", "distinct"),
+     "the ground: exceptions, the version, the thesis's reported numbers, lazy third-party "
+     "imports, the user cache folder, distinct keys in order of appearance"),
+    (("units", "files", "progress"),
+     "pint at the input boundary, file writers and output paths, the one progress bar"),
+    (("computer",),
+     "the 1974 computer, bit-exact: the PDP-9's 18-bit words, FEEL and FEEL2, the A/D and "
+     "D/A, what a count means, the safety layer"),
+    (("params",), "`ParameterSet`: the servo's constants and its `RigInterface`, validated"),
+    (("model",),
+     "the linear servo as python-control named blocks: servovalve, actuator, sensor, control "
+     "laws, loops, their matrices cached on disk"),
+    (("sim",),
+     "the one engine: hybrid modes and guards, the compiled kernel, one case, many cases, the "
+     "`solve_ivp` oracle, scenario builders"),
+    (("analysis",), "numbers from models and traces: numpy in, numpy out"),
+    (("design",), "gains by stated rules; the gross-motion strategies and their evaluation"),
+    (("catalog",), "the built-in parameter sets and TOML loading (above design: `worn` needs "
+                   "a rule)"),
+    (("plots",), "every figure, drawn from a result's metrics and traces (matplotlib at the "
+                 "first drawing)"),
+    (("experiments",),
+     "declarative: each experiment one declaration (settings, run, table layout, figures, "
+     "captions, rows of the thesis comparison)"),
+    (("sweep", "report", "comparison", "tables", "apiref"),
+     "sweeps in process or on dask, the HTML report, the thesis comparison gathered, results "
+     "as tables, the API reference"),
+    (("cli",), "the typer shell: the commands only"),
 )
 #: Where the package imports itself at call time on purpose: the command line imports each
 #: command's code when the command runs, so that `hydroservo --help` starts at once.
@@ -45,7 +63,7 @@ def layer_of(module: str) -> int:
     if module == "hydroservo":
         return len(LAYERS)
     top = module.split(".")[1]
-    for k, names in enumerate(LAYERS):
+    for k, (names, _) in enumerate(LAYERS):
         if top in names:
             return k
     raise AssertionError(f"{module} is in no layer: add it to LAYERS (and the README)")
@@ -160,3 +178,85 @@ def test_no_matplotlib_in_the_experiments(folder):
     users = [str(p.relative_to(SRC)) for p in (SRC / folder).rglob("*.py")
              if "matplotlib" in p.read_text()]
     assert not users, f"matplotlib in {folder}/: {users}"
+
+
+# --------------------------------------------------------------------------- the written map
+
+MARK = "<!-- generated from tests/test_layers.py's LAYERS: python -m tests.test_layers --write -->"
+END = "<!-- end of the generated map -->"
+DOCS, README = SRC.parents[1] / "docs" / "layers.md", SRC.parents[1] / "README.md"
+
+
+def first_sentence(path: Path) -> str:
+    """The first sentence of a module's docstring, on one line."""
+    doc = ast.get_docstring(ast.parse(path.read_text())) or ""
+    text = " ".join(doc.split("\n\n")[0].split())
+    for end in (". ", ": "):
+        if end in text:
+            text = text[:text.index(end) + 1]
+            break
+    return text.rstrip(":").replace("|", "\\|")
+
+
+def modules_of(names) -> list[str]:
+    """The modules of a layer's folders and top-level modules, in order."""
+    return [m for m in MODULES if m.split(".")[1:2] and m.split(".")[1] in names]
+
+
+def docs_map() -> str:
+    """docs/layers.md's map: every module of every layer with what its docstring says."""
+    rows = ["| layer | module | what it is |", "|---|---|---|"]
+    for names, holds in LAYERS:
+        for i, m in enumerate(modules_of(names)):
+            rel = MODULES[m].relative_to(SRC)
+            layer = ", ".join(names) if i == 0 else ""
+            rows.append(f"| {layer} | `{rel}` | {first_sentence(MODULES[m])} |")
+    order = textwrap.wrap(" -> ".join(", ".join(names) for names, _ in LAYERS), 88,
+                          subsequent_indent="    ", break_on_hyphens=False)
+    return "\n".join([MARK, "", "```", *order, "```", "", *rows, "", END])
+
+
+def readme_map() -> str:
+    """The README's Layout table: one row a layer."""
+    rows = ["| layer | what it holds |", "|---|---|"]
+    for names, holds in LAYERS:
+        shown = ", ".join(f"`{n}/`" if (SRC / n).is_dir() else f"`{n}`" for n in names)
+        rows.append(f"| {shown} | {holds} |")
+    return "\n".join([MARK, "", *rows, "", END])
+
+
+def with_map(text: str, generated: str) -> str:
+    """``text`` with its generated block replaced by ``generated``."""
+    if MARK not in text or END not in text:
+        raise AssertionError(f"no generated map in the file (between {MARK!r} and {END!r})")
+    return text[:text.index(MARK)] + generated + text[text.index(END) + len(END):]
+
+
+@pytest.mark.parametrize("path, generated", [(DOCS, docs_map), (README, readme_map)],
+                         ids=["docs/layers.md", "README.md"])
+def test_the_written_map_is_the_one_the_code_gives(path, generated):
+    text = path.read_text(encoding="utf-8")
+    assert with_map(text, generated()) == text, (
+        f"{path.name}'s map is behind the code: python -m tests.test_layers --write")
+
+
+def test_every_module_has_a_docstring_and_an_all():
+    bare = [str(p.relative_to(SRC)) for m, p in MODULES.items()
+            if not ast.get_docstring(ast.parse(p.read_text()))]
+    assert not bare, f"modules without a docstring: {bare}"
+    no_all = [str(p.relative_to(SRC)) for m, p in MODULES.items() if p.name != "__main__.py"
+              and not any(isinstance(n, ast.Assign) and any(
+                  isinstance(t, ast.Name) and t.id == "__all__" for t in n.targets)
+                  for n in ast.parse(p.read_text()).body)]
+    assert not no_all, f"modules without __all__: {no_all}"
+
+
+if __name__ == "__main__":
+    import sys
+
+    if sys.argv[1:] != ["--write"]:
+        sys.exit("usage: python -m tests.test_layers --write")
+    for path, generated in ((DOCS, docs_map), (README, readme_map)):
+        path.write_text(with_map(path.read_text(encoding="utf-8"), generated()),
+                        encoding="utf-8")
+        print(f"wrote the map of {path.name}")

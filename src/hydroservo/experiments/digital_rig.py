@@ -50,6 +50,11 @@ from .registry import (
 )
 from .settings import UPDATE_RATES, number_list
 
+__all__ = ["GROUP", "RATE_SETTING_MAX", "SEED", "RIG_TRACE", "interface_notes",
+           "collision_batch", "run_rig_collision", "RIG_COLLISION", "run_rig_load",
+           "RIG_LOAD", "run_limit_cycle_map", "LIMIT_CYCLE_MAP",
+           "run_update_rate_stability", "UPDATE_RATE_STABILITY", "EXPERIMENTS"]
+
 GROUP = "digital computer"
 
 #: The largest commanded rate FEEL realises with the inferred interface at 2000 updates/s:

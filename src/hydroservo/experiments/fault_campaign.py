@@ -15,6 +15,9 @@ from ..sim.campaign import CampaignSetup, campaign_protection
 from .layout import Records, TableLayout
 from .registry import Experiment, ExperimentResult, Setting
 
+__all__ = ["GROUP", "FAULT_TRACE_COLUMNS", "run_fault_campaign_experiment",
+           "FAULT_CAMPAIGN", "EXPERIMENTS"]
+
 GROUP = "digital computer"
 
 #: The columns of a dangerous fault's figure trace.

@@ -43,6 +43,11 @@ from .settings import (
     pairs,
 )
 
+__all__ = ["GROUP", "run_contact_poles", "require_contact", "run_collision_passive",
+           "run_collision_accommodation", "run_load_steady", "run_touch", "CONTACT_POLES",
+           "COLLISION_PASSIVE", "COLLISION_ACCOMMODATION", "LOAD_STEADY", "WORN_COLLISION",
+           "WORN_LOAD", "TOUCH", "EXPERIMENTS"]
+
 GROUP = "fine motion"
 
 

@@ -28,6 +28,10 @@ from .settings import (
     number_list,
 )
 
+__all__ = ["GROUP", "pressure_note", "parse_kc_values", "run_sensor_stiffness",
+           "SENSOR_STIFFNESS", "run_fg1_tradeoff", "FG1_TRADEOFF", "run_collision_safety",
+           "COLLISION_SAFETY", "EXPERIMENTS"]
+
 GROUP = "fine motion"
 
 

@@ -44,6 +44,9 @@ from .evidence import (
 from .registry import Experiment, ExperimentResult, Setting
 from .settings import ZETA, designed, pairs
 
+__all__ = ["GROUP", "run_gross_design", "run_gross_step", "run_gross_frequency",
+           "GROSS_DESIGN", "GROSS_STEP", "GROSS_FREQUENCY", "EXPERIMENTS"]
+
 GROUP = "gross motion"
 
 

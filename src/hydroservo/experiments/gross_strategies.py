@@ -30,6 +30,9 @@ from .layout import Pivot, TableLayout
 from .registry import OVERRIDDEN_PARAMETERS, Experiment, ExperimentResult, Setting
 from .settings import ZETA, designed, number_list
 
+__all__ = ["run_gross_strategies", "run_tach_quality", "GROSS_STRATEGIES", "TACH_QUALITY",
+           "EXPERIMENTS"]
+
 # ------------------------------------------------------------------------------ gross-strategies
 
 

@@ -15,6 +15,9 @@ from ..plots import identify as identify_plots
 from ..thesis import RIG_BANDWIDTH_HZ, RIG_PHASE90_HZ
 from .registry import Experiment, ExperimentResult, Setting
 
+__all__ = ["GROUP", "HYDRAULIC", "REPRODUCES_REL", "run_hydraulic_impulse",
+           "run_rig_frequency_fit", "HYDRAULIC_IMPULSE", "RIG_FREQUENCY_FIT", "EXPERIMENTS"]
+
 GROUP = "identification"
 #: The wH, zH, KH of the thesis's impulse test, in the order they are reported.
 HYDRAULIC = ("wH", "zH", "KH")

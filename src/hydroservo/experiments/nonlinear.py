@@ -25,6 +25,10 @@ from .registry import (
 )
 from .settings import ZETA, designed, number_list
 
+__all__ = ["GROUP", "AMPLITUDE_METRICS", "SATURATION_DROP", "frequency_settings",
+           "run_amplitude_response", "AMPLITUDE_RESPONSE", "RUNS", "RUN_SETS",
+           "RUN_METRICS", "run_nonlinear_effects", "NONLINEAR_EFFECTS", "EXPERIMENTS"]
+
 GROUP = "nonlinear plant"
 
 #: The metrics of one amplitude, listed per amplitude (NaN where its run left the range).

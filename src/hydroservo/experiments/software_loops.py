@@ -18,6 +18,9 @@ from .layout import TableLayout
 from .registry import Experiment, ExperimentResult, Setting
 from .settings import UPDATE_RATES, number_list
 
+__all__ = ["GROUP", "RATE_RANGE_HZ", "run_software_loop_stability",
+           "SOFTWARE_LOOP_STABILITY", "EXPERIMENTS"]
+
 GROUP = "digital computer"
 
 #: The update rates the experiment accepts (the engine steps every update).

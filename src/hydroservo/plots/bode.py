@@ -10,6 +10,8 @@ import numpy as np
 
 from .canvas import new_figure
 
+__all__ = ["bode_plot"]
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 

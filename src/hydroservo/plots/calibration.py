@@ -8,6 +8,8 @@ import numpy as np
 
 from .canvas import new_figure
 
+__all__ = ["plot_likelihood"]
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 

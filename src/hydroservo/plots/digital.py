@@ -11,6 +11,9 @@ import numpy as np
 from .canvas import Result, new_figure
 from .time import time_traces_plot
 
+__all__ = ["plot_rig", "plot_limit_cycle_map", "plot_update_rate_stability",
+           "plot_software_loop_stability"]
+
 if TYPE_CHECKING:
     pass
 

@@ -13,6 +13,9 @@ from .canvas import Result, new_figure
 from .rootlocus import root_locus_plot
 from .time import mark_pressure_limit, time_traces_plot
 
+__all__ = ["plot_fine", "plot_contact_poles", "plot_sensor_stiffness", "plot_fg1_tradeoff",
+           "plot_collision_safety"]
+
 if TYPE_CHECKING:
     pass
 

@@ -20,6 +20,9 @@ from .canvas import Result
 from .rootlocus import root_locus_plot
 from .time import mark_pressure_limit, time_traces_plot
 
+__all__ = ["plot_gross_design", "plot_gross_step", "plot_gross_frequency",
+           "plot_gross_strategies", "plot_tach_quality"]
+
 
 def plot_gross_design(result: Result):
     """Root loci of the rate loop (TG) and the position loop (PG), gains marked."""

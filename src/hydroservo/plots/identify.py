@@ -11,6 +11,8 @@ import numpy as np
 from .canvas import Result, new_figure
 from .time import label_from_name
 
+__all__ = ["fit_plot", "plot_hydraulic_impulse", "scan_plot", "plot_rig_frequency_fit"]
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 

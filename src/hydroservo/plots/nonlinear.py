@@ -9,6 +9,9 @@ import numpy as np
 from ..thesis import RIG_BANDWIDTH_HZ, RIG_PHASE90_HZ
 from .canvas import Result, new_figure
 
+__all__ = ["amplitude_plot", "describing_function_plot", "force_traces_plot",
+           "plot_amplitude_response", "plot_nonlinear_effects"]
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 

@@ -14,6 +14,8 @@ import numpy as np
 
 from .canvas import new_figure
 
+__all__ = ["UNIT_TOKENS", "label_from_name", "time_traces_plot", "mark_pressure_limit"]
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
