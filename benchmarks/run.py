@@ -192,7 +192,7 @@ MAP_FG = np.geomspace(1e-3, 1e-2, 100)
 def _map_cases():
     """``rig-collision`` cases: COMRAT 3..102 x FG 0.001..0.01 (log), barrier 2 mrad, 0.5 s."""
     p = load_parameters("worn")
-    unit = rate_per_comrat(p.interface, p.update_hz)
+    unit = rate_per_comrat(p.interface)
     return grid({"rate": [w * unit for w in MAP_COMRAT], "FG": [float(f) for f in MAP_FG],
                  "barrier_rad": [0.002], "duration_s": [T_END]})
 
@@ -208,7 +208,7 @@ def _distinct_cases(barriers=DISTINCT_BARRIERS):
     realised FG x ``barriers`` barrier placements 2 mrad + k q / barriers (q the D/A
     step), 0.5 s: 100 x 4 x 25 = 10,000 runs, none the same as another."""
     p = load_parameters("worn")
-    unit = rate_per_comrat(p.interface, p.update_hz)
+    unit = rate_per_comrat(p.interface)
     q = p.interface.rad_per_count
     return grid({"rate": [w * unit for w in MAP_COMRAT], "FG": list(DISTINCT_FG),
                  "barrier_rad": [0.002 + q * k / barriers for k in range(barriers)],

@@ -144,12 +144,12 @@ def test_collision_map_rows_are_rig_collision_runs(in_process):
 
 def test_collision_map_quantises_as_the_experiment_does(in_process):
     p = load_parameters(get("rig-collision").default_params)  # its interface is the rig's
-    hz, iface = p.update_hz, p.interface
-    unit = rate_per_comrat(iface, hz)
+    iface = p.interface
+    unit = rate_per_comrat(iface)
     table = in_process
     assert not table["diverged"].any() and "error" not in table
     assert table["comrat"].tolist() == [round(r / unit) for r in table["rate"]]
-    assert table["fg_shift"].tolist() == [shift_for_fg(f, iface, hz).setting
+    assert table["fg_shift"].tolist() == [shift_for_fg(f, iface).setting
                                           for f in table["FG"]]
 
 

@@ -198,11 +198,11 @@ def test_runs_the_rig_cannot_tell_apart_are_simulated_once(monkeypatch):
 
     monkeypatch.setattr(rig, "simulate_batch", counting)
     p = load_parameters("worn-calibrated")
-    shift = [shift_for_fg(fg, p.interface, p.update_hz).setting
+    shift = [shift_for_fg(fg, p.interface).setting
              for fg in (0.001, 0.0011, 0.004)]
     assert shift[0] == shift[1] != shift[2]
     rates = (0.0324, 0.0325)
-    assert len({comrat_for_rate(r, p.interface, p.update_hz).setting for r in rates}) == 1
+    assert len({comrat_for_rate(r, p.interface).setting for r in rates}) == 1
     cases = sweep.grid({"rate": list(rates), "FG": [0.001, 0.0011, 0.004],
                         "barrier_rad": [0.002, 0.0021], "duration_s": [0.3]})
     hook = functools.partial(get("rig-collision").batch, None)

@@ -169,7 +169,9 @@ class ParameterSet:
         "sensor)", 1e-3, 0.999, group="physics"))
 
     #: The computer: A/D, D/A, FEEL's shifts and the update rate (its fields are parameters
-    #: too: ``--set shftp=7``, a TOML ``[interface]`` table).
+    #: too: ``--set shftp=7``, a TOML ``[interface]`` table). Its ``force_shift`` is not
+    #: FG's: a digital run takes the shift from FG
+    #: (:func:`hydroservo.sim.scenarios.digital_interface`).
     interface: RigInterface = field(default_factory=RigInterface)
 
     name: str = field(default="custom", compare=False)

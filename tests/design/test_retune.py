@@ -23,12 +23,12 @@ def test_each_gain_is_its_rule(name):
     zeta = damping_ratio(dominant_poles(r.free_after))
     assert zeta == pytest.approx(rules.PG_TARGET_ZETA, abs=1e-3)
     # FG: a force shift's FG, within the margin and below 2 LSB; the next shift up is not
-    iface, hz = r.after.interface, r.after.update_hz
-    assert fg.after == physical_fg(iface, hz, r.fg_shift)
+    iface = r.after.interface
+    assert fg.after == physical_fg(iface, r.fg_shift)
     assert fg.after <= rules.computer_force_gain(r.after.replace(FG=p.FG)).value
     assert not lc.rule_predicts_limit_cycle(r.after, iface).limit_cycle
     if r.fg_shift - 1 in FORCE_SHIFTS:
-        bigger = physical_fg(iface, hz, r.fg_shift - 1)
+        bigger = physical_fg(iface, r.fg_shift - 1)
         assert bigger > r.fg_margin or bigger >= r.fg_two_lsb
     assert (r.after.TG, r.after.PG, r.after.FG) == (tg.after, pg.after, fg.after)
 

@@ -54,8 +54,8 @@ from hydroservo.model.loops import fg_loop_open
 from hydroservo.plots.digital import FIGURES
 
 WORN = load_parameters("worn")
-HZ = WORN.update_hz
-UNIT = rate_per_comrat(DEFAULT_INTERFACE, HZ)
+HZ = DEFAULT_INTERFACE.update_hz  # the worn set's too
+UNIT = rate_per_comrat(DEFAULT_INTERFACE)
 COLLISION_BARRIER = 0.005  # rig-collision's default barrier
 PLACEMENTS = 8
 
@@ -68,28 +68,28 @@ def _run(name):
 
 
 def test_the_default_interface_realises_the_inferred_rate_per_count():
-    assert rate_per_comrat(DEFAULT_INTERFACE, HZ) == pytest.approx(CALIBRATION_RATE_PER_COUNT,
+    assert rate_per_comrat(DEFAULT_INTERFACE) == pytest.approx(CALIBRATION_RATE_PER_COUNT,
                                                                  rel=1e-12)
     # Every commanded rate of the table is a whole number of COMRAT counts.
     for _, rate, _, _ in CALIBRATION_RUNS:
-        q = comrat_for_rate(rate, DEFAULT_INTERFACE, HZ)
+        q = comrat_for_rate(rate, DEFAULT_INTERFACE)
         assert q.realised == pytest.approx(rate, rel=1e-12) and q.setting >= 1
 
 
 @pytest.mark.parametrize("run", [r[0] for r in CALIBRATION_RUNS])
 def test_every_calibration_fg_is_a_force_shift(run):
     _, _, fg, _ = _run(run)
-    q = shift_for_fg(fg, DEFAULT_INTERFACE, HZ)
+    q = shift_for_fg(fg, DEFAULT_INTERFACE)
     assert q.realised == pytest.approx(fg, rel=1e-12)
     # nearest in ratio: a request between two shifts' FGs picks the closer one
-    assert shift_for_fg(fg * 1.2, DEFAULT_INTERFACE, HZ).setting == q.setting
-    assert shift_for_fg(fg / 1.2, DEFAULT_INTERFACE, HZ).setting == q.setting
+    assert shift_for_fg(fg * 1.2, DEFAULT_INTERFACE).setting == q.setting
+    assert shift_for_fg(fg / 1.2, DEFAULT_INTERFACE).setting == q.setting
 
 
 def test_fg_formula_by_hand():
     i = DEFAULT_INTERFACE
     expected = HZ * (i.rad_per_count / 4) / 2**i.shftp / (i.lb_per_count * 2**3)
-    assert physical_fg(i, HZ, 3) == pytest.approx(expected, rel=1e-14)
+    assert physical_fg(i, 3) == pytest.approx(expected, rel=1e-14)
 
 
 def test_limitc_is_where_feel_clamps_the_command():
@@ -148,20 +148,21 @@ def test_feel_memory_holds_the_rate_for_ratdly_updates():
     feel.feel_run(mem, io, words[:1], 0, 4, 6, 7, True)
     assert feel.signed_variables(mem)["COMRAT"] == 2 * comrat  # the hold ran out
     # a run of n updates executes n + 1 cycles: n < RATDLY is what stays at the rate
-    assert rate_hold_updates((RATE_HOLD_UPDATES - 1) / HZ, HZ) == RATE_HOLD_UPDATES - 1
+    assert rate_hold_updates((RATE_HOLD_UPDATES - 1) / HZ, DEFAULT_INTERFACE) \
+        == RATE_HOLD_UPDATES - 1
     with pytest.raises(SettingError, match="duration_s.*update_hz.*RATDLY"):
-        rate_hold_updates(RATE_HOLD_UPDATES / HZ, HZ)
+        rate_hold_updates(RATE_HOLD_UPDATES / HZ, DEFAULT_INTERFACE)
     with pytest.raises(SettingError, match="RATDLY"):
-        feel_memory(comrat, RATE_HOLD_UPDATES / HZ, HZ)
+        feel_memory(comrat, RATE_HOLD_UPDATES / HZ, DEFAULT_INTERFACE)
 
 
 def test_feel_clamps_the_rate_at_limitr_so_larger_rates_are_refused():
     over = feel_response(DEFAULT_INTERFACE, LIMITR_COUNTS + 5, 0.0)
     assert over["UPRATE"] == LIMITR_COUNTS
     top = LIMITR_COUNTS * UNIT
-    assert comrat_for_rate(top, DEFAULT_INTERFACE, HZ).setting == LIMITR_COUNTS
+    assert comrat_for_rate(top, DEFAULT_INTERFACE).setting == LIMITR_COUNTS
     with pytest.raises(SettingError, match=r"rate = .*LIMITR = 512"):
-        comrat_for_rate(top * 1.01, DEFAULT_INTERFACE, HZ)
+        comrat_for_rate(top * 1.01, DEFAULT_INTERFACE)
     assert RATE_SETTING_MAX == pytest.approx(top)
     with pytest.raises(SettingError, match="setting 'rate'"):
         run_experiment("rig-collision", None, {"rate": 1.01 * RATE_SETTING_MAX})
@@ -195,7 +196,7 @@ def test_rule_closed_form(worn):
     assert static_contact_stiffness(p) == pytest.approx(k, rel=1e-9)
     by_hand = fg * k * 4 * 2**DEFAULT_INTERFACE.shftp / HZ
     rule = lc.rule_predicts_limit_cycle(p, DEFAULT_INTERFACE, FG=fg)
-    assert rule.fg_shift == shift_for_fg(fg, DEFAULT_INTERFACE, HZ).setting
+    assert rule.fg_shift == shift_for_fg(fg, DEFAULT_INTERFACE).setting
     assert rule.delta_thF_lsb == pytest.approx(by_hand, rel=1e-9)
     assert rule.limit_cycle == (by_hand >= lc.RULE_THRESHOLD_LSB)
 
@@ -292,7 +293,7 @@ def test_hum_average_removes_a_hum_of_whole_updates_per_period():
 
 
 def _k_outside_reason():
-    lo, hi = calibration_stiffness_interval(DEFAULT_INTERFACE, HZ)
+    lo, hi = calibration_stiffness_interval(DEFAULT_INTERFACE)
     k = static_contact_stiffness(WORN)
     d = lc.rule_predicts_limit_cycle(WORN, DEFAULT_INTERFACE, FG=_run("C")[2]).delta_thF_lsb
     return (f"worn set (zH {WORN.zH:.4g}): K_static = {k:.4g} lbf/rad is outside "
@@ -302,7 +303,7 @@ def _k_outside_reason():
 
 
 def test_worn_stiffness_is_outside_the_calibration_interval(worn):
-    lo, hi = calibration_stiffness_interval(DEFAULT_INTERFACE, HZ)
+    lo, hi = calibration_stiffness_interval(DEFAULT_INTERFACE)
     assert lo < hi  # the table is consistent with some stiffness
     assert not lo <= static_contact_stiffness(worn) < hi
 
@@ -323,7 +324,7 @@ def test_calibration_runs_worn_calibrated(run):
     """The set fitted to A-E classifies all five as observed, run C included, in simulation
     and by the rule; its stiffness lies inside the table's interval."""
     p = load_parameters("worn-calibrated")
-    lo, hi = calibration_stiffness_interval(DEFAULT_INTERFACE, HZ)
+    lo, hi = calibration_stiffness_interval(DEFAULT_INTERFACE)
     assert lo <= static_contact_stiffness(p) < hi
     _, rate, fg, observed = _run(run)
     c = classify_case(p, rate, fg, COLLISION_BARRIER, PLACEMENTS, 3.0)
@@ -335,7 +336,7 @@ def test_the_zh_interval_the_table_implies_reproduces_it_under_the_rule(worn):
     """zH from the table's stiffness interval (the code's own computation): its ends give
     the interval's stiffnesses back, and at its midpoint the rule classifies A-E as
     observed."""
-    lo_k, hi_k = calibration_stiffness_interval(DEFAULT_INTERFACE, HZ)
+    lo_k, hi_k = calibration_stiffness_interval(DEFAULT_INTERFACE)
     z_lo, z_hi = calibration_zh_interval(worn, DEFAULT_INTERFACE)
     assert z_lo < z_hi
     assert static_contact_stiffness(worn.with_overrides({"zH": z_hi})) == pytest.approx(lo_k)
@@ -351,9 +352,9 @@ def test_the_zh_interval_the_table_implies_reproduces_it_under_the_rule(worn):
 
 def _hunting_barrier(p, rate, fg):
     """The first barrier placement within a D/A step where the static map hunts."""
-    q = shift_for_fg(fg, DEFAULT_INTERFACE, p.update_hz)
+    q = shift_for_fg(fg, DEFAULT_INTERFACE)
     iface = DEFAULT_INTERFACE.replace(force_shift=q.setting)
-    comrat = comrat_for_rate(rate, iface, p.update_hz).setting
+    comrat = comrat_for_rate(rate, iface).setting
     for j in range(32):
         b = COLLISION_BARRIER + iface.rad_per_count * j / 32
         m = lc.static_map_prediction(p, iface, comrat, b)
@@ -399,14 +400,14 @@ def test_sampled_limit_near_continuous_at_high_rate(worn):
 
 def test_digital_stable_refuses_forces_the_rig_cannot_hold(worn):
     fg = 0.2
-    s = shift_for_fg(fg, DEFAULT_INTERFACE, HZ)
-    full_scale = DEFAULT_INTERFACE.replace(
-        lb_per_count=DEFAULT_INTERFACE.lb_per_count * s.realised / fg).adc_full_scale_lb
+    s = shift_for_fg(fg, worn.interface)
+    full_scale = worn.interface.replace(
+        lb_per_count=worn.interface.lb_per_count * s.realised / fg).adc_full_scale_lb
     with pytest.raises(SettingError, match="force_lb.*A/D full scale"):
-        digital_stable(worn, DEFAULT_INTERFACE, fg, full_scale, 0.1)
+        digital_stable(worn, fg, full_scale, 0.1)
     pressure_force = worn.D * worn.pressure_limit_psi / worn.R
     with pytest.raises(SettingError, match="force_lb.*pressure_limit_psi"):
-        digital_stable(worn, DEFAULT_INTERFACE, 0.0024, pressure_force, 0.1)
+        digital_stable(worn, 0.0024, pressure_force, 0.1)
 
 
 # ------------------------------------------------------------------ bad input

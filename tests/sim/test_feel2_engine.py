@@ -71,7 +71,7 @@ def test_software_servo_moves_at_the_commanded_rate_in_free_motion():
     r = simulate(s)
     i = s.controller.interface
     unit = i.rad_per_upcom * i.update_hz / 2**i.shftp  # rad/s per COMRAT count
-    q = comrat_for_rate(setup.rate_rad_s, i, i.update_hz)
+    q = comrat_for_rate(setup.rate_rad_s, i)
     late = r.t > 0.4
     slope = np.polyfit(r.t[late], r.state("th")[late], 1)[0]
     assert slope == pytest.approx(q.setting * unit, rel=0.02)

@@ -33,9 +33,10 @@ def test_approach_schedules_a_load_on_and_off(nominal):
 def test_rig_takes_feel_s_force_shift_from_the_set_s_FG(nominal):
     p = nominal.replace(update_hz=2000.0)
     s = scenarios.rig(p, 5, 0.1)
-    expected = shift_for_fg(p.FG, p.interface, p.update_hz).setting
+    expected = shift_for_fg(p.FG, p.interface).setting
     assert s.controller.interface.force_shift == expected
-    realised = physical_fg(s.controller.interface, p.update_hz)
+    realised = physical_fg(s.controller.interface)
+    assert s.controller.interface == scenarios.digital_interface(p)
     assert abs(np.log(realised / p.FG)) <= np.log(2) / 2  # the nearest shift: within sqrt 2
 
 

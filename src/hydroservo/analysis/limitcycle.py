@@ -429,40 +429,37 @@ class RulePrediction:
     threshold_lsb: float = RULE_THRESHOLD_LSB
 
 
-def delta_thF_lsb(FG: float, k_static: float, interface: RigInterface, update_hz: float
-                  ) -> float:
+def delta_thF_lsb(FG: float, k_static: float, interface: RigInterface) -> float:
     """Change of the force-derived rate for one D/A step into the barrier, COMRAT LSB.
 
-    ``FG * K_static * rad_per_count / rate_per_comrat = FG K_static 4 2**shftp / update_hz``.
+    ``FG * K_static * rad_per_count / rate_per_comrat = FG K_static 4 2**shftp / update_hz``
+    (the interface's update rate).
     """
-    return FG * k_static * interface.rad_per_count / rate_per_comrat(interface, update_hz)
+    return FG * k_static * interface.rad_per_count / rate_per_comrat(interface)
 
 
 def rule_predicts_limit_cycle(p: ParameterSet, interface: RigInterface,
-                              FG: float | None = None, update_hz: float | None = None
-                              ) -> RulePrediction:
+                              FG: float | None = None) -> RulePrediction:
     """The thesis's analytic rule from the interface parameters.
 
     Parameters
     ----------
     p : ParameterSet
-        The servo (static contact stiffness) and, by default, FG and the update rate.
+        The servo (static contact stiffness) and, by default, FG.
     interface : RigInterface
-        Its ``force_shift`` is replaced by the shift nearest to FG.
+        The update rate and scales; its ``force_shift`` is replaced by the shift nearest
+        to FG.
     FG : float, optional
         Requested force gain (default ``p.FG``); the rule uses the realised one.
-    update_hz : float, optional
-        Default ``p.update_hz``.
 
     Returns
     -------
     RulePrediction
         ``limit_cycle`` is ``delta_thF_lsb >= 2``.
     """
-    hz = p.update_hz if update_hz is None else update_hz
-    q = shift_for_fg(p.FG if FG is None else FG, interface, hz)
+    q = shift_for_fg(p.FG if FG is None else FG, interface)
     k = static_contact_stiffness(p)
-    d = delta_thF_lsb(q.realised, k, interface, hz)
+    d = delta_thF_lsb(q.realised, k, interface)
     return RulePrediction(bool(d >= RULE_THRESHOLD_LSB), float(d), q.realised, q.setting, k,
                           k * interface.rad_per_count)
 
@@ -793,15 +790,15 @@ def limit_cycle_verdicts(n_hunting, n_placements) -> tuple[np.ndarray, np.ndarra
     return n_hunting > 0, n_hunting / n
 
 
-def hum_window(p: ParameterSet, interface: RigInterface) -> int:
-    """Samples in one hum period: the detector's averaging window (1: clean signal).
+def hum_window(interface: RigInterface) -> int:
+    """Updates in one hum period: the detector's averaging window (1: clean signal).
 
     Also used with noise alone: one mains period (16.7 ms at 60 Hz) is short against the
     limit cycles (tens of ms) and cuts the noise by its square root.
     """
     if (interface.hum_lb <= 0 and interface.noise_lb <= 0) or interface.hum_hz <= 0:
         return 1
-    return max(1, int(round(p.update_hz / interface.hum_hz)))
+    return max(1, int(round(interface.update_hz / interface.hum_hz)))
 
 
 def detection_threshold_lb(p: ParameterSet, interface: RigInterface) -> float:
@@ -810,19 +807,18 @@ def detection_threshold_lb(p: ParameterSet, interface: RigInterface) -> float:
     The larger of :data:`~hydroservo.analysis.limitcycle.SETTLED_ADC_COUNTS` A/D counts and
     :data:`DA_STEP_FRACTION` of the force of one D/A step, plus what noise and hum alone
     would leave: the detector sees the force averaged over one hum period
-    (:func:`_hum_window`), so :data:`NOISE_SIGMAS` standard deviations of the averaged noise
+    (:func:`hum_window`), so :data:`NOISE_SIGMAS` standard deviations of the averaged noise
     and :data:`HUM_RESIDUE_AVERAGED` of the hum amplitude (:data:`HUM_RESIDUE_RAW` when
     nothing is averaged).
     """
     step = static_contact_stiffness(p) * interface.rad_per_count
-    n = hum_window(p, interface)
+    n = hum_window(interface)
     return (max(SETTLED_ADC_COUNTS * interface.lb_per_count, DA_STEP_FRACTION * step)
             + NOISE_SIGMAS * interface.noise_lb / math.sqrt(n)
             + (HUM_RESIDUE_AVERAGED if n > 1 else HUM_RESIDUE_RAW) * interface.hum_lb)
 
 
-def calibration_stiffness_interval(interface: RigInterface, update_hz: float
-                                   ) -> tuple[float, float]:
+def calibration_stiffness_interval(interface: RigInterface) -> tuple[float, float]:
     """The static contact stiffness for which the rule classifies A-E as observed, lbf/rad.
 
     The rule says a run may limit-cycle when ``dthF = FG K_static q / rate_per_comrat`` is
@@ -837,8 +833,8 @@ def calibration_stiffness_interval(interface: RigInterface, update_hz: float
     """
     lo, hi = 0.0, math.inf
     for _, _, fg, observed in CALIBRATION_RUNS:
-        realised = shift_for_fg(fg, interface, update_hz).realised
-        edge = RULE_THRESHOLD_LSB / delta_thF_lsb(realised, 1.0, interface, update_hz)
+        realised = shift_for_fg(fg, interface).realised
+        edge = RULE_THRESHOLD_LSB / delta_thF_lsb(realised, 1.0, interface)
         if observed:
             lo = max(lo, edge)
         else:
@@ -853,23 +849,22 @@ def calibration_zh_interval(p: ParameterSet, interface: RigInterface) -> tuple[f
     :func:`calibration_stiffness_interval` is the zH interval ``(zH(hi), zH(lo)]``
     (:func:`hydroservo.analysis.limitcycle.zh_for_stiffness`; NaN where no zH gives it).
     """
-    lo_k, hi_k = calibration_stiffness_interval(interface, p.update_hz)
+    lo_k, hi_k = calibration_stiffness_interval(interface)
     servo = servo_params(p)
     return zh_for_stiffness(servo, hi_k), zh_for_stiffness(servo, lo_k)
 
 
-def interface_summary(interface: RigInterface, p: ParameterSet, update_hz: float | None = None,
-                       forces_lb: tuple[float, ...] | None = None,
-                       barrier_rad: float | None = None) -> dict[str, object]:
+def interface_summary(interface: RigInterface, p: ParameterSet,
+                      forces_lb: tuple[float, ...] | None = None,
+                      barrier_rad: float | None = None) -> dict[str, object]:
     """The physical quantities an interface implies, for the report.
 
     Parameters
     ----------
     interface : RigInterface
+        Its update rate, scales and shifts.
     p : ParameterSet
         The servo (for the static contact stiffness and the droop).
-    update_hz : float, optional
-        Default ``p.update_hz``.
     forces_lb : tuple of float, optional
         Forces at which to report the droop lead (and the headroom against LIMITC); default
         the calibration runs' steady forces (:func:`calibration_forces_lb`).
@@ -882,11 +877,11 @@ def interface_summary(interface: RigInterface, p: ParameterSet, update_hz: float
     dict
         Plain numbers (JSON-able).
     """
-    hz = p.update_hz if update_hz is None else update_hz
+    hz = interface.update_hz
     forces = calibration_forces_lb() if forces_lb is None else tuple(forces_lb)
     k_static = static_contact_stiffness(p)
     limit = limitc_rad(interface)
-    unit = rate_per_comrat(interface, hz)
+    unit = rate_per_comrat(interface)
     out: dict[str, object] = {
         "update_hz": hz,
         "rate_per_comrat_rad_s": unit,
@@ -896,7 +891,7 @@ def interface_summary(interface: RigInterface, p: ParameterSet, update_hz: float
         "lb_per_force_count": interface.lb_per_count,
         "adc_full_scale_lb": interface.adc_full_scale_lb,
         "limitc_rad": limit,
-        "fg_per_shift": {int(s): physical_fg(interface, hz, s) for s in range(0, 8)},
+        "fg_per_shift": {int(s): physical_fg(interface, s) for s in range(0, 8)},
         "static_contact_stiffness_lb_rad": k_static,
         "force_per_da_step_lb": k_static * interface.rad_per_count,
         "delta_thF_lsb_per_fg": k_static * interface.rad_per_count / unit,

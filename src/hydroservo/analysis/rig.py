@@ -28,7 +28,6 @@ from ..computer.scaling import (
     physical_fg,
     rate_hold_updates,
     rate_per_comrat,
-    shift_for_fg,
 )
 from ..distinct import in_order_of_appearance
 from ..errors import SettingError, UnstableDesignError
@@ -37,7 +36,7 @@ from ..params import ParameterSet
 from ..sim import scenarios
 from ..sim.batch import simulate_batch
 from ..sim.hybrid import build_model
-from ..sim.scenarios import servo_params
+from ..sim.scenarios import digital_interface, servo_params
 from ..sim.simulate import Simulation, simulate
 from .limitcycle import (
     HUNTING_REVERSALS,
@@ -85,18 +84,11 @@ class CollisionCase:
 
 
 @functools.lru_cache(maxsize=1024)
-def _shifted(interface: RigInterface, FG: float, update_hz: float):
-    """The force shift nearest to FG and the interface with it."""
-    q = shift_for_fg(FG, interface, update_hz)
-    return q, interface.replace(force_shift=q.setting)
-
-
-@functools.lru_cache(maxsize=1024)
 def _ruled(servo: ParameterSet, interface: RigInterface, fg_realised: float):
     """The rule, detection threshold and averaging window of a servo and interface (with
     its shift): shared by every COMRAT word and barrier."""
     rule = rule_predicts_limit_cycle(servo, interface, FG=fg_realised)
-    return rule, detection_threshold_lb(servo, interface), hum_window(servo, interface)
+    return rule, detection_threshold_lb(servo, interface), hum_window(interface)
 
 
 @functools.lru_cache(maxsize=4096)
@@ -133,18 +125,18 @@ def prepare_collision(case: CollisionCase):
     """Everything about a case before it runs: (servo set, interface with the shift, COMRAT,
     predicted metrics, detection threshold, averaging window). Raises SettingError on a case
     FEEL cannot run."""
-    hz = float(case.p.update_hz)
-    rate_hold_updates(case.duration_s, hz)
+    rate_hold_updates(case.duration_s, case.p.interface)
     servo = servo_params(case.p)
-    q, iface = _shifted(case.p.interface, float(case.FG), hz)
-    cr = comrat_for_rate(float(case.rate), iface, hz)
+    iface = digital_interface(case.p, float(case.FG))
+    fg_realised = physical_fg(iface)
+    cr = comrat_for_rate(float(case.rate), iface)
     if cr.setting <= 0:
         raise SettingError(f"rate = {case.rate:g} rad/s gives COMRAT {cr.setting}: a collision "
                            "needs a positive rate of at least half a COMRAT count "
-                           f"({0.5 * rate_per_comrat(iface, hz):.4g} rad/s)")
-    predicted, threshold, n_avg = _predicted(servo, iface, q.realised, cr.setting,
+                           f"({0.5 * rate_per_comrat(iface):.4g} rad/s)")
+    predicted, threshold, n_avg = _predicted(servo, iface, fg_realised, cr.setting,
                                              float(case.barrier_rad))
-    metrics = {"fg_requested": case.FG, "fg_shift": q.setting, "fg_realised": q.realised,
+    metrics = {"fg_requested": case.FG, "fg_shift": iface.force_shift, "fg_realised": fg_realised,
                "comrat": cr.setting, "rate_requested": case.rate, "rate_realised": cr.realised,
                **predicted}
     return servo, iface, cr.setting, metrics, threshold, n_avg
@@ -497,37 +489,35 @@ def prepare_collision_arrays(cases: CollisionArrays, barrier_rad: np.ndarray | N
     checks = _Checks(n)
     # the stages of prepare_collision, in its order
     first, inverse = _distinct(cases.duration_s, hz)
-    checks.each(lambda i: rate_hold_updates(float(cases.duration_s[i]), float(hz[i])),
+    checks.each(lambda i: rate_hold_updates(float(cases.duration_s[i]), sets[g[i]].interface),
                 first, inverse)
     first, gi = _distinct(g)
-    shifted = checks.each(lambda i: _shifted(sets[g[i]].interface, float(sets[g[i]].FG),
-                                             float(hz[i])), first, gi)
+    shifted = checks.each(lambda i: digital_interface(sets[g[i]], float(sets[g[i]].FG)),
+                          first, gi)
     no_shift = np.array([s is None for s in shifted])[gi]
     # equal servos and equal shifted interfaces (sets that differ in FG alone) share one
     # set-up: keys by value
     servos, servo_key = _by_value([servo_params(sets[g[i]]) for i in first])
-    interfaces, iface_key = _by_value([s[1] if s is not None else None for s in shifted])
+    interfaces, iface_key = _by_value(shifted)
     servo_key, iface_key = servo_key[gi], iface_key[gi]
 
     def comrat(i):
         iface = interfaces[iface_key[i]]
-        cr = comrat_for_rate(float(cases.rate[i]), iface, float(hz[i]))
+        cr = comrat_for_rate(float(cases.rate[i]), iface)
         if cr.setting <= 0:
             raise SettingError(f"rate = {cases.rate[i]:g} rad/s gives COMRAT {cr.setting}: a "
                                "collision needs a positive rate of at least half a COMRAT "
-                               f"count ({0.5 * rate_per_comrat(iface, float(hz[i])):.4g} "
-                               "rad/s)")
+                               f"count ({0.5 * rate_per_comrat(iface):.4g} rad/s)")
         return cr
 
     first, ri = _distinct(iface_key, hz, cases.rate)
     words = checks.each(comrat, first, ri, skip=no_shift)
     checks.raise_first()
     # per run (a case's placements share its set-up but the barrier)
-    shift_of = [q for q, _ in shifted]
     word = np.array([w.setting for w in words], dtype=np.int64)[ri][case_of]
     servo_run, iface_run = servo_key[case_of], iface_key[case_of]
     gr = gi[case_of]
-    realised = np.array([q.realised for q in shift_of])[gr]
+    realised = np.array([physical_fg(i) for i in shifted])[gr]
     # the rule, threshold and window once per servo and shifted interface, the static map
     # once per word and barrier of each
     first, ki = _distinct(servo_run, iface_run, realised)
@@ -541,7 +531,7 @@ def prepare_collision_arrays(cases: CollisionArrays, barrier_rad: np.ndarray | N
     map_metrics = {"map_predicts_limit_cycle": hunts[pi], "map_limit_cycle_fraction": fraction[pi]}
     rule_metrics = [_prediction(rule, False, 0.0) for rule, _, _ in ruled]
     out = {"fg_requested": np.array([float(p.FG) for p in sets])[g][case_of],
-           "fg_shift": np.array([q.setting for q in shift_of], dtype=np.int64)[gr],
+           "fg_shift": np.array([i.force_shift for i in shifted], dtype=np.int64)[gr],
            "fg_realised": realised,
            "comrat": word,
            "rate_requested": cases.rate[case_of],
@@ -813,8 +803,7 @@ def map_grid(p: ParameterSet, rate_min: float, rate_max: float, n_rates: int,
         ``rate_max`` is above LIMITR, or the shifts would go negative.
     """
     iface = p.interface
-    hz = p.update_hz
-    unit = rate_per_comrat(iface, hz)
+    unit = rate_per_comrat(iface)
     lo, hi = rate_min, rate_max
     if not 0 < lo <= hi:
         raise SettingError(f"rate_min = {lo}, rate_max = {hi}: need 0 < rate_min <= rate_max")
@@ -822,7 +811,7 @@ def map_grid(p: ParameterSet, rate_min: float, rate_max: float, n_rates: int,
         raise SettingError(f"rate_min = {lo:g} rad/s is below half a COMRAT count "
                            f"({0.5 * unit:.4g} rad/s at {unit:.4g} rad/s per count): it would "
                            "command no rate at all; raise rate_min")
-    comrat_for_rate(hi, iface, hz, setting="rate_max")  # refused above LIMITR
+    comrat_for_rate(hi, iface, setting="rate_max")  # refused above LIMITR
     words = sorted({int(round(w)) for w in np.linspace(lo / unit, hi / unit, n_rates)})
     shifts = list(range(fg_shift_max, fg_shift_max - n_fg, -1))
     if shifts[-1] < 0:
@@ -933,10 +922,9 @@ def limit_cycle_map(p: ParameterSet, words: Sequence[int], shifts: Sequence[int]
     LimitCycleMap
     """
     iface = p.interface
-    hz = p.update_hz
-    unit = rate_per_comrat(iface, hz)
+    unit = rate_per_comrat(iface)
     words, shifts = list(words), list(shifts)
-    fgs = [physical_fg(iface, hz, s) for s in shifts]
+    fgs = [physical_fg(iface, s) for s in shifts]
     grid = [(i, j) for i in range(len(words)) for j in range(len(fgs))]
     pairs = [(words[i] * unit, fgs[j]) for i, j in grid]
     calib_pairs = [(rate, FG) for _, rate, FG, _ in CALIBRATION_RUNS]
@@ -960,7 +948,7 @@ def limit_cycle_map(p: ParameterSet, words: Sequence[int], shifts: Sequence[int]
                       "map_fraction": c["map_fraction"], "amplitude_lb": c["amplitude_lb"],
                       "period_s": c["period_s"]})
     k = static_contact_stiffness(servo_params(p))
-    fg_rule = RULE_THRESHOLD_LSB / delta_thF_lsb(1.0, k, iface, hz)
+    fg_rule = RULE_THRESHOLD_LSB / delta_thF_lsb(1.0, k, iface)
     boundary = []
     for i in range(len(words)):
         cyc = [fgs[j] for j in range(len(fgs)) if hunts[i, j]]
@@ -970,7 +958,7 @@ def limit_cycle_map(p: ParameterSet, words: Sequence[int], shifts: Sequence[int]
         fraction=frac, amplitude_lb=amp, period_s=period, rule=rule, map_fraction=map_frac,
         calibration=calib, static_stiffness_lb_rad=k, rule_boundary_fg=fg_rule,
         boundary_fg=boundary,
-        calibration_stiffness_range=calibration_stiffness_interval(iface, hz),
+        calibration_stiffness_range=calibration_stiffness_interval(iface),
         calibration_zh_range=calibration_zh_interval(p, iface), limit_cycle=hunts)
 
 
@@ -1047,14 +1035,12 @@ def load_response(p: ParameterSet, load_lb: float, load_on_s: float, duration_s:
         When the load comes on at or after the end, or the command reaches LIMITC before a
         steady rate can be read.
     """
-    iface = p.interface
-    hz = p.update_hz
     on, duration = load_on_s, duration_s
     if not on < duration:
         raise SettingError(f"load_on_s = {on:g} s: the load must come on before the end of the "
                            f"run (duration_s = {duration:g} s)")
-    q = shift_for_fg(p.FG, iface, hz)
-    iface = iface.replace(force_shift=q.setting)
+    iface = digital_interface(p)
+    fg_realised = physical_fg(iface)
     load = load_lb
     sim = simulate(scenarios.rig(p, 0, duration, None, load_lb=load, load_on_s=on,
                                  seed=seed, interface=iface))
@@ -1069,14 +1055,14 @@ def load_response(p: ParameterSet, load_lb: float, load_on_s: float, duration_s:
         raise SettingError(f"load_lb = {load}: the command reaches LIMITC before a steady rate "
                            "can be read; use a smaller load or a shorter duration_s")
     rate = float(np.polyfit(t[steady], th[steady], 1)[0])
-    unit = rate_per_comrat(iface, hz)
+    unit = rate_per_comrat(iface)
     # What FEEL makes of the held load: one cycle of the program on its A/D word.
     feel_vars = feel_response(iface, 0, load)
     rforce, uprate = feel_vars["RFORCE"], feel_vars["UPRATE"]
     return LoadResponse(
-        interface=iface, fg_shift=q.setting, fg_realised=q.realised, rate_rad_s=rate,
+        interface=iface, fg_shift=iface.force_shift, fg_realised=fg_realised, rate_rad_s=rate,
         command_rate_rad_s=float(np.polyfit(t[steady], thc[steady], 1)[0]),
-        expected_rate_rad_s=-q.realised * load, expected_rate_quantised_rad_s=uprate * unit,
+        expected_rate_rad_s=-fg_realised * load, expected_rate_quantised_rad_s=uprate * unit,
         force_counts=feel_vars["FORCE"], rforce_counts=int(rforce), uprate_counts=int(uprate),
         reached_limitc=at_limit, rate_read_until_s=float(end), simulation=sim)
 

@@ -8,8 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..computer.feel2_interface import SuccessorInterface
-from ..computer.interface import FeelController, RigInterface
-from ..computer.scaling import feel_memory, feel_response, shftp_for_update_rate, shift_for_fg
+from ..computer.interface import FeelController
+from ..computer.scaling import feel_memory, feel_response, physical_fg, shftp_for_update_rate
 from ..errors import ParameterError, SettingError, SimulationDivergedError
 from ..lazy import lazy_import
 from ..model.control_laws import rate_feedback
@@ -19,7 +19,7 @@ from ..params import ParameterSet
 from ..sim.batch import simulate_batch
 from ..sim.faults import Feel2Controller
 from ..sim.hybrid import CONTACT, Mode, build_model
-from ..sim.scenarios import servo_params
+from ..sim.scenarios import digital_interface, servo_params
 from ..sim.simulate import Scenario, simulate
 from .response import position_response
 from .rootlocus import max_stable_gain
@@ -37,9 +37,12 @@ __all__ = ["KICK_FRACTION", "StabilityLimits", "digital_stable", "max_stable_fg_
 KICK_FRACTION = 0.1
 
 
-def digital_stable(p: ParameterSet, interface: RigInterface, FG: float, force_lb: float,
-                   duration_s: float, growth_steps: float = 4.0) -> tuple[bool, float]:
+def digital_stable(p: ParameterSet, FG: float, force_lb: float, duration_s: float,
+                   growth_steps: float = 4.0) -> tuple[bool, float]:
     """Is the sampled loop stable at FG? Start at rest in contact and watch the force.
+
+    The computer is ``p.interface`` (its update rate, scales and SHFTP); ``p.FG`` is not
+    read.
 
     The arm starts at the static equilibrium holding ``force_lb`` with the D/A at zero and
     COMRAT equal to the RFORCE FEEL derives from that force (:func:`feel_response`), so FEEL
@@ -64,10 +67,9 @@ def digital_stable(p: ParameterSet, interface: RigInterface, FG: float, force_lb
         When the kicked force, ``(1 + KICK_FRACTION) force_lb``, exceeds the trimmed A/D's
         full scale or the force the load-pressure limit allows, ``D pressure_limit / R``.
     """
-    hz = p.update_hz
-    s = shift_for_fg(FG, interface, hz)
-    lb = interface.lb_per_count * s.realised / FG
-    iface = interface.replace(force_shift=s.setting, lb_per_count=lb)
+    shifted = digital_interface(p, FG)
+    lb = shifted.lb_per_count * physical_fg(shifted) / FG
+    iface = shifted.replace(lb_per_count=lb)
     kicked = (1.0 + KICK_FRACTION) * force_lb
     if kicked > iface.adc_full_scale_lb:
         raise SettingError(
@@ -89,7 +91,7 @@ def digital_stable(p: ParameterSet, interface: RigInterface, FG: float, force_lb
     comrat = feel_response(iface, 0, force_lb)["RFORCE"]
     try:
         sim = simulate(model, duration_s, z0=z0, controller=FeelController(
-            iface, feel_memory(comrat, duration_s, hz)))
+            iface, feel_memory(comrat, duration_s, iface)))
     except SimulationDivergedError:
         return False, math.inf
     F = sim.output("F")
@@ -146,10 +148,11 @@ def sampled_max_stable_fg(p: ParameterSet, delay: bool = False, fg_hi: float = 1
     return float(lo)
 
 
-def max_stable_fg_digital(p: ParameterSet, interface: RigInterface, force_lb: float,
-                          duration_s: float, fg_lo: float = 1e-3, fg_hi: float = 0.5,
-                          iterations: int = 8) -> float:
-    """Largest stable FG of the sampled loop, by a scan then bisection in log FG.
+def max_stable_fg_digital(p: ParameterSet, force_lb: float, duration_s: float,
+                          fg_lo: float = 1e-3, fg_hi: float = 0.5, iterations: int = 8
+                          ) -> float:
+    """Largest stable FG of the sampled loop, by a scan then bisection in log FG
+    (:func:`digital_stable`: the computer is ``p.interface``).
 
     Returns
     -------
@@ -157,7 +160,7 @@ def max_stable_fg_digital(p: ParameterSet, interface: RigInterface, force_lb: fl
         NaN if already unstable at ``fg_lo``; ``fg_hi`` if stable there.
     """
     grid = np.geomspace(fg_lo, fg_hi, 12)
-    ok = [digital_stable(p, interface, g, force_lb, duration_s)[0] for g in grid]
+    ok = [digital_stable(p, g, force_lb, duration_s)[0] for g in grid]
     if not ok[0]:
         return math.nan
     if all(ok):
@@ -166,7 +169,7 @@ def max_stable_fg_digital(p: ParameterSet, interface: RigInterface, force_lb: fl
     lo, hi = grid[first_bad - 1], grid[first_bad]
     for _ in range(iterations):
         mid = math.sqrt(lo * hi)
-        if digital_stable(p, interface, mid, force_lb, duration_s)[0]:
+        if digital_stable(p, mid, force_lb, duration_s)[0]:
             lo = mid
         else:
             hi = mid
@@ -224,18 +227,17 @@ def stability_limits(p: ParameterSet, update_hz: float, force_lb: float, duratio
     -------
     StabilityLimits
     """
-    iface = p.interface
     q = p.replace(update_hz=update_hz)
     try:
         cont = float(max_stable_gain(fg_loop_open(q), gain_range=(1e-6, 10.0)))
     except ValueError:
         cont = math.nan
-    it = iface.replace(shftp=shftp_for_update_rate(iface, update_hz)) if retune_shftp else iface
-    q = q.replace(shftp=it.shftp)
-    samp = sampled_max_stable_fg(q, delay=it.delay)
-    dig = max_stable_fg_digital(q, q.interface, force_lb, duration_s, fg_hi=fg_max)
+    if retune_shftp:
+        q = q.replace(shftp=shftp_for_update_rate(q.interface))
+    samp = sampled_max_stable_fg(q, delay=q.interface.delay)
+    dig = max_stable_fg_digital(q, force_lb, duration_s, fg_hi=fg_max)
     return StabilityLimits(update_hz=update_hz, continuous=cont, sampled=samp, digital=dig,
-                           shftp=it.shftp)
+                           shftp=q.interface.shftp)
 
 
 # ------------------------------------------------------- all loops in software (FEEL2)
@@ -416,7 +418,7 @@ def _software_case(p: ParameterSet, update_hz: float, pg: float, tg: float) -> S
                              multiply_us=base.multiply_us / speed,
                              divide_us=base.divide_us / speed,
                              adc_conversion_us=base.adc_conversion_us / speed)
-    ctrl = Feel2Controller(rig, feel_memory(0, SOFTWARE_RUN_S, update_hz),
+    ctrl = Feel2Controller(rig, feel_memory(0, SOFTWARE_RUN_S, rig),
                            successor=successor)
     model = build_model(p.replace(FG=0.0, FG1=0.0, pressure_limit_psi=None,
                                   current_limit_mA=None), "valve")

@@ -38,7 +38,9 @@ class RigInterface:
 
     Part of every :class:`~hydroservo.params.ParameterSet` (``p.interface``); its fields are
     parameters (``--set shftp=7``, a TOML ``[interface]`` table) except ``force_shift``,
-    which a digital run sets from FG (the nearest shift).
+    which a digital run sets from FG (the nearest shift:
+    :func:`hydroservo.sim.scenarios.digital_interface`). The update rate lives here only:
+    the count arithmetic (:mod:`hydroservo.computer.scaling`) reads it from the interface.
 
     Attributes
     ----------

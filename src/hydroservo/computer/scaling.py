@@ -57,32 +57,28 @@ MAX_WORD = 0o377777
 RATE_HOLD_UPDATES = MAX_WORD
 
 
-def rate_per_comrat(interface: RigInterface, update_hz: float) -> float:
+def rate_per_comrat(interface: RigInterface) -> float:
     """Commanded rate of one COMRAT count, rad/s.
 
     Parameters
     ----------
     interface : RigInterface
-    update_hz : float
-        Computer updates per second.
+        Its update rate, D/A scale and SHFTP.
 
     Returns
     -------
     float
         ``update_hz * (rad_per_count / 4) / 2**shftp``.
     """
-    return update_hz * interface.rad_per_upcom / 2 ** interface.shftp
+    return interface.update_hz * interface.rad_per_upcom / 2 ** interface.shftp
 
 
-def physical_fg(interface: RigInterface, update_hz: float, force_shift: int | None = None
-                ) -> float:
+def physical_fg(interface: RigInterface, force_shift: int | None = None) -> float:
     """The force gain FG the interface realises, rad/(s lbf).
 
     Parameters
     ----------
     interface : RigInterface
-    update_hz : float
-        Computer updates per second.
     force_shift : int, optional
         Overrides ``interface.force_shift``.
 
@@ -92,7 +88,7 @@ def physical_fg(interface: RigInterface, update_hz: float, force_shift: int | No
         ``rate_per_comrat / (lb_per_count * 2**force_shift)``.
     """
     shift = interface.force_shift if force_shift is None else force_shift
-    return rate_per_comrat(interface, update_hz) / (interface.lb_per_count * 2 ** shift)
+    return rate_per_comrat(interface) / (interface.lb_per_count * 2 ** shift)
 
 
 @dataclass(frozen=True)
@@ -104,16 +100,19 @@ class Quantised:
     realised: float
 
 
-def shift_for_fg(FG: float, interface: RigInterface, update_hz: float,
-                 shifts: range = range(0, 18)) -> Quantised:
+def shift_for_fg(FG: float, interface: RigInterface, shifts: range = range(0, 18)
+                 ) -> Quantised:
     """The force shift whose FG is nearest (in ratio) to a requested FG.
+
+    The one conversion of a force gain to FEEL's force shift (a digital run's interface
+    takes it: :func:`hydroservo.sim.scenarios.digital_interface`).
 
     Parameters
     ----------
     FG : float
         Requested force gain, rad/(s lbf), > 0.
     interface : RigInterface
-    update_hz : float
+        Its update rate and scales (its own ``force_shift`` is not read).
     shifts : range
         Allowed shift settings.
 
@@ -125,12 +124,11 @@ def shift_for_fg(FG: float, interface: RigInterface, update_hz: float,
     if not (math.isfinite(FG) and FG > 0):
         raise SettingError(f"FG = {FG!r}: the digital rig sets the force gain by FEEL's force "
                            "shift, so it must be a finite number > 0 rad/(s lbf)")
-    best = min(shifts, key=lambda s: abs(math.log(physical_fg(interface, update_hz, s) / FG)))
-    return Quantised(FG, int(best), physical_fg(interface, update_hz, best))
+    best = min(shifts, key=lambda s: abs(math.log(physical_fg(interface, s) / FG)))
+    return Quantised(FG, int(best), physical_fg(interface, best))
 
 
-def comrat_for_rate(rate: float, interface: RigInterface, update_hz: float,
-                    setting: str = "rate") -> Quantised:
+def comrat_for_rate(rate: float, interface: RigInterface, setting: str = "rate") -> Quantised:
     """The COMRAT word nearest to a commanded rate.
 
     Parameters
@@ -138,7 +136,7 @@ def comrat_for_rate(rate: float, interface: RigInterface, update_hz: float,
     rate : float
         Commanded rate, rad/s.
     interface : RigInterface
-    update_hz : float
+        Its update rate, D/A scale and SHFTP (:func:`rate_per_comrat`).
     setting : str
         The name of the setting the rate comes from (for the error message).
 
@@ -153,7 +151,7 @@ def comrat_for_rate(rate: float, interface: RigInterface, update_hz: float,
         When ``|rate|`` exceeds FEEL's rate limit, ``LIMITR x rate_per_comrat``: UPRATE is
         clamped to +-LIMITR counts, so a larger rate would not be the one commanded.
     """
-    unit = rate_per_comrat(interface, update_hz)
+    unit = rate_per_comrat(interface)
     top = LIMITR_COUNTS * unit
     if not math.isfinite(rate) or abs(rate) > top:
         raise SettingError(f"{setting} = {rate!r} rad/s: above FEEL's rate limit LIMITR = "
@@ -163,8 +161,20 @@ def comrat_for_rate(rate: float, interface: RigInterface, update_hz: float,
     return Quantised(rate, word, word * unit)
 
 
-def rate_hold_updates(duration_s: float, update_hz: float) -> int:
+def rate_hold_updates(duration_s: float, interface: RigInterface) -> int:
     """Updates a run of ``duration_s`` takes, checked against the rate hold RATDLY.
+
+    Parameters
+    ----------
+    duration_s : float
+        The run's length, s.
+    interface : RigInterface
+        Its update rate.
+
+    Returns
+    -------
+    int
+        ``duration_s x update_hz``, rounded.
 
     Raises
     ------
@@ -172,6 +182,7 @@ def rate_hold_updates(duration_s: float, update_hz: float) -> int:
         When ``duration_s x update_hz >= RATDLY`` (:data:`RATE_HOLD_UPDATES`): after that many
         updates START's step of COMRAT repeats and the commanded rate doubles.
     """
+    update_hz = interface.update_hz
     n = duration_s * update_hz
     if not n < RATE_HOLD_UPDATES:
         raise SettingError(
@@ -182,8 +193,8 @@ def rate_hold_updates(duration_s: float, update_hz: float) -> int:
     return int(round(n))
 
 
-def feel_memory(comrat: int, duration_s: float | None = None, update_hz: float | None = None,
-                **overrides: int) -> np.ndarray:
+def feel_memory(comrat: int, duration_s: float | None = None,
+                interface: RigInterface | None = None, **overrides: int) -> np.ndarray:
     """FEEL's memory for a constant commanded rate of ``comrat`` counts, deadbands off.
 
     The triangle generator cannot hold a rate with ``INC = APL``: with ``RATDLY = 1`` it
@@ -202,9 +213,11 @@ def feel_memory(comrat: int, duration_s: float | None = None, update_hz: float |
     ----------
     comrat : int
         The rate word, >= 0.
-    duration_s, update_hz : float, optional
-        The run the memory is for: refused (:func:`rate_hold_updates`) when it outlasts the
-        rate hold.
+    duration_s : float, optional
+        The length of the run the memory is for.
+    interface : RigInterface, optional
+        The interface it runs on (its update rate). With ``duration_s``, a run that outlasts
+        the rate hold is refused (:func:`rate_hold_updates`).
     **overrides : int
         Other FEEL variables (:func:`hydroservo.computer.feel.initial_memory`).
 
@@ -216,8 +229,8 @@ def feel_memory(comrat: int, duration_s: float | None = None, update_hz: float |
         raise SettingError(f"comrat = {comrat}: the rate generator starts on the positive "
                            "slope; a negative constant rate needs a negative INC, which FEEL "
                            "refuses")
-    if duration_s is not None and update_hz is not None:
-        rate_hold_updates(duration_s, update_hz)
+    if duration_s is not None and interface is not None:
+        rate_hold_updates(duration_s, interface)
     values = {"APL": MAX_WORD, "INC": int(comrat), "RATDLY": RATE_HOLD_UPDATES, "DEDBND": 0,
               "FEDBND": 0}
     values.update(overrides)
@@ -262,16 +275,27 @@ def calibration_forces_lb() -> tuple[float, ...]:
     return tuple(sorted({rate / fg for _, rate, fg, _ in CALIBRATION_RUNS}))
 
 
-def shftp_for_update_rate(interface: RigInterface, update_hz: float,
+def shftp_for_update_rate(interface: RigInterface,
                           rate_per_count: float = CALIBRATION_RATE_PER_COUNT) -> int:
     """The SHFTP that keeps the rate per COMRAT count nearest (in ratio) to its 2000 Hz value.
 
     The programmer retunes SHFTP with the update rate (the rate per count is
     ``update_hz * rad_per_upcom / 2**SHFTP``), so the FG per force shift stays about the same
     and the converters keep their ranges.
+
+    Parameters
+    ----------
+    interface : RigInterface
+        At the update rate to retune for (``interface.replace(update_hz=...)``); its own
+        SHFTP is not read.
+    rate_per_count : float
+        The rate per COMRAT count to keep, rad/s.
+
+    Returns
+    -------
+    int
     """
     def err(s):
-        return abs(math.log(rate_per_comrat(interface.replace(shftp=s), update_hz)
-                            / rate_per_count))
+        return abs(math.log(rate_per_comrat(interface.replace(shftp=s)) / rate_per_count))
 
     return min(range(0, 18), key=err)

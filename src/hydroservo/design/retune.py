@@ -108,11 +108,10 @@ def retune(p: ParameterSet, zeta: float = PG_TARGET_ZETA,
     pg = position_gain(p, tg_change.after, zeta)
     gross = p.replace(TG=tg_change.after, PG=pg.value)
     margin = computer_force_gain(gross, margin_db)
-    hz, iface = gross.update_hz, gross.interface
-    fg_lsb = RULE_THRESHOLD_LSB / delta_thF_lsb(1.0, static_contact_stiffness(gross), iface, hz)
-    allowed = [(physical_fg(iface, hz, s), s) for s in FORCE_SHIFTS
-               if physical_fg(iface, hz, s) <= margin.value
-               and physical_fg(iface, hz, s) < fg_lsb]
+    iface = gross.interface
+    fg_lsb = RULE_THRESHOLD_LSB / delta_thF_lsb(1.0, static_contact_stiffness(gross), iface)
+    allowed = [(physical_fg(iface, s), s) for s in FORCE_SHIFTS
+               if physical_fg(iface, s) <= margin.value and physical_fg(iface, s) < fg_lsb]
     if not allowed:
         raise DesignError(f"FG rule: no force shift gives FG <= {margin.value:.4g} (gain "
                           f"margin {margin_db:g} dB) and < {fg_lsb:.4g} (2 LSB); change the "

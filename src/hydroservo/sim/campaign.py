@@ -9,11 +9,12 @@ from dataclasses import dataclass
 
 from ..computer.feel2_interface import SuccessorInterface
 from ..computer.safety import SafetyConfig
-from ..computer.scaling import comrat_for_rate, feel_memory, shift_for_fg
+from ..computer.scaling import comrat_for_rate, feel_memory
 from ..errors import ParameterError
 from ..params import ParameterSet
 from .faults import Fault, Feel2Controller
 from .hybrid import build_model
+from .scenarios import digital_interface
 from .simulate import Scenario
 
 __all__ = ["SITUATIONS", "CampaignSetup", "campaign_protection", "fault_scenario"]
@@ -110,12 +111,11 @@ def fault_scenario(p: ParameterSet, fault: str, situation: str, protected: bool,
     """
     setup = CampaignSetup() if setup is None else setup
     at_s = setup.fault_s(situation)
-    rig = p.interface.replace(update_hz=setup.update_hz)
-    rig = rig.replace(force_shift=shift_for_fg(p.FG, rig, rig.update_hz).setting)
+    rig = digital_interface(p.replace(update_hz=setup.update_hz))
     successor = SuccessorInterface(rig=rig, software_loops=True, PG=p.PG, TG=p.TG, wF=p.wF,
                                    wD=p.wD, wG=p.wG)
-    comrat = comrat_for_rate(setup.rate_rad_s, rig, rig.update_hz).setting
-    mem = feel_memory(comrat, setup.duration_s, rig.update_hz)
+    comrat = comrat_for_rate(setup.rate_rad_s, rig).setting
+    mem = feel_memory(comrat, setup.duration_s, rig)
     guard = (protection if protection is not None else campaign_protection(p, setup)) \
         if protected else SafetyConfig(enabled=False)
     ctrl = Feel2Controller(rig, mem, successor=successor, safety=guard,

@@ -18,7 +18,8 @@ from ..params import ParameterSet
 from .hybrid import build_model
 from .simulate import Scenario, Simulation, simulate
 
-__all__ = ["FAILURES", "approach", "computer_failure", "rig", "servo_params", "step"]
+__all__ = ["FAILURES", "approach", "computer_failure", "digital_interface", "rig", "servo_params",
+           "step"]
 
 #: The computer failures :func:`computer_failure` runs.
 FAILURES = ("frozen", "lost")
@@ -32,6 +33,38 @@ def servo_params(p: ParameterSet) -> ParameterSet:
     share one model and one static stiffness.
     """
     return p if p.FG == 0.0 else p.replace(FG=0.0)
+
+
+@functools.lru_cache(maxsize=1024)
+def digital_interface(p: ParameterSet, FG: float | None = None) -> RigInterface:
+    """``p.interface`` with FEEL's force shift set from FG: the digital computer over the
+    analog servo (:func:`servo_params`).
+
+    The one place a parameter set's force gain becomes the interface's force shift: the
+    shift whose FG is nearest (:func:`~hydroservo.computer.scaling.shift_for_fg`), at the
+    interface's own update rate. A run at another rate passes
+    ``p.replace(update_hz=...)``.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        Its interface (update rate, scales, SHFTP) and, by default, its FG.
+    FG : float, optional
+        The requested force gain, rad/(s lbf) (default ``p.FG``).
+
+    Returns
+    -------
+    RigInterface
+        Its ``force_shift`` the nearest shift; ``physical_fg(interface)`` is the FG it
+        realises.
+
+    Raises
+    ------
+    SettingError
+        When FG is not a finite number > 0.
+    """
+    q = shift_for_fg(p.FG if FG is None else FG, p.interface)
+    return p.interface.replace(force_shift=q.setting)
 
 
 def step(p: ParameterSet, amplitude_rad: float, t_end: float, dt: float,
@@ -168,7 +201,7 @@ def rig(p: ParameterSet, comrat: int, duration_s: float, barrier_rad: float | No
         Constant load on the sensor from ``load_on_s``.
     force_shift : int, optional
         FEEL's force shift. Default: with ``interface`` given, its own; else the shift
-        whose FG is nearest to ``p.FG`` (:func:`~hydroservo.computer.scaling.shift_for_fg`).
+        whose FG is nearest to ``p.FG`` (:func:`digital_interface`).
     seed : int
         Noise seed.
     interface : RigInterface, optional
@@ -184,13 +217,13 @@ def rig(p: ParameterSet, comrat: int, duration_s: float, barrier_rad: float | No
     """
     iface = p.interface if interface is None else interface
     if force_shift is None and interface is None and p.FG > 0:
-        force_shift = shift_for_fg(p.FG, iface, iface.update_hz).setting
+        iface = digital_interface(p)
     if force_shift is not None and force_shift != iface.force_shift:
         iface = iface.replace(force_shift=force_shift)
     model = build_model(servo_params(p), plant=plant)
     barrier = NO_BARRIER_RAD if barrier_rad is None else barrier_rad
     z0 = model.initial_z(inputs={"thB": barrier})
     schedule = [(load_on_s, "F_load", load_lb)] if load_lb else []
-    mem = feel_memory(comrat, duration_s, iface.update_hz) if memory is None else memory
+    mem = feel_memory(comrat, duration_s, iface) if memory is None else memory
     return Scenario(model, duration_s, None, z0, schedule,
                     FeelController(iface, mem, seed=seed))
