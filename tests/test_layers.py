@@ -13,7 +13,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "hydroservo"
 #: The layers, from the ground up: a module may import only from its own layer and the
 #: layers before it (docs/layers.md; the README's Layout table).
 LAYERS = (
-    ("errors", "version", "thesis", "lazy", "caches", "distinct"),
+    ("errors", "version", "thesis", "lazy", "caches", "distinct", "validated_fields"),
     ("units", "files", "progress"),
     ("computer",),
     ("params",),

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from .computer.rig_interface import INTERFACE_KEYS, RigInterface
 from .errors import ParameterError, did_you_mean
 from .units import parse_value
+from .validated_fields import check_fields, field_spec
 
 #: Relative tolerance of the thesis identities (wH^2 = 2 D^2/(I C), ...) when a file
 #: gives a derived value as well; the thesis's printed digits agree to about 1e-4.
@@ -24,15 +25,16 @@ IDENTITY_RTOL = 2e-3
 
 
 def _p(unit: str, doc: str, low: float | None = 0.0, high: float | None = None,
-       low_open: bool = True, optional: bool = False, group: str = "plant"):
-    """Field metadata: internal unit, description, allowed range.
+       low_open: bool = True, optional: bool = False, group: str = "plant", **kind: object):
+    """Field metadata (:func:`~hydroservo.validated_fields.field_spec`): internal unit,
+    description, allowed range, and the group the field is listed in.
 
     Every range is finite: decades either side of Table 3-1, wide enough for every study
     of the thesis and its variations, narrow enough that no product, power or inverse
     downstream overflows or divides by zero (``docs/units.md``).
     """
-    return {"unit": unit, "doc": doc, "low": low, "high": high, "low_open": low_open,
-            "optional": optional, "group": group}
+    return field_spec(unit, doc, low, high, low_open=low_open, optional=optional,
+                      group=group, **kind)
 
 
 @dataclass(frozen=True)
@@ -95,10 +97,10 @@ class ParameterSet:
         group="limits"))
 
     # --- the servo's own physics: the nonlinear plant (docs/nonlinear.md has every source)
-    plant: str = field(default="linear", metadata={
-        **_p("", "the plant simulations use: 'linear' (the thesis's model, with its ideal "
-             "limits) or 'nonlinear' (orifices, chambers, friction, stops)", None,
-             group="physics"), "kind": "str", "choices": ("linear", "nonlinear")})
+    plant: str = field(default="linear", metadata=_p(
+        "", "the plant simulations use: 'linear' (the thesis's model, with its ideal "
+        "limits) or 'nonlinear' (orifices, chambers, friction, stops)", None,
+        group="physics", kind="str", choices=("linear", "nonlinear")))
     Ps: float = field(default=1200.0, metadata=_p(
         "psi", "supply pressure (the rig's stated maximum; a valve cannot exceed it)",
         1.0, 1e6, group="physics"))
@@ -259,7 +261,14 @@ def describe() -> list[dict[str, object]]:
 
 
 def validate(params: ParameterSet, source: str | None = None) -> None:
-    """Check every value's sign and range and the loop's structural rules.
+    """Check every value's kind and range (:func:`~hydroservo.validated_fields.check_fields`)
+    and the loop's structural rules.
+
+    Parameters
+    ----------
+    params : ParameterSet
+    source : str, optional
+        Where the values came from (default the set's name), for the message.
 
     Raises
     ------
@@ -267,30 +276,7 @@ def validate(params: ParameterSet, source: str | None = None) -> None:
         Naming the parameter, its value and the rule it breaks.
     """
     source = source or params.name
-    for f in parameter_fields():
-        value = getattr(params, f.name)
-        meta = f.metadata
-        if value is None:
-            if not meta["optional"]:
-                raise ParameterError(f.name, value, "a value is required", source)
-            continue
-        if meta.get("kind") == "str":
-            if value not in meta["choices"]:
-                raise ParameterError(f.name, value, f"must be one of "
-                                     f"{', '.join(meta['choices'])} ({meta['doc']})", source)
-            continue
-        if not isinstance(value, int | float) or isinstance(value, bool) \
-                or not math.isfinite(value):
-            raise ParameterError(f.name, value, f"must be a finite number in {meta['unit']}",
-                                 source)
-        low, high = meta["low"], meta["high"]
-        if low is not None:
-            if meta["low_open"] and not value > low:
-                raise ParameterError(f.name, value, f"must be > {low} ({meta['doc']})", source)
-            if not meta["low_open"] and not value >= low:
-                raise ParameterError(f.name, value, f"must be >= {low} ({meta['doc']})", source)
-        if high is not None and value > high:
-            raise ParameterError(f.name, value, f"must be <= {high} ({meta['doc']})", source)
+    check_fields(params, ParameterError, source)
     if not params.Ps > params.Pr:
         raise ParameterError("Ps", params.Ps, f"the supply must lie above the return "
                              f"pressure Pr = {params.Pr} psi", source)
@@ -362,7 +348,7 @@ def apply_values(base: ParameterSet, values: Mapping[str, object], source: str,
             raise ParameterError(key, raw, f"unknown parameter{hint} (known: {known})",
                                  where(key))
         meta = fields[key].metadata
-        new[key] = parse_value(raw, meta["unit"], key, where(key), kind=meta.get("kind", "float"),
+        new[key] = parse_value(raw, meta["unit"], key, where(key), kind=meta["kind"],
                                low=meta["low"], high=meta["high"], low_open=meta["low_open"],
                                optional=meta["optional"], doc=meta["doc"])
     try:

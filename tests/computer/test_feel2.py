@@ -220,10 +220,13 @@ def test_software_filters_follow_their_tustin_difference_equations():
 
 
 def test_a_shift_outside_the_word_is_refused():
-    with pytest.raises(ParameterError, match="outside the 18-bit word"):
+    with pytest.raises(ParameterError, match=r"'fg1_shift' = 18: must be from 0 to 17"):
         SuccessorInterface(rig=SLOW_RIG, fg1_software=True, fg1_shift=18).ext()
-    with pytest.raises(ParameterError, match="outside the 18-bit word"):
+    with pytest.raises(ParameterError, match=r"'coefficient_bits' = -1: must be from 0 to 17"):
         SuccessorInterface(coefficient_bits=-1)
+    with pytest.raises(ParameterError, match=r"'FG1 shift' = 18: must be from 0 to 17 \(a "
+                       r"shift of the 18-bit word\)"):
+        gain_word("FG1", 0.5, 100, shift=18)
 
 
 def test_a_gain_that_overflows_18_bits_at_full_scale_force_is_refused():

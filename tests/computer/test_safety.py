@@ -153,8 +153,8 @@ def test_a_more_severe_category_overrides_a_milder_one_acting():
 
 @pytest.mark.parametrize(("kw", "says"), [
     ({"limit_fraction": 1.0}, "below the rating"),
-    ({"limit_fraction": 1.2}, "limit_fraction"),
-    ({"watchdog_misses": 0}, "watchdog_misses"),
+    ({"limit_fraction": 1.2}, r"'limit_fraction' = 1.2: must be >= 1e-09 and < 1"),
+    ({"watchdog_misses": 0}, r"'watchdog_misses' = 0: must be from 1 to 1e\+06"),
     ({"categories": {"watchdog": 1}}, "needs the computer"),
     ({"categories": {"force limit": 3}}, "stop category"),
     ({"categories": {"smoke": 0}}, "not a fault"),

@@ -41,7 +41,7 @@ def test_bad_value_names_file_line_key_and_rule(tmp_path):
     with pytest.raises(ParameterError) as err:
         load_parameters(f)
     msg = str(err.value)
-    assert "bad.toml:3" in msg and "'KC'" in msg and "must be >" in msg
+    assert "bad.toml:3" in msg and "'KC'" in msg and "must be > 1 and <= 1e+09 lbf/rad" in msg
 
 
 def test_wrong_unit_is_rejected_with_the_expected_unit():

@@ -118,7 +118,7 @@ def test_what_the_computer_cannot_run_is_refused_with_the_physical_gain():
         SuccessorInterface(software_loops=True, PG=3000.0).ext()
     with pytest.raises(ParameterError, match=r"'FG1' = 5.0.*overflows 18 bits"):
         SuccessorInterface(fg1_software=True, FG1=5.0).ext()
-    with pytest.raises(ParameterError, match="outside the 18-bit word"):
+    with pytest.raises(ParameterError, match=r"'pg_shift' = 18: must be from 0 to 17"):
         SuccessorInterface(software_loops=True, pg_shift=18).ext()
     with pytest.raises(ParameterError, match="update_hz.*cannot meet"):
         SuccessorInterface(software_loops=True).ext()  # FEEL's 2000 updates/s

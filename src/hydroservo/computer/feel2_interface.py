@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ParameterError
+from ..validated_fields import check_fields, check_value, field_spec, range_text
 from . import feel2
 from .interface import DEFAULT_INTERFACE, RigInterface
 
@@ -27,6 +28,9 @@ MAX_SHIFT = WORD_BITS - 1
 #: The valve D/A: FEEL's SCALCM field (10 bits, quarter-count units) on a channel of its
 #: own; its limit keeps SCALCM from wrapping (``-2044 .. 2051`` is what it maps in order).
 VALVE_WORD_LIMIT = 0o3774
+
+#: A shift of the 18-bit word, as a field's spec (:func:`gain_word`'s fixed shift).
+WORD_SHIFT = field_spec("", "a shift of the 18-bit word", 0, MAX_SHIFT, kind="int")
 
 #: Cycle cost of each part, as (instructions, multiplies, divides, A/D conversions). FEEL's
 #: own is counted on SIMH (the most instructions a cycle ran over random runs, 227, rounded
@@ -83,10 +87,8 @@ def gain_word(name: str, gain: float, full_scale_input: int, shift: int | None =
     """
     if not math.isfinite(gain):
         raise ParameterError(name, gain, "must be a finite gain")
-    if shift is not None and (isinstance(shift, bool) or not isinstance(shift, int)
-                              or not 0 <= shift <= MAX_SHIFT):
-        raise ParameterError(f"{name} shift", shift, "is outside the 18-bit word: a shift "
-                             f"must lie in 0 .. {MAX_SHIFT}")
+    if shift is not None:
+        check_value(f"{name} shift", shift, WORD_SHIFT)
     if abs(gain) * full_scale_input > MAX_WORD:
         raise ParameterError(name, gain, f"overflows 18 bits at full scale: {gain:.4g} x "
                              f"{full_scale_input} = {abs(gain) * full_scale_input:.0f} > "
@@ -106,6 +108,11 @@ def gain_word(name: str, gain: float, full_scale_input: int, shift: int | None =
     return WordGain(gain, int(m), s)
 
 
+def _f(unit, doc, low=None, high=None, kind="float", **spec):
+    """Field metadata (:func:`~hydroservo.validated_fields.field_spec`)."""
+    return field_spec(unit, doc, low, high, kind=kind, **spec)
+
+
 def _physical(word_of, name, value, unit, gain, full_scale, shift):
     """``word_of(name, gain, ...)``, its refusal naming the physical gain the user gave."""
     try:
@@ -117,8 +124,6 @@ def _physical(word_of, name, value, unit, gain, full_scale, shift):
                              f"{unit} given) {exc.rule}") from None
 
 
-def _f(unit, doc, low=None, high=None, kind="float"):
-    return {"unit": unit, "doc": doc, "low": low, "high": high, "kind": kind}
 
 
 @dataclass(frozen=True)
@@ -169,7 +174,9 @@ class SuccessorInterface:
     rig: RigInterface = DEFAULT_INTERFACE
     fg1_software: bool = False
     FG1: float = field(default=0.00167, metadata=_f("mA/lbf", "direct force feedback"))
-    force_law: str | None = None
+    force_law: str | None = field(default=None, metadata=_f(
+        "", "the force law (none: FEEL's linear path)", kind="str", optional=True,
+        choices=feel2.LAW_CODES))
     force_setpoint_lb: float = field(default=0.0, metadata=_f("lbf", "force setpoint"))
     force_ref_lb: float = field(default=10.0, metadata=_f("lbf", "force law reference",
                                                           low=1e-9))
@@ -185,10 +192,16 @@ class SuccessorInterface:
         "rad/s", "rate per tach A/D count", low=1e-12))
     pos_adc_bits: int = field(default=12, metadata=_f("", "position A/D bits", 1, 18, "int"))
     tach_adc_bits: int = field(default=12, metadata=_f("", "tach A/D bits", 1, 18, "int"))
-    coefficient_bits: int | None = None
+    coefficient_bits: int | None = field(default=None, metadata=_f(
+        "", "fraction bits of the filter coefficients (none: the most that fit)", 0,
+        MAX_SHIFT, kind="int", optional=True))
     guard_bits: int = field(default=4, metadata=_f("", "filter guard bits", 0, 4, "int"))
-    fg1_shift: int | None = None
-    pg_shift: int | None = None
+    fg1_shift: int | None = field(default=None, metadata=_f(
+        "", "shift of FG1's word (none: the finest that fits)", 0, MAX_SHIFT, kind="int",
+        optional=True))
+    pg_shift: int | None = field(default=None, metadata=_f(
+        "", "shift of PG's word (none: the finest that fits)", 0, MAX_SHIFT, kind="int",
+        optional=True))
     instruction_us: float = field(default=1.85, metadata=_f("us", "mean instruction time",
                                                             low=1e-6))
     multiply_us: float = field(default=10.0, metadata=_f("us", "EAE multiply", low=0.0))
@@ -199,28 +212,7 @@ class SuccessorInterface:
     def __post_init__(self):
         if not isinstance(self.rig, RigInterface):
             raise ParameterError("rig", self.rig, "must be a RigInterface")
-        for f in dataclasses.fields(self):
-            meta, value = f.metadata, getattr(self, f.name)
-            if not meta:
-                continue
-            if meta["kind"] == "int" and (isinstance(value, bool) or not isinstance(value, int)):
-                raise ParameterError(f.name, value, f"must be a whole number ({meta['doc']})")
-            if isinstance(value, bool) or not isinstance(value, int | float) \
-                    or not math.isfinite(value):
-                raise ParameterError(f.name, value, f"must be a finite number ({meta['doc']})")
-            lo, hi = meta["low"], meta["high"]
-            if (lo is not None and value < lo) or (hi is not None and value > hi):
-                raise ParameterError(f.name, value, f"must lie in {lo} .. {hi} ({meta['doc']})"
-                                     if hi is not None else f"must be >= {lo} ({meta['doc']})")
-        if self.force_law is not None and self.force_law not in feel2.LAW_CODES:
-            raise ParameterError("force_law", self.force_law,
-                                 f"must be none or one of {', '.join(feel2.LAW_CODES)}")
-        if self.coefficient_bits is not None and (
-                isinstance(self.coefficient_bits, bool)
-                or not isinstance(self.coefficient_bits, int)
-                or not 0 <= self.coefficient_bits <= MAX_SHIFT):
-            raise ParameterError("coefficient_bits", self.coefficient_bits,
-                                 f"is a shift outside the 18-bit word (0 .. {MAX_SHIFT})")
+        check_fields(self)
 
     def replace(self, **values) -> SuccessorInterface:
         """A copy with some fields replaced (validated)."""
@@ -305,7 +297,7 @@ class SuccessorInterface:
         if not 1 <= ref <= MAX_WORD:
             raise ParameterError("force_ref_lb", self.force_ref_lb,
                                  f"is {ref} INTFOR units ({self.intfor_lb:.4g} lbf each): "
-                                 f"it must be 1 .. {MAX_WORD}")
+                                 f"it must be {range_text(1, MAX_WORD)} INTFOR units")
         return feel2.LAW_CODES[self.force_law], setpoint, ref
 
     # --- the machine's time ------------------------------------------------------------

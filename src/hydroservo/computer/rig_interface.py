@@ -8,28 +8,19 @@ is in ``docs/interface.md``.
 from __future__ import annotations
 
 import dataclasses
-import math
-import numbers
 from dataclasses import dataclass, field
 
 from ..errors import InterfaceError
+from ..validated_fields import check_fields, field_spec, range_text
 
 __all__ = ["DEFAULT_INTERFACE", "INTERFACE_KEYS", "RigInterface"]
 
 
-def _is_bool(value) -> bool:
-    """A Python or numpy boolean (numpy's is recognised by its type: not imported here, so
-    that a parameter set is read without the numerics)."""
-    kind = type(value)
-    return isinstance(value, bool) or (kind.__module__ == "numpy"
-                                       and kind.__name__ in ("bool", "bool_"))
-
-
 def _f(unit: str, doc: str, low: float | None = None, high: float | None = None,
        kind: str = "float", low_open: bool = False):
-    """Field metadata, in the form :mod:`hydroservo.params` reads for every parameter."""
-    return {"unit": unit, "doc": doc, "low": low, "high": high, "low_open": low_open,
-            "optional": False, "group": "interface", "kind": kind}
+    """Field metadata (:func:`~hydroservo.validated_fields.field_spec`), listed in the
+    parameter set's ``interface`` group."""
+    return field_spec(unit, doc, low, high, low_open=low_open, kind=kind, group="interface")
 
 
 @dataclass(frozen=True)
@@ -96,33 +87,13 @@ class RigInterface:
         "", "one-update computation delay on the D/A", kind="bool"))
 
     def __post_init__(self):
-        for f in dataclasses.fields(self):
-            value, meta = getattr(self, f.name), f.metadata
-            if meta["kind"] == "bool":
-                if not _is_bool(value):
-                    raise InterfaceError(f.name, value, "must be true or false", "interface")
-                continue
-            if meta["kind"] == "int" and (isinstance(value, bool)
-                                          or not isinstance(value, numbers.Integral)):
-                raise InterfaceError(f.name, value, "must be a whole number (a shift or a "
-                                     "bit count of the 18-bit machine)", "interface")
-            if isinstance(value, bool) or not isinstance(value, numbers.Real) \
-                    or not math.isfinite(value):
-                raise InterfaceError(f.name, value, f"must be a finite number ({meta['doc']})",
-                                     "interface")
-            low, high = meta["low"], meta["high"]
-            below = low is not None and (value <= low if meta["low_open"] else value < low)
-            if below or (high is not None and value > high):
-                lower = f"> {low:g}" if meta["low_open"] else f">= {low:g}"
-                bounds = (f"from {low:g} to {high:g}" if low is not None and high is not None
-                          else lower if low is not None else f"<= {high:g}")
-                raise InterfaceError(f.name, value, f"must be {bounds} ({meta['doc']})",
-                                     "interface")
+        check_fields(self, InterfaceError, "interface")
         if not self.adc_bits <= 18 - self.read_shift:
+            low = RigInterface.__dataclass_fields__["adc_bits"].metadata["low"]
             raise InterfaceError("adc_bits", self.adc_bits,
-                                 f"must lie in 1 .. {18 - self.read_shift} (the count, shifted "
-                                 f"left by read_shift = {self.read_shift}, must fit the 18-bit "
-                                 "A/D buffer)", "interface")
+                                 f"must be {range_text(low, 18 - self.read_shift)} (the count, "
+                                 f"shifted left by read_shift = {self.read_shift}, must fit the "
+                                 "18-bit A/D buffer)", "interface")
 
     @property
     def period_s(self) -> float:

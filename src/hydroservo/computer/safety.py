@@ -6,7 +6,6 @@ or FEEL2. The reasoning and the defaults are in ``docs/safety.md``.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -14,6 +13,7 @@ import numba
 import numpy as np
 
 from ..errors import ParameterError
+from ..validated_fields import check_fields, field_spec
 from .interface import DEFAULT_INTERFACE, RigInterface
 from .pdp9 import is_negative, lrss, negate, tad, to_signed, to_word
 
@@ -213,8 +213,9 @@ def motion_check(state, cfg, error, tach):
         _trip(state, cfg, FAULT_OVERSPEED)
 
 
-def _f(unit, doc, low=None, high=None, kind="float"):
-    return {"unit": unit, "doc": doc, "low": low, "high": high, "kind": kind}
+def _f(unit, doc, low=None, high=None, kind="float", **spec):
+    """Field metadata (:func:`~hydroservo.validated_fields.field_spec`)."""
+    return field_spec(unit, doc, low, high, kind=kind, **spec)
 
 
 @dataclass(frozen=True)
@@ -254,8 +255,9 @@ class SafetyConfig:
     enabled: bool = True
     interface: RigInterface = DEFAULT_INTERFACE
     sensor_rating_lb: float = field(default=110.0, metadata=_f("lbf", "sensor rating", 1e-9))
-    limit_fraction: float = field(default=0.8, metadata=_f("", "force limit / rating",
-                                                           1e-9, 1.0))
+    limit_fraction: float = field(default=0.8, metadata=_f(
+        "", "force limit / rating: the limit trips below the rating", 1e-9, 1.0,
+        high_open=True))
     watchdog_misses: int = field(default=3, metadata=_f("", "missed deadlines", 1, 10**6,
                                                         "int"))
     stuck_s: float = field(default=0.05, metadata=_f("s", "stuck reading window", 0.0))
@@ -273,21 +275,7 @@ class SafetyConfig:
         "out of range": STOP_1, "stuck": STOP_1, "jump": STOP_1, "force limit": STOP_1})
 
     def __post_init__(self):
-        for f in dataclasses.fields(self):
-            meta, v = f.metadata, getattr(self, f.name)
-            if not meta:
-                continue
-            if meta["kind"] == "int" and (isinstance(v, bool) or not isinstance(v, int)):
-                raise ParameterError(f.name, v, f"must be a whole number ({meta['doc']})")
-            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-                raise ParameterError(f.name, v, f"must be a finite number ({meta['doc']})")
-            if (meta["low"] is not None and v < meta["low"]) or \
-                    (meta["high"] is not None and v > meta["high"]):
-                raise ParameterError(f.name, v, f"must lie in {meta['low']} .. "
-                                     f"{meta['high']} ({meta['doc']})")
-        if self.limit_fraction >= 1.0:
-            raise ParameterError("limit_fraction", self.limit_fraction,
-                                 "must be below 1: the force limit trips below the rating")
+        check_fields(self)
         for name, cat in self.categories.items():
             if name not in FAULT_NAMES[1:]:
                 raise ParameterError("categories", name,
