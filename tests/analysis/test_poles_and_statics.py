@@ -51,3 +51,12 @@ def test_setpoint_metrics_measure_overshoot_only_after_contact():
     contact = np.array([False, False, True, True, True, True])
     m = response.setpoint_metrics(F, contact, 10.0)
     assert (m["final_force_lb"], m["force_error_lb"], m["overshoot_lb"]) == (10.0, 0.0, 4.0)
+
+
+def test_one_pole_s_hz_and_zeta_are_the_array_helpers_for_a_pole_that_may_be_missing():
+    for s in (-3 + 4j, -0.2 + 50j, -7.0 + 0j, 1 + 2j):
+        assert pl.pole_hz(s) == pytest.approx(pl.natural_frequency(s) / (2 * math.pi), rel=1e-15)
+        assert pl.pole_zeta(s) == pytest.approx(pl.damping_ratio(s), rel=1e-15)
+    assert pl.pole_zeta(-3 + 4j) == 0.6
+    for missing in (None, complex(math.nan, 1.0), complex(math.inf, 0.0)):
+        assert math.isnan(pl.pole_hz(missing)) and math.isnan(pl.pole_zeta(missing))

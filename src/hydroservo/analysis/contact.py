@@ -23,7 +23,14 @@ from ..model.loops import fine_loop
 from ..params import ParameterSet
 from ..sim import scenarios
 from ..sim.simulate import Scenario, Simulation, simulate
-from .poles import contact_poles, least_damped_pair, min_damping, track_contact_mode
+from .poles import (
+    contact_poles,
+    least_damped_pair,
+    min_damping,
+    pole_hz,
+    pole_zeta,
+    track_contact_mode,
+)
 from .response import contact_metrics, ringing_hz, settling_time, time_to_reach
 from .statics import static_contact_stiffness, static_force
 
@@ -34,54 +41,10 @@ ct = lazy_import("control")
 __all__ = ["FG1Failures", "FG1Sweep", "FailureRun", "IAEOptimum", "KCSweep", "collision_study",
            "damping_plateau", "exceeds_pressure_limit", "failure_outcome", "failure_study",
            "fg1_sweep", "first_contact", "gain_at_margin", "iae_optimum", "join_runs",
-           "kc_sweep", "pole_hz", "pole_zeta", "pressure_limited_force", "stability_limit_kc"]
+           "kc_sweep", "pressure_limited_force", "stability_limit_kc"]
 
 #: ``scenario_of(p)``: the scenario a study simulates for the parameter set ``p``.
 ScenarioOf = Callable[[ParameterSet], Scenario]
-
-
-def pole_hz(s: complex | None) -> float:
-    """Natural frequency of a pole, ``|s| / 2 pi``, Hz.
-
-    Parameters
-    ----------
-    s : complex or None
-        Pole, rad/s.
-
-    Returns
-    -------
-    float
-        NaN for None or a non-finite pole.
-
-    Examples
-    --------
-    >>> round(pole_hz(-3 + 4j), 4)
-    0.7958
-    >>> pole_hz(None)
-    nan
-    """
-    return math.nan if s is None or not np.isfinite(s) else abs(s) / (2 * math.pi)
-
-
-def pole_zeta(s: complex | None) -> float:
-    """Damping ratio of a pole, ``-Re(s) / |s|``.
-
-    Parameters
-    ----------
-    s : complex or None
-        Pole, rad/s.
-
-    Returns
-    -------
-    float
-        NaN for None or a non-finite pole.
-
-    Examples
-    --------
-    >>> pole_zeta(-3 + 4j)
-    0.6
-    """
-    return math.nan if s is None or not np.isfinite(s) else -s.real / abs(s)
 
 
 def gain_at_margin(gain: float, margin_db: float) -> float:

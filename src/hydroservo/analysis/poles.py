@@ -16,7 +16,8 @@ from ..params import ParameterSet
 
 __all__ = ["ContactModes", "contact_poles", "contact_resonance", "damping_ratio",
            "dominant_poles", "frequency_scale", "hydraulic_poles", "least_damped_pair",
-           "min_damping", "natural_frequency", "pole_table", "sensor_and_oil_rad_s",
+           "min_damping", "natural_frequency", "pole_hz", "pole_table", "pole_zeta",
+           "sensor_and_oil_rad_s",
            "slowest_poles", "stability_degree", "track_contact_mode"]
 
 
@@ -123,6 +124,57 @@ def natural_frequency(p):
     """
     w = np.abs(np.asarray(p, dtype=complex))
     return float(w) if w.ndim == 0 else w
+
+
+def pole_hz(s: complex | None) -> float:
+    """Natural frequency of one pole, ``|s| / 2 pi``, Hz; NaN for no pole.
+
+    The scalar form of :func:`natural_frequency` for a pole that may be missing (a study's
+    least damped pair, a tracked mode). ``|s|`` is Python's complex ``abs``, which can
+    differ from numpy's in the last bit: the studies' metrics were always computed so.
+
+    Parameters
+    ----------
+    s : complex or None
+        Pole, rad/s.
+
+    Returns
+    -------
+    float
+        NaN for None or a non-finite pole.
+
+    Examples
+    --------
+    >>> round(pole_hz(-3 + 4j), 4)
+    0.7958
+    >>> pole_hz(None)
+    nan
+    """
+    return math.nan if s is None or not np.isfinite(s) else abs(s) / (2 * math.pi)
+
+
+def pole_zeta(s: complex | None) -> float:
+    """Damping ratio of one pole, ``-Re(s) / |s|``; NaN for no pole.
+
+    The scalar form of :func:`damping_ratio` for a pole that may be missing, with
+    Python's complex ``abs`` (:func:`pole_hz`).
+
+    Parameters
+    ----------
+    s : complex or None
+        Pole, rad/s.
+
+    Returns
+    -------
+    float
+        NaN for None or a non-finite pole.
+
+    Examples
+    --------
+    >>> pole_zeta(-3 + 4j)
+    0.6
+    """
+    return math.nan if s is None or not np.isfinite(s) else -s.real / abs(s)
 
 
 def pole_table(poles):
