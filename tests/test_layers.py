@@ -24,7 +24,7 @@ LAYERS = (
     ("catalog",),
     ("experiments",),
     ("plots",),
-    ("sweep", "report", "comparison", "tables", "apiref"),
+    ("sweep", "report", "comparison", "tables", "apiref", "warmup"),
     ("cli",),
 )
 #: Where the package imports itself at call time on purpose: the command line imports each

@@ -11,8 +11,8 @@ import pandas as pd
 import pytest
 
 from hydroservo import sweep
+from hydroservo.analysis import collisions
 from hydroservo.analysis import limitcycle as lc
-from hydroservo.analysis import rig
 from hydroservo.catalog import load_parameters
 from hydroservo.computer.scaling import comrat_for_rate, shift_for_fg
 from hydroservo.errors import ParameterError, SettingError
@@ -126,7 +126,7 @@ def _placed_one_by_one(params, cases):
     for settings, overrides in resolve_cases(exp, cases):
         p = base.with_overrides(overrides, source="--set") if overrides else base
         given = settings["barrier_rad"] is not None
-        specs.append(rig.CollisionCase(
+        specs.append(collisions.CollisionCase(
             p, settings["rate"], p.FG,
             settings["barrier_rad"] if given else lc.PLACEMENT_START_RAD,
             settings["duration_s"], settings["settle_fraction"], settings["seed"]))
@@ -134,7 +134,7 @@ def _placed_one_by_one(params, cases):
     return [{"error": r["unstable"]} if r["unstable"] else
             {"error": f"{r['metrics']['note']} (barrier at {r['metrics']['barrier_rad']:.6g} "
                       "rad)"} if r["metrics"]["diverged"] else scalar_metrics(r["metrics"])
-            for r in rig.placed_collisions(specs, counts)]
+            for r in collisions.placed_collisions(specs, counts)]
 
 
 CASES = sweep.grid({"rate": [0.0324, 0.1], "FG": [0.001, 0.004],
@@ -144,7 +144,7 @@ CASES = sweep.grid({"rate": [0.0324, 0.1], "FG": [0.001, 0.004],
 
 
 def test_the_columnar_hook_gives_the_per_case_table(monkeypatch):
-    monkeypatch.setattr(rig, "simulate_batch", _diverging(rig.simulate_batch))
+    monkeypatch.setattr(collisions, "simulate_batch", _diverging(collisions.simulate_batch))
     hook = functools.partial(get("rig-collision").batch, None)
     columns = sweep.run_sweep(hook, CASES, chunk_size=7, progress=False)
     one_by_one = sweep.run_sweep(functools.partial(_placed_one_by_one, None), CASES,
@@ -190,13 +190,13 @@ def test_runs_the_rig_cannot_tell_apart_are_simulated_once(monkeypatch):
     """Requested values the rig realises alike (FG by one force shift, rates by one COMRAT
     word) repeat a run: the hook simulates it once and gives every case its results, the
     table of running each case by itself."""
-    real, simulated = rig.simulate_batch, []
+    real, simulated = collisions.simulate_batch, []
 
     def counting(models, t_end, **kw):
         simulated.append(len(kw["z0s"]))
         return real(models, t_end, **kw)
 
-    monkeypatch.setattr(rig, "simulate_batch", counting)
+    monkeypatch.setattr(collisions, "simulate_batch", counting)
     p = load_parameters("worn-calibrated")
     shift = [shift_for_fg(fg, p.interface).setting
              for fg in (0.001, 0.0011, 0.004)]

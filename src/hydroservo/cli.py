@@ -1253,10 +1253,10 @@ def warmup() -> None:
     * `hydroservo warmup`
     """
     with user_errors():
-        from .analysis.rig import loop_cache_steps, warmup_steps
         from .caches import MODEL_CACHE_ENV, model_cache_dir
         from .catalog import BUILTIN_SETS, load_parameters
         from .progress import progress_bar
+        from .warmup import loop_cache_steps, warmup_steps
 
         folder = model_cache_dir()
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hydroservo.analysis.rig import CollisionCase, collision_case, prepare_collision
+from hydroservo.analysis.collisions import CollisionCase, collision_case, prepare_collision
 from hydroservo.catalog import load_parameters
 from hydroservo.computer.interface import adc_count, adrb_word
 

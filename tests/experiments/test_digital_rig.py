@@ -19,12 +19,13 @@ import pytest
 from typer.testing import CliRunner
 
 from hydroservo.analysis import limitcycle as lc
+from hydroservo.analysis.classification import classify_case
+from hydroservo.analysis.collisions import CollisionCase, run_collisions
 from hydroservo.analysis.limitcycle import (
     calibration_stiffness_interval,
     calibration_zh_interval,
     interface_summary,
 )
-from hydroservo.analysis.rig import CollisionCase, classify_case, run_collisions
 from hydroservo.analysis.rootlocus import max_stable_gain
 from hydroservo.analysis.sampled import digital_stable, sampled_max_stable_fg
 from hydroservo.analysis.statics import droop_lead_rad, static_contact_stiffness

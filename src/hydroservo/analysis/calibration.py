@@ -19,8 +19,8 @@ from ..errors import ParameterError, SettingError, VacuousResultError
 from ..params import DERIVED, ParameterSet, parameter_fields, parameter_keys
 from ..progress import track
 from ..units import parse_value
+from .collisions import CollisionCase, placed_collisions
 from .limitcycle import COLLISION_PLACEMENTS, PLACEMENT_START_RAD
-from .rig import CollisionCase, placed_collisions
 
 __all__ = ["Calibration", "Observation", "calibrate", "calibration_summary",
            "calibration_table", "hunting_shares", "likelihood_interval", "log_likelihood",
@@ -199,7 +199,7 @@ def hunting_shares(p: ParameterSet, observations: Sequence[Observation], name: s
                    ) -> tuple[np.ndarray, list[str | None]]:
     """Each run's share of hunting barrier placements at each value of one parameter.
 
-    Every run is ``rig-collision``'s verdict (:func:`~.rig.placed_collisions`) at
+    Every run is ``rig-collision``'s verdict (:func:`~.collisions.placed_collisions`) at
     ``n_placements`` placements spread over one D/A step.
 
     Returns

@@ -21,6 +21,7 @@ from ..params import ParameterSet
 from ..progress import track
 from ..sim import scenarios
 from ..sim.simulate import simulate
+from .classification import classify_cases
 from .measured import measured_position_response
 from .response import (
     contact_metrics,
@@ -28,7 +29,6 @@ from .response import (
     position_response,
     step_metrics,
 )
-from .rig import classify_cases
 
 __all__ = ["BACKLASH_RAD", "EFFECTS", "FRICTION_SCAN", "FRICTION_SHARES", "RELIEF_SHARE",
            "Effect", "amplitude_response", "collision_ringing", "effect_params",
@@ -311,8 +311,8 @@ def rig_limit_cycles(p: ParameterSet, plant: str, barrier_rad: float = 0.005,
                      n_placements: int = 2, duration_s: float = 1.5) -> dict:
     """The thesis's calibration collisions A-E on the digital rig (FEEL in the loop).
 
-    Each run is classified by :func:`hydroservo.analysis.rig.classify_cases` (a limit
-    cycle at any of ``n_placements`` barrier placements within one D/A step).
+    Each run is classified by :func:`hydroservo.analysis.classification.classify_cases` (a
+    limit cycle at any of ``n_placements`` barrier placements within one D/A step).
 
     Returns
     -------

@@ -2,7 +2,8 @@
 
 Every run is the analog servo stepped between updates at ``p.update_hz`` with FEEL in
 18-bit arithmetic behind ``p.interface`` (:func:`hydroservo.sim.scenarios.rig`). The numbers
-come from :mod:`hydroservo.analysis.rig` (collisions, the limit-cycle map, a held load) and
+come from :mod:`hydroservo.analysis.collisions`, :mod:`~hydroservo.analysis.rig_map` (the
+limit-cycle map), :mod:`~hydroservo.analysis.held_load` (a held load) and
 :mod:`hydroservo.analysis.sampled` (stability against the update rate); this module declares
 the settings, names the metrics and writes the notes. What the defaults find is in
 ``docs/findings.md``.
@@ -15,18 +16,17 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from ..analysis import limitcycle as lc
-from ..analysis.rig import (
+from ..analysis.collisions import (
     DIVERGED,
     UNSTABLE,
     CollisionArrays,
     CollisionCase,
-    limit_cycle_map,
-    load_response,
-    map_grid,
     placed_collision_columns,
     placed_collisions,
     prepare_collision_arrays,
 )
+from ..analysis.held_load import load_response
+from ..analysis.rig_map import limit_cycle_map, map_grid
 from ..analysis.sampled import KICK_FRACTION, stability_limits
 from ..catalog import load_parameters
 from ..computer.interface import RigInterface
@@ -123,7 +123,7 @@ def _collision_arrays(params, cases: Sequence[Mapping]) -> CollisionArrays:
 
 def collision_batch(params, cases: Sequence[Mapping]) -> dict[str, np.ndarray]:
     """``rig-collision``'s batch hook: a chunk of a sweep as columns, through
-    :func:`~hydroservo.analysis.rig.placed_collision_columns` (no loop over the cases).
+    :func:`~hydroservo.analysis.collisions.placed_collision_columns` (no loop over the cases).
 
     Parameters
     ----------

@@ -1,11 +1,12 @@
-"""The digital rig's runs: collisions set up, run as one batch and classified (limit cycle
-or not), the limit-cycle map over COMRAT words and force shifts, and the rate a held load
-drives.
+"""Barrier collisions of the digital rig: set up, run as one batch, classified.
 
-One path for every collision: :func:`run_collisions` sets up each case (FG by the force
-shift, the rate by the COMRAT word, the rule and the static map), runs them through
-:func:`hydroservo.simulate_batch` and classifies each trace with the one compiled
-classifier (:func:`.limitcycle.classify_collision_traces`).
+One path for every collision: :func:`run_collisions` sets up each case
+(:func:`prepare_collision`: FG by the force shift, the rate by the COMRAT word, the rule and
+the static map), runs them through :func:`hydroservo.sim.batch.simulate_batch` and
+classifies each trace with the one compiled classifier
+(:func:`.limitcycle.classify_collision_traces`). :func:`placed_collisions` runs each case at
+barrier placements over one D/A step; :func:`placed_collision_columns` is the same for
+cases given as columns (:class:`CollisionArrays`), without a loop over the cases.
 """
 
 from __future__ import annotations
@@ -13,41 +14,31 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..computer.interface import RigInterface
 from ..computer.scaling import (
-    CALIBRATION_RUNS,
     comrat_for_rate,
     feel_memory,
-    feel_response,
-    limitc_rad,
     physical_fg,
     rate_hold_updates,
     rate_per_comrat,
 )
 from ..distinct import in_order_of_appearance
 from ..errors import SettingError, UnstableDesignError
-from ..model.loops import ENGINE_LOOPS
 from ..params import ParameterSet
 from ..sim import scenarios
 from ..sim.batch import simulate_batch
-from ..sim.hybrid import build_model
 from ..sim.scenarios import digital_interface, servo_params
-from ..sim.simulate import Simulation, simulate
 from .limitcycle import (
     HUNTING_REVERSALS,
     MAP_PLACEMENTS,
-    RULE_THRESHOLD_LSB,
     LimitCycle,
-    calibration_stiffness_interval,
-    calibration_zh_interval,
     classify_collision_arrays,
     classify_collision_traces,
-    delta_thF_lsb,
     detection_threshold_lb,
     hum_window,
     limit_cycle_fraction,
@@ -57,13 +48,12 @@ from .limitcycle import (
     static_map_prediction,
     static_map_verdicts,
 )
-from .statics import static_contact_stiffness
 
-__all__ = ["CollisionArrays", "CollisionColumns", "CollisionCase", "LimitCycleMap",
-           "LoadResponse", "classify_case", "classify_cases", "loop_cache_steps",
-           "collision_case", "limit_cycle_map", "load_response", "map_grid",
-           "placed_collision_columns", "placed_collisions", "prepare_collision",
-           "prepare_collision_arrays", "run_collisions", "warmup_steps"]
+__all__ = ["DIVERGED", "DIVERGED_METRICS", "PLACEMENT_METRICS", "PREPARED_METRICS",
+           "RUN_METRICS", "SETTLED_OR_CYCLING", "UNSTABLE", "CollisionArrays",
+           "CollisionCase", "CollisionColumns", "collision_case", "placed_collision_columns",
+           "placed_collisions", "placement_barriers", "prepare_collision",
+           "prepare_collision_arrays", "run_collisions"]
 
 
 @dataclass(frozen=True)
@@ -286,8 +276,23 @@ def collision_case(p: ParameterSet, rate: float, FG: float, barrier_rad: float,
     return res
 
 
-def _placements(barrier_rad: float, q: float, n: int) -> list[float]:
-    """``n`` barrier angles spread over one D/A step from ``barrier_rad``."""
+def placement_barriers(barrier_rad: float, q: float, n: int) -> list[float]:
+    """``n`` barrier angles spread over one D/A step ``q`` from ``barrier_rad``:
+    ``barrier_rad + q j / n``, ``j = 0 .. n - 1``.
+
+    Parameters
+    ----------
+    barrier_rad : float
+        The first placement, rad.
+    q : float
+        The D/A step, rad.
+    n : int
+        Placements.
+
+    Returns
+    -------
+    list of float
+    """
     return [barrier_rad + q * j / n for j in range(n)]
 
 
@@ -310,7 +315,7 @@ def placed_collisions(cases: Sequence[CollisionCase], n_placements: Sequence[int
     """
     cases, counts = list(cases), [int(n) for n in n_placements]
     expanded = [dataclasses.replace(c, barrier_rad=b) for c, n in zip(cases, counts, strict=True)
-                for b in _placements(c.barrier_rad, c.p.interface.rad_per_count, n)]
+                for b in placement_barriers(c.barrier_rad, c.p.interface.rad_per_count, n)]
     results = run_collisions(expanded, keep_traces=keep_traces)
     out, start = [], 0
     for case, n in zip(cases, counts, strict=True):
@@ -714,398 +719,3 @@ def placed_collision_columns(cases: CollisionArrays) -> CollisionColumns:
         "barrier_rad": barrier[shown]})
     kind = np.where(any_unstable, UNSTABLE, kind_run[shown])
     return CollisionColumns(kind, layouts, out, unstable[starts])
-
-
-def classify_cases(p: ParameterSet, pairs: Sequence[tuple[float, float]], barrier_rad: float,
-                   n_placements: int, duration_s: float, settle_fraction: float = 0.5
-                   ) -> list[dict]:
-    """Classify (rate, FG) cases, each at several barrier placements within one D/A step.
-
-    The thesis: whether the arm limit-cycles "also depends on where, within an increment, the
-    arm sits when it meets the barrier"; the rig's placements are unknown, so a case counts
-    as limit-cycling by :func:`~.limitcycle.limit_cycle_verdict` (some placement hunts).
-    Every placement of every case runs in one :func:`run_collisions`.
-
-    Returns
-    -------
-    list of dict
-        Per pair: ``limit_cycle`` (any placement), ``fraction`` (share of placements),
-        ``amplitude_lb`` (largest), ``period_s`` (median of the cycling ones), the rule's
-        ``delta_thF_lsb`` and ``rule``, the map's ``map_fraction``, ``fg_realised``,
-        ``fg_shift``, ``comrat``, ``rate_realised``, ``diverged`` (any placement) and
-        ``placements`` (each placement's metrics).
-    """
-    barriers = _placements(barrier_rad, p.interface.rad_per_count, n_placements)
-    specs = [CollisionCase(p, rate, FG, b, duration_s, settle_fraction)
-             for rate, FG in pairs for b in barriers]
-    results = run_collisions(specs)
-    out = []
-    for k in range(len(pairs)):
-        chunk = results[k * n_placements:(k + 1) * n_placements]
-        if any(r["unstable"] for r in chunk):
-            raise UnstableDesignError(chunk[0]["unstable"])
-        cases = [r["metrics"] for r in chunk]
-        cyc = [m["limit_cycle"] for m in cases]
-        verdict = limit_cycle_verdict(cyc)
-        periods = [m["limit_cycle_period_s"] for m in cases if m["limit_cycle"]]
-        m0 = cases[0]
-        out.append({
-            "limit_cycle": verdict.limit_cycle, "fraction": verdict.share,
-            "amplitude_lb": float(max(m["limit_cycle_amplitude_lb"] for m in cases)),
-            "period_s": float(np.median(periods)) if periods else math.nan,
-            "delta_thF_lsb": m0["delta_thF_lsb"], "rule": m0["rule_predicts_limit_cycle"],
-            "map_fraction": m0["map_limit_cycle_fraction"], "fg_realised": m0["fg_realised"],
-            "fg_shift": m0["fg_shift"], "comrat": m0["comrat"],
-            "rate_realised": m0["rate_realised"],
-            "diverged": bool(any(m.get("diverged") for m in cases)), "placements": cases})
-    return out
-
-
-def classify_case(p: ParameterSet, rate: float, FG: float, barrier_rad: float,
-                  n_placements: int, duration_s: float, settle_fraction: float = 0.5) -> dict:
-    """One (rate, FG) case of :func:`classify_cases`."""
-    return classify_cases(p, [(rate, FG)], barrier_rad, n_placements, duration_s,
-                          settle_fraction)[0]
-
-
-# ------------------------------------------------------------------ the limit-cycle map
-
-
-def map_grid(p: ParameterSet, rate_min: float, rate_max: float, n_rates: int,
-             fg_shift_max: int, n_fg: int) -> tuple[list[int], list[int]]:
-    """The COMRAT words and force shifts of a limit-cycle map.
-
-    Parameters
-    ----------
-    p : ParameterSet
-        Its interface and update rate set what a COMRAT count means.
-    rate_min, rate_max : float
-        The commanded rates spanned, rad/s.
-    n_rates : int
-        Rates spaced evenly between them, each rounded to its COMRAT word (duplicates
-        dropped).
-    fg_shift_max : int
-        The force shift of the smallest FG.
-    n_fg : int
-        Force shifts downwards from ``fg_shift_max``.
-
-    Returns
-    -------
-    words : list of int
-        Distinct COMRAT words, ascending.
-    shifts : list of int
-        Force shifts, descending (FG ascending).
-
-    Raises
-    ------
-    SettingError
-        When ``rate_min`` is not in ``(0, rate_max]`` or below half a COMRAT count,
-        ``rate_max`` is above LIMITR, or the shifts would go negative.
-    """
-    iface = p.interface
-    unit = rate_per_comrat(iface)
-    lo, hi = rate_min, rate_max
-    if not 0 < lo <= hi:
-        raise SettingError(f"rate_min = {lo}, rate_max = {hi}: need 0 < rate_min <= rate_max")
-    if round(lo / unit) < 1:
-        raise SettingError(f"rate_min = {lo:g} rad/s is below half a COMRAT count "
-                           f"({0.5 * unit:.4g} rad/s at {unit:.4g} rad/s per count): it would "
-                           "command no rate at all; raise rate_min")
-    comrat_for_rate(hi, iface, setting="rate_max")  # refused above LIMITR
-    words = sorted({int(round(w)) for w in np.linspace(lo / unit, hi / unit, n_rates)})
-    shifts = list(range(fg_shift_max, fg_shift_max - n_fg, -1))
-    if shifts[-1] < 0:
-        raise SettingError(f"n_fg = {n_fg} with fg_shift_max = {fg_shift_max} needs negative "
-                           "shifts")
-    return words, shifts
-
-
-@dataclass(frozen=True)
-class LimitCycleMap:
-    """Collisions over COMRAT words x force shifts, and the calibration runs A-E.
-
-    Attributes
-    ----------
-    words, shifts : list of int
-        The grid's COMRAT words and force shifts.
-    rates_rad_s, fg_values : list of float
-        The rates and FGs they realise.
-    fraction, amplitude_lb, period_s, map_fraction : np.ndarray
-        Per cell ``(word, shift)``: the share of barrier placements that limit-cycle, the
-        largest amplitude, the median period of the cycling placements, the static map's
-        share (:func:`classify_cases`).
-    rule : np.ndarray of bool
-        Per cell: the 2-LSB rule predicts a limit cycle.
-    calibration : list of dict
-        Per run of :data:`~hydroservo.computer.scaling.CALIBRATION_RUNS`: ``run``, ``rate``,
-        ``FG``, ``observed``, ``simulated``, ``fraction``, ``rule``, ``delta_thF_lsb``,
-        ``map_fraction``, ``amplitude_lb``, ``period_s``.
-    static_stiffness_lb_rad : float
-        The set's static contact stiffness.
-    rule_boundary_fg : float
-        The FG where the rule's dthF reaches 2 LSB (the same for every rate).
-    boundary_fg : list of float
-        Per rate: the smallest FG of the grid that limit-cycles (NaN: none).
-    calibration_stiffness_range : (float, float)
-        :func:`~.limitcycle.calibration_stiffness_interval`.
-    calibration_zh_range : (float, float)
-        :func:`~.limitcycle.calibration_zh_interval`.
-    limit_cycle : np.ndarray of bool
-        Per cell: the verdict (:func:`~.limitcycle.limit_cycle_verdict`).
-    """
-
-    words: list[int]
-    rates_rad_s: list[float]
-    shifts: list[int]
-    fg_values: list[float]
-    fraction: np.ndarray
-    amplitude_lb: np.ndarray
-    period_s: np.ndarray
-    rule: np.ndarray
-    map_fraction: np.ndarray
-    calibration: list[dict]
-    static_stiffness_lb_rad: float
-    rule_boundary_fg: float
-    boundary_fg: list[float]
-    calibration_stiffness_range: tuple[float, float]
-    calibration_zh_range: tuple[float, float]
-    limit_cycle: np.ndarray | None = None
-
-    @property
-    def n_cells(self) -> int:
-        """Cells of the grid."""
-        return len(self.words) * len(self.fg_values)
-
-    @property
-    def n_limit_cycle_cells(self) -> int:
-        """Cells where the verdict is a limit cycle (some placement hunts in simulation)."""
-        return int(np.asarray(self.limit_cycle).sum())
-
-    @property
-    def n_rule_limit_cycle_cells(self) -> int:
-        """Cells where the rule predicts a limit cycle."""
-        return int(self.rule.sum())
-
-    @property
-    def agreement_with_calibration(self) -> int:
-        """Calibration runs the simulation classifies as observed."""
-        return int(sum(c["simulated"] == c["observed"] for c in self.calibration))
-
-    @property
-    def rule_agreement_with_calibration(self) -> int:
-        """Calibration runs the rule classifies as observed."""
-        return int(sum(c["rule"] == c["observed"] for c in self.calibration))
-
-
-def limit_cycle_map(p: ParameterSet, words: Sequence[int], shifts: Sequence[int],
-                    barrier_rad: float, n_placements: int, duration_s: float) -> LimitCycleMap:
-    """Classify collisions over a grid of COMRAT words x force shifts, with runs A-E.
-
-    Every cell and every calibration run is a case of :func:`classify_cases` (all in one
-    batch): ``n_placements`` barrier placements within one D/A step from ``barrier_rad``.
-
-    Parameters
-    ----------
-    p : ParameterSet
-        The servo and its interface.
-    words, shifts : sequence of int
-        The grid (:func:`map_grid`).
-    barrier_rad : float
-        The first barrier placement.
-    n_placements : int
-        Placements per cell.
-    duration_s : float
-        Simulated time per run.
-
-    Returns
-    -------
-    LimitCycleMap
-    """
-    iface = p.interface
-    unit = rate_per_comrat(iface)
-    words, shifts = list(words), list(shifts)
-    fgs = [physical_fg(iface, s) for s in shifts]
-    grid = [(i, j) for i in range(len(words)) for j in range(len(fgs))]
-    pairs = [(words[i] * unit, fgs[j]) for i, j in grid]
-    calib_pairs = [(rate, FG) for _, rate, FG, _ in CALIBRATION_RUNS]
-    classified = classify_cases(p, pairs + calib_pairs, barrier_rad, n_placements, duration_s)
-    frac = np.zeros((len(words), len(fgs)))
-    amp = np.zeros_like(frac)
-    period = np.full_like(frac, math.nan)
-    rule = np.zeros_like(frac, dtype=bool)
-    map_frac = np.zeros_like(frac)
-    hunts = np.zeros_like(frac, dtype=bool)
-    for (i, j), c in zip(grid, classified[:len(grid)], strict=True):
-        frac[i, j], amp[i, j], period[i, j] = c["fraction"], c["amplitude_lb"], c["period_s"]
-        hunts[i, j] = c["limit_cycle"]
-        rule[i, j], map_frac[i, j] = c["rule"], c["map_fraction"]
-    calib = []
-    for (run, rate, FG, observed), c in zip(CALIBRATION_RUNS, classified[len(grid):],
-                                            strict=True):
-        calib.append({"run": run, "rate": rate, "FG": FG, "observed": observed,
-                      "simulated": c["limit_cycle"], "fraction": c["fraction"],
-                      "rule": c["rule"], "delta_thF_lsb": c["delta_thF_lsb"],
-                      "map_fraction": c["map_fraction"], "amplitude_lb": c["amplitude_lb"],
-                      "period_s": c["period_s"]})
-    k = static_contact_stiffness(servo_params(p))
-    fg_rule = RULE_THRESHOLD_LSB / delta_thF_lsb(1.0, k, iface)
-    boundary = []
-    for i in range(len(words)):
-        cyc = [fgs[j] for j in range(len(fgs)) if hunts[i, j]]
-        boundary.append(float(min(cyc)) if cyc else math.nan)
-    return LimitCycleMap(
-        words=words, rates_rad_s=[w * unit for w in words], shifts=shifts, fg_values=fgs,
-        fraction=frac, amplitude_lb=amp, period_s=period, rule=rule, map_fraction=map_frac,
-        calibration=calib, static_stiffness_lb_rad=k, rule_boundary_fg=fg_rule,
-        boundary_fg=boundary,
-        calibration_stiffness_range=calibration_stiffness_interval(iface),
-        calibration_zh_range=calibration_zh_interval(p, iface), limit_cycle=hunts)
-
-
-# ------------------------------------------------------------------ a held load
-
-
-@dataclass(frozen=True)
-class LoadResponse:
-    """The rate a constant load on the sensor drives, FEEL in the loop (:func:`load_response`).
-
-    Attributes
-    ----------
-    interface : RigInterface
-        The interface with the force shift that realises FG.
-    fg_shift : int
-    fg_realised : float
-        FG of that shift, rad/(s lbf).
-    rate_rad_s, command_rate_rad_s : float
-        The arm's and the command's rate, a straight-line fit over the steady part.
-    expected_rate_rad_s : float
-        ``-FG x load`` with the realised FG.
-    expected_rate_quantised_rad_s : float
-        FEEL's UPRATE on the held load's A/D word, in rad/s.
-    force_counts, rforce_counts, uprate_counts : int
-        FEEL's FORCE, RFORCE and UPRATE for the held load (one cycle, :func:`feel_response`).
-    reached_limitc : bool
-        Whether the command reached the excursion limit LIMITC.
-    rate_read_until_s : float
-        The end of the fit: where the command reaches LIMITC, else the end of the run.
-    simulation : Simulation
-    """
-
-    interface: RigInterface
-    fg_shift: int
-    fg_realised: float
-    rate_rad_s: float
-    command_rate_rad_s: float
-    expected_rate_rad_s: float
-    expected_rate_quantised_rad_s: float
-    force_counts: int
-    rforce_counts: int
-    uprate_counts: int
-    reached_limitc: bool
-    rate_read_until_s: float
-    simulation: Simulation
-
-
-def load_response(p: ParameterSet, load_lb: float, load_on_s: float, duration_s: float,
-                  seed: int = 0) -> LoadResponse:
-    """A constant load on the sensor in free space, FEEL in the loop: the rate it drives.
-
-    FG is set by the nearest force shift. The rate is fitted (a straight line) from 40 % of
-    the way between ``load_on_s`` and the end of the read, which is the end of the run or,
-    if the command gets there, within a D/A step and a half of LIMITC (the last step before
-    the clamp).
-
-    Parameters
-    ----------
-    p : ParameterSet
-        The servo and its interface.
-    load_lb : float
-        The load, lbf (from ``load_on_s``).
-    load_on_s, duration_s : float
-    seed : int
-        Noise seed.
-
-    Returns
-    -------
-    LoadResponse
-
-    Raises
-    ------
-    SettingError
-        When the load comes on at or after the end, or the command reaches LIMITC before a
-        steady rate can be read.
-    """
-    on, duration = load_on_s, duration_s
-    if not on < duration:
-        raise SettingError(f"load_on_s = {on:g} s: the load must come on before the end of the "
-                           f"run (duration_s = {duration:g} s)")
-    iface = digital_interface(p)
-    fg_realised = physical_fg(iface)
-    load = load_lb
-    sim = simulate(scenarios.rig(p, 0, duration, None, load_lb=load, load_on_s=on,
-                                 seed=seed, interface=iface))
-    t, th, thc = sim.t, sim.signal("th"), sim.signal("thc")
-    # The rate is read before the command reaches the excursion limit LIMITC, if it does
-    # (within a D/A step and a half of it: the last step before the clamp).
-    free = np.abs(thc) < limitc_rad(iface) - 1.5 * iface.rad_per_count
-    at_limit = not bool(free.all())
-    end = t[np.argmin(free)] if at_limit else t[-1]
-    steady = (t > on + 0.4 * (end - on)) & (t <= end)
-    if steady.sum() < 10:
-        raise SettingError(f"load_lb = {load}: the command reaches LIMITC before a steady rate "
-                           "can be read; use a smaller load or a shorter duration_s")
-    rate = float(np.polyfit(t[steady], th[steady], 1)[0])
-    unit = rate_per_comrat(iface)
-    # What FEEL makes of the held load: one cycle of the program on its A/D word.
-    feel_vars = feel_response(iface, 0, load)
-    rforce, uprate = feel_vars["RFORCE"], feel_vars["UPRATE"]
-    return LoadResponse(
-        interface=iface, fg_shift=iface.force_shift, fg_realised=fg_realised, rate_rad_s=rate,
-        command_rate_rad_s=float(np.polyfit(t[steady], thc[steady], 1)[0]),
-        expected_rate_rad_s=-fg_realised * load, expected_rate_quantised_rad_s=uprate * unit,
-        force_counts=feel_vars["FORCE"], rforce_counts=int(rforce), uprate_counts=int(uprate),
-        reached_limitc=at_limit, rate_read_until_s=float(end), simulation=sim)
-
-
-# ------------------------------------------------------------------ compiling ahead
-
-
-def loop_cache_steps(sets: Mapping[str, ParameterSet]) -> list[tuple[str, Callable[[], object]]]:
-    """What ``hydroservo warmup`` runs to file the loops of parameter sets in the matrix
-    cache (:func:`hydroservo.model.loops.loop_matrices`): (label, call) pairs, one a set.
-
-    Per set: the models the engine builds for it (the servo, valve and fine loops, free and
-    in contact, of the set and of its analog servo under the computer, FG at 0) and the
-    static contact stiffness the digital rig's rule reads.
-    """
-    def cache(p: ParameterSet) -> None:
-        servo = servo_params(p)
-        for q in dict.fromkeys((p, servo)):
-            for loop in ENGINE_LOOPS:
-                build_model(q, loop)
-        static_contact_stiffness(servo)
-
-    return [(f"loops of {name!r} (matrix cache)", functools.partial(cache, p))
-            for name, p in sets.items()]
-
-
-def warmup_steps(p: ParameterSet) -> list[tuple[str, Callable[[], object]]]:
-    """What ``hydroservo warmup`` runs to fill numba's cache: (label, call) pairs.
-
-    Each call compiles (or loads) one entry of the engine: :func:`simulate` (the stepping
-    loop, FEEL, the A/D), a one-case and a two-case collision batch (the serial and the
-    parallel loop over cases, the serial and the parallel classifier) and a sweep's
-    static map of many cases (:func:`~.limitcycle.static_map_verdicts`).
-    """
-    case = CollisionCase(p, 0.0324, p.FG, 0.005, 0.05)
-    other = dataclasses.replace(case, barrier_rad=0.006)  # two runs: the parallel loop
-    rig = scenarios.rig(servo_params(p), 37, 0.05, 0.005)
-    two = np.zeros(2, dtype=np.int64)
-    return [
-        ("engine: one simulation (stepping loop, FEEL)", lambda: simulate(rig)),
-        ("one collision classified (serial batch)", lambda: run_collisions([case])),
-        ("two collisions (parallel batch)", lambda: run_collisions([case, other])),
-        ("a sweep's set-up (the static map of many cases)",
-         lambda: static_map_verdicts(np.full(2, 2000.0), [p.interface], two, two + 37,
-                                     np.full(2, 0.005), MAP_PLACEMENTS)),
-    ]
