@@ -7,6 +7,7 @@ import hydroservo as hs
 from hydroservo.computer import feel
 from hydroservo.computer.interface import FeelController
 from hydroservo.computer.scaling import physical_fg, shift_for_fg
+from hydroservo.errors import SettingError
 from hydroservo.model.plant import NO_BARRIER_RAD
 from hydroservo.sim import scenarios
 from hydroservo.sim.hybrid import CONTACT, Mode, build_model
@@ -94,3 +95,20 @@ def test_a_frozen_computer_holds_its_command(nominal):
 def test_feel_controller_checks_its_memory(worn):
     with pytest.raises(ValueError, match="18-bit words"):
         FeelController(worn.interface, np.full(feel.N_VARIABLES, -1))
+
+
+def test_digital_interface_takes_the_shift_from_FG_at_the_interface_s_own_rate(worn):
+    iface = scenarios.digital_interface(worn)
+    assert iface == worn.interface.replace(
+        force_shift=shift_for_fg(worn.FG, worn.interface).setting)
+    assert scenarios.digital_interface(worn, 0.0096).force_shift == \
+        shift_for_fg(0.0096, worn.interface).setting
+    # another rate is another interface: the set at that rate, not a rate beside it
+    slow = worn.replace(update_hz=worn.update_hz / 10)
+    assert scenarios.digital_interface(slow).update_hz == slow.update_hz
+    shifted = scenarios.digital_interface(slow)
+    assert shifted.force_shift == shift_for_fg(worn.FG, slow.interface).setting
+    assert shifted.force_shift != iface.force_shift
+    assert abs(np.log(physical_fg(shifted) / worn.FG)) <= np.log(2) / 2
+    with pytest.raises(SettingError, match="FG = 0"):
+        scenarios.digital_interface(worn, 0.0)
