@@ -16,9 +16,10 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "hydroservo"
 #: docs/layers.md's map and the README's Layout table are generated from this
 #: (``python -m tests.test_layers --write``) and checked against it below.
 LAYERS = (
-    (("errors", "version", "thesis", "lazy", "caches", "distinct"),
+    (("errors", "version", "thesis", "lazy", "caches", "distinct", "validated_fields"),
      "the ground: exceptions, the version, the thesis's reported numbers, lazy third-party "
-     "imports, the user cache folder, distinct keys in order of appearance"),
+     "imports, the user cache folder, distinct keys in order of appearance, validated "
+     "dataclass fields (one check, one wording)"),
     (("units", "files", "progress"),
      "pint at the input boundary, file writers and output paths, the one progress bar"),
     (("computer",),
@@ -40,9 +41,9 @@ LAYERS = (
     (("experiments",),
      "declarative: each experiment one declaration (settings, run, table layout, figures, "
      "captions, rows of the thesis comparison)"),
-    (("sweep", "report", "comparison", "tables", "apiref"),
+    (("sweep", "report", "comparison", "tables", "apiref", "warmup"),
      "sweeps in process or on dask, the HTML report, the thesis comparison gathered, results "
-     "as tables, the API reference"),
+     "as tables, the API reference, what `hydroservo warmup` compiles ahead"),
     (("cli",), "the typer shell: the commands only"),
 )
 #: Where the package imports itself at call time on purpose: the command line imports each
@@ -66,7 +67,7 @@ def layer_of(module: str) -> int:
     for k, (names, _) in enumerate(LAYERS):
         if top in names:
             return k
-    raise AssertionError(f"{module} is in no layer: add it to LAYERS (and the README)")
+    raise AssertionError(f"{module} is in no layer: add it to LAYERS, then python -m tests.test_layers --write")
 
 
 def resolve(module: str, node: ast.ImportFrom) -> str:
@@ -245,9 +246,10 @@ def test_every_module_has_a_docstring_and_an_all():
             if not ast.get_docstring(ast.parse(p.read_text()))]
     assert not bare, f"modules without a docstring: {bare}"
     no_all = [str(p.relative_to(SRC)) for m, p in MODULES.items() if p.name != "__main__.py"
-              and not any(isinstance(n, ast.Assign) and any(
-                  isinstance(t, ast.Name) and t.id == "__all__" for t in n.targets)
-                  for n in ast.parse(p.read_text()).body)]
+              and not any(isinstance(t, ast.Name) and t.id == "__all__"
+                          for n in ast.parse(p.read_text()).body
+                          for t in (n.targets if isinstance(n, ast.Assign) else
+                                    [n.target] if isinstance(n, ast.AnnAssign) else []))]
     assert not no_all, f"modules without __all__: {no_all}"
 
 

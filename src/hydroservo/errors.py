@@ -9,6 +9,10 @@ from __future__ import annotations
 
 import difflib
 
+__all__ = ["HydroservoError", "ParameterError", "SettingError", "InterfaceError",
+           "UnstableDesignError", "DesignError", "SimulationDivergedError", "ResultError",
+           "PhysicalRangeError", "LimitError", "VacuousResultError", "did_you_mean"]
+
 
 class HydroservoError(ValueError):
     """Base class of the errors the CLI reports as a plain message (exit code 2)."""

@@ -35,7 +35,7 @@ RIG_FIT_PARAMETERS = ("wV", "zV", "wH", "zH", "KS")
 #: A fitted value is plausible within this share of the set's value: the thesis states no
 #: uncertainty, and a strip-chart reading or an unchecked catalogue figure off by more
 #: than 30 % would have been noticed (the impulse test's reading errors of 10 % move the
-#: bandwidth by a few per cent only, ``hydraulic-impulse``).
+#: bandwidth by a few per cent only: :mod:`hydroservo.experiments.identification`).
 PLAUSIBLE_REL = 0.3
 #: Frequencies of the closed-loop response the fits read, Hz.
 FIT_FREQUENCIES_HZ = np.logspace(np.log10(0.3), np.log10(30.0), 300)

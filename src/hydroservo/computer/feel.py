@@ -27,6 +27,17 @@ from .pdp9 import (
     to_word,
 )
 
+__all__ = ["VARIABLE_NAMES", "N_VARIABLES", "COMRAT", "INTRAT", "UPRATE", "UPCOM", "INTCO2",
+           "EITEEN", "COMPOS", "FORCE", "RFORCE", "INTFOR", "CHAN", "APL", "INC", "CNT",
+           "TIMER", "VMAX", "VMIN", "TINC", "BIAS", "ADREL", "RATCNT", "RATDLY", "UPDCNT",
+           "UPDDLY", "LIMITR", "LIMITF", "LIMITC", "DEDBND", "FEDBND",
+           "LISTING_INITIAL_VALUES", "DEFAULT_READ_SHIFT", "DEFAULT_FORCE_SHIFT",
+           "DEFAULT_SHFTP", "IO_DA0", "IO_DA2", "IO_DA3", "IO_DA4", "IO_DA4_PULSE",
+           "IO_RELAY", "IO_SLOPE", "IO_CYCLE", "IO_SIZE", "SLOPE_START", "SLOPE_POSITIVE",
+           "SLOPE_NEGATIVE", "initial_memory", "initial_io", "signed_variables",
+           "feel_start", "outside_deadband", "clamp_word", "saturating_add", "feel_cycle",
+           "feel_cycle_gsm", "feel_run", "decode_da", "position_command_count"]
+
 # --- memory layout: the listing's variable table, in order -------------------------------------
 VARIABLE_NAMES = (
     "COMRAT",

@@ -63,6 +63,11 @@ from .pdp9 import (
     to_word,
 )
 
+__all__ = ["EXT_NAMES", "N_EXT", "SW_FG1", "SW_LAW", "SW_LOOPS", "LAW_CODES", "IO_DA1",
+           "IO_DA5", "IO_SIZE", "initial_ext", "initial_io", "signed_ext", "magnitude",
+           "saturate", "sat_add", "mul_shift", "isqrt", "force_law", "feel2_cycle",
+           "feel2_run", "valve_count", "fg1_count"]
+
 # --- FEEL2's own table ----------------------------------------------------------------------
 EXT_NAMES = (
     "MODE",    # switches of the additions: SW_FG1 | SW_LAW | SW_LOOPS

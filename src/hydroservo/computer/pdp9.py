@@ -7,6 +7,11 @@ from __future__ import annotations
 
 import numba
 
+__all__ = ["WORD_BITS", "WORD_MASK", "SIGN_BIT", "DA_FIELD_MASK", "DA_CHANNEL_UNIT",
+           "SCALCM_OFFSET", "SCALCM_MASK", "DA_ZERO_LEVEL", "to_word", "to_signed", "tad",
+           "cma", "negate", "and_word", "is_negative", "gsm", "lrss", "llss", "scalcm",
+           "da_word", "da_channel", "da_field_to_count", "sign_magnitude"]
+
 WORD_BITS = 18
 WORD_MASK = 0o777777
 SIGN_BIT = 0o400000

@@ -17,6 +17,9 @@ from ..errors import SettingError
 from ..lazy import lazy_import
 from ..params import ParameterSet
 
+__all__ = ["ct", "rate_feedback", "position_controller", "computer_model", "FORCE_LAWS",
+           "ForceLaw", "force_law_scalar"]
+
 # python-control runs only inside functions: imported when first used (a sweep
 # reads its loops from the matrix cache and never needs it; docs/sweeps.md).
 ct = lazy_import("control")

@@ -17,6 +17,10 @@ from .control_laws import computer_model, position_controller, rate_feedback
 from .matrix_cache import LoopMatrices, cached_loop
 from .plant import actuator, force_sensor, servovalve
 
+__all__ = ["ct", "drop_states", "connect", "servo_loop", "valve_loop", "fine_loop",
+           "rate_loop_open", "position_loop_open", "fg1_loop_open", "fg_loop_open",
+           "ENGINE_LOOPS", "loop_matrices"]
+
 # python-control runs only inside functions: imported when first used (a sweep
 # reads its loops from the matrix cache and never needs it; docs/sweeps.md).
 ct = lazy_import("control")

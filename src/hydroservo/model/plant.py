@@ -10,6 +10,8 @@ import numpy as np
 from ..lazy import lazy_import
 from ..params import ParameterSet
 
+__all__ = ["ct", "NO_BARRIER_RAD", "servovalve", "actuator", "force_sensor"]
+
 # python-control runs only inside functions: imported when first used (a sweep
 # reads its loops from the matrix cache and never needs it; docs/sweeps.md).
 ct = lazy_import("control")
