@@ -7,6 +7,7 @@ import json
 import subprocess
 import sys
 
+import pytest
 from typer.testing import CliRunner
 
 from hydroservo.cli import CATALOGUE_FILE, app, live_catalogue
@@ -40,6 +41,7 @@ def _imported_by(*args: str) -> set[str]:
     return set(json.loads(done.stderr.strip().splitlines()[-1].replace("'", '"')))
 
 
+@pytest.mark.slow  # a new interpreter per command
 def test_list_help_and_params_import_no_numerics():
     for args in (["--help"], ["list"], ["list", "rig-collision"], ["params"],
                  ["params", "worn-as-read", "--set", "zH=0.8"], ["run", "gross-step", "--help"]):

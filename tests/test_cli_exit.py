@@ -7,6 +7,9 @@ import sys
 
 import pytest
 
+#: Every test here runs the command in a new interpreter.
+pytestmark = pytest.mark.slow
+
 _MAIN = ("import atexit, sys, threading, time\n"
          "atexit.register(lambda: print('handler ran', flush=True))\n"
          "{before}\n"

@@ -56,6 +56,7 @@ def test_run_help_lists_the_experiments_settings():
     assert "force_setpoint_lb" in result.stdout and "settings of touch" in result.stdout
 
 
+@pytest.mark.slow  # pdoc renders every module: seconds
 def test_docs_writes_the_api_reference_from_the_docstrings(tmp_path):
     from typer.testing import CliRunner
 

@@ -6,9 +6,13 @@ from pathlib import Path
 import pytest
 
 DOCS = sorted((Path(__file__).resolve().parents[1] / "docs").glob("*.md"))
+#: Pages whose examples take seconds (the calibration's scan): in the slow tier.
+SLOW_PAGES = ("calibration.md",)
 
 
-@pytest.mark.parametrize("page", DOCS, ids=[p.name for p in DOCS])
+@pytest.mark.parametrize("page", [
+    pytest.param(p, id=p.name, marks=[pytest.mark.slow] if p.name in SLOW_PAGES else [])
+    for p in DOCS])
 def test_doc_page_examples_run(page):
     result = doctest.testfile(str(page), module_relative=False,
                               optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)

@@ -32,11 +32,13 @@ def _run(code: str, env: dict | None = None) -> dict:
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
+@pytest.mark.slow  # a new interpreter
 def test_importing_the_sweep_executes_none_of_them():
     got = _run("import hydroservo.sweep, hydroservo.experiments\nreport()")
     assert got["loaded"] == [] and not got["control"]
 
 
+@pytest.mark.slow  # a new interpreter
 def test_a_rig_collision_sweep_from_the_matrix_cache_executes_none_of_them(tmp_path):
     env = {**os.environ, MODEL_CACHE_ENV: str(tmp_path / "models")}
     code = ("from hydroservo.sweep import sweep_command\n"
@@ -49,6 +51,7 @@ def test_a_rig_collision_sweep_from_the_matrix_cache_executes_none_of_them(tmp_p
     assert again["loaded"] == [] and not again["control"]
 
 
+@pytest.mark.slow  # a new interpreter
 def test_a_lazy_module_runs_when_first_used():
     got = _run("from hydroservo.lazy import lazy_import\n"
                "ct = lazy_import('control')\n"
@@ -60,6 +63,7 @@ def test_a_lazy_module_runs_when_first_used():
     assert got == {"before": False, "statesp": True, "same": True, "dc": 1.0}
 
 
+@pytest.mark.slow  # a new interpreter
 def test_threads_that_first_use_a_lazy_module_at_once_all_see_it_whole():
     # LazyLoader on Python 3.11 gave some of them AttributeError (gh-114763)
     got = _run("import threading\n"
@@ -78,6 +82,7 @@ def test_threads_that_first_use_a_lazy_module_at_once_all_see_it_whole():
     assert got == ["interconnect"] * 8
 
 
+@pytest.mark.slow  # a new interpreter
 def test_a_failed_first_import_raises_again_and_leaves_nothing_behind(tmp_path):
     (tmp_path / "breaks_once.py").write_text("raise ImportError('not today')\n")
     got = _run("import sys\n"
@@ -106,6 +111,7 @@ def test_a_missing_module_is_refused_at_once():
         lazy_import("scipy.optimize")
 
 
+@pytest.mark.slow  # a new interpreter
 def test_the_command_line_sweep_of_a_table_of_numbers_imports_no_pandas(tmp_path):
     """pandas takes 0.3 s to import: a sweep whose chunks come as columns of numbers and
     bools is tabulated, written and summed up without it (its Parquet by pyarrow)."""

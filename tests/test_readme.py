@@ -3,6 +3,8 @@
 import re
 from pathlib import Path
 
+import pytest
+
 README = Path(__file__).resolve().parents[1] / "README.md"
 
 
@@ -30,6 +32,7 @@ def readme_commands() -> list[str]:
             for line in re.findall(r"^    (\.venv/bin/hydroservo .*)$", section, flags=re.M)]
 
 
+@pytest.mark.slow  # a new shell per command
 def test_readme_commands_run_as_written_in_a_fresh_shell(tmp_path):
     """Each command, literally, in a new shell with a bare environment, from a folder that
     looks like the repository (its .venv and examples/). The report command is the one

@@ -82,6 +82,7 @@ def toy_registry(monkeypatch):
 # --------------------------------------------------------------------------- report via CLI
 
 
+@pytest.mark.slow  # runs the report
 def test_report_writes_one_self_contained_html_with_an_inlined_image(tmp_path):
     result = runner.invoke(app, ["report", "--out", str(tmp_path), "--only", "rep-lag"])
     assert result.exit_code == 0, result.stderr
@@ -98,6 +99,7 @@ def test_report_writes_one_self_contained_html_with_an_inlined_image(tmp_path):
     assert "inch**3/psi" in page    # the parameter table
 
 
+@pytest.mark.slow  # runs the report
 def test_report_shows_a_failed_experiment_and_exits_nonzero(tmp_path):
     result = runner.invoke(app, ["report", "--out", str(tmp_path), "--only", "rep-lag",
                                  "--only", "rep-diverges", "--no-progress"])

@@ -11,6 +11,9 @@ import pytest
 from hydroservo.comparison import COMPARED_EXPERIMENTS, VERDICTS
 from hydroservo.report import build_report, run_report
 
+#: The module's fixture runs the report of every compared experiment.
+pytestmark = pytest.mark.slow
+
 #: The quantity column of thesis-results.md (the specification, outside the repository),
 #: transcribed: each must name a summary row.
 THESIS_QUANTITIES = [

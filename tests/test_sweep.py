@@ -160,6 +160,7 @@ def test_an_unstable_case_is_recorded_as_a_per_case_sweep_does():
     assert "unstable" in flagged["error"]
 
 
+@pytest.mark.slow  # a cluster of two worker processes
 def test_local_cluster_gives_the_identical_table(in_process):
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
@@ -174,6 +175,7 @@ def test_local_cluster_gives_the_identical_table(in_process):
     pd.testing.assert_frame_equal(via_client, in_process, check_exact=True)
 
 
+@pytest.mark.slow  # starts two worker processes
 def test_workers_start_and_close_their_own_cluster():
     cases = sweep.grid({"x": (0, 5, 6)})
     table = sweep.run_sweep(_square_top, cases, workers=2, chunk_size=2, progress=False)
@@ -340,6 +342,7 @@ if __name__ == "__main__":
 """
 
 
+@pytest.mark.slow  # a new interpreter, which starts two workers
 def test_local_workers_are_single_threaded_when_the_driver_imported_numba(tmp_path):
     import subprocess
     import sys

@@ -32,6 +32,7 @@ def test_the_table_is_the_specs_rows_with_run_e_twice():
     assert [o.count for o in table] == [1, 1, 1, 1, 2]
 
 
+@pytest.mark.slow  # the whole calibration, tens of seconds
 def test_worn_calibrated_is_the_rules_result():
     """The built-in set keeps the rule's result: recompute it (about ten seconds)."""
     worn = load_parameters("worn")
@@ -74,6 +75,7 @@ def scan_shares():
     return shares
 
 
+@pytest.mark.slow  # scan_shares simulates the whole scan: seconds
 def test_round_trip_recovers_a_known_zh(scan_shares):
     """Observations drawn from the model at a known zH: the fit's interval holds it."""
     k = list(SCAN).index(TRUTH)
@@ -85,6 +87,7 @@ def test_round_trip_recovers_a_known_zh(scan_shares):
     assert np.array_equal(c.shares[k], scan_shares[k, idx])  # the same simulation
 
 
+@pytest.mark.slow  # scan_shares simulates the whole scan: seconds
 def test_interval_coverage_over_many_draws(scan_shares):
     """Over 300 draws the 95 % likelihood-ratio interval holds the truth about 95 % of the
     time (the shares move in steps of 1/8, so not exactly: at least 88 %, 3 standard errors

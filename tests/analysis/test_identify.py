@@ -105,6 +105,7 @@ def test_log_decrement_of_a_second_order_impulse_response_is_exact():
 
 # --------------------------------------------------------------------------- round trips
 
+@pytest.mark.slow  # a three-parameter fit, seconds by itself
 def test_valve_impulse_round_trip_lies_within_its_intervals(nominal, truth):
     rec = noisy_record(truth, pulse_columns(), ["i_mA"], ["tach_rad_s"], 0.01, seed=3)
     fit = idf.identify(rec, nominal, ["wH", "zH", "KH"])
@@ -147,6 +148,7 @@ def test_a_force_on_the_sensor_loads_the_closed_loop(nominal):
     assert lo <= 18.0 <= hi
 
 
+@pytest.mark.slow  # ten refits
 def test_bootstrap_intervals_bracket_the_estimate(nominal, truth):
     rec = noisy_record(truth, pulse_columns(n=150), ["i_mA"], ["tach_rad_s"], 0.02, seed=5)
     fit = idf.identify(rec, nominal, ["zH"], bootstrap=10, seed=1)
@@ -184,6 +186,7 @@ def coverage_study(n_seeds: int, free: tuple[str, ...] = ("zH",), n: int = 120,
     return covered
 
 
+@pytest.mark.slow  # a new interpreter, about two thousand models
 def test_interval_coverage_over_200_seeds():
     """A 95 % interval covers the truth about 95 % of the time: binomial tolerance.
 

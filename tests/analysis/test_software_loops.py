@@ -59,6 +59,7 @@ def test_the_engine_finds_the_limits_the_analysis_predicts():
             assert 1 / 1.25 < engine / exact < 1.25, (hz, g, engine, exact)
 
 
+@pytest.mark.slow  # a search over update rates, seconds by itself
 def test_the_update_rate_that_matches_the_analog_bandwidth():
     target = sampled.analog_bandwidth_hz(NOMINAL)
     need = sampled.update_rate_for_bandwidth(NOMINAL, target, 0.05)

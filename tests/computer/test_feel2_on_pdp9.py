@@ -21,9 +21,15 @@ from hydroservo.computer.feel2_interface import SuccessorInterface
 from hydroservo.computer.interface import DEFAULT_INTERFACE, adrb_word
 from hydroservo.computer.pdp9 import da_field_to_count, to_word
 
-needs_pdp9 = pytest.mark.skipif(
+_NO_PDP9 = pytest.mark.skipif(
     simh9.find_pdp9() is None,
     reason="SIMH's PDP-9 simulator is absent (apt-get install simh gives /usr/bin/pdp9)")
+
+
+def needs_pdp9(test):
+    """A test that runs SIMH's PDP-9: skipped where it is absent, and in the slow tier (each
+    run of the machine is a process of its own)."""
+    return pytest.mark.slow(_NO_PDP9(test))
 
 EDGES = [0, 1, 0o777777, 0o377777, 0o400000, 0o400001]
 COLLISION = json.loads((Path(__file__).with_name("data") / "feel2_collision.json").read_text())

@@ -16,9 +16,15 @@ from hypothesis import strategies as st
 from hydroservo.computer import feel, feel_code, simh9
 from hydroservo.computer.interface import adrb_word
 
-needs_pdp9 = pytest.mark.skipif(
+_NO_PDP9 = pytest.mark.skipif(
     simh9.find_pdp9() is None,
     reason="SIMH's PDP-9 simulator is absent (apt-get install simh gives /usr/bin/pdp9)")
+
+
+def needs_pdp9(test):
+    """A test that runs SIMH's PDP-9: skipped where it is absent, and in the slow tier (each
+    run of the machine is a process of its own)."""
+    return pytest.mark.slow(_NO_PDP9(test))
 
 COLLISION = json.loads((Path(__file__).with_name("data") / "collision_run_d.json").read_text())
 

@@ -5,9 +5,15 @@ import pytest
 from hydroservo.computer import feel2_code, feel_code, simh9
 from hydroservo.computer import macro9 as m
 
-needs_pdp9 = pytest.mark.skipif(
+_NO_PDP9 = pytest.mark.skipif(
     simh9.find_pdp9() is None,
     reason="SIMH's PDP-9 simulator is absent (apt-get install simh gives /usr/bin/pdp9)")
+
+
+def needs_pdp9(test):
+    """A test that runs SIMH's PDP-9: skipped where it is absent, and in the slow tier (each
+    run of the machine is a process of its own)."""
+    return pytest.mark.slow(_NO_PDP9(test))
 
 
 def words(src):

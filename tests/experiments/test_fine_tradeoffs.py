@@ -83,6 +83,7 @@ def test_the_contact_resonance_rises_with_sensor_stiffness(stiffness):
         assert m["min_damping_9state"][k] == pytest.approx(min_damping(poles))
 
 
+@pytest.mark.slow  # two continuations, seconds
 def test_the_contact_mode_continuation_does_not_depend_on_its_step():
     kcs = np.array([3000.0, 8000.0, NOMINAL.KC])
     coarse, _ = track_contact_mode(NOMINAL, kcs, ratio=1.03)
@@ -291,6 +292,7 @@ def test_every_study_plots(stiffness, fg1, safety):
         assert figures and all(f.axes for f in figures)
 
 
+@pytest.mark.slow  # draws every figure of three studies again: seconds
 def test_every_study_plots_from_its_saved_json(stiffness, fg1, safety):
     # The figures read only metrics, traces and parameters: a result read back draws too.
     for result in (stiffness, fg1, safety):

@@ -221,6 +221,7 @@ def test_module_docstring_examples_hold():
     assert attempted >= 3
 
 
+@pytest.mark.slow  # runs the study on another set: seconds
 def test_with_overdamped_hydraulics_pressure_feedback_only_slows_them_and_PF_is_zero():
     worn_set = load_parameters("worn")
     assert NOMINAL.zH < 1 < worn_set.zH
@@ -243,6 +244,7 @@ def test_with_overdamped_hydraulics_pressure_feedback_only_slows_them_and_PF_is_
                                         "undetermined")
 
 
+@pytest.mark.slow  # runs the study again: seconds
 def test_a_given_PF_is_strategy_d_s_and_the_others_have_none():
     result = run_experiment("gross-strategies", overrides={"PF": 2e-4})
     m = result.metrics

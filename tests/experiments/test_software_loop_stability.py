@@ -18,6 +18,7 @@ def two_rates():
     return run_experiment("software-loop-stability", None, {"update_rates": "200,1000"})
 
 
+@pytest.mark.slow  # two_rates runs the experiment: seconds
 def test_rows_per_rate_and_the_analog_reference(two_rates):
     m = two_rates.metrics
     assert m["update_rates_hz"] == [200.0, 1000.0]
@@ -35,6 +36,7 @@ def test_an_update_rate_the_engine_cannot_step_is_refused():
         run_experiment("software-loop-stability", None, {"update_rates": "1e9"})
 
 
+@pytest.mark.slow  # two_rates runs the experiment: seconds
 def test_the_figure_draws_the_metrics_read_back_from_json(two_rates):
     saved = json.loads(json.dumps(two_rates.summary()))
     back = ExperimentResult(saved["experiment"], saved["parameters"], saved["settings"],

@@ -173,6 +173,7 @@ def _collision(env):
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
+@pytest.mark.slow  # new interpreters
 def test_a_run_from_the_cache_is_bitwise_a_run_without_it(tmp_path):
     env = {**os.environ, MODEL_CACHE_ENV: "off"}
     uncached = _collision(env)
@@ -245,6 +246,7 @@ def test_a_full_folder_loses_its_least_recently_used_files(tmp_path):
         [f"f{k}.npz" for k in range(6, 12)] + ["other.txt"])
 
 
+@pytest.mark.slow  # a new interpreter
 def test_the_sources_in_the_key_cover_every_module_a_loop_is_built_from():
     # LOOP_SOURCES is a list kept by hand: a module the loops come to import is caught here
     code = ("import json, sys, hydroservo.model.loops\n"
