@@ -1,5 +1,5 @@
-"""Fixtures shared across the test tree: the built-in parameter sets; the loops' matrix
-cache in a folder of the session's own."""
+"""Fixtures shared across the test tree: the built-in parameter sets; an experiment
+registry of a test's own; the loops' matrix cache in a folder of the session's own."""
 
 import atexit
 import os
@@ -35,3 +35,13 @@ def worn():
 def worn_as_read():
     """The worn-seal set as printed (unstable in contact)."""
     return WORN_AS_READ
+
+
+@pytest.fixture
+def experiment_registry():
+    """An empty experiment registry of the test's own: it registers toy experiments freely,
+    and the built-in ones are back after it (``registry.scoped_registry``)."""
+    from hydroservo.experiments.registry import scoped_registry
+
+    with scoped_registry():
+        yield

@@ -11,7 +11,6 @@ import pytest
 from typer.testing import CliRunner
 
 from hydroservo.cli import app
-from hydroservo.experiments import registry
 from hydroservo.experiments.registry import Experiment, ExperimentResult, Setting, register
 from hydroservo.plots import figures
 from hydroservo.plots.time import time_traces_plot
@@ -48,9 +47,8 @@ TOY = Experiment(
 
 
 @pytest.fixture(autouse=True)
-def toy_registry(monkeypatch):
+def toy_registry(experiment_registry, monkeypatch):
     """Only the toy experiment is registered while these tests run."""
-    monkeypatch.setattr(registry, "_REGISTRY", {})
     register(TOY)
     monkeypatch.setitem(figures.FIGURES, "cli-step", _plot)
 

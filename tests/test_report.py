@@ -70,8 +70,7 @@ HIDDEN = Experiment("rep-hidden", "not in the report", _bug, in_report=False)
 
 
 @pytest.fixture(autouse=True)
-def toy_registry(monkeypatch):
-    monkeypatch.setattr(registry, "_REGISTRY", {})
+def toy_registry(experiment_registry, monkeypatch):
     for exp in (LAG, DIVERGES, BUG, BAD_PLOT, HIDDEN):
         register(exp)
     # Their figures, as plots.figures looks them up by experiment name.

@@ -93,8 +93,7 @@ def test_records_without_a_layout_stay_one_table_of_their_fields_in_order():
 
 
 @pytest.fixture
-def toy_cli(monkeypatch):
-    monkeypatch.setattr(registry, "_REGISTRY", {})
+def toy_cli(experiment_registry, monkeypatch):
     monkeypatch.setitem(tables.RECORDS, ("toy-records", "rows"), LAYOUT)
     register(Experiment("toy-records", "records (tests only)",
                         lambda p, s: ExperimentResult("toy-records", metrics={"rows": ROWS})))

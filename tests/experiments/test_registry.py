@@ -20,6 +20,8 @@ from hydroservo.experiments.registry import (
     register,
     resolve_settings,
     run_experiment,
+    scoped_registry,
+    unregister,
 )
 
 
@@ -48,9 +50,8 @@ SETTINGS = (
 
 
 @pytest.fixture(autouse=True)
-def isolated_registry(monkeypatch):
+def isolated_registry(experiment_registry):
     """Each test sees a registry holding only what it registers."""
-    monkeypatch.setattr(registry, "_REGISTRY", {})
 
 
 @pytest.fixture
@@ -229,3 +230,25 @@ def test_trace_columns_of_unequal_length_are_rejected():
         run_experiment("toy-ragged")
 
 
+
+
+# --------------------------------------------------------------------------- scoped registry
+
+
+def test_a_scoped_registry_undoes_what_its_block_did_however_the_block_ends(toy):
+    other = Experiment("toy-other", "another", _first_order, settings=SETTINGS)
+    with pytest.raises(RuntimeError), scoped_registry(empty=False):
+        assert experiments() == (toy,)  # empty=False: what was registered before
+        register(other)
+        unregister("toy-lag")
+        assert experiments() == (other,)
+        raise RuntimeError
+    assert experiments() == (toy,)
+    with scoped_registry():
+        assert experiments() == ()
+        register(other)
+        with scoped_registry(empty=False):  # blocks nest
+            unregister("toy-other")
+            assert experiments() == ()
+        assert experiments() == (other,)
+    assert experiments() == (toy,) and get("toy-lag") is toy

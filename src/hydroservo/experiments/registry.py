@@ -27,6 +27,7 @@ __all__ = [
     "SETTING_KINDS", "OVERRIDDEN_PARAMETERS", "Setting", "ExperimentResult", "Experiment",
     "register", "unregister", "get", "experiments", "run_experiment", "resolve_settings",
     "parameter_keys", "scalar_metrics", "ResolvedColumns", "resolve_columns", "metric_columns",
+    "scoped_registry",
 ]
 
 #: The kinds of :class:`Setting` values.
@@ -768,3 +769,57 @@ def scalar_metrics(metrics: Mapping[str, object]) -> dict[str, object]:
         elif isinstance(value, bool | int | float | str):
             out[key] = value
     return out
+
+
+class _ScopedRegistry:
+    """The context manager :func:`scoped_registry` returns."""
+
+    def __init__(self, empty: bool):
+        self._empty = empty
+        self._saved: list[dict[str, Experiment]] = []
+
+    def __enter__(self) -> None:
+        self._saved.append(dict(_REGISTRY))
+        if self._empty:
+            _REGISTRY.clear()
+
+    def __exit__(self, *exc_info) -> None:
+        _REGISTRY.clear()
+        _REGISTRY.update(self._saved.pop())
+
+
+def scoped_registry(*, empty: bool = True) -> _ScopedRegistry:
+    """A registry of the ``with`` block's own: whatever it registers or unregisters is
+    undone when the block ends, however it ends (for tests and scripts of toy experiments).
+
+    The registry is the same object throughout, changed in place: :func:`register`,
+    :func:`get`, :func:`experiments` and :func:`run_experiment` inside the block see the
+    block's experiments, and after it the ones registered before it, in their order.
+
+    Parameters
+    ----------
+    empty : bool, optional
+        Start the block with no experiment registered (the default), so that it sees only
+        what it registers; False starts it with the experiments registered before it.
+
+    Returns
+    -------
+    context manager
+        Use it in a ``with`` statement (it gives nothing to ``as``); blocks nest.
+
+    Examples
+    --------
+    >>> def lag(params, settings):
+    ...     return ExperimentResult("toy-lag", metrics={"tau_s": settings["tau_s"]})
+    >>> toy = Experiment("toy-lag", "a toy", lag,
+    ...                  settings=(Setting("tau_s", 0.1, "s", "time constant"),))
+    >>> with scoped_registry():
+    ...     _ = register(toy)
+    ...     names = [e.name for e in experiments()]
+    ...     result = run_experiment("toy-lag", overrides={"tau_s": "200 ms"})
+    >>> names, result.metrics
+    (['toy-lag'], {'tau_s': 0.2})
+    >>> "toy-lag" in [e.name for e in experiments()]
+    False
+    """
+    return _ScopedRegistry(empty)
