@@ -40,8 +40,12 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
 
     Examples
     --------
-    >>> with atomic_path("out.png") as tmp:          # doctest: +SKIP
-    ...     fig.savefig(tmp, format="png")
+    >>> with atomic_path("out.txt") as tmp:      # out.txt appears only when the block ends
+    ...     _ = tmp.write_text("done")
+    ...     Path("out.txt").exists()
+    False
+    >>> Path("out.txt").read_text(), tmp.exists()
+    ('done', False)
     """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
