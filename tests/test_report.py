@@ -1,8 +1,7 @@
-"""The HTML report, the file writers it uses and the generic plots."""
+"""The HTML report (its file writers: tests/test_files.py; the generic plots: tests/plots)."""
 
 from __future__ import annotations
 
-import json
 import re
 
 import numpy as np
@@ -10,13 +9,12 @@ import pytest
 from typer.testing import CliRunner
 
 from hydroservo.cli import app
-from hydroservo.errors import HydroservoError, SimulationDivergedError
+from hydroservo.errors import SimulationDivergedError
 from hydroservo.experiments import registry
 from hydroservo.experiments.registry import Experiment, ExperimentResult, Setting, register
-from hydroservo.files import to_jsonable, trace_paths, write_atomic, write_trace
 from hydroservo.plots import figures
 from hydroservo.plots.bode import bode_plot
-from hydroservo.plots.time import label_from_name, time_traces_plot
+from hydroservo.plots.time import time_traces_plot
 from hydroservo.report import (
     ExperimentFailure,
     Section,
@@ -167,93 +165,6 @@ def test_report_parameter_table_has_one_column_per_set_used(tmp_path):
 ])
 def test_format_value_uses_4_significant_digits_and_a_plus_bj(value, text):
     assert format_value(value) == text
-
-
-# --------------------------------------------------------------------------- files
-
-
-def test_write_atomic_failure_keeps_the_old_file_and_leaves_no_temporary(tmp_path):
-    target = tmp_path / "out.txt"
-    write_atomic(target, "old")
-
-    class Boom:
-        def __bytes__(self):
-            raise RuntimeError("disk full")
-
-    with pytest.raises(RuntimeError):
-        write_atomic(target, Boom())
-    assert target.read_text() == "old"
-    assert [p.name for p in tmp_path.iterdir()] == ["out.txt"]
-
-
-def test_to_jsonable_turns_numpy_complex_and_nan_into_json_types():
-    obj = {"a": np.float64(1.5), "b": np.arange(3), "c": np.complex128(1 - 2j),
-           "d": [float("inf"), np.nan], "e": np.bool_(True), "f": (1, 2)}
-    out = to_jsonable(obj)
-    assert out == {"a": 1.5, "b": [0, 1, 2], "c": [1.0, -2.0], "d": [None, None], "e": True,
-                   "f": [1, 2]}
-    json.dumps(out, allow_nan=False)
-
-
-def test_to_jsonable_rejects_unknown_types_naming_them():
-    with pytest.raises(TypeError, match="object"):
-        to_jsonable(object())
-
-
-def test_write_trace_rejects_an_unknown_suffix(tmp_path):
-    with pytest.raises(HydroservoError, match=r"\.txt"):
-        write_trace(tmp_path / "x.txt", {"t_s": [0, 1]})
-
-
-def test_write_trace_rejects_columns_of_unequal_length(tmp_path):
-    with pytest.raises(HydroservoError, match="rows"):
-        write_trace(tmp_path / "x.csv", {"t_s": [0, 1], "y": [1]})
-    assert not list(tmp_path.iterdir())
-
-
-def test_trace_paths_name_several_traces_stem_dash_trace():
-    paths = trace_paths("out/run.csv", ["step", "free run"])
-    assert [p.name for p in paths.values()] == ["run-step.csv", "run-free_run.csv"]
-
-
-# --------------------------------------------------------------------------- plots
-
-
-@pytest.mark.parametrize(("name", "label"), [
-    ("th_rad", "th [rad]"), ("force_lb", "force [lb]"), ("dP_psi", "dP [psi]"),
-    ("t_s", "t [s]"), ("th_ref_rad", "th_ref [rad]"), ("w_rad_s", "w [rad/s]"),
-    ("rate_rad_per_s", "rate [rad/s]"), ("mode", "mode"), ("valve_state", "valve_state"),
-])
-def test_axis_label_takes_the_unit_from_the_column_name(name, label):
-    assert label_from_name(name) == label
-
-
-def test_time_traces_plot_stacks_one_axis_per_column_sharing_time():
-    t = np.linspace(0, 1, 11)
-    fig = time_traces_plot({"t_s": t, "th_rad": t, "force_lb": 2 * t, "dP_psi": 3 * t},
-                           title="toy")
-    axes = fig.get_axes()
-    assert [ax.get_ylabel() for ax in axes] == ["th [rad]", "force [lb]", "dP [psi]"]
-    assert axes[-1].get_xlabel() == "t [s]"
-    assert axes[0].get_shared_x_axes().joined(axes[0], axes[-1])
-
-
-def test_time_traces_plot_overlays_a_group_of_columns_on_one_axis():
-    t = np.linspace(0, 1, 11)
-    fig = time_traces_plot({"t_s": t, "thc_rad": t, "th_rad": t}, columns=[("thc_rad", "th_rad")])
-    (ax,) = fig.get_axes()
-    assert len(ax.get_lines()) == 2 and ax.get_legend() is not None
-
-
-def test_bode_plot_draws_magnitude_in_db_and_marker_lines():
-    f = np.logspace(-1, 1, 50)
-    fig = bode_plot(f, np.full(50, 0.1), np.full(50, -np.pi / 2),
-                    markers={"bandwidth": 4.1, "-90 deg": 3.2, "missing": float("nan")})
-    ax_mag, ax_ph = fig.get_axes()
-    assert np.allclose(ax_mag.get_lines()[0].get_ydata(), -20.0)
-    assert np.allclose(ax_ph.get_lines()[0].get_ydata(), -90.0)
-    assert ax_mag.get_xscale() == "log"
-    assert len(ax_mag.get_lines()) == 3  # the response and two markers (NaN skipped)
 
 
 def test_only_number_cells_are_set_in_the_number_font():
