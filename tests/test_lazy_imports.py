@@ -132,3 +132,45 @@ def test_the_command_line_sweep_of_a_table_of_numbers_imports_no_pandas(tmp_path
 
     table = pd.read_parquet(out)
     assert len(table) == 2 and table["limit_cycle"].dtype == bool
+
+
+# --------------------------------------------------------------------------- in this process
+# (the fast tier's tests of lazy_import; the interpreters above see a clean sys.modules)
+
+
+@pytest.fixture
+def module_dir(tmp_path, monkeypatch):
+    """A folder on sys.path for modules of the test's own, gone from sys.modules after."""
+    monkeypatch.syspath_prepend(str(tmp_path))
+    made: list[str] = []
+    yield tmp_path, made
+    for name in made:
+        sys.modules.pop(name, None)
+
+
+def test_a_deferred_module_imports_at_its_first_attribute_read(module_dir):
+    folder, made = module_dir
+    (folder / "hs_lazy_probe.py").write_text("import sys\nLOADED = True\nVALUE = 42\n")
+    made.append("hs_lazy_probe")
+    m = lazy_import("hs_lazy_probe")
+    assert type(m).__name__ == "DeferredModule" and repr(m) == \
+        "<deferred module 'hs_lazy_probe'>"
+    with pytest.raises(AttributeError):
+        _ = m.__wrapped__  # what copy, pickle and inspect probe: no import
+    assert "hs_lazy_probe" not in sys.modules
+    assert m.VALUE == 42
+    real = sys.modules["hs_lazy_probe"]
+    assert real.LOADED and lazy_import("hs_lazy_probe") is real
+    real.VALUE = 7  # reads go through the real module every time
+    assert m.VALUE == 7
+
+
+def test_a_failed_first_import_raises_again_in_this_process(module_dir):
+    folder, made = module_dir
+    (folder / "hs_lazy_breaks.py").write_text("raise ImportError('not today')\n")
+    made.append("hs_lazy_breaks")
+    m = lazy_import("hs_lazy_breaks")
+    for _ in range(2):
+        with pytest.raises(ImportError, match="not today"):
+            _ = m.anything
+        assert "hs_lazy_breaks" not in sys.modules
