@@ -67,7 +67,8 @@ def layer_of(module: str) -> int:
     for k, (names, _) in enumerate(LAYERS):
         if top in names:
             return k
-    raise AssertionError(f"{module} is in no layer: add it to LAYERS, then python -m tests.test_layers --write")
+    raise AssertionError(f"{module} is in no layer: add it to LAYERS, then "
+                         "python -m tests.test_layers --write")
 
 
 def resolve(module: str, node: ast.ImportFrom) -> str:
@@ -207,7 +208,7 @@ def modules_of(names) -> list[str]:
 def docs_map() -> str:
     """docs/layers.md's map: every module of every layer with what its docstring says."""
     rows = ["| layer | module | what it is |", "|---|---|---|"]
-    for names, holds in LAYERS:
+    for names, _ in LAYERS:
         for i, m in enumerate(modules_of(names)):
             rel = MODULES[m].relative_to(SRC)
             layer = ", ".join(names) if i == 0 else ""

@@ -32,11 +32,13 @@ def _run(code: str, env: dict | None = None) -> dict:
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
+@pytest.mark.slow  # a new interpreter
 def test_importing_the_sweep_executes_none_of_them():
     got = _run("import hydroservo.sweep, hydroservo.experiments\nreport()")
     assert got["loaded"] == [] and not got["control"]
 
 
+@pytest.mark.slow  # a new interpreter
 def test_a_rig_collision_sweep_from_the_matrix_cache_executes_none_of_them(tmp_path):
     env = {**os.environ, MODEL_CACHE_ENV: str(tmp_path / "models")}
     code = ("from hydroservo.sweep import sweep_command\n"
@@ -49,6 +51,7 @@ def test_a_rig_collision_sweep_from_the_matrix_cache_executes_none_of_them(tmp_p
     assert again["loaded"] == [] and not again["control"]
 
 
+@pytest.mark.slow  # a new interpreter
 def test_a_lazy_module_runs_when_first_used():
     got = _run("from hydroservo.lazy import lazy_import\n"
                "ct = lazy_import('control')\n"
@@ -60,6 +63,7 @@ def test_a_lazy_module_runs_when_first_used():
     assert got == {"before": False, "statesp": True, "same": True, "dc": 1.0}
 
 
+@pytest.mark.slow  # a new interpreter
 def test_threads_that_first_use_a_lazy_module_at_once_all_see_it_whole():
     # LazyLoader on Python 3.11 gave some of them AttributeError (gh-114763)
     got = _run("import threading\n"
@@ -78,6 +82,7 @@ def test_threads_that_first_use_a_lazy_module_at_once_all_see_it_whole():
     assert got == ["interconnect"] * 8
 
 
+@pytest.mark.slow  # a new interpreter
 def test_a_failed_first_import_raises_again_and_leaves_nothing_behind(tmp_path):
     (tmp_path / "breaks_once.py").write_text("raise ImportError('not today')\n")
     got = _run("import sys\n"
@@ -106,6 +111,7 @@ def test_a_missing_module_is_refused_at_once():
         lazy_import("scipy.optimize")
 
 
+@pytest.mark.slow  # a new interpreter
 def test_the_command_line_sweep_of_a_table_of_numbers_imports_no_pandas(tmp_path):
     """pandas takes 0.3 s to import: a sweep whose chunks come as columns of numbers and
     bools is tabulated, written and summed up without it (its Parquet by pyarrow)."""
@@ -126,3 +132,45 @@ def test_the_command_line_sweep_of_a_table_of_numbers_imports_no_pandas(tmp_path
 
     table = pd.read_parquet(out)
     assert len(table) == 2 and table["limit_cycle"].dtype == bool
+
+
+# --------------------------------------------------------------------------- in this process
+# (the fast tier's tests of lazy_import; the interpreters above see a clean sys.modules)
+
+
+@pytest.fixture
+def module_dir(tmp_path, monkeypatch):
+    """A folder on sys.path for modules of the test's own, gone from sys.modules after."""
+    monkeypatch.syspath_prepend(str(tmp_path))
+    made: list[str] = []
+    yield tmp_path, made
+    for name in made:
+        sys.modules.pop(name, None)
+
+
+def test_a_deferred_module_imports_at_its_first_attribute_read(module_dir):
+    folder, made = module_dir
+    (folder / "hs_lazy_probe.py").write_text("import sys\nLOADED = True\nVALUE = 42\n")
+    made.append("hs_lazy_probe")
+    m = lazy_import("hs_lazy_probe")
+    assert type(m).__name__ == "DeferredModule" and repr(m) == \
+        "<deferred module 'hs_lazy_probe'>"
+    with pytest.raises(AttributeError):
+        _ = m.__wrapped__  # what copy, pickle and inspect probe: no import
+    assert "hs_lazy_probe" not in sys.modules
+    assert m.VALUE == 42
+    real = sys.modules["hs_lazy_probe"]
+    assert real.LOADED and lazy_import("hs_lazy_probe") is real
+    real.VALUE = 7  # reads go through the real module every time
+    assert m.VALUE == 7
+
+
+def test_a_failed_first_import_raises_again_in_this_process(module_dir):
+    folder, made = module_dir
+    (folder / "hs_lazy_breaks.py").write_text("raise ImportError('not today')\n")
+    made.append("hs_lazy_breaks")
+    m = lazy_import("hs_lazy_breaks")
+    for _ in range(2):
+        with pytest.raises(ImportError, match="not today"):
+            _ = m.anything
+        assert "hs_lazy_breaks" not in sys.modules
