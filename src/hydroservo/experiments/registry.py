@@ -699,7 +699,11 @@ def run_experiment(name: str, params: str | os.PathLike | ParameterSet | None = 
 
     Examples
     --------
-    >>> run_experiment("step", "nominal", {"PG": "20", "duration_s": "0.3"})  # doctest: +SKIP
+    >>> from hydroservo.experiments import experiments
+    >>> first = experiments()[0]  # the gross-motion design, by its rules
+    >>> result = run_experiment(first.name, "nominal", {"zeta": "0.7"})
+    >>> result.experiment == first.name, result.settings["zeta"]
+    (True, 0.7)
     """
     exp = get(name)
     settings, param_overrides = resolve_settings(exp, overrides)
