@@ -1132,16 +1132,12 @@ def calibrate(
 # --------------------------------------------------------------------------- retune
 
 
-def _pole_text(z: complex) -> str:
-    if abs(z.imag) < 1e-9 * max(1.0, abs(z)):
-        return f"{z.real:.4g}"
-    return f"{z.real:.4g} ± {abs(z.imag):.4g}j"
-
-
 def _pole_rows(poles) -> list[str]:
     import numpy as np
 
-    return [_pole_text(z) for z in np.sort_complex(np.asarray(poles)) if z.imag >= 0]
+    from .analysis.poles import pole_text
+
+    return [pole_text(z) for z in np.sort_complex(np.asarray(poles)) if z.imag >= 0]
 
 
 @app.command()

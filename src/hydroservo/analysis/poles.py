@@ -16,7 +16,7 @@ from ..params import ParameterSet
 
 __all__ = ["ContactModes", "contact_poles", "contact_resonance", "damping_ratio",
            "dominant_poles", "frequency_scale", "hydraulic_poles", "least_damped_pair",
-           "min_damping", "natural_frequency", "pole_table", "sensor_and_oil_rad_s",
+           "min_damping", "natural_frequency", "pole_table", "pole_text", "sensor_and_oil_rad_s",
            "slowest_poles", "stability_degree", "track_contact_mode"]
 
 
@@ -387,3 +387,26 @@ def contact_resonance(poles, p: ParameterSet) -> complex | None:
     if cplx.size == 0:
         return None
     return complex(cplx[np.argmin(np.abs(np.abs(cplx) - sensor_and_oil_rad_s(p)))])
+
+
+def pole_text(z: complex) -> str:
+    """A pole as a person reads it: its real part, or ``re ± imj`` (4 significant digits).
+
+    Parameters
+    ----------
+    z : complex
+        A pole, rad/s. Its imaginary part counts as zero below ``1e-9 max(1, |z|)``; the
+        sign of the imaginary part is not shown (a pair prints as its upper pole).
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> pole_text(-12.5 + 0j), pole_text(complex(-3.0, -40.25))
+    ('-12.5', '-3 ± 40.25j')
+    """
+    if abs(z.imag) < 1e-9 * max(1.0, abs(z)):
+        return f"{z.real:.4g}"
+    return f"{z.real:.4g} ± {abs(z.imag):.4g}j"
