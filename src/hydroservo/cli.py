@@ -12,7 +12,6 @@ import json
 import math
 import os
 import sys
-import tempfile
 import threading
 from collections.abc import Iterator, Sequence
 from pathlib import Path
@@ -29,9 +28,6 @@ from typer.core import TyperCommand  # noqa: E402
 
 from .errors import HydroservoError, SettingError, did_you_mean  # noqa: E402
 from .version import __version__  # noqa: E402
-
-#: Figure formats ``--plot`` accepts, by suffix.
-PLOT_FORMATS = (".png", ".svg", ".pdf")
 
 app = typer.Typer(
     name="hydroservo",
@@ -99,55 +95,6 @@ def user_errors() -> Iterator[None]:
         fail(f"cannot write or read {exc.filename or 'a file'}: {exc.strerror or exc}")
 
 
-def check_output(path: Path | None, flag: str, directory: bool = False) -> None:
-    """The one rule for every output flag, checked before any work starts.
-
-    The folder that holds the output must exist (it is never created: a typo in a path
-    should not leave folders behind) and be writable; a file output must not be a
-    folder. ``report --out DIR`` creates DIR itself, in an existing folder.
-
-    Parameters
-    ----------
-    path : Path or None
-        The path the user gave (None: the flag was not given).
-    flag : str
-        The flag, for the message (``--plot``).
-    directory : bool, optional
-        The output is a folder (created if missing) rather than a file.
-
-    Raises
-    ------
-    HydroservoError
-        Naming the flag and the user's path.
-    """
-    if path is None:
-        return
-    target = path.expanduser()
-    if directory and target.exists() and not target.is_dir():
-        raise HydroservoError(f"{flag} {path}: exists and is not a folder")
-    if not directory and target.is_dir():
-        raise HydroservoError(f"{flag} {path}: is a folder; give a file name")
-    folder = target if directory and target.is_dir() else target.absolute().parent
-    if not folder.is_dir():
-        raise HydroservoError(f"{flag} {path}: the folder {folder} does not exist; create "
-                              "it first")
-    try:  # the only sure test of writability (root, read-only mounts, /proc)
-        with tempfile.TemporaryFile(dir=folder):
-            pass
-    except OSError as exc:
-        raise HydroservoError(f"{flag} {path}: cannot write in {folder} "
-                              f"({exc.strerror or exc})") from None
-
-
-@contextlib.contextmanager
-def writing(path: Path, flag: str) -> Iterator[None]:
-    """Report a failed write by the user's path and flag, never a temporary file's."""
-    try:
-        yield
-    except OSError as exc:
-        fail(f"{flag} {path}: cannot write it ({exc.strerror or exc})")
-
-
 def _check_sets(values: list[str] | None) -> list[str] | None:
     for item in values or ():
         key, sep, _ = item.partition("=")
@@ -202,50 +149,6 @@ def emit_json(obj: object) -> None:
 def wrote(path: Path | str) -> None:
     """Say on stderr that a file was written."""
     typer.echo(f"wrote {path}", err=True)
-
-
-def figure_paths(path: Path, count: int) -> list[Path]:
-    """Where ``--plot FILE`` puts ``count`` figures: FILE for one, FILE-1, FILE-2... else.
-
-    Parameters
-    ----------
-    path : Path
-        The file the user gave (``step.png``).
-    count : int
-        The number of figures.
-
-    Returns
-    -------
-    list of Path
-    """
-    if count == 1:
-        return [path]
-    return [path.with_name(f"{path.stem}-{i}{path.suffix}") for i in range(1, count + 1)]
-
-
-def save_figures(figures: Sequence, path: Path) -> list[Path]:
-    """Save figures atomically as ``path`` (one) or ``stem-1.png``, ``stem-2.png``...
-
-    Parameters
-    ----------
-    figures : sequence of matplotlib.figure.Figure
-    path : Path
-        With a suffix of :data:`PLOT_FORMATS`.
-
-    Returns
-    -------
-    list of Path
-        The files written.
-    """
-    from .files import atomic_path
-
-    fmt = path.suffix.lower().lstrip(".")
-    written = []
-    for fig, target in zip(figures, figure_paths(path, len(figures)), strict=True):
-        with atomic_path(target) as tmp:
-            fig.savefig(tmp, format=fmt, dpi=120)
-        written.append(target)
-    return written
 
 
 # Option and argument types shared by the commands (reuse them in new commands).
@@ -559,13 +462,13 @@ def run(
     with user_errors():
         overrides = parse_sets(sets)
         exp = catalogue_entry(name)["info"]
+        from .files import check_output, check_plot_suffix, save_figures, writing
+
         # Refuse bad output requests before spending time on the run.
         if plot is not None:
             if not exp["has_plot"]:
                 raise HydroservoError(f"experiment {name!r} has no plot; drop --plot")
-            if plot.suffix.lower() not in PLOT_FORMATS:
-                raise HydroservoError(f"--plot {str(plot)!r}: the file must end with one of "
-                                      f"{', '.join(PLOT_FORMATS)}")
+            check_plot_suffix(plot)
         if csv is not None and csv.suffix.lower() != ".csv":
             raise HydroservoError(f"--csv {csv}: the file must end with .csv")
         if parquet is not None and parquet.suffix.lower() != ".parquet":
@@ -766,7 +669,7 @@ def identify(
         from .analysis.identify import fitted_columns, read_record
         from .analysis.identify import identify as fit_record
         from .catalog import load_parameters, parameters_toml
-        from .files import write_atomic
+        from .files import check_output, save_figures, write_atomic, writing
 
         check_output(out, "--out", directory=True)
         compiling_notice()
@@ -858,6 +761,7 @@ def report(
     * `hydroservo report --only gross-step --only gross-frequency`
     """
     with user_errors():
+        from .files import check_output, writing
         from .report import build_report, run_report
 
         check_output(out, "--out", directory=True)
@@ -940,6 +844,8 @@ def sweep(
             # every object the imports made (25 ms). Collected again from here (a long
             # sweep on dask makes cyclic garbage of its own), never over those.
             gc.freeze()
+        from .files import check_output
+
         check_output(out, "--out")
         compiling_notice()
         workers, capped = cap_workers(workers)
@@ -1017,6 +923,8 @@ def _is_flag(column) -> bool:
 
 
 def _check_toml_out(out: Path | None) -> None:
+    from .files import check_output
+
     if out is not None and out.suffix.lower() != ".toml":
         raise HydroservoError(f"--out {out}: the file must end with .toml")
     check_output(out, "--out")
@@ -1024,7 +932,7 @@ def _check_toml_out(out: Path | None) -> None:
 
 def _write_set(out: Path, pset, comment: str) -> None:
     from .catalog import parameters_toml
-    from .files import write_atomic
+    from .files import write_atomic, writing
 
     with writing(out, "--out"):
         write_atomic(out, parameters_toml(pset, comment))
@@ -1077,10 +985,9 @@ def calibrate(
     with user_errors():
         from .analysis import calibration as cal
         from .catalog import load_parameters
+        from .files import check_output, check_plot_suffix, save_figures, writing
 
-        if plot is not None and plot.suffix.lower() not in PLOT_FORMATS:
-            raise HydroservoError(f"--plot {str(plot)!r}: the file must end with one of "
-                                  f"{', '.join(PLOT_FORMATS)}")
+        check_plot_suffix(plot)
         check_output(plot, "--plot")
         _check_toml_out(out)
         base = load_parameters(params)
@@ -1228,6 +1135,8 @@ def docs(out: Annotated[Path, typer.Option(
     * `hydroservo docs --out api` then open `api/index.html`
     """
     with user_errors():
+        from .files import check_output, writing
+
         check_output(out, "--out", directory=True)
         from .apiref import write_api_reference
 

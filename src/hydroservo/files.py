@@ -1,4 +1,5 @@
-"""Files out: atomic writes, JSON of numpy and complex values, traces as CSV or Parquet.
+"""Files out: atomic writes, JSON of numpy and complex values, traces as CSV or Parquet,
+and the output paths a user gives (checked before any work, figures saved atomically).
 
 More in ``docs/files.md``.
 """
@@ -12,15 +13,22 @@ import math
 import os
 import re
 import tempfile
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
 
 from .errors import HydroservoError
 
+__all__ = ["PLOT_FORMATS", "TRACE_FORMATS", "atomic_path", "check_output", "check_plot_suffix",
+           "dumps_json", "figure_paths", "read_trace", "save_figures", "to_jsonable",
+           "trace_format", "trace_paths", "write_atomic", "write_trace", "write_traces",
+           "writing"]
+
 #: Trace file formats by suffix.
 TRACE_FORMATS = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
+#: Figure formats ``--plot`` accepts, by suffix.
+PLOT_FORMATS = (".png", ".svg", ".pdf")
 
 
 @contextlib.contextmanager
@@ -334,3 +342,134 @@ def read_trace(path: str | os.PathLike, fmt: str | None = None) -> dict[str, np.
                                   f"{frame[name].iloc[bad[0]]!r}, not a number")
         out[str(name)] = values
     return out
+
+
+# --------------------------------------------------------------------------- output paths
+
+
+def check_output(path: Path | None, flag: str, directory: bool = False) -> None:
+    """The one rule for every output flag, checked before any work starts.
+
+    The folder that holds the output must exist (it is never created: a typo in a path
+    should not leave folders behind) and be writable; a file output must not be a
+    folder. ``report --out DIR`` creates DIR itself, in an existing folder.
+
+    Parameters
+    ----------
+    path : Path or None
+        The path the user gave (None: the flag was not given).
+    flag : str
+        The flag, for the message (``--plot``).
+    directory : bool, optional
+        The output is a folder (created if missing) rather than a file.
+
+    Raises
+    ------
+    HydroservoError
+        Naming the flag and the user's path.
+    """
+    if path is None:
+        return
+    target = path.expanduser()
+    if directory and target.exists() and not target.is_dir():
+        raise HydroservoError(f"{flag} {path}: exists and is not a folder")
+    if not directory and target.is_dir():
+        raise HydroservoError(f"{flag} {path}: is a folder; give a file name")
+    folder = target if directory and target.is_dir() else target.absolute().parent
+    if not folder.is_dir():
+        raise HydroservoError(f"{flag} {path}: the folder {folder} does not exist; create "
+                              "it first")
+    try:  # the only sure test of writability (root, read-only mounts, /proc)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        raise HydroservoError(f"{flag} {path}: cannot write in {folder} "
+                              f"({exc.strerror or exc})") from None
+
+
+def check_plot_suffix(path: Path | None) -> None:
+    """``--plot FILE``: the file must end with one of :data:`PLOT_FORMATS`.
+
+    Parameters
+    ----------
+    path : Path or None
+        The path the user gave (None: no ``--plot``).
+
+    Raises
+    ------
+    HydroservoError
+        Naming the user's path and the suffixes allowed.
+    """
+    if path is not None and path.suffix.lower() not in PLOT_FORMATS:
+        raise HydroservoError(f"--plot {str(path)!r}: the file must end with one of "
+                              f"{', '.join(PLOT_FORMATS)}")
+
+
+@contextlib.contextmanager
+def writing(path: Path, flag: str) -> Iterator[None]:
+    """Report a failed write by the user's path and flag, never a temporary file's.
+
+    Parameters
+    ----------
+    path : Path
+        The output the user gave.
+    flag : str
+        Its flag, for the message (``--out``).
+
+    Raises
+    ------
+    HydroservoError
+        In place of an ``OSError`` raised in the block.
+    """
+    try:
+        yield
+    except OSError as exc:
+        raise HydroservoError(f"{flag} {path}: cannot write it ({exc.strerror or exc})"
+                              ) from None
+
+
+def figure_paths(path: Path, count: int) -> list[Path]:
+    """Where ``--plot FILE`` puts ``count`` figures: FILE for one, FILE-1, FILE-2... else.
+
+    Parameters
+    ----------
+    path : Path
+        The file the user gave (``step.png``).
+    count : int
+        The number of figures.
+
+    Returns
+    -------
+    list of Path
+
+    Examples
+    --------
+    >>> [p.name for p in figure_paths(Path("step.png"), 2)]
+    ['step-1.png', 'step-2.png']
+    """
+    if count == 1:
+        return [path]
+    return [path.with_name(f"{path.stem}-{i}{path.suffix}") for i in range(1, count + 1)]
+
+
+def save_figures(figures: Sequence, path: Path) -> list[Path]:
+    """Save figures atomically as ``path`` (one) or ``stem-1.png``, ``stem-2.png``...
+
+    Parameters
+    ----------
+    figures : sequence of matplotlib.figure.Figure
+    path : Path
+        With a suffix of :data:`PLOT_FORMATS`.
+
+    Returns
+    -------
+    list of Path
+        The files written.
+    """
+    fmt = path.suffix.lower().lstrip(".")
+    written = []
+    for fig, target in zip(figures, figure_paths(path, len(figures)), strict=True):
+        with atomic_path(target) as tmp:
+            fig.savefig(tmp, format=fmt, dpi=120)
+        written.append(target)
+    return written
