@@ -9,7 +9,9 @@ import sys
 
 from typer.testing import CliRunner
 
-from hydroservo.cli import CATALOGUE_FILE, app, live_catalogue
+from hydroservo.cli import app
+from hydroservo.experiment_catalogue import CATALOGUE_FILE
+from hydroservo.live_catalogue import live_catalogue
 
 REGENERATE = ("the experiment catalogue src/hydroservo/data/experiments.json differs from the "
               "registry (an experiment was added or changed): rewrite it with `hydroservo "

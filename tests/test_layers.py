@@ -24,7 +24,8 @@ LAYERS = (
     ("catalog",),
     ("experiments",),
     ("plots",),
-    ("sweep", "report", "comparison", "tables", "apiref"),
+    ("sweep", "report", "comparison", "tables", "apiref", "experiment_catalogue",
+     "live_catalogue"),
     ("cli",),
 )
 #: Where the package imports itself at call time on purpose: the command line imports each

@@ -8,7 +8,6 @@ from __future__ import annotations
 import atexit
 import contextlib
 import gc
-import json
 import math
 import os
 import sys
@@ -26,7 +25,8 @@ from rich.table import Table  # noqa: E402
 from rich.text import Text  # noqa: E402
 from typer.core import TyperCommand  # noqa: E402
 
-from .errors import HydroservoError, SettingError, did_you_mean  # noqa: E402
+from .errors import HydroservoError  # noqa: E402
+from .experiment_catalogue import find_entry, read_catalogue  # noqa: E402
 from .version import __version__  # noqa: E402
 
 app = typer.Typer(
@@ -183,67 +183,15 @@ def _root(version: Annotated[bool, typer.Option(
 # --------------------------------------------------------------------------- list
 
 
-def _setting_row(s) -> dict[str, object]:
-    return {"name": s.name, "default": s.default, "unit": s.unit, "doc": s.doc, "kind": s.kind,
-            "choices": list(s.choices) if s.choices is not None else None, "low": s.low,
-            "high": s.high}
-
-
-def _experiment_info(exp) -> dict[str, object]:
-    from .plots import figures
-
-    return {"name": exp.name, "description": exp.description, "group": exp.group,
-            "default_params": exp.default_params, "in_report": exp.in_report,
-            "has_plot": exp.name in figures.FIGURES,
-            "settings": [_setting_row(s) for s in exp.settings]}
-
-
-#: The experiments as data (what `list`, `list --json` and `run NAME --help` print), so
-#: that those commands start without importing the experiments' numerics. Written from
-#: the registry by `hydroservo catalogue`; tests/test_catalogue_file.py checks it.
-CATALOGUE_FILE = Path(__file__).resolve().parent / "data" / "experiments.json"
-
-
-def live_catalogue() -> list[dict[str, object]]:
-    """The catalogue entries of the registered experiments (imports them all).
-
-    Returns
-    -------
-    list of dict
-        Per experiment ``info`` (what ``list --json`` prints) and ``table`` (the rows of
-        its settings table: name, default, rule and meaning), in JSON types only.
-    """
-    from .experiments import experiments
-    from .files import to_jsonable
-
-    return [to_jsonable({"info": _experiment_info(e),
-                         "table": [[s.name, str(s.default), f"{s.rule()}: {s.doc}"]
-                                   for s in e.settings]}) for e in experiments()]
-
-
 def catalogue() -> list[dict[str, object]]:
-    """The catalogue: the live registry when it is imported already (it then costs
-    nothing, and a test's own registrations show), else :data:`CATALOGUE_FILE`."""
+    """The experiment catalogue the commands read: the live registry when it is imported
+    already (it then costs nothing, and a test's own registrations show), else the file
+    (:data:`hydroservo.experiment_catalogue.CATALOGUE_FILE`)."""
     if "hydroservo.experiments" in sys.modules:
+        from .live_catalogue import live_catalogue
+
         return live_catalogue()
-    return json.loads(CATALOGUE_FILE.read_text(encoding="utf-8"))["experiments"]
-
-
-def catalogue_entry(name: str) -> dict[str, object]:
-    """The catalogue entry of experiment ``name``.
-
-    Raises
-    ------
-    SettingError
-        If no experiment has that name (the message of
-        :func:`hydroservo.experiments.get`).
-    """
-    entries = {e["info"]["name"]: e for e in catalogue()}
-    if name not in entries:
-        known = ", ".join(entries) or "none registered"
-        raise SettingError(f"unknown experiment {name!r}{did_you_mean(name, entries)} "
-                           f"(known: {known})")
-    return entries[name]
+    return read_catalogue()
 
 
 @app.command("list")
@@ -266,7 +214,7 @@ def list_experiments(
     """
     with user_errors():
         if name is not None:
-            entry = catalogue_entry(name)
+            entry = find_entry(catalogue(), name)
             exp = entry["info"]
             if json_out:
                 emit_json(exp)
@@ -308,12 +256,11 @@ def write_catalogue() -> None:
 
     * `hydroservo catalogue`
     """
-    from .files import atomic_path, dumps_json
+    with user_errors():
+        from .live_catalogue import write_catalogue_file
 
-    with user_errors(), atomic_path(CATALOGUE_FILE) as tmp:
-        Path(tmp).write_text(dumps_json({"experiments": live_catalogue()}, indent=1) + "\n",
-                             encoding="utf-8")
-    wrote(CATALOGUE_FILE)
+        path = write_catalogue_file()
+    wrote(path)
 
 
 def settings_table(entry: dict[str, object]) -> Table:
@@ -322,7 +269,7 @@ def settings_table(entry: dict[str, object]) -> Table:
     Parameters
     ----------
     entry : dict
-        A :func:`catalogue_entry`.
+        A catalogue entry (:func:`hydroservo.experiment_catalogue.find_entry`).
     """
     table = Table("setting", "default", "rule", title=f"settings of {entry['info']['name']}",
                   title_justify="left")
@@ -461,7 +408,7 @@ def run(
     """
     with user_errors():
         overrides = parse_sets(sets)
-        exp = catalogue_entry(name)["info"]
+        exp = find_entry(catalogue(), name)["info"]
         from .files import check_output, check_plot_suffix, save_figures, writing
 
         # Refuse bad output requests before spending time on the run.
