@@ -25,7 +25,7 @@ LAYERS = (
     ("experiments",),
     ("plots",),
     ("sweep", "report", "comparison", "tables", "apiref", "experiment_catalogue",
-     "live_catalogue"),
+     "live_catalogue", "terminal", "result_printouts", "parameter_printouts"),
     ("cli",),
 )
 #: Where the package imports itself at call time on purpose: the command line imports each

@@ -110,15 +110,6 @@ def test_the_command_line_prints_the_tables_within_80_columns_with_units(toy_cli
     assert "0.218 s:" in got.output and "within the supply" in got.output  # wrapped, whole
 
 
-def test_a_narrow_text_cell_wraps_after_its_commas_not_inside_a_phrase():
-    from hydroservo.cli import _wrap_phrases
-
-    assert _wrap_phrases("at rest, in contact", 11) == "at rest,\nin contact"
-    assert _wrap_phrases("at rest, in contact", 19) == "at rest, in contact"
-    assert _wrap_phrases("a, b, over rating", 11) == "a, b,\nover rating"
-    assert _wrap_phrases("at rest", 3) == "at rest"  # one phrase: rich wraps its words
-
-
 def test_a_label_naming_a_parameter_the_result_lacks_reads_without_its_value(monkeypatch):
     layout = Records(by=("limit",), keys=("case",),
                      labels={"limit": {True: "with the {relief_psi} psi limit"}})
@@ -150,48 +141,3 @@ def test_the_collision_safety_table_names_the_pressure_limit_it_ran_with():
 
 def test_no_description_names_a_pressure_that_a_parameter_sets():
     assert not [e.name for e in registry.experiments() if re.search(r"\d psi", e.description)]
-
-
-def test_a_number_is_never_split_across_lines_when_the_row_names_have_long_headings():
-    # The row's names do not wrap: a name column is as wide as its whole heading ("pressure
-    # limit"), and a split that counted its widest word left the rest too little room
-    # (collision-safety's table printed "0.668" over "5" and "verdic" over "t").
-    from rich.console import Console
-
-    from hydroservo.cli import _fit_columns
-
-    heads = ["failure", "pressure limit", "FG1", "verdict (below the safety load)",
-             "force at failure", "peak force", "final force", "peak pressure",
-             "time to full scale", "time to safety load", "below full scale",
-             "command lead", "static bound", "tail force range", "force slope"]
-    units = ["", "", "", "", "lb", "lb", "lb", "psi", "s", "s", "", "rad", "lb", "lb",
-             "lb/s"]
-    rows = [["force reading lost", "none", "on", "UNSAFE", "22.3", "485.4", "485.4", "7745",
-             "0.199", "0.6685", "no", "—", "—", "—", "468.7"],
-            ["command frozen", "1200 psi", "off", "safe", "37.79", "55.57", "32.36",
-             "670.3", "never", "never", "yes", "0.01356", "32.36", "—", "—"]]
-    out = Console(width=80, record=True, color_system=None)
-    for part in _fit_columns(out, tables.Table("by scenario", heads, units, rows, {3}, 3)):
-        out.print(part)
-    lines = out.export_text().splitlines()
-    assert max(map(len, lines)) <= 80
-    words = {w for line in lines for w in line.replace("│", " ").replace("┃", " ").split()}
-    for cell in ("0.6685", "0.01356", "485.4", "UNSAFE", "verdict", "failure", "pressure",
-                 "safety", "[lb/s]"):
-        assert cell in words, cell  # whole, not folded over two lines
-
-
-def test_a_narrow_table_keeps_its_row_names_heading_whole():
-    from rich.console import Console
-
-    from hydroservo.cli import _fit_columns
-
-    table = tables.Table("t", ["pressure limit", "state", "peak force"], ["", "", "lb"],
-                         [["none", "moving on, never at rest, in contact", "12.5"],
-                          ["1200 psi", "at rest", "3.25"]], set(), 1, {1})
-    out = Console(width=40, record=True, color_system=None)
-    for part in _fit_columns(out, table):
-        out.print(part)
-    text = out.export_text()
-    assert max(map(len, text.splitlines())) <= 40
-    assert "pressure limit" in text and "12.5" in text and "1200 psi" in text

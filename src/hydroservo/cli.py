@@ -8,7 +8,6 @@ from __future__ import annotations
 import atexit
 import contextlib
 import gc
-import math
 import os
 import sys
 import threading
@@ -20,13 +19,18 @@ from typing import Annotated
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 import typer  # noqa: E402
-from rich.console import Console  # noqa: E402
-from rich.table import Table  # noqa: E402
 from rich.text import Text  # noqa: E402
 from typer.core import TyperCommand  # noqa: E402
 
 from .errors import HydroservoError  # noqa: E402
 from .experiment_catalogue import find_entry, read_catalogue  # noqa: E402
+from .terminal import (  # noqa: E402
+    console,
+    err_console,
+    experiments_table,
+    parameter_table,
+    settings_table,
+)
 from .version import __version__  # noqa: E402
 
 app = typer.Typer(
@@ -53,16 +57,6 @@ Examples:
 
 
 # --------------------------------------------------------------------------- shared helpers
-
-
-def console() -> Console:
-    """A rich console on stdout (resolved at call time, so test runners can capture it)."""
-    return Console(highlight=False)
-
-
-def err_console() -> Console:
-    """A rich console on stderr, for progress and messages."""
-    return Console(stderr=True, highlight=False)
 
 
 def fail(message: str, code: int = 2) -> None:
@@ -236,15 +230,7 @@ def list_experiments(
         if not exps:
             typer.echo("no experiments registered", err=True)
             return
-        table = Table("experiment", "what it does (hydroservo list NAME: its settings)",
-                      box=None, pad_edge=False, show_edge=False)
-        table.columns[0].no_wrap = True
-        table.columns[0].min_width = max(len(e["name"]) for e in exps)
-        table.columns[1].no_wrap = True
-        table.columns[1].overflow = "ellipsis"
-        for e in exps:
-            table.add_row(Text(e["name"], style="bold"), Text(e["description"]))
-        console().print(table)
+        console().print(experiments_table(exps))
 
 
 @app.command("catalogue", hidden=True)
@@ -261,21 +247,6 @@ def write_catalogue() -> None:
 
         path = write_catalogue_file()
     wrote(path)
-
-
-def settings_table(entry: dict[str, object]) -> Table:
-    """An experiment's settings: name, default, unit and rule, its meaning below.
-
-    Parameters
-    ----------
-    entry : dict
-        A catalogue entry (:func:`hydroservo.experiment_catalogue.find_entry`).
-    """
-    table = Table("setting", "default", "rule", title=f"settings of {entry['info']['name']}",
-                  title_justify="left")
-    for setting, default, rule in entry["table"]:
-        table.add_row(Text(setting, style="bold"), Text(default), Text(rule))
-    return table
 
 
 class RunCommand(TyperCommand):
@@ -301,14 +272,6 @@ class RunCommand(TyperCommand):
 
 
 # --------------------------------------------------------------------------- params
-
-
-def _fmt_param(value: object) -> str:
-    if value is None:
-        return "none"
-    if isinstance(value, float):
-        return f"{value:.6g}"
-    return str(value)
 
 
 @app.command()
@@ -356,21 +319,7 @@ def params(
                        "units": {k: units.get(k, "") for k in values if k != "name"},
                        "descriptions": {k: docs.get(k, "") for k in values if k != "name"}})
             return
-        table = Table("name", "value", "unit", "description", title=f"parameter set {pset.name}")
-        group = None
-        for row in rows:
-            if row["group"] != group:
-                group = row["group"]
-                table.add_section()
-                table.add_row(Text(str(group), style="italic"), "", "", "")
-            table.add_row(Text(row["name"], style="bold"), _fmt_param(values[row["name"]]),
-                          Text(row["unit"]), Text(row["doc"]))
-        table.add_section()
-        table.add_row(Text("derived", style="italic"), "", "", "")
-        for key, (unit, doc) in DERIVED_PARAMETERS.items():
-            table.add_row(Text(key, style="bold"), _fmt_param(values.get(key)), Text(unit),
-                          Text(doc))
-        console().print(table)
+        console().print(parameter_table(pset.name, values, rows, DERIVED_PARAMETERS))
 
 
 # --------------------------------------------------------------------------- run
@@ -449,109 +398,9 @@ def run(
         if json_out:
             emit_json(result.summary())
             return
-        _print_result(result)
+        from .result_printouts import print_result
 
-
-def _print_result(result) -> None:
-    from .tables import format_cell, result_tables
-
-    out = console()
-    pname = result.parameters.get("name", "?")
-    out.print(Text(f"{result.experiment} (parameters: {pname})", style="bold"))
-    if result.settings:
-        out.print(Text("settings: " + ", ".join(f"{k}={format_cell(v, k)}"
-                                                for k, v in result.settings.items())))
-    for table in result_tables(result):
-        for part in _fit_columns(out, table):
-            out.print(part)
-    for note in result.notes:
-        out.print(Text(f"note: {note}"))
-
-
-def _rich_table(table, columns: Sequence[int], narrow: bool = False, width: int = 80
-                ) -> Table:
-    wrapped = [i for i in columns if i in table.wrap]
-    # a narrow table's one text column gets what the fixed columns leave of the width
-    room = width - 1 - sum(_column_width(table, j, wrapped=j >= table.keys) for j in columns
-                           if j not in wrapped) - 3 \
-        if narrow and len(wrapped) == 1 else 0
-    # a phrase ("moving away,") wider than that: the edge cells' outer padding goes to it,
-    # so that the text breaks only after its commas
-    tight = 0 < room < max((_longest_phrase(r[i]) for i in wrapped for r in table.rows),
-                           default=0)
-    room += 2 if tight else 0
-    out = Table(title=table.title, title_justify="left", pad_edge=not tight)
-    for i in columns:
-        unit = table.units[i]
-        # Text, not markup: "[lb]" or "[s]" would be read as a style and vanish
-        out.add_column(Text(f"{table.columns[i]}\n[{unit}]" if unit else table.columns[i]),
-                       justify="left" if i < table.keys or narrow and i in table.wrap
-                       else "right",
-                       no_wrap=i < table.keys and len(columns) > 2, overflow="fold",
-                       # too wide, a text wraps and the other columns keep their width
-                       width=_column_width(table, i, wrapped=i >= table.keys) - 3
-                       if narrow and i not in table.wrap else None)
-    for row in table.rows:
-        out.add_row(*(Text(_wrap_phrases(row[i], room) if i in wrapped and room > 0 else row[i],
-                           style="bold" if i in table.verdicts else "") for i in columns))
-    return out
-
-
-def _wrap_phrases(text: str, width: int) -> str:
-    """``text`` broken after its commas where it is wider than ``width``, so that a phrase
-    ("at rest, in contact") wraps after the comma, not inside "in contact"; rich wraps a
-    phrase wider than ``width`` at its words."""
-    if len(text) <= width or ", " not in text:
-        return text
-    phrases = text.split(", ")
-    lines = [phrases[0]]
-    for phrase in phrases[1:]:
-        lines[-1] += ","
-        if len(lines[-1]) + 1 + len(phrase) > width:
-            lines.append(phrase)
-        else:
-            lines[-1] += " " + phrase
-    return "\n".join(lines)
-
-
-def _longest_phrase(text: str) -> int:
-    """The widest line :func:`_wrap_phrases` can give ``text``: a phrase with its comma."""
-    phrases = text.split(", ")
-    return max(len(p) + (k < len(phrases) - 1) for k, p in enumerate(phrases))
-
-
-def _column_width(table, i: int, wrapped: bool = True) -> int:
-    """Column ``i``'s width in a terminal, padding and rule included: its widest cell (a
-    text that may wrap: its longest word) or heading word; unwrapped: its widest cell or
-    heading line."""
-    cells = [max(map(len, r[i].split()), default=0) if i in table.wrap and wrapped
-             else len(r[i]) for r in table.rows] or [0]
-    unit = f"[{table.units[i]}]" if table.units[i] else ""  # on a line of its own
-    head = f"{table.columns[i]} {unit}".split() if wrapped else [table.columns[i], unit]
-    return max(max(cells), max(map(len, head)) if table.columns[i] else 0) + 3
-
-
-def _fit_columns(out: Console, table) -> list[Table]:
-    """A wide table split into tables of its columns that fit the terminal, each
-    repeating the row's name (as pandas wraps a wide frame)."""
-    keys = list(range(table.keys))
-    rest = list(range(table.keys, len(table.columns)))
-    width = out.width
-    parts: list[list[int]] = []
-    current: list[int] = []
-    # the row's names do not wrap (_rich_table): their whole heading and cells
-    base = sum(_column_width(table, i, wrapped=False) for i in keys) + 1
-    for i in rest:
-        if current and base + sum(_column_width(table, j) for j in current + [i]) > width:
-            parts.append(current)
-            current = [i]
-        else:
-            current.append(i)
-    if current or not parts:
-        parts.append(current)
-    return [_rich_table(table, keys + p, narrow=table.wrap and 1 + sum(
-        _column_width(table, i, wrapped=False) for i in keys + p) > width, width=width)
-        for p in parts]
+        print_result(result)
 
 
 # --------------------------------------------------------------------------- identify
@@ -647,35 +496,9 @@ def identify(
         if json_out:
             emit_json(fit.to_dict())
             return
-        _print_identification(fit)
+        from .parameter_printouts import print_identification
 
-
-def _print_identification(fit) -> None:
-    out = console()
-    boot = fit.ci95_bootstrap is not None
-    table = Table("name", "value", "95 % low", "95 % high", *(["boot low", "boot high"]
-                                                               if boot else []), "unit",
-                  title=f"identified from {fit.record.source} ({fit.record.n_samples} "
-                        "samples)", title_justify="left")
-    for k, name in enumerate(fit.names):
-        extra = [f"{x:.5g}" for x in fit.ci95_bootstrap[k]] if boot else []
-        table.add_row(Text(name, style="bold"), f"{fit.values[k]:.5g}",
-                      f"{fit.ci95[k, 0]:.5g}", f"{fit.ci95[k, 1]:.5g}", *extra,
-                      Text(fit.units[k]))
-    out.print(table)
-    for signal, rms in fit.rms.items():
-        out.print(Text(f"residual RMS {fit.record.columns[signal]}: {rms:.4g}"))
-    out.print(Text(f"cost {fit.cost:.4g}, {fit.nfev} simulations, condition number "
-                   f"{fit.condition:.3g}"))
-    if fit.refused:
-        out.print(Text(f"{fit.refused} trial sets could not run the record (unstable, "
-                       "outside the rules or the plant's physical range): stepped back"))
-    if len(fit.names) > 1:
-        corr = Table("correlation", *fit.names, title_justify="left")
-        for i, name in enumerate(fit.names):
-            corr.add_row(name, *(f"{fit.correlation[i, j]:+.3f}"
-                                 for j in range(len(fit.names))))
-        out.print(corr)
+        print_identification(fit)
 
 
 # --------------------------------------------------------------------------- report
@@ -808,62 +631,9 @@ def sweep(
         values = [column.tolist() for column in table.values()]
         emit_json([dict(zip(table, row, strict=True)) for row in zip(*values, strict=True)])
         return
-    _print_sweep_summary(table, grid, out)
+    from .result_printouts import print_sweep_summary
 
-
-def _held(value) -> bool:
-    """A value a table's cell holds: not None, not NaN, and not one of pandas's missing
-    values (``pd.NA``, ``NaT``: a table of rows may hold them, and pandas is then loaded)."""
-    if value is None or isinstance(value, float) and math.isnan(value):
-        return False
-    pandas = sys.modules.get("pandas")
-    return pandas is None or isinstance(value, str | bool | int | float) or \
-        pandas.isna(value) is not True
-
-
-def _print_sweep_summary(table: dict, grid: Sequence[str], out_path: Path | None) -> None:
-    """Cases, failures grouped by message, the counts of each yes/no metric, a short
-    head, and where the whole table went (``table``: the sweep's columns)."""
-    from collections import Counter
-
-    from .tables import format_cell
-
-    out = console()
-    swept = [g.partition("=")[0].strip() for g in grid]
-    n = len(next(iter(table.values()))) if table else 0
-    errors = [str(v) for v in table["error"].tolist() if _held(v)] if "error" in table else []
-    out.print(Text(f"{n} cases over {', '.join(swept)}; {len(errors)} failed", style="bold"))
-    for message, count in Counter(errors).most_common():  # ties: first seen first
-        first = message.split(": ")[0] if len(message) > 70 else message
-        out.print(Text(f"  {count} x {first[:70]}" + ("..." if len(first) > 70 else "")))
-    flags = [c for c in table if c not in swept and _is_flag(table[c])]
-    for col in flags[:4]:
-        held = [v for v in table[col].tolist() if _held(v)]
-        yes = sum(bool(v) for v in held)
-        out.print(Text(f"  {col}: {yes} yes, {len(held) - yes} no"))
-    shown = swept + [c for c in table if c not in swept and c != "error"
-                     and c not in flags][:max(0, 5 - len(swept))] + flags[:1]
-    head = Table(*shown, title=f"first {min(n, 8)} of {n} cases", title_justify="left")
-    for i in range(min(n, 8)):
-        head.add_row(*(format_cell(table[c][i], c) for c in shown))
-    out.print(head)
-    if out_path is not None:
-        out.print(Text(f"the whole table ({n} rows, {len(table)} columns): {out_path}"))
-    else:
-        out.print(Text("the whole table: --out FILE.parquet|.csv, or --json"))
-
-
-def _is_flag(column) -> bool:
-    """A yes/no column of a sweep's table: it holds a value, and every value it holds is a
-    bool. Decided by the dtype where that settles it (a bool array holds only bools, a
-    number array none), else value by value."""
-    kind = column.dtype.kind
-    if kind == "b":
-        return len(column) > 0
-    if kind in "iufcmM":
-        return False
-    held = [v for v in column.tolist() if _held(v)]
-    return len(held) > 0 and all(isinstance(v, bool) for v in held)
+    print_sweep_summary(table, grid, out)
 
 
 # --------------------------------------------------------------------------- calibrate
@@ -959,39 +729,12 @@ def calibrate(
         if json_out:
             emit_json(summary)
             return
-        table = Table("run", "rate rad/s", "FG", "seen", "times", "share at est.",
-                      title=f"runs used ({len(observations)})")
-        for r in summary["runs"]:
-            table.add_row(r["run"], f"{r['rate_rad_s']:.4g}", f"{r['FG']:.4g}",
-                          "limit cycle" if r["limit_cycle"] else "none", str(r["count"]),
-                          f"{r['share_at_estimate']:.3g}")
-        out_console = console()
-        out_console.print(table)
-        lo, hi = c.interval
-        lines = [f"{free} = {c.estimate:.6g} (maximum likelihood over {len(c.values)} "
-                 f"values, {c.n_placements} placements per run); 95 % likelihood-ratio "
-                 f"interval [{lo:.6g}, {hi:.6g}] (2 (l_max - l) <= {cal.LR_THRESHOLD:.3g})."]
-        if c.at_admissible_edge:
-            lines.append("The estimate is next to an inadmissible value (an unstable loop): "
-                         "the likelihood still rises toward it, so the data put the value at "
-                         "the edge of what the model can run.")
-        for end, is_open in zip(("low", "high"), c.interval_open, strict=True):
-            if is_open:
-                lines.append(f"The interval reaches the scan's {end} end: widen the scan "
-                             f"(--{end}) to close it.")
-        for line in lines:
-            out_console.print(line)
+        from .parameter_printouts import print_calibration
+
+        print_calibration(c, summary, cal.LR_THRESHOLD)
 
 
 # --------------------------------------------------------------------------- retune
-
-
-def _pole_rows(poles) -> list[str]:
-    import numpy as np
-
-    from .analysis.poles import pole_text
-
-    return [pole_text(z) for z in np.sort_complex(np.asarray(poles)) if z.imag >= 0]
 
 
 @app.command()
@@ -1038,21 +781,9 @@ def retune(
         if json_out:
             emit_json(retune_summary(r))
             return
-        out_console = console()
-        gains = Table("gain", "before", "after", "rule", title=f"gains of {base.name}",
-                      width=min(80, out_console.width))
-        for g in r.gains:
-            gains.add_row(g.name, f"{g.before:.5g}", f"{g.after:.5g}", g.rule)
-        out_console.print(gains)
-        for label, before, after in (("free motion", r.free_before, r.free_after),
-                                     ("in contact", r.contact_before, r.contact_after)):
-            table = Table("before (rad/s)", "after (rad/s)",
-                          title=f"closed-loop poles, {label}")
-            rows_b, rows_a = _pole_rows(before), _pole_rows(after)
-            for i in range(max(len(rows_b), len(rows_a))):
-                table.add_row(rows_b[i] if i < len(rows_b) else "",
-                              rows_a[i] if i < len(rows_a) else "")
-            out_console.print(table)
+        from .parameter_printouts import print_retune
+
+        print_retune(r, base.name)
 
 
 # --------------------------------------------------------------------------- warmup
