@@ -14,6 +14,7 @@ from hydroservo.files import (
     PLOT_FORMATS,
     check_output,
     check_plot_suffix,
+    check_suffix,
     figure_paths,
     save_figures,
     writing,
@@ -92,3 +93,11 @@ def test_save_figures_writes_each_figure_in_the_suffixs_format(tmp_path):
 
 def test_the_modules_examples_hold():
     assert doctest.testmod(files).failed == 0
+
+
+def test_an_output_must_end_with_its_suffix_in_any_case():
+    check_suffix(None, ".csv", "--csv")
+    check_suffix(Path("t.CSV"), ".csv", "--csv")
+    with pytest.raises(HydroservoError, match=r"^--out set\.tml: the file must end with "
+                                              r"\.toml$"):
+        check_suffix(Path("set.tml"), ".toml", "--out")

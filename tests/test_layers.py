@@ -13,7 +13,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "hydroservo"
 #: The layers, from the ground up: a module may import only from its own layer and the
 #: layers before it (docs/layers.md; the README's Layout table).
 LAYERS = (
-    ("errors", "version", "thesis", "lazy", "caches", "distinct"),
+    ("errors", "version", "thesis", "lazy", "caches", "distinct", "interpreter"),
     ("units", "files", "progress"),
     ("computer",),
     ("params",),
@@ -25,7 +25,7 @@ LAYERS = (
     ("experiments",),
     ("plots",),
     ("sweep", "report", "comparison", "tables", "apiref", "experiment_catalogue",
-     "live_catalogue", "terminal", "result_printouts", "parameter_printouts"),
+     "live_catalogue", "terminal", "result_printouts", "parameter_printouts", "cli_options"),
     ("cli",),
 )
 #: Where the package imports itself at call time on purpose: the command line imports each

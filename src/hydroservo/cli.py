@@ -5,13 +5,9 @@ More in ``docs/cli.md``.
 
 from __future__ import annotations
 
-import atexit
-import contextlib
 import gc
 import os
 import sys
-import threading
-from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Annotated
 
@@ -19,17 +15,27 @@ from typing import Annotated
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 import typer  # noqa: E402
-from rich.text import Text  # noqa: E402
 from typer.core import TyperCommand  # noqa: E402
 
+from .cli_options import (  # noqa: E402
+    JsonOption,
+    NameArgument,
+    ParamsOption,
+    SetOption,
+    comma_names,
+    parse_sets,
+)
 from .errors import HydroservoError  # noqa: E402
 from .experiment_catalogue import find_entry, read_catalogue  # noqa: E402
+from .interpreter import collections_off, exit_without_teardown  # noqa: E402
 from .terminal import (  # noqa: E402
     console,
     err_console,
     experiments_table,
     parameter_table,
-    settings_table,
+    print_experiment,
+    user_errors,
+    wrote,
 )
 from .version import __version__  # noqa: E402
 
@@ -59,74 +65,6 @@ Examples:
 # --------------------------------------------------------------------------- shared helpers
 
 
-def fail(message: str, code: int = 2) -> None:
-    """Print ``error: message`` on stderr and exit with ``code``.
-
-    Parameters
-    ----------
-    message : str
-        One paragraph.
-    code : int, optional
-        The exit code; 2 for input errors.
-
-    Raises
-    ------
-    typer.Exit
-        Always.
-    """
-    typer.echo(f"error: {message}", err=True)
-    raise typer.Exit(code)
-
-
-@contextlib.contextmanager
-def user_errors() -> Iterator[None]:
-    """Turn input errors raised in the block into :func:`fail` (message, exit code 2)."""
-    try:
-        yield
-    except HydroservoError as exc:
-        fail(str(exc))
-    except OSError as exc:  # an unwritable output path, a directory given for a file
-        fail(f"cannot write or read {exc.filename or 'a file'}: {exc.strerror or exc}")
-
-
-def _check_sets(values: list[str] | None) -> list[str] | None:
-    for item in values or ():
-        key, sep, _ = item.partition("=")
-        if not sep or not key.strip():
-            raise typer.BadParameter(
-                f"{item!r} is not key=value (e.g. --set PG=20, --set \"pressure_limit_psi=8.3 "
-                "MPa\")", param_hint="'--set'")
-    return values
-
-
-def parse_sets(values: Sequence[str] | None) -> dict[str, str]:
-    """``--set key=value`` arguments as a dict (values stay strings; the API parses them).
-
-    Parameters
-    ----------
-    values : sequence of str, optional
-        ``"key=value"`` items. Whitespace around the key and value is dropped.
-
-    Returns
-    -------
-    dict of str to str
-
-    Raises
-    ------
-    typer.BadParameter
-        On an item without ``=`` or a key given twice, naming ``--set``.
-    """
-    _check_sets(list(values or ()))
-    out: dict[str, str] = {}
-    for item in values or ():
-        key, _, value = item.partition("=")
-        key = key.strip()
-        if key in out:
-            raise typer.BadParameter(f"key {key!r} given twice", param_hint="'--set'")
-        out[key] = value.strip()
-    return out
-
-
 def emit_json(obj: object) -> None:
     """Print ``obj`` as one strict JSON document on stdout.
 
@@ -138,27 +76,6 @@ def emit_json(obj: object) -> None:
     from .files import dumps_json
 
     typer.echo(dumps_json(obj))
-
-
-def wrote(path: Path | str) -> None:
-    """Say on stderr that a file was written."""
-    typer.echo(f"wrote {path}", err=True)
-
-
-# Option and argument types shared by the commands (reuse them in new commands).
-NameArgument = Annotated[str, typer.Argument(
-    metavar="NAME", help="Experiment name (see 'hydroservo list').", show_default=False)]
-ParamsOption = Annotated[str | None, typer.Option(
-    "--params", "-p", metavar="SET|FILE", show_default=False,
-    help="Parameter set: a built-in name (nominal, worn, worn-as-read) or a TOML file. "
-         "Default: the experiment's own set.")]
-SetOption = Annotated[list[str] | None, typer.Option(
-    "--set", "-s", metavar="KEY=VALUE", show_default=False, callback=_check_sets,
-    help="Set an experiment setting or a parameter, repeatable. Numbers are in the internal "
-         "unit; strings may carry a unit: --set PG=20 --set \"pressure_limit_psi=8.3 MPa\" "
-         "--set duration_s=0.3. 'none' clears an optional limit.")]
-JsonOption = Annotated[bool, typer.Option(
-    "--json", help="Print one JSON object on stdout instead of tables.")]
 
 
 def _version(value: bool) -> None:
@@ -213,15 +130,7 @@ def list_experiments(
             if json_out:
                 emit_json(exp)
                 return
-            out = console()
-            out.print(Text(f"{exp['name']}: {exp['description']}", style="bold"))
-            out.print(Text(f"group: {exp['group']}; default parameters: "
-                           f"{exp['default_params']}; "
-                           f"in report: {'yes' if exp['in_report'] else 'no'}"))
-            if not exp["settings"]:
-                out.print("no settings")
-                return
-            out.print(settings_table(entry))
+            print_experiment(entry, details=True)
             return
         exps = [e["info"] for e in catalogue()]
         if json_out:
@@ -261,14 +170,7 @@ class RunCommand(TyperCommand):
         names = {e["info"]["name"]: e for e in catalogue()}
         given = [a for a in ctx.meta.get("hydroservo_args", ()) if a in names]
         if given:
-            out = console()
-            entry = names[given[0]]
-            out.print(Text(f"{entry['info']['name']}: {entry['info']['description']}",
-                           style="bold"))
-            if entry["table"]:
-                out.print(settings_table(entry))
-            else:
-                out.print("no settings")
+            print_experiment(names[given[0]])
 
 
 # --------------------------------------------------------------------------- params
@@ -358,17 +260,15 @@ def run(
     with user_errors():
         overrides = parse_sets(sets)
         exp = find_entry(catalogue(), name)["info"]
-        from .files import check_output, check_plot_suffix, save_figures, writing
+        from .files import check_output, check_plot_suffix, check_suffix, save_figures, writing
 
         # Refuse bad output requests before spending time on the run.
         if plot is not None:
             if not exp["has_plot"]:
                 raise HydroservoError(f"experiment {name!r} has no plot; drop --plot")
             check_plot_suffix(plot)
-        if csv is not None and csv.suffix.lower() != ".csv":
-            raise HydroservoError(f"--csv {csv}: the file must end with .csv")
-        if parquet is not None and parquet.suffix.lower() != ".parquet":
-            raise HydroservoError(f"--parquet {parquet}: the file must end with .parquet")
+        check_suffix(csv, ".csv", "--csv")
+        check_suffix(parquet, ".parquet", "--parquet")
         for path, flag in ((plot, "--plot"), (csv, "--csv"), (parquet, "--parquet")):
             check_output(path, flag)
         from .experiments import run_experiment
@@ -404,13 +304,6 @@ def run(
 
 
 # --------------------------------------------------------------------------- identify
-
-
-def _names(text: str, flag: str) -> list[str]:
-    names = [n.strip() for n in text.split(",") if n.strip()]
-    if not names:
-        raise HydroservoError(f"{flag} {text!r}: give one or more names, comma separated")
-    return names
 
 
 @app.command()
@@ -473,8 +366,8 @@ def identify(
         overrides = parse_sets(sets)
         if overrides:
             base = base.with_overrides(overrides, source="--set")
-        rec = read_record(record, _names(input_, "--input"), _names(output, "--output"))
-        fit = fit_record(rec, base, _names(free, "--free"), bootstrap=bootstrap, seed=seed,
+        rec = read_record(record, comma_names(input_, "--input"), comma_names(output, "--output"))
+        fit = fit_record(rec, base, comma_names(free, "--free"), bootstrap=bootstrap, seed=seed,
                          max_nfev=max_iterations, progress=True)
         if out is not None:
             from .plots.identify import fit_plot
@@ -552,23 +445,6 @@ def report(
         raise typer.Exit(1)
 
 
-@contextlib.contextmanager
-def collections_off() -> Iterator[None]:
-    """The garbage collector off inside the block (on again after it).
-
-    A sweep's imports leave millions of objects that never become garbage: collections while
-    they load walk them again and again (a fifth of the start-up, measured); after them
-    ``gc.freeze`` keeps later collections off them.
-    """
-    enabled = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if enabled:
-            gc.enable()
-
-
 @app.command()
 def sweep(
     name: NameArgument,
@@ -640,10 +516,9 @@ def sweep(
 
 
 def _check_toml_out(out: Path | None) -> None:
-    from .files import check_output
+    from .files import check_output, check_suffix
 
-    if out is not None and out.suffix.lower() != ".toml":
-        raise HydroservoError(f"--out {out}: the file must end with .toml")
+    check_suffix(out, ".toml", "--out")
     check_output(out, "--out")
 
 
@@ -867,53 +742,13 @@ def main() -> None:
 
 def script() -> None:
     """Entry point of the installed ``hydroservo`` command: :func:`main`, then the process
-    ends without tearing the interpreter down (:func:`_exit`, ``docs/cli.md``)."""
+    ends without tearing the interpreter down
+    (:func:`hydroservo.interpreter.exit_without_teardown`, ``docs/cli.md``)."""
     try:
         main()
     except SystemExit as done:
-        _exit(done.code)
-    _exit(0)
-
-
-def _observed() -> bool:
-    """Whether a tracer, profiler or monitoring tool (``sys.monitoring``: cProfile and
-    coverage on Python 3.12 and later) watches the process, or it stays for inspection
-    (``python -i``) or runs in development mode: then it ends the usual way, for them."""
-    if sys.gettrace() is not None or sys.getprofile() is not None:
-        return True
-    if sys.flags.inspect or sys.flags.dev_mode:
-        return True
-    monitoring = getattr(sys, "monitoring", None)
-    return monitoring is not None and any(monitoring.get_tool(i) is not None
-                                          for i in range(6))
-
-
-def _exit(code: object) -> None:
-    """End the process with ``code``, without tearing the interpreter down.
-
-    The command's work is done and written; what Python's own exit would do next is free
-    every object of the imports (numba, pandas, pyarrow: a tenth of a second of a sweep,
-    docs/cli.md). The exit handlers still run and the output is flushed first (Python's
-    own streams; C's stdio buffers are not, and nothing here writes through them). A
-    process with other threads, one that is observed (:func:`_observed`), or a code that
-    is not a number exits the usual way.
-    """
-    if not isinstance(code, int | None) or threading.active_count() > 1 or _observed():
-        raise SystemExit(code)
-    try:
-        _flush_streams()
-        atexit._run_exitfuncs()  # what an exit runs (logging, finalizers, temporary folders)
-        _flush_streams()
-    except (OSError, ValueError):  # a closed pipe or stream: Python's exit reports it
-        raise SystemExit(code) from None
-    os._exit(code or 0)
-
-
-def _flush_streams() -> None:
-    """Flush stdout and stderr as Python's exit does: a stream that is gone is skipped."""
-    for stream in (sys.stdout, sys.stderr):
-        if stream is not None and not stream.closed:
-            stream.flush()
+        exit_without_teardown(done.code)
+    exit_without_teardown(0)
 
 
 if __name__ == "__main__":  # pragma: no cover - python -m: the usual exit (profilers)

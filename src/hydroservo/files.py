@@ -21,9 +21,9 @@ import numpy as np
 from .errors import HydroservoError
 
 __all__ = ["PLOT_FORMATS", "TRACE_FORMATS", "atomic_path", "check_output", "check_plot_suffix",
-           "dumps_json", "figure_paths", "read_trace", "save_figures", "to_jsonable",
-           "trace_format", "trace_paths", "write_atomic", "write_trace", "write_traces",
-           "writing"]
+           "check_suffix", "dumps_json", "figure_paths", "read_trace", "save_figures",
+           "to_jsonable", "trace_format", "trace_paths", "write_atomic", "write_trace",
+           "write_traces", "writing"]
 
 #: Trace file formats by suffix.
 TRACE_FORMATS = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
@@ -403,6 +403,27 @@ def check_plot_suffix(path: Path | None) -> None:
     if path is not None and path.suffix.lower() not in PLOT_FORMATS:
         raise HydroservoError(f"--plot {str(path)!r}: the file must end with one of "
                               f"{', '.join(PLOT_FORMATS)}")
+
+
+def check_suffix(path: Path | None, suffix: str, flag: str) -> None:
+    """An output file must end with ``suffix`` (``--csv FILE.csv``, ``--out FILE.toml``).
+
+    Parameters
+    ----------
+    path : Path or None
+        The path the user gave (None: the flag was not given).
+    suffix : str
+        The suffix, lower case with its dot (``".csv"``); any case matches.
+    flag : str
+        The flag, for the message.
+
+    Raises
+    ------
+    HydroservoError
+        Naming the flag, the user's path and the suffix.
+    """
+    if path is not None and path.suffix.lower() != suffix:
+        raise HydroservoError(f"{flag} {path}: the file must end with {suffix}")
 
 
 @contextlib.contextmanager

@@ -1,21 +1,28 @@
-"""What the command line prints with rich: the consoles, the tables of the quick commands
-(the experiments, an experiment's settings, a parameter set) and any
-:class:`hydroservo.tables.Table` laid out to fit the terminal's width.
+"""What the command line prints to the terminal: the rich consoles, the messages (an input
+error exits with code 2, "wrote FILE"), the tables of the quick commands (the experiments,
+an experiment's settings, a parameter set) and any :class:`hydroservo.tables.Table` laid
+out to fit the terminal's width.
 
-It imports rich and nothing of the numerics: ``list``, ``params`` and ``run NAME --help``
+It imports typer and rich and nothing of the numerics: ``list``, ``params`` and ``run NAME --help``
 print with it and start at once (``docs/cli.md``, "Start-up").
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+import contextlib
+from collections.abc import Iterator, Mapping, Sequence
+from pathlib import Path
 
+import typer
 from rich.console import Console
 from rich.table import Table
 from rich.text import Text
 
-__all__ = ["console", "err_console", "experiments_table", "fit_columns",
-           "format_parameter_value", "parameter_table", "settings_table", "wrap_phrases"]
+from .errors import HydroservoError
+
+__all__ = ["console", "err_console", "experiments_table", "fail", "fit_columns",
+           "format_parameter_value", "parameter_table", "print_experiment", "settings_table",
+           "user_errors", "wrap_phrases", "wrote"]
 
 
 def console() -> Console:
@@ -26,6 +33,57 @@ def console() -> Console:
 def err_console() -> Console:
     """A rich console on stderr, for progress and messages."""
     return Console(stderr=True, highlight=False)
+
+
+# --------------------------------------------------------------------------- messages
+
+
+def fail(message: str, code: int = 2) -> None:
+    """Print ``error: message`` on stderr and exit with ``code``.
+
+    Parameters
+    ----------
+    message : str
+        One paragraph.
+    code : int, optional
+        The exit code; 2 for input errors.
+
+    Raises
+    ------
+    typer.Exit
+        Always.
+    """
+    typer.echo(f"error: {message}", err=True)
+    raise typer.Exit(code)
+
+
+@contextlib.contextmanager
+def user_errors() -> Iterator[None]:
+    """Turn input errors raised in the block into :func:`fail` (message, exit code 2).
+
+    Every :class:`~hydroservo.errors.HydroservoError`, and an ``OSError`` (an unwritable
+    output path, a folder given for a file).
+
+    Yields
+    ------
+    None
+    """
+    try:
+        yield
+    except HydroservoError as exc:
+        fail(str(exc))
+    except OSError as exc:  # an unwritable output path, a directory given for a file
+        fail(f"cannot write or read {exc.filename or 'a file'}: {exc.strerror or exc}")
+
+
+def wrote(path: Path | str) -> None:
+    """Say on stderr that a file was written.
+
+    Parameters
+    ----------
+    path : Path or str
+    """
+    typer.echo(f"wrote {path}", err=True)
 
 
 # --------------------------------------------------------------------------- quick tables
@@ -72,6 +130,30 @@ def settings_table(entry: dict[str, object]) -> Table:
     for setting, default, rule in entry["table"]:
         table.add_row(Text(setting, style="bold"), Text(default), Text(rule))
     return table
+
+
+def print_experiment(entry: Mapping[str, object], details: bool = False) -> None:
+    """Print an experiment's name and description, then its settings (or "no settings").
+
+    Parameters
+    ----------
+    entry : dict
+        A catalogue entry (:func:`hydroservo.experiment_catalogue.find_entry`).
+    details : bool, optional
+        Also its group, default parameter set and whether the report runs it (``list
+        NAME``; ``run NAME --help`` leaves them out).
+    """
+    exp = entry["info"]
+    out = console()
+    out.print(Text(f"{exp['name']}: {exp['description']}", style="bold"))
+    if details:
+        out.print(Text(f"group: {exp['group']}; default parameters: "
+                       f"{exp['default_params']}; "
+                       f"in report: {'yes' if exp['in_report'] else 'no'}"))
+    if entry["table"]:
+        out.print(settings_table(entry))
+    else:
+        out.print("no settings")
 
 
 def format_parameter_value(value: object) -> str:
