@@ -9,7 +9,6 @@ import gc
 import os
 import sys
 from pathlib import Path
-from typing import Annotated
 
 # No display: matplotlib (imported only by the commands that draw) reads this when imported.
 os.environ.setdefault("MPLBACKEND", "Agg")
@@ -17,14 +16,11 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 import typer  # noqa: E402
 from typer.core import TyperCommand  # noqa: E402
 
-from .cli_options import (  # noqa: E402
-    JsonOption,
-    NameArgument,
-    ParamsOption,
-    SetOption,
-    comma_names,
-    parse_sets,
-)
+# each command's own option types (absolute: tests/test_layers.py reads "from . import
+# cli_options" as an import of the package on top)
+import hydroservo.cli_options as options  # noqa: E402
+
+from .cli_options import JsonOption, NameArgument, ParamsOption, SetOption  # noqa: E402
 from .errors import HydroservoError  # noqa: E402
 from .experiment_catalogue import find_entry, read_catalogue  # noqa: E402
 from .interpreter import collections_off, exit_without_teardown  # noqa: E402
@@ -32,12 +28,13 @@ from .terminal import (  # noqa: E402
     console,
     err_console,
     experiments_table,
+    parameter_summary,
     parameter_table,
     print_experiment,
+    run_steps,
     user_errors,
     wrote,
 )
-from .version import __version__  # noqa: E402
 
 app = typer.Typer(
     name="hydroservo",
@@ -62,7 +59,7 @@ Examples:
 )
 
 
-# --------------------------------------------------------------------------- shared helpers
+# --------------------------------------------------------------------------- helpers
 
 
 def emit_json(obj: object) -> None:
@@ -78,22 +75,6 @@ def emit_json(obj: object) -> None:
     typer.echo(dumps_json(obj))
 
 
-def _version(value: bool) -> None:
-    if value:
-        typer.echo(f"hydroservo {__version__}")
-        raise typer.Exit()
-
-
-@app.callback()
-def _root(version: Annotated[bool, typer.Option(
-        "--version", callback=_version, is_eager=True, help="Show the version and exit.")]
-          = False) -> None:
-    """Model, simulate and report on the POPEYE force-feedback hydraulic servo."""
-
-
-# --------------------------------------------------------------------------- list
-
-
 def catalogue() -> list[dict[str, object]]:
     """The experiment catalogue the commands read: the live registry when it is imported
     already (it then costs nothing, and a test's own registrations show), else the file
@@ -105,13 +86,37 @@ def catalogue() -> list[dict[str, object]]:
     return read_catalogue()
 
 
+def compiling_notice() -> None:
+    """Say on stderr that this run compiles the engine, when numba's cache lacks it."""
+    from .sim.kernel import is_compiled
+
+    if not is_compiled():
+        err_console().print(
+            "first run after install: the simulation engine compiles when first used "
+            f"(cached in {os.environ.get('NUMBA_CACHE_DIR')}; `hydroservo warmup` compiles "
+            "it ahead, with a progress bar)")
+
+
+def _write_set(out: Path, pset, comment: str) -> None:
+    from .catalog import parameters_toml
+    from .files import write_atomic, writing
+
+    with writing(out, "--out"):
+        write_atomic(out, parameters_toml(pset, comment))
+    wrote(out)
+
+
+# --------------------------------------------------------------------------- commands
+
+
+@app.callback()
+def _root(version: options.VersionOption = False) -> None:
+    """Model, simulate and report on the POPEYE force-feedback hydraulic servo."""
+
+
 @app.command("list")
-def list_experiments(
-    name: Annotated[str | None, typer.Argument(
-        metavar="NAME", show_default=False,
-        help="Show this experiment's settings (name, default, unit, rule).")] = None,
-    json_out: JsonOption = False,
-) -> None:
+def list_experiments(name: options.ListNameArgument = None, json_out: JsonOption = False
+                     ) -> None:
     """List the experiments with their one-line descriptions and report groups.
 
     With NAME, show that experiment's settings (default, unit, allowed range), which
@@ -173,17 +178,9 @@ class RunCommand(TyperCommand):
             print_experiment(names[given[0]])
 
 
-# --------------------------------------------------------------------------- params
-
-
 @app.command()
-def params(
-    spec: Annotated[str, typer.Argument(
-        metavar="SET_OR_FILE",
-        help="A built-in set (nominal, worn, worn-as-read) or a TOML file.")] = "nominal",
-    sets: SetOption = None,
-    json_out: JsonOption = False,
-) -> None:
+def params(spec: options.SetOrFileArgument = "nominal", sets: SetOption = None,
+           json_out: JsonOption = False) -> None:
     """Show a parameter set: each value with its internal unit and meaning.
 
     Also the derived hydraulic resonance wH (rad/s), damping zH and rate gain KH
@@ -198,53 +195,28 @@ def params(
     * `hydroservo params --set zH=0.9`
     """
     with user_errors():
-        from .params import DERIVED as DERIVED_PARAMETERS
-        from .params import PLAIN_SETS, describe
+        from .params import DERIVED, PLAIN_SETS, describe
 
         pset = PLAIN_SETS.get(spec)
         if pset is None:  # worn (a design rule) or a file: the catalog, with the numerics
             from .catalog import load_parameters
 
             pset = load_parameters(spec)
-        overrides = parse_sets(sets)
+        overrides = options.parse_sets(sets)
         if overrides:
             pset = pset.with_overrides(overrides, source="--set")
-        values = pset.to_dict()
-        rows = describe()
-        units = {r["name"]: r["unit"] for r in rows}
-        units |= {k: u for k, (u, _) in DERIVED_PARAMETERS.items()}
-        docs = {r["name"]: r["doc"] for r in rows}
-        docs |= {k: d for k, (_, d) in DERIVED_PARAMETERS.items()}
+        values, rows = pset.to_dict(), describe()
         if json_out:
-            emit_json({"name": pset.name,
-                       "parameters": values,
-                       "units": {k: units.get(k, "") for k in values if k != "name"},
-                       "descriptions": {k: docs.get(k, "") for k in values if k != "name"}})
+            emit_json(parameter_summary(pset.name, values, rows, DERIVED))
             return
-        console().print(parameter_table(pset.name, values, rows, DERIVED_PARAMETERS))
-
-
-# --------------------------------------------------------------------------- run
+        console().print(parameter_table(pset.name, values, rows, DERIVED))
 
 
 @app.command(cls=RunCommand)
-def run(
-    name: NameArgument,
-    params: ParamsOption = None,
-    sets: SetOption = None,
-    json_out: JsonOption = False,
-    plot: Annotated[Path | None, typer.Option(
-        "--plot", metavar="FILE.png|.svg|.pdf", show_default=False,
-        help="Save the experiment's figures. Several figures go to FILE-1.png, "
-             "FILE-2.png, ...")] = None,
-    csv: Annotated[Path | None, typer.Option(
-        "--csv", metavar="FILE.csv", show_default=False,
-        help="Write the traces as CSV (columns with units in their names, time t_s "
-             "first). Several traces go to FILE-TRACE.csv, one per trace.")] = None,
-    parquet: Annotated[Path | None, typer.Option(
-        "--parquet", metavar="FILE.parquet", show_default=False,
-        help="Write the traces as Parquet; several go to FILE-TRACE.parquet.")] = None,
-) -> None:
+def run(name: NameArgument, params: ParamsOption = None, sets: SetOption = None,
+        json_out: JsonOption = False, plot: options.FiguresOption = None,
+        csv: options.TracesCsvOption = None, parquet: options.TracesParquetOption = None
+        ) -> None:
     """Run one experiment and print its metrics (a table, or JSON with --json).
 
     `--json` prints one object with the keys `experiment`, `parameters`, `settings`,
@@ -258,7 +230,7 @@ def run(
     * `hydroservo run collision-passive --params worn --plot c.png --csv c.csv`
     """
     with user_errors():
-        overrides = parse_sets(sets)
+        overrides = options.parse_sets(sets)
         exp = find_entry(catalogue(), name)["info"]
         from .files import check_output, check_plot_suffix, check_suffix, save_figures, writing
 
@@ -285,11 +257,8 @@ def run(
                 for path in save_figures(figures.figures_for(result), plot):
                     wrote(path)
         for path, fmt in ((csv, "csv"), (parquet, "parquet")):
-            if path is None:
+            if path is None:  # (traces there are: checked above)
                 continue
-            if not result.traces:
-                raise HydroservoError(f"experiment {name!r} produced no traces to write to "
-                                      f"{path}")
             from .files import write_traces
 
             with writing(path, f"--{fmt}"):
@@ -303,43 +272,13 @@ def run(
         print_result(result)
 
 
-# --------------------------------------------------------------------------- identify
-
-
 @app.command()
-def identify(
-    record: Annotated[Path, typer.Argument(
-        metavar="RECORD", show_default=False,
-        help="A trace (CSV or Parquet): t_s first, then columns with units in their names.")],
-    input_: Annotated[str, typer.Option(
-        "--input", "-i", metavar="COLUMNS", show_default=False,
-        help="Input columns: a position command thc_rad (the gross loops closed with the "
-             "set's gains), a valve current i_mA (the open plant) and/or a force on the "
-             "sensor F_lb.")],
-    output: Annotated[str, typer.Option(
-        "--output", "-y", metavar="COLUMNS", show_default=False,
-        help="Measured output columns, comma separated: th_rad,dP_psi,tach_rad_s...")],
-    free: Annotated[str, typer.Option(
-        "--free", metavar="NAMES",
-        help="Parameters to fit: any parameter, or the derived wH (moves C, holding zH), "
-             "zH (moves RL), KH (moves KS).")] = "wH,zH,KH",
-    params: Annotated[str, typer.Option(
-        "--params", "-p", metavar="SET|FILE",
-        help="The base set the fit starts from (built-in name or TOML file).")] = "nominal",
-    sets: SetOption = None,
-    bootstrap: Annotated[int, typer.Option(
-        "--bootstrap", min=0, max=10000,
-        help="Residual-bootstrap refits for percentile intervals (0: none).")] = 0,
-    seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the bootstrap.")] = 0,
-    max_iterations: Annotated[int, typer.Option(
-        "--max-iterations", min=1, help="Most evaluations of the least-squares solver.")]
-        = 100,
-    out: Annotated[Path | None, typer.Option(
-        "--out", "-o", metavar="DIR", show_default=False,
-        help="Write DIR/identified.toml (a set --params reads) and DIR/fit.png, "
-             "DIR/fit.svg (measured against fitted, with residuals).")] = None,
-    json_out: JsonOption = False,
-) -> None:
+def identify(record: options.RecordArgument, input_: options.InputColumnsOption,
+             output: options.OutputColumnsOption, free: options.FreeParametersOption = "wH,zH,KH",
+             params: options.FitBaseSetOption = "nominal", sets: SetOption = None,
+             bootstrap: options.BootstrapOption = 0, seed: options.SeedOption = 0,
+             max_iterations: options.MaxIterationsOption = 100,
+             out: options.FitFolderOption = None, json_out: JsonOption = False) -> None:
     """Identify parameters from a measured time record by gray-box least squares.
 
     The record's inputs drive the model through the one engine; the free parameters are
@@ -363,12 +302,13 @@ def identify(
         check_output(out, "--out", directory=True)
         compiling_notice()
         base = load_parameters(params)
-        overrides = parse_sets(sets)
+        overrides = options.parse_sets(sets)
         if overrides:
             base = base.with_overrides(overrides, source="--set")
-        rec = read_record(record, comma_names(input_, "--input"), comma_names(output, "--output"))
-        fit = fit_record(rec, base, comma_names(free, "--free"), bootstrap=bootstrap, seed=seed,
-                         max_nfev=max_iterations, progress=True)
+        rec = read_record(record, options.comma_names(input_, "--input"),
+                          options.comma_names(output, "--output"))
+        fit = fit_record(rec, base, options.comma_names(free, "--free"), bootstrap=bootstrap,
+                         seed=seed, max_nfev=max_iterations, progress=True)
         if out is not None:
             from .plots.identify import fit_plot
 
@@ -394,22 +334,10 @@ def identify(
         print_identification(fit)
 
 
-# --------------------------------------------------------------------------- report
-
-
 @app.command()
-def report(
-    out: Annotated[Path, typer.Option(
-        "--out", "-o", metavar="DIR", help="Directory of the report; writes DIR/index.html.")]
-        = Path("report"),
-    params: ParamsOption = None,
-    only: Annotated[list[str] | None, typer.Option(
-        "--only", metavar="NAME", show_default=False,
-        help="Run only this experiment (repeatable), in the order given.")] = None,
-    title: Annotated[str, typer.Option(help="Title of the page.")] = "hydroservo report",
-    progress: Annotated[bool, typer.Option(
-        "--progress/--no-progress", help="Show a progress bar on stderr.")] = True,
-) -> None:
+def report(out: options.ReportFolderOption = Path("report"), params: ParamsOption = None,
+           only: options.OnlyOption = None, title: options.TitleOption = "hydroservo report",
+           progress: options.ProgressOption = True) -> None:
     """Run every report experiment and write one self-contained HTML page, DIR/index.html.
 
     The page has the parameter sets, then per group each experiment's description,
@@ -446,30 +374,11 @@ def report(
 
 
 @app.command()
-def sweep(
-    name: NameArgument,
-    grid: Annotated[list[str], typer.Option(
-        "--grid", metavar="KEY=SPEC",
-        help="A swept setting or parameter, SPEC start:stop:num or v1,v2,... (repeatable; "
-             "the cases are the Cartesian product, the last key fastest).")],
-    workers: Annotated[int | None, typer.Option(
-        "--workers", min=1, help="Worker processes on this machine (a dask LocalCluster "
-                                 "when > 1).")] = None,
-    scheduler: Annotated[str | None, typer.Option(
-        "--scheduler", metavar="ADDRESS", help="A dask.distributed scheduler "
-                                               "(tcp://host:8786): run the chunks there.")] = None,
-    out: Annotated[Path | None, typer.Option(
-        "--out", metavar="FILE.parquet|.csv", help="Write the table of parameters and "
-                                                   "metrics.")] = None,
-    chunk_size: Annotated[int | None, typer.Option(
-        "--chunk-size", min=1, help="Cases per chunk (default: about 4 chunks per "
-                                    "worker).")] = None,
-    params: ParamsOption = None,
-    sets: SetOption = None,
-    json_out: JsonOption = False,
-    progress: Annotated[bool, typer.Option(
-        "--progress/--no-progress", help="Show a progress bar on stderr.")] = True,
-) -> None:
+def sweep(name: NameArgument, grid: options.GridOption, workers: options.WorkersOption = None,
+          scheduler: options.SchedulerOption = None, out: options.SweepTableOption = None,
+          chunk_size: options.ChunkSizeOption = None, params: ParamsOption = None,
+          sets: SetOption = None, json_out: JsonOption = False,
+          progress: options.ProgressOption = True) -> None:
     """Run an experiment over a grid of settings or parameters; a table of metrics.
 
     The results are the same whichever executor runs them (in-process, --workers, or a
@@ -499,8 +408,8 @@ def sweep(
             typer.echo(f"note: {capped}", err=True)
         # the table as columns: pandas is not imported for a table of numbers (0.3 s)
         table = sweep_command(name, grid, workers=workers, scheduler=scheduler, out=out,
-                              params=params, overrides=parse_sets(sets), chunk_size=chunk_size,
-                              progress=progress, as_columns=True)
+                              params=params, overrides=options.parse_sets(sets),
+                              chunk_size=chunk_size, progress=progress, as_columns=True)
     if out is not None:
         wrote(out)
     if json_out:
@@ -512,55 +421,13 @@ def sweep(
     print_sweep_summary(table, grid, out)
 
 
-# --------------------------------------------------------------------------- calibrate
-
-
-def _check_toml_out(out: Path | None) -> None:
-    from .files import check_output, check_suffix
-
-    check_suffix(out, ".toml", "--out")
-    check_output(out, "--out")
-
-
-def _write_set(out: Path, pset, comment: str) -> None:
-    from .catalog import parameters_toml
-    from .files import write_atomic, writing
-
-    with writing(out, "--out"):
-        write_atomic(out, parameters_toml(pset, comment))
-    wrote(out)
-
-
 @app.command()
-def calibrate(
-    runs: Annotated[Path | None, typer.Argument(
-        metavar="[RUNS.csv|RUNS.toml]", show_default=False,
-        help="The observed runs: columns run, rate_rad_s, FG, limit_cycle (yes/no), "
-             "optional count and parameters. Default: the calibration table A-E.")] = None,
-    params: Annotated[str, typer.Option(
-        "--params", "-p", metavar="SET|FILE",
-        help="The set with every parameter but the free one.")] = "worn",
-    free: Annotated[str, typer.Option(
-        "--free", metavar="NAME",
-        help="The unknown: zH, or an interface scale (lb_per_count, rad_per_count) or any "
-             "number of the set.")] = "zH",
-    low: Annotated[float | None, typer.Option(
-        "--low", help="Bottom of the scan (default zH 1.0, else half the set's value).",
-        show_default=False)] = None,
-    high: Annotated[float | None, typer.Option(
-        "--high", help="Top of the scan (default zH 2.5, else twice the set's value).",
-        show_default=False)] = None,
-    points: Annotated[int, typer.Option("--points", help="Values in the scan.")] = 31,
-    placements: Annotated[int, typer.Option(
-        "--placements", help="Barrier placements per run within one D/A step.")] = 16,
-    plot: Annotated[Path | None, typer.Option(
-        "--plot", metavar="FILE.png|.svg|.pdf", show_default=False,
-        help="Save the likelihood curve.")] = None,
-    out: Annotated[Path | None, typer.Option(
-        "--out", metavar="FILE.toml", show_default=False,
-        help="Write the calibrated set (the estimate) as a TOML file --params reads.")] = None,
-    json_out: JsonOption = False,
-) -> None:
+def calibrate(runs: options.RunsArgument = None, params: options.CalibrationBaseOption = "worn",
+              free: options.UnknownOption = "zH", low: options.ScanLowOption = None,
+              high: options.ScanHighOption = None, points: options.ScanPointsOption = 31,
+              placements: options.PlacementsOption = 16,
+              plot: options.LikelihoodPlotOption = None,
+              out: options.CalibratedSetOption = None, json_out: JsonOption = False) -> None:
     """Fit an unknown parameter to yes/no limit-cycle runs of the rig.
 
     Maximum likelihood over the unknown barrier placement: each run hunts with the
@@ -577,11 +444,12 @@ def calibrate(
     with user_errors():
         from .analysis import calibration as cal
         from .catalog import load_parameters
-        from .files import check_output, check_plot_suffix, save_figures, writing
+        from .files import check_output, check_plot_suffix, check_suffix, save_figures, writing
 
         check_plot_suffix(plot)
         check_output(plot, "--plot")
-        _check_toml_out(out)
+        check_suffix(out, ".toml", "--out")
+        check_output(out, "--out")
         base = load_parameters(params)
         observations = cal.calibration_table() if runs is None else \
             cal.read_observations(runs)
@@ -609,24 +477,10 @@ def calibrate(
         print_calibration(c, summary, cal.LR_THRESHOLD)
 
 
-# --------------------------------------------------------------------------- retune
-
-
 @app.command()
-def retune(
-    params: Annotated[str, typer.Option(
-        "--params", "-p", metavar="SET|FILE",
-        help="The identified or calibrated set to re-tune.")] = "worn-calibrated",
-    sets: SetOption = None,
-    zeta: Annotated[float, typer.Option(
-        "--zeta", help="Dominant damping the PG rule aims at.")] = 0.75,
-    margin_db: Annotated[float, typer.Option(
-        "--margin-db", help="Gain margin the FG rule keeps, dB.")] = 10.0,
-    out: Annotated[Path | None, typer.Option(
-        "--out", metavar="FILE.toml", show_default=False,
-        help="Write the re-tuned set as a TOML file --params reads.")] = None,
-    json_out: JsonOption = False,
-) -> None:
+def retune(params: options.RetuneSetOption = "worn-calibrated", sets: SetOption = None,
+           zeta: options.ZetaOption = 0.75, margin_db: options.MarginOption = 10.0,
+           out: options.RetunedSetOption = None, json_out: JsonOption = False) -> None:
     """Re-set the gains of a set by the design rules, the worn-seal story as a command.
 
     TG by the breakaway of the hydraulic poles (kept when they are real, zH >= 1), PG by
@@ -643,10 +497,12 @@ def retune(
         from .catalog import load_parameters
         from .design.retune import retune as retune_set
         from .design.retune import retune_summary
+        from .files import check_output, check_suffix
 
-        _check_toml_out(out)
+        check_suffix(out, ".toml", "--out")
+        check_output(out, "--out")
         base = load_parameters(params)
-        overrides = parse_sets(sets)
+        overrides = options.parse_sets(sets)
         if overrides:
             base = base.with_overrides(overrides, source="--set")
         r = retune_set(base, zeta=zeta, margin_db=margin_db)
@@ -661,24 +517,8 @@ def retune(
         print_retune(r, base.name)
 
 
-# --------------------------------------------------------------------------- warmup
-
-
-def compiling_notice() -> None:
-    """Say on stderr that this run compiles the engine, when numba's cache lacks it."""
-    from .sim.kernel import is_compiled
-
-    if not is_compiled():
-        err_console().print(
-            "first run after install: the simulation engine compiles when first used "
-            f"(cached in {os.environ.get('NUMBA_CACHE_DIR')}; `hydroservo warmup` compiles "
-            "it ahead, with a progress bar)")
-
-
 @app.command()
-def docs(out: Annotated[Path, typer.Option(
-        "--out", help="Folder for the API reference (created if missing).")] = Path("api"),
-         ) -> None:
+def docs(out: options.ApiFolderOption = Path("api")) -> None:
     """Write the API reference: HTML pages generated from the docstrings (pdoc).
 
     `hydroservo report` writes the same pages into its folder's `api/`.
@@ -714,21 +554,18 @@ def warmup() -> None:
         from .analysis.rig import loop_cache_steps, warmup_steps
         from .caches import MODEL_CACHE_ENV, model_cache_dir
         from .catalog import BUILTIN_SETS, load_parameters
-        from .progress import progress_bar
 
         folder = model_cache_dir()
 
         steps = warmup_steps(load_parameters("worn")) + loop_cache_steps(
             {name: load_parameters(name) for name in BUILTIN_SETS})
-        with progress_bar("step") as bar:
-            task = bar.add_task("compiling", total=len(steps))
-            for label, call in steps:
-                bar.update(task, description=label)
-                call()
-                bar.advance(task)
+        run_steps(steps, "compiling")
     typer.echo(f"engine compiled and cached in {os.environ.get('NUMBA_CACHE_DIR')}")
     typer.echo(f"loop matrices cached in {folder}" if folder is not None else
                f"loop matrices not cached ({MODEL_CACHE_ENV}=off)")
+
+
+# --------------------------------------------------------------------------- entry points
 
 
 def main() -> None:

@@ -1,18 +1,32 @@
-"""The options the commands share (typer argument and option types: reuse them in new
-commands), and the reading of ``--set key=value`` and of comma-separated names.
+"""The command line's arguments and options as typer types (flags, metavars, help), by
+command, the shared ones first (reuse them in new commands); the reading of ``--set
+key=value`` and of comma-separated names.
+
+The commands themselves, with their defaults, are :mod:`hydroservo.cli`.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from .errors import HydroservoError
+from .version import __version__
 
-__all__ = ["JsonOption", "NameArgument", "ParamsOption", "SetOption", "check_sets",
-           "comma_names", "parse_sets"]
+__all__ = ["ApiFolderOption", "BootstrapOption", "CalibratedSetOption", "CalibrationBaseOption",
+           "ChunkSizeOption", "FiguresOption", "FitBaseSetOption", "FitFolderOption",
+           "FreeParametersOption", "GridOption", "InputColumnsOption", "JsonOption",
+           "LikelihoodPlotOption", "ListNameArgument", "MarginOption", "MaxIterationsOption",
+           "NameArgument", "OnlyOption", "OutputColumnsOption", "ParamsOption", "PlacementsOption",
+           "ProgressOption", "RecordArgument", "ReportFolderOption", "RetuneSetOption",
+           "RetunedSetOption", "RunsArgument", "ScanHighOption", "ScanLowOption",
+           "ScanPointsOption", "SchedulerOption", "SeedOption", "SetOption", "SetOrFileArgument",
+           "SweepTableOption", "TitleOption", "TracesCsvOption", "TracesParquetOption",
+           "UnknownOption", "VersionOption", "WorkersOption", "ZetaOption", "check_sets",
+           "comma_names", "parse_sets", "show_version"]
 
 
 def check_sets(values: list[str] | None) -> list[str] | None:
@@ -70,6 +84,24 @@ def parse_sets(values: Sequence[str] | None) -> dict[str, str]:
     return out
 
 
+def show_version(value: bool) -> None:
+    """The ``--version`` callback: print the version and exit.
+
+    Parameters
+    ----------
+    value : bool
+        The flag was given.
+
+    Raises
+    ------
+    typer.Exit
+        When it was.
+    """
+    if value:
+        typer.echo(f"hydroservo {__version__}")
+        raise typer.Exit()
+
+
 def comma_names(text: str, flag: str) -> list[str]:
     """Names given as one comma-separated argument (``--free wH,zH``), blanks dropped.
 
@@ -100,6 +132,8 @@ def comma_names(text: str, flag: str) -> list[str]:
     return names
 
 
+VersionOption = Annotated[bool, typer.Option(
+    "--version", callback=show_version, is_eager=True, help="Show the version and exit.")]
 NameArgument = Annotated[str, typer.Argument(
     metavar="NAME", help="Experiment name (see 'hydroservo list').", show_default=False)]
 ParamsOption = Annotated[str | None, typer.Option(
@@ -113,3 +147,127 @@ SetOption = Annotated[list[str] | None, typer.Option(
          "--set duration_s=0.3. 'none' clears an optional limit.")]
 JsonOption = Annotated[bool, typer.Option(
     "--json", help="Print one JSON object on stdout instead of tables.")]
+
+# --------------------------------------------------------------------------- list, params
+
+ListNameArgument = Annotated[str | None, typer.Argument(
+    metavar="NAME", show_default=False,
+    help="Show this experiment's settings (name, default, unit, rule).")]
+SetOrFileArgument = Annotated[str, typer.Argument(
+    metavar="SET_OR_FILE", help="A built-in set (nominal, worn, worn-as-read) or a TOML file.")]
+
+# --------------------------------------------------------------------------- run
+
+FiguresOption = Annotated[Path | None, typer.Option(
+    "--plot", metavar="FILE.png|.svg|.pdf", show_default=False,
+    help="Save the experiment's figures. Several figures go to FILE-1.png, "
+         "FILE-2.png, ...")]
+TracesCsvOption = Annotated[Path | None, typer.Option(
+    "--csv", metavar="FILE.csv", show_default=False,
+    help="Write the traces as CSV (columns with units in their names, time t_s "
+         "first). Several traces go to FILE-TRACE.csv, one per trace.")]
+TracesParquetOption = Annotated[Path | None, typer.Option(
+    "--parquet", metavar="FILE.parquet", show_default=False,
+    help="Write the traces as Parquet; several go to FILE-TRACE.parquet.")]
+
+# --------------------------------------------------------------------------- identify
+
+RecordArgument = Annotated[Path, typer.Argument(
+    metavar="RECORD", show_default=False,
+    help="A trace (CSV or Parquet): t_s first, then columns with units in their names.")]
+InputColumnsOption = Annotated[str, typer.Option(
+    "--input", "-i", metavar="COLUMNS", show_default=False,
+    help="Input columns: a position command thc_rad (the gross loops closed with the "
+         "set's gains), a valve current i_mA (the open plant) and/or a force on the "
+         "sensor F_lb.")]
+OutputColumnsOption = Annotated[str, typer.Option(
+    "--output", "-y", metavar="COLUMNS", show_default=False,
+    help="Measured output columns, comma separated: th_rad,dP_psi,tach_rad_s...")]
+FreeParametersOption = Annotated[str, typer.Option(
+    "--free", metavar="NAMES",
+    help="Parameters to fit: any parameter, or the derived wH (moves C, holding zH), "
+         "zH (moves RL), KH (moves KS).")]
+FitBaseSetOption = Annotated[str, typer.Option(
+    "--params", "-p", metavar="SET|FILE",
+    help="The base set the fit starts from (built-in name or TOML file).")]
+BootstrapOption = Annotated[int, typer.Option(
+    "--bootstrap", min=0, max=10000,
+    help="Residual-bootstrap refits for percentile intervals (0: none).")]
+SeedOption = Annotated[int, typer.Option("--seed", min=0, help="Seed of the bootstrap.")]
+MaxIterationsOption = Annotated[int, typer.Option(
+    "--max-iterations", min=1, help="Most evaluations of the least-squares solver.")]
+FitFolderOption = Annotated[Path | None, typer.Option(
+    "--out", "-o", metavar="DIR", show_default=False,
+    help="Write DIR/identified.toml (a set --params reads) and DIR/fit.png, "
+         "DIR/fit.svg (measured against fitted, with residuals).")]
+
+# --------------------------------------------------------------------------- report, sweep
+
+ProgressOption = Annotated[bool, typer.Option(
+    "--progress/--no-progress", help="Show a progress bar on stderr.")]
+ReportFolderOption = Annotated[Path, typer.Option(
+    "--out", "-o", metavar="DIR", help="Directory of the report; writes DIR/index.html.")]
+OnlyOption = Annotated[list[str] | None, typer.Option(
+    "--only", metavar="NAME", show_default=False,
+    help="Run only this experiment (repeatable), in the order given.")]
+TitleOption = Annotated[str, typer.Option(help="Title of the page.")]
+GridOption = Annotated[list[str], typer.Option(
+    "--grid", metavar="KEY=SPEC",
+    help="A swept setting or parameter, SPEC start:stop:num or v1,v2,... (repeatable; "
+         "the cases are the Cartesian product, the last key fastest).")]
+WorkersOption = Annotated[int | None, typer.Option(
+    "--workers", min=1, help="Worker processes on this machine (a dask LocalCluster "
+                             "when > 1).")]
+SchedulerOption = Annotated[str | None, typer.Option(
+    "--scheduler", metavar="ADDRESS", help="A dask.distributed scheduler "
+                                           "(tcp://host:8786): run the chunks there.")]
+SweepTableOption = Annotated[Path | None, typer.Option(
+    "--out", metavar="FILE.parquet|.csv", help="Write the table of parameters and "
+                                               "metrics.")]
+ChunkSizeOption = Annotated[int | None, typer.Option(
+    "--chunk-size", min=1, help="Cases per chunk (default: about 4 chunks per "
+                                "worker).")]
+
+# --------------------------------------------------------------------------- calibrate
+
+RunsArgument = Annotated[Path | None, typer.Argument(
+    metavar="[RUNS.csv|RUNS.toml]", show_default=False,
+    help="The observed runs: columns run, rate_rad_s, FG, limit_cycle (yes/no), "
+         "optional count and parameters. Default: the calibration table A-E.")]
+CalibrationBaseOption = Annotated[str, typer.Option(
+    "--params", "-p", metavar="SET|FILE",
+    help="The set with every parameter but the free one.")]
+UnknownOption = Annotated[str, typer.Option(
+    "--free", metavar="NAME",
+    help="The unknown: zH, or an interface scale (lb_per_count, rad_per_count) or any "
+         "number of the set.")]
+ScanLowOption = Annotated[float | None, typer.Option(
+    "--low", help="Bottom of the scan (default zH 1.0, else half the set's value).",
+    show_default=False)]
+ScanHighOption = Annotated[float | None, typer.Option(
+    "--high", help="Top of the scan (default zH 2.5, else twice the set's value).",
+    show_default=False)]
+ScanPointsOption = Annotated[int, typer.Option("--points", help="Values in the scan.")]
+PlacementsOption = Annotated[int, typer.Option(
+    "--placements", help="Barrier placements per run within one D/A step.")]
+LikelihoodPlotOption = Annotated[Path | None, typer.Option(
+    "--plot", metavar="FILE.png|.svg|.pdf", show_default=False,
+    help="Save the likelihood curve.")]
+CalibratedSetOption = Annotated[Path | None, typer.Option(
+    "--out", metavar="FILE.toml", show_default=False,
+    help="Write the calibrated set (the estimate) as a TOML file --params reads.")]
+
+# --------------------------------------------------------------------------- retune, docs
+
+RetuneSetOption = Annotated[str, typer.Option(
+    "--params", "-p", metavar="SET|FILE",
+    help="The identified or calibrated set to re-tune.")]
+ZetaOption = Annotated[float, typer.Option(
+    "--zeta", help="Dominant damping the PG rule aims at.")]
+MarginOption = Annotated[float, typer.Option(
+    "--margin-db", help="Gain margin the FG rule keeps, dB.")]
+RetunedSetOption = Annotated[Path | None, typer.Option(
+    "--out", metavar="FILE.toml", show_default=False,
+    help="Write the re-tuned set as a TOML file --params reads.")]
+ApiFolderOption = Annotated[Path, typer.Option(
+    "--out", help="Folder for the API reference (created if missing).")]

@@ -10,7 +10,7 @@ print with it and start at once (``docs/cli.md``, "Start-up").
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 
 import typer
@@ -19,10 +19,11 @@ from rich.table import Table
 from rich.text import Text
 
 from .errors import HydroservoError
+from .progress import progress_bar
 
 __all__ = ["console", "err_console", "experiments_table", "fail", "fit_columns",
-           "format_parameter_value", "parameter_table", "print_experiment", "settings_table",
-           "user_errors", "wrap_phrases", "wrote"]
+           "format_parameter_value", "parameter_summary", "parameter_table", "print_experiment",
+           "run_steps", "settings_table", "user_errors", "wrap_phrases", "wrote"]
 
 
 def console() -> Console:
@@ -84,6 +85,25 @@ def wrote(path: Path | str) -> None:
     path : Path or str
     """
     typer.echo(f"wrote {path}", err=True)
+
+
+def run_steps(steps: Sequence[tuple[str, Callable[[], object]]], description: str) -> None:
+    """Run labelled steps one after the other under the progress bar, each one's label
+    shown while it runs.
+
+    Parameters
+    ----------
+    steps : sequence of (str, callable)
+        Label and the call that does the step.
+    description : str
+        The bar's label before the first step.
+    """
+    with progress_bar("step") as bar:
+        task = bar.add_task(description, total=len(steps))
+        for label, call in steps:
+            bar.update(task, description=label)
+            call()
+            bar.advance(task)
 
 
 # --------------------------------------------------------------------------- quick tables
@@ -179,6 +199,32 @@ def format_parameter_value(value: object) -> str:
     if isinstance(value, float):
         return f"{value:.6g}"
     return str(value)
+
+
+def parameter_summary(name: str, values: Mapping[str, object],
+                      rows: Sequence[Mapping[str, object]],
+                      derived: Mapping[str, tuple[str, str]]) -> dict[str, object]:
+    """A parameter set as ``hydroservo params --json`` prints it.
+
+    Parameters
+    ----------
+    name, values, rows, derived
+        As :func:`parameter_table`.
+
+    Returns
+    -------
+    dict
+        ``name``; ``parameters`` (``values``); ``units`` and ``descriptions`` of every
+        value but the name ("" where a value has none).
+    """
+    units = {r["name"]: r["unit"] for r in rows}
+    units |= {k: u for k, (u, _) in derived.items()}
+    docs = {r["name"]: r["doc"] for r in rows}
+    docs |= {k: d for k, (_, d) in derived.items()}
+    return {"name": name,
+            "parameters": values,
+            "units": {k: units.get(k, "") for k in values if k != "name"},
+            "descriptions": {k: docs.get(k, "") for k in values if k != "name"}}
 
 
 def parameter_table(name: str, values: Mapping[str, object],
