@@ -17,72 +17,6 @@ from hydroservo.computer.scaling import rate_per_comrat, shift_for_fg
 from hydroservo.errors import ParameterError, SettingError
 from hydroservo.experiments import get, run_experiment, scalar_metrics
 
-# --------------------------------------------------------------------------- grids
-
-
-def test_grid_is_the_product_last_key_fastest():
-    cases = sweep.grid({"a": (0.0, 1.0, 3), "b": [10, 20]})
-    assert cases == [{"a": 0.0, "b": 10}, {"a": 0.0, "b": 20}, {"a": 0.5, "b": 10},
-                     {"a": 0.5, "b": 20}, {"a": 1.0, "b": 10}, {"a": 1.0, "b": 20}]
-
-
-def test_grid_keeps_integers_integral():
-    assert sweep.grid({"n": (3, 7, 3)}) == [{"n": 3}, {"n": 5}, {"n": 7}]
-    assert all(isinstance(c["n"], int) for c in sweep.grid({"n": (3, 7, 3)}))
-    # integer ends but fractional steps: floats
-    assert sweep.grid({"n": (0, 1, 3)}) == [{"n": 0.0}, {"n": 0.5}, {"n": 1.0}]
-    assert sweep.grid({"x": np.array([1.5, 2.5])}) == [{"x": 1.5}, {"x": 2.5}]
-
-
-@pytest.mark.parametrize("spec, message", [
-    ({"a": (0, 1)}, "'a'.*start, stop, num"),
-    ({"a": (0, 1, 0)}, "'a'.*num = 0"),
-    ({"a": (0, 1, 2.5)}, "'a'.*num = 2.5"),
-    ({"a": (0, float("nan"), 3)}, "'a'.*stop"),
-    ({"a": []}, "'a'.*empty"),
-    ({"a": "0:1:3"}, "'a'"),
-])
-def test_grid_errors_name_the_key(spec, message):
-    with pytest.raises(SettingError, match=message):
-        sweep.grid(spec)
-
-
-def test_parse_grid_arg_forms():
-    assert sweep.parse_grid_arg("FG=0.001:0.003:3") == ("FG", (0.001, 0.003, 3))
-    assert sweep.parse_grid_arg(" BIAS = -3 : -102 : 100 ") == ("BIAS", (-3, -102, 100))
-    assert sweep.parse_grid_arg("adc_bits=10,12") == ("adc_bits", [10, 12])
-    assert sweep.parse_grid_arg("duration_s=200 ms,0.3") == ("duration_s", ["200 ms", 0.3])
-    assert sweep.parse_grid_arg("zH=1e0:2e0:2") == ("zH", (1.0, 2.0, 2))
-    spec = sweep.parse_grid_args(["a=0:1:2", "b=5"])
-    assert sweep.grid(spec) == [{"a": 0, "b": 5}, {"a": 1, "b": 5}]
-
-
-@pytest.mark.parametrize("arg, message", [
-    ("FG", "expected key=start:stop:num"),
-    ("=0:1:2", "key before '='"),
-    ("my key=0:1:2", "key before '='"),
-    ("FG=", "no values"),
-    ("FG=0:1", "three fields, got 2"),
-    ("FG=0:1:2:3", "three fields, got 4"),
-    ("FG=a:1:2", "start 'a' is not a number"),
-    ("FG=0:b:2", "stop 'b' is not a number"),
-    ("FG=0:1:x", "num 'x' is not a number"),
-    ("FG=0:1:2.5", "num = '2.5' must be a whole number"),
-    ("FG=0:1:0", "num = '0' must be a whole number >= 1"),
-    ("FG=0:inf:3", "must be finite"),
-    ("FG=1,,2", "empty value"),
-])
-def test_parse_grid_arg_errors_name_the_argument(arg, message):
-    with pytest.raises(SettingError, match=message) as info:
-        sweep.parse_grid_arg(arg)
-    assert f"--grid {arg!r}" in str(info.value)
-
-
-def test_a_key_swept_twice_is_refused():
-    with pytest.raises(SettingError, match="'FG' is already swept"):
-        sweep.parse_grid_args(["FG=0:1:2", "FG=3,4"])
-
-
 # --------------------------------------------------------------------------- running
 
 
@@ -185,7 +119,7 @@ def _square_top(chunk):  # defined at module level: dask pickles it by reference
 
 
 def test_bad_scheduler_address_is_a_setting_error(monkeypatch):
-    monkeypatch.setattr(sweep, "CONNECT_TIMEOUT", "1s")
+    monkeypatch.setattr(sweep.cluster, "CONNECT_TIMEOUT", "1s")
     with pytest.raises(SettingError, match="--scheduler"):
         sweep.run_sweep(_square, [{"x": 1}], scheduler="tcp://127.0.0.1:1", progress=False)
 
@@ -267,7 +201,7 @@ def test_collision_sweep_checks_every_case_before_running(monkeypatch):
     def never(*args, **kwargs):
         raise AssertionError("a case ran before every case was checked")
 
-    monkeypatch.setattr(sweep, "run_sweep", never)
+    monkeypatch.setattr(sweep.command, "run_sweep", never)
     with pytest.raises(SettingError, match="unknown key 'tail_s'"):
         sweep.sweep_command("rig-collision", ["tail_s=-1,0.1"], progress=False)
     with pytest.raises(SettingError, match="setting 'barrier_rad'"):
@@ -319,7 +253,7 @@ def test_a_worker_task_runs_numba_on_the_threads_its_environment_gives(monkeypat
     monkeypatch.setenv("NUMBA_NUM_THREADS", "1")
     got = []  # set_num_threads holds for the calling thread: a thread of its own
     thread = threading.Thread(target=lambda: got.extend(
-        sweep._chunk_on_worker(_numba_threads, sweep._Cases([{}, {}]))))
+        sweep.cluster._chunk_on_worker(_numba_threads, sweep.cluster._Cases([{}, {}]))))
     thread.start()
     thread.join()
     assert got == [{"threads": 1}, {"threads": 1}]

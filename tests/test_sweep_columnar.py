@@ -244,7 +244,7 @@ def test_columns_type_python_values_as_pandas_does():
     where they are not (ints beyond int64 among them)."""
     for values in ([1, 2], [1, 2.5], [True, False], [0.5, math.nan], [2**63 + 5, 1],
                    [2**70, 1.5], [-2**63 - 1, 0.5], ["a", math.nan], [True, 1.0], [None, 2]):
-        got, want = sweep._inferred(values), pd.Series(values).to_numpy()
+        got, want = sweep.columns._inferred(values), pd.Series(values).to_numpy()
         assert got.dtype == want.dtype, values
         assert pd.Series(got).equals(pd.Series(want)), values
 
