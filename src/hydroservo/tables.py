@@ -15,9 +15,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .design.strategies import STRATEGY_LABELS
 from .experiments.registry import ExperimentResult
 from .files import to_jsonable
+from .model.strategy_loops import STRATEGY_LABELS
 
 __all__ = ["Table", "result_tables", "format_number", "format_cell", "split_unit",
            "PIVOTS", "INDEX", "RECORDS", "Records"]

@@ -13,10 +13,13 @@ from hydroservo.analysis import rootlocus as rl
 from hydroservo.analysis.statics import droop_rad_per_lb
 from hydroservo.catalog import NOMINAL, load_parameters
 from hydroservo.design import strategies as st
+from hydroservo.design import strategy_evaluation as ev
+from hydroservo.design import tach_quality as tq
 from hydroservo.errors import DesignError, SettingError
 from hydroservo.experiments import get, run_experiment
 from hydroservo.experiments.settings import number_list
 from hydroservo.model import loops
+from hydroservo.model import strategy_loops as sl
 from hydroservo.model.control_laws import rate_feedback
 from hydroservo.plots import gross as plots
 
@@ -44,7 +47,7 @@ def _th_thc(sys, f_hz=F_HZ):
 
 def test_gross_strategies_returns_finite_metrics_for_every_strategy(strategies):
     m = strategies.metrics
-    for key in st.STRATEGIES:
+    for key in sl.STRATEGIES:
         for name in ("TG", "PG", "PF", "dominant_zeta", "bandwidth_hz", "phase90_hz",
                      "overshoot_pct", "rise_time_s", "settling_time_s", "droop_rad_per_lb"):
             value = m[f"{name}_{key}"]
@@ -85,12 +88,12 @@ def test_PG_gives_damping_075_where_reachable_else_the_largest_stability_degree(
 
 def test_PF_puts_the_hydraulic_poles_of_the_pressure_loop_at_their_breakaway(designs):
     d = designs["pressure"]
-    poles = rl.closed_loop_poles(st.pressure_loop_open(NOMINAL, d.TG), d.PF)
+    poles = rl.closed_loop_poles(sl.pressure_loop_open(NOMINAL, d.TG), d.PF)
     assert d.PF > 0 and rl.is_double_root(poles)
 
 
 def test_tach_only_rate_feedback_slows_the_hydraulic_pair_so_its_own_rule_gives_zero():
-    L = st.tach_rate_loop_open(NOMINAL)
+    L = sl.tach_rate_loop_open(NOMINAL)
     assert len(rl.breakaway_points(L)) == 0
     choice = st.hydraulic_branch_gain("TG", L, NOMINAL)
     assert choice.value == 0.0
@@ -101,7 +104,7 @@ def test_tach_only_rate_feedback_slows_the_hydraulic_pair_so_its_own_rule_gives_
 
 
 def test_each_PG_rule_designs_on_the_loop_the_engine_runs(designs):
-    for key in st.STRATEGIES:
+    for key in sl.STRATEGIES:
         s = designs[key]
         q = s.engine_params
         assert (q.TG, q.PG, q.PF, q.FG1) == (s.TG if s.rate != "none" else 0.0, s.PG, s.PF, 0.0)
@@ -126,7 +129,7 @@ def test_the_tach_only_rate_path_is_the_tach_lag_alone(designs):
 
 def test_engine_step_matches_python_control_on_every_strategy(designs):
     for s in designs.values():
-        step = st.strategy_step(s, 1.047, 0.5, 1e-3)
+        step = ev.strategy_step(s, 1.047, 0.5, 1e-3)
         t = step["t_s"]
         assert list(s.closed_loop.input_labels) == ["thc", "thB", "F_load"]
         ref = ct.forced_response(s.closed_loop, t,
@@ -149,7 +152,7 @@ def test_comparison_metrics_follow_from_the_strategy_metrics(strategies):
     ratio = m["bandwidth_hz_leadlag"] / m["bandwidth_hz_pressure"]
     settle = m["settling_time_s_leadlag"] / m["settling_time_s_pressure"]
     assert m["leadlag_over_pressure_bandwidth"] == pytest.approx(ratio)
-    assert m["leadlag_vs_pressure"] == st.compare(ratio, settle, st.AS_WELL_TOL)
+    assert m["leadlag_vs_pressure"] == ev.compare(ratio, settle, ev.AS_WELL_TOL)
     assert m["bandwidth_hz_pressure_max_bandwidth"] >= m["bandwidth_hz_pressure"]
 
 
@@ -174,15 +177,15 @@ def test_wD_rule_is_the_edge_of_the_breakaway(tach):
 
 
 def test_bandwidth_rises_with_wD_up_to_the_rule_at_the_rigs_tach():
-    limit = st.wD_limit(NOMINAL)
-    bws = [st.tach_design(NOMINAL, NOMINAL.wF, wD_fraction=f)["bandwidth_hz"]
+    limit = tq.wD_limit(NOMINAL)
+    bws = [tq.tach_design(NOMINAL, NOMINAL.wF, wD_fraction=f)["bandwidth_hz"]
            for f in (0.2, 0.5, NOMINAL.wD / limit, 0.9, 1.0)]
     assert np.all(np.diff(bws) > 0)
 
 
 def test_wD_fraction_of_the_rigs_margin_reproduces_the_rigs_design():
-    limit = st.wD_limit(NOMINAL)
-    row = st.tach_design(NOMINAL, NOMINAL.wF, wD_fraction=NOMINAL.wD / limit)
+    limit = tq.wD_limit(NOMINAL)
+    row = tq.tach_design(NOMINAL, NOMINAL.wF, wD_fraction=NOMINAL.wD / limit)
     g = design.gross_design(NOMINAL)
     assert row["TG"] == pytest.approx(g.TG.value, rel=1e-6)
     assert row["PG"] == pytest.approx(g.PG.value, rel=1e-6)
@@ -197,11 +200,11 @@ def test_wF_for_10hz_gives_10hz_and_is_nan_when_the_sweep_falls_short(tach):
     assert min(swept) <= wF <= max(swept)
     # The bandwidth there, by the experiment's own re-design at that wF, is the goal.
     settings = tach.settings
-    bw = st.tach_design(NOMINAL, wF, settings["zeta"], settings["wD_fraction"])["bandwidth_hz"]
-    assert bw == pytest.approx(st.POPEYE_BANDWIDTH_HZ, abs=1e-3)
+    bw = tq.tach_design(NOMINAL, wF, settings["zeta"], settings["wD_fraction"])["bandwidth_hz"]
+    assert bw == pytest.approx(tq.POPEYE_BANDWIDTH_HZ, abs=1e-3)
     # ... and the swept values that bracket it straddle the goal.
     k = int(np.searchsorted(swept, wF))
-    assert m["bandwidth_hz"][k - 1] < st.POPEYE_BANDWIDTH_HZ <= m["bandwidth_hz"][k]
+    assert m["bandwidth_hz"][k - 1] < tq.POPEYE_BANDWIDTH_HZ <= m["bandwidth_hz"][k]
     short = run_experiment("tach-quality", overrides={"wF_values_rad_s": "490,1000"})
     assert math.isnan(short.metrics["wF_for_10hz_rad_s"])
 
@@ -212,9 +215,9 @@ def test_a_bad_wF_list_is_refused_with_the_setting_named():
 
 
 def test_module_docstring_examples_hold():
-    # The examples of the strategies' module (compare) and of the pole helpers it uses.
+    # The examples of the strategies' evaluation (compare) and of the pole helpers it uses.
     attempted = 0
-    for module in (st, pl):
+    for module in (ev, pl):
         result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
         assert result.failed == 0, module.__name__
         attempted += result.attempted
@@ -232,7 +235,7 @@ def test_with_overdamped_hydraulics_pressure_feedback_only_slows_them_and_PF_is_
     worn = run_experiment("gross-strategies", "worn", {"TG": tg})
     m = worn.metrics
     assert m["TG_leadlag"] == m["TG_pressure"] == tg
-    L = st.pressure_loop_open(worn_set, tg)
+    L = sl.pressure_loop_open(worn_set, tg)
     assert len(rl.breakaway_points(L)) == 0
     data = rl.root_locus_data(L, gains=np.linspace(0.0, 1e-3, 50))
     slower = np.min(-data.loci[:, st.hydraulic_branches(data, worn_set)].real, axis=1)

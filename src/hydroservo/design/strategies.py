@@ -1,9 +1,10 @@
-"""The thesis's gross-motion strategies as parameter sets of the one servo, and their rules.
+"""The thesis's gross-motion strategies designed: each strategy's gains by a rule computed
+from the model (:func:`design_strategies`), and the rules' pieces (the hydraulic branches'
+gain, the PG rule where the damping target is out of reach, the bandwidth-best PF).
 
-Pure position feedback, position + rate (tach), position + rate through the lead/lag (the
-rig), position + rate + load-pressure feedback; what ``gross-strategies`` measures of them
-(:func:`evaluate_strategy`, :func:`leadlag_vs_pressure`); and the tachometer-quality design
-and its sweep (:func:`tach_design`, :func:`tach_sweep`).
+The strategies' loops are :mod:`hydroservo.model.strategy_loops`; what ``gross-strategies``
+measures of them, :mod:`hydroservo.design.strategy_evaluation`; the tachometer-quality
+design and its sweep, :mod:`hydroservo.design.tach_quality`.
 """
 
 from __future__ import annotations
@@ -18,229 +19,34 @@ import numpy as np
 # package alone costs nothing here (docs/sweeps.md).
 import scipy
 
-from ..analysis import poles as pl
 from ..analysis import rootlocus as rl
 from ..analysis.poles import hydraulic_poles, min_damping, stability_degree
-from ..analysis.response import position_response, step_metrics
+from ..analysis.response import position_response
 from ..analysis.statics import droop_rad_per_lb
 from ..errors import UnstableDesignError
 from ..lazy import lazy_import
 from ..model import loops
-from ..model.control_laws import position_controller, rate_feedback
-from ..model.plant import actuator, servovalve
+from ..model.strategy_loops import (
+    STRATEGY_RATE,
+    pressure_loop_open,
+    strategy_loop,
+    strategy_params,
+    strategy_position_loop_open,
+    tach_rate_loop_open,
+)
 from ..params import ParameterSet
-from ..sim import scenarios
-from ..sim.simulate import simulate
 from . import rules
+
+__all__ = ["STRATEGY_F_HZ", "StrategyDesign", "TachOwnRule", "design_strategies",
+           "hydraulic_branch_gain", "hydraulic_branches", "hydraulic_pole_at",
+           "pressure_gain_for_bandwidth", "strategy_position_gain", "tach_own_rule"]
 
 # python-control runs only inside functions: imported when first used (a sweep
 # reads its loops from the matrix cache and never needs it; docs/sweeps.md).
 ct = lazy_import("control")
 
-#: Frequencies of the strategies' and the tachometer study's responses, Hz.
+#: Frequencies of the strategies' responses, Hz.
 STRATEGY_F_HZ = np.logspace(-1, np.log10(50.0), 500)
-TACH_F_HZ = np.logspace(-1, 2, 600)
-
-#: The strategies of ``gross-strategies``, in the thesis's order, and their labels.
-STRATEGIES = ("position", "rate", "leadlag", "pressure")
-STRATEGY_LABELS = {
-    "position": "(a) position only",
-    "rate": "(b) position + rate (tach lag only)",
-    "leadlag": "(c) position + rate through the lead/lag (rig)",
-    "pressure": "(d) position + rate + load pressure",
-}
-#: The rate feedback path of each strategy (the ``rate`` argument of :func:`strategy_params`).
-STRATEGY_RATE = {"position": "none", "rate": "tach", "leadlag": "leadlag", "pressure": "tach"}
-POPEYE_BANDWIDTH_HZ = 10.0
-"""The POPEYE arm's fine-motion bandwidth goal, Hz: the target ``tach-quality`` reports.
-
-A performance goal from the specification, not a property of the rig, so it is not in the
-parameter set: the POPEYE arm's "Performance goals: fine-motion bandwidth 10 Hz" (thesis
-Table 2-1; spec ``parameters.md``, section "POPEYE arm"), which the thesis's tachometer
-comparison points the better tach at ("the bandwidth rise toward the 10 Hz POPEYE goal",
-spec ``experiments.md``, "Comparisons the thesis draws").
-"""
-
-#: Relative tolerance within which two designs "perform about as well" (default setting).
-AS_WELL_TOL = 0.2
-
-
-def _tach_only_params(p: ParameterSet, TG: float) -> ParameterSet:
-    """The rig's rate path set to the tachometer lag alone: iv = TG wF/(s + wF) th'.
-
-    The rig's rate path (:func:`hydroservo.model.control_laws.rate_feedback`) is
-    wF/(s+wF) (wG/wD)(s+wD)/(s+wG). With wD = wF its zero cancels the first lag exactly
-    (the ``iL`` term of ``iv'`` has the factor 1 - wF/wD = 0, so ``iL`` is a decoupled
-    mode, unobservable in ``iv``), and the path is wG/(s+wG): setting wG to the tach's wF
-    gives TG wF/(s+wF), the tach lag alone. The decoupled lag is put at wF/2 (< wG, as the
-    parameter rules require); it is a closed-loop pole at -wF/2 at every gain and affects
-    no signal.
-
-    This is the only realisation of the tach-only path: the design loops and the engine
-    both use it (through :func:`strategy_params`).
-
-    Parameters
-    ----------
-    p : ParameterSet
-        Its ``wF`` is the tach lag, rad/s.
-    TG : float
-        Rate gain, mA s/rad.
-
-    Returns
-    -------
-    ParameterSet
-    """
-    return p.replace(wF=0.5 * p.wF, wD=0.5 * p.wF, wG=p.wF, TG=TG)
-
-
-def strategy_params(p: ParameterSet, rate: str, TG: float, PG: float = 0.0, PF: float = 0.0
-                    ) -> ParameterSet:
-    """The parameter set whose analog servo is a gross-motion strategy.
-
-    The FG1 force path is left out (``FG1 = 0``: gross motion, thesis Figure 3-4); the
-    valve current is i = PG (thc - th) - iv - PF dP
-    (:func:`hydroservo.model.control_laws.position_controller`).
-
-    Parameters
-    ----------
-    p : ParameterSet
-        The rig's set (plant, tach lag ``wF``, lead/lag ``wD``, ``wG``).
-    rate : {"none", "tach", "leadlag"}
-        No rate feedback (TG = 0), the tach lag alone (:func:`_tach_only_params`), or the
-        rig's tach lag and lead/lag.
-    TG, PG, PF : float
-        Rate (mA s/rad), position (mA/rad) and load-pressure (mA/psi) gains. ``TG`` is
-        ignored with ``rate="none"``.
-
-    Returns
-    -------
-    ParameterSet
-        Its :func:`hydroservo.model.loops.servo_loop` is the strategy's closed loop, its
-        :func:`hydroservo.model.loops.position_loop_open` (at PG = 1) the loop of the PG rule, and
-        the engine runs it.
-    """
-    base = p.replace(PG=PG, PF=PF, FG1=0.0)
-    if rate == "none":
-        return base.replace(TG=0.0)
-    if rate == "tach":
-        return _tach_only_params(base, TG)
-    if rate == "leadlag":
-        return base.replace(TG=TG)
-    raise ValueError(f"rate must be 'none', 'tach' or 'leadlag', not {rate!r}")
-
-
-def strategy_loop(p: ParameterSet, rate: str, TG: float, PG: float, PF: float = 0.0
-                  ) -> ct.StateSpace:
-    """Closed gross-motion loop of a strategy in free space: the servo of its set.
-
-    :func:`hydroservo.model.loops.servo_loop` of :func:`strategy_params` (free space: the sensor
-    reads ``F_load``, a load on it).
-
-    Parameters
-    ----------
-    p : ParameterSet
-        The rig's set.
-    rate : {"none", "tach", "leadlag"}
-        The strategy's rate feedback path (:func:`strategy_params`).
-    TG, PG, PF : float
-        Rate (mA s/rad), position (mA/rad) and load-pressure (mA/psi) gains.
-
-    Returns
-    -------
-    control.StateSpace
-        Inputs ``thc`` (rad), ``thB`` (rad, no effect in free space), ``F_load`` (lbf);
-        outputs ``th, th_dot, dP, F, i, xs, iv``.
-    """
-    return loops.servo_loop(strategy_params(p, rate, TG, PG, PF))
-
-
-def tach_rate_loop_open(p: ParameterSet) -> ct.StateSpace:
-    """Open rate loop through the tach lag alone, TG = 1 (strategy (b)), no pressure feedback.
-
-    :func:`hydroservo.model.loops.rate_loop_open` of the tach-only set: hydraulics, servovalve,
-    tach lag (the decoupled lag of :func:`_tach_only_params` removed: order 5, no zero).
-
-    Parameters
-    ----------
-    p : ParameterSet
-        The rig's set; its ``wF`` is the tach lag.
-
-    Returns
-    -------
-    control.StateSpace
-        The open loop th' -> iv at TG = 1.
-    """
-    return _without_unseen_lag(loops.rate_loop_open(strategy_params(p, "tach", 1.0)))
-
-
-def pressure_loop_open(p: ParameterSet, TG: float) -> ct.StateSpace:
-    """Open load-pressure loop u -> dP, PF = 1, with the tach rate loop closed at TG.
-
-    i = u - iv (:func:`hydroservo.model.control_laws.position_controller` with PG = PF = FG1 = 0
-    and ``u`` as its open-loop input); negative feedback u = -PF dP closes strategy (d)'s
-    pressure loop. The hydraulics give dP/xs a zero at the origin (a held pressure needs
-    no motion).
-
-    Parameters
-    ----------
-    p : ParameterSet
-        The rig's set.
-    TG : float
-        Rate gain through the tach lag, mA s/rad.
-
-    Returns
-    -------
-    control.StateSpace
-        The open loop u -> dP (PF = 1).
-    """
-    q = strategy_params(p, "tach", TG)
-    blocks = [actuator(q), servovalve(q), rate_feedback(q),
-              position_controller(q, PG=0.0, FG1=0.0, PF=0.0, extra="u")]
-    return _without_unseen_lag(loops.connect(blocks, ["u"], ["dP"], "pressure_loop_open",
-                                              ignore=["T_ext", "thc", "F"], drop=("th",)))
-
-
-def strategy_position_loop_open(p: ParameterSet, rate: str, TG: float, PF: float = 0.0
-                                ) -> ct.StateSpace:
-    """Open position loop e -> th (PG = 1) with the strategy's inner loops closed.
-
-    :func:`hydroservo.model.loops.position_loop_open` of :func:`strategy_params` (rate loop at
-    TG, load-pressure feedback PF), without the lag state no signal sees.
-
-    Parameters
-    ----------
-    p : ParameterSet
-        The rig's set.
-    rate : {"none", "tach", "leadlag"}
-        The strategy's rate feedback path (:func:`strategy_params`).
-    TG, PF : float
-        Rate (mA s/rad) and load-pressure (mA/psi) gains.
-
-    Returns
-    -------
-    control.StateSpace
-        The open loop e -> th at PG = 1.
-    """
-    return _without_unseen_lag(loops.position_loop_open(strategy_params(p, rate, TG, PF=PF)))
-
-
-def _without_unseen_lag(sys: ct.StateSpace) -> ct.StateSpace:
-    """The open loop without the tach-lag state ``iL`` where no other signal depends on it.
-
-    In the tach-only set (:func:`_tach_only_params`) and with TG = 0, ``iL`` is a decoupled
-    mode: a pole of the open loop cancelled exactly by a zero, and a closed-loop pole at
-    ``-wF`` of the set at every gain. Left in, the cancelled pair is not cancelled in the
-    polynomials of a root locus, and the breakaway condition finds a meeting point there
-    that no branch reaches. The servo the engine runs keeps the state (it changes no
-    signal).
-    """
-    k = list(sys.state_labels).index("iL")
-    A, C = np.asarray(sys.A), np.asarray(sys.C)
-    others = [j for j in range(A.shape[0]) if j != k]
-    if np.any(A[others, k] != 0) or np.any(C[:, k] != 0):
-        return sys
-    return loops.drop_states(sys, [sys], sys.input_labels, sys.output_labels, sys.name,
-                        drop=("iL",))
 
 
 def hydraulic_branch_gain(name: str, L, p: ParameterSet) -> rules.GainChoice:
@@ -382,7 +188,7 @@ class StrategyDesign:
     Attributes
     ----------
     key : str
-        One of :data:`STRATEGIES`.
+        One of :data:`hydroservo.model.strategy_loops.STRATEGIES`.
     rate : {"none", "tach", "leadlag"}
         Its rate feedback path.
     TG, PG, PF : float
@@ -458,7 +264,7 @@ def design_strategies(p: ParameterSet, zeta: float = rules.PG_TARGET_ZETA,
     Returns
     -------
     dict of str to StrategyDesign
-        Keyed by :data:`STRATEGIES`.
+        Keyed by :data:`hydroservo.model.strategy_loops.STRATEGIES`.
     """
     rig = rules.gross_design(p.replace(PF=0.0), zeta) if rig is None else rig
     tg = rig.TG.value
@@ -482,43 +288,6 @@ def design_strategies(p: ParameterSet, zeta: float = rules.PG_TARGET_ZETA,
         pf_value, pf_rule = float(PF), "given"
     add("pressure", tg, pf_value, {"TG": "the rig's TG (c), lead/lag removed", "PF": pf_rule})
     return out
-
-
-def compare(bandwidth_ratio: float, settling_ratio: float, tol: float = AS_WELL_TOL) -> str:
-    """Verdict on design X against design Y from X/Y bandwidth and settling-time ratios.
-
-    Parameters
-    ----------
-    bandwidth_ratio : float
-        Bandwidth of X over that of Y (more is better).
-    settling_ratio : float
-        Settling time of X over that of Y (less is better); pass 1 to judge by bandwidth.
-    tol : float
-        Relative tolerance of "about as well".
-
-    Returns
-    -------
-    str
-        ``"about as well"`` when both ratios are within ``tol`` of 1; ``"better"`` when
-        neither is worse by more than ``tol`` and one is better by more; ``"worse"`` when
-        neither is better by more than ``tol`` and one is worse by more; ``"mixed"`` when
-        one is better and the other worse by more than ``tol``; ``"undetermined"`` when a
-        ratio is NaN (a response that did not settle within the record).
-
-    Examples
-    --------
-    >>> compare(1.1, 0.95), compare(1.3, 1.0), compare(0.7, 1.1), compare(1.3, 1.5)
-    ('about as well', 'better', 'worse', 'mixed')
-    >>> compare(1.0, float("nan"))
-    'undetermined'
-    """
-    if not (math.isfinite(bandwidth_ratio) and math.isfinite(settling_ratio)):
-        return "undetermined"
-    better = bandwidth_ratio > 1 + tol or settling_ratio < 1 - tol
-    worse = bandwidth_ratio < 1 - tol or settling_ratio > 1 + tol
-    if better and worse:
-        return "mixed"
-    return "better" if better else "worse" if worse else "about as well"
 
 
 def pressure_gain_for_bandwidth(p: ParameterSet, TG: float,
@@ -602,128 +371,6 @@ def hydraulic_pole_at(L, p: ParameterSet, gain: float) -> complex:
     return complex(ends[np.argmax(ends.real)])  # the slower one (upper one of a pair)
 
 
-def strategy_step(s: StrategyDesign, amplitude_rad: float, t_end: float, dt: float
-                  ) -> dict[str, np.ndarray]:
-    """Linear step of the position command for a strategy (free space, no limits).
-
-    :func:`hydroservo.sim.scenarios.step` of the strategy's parameter set
-    (``s.engine_params``), simulated by exact transitions with the barrier out of reach.
-    The engine's stability check is skipped (``allow_unstable=True``): it also checks the
-    contact mode, which is unstable for (a) and never entered here; free-space stability
-    is checked first.
-
-    Parameters
-    ----------
-    s : StrategyDesign
-    amplitude_rad : float
-        Command step, rad.
-    t_end, dt : float
-        Duration and output step, s.
-
-    Returns
-    -------
-    dict of str to np.ndarray
-        ``t_s``, ``th_rad``, ``dP_psi``, ``i_mA``.
-
-    Raises
-    ------
-    UnstableDesignError
-        If the strategy's closed loop is unstable in free space.
-    """
-    if min_damping(s.poles) <= 0:
-        raise UnstableDesignError(f"strategy {s.key} is unstable in free space at TG = "
-                                  f"{s.TG:.4g}, PG = {s.PG:.4g}, PF = {s.PF:.4g}")
-    sim = simulate(scenarios.step(s.engine_params, amplitude_rad, t_end, dt,
-                                  allow_unstable=True))
-    return {"t_s": sim.t, "th_rad": sim.state("th"), "dP_psi": sim.state("dP"),
-            "i_mA": sim.output("i")}
-
-
-@dataclass(frozen=True)
-class StrategyResponse:
-    """What ``gross-strategies`` measures of one strategy (:func:`evaluate_strategy`).
-
-    Attributes
-    ----------
-    step : dict of str to np.ndarray
-        The step of :func:`strategy_step`: ``t_s``, ``th_rad``, ``dP_psi``, ``i_mA``.
-    step_metrics : dict
-        :func:`hydroservo.analysis.response.step_metrics` of ``th_rad`` against the step.
-    f_hz, mag, phase_rad : np.ndarray
-        Closed-loop ``th/thc``: frequencies (Hz), amplitude ratio, unwrapped phase (rad).
-    frequency_metrics : dict
-        :func:`hydroservo.analysis.response.frequency_metrics` of it (NaN where absent).
-    dominant_pole : complex
-        The least damped of the slowest closed-loop poles
-        (:func:`hydroservo.analysis.poles.slowest_poles`), rad/s.
-    dominant_zeta, dominant_wn_rad_s : float
-        Its damping ratio and natural frequency (rad/s).
-    stability_degree_rad_s : float
-        :func:`hydroservo.analysis.poles.stability_degree` of the closed-loop poles.
-    peak_pressure_psi, peak_current_mA : float
-        Largest ``|dP|`` and ``|i|`` of the step.
-    droop_rad_per_lb : float
-        :func:`hydroservo.analysis.statics.droop_rad_per_lb` of the closed loop.
-    """
-
-    step: dict
-    step_metrics: dict
-    f_hz: np.ndarray
-    mag: np.ndarray
-    phase_rad: np.ndarray
-    frequency_metrics: dict
-    dominant_pole: complex
-    dominant_zeta: float
-    dominant_wn_rad_s: float
-    stability_degree_rad_s: float
-    peak_pressure_psi: float
-    peak_current_mA: float
-    droop_rad_per_lb: float
-
-    @property
-    def mag_db(self) -> np.ndarray:
-        """Amplitude ratio, dB."""
-        return 20 * np.log10(self.mag)
-
-    @property
-    def phase_deg(self) -> np.ndarray:
-        """Phase, degrees."""
-        return np.degrees(self.phase_rad)
-
-
-def evaluate_strategy(s: StrategyDesign, amplitude_rad: float, t_end: float, dt: float,
-                      f_hz: np.ndarray = STRATEGY_F_HZ) -> StrategyResponse:
-    """Step, closed-loop frequency response, dominant poles and droop of a strategy.
-
-    Parameters
-    ----------
-    s : StrategyDesign
-    amplitude_rad : float
-        Command step, rad.
-    t_end, dt : float
-        Duration and output step of the step, s.
-    f_hz : np.ndarray
-        Frequencies of the response, Hz, increasing.
-
-    Returns
-    -------
-    StrategyResponse
-    """
-    run = strategy_step(s, amplitude_rad, t_end, dt)
-    sm = step_metrics(run["t_s"], run["th_rad"], final_value=amplitude_rad)
-    mag, phase, fm = position_response(s.closed_loop, f_hz)
-    dom = pl.slowest_poles(s.poles)
-    lead = dom[int(np.argmin(pl.damping_ratio(dom)))]  # least damped of the slowest
-    return StrategyResponse(
-        step=run, step_metrics=sm, f_hz=f_hz, mag=mag, phase_rad=phase, frequency_metrics=fm,
-        dominant_pole=complex(lead), dominant_zeta=float(pl.damping_ratio(lead)),
-        dominant_wn_rad_s=float(pl.natural_frequency(lead)),
-        stability_degree_rad_s=stability_degree(s.poles),
-        peak_pressure_psi=float(np.max(np.abs(run["dP_psi"]))),
-        peak_current_mA=float(np.max(np.abs(run["i_mA"]))),
-        droop_rad_per_lb=droop_rad_per_lb(s.closed_loop))
-
-
 class TachOwnRule(NamedTuple):
     """The hydraulic-pole rule on strategy (b)'s own rate loop (:func:`tach_own_rule`).
 
@@ -759,274 +406,3 @@ def tach_own_rule(p: ParameterSet, TG: float) -> TachOwnRule:
     own = hydraulic_branch_gain("TG", tach_rate_loop_open(p), p)
     at_tg = hydraulic_pole_at(tach_rate_loop_open(p), p, TG)
     return TachOwnRule(own, at_tg, np.max(hydraulic_poles(p).real))
-
-
-@dataclass(frozen=True)
-class LeadLagVsPressure:
-    """Strategy (c), lead on the rate signal, against (d), pressure feedback.
-
-    Attributes
-    ----------
-    bandwidth_ratio, settling_ratio : float
-        (c) over (d): bandwidth, 2 % settling time.
-    droop_ratio : float
-        (d) over (c): droop under a load on the sensor.
-    verdict : str
-        :func:`compare` of the two ratios.
-    best : dict
-        :func:`pressure_gain_for_bandwidth`: (d) with its bandwidth-best PF.
-    bandwidth_best_ratio : float
-        (c)'s bandwidth over that of ``best``.
-    droop_best_ratio : float
-        ``best``'s droop over (c)'s.
-    verdict_best : str
-        :func:`compare` of ``bandwidth_best_ratio`` alone (settling ratio 1).
-    """
-
-    bandwidth_ratio: float
-    settling_ratio: float
-    droop_ratio: float
-    verdict: str
-    best: dict
-    bandwidth_best_ratio: float
-    droop_best_ratio: float
-    verdict_best: str
-
-
-def leadlag_vs_pressure(p: ParameterSet, designs: dict[str, StrategyDesign],
-                        responses: dict[str, StrategyResponse],
-                        zeta: float = rules.PG_TARGET_ZETA, tol: float = AS_WELL_TOL
-                        ) -> LeadLagVsPressure:
-    """The thesis's conclusion, computed: does (c) perform about as well as (d)?
-
-    Parameters
-    ----------
-    p : ParameterSet
-        The rig's set.
-    designs : dict of str to StrategyDesign
-        :func:`design_strategies`.
-    responses : dict of str to StrategyResponse
-        :func:`evaluate_strategy` of ``"leadlag"`` and ``"pressure"`` at least.
-    zeta : float
-        Dominant damping of the bandwidth-best (d) (:func:`pressure_gain_for_bandwidth`).
-    tol : float
-        Relative tolerance of "about as well" (:func:`compare`).
-
-    Returns
-    -------
-    LeadLagVsPressure
-    """
-    c, d = responses["leadlag"], responses["pressure"]
-    bw_ratio = c.frequency_metrics["bandwidth_hz"] / d.frequency_metrics["bandwidth_hz"]
-    settle_ratio = c.step_metrics["settling_time_s"] / d.step_metrics["settling_time_s"]
-    droop_ratio = d.droop_rad_per_lb / c.droop_rad_per_lb
-    best = pressure_gain_for_bandwidth(p, designs["pressure"].TG, zeta)
-    bw_best_ratio = c.frequency_metrics["bandwidth_hz"] / best["bandwidth_hz"]
-    return LeadLagVsPressure(
-        float(bw_ratio), float(settle_ratio), float(droop_ratio),
-        compare(bw_ratio, settle_ratio, tol), best, float(bw_best_ratio),
-        float(best["droop_rad_per_lb"] / c.droop_rad_per_lb),
-        compare(bw_best_ratio, 1.0, tol))
-
-
-def _has_breakaway(p: ParameterSet) -> bool:
-    return len(rl.breakaway_points(loops.rate_loop_open(p))) > 0
-
-
-def wD_limit(p: ParameterSet, rtol: float = 1e-6) -> float:
-    """The lead zero "as far left as the tach lag allows": the largest wD with a breakaway.
-
-    The rig's TG rule needs the hydraulic branches of the rate loop to meet on the real
-    axis. As the lead zero wD moves left the two meeting points close up, merge and vanish:
-    beyond that wD the rule has nothing to work with. This returns that limit (bisection
-    in log wD, to ``rtol``, on the side where the breakaway exists), below the lag pole wG.
-    In this model the closed-loop bandwidth with TG and PG by the rules rises with wD up to
-    the limit, so the limit is also the bandwidth-maximising wD (``tach-quality`` checks the
-    limit against 0.95 of it at every wF; the tests scan wD at the rig's wF).
-
-    Parameters
-    ----------
-    p : ParameterSet
-        Uses the plant, ``wF`` and ``wG``; its ``wD`` is the first guess.
-    rtol : float
-        Relative tolerance of the limit.
-
-    Returns
-    -------
-    float
-        wD, rad/s.
-
-    Raises
-    ------
-    UnstableDesignError
-        If no wD down to 1e-6 wG gives a breakaway.
-    """
-    hi = p.wG * (1.0 - 1e-9)
-    if _has_breakaway(p.replace(wD=hi)):
-        return hi
-    lo = min(p.wD, 0.5 * hi)
-    while not _has_breakaway(p.replace(wD=lo)):
-        hi, lo = lo, 0.5 * lo
-        if lo < 1e-6 * p.wG:
-            raise UnstableDesignError("the rate loop has no breakaway at any wD: no wD rule")
-    while hi / lo - 1.0 > rtol:
-        mid = math.sqrt(lo * hi)
-        lo, hi = (mid, hi) if _has_breakaway(p.replace(wD=mid)) else (lo, mid)
-    return lo
-
-
-def tach_design(p: ParameterSet, wF: float, zeta: float = rules.PG_TARGET_ZETA,
-                wD_fraction: float = 1.0) -> dict:
-    """The rig's loops re-designed for a tachometer with lag ``wF``.
-
-    wD = ``wD_fraction`` times :func:`wD_limit` (wG and the plant as in ``p``); TG by the
-    breakaway rule and PG by dominant damping ``zeta``
-    (:func:`hydroservo.design.rules.gross_design`); the closed-loop th/thc bandwidth and
-    -90 deg frequency of :func:`hydroservo.model.loops.servo_loop`.
-
-    Parameters
-    ----------
-    p : ParameterSet
-    wF : float
-        Tach lag, rad/s.
-    zeta : float
-        Target dominant damping of the PG rule.
-    wD_fraction : float
-        Fraction of the limit the lead zero is put at (1: at the limit).
-
-    Returns
-    -------
-    dict
-        ``wF_rad_s``, ``wD_limit_rad_s``, ``wD_rad_s``, ``TG``, ``PG``, ``bandwidth_hz``,
-        ``phase90_hz``, ``dominant_zeta``, ``design`` (the GrossDesign).
-    """
-    q = p.replace(wF=float(wF))
-    limit = wD_limit(q)
-    q = q.replace(wD=wD_fraction * limit)
-    g = rules.gross_design(q, zeta)
-    _mag, _phase, fm = position_response(loops.servo_loop(g.params), TACH_F_HZ)
-    return {"wF_rad_s": float(wF), "wD_limit_rad_s": limit, "wD_rad_s": q.wD,
-            "TG": g.TG.value, "PG": g.PG.value, "bandwidth_hz": fm["bandwidth_hz"],
-            "phase90_hz": fm["phase90_hz"],
-            "dominant_zeta": float(pl.damping_ratio(g.dominant[0])), "design": g}
-
-
-def wF_for_bandwidth(p: ParameterSet, wF_values, bandwidth_hz, goal_hz: float,
-                     zeta: float = rules.PG_TARGET_ZETA, wD_fraction: float = 1.0) -> float:
-    """The tach lag at which the re-designed loop's bandwidth reaches ``goal_hz``.
-
-    Found by :func:`tach_design` (root in log wF, to 1e-5) between the first two swept
-    values that straddle the goal.
-
-    Parameters
-    ----------
-    p : ParameterSet
-    wF_values : sequence of float
-        The swept tach lags, rad/s, increasing.
-    bandwidth_hz : sequence of float
-        The bandwidth at each (:func:`tach_design`), Hz.
-    goal_hz : float
-        The bandwidth sought, Hz.
-    zeta, wD_fraction : float
-        As :func:`tach_design`.
-
-    Returns
-    -------
-    float
-        wF, rad/s; NaN if the goal is reached at the first value already, or nowhere.
-    """
-    bw = np.array(bandwidth_hz)
-    up = np.nonzero((bw[:-1] < goal_hz) & (bw[1:] >= goal_hz))[0]
-    if bw[0] >= goal_hz or not up.size:
-        return math.nan
-    k = int(up[0])
-    return math.exp(scipy.optimize.brentq(
-        lambda x: tach_design(p, math.exp(x), zeta, wD_fraction)["bandwidth_hz"] - goal_hz,
-        math.log(wF_values[k]), math.log(wF_values[k + 1]), xtol=1e-5))
-
-
-@dataclass(frozen=True)
-class TachSweep:
-    """The loops re-designed for each tach lag of a sweep (:func:`tach_sweep`).
-
-    Attributes
-    ----------
-    rows : list of dict
-        :func:`tach_design` at each wF, in the order swept.
-    bandwidth_hz_below : list of float
-        The bandwidth with wD at ``check_fraction`` of the rule's, at each wF.
-    check_fraction : float
-        That fraction of the rule's wD.
-    goal_hz : float
-        The bandwidth goal, Hz.
-    wF_for_goal_rad_s : float
-        :func:`wF_for_bandwidth` of the goal (NaN: not reached within the sweep).
-    bandwidth_nondecreasing : bool
-        The bandwidth does not fall from one wF to the next.
-    bandwidth_rises_toward_wD_rule : bool
-        At every wF the bandwidth at the rule's wD is at least that below it.
-    wF_at_wG : list of float
-        The wF at which the limit of :func:`wD_limit` is the lag pole wG itself.
-    set_wD_fraction : float
-        The set's wD as a fraction of the limit at the first wF.
-    """
-
-    rows: list
-    bandwidth_hz_below: list
-    check_fraction: float
-    goal_hz: float
-    wF_for_goal_rad_s: float
-    bandwidth_nondecreasing: bool
-    bandwidth_rises_toward_wD_rule: bool
-    wF_at_wG: list
-    set_wD_fraction: float
-
-    def column(self, name: str) -> list:
-        """One key of every row, in the order swept (``"bandwidth_hz"``, ``"TG"``, ...).
-
-        Parameters
-        ----------
-        name : str
-            A key of :func:`tach_design`'s rows.
-
-        Returns
-        -------
-        list
-        """
-        return [r[name] for r in self.rows]
-
-
-def tach_sweep(p: ParameterSet, wF_values, zeta: float = rules.PG_TARGET_ZETA,
-               wD_fraction: float = 1.0, goal_hz: float = POPEYE_BANDWIDTH_HZ,
-               check_fraction: float = 0.95) -> TachSweep:
-    """:func:`tach_design` over tach lags, with the checks of the wD rule and the goal.
-
-    Parameters
-    ----------
-    p : ParameterSet
-    wF_values : sequence of float
-        Tach lags, rad/s, increasing.
-    zeta, wD_fraction : float
-        As :func:`tach_design`.
-    goal_hz : float
-        The bandwidth goal (default the POPEYE goal), Hz.
-    check_fraction : float
-        The claim of the wD rule is checked against wD at this fraction of it.
-
-    Returns
-    -------
-    TachSweep
-    """
-    rows = [tach_design(p, wF, zeta, wD_fraction) for wF in wF_values]
-    # The claim of the wD rule, checked at every wF: the limit beats check_fraction of it.
-    below = [tach_design(p, wF, zeta, check_fraction * wD_fraction)["bandwidth_hz"]
-             for wF in wF_values]
-    bw = [r["bandwidth_hz"] for r in rows]
-    return TachSweep(
-        rows=rows, bandwidth_hz_below=below, check_fraction=check_fraction, goal_hz=goal_hz,
-        wF_for_goal_rad_s=wF_for_bandwidth(p, wF_values, bw, goal_hz, zeta, wD_fraction),
-        bandwidth_nondecreasing=bool(np.all(np.diff(np.array(bw)) >= 0)),
-        bandwidth_rises_toward_wD_rule=bool(all(
-            b <= r["bandwidth_hz"] for b, r in zip(below, rows, strict=True))),
-        wF_at_wG=[r["wF_rad_s"] for r in rows if r["wD_limit_rad_s"] >= p.wG * (1 - 1e-6)],
-        set_wD_fraction=p.wD / rows[0]["wD_limit_rad_s"])

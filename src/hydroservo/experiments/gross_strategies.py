@@ -8,20 +8,16 @@ import math
 
 import numpy as np
 
-from ..design.strategies import (
+from ..design.strategies import StrategyDesign, design_strategies, tach_own_rule
+from ..design.strategy_evaluation import (
     AS_WELL_TOL,
-    STRATEGIES,
-    STRATEGY_LABELS,
     LeadLagVsPressure,
-    StrategyDesign,
     StrategyResponse,
-    TachSweep,
-    design_strategies,
     evaluate_strategy,
     leadlag_vs_pressure,
-    tach_own_rule,
-    tach_sweep,
 )
+from ..design.tach_quality import TachSweep, tach_sweep
+from ..model.strategy_loops import STRATEGIES, STRATEGY_LABELS
 from ..params import ParameterSet
 from .registry import OVERRIDDEN_PARAMETERS, ExperimentResult, Setting, register
 from .settings import ZETA, designed, number_list

@@ -8,8 +8,9 @@ import numpy as np
 
 from ..analysis import rootlocus as rl
 from ..design import rules
-from ..design.strategies import POPEYE_BANDWIDTH_HZ, STRATEGIES, STRATEGY_LABELS
+from ..design.tach_quality import POPEYE_BANDWIDTH_HZ
 from ..experiments.registry import ExperimentResult
+from ..model.strategy_loops import STRATEGIES, STRATEGY_LABELS
 from ..thesis import (
     ANALYSIS_BANDWIDTH_HZ,
     ANALYSIS_PHASE90_HZ,
