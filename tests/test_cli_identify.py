@@ -11,6 +11,7 @@ import pytest
 from typer.testing import CliRunner
 
 from hydroservo.analysis import identify as idf
+from hydroservo.analysis import records
 from hydroservo.catalog import NOMINAL, load_parameters
 from hydroservo.cli import app
 from hydroservo.files import write_trace
@@ -27,7 +28,7 @@ def record(tmp_path_factory):
     i = np.zeros(n)
     i[1:4] = 15.0
     blank = {"t_s": t, "i_mA": i, "tach_rad_s": np.zeros(n)}
-    rec = idf.record_from_columns(blank, ["i_mA"], ["tach_rad_s"])
+    rec = records.record_from_columns(blank, ["i_mA"], ["tach_rad_s"])
     y = idf.simulate_record([TRUTH], rec)[0][0, 0]
     y = y + np.random.default_rng(8).normal(0.0, 0.01 * np.max(np.abs(y)), n)
     path = tmp_path_factory.mktemp("rec") / "impulse.csv"
@@ -129,7 +130,7 @@ def test_identify_on_the_nonlinear_plant_with_set_and_a_nonlinear_free_parameter
     t = np.arange(n) * 1e-3
     i = np.zeros(n)
     i[1:4] = 15.0
-    rec = idf.record_from_columns({"t_s": t, "i_mA": i, "tach_rad_s": np.zeros(n)},
+    rec = records.record_from_columns({"t_s": t, "i_mA": i, "tach_rad_s": np.zeros(n)},
                                   ["i_mA"], ["tach_rad_s"])
     y = idf.simulate_record([truth], rec)[0][0, 0]
     y = y + np.random.default_rng(2).normal(0.0, 0.01 * np.max(np.abs(y)), n)

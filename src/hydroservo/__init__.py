@@ -174,8 +174,8 @@ _HOMES = {
     "parameters_toml": "catalog",
     "run_fault_campaign": "analysis.faults", "software_loop_closed": "analysis.sampled",
     "run_experiment": "experiments", "figures_for": "plots.figures",
-    "identify": "analysis.identify", "read_record": "analysis.identify",
-    "record_from_columns": "analysis.identify", "Identification": "analysis.identify",
+    "identify": "analysis.identify", "read_record": "analysis.records",
+    "record_from_columns": "analysis.records", "Identification": "analysis.identify",
 }
 _MODULES = {"scenarios": "sim.scenarios"}
 

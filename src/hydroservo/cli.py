@@ -294,8 +294,9 @@ def identify(record: options.RecordArgument, input_: options.InputColumnsOption,
     * `hydroservo identify r.parquet -i i_mA -y tach_rad_s --out fit --bootstrap 50`
     """
     with user_errors():
-        from .analysis.identify import fitted_columns, read_record
+        from .analysis.identify import fitted_columns
         from .analysis.identify import identify as fit_record
+        from .analysis.records import read_record
         from .catalog import load_parameters, parameters_toml
         from .files import check_output, save_figures, write_atomic, writing
 

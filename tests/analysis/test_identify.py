@@ -16,6 +16,7 @@ import pytest
 import scipy.stats
 
 from hydroservo.analysis import identify as idf
+from hydroservo.analysis import records
 from hydroservo.catalog import load_parameters, parameters_toml
 from hydroservo.errors import ParameterError, ResultError
 
@@ -40,14 +41,14 @@ def noisy_record(p, columns, inputs, outputs, rel_noise, seed):
     """The record ``p`` gives on ``columns``' inputs, white noise of ``rel_noise`` of each
     output's peak added; returns the record and the noise levels."""
     blank = {**columns, **{c: np.zeros(len(columns["t_s"])) for c in outputs}}
-    rec = idf.record_from_columns(blank, inputs, outputs)
+    rec = records.record_from_columns(blank, inputs, outputs)
     y, failed = idf.simulate_record([p], rec)
     assert not failed[0]
     rng = np.random.default_rng(seed)
     out = dict(columns)
     for k, c in enumerate(outputs):
         out[c] = y[0, k] + rng.normal(0.0, rel_noise * np.max(np.abs(y[0, k])), y.shape[2])
-    return idf.record_from_columns(out, inputs, outputs)
+    return records.record_from_columns(out, inputs, outputs)
 
 
 # --------------------------------------------------------------------------- identities
@@ -167,7 +168,7 @@ def coverage_study(n_seeds: int, free: tuple[str, ...] = ("zH",), n: int = 120,
     truth = idf.apply_free(nominal, TRUTH_VALUES)
     cols = pulse_columns(n=n, dt=2e-3, width=2)
     blank = {**cols, "tach_rad_s": np.zeros(n)}
-    rec0 = idf.record_from_columns(blank, ["i_mA"], ["tach_rad_s"])
+    rec0 = records.record_from_columns(blank, ["i_mA"], ["tach_rad_s"])
     y = idf.simulate_record([truth], rec0)[0][0, 0]
     sigma = rel_noise * np.max(np.abs(y))
     # The parameters not freed are the truth's; the fit starts at the nominal set's values.
@@ -175,7 +176,7 @@ def coverage_study(n_seeds: int, free: tuple[str, ...] = ("zH",), n: int = 120,
     covered = dict.fromkeys(free, 0)
     for seed in range(n_seeds):
         noise = np.random.default_rng(1000 + seed).normal(0.0, sigma, y.size)
-        rec = idf.record_from_columns({**cols, "tach_rad_s": y + noise}, ["i_mA"],
+        rec = records.record_from_columns({**cols, "tach_rad_s": y + noise}, ["i_mA"],
                                       ["tach_rad_s"])
         fit = idf.identify(rec, start, list(free))
         for k in free:
@@ -237,39 +238,9 @@ def test_a_start_set_that_cannot_run_the_record_is_refused(nominal, truth):
 
 def test_fewer_samples_than_parameters_are_refused(nominal):
     cols = {"t_s": [0.0, 1e-3, 2e-3], "i_mA": [0.0, 1.0, 0.0], "tach_rad_s": [0.0, 0.1, 0.2]}
-    rec = idf.record_from_columns(cols, ["i_mA"], ["tach_rad_s"])
+    rec = records.record_from_columns(cols, ["i_mA"], ["tach_rad_s"])
     with pytest.raises(ParameterError, match="3 samples for 3 free parameters"):
         idf.identify(rec, nominal, ["wH", "zH", "KH"])
-
-
-@pytest.mark.parametrize("change, match", [
-    (lambda c: c.update(t_s=[0.0, np.nan, 2e-3, 3e-3]), r"'t_s'.*row 2"),
-    (lambda c: c.update(t_s=[0.0, 2e-3, 1e-3, 3e-3]), r"'t_s'.*increase strictly: row 3"),
-    (lambda c: c.update(t_s=[0.0, 1e-3, 2.5e-3, 3e-3]), r"'t_s'.*evenly spaced"),
-    (lambda c: c.update(th_rad=[0.0, np.inf, 0.0, 0.0]), r"'th_rad'.*row 2"),
-    (lambda c: c.update(th_psi=c.pop("th_rad")), r"'th_psi'.*does not convert to rad"),
-])
-def test_bad_records_name_the_column(change, match):
-    cols = {"t_s": [0.0, 1e-3, 2e-3, 3e-3], "i_mA": [0.0, 1.0, 0.0, 0.0],
-            "th_rad": [0.0, 0.0, 0.1, 0.2]}
-    change(cols)
-    outputs = ["th_psi"] if "th_psi" in cols else ["th_rad"]
-    with pytest.raises(ParameterError, match=match):
-        idf.record_from_columns(cols, ["i_mA"], outputs)
-
-
-def test_column_units_convert_through_pint():
-    cols = {"t_s": [0.0, 1e-3, 2e-3], "i_mA": [0.0, 1.0, 0.0], "th_deg": [0.0, 90.0, 180.0],
-            "dP_MPa": [0.0, 1.0, 2.0], "tach_rad_per_s": [0.0, 1.0, 2.0]}
-    rec = idf.record_from_columns(cols, ["i_mA"], ["th_deg", "dP_MPa", "tach_rad_per_s"])
-    assert rec.outputs["th"][1] == pytest.approx(math.pi / 2)
-    assert rec.outputs["dP"][1] == pytest.approx(145.0377, rel=1e-5)
-    assert rec.outputs["iL"][2] == 2.0 and rec.loop == "valve"
-    with pytest.raises(ParameterError, match="'th_rad'.*no such column.*columns: t_s"):
-        idf.record_from_columns(cols, ["i_mA"], ["th_rad"])
-    with pytest.raises(ParameterError, match="position command.*valve current"):
-        idf.record_from_columns({**cols, "thc_rad": [0.0] * 3}, ["i_mA", "thc_rad"],
-                                ["th_deg"])
 
 
 # --------------------------------------------------------------------------- nonlinear plant
