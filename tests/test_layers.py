@@ -16,10 +16,11 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "hydroservo"
 #: docs/layers.md's map and the README's Layout table are generated from this
 #: (``python -m tests.test_layers --write``) and checked against it below.
 LAYERS = (
-    (("errors", "version", "thesis", "lazy", "caches", "distinct", "validated_fields"),
+    (("errors", "version", "thesis", "lazy", "caches", "distinct", "validated_fields",
+      "interpreter"),
      "the ground: exceptions, the version, the thesis's reported numbers, lazy third-party "
      "imports, the user cache folder, distinct keys in order of appearance, validated "
-     "dataclass fields (one check, one wording)"),
+     "dataclass fields (one check, one wording), the interpreter's exit"),
     (("units", "files", "progress"),
      "pint at the input boundary, file writers and output paths, the one progress bar"),
     (("computer",),
@@ -41,9 +42,11 @@ LAYERS = (
     (("experiments",),
      "declarative: each experiment one declaration (settings, run, table layout, figures, "
      "captions, rows of the thesis comparison)"),
-    (("sweep", "report", "comparison", "tables", "apiref", "warmup"),
+    (("sweep", "report", "comparison", "tables", "apiref", "warmup", "experiment_catalogue",
+      "live_catalogue", "terminal", "result_printouts", "parameter_printouts", "cli_options"),
      "sweeps in process or on dask, the HTML report, the thesis comparison gathered, results "
-     "as tables, the API reference, what `hydroservo warmup` compiles ahead"),
+     "as tables, the API reference, what `hydroservo warmup` compiles ahead, the experiment "
+     "catalogue (the file and the live one), what the terminal shows, the CLI's options"),
     (("cli",), "the typer shell: the commands only"),
 )
 #: Where the package imports itself at call time on purpose: the command line imports each

@@ -5,33 +5,38 @@ More in ``docs/cli.md``.
 
 from __future__ import annotations
 
-import atexit
-import contextlib
 import gc
-import json
-import math
 import os
 import sys
-import tempfile
-import threading
-from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import Annotated
 
 # No display: matplotlib (imported only by the commands that draw) reads this when imported.
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 import typer  # noqa: E402
-from rich.console import Console  # noqa: E402
-from rich.table import Table  # noqa: E402
-from rich.text import Text  # noqa: E402
 from typer.core import TyperCommand  # noqa: E402
 
-from .errors import HydroservoError, SettingError, did_you_mean  # noqa: E402
-from .version import __version__  # noqa: E402
+# each command's own option types (absolute: tests/test_layers.py reads "from . import
+# cli_options" as an import of the package on top)
+import hydroservo.cli_options as options  # noqa: E402
 
-#: Figure formats ``--plot`` accepts, by suffix.
-PLOT_FORMATS = (".png", ".svg", ".pdf")
+from .cli_options import JsonOption, NameArgument, ParamsOption, SetOption  # noqa: E402
+from .errors import HydroservoError  # noqa: E402
+from .experiment_catalogue import find_entry, read_catalogue  # noqa: E402
+from .interpreter import collections_off, exit_without_teardown  # noqa: E402
+from .terminal import (  # noqa: E402
+    console,
+    err_console,
+    experiments_table,
+    parameter_summary,
+    parameter_table,
+    print_experiment,
+    run_steps,
+    user_errors,
+    wrote,
+)
+
+__all__ = ["app", "main", "script"]
 
 app = typer.Typer(
     name="hydroservo",
@@ -56,134 +61,7 @@ Examples:
 )
 
 
-# --------------------------------------------------------------------------- shared helpers
-
-
-def console() -> Console:
-    """A rich console on stdout (resolved at call time, so test runners can capture it)."""
-    return Console(highlight=False)
-
-
-def err_console() -> Console:
-    """A rich console on stderr, for progress and messages."""
-    return Console(stderr=True, highlight=False)
-
-
-def fail(message: str, code: int = 2) -> None:
-    """Print ``error: message`` on stderr and exit with ``code``.
-
-    Parameters
-    ----------
-    message : str
-        One paragraph.
-    code : int, optional
-        The exit code; 2 for input errors.
-
-    Raises
-    ------
-    typer.Exit
-        Always.
-    """
-    typer.echo(f"error: {message}", err=True)
-    raise typer.Exit(code)
-
-
-@contextlib.contextmanager
-def user_errors() -> Iterator[None]:
-    """Turn input errors raised in the block into :func:`fail` (message, exit code 2)."""
-    try:
-        yield
-    except HydroservoError as exc:
-        fail(str(exc))
-    except OSError as exc:  # an unwritable output path, a directory given for a file
-        fail(f"cannot write or read {exc.filename or 'a file'}: {exc.strerror or exc}")
-
-
-def check_output(path: Path | None, flag: str, directory: bool = False) -> None:
-    """The one rule for every output flag, checked before any work starts.
-
-    The folder that holds the output must exist (it is never created: a typo in a path
-    should not leave folders behind) and be writable; a file output must not be a
-    folder. ``report --out DIR`` creates DIR itself, in an existing folder.
-
-    Parameters
-    ----------
-    path : Path or None
-        The path the user gave (None: the flag was not given).
-    flag : str
-        The flag, for the message (``--plot``).
-    directory : bool, optional
-        The output is a folder (created if missing) rather than a file.
-
-    Raises
-    ------
-    HydroservoError
-        Naming the flag and the user's path.
-    """
-    if path is None:
-        return
-    target = path.expanduser()
-    if directory and target.exists() and not target.is_dir():
-        raise HydroservoError(f"{flag} {path}: exists and is not a folder")
-    if not directory and target.is_dir():
-        raise HydroservoError(f"{flag} {path}: is a folder; give a file name")
-    folder = target if directory and target.is_dir() else target.absolute().parent
-    if not folder.is_dir():
-        raise HydroservoError(f"{flag} {path}: the folder {folder} does not exist; create "
-                              "it first")
-    try:  # the only sure test of writability (root, read-only mounts, /proc)
-        with tempfile.TemporaryFile(dir=folder):
-            pass
-    except OSError as exc:
-        raise HydroservoError(f"{flag} {path}: cannot write in {folder} "
-                              f"({exc.strerror or exc})") from None
-
-
-@contextlib.contextmanager
-def writing(path: Path, flag: str) -> Iterator[None]:
-    """Report a failed write by the user's path and flag, never a temporary file's."""
-    try:
-        yield
-    except OSError as exc:
-        fail(f"{flag} {path}: cannot write it ({exc.strerror or exc})")
-
-
-def _check_sets(values: list[str] | None) -> list[str] | None:
-    for item in values or ():
-        key, sep, _ = item.partition("=")
-        if not sep or not key.strip():
-            raise typer.BadParameter(
-                f"{item!r} is not key=value (e.g. --set PG=20, --set \"pressure_limit_psi=8.3 "
-                "MPa\")", param_hint="'--set'")
-    return values
-
-
-def parse_sets(values: Sequence[str] | None) -> dict[str, str]:
-    """``--set key=value`` arguments as a dict (values stay strings; the API parses them).
-
-    Parameters
-    ----------
-    values : sequence of str, optional
-        ``"key=value"`` items. Whitespace around the key and value is dropped.
-
-    Returns
-    -------
-    dict of str to str
-
-    Raises
-    ------
-    typer.BadParameter
-        On an item without ``=`` or a key given twice, naming ``--set``.
-    """
-    _check_sets(list(values or ()))
-    out: dict[str, str] = {}
-    for item in values or ():
-        key, _, value = item.partition("=")
-        key = key.strip()
-        if key in out:
-            raise typer.BadParameter(f"key {key!r} given twice", param_hint="'--set'")
-        out[key] = value.strip()
-    return out
+# --------------------------------------------------------------------------- helpers
 
 
 def emit_json(obj: object) -> None:
@@ -199,155 +77,48 @@ def emit_json(obj: object) -> None:
     typer.echo(dumps_json(obj))
 
 
-def wrote(path: Path | str) -> None:
-    """Say on stderr that a file was written."""
-    typer.echo(f"wrote {path}", err=True)
+def catalogue() -> list[dict[str, object]]:
+    """The experiment catalogue the commands read: the live registry when it is imported
+    already (it then costs nothing, and a test's own registrations show), else the file
+    (:data:`hydroservo.experiment_catalogue.CATALOGUE_FILE`)."""
+    if "hydroservo.experiments" in sys.modules:
+        from .live_catalogue import live_catalogue
+
+        return live_catalogue()
+    return read_catalogue()
 
 
-def figure_paths(path: Path, count: int) -> list[Path]:
-    """Where ``--plot FILE`` puts ``count`` figures: FILE for one, FILE-1, FILE-2... else.
+def compiling_notice() -> None:
+    """Say on stderr that this run compiles the engine, when numba's cache lacks it."""
+    from .sim.kernel import is_compiled
 
-    Parameters
-    ----------
-    path : Path
-        The file the user gave (``step.png``).
-    count : int
-        The number of figures.
-
-    Returns
-    -------
-    list of Path
-    """
-    if count == 1:
-        return [path]
-    return [path.with_name(f"{path.stem}-{i}{path.suffix}") for i in range(1, count + 1)]
+    if not is_compiled():
+        err_console().print(
+            "first run after install: the simulation engine compiles when first used "
+            f"(cached in {os.environ.get('NUMBA_CACHE_DIR')}; `hydroservo warmup` compiles "
+            "it ahead, with a progress bar)")
 
 
-def save_figures(figures: Sequence, path: Path) -> list[Path]:
-    """Save figures atomically as ``path`` (one) or ``stem-1.png``, ``stem-2.png``...
+def _write_set(out: Path, pset, comment: str) -> None:
+    from .catalog import parameters_toml
+    from .files import write_atomic, writing
 
-    Parameters
-    ----------
-    figures : sequence of matplotlib.figure.Figure
-    path : Path
-        With a suffix of :data:`PLOT_FORMATS`.
-
-    Returns
-    -------
-    list of Path
-        The files written.
-    """
-    from .files import atomic_path
-
-    fmt = path.suffix.lower().lstrip(".")
-    written = []
-    for fig, target in zip(figures, figure_paths(path, len(figures)), strict=True):
-        with atomic_path(target) as tmp:
-            fig.savefig(tmp, format=fmt, dpi=120)
-        written.append(target)
-    return written
+    with writing(out, "--out"):
+        write_atomic(out, parameters_toml(pset, comment))
+    wrote(out)
 
 
-# Option and argument types shared by the commands (reuse them in new commands).
-NameArgument = Annotated[str, typer.Argument(
-    metavar="NAME", help="Experiment name (see 'hydroservo list').", show_default=False)]
-ParamsOption = Annotated[str | None, typer.Option(
-    "--params", "-p", metavar="SET|FILE", show_default=False,
-    help="Parameter set: a built-in name (nominal, worn, worn-as-read) or a TOML file. "
-         "Default: the experiment's own set.")]
-SetOption = Annotated[list[str] | None, typer.Option(
-    "--set", "-s", metavar="KEY=VALUE", show_default=False, callback=_check_sets,
-    help="Set an experiment setting or a parameter, repeatable. Numbers are in the internal "
-         "unit; strings may carry a unit: --set PG=20 --set \"pressure_limit_psi=8.3 MPa\" "
-         "--set duration_s=0.3. 'none' clears an optional limit.")]
-JsonOption = Annotated[bool, typer.Option(
-    "--json", help="Print one JSON object on stdout instead of tables.")]
-
-
-def _version(value: bool) -> None:
-    if value:
-        typer.echo(f"hydroservo {__version__}")
-        raise typer.Exit()
+# --------------------------------------------------------------------------- commands
 
 
 @app.callback()
-def _root(version: Annotated[bool, typer.Option(
-        "--version", callback=_version, is_eager=True, help="Show the version and exit.")]
-          = False) -> None:
+def _root(version: options.VersionOption = False) -> None:
     """Model, simulate and report on the POPEYE force-feedback hydraulic servo."""
 
 
-# --------------------------------------------------------------------------- list
-
-
-def _setting_row(s) -> dict[str, object]:
-    return {"name": s.name, "default": s.default, "unit": s.unit, "doc": s.doc, "kind": s.kind,
-            "choices": list(s.choices) if s.choices is not None else None, "low": s.low,
-            "high": s.high}
-
-
-def _experiment_info(exp) -> dict[str, object]:
-    return {"name": exp.name, "description": exp.description, "group": exp.group,
-            "default_params": exp.default_params, "in_report": exp.in_report,
-            "has_plot": exp.figures is not None,
-            "settings": [_setting_row(s) for s in exp.settings]}
-
-
-#: The experiments as data (what `list`, `list --json` and `run NAME --help` print), so
-#: that those commands start without importing the experiments' numerics. Written from
-#: the registry by `hydroservo catalogue`; tests/test_catalogue_file.py checks it.
-CATALOGUE_FILE = Path(__file__).resolve().parent / "data" / "experiments.json"
-
-
-def live_catalogue() -> list[dict[str, object]]:
-    """The catalogue entries of the registered experiments (imports them all).
-
-    Returns
-    -------
-    list of dict
-        Per experiment ``info`` (what ``list --json`` prints) and ``table`` (the rows of
-        its settings table: name, default, rule and meaning), in JSON types only.
-    """
-    from .experiments import experiments
-    from .files import to_jsonable
-
-    return [to_jsonable({"info": _experiment_info(e),
-                         "table": [[s.name, str(s.default), f"{s.rule()}: {s.doc}"]
-                                   for s in e.settings]}) for e in experiments()]
-
-
-def catalogue() -> list[dict[str, object]]:
-    """The catalogue: the live registry when it is imported already (it then costs
-    nothing, and a test's own registrations show), else :data:`CATALOGUE_FILE`."""
-    if "hydroservo.experiments" in sys.modules:
-        return live_catalogue()
-    return json.loads(CATALOGUE_FILE.read_text(encoding="utf-8"))["experiments"]
-
-
-def catalogue_entry(name: str) -> dict[str, object]:
-    """The catalogue entry of experiment ``name``.
-
-    Raises
-    ------
-    SettingError
-        If no experiment has that name (the message of
-        :func:`hydroservo.experiments.get`).
-    """
-    entries = {e["info"]["name"]: e for e in catalogue()}
-    if name not in entries:
-        known = ", ".join(entries) or "none registered"
-        raise SettingError(f"unknown experiment {name!r}{did_you_mean(name, entries)} "
-                           f"(known: {known})")
-    return entries[name]
-
-
 @app.command("list")
-def list_experiments(
-    name: Annotated[str | None, typer.Argument(
-        metavar="NAME", show_default=False,
-        help="Show this experiment's settings (name, default, unit, rule).")] = None,
-    json_out: JsonOption = False,
-) -> None:
+def list_experiments(name: options.ListNameArgument = None, json_out: JsonOption = False
+                     ) -> None:
     """List the experiments with their one-line descriptions and report groups.
 
     With NAME, show that experiment's settings (default, unit, allowed range), which
@@ -361,20 +132,12 @@ def list_experiments(
     """
     with user_errors():
         if name is not None:
-            entry = catalogue_entry(name)
+            entry = find_entry(catalogue(), name)
             exp = entry["info"]
             if json_out:
                 emit_json(exp)
                 return
-            out = console()
-            out.print(Text(f"{exp['name']}: {exp['description']}", style="bold"))
-            out.print(Text(f"group: {exp['group']}; default parameters: "
-                           f"{exp['default_params']}; "
-                           f"in report: {'yes' if exp['in_report'] else 'no'}"))
-            if not exp["settings"]:
-                out.print("no settings")
-                return
-            out.print(settings_table(entry))
+            print_experiment(entry, details=True)
             return
         exps = [e["info"] for e in catalogue()]
         if json_out:
@@ -383,15 +146,7 @@ def list_experiments(
         if not exps:
             typer.echo("no experiments registered", err=True)
             return
-        table = Table("experiment", "what it does (hydroservo list NAME: its settings)",
-                      box=None, pad_edge=False, show_edge=False)
-        table.columns[0].no_wrap = True
-        table.columns[0].min_width = max(len(e["name"]) for e in exps)
-        table.columns[1].no_wrap = True
-        table.columns[1].overflow = "ellipsis"
-        for e in exps:
-            table.add_row(Text(e["name"], style="bold"), Text(e["description"]))
-        console().print(table)
+        console().print(experiments_table(exps))
 
 
 @app.command("catalogue", hidden=True)
@@ -403,27 +158,11 @@ def write_catalogue() -> None:
 
     * `hydroservo catalogue`
     """
-    from .files import atomic_path, dumps_json
+    with user_errors():
+        from .live_catalogue import write_catalogue_file
 
-    with user_errors(), atomic_path(CATALOGUE_FILE) as tmp:
-        Path(tmp).write_text(dumps_json({"experiments": live_catalogue()}, indent=1) + "\n",
-                             encoding="utf-8")
-    wrote(CATALOGUE_FILE)
-
-
-def settings_table(entry: dict[str, object]) -> Table:
-    """An experiment's settings: name, default, unit and rule, its meaning below.
-
-    Parameters
-    ----------
-    entry : dict
-        A :func:`catalogue_entry`.
-    """
-    table = Table("setting", "default", "rule", title=f"settings of {entry['info']['name']}",
-                  title_justify="left")
-    for setting, default, rule in entry["table"]:
-        table.add_row(Text(setting, style="bold"), Text(default), Text(rule))
-    return table
+        path = write_catalogue_file()
+    wrote(path)
 
 
 class RunCommand(TyperCommand):
@@ -438,35 +177,12 @@ class RunCommand(TyperCommand):
         names = {e["info"]["name"]: e for e in catalogue()}
         given = [a for a in ctx.meta.get("hydroservo_args", ()) if a in names]
         if given:
-            out = console()
-            entry = names[given[0]]
-            out.print(Text(f"{entry['info']['name']}: {entry['info']['description']}",
-                           style="bold"))
-            if entry["table"]:
-                out.print(settings_table(entry))
-            else:
-                out.print("no settings")
-
-
-# --------------------------------------------------------------------------- params
-
-
-def _fmt_param(value: object) -> str:
-    if value is None:
-        return "none"
-    if isinstance(value, float):
-        return f"{value:.6g}"
-    return str(value)
+            print_experiment(names[given[0]])
 
 
 @app.command()
-def params(
-    spec: Annotated[str, typer.Argument(
-        metavar="SET_OR_FILE",
-        help="A built-in set (nominal, worn, worn-as-read) or a TOML file.")] = "nominal",
-    sets: SetOption = None,
-    json_out: JsonOption = False,
-) -> None:
+def params(spec: options.SetOrFileArgument = "nominal", sets: SetOption = None,
+           json_out: JsonOption = False) -> None:
     """Show a parameter set: each value with its internal unit and meaning.
 
     Also the derived hydraulic resonance wH (rad/s), damping zH and rate gain KH
@@ -481,67 +197,28 @@ def params(
     * `hydroservo params --set zH=0.9`
     """
     with user_errors():
-        from .params import DERIVED as DERIVED_PARAMETERS
-        from .params import PLAIN_SETS, describe
+        from .params import DERIVED, PLAIN_SETS, describe
 
         pset = PLAIN_SETS.get(spec)
         if pset is None:  # worn (a design rule) or a file: the catalog, with the numerics
             from .catalog import load_parameters
 
             pset = load_parameters(spec)
-        overrides = parse_sets(sets)
+        overrides = options.parse_sets(sets)
         if overrides:
             pset = pset.with_overrides(overrides, source="--set")
-        values = pset.to_dict()
-        rows = describe()
-        units = {r["name"]: r["unit"] for r in rows}
-        units |= {k: u for k, (u, _) in DERIVED_PARAMETERS.items()}
-        docs = {r["name"]: r["doc"] for r in rows}
-        docs |= {k: d for k, (_, d) in DERIVED_PARAMETERS.items()}
+        values, rows = pset.to_dict(), describe()
         if json_out:
-            emit_json({"name": pset.name,
-                       "parameters": values,
-                       "units": {k: units.get(k, "") for k in values if k != "name"},
-                       "descriptions": {k: docs.get(k, "") for k in values if k != "name"}})
+            emit_json(parameter_summary(pset.name, values, rows, DERIVED))
             return
-        table = Table("name", "value", "unit", "description", title=f"parameter set {pset.name}")
-        group = None
-        for row in rows:
-            if row["group"] != group:
-                group = row["group"]
-                table.add_section()
-                table.add_row(Text(str(group), style="italic"), "", "", "")
-            table.add_row(Text(row["name"], style="bold"), _fmt_param(values[row["name"]]),
-                          Text(row["unit"]), Text(row["doc"]))
-        table.add_section()
-        table.add_row(Text("derived", style="italic"), "", "", "")
-        for key, (unit, doc) in DERIVED_PARAMETERS.items():
-            table.add_row(Text(key, style="bold"), _fmt_param(values.get(key)), Text(unit),
-                          Text(doc))
-        console().print(table)
-
-
-# --------------------------------------------------------------------------- run
+        console().print(parameter_table(pset.name, values, rows, DERIVED))
 
 
 @app.command(cls=RunCommand)
-def run(
-    name: NameArgument,
-    params: ParamsOption = None,
-    sets: SetOption = None,
-    json_out: JsonOption = False,
-    plot: Annotated[Path | None, typer.Option(
-        "--plot", metavar="FILE.png|.svg|.pdf", show_default=False,
-        help="Save the experiment's figures. Several figures go to FILE-1.png, "
-             "FILE-2.png, ...")] = None,
-    csv: Annotated[Path | None, typer.Option(
-        "--csv", metavar="FILE.csv", show_default=False,
-        help="Write the traces as CSV (columns with units in their names, time t_s "
-             "first). Several traces go to FILE-TRACE.csv, one per trace.")] = None,
-    parquet: Annotated[Path | None, typer.Option(
-        "--parquet", metavar="FILE.parquet", show_default=False,
-        help="Write the traces as Parquet; several go to FILE-TRACE.parquet.")] = None,
-) -> None:
+def run(name: NameArgument, params: ParamsOption = None, sets: SetOption = None,
+        json_out: JsonOption = False, plot: options.FiguresOption = None,
+        csv: options.TracesCsvOption = None, parquet: options.TracesParquetOption = None
+        ) -> None:
     """Run one experiment and print its metrics (a table, or JSON with --json).
 
     `--json` prints one object with the keys `experiment`, `parameters`, `settings`,
@@ -555,19 +232,17 @@ def run(
     * `hydroservo run collision-passive --params worn --plot c.png --csv c.csv`
     """
     with user_errors():
-        overrides = parse_sets(sets)
-        exp = catalogue_entry(name)["info"]
+        overrides = options.parse_sets(sets)
+        exp = find_entry(catalogue(), name)["info"]
+        from .files import check_output, check_plot_suffix, check_suffix, save_figures, writing
+
         # Refuse bad output requests before spending time on the run.
         if plot is not None:
             if not exp["has_plot"]:
                 raise HydroservoError(f"experiment {name!r} has no plot; drop --plot")
-            if plot.suffix.lower() not in PLOT_FORMATS:
-                raise HydroservoError(f"--plot {str(plot)!r}: the file must end with one of "
-                                      f"{', '.join(PLOT_FORMATS)}")
-        if csv is not None and csv.suffix.lower() != ".csv":
-            raise HydroservoError(f"--csv {csv}: the file must end with .csv")
-        if parquet is not None and parquet.suffix.lower() != ".parquet":
-            raise HydroservoError(f"--parquet {parquet}: the file must end with .parquet")
+            check_plot_suffix(plot)
+        check_suffix(csv, ".csv", "--csv")
+        check_suffix(parquet, ".parquet", "--parquet")
         for path, flag in ((plot, "--plot"), (csv, "--csv"), (parquet, "--parquet")):
             check_output(path, flag)
         from .experiments import run_experiment
@@ -584,11 +259,8 @@ def run(
                 for path in save_figures(figures_for(result), plot):
                     wrote(path)
         for path, fmt in ((csv, "csv"), (parquet, "parquet")):
-            if path is None:
+            if path is None:  # (traces there are: checked above)
                 continue
-            if not result.traces:
-                raise HydroservoError(f"experiment {name!r} produced no traces to write to "
-                                      f"{path}")
             from .files import write_traces
 
             with writing(path, f"--{fmt}"):
@@ -597,155 +269,18 @@ def run(
         if json_out:
             emit_json(result.summary())
             return
-        _print_result(result)
+        from .result_printouts import print_result
 
-
-def _print_result(result) -> None:
-    from .tables import format_cell, result_tables
-
-    out = console()
-    pname = result.parameters.get("name", "?")
-    out.print(Text(f"{result.experiment} (parameters: {pname})", style="bold"))
-    if result.settings:
-        out.print(Text("settings: " + ", ".join(f"{k}={format_cell(v, k)}"
-                                                for k, v in result.settings.items())))
-    for table in result_tables(result):
-        for part in _fit_columns(out, table):
-            out.print(part)
-    for note in result.notes:
-        out.print(Text(f"note: {note}"))
-
-
-def _rich_table(table, columns: Sequence[int], narrow: bool = False, width: int = 80
-                ) -> Table:
-    wrapped = [i for i in columns if i in table.wrap]
-    # a narrow table's one text column gets what the fixed columns leave of the width
-    room = width - 1 - sum(_column_width(table, j, wrapped=j >= table.keys) for j in columns
-                           if j not in wrapped) - 3 \
-        if narrow and len(wrapped) == 1 else 0
-    # a phrase ("moving away,") wider than that: the edge cells' outer padding goes to it,
-    # so that the text breaks only after its commas
-    tight = 0 < room < max((_longest_phrase(r[i]) for i in wrapped for r in table.rows),
-                           default=0)
-    room += 2 if tight else 0
-    out = Table(title=table.title, title_justify="left", pad_edge=not tight)
-    for i in columns:
-        unit = table.units[i]
-        # Text, not markup: "[lb]" or "[s]" would be read as a style and vanish
-        out.add_column(Text(f"{table.columns[i]}\n[{unit}]" if unit else table.columns[i]),
-                       justify="left" if i < table.keys or narrow and i in table.wrap
-                       else "right",
-                       no_wrap=i < table.keys and len(columns) > 2, overflow="fold",
-                       # too wide, a text wraps and the other columns keep their width
-                       width=_column_width(table, i, wrapped=i >= table.keys) - 3
-                       if narrow and i not in table.wrap else None)
-    for row in table.rows:
-        out.add_row(*(Text(_wrap_phrases(row[i], room) if i in wrapped and room > 0 else row[i],
-                           style="bold" if i in table.verdicts else "") for i in columns))
-    return out
-
-
-def _wrap_phrases(text: str, width: int) -> str:
-    """``text`` broken after its commas where it is wider than ``width``, so that a phrase
-    ("at rest, in contact") wraps after the comma, not inside "in contact"; rich wraps a
-    phrase wider than ``width`` at its words."""
-    if len(text) <= width or ", " not in text:
-        return text
-    phrases = text.split(", ")
-    lines = [phrases[0]]
-    for phrase in phrases[1:]:
-        lines[-1] += ","
-        if len(lines[-1]) + 1 + len(phrase) > width:
-            lines.append(phrase)
-        else:
-            lines[-1] += " " + phrase
-    return "\n".join(lines)
-
-
-def _longest_phrase(text: str) -> int:
-    """The widest line :func:`_wrap_phrases` can give ``text``: a phrase with its comma."""
-    phrases = text.split(", ")
-    return max(len(p) + (k < len(phrases) - 1) for k, p in enumerate(phrases))
-
-
-def _column_width(table, i: int, wrapped: bool = True) -> int:
-    """Column ``i``'s width in a terminal, padding and rule included: its widest cell (a
-    text that may wrap: its longest word) or heading word; unwrapped: its widest cell or
-    heading line."""
-    cells = [max(map(len, r[i].split()), default=0) if i in table.wrap and wrapped
-             else len(r[i]) for r in table.rows] or [0]
-    unit = f"[{table.units[i]}]" if table.units[i] else ""  # on a line of its own
-    head = f"{table.columns[i]} {unit}".split() if wrapped else [table.columns[i], unit]
-    return max(max(cells), max(map(len, head)) if table.columns[i] else 0) + 3
-
-
-def _fit_columns(out: Console, table) -> list[Table]:
-    """A wide table split into tables of its columns that fit the terminal, each
-    repeating the row's name (as pandas wraps a wide frame)."""
-    keys = list(range(table.keys))
-    rest = list(range(table.keys, len(table.columns)))
-    width = out.width
-    parts: list[list[int]] = []
-    current: list[int] = []
-    # the row's names do not wrap (_rich_table): their whole heading and cells
-    base = sum(_column_width(table, i, wrapped=False) for i in keys) + 1
-    for i in rest:
-        if current and base + sum(_column_width(table, j) for j in current + [i]) > width:
-            parts.append(current)
-            current = [i]
-        else:
-            current.append(i)
-    if current or not parts:
-        parts.append(current)
-    return [_rich_table(table, keys + p, narrow=table.wrap and 1 + sum(
-        _column_width(table, i, wrapped=False) for i in keys + p) > width, width=width)
-        for p in parts]
-
-
-# --------------------------------------------------------------------------- identify
-
-
-def _names(text: str, flag: str) -> list[str]:
-    names = [n.strip() for n in text.split(",") if n.strip()]
-    if not names:
-        raise HydroservoError(f"{flag} {text!r}: give one or more names, comma separated")
-    return names
+        print_result(result)
 
 
 @app.command()
-def identify(
-    record: Annotated[Path, typer.Argument(
-        metavar="RECORD", show_default=False,
-        help="A trace (CSV or Parquet): t_s first, then columns with units in their names.")],
-    input_: Annotated[str, typer.Option(
-        "--input", "-i", metavar="COLUMNS", show_default=False,
-        help="Input columns: a position command thc_rad (the gross loops closed with the "
-             "set's gains), a valve current i_mA (the open plant) and/or a force on the "
-             "sensor F_lb.")],
-    output: Annotated[str, typer.Option(
-        "--output", "-y", metavar="COLUMNS", show_default=False,
-        help="Measured output columns, comma separated: th_rad,dP_psi,tach_rad_s...")],
-    free: Annotated[str, typer.Option(
-        "--free", metavar="NAMES",
-        help="Parameters to fit: any parameter, or the derived wH (moves C, holding zH), "
-             "zH (moves RL), KH (moves KS).")] = "wH,zH,KH",
-    params: Annotated[str, typer.Option(
-        "--params", "-p", metavar="SET|FILE",
-        help="The base set the fit starts from (built-in name or TOML file).")] = "nominal",
-    sets: SetOption = None,
-    bootstrap: Annotated[int, typer.Option(
-        "--bootstrap", min=0, max=10000,
-        help="Residual-bootstrap refits for percentile intervals (0: none).")] = 0,
-    seed: Annotated[int, typer.Option("--seed", min=0, help="Seed of the bootstrap.")] = 0,
-    max_iterations: Annotated[int, typer.Option(
-        "--max-iterations", min=1, help="Most evaluations of the least-squares solver.")]
-        = 100,
-    out: Annotated[Path | None, typer.Option(
-        "--out", "-o", metavar="DIR", show_default=False,
-        help="Write DIR/identified.toml (a set --params reads) and DIR/fit.png, "
-             "DIR/fit.svg (measured against fitted, with residuals).")] = None,
-    json_out: JsonOption = False,
-) -> None:
+def identify(record: options.RecordArgument, input_: options.InputColumnsOption,
+             output: options.OutputColumnsOption, free: options.FreeParametersOption = "wH,zH,KH",
+             params: options.FitBaseSetOption = "nominal", sets: SetOption = None,
+             bootstrap: options.BootstrapOption = 0, seed: options.SeedOption = 0,
+             max_iterations: options.MaxIterationsOption = 100,
+             out: options.FitFolderOption = None, json_out: JsonOption = False) -> None:
     """Identify parameters from a measured time record by gray-box least squares.
 
     The record's inputs drive the model through the one engine; the free parameters are
@@ -761,20 +296,22 @@ def identify(
     * `hydroservo identify r.parquet -i i_mA -y tach_rad_s --out fit --bootstrap 50`
     """
     with user_errors():
-        from .analysis.identify import fitted_columns, read_record
+        from .analysis.identify import fitted_columns
         from .analysis.identify import identify as fit_record
+        from .analysis.records import read_record
         from .catalog import load_parameters, parameters_toml
-        from .files import write_atomic
+        from .files import check_output, save_figures, write_atomic, writing
 
         check_output(out, "--out", directory=True)
         compiling_notice()
         base = load_parameters(params)
-        overrides = parse_sets(sets)
+        overrides = options.parse_sets(sets)
         if overrides:
             base = base.with_overrides(overrides, source="--set")
-        rec = read_record(record, _names(input_, "--input"), _names(output, "--output"))
-        fit = fit_record(rec, base, _names(free, "--free"), bootstrap=bootstrap, seed=seed,
-                         max_nfev=max_iterations, progress=True)
+        rec = read_record(record, options.comma_names(input_, "--input"),
+                          options.comma_names(output, "--output"))
+        fit = fit_record(rec, base, options.comma_names(free, "--free"), bootstrap=bootstrap,
+                         seed=seed, max_nfev=max_iterations, progress=True)
         if out is not None:
             from .plots.identify import fit_plot
 
@@ -795,53 +332,15 @@ def identify(
         if json_out:
             emit_json(fit.to_dict())
             return
-        _print_identification(fit)
+        from .parameter_printouts import print_identification
 
-
-def _print_identification(fit) -> None:
-    out = console()
-    boot = fit.ci95_bootstrap is not None
-    table = Table("name", "value", "95 % low", "95 % high", *(["boot low", "boot high"]
-                                                               if boot else []), "unit",
-                  title=f"identified from {fit.record.source} ({fit.record.n_samples} "
-                        "samples)", title_justify="left")
-    for k, name in enumerate(fit.names):
-        extra = [f"{x:.5g}" for x in fit.ci95_bootstrap[k]] if boot else []
-        table.add_row(Text(name, style="bold"), f"{fit.values[k]:.5g}",
-                      f"{fit.ci95[k, 0]:.5g}", f"{fit.ci95[k, 1]:.5g}", *extra,
-                      Text(fit.units[k]))
-    out.print(table)
-    for signal, rms in fit.rms.items():
-        out.print(Text(f"residual RMS {fit.record.columns[signal]}: {rms:.4g}"))
-    out.print(Text(f"cost {fit.cost:.4g}, {fit.nfev} simulations, condition number "
-                   f"{fit.condition:.3g}"))
-    if fit.refused:
-        out.print(Text(f"{fit.refused} trial sets could not run the record (unstable, "
-                       "outside the rules or the plant's physical range): stepped back"))
-    if len(fit.names) > 1:
-        corr = Table("correlation", *fit.names, title_justify="left")
-        for i, name in enumerate(fit.names):
-            corr.add_row(name, *(f"{fit.correlation[i, j]:+.3f}"
-                                 for j in range(len(fit.names))))
-        out.print(corr)
-
-
-# --------------------------------------------------------------------------- report
+        print_identification(fit)
 
 
 @app.command()
-def report(
-    out: Annotated[Path, typer.Option(
-        "--out", "-o", metavar="DIR", help="Directory of the report; writes DIR/index.html.")]
-        = Path("report"),
-    params: ParamsOption = None,
-    only: Annotated[list[str] | None, typer.Option(
-        "--only", metavar="NAME", show_default=False,
-        help="Run only this experiment (repeatable), in the order given.")] = None,
-    title: Annotated[str, typer.Option(help="Title of the page.")] = "hydroservo report",
-    progress: Annotated[bool, typer.Option(
-        "--progress/--no-progress", help="Show a progress bar on stderr.")] = True,
-) -> None:
+def report(out: options.ReportFolderOption = Path("report"), params: ParamsOption = None,
+           only: options.OnlyOption = None, title: options.TitleOption = "hydroservo report",
+           progress: options.ProgressOption = True) -> None:
     """Run every report experiment and write one self-contained HTML page, DIR/index.html.
 
     The page has the parameter sets, then per group each experiment's description,
@@ -856,6 +355,7 @@ def report(
     * `hydroservo report --only gross-step --only gross-frequency`
     """
     with user_errors():
+        from .files import check_output, writing
         from .report import build_report, run_report
 
         check_output(out, "--out", directory=True)
@@ -876,48 +376,12 @@ def report(
         raise typer.Exit(1)
 
 
-@contextlib.contextmanager
-def collections_off() -> Iterator[None]:
-    """The garbage collector off inside the block (on again after it).
-
-    A sweep's imports leave millions of objects that never become garbage: collections while
-    they load walk them again and again (a fifth of the start-up, measured); after them
-    ``gc.freeze`` keeps later collections off them.
-    """
-    enabled = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if enabled:
-            gc.enable()
-
-
 @app.command()
-def sweep(
-    name: NameArgument,
-    grid: Annotated[list[str], typer.Option(
-        "--grid", metavar="KEY=SPEC",
-        help="A swept setting or parameter, SPEC start:stop:num or v1,v2,... (repeatable; "
-             "the cases are the Cartesian product, the last key fastest).")],
-    workers: Annotated[int | None, typer.Option(
-        "--workers", min=1, help="Worker processes on this machine (a dask LocalCluster "
-                                 "when > 1).")] = None,
-    scheduler: Annotated[str | None, typer.Option(
-        "--scheduler", metavar="ADDRESS", help="A dask.distributed scheduler "
-                                               "(tcp://host:8786): run the chunks there.")] = None,
-    out: Annotated[Path | None, typer.Option(
-        "--out", metavar="FILE.parquet|.csv", help="Write the table of parameters and "
-                                                   "metrics.")] = None,
-    chunk_size: Annotated[int | None, typer.Option(
-        "--chunk-size", min=1, help="Cases per chunk (default: about 4 chunks per "
-                                    "worker).")] = None,
-    params: ParamsOption = None,
-    sets: SetOption = None,
-    json_out: JsonOption = False,
-    progress: Annotated[bool, typer.Option(
-        "--progress/--no-progress", help="Show a progress bar on stderr.")] = True,
-) -> None:
+def sweep(name: NameArgument, grid: options.GridOption, workers: options.WorkersOption = None,
+          scheduler: options.SchedulerOption = None, out: options.SweepTableOption = None,
+          chunk_size: options.ChunkSizeOption = None, params: ParamsOption = None,
+          sets: SetOption = None, json_out: JsonOption = False,
+          progress: options.ProgressOption = True) -> None:
     """Run an experiment over a grid of settings or parameters; a table of metrics.
 
     The results are the same whichever executor runs them (in-process, --workers, or a
@@ -938,6 +402,8 @@ def sweep(
             # every object the imports made (25 ms). Collected again from here (a long
             # sweep on dask makes cyclic garbage of its own), never over those.
             gc.freeze()
+        from .files import check_output
+
         check_output(out, "--out")
         compiling_notice()
         workers, capped = cap_workers(workers)
@@ -945,120 +411,26 @@ def sweep(
             typer.echo(f"note: {capped}", err=True)
         # the table as columns: pandas is not imported for a table of numbers (0.3 s)
         table = sweep_command(name, grid, workers=workers, scheduler=scheduler, out=out,
-                              params=params, overrides=parse_sets(sets), chunk_size=chunk_size,
-                              progress=progress, as_columns=True)
+                              params=params, overrides=options.parse_sets(sets),
+                              chunk_size=chunk_size, progress=progress, as_columns=True)
     if out is not None:
         wrote(out)
     if json_out:
         values = [column.tolist() for column in table.values()]
         emit_json([dict(zip(table, row, strict=True)) for row in zip(*values, strict=True)])
         return
-    _print_sweep_summary(table, grid, out)
+    from .result_printouts import print_sweep_summary
 
-
-def _held(value) -> bool:
-    """A value a table's cell holds: not None, not NaN, and not one of pandas's missing
-    values (``pd.NA``, ``NaT``: a table of rows may hold them, and pandas is then loaded)."""
-    if value is None or isinstance(value, float) and math.isnan(value):
-        return False
-    pandas = sys.modules.get("pandas")
-    return pandas is None or isinstance(value, str | bool | int | float) or \
-        pandas.isna(value) is not True
-
-
-def _print_sweep_summary(table: dict, grid: Sequence[str], out_path: Path | None) -> None:
-    """Cases, failures grouped by message, the counts of each yes/no metric, a short
-    head, and where the whole table went (``table``: the sweep's columns)."""
-    from collections import Counter
-
-    from .tables import format_cell
-
-    out = console()
-    swept = [g.partition("=")[0].strip() for g in grid]
-    n = len(next(iter(table.values()))) if table else 0
-    errors = [str(v) for v in table["error"].tolist() if _held(v)] if "error" in table else []
-    out.print(Text(f"{n} cases over {', '.join(swept)}; {len(errors)} failed", style="bold"))
-    for message, count in Counter(errors).most_common():  # ties: first seen first
-        first = message.split(": ")[0] if len(message) > 70 else message
-        out.print(Text(f"  {count} x {first[:70]}" + ("..." if len(first) > 70 else "")))
-    flags = [c for c in table if c not in swept and _is_flag(table[c])]
-    for col in flags[:4]:
-        held = [v for v in table[col].tolist() if _held(v)]
-        yes = sum(bool(v) for v in held)
-        out.print(Text(f"  {col}: {yes} yes, {len(held) - yes} no"))
-    shown = swept + [c for c in table if c not in swept and c != "error"
-                     and c not in flags][:max(0, 5 - len(swept))] + flags[:1]
-    head = Table(*shown, title=f"first {min(n, 8)} of {n} cases", title_justify="left")
-    for i in range(min(n, 8)):
-        head.add_row(*(format_cell(table[c][i], c) for c in shown))
-    out.print(head)
-    if out_path is not None:
-        out.print(Text(f"the whole table ({n} rows, {len(table)} columns): {out_path}"))
-    else:
-        out.print(Text("the whole table: --out FILE.parquet|.csv, or --json"))
-
-
-def _is_flag(column) -> bool:
-    """A yes/no column of a sweep's table: it holds a value, and every value it holds is a
-    bool. Decided by the dtype where that settles it (a bool array holds only bools, a
-    number array none), else value by value."""
-    kind = column.dtype.kind
-    if kind == "b":
-        return len(column) > 0
-    if kind in "iufcmM":
-        return False
-    held = [v for v in column.tolist() if _held(v)]
-    return len(held) > 0 and all(isinstance(v, bool) for v in held)
-
-
-# --------------------------------------------------------------------------- calibrate
-
-
-def _check_toml_out(out: Path | None) -> None:
-    if out is not None and out.suffix.lower() != ".toml":
-        raise HydroservoError(f"--out {out}: the file must end with .toml")
-    check_output(out, "--out")
-
-
-def _write_set(out: Path, pset, comment: str) -> None:
-    from .catalog import parameters_toml
-    from .files import write_atomic
-
-    with writing(out, "--out"):
-        write_atomic(out, parameters_toml(pset, comment))
-    wrote(out)
+    print_sweep_summary(table, grid, out)
 
 
 @app.command()
-def calibrate(
-    runs: Annotated[Path | None, typer.Argument(
-        metavar="[RUNS.csv|RUNS.toml]", show_default=False,
-        help="The observed runs: columns run, rate_rad_s, FG, limit_cycle (yes/no), "
-             "optional count and parameters. Default: the calibration table A-E.")] = None,
-    params: Annotated[str, typer.Option(
-        "--params", "-p", metavar="SET|FILE",
-        help="The set with every parameter but the free one.")] = "worn",
-    free: Annotated[str, typer.Option(
-        "--free", metavar="NAME",
-        help="The unknown: zH, or an interface scale (lb_per_count, rad_per_count) or any "
-             "number of the set.")] = "zH",
-    low: Annotated[float | None, typer.Option(
-        "--low", help="Bottom of the scan (default zH 1.0, else half the set's value).",
-        show_default=False)] = None,
-    high: Annotated[float | None, typer.Option(
-        "--high", help="Top of the scan (default zH 2.5, else twice the set's value).",
-        show_default=False)] = None,
-    points: Annotated[int, typer.Option("--points", help="Values in the scan.")] = 31,
-    placements: Annotated[int, typer.Option(
-        "--placements", help="Barrier placements per run within one D/A step.")] = 16,
-    plot: Annotated[Path | None, typer.Option(
-        "--plot", metavar="FILE.png|.svg|.pdf", show_default=False,
-        help="Save the likelihood curve.")] = None,
-    out: Annotated[Path | None, typer.Option(
-        "--out", metavar="FILE.toml", show_default=False,
-        help="Write the calibrated set (the estimate) as a TOML file --params reads.")] = None,
-    json_out: JsonOption = False,
-) -> None:
+def calibrate(runs: options.RunsArgument = None, params: options.CalibrationBaseOption = "worn",
+              free: options.UnknownOption = "zH", low: options.ScanLowOption = None,
+              high: options.ScanHighOption = None, points: options.ScanPointsOption = 31,
+              placements: options.PlacementsOption = 16,
+              plot: options.LikelihoodPlotOption = None,
+              out: options.CalibratedSetOption = None, json_out: JsonOption = False) -> None:
     """Fit an unknown parameter to yes/no limit-cycle runs of the rig.
 
     Maximum likelihood over the unknown barrier placement: each run hunts with the
@@ -1075,12 +447,12 @@ def calibrate(
     with user_errors():
         from .analysis import calibration as cal
         from .catalog import load_parameters
+        from .files import check_output, check_plot_suffix, check_suffix, save_figures, writing
 
-        if plot is not None and plot.suffix.lower() not in PLOT_FORMATS:
-            raise HydroservoError(f"--plot {str(plot)!r}: the file must end with one of "
-                                  f"{', '.join(PLOT_FORMATS)}")
+        check_plot_suffix(plot)
         check_output(plot, "--plot")
-        _check_toml_out(out)
+        check_suffix(out, ".toml", "--out")
+        check_output(out, "--out")
         base = load_parameters(params)
         observations = cal.calibration_table() if runs is None else \
             cal.read_observations(runs)
@@ -1103,60 +475,15 @@ def calibrate(
         if json_out:
             emit_json(summary)
             return
-        table = Table("run", "rate rad/s", "FG", "seen", "times", "share at est.",
-                      title=f"runs used ({len(observations)})")
-        for r in summary["runs"]:
-            table.add_row(r["run"], f"{r['rate_rad_s']:.4g}", f"{r['FG']:.4g}",
-                          "limit cycle" if r["limit_cycle"] else "none", str(r["count"]),
-                          f"{r['share_at_estimate']:.3g}")
-        out_console = console()
-        out_console.print(table)
-        lo, hi = c.interval
-        lines = [f"{free} = {c.estimate:.6g} (maximum likelihood over {len(c.values)} "
-                 f"values, {c.n_placements} placements per run); 95 % likelihood-ratio "
-                 f"interval [{lo:.6g}, {hi:.6g}] (2 (l_max - l) <= {cal.LR_THRESHOLD:.3g})."]
-        if c.at_admissible_edge:
-            lines.append("The estimate is next to an inadmissible value (an unstable loop): "
-                         "the likelihood still rises toward it, so the data put the value at "
-                         "the edge of what the model can run.")
-        for end, is_open in zip(("low", "high"), c.interval_open, strict=True):
-            if is_open:
-                lines.append(f"The interval reaches the scan's {end} end: widen the scan "
-                             f"(--{end}) to close it.")
-        for line in lines:
-            out_console.print(line)
+        from .parameter_printouts import print_calibration
 
-
-# --------------------------------------------------------------------------- retune
-
-
-def _pole_text(z: complex) -> str:
-    if abs(z.imag) < 1e-9 * max(1.0, abs(z)):
-        return f"{z.real:.4g}"
-    return f"{z.real:.4g} ± {abs(z.imag):.4g}j"
-
-
-def _pole_rows(poles) -> list[str]:
-    import numpy as np
-
-    return [_pole_text(z) for z in np.sort_complex(np.asarray(poles)) if z.imag >= 0]
+        print_calibration(c, summary, cal.LR_THRESHOLD)
 
 
 @app.command()
-def retune(
-    params: Annotated[str, typer.Option(
-        "--params", "-p", metavar="SET|FILE",
-        help="The identified or calibrated set to re-tune.")] = "worn-calibrated",
-    sets: SetOption = None,
-    zeta: Annotated[float, typer.Option(
-        "--zeta", help="Dominant damping the PG rule aims at.")] = 0.75,
-    margin_db: Annotated[float, typer.Option(
-        "--margin-db", help="Gain margin the FG rule keeps, dB.")] = 10.0,
-    out: Annotated[Path | None, typer.Option(
-        "--out", metavar="FILE.toml", show_default=False,
-        help="Write the re-tuned set as a TOML file --params reads.")] = None,
-    json_out: JsonOption = False,
-) -> None:
+def retune(params: options.RetuneSetOption = "worn-calibrated", sets: SetOption = None,
+           zeta: options.ZetaOption = 0.75, margin_db: options.MarginOption = 10.0,
+           out: options.RetunedSetOption = None, json_out: JsonOption = False) -> None:
     """Re-set the gains of a set by the design rules, the worn-seal story as a command.
 
     TG by the breakaway of the hydraulic poles (kept when they are real, zH >= 1), PG by
@@ -1173,10 +500,12 @@ def retune(
         from .catalog import load_parameters
         from .design.retune import retune as retune_set
         from .design.retune import retune_summary
+        from .files import check_output, check_suffix
 
-        _check_toml_out(out)
+        check_suffix(out, ".toml", "--out")
+        check_output(out, "--out")
         base = load_parameters(params)
-        overrides = parse_sets(sets)
+        overrides = options.parse_sets(sets)
         if overrides:
             base = base.with_overrides(overrides, source="--set")
         r = retune_set(base, zeta=zeta, margin_db=margin_db)
@@ -1186,41 +515,13 @@ def retune(
         if json_out:
             emit_json(retune_summary(r))
             return
-        out_console = console()
-        gains = Table("gain", "before", "after", "rule", title=f"gains of {base.name}",
-                      width=min(80, out_console.width))
-        for g in r.gains:
-            gains.add_row(g.name, f"{g.before:.5g}", f"{g.after:.5g}", g.rule)
-        out_console.print(gains)
-        for label, before, after in (("free motion", r.free_before, r.free_after),
-                                     ("in contact", r.contact_before, r.contact_after)):
-            table = Table("before (rad/s)", "after (rad/s)",
-                          title=f"closed-loop poles, {label}")
-            rows_b, rows_a = _pole_rows(before), _pole_rows(after)
-            for i in range(max(len(rows_b), len(rows_a))):
-                table.add_row(rows_b[i] if i < len(rows_b) else "",
-                              rows_a[i] if i < len(rows_a) else "")
-            out_console.print(table)
+        from .parameter_printouts import print_retune
 
-
-# --------------------------------------------------------------------------- warmup
-
-
-def compiling_notice() -> None:
-    """Say on stderr that this run compiles the engine, when numba's cache lacks it."""
-    from .sim.kernel import is_compiled
-
-    if not is_compiled():
-        err_console().print(
-            "first run after install: the simulation engine compiles when first used "
-            f"(cached in {os.environ.get('NUMBA_CACHE_DIR')}; `hydroservo warmup` compiles "
-            "it ahead, with a progress bar)")
+        print_retune(r, base.name)
 
 
 @app.command()
-def docs(out: Annotated[Path, typer.Option(
-        "--out", help="Folder for the API reference (created if missing).")] = Path("api"),
-         ) -> None:
+def docs(out: options.ApiFolderOption = Path("api")) -> None:
     """Write the API reference: HTML pages generated from the docstrings (pdoc).
 
     `hydroservo report` writes the same pages into its folder's `api/`.
@@ -1230,6 +531,8 @@ def docs(out: Annotated[Path, typer.Option(
     * `hydroservo docs --out api` then open `api/index.html`
     """
     with user_errors():
+        from .files import check_output, writing
+
         check_output(out, "--out", directory=True)
         from .apiref import write_api_reference
 
@@ -1253,22 +556,19 @@ def warmup() -> None:
     with user_errors():
         from .caches import MODEL_CACHE_ENV, model_cache_dir
         from .catalog import BUILTIN_SETS, load_parameters
-        from .progress import progress_bar
         from .warmup import loop_cache_steps, warmup_steps
 
         folder = model_cache_dir()
 
         steps = warmup_steps(load_parameters("worn")) + loop_cache_steps(
             {name: load_parameters(name) for name in BUILTIN_SETS})
-        with progress_bar("step") as bar:
-            task = bar.add_task("compiling", total=len(steps))
-            for label, call in steps:
-                bar.update(task, description=label)
-                call()
-                bar.advance(task)
+        run_steps(steps, "compiling")
     typer.echo(f"engine compiled and cached in {os.environ.get('NUMBA_CACHE_DIR')}")
     typer.echo(f"loop matrices cached in {folder}" if folder is not None else
                f"loop matrices not cached ({MODEL_CACHE_ENV}=off)")
+
+
+# --------------------------------------------------------------------------- entry points
 
 
 def main() -> None:
@@ -1282,53 +582,13 @@ def main() -> None:
 
 def script() -> None:
     """Entry point of the installed ``hydroservo`` command: :func:`main`, then the process
-    ends without tearing the interpreter down (:func:`_exit`, ``docs/cli.md``)."""
+    ends without tearing the interpreter down
+    (:func:`hydroservo.interpreter.exit_without_teardown`, ``docs/cli.md``)."""
     try:
         main()
     except SystemExit as done:
-        _exit(done.code)
-    _exit(0)
-
-
-def _observed() -> bool:
-    """Whether a tracer, profiler or monitoring tool (``sys.monitoring``: cProfile and
-    coverage on Python 3.12 and later) watches the process, or it stays for inspection
-    (``python -i``) or runs in development mode: then it ends the usual way, for them."""
-    if sys.gettrace() is not None or sys.getprofile() is not None:
-        return True
-    if sys.flags.inspect or sys.flags.dev_mode:
-        return True
-    monitoring = getattr(sys, "monitoring", None)
-    return monitoring is not None and any(monitoring.get_tool(i) is not None
-                                          for i in range(6))
-
-
-def _exit(code: object) -> None:
-    """End the process with ``code``, without tearing the interpreter down.
-
-    The command's work is done and written; what Python's own exit would do next is free
-    every object of the imports (numba, pandas, pyarrow: a tenth of a second of a sweep,
-    docs/cli.md). The exit handlers still run and the output is flushed first (Python's
-    own streams; C's stdio buffers are not, and nothing here writes through them). A
-    process with other threads, one that is observed (:func:`_observed`), or a code that
-    is not a number exits the usual way.
-    """
-    if not isinstance(code, int | None) or threading.active_count() > 1 or _observed():
-        raise SystemExit(code)
-    try:
-        _flush_streams()
-        atexit._run_exitfuncs()  # what an exit runs (logging, finalizers, temporary folders)
-        _flush_streams()
-    except (OSError, ValueError):  # a closed pipe or stream: Python's exit reports it
-        raise SystemExit(code) from None
-    os._exit(code or 0)
-
-
-def _flush_streams() -> None:
-    """Flush stdout and stderr as Python's exit does: a stream that is gone is skipped."""
-    for stream in (sys.stdout, sys.stderr):
-        if stream is not None and not stream.closed:
-            stream.flush()
+        exit_without_teardown(done.code)
+    exit_without_teardown(0)
 
 
 if __name__ == "__main__":  # pragma: no cover - python -m: the usual exit (profilers)

@@ -11,6 +11,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 
+from ..analysis.poles import pole_text
+
 __all__ = ["Comparison", "VERDICTS", "COMPUTED_TOL_PCT", "READ_TOL_PCT", "deviation_pct",
            "number_row", "pole_row", "fact_row", "info_row", "not_run_row", "not_run_rows",
            "Results"]
@@ -83,19 +85,13 @@ def number_row(quantity, ref, model, unit, tol_pct, section, reason, arithmetic=
                       tol_words or f"±{tol_pct:g} %", reason, section, arithmetic)
 
 
-def _pole_text(z: complex) -> str:
-    if abs(z.imag) < 1e-9 * max(1.0, abs(z)):
-        return f"{z.real:.4g}"
-    return f"{z.real:.4g} ± {abs(z.imag):.4g}j"
-
-
 def pole_row(quantity, ref: complex, poles, tol_pct, section, reason="") -> Comparison:
     """The model's pole nearest the thesis's (upper half-plane), as ``a ± bj``."""
     zs = [complex(re, abs(im)) for re, im in poles]
     near = min(zs, key=lambda z: abs(z - ref))
     dev = abs(near - ref) / abs(ref) * 100.0
     ok = dev <= tol_pct
-    return Comparison(quantity, _pole_text(ref), _pole_text(near), "rad/s", dev,
+    return Comparison(quantity, pole_text(ref), pole_text(near), "rad/s", dev,
                       "agrees" if ok else "differs", f"±{tol_pct:g} % of |s|",
                       reason or "the model's pole nearest the thesis's", section)
 
