@@ -95,7 +95,10 @@ def imports(module: str):
                 continue
             names = [a.name for a in node.names]
             subs = [f"{target}.{n}" for n in names if f"{target}.{n}" in MODULES]
-            for t in [target, *subs]:
+            # "from . import sibling" in a top-level module imports the sibling, not what
+            # the package's __init__ offers; a package's own __init__ runs first either way
+            whole = [] if subs and len(subs) == len(names) and target == "hydroservo" else [target]
+            for t in [*whole, *subs]:
                 yield node.lineno, t, names, id(node) in top_level
         elif isinstance(node, ast.Import):
             for a in node.names:

@@ -16,10 +16,7 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 import typer  # noqa: E402
 from typer.core import TyperCommand  # noqa: E402
 
-# each command's own option types (absolute: tests/test_layers.py reads "from . import
-# cli_options" as an import of the package on top)
-import hydroservo.cli_options as options  # noqa: E402
-
+from . import cli_options as options  # noqa: E402  (each command's own option types)
 from .cli_options import JsonOption, NameArgument, ParamsOption, SetOption  # noqa: E402
 from .errors import HydroservoError  # noqa: E402
 from .experiment_catalogue import find_entry, read_catalogue  # noqa: E402
