@@ -9,6 +9,7 @@ from html.parser import HTMLParser
 import pytest
 
 from hydroservo.comparison import COMPARED_EXPERIMENTS, VERDICTS
+from hydroservo.experiments.evidence import EVIDENCE_KINDS
 from hydroservo.report import build_report, run_report
 
 #: The module's fixture runs the report of every compared experiment.
@@ -22,7 +23,8 @@ THESIS_QUANTITIES = [
     "order of the rate loop", "TG chosen where the hydraulic poles meet on the real axis",
     "lag pole of the lead/lag with TG 0.5 (rate loop closed)",
     "PG for a dominant damping between 0.7 and 0.8",
-    "dominant damping ratio, natural frequency", "time constant", "damped frequency",
+    "dominant damping ratio, natural frequency", "time constant",
+    "a frequency whose symbol the scan lost",
     "step response", "frequency response, analysis",
     "frequency response, rig (oscilloscope)", "analysis against rig", "reasons offered",
     "the tachometer limit",
@@ -82,21 +84,27 @@ def test_summary_json_has_a_row_per_thesis_quantity_with_the_documented_keys(bui
     assert all({"quantity", "thesis", "model", "unit", "deviation", "verdict"} <= set(r)
                for r in rows)
     assert all(r["verdict"] in VERDICTS for r in rows)
+    assert all(r["evidence"] in EVIDENCE_KINDS for r in rows)
     names = [r["quantity"] for r in rows]
     missing = [q for q in THESIS_QUANTITIES + RIG_ROWS if not any(q in n for n in names)]
     assert not missing
     assert not [r for r in rows if r["verdict"] == "not run"]
 
 
-def test_report_opens_with_the_summary_table_holding_every_row(built):
+def test_report_opens_with_the_summary_tables_the_rig_first_holding_every_row(built):
     page = built.path.read_text(encoding="utf-8")
     parser = Tables()
     parser.feed(page)
-    section, first = parser.tables[0]
-    assert section == "summary"
-    assert first[0][:6] == ["quantity", "thesis", "hydroservo", "unit", "deviation",
-                            "verdict"]
-    assert len(first) - 1 == len(json.loads(built.summary.read_text()))
+    parts = [rows for section, rows in parser.tables if section == "summary"]
+    assert parser.tables[0][0] == "summary"
+    assert all(t[0][:6] == ["quantity", "thesis", "hydroservo", "unit", "deviation",
+                            "verdict"] for t in parts)
+    rows = json.loads(built.summary.read_text())
+    assert sum(len(t) - 1 for t in parts) == len(rows)
+    # the first part is the rig's: the evidence that can refute the model opens the page
+    assert [r[0] for r in parts[0][1:]] == [r["quantity"] for r in rows
+                                            if r["evidence"] == "rig"]
+    assert page.index('id="evidence-rig"') < page.index('id="evidence-thesis-arithmetic"')
     assert page.index('id="summary"') < page.index('id="parameters"')
 
 
@@ -108,3 +116,16 @@ def test_no_table_cell_of_the_report_holds_a_list_or_a_dict(built):
     bad = [c for c in cells if c.startswith(("[", "{"))
            or re.search(r"\{['\"]|\[['\"\[\d-]|0000000|9999999", c)]
     assert not bad
+
+
+def test_each_row_says_what_kind_of_evidence_it_is(built):
+    rows = {r["quantity"]: r for r in json.loads(built.summary.read_text())}
+    for q in RIG_ROWS[:3]:  # the oscilloscope's numbers: the model was fitted to none
+        assert rows[q]["evidence"] == "rig"
+    runs = [r for q, r in rows.items() if q.startswith("rig: limit-cycle runs: run ")]
+    # the digital experiments run the set whose zH was fitted to runs A-E
+    assert runs and all(r["evidence"] == "fitted" for r in runs)
+    poles = rows["rate-loop open-loop poles: servovalve"]
+    assert poles["evidence"] == "input"  # wV and zV read back
+    decay = next(r for q, r in rows.items() if q.startswith("a frequency whose symbol"))
+    assert decay["evidence"] == "thesis-arithmetic" and decay["verdict"] == "agrees"

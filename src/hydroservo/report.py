@@ -32,6 +32,7 @@ from .experiments import (
     get,
     run_experiment,
 )
+from .experiments.evidence import EVIDENCE_KINDS
 from .files import dumps_json, to_jsonable, write_atomic
 from .params import DERIVED, describe
 from .progress import progress_bar
@@ -39,7 +40,7 @@ from .tables import Table, format_number, result_tables
 from .version import __version__
 
 __all__ = ["ExperimentFailure", "Section", "BuiltReport", "run_report", "build_report",
-           "failures", "format_value", "summary_row", "DEFAULT_TITLE"]
+           "failures", "format_value", "summary_row", "DEFAULT_TITLE", "EVIDENCE_HEADINGS"]
 
 DEFAULT_TITLE = "hydroservo report"
 
@@ -352,34 +353,71 @@ def _summary_value(value: object) -> str:
     return str(value)
 
 
-def _summary_section(rows: Sequence[Comparison], ran: set[str]) -> str:
-    """The comparison with the thesis: the table, its counts, and the thesis's arithmetic."""
+def _counts(rows: Sequence[Comparison]) -> str:
     counts: dict[str, int] = {}
     for r in rows:
         counts[r.verdict] = counts.get(r.verdict, 0) + 1
-    said = ", ".join(f"{n} {v}" for v, n in counts.items())
+    return ", ".join(f"{n} {v}" for v, n in counts.items())
+
+
+#: The headings of the summary's parts, by kind of evidence (in EVIDENCE_KINDS' order).
+EVIDENCE_HEADINGS = {
+    "rig": "The rig: observations the model predicts",
+    "thesis-arithmetic": "The thesis's own numbers, recomputed",
+    "fitted": "Checked on the runs the set was fitted to",
+    "input": "Inputs read back",
+    "qualitative": "Statements and curves",
+}
+
+
+def _rig_sentence(rows: Sequence[Comparison]) -> str:
+    """One sentence of verdict on the rig rows (the evidence that can refute the model)."""
+    ran = [r for r in rows if r.verdict in ("agrees", "differs")]
+    if not ran:
+        return "No rig observation was compared in this report."
+    agree = sum(r.verdict == "agrees" for r in ran)
+    if agree == len(ran):
+        return f"The model predicts all {len(ran)} compared rig observations within tolerance."
+    return (f"The model predicts {agree} of the {len(ran)} compared rig observations within "
+            f"tolerance; {len(ran) - agree} differ (below, with the reasons offered).")
+
+
+def _summary_section(rows: Sequence[Comparison], ran: set[str]) -> str:
+    """The comparison with the thesis, by kind of evidence, the rig first: each part's
+    table and counts, then the thesis's arithmetic."""
+    by_kind = {k: [r for r in rows if r.evidence == k] for k in EVIDENCE_KINDS}
+    said = "; ".join(f"{EVIDENCE_HEADINGS[k].split(':')[0].lower()}: {len(v)}"
+                     for k, v in by_kind.items() if v)
     out = ['<section id="summary"><h2>The model against the thesis</h2>',
-           f'<p class="lead">{len(rows)} quantities the thesis and its rig report, beside '
-           f"what hydroservo computes from the parameters: {_e(said)}. The thesis's values "
-           "are a comparison, never a target. Tolerance: ±2 % for a number the thesis "
-           "computed and printed, ±5 % for one read off a plot or an oscilloscope, or as "
-           "stated. The same rows are in <a href=\"summary.json\">summary.json</a>.</p>",
-           "<table><thead><tr>", *(f"<th>{h}</th>" for h in (
-               "quantity", "thesis", "hydroservo", "unit", "deviation", "verdict",
-               "tolerance", "reason", "section")), "</tr></thead><tbody>"]
-    for r in rows:
-        dev = "—" if r.deviation is None else f"{r.deviation:+.2g} %" \
-            if abs(r.deviation) < 10 else f"{r.deviation:+.0f} %"
-        css = {"agrees": "agrees", "differs": "differs"}.get(r.verdict, "neutral")
-        link = (f'<a href="#{_anchor(r.section)}">{_e(r.section)}</a>' if r.section in ran
-                else _e(r.section))
-        if r.arithmetic:
-            link += f' · <a href="#arith-{rows.index(r)}">arithmetic</a>'
-        out.append(f"<tr><td>{_e(r.quantity)}</td>{_cell(_summary_value(r.thesis))}"
-                   f"{_cell(_summary_value(r.model))}<td>{_e(r.unit)}</td>"
-                   f'{_cell(dev)}<td class="{css}">{_e(r.verdict)}</td>'
-                   f"<td>{_e(r.tolerance)}</td><td>{_e(r.reason)}</td><td>{link}</td></tr>")
-    out.append("</tbody></table>")
+           f'<p class="lead">{_e(_rig_sentence(by_kind["rig"]))} '
+           f"{len(rows)} quantities the thesis and its rig report, beside what hydroservo "
+           f"computes from the parameters, sorted by the kind of evidence they are "
+           f"({_e(said)}). The thesis's values are a comparison, never a target. "
+           "Tolerance: ±2 % for a number the thesis computed and printed, ±5 % for one read "
+           "off a plot or an oscilloscope, or as stated. The same rows are in "
+           '<a href="summary.json">summary.json</a>.</p>']
+    for kind, part in by_kind.items():
+        if not part:
+            continue
+        out += [f'<h3 id="evidence-{kind}">{_e(EVIDENCE_HEADINGS[kind])}</h3>',
+                f"<p>{_e(EVIDENCE_KINDS[kind][0].upper() + EVIDENCE_KINDS[kind][1:])}: "
+                f"{len(part)} rows, {_e(_counts(part))}.</p>",
+                "<table><thead><tr>", *(f"<th>{h}</th>" for h in (
+                    "quantity", "thesis", "hydroservo", "unit", "deviation", "verdict",
+                    "tolerance", "reason", "section")), "</tr></thead><tbody>"]
+        for r in part:
+            dev = "—" if r.deviation is None else f"{r.deviation:+.2g} %" \
+                if abs(r.deviation) < 10 else f"{r.deviation:+.0f} %"
+            css = {"agrees": "agrees", "differs": "differs"}.get(r.verdict, "neutral")
+            link = (f'<a href="#{_anchor(r.section)}">{_e(r.section)}</a>'
+                    if r.section in ran else _e(r.section))
+            if r.arithmetic:
+                link += f' · <a href="#arith-{rows.index(r)}">arithmetic</a>'
+            out.append(f"<tr><td>{_e(r.quantity)}</td>{_cell(_summary_value(r.thesis))}"
+                       f"{_cell(_summary_value(r.model))}<td>{_e(r.unit)}</td>"
+                       f'{_cell(dev)}<td class="{css}">{_e(r.verdict)}</td>'
+                       f"<td>{_e(r.tolerance)}</td><td>{_e(r.reason)}</td><td>{link}</td></tr>")
+        out.append("</tbody></table>")
     arith = [(i, r) for i, r in enumerate(rows) if r.arithmetic]
     if arith:
         out.append("<h3>Where the thesis's own arithmetic explains a difference</h3>"
@@ -630,11 +668,13 @@ def summary_row(row: Comparison) -> dict[str, object]:
     -------
     dict
         ``quantity``, ``thesis``, ``model``, ``unit``, ``deviation`` (percent, or null),
-        ``verdict``, then ``tolerance``, ``reason``, ``section`` and ``arithmetic``.
+        ``verdict``, ``evidence`` (its kind: ``rig``, ``thesis-arithmetic``, ``fitted``,
+        ``input`` or ``qualitative``), then ``tolerance``, ``reason``, ``section`` and
+        ``arithmetic``.
     """
     return {k: row.to_dict()[k] for k in ("quantity", "thesis", "model", "unit", "deviation",
-                                          "verdict", "tolerance", "reason", "section",
-                                          "arithmetic")}
+                                          "verdict", "evidence", "tolerance", "reason",
+                                          "section", "arithmetic")}
 
 
 def failures(results: Sequence[ExperimentResult | ExperimentFailure]

@@ -354,11 +354,13 @@ def _thesis_rows_rig(lc: ExperimentResult | None, results: Results) -> list[Comp
     if lc is not None:
         cal = lc.metrics["calibration"]
         n_rule = sum(c["rule"] == c["observed"] for c in cal)
+        # a set whose zH was fitted to runs A-E cannot predict them: consistency only
+        fitted = lc.parameters.get("name") == "worn-calibrated"
+        rig_kind = "fitted" if fitted else "rig"
         rows.append(fact_row("rig: limit cycle on contact: the 2-LSB rule against runs A-E",
                              f"rule holds on {len(cal)} runs", f"holds on {n_rule} of {len(cal)}",
                              n_rule == len(cal), "every run", LIMIT_CYCLE_MAP.name,
-                             "the rule with the inferred interface scaling"))
-        fitted = lc.parameters.get("name") == "worn-calibrated"
+                             "the rule with the inferred interface scaling", evidence=rig_kind))
         for c in cal:
             word = {True: "limit cycle", False: "no limit cycle"}
             rows.append(fact_row(
@@ -368,13 +370,14 @@ def _thesis_rows_rig(lc: ExperimentResult | None, results: Results) -> list[Comp
                 bool(c["simulated"]) == c["observed"], "same outcome", LIMIT_CYCLE_MAP.name,
                 "FEEL in the loop at 2000 updates/s, worn-seal gains"
                 + ("; zH fitted to these runs (worn-calibrated): consistency, not a "
-                   "prediction" if fitted else "")))
+                   "prediction" if fitted else ""), evidence=rig_kind))
     else:
         rows.append(not_run_row("rig: limit-cycle runs", "calibration rows A-E", "",
-                                LIMIT_CYCLE_MAP.name))
+                                LIMIT_CYCLE_MAP.name, evidence="rig"))
     rows.append(info_row("rig: a slight force pulse at contact", "a jolt of the barrier",
                          "the model's barrier is rigid from the first contact", "not modelled",
-                         RIG_COLLISION.name, "the barrier's own compliance is not a parameter"))
+                         RIG_COLLISION.name, "the barrier's own compliance is not a parameter",
+                         evidence="qualitative"))
     load = results.get(RIG_LOAD.name)
     if load is not None:
         m = load.metrics
@@ -382,13 +385,13 @@ def _thesis_rows_rig(lc: ExperimentResult | None, results: Results) -> list[Comp
                              f"{abs(m['rate_rad_s']):.3g} rad/s under {m['load_lb']:g} lb "
                              "(a prediction)", "withheld", RIG_LOAD.name,
                              "the thesis's figures are withheld; the model predicts",
-                             unit="rad/s"))
+                             unit="rad/s", evidence="rig"))
     digital = load or lc
     update = digital.parameters.get("update_hz") if digital else None
     if update is not None:
         rows.append(number_row("update rate of all rig runs", RIG_UPDATE_HZ, update,
                                "updates/s", 0.0, RIG_COLLISION.name, "the rig set's update rate",
-                               tol_words="equal"))
+                               tol_words="equal", evidence="input"))
     return rows
 
 

@@ -13,12 +13,22 @@ from dataclasses import asdict, dataclass
 
 from ..analysis.poles import pole_text
 
-__all__ = ["Comparison", "VERDICTS", "COMPUTED_TOL_PCT", "READ_TOL_PCT", "deviation_pct",
-           "number_row", "pole_row", "fact_row", "info_row", "not_run_row", "not_run_rows",
-           "Results"]
+__all__ = ["Comparison", "VERDICTS", "EVIDENCE_KINDS", "COMPUTED_TOL_PCT", "READ_TOL_PCT",
+           "deviation_pct", "number_row", "pole_row", "fact_row", "info_row", "not_run_row",
+           "not_run_rows", "Results"]
 
 #: The verdicts a row can carry.
 VERDICTS = ("agrees", "differs", "curve only", "withheld", "not modelled", "not run")
+
+#: The kinds of evidence a row is, in the order the report shows them: what each means.
+EVIDENCE_KINDS = {
+    "rig": "a rig observation the model predicts without having been fitted to it",
+    "thesis-arithmetic": "the thesis's own computed number (its analysis or simulation), "
+                         "reproduced from the parameters",
+    "fitted": "checked on the data the set was fitted to: consistency, not a prediction",
+    "input": "read back from the parameters the model was given",
+    "qualitative": "a statement or a curve, no number to compare",
+}
 
 #: Printed values (2 %) and values read off a figure or a scope (5 %).
 COMPUTED_TOL_PCT = 2.0
@@ -53,6 +63,8 @@ class Comparison:
         The experiment whose report section explains it.
     arithmetic : str
         The thesis's own arithmetic where it explains a difference ("" if none).
+    evidence : str
+        What kind of evidence the row is: a key of :data:`EVIDENCE_KINDS`.
     """
 
     quantity: str
@@ -65,6 +77,12 @@ class Comparison:
     reason: str
     section: str
     arithmetic: str = ""
+    evidence: str = "qualitative"
+
+    def __post_init__(self) -> None:
+        if self.evidence not in EVIDENCE_KINDS:
+            raise ValueError(f"evidence {self.evidence!r} of {self.quantity!r}: one of "
+                             f"{', '.join(EVIDENCE_KINDS)}")
 
     def to_dict(self) -> dict[str, object]:
         """The row as JSON-able data (the keys of ``summary.json``)."""
@@ -77,15 +95,16 @@ def deviation_pct(model: float, ref: float) -> float:
 
 
 def number_row(quantity, ref, model, unit, tol_pct, section, reason, arithmetic="",
-               tol_words=None) -> Comparison:
+               tol_words=None, *, evidence: str) -> Comparison:
     """A number beside the thesis's: agrees within ``tol_pct`` percent."""
     dev = deviation_pct(model, ref)
     ok = abs(dev) <= tol_pct
     return Comparison(quantity, ref, model, unit, dev, "agrees" if ok else "differs",
-                      tol_words or f"±{tol_pct:g} %", reason, section, arithmetic)
+                      tol_words or f"±{tol_pct:g} %", reason, section, arithmetic, evidence)
 
 
-def pole_row(quantity, ref: complex, poles, tol_pct, section, reason="") -> Comparison:
+def pole_row(quantity, ref: complex, poles, tol_pct, section, reason="", *, evidence: str
+             ) -> Comparison:
     """The model's pole nearest the thesis's (upper half-plane), as ``a ± bj``."""
     zs = [complex(re, abs(im)) for re, im in poles]
     near = min(zs, key=lambda z: abs(z - ref))
@@ -93,28 +112,30 @@ def pole_row(quantity, ref: complex, poles, tol_pct, section, reason="") -> Comp
     ok = dev <= tol_pct
     return Comparison(quantity, pole_text(ref), pole_text(near), "rad/s", dev,
                       "agrees" if ok else "differs", f"±{tol_pct:g} % of |s|",
-                      reason or "the model's pole nearest the thesis's", section)
+                      reason or "the model's pole nearest the thesis's", section,
+                      evidence=evidence)
 
 
-def fact_row(quantity, ref: str, model: str, holds: bool, criterion: str, section, reason
-             ) -> Comparison:
+def fact_row(quantity, ref: str, model: str, holds: bool, criterion: str, section, reason,
+             *, evidence: str) -> Comparison:
     """A statement of the thesis's, held or not by the model under ``criterion``."""
     return Comparison(quantity, ref, model, "", None, "agrees" if holds else "differs",
-                      criterion, reason, section)
+                      criterion, reason, section, evidence=evidence)
 
 
-def info_row(quantity, ref: str, model: str, verdict: str, section, reason, unit=""
-             ) -> Comparison:
+def info_row(quantity, ref: str, model: str, verdict: str, section, reason, unit="", *,
+             evidence: str) -> Comparison:
     """A row with no tolerance (a curve only, a withheld value, what is not modelled)."""
-    return Comparison(quantity, ref, model, unit, None, verdict, "—", reason, section)
+    return Comparison(quantity, ref, model, unit, None, verdict, "—", reason, section,
+                      evidence=evidence)
 
 
-def not_run_row(quantity, ref, unit, section) -> Comparison:
+def not_run_row(quantity, ref, unit, section, *, evidence: str) -> Comparison:
     """The row of a quantity whose experiment did not run."""
     return Comparison(quantity, ref, None, unit, None, "not run", "—",
-                      f"the experiment {section!r} was not run", section)
+                      f"the experiment {section!r} was not run", section, evidence=evidence)
 
 
 def not_run_rows(section: str, quantities) -> list[Comparison]:
-    """The rows of an experiment that did not run: one per (quantity, unit)."""
-    return [not_run_row(q, None, u, section) for q, u in quantities]
+    """The rows of an experiment that did not run: one per (quantity, unit, evidence)."""
+    return [not_run_row(q, None, u, section, evidence=e) for q, u, e in quantities]

@@ -205,7 +205,7 @@ _COLLISION = fine_settings(rate=0.25, barrier=0.05)
 def _thesis_rows_contact(r: ExperimentResult | None, results: Results) -> list[Comparison]:
     if r is None:
         return not_run_rows(CONTACT_POLES.name, [("poles in contact (7 states, FG1 = 0)",
-                                                  "rad/s")])
+                                                  "rad/s", "thesis-arithmetic")])
     fg1 = results.get(FG1_TRADEOFF.name)
     fg1_limit = fg1.metrics.get("FG1_stability_limit") if fg1 else None
     m, s = r.metrics, r.experiment
@@ -219,34 +219,36 @@ def _thesis_rows_contact(r: ExperimentResult | None, results: Results) -> list[C
                      f"{20 * math.log10(fg1_limit / m['FG1_rule']):.3g} dB")
     return [
         pole_row("poles in contact (7 states, FG1 = 0): lag of the lead/lag", complex(-704.0, 0),
-                 poles, COMPUTED_TOL_PCT, s),
+                 poles, COMPUTED_TOL_PCT, s, evidence="thesis-arithmetic"),
         pole_row("poles in contact (7 states, FG1 = 0): servovalve",
-                 complex(-292.0, 418.4), poles, COMPUTED_TOL_PCT, s),
+                 complex(-292.0, 418.4), poles, COMPUTED_TOL_PCT, s, evidence="thesis-arithmetic"),
         pole_row("poles in contact (7 states, FG1 = 0): hydraulics",
-                 complex(-18.4, 192.7), poles, COMPUTED_TOL_PCT, s),
+                 complex(-18.4, 192.7), poles, COMPUTED_TOL_PCT, s, evidence="thesis-arithmetic"),
         pole_row("poles in contact (7 states, FG1 = 0): lag of the rate filter",
-                 complex(-292.7, 0), poles, COMPUTED_TOL_PCT, s),
+                 complex(-292.7, 0), poles, COMPUTED_TOL_PCT, s, evidence="thesis-arithmetic"),
         pole_row("poles in contact (7 states, FG1 = 0): lead of the rate lead/lag",
-                 complex(-40.27, 0), poles, COMPUTED_TOL_PCT, s),
+                 complex(-40.27, 0), poles, COMPUTED_TOL_PCT, s, evidence="thesis-arithmetic"),
         number_row("contact natural frequency", 193.58, m["contact_resonance_rad_s"], "rad/s",
-                   COMPUTED_TOL_PCT, s, "the hydraulic pair in contact"),
+                   COMPUTED_TOL_PCT, s, "the hydraulic pair in contact",
+                   evidence="thesis-arithmetic"),
         fact_row("contact natural frequency: damping", "very low damping",
                  f"ζ = {m['contact_damping']:.3g}", m["contact_damping"] < 0.2, "ζ < 0.2", s,
-                 "the sensor's stiffness makes a lightly damped contact resonance"),
+                 "the sensor's stiffness makes a lightly damped contact resonance",
+                 evidence="qualitative"),
         number_row("FG1 (root locus, Fig 4-4, order 7)", p.get("FG1", 0.00167) or 0.00167,
                    m["FG1_rule"], "mA/lb", READ_TOL_PCT, s,
                    "the model's rule: a 10 dB gain margin; the thesis chose \"very low\" by eye",
-                   fg1_arith),
+                   fg1_arith, evidence="thesis-arithmetic"),
         number_row("FG (root locus, Fig 4-5, order 9)", 0.0099, m["FG_rule"], "rad/(s lb)",
                    READ_TOL_PCT, s, "the model's rule: a 10 dB gain margin; the thesis's FG "
-                   "keeps more"),
+                   "keeps more", evidence="thesis-arithmetic"),
     ]
 
 
 def _thesis_rows_passive(r: ExperimentResult | None, results: Results) -> list[Comparison]:
     if r is None:
         return not_run_rows(COLLISION_PASSIVE.name, [
-            ("collision, no force feedback, 0.25 rad/s, KC 48165.37 lb/rad", "lb")])
+            ("collision, no force feedback, 0.25 rad/s, KC 48165.37 lb/rad", "lb", "qualitative")])
     contact = results.get(CONTACT_POLES.name)
     resonance_hz = contact.metrics["contact_resonance_hz"] if contact else None
     safety = results.get(COLLISION_SAFETY.name)
@@ -266,17 +268,19 @@ def _thesis_rows_passive(r: ExperimentResult | None, results: Results) -> list[C
                        "agrees" if unlimited > limited else "differs",
                        "grows past the pressure-limited force",
                        "the thesis's run had no pressure limit; the model runs both", s,
-                       arith)]
+                       arith, evidence="qualitative")]
     if resonance_hz is not None:
         rows.append(number_row(f"{q}: about 30 Hz ringing of the sensor", 30.0, resonance_hz,
                                "Hz", 10.0, CONTACT_POLES.name, "the contact resonance of the "
-                               "7-state loop", tol_words="±10 % (\"about\")"))
+                               "7-state loop", tol_words="±10 % (\"about\")",
+                               evidence="thesis-arithmetic"))
     if safety_lb is not None:
         rows.append(fact_row(f"{q}: contact forces within the sensor's safe limits",
                              "within safe limits", f"peak {unlimited:.4g} lb against "
                              f"{safety_lb:.4g} lb", unlimited < safety_lb,
                              "peak below full scale × factor of safety", s,
-                             "the sensor's safety load from the parameter set"))
+                             "the sensor's safety load from the parameter set",
+                             evidence="qualitative"))
     return rows
 
 
@@ -284,30 +288,33 @@ def _thesis_rows_accommodation(r: ExperimentResult | None, results: Results
                                ) -> list[Comparison]:
     if r is None:
         return not_run_rows(COLLISION_ACCOMMODATION.name, [
-            ("collision with force feedback, barrier 0.05 rad, 0.25 rad/s", "lb")])
+            ("collision with force feedback, barrier 0.05 rad, 0.25 rad/s", "lb",
+             "thesis-arithmetic")])
     m, s, p = r.metrics, r.experiment, r.parameters
     q = "collision with force feedback, barrier 0.05 rad, 0.25 rad/s"
     rate, fg = r.settings.get("rate", 0.25), p.get("FG", 0.0099)
     law = rate / fg
     return [
         number_row(f"{q}: peak", COLLISION_FF_PEAK_LB, m["peak_force_lb"], "lb",
-                   READ_TOL_PCT, s, "the first impact, before the integrator backs off"),
+                   READ_TOL_PCT, s, "the first impact, before the integrator backs off",
+                   evidence="thesis-arithmetic"),
         number_row(f"{q}: steady", COLLISION_FF_STEADY_LB, m["final_force_lb"], "lb",
                    READ_TOL_PCT, s, "the integrator rests where FG × F = rate",
                    f"the law rests at F = rate/FG = {rate:g}/{fg:g} = {law:.4g} lb; the thesis's "
                    f"{COLLISION_FF_STEADY_LB:g} lb is "
                    f"{(law - COLLISION_FF_STEADY_LB) / law * 100:.2g} % below its own "
-                   "law"),
+                   "law", evidence="thesis-arithmetic"),
         fact_row(f"{q}: high-frequency ringing", "high-frequency ringing",
                  f"{m['ringing_hz']:.3g} Hz" if m.get("ringing_hz") else "none",
-                 bool(m.get("ringing_hz")), "ringing present", s, "the contact resonance"),
+                 bool(m.get("ringing_hz")), "ringing present", s, "the contact resonance",
+                 evidence="qualitative"),
     ]
 
 
 def _thesis_rows_load(r: ExperimentResult | None, results: Results) -> list[Comparison]:
     if r is None:
         return not_run_rows(LOAD_STEADY.name, [("50 lb load on the sensor, arm at rest",
-                                                "rad/s")])
+                                                "rad/s", "thesis-arithmetic")])
     m, s, p = r.metrics, r.experiment, r.parameters
     q = "50 lb load on the sensor, arm at rest"
     fg = p.get("FG", 0.0099)
@@ -319,11 +326,13 @@ def _thesis_rows_load(r: ExperimentResult | None, results: Results) -> list[Comp
                    abs(m["rate_rad_s"]), "rad/s", READ_TOL_PCT, s,
                    "the damper law gives FG × F; the thesis's 0.39 is below it",
                    f"FG × F = {fg:g} × 50 lb = {law:.3g} rad/s; the thesis's 0.39 rad/s is "
-                   f"{(law - 0.39) / law * 100:.2g} % below its own law"),
+                   f"{(law - 0.39) / law * 100:.2g} % below its own law",
+                   evidence="thesis-arithmetic"),
         fact_row(f"{q}: stays where it is when the load is removed", "stays",
                  f"drifts {drift:.2g} rad ({drift / travel * 100:.2g} % of its {travel:.3g} rad "
                  "travel)", drift < 0.1 * travel, "drift < 10 % of the travel", s,
-                 "the leakage droop of the position loop moves it a little"),
+                 "the leakage droop of the position loop moves it a little",
+                 evidence="qualitative"),
     ]
 
 
@@ -338,19 +347,20 @@ def _thesis_rows_worn(coll: ExperimentResult | None, results: Results) -> list[C
                                      (("TG", 2.5), ("PG", 30.1), ("FG", 0.0024),
                                       ("FG1", 0.0), ("KC", 30000.0))),
                              "equal (an input)", WORN_COLLISION.name,
-                             "the worn set carries the thesis's gains as read"))
+                             "the worn set carries the thesis's gains as read", evidence="input"))
         rows.append(number_row(f"{q}: the figures print zH 0.9", 0.9, p["zH"], "", READ_TOL_PCT,
                                WORN_COLLISION.name, "with zH 0.9 the contact loop is unstable; "
                                "the set takes the smallest zH with contact damping 0.05",
                                "the worn-as-read set (zH 0.9) is refused as unstable in contact: "
-                               f"the model needs zH ≥ {p['zH']:.4g} for damping 0.05"))
+                               f"the model needs zH ≥ {p['zH']:.4g} for damping 0.05",
+                               evidence="input"))
         m = coll.metrics
         rows.append(info_row("worn-seal simulated collision", "curve only (Fig 4-10)",
                              f"peak {m['peak_force_lb']:.4g} lb, final "
                              f"{m['final_force_lb']:.4g} lb", "curve only", WORN_COLLISION.name,
-                             "the thesis gives the curve at 0.0324 rad/s"))
+                             "the thesis gives the curve at 0.0324 rad/s", evidence="qualitative"))
     return rows or not_run_rows(WORN_COLLISION.name, [
-        ("worn seal", ""), ("worn-seal simulated collision", "lb")])
+        ("worn seal", "", "input"), ("worn-seal simulated collision", "lb", "qualitative")])
 
 
 

@@ -198,7 +198,7 @@ def run_gross_frequency(p: ParameterSet, settings: dict) -> ExperimentResult:
 def _thesis_rows_design(r: ExperimentResult | None, results: Results) -> list[Comparison]:
     if r is None:
         return not_run_rows(GROSS_DESIGN.name,
-                            [("rate-loop open-loop poles: hydraulics", "rad/s")])
+                            [("rate-loop open-loop poles: hydraulics", "rad/s", "input")])
     m, s = r.metrics, r.experiment
     open_poles = m["rate_loop_open_poles"]
     zeta, wn = m["dominant_zeta"], m["dominant_wn_rad_s"]
@@ -208,56 +208,63 @@ def _thesis_rows_design(r: ExperimentResult | None, results: Results) -> list[Co
     wd_thesis = 29.62 * math.sqrt(1 - 0.746 ** 2)
     return [
         pole_row("rate-loop open-loop poles: hydraulics", complex(-19.6, 34.0), open_poles,
-                 COMPUTED_TOL_PCT, s),
+                 COMPUTED_TOL_PCT, s, evidence="input"),
         pole_row("rate-loop open-loop poles: servovalve",
-                 complex(-251, 435), open_poles, COMPUTED_TOL_PCT, s),
+                 complex(-251, 435), open_poles, COMPUTED_TOL_PCT, s, evidence="input"),
         pole_row("rate-loop open-loop poles: tachometer lag filter",
-                 complex(-490.0, 0), open_poles, COMPUTED_TOL_PCT, s),
+                 complex(-490.0, 0), open_poles, COMPUTED_TOL_PCT, s, evidence="input"),
         pole_row("rate-loop open-loop poles: lead zero of the rate lead/lag",
                  complex(-29.5, 0), m["rate_loop_zeros"],
-                 COMPUTED_TOL_PCT, s),
+                 COMPUTED_TOL_PCT, s, evidence="input"),
         pole_row("rate-loop open-loop poles: lag pole of the rate lead/lag",
                  complex(-628.0, 0), open_poles,
-                 COMPUTED_TOL_PCT, s),
+                 COMPUTED_TOL_PCT, s, evidence="input"),
         fact_row("order of the rate loop", "6", str(len(open_poles)), len(open_poles) == 6,
-                 "equal", s, "six open-loop poles: hydraulics, valve, tach lag, lead/lag lag"),
+                 "equal", s, "six open-loop poles: hydraulics, valve, tach lag, lead/lag lag",
+                 evidence="thesis-arithmetic"),
         number_row("TG chosen where the hydraulic poles meet on the real axis", 0.5, m["TG"],
                    "mA s/rad", COMPUTED_TOL_PCT, s, "the same breakaway rule, solved instead "
-                   "of read off the locus"),
+                   "of read off the locus", evidence="thesis-arithmetic"),
         number_row("TG chosen where the hydraulic poles meet on the real axis: the meeting "
                    "point", -83.2, meet, "rad/s", COMPUTED_TOL_PCT, s,
-                   "the double real pole at the breakaway gain"),
+                   "the double real pole at the breakaway gain", evidence="thesis-arithmetic"),
         pole_row("lag pole of the lead/lag with TG 0.5 (rate loop closed)", complex(-706.0, 0),
-                 m["rate_loop_closed_poles"], COMPUTED_TOL_PCT, s),
+                 m["rate_loop_closed_poles"], COMPUTED_TOL_PCT, s, evidence="thesis-arithmetic"),
         number_row("PG for a dominant damping between 0.7 and 0.8", 14.6, m["PG"], "mA/rad",
                    COMPUTED_TOL_PCT, s, "PG for damping 0.75 exactly, the middle of the "
-                   "thesis's window"),
+                   "thesis's window", evidence="thesis-arithmetic"),
         number_row("dominant damping ratio, natural frequency: damping", 0.746, zeta, "",
                    COMPUTED_TOL_PCT, s, "the rule aims at 0.75; the thesis's PG 14.6 gives "
-                   "0.746"),
+                   "0.746", evidence="thesis-arithmetic"),
         number_row("dominant damping ratio, natural frequency: natural frequency", 29.62, wn,
-                   "rad/s", COMPUTED_TOL_PCT, s, "the dominant pair at the rule's PG"),
+                   "rad/s", COMPUTED_TOL_PCT, s, "the dominant pair at the rule's PG",
+                   evidence="thesis-arithmetic"),
         number_row("time constant", 0.05, m["time_constant_s"], "s", 10.0, s,
                    "1/(ζ ωn) of the dominant pair; the thesis prints one digit",
                    "1/(ζ ωn) = 1/(0.746 × 29.62 rad/s) = 0.0453 s: the thesis's own numbers "
-                   "give 0.045 s, printed as 0.05 s", "±10 % (one printed digit)"),
-        number_row("damped frequency", 22.1, abs(dominant.imag), "rad/s", COMPUTED_TOL_PCT, s,
-                   "the thesis's 22.1 rad/s is not ωn √(1-ζ²) of its own ζ and ωn",
-                   f"ωn √(1-ζ²) = 29.62 × √(1 - 0.746²) = {wd_thesis:.2f} rad/s "
-                   f"= {wd_thesis / (2 * math.pi):.2f} Hz, not 22.1 rad/s = 3.52 Hz: the "
-                   "thesis's damped frequency does not follow from its own damping and "
-                   "natural frequency; the model's agrees with the former"),
+                   "give 0.045 s, printed as 0.05 s", "±10 % (one printed digit)",
+                   evidence="thesis-arithmetic"),
+        # 3.2.5 prints 22.1 rad/s under a symbol the scan lost: it is zeta x wn (the decay
+        # rate: tau = 1/22.1 = 0.045 s), not the damped frequency wn sqrt(1 - zeta^2)
+        number_row("a frequency whose symbol the scan lost: ζ ωn of the dominant pair", 22.1,
+                   -dominant.real, "rad/s", COMPUTED_TOL_PCT, s,
+                   "the thesis's 22.1 rad/s is ζ ωn of its own ζ and ωn, the rate the "
+                   "time constant inverts",
+                   f"ζ ωn = 0.746 × 29.62 = {0.746 * 29.62:.2f} rad/s (τ = 1/22.1 = 0.045 s, "
+                   f"printed 0.05 s); the damped frequency ωn √(1-ζ²) would be "
+                   f"{wd_thesis:.2f} rad/s, the model's {abs(dominant.imag):.4g} rad/s",
+                   evidence="thesis-arithmetic"),
     ]
 
 
 def _thesis_rows_step(r: ExperimentResult | None, results: Results) -> list[Comparison]:
     if r is None:
-        return not_run_rows(GROSS_STEP.name, [("step response", "")])
+        return not_run_rows(GROSS_STEP.name, [("step response", "", "qualitative")])
     m = r.metrics
     return [info_row("step response", "curve only (Fig 3-10)",
                      f"overshoot {m['overshoot_pct']:.3g} %, peak at {m['peak_time_s']:.3g} s, "
                      f"2 % settling {m['settling_time_s']:.3g} s", "curve only", r.experiment,
-                     "the thesis gives the curve, no number to compare")]
+                     "the thesis gives the curve, no number to compare", evidence="qualitative")]
 
 
 def _slope_near_bandwidth(r: ExperimentResult) -> float:
@@ -272,9 +279,9 @@ def _slope_near_bandwidth(r: ExperimentResult) -> float:
 def _thesis_rows_frequency(r: ExperimentResult | None, results: Results) -> list[Comparison]:
     if r is None:
         return not_run_rows(GROSS_FREQUENCY.name, [
-            ("frequency response, analysis", "Hz"),
-            ("frequency response, rig (oscilloscope)", "Hz"),
-            ("analysis against rig", "%"), ("reasons offered", "")])
+            ("frequency response, analysis", "Hz", "thesis-arithmetic"),
+            ("frequency response, rig (oscilloscope)", "Hz", "rig"),
+            ("analysis against rig", "%", "rig"), ("reasons offered", "", "qualitative")])
     m, s = r.metrics, r.experiment
     bw, p90, far = m["bandwidth_hz"], m["phase90_hz"], m["rolloff_db_per_decade"]
     near = _slope_near_bandwidth(r)
@@ -285,30 +292,33 @@ def _thesis_rows_frequency(r: ExperimentResult | None, results: Results) -> list
     err_model = (RIG_BANDWIDTH_HZ - bw) / RIG_BANDWIDTH_HZ * 100
     return [
         number_row("frequency response, analysis: bandwidth", ANALYSIS_BANDWIDTH_HZ, bw,
-                   "Hz", READ_TOL_PCT, s, "the -3 dB point of the same linear model"),
+                   "Hz", READ_TOL_PCT, s, "the -3 dB point of the same linear model",
+                   evidence="thesis-arithmetic"),
         number_row("frequency response, analysis: -90 deg", ANALYSIS_PHASE90_HZ, p90, "Hz",
-                   READ_TOL_PCT, s, "read off the thesis's phase plot"),
+                   READ_TOL_PCT, s, "read off the thesis's phase plot",
+                   evidence="thesis-arithmetic"),
         number_row("frequency response, analysis: roll-off",
                    ANALYSIS_ROLLOFF_DB_PER_DECADE, far, "dB/decade", 10.0, s,
                    "the thesis's slope is read just above the bandwidth, the model's a decade "
-                   "out", rolloff_arith, "±10 %"),
+                   "out", rolloff_arith, "±10 %", evidence="thesis-arithmetic"),
         number_row("frequency response, rig (oscilloscope): bandwidth", RIG_BANDWIDTH_HZ,
                    bw, "Hz", READ_TOL_PCT, s, "the rig was faster than the model; the thesis "
-                   "blames valve data and a strip-chart reading of wH, zH"),
+                   "blames valve data and a strip-chart reading of wH, zH", evidence="rig"),
         number_row("frequency response, rig (oscilloscope): -90 deg", RIG_PHASE90_HZ, p90,
-                   "Hz", READ_TOL_PCT, s, "the same gap as the bandwidth"),
+                   "Hz", READ_TOL_PCT, s, "the same gap as the bandwidth", evidence="rig"),
         number_row("frequency response, rig (oscilloscope): roll-off",
                    RIG_ROLLOFF_DB_PER_DECADE, near, "dB/decade", 10.0, s,
                    "the model's slope over the octave above the bandwidth, against the "
-                   "scope's", rolloff_arith, "±10 %"),
+                   "scope's", rolloff_arith, "±10 %", evidence="rig"),
         number_row("analysis against rig", THESIS_BANDWIDTH_ERROR_PCT, err_model, "%",
                    READ_TOL_PCT, s, "the model's bandwidth short of the rig's 5.2 Hz",
                    f"(5.2 - 4.3)/5.2 = 17.3 % (the thesis); (5.2 - {bw:.3g})/5.2 = "
-                   f"{err_model:.3g} % (the model)"),
+                   f"{err_model:.3g} % (the model)", evidence="rig"),
         info_row("reasons offered", "servovalve data unchecked; wH and zH read by eye",
                  f"the model uses the set's wH {r.parameters.get('wH', math.nan):.4g} rad/s and "
                  f"zH {r.parameters.get('zH', math.nan):.3g} as printed", "not modelled", s,
-                 "the thesis's explanations, not numbers: a sweep over zH or wV tests them"),
+                 "the thesis's explanations, not numbers: a sweep over zH or wV tests them",
+                 evidence="qualitative"),
     ]
 
 

@@ -223,7 +223,8 @@ def run_tach_quality(p: ParameterSet, settings: dict) -> ExperimentResult:
 
 def _thesis_rows_tach(r: ExperimentResult | None, results: Results) -> list[Comparison]:
     if r is None:
-        return not_run_rows(TACH_QUALITY.name, [("the tachometer limit", "Hz")])
+        return not_run_rows(TACH_QUALITY.name, [("the tachometer limit", "Hz",
+                                                 "thesis-arithmetic")])
     m, s = r.metrics, r.experiment
     wf = list(m["wF_rad_s"])
     bw490 = m["bandwidth_hz"][wf.index(490.0)] if 490.0 in wf else math.nan
@@ -231,11 +232,12 @@ def _thesis_rows_tach(r: ExperimentResult | None, results: Results) -> list[Comp
     return [
         number_row("the tachometer limit: the best bandwidth with the tach lag at 490 rad/s",
                    RIG_BANDWIDTH_HZ, bw490, "Hz", READ_TOL_PCT, s,
-                   "the loops re-designed with the lead zero as far left as the tach allows"),
+                   "the loops re-designed with the lead zero as far left as the tach allows",
+                   evidence="thesis-arithmetic"),
         fact_row("the tachometer limit: a better tach would allow 10 Hz", "10 Hz possible",
                  f"10 Hz at wF = {goal:.4g} rad/s" if math.isfinite(goal) else "never",
                  math.isfinite(goal), "10 Hz reached in the sweep", s,
-                 "the bandwidth rises with the tach's bandwidth wF"),
+                 "the bandwidth rises with the tach's bandwidth wF", evidence="qualitative"),
     ]
 
 
