@@ -285,7 +285,7 @@ td.no, td.UNSAFE { color: #b71c1c; }
 figcaption { font-size: .92em; color: #333; margin-top: .3em; max-width: 60em; }
 .arith li { margin-bottom: .4em; }
 .lead { font-size: 1.05em; }
-#summary table { font-size: .84em; width: 100%; }
+#summary table { font-size: .84em; width: 100%; min-width: 60em; }
 table caption { text-align: left; font-style: italic; color: #444; padding: .2em 0; }
 """
 
@@ -402,7 +402,8 @@ def _summary_section(rows: Sequence[Comparison], ran: set[str]) -> str:
         out += [f'<h3 id="evidence-{kind}">{_e(EVIDENCE_HEADINGS[kind])}</h3>',
                 f"<p>{_e(EVIDENCE_KINDS[kind][0].upper() + EVIDENCE_KINDS[kind][1:])}: "
                 f"{len(part)} rows, {_e(_counts(part))}.</p>",
-                "<table><thead><tr>", *(f"<th>{h}</th>" for h in (
+                # its own sideways-scrolling box: nine columns do not fit a narrow window
+                '<div class="wide"><table><thead><tr>', *(f"<th>{h}</th>" for h in (
                     "quantity", "thesis", "hydroservo", "unit", "deviation", "verdict",
                     "tolerance", "reason", "section")), "</tr></thead><tbody>"]
         for r in part:
@@ -417,7 +418,7 @@ def _summary_section(rows: Sequence[Comparison], ran: set[str]) -> str:
                        f"{_cell(_summary_value(r.model))}<td>{_e(r.unit)}</td>"
                        f'{_cell(dev)}<td class="{css}">{_e(r.verdict)}</td>'
                        f"<td>{_e(r.tolerance)}</td><td>{_e(r.reason)}</td><td>{link}</td></tr>")
-        out.append("</tbody></table>")
+        out.append("</tbody></table></div>")
     arith = [(i, r) for i, r in enumerate(rows) if r.arithmetic]
     if arith:
         out.append("<h3>Where the thesis's own arithmetic explains a difference</h3>"

@@ -281,7 +281,8 @@ def _thesis_rows_frequency(r: ExperimentResult | None, results: Results) -> list
         return not_run_rows(GROSS_FREQUENCY.name, [
             ("frequency response, analysis", "Hz", "thesis-arithmetic"),
             ("frequency response, rig (oscilloscope)", "Hz", "rig"),
-            ("analysis against rig", "%", "rig"), ("reasons offered", "", "qualitative")])
+            ("analysis against rig", "%", "thesis-arithmetic"),
+            ("reasons offered", "", "qualitative")])
     m, s = r.metrics, r.experiment
     bw, p90, far = m["bandwidth_hz"], m["phase90_hz"], m["rolloff_db_per_decade"]
     near = _slope_near_bandwidth(r)
@@ -313,7 +314,10 @@ def _thesis_rows_frequency(r: ExperimentResult | None, results: Results) -> list
         number_row("analysis against rig", THESIS_BANDWIDTH_ERROR_PCT, err_model, "%",
                    READ_TOL_PCT, s, "the model's bandwidth short of the rig's 5.2 Hz",
                    f"(5.2 - 4.3)/5.2 = 17.3 % (the thesis); (5.2 - {bw:.3g})/5.2 = "
-                   f"{err_model:.3g} % (the model)", evidence="rig"),
+                   f"{err_model:.3g} % (the model)",
+                   # the thesis's own error figure: it checks the model's bandwidth against
+                   # the thesis's analysis, not against the rig
+                   evidence="thesis-arithmetic"),
         info_row("reasons offered", "servovalve data unchecked; wH and zH read by eye",
                  f"the model uses the set's wH {r.parameters.get('wH', math.nan):.4g} rad/s and "
                  f"zH {r.parameters.get('zH', math.nan):.3g} as printed", "not modelled", s,
