@@ -8,6 +8,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from hydroservo.analysis.residuals import ResidualTest
 from hydroservo.parameter_printouts import print_calibration, print_identification, print_retune
 
 
@@ -53,18 +54,47 @@ def test_a_calibration_prints_its_runs_estimate_and_open_ends(capsys):
     assert "low end" not in flat
 
 
-def test_an_identification_prints_estimates_residuals_and_correlations(capsys):
-    fit = SimpleNamespace(
-        ci95_bootstrap=None, names=["wH", "zH"], values=np.array([44.0, 0.58]),
+def identification(white: bool, bootstrap: bool = False):
+    """An identification of one output whose residual test passes or fails."""
+    acf = np.array([0.02, -0.05, 0.9 if not white else 0.01])
+    test = ResidualTest(3, acf, {"i_mA": np.array([0.03, -0.04, 0.0, 0.01])}, 0.147, 0.05)
+    return SimpleNamespace(
+        ci95_bootstrap=np.array([[43.1, 44.9], [0.51, 0.65]]) if bootstrap else None,
+        bootstrap_values=np.zeros((20, 2)) if bootstrap else None, bootstrap_block=7,
+        names=["wH", "zH"], values=np.array([44.0, 0.58]),
         ci95=np.array([[43.0, 45.0], [0.5, 0.66]]), units=["rad/s", ""],
+        ci95_sandwich=np.array([[42.0, 46.0], [0.45, 0.7]]), sandwich_bandwidth=12.4,
+        residuals={"iL": test}, false_alarm_rate=0.05,
         record=SimpleNamespace(source="impulse.csv", n_samples=300,
                                columns={"iL": "tach_rad_s"}),
         rms={"iL": 0.0123}, cost=1.5, nfev=12, condition=3.2, refused=1,
         correlation=np.array([[1.0, -0.25], [-0.25, 1.0]]))
-    print_identification(fit)
+
+
+def test_an_identification_prints_estimates_residuals_and_correlations(capsys):
+    print_identification(identification(white=True))
     text = capsys.readouterr().out
     assert "identified from impulse.csv (300 samples)" in text
     assert "residual RMS tach_rad_s: 0.0123" in text
     assert "cost 1.5, 12 simulations, condition number 3.2" in text
     assert "1 trial sets could not run the record" in text
-    assert "-0.250" in text and "+1.000" in text and "boot low" not in text
+    assert "-0.250" in text and "+1.000" in text and "block boot" not in text
+    flat = " ".join(text.split())
+    assert "residuals of tach_rad_s: white (largest autocorrelation 0.05 at lag 2" in flat
+    assert "cross-correlation with i_mA 0.04 at lag 1" in flat
+    assert "does not explain" not in flat
+    assert "sandwich L=12" in text and "Jacobian" in text
+    assert all(len(line) <= 80 for line in text.splitlines())
+
+
+def test_residuals_that_are_not_white_are_said_first_above_the_estimates(capsys):
+    print_identification(identification(white=False, bootstrap=True))
+    text = capsys.readouterr().out
+    flat = " ".join(text.split())
+    assert flat.startswith("The model does not explain the record: the intervals below "
+                           "assume it does.")
+    assert "tach_rad_s: autocorrelation 0.9 at lag 3" in flat
+    assert flat.index("does not explain") < flat.index("identified from")
+    assert "residuals of tach_rad_s: NOT white" in flat
+    assert "block boot b=7" in text and "20 refits" in flat
+    assert all(len(line) <= 80 for line in text.splitlines())

@@ -12,31 +12,104 @@ from rich.text import Text
 from .analysis.poles import pole_text
 from .terminal import console
 
-__all__ = ["print_calibration", "print_identification", "print_retune"]
+__all__ = ["interval_legend", "interval_rows", "misfit_warning", "print_calibration",
+           "print_identification", "print_retune", "residual_verdict"]
+
+
+def residual_verdict(column: str, test) -> str:
+    """One output's residual test in words: white or not, and the largest correlations.
+
+    Parameters
+    ----------
+    column : str
+        The output's column name.
+    test : hydroservo.analysis.residuals.ResidualTest
+    """
+    verdict = "white" if test.white else "NOT white"
+    parts = [f"autocorrelation {test.max_autocorrelation:.3g} at lag "
+             f"{test.autocorrelation_lag}"]
+    if test.cross_correlation_at is not None:
+        name, lag = test.cross_correlation_at
+        parts.append(f"cross-correlation with {name} {test.max_cross_correlation:.3g} at "
+                     f"lag {lag}")
+    return (f"residuals of {column}: {verdict} (largest {', '.join(parts)}; white noise "
+            f"stays within {test.bound:.3g})")
+
+
+def misfit_warning(fit) -> str | None:
+    """The words that come first when the residuals are not white (None when they are).
+
+    Parameters
+    ----------
+    fit : hydroservo.analysis.identify.Identification
+    """
+    bad = [(fit.record.columns[s], t) for s, t in fit.residuals.items() if not t.white]
+    if not bad:
+        return None
+    which = "; ".join(f"{c}: autocorrelation {t.max_autocorrelation:.3g} at lag "
+                      f"{t.autocorrelation_lag}, white noise stays within {t.bound:.3g}"
+                      for c, t in bad)
+    boot = " and the block bootstrap's" if fit.ci95_bootstrap is not None else ""
+    return ("The model does not explain the record: the intervals below assume it does. "
+            f"Its residuals are not white ({which}). The Jacobian's intervals assume "
+            f"white residuals; the sandwich's{boot} allow for correlated ones. None "
+            "includes the error of a model that lacks part of what made the record.")
+
+
+def interval_rows(fit, k: int) -> list[tuple[str, np.ndarray]]:
+    """Estimate ``k``'s intervals, each labelled by how it was made."""
+    rows = [("Jacobian", fit.ci95[k])]
+    if fit.ci95_sandwich is not None:
+        rows.append((f"sandwich L={fit.sandwich_bandwidth:.0f}", fit.ci95_sandwich[k]))
+    if fit.ci95_bootstrap is not None:
+        rows.append((f"block boot b={fit.bootstrap_block}", fit.ci95_bootstrap[k]))
+    return rows
+
+
+def interval_legend(fit) -> str:
+    """How the intervals of :func:`interval_rows` were made, in one sentence."""
+    parts = ["Jacobian: assumes white residuals",
+             "sandwich: Newey-West over L lags of correlation"]
+    if fit.ci95_bootstrap is not None:
+        parts.append(f"block boot: {fit.bootstrap_values.shape[0]} refits, residuals "
+                     "resampled in blocks of b samples")
+    return "; ".join(parts) + "."
 
 
 def print_identification(fit) -> None:
-    """Print an identification: each estimate with its 95 % intervals and unit, the
-    residuals, the cost and conditioning, and the correlations of the estimates.
+    """Print an identification: first, when its residuals are not white, that the model
+    does not explain the record; each estimate with its 95 % intervals, labelled by how
+    they were made, and unit; the residuals and their whiteness; the cost and
+    conditioning; the correlations of the estimates.
 
     Parameters
     ----------
     fit : hydroservo.analysis.identify.Identification
     """
     out = console()
-    boot = fit.ci95_bootstrap is not None
-    table = Table("name", "value", "95 % low", "95 % high", *(["boot low", "boot high"]
-                                                               if boot else []), "unit",
+    warning = misfit_warning(fit)
+    if warning:
+        out.print(Text(warning, style="bold"))
+        out.print()
+    table = Table("name", "value", "interval", "95 % low", "95 % high", "unit",
                   title=f"identified from {fit.record.source} ({fit.record.n_samples} "
                         "samples)", title_justify="left")
     for k, name in enumerate(fit.names):
-        extra = [f"{x:.5g}" for x in fit.ci95_bootstrap[k]] if boot else []
-        table.add_row(Text(name, style="bold"), f"{fit.values[k]:.5g}",
-                      f"{fit.ci95[k, 0]:.5g}", f"{fit.ci95[k, 1]:.5g}", *extra,
-                      Text(fit.units[k]))
+        for j, (label, (lo, hi)) in enumerate(interval_rows(fit, k)):
+            table.add_row(Text(name, style="bold") if j == 0 else "",
+                          f"{fit.values[k]:.5g}" if j == 0 else "", label, f"{lo:.5g}",
+                          f"{hi:.5g}", Text(fit.units[k]) if j == 0 else "")
     out.print(table)
+    out.print(Text(interval_legend(fit)))
     for signal, rms in fit.rms.items():
         out.print(Text(f"residual RMS {fit.record.columns[signal]}: {rms:.4g}"))
+    tests = fit.residuals
+    for signal, test in tests.items():
+        out.print(Text(residual_verdict(fit.record.columns[signal], test)))
+    if tests:
+        lags = next(iter(tests.values())).lags
+        out.print(Text(f"(lags 1-{lags}, cross-correlations 0-{lags}; a right model is "
+                       f"called not white in {100 * fit.false_alarm_rate:.3g} % of fits)"))
     out.print(Text(f"cost {fit.cost:.4g}, {fit.nfev} simulations, condition number "
                    f"{fit.condition:.3g}"))
     if fit.refused:

@@ -17,6 +17,7 @@ import scipy.stats
 
 from hydroservo.analysis import identify as idf
 from hydroservo.analysis import records
+from hydroservo.analysis.residuals import FALSE_ALARM_RATE
 from hydroservo.catalog import load_parameters, parameters_toml
 from hydroservo.errors import ParameterError, ResultError
 
@@ -161,10 +162,13 @@ def test_bootstrap_intervals_bracket_the_estimate(nominal, truth):
 
 def coverage_study(n_seeds: int, free: tuple[str, ...] = ("zH",), n: int = 120,
                    rel_noise: float = 0.03) -> dict[str, int]:
-    """How often the 95 % intervals of ``n_seeds`` noisy records cover the truth.
+    """How often the 95 % intervals of ``n_seeds`` noisy records cover the truth, and how
+    often the residual test calls the right model inadequate (a false alarm).
 
     Each record: a valve-current pulse into the plant of :data:`TRUTH_VALUES`, the
-    tachometer with white noise of ``rel_noise`` of its peak, a seed of its own.
+    tachometer with white noise of ``rel_noise`` of its peak, a seed of its own. Returns
+    each free parameter's count of Jacobian intervals covering the truth, ``NAME_sandwich``
+    the sandwich's, and ``false_alarms``.
     """
     nominal = load_parameters("nominal")
     truth = idf.apply_free(nominal, TRUTH_VALUES)
@@ -175,7 +179,7 @@ def coverage_study(n_seeds: int, free: tuple[str, ...] = ("zH",), n: int = 120,
     sigma = rel_noise * np.max(np.abs(y))
     # The parameters not freed are the truth's; the fit starts at the nominal set's values.
     start = idf.apply_free(truth, {k: getattr(nominal, k) for k in free})
-    covered = dict.fromkeys(free, 0)
+    covered = dict.fromkeys([*free, *(f"{k}_sandwich" for k in free), "false_alarms"], 0)
     for seed in range(n_seeds):
         noise = np.random.default_rng(1000 + seed).normal(0.0, sigma, y.size)
         rec = records.record_from_columns({**cols, "tach_rad_s": y + noise}, ["i_mA"],
@@ -184,12 +188,17 @@ def coverage_study(n_seeds: int, free: tuple[str, ...] = ("zH",), n: int = 120,
         for k in free:
             _, lo, hi = fit.estimate(k)
             covered[k] += lo <= TRUTH_VALUES[k] <= hi
+            lo, hi = fit.ci95_sandwich[fit.names.index(k)]
+            covered[f"{k}_sandwich"] += bool(lo <= TRUTH_VALUES[k] <= hi)
+        covered["false_alarms"] += not fit.adequate
     return covered
 
 
 @pytest.mark.slow  # a new interpreter, about two thousand models
-def test_interval_coverage_over_200_seeds():
-    """A 95 % interval covers the truth about 95 % of the time: binomial tolerance.
+def test_interval_coverage_and_false_alarms_over_200_seeds():
+    """A 95 % interval covers the truth about 95 % of the time, the Jacobian's and the
+    sandwich's: binomial tolerance. The residual test calls the right model inadequate
+    at most at its stated rate.
 
     The study runs in a child process with one BLAS thread: on a loaded machine
     OpenBLAS's threads make each of the engine's small matrix exponentials a hundred times
@@ -202,10 +211,14 @@ def test_interval_coverage_over_200_seeds():
     done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env,
                           capture_output=True, text=True, timeout=1200)
     assert done.returncode == 0, done.stderr
-    covered = json.loads(done.stdout.strip().splitlines()[-1])["zH"]
+    counts = json.loads(done.stdout.strip().splitlines()[-1])
     # Two-sided 99.9 % acceptance band of a binomial(200, 0.95).
     low, high = scipy.stats.binom.ppf([0.0005, 0.9995], n_seeds, 0.95)
-    assert low <= covered <= high, f"{covered} of {n_seeds} intervals cover the truth"
+    for key in ("zH", "zH_sandwich"):
+        assert low <= counts[key] <= high, f"{counts[key]} of {n_seeds} {key} cover"
+    # At most the stated rate (the test is conservative: fewer is right too).
+    most = scipy.stats.binom.ppf(0.999, n_seeds, FALSE_ALARM_RATE)
+    assert counts["false_alarms"] <= most, counts
 
 
 # --------------------------------------------------------------------------- refusals
@@ -286,3 +299,114 @@ def test_nonlinear_trials_out_of_the_physical_range_are_penalized(nl_start):
     assert np.all(problem.weighted(y, failed)[1] == idf.PENALTY)
     with pytest.raises(ResultError, match="cannot simulate this record.*physical range"):
         idf.identify(rec, nl_start.replace(Ps=2.0), ["clearance_ratio"])
+
+
+# --------------------------------------------------------------------------- model checks
+
+def step_columns(n=300, dt=1e-3, amplitude=0.05, at=10):
+    """A position step of ``amplitude`` rad at sample ``at``."""
+    return {"t_s": np.arange(n) * dt, "thc_rad": np.where(np.arange(n) >= at, amplitude, 0.0)}
+
+
+@pytest.fixture(scope="module")
+def nonlinear_step_record(nominal):
+    """The issue's record: a 0.05 rad step on the nominal nonlinear servo (orifices and
+    chambers), 2e-5 rad of noise on the angle."""
+    blank = {**step_columns(), "th_rad": np.zeros(300)}
+    rec = records.record_from_columns(blank, ["thc_rad"], ["th_rad"])
+    y, failed = idf.simulate_record([nominal.replace(plant="nonlinear")], rec)
+    assert not failed[0]
+    noise = np.random.default_rng(0).normal(0.0, 2e-5, 300)
+    return records.record_from_columns({**step_columns(), "th_rad": y[0, 0] + noise},
+                                       ["thc_rad"], ["th_rad"])
+
+
+def test_nonlinear_data_fitted_with_the_linear_plant_is_called_inadequate(
+        nominal, nonlinear_step_record):
+    fit = idf.identify(nonlinear_step_record, nominal, ["wH", "zH"])
+    test = fit.residuals["th"]
+    assert not test.white and not fit.adequate
+    assert test.max_autocorrelation > test.bound and test.autocorrelation_lag == 1
+    d = fit.to_dict()["fit"]
+    assert d["adequate"] is False and d["residuals"]["th_rad"]["white"] is False
+    assert set(d["residuals"]["th_rad"]) >= {"max_autocorrelation", "max_cross_correlation",
+                                              "bound", "white"}
+    # The sandwich interval allows for the correlation: wider than the Jacobian's.
+    for k in range(2):
+        assert np.ptp(fit.ci95_sandwich[k]) > np.ptp(fit.ci95[k])
+
+
+def test_the_same_record_on_the_right_plant_is_adequate(nominal, nonlinear_step_record):
+    fit = idf.identify(nonlinear_step_record, nominal.replace(plant="nonlinear"),
+                       ["wH", "zH"])
+    assert fit.adequate, {s: t.to_dict() for s, t in fit.residuals.items()}
+    for name in ("wH", "zH"):
+        _, lo, hi = fit.estimate(name)
+        assert lo <= getattr(nominal, name) <= hi, name
+
+
+@pytest.fixture(scope="module")
+def friction_record(nl_start):
+    """A valve pulse into the nonlinear plant with a rubbing seal (Tc 35 lbf in)."""
+    return noisy_record(nl_start.replace(Tc=35.0), pulse_columns(n=300, amplitude=20.0),
+                        ["i_mA"], ["tach_rad_s"], 0.01, seed=0)
+
+
+@pytest.mark.slow  # two fits on the nonlinear plant, about 5 s
+def test_friction_in_the_record_and_not_in_the_fit_is_called_inadequate(
+        nominal, nl_start, friction_record):
+    frictionless = nominal.replace(plant="nonlinear")
+    assert frictionless.Tc == 0.0
+    without = idf.identify(friction_record, frictionless, ["wH", "zH", "KH"])
+    assert not without.adequate
+    with_ = idf.identify(friction_record, nl_start, ["wH", "zH", "KH", "Tc"])
+    assert with_.adequate
+    assert with_.bic < without.bic
+
+
+@pytest.mark.slow  # two three-parameter fits
+def test_a_delay_the_fit_lacks_is_called_inadequate(nominal, truth):
+    """The tachometer recorded 2 ms late (a transport delay the model lacks), against the
+    same record on time."""
+    delay = 2
+    cols = pulse_columns()
+    rec = noisy_record(truth, cols, ["i_mA"], ["tach_rad_s"], 0.0, seed=0)
+    late = np.concatenate([np.zeros(delay), rec.outputs["iL"][:-delay]])
+    noise = np.random.default_rng(3).normal(0.0, 0.01 * np.max(np.abs(late)), late.size)
+    rec = records.record_from_columns({**cols, "tach_rad_s": late + noise}, ["i_mA"],
+                                      ["tach_rad_s"])
+    fit = idf.identify(rec, nominal, ["wH", "zH", "KH"])
+    assert not fit.adequate
+    on_time = noisy_record(truth, cols, ["i_mA"], ["tach_rad_s"], 0.01, seed=3)
+    assert idf.identify(on_time, nominal, ["wH", "zH", "KH"]).adequate
+
+
+def nonlinear_false_alarms(n_seeds: int) -> int:
+    """How many of ``n_seeds`` records of the nonlinear step (the issue's, noise seeded
+    2000 on) the residual test calls inadequate when fitted on the right plant."""
+    base = load_parameters("nominal").replace(plant="nonlinear")
+    blank = {**step_columns(), "th_rad": np.zeros(300)}
+    y = idf.simulate_record([base], records.record_from_columns(blank, ["thc_rad"],
+                                                                ["th_rad"]))[0][0, 0]
+    alarms = 0
+    for seed in range(n_seeds):
+        noise = np.random.default_rng(2000 + seed).normal(0.0, 2e-5, y.size)
+        rec = records.record_from_columns({**step_columns(), "th_rad": y + noise},
+                                          ["thc_rad"], ["th_rad"])
+        alarms += not idf.identify(rec, base, ["wH", "zH"]).adequate
+    return alarms
+
+
+@pytest.mark.slow  # 60 fits on the nonlinear plant
+def test_right_structure_on_the_nonlinear_plant_is_white_at_the_stated_rate():
+    n_seeds = 60
+    alarms = nonlinear_false_alarms(n_seeds)
+    assert alarms <= scipy.stats.binom.ppf(0.999, n_seeds, FALSE_ALARM_RATE), alarms
+
+
+def test_a_record_too_short_for_the_lags_is_refused(nominal, truth):
+    rec = noisy_record(truth, pulse_columns(n=60), ["i_mA"], ["tach_rad_s"], 0.01, seed=2)
+    with pytest.raises(ParameterError, match="60 samples is too short.*40 lags"):
+        idf.identify(rec, nominal, ["zH"], lags=40)
+    fit = idf.identify(rec, nominal, ["zH"])  # the default: as many lags as it can test
+    assert next(iter(fit.residuals.values())).lags == 60 // 4

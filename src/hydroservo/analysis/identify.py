@@ -34,6 +34,17 @@ from ..sim.hybrid import build_model
 # The record a fit reads (its home is .records; Record and record_from_columns stay
 # importable from here, where the fit's callers have found them).
 from .records import Record, record_from_columns
+from .residuals import (
+    FALSE_ALARM_RATE,
+    SAMPLES_PER_LAG,
+    ResidualTest,
+    check_lags,
+    circular_block_indices,
+    correlation_length,
+    residual_tests,
+    sandwich_covariance,
+    scores,
+)
 
 __all__ = ["COND_LIMIT", "DERIVED_MOVES", "Identification", "Record", "apply_free",
            "free_parameters", "identify", "log_decrement", "record_from_columns",
@@ -229,9 +240,13 @@ class Identification:
     values : np.ndarray
         The estimates, internal units.
     ci95 : np.ndarray
-        ``(n, 2)`` 95 % intervals from the Jacobian.
+        ``(n, 2)`` 95 % intervals from the Jacobian: they assume white residuals.
+    ci95_sandwich : np.ndarray
+        ``(n, 2)`` 95 % intervals from the Newey-West sandwich covariance over
+        ``sandwich_bandwidth`` lags: they allow for correlated residuals.
     ci95_bootstrap : np.ndarray or None
-        ``(n, 2)`` percentile intervals of the residual bootstrap.
+        ``(n, 2)`` percentile intervals of the block bootstrap (blocks of
+        ``bootstrap_block`` samples).
     correlation : np.ndarray
         Correlation of the estimates.
     condition : float
@@ -248,6 +263,9 @@ class Identification:
     record : Record
     fitted : dict of str to np.ndarray
         Simulated outputs of the identified set, internal units.
+    residuals : dict of str to ResidualTest
+        The residual test of each output (its whiteness), at the false-alarm rate
+        ``false_alarm_rate`` for all outputs together.
     """
 
     names: list[str]
@@ -262,9 +280,50 @@ class Identification:
     params: ParameterSet
     record: Record
     fitted: dict[str, np.ndarray]
+    ci95_sandwich: np.ndarray | None = None
+    sandwich_bandwidth: float = 0.0
+    residuals: dict[str, ResidualTest] = field(default_factory=dict)
+    false_alarm_rate: float = FALSE_ALARM_RATE
     ci95_bootstrap: np.ndarray | None = None
     bootstrap_values: np.ndarray | None = field(default=None, repr=False)
+    bootstrap_block: int = 1
     refused: int = 0
+
+    @property
+    def adequate(self) -> bool:
+        """Every output's residuals white: nothing in the record the model leaves out."""
+        return all(t.white for t in self.residuals.values())
+
+    @property
+    def n_parameters(self) -> int:
+        return len(self.names)
+
+    @property
+    def bic(self) -> float:
+        """The Bayesian information criterion of the fit, Gaussian residuals.
+
+        ``N sum_k ln(RSS_k / N) + (p + K) ln(K N)`` over the ``K`` outputs (each with a
+        noise variance of its own, estimated): the fit's misfit plus ``ln(K N)`` for each
+        fitted parameter. Lower is better; only differences between fits of the same
+        record mean anything.
+        """
+        n, k = self.record.n_samples, len(self.fitted)
+        misfit = sum(n * math.log(max(float(np.mean((self.fitted[s] - y) ** 2)), 1e-300))
+                     for s, y in self.record.outputs.items())
+        return misfit + (self.n_parameters + k) * math.log(k * n)
+
+    def interval_methods(self) -> dict[str, str]:
+        """How each kind of interval was made, by its key in :meth:`to_dict`."""
+        out = {"ci95": "Jacobian: s^2 (J^T J)^-1, Student t; assumes white residuals",
+               "ci95_sandwich": f"Newey-West sandwich, Bartlett weights over "
+                                f"{self.sandwich_bandwidth:.3g} lags; allows correlated "
+                                "residuals"}
+        if self.bootstrap_values is not None:
+            out["ci95_bootstrap"] = (f"circular block bootstrap, blocks of "
+                                     f"{self.bootstrap_block} samples, "
+                                     f"{self.bootstrap_values.shape[0]} refits; "
+                                     "2.5 and 97.5 percentiles")
+        return out
 
     def estimate(self, name: str) -> tuple[float, float, float]:
         """``(value, low, high)`` of one estimate (the Jacobian interval)."""
@@ -277,6 +336,8 @@ class Identification:
         for k, name in enumerate(self.names):
             row = {"value": float(self.values[k]), "ci95": [float(x) for x in self.ci95[k]],
                    "unit": self.units[k]}
+            if self.ci95_sandwich is not None:
+                row["ci95_sandwich"] = [float(x) for x in self.ci95_sandwich[k]]
             if self.ci95_bootstrap is not None:
                 row["ci95_bootstrap"] = [float(x) for x in self.ci95_bootstrap[k]]
             estimates[name] = row
@@ -287,9 +348,14 @@ class Identification:
                                for i, a in enumerate(self.names)},
                "n_samples": self.record.n_samples, "loop": self.record.loop,
                "plant": self.params.plant, "refused_trials": self.refused,
-               "converged": True}
+               "converged": True,
+               "residuals": {self.record.columns[s]: t.to_dict()
+                             for s, t in self.residuals.items()},
+               "adequate": self.adequate, "false_alarm_rate": self.false_alarm_rate,
+               "bic": self.bic, "intervals": self.interval_methods()}
         if self.bootstrap_values is not None:
             fit["bootstrap_resamples"] = int(self.bootstrap_values.shape[0])
+            fit["bootstrap_block"] = self.bootstrap_block
         return {"estimates": estimates, "fit": fit, "parameters": self.params.to_dict()}
 
 
@@ -402,13 +468,17 @@ def _solve(problem, u0, bounds, max_nfev):
 
 def identify(record: Record, base: ParameterSet, free: Sequence[str],
              bootstrap: int = 0, seed: int = 0, max_nfev: int | None = 100,
-             progress: bool = False) -> Identification:
+             progress: bool = False, lags: int | None = None,
+             block: int | None = None) -> Identification:
     """Fit the free parameters so that the simulated outputs match the record.
 
     Weighted least squares (:func:`scipy.optimize.least_squares`) of the simulated outputs
     to the measured ones, each output weighted by its residual noise (estimated from a
     first fit), through the one engine; parameters scaled (logarithms of positive ones),
-    bounded by the parameter rules.
+    bounded by the parameter rules. Then the residual test of each output
+    (:mod:`.residuals`: whiteness, at :data:`~.residuals.FALSE_ALARM_RATE` for the fit)
+    and, beside the Jacobian's intervals, sandwich intervals that allow for correlated
+    residuals.
 
     Parameters
     ----------
@@ -419,13 +489,19 @@ def identify(record: Record, base: ParameterSet, free: Sequence[str],
     free : sequence of str
         The parameters to fit (:func:`free_parameters`).
     bootstrap : int
-        Residual-bootstrap resamples for percentile intervals (0: none).
+        Block-bootstrap resamples for percentile intervals (0: none).
     seed : int
         Seed of the bootstrap.
     max_nfev : int, optional
         Most iterations of the optimizer.
     progress : bool
         Show bars for the fit (simulations run) and the bootstrap on a terminal.
+    lags : int, optional
+        Lags of the residual test (:func:`~.residuals.check_lags`: 25, fewer on a short
+        record).
+    block : int, optional
+        The bootstrap's block length, samples; by default the residuals' correlation
+        length (:func:`~.residuals.correlation_length`: 1 when they are white).
 
     Returns
     -------
@@ -434,7 +510,8 @@ def identify(record: Record, base: ParameterSet, free: Sequence[str],
     Raises
     ------
     ParameterError
-        On an unknown free parameter, or fewer samples than parameters.
+        On an unknown free parameter, fewer samples than parameters, or a record too
+        short for the lags asked.
     ResultError
         When the record cannot identify the free set (naming the parameters that trade
         off), or the fit does not converge (with its last cost and any parameter at a
@@ -449,6 +526,7 @@ def identify(record: Record, base: ParameterSet, free: Sequence[str],
         raise ParameterError("t_s", record.n_samples, f"{record.n_samples} samples for "
                              f"{len(fp)} free parameters: a fit needs more samples than "
                              "parameters", record.source)
+    lags = check_lags(record.n_samples, lags, record.source)
     problem = _Problem(base, record, fp)
     lo, hi = zip(*(f.bounds() for f in fp), strict=True)
     u0 = np.zeros(len(fp))
@@ -479,12 +557,26 @@ def identify(record: Record, base: ParameterSet, free: Sequence[str],
     fitted = {s: y[0, k] for k, s in enumerate(problem.signals)}
     rms = {s: float(np.sqrt(np.mean((fitted[s] - record.outputs[s]) ** 2))
                     / record.factors[s]) for s in problem.signals}
+    tests = residual_tests({s: record.outputs[s] - fitted[s] for s in problem.signals},
+                           {record.columns[k]: u for k, u in record.inputs.items()}, lags)
+    # The sandwich: the scores' correlation length, at most a quarter of the record.
+    g = scores(J, res.fun, len(problem.signals))
+    longest = record.n_samples / SAMPLES_PER_LAG
+    bandwidth = min(correlation_length(g), longest)
+    sd_hac = np.sqrt(np.diag(sandwich_covariance(J, g, bandwidth)))
+    ci_hac = np.array([[f.from_scaled(x - q * s), f.from_scaled(x + q * s)]
+                       for f, x, s in zip(fp, res.x, sd_hac, strict=True)])
     out = Identification(free, [f.unit for f in fp], values, ci, corr, cond, rms,
                          float(res.cost), int(problem.nfev), params, record, fitted,
-                         refused=problem.n_refused)
+                         ci95_sandwich=ci_hac, sandwich_bandwidth=float(bandwidth),
+                         residuals=tests, refused=problem.n_refused)
     if bootstrap:
+        weighted = res.fun.reshape(len(problem.signals), -1).T
+        out.bootstrap_block = (int(block) if block else
+                               max(1, round(min(correlation_length(weighted), longest))))
         out.bootstrap_values = _bootstrap(problem, res.x, y[0], bootstrap, seed,
-                                          (np.array(lo), np.array(hi)), max_nfev, progress)
+                                          (np.array(lo), np.array(hi)), max_nfev, progress,
+                                          out.bootstrap_block)
         out.ci95_bootstrap = np.percentile(out.bootstrap_values, [2.5, 97.5], axis=0).T
     return out
 
@@ -516,16 +608,20 @@ def _why_failed(p: ParameterSet, record: Record) -> str:
     return "its loop is unstable or the run diverges" if failed else "it ran this time"
 
 
-def _bootstrap(problem, u_hat, y_hat, n, seed, bounds, max_nfev, progress):
-    """Refit ``n`` records made of the fit plus resampled residuals (per output)."""
+def _bootstrap(problem, u_hat, y_hat, n, seed, bounds, max_nfev, progress, block):
+    """Refit ``n`` records made of the fit plus its residuals resampled in blocks.
+
+    A circular block bootstrap: blocks of ``block`` consecutive samples, the same samples
+    for every output (their correlation in time and with each other kept); ``block = 1``
+    is the ordinary residual bootstrap.
+    """
     rng = np.random.default_rng(seed)
     resid = problem.measured - y_hat
     fp = problem.free
     values = np.empty((n, len(fp)))
     rows = track(range(n), "bootstrap", n, "fit") if progress else range(n)
     for b in rows:
-        pick = rng.integers(0, resid.shape[1], size=resid.shape)
-        fake = y_hat + np.take_along_axis(resid, pick, axis=1)
+        fake = y_hat + resid[:, circular_block_indices(rng, resid.shape[1], block)]
         sub = _Problem(problem.base, problem.record, fp, measured=fake)
         sub.sigma = problem.sigma
         res = _solve(sub, u_hat, bounds, max_nfev)
