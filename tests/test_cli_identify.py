@@ -53,6 +53,13 @@ def test_identify_json_holds_estimates_within_their_intervals(record):
     assert set(fit["residual_rms"]) == {"tach_rad_s"} and fit["converged"]
     assert fit["nfev"] > 0 and fit["condition"] >= 1.0
     assert fit["correlation"]["wH"]["wH"] == pytest.approx(1.0)
+    # The residual test of the one output: the right structure, white.
+    test = fit["residuals"]["tach_rad_s"]
+    assert test["white"] is True and fit["adequate"] is True
+    assert test["max_autocorrelation"] <= test["bound"]
+    assert test["max_cross_correlation"] <= test["bound"] and test["lags"] == 25
+    assert set(fit["intervals"]) == {"ci95", "ci95_sandwich"}
+    assert len(out["estimates"]["zH"]["ci95_sandwich"]) == 2
 
 
 def test_identify_table_and_out_dir_round_trip(record, tmp_path):
@@ -61,7 +68,7 @@ def test_identify_table_and_out_dir_round_trip(record, tmp_path):
     assert res.exit_code == 0, res.output
     assert "zH" in res.stdout and "residual RMS tach_rad_s" in res.stdout
     assert all(len(line) <= 80 for line in res.stdout.splitlines())
-    for name in ("identified.toml", "fit.png", "fit.svg"):
+    for name in ("identified.toml", "fit.png", "fit.svg", "residuals.png", "residuals.svg"):
         assert (out / name).stat().st_size > 0
     back = load_parameters(out / "identified.toml")
     assert back.wH == pytest.approx(NOMINAL.wH) and back.zH != pytest.approx(NOMINAL.zH)
@@ -146,3 +153,86 @@ def test_identify_on_the_nonlinear_plant_with_set_and_a_nonlinear_free_parameter
     back = load_parameters(tmp_path / "fit" / "identified.toml")
     assert back.plant == "nonlinear"
     assert back.clearance_ratio == out["estimates"]["clearance_ratio"]["value"]
+
+
+# --------------------------------------------------------------------------- model checks
+
+@pytest.fixture(scope="module")
+def step_records(tmp_path_factory):
+    """The issue's record, a 0.05 rad step on the nominal nonlinear servo with 2e-5 rad of
+    noise, and the same step at 0.001 rad (where the plants agree)."""
+    folder = tmp_path_factory.mktemp("steps")
+    n = 300
+    t = np.arange(n) * 1e-3
+    paths = {}
+    for name, amplitude in (("step", 0.05), ("small", 0.001)):
+        thc = np.where(np.arange(n) >= 10, amplitude, 0.0)
+        rec = records.record_from_columns({"t_s": t, "thc_rad": thc, "th_rad": np.zeros(n)},
+                                          ["thc_rad"], ["th_rad"])
+        y = idf.simulate_record([NOMINAL.replace(plant="nonlinear")], rec)[0][0, 0]
+        y = y + np.random.default_rng(0).normal(0.0, 2e-5, n)
+        paths[name] = folder / f"{name}.csv"
+        write_trace(paths[name], {"t_s": t, "thc_rad": thc, "th_rad": y})
+    return paths
+
+
+def test_a_fit_of_the_wrong_plant_says_so_first(step_records):
+    res = run(step_records["step"], "-i", "thc_rad", "-y", "th_rad", "--free", "wH,zH")
+    assert res.exit_code == 0, res.output
+    flat = " ".join(res.stdout.split())
+    assert flat.startswith("The model does not explain the record: the intervals below "
+                           "assume it does.")
+    assert "residuals of th_rad: NOT white" in flat and "sandwich" in flat
+    assert all(len(line) <= 80 for line in res.stdout.splitlines())
+
+
+def test_compare_prefers_the_plant_that_made_the_record(step_records):
+    args = (step_records["step"], "-i", "thc_rad", "-y", "th_rad", "--free", "wH,zH",
+            "--compare", "plant=linear,plant=nonlinear")
+    res = run(*args, "--json")
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.stdout)
+    assert out["preferred"] == "plant=nonlinear" and out["criterion"] == "BIC"
+    rows = {r["structure"]: r for r in out["comparison"]}
+    assert list(rows) == ["plant=linear", "plant=nonlinear"]
+    assert rows["plant=nonlinear"]["fit"]["adequate"] is True
+    assert rows["plant=linear"]["fit"]["adequate"] is False
+    assert rows["plant=nonlinear"]["delta_bic"] == 0.0 < rows["plant=linear"]["delta_bic"]
+    assert rows["plant=linear"]["fit"]["plant"] == "linear"
+    table = run(*args)
+    assert table.exit_code == 0, table.output
+    assert "preferred (*): plant=nonlinear" in " ".join(table.stdout.split())
+    assert all(len(line) <= 80 for line in table.stdout.splitlines())
+
+
+@pytest.mark.parametrize("compare, words", [
+    ("plant=nonlinear", ["1 structure", "at least two"]),
+    ("plant=linear,plant=linear", ["the same structure"]),
+    ("Tc=0,Tc=0 lbf*in", ["the same structure"]),
+    ("plant", ["'plant'", "key=value"]),
+    ("plant=linear,plant=bogus", ["'plant'", "'bogus'"]),
+    # the linear plant has no supply pressure: the record cannot tell these apart
+    ("Ps=1000,Ps=1100", ["cannot separate Ps=1000 and Ps=1100", "simulate it the same"]),
+])
+def test_compare_bad_input_exits_2_with_what_and_why(step_records, compare, words):
+    res = run(step_records["step"], "-i", "thc_rad", "-y", "th_rad", "--free", "wH,zH",
+              "--compare", compare)
+    assert res.exit_code == 2, res.output
+    assert "Traceback" not in res.output and res.stdout == ""
+    for word in words:
+        assert word in res.stderr, (word, res.stderr)
+
+
+def test_structures_the_record_cannot_separate_exit_2(step_records):
+    res = run(step_records["small"], "-i", "thc_rad", "-y", "th_rad", "--free", "wH,zH",
+              "--compare", "plant=linear,plant=nonlinear")
+    assert res.exit_code == 2, res.output
+    assert "cannot separate plant=linear and plant=nonlinear" in res.stderr
+    assert "BIC differ by" in res.stderr and res.stdout == ""
+
+
+def test_a_record_too_short_for_the_lags_exits_2(record):
+    res = run(record, "-i", "i_mA", "-y", "tach_rad_s", "--free", "zH", "--lags", "100")
+    assert res.exit_code == 2, res.output
+    assert "'lags'" in res.stderr and "300 samples is too short" in res.stderr
+    assert "400" in res.stderr

@@ -280,24 +280,32 @@ def identify(record: options.RecordArgument, input_: options.InputColumnsOption,
              params: options.FitBaseSetOption = "nominal", sets: SetOption = None,
              bootstrap: options.BootstrapOption = 0, seed: options.SeedOption = 0,
              max_iterations: options.MaxIterationsOption = 100,
+             lags: options.LagsOption = None, compare: options.CompareOption = None,
              out: options.FitFolderOption = None, json_out: JsonOption = False) -> None:
     """Identify parameters from a measured time record by gray-box least squares.
 
     The record's inputs drive the model through the one engine; the free parameters are
-    fitted so that the simulated outputs match the measured ones. Each estimate has a
-    95 % interval from the Jacobian (and from a bootstrap with `--bootstrap N`). A set
-    the record cannot identify is refused, naming the parameters that trade off; a fit
-    that does not converge says so and reports no numbers.
+    fitted so that the simulated outputs match the measured ones. Every fit tests its
+    residuals: when they are not white the model does not explain the record, and the
+    printout says so first. Each estimate has a 95 % interval from the Jacobian (which
+    assumes white residuals), one from a sandwich estimator (which allows for correlated
+    ones) and, with `--bootstrap N`, one from a block bootstrap. `--compare` fits several
+    structures and names the one the record prefers. A set the record cannot identify
+    is refused, naming the parameters that trade off; a fit that does not converge says
+    so and reports no numbers.
 
     Examples:
 
     * `hydroservo identify impulse.csv --input i_mA --output tach_rad_s`
     * `hydroservo identify step.csv -i thc_rad -y th_rad,dP_psi --free zH,KS --json`
     * `hydroservo identify r.parquet -i i_mA -y tach_rad_s --out fit --bootstrap 50`
+    * `hydroservo identify step.csv -i thc_rad -y th_rad --free wH,zH --compare
+      plant=linear,plant=nonlinear`
     """
     with user_errors():
-        from .analysis.identify import fitted_columns
+        from .analysis.identify import fitted_columns, residual_correlations
         from .analysis.identify import identify as fit_record
+        from .analysis.model_comparison import compare_structures, structures_from_settings
         from .analysis.records import read_record
         from .catalog import load_parameters, parameters_toml
         from .files import check_output, save_figures, write_atomic, writing
@@ -310,31 +318,46 @@ def identify(record: options.RecordArgument, input_: options.InputColumnsOption,
             base = base.with_overrides(overrides, source="--set")
         rec = read_record(record, options.comma_names(input_, "--input"),
                           options.comma_names(output, "--output"))
-        fit = fit_record(rec, base, options.comma_names(free, "--free"), bootstrap=bootstrap,
-                         seed=seed, max_nfev=max_iterations, progress=True)
+        free_names = options.comma_names(free, "--free")
+        fit_options = {"bootstrap": bootstrap, "seed": seed, "max_nfev": max_iterations,
+                       "progress": True, "lags": lags}
+        comparison = None
+        if compare is not None:
+            structures = structures_from_settings(base, free_names,
+                                                  options.parse_compare(compare))
+            comparison = compare_structures(rec, structures, **fit_options)
+            fit = comparison.fits[comparison.preferred]
+        else:
+            fit = fit_record(rec, base, free_names, **fit_options)
         if out is not None:
-            from .plots.identify import fit_plot
+            from .plots.identify import fit_plot, residual_plot
 
             cols = fitted_columns(fit)
             measured = {rec.columns[s]: cols[rec.columns[s]] for s in rec.outputs}
             fitted = {rec.columns[s]: cols[f"{rec.columns[s]}_fit"] for s in rec.outputs}
             fig = fit_plot(cols["t_s"], measured, fitted,
                            title=f"{record.name}: measured and fitted ({', '.join(fit.names)})")
+            res_fig = residual_plot(**residual_correlations(fit),
+                                    title=f"{record.name}: residual test")
             with writing(out, "--out"):
                 toml = Path(out) / "identified.toml"
                 write_atomic(toml, parameters_toml(
                     fit.params, f"identified from {record} (free: {', '.join(fit.names)}; "
                     f"base {base.name})"))
                 wrote(toml)
-                for path in save_figures([fig], Path(out) / "fit.png") + \
-                        save_figures([fig], Path(out) / "fit.svg"):
-                    wrote(path)
+                for name, figure in (("fit", fig), ("residuals", res_fig)):
+                    for path in save_figures([figure], Path(out) / f"{name}.png") + \
+                            save_figures([figure], Path(out) / f"{name}.svg"):
+                        wrote(path)
         if json_out:
-            emit_json(fit.to_dict())
+            emit_json(comparison.to_dict() if comparison is not None else fit.to_dict())
             return
-        from .parameter_printouts import print_identification
+        from .parameter_printouts import print_comparison, print_identification
 
-        print_identification(fit)
+        if comparison is not None:
+            print_comparison(comparison)
+        else:
+            print_identification(fit)
 
 
 @app.command()

@@ -17,16 +17,17 @@ from .errors import HydroservoError
 from .version import __version__
 
 __all__ = ["ApiFolderOption", "BootstrapOption", "CalibratedSetOption", "CalibrationBaseOption",
-           "ChunkSizeOption", "FiguresOption", "FitBaseSetOption", "FitFolderOption",
-           "FreeParametersOption", "GridOption", "InputColumnsOption", "JsonOption",
-           "LikelihoodPlotOption", "ListNameArgument", "MarginOption", "MaxIterationsOption",
-           "NameArgument", "OnlyOption", "OutputColumnsOption", "ParamsOption", "PlacementsOption",
-           "ProgressOption", "RecordArgument", "ReportFolderOption", "RetuneSetOption",
-           "RetunedSetOption", "RunsArgument", "ScanHighOption", "ScanLowOption",
-           "ScanPointsOption", "SchedulerOption", "SeedOption", "SetOption", "SetOrFileArgument",
+           "ChunkSizeOption", "CompareOption", "FiguresOption", "FitBaseSetOption",
+           "FitFolderOption", "FreeParametersOption", "GridOption", "InputColumnsOption",
+           "JsonOption", "LagsOption", "LikelihoodPlotOption", "ListNameArgument",
+           "MarginOption", "MaxIterationsOption", "NameArgument", "OnlyOption",
+           "OutputColumnsOption", "ParamsOption", "PlacementsOption", "ProgressOption",
+           "RecordArgument", "ReportFolderOption", "RetuneSetOption", "RetunedSetOption",
+           "RunsArgument", "ScanHighOption", "ScanLowOption", "ScanPointsOption",
+           "SchedulerOption", "SeedOption", "SetOption", "SetOrFileArgument",
            "SweepTableOption", "TitleOption", "TracesCsvOption", "TracesParquetOption",
            "UnknownOption", "VersionOption", "WorkersOption", "ZetaOption", "check_sets",
-           "comma_names", "parse_sets", "show_version"]
+           "comma_names", "parse_compare", "parse_sets", "show_version"]
 
 
 def check_sets(values: list[str] | None) -> list[str] | None:
@@ -132,6 +133,39 @@ def comma_names(text: str, flag: str) -> list[str]:
     return names
 
 
+def parse_compare(text: str) -> list[tuple[str, dict[str, str]]]:
+    """``--compare`` as structures: each comma-separated item one ``key=value`` setting.
+
+    Parameters
+    ----------
+    text : str
+        The argument (``"plant=linear,plant=nonlinear"``).
+
+    Returns
+    -------
+    list of (str, dict of str to str)
+        Each structure's label (``"plant=linear"``) and its setting.
+
+    Raises
+    ------
+    HydroservoError
+        On an item without ``=`` or a key, or no item.
+
+    Examples
+    --------
+    >>> parse_compare("plant=linear, plant = nonlinear")
+    [('plant=linear', {'plant': 'linear'}), ('plant=nonlinear', {'plant': 'nonlinear'})]
+    """
+    out = []
+    for item in comma_names(text, "--compare"):
+        key, eq, value = (part.strip() for part in item.partition("="))
+        if not eq or not key or not value:
+            raise HydroservoError(f"--compare {item!r}: each structure is one setting "
+                                  "key=value, comma separated: plant=linear,plant=nonlinear")
+        out.append((f"{key}={value}", {key: value}))
+    return out
+
+
 VersionOption = Annotated[bool, typer.Option(
     "--version", callback=show_version, is_eager=True, help="Show the version and exit.")]
 NameArgument = Annotated[str, typer.Argument(
@@ -192,14 +226,27 @@ FitBaseSetOption = Annotated[str, typer.Option(
     help="The base set the fit starts from (built-in name or TOML file).")]
 BootstrapOption = Annotated[int, typer.Option(
     "--bootstrap", min=0, max=10000,
-    help="Residual-bootstrap refits for percentile intervals (0: none).")]
+    help="Block-bootstrap refits for percentile intervals (0: none): the residuals "
+         "resampled in blocks as long as their correlation (1 sample when white).")]
 SeedOption = Annotated[int, typer.Option("--seed", min=0, help="Seed of the bootstrap.")]
 MaxIterationsOption = Annotated[int, typer.Option(
     "--max-iterations", min=1, help="Most evaluations of the least-squares solver.")]
 FitFolderOption = Annotated[Path | None, typer.Option(
     "--out", "-o", metavar="DIR", show_default=False,
-    help="Write DIR/identified.toml (a set --params reads) and DIR/fit.png, "
-         "DIR/fit.svg (measured against fitted, with residuals).")]
+    help="Write DIR/identified.toml (a set --params reads), DIR/fit.png, DIR/fit.svg "
+         "(measured against fitted, with residuals) and DIR/residuals.png, .svg (their "
+         "autocorrelation and cross-correlation with the inputs); with --compare, the "
+         "preferred structure's.")]
+LagsOption = Annotated[int | None, typer.Option(
+    "--lags", min=1, metavar="M", show_default=False,
+    help="Lags of the residual test: autocorrelations 1..M, cross-correlations with "
+         "each input 0..M (default 25, fewer on a record under 100 samples; the record "
+         "needs 4 samples a lag).")]
+CompareOption = Annotated[str | None, typer.Option(
+    "--compare", metavar="SETTINGS", show_default=False,
+    help="Structures to fit and compare, comma separated, each a setting: "
+         "plant=linear,plant=nonlinear or Tc=0,Tc=30. Prints a table (residual RMS, "
+         "whiteness, BIC, estimates) and the preferred structure (lowest BIC).")]
 
 # --------------------------------------------------------------------------- report, sweep
 

@@ -13,7 +13,7 @@ from .analysis.poles import pole_text
 from .terminal import console
 
 __all__ = ["interval_legend", "interval_rows", "misfit_warning", "print_calibration",
-           "print_identification", "print_retune", "residual_verdict"]
+           "print_comparison", "print_identification", "print_retune", "residual_verdict"]
 
 
 def residual_verdict(column: str, test) -> str:
@@ -121,6 +121,43 @@ def print_identification(fit) -> None:
             corr.add_row(name, *(f"{fit.correlation[i, j]:+.3f}"
                                  for j in range(len(fit.names))))
         out.print(corr)
+
+
+def print_comparison(comparison) -> None:
+    """Print a comparison of structures: per structure its residual RMS per output,
+    whiteness, parameter count, BIC above the best and estimates; then the preferred one.
+
+    Parameters
+    ----------
+    comparison : hydroservo.analysis.model_comparison.Comparison
+    """
+    out = console()
+    first = comparison.fits[0]
+    columns = [first.record.columns[k] for k in first.rms]
+    table = Table("structure", *(f"RMS {c}" for c in columns), "white", "p", "ΔBIC",
+                  "estimates", title=f"structures fitted to {first.record.source} "
+                                     f"({first.record.n_samples} samples)",
+                  title_justify="left")
+    bic = comparison.bic
+    best = comparison.preferred
+    for k, (s, fit) in enumerate(zip(comparison.structures, comparison.fits, strict=True)):
+        white = ", ".join("yes" if t.white else "no" for t in fit.residuals.values())
+        estimates = "\n".join(f"{n} {v:.5g}" for n, v in zip(fit.names, fit.values,
+                                                               strict=True))
+        table.add_row(Text(s.label + (" *" if k == best else ""),
+                           style="bold" if k == best else ""),
+                      *(f"{fit.rms[key]:.4g}" for key in fit.rms), white,
+                      str(fit.n_parameters), f"{bic[k] - bic[best]:.4g}", estimates)
+    out.print(table)
+    win = comparison.fits[best]
+    runner_up = int(np.argsort(bic)[1])
+    line = (f"preferred (*): {comparison.structures[best].label}, the lowest BIC "
+            f"(N ln(RSS/N) + p ln N), {comparison.margin:.4g} below "
+            f"{comparison.structures[runner_up].label}; ")
+    line += ("its residuals are white." if win.adequate else
+             "but its residuals are not white either: none of these structures explains "
+             "the record.")
+    out.print(Text(line))
 
 
 def print_calibration(c, summary: dict, lr_threshold: float) -> None:

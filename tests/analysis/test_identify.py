@@ -196,8 +196,10 @@ def coverage_study(n_seeds: int, free: tuple[str, ...] = ("zH",), n: int = 120,
 
 @pytest.mark.slow  # a new interpreter, about two thousand models
 def test_interval_coverage_and_false_alarms_over_200_seeds():
-    """A 95 % interval covers the truth about 95 % of the time, the Jacobian's and the
-    sandwich's: binomial tolerance. The residual test calls the right model inadequate
+    """A 95 % Jacobian interval covers the truth about 95 % of the time: binomial
+    tolerance. The sandwich's, which does not lean on white residuals, pays for it with a
+    noisier variance: at least 90 % (over seeds 1000-1999, 92.0 % against the Jacobian's
+    94.4 %; docs/identification.md). The residual test calls the right model inadequate
     at most at its stated rate.
 
     The study runs in a child process with one BLAS thread: on a loaded machine
@@ -214,8 +216,8 @@ def test_interval_coverage_and_false_alarms_over_200_seeds():
     counts = json.loads(done.stdout.strip().splitlines()[-1])
     # Two-sided 99.9 % acceptance band of a binomial(200, 0.95).
     low, high = scipy.stats.binom.ppf([0.0005, 0.9995], n_seeds, 0.95)
-    for key in ("zH", "zH_sandwich"):
-        assert low <= counts[key] <= high, f"{counts[key]} of {n_seeds} {key} cover"
+    assert low <= counts["zH"] <= high, f"{counts['zH']} of {n_seeds} cover"
+    assert counts["zH_sandwich"] >= scipy.stats.binom.ppf(0.0005, n_seeds, 0.90), counts
     # At most the stated rate (the test is conservative: fewer is right too).
     most = scipy.stats.binom.ppf(0.999, n_seeds, FALSE_ALARM_RATE)
     assert counts["false_alarms"] <= most, counts

@@ -48,7 +48,7 @@ from .residuals import (
 
 __all__ = ["COND_LIMIT", "DERIVED_MOVES", "Identification", "Record", "apply_free",
            "free_parameters", "identify", "log_decrement", "record_from_columns",
-           "simulate_record"]
+           "residual_correlations", "simulate_record"]
 
 #: The base parameters each derived quantity moves when it is freed (and those it is
 #: defined from, which may not be freed beside it).
@@ -696,3 +696,14 @@ def fitted_columns(fit: Identification) -> dict[str, np.ndarray]:
         out[f"{col}_fit"] = fit.fitted[s] / rec.factors[s]
     return out
 
+
+
+def residual_correlations(fit: Identification) -> dict:
+    """The residual test's arrays by column name, for :func:`~hydroservo.plots.identify.
+    residual_plot`: ``autocorrelation``, ``cross_correlation``, ``bound``, ``white``."""
+    cols = fit.record.columns
+    tests = fit.residuals
+    return {"autocorrelation": {cols[s]: t.autocorrelation for s, t in tests.items()},
+            "cross_correlation": {cols[s]: t.cross_correlation for s, t in tests.items()},
+            "bound": max(t.bound for t in tests.values()),
+            "white": {cols[s]: t.white for s, t in tests.items()}}

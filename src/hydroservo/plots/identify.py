@@ -1,5 +1,6 @@
-"""Figures of identification: measured against fitted with residuals, the impulse test,
-the single-parameter fits to the rig's frequency response. Arrays in, figures out."""
+"""Figures of identification: measured against fitted with residuals, the residuals'
+correlations against the white-noise bound, the impulse test, the single-parameter fits
+to the rig's frequency response. Arrays in, figures out."""
 
 from __future__ import annotations
 
@@ -11,7 +12,8 @@ import numpy as np
 from .canvas import Result, new_figure
 from .time import label_from_name
 
-__all__ = ["fit_plot", "plot_hydraulic_impulse", "scan_plot", "plot_rig_frequency_fit"]
+__all__ = ["fit_plot", "plot_hydraulic_impulse", "residual_plot", "scan_plot",
+           "plot_rig_frequency_fit"]
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -49,6 +51,56 @@ def fit_plot(t: np.ndarray, measured: Mapping[str, np.ndarray],
         bottom.set_ylabel("residual")
     axes[-1].set_xlabel("t [s]")
     axes[0].set_title(title)
+    return fig
+
+
+def residual_plot(autocorrelation: Mapping[str, np.ndarray],
+                  cross_correlation: Mapping[str, Mapping[str, np.ndarray]], bound: float,
+                  white: Mapping[str, bool] | None = None,
+                  title: str = "Residual test") -> Figure:
+    """Each output's residual autocorrelation (lags 1..M) and cross-correlation with each
+    input (lags 0..M), the white-noise bound shaded.
+
+    Parameters
+    ----------
+    autocorrelation : mapping of str to np.ndarray
+        Output column -> ``(M,)``, lags 1 to M.
+    cross_correlation : mapping of str to mapping of str to np.ndarray
+        Output column -> input column -> ``(M + 1,)``, lags 0 to M (may be empty).
+    bound : float
+        White noise stays within ``+-bound``.
+    white : mapping of str to bool, optional
+        Each output's verdict, for its panel's title.
+    title : str
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    names = list(autocorrelation)
+    fig = new_figure(figsize=(9, 2.4 * len(names) + 0.8), layout="constrained")
+    axes = np.atleast_2d(fig.subplots(len(names), 2, sharey=True, squeeze=False))
+    for k, name in enumerate(names):
+        left, right = axes[k]
+        acf = np.asarray(autocorrelation[name])
+        lags = np.arange(1, acf.size + 1)
+        verdict = "" if white is None else (" (white)" if white[name] else " (NOT white)")
+        left.stem(lags, acf, basefmt="k-")
+        left.set_title(f"{name}: autocorrelation{verdict}", fontsize=9)
+        left.set_ylabel("correlation")
+        for j, (inp, ccf) in enumerate(cross_correlation.get(name, {}).items()):
+            ccf = np.asarray(ccf)
+            right.plot(np.arange(ccf.size), ccf, "o-", ms=3, lw=0.8, color=f"C{j}",
+                       label=inp)
+        if cross_correlation.get(name):
+            right.legend(loc="upper right", fontsize=8)
+        right.set_title(f"{name}: cross-correlation with the inputs", fontsize=9)
+        for ax in (left, right):
+            ax.axhspan(-bound, bound, color="0.88", zorder=0)
+            ax.axhline(0.0, color="k", lw=0.5)
+    axes[-1, 0].set_xlabel("lag [samples]")
+    axes[-1, 1].set_xlabel("lag [samples] (the input before the residual)")
+    fig.suptitle(f"{title}; shaded: white noise stays within +-{bound:.3g}", fontsize=10)
     return fig
 
 
