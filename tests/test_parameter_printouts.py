@@ -98,3 +98,23 @@ def test_residuals_that_are_not_white_are_said_first_above_the_estimates(capsys)
     assert "residuals of tach_rad_s: NOT white" in flat
     assert "block boot b=7" in text and "20 refits" in flat
     assert all(len(line) <= 80 for line in text.splitlines())
+
+
+def test_a_comparison_names_the_preferred_and_says_when_even_it_does_not_fit(capsys):
+    from hydroservo.parameter_printouts import print_comparison
+
+    a, b = identification(white=False), identification(white=False)
+    b.values = np.array([39.3, 0.5])
+    c = SimpleNamespace(structures=[SimpleNamespace(label="plant=linear"),
+                                    SimpleNamespace(label="plant=nonlinear")],
+                        fits=[SimpleNamespace(**vars(a), n_parameters=2, adequate=False),
+                              SimpleNamespace(**vars(b), n_parameters=2, adequate=False)],
+                        bic=np.array([-100.0, -350.0]), preferred=1, margin=250.0)
+    print_comparison(c)
+    text = capsys.readouterr().out
+    flat = " ".join(text.split())
+    assert "plant=nonlinear *" in text and "RMS tach_rad_s" in text
+    assert "preferred (*): plant=nonlinear" in flat and "250 below plant=linear" in flat
+    assert "none of these structures explains the record" in flat
+    assert "wH 39.3" in text and "250" in text
+    assert all(len(line) <= 80 for line in text.splitlines())

@@ -108,8 +108,8 @@ def print_identification(fit) -> None:
         out.print(Text(residual_verdict(fit.record.columns[signal], test)))
     if tests:
         lags = next(iter(tests.values())).lags
-        out.print(Text(f"(lags 1-{lags}, cross-correlations 0-{lags}; a right model is "
-                       f"called not white in {100 * fit.false_alarm_rate:.3g} % of fits)"))
+        out.print(Text(f"(lags 1-{lags}, cross-correlations 0-{lags}; a right model "
+                       f"fails this in {100 * fit.false_alarm_rate:.3g} % of fits)"))
     out.print(Text(f"cost {fit.cost:.4g}, {fit.nfev} simulations, condition number "
                    f"{fit.condition:.3g}"))
     if fit.refused:
@@ -152,7 +152,8 @@ def print_comparison(comparison) -> None:
     win = comparison.fits[best]
     runner_up = int(np.argsort(bic)[1])
     line = (f"preferred (*): {comparison.structures[best].label}, the lowest BIC "
-            f"(N ln(RSS/N) + p ln N), {comparison.margin:.4g} below "
+            f"(the misfit, plus ln N for each fitted parameter), {comparison.margin:.4g} "
+            "below "
             f"{comparison.structures[runner_up].label}; ")
     line += ("its residuals are white." if win.adequate else
              "but its residuals are not white either: none of these structures explains "
