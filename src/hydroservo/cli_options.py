@@ -227,7 +227,7 @@ FitBaseSetOption = Annotated[str, typer.Option(
 BootstrapOption = Annotated[int, typer.Option(
     "--bootstrap", min=0, max=10000,
     help="Block-bootstrap refits for percentile intervals (0: none): the residuals "
-         "resampled in blocks as long as their correlation (1 sample when white).")]
+         "resampled in blocks as long as their correlation (a sample or two when white).")]
 SeedOption = Annotated[int, typer.Option("--seed", min=0, help="Seed of the bootstrap.")]
 MaxIterationsOption = Annotated[int, typer.Option(
     "--max-iterations", min=1, help="Most evaluations of the least-squares solver.")]

@@ -501,7 +501,7 @@ def identify(record: Record, base: ParameterSet, free: Sequence[str],
         record).
     block : int, optional
         The bootstrap's block length, samples; by default the residuals' correlation
-        length (:func:`~.residuals.correlation_length`: 1 when they are white).
+        length (:func:`~.residuals.correlation_length`: a sample or two when they are white).
 
     Returns
     -------
