@@ -42,8 +42,9 @@ STALE_TEMP_S = 3600.0
 
 #: What a loop's matrices follow from besides the parameter values and the libraries: the
 #: sources that build them (the blocks, the interconnections, the derived parameters), as
-#: patterns in the package folder.
-LOOP_SOURCES = ("model/*.py", "params.py", "computer/rig_interface.py")
+#: patterns in the package folder (the fields' checks too: they turn what a set holds into
+#: its values).
+LOOP_SOURCES = ("model/*.py", "params.py", "computer/rig_interface.py", "validated_fields.py")
 
 
 @dataclass(frozen=True, eq=False)
