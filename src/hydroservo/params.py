@@ -19,9 +19,17 @@ from .errors import ParameterError, did_you_mean
 from .units import parse_value
 from .validated_fields import check_fields, field_spec
 
-__all__ = ["IDENTITY_RTOL", "ParameterSet", "parameter_fields", "interface_fields",
+__all__ = ["ATMOSPHERE_PSI", "MAX_AIR_FRACTION", "IDENTITY_RTOL", "ParameterSet",
+           "parameter_fields", "interface_fields",
            "parameter_keys", "describe", "validate", "DERIVED", "DERIVED_INPUTS",
            "apply_values", "NOMINAL", "WORN_AS_READ", "PLAIN_SETS"]
+
+#: One atmosphere, psi: the pressures of the product are gauge (``Pr`` a tank at
+#: atmosphere); absolute is gauge plus this (the vapour pressure, the free air's law).
+ATMOSPHERE_PSI = 14.696
+#: The most free air a set may name (a volume fraction at atmospheric pressure): beyond a
+#: fifth the fluid is a foam, not a liquid with entrained air.
+MAX_AIR_FRACTION = 0.2
 
 #: Relative tolerance of the thesis identities (wH^2 = 2 D^2/(I C), ...) when a file
 #: gives a derived value as well; the thesis's printed digits agree to about 1e-4.
@@ -153,10 +161,25 @@ class ParameterSet:
     relief_slope: float = field(default=0.1, metadata=_p(
         "inch**3/(psi*s)", "relief flow per psi above cracking", 1e-9, 1e3,
         group="physics"))
-    overpressure_margin_psi: float = field(default=120.0, metadata=_p(
-        "psi", "how far a chamber may rise above the supply (pumping back into it) before "
-        "the run is flagged; 10% of Ps, a supply relief's usual setting", 0.0, 1e6,
+    # --- the fluid at low and high pressure: cavitation and over-pressure, integrated
+    # through (docs/nonlinear.md, "Cavitation and over-pressure")
+    air_fraction: float = field(default=0.005, metadata=_p(
+        "", "volume fraction of free (entrained) air in the fluid at atmospheric pressure "
+        "(0: none; the effective bulk modulus then is beta at every pressure)", 0.0,
+        MAX_AIR_FRACTION, low_open=False, group="physics"))
+    polytropic_index: float = field(default=1.0, metadata=_p(
+        "", "polytropic index of the free air (1: isothermal, 1.4: adiabatic)", 1.0, 1.4,
         low_open=False, group="physics"))
+    vapour_pressure_psia: float = field(default=0.1, metadata=_p(
+        "psi", "vapour pressure of the fluid, absolute: a chamber's absolute pressure is "
+        "floored there (cavitation); below the return's absolute pressure", 1e-6, 1e3,
+        low_open=False, group="physics"))
+    vapour_band_psi: float = field(default=0.1, metadata=_p(
+        "psi", "width of the vapour floor's smooth blend: a chamber within this of the "
+        "vapour pressure is cavitating", 1e-6, 100.0, low_open=False, group="physics"))
+    actuator_rating_psi: float = field(default=1000.0, metadata=_p(
+        "psi", "the actuator's rated operating pressure (ROTAC RN-32-1V: 1000 psi); runs "
+        "report their chamber pressures against it", 1.0, 1e6, group="physics"))
     orifice_laminar_psi: float = field(default=10.0, metadata=_p(
         "psi", "orifice drop below which the square-root law turns laminar (regularised)",
         1e-3, 1e4, group="physics"))
@@ -284,6 +307,11 @@ def validate(params: ParameterSet, source: str | None = None) -> None:
     if not params.Ps > params.Pr:
         raise ParameterError("Ps", params.Ps, f"the supply must lie above the return "
                              f"pressure Pr = {params.Pr} psi", source)
+    if not params.vapour_pressure_psia < params.Pr + ATMOSPHERE_PSI:
+        raise ParameterError("vapour_pressure_psia", params.vapour_pressure_psia,
+                             f"the vapour pressure must lie below the return's absolute "
+                             f"pressure, Pr + 1 atm = {params.Pr + ATMOSPHERE_PSI:.6g} psi (a "
+                             "fluid that boils at the tank is no hydraulic fluid)", source)
     if not params.Ts >= params.Tc:
         raise ParameterError("Ts", params.Ts, f"the breakaway torque must be at least the "
                              f"Coulomb torque Tc = {params.Tc} lbf in", source)

@@ -96,7 +96,12 @@ def test_the_engine_matches_solve_ivp_with_backlash():
     # The coupling's torque has a kink where the band is taken up (its slope jumps to
     # K_seal within a sub-step, not located): there RK4 falls to first order, so the
     # engine's error is larger than the rigid plant's and shrinks about with the step.
-    plain = NOMINAL.replace(backlash_rad=2e-3)
+    # On liquid alone (air_fraction 0), as docs/nonlinear.md's figures: below about 5e-4 s
+    # the sub-steps are the step rule's, not the output step's, and the error stops
+    # shrinking; with the default free air the take-up falls elsewhere within them and
+    # 1e-3 s is already there (8e-7 rad, 7e-6 rad on the vane: inside the bounds below).
+    plain = NOMINAL.replace(backlash_rad=2e-3, air_fraction=0.0)
+    assert reference_errors(NOMINAL.replace(backlash_rad=2e-3), 1e-3)["th"] < 2e-4 * 0.05
     coarse = reference_errors(plain, 1e-3)
     for p, err in ((plain, coarse),
                    (plain.replace(Tc=20.0, Ts=30.0, b_viscous=5.0), None)):

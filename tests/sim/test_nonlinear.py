@@ -1,5 +1,6 @@
 """The nonlinear servo plant: the checks of physics.md (linearization, small-amplitude
-limit, closed forms, physical range) and the engine against solve_ivp on its equations."""
+limit, closed forms, physical range) and the engine against solve_ivp on its equations.
+Cavitation and over-pressure in detail: test_cavitation.py."""
 
 import warnings
 
@@ -8,7 +9,8 @@ import numpy as np
 import pytest
 
 import hydroservo as hs
-from hydroservo.errors import ParameterError, PhysicalRangeError
+from hydroservo.analysis.nonlinear import chamber_metrics
+from hydroservo.errors import ParameterError
 from hydroservo.model.physics import (
     ATMOSPHERE_PSI,
     PHYSICS_FIELDS,
@@ -20,6 +22,9 @@ from hydroservo.sim.hybrid import build_model
 from hydroservo.sim.linearize import linearize_physics
 
 NOMINAL = hs.load_parameters("nominal")
+#: Gauge to absolute and back rounds: a floored chamber's absolute pressure reads the
+#: vapour pressure to within this.
+ROUND_OFF_PSI = 1e-12
 
 
 def linear_plant(p):
@@ -61,11 +66,14 @@ def test_wear_raises_the_leakage_by_the_cube_of_the_clearance():
     assert equivalent_linear(NOMINAL.replace(clearance_ratio=2.0)).zH > NOMINAL.zH
 
 
-def test_derived_coefficients_meet_the_linear_constraints():
-    p = NOMINAL.replace(leak_external_share=0.3)
+@pytest.mark.parametrize("air", [0.0, 0.005])
+def test_derived_coefficients_meet_the_linear_constraints(air):
+    p = NOMINAL.replace(leak_external_share=0.3, air_fraction=air)
     c = physics_coefficients(p)
     assert np.isclose(c.k * np.sqrt((p.Ps - p.Pr) / 2), p.KS, rtol=1e-15)
-    assert np.isclose(2 * c.beta / c.V0, 2 / p.C, rtol=1e-15)
+    # The oil spring at null reads the mixture's modulus there (the liquid's without air).
+    assert np.isclose(2 * c.beta_null / c.V0, 2 / p.C, rtol=1e-15)
+    assert (c.beta_null == c.beta) == (air == 0.0)
     assert np.isclose(c.G_int + c.G_ext / 2, 1 / p.RL, rtol=1e-14)
 
 
@@ -169,26 +177,49 @@ def test_pressures_stay_between_return_and_supply_and_the_vane_inside_its_stops(
                       rtol=1e-3)
     for name in ("P1", "P2"):
         trace = sim.output(name)
-        assert np.all(trace >= q.Pr - ATMOSPHERE_PSI), name
-        assert np.all(trace <= q.Ps + q.overpressure_margin_psi), name
+        assert np.all(trace + ATMOSPHERE_PSI > q.vapour_pressure_psia - ROUND_OFF_PSI), name
 
 
-def test_the_big_step_cavitates_and_is_reported_so():
+@pytest.mark.parametrize("air", [0.0, 0.005])
+def test_the_big_step_runs_through_cavitation_and_over_pressure(air):
     # The step that asks the linear model for about 14,300 psi: on the nonlinear plant the
-    # arm overruns the valve's flow as it slows, and the expanding chamber falls to vacuum.
+    # arm overruns the valve's flow as it slows; the run goes on and measures it.
     lin = step_run(NOMINAL, 1.047, "linear", t_end=1.0)
     assert np.max(np.abs(lin.state("dP"))) > 5 * NOMINAL.Ps
-    with pytest.raises(PhysicalRangeError, match="cavitation"):
-        step_run(NOMINAL, 1.047, "nonlinear", t_end=1.0)
+    p = NOMINAL.replace(air_fraction=air)
+    sim = step_run(p, 1.047, "nonlinear", t_end=1.0)
+    m = chamber_metrics(sim)
+    # The decelerating arm squeezes the meter-out chamber past the supply...
+    assert m["P2_max_psi"] > p.Ps and m["P2_above_supply_s"] > 0
+    # ... and no chamber's absolute pressure falls below the vapour pressure.
+    for name in ("P1", "P2"):
+        assert m[f"{name}_min_abs_psia"] > p.vapour_pressure_psia - ROUND_OFF_PSI
+    # Liquid alone cavitates in the expanding chamber; the free air cushions it (its
+    # compliance grows as the pressure falls) and keeps its pressure higher.
+    if air == 0.0:
+        assert m["P1_cavitating_s"] > 0
+    else:
+        free = chamber_metrics(step_run(p.replace(air_fraction=0.0), 1.047, "nonlinear",
+                                        t_end=1.0))
+        assert m["P1_min_abs_psia"] > free["P1_min_abs_psia"]
+        assert m["P1_cavitating_s"] <= free["P1_cavitating_s"]
+    # It still arrives: the final angle is the command's.
+    assert abs(sim.state("th")[-1] - 1.047) < 0.01 * 1.047
 
 
-def test_cavitation_and_over_pressure_are_reported_not_returned():
-    # A load far beyond the stall torque drives the arm: one chamber is squeezed past the
-    # supply (no relief), the other cavitates.
-    model = build_model(NOMINAL, plant="nonlinear")
-    z0 = model.initial_z(inputs={"thB": NO_BARRIER_RAD, "F_load": 2000.0})
-    with pytest.raises(PhysicalRangeError, match="cavitation|over-pressure"):
-        hs.simulate(model, 0.2, 1e-3, z0)
+def test_a_load_beyond_the_stall_torque_cavitates_one_chamber_and_over_pressures_the_other():
+    # The load drives the arm against the valve: one chamber is squeezed past the supply
+    # (no relief), the other cavitates; the run goes on.
+    p = NOMINAL.replace(air_fraction=0.0)
+    model = build_model(p, plant="nonlinear")
+    # Twice the stall torque D (Ps - Pr), short of breaking a stop within the run.
+    load_lb = 2.0 * p.D * (p.Ps - p.Pr) / p.R
+    z0 = model.initial_z(inputs={"thB": NO_BARRIER_RAD, "F_load": load_lb})
+    m = chamber_metrics(hs.simulate(model, 0.2, 1e-3, z0))
+    squeezed, expanding = ("P1", "P2") if m["P1_max_psi"] > m["P2_max_psi"] else ("P2", "P1")
+    assert m[f"{squeezed}_over_supply_psi"] > 0
+    assert m[f"{expanding}_cavitating_s"] > 0
+    assert m[f"{expanding}_min_abs_psia"] > p.vapour_pressure_psia - ROUND_OFF_PSI
 
 
 def test_the_engine_matches_solve_ivp_on_the_same_equations():
@@ -218,14 +249,20 @@ def test_a_batch_of_nonlinear_cases_is_each_case_alone():
     amplitudes = (0.05, 0.2, 1.047)
     scenarios = [hs.scenarios.step(NOMINAL, a, 0.4, 1e-3, plant="nonlinear")
                  for a in amplitudes]
+    # The big step on liquid alone cavitates: its records show the floored pressures.
+    scenarios.append(hs.scenarios.step(NOMINAL.replace(air_fraction=0.0), 1.047, 0.4, 1e-3,
+                                       plant="nonlinear"))
     batch = hs.simulate_batch(scenarios, record=("th", "P1"))
-    for k, s in enumerate(scenarios[:2]):
+    for k, s in enumerate(scenarios):
         alone = s.simulate()
         assert np.array_equal(batch.signals["th"][k], alone.state("th"))
-    assert list(batch.diverged) == [False, False, True]
-    assert list(batch.violation) == [0, 0, 1]  # the big step cavitates
-    with pytest.raises(PhysicalRangeError, match="case 2: .*cavitation"):
-        hs.simulate_batch(scenarios, record=("th",), on_divergence="raise")
+        # (The batch sums an output's row over its non-zero terms: round-off apart.)
+        assert np.allclose(batch.signals["P1"][k], alone.output("P1"), rtol=0,
+                           atol=1e-12 * NOMINAL.Ps)
+    assert chamber_metrics(alone)["P1_cavitating_s"] > 0
+    # The big step over-pressures a chamber and runs on: no case stopped.
+    assert list(batch.diverged) == [False] * 4
+    assert list(batch.violation) == [0] * 4
 
 
 def test_plant_is_a_parameter_every_simulation_follows():
@@ -242,8 +279,17 @@ def test_plant_is_a_parameter_every_simulation_follows():
     step = run_experiment("gross-step", overrides={"plant": "nonlinear", "amplitude_rad": "0.2"})
     assert "Nonlinear plant" in step.notes[0]
     assert step.metrics["peak_pressure_psi"] < NOMINAL.Ps
-    with pytest.raises(PhysicalRangeError, match="cavitation"):
-        run_experiment("gross-step", overrides={"plant": "nonlinear"})
+    # The thesis's own step runs with the default settings: the chambers' excursions are
+    # metrics (physics.md, "Cavitation and over-pressure").
+    big = run_experiment("gross-step", overrides={"plant": "nonlinear"})
+    m = big.metrics
+    for name in ("P1", "P2"):
+        assert m[f"{name}_over_supply_psi"] == m[f"{name}_max_psi"] - NOMINAL.Ps
+        assert m[f"{name}_over_rating_psi"] == (m[f"{name}_max_psi"]
+                                               - NOMINAL.actuator_rating_psi)
+        assert m[f"{name}_min_abs_psia"] > NOMINAL.vapour_pressure_psia - ROUND_OFF_PSI
+    assert {"P1_psi", "P2_psi"} <= set(big.traces["step"])
+    assert any(n.startswith("Chambers") for n in big.notes)
 
 
 def test_the_measured_response_of_the_linear_plant_is_its_transfer_function():

@@ -16,8 +16,8 @@ import numpy as np
 from ..computer.scaling import CALIBRATION_RUNS
 from ..errors import PhysicalRangeError, SimulationDivergedError, UnstableDesignError
 from ..model.loops import servo_loop
-from ..model.physics import RATED_TORQUE
-from ..params import ParameterSet
+from ..model.physics import RATED_TORQUE, air_ratio, physics_coefficients
+from ..params import ATMOSPHERE_PSI, ParameterSet
 from ..progress import track
 from ..sim import scenarios
 from ..sim.simulate import simulate
@@ -30,9 +30,10 @@ from .response import (
     step_metrics,
 )
 
-__all__ = ["BACKLASH_RAD", "EFFECTS", "FRICTION_SCAN", "FRICTION_SHARES", "RELIEF_SHARE",
-           "Effect", "amplitude_response", "collision_ringing", "effect_params",
-           "friction_overrides", "rig_limit_cycles", "step_effect",
+__all__ = ["BACKLASH_RAD", "CHAMBER_METRICS", "CHAMBERS", "EFFECTS", "FRICTION_SCAN",
+           "FRICTION_SHARES", "RELIEF_SHARE", "STEP_CASES", "Effect", "amplitude_response",
+           "chamber_metrics", "collision_ringing", "effect_params", "friction_overrides",
+           "pressure_verdict", "rig_limit_cycles", "step_chambers", "step_effect",
            "wear_clearance_ratio", "worn_contact"]
 
 #: Vane-seal friction at a plausible value, as shares of the rated torque (1680 lbf in at
@@ -49,8 +50,9 @@ RELIEF_SHARE = 1000.0 / 1200.0
 #: half counts of the rig's position A/D (0.69 mrad), a play the rig's own records would
 #: just resolve; a seal lip flexing 0.001 in at the vane's inch-scale radius gives as much.
 BACKLASH_RAD = 1e-3
-#: Volume factor of the "volumes held constant" plant: V0 this many times beta C (with beta
-#: = V0/C the oil spring at null is unchanged; D th / V0 shrinks by the factor).
+#: Volume factor of the "volumes held constant" plant: V0 this many times beta_null C (the
+#: liquid then a hundred times stiffer, the free air a hundredth per liquid volume: the oil
+#: spring at null is unchanged; D th / V0 shrinks by the factor).
 CONSTANT_VOLUME_FACTOR = 100.0
 
 
@@ -82,7 +84,12 @@ class Effect:
 
 
 def _constant_volumes(p: ParameterSet) -> dict:
-    return {"V0": CONSTANT_VOLUME_FACTOR * p.beta * p.C}
+    """V0 a hundred times the chambers' (``beta_null C``), the oil spring at null kept:
+    the free air a hundredth per liquid volume too, so that the mixture's compliance
+    scales with the volume and the chambers hold the same free air as before."""
+    ratio = air_ratio(p.air_fraction) / CONSTANT_VOLUME_FACTOR
+    return {"V0": CONSTANT_VOLUME_FACTOR * physics_coefficients(p).beta_null * p.C,
+            "air_fraction": ratio / (1.0 + ratio)}
 
 
 def friction_overrides(coulomb_share: float = FRICTION_SHARES[0],
@@ -178,6 +185,75 @@ def amplitude_response(p: ParameterSet, amplitudes_rad: Sequence[float],
     return {"gain": gain, "metrics": metrics, "failure": failure,
             "linear_gain": lin_mag * np.exp(1j * lin_phase), "linear_metrics": linear,
             "linear_demand_psi": [a * float(np.max(dp_mag)) for a in amps]}
+
+
+# ------------------------------------------------------------------ the chambers' range
+
+#: The chambers, by the outputs that give their pressures.
+CHAMBERS = ("P1", "P2")
+#: What :func:`chamber_metrics` gives per chamber (each key after the chamber's name).
+CHAMBER_METRICS = ("cavitating_s", "min_abs_psia", "max_psi", "over_supply_psi",
+                   "over_rating_psi", "above_supply_s", "above_rating_s")
+
+
+def chamber_metrics(sim) -> dict:
+    """How far a nonlinear run's chambers went out of the range, per chamber.
+
+    From the records (the chambers' floored pressures, gauge), counted on the record
+    interval: ``P1_cavitating_s`` the time at the vapour floor (absolute pressure below
+    ``vapour_pressure_psia + vapour_band_psi``), ``P1_min_abs_psia`` the lowest absolute
+    pressure, ``P1_max_psi`` the highest, ``P1_over_supply_psi`` and ``P1_over_rating_psi``
+    how far it rose above the supply ``Ps`` and the actuator's rating
+    (``actuator_rating_psi``; negative: it stayed below), ``P1_above_supply_s`` and
+    ``P1_above_rating_s`` for how long; the same for ``P2``.
+
+    Parameters
+    ----------
+    sim : Simulation
+        A run of the nonlinear plant, every step recorded (``record_every`` 1 or more).
+
+    Returns
+    -------
+    dict of str to float
+
+    Raises
+    ------
+    ValueError
+        For a run of the linear plant (its load pressure is one state, no chambers).
+    """
+    physics = sim.model.physics
+    if physics is None:
+        raise ValueError("chamber_metrics: the linear plant has no chambers (plant=nonlinear)")
+    p = physics.params
+    step = float(sim.t[1] - sim.t[0]) if len(sim.t) > 1 else 0.0
+    floor = p.vapour_pressure_psia + p.vapour_band_psi
+    out = {}
+    for name in CHAMBERS:
+        P = sim.output(name)
+        high = float(np.max(P))
+        out.update({
+            f"{name}_cavitating_s": step * np.count_nonzero(P + ATMOSPHERE_PSI < floor),
+            f"{name}_min_abs_psia": float(np.min(P)) + ATMOSPHERE_PSI,
+            f"{name}_max_psi": high,
+            f"{name}_over_supply_psi": high - p.Ps,
+            f"{name}_over_rating_psi": high - p.actuator_rating_psi,
+            f"{name}_above_supply_s": step * np.count_nonzero(P > p.Ps),
+            f"{name}_above_rating_s": step * np.count_nonzero(P > p.actuator_rating_psi)})
+    return {k: float(v) for k, v in out.items()}
+
+
+def pressure_verdict(m: dict, p: ParameterSet) -> str:
+    """The chambers' excursions of :func:`chamber_metrics` in words: which chamber
+    cavitates and for how long, which rises above the supply and how far; or that both
+    stayed within the supply and above the vapour floor."""
+    parts = []
+    for name in CHAMBERS:
+        if m[f"{name}_cavitating_s"] > 0:
+            parts.append(f"{name} cavitates {m[f'{name}_cavitating_s']:.3g} s")
+    for name in CHAMBERS:
+        if m[f"{name}_over_supply_psi"] > 0:
+            parts.append(f"{name} peaks at {m[f'{name}_max_psi'] / p.Ps:.2f} x the supply")
+    return "; ".join(parts) if parts else "within the supply"
 
 
 # ------------------------------------------------------------------ the thesis's runs
@@ -287,9 +363,12 @@ def step_effect(p: ParameterSet, plant: str, amplitude_rad: float = 1.047,
     Returns
     -------
     dict
-        ``peak_pressure_psi``, ``pressure_over_supply`` (peak over ``Ps - Pr``),
-        ``rise_time_s``, ``overshoot_pct``, ``final_value_rad``, ``verdict`` (``within the
-        supply`` or ``asks N x the supply``).
+        ``peak_pressure_psi`` (the load pressure's), ``pressure_over_supply`` (peak over
+        ``Ps - Pr``), ``rise_time_s``, ``overshoot_pct``, ``final_value_rad``, ``verdict``;
+        on the nonlinear plant also :func:`chamber_metrics` and the run's longest
+        ``cavitating_s``, lowest ``min_abs_psia`` and highest ``max_chamber_psi`` of the two
+        chambers, its verdict :func:`pressure_verdict`. The linear plant's verdict: ``within
+        the supply`` or ``asks N x the supply``.
     """
     def run():
         sim = simulate(scenarios.step(p, amplitude_rad, t_end, dt, plant=plant),
@@ -298,13 +377,58 @@ def step_effect(p: ParameterSet, plant: str, amplitude_rad: float = 1.047,
         sm = step_metrics(sim.t, th, final_value=amplitude_rad)
         peak = float(np.max(np.abs(dP)))
         share = peak / (p.Ps - p.Pr)
-        return {"peak_pressure_psi": peak, "pressure_over_supply": share,
-                "rise_time_s": sm["rise_time_s"], "overshoot_pct": sm["overshoot_pct"],
-                "final_value_rad": float(th[-1]),
-                "verdict": ("within the supply" if share <= 1.0 + 1e-6
-                            else f"asks {share:.1f} x the supply"),
-                "trace": {"t_s": sim.t, "th_rad": th, "dP_psi": dP}}
+        out = {"peak_pressure_psi": peak, "pressure_over_supply": share,
+               "rise_time_s": sm["rise_time_s"], "overshoot_pct": sm["overshoot_pct"],
+               "final_value_rad": float(th[-1]),
+               "verdict": ("within the supply" if share <= 1.0 + 1e-6
+                           else f"asks {share:.1f} x the supply"),
+               "trace": {"t_s": sim.t, "th_rad": th, "dP_psi": dP}}
+        if plant == "nonlinear":
+            m = chamber_metrics(sim)
+            out.update(m)
+            out.update({"cavitating_s": max(m[f"{c}_cavitating_s"] for c in CHAMBERS),
+                        "min_abs_psia": min(m[f"{c}_min_abs_psia"] for c in CHAMBERS),
+                        "max_chamber_psi": max(m[f"{c}_max_psi"] for c in CHAMBERS),
+                        "verdict": pressure_verdict(m, p)})
+            out["trace"].update({"P1_psi": sim.output("P1"), "P2_psi": sim.output("P2")})
+        return out
     return _outcome(run)
+
+
+#: The step's cases with and without cavitation (``nonlinear-effects``' chamber table):
+#: the default free air, none (the chamber then holds liquid only), and each with the
+#: cross-port relief at the actuator's rating. Name, what it is, the overrides of ``p``.
+STEP_CASES = (
+    ("free air", "the default free air (air_fraction)", lambda p: {}),
+    ("no free air", "no free air (air_fraction 0): liquid only", lambda p: {"air_fraction": 0.0}),
+    ("free air, relief", "the default free air, a cross-port relief at the rating",
+     lambda p: {"relief_crack_psi": p.actuator_rating_psi}),
+    ("no free air, relief", "no free air, a cross-port relief at the rating",
+     lambda p: {"air_fraction": 0.0, "relief_crack_psi": p.actuator_rating_psi}),
+)
+
+
+def step_chambers(p: ParameterSet, amplitude_rad: float = 1.047) -> tuple[list[dict], dict]:
+    """The gross step on the nonlinear plant in each of :data:`STEP_CASES`: its chambers.
+
+    Returns
+    -------
+    rows : list of dict
+        One per case and chamber: ``case``, ``chamber``, and :data:`CHAMBER_METRICS`
+        (or, for a run that diverges or overruns a stop, its ``verdict`` only).
+    traces : dict
+        Per case, ``t_s``, ``P1_psi``, ``P2_psi``.
+    """
+    rows, traces = [], {}
+    for case, _, overrides in STEP_CASES:
+        got = step_effect(p.replace(**overrides(p)), "nonlinear", amplitude_rad)
+        for name in CHAMBERS:
+            row = {"case": case, "chamber": name, "verdict": got["verdict"]}
+            row.update({k: float(got.get(f"{name}_{k}", math.nan)) for k in CHAMBER_METRICS})
+            rows.append(row)
+        if "trace" in got:
+            traces[case] = {k: got["trace"][k] for k in ("t_s", "P1_psi", "P2_psi")}
+    return rows, traces
 
 
 def rig_limit_cycles(p: ParameterSet, plant: str, barrier_rad: float = 0.005,

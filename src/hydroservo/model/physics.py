@@ -10,25 +10,66 @@ import math
 import numpy as np
 
 from ..errors import ParameterError
-from ..params import ParameterSet
+from ..params import ATMOSPHERE_PSI, ParameterSet
 
-__all__ = ["PHYSICS_FIELDS", "PhysicsCoefficients", "equivalent_linear", "loaded_speed",
-           "no_load_speed", "physics_coefficients", "stall_pressure"]
+__all__ = ["PHYSICS_FIELDS", "PhysicsCoefficients", "air_ratio",
+           "equivalent_linear", "loaded_speed", "mixture_bulk_modulus", "no_load_speed",
+           "null_pressure_abs", "physics_coefficients", "stall_pressure", "vapour_floor"]
 
 #: The order of the kernel's float parameter array (:attr:`PhysicsCoefficients.array`).
 PHYSICS_FIELDS = ("Ps", "Pr", "beta", "V0", "D", "k", "G_int", "G_ext", "Tc", "Ts", "ws",
                   "b_viscous", "w_stick", "stop", "K_stop", "B_stop", "relief", "relief_slope",
-                  "xs_max", "p_laminar", "I", "p_vacuum", "p_over", "stop_overrun",
-                  "backlash", "K_seal", "B_seal", "I_vane", "I_bar")
+                  "xs_max", "p_laminar", "I", "air", "n_air", "p_vapour", "vapour_band",
+                  "stop_overrun", "backlash", "K_seal", "B_seal", "I_vane", "I_bar")
 
 #: Rated torque of the ROTAC RN-32-1V at 1000 psi, lbf in (the thesis's actuator data).
 RATED_TORQUE = 1680.0
-#: One atmosphere, psi: Pr is a gauge pressure, and a chamber cannot fall below vacuum,
-#: ``Pr - 14.7 psi`` for a tank at atmosphere (the fluid cavitates, the law of the chambers
-#: no longer holds).
-ATMOSPHERE_PSI = 14.696
 #: A stop pressed by more than this many rated torques has broken: the vane left its travel.
 STOP_OVERRUN_TORQUES = 10.0
+
+
+def air_ratio(air_fraction: float) -> float:
+    """Free air per volume of liquid at atmospheric pressure, ``a / (1 - a)``, from its
+    volume fraction ``a`` of the mixture (what the mixture law reads)."""
+    return air_fraction / (1.0 - air_fraction)
+
+
+def mixture_bulk_modulus(p_abs: float, beta: float, air: float, n: float) -> float:
+    """The effective bulk modulus of liquid with free air at absolute pressure ``p_abs``.
+
+    ``beta (1 + g) / (1 + g beta / (n P))`` with ``g = air (P0 / P)**(1/n)`` the free air's
+    volume per liquid volume at ``P`` (``air``: :func:`air_ratio`, at ``P0`` one
+    atmosphere; ``n`` the polytropic index): the mixture's volume over its compliance,
+    ``(V_l + V_g) / (V_l / beta + V_g / (n P))``. It tends to ``beta`` at high pressure and
+    is ``beta`` itself, exactly, without air; it collapses toward ``n P`` as the air
+    expands at low pressure. Plain arithmetic on floats: the kernel compiles this same
+    function (:mod:`hydroservo.sim.servo`).
+    """
+    if air == 0.0:
+        return beta
+    gas = air * (ATMOSPHERE_PSI / p_abs) ** (1.0 / n)
+    return beta * (1.0 + gas) / (1.0 + gas * beta / (n * p_abs))
+
+
+def vapour_floor(p: float, p_vapour: float, band: float) -> float:
+    """A chamber's gauge pressure floored smoothly at the vapour pressure (absolute).
+
+    ``p`` is the chamber's state (gauge); at or above ``p_vapour + band`` absolute it is the
+    pressure itself (returned unchanged, bit for bit); below, ``p_vapour + band exp((P -
+    p_vapour - band) / band)`` absolute, which meets it with value and slope and never
+    reaches the vapour pressure. The state below the floor is the cavity: how much more
+    fluid the chamber must take in before its pressure rises again.
+    """
+    top = p_vapour + band
+    x = p + ATMOSPHERE_PSI
+    if x >= top:
+        return p
+    return p_vapour + band * math.exp((x - top) / band) - ATMOSPHERE_PSI
+
+
+def null_pressure_abs(p: ParameterSet) -> float:
+    """The chambers' absolute pressure at null, mid-supply, psi."""
+    return 0.5 * (p.Ps + p.Pr) + ATMOSPHERE_PSI
 
 
 class PhysicsCoefficients:
@@ -39,9 +80,16 @@ class PhysicsCoefficients:
     k : float
         Orifice coefficient, in**3/(s mA psi**0.5): ``k sqrt((Ps - Pr)/2) = KS``.
     V0 : float
-        Chamber volume at null, in**3 (``beta C`` unless given).
+        Chamber volume at null, in**3 (``beta_null C`` unless given).
     beta : float
-        Bulk modulus in use, psi (``V0 / C`` when V0 is given).
+        The liquid's bulk modulus in use, psi (``p.beta``; when V0 is given, the one whose
+        mixture with the set's free air has ``beta_null = V0 / C``).
+    beta_null : float
+        The effective bulk modulus at the null pressure (:func:`mixture_bulk_modulus` at
+        mid-supply), psi: the linear model's ``C`` is ``V0 / beta_null``. Without free air
+        it is ``beta``.
+    air : float
+        Free air per liquid volume at one atmosphere (:func:`air_ratio`).
     G_int, G_ext : float
         Leakage conductances across the vane and per chamber at the shaft, in**3/(s psi):
         ``G_int + G_ext/2 = clearance_ratio**3 / RL`` for the internal share.
@@ -55,8 +103,17 @@ class PhysicsCoefficients:
     def __init__(self, p: ParameterSet):
         span = p.Ps - p.Pr
         self.k = p.KS / math.sqrt(span / 2.0)
-        self.V0 = p.beta * p.C if p.V0 is None else p.V0
-        self.beta = p.beta if p.V0 is None else p.V0 / p.C
+        self.air = air_ratio(p.air_fraction)
+        n, null = p.polytropic_index, null_pressure_abs(p)
+        if p.V0 is None:
+            self.beta = p.beta
+            self.beta_null = mixture_bulk_modulus(null, p.beta, self.air, n)
+            # V0 = beta_null C: the oil spring at null is the linear model's 2/C (without
+            # air beta_null is beta itself, so V0 = beta C as before, bit for bit).
+            self.V0 = self.beta_null * p.C
+        else:
+            self.V0, self.beta_null = p.V0, p.V0 / p.C
+            self.beta = self._liquid_modulus(p, null)
         if not self.V0 - p.D * p.vane_stop_rad > 0.0:
             key = "vane_stop_rad" if p.V0 is None else "V0"
             raise ParameterError(key, getattr(p, key),
@@ -89,12 +146,29 @@ class PhysicsCoefficients:
             "relief_slope": p.relief_slope,
             "xs_max": math.inf if p.current_limit_mA is None else p.current_limit_mA,
             "p_laminar": p.orifice_laminar_psi, "I": p.I,
-            "p_vacuum": p.Pr - ATMOSPHERE_PSI, "p_over": p.Ps + p.overpressure_margin_psi,
+            "air": self.air, "n_air": p.polytropic_index,
+            "p_vapour": p.vapour_pressure_psia, "vapour_band": p.vapour_band_psi,
             "stop_overrun": STOP_OVERRUN_TORQUES * RATED_TORQUE / p.stop_stiffness,
             "backlash": p.backlash_rad, "K_seal": self.K_seal, "B_seal": self.B_seal,
             "I_vane": self.I_vane, "I_bar": self.I_bar,
         }
         self.array = np.array([values[name] for name in PHYSICS_FIELDS], dtype=float)
+
+    def _liquid_modulus(self, p: ParameterSet, null: float) -> float:
+        """The liquid's modulus whose mixture with the free air has ``V0 / C`` at null (the
+        mixture law solved for ``beta``); ``V0 / C`` itself without air."""
+        target = self.beta_null
+        if not self.air:
+            return target
+        gas = self.air * (ATMOSPHERE_PSI / null) ** (1.0 / p.polytropic_index)
+        room = 1.0 + gas - target * gas / (p.polytropic_index * null)
+        if not room > 0.0:
+            most = p.polytropic_index * null * (1.0 + gas) / gas
+            raise ParameterError("V0", p.V0, f"V0 / C = {target:.4g} psi is stiffer than "
+                                 f"any liquid with air_fraction = {p.air_fraction:g} can be at "
+                                 f"the null pressure (at most {most:.4g} psi): less free air, "
+                                 "or a smaller V0", p.name)
+        return target / room
 
     @property
     def leakage_resistance(self) -> float:

@@ -345,6 +345,12 @@ def _nonlinear(p: ParameterSet, loop: str, breakaway_lb: float | None,
     # The step rule: the loop's stiffest mode is the linear model's (its hydraulic rows
     # included); the plant's own rates are added step by step (servo_substeps).
     stiffest = max(float(np.max(np.abs(np.linalg.eigvals(m[:n, :n])))) for m in base.M)
+    # The rows of M that read the dP state (the torque D dP / I, a pressure feedback PF),
+    # after the physics' fields: servo_rhs corrects them to the floored load pressure while
+    # a chamber cavitates. The same in every mode (contact and the limits act elsewhere).
+    reads_dP = M[0, :, dP].copy()
+    if not np.all(M[:, :, dP] == reads_dP):
+        raise AssertionError("the loop's rows that read dP differ between modes")
     return HybridModel(states, base.inputs, base.outputs + ("P1", "P2"), base.modes, M, C,
                        widen(base.guards), base.n_guards, base.guard_target,
                        np.where(base.guard_clamp >= n, base.guard_clamp + len(added),
@@ -352,7 +358,8 @@ def _nonlinear(p: ParameterSet, loop: str, breakaway_lb: float | None,
                        base.guard_value, widen(base.nl_b), widen(base.nl_c), base.nl_law, scale,
                        Mb, base.norm, params=base.params, allow_unstable=True, loop=loop,
                        breakaway_lb=breakaway_lb, physics=coefficients, phys_idx=idx,
-                       phys_par=coefficients.array, stiffest_rate=stiffest)
+                       phys_par=np.concatenate([coefficients.array, reads_dP]),
+                       stiffest_rate=stiffest)
 
 
 @functools.lru_cache(maxsize=64)

@@ -16,7 +16,7 @@ import numpy as np
 from ..computer.interface import feel_update
 from ..model.control_laws import force_law_scalar
 from .faults import feel2_engine_update
-from .servo import servo_rhs, servo_substeps, servo_violation
+from .servo import physical_state, servo_rhs, servo_substeps, servo_violation
 
 __all__ = ["CONTROLLER_FEEL", "CONTROLLER_FEEL2", "CONTROLLER_NONE", "DIVERGED", "RK4_NORM",
            "TAYLOR_TERMS", "is_compiled", "plant_rhs", "plant_tables", "row_terms",
@@ -616,9 +616,10 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
     Returns
     -------
     (int, int, int)
-        Steps done (< n_steps: diverged, or the nonlinear plant left its physical range:
+        Steps done (< n_steps: diverged, or the nonlinear plant's vane left its travel:
         :func:`hydroservo.sim.servo.servo_violation` of the final ``z`` tells), final mode,
-        records written.
+        records written. The nonlinear plant's records hold its chambers at their floored
+        pressures (:func:`hydroservo.sim.servo.physical_state`); ``z`` keeps the states.
 
     A recorded signal is bitwise the dense row's sum (the argument of
     :func:`row_terms`) wherever ``z`` is finite, which the divergence test after every
@@ -652,6 +653,7 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
     g1, dg1, s1 = np.empty(max_g), np.empty(max_g), np.empty(max_g)
     unz = numba.uint64(nz)  # unsigned loop indices: numba tests signed ones for wrap-around
     z1 = np.zeros(width)
+    z_shown = np.empty(nz)  # a record of the nonlinear plant's floored chambers
     # The guard rows by their non-zero terms (g_code, g_coef, f_code: the servo's guards
     # read two or three states each, so the checks cost a few products instead of two dense
     # rows, bitwise the same).
@@ -713,9 +715,14 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
             mode, known = _settle_written(z, mode, linear, known, G, g_code, g_coef, n_g,
                                           g_target, g_clamp, g_value, g0, dg0, s0)
         if rec_every > 0 and k == rec_next and n_rec < n_cap:
+            # A record shows the nonlinear plant's chambers at their floored pressures
+            # (servo.physical_state); z itself is recorded wherever none is floored.
+            zr = z
+            if physics and physical_state(z, phys_idx, phys_par, z_shown):
+                zr = z_shown
             if n_rec < rec_z.shape[0]:
                 for c in range(unz):
-                    rec_z[n_rec, c] = z[c]
+                    rec_z[n_rec, c] = zr[c]
             if n_rec < rec_mode.shape[0]:
                 rec_mode[n_rec] = mode
             if n_sig and n_rec < sig_out.shape[2]:
@@ -726,11 +733,11 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
                             finite = False
                 p = sig_code[mode]  # the mode's signals, one row after another
                 for s in range(n_sig):
-                    acc, p = _row_dot(sig_code, sig_coef, p, z)
+                    acc, p = _row_dot(sig_code, sig_coef, p, zr)
                     if not finite:
                         acc = 0.0
                         for c in range(unz):
-                            acc += sig_rows[s, mode, c] * z[c]
+                            acc += sig_rows[s, mode, c] * zr[c]
                     sig_out[s, case, n_rec] = acc
             n_rec += 1
             rec_next += rec_every

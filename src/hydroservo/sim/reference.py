@@ -12,6 +12,7 @@ from ..computer.interface import FeelController, feel_update
 from ..errors import SimulationDivergedError
 from .hybrid import HybridModel, Mode
 from .kernel import DIVERGED, plant_rhs, settle_mode
+from .servo import physical_records
 from .simulate import Simulation, check_physical, controller_arrays, initial_mode, step_of
 
 __all__ = ["simulate_reference"]
@@ -38,8 +39,9 @@ def simulate_reference(model: HybridModel, t_end: float, dt: float | None = None
     model : HybridModel
         A linear model (no non-linear force law), or the nonlinear plant
         (``build_model(..., plant="nonlinear")``): then ``solve_ivp`` integrates the engine's
-        own right-hand side (:func:`hydroservo.sim.kernel.plant_rhs`), and a state outside
-        the physical range stops the run as it stops the engine's.
+        own right-hand side (:func:`hydroservo.sim.kernel.plant_rhs`), and a vane past its
+        travel stops the run as it stops the engine's; the records show the chambers'
+        floored pressures, as the engine's.
     t_end, dt, z0, mode, controller, schedule
         As for :func:`hydroservo.sim.simulate.simulate`.
     method : str
@@ -60,7 +62,7 @@ def simulate_reference(model: HybridModel, t_end: float, dt: float | None = None
     SimulationDivergedError
         When the state leaves the physical range.
     PhysicalRangeError
-        When the nonlinear plant cavitates, passes the supply or overruns a stop.
+        When the nonlinear plant's vane overruns a stop.
     """
     if np.any(model.nl_b):
         raise ValueError("simulate_reference handles no non-linear force law")
@@ -82,6 +84,7 @@ def simulate_reference(model: HybridModel, t_end: float, dt: float | None = None
         integrator.run(m, z, 0.0, n_steps * dt, grid[1:], rec_z[1:], rec_mode[1:])
         for k in range(1, n_steps + 1):
             check_physical(model, rec_z[k], k * dt)
+        _show_pressures(model, rec_z)
         return Simulation(model, grid, rec_z, rec_mode)
 
     feel = _PythonFeel(model, controller, n_steps) if controller is not None else None
@@ -107,9 +110,17 @@ def simulate_reference(model: HybridModel, t_end: float, dt: float | None = None
         check_physical(model, z, (k + 1) * dt)
         if not np.all(np.abs(z) < DIVERGED):
             raise SimulationDivergedError(f"the reference diverged at t = {(k + 1) * dt:.4g} s")
+    _show_pressures(model, rec_z)
     return Simulation(model, np.arange(n_steps + 1) * dt, rec_z, rec_mode,
                       memory=None if feel is None else feel.mem,
                       io=None if feel is None else feel.io)
+
+
+def _show_pressures(model: HybridModel, rec_z: np.ndarray) -> None:
+    """The records of a nonlinear plant with its chambers' floored pressures, as the
+    engine records them (:func:`hydroservo.sim.servo.physical_state`)."""
+    if model.physics is not None:
+        physical_records(rec_z, model.phys_idx, model.phys_par)
 
 
 class _ModeIntegrator:

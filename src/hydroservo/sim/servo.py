@@ -11,11 +11,12 @@ import math
 import numba
 import numpy as np
 
-from ..model.physics import PHYSICS_FIELDS
+from ..model.physics import PHYSICS_FIELDS, mixture_bulk_modulus, vapour_floor
+from ..params import ATMOSPHERE_PSI
 
-__all__ = ["CAVITATION", "OVER_PRESSURE", "PHYSICS_STATES", "RK4_RATE_STEP", "TRAVEL",
-           "VANE_STATES", "VIOLATIONS", "chamber_pressures", "coupling_torque", "servo_rate",
-           "servo_rhs", "servo_substeps", "servo_violation"]
+__all__ = ["PHYSICS_STATES", "RK4_RATE_STEP", "TRAVEL", "VANE_STATES", "VIOLATIONS",
+           "chamber_pressures", "coupling_torque", "floored_pressures", "physical_records",
+           "physical_state", "servo_rate", "servo_rhs", "servo_substeps", "servo_violation"]
 
 #: The step rule of the nonlinear plant: RK4 sub-steps with h * rate <= this, ``rate`` the
 #: bound of :func:`servo_rate` (RK4 is stable to h |lambda| = 2.78 on the real axis; 0.5
@@ -28,17 +29,22 @@ PHYSICS_STATES = ("th", "th_dot", "dP", "xs", "P_mean")
 #: (``th``, ``th_dot`` are then the bar's).
 VANE_STATES = ("th_vane", "w_vane")
 
-#: Codes of :func:`servo_violation`.
-CAVITATION, OVER_PRESSURE, TRAVEL = 1, 2, 3
-VIOLATIONS = {CAVITATION: "cavitation (a chamber pressure fell below vacuum, the return "
-                          "less one atmosphere)",
-              OVER_PRESSURE: "over-pressure (a chamber pressure rose above the supply by "
-                             "more than overpressure_margin_psi, and no relief is set)",
-              TRAVEL: "the vane left its travel (a stop was overrun)"}
+#: Codes of :func:`servo_violation` (cavitation and over-pressure are physics the plant
+#: integrates through: its runs measure them, ``docs/nonlinear.md``; code 3 kept its number).
+TRAVEL = 3
+VIOLATIONS = {TRAVEL: "the vane left its travel (a stop was overrun)"}
 
 (_PS, _PR, _BETA, _V0, _D, _K, _GI, _GE, _TC, _TS, _WS, _BV, _WSTICK, _STOP, _KSTOP, _BSTOP,
- _RELIEF, _RSLOPE, _XSMAX, _PLAM, _I, _PVAC, _POVER, _OVERRUN, _BACKLASH, _KSEAL, _BSEAL,
- _IVANE, _IBAR) = range(len(PHYSICS_FIELDS))
+ _RELIEF, _RSLOPE, _XSMAX, _PLAM, _I, _AIR, _NAIR, _PVAP, _VBAND, _OVERRUN, _BACKLASH,
+ _KSEAL, _BSEAL, _IVANE, _IBAR) = range(len(PHYSICS_FIELDS))
+#: Where the parameter array's optional tail starts: the column of the loop's ``M`` that
+#: reads the load pressure state (``nz`` values, :func:`servo_rhs`).
+_NFIXED = len(PHYSICS_FIELDS)
+
+#: The mixture law and the vapour floor of :mod:`hydroservo.model.physics`, compiled: the
+#: one formula each, for the kernel and for the derivation of V0 alike.
+_modulus = numba.njit(cache=True, inline="always")(mixture_bulk_modulus)
+_floor = numba.njit(cache=True, inline="always")(vapour_floor)
 
 
 @numba.njit(cache=True)
@@ -62,10 +68,20 @@ def chamber_pressures(z, idx, par):
 
 
 @numba.njit(cache=True)
-def _chamber_rates(z, idx, par, th, w):
-    """``P1', P2'`` with the vane at angle ``th`` and rate ``w``."""
-    xs = min(max(z[idx[3]], -par[_XSMAX]), par[_XSMAX])
+def floored_pressures(z, idx, par):
+    """The chambers' pressures ``P1, P2`` (gauge) as the plant sees them: the states
+    (:func:`chamber_pressures`) floored smoothly at the vapour pressure
+    (:func:`hydroservo.model.physics.vapour_floor`; unchanged, bit for bit, above it)."""
     p1, p2 = chamber_pressures(z, idx, par)
+    return (_floor(p1, par[_PVAP], par[_VBAND]), _floor(p2, par[_PVAP], par[_VBAND]))
+
+
+@numba.njit(cache=True)
+def _chamber_rates(par, th, w, xs_state, p1, p2):
+    """The chamber states' rates with the vane at angle ``th`` and rate ``w`` and the
+    chambers at the (floored) pressures ``p1, p2``: the flows use them as they are, the
+    mixture's bulk modulus is read at each chamber's absolute pressure."""
+    xs = min(max(xs_state, -par[_XSMAX]), par[_XSMAX])
     ps, pr, lam = par[_PS], par[_PR], par[_PLAM]
     k = par[_K]
     if xs >= 0.0:
@@ -84,9 +100,12 @@ def _chamber_rates(z, idx, par, th, w):
     d = par[_D]
     v1 = par[_V0] + d * th
     v2 = par[_V0] - d * th
-    beta = par[_BETA]
-    dp1 = beta / v1 * (q1 - d * w - q_int - par[_GE] * (p1 - pr))
-    dp2 = beta / v2 * (-q2 + d * w + q_int - par[_GE] * (p2 - pr))
+    beta, air, n = par[_BETA], par[_AIR], par[_NAIR]
+    atm = ATMOSPHERE_PSI
+    beta1 = _modulus(p1 + atm, beta, air, n)  # beta itself without free air
+    beta2 = _modulus(p2 + atm, beta, air, n)
+    dp1 = beta1 / v1 * (q1 - d * w - q_int - par[_GE] * (p1 - pr))
+    dp2 = beta2 / v2 * (-q2 + d * w + q_int - par[_GE] * (p2 - pr))
     return dp1, dp2
 
 
@@ -125,23 +144,41 @@ def servo_rhs(z, idx, par, out):
     ``-T_ext/I`` and zero rows for the vane's states).
 
     Orifices of a critically centred four-way spool (opening capped at ``xs_max``), chambers
-    with angle-dependent volumes, leakage across the vane and at the shaft, a cross-port
-    relief, seal friction (Karnopp: Stribeck slip, a stick band), the vane's stops and,
-    when ``backlash > 0``, the dead band between vane and bar.
+    with angle-dependent volumes and a bulk modulus with free air, each floored at the
+    vapour pressure, leakage across the vane and at the shaft, a cross-port relief, seal
+    friction (Karnopp: Stribeck slip, a stick band), the vane's stops and, when
+    ``backlash > 0``, the dead band between vane and bar.
+
+    A cavitating chamber (its state below the vapour floor) is seen at the floored
+    pressure by everything: the rows of ``M`` that read the ``dP`` state (the torque
+    ``D dP / I``; a pressure feedback ``PF``) are corrected by the difference, from the
+    column the parameter array carries after its fields. Above the floor nothing is added.
     """
+    p1s, p2s = chamber_pressures(z, idx, par)
+    p1 = _floor(p1s, par[_PVAP], par[_VBAND])
+    p2 = _floor(p2s, par[_PVAP], par[_VBAND])
+    dP = z[idx[2]]
+    if p1 != p1s or p2 != p2s:
+        excess = (p1 - p1s) - (p2 - p2s)  # the floored load pressure less the state's
+        dP += excess
+        if par.shape[0] > _NFIXED:
+            for r in range(z.shape[0]):
+                c = par[_NFIXED + r]
+                if c != 0.0:
+                    out[r] += c * excess
     if par[_BACKLASH] > 0.0:
-        _backlash_rhs(z, idx, par, out)
+        _backlash_rhs(z, idx, par, out, dP, p1, p2)
         return
     w = z[idx[1]]
-    torque = _vane_rates(z, idx, par, out, z[idx[0]], w, par[_I] * out[idx[1]])
+    torque = _vane_rates(z, idx, par, out, z[idx[0]], w, par[_I] * out[idx[1]], p1, p2)
     out[idx[1]] -= torque / par[_I]
 
 
 @numba.njit(cache=True)
-def _vane_rates(z, idx, par, out, th, w, drive):
+def _vane_rates(z, idx, par, out, th, w, drive, p1, p2):
     """Add the chambers' pressure rates to ``out``; return the vane's resisting torque
     (stops, viscous, friction) under the ``drive`` torque of the rest."""
-    dp1, dp2 = _chamber_rates(z, idx, par, th, w)
+    dp1, dp2 = _chamber_rates(par, th, w, z[idx[3]], p1, p2)
     out[idx[2]] += dp1 - dp2
     out[idx[4]] += 0.5 * (dp1 + dp2)
     on_stop = _stop_torque(th, w, par)
@@ -166,15 +203,15 @@ def coupling_torque(z, idx, par):
 
 
 @numba.njit(cache=True)
-def _backlash_rhs(z, idx, par, out):
+def _backlash_rhs(z, idx, par, out, dP, p1, p2):
     """The plant with the vane (``th_vane``, ``w_vane``: the chambers, friction, stops)
     and the bar (``th``, ``th_dot``: the sensor, the load, the loop's feedback) apart."""
     w = z[idx[6]]
     coupling = coupling_torque(z, idx, par)
     # The bar: M's row holds -T_ext/I (its D dP/I moved to the vane).
     out[idx[1]] = (par[_I] * out[idx[1]] + coupling) / par[_IBAR]
-    drive = par[_D] * z[idx[2]] - coupling
-    torque = _vane_rates(z, idx, par, out, z[idx[5]], w, drive)
+    drive = par[_D] * dP - coupling  # dP: the floored load pressure
+    torque = _vane_rates(z, idx, par, out, z[idx[5]], w, drive, p1, p2)
     out[idx[5]] += w
     out[idx[6]] += (drive - torque) / par[_IVANE]
 
@@ -196,11 +233,12 @@ def servo_rate(z, idx, par):
     Pressure: the open orifices' flow-pressure slopes, evaluated at a quarter of the
     smallest drop now (a drop may shrink fourfold within a step; near zero drop the
     regularised slope is at most ``1.25/sqrt(p_laminar)``), the leakage and the relief, at
-    the smaller chamber volume. Arm: the stick band's slope ``Ts/(w_stick I)``, the viscous
-    ``b/I`` and a stop's ``sqrt(K/I) + B/I``.
+    the smaller chamber volume and the liquid's ``beta`` (the mixture's modulus never
+    exceeds it; the floor only flattens the slopes). Arm: the stick band's slope
+    ``Ts/(w_stick I)``, the viscous ``b/I`` and a stop's ``sqrt(K/I) + B/I``.
     """
     xs = min(abs(z[idx[3]]), par[_XSMAX])
-    p1, p2 = chamber_pressures(z, idx, par)
+    p1, p2 = floored_pressures(z, idx, par)
     ps, pr, lam = par[_PS], par[_PR], par[_PLAM]
     drop = min(min(ps - p1, p2 - pr), min(p1 - pr, ps - p2))
     slope = 2.0 * par[_K] * xs * _root_slope(max(0.25 * drop, 0.0), lam)
@@ -230,18 +268,44 @@ def servo_substeps(z, idx, par, h):
 
 @numba.njit(cache=True)
 def servo_violation(z, idx, par):
-    """0 while the state is physical, else :data:`CAVITATION` (a chamber below vacuum,
-    ``Pr - 1 atm``), :data:`OVER_PRESSURE` (above ``Ps + overpressure_margin_psi`` with no
-    relief) or :data:`TRAVEL` (a stop overrun by more than ten rated torques' deflection)."""
-    p1, p2 = chamber_pressures(z, idx, par)
-    if not (p1 >= par[_PVAC] and p2 >= par[_PVAC]):
-        return CAVITATION
-    if math.isinf(par[_RELIEF]) and not (p1 <= par[_POVER] and p2 <= par[_POVER]):
-        return OVER_PRESSURE
+    """0 while the state is physical, else :data:`TRAVEL` (the vane past a stop by more than
+    ten rated torques' deflection). Cavitation and over-pressure are not violations: the
+    plant integrates through them (the vapour floor, the mixture's modulus) and a run's
+    metrics measure them."""
     th = z[idx[5]] if par[_BACKLASH] > 0.0 else z[idx[0]]
     if not abs(th) <= par[_STOP] + par[_OVERRUN]:
         return TRAVEL
     return 0
+
+
+@numba.njit(cache=True)
+def physical_state(z, idx, par, out):
+    """``out = z`` with the chambers' states replaced by their floored pressures (``dP =
+    P1 - P2``, ``P_mean`` their mean's offset from mid-supply); whether any was floored.
+
+    What a run records: the engine integrates the states (a cavitating chamber's state
+    runs below the floor, by the cavity's volume), the traces show the pressures. Above
+    the floor ``out`` is ``z`` bit for bit."""
+    for c in range(z.shape[0]):
+        out[c] = z[c]
+    p1s, p2s = chamber_pressures(z, idx, par)
+    p1 = _floor(p1s, par[_PVAP], par[_VBAND])
+    p2 = _floor(p2s, par[_PVAP], par[_VBAND])
+    if p1 == p1s and p2 == p2s:
+        return False
+    out[idx[2]] = p1 - p2
+    out[idx[4]] = 0.5 * (p1 + p2) - 0.5 * (par[_PS] + par[_PR])
+    return True
+
+
+@numba.njit(cache=True)
+def physical_records(rows, idx, par):
+    """:func:`physical_state` of every row of ``rows`` (records of ``z``), in place."""
+    tmp = np.empty(rows.shape[1])
+    for r in range(rows.shape[0]):
+        if physical_state(rows[r], idx, par, tmp):
+            for c in range(rows.shape[1]):
+                rows[r, c] = tmp[c]
 
 
 def describe_violation(code: int) -> str:

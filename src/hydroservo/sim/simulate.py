@@ -22,7 +22,13 @@ from .kernel import (
     plant_tables,
     run_steps,
 )
-from .servo import RK4_RATE_STEP, describe_violation, servo_violation
+from .servo import (
+    RK4_RATE_STEP,
+    describe_violation,
+    floored_pressures,
+    physical_records,
+    servo_violation,
+)
 
 __all__ = ["Scenario", "Simulation", "simulate"]
 
@@ -241,6 +247,8 @@ def simulate(model: HybridModel | Scenario, t_end: float | None = None,
             f"{DIVERGED:.0e}): the loop is unstable with these parameters")
     if not rec_every:
         rec_z[0], rec_mode[0] = z, mode_end
+        if model.physics is not None:  # as every record: the chambers' floored pressures
+            physical_records(rec_z, model.phys_idx, model.phys_par)
     t = np.arange(n_got) * dt * rec_every if rec_every else np.array([n_steps * dt])
     return Simulation(model, t, rec_z[:n_got] if rec_every else rec_z, rec_mode[:len(t)],
                       memory=mem if controller else None, io=io if controller else None)
@@ -253,7 +261,7 @@ def check_physical(model: HybridModel, z: np.ndarray, t_s: float) -> None:
         return
     code = servo_violation(z, model.phys_idx, model.phys_par)
     if code:
-        p1, p2 = (float(row @ z) for row in model.C[0, -2:])
+        p1, p2 = floored_pressures(z, model.phys_idx, model.phys_par)
         raise PhysicalRangeError(
             f"the nonlinear plant stopped at t = {t_s:.4g} s: {describe_violation(code)}; "
             f"P1 = {p1:.5g} psi, P2 = {p2:.5g} psi (supply {model.physics.params.Ps:g}, "
