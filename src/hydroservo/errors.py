@@ -72,8 +72,9 @@ class ResultError(HydroservoError):
 
 
 class PhysicalRangeError(ResultError):
-    """A run of the nonlinear plant left its physical range (a chamber cavitated or passed
-    the supply, the vane overran a stop): reported with what and when, never as numbers."""
+    """A run of the nonlinear plant left its physical range (the vane overran a stop; a
+    chamber cavitating or passing the supply is physics the plant integrates through and
+    measures): reported with what and when, never as numbers."""
 
 
 class LimitError(HydroservoError):

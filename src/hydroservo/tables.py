@@ -62,7 +62,8 @@ _UNIT_SUFFIXES = (
     ("_db_per_decade", "dB/decade"), ("_rad_per_lb", "rad/lb"),
     ("_rad_s_lb", "rad/(s lb)"), ("_mA_lb", "mA/lb"),
     ("_lb_rad", "lb/rad"), ("_mA_rad", "mA/rad"), ("_rad_s", "rad/s"), ("_lb_s", "lb/s"),
-    ("_in3_s", "in³/s"), ("_rad", "rad"), ("_lb", "lb"), ("_psi", "psi"), ("_hz", "Hz"),
+    ("_in3_s", "in³/s"), ("_rad", "rad"), ("_lb", "lb"), ("_psia", "psi abs"),
+    ("_psi", "psi"), ("_hz", "Hz"),
     ("_Hz", "Hz"), ("_mA", "mA"), ("_s", "s"), ("_pct", "%"), ("_db", "dB"),
     ("_lsb", "LSB"), ("_in", "in"), ("_deg", "deg"),
 )

@@ -306,9 +306,13 @@ def test_nonlinear_trials_out_of_the_physical_range_are_penalized(nl_start):
                        ["tach_rad_s"], 0.01, seed=6)
     free = idf.free_parameters(nl_start, ["Ps"])
     problem = idf._Problem(nl_start, rec, free)
-    starved = free[0].to_scaled(2.0)  # a supply too low for the pulse: it cavitates
+    # The plant integrates through cavitation now (issue 24): a trial is out of the range
+    # when it is no set at all, a supply below its least (1 psi).
+    starved = free[0].to_scaled(0.5)
     y, failed = problem.outputs([np.zeros(1), np.array([starved])])
     assert list(failed) == [False, True] and problem.n_refused == 1
     assert np.all(problem.weighted(y, failed)[1] == idf.PENALTY)
-    with pytest.raises(ResultError, match="cannot simulate this record.*physical range"):
+    # A 2 psi supply with the default free air: V0 = beta_eff(null) C would not fit the
+    # vane's travel; the start is refused naming the parameter.
+    with pytest.raises(ParameterError, match="air_fraction"):
         idf.identify(rec, nl_start.replace(Ps=2.0), ["clearance_ratio"])

@@ -14,7 +14,9 @@ from hydroservo.cli import app
 from hydroservo.comparison import side_by_side
 from hydroservo.computer.scaling import CALIBRATION_RUNS
 from hydroservo.design import rules
-from hydroservo.experiments import ExperimentResult, run_experiment
+from hydroservo.experiments import ExperimentResult, figures_for, run_experiment
+from hydroservo.model.physics import physics_coefficients
+from hydroservo.params import ATMOSPHERE_PSI
 from hydroservo.report import build_report
 from hydroservo.tables import result_tables
 
@@ -37,8 +39,11 @@ def test_vanishing_amplitude_bandwidth_tends_to_the_linear_one(gains):
 
 
 def test_a_run_that_leaves_the_physical_range_gives_no_numbers(gains):
-    r = nl.amplitude_response(gains, [0.5], np.array([2.0, 4.0, 8.0, 16.0]), progress=False)
-    assert r["failure"][0] is not None
+    # Cavitation and over-pressure are integrated through; a vane driven through its stops
+    # (here at 0.3 rad, commanded 1 rad) still leaves the range.
+    r = nl.amplitude_response(gains.replace(vane_stop_rad=0.3), [1.0],
+                              np.array([2.0, 4.0, 8.0, 16.0]), progress=False)
+    assert "stop was overrun" in r["failure"][0]
     assert math.isnan(r["metrics"][0]["bandwidth_hz"])
     assert np.all(np.isnan(r["gain"][0]))
 
@@ -56,7 +61,7 @@ def test_each_effect_changes_only_its_own_parameters():
         assert plant == ("linear" if effect.name == "linear" else "nonlinear")
         changed = {k for k, v in q.to_dict().items() if p.to_dict().get(k) != v}
         allowed = {"V0", "clearance_ratio", "Tc", "Ts", "relief_crack_psi", "beta", "zH",
-                   "RL", "wH", "KH", "backlash_rad"}
+                   "RL", "wH", "KH", "backlash_rad", "air_fraction"}
         assert changed <= allowed, (effect.name, changed)
 
 
@@ -66,11 +71,16 @@ def test_the_chambers_row_is_the_default_nonlinear_plant():
     assert nl.effect_params(p, chambers, 1.2) == (p, "nonlinear")
 
 
-def test_constant_volumes_keep_the_oil_spring_at_null():
-    p = load_parameters("nominal")
+@pytest.mark.parametrize("air", [0.0, 0.005])
+def test_constant_volumes_keep_the_oil_spring_at_null_and_the_free_air(air):
+    p = load_parameters("nominal").replace(air_fraction=air)
     orifices = next(e for e in nl.EFFECTS if e.name == "orifices")
     q, _ = nl.effect_params(p, orifices, 1.0)
-    assert q.V0 / q.C == pytest.approx(nl.CONSTANT_VOLUME_FACTOR * p.beta)
+    c, d = physics_coefficients(p), physics_coefficients(q)
+    assert q.V0 == pytest.approx(nl.CONSTANT_VOLUME_FACTOR * c.V0)
+    # The spring at null 2 beta_null / V0 = 2 / C is kept, and the volume of free air.
+    assert d.beta_null / q.V0 == pytest.approx(c.beta_null / c.V0, rel=1e-12)
+    assert d.air * q.V0 == pytest.approx(c.air * c.V0, rel=1e-12)
 
 
 def test_ringing_verdict_follows_the_decay_of_the_force():
@@ -91,6 +101,44 @@ def test_nonlinear_step_with_relief_stays_within_the_supply(gains):
     got = nl.step_effect(q, "nonlinear")
     assert got["verdict"] == "within the supply"
     assert got["peak_pressure_psi"] <= q.Ps - q.Pr
+
+
+def test_the_step_with_and_without_cavitation_and_with_a_relief(gains):
+    rows, traces = nl.step_chambers(gains)
+    got = {(r["case"], r["chamber"]): r for r in rows}
+    assert set(traces) == {case for case, *_ in nl.STEP_CASES}
+    for r in rows:
+        assert r["min_abs_psia"] >= gains.vapour_pressure_psia - 1e-12
+        assert r["over_supply_psi"] == r["max_psi"] - gains.Ps
+    # Liquid alone: the expanding chamber (P1, the step is positive) cavitates; the free
+    # air's compliance keeps it above the liquid's floor.
+    assert got["no free air", "P1"]["cavitating_s"] > 0
+    assert got["free air", "P1"]["min_abs_psia"] > got["no free air", "P1"]["min_abs_psia"]
+    # The relief passes the squeezed chamber's fluid into the other: lower peaks, and
+    # the expanding chamber refilled.
+    for air in ("free air", "no free air"):
+        relieved = f"{air}, relief"
+        assert got[relieved, "P2"]["max_psi"] < got[air, "P2"]["max_psi"]
+        assert got[relieved, "P1"]["cavitating_s"] <= got[air, "P1"]["cavitating_s"]
+        assert got[relieved, "P1"]["min_abs_psia"] > got[air, "P1"]["min_abs_psia"]
+    tr = traces["no free air"]
+    assert np.min(tr["P1_psi"]) + ATMOSPHERE_PSI >= gains.vapour_pressure_psia - 1e-12
+
+
+@pytest.fixture(scope="module")
+def step_result():
+    return run_experiment("nonlinear-effects", overrides={"runs": "step"})
+
+
+def test_nonlinear_effects_and_the_report_show_the_steps_chambers(step_result, tmp_path):
+    m = step_result.metrics
+    cases = {r["case"] for r in m["step_chambers"]}
+    assert cases == {case for case, *_ in nl.STEP_CASES}
+    steps = [r for r in m["rows"] if r["run"] == "step"]
+    assert all("leaves the range" not in r["verdict"] for r in steps)
+    assert len(figures_for(step_result)) == 1  # the chambers' pressures
+    page = build_report([step_result], tmp_path).path.read_text()
+    assert "step chambers" in page and "no free air, relief" in page
 
 
 @pytest.fixture(scope="module")
@@ -169,8 +217,10 @@ def test_the_command_line_tables_fit_80_columns():
                              env={"COLUMNS": "80"})
     assert got.exit_code == 0, got.output
     assert max(map(len, got.output.splitlines())) <= 80
-    assert "[psi]" in got.output
-    assert got.output.count("cavitation:") == 1  # the why of a repeated verdict: once
+    assert "[psi]" in got.output and "psi abs" in got.output
+    # Cavitation and over-pressure are integrated through: every run gives numbers.
+    assert "leaves the range" not in got.output
+    assert "cavitating" in got.output and "no free air, relief" in got.output
 
 
 def test_report_carries_the_side_by_side_section(effects_result, tmp_path):

@@ -115,7 +115,8 @@ EFFECTS: tuple[Effect, ...] = (
            lambda p, c: {}),
     Effect("orifices", "square-root orifices between Ps and Pr; chamber volumes held constant",
            lambda p, c: _constant_volumes(p)),
-    Effect("chambers", "+ chamber volumes V0 +- D th (V0 = beta C)", lambda p, c: {}),
+    Effect("chambers", "+ chamber volumes V0 +- D th (V0 = beta_eff C at null)",
+           lambda p, c: {}),
     Effect("wear", "+ seal wear: the thesis's wear step again as a clearance ratio "
            "(leakage x ratio**3)", lambda p, c: {**_constant_volumes(p), "clearance_ratio": c}),
     Effect("friction", f"+ seal friction: Coulomb {FRICTION_SHARES[0]:.0%}, breakaway "
@@ -415,7 +416,7 @@ def step_chambers(p: ParameterSet, amplitude_rad: float = 1.047) -> tuple[list[d
     -------
     rows : list of dict
         One per case and chamber: ``case``, ``chamber``, and :data:`CHAMBER_METRICS`
-        (or, for a run that diverges or overruns a stop, its ``verdict`` only).
+        (NaN, and the run's ``verdict``, for a run that diverges or overruns a stop).
     traces : dict
         Per case, ``t_s``, ``P1_psi``, ``P2_psi``.
     """
@@ -423,8 +424,10 @@ def step_chambers(p: ParameterSet, amplitude_rad: float = 1.047) -> tuple[list[d
     for case, _, overrides in STEP_CASES:
         got = step_effect(p.replace(**overrides(p)), "nonlinear", amplitude_rad)
         for name in CHAMBERS:
-            row = {"case": case, "chamber": name, "verdict": got["verdict"]}
+            row = {"case": case, "chamber": name}
             row.update({k: float(got.get(f"{name}_{k}", math.nan)) for k in CHAMBER_METRICS})
+            if "failure" in got:
+                row["verdict"] = got["verdict"]
             rows.append(row)
         if "trace" in got:
             traces[case] = {k: got["trace"][k] for k in ("t_s", "P1_psi", "P2_psi")}

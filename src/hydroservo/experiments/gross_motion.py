@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 
+from ..analysis import nonlinear as nl
 from ..analysis import poles as pl
 from ..analysis import response
 from ..analysis import rootlocus as rl
@@ -117,18 +118,38 @@ def run_gross_step(p: ParameterSet, settings: dict) -> ExperimentResult:
                     f"{peak_dP / limit:.1f} times the {limit:g} psi supply; the rig would "
                     "saturate, so its response would be slower than this one."]
                    if beyond else [])
-    return ExperimentResult(
-        parameters=q.to_dict(),
-        metrics={"rise_time_s": m["rise_time_s"], "overshoot_pct": m["overshoot_pct"],
-                 "settling_time_s": m["settling_time_s"], "final_value_rad": float(th[-1]),
-                 "peak_time_s": m["peak_time_s"], "rk4_vs_exact_max_rel": diff,
-                 "peak_pressure_psi": float(np.max(np.abs(dP))),
-                 "peak_current_mA": float(np.max(np.abs(exact.output("i")))), **flags},
-        traces={"step": {"t_s": exact.t, "thc_rad": np.full_like(th, amp), "th_rad": th,
-                         "th_rk4_rad": th_rk4, "th_dot_rad_s": exact.state("th_dot"),
-                         "dP_psi": dP, "i_mA": exact.output("i")}},
-        notes=_step_notes(q, settings, rk4_step, diff, beyond_note),
-    )
+    metrics = {"rise_time_s": m["rise_time_s"], "overshoot_pct": m["overshoot_pct"],
+               "settling_time_s": m["settling_time_s"], "final_value_rad": float(th[-1]),
+               "peak_time_s": m["peak_time_s"], "rk4_vs_exact_max_rel": diff,
+               "peak_pressure_psi": float(np.max(np.abs(dP))),
+               "peak_current_mA": float(np.max(np.abs(exact.output("i")))), **flags}
+    trace = {"t_s": exact.t, "thc_rad": np.full_like(th, amp), "th_rad": th,
+             "th_rk4_rad": th_rk4, "th_dot_rad_s": exact.state("th_dot"), "dP_psi": dP,
+             "i_mA": exact.output("i")}
+    notes = _step_notes(q, settings, rk4_step, diff, beyond_note)
+    if q.plant == "nonlinear":
+        # Cavitation and over-pressure, integrated through: how far each chamber went.
+        chambers = nl.chamber_metrics(exact)
+        metrics.update(chambers)
+        trace.update({"P1_psi": exact.output("P1"), "P2_psi": exact.output("P2")})
+        notes.append(_chamber_note(q, chambers))
+    return ExperimentResult(parameters=q.to_dict(), metrics=metrics, traces={"step": trace},
+                            notes=notes)
+
+
+def _chamber_note(q: ParameterSet, m: dict) -> str:
+    """The chambers' excursions of a nonlinear step, in words."""
+    words = []
+    for name in nl.CHAMBERS:
+        cav = m[f"{name}_cavitating_s"]
+        words.append(f"{name} from {m[f'{name}_min_abs_psia']:.4g} psi absolute to "
+                     f"{m[f'{name}_max_psi']:,.0f} psi"
+                     + (f", cavitating {cav:.3g} s" if cav > 0 else ""))
+    return (f"Chambers ({nl.pressure_verdict(m, q)}): " + "; ".join(words)
+            + f". Supply {q.Ps:g} psi, the actuator's rating {q.actuator_rating_psi:g} psi, "
+            f"free air {q.air_fraction:g}, vapour pressure {q.vapour_pressure_psia:g} psi "
+            "absolute: the plant integrates through cavitation and over-pressure "
+            "(docs/nonlinear.md).")
 
 
 def _step_notes(q: ParameterSet, settings: dict, rk4_step, diff: float, beyond_note: list
@@ -138,8 +159,8 @@ def _step_notes(q: ParameterSet, settings: dict, rk4_step, diff: float, beyond_n
         return [f"TG = {q.TG:.4g}, PG = {q.PG:.4g}. Nonlinear plant (docs/nonlinear.md): "
                 "RK4 by its step rule in both runs"
                 + ("" if rk4_step is None else f" (the second at most {rk4_step:g} s)")
-                + f", which agree to {diff:.1e} of the step; the pressure is bounded by the "
-                "supply, not clamped.",
+                + f", which agree to {diff:.1e} of the step; the pressures come from the "
+                "orifices, not from a clamp.",
                 "With the spool travel limit (current_limit_mA) of the parameter set."
                 if settings["limits"] else "No spool travel limit (--set limits=true keeps "
                 "the set's current_limit_mA)."]
@@ -345,7 +366,8 @@ GROSS_STEP = Experiment(
     figures=gross_plots.plot_gross_step,
     captions=("Step response to a 1.047 rad command, 0 to 0.5 s, exact and RK4: "
               "command and position, rate, load pressure (the rig's supply pressure "
-              "dashed) and valve current.",),
+              "dashed; on the nonlinear plant the chamber pressures P1 and P2) and valve "
+              "current.",),
     thesis_figures=("Fig 3-10",),
     thesis_rows=_thesis_rows_step)
 GROSS_FREQUENCY = Experiment(

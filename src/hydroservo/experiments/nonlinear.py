@@ -131,8 +131,7 @@ def run_amplitude_response(p: ParameterSet, settings: dict) -> ExperimentResult:
     for a, fail in zip(amps, r["failure"], strict=True):
         if fail:
             notes.append(f"Amplitude {a:g} rad left the physical range {fail} (no numbers "
-                         "for it; a relief, --set relief_crack_psi=1000, lets the plant "
-                         "spill instead).")
+                         "for it).")
     if drop:
         notes.append(f"From {drop[0]:g} rad the bandwidth is more than "
                      f"{SATURATION_DROP:.0%} below the linear one: the supply saturates.")
@@ -176,8 +175,8 @@ RUN_METRICS = {
                 "peak_pressure_psi"),
     "worn-contact": ("peak_force_lb", "end_mean_lb", "end_pp_lb"),
     "worn-friction": ("peak_force_lb", "end_mean_lb", "end_pp_lb", "coulomb_share"),
-    "step": ("peak_pressure_psi", "pressure_over_supply", "rise_time_s", "overshoot_pct",
-             "final_value_rad"),
+    "step": ("peak_pressure_psi", "max_chamber_psi", "min_abs_psia", "cavitating_s",
+             "rise_time_s", "overshoot_pct", "final_value_rad"),
     "bandwidth": ("bandwidth_hz", "phase90_hz", "rolloff_db_per_decade"),
     "rig": ("agreement", "max_amplitude_lb"),
 }
@@ -232,13 +231,30 @@ def run_nonlinear_effects(p: ParameterSet, settings: dict) -> ExperimentResult:
             rows.append(row)
             if "trace" in got and run in ("ringing", "worn-contact"):
                 traces[f"{run}_{effect.name}"] = got["trace"]
+    if "step" in runs:
+        # The step with and without cavitation, and with a relief: both chambers.
+        chambers, pressure_traces = nl.step_chambers(gains)
+        traces.update({f"step_{case}": tr for case, tr in pressure_traces.items()})
     metrics = {"rows": rows, "clearance_ratio": clearance,
                "friction_coulomb_share": nl.FRICTION_SHARES[0],
                "friction_breakaway_share": nl.FRICTION_SHARES[1],
                "relief_share": nl.RELIEF_SHARE, "amplitude_rad": settings["amplitude_rad"],
-               "backlash_rad": nl.BACKLASH_RAD}
+               "backlash_rad": nl.BACKLASH_RAD, "air_fraction": gains.air_fraction}
+    if "step" in runs:
+        metrics.update({"step_chambers": chambers, "supply_psi": gains.Ps,
+                        "actuator_rating_psi": gains.actuator_rating_psi,
+                        "vapour_pressure_psia": gains.vapour_pressure_psia})
     metrics.update(_answers(rows))
     notes = [f"{e.name}: {e.doc}." for e in nl.EFFECTS]
+    if "step" in runs:
+        notes.append(
+            "The step's chambers (nonlinear plant, the chambers row's plant): "
+            + "; ".join(f"{name}: {doc}" for name, doc, _ in nl.STEP_CASES)
+            + f". Free air {gains.air_fraction:g} of the volume at one atmosphere; vapour "
+            f"pressure {gains.vapour_pressure_psia:g} psi absolute; a chamber within "
+            f"{gains.vapour_band_psi:g} psi of it is cavitating; rating "
+            f"{gains.actuator_rating_psi:g} psi. Cavitation and over-pressure are integrated "
+            "through (docs/nonlinear.md).")
     notes.append(f"Wear: clearance ratio {clearance:.3g} = (zH worn-as-read / zH nominal)"
                  "^(1/3), the thesis's own wear step once more.")
     notes.append("Backlash is not in the 'all' row: 'all' stays the effects it had before "
@@ -284,7 +300,8 @@ NONLINEAR_EFFECTS = Experiment(
                 "together",
     group=GROUP,
     validate_batch=_validate_effects_cases,
-    nullable_metrics=("rows", "fastest_effect*", "worn_stable_from_coulomb_share"),
+    nullable_metrics=("rows", "step_chambers", "fastest_effect*",
+                      "worn_stable_from_coulomb_share"),
     settings=(ZETA,
               Setting("runs", "all", "", "runs, comma-separated: ringing, worn-contact, "
                       "worn-friction, step, bandwidth, rig (or all)", kind="str"),
@@ -302,17 +319,32 @@ NONLINEAR_EFFECTS = Experiment(
             "rig": "rig: the calibration collisions A-E on the digital rig"}},
         headings={"end_pp_lb": ("end ripple", "lb"), "decay": ("ripple ratio", ""),
                   "peak_pressure_psi": ("peak |dP|", "psi"),
-                  "pressure_over_supply": ("|dP| / supply", ""),
+                  "max_chamber_psi": ("highest chamber", "psi"),
+                  "min_abs_psia": ("lowest chamber", "psi abs"),
+                  "cavitating_s": ("cavitating", "s"),
                   "coulomb_share": ("Coulomb share", ""),
                   "agreement": ("runs agreeing", "of 5"),
                   "limit_cycle_runs": ("cycling runs", "")},
-        wrap=("verdict",), never=False)}),
+        wrap=("verdict",), never=False),
+        "step_chambers": Records(
+            keys=("case", "chamber"),
+            headings={"cavitating_s": ("cavitating", "s"),
+                      "min_abs_psia": ("lowest", "psi abs"),
+                      "max_psi": ("highest", "psi"),
+                      "over_supply_psi": ("over supply", "psi"),
+                      "over_rating_psi": ("over rating", "psi"),
+                      "above_supply_s": ("above supply", "s"),
+                      "above_rating_s": ("above rating", "s")},
+            wrap=("verdict",), never=False)}),
     figures=nonlinear_plots.plot_nonlinear_effects,
     captions=(
         "The passive collision (0.25 rad/s) held at the pressure limit, one curve per "
         "effect.",
         "The worn-seal set as printed (zH 0.9) in contact at 0.0324 rad/s, one curve "
-        "per effect."))
+        "per effect.",
+        "The 1.047 rad gross step on the nonlinear plant: the chamber pressures P1 and P2 "
+        "with the default free air, with none, and with a cross-port relief at the "
+        "actuator's rating; the supply, the rating and the vapour floor marked."))
 
 #: This module's experiments, in the order of ``hydroservo list`` and of the report.
 EXPERIMENTS = (AMPLITUDE_RESPONSE, NONLINEAR_EFFECTS)

@@ -116,11 +116,19 @@ class PhysicsCoefficients:
             self.beta = self._liquid_modulus(p, null)
         if not self.V0 - p.D * p.vane_stop_rad > 0.0:
             key = "vane_stop_rad" if p.V0 is None else "V0"
+            why = ""
+            if p.V0 is None and self.air and p.beta * p.C - p.D * p.vane_stop_rad > 0.0:
+                # The liquid alone would do: the free air at a low null pressure makes the
+                # mixture so soft that C asks for a small volume.
+                key = "air_fraction"
+                why = (f"; the free air brings the modulus at the null pressure "
+                       f"{null:.4g} psi absolute down to {self.beta_null:.4g} psi, and V0 = "
+                       "beta_null C: less air, a higher supply Ps, or V0 given")
             raise ParameterError(key, getattr(p, key),
                                  f"a chamber volume V0 - D th turns negative inside the travel "
                                  f"(V0 = {self.V0:.4g} in**3, D = {p.D:.4g} in**3/rad, stops at "
                                  f"+-{p.vane_stop_rad:.4g} rad): V0 must exceed D times the stop "
-                                 "angle", p.name)
+                                 f"angle{why}", p.name)
         conductance = 1.0 / p.RL
         wear = p.clearance_ratio**3  # laminar leakage through a gap grows with its cube
         self.G_int = (1.0 - p.leak_external_share) * conductance * wear

@@ -46,11 +46,14 @@ def plot_gross_design(result: Result):
 def plot_gross_step(result: Result):
     """Command, position (exact and RK4), rate, pressure and current."""
     tr = result.traces["step"]
+    # The nonlinear plant's chambers, where the run has them (the linear plant: dP).
+    pressure = ("P1_psi", "P2_psi") if "P1_psi" in tr else "dP_psi"
     fig = time_traces_plot(tr, columns=[("thc_rad", "th_rad", "th_rk4_rad"), "th_dot_rad_s",
-                                        "dP_psi", "i_mA"],
+                                        pressure, "i_mA"],
                            title="Step response of the position servo")
+    shown = pressure if isinstance(pressure, tuple) else (pressure,)
     mark_pressure_limit(fig, result.parameters.get("pressure_limit_psi"), 2,
-                        float(np.max(np.abs(tr["dP_psi"]))))
+                        max(float(np.max(np.abs(tr[c]))) for c in shown))
     return [fig]
 
 

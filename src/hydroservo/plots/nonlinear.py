@@ -6,11 +6,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..params import ATMOSPHERE_PSI
 from ..thesis import RIG_BANDWIDTH_HZ, RIG_PHASE90_HZ
 from .canvas import Result, new_figure
 
-__all__ = ["amplitude_plot", "describing_function_plot", "force_traces_plot",
-           "plot_amplitude_response", "plot_nonlinear_effects"]
+__all__ = ["amplitude_plot", "chamber_pressures_plot", "describing_function_plot",
+           "force_traces_plot", "plot_amplitude_response", "plot_nonlinear_effects"]
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -109,6 +110,29 @@ def force_traces_plot(traces: dict[str, dict[str, np.ndarray]], title: str | Non
     return fig
 
 
+def chamber_pressures_plot(traces: dict[str, dict[str, np.ndarray]], supply_psi: float,
+                           rating_psi: float, vapour_psia: float, title: str | None = None
+                           ) -> Figure:
+    """The chamber pressures P1 (top) and P2 (bottom) against time, one curve per labelled
+    trace (``t_s``, ``P1_psi``, ``P2_psi``, gauge); the supply, the actuator's rating and
+    the vapour floor (``vapour_psia`` absolute) dashed."""
+    fig = new_figure(figsize=(7.0, 5.5), layout="constrained")
+    axes = fig.subplots(2, 1, sharex=True)
+    for ax, name in zip(axes, ("P1", "P2"), strict=True):
+        for label, tr in traces.items():
+            ax.plot(tr["t_s"], tr[f"{name}_psi"], lw=1, label=label)
+        for level, words, style in ((supply_psi, "supply", "--"), (rating_psi, "rating", ":"),
+                                    (vapour_psia - ATMOSPHERE_PSI, "vapour floor", "-.")):
+            ax.axhline(level, color="k", ls=style, lw=0.8, label=words)
+        ax.set_ylabel(f"{name} (psi gauge)")
+        ax.grid(True, alpha=0.3)
+    axes[-1].set_xlabel("time (s)")
+    axes[0].legend(fontsize="small", ncol=2)
+    if title:
+        axes[0].set_title(title)
+    return fig
+
+
 def plot_amplitude_response(result: Result):
     """Bandwidth and -90 deg against amplitude; the describing functions."""
     m, tr = result.metrics, result.traces
@@ -124,7 +148,8 @@ def plot_amplitude_response(result: Result):
 
 
 def plot_nonlinear_effects(result: Result):
-    """The ringing at the pressure limit and the worn-seal contact, one curve per effect."""
+    """The ringing at the pressure limit and the worn-seal contact, one curve per effect;
+    the gross step's chamber pressures, one curve per case."""
     figs = []
     for run, title in (("ringing", "Passive collision held at the pressure limit"),
                        ("worn-contact", "Worn-seal set as printed (zH 0.9) in contact")):
@@ -132,5 +157,11 @@ def plot_nonlinear_effects(result: Result):
                  if k.startswith(run + "_")}
         if group:
             figs.append(force_traces_plot(group, title=title))
+    m = result.metrics
+    group = {k[len("step_"):]: v for k, v in result.traces.items() if k.startswith("step_")}
+    if group and "supply_psi" in m:
+        figs.append(chamber_pressures_plot(
+            group, m["supply_psi"], m["actuator_rating_psi"], m["vapour_pressure_psia"],
+            title="The gross step's chambers: free air, none, and a relief"))
     return figs
 

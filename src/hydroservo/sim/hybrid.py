@@ -154,7 +154,7 @@ class HybridModel:
         Saturated modes are left out: there the clamped state gives a zero pole and the arm
         may ring undamped on the sensor spring, which is the physics of an ideal limit.
         The nonlinear plant has no linear modes to check (none: its runs are checked as they
-        go, for divergence, cavitation and the travel).
+        go, for divergence and the travel).
         """
         if self.physics is not None:
             return {}
