@@ -47,7 +47,9 @@ def mixture_bulk_modulus(p_abs: float, beta: float, air: float, n: float) -> flo
     """
     if air == 0.0:
         return beta
-    gas = air * (ATMOSPHERE_PSI / p_abs) ** (1.0 / n)
+    ratio = ATMOSPHERE_PSI / p_abs
+    # (x**1.0 is x exactly: the isothermal default skips the power, not a bit changes.)
+    gas = air * (ratio if n == 1.0 else ratio ** (1.0 / n))
     return beta * (1.0 + gas) / (1.0 + gas * beta / (n * p_abs))
 
 
