@@ -280,19 +280,20 @@ def servo_violation(z, idx, par):
 
 @numba.njit(cache=True)
 def physical_state(z, idx, par, out):
-    """``out = z`` with the chambers' states replaced by their floored pressures (``dP =
-    P1 - P2``, ``P_mean`` their mean's offset from mid-supply); whether any was floored.
+    """Whether a chamber of ``z`` is below its vapour floor; if so, ``out`` is ``z`` with
+    the chambers' states replaced by their floored pressures (``dP = P1 - P2``,
+    ``P_mean`` their mean's offset from mid-supply), else ``out`` is left alone.
 
     What a run records: the engine integrates the states (a cavitating chamber's state
-    runs below the floor, by the cavity's volume), the traces show the pressures. Above
-    the floor ``out`` is ``z`` bit for bit."""
-    for c in range(z.shape[0]):
-        out[c] = z[c]
+    runs below the floor, by the cavity's volume), the traces show the pressures; above
+    the floor a record is ``z`` itself, bit for bit."""
     p1s, p2s = chamber_pressures(z, idx, par)
     p1 = _floor(p1s, par[_PVAP], par[_VBAND])
     p2 = _floor(p2s, par[_PVAP], par[_VBAND])
     if p1 == p1s and p2 == p2s:
         return False
+    for c in range(z.shape[0]):
+        out[c] = z[c]
     out[idx[2]] = p1 - p2
     out[idx[4]] = 0.5 * (p1 + p2) - 0.5 * (par[_PS] + par[_PR])
     return True
