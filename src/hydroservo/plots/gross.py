@@ -46,14 +46,25 @@ def plot_gross_design(result: Result):
 def plot_gross_step(result: Result):
     """Command, position (exact and RK4), rate, pressure and current."""
     tr = result.traces["step"]
-    # The nonlinear plant's chambers, where the run has them (the linear plant: dP).
-    pressure = ("P1_psi", "P2_psi") if "P1_psi" in tr else "dP_psi"
+    if "P1_psi" not in tr:
+        fig = time_traces_plot(tr, columns=[("thc_rad", "th_rad", "th_rk4_rad"),
+                                            "th_dot_rad_s", "dP_psi", "i_mA"],
+                               title="Step response of the position servo")
+        mark_pressure_limit(fig, result.parameters.get("pressure_limit_psi"), 2,
+                            float(np.max(np.abs(tr["dP_psi"]))))
+        return [fig]
+    # The nonlinear plant: its chambers, against the supply and the actuator's rating (no
+    # ideal limit: the pressures come from the orifices and may pass both).
     fig = time_traces_plot(tr, columns=[("thc_rad", "th_rad", "th_rk4_rad"), "th_dot_rad_s",
-                                        pressure, "i_mA"],
-                           title="Step response of the position servo")
-    shown = pressure if isinstance(pressure, tuple) else (pressure,)
-    mark_pressure_limit(fig, result.parameters.get("pressure_limit_psi"), 2,
-                        max(float(np.max(np.abs(tr[c]))) for c in shown))
+                                        ("P1_psi", "P2_psi"), "i_mA"],
+                           title="Step response of the position servo (nonlinear plant)")
+    ax = fig.axes[2]
+    for key, words, style in (("Ps", "supply", "--"), ("actuator_rating_psi", "rating", ":")):
+        if result.parameters.get(key) is not None:
+            ax.axhline(result.parameters[key], color="tab:red", ls=style, lw=1.0,
+                       label=f"{words} {result.parameters[key]:.0f} psi")
+    ax.set_ylabel("P1, P2 [psi]")
+    ax.legend(fontsize="small")
     return [fig]
 
 
