@@ -396,7 +396,7 @@ def step_effect(p: ParameterSet, plant: str, amplitude_rad: float = 1.047,
     return _outcome(run)
 
 
-#: The step's cases with and without cavitation (``nonlinear-effects``' chamber table):
+#: The step's cases with and without cavitation (the nonlinear effects' chamber table):
 #: the default free air, none (the chamber then holds liquid only), and each with the
 #: cross-port relief at the actuator's rating. Name, what it is, the overrides of ``p``.
 STEP_CASES = (
