@@ -47,7 +47,7 @@ LAYERS = (
      "sweeps in process or on dask, the HTML report, the thesis comparison gathered, results "
      "as tables, the API reference, what `hydroservo warmup` compiles ahead, the experiment "
      "catalogue (the file and the live one), what the terminal shows, the CLI's options"),
-    (("cli",), "the typer shell: the commands only"),
+    (("cli", "__main__"), "the typer shell: the commands only (and `python -m hydroservo`)"),
 )
 #: Where the package imports itself at call time on purpose: the command line imports each
 #: command's code when the command runs, so that `hydroservo --help` starts at once.
