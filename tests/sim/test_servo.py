@@ -9,8 +9,6 @@ import pytest
 from hydroservo.catalog import NOMINAL
 from hydroservo.sim.hybrid import build_model
 from hydroservo.sim.servo import (
-    CAVITATION,
-    OVER_PRESSURE,
     RK4_RATE_STEP,
     TRAVEL,
     VIOLATIONS,
@@ -66,17 +64,16 @@ def test_the_chambers_share_the_load_pressure_about_their_mean(plant):
 def test_the_range_check_names_what_left_the_physical_range(plant):
     p, idx, par = NOMINAL, plant.phys_idx, plant.phys_par
     assert servo_violation(_z(plant), idx, par) == 0
-    # P2 = mid - dP/2 below the return less an atmosphere
-    assert servo_violation(_z(plant, dP=p.Ps + 40.0), idx, par) == CAVITATION
-    # both chambers above the supply by more than the margin, no relief set
-    high = p.Ps / 2 + p.overpressure_margin_psi + 1.0
-    assert servo_violation(_z(plant, P_mean=high), idx, par) == OVER_PRESSURE
+    # a chamber below vacuum or above the supply is physics the plant integrates through
+    # (physics.md, "Cavitation and over-pressure"), not a violation
+    assert servo_violation(_z(plant, dP=p.Ps + 40.0), idx, par) == 0
+    assert servo_violation(_z(plant, P_mean=p.Ps), idx, par) == 0
     assert servo_violation(_z(plant, th=p.vane_stop_rad + 1.0), idx, par) == TRAVEL
     for code, words in VIOLATIONS.items():
         assert describe_violation(code) == words
-    with pytest.raises(Exception, match="cavitation"):
-        check_physical(plant, _z(plant, dP=p.Ps + 40.0), 0.5)
-    check_physical(plant, _z(plant), 0.5)  # physical: nothing raised
+    with pytest.raises(Exception, match="stop"):
+        check_physical(plant, _z(plant, th=p.vane_stop_rad + 1.0), 0.5)
+    check_physical(plant, _z(plant, dP=p.Ps + 40.0), 0.5)  # cavitating: nothing raised
 
 
 def test_the_step_rule_takes_the_fewest_substeps_that_keep_h_times_the_rate_small(plant):
