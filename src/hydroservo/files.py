@@ -48,11 +48,13 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
 
     Examples
     --------
-    >>> with atomic_path("out.txt") as tmp:      # out.txt appears only when the block ends
+    >>> import tempfile
+    >>> target = Path(tempfile.mkdtemp()) / "out.txt"
+    >>> with atomic_path(target) as tmp:      # out.txt appears only when the block ends
     ...     _ = tmp.write_text("done")
-    ...     Path("out.txt").exists()
+    ...     target.exists()
     False
-    >>> Path("out.txt").read_text(), tmp.exists()
+    >>> target.read_text(), tmp.exists()
     ('done', False)
     """
     target = Path(path)

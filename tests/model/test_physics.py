@@ -8,9 +8,12 @@ from hydroservo.catalog import NOMINAL
 from hydroservo.errors import ParameterError
 from hydroservo.model.physics import (
     PHYSICS_FIELDS,
+    air_ratio,
     equivalent_linear,
     loaded_speed,
+    mixture_bulk_modulus,
     no_load_speed,
+    null_pressure_abs,
     physics_coefficients,
     stall_pressure,
 )
@@ -20,9 +23,20 @@ def test_the_orifice_and_the_volume_reproduce_the_linear_coefficients():
     p = NOMINAL
     c = physics_coefficients(p)
     assert c.k * math.sqrt((p.Ps - p.Pr) / 2) == pytest.approx(p.KS, rel=1e-12)
-    assert c.V0 == p.beta * p.C and c.beta == p.beta
-    given = physics_coefficients(p.replace(V0=2 * p.beta * p.C))
+    # V0 = beta_eff C at the null pressure: the liquid's beta without free air
+    liquid = physics_coefficients(p.replace(air_fraction=0.0))
+    assert liquid.V0 == p.beta * p.C and liquid.beta == p.beta
+    assert c.V0 == pytest.approx(mixture_bulk_modulus(
+        null_pressure_abs(p), p.beta, air_ratio(p.air_fraction), p.polytropic_index) * p.C,
+        rel=1e-12)
+    assert c.V0 < liquid.V0  # the free air softens the mixture
+    given = physics_coefficients(p.replace(V0=2 * p.beta * p.C, air_fraction=0.0))
     assert given.beta == pytest.approx(2 * p.beta)  # V0 / C: the same C
+    # with free air, the liquid's beta is solved back so that beta_eff(null) C = V0
+    aired = p.replace(V0=2 * p.beta * p.C)
+    back = physics_coefficients(aired)
+    assert mixture_bulk_modulus(null_pressure_abs(aired), back.beta, air_ratio(
+        aired.air_fraction), aired.polytropic_index) * p.C == pytest.approx(aired.V0, rel=1e-9)
     assert c.I_vane + c.I_bar == pytest.approx(p.I)
     assert c.I_vane == pytest.approx(p.vane_inertia_share * p.I)
 
