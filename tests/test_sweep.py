@@ -121,7 +121,7 @@ def _square_top(chunk):  # defined at module level: dask pickles it by reference
 
 
 def test_bad_scheduler_address_is_a_setting_error(monkeypatch):
-    monkeypatch.setattr(sweep.cluster, "CONNECT_TIMEOUT", "1s")
+    monkeypatch.setattr(sweep.cluster, "CONNECT_TIMEOUT", 1.0)
     with pytest.raises(SettingError, match="--scheduler"):
         sweep.run_sweep(_square, [{"x": 1}], scheduler="tcp://127.0.0.1:1", progress=False)
 

@@ -4,18 +4,151 @@ scheduler at an address; each chunk one task (``docs/sweeps.md``, "Scale-out").
 
 from __future__ import annotations
 
+import asyncio
+import concurrent.futures
 import functools
 import os
+import re
+import socket
 import sys
 import uuid
 from collections.abc import Callable
 
 from ..errors import SettingError
 
-__all__ = ["CONNECT_TIMEOUT", "run_on_dask"]
+__all__ = ["CONNECT_TIMEOUT", "check_scheduler", "run_on_dask", "scheduler_address"]
 
-#: How long to wait for a dask scheduler given by address.
-CONNECT_TIMEOUT = "20s"
+#: How long to wait for a dask scheduler given by address, s: for its port to accept the
+#: connection, and again for it to answer as a dask scheduler does.
+CONNECT_TIMEOUT = 20.0
+
+#: ``[tcp://]host:port``; the host a name, an IPv4 address or an IPv6 one in brackets.
+_ADDRESS = re.compile(r"(?:(?P<scheme>[A-Za-z][A-Za-z0-9+.-]*)://)?"
+                      r"(?P<host>\[[0-9A-Fa-f:.]+\]|[^\s:/\[\]@]+)?(?::(?P<port>[^:/]*))?")
+
+
+def scheduler_address(text: str) -> tuple[str, str, int]:
+    """A ``--scheduler`` address checked: ``tcp://HOST:PORT`` (or ``HOST:PORT``).
+
+    Parameters
+    ----------
+    text : str
+
+    Returns
+    -------
+    address : str
+        ``tcp://HOST:PORT``, as dask takes it.
+    host : str
+        The host, without the brackets of an IPv6 address.
+    port : int
+
+    Raises
+    ------
+    SettingError
+        Naming the address and what is wrong: another scheme than tcp, no host, no port,
+        or a port outside 1 .. 65535.
+
+    Examples
+    --------
+    >>> scheduler_address("tcp://127.0.0.1:8786")
+    ('tcp://127.0.0.1:8786', '127.0.0.1', 8786)
+    >>> scheduler_address("localhost:8786")[0]
+    'tcp://localhost:8786'
+    """
+    form = "give tcp://HOST:PORT (a dask scheduler listens on port 8786 unless told otherwise)"
+    text = text.strip() if isinstance(text, str) else text
+    match = _ADDRESS.fullmatch(text) if isinstance(text, str) else None
+    if match is None or not match["host"]:
+        raise SettingError(f"--scheduler {text!r}: not a scheduler address: {form}")
+    scheme = (match["scheme"] or "tcp").lower()
+    if scheme != "tcp":
+        raise SettingError(f"--scheduler {text!r}: the {scheme}:// scheme is not supported "
+                           f"here: {form}")
+    if match["port"] is None:
+        raise SettingError(f"--scheduler {text!r}: no port: {form}")
+    port = match["port"]
+    if not port.isdigit() or not 1 <= int(port[:6]) <= 65535:
+        raise SettingError(f"--scheduler {text!r}: port {port!r} must be a whole number from "
+                           f"1 to 65535: {form}")
+    host = match["host"]
+    return f"tcp://{host}:{int(port)}", host.strip("[]"), int(port)
+
+
+def check_scheduler(text: str, timeout_s: float | None = None) -> str:
+    """Refuse a ``--scheduler`` that is not a dask scheduler answering within the time bound.
+
+    Two steps, each bounded by ``timeout_s``: the port must accept a TCP connection (a
+    refused port or an unknown host fails at once), then the server must answer dask's
+    handshake and an ``identity`` request as a scheduler. dask's own connection waits
+    for a handshake without a bound (a server that accepts and never answers would hang the
+    sweep), and reads a server of another protocol's bytes as a frame length (an HTTP
+    server's answer asked for 3 EiB): both are caught here, before a client is made.
+
+    Parameters
+    ----------
+    text : str
+        The address (:func:`scheduler_address`).
+    timeout_s : float, optional
+        Default :data:`CONNECT_TIMEOUT`.
+
+    Returns
+    -------
+    str
+        The address as dask takes it.
+
+    Raises
+    ------
+    SettingError
+        Naming the address and what went wrong.
+    """
+    address, host, port = scheduler_address(text)
+    timeout_s = CONNECT_TIMEOUT if timeout_s is None else float(timeout_s)
+    where = f"--scheduler {text!r}"
+    try:
+        with socket.create_connection((host, port), timeout=timeout_s):
+            pass
+    except socket.gaierror as exc:
+        raise SettingError(f"{where}: cannot resolve the host {host!r} ({exc.strerror})"
+                           ) from None
+    except TimeoutError:
+        raise SettingError(f"{where}: no answer from {host}:{port} within {timeout_s:g} s "
+                           "(a firewall, or no such machine?)") from None
+    except OSError as exc:
+        raise SettingError(f"{where}: cannot connect to {host}:{port} "
+                           f"({exc.strerror or exc}): is a dask scheduler running there?"
+                           ) from None
+    with concurrent.futures.ThreadPoolExecutor(1) as pool:  # whatever loop runs here
+        job = pool.submit(asyncio.run, _identity(address, timeout_s))
+        try:
+            reply = job.result()
+        except TimeoutError:
+            raise SettingError(f"{where}: {host}:{port} accepted the connection but did not "
+                               f"answer as a dask scheduler within {timeout_s:g} s") from None
+        except Exception as exc:  # noqa: BLE001 - any other protocol fails its own way
+            raise SettingError(f"{where}: {host}:{port} does not answer as a dask scheduler "
+                               f"does ({type(exc).__name__}): is it another kind of server?"
+                               ) from None
+    kind = reply.get("type") if isinstance(reply, dict) else None
+    if kind != "Scheduler":
+        what = f"a dask {kind}" if isinstance(kind, str) else "not a dask scheduler"
+        raise SettingError(f"{where}: {host}:{port} answers as {what}, not as the "
+                           "scheduler: give the scheduler's address")
+    return address
+
+
+async def _identity(address: str, timeout_s: float):
+    """dask's handshake and an ``identity`` request to ``address``, within ``timeout_s``."""
+    from distributed.comm import connect
+
+    async def ask():
+        comm = await connect(address, timeout=timeout_s)
+        try:
+            await comm.write({"op": "identity", "reply": True})
+            return await comm.read()
+        finally:
+            comm.abort()
+
+    return await asyncio.wait_for(ask(), timeout_s)
 
 
 def run_on_dask(case_fn, chunks: list[list[dict]], workers: int | None, scheduler,
@@ -32,15 +165,15 @@ def run_on_dask(case_fn, chunks: list[list[dict]], workers: int | None, schedule
         With no ``scheduler``: a ``LocalCluster`` of that many single-threaded worker
         processes, started and closed here.
     scheduler : str, distributed.Client or None
-        A scheduler address (connected to within :data:`CONNECT_TIMEOUT`, closed after),
-        or a connected client (left open).
+        A scheduler address (checked by :func:`check_scheduler`, connected to within
+        :data:`CONNECT_TIMEOUT`, closed after), or a connected client (left open).
     done : callable
         ``done(i, result)`` for chunk ``i``, as each finishes (in the order they finish).
 
     Raises
     ------
     SettingError
-        If no scheduler answers at the address.
+        If the address is malformed, or no dask scheduler answers there in time.
     Exception
         Whatever a chunk or ``done`` raises (the other chunks are cancelled).
     """
@@ -57,8 +190,9 @@ def run_on_dask(case_fn, chunks: list[list[dict]], workers: int | None, schedule
         client = Client(cluster)
         own_client = True
     elif isinstance(scheduler, str):
+        address = check_scheduler(scheduler)
         try:
-            client = Client(scheduler, timeout=CONNECT_TIMEOUT)
+            client = Client(address, timeout=CONNECT_TIMEOUT)
         except OSError as exc:
             raise SettingError(f"--scheduler {scheduler!r}: cannot connect to a dask "
                                f"scheduler there ({exc})") from None

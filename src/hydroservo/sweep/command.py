@@ -14,6 +14,7 @@ from ..catalog import load_parameters
 from ..errors import ResultError, SettingError, SimulationDivergedError, UnstableDesignError
 from ..experiments import get, run_experiment, scalar_metrics
 from ..experiments.registry import overridden, resolve_columns
+from .cluster import scheduler_address
 from .columns import is_columnar
 from .grids import grid, parse_grid_args
 from .run import cap_workers, run_sweep, sweep_columns
@@ -104,8 +105,8 @@ def sweep_command(experiment: str, grid_args: Sequence[str], workers: int | None
     Raises
     ------
     SettingError
-        On a bad ``--grid``, ``--out``, ``--workers`` or a key that is neither a setting
-        nor a parameter of the experiment (checked before anything runs).
+        On a bad ``--grid``, ``--out``, ``--workers``, ``--scheduler`` or a key that is
+        neither a setting nor a parameter of the experiment (checked before anything runs).
     ParameterError
         On a bad parameter value in any case.
 
@@ -122,6 +123,8 @@ def sweep_command(experiment: str, grid_args: Sequence[str], workers: int | None
         warnings.warn(capped, UserWarning, stacklevel=2)
     if out is not None:
         table_format(Path(out))
+    if isinstance(scheduler, str):
+        scheduler_address(scheduler)  # its form now; whether it answers, when it runs
     if not grid_args:
         raise SettingError("--grid: give at least one key=start:stop:num (or key=v1,v2,...)")
     spec = parse_grid_args(grid_args)
