@@ -76,3 +76,13 @@ def test_retune_bad_input_exits_2(args, message):
     r = _invoke(["retune", *args])
     assert r.exit_code == 2, (r.stdout, r.stderr)
     assert message in r.stderr and "Traceback" not in r.stdout + r.stderr
+
+
+@pytest.mark.parametrize("zeta, words", [("0", "from 0.05 to 0.99"), ("0.3", "is unstable")])
+def test_retune_refuses_an_unstable_or_meaningless_set_and_writes_nothing(tmp_path, zeta,
+                                                                          words):
+    out = tmp_path / "rt.toml"
+    r = _invoke(["retune", "--zeta", zeta, "--out", str(out)])
+    assert r.exit_code == 2, r.output
+    assert words in r.stderr and "Traceback" not in r.output
+    assert not out.exists()

@@ -38,3 +38,22 @@ def test_retuning_the_set_as_read_makes_it_stable_in_contact():
     rules' gains on the same plant do not."""
     r = retune(load_parameters("worn-as-read"))
     assert min_damping(r.contact_before) < 0 < min_damping(r.contact_after)
+
+
+@pytest.mark.parametrize("zeta", [0.3, 0.1])
+def test_a_retuning_whose_loop_is_unstable_is_refused_with_its_poles(zeta):
+    """At low target damping PG grows until the contact loop's pair crosses the axis: the
+    rules' answer is refused (with the poles), never returned as a set to write."""
+    from hydroservo.errors import UnstableDesignError
+
+    with pytest.raises(UnstableDesignError, match=r"in contact: [0-9.]+ ± [0-9.]+j") as err:
+        retune(load_parameters("worn-calibrated"), zeta=zeta)
+    assert f"zeta {zeta:g}" in str(err.value) and "not returned or written" in str(err.value)
+
+
+@pytest.mark.parametrize("zeta", [0.0, -0.5, 1.0, 3.0, float("nan"), float("inf")])
+def test_a_target_damping_outside_the_rules_range_is_refused(zeta):
+    from hydroservo.errors import DesignError
+
+    with pytest.raises(DesignError, match="from 0.05 to 0.99"):
+        retune(load_parameters("worn-calibrated"), zeta=zeta)

@@ -10,16 +10,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..analysis.limitcycle import RULE_THRESHOLD_LSB, delta_thF_lsb
-from ..analysis.poles import contact_poles, min_damping
+from ..analysis.poles import contact_poles, min_damping, pole_text
 from ..analysis.rootlocus import closed_loop_poles
 from ..analysis.statics import static_contact_stiffness
 from ..computer.scaling import physical_fg
-from ..errors import DesignError
+from ..errors import DesignError, UnstableDesignError
 from ..model.loops import position_loop_open
 from ..params import ParameterSet
 from .rules import (
     FORCE_GAIN_MARGIN_DB,
     PG_TARGET_ZETA,
+    PG_ZETA_RANGE,
     computer_force_gain,
     position_gain,
     rate_gain,
@@ -95,8 +96,16 @@ def retune(p: ParameterSet, zeta: float = PG_TARGET_ZETA,
     Raises
     ------
     DesignError
-        When a rule finds no gain (PG, the FG margin) or no force shift meets both FG limits.
+        When ``zeta`` is outside :data:`~hydroservo.design.rules.PG_ZETA_RANGE`, a rule
+        finds no gain (PG, the FG margin) or no force shift meets both FG limits.
+    UnstableDesignError
+        When the re-tuned set's loop is unstable, in free motion or in contact (its poles
+        in the message): a set the engine would refuse is never returned.
     """
+    low, high = PG_ZETA_RANGE
+    if not low <= zeta <= high:  # NaN too
+        raise DesignError(f"zeta = {zeta!r}: the PG rule's target damping must be from "
+                          f"{low:g} to {high:g}")
     try:
         tg = rate_gain(p)
         tg_change = GainChange("TG", p.TG, tg.value, tg.rule)
@@ -118,12 +127,33 @@ def retune(p: ParameterSet, zeta: float = PG_TARGET_ZETA,
                           "interface or give FG with --set FG=...")
     fg, shift = max(allowed)
     after = gross.replace(FG=fg, name=f"{p.name}-retuned")
+    free_after, contact_after = free_poles(after), contact_poles(after)
+    _check_retuned_stable(after, free_after, contact_after, zeta, margin_db)
     gains = (tg_change,
              GainChange("PG", p.PG, pg.value, pg.rule),
              GainChange("FG", p.FG, fg, f"force shift {shift}: <= {margin.value:.4g} "
                         f"({margin_db:g} dB margin) and < {fg_lsb:.4g} (2 LSB)"))
     return Retuned(p, after, gains, float(margin.value), float(fg_lsb), int(shift),
-                   free_poles(p), free_poles(after), contact_poles(p), contact_poles(after))
+                   free_poles(p), free_after, contact_poles(p), contact_after)
+
+
+def _check_retuned_stable(after: ParameterSet, free: np.ndarray, contact: np.ndarray,
+                          zeta: float, margin_db: float) -> None:
+    """Refuse a re-tuned set whose loop has a pole in the right half-plane (the engine's
+    tolerance: a real part above ``1e-7 max(1, |pole|)``), naming the loop and the poles."""
+    bad = []
+    for where, poles in (("in free motion", free), ("in contact", contact)):
+        poles = np.asarray(poles, dtype=complex)
+        tol = 1e-7 * max(1.0, float(np.max(np.abs(poles)))) if poles.size else 0.0
+        right = poles[(poles.real > tol) & (poles.imag >= 0)]
+        if right.size:
+            bad.append(f"{where}: {', '.join(pole_text(z) for z in right)}")
+    if bad:
+        gains = f"TG {after.TG:.4g}, PG {after.PG:.4g}, FG {after.FG:.4g}"
+        raise UnstableDesignError(
+            f"the re-tuned set ({gains}; zeta {zeta:g}, margin {margin_db:g} dB) is unstable "
+            f"({'; '.join(bad)} rad/s): it is not returned or written. Ask the PG rule for "
+            "more damping (--zeta) or the FG rule for more margin (--margin-db)")
 
 
 def retune_summary(r: Retuned) -> dict[str, object]:

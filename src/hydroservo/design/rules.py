@@ -22,12 +22,15 @@ from ..model.loops import fg1_loop_open, fg_loop_open, position_loop_open, rate_
 from ..params import ParameterSet
 
 __all__ = ["FORCE_GAIN_MARGIN_DB", "FORCE_GAIN_SEARCH_RANGE", "PG_SEARCH_RANGE",
-           "PG_TARGET_ZETA", "PG_ZETA_WINDOW", "WORN_SEAL_MIN_DAMPING", "GainChoice",
-           "GrossDesign", "WornSeal", "computer_force_gain", "direct_force_gain", "gross_design",
-           "position_gain", "rate_gain", "worn_seal", "zh_stability_limit"]
+           "PG_TARGET_ZETA", "PG_ZETA_RANGE", "PG_ZETA_WINDOW", "WORN_SEAL_MIN_DAMPING",
+           "GainChoice", "GrossDesign", "WornSeal", "computer_force_gain", "direct_force_gain",
+           "gross_design", "position_gain", "rate_gain", "worn_seal", "zh_stability_limit"]
 
 #: Dominant damping ratio the PG rule aims at, and the thesis's acceptable window.
 PG_TARGET_ZETA = 0.75
+#: The dominant damping the PG rule may be asked for (a ``zeta`` setting, ``retune --zeta``):
+#: at 0 the pair would sit on the axis, at 1 and above the pair is no longer a pair.
+PG_ZETA_RANGE = (0.05, 0.99)
 PG_ZETA_WINDOW = (0.7, 0.8)
 #: Where the PG rule searches, mA/rad.
 PG_SEARCH_RANGE = (1e-3, 1e4)

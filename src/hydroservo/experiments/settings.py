@@ -22,7 +22,7 @@ __all__ = ["FINE_TRACE", "UPDATE_RATES", "ZETA", "fine_trace", "approach_scenari
 
 #: The PG rule's target damping, a setting of every gross-motion experiment.
 ZETA = Setting("zeta", rules.PG_TARGET_ZETA, "", "target dominant damping ratio of the PG "
-               "rule", low=0.05, high=0.99)
+               "rule", low=rules.PG_ZETA_RANGE[0], high=rules.PG_ZETA_RANGE[1])
 #: The update rates both update-rate scans run over (FEEL's FG, the software loops' gains).
 UPDATE_RATES = Setting("update_rates", "100,200,500,1000,2000,5000", "", "update rates, Hz, "
                        "comma-separated", kind="str")
