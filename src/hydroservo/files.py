@@ -21,9 +21,9 @@ import numpy as np
 from .errors import HydroservoError
 
 __all__ = ["PLOT_FORMATS", "TRACE_FORMATS", "atomic_path", "check_output", "check_plot_suffix",
-           "check_suffix", "dumps_json", "figure_paths", "read_trace", "save_figures",
-           "to_jsonable", "trace_format", "trace_paths", "write_atomic", "write_trace",
-           "write_traces", "writing"]
+           "check_suffix", "check_unique_columns", "dumps_json", "figure_paths", "read_trace",
+           "save_figures", "to_jsonable", "trace_format", "trace_paths", "write_atomic",
+           "write_trace", "write_traces", "writing"]
 
 #: Trace file formats by suffix.
 TRACE_FORMATS = {".csv": "csv", ".parquet": "parquet", ".pq": "parquet"}
@@ -303,6 +303,59 @@ def _safe_name(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.+-]+", "_", name).strip("._") or "trace"
 
 
+def check_unique_columns(names: Sequence[object], where: str) -> None:
+    """Refuse a table whose header names a column twice, naming both columns.
+
+    The one rule for every table a user gives (a record, a runs table): a column's name
+    says what it holds, so two of one name would leave the reader to pick one (by order,
+    silently).
+
+    Parameters
+    ----------
+    names : sequence
+        The header as the file holds it, in order.
+    where : str
+        The file, for the message (``"record runs.csv"``).
+
+    Raises
+    ------
+    HydroservoError
+        ``columns 2 and 4 are both named 'tach_rad_s'`` (counted from 1).
+
+    Examples
+    --------
+    >>> check_unique_columns(["t_s", "th_rad"], "record r.csv")
+    >>> try:
+    ...     check_unique_columns(["t_s", "x", "x"], "r.csv")
+    ... except HydroservoError as exc:
+    ...     print(str(exc)[:45])
+    r.csv: columns 2 and 3 are both named 'x'
+    """
+    first: dict[str, int] = {}
+    for k, name in enumerate(names, start=1):
+        key = str(name).strip()
+        if key in first:
+            raise HydroservoError(f"{where}: columns {first[key]} and {k} are both named "
+                                  f"{key!r} (one name, one column: rename or drop one)")
+        first[key] = k
+
+
+def _header(path: str | os.PathLike, kind: str) -> list[str] | None:
+    """A trace file's column names as the file holds them (None: unreadable here; the
+    reader then says why)."""
+    try:
+        if kind == "parquet":
+            import pyarrow.parquet as pq
+
+            return list(pq.read_schema(path).names)
+        import csv
+
+        with open(path, encoding="utf-8-sig", newline="") as f:
+            return next(csv.reader(f), [])
+    except Exception:  # noqa: BLE001 - the reader below reports a broken file its own way
+        return None
+
+
 def read_trace(path: str | os.PathLike, fmt: str | None = None) -> dict[str, np.ndarray]:
     """Read a trace written by :func:`write_trace` (or by hand in its format).
 
@@ -321,8 +374,9 @@ def read_trace(path: str | os.PathLike, fmt: str | None = None) -> dict[str, np.
     Raises
     ------
     HydroservoError
-        On a missing or unreadable file, no columns, or a column that is not numeric,
-        naming the file and the column.
+        On a missing or unreadable file, no columns, two columns of one name
+        (:func:`check_unique_columns`), or a column that is not numeric, naming the file
+        and the column.
     """
     import pandas as pd
 
@@ -330,6 +384,9 @@ def read_trace(path: str | os.PathLike, fmt: str | None = None) -> dict[str, np.
     where = os.fspath(path)
     if not Path(path).is_file():
         raise HydroservoError(f"record {where}: no such file")
+    header = _header(path, kind)
+    if header is not None:
+        check_unique_columns(header, f"record {where}")
     try:
         frame = (pd.read_csv(path) if kind == "csv"
                  else pd.read_parquet(path, engine="pyarrow"))

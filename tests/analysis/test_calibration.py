@@ -123,6 +123,9 @@ def test_read_observations_csv_and_toml(tmp_path):
     ("run,rate_rad_s,FG,limit_cycle\nA,0.03,0.001\n", ":2: 3 fields"),
     ("run,rate_rad_s,limit_cycle\nA,0.03,no\n", "FG"),
     ("run,rate_rad_s,FG,limit_cycle,zHH\nA,0.03,0.001,no,1\n", "'zHH'"),
+    # two columns of one name: the last used to win, silently
+    ("run,rate_rad_s,FG,limit_cycle,FG\nA,0.03,0.001,no,0.002\n",
+     ":1: columns 3 and 5 are both named 'FG'"),
     ("", "empty"),
 ])
 def test_read_observations_names_the_line_and_column(tmp_path, text, where):

@@ -90,3 +90,25 @@ def test_column_units_convert_through_pint():
     with pytest.raises(ParameterError, match="position command.*valve current"):
         record_from_columns({**cols, "thc_rad": [0.0] * 3}, ["i_mA", "thc_rad"],
                                 ["th_deg"])
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_a_record_with_two_columns_of_one_name_is_refused_naming_both(tmp_path, suffix):
+    """pandas renames the second ``tach_rad_s`` of a CSV to ``tach_rad_s.1`` and a fit took
+    the first (KH 23.0 or 2.30 by column order): refused, both columns named."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from hydroservo.errors import HydroservoError
+
+    names = ["t_s", "thc_rad", "tach_rad_s", "th_rad", "tach_rad_s"]
+    path = tmp_path / f"dup{suffix}"
+    rows = [[0.0, 0.0, 0.0, 0.0, 1.0], [0.001, 1.0, 0.5, 0.0, 2.0]]
+    if suffix == ".csv":
+        path.write_text(",".join(names) + "\n" + "\n".join(",".join(map(str, r))
+                                                           for r in rows) + "\n")
+    else:
+        pq.write_table(pa.Table.from_arrays([pa.array(c) for c in zip(*rows, strict=True)],
+                                            names=names), path)
+    with pytest.raises(HydroservoError, match="columns 3 and 5 are both named 'tach_rad_s'"):
+        read_record(path, ["thc_rad"], ["tach_rad_s"])

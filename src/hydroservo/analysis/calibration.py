@@ -15,7 +15,8 @@ import numpy as np
 
 from ..computer.interface import INTERFACE_KEYS
 from ..computer.scaling import CALIBRATION_RUNS
-from ..errors import ParameterError, SettingError, VacuousResultError
+from ..errors import HydroservoError, ParameterError, SettingError, VacuousResultError
+from ..files import check_unique_columns
 from ..params import DERIVED, ParameterSet, parameter_fields, parameter_keys
 from ..progress import track
 from ..units import parse_value
@@ -161,6 +162,10 @@ def read_observations(path: str | Path) -> tuple[Observation, ...]:
         except StopIteration:
             raise SettingError(f"runs file {path}: empty (a header row "
                                f"{','.join(RUN_COLUMNS)} first)") from None
+        try:
+            check_unique_columns(header, f"runs file {path}:1")
+        except HydroservoError as exc:
+            raise SettingError(str(exc)) from None
         for i, row in enumerate(reader, start=2):
             if not any(c.strip() for c in row):
                 continue
