@@ -239,6 +239,43 @@ def test_a_start_set_that_cannot_run_the_record_is_refused(nominal, truth):
         idf.identify(rec, unstable, ["zH"])
 
 
+def test_a_freed_quantity_that_drives_another_parameter_to_its_rule_is_reported(nominal):
+    """wH moves C = 2 D^2 / (I wH^2): a record slower than C's rule allows (C <= 1) drove
+    the fit to C = 1, where every step beyond is refused; the interval came out of the
+    penalty's jump, zero wide, and the fit said "converged"."""
+    truth = nominal.replace(C=1.0, KS=nominal.KS / 2)  # at C's rule, and slower still
+    rec = noisy_record(truth, pulse_columns(n=300), ["i_mA"], ["tach_rad_s"], 0.01, seed=3)
+    with pytest.raises(ResultError, match=r"edge of what the model can run: wH = 0.3518.*"
+                                          r"puts C \(which wH moves\) at the edge of its "
+                                          r"rule, C = 1.*No estimates"):
+        idf.identify(rec, nominal, ["wH"])
+
+
+def test_an_estimate_at_its_own_bound_is_reported_even_unflagged(nominal):
+    """An output that never moves: the fit drives KH to its bound (a thousandth of the
+    start), where the optimizer's at-bound flag stayed off, and reported an interval."""
+    cols = {"t_s": np.arange(300) * 1e-3, "thc_rad": np.where(np.arange(300) > 5, 0.1, 0.0),
+            "th_rad": np.zeros(300)}
+    rec = records.record_from_columns(cols, ["thc_rad"], ["th_rad"])
+    with pytest.raises(ResultError, match=r"KH = 0.0023.* is at its bound 0.0023"):
+        idf.identify(rec, nominal, ["KH"])
+
+
+def test_an_interval_beyond_the_parameters_range_is_no_estimate(nominal):
+    """A position that never moves under a force on the sensor tells nothing of zH: the
+    fit used to give a finite interval of 37 decades. An interval that reaches beyond what
+    the model allows is refused as undetermined."""
+    cols = {"t_s": np.arange(300) * 1e-3, "F_lb": np.where(np.arange(300) > 5, 5.0, 0.0),
+            "th_rad": np.zeros(300)}
+    rec = records.record_from_columns(cols, ["F_lb"], ["th_rad"])
+    with pytest.raises(ResultError, match=r"does not determine zH|at its bound"):
+        idf.identify(rec, nominal, ["zH"])
+    fp = idf.free_parameters(nominal, ["zH"])
+    with pytest.raises(ResultError, match=r"does not determine zH: its 95 % interval "
+                                          r"\[1.03e-22, 2.44e\+15\] around 0.0005 reaches beyond"):
+        idf._check_determined(fp, [0.0005], [[1.0255e-22, 2.4379e15]])
+
+
 def test_fewer_samples_than_parameters_are_refused(nominal):
     cols = {"t_s": [0.0, 1e-3, 2e-3], "i_mA": [0.0, 1.0, 0.0], "tach_rad_s": [0.0, 0.1, 0.2]}
     rec = records.record_from_columns(cols, ["i_mA"], ["tach_rad_s"])

@@ -309,6 +309,7 @@ class _Problem:
         self.n_refused = 0
         #: Called with the number of simulations each evaluation ran (a progress bar).
         self.on_simulations = None
+        self.last_failed = None
 
     def params_at(self, u) -> ParameterSet:
         return apply_free(self.base, {f.name: f.from_scaled(x)
@@ -329,6 +330,7 @@ class _Problem:
             self.on_simulations(len(us))
         failed = failed | ~np.array(ok)
         self.n_refused += int(np.count_nonzero(failed))
+        self.last_failed = failed  # which of the last trial points the engine refused
         return y, failed
 
     def weighted(self, y, failed):
@@ -461,6 +463,7 @@ def identify(record: Record, base: ParameterSet, free: Sequence[str],
         res = _fit(problem, record, base, free, u0, (np.array(lo), np.array(hi)), max_nfev)
         J = problem.jacobian(res.x, central=True)
         problem.on_simulations = None
+    _check_interior(problem, res.x, problem.last_failed)
     cond = _check_identifiable(J, free, "at the estimate")
     dof = n_data - len(fp)
     s2 = 2.0 * res.cost / dof
@@ -471,6 +474,7 @@ def identify(record: Record, base: ParameterSet, free: Sequence[str],
     ci = np.array([[f.from_scaled(x - q * s), f.from_scaled(x + q * s)]
                    for f, x, s in zip(fp, res.x, sd, strict=True)])
     corr = cov / np.outer(sd, sd)
+    _check_determined(fp, values, ci)
     params = problem.params_at(res.x).replace(name=f"{base.name}-identified")
     y, failed = simulate_record([params], record, problem.signals)
     if failed[0]:
@@ -487,6 +491,56 @@ def identify(record: Record, base: ParameterSet, free: Sequence[str],
                                           (np.array(lo), np.array(hi)), max_nfev, progress)
         out.ci95_bootstrap = np.percentile(out.bootstrap_values, [2.5, 97.5], axis=0).T
     return out
+
+
+def _check_interior(problem, u, failed):
+    """Refuse an estimate at the edge of what the model runs: a central-difference step of
+    the interval's Jacobian (``failed``: which of those trial points were refused) leaves
+    a free parameter's bounds, breaks another parameter's rule (a freed wH moves C), or
+    makes the loop unstable. Its interval would come from the penalty's jump, zero wide,
+    and the optimizer's own at-bound flag misses a bound it stops just short of."""
+    steps = JAC_STEP * np.maximum(1.0, np.abs(u))
+    for j, f in enumerate(problem.free):
+        lo, hi = f.bounds()
+        for k, sign in enumerate((1.0, -1.0)):
+            v = np.array(u, dtype=float)
+            v[j] += sign * steps[j]
+            value = f.from_scaled(float(u[j]))
+            at = f"{f.name} = {value:.6g} {f.unit}".rstrip()
+            if not lo <= v[j] <= hi:
+                edge = f.low if sign < 0 else f.high
+                why = f"{at} is at its bound {edge:.6g}"
+            elif not failed[2 * j + k]:
+                continue
+            else:
+                try:
+                    q = problem.params_at(v)
+                except ParameterError as exc:
+                    held = getattr(problem.params_at(u), exc.key, None)
+                    moved = "" if exc.key == f.name else f" (which {f.name} moves)"
+                    why = (f"{at} puts {exc.key}{moved} at the edge of its rule"
+                           + (f", {exc.key} = {held:.6g}" if isinstance(held, float) else "")
+                           + f" ({exc.rule})")
+                else:
+                    step = "up" if sign > 0 else "down"
+                    why = f"{at}: a step {step} fails ({_why_failed(q, problem.record)})"
+            raise ResultError(f"the fit ended at the edge of what the model can run: {why}. "
+                              "The record asks for a value beyond it, so the estimate and "
+                              "its interval would say nothing. No estimates are reported")
+
+
+def _check_determined(free, values, ci):
+    """Refuse an interval that reaches beyond the free parameter's range: the record leaves
+    the parameter undetermined (a flat direction of the fit, an output that does not
+    move with it), however finite the numbers look."""
+    for f, value, (low, high) in zip(free, values, ci, strict=True):
+        if low < f.low or high > f.high or not (math.isfinite(low) and math.isfinite(high)):
+            unit = f" {f.unit}" if f.unit else ""
+            raise ResultError(
+                f"the record does not determine {f.name}: its 95 % interval [{low:.3g}, "
+                f"{high:.3g}]{unit} around {value:.6g} reaches beyond the range the model "
+                f"allows it, [{f.low:.3g}, {f.high:.3g}] (the outputs hardly move with it). "
+                "Record an output that does, or fix it. No estimates are reported")
 
 
 def _fit(problem, record, base, free, u0, bounds, max_nfev):
