@@ -97,7 +97,8 @@ def test_check_fields_raises_the_owner_s_error_for_the_first_bad_field():
     (lambda: NOMINAL.replace(KC=0.5), "KC", "must be > 1 and <= 1e+09 lbf/rad"),
     (lambda: RigInterface(shftp=18), "shftp", "must be from 0 to 17 (SHFTP, right shift of "
                                               "COMPOS)"),
-    (lambda: RigInterface(update_hz=0.0), "update_hz", "must be > 0 Hz"),
+    (lambda: RigInterface(update_hz=0.0), "update_hz", "must be > 0 and <= 100000 Hz"),
+    (lambda: RigInterface(update_hz=1e9), "update_hz", "must be > 0 and <= 100000 Hz"),
     (lambda: RigInterface(adc_bits=14), "adc_bits", "must be from 2 to 12"),
     (lambda: SuccessorInterface(guard_bits=5), "guard_bits", "must be from 0 to 4 (filter "
                                                              "guard bits)"),

@@ -66,6 +66,7 @@ def _scenario_arrays(record: Record, model):
     for name, u in record.inputs.items():
         changes = np.flatnonzero(np.diff(u) != 0.0) + 1
         schedule += [(float(record.t[k]), name, float(u[k])) for k in changes]
+    schedule.sort(key=lambda e: e[0])  # the inputs' events in time order (a stable sort)
     return z0, schedule
 
 

@@ -13,7 +13,14 @@ from dataclasses import dataclass, field
 from ..errors import InterfaceError
 from ..validated_fields import check_fields, field_spec, range_text
 
-__all__ = ["DEFAULT_INTERFACE", "INTERFACE_KEYS", "RigInterface"]
+__all__ = ["DEFAULT_INTERFACE", "INTERFACE_KEYS", "MAX_UPDATE_HZ", "RigInterface"]
+
+#: The fastest program update the model represents, Hz: a 10 us cycle, ten of the PDP-9's
+#: 1 us memory cycles (FEEL's own takes about 460 us). The engine steps once an update and
+#: the continuous analysis puts a lag pole at ``update_lag_factor * update_hz`` (up to
+#: 1e8 rad/s here); faster, the step no longer resolves the plant beside it (at 1e9 a
+#: collision missed its contact, at 1e20 the exact sub-steps never ended).
+MAX_UPDATE_HZ = 1e5
 
 
 def _f(unit: str, doc: str, low: float | None = None, high: float | None = None,
@@ -62,7 +69,7 @@ class RigInterface:
     """
 
     update_hz: float = field(default=2000.0, metadata=_f(
-        "Hz", "computer program update rate", low=0.0, low_open=True))
+        "Hz", "computer program update rate", low=0.0, high=MAX_UPDATE_HZ, low_open=True))
     adc_bits: int = field(default=12, metadata=_f("", "A/D resolution, bits", 2, 18, "int"))
     lb_per_count: float = field(default=0.0703125, metadata=_f(
         "lbf", "force per A/D count", low=1e-6, high=1e3))

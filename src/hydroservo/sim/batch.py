@@ -30,6 +30,7 @@ from .servo import servo_violation
 from .simulate import (
     Scenario,
     Simulation,
+    check_engine_work,
     check_physical,
     controller_arrays,
     controller_kind,
@@ -488,6 +489,10 @@ def simulate_batch(model: HybridModel | Sequence[HybridModel | ParameterSet | Sc
                 if metric is not None:
                     metric_parts.append((np.array(members), {}))
                 continue
+            for i in members:  # the nonlinear plant's work depends on where a case starts
+                check_engine_work(m, plant, n_steps, dt, z0s[i], method == "rk4")
+                if m.physics is None:
+                    break
             rows = signal_rows(m, names)
             # the signals' terms, once per model, mode by mode (the loop reads a mode's in turn)
             terms = row_terms(np.ascontiguousarray(rows.transpose(1, 0, 2)))

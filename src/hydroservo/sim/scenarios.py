@@ -12,6 +12,7 @@ import numpy as np
 
 from ..computer.interface import FeelController, RigInterface
 from ..computer.scaling import feel_memory, shift_for_fg
+from ..errors import SettingError
 from ..model.control_laws import ForceLaw
 from ..model.plant import NO_BARRIER_RAD
 from ..params import ParameterSet
@@ -140,6 +141,10 @@ def approach(p: ParameterSet, rate: float, barrier_rad: float | None, t_end: flo
     schedule = []
     if load_lb:
         schedule.append((load_on_s, "F_load", load_lb))
+        if load_off_s is not None and load_off_s < load_on_s:
+            raise SettingError(f"load_off_s = {load_off_s:g} s comes before load_on_s = "
+                               f"{load_on_s:g} s: the load is removed after it is applied "
+                               "(the other way round, the load stayed on to the end)")
         if load_off_s is not None:
             schedule.append((load_off_s, "F_load", 0.0))
     return Scenario(model, t_end, dt, z0, schedule)

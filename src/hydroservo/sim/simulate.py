@@ -10,7 +10,7 @@ import numpy as np
 
 from ..computer import feel
 from ..computer.interface import FeelController
-from ..errors import LimitError, PhysicalRangeError, SimulationDivergedError
+from ..errors import LimitError, PhysicalRangeError, SettingError, SimulationDivergedError
 from .faults import Feel2Controller
 from .hybrid import CONTACT, FREE, HybridModel, Mode
 from .kernel import (
@@ -22,9 +22,10 @@ from .kernel import (
     plant_tables,
     run_steps,
 )
-from .servo import RK4_RATE_STEP, describe_violation, servo_violation
+from .servo import RK4_RATE_STEP, describe_violation, servo_rate, servo_violation
 
-__all__ = ["Scenario", "Simulation", "simulate"]
+__all__ = ["MAX_NONLINEAR_SUBSTEPS", "MAX_RUN_SUBSTEPS", "MAX_STEP_SUBSTEPS", "Scenario",
+           "Simulation", "check_engine_work", "check_schedule", "simulate"]
 
 
 @dataclass
@@ -146,6 +147,96 @@ def check_trace_memory(n_records: int, n_columns: int, extra_values: int = 0) ->
             f"{most:,} steps: give a larger dt_s or a shorter duration_s")
 
 
+#: The most sub-steps one step of the engine may take: the exact transitions' sub-steps (a
+#: guard's crossing is located on them) or RK4's. A step needs ``h |lambda| / c`` of them
+#: for its fastest rate ``lambda``. Measured on a collision: with 2**15 sub-steps a step
+#: (a lag pole at 1e8 rad/s, dt 1e-4 s) the contact is found as at any slower rate; with
+#: 2**18 (a pole at 1e9 rad/s: update_hz = 1e9, or an oil column of 7e8 rad/s) the run
+#: missed its contact, after 40 s. Beyond 2**16 the step is taken not to resolve the plant.
+MAX_STEP_SUBSTEPS = 2**16
+#: The most RK4 sub-steps one integrated run of the linear plant may take in all (steps x
+#: sub-steps): about 12 s of the engine (1.2 us a sub-step, measured). The gross step at its
+#: finest ``rk4_step_s`` (1e-7 s) over its 0.5 s takes 5,000,000.
+MAX_RUN_SUBSTEPS = 10_000_000
+#: The same for the nonlinear plant, whose sub-step costs about 2.9 us: about 12 s too.
+MAX_NONLINEAR_SUBSTEPS = 4_000_000
+
+
+def check_engine_work(model: HybridModel, plant: tuple, n_steps: int, dt: float,
+                      z0: np.ndarray, rk4: bool) -> None:
+    """Refuse a run whose step does not resolve the plant, or whose integration would take
+    more than :data:`MAX_RUN_SUBSTEPS`, before it starts.
+
+    The one place a run's work is bounded (beside :func:`check_trace_memory`, its memory):
+    the exact transitions' sub-steps per step (``n_sub``) within
+    :data:`MAX_STEP_SUBSTEPS`; where the run is integrated (RK4: ``method="rk4"``, a
+    non-linear force law, the nonlinear plant), the sub-steps of a step within it too and
+    their total within :data:`MAX_RUN_SUBSTEPS` (:data:`MAX_NONLINEAR_SUBSTEPS` on the
+    nonlinear plant, whose sub-step costs more). On the nonlinear plant the sub-steps are
+    counted at the run's start (:func:`~hydroservo.sim.servo.servo_rate`): its stick band
+    ``Ts / (w_stick I)`` does not change with the state, so a friction torque beyond what
+    the step resolves (``Ts = 1e6`` lbf in: 35,000 sub-steps a step) is refused here.
+
+    Parameters
+    ----------
+    model : HybridModel
+    plant : tuple
+        The plant group of :func:`kernel_arguments` (its ``n_sub`` and ``n_rk``).
+    n_steps : int
+    dt : float
+        The step, s.
+    z0 : np.ndarray
+        The initial state.
+    rk4 : bool
+        ``method == "rk4"``.
+
+    Raises
+    ------
+    LimitError
+        With the sub-steps asked for, the fastest rate and what sets it, and the limit.
+    """
+    n_sub, n_rk, law, phys_idx, phys_par = plant[2], plant[3], plant[15], plant[16], plant[17]
+    physics = phys_par.shape[0] > 0
+    integrated = rk4 or physics or law[4] != 0.0
+    where = "the exact transitions"
+    per_step = n_sub
+    if integrated:
+        where = "RK4"
+        per_step = n_rk
+        if physics:
+            per_step = max(n_rk, int(math.ceil(dt * servo_rate(z0, phys_idx, phys_par)
+                                               / RK4_RATE_STEP)))
+    rate = model.norm  # the balanced matrix's norm: its fastest rate, 1/s
+    cause = ""
+    if physics:
+        rate = per_step / dt * RK4_RATE_STEP
+        p = model.physics.params
+        stick = p.Ts / (p.w_stick * p.I) if p.Ts > 0 else 0.0
+        if stick >= 0.5 * rate:
+            cause = (f" (the seal's stick band Ts / (w_stick I) = {stick:.3g} 1/s: Ts = "
+                     f"{p.Ts:g} lbf in, w_stick = {p.w_stick:g} rad/s)")
+    fix = "a smaller step (dt_s), or parameters with slower dynamics"
+    if per_step > MAX_STEP_SUBSTEPS:
+        raise LimitError(
+            f"the step of {dt:g} s does not resolve the plant: {where} would need "
+            f"{per_step:,} sub-steps a step for its fastest rate, about {rate:.3g} 1/s"
+            f"{cause}; the engine takes at "
+            f"most {MAX_STEP_SUBSTEPS:,} (2**16): {fix}")
+    total = n_steps * per_step
+    limit = MAX_NONLINEAR_SUBSTEPS if physics else MAX_RUN_SUBSTEPS
+    if integrated and total > limit:
+        hint = ""
+        if cause:
+            p = model.physics.params
+            most = p.Ts * limit / total
+            hint = f"; with these steps Ts up to about {most:.3g} lbf in fits"
+        raise LimitError(
+            f"the run would take {total:,} RK4 sub-steps ({n_steps:,} steps of {dt:g} s, "
+            f"{per_step:,} each for the plant's fastest rate, about {rate:.3g} 1/s{cause}); "
+            f"a run takes at most "
+            f"{limit:,}: a shorter duration_s, a coarser RK4 step or slower dynamics{hint}")
+
+
 def simulate(model: HybridModel | Scenario, t_end: float | None = None,
              dt: float | None = None, z0: np.ndarray | None = None,
              mode: Mode | None = None, schedule: Sequence[tuple[float, str, float]] | None = None,
@@ -224,6 +315,7 @@ def simulate(model: HybridModel | Scenario, t_end: float | None = None,
     if rk4_step_s is not None and not 0 < rk4_step_s <= dt:
         raise ValueError(f"rk4_step_s = {rk4_step_s}: must lie in (0, dt = {dt}]")
     plant, sched, F_row = kernel_arguments(model, dt, schedule, rk4_step_s)
+    check_engine_work(model, plant, n_steps, dt, z, method == "rk4")
     rec_every = max(record_every, 0)
     n_rec = n_steps // rec_every + 1 if rec_every else 1
     check_trace_memory(n_rec, model.nz + 1, n_steps + 1 if controller else 0)
@@ -308,6 +400,7 @@ def kernel_arguments(model: HybridModel, dt: float, schedule=None,
         The force output row of every mode (what the controller's A/D converts).
     """
     model.check_stable()
+    check_schedule(schedule, model)
     # Built once per model and step (a run's set-up was a tenth of a 0.5 s run's time); the
     # kernel only reads these arrays.
     plant, F_row = model.cached(("kernel arguments", round(dt, 15), rk4_step_s),
@@ -319,6 +412,48 @@ def kernel_arguments(model: HybridModel, dt: float, schedule=None,
              np.array([model.index(name) for _, name, _ in events], dtype=np.int64),
              np.array([v for _, _, v in events], dtype=float))
     return plant, sched, F_row
+
+
+def check_schedule(schedule, model: HybridModel) -> None:
+    """Refuse a schedule the engine would misread, naming the event.
+
+    The engine applies the events in order as its step count reaches each one's step: an
+    event at a negative time was never reached, and with it every event after it (the
+    loop waits for it), silently. So a schedule lists ``(time_s, name, value)`` events in
+    time order (equal times keep their order), each time finite and at least 0 (an event
+    after the run's end is allowed and never applied), each name a state or input of the
+    model, each value finite.
+
+    Parameters
+    ----------
+    schedule : sequence of (float, str, float) or None
+    model : HybridModel
+
+    Raises
+    ------
+    SettingError
+        Naming the event (counted from 1) and the rule it breaks.
+    """
+    names = model.states + model.inputs
+    previous = 0.0
+    for k, event in enumerate(schedule or (), start=1):
+        if not isinstance(event, tuple | list) or len(event) != 3:
+            raise SettingError(f"schedule event {k} = {event!r}: must be (time_s, name, value)")
+        t, name, value = event
+        what = f"schedule event {k} ({name!r} = {value!r} at t = {t!r} s)"
+        if name not in names:
+            raise SettingError(f"{what}: {name!r} is neither a state nor an input of the model "
+                               f"({', '.join(names)})")
+        for label, x in (("time", t), ("value", value)):
+            if isinstance(x, bool) or not isinstance(x, int | float | np.integer | np.floating) \
+                    or not math.isfinite(x):
+                raise SettingError(f"{what}: its {label} must be a finite number")
+        if t < 0:
+            raise SettingError(f"{what}: an event must come at t >= 0 (the run starts at 0)")
+        if t < previous:
+            raise SettingError(f"{what}: comes before the event listed ahead of it (at t = "
+                               f"{previous:g} s): list the events in time order")
+        previous = t
 
 
 #: The schedule of a run without one (``sched_step, sched_index, sched_value``).
