@@ -15,7 +15,13 @@ import numpy as np
 
 from ..computer.interface import INTERFACE_KEYS
 from ..computer.scaling import CALIBRATION_RUNS
-from ..errors import HydroservoError, ParameterError, SettingError, VacuousResultError
+from ..errors import (
+    HydroservoError,
+    LimitError,
+    ParameterError,
+    SettingError,
+    VacuousResultError,
+)
 from ..files import check_unique_columns
 from ..params import DERIVED, ParameterSet, parameter_fields, parameter_keys
 from ..progress import track
@@ -23,9 +29,9 @@ from ..units import parse_value
 from .collisions import CollisionCase, placed_collisions
 from .limitcycle import COLLISION_PLACEMENTS, PLACEMENT_START_RAD
 
-__all__ = ["Calibration", "Observation", "calibrate", "calibration_summary",
-           "calibration_table", "hunting_shares", "likelihood_interval", "log_likelihood",
-           "read_observations", "scan_values"]
+__all__ = ["MAX_CALIBRATION_RUNS", "MAX_SCAN_POINTS", "Calibration", "Observation", "calibrate",
+           "calibration_summary", "calibration_table", "hunting_shares", "likelihood_interval",
+           "log_likelihood", "read_observations", "scan_values"]
 
 #: How often each run of the calibration table was seen (spec/experiments.md: run E
 #: "limit cycle (two runs)"; every other row once).
@@ -43,6 +49,11 @@ LR_THRESHOLD = 3.841458820694124
 #: side of the set's value, log-spaced).
 DEFAULT_RANGES = {"zH": (1.0, 2.5)}
 DEFAULT_POINTS = 31
+#: The longest scan ``calibrate --points`` takes, and the most simulated collisions a
+#: calibration may run (observed runs x scan points x placements; the default table's
+#: 5 x 31 x 16 is 2,480, a 3 s collision each): both refused before anything runs.
+MAX_SCAN_POINTS = 1000
+MAX_CALIBRATION_RUNS = 100_000
 
 #: Columns of an observation table (CSV header, keys of a TOML ``[[run]]``); any other
 #: column is a parameter set for that run.
@@ -315,6 +326,7 @@ def scan_values(p: ParameterSet, name: str, low: float | None = None,
     value = _free_value_checked(p, name)
     if points < 2:
         raise SettingError(f"points = {points}: a scan needs at least 2")
+    _check_scan_points(points)
     lo, hi = DEFAULT_RANGES.get(name, (value / 2, value * 2))
     lo = lo if low is None else low
     hi = hi if high is None else high
@@ -323,6 +335,12 @@ def scan_values(p: ParameterSet, name: str, low: float | None = None,
     if name in DEFAULT_RANGES:
         return np.round(np.linspace(lo, hi, points), 12)  # 1.7, not 1.7000000000000002
     return np.geomspace(lo, hi, points)
+
+
+def _check_scan_points(points: int) -> None:
+    if points > MAX_SCAN_POINTS:
+        raise LimitError(f"points = {points:,}: a scan takes at most {MAX_SCAN_POINTS:,} "
+                         "values (each is a simulation of every observed run)")
 
 
 def likelihood_interval(log_likelihood) -> tuple[int, int, int]:
@@ -385,6 +403,13 @@ def calibrate(p: ParameterSet, observations: Sequence[Observation] | None = None
         raise SettingError(f"scan of {name}: need at least 2 increasing values")
     if not 1 <= int(n_placements) <= 256:
         raise SettingError(f"n_placements = {n_placements}: must lie in 1 .. 256")
+    _check_scan_points(vals.size)
+    runs = len(obs) * vals.size * int(n_placements)
+    if runs > MAX_CALIBRATION_RUNS:
+        raise LimitError(f"calibrate would simulate {runs:,} collisions ({len(obs)} observed "
+                         f"runs x {vals.size} scan points x {int(n_placements)} placements); "
+                         f"a calibration runs at most {MAX_CALIBRATION_RUNS:,}: fewer points "
+                         "(--points), placements (--placements) or runs")
     shares, reasons = hunting_shares(p, obs, name, vals, int(n_placements), duration_s,
                                      progress=progress)
     ll = log_likelihood(shares, obs)

@@ -12,18 +12,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ParameterError, did_you_mean
+from ..errors import LimitError, ParameterError, did_you_mean
 from ..files import read_trace
 from ..units import parse_quantity
 
-__all__ = ["INPUT_SIGNALS", "Record", "SIGNAL_ALIASES", "SIGNAL_UNITS", "column_error",
-           "column_signal", "read_record", "record_from_columns", "unit_factor"]
+__all__ = ["INPUT_SIGNALS", "MAX_RECORD_SAMPLES", "Record", "SIGNAL_ALIASES", "SIGNAL_UNITS",
+           "column_error", "column_signal", "read_record", "record_from_columns", "unit_factor"]
 
 #: The internal unit of every signal a record column may hold.
 SIGNAL_UNITS = {
     "th": "rad", "th_dot": "rad/s", "dP": "psi", "F": "lbf", "i": "mA", "xs": "mA",
     "xs_dot": "mA/s", "iv": "mA", "iL": "rad/s", "thc": "rad", "F_load": "lbf",
 }
+#: The longest record a fit reads, samples: every trial point of the fit simulates all of
+#: it (a million samples of three outputs is 24 MB a case, and a fit runs hundreds).
+MAX_RECORD_SAMPLES = 1_000_000
 #: Other names a column may use for a signal (the project's own trace columns).
 SIGNAL_ALIASES = {"force": "F", "thdot": "th_dot", "tach": "iL", "pressure": "dP"}
 #: Where an input enters, by the signal its column names: (loop, model input).
@@ -148,6 +151,8 @@ def record_from_columns(columns: Mapping[str, Sequence[float]], inputs: Sequence
 
     Raises
     ------
+    LimitError
+        A record longer than :data:`MAX_RECORD_SAMPLES`.
     ParameterError
         Naming the column (and the row): no ``t_s`` first, missing, non-finite, unsorted
         or unevenly spaced times, a column not in the record, a unit that does not
@@ -157,6 +162,10 @@ def record_from_columns(columns: Mapping[str, Sequence[float]], inputs: Sequence
     if not names or names[0] != "t_s":
         raise column_error("t_s", names[0] if names else None,
                              "the record's first column must be the time t_s", source)
+    if len(columns["t_s"]) > MAX_RECORD_SAMPLES:
+        raise LimitError(f"{source}: {len(columns['t_s']):,} samples; a record holds at most "
+                         f"{MAX_RECORD_SAMPLES:,} (every trial of the fit simulates all of "
+                         "it): resample it, or cut it to the part that moves")
     t = np.asarray(columns["t_s"], dtype=float)
     if t.size < 2:
         raise column_error("t_s", t.size, "a record needs at least two samples", source)

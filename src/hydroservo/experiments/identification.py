@@ -14,6 +14,7 @@ from ..params import ParameterSet
 from ..plots import identify as identify_plots
 from ..thesis import RIG_BANDWIDTH_HZ, RIG_PHASE90_HZ
 from .registry import Experiment, ExperimentResult, Setting
+from .settings import name_list
 
 __all__ = ["GROUP", "HYDRAULIC", "REPRODUCES_REL", "run_hydraulic_impulse",
            "run_rig_frequency_fit", "HYDRAULIC_IMPULSE", "RIG_FREQUENCY_FIT", "EXPERIMENTS"]
@@ -103,7 +104,7 @@ def run_hydraulic_impulse(p: ParameterSet, settings: dict) -> ExperimentResult:
 
 def run_rig_frequency_fit(p: ParameterSet, settings: dict) -> ExperimentResult:
     """Each candidate parameter fitted alone to the rig's bandwidth and -90 deg frequency."""
-    names = [n.strip() for n in settings["candidates"].split(",") if n.strip()]
+    names = name_list(settings["candidates"], "candidates")
     if not names:
         raise SettingError("candidates = '': name at least one parameter (wV,zV,wH,zH,KS)")
     for n in names:
@@ -124,7 +125,7 @@ def run_rig_frequency_fit(p: ParameterSet, settings: dict) -> ExperimentResult:
             metrics[f"{n}_{key}"] = r[key]
         s = hid.scan_parameter(p, n, ratios)
         scan[f"{n}_bandwidth_hz"], scan[f"{n}_phase90_hz"] = s["bandwidth_hz"], s["phase90_hz"]
-    nl_names = [n.strip() for n in settings["nonlinear_candidates"].split(",") if n.strip()]
+    nl_names = name_list(settings["nonlinear_candidates"], "nonlinear_candidates")
     for n in nl_names:
         if n not in hid.NONLINEAR_FIT_PARAMETERS:
             raise SettingError(f"nonlinear_candidates: {n!r} is not a nonlinear effect the "

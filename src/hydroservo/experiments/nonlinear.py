@@ -23,7 +23,7 @@ from .registry import (
     Setting,
     resolve_cases,
 )
-from .settings import ZETA, designed, number_list
+from .settings import ZETA, designed, name_list, number_list
 
 __all__ = ["GROUP", "AMPLITUDE_METRICS", "SATURATION_DROP", "frequency_settings",
            "run_amplitude_response", "AMPLITUDE_RESPONSE", "RUNS", "RUN_SETS",
@@ -60,8 +60,7 @@ def _amplitudes(settings: dict) -> np.ndarray:
 
 
 def _runs(settings: dict) -> tuple[str, ...]:
-    runs = RUNS if settings["runs"] == "all" else tuple(
-        r.strip() for r in settings["runs"].split(",") if r.strip())
+    runs = RUNS if settings["runs"] == "all" else name_list(settings["runs"], "runs")
     bad = [r for r in runs if r not in RUNS]
     if bad or not runs:
         raise SettingError(f"setting 'runs' = {settings['runs']!r}: unknown run(s) "

@@ -14,11 +14,17 @@ from ..model.control_laws import FORCE_LAWS, ForceLaw
 from ..params import ParameterSet
 from ..sim import scenarios
 from ..sim.simulate import Scenario, Simulation
+from ..units import parse_number
 from .registry import OVERRIDDEN_PARAMETERS, Setting
 
-__all__ = ["FINE_TRACE", "UPDATE_RATES", "ZETA", "fine_trace", "approach_scenario",
-           "check_barrier", "collision_barrier", "designed", "fine_settings", "force_law_from",
-           "number_list", "pairs"]
+__all__ = ["FINE_TRACE", "MAX_LIST_VALUES", "UPDATE_RATES", "ZETA", "fine_trace",
+           "approach_scenario", "check_barrier", "check_list", "collision_barrier", "designed",
+           "fine_settings", "force_law_from", "name_list", "number_list", "pairs"]
+
+#: The most values a list setting takes (``update_rates``, ``wF_values_rad_s``, ``runs``):
+#: each value is a run, a design or a scan of its own, so the list is the work. Counted
+#: before any value is read; a range (``low..high``) has its own count setting.
+MAX_LIST_VALUES = 64
 
 #: The PG rule's target damping, a setting of every gross-motion experiment.
 ZETA = Setting("zeta", rules.PG_TARGET_ZETA, "", "target dominant damping ratio of the PG "
@@ -122,9 +128,69 @@ def approach_scenario(p: ParameterSet, settings: dict, law: ForceLaw | None = No
         force_law=law or force_law_from(settings))
 
 
+def check_list(setting: str, text: str, items, most: int = MAX_LIST_VALUES) -> None:
+    """The one rule of a list setting: at most ``most`` values, each given once.
+
+    Parameters
+    ----------
+    setting : str
+        The setting's name, for the message.
+    text : str
+        The list as given.
+    items : sequence
+        Its values as read (numbers compared as numbers: ``1000`` and ``1e3`` are one).
+    most : int
+        The longest list taken (:data:`MAX_LIST_VALUES`).
+
+    Raises
+    ------
+    SettingError
+        Naming the setting: the count and the limit, or the value given twice.
+    """
+    if len(items) > most:
+        raise SettingError(f"setting {setting!r}: {len(items):,} values; a list takes at most "
+                           f"{most} (each value is a run of its own)")
+    seen: dict = {}
+    for k, value in enumerate(items, start=1):
+        if value in seen:
+            raise SettingError(f"setting {setting!r} = {text!r}: value {k} ({value!r}) repeats "
+                               f"value {seen[value]}: give each value once")
+        seen[value] = k
+
+
+def _list_items(text: str, setting: str, most: int) -> list[str]:
+    """The comma (or semicolon) separated items of a list setting, counted before they are
+    split (a text of a million commas is refused at once)."""
+    if not isinstance(text, str):
+        raise SettingError(f"setting {setting!r} = {text!r}: must be a comma-separated list")
+    count = text.count(",") + text.count(";") + 1
+    if count > most:
+        raise SettingError(f"setting {setting!r}: {count:,} values; a list takes at most "
+                           f"{most} (each value is a run of its own)")
+    return [v.strip() for v in text.replace(";", ",").split(",") if v.strip()]
+
+
+def name_list(text: str, setting: str, most: int = MAX_LIST_VALUES) -> tuple[str, ...]:
+    """The names a list setting gives (``"wV,zH"``), by :func:`check_list`'s rule.
+
+    Returns
+    -------
+    tuple of str
+        The names, stripped, in order (empty items dropped).
+
+    Raises
+    ------
+    SettingError
+        More than ``most`` names, or a name given twice.
+    """
+    names = _list_items(text, setting, most)
+    check_list(setting, text, names, most)
+    return tuple(names)
+
+
 def number_list(text: str, setting: str, what: str, unique: bool = False,
-                sort: bool = False, n_range: int | None = None, count_setting: str = "n"
-                ) -> np.ndarray:
+                sort: bool = False, n_range: int | None = None, count_setting: str = "n",
+                most: int = MAX_LIST_VALUES) -> np.ndarray:
     """The positive numbers a list setting gives: ``"a,b,c"`` or, with ``n_range``, ``"a..b"``.
 
     Parameters
@@ -137,11 +203,14 @@ def number_list(text: str, setting: str, what: str, unique: bool = False,
     what : str
         What the numbers are, with their unit ("update rates in Hz").
     unique, sort : bool
-        Sort and drop repeats; sort only.
+        Sort (a value given twice is refused, :func:`check_list`); sort only.
     n_range : int, optional
         The number of values of a range.
     count_setting : str
         The setting ``n_range`` comes from, for the message.
+    most : int
+        The longest list taken (:data:`MAX_LIST_VALUES`); a range's count is its own
+        setting's.
 
     Returns
     -------
@@ -150,20 +219,26 @@ def number_list(text: str, setting: str, what: str, unique: bool = False,
     Raises
     ------
     SettingError
-        Naming the setting, the text and what it must be.
+        Naming the setting, the text and what it must be: a value that is not a positive
+        number (read by :func:`hydroservo.units.parse_number`), more than ``most`` values,
+        or a value given twice.
     """
     rule = f"a comma-separated list of positive {what}" + (
         ", or 'low..high' (log spaced)" if n_range is not None else "")
-    is_range = n_range is not None and ".." in text
-    try:
-        if is_range:
-            lo, hi = (float(v) for v in text.split(".."))
-            values = np.array([min(lo, hi), max(lo, hi)])
-        else:
-            values = np.array([float(v) for v in text.replace(";", ",").split(",")
-                               if v.strip()])
-    except ValueError:
-        raise SettingError(f"setting {setting!r} = {text!r}: must be {rule}") from None
+    is_range = n_range is not None and isinstance(text, str) and ".." in text
+    if is_range:
+        parts = text.split("..")
+        numbers = [parse_number(v) for v in parts] if len(parts) == 2 else [None]
+        if any(v is None for v in numbers):
+            raise SettingError(f"setting {setting!r} = {text!r}: must be {rule}")
+        lo, hi = numbers
+        values = np.array([min(lo, hi), max(lo, hi)])
+    else:
+        items = _list_items(text, setting, most)
+        numbers = [parse_number(v) for v in items]
+        if any(v is None for v in numbers):
+            raise SettingError(f"setting {setting!r} = {text!r}: must be {rule}")
+        values = np.array(numbers, dtype=float)
     if values.size == 0 or not np.all(np.isfinite(values)) or np.any(values <= 0):
         raise SettingError(f"setting {setting!r} = {text!r}: must be {rule}")
     if is_range:
@@ -171,6 +246,8 @@ def number_list(text: str, setting: str, what: str, unique: bool = False,
             raise SettingError(f"{count_setting} = {n_range}: a range of {setting!r} "
                                f"({text!r}) needs at least 2 values")
         values = np.geomspace(values[0], values[1], n_range)
+    else:
+        check_list(setting, text, [float(v) for v in values], most)
     if unique:
         return np.unique(values)
     return np.sort(values) if sort else values
