@@ -10,6 +10,7 @@ from hydroservo.computer.interface import (
     DEFAULT_INTERFACE,
     FeelController,
     adc_count,
+    adc_reading,
     adrb_word,
     feel_update,
 )
@@ -24,6 +25,37 @@ def test_the_ad_rounds_to_the_nearest_count_and_clips_to_its_bits():
         assert adc_count((k - 0.4) * lb, lb, 0.0, 4) == k
     assert adc_count(1e6, lb, 0.0, 4) == 7 and adc_count(-1e6, lb, 0.0, 4) == -8
     assert adc_count(0.0, lb, 3.0, 12) == 3                     # the offset adds counts
+
+
+@pytest.mark.parametrize("force, count", [
+    (math.inf, 2047), (-math.inf, -2048), (1e300, 2047), (-1e300, -2048),
+    (1e19, 2047), (-1e19, -2048),  # beyond int64: the conversion once wrapped to -2048
+    (143.9, 2047), (-144.0, -2048), (-144.1, -2048),
+])
+def test_the_ad_saturates_at_full_scale_like_the_hardware(force, count):
+    """+inf, +1e300 and a NaN all read -2048, a valid-looking word; the hardware reads an
+    overload as its full scale of that sign."""
+    lb = 0.0703125
+    assert adc_count(force, lb, 0.0, 12) == count
+    assert adc_reading(force, lb, 0.0, 12) == (count, True)
+
+
+def test_a_nan_force_is_no_reading_a_clear_fault():
+    assert adc_reading(math.nan, 0.0703125, 0.0, 12) == (0, False)
+    with pytest.raises(ValueError, match="NaN"):
+        adc_count(math.nan, 0.0703125, 0.0, 12)
+
+
+def test_the_safety_layer_reads_a_nan_force_as_not_finite():
+    """FEEL2's update reads the force through adc_reading: its flag is what the safety
+    layer's plausibility checks act on (a NaN once passed as the count -2048, 'saturated')."""
+    from hydroservo.computer import safety
+
+    cfg = safety.SafetyConfig().cfg()
+    state = safety.initial_safety_state()
+    count, valid = adc_reading(math.nan, 0.0703125, 0.0, 12)
+    safety.safety_update(state, cfg, True, adrb_word(count, 6), valid, 0)
+    assert state[safety.S_FAULT] == safety.FAULT_NAMES.index("not finite")
 
 
 def test_read_undoes_the_ad_buffer_word_for_every_count():

@@ -15,7 +15,7 @@ from . import feel
 from .rig_interface import DEFAULT_INTERFACE, INTERFACE_KEYS, RigInterface
 
 __all__ = ["DEFAULT_INTERFACE", "INTERFACE_KEYS", "FeelController", "RigInterface",
-           "adc_count", "adrb_word", "feel_update"]
+           "adc_count", "adc_reading", "adrb_word", "feel_update"]
 
 
 @dataclass
@@ -86,15 +86,53 @@ class FeelController:
 
 
 @numba.njit(cache=True)
+def adc_reading(force_lb, lb_per_count, offset_counts, bits):
+    """The A/D converter as the hardware behaves: ``(count, valid)``.
+
+    The force (lbf) becomes a two's complement count, rounded, and saturates at the
+    converter's full scale: any force beyond it, up to an infinite one, reads as the
+    extreme count of its sign (the comparison is made on the real value, before any
+    conversion to an integer, which for a huge or infinite value wrapped to -2048). A NaN
+    is no voltage the converter can see: ``(0, False)``, the input's "not a reading" that
+    the safety layer's plausibility checks act on (as for a broken wire).
+
+    Returns
+    -------
+    count : int
+        In ``-2**(bits-1) .. 2**(bits-1) - 1``.
+    valid : bool
+        False for a NaN input.
+    """
+    x = force_lb / lb_per_count + offset_counts + 0.5
+    top = 1 << (bits - 1)  # 2 ** (bits - 1); numba's integer power is a loop
+    if x != x:  # NaN
+        return 0, False
+    if x >= top:
+        return top - 1, True
+    if x < -top:
+        return -top, True
+    return int(math.floor(x)), True
+
+
+@numba.njit(cache=True)
 def adc_count(force_lb, lb_per_count, offset_counts, bits):
-    """The A/D converter: force (lbf) to a two's complement count, rounded and clipped.
+    """The A/D converter: force (lbf) to a two's complement count, rounded and saturated.
 
     The one definition of the converter, used by the engine's compiled loop, the
-    reference simulation and the static analyses alike.
+    reference simulation and the static analyses alike (:func:`adc_reading`: +-inf and any
+    force beyond full scale read as the extreme count of their sign).
+
+    Raises
+    ------
+    ValueError
+        For a NaN force: not a reading, and no count would say so (the safety layer reads
+        :func:`adc_reading`'s flag instead).
     """
-    count = math.floor(force_lb / lb_per_count + offset_counts + 0.5)
-    top = 1 << (bits - 1)  # 2 ** (bits - 1); numba's integer power is a loop
-    return int(min(max(count, -top), top - 1))
+    count, valid = adc_reading(force_lb, lb_per_count, offset_counts, bits)
+    if not valid:
+        raise ValueError("adc_count: the force is NaN, which the A/D cannot read (no count "
+                         "stands for it; adc_reading flags it)")
+    return count
 
 
 @numba.njit(cache=True)

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..computer import feel, feel2, safety
 from ..computer.feel2_interface import SuccessorInterface
-from ..computer.interface import FeelController, adc_count, adrb_word
+from ..computer.interface import FeelController, adc_count, adc_reading, adrb_word
 from ..computer.pdp9 import da_field_to_count, negate, tad
 from ..errors import ParameterError
 from ..model.plant import NO_BARRIER_RAD
@@ -223,8 +223,8 @@ def feel2_engine_update(mem, io, z, mode, k, t, noise_k, F_row, ctrl_int, ctrl_r
     for c in range(z.shape[0]):
         force += F_row[mode, c] * z[c]
     force = force + (ctrl_real[2] * math.sin(2.0 * math.pi * ctrl_real[3] * t) + noise_k)
-    count = adc_count(force, ctrl_real[0], ctrl_real[4], ctrl_int[5])
-    finite = True
+    # a NaN force is no reading: the count 0 and the flag the safety layer checks
+    count, finite = adc_reading(force, ctrl_real[0], ctrl_real[4], ctrl_int[5])
     if active and code == F_AD_STUCK:
         count = scratch[X_LAST_COUNT]
     elif active and code == F_AD_ZERO:
