@@ -15,6 +15,14 @@ dimension), expressions and broken files. A case ends in one of these classes:
                read in the wrong unit, a partial output file
 ``other``      any other exit code
 
+The kinds of case (``KINDS``): ``run``, ``params`` and ``file`` (``--set`` values and
+parameter files), ``sweep`` (grids), ``output`` (paths), and, since issue 30, ``record``
+(hand-made records for ``identify``: duplicate, missing and constant columns, uneven or
+non-finite times), ``runs`` (``calibrate``'s runs tables), ``scheduler`` (``--scheduler``
+addresses: malformed, closed ports on 127.0.0.1), ``list`` (list settings: too long,
+repeated, malformed), ``retune`` (damping and margin) and ``api`` (the A/D converter and
+the engine's schedules, called directly).
+
 ``python -m tests.fuzz --examples 20000`` runs the long campaign in worker processes (each
 case under a time bound and a memory limit) and prints the count per class with one
 reproducer each; ``tests/test_fuzz.py`` runs a bounded number in the normal test run.
@@ -331,10 +339,173 @@ def output_cases(draw):
     return {"argv": argv, "files": {"FILE": b"x"}, "checks": [], "output": path}
 
 
+#: Record columns a hand-made record may hold (a signal and its unit, or not).
+RECORD_COLUMNS = ["t_s", "i_mA", "thc_rad", "F_lb", "tach_rad_s", "th_rad", "dP_psi",
+                  "th_deg", "dP_MPa", "tach_rad_per_s", "x_rad", "th", "i_mA"]
+
+
+def _csv_text(names: list[str], rows: list[list[str]]) -> bytes:
+    return ("\n".join([",".join(names)] + [",".join(r) for r in rows]) + "\n").encode()
+
+
+@st.composite
+def record_cases(draw):
+    """``hydroservo identify RECORD.csv -i ... -y ... --free ... --json``: hand-made records
+    (duplicate names, a column twice, constant or empty outputs, uneven or broken times)."""
+    n = draw(st.integers(2, 60))
+    dt = draw(st.sampled_from(["0.001", "0.002", "1e-4"]))
+    inp = draw(st.sampled_from(["i_mA", "thc_rad", "F_lb"]))
+    out = draw(st.sampled_from(["tach_rad_s", "th_rad", "dP_psi", "th_deg"]))
+    names = ["t_s", inp, out]
+    extra = draw(st.integers(0, 3))
+    if extra == 1:
+        names.append(out)  # the same output twice: must be refused, naming both
+    elif extra == 2:
+        names.append(draw(st.sampled_from(RECORD_COLUMNS)))
+    t = [f"{k * float(dt):.9g}" for k in range(n)]
+    time_kind = draw(st.integers(0, 6))
+    if time_kind == 0 and n > 2:
+        t[n // 2] = draw(st.sampled_from(["nan", "", "x", t[n // 2 - 1], "-1"]))
+    elif time_kind == 1 and n > 2:
+        t[1] = f"{1.5 * float(dt):.9g}"  # off the grid
+    pulse = draw(st.sampled_from(["pulse", "step", "zero", "nan"]))
+    shape = draw(st.sampled_from(["zero", "constant", "ramp", "noise", "huge", "nan"]))
+    rows = []
+    for k in range(n):
+        u = {"pulse": "15" if k in (1, 2) else "0", "step": "0.1" if k > 2 else "0",
+             "zero": "0", "nan": "nan" if k == 3 else "0"}[pulse]
+        y = {"zero": "0", "constant": "1.5", "ramp": f"{k * 1e-3:g}",
+             "noise": f"{((k * 7919) % 13 - 6) * 1e-3:g}", "huge": "1e300",
+             "nan": "nan" if k == 5 else "0"}[shape]
+        row = [t[k], u, y] + [y] * (len(names) - 3)
+        rows.append(row)
+    free = draw(st.sampled_from(["zH", "wH", "KH", "wH,zH", "KS", "C", "PG", "zH,zH"]))
+    argv = ["identify", "@RECORD", "-i", inp, "-y", out, "--free", free, "--json",
+            "--max-iterations", "20"]
+    duplicate = extra == 1
+    return {"argv": argv, "files": {"RECORD.csv": _csv_text(names, rows)},
+            "checks": [("record", ("refuse",))] if duplicate else [], "kind": "record"}
+
+
+@st.composite
+def runs_cases(draw):
+    """``hydroservo calibrate RUNS.csv --points 2 --placements 1 --json``: runs tables."""
+    header = ["run", "rate_rad_s", "FG", "limit_cycle"]
+    extra = draw(st.integers(0, 4))
+    if extra == 1:
+        header.append(draw(st.sampled_from(header)))  # a column twice: refused
+    elif extra == 2:
+        header.append(draw(st.sampled_from(["count", "update_hz", "zH", "KC", "nope"])))
+    rows = []
+    for k in range(draw(st.integers(0, 3))):
+        rate = draw(st.sampled_from(["0.0324", "13.5 mrad/s", "-1", "nan", "0", "1e9"]))
+        fg = draw(st.sampled_from(["0.0012", "0.0096", "0", "x"]))
+        seen = draw(st.sampled_from(["yes", "no", "maybe", ""]))
+        row = [f"R{k}", rate, fg, seen]
+        if len(header) > 4:
+            row.append(draw(st.sampled_from(["1", "2", "1000", "1.9", "", "nan"])))
+        rows.append(row)
+    argv = ["calibrate", "@RUNS", "--points", draw(st.sampled_from(["2", "3", "1",
+                                                                   "1000000"])),
+            "--placements", "1", "--low", "1.3", "--high", "1.6", "--json"]
+    return {"argv": argv, "files": {"RUNS.csv": _csv_text(header, rows)},
+            "checks": [("runs", ("refuse",))] if extra == 1 else [], "kind": "runs"}
+
+
+#: ``--scheduler`` addresses that must be refused without a traceback or a hang (``@PORT``:
+#: a port on 127.0.0.1 nothing listens on).
+SCHEDULERS = ["tcp://localhost", "localhost", "tcp://localhost:", "tcp://127.0.0.1:99999",
+              "tcp://127.0.0.1:0", "tcp://:8786", "udp://127.0.0.1:8786", "tls://h:1",
+              "tcp://127.0.0.1:87x6", "tcp://a b:1", "", " ", "tcp://[::1", "tcp://h:-1",
+              "tcp://127.0.0.1:@PORT", "127.0.0.1:@PORT", "tcp://127.0.0.1:8786/x",
+              "inproc://x", "tcp://" + "h" * 300 + ":1"]
+
+
+@st.composite
+def scheduler_cases(draw):
+    """``hydroservo sweep EXP --grid ... --scheduler ADDRESS``: never a cluster that answers."""
+    name = draw(st.sampled_from(("gross-design", "load-steady", "contact-poles")))
+    grid = {"gross-design": "zeta=0.5:0.9:2", "load-steady": "FG=0.002,0.004",
+            "contact-poles": "KC=20000,30000"}[name]
+    address = draw(st.sampled_from(SCHEDULERS))
+    return {"argv": ["sweep", name, "--grid", grid, "--scheduler", address, "--no-progress",
+                     "--json"], "checks": [("scheduler", ("refuse",))], "kind": "scheduler"}
+
+
+#: List settings by experiment, with a valid value, for :func:`list_cases`.
+LIST_SETTINGS = {"update-rate-stability": ("update_rates", "500"),
+                 "software-loop-stability": ("update_rates", "500"),
+                 "tach-quality": ("wF_values_rad_s", "1000"),
+                 "amplitude-response": ("amplitudes_rad", "0.01"),
+                 "nonlinear-effects": ("runs", "step"),
+                 "rig-frequency-fit": ("candidates", "zH"),
+                 "sensor-stiffness": ("kc_lb_rad", "30000")}
+
+
+@st.composite
+def list_cases(draw):
+    """``hydroservo run EXP --set LIST=...``: lists too long, with a value twice, broken."""
+    name = draw(st.sampled_from(sorted(LIST_SETTINGS)))
+    key, valid = LIST_SETTINGS[name]
+    kind = draw(st.integers(0, 4))
+    if kind == 0:
+        n = draw(st.sampled_from([65, 100, 10_000, 1_000_000]))
+        text, oracle = ",".join([valid] * 2 + [str(k + 2) for k in range(n - 2)]), ("refuse",)
+    elif kind == 1:
+        text, oracle = f"{valid},{valid}", ("refuse",)
+    elif kind == 2:
+        text = draw(st.sampled_from([f"{valid},", f",{valid}", f"{valid};{valid}",
+                                     f"{valid}, {valid} ", "1e3,1000", "0.01,1e-2"]))
+        oracle = ("refuse",) if text.count(valid) == 2 or text in ("1e3,1000", "0.01,1e-2") \
+            and key != "runs" and key != "candidates" else ("any",)
+    elif kind == 3:
+        text = draw(st.sampled_from(["", ",", "nan", "inf", "1_000", "-5", "0", "x,y",
+                                     "1..", "..", "1..2..3", "9" * 400]))
+        oracle = ("any",)
+    else:
+        text, oracle = draw(values("", "str"))[0], ("any",)
+    return {"argv": ["run", name, "--json", "--set", f"{key}={text}"],
+            "checks": [(key, oracle)], "experiment": name, "kind": "list"}
+
+
+@st.composite
+def retune_cases(draw):
+    """``hydroservo retune --zeta Z --margin-db M --json``: a set written only if stable."""
+    zeta = draw(st.one_of(st.sampled_from(["0", "-1", "1", "0.05", "0.99", "0.3", "0.75",
+                                           "nan", "inf", "1e300"]), numbers()))
+    margin = draw(st.sampled_from(["10", "0", "-20", "40", "nan", "1e6", "-1e6"]))
+    base = draw(st.sampled_from(["worn-calibrated", "worn-as-read", "nominal", "worn"]))
+    return {"argv": ["retune", "--params", base, "--zeta", zeta, "--margin-db", margin,
+                     "--json"], "checks": [], "kind": "retune"}
+
+
+@st.composite
+def api_cases(draw):
+    """The A/D converter and the engine's schedule, called from Python."""
+    if draw(st.booleans()):
+        force = draw(st.one_of(st.floats(allow_nan=True, allow_infinity=True),
+                               st.sampled_from([1e300, -1e300, 1e19, 143.9, 144.0])))
+        bits = draw(st.integers(2, 18))
+        return {"api": "adc_count", "force": force, "bits": bits, "argv": ["api"],
+                "kind": "api"}
+    times = draw(st.lists(st.one_of(st.floats(-1.0, 1.0), st.sampled_from(
+        [float("nan"), float("inf"), -0.0, 0.0, 0.25])), min_size=1, max_size=4))
+    return {"api": "schedule", "times": times, "argv": ["api"], "kind": "api"}
+
+
+#: The kinds of case, by name, each a strategy (a kind drawn more often appears more times).
+KINDS = {"run": run_cases, "params": params_set_cases, "file": file_cases,
+         "sweep": sweep_cases, "output": output_cases, "record": record_cases,
+         "runs": runs_cases, "scheduler": scheduler_cases, "list": list_cases,
+         "retune": retune_cases, "api": api_cases}
+
+
 def cases():
     """Every kind of fuzz case, mixed."""
     return st.one_of(run_cases(), run_cases(), run_cases(), params_set_cases(),
-                     params_set_cases(), file_cases(), sweep_cases(), output_cases())
+                     params_set_cases(), file_cases(), sweep_cases(), output_cases(),
+                     record_cases(), runs_cases(), scheduler_cases(), list_cases(),
+                     retune_cases(), api_cases())
 
 
 # --------------------------------------------------------------------------- one case
@@ -379,16 +550,71 @@ def _walk_numbers(obj):
 def _materialise(case: dict, tmp: Path) -> list[str]:
     files = {}
     for name, data in case.get("files", {}).items():
-        path = tmp / f"{name.lower()}.toml"
+        stem, dot, suffix = name.partition(".")  # "RECORD.csv"; a bare name is TOML
+        path = tmp / f"{stem.lower()}.{suffix if dot else 'toml'}"
         path.write_bytes(data)
-        files[name] = str(path)
+        files[stem] = str(path)
     argv = []
     for arg in case["argv"]:
         arg = arg.replace("@DIR", str(tmp))
+        if "@PORT" in arg:
+            arg = arg.replace("@PORT", str(_closed_port()))
         for name, path in files.items():
             arg = arg.replace(f"@{name}", path)
         argv.append(arg)
     return argv
+
+
+def _closed_port() -> int:
+    """A port on 127.0.0.1 that nothing listens on (bound and released at once)."""
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _run_api(case: dict) -> tuple[str, str]:
+    """An API case: the A/D saturates (NaN a ValueError); a schedule runs or is refused."""
+    if case["api"] == "adc_count":
+        from hydroservo.computer.interface import adc_count
+
+        force, bits = case["force"], case["bits"]
+        lb = 0.0703125
+        top = 2 ** (bits - 1)
+        try:
+            count = adc_count(force, lb, 0.0, bits)
+        except ValueError as exc:
+            return ("refusal", str(exc)[:100]) if math.isnan(force) else \
+                ("wrong", f"refused {force!r}: {exc}")
+        if math.isnan(force):
+            return "wrong", f"NaN read as the count {count}"
+        want = -top if force / lb + 0.5 < -top else top - 1 if force / lb + 0.5 >= top \
+            else math.floor(force / lb + 0.5)
+        return ("run", "ok") if count == want else ("wrong", f"{force!r} read as {count}, "
+                                                            f"not {want}")
+    from hydroservo.catalog import load_parameters
+    from hydroservo.errors import HydroservoError
+    from hydroservo.model.plant import NO_BARRIER_RAD
+    from hydroservo.sim.hybrid import build_model
+    from hydroservo.sim.simulate import simulate
+
+    model = build_model(load_parameters("nominal"), "fine")
+    z0 = model.initial_z(inputs={"thB": NO_BARRIER_RAD})
+    times = case["times"]
+    schedule = [(t, "F_load", float(k + 1)) for k, t in enumerate(times)]
+    try:
+        sim = simulate(model, 0.5, 1e-3, z0, schedule=schedule)
+    except HydroservoError as exc:
+        good = all(math.isfinite(t) and t >= 0 for t in times) and times == sorted(times)
+        return ("wrong", f"refused a good schedule: {exc}") if good else \
+            ("refusal", str(exc)[:100])
+    good = all(math.isfinite(t) and t >= 0 for t in times) and times == sorted(times)
+    if not good:
+        return "wrong", f"ran a schedule it must refuse: {times}"
+    load = sim.state("F_load")[-1]
+    want = float(len([t for t in times if round(t / 1e-3) <= 500]))
+    return ("run", "ok") if load == want else ("wrong", f"final load {load}, not {want}")
 
 
 def _close(a: float, b: float) -> bool:
@@ -404,6 +630,11 @@ def run_case(case: dict) -> tuple[str, str]:
         One of :data:`CLASSES` (never ``"hang"``: the campaign's parent decides that).
     reason : str
     """
+    if case.get("api"):
+        try:
+            return _run_api(case)
+        except Exception as exc:  # noqa: BLE001 - anything else is a traceback
+            return "traceback", f"{type(exc).__name__}: {exc}"[:300]
     from typer.testing import CliRunner
 
     from hydroservo.cli import app
@@ -461,8 +692,22 @@ def _check_document(case: dict, doc) -> tuple[str, str]:
         given = {**doc.get("parameters", {}), **doc.get("settings", {})}
     elif argv[0] == "params":
         given = doc.get("parameters", {})
+    elif argv[0] == "identify":
+        for name, row in doc.get("estimates", {}).items():
+            low, high = row["ci95"]
+            if not low < row["value"] < high:
+                return "wrong", f"{name}: the interval {row['ci95']} does not hold the " \
+                                f"estimate {row['value']} (at a bound, or zero wide)"
+        given = {}
+    elif argv[0] == "retune":
+        damping = doc.get("min_damping", {})
+        if not (damping.get("free_after", 0) > 0 and damping.get("contact_after", 0) > 0):
+            return "wrong", f"retune gave an unstable set: {damping}"
+        given = {}
+    elif argv[0] in ("sweep", "calibrate"):
+        given = {}
     else:
-        return "run", "swept"
+        return "run", "ok"
     for key, oracle in case.get("checks", []):
         if oracle[0] == "refuse":
             return "wrong", f"accepted {key} that must be refused"
@@ -470,6 +715,18 @@ def _check_document(case: dict, doc) -> tuple[str, str]:
                 and not isinstance(given.get(key), bool) and not _close(given[key], oracle[1]):
             return "wrong", f"{key} read as {given[key]!r}, given {oracle[1]!r}"
     return "run", "ok"
+
+
+def case_kind(case: dict) -> str:
+    """The kind of a case (a key of :data:`KINDS`)."""
+    if "kind" in case:
+        return case["kind"]
+    argv = case["argv"]
+    if argv[0] == "params":
+        return "file" if "@FILE" in argv else "params"
+    if argv[0] == "run":
+        return "output" if case.get("output") else "file" if "--params" in argv else "run"
+    return argv[0]
 
 
 def describe_case(case: dict) -> str:
@@ -611,10 +868,16 @@ def main(argv: list[str] | None = None) -> int:
     print(f"generated {len(cases_)} cases in {time.monotonic() - t0:.0f} s", file=sys.stderr)
     results = campaign(cases_, args.workers, args.timeout, args.memory_gib)
     counts = Counter(cls for cls, _ in results)
-    print(f"{len(results)} cases in {(time.monotonic() - t0) / 60:.1f} min")
+    print(f"{len(results)} cases (seed {args.seed}) in "
+          f"{(time.monotonic() - t0) / 60:.1f} min")
     print(f"{'class':<10} {'count':>7} {'share':>7}")
     for cls in CLASSES:
         print(f"{cls:<10} {counts.get(cls, 0):>7} {counts.get(cls, 0) / len(results):>7.1%}")
+    by_kind = Counter((case_kind(c), r[0]) for c, r in zip(cases_, results, strict=True))
+    print(f"\n{'kind':<10} " + " ".join(f"{cls:>9}" for cls in CLASSES) + f" {'all':>7}")
+    for kind in KINDS:
+        row = [by_kind.get((kind, cls), 0) for cls in CLASSES]
+        print(f"{kind:<10} " + " ".join(f"{n:>9}" for n in row) + f" {sum(row):>7}")
     for cls in ("traceback", "hang", "wrong", "other"):
         reasons = Counter(reason.split(":")[0][:60] for c, reason in results if c == cls)
         shown = [i for i, (c, _) in enumerate(results) if c == cls]

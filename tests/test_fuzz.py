@@ -137,3 +137,52 @@ def test_every_listed_non_value_is_refused_for_every_unit():
                 continue
             accepted.append((text, unit))
     assert not accepted
+
+
+# --------------------------------------------------------------------------- issue 30's kinds
+
+FEW = settings(max_examples=12, deadline=None, database=None,
+               suppress_health_check=list(HealthCheck))
+
+
+@FEW
+@given(case=fuzz.record_cases())
+def test_fuzzed_records_end_as_a_clean_run_or_refusal(case):
+    _assert_clean(case)
+
+
+@FEW
+@given(case=fuzz.runs_cases())
+def test_fuzzed_runs_tables_end_as_a_clean_run_or_refusal(case):
+    _assert_clean(case)
+
+
+@FEW
+@given(case=fuzz.scheduler_cases())
+def test_fuzzed_schedulers_are_refused_cleanly_and_at_once(case):
+    _assert_clean(case)
+
+
+@FEW
+@given(case=fuzz.list_cases())
+def test_fuzzed_list_settings_end_as_a_clean_run_or_refusal(case):
+    _assert_clean(case)
+
+
+@FEW
+@given(case=fuzz.retune_cases())
+def test_fuzzed_retunes_give_a_stable_set_or_a_refusal(case):
+    _assert_clean(case)
+
+
+@settings(max_examples=200, deadline=None, database=None,
+          suppress_health_check=list(HealthCheck))
+@given(case=fuzz.api_cases())
+def test_fuzzed_api_calls_saturate_or_refuse(case):
+    _assert_clean(case)
+
+
+def test_every_kind_of_case_is_generated():
+    """The campaign draws every kind (``python -m tests.fuzz`` reports them by kind)."""
+    kinds = {fuzz.case_kind(c) for c in fuzz.generate(400, seed=3)}
+    assert kinds == set(fuzz.KINDS), set(fuzz.KINDS) - kinds

@@ -21,11 +21,13 @@ from hydroservo.sweep import cluster
     ("tcp://h:0", "1 to 65535"), ("tcp://h:87x6", "port '87x6'"),
     ("udp://h:8786", "udp:// scheme"), ("tcp://:8786", "not a scheduler address"),
     ("tcp://a b:8786", "not a scheduler address"), ("", "not a scheduler address"),
+    ("tcp://" + "h" * 300 + ":1", "not a host name"),  # the fuzz suite: a UnicodeError
 ])
 def test_a_malformed_address_is_refused_with_the_form(text, words):
     with pytest.raises(SettingError, match="--scheduler") as err:
         cluster.scheduler_address(text)
-    assert words in str(err.value) and "tcp://HOST:PORT" in str(err.value)
+    assert words in str(err.value)
+    assert "tcp://HOST:PORT" in str(err.value) or "host name" in str(err.value)
 
 
 def test_well_formed_addresses():

@@ -21,10 +21,11 @@ from ..errors import DesignError, UnstableDesignError
 from ..model.loops import fg1_loop_open, fg_loop_open, position_loop_open, rate_loop_open
 from ..params import ParameterSet
 
-__all__ = ["FORCE_GAIN_MARGIN_DB", "FORCE_GAIN_SEARCH_RANGE", "PG_SEARCH_RANGE",
-           "PG_TARGET_ZETA", "PG_ZETA_RANGE", "PG_ZETA_WINDOW", "WORN_SEAL_MIN_DAMPING",
-           "GainChoice", "GrossDesign", "WornSeal", "computer_force_gain", "direct_force_gain",
-           "gross_design", "position_gain", "rate_gain", "worn_seal", "zh_stability_limit"]
+__all__ = ["FORCE_GAIN_MARGIN_DB", "FORCE_GAIN_MARGIN_RANGE_DB", "FORCE_GAIN_SEARCH_RANGE",
+           "PG_SEARCH_RANGE", "PG_TARGET_ZETA", "PG_ZETA_RANGE", "PG_ZETA_WINDOW",
+           "WORN_SEAL_MIN_DAMPING", "GainChoice", "GrossDesign", "WornSeal",
+           "computer_force_gain", "direct_force_gain", "gross_design", "position_gain",
+           "rate_gain", "worn_seal", "zh_stability_limit"]
 
 #: Dominant damping ratio the PG rule aims at, and the thesis's acceptable window.
 PG_TARGET_ZETA = 0.75
@@ -38,6 +39,9 @@ PG_SEARCH_RANGE = (1e-3, 1e4)
 FORCE_GAIN_SEARCH_RANGE = (1e-9, 1e4)
 #: Gain margin kept by the FG1 and FG rules, dB (a common design margin; factor 3.16).
 FORCE_GAIN_MARGIN_DB = 10.0
+#: The gain margins the force-gain rules keep, dB: at 0 the gain sits on the stability
+#: limit (below 0 beyond it); at 60 it is a thousandth of it.
+FORCE_GAIN_MARGIN_RANGE_DB = (0.0, 60.0)
 #: Smallest damping ratio in contact that the consistent worn-seal set must reach.
 WORN_SEAL_MIN_DAMPING = 0.05
 
@@ -113,6 +117,10 @@ def position_gain(p: ParameterSet, TG: float | None = None,
 
 
 def _gain_margin_rule(name: str, L, margin_db: float) -> GainChoice:
+    low, high = FORCE_GAIN_MARGIN_RANGE_DB
+    if not low <= margin_db <= high:  # NaN too
+        raise DesignError(f"{name} rule: margin_db = {margin_db!r}: the gain margin must be "
+                          f"from {low:g} to {high:g} dB")
     try:
         k_max = rl.max_stable_gain(L, gain_range=FORCE_GAIN_SEARCH_RANGE)
     except ValueError as exc:

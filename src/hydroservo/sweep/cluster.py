@@ -45,8 +45,8 @@ def scheduler_address(text: str) -> tuple[str, str, int]:
     Raises
     ------
     SettingError
-        Naming the address and what is wrong: another scheme than tcp, no host, no port,
-        or a port outside 1 .. 65535.
+        Naming the address and what is wrong: another scheme than tcp, no host, a host
+        that is no host name, no port, or a port outside 1 .. 65535.
 
     Examples
     --------
@@ -71,7 +71,11 @@ def scheduler_address(text: str) -> tuple[str, str, int]:
         raise SettingError(f"--scheduler {text!r}: port {port!r} must be a whole number from "
                            f"1 to 65535: {form}")
     host = match["host"]
-    return f"tcp://{host}:{int(port)}", host.strip("[]"), int(port)
+    name = host.strip("[]")
+    if len(name) > 253 or any(len(label) > 63 for label in name.split(".")):
+        raise SettingError(f"--scheduler {text[:80]!r}...: the host is not a host name (at "
+                           "most 253 characters, 63 between dots)")
+    return f"tcp://{host}:{int(port)}", name, int(port)
 
 
 def check_scheduler(text: str, timeout_s: float | None = None) -> str:
@@ -107,9 +111,9 @@ def check_scheduler(text: str, timeout_s: float | None = None) -> str:
     try:
         with socket.create_connection((host, port), timeout=timeout_s):
             pass
-    except socket.gaierror as exc:
-        raise SettingError(f"{where}: cannot resolve the host {host!r} ({exc.strerror})"
-                           ) from None
+    except (socket.gaierror, UnicodeError) as exc:  # UnicodeError: the IDNA codec's
+        why = getattr(exc, "strerror", None) or str(exc)
+        raise SettingError(f"{where}: cannot resolve the host {host!r} ({why})") from None
     except TimeoutError:
         raise SettingError(f"{where}: no answer from {host}:{port} within {timeout_s:g} s "
                            "(a firewall, or no such machine?)") from None
