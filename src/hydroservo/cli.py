@@ -381,11 +381,14 @@ def sweep(name: NameArgument, grid: options.GridOption, workers: options.Workers
           scheduler: options.SchedulerOption = None, out: options.SweepTableOption = None,
           chunk_size: options.ChunkSizeOption = None, params: ParamsOption = None,
           sets: SetOption = None, json_out: JsonOption = False,
-          progress: options.ProgressOption = True) -> None:
+          progress: options.ProgressOption = True, resume: options.ResumeOption = False
+          ) -> None:
     """Run an experiment over a grid of settings or parameters; a table of metrics.
 
     The results are the same whichever executor runs them (in-process, --workers, or a
     dask cluster at --scheduler). With --json the table is printed as a list of rows.
+    With --out, each chunk is saved beside the table as it finishes (OUT.parts/): an
+    interrupted sweep continues with the same command and --resume.
 
     Examples:
 
@@ -393,6 +396,8 @@ def sweep(name: NameArgument, grid: options.GridOption, workers: options.Workers
       --grid FG=0.0012,0.0024,0.0048,0.0096 --out map.parquet`
     * `hydroservo sweep collision-accommodation --grid FG=0.002:0.02:10 --workers 2 --out fg.csv`
     * `hydroservo sweep worn-collision --grid zH=1.3:2.5:13 --scheduler tcp://scheduler:8786`
+    * `hydroservo sweep rig-collision --grid rate=0.0081:0.2754:1000 --out map.parquet
+      --resume` (after an interrupted run of the same command)
     """
     with user_errors():
         with collections_off():
@@ -410,9 +415,15 @@ def sweep(name: NameArgument, grid: options.GridOption, workers: options.Workers
         if capped:
             typer.echo(f"note: {capped}", err=True)
         # the table as columns: pandas is not imported for a table of numbers (0.3 s)
-        table = sweep_command(name, grid, workers=workers, scheduler=scheduler, out=out,
-                              params=params, overrides=options.parse_sets(sets),
-                              chunk_size=chunk_size, progress=progress, as_columns=True)
+        try:
+            table = sweep_command(name, grid, workers=workers, scheduler=scheduler, out=out,
+                                  params=params, overrides=options.parse_sets(sets),
+                                  chunk_size=chunk_size, progress=progress, as_columns=True,
+                                  resume=resume,
+                                  notify=lambda m: typer.echo(f"note: {m}", err=True))
+        except KeyboardInterrupt as exc:  # the sweep says where its chunks are
+            typer.echo(f"interrupted: {exc}" if str(exc) else "interrupted", err=True)
+            raise typer.Exit(130) from None
     if out is not None:
         wrote(out)
     if json_out:

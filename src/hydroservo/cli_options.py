@@ -22,7 +22,7 @@ __all__ = ["ApiFolderOption", "BootstrapOption", "CalibratedSetOption", "Calibra
            "LikelihoodPlotOption", "ListNameArgument", "MarginOption", "MaxIterationsOption",
            "NameArgument", "OnlyOption", "OutputColumnsOption", "ParamsOption", "PlacementsOption",
            "ProgressOption", "RecordArgument", "ReportFolderOption", "RetuneSetOption",
-           "RetunedSetOption", "RunsArgument", "ScanHighOption", "ScanLowOption",
+           "ResumeOption", "RetunedSetOption", "RunsArgument", "ScanHighOption", "ScanLowOption",
            "ScanPointsOption", "SchedulerOption", "SeedOption", "SetOption", "SetOrFileArgument",
            "SweepTableOption", "TitleOption", "TracesCsvOption", "TracesParquetOption",
            "UnknownOption", "VersionOption", "WorkersOption", "ZetaOption", "check_sets",
@@ -218,6 +218,9 @@ GridOption = Annotated[list[str], typer.Option(
 WorkersOption = Annotated[int | None, typer.Option(
     "--workers", min=1, help="Worker processes on this machine (a dask LocalCluster "
                              "when > 1).")]
+ResumeOption = Annotated[bool, typer.Option(
+    "--resume", help="Continue the interrupted sweep whose chunks are beside --out "
+                     "(OUT.parts/): the same command, with the chunks it finished read back.")]
 SchedulerOption = Annotated[str | None, typer.Option(
     "--scheduler", metavar="ADDRESS", help="A dask.distributed scheduler "
                                            "(tcp://host:8786): run the chunks there.")]

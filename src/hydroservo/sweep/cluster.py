@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import asyncio
 import concurrent.futures
+import contextlib
 import functools
 import os
 import re
@@ -14,9 +15,14 @@ import sys
 import uuid
 from collections.abc import Callable
 
-from ..errors import SettingError
+from ..errors import HydroservoError, SettingError
 
-__all__ = ["CONNECT_TIMEOUT", "check_scheduler", "run_on_dask", "scheduler_address"]
+__all__ = ["CONNECT_TIMEOUT", "SchedulerLostError", "check_scheduler", "run_on_dask",
+           "scheduler_address"]
+
+
+class SchedulerLostError(HydroservoError):
+    """The dask scheduler went away while a sweep ran on it (its chunks were cancelled)."""
 
 #: How long to wait for a dask scheduler given by address, s: for its port to accept the
 #: connection, and again for it to answer as a dask scheduler does.
@@ -178,6 +184,9 @@ def run_on_dask(case_fn, chunks: list[list[dict]], workers: int | None, schedule
     ------
     SettingError
         If the address is malformed, or no dask scheduler answers there in time.
+    SchedulerLostError
+        If the scheduler goes away while the chunks run (those that came back were handed
+        to ``done`` already).
     Exception
         Whatever a chunk or ``done`` raises (the other chunks are cancelled).
     """
@@ -211,16 +220,28 @@ def run_on_dask(case_fn, chunks: list[list[dict]], workers: int | None, schedule
                              key=[f"hydroservo-sweep-{token}-{i}" for i in range(len(chunks))],
                              pure=False)
         index = {f.key: i for i, f in enumerate(futures)}
+        finished = 0
         try:
             # results with the iterator: a future's result() is a round trip of its own
             for future, rows in as_completed(futures, with_results=True):
+                if future.status == "cancelled" or isinstance(rows, BaseException):
+                    # a lost scheduler cancels every chunk at once (reason
+                    # "scheduler-connection-lost"); dask hands the error as the result
+                    where = scheduler if isinstance(scheduler, str) else "the cluster's"
+                    raise SchedulerLostError(
+                        f"the dask scheduler {where} went away (or cancelled the sweep's "
+                        f"chunks: {str(rows)[:120]}) after {finished} of {len(chunks)} "
+                        "chunks had come back")
                 done(index[future.key], rows)
+                finished += 1
         except BaseException:
-            client.cancel(futures)
+            with contextlib.suppress(Exception):
+                client.cancel(futures)
             raise
     finally:
         if own_client:
-            client.close()
+            with contextlib.suppress(Exception):  # a lost scheduler's client closes alone
+                client.close(timeout=CONNECT_TIMEOUT)
         if cluster is not None:
             cluster.close()
 
