@@ -273,7 +273,11 @@ def test_an_interval_beyond_the_parameters_range_is_no_estimate(nominal):
     fp = idf.free_parameters(nominal, ["zH"])
     with pytest.raises(ResultError, match=r"does not determine zH: its 95 % interval "
                                           r"\[1.03e-22, 2.44e\+15\] around 0.0005 reaches beyond"):
-        idf._check_determined(fp, [0.0005], [[1.0255e-22, 2.4379e15]])
+        idf._check_determined(fp, [0.0005], [[fp[0].to_scaled(1.0255e-22),
+                                              fp[0].to_scaled(2.4379e15)]])
+    with pytest.raises(ResultError, match=r"does not determine zH: its 95 % interval "
+                                          r"\[0, inf\]"):  # once an OverflowError
+        idf._check_determined(fp, [0.0005], [[-1e6, 1e6]])
 
 
 def test_fewer_samples_than_parameters_are_refused(nominal):

@@ -472,10 +472,11 @@ def identify(record: Record, base: ParameterSet, free: Sequence[str],
     sd = np.sqrt(np.diag(cov))
     q = float(scipy.stats.t.ppf(0.975, dof))
     values = np.array([f.from_scaled(x) for f, x in zip(fp, res.x, strict=True)])
+    _check_determined(fp, values, [[x - q * s, x + q * s] for x, s in zip(res.x, sd,
+                                                                          strict=True)])
     ci = np.array([[f.from_scaled(x - q * s), f.from_scaled(x + q * s)]
                    for f, x, s in zip(fp, res.x, sd, strict=True)])
     corr = cov / np.outer(sd, sd)
-    _check_determined(fp, values, ci)
     params = problem.params_at(res.x).replace(name=f"{base.name}-identified")
     y, failed = simulate_record([params], record, problem.signals)
     if failed[0]:
@@ -530,18 +531,30 @@ def _check_interior(problem, u, failed):
                               "its interval would say nothing. No estimates are reported")
 
 
-def _check_determined(free, values, ci):
+def _check_determined(free, values, scaled_ci):
     """Refuse an interval that reaches beyond the free parameter's range: the record leaves
     the parameter undetermined (a flat direction of the fit, an output that does not
-    move with it), however finite the numbers look."""
-    for f, value, (low, high) in zip(free, values, ci, strict=True):
-        if low < f.low or high > f.high or not (math.isfinite(low) and math.isfinite(high)):
+    move with it), however finite the numbers look. Checked in the fit's own (scaled)
+    units, before the interval is turned into values (an exponent past the float range
+    overflowed there)."""
+    for f, value, (low, high) in zip(free, values, scaled_ci, strict=True):
+        lo, hi = f.bounds()
+        if low < lo or high > hi or not (math.isfinite(low) and math.isfinite(high)):
             unit = f" {f.unit}" if f.unit else ""
             raise ResultError(
-                f"the record does not determine {f.name}: its 95 % interval [{low:.3g}, "
-                f"{high:.3g}]{unit} around {value:.6g} reaches beyond the range the model "
-                f"allows it, [{f.low:.3g}, {f.high:.3g}] (the outputs hardly move with it). "
+                f"the record does not determine {f.name}: its 95 % interval "
+                f"[{_value_of(f, low):.3g}, {_value_of(f, high):.3g}]{unit} around "
+                f"{value:.6g} reaches beyond the range the model allows it, "
+                f"[{f.low:.3g}, {f.high:.3g}] (the outputs hardly move with it). "
                 "Record an output that does, or fix it. No estimates are reported")
+
+
+def _value_of(f, u: float) -> float:
+    """A scaled value as the parameter's, infinite where it overflows."""
+    try:
+        return f.from_scaled(u)
+    except OverflowError:
+        return math.inf
 
 
 def _fit(problem, record, base, free, u0, bounds, max_nfev):
