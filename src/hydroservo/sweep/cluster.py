@@ -214,6 +214,7 @@ def run_on_dask(case_fn, chunks: list[list[dict]], workers: int | None, schedule
         client, own_client = scheduler, False
     token = uuid.uuid4().hex[:8]
     on_worker = functools.partial(_chunk_on_worker, case_fn)
+    lost = False
     try:
         # one graph for all the chunks, each chunk's cases opaque to dask
         futures = client.map(on_worker, [_Cases(chunk) for chunk in chunks],
@@ -227,6 +228,7 @@ def run_on_dask(case_fn, chunks: list[list[dict]], workers: int | None, schedule
                 if future.status == "cancelled" or isinstance(rows, BaseException):
                     # a lost scheduler cancels every chunk at once (reason
                     # "scheduler-connection-lost"); dask hands the error as the result
+                    lost = True
                     where = scheduler if isinstance(scheduler, str) else "the cluster's"
                     raise SchedulerLostError(
                         f"the dask scheduler {where} went away (or cancelled the sweep's "
@@ -240,10 +242,29 @@ def run_on_dask(case_fn, chunks: list[list[dict]], workers: int | None, schedule
             raise
     finally:
         if own_client:
-            with contextlib.suppress(Exception):  # a lost scheduler's client closes alone
+            # closing a client whose scheduler is gone cancels its reconnection, which
+            # dask logs as an error with a traceback: the sweep's own message says it
+            with _quiet_client_logs(lost), contextlib.suppress(Exception):
                 client.close(timeout=CONNECT_TIMEOUT)
         if cluster is not None:
             cluster.close()
+
+
+@contextlib.contextmanager
+def _quiet_client_logs(quiet: bool):
+    """distributed's client loggers silenced in the block (when ``quiet``), then restored."""
+    import logging
+
+    loggers = [logging.getLogger(n) for n in ("distributed.client", "distributed.utils",
+                                              "distributed.core")] if quiet else []
+    levels = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(logging.CRITICAL + 1)
+    try:
+        yield
+    finally:
+        for lg, level in zip(loggers, levels, strict=True):
+            lg.setLevel(level)
 
 
 class _Cases:
