@@ -253,3 +253,14 @@ def test_a_sweep_killed_on_the_way_resumes_to_the_identical_table(tmp_path, how)
     assert not parts.exists()
     print(f"\n{how.name}: whole {t_whole:.1f} s, resumed after {len(saved)} chunks "
           f"{t_resume:.1f} s")
+
+
+def test_a_sweep_that_fails_before_any_chunk_leaves_no_folder(tmp_path, monkeypatch):
+    def fails(*args):
+        raise RuntimeError("a bug in a case function")
+
+    monkeypatch.setattr(sweep_cmd, "experiment_chunk", fails)
+    out = tmp_path / "t.parquet"
+    with pytest.raises(RuntimeError, match="a bug"):
+        _load_steady(tmp_path)
+    assert not parts_folder(out).exists() and not out.exists()

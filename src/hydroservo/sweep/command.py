@@ -236,6 +236,9 @@ def sweep_command(experiment: str, grid_args: Sequence[str], workers: int | None
     except KeyboardInterrupt:
         if store is None:
             raise
+        if not store.done():
+            store.finish()
+            raise SweepInterrupted("before any chunk finished: nothing is saved") from None
         raise SweepInterrupted(f"{_saved(store, len(cases))}; run the same command with "
                                "--resume to continue") from None
     except SchedulerLostError as exc:
@@ -244,6 +247,10 @@ def sweep_command(experiment: str, grid_args: Sequence[str], workers: int | None
         raise SchedulerLostError(f"{exc}; {_saved(store, len(cases))}: run the same command "
                                  "with --resume (on a scheduler that answers, or in this "
                                  "process) to continue") from None
+    except BaseException:
+        if store is not None and not store.done():
+            store.finish()  # nothing saved: no folder left to resume from
+        raise
     if out is not None:
         write_table(table, out, provenance=store.provenance)
         store.finish()
