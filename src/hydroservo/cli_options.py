@@ -23,8 +23,8 @@ __all__ = ["ApiFolderOption", "BootstrapOption", "CalibratedSetOption", "Calibra
            "MarginOption", "MaxIterationsOption", "NameArgument", "OnlyOption",
            "OutputColumnsOption", "ParamsOption", "PlacementsOption", "ProgressOption",
            "RecordArgument", "ReportFolderOption", "ResumeOption", "RetuneSetOption",
-           "RetunedSetOption", "RunsArgument", "ScanHighOption", "ScanLowOption", "ScanPointsOption",
-           "SchedulerOption", "SeedOption", "SetOption", "SetOrFileArgument",
+           "RetunedSetOption", "RunsArgument", "ScanHighOption", "ScanLowOption",
+           "ScanPointsOption", "SchedulerOption", "SeedOption", "SetOption", "SetOrFileArgument",
            "SweepTableOption", "TitleOption", "TracesCsvOption", "TracesParquetOption",
            "UnknownOption", "VersionOption", "WorkersOption", "ZetaOption", "check_sets",
            "comma_names", "parse_compare", "parse_sets", "show_version"]
