@@ -330,8 +330,8 @@ def check_unique_columns(names: Sequence[object], where: str) -> None:
     >>> try:
     ...     check_unique_columns(["t_s", "x", "x"], "r.csv")
     ... except HydroservoError as exc:
-    ...     print(str(exc)[:45])
-    r.csv: columns 2 and 3 are both named 'x'
+    ...     print(exc)
+    r.csv: columns 2 and 3 are both named 'x' (one name, one column: rename or drop one)
     """
     first: dict[str, int] = {}
     for k, name in enumerate(names, start=1):
