@@ -157,7 +157,7 @@ def _reach_note(sweep: TachSweep, wFs) -> str:
         return (f"The bandwidth reaches the POPEYE {goal:g} Hz goal at wF = "
                 f"{wF_goal:.4g} rad/s ({wF_goal / (2 * np.pi):.4g} Hz tach lag).")
     return (f"The bandwidth does not reach {goal:g} Hz within the sweep: "
-            f"{bw[-1]:.3g} Hz at wF = {wFs[-1]:g} rad/s (wF_for_10hz_rad_s is NaN).")
+            f"{bw[-1]:.3g} Hz at wF = {wFs[-1]:g} rad/s (wF_for_10hz_rad_s has no value).")
 
 
 def _tach_notes(p: ParameterSet, sweep: TachSweep, zeta: float, frac: float) -> list[str]:
