@@ -328,7 +328,7 @@ def check_unique_columns(names: Sequence[object], where: str) -> None:
     >>> try:
     ...     check_unique_columns(["t_s", "x", "x"], "r.csv")
     ... except HydroservoError as exc:
-    ...     print(str(exc)[:45])
+    ...     print(str(exc).split(" (")[0])
     r.csv: columns 2 and 3 are both named 'x'
     """
     first: dict[str, int] = {}
