@@ -255,3 +255,14 @@ def test_a_given_PF_is_strategy_d_s_and_the_others_have_none():
     assert m["PF_position"] == m["PF_rate"] == m["PF_leadlag"] == 0.0
     g = design.gross_design(NOMINAL)
     assert m["TG_leadlag"] == g.TG.value and m["PG_leadlag"] == g.PG.value
+
+
+@pytest.mark.parametrize("name", ["gross-step", "gross-strategies"])
+def test_a_zero_step_is_refused_by_every_step_response(name):
+    """gross-strategies let a zero step reach the step metrics, whose ValueError escaped
+    as a traceback (found by the fuzz campaign, seed 31): one setting, one check."""
+    from hydroservo.errors import SettingError
+    from hydroservo.experiments import run_experiment
+
+    with pytest.raises(SettingError, match="amplitude_rad = 0: a step response needs"):
+        run_experiment(name, None, {"amplitude_rad": "0.0 turn"})

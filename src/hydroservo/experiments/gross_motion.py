@@ -42,7 +42,7 @@ from .evidence import (
     pole_row,
 )
 from .registry import Experiment, ExperimentResult, Setting
-from .settings import ZETA, designed, pairs
+from .settings import STEP_AMPLITUDE, ZETA, designed, pairs, step_amplitude
 
 __all__ = ["GROUP", "run_gross_design", "run_gross_step", "run_gross_frequency",
            "GROSS_DESIGN", "GROSS_STEP", "GROSS_FREQUENCY", "EXPERIMENTS"]
@@ -92,9 +92,7 @@ def run_gross_design(p: ParameterSet, settings: dict) -> ExperimentResult:
 def run_gross_step(p: ParameterSet, settings: dict) -> ExperimentResult:
     """Step response by exact transitions and by RK4, with its metrics."""
     q = designed(p, settings).params
-    amp, t_end, dt = settings["amplitude_rad"], settings["duration_s"], settings["dt_s"]
-    if amp == 0:
-        raise SettingError("amplitude_rad = 0: a step response needs a non-zero step")
+    amp, t_end, dt = step_amplitude(settings), settings["duration_s"], settings["dt_s"]
     if t_end < 10 * dt:
         raise SettingError(f"duration_s = {t_end} with dt_s = {dt}: fewer than 10 samples; "
                            "lengthen the run or shorten the step")
@@ -334,8 +332,7 @@ GROSS_STEP = Experiment(
     description="Step of the position command (1.047 rad), RK4 as the thesis and exact",
     group=GROUP,
     settings=(ZETA,
-              Setting("amplitude_rad", 1.047, "rad", "position command step",
-                      low=-3.2, high=3.2),
+              STEP_AMPLITUDE,
               Setting("duration_s", 0.5, "s", "simulated time", low=0.01, high=100.0),
               Setting("dt_s", 1e-3, "s", "output step", low=1e-6, high=0.1),
               Setting("limits", False, "", "keep the pressure/current limits",

@@ -24,7 +24,7 @@ from ..thesis import RIG_BANDWIDTH_HZ
 from .evidence import READ_TOL_PCT, Comparison, Results, fact_row, not_run_rows, number_row
 from .layout import Pivot, TableLayout
 from .registry import OVERRIDDEN_PARAMETERS, Experiment, ExperimentResult, Setting
-from .settings import ZETA, designed, number_list
+from .settings import STEP_AMPLITUDE, ZETA, designed, number_list, step_amplitude
 
 __all__ = ["run_gross_strategies", "run_tach_quality", "GROSS_STRATEGIES", "TACH_QUALITY",
            "EXPERIMENTS"]
@@ -105,7 +105,7 @@ def run_gross_strategies(p: ParameterSet, settings: dict) -> ExperimentResult:
     given = settings.get(OVERRIDDEN_PARAMETERS, ())
     rig = designed(p.replace(PF=0.0), settings)  # (c) has no pressure feedback
     designs = design_strategies(p, zeta, rig, PF=p.PF if "PF" in given else None)
-    amp = settings["amplitude_rad"]
+    amp = step_amplitude(settings)
     responses = {key: evaluate_strategy(designs[key], amp, settings["duration_s"],
                                         settings["dt_s"]) for key in STRATEGIES}
     first = responses[STRATEGIES[0]]
@@ -249,8 +249,7 @@ GROSS_STRATEGIES = Experiment(
                 "lead/lag; + rate and load pressure), gains by rules, compared",
     group="gross motion",
     settings=(ZETA,
-              Setting("amplitude_rad", 1.047, "rad", "position command step",
-                      low=-3.2, high=3.2),
+              STEP_AMPLITUDE,
               Setting("duration_s", 0.5, "s", "simulated time", low=0.01, high=100.0),
               Setting("dt_s", 1e-3, "s", "output step", low=1e-6, high=0.1),
               Setting("as_well_tol", AS_WELL_TOL, "", "relative tolerance of 'performs "

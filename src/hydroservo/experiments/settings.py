@@ -17,9 +17,10 @@ from ..sim.simulate import Scenario, Simulation
 from ..units import parse_number
 from .registry import OVERRIDDEN_PARAMETERS, Setting
 
-__all__ = ["FINE_TRACE", "MAX_LIST_VALUES", "UPDATE_RATES", "ZETA", "fine_trace",
-           "approach_scenario", "check_barrier", "check_list", "collision_barrier", "designed",
-           "fine_settings", "force_law_from", "name_list", "number_list", "pairs"]
+__all__ = ["FINE_TRACE", "MAX_LIST_VALUES", "STEP_AMPLITUDE", "UPDATE_RATES", "ZETA",
+           "fine_trace", "approach_scenario", "check_barrier", "check_list",
+           "collision_barrier", "designed", "fine_settings", "force_law_from", "name_list",
+           "number_list", "pairs", "step_amplitude"]
 
 #: The most values a list setting takes (``update_rates``, ``wF_values_rad_s``, ``runs``):
 #: each value is a run, a design or a scan of its own, so the list is the work. Counted
@@ -29,6 +30,21 @@ MAX_LIST_VALUES = 64
 #: The PG rule's target damping, a setting of every gross-motion experiment.
 ZETA = Setting("zeta", rules.PG_TARGET_ZETA, "", "target dominant damping ratio of the PG "
                "rule", low=rules.PG_ZETA_RANGE[0], high=rules.PG_ZETA_RANGE[1])
+#: The position command step of the gross-motion step responses (a step of either sign).
+STEP_AMPLITUDE = Setting("amplitude_rad", 1.047, "rad", "position command step", low=-3.2,
+                         high=3.2)
+
+
+def step_amplitude(settings: dict) -> float:
+    """The step of :data:`STEP_AMPLITUDE`, refused at 0 (a step response needs a step: the
+    response's metrics have nothing to measure, and a zero step once escaped as a
+    ``ValueError`` of the metrics)."""
+    amp = settings["amplitude_rad"]
+    if amp == 0:
+        raise SettingError("amplitude_rad = 0: a step response needs a non-zero step")
+    return amp
+
+
 #: The update rates both update-rate scans run over (FEEL's FG, the software loops' gains).
 UPDATE_RATES = Setting("update_rates", "100,200,500,1000,2000,5000", "", "update rates, Hz, "
                        "comma-separated", kind="str")
