@@ -47,14 +47,20 @@ class _Cluster:
         self.procs: list[subprocess.Popen] = []
         self.scheduler = self._start(["scheduler", "--host", "127.0.0.1", "--port", "0",
                                       "--no-dashboard", "--scheduler-file", str(self.file)])
-        deadline = time.monotonic() + 60
-        while not self.file.exists() and time.monotonic() < deadline:
-            time.sleep(0.1)
-        self.address = json.loads(self.file.read_text())["address"]
+        self.address = self._read_address(time.monotonic() + 60)
         self.workers = [self._start(["worker", self.address, "--nthreads", "1",
                                      "--no-nanny", "--host", "127.0.0.1", "--no-dashboard"])
                         for _ in range(n)]
         self._wait_for_workers(n)
+
+    def _read_address(self, deadline):
+        # The scheduler creates the file before it writes it: read until it parses.
+        while time.monotonic() < deadline:
+            try:
+                return json.loads(self.file.read_text())["address"]
+            except (FileNotFoundError, json.JSONDecodeError, KeyError):
+                time.sleep(0.1)
+        raise AssertionError(f"the scheduler wrote no address to {self.file} in 60 s")
 
     def _start(self, args):
         proc = subprocess.Popen([str(BIN / "dask"), *args], env=_env(),
@@ -77,10 +83,11 @@ class _Cluster:
             proc.wait(30)
 
 
-@pytest.fixture
-def reference(tmp_path):
-    """The table of the sweep without a cluster, and the time it took."""
-    out = tmp_path / "reference.parquet"
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """The table of the sweep without a cluster, and the time it took (one sweep for the
+    module's tests)."""
+    out = tmp_path_factory.mktemp("reference") / "reference.parquet"
     started = time.monotonic()
     proc = _hydroservo([*COMMAND, "--out", str(out)])
     assert proc.wait(300) == 0, proc.stderr.read()
