@@ -7,7 +7,6 @@ import math
 import numpy as np
 import pytest
 
-from hydroservo import units
 from hydroservo.computer.feel2_interface import SuccessorInterface
 from hydroservo.computer.rig_interface import RigInterface
 from hydroservo.computer.safety import SafetyConfig
@@ -29,14 +28,6 @@ from hydroservo.validated_fields import check_fields, check_value, field_spec, r
 ])
 def test_range_text(low, high, low_open, high_open, unit, text):
     assert range_text(low, high, low_open, high_open, unit) == text
-
-
-@pytest.mark.parametrize("low, high, low_open", [
-    (0.0, 10.0, False), (0.0, 10.0, True), (1e-9, None, False), (0.0, None, True),
-    (None, 1e3, False), (None, None, False)])
-def test_the_set_parser_and_the_fields_word_a_range_alike(low, high, low_open):
-    assert range_text(low, high, low_open, unit="psi") == units.range_text(low, high,
-                                                                           low_open, "psi")
 
 
 def test_bounds_are_inclusive_unless_open():

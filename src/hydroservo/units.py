@@ -17,6 +17,7 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 from .errors import ParameterError
+from .validated_fields import range_text
 
 if TYPE_CHECKING:
     import pint
@@ -238,23 +239,8 @@ def check_range(key: str, value: float, low: float | None, high: float | None,
     below = low is not None and (value <= low if low_open else value < low)
     above = high is not None and value > high
     if below or above:
-        raise ParameterError(key, value, f"must be {range_text(low, high, low_open, unit)}"
+        raise ParameterError(key, value, f"must be {range_text(low, high, low_open, unit=unit)}"
                              + (f" ({doc})" if doc else ""), source)
-
-
-def range_text(low: float | None, high: float | None, low_open: bool = False,
-               unit: str = "") -> str:
-    """A range in words: ``"from 0 to 10 rad/s"``, ``"> 0 psi"``, ``"<= 5"``."""
-    suffix = f" {unit}" if unit else ""
-    if low is not None and high is not None:
-        if low_open:
-            return f"> {low:g} and <= {high:g}{suffix}"
-        return f"from {low:g} to {high:g}{suffix}"
-    if low is not None:
-        return f"{'>' if low_open else '>='} {low:g}{suffix}"
-    if high is not None:
-        return f"<= {high:g}{suffix}"
-    return "a finite number"
 
 
 def parse_value(value: object, unit: str, key: str, source: str | None = None, *,

@@ -72,8 +72,8 @@ def range_text(low: float | None, high: float | None, low_open: bool = False,
                high_open: bool = False, unit: str = "") -> str:
     """A range in words: ``"from 0 to 10 rad/s"``, ``"> 0 and <= 10"``, ``">= 1"``.
 
-    The one wording of a range (the same as :func:`hydroservo.units.range_text`, which the
-    ``--set`` parser uses, for the closed and low-open ranges it knows).
+    The one wording of a range: the ``--set`` parser (:mod:`hydroservo.units`) and the
+    validated fields both use it.
 
     Parameters
     ----------
