@@ -1,0 +1,438 @@
+/* The engine's update, in C: a port of hydroservo.sim.kernel.run_steps's linear path for one
+ * step at a time (the exact transition of each mode over the update interval, the guards'
+ * crossings located on the Taylor polynomial of the sub-step, the FEEL update), reading the
+ * engine's own model arrays, which the exporter writes into model_data.h.
+ *
+ * The sums are the kernel's, term for term and in the same order (docs/engine.md): the
+ * transition matvec row by row from +0.0, the guard and force rows over their non-zero
+ * terms. Compiled without floating-point contraction (-ffp-contract=off) and without
+ * -ffast-math, as numba compiles the kernel, so a run is the engine's to round-off. */
+
+#include "engine.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "feel.h"
+#include "model_data.h"
+
+#define DIVERGED 1e12
+
+static void matvec(const double E[NZ][NZ], const double *z, double *out)
+{
+    for (int r = 0; r < NZ; r++) {
+        double acc = 0.0;
+        for (int c = 0; c < NZ; c++)
+            acc += E[r][c] * z[c];
+        out[r] = acc;
+    }
+}
+
+static double row_dot(const uint64_t *code, const double *coef, uint64_t *p, const double *z)
+{
+    uint64_t end = *p + 1 + code[*p];
+    uint64_t q = *p + 1;
+    double acc = 0.0;
+    while (q < end) {
+        acc += coef[q] * z[code[q]];
+        q++;
+    }
+    *p = q;
+    return acc;
+}
+
+/* kernel._guard_rows: value, slope and scale of mode m's guards at z. */
+static void guard_rows(int m, const double *z, double *g, double *dg, double *scale)
+{
+    uint64_t p = G_CODE[m];
+    for (int k = 0; k < N_G[m]; k++) {
+        double a = 0.0, s = 0.0;
+        uint64_t end = p + 1 + G_CODE[p];
+        p++;
+        while (p < end) {
+            double t = G_COEF[p] * z[G_CODE[p]];
+            a += t;
+            s += fabs(t);
+            p++;
+        }
+        double d = row_dot(G_CODE, G_COEF, &p, z);
+        g[k] = a;
+        dg[k] = d;
+        scale[k] = s;
+    }
+}
+
+static double poly_eval(const double *coef, int n, double tau)
+{
+    double acc = 0.0;
+    for (int k = n - 1; k >= 0; k--)
+        acc = acc * tau + coef[k];
+    return acc;
+}
+
+static int armed(double g0, double dg0, double scale)
+{
+    double tol = 1e-12 * scale;
+    return g0 < -tol || (g0 <= tol && dg0 < 0.0);
+}
+
+static double hermite_peak(double g0, double dg0, double g1, double dg1, double h)
+{
+    double best = fmax(g0, g1);
+    for (int k = 1; k < 16; k++) {
+        double t = k / 16.0;
+        double t2 = t * t, t3 = t * t2; /* exact: t has four significant bits */
+        double h00 = 2 * t3 - 3 * t2 + 1;
+        double h10 = t3 - 2 * t2 + t;
+        double h01 = -2 * t3 + 3 * t2;
+        double h11 = t3 - t2;
+        double v = h00 * g0 + h10 * h * dg0 + h01 * g1 + h11 * h * dg1;
+        best = fmax(best, v);
+    }
+    return best;
+}
+
+static int crossing(double g0, double g1, double dg0, double dg1, double scale, double h)
+{
+    if (g1 < 0.0 && (dg0 <= 0.0 || dg1 >= 0.0))
+        return 0;
+    if (!armed(g0, dg0, fmax(scale, 1e-300)))
+        return 0;
+    if (g1 >= 0.0)
+        return 1;
+    return hermite_peak(g0, dg0, g1, dg1, h) >= 0.0;
+}
+
+static int guard_fires(int m, int k, const double *z0, const double *z1, double h)
+{
+    double g0 = 0.0, g1 = 0.0, dg0 = 0.0, dg1 = 0.0, scale = 0.0;
+    for (int c = 0; c < NZ; c++) {
+        double a = G[m][k][c], b = GM[m][k][c];
+        g0 += a * z0[c];
+        g1 += a * z1[c];
+        dg0 += b * z0[c];
+        dg1 += b * z1[c];
+        scale += fabs(a * z0[c]);
+    }
+    return crossing(g0, g1, dg0, dg1, scale, h);
+}
+
+static void taylor_terms(int m, const double *z, double W[TAYLOR_TERMS][NZ])
+{
+    for (int c = 0; c < NZ; c++)
+        W[0][c] = z[c] / SCALE[m][c];
+    for (int k = 1; k < TAYLOR_TERMS; k++)
+        for (int r = 0; r < NZ; r++) {
+            double acc = 0.0;
+            for (int c = 0; c < NZ; c++)
+                acc += MB[m][r][c] * W[k - 1][c];
+            W[k][r] = acc / k;
+        }
+}
+
+static void taylor_eval(int m, double W[TAYLOR_TERMS][NZ], double tau, double *out)
+{
+    for (int c = 0; c < NZ; c++) {
+        double acc = 0.0;
+        for (int k = TAYLOR_TERMS - 1; k >= 0; k--)
+            acc = acc * tau + W[k][c];
+        out[c] = acc * SCALE[m][c];
+    }
+}
+
+static double first_root(const double *coef, double length, double scale)
+{
+    const int n = 64;
+    double t_prev = 0.0;
+    double v_prev = poly_eval(coef, TAYLOR_TERMS, 0.0);
+    int seen_negative = v_prev < 0.0 || (v_prev <= 1e-12 * scale);
+    for (int k = 1; k <= n; k++) {
+        double t = length * k / n;
+        double v = poly_eval(coef, TAYLOR_TERMS, t);
+        if (v < 0.0) {
+            seen_negative = 1;
+        } else if (seen_negative) {
+            double lo = t_prev, hi = t;
+            for (int i = 0; i < 80; i++) {
+                double mid = 0.5 * (lo + hi);
+                if (poly_eval(coef, TAYLOR_TERMS, mid) >= 0.0)
+                    hi = mid;
+                else
+                    lo = mid;
+                if (hi - lo <= 1e-16 * fmax(length, 1e-300))
+                    break;
+            }
+            return hi;
+        }
+        t_prev = t;
+        v_prev = v;
+    }
+    return -1.0;
+}
+
+static int do_switch(double *z, int mode, int j)
+{
+    int ci = G_CLAMP[mode][j];
+    if (ci >= 0)
+        z[ci] = G_VALUE[mode][j];
+    return G_TARGET[mode][j];
+}
+
+/* kernel._advance_linear */
+static int advance_linear(double *z, int mode, int fires)
+{
+    double z1[NZ], zt[NZ], coef[TAYLOR_TERMS];
+    double W[TAYLOR_TERMS][NZ];
+    const double hsub = H_STEP / N_SUB;
+    if (!fires) {
+        matvec(E_STEP[mode], z, z1);
+        int fired = 0;
+        for (int k = 0; k < N_G[mode]; k++)
+            if (guard_fires(mode, k, z, z1, hsub * N_SUB)) {
+                fired = 1;
+                break;
+            }
+        if (!fired) {
+            memcpy(z, z1, sizeof z1);
+            return mode;
+        }
+    }
+    for (int s = 0; s < N_SUB; s++) {
+        double remaining = hsub;
+        int full = 1;
+        while (remaining > 0.0) {
+            if (full) {
+                matvec(E_SUB[mode], z, z1);
+            } else {
+                taylor_terms(mode, z, W);
+                taylor_eval(mode, W, remaining, z1);
+            }
+            double best_t = 2.0 * remaining;
+            int best_j = -1, first = 1;
+            for (int k = 0; k < N_G[mode]; k++) {
+                if (!guard_fires(mode, k, z, z1, remaining))
+                    continue;
+                if (first) {
+                    taylor_terms(mode, z, W);
+                    first = 0;
+                }
+                double scale = 0.0;
+                for (int c = 0; c < NZ; c++)
+                    scale += fabs(G[mode][k][c] * z[c]);
+                for (int q = 0; q < TAYLOR_TERMS; q++) {
+                    double acc = 0.0;
+                    for (int c = 0; c < NZ; c++)
+                        acc += (G[mode][k][c] * SCALE[mode][c]) * W[q][c];
+                    coef[q] = acc;
+                }
+                double t = first_root(coef, remaining, fmax(scale, 1e-300));
+                if (t >= 0.0 && t < best_t) {
+                    best_t = t;
+                    best_j = k;
+                }
+            }
+            if (best_j < 0) {
+                memcpy(z, z1, sizeof z1);
+                break;
+            }
+            taylor_eval(mode, W, best_t, zt);
+            memcpy(z, zt, sizeof zt);
+            mode = do_switch(z, mode, best_j);
+            remaining -= best_t;
+            full = 0;
+            if (remaining <= 1e-14 * hsub)
+                break;
+        }
+    }
+    return mode;
+}
+
+/* kernel.settle_mode: after a jump of an input, every guard already positive fires. */
+static int settle_mode(double *z, int mode)
+{
+    for (int i = 0; i < 8; i++) {
+        int moved = 0;
+        for (int k = 0; k < N_G[mode]; k++) {
+            double g = 0.0, scale = 0.0;
+            for (int c = 0; c < NZ; c++) {
+                g += G[mode][k][c] * z[c];
+                scale += fabs(G[mode][k][c] * z[c]);
+            }
+            if (g > 1e-12 * scale) {
+                mode = do_switch(z, mode, k);
+                moved = 1;
+                break;
+            }
+        }
+        if (!moved)
+            break;
+    }
+    return mode;
+}
+
+/* kernel._settle_known */
+static int settle_known(double *z, int mode, double *g, double *dg, double *scale)
+{
+    for (int i = 0; i < 8; i++) {
+        int moved = 0;
+        for (int k = 0; k < N_G[mode]; k++)
+            if (g[k] > 1e-12 * scale[k]) {
+                mode = do_switch(z, mode, k);
+                guard_rows(mode, z, g, dg, scale);
+                moved = 1;
+                break;
+            }
+        if (!moved)
+            break;
+    }
+    return mode;
+}
+
+/* simulate.initial_mode: contact from the gap, the limits from the pressure and the current
+ * command (a pressure beyond its limit is clamped in z). */
+int engine_initial_mode(double *z)
+{
+    int contact = z[IX_TH] - z[IX_THB] > 0 ? 1 : 0;
+    int pressure = 0, current = 0;
+    if (HAS_PRESSURE_LIMIT && fabs(z[IX_DP]) >= PRESSURE_LIMIT) {
+        pressure = z[IX_DP] > 0 ? 1 : -1;
+        z[IX_DP] = pressure * PRESSURE_LIMIT;
+    }
+    if (HAS_CURRENT_LIMIT) {
+        double i_cmd = 0.0;
+        for (int c = 0; c < NZ; c++)
+            i_cmd += I_CMD_ROWS[contact][c] * z[c];
+        if (fabs(i_cmd) > CURRENT_LIMIT)
+            current = i_cmd > 0 ? 1 : -1;
+    }
+    return MODE_INDEX[contact][pressure + 1][current + 1];
+}
+
+void engine_start(engine_state *st)
+{
+    st->mode = engine_initial_mode(st->z);
+    st->known = 0;
+    st->finite = 0;
+    st->g0 = st->gbuf[0];
+    st->dg0 = st->gbuf[1];
+    st->s0 = st->gbuf[2];
+    st->g1 = st->gbuf[3];
+    st->dg1 = st->gbuf[4];
+    st->s1 = st->gbuf[5];
+    st->pending = 0.0;
+    st->k = 0;
+    st->adc = 0;
+    if (CONTROLLER == CONTROLLER_FEEL)
+        feel_start(st->mem, st->io);
+}
+
+void engine_input(engine_state *st, int index, double value)
+{
+    st->z[index] = value;
+    st->jumped = 1;
+}
+
+/* The update at step k: the inputs' jumps settled, then the controller (run_steps' loop
+ * body before its record). */
+void engine_update(engine_state *st, const feel_settings *fs)
+{
+    if (st->jumped) {
+        st->jumped = 0;
+        st->known = 0;
+        st->finite = 0;
+        st->mode = settle_mode(st->z, st->mode);
+    }
+    if (CONTROLLER != CONTROLLER_FEEL)
+        return;
+    uint64_t p = F_CODE[st->mode];
+    double force_lb = row_dot(F_CODE, F_COEF, &p, st->z);
+    double force;
+    if (fs->hum_lb == 0.0)
+        force = force_lb + 0.0; /* no noise in the FMU: the engine adds noise_lb = 0 */
+    else
+        force = force_lb + (fs->hum_lb * sin(2.0 * 3.141592653589793 * fs->hum_hz * (st->k * H_STEP)) + 0.0);
+    int64_t count = feel_adc_count(force, fs->lb_per_count, fs->adc_offset_counts, fs->adc_bits);
+    st->adc = count;
+    int64_t adrb = feel_adrb_word(count, fs->read_shift);
+    feel_cycle(st->mem, st->io, adrb, fs->switches, fs->force_shift, fs->read_shift, fs->shftp);
+    double value = feel_da_count(st->io[FEEL_IO_DA2]) * fs->rad_per_count;
+    double written;
+    if (fs->delay) {
+        written = st->pending;
+        st->pending = value;
+    } else {
+        written = value;
+    }
+    st->z[IX_THC] = written;
+    if (THC_READ)
+        st->known = 0;
+    if (!st->known) {
+        guard_rows(st->mode, st->z, st->g0, st->dg0, st->s0);
+        st->known = 1;
+    }
+    int inside = 1;
+    for (int j = 0; j < N_G[st->mode]; j++)
+        if (st->g0[j] > 1e-12 * st->s0[j])
+            inside = 0;
+    if (!inside)
+        st->mode = settle_known(st->z, st->mode, st->g0, st->dg0, st->s0);
+}
+
+/* One held-input step of the exact transition (run_steps' linear branch and divergence
+ * test). Returns 0, or 1 when a state passed 1e12 (the loop diverged). */
+int engine_advance(engine_state *st)
+{
+    double *z = st->z;
+    double z1[NZ];
+    const double h_step = H_STEP / N_SUB * N_SUB;
+    int mode = st->mode;
+    if (!st->known)
+        guard_rows(mode, z, st->g0, st->dg0, st->s0);
+    matvec(E_STEP[mode], z, z1);
+    int n = N_G[mode];
+    guard_rows(mode, z1, st->g1, st->dg1, st->s1);
+    int fired = 0;
+    for (int j = 0; j < n; j++)
+        if (crossing(st->g0[j], st->g1[j], st->dg0[j], st->dg1[j], st->s0[j], h_step)) {
+            fired = 1;
+            break;
+        }
+    if (fired) {
+        st->mode = advance_linear(z, mode, st->finite);
+        st->known = 0;
+    } else {
+        double *t;
+        memcpy(z, z1, sizeof z1);
+        t = st->g0; st->g0 = st->g1; st->g1 = t;
+        t = st->dg0; st->dg0 = st->dg1; st->dg1 = t;
+        t = st->s0; st->s0 = st->s1; st->s1 = t;
+        st->known = 1;
+    }
+    st->k += 1;
+    for (int c = 0; c < NZ; c++)
+        if (!(fabs(z[c]) < DIVERGED))
+            return 1;
+    st->finite = 1;
+    return 0;
+}
+
+/* A copy of the state (the guards' carried values by their buffers). */
+void engine_copy(engine_state *to, const engine_state *from)
+{
+    memcpy(to, from, sizeof *to);
+    to->g0 = to->gbuf[0] + (from->g0 - from->gbuf[0]);
+    to->dg0 = to->gbuf[0] + (from->dg0 - from->gbuf[0]);
+    to->s0 = to->gbuf[0] + (from->s0 - from->gbuf[0]);
+    to->g1 = to->gbuf[0] + (from->g1 - from->gbuf[0]);
+    to->dg1 = to->gbuf[0] + (from->dg1 - from->gbuf[0]);
+    to->s1 = to->gbuf[0] + (from->s1 - from->gbuf[0]);
+}
+
+/* Output row r (the model's C rows, per mode) at the state. */
+double engine_output(const engine_state *st, int r)
+{
+    double acc = 0.0;
+    for (int c = 0; c < NZ; c++)
+        acc += OUT_ROWS[st->mode][r][c] * st->z[c];
+    return acc;
+}

@@ -1,0 +1,42 @@
+/* The engine's update in C (engine.c): its state and the FEEL settings it reads. */
+#ifndef HYDROSERVO_ENGINE_H
+#define HYDROSERVO_ENGINE_H
+
+#include <stdint.h>
+
+#include "feel.h"
+#include "model_sizes.h"
+
+#define CONTROLLER_NONE 0
+#define CONTROLLER_FEEL 1
+
+typedef struct {
+    double z[NZ];          /* the augmented state [x; u; 1] */
+    int mode;
+    int known;             /* g0, dg0, s0 hold the guards of mode at z */
+    int finite;            /* z passed the divergence test since it was written */
+    int jumped;            /* an input changed since the last update */
+    double gbuf[6][MAXG];
+    double *g0, *dg0, *s0, *g1, *dg1, *s1;
+    double pending;        /* the D/A value of the last update (computation delay) */
+    long k;                /* updates done */
+    int64_t adc;           /* the last A/D count */
+    int64_t mem[FEEL_N_VARIABLES];
+    int64_t io[FEEL_IO_SIZE];
+} engine_state;
+
+typedef struct {
+    double lb_per_count, rad_per_count, hum_lb, hum_hz, adc_offset_counts;
+    int64_t force_shift, read_shift, shftp, switches, adc_bits;
+    int delay;
+} feel_settings;
+
+int engine_initial_mode(double *z);
+void engine_start(engine_state *st);
+void engine_input(engine_state *st, int index, double value);
+void engine_update(engine_state *st, const feel_settings *fs);
+int engine_advance(engine_state *st);
+void engine_copy(engine_state *to, const engine_state *from);
+double engine_output(const engine_state *st, int r);
+
+#endif
