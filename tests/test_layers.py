@@ -33,6 +33,9 @@ LAYERS = (
     (("sim",),
      "the one engine: hybrid modes and guards, the compiled kernel, one case, many cases, the "
      "`solve_ivp` oracle, scenario builders"),
+    (("fmu",),
+     "the servo for other tools: an FMI 2.0 co-simulation FMU of generated C (the engine's "
+     "update and FEEL ported), its model description, the export"),
     (("analysis",), "numbers from models and traces: numpy in, numpy out"),
     (("design",), "gains by stated rules; the gross-motion strategies and their evaluation"),
     (("catalog",), "the built-in parameter sets and TOML loading (above design: `worn` needs "

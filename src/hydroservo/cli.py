@@ -572,6 +572,53 @@ def docs(out: options.ApiFolderOption = Path("api")) -> None:
     wrote(index)
 
 
+export_app = typer.Typer(
+    help="Export the servo for other tools (an FMI 2.0 co-simulation FMU).",
+    no_args_is_help=True, rich_markup_mode="markdown")
+app.add_typer(export_app, name="export")
+
+
+@export_app.command("fmu")
+def export_fmu(out: options.FmuOutOption, params: ParamsOption = None, sets: SetOption = None,
+               controller: options.ControllerOption = "analog",
+               plant: options.PlantOption = "linear",
+               breakaway_lb: options.BreakawayOption = None,
+               sources_only: options.SourcesOnlyOption = False,
+               json_out: JsonOption = False) -> None:
+    """Write the servo as a self-contained FMI 2.0 co-simulation FMU (C, no Python inside).
+
+    The FMU holds generated C (the engine's exact per-mode transitions at the update
+    interval, its guards; FEEL on 18-bit words), modelDescription.xml, sources/ and
+    binaries/linux64/ built with the system C compiler. `docs/fmu.md` says what is inside
+    and how to import it.
+
+    Examples:
+
+    * `hydroservo export fmu --out servo.fmu`
+    * `hydroservo export fmu --out rig.fmu --controller feel --params worn`
+    * `hydroservo export fmu --out s.fmu --set update_hz=1000 --sources-only`
+    """
+    with user_errors():
+        from .catalog import load_parameters
+        from .fmu.export import export_fmu as write_fmu
+
+        pset = load_parameters(params or "nominal")
+        overrides = options.parse_sets(sets)
+        if overrides:
+            pset = pset.with_overrides(overrides, source="--set")
+        done = write_fmu(out, pset, controller, plant, breakaway_lb, sources_only)
+        wrote(done.path)
+        summary = {"fmu": str(done.path), "guid": done.guid, "size_bytes": done.size_bytes,
+                   "controller": done.controller, "update_interval_s": done.step_s,
+                   "binary": done.binary, "files": done.files}
+        if json_out:
+            emit_json(summary)
+            return
+        kind = "with binaries/linux64" if done.binary else "sources only"
+        typer.echo(f"{done.path}: FMI 2.0 co-simulation, {done.controller} controller, "
+                   f"update interval {done.step_s:g} s, {kind}, {done.size_bytes:,} bytes")
+
+
 @app.command()
 def warmup() -> None:
     """Compile the simulation engine into numba's cache (once after install).

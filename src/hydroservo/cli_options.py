@@ -16,7 +16,9 @@ import typer
 from .errors import HydroservoError
 from .version import __version__
 
-__all__ = ["ApiFolderOption", "BootstrapOption", "CalibratedSetOption", "CalibrationBaseOption",
+__all__ = ["ApiFolderOption", "BootstrapOption", "BreakawayOption", "ControllerOption",
+           "FmuOutOption", "PlantOption", "SourcesOnlyOption", "CalibratedSetOption",
+           "CalibrationBaseOption",
            "ChunkSizeOption", "CompareOption", "FiguresOption", "FitBaseSetOption",
            "FitFolderOption", "FreeParametersOption", "GridOption", "InputColumnsOption",
            "JsonOption", "LagsOption", "LikelihoodPlotOption", "ListNameArgument",
@@ -321,3 +323,20 @@ RetunedSetOption = Annotated[Path | None, typer.Option(
     help="Write the re-tuned set as a TOML file --params reads.")]
 ApiFolderOption = Annotated[Path, typer.Option(
     "--out", help="Folder for the API reference (created if missing).")]
+
+
+FmuOutOption = Annotated[Path, typer.Option(
+    "--out", "-o", metavar="FILE.fmu", help="The FMU to write (its folder must exist).")]
+ControllerOption = Annotated[str, typer.Option(
+    "--controller", metavar="analog|feel|feel2",
+    help="The controller inside: the analog servo loops (position command in), or FEEL "
+         "behind the rig's interface (rate command in). feel2 is not exported yet.")]
+PlantOption = Annotated[str, typer.Option(
+    "--plant", metavar="linear|nonlinear",
+    help="The plant: linear (the thesis's, exact transitions). nonlinear is not exported yet.")]
+BreakawayOption = Annotated[float | None, typer.Option(
+    "--breakaway-lb", metavar="LBF", show_default=False,
+    help="The barrier breaks away above this contact force (default: it holds).")]
+SourcesOnlyOption = Annotated[bool, typer.Option(
+    "--sources-only", help="Write sources/ only, no binary: the importer builds it (no C "
+                           "compiler needed here).")]

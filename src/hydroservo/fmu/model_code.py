@@ -17,8 +17,9 @@ from ..computer.scaling import feel_memory
 from ..errors import SettingError
 from ..model.plant import NO_BARRIER_RAD
 from ..params import DERIVED, ParameterSet, describe
-from ..sim.hybrid import CONTACT, FREE, HybridModel, Mode
+from ..sim.hybrid import CONTACT, FREE, HybridModel, Mode, build_model
 from ..sim.kernel import TAYLOR_TERMS
+from ..sim.scenarios import digital_interface, servo_params
 from ..sim.simulate import kernel_arguments
 
 __all__ = ["CONTROLLERS", "FmuModel", "Variable", "c_headers", "fmu_model"]
@@ -131,10 +132,6 @@ def fmu_model(p: ParameterSet, controller: str, plant: str = "linear",
         For a controller or plant the FMU does not hold, or noise on the force (the FMU
         has no generator that draws the engine's noise).
     """
-    # Imported here: scenarios imports the whole simulate layer's builders.
-    from ..sim.hybrid import build_model
-    from ..sim.scenarios import digital_interface, servo_params
-
     if controller not in CONTROLLERS:
         raise SettingError(f"--controller {controller!r}: must be one of "
                            f"{', '.join(CONTROLLERS)}")
@@ -201,7 +198,7 @@ def fmu_model(p: ParameterSet, controller: str, plant: str = "linear",
                f"barrier angle thB ({NO_BARRIER_RAD:g}: no barrier)", "thB", NO_BARRIER_RAD)
     real_input("external_load", "lbf", "external load F_load on the sensor", "F_load", 0.0)
 
-    skip = set(DERIVED)
+    skip: set[str] = set()
     if controller == "feel":
         variables += _feel_variables(iface)
         skip |= {"adc_bits", "lb_per_count", "adc_offset_counts", "noise_lb", "hum_lb",
