@@ -1,0 +1,82 @@
+"""The digital rig's FMU (FEEL behind the rig's interface): a collision with FEEL in the loop
+equals the engine's, its D/A words bit for bit those of the Python port on the engine's A/D
+words; an input set at an update acts at that update, as an engine schedule event does."""
+
+import shutil
+
+import numpy as np
+import pytest
+
+from hydroservo.computer.scaling import feel_memory
+from hydroservo.fmu.export import export_fmu
+from hydroservo.sim import scenarios
+from hydroservo.sim.simulate import simulate
+
+from .runs import DA_OUTPUTS, engine_traces, largest_differences, replayed_da_words
+
+fmpy = pytest.importorskip("fmpy")
+from fmpy.validation import validate_fmu  # noqa: E402
+
+pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
+
+#: The benchmark's collision: the worn rig, 10 mrad from the barrier, COMRAT 37, 0.5 s.
+COMRAT, BARRIER, DURATION = 37, 0.01, 0.5
+OUTPUTS = ["angle", "rate", "load_pressure", "force", "valve_current", "position_command",
+           "position_command_count", "adc_count", "mode", "in_contact", *DA_OUTPUTS]
+
+
+@pytest.fixture(scope="module")
+def rig(tmp_path_factory, worn):
+    done = export_fmu(tmp_path_factory.mktemp("fmu") / "rig.fmu", worn, "feel")
+    return worn, done
+
+
+def _fmu_run(done, interval, **options):
+    return fmpy.simulate_fmu(str(done.path), stop_time=DURATION, output_interval=interval,
+                             start_values={"rate_command": COMRAT, "barrier_position": BARRIER},
+                             output=OUTPUTS, **options)
+
+
+def test_fmpy_finds_no_problem(rig):
+    assert validate_fmu(str(rig[1].path)) == []
+
+
+def test_a_collision_with_feel_in_the_loop_is_the_engine_s(rig):
+    p, done = rig
+    scenario = scenarios.rig(p, COMRAT, DURATION, barrier_rad=BARRIER)
+    sim = simulate(scenario)
+    got = _fmu_run(done, scenario.step_s)
+    want = engine_traces(sim, controller=True)
+    assert sim.in_contact().any() and not sim.in_contact().all()  # a collision, not a rest
+    worst = largest_differences(got, want)
+    assert max(worst.values()) <= 1e-9, worst
+    assert np.array_equal(got["mode"], want["mode"])
+    iface = scenario.controller.interface
+    counts = np.round(want["position_command"] / iface.rad_per_count).astype(int)
+    assert np.array_equal(got["position_command_count"], counts)
+    # FEEL's D/A words: the Python port fed the engine's A/D words, bit for bit
+    assert not np.any(sim.model.output_rows("F")[:, sim.model.index("thc")])
+    words = replayed_da_words(sim, iface, feel_memory(COMRAT))
+    for name, slot in DA_OUTPUTS.items():
+        assert np.array_equal(got[name], words[:, slot]), name
+
+
+def test_a_load_set_at_an_update_acts_at_that_update(rig):
+    p, done = rig
+    on_s, load = 0.1, 4.0
+    scenario = scenarios.rig(p, COMRAT, DURATION, barrier_rad=BARRIER, load_lb=load,
+                             load_on_s=on_s)
+    sim = simulate(scenario)
+    signal = np.array([(0.0, 0.0), (on_s, 0.0), (on_s, load), (DURATION, load)],
+                      dtype=[("time", float), ("external_load", float)])
+    got = _fmu_run(done, scenario.step_s, input=signal)
+    want = engine_traces(sim, controller=True)
+    # fmpy samples the outputs at on_s before it sets the load there: that row shows the
+    # update at on_s as made without it (the force, which reads the load directly, too);
+    # the next step makes that update again with the load, as the engine's event does
+    event = int(round(on_s / scenario.step_s))
+    assert got["force"][event] == pytest.approx(want["force"][event] - load)
+    rows = np.arange(len(got)) != event
+    worst = largest_differences(got[rows], want, rows)
+    assert max(worst.values()) <= 1e-9, worst
+    assert np.array_equal(got["mode"], want["mode"])
