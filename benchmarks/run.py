@@ -34,10 +34,16 @@ Three measurements, all in the same run on the same machine:
     engine against ``solve_ivp`` restarted at every update on the same equations (the
     engine's own right-hand side), and the map of (ii) on it: wall time and memory.
 
+(vi) the FMU (issue 28, ``hydroservo export fmu``): the collision of (i) in the FEEL FMU
+    driven by fmpy, its cost per update against the engine's on the same run (in rounds
+    alternating with ``simulate``), with the FMU's state at the end checked against the
+    engine's; and the export's time (the C compiled, the model warm).
+
 Targets (issue 5): (i) >= 200 x faster, (ii) < 5 s, memory < 1 GiB. Issue 13: start-up
 <= 0.5 s, engine <= 200 ns/update, the map <= 1.0 s in process and <= 2.5 s through the
 command line, parallel efficiency >= 85 %. Issue 9: (v) >= 100 x faster, the nonlinear
-map's memory < 1 GiB. Stricter readings of ours (``STRICTER``): issue 13's 1.0 s and 2.5 s
+map's memory < 1 GiB. Issue 28: (vi) the FMU's step <= 2 x the engine's per update, an
+export < 10 s. Stricter readings of ours (``STRICTER``): issue 13's 1.0 s and 2.5 s
 on the distinct runs too, counted apart in the closing verdict. A missed target is printed
 as MISSED, never hidden. Timings are the
 best of several repeats (the machine may be shared); the medians are in results.json.
@@ -84,6 +90,10 @@ TARGET_NS_PER_UPDATE = 200.0
 TARGET_MAP_FAST_S = 1.0
 #: Issue 9: the nonlinear plant's collision against solve_ivp on its equations.
 TARGET_NONLINEAR_RATIO = 100.0
+
+#: Issue 28: the FMU's cost per update against the engine's, and an export's time.
+TARGET_FMU_RATIO = 2.0
+TARGET_EXPORT_S = 10.0
 
 #: ``rig-collision``'s batch hook as a sweep case function, on its default set
 #: (worn-calibrated).
@@ -315,6 +325,66 @@ def nonlinear_map():
     return {"cases": len(cases), "wall_s_traced": wall, "runs_per_s": len(cases) / wall,
             "tracemalloc_peak_B": traced_peak, "maxrss_B": maxrss, "errors": errors,
             "limit_cycles": int(table["limit_cycle"].sum())}
+
+
+def fmu_step():
+    """(vi): the collision of (i) in the FEEL FMU (fmpy's FMU2Slave, one doStep over the run
+    and one a communication step of an update) against ``simulate``, in alternating rounds;
+    the export's time, best of 3 with the model warm, and its first."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    from hydroservo.fmu.export import export_fmu
+
+    p, model, z0, ctrl, h = _rig()
+    sim = simulate(model, T_END, z0=z0, controller=ctrl)
+    n_steps = len(sim.t) - 1
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "rig.fmu"
+        t0 = time.perf_counter()
+        done = export_fmu(path, p, "feel")
+        first = time.perf_counter() - t0
+        _, export_best, _ = _timed(lambda: export_fmu(path, p, "feel"), 3)
+        md = read_model_description(str(path))
+        vr = {v.name: v.valueReference for v in md.modelVariables}
+        fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path), Path(tmp) / "x"),
+                        modelIdentifier=md.coSimulation.modelIdentifier, instanceName="bench")
+        fmu.instantiate()
+
+        def run(step):
+            fmu.reset()
+            fmu.setupExperiment(startTime=0.0)
+            fmu.enterInitializationMode()
+            # the engine's run: p.interface's own force shift, FEEL's memory for COMRAT 37
+            fmu.setInteger([vr["rate_command"], vr["force_shift"]],
+                           [37, ctrl.interface.force_shift])
+            fmu.setReal([vr["barrier_position"]], [float(z0[model.index("thB")])])
+            fmu.exitInitializationMode()
+            t = time.perf_counter()
+            if step is None:
+                fmu.doStep(0.0, n_steps * h)
+            else:
+                for k in range(n_steps):
+                    fmu.doStep(k * h, h)
+            return time.perf_counter() - t
+
+        run(None)
+        end = fmu.getReal([vr["angle"], vr["load_pressure"]])
+        same = end == [float(sim.z[-1, model.index("th")]), float(sim.z[-1, model.index("dP")])]
+        fmu_one, engine = [], []
+        for _ in range(20):  # rounds: each figure beside the other, seconds apart
+            fmu_one.append(min(run(None) for _ in range(10)))
+            engine.append(_timed(lambda: simulate(model, T_END, z0=z0, controller=ctrl),
+                                 10)[1])
+        per_call = min(run(h) for _ in range(3))
+        fmu.terminate()
+        fmu.freeInstance()
+    ratio = float(np.median(np.array(fmu_one) / np.array(engine)))
+    return {"n_steps": n_steps, "fmu_ns_per_update": min(fmu_one) / n_steps * 1e9,
+            "engine_ns_per_update": min(engine) / n_steps * 1e9, "ratio_median": ratio,
+            "fmu_per_call_us": per_call / n_steps * 1e6, "same_end_state": bool(same),
+            "export_first_s": first, "export_best_s": export_best,
+            "fmu_size_B": done.size_bytes}
 
 
 def map_on_local_cluster(table):
@@ -597,6 +667,9 @@ def targets(res) -> dict[str, bool]:
             >= TARGET_NONLINEAR_RATIO,
             "nonlinear_map_memory_under_1_GiB": res["nonlinear_map"]["maxrss_B"]
             < TARGET_MEMORY_B}),
+        **({} if "fmu" not in res else {
+            "fmu_step_le_2x_engine": res["fmu"]["ratio_median"] <= TARGET_FMU_RATIO,
+            "fmu_export_under_10_s": res["fmu"]["export_first_s"] < TARGET_EXPORT_S}),
     }
     # a misspelt STRICTER name would move a target of ours into the issues' line unseen
     unknown = [k for k in STRICTER if k not in met and not (k.startswith("cli_sweep")
@@ -776,6 +849,20 @@ def _rows(res) -> list[tuple[str, str, str]]:
                       f"{nm['maxrss_B'] / 2**20:.0f} MiB",
                       f"{nm['tracemalloc_peak_B'] / 2**20:.0f} MiB traced; target < 1 GiB: "
                       f"{_verdict(met['nonlinear_map_memory_under_1_GiB'])}"))
+    if "fmu" in res:
+        f = res["fmu"]
+        lines += [("(vi) the FMU (hydroservo export fmu): the collision of (i) through fmpy",
+                   "", ""),
+                  ("FMU, one doStep over the run", f"{f['fmu_ns_per_update']:.0f} ns",
+                   f"per update; the engine beside it {f['engine_ns_per_update']:.0f}; "
+                   f"FMU / engine {f['ratio_median']:.2f} (median of 20 rounds), target <= "
+                   f"{TARGET_FMU_RATIO:.0f}: {_verdict(met['fmu_step_le_2x_engine'])}; end "
+                   f"state the engine's: {'yes' if f['same_end_state'] else 'NO'}"),
+                  ("FMU, one doStep an update (fmpy's call each)",
+                   f"{f['fmu_per_call_us']:.2f} us", "per update: the importer's call"),
+                  ("export (C compiled), first / best of 3", f"{f['export_first_s']:.2f} s",
+                   f"/ {f['export_best_s']:.2f} s; {f['fmu_size_B']:,} bytes; target < "
+                   f"{TARGET_EXPORT_S:.0f} s: {_verdict(met['fmu_export_under_10_s'])}")]
     return lines
 
 
@@ -828,6 +915,7 @@ def main(argv: list[str] | None = None) -> int:
     res["machine"]["load_average_end"] = os.getloadavg()[0]
     res["nonlinear"] = nonlinear_single()
     res["nonlinear_map"] = nonlinear_map()
+    res["fmu"] = fmu_step()
     res["targets"] = targets(res)
     res["table"] = report(res)
     RESULTS.write_text(json.dumps(res, indent=2) + "\n", encoding="utf-8")

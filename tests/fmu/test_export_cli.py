@@ -2,12 +2,18 @@
 no C compiler it says so, and ``--sources-only`` still writes an FMU of sources."""
 
 import json
+import shutil
+import subprocess
 import zipfile
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
 from hydroservo.cli import app
+from hydroservo.fmu.export import export_fmu
+from hydroservo.sim import scenarios
+from hydroservo.sim.simulate import simulate
 
 runner = CliRunner()
 
@@ -65,3 +71,27 @@ def test_without_a_compiler_it_says_so_and_sources_only_still_writes(tmp_path, m
         names = z.namelist()
     assert "modelDescription.xml" in names and "sources/fmu.c" in names
     assert not any(n.startswith("binaries/") for n in names)
+
+
+@pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
+def test_an_importer_builds_the_sources_it_lists_into_the_engine_s_servo(tmp_path, nominal):
+    # What an importer on another platform does with sources/: compile the model
+    # description's SourceFiles (plain flags, no hydroservo) and load the library.
+    fmpy = pytest.importorskip("fmpy")
+    p = nominal.with_overrides({"pressure_limit_psi": None}, source="test")
+    out = tmp_path / "servo.fmu"
+    export_fmu(out, p, "analog", sources_only=True)
+    folder = tmp_path / "unzipped"
+    with zipfile.ZipFile(out) as z:
+        z.extractall(folder)
+    md = fmpy.read_model_description(str(out))
+    listed = [f for f in md.buildConfigurations[0].sourceFileSets[0].sourceFiles]
+    lib = folder / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so"
+    lib.parent.mkdir(parents=True)
+    subprocess.run(["cc", "-shared", "-fPIC", "-O2", "-o", str(lib),
+                    *(str(folder / "sources" / f) for f in listed), "-lm"], check=True)
+    step_s = 1 / p.update_hz
+    got = fmpy.simulate_fmu(str(folder), stop_time=0.2, output_interval=step_s,
+                            start_values={"position_command": 0.1}, output=["angle"])
+    sim = simulate(scenarios.step(p, 0.1, 0.2, step_s))
+    assert np.max(np.abs(got["angle"] - sim.state("th"))) <= 1e-9 * np.ptp(sim.state("th"))

@@ -194,6 +194,7 @@ def fmu_model(p: ParameterSet, controller: str, plant: str = "linear",
     else:
         output("position_command", "rad", "position command thc the D/A holds",
                state_row("thc"))
+        variables[-1].variability = "discrete"  # it changes at the updates only
     real_input("barrier_position", "rad",
                f"barrier angle thB ({NO_BARRIER_RAD:g}: no barrier)", "thB", NO_BARRIER_RAD)
     real_input("external_load", "lbf", "external load F_load on the sensor", "F_load", 0.0)
@@ -204,8 +205,7 @@ def fmu_model(p: ParameterSet, controller: str, plant: str = "linear",
         skip |= {"adc_bits", "lb_per_count", "adc_offset_counts", "noise_lb", "hum_lb",
                  "hum_hz", "rad_per_count", "read_shift", "shftp", "delay"}
     variables.append(Variable("mode", "Integer", "output", "discrete",
-                              "the engine's mode index (free/contact/broken x pressure and "
-                              "current limits; docs/fmu.md lists them)", int_source=OUT_MODE))
+                              "the engine's mode: " + _mode_names(model), int_source=OUT_MODE))
     variables.append(Variable("in_contact", "Boolean", "output", "discrete",
                               "the arm is in contact with the barrier", bool_source=OUT_CONTACT))
     variables += _plant_constants(p, skip)
@@ -219,6 +219,20 @@ def fmu_model(p: ParameterSet, controller: str, plant: str = "linear",
             v.value_reference = k
     return FmuModel(model, controller, step, p, variables,
                     np.stack(rows, axis=1), breakaway_lb)
+
+
+def _mode_names(model: HybridModel) -> str:
+    """The modes in words, by index: ``0 free; 1 free, pressure at +limit; ...``."""
+    contact = ("free", "in contact", "broken away")
+    words = []
+    for k, m in enumerate(model.modes):
+        parts = [contact[m.contact]]
+        if m.pressure:
+            parts.append(f"pressure at {'+' if m.pressure > 0 else '-'}limit")
+        if m.current:
+            parts.append(f"current at {'+' if m.current > 0 else '-'}limit")
+        words.append(f"{k} {', '.join(parts)}")
+    return "; ".join(words)
 
 
 def _feel_variables(iface) -> list[Variable]:
