@@ -333,7 +333,8 @@ ControllerOption = Annotated[str, typer.Option(
          "behind the rig's interface (rate command in). feel2 is not exported yet.")]
 PlantOption = Annotated[str, typer.Option(
     "--plant", metavar="linear|nonlinear",
-    help="The plant: linear (the thesis's, exact transitions). nonlinear is not exported yet.")]
+    help="The plant: linear (the thesis's, exact transitions) or nonlinear (the servo's own "
+         "physics, RK4 by the engine's step rule).")]
 BreakawayOption = Annotated[float | None, typer.Option(
     "--breakaway-lb", metavar="LBF", show_default=False,
     help="The barrier breaks away above this contact force (default: it holds).")]

@@ -18,7 +18,9 @@ from .runs import engine_traces, largest_differences
 fmpy = pytest.importorskip("fmpy")
 from fmpy.validation import validate_fmu  # noqa: E402
 
-pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
+# Each module compiles one FMU (seconds): the slow tier.
+pytestmark = [pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler"),
+              pytest.mark.slow]
 
 #: The thesis's gross step: the experiment's amplitude, duration and output step (the FMU's
 #: update interval, 1 / update_hz).

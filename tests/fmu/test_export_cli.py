@@ -22,13 +22,12 @@ runner = CliRunner()
     (["--controller", "pid"], "--controller 'pid': must be one of analog, feel, feel2"),
     (["--plant", "quadratic"], "--plant 'quadratic': must be linear or nonlinear"),
     (["--controller", "feel2"], "--controller feel2: not exported yet"),
-    (["--plant", "nonlinear"], "--plant nonlinear: not exported yet"),
     (["--set", "PG=-1"], "'PG'"),
     (["--set", "PG=50000"], "must be from"),
     (["--controller", "feel", "--set", "noise_lb=1"], "noise_lb = 1: the FMU has no noise"),
     (["--breakaway-lb", "-3"], "--breakaway-lb -3"),
     (["--params", "no-such-set"], "no-such-set"),
-], ids=["controller", "plant", "feel2", "nonlinear", "range", "range-high", "noise",
+], ids=["controller", "plant", "feel2", "range", "range-high", "noise",
         "breakaway", "params"])
 def test_bad_input_exits_2_with_what_and_why(tmp_path, args, words):
     out = tmp_path / "servo.fmu"
@@ -73,6 +72,7 @@ def test_without_a_compiler_it_says_so_and_sources_only_still_writes(tmp_path, m
     assert not any(n.startswith("binaries/") for n in names)
 
 
+@pytest.mark.slow  # compiles the sources
 @pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
 def test_an_importer_builds_the_sources_it_lists_into_the_engine_s_servo(tmp_path, nominal):
     # What an importer on another platform does with sources/: compile the model

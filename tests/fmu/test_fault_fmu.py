@@ -18,7 +18,9 @@ from .runs import DA_OUTPUTS, engine_traces, largest_differences, replayed_da_wo
 fmpy = pytest.importorskip("fmpy")
 from fmpy.validation import validate_fmu  # noqa: E402
 
-pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
+# Each module compiles one FMU (seconds): the slow tier.
+pytestmark = [pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler"),
+              pytest.mark.slow]
 
 COMRAT, BARRIER, DURATION = 37, 0.01, 0.5
 

@@ -19,7 +19,7 @@ __all__ = ["MODEL_IDENTIFIER", "SOURCE_FILES", "model_description", "unit_defini
 #: FMI functions' model identifier.
 MODEL_IDENTIFIER = "hydroservo_servo"
 #: The C files an importer compiles (``sources/``), in the order they are listed.
-SOURCE_FILES = ("fmu.c", "engine.c", "feel.c")
+SOURCE_FILES = ("fmu.c", "engine.c", "feel.c", "physics.c")
 
 _BASE = (("[mass]", "kg"), ("[length]", "m"), ("[time]", "s"), ("[current]", "A"),
          ("[temperature]", "K"), ("[substance]", "mol"), ("[luminosity]", "cd"))
@@ -84,9 +84,10 @@ def model_description(fm: FmuModel, guid: str, stop_s: float = 0.5) -> str:
     now = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")
     what = ("FEEL on the PDP-9 behind the rig's interface" if fm.controller == "feel"
             else "the analog servo loops")
+    plant = "linear plant" if fm.model.physics is None else "nonlinear plant (RK4)"
     description = (f"hydroservo: the POPEYE joint's electrohydraulic servo ({what}), "
-                   f"linear plant, parameter set {fm.params.name!r}; exact per-mode "
-                   f"transitions at the {fm.step_s:g} s update interval")
+                   f"{plant}, parameter set {fm.params.name!r}; stepped at the "
+                   f"{fm.step_s:g} s update interval")
     ordered = sorted(fm.variables, key=lambda v: ("Real", "Integer", "Boolean").index(v.type))
     # ModelStructure indices are 1-based positions in ModelVariables.
     outputs = [k + 1 for k, v in enumerate(ordered) if v.causality == "output"]

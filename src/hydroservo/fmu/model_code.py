@@ -20,7 +20,8 @@ from ..params import DERIVED, ParameterSet, describe
 from ..sim.hybrid import CONTACT, FREE, HybridModel, Mode, build_model
 from ..sim.kernel import TAYLOR_TERMS
 from ..sim.scenarios import digital_interface, servo_params
-from ..sim.simulate import kernel_arguments
+from ..sim.servo import RK4_RATE_STEP
+from ..sim.simulate import check_engine_work, kernel_arguments
 
 __all__ = ["CONTROLLERS", "FmuModel", "Variable", "c_headers", "fmu_model"]
 
@@ -121,8 +122,9 @@ def fmu_model(p: ParameterSet, controller: str, plant: str = "linear",
         ``build_model(p, "servo")``, stepped at ``1 / update_hz``). ``"feel"``: FEEL behind
         the rig's interface over the analog servo (:func:`hydroservo.sim.scenarios.rig`'s
         model and interface).
-    plant : {"linear"}
-        The nonlinear plant is not exported (``docs/fmu.md``).
+    plant : {"linear", "nonlinear"}
+        The thesis's linear plant (exact transitions) or the servo's own physics (RK4 by
+        the engine's step rule, ``docs/nonlinear.md``).
     breakaway_lb : float, optional
         The barrier breaks away above this contact force (the engine's BROKEN mode).
 
@@ -141,10 +143,6 @@ def fmu_model(p: ParameterSet, controller: str, plant: str = "linear",
                            "or feel")
     if plant not in ("linear", "nonlinear"):
         raise SettingError(f"--plant {plant!r}: must be linear or nonlinear")
-    if plant == "nonlinear":
-        raise SettingError("--plant nonlinear: not exported yet (the nonlinear plant's RK4 "
-                           "step and its chambers are not ported to C; docs/fmu.md); use "
-                           "--plant linear")
     if breakaway_lb is not None and not (math.isfinite(breakaway_lb) and breakaway_lb > 0):
         raise SettingError(f"--breakaway-lb {breakaway_lb!r}: a contact force > 0, lbf")
     iface = p.interface
@@ -155,11 +153,15 @@ def fmu_model(p: ParameterSet, controller: str, plant: str = "linear",
                                "--set noise_lb=0")
         if p.FG > 0:
             iface = digital_interface(p)
-        model = build_model(servo_params(p), breakaway_lb=breakaway_lb, plant="linear")
+        model = build_model(servo_params(p), breakaway_lb=breakaway_lb, plant=plant)
     else:
-        model = build_model(p, "servo", breakaway_lb=breakaway_lb, plant="linear")
+        model = build_model(p, "servo", breakaway_lb=breakaway_lb, plant=plant)
     model.check_stable()
     step = iface.period_s
+    # The engine's own refusal of a step that does not resolve the plant (per step: the
+    # FMU's runs have no length to budget).
+    plant_arrays, _, _ = kernel_arguments(model, step)
+    check_engine_work(model, plant_arrays, 1, step, model.initial_z(), False)
     names = model.states + model.inputs
     variables: list[Variable] = []
     rows: list[np.ndarray] = []
@@ -183,6 +185,10 @@ def fmu_model(p: ParameterSet, controller: str, plant: str = "linear",
     output("force", "lbf", "force reading of the sensor F (what the A/D converts)",
            model_row("F"))
     output("valve_current", "mA", "servovalve current i", model_row("i"))
+    if model.physics is not None:
+        output("chamber_pressure_1", "psi", "chamber 1's pressure P1 (gauge, floored at the "
+               "vapour pressure)", model_row("P1"))
+        output("chamber_pressure_2", "psi", "chamber 2's pressure P2", model_row("P2"))
 
     def real_input(name, unit, doc, state, start):
         variables.append(Variable(name, "Real", "input", "continuous", doc, unit, start,
@@ -314,6 +320,21 @@ def _array(values, fmt) -> str:
     return "{" + ",\n ".join(_array(row, fmt) for row in a) + "}"
 
 
+def _physics_data(model: HybridModel, plant: tuple) -> list[str]:
+    """The nonlinear plant's arrays: the mode matrices ``M`` the right-hand side reads, its
+    state indices and parameter array, RK4's sub-steps a step (its least number)."""
+    if model.physics is None:
+        return []
+    d = lambda a: _array(a, _f)  # noqa: E731
+    return [f"static const double M_[NM][NZ][NZ] = {d(model.M)};",
+            f"static const long PHYS_IDX[{len(model.phys_idx)}] = "
+            f"{_array(model.phys_idx, str)};",
+            f"static const long N_PHYS_PAR = {len(model.phys_par)};",
+            f"static const double PHYS_PAR[{len(model.phys_par)}] = {d(model.phys_par)};",
+            f"static const long N_RK = {int(plant[3])};",
+            f"static const double RK4_RATE_STEP = {_f(RK4_RATE_STEP)};"]
+
+
 def c_headers(fm: FmuModel, guid: str) -> dict[str, str]:
     """The generated headers: ``model_sizes.h``, ``model_data.h`` and ``fmu_vars.h``.
 
@@ -349,7 +370,8 @@ def c_headers(fm: FmuModel, guid: str) -> dict[str, str]:
         f"#define NZ {nz}\n#define NM {n_m}\n#define MAXG {max_g}\n"
         f"#define NOUT {fm.out_rows.shape[1]}\n"
         f"#define H_STEP ({_f(h)}) /* the update interval, s */\n"
-        f"#define CONTROLLER {1 if fm.controller == 'feel' else 0}\n#endif\n")
+        f"#define CONTROLLER {1 if fm.controller == 'feel' else 0}\n"
+        f"#define PHYSICS {int(model.physics is not None)}\n#endif\n")
     data = "\n".join([
         "/* Generated by hydroservo (hydroservo.fmu.model_code) from the engine's own arrays",
         f" * (sim.simulate.kernel_arguments at a step of {h!r} s): parameter set "
@@ -386,6 +408,7 @@ def c_headers(fm: FmuModel, guid: str) -> dict[str, str]:
         f"static const uint64_t F_CODE[{len(f_code)}] = {u(f_code)};",
         f"static const double F_COEF[{len(f_coef)}] = {d(f_coef)};",
         f"static const double OUT_ROWS[NM][NOUT][NZ] = {d(fm.out_rows)};",
+        *_physics_data(model, plant),
         ""])
     by_type = {t: [v for v in fm.variables if v.type == t] for t in ("Real", "Integer", "Boolean")}
     reals, ints, bools = by_type["Real"], by_type["Integer"], by_type["Boolean"]

@@ -15,6 +15,7 @@
 
 #include "feel.h"
 #include "model_data.h"
+#include "physics.h"
 
 #define DIVERGED 1e12
 
@@ -140,22 +141,22 @@ static void taylor_eval(int m, double W[TAYLOR_TERMS][NZ], double tau, double *o
     }
 }
 
-static double first_root(const double *coef, double length, double scale)
+static double first_root(const double *coef, int n_coef, double length, double scale)
 {
     const int n = 64;
     double t_prev = 0.0;
-    double v_prev = poly_eval(coef, TAYLOR_TERMS, 0.0);
+    double v_prev = poly_eval(coef, n_coef, 0.0);
     int seen_negative = v_prev < 0.0 || (v_prev <= 1e-12 * scale);
     for (int k = 1; k <= n; k++) {
         double t = length * k / n;
-        double v = poly_eval(coef, TAYLOR_TERMS, t);
+        double v = poly_eval(coef, n_coef, t);
         if (v < 0.0) {
             seen_negative = 1;
         } else if (seen_negative) {
             double lo = t_prev, hi = t;
             for (int i = 0; i < 80; i++) {
                 double mid = 0.5 * (lo + hi);
-                if (poly_eval(coef, TAYLOR_TERMS, mid) >= 0.0)
+                if (poly_eval(coef, n_coef, mid) >= 0.0)
                     hi = mid;
                 else
                     lo = mid;
@@ -225,7 +226,7 @@ static int advance_linear(double *z, int mode, int fires)
                         acc += (G[mode][k][c] * SCALE[mode][c]) * W[q][c];
                     coef[q] = acc;
                 }
-                double t = first_root(coef, remaining, fmax(scale, 1e-300));
+                double t = first_root(coef, TAYLOR_TERMS, remaining, fmax(scale, 1e-300));
                 if (t >= 0.0 && t < best_t) {
                     best_t = t;
                     best_j = k;
@@ -246,6 +247,98 @@ static int advance_linear(double *z, int mode, int fires)
     }
     return mode;
 }
+
+#if PHYSICS
+/* kernel._rhs: z' = M z plus the nonlinear plant (no force law: the FMU exports none). */
+static void rhs(int mode, const double *z, double *out)
+{
+    matvec(M_[mode], z, out);
+    physics_rhs(z, PHYS_IDX, PHYS_PAR, N_PHYS_PAR, NZ, out);
+}
+
+static void rk4(int mode, const double *z, double h, double *out, double *k1, double *k2,
+                double *k3, double *k4, double *tmp)
+{
+    rhs(mode, z, k1);
+    for (int c = 0; c < NZ; c++)
+        tmp[c] = z[c] + 0.5 * h * k1[c];
+    rhs(mode, tmp, k2);
+    for (int c = 0; c < NZ; c++)
+        tmp[c] = z[c] + 0.5 * h * k2[c];
+    rhs(mode, tmp, k3);
+    for (int c = 0; c < NZ; c++)
+        tmp[c] = z[c] + h * k3[c];
+    rhs(mode, tmp, k4);
+    for (int c = 0; c < NZ; c++)
+        out[c] = z[c] + h / 6.0 * (k1[c] + 2 * k2[c] + 2 * k3[c] + k4[c]);
+}
+
+static double dot(const double *a, const double *b)
+{
+    double acc = 0.0;
+    for (int c = 0; c < NZ; c++)
+        acc += a[c] * b[c];
+    return acc;
+}
+
+/* kernel._guard_fires with the slopes from the right-hand side's values (RK4's path). */
+static int guard_fires_rhs(int m, int k, const double *z0, const double *z1, const double *s0,
+                           const double *s1, double h)
+{
+    double g0 = 0.0, g1 = 0.0, dg0 = 0.0, dg1 = 0.0, scale = 0.0;
+    for (int c = 0; c < NZ; c++) {
+        double a = G[m][k][c];
+        g0 += a * z0[c];
+        g1 += a * z1[c];
+        dg0 += a * s0[c];
+        dg1 += a * s1[c];
+        scale += fabs(a * z0[c]);
+    }
+    return crossing(g0, g1, dg0, dg1, scale, h);
+}
+
+/* kernel._advance_rk4: fixed-step RK4, guards by Hermite. */
+static int advance_rk4(double *z, int mode, double h, long n_rk)
+{
+    double z1[NZ], dz0[NZ], dz1[NZ], k1[NZ], k2[NZ], k3[NZ], k4[NZ], tmp[NZ], tmp2[NZ];
+    double hs = h / n_rk;
+    for (long s = 0; s < n_rk; s++) {
+        double remaining = hs;
+        while (remaining > 0.0) {
+            rk4(mode, z, remaining, z1, k1, k2, k3, k4, tmp);
+            rhs(mode, z, dz0);
+            rhs(mode, z1, dz1);
+            double best_t = 2.0 * remaining;
+            int best_j = -1;
+            for (int k = 0; k < N_G[mode]; k++) {
+                if (!guard_fires_rhs(mode, k, z, z1, dz0, dz1, remaining))
+                    continue;
+                double g0 = dot(G[mode][k], z), g1 = dot(G[mode][k], z1);
+                double d0 = dot(G[mode][k], dz0) * remaining;
+                double d1 = dot(G[mode][k], dz1) * remaining;
+                double coef[4] = {g0, d0, -3 * g0 - 2 * d0 + 3 * g1 - d1,
+                                  2 * g0 + d0 - 2 * g1 + d1};
+                double t = first_root(coef, 4, 1.0, fabs(g0) + fabs(g1) + 1e-300);
+                if (t >= 0.0 && t * remaining < best_t) {
+                    best_t = t * remaining;
+                    best_j = k;
+                }
+            }
+            if (best_j < 0) {
+                memcpy(z, z1, sizeof z1);
+                break;
+            }
+            rk4(mode, z, best_t, tmp, k1, k2, k3, k4, tmp2);
+            memcpy(z, tmp, sizeof tmp);
+            mode = do_switch(z, mode, best_j);
+            remaining -= best_t;
+            if (remaining <= 1e-14 * hs)
+                break;
+        }
+    }
+    return mode;
+}
+#endif
 
 /* kernel.settle_mode: after a jump of an input, every guard already positive fires. */
 static int settle_mode(double *z, int mode)
@@ -364,6 +457,10 @@ void engine_update(engine_state *st, const feel_settings *fs)
         written = value;
     }
     st->z[IX_THC] = written;
+    if (PHYSICS) {
+        st->mode = settle_mode(st->z, st->mode);
+        return;
+    }
     if (THC_READ)
         st->known = 0;
     if (!st->known) {
@@ -382,6 +479,20 @@ void engine_update(engine_state *st, const feel_settings *fs)
  * test). Returns 0, or 1 when a state passed 1e12 (the loop diverged). */
 int engine_advance(engine_state *st)
 {
+#if PHYSICS
+    long n_here = physics_substeps(st->z, PHYS_IDX, PHYS_PAR, H_STEP, RK4_RATE_STEP);
+    if (n_here < N_RK)
+        n_here = N_RK;
+    st->mode = advance_rk4(st->z, st->mode, H_STEP, n_here);
+    st->k += 1;
+    if (physics_violation(st->z, PHYS_IDX, PHYS_PAR))
+        return 2;
+    for (int c = 0; c < NZ; c++)
+        if (!(fabs(st->z[c]) < DIVERGED))
+            return 1;
+    st->finite = 1;
+    return 0;
+#else
     double *z = st->z;
     double z1[NZ];
     const double h_step = H_STEP / N_SUB * N_SUB;
@@ -414,6 +525,7 @@ int engine_advance(engine_state *st)
             return 1;
     st->finite = 1;
     return 0;
+#endif
 }
 
 /* A copy of the state (the guards' carried values by their buffers). */
@@ -431,8 +543,14 @@ void engine_copy(engine_state *to, const engine_state *from)
 /* Output row r (the model's C rows, per mode) at the state. */
 double engine_output(const engine_state *st, int r)
 {
+    const double *z = st->z;
+#if PHYSICS
+    double shown[NZ]; /* the records' view: the chambers at their floored pressures */
+    if (physics_state(st->z, PHYS_IDX, PHYS_PAR, NZ, shown))
+        z = shown;
+#endif
     double acc = 0.0;
     for (int c = 0; c < NZ; c++)
-        acc += OUT_ROWS[st->mode][r][c] * st->z[c];
+        acc += OUT_ROWS[st->mode][r][c] * z[c];
     return acc;
 }

@@ -319,7 +319,14 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
     }
     long k_end = (long)floor((t + h) / H_STEP + 1e-6);
     while (c->st.k < k_end) {
-        if (engine_advance(&c->st)) {
+        int stopped = engine_advance(&c->st);
+        if (stopped == 2) {
+            say(c, fmi2Error, "logStatusError", "the nonlinear plant stopped at t = %.4g s: the "
+                "vane left its travel (a stop was overrun)", c->st.k * H_STEP);
+            c->state = S_ERROR;
+            return fmi2Error;
+        }
+        if (stopped) {
             say(c, fmi2Error, "logStatusError", "the simulation diverged at t = %.4g s (a state "
                 "passed 1e12): the loop is unstable with these parameters", c->st.k * H_STEP);
             c->state = S_ERROR;
