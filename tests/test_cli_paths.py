@@ -16,6 +16,7 @@ OUTPUT_FLAGS = [
     (["sweep", "load-steady", "--grid", "load_lb=10,20", "--no-progress", "--out"],
      "m.parquet", "--out"),
     (["report", "--only", "gross-design", "--no-progress", "--out"], "r", "--out"),
+    (["export", "fmu", "--out"], "servo.fmu", "--out"),
 ]
 
 

@@ -579,7 +579,8 @@ app.add_typer(export_app, name="export")
 
 
 @export_app.command("fmu")
-def export_fmu(out: options.FmuOutOption, params: ParamsOption = None, sets: SetOption = None,
+def export_fmu(out: options.FmuOutOption, params: options.FmuParamsOption = None,
+               sets: options.FmuSetOption = None,
                controller: options.ControllerOption = "analog",
                plant: options.PlantOption = "linear",
                breakaway_lb: options.BreakawayOption = None,

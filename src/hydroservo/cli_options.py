@@ -17,7 +17,8 @@ from .errors import HydroservoError
 from .version import __version__
 
 __all__ = ["ApiFolderOption", "BootstrapOption", "BreakawayOption", "ControllerOption",
-           "FmuOutOption", "PlantOption", "SourcesOnlyOption", "CalibratedSetOption",
+           "FmuOutOption", "FmuParamsOption", "FmuSetOption", "PlantOption",
+           "SourcesOnlyOption", "CalibratedSetOption",
            "CalibrationBaseOption",
            "ChunkSizeOption", "CompareOption", "FiguresOption", "FitBaseSetOption",
            "FitFolderOption", "FreeParametersOption", "GridOption", "InputColumnsOption",
@@ -327,6 +328,14 @@ ApiFolderOption = Annotated[Path, typer.Option(
 
 FmuOutOption = Annotated[Path, typer.Option(
     "--out", "-o", metavar="FILE.fmu", help="The FMU to write (its folder must exist).")]
+FmuParamsOption = Annotated[str | None, typer.Option(
+    "--params", "-p", metavar="SET|FILE", show_default=False,
+    help="Parameter set: a built-in name (nominal, worn, worn-as-read) or a TOML file. "
+         "Default: nominal.")]
+FmuSetOption = Annotated[list[str] | None, typer.Option(
+    "--set", "-s", metavar="KEY=VALUE", show_default=False, callback=check_sets,
+    help="Set a parameter, repeatable, with a unit if you like: --set update_hz=1000 "
+         "--set \"pressure_limit_psi=8.3 MPa\". 'none' clears an optional limit.")]
 ControllerOption = Annotated[str, typer.Option(
     "--controller", metavar="analog|feel|feel2",
     help="The controller inside: the analog servo loops (position command in), or FEEL "
