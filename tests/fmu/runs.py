@@ -38,11 +38,16 @@ def largest_differences(fmu: np.ndarray, engine: dict[str, np.ndarray], rows=sli
     return out
 
 
-def replayed_da_words(sim, interface, memory: np.ndarray) -> np.ndarray:
+def replayed_da_words(sim, interface, memory: np.ndarray, hum: bool = False) -> np.ndarray:
     """FEEL's I/O words after every update, from the Python port fed the A/D words of the
     engine's forces (``sim`` records after each update; the force row reads no ``thc``, so
-    the recorded state gives the force FEEL read)."""
+    the recorded state gives the force FEEL read; ``hum``: with the interface's hum added
+    as :func:`~hydroservo.computer.interface.feel_update` adds it)."""
     force = sim.output("F")
+    if hum:
+        i = interface
+        force = force + (i.hum_lb * np.sin(2.0 * np.pi * i.hum_hz * (np.arange(len(force))
+                                                                     * i.period_s)) + 0.0)
     words = np.array([adrb_word(adc_count(f, interface.lb_per_count,
                                           interface.adc_offset_counts, interface.adc_bits),
                                 interface.read_shift) for f in force], dtype=np.int64)

@@ -10,11 +10,13 @@ import pytest
 from hydroservo.computer.scaling import feel_memory
 from hydroservo.fmu.export import export_fmu
 from hydroservo.sim import scenarios
+from hydroservo.sim.scenarios import digital_interface
 from hydroservo.sim.simulate import simulate
 
 from .runs import DA_OUTPUTS, engine_traces, largest_differences, replayed_da_words
 
 fmpy = pytest.importorskip("fmpy")
+from fmpy.fmi2 import FMU2Slave  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
 
 # Each module compiles one FMU (seconds): the slow tier.
@@ -82,3 +84,51 @@ def test_a_load_set_at_an_update_acts_at_that_update(rig):
     worst = largest_differences(got[rows], want, rows)
     assert max(worst.values()) <= 1e-9, worst
     assert np.array_equal(got["mode"], want["mode"])
+
+
+def test_the_tunable_hum_is_the_engine_s(rig):
+    p, done = rig
+    hum = dict(hum_lb=1.5, hum_hz=60.0)
+    iface = digital_interface(p).replace(**hum)
+    scenario = scenarios.rig(p, COMRAT, DURATION, barrier_rad=BARRIER, interface=iface)
+    sim = simulate(scenario)
+    got = fmpy.simulate_fmu(str(done.path), stop_time=DURATION,
+                            output_interval=scenario.step_s,
+                            start_values={"rate_command": COMRAT, "barrier_position": BARRIER,
+                                          **hum}, output=OUTPUTS)
+    worst = largest_differences(got, engine_traces(sim, controller=True))
+    assert max(worst.values()) <= 1e-9, worst
+    assert np.array_equal(got["da3_word"],
+                          replayed_da_words(sim, iface, feel_memory(COMRAT), hum=True)[:, 2])
+
+
+def test_constants_and_fixed_parameters_are_refused_where_they_cannot_change(rig):
+    _, done = rig
+    md = fmpy.read_model_description(str(done.path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=fmpy.extract(str(done.path)),
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="t")
+    fmu.instantiate()
+    try:
+        with pytest.raises(Exception, match="failed with status 3"):
+            fmu.setReal([vr["KS"]], [1.0])  # baked into the transitions
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.setInteger([vr["rate_command"], vr["FEEL_LIMITC"]], [COMRAT, 300])
+        fmu.exitInitializationMode()
+        with pytest.raises(Exception, match="failed with status 3"):
+            fmu.setInteger([vr["FEEL_LIMITC"]], [200])  # fixed: before the start only
+        fmu.setInteger([vr["shftp"]], [8])  # tunable
+        fmu.doStep(0.0, 0.01)
+        first = fmu.getReal([vr["angle"]])
+        fmu.reset()  # back to the start values: the same run again
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        fmu.setInteger([vr["rate_command"], vr["FEEL_LIMITC"]], [COMRAT, 300])
+        fmu.exitInitializationMode()
+        fmu.setInteger([vr["shftp"]], [8])
+        fmu.doStep(0.0, 0.01)
+        assert fmu.getReal([vr["angle"]]) == first
+    finally:
+        fmu.terminate()
+        fmu.freeInstance()
