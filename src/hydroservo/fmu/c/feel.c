@@ -255,3 +255,222 @@ int64_t feel_adrb_word(int64_t count, int64_t read_shift)
 {
     return (-(count * ((int64_t)1 << read_shift))) & WORD_MASK; /* count << read_shift, negated */
 }
+
+/* ------------------------------------------------------------------------ FEEL2
+ * hydroservo.computer.feel2's cycle (FEEL's, with FG1, the force laws and the software
+ * loops behind the bits of MODE), operation for operation. Not ported: the safety layer
+ * (hydroservo.computer.safety) and the faults of hydroservo.sim.faults. */
+
+#define FEEL2_MAX 0377777LL
+
+static int64_t magnitude(int64_t w)
+{
+    int64_t s = to_signed(w);
+    return s < 0 ? -s : s;
+}
+
+static int64_t saturate(int64_t v)
+{
+    if (v > FEEL2_MAX)
+        return FEEL2_MAX;
+    if (v < -FEEL2_MAX)
+        return to_word(-FEEL2_MAX);
+    return to_word(v);
+}
+
+static int64_t sat_add(int64_t a, int64_t b) { return saturate(to_signed(a) + to_signed(b)); }
+
+static int64_t shift_right(int64_t v, int64_t s)
+{
+    /* Python's >> of a non-negative integer: any count, 0 beyond the bits */
+    return s >= 63 ? 0 : v >> s;
+}
+
+static int64_t mul_shift(int64_t x, int64_t m, int64_t s)
+{
+    int64_t p = shift_right(magnitude(x) * magnitude(m), s);
+    if (is_negative(x) != is_negative(m))
+        p = -p;
+    return saturate(p);
+}
+
+static int64_t isqrt(int64_t n)
+{
+    int64_t root = 0, bit = (int64_t)1 << 34;
+    while (bit > n)
+        bit >>= 2;
+    while (bit != 0) {
+        if (n >= root + bit) {
+            n -= root + bit;
+            root = (root >> 1) + bit;
+        } else {
+            root >>= 1;
+        }
+        bit >>= 2;
+    }
+    return root;
+}
+
+static int64_t floor_div(int64_t a, int64_t b)
+{
+    int64_t q = a / b;
+    if ((a % b != 0) && ((a < 0) != (b < 0)))
+        q -= 1;
+    return q;
+}
+
+static int64_t force_law(int64_t x, int64_t law, int64_t ref)
+{
+    if (law == 0)
+        return to_word(x);
+    int64_t mag = magnitude(x);
+    int64_t r = to_signed(ref);
+    int64_t q = law == 1 ? floor_div(mag * mag, r) : isqrt(mag * r);
+    if (is_negative(x))
+        q = -q;
+    return saturate(q);
+}
+
+static int64_t soft(int64_t x, int64_t deadband)
+{
+    return !is_negative(x) ? tad(x, negate(deadband)) : tad(x, deadband);
+}
+
+static int64_t read_word(int64_t adrb, int64_t read_shift)
+{
+    return lrss(negate(to_word(adrb)), read_shift);
+}
+
+static void software_loops(int64_t *mem, int64_t *ext, int64_t *io)
+{
+    int64_t cs = ext[FEEL2_CSHFT], g = ext[FEEL2_GUARD];
+    int64_t err = tad(mem[FEEL_UPCOM], negate(ext[FEEL2_POS]));
+    ext[FEEL2_PGW] = mul_shift(err, ext[FEEL2_PGM], ext[FEEL2_PGS]);
+    int64_t tach_sum = saturate((to_signed(ext[FEEL2_TACH]) + to_signed(ext[FEEL2_TACHP]))
+                                * ((int64_t)1 << g)); /* << g */
+    int64_t ilg = sat_add(mul_shift(ext[FEEL2_ILGP], ext[FEEL2_KLA], cs),
+                          mul_shift(tach_sum, ext[FEEL2_KLB], cs));
+    int64_t ivg = sat_add(mul_shift(ext[FEEL2_IVG], ext[FEEL2_KVC], cs),
+                          sat_add(mul_shift(ilg, ext[FEEL2_KVD0], cs),
+                                  mul_shift(ext[FEEL2_ILGP], ext[FEEL2_KVD1], cs)));
+    ext[FEEL2_ILG] = ilg;
+    ext[FEEL2_IVG] = ivg;
+    ext[FEEL2_ILGP] = ilg;
+    ext[FEEL2_TACHP] = ext[FEEL2_TACH];
+    int64_t valve = sat_add(ext[FEEL2_PGW], negate(lrss(ivg, g)));
+    if (ext[FEEL2_MODE] & FEEL2_SW_FG1)
+        valve = sat_add(valve, negate(ext[FEEL2_FG1W]));
+    valve = clamp_word(valve, ext[FEEL2_LIMITV]);
+    ext[FEEL2_VALVE] = valve;
+    io[FEEL2_IO_DA5] = da_word(5, scalcm(valve));
+}
+
+static void update2(int64_t *mem, int64_t *ext, int64_t *io, int64_t switches,
+                    int64_t force_shift, int64_t shftp, int ones)
+{
+    int64_t mode = ext[FEEL2_MODE];
+    int64_t intfor = tad(lrss(mem[FEEL_FORCE], force_shift), mem[FEEL_BIAS]);
+    mem[FEEL_INTFOR] = intfor;
+    io[FEEL_IO_DA3] = da_word(3, scalcm(intfor));
+    if (mode & FEEL2_SW_LAW) {
+        intfor = tad(intfor, negate(ext[FEEL2_FSET]));
+        mem[FEEL_INTFOR] = intfor;
+    }
+    int64_t count = tad(mem[FEEL_UPDCNT], WORD_MASK);
+    mem[FEEL_UPDCNT] = count;
+    if (count == 0) {
+        mem[FEEL_UPDCNT] = to_word(mem[FEEL_UPDDLY]);
+        if (outside_deadband(intfor, mem[FEEL_FEDBND], ones)) {
+            intfor = soft(intfor, mem[FEEL_FEDBND]);
+            mem[FEEL_INTFOR] = intfor;
+            int64_t phi = (mode & FEEL2_SW_LAW) ? force_law(intfor, ext[FEEL2_LAWK],
+                                                            ext[FEEL2_FREF]) : intfor;
+            mem[FEEL_RFORCE] = clamp_word(phi, mem[FEEL_LIMITF]);
+        } else {
+            mem[FEEL_RFORCE] = 0;
+        }
+        int64_t intrat = tad(mem[FEEL_COMRAT], negate(mem[FEEL_RFORCE]));
+        mem[FEEL_INTRAT] = intrat;
+        if (outside_deadband(intrat, mem[FEEL_DEDBND], ones)) {
+            intrat = soft(intrat, mem[FEEL_DEDBND]);
+            mem[FEEL_INTRAT] = intrat;
+            mem[FEEL_UPRATE] = clamp_word(intrat, mem[FEEL_LIMITR]);
+        } else {
+            mem[FEEL_UPRATE] = 0;
+        }
+        int64_t eiteen = saturating_add(mem[FEEL_EITEEN], mem[FEEL_UPRATE]);
+        mem[FEEL_EITEEN] = eiteen;
+        mem[FEEL_COMPOS] = eiteen;
+    }
+    if (is_negative(switches)) {
+        mem[FEEL_EITEEN] = 0;
+        mem[FEEL_COMPOS] = 0;
+    }
+    int64_t intco2 = lrss(mem[FEEL_COMPOS], shftp);
+    mem[FEEL_INTCO2] = intco2;
+    int64_t upcom = clamp_word(intco2, mem[FEEL_LIMITC]);
+    mem[FEEL_UPCOM] = upcom;
+    io[FEEL_IO_DA2] = da_word(2, scalcm(upcom));
+    if (mode & FEEL2_SW_FG1) {
+        ext[FEEL2_FG1W] = mul_shift(mem[FEEL_FORCE], ext[FEEL2_FG1M], ext[FEEL2_FG1S]);
+        if (!(mode & FEEL2_SW_LOOPS))
+            io[FEEL2_IO_DA1] = da_word(1, scalcm(negate(ext[FEEL2_FG1W])));
+    }
+    if (mode & FEEL2_SW_LOOPS)
+        software_loops(mem, ext, io);
+}
+
+int64_t feel2_cycle(int64_t *mem, int64_t *ext, int64_t *io, int64_t adrb, int64_t adrb_pos,
+                    int64_t adrb_tach, int64_t switches, int64_t force_shift,
+                    int64_t read_shift, int64_t shftp)
+{
+    const int ones = 1;
+    if (io[FEEL_IO_SLOPE] == FEEL_SLOPE_START)
+        feel_start(mem, io);
+    int positive = io[FEEL_IO_SLOPE] == FEEL_SLOPE_POSITIVE;
+    switches = to_word(switches);
+    int64_t count = tad(mem[FEEL_RATCNT], WORD_MASK);
+    mem[FEEL_RATCNT] = count;
+    if (count == 0) {
+        if (positive)
+            mem[FEEL_COMRAT] = tad(mem[FEEL_COMRAT], mem[FEEL_INC]);
+        else
+            mem[FEEL_COMRAT] = tad(mem[FEEL_COMRAT], negate(mem[FEEL_INC]));
+        mem[FEEL_RATCNT] = to_word(mem[FEEL_RATDLY]);
+    }
+    scope_command(mem, io);
+    mem[FEEL_FORCE] = read_word(adrb, read_shift);
+    if (ext[FEEL2_MODE] & FEEL2_SW_LOOPS) {
+        ext[FEEL2_POS] = read_word(adrb_pos, 6);
+        ext[FEEL2_TACH] = read_word(adrb_tach, 6);
+    }
+    update2(mem, ext, io, switches, force_shift, shftp, ones);
+    int64_t amplitude = positive ? mem[FEEL_TIMER] : negate(mem[FEEL_TIMER]);
+    io[FEEL_IO_DA4_PULSE] = da_word(4, scalcm(llss(amplitude, 2)));
+    io[FEEL_IO_DA4] = da_word(4, scalcm(0));
+    int64_t address = tad(0, switches & RELAY_SELECT_MASK);
+    mem[FEEL_ADREL] = address;
+    int64_t value = address < FEEL_N_VARIABLES ? mem[address] : 0;
+    io[FEEL_IO_RELAY] = sign_magnitude(value, ones);
+    if (positive) {
+        int64_t tinc = tad(mem[FEEL_COMRAT], mem[FEEL_INC]);
+        mem[FEEL_TINC] = tinc;
+        if (!is_negative(tad(tinc, negate(mem[FEEL_APL])))) {
+            mem[FEEL_COMRAT] = to_word(mem[FEEL_APL]);
+            scope_command(mem, io);
+            mem[FEEL_VMAX] = mem[FEEL_COMRAT];
+            io[FEEL_IO_SLOPE] = FEEL_SLOPE_NEGATIVE;
+        }
+    } else {
+        int64_t tinc = tad(mem[FEEL_INC], negate(mem[FEEL_COMRAT]));
+        mem[FEEL_TINC] = tinc;
+        if (!is_negative(tad(tinc, negate(mem[FEEL_APL])))) {
+            mem[FEEL_COMRAT] = negate(mem[FEEL_APL]);
+            scope_command(mem, io);
+            mem[FEEL_VMIN] = mem[FEEL_COMRAT];
+            io[FEEL_IO_SLOPE] = FEEL_SLOPE_POSITIVE;
+        }
+    }
+    io[FEEL_IO_CYCLE] += 1;
+    return io[FEEL_IO_DA2];
+}
