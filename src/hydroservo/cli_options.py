@@ -338,8 +338,9 @@ FmuSetOption = Annotated[list[str] | None, typer.Option(
          "--set \"pressure_limit_psi=8.3 MPa\". 'none' clears an optional limit.")]
 ControllerOption = Annotated[str, typer.Option(
     "--controller", metavar="analog|feel|feel2",
-    help="The controller inside: the analog servo loops (position command in), or FEEL "
-         "behind the rig's interface (rate command in). feel2 is not exported yet.")]
+    help="The controller inside: the analog servo loops (position command in), FEEL "
+         "behind the rig's interface (rate command in), or FEEL2 with its loops in "
+         "software (the fault campaign's, without the safety layer).")]
 PlantOption = Annotated[str, typer.Option(
     "--plant", metavar="linear|nonlinear",
     help="The plant: linear (the thesis's, exact transitions) or nonlinear (the servo's own "

@@ -7,14 +7,16 @@ literals, so the C code reads the very bits the engine reads.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..computer import feel
+from ..computer import feel, feel2
+from ..computer.feel2_interface import SuccessorInterface
 from ..computer.scaling import feel_memory
-from ..errors import SettingError
+from ..errors import HydroservoError, SettingError
 from ..model.plant import NO_BARRIER_RAD
 from ..params import DERIVED, ParameterSet, describe
 from ..sim.hybrid import CONTACT, FREE, HybridModel, Mode, build_model
@@ -23,9 +25,9 @@ from ..sim.scenarios import digital_interface, servo_params
 from ..sim.servo import RK4_RATE_STEP
 from ..sim.simulate import check_engine_work, kernel_arguments
 
-__all__ = ["CONTROLLERS", "FmuModel", "Variable", "c_headers", "fmu_model"]
+__all__ = ["CONTROLLERS", "FmuModel", "Variable", "c_headers", "feel2_successor", "fmu_model"]
 
-#: The controllers an FMU can hold (``--controller``); FEEL2 is not exported yet.
+#: The controllers an FMU can hold (``--controller``).
 CONTROLLERS = ("analog", "feel", "feel2")
 
 # Kinds of a variable, as fmu.c reads them.
@@ -54,6 +56,7 @@ class Variable:
     out_row: int = -1  # a Real output: its row in OUT_ROWS
     int_source: int = OUT_NONE  # an Integer output: an io slot or OUT_*
     mem_index: int = -1  # an Integer parameter that is a FEEL memory word
+    ext_index: int = -1  # an Integer parameter that is a word of FEEL2's table
     bool_source: int = 0
     define: str = ""  # the C name of its value reference (VR_...)
     value_reference: int = 0
@@ -78,6 +81,7 @@ class FmuModel:
     variables: list[Variable]
     out_rows: np.ndarray  # (modes, outputs, nz)
     breakaway_lb: float | None = None
+    successor: SuccessorInterface | None = None  # FEEL2's switches and gains
 
 
 def _units() -> dict[str, tuple[str, str]]:
@@ -117,11 +121,13 @@ def fmu_model(p: ParameterSet, controller: str, plant: str = "linear",
     Parameters
     ----------
     p : ParameterSet
-    controller : {"analog", "feel"}
+    controller : {"analog", "feel", "feel2"}
         ``"analog"``: the analog servo, its position command an input (the engine's
         ``build_model(p, "servo")``, stepped at ``1 / update_hz``). ``"feel"``: FEEL behind
         the rig's interface over the analog servo (:func:`hydroservo.sim.scenarios.rig`'s
-        model and interface).
+        model and interface). ``"feel2"``: FEEL2 with its loops in software driving the
+        valve (the fault campaign's, :func:`feel2_successor`), without the safety layer
+        and faults.
     plant : {"linear", "nonlinear"}
         The thesis's linear plant (exact transitions) or the servo's own physics (RK4 by
         the engine's step rule, ``docs/nonlinear.md``).
@@ -137,23 +143,29 @@ def fmu_model(p: ParameterSet, controller: str, plant: str = "linear",
     if controller not in CONTROLLERS:
         raise SettingError(f"--controller {controller!r}: must be one of "
                            f"{', '.join(CONTROLLERS)}")
-    if controller == "feel2":
-        raise SettingError("--controller feel2: not exported yet (FEEL2's table, its safety "
-                           "layer and faults are not ported to C; docs/fmu.md); use analog "
-                           "or feel")
     if plant not in ("linear", "nonlinear"):
         raise SettingError(f"--plant {plant!r}: must be linear or nonlinear")
     if breakaway_lb is not None and not (math.isfinite(breakaway_lb) and breakaway_lb > 0):
         raise SettingError(f"--breakaway-lb {breakaway_lb!r}: a contact force > 0, lbf")
     iface = p.interface
-    if controller == "feel":
+    successor = None
+    if controller in ("feel", "feel2"):
         if iface.noise_lb > 0:
             raise SettingError(f"noise_lb = {iface.noise_lb:g}: the FMU has no noise on the "
                                "force (the engine's draws are numpy's); export with "
                                "--set noise_lb=0")
         if p.FG > 0:
             iface = digital_interface(p)
+    if controller == "feel":
         model = build_model(servo_params(p), breakaway_lb=breakaway_lb, plant=plant)
+    elif controller == "feel2":
+        if iface.delay:
+            raise SettingError("delay = true: FEEL2 in the engine writes its D/A words at the "
+                               "update (the computation delay is FEEL's option only)")
+        successor = feel2_successor(p, iface)
+        # the fault campaign's model: the valve current the computer's D/A
+        model = build_model(p.replace(FG=0.0, FG1=0.0), "valve", breakaway_lb=breakaway_lb,
+                            plant=plant)
     else:
         model = build_model(p, "servo", breakaway_lb=breakaway_lb, plant=plant)
     model.check_stable()
@@ -197,6 +209,10 @@ def fmu_model(p: ParameterSet, controller: str, plant: str = "linear",
     if controller == "analog":
         real_input("position_command", "rad", "position command thc of the analog servo",
                    "thc", 0.0)
+    elif controller == "feel2":
+        output("valve_command", "mA", "valve current i_da the valve D/A holds (FEEL2's "
+               "software loops)", state_row("i_da"))
+        variables[-1].variability = "discrete"
     else:
         output("position_command", "rad", "position command thc the D/A holds",
                state_row("thc"))
@@ -206,8 +222,8 @@ def fmu_model(p: ParameterSet, controller: str, plant: str = "linear",
     real_input("external_load", "lbf", "external load F_load on the sensor", "F_load", 0.0)
 
     skip: set[str] = set()
-    if controller == "feel":
-        variables += _feel_variables(iface)
+    if controller in ("feel", "feel2"):
+        variables += _feel_variables(iface, successor)
         skip |= {"adc_bits", "lb_per_count", "adc_offset_counts", "noise_lb", "hum_lb",
                  "hum_hz", "rad_per_count", "read_shift", "shftp", "delay"}
     variables.append(Variable("mode", "Integer", "output", "discrete",
@@ -224,7 +240,7 @@ def fmu_model(p: ParameterSet, controller: str, plant: str = "linear",
         for k, v in enumerate(x for x in variables if x.type == kind):
             v.value_reference = k
     return FmuModel(model, controller, step, p, variables,
-                    np.stack(rows, axis=1), breakaway_lb)
+                    np.stack(rows, axis=1), breakaway_lb, successor)
 
 
 def _mode_names(model: HybridModel) -> str:
@@ -241,9 +257,41 @@ def _mode_names(model: HybridModel) -> str:
     return "; ".join(words)
 
 
-def _feel_variables(iface) -> list[Variable]:
+def feel2_successor(p: ParameterSet, iface) -> SuccessorInterface:
+    """FEEL2 as the fault campaign runs it (:func:`hydroservo.sim.campaign.fault_scenario`):
+    all loops in software with the set's PG, TG, wF, wD, wG on ``iface``.
+
+    Raises
+    ------
+    ParameterError
+        When the PDP-9 cannot run the loops at the update rate (the all-software loops run
+        at most about 1100 updates/s), or a gain does not fit the word.
+    """
+    return SuccessorInterface(rig=iface, software_loops=True, PG=p.PG, TG=p.TG, wF=p.wF,
+                              wD=p.wD, wG=p.wG)
+
+
+def _feel2_table(successor: SuccessorInterface) -> np.ndarray:
+    """FEEL2's table at START: the campaign's switches (the loops in software), with the
+    words of FG1 in software and of the linear force law filled in, so that setting their
+    MODE bits switches them on (each left at 0 where its gain does not fit the word)."""
+    ext = successor.ext()
+    for extra in (dict(fg1_software=True, FG1=successor.FG1), dict(force_law="linear")):
+        try:
+            more = dataclasses.replace(successor, **extra).ext()
+        except HydroservoError:
+            continue
+        for name in ("FG1M", "FG1S", "LAWK", "FSET", "FREF"):
+            k = feel2.EXT_NAMES.index(name)
+            if more[k] != ext[k] and ext[k] == feel2.initial_ext()[k]:
+                ext[k] = more[k]
+    return ext
+
+
+def _feel_variables(iface, successor: SuccessorInterface | None = None) -> list[Variable]:
     """FEEL's settings (the interface's converters and shifts, tunable between updates),
-    its initial memory (fixed), its D/A words and A/D count."""
+    its initial memory (fixed), its D/A words and A/D count; with FEEL2 (``successor``) its
+    table's words (fixed), the loops' converter scales and its two D/A words."""
     v = []
     meta = {r["name"]: (r["unit"], r["doc"]) for r in describe()}
 
@@ -270,8 +318,24 @@ def _feel_variables(iface) -> list[Variable]:
     integer("shftp", "VR_SHFTP")
     integer("switches", "VR_SWITCHES", "console switch register (bit 0, 400000 octal, "
             "resets the integrator; the low 9 bits select the relay lamps' word)", 0)
-    v.append(Variable("delay", "Boolean", "parameter", "fixed",
-                      meta["delay"][1], start=bool(iface.delay), define="VR_DELAY"))
+    if successor is None:
+        v.append(Variable("delay", "Boolean", "parameter", "fixed",
+                          meta["delay"][1], start=bool(iface.delay), define="VR_DELAY"))
+    else:
+        for name, define, doc in (
+                ("tach_rad_s_per_count", "VR_TACH_PER_COUNT", "rate per tachometer A/D count"),
+                ("valve_mA_per_count", "VR_VALVE_PER_COUNT",
+                 "valve current per valve D/A count")):
+            v.append(Variable(name, "Real", "parameter", "tunable", doc,
+                              "rad/s" if name.startswith("tach") else "mA",
+                              float(getattr(successor, name)), define=define))
+        table = _feel2_table(successor)
+        for k, name in enumerate(feel2.EXT_NAMES[:feel2.POS]):
+            v.append(Variable(f"FEEL2_{name}", "Integer", "parameter", "fixed",
+                              f"FEEL2's {name} word at START (signed; MODE: 1 FG1 in software, "
+                              "2 the force law, 4 the loops in software, which stays on)"
+                              if name == "MODE" else f"FEEL2's {name} word at START (signed)",
+                              start=int(feel.to_signed(int(table[k]))), ext_index=k))
     v.append(Variable("rate_command", "Integer", "input", "discrete",
                       "FEEL's commanded rate, COMRAT counts (>= 0; a change is deposited "
                       "in COMRAT and INC at the next update)", start=0,
@@ -294,6 +358,13 @@ def _feel_variables(iface) -> list[Variable]:
             ("relay_word", feel.IO_RELAY, "relay lamps' word (sign-magnitude)"),
             ("cycles", feel.IO_CYCLE, "FEEL cycles run since START")):
         v.append(Variable(name, "Integer", "output", "discrete", doc, int_source=slot))
+    if successor is not None:
+        v.append(Variable("da1_word", "Integer", "output", "discrete",
+                          "D/A channel 1 word (FG1 for the analog valve amplifier)",
+                          int_source=feel2.IO_DA1))
+        v.append(Variable("da5_word", "Integer", "output", "discrete",
+                          "D/A channel 5 word (the valve current: SCALCM(VALVE))",
+                          int_source=feel2.IO_DA5))
     v.append(Variable("position_command_count", "Integer", "output", "discrete",
                       "signed count of the position command D/A (channel 2)",
                       int_source=OUT_DA2_COUNT))
@@ -351,7 +422,7 @@ def c_headers(fm: FmuModel, guid: str) -> dict[str, str]:
     max_g = G.shape[1]
     names = model.states + model.inputs
     p = model.params
-    thc = names.index("thc")
+    thc = names.index("i_da" if fm.controller == "feel2" else "thc")
     thc_read = bool(np.any(G[:, :, thc] != 0.0) or np.any(GM[:, :, thc] != 0.0))
     mode_index = -np.ones((3, 3, 3), dtype=int)
     for k, m in enumerate(model.modes):
@@ -370,7 +441,8 @@ def c_headers(fm: FmuModel, guid: str) -> dict[str, str]:
         f"#define NZ {nz}\n#define NM {n_m}\n#define MAXG {max_g}\n"
         f"#define NOUT {fm.out_rows.shape[1]}\n"
         f"#define H_STEP ({_f(h)}) /* the update interval, s */\n"
-        f"#define CONTROLLER {1 if fm.controller == 'feel' else 0}\n"
+        f"#define CONTROLLER {('analog', 'feel', 'feel2').index(fm.controller)}\n"
+        f"#define FEEL2_LOOPS {int(fm.successor is not None and fm.successor.software_loops)}\n"
         f"#define PHYSICS {int(model.physics is not None)}\n#endif\n")
     data = "\n".join([
         "/* Generated by hydroservo (hydroservo.fmu.model_code) from the engine's own arrays",
@@ -385,7 +457,9 @@ def c_headers(fm: FmuModel, guid: str) -> dict[str, str]:
         f"static const int IX_TH = {names.index('th')};",
         f"static const int IX_THB = {names.index('thB')};",
         f"static const int IX_DP = {names.index('dP')};",
-        f"static const int IX_THC = {thc};",
+        f"static const int IX_THC = {thc}; /* the D/A's input */",
+        f"static const int IX_THDOT = {names.index('th_dot')};",
+        f"static const double F_ROWS[NM][NZ] = {d(model.output_rows('F'))};",
         f"static const int THC_READ = {int(thc_read)};",
         f"static const int HAS_PRESSURE_LIMIT = {int(p.pressure_limit_psi is not None)};",
         f"static const double PRESSURE_LIMIT = {_f(p.pressure_limit_psi or 0.0)};",
@@ -446,6 +520,7 @@ def c_headers(fm: FmuModel, guid: str) -> dict[str, str]:
         f"static const int REAL_OUT_ROW[] = {i([v.out_row for v in reals])};",
         f"static const int INT_OUT_SRC[] = {i([v.int_source for v in ints])};",
         f"static const int INT_MEM_INDEX[] = {i([v.mem_index for v in ints])};",
+        f"static const int INT_EXT_INDEX[] = {i([v.ext_index for v in ints])};",
         f"static const int BOOL_OUT_SRC[] = {i([v.bool_source for v in bools])};",
         f"static const int MODE_CONTACT[NM] = {i(contact)};",
         ""])

@@ -415,7 +415,7 @@ void engine_start(engine_state *st)
     st->pending = 0.0;
     st->k = 0;
     st->adc = 0;
-    if (CONTROLLER == CONTROLLER_FEEL)
+    if (CONTROLLER != CONTROLLER_NONE)
         feel_start(st->mem, st->io);
 }
 
@@ -423,6 +423,58 @@ void engine_input(engine_state *st, int index, double value)
 {
     st->z[index] = value;
     st->jumped = 1;
+}
+
+/* The mode after the controller wrote z (kernel._settle_written), the carried guards kept. */
+static void settle_written(engine_state *st)
+{
+    if (PHYSICS) {
+        st->mode = settle_mode(st->z, st->mode);
+        return;
+    }
+    if (!st->known) {
+        guard_rows(st->mode, st->z, st->g0, st->dg0, st->s0);
+        st->known = 1;
+    }
+    for (int j = 0; j < N_G[st->mode]; j++)
+        if (st->g0[j] > 1e-12 * st->s0[j]) {
+            st->mode = settle_known(st->z, st->mode, st->g0, st->dg0, st->s0);
+            return;
+        }
+}
+
+/* sim.faults.feel2_engine_update without a fault and with the safety layer off (its
+ * disabled path passes the program's words through): the force through FEEL's A/D (the
+ * dense force row, as that update sums it), the position and tachometer A/Ds, one FEEL2
+ * cycle, the D/A's input written. */
+static void feel2_update(engine_state *st, const feel_settings *fs)
+{
+    double force = 0.0;
+    for (int c = 0; c < NZ; c++)
+        force += F_ROWS[st->mode][c] * st->z[c];
+    force = force + (fs->hum_lb * sin(2.0 * 3.141592653589793 * fs->hum_hz
+                                      * (st->k * H_STEP)) + 0.0);
+    int64_t count = feel_adc_count(force, fs->lb_per_count, fs->adc_offset_counts, fs->adc_bits);
+    st->adc = count;
+    int64_t adrb = feel_adrb_word(count, fs->read_shift);
+    int64_t pos_w = 0, tach_w = 0;
+    if (FEEL2_LOOPS) {
+        pos_w = feel_adrb_word(feel_adc_count(st->z[IX_TH], fs->rad_per_count / 4.0, 0.0, 12), 6);
+        tach_w = feel_adrb_word(feel_adc_count(st->z[IX_THDOT], fs->tach_rad_s_per_count, 0.0,
+                                               12), 6);
+    }
+    feel2_cycle(st->mem, st->ext, st->io, adrb, pos_w, tach_w, fs->switches, fs->force_shift,
+                fs->read_shift, fs->shftp);
+    double value;
+    if (FEEL2_LOOPS)
+        value = feel_da_count(st->io[FEEL2_IO_DA5]) * fs->valve_mA_per_count;
+    else
+        value = feel_da_count(st->io[FEEL_IO_DA2]) * fs->rad_per_count;
+    st->z[IX_THC] = value;
+    st->finite = 0;
+    if (THC_READ)
+        st->known = 0;
+    settle_written(st);
 }
 
 /* The update at step k: the inputs' jumps settled, then the controller (run_steps' loop
@@ -435,8 +487,12 @@ void engine_update(engine_state *st, const feel_settings *fs)
         st->finite = 0;
         st->mode = settle_mode(st->z, st->mode);
     }
-    if (CONTROLLER != CONTROLLER_FEEL)
+    if (CONTROLLER == CONTROLLER_NONE)
         return;
+    if (CONTROLLER == CONTROLLER_FEEL2) {
+        feel2_update(st, fs);
+        return;
+    }
     uint64_t p = F_CODE[st->mode];
     double force_lb = row_dot(F_CODE, F_COEF, &p, st->z);
     double force;

@@ -9,6 +9,7 @@
 
 #define CONTROLLER_NONE 0
 #define CONTROLLER_FEEL 1
+#define CONTROLLER_FEEL2 2
 
 typedef struct {
     double z[NZ];          /* the augmented state [x; u; 1] */
@@ -22,11 +23,13 @@ typedef struct {
     long k;                /* updates done */
     int64_t adc;           /* the last A/D count */
     int64_t mem[FEEL_N_VARIABLES];
-    int64_t io[FEEL_IO_SIZE];
+    int64_t ext[FEEL2_N_EXT];
+    int64_t io[FEEL2_IO_SIZE];  /* FEEL's slots, then FEEL2's two D/A words */
 } engine_state;
 
 typedef struct {
     double lb_per_count, rad_per_count, hum_lb, hum_hz, adc_offset_counts;
+    double tach_rad_s_per_count, valve_mA_per_count;  /* FEEL2's software loops */
     int64_t force_shift, read_shift, shftp, switches, adc_bits;
     int delay;
 } feel_settings;

@@ -132,7 +132,8 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component comp)
 /* The settings FEEL reads, from the (tunable) parameters. */
 static void feel_settings_of(const instance *c, feel_settings *fs)
 {
-#if CONTROLLER == CONTROLLER_FEEL
+#if CONTROLLER != CONTROLLER_NONE
+    memset(fs, 0, sizeof *fs);
     fs->lb_per_count = c->r[VR_LB_PER_COUNT];
     fs->rad_per_count = c->r[VR_RAD_PER_COUNT];
     fs->hum_lb = c->r[VR_HUM_LB];
@@ -143,7 +144,13 @@ static void feel_settings_of(const instance *c, feel_settings *fs)
     fs->shftp = c->i[VR_SHFTP];
     fs->switches = c->i[VR_SWITCHES];
     fs->adc_bits = c->i[VR_ADC_BITS];
+#ifdef VR_DELAY
     fs->delay = c->b[VR_DELAY];
+#endif
+#if CONTROLLER == CONTROLLER_FEEL2
+    fs->tach_rad_s_per_count = c->r[VR_TACH_PER_COUNT];
+    fs->valve_mA_per_count = c->r[VR_VALVE_PER_COUNT];
+#endif
 #else
     (void)c;
     memset(fs, 0, sizeof *fs);
@@ -153,7 +160,33 @@ static void feel_settings_of(const instance *c, feel_settings *fs)
 /* A parameter's value the FMU cannot run: the message, or NULL. */
 static const char *refused(const instance *c, char *text, size_t size)
 {
-#if CONTROLLER == CONTROLLER_FEEL
+#if CONTROLLER == CONTROLLER_FEEL2
+    if (!(c->r[VR_TACH_PER_COUNT] > 0) || !(c->r[VR_VALVE_PER_COUNT] > 0)) {
+        snprintf(text, size, "tach_rad_s_per_count and valve_mA_per_count must be > 0");
+        return text;
+    }
+    for (int k = 0; k < N_INT; k++) {
+        if (INT_EXT_INDEX[k] < 0)
+            continue;
+        if (c->i[k] < -131072 || c->i[k] > 131071) {
+            snprintf(text, size, "%s = %d does not fit an 18-bit signed word", INT_NAMES[k],
+                     (int)c->i[k]);
+            return text;
+        }
+        if (INT_EXT_INDEX[k] == FEEL2_MODE
+            && (c->i[k] < 0 || c->i[k] > 7 || !(c->i[k] & FEEL2_SW_LOOPS) != !FEEL2_LOOPS)) {
+            snprintf(text, size, "FEEL2_MODE = %d: 0 .. 7, the loops' bit (4) as exported "
+                     "(%s)", (int)c->i[k], FEEL2_LOOPS ? "on" : "off");
+            return text;
+        }
+        if (INT_EXT_INDEX[k] == FEEL2_FREF && c->i[k] < 1) {
+            snprintf(text, size, "FEEL2_FREF = %d: the laws' reference must be >= 1",
+                     (int)c->i[k]);
+            return text;
+        }
+    }
+#endif
+#if CONTROLLER != CONTROLLER_NONE
     if (!(c->r[VR_LB_PER_COUNT] > 0) || !(c->r[VR_RAD_PER_COUNT] > 0)) {
         snprintf(text, size, "lb_per_count and rad_per_count must be > 0");
         return text;
@@ -209,7 +242,7 @@ static void apply_inputs(instance *c)
             engine_input(&c->st, REAL_INPUT_INDEX[k], c->r[k]);
             c->applied[k] = c->r[k];
         }
-#if CONTROLLER == CONTROLLER_FEEL
+#if CONTROLLER != CONTROLLER_NONE
     /* The operator deposits a new rate: COMRAT, and INC which FEEL's rate hold steps by. */
     if (c->i[VR_RATE_COMMAND] != c->rate_applied) {
         c->rate_applied = c->i[VR_RATE_COMMAND];
@@ -261,10 +294,13 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
     for (int k = 0; k < N_REAL; k++)
         if (REAL_INPUT_INDEX[k] >= 0)
             c->st.z[REAL_INPUT_INDEX[k]] = c->applied[k] = c->r[k];
-#if CONTROLLER == CONTROLLER_FEEL
-    for (int k = 0; k < N_INT; k++)
+#if CONTROLLER != CONTROLLER_NONE
+    for (int k = 0; k < N_INT; k++) {
         if (INT_MEM_INDEX[k] >= 0)
             c->st.mem[INT_MEM_INDEX[k]] = c->i[k] & 0777777;
+        if (INT_EXT_INDEX[k] >= 0)
+            c->st.ext[INT_EXT_INDEX[k]] = c->i[k] & 0777777;
+    }
     c->rate_applied = c->i[VR_RATE_COMMAND];
     c->st.mem[FEEL_INC] = c->rate_applied & 0777777;
 #endif
