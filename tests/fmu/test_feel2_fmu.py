@@ -8,9 +8,10 @@ import shutil
 import numpy as np
 import pytest
 
-from hydroservo.computer import feel, feel2
+from hydroservo.computer import feel, feel2, safety
 from hydroservo.fmu.export import export_fmu
 from hydroservo.sim.campaign import CampaignSetup, fault_scenario
+from hydroservo.sim.faults import FAULTS, X_SIZE
 from hydroservo.sim.simulate import Scenario, simulate
 
 from .runs import engine_traces, largest_differences
@@ -74,3 +75,37 @@ def test_fg1_in_software_switched_on_is_the_engine_s(campaign):
                                                                  fg1_software=True))
     sim = simulate(Scenario(scenario.model, scenario.t_end, None, scenario.z0, [], on))
     _compare(done, scenario, sim, mode=feel2.SW_LOOPS | feel2.SW_FG1)
+
+
+#: The campaign's faults the FMU models (the noise burst's draws are numpy's).
+MODELLED = [f for f in FAULTS if f not in ("none", "noise burst")]
+
+
+@pytest.mark.parametrize("protected", [True, False], ids=["protected", "unprotected"])
+def test_the_fault_campaign_in_contact_is_the_engine_s(campaign, worn, protected):
+    done, _ = campaign
+    p = worn.with_overrides({"update_hz": SETUP.update_hz}, source="test")
+    setup = CampaignSetup(duration_s=0.8, contact_fault_s=0.5)
+    tripped = 0
+    for fault in MODELLED:
+        scenario = fault_scenario(p, fault, "contact", protected, setup)
+        sim = simulate(scenario)
+        ctrl = scenario.controller
+        start = {"rate_command": int(feel.to_signed(int(ctrl.memory[feel.INC]))),
+                 "barrier_position": setup.barrier_rad, "fault": FAULTS.index(fault),
+                 "fault_update": ctrl.fault_step(), "fault_every": ctrl.fault.every,
+                 "SAFETY_ENABLED": int(protected)}
+        got = fmpy.simulate_fmu(str(done.path), stop_time=setup.duration_s,
+                                output_interval=scenario.step_s, start_values=start,
+                                output=["angle", "rate", "load_pressure", "force",
+                                        "valve_current", "valve_command", "mode", "da5_word"])
+        want = engine_traces(sim, controller=False)
+        want["valve_command"] = sim.state("i_da")
+        worst = largest_differences(got, want)
+        assert max(worst.values()) <= 1e-9, (fault, worst)
+        assert np.array_equal(got["mode"], want["mode"]), fault
+        # the engine's packed memory ends with the safety state and its scratch words
+        state = sim.memory[-(safety.STATE_SIZE + X_SIZE):-X_SIZE]
+        tripped += int(state[safety.S_FAULT] != 0)
+    if protected:
+        assert tripped  # the layer acted in some of them: the comparison covers its stops

@@ -19,7 +19,7 @@ __all__ = ["MODEL_IDENTIFIER", "SOURCE_FILES", "model_description", "unit_defini
 #: FMI functions' model identifier.
 MODEL_IDENTIFIER = "hydroservo_servo"
 #: The C files an importer compiles (``sources/``), in the order they are listed.
-SOURCE_FILES = ("fmu.c", "engine.c", "feel.c", "physics.c")
+SOURCE_FILES = ("fmu.c", "engine.c", "feel.c", "physics.c", "safety.c")
 
 _BASE = (("[mass]", "kg"), ("[length]", "m"), ("[time]", "s"), ("[current]", "A"),
          ("[temperature]", "K"), ("[substance]", "mol"), ("[luminosity]", "cd"))

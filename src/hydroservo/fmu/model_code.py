@@ -13,12 +13,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..computer import feel, feel2
+from ..computer import feel, feel2, safety
 from ..computer.feel2_interface import SuccessorInterface
 from ..computer.scaling import feel_memory
 from ..errors import HydroservoError, SettingError
 from ..model.plant import NO_BARRIER_RAD
 from ..params import DERIVED, ParameterSet, describe
+from ..sim.campaign import CampaignSetup, campaign_protection
+from ..sim.faults import FAULTS
 from ..sim.hybrid import CONTACT, FREE, HybridModel, Mode, build_model
 from ..sim.kernel import TAYLOR_TERMS
 from ..sim.scenarios import digital_interface, servo_params
@@ -57,6 +59,7 @@ class Variable:
     int_source: int = OUT_NONE  # an Integer output: an io slot or OUT_*
     mem_index: int = -1  # an Integer parameter that is a FEEL memory word
     ext_index: int = -1  # an Integer parameter that is a word of FEEL2's table
+    cfg_index: int = -1  # an Integer parameter that is a word of the safety layer's cfg
     bool_source: int = 0
     define: str = ""  # the C name of its value reference (VR_...)
     value_reference: int = 0
@@ -223,7 +226,7 @@ def fmu_model(p: ParameterSet, controller: str, plant: str = "linear",
 
     skip: set[str] = set()
     if controller in ("feel", "feel2"):
-        variables += _feel_variables(iface, successor)
+        variables += _feel_variables(iface, successor, p)
         skip |= {"adc_bits", "lb_per_count", "adc_offset_counts", "noise_lb", "hum_lb",
                  "hum_hz", "rad_per_count", "read_shift", "shftp", "delay"}
     variables.append(Variable("mode", "Integer", "output", "discrete",
@@ -288,7 +291,46 @@ def _feel2_table(successor: SuccessorInterface) -> np.ndarray:
     return ext
 
 
-def _feel_variables(iface, successor: SuccessorInterface | None = None) -> list[Variable]:
+#: The safety layer's cfg words, in :mod:`hydroservo.computer.safety`'s order.
+SAFETY_WORDS = ("ENABLED", "WATCHDOG_MISSES", "LIMIT", "RANGE", "RAIL", "STUCK_UPDATES",
+                "STUCK_MOTION", "STUCK_FLOOR", "JUMP", "STOP_UPDATES", "READ_SHIFT",
+                *(f"CATEGORY_{n.upper().replace(' ', '_')}" for n in safety.FAULT_NAMES),
+                "FOLLOW", "SPEED")
+
+
+def _safety_variables(p: ParameterSet, iface, successor: SuccessorInterface
+                      ) -> list[Variable]:
+    """FEEL2's safety layer (the fault campaign's protection, off at the start: the
+    engine's FEEL2 default) as its cfg words, and the fault the campaign injects."""
+    setup = CampaignSetup(update_hz=iface.update_hz)
+    # as Feel2Controller sets it: the interface's A/D, the successor's tachometer
+    guard = dataclasses.replace(campaign_protection(p, setup), interface=iface,
+                                tach_rad_s_per_count=successor.tach_rad_s_per_count)
+    cfg = guard.cfg()
+    cfg[safety.C_ENABLED] = 0
+    if len(SAFETY_WORDS) != len(cfg):
+        raise AssertionError("the safety layer's cfg changed: SAFETY_WORDS")
+    v = [Variable(f"SAFETY_{name}", "Integer", "parameter", "fixed",
+                  "the safety layer: 1 on, 0 off (docs/safety.md)" if name == "ENABLED" else
+                  f"the safety layer's {name} word (SafetyConfig.cfg, docs/safety.md)",
+                  start=int(cfg[k]), define=f"VR_SAFETY_{k}" if k == 0 else "",
+                  cfg_index=k) for k, name in enumerate(SAFETY_WORDS)]
+    v.append(Variable("fault", "Integer", "parameter", "fixed",
+                      "the fault injected: " + "; ".join(f"{k} {n}" for k, n in
+                                                         enumerate(FAULTS)
+                                                         if n != "noise burst")
+                      + " (7, the noise burst, is not modelled)", start=0, define="VR_FAULT"))
+    v.append(Variable("fault_update", "Integer", "parameter", "fixed",
+                      "the update at which the fault starts (t = fault_update / update_hz)",
+                      start=0, define="VR_FAULT_UPDATE"))
+    v.append(Variable("fault_every", "Integer", "parameter", "fixed",
+                      "dropped updates: every n-th update from the fault's start is dropped",
+                      start=3, define="VR_FAULT_EVERY"))
+    return v
+
+
+def _feel_variables(iface, successor: SuccessorInterface | None = None,
+                    p: ParameterSet | None = None) -> list[Variable]:
     """FEEL's settings (the interface's converters and shifts, tunable between updates),
     its initial memory (fixed), its D/A words and A/D count; with FEEL2 (``successor``) its
     table's words (fixed), the loops' converter scales and its two D/A words."""
@@ -329,6 +371,7 @@ def _feel_variables(iface, successor: SuccessorInterface | None = None) -> list[
             v.append(Variable(name, "Real", "parameter", "tunable", doc,
                               "rad/s" if name.startswith("tach") else "mA",
                               float(getattr(successor, name)), define=define))
+        v += _safety_variables(p, iface, successor)
         table = _feel2_table(successor)
         for k, name in enumerate(feel2.EXT_NAMES[:feel2.POS]):
             v.append(Variable(f"FEEL2_{name}", "Integer", "parameter", "fixed",
@@ -459,6 +502,9 @@ def c_headers(fm: FmuModel, guid: str) -> dict[str, str]:
         f"static const int IX_DP = {names.index('dP')};",
         f"static const int IX_THC = {thc}; /* the D/A's input */",
         f"static const int IX_THDOT = {names.index('th_dot')};",
+        f"static const int IX_XS = {names.index('xs')};",
+        f"static const int IX_XS_DOT = {names.index('xs_dot')};",
+        f"static const double NO_BARRIER_RAD = {_f(NO_BARRIER_RAD)};",
         f"static const double F_ROWS[NM][NZ] = {d(model.output_rows('F'))};",
         f"static const int THC_READ = {int(thc_read)};",
         f"static const int HAS_PRESSURE_LIMIT = {int(p.pressure_limit_psi is not None)};",
@@ -521,6 +567,7 @@ def c_headers(fm: FmuModel, guid: str) -> dict[str, str]:
         f"static const int INT_OUT_SRC[] = {i([v.int_source for v in ints])};",
         f"static const int INT_MEM_INDEX[] = {i([v.mem_index for v in ints])};",
         f"static const int INT_EXT_INDEX[] = {i([v.ext_index for v in ints])};",
+        f"static const int INT_CFG_INDEX[] = {i([v.cfg_index for v in ints])};",
         f"static const int BOOL_OUT_SRC[] = {i([v.bool_source for v in bools])};",
         f"static const int MODE_CONTACT[NM] = {i(contact)};",
         ""])

@@ -417,6 +417,9 @@ void engine_start(engine_state *st)
     st->adc = 0;
     if (CONTROLLER != CONTROLLER_NONE)
         feel_start(st->mem, st->io);
+    safety_initial(st->safety);
+    st->last_count = 0;
+    st->dumped = 0;
 }
 
 void engine_input(engine_state *st, int index, double value)
@@ -443,36 +446,98 @@ static void settle_written(engine_state *st)
         }
 }
 
-/* sim.faults.feel2_engine_update without a fault and with the safety layer off (its
- * disabled path passes the program's words through): the force through FEEL's A/D (the
- * dense force row, as that update sums it), the position and tachometer A/Ds, one FEEL2
- * cycle, the D/A's input written. */
+/* sim.faults' fault codes (FAULTS' order). */
+enum { F_NONE, F_STALL, F_DROP, F_AD_STUCK, F_AD_ZERO, F_AD_FULL, F_WIRE, F_NOISE,
+       F_DA_STUCK, F_VALVE_OPEN, F_SUPPLY, F_BARRIER };
+
+/* sim.faults.feel2_engine_update: the force through FEEL's A/D (the dense force row, as
+ * that update sums it), the position and tachometer A/Ds, one FEEL2 cycle unless the fault
+ * stops it, the safety layer, the D/A's input written; the fault applied (but the noise
+ * burst, whose draws are numpy's: refused by the FMU). */
 static void feel2_update(engine_state *st, const feel_settings *fs)
 {
+    double *z = st->z;
+    long k = st->k;
+    int64_t code = fs->fault;
+    int active = code != F_NONE && k >= fs->fault_step;
+    int jumped = 0;
+    if (active && code == F_BARRIER && k == fs->fault_step) {
+        z[IX_THB] = NO_BARRIER_RAD;
+        jumped = 1;
+    }
     double force = 0.0;
     for (int c = 0; c < NZ; c++)
-        force += F_ROWS[st->mode][c] * st->z[c];
-    force = force + (fs->hum_lb * sin(2.0 * 3.141592653589793 * fs->hum_hz
-                                      * (st->k * H_STEP)) + 0.0);
+        force += F_ROWS[st->mode][c] * z[c];
+    force = force + (fs->hum_lb * sin(2.0 * 3.141592653589793 * fs->hum_hz * (k * H_STEP))
+                     + 0.0);
+    double x = force / fs->lb_per_count + fs->adc_offset_counts + 0.5;
+    int finite = x == x;
     int64_t count = feel_adc_count(force, fs->lb_per_count, fs->adc_offset_counts, fs->adc_bits);
+    if (active && code == F_AD_STUCK)
+        count = st->last_count;
+    else if (active && code == F_AD_ZERO)
+        count = 0;
+    else if (active && code == F_AD_FULL)
+        count = ((int64_t)1 << (fs->adc_bits - 1)) - 1;
+    else if (active && code == F_WIRE) {
+        count = 0;
+        finite = 0;
+    }
+    st->last_count = count;
     st->adc = count;
     int64_t adrb = feel_adrb_word(count, fs->read_shift);
-    int64_t pos_w = 0, tach_w = 0;
-    if (FEEL2_LOOPS) {
-        pos_w = feel_adrb_word(feel_adc_count(st->z[IX_TH], fs->rad_per_count / 4.0, 0.0, 12), 6);
-        tach_w = feel_adrb_word(feel_adc_count(st->z[IX_THDOT], fs->tach_rad_s_per_count, 0.0,
-                                               12), 6);
+    int ran = 1;
+    if (active && code == F_STALL)
+        ran = 0;
+    else if (active && code == F_DROP && (k - fs->fault_step) % fs->fault_every == 0)
+        ran = 0;
+    if (ran) {
+        int64_t pos_w = 0, tach_w = 0;
+        if (FEEL2_LOOPS) {
+            pos_w = feel_adrb_word(feel_adc_count(z[IX_TH], fs->rad_per_count / 4.0, 0.0, 12),
+                                   6);
+            tach_w = feel_adrb_word(feel_adc_count(z[IX_THDOT], fs->tach_rad_s_per_count, 0.0,
+                                                   12), 6);
+        }
+        feel2_cycle(st->mem, st->ext, st->io, adrb, pos_w, tach_w, fs->switches,
+                    fs->force_shift, fs->read_shift, fs->shftp);
+        if (FEEL2_LOOPS) /* UPCOM - POS, tad of the negated word */
+            safety_motion_check(st->safety, fs->cfg,
+                                (st->mem[FEEL_UPCOM] + ((st->ext[FEEL2_POS] ^ 0777777) + 1)
+                                 % 01000000) % 01000000, st->ext[FEEL2_TACH]);
     }
-    feel2_cycle(st->mem, st->ext, st->io, adrb, pos_w, tach_w, fs->switches, fs->force_shift,
-                fs->read_shift, fs->shftp);
+    int64_t word, valve_on;
+    safety_update(st->safety, fs->cfg, ran, adrb, finite, st->io[FEEL_IO_DA2], &word, &valve_on);
+    if (st->safety[S_CATEGORY] >= 0 && st->safety[S_CATEGORY] != STOP_0)
+        st->mem[FEEL_LIMITR] = 0; /* the program's controlled stop: the command held */
     double value;
     if (FEEL2_LOOPS)
         value = feel_da_count(st->io[FEEL2_IO_DA5]) * fs->valve_mA_per_count;
     else
-        value = feel_da_count(st->io[FEEL_IO_DA2]) * fs->rad_per_count;
-    st->z[IX_THC] = value;
+        value = feel_da_count(word) * fs->rad_per_count;
+    if (active && code == F_DA_STUCK)
+        value = z[IX_THC];
+    if (FEEL2_LOOPS) {
+        if (active && code == F_VALVE_OPEN)
+            value = 511 * fs->valve_mA_per_count;
+        if ((active && code == F_SUPPLY) || valve_on == 0) {
+            if (st->dumped == 0) {
+                z[IX_XS] = 0.0;
+                z[IX_XS_DOT] = 0.0;
+                st->dumped = 1;
+                jumped = 1;
+            }
+            if (valve_on == 0 && st->dumped == 1) {
+                z[IX_DP] = 0.0;
+                st->dumped = 2;
+                jumped = 1;
+            }
+            value = 0.0;
+        }
+    }
+    z[IX_THC] = value;
     st->finite = 0;
-    if (THC_READ)
+    if (jumped || THC_READ)
         st->known = 0;
     settle_written(st);
 }

@@ -6,6 +6,7 @@
 
 #include "feel.h"
 #include "model_sizes.h"
+#include "safety.h"
 
 #define CONTROLLER_NONE 0
 #define CONTROLLER_FEEL 1
@@ -25,11 +26,16 @@ typedef struct {
     int64_t mem[FEEL_N_VARIABLES];
     int64_t ext[FEEL2_N_EXT];
     int64_t io[FEEL2_IO_SIZE];  /* FEEL's slots, then FEEL2's two D/A words */
+    int64_t safety[SAFETY_STATE_SIZE];
+    int64_t last_count;    /* the force count of the last update (the A/D stuck fault) */
+    int64_t dumped;        /* 0, 1 the supply cut (spool at null), 2 the lines equalised */
 } engine_state;
 
 typedef struct {
     double lb_per_count, rad_per_count, hum_lb, hum_hz, adc_offset_counts;
     double tach_rad_s_per_count, valve_mA_per_count;  /* FEEL2's software loops */
+    int64_t cfg[SAFETY_CFG_SIZE];                      /* FEEL2's safety layer */
+    int64_t fault, fault_step, fault_every;            /* sim.faults' codes */
     int64_t force_shift, read_shift, shftp, switches, adc_bits;
     int delay;
 } feel_settings;

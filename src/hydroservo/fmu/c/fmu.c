@@ -150,6 +150,12 @@ static void feel_settings_of(const instance *c, feel_settings *fs)
 #if CONTROLLER == CONTROLLER_FEEL2
     fs->tach_rad_s_per_count = c->r[VR_TACH_PER_COUNT];
     fs->valve_mA_per_count = c->r[VR_VALVE_PER_COUNT];
+    for (int k = 0; k < N_INT; k++)
+        if (INT_CFG_INDEX[k] >= 0)
+            fs->cfg[INT_CFG_INDEX[k]] = c->i[k];
+    fs->fault = c->i[VR_FAULT];
+    fs->fault_step = c->i[VR_FAULT_UPDATE];
+    fs->fault_every = c->i[VR_FAULT_EVERY];
 #endif
 #else
     (void)c;
@@ -184,6 +190,19 @@ static const char *refused(const instance *c, char *text, size_t size)
                      (int)c->i[k]);
             return text;
         }
+    }
+    if (c->i[VR_FAULT] < 0 || c->i[VR_FAULT] > 11 || c->i[VR_FAULT] == 7) {
+        snprintf(text, size, "fault = %d: a fault code 0 .. 11 of sim.faults.FAULTS; 7, the "
+                 "noise burst, is not modelled (its draws are numpy's)", (int)c->i[VR_FAULT]);
+        return text;
+    }
+    if (c->i[VR_FAULT_UPDATE] < 0 || c->i[VR_FAULT_EVERY] < 1) {
+        snprintf(text, size, "fault_update must be >= 0 and fault_every >= 1");
+        return text;
+    }
+    if (c->i[VR_SAFETY_0] < 0 || c->i[VR_SAFETY_0] > 1) {
+        snprintf(text, size, "SAFETY_ENABLED = %d: 1 on, 0 off", (int)c->i[VR_SAFETY_0]);
+        return text;
     }
 #endif
 #if CONTROLLER != CONTROLLER_NONE
