@@ -340,7 +340,7 @@ ControllerOption = Annotated[str, typer.Option(
     "--controller", metavar="analog|feel|feel2",
     help="The controller inside: the analog servo loops (position command in), FEEL "
          "behind the rig's interface (rate command in), or FEEL2 with its loops in "
-         "software (the fault campaign's, without the safety layer).")]
+         "software, its safety layer and faults (the fault campaign's).")]
 PlantOption = Annotated[str, typer.Option(
     "--plant", metavar="linear|nonlinear",
     help="The plant: linear (the thesis's, exact transitions) or nonlinear (the servo's own "

@@ -129,8 +129,8 @@ def fmu_model(p: ParameterSet, controller: str, plant: str = "linear",
         ``build_model(p, "servo")``, stepped at ``1 / update_hz``). ``"feel"``: FEEL behind
         the rig's interface over the analog servo (:func:`hydroservo.sim.scenarios.rig`'s
         model and interface). ``"feel2"``: FEEL2 with its loops in software driving the
-        valve (the fault campaign's, :func:`feel2_successor`), without the safety layer
-        and faults.
+        valve (the fault campaign's, :func:`feel2_successor`), its safety layer (off at
+        the start) and the campaign's faults as parameters.
     plant : {"linear", "nonlinear"}
         The thesis's linear plant (exact transitions) or the servo's own physics (RK4 by
         the engine's step rule, ``docs/nonlinear.md``).
