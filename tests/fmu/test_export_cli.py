@@ -21,7 +21,7 @@ runner = CliRunner()
 @pytest.mark.parametrize(("args", "words"), [
     (["--controller", "pid"], "--controller 'pid': must be one of analog, feel, feel2"),
     (["--plant", "quadratic"], "--plant 'quadratic': must be linear or nonlinear"),
-    (["--controller", "feel2", "--params", "worn"], "the loop cannot meet it"),
+    (["--controller", "feel2", "--set", "update_hz=2000"], "the loop cannot meet it"),
     (["--set", "PG=-1"], "'PG'"),
     (["--set", "PG=50000"], "must be from"),
     (["--controller", "feel", "--set", "noise_lb=1"], "noise_lb = 1: the FMU has no noise"),
