@@ -1,6 +1,7 @@
 """FEEL2's FMU (its loops in software driving the valve, the fault campaign's FEEL2, no
 safety layer and no fault): a collision equals the engine's, the valve D/A bit for bit at
-every update and every D/A word at the end; FG1 in software switched on by its MODE bit."""
+every update and every D/A word at the end; FG1 in software switched on by its MODE bit;
+the fault campaign's faults, with and without the safety layer."""
 
 import dataclasses
 import shutil
@@ -81,14 +82,16 @@ def test_fg1_in_software_switched_on_is_the_engine_s(campaign):
 MODELLED = [f for f in FAULTS if f not in ("none", "noise burst")]
 
 
-@pytest.mark.parametrize("protected", [True, False], ids=["protected", "unprotected"])
-def test_the_fault_campaign_in_contact_is_the_engine_s(campaign, worn, protected):
+@pytest.mark.parametrize(("situation", "protected"), [("contact", True), ("contact", False),
+                                                      ("free motion", True)],
+                         ids=["contact-protected", "contact-unprotected", "free-protected"])
+def test_the_fault_campaign_is_the_engine_s(campaign, worn, situation, protected):
     done, _ = campaign
     p = worn.with_overrides({"update_hz": SETUP.update_hz}, source="test")
     setup = CampaignSetup(duration_s=0.8, contact_fault_s=0.5)
     tripped = 0
     for fault in MODELLED:
-        scenario = fault_scenario(p, fault, "contact", protected, setup)
+        scenario = fault_scenario(p, fault, situation, protected, setup)
         sim = simulate(scenario)
         ctrl = scenario.controller
         start = {"rate_command": int(feel.to_signed(int(ctrl.memory[feel.INC]))),
