@@ -132,3 +132,17 @@ def test_constants_and_fixed_parameters_are_refused_where_they_cannot_change(rig
     finally:
         fmu.terminate()
         fmu.freeInstance()
+
+
+def test_the_computation_delay_is_the_engine_s(rig):
+    p, done = rig
+    iface = digital_interface(p).replace(delay=True)
+    scenario = scenarios.rig(p, COMRAT, DURATION, barrier_rad=BARRIER, interface=iface)
+    sim = simulate(scenario)
+    got = fmpy.simulate_fmu(str(done.path), stop_time=DURATION,
+                            output_interval=scenario.step_s,
+                            start_values={"rate_command": COMRAT, "barrier_position": BARRIER,
+                                          "delay": True}, output=OUTPUTS)
+    worst = largest_differences(got, engine_traces(sim, controller=True))
+    assert max(worst.values()) <= 1e-9, worst
+    assert np.array_equal(got["mode"], sim.mode)
