@@ -104,8 +104,9 @@ def export_fmu(out: Path, p: ParameterSet, controller: str = "analog", plant: st
     out : Path
         The ``.fmu`` file (written whole or not at all).
     p : ParameterSet
-    controller : {"analog", "feel"}
-    plant : {"linear"}
+    controller : {"analog", "feel", "feel2"}
+        :func:`hydroservo.fmu.model_code.fmu_model` says what each holds.
+    plant : {"linear", "nonlinear"}
     breakaway_lb : float, optional
         The barrier breaks away above this contact force.
     sources_only : bool
@@ -120,7 +121,7 @@ def export_fmu(out: Path, p: ParameterSet, controller: str = "analog", plant: st
     Raises
     ------
     SettingError
-        An unknown controller or plant, one not exported, a model the engine refuses
+        An unknown controller or plant, a model the engine refuses
         (unstable: :class:`~hydroservo.errors.UnstableDesignError`).
     HydroservoError
         No C compiler (without ``sources_only``), a compiler error, an output that cannot
