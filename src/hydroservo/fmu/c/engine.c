@@ -1,7 +1,8 @@
-/* The engine's update, in C: a port of hydroservo.sim.kernel.run_steps's linear path for one
- * step at a time (the exact transition of each mode over the update interval, the guards'
- * crossings located on the Taylor polynomial of the sub-step, the FEEL update), reading the
- * engine's own model arrays, which the exporter writes into model_data.h.
+/* The engine's update, in C: a port of hydroservo.sim.kernel.run_steps for one step at a
+ * time (the exact transition of each mode over the update interval, the guards' crossings
+ * located on the Taylor polynomial of the sub-step; with the nonlinear plant its RK4 path;
+ * the FEEL update, and FEEL2's of hydroservo.sim.faults), reading the engine's own model
+ * arrays, which the exporter writes into model_data.h.
  *
  * The sums are the kernel's, term for term and in the same order (docs/engine.md): the
  * transition matvec row by row from +0.0, the guard and force rows over their non-zero

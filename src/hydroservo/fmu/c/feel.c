@@ -1,4 +1,4 @@
-/* FEEL, the PDP-9 fine-motion program, on 18-bit words: a C port of
+/* FEEL (and FEEL2, below), the PDP-9 fine-motion program, on 18-bit words: a C port of
  * hydroservo.computer.feel and hydroservo.computer.pdp9 (written once, by hand, operation
  * for operation; the hydroservo test suite checks it bit for bit against the Python port,
  * tests/fmu/test_feel_c.py). The A/D and the update around the cycle follow
@@ -258,8 +258,8 @@ int64_t feel_adrb_word(int64_t count, int64_t read_shift)
 
 /* ------------------------------------------------------------------------ FEEL2
  * hydroservo.computer.feel2's cycle (FEEL's, with FG1, the force laws and the software
- * loops behind the bits of MODE), operation for operation. Not ported: the safety layer
- * (hydroservo.computer.safety) and the faults of hydroservo.sim.faults. */
+ * loops behind the bits of MODE), operation for operation. The safety layer is safety.c,
+ * the update around the cycle with the faults engine.c's feel2_update. */
 
 #define FEEL2_MAX 0377777LL
 
