@@ -16,7 +16,10 @@ import typer
 from .errors import HydroservoError
 from .version import __version__
 
-__all__ = ["ApiFolderOption", "BootstrapOption", "CalibratedSetOption", "CalibrationBaseOption",
+__all__ = ["ApiFolderOption", "BootstrapOption", "BreakawayOption", "ControllerOption",
+           "FmuOutOption", "FmuParamsOption", "FmuSetOption", "PlantOption",
+           "SourcesOnlyOption", "CalibratedSetOption",
+           "CalibrationBaseOption",
            "ChunkSizeOption", "CompareOption", "FiguresOption", "FitBaseSetOption",
            "FitFolderOption", "FreeParametersOption", "GridOption", "InputColumnsOption",
            "JsonOption", "LagsOption", "LikelihoodPlotOption", "ListNameArgument",
@@ -321,3 +324,30 @@ RetunedSetOption = Annotated[Path | None, typer.Option(
     help="Write the re-tuned set as a TOML file --params reads.")]
 ApiFolderOption = Annotated[Path, typer.Option(
     "--out", help="Folder for the API reference (created if missing).")]
+
+
+FmuOutOption = Annotated[Path, typer.Option(
+    "--out", "-o", metavar="FILE.fmu", help="The FMU to write (its folder must exist).")]
+FmuParamsOption = Annotated[str | None, typer.Option(
+    "--params", "-p", metavar="SET|FILE", show_default=False,
+    help="Parameter set: a built-in name (nominal, worn, worn-as-read) or a TOML file. "
+         "Default: nominal.")]
+FmuSetOption = Annotated[list[str] | None, typer.Option(
+    "--set", "-s", metavar="KEY=VALUE", show_default=False, callback=check_sets,
+    help="Set a parameter, repeatable, with a unit if you like: --set update_hz=1000 "
+         "--set \"pressure_limit_psi=8.3 MPa\". 'none' clears an optional limit.")]
+ControllerOption = Annotated[str, typer.Option(
+    "--controller", metavar="analog|feel|feel2",
+    help="The controller inside: the analog servo loops (position command in), FEEL "
+         "behind the rig's interface (rate command in), or FEEL2 with its loops in "
+         "software, its safety layer and faults (the fault campaign's).")]
+PlantOption = Annotated[str, typer.Option(
+    "--plant", metavar="linear|nonlinear",
+    help="The plant: linear (the thesis's, exact transitions) or nonlinear (the servo's own "
+         "physics, RK4 by the engine's step rule).")]
+BreakawayOption = Annotated[float | None, typer.Option(
+    "--breakaway-lb", metavar="LBF", show_default=False,
+    help="The barrier breaks away above this contact force (default: it holds).")]
+SourcesOnlyOption = Annotated[bool, typer.Option(
+    "--sources-only", help="Write sources/ only, no binary: the importer builds it (no C "
+                           "compiler needed here).")]
