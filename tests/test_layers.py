@@ -26,7 +26,8 @@ LAYERS = (
     (("computer",),
      "the 1974 computer, bit-exact: the PDP-9's 18-bit words, FEEL and FEEL2, the A/D and "
      "D/A, what a count means, the safety layer"),
-    (("params",), "`ParameterSet`: the servo's constants and its `RigInterface`, validated"),
+    (("params", "arm"), "`ParameterSet`: the servo's constants and its `RigInterface`, "
+     "validated; `ArmDescription`: the POPEYE arm as data"),
     (("model",),
      "the linear servo as python-control named blocks: servovalve, actuator, sensor, control "
      "laws, loops, their matrices cached on disk"),

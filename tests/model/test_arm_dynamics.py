@@ -1,0 +1,68 @@
+"""The compiled arm dynamics equal pinocchio's to round-off over random poses, and obey
+the identities of a rigid-body model (M symmetric positive definite, M qdd + b = tau)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hydroservo.arm import POPEYE, joint_limits_rad
+from hydroservo.model import arm_dynamics as ad
+
+pin_model = pytest.importorskip("pinocchio", reason="pinocchio (`pin`, the arm extra)")
+from hydroservo.model import arm_pinocchio as ap  # noqa: E402
+
+#: Round-off: relative to the largest entry (the sums of a 6-joint chain, a few ulps each).
+RTOL = 1e-12
+
+
+def _poses(n, seed):
+    rng = np.random.default_rng(seed)
+    lo, hi = np.array(joint_limits_rad(POPEYE)).T
+    # Beyond the limits too: the dynamics hold at every angle.
+    return [(rng.uniform(lo - 1, hi + 1), rng.uniform(-6, 6, 6), rng.uniform(-5e3, 5e3, 6))
+            for _ in range(n)]
+
+
+@pytest.mark.parametrize("load_kg", [0.0, 10.0])
+def test_compiled_dynamics_equal_pinocchio(load_kg):
+    a = ad.pack_arm(POPEYE, load_kg)
+    model, data, frame = ap.build_model(POPEYE, load_kg)
+    for q, qd, tau in _poses(40, seed=int(load_kg)):
+        pairs = {
+            "M": (ad.mass_matrix(a, q), ap.mass_matrix(model, data, q)),
+            "b": (ad.bias_torques(a, q, qd), ap.bias_torques(model, data, q, qd)),
+            "g": (ad.gravity_torques(a, q), ap.gravity_torques(model, data, q)),
+            "J": (ad.hand_jacobian(a, q), ap.hand_jacobian(model, data, frame, q)),
+            "R": (ad.hand_pose(a, q)[0], ap.hand_pose(model, data, frame, q)[0]),
+            "p": (ad.hand_pose(a, q)[1], ap.hand_pose(model, data, frame, q)[1]),
+            "qdd": (ad.forward_dynamics(a, q, qd, tau),
+                    ap.forward_dynamics(model, data, q, qd, tau)),
+        }
+        for name, (ours, theirs) in pairs.items():
+            scale = max(1.0, float(np.max(np.abs(theirs))))
+            assert np.max(np.abs(ours - theirs)) <= RTOL * scale, name
+
+
+def test_bias_is_coriolis_matrix_times_rate_plus_gravity():
+    a = ad.pack_arm(POPEYE)
+    model, data, _ = ap.build_model(POPEYE)
+    for q, qd, _ in _poses(5, seed=3):
+        b = ap.coriolis_matrix(model, data, q, qd) @ qd + ad.gravity_torques(a, q)
+        np.testing.assert_allclose(ad.bias_torques(a, q, qd), b, rtol=0, atol=1e-9)
+
+
+def test_mass_matrix_is_spd_and_dynamics_invert():
+    a = ad.pack_arm(POPEYE)
+    for q, qd, tau in _poses(10, seed=4):
+        M = ad.mass_matrix(a, q)
+        assert np.array_equal(M, M.T) and np.all(np.linalg.eigvalsh(M) > 0)
+        qdd = ad.forward_dynamics(a, q, qd, tau)
+        np.testing.assert_allclose(M @ qdd + ad.bias_torques(a, q, qd), tau, rtol=1e-10,
+                                   atol=1e-8)
+
+
+def test_reach_from_the_layout():
+    a = ad.pack_arm(POPEYE)
+    p = ad.hand_pose(a, np.zeros(6))[1]
+    assert np.isclose(np.linalg.norm(p), POPEYE.upper_arm_in + POPEYE.forearm_in)
