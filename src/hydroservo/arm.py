@@ -31,7 +31,8 @@ from .validated_fields import check_fields, field_spec
 __all__ = ["G_IN_S2", "LB_PER_KG", "JOINTS", "JOINT_AXES", "EXCURSION_DEG", "ACTUATOR_GROUP",
            "ArmDescription", "POPEYE", "arm_fields", "arm_keys", "describe_arm", "load_arm",
            "arm_with_overrides", "joint_limits_rad", "reach_extremes", "reach_min_within_limits",
-           "arm_weight_lb", "validate_arm", "BUILTIN_ARMS", "is_arm_spec"]
+           "arm_weight_lb", "validate_arm", "BUILTIN_ARMS", "is_arm_spec", "arm_from_settings",
+           "ARM_DERIVED", "arm_rows"]
 
 #: Standard gravity, in/s^2: a weight of 1 lbf is a mass of 1/386.09 lbf s^2/in.
 G_IN_S2 = 386.089
@@ -354,6 +355,21 @@ def arm_with_overrides(base: ArmDescription, values: Mapping[str, object], sourc
                              where(exc.key) if exc.key in lines else source) from None
 
 
+#: The description's derived values: unit and meaning (computed, never stored).
+ARM_DERIVED = {
+    "reach_max_in": ("inch", "maximum reach at the wrist point, within the elbow's limits"),
+    "reach_min_in": ("inch", "the folded layout's reach |L2 - L3| (the elbow's limits may "
+                     "not fold it so far: docs/popeye.md)"),
+    "arm_weight_lb": ("lb", "weight without the shoulder actuators"),
+}
+
+
+def arm_rows() -> list[dict[str, object]]:
+    """:func:`describe_arm` with each field's reason in its description (what ``hydroservo
+    params popeye`` prints)."""
+    return [{**r, "doc": f"{r['doc']} [{r['reason']}]"} for r in describe_arm()]
+
+
 #: The built-in arm descriptions by name.
 BUILTIN_ARMS = {"popeye": POPEYE}
 
@@ -419,3 +435,19 @@ def load_arm(spec: str | Path | ArmDescription | None = None) -> ArmDescription:
         if m:
             lines[key] = text.count("\n", 0, m.start()) + 1
     return arm_with_overrides(BUILTIN_ARMS[base], table, str(path), lines, name=path.stem)
+
+
+def arm_from_settings(settings: Mapping[str, object], spec_key: str = "arm",
+                      unset: object = None) -> ArmDescription:
+    """The arm an experiment's settings name: ``settings[spec_key]`` (a built-in arm or a
+    TOML file) with every arm field the settings give (a value other than ``unset``).
+
+    Raises
+    ------
+    ParameterError
+        As :func:`load_arm` and :func:`arm_with_overrides`.
+    """
+    base = load_arm(settings.get(spec_key) or "popeye")
+    given = {k: settings[k] for k in arm_keys() if k in settings and settings[k] is not unset
+             and settings[k] != "arm"}
+    return arm_with_overrides(base, given, "--set") if given else base

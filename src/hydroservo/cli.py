@@ -192,8 +192,25 @@ def params(spec: options.SetOrFileArgument = "nominal", sets: SetOption = None,
     * `hydroservo params worn`
     * `hydroservo params rig.toml --json`
     * `hydroservo params --set zH=0.9`
+    * `hydroservo params popeye` (the POPEYE arm: each assumption with its reason)
     """
     with user_errors():
+        from .arm import is_arm_spec
+
+        if is_arm_spec(spec):  # the POPEYE arm's description (docs/popeye.md)
+            from .arm import ARM_DERIVED, arm_rows, arm_with_overrides, load_arm
+
+            arm = load_arm(spec)
+            overrides = options.parse_sets(sets)
+            if overrides:
+                arm = arm_with_overrides(arm, overrides, "--set")
+            values, rows = arm.to_dict(), arm_rows()
+            if json_out:
+                emit_json({**parameter_summary(arm.name, values, rows, ARM_DERIVED),
+                           "reasons": {r["name"]: r["reason"] for r in rows}})
+                return
+            console().print(parameter_table(arm.name, values, rows, ARM_DERIVED))
+            return
         from .params import DERIVED, PLAIN_SETS, describe
 
         pset = PLAIN_SETS.get(spec)

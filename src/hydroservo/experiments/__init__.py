@@ -24,6 +24,7 @@ from . import (
     gross_strategies,
     identification,
     nonlinear,
+    popeye,
     software_loops,
 )
 from .registry import (
@@ -52,7 +53,7 @@ __all__ = [
 
 # The order of registration is the order of `hydroservo list` and of the report.
 for _module in (gross_motion, gross_strategies, fine_motion, fine_tradeoffs, digital_rig,
-                nonlinear, fault_campaign, software_loops, identification):
+                nonlinear, fault_campaign, software_loops, identification, popeye):
     for _experiment in _module.EXPERIMENTS:
         register(_experiment)
 del _module, _experiment

@@ -1,0 +1,227 @@
+"""POPEYE, the six-joint arm the rig was built for: each joint sized from Table 2-1
+(``popeye-sizing``) and its gains by the thesis's rules at its own inertia
+(``popeye-gains``).
+
+Every field of the arm's description (:mod:`hydroservo.arm`) is a setting of these
+experiments (``--set upper_arm_in=23``; unset: the arm's own value), and ``arm`` names the
+description (``popeye`` or a TOML file); ``--params`` is the rig's set whose loop filters,
+gains and computer each joint's servo starts from. Numbers from
+:mod:`hydroservo.model.arm_servos`, :mod:`hydroservo.design.arm_gains` and
+:mod:`hydroservo.analysis.arm_linear`; reasoning in ``docs/popeye.md``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..analysis import arm_linear
+from ..arm import (
+    JOINTS,
+    arm_fields,
+    arm_from_settings,
+    arm_weight_lb,
+    joint_limits_rad,
+    reach_extremes,
+    reach_min_within_limits,
+)
+from ..design.arm_gains import joint_gains
+from ..model.arm_dynamics import mass_matrix, pack_arm
+from ..model.arm_servos import DESIGN_POSE, joint_servo, size_arm, sizing_checks
+from ..params import ParameterSet
+from ..progress import track
+from .layout import Records, TableLayout
+from .registry import Experiment, ExperimentResult, Setting
+from .settings import ZETA
+
+__all__ = ["GROUP", "ARM_SETTINGS", "run_popeye_sizing", "run_popeye_gains", "POPEYE_SIZING",
+           "POPEYE_GAINS", "EXPERIMENTS"]
+
+GROUP = "POPEYE arm"
+
+
+def _arm_setting(f) -> Setting:
+    meta = f.metadata
+    if meta["kind"] == "str":
+        return Setting(f.name, "arm", "", f"{meta['doc']} ('arm': the description's)",
+                       kind="str", choices=("arm", *meta["choices"]))
+    return Setting(f.name, None, meta["unit"], f"{meta['doc']} (none: the description's)",
+                   kind="optional_float", low=meta["low"], high=meta["high"])
+
+
+#: The arm's description and each of its fields, as settings.
+ARM_SETTINGS = (Setting("arm", "popeye", "", "the arm's description: 'popeye' or a TOML "
+                        "file (base = \"popeye\", an [arm] table)", kind="str"),
+                *(_arm_setting(f) for f in arm_fields()))
+
+_ROW_HEADINGS = {"rated_torque_lb_in": ("T rated", "lb in"), "D_in3_per_rad": ("D", "in3/rad"),
+                 "rated_load_pressure_psi": ("P_L", "psi"), "rated_flow_in3_s": ("Q", "in3/s")}
+
+
+def run_popeye_sizing(p: ParameterSet, settings: dict) -> ExperimentResult:
+    """Each joint's servo from the table by the stated rules, and the table's checks."""
+    arm = arm_from_settings(settings)
+    rows = size_arm(arm, p)
+    loaded = mass_matrix(pack_arm(arm, arm.load_kg), DESIGN_POSE)
+    reach_min, reach_max = reach_extremes(arm)
+    checks = sizing_checks(arm, rows)
+    other = "no-load-flow" if arm.leakage_reading == "rated-flow" else "rated-flow"
+    m = {
+        "rows": [r.row() for r in rows],
+        "checks": checks,
+        "reach_max_in": reach_max,
+        "reach_min_in": reach_min,
+        "reach_min_within_limits_in": reach_min_within_limits(arm),
+        "shoulder_inertia_loaded_lb_in_s2": float(loaded[1, 1]),
+        "shoulder_inertia_unloaded_lb_in_s2": rows[1].I,
+        "arm_weight_lb": arm_weight_lb(arm),
+        "leakage_reading": arm.leakage_reading,
+        "checks_ok": all(c["ok"] for c in checks),
+    }
+    notes = [
+        f"Sizing rules (docs/popeye.md): P_L = T/D; Q = D x {arm.rated_speed_rad_s:g} "
+        f"rad/s; the valve passes Q at its rated current {arm.valve_rated_current_mA:g} mA "
+        f"with the {arm.valve_drop_psi:g} psi drop, so KS = (Q/i) sqrt(Ps/drop); leakage "
+        f"{100 * arm.leakage_fraction:g} % of '{arm.leakage_reading}' at P_L gives RL; "
+        f"C = (D excursion/2 + line volume) / {arm.bulk_modulus_psi:.3g} psi; I = M_ii "
+        "with the arm extended horizontally, unloaded; wH^2 = 2 D^2/(I C), "
+        "2 zH wH = 2/(RL C).",
+        f"The other reading of 'full flow' ({other}) gives the RL_other_reading and "
+        "zH_other_reading columns: " + ", ".join(
+            f"{r.joint} zH {r.zH:.3g} -> {r.zH_other_reading:.3g}" for r in rows) + ".",
+        f"Reach: {reach_max:.4g} in extended, {reach_min:.4g} in folded (|L2 - L3|); "
+        f"within the elbow's limits ({arm.elbow_min:g} to {arm.elbow_max:g} deg) the "
+        f"nearest the wrist point comes is {reach_min_within_limits(arm):.4g} in: the "
+        "table's 9.4 in needs a 180 deg elbow, its 135 deg excursion cannot give it.",
+        f"Shoulder inertia, extended: {rows[1].I:.4g} lb in s^2 unloaded, "
+        f"{loaded[1, 1]:.4g} with {arm.load_kg:g} kg at the wrist point (Table 2-1: 200); "
+        f"weight {arm_weight_lb(arm):.4g} lb (Table 2-1: 80).",
+    ]
+    return ExperimentResult(metrics=m, notes=notes)
+
+
+POPEYE_SIZING = Experiment(
+    name="popeye-sizing", run=run_popeye_sizing,
+    description="POPEYE: each joint's servo (KS, RL, C, wH, zH) sized from Table 2-1 by "
+                "stated rules, with the table's consistency checks",
+    settings=ARM_SETTINGS, group=GROUP, in_report=False,
+    table=TableLayout(records={
+        "rows": Records(keys=("joint",), headings=_ROW_HEADINGS),
+        "checks": Records(keys=("check",))}))
+
+
+def run_popeye_gains(p: ParameterSet, settings: dict) -> ExperimentResult:
+    """TG and PG per joint at its own inertia, their spread over the workspace, and the
+    coupled arm with these gains and with the rig's on every joint."""
+    arm = arm_from_settings(settings)
+    zeta = settings["zeta"]
+    rows = size_arm(arm, p)
+    a = pack_arm(arm)
+    inertias = arm_linear.inertia_over_workspace(a, joint_limits_rad(arm),
+                                                 settings["workspace_poses"],
+                                                 settings["seed"])
+    lo, hi = inertias.min(axis=0), inertias.max(axis=0)
+    out, designed = [], []
+    for k, r in enumerate(track(rows, "joints", len(rows), unit="joint")):
+        g = joint_gains(r.params, zeta)
+        designed.append(g.params)
+        row = {"joint": r.joint, "I": r.I, "zH": r.zH, "TG": g.TG, "PG": g.PG,
+               "TG_rule": g.TG_rule, "PG_rule": g.PG_rule,
+               "TG_why_not_thesis": g.TG_why_not_thesis,
+               "PG_why_not_thesis": g.PG_why_not_thesis, "min_damping": g.min_damping,
+               "I_min": float(lo[k]), "I_max": float(hi[k])}
+        # The spread: the gains at the joint's lightest and heaviest inertia over the
+        # sampled poses (a joint whose inertia does not change has no spread to compute).
+        if hi[k] - lo[k] > 1e-3 * hi[k]:
+            g_lo, g_hi = (joint_gains(joint_servo(r, x), zeta) for x in (lo[k], hi[k]))
+            row.update(TG_at_I_min=g_lo.TG, TG_at_I_max=g_hi.TG, PG_at_I_min=g_lo.PG,
+                       PG_at_I_max=g_hi.PG, rules_at_extremes=f"{g_lo.TG_rule}; "
+                       f"{g_hi.TG_rule}")
+        else:
+            row.update(TG_at_I_min=g.TG, TG_at_I_max=g.TG, PG_at_I_min=g.PG,
+                       PG_at_I_max=g.PG, rules_at_extremes="inertia constant")
+        out.append(row)
+    # The joints' inertias with the others free, 1/(M^-1)_ii: what each servo drives when
+    # the others yield (at most M_ii; docs/popeye.md).
+    free = 1.0 / np.diag(np.linalg.inv(mass_matrix(a, DESIGN_POSE)))
+    designed_free = []
+    for row, r, inertia in zip(out, rows, free, strict=True):
+        g = joint_gains(joint_servo(r, inertia), zeta)
+        designed_free.append(g.params)
+        row.update(I_free=float(inertia), TG_at_I_free=g.TG, PG_at_I_free=g.PG)
+    rig = [r.params.replace(TG=p.TG, PG=p.PG) for r in rows]
+    alone_rig = [arm_linear.summarise_poles(arm_linear.joint_poles(s)) for s in rig]
+    alone = [arm_linear.summarise_poles(arm_linear.joint_poles(s)) for s in designed]
+    for row, s_rig, s in zip(out, alone_rig, alone, strict=True):
+        row["alone_stable"] = s["stable"]
+        row["alone_rig_gains_stable"] = s_rig["stable"]
+        row["alone_rig_gains_min_damping"] = s_rig["min_damping"]
+    coupled = arm_linear.summarise_poles(arm_linear.coupled_poles(designed, a, DESIGN_POSE))
+    coupled_rig = arm_linear.summarise_poles(arm_linear.coupled_poles(rig, a, DESIGN_POSE))
+    coupled_free = arm_linear.summarise_poles(arm_linear.coupled_poles(designed_free, a,
+                                                                       DESIGN_POSE))
+    worst = JOINTS[arm_linear.least_damped_mode_joint(designed, a, DESIGN_POSE)]
+    worst_free = JOINTS[arm_linear.least_damped_mode_joint(designed_free, a, DESIGN_POSE)]
+    m = {
+        "rows": out,
+        "coupled_stable": coupled["stable"],
+        "coupled_max_real_rad_s": coupled["max_real_rad_s"],
+        "coupled_min_damping": coupled["min_damping"],
+        "coupled_least_damped_pole": coupled["least_damped_pole"],
+        "coupled_least_damped_joint": worst,
+        "coupled_free_inertia_stable": coupled_free["stable"],
+        "coupled_free_inertia_max_real_rad_s": coupled_free["max_real_rad_s"],
+        "coupled_free_inertia_min_damping": coupled_free["min_damping"],
+        "coupled_free_inertia_least_damped_joint": worst_free,
+        "coupled_rig_gains_stable": coupled_rig["stable"],
+        "coupled_rig_gains_max_real_rad_s": coupled_rig["max_real_rad_s"],
+        "coupled_rig_gains_min_damping": coupled_rig["min_damping"],
+        "rig_TG": p.TG, "rig_PG": p.PG,
+        "workspace_poses": settings["workspace_poses"],
+    }
+    thesis = sum(r["TG_rule"].endswith("(thesis)") for r in out)
+    notes = [
+        f"Each joint's servo (popeye-sizing) at I = M_ii with the arm extended "
+        f"horizontally; the thesis's TG rule applies at {thesis} of {len(out)} joints. "
+        "Where it does not, the alternative named in TG_rule is used and TG_why_not_thesis "
+        "says why; likewise PG (docs/popeye.md). The rig's loop filters (wF, wD, wG) and "
+        "valve dynamics are kept on every joint: with them, the joints whose hydraulic "
+        "resonance is not the slowest pair have no breakaway.",
+        f"Spread: M_ii over {settings['workspace_poses']} poses drawn within the joint "
+        "limits (seed " f"{settings['seed']}); the gains at each joint's smallest and "
+        "largest inertia (I_min, I_max). With the wrist's links modelled as balls at the "
+        "wrist point, the elbow's and the wrist's own inertias do not change with the pose.",
+        "Coupled: the arm linearised at rest at the design pose, M(q0) dq'' = D dP - K_g dq, "
+        "every joint its own analog servo (docs/popeye.md). "
+        f"With the per-joint gains: {'stable' if coupled['stable'] else 'UNSTABLE'} "
+        f"(largest real part {coupled['max_real_rad_s']:.4g} rad/s, least damping "
+        f"{coupled['min_damping']:.3g}, its least damped mode the {worst}'s). Designed "
+        "instead at each joint's inertia with the others free, 1/(M^-1)_ii (I_free): "
+        f"{'stable' if coupled_free['stable'] else 'UNSTABLE'} (largest real part "
+        f"{coupled_free['max_real_rad_s']:.4g} rad/s, least damping "
+        f"{coupled_free['min_damping']:.3g}). With the rig's TG = {p.TG:g}, PG = {p.PG:g} on "
+        f"every joint: {'stable' if coupled_rig['stable'] else 'UNSTABLE'} (largest real "
+        f"part {coupled_rig['max_real_rad_s']:.4g} rad/s); alone, the joints with the rig's "
+        "gains are " + ", ".join(
+            f"{r['joint']} {'stable' if r['alone_rig_gains_stable'] else 'unstable'}"
+            for r in out) + ".",
+    ]
+    return ExperimentResult(metrics=m, notes=notes)
+
+
+POPEYE_GAINS = Experiment(
+    name="popeye-gains", run=run_popeye_gains,
+    description="POPEYE: TG and PG per joint by the thesis's rules at its own inertia "
+                "(stated alternatives where a rule does not apply), their spread over the "
+                "workspace, and the coupled arm with these gains and with the rig's",
+    settings=(*ARM_SETTINGS, ZETA,
+              Setting("workspace_poses", 500, "", "poses drawn within the joint limits for "
+                      "the inertias' spread", kind="int", low=1, high=100000),
+              Setting("seed", 0, "", "seed of the poses drawn", kind="int", low=0,
+                      high=2**31 - 1)),
+    group=GROUP, in_report=False,
+    table=TableLayout(records={"rows": Records(keys=("joint",), wrap=(
+        "TG_rule", "PG_rule", "TG_why_not_thesis", "PG_why_not_thesis",
+        "rules_at_extremes"))}))
+
+#: This module's experiments, in the order of ``hydroservo list``.
+EXPERIMENTS = (POPEYE_SIZING, POPEYE_GAINS)

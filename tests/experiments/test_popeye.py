@@ -1,0 +1,34 @@
+"""popeye-sizing's JSON: the keys the issue names, each row the sizing of its joint, and the
+reach and inertias from the layout."""
+
+from __future__ import annotations
+
+import pytest
+
+from hydroservo.arm import JOINTS, POPEYE, arm_weight_lb, reach_extremes
+from hydroservo.errors import ParameterError
+from hydroservo.experiments import run_experiment
+from hydroservo.model.arm_dynamics import mass_matrix, pack_arm
+from hydroservo.model.arm_servos import DESIGN_POSE, size_arm
+from hydroservo.params import NOMINAL
+
+ROW_KEYS = ("joint", "rated_torque_lb_in", "D_in3_per_rad", "rated_load_pressure_psi",
+            "rated_flow_in3_s", "KS", "RL", "C", "wH", "zH")
+
+
+def test_sizing_json_rows_and_metrics():
+    m = run_experiment("popeye-sizing").summary()["metrics"]
+    assert [r["joint"] for r in m["rows"]] == list(JOINTS)
+    for row, ref in zip(m["rows"], size_arm(POPEYE, NOMINAL), strict=True):
+        assert all(row[k] == ref.row()[k] for k in ROW_KEYS)
+    assert (m["reach_min_in"], m["reach_max_in"]) == reach_extremes(POPEYE)
+    assert m["arm_weight_lb"] == arm_weight_lb(POPEYE)
+    loaded = mass_matrix(pack_arm(POPEYE, POPEYE.load_kg), DESIGN_POSE)[1, 1]
+    assert m["shoulder_inertia_loaded_lb_in_s2"] == loaded
+
+
+def test_an_arm_setting_overrides_the_description_and_a_bad_one_is_refused():
+    m = run_experiment("popeye-sizing", overrides={"bulk_modulus_psi": "1e5"}).metrics
+    assert m["rows"][0]["C"] == pytest.approx(2 * size_arm(POPEYE, NOMINAL)[0].C)
+    with pytest.raises(ParameterError, match="excursion"):
+        run_experiment("popeye-sizing", overrides={"wrist_pitch_max": 150})
