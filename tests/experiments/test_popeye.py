@@ -3,12 +3,14 @@ reach and inertias from the layout."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
+from hydroservo.analysis import arm_stiffness
 from hydroservo.arm import JOINTS, POPEYE, arm_weight_lb, reach_extremes
 from hydroservo.errors import ParameterError
 from hydroservo.experiments import run_experiment
-from hydroservo.model.arm_dynamics import mass_matrix, pack_arm
+from hydroservo.model.arm_dynamics import hand_jacobian, mass_matrix, pack_arm
 from hydroservo.model.arm_servos import DESIGN_POSE, size_arm
 from hydroservo.params import NOMINAL
 
@@ -32,3 +34,18 @@ def test_an_arm_setting_overrides_the_description_and_a_bad_one_is_refused():
     assert m["rows"][0]["C"] == pytest.approx(2 * size_arm(POPEYE, NOMINAL)[0].C)
     with pytest.raises(ParameterError, match="excursion"):
         run_experiment("popeye-sizing", overrides={"wrist_pitch_max": 150})
+
+
+def test_stiffness_at_the_wrist_point_is_the_joints_through_the_jacobian():
+    a = pack_arm(POPEYE)
+    q = np.radians([0.0, 0.0, 90.0, 0.0, 0.0, 0.0])
+    k = np.full(6, 1e5)
+    # The compliance is Jv (K + K_g)^-1 Jv', K_g the gravity stiffness.
+    Jv = hand_jacobian(a, q)[:3]
+    Kg = arm_stiffness.gravity_stiffness(a, q)
+    expected = Jv @ np.linalg.solve(np.diag(k) + Kg, Jv.T)
+    np.testing.assert_allclose(arm_stiffness.hand_compliance(a, q, k), expected)
+    # Doubling every joint's stiffness about halves the droop (K_g is small beside K).
+    d1 = arm_stiffness.gravity_droop(a, q, k)
+    d2 = arm_stiffness.gravity_droop(a, q, 2 * k)
+    assert 0.49 < d2 / d1 < 0.51

@@ -62,3 +62,11 @@ def test_loaded_shoulder_inertia_adds_the_point_load():
     added = POPEYE.load_kg * 2.20462 / 386.089 * reach**2
     assert np.isclose(mass_matrix(a1, DESIGN_POSE)[1, 1] - mass_matrix(a0, DESIGN_POSE)[1, 1],
                       added)
+
+
+def test_static_stiffness_is_the_position_loop_against_the_leakage():
+    from hydroservo.analysis.arm_stiffness import joint_static_stiffness
+
+    for r in size_arm(POPEYE, NOMINAL):
+        p = r.params
+        assert joint_static_stiffness(p) == pytest.approx(p.D * p.RL * p.KS * p.PG, rel=1e-9)

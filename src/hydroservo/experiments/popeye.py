@@ -1,6 +1,7 @@
 """POPEYE, the six-joint arm the rig was built for: each joint sized from Table 2-1
-(``popeye-sizing``) and its gains by the thesis's rules at its own inertia
-(``popeye-gains``).
+(``popeye-sizing``), its gains by the thesis's rules at its own inertia
+(``popeye-gains``), and the arm's stiffness and droop at the wrist point
+(``popeye-stiffness``).
 
 Every field of the arm's description (:mod:`hydroservo.arm`) is a setting of these
 experiments (``--set upper_arm_in=23``; unset: the arm's own value), and ``arm`` names the
@@ -14,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..analysis import arm_linear
+from ..analysis import arm_linear, arm_stiffness
 from ..arm import (
     JOINTS,
     arm_fields,
@@ -33,8 +34,9 @@ from .layout import Records, TableLayout
 from .registry import Experiment, ExperimentResult, Setting
 from .settings import ZETA
 
-__all__ = ["GROUP", "ARM_SETTINGS", "run_popeye_sizing", "run_popeye_gains", "POPEYE_SIZING",
-           "POPEYE_GAINS", "EXPERIMENTS"]
+__all__ = ["GROUP", "ARM_SETTINGS", "STIFFNESS_POSES", "run_popeye_sizing", "run_popeye_gains",
+           "run_popeye_stiffness", "POPEYE_SIZING", "POPEYE_GAINS", "POPEYE_STIFFNESS",
+           "EXPERIMENTS"]
 
 GROUP = "POPEYE arm"
 
@@ -223,5 +225,110 @@ POPEYE_GAINS = Experiment(
         "TG_rule", "PG_rule", "TG_why_not_thesis", "PG_why_not_thesis",
         "rules_at_extremes"))}))
 
+#: The poses of the stiffness figures (Table 2-1): extended, and the elbow at 90 deg (the
+#: upper arm horizontal, the forearm up), with the stiffness goal of each, lbf/in.
+STIFFNESS_POSES = {"extended": ((0.0, 0.0, 0.0, 0.0, 0.0, 0.0), 6000.0),
+                   "elbow_90": ((0.0, 0.0, 90.0, 0.0, 0.0, 0.0), 7000.0)}
+#: Table 2-1's unloaded vertical droop at the wrist point, in.
+DROOP_GOAL_IN = 0.0062
+
+
+def _finite(x):
+    return float(x) if np.isfinite(x) else None
+
+
+def run_popeye_stiffness(p: ParameterSet, settings: dict) -> ExperimentResult:
+    """The servos' stiffness at the wrist point, static and dynamic, against Table 2-1's
+    6000 and 7000 lb/in; the droop under gravity against 0.0062 in; integral action."""
+    arm = arm_from_settings(settings)
+    rows = size_arm(arm, p)
+    a = pack_arm(arm)
+    servos = [joint_gains(r.params, settings["zeta"]).params for r in rows]
+    f = np.logspace(-1, 3, 600)
+    w_i = 2 * np.pi * settings["integral_hz"]
+    joints = []
+    for r, s in zip(rows, servos, strict=True):
+        joints.append({
+            "joint": r.joint, "PG": s.PG, "TG": s.TG,
+            "static_lb_in_per_rad": arm_stiffness.joint_static_stiffness(s),
+            "oil_column_lb_in_per_rad": arm_stiffness.oil_column_stiffness(s),
+            "dynamic_min_lb_in_per_rad": float(
+                arm_stiffness.joint_dynamic_stiffness(s, f).min()),
+            "at_1hz_lb_in_per_rad": float(arm_stiffness.joint_dynamic_stiffness(s, [1.0])[0]),
+            "at_1hz_integral_lb_in_per_rad": float(
+                arm_stiffness.joint_dynamic_stiffness(s, [1.0], w_i)[0]),
+            "static_integral_lb_in_per_rad": _finite(
+                arm_stiffness.integral_stiffness(s, w_i)),
+        })
+    kinds = {"static": "static_lb_in_per_rad", "oil_column": "oil_column_lb_in_per_rad",
+             "dynamic_min": "dynamic_min_lb_in_per_rad"}
+    poses = []
+    for name, (q_deg, goal) in STIFFNESS_POSES.items():
+        q = np.radians(q_deg)
+        row = {"pose": name, "goal_lb_per_in": goal}
+        for kind, key in kinds.items():
+            k = arm_stiffness.hand_stiffness(a, q, [j[key] for j in joints])
+            for axis, value in zip("xyz", k, strict=True):
+                row[f"{kind}_{axis}_lb_per_in"] = _finite(value)
+        vertical = row["oil_column_z_lb_per_in"]
+        row["meets_goal_z"] = bool(vertical is not None and vertical >= goal)
+        row["droop_in"] = arm_stiffness.gravity_droop(a, q, [j["static_lb_in_per_rad"]
+                                                              for j in joints])
+        poses.append(row)
+    ext = poses[0]
+    # The bulk modulus the oil column alone would need for the extended goal (its
+    # stiffness goes as 1/C, C as 1/beta).
+    beta_needed = arm.bulk_modulus_psi * ext["goal_lb_per_in"] / ext["oil_column_z_lb_per_in"]
+    m = {
+        "joints": joints, "poses": poses,
+        "droop_goal_in": DROOP_GOAL_IN,
+        "droop_extended_in": ext["droop_in"],
+        "droop_meets_goal": bool(ext["droop_in"] <= DROOP_GOAL_IN),
+        "droop_with_integral_in": 0.0,
+        "bulk_modulus_for_goal_psi": beta_needed,
+        "servo_can_give_table_stiffness": bool(all(r["meets_goal_z"] for r in poses)),
+    }
+    notes = [
+        "Each joint its servo (popeye-sizing) with the gains of popeye-gains at M_ii; "
+        "static: the closed loop's DC stiffness (the position loop against the leakage, "
+        "D RL KS PG); oil column: 2 D^2/C, the trapped fluid's spring; dynamic_min: the "
+        "least |T/th|(jw) over 0.1 to 1000 Hz. At the wrist point: 1 / diag(Jv (K + "
+        "K_g)^-1 Jv'), K_g the gravity stiffness; x along the base's x (reach when "
+        "extended, where the joints cannot move the wrist point: no figure), z up.",
+        f"Extended: vertical {ext['static_z_lb_per_in']:.4g} lb/in static, "
+        f"{ext['oil_column_z_lb_per_in']:.4g} lb/in from the oil column, against Table "
+        f"2-1's {ext['goal_lb_per_in']:g}; elbow at 90 deg: "
+        f"{poses[1]['static_z_lb_per_in']:.4g} and {poses[1]['oil_column_z_lb_per_in']:.4g}"
+        f" against {poses[1]['goal_lb_per_in']:g}. The oil column is the stiffest the "
+        "servo can be at any frequency the valve cannot follow; it would need a bulk "
+        f"modulus of {beta_needed:.3g} psi (the assumed {arm.bulk_modulus_psi:.3g}) for the "
+        "extended goal. The table's 6000 and 7000 lb/in can only be the structure's "
+        "(links and bearings), not the servos'.",
+        f"Droop under the arm's own weight, extended: {ext['droop_in']:.3g} in through the "
+        f"servos' static stiffness, against the table's {DROOP_GOAL_IN} in: "
+        + ("within it." if m["droop_meets_goal"] else "far beyond it: the table's figure "
+           "too can only be the structure's, or a servo with integral action."),
+        f"Integral action (the position error integrated into the command at "
+        f"{settings['integral_hz']:g} Hz): the static stiffness is unbounded and the servo's "
+        "droop zero (a steady load leaves no steady error); at 1 Hz it raises each joint's "
+        "stiffness (at_1hz_integral), above the loop's bandwidth it changes nothing: the "
+        "oil column still caps it. Its effect on stability is not analysed here.",
+    ]
+    return ExperimentResult(metrics=m, notes=notes)
+
+
+POPEYE_STIFFNESS = Experiment(
+    name="popeye-stiffness", run=run_popeye_stiffness,
+    description="POPEYE: the servos' stiffness at the wrist point, static and dynamic, "
+                "extended and elbow at 90 deg, against 6000/7000 lb/in; droop against "
+                "0.0062 in; what integral action changes",
+    settings=(*ARM_SETTINGS, ZETA,
+              Setting("integral_hz", 1.0, "Hz", "corner of the integral action on the "
+                      "position error", low=1e-3, high=100.0)),
+    nullable_metrics=("poses", "joints"),
+    group=GROUP, in_report=False,
+    table=TableLayout(records={"joints": Records(keys=("joint",)),
+                               "poses": Records(keys=("pose",))}))
+
 #: This module's experiments, in the order of ``hydroservo list``.
-EXPERIMENTS = (POPEYE_SIZING, POPEYE_GAINS)
+EXPERIMENTS = (POPEYE_SIZING, POPEYE_GAINS, POPEYE_STIFFNESS)

@@ -18,7 +18,8 @@ the computer come from a template set (the rig's, ``--params``). The rules
 - each chamber at mid-travel holds ``V0 = D excursion / 2 + V_line``; ``C = V0 / beta``
   (the linear model's ``dP' = (2/C)(...)``);
 - ``I`` is the joint's own ``M_ii(q)`` at a pose; ``wH^2 = 2 D^2 / (I C)`` and
-  ``2 zH wH = 2 / (RL C)`` follow (:class:`ParameterSet`'s derived values).
+  ``2 zH wH = 2 / (RL C)`` follow (:class:`ParameterSet`'s derived values);
+- no force feedback at the joint (``FG1 = FG = 0``): the rig's came from its own sensor.
 
 ``size_arm(arm, template, q=None, load_kg=0.0) -> list[JointSizing]`` sizes every joint;
 ``joint_servo(sizing, inertia)`` gives the servo at another inertia (a pose).
@@ -123,6 +124,9 @@ def size_joint(arm: ArmDescription, joint: str, inertia: float, template: Parame
             current_limit_mA=arm.valve_rated_current_mA,
             actuator_rating_psi=Ps, Tc=0.0, Ts=0.0, b_viscous=0.0, backlash_rad=0.0,
             leak_external_share=0.0, clearance_ratio=1.0,
+            # No joint has the rig's force sensor: force feedback at the wrist is the
+            # 6-axis sensor's (question 6), so the rig's FG1 and FG do not carry over.
+            FG1=0.0, FG=0.0,
             vane_stop_rad=math.radians(EXCURSION_DEG[joint]) / 2.0,
             stop_stiffness=T / STOP_DEFLECTION_RAD, seal_stiffness=T / STOP_DEFLECTION_RAD)
     except ParameterError as exc:
