@@ -116,148 +116,137 @@ def pack_arm(arm: ArmDescription, load_kg: float = 0.0) -> np.ndarray:
     return out
 
 
-@numba.njit(cache=True)
-def _axis_rotation(u, angle):
-    """Rodrigues: the rotation by ``angle`` about the unit vector ``u``."""
-    c, s = math.cos(angle), math.sin(angle)
-    t = 1.0 - c
-    x, y, z = u[0], u[1], u[2]
-    R = np.empty((3, 3))
-    R[0, 0] = c + x * x * t
-    R[0, 1] = x * y * t - z * s
-    R[0, 2] = x * z * t + y * s
-    R[1, 0] = y * x * t + z * s
-    R[1, 1] = c + y * y * t
-    R[1, 2] = y * z * t - x * s
-    R[2, 0] = z * x * t - y * s
-    R[2, 1] = z * y * t + x * s
-    R[2, 2] = c + z * z * t
-    return R
+# The compiled core: every product written out on scalars and every array allocated once
+# per call (numba sends ``@`` to BLAS and allocates each small temporary, and either costs
+# more than a 3x3 product itself: the engine calls these at every update).
 
 
 @numba.njit(cache=True)
-def _cross(a, b):
-    out = np.empty(3)
-    out[0] = a[1] * b[2] - a[2] * b[1]
-    out[1] = a[2] * b[0] - a[0] * b[2]
-    out[2] = a[0] * b[1] - a[1] * b[0]
-    return out
-
-
-# Small products written out: numba sends ``@`` on arrays to BLAS, whose call costs more
-# than a 3x3 product itself.
-@numba.njit(cache=True)
-def _mat_mat(A, B):
-    C = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            C[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
-    return C
-
-
-@numba.njit(cache=True)
-def _mat_vec(A, v):
-    out = np.empty(3)
-    for i in range(3):
-        out[i] = A[i, 0] * v[0] + A[i, 1] * v[1] + A[i, 2] * v[2]
-    return out
-
-
-@numba.njit(cache=True)
-def _packed_mat(a, start):
-    """The 3x3 matrix stored row-major at ``a[start:start + 9]``."""
-    M = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            M[i, j] = a[start + 3 * i + j]
-    return M
-
-
-@numba.njit(cache=True)
-def _world_inertia(a, base, R):
-    """A body's inertia about its centre of mass in world axes, ``R Ic R'``."""
-    Ic = _packed_mat(a, base + _INERTIA)
-    return _mat_mat(_mat_mat(R, Ic), R.T.copy())
+def _kinematics(a, q):
+    """Per joint, in the world: rotation R, origin o, axis z, centre of mass c, inertia
+    about the centre of mass Iw (world axes), mass m."""
+    n = int(a[0])
+    R = np.empty((n, 3, 3))
+    o = np.empty((n, 3))
+    z = np.empty((n, 3))
+    c = np.empty((n, 3))
+    Iw = np.empty((n, 3, 3))
+    m = np.empty(n)
+    Rp = np.eye(3)
+    T = np.empty((3, 3))
+    Q = np.empty((3, 3))
+    op0 = op1 = op2 = 0.0
+    for k in range(n):
+        b = 1 + k * JOINT_STRIDE
+        ux, uy, uz = a[b + _AXIS], a[b + _AXIS + 1], a[b + _AXIS + 2]
+        px, py, pz = a[b + _ORIGIN], a[b + _ORIGIN + 1], a[b + _ORIGIN + 2]
+        o[k, 0] = op0 + Rp[0, 0] * px + Rp[0, 1] * py + Rp[0, 2] * pz
+        o[k, 1] = op1 + Rp[1, 0] * px + Rp[1, 1] * py + Rp[1, 2] * pz
+        o[k, 2] = op2 + Rp[2, 0] * px + Rp[2, 1] * py + Rp[2, 2] * pz
+        # T = Rp Rfix
+        for i in range(3):
+            for j in range(3):
+                T[i, j] = (Rp[i, 0] * a[b + _ROT + j] + Rp[i, 1] * a[b + _ROT + 3 + j]
+                           + Rp[i, 2] * a[b + _ROT + 6 + j])
+        # Q = the rotation about the axis (Rodrigues)
+        cq, sq = math.cos(q[k]), math.sin(q[k])
+        t = 1.0 - cq
+        Q[0, 0] = cq + ux * ux * t
+        Q[0, 1] = ux * uy * t - uz * sq
+        Q[0, 2] = ux * uz * t + uy * sq
+        Q[1, 0] = uy * ux * t + uz * sq
+        Q[1, 1] = cq + uy * uy * t
+        Q[1, 2] = uy * uz * t - ux * sq
+        Q[2, 0] = uz * ux * t - uy * sq
+        Q[2, 1] = uz * uy * t + ux * sq
+        Q[2, 2] = cq + uz * uz * t
+        for i in range(3):
+            for j in range(3):
+                R[k, i, j] = T[i, 0] * Q[0, j] + T[i, 1] * Q[1, j] + T[i, 2] * Q[2, j]
+        cx, cy, cz = a[b + _COM], a[b + _COM + 1], a[b + _COM + 2]
+        for i in range(3):
+            z[k, i] = R[k, i, 0] * ux + R[k, i, 1] * uy + R[k, i, 2] * uz
+            c[k, i] = o[k, i] + R[k, i, 0] * cx + R[k, i, 1] * cy + R[k, i, 2] * cz
+        # Iw = R Ic R'
+        for i in range(3):
+            for j in range(3):
+                T[i, j] = (R[k, i, 0] * a[b + _INERTIA + j] + R[k, i, 1] * a[b + _INERTIA + 3 + j]
+                           + R[k, i, 2] * a[b + _INERTIA + 6 + j])
+        for i in range(3):
+            for j in range(3):
+                Iw[k, i, j] = T[i, 0] * R[k, j, 0] + T[i, 1] * R[k, j, 1] + T[i, 2] * R[k, j, 2]
+        m[k] = a[b + _MASS]
+        for i in range(3):
+            for j in range(3):
+                Rp[i, j] = R[k, i, j]
+        op0, op1, op2 = o[k, 0], o[k, 1], o[k, 2]
+    return R, o, z, c, Iw, m
 
 
 @numba.njit(cache=True)
 def joint_frames(a, q):
     """Each joint frame's world rotation ``R[k]`` and origin ``o[k]`` at the pose ``q``."""
-    n = int(a[0])
-    R = np.empty((n, 3, 3))
-    o = np.empty((n, 3))
-    Rp = np.eye(3)
-    op = np.zeros(3)
-    for k in range(n):
-        base = 1 + k * JOINT_STRIDE
-        axis = a[base + _AXIS:base + _AXIS + 3]
-        origin = a[base + _ORIGIN:base + _ORIGIN + 3]
-        o[k] = op + _mat_vec(Rp, origin)
-        Rk = _mat_mat(_mat_mat(Rp, _packed_mat(a, base + _ROT)), _axis_rotation(axis, q[k]))
-        R[k] = Rk
-        Rp = Rk
-        op = o[k].copy()
+    R, o, _, _, _, _ = _kinematics(a, q)
     return R, o
 
 
 @numba.njit(cache=True)
-def _world_axes_and_coms(a, R, o):
+def _tool_point(a, R, o):
     n = int(a[0])
-    z = np.empty((n, 3))
-    c = np.empty((n, 3))
-    for k in range(n):
-        base = 1 + k * JOINT_STRIDE
-        z[k] = _mat_vec(R[k], a[base + _AXIS:base + _AXIS + 3])
-        c[k] = o[k] + _mat_vec(R[k], a[base + _COM:base + _COM + 3])
-    return z, c
+    t = 1 + n * JOINT_STRIDE
+    p = np.empty(3)
+    for i in range(3):
+        p[i] = o[n - 1, i] + R[n - 1, i, 0] * a[t] + R[n - 1, i, 1] * a[t + 1] \
+            + R[n - 1, i, 2] * a[t + 2]
+    return p
 
 
 @numba.njit(cache=True)
 def hand_pose(a, q):
     """The wrist-point frame in the world: rotation (3,3) and position (3,)."""
     n = int(a[0])
-    R, o = joint_frames(a, q)
-    tail = 1 + n * JOINT_STRIDE
-    return R[n - 1].copy(), o[n - 1] + _mat_vec(R[n - 1], a[tail:tail + 3])
+    R, o, _, _, _, _ = _kinematics(a, q)
+    return R[n - 1].copy(), _tool_point(a, R, o)
 
 
 @numba.njit(cache=True)
 def hand_jacobian(a, q):
     """The wrist point's Jacobian (6, n): rows ``[v; omega]``, world-aligned axes."""
     n = int(a[0])
-    R, o = joint_frames(a, q)
-    z, _ = _world_axes_and_coms(a, R, o)
-    tail = 1 + n * JOINT_STRIDE
-    p = o[n - 1] + _mat_vec(R[n - 1], a[tail:tail + 3])
+    R, o, z, _, _, _ = _kinematics(a, q)
+    p = _tool_point(a, R, o)
     J = np.zeros((6, n))
     for k in range(n):
-        v = _cross(z[k], p - o[k])
-        for r in range(3):
-            J[r, k] = v[r]
-            J[3 + r, k] = z[k, r]
+        dx, dy, dz = p[0] - o[k, 0], p[1] - o[k, 1], p[2] - o[k, 2]
+        J[0, k] = z[k, 1] * dz - z[k, 2] * dy
+        J[1, k] = z[k, 2] * dx - z[k, 0] * dz
+        J[2, k] = z[k, 0] * dy - z[k, 1] * dx
+        J[3, k] = z[k, 0]
+        J[4, k] = z[k, 1]
+        J[5, k] = z[k, 2]
     return J
 
 
 @numba.njit(cache=True)
-def mass_matrix(a, q):
-    """The joint-space mass matrix (n, n): ``sum_i m_i Jv_i' Jv_i + Jw_i' I_i Jw_i``."""
-    n = int(a[0])
-    R, o = joint_frames(a, q)
-    z, c = _world_axes_and_coms(a, R, o)
+def _mass_from(o, z, c, Iw, m):
+    """``sum_i m_i Jv_i' Jv_i + Jw_i' I_i Jw_i`` from the world kinematics."""
+    n = m.shape[0]
     M = np.zeros((n, n))
+    Jv = np.empty((n, 3))
     for i in range(n):
-        base = 1 + i * JOINT_STRIDE
-        m = a[base + _MASS]
-        Iw = _world_inertia(a, base, R[i])
-        Jv = np.zeros((3, i + 1))
         for j in range(i + 1):
-            Jv[:, j] = _cross(z[j], c[i] - o[j])
+            dx, dy, dz = c[i, 0] - o[j, 0], c[i, 1] - o[j, 1], c[i, 2] - o[j, 2]
+            Jv[j, 0] = z[j, 1] * dz - z[j, 2] * dy
+            Jv[j, 1] = z[j, 2] * dx - z[j, 0] * dz
+            Jv[j, 2] = z[j, 0] * dy - z[j, 1] * dx
         for j in range(i + 1):
-            Iz = _mat_vec(Iw, z[j])
+            I0 = Iw[i, 0, 0] * z[j, 0] + Iw[i, 0, 1] * z[j, 1] + Iw[i, 0, 2] * z[j, 2]
+            I1 = Iw[i, 1, 0] * z[j, 0] + Iw[i, 1, 1] * z[j, 1] + Iw[i, 1, 2] * z[j, 2]
+            I2 = Iw[i, 2, 0] * z[j, 0] + Iw[i, 2, 1] * z[j, 1] + Iw[i, 2, 2] * z[j, 2]
             for k in range(j, i + 1):
-                value = m * (Jv[0, j] * Jv[0, k] + Jv[1, j] * Jv[1, k] + Jv[2, j] * Jv[2, k]) \
-                    + z[k, 0] * Iz[0] + z[k, 1] * Iz[1] + z[k, 2] * Iz[2]
-                M[j, k] += value
+                M[j, k] += m[i] * (Jv[j, 0] * Jv[k, 0] + Jv[j, 1] * Jv[k, 1]
+                                   + Jv[j, 2] * Jv[k, 2]) \
+                    + z[k, 0] * I0 + z[k, 1] * I1 + z[k, 2] * I2
     for j in range(n):
         for k in range(j + 1, n):
             M[k, j] = M[j, k]
@@ -265,43 +254,78 @@ def mass_matrix(a, q):
 
 
 @numba.njit(cache=True)
-def _rnea(a, q, qd, qdd, with_gravity):
-    """Recursive Newton-Euler in the world frame: the torques for ``q, qd, qdd``."""
-    n = int(a[0])
-    R, o = joint_frames(a, q)
-    z, c = _world_axes_and_coms(a, R, o)
+def mass_matrix(a, q):
+    """The joint-space mass matrix (n, n): ``sum_i m_i Jv_i' Jv_i + Jw_i' I_i Jw_i``."""
+    _, o, z, c, Iw, m = _kinematics(a, q)
+    return _mass_from(o, z, c, Iw, m)
+
+
+@numba.njit(cache=True)
+def _cross3(ax, ay, az, bx, by, bz):
+    return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+
+
+@numba.njit(cache=True)
+def _rnea_from(a, o, z, c, Iw, m, qd, qdd, with_gravity):
+    """Recursive Newton-Euler in the world frame: the torques for ``qd, qdd``."""
+    n = m.shape[0]
     tail = 1 + n * JOINT_STRIDE
-    w = np.zeros(3)
-    wd = np.zeros(3)
-    acc = np.zeros(3)  # the joint origin's acceleration; the base "accelerates" up: -gravity
+    w0 = w1 = w2 = 0.0
+    e0 = e1 = e2 = 0.0  # the angular acceleration
+    # The joint origin's acceleration; the base "accelerates" up: minus gravity.
+    g0 = g1 = g2 = 0.0
     if with_gravity:
-        acc = -a[tail + 3:tail + 6].copy()
+        g0, g1, g2 = -a[tail + 3], -a[tail + 4], -a[tail + 5]
     F = np.empty((n, 3))
     N = np.empty((n, 3))
-    o_prev = np.zeros(3)
+    p0 = p1 = p2 = 0.0
     for k in range(n):
-        d = o[k] - o_prev
-        acc = acc + _cross(wd, d) + _cross(w, _cross(w, d))
-        w_new = w + z[k] * qd[k]
-        wd = wd + z[k] * qdd[k] + _cross(w, z[k] * qd[k])
-        w = w_new
-        r = c[k] - o[k]
-        ac = acc + _cross(wd, r) + _cross(w, _cross(w, r))
-        base = 1 + k * JOINT_STRIDE
-        Iw = _world_inertia(a, base, R[k])
-        F[k] = a[base + _MASS] * ac
-        N[k] = _mat_vec(Iw, wd) + _cross(w, _mat_vec(Iw, w))
-        o_prev = o[k].copy()
+        d0, d1, d2 = o[k, 0] - p0, o[k, 1] - p1, o[k, 2] - p2
+        x0, x1, x2 = _cross3(e0, e1, e2, d0, d1, d2)
+        y0, y1, y2 = _cross3(w0, w1, w2, d0, d1, d2)
+        y0, y1, y2 = _cross3(w0, w1, w2, y0, y1, y2)
+        g0, g1, g2 = g0 + x0 + y0, g1 + x1 + y1, g2 + x2 + y2
+        zq0, zq1, zq2 = z[k, 0] * qd[k], z[k, 1] * qd[k], z[k, 2] * qd[k]
+        x0, x1, x2 = _cross3(w0, w1, w2, zq0, zq1, zq2)
+        e0 = e0 + z[k, 0] * qdd[k] + x0
+        e1 = e1 + z[k, 1] * qdd[k] + x1
+        e2 = e2 + z[k, 2] * qdd[k] + x2
+        w0, w1, w2 = w0 + zq0, w1 + zq1, w2 + zq2
+        r0, r1, r2 = c[k, 0] - o[k, 0], c[k, 1] - o[k, 1], c[k, 2] - o[k, 2]
+        x0, x1, x2 = _cross3(e0, e1, e2, r0, r1, r2)
+        y0, y1, y2 = _cross3(w0, w1, w2, r0, r1, r2)
+        y0, y1, y2 = _cross3(w0, w1, w2, y0, y1, y2)
+        F[k, 0] = m[k] * (g0 + x0 + y0)
+        F[k, 1] = m[k] * (g1 + x1 + y1)
+        F[k, 2] = m[k] * (g2 + x2 + y2)
+        Iw0 = Iw[k, 0, 0] * w0 + Iw[k, 0, 1] * w1 + Iw[k, 0, 2] * w2
+        Iw1 = Iw[k, 1, 0] * w0 + Iw[k, 1, 1] * w1 + Iw[k, 1, 2] * w2
+        Iw2 = Iw[k, 2, 0] * w0 + Iw[k, 2, 1] * w1 + Iw[k, 2, 2] * w2
+        x0, x1, x2 = _cross3(w0, w1, w2, Iw0, Iw1, Iw2)
+        N[k, 0] = Iw[k, 0, 0] * e0 + Iw[k, 0, 1] * e1 + Iw[k, 0, 2] * e2 + x0
+        N[k, 1] = Iw[k, 1, 0] * e0 + Iw[k, 1, 1] * e1 + Iw[k, 1, 2] * e2 + x1
+        N[k, 2] = Iw[k, 2, 0] * e0 + Iw[k, 2, 1] * e1 + Iw[k, 2, 2] * e2 + x2
+        p0, p1, p2 = o[k, 0], o[k, 1], o[k, 2]
     tau = np.empty(n)
-    f = np.zeros(3)
-    m = np.zeros(3)  # the moment about the current joint's origin
+    f0 = f1 = f2 = 0.0
+    n0 = n1 = n2 = 0.0  # the moment about the current joint's origin
     for k in range(n - 1, -1, -1):
         if k < n - 1:
-            m = m + _cross(o[k + 1] - o[k], f)
-        m = m + N[k] + _cross(c[k] - o[k], F[k])
-        f = f + F[k]
-        tau[k] = z[k, 0] * m[0] + z[k, 1] * m[1] + z[k, 2] * m[2]
+            x0, x1, x2 = _cross3(o[k + 1, 0] - o[k, 0], o[k + 1, 1] - o[k, 1],
+                                 o[k + 1, 2] - o[k, 2], f0, f1, f2)
+            n0, n1, n2 = n0 + x0, n1 + x1, n2 + x2
+        x0, x1, x2 = _cross3(c[k, 0] - o[k, 0], c[k, 1] - o[k, 1], c[k, 2] - o[k, 2],
+                             F[k, 0], F[k, 1], F[k, 2])
+        n0, n1, n2 = n0 + N[k, 0] + x0, n1 + N[k, 1] + x1, n2 + N[k, 2] + x2
+        f0, f1, f2 = f0 + F[k, 0], f1 + F[k, 1], f2 + F[k, 2]
+        tau[k] = z[k, 0] * n0 + z[k, 1] * n1 + z[k, 2] * n2
     return tau
+
+
+@numba.njit(cache=True)
+def _rnea(a, q, qd, qdd, with_gravity):
+    _, o, z, c, Iw, m = _kinematics(a, q)
+    return _rnea_from(a, o, z, c, Iw, m, qd, qdd, with_gravity)
 
 
 @numba.njit(cache=True)
@@ -350,4 +374,6 @@ def _cholesky_solve(M, rhs):
 def forward_dynamics(a, q, qd, tau):
     """Joint accelerations ``qdd = M(q)^-1 (tau - b(q, qd))`` (NaN if M is not positive
     definite, which a physical arm's never is)."""
-    return _cholesky_solve(mass_matrix(a, q), tau - bias_torques(a, q, qd))
+    _, o, z, c, Iw, m = _kinematics(a, q)
+    b = _rnea_from(a, o, z, c, Iw, m, qd, np.zeros(q.shape[0]), True)
+    return _cholesky_solve(_mass_from(o, z, c, Iw, m), tau - b)
