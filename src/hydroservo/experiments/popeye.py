@@ -30,7 +30,7 @@ from ..model.arm_dynamics import mass_matrix, pack_arm
 from ..model.arm_servos import DESIGN_POSE, joint_servo, size_arm, sizing_checks
 from ..params import ParameterSet
 from ..progress import track
-from .layout import Records, TableLayout
+from .layout import Pivot, Records, TableLayout
 from .registry import Experiment, ExperimentResult, Setting
 from .settings import ZETA
 
@@ -54,6 +54,9 @@ def _arm_setting(f) -> Setting:
 ARM_SETTINGS = (Setting("arm", "popeye", "", "the arm's description: 'popeye' or a TOML "
                         "file (base = \"popeye\", an [arm] table)", kind="str"),
                 *(_arm_setting(f) for f in arm_fields()))
+
+#: The sizing figures also given per joint as scalar metrics (``wH_elbow``), for sweeps.
+SWEPT_SIZING = ("KS", "RL", "C", "wH", "zH")
 
 _ROW_HEADINGS = {"rated_torque_lb_in": ("T rated", "lb in"), "D_in3_per_rad": ("D", "in3/rad"),
                  "rated_load_pressure_psi": ("P_L", "psi"), "rated_flow_in3_s": ("Q", "in3/s")}
@@ -79,6 +82,9 @@ def run_popeye_sizing(p: ParameterSet, settings: dict) -> ExperimentResult:
         "leakage_reading": arm.leakage_reading,
         "checks_ok": all(c["ok"] for c in checks),
     }
+    # The servo figures per joint as scalars too, so that a sweep's table holds them.
+    for r in rows:
+        m.update({f"{key}_{r.joint}": getattr(r, key) for key in SWEPT_SIZING})
     notes = [
         f"Sizing rules (docs/popeye.md): P_L = T/D; Q = D x {arm.rated_speed_rad_s:g} "
         f"rad/s; the valve passes Q at its rated current {arm.valve_rated_current_mA:g} mA "
@@ -106,7 +112,8 @@ POPEYE_SIZING = Experiment(
     description="POPEYE: each joint's servo (KS, RL, C, wH, zH) sized from Table 2-1 by "
                 "stated rules, with the table's consistency checks",
     settings=ARM_SETTINGS, group=GROUP, in_report=False,
-    table=TableLayout(records={
+    table=TableLayout(pivot=Pivot(where="suffix", scenarios=JOINTS, labels={},
+                                  heading=("joint",)), records={
         "rows": Records(keys=("joint",), headings=_ROW_HEADINGS),
         "checks": Records(keys=("check",))}))
 
