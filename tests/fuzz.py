@@ -63,7 +63,7 @@ COST_S = {
     "collision-accommodation": 0.01, "load-steady": 0.01, "worn-collision": 0.02,
     "worn-load": 0.01, "touch": 0.4, "sensor-stiffness": 3.0, "fg1-tradeoff": 0.5,
     "collision-safety": 0.5, "rig-collision": 0.05, "rig-load": 0.01,
-    "limit-cycle-map": 1.2, "update-rate-stability": 2.2,
+    "limit-cycle-map": 1.2, "update-rate-stability": 2.2, "popeye-sizing": 0.3,
 }
 #: Experiments cheap enough to sweep in a fuzz case.
 SWEEPABLE = ("collision-accommodation", "load-steady", "worn-load", "rig-load",
