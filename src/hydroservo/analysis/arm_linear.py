@@ -23,7 +23,7 @@ from .poles import min_damping
 
 __all__ = ["gravity_stiffness", "coupled_state_matrix", "coupled_poles", "joint_poles",
            "summarise_poles", "inertia_over_workspace",
-           "least_damped_mode_joint"]
+           "least_damped_mode_joint", "workspace_poses", "coupled_over_poses"]
 
 #: Step of the central difference of the gravity torques, rad.
 GRAVITY_STEP_RAD = 1e-6
@@ -119,13 +119,30 @@ def summarise_poles(poles: np.ndarray) -> dict[str, object]:
             "min_damping": min_damping(poles), "least_damped_pole": complex(poles[k])}
 
 
-def inertia_over_workspace(a: np.ndarray, limits, n_poses: int, seed: int = 0
-                           ) -> np.ndarray:
-    """Each joint's own inertia ``M_ii`` at ``n_poses`` poses drawn uniformly within the
-    joint limits (``limits``: a list of ``(low, high)``, rad), shape ``(n_poses, n)``."""
+def workspace_poses(limits, n_poses: int, seed: int = 0) -> np.ndarray:
+    """``n_poses`` poses drawn uniformly within the joint limits (``limits``: a list of
+    ``(low, high)``, rad), shape ``(n_poses, n)``."""
     rng = np.random.default_rng(seed)
     lo, hi = np.array(limits, dtype=float).T
-    out = np.empty((n_poses, lo.size))
-    for k in range(n_poses):
-        out[k] = np.diag(mass_matrix(a, rng.uniform(lo, hi)))
-    return out
+    return np.array([rng.uniform(lo, hi) for _ in range(n_poses)])
+
+
+def inertia_over_workspace(a: np.ndarray, limits, n_poses: int, seed: int = 0
+                           ) -> np.ndarray:
+    """Each joint's own inertia ``M_ii`` at the poses of :func:`workspace_poses`, shape
+    ``(n_poses, n)``."""
+    return np.array([np.diag(mass_matrix(a, q)) for q in workspace_poses(limits, n_poses,
+                                                                           seed)])
+
+
+def coupled_over_poses(servos: list[ParameterSet], a: np.ndarray, poses) -> dict:
+    """The coupled arm with fixed servos at many still poses: how many are stable, and the
+    largest real part over all of them (rad/s) with its pose."""
+    worst, where, stable = -np.inf, None, 0
+    for q in poses:
+        s = summarise_poles(coupled_poles(servos, a, q))
+        stable += s["stable"]
+        if s["max_real_rad_s"] > worst:
+            worst, where = s["max_real_rad_s"], np.asarray(q, float)
+    return {"stable_poses": int(stable), "poses": len(poses), "max_real_rad_s": float(worst),
+            "worst_pose_deg": np.degrees(where).tolist()}

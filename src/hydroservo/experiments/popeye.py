@@ -168,6 +168,18 @@ def run_popeye_gains(p: ParameterSet, settings: dict) -> ExperimentResult:
     coupled_rig = arm_linear.summarise_poles(arm_linear.coupled_poles(rig, a, DESIGN_POSE))
     coupled_free = arm_linear.summarise_poles(arm_linear.coupled_poles(designed_free, a,
                                                                        DESIGN_POSE))
+    poses = arm_linear.workspace_poses(joint_limits_rad(arm), settings["coupled_poses"],
+                                       settings["seed"])
+    over = arm_linear.coupled_over_poses(designed, a, poses)
+    over_free = arm_linear.coupled_over_poses(designed_free, a, poses)
+    # At the worst pose: whose mode, and the gains designed there instead (scheduled with
+    # the pose, at that pose's free inertias).
+    q_worst = np.radians(over["worst_pose_deg"])
+    worst_pose_joint = JOINTS[arm_linear.least_damped_mode_joint(designed, a, q_worst)]
+    free_there = 1.0 / np.diag(np.linalg.inv(mass_matrix(a, q_worst)))
+    scheduled = [joint_gains(joint_servo(r, inertia), zeta).params
+                 for r, inertia in zip(rows, free_there, strict=True)]
+    at_worst = arm_linear.summarise_poles(arm_linear.coupled_poles(scheduled, a, q_worst))
     worst = JOINTS[arm_linear.least_damped_mode_joint(designed, a, DESIGN_POSE)]
     worst_free = JOINTS[arm_linear.least_damped_mode_joint(designed_free, a, DESIGN_POSE)]
     m = {
@@ -181,6 +193,16 @@ def run_popeye_gains(p: ParameterSet, settings: dict) -> ExperimentResult:
         "coupled_free_inertia_max_real_rad_s": coupled_free["max_real_rad_s"],
         "coupled_free_inertia_min_damping": coupled_free["min_damping"],
         "coupled_free_inertia_least_damped_joint": worst_free,
+        "coupled_stable_poses": over["stable_poses"],
+        "coupled_worst_max_real_rad_s": over["max_real_rad_s"],
+        "coupled_worst_pose_deg": over["worst_pose_deg"],
+        "coupled_free_inertia_stable_poses": over_free["stable_poses"],
+        "coupled_free_inertia_worst_max_real_rad_s": over_free["max_real_rad_s"],
+        "coupled_free_inertia_worst_pose_deg": over_free["worst_pose_deg"],
+        "coupled_poses": over["poses"],
+        "coupled_worst_pose_joint": worst_pose_joint,
+        "scheduled_at_worst_pose_stable": at_worst["stable"],
+        "scheduled_at_worst_pose_max_real_rad_s": at_worst["max_real_rad_s"],
         "coupled_rig_gains_stable": coupled_rig["stable"],
         "coupled_rig_gains_max_real_rad_s": coupled_rig["max_real_rad_s"],
         "coupled_rig_gains_min_damping": coupled_rig["min_damping"],
@@ -207,7 +229,15 @@ def run_popeye_gains(p: ParameterSet, settings: dict) -> ExperimentResult:
         "instead at each joint's inertia with the others free, 1/(M^-1)_ii (I_free): "
         f"{'stable' if coupled_free['stable'] else 'UNSTABLE'} (largest real part "
         f"{coupled_free['max_real_rad_s']:.4g} rad/s, least damping "
-        f"{coupled_free['min_damping']:.3g}). With the rig's TG = {p.TG:g}, PG = {p.PG:g} on "
+        f"{coupled_free['min_damping']:.3g}). The same gains (designed at the design pose) "
+        f"at {over['poses']} still poses drawn within the limits: stable at "
+        f"{over['stable_poses']} designed at M_ii, at {over_free['stable_poses']} designed "
+        f"at I_free (largest real parts {over['max_real_rad_s']:.4g} and "
+        f"{over_free['max_real_rad_s']:.4g} rad/s; at the worst pose the mode is the "
+        f"{worst_pose_joint}'s). Designed at the worst pose's own free inertias (gains "
+        f"scheduled with the pose): {'stable' if at_worst['stable'] else 'UNSTABLE'} "
+        f"there (largest real part {at_worst['max_real_rad_s']:.4g} rad/s). With the rig's "
+        f"TG = {p.TG:g}, PG = {p.PG:g} on "
         f"every joint: {'stable' if coupled_rig['stable'] else 'UNSTABLE'} (largest real "
         f"part {coupled_rig['max_real_rad_s']:.4g} rad/s); alone, the joints with the rig's "
         "gains are " + ", ".join(
@@ -225,6 +255,9 @@ POPEYE_GAINS = Experiment(
     settings=(*ARM_SETTINGS, ZETA,
               Setting("workspace_poses", 500, "", "poses drawn within the joint limits for "
                       "the inertias' spread", kind="int", low=1, high=100000),
+              Setting("coupled_poses", 100, "", "poses drawn within the joint limits at "
+                      "which the coupled arm's poles are computed", kind="int", low=1,
+                      high=10000),
               Setting("seed", 0, "", "seed of the poses drawn", kind="int", low=0,
                       high=2**31 - 1)),
     group=GROUP, in_report=False,
