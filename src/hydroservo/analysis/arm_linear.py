@@ -71,6 +71,11 @@ def coupled_state_matrix(servos: list[ParameterSet], M: np.ndarray, K_g: np.ndar
     D = np.array([p.D for p in servos])
     stiff = Minv @ K_g
     for i in range(len(servos)):
+        row = A[thd[i]].copy()
+        row[dP[i]] = 0.0
+        if np.any(row != 0.0):
+            raise ValueError(f"joint {i}: its angular acceleration depends on more than its "
+                             "load pressure; the coupling would drop those terms")
         A[thd[i], :] = 0.0
         for k in range(len(servos)):
             A[thd[i], dP[k]] = Minv[i, k] * D[k]
@@ -93,8 +98,9 @@ def least_damped_mode_joint(servos: list[ParameterSet], a: np.ndarray, q0) -> in
     w, V = np.linalg.eig(A)
     mags = np.where(np.abs(w) == 0, 1.0, np.abs(w))
     k = int(np.argmin(-w.real / mags))
-    # Scale each state by the eigenvalues' typical size: angles, rates and pressures differ
-    # by orders of magnitude; a share per joint compares like with like within a joint.
+    # Each joint's largest component of the mode's eigenvector. The states' units differ
+    # (rad, rad/s, psi, mA), so this is a rough attribution: the pressures usually carry
+    # the mode, and every joint's pressure is in psi.
     joint_of = np.array([int(n.split(":")[0]) for n in names])
     vec = np.abs(V[:, k])
     share = np.zeros(len(servos))
