@@ -80,6 +80,7 @@ def run_popeye_sizing(p: ParameterSet, settings: dict) -> ExperimentResult:
         "shoulder_inertia_unloaded_lb_in_s2": rows[1].I,
         "arm_weight_lb": arm_weight_lb(arm),
         "leakage_reading": arm.leakage_reading,
+        "arm_name": arm.name,
         "checks_ok": all(c["ok"] for c in checks),
     }
     # The servo figures per joint as scalars too, so that a sweep's table holds them.
