@@ -76,13 +76,17 @@ def toy_registry(experiment_registry, monkeypatch):
 
 
 @pytest.mark.slow  # runs the report
-def test_report_writes_one_self_contained_html_with_an_inlined_image(tmp_path):
+def test_report_writes_a_page_with_its_figures_beside_it_loaded_lazily(tmp_path):
     result = runner.invoke(app, ["report", "--out", str(tmp_path), "--only", "rep-lag"])
     assert result.exit_code == 0, result.stderr
-    # the page, its comparison rows, and the API reference beside it
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["api", "index.html", "summary.json"]
+    # the page, its comparison rows, its figures and the API reference beside it
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["api", "figures", "index.html",
+                                                          "summary.json"]
     page = (tmp_path / "index.html").read_text(encoding="utf-8")
-    assert page.count('src="data:image/png;base64,') == 2
+    images = re.findall(r'<img [^>]*src="([^"]+)"', page)
+    assert len(images) == 2 and page.count('loading="lazy"') == 2
+    # relative paths to PNG files that exist: the folder opens offline as it is
+    assert all((tmp_path / src).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for src in images)
     assert not re.search(r"""(src|href)\s*=\s*["']?(https?:)?//""", page)
     assert "<script" not in page and "<link" not in page
     assert "rep-lag" in page and "first-order lag, step and Bode" in page
@@ -100,7 +104,7 @@ def test_report_shows_a_failed_experiment_and_exits_nonzero(tmp_path):
     assert "rep-diverges" in result.stderr and "Traceback" not in result.stderr
     page = (tmp_path / "index.html").read_text(encoding="utf-8")
     assert "state left the physical range at t = 0.12 s" in page
-    assert "data:image/png;base64," in page  # the other experiment is still reported
+    assert 'src="figures/exp-rep-lag-1.png"' in page  # the other one is still reported
 
 
 def test_report_with_unknown_only_name_exits_2_before_running(tmp_path):
@@ -132,8 +136,11 @@ def test_build_report_groups_sections_and_lists_plot_failures(tmp_path):
                          extra_sections=[Section("Sweeps", "<p>sweep table here</p>")])
     assert built.failed == ["rep-diverges", "rep-bug", "rep-bad-plot"]
     page = built.path.read_text(encoding="utf-8")
-    assert page.index("<h2>Gross motion</h2>") < page.index("<h2>Fine motion</h2>") \
-        < page.index("<h2>Sweeps</h2>")
+    assert page.index("<h2>Gross motion") < page.index("<h2>Fine motion") \
+        < page.index("<h2>Sweeps")
+    # the contents come first, and every section's heading links back to them
+    assert page.index('id="contents"') < page.index("<h2>Gross motion")
+    assert page.count('href="#contents"') >= page.count("<h2>") - 1
     assert "<title>Toy report</title>" in page and "sweep table here" in page
     assert "plot failed: RuntimeError: plot broke" in page
     assert "<details><summary>traceback</summary>" in page

@@ -5,7 +5,6 @@ More in ``docs/report.md``.
 
 from __future__ import annotations
 
-import base64
 import datetime as _dt
 import html
 import io as _io
@@ -36,7 +35,9 @@ from .experiments.evidence import EVIDENCE_KINDS
 from .files import dumps_json, to_jsonable, write_atomic
 from .params import DERIVED, describe
 from .progress import progress_bar
-from .tables import Table, format_number, result_tables
+from .analysis.poles import pole_text
+from .tables import DIGITS, ZERO_FLOOR, Table, format_number, result_tables, rounded
+from .thesis import GLOSSARY
 from .version import __version__
 
 __all__ = ["ExperimentFailure", "Section", "BuiltReport", "run_report", "build_report",
@@ -271,7 +272,7 @@ td.diff { font-weight: bold; background: #fff8e0; }
          white-space: pre-wrap; font-family: ui-monospace, monospace; }
 .failed h3 { color: #a00; }
 figure { margin: 1em 0; }
-figure img { max-width: 100%; border: 1px solid #ddd; }
+figure img { max-width: 100%; height: auto; border: 1px solid #ddd; }
 nav ul { columns: 2; }
 pre { font-size: .85em; overflow-x: auto; }
 .wide { overflow-x: auto; max-width: 100%; }
@@ -285,6 +286,11 @@ td.no, td.UNSAFE { color: #b71c1c; }
 figcaption { font-size: .92em; color: #333; margin-top: .3em; max-width: 60em; }
 .arith li { margin-bottom: .4em; }
 .lead { font-size: 1.05em; }
+dl { display: grid; grid-template-columns: max-content 1fr; gap: .2em 1em; }
+dt { font-weight: bold; font-family: ui-monospace, monospace; }
+dd { margin: 0; }
+a.back { font-size: .6em; font-weight: normal; margin-left: .8em; color: #567; }
+p.ran { color: #444; font-size: .95em; }
 #summary table { font-size: .84em; width: 100%; min-width: 60em; }
 table caption { text-align: left; font-style: italic; color: #444; padding: .2em 0; }
 """
@@ -320,24 +326,48 @@ def _cell(text: str, css: str = "") -> str:
     return f'<td class="{classes}">{_e(text)}</td>' if classes else f"<td>{_e(text)}</td>"
 
 
+#: The most columns of a result table in one piece on the page: a wider one is cut into
+#: tables of its columns that each repeat the row's keys (collision-safety has fifteen:
+#: scrolled sideways, the columns on the right were never seen).
+MAX_COLUMNS = 8
+
+
 def _result_table(table: Table) -> str:
-    """A result table: a heading row, a unit row, verdict cells marked."""
-    head = "".join(f"<th>{_e(c)}</th>" for c in table.columns)
-    units = "".join(f"<th>{_e(u)}</th>" for u in table.units)
-    # in a box of its own that scrolls sideways: a table of many columns (collision-safety
-    # has fifteen) wider than the page must not widen the page with it
-    out = [f'<div class="wide"><table><caption>{_e(table.title)}</caption>'
-           f"<thead><tr>{head}</tr>"]
+    """A result table: a heading row (the code name as its tooltip), a unit row, verdict
+    cells marked; cut into pieces of :data:`MAX_COLUMNS` columns that repeat its keys."""
+    keys = list(range(min(table.keys, len(table.columns))))
+    rest = [i for i in range(len(table.columns)) if i not in keys]
+    width = max(MAX_COLUMNS - len(keys), 1)
+    pieces = [rest[k:k + width] for k in range(0, len(rest), width)] or [[]]
+    return "".join(_table_piece(table, keys + cols, part, len(pieces))
+                   for part, cols in enumerate(pieces, 1))
+
+
+def _table_piece(table: Table, cols: list[int], part: int, parts: int) -> str:
+    codes = table.codes or [""] * len(table.columns)
+
+    def th(i: int, text: str) -> str:
+        code = codes[i] if i < len(codes) else ""
+        return (f'<th title="{_e(code)}">{_e(text)}</th>' if code and code != text
+                else f"<th>{_e(text)}</th>")
+
+    title = table.title + (f" ({part} of {parts})" if parts > 1 else "")
+    out = [f'<div class="wide"><table><caption>{_e(title)}</caption><thead><tr>',
+           *(th(i, table.columns[i]) for i in cols), "</tr>"]
     if any(table.units):
-        out.append(f'<tr class="units">{units}</tr>')
+        out += ['<tr class="units">', *(f"<th>{_e(table.units[i])}</th>" for i in cols),
+                "</tr>"]
     out.append("</thead><tbody>")
-    for row in table.rows:
+    for r, row in enumerate(table.rows):
         cells = []
-        for i, c in enumerate(row):
+        for i in cols:
+            c = row[i]
             if i in table.verdicts:
                 cells.append(f'<td class="verdict {_e(c)}">{_e(c)}</td>')
-            elif i < table.keys:  # the row's name, on one line
-                cells.append(f'<td class="key">{_e(c)}</td>')
+            elif i < table.keys:  # the row's name, on one line; its code name as tooltip
+                code = table.row_codes[r] if i == 0 and r < len(table.row_codes) else ""
+                tip = f' title="{_e(code)}"' if code else ""
+                cells.append(f'<td class="key"{tip}>{_e(c)}</td>')
             else:
                 cells.append(_cell(c))
         out.append("<tr>" + "".join(cells) + "</tr>")
@@ -348,9 +378,21 @@ def _result_table(table: Table) -> str:
 def _summary_value(value: object) -> str:
     if value is None:
         return "not run"
+    if isinstance(value, complex):
+        return pole_text(value)
     if isinstance(value, float):
         return format_number(value)
     return str(value)
+
+
+def _json_number(value: object) -> object:
+    """A summary value for ``summary.json``: a number rounded (:func:`rounded`), a complex
+    one as ``[re, im]``, words unchanged."""
+    if isinstance(value, complex):
+        return [rounded(value.real), rounded(value.imag)]
+    if isinstance(value, float):
+        return rounded(value)
+    return value
 
 
 def _counts(rows: Sequence[Comparison]) -> str:
@@ -388,7 +430,7 @@ def _summary_section(rows: Sequence[Comparison], ran: set[str]) -> str:
     by_kind = {k: [r for r in rows if r.evidence == k] for k in EVIDENCE_KINDS}
     said = "; ".join(f"{EVIDENCE_HEADINGS[k].split(':')[0].lower()}: {len(v)}"
                      for k, v in by_kind.items() if v)
-    out = ['<section id="summary"><h2>The model against the thesis</h2>',
+    out = [f'<section id="summary"><h2>The model against the thesis{_BACK}</h2>',
            f'<p class="lead">{_e(_rig_sentence(by_kind["rig"]))} '
            f"{len(rows)} quantities the thesis and its rig report, beside what hydroservo "
            f"computes from the parameters, sorted by the kind of evidence they are "
@@ -429,14 +471,29 @@ def _summary_section(rows: Sequence[Comparison], ran: set[str]) -> str:
     return "".join(out) + "</section>"
 
 
-def _figure_png(fig) -> str:
+#: The folder beside the page that holds its figures (one PNG file each).
+FIGURES_DIR = "figures"
+_FIGURE_DPI = 100
+
+
+def _figure_file(fig, path: Path) -> tuple[int, int]:
+    """Write one figure as a PNG file (and free it: 45 open figures hold 200 MB); its
+    size in pixels, for the page to keep its place before it loads."""
     buf = _io.BytesIO()
-    fig.savefig(buf, format="png", dpi=100)
-    return base64.b64encode(buf.getvalue()).decode("ascii")
+    width, height = (round(x * _FIGURE_DPI) for x in fig.get_size_inches())
+    fig.savefig(buf, format="png", dpi=_FIGURE_DPI)
+    write_atomic(path, buf.getvalue())
+    import matplotlib.pyplot as plt  # noqa: PLC0415 (only where figures are drawn)
+
+    plt.close(fig)
+    return width, height
 
 
-def _parameter_section(results: Sequence[ExperimentResult | ExperimentFailure]) -> str:
-    sets: list[tuple[str, dict, list[str]]] = []  # label, values, experiments using it
+def _parameter_sets(results: Sequence[ExperimentResult | ExperimentFailure]
+                    ) -> list[tuple[str, dict, list[str]]]:
+    """The distinct parameter sets the experiments ran with: (label, values, the
+    experiments that used it), in the order first used."""
+    sets: list[tuple[str, dict, list[str]]] = []
     for r in results:
         if not isinstance(r, ExperimentResult) or not r.parameters:
             continue
@@ -447,6 +504,21 @@ def _parameter_section(results: Sequence[ExperimentResult | ExperimentFailure]) 
         else:
             sets.append((_set_label(r.parameters, {lb for lb, _, _ in sets}), r.parameters,
                          [r.experiment]))
+    return sets
+
+
+def _ran_with(sets: Sequence[tuple[str, dict, list[str]]]) -> dict[str, str]:
+    """Per experiment, the set it ran with and its zH, as HTML (a link to the table)."""
+    out = {}
+    for label, values, users in sets:
+        zh = values.get("zH")
+        text = (f'the parameter set <a href="#parameters"><b>{_e(label)}</b></a>'
+                + (f" (zH = {_e(format_number(zh))})" if isinstance(zh, float) else ""))
+        out.update(dict.fromkeys(users, text))
+    return out
+
+
+def _parameter_section(sets: Sequence[tuple[str, dict, list[str]]]) -> str:
     if not sets:
         return "<p>No experiment produced a parameter set.</p>"
     meta = {row["name"]: (row["unit"], row["doc"]) for row in describe()}
@@ -509,7 +581,36 @@ def _lookup(name: str) -> Experiment | None:
         return None
 
 
-def _experiment_article(item: ExperimentResult | ExperimentFailure, failed: list[str]) -> str:
+def _settings_part(exp: Experiment | None, settings: dict) -> list[str]:
+    """The settings that differ from their defaults, as a table; the others named in one
+    line (every default listed made each section open with a table of nothing)."""
+    declared = {s.name: s for s in exp.settings} if exp else {}
+    defaults = exp.defaults() if exp else {}
+    changed = {k: v for k, v in settings.items() if k not in defaults or v != defaults[k]}
+    same = [k for k in settings if k not in changed]
+    out = ["<h4>Settings</h4>"]
+    if changed:
+        rows = [[k, format_value(v), format_value(defaults.get(k)) if k in defaults else "—",
+                 getattr(declared.get(k), "unit", ""), getattr(declared.get(k), "doc", "")]
+                for k, v in changed.items()]
+        out.append(_table(["setting", "value", "default", "unit", "description"], rows,
+                          numeric=[1, 2]))
+    if same:
+        what = "The other" if changed else "All"
+        out.append(f'<p class="meta">{what} {len(same)} setting{"s" * (len(same) > 1)} at '
+                   f'{"their defaults" if len(same) > 1 else "its default"}: '
+                   + ", ".join(f'<code title="{_e(declared[k].doc) if k in declared else ""}'
+                               f' = {_e(format_value(settings[k]))}">{_e(k)}</code>'
+                               for k in same) + ".</p>")
+    return out
+
+
+#: The link back to the contents that ends every heading of a section.
+_BACK = ' <a class="back" href="#contents" title="back to the contents">↑ contents</a>'
+
+
+def _experiment_article(item: ExperimentResult | ExperimentFailure, failed: list[str],
+                        out_dir: Path, ran_with: str = "") -> str:
     name = item.experiment
     exp = _lookup(name)
     if isinstance(item, ExperimentFailure):
@@ -522,14 +623,12 @@ def _experiment_article(item: ExperimentResult | ExperimentFailure, failed: list
                          "</pre></details>")
         return "".join(parts) + "</article>"
 
-    parts = [f'<article id="{_anchor(name)}"><h3>{_e(name)}</h3>',
+    parts = [f'<article id="{_anchor(name)}"><h3>{_e(name)}{_BACK}</h3>',
              f'<p class="desc">{_e(exp.description if exp else "")}</p>']
+    if ran_with:
+        parts.append(f'<p class="ran">Ran with {ran_with}.</p>')
     if item.settings:
-        declared = {s.name: s for s in exp.settings} if exp else {}
-        rows = [[k, format_value(v), getattr(declared.get(k), "unit", ""),
-                 getattr(declared.get(k), "doc", "")] for k, v in item.settings.items()]
-        parts += ["<h4>Settings</h4>", _table(["setting", "value", "unit", "description"],
-                                              rows, numeric=[1])]
+        parts += _settings_part(exp, item.settings)
     if item.metrics:
         parts.append("<h4>Results</h4>")
         parts += [_result_table(t) for t in result_tables(item)]
@@ -537,16 +636,22 @@ def _experiment_article(item: ExperimentResult | ExperimentFailure, failed: list
         parts += ["<h4>Notes</h4><ul>", *(f"<li>{_e(n)}</li>" for n in item.notes), "</ul>"]
     if get(item.experiment).figures is not None:
         try:
-            images = [_figure_png(fig) for fig in figures_for(item)]
+            images = []
+            for i, fig in enumerate(figures_for(item), 1):
+                rel = f"{FIGURES_DIR}/{_anchor(name)}-{i}.png"
+                images.append((rel, *_figure_file(fig, out_dir / rel)))
         except Exception as exc:  # a broken plot must not lose the other sections
             failed.append(name)
             parts.append(f'<p class="error">plot failed: {_e(type(exc).__name__)}: '
                          f"{_e(exc)}</p>")
         else:
             captions = captions_for(item, len(images))
-            for i, (data, caption) in enumerate(zip(images, captions, strict=True), 1):
-                parts.append(f'<figure><img alt="{_e(name)}, figure {i}" '
-                             f'src="data:image/png;base64,{data}">'
+            for i, ((rel, w, h), caption) in enumerate(zip(images, captions, strict=True),
+                                                       1):
+                # a file beside the page, loaded as the reader scrolls to it: the page
+                # itself stays small (45 inlined figures made it 4.6 MB)
+                parts.append(f'<figure><img alt="{_e(name)}, figure {i}" loading="lazy" '
+                             f'width="{w}" height="{h}" src="{_e(rel)}">'
                              f"<figcaption><b>{_e(name)}, figure {i}.</b> {_e(caption)}"
                              "</figcaption></figure>")
     return "".join(parts) + "</article>"
@@ -578,6 +683,10 @@ def build_report(results: Sequence[ExperimentResult | ExperimentFailure],
         (to run or to plot).
     """
     failed: list[str] = []
+    out = Path(out_dir)
+    sets = _parameter_sets(results)
+    ran_with = _ran_with(sets)
+    _clear_figures(out / FIGURES_DIR)
     groups: dict[str, list[str]] = {}
     toc: dict[str, list[tuple[str, bool]]] = {}
 
@@ -587,7 +696,8 @@ def build_report(results: Sequence[ExperimentResult | ExperimentFailure],
         else:
             exp = _lookup(item.experiment)
             group = exp.group if exp else "other"
-        groups.setdefault(group, []).append(_experiment_article(item, failed))
+        groups.setdefault(group, []).append(
+            _experiment_article(item, failed, out, ran_with.get(item.experiment, "")))
         toc.setdefault(group, []).append(
             (item.experiment, isinstance(item, ExperimentFailure)))
 
@@ -611,13 +721,18 @@ def build_report(results: Sequence[ExperimentResult | ExperimentFailure],
     now = _dt.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M %Z")
     summary = (f"{len(results)} experiments, {len(set(failed))} failed"
                if results else "no experiments")
-    nav = ["<nav><h2>Contents</h2><ul>",
-           '<li><a href="#summary">The model against the thesis</a></li>' if comparison
-           else "", '<li><a href="#parameters">Parameter sets</a></li>']
+    nav = ['<nav id="contents"><h2>Contents</h2><ul>',
+           '<li><a href="#summary">The model against the thesis</a>: '
+           + ", ".join(f'<a href="#evidence-{k}">{_e(EVIDENCE_HEADINGS[k].split(":")[0])}</a>'
+                       for k in EVIDENCE_KINDS if any(r.evidence == k for r in comparison))
+           + "</li>" if comparison else "",
+           '<li><a href="#parameters">Parameter sets</a></li>',
+           '<li><a href="#glossary">Glossary of the thesis\'s terms</a></li>']
     for group, items in toc.items():
         links = ", ".join(f'<a href="#{_anchor(n)}">{_e(n)}</a>' + (" (failed)" if bad else "")
                           for n, bad in items)
-        nav.append(f"<li><b>{_e(group)}</b>: {links}</li>")
+        nav.append(f'<li><a href="#group-{_anchor(group)}"><b>{_e(group)}</b></a>: {links}'
+                   "</li>")
     nav += [f'<li><a href="#extra-{i}">{_e(s.title)}</a></li>'
             for i, s in enumerate(extra_sections)]
     nav.append("</ul></nav>")
@@ -625,15 +740,20 @@ def build_report(results: Sequence[ExperimentResult | ExperimentFailure],
     body = [f"<h1>{_e(title)}</h1>",
             f'<p class="meta">Generated {_e(now)} by hydroservo {_e(__version__)}: '
             f'{_e(summary)}. <a href="api/index.html">API reference</a> (written beside '
-            "the page by <code>hydroservo report</code> and <code>hydroservo docs</code>).</p>",
-            _summary_section(comparison, ran) if comparison else "", *nav,
-            '<section id="parameters"><h2>Parameter sets</h2>', _parameter_section(results),
-            "</section>"]
+            "the page by <code>hydroservo report</code> and <code>hydroservo docs</code>). "
+            f"Numbers are printed to {DIGITS} significant digits, and a magnitude below "
+            f"{ZERO_FLOOR:g} (in the unit shown) as 0: the solvers' tolerances are far "
+            "above it. A metric's name in the code (the key of <code>--json</code>) is the "
+            "tooltip of its cell.</p>",
+            *nav, _summary_section(comparison, ran) if comparison else "",
+            f'<section id="parameters"><h2>Parameter sets{_BACK}</h2>',
+            _parameter_section(sets), "</section>", _glossary_section()]
     for group, articles in groups.items():
-        body += [f"<section><h2>{_e(group.capitalize())}</h2>", *articles, "</section>"]
+        body += [f'<section id="group-{_anchor(group)}"><h2>{_e(group.capitalize())}{_BACK}'
+                 "</h2>", *articles, "</section>"]
     for i, section in enumerate(extra_sections):
-        body += [f'<section id="extra-{i}"><h2>{_e(section.title)}</h2>', section.html,
-                 "</section>"]
+        body += [f'<section id="extra-{i}"><h2>{_e(section.title)}{_BACK}</h2>',
+                 section.html, "</section>"]
     page = ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
             '<meta name="viewport" content="width=device-width, initial-scale=1">'
             f"<title>{_e(title)}</title><style>{_CSS}</style></head><body>\n"
@@ -642,6 +762,23 @@ def build_report(results: Sequence[ExperimentResult | ExperimentFailure],
                                 dumps_json([summary_row(r) for r in comparison]) + "\n")
     path = write_atomic(Path(out_dir) / "index.html", page)
     return BuiltReport(path, sorted(set(failed), key=failed.index), summary_path)
+
+
+def _glossary_section() -> str:
+    """The thesis's program and symbol names in words (:data:`hydroservo.thesis.GLOSSARY`)."""
+    items = "".join(f"<dt>{_e(term)}</dt><dd>{_e(words)}.</dd>"
+                    for term, words in GLOSSARY.items())
+    return (f'<section id="glossary"><h2>Glossary of the thesis\'s terms{_BACK}</h2>'
+            "<p>The names of the thesis's program FEEL (its listing, Appendix B) and of its "
+            f"symbols, as the tables and notes use them.</p><dl>{items}</dl></section>")
+
+
+def _clear_figures(folder: Path) -> None:
+    """Remove the PNG files an earlier report left in its figures folder (a report of fewer
+    experiments must not leave another's figures beside it); nothing else is touched."""
+    if folder.is_dir():
+        for old in folder.glob("*.png"):
+            old.unlink()
 
 
 def nonlinear_section(results: Sequence[ExperimentResult | ExperimentFailure]
@@ -668,14 +805,21 @@ def summary_row(row: Comparison) -> dict[str, object]:
     Returns
     -------
     dict
-        ``quantity``, ``thesis``, ``model``, ``unit``, ``deviation`` (percent, or null),
+        ``quantity``, ``thesis``, ``model`` (numbers to 4 significant digits, a pole as
+        ``[re, im]``, or words), ``unit``, ``deviation`` (percent to 3 digits, or null),
         ``verdict``, ``evidence`` (its kind: ``rig``, ``thesis-arithmetic``, ``fitted``,
         ``input`` or ``qualitative``), then ``tolerance``, ``reason``, ``section`` and
         ``arithmetic``.
     """
-    return {k: row.to_dict()[k] for k in ("quantity", "thesis", "model", "unit", "deviation",
-                                          "verdict", "evidence", "tolerance", "reason",
-                                          "section", "arithmetic")}
+    data = row.to_dict()
+    out = {k: data[k] for k in ("quantity", "thesis", "model", "unit", "deviation",
+                                "verdict", "evidence", "tolerance", "reason", "section",
+                                "arithmetic")}
+    for k in ("thesis", "model"):
+        out[k] = _json_number(out[k])
+    if out["deviation"] is not None:
+        out["deviation"] = rounded(out["deviation"], 3)
+    return out
 
 
 def failures(results: Sequence[ExperimentResult | ExperimentFailure]

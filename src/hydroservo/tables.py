@@ -20,7 +20,32 @@ from .experiments.layout import Matrix, Pivot, Records, TableLayout
 from .experiments.registry import ExperimentResult, get
 from .files import to_jsonable
 
-__all__ = ["Table", "result_tables", "format_number", "format_cell", "split_unit", "layout_of"]
+__all__ = ["Table", "result_tables", "format_number", "format_cell", "split_unit", "layout_of",
+           "metric_label", "WORDS",
+           "ZERO_FLOOR", "DIGITS", "rounded"]
+
+#: Below this magnitude (in the unit shown) a value is printed as 0: the solvers' own
+#: tolerances are far above it, so such a number (a force of 2.5e-14 lb) is round-off.
+ZERO_FLOOR = 1e-9
+#: Significant digits the tables and ``summary.json`` keep: the model's parameters are
+#: known to three or four digits at best.
+DIGITS = 4
+
+
+def rounded(x: float, digits: int = DIGITS) -> float:
+    """``x`` to ``digits`` significant digits, 0 below :data:`ZERO_FLOOR` (non-finite
+    values unchanged).
+
+    Examples
+    --------
+    >>> rounded(22.164973), rounded(2.5e-14), rounded(-1234567.0)
+    (22.16, 0.0, -1235000.0)
+    """
+    if not math.isfinite(x):
+        return x
+    if abs(x) < ZERO_FLOOR:
+        return 0.0
+    return float(f"{x:.{digits - 1}e}")
 
 
 @dataclass
@@ -44,6 +69,12 @@ class Table:
     wrap : set of int
         Indexes of the text columns that may wrap onto several lines in a narrow terminal
         (sentences, not numbers).
+    codes : list of str
+        The code name (metric or field) of each column, "" where none: the report's
+        tooltip of a heading.
+    row_codes : list of str
+        The code name of each row's metric, for a table of one metric a row (the scalar
+        metrics): the report's tooltip of its first cell.
     """
 
     title: str
@@ -53,6 +84,8 @@ class Table:
     verdicts: set[int] = field(default_factory=set)
     keys: int = 1
     wrap: set[int] = field(default_factory=set)
+    codes: list[str] = field(default_factory=list)
+    row_codes: list[str] = field(default_factory=list)
 
 
 # --------------------------------------------------------------------------- units
@@ -122,24 +155,64 @@ def split_unit(key: str) -> tuple[str, str]:
     return key.replace("_", " "), _UNIT_OF_PREFIX.get(key.split("_")[0], "")
 
 
+#: Words of a code name that a reader would stumble on, and what they read as.
+WORDS = {
+    "n": "number of", "wn": "natural frequency ωn", "zeta": "damping ratio ζ",
+    "phase90": "-90 deg frequency", "rolloff": "roll-off", "iae": "IAE", "fg": "FG",
+    "fg1": "FG1", "nofg1": "without FG1", "comrat": "COMRAT", "limitc": "LIMITC",
+    "rforce": "RFORCE", "uprate": "UPRATE", "da": "D/A", "dc": "DC", "rk4": "RK4",
+    "rel": "relative", "vs": "against", "min": "minimum", "max": "maximum",
+    "leadlag": "lead/lag", "nondecreasing": "non-decreasing", "10hz": "10 Hz",
+    "coulomb": "Coulomb", "pct": "%", "thF": "θF", "KC": "KC", "pg": "PG", "tg": "TG",
+}
+
+
+def _words(name: str) -> str:
+    """A split code name with its abbreviations in words (:data:`WORDS`)."""
+    return " ".join(WORDS.get(w, w) for w in name.split(" "))
+
+
+def metric_label(key: str, labels: Mapping[str, tuple[str, str]] | None = None
+                 ) -> tuple[str, str]:
+    """How a table heads a metric: (words, unit).
+
+    The experiment's declared label (:attr:`TableLayout.labels`) where it has one, else
+    the name split at its unit (:func:`split_unit`) with its abbreviations in words.
+
+    Examples
+    --------
+    >>> metric_label("dominant_wn_rad_s"), metric_label("n_cases")
+    (('dominant natural frequency ωn', 'rad/s'), ('number of cases', ''))
+    >>> metric_label("x_lb", {"x_lb": ("the force on x", "lb")})
+    ('the force on x', 'lb')
+    """
+    if labels and key in labels:
+        return tuple(labels[key])
+    name, unit = split_unit(key)
+    return _words(name), unit
+
+
 # --------------------------------------------------------------------------- cells
 
 _NEVER_WORDS = ("time_to", "_time_s", "period_s", "_at_s")
 
 
 def format_number(x: float, digits: int = 4) -> str:
-    """A number to ``digits`` significant digits, without float noise.
+    """A number to ``digits`` significant digits, without float noise; 0 below
+    :data:`ZERO_FLOOR`.
 
     Examples
     --------
     >>> format_number(0.009600000000000001), format_number(14297.75), format_number(3.0)
     ('0.0096', '14,300', '3')
+    >>> format_number(2.5e-14)
+    '0'
     """
     if math.isnan(x):
         return "—"
     if math.isinf(x):
         return "∞" if x > 0 else "-∞"
-    if x == 0:
+    if abs(x) < ZERO_FLOOR:
         return "0"
     mag = math.floor(math.log10(abs(x)))
     if 4 <= mag < 9:
@@ -205,11 +278,13 @@ AXIS_COMPANIONS = {"rates_rad_s": ("comrat_words", "COMRAT"), "fg_values": ("fg_
                                                                            "shift")}
 
 
-def _heading(key: str) -> tuple[str, str]:
-    return split_unit(key)
+def _heading(key: str, labels: Mapping[str, tuple[str, str]] | None = None
+             ) -> tuple[str, str]:
+    return metric_label(key, labels)
 
 
-def _pivot_table(pivot: Pivot, metrics: dict, traces: Sequence[str]
+def _pivot_table(pivot: Pivot, metrics: dict, traces: Sequence[str],
+                 labels: Mapping[str, tuple[str, str]] | None = None
                  ) -> tuple[Table | None, set[str]]:
     scenarios = list(pivot.scenarios if pivot.scenarios is not None else traces)
     by_len = sorted(scenarios, key=len, reverse=True)
@@ -247,7 +322,7 @@ def _pivot_table(pivot: Pivot, metrics: dict, traces: Sequence[str]
     units = [""] * len(head)
     verdicts = set()
     for k, base in enumerate(bases):
-        name, unit = _heading(base)
+        name, unit = _heading(base, labels)
         if pivot.verdict and base == pivot.verdict[0]:
             name = f"verdict ({name.replace('below', 'below the')})"
         head.append(name)
@@ -269,7 +344,9 @@ def _pivot_table(pivot: Pivot, metrics: dict, traces: Sequence[str]
             else:
                 row.append(format_cell(value, base) if s in cells[base] else "—")
         rows.append(row)
-    return Table("by scenario", head, units, rows, verdicts, len(pivot.heading)), used
+    codes = [""] * len(pivot.heading) + bases
+    return (Table("by scenario", head, units, rows, verdicts, len(pivot.heading),
+                  codes=codes), used)
 
 
 def _poleish(key: str) -> bool:
@@ -280,7 +357,8 @@ def _is_list(v) -> bool:
     return isinstance(v, list | tuple | np.ndarray)
 
 
-def _list_tables(index: str | None, metrics: dict, skip: set[str]
+def _list_tables(index: str | None, metrics: dict, skip: set[str],
+                 labels: Mapping[str, tuple[str, str]] | None = None
                  ) -> tuple[list[Table], set[str]]:
     lists = {k: to_jsonable(v) for k, v in metrics.items()
              if k not in skip and _is_list(v) and len(v) > 1 and "range" not in k
@@ -297,7 +375,7 @@ def _list_tables(index: str | None, metrics: dict, skip: set[str]
         else:
             head, units, rows_key = ["#"], [""], [str(i + 1) for i in range(n)]
         for k in keys:
-            name, unit = _heading(k)
+            name, unit = _heading(k, labels)
             head.append(name)
             units.append("rad/s" if "pole" in k and not unit else unit)
         verdicts = {i + len(rows_key and [1]) for i, k in enumerate(keys)
@@ -307,30 +385,33 @@ def _list_tables(index: str | None, metrics: dict, skip: set[str]
             row = [rows_key[i]] if rows_key else []
             row += [format_cell(lists[k][i], k) for k in keys]
             rows.append(row)
-        title = (f"against {_heading(index)[0]}" if index in keys else
-                 ", ".join(_heading(k)[0] for k in keys))
-        tables.append(Table(title, head, units, rows, verdicts, 1))
+        title = (f"against {_heading(index, labels)[0]}" if index in keys else
+                 ", ".join(_heading(k, labels)[0] for k in keys))
+        codes = ([] if index in keys else [""]) + list(keys)
+        tables.append(Table(title, head, units, rows, verdicts, 1, codes=codes))
         used |= set(keys)
     return tables, used
 
 
 def _record_tables(layouts: Mapping[str, Records], metrics: dict, skip: set[str],
-                   parameters: Mapping | None = None) -> tuple[list[Table], set[str]]:
+                   parameters: Mapping | None = None,
+                   labels: Mapping[str, tuple[str, str]] | None = None
+                   ) -> tuple[list[Table], set[str]]:
     tables, used = [], set()
     for key, value in metrics.items():
         if key in skip:
             continue
         value = to_jsonable(value)
         if isinstance(value, list) and value and all(isinstance(x, dict) for x in value):
-            tables += _records_as_tables(split_unit(key)[0], value,
+            tables += _records_as_tables(_heading(key, labels)[0], value,
                                          layouts.get(key, Records()), parameters)
             used.add(key)
         elif isinstance(value, dict) and value:
-            name, unit = _heading(key)
+            name, unit = _heading(key, labels)
             kname, kunit = DICT_KEYS.get(key, ("key", ""))
             rows = [[format_cell(_number_or_text(k)), format_cell(v, key)]
                     for k, v in value.items()]
-            tables.append(Table(name, [kname, name], [kunit, unit], rows))
+            tables.append(Table(name, [kname, name], [kunit, unit], rows, codes=["", key]))
             used.add(key)
     return tables, used
 
@@ -356,7 +437,7 @@ def _records_as_tables(name: str, records: list[dict], layout: Records,
                           for f, v in zip(layout.by, group, strict=True)) or name
         title = _said_once(title, cells, wrap)
         tables.append(Table(title, list(head), list(units), cells, verdicts,
-                            max(len(keys), 1), wrap))
+                            max(len(keys), 1), wrap, codes=list(cols)))
     return tables
 
 
@@ -417,15 +498,17 @@ def _number_or_text(text: str) -> object:
         return text
 
 
-def _matrix_tables(spec: Matrix | None, metrics: dict) -> tuple[list[Table], set[str]]:
+def _matrix_tables(spec: Matrix | None, metrics: dict,
+                   labels: Mapping[str, tuple[str, str]] | None = None
+                   ) -> tuple[list[Table], set[str]]:
     if spec is None:
         return [], set()
     keys, row_axis, col_axis = spec.metrics, spec.rows, spec.columns
     if row_axis not in metrics or col_axis not in metrics:
         return [], set()
     rows_v, cols_v = list(metrics[row_axis]), list(metrics[col_axis])
-    rname, runit = _heading(row_axis)
-    cname, cunit = _heading(col_axis)
+    rname, runit = _heading(row_axis, labels)
+    cname, cunit = _heading(col_axis, labels)
     tables, used = [], {row_axis, col_axis}
 
     def labelled(axis, values):
@@ -442,7 +525,7 @@ def _matrix_tables(spec: Matrix | None, metrics: dict) -> tuple[list[Table], set
         if key not in metrics:
             continue
         grid = to_jsonable(metrics[key])
-        name, unit = _heading(key)
+        name, unit = _heading(key, labels)
         head = [f"{rname} \\ {cname}"] + col_labels
         units = [f"{runit} \\ {cunit}"] + [unit] * len(cols_v)
         rows = [[row_labels[i]] + [format_cell(v, key) for v in grid[i]]
@@ -485,20 +568,22 @@ def result_tables(result: ExperimentResult, layout: TableLayout | None = None
     used: set[str] = set()
     tables: list[Table] = []
     if layout.pivot is not None:
-        table, taken = _pivot_table(layout.pivot, metrics, list(result.traces))
+        table, taken = _pivot_table(layout.pivot, metrics, list(result.traces),
+                                    layout.labels)
         if table is not None:
             tables.append(table)
             used |= taken
-    matrix, taken = _matrix_tables(layout.matrix, metrics)
+    matrix, taken = _matrix_tables(layout.matrix, metrics, layout.labels)
     tables += matrix
     used |= taken
-    records, taken = _record_tables(layout.records, metrics, used, result.parameters)
+    records, taken = _record_tables(layout.records, metrics, used, result.parameters,
+                                    layout.labels)
     tables += records
     used |= taken
-    lists, taken = _list_tables(layout.index, metrics, used)
+    lists, taken = _list_tables(layout.index, metrics, used, layout.labels)
     tables += lists
     used |= taken
-    scalar_rows = []
+    scalar_rows, row_codes = [], []
     for key, value in metrics.items():
         if key in used:
             continue
@@ -509,9 +594,11 @@ def result_tables(result: ExperimentResult, layout: TableLayout | None = None
             cell = ", ".join(format_cell(x, key) for x in value)
         else:
             cell = format_cell(value, key)
-        name, unit = _heading(key)
-        scalar_rows.append([key, cell, "rad/s" if "pole" in key and not unit else unit])
+        name, unit = _heading(key, layout.labels)
+        # the metric in words; its code name (the key of --json) is the row's code
+        scalar_rows.append([name, cell, "rad/s" if "pole" in key and not unit else unit])
+        row_codes.append(key)
     if scalar_rows:
         tables.insert(0, Table("metrics", ["metric", "value", "unit"], ["", "", ""],
-                               scalar_rows, wrap={1}))
+                               scalar_rows, wrap={1}, row_codes=row_codes))
     return tables

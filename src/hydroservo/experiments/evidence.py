@@ -11,8 +11,6 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 
-from ..analysis.poles import pole_text
-
 __all__ = ["Comparison", "VERDICTS", "EVIDENCE_KINDS", "COMPUTED_TOL_PCT", "READ_TOL_PCT",
            "deviation_pct", "number_row", "pole_row", "fact_row", "info_row", "not_run_row",
            "not_run_rows", "Results"]
@@ -46,8 +44,9 @@ class Comparison:
     ----------
     quantity : str
         The quantity, as ``thesis-results.md`` names it (a part after a colon).
-    thesis, model : float, int, str or None
-        The values: numbers where both are numbers, else words. None: not run.
+    thesis, model : float, int, complex, str or None
+        The values: numbers where both are numbers (a pole complex), else words. None: not
+        run.
     unit : str
         The unit of both values ("" for a ratio, a count or words).
     deviation : float or None
@@ -68,8 +67,8 @@ class Comparison:
     """
 
     quantity: str
-    thesis: float | int | str | None
-    model: float | int | str | None
+    thesis: float | int | complex | str | None
+    model: float | int | complex | str | None
     unit: str
     deviation: float | None
     verdict: str
@@ -105,12 +104,13 @@ def number_row(quantity, ref, model, unit, tol_pct, section, reason, arithmetic=
 
 def pole_row(quantity, ref: complex, poles, tol_pct, section, reason="", *, evidence: str
              ) -> Comparison:
-    """The model's pole nearest the thesis's (upper half-plane), as ``a ± bj``."""
+    """The model's pole nearest the thesis's (upper half-plane): both complex (the page
+    prints them as ``a ± bj``, ``summary.json`` as ``[re, im]``)."""
     zs = [complex(re, abs(im)) for re, im in poles]
     near = min(zs, key=lambda z: abs(z - ref))
     dev = abs(near - ref) / abs(ref) * 100.0
     ok = dev <= tol_pct
-    return Comparison(quantity, pole_text(ref), pole_text(near), "rad/s", dev,
+    return Comparison(quantity, ref, near, "rad/s", dev,
                       "agrees" if ok else "differs", f"±{tol_pct:g} % of |s|",
                       reason or "the model's pole nearest the thesis's", section,
                       evidence=evidence)

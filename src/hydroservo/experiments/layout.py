@@ -109,9 +109,14 @@ class TableLayout:
         Matrix metrics over two axes.
     records : mapping of str to Records, optional
         Metric -> how its list of records is laid out.
+    labels : mapping of str to (str, str), optional
+        Metric -> (words, unit): how a table heads a metric whose name does not read as
+        words (:func:`~hydroservo.tables.metric_label`); the code name stays the key of
+        ``--json`` and the tooltip of the report's cell.
     """
 
     pivot: Pivot | None = None
     index: str | None = None
     matrix: Matrix | None = None
     records: Mapping[str, Records] = field(default_factory=dict)
+    labels: Mapping[str, tuple[str, str]] = field(default_factory=dict)
