@@ -8,8 +8,15 @@ from html.parser import HTMLParser
 
 import pytest
 
-from hydroservo.comparison import COMPARED_EXPERIMENTS, VERDICTS
+from hydroservo.comparison import COMPARED_EXPERIMENTS, VERDICTS, compare, thesis_checks
 from hydroservo.experiments.evidence import EVIDENCE_KINDS
+from hydroservo.experiments.registry import (
+    Experiment,
+    ExperimentResult,
+    register,
+    run_experiment,
+    scoped_registry,
+)
 from hydroservo.report import build_report, run_report
 
 #: The module's fixture runs the report of every compared experiment.
@@ -72,11 +79,19 @@ class Tables(HTMLParser):
             self._cell.append(data)
 
 
+#: nonlinear-effects runs only its rig run here (its rows of the summary; the rest is slow).
+EFFECTS = "nonlinear-effects"
+
+
 @pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    out = tmp_path_factory.mktemp("report")
-    results = run_report(list(COMPARED_EXPERIMENTS), progress=False)
-    return build_report(results, out)
+def ran():
+    results = run_report([n for n in COMPARED_EXPERIMENTS if n != EFFECTS], progress=False)
+    return [*results, run_experiment(EFFECTS, overrides={"runs": "rig"})]
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory, ran):
+    return build_report(ran, tmp_path_factory.mktemp("report"))
 
 
 def test_summary_json_has_a_row_per_thesis_quantity_with_the_documented_keys(built):
@@ -129,3 +144,37 @@ def test_each_row_says_what_kind_of_evidence_it_is(built):
     assert poles["evidence"] == "input"  # wV and zV read back
     decay = next(r for q, r in rows.items() if q.startswith("a frequency whose symbol"))
     assert decay["evidence"] == "thesis-arithmetic" and decay["verdict"] == "agrees"
+
+
+def test_every_thesis_check_in_a_sections_metrics_is_on_the_summary(built, ran):
+    rows = json.loads(built.summary.read_text())
+    on_summary = {(r["section"], r["metric"]) for r in rows if r.get("metric")}
+    checks = [(r.experiment, k) for r in ran for k in thesis_checks(r)]
+    assert checks  # fg1-tradeoff's two halves of the thesis's statement at least
+    assert [c for c in checks if c not in on_summary] == []
+    # and a check that does not hold is a disagreement there, with its reason
+    for r in ran:
+        for k in thesis_checks(r):
+            row = next(x for x in rows if (x["section"], x["metric"]) == (r.experiment, k))
+            assert (row["verdict"] == "agrees") == r.metrics[k] and row["reason"]
+
+
+def test_a_thesis_check_no_row_declares_still_reaches_the_summary():
+    def run(params, settings):
+        return ExperimentResult("toy-check", metrics={"thesis_arm_stays_holds": False})
+
+    with scoped_registry():
+        register(Experiment("toy-check", "a toy with a check and no rows", run))
+        rows = compare([run_experiment("toy-check")])
+    assert [(r.metric, r.verdict, r.section) for r in rows] == [
+        ("thesis_arm_stays_holds", "differs", "toy-check")]
+
+
+def test_summary_json_holds_numbers_rounded_and_poles_as_pairs(built):
+    rows = json.loads(built.summary.read_text())
+    pole = next(r for r in rows if r["quantity"] == "rate-loop open-loop poles: hydraulics")
+    assert isinstance(pole["thesis"], list) and len(pole["model"]) == 2
+    numbers = [v for r in rows for v in (r["thesis"], r["model"], r["deviation"])
+               if isinstance(v, float)]
+    assert numbers and all(len(repr(abs(v)).replace(".", "").strip("0")) <= 5
+                           for v in numbers if v and 1e-3 < abs(v) < 1e4)

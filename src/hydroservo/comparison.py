@@ -21,7 +21,14 @@ from .experiments import (
     gross_strategies,
     nonlinear,
 )
-from .experiments.evidence import READ_TOL_PCT, VERDICTS, Comparison, Results, deviation_pct
+from .experiments.evidence import (
+    READ_TOL_PCT,
+    VERDICTS,
+    Comparison,
+    Results,
+    deviation_pct,
+    fact_row,
+)
 from .experiments.registry import ExperimentResult, experiments
 from .thesis import (
     RIG_BANDWIDTH_HZ,
@@ -29,7 +36,7 @@ from .thesis import (
 )
 
 __all__ = ["Comparison", "compare", "COMPARED_EXPERIMENTS", "VERDICTS", "SideBySide",
-           "side_by_side"]
+           "side_by_side", "THESIS_CHECK_PREFIX", "thesis_checks", "unclaimed_checks"]
 
 #: The experiments whose results the summary reads (their own rows, or numbers that other
 #: rows quote).
@@ -38,7 +45,8 @@ COMPARED_EXPERIMENTS = tuple(e.name for e in (
     gross_strategies.TACH_QUALITY, fine_motion.CONTACT_POLES, fine_tradeoffs.FG1_TRADEOFF,
     fine_motion.COLLISION_PASSIVE, fine_motion.COLLISION_ACCOMMODATION,
     fine_motion.LOAD_STEADY, fine_tradeoffs.COLLISION_SAFETY, fine_motion.WORN_COLLISION,
-    digital_rig.LIMIT_CYCLE_MAP, digital_rig.RIG_LOAD))
+    digital_rig.LIMIT_CYCLE_MAP, digital_rig.RIG_LOAD, fine_motion.WORN_LOAD,
+    nonlinear.NONLINEAR_EFFECTS))
 
 
 def _by_name(results: Sequence[object] | Results) -> dict[str, ExperimentResult]:
@@ -65,8 +73,44 @@ def compare(results: Sequence[object] | Results) -> list[Comparison]:
     list of Comparison
     """
     by_name = _by_name(results)
-    return [row for exp in experiments() if exp.thesis_rows is not None
-            for row in exp.thesis_rows(by_name.get(exp.name), by_name)]
+    rows: list[Comparison] = []
+    for exp in experiments():
+        own = [] if exp.thesis_rows is None else exp.thesis_rows(by_name.get(exp.name),
+                                                                 by_name)
+        result = by_name.get(exp.name)
+        rows += own + ([] if result is None else unclaimed_checks(result, own))
+    return rows
+
+
+#: The prefix of a metric that is a section's own check of a statement of the thesis (a
+#: bool: whether it holds in the model).
+THESIS_CHECK_PREFIX = "thesis_"
+
+
+def thesis_checks(result: ExperimentResult) -> list[str]:
+    """The metrics of ``result`` that check a statement of the thesis (``thesis_*``
+    booleans)."""
+    return [k for k, v in result.metrics.items()
+            if k.startswith(THESIS_CHECK_PREFIX) and isinstance(v, bool)]
+
+
+def unclaimed_checks(result: ExperimentResult, rows: Sequence[Comparison]) -> list[Comparison]:
+    """A row for each of a section's thesis checks that its declared rows do not report:
+    a disagreement found in a section's metrics reaches the summary even when its
+    declaration forgot it (or an experiment added later declares no rows)."""
+    claimed = {r.metric for r in rows}
+    out = []
+    for key in thesis_checks(result):
+        if key in claimed:
+            continue
+        holds = result.metrics[key]
+        words = key[len(THESIS_CHECK_PREFIX):].removesuffix("_holds").replace("_", " ")
+        out.append(fact_row(f"{result.experiment}: the thesis's {words}", "holds",
+                            "holds" if holds else "does not hold", holds,
+                            "the section's own check", result.experiment,
+                            "checked in the section's metrics (its notes say how)",
+                            evidence="qualitative", metric=key))
+    return out
 
 
 # ------------------------------------------------------------------ linear, nonlinear, rig

@@ -19,6 +19,7 @@ from pathlib import Path
 
 from rich.markup import escape
 
+from .analysis.poles import pole_text
 from .catalog import BUILTIN_SETS, load_parameters
 from .comparison import Comparison, compare, side_by_side
 from .errors import HydroservoError, SettingError
@@ -35,9 +36,8 @@ from .experiments.evidence import EVIDENCE_KINDS
 from .files import dumps_json, to_jsonable, write_atomic
 from .params import DERIVED, describe
 from .progress import progress_bar
-from .analysis.poles import pole_text
 from .tables import DIGITS, ZERO_FLOOR, Table, format_number, result_tables, rounded
-from .thesis import GLOSSARY
+from .thesis import GLOSSARY, parameter_source
 from .version import __version__
 
 __all__ = ["ExperimentFailure", "Section", "BuiltReport", "run_report", "build_report",
@@ -277,6 +277,7 @@ nav ul { columns: 2; }
 pre { font-size: .85em; overflow-x: auto; }
 .wide { overflow-x: auto; max-width: 100%; }
 td.key { white-space: nowrap; }
+td.source { font-size: .9em; color: #333; min-width: 22em; }
 tr.units th { background: #f6f8fa; font-weight: normal; font-style: italic; color: #555; }
 td.agrees { background: #e8f5e9; color: #1b5e20; font-weight: bold; }
 td.differs { background: #fff3e0; color: #bf360c; font-weight: bold; }
@@ -477,15 +478,12 @@ _FIGURE_DPI = 100
 
 
 def _figure_file(fig, path: Path) -> tuple[int, int]:
-    """Write one figure as a PNG file (and free it: 45 open figures hold 200 MB); its
-    size in pixels, for the page to keep its place before it loads."""
+    """Write one figure as a PNG file; its size in pixels, for the page to keep the
+    figure's place before it loads."""
     buf = _io.BytesIO()
     width, height = (round(x * _FIGURE_DPI) for x in fig.get_size_inches())
     fig.savefig(buf, format="png", dpi=_FIGURE_DPI)
     write_atomic(path, buf.getvalue())
-    import matplotlib.pyplot as plt  # noqa: PLC0415 (only where figures are drawn)
-
-    plt.close(fig)
     return width, height
 
 
@@ -526,25 +524,59 @@ def _parameter_section(sets: Sequence[tuple[str, dict, list[str]]]) -> str:
     keys: list[str] = []
     for _, values, _ in sets:
         keys += [k for k in values if k != "name" and k not in keys]
-    out = ["<table><thead><tr>",
+    out = ['<div class="wide"><table class="params"><thead><tr>',
            *(f"<th>{_e(h)}</th>" for h in ("parameter", "unit", "description")),
-           *(f"<th>{_e(label)}</th>" for label, _, _ in sets), "</tr></thead><tbody>"]
+           *(f"<th>{_e(label)}</th>" for label, _, _ in sets),
+           "<th>where the value comes from</th></tr></thead><tbody>"]
     first = sets[0][1]
+    changed = [_changed_keys(values) for _, values, _ in sets]
     for key in keys:
         unit, doc = meta.get(key, ("", ""))
-        cells = [f"<td>{_e(key)}</td><td>{_e(unit)}</td><td>{_e(doc)}</td>"]
+        cells = [f'<td class="key">{_e(key)}</td><td>{_e(unit)}</td><td>{_e(doc)}</td>']
         for _, values, _ in sets:
             value = values.get(key)
             cells.append(_cell(_fmt_parameter(value), "diff" if value != first.get(key) else ""))
+        cells.append(f'<td class="source">{_sources(key, sets, changed)}</td>')
         out.append("<tr>" + "".join(cells) + "</tr>")
-    out.append("</tbody></table>")
+    out.append("</tbody></table></div>")
     used = "".join(f"<li><b>{_e(label)}</b>: {_e(', '.join(users))}</li>"
                    for label, _, users in sets)
     legend = ("<p>Columns are the sets the experiments ran with: a built-in set as printed, "
               "or one changed by the experiment (its designed gains) or by --set, named by "
-              "what changed. Values that differ from the first column are in bold. Used "
+              "what changed. Values that differ from the first column are in bold; the last "
+              "column says where each value comes from (the thesis's table or page, assumed "
+              "with its reason, fitted by which command on what data, or derived). Used "
               "by:</p>") if len(sets) > 1 else "<p>Used by:</p>"
     return "".join(out) + legend + f"<ul>{used}</ul>"
+
+
+def _changed_keys(values: dict) -> set[str]:
+    """The keys of a set that differ from the built-in set it is named for (its designed
+    gains, or --set): all of them for a set of a file."""
+    name = str(values.get("name", "custom"))
+    if name not in BUILTIN_SETS:
+        return set(values)
+    base = BUILTIN_SETS[name]().to_dict()
+    return {k for k, v in values.items() if k != "name" and base.get(k) != v}
+
+
+def _sources(key: str, sets: Sequence[tuple[str, dict, list[str]]],
+             changed: Sequence[set[str]]) -> str:
+    """Where a parameter's value comes from in each set (:func:`parameter_source`), said
+    once for the sets that share it (HTML)."""
+    by_source: dict[str, list[str]] = {}
+    for (label, values, _), moved in zip(sets, changed, strict=True):
+        name = str(values.get("name", "custom"))
+        if key in moved and key not in DERIVED:
+            where = (f"set in this run (the experiment's design rule or --set), from {name}"
+                     if name in BUILTIN_SETS else f"the file {name}")
+        else:
+            where = parameter_source(key, name if name in BUILTIN_SETS else None)
+        by_source.setdefault(where, []).append(label)
+    if len(by_source) == 1:
+        return _e(next(iter(by_source)))
+    return "<br>".join(f"<i>{_e(', '.join(labels))}</i>: {_e(where)}"
+                       for where, labels in by_source.items())
 
 
 def _set_label(values: dict, taken: set[str]) -> str:
@@ -808,13 +840,14 @@ def summary_row(row: Comparison) -> dict[str, object]:
         ``quantity``, ``thesis``, ``model`` (numbers to 4 significant digits, a pole as
         ``[re, im]``, or words), ``unit``, ``deviation`` (percent to 3 digits, or null),
         ``verdict``, ``evidence`` (its kind: ``rig``, ``thesis-arithmetic``, ``fitted``,
-        ``input`` or ``qualitative``), then ``tolerance``, ``reason``, ``section`` and
-        ``arithmetic``.
+        ``input`` or ``qualitative``), then ``tolerance``, ``reason``, ``section``,
+        ``arithmetic`` and ``metric`` (the section's own ``thesis_*`` check the row
+        reports, or "").
     """
     data = row.to_dict()
     out = {k: data[k] for k in ("quantity", "thesis", "model", "unit", "deviation",
                                 "verdict", "evidence", "tolerance", "reason", "section",
-                                "arithmetic")}
+                                "arithmetic", "metric")}
     for k in ("thesis", "model"):
         out[k] = _json_number(out[k])
     if out["deviation"] is not None:

@@ -12,7 +12,19 @@ from __future__ import annotations
 __all__ = ["RIG_BANDWIDTH_HZ", "RIG_PHASE90_HZ", "RIG_ROLLOFF_DB_PER_DECADE",
            "ANALYSIS_BANDWIDTH_HZ", "ANALYSIS_PHASE90_HZ", "ANALYSIS_ROLLOFF_DB_PER_DECADE",
            "THESIS_BANDWIDTH_ERROR_PCT", "COLLISION_FF_PEAK_LB", "COLLISION_FF_STEADY_LB",
-           "LOAD_50LB_RATE_RAD_S", "RIG_UPDATE_HZ", "GLOSSARY"]
+           "LOAD_50LB_RATE_RAD_S", "RIG_UPDATE_HZ", "GLOSSARY", "TG_MEETING_POINT_RAD_S",
+           "DOMINANT_ZETA", "DOMINANT_WN_RAD_S", "CONTACT_POLES_FG1_0", "PARAMETER_SOURCES",
+           "parameter_source"]
+
+#: The gross-motion design (3.3): the hydraulic poles meet on the real axis at TG 0.5, and
+#: PG 14.6 gives the dominant pair this damping and natural frequency.
+TG_MEETING_POINT_RAD_S = -83.2
+DOMINANT_ZETA = 0.746
+DOMINANT_WN_RAD_S = 29.62
+
+#: The 7-state loop's poles in contact at FG1 = 0 (4.2.2), upper half-plane.
+CONTACT_POLES_FG1_0 = (complex(-704.0, 0.0), complex(-292.0, 418.4), complex(-18.4, 192.7),
+                       complex(-292.7, 0.0), complex(-40.27, 0.0))
 
 #: The rig's closed-loop frequency response, measured with an oscilloscope (3.4).
 RIG_BANDWIDTH_HZ = 5.2
@@ -79,3 +91,80 @@ GLOSSARY = {
                 "the data the worn-calibrated set's zH was fitted to",
     "IAE": "integral of the absolute force error over a run, lb s",
 }
+
+_T31 = "thesis, Table 3-1 (bench rig, nominal)"
+_RIG = "thesis, the rig's hardware (ch. 2-3; spec parameters.md)"
+_WORN_READ = ("thesis, the worn-seal figure legends (Figs 4-10 ff., garbled in the scan; "
+              "spec parameters.md)")
+_IFACE = ("inferred: the listing does not give it (spec feel.md); docs/interface.md infers it "
+          "from the calibration table of runs A-E")
+
+#: Where each parameter's value comes from, by its kind: ``thesis`` (its table or page),
+#: ``assumed`` (with the reason), ``fitted`` (by which command, on what data), ``derived``.
+#: Keys: a parameter, or ``(set, parameter)`` where a built-in set's value has its own
+#: source. The report's parameter table prints it beside each value.
+PARAMETER_SOURCES = {
+    **dict.fromkeys(("C", "D", "I", "RL", "KS", "wF", "wD", "wG", "TG", "PG", "KC", "R",
+                     "FG1", "FG"), _T31),
+    "wV": _T31 + ", from the maker's curves (the thesis: unchecked)",
+    "zV": _T31 + ", from the maker's curves (the thesis: unchecked)",
+    "wH": "derived: wH² = 2 D²/(I C) (Table 3-1's consistency rule)",
+    "zH": "derived: 2 zH wH = 2/(RL C)",
+    "KH": "derived: KS/D (Table 3-1 prints 2.3, measured)",
+    "wUP": "derived: update_lag_factor × update_hz",
+    "update_hz": "thesis, Table 3-1: wUP 200 updates/s in the analysis",
+    "update_lag_factor": "assumed: 1, the thesis's first-order lag wUP/(s + wUP)",
+    "PF": "assumed: 0, the rig had no pressure feedback (the thesis only compares it)",
+    "pressure_limit_psi": _RIG + ": the 1200 psi hardware maximum",
+    "Ps": _RIG + ": the rig's stated maximum",
+    "beta": _RIG + ": FYRQUEL 220, 378e3 psi",
+    "actuator_rating_psi": _RIG + ": ROTAC RN-32-1V, 1000 psi",
+    "sensor_full_scale_lb": _RIG + ": full scale 110 lb",
+    "sensor_safety_factor": _RIG + ": factor of safety 3",
+    "vane_stop_rad": _RIG + ": the single vane's 280 deg",
+    "V0": "derived: beta C ('none')",
+    "plant": "chosen: the thesis's linear model unless a run asks for the nonlinear one",
+    "current_limit_mA": "assumed: none (the valve's rated current is not in the thesis)",
+    "Pr": "assumed: 0 psi gauge, a tank at atmosphere",
+    **dict.fromkeys(("leak_external_share", "clearance_ratio", "Tc", "Ts", "ws", "b_viscous",
+                     "w_stick", "stop_stiffness", "stop_damping_ratio", "relief_crack_psi",
+                     "relief_slope", "air_fraction", "polytropic_index",
+                     "vapour_pressure_psia", "vapour_band_psi", "orifice_laminar_psi",
+                     "backlash_rad", "seal_stiffness", "seal_damping_ratio",
+                     "vane_inertia_share"),
+                    "assumed: a nonlinear effect the thesis names but does not quantify "
+                    "(docs/nonlinear.md gives the value's reason)"),
+    **dict.fromkeys(("adc_bits", "lb_per_count", "adc_offset_counts", "rad_per_count",
+                     "read_shift", "shftp", "delay", "force_shift"), _IFACE),
+    **dict.fromkeys(("noise_lb", "hum_lb", "hum_hz"),
+                    "assumed: the thesis reports 60 Hz hum on the force signal, not its size"),
+    **{("worn-as-read", k): _WORN_READ for k in ("zH", "PG", "TG", "FG1", "FG", "KC")},
+    ("worn-as-read", "update_hz"): "thesis, 4.3: 2000 updates/s in every rig run",
+    ("worn-as-read", "RL"): "derived: from the read zH by 2 zH wH = 2/(RL C)",
+    **{("worn", k): "derived: design.worn_seal, the smallest zH from the read 0.9 at which "
+                    "the contact loop has damping 0.05 (RL follows)" for k in ("zH", "RL")},
+    **{("worn-calibrated", k): "fitted: analysis.calibration.calibrate (maximum likelihood) "
+                               "on the rig's calibration runs A-E, zH 1.0 to 2.5 by 0.05 "
+                               "(docs/calibration.md; RL follows)" for k in ("zH", "RL")},
+}
+
+
+def parameter_source(name: str, set_name: str | None = None) -> str:
+    """Where parameter ``name`` of the built-in set ``set_name`` comes from
+    (:data:`PARAMETER_SOURCES`): the set's own source, else the parameter's, else
+    "not recorded". A set derived from another inherits its sources (worn from
+    worn-as-read, worn-calibrated from worn-as-read).
+
+    Examples
+    --------
+    >>> parameter_source("TG")
+    'thesis, Table 3-1 (bench rig, nominal)'
+    >>> parameter_source("zH", "worn-calibrated").split(":")[0]
+    'fitted'
+    """
+    chain = {"worn": "worn-as-read", "worn-calibrated": "worn-as-read"}
+    while set_name is not None:
+        if (set_name, name) in PARAMETER_SOURCES:
+            return PARAMETER_SOURCES[(set_name, name)]
+        set_name = chain.get(set_name)
+    return PARAMETER_SOURCES.get(name, "not recorded")

@@ -24,12 +24,15 @@ __all__ = [
     "bandwidth_hz",
     "phase_crossing_hz",
     "rolloff_db_per_decade",
+    "slope_between",
     "frequency_response",
     "position_response",
     "first_reach",
     "settling_time",
     "time_to_reach",
     "ringing_hz",
+    "end_window",
+    "STEADY_WINDOW_SHARE",
     "contact_metrics",
     "load_release_metrics",
     "setpoint_metrics",
@@ -327,6 +330,42 @@ def rolloff_db_per_decade(omega_rad_s, mag, band_hz):
     return float(slope)
 
 
+def slope_between(f_hz, mag_db, band_hz) -> float:
+    """The gain's slope between the two ends of a band, dB/decade: the chord of the
+    curve in dB against ``log10 f``, each end interpolated (what a reader takes off a plot
+    between two frequencies; any sampling, unlike the least-squares fit of
+    :func:`rolloff_db_per_decade`).
+
+    Parameters
+    ----------
+    f_hz : array_like of float
+        Frequencies, Hz, increasing.
+    mag_db : array_like of float
+        Gain, dB.
+    band_hz : (float, float)
+        The band's ends, Hz, within ``f_hz``.
+
+    Returns
+    -------
+    float
+        NaN when an end lies outside ``f_hz``.
+
+    Examples
+    --------
+    >>> f = np.logspace(0, 3, 301)
+    >>> round(slope_between(f, -20 * np.log10(f), (10.0, 20.0)), 6)
+    -20.0
+    """
+    f = np.asarray(f_hz, dtype=float)
+    db = np.asarray(mag_db, dtype=float)
+    lo, hi = sorted(float(v) for v in band_hz)
+    if not (f[0] <= lo < hi <= f[-1]):
+        return math.nan
+    x = np.log10(f)
+    return float((np.interp(math.log10(hi), x, db) - np.interp(math.log10(lo), x, db))
+                 / (math.log10(hi) - math.log10(lo)))
+
+
 def _resonance(f, db):
     """Peak gain (dB) and, if it is an interior maximum above the first sample, its frequency
     (parabolic interpolation in log10 f); NaN frequency otherwise."""
@@ -492,6 +531,43 @@ def contact_metrics(sim) -> dict[str, float]:
     return {"peak_force_lb": float(F.max()), "final_force_lb": float(F[-1]),
             "peak_pressure_psi": float(np.max(np.abs(sim.signal("dP")))),
             "contact_time_s": float(sim.t[k0]) if k0 is not None else math.nan}
+
+
+#: The share of a run at its end whose mean is its "steady" value (fg1-tradeoff's plateau
+#: too): a force still ringing at the end has no steady sample, only a mean and a ripple.
+STEADY_WINDOW_SHARE = 0.2
+
+
+def end_window(t, x, share: float = STEADY_WINDOW_SHARE) -> dict[str, float]:
+    """The mean of ``x`` over the last ``share`` of the run and its ripple about it.
+
+    Parameters
+    ----------
+    t, x : array_like of float
+        Times (increasing) and the signal.
+    share : float, optional
+        The share of the run's duration at its end (default :data:`STEADY_WINDOW_SHARE`).
+
+    Returns
+    -------
+    dict
+        ``mean``, ``ripple`` (half the peak-to-peak in the window), ``from_s`` and
+        ``to_s`` (the window).
+
+    Examples
+    --------
+    >>> t = np.linspace(0.0, 1.0, 1001)
+    >>> w = end_window(t, 24.0 + 3.0 * np.sin(2 * np.pi * 30 * t))
+    >>> round(w["mean"], 2), round(w["ripple"], 2), w["from_s"]
+    (24.0, 3.0, 0.8)
+    """
+    t, x = np.asarray(t, dtype=float), np.asarray(x, dtype=float)
+    start = t[-1] - share * (t[-1] - t[0])
+    sel = t >= start - 1e-12 * max(1.0, abs(t[-1]))
+    window = x[sel]
+    return {"mean": float(np.mean(window)),
+            "ripple": float((window.max() - window.min()) / 2.0),
+            "from_s": float(start), "to_s": float(t[-1])}
 
 
 def ringing_hz(t: np.ndarray, force: np.ndarray, t0: float, window: float = 0.15) -> float:

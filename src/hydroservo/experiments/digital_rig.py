@@ -419,7 +419,15 @@ LIMIT_CYCLE_MAP = Experiment(
     ),
     default_params="worn-calibrated", group=GROUP,
     table=TableLayout(matrix=Matrix(("limit_cycle_fraction", "limit_cycle_amplitude_lb"),
-                                      "rates_rad_s", "fg_values")),
+                                      "rates_rad_s", "fg_values"),
+                      labels={"agreement_with_calibration":
+                              ("runs A-E the simulation gets right", "of 5"),
+                              "rule_agreement_with_calibration":
+                              ("runs A-E the 2-LSB rule gets right", "of 5"),
+                              "zH_contact_stability_limit":
+                              ("zH below which contact is unstable", ""),
+                              "n_rule_limit_cycle_cells":
+                              ("cells the 2-LSB rule says limit-cycle", "")}),
     figures=digital_plots.plot_limit_cycle_map,
     captions=(
         "Limit cycles against commanded rate and FG, FEEL in the loop; the 2-LSB rule "

@@ -64,6 +64,10 @@ class Comparison:
         The thesis's own arithmetic where it explains a difference ("" if none).
     evidence : str
         What kind of evidence the row is: a key of :data:`EVIDENCE_KINDS`.
+    metric : str
+        The section's metric the row reports, where it is one of the section's own checks
+        against the thesis (a ``thesis_*`` metric): the summary then holds every such check
+        (:func:`hydroservo.comparison.compare`); "" otherwise.
     """
 
     quantity: str
@@ -77,6 +81,7 @@ class Comparison:
     section: str
     arithmetic: str = ""
     evidence: str = "qualitative"
+    metric: str = ""
 
     def __post_init__(self) -> None:
         if self.evidence not in EVIDENCE_KINDS:
@@ -117,10 +122,10 @@ def pole_row(quantity, ref: complex, poles, tol_pct, section, reason="", *, evid
 
 
 def fact_row(quantity, ref: str, model: str, holds: bool, criterion: str, section, reason,
-             *, evidence: str) -> Comparison:
+             *, evidence: str, metric: str = "") -> Comparison:
     """A statement of the thesis's, held or not by the model under ``criterion``."""
     return Comparison(quantity, ref, model, "", None, "agrees" if holds else "differs",
-                      criterion, reason, section, evidence=evidence)
+                      criterion, reason, section, evidence=evidence, metric=metric)
 
 
 def info_row(quantity, ref: str, model: str, verdict: str, section, reason, unit="", *,

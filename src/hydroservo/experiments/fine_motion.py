@@ -13,14 +13,21 @@ import numpy as np
 from ..analysis import poles as pl
 from ..analysis import response, statics
 from ..analysis import rootlocus as rl
+from ..analysis.contact import gain_at_margin
 from ..design import rules
+from ..design.rules import FORCE_GAIN_MARGIN_DB
 from ..errors import SettingError, VacuousResultError
 from ..model.control_laws import FORCE_LAWS
 from ..model.loops import servo_loop
 from ..params import ParameterSet
 from ..plots import fine as fine_plots
 from ..sim.simulate import simulate
-from ..thesis import COLLISION_FF_PEAK_LB, COLLISION_FF_STEADY_LB, LOAD_50LB_RATE_RAD_S
+from ..thesis import (
+    COLLISION_FF_PEAK_LB,
+    COLLISION_FF_STEADY_LB,
+    CONTACT_POLES_FG1_0,
+    LOAD_50LB_RATE_RAD_S,
+)
 from .evidence import (
     COMPUTED_TOL_PCT,
     READ_TOL_PCT,
@@ -33,7 +40,7 @@ from .evidence import (
     pole_row,
 )
 from .fine_tradeoffs import COLLISION_SAFETY, FG1_TRADEOFF
-from .layout import Pivot, TableLayout
+from .layout import Pivot, TableLayout, ThesisMark
 from .registry import OVERRIDDEN_PARAMETERS, Experiment, ExperimentResult
 from .settings import (
     approach_scenario,
@@ -140,6 +147,9 @@ def run_collision_accommodation(p: ParameterSet, settings: dict) -> ExperimentRe
     m = response.contact_metrics(sim)
     require_contact(COLLISION_ACCOMMODATION.name, m, settings)
     m["ringing_hz"] = response.ringing_hz(sim.t, sim.output("F"), m["contact_time_s"])
+    # "steady" on a force still ringing at the end: the window's mean, with its ripple
+    end = response.end_window(sim.t, sim.output("F"))
+    m["end_mean_force_lb"], m["end_ripple_lb"] = end["mean"], end["ripple"]
     # At rest in contact the computer's integrator stops: rate = FG phi(F - F_set).
     m["steady_force_lb"] = statics.static_force(p, settings["rate"],
                                                 settings["force_setpoint_lb"], law)
@@ -147,7 +157,11 @@ def run_collision_accommodation(p: ParameterSet, settings: dict) -> ExperimentRe
         metrics=m, traces={"collision": fine_trace(sim)},
         notes=[f"FG = {p.FG:g}, FG1 = {p.FG1:g}, {law.kind} law: at rest in contact "
                f"rate = FG phi(F - F_set), so the steady force is {m['steady_force_lb']:.4g} "
-               "lbf (rate/FG for the linear law)."])
+               "lbf (rate/FG for the linear law).",
+               f"Over the last {100 * response.STEADY_WINDOW_SHARE:g} % of the run "
+               f"({end['from_s']:.3g} to {end['to_s']:.3g} s) the force averages "
+               f"{end['mean']:.4g} lbf, ripple ±{end['ripple']:.2g} lbf; its last sample is "
+               f"{m['final_force_lb']:.4g} lbf."])
 
 
 def run_load_steady(p: ParameterSet, settings: dict) -> ExperimentResult:
@@ -200,6 +214,20 @@ def run_touch(p: ParameterSet, settings: dict) -> ExperimentResult:
 
 _COLLISION = fine_settings(rate=0.25, barrier=0.05)
 
+#: The headings of a collision's and a held load's metrics.
+_CONTACT_TABLE = TableLayout(labels={
+    "final_force_lb": ("force, last sample", "lb"),
+    "end_mean_force_lb": (f"steady force: mean of the last "
+                          f"{100 * response.STEADY_WINDOW_SHARE:g} % of the run", "lb"),
+    "end_ripple_lb": ("its ripple (half peak to peak)", "lb"),
+    "steady_force_lb": ("steady force by the law (rate/FG)", "lb"),
+    "ringing_hz": ("ringing frequency", "Hz"),
+    "peak_force_unlimited_lb": ("peak force without the pressure limit", "lb"),
+    "peak_pressure_unlimited_psi": ("peak pressure without the pressure limit", "psi"),
+    "rate_rad_s": ("rate while loaded", "rad/s"),
+    "expected_rate_rad_s": ("FG × load (the law)", "rad/s"),
+    "drift_after_release_rad": ("drift after the load is removed", "rad")})
+
 # ------------------------------------------------------------------ rows of the summary
 
 def _thesis_rows_contact(r: ExperimentResult | None, results: Results) -> list[Comparison]:
@@ -217,6 +245,9 @@ def _thesis_rows_contact(r: ExperimentResult | None, results: Results) -> list[C
                      f"{20 * math.log10(fg1_limit / 0.00167):.3g} dB, the rule's "
                      f"{m['FG1_rule']:.3g} one of "
                      f"{20 * math.log10(fg1_limit / m['FG1_rule']):.3g} dB")
+    # the loop gain is proportional to FG: the limit sits the rule's margin above its FG
+    fg_limit = gain_at_margin(m["FG_rule"], FORCE_GAIN_MARGIN_DB)
+    fg_margin = 20 * math.log10(fg_limit / 0.0099)
     return [
         pole_row("poles in contact (7 states, FG1 = 0): lag of the lead/lag", complex(-704.0, 0),
                  poles, COMPUTED_TOL_PCT, s, evidence="thesis-arithmetic"),
@@ -240,8 +271,13 @@ def _thesis_rows_contact(r: ExperimentResult | None, results: Results) -> list[C
                    "the model's rule: a 10 dB gain margin; the thesis chose \"very low\" by eye",
                    fg1_arith, evidence="thesis-arithmetic"),
         number_row("FG (root locus, Fig 4-5, order 9)", 0.0099, m["FG_rule"], "rad/(s lb)",
-                   READ_TOL_PCT, s, "the model's rule: a 10 dB gain margin; the thesis's FG "
-                   "keeps more", evidence="thesis-arithmetic"),
+                   READ_TOL_PCT, s, f"the model's rule: a {FORCE_GAIN_MARGIN_DB:g} dB gain "
+                   f"margin; the thesis's FG 0.0099 leaves {fg_margin:.3g} dB",
+                   f"the FG locus crosses into the right half-plane at {fg_limit:.4g} "
+                   f"rad/(s lb) (the rule's FG {FORCE_GAIN_MARGIN_DB:g} dB below it): the "
+                   f"thesis's FG 0.0099 leaves a gain margin of {fg_margin:.3g} dB, the "
+                   f"rule's {m['FG_rule']:.3g} one of {FORCE_GAIN_MARGIN_DB:g} dB",
+                   evidence="thesis-arithmetic"),
     ]
 
 
@@ -298,8 +334,10 @@ def _thesis_rows_accommodation(r: ExperimentResult | None, results: Results
         number_row(f"{q}: peak", COLLISION_FF_PEAK_LB, m["peak_force_lb"], "lb",
                    READ_TOL_PCT, s, "the first impact, before the integrator backs off",
                    evidence="thesis-arithmetic"),
-        number_row(f"{q}: steady", COLLISION_FF_STEADY_LB, m["final_force_lb"], "lb",
-                   READ_TOL_PCT, s, "the integrator rests where FG × F = rate",
+        number_row(f"{q}: steady", COLLISION_FF_STEADY_LB, m["end_mean_force_lb"], "lb",
+                   READ_TOL_PCT, s, "the mean over the last "
+                   f"{100 * response.STEADY_WINDOW_SHARE:g} % of the run, ripple "
+                   f"±{m['end_ripple_lb']:.2g} lb; the integrator rests where FG × F = rate",
                    f"the law rests at F = rate/FG = {rate:g}/{fg:g} = {law:.4g} lb; the thesis's "
                    f"{COLLISION_FF_STEADY_LB:g} lb is "
                    f"{(law - COLLISION_FF_STEADY_LB) / law * 100:.2g} % below its own "
@@ -317,23 +355,39 @@ def _thesis_rows_load(r: ExperimentResult | None, results: Results) -> list[Comp
                                                 "rad/s", "thesis-arithmetic")])
     m, s, p = r.metrics, r.experiment, r.parameters
     q = "50 lb load on the sensor, arm at rest"
-    fg = p.get("FG", 0.0099)
-    law = abs(m["expected_rate_rad_s"])
+    return [_load_rate_row(q, m, s, p), _stays_row(q, m, s)]
+
+
+def _thesis_rows_worn_load(r: ExperimentResult | None, results: Results
+                           ) -> list[Comparison]:
+    q = "50 lb load on the sensor, worn seal (Fig 4-11)"
+    if r is None:
+        return not_run_rows(WORN_LOAD.name, [(q, "rad", "qualitative")])
+    return [_stays_row(q, r.metrics, r.experiment)]
+
+
+def _stays_row(q: str, m: dict, s: str) -> Comparison:
+    """The thesis: when the load is removed the arm stays where it is."""
     travel = abs(m["position_at_release_rad"])
     drift = abs(m["drift_after_release_rad"])
-    return [
-        number_row(f"{q}: moves away at constant rate", LOAD_50LB_RATE_RAD_S,
-                   abs(m["rate_rad_s"]), "rad/s", READ_TOL_PCT, s,
-                   "the damper law gives FG × F; the thesis's 0.39 is below it",
-                   f"FG × F = {fg:g} × 50 lb = {law:.3g} rad/s; the thesis's 0.39 rad/s is "
-                   f"{(law - 0.39) / law * 100:.2g} % below its own law",
-                   evidence="thesis-arithmetic"),
-        fact_row(f"{q}: stays where it is when the load is removed", "stays",
-                 f"drifts {drift:.2g} rad ({drift / travel * 100:.2g} % of its {travel:.3g} rad "
-                 "travel)", drift < 0.1 * travel, "drift < 10 % of the travel", s,
-                 "the leakage droop of the position loop moves it a little",
-                 evidence="qualitative"),
-    ]
+    return fact_row(f"{q}: stays where it is when the load is removed", "stays",
+                    f"springs back {drift:.2g} rad ({drift / travel * 100:.2g} % of its "
+                    f"{travel:.3g} rad travel)", drift < 0.1 * travel,
+                    "drift < 10 % of the travel", s,
+                    "the position loop droops under the load (leakage) and springs back when "
+                    "it goes; the model's plant has no seal friction to hold it",
+                    evidence="qualitative")
+
+
+def _load_rate_row(q: str, m: dict, s: str, p: dict) -> Comparison:
+    fg = p.get("FG", 0.0099)
+    law = abs(m["expected_rate_rad_s"])
+    return number_row(f"{q}: moves away at constant rate", LOAD_50LB_RATE_RAD_S,
+                      abs(m["rate_rad_s"]), "rad/s", READ_TOL_PCT, s,
+                      "the damper law gives FG × F; the thesis's 0.39 is below it",
+                      f"FG × F = {fg:g} × 50 lb = {law:.3g} rad/s; the thesis's 0.39 rad/s "
+                      f"is {(law - 0.39) / law * 100:.2g} % below its own law",
+                      evidence="thesis-arithmetic")
 
 
 def _thesis_rows_worn(coll: ExperimentResult | None, results: Results) -> list[Comparison]:
@@ -376,12 +430,14 @@ CONTACT_POLES = Experiment(
          "Root locus against the computer's force gain FG (order 9): the rule's "
          "and the set's FG marked."),
     thesis_figures=("Fig 4-4", "Fig 4-5"),
+    thesis_marks=(ThesisMark(0, 0, "points", CONTACT_POLES_FG1_0,
+                             "thesis (4.2.2): the 7-state poles at FG1 = 0"),),
     thesis_rows=_thesis_rows_contact)
 COLLISION_PASSIVE = Experiment(
     name="collision-passive", run=run_collision_passive,
     description="Collision at 0.25 rad/s with no force feedback, with and without the "
                 "set's pressure limit (pressure_limit_psi)", settings=_COLLISION,
-    group=GROUP, figures=fine_plots.plot_fine,
+    group=GROUP, table=_CONTACT_TABLE, figures=fine_plots.plot_fine,
     captions=("Collision without force feedback at 0.25 rad/s ({trace}): "
               "position, rate, contact force and load pressure.",),
     thesis_figures=("Fig 4-7",), thesis_rows=_thesis_rows_passive)
@@ -390,26 +446,32 @@ COLLISION_ACCOMMODATION = Experiment(
     nullable_metrics=("ringing_hz",),
     description="Collision at 0.25 rad/s with force feedback FG and FG1 (active "
                 "accommodation)", settings=_COLLISION,
-    group=GROUP, figures=fine_plots.plot_fine,
+    group=GROUP, table=_CONTACT_TABLE, figures=fine_plots.plot_fine,
     captions=("Collision with force feedback (FG 0.0099, FG1 0.00167), "
               "barrier at 0.05 rad, 0.25 rad/s ({trace}).",),
-    thesis_figures=("Fig 4-8",), thesis_rows=_thesis_rows_accommodation)
+    thesis_figures=("Fig 4-8",), thesis_rows=_thesis_rows_accommodation,
+    thesis_marks=(ThesisMark(0, 2, "hline", COLLISION_FF_PEAK_LB,
+                             f"thesis, Fig 4-8: peak {COLLISION_FF_PEAK_LB:g} lb"),
+                  ThesisMark(0, 2, "hline", COLLISION_FF_STEADY_LB,
+                             f"thesis, Fig 4-8: steady {COLLISION_FF_STEADY_LB:g} lb")))
 LOAD_STEADY = Experiment(
     name="load-steady", run=run_load_steady,
     nullable_metrics=("contact_time_s", "ringing_hz"),
     description="Constant 50 lbf load on the sensor at rest in free space, then released",
     settings=fine_settings(rate=0.0, barrier=None, load=50.0, load_on=0.05,
                            load_off=0.35),
-    group=GROUP, figures=fine_plots.plot_fine,
+    group=GROUP, table=_CONTACT_TABLE, figures=fine_plots.plot_fine,
     captions=("A 50 lb load on the sensor, arm at rest in free space ({trace}): the "
               "arm moves away at FG × F and stops when the load goes.",),
-    thesis_figures=("Fig 4-9",), thesis_rows=_thesis_rows_load)
+    thesis_figures=("Fig 4-9",), thesis_rows=_thesis_rows_load,
+    thesis_marks=(ThesisMark(0, 1, "hline", -LOAD_50LB_RATE_RAD_S,
+                             f"thesis, Fig 4-9: moves away at {LOAD_50LB_RATE_RAD_S:g} rad/s"),))
 WORN_COLLISION = Experiment(
     name="worn-collision", run=run_collision_accommodation,
     nullable_metrics=("ringing_hz",),
     description="Collision at 0.0324 rad/s with the worn-seal parameter set",
     settings=fine_settings(rate=0.0324, barrier=0.005, duration=3.0, dt=5e-4),
-    default_params="worn", group=GROUP, figures=fine_plots.plot_fine,
+    default_params="worn", group=GROUP, table=_CONTACT_TABLE, figures=fine_plots.plot_fine,
     captions=("Collision with the worn-seal set at 0.0324 rad/s ({trace}).",),
     thesis_figures=("Fig 4-10",), thesis_rows=_thesis_rows_worn)
 WORN_LOAD = Experiment(
@@ -419,9 +481,9 @@ WORN_LOAD = Experiment(
     settings=fine_settings(rate=0.0, barrier=None, load=50.0, load_on=0.05,
                            load_off=1.05, duration=1.5, dt=5e-4),
     default_params="worn",
-    group=GROUP, figures=fine_plots.plot_fine,
+    group=GROUP, table=_CONTACT_TABLE, figures=fine_plots.plot_fine,
     captions=("A steady load on the sensor with the worn-seal set ({trace}).",),
-    thesis_figures=("Fig 4-11",))
+    thesis_figures=("Fig 4-11",), thesis_rows=_thesis_rows_worn_load)
 TOUCH = Experiment(
     name="touch", run=run_touch,
     nullable_metrics=("ringing_hz",),

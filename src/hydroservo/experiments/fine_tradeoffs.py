@@ -16,6 +16,7 @@ from ..errors import SettingError
 from ..params import ParameterSet
 from ..plots import fine as fine_plots
 from ..sim import scenarios
+from .evidence import Comparison, Results, fact_row, not_run_rows
 from .layout import Pivot, TableLayout
 from .registry import Experiment, ExperimentResult, Setting
 from .settings import (
@@ -305,6 +306,32 @@ def _fg1_notes(p: ParameterSet, settings: dict, m: dict, top: float,
     return notes
 
 
+def _thesis_rows_fg1(r: ExperimentResult | None, results: Results) -> list[Comparison]:
+    """The thesis's statement on FG1 (4.2.3), in its two halves."""
+    q = "FG1 trade-off: without FG1 the collision is more damped but the steady force higher"
+    if r is None:
+        return not_run_rows(FG1_TRADEOFF.name, [(q, "", "qualitative")])
+    m, s = r.metrics, r.experiment
+    md, static = m["min_damping_9state"], m["static_force_lb"]
+    final, plat = m["final_force_lb"], m["plateau_force_lb"]
+    return [
+        fact_row(f"{q}: damping", "more damped without FG1",
+                 f"ζ {md[0]:.3g} at FG1 = 0, {md[-1]:.3g} at the rule's FG1",
+                 m["thesis_damping_statement_holds"], "the least damping falls as FG1 rises",
+                 s, "FG1 feeds the force straight to the valve: it stiffens the contact loop",
+                 evidence="qualitative", metric="thesis_damping_statement_holds"),
+        fact_row(f"{q}: steady force", "higher without FG1",
+                 f"static {static[0]:.4g} lb at every FG1; mean of the last "
+                 f"{100 * r.settings.get('plateau_fraction', 0.2):g} % {plat[0]:.4g} lb "
+                 f"without FG1, {plat[-1]:.4g} lb with it (last sample {final[0]:.4g}, "
+                 f"{final[-1]:.4g})", m["thesis_steady_force_statement_holds"],
+                 "the steady force higher at FG1 = 0", s,
+                 "the computer's integrator rests only where FG F = rate, so FG1 cannot move "
+                 "the steady force; a difference at the window's end is the slow transient",
+                 evidence="qualitative", metric="thesis_steady_force_statement_holds"),
+    ]
+
+
 FG1_TRADEOFF = Experiment(
     name="fg1-tradeoff", run=run_fg1_tradeoff,
     nullable_metrics=("ringing_hz", "contact_time_s"),
@@ -322,7 +349,8 @@ FG1_TRADEOFF = Experiment(
     figures=fine_plots.plot_fg1_tradeoff,
     captions=(
         "Contact damping, peak force and steady force against FG1.",
-        "The collision at {trace}."))
+        "The collision at {trace}."),
+    thesis_rows=_thesis_rows_fg1)
 
 
 # ----------------------------------------------------------------------------- collision-safety

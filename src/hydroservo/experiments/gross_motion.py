@@ -26,9 +26,12 @@ from ..thesis import (
     ANALYSIS_BANDWIDTH_HZ,
     ANALYSIS_PHASE90_HZ,
     ANALYSIS_ROLLOFF_DB_PER_DECADE,
+    DOMINANT_WN_RAD_S,
+    DOMINANT_ZETA,
     RIG_BANDWIDTH_HZ,
     RIG_PHASE90_HZ,
     RIG_ROLLOFF_DB_PER_DECADE,
+    TG_MEETING_POINT_RAD_S,
     THESIS_BANDWIDTH_ERROR_PCT,
 )
 from .evidence import (
@@ -42,6 +45,7 @@ from .evidence import (
     number_row,
     pole_row,
 )
+from .layout import TableLayout, ThesisMark
 from .registry import Experiment, ExperimentResult, Setting
 from .settings import STEP_AMPLITUDE, ZETA, designed, pairs, step_amplitude
 
@@ -173,6 +177,10 @@ def _step_notes(q: ParameterSet, settings: dict, rk4_step, diff: float, beyond_n
             "pressure limit).", *beyond_note]
 
 
+#: The band of the roll-off rows: from the bandwidth to this multiple of it (an octave).
+ROLLOFF_OCTAVES = 2.0
+
+
 def run_gross_frequency(p: ParameterSet, settings: dict) -> ExperimentResult:
     """Closed-loop th/thc frequency response: bandwidth, -90 deg, roll-off."""
     q = designed(p, settings).params
@@ -195,8 +203,14 @@ def run_gross_frequency(p: ParameterSet, settings: dict) -> ExperimentResult:
              "The rig measured a 5.2 Hz bandwidth, -90 deg at 4.5 Hz and -20 dB/decade "
              "roll-off; the thesis blames unchecked valve data and a strip-chart reading of "
              "wH and zH for the model being slower."]
+    # The roll-off both of the thesis's rows are read over: the octave above the bandwidth,
+    # the only stretch of a 0.1-20 Hz plot (or a scope sweep to 10 Hz) past the -3 dB point
+    # where a slope can be read; a decade out the model's pair gives its -40 asymptote.
+    band = (fm["bandwidth_hz"], ROLLOFF_OCTAVES * fm["bandwidth_hz"])
+    octave = response.slope_between(f, 20 * np.log10(mag), band)
     missing = [k for k in ("bandwidth_hz", "phase90_hz", "rolloff_db_per_decade")
-               if not np.isfinite(fm[k])]
+               if not np.isfinite(fm[k])] + ([] if np.isfinite(octave) else
+                                             ["rolloff_octave_db_per_decade"])
     if missing:
         notes.append(f"Not reached in {settings['f_min_hz']:g}-{settings['f_max_hz']:g} Hz: "
                      f"{', '.join(missing)} (widen the range).")
@@ -204,6 +218,8 @@ def run_gross_frequency(p: ParameterSet, settings: dict) -> ExperimentResult:
         parameters=q.to_dict(),
         metrics={"bandwidth_hz": fm["bandwidth_hz"], "phase90_hz": fm["phase90_hz"],
                  "rolloff_db_per_decade": fm["rolloff_db_per_decade"],
+                 "rolloff_octave_db_per_decade": octave,
+                 "rolloff_band_hz": [float(band[0]), float(band[1])],
                  "dc_gain_db": fm["dc_gain_db"], "peak_db": fm["peak_db"]},
         traces={"bode": {"f_hz": f, "mag": mag, "mag_db": 20 * np.log10(mag),
                          "phase_deg": np.degrees(phase)}},
@@ -286,15 +302,6 @@ def _thesis_rows_step(r: ExperimentResult | None, results: Results) -> list[Comp
                      "the thesis gives the curve, no number to compare", evidence="qualitative")]
 
 
-def _slope_near_bandwidth(r: ExperimentResult) -> float:
-    """dB/decade of |th/thc| from the bandwidth to one octave above it (the Bode trace)."""
-    bode, bw = r.traces["bode"], r.metrics["bandwidth_hz"]
-    logf = np.log10(np.asarray(bode["f_hz"], dtype=float))
-    db = np.asarray(bode["mag_db"], dtype=float)
-    lo, hi = math.log10(bw), math.log10(2 * bw)
-    return float((np.interp(hi, logf, db) - np.interp(lo, logf, db)) / (hi - lo))
-
-
 def _thesis_rows_frequency(r: ExperimentResult | None, results: Results) -> list[Comparison]:
     if r is None:
         return not_run_rows(GROSS_FREQUENCY.name, [
@@ -304,11 +311,15 @@ def _thesis_rows_frequency(r: ExperimentResult | None, results: Results) -> list
             ("reasons offered", "", "qualitative")])
     m, s = r.metrics, r.experiment
     bw, p90, far = m["bandwidth_hz"], m["phase90_hz"], m["rolloff_db_per_decade"]
-    near = _slope_near_bandwidth(r)
-    rolloff_arith = (f"just above the bandwidth (from {bw:.3g} to {2 * bw:.3g} Hz) the model "
-                     f"falls at {near:.3g} dB/decade; a decade out at {far:.3g} dB/decade, "
-                     "the -40 of the dominant second-order pair. A slope read just above "
-                     "the bandwidth is shallower than the asymptote")
+    near = m["rolloff_octave_db_per_decade"]
+    lo, hi = m["rolloff_band_hz"]
+    band = f"over the octave above the model's bandwidth, {lo:.3g} to {hi:.3g} Hz"
+    rolloff_arith = (f"both roll-off rows are read over one band, the octave above the "
+                     f"bandwidth ({lo:.3g} to {hi:.3g} Hz), where the model falls at "
+                     f"{near:.3g} dB/decade; a decade out it falls at {far:.3g} dB/decade, "
+                     "the -40 of the dominant second-order pair. Nowhere past the bandwidth "
+                     "is the model's slope as shallow as -20 (the figure of the slope "
+                     "against frequency)")
     err_model = (RIG_BANDWIDTH_HZ - bw) / RIG_BANDWIDTH_HZ * 100
     return [
         number_row("frequency response, analysis: bandwidth", ANALYSIS_BANDWIDTH_HZ, bw,
@@ -318,9 +329,9 @@ def _thesis_rows_frequency(r: ExperimentResult | None, results: Results) -> list
                    READ_TOL_PCT, s, "read off the thesis's phase plot",
                    evidence="thesis-arithmetic"),
         number_row("frequency response, analysis: roll-off",
-                   ANALYSIS_ROLLOFF_DB_PER_DECADE, far, "dB/decade", 10.0, s,
-                   "the thesis's slope is read just above the bandwidth, the model's a decade "
-                   "out", rolloff_arith, "±10 %", evidence="thesis-arithmetic"),
+                   ANALYSIS_ROLLOFF_DB_PER_DECADE, near, "dB/decade", 10.0, s,
+                   f"the model's slope {band}, the band the rig's row reads too",
+                   rolloff_arith, "±10 %", evidence="thesis-arithmetic"),
         number_row("frequency response, rig (oscilloscope): bandwidth", RIG_BANDWIDTH_HZ,
                    bw, "Hz", READ_TOL_PCT, s, "the rig was faster than the model; the thesis "
                    "blames valve data and a strip-chart reading of wH, zH", evidence="rig"),
@@ -328,8 +339,8 @@ def _thesis_rows_frequency(r: ExperimentResult | None, results: Results) -> list
                    "Hz", READ_TOL_PCT, s, "the same gap as the bandwidth", evidence="rig"),
         number_row("frequency response, rig (oscilloscope): roll-off",
                    RIG_ROLLOFF_DB_PER_DECADE, near, "dB/decade", 10.0, s,
-                   "the model's slope over the octave above the bandwidth, against the "
-                   "scope's", rolloff_arith, "±10 %", evidence="rig"),
+                   f"the model's slope {band}, against the scope's", rolloff_arith, "±10 %",
+                   evidence="rig"),
         number_row("analysis against rig", THESIS_BANDWIDTH_ERROR_PCT, err_model, "%",
                    READ_TOL_PCT, s, "the model's bandwidth short of the rig's 5.2 Hz",
                    f"(5.2 - 4.3)/5.2 = 17.3 % (the thesis); (5.2 - {bw:.3g})/5.2 = "
@@ -360,7 +371,16 @@ GROSS_DESIGN = Experiment(
         "Root locus of the position loop against PG (rate loop closed at TG): PG gives "
         "the dominant pair the rule's damping; the rays are the damping window."),
     thesis_figures=("Fig 3-6", "Fig 3-8"),
-    thesis_rows=_thesis_rows_design)
+    thesis_rows=_thesis_rows_design,
+    thesis_marks=(
+        ThesisMark(0, 0, "points", (complex(TG_MEETING_POINT_RAD_S, 0.0),),
+                   f"thesis (3.3): the poles meet at {TG_MEETING_POINT_RAD_S:g} rad/s, "
+                   "TG 0.5"),
+        ThesisMark(1, 0, "points", (complex(-DOMINANT_ZETA * DOMINANT_WN_RAD_S,
+                                            DOMINANT_WN_RAD_S * math.sqrt(
+                                                1 - DOMINANT_ZETA ** 2)),),
+                   f"thesis (3.3): dominant pair ζ {DOMINANT_ZETA:g}, ωn "
+                   f"{DOMINANT_WN_RAD_S:g} rad/s, PG 14.6")))
 GROSS_STEP = Experiment(
     name="gross-step", run=run_gross_step,
     nullable_metrics=("settling_time_s",),
@@ -374,6 +394,10 @@ GROSS_STEP = Experiment(
                       kind="bool"),
               Setting("rk4_step_s", None, "s", "fixed RK4 step ('none': fine enough to "
                       "be exact to round-off)", kind="optional_float", low=1e-7)),
+    table=TableLayout(labels={
+        "rk4_vs_exact_max_rel": ("RK4 against exact, largest difference", "of the step"),
+        "peak_pressure_over_limit": ("peak pressure over the rig's limit", "× limit"),
+        "beyond_rig_limits": ("beyond the rig's limits", "")}),
     figures=gross_plots.plot_gross_step,
     captions=("Step response to a 1.047 rad command, 0 to 0.5 s, exact and RK4: "
               "command and position, rate, load pressure (the rig's supply pressure "
@@ -383,6 +407,7 @@ GROSS_STEP = Experiment(
     thesis_rows=_thesis_rows_step)
 GROSS_FREQUENCY = Experiment(
     name="gross-frequency", run=run_gross_frequency,
+    nullable_metrics=("rolloff_octave_db_per_decade",),
     description="Closed-loop frequency response th/thc: bandwidth, -90 deg, roll-off",
     group=GROUP,
     settings=(ZETA,
@@ -393,11 +418,21 @@ GROSS_FREQUENCY = Experiment(
                       "nonlinear plant's measured response)", low=1e-6, high=3.2),
               Setting("n_measured", 30, "", "frequencies measured (nonlinear plant)",
                       kind="int", low=4, high=400)),
+    table=TableLayout(labels={
+        "rolloff_db_per_decade": ("roll-off, the decade above the bandwidth", "dB/decade"),
+        "rolloff_octave_db_per_decade": ("roll-off, the octave above the bandwidth",
+                                         "dB/decade"),
+        "rolloff_band_hz": ("the octave above the bandwidth", "Hz"),
+        "peak_db": ("largest gain", "dB")}),
     figures=gross_plots.plot_gross_frequency,
     captions=("Closed-loop frequency response th/thc, 0.1 to 20 Hz: the model's "
               "bandwidth and -90 deg frequency, beside the thesis's analysis and "
-              "the rig's oscilloscope measurement.",),
-    thesis_figures=("Figs 3-11, 3-12",),
+              "the rig's oscilloscope measurement.",
+              "The slope of the model's gain against frequency (dB/decade, each point the "
+              "local slope of the curve): how a roll-off figure depends on the band it is "
+              "read over. The band both summary rows read (the octave above the bandwidth) "
+              "shaded, the thesis's -20 dB/decade (analysis and rig) dashed.",),
+    thesis_figures=("Figs 3-11, 3-12", None),
     thesis_rows=_thesis_rows_frequency)
 
 #: This module's experiments, in the order of ``hydroservo list`` and of the report.

@@ -7,7 +7,13 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
-__all__ = ["Pivot", "Records", "Matrix", "TableLayout"]
+__all__ = ["Pivot", "Records", "Matrix", "TableLayout", "ThesisMark", "MARK_KINDS",
+           "MARK_SOURCES"]
+
+#: How a reference value is drawn: a horizontal or vertical line, or points (x, y).
+MARK_KINDS = ("hline", "vline", "points")
+#: Where a reference value comes from (each drawn in its own style, named in the legend).
+MARK_SOURCES = ("thesis", "rig")
 
 
 @dataclass(frozen=True)
@@ -120,3 +126,36 @@ class TableLayout:
     matrix: Matrix | None = None
     records: Mapping[str, Records] = field(default_factory=dict)
     labels: Mapping[str, tuple[str, str]] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class ThesisMark:
+    """A number of the thesis or of its rig drawn on a figure that redraws a thesis
+    figure, labelled with its source, so that agreement is seen, not read.
+
+    Parameters
+    ----------
+    figure, axis : int
+        Which of the experiment's figures, and which of its axes (in drawing order).
+    kind : {"hline", "vline", "points"}
+        A line at ``value``, or points: ``value`` a sequence of (x, y), or of complex
+        numbers on a root locus (each pair drawn in both half-planes).
+    value : float or sequence
+    label : str
+        The legend's words: the quantity, the value and the thesis's place
+        ("thesis, Fig 4-8: peak 76.6 lb").
+    source : {"thesis", "rig"}
+        The thesis's analysis or simulation (black, dashed), or the rig (red, dotted).
+    """
+
+    figure: int
+    axis: int
+    kind: str
+    value: object
+    label: str
+    source: str = "thesis"
+
+    def __post_init__(self):
+        if self.kind not in MARK_KINDS or self.source not in MARK_SOURCES:
+            raise ValueError(f"mark {self.label!r}: kind one of {MARK_KINDS}, source one of "
+                             f"{MARK_SOURCES}")

@@ -12,9 +12,11 @@ import numpy as np
 
 from ..analysis import nonlinear as nl
 from ..catalog import load_parameters
+from ..computer.scaling import CALIBRATION_RUNS
 from ..errors import SettingError
 from ..params import ParameterSet
 from ..plots import nonlinear as nonlinear_plots
+from .evidence import Comparison, Results, fact_row, not_run_rows
 from .layout import Records, TableLayout
 from .registry import (
     OVERRIDDEN_PARAMETERS,
@@ -292,6 +294,34 @@ def _validate_effects_cases(params, cases) -> None:
     _check_cases(NONLINEAR_EFFECTS.name, cases, _runs, _frequencies)
 
 
+def _thesis_rows_effects(r: ExperimentResult | None, results: Results) -> list[Comparison]:
+    """The calibration runs A-E on the nonlinear plant (its rig run): the runs that cycle,
+    against the rig's, for the linear plant and for every effect together."""
+    q = f"rig: limit-cycle runs A-E on the nonlinear plant (set {RUN_SETS['rig']})"
+    if r is None:
+        return not_run_rows(NONLINEAR_EFFECTS.name, [(q, "", "rig")])
+    rig = [row for row in r.metrics["rows"] if row["run"] == "rig"]
+    if not rig:  # run without its rig run (--set runs=...)
+        return []
+    observed = " ".join(name for name, *_, seen in CALIBRATION_RUNS if seen)
+    others = "; ".join(f"{row['effect']}: {row['limit_cycle_runs']}" for row in rig
+                       if row["effect"] not in ("linear", "all"))
+    out = []
+    for row in rig:
+        if row["effect"] not in ("linear", "all"):
+            continue
+        n = int(row["agreement"])
+        out.append(fact_row(
+            f"{q}: {row['effect']}", observed, row["limit_cycle_runs"], n == len(CALIBRATION_RUNS),
+            "the same runs cycle", r.experiment,
+            f"agrees on {n} of {len(CALIBRATION_RUNS)} with the set {RUN_SETS['rig']!r}, whose "
+            "zH comes from the contact-damping rule, not from these runs (the 5 of 5 of the "
+            "digital rig's rows is the set fitted to them); the other effects: " + others,
+            # the set was not fitted to runs A-E: a prediction of the rig's observation
+            evidence="rig"))
+    return out
+
+
 NONLINEAR_EFFECTS = Experiment(
     name="nonlinear-effects", run=run_nonlinear_effects,
     description="What each effect of the nonlinear plant (orifices, chambers, wear, "
@@ -343,7 +373,8 @@ NONLINEAR_EFFECTS = Experiment(
         "per effect.",
         "The 1.047 rad gross step on the nonlinear plant: the chamber pressures P1 and P2 "
         "with the default free air, with none, and with a cross-port relief at the "
-        "actuator's rating; the supply, the rating and the vapour floor marked."))
+        "actuator's rating; the supply, the rating and the vapour floor marked."),
+    thesis_rows=_thesis_rows_effects)
 
 #: This module's experiments, in the order of ``hydroservo list`` and of the report.
 EXPERIMENTS = (AMPLITUDE_RESPONSE, NONLINEAR_EFFECTS)

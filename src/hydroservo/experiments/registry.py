@@ -21,8 +21,9 @@ from ..distinct import in_order_of_appearance
 from ..errors import ParameterError, ResultError, SettingError, did_you_mean
 from ..files import to_jsonable
 from ..params import ParameterSet, parameter_keys
+from ..plots.marks import draw_marks
 from ..units import parse_value
-from .layout import TableLayout
+from .layout import TableLayout, ThesisMark
 
 __all__ = [
     "SETTING_KINDS", "OVERRIDDEN_PARAMETERS", "Setting", "ExperimentResult", "Experiment",
@@ -243,6 +244,9 @@ class Experiment:
         ``thesis_rows(result, results) -> list of Comparison``: its rows of the summary that
         sets the model beside the thesis (:mod:`.evidence`), from its own result (None when
         it did not run: the rows then say "not run") and the report's results by name.
+    thesis_marks : tuple of ThesisMark, optional
+        The thesis's and the rig's numbers drawn on its figures (:mod:`hydroservo.thesis`),
+        each labelled with its source.
     """
 
     name: str
@@ -262,6 +266,7 @@ class Experiment:
     thesis_figures: tuple[str | None, ...] = ()
     thesis_rows: Callable[[ExperimentResult | None, Mapping[str, ExperimentResult]],
                           list[Any]] | None = None
+    thesis_marks: tuple[ThesisMark, ...] = ()
 
     def setting(self, name: str) -> Setting:
         """The setting called ``name``.
@@ -811,10 +816,14 @@ def figures_for(result: ExperimentResult) -> list[Any]:
     Returns
     -------
     list of Figure
-        As :mod:`hydroservo.plots` draws them.
+        As :mod:`hydroservo.plots` draws them, with the experiment's thesis marks.
     """
     exp = _REGISTRY.get(result.experiment)
-    return [] if exp is None or exp.figures is None else list(exp.figures(result))
+    if exp is None or exp.figures is None:
+        return []
+    figures = list(exp.figures(result))
+    draw_marks(figures, exp.thesis_marks)
+    return figures
 
 
 def captions_for(result: ExperimentResult, count: int | None = None) -> list[str]:

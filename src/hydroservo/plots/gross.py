@@ -13,11 +13,12 @@ from ..model.strategy_loops import STRATEGIES, STRATEGY_LABELS
 from ..thesis import (
     ANALYSIS_BANDWIDTH_HZ,
     ANALYSIS_PHASE90_HZ,
+    ANALYSIS_ROLLOFF_DB_PER_DECADE,
     RIG_BANDWIDTH_HZ,
     RIG_PHASE90_HZ,
 )
 from .bode import bode_plot
-from .canvas import Result
+from .canvas import Result, new_figure
 from .rootlocus import root_locus_plot
 from .time import mark_pressure_limit, time_traces_plot
 
@@ -91,7 +92,35 @@ def plot_gross_frequency(result: Result):
     ax_ph.axhline(-90.0, color="0.7", lw=0.8, label="-90 deg")
     ax_mag.legend(loc="lower left", fontsize="small")
     ax_ph.legend(loc="lower left", fontsize="small")
-    return [fig]
+    return [fig, _slope_figure(bode["f_hz"], bode["mag_db"], m)]
+
+
+def _slope_figure(f_hz, mag_db, m):
+    """The local slope of the gain against frequency, the roll-off band shaded and the
+    thesis's -20 dB/decade drawn: a roll-off figure depends on where it is read."""
+    f = np.asarray(f_hz, dtype=float)
+    slope = np.gradient(np.asarray(mag_db, dtype=float), np.log10(f))
+    fig = new_figure(figsize=(8, 4), layout="constrained")
+    ax = fig.subplots()
+    ax.semilogx(f, slope, color="C0", label="model: local slope of |th/thc|")
+    band = m.get("rolloff_band_hz")
+    if band:
+        ax.axvspan(*band, color="C0", alpha=0.12,
+                   label=f"band of the summary rows: {band[0]:.3g} to {band[1]:.3g} Hz")
+        octave = m.get("rolloff_octave_db_per_decade")
+        if octave is not None and math.isfinite(octave):
+            ax.plot([band[0], band[1]], [octave, octave], color="C0", lw=2.5,
+                    label=f"model over the band: {octave:.3g} dB/decade")
+    ax.axhline(ANALYSIS_ROLLOFF_DB_PER_DECADE, color="k", ls="--", lw=1.2,
+               label=f"thesis, analysis and rig (3.4): {ANALYSIS_ROLLOFF_DB_PER_DECADE:g} "
+                     "dB/decade")
+    ax.axvline(RIG_BANDWIDTH_HZ, color="k", lw=0.8, ls=":",
+               label=f"rig bandwidth: {RIG_BANDWIDTH_HZ:g} Hz")
+    ax.set(xlabel="f [Hz]", ylabel="slope [dB/decade]",
+           title="Roll-off: the slope of the gain against frequency")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(loc="lower left", fontsize="small")
+    return fig
 
 
 def plot_gross_strategies(result: Result):
