@@ -93,7 +93,7 @@ def test_report_writes_a_page_with_its_figures_beside_it_loaded_lazily(tmp_path)
     assert "first-order lag, for the report tests" in page
     assert "1.592" in page          # bandwidth to 4 significant digits
     assert "-10" in page            # the pole, as a+bj
-    assert "inch**3/psi" in page    # the parameter table
+    assert "in³/psi" in page        # the parameter table, its units as a reader writes them
 
 
 @pytest.mark.slow  # runs the report

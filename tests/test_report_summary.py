@@ -112,8 +112,8 @@ def test_report_opens_with_the_summary_tables_the_rig_first_holding_every_row(bu
     parser.feed(page)
     parts = [rows for section, rows in parser.tables if section == "summary"]
     assert parser.tables[0][0] == "summary"
-    assert all(t[0][:6] == ["quantity", "thesis", "hydroservo", "unit", "deviation",
-                            "verdict"] for t in parts)
+    assert all(t[0][:5] == ["quantity", "thesis", "hydroservo", "deviation",
+                            "verdict (tolerance)"] for t in parts)
     rows = json.loads(built.summary.read_text())
     assert sum(len(t) - 1 for t in parts) == len(rows)
     # the first part is the rig's: the evidence that can refute the model opens the page

@@ -277,7 +277,9 @@ nav ul { columns: 2; }
 pre { font-size: .85em; overflow-x: auto; }
 .wide { overflow-x: auto; max-width: 100%; }
 td.key { white-space: nowrap; }
-td.source { font-size: .9em; color: #333; min-width: 22em; }
+td.source { font-size: .85em; color: #333; min-width: 16em; }
+td.source .other { color: #555; }
+table.params td:nth-child(3) { max-width: 14em; font-size: .9em; }
 tr.units th { background: #f6f8fa; font-weight: normal; font-style: italic; color: #555; }
 td.agrees { background: #e8f5e9; color: #1b5e20; font-weight: bold; }
 td.differs { background: #fff3e0; color: #bf360c; font-weight: bold; }
@@ -287,11 +289,20 @@ td.no, td.UNSAFE { color: #b71c1c; }
 figcaption { font-size: .92em; color: #333; margin-top: .3em; max-width: 60em; }
 .arith li { margin-bottom: .4em; }
 .lead { font-size: 1.05em; }
+p.verdict { border-left: 4px solid #345; padding: .3em .8em; background: #f4f6f8; }
 dl { display: grid; grid-template-columns: max-content 1fr; gap: .2em 1em; }
 dt { font-weight: bold; font-family: ui-monospace, monospace; }
 dd { margin: 0; }
 a.back { font-size: .6em; font-weight: normal; margin-left: .8em; color: #567; }
 p.ran { color: #444; font-size: .95em; }
+span.tol { font-size: .85em; font-weight: normal; color: #555; }
+@media (max-width: 900px) {
+  nav ul { columns: 1; }
+  #summary table { min-width: 0; font-size: .8em; }
+  #summary td.num { white-space: normal; }
+  th, td { padding: .15em .35em; }
+  body { padding: 0 .5em; }
+}
 #summary table { font-size: .84em; width: 100%; min-width: 60em; }
 table caption { text-align: left; font-style: italic; color: #444; padding: .2em 0; }
 """
@@ -327,19 +338,38 @@ def _cell(text: str, css: str = "") -> str:
     return f'<td class="{classes}">{_e(text)}</td>' if classes else f"<td>{_e(text)}</td>"
 
 
-#: The most columns of a result table in one piece on the page: a wider one is cut into
-#: tables of its columns that each repeat the row's keys (collision-safety has fifteen:
-#: scrolled sideways, the columns on the right were never seen).
-MAX_COLUMNS = 8
+#: The most characters of a result table's row in one piece on the page (about what an
+#: 800 px window shows): a wider table is cut into tables of its columns that each repeat
+#: the row's keys (collision-safety has fifteen columns: scrolled sideways, the ones on
+#: the right were never seen).
+MAX_ROW_CHARS = 88
+
+
+def _column_chars(table: Table, i: int) -> int:
+    """A column's width in characters: its widest cell, heading word or unit, padded."""
+    words = [w for w in table.columns[i].split()] or [""]
+    cells = [len(row[i]) for row in table.rows if i < len(row)]
+    return max([*cells, *map(len, words), len(table.units[i]) if i < len(table.units)
+                else 0]) + 3
 
 
 def _result_table(table: Table) -> str:
     """A result table: a heading row (the code name as its tooltip), a unit row, verdict
-    cells marked; cut into pieces of :data:`MAX_COLUMNS` columns that repeat its keys."""
+    cells marked; cut into pieces of at most :data:`MAX_ROW_CHARS` that repeat its keys."""
     keys = list(range(min(table.keys, len(table.columns))))
     rest = [i for i in range(len(table.columns)) if i not in keys]
-    width = max(MAX_COLUMNS - len(keys), 1)
-    pieces = [rest[k:k + width] for k in range(0, len(rest), width)] or [[]]
+    if len(table.columns) <= 4:  # a metric, its value, its unit: wrapped, never cut
+        return _table_piece(table, keys + rest, 1, 1)
+    budget = max(MAX_ROW_CHARS - sum(_column_chars(table, i) for i in keys), 20)
+    pieces: list[list[int]] = [[]]
+    used = 0
+    for i in rest:
+        width = _column_chars(table, i)
+        if pieces[-1] and used + width > budget:
+            pieces.append([])
+            used = 0
+        pieces[-1].append(i)
+        used += width
     return "".join(_table_piece(table, keys + cols, part, len(pieces))
                    for part, cols in enumerate(pieces, 1))
 
@@ -386,6 +416,15 @@ def _summary_value(value: object) -> str:
     return str(value)
 
 
+def _value_cell(value: object, unit: str) -> str:
+    """A summary value with its unit (a number in the number font, words as words)."""
+    text = _summary_value(value)
+    if unit and isinstance(value, int | float | complex) and not isinstance(value, bool):
+        text = f"{text} {unit}"
+    return _cell(text) if not _NUMBER_CELL.match(_summary_value(value)) else \
+        f'<td class="num">{_e(text)}</td>'
+
+
 def _json_number(value: object) -> object:
     """A summary value for ``summary.json``: a number rounded (:func:`rounded`), a complex
     one as ``[re, im]``, words unchanged."""
@@ -413,16 +452,30 @@ EVIDENCE_HEADINGS = {
 }
 
 
+def _short(quantity: str) -> str:
+    """A rig row's quantity as the verdict sentence names it: without its "rig: " or
+    its measurement's prefix."""
+    if quantity.startswith("rig: "):
+        return quantity[len("rig: "):]
+    return quantity.rsplit(": ", 1)[-1]
+
+
 def _rig_sentence(rows: Sequence[Comparison]) -> str:
-    """One sentence of verdict on the rig rows (the evidence that can refute the model)."""
+    """One sentence of verdict on the rig rows (the evidence that can refute the model):
+    how many it predicts, and what each difference is."""
     ran = [r for r in rows if r.verdict in ("agrees", "differs")]
     if not ran:
         return "No rig observation was compared in this report."
     agree = sum(r.verdict == "agrees" for r in ran)
     if agree == len(ran):
-        return f"The model predicts all {len(ran)} compared rig observations within tolerance."
-    return (f"The model predicts {agree} of the {len(ran)} compared rig observations within "
-            f"tolerance; {len(ran) - agree} differ (below, with the reasons offered).")
+        return (f"Verdict on the rig: the model predicts all {len(ran)} compared rig "
+                "observations within tolerance.")
+    differ = "; ".join(
+        f"{_short(r.quantity)} {_summary_value(r.model)} against "
+        f"{_summary_value(r.thesis)}{' ' + r.unit if r.unit else ''}"
+        for r in ran if r.verdict == "differs")
+    return (f"Verdict on the rig: the model predicts {agree} of the {len(ran)} compared rig "
+            f"observations within tolerance; it differs on {differ}.")
 
 
 def _summary_section(rows: Sequence[Comparison], ran: set[str]) -> str:
@@ -432,8 +485,8 @@ def _summary_section(rows: Sequence[Comparison], ran: set[str]) -> str:
     said = "; ".join(f"{EVIDENCE_HEADINGS[k].split(':')[0].lower()}: {len(v)}"
                      for k, v in by_kind.items() if v)
     out = [f'<section id="summary"><h2>The model against the thesis{_BACK}</h2>',
-           f'<p class="lead">{_e(_rig_sentence(by_kind["rig"]))} '
-           f"{len(rows)} quantities the thesis and its rig report, beside what hydroservo "
+           f'<p class="lead verdict">{_e(_rig_sentence(by_kind["rig"]))}</p>'
+           f"<p>{len(rows)} quantities the thesis and its rig report, beside what hydroservo "
            f"computes from the parameters, sorted by the kind of evidence they are "
            f"({_e(said)}). The thesis's values are a comparison, never a target. "
            "Tolerance: ±2 % for a number the thesis computed and printed, ±5 % for one read "
@@ -445,10 +498,12 @@ def _summary_section(rows: Sequence[Comparison], ran: set[str]) -> str:
         out += [f'<h3 id="evidence-{kind}">{_e(EVIDENCE_HEADINGS[kind])}</h3>',
                 f"<p>{_e(EVIDENCE_KINDS[kind][0].upper() + EVIDENCE_KINDS[kind][1:])}: "
                 f"{len(part)} rows, {_e(_counts(part))}.</p>",
-                # its own sideways-scrolling box: nine columns do not fit a narrow window
-                '<div class="wide"><table><thead><tr>', *(f"<th>{h}</th>" for h in (
-                    "quantity", "thesis", "hydroservo", "unit", "deviation", "verdict",
-                    "tolerance", "reason", "section")), "</tr></thead><tbody>"]
+                # its own sideways-scrolling box; the unit beside each value and the
+                # tolerance under the verdict: nine columns did not fit an 800 px window
+                '<div class="wide"><table class="summary"><thead><tr>',
+                *(f"<th>{h}</th>" for h in ("quantity", "thesis", "hydroservo", "deviation",
+                                            "verdict (tolerance)", "reason", "section")),
+                "</tr></thead><tbody>"]
         for r in part:
             dev = "—" if r.deviation is None else f"{r.deviation:+.2g} %" \
                 if abs(r.deviation) < 10 else f"{r.deviation:+.0f} %"
@@ -457,10 +512,12 @@ def _summary_section(rows: Sequence[Comparison], ran: set[str]) -> str:
                     if r.section in ran else _e(r.section))
             if r.arithmetic:
                 link += f' · <a href="#arith-{rows.index(r)}">arithmetic</a>'
-            out.append(f"<tr><td>{_e(r.quantity)}</td>{_cell(_summary_value(r.thesis))}"
-                       f"{_cell(_summary_value(r.model))}<td>{_e(r.unit)}</td>"
-                       f'{_cell(dev)}<td class="{css}">{_e(r.verdict)}</td>'
-                       f"<td>{_e(r.tolerance)}</td><td>{_e(r.reason)}</td><td>{link}</td></tr>")
+            tol = "" if r.tolerance in ("—", "") else \
+                f'<br><span class="tol">{_e(r.tolerance)}</span>'
+            out.append(f"<tr><td>{_e(r.quantity)}</td>{_value_cell(r.thesis, r.unit)}"
+                       f"{_value_cell(r.model, r.unit)}"
+                       f'{_cell(dev)}<td class="{css}">{_e(r.verdict)}{tol}</td>'
+                       f"<td>{_e(r.reason)}</td><td>{link}</td></tr>")
         out.append("</tbody></table></div>")
     arith = [(i, r) for i, r in enumerate(rows) if r.arithmetic]
     if arith:
@@ -519,7 +576,9 @@ def _ran_with(sets: Sequence[tuple[str, dict, list[str]]]) -> dict[str, str]:
 def _parameter_section(sets: Sequence[tuple[str, dict, list[str]]]) -> str:
     if not sets:
         return "<p>No experiment produced a parameter set.</p>"
-    meta = {row["name"]: (row["unit"], row["doc"]) for row in describe()}
+    # a set as built in first: the bold values are then the ones a run changed
+    sets = sorted(sets, key=lambda st: not st[0].endswith("(as built in)"))
+    meta = {row["name"]: (_unit_text(row["unit"]), row["doc"]) for row in describe()}
     meta.update(DERIVED)
     keys: list[str] = []
     for _, values, _ in sets:
@@ -550,6 +609,14 @@ def _parameter_section(sets: Sequence[tuple[str, dict, list[str]]]) -> str:
     return "".join(out) + legend + f"<ul>{used}</ul>"
 
 
+def _unit_text(unit: str) -> str:
+    """A pint unit as a reader writes it (``inch**3/psi`` -> ``in³/psi``)."""
+    for code, text in (("**2", "²"), ("**3", "³"), ("inch", "in"), ("lbf", "lb"),
+                       ("radian", "rad"), ("*", "·")):
+        unit = unit.replace(code, text)
+    return unit
+
+
 def _changed_keys(values: dict) -> set[str]:
     """The keys of a set that differ from the built-in set it is named for (its designed
     gains, or --set): all of them for a set of a file."""
@@ -568,15 +635,15 @@ def _sources(key: str, sets: Sequence[tuple[str, dict, list[str]]],
     for (label, values, _), moved in zip(sets, changed, strict=True):
         name = str(values.get("name", "custom"))
         if key in moved and key not in DERIVED:
-            where = (f"set in this run (the experiment's design rule or --set), from {name}"
+            where = ("derived in this run: the experiment's design rule (or --set)"
                      if name in BUILTIN_SETS else f"the file {name}")
         else:
             where = parameter_source(key, name if name in BUILTIN_SETS else None)
         by_source.setdefault(where, []).append(label)
-    if len(by_source) == 1:
-        return _e(next(iter(by_source)))
-    return "<br>".join(f"<i>{_e(', '.join(labels))}</i>: {_e(where)}"
-                       for where, labels in by_source.items())
+    first, *others = by_source.items()
+    # the first column's source plainly; the columns whose value comes from elsewhere after
+    return _e(first[0]) + "".join(f'<br><span class="other"><i>{_e(", ".join(labels))}'
+                                  f"</i>: {_e(where)}</span>" for where, labels in others)
 
 
 def _set_label(values: dict, taken: set[str]) -> str:
@@ -628,8 +695,10 @@ def _settings_part(exp: Experiment | None, settings: dict) -> list[str]:
         out.append(_table(["setting", "value", "default", "unit", "description"], rows,
                           numeric=[1, 2]))
     if same:
-        what = "The other" if changed else "All"
-        out.append(f'<p class="meta">{what} {len(same)} setting{"s" * (len(same) > 1)} at '
+        what = ("The other" if changed else "All") if len(same) > 1 else \
+            ("The other" if changed else "The only")
+        out.append(f'<p class="meta">{what} {len(same) if len(same) > 1 else ""}'
+                   f'{" " if len(same) > 1 else ""}setting{"s" * (len(same) > 1)} at '
                    f'{"their defaults" if len(same) > 1 else "its default"}: '
                    + ", ".join(f'<code title="{_e(declared[k].doc) if k in declared else ""}'
                                f' = {_e(format_value(settings[k]))}">{_e(k)}</code>'

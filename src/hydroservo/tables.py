@@ -224,6 +224,13 @@ def format_number(x: float, digits: int = 4) -> str:
 
 
 def _complex(re: float, im: float) -> str:
+    # a part below the pair's last printed digit is round-off (a double real pole solved
+    # as -83.29 - 1.7e-06j): shown to DIGITS digits the pair has no such part
+    size = math.hypot(re, im)
+    if abs(im) < 10.0 ** -DIGITS * size:
+        im = 0.0
+    if abs(re) < 10.0 ** -DIGITS * size:
+        re = 0.0
     if im == 0:
         return format_number(re)
     return f"{format_number(re)} {'+' if im > 0 else '-'} {format_number(abs(im))}j"

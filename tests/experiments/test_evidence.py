@@ -31,7 +31,8 @@ def test_a_number_agrees_exactly_up_to_its_tolerance():
 def test_a_pole_is_compared_with_the_models_nearest_in_the_upper_half_plane():
     poles = [[-19.0, -34.5], [-250.0, 430.0], [-490.0, 0.0]]
     row = pole_row("hydraulics", complex(-19.6, 34.0), poles, 2.0, "s", evidence="input")
-    assert row.model == "-19 ± 34.5j" and row.thesis == "-19.6 ± 34j"
+    # complex values: the page prints them as a ± bj, summary.json as [re, im]
+    assert row.model == complex(-19, 34.5) and row.thesis == complex(-19.6, 34)
     assert row.deviation == pytest.approx(abs(complex(-19, 34.5) - complex(-19.6, 34)) /
                                           abs(complex(-19.6, 34)) * 100)
 

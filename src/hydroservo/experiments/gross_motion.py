@@ -219,7 +219,7 @@ def run_gross_frequency(p: ParameterSet, settings: dict) -> ExperimentResult:
         metrics={"bandwidth_hz": fm["bandwidth_hz"], "phase90_hz": fm["phase90_hz"],
                  "rolloff_db_per_decade": fm["rolloff_db_per_decade"],
                  "rolloff_octave_db_per_decade": octave,
-                 "rolloff_band_hz": [float(band[0]), float(band[1])],
+                 "rolloff_range_hz": [float(band[0]), float(band[1])],
                  "dc_gain_db": fm["dc_gain_db"], "peak_db": fm["peak_db"]},
         traces={"bode": {"f_hz": f, "mag": mag, "mag_db": 20 * np.log10(mag),
                          "phase_deg": np.degrees(phase)}},
@@ -312,7 +312,7 @@ def _thesis_rows_frequency(r: ExperimentResult | None, results: Results) -> list
     m, s = r.metrics, r.experiment
     bw, p90, far = m["bandwidth_hz"], m["phase90_hz"], m["rolloff_db_per_decade"]
     near = m["rolloff_octave_db_per_decade"]
-    lo, hi = m["rolloff_band_hz"]
+    lo, hi = m["rolloff_range_hz"]
     band = f"over the octave above the model's bandwidth, {lo:.3g} to {hi:.3g} Hz"
     rolloff_arith = (f"both roll-off rows are read over one band, the octave above the "
                      f"bandwidth ({lo:.3g} to {hi:.3g} Hz), where the model falls at "
@@ -422,7 +422,7 @@ GROSS_FREQUENCY = Experiment(
         "rolloff_db_per_decade": ("roll-off, the decade above the bandwidth", "dB/decade"),
         "rolloff_octave_db_per_decade": ("roll-off, the octave above the bandwidth",
                                          "dB/decade"),
-        "rolloff_band_hz": ("the octave above the bandwidth", "Hz"),
+        "rolloff_range_hz": ("the octave above the bandwidth", "Hz"),
         "peak_db": ("largest gain", "dB")}),
     figures=gross_plots.plot_gross_frequency,
     captions=("Closed-loop frequency response th/thc, 0.1 to 20 Hz: the model's "

@@ -103,7 +103,7 @@ def _slope_figure(f_hz, mag_db, m):
     fig = new_figure(figsize=(8, 4), layout="constrained")
     ax = fig.subplots()
     ax.semilogx(f, slope, color="C0", label="model: local slope of |th/thc|")
-    band = m.get("rolloff_band_hz")
+    band = m.get("rolloff_range_hz")
     if band:
         ax.axvspan(*band, color="C0", alpha=0.12,
                    label=f"band of the summary rows: {band[0]:.3g} to {band[1]:.3g} Hz")
