@@ -680,6 +680,14 @@ def _lookup(name: str) -> Experiment | None:
         return None
 
 
+def _setting_text(value: object, setting) -> str:
+    """A setting's value with its unit, as the line of defaults names it."""
+    text = format_value(value)
+    unit = getattr(setting, "unit", "")
+    return f"{text} {unit}" if unit and value is not None and not isinstance(value, bool) \
+        and not isinstance(value, str) else text
+
+
 def _settings_part(exp: Experiment | None, settings: dict) -> list[str]:
     """The settings that differ from their defaults, as a table; the others named in one
     line (every default listed made each section open with a table of nothing)."""
@@ -700,8 +708,8 @@ def _settings_part(exp: Experiment | None, settings: dict) -> list[str]:
         out.append(f'<p class="meta">{what} {len(same) if len(same) > 1 else ""}'
                    f'{" " if len(same) > 1 else ""}setting{"s" * (len(same) > 1)} at '
                    f'{"their defaults" if len(same) > 1 else "its default"}: '
-                   + ", ".join(f'<code title="{_e(declared[k].doc) if k in declared else ""}'
-                               f' = {_e(format_value(settings[k]))}">{_e(k)}</code>'
+                   + ", ".join(f'<code title="{_e(declared[k].doc) if k in declared else ""}">'
+                               f"{_e(k)}</code> {_e(_setting_text(settings[k], declared.get(k)))}"
                                for k in same) + ".</p>")
     return out
 

@@ -516,7 +516,17 @@ COLLISION_SAFETY = Experiment(
         "frozen": "command frozen", "lost": "force reading lost",
         "limit": "{relief_psi} psi", "nolimit": "none", "fg1": "on", "nofg1": "off"},
         ("failure", "pressure limit", "FG1"), split=True,
-        verdict=("below_safety_load", "safe", "UNSAFE"))),
+        verdict=("below_safety_load", "safe", "UNSAFE")),
+        labels={"fail_s": ("the computer fails at", "s"),
+                "FG1_on_mA_lb": ("FG1 where it is on", "mA/lb"),
+                "relief_psi": ("pressure limit where it is on", "psi"),
+                "servo_stiffness_fg1_lb_rad": ("servo stiffness with FG1", "lb/rad"),
+                "lost_slope_predicted_fg1_lb_s": (
+                    "force slope after a lost reading, predicted, with FG1", "lb/s"),
+                "lost_slope_predicted_nofg1_lb_s": (
+                    "force slope after a lost reading, predicted, without FG1", "lb/s"),
+                "command_lead_rad": ("command lead at the failure", "rad"),
+                "static_bound_lb": ("static bound on the force", "lb")}),
     figures=fine_plots.plot_collision_safety,
     captions=(
         "Contact force when the computer fails during a collision: the command frozen "
