@@ -300,6 +300,7 @@ span.tol { font-size: .85em; font-weight: normal; color: #555; }
   nav ul { columns: 1; }
   #summary table { min-width: 0; font-size: .8em; }
   #summary td.num { white-space: normal; }
+  #summary td:last-child, #summary td:nth-child(4) { overflow-wrap: anywhere; }
   th, td { padding: .15em .35em; }
   body { padding: 0 .5em; }
 }
@@ -470,12 +471,12 @@ def _rig_sentence(rows: Sequence[Comparison]) -> str:
     if agree == len(ran):
         return (f"Verdict on the rig: the model predicts all {len(ran)} compared rig "
                 "observations within tolerance.")
+    unit = {r.quantity: f" {r.unit}" if r.unit else "" for r in ran}
     differ = "; ".join(
-        f"{_short(r.quantity)} {_summary_value(r.model)} against "
-        f"{_summary_value(r.thesis)}{' ' + r.unit if r.unit else ''}"
-        for r in ran if r.verdict == "differs")
-    return (f"Verdict on the rig: the model predicts {agree} of the {len(ran)} compared rig "
-            f"observations within tolerance; it differs on {differ}.")
+        f"{_short(r.quantity)} {_summary_value(r.model)}{unit[r.quantity]} (rig: "
+        f"{_summary_value(r.thesis)}{unit[r.quantity]})" for r in ran if r.verdict == "differs")
+    return (f"Verdict on the rig: the model predicts {agree or 'none'} of the {len(ran)} "
+            f"compared rig observations within tolerance. It differs on {differ}.")
 
 
 def _summary_section(rows: Sequence[Comparison], ran: set[str]) -> str:
@@ -682,7 +683,7 @@ def _lookup(name: str) -> Experiment | None:
 
 def _setting_text(value: object, setting) -> str:
     """A setting's value with its unit, as the line of defaults names it."""
-    text = format_value(value)
+    text = "none" if value is None else format_value(value)
     unit = getattr(setting, "unit", "")
     return f"{text} {unit}" if unit and value is not None and not isinstance(value, bool) \
         and not isinstance(value, str) else text

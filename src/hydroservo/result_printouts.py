@@ -10,6 +10,7 @@ import math
 import sys
 from collections import Counter
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 
 from rich.table import Table
@@ -37,6 +38,11 @@ def print_result(result: ExperimentResult) -> None:
         out.print(Text("settings: " + ", ".join(f"{k}={format_cell(v, k)}"
                                                 for k, v in result.settings.items())))
     for table in result_tables(result):
+        if table.row_codes:
+            # no tooltip in a terminal: a metric goes by its code name, the key of --json
+            # and of a sweep's columns (the page heads it in words, the code its tooltip)
+            table = replace(table, rows=[[code, *row[1:]] for row, code in
+                                         zip(table.rows, table.row_codes, strict=True)])
         for part in fit_columns(out, table):
             out.print(part)
     for note in result.notes:

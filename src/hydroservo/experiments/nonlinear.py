@@ -297,7 +297,7 @@ def _validate_effects_cases(params, cases) -> None:
 def _thesis_rows_effects(r: ExperimentResult | None, results: Results) -> list[Comparison]:
     """The calibration runs A-E on the nonlinear plant (its rig run): the runs that cycle,
     against the rig's, for the linear plant and for every effect together."""
-    q = f"rig: limit-cycle runs A-E on the nonlinear plant (set {RUN_SETS['rig']})"
+    q = f"rig: runs A-E that limit-cycle, set {RUN_SETS['rig']}"
     if r is None:
         return not_run_rows(NONLINEAR_EFFECTS.name, [(q, "", "rig")])
     rig = [row for row in r.metrics["rows"] if row["run"] == "rig"]
@@ -311,8 +311,13 @@ def _thesis_rows_effects(r: ExperimentResult | None, results: Results) -> list[C
         if row["effect"] not in ("linear", "all"):
             continue
         n = int(row["agreement"])
+        plant = ("the linear plant" if row["effect"] == "linear" else
+                 "the nonlinear plant, every effect but backlash")
+        cycling = row["limit_cycle_runs"]
         out.append(fact_row(
-            f"{q}: {row['effect']}", observed, row["limit_cycle_runs"], n == len(CALIBRATION_RUNS),
+            f"{q}: {plant}", f"runs {observed}",
+            "no run" if cycling in ("", "none") else f"runs {cycling}",
+            n == len(CALIBRATION_RUNS),
             "the same runs cycle", r.experiment,
             f"agrees on {n} of {len(CALIBRATION_RUNS)} with the set {RUN_SETS['rig']!r}, whose "
             "zH comes from the contact-damping rule, not from these runs (the 5 of 5 of the "
