@@ -14,7 +14,12 @@ __all__ = ["RIG_BANDWIDTH_HZ", "RIG_PHASE90_HZ", "RIG_ROLLOFF_DB_PER_DECADE",
            "THESIS_BANDWIDTH_ERROR_PCT", "COLLISION_FF_PEAK_LB", "COLLISION_FF_STEADY_LB",
            "LOAD_50LB_RATE_RAD_S", "RIG_UPDATE_HZ", "GLOSSARY", "TG_MEETING_POINT_RAD_S",
            "DOMINANT_ZETA", "DOMINANT_WN_RAD_S", "CONTACT_POLES_FG1_0", "PARAMETER_SOURCES",
-           "parameter_source"]
+           "parameter_source", "SENSOR_FULL_SCALE_LB", "TIME_CONSTANT_S"]
+
+#: The force sensor's full scale (the rig's hardware, 2.2): 110 lb, factor of safety 3.
+SENSOR_FULL_SCALE_LB = 110.0
+#: The gross-motion time constant the thesis prints, 1/(ζ ωn) (3.3).
+TIME_CONSTANT_S = 0.05
 
 #: The gross-motion design (3.3): the hydraulic poles meet on the real axis at TG 0.5, and
 #: PG 14.6 gives the dominant pair this damping and natural frequency.

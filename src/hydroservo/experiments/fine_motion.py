@@ -27,6 +27,7 @@ from ..thesis import (
     COLLISION_FF_STEADY_LB,
     CONTACT_POLES_FG1_0,
     LOAD_50LB_RATE_RAD_S,
+    SENSOR_FULL_SCALE_LB,
 )
 from .evidence import (
     COMPUTED_TOL_PCT,
@@ -440,7 +441,10 @@ COLLISION_PASSIVE = Experiment(
     group=GROUP, table=_CONTACT_TABLE, figures=fine_plots.plot_fine,
     captions=("Collision without force feedback at 0.25 rad/s ({trace}): "
               "position, rate, contact force and load pressure.",),
-    thesis_figures=("Fig 4-7",), thesis_rows=_thesis_rows_passive)
+    thesis_figures=("Fig 4-7",), thesis_rows=_thesis_rows_passive,
+    thesis_marks=(ThesisMark(0, 2, "hline", SENSOR_FULL_SCALE_LB,
+                             f"rig's sensor (2.2): full scale {SENSOR_FULL_SCALE_LB:g} lb",
+                             source="rig"),))
 COLLISION_ACCOMMODATION = Experiment(
     name="collision-accommodation", run=run_collision_accommodation,
     nullable_metrics=("ringing_hz",),

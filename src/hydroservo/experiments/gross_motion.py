@@ -33,6 +33,7 @@ from ..thesis import (
     RIG_ROLLOFF_DB_PER_DECADE,
     TG_MEETING_POINT_RAD_S,
     THESIS_BANDWIDTH_ERROR_PCT,
+    TIME_CONSTANT_S,
 )
 from .evidence import (
     COMPUTED_TOL_PCT,
@@ -404,6 +405,8 @@ GROSS_STEP = Experiment(
               "dashed; on the nonlinear plant the chamber pressures P1 and P2) and valve "
               "current.",),
     thesis_figures=("Fig 3-10",),
+    thesis_marks=(ThesisMark(0, 0, "vline", TIME_CONSTANT_S,
+                             f"thesis (3.3): time constant {TIME_CONSTANT_S:g} s"),),
     thesis_rows=_thesis_rows_step)
 GROSS_FREQUENCY = Experiment(
     name="gross-frequency", run=run_gross_frequency,
