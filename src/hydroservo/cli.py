@@ -361,12 +361,13 @@ def identify(record: options.RecordArgument, input_: options.InputColumnsOption,
 def report(out: options.ReportFolderOption = Path("report"), params: ParamsOption = None,
            only: options.OnlyOption = None, title: options.TitleOption = "hydroservo report",
            progress: options.ProgressOption = True) -> None:
-    """Run every report experiment and write one self-contained HTML page, DIR/index.html.
+    """Run every report experiment and write the report, DIR/index.html.
 
-    The page has the parameter sets, then per group each experiment's description,
-    settings, metrics, notes and figures (inlined PNG; no scripts, no links: it opens
-    offline). A failing experiment shows its error in the page and the others still run;
-    the exit code is then 1.
+    The page opens with the model against the thesis (the rig first), then the parameter
+    sets with their sources, a glossary, and per group each experiment's set, settings,
+    metrics, notes and figures (PNG files in DIR/figures; no scripts, no external links:
+    the folder opens offline). A failing experiment shows its error in the page and the
+    others still run; the exit code is then 1.
 
     Examples:
 

@@ -1,4 +1,4 @@
-"""The report: every experiment run and written to one self-contained HTML page.
+"""The report: every experiment run and written to one HTML page, its figures beside it.
 
 More in ``docs/report.md``.
 """
@@ -771,7 +771,8 @@ def build_report(results: Sequence[ExperimentResult | ExperimentFailure],
                  out_dir: str | os.PathLike = "report", title: str = DEFAULT_TITLE,
                  extra_sections: Sequence[Section] = (), progress: bool = False
                  ) -> BuiltReport:
-    """Write the report of ``results`` to ``out_dir/index.html`` (one self-contained file).
+    """Write the report of ``results`` to ``out_dir/index.html``, its figures in
+    ``out_dir/figures``.
 
     Parameters
     ----------
