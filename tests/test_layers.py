@@ -47,6 +47,9 @@ LAYERS = (
      "sweeps in process or on dask, the HTML report, the thesis comparison gathered, results "
      "as tables, the API reference, what `hydroservo warmup` compiles ahead, the experiment "
      "catalogue (the file and the live one), what the terminal shows, the CLI's options"),
+    (("live",),
+     "the rig in real time: the computer and the plant as two processes exchanging A/D and "
+     "D/A words over UDP, paced by an absolute clock; the browser rig's server"),
     (("cli", "__main__"), "the typer shell: the commands only (and `python -m hydroservo`)"),
 )
 #: Where the package imports itself at call time on purpose: the command line imports each

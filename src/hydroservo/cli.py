@@ -573,6 +573,71 @@ def docs(out: options.ApiFolderOption = Path("api")) -> None:
 
 
 @app.command()
+def live(scenario: options.LiveScenarioOption = "collision",
+         duration_s: options.LiveDurationOption = 1.0, params: ParamsOption = None,
+         sets: SetOption = None, json_out: JsonOption = False,
+         no_pace: options.NoPaceOption = False, csv: options.TracesCsvOption = None,
+         parquet: options.TracesParquetOption = None) -> None:
+    """Run the rig in real time: FEEL here, the servo in a second process, words over UDP.
+
+    Each update the plant sends the force A/D count and the computer the D/A word, paced
+    by an absolute clock at the interface's update rate. `--json` prints `{"pacing":
+    {"updates", "missed", "lateness_us", "round_trip_us", ...}, "metrics": {...}}`.
+    Settings (`--set`): rate, barrier_rad, fault, fault_at_s, seed, and parameters (FG=...).
+    More in docs/live.md.
+
+    Examples:
+
+    * `hydroservo live --scenario collision --duration-s 2 --json`
+    * `hydroservo live --scenario touch --set FG=0.003 --csv touch.csv`
+    """
+    with user_errors():
+        from .files import check_output, check_suffix, write_traces, writing
+        from .live.computer import run_live
+        from .live.scenarios import live_setup
+
+        check_suffix(csv, ".csv", "--csv")
+        check_suffix(parquet, ".parquet", "--parquet")
+        for path, flag in ((csv, "--csv"), (parquet, "--parquet")):
+            check_output(path, flag)
+        setup = live_setup(scenario, params, options.parse_sets(sets), duration_s)
+        compiling_notice()
+        result = run_live(setup, pace=not no_pace)
+        for path, fmt in ((csv, "csv"), (parquet, "parquet")):
+            if path is not None:
+                with writing(path, f"--{fmt}"):
+                    for written in write_traces(path, {"live": result.trace()}, fmt):
+                        wrote(written)
+        summary = {"pacing": result.pacing, "metrics": result.metrics()}
+        if json_out:
+            emit_json(summary)
+        else:
+            from .live.report import print_live
+
+            print_live(summary)
+        if result.status not in ("completed", "stopped"):
+            raise HydroservoError(f"the live run ended early: {result.status}")
+
+
+@app.command()
+def serve(host: options.HostOption = "127.0.0.1", port: options.PortOption = 8529) -> None:
+    """Serve the browser rig: strip charts, the bar and barrier, controls, pacing.
+
+    Open the address it prints. One run at a time; FG changes while it runs. Needs the
+    `live` extra (`pip install 'hydroservo[live]'`). More in docs/live.md.
+
+    Examples:
+
+    * `hydroservo serve`
+    * `hydroservo serve --port 8600`
+    """
+    with user_errors():
+        from .live.server import serve_forever
+
+        serve_forever(host, port)
+
+
+@app.command()
 def warmup() -> None:
     """Compile the simulation engine into numba's cache (once after install).
 

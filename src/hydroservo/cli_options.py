@@ -19,9 +19,11 @@ from .version import __version__
 __all__ = ["ApiFolderOption", "BootstrapOption", "CalibratedSetOption", "CalibrationBaseOption",
            "ChunkSizeOption", "CompareOption", "FiguresOption", "FitBaseSetOption",
            "FitFolderOption", "FreeParametersOption", "GridOption", "InputColumnsOption",
-           "JsonOption", "LagsOption", "LikelihoodPlotOption", "ListNameArgument",
+           "HostOption", "JsonOption", "LagsOption", "LiveDurationOption", "LiveScenarioOption",
+           "NoPaceOption", "LikelihoodPlotOption", "ListNameArgument",
            "MarginOption", "MaxIterationsOption", "NameArgument", "OnlyOption",
-           "OutputColumnsOption", "ParamsOption", "PlacementsOption", "ProgressOption",
+           "OutputColumnsOption", "ParamsOption", "PortOption", "PlacementsOption",
+           "ProgressOption",
            "RecordArgument", "ReportFolderOption", "ResumeOption", "RetuneSetOption",
            "RetunedSetOption", "RunsArgument", "ScanHighOption", "ScanLowOption",
            "ScanPointsOption", "SchedulerOption", "SeedOption", "SetOption", "SetOrFileArgument",
@@ -321,3 +323,16 @@ RetunedSetOption = Annotated[Path | None, typer.Option(
     help="Write the re-tuned set as a TOML file --params reads.")]
 ApiFolderOption = Annotated[Path, typer.Option(
     "--out", help="Folder for the API reference (created if missing).")]
+
+# --------------------------------------------------------------------------- live, serve
+
+LiveScenarioOption = Annotated[str, typer.Option(
+    "--scenario", metavar="NAME",
+    help="collision, touch, step or fault (the collision with the force A/D lost).")]
+LiveDurationOption = Annotated[float, typer.Option(
+    "--duration-s", metavar="SECONDS", help="Run time, s (real time when paced).")]
+NoPaceOption = Annotated[bool, typer.Option(
+    "--no-pace", help="Run as fast as the two processes exchange their words (no clock).")]
+HostOption = Annotated[str, typer.Option(
+    "--host", help="Address to listen on (the default serves this machine only).")]
+PortOption = Annotated[int, typer.Option("--port", help="TCP port of the page.")]

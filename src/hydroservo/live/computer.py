@@ -1,0 +1,368 @@
+"""The computer's process: FEEL and the safety layer on the words, paced by the clock.
+
+:class:`FeelComputer` is one update of the PDP-9's side: the A/D buffer word READ sees,
+one FEEL cycle (:func:`hydroservo.computer.feel.feel_cycle`), then
+:func:`hydroservo.computer.safety.safety_update`, whose watchdog counts the updates the
+program did not complete (``docs/safety.md``): a missed update leaves the D/A latch on
+its last word. :func:`run_live` starts the plant's process, paces the updates and returns
+a :class:`LiveResult`.
+"""
+
+from __future__ import annotations
+
+import gc
+import json
+import os
+import pickle
+import shutil
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..computer import feel, safety
+from ..computer.interface import adrb_word
+from ..computer.scaling import physical_fg
+from ..errors import HydroservoError
+from ..sim.simulate import Simulation
+from . import words
+from .clock import make_realtime, percentiles_us, restore_normal, sleep_until_ns, spin_until_ns
+from .scenarios import LiveSetup
+
+__all__ = ["FeelComputer", "LiveResult", "PLANT_TIMEOUT_S", "STARTUP_TIMEOUT_S", "run_live"]
+
+#: No A/D word for this long: the plant has stopped answering, and the run ends (the
+#: watchdog has tripped long before, after ``watchdog_misses`` missed updates).
+PLANT_TIMEOUT_S = 0.1
+#: The plant's process builds its model and loads the compiled engine before its first
+#: word (a cold numba cache compiles it: about a minute).
+STARTUP_TIMEOUT_S = 180.0
+#: Sleep to this margin before a deadline, then spin.
+SPIN_NS = 150_000
+
+
+class FeelComputer:
+    """FEEL behind the A/D and D/A, with the safety layer (its defaults).
+
+    Parameters
+    ----------
+    setup : LiveSetup
+    """
+
+    def __init__(self, setup: LiveSetup):
+        c = setup.scenario_object().controller
+        self.mem, self.io = c.started()
+        i = c.interface
+        self.iface = i
+        self.switches = c.switches
+        self.force_shift = i.force_shift
+        self.safety_config = safety.SafetyConfig(interface=i,
+                                                 watchdog_misses=setup.watchdog_misses)
+        self.cfg = self.safety_config.cfg()
+        self.state = safety.initial_safety_state()
+        self.warm_up()
+
+    def warm_up(self) -> None:
+        """One update on copies: numba loads FEEL's and the safety layer's compiled code
+        at their first call (tens of ms), not in the first update."""
+        i = self.iface
+        mem, io, state = self.mem.copy(), self.io.copy(), self.state.copy()
+        feel.feel_cycle(mem, io, adrb_word(0, i.read_shift), self.switches, self.force_shift,
+                        i.read_shift, i.shftp)
+        safety.safety_update(state, self.cfg, True, 0, True, int(io[feel.IO_DA2]))
+
+    def update(self, count: int, finite: bool, ran: bool) -> int:
+        """One update: the D/A word the latch holds after it.
+
+        ``ran`` False: the program missed this update (the watchdog counts it; FEEL does
+        not run; the latch keeps its word). A stop of category 1 or 2 sets FEEL's rate
+        limit LIMITR to 0, as in the engine (:mod:`hydroservo.sim.faults`).
+        """
+        i = self.iface
+        adrb = da = 0
+        if ran:
+            adrb = adrb_word(count, i.read_shift)
+            feel.feel_cycle(self.mem, self.io, adrb, self.switches, self.force_shift,
+                            i.read_shift, i.shftp)
+            da = int(self.io[feel.IO_DA2])
+        word, _ = safety.safety_update(self.state, self.cfg, ran, adrb, finite, da)
+        category = self.state[safety.S_CATEGORY]
+        if category >= 0 and category != safety.STOP_0:
+            self.mem[feel.LIMITR] = 0
+        return int(word)
+
+    def safety_status(self) -> dict:
+        """The safety layer's verdict: the first fault, its update and stop category."""
+        s = self.state
+        code = int(s[safety.S_FAULT])
+        return {"fault": safety.FAULT_NAMES[code],
+                "tripped_at_update": int(s[safety.S_TRIP_UPDATE]) if code else None,
+                "stop_category": int(s[safety.S_CATEGORY]) if code else None}
+
+
+@dataclass
+class LiveResult:
+    """What :func:`run_live` returns.
+
+    Attributes
+    ----------
+    setup : LiveSetup
+    simulation : Simulation
+        The plant's record: ``z`` and the mode at each update (after its D/A write), as
+        :func:`hydroservo.simulate` records them.
+    counts, words : numpy.ndarray
+        The A/D count the plant sent and the D/A word it applied, each update.
+    ran : numpy.ndarray
+        Whether the program ran each update (False: missed, the latch held).
+    pacing : dict
+        ``updates``, ``missed``, ``lateness_us``, ``round_trip_us``, ``paced``, ``realtime``.
+    status : str
+        ``"completed"``, ``"stopped"`` or what ended the run (the plant stopped answering,
+        diverged).
+    safety : dict
+        :meth:`FeelComputer.safety_status`.
+    force_shifts : list
+        ``(update, shift)``: FEEL's force shift from each update on (changed while
+        running).
+    """
+
+    setup: LiveSetup
+    simulation: Simulation
+    counts: np.ndarray
+    words: np.ndarray
+    ran: np.ndarray
+    pacing: dict
+    status: str
+    safety: dict
+    force_shifts: list = field(default_factory=list)
+
+    @property
+    def missed_updates(self) -> list[int]:
+        """The updates the program did not run."""
+        return [int(k) for k in np.flatnonzero(~self.ran)]
+
+    def metrics(self) -> dict:
+        """Contact, forces and the angle from the plant's record; the safety verdict."""
+        sim = self.simulation
+        s = self.setup
+        out = {"scenario": s.scenario, "params": s.params.name, "duration_s": s.duration_s,
+               "updates_recorded": int(len(sim.t)), "status": self.status,
+               "safety": self.safety, "missed_updates": self.missed_updates[:50]}
+        if len(sim.t) == 0:
+            return out
+        F, th = sim.output("F"), sim.output("th")
+        contact = sim.in_contact()
+        shift = self.force_shifts[-1][1] if self.force_shifts else s.interface.force_shift
+        out.update({
+            "contact_time_s": float(sim.t[np.argmax(contact)]) if contact.any() else None,
+            "peak_force_lb": float(F.max()), "final_force_lb": float(F[-1]),
+            "final_angle_rad": float(th[-1]),
+            "fg_realised": physical_fg(s.interface, shift),
+            "steady_force_expected_lb": s.steady_force_lb(shift) if s.barrier_rad else None,
+        })
+        return out
+
+    def trace(self) -> dict[str, np.ndarray]:
+        """The record as columns, as ``hydroservo run --csv`` writes them."""
+        cols = self.simulation.trace({"angle_rad": "th", "force_lb": "F",
+                                      "load_pressure_psi": "dP", "valve_current_mA": "i",
+                                      "command_rad": "thc", "contact": "contact"})
+        cols["ad_count"] = self.counts.astype(float)
+        cols["program_ran"] = self.ran.astype(float)
+        return cols
+
+
+def _plant_command(config: dict) -> list[str]:
+    return [sys.executable, "-m", "hydroservo.live.plant", json.dumps(config)]
+
+
+def _receive(sock, buf, k, until_ns):
+    """The A/D message of update ``k`` or later, waiting until ``until_ns`` (None: none
+    came). Older messages (updates given up as missed) are dropped."""
+    while True:
+        left = until_ns - time.monotonic_ns()
+        if left <= 0:
+            sock.setblocking(False)
+        else:
+            sock.settimeout(left * 1e-9)
+        try:
+            size = sock.recv_into(buf)
+        except (TimeoutError, BlockingIOError):
+            return None
+        got = words.unpack_ad(memoryview(buf)[:size])
+        if got is not None and got[0] >= k:
+            return got
+
+
+def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset = frozenset(),
+             control: Callable[[int], object] | None = None,
+             telemetry: Callable[[int, tuple, int, float], None] | None = None,
+             telemetry_every: int = 20, spin_ns: int = SPIN_NS,
+             plant_timeout_s: float = PLANT_TIMEOUT_S,
+             on_start: Callable[[subprocess.Popen], None] | None = None) -> LiveResult:
+    """Run the computer here and the plant in its own process, word by word.
+
+    Parameters
+    ----------
+    setup : LiveSetup
+    pace : bool
+        Pace the updates to ``setup.interface.update_hz`` (False: as fast as the exchange
+        goes; no update is then late or missed but those in ``missed``).
+    missed : set of int
+        Updates to treat as missed (a paced run's :attr:`LiveResult.missed_updates`
+        replayed without pacing gives the paced run's record, bit for bit).
+    control : callable, optional
+        Called every update with the update's index before it runs; may return
+        ``"stop"``, or ``("force_shift", shift)`` to change FEEL's force shift from this
+        update on (the page's FG).
+    telemetry : callable, optional
+        Called every ``telemetry_every`` updates with ``(update, plant telemetry, D/A word,
+        lateness_us)``.
+    on_start : callable, optional
+        Called with the plant's process once it answers (tests stop or kill it).
+
+    Returns
+    -------
+    LiveResult
+    """
+    computer = FeelComputer(setup)
+    period = int(round(1e9 / setup.interface.update_hz))
+    n = setup.n_steps + 1
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", 0))
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+    folder = tempfile.mkdtemp(prefix="hydroservo-live-")
+    record = os.path.join(folder, "plant.npz")
+    with open(os.path.join(folder, "setup.pickle"), "wb") as f:
+        pickle.dump(setup, f)
+    config = dict(setup=os.path.join(folder, "setup.pickle"),
+                  computer_port=sock.getsockname()[1], record=record,
+                  telemetry_every=telemetry_every)
+    proc = subprocess.Popen(_plant_command(config), stdin=subprocess.DEVNULL,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    lateness = np.zeros(n, dtype=np.int64)
+    round_trip = np.full(n, -1, dtype=np.int64)
+    ran = np.zeros(n, dtype=bool)
+    buf = bytearray(128)
+    status = "completed"
+    shifts = [(0, computer.force_shift)]
+    try:
+        sock.settimeout(0.2)
+        started = time.monotonic()
+        first = None
+        while first is None:  # the plant's first A/D word, once it has built its model
+            try:
+                size, peer = sock.recvfrom_into(buf)
+                first = words.unpack_ad(memoryview(buf)[:size])
+            except TimeoutError:
+                pass
+            if proc.poll() is not None:
+                err = proc.stderr.read().decode(errors="replace").strip().splitlines()
+                raise HydroservoError("the plant's process ended before its first word"
+                                      + (f": {err[-1]}" if err else ""))
+            if time.monotonic() - started > STARTUP_TIMEOUT_S:
+                raise HydroservoError(f"the plant's process gave no word in "
+                                      f"{STARTUP_TIMEOUT_S:g} s")
+        if on_start is not None:
+            on_start(proc)
+        realtime = make_realtime() if pace else {}
+        pending = first
+        last_heard = time.monotonic_ns()
+        timeout_ns = int(plant_timeout_s * 1e9)
+        gc.collect()
+        gc.disable()  # a collection is milliseconds: a missed update
+        t0 = time.monotonic_ns() + 2 * period
+        sent_at = 0
+        heard_k = 0
+        for k in range(n):
+            if control is not None:
+                order = control(k)
+                if order == "stop":
+                    status = "stopped"
+                    break
+                if isinstance(order, tuple) and order[0] == "force_shift":
+                    computer.force_shift = int(order[1])
+                    shifts.append((k, int(order[1])))
+            deadline = t0 + k * period
+            if pace:
+                if deadline - time.monotonic_ns() > spin_ns:
+                    sleep_until_ns(deadline - spin_ns)
+                now = spin_until_ns(deadline)
+                lateness[k] = now - deadline
+                slot_end = deadline + period
+            else:
+                now = time.monotonic_ns()
+                slot_end = now + timeout_ns
+            msg = pending if pending is not None and pending[0] == k else None
+            pending = None
+            on_time = not pace or lateness[k] < period
+            if msg is None and on_time:
+                msg = _receive(sock, buf, k, slot_end)
+            if msg is not None and msg[2] & words.AD_END:
+                status = "the plant ended: its state diverged"
+                break
+            if msg is not None:
+                last_heard = time.monotonic_ns()
+                heard_k = k
+            ok = msg is not None and on_time and k not in missed
+            count, flags = (msg[1], msg[2]) if msg is not None else (0, words.AD_FINITE)
+            word = computer.update(count, bool(flags & words.AD_FINITE), ok)
+            ran[k] = ok
+            sent_at = time.monotonic_ns()
+            sock.sendto(words.pack_da(k, word, words.DA_RAN if ok else 0), peer)
+            if k + 1 < n:  # the next A/D word, as it arrives: the exchange's round trip
+                wait_until = t0 + (k + 1) * period - spin_ns if pace else sent_at + timeout_ns
+                pending = _receive(sock, buf, k + 1, wait_until)
+                if pending is not None:
+                    round_trip[k + 1] = time.monotonic_ns() - sent_at
+            if telemetry is not None and msg is not None and k % telemetry_every == 0:
+                telemetry(k, msg[3], word, lateness[k] * 1e-3)
+            if time.monotonic_ns() - last_heard > timeout_ns:
+                status = (f"the plant stopped answering after update {heard_k}: no A/D word "
+                          f"for {plant_timeout_s * 1e3:g} ms")
+                k += 1
+                break
+        else:
+            k = n
+    finally:
+        gc.enable()
+        if pace:
+            restore_normal()
+        try:
+            sock.sendto(words.pack_da(0xFFFFFFFF, 0, words.DA_STOP), peer)
+        except (OSError, NameError, UnboundLocalError):
+            pass
+        try:  # a plant that stopped answering gets half a second, then is killed
+            proc.wait(timeout=5.0 if status in ("completed", "stopped") else 0.5)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+        sock.close()
+    done = k
+    z = mode = counts = got_words = None
+    if Path(record).exists():
+        with np.load(record) as f:
+            z, mode, counts, got_words = f["z"], f["mode"], f["counts"], f["words"]
+        os.remove(record)
+    shutil.rmtree(folder, ignore_errors=True)
+    model = setup.scenario_object().model
+    if z is None:
+        z, mode = np.zeros((0, model.nz)), np.zeros(0, dtype=np.int64)
+        counts = got_words = np.zeros(0, dtype=np.int64)
+    m = len(z)
+    sim = Simulation(model, np.arange(m) * setup.interface.period_s, z, mode)
+    paced = lateness[:done] if pace else np.zeros(0)
+    rt = round_trip[:done]
+    pacing = {"updates": int(done), "missed": int((~ran[:done]).sum()),
+              "lateness_us": percentiles_us(paced),
+              "round_trip_us": percentiles_us(rt[rt >= 0], ("p50", "p99", "max")),
+              "paced": pace, "update_hz": setup.interface.update_hz,
+              "realtime": realtime if pace else "not paced"}
+    return LiveResult(setup, sim, counts, got_words, ran[:m].copy(), pacing, status,
+                      computer.safety_status(), shifts)

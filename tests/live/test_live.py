@@ -1,0 +1,118 @@
+"""The rig live: two processes word by word, against the engine's own run.
+
+Each test starts a plant process (about two seconds); they are marked slow.
+"""
+
+import json
+import os
+import signal
+import threading
+import time
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from hydroservo.cli import app
+from hydroservo.computer import safety
+from hydroservo.live.computer import PLANT_TIMEOUT_S, run_live
+from hydroservo.live.scenarios import live_setup
+
+pytestmark = pytest.mark.slow
+
+
+def same_bits(a, b):
+    """Equal bit for bit (signed zeros and NaNs included)."""
+    a, b = np.ascontiguousarray(a), np.ascontiguousarray(b)
+    return a.shape == b.shape and np.array_equal(a.view(np.uint64), b.view(np.uint64))
+
+
+@pytest.fixture(scope="module")
+def collision():
+    setup = live_setup("collision", duration_s=0.4)
+    return setup, setup.scenario_object().simulate()
+
+
+def test_unpaced_two_process_collision_is_the_engines_trace_bit_for_bit(collision):
+    setup, engine = collision
+    live = run_live(setup, pace=False)
+    assert live.status == "completed" and live.pacing["missed"] == 0
+    assert live.safety["fault"] == "none"
+    assert engine.in_contact().any()  # the run collides: contact is part of what is compared
+    assert same_bits(live.simulation.z, engine.z)
+    assert np.array_equal(live.simulation.mode, engine.mode)
+    # the D/A word the plant applied is the one FEEL wrote in the engine, each update
+    thc = live.simulation.state("thc")
+    assert same_bits(thc, engine.state("thc"))
+
+
+def test_missed_updates_are_the_only_difference(collision):
+    setup, engine = collision
+    miss = {300, 301}
+    live = run_live(setup, pace=False, missed=miss)
+    assert live.missed_updates == sorted(miss)
+    z = live.simulation.z
+    assert same_bits(z[:300], engine.z[:300])  # identical until the first missed update
+    assert not same_bits(z, engine.z)  # FEEL skipped two cycles: the run differs after
+    # the latch held its word through the missed updates
+    thc = live.simulation.state("thc")
+    assert thc[300] == thc[301] == thc[299]
+    # a paced run is its missed updates: replayed without the clock, the same bits
+    paced = run_live(setup, pace=True)
+    replay = run_live(setup, pace=False, missed=set(paced.missed_updates))
+    assert same_bits(paced.simulation.z, replay.simulation.z)
+    assert paced.pacing["missed"] == len(paced.missed_updates)
+    if not paced.missed_updates:
+        assert same_bits(paced.simulation.z, engine.z)
+
+
+@pytest.mark.parametrize("how", ["dies", "stops answering"])
+def test_a_plant_that_dies_or_stops_trips_the_watchdog_and_nothing_hangs(how):
+    setup = live_setup("collision", duration_s=5.0)
+    procs, killed = [], []
+
+    def kill_soon(proc):
+        procs.append(proc)
+        killed.append(time.monotonic() + 0.1)
+        sig = signal.SIGKILL if how == "dies" else signal.SIGSTOP
+        threading.Timer(0.1, os.kill, (proc.pid, sig)).start()
+
+    try:
+        live = run_live(setup, pace=True, on_start=kill_soon)
+    finally:
+        for p in procs:  # a stopped plant: let it go on and end (it is killed after 5 s)
+            if p.poll() is None:
+                os.kill(p.pid, signal.SIGCONT)
+    took = time.monotonic() - killed[0]
+    assert "stopped answering" in live.status
+    assert live.safety["fault"] == "watchdog"
+    assert live.safety["stop_category"] == safety.STOP_0
+    assert took < 2.0  # the run's 5 s were not waited out, nor a word that never came
+    assert live.pacing["updates"] < 0.5 * (setup.n_steps + 1)
+    assert all(p.poll() is not None for p in procs)
+    assert PLANT_TIMEOUT_S < 1.0
+
+
+def test_the_command_prints_the_pacing_and_metrics_json(tmp_path):
+    out = tmp_path / "live.csv"
+    r = CliRunner().invoke(app, ["live", "--scenario", "touch", "--duration-s", "0.2",
+                                 "--no-pace", "--json", "--csv", str(out)])
+    assert r.exit_code == 0, r.output
+    got = json.loads(r.stdout)
+    assert set(got["pacing"]) >= {"updates", "missed", "lateness_us", "round_trip_us"}
+    assert set(got["pacing"]["lateness_us"]) == {"p50", "p99", "p999", "max"}
+    assert set(got["pacing"]["round_trip_us"]) == {"p50", "p99", "max"}
+    assert got["pacing"]["updates"] == 401 and got["pacing"]["missed"] == 0
+    assert got["metrics"]["status"] == "completed"
+    assert out.read_text().splitlines()[0].startswith("t_s,angle_rad,force_lb")
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--scenario", "nope"], "unknown scenario 'nope'"),
+    (["--set", "FG=-1"], "'FG' = -1.0: must be from 0 to 10"),
+    (["--set", "fault=melted"], "fault = 'melted': the faults are"),
+])
+def test_bad_input_is_refused_with_its_message(args, message):
+    r = CliRunner().invoke(app, ["live", *args])
+    assert r.exit_code == 2
+    assert message in r.output
