@@ -130,7 +130,7 @@ def force_shift_for(FG, setup: LiveSetup) -> int:
     ParameterError, SettingError
         FG out of its range, or not a number.
     """
-    p = setup.params.with_overrides({"FG": FG}, source="FG")
+    p = setup.params.with_overrides({"FG": FG})  # worded as --set FG=... is
     return shift_for_fg(p.FG, setup.interface).setting
 
 
