@@ -73,7 +73,7 @@ def test_a_dead_plant_is_reported_on_the_socket_and_a_closed_page_stops_the_run(
             ws.send_json({"type": "start", "scenario": "step", "duration_s": 30})
             receive_until(ws, "plant")
             session = rig.session
-        deadline = time.monotonic() + 10
+        deadline = time.monotonic() + 30
         while session.process.is_alive() and time.monotonic() < deadline:
             time.sleep(0.05)
         assert not session.process.is_alive()

@@ -40,11 +40,13 @@ __all__ = ["FeelComputer", "LiveResult", "PLANT_TIMEOUT_S", "STARTUP_TIMEOUT_S",
 #: No A/D word for this long: the plant has stopped answering, and the run ends (the
 #: watchdog has tripped long before, after ``watchdog_misses`` missed updates).
 PLANT_TIMEOUT_S = 0.1
+#: The same without pacing, where the computer itself may wait on a loaded machine.
+UNPACED_TIMEOUT_S = 2.0
 #: The plant's process builds its model and loads the compiled engine before its first
 #: word (a cold numba cache compiles it: about a minute).
 STARTUP_TIMEOUT_S = 180.0
 #: Sleep to this margin before a deadline, then spin.
-SPIN_NS = 150_000
+SPIN_NS = 50_000
 
 
 class FeelComputer:
@@ -119,7 +121,8 @@ class LiveResult:
     counts, words : numpy.ndarray
         The A/D count the plant sent and the D/A word it applied, each update.
     ran : numpy.ndarray
-        Whether the program ran each update (False: missed, the latch held).
+        Whether the program ran each update the computer went through (False: missed, the
+        latch held); the plant's record may be shorter (a plant killed keeps none).
     pacing : dict
         ``updates``, ``missed``, ``lateness_us``, ``round_trip_us``, ``paced``, ``realtime``.
     status : str
@@ -174,7 +177,7 @@ class LiveResult:
                                       "load_pressure_psi": "dP", "valve_current_mA": "i",
                                       "command_rad": "thc", "contact": "contact"})
         cols["ad_count"] = self.counts.astype(float)
-        cols["program_ran"] = self.ran.astype(float)
+        cols["program_ran"] = self.ran[:len(self.simulation.t)].astype(float)
         return cols
 
 
@@ -182,9 +185,10 @@ def _plant_command(config: dict) -> list[str]:
     return [sys.executable, "-m", "hydroservo.live.plant", json.dumps(config)]
 
 
-def _receive(sock, buf, k, until_ns):
+def _receive(sock, buf, k, until_ns, heard):
     """The A/D message of update ``k`` or later, waiting until ``until_ns`` (None: none
-    came). Older messages (updates given up as missed) are dropped."""
+    came). Older messages (updates given up as missed) are dropped, but they show the
+    plant alive: ``heard[0]`` is the time the last A/D message of any update came."""
     while True:
         left = until_ns - time.monotonic_ns()
         if left <= 0:
@@ -196,13 +200,15 @@ def _receive(sock, buf, k, until_ns):
         except (TimeoutError, BlockingIOError):
             return None
         got = words.unpack_ad(memoryview(buf)[:size])
-        if got is not None and got[0] >= k:
-            return got
+        if got is not None:
+            heard[0] = time.monotonic_ns()
+            if got[0] >= k:
+                return got
 
 
 def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset = frozenset(),
              control: Callable[[int], object] | None = None,
-             telemetry: Callable[[int, tuple, int, float], None] | None = None,
+             telemetry: Callable[[int, tuple, int, float, int], None] | None = None,
              telemetry_every: int = 20, spin_ns: int = SPIN_NS,
              plant_timeout_s: float = PLANT_TIMEOUT_S,
              on_start: Callable[[subprocess.Popen], None] | None = None) -> LiveResult:
@@ -223,7 +229,7 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
         update on (the page's FG).
     telemetry : callable, optional
         Called every ``telemetry_every`` updates with ``(update, plant telemetry, D/A word,
-        lateness_us)``.
+        lateness_us, missed updates so far)``.
     on_start : callable, optional
         Called with the plant's process once it answers (tests stop or kill it).
 
@@ -273,13 +279,16 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
             on_start(proc)
         realtime = make_realtime() if pace else {}
         pending = first
-        last_heard = time.monotonic_ns()
-        timeout_ns = int(plant_timeout_s * 1e9)
+        heard = [time.monotonic_ns()]
+        # Unpaced there is no deadline: a plant that has not answered in seconds is gone
+        timeout_ns = int((plant_timeout_s if pace else UNPACED_TIMEOUT_S) * 1e9)
         gc.collect()
         gc.disable()  # a collection is milliseconds: a missed update
         t0 = time.monotonic_ns() + 2 * period
+        heard[0] = t0  # the plant's silence counts from the first deadline
         sent_at = 0
         heard_k = 0
+        n_missed = 0
         for k in range(n):
             if control is not None:
                 order = control(k)
@@ -302,30 +311,30 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
             msg = pending if pending is not None and pending[0] == k else None
             pending = None
             on_time = not pace or lateness[k] < period
-            if msg is None and on_time:
-                msg = _receive(sock, buf, k, slot_end)
+            if msg is None:  # late: only what has come already (the plant's sign of life)
+                msg = _receive(sock, buf, k, slot_end if on_time else 0, heard)
             if msg is not None and msg[2] & words.AD_END:
                 status = "the plant ended: its state diverged"
                 break
             if msg is not None:
-                last_heard = time.monotonic_ns()
                 heard_k = k
             ok = msg is not None and on_time and k not in missed
             count, flags = (msg[1], msg[2]) if msg is not None else (0, words.AD_FINITE)
             word = computer.update(count, bool(flags & words.AD_FINITE), ok)
             ran[k] = ok
+            n_missed += not ok
             sent_at = time.monotonic_ns()
             sock.sendto(words.pack_da(k, word, words.DA_RAN if ok else 0), peer)
             if k + 1 < n:  # the next A/D word, as it arrives: the exchange's round trip
                 wait_until = t0 + (k + 1) * period - spin_ns if pace else sent_at + timeout_ns
-                pending = _receive(sock, buf, k + 1, wait_until)
+                pending = _receive(sock, buf, k + 1, wait_until, heard)
                 if pending is not None:
                     round_trip[k + 1] = time.monotonic_ns() - sent_at
             if telemetry is not None and msg is not None and k % telemetry_every == 0:
-                telemetry(k, msg[3], word, lateness[k] * 1e-3)
-            if time.monotonic_ns() - last_heard > timeout_ns:
+                telemetry(k, msg[3], word, lateness[k] * 1e-3, n_missed)
+            if msg is None and time.monotonic_ns() - heard[0] > timeout_ns:
                 status = (f"the plant stopped answering after update {heard_k}: no A/D word "
-                          f"for {plant_timeout_s * 1e3:g} ms")
+                          f"for {timeout_ns * 1e-6:g} ms")
                 k += 1
                 break
         else:
@@ -364,5 +373,5 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
               "round_trip_us": percentiles_us(rt[rt >= 0], ("p50", "p99", "max")),
               "paced": pace, "update_hz": setup.interface.update_hz,
               "realtime": realtime if pace else "not paced"}
-    return LiveResult(setup, sim, counts, got_words, ran[:m].copy(), pacing, status,
+    return LiveResult(setup, sim, counts, got_words, ran[:done].copy(), pacing, status,
                       computer.safety_status(), shifts)

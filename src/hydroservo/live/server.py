@@ -155,8 +155,9 @@ def create_app(rig: Rig | None = None):
                         if rig.session is None or not rig.running:
                             raise HydroservoError("no run is going on: start one first")
                         if "FG" in request:
-                            force_shift_for(request["FG"], rig.session.setup)
-                            rig.session.send(("FG", request["FG"]))
+                            shift = await loop.run_in_executor(
+                                None, force_shift_for, request["FG"], rig.session.setup)
+                            rig.session.send(("force_shift", shift))
                     else:
                         raise HydroservoError(f"unknown request type {kind!r}: start, stop "
                                               "or set")

@@ -16,7 +16,7 @@ import time
 from ..computer.scaling import physical_fg
 from ..errors import HydroservoError
 from .computer import run_live
-from .scenarios import LiveSetup, force_shift_for
+from .scenarios import LiveSetup
 
 __all__ = ["Session", "session_main"]
 
@@ -28,9 +28,9 @@ def session_main(setup_bytes: bytes, conn, pace: bool = True) -> None:
     """The session process: run the setup, forwarding telemetry and taking orders.
 
     Messages out (tuples): ``("plant", pid)``, ``("data", rows)`` (each row: the plant's
-    telemetry, the D/A word, the lateness in us, the missed updates so far),
+    telemetry, the D/A word, the lateness in us, the missed updates so far, the update),
     ``("fg", info)``, ``("error", message)``, ``("done", summary, trace)``.
-    Messages in: ``"stop"``, ``("FG", value)``.
+    Messages in: ``"stop"``, ``("force_shift", shift)`` (a new FG, as FEEL's shift).
     """
     setup: LiveSetup = pickle.loads(setup_bytes)
     rows: list = []
@@ -40,18 +40,15 @@ def session_main(setup_bytes: bytes, conn, pace: bool = True) -> None:
             msg = conn.recv()
             if msg == "stop":
                 return "stop"
-            if isinstance(msg, tuple) and msg[0] == "FG":
-                try:
-                    shift = force_shift_for(msg[1], setup)
-                except HydroservoError as exc:
-                    conn.send(("error", str(exc)))
-                    return None
-                conn.send(("fg", {"force_shift": shift, **fg_info(setup, shift)}))
-                return ("force_shift", shift)
+            if isinstance(msg, tuple) and msg[0] == "force_shift":
+                # checked by the server (force_shift_for): a parameter set's checks can
+                # take seconds, which here would be seconds of missed updates
+                conn.send(("fg", {"force_shift": msg[1], **fg_info(setup, msg[1])}))
+                return ("force_shift", int(msg[1]))
         return None
 
-    def telemetry(k, tele, word, late_us):
-        rows.append([*tele, word, late_us])
+    def telemetry(k, tele, word, late_us, missed):
+        rows.append([*tele, word, late_us, missed, k])
         if len(rows) >= ROWS_PER_MESSAGE:
             conn.send(("data", list(rows)))
             rows.clear()

@@ -9,8 +9,11 @@ const rig = { running: false, t: 0, force: 0, angle: 0, contact: 0, steady: null
 window.rig = rig;               // read by the browser tests
 
 const data = [[], [], [], [], []];
+const small = (u, v) => v.map((x) => x === null ? "" : Math.abs(x) < 0.1 && x !== 0 ?
+  x.toExponential(2) : x.toPrecision(3));
 const plots = CHANNELS.map(([name, col], i) => new uPlot({
   width: 560, height: 170, title: name, scales: { x: { time: false } },
+  axes: [{}, { values: small, size: 70 }],
   series: [{ label: "t, s" }, { label: name, stroke: ["#06c", "#c30", "#393", "#96c"][i] }],
 }, [data[0], data[i + 1]], $("charts")));
 
@@ -19,7 +22,7 @@ function setStatus(text, bad) { rig.status = text; show("status", text);
   $("status").className = bad ? "bad" : ""; }
 
 function draw() {
-  const c = $("rig").getContext("2d"), W = 300, H = 170, px = 40 / 0.001 * 0.1;
+  const c = $("rig").getContext("2d"), W = 300, H = 170;
   c.clearRect(0, 0, W, H);
   const x0 = 20, y0 = H - 20, L = 240, scale = 40;  // the angles are milliradians: x40
   const bar = (a, colour, width) => { c.strokeStyle = colour; c.lineWidth = width;
@@ -29,7 +32,6 @@ function draw() {
   bar(rig.angle, rig.contact ? "#c30" : "#06c", 4);
   c.fillStyle = "#222"; c.fillText("bar" + (rig.barrier !== null ? " and barrier" : "") +
     " (angles x" + scale + ")", 10, 12);
-  void px;
 }
 
 let ws;
@@ -57,12 +59,12 @@ function on(msg) {
     for (const r of msg.rows) {
       for (let i = 0; i < 5; i++) data[i].push(r[i]);
       rig.t = r[0]; rig.angle = r[1]; rig.force = r[2]; rig.contact = r[5];
-      rig.lateness.push(r[7]); rig.rows++;
+      rig.lateness.push(r[7]); rig.rows++; rig.missed = r[8]; rig.update = r[9];
     }
     while (data[0].length && data[0][0] < rig.t - WINDOW_S) data.forEach((d) => d.shift());
     plots.forEach((p, i) => p.setData([data[0], data[i + 1]]));
     show("time", rig.t.toFixed(3)); show("force", rig.force.toFixed(3));
-    show("angle", rig.angle.toExponential(3)); show("updates", Math.round(rig.t * 2000));
+    show("angle", rig.angle.toExponential(3)); show("updates", rig.update); show("missed", rig.missed);
     const l = rig.lateness.slice().sort((a, b) => a - b);
     show("late", l.length ? `${l[l.length >> 1].toFixed(1)} / ${
       l[Math.floor(0.99 * (l.length - 1))].toFixed(1)} (sampled)` : "-");
