@@ -284,7 +284,7 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
         timeout_ns = int((plant_timeout_s if pace else UNPACED_TIMEOUT_S) * 1e9)
         gc.collect()
         gc.disable()  # a collection is milliseconds: a missed update
-        t0 = time.monotonic_ns() + 2 * period
+        t0 = time.monotonic_ns() + 20 * period  # a lead-in: the first wake-ups are slow
         heard[0] = t0  # the plant's silence counts from the first deadline
         sent_at = 0
         heard_k = 0

@@ -166,9 +166,11 @@ def create_app(rig: Rig | None = None):
         except WebSocketDisconnect:
             pass
         finally:
-            # The page is gone (closed, reloaded): its run stops, its processes end.
+            # The page is gone (closed, reloaded): its run stops, its processes end. In a
+            # thread of its own: a cancelled handler (the server shutting down) must not
+            # cancel the stop.
             pumping.cancel()
-            await loop.run_in_executor(None, rig.stop)
+            threading.Thread(target=rig.stop, daemon=True).start()
 
     return app
 
