@@ -5,11 +5,13 @@ it runs and see the steady force move to rate/FG, stop, download the trace. A sc
 each state is kept in ``tests-artifacts/live`` (or ``$HYDROSERVO_ARTIFACTS/live``).
 """
 
+import json
 import os
 import socket
 import subprocess
 import sys
 import time
+import urllib.request
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +33,11 @@ pytestmark = pytest.mark.slow
 ARTIFACTS = Path(os.environ.get("HYDROSERVO_ARTIFACTS",
                                 Path(__file__).resolve().parents[2] / "tests-artifacts")) / "live"
 FIRST_FG, SECOND_FG = 0.0096, 0.0048  # shifts 2 and 3: each settles within a second
+
+
+def status(url):
+    with urllib.request.urlopen(url + "api/status", timeout=10) as r:
+        return json.loads(r.read())
 
 
 @pytest.fixture(scope="module")
@@ -113,6 +120,16 @@ def test_the_page_runs_a_collision_takes_a_new_fg_stops_and_saves(server):
             page.click("#savecsv")
         path = ARTIFACTS / "live.csv"
         got.value.save_as(path)
+
+        # the page goes away mid-run: the run stops, its processes end
+        page.click("#start")
+        page.wait_for_function("window.rig.status.startsWith('running')", timeout=60_000,
+                               polling=100)
+        page.close()
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and status(url)["running"]:
+            time.sleep(0.2)
+        assert not status(url)["running"]
         browser.close()
     rows = np.genfromtxt(path, delimiter=",", names=True)
     assert rows.dtype.names[:3] == ("t_s", "angle_rad", "force_lb")

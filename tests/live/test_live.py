@@ -116,3 +116,15 @@ def test_bad_input_is_refused_with_its_message(args, message):
     r = CliRunner().invoke(app, ["live", *args])
     assert r.exit_code == 2
     assert message in r.output
+
+
+def test_the_fault_scenario_loses_the_reading_in_contact_and_the_safety_layer_stops():
+    setup = live_setup("fault", duration_s=1.0)  # the A/D reads 0 from 0.4 s, in contact
+    live = run_live(setup, pace=False)
+    assert live.status == "completed"
+    assert live.counts[setup.fault_update:].max() == 0
+    assert live.safety["fault"] == "jump"  # the reading fell by more than jump_lb at once
+    assert live.safety["tripped_at_update"] == setup.fault_update + 1  # its first update
+    assert live.safety["stop_category"] == safety.STOP_1
+    thc = live.simulation.state("thc")
+    assert np.all(thc[setup.fault_update + 1:] == thc[setup.fault_update + 1])  # held
