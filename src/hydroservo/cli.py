@@ -583,7 +583,8 @@ def live(scenario: options.LiveScenarioOption = "collision",
     Each update the plant sends the force A/D count and the computer the D/A word, paced
     by an absolute clock at the interface's update rate. `--json` prints `{"pacing":
     {"updates", "missed", "lateness_us", "round_trip_us", ...}, "metrics": {...}}`.
-    Settings (`--set`): rate, barrier_rad, fault, fault_at_s, seed, and parameters (FG=...).
+    Settings (`--set`): rate, barrier_rad, fault, fault_at_s, seed, watchdog_misses, and
+    parameters (FG=...).
     More in docs/live.md.
 
     Examples:

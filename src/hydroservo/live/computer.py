@@ -58,7 +58,8 @@ class FeelComputer:
     """
 
     def __init__(self, setup: LiveSetup):
-        c = setup.scenario_object().controller
+        self.scenario = setup.scenario_object()
+        c = self.scenario.controller
         self.mem, self.io = c.started()
         i = c.interface
         self.iface = i
@@ -237,7 +238,6 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
     -------
     LiveResult
     """
-    computer = FeelComputer(setup)
     period = int(round(1e9 / setup.interface.update_hz))
     n = setup.n_steps + 1
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -252,6 +252,12 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
                   telemetry_every=telemetry_every)
     proc = subprocess.Popen(_plant_command(config), stdin=subprocess.DEVNULL,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        computer = FeelComputer(setup)  # while the plant's process starts
+    except BaseException:
+        proc.kill()
+        proc.wait()
+        raise
     lateness = np.zeros(n, dtype=np.int64)
     round_trip = np.full(n, -1, dtype=np.int64)
     ran = np.zeros(n, dtype=bool)
@@ -360,7 +366,7 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
             z, mode, counts, got_words = f["z"], f["mode"], f["counts"], f["words"]
         os.remove(record)
     shutil.rmtree(folder, ignore_errors=True)
-    model = setup.scenario_object().model
+    model = computer.scenario.model
     if z is None:
         z, mode = np.zeros((0, model.nz)), np.zeros(0, dtype=np.int64)
         counts = got_words = np.zeros(0, dtype=np.int64)
