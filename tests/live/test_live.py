@@ -17,6 +17,8 @@ from hydroservo.cli import app
 from hydroservo.computer import safety
 from hydroservo.live.computer import PLANT_TIMEOUT_S, run_live
 from hydroservo.live.scenarios import live_setup
+from hydroservo.sim.faults import Fault, Feel2Controller
+from hydroservo.sim.simulate import Scenario
 
 pytestmark = pytest.mark.slow
 
@@ -118,13 +120,24 @@ def test_bad_input_is_refused_with_its_message(args, message):
     assert message in r.output
 
 
-def test_the_fault_scenario_loses_the_reading_in_contact_and_the_safety_layer_stops():
+def test_the_fault_scenario_is_the_engines_feel2_with_its_safety_layer_bit_for_bit():
+    """The reading lost in contact: the safety layer's jump check holds the command; and the
+    engine's own model of that fault (FEEL2 with its switches off, which is FEEL, with the
+    safety layer and the A/D reading 0) gives the live run's trace bit for bit."""
     setup = live_setup("fault", duration_s=1.0)  # the A/D reads 0 from 0.4 s, in contact
     live = run_live(setup, pace=False)
     assert live.status == "completed"
     assert live.counts[setup.fault_update:].max() == 0
     assert live.safety["fault"] == "jump"  # the reading fell by more than jump_lb at once
-    assert live.safety["tripped_at_update"] == setup.fault_update + 1  # its first update
+    assert live.safety["tripped_at_update"] == setup.fault_update + 1  # (counted from 1)
     assert live.safety["stop_category"] == safety.STOP_1
     thc = live.simulation.state("thc")
     assert np.all(thc[setup.fault_update + 1:] == thc[setup.fault_update + 1])  # held
+    sc = setup.scenario_object()
+    c = sc.controller
+    ctrl = Feel2Controller(c.interface, c.memory, seed=c.seed,
+                           safety=safety.SafetyConfig(interface=c.interface),
+                           fault=Fault("A/D zero", at_s=setup.fault_at_s))
+    engine = Scenario(sc.model, sc.t_end, None, sc.z0, sc.schedule, ctrl).simulate()
+    assert same_bits(live.simulation.z, engine.z)
+    assert np.array_equal(live.simulation.mode, engine.mode)
