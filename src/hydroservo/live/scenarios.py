@@ -97,12 +97,6 @@ class LiveSetup:
         return scenarios.rig(self.params, self.comrat, self.duration_s, self.barrier_rad,
                              seed=self.seed, interface=self.interface)
 
-    def config(self) -> dict:
-        """What the plant process needs to build the same setup (JSON types)."""
-        return {"scenario": self.scenario, "params": self.params_spec,
-                "sets": {k: v for k, v in self.overrides.items()},
-                "duration_s": self.duration_s}
-
     def steady_force_lb(self, force_shift: int | None = None) -> float:
         """The contact force FEEL settles to, rate / FG, lbf, with the realised rate and
         the FG a force shift realises."""
