@@ -65,10 +65,19 @@ def test_a_dead_plant_is_reported_on_the_socket_and_a_closed_page_stops_the_run(
             ws.send_json({"type": "set", "FG": 99})
             err, _ = receive_until(ws, "error")
             assert err["message"] == cli_message(["--set", "FG=99"])
+            # new plant parameters while it runs: checked as the CLI checks them, then the
+            # plant takes them between two updates
+            ws.send_json({"type": "set", "sets": {"PG": -5}})
+            err, _ = receive_until(ws, "error")
+            assert err["message"] == cli_message(["--set", "PG=-5"])
+            ws.send_json({"type": "set", "sets": {"PG": 20}})
+            receive_until(ws, "plant_sent")
+            changed, _ = receive_until(ws, "plant_changed")
             os.kill(plant["pid"], signal.SIGKILL)
             stopped, _ = receive_until(ws, "stopped", limit=2000)
             assert "stopped answering" in stopped["metrics"]["status"]
             assert stopped["metrics"]["safety"]["fault"] == "watchdog"
+            assert stopped["metrics"]["plant_changed_at_updates"] == [changed["update"]]
             # a second run, then the page goes away mid-run
             ws.send_json({"type": "start", "scenario": "step", "duration_s": 30})
             receive_until(ws, "plant")

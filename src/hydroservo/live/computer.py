@@ -134,6 +134,9 @@ class LiveResult:
     force_shifts : list
         ``(update, shift)``: FEEL's force shift from each update on (changed while
         running).
+    swaps : list
+        The updates from which the plant has new parameters (changed while running: sent
+        before the update's D/A word, taken by the plant before it writes it).
     """
 
     setup: LiveSetup
@@ -145,6 +148,7 @@ class LiveResult:
     status: str
     safety: dict
     force_shifts: list = field(default_factory=list)
+    swaps: list = field(default_factory=list)
 
     @property
     def missed_updates(self) -> list[int]:
@@ -157,7 +161,8 @@ class LiveResult:
         s = self.setup
         out = {"scenario": s.scenario, "params": s.params.name, "duration_s": s.duration_s,
                "updates_recorded": int(len(sim.t)), "status": self.status,
-               "safety": self.safety, "missed_updates": self.missed_updates[:50]}
+               "safety": self.safety, "missed_updates": self.missed_updates[:50],
+               "plant_changed_at_updates": self.swaps}
         if len(sim.t) == 0:
             return out
         F, th = sim.output("F"), sim.output("th")
@@ -226,8 +231,9 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
         replayed without pacing gives the paced run's record, bit for bit).
     control : callable, optional
         Called every update with the update's index before it runs; may return
-        ``"stop"``, or ``("force_shift", shift)`` to change FEEL's force shift from this
-        update on (the page's FG).
+        ``"stop"``, ``("force_shift", shift)`` to change FEEL's force shift from this
+        update on (the page's FG), or ``("plant", path)``: the plant takes the servo of the
+        pickled setup at ``path`` before this update's D/A word (:attr:`LiveResult.swaps`).
     telemetry : callable, optional
         Called every ``telemetry_every`` updates with ``(update, plant telemetry, D/A word,
         lateness_us, missed updates so far)``.
@@ -264,6 +270,7 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
     buf = bytearray(128)
     status = "completed"
     shifts = [(0, computer.force_shift)]
+    plant_changes: list[int] = []
     try:
         sock.settimeout(0.2)
         started = time.monotonic()
@@ -304,6 +311,9 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
                 if isinstance(order, tuple) and order[0] == "force_shift":
                     computer.force_shift = int(order[1])
                     shifts.append((k, int(order[1])))
+                if isinstance(order, tuple) and order[0] == "plant":
+                    sock.sendto(words.MAGIC_PLANT + str(order[1]).encode(), peer)
+                    plant_changes.append(k)
             deadline = t0 + k * period
             if pace:
                 if deadline - time.monotonic_ns() > spin_ns:
@@ -380,4 +390,4 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
               "paced": pace, "update_hz": setup.interface.update_hz,
               "realtime": realtime if pace else "not paced"}
     return LiveResult(setup, sim, counts, got_words, ran[:done].copy(), pacing, status,
-                      computer.safety_status(), shifts)
+                      computer.safety_status(), shifts, plant_changes)

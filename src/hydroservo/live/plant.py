@@ -77,7 +77,28 @@ class PlantStepper:
         self.rec_z = np.zeros((self.n_steps + 1, m.nz))
         self.rec_mode = np.zeros(self.n_steps + 1, dtype=np.int64)
         self.k = 0
+        self.swaps: list[int] = []
         self.warm_up()
+
+    def swap(self, setup: LiveSetup) -> None:
+        """Take the servo of another setup (its parameters changed while running) from
+        this update on, the state carried over. The states and the modes must be those of
+        the running model (the limits and the plant kind are its structure: a change of
+        those waits for the next start), else nothing changes. Built here, between two
+        updates (about 4 ms with the model's tables in the disk caches, which the server
+        fills when it checks the change: updates missed, and said so; a thread building it
+        beside the updates missed more, by the interpreter lock, ``docs/live.md``)."""
+        sc = setup.scenario_object()
+        m = sc.model
+        if m.states + m.inputs != self.model.states + self.model.inputs \
+                or len(m.modes) != len(self.model.modes):
+            return
+        plant, _, F_row = kernel_arguments(m, self.h, sc.schedule)
+        self.setup, self.model, self.plant, self.F_row = setup, m, plant, F_row
+        self.ctrl = self.ctrl[:6] + (F_row,)
+        self.guards = (plant[7], plant[9], plant[10], plant[11], plant[12])
+        self.rows = {n: m.output_rows(n) for n in ("th", "F", "dP", "i")}
+        self.swaps.append(self.k)
 
     def warm_up(self) -> None:
         """One step on a copy of the state: the engine's compiled code is loaded from
@@ -162,7 +183,8 @@ class PlantStepper:
                          counts=np.asarray(counts[:n], dtype=np.int64),
                          words=np.asarray(words_in[:n], dtype=np.int64),
                          ran=np.asarray(ran[:n], dtype=bool),
-                         diverged=np.array(self.diverged))
+                         diverged=np.array(self.diverged),
+                         swaps=np.asarray(self.swaps, dtype=np.int64))
 
 
 def serve_plant(config: dict) -> int:
@@ -184,7 +206,7 @@ def serve_plant(config: dict) -> int:
     peer = ("127.0.0.1", int(config["computer_port"]))
     n = stepper.n_steps + 1
     counts, got, ran = [0] * n, [0] * n, [False] * n
-    buf = bytearray(64)
+    big = bytearray(4096)
     nothing = (math.nan,) * len(words.TELEMETRY)
     stepper.telemetry()  # compiles nothing; warms the rows' first use
     try:
@@ -196,8 +218,13 @@ def serve_plant(config: dict) -> int:
             tele = stepper.telemetry() if k % every == 0 else nothing
             sock.sendto(words.pack_ad(k, count, flags, tele), peer)
             while True:
-                size = sock.recv_into(buf)
-                msg = words.unpack_da(memoryview(buf)[:size])
+                size = sock.recv_into(big)
+                view = memoryview(big)[:size]
+                if bytes(view[:4]) == words.MAGIC_PLANT:  # new parameters, at this update
+                    with open(bytes(view[4:]).decode(), "rb") as f:
+                        stepper.swap(pickle.load(f))  # this package's server wrote it
+                    continue
+                msg = words.unpack_da(view)
                 if msg is not None and msg[0] >= k:
                     break
             _, word, dflags = msg

@@ -9,6 +9,7 @@ every error, in the words the command line uses (``docs/live.md``).
 
 import asyncio
 import errno
+import pickle
 import socket
 import tempfile
 import threading
@@ -17,6 +18,7 @@ from pathlib import Path
 from ..catalog import BUILTIN_SETS
 from ..errors import HydroservoError
 from ..files import write_traces
+from ..sim.simulate import kernel_arguments
 from .scenarios import LIVE_FAULTS, SCENARIOS, force_shift_for, live_setup
 from .session import Session, fg_info
 
@@ -68,6 +70,39 @@ class Rig:
                 "rate": setup.rate, "fault": setup.fault,
                 "update_hz": setup.interface.update_hz,
                 **fg_info(setup, setup.interface.force_shift)}
+
+    def change_plant(self, sets: dict) -> dict:
+        """New plant parameters for the running servo (the page's settings while it runs).
+
+        Checked as a start with the run's settings and these on top would be (the same
+        messages); the model is built here first, so that its tables are in the disk
+        caches when the plant's process takes it between two updates.
+
+        Raises
+        ------
+        HydroservoError
+            No run, or the CLI's message for the same input.
+        """
+        session = self.session
+        if session is None or not session.running:
+            raise HydroservoError("no run is going on: start one first")
+        if not isinstance(sets, dict):
+            raise HydroservoError("sets must be an object of name: value")
+        old = session.setup
+        new = live_setup(old.scenario, old.params_spec, {**old.overrides, **sets},
+                         old.duration_s)
+        sc = new.scenario_object()
+        running = old.scenario_object().model
+        if sc.model.states + sc.model.inputs != running.states + running.inputs \
+                or len(sc.model.modes) != len(running.modes):
+            raise HydroservoError("these settings change the plant's structure (its limits "
+                                  "or its kind): they apply at the next start")
+        kernel_arguments(sc.model, sc.step_s, sc.schedule)
+        folder = tempfile.mkdtemp(prefix="hydroservo-plant-")
+        path = Path(folder) / "setup.pickle"
+        path.write_bytes(pickle.dumps(new))
+        session.send(("plant", str(path)))
+        return {"type": "plant_sent", "sets": sets}
 
     def stop(self) -> None:
         """Stop the run, if one goes on (its process ends; nothing is left running)."""
@@ -154,6 +189,10 @@ def create_app(rig: Rig | None = None):
                     elif kind == "set":
                         if rig.session is None or not rig.running:
                             raise HydroservoError("no run is going on: start one first")
+                        if "sets" in request:
+                            sent = await loop.run_in_executor(None, rig.change_plant,
+                                                              request["sets"])
+                            await socket_.send_json(sent)
                         if "FG" in request:
                             shift = await loop.run_in_executor(
                                 None, force_shift_for, request["FG"], rig.session.setup)
@@ -185,6 +224,8 @@ def _as_json(msg) -> dict:
         return {"type": "fg", **msg[1]}
     if kind == "error":
         return {"type": "error", "message": msg[1]}
+    if kind == "plant_changed":
+        return {"type": "plant_changed", "update": msg[1]}
     if kind == "done":
         return {"type": "stopped", **msg[1]}
     return {"type": "ended"}

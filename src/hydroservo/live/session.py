@@ -30,7 +30,8 @@ def session_main(setup_bytes: bytes, conn, pace: bool = True) -> None:
     Messages out (tuples): ``("plant", pid)``, ``("data", rows)`` (each row: the plant's
     telemetry, the D/A word, the lateness in us, the missed updates so far, the update),
     ``("fg", info)``, ``("error", message)``, ``("done", summary, trace)``.
-    Messages in: ``"stop"``, ``("force_shift", shift)`` (a new FG, as FEEL's shift).
+    Messages in: ``"stop"``, ``("force_shift", shift)`` (a new FG, as FEEL's shift),
+    ``("plant", path)`` (a pickled setup whose servo the plant takes: new parameters).
     """
     setup: LiveSetup = pickle.loads(setup_bytes)
     rows: list = []
@@ -45,6 +46,9 @@ def session_main(setup_bytes: bytes, conn, pace: bool = True) -> None:
                 # take seconds, which here would be seconds of missed updates
                 conn.send(("fg", {"force_shift": msg[1], **fg_info(setup, msg[1])}))
                 return ("force_shift", int(msg[1]))
+            if isinstance(msg, tuple) and msg[0] == "plant":
+                conn.send(("plant_changed", k))
+                return ("plant", msg[1])
         return None
 
     def telemetry(k, tele, word, late_us, missed):

@@ -14,9 +14,12 @@ from __future__ import annotations
 import struct
 
 __all__ = ["AD_END", "AD_FINITE", "AD_SIZE", "DA_RAN", "DA_SIZE", "DA_STOP", "MAGIC_AD",
-           "MAGIC_DA", "TELEMETRY", "pack_ad", "pack_da", "unpack_ad", "unpack_da"]
+           "MAGIC_DA", "MAGIC_PLANT", "TELEMETRY", "pack_ad", "pack_da", "unpack_ad", "unpack_da"]
 
 MAGIC_DA = b"HSDA"
+#: Computer -> plant, not a rig's word: new plant parameters (the path of a pickled
+#: setup follows), applied before the update's D/A word (the page's settings while running).
+MAGIC_PLANT = b"HSPM"
 MAGIC_AD = b"HSAD"
 #: D/A message flags: the program ran this update (else the latch held its word); the run
 #: is over (the plant writes its record and exits).

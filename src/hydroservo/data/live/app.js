@@ -52,6 +52,10 @@ function on(msg) {
     setStatus(`starting ${msg.scenario} (${msg.params}, ${msg.duration_s} s)`);
   } else if (msg.type === "plant") {
     setStatus("running: plant process " + msg.pid);
+  } else if (msg.type === "plant_changed") {
+    rig.plantChanged = msg.update;
+    setStatus(`running: plant parameters changed at update ${msg.update} (its rebuild ` +
+      "costs a few missed updates)");
   } else if (msg.type === "fg") {
     rig.steady = msg.steady_force_expected_lb;
     show("fgreal", msg.fg_realised.toPrecision(4)); show("steady", rig.steady.toFixed(3));
@@ -108,5 +112,7 @@ $("start").onclick = () => {
     params: $("params").value, duration_s: $("duration").value, FG: $("fg").value, sets }));
 };
 $("stop").onclick = () => ws.send(JSON.stringify({ type: "stop" }));
+$("apply").onclick = () => ws.send(JSON.stringify({ type: "set",
+  sets: parseSets($("sets").value) }));
 $("setfg").onclick = () => ws.send(JSON.stringify({ type: "set", FG: $("fg").value }));
 options(); connect(); draw();
