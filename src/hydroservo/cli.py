@@ -179,24 +179,29 @@ class RunCommand(TyperCommand):
 
 @app.command()
 def params(spec: options.SetOrFileArgument = "nominal", sets: SetOption = None,
-           json_out: JsonOption = False) -> None:
+           contact: options.ContactCheckOption = None, json_out: JsonOption = False) -> None:
     """Show a parameter set: each value with its internal unit and meaning.
 
     Also the derived hydraulic resonance wH (rad/s), damping zH and rate gain KH
-    (rad/(s mA)). A TOML file holds `key = value` lines, values with units allowed
-    (`C = "8.02e-5 in**3/psi"`), and `base = "worn"` to start from a built-in set.
+    (rad/(s mA)), and the contact mode's damping and margin: a set whose contact mode is
+    unstable, or less damped than the stated margin (the worn-seal rule's 0.05), is
+    flagged. The check computes the contact poles; it is on by default for every set but
+    the plain built-in ones (nominal, worn-as-read), which print at once without numerics
+    (--contact checks them too). A TOML file holds `key = value` lines, values with units
+    allowed (`C = "8.02e-5 in**3/psi"`), and `base = "worn"` to start from a built-in set.
 
     Examples:
 
     * `hydroservo params`
-    * `hydroservo params worn`
+    * `hydroservo params worn-calibrated`
     * `hydroservo params rig.toml --json`
-    * `hydroservo params --set zH=0.9`
+    * `hydroservo params worn-as-read --set zH=0.9 --contact`
     """
     with user_errors():
         from .params import DERIVED, PLAIN_SETS, describe
 
         pset = PLAIN_SETS.get(spec)
+        plain = pset is not None
         if pset is None:  # worn (a design rule) or a file: the catalog, with the numerics
             from .catalog import load_parameters
 
@@ -205,10 +210,16 @@ def params(spec: options.SetOrFileArgument = "nominal", sets: SetOption = None,
         if overrides:
             pset = pset.with_overrides(overrides, source="--set")
         values, rows = pset.to_dict(), describe()
+        check = _contact_check(pset) if (not plain if contact is None else contact) else None
         if json_out:
-            emit_json(parameter_summary(pset.name, values, rows, DERIVED))
+            summary = parameter_summary(pset.name, values, rows, DERIVED)
+            if check is not None:
+                summary["contact"] = check
+            emit_json(summary)
             return
         console().print(parameter_table(pset.name, values, rows, DERIVED))
+        if check is not None:
+            console().print(check["verdict"])
 
 
 @app.command(cls=RunCommand)
@@ -459,25 +470,32 @@ def sweep(name: NameArgument, grid: options.GridOption, workers: options.Workers
 def calibrate(runs: options.RunsArgument = None, params: options.CalibrationBaseOption = "worn",
               free: options.UnknownOption = "zH", low: options.ScanLowOption = None,
               high: options.ScanHighOption = None, points: options.ScanPointsOption = 31,
-              placements: options.PlacementsOption = 16,
+              placements: options.PlacementsOption = 16, sets: SetOption = None,
               plot: options.LikelihoodPlotOption = None,
               out: options.CalibratedSetOption = None, json_out: JsonOption = False) -> None:
-    """Fit an unknown parameter to yes/no limit-cycle runs of the rig.
+    """Fit unknown parameters to yes/no limit-cycle runs of the rig.
 
     Maximum likelihood over the unknown barrier placement: each run hunts with the
     probability of the share of placements (spread over one D/A step) at which the
-    simulated rig hunts; the interval is the likelihood-ratio one (95 %). A value where the
-    loop is unstable is inadmissible (the rig ran). More in docs/calibration.md.
+    simulated rig hunts; the interval (the region, for several unknowns) is the
+    likelihood-ratio one (95 %). A value where the loop is unstable is inadmissible (the
+    rig ran). With friction shares free and zero on their scans, the model with friction
+    is compared with the one without by a likelihood-ratio test (and AIC). The estimate's
+    contact mode is checked against the stated damping margin. More in
+    docs/calibration.md.
 
     Examples:
 
     * `hydroservo calibrate`
     * `hydroservo calibrate runs.csv --params worn --plot likelihood.png --json`
     * `hydroservo calibrate --free lb_per_count --points 21`
+    * `hydroservo calibrate --set plant=nonlinear --free zH,Tc_share,Ts_share --low 1.2
+      --high 1.8 --points 13 --plot surface.png`
     """
     with user_errors():
         from .analysis import calibration as cal
         from .catalog import load_parameters
+        from .errors import SettingError
         from .files import check_output, check_plot_suffix, check_suffix, save_figures, writing
 
         check_plot_suffix(plot)
@@ -485,13 +503,24 @@ def calibrate(runs: options.RunsArgument = None, params: options.CalibrationBase
         check_suffix(out, ".toml", "--out")
         check_output(out, "--out")
         base = load_parameters(params)
+        overrides = options.parse_sets(sets)
+        if overrides:
+            base = base.with_overrides(overrides, source="--set")
+        names = [n.strip() for n in free.split(",")]
+        if not all(names):
+            raise SettingError(f"--free {free!r}: an empty name (comma-separated names)")
         observations = cal.calibration_table() if runs is None else \
             cal.read_observations(runs)
+        if len(names) > 1:
+            _calibrate_grid(cal, base, observations, names, low, high, points, placements,
+                            plot, out, json_out)
+            return
         values = cal.scan_values(base, free, low, high, points)
         compiling_notice()
         c = cal.calibrate(base, observations, free, values, n_placements=placements,
                           progress=not json_out)
         summary = cal.calibration_summary(c)
+        summary["contact"] = _contact_check(c.params)
         if plot is not None:
             from .plots.calibration import plot_likelihood
 
@@ -509,6 +538,57 @@ def calibrate(runs: options.RunsArgument = None, params: options.CalibrationBase
         from .parameter_printouts import print_calibration
 
         print_calibration(c, summary, cal.LR_THRESHOLD)
+
+
+def _contact_check(pset) -> dict:
+    """The contact mode's damping and margin of a set (JSON), or why it has none."""
+    from .design.rules import contact_margin
+    from .errors import HydroservoError
+
+    try:
+        return contact_margin(pset).summary()
+    except HydroservoError as exc:
+        return {"verdict": f"contact mode: not computed ({exc})", "near_instability": None}
+
+
+def _calibrate_grid(cal, base, observations, names, low, high, points, placements, plot, out,
+                    json_out) -> None:
+    """``calibrate`` with several unknowns: the grid, the comparison, the plot, the set."""
+    from .files import save_figures, writing
+
+    axes = {n: cal.scan_values(base, n, low if i == 0 else None, high if i == 0 else None,
+                               points if i == 0 else cal.DEFAULT_POINTS)
+            for i, n in enumerate(names)}
+    compiling_notice()
+    g = cal.calibrate_grid(base, axes, observations, n_placements=placements,
+                           progress=not json_out)
+    shares = [n for n in names if n in cal.TORQUE_SHARES]
+    comparison, restricted = None, ()
+    if shares and all(0.0 in axes[n] for n in shares) and len(shares) < len(names):
+        restricted, ll = g.at({n: 0.0 for n in shares})
+        comparison = cal.compare_nested(float(ll.max()), len(restricted),
+                                        g.log_likelihood_max, len(names))
+    summary = cal.grid_summary(g, comparison, restricted)
+    summary["contact"] = _contact_check(g.params)
+    if plot is not None:
+        from .plots.calibration import plot_likelihood_surface
+
+        fig = plot_likelihood_surface(g.names, g.axes, g.log_likelihood, g.estimate,
+                                      g.threshold, f"calibration of {', '.join(names)} "
+                                      f"({base.name}, {base.plant} plant)")
+        with writing(plot, "--plot"):
+            for path in save_figures([fig], plot):
+                wrote(path)
+    if out is not None:
+        values = ", ".join(f"{n} = {v:.6g}" for n, v in g.estimate.items())
+        _write_set(out, g.params, f"{values} by hydroservo calibrate (maximum likelihood "
+                   f"over a grid, base {base.name}, {base.plant} plant)")
+    if json_out:
+        emit_json(summary)
+        return
+    from .parameter_printouts import print_grid_calibration
+
+    print_grid_calibration(summary)
 
 
 @app.command()

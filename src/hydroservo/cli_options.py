@@ -17,8 +17,8 @@ from .errors import HydroservoError
 from .version import __version__
 
 __all__ = ["ApiFolderOption", "BootstrapOption", "CalibratedSetOption", "CalibrationBaseOption",
-           "ChunkSizeOption", "CompareOption", "FiguresOption", "FitBaseSetOption",
-           "FitFolderOption", "FreeParametersOption", "GridOption", "InputColumnsOption",
+           "ChunkSizeOption", "CompareOption", "ContactCheckOption", "FiguresOption",
+           "FitBaseSetOption", "FitFolderOption", "FreeParametersOption", "GridOption", "InputColumnsOption",
            "JsonOption", "LagsOption", "LikelihoodPlotOption", "ListNameArgument",
            "MarginOption", "MaxIterationsOption", "NameArgument", "OnlyOption",
            "OutputColumnsOption", "ParamsOption", "PlacementsOption", "ProgressOption",
@@ -284,13 +284,19 @@ RunsArgument = Annotated[Path | None, typer.Argument(
     metavar="[RUNS.csv|RUNS.toml]", show_default=False,
     help="The observed runs: columns run, rate_rad_s, FG, limit_cycle (yes/no), "
          "optional count and parameters. Default: the calibration table A-E.")]
+ContactCheckOption = Annotated[bool | None, typer.Option(
+    "--contact/--no-contact", show_default=False,
+    help="Check the contact mode's damping and margin (default: on, but for the plain "
+         "built-in sets nominal and worn-as-read).")]
 CalibrationBaseOption = Annotated[str, typer.Option(
     "--params", "-p", metavar="SET|FILE",
     help="The set with every parameter but the free one.")]
 UnknownOption = Annotated[str, typer.Option(
-    "--free", metavar="NAME",
-    help="The unknown: zH, or an interface scale (lb_per_count, rad_per_count) or any "
-         "number of the set.")]
+    "--free", metavar="NAME[,NAME...]",
+    help="The unknown(s): zH, an interface scale (lb_per_count, rad_per_count), any "
+         "number of the set, or the seal friction as shares of the rated torque "
+         "(Tc_share, Ts_share; with --set plant=nonlinear). Several, comma-separated: a "
+         "grid, the first scanned by --low/--high/--points, the others by their defaults.")]
 ScanLowOption = Annotated[float | None, typer.Option(
     "--low", help="Bottom of the scan (default zH 1.0, else half the set's value).",
     show_default=False)]

@@ -13,7 +13,8 @@ from .analysis.poles import pole_text
 from .terminal import console
 
 __all__ = ["interval_legend", "interval_rows", "misfit_warning", "print_calibration",
-           "print_comparison", "print_identification", "print_retune", "residual_verdict"]
+           "print_comparison", "print_grid_calibration", "print_identification",
+           "print_retune", "residual_verdict"]
 
 
 def residual_verdict(column: str, test) -> str:
@@ -194,8 +195,55 @@ def print_calibration(c, summary: dict, lr_threshold: float) -> None:
         if is_open:
             lines.append(f"The interval reaches the scan's {end} end: widen the scan "
                          f"(--{end}) to close it.")
+    if summary.get("contact"):
+        lines.append(f"At the estimate, {summary['contact']['verdict']}.")
     for line in lines:
         out_console.print(line)
+
+
+def print_grid_calibration(summary: dict) -> None:
+    """Print a calibration over several unknowns: the runs' shares at the estimate, the
+    estimate with its region's extent, the comparison of the models with and without the
+    friction and its criterion, the contact check and the time it took.
+
+    Parameters
+    ----------
+    summary : dict
+        :func:`hydroservo.analysis.calibration.grid_summary`, with ``contact``.
+    """
+    table = Table("run", "rate rad/s", "FG", "seen", "times", "share at est.",
+                  title=f"runs used ({len(summary['runs'])})")
+    for r in summary["runs"]:
+        table.add_row(r["run"], f"{r['rate_rad_s']:.4g}", f"{r['FG']:.4g}",
+                      "limit cycle" if r["limit_cycle"] else "none", str(r["count"]),
+                      f"{r['share_at_estimate']:.3g}")
+    out = console()
+    out.print(table)
+    est = ", ".join(f"{n} = {v:.6g}" for n, v in summary["estimate"].items())
+    out.print(f"{est} (maximum likelihood over {summary['cells']} grid points, "
+              f"{summary['n_placements']} placements per run, {summary['plant']} plant; "
+              f"log-likelihood {summary['log_likelihood_max']:.4g}).")
+    bounds = ", ".join(f"{n} [{lo:.4g}, {hi:.4g}]" for n, (lo, hi) in
+                       summary["region_bounds"].items())
+    out.print(f"95 % region ({summary['region_rule']}): {summary['region_cells']} of "
+              f"{summary['cells']} points, spanning {bounds}.")
+    c = summary.get("comparison")
+    if c is not None:
+        models = Table("model", "free", "k", "max log-lik.", "AIC",
+                       title="with friction against without")
+        for label in ("restricted", "full"):
+            m = c[label]
+            models.add_row("without friction" if label == "restricted" else "with friction",
+                           ", ".join(m["free"]), str(m["k"]), f"{m['log_likelihood_max']:.4g}",
+                           f"{m['aic']:.4g}")
+        out.print(models)
+        won = "with friction" if c["winner"] == "full" else "without friction"
+        out.print(f"Criterion: {c['criterion']}: LR = {c['lr']:.3g}, p = {c['p_value']:.3g}; "
+                  f"the model {won} wins (AIC prefers the model "
+                  f"{'with' if c['aic_winner'] == 'full' else 'without'} friction).")
+    if summary.get("contact"):
+        out.print(f"At the estimate, {summary['contact']['verdict']}.")
+    out.print(f"The grid took {summary['seconds']:.1f} s.")
 
 
 def _pole_rows(poles) -> list[str]:

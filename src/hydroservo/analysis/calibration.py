@@ -6,12 +6,16 @@ More in ``docs/calibration.md``.
 from __future__ import annotations
 
 import csv
+import itertools
+import math
+import time
 import tomllib
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import scipy.stats
 
 from ..computer.interface import INTERFACE_KEYS
 from ..computer.scaling import CALIBRATION_RUNS
@@ -23,15 +27,19 @@ from ..errors import (
     VacuousResultError,
 )
 from ..files import check_unique_columns
+from ..model.physics import RATED_TORQUE
 from ..params import DERIVED, ParameterSet, parameter_fields, parameter_keys
 from ..progress import track
 from ..units import parse_value
 from .collisions import CollisionCase, placed_collisions
 from .limitcycle import COLLISION_PLACEMENTS, PLACEMENT_START_RAD
 
-__all__ = ["MAX_CALIBRATION_RUNS", "MAX_SCAN_POINTS", "Calibration", "Observation", "calibrate",
-           "calibration_summary", "calibration_table", "hunting_shares", "likelihood_interval",
-           "log_likelihood", "read_observations", "scan_values"]
+__all__ = ["FLAT_TOLERANCE", "MAX_CALIBRATION_RUNS", "MAX_SCAN_POINTS", "TORQUE_SHARES",
+           "Calibration", "GridCalibration", "ModelComparison", "Observation", "calibrate",
+           "calibrate_grid", "calibration_summary", "calibration_table", "compare_nested",
+           "flat_directions", "free_overrides", "grid_summary", "hunting_shares",
+           "hunting_shares_at", "likelihood_interval", "log_likelihood", "read_observations",
+           "region_threshold", "scan_values"]
 
 #: How often each run of the calibration table was seen (spec/experiments.md: run E
 #: "limit cycle (two runs)"; every other row once).
@@ -49,6 +57,19 @@ LR_THRESHOLD = 3.841458820694124
 #: side of the set's value, log-spaced).
 DEFAULT_RANGES = {"zH": (1.0, 2.5)}
 DEFAULT_POINTS = 31
+
+#: Free names that stand for a torque of the set as a share of the actuator's rated torque
+#: (1680 lbf in at 1000 psi): the vane seal's Coulomb and breakaway friction.
+TORQUE_SHARES = {"Tc_share": "Tc", "Ts_share": "Ts"}
+#: Default scan of each friction share (explicit values: zero, the model without friction,
+#: and a few tenths of a percent). Measured on the worn set's nonlinear plant, 2 % Coulomb
+#: and 3 % breakaway (``nonlinear-effects``' plausible seal) already stop every run from
+#: hunting at every zH from 1.25 to 2 (the observations become impossible), and 0.5 % /
+#: 0.75 % leaves run E hunting at 1 to 3 placements of 16: the shares that matter are small.
+DEFAULT_GRIDS = {"Tc_share": (0.0, 0.001, 0.002, 0.005),
+                 "Ts_share": (0.0, 0.001, 0.002, 0.003, 0.0075)}
+#: Two log-likelihoods closer than this are equal (a flat direction, :func:`flat_directions`).
+FLAT_TOLERANCE = 1e-9
 #: The longest scan ``calibrate --points`` takes, and the most simulated collisions a
 #: calibration may run (observed runs x scan points x placements; the default table's
 #: 5 x 31 x 16 is 2,480, a 3 s collision each): both refused before anything runs.
@@ -198,6 +219,8 @@ def read_observations(path: str | Path) -> tuple[Observation, ...]:
 def _free_value_checked(p: ParameterSet, name: str) -> float:
     """The set's value of the free parameter; refuse one calibrate cannot vary."""
     fields = {f.name for f in parameter_fields()}
+    if name in TORQUE_SHARES:
+        return float(getattr(p, TORQUE_SHARES[name]) / RATED_TORQUE)
     if name == "zH" or name in fields or name in INTERFACE_KEYS:
         value = getattr(p, name) if name in fields or name in DERIVED else \
             getattr(p.interface, name)
@@ -205,7 +228,17 @@ def _free_value_checked(p: ParameterSet, name: str) -> float:
             raise ParameterError(name, value, "calibrate varies a number; this one is not")
         return float(value)
     raise ParameterError(name, "", "not a parameter calibrate can free (a field of the set, "
-                         "an interface field, or zH)")
+                         "an interface field, zH, or a friction share Tc_share, Ts_share)")
+
+
+def free_overrides(values: Mapping[str, float]) -> dict[str, float]:
+    """The set's overrides for values of free names (a torque share becomes its torque).
+
+    >>> free_overrides({"zH": 1.3, "Tc_share": 0.01})
+    {'zH': 1.3, 'Tc': 16.8}
+    """
+    return {TORQUE_SHARES.get(k, k): (float(v) * RATED_TORQUE if k in TORQUE_SHARES
+                                       else float(v)) for k, v in values.items()}
 
 
 def hunting_shares(p: ParameterSet, observations: Sequence[Observation], name: str,
@@ -225,13 +258,50 @@ def hunting_shares(p: ParameterSet, observations: Sequence[Observation], name: s
     reasons : list of str or None
         Per value, why it is inadmissible (an unstable loop, a diverged run) or None.
     """
-    values = [float(v) for v in values]
-    shares = np.full((len(values), len(observations)), np.nan)
+    return hunting_shares_at(p, observations, [{name: float(v)} for v in values],
+                             n_placements, duration_s, first_barrier_rad,
+                             f"likelihood over {name}" if progress else None)
+
+
+def hunting_shares_at(p: ParameterSet, observations: Sequence[Observation],
+                      points: Sequence[Mapping[str, float]],
+                      n_placements: int = COLLISION_PLACEMENTS,
+                      duration_s: float = CALIBRATION_DURATION_S,
+                      first_barrier_rad: float = PLACEMENT_START_RAD,
+                      progress: str | None = None, refusals_inadmissible: bool = False
+                      ) -> tuple[np.ndarray, list[str | None]]:
+    """Each run's share of hunting placements at each point (free names to values).
+
+    :func:`hunting_shares` at points of several free parameters (:func:`free_overrides`:
+    a friction share is set as its torque). A point whose values the set refuses (a
+    breakaway below the Coulomb friction) is inadmissible with the refusal as its reason,
+    and is not simulated.
+
+    Parameters
+    ----------
+    progress : str, optional
+        The progress bar's label (None: no bar).
+    refusals_inadmissible : bool
+        A point the set refuses is inadmissible (default: the refusal is raised).
+
+    Returns
+    -------
+    shares : np.ndarray
+        ``(len(points), len(observations))``; NaN rows where the set is inadmissible.
+    reasons : list of str or None
+    """
+    points = list(points)
+    shares = np.full((len(points), len(observations)), np.nan)
     reasons: list[str | None] = []
-    items = track(values, f"likelihood over {name}", len(values), unit="value") \
-        if progress else values
-    for i, v in enumerate(items):
-        q = p.with_overrides({name: v}, source=f"calibrate {name}")
+    items = track(points, progress, len(points), unit="point") if progress else points
+    for i, point in enumerate(items):
+        try:
+            q = p.with_overrides(free_overrides(point), source=f"calibrate {', '.join(point)}")
+        except ParameterError as exc:
+            if not refusals_inadmissible:
+                raise
+            reasons.append(f"refused: {exc}")
+            continue
         cases = []
         for ob in observations:
             po = q.with_overrides(dict(ob.overrides), source=ob.source) if ob.overrides else q
@@ -327,6 +397,14 @@ def scan_values(p: ParameterSet, name: str, low: float | None = None,
     if points < 2:
         raise SettingError(f"points = {points}: a scan needs at least 2")
     _check_scan_points(points)
+    if name in TORQUE_SHARES:
+        if low is None and high is None:
+            return np.array(DEFAULT_GRIDS[name])
+        lo = 0.0 if low is None else low
+        hi = max(DEFAULT_GRIDS[name]) if high is None else high
+        if not 0 <= lo < hi:
+            raise SettingError(f"scan of {name}: need 0 <= low < high (got {lo:g}, {hi:g})")
+        return np.round(np.linspace(lo, hi, points), 12)
     lo, hi = DEFAULT_RANGES.get(name, (value / 2, value * 2))
     lo = lo if low is None else low
     hi = hi if high is None else high
@@ -446,3 +524,365 @@ def calibration_summary(c: Calibration) -> dict[str, object]:
         "base": c.base.name,
     }
 
+
+
+# --------------------------------------------------------------------------- several unknowns
+
+
+def region_threshold(k: int, level: float = LR_LEVEL) -> float:
+    """The likelihood-ratio region's bound on ``2 (l_max - l)`` for ``k`` free parameters:
+    the ``level`` quantile of chi-square with ``k`` degrees of freedom (Wilks).
+
+    >>> round(region_threshold(1), 4), round(region_threshold(2), 4)
+    (3.8415, 5.9915)
+    """
+    return float(scipy.stats.chi2.ppf(level, int(k)))
+
+
+def flat_directions(log_likelihood, names: Sequence[str], admissible=None,
+                    tol: float = FLAT_TOLERANCE) -> tuple[str, ...]:
+    """The free parameters along which a gridded log-likelihood does not change.
+
+    Axis ``j`` is flat when, at every combination of the other axes, every two admissible
+    cells along ``j`` have equal log-likelihoods (within ``tol``; two impossible cells,
+    -inf, are equal) and at least one such pair exists: the runs cannot tell its values
+    apart, so no estimate of it means anything.
+
+    Parameters
+    ----------
+    log_likelihood : array_like
+        One axis per name.
+    names : sequence of str
+    admissible : array_like of bool, optional
+        Cells that could be run (default: all).
+    tol : float
+
+    Returns
+    -------
+    tuple of str
+
+    >>> ll = np.array([[-1.0, -1.0, -1.0], [-2.0, -2.0, -2.0]])
+    >>> flat_directions(ll, ["zH", "Tc_share"])
+    ('Tc_share',)
+    """
+    ll = np.asarray(log_likelihood, dtype=float)
+    ok = np.ones(ll.shape, dtype=bool) if admissible is None else np.asarray(admissible, bool)
+    if ll.ndim != len(names):
+        raise ValueError(f"log_likelihood has {ll.ndim} axes for {len(names)} names")
+    flat = []
+    for j, name in enumerate(names):
+        a = np.moveaxis(ll, j, 0)
+        m = np.moveaxis(ok, j, 0)
+        compared, equal = False, True
+        for i in range(1, a.shape[0]):
+            both = m[0] & m[i]
+            if not both.any():
+                continue
+            x, y = a[0][both], a[i][both]
+            with np.errstate(invalid="ignore"):  # -inf - -inf: equal, by x == y
+                same = (x == y) | (np.abs(x - y) <= tol)
+            compared = True
+            if not same.all():
+                equal = False
+                break
+        if compared and equal:
+            flat.append(name)
+    return tuple(flat)
+
+
+@dataclass(frozen=True)
+class GridCalibration:
+    """What :func:`calibrate_grid` found: the likelihood over a grid of several unknowns.
+
+    Attributes
+    ----------
+    names : tuple of str
+        The free parameters (a friction share: of the rated torque).
+    axes : tuple of np.ndarray
+        The values scanned of each.
+    log_likelihood : np.ndarray
+        One axis per name (-inf: impossible or inadmissible).
+    shares : np.ndarray
+        The grid's shape plus one axis over the runs.
+    reasons : np.ndarray of object
+        Per cell, why it is inadmissible, or None.
+    observations : tuple of Observation
+    n_placements : int
+    base : ParameterSet
+    seconds : float
+        Wall time the grid took.
+    level : float
+    """
+
+    names: tuple
+    axes: tuple
+    log_likelihood: np.ndarray
+    shares: np.ndarray
+    reasons: np.ndarray
+    observations: tuple
+    n_placements: int
+    base: ParameterSet
+    seconds: float = math.nan
+    level: float = LR_LEVEL
+
+    @property
+    def index(self) -> tuple[int, ...]:
+        """The estimate's cell (the first maximum)."""
+        return tuple(int(i) for i in np.unravel_index(int(np.argmax(self.log_likelihood)),
+                                                      self.log_likelihood.shape))
+
+    @property
+    def estimate(self) -> dict[str, float]:
+        """The maximum-likelihood value of each free name."""
+        return {n: float(a[i]) for n, a, i in zip(self.names, self.axes, self.index,
+                                                  strict=True)}
+
+    @property
+    def log_likelihood_max(self) -> float:
+        return float(self.log_likelihood[self.index])
+
+    @property
+    def admissible(self) -> np.ndarray:
+        """Cells that ran (no unstable loop, no diverged run, values the set accepts)."""
+        return np.vectorize(lambda r: r is None, otypes=[bool])(self.reasons)
+
+    @property
+    def threshold(self) -> float:
+        """The confidence region's bound on ``2 (l_max - l)`` (:func:`region_threshold`)."""
+        return region_threshold(len(self.names), self.level)
+
+    @property
+    def region(self) -> np.ndarray:
+        """The likelihood-ratio confidence region: cells with ``2 (l_max - l) <=``
+        :attr:`threshold`."""
+        with np.errstate(invalid="ignore"):
+            return 2.0 * (self.log_likelihood_max - self.log_likelihood) <= self.threshold
+
+    def region_bounds(self) -> dict[str, tuple[float, float]]:
+        """Per name, the smallest and largest value of the region's cells."""
+        cells = np.argwhere(self.region)
+        return {n: (float(a[cells[:, j].min()]), float(a[cells[:, j].max()]))
+                for j, (n, a) in enumerate(zip(self.names, self.axes, strict=True))}
+
+    def profile(self, keep: Sequence[str]) -> np.ndarray:
+        """The profile log-likelihood over ``keep`` (maximised over the other names)."""
+        drop = tuple(j for j, n in enumerate(self.names) if n not in keep)
+        return self.log_likelihood.max(axis=drop) if drop else self.log_likelihood
+
+    def at(self, fixed: Mapping[str, float]) -> tuple[tuple[str, ...], np.ndarray]:
+        """The names left free and the log-likelihood with ``fixed`` names at their values
+        (the nested model; each value must be on its axis)."""
+        ll, names = self.log_likelihood, list(self.names)
+        for name, value in fixed.items():
+            j = names.index(name)
+            hit = np.flatnonzero(np.isclose(self.axes[self.names.index(name)], value,
+                                            rtol=0, atol=1e-15))
+            if hit.size == 0:
+                raise SettingError(f"{name} = {value:g} is not on the scanned grid of {name}")
+            ll = np.take(ll, int(hit[0]), axis=j)
+            names.pop(j)
+        return tuple(names), ll
+
+    @property
+    def params(self) -> ParameterSet:
+        """The base set with the estimate."""
+        return self.base.with_overrides(free_overrides(self.estimate), source="calibrate")
+
+
+def calibrate_grid(p: ParameterSet, axes: Mapping[str, Sequence[float]],
+                   observations: Sequence[Observation] | None = None,
+                   n_placements: int = COLLISION_PLACEMENTS,
+                   duration_s: float = CALIBRATION_DURATION_S, progress: bool = True,
+                   check_separable: bool = True) -> GridCalibration:
+    """Fit several parameters at once to yes/no limit-cycle observations.
+
+    The likelihood of :func:`calibrate` at every cell of the grid ``axes`` (each run's
+    share of hunting placements at the cell's values): maximum likelihood over the grid,
+    the confidence region by the likelihood ratio with as many degrees of freedom as
+    names. A cell the set refuses (a breakaway below the Coulomb friction), an unstable
+    loop or a diverged run is inadmissible.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        Everything but the free parameters (``plant = "nonlinear"`` for friction).
+    axes : mapping of str to array_like
+        Each free name (a field, zH, an interface field, ``Tc_share``, ``Ts_share``) and
+        its increasing values (at least two).
+    observations : sequence of Observation, optional
+        Default :func:`calibration_table`.
+    n_placements : int
+    duration_s : float
+    progress : bool
+    check_separable : bool
+        Refuse a grid along which the likelihood is flat (:func:`flat_directions`).
+
+    Returns
+    -------
+    GridCalibration
+
+    Raises
+    ------
+    VacuousResultError
+        When no cell makes the observations possible, or (``check_separable``) the
+        likelihood is flat along a free parameter: the runs cannot separate it; the
+        message names it.
+    """
+    obs = tuple(calibration_table() if observations is None else observations)
+    if not obs:
+        raise SettingError("calibrate needs at least one observed run")
+    names = tuple(axes)
+    if not names:
+        raise SettingError("calibrate needs at least one free parameter")
+    if len(set(names)) != len(names):
+        raise SettingError(f"free parameters named twice: {', '.join(names)}")
+    vals = []
+    for name in names:
+        _free_value_checked(p, name)
+        v = np.asarray(axes[name], dtype=float)
+        if v.ndim != 1 or v.size < 2 or not np.all(np.diff(v) > 0):
+            raise SettingError(f"scan of {name}: need at least 2 increasing values")
+        _check_scan_points(v.size)
+        vals.append(v)
+    if not 1 <= int(n_placements) <= 256:
+        raise SettingError(f"n_placements = {n_placements}: must lie in 1 .. 256")
+    shape = tuple(v.size for v in vals)
+    cells = int(np.prod(shape))
+    runs = len(obs) * cells * int(n_placements)
+    if runs > MAX_CALIBRATION_RUNS:
+        raise LimitError(f"calibrate would simulate {runs:,} collisions ({len(obs)} observed "
+                         f"runs x {cells} grid points x {int(n_placements)} placements); a "
+                         f"calibration runs at most {MAX_CALIBRATION_RUNS:,}: fewer values or "
+                         "placements")
+    points = [dict(zip(names, (float(x) for x in combo), strict=True))
+              for combo in itertools.product(*vals)]
+    start = time.perf_counter()
+    shares, reasons = hunting_shares_at(
+        p, obs, points, int(n_placements), duration_s,
+        progress=f"likelihood over {', '.join(names)}" if progress else None,
+        refusals_inadmissible=True)
+    seconds = time.perf_counter() - start
+    ll = log_likelihood(shares, obs).reshape(shape)
+    why = np.empty(cells, dtype=object)
+    why[:] = reasons
+    g = GridCalibration(names, tuple(vals), ll, shares.reshape(*shape, len(obs)),
+                        why.reshape(shape), obs, int(n_placements), p, seconds)
+    if not np.isfinite(ll).any():
+        found = sorted({r for r in reasons if r}) or ["an observed outcome has share 0 (or 1) "
+                                                      "at every point"]
+        raise VacuousResultError(f"calibrate {', '.join(names)}: no point of the grid makes "
+                                 f"the observations possible ({'; '.join(found)[:300]})")
+    if check_separable:
+        flat = flat_directions(ll, names, g.admissible)
+        if flat:
+            raise VacuousResultError(
+                f"calibrate: the runs cannot separate {', '.join(flat)}: the likelihood is "
+                f"flat along {'it' if len(flat) == 1 else 'them'} (equal at every value "
+                "scanned, the other parameters held); free fewer parameters"
+                + (" (friction acts on the nonlinear plant only: --set plant=nonlinear)"
+                   if set(flat) & set(TORQUE_SHARES) and p.plant != "nonlinear" else ""))
+    return g
+
+
+@dataclass(frozen=True)
+class ModelComparison:
+    """Two nested models compared on the same runs (:func:`compare_nested`).
+
+    Attributes
+    ----------
+    ll_restricted, ll_full : float
+        Maximum log-likelihoods.
+    k_restricted, k_full : int
+        Free parameters of each.
+    lr : float
+        The likelihood-ratio statistic ``2 (ll_full - ll_restricted)``.
+    dof : int
+        ``k_full - k_restricted``.
+    p_value : float
+        Chi-square (``dof``) tail of ``lr``.
+    aic_restricted, aic_full : float
+        ``2 k - 2 ll``.
+    level : float
+    winner : str
+        ``"full"`` when the test rejects the restricted model at ``1 - level``, else
+        ``"restricted"``.
+    """
+
+    ll_restricted: float
+    ll_full: float
+    k_restricted: int
+    k_full: int
+    lr: float
+    dof: int
+    p_value: float
+    aic_restricted: float
+    aic_full: float
+    level: float
+    winner: str
+
+    @property
+    def aic_winner(self) -> str:
+        """The model of the smaller AIC (the restricted one on a tie)."""
+        return "full" if self.aic_full < self.aic_restricted else "restricted"
+
+
+def compare_nested(ll_restricted: float, k_restricted: int, ll_full: float, k_full: int,
+                   level: float = LR_LEVEL) -> ModelComparison:
+    """The likelihood-ratio test of a restricted model inside a fuller one, with AIC.
+
+    The criterion: the fuller model wins only when ``2 (ll_full - ll_restricted)`` exceeds
+    the ``level`` quantile of chi-square with the extra parameters' count (Wilks). A
+    parameter on the edge of its range in the restricted model (friction zero) makes the
+    true null distribution a mixture with less weight in the tail (Self and Liang 1987):
+    the plain chi-square is conservative, so a fuller model that passes it passes that too.
+
+    >>> c = compare_nested(-3.0, 1, -1.5, 3)
+    >>> c.lr, c.dof, c.winner, c.aic_restricted, c.aic_full
+    (3.0, 2, 'restricted', 8.0, 9.0)
+    """
+    k_restricted, k_full = int(k_restricted), int(k_full)
+    if k_full <= k_restricted:
+        raise SettingError(f"the full model must free more parameters ({k_full} <= "
+                           f"{k_restricted})")
+    lr = 2.0 * (float(ll_full) - float(ll_restricted))
+    dof = k_full - k_restricted
+    p = float(scipy.stats.chi2.sf(max(lr, 0.0), dof)) if math.isfinite(lr) else \
+        (0.0 if lr > 0 else 1.0)
+    winner = "full" if p < 1.0 - level else "restricted"
+    return ModelComparison(float(ll_restricted), float(ll_full), k_restricted, k_full, lr,
+                           dof, p, 2.0 * k_restricted - 2.0 * float(ll_restricted),
+                           2.0 * k_full - 2.0 * float(ll_full), level, winner)
+
+
+def grid_summary(g: GridCalibration, comparison: ModelComparison | None = None,
+                 restricted_names: Sequence[str] = ()) -> dict[str, object]:
+    """The JSON object of a calibration over several unknowns."""
+    k = g.index
+    out = {
+        "parameters": list(g.names), "estimate": g.estimate,
+        "log_likelihood_max": g.log_likelihood_max, "interval_level": g.level,
+        "region_rule": f"likelihood ratio: 2 (l_max - l) <= {g.threshold:.4g} (chi-square "
+                       f"{len(g.names)} dof, {g.level:g})",
+        "region_bounds": {n: list(b) for n, b in g.region_bounds().items()},
+        "region_cells": int(g.region.sum()), "cells": int(g.region.size),
+        "n_placements": g.n_placements, "seconds": g.seconds,
+        "scan": {"axes": {n: a.tolist() for n, a in zip(g.names, g.axes, strict=True)},
+                 "log_likelihood": np.where(np.isfinite(g.log_likelihood), g.log_likelihood,
+                                            None).tolist()},
+        "runs": [{"run": ob.run, "rate_rad_s": ob.rate, "FG": ob.FG,
+                  "limit_cycle": ob.limit_cycle, "count": ob.count,
+                  "share_at_estimate": float(g.shares[k][j])}
+                 for j, ob in enumerate(g.observations)],
+        "base": g.base.name, "plant": g.base.plant,
+    }
+    if comparison is not None:
+        c = comparison
+        out["comparison"] = {
+            "restricted": {"free": list(restricted_names), "log_likelihood_max":
+                           c.ll_restricted, "k": c.k_restricted, "aic": c.aic_restricted},
+            "full": {"free": list(g.names), "log_likelihood_max": c.ll_full, "k": c.k_full,
+                     "aic": c.aic_full},
+            "lr": c.lr, "dof": c.dof, "p_value": c.p_value,
+            "criterion": f"likelihood-ratio test at {1 - c.level:.2g} (chi-square {c.dof} dof)",
+            "winner": c.winner, "aic_winner": c.aic_winner}
+    return out

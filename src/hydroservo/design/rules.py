@@ -23,9 +23,10 @@ from ..params import ParameterSet
 
 __all__ = ["FORCE_GAIN_MARGIN_DB", "FORCE_GAIN_MARGIN_RANGE_DB", "FORCE_GAIN_SEARCH_RANGE",
            "PG_SEARCH_RANGE", "PG_TARGET_ZETA", "PG_ZETA_RANGE", "PG_ZETA_WINDOW",
-           "WORN_SEAL_MIN_DAMPING", "GainChoice", "GrossDesign", "WornSeal",
-           "computer_force_gain", "direct_force_gain", "gross_design", "position_gain",
-           "rate_gain", "worn_seal", "zh_stability_limit"]
+           "CONTACT_DAMPING_MARGIN", "WORN_SEAL_MIN_DAMPING", "ContactMargin", "GainChoice",
+           "GrossDesign", "WornSeal", "computer_force_gain", "contact_margin",
+           "direct_force_gain", "gross_design", "position_gain", "rate_gain", "worn_seal",
+           "zh_stability_limit"]
 
 #: Dominant damping ratio the PG rule aims at, and the thesis's acceptable window.
 PG_TARGET_ZETA = 0.75
@@ -247,3 +248,93 @@ def zh_stability_limit(p: ParameterSet) -> float:
         return worn_seal(p.with_overrides({"zH": ZH_SEARCH_LOW}), min_damping_ratio=0.0).zH
     except UnstableDesignError:
         return math.nan
+
+
+#: The stated margin of the contact mode: a set whose least damping ratio in contact is
+#: below this is flagged as near its contact-stability edge. The worn-seal rule's own
+#: requirement (:data:`WORN_SEAL_MIN_DAMPING`, 0.05): the damping the consistent worn set
+#: was made to reach, so a set below it is less damped in contact than the rule accepts.
+CONTACT_DAMPING_MARGIN = WORN_SEAL_MIN_DAMPING
+
+
+@dataclass(frozen=True)
+class ContactMargin:
+    """How far a set's contact mode is from instability (:func:`contact_margin`).
+
+    Attributes
+    ----------
+    damping : float
+        Least damping ratio of the 9-state contact loop's poles (negative: unstable).
+    frequency_rad_s : float
+        Modulus of the least damped pole (NaN when every pole is real).
+    zH, zH_limit : float
+        The set's zH and the smallest zH (RL varied) at which the contact loop is stable
+        (:func:`zh_stability_limit`; NaN when none is).
+    zH_margin : float
+        ``zH / zH_limit - 1``: the share by which the seal may still tighten (less
+        leakage) before the contact mode goes unstable (NaN when the loop is stable down
+        to the search's bottom, :data:`ZH_SEARCH_LOW`, or at no zH).
+    required : float
+        The margin on the damping (:data:`CONTACT_DAMPING_MARGIN`).
+    near_instability : bool
+        ``damping < required``: unstable, or within the margin of instability.
+    """
+
+    damping: float
+    frequency_rad_s: float
+    zH: float
+    zH_limit: float
+    zH_margin: float
+    required: float
+    near_instability: bool
+
+    @property
+    def verdict(self) -> str:
+        """The check in words."""
+        where = (f"damping {self.damping:.3g} at {self.frequency_rad_s:.4g} rad/s"
+                 if math.isfinite(self.frequency_rad_s) else f"damping {self.damping:.3g}")
+        if self.zH_limit <= ZH_SEARCH_LOW:
+            limit = f"zH {self.zH:.4g}, stable at every zH down to {ZH_SEARCH_LOW:g}"
+        elif math.isfinite(self.zH_limit):
+            limit = (f"zH {self.zH:.4g} against the stability limit {self.zH_limit:.4g} "
+                     f"({100 * self.zH_margin:+.1f} %)")
+        else:
+            limit = f"zH {self.zH:.4g}, no zH stabilises it"
+        if self.damping <= 0:
+            state = "UNSTABLE in contact"
+        elif self.near_instability:
+            state = (f"NEAR INSTABILITY (below the stated margin {self.required:g}: the "
+                     "worn-seal rule's contact damping)")
+        else:
+            state = f"within the margin (damping >= {self.required:g})"
+        return f"contact mode: {where}; {limit}: {state}"
+
+    def summary(self) -> dict[str, object]:
+        """The JSON object."""
+        return {"damping": self.damping, "frequency_rad_s": self.frequency_rad_s,
+                "zH": self.zH, "zH_limit": self.zH_limit, "zH_margin": self.zH_margin,
+                "required_damping": self.required, "near_instability": self.near_instability,
+                "verdict": self.verdict}
+
+
+def contact_margin(p: ParameterSet, required: float = CONTACT_DAMPING_MARGIN
+                   ) -> ContactMargin:
+    """The contact mode's damping and its distance from instability (9-state loop).
+
+    The linear loop at the set's own gains, the sensor against a rigid barrier: what it
+    says of the nonlinear plant holds at null (its linearization); friction, which the
+    linear loop has none of, is not in it.
+
+    >>> from hydroservo.catalog import load_parameters
+    >>> m = contact_margin(load_parameters("worn"))
+    >>> round(m.damping, 3), m.near_instability
+    (0.05, False)
+    """
+    poles = contact_poles(p)
+    damping = min_damping(poles)
+    worst = pl.least_damped_pair(poles)
+    frequency = abs(worst) if worst is not None else math.nan
+    limit = zh_stability_limit(p)
+    margin = p.zH / limit - 1.0 if math.isfinite(limit) and limit > ZH_SEARCH_LOW else math.nan
+    return ContactMargin(float(damping), float(frequency), float(p.zH), float(limit),
+                         float(margin), float(required), bool(damping < required))
