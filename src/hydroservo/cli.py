@@ -471,7 +471,8 @@ def calibrate(runs: options.RunsArgument = None, params: options.CalibrationBase
               free: options.UnknownOption = "zH", low: options.ScanLowOption = None,
               high: options.ScanHighOption = None, points: options.ScanPointsOption = 31,
               placements: options.PlacementsOption = 16, sets: SetOption = None,
-              plot: options.LikelihoodPlotOption = None,
+              admit_unstable_contact: options.AdmitUnstableContactOption = False,
+              predict: options.PredictOption = False, plot: options.LikelihoodPlotOption = None,
               out: options.CalibratedSetOption = None, json_out: JsonOption = False) -> None:
     """Fit unknown parameters to yes/no limit-cycle runs of the rig.
 
@@ -513,14 +514,17 @@ def calibrate(runs: options.RunsArgument = None, params: options.CalibrationBase
             cal.read_observations(runs)
         if len(names) > 1:
             _calibrate_grid(cal, base, observations, names, low, high, points, placements,
-                            plot, out, json_out)
+                            plot, out, json_out, admit_unstable_contact, predict)
             return
         values = cal.scan_values(base, free, low, high, points)
         compiling_notice()
         c = cal.calibrate(base, observations, free, values, n_placements=placements,
-                          progress=not json_out)
+                          progress=not json_out, admit_unstable_contact=admit_unstable_contact)
         summary = cal.calibration_summary(c)
         summary["contact"] = _contact_check(c.params)
+        if predict:
+            summary["predictions"] = cal.prediction_summary(
+                c.params, placements, not json_out, admit_unstable_contact)
         if plot is not None:
             from .plots.calibration import plot_likelihood
 
@@ -538,6 +542,10 @@ def calibrate(runs: options.RunsArgument = None, params: options.CalibrationBase
         from .parameter_printouts import print_calibration
 
         print_calibration(c, summary, cal.LR_THRESHOLD)
+        if predict:
+            from .parameter_printouts import print_predictions
+
+            print_predictions(summary["predictions"], placements)
 
 
 def _contact_check(pset) -> dict:
@@ -552,7 +560,7 @@ def _contact_check(pset) -> dict:
 
 
 def _calibrate_grid(cal, base, observations, names, low, high, points, placements, plot, out,
-                    json_out) -> None:
+                    json_out, admit_unstable_contact, predict) -> None:
     """``calibrate`` with several unknowns: the grid, the comparison, the plot, the set."""
     from .files import save_figures, writing
 
@@ -561,7 +569,7 @@ def _calibrate_grid(cal, base, observations, names, low, high, points, placement
             for i, n in enumerate(names)}
     compiling_notice()
     g = cal.calibrate_grid(base, axes, observations, n_placements=placements,
-                           progress=not json_out)
+                           progress=not json_out, admit_unstable_contact=admit_unstable_contact)
     shares = [n for n in names if n in cal.TORQUE_SHARES]
     comparison, restricted = None, ()
     if shares and all(0.0 in axes[n] for n in shares) and len(shares) < len(names):
@@ -570,6 +578,9 @@ def _calibrate_grid(cal, base, observations, names, low, high, points, placement
                                         g.log_likelihood_max, len(names))
     summary = cal.grid_summary(g, comparison, restricted)
     summary["contact"] = _contact_check(g.params)
+    if predict:
+        summary["predictions"] = cal.prediction_summary(g.params, placements, not json_out,
+                                                        admit_unstable_contact)
     if plot is not None:
         from .plots.calibration import plot_likelihood_surface
 
@@ -586,9 +597,11 @@ def _calibrate_grid(cal, base, observations, names, low, high, points, placement
     if json_out:
         emit_json(summary)
         return
-    from .parameter_printouts import print_grid_calibration
+    from .parameter_printouts import print_grid_calibration, print_predictions
 
     print_grid_calibration(summary)
+    if predict:
+        print_predictions(summary["predictions"], placements)
 
 
 @app.command()

@@ -16,18 +16,18 @@ import typer
 from .errors import HydroservoError
 from .version import __version__
 
-__all__ = ["ApiFolderOption", "BootstrapOption", "CalibratedSetOption", "CalibrationBaseOption",
-           "ChunkSizeOption", "CompareOption", "ContactCheckOption", "FiguresOption",
-           "FitBaseSetOption", "FitFolderOption", "FreeParametersOption", "GridOption", "InputColumnsOption",
-           "JsonOption", "LagsOption", "LikelihoodPlotOption", "ListNameArgument",
-           "MarginOption", "MaxIterationsOption", "NameArgument", "OnlyOption",
-           "OutputColumnsOption", "ParamsOption", "PlacementsOption", "ProgressOption",
-           "RecordArgument", "ReportFolderOption", "ResumeOption", "RetuneSetOption",
-           "RetunedSetOption", "RunsArgument", "ScanHighOption", "ScanLowOption",
-           "ScanPointsOption", "SchedulerOption", "SeedOption", "SetOption", "SetOrFileArgument",
-           "SweepTableOption", "TitleOption", "TracesCsvOption", "TracesParquetOption",
-           "UnknownOption", "VersionOption", "WorkersOption", "ZetaOption", "check_sets",
-           "comma_names", "parse_compare", "parse_sets", "show_version"]
+__all__ = ["AdmitUnstableContactOption", "ApiFolderOption", "BootstrapOption",
+           "CalibratedSetOption", "CalibrationBaseOption", "ChunkSizeOption", "CompareOption",
+           "ContactCheckOption", "FiguresOption", "FitBaseSetOption", "FitFolderOption",
+           "FreeParametersOption", "GridOption", "InputColumnsOption", "JsonOption", "LagsOption",
+           "LikelihoodPlotOption", "ListNameArgument", "MarginOption", "MaxIterationsOption",
+           "NameArgument", "OnlyOption", "OutputColumnsOption", "ParamsOption", "PlacementsOption",
+           "PredictOption", "ProgressOption", "RecordArgument", "ReportFolderOption",
+           "ResumeOption", "RetuneSetOption", "RetunedSetOption", "RunsArgument", "ScanHighOption",
+           "ScanLowOption", "ScanPointsOption", "SchedulerOption", "SeedOption", "SetOption",
+           "SetOrFileArgument", "SweepTableOption", "TitleOption", "TracesCsvOption",
+           "TracesParquetOption", "UnknownOption", "VersionOption", "WorkersOption", "ZetaOption",
+           "check_sets", "comma_names", "parse_compare", "parse_sets", "show_version"]
 
 
 def check_sets(values: list[str] | None) -> list[str] | None:
@@ -284,6 +284,15 @@ RunsArgument = Annotated[Path | None, typer.Argument(
     metavar="[RUNS.csv|RUNS.toml]", show_default=False,
     help="The observed runs: columns run, rate_rad_s, FG, limit_cycle (yes/no), "
          "optional count and parameters. Default: the calibration table A-E.")]
+AdmitUnstableContactOption = Annotated[bool, typer.Option(
+    "--admit-unstable-contact",
+    help="On the nonlinear plant, also run values whose contact loop is unstable in its "
+         "linearization at null (they oscillate at the contact resonance, bounded by the "
+         "orifices); by default they are inadmissible, as on the linear plant.")]
+PredictOption = Annotated[bool, typer.Option(
+    "--predict",
+    help="With the estimate, print the hunting share at every calibration row and every "
+         "held-out cell of the rig's grid (predicted, never fitted).")]
 ContactCheckOption = Annotated[bool | None, typer.Option(
     "--contact/--no-contact", show_default=False,
     help="Check the contact mode's damping and margin (default: on, but for the plain "

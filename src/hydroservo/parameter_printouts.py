@@ -14,6 +14,7 @@ from .terminal import console
 
 __all__ = ["interval_legend", "interval_rows", "misfit_warning", "print_calibration",
            "print_comparison", "print_grid_calibration", "print_identification",
+           "print_predictions",
            "print_retune", "residual_verdict"]
 
 
@@ -276,3 +277,32 @@ def print_retune(r, name: str) -> None:
             table.add_row(rows_b[i] if i < len(rows_b) else "",
                           rows_a[i] if i < len(rows_a) else "")
         out_console.print(table)
+
+
+def print_predictions(rows: list[dict], n_placements: int) -> None:
+    """Print the hunting share at the calibration rows and the held-out cells, one row
+    per FG and one column per commanded rate (a held-out share marked ``*``: predicted).
+
+    Parameters
+    ----------
+    rows : list of dict
+        :func:`hydroservo.analysis.calibration.prediction_summary`.
+    n_placements : int
+    """
+    rates = sorted({r["rate_rad_s"] for r in rows}, reverse=True)
+    fgs = sorted({r["FG"] for r in rows})
+    table = Table("FG", *(f"{rate:.4g} rad/s" for rate in rates),
+                  title=f"hunting share ({n_placements} placements; * held out)")
+    cell = {(r["rate_rad_s"], r["FG"]): r for r in rows}
+    for fg in fgs:
+        texts = []
+        for rate in rates:
+            r = cell.get((rate, fg))
+            if r is None:
+                texts.append("")
+                continue
+            mark = "*" if r["kind"] == "held out" else \
+                f" {r['row']} ({'yes' if r['seen'] else 'no'})"
+            texts.append(f"{r['share']:.3g}{mark}")
+        table.add_row(f"{fg:.4g}", *texts)
+    console().print(table)

@@ -109,3 +109,24 @@ def test_the_contact_flag_is_its_rule(name):
     assert m.zH_margin == pytest.approx(p.zH / m.zH_limit - 1.0)
     assert ("NEAR INSTABILITY" in m.verdict or "UNSTABLE" in m.verdict) == m.near_instability
     assert math.isfinite(m.frequency_rad_s)
+
+
+def test_the_held_out_cells_are_the_grid_without_the_calibration_rows():
+    rows = cal.prediction_rows()
+    given = {(rate, fg) for _, rate, fg, _ in cal.CALIBRATION_RUNS}
+    cells = {(rate, fg) for _, rate, fg in rows}
+    assert not cells & given and len(rows) == len(cells)
+    assert cells | given == {(r, f) for r in cal.PREDICTION_RATES for f in cal.PREDICTION_FGS}
+
+
+def test_predictions_print_one_row_per_fg_and_mark_the_held_out(capsys, monkeypatch):
+    from hydroservo.parameter_printouts import print_predictions
+
+    monkeypatch.setenv("COLUMNS", "80")
+    rows = [{"row": "C", "rate_rad_s": 0.0324, "FG": 0.0048, "kind": "calibration",
+             "seen": True, "share": 0.3125},
+            {"row": "x", "rate_rad_s": 0.0135, "FG": 0.0048, "kind": "held out",
+             "seen": None, "share": 0.25}]
+    print_predictions(rows, 16)
+    text = capsys.readouterr().out
+    assert "0.312 C (yes)" in text and "0.25*" in text and "* held out" in text

@@ -24,6 +24,7 @@ from ..errors import (
     LimitError,
     ParameterError,
     SettingError,
+    UnstableDesignError,
     VacuousResultError,
 )
 from ..files import check_unique_columns
@@ -33,13 +34,16 @@ from ..progress import track
 from ..units import parse_value
 from .collisions import CollisionCase, placed_collisions
 from .limitcycle import COLLISION_PLACEMENTS, PLACEMENT_START_RAD
+from .poles import contact_poles, min_damping
 
-__all__ = ["FLAT_TOLERANCE", "MAX_CALIBRATION_RUNS", "MAX_SCAN_POINTS", "TORQUE_SHARES",
+__all__ = ["FLAT_TOLERANCE", "MAX_CALIBRATION_RUNS", "MAX_SCAN_POINTS", "PREDICTION_FGS",
+           "PREDICTION_RATES", "TORQUE_SHARES",
            "Calibration", "GridCalibration", "ModelComparison", "Observation", "calibrate",
            "calibrate_grid", "calibration_summary", "calibration_table", "compare_nested",
            "flat_directions", "free_overrides", "grid_summary", "hunting_shares",
-           "hunting_shares_at", "likelihood_interval", "log_likelihood", "read_observations",
-           "region_threshold", "scan_values"]
+           "hunting_shares_at", "likelihood_interval", "log_likelihood", "predicted_shares",
+           "prediction_rows", "prediction_summary", "read_observations", "region_threshold",
+           "scan_values"]
 
 #: How often each run of the calibration table was seen (spec/experiments.md: run E
 #: "limit cycle (two runs)"; every other row once).
@@ -244,7 +248,8 @@ def free_overrides(values: Mapping[str, float]) -> dict[str, float]:
 def hunting_shares(p: ParameterSet, observations: Sequence[Observation], name: str,
                    values, n_placements: int = COLLISION_PLACEMENTS,
                    duration_s: float = CALIBRATION_DURATION_S,
-                   first_barrier_rad: float = PLACEMENT_START_RAD, progress: bool = True
+                   first_barrier_rad: float = PLACEMENT_START_RAD, progress: bool = True,
+                   admit_unstable_contact: bool = False
                    ) -> tuple[np.ndarray, list[str | None]]:
     """Each run's share of hunting barrier placements at each value of one parameter.
 
@@ -260,7 +265,8 @@ def hunting_shares(p: ParameterSet, observations: Sequence[Observation], name: s
     """
     return hunting_shares_at(p, observations, [{name: float(v)} for v in values],
                              n_placements, duration_s, first_barrier_rad,
-                             f"likelihood over {name}" if progress else None)
+                             f"likelihood over {name}" if progress else None,
+                             admit_unstable_contact=admit_unstable_contact)
 
 
 def hunting_shares_at(p: ParameterSet, observations: Sequence[Observation],
@@ -268,7 +274,8 @@ def hunting_shares_at(p: ParameterSet, observations: Sequence[Observation],
                       n_placements: int = COLLISION_PLACEMENTS,
                       duration_s: float = CALIBRATION_DURATION_S,
                       first_barrier_rad: float = PLACEMENT_START_RAD,
-                      progress: str | None = None, refusals_inadmissible: bool = False
+                      progress: str | None = None, refusals_inadmissible: bool = False,
+                      admit_unstable_contact: bool = False
                       ) -> tuple[np.ndarray, list[str | None]]:
     """Each run's share of hunting placements at each point (free names to values).
 
@@ -283,6 +290,11 @@ def hunting_shares_at(p: ParameterSet, observations: Sequence[Observation],
         The progress bar's label (None: no bar).
     refusals_inadmissible : bool
         A point the set refuses is inadmissible (default: the refusal is raised).
+    admit_unstable_contact : bool
+        On the nonlinear plant, run a point whose contact loop is unstable in its
+        linearization at null (default: inadmissible, the rule the engine applies to the
+        linear plant; the nonlinear plant's orifices bound that mode's growth, so it runs
+        and oscillates at the contact resonance, ``docs/calibration.md``).
 
     Returns
     -------
@@ -302,6 +314,13 @@ def hunting_shares_at(p: ParameterSet, observations: Sequence[Observation],
                 raise
             reasons.append(f"refused: {exc}")
             continue
+        if q.plant == "nonlinear" and not admit_unstable_contact:
+            damping = min_damping(contact_poles(q))
+            if damping <= 0:
+                reasons.append(f"the contact loop is unstable in its linearization at null "
+                               f"(damping {damping:.3g}), as the linear plant's engine "
+                               "refuses it")
+                continue
         cases = []
         for ob in observations:
             po = q.with_overrides(dict(ob.overrides), source=ob.source) if ob.overrides else q
@@ -438,8 +457,8 @@ def likelihood_interval(log_likelihood) -> tuple[int, int, int]:
 
 def calibrate(p: ParameterSet, observations: Sequence[Observation] | None = None,
               name: str = "zH", values=None, n_placements: int = COLLISION_PLACEMENTS,
-              duration_s: float = CALIBRATION_DURATION_S, progress: bool = True
-              ) -> Calibration:
+              duration_s: float = CALIBRATION_DURATION_S, progress: bool = True,
+              admit_unstable_contact: bool = False) -> Calibration:
     """Fit one parameter to yes/no limit-cycle observations by maximum likelihood.
 
     Each run's probability of hunting is the share of barrier placements, spread over one
@@ -462,6 +481,8 @@ def calibrate(p: ParameterSet, observations: Sequence[Observation] | None = None
     duration_s : float
     progress : bool
         Show a bar over the scan.
+    admit_unstable_contact : bool
+        As :func:`hunting_shares_at` (the nonlinear plant only).
 
     Returns
     -------
@@ -489,7 +510,8 @@ def calibrate(p: ParameterSet, observations: Sequence[Observation] | None = None
                          f"a calibration runs at most {MAX_CALIBRATION_RUNS:,}: fewer points "
                          "(--points), placements (--placements) or runs")
     shares, reasons = hunting_shares(p, obs, name, vals, int(n_placements), duration_s,
-                                     progress=progress)
+                                     progress=progress,
+                                     admit_unstable_contact=admit_unstable_contact)
     ll = log_likelihood(shares, obs)
     if not np.isfinite(ll).any():
         why = sorted({r for r in reasons if r}) or ["an observed outcome has share 0 (or 1) "
@@ -693,7 +715,8 @@ def calibrate_grid(p: ParameterSet, axes: Mapping[str, Sequence[float]],
                    observations: Sequence[Observation] | None = None,
                    n_placements: int = COLLISION_PLACEMENTS,
                    duration_s: float = CALIBRATION_DURATION_S, progress: bool = True,
-                   check_separable: bool = True) -> GridCalibration:
+                   check_separable: bool = True, admit_unstable_contact: bool = False
+                   ) -> GridCalibration:
     """Fit several parameters at once to yes/no limit-cycle observations.
 
     The likelihood of :func:`calibrate` at every cell of the grid ``axes`` (each run's
@@ -716,6 +739,8 @@ def calibrate_grid(p: ParameterSet, axes: Mapping[str, Sequence[float]],
     progress : bool
     check_separable : bool
         Refuse a grid along which the likelihood is flat (:func:`flat_directions`).
+    admit_unstable_contact : bool
+        As :func:`hunting_shares_at`.
 
     Returns
     -------
@@ -760,7 +785,7 @@ def calibrate_grid(p: ParameterSet, axes: Mapping[str, Sequence[float]],
     shares, reasons = hunting_shares_at(
         p, obs, points, int(n_placements), duration_s,
         progress=f"likelihood over {', '.join(names)}" if progress else None,
-        refusals_inadmissible=True)
+        refusals_inadmissible=True, admit_unstable_contact=admit_unstable_contact)
     seconds = time.perf_counter() - start
     ll = log_likelihood(shares, obs).reshape(shape)
     why = np.empty(cells, dtype=object)
@@ -886,3 +911,73 @@ def grid_summary(g: GridCalibration, comparison: ModelComparison | None = None,
             "criterion": f"likelihood-ratio test at {1 - c.level:.2g} (chi-square {c.dof} dof)",
             "winner": c.winner, "aic_winner": c.aic_winner}
     return out
+
+
+# --------------------------------------------------------------------------- predictions
+
+#: The grid the rig's limit-cycle runs were taken on (spec/experiments.md, item 12: a grid
+#: of commanded rate and FG, FG by shifts a factor of two apart, rates small binary words):
+#: the calibration table's FGs and rates, and half its smaller rate (the next word down).
+#: Only A-E are given; every other cell is held out, and is predicted here, never fitted.
+PREDICTION_RATES = (0.0324, 0.0135, 0.0068)
+PREDICTION_FGS = (0.0012, 0.0024, 0.0048, 0.0096)
+
+
+def prediction_rows() -> tuple[tuple[str, float, float], ...]:
+    """The grid's cells that are not calibration rows: ``(label, rate, FG)``, labelled by
+    rate and FG (their outcomes are withheld: predict them)."""
+    given = {(rate, fg) for _, rate, fg, _ in CALIBRATION_RUNS}
+    return tuple((f"{rate:g}/{fg:g}", rate, fg) for rate in PREDICTION_RATES
+                 for fg in PREDICTION_FGS if (rate, fg) not in given)
+
+
+def predicted_shares(p: ParameterSet, rows: Sequence[tuple[str, float, float]],
+                     n_placements: int = COLLISION_PLACEMENTS,
+                     duration_s: float = CALIBRATION_DURATION_S,
+                     progress: bool = False, admit_unstable_contact: bool = False
+                     ) -> np.ndarray:
+    """Each row's share of hunting barrier placements with the set ``p``: the
+    probability that the rig hunts there, as the calibration reads its runs.
+
+    Parameters
+    ----------
+    p : ParameterSet
+    rows : sequence of (label, rate, FG)
+    n_placements, duration_s, progress, admit_unstable_contact
+        As :func:`calibrate`.
+
+    Returns
+    -------
+    np.ndarray
+        One share per row (NaN when the set is inadmissible).
+
+    Raises
+    ------
+    UnstableDesignError
+        When the set cannot run the collisions.
+    """
+    obs = [Observation(label, rate, fg, False) for label, rate, fg in rows]
+    shares, reasons = hunting_shares_at(p, obs, [{}], int(n_placements), duration_s,
+                                        progress="predictions" if progress else None,
+                                        admit_unstable_contact=admit_unstable_contact)
+    if reasons[0] is not None:
+        raise UnstableDesignError(f"predictions with {p.name}: {reasons[0]}")
+    return shares[0]
+
+
+def prediction_summary(p: ParameterSet, n_placements: int = COLLISION_PLACEMENTS,
+                       progress: bool = False, admit_unstable_contact: bool = False
+                       ) -> list[dict[str, object]]:
+    """The hunting share with ``p`` at every calibration row and every held-out cell of
+    the grid (:func:`prediction_rows`), as JSON rows: ``row``, ``rate_rad_s``, ``FG``,
+    ``kind`` (``calibration`` with what was ``seen``, or ``held out``: predicted) and
+    ``share``."""
+    given = [(run, rate, fg) for run, rate, fg, _ in CALIBRATION_RUNS]
+    seen = {run: s for run, _, _, s in CALIBRATION_RUNS}
+    rows = given + list(prediction_rows())
+    shares = predicted_shares(p, rows, n_placements, progress=progress,
+                              admit_unstable_contact=admit_unstable_contact)
+    return [{"row": label, "rate_rad_s": rate, "FG": fg,
+             "kind": "calibration" if label in seen else "held out",
+             "seen": seen.get(label), "share": float(s)}
+            for (label, rate, fg), s in zip(rows, shares, strict=True)]
