@@ -22,6 +22,7 @@ from rich.markup import escape
 
 from .catalog import BUILTIN_SETS, load_parameters
 from .comparison import Comparison, compare, side_by_side
+from .design.rules import CONTACT_DAMPING_MARGIN, contact_margin
 from .errors import HydroservoError, SettingError
 from .experiments import (
     Experiment,
@@ -34,7 +35,7 @@ from .experiments import (
 )
 from .experiments.evidence import EVIDENCE_KINDS
 from .files import dumps_json, to_jsonable, write_atomic
-from .params import DERIVED, describe
+from .params import DERIVED, NOMINAL, apply_values, describe
 from .progress import progress_bar
 from .tables import Table, format_number, result_tables
 from .version import __version__
@@ -465,6 +466,12 @@ def _parameter_section(results: Sequence[ExperimentResult | ExperimentFailure]) 
             value = values.get(key)
             cells.append(_cell(_fmt_parameter(value), "diff" if value != first.get(key) else ""))
         out.append("<tr>" + "".join(cells) + "</tr>")
+    cells = ["<td>contact mode</td><td></td><td>least damping of the 9-state contact loop; "
+             f"flagged below {CONTACT_DAMPING_MARGIN:g} (the worn-seal rule's margin)</td>"]
+    for _, values, _ in sets:
+        flag, text = _contact_flag(values)
+        cells.append(_cell(text, "diff" if flag else ""))
+    out.append("<tr>" + "".join(cells) + "</tr>")
     out.append("</tbody></table>")
     used = "".join(f"<li><b>{_e(label)}</b>: {_e(', '.join(users))}</li>"
                    for label, _, users in sets)
@@ -473,6 +480,20 @@ def _parameter_section(results: Sequence[ExperimentResult | ExperimentFailure]) 
               "what changed. Values that differ from the first column are in bold. Used "
               "by:</p>") if len(sets) > 1 else "<p>Used by:</p>"
     return "".join(out) + legend + f"<ul>{used}</ul>"
+
+
+def _contact_flag(values: dict) -> tuple[bool, str]:
+    """Whether a set's contact mode is within the stated margin of instability, and the
+    cell's text (``design.rules.contact_margin`` on the set rebuilt from its values)."""
+    try:
+        fields = {k: v for k, v in values.items() if k not in DERIVED and k != "name"}
+        p = apply_values(NOMINAL, fields, "report", name=str(values.get("name", "custom")))
+        m = contact_margin(p)
+    except (HydroservoError, ValueError, TypeError) as exc:
+        return False, f"not computed ({exc})"[:120]
+    state = "UNSTABLE" if m.damping <= 0 else ("NEAR INSTABILITY" if m.near_instability
+                                               else "within margin")
+    return m.near_instability, f"{state}: damping {m.damping:.3g}"
 
 
 def _set_label(values: dict, taken: set[str]) -> str:
