@@ -130,3 +130,10 @@ def test_predictions_print_one_row_per_fg_and_mark_the_held_out(capsys, monkeypa
     print_predictions(rows, 16)
     text = capsys.readouterr().out
     assert "0.312 C (yes)" in text and "0.25*" in text and "* held out" in text
+
+
+def test_a_one_parameter_scan_that_is_flat_is_refused_naming_it(monkeypatch):
+    _stub_shares(monkeypatch, lambda pt: [0.0, 0.0, 0.3, 0.6, 0.6])
+    with pytest.raises(VacuousResultError, match="cannot separate Ts_share"):
+        cal.calibrate(load_parameters("worn"), name="Ts_share", values=[0.0, 0.001],
+                      progress=False)

@@ -491,7 +491,8 @@ def calibrate(p: ParameterSet, observations: Sequence[Observation] | None = None
     Raises
     ------
     VacuousResultError
-        When no value of the scan makes the observations possible.
+        When no value of the scan makes the observations possible, or the likelihood is
+        the same at every admissible value (the runs cannot separate the parameter).
     """
     obs = tuple(calibration_table() if observations is None else observations)
     if not obs:
@@ -519,6 +520,12 @@ def calibrate(p: ParameterSet, observations: Sequence[Observation] | None = None
         raise VacuousResultError(
             f"calibrate {name}: no value in [{vals[0]:.4g}, {vals[-1]:.4g}] makes the "
             f"observations possible ({'; '.join(why)[:300]}); widen the scan")
+    if flat_directions(ll, [name], [r is None for r in reasons]):
+        raise VacuousResultError(
+            f"calibrate: the runs cannot separate {name}: the likelihood is flat along it "
+            f"(equal at every value in [{vals[0]:.4g}, {vals[-1]:.4g}])"
+            + (" (friction acts on the nonlinear plant only: --set plant=nonlinear)"
+               if name in ("Tc", "Ts", *TORQUE_SHARES) and p.plant != "nonlinear" else ""))
     k, lo, hi = likelihood_interval(ll)
     edge = (k > 0 and not np.isfinite(ll[k - 1]) and reasons[k - 1] is not None) or \
         (k < len(vals) - 1 and not np.isfinite(ll[k + 1]) and reasons[k + 1] is not None)
