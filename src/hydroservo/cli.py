@@ -570,16 +570,13 @@ def _calibrate_grid(cal, base, observations, names, low, high, points, placement
     compiling_notice()
     g = cal.calibrate_grid(base, axes, observations, n_placements=placements,
                            progress=not json_out, admit_unstable_contact=admit_unstable_contact)
-    shares = [n for n in names if n in cal.TORQUE_SHARES]
-    comparison, restricted = None, ()
-    if shares and all(0.0 in axes[n] for n in shares) and len(shares) < len(names):
-        restricted, ll = g.at({n: 0.0 for n in shares})
-        comparison = cal.compare_nested(float(ll.max()), len(restricted),
-                                        g.log_likelihood_max, len(names))
+    comparison, restricted, picked = cal.friction_comparison(g)
+    chosen = base.with_overrides(cal.free_overrides(picked), source="calibrate")
     summary = cal.grid_summary(g, comparison, restricted)
-    summary["contact"] = _contact_check(g.params)
+    summary["chosen"] = picked
+    summary["contact"] = _contact_check(chosen)
     if predict:
-        summary["predictions"] = cal.prediction_summary(g.params, placements, not json_out,
+        summary["predictions"] = cal.prediction_summary(chosen, placements, not json_out,
                                                         admit_unstable_contact)
     if plot is not None:
         from .plots.calibration import plot_likelihood_surface
@@ -591,9 +588,10 @@ def _calibrate_grid(cal, base, observations, names, low, high, points, placement
             for path in save_figures([fig], plot):
                 wrote(path)
     if out is not None:
-        values = ", ".join(f"{n} = {v:.6g}" for n, v in g.estimate.items())
-        _write_set(out, g.params, f"{values} by hydroservo calibrate (maximum likelihood "
-                   f"over a grid, base {base.name}, {base.plant} plant)")
+        values = ", ".join(f"{n} = {v:.6g}" for n, v in summary["chosen"].items())
+        _write_set(out, chosen, f"{values} by hydroservo calibrate (maximum likelihood over "
+                   f"a grid, the model the criterion chose; base {base.name}, {base.plant} "
+                   "plant)")
     if json_out:
         emit_json(summary)
         return

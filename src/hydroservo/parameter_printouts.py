@@ -242,8 +242,11 @@ def print_grid_calibration(summary: dict) -> None:
         out.print(f"Criterion: {c['criterion']}: LR = {c['lr']:.3g}, p = {c['p_value']:.3g}; "
                   f"the model {won} wins (AIC prefers the model "
                   f"{'with' if c['aic_winner'] == 'full' else 'without'} friction).")
+    if summary.get("chosen"):
+        chosen = ", ".join(f"{n} = {v:.6g}" for n, v in summary["chosen"].items())
+        out.print(f"Chosen set (--out, --predict, the contact check): {chosen}.")
     if summary.get("contact"):
-        out.print(f"At the estimate, {summary['contact']['verdict']}.")
+        out.print(f"With the chosen set, {summary['contact']['verdict']}.")
     out.print(f"The grid took {summary['seconds']:.1f} s.")
 
 

@@ -137,3 +137,15 @@ def test_a_one_parameter_scan_that_is_flat_is_refused_naming_it(monkeypatch):
     with pytest.raises(VacuousResultError, match="cannot separate Ts_share"):
         cal.calibrate(load_parameters("worn"), name="Ts_share", values=[0.0, 0.001],
                       progress=False)
+
+
+def test_the_chosen_set_is_the_criterions_model(monkeypatch):
+    # friction moves run C a little: the model without friction must win, and be chosen
+    _stub_shares(monkeypatch, lambda pt: [0.0, 0.0, 0.3 + 10 * pt["Ts_share"], 0.6,
+                                          0.6 - pt["zH"] / 10])
+    p = load_parameters("worn").replace(plant="nonlinear")
+    g = cal.calibrate_grid(p, {"zH": [1.3, 1.5], "Ts_share": [0.0, 0.001, 0.002]},
+                           progress=False)
+    c, restricted, chosen = cal.friction_comparison(g)
+    assert restricted == ("zH",) and c.winner == "restricted"
+    assert chosen == {"zH": 1.3, "Ts_share": 0.0} != g.estimate

@@ -37,10 +37,10 @@ from .limitcycle import COLLISION_PLACEMENTS, PLACEMENT_START_RAD
 from .poles import contact_poles, min_damping
 
 __all__ = ["FLAT_TOLERANCE", "MAX_CALIBRATION_RUNS", "MAX_SCAN_POINTS", "PREDICTION_FGS",
-           "PREDICTION_RATES", "TORQUE_SHARES",
-           "Calibration", "GridCalibration", "ModelComparison", "Observation", "calibrate",
-           "calibrate_grid", "calibration_summary", "calibration_table", "compare_nested",
-           "flat_directions", "free_overrides", "grid_summary", "hunting_shares",
+           "PREDICTION_RATES", "TORQUE_SHARES", "Calibration", "GridCalibration",
+           "ModelComparison", "Observation", "calibrate", "calibrate_grid",
+           "calibration_summary", "calibration_table", "compare_nested", "flat_directions",
+           "free_overrides", "friction_comparison", "grid_summary", "hunting_shares",
            "hunting_shares_at", "likelihood_interval", "log_likelihood", "predicted_shares",
            "prediction_rows", "prediction_summary", "read_observations", "region_threshold",
            "scan_values"]
@@ -884,6 +884,40 @@ def compare_nested(ll_restricted: float, k_restricted: int, ll_full: float, k_fu
     return ModelComparison(float(ll_restricted), float(ll_full), k_restricted, k_full, lr,
                            dof, p, 2.0 * k_restricted - 2.0 * float(ll_restricted),
                            2.0 * k_full - 2.0 * float(ll_full), level, winner)
+
+
+def friction_comparison(g: GridCalibration, level: float = LR_LEVEL
+                        ) -> tuple[ModelComparison | None, tuple[str, ...], dict[str, float]]:
+    """The model with the grid's friction shares against the one without, and the set the
+    criterion chooses.
+
+    The model without friction is the grid's slice at zero friction (nested: the same
+    simulations); :func:`compare_nested` decides. With no friction share free, or zero
+    not on a share's scan, or nothing else free, there is no comparison and the choice is
+    the grid's estimate.
+
+    Returns
+    -------
+    comparison : ModelComparison or None
+    restricted : tuple of str
+        The names the model without friction frees.
+    chosen : dict of str to float
+        Every free name's value in the chosen model (the shares 0 when it is the one
+        without friction).
+    """
+    shares = [n for n in g.names if n in TORQUE_SHARES]
+    if not shares or len(shares) == len(g.names) or \
+            not all(np.any(g.axes[g.names.index(n)] == 0.0) for n in shares):
+        return None, (), g.estimate
+    restricted, ll = g.at(dict.fromkeys(shares, 0.0))
+    c = compare_nested(float(ll.max()), len(restricted), g.log_likelihood_max,
+                       len(g.names), level)
+    if c.winner == "full":
+        return c, restricted, g.estimate
+    at = np.unravel_index(int(np.argmax(ll)), ll.shape)
+    chosen = {n: float(g.axes[g.names.index(n)][i]) for n, i in
+              zip(restricted, at, strict=True)}
+    return c, restricted, {n: chosen.get(n, 0.0) for n in g.names}
 
 
 def grid_summary(g: GridCalibration, comparison: ModelComparison | None = None,
