@@ -85,7 +85,7 @@ def plot_likelihood_surface(names, axes, log_likelihood, estimate, threshold: fl
     pairs = [(i, j) for i in range(len(names)) for j in range(i + 1, len(names))]
     fig = new_figure(figsize=(4.2 * len(pairs), 3.8), layout="constrained")
     panels = np.atleast_1d(fig.subplots(1, len(pairs)))
-    floor = -2.0 * threshold
+    floor = -1.5 * threshold  # the colour scale's floor: the region is its top two thirds
     for ax, (i, j) in zip(panels, pairs, strict=True):
         drop = tuple(k for k in range(len(names)) if k not in (i, j))
         prof = ll.max(axis=drop) if drop else ll
@@ -106,8 +106,8 @@ def plot_likelihood_surface(names, axes, log_likelihood, estimate, threshold: fl
         ax.set_xlabel(names[i])
         ax.set_ylabel(names[j])
         fig.colorbar(mesh, ax=ax, label="profile log-likelihood - max")
-    panels[0].legend(fontsize=7, loc="upper right", title="outlined: region; x: impossible",
-                     title_fontsize=7)
+    panels[0].legend(fontsize=7, loc="upper right",
+                     title="outlined: region; x: impossible or inadmissible", title_fontsize=7)
     fig.suptitle(title or f"calibration of {', '.join(names)}")
     return fig
 
