@@ -71,6 +71,9 @@ Analysis
     limit_cycle_verdict -- can a setting limit-cycle? some barrier placement hunts.
     limit_cycle_verdicts -- the same rule for many cases at once, from their counts.
     calibrate -- fit a parameter to yes/no limit-cycle runs by maximum likelihood.
+    calibrate_grid -- the same over a grid of several unknowns (friction shares too).
+    compare_nested -- likelihood-ratio test (and AIC) of a restricted model in a fuller one.
+    contact_margin -- a set's contact damping and margin, flagged near instability.
     read_observations -- the rig's runs (settings, limit cycle seen) from CSV or TOML.
     calibration_table -- the calibration runs A-E of the thesis as observations.
     run_fault_campaign -- every fault, with and without protection, as one batch; verdicts.
@@ -170,6 +173,8 @@ _HOMES = {
     "limit_cycle_verdict": "analysis.limitcycle",
     "limit_cycle_verdicts": "analysis.limitcycle",
     "calibrate": "analysis.calibration", "read_observations": "analysis.calibration",
+    "calibrate_grid": "analysis.calibration", "compare_nested": "analysis.calibration",
+    "contact_margin": "design.rules",
     "calibration_table": "analysis.calibration", "retune": "design.retune",
     "parameters_toml": "catalog",
     "run_fault_campaign": "analysis.faults", "software_loop_closed": "analysis.sampled",
