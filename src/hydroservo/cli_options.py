@@ -16,23 +16,23 @@ import typer
 from .errors import HydroservoError
 from .version import __version__
 
-__all__ = ["ApiFolderOption", "BootstrapOption", "BreakawayOption", "ControllerOption",
-           "FmuOutOption", "FmuParamsOption", "FmuSetOption", "PlantOption",
-           "SourcesOnlyOption", "CalibratedSetOption",
-           "CalibrationBaseOption",
-           "ChunkSizeOption", "CompareOption", "FiguresOption", "FitBaseSetOption",
-           "FitFolderOption", "FreeParametersOption", "GridOption", "InputColumnsOption",
-           "HostOption", "JsonOption", "LagsOption", "LiveDurationOption", "LiveScenarioOption",
-           "NoPaceOption", "LikelihoodPlotOption", "ListNameArgument",
-           "MarginOption", "MaxIterationsOption", "NameArgument", "OnlyOption",
-           "OutputColumnsOption", "ParamsOption", "PortOption", "PlacementsOption",
-           "ProgressOption",
+__all__ = ["AdmitUnstableContactOption", "ApiFolderOption", "BootstrapOption",
+           "BreakawayOption", "CalibratedSetOption", "CalibrationBaseOption",
+           "ChunkSizeOption", "CompareOption", "ContactCheckOption", "ControllerOption",
+           "FiguresOption", "FitBaseSetOption", "FitFolderOption", "FmuOutOption",
+           "FmuParamsOption", "FmuSetOption", "FreeParametersOption", "GridOption",
+           "HostOption", "InputColumnsOption", "JsonOption", "LagsOption",
+           "LikelihoodPlotOption", "ListNameArgument", "LiveDurationOption",
+           "LiveScenarioOption", "MarginOption", "MaxIterationsOption", "NameArgument",
+           "NoPaceOption", "OnlyOption", "OutputColumnsOption", "ParamsOption",
+           "PlacementsOption", "PlantOption", "PortOption", "PredictOption", "ProgressOption",
            "RecordArgument", "ReportFolderOption", "ResumeOption", "RetuneSetOption",
            "RetunedSetOption", "RunsArgument", "ScanHighOption", "ScanLowOption",
-           "ScanPointsOption", "SchedulerOption", "SeedOption", "SetOption", "SetOrFileArgument",
-           "SweepTableOption", "TitleOption", "TracesCsvOption", "TracesParquetOption",
-           "UnknownOption", "VersionOption", "WorkersOption", "ZetaOption", "check_sets",
-           "comma_names", "parse_compare", "parse_sets", "show_version"]
+           "ScanPointsOption", "SchedulerOption", "SeedOption", "SetOption",
+           "SetOrFileArgument", "SourcesOnlyOption", "SweepTableOption", "TitleOption",
+           "TracesCsvOption", "TracesParquetOption", "UnknownOption", "VersionOption",
+           "WorkersOption", "ZetaOption", "check_sets", "comma_names", "parse_compare",
+           "parse_sets", "show_version"]
 
 
 def check_sets(values: list[str] | None) -> list[str] | None:
@@ -289,13 +289,28 @@ RunsArgument = Annotated[Path | None, typer.Argument(
     metavar="[RUNS.csv|RUNS.toml]", show_default=False,
     help="The observed runs: columns run, rate_rad_s, FG, limit_cycle (yes/no), "
          "optional count and parameters. Default: the calibration table A-E.")]
+AdmitUnstableContactOption = Annotated[bool, typer.Option(
+    "--admit-unstable-contact",
+    help="On the nonlinear plant, also run values whose contact loop is unstable in its "
+         "linearization at null (they oscillate at the contact resonance, bounded by the "
+         "orifices); by default they are inadmissible, as on the linear plant.")]
+PredictOption = Annotated[bool, typer.Option(
+    "--predict",
+    help="With the estimate, print the hunting share at every calibration row and every "
+         "held-out cell of the rig's grid (predicted, never fitted).")]
+ContactCheckOption = Annotated[bool | None, typer.Option(
+    "--contact/--no-contact", show_default=False,
+    help="Check the contact mode's damping and margin (default: on, but for the plain "
+         "built-in sets nominal and worn-as-read).")]
 CalibrationBaseOption = Annotated[str, typer.Option(
     "--params", "-p", metavar="SET|FILE",
     help="The set with every parameter but the free one.")]
 UnknownOption = Annotated[str, typer.Option(
-    "--free", metavar="NAME",
-    help="The unknown: zH, or an interface scale (lb_per_count, rad_per_count) or any "
-         "number of the set.")]
+    "--free", metavar="NAME[,NAME...]",
+    help="The unknown(s): zH, an interface scale (lb_per_count, rad_per_count), any "
+         "number of the set, or the seal friction as shares of the rated torque "
+         "(Tc_share, Ts_share; with --set plant=nonlinear). Several, comma-separated: a "
+         "grid, the first scanned by --low/--high/--points, the others by their defaults.")]
 ScanLowOption = Annotated[float | None, typer.Option(
     "--low", help="Bottom of the scan (default zH 1.0, else half the set's value).",
     show_default=False)]
