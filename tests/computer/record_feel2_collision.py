@@ -32,7 +32,7 @@ def main():
     ctrl, model = scenario.controller, scenario.model
     n_steps = int(round(scenario.t_end * ctrl.interface.update_hz))
     ctrl_int, ctrl_real, _mem, _io, noise = ctrl.engine_arrays(model, n_steps)
-    _plant, _sched, F_row = kernel_arguments(model, 1.0 / ctrl.interface.update_hz)
+    F_row = kernel_arguments(model, 1.0 / ctrl.interface.update_hz)[0].coupling.read_rows
     sim = simulate(scenario)  # one record per update, after it
     i = ctrl.interface
     z, modes = sim.z, sim.mode

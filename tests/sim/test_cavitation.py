@@ -25,6 +25,7 @@ from hydroservo.model.plant import NO_BARRIER_RAD
 from hydroservo.params import ATMOSPHERE_PSI
 from hydroservo.sim.hybrid import build_model
 from hydroservo.sim.kernel import plant_rhs
+from hydroservo.sim.simulate import plant_block
 
 NOMINAL = hs.load_parameters("nominal")
 BETA = NOMINAL.beta
@@ -154,7 +155,7 @@ def test_without_free_air_and_in_range_the_plant_is_the_model_without_this_secti
         z[model.index("dP")] = p1 - p2
         z[model.index("P_mean")] = 0.5 * (p1 + p2) - 0.5 * (p.Ps + p.Pr)
         out = np.empty(model.nz)
-        plant_rhs(M, z, none, none, law, model.phys_idx, model.phys_par, out)
+        plant_rhs(M, z, none, none, law, plant_block(model), out)
         ddP, dPm = _old_chamber_rates(p, z, model)
         scale = max(abs(ddP), abs(dPm), 1.0)
         assert abs(out[model.index("dP")] - ddP) <= 1e-13 * scale
@@ -162,7 +163,7 @@ def test_without_free_air_and_in_range_the_plant_is_the_model_without_this_secti
         # The torque row is the loop's own M z (nothing added above the floor).
         assert out[model.index("th_dot")] == (M @ z)[model.index("th_dot")]
         with_air = np.empty(model.nz)
-        plant_rhs(air.M[0], z, none, none, law, air.phys_idx, air.phys_par, with_air)
+        plant_rhs(air.M[0], z, none, none, law, plant_block(air), with_air)
         differs += with_air[model.index("dP")] != out[model.index("dP")]
     assert differs > 150  # free air changes the rates (the check above is not vacuous)
 

@@ -24,6 +24,7 @@ from ..errors import (
     UnstableDesignError,
 )
 from ..params import ParameterSet
+from .blocks import Controller, Recorder
 from .hybrid import CONTACT, HybridModel, Mode, build_model
 from .kernel import row_terms, run_steps
 from .servo import servo_violation
@@ -55,11 +56,15 @@ PARALLEL_LAUNCH = threading.Lock()
 # ----------------------------------------------------------------------------- compiled
 
 @numba.njit(cache=True, error_model="numpy")
-def _run_case(i, z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int, ctrl_real, mem,
-              io, noise, ctrl_pick, noise_pick, F_row, rec_every, n_rec, use_rk4, sig_rows,
-              sig_code, sig_coef, sig_out, keep_full, full_z, full_mode, z_end,
-              mode_end, done):
+def _run_case(i, z0s, m0s, n_steps, h, linear_part, guards, plant, coupling, schedule,
+              controller, ctrl_int, ctrl_real, mem, io, noise, ctrl_pick, noise_pick,
+              rec_every, n_rec, use_rk4, sig_rows, sig_code, sig_coef, sig_out, keep_full,
+              full_z, full_mode, z_end, mode_end, done):
     """Run ``run_steps`` for case ``i``, recording the signals ``sig_rows`` as it goes.
+
+    The model's blocks (``linear_part`` ... ``schedule``) are the cases' own; the
+    controller (kind ``controller``) and recorder blocks are built here from the case's
+    rows.
 
     ``z0s[i]``, ``m0s[i]``, the controller rows ``ctrl_pick[i]`` of ``ctrl_int`` ... ``io``
     and the noise row ``noise_pick[i]``. ``sig_out[s, i, r]`` is signal ``s`` (row
@@ -79,10 +84,10 @@ def _run_case(i, z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int, ct
         rec_z = np.zeros((0, nz))
         rec_mode = np.zeros(0, dtype=np.int64)
     steps, m_end, n_got = run_steps(
-        z, m0s[i], n_steps, h, plant, schedule,
-        (controller, ctrl_int[ci], ctrl_real[ci], mem[ci], io[ci], noise[ni], F_row),
-        (rec_every, rec_z, rec_mode, sig_rows, (sig_code, sig_coef),
-         sig_out, i), use_rk4)
+        z, m0s[i], n_steps, h, linear_part, guards, plant, coupling, schedule,
+        Controller(controller, ctrl_int[ci], ctrl_real[ci], mem[ci], io[ci], noise[ni]),
+        Recorder(rec_every, rec_z, rec_mode, sig_rows, sig_code, sig_coef, sig_out, i),
+        use_rk4)
     done[i] = steps
     mode_end[i] = m_end
     for c in range(nz):
@@ -93,10 +98,10 @@ def _run_case(i, z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int, ct
 
 
 @numba.njit(parallel=True, cache=True, error_model="numpy")
-def _run_cases_parallel(z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int,
-                        ctrl_real, mem, io, noise, ctrl_pick, noise_pick, F_row, rec_every,
-                        n_rec, use_rk4, sig_rows, sig_code, sig_coef, sig_out,
-                        keep_full, full_z, full_mode, z_end, mode_end, done):
+def _run_cases_parallel(z0s, m0s, n_steps, h, linear_part, guards, plant, coupling, schedule,
+                        controller, ctrl_int, ctrl_real, mem, io, noise, ctrl_pick,
+                        noise_pick, rec_every, n_rec, use_rk4, sig_rows, sig_code, sig_coef,
+                        sig_out, keep_full, full_z, full_mode, z_end, mode_end, done):
     """:func:`_run_case` for every case, on numba's threads (``prange``).
 
     ``prange``'s index is unsigned; cast to the serial loop's signed one, the two loops
@@ -104,17 +109,16 @@ def _run_cases_parallel(z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_
     batch's compile time (``docs/engine.md``).
     """
     for i in numba.prange(z0s.shape[0]):
-        _run_case(numba.int64(i), z0s, m0s, n_steps, h, plant, schedule, controller,
-                  ctrl_int, ctrl_real, mem, io, noise, ctrl_pick, noise_pick, F_row, rec_every,
-                  n_rec, use_rk4,
-                  sig_rows, sig_code, sig_coef, sig_out, keep_full, full_z,
-                  full_mode, z_end, mode_end, done)
+        _run_case(numba.int64(i), z0s, m0s, n_steps, h, linear_part, guards, plant,
+                  coupling, schedule, controller, ctrl_int, ctrl_real, mem, io, noise,
+                  ctrl_pick, noise_pick, rec_every, n_rec, use_rk4, sig_rows, sig_code,
+                  sig_coef, sig_out, keep_full, full_z, full_mode, z_end, mode_end, done)
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _run_cases_serial(z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int,
-                      ctrl_real, mem, io, noise, ctrl_pick, noise_pick, F_row, rec_every,
-                      n_rec, use_rk4, sig_rows, sig_code, sig_coef, sig_out,
+def _run_cases_serial(z0s, m0s, n_steps, h, linear_part, guards, plant, coupling, schedule,
+                      controller, ctrl_int, ctrl_real, mem, io, noise, ctrl_pick, noise_pick,
+                      rec_every, n_rec, use_rk4, sig_rows, sig_code, sig_coef, sig_out,
                       keep_full, full_z, full_mode, z_end, mode_end, done):
     """:func:`_run_case` for every case, in this thread.
 
@@ -123,10 +127,10 @@ def _run_cases_serial(z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_in
     runs here. Both loops call the same :func:`_run_case`, so the results are the same.
     """
     for i in range(z0s.shape[0]):
-        _run_case(i, z0s, m0s, n_steps, h, plant, schedule, controller, ctrl_int, ctrl_real,
-                  mem, io, noise, ctrl_pick, noise_pick, F_row, rec_every, n_rec, use_rk4,
-                  sig_rows, sig_code, sig_coef, sig_out, keep_full, full_z,
-                  full_mode, z_end, mode_end, done)
+        _run_case(i, z0s, m0s, n_steps, h, linear_part, guards, plant, coupling, schedule,
+                  controller, ctrl_int, ctrl_real, mem, io, noise, ctrl_pick, noise_pick,
+                  rec_every, n_rec, use_rk4, sig_rows, sig_code, sig_coef, sig_out,
+                  keep_full, full_z, full_mode, z_end, mode_end, done)
 
 
 # ----------------------------------------------------------------------------- results
@@ -481,7 +485,7 @@ def simulate_batch(model: HybridModel | Sequence[HybridModel | ParameterSet | Sc
             if m.nz != nz:
                 raise ValueError(f"z0s has {nz} columns; the model has nz = {m.nz}")
             try:
-                plant, sched, F_row = kernel_arguments(m, dt, schedule)
+                blocks, sched = kernel_arguments(m, dt, schedule)
             except UnstableDesignError as exc:
                 if on_divergence == "raise":
                     raise UnstableDesignError(f"case {members[0]}: {exc}") from None
@@ -490,7 +494,7 @@ def simulate_batch(model: HybridModel | Sequence[HybridModel | ParameterSet | Sc
                     metric_parts.append((np.array(members), {}))
                 continue
             for i in members:  # the nonlinear plant's work depends on where a case starts
-                check_engine_work(m, plant, n_steps, dt, z0s[i], method == "rk4")
+                check_engine_work(m, blocks, n_steps, dt, z0s[i], method == "rk4")
                 if m.physics is None:
                     break
             rows = signal_rows(m, names)
@@ -499,7 +503,7 @@ def simulate_batch(model: HybridModel | Sequence[HybridModel | ParameterSet | Sc
             for start in range(0, len(members), size):
                 idx = np.array(members[start:start + size], dtype=np.int64)
                 chunk = _run_chunk(m, idx, z0s, ctrl_list, with_ctrl, noisy, mode, n_steps,
-                                   dt, plant, sched, F_row, rec_every, n_rec, method, rows,
+                                   dt, blocks, sched, rec_every, n_rec, method, rows,
                                    terms, full, case_ctrl)
                 c_sig, c_z, c_mode, c_zend, c_mend, c_done, c_mem = chunk
                 steps[idx], mode_end[idx], z_end[idx] = c_done, c_mend, c_zend
@@ -589,8 +593,8 @@ def _check_state_counts(models: list[HybridModel]) -> None:
                            f"differ: {kinds}; batch each kind of model separately")
 
 
-def _run_chunk(model, idx, z0s, ctrl_list, with_ctrl, noisy, mode, n_steps, dt, plant, sched,
-               F_row, rec_every, n_rec, method, rows, terms, full, case_ctrl):
+def _run_chunk(model, idx, z0s, ctrl_list, with_ctrl, noisy, mode, n_steps, dt, blocks, sched,
+               rec_every, n_rec, method, rows, terms, full, case_ctrl):
     n = len(idx)
     nz = model.nz
     z0 = np.ascontiguousarray(z0s[idx])
@@ -627,10 +631,9 @@ def _run_chunk(model, idx, z0s, ctrl_list, with_ctrl, noisy, mode, n_steps, dt, 
     else:
         run = _run_cases_parallel
     with PARALLEL_LAUNCH:
-        run(z0, m0, n_steps, dt, plant, sched, controller, ctrl_int, ctrl_real, mem,
-                   io, noise, ctrl_pick, noise_pick, F_row, rec_every, n_rec, method == "rk4",
-                   rows, *terms, sig_out, full, full_z, full_mode, z_end,
-                   mode_end, done)
+        run(z0, m0, n_steps, dt, *blocks, sched, controller, ctrl_int, ctrl_real, mem, io,
+            noise, ctrl_pick, noise_pick, rec_every, n_rec, method == "rk4", rows, *terms,
+            sig_out, full, full_z, full_mode, z_end, mode_end, done)
     return (sig_out, full_z if full else None, full_mode if full else None, z_end, mode_end,
             done, mem if with_ctrl else None)
 

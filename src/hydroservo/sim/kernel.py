@@ -13,10 +13,21 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from ..computer.interface import feel_update
 from ..model.control_laws import force_law_scalar
-from .faults import feel2_engine_update
-from .servo import physical_state, servo_rhs, servo_substeps, servo_violation
+from .blocks import (
+    CONTROLLER_FEEL,
+    CONTROLLER_FEEL2,
+    CONTROLLER_NONE,
+    PLANT_LINEAR,
+    WROTE_STATES,
+    WROTE_UNCHECKED,
+    add_plant_rhs,
+    controller_update,
+    plant_shown,
+    plant_substeps,
+    plant_violation,
+    row_dot,
+)
 
 __all__ = ["CONTROLLER_FEEL", "CONTROLLER_FEEL2", "CONTROLLER_NONE", "DIVERGED", "RK4_NORM",
            "TAYLOR_TERMS", "is_compiled", "plant_rhs", "plant_tables", "row_terms",
@@ -50,25 +61,27 @@ def _dot(a, b):
 
 
 @numba.njit(cache=True)
-def _rhs(M, z, nl_b, nl_c, law, phys_idx, phys_par, out):
-    """z' = M z (+ the non-linear force-law correction FG (e - phi(e))) (+ the nonlinear
-    servo plant, :func:`hydroservo.sim.servo.servo_rhs`, when the model has one)."""
+def _rhs(M, z, nl_b, nl_c, law, plant, out):
+    """z' = M z (+ the non-linear force-law correction FG (e - phi(e))) (+ the plant
+    block's right-hand side, :func:`hydroservo.sim.blocks.add_plant_rhs`)."""
     _matvec(M, z, out)
     if law[4] != 0.0:
         e = _dot(nl_c, z)
         corr = law[4] * (e - force_law_scalar(e, int(law[0]), law[1], law[2], law[3]))
         for r in range(z.shape[0]):
             out[r] += nl_b[r] * corr
-    if phys_par.shape[0]:
-        servo_rhs(z, phys_idx, phys_par, out)
+    if plant.kind != PLANT_LINEAR:
+        add_plant_rhs(plant, z, out)
 
 
 @numba.njit(cache=True)
-def plant_rhs(M, z, nl_b, nl_c, law, phys_idx, phys_par, out):
-    """The right-hand side the RK4 path integrates, for one mode's ``M``: what
+def plant_rhs(M, z, nl_b, nl_c, law, plant, out):
+    """The right-hand side the RK4 path integrates, for one mode's ``M``, the force law
+    ``nl_b, nl_c, law`` (:class:`~hydroservo.sim.blocks.Coupling`) and the plant block
+    ``plant`` (:class:`~hydroservo.sim.blocks.Plant`): what
     :func:`hydroservo.sim.reference.simulate_reference` hands ``solve_ivp`` (the same
     equations)."""
-    _rhs(M, z, nl_b, nl_c, law, phys_idx, phys_par, out)
+    _rhs(M, z, nl_b, nl_c, law, plant, out)
 
 
 @numba.njit(cache=True)
@@ -265,18 +278,18 @@ def _first_root(coef, length, scale):
 
 
 @numba.njit(cache=True)
-def _rk4(M, z, h, nl_b, nl_c, law, phys_idx, phys_par, out, k1, k2, k3, k4, tmp):
+def _rk4(M, z, h, nl_b, nl_c, law, plant, out, k1, k2, k3, k4, tmp):
     nz = z.shape[0]
-    _rhs(M, z, nl_b, nl_c, law, phys_idx, phys_par, k1)
+    _rhs(M, z, nl_b, nl_c, law, plant, k1)
     for c in range(nz):
         tmp[c] = z[c] + 0.5 * h * k1[c]
-    _rhs(M, tmp, nl_b, nl_c, law, phys_idx, phys_par, k2)
+    _rhs(M, tmp, nl_b, nl_c, law, plant, k2)
     for c in range(nz):
         tmp[c] = z[c] + 0.5 * h * k2[c]
-    _rhs(M, tmp, nl_b, nl_c, law, phys_idx, phys_par, k3)
+    _rhs(M, tmp, nl_b, nl_c, law, plant, k3)
     for c in range(nz):
         tmp[c] = z[c] + h * k3[c]
-    _rhs(M, tmp, nl_b, nl_c, law, phys_idx, phys_par, k4)
+    _rhs(M, tmp, nl_b, nl_c, law, plant, k4)
     for c in range(nz):
         out[c] = z[c] + h / 6.0 * (k1[c] + 2 * k2[c] + 2 * k3[c] + k4[c])
 
@@ -357,7 +370,7 @@ def _advance_linear(z, mode, Estep, Esub, n_sub, hsub, M, Mb, S, G, GM, n_g, g_t
 
 @numba.njit(cache=True)
 def _advance_rk4(z, mode, h, n_rk, M, G, n_g, g_target, g_clamp, g_value, nl_b, nl_c, law,
-                 phys_idx, phys_par, work):
+                 plant, work):
     """One held-input step of fixed-step RK4 (non-linear force law, nonlinear plant), guards
     by Hermite."""
     nz = z.shape[0]
@@ -367,10 +380,9 @@ def _advance_rk4(z, mode, h, n_rk, M, G, n_g, g_target, g_clamp, g_value, nl_b, 
     for _ in range(n_rk):
         remaining = hs
         while remaining > 0.0:
-            _rk4(M[mode], z, remaining, nl_b, nl_c, law, phys_idx, phys_par, z1, k1, k2, k3,
-                 k4, tmp)
-            _rhs(M[mode], z, nl_b, nl_c, law, phys_idx, phys_par, dz0)
-            _rhs(M[mode], z1, nl_b, nl_c, law, phys_idx, phys_par, dz1)
+            _rk4(M[mode], z, remaining, nl_b, nl_c, law, plant, z1, k1, k2, k3, k4, tmp)
+            _rhs(M[mode], z, nl_b, nl_c, law, plant, dz0)
+            _rhs(M[mode], z1, nl_b, nl_c, law, plant, dz1)
             best_t, best_j = 2.0 * remaining, -1
             for k in range(n_g[mode]):
                 if not _guard_fires(G, G, mode, k, z, z1, dz0, dz1, remaining):
@@ -386,8 +398,7 @@ def _advance_rk4(z, mode, h, n_rk, M, G, n_g, g_target, g_clamp, g_value, nl_b, 
                 for c in range(nz):
                     z[c] = z1[c]
                 break
-            _rk4(M[mode], z, best_t, nl_b, nl_c, law, phys_idx, phys_par, tmp, k1, k2, k3, k4,
-                 work[3])
+            _rk4(M[mode], z, best_t, nl_b, nl_c, law, plant, tmp, k1, k2, k3, k4, work[3])
             for c in range(nz):
                 z[c] = tmp[c]
             mode = _switch(z, mode, best_j, g_target, g_clamp, g_value)
@@ -475,31 +486,19 @@ def guard_program(G, GM):
 
 def plant_tables(Estep, G, GM, F_row):
     """The tables :func:`run_steps` reads in place of ``Estep``, ``G``, ``GM`` and the
-    force row, flat: ``ET, width`` (:func:`transposed_transitions`), the guards' program
-    ``code, coef`` (:func:`guard_program`), then the force rows' (:func:`row_terms`): flat,
-    as numba's parallel loop takes no tuple of arrays inside its arguments.
+    force row: ``ET, width`` (:func:`transposed_transitions`; the tail of the
+    :class:`~hydroservo.sim.blocks.LinearPart`), the guards' program ``code, coef``
+    (:func:`guard_program`; the tail of the :class:`~hydroservo.sim.blocks.Guards`), then
+    the force rows' (:func:`row_terms`; the A/D's rows of the
+    :class:`~hydroservo.sim.blocks.Coupling`).
 
-    Built once per model and step with the plant group
+    Built once per model and step with the model's blocks
     (:func:`hydroservo.sim.simulate.kernel_arguments`), not once per run: a batch's cases
     share them.
     """
     ET, width = transposed_transitions(Estep)
     F_rows = np.ascontiguousarray(F_row).reshape((F_row.shape[0], 1, F_row.shape[1]))
     return (ET, int(width)) + guard_program(G, GM) + row_terms(F_rows)
-
-
-@numba.njit(cache=True, inline="always")
-def _row_dot(code, coef, p, z):
-    """The :func:`row_terms` row at offset ``p`` dotted with ``z``, over its non-zero
-    terms, and the offset of the row after it."""
-    one = numba.uint64(1)
-    end = p + one + code[p]
-    p += one
-    acc = 0.0
-    while p < end:
-        acc += coef[p] * z[code[p]]
-        p += one
-    return acc, p
 
 
 @numba.njit(cache=True, inline="always")
@@ -519,7 +518,7 @@ def _guard_rows(code, coef, m, n, z, g, dg, scale):
             a += t
             s += abs(t)
             p += one
-        d, p = _row_dot(code, coef, p, z)
+        d, p = row_dot(code, coef, p, z)
         g[k] = a
         dg[k] = d
         scale[k] = s
@@ -550,36 +549,15 @@ def _settle_known(z, mode, code, coef, n_g, g_target, g_clamp, g_value, g, dg, s
     return mode
 
 
-#: Controller kinds of :func:`run_steps`: none (continuous experiments), FEEL, or FEEL2 with
-#: the safety layer and a fault (:mod:`hydroservo.sim.faults`).
-CONTROLLER_NONE = 0
-CONTROLLER_FEEL = 1
-CONTROLLER_FEEL2 = 2
-
-
-@numba.njit(cache=True)
-def _settle_written(z, mode, linear, known, G, g_code, g_coef, n_g, g_target, g_clamp,
-                    g_value, g0, dg0, s0):
-    """The mode after the controller wrote ``z`` (as the FEEL branch settles it), and
-    whether ``g0, dg0, s0`` hold the guards of that mode at ``z``."""
-    if linear:
-        if not known:
-            _guard_rows_afresh(g_code, g_coef, mode, n_g[mode], z, g0, dg0, s0)
-            known = True
-        for j in range(n_g[mode]):
-            if g0[j] > 1e-12 * s0[j]:
-                return _settle_known(z, mode, g_code, g_coef, n_g, g_target, g_clamp,
-                                     g_value, g0, dg0, s0), True
-        return mode, True
-    return settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value), known
-
-
 @numba.njit(cache=True, error_model="numpy")
-def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk4):
+def run_steps(z, mode, n_steps, h, linear_part, guards, plant, coupling, schedule, controller,
+              recorder, use_rk4):
     """The stepping loop, the only one: ``n_steps`` held-input steps of length ``h``.
 
-    The plant and schedule groups are what :func:`hydroservo.sim.simulate.kernel_arguments`
-    packs; the controller group what :func:`~hydroservo.sim.simulate.controller_arrays` gives.
+    Its arguments are the engine's blocks (:mod:`hydroservo.sim.blocks`):
+    :func:`hydroservo.sim.simulate.kernel_arguments` packs the model's (the linear part,
+    the guards, the plant block, the coupling) and the schedule;
+    :func:`~hydroservo.sim.simulate.controller_arrays` gives the controller's arrays.
 
     Parameters
     ----------
@@ -587,61 +565,75 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
         The augmented state, advanced in place.
     mode : int
         Initial mode index.
-    plant : tuple
-        ``Estep, Esub, n_sub, n_rk, M, Mb, S, G, GM, n_g, g_target, g_clamp, g_value, nl_b,
-        nl_c, law, phys_idx, phys_par, ET, width`` and the terms of ``G``, ``GM`` and the
-        force row (:func:`guard_program`, :func:`row_terms`): transitions
-        over a step and a sub-step, mode matrices (plain and balanced with their scale),
-        guard rows, their slope rows ``G M``, counts, targets and clamps, the non-linear
-        force law, the nonlinear servo plant (its state indices and parameters; empty
-        arrays: the linear plant), and the tables :func:`plant_tables` derives from them.
-    schedule : tuple
-        ``sched_step, sched_index, sched_value``: held inputs written at given steps.
-    controller : tuple
-        ``kind, ctrl_int, ctrl_real, mem, io, noise, F_row`` (:data:`CONTROLLER_FEEL`: FEEL
-        through :func:`hydroservo.computer.interface.feel_update` at every step;
-        :data:`CONTROLLER_FEEL2`: :func:`hydroservo.sim.faults.feel2_engine_update`, its
-        arrays packed by :meth:`~hydroservo.sim.faults.Feel2Controller.engine_arrays`).
-    recorder : tuple
-        ``rec_every, rec_z, rec_mode, sig_rows, sig_terms, sig_out, case``: at every
-        ``rec_every``-th step (0: none) keep ``z`` in ``rec_z``, the mode in ``rec_mode``,
-        and signal ``s`` (``sig_rows[s, mode] . z``, summed over its non-zero terms
-        ``sig_terms``) in ``sig_out[s, case]``; each as far as its length goes (a
-        zero-length array keeps nothing). ``sig_terms`` is the :func:`row_terms` of
-        ``sig_rows`` mode by mode, ``sig_rows.transpose(1, 0, 2)``: the loop reads a
-        mode's signals one after another (``sig_rows`` itself serves a non-finite ``z``).
+    n_steps : int
+    h : float
+        The step, s.
+    linear_part : LinearPart
+        The mode matrices and their exact transitions (:class:`~hydroservo.sim.blocks.
+        LinearPart`).
+    guards : Guards
+        The mode switches (:class:`~hydroservo.sim.blocks.Guards`).
+    plant : Plant
+        The non-linear plant block (:class:`~hydroservo.sim.blocks.Plant`; ``PLANT_LINEAR``:
+        none). Its right-hand side, sub-step rule, range check and records are those
+        :mod:`hydroservo.sim.blocks` registers for its kind.
+    coupling : Coupling
+        The force law's correction and the rows the A/D reads
+        (:class:`~hydroservo.sim.blocks.Coupling`).
+    schedule : Schedule
+        Held inputs written at given steps.
+    controller : Controller
+        The computer (:class:`~hydroservo.sim.blocks.Controller`), updated at every step
+        through :func:`~hydroservo.sim.blocks.controller_update` (FEEL:
+        :func:`hydroservo.computer.interface.feel_update`; FEEL2:
+        :func:`hydroservo.sim.faults.feel2_engine_update`, its arrays packed by
+        :meth:`~hydroservo.sim.faults.Feel2Controller.engine_arrays`).
+    recorder : Recorder
+        At every ``every``-th step (0: none) keep ``z`` in ``recorder.z``, the mode in
+        ``recorder.mode``, and signal ``s`` (``sig_rows[s, mode] . z``, summed over its
+        non-zero terms ``sig_code, sig_coef``) in ``sig_out[s, case]``; each as far as its
+        length goes (a zero-length array keeps nothing). ``sig_code, sig_coef`` are the
+        :func:`row_terms` of ``sig_rows`` mode by mode, ``sig_rows.transpose(1, 0, 2)``: the
+        loop reads a mode's signals one after another (``sig_rows`` itself serves a
+        non-finite ``z``).
     use_rk4 : bool
         Fixed-step RK4 instead of the exact transitions.
 
     Returns
     -------
     (int, int, int)
-        Steps done (< n_steps: diverged, or the nonlinear plant's vane left its travel:
-        :func:`hydroservo.sim.servo.servo_violation` of the final ``z`` tells), final mode,
-        records written. The nonlinear plant's records hold its chambers at their floored
-        pressures (:func:`hydroservo.sim.servo.physical_state`); ``z`` keeps the states.
+        Steps done (< n_steps: diverged, or the plant left its range:
+        :func:`~hydroservo.sim.blocks.plant_violation` of the final ``z`` tells), final
+        mode, records written. The records show what the plant's
+        :func:`~hydroservo.sim.blocks.plant_shown` gives (the nonlinear servo's chambers at
+        their floored pressures); ``z`` keeps the states.
 
     A recorded signal is bitwise the dense row's sum (the argument of
     :func:`row_terms`) wherever ``z`` is finite, which the divergence test after every
-    step guarantees; at a record it does not (the first, after a scheduled jump, FEEL2's
-    writes) ``z`` is tested and a non-finite one summed over the dense row.
+    step guarantees; at a record it does not (the first, after a scheduled jump, a write
+    the controller flags :data:`~hydroservo.sim.blocks.WROTE_UNCHECKED`) ``z`` is tested
+    and a non-finite one summed over the dense row.
 
     Notes
     -----
     The exact path carries each guard's value, slope and scale from the end of one step to
     the start of the next (``known``): they are what the step's end computed, on the same
-    state, unless a scheduled input jumped, the D/A wrote an input a guard reads, or a
-    crossing was located. So the common step costs one transition matvec and one pass over
-    the guard rows at its end; the mode settling after the D/A write reads the carried
-    values. The sums are the ones the guard checks always made, in the same order: the
-    results are bitwise those of checking every guard afresh.
+    state, unless a scheduled input jumped, the D/A wrote an input a guard reads, the
+    controller wrote a state (:data:`~hydroservo.sim.blocks.WROTE_STATES`), or a crossing
+    was located. So the common step costs one transition matvec and one pass over the
+    guard rows at its end; the mode settling after the D/A write reads the carried values.
+    The sums are the ones the guard checks always made, in the same order: the results
+    are bitwise those of checking every guard afresh.
     """
-    (Estep, Esub, n_sub, n_rk, M, Mb, S, G, GM, n_g, g_target, g_clamp, g_value, nl_b, nl_c,
-     law, phys_idx, phys_par, ET, width, g_code, g_coef, f_code, f_coef) = plant
-    physics = phys_par.shape[0] > 0
+    Estep, Esub, n_sub, n_rk, M, Mb, S, ET, width = linear_part
+    G, GM, n_g, g_target, g_clamp, g_value, g_code, g_coef = guards
+    nl_b, nl_c, law = coupling.nl_b, coupling.nl_c, coupling.law
+    physics = plant.kind != PLANT_LINEAR
     sched_step, sched_index, sched_value = schedule
-    kind, ctrl_int, ctrl_real, mem, io, noise, F_row = controller
-    rec_every, rec_z, rec_mode, sig_rows, (sig_code, sig_coef), sig_out, case = recorder
+    kind = controller.kind
+    rec_every, rec_z, rec_mode = recorder.every, recorder.z, recorder.mode
+    sig_rows, sig_code, sig_coef = recorder.sig_rows, recorder.sig_code, recorder.sig_coef
+    sig_out, case = recorder.sig_out, recorder.case
     n_cap = max(rec_z.shape[0], rec_mode.shape[0], sig_out.shape[2])
     n_sig = sig_out.shape[0]
     finite = False  # z has passed the divergence test since it was last written
@@ -653,13 +645,14 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
     g1, dg1, s1 = np.empty(max_g), np.empty(max_g), np.empty(max_g)
     unz = numba.uint64(nz)  # unsigned loop indices: numba tests signed ones for wrap-around
     z1 = np.zeros(width)
-    z_shown = np.empty(nz)  # a record of the nonlinear plant's floored chambers
-    # The guard rows by their non-zero terms (g_code, g_coef, f_code: the servo's guards
-    # read two or three states each, so the checks cost a few products instead of two dense
-    # rows, bitwise the same).
+    z_shown = np.empty(nz)  # a record of what the plant shows (the floored chambers)
+    carry = np.zeros(4)  # the controller's scratch (FEEL: the D/A value waiting)
+    # The guard rows by their non-zero terms (g_code, g_coef: the servo's guards read two
+    # or three states each, so the checks cost a few products instead of two dense rows,
+    # bitwise the same).
     known = False  # g0, dg0, s0 hold the guards of `mode` at `z`
     h_step = h / n_sub * n_sub  # the span the guard checks use (as _advance_linear's)
-    thc = ctrl_int[0]
+    thc = controller.ints[0]
     # Whether a guard reads the D/A's input: the servo's guards (contact, pressure, current)
     # read states only, so the write leaves their carried values exact. (A zero column adds
     # a signed zero to each sum, which may flip only the sign of a zero sum: no comparison
@@ -672,7 +665,6 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
     q = 0
     n_rec = 0
     rec_next = 0  # the next step recorded (a counter, not k % rec_every: a division a step)
-    pending = 0.0  # D/A value computed, applied one update later (computation delay)
     for k in range(n_steps + 1):
         jumped = False
         while q < sched_step.shape[0] and sched_step[q] == k:
@@ -683,17 +675,12 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
             known = False
             finite = False
             mode = settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value)
-        if kind == CONTROLLER_FEEL:
-            force, _ = _row_dot(f_code, f_coef, f_code[mode], z)
-            value = feel_update(mem, io, force, k * h, noise[k], ctrl_int, ctrl_real)
-            if ctrl_int[6] > 0:
-                written = pending
-                pending = value
-            else:
-                written = value
-            z[thc] = written
-            if thc_read:
+        if kind != CONTROLLER_NONE:
+            wrote = controller_update(controller, coupling, z, mode, k, h, carry)
+            if wrote & WROTE_STATES or thc_read:
                 known = False
+            if wrote & WROTE_UNCHECKED:
+                finite = False
             if linear:
                 if not known:
                     _guard_rows_afresh(g_code, g_coef, mode, n_g[mode], z, g0, dg0, s0)
@@ -707,18 +694,11 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
                                          g_value, g0, dg0, s0)
             else:
                 mode = settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value)
-        elif kind == CONTROLLER_FEEL2:
-            if feel2_engine_update(mem, io, z, mode, k, k * h, noise[k], F_row, ctrl_int,
-                                   ctrl_real) or thc_read:
-                known = False
-            finite = False
-            mode, known = _settle_written(z, mode, linear, known, G, g_code, g_coef, n_g,
-                                          g_target, g_clamp, g_value, g0, dg0, s0)
         if rec_every > 0 and k == rec_next and n_rec < n_cap:
-            # A record shows the nonlinear plant's chambers at their floored pressures
-            # (servo.physical_state); z itself is recorded wherever none is floored.
+            # A record shows what the plant shows (the nonlinear servo's chambers at their
+            # floored pressures); z itself wherever that is z.
             zr = z
-            if physics and physical_state(z, phys_idx, phys_par, z_shown):
+            if physics and plant_shown(plant, z, z_shown):
                 zr = z_shown
             if n_rec < rec_z.shape[0]:
                 for c in range(unz):
@@ -733,7 +713,7 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
                             finite = False
                 p = sig_code[mode]  # the mode's signals, one row after another
                 for s in range(n_sig):
-                    acc, p = _row_dot(sig_code, sig_coef, p, zr)
+                    acc, p = row_dot(sig_code, sig_coef, p, zr)
                     if not finite:
                         acc = 0.0
                         for c in range(unz):
@@ -768,10 +748,10 @@ def run_steps(z, mode, n_steps, h, plant, schedule, controller, recorder, use_rk
                 s0, s1 = s1, s0
                 known = True
         else:
-            n_here = max(n_rk, servo_substeps(z, phys_idx, phys_par, h)) if physics else n_rk
+            n_here = plant_substeps(plant, z, h, n_rk) if physics else n_rk
             mode = _advance_rk4(z, mode, h, n_here, M, G, n_g, g_target, g_clamp, g_value,
-                                nl_b, nl_c, law, phys_idx, phys_par, work)
-            if physics and servo_violation(z, phys_idx, phys_par):
+                                nl_b, nl_c, law, plant, work)
+            if physics and plant_violation(plant, z):
                 return k + 1, mode, n_rec
         for c in range(unz):
             if not abs(z[c]) < DIVERGED:

@@ -11,6 +11,7 @@ from ..lazy import lazy_import
 from ..model.physics import physics_coefficients
 from ..model.plant import actuator, servovalve
 from ..params import ParameterSet
+from .blocks import PLANT_SERVO, Plant
 from .kernel import plant_rhs
 
 # python-control runs only inside functions: imported when first used (a sweep
@@ -76,10 +77,11 @@ def linearize_physics(p: ParameterSet) -> ct.StateSpace:
     idx = np.array([PLANT_STATES.index(s) for s in ("th", "th_dot", "dP", "xs", "P_mean")],
                    dtype=np.int64)
     none, law = np.zeros(nz), np.array([0, 1.0, 0.0, np.inf, 0.0])
+    plant = Plant(PLANT_SERVO, idx, c.array)
 
     def f(z):
         out = np.empty(nz)
-        plant_rhs(M, z, none, none, law, idx, c.array, out)
+        plant_rhs(M, z, none, none, law, plant, out)
         return out
 
     z0 = np.zeros(nz)

@@ -13,7 +13,14 @@ from ..errors import SimulationDivergedError
 from .hybrid import HybridModel, Mode
 from .kernel import DIVERGED, plant_rhs, settle_mode
 from .servo import physical_records
-from .simulate import Simulation, check_physical, controller_arrays, initial_mode, step_of
+from .simulate import (
+    Simulation,
+    check_physical,
+    controller_arrays,
+    initial_mode,
+    plant_block,
+    step_of,
+)
 
 __all__ = ["simulate_reference"]
 
@@ -149,10 +156,12 @@ class _ModeIntegrator:
         if model.physics is None:
             return lambda t, y: Mm @ y
 
+        plant = plant_block(model)
+
         def rhs(t, y):
             out = np.empty_like(y)
             plant_rhs(Mm, np.ascontiguousarray(y), model.nl_b, model.nl_c, self._law,
-                      model.phys_idx, model.phys_par, out)
+                      plant, out)
             return out
         return rhs
 

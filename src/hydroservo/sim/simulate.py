@@ -5,23 +5,30 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
 from ..computer import feel
 from ..computer.interface import FeelController
 from ..errors import LimitError, PhysicalRangeError, SettingError, SimulationDivergedError
-from .faults import Feel2Controller
-from .hybrid import CONTACT, FREE, HybridModel, Mode
-from .kernel import (
+from .blocks import (
     CONTROLLER_FEEL,
     CONTROLLER_FEEL2,
     CONTROLLER_NONE,
-    DIVERGED,
-    RK4_NORM,
-    plant_tables,
-    run_steps,
+    PLANT_LINEAR,
+    PLANT_SERVO,
+    Controller,
+    Coupling,
+    Guards,
+    LinearPart,
+    Plant,
+    Recorder,
+    Schedule,
 )
+from .faults import Feel2Controller
+from .hybrid import CONTACT, FREE, HybridModel, Mode
+from .kernel import DIVERGED, RK4_NORM, plant_tables, run_steps
 from .servo import (
     RK4_RATE_STEP,
     describe_violation,
@@ -31,8 +38,9 @@ from .servo import (
     servo_violation,
 )
 
-__all__ = ["MAX_NONLINEAR_SUBSTEPS", "MAX_RUN_SUBSTEPS", "MAX_STEP_SUBSTEPS", "Scenario",
-           "Simulation", "check_engine_work", "check_schedule", "simulate"]
+__all__ = ["MAX_NONLINEAR_SUBSTEPS", "MAX_RUN_SUBSTEPS", "MAX_STEP_SUBSTEPS", "ModelBlocks",
+           "Scenario", "Simulation", "check_engine_work", "check_schedule", "plant_block",
+           "simulate"]
 
 
 @dataclass
@@ -169,7 +177,7 @@ MAX_RUN_SUBSTEPS = 10_000_000
 MAX_NONLINEAR_SUBSTEPS = 4_000_000
 
 
-def check_engine_work(model: HybridModel, plant: tuple, n_steps: int, dt: float,
+def check_engine_work(model: HybridModel, blocks: ModelBlocks, n_steps: int, dt: float,
                       z0: np.ndarray, rk4: bool) -> None:
     """Refuse a run whose step does not resolve the plant, or whose integration would take
     more than :data:`MAX_RUN_SUBSTEPS`, before it starts.
@@ -187,8 +195,8 @@ def check_engine_work(model: HybridModel, plant: tuple, n_steps: int, dt: float,
     Parameters
     ----------
     model : HybridModel
-    plant : tuple
-        The plant group of :func:`kernel_arguments` (its ``n_sub`` and ``n_rk``).
+    blocks : ModelBlocks
+        The model's blocks from :func:`kernel_arguments` (its ``n_sub`` and ``n_rk``).
     n_steps : int
     dt : float
         The step, s.
@@ -202,8 +210,9 @@ def check_engine_work(model: HybridModel, plant: tuple, n_steps: int, dt: float,
     LimitError
         With the sub-steps asked for, the fastest rate and what sets it, and the limit.
     """
-    n_sub, n_rk, law, phys_idx, phys_par = plant[2], plant[3], plant[15], plant[16], plant[17]
-    physics = phys_par.shape[0] > 0
+    n_sub, n_rk = blocks.linear_part.n_sub, blocks.linear_part.n_rk
+    law, phys_idx, phys_par = blocks.coupling.law, blocks.plant.idx, blocks.plant.par
+    physics = blocks.plant.kind != PLANT_LINEAR
     integrated = rk4 or physics or law[4] != 0.0
     where = "the exact transitions"
     per_step = n_sub
@@ -321,17 +330,17 @@ def simulate(model: HybridModel | Scenario, t_end: float | None = None,
     m0 = initial_mode(model, z, mode)
     if rk4_step_s is not None and not 0 < rk4_step_s <= dt:
         raise ValueError(f"rk4_step_s = {rk4_step_s}: must lie in (0, dt = {dt}]")
-    plant, sched, F_row = kernel_arguments(model, dt, schedule, rk4_step_s)
-    check_engine_work(model, plant, n_steps, dt, z, method == "rk4")
+    blocks, sched = kernel_arguments(model, dt, schedule, rk4_step_s)
+    check_engine_work(model, blocks, n_steps, dt, z, method == "rk4")
     rec_every = max(record_every, 0)
     n_rec = n_steps // rec_every + 1 if rec_every else 1
     check_trace_memory(n_rec, model.nz + 1, n_steps + 1 if controller else 0)
     rec_z = np.zeros((n_rec, model.nz))
     rec_mode = np.zeros(n_rec, dtype=np.int64)
     ctrl_int, ctrl_real, mem, io, noise = controller_arrays(model, controller, n_steps)
-    ctrl = (controller_kind(controller), ctrl_int, ctrl_real, mem, io, noise, F_row)
-    done, mode_end, n_got = run_steps(z, m0, n_steps, dt, plant, sched, ctrl,
-                                      (rec_every, rec_z, rec_mode) + NO_SIGNALS,
+    ctrl = Controller(controller_kind(controller), ctrl_int, ctrl_real, mem, io, noise)
+    done, mode_end, n_got = run_steps(z, m0, n_steps, dt, *blocks, sched, ctrl,
+                                      Recorder(rec_every, rec_z, rec_mode, *NO_SIGNALS),
                                       method == "rk4")
     if done < n_steps:
         check_physical(model, z, done * dt)
@@ -388,8 +397,25 @@ def initial_mode(model: HybridModel, z: np.ndarray, mode: Mode | None = None) ->
     return model.mode_index(mode)
 
 
+class ModelBlocks(NamedTuple):
+    """The blocks of :func:`~hydroservo.sim.kernel.run_steps` a model gives for one step,
+    in its argument order (``run_steps(z, mode, n, h, *blocks, schedule, ...)``)."""
+
+    linear_part: LinearPart
+    guards: Guards
+    plant: Plant
+    coupling: Coupling
+
+
+def plant_block(model: HybridModel) -> Plant:
+    """The plant block of a model: the linear plant (none), or the nonlinear servo's
+    indices and parameters (:mod:`hydroservo.sim.servo`)."""
+    kind = PLANT_LINEAR if model.physics is None else PLANT_SERVO
+    return Plant(kind, model.phys_idx, model.phys_par)
+
+
 def kernel_arguments(model: HybridModel, dt: float, schedule=None,
-                     rk4_step_s: float | None = None) -> tuple[tuple, tuple, np.ndarray]:
+                     rk4_step_s: float | None = None) -> tuple[ModelBlocks, Schedule]:
     """The arguments of :func:`~hydroservo.sim.kernel.run_steps` that depend on the model,
     the step and the schedule.
 
@@ -398,29 +424,25 @@ def kernel_arguments(model: HybridModel, dt: float, schedule=None,
 
     Returns
     -------
-    plant : tuple
-        ``Estep, Esub, n_sub, n_rk, M, Mb, S, G, GM, n_g, g_target, g_clamp, g_value,
-        nl_b, nl_c, law, phys_idx, phys_par`` in the order of ``run_steps`` (``GM``: the
-        guards' slope rows), then the tables :func:`~hydroservo.sim.kernel.plant_tables`
-        derives from them.
-    sched : tuple
-        ``sched_step, sched_index, sched_value``.
-    F_row : np.ndarray
-        The force output row of every mode (what the controller's A/D converts).
+    blocks : ModelBlocks
+        The linear part, guards, plant block and coupling
+        (:mod:`hydroservo.sim.blocks`); the coupling's ``read_rows`` are the force output
+        row of every mode (what the controller's A/D converts).
+    sched : Schedule
     """
     model.check_stable()
     check_schedule(schedule, model)
     # Built once per model and step (a run's set-up was a tenth of a 0.5 s run's time); the
     # kernel only reads these arrays.
-    plant, F_row = model.cached(("kernel arguments", round(dt, 15), rk4_step_s),
-                                lambda: _plant_arrays(model, dt, rk4_step_s))
+    blocks = model.cached(("kernel arguments", round(dt, 15), rk4_step_s),
+                          lambda: _model_blocks(model, dt, rk4_step_s))
     if not schedule:
-        return plant, NO_SCHEDULE, F_row
+        return blocks, NO_SCHEDULE
     events = sorted(schedule, key=lambda e: e[0])
-    sched = (np.array([int(round(t / dt)) for t, _, _ in events], dtype=np.int64),
-             np.array([model.index(name) for _, name, _ in events], dtype=np.int64),
-             np.array([v for _, _, v in events], dtype=float))
-    return plant, sched, F_row
+    sched = Schedule(np.array([int(round(t / dt)) for t, _, _ in events], dtype=np.int64),
+                     np.array([model.index(name) for _, name, _ in events], dtype=np.int64),
+                     np.array([v for _, _, v in events], dtype=float))
+    return blocks, sched
 
 
 def check_schedule(schedule, model: HybridModel) -> None:
@@ -465,17 +487,16 @@ def check_schedule(schedule, model: HybridModel) -> None:
         previous = t
 
 
-#: The schedule of a run without one (``sched_step, sched_index, sched_value``).
-NO_SCHEDULE = (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0))
-#: The signal part of the recorder of a run that records none (``sig_rows, sig_terms,
-#: sig_out, case``: :func:`~hydroservo.sim.kernel.run_steps`).
-NO_SIGNALS = (np.zeros((0, 1, 1)), (np.zeros(0, dtype=np.uint64), np.zeros(0)),
+#: The schedule of a run without one.
+NO_SCHEDULE = Schedule(np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0))
+#: The signal fields of the :class:`~hydroservo.sim.blocks.Recorder` of a run that records
+#: none (``sig_rows, sig_code, sig_coef, sig_out, case``).
+NO_SIGNALS = (np.zeros((0, 1, 1)), np.zeros(0, dtype=np.uint64), np.zeros(0),
               np.zeros((0, 1, 0)), 0)
 
 
-def _plant_arrays(model: HybridModel, dt: float, rk4_step_s: float | None
-                  ) -> tuple[tuple, np.ndarray]:
-    """The plant group of :func:`kernel_arguments` and the force rows, for one step."""
+def _model_blocks(model: HybridModel, dt: float, rk4_step_s: float | None) -> ModelBlocks:
+    """The blocks of :func:`kernel_arguments`, for one step."""
     if model.physics is None:
         Estep, Esub, n_sub = model.tables(dt)
     else:  # integrated only: zeros hold the transitions' place, which the kernel never reads
@@ -491,12 +512,16 @@ def _plant_arrays(model: HybridModel, dt: float, rk4_step_s: float | None
         # (servo_substeps).
         n_rk = max(1, math.ceil(dt * model.stiffest_rate / RK4_RATE_STEP))
     F_row = model.output_rows("F").copy()
-    plant = (Estep, Esub, n_sub, n_rk, model.M, model.M_balanced, model.scale, model.guards,
-             model.guard_slopes, model.n_guards, model.guard_target, model.guard_clamp,
-             model.guard_value, model.nl_b, model.nl_c, np.array(model.nl_law, dtype=float),
-             model.phys_idx, model.phys_par) + plant_tables(Estep, model.guards,
-                                                            model.guard_slopes, F_row)
-    return plant, F_row
+    ET, width, g_code, g_coef, f_code, f_coef = plant_tables(Estep, model.guards,
+                                                             model.guard_slopes, F_row)
+    return ModelBlocks(
+        LinearPart(Estep, Esub, n_sub, n_rk, model.M, model.M_balanced, model.scale, ET,
+                   width),
+        Guards(model.guards, model.guard_slopes, model.n_guards, model.guard_target,
+               model.guard_clamp, model.guard_value, g_code, g_coef),
+        plant_block(model),
+        Coupling(model.nl_b, model.nl_c, np.array(model.nl_law, dtype=float), F_row, f_code,
+                 f_coef))
 
 
 def controller_arrays(model: HybridModel, controller: FeelController | None, n_steps: int

@@ -1,0 +1,174 @@
+"""The engine's block protocol: the named groups of arrays :func:`~hydroservo.sim.kernel.run_steps`
+steps, and the one registration of each plant and controller kind.
+
+The engine advances ``z' = M z + f(z)`` between held-input steps, with guards. What it is
+handed is seven named groups (numba takes a ``namedtuple`` of arrays as one argument and
+reads its fields by name at no cost: a field is a struct member known when compiling):
+
+* :class:`LinearPart`: the loop's linear part ``M`` per mode and its exact transitions;
+* :class:`Guards`: the mode switches (``hybrid.py`` owns them, the engine locates them);
+* :class:`Plant`: the non-linear plant block added to ``M z`` (its ``kind``, the indices
+  of its states in ``z`` and its parameters);
+* :class:`Coupling`: how the loop closes around the plant beyond ``M``: the analog force
+  law's non-linear correction and the rows the computer's A/D reads;
+* :class:`Controller`: the digital computer (its ``kind`` and arrays);
+* :class:`Schedule`: held inputs written at given steps;
+* :class:`Recorder`: what is kept of the run.
+
+A new plant is a module of compiled functions (a right-hand side that adds to ``M z``, its
+sub-step rule, its range check, its record) and one branch in each of :func:`add_plant_rhs`,
+:func:`plant_substeps`, :func:`plant_violation` and :func:`plant_shown` below, under a new
+``PLANT_*`` number. A new controller is a compiled update and one branch in
+:func:`controller_update` under a new ``CONTROLLER_*`` number. numba compiles the branches
+of every kind into the loop (it has no closures over compiled functions that its cache
+keeps); a kind is one integer comparison a step. ``docs/engine.md`` has the reasoning.
+"""
+
+from __future__ import annotations
+
+from collections import namedtuple
+
+import numba
+
+from ..computer.interface import feel_update
+from .faults import feel2_engine_update
+from .servo import physical_state, servo_rhs, servo_substeps, servo_violation
+
+__all__ = ["CONTROLLER_FEEL", "CONTROLLER_FEEL2", "CONTROLLER_NONE", "PLANT_LINEAR",
+           "PLANT_SERVO", "WROTE_STATES", "WROTE_UNCHECKED", "Controller", "Coupling",
+           "Guards", "LinearPart", "Plant", "Recorder", "Schedule", "controller_update",
+           "add_plant_rhs", "feel_engine_update", "plant_shown", "plant_substeps",
+           "plant_violation", "row_dot"]
+
+#: The loop's linear part: ``Estep``, ``Esub`` ``(modes, nz, nz)`` the exact transitions
+#: over a step and a sub-step, ``n_sub`` sub-steps a step, ``n_rk`` RK4 sub-steps a step,
+#: ``M`` the mode matrices, ``Mb`` and ``S`` the balanced ones and their scale, ``ET`` and
+#: ``width`` the step's transitions laid out for the loop's matvec
+#: (:func:`~hydroservo.sim.kernel.transposed_transitions`).
+LinearPart = namedtuple("LinearPart", ["Estep", "Esub", "n_sub", "n_rk", "M", "Mb", "S", "ET",
+                                       "width"])
+#: The guards: rows ``G`` ``(modes, k, nz)``, their slope rows ``GM = G M``, the count per
+#: mode ``n``, each guard's target mode, the state it clamps (-1: none) and the clamped
+#: value; ``code, coef`` the rows' non-zero terms (:func:`~hydroservo.sim.kernel.guard_program`).
+Guards = namedtuple("Guards", ["G", "GM", "n", "target", "clamp", "value", "code", "coef"])
+#: The non-linear plant block: ``kind`` (a ``PLANT_*`` number), ``idx`` the indices of its
+#: states in ``z``, ``par`` its parameters (what its module reads). ``PLANT_LINEAR``: none,
+#: ``M z`` is the whole right-hand side.
+Plant = namedtuple("Plant", ["kind", "idx", "par"])
+#: The coupling beyond ``M``: the force law's correction ``FG (e - phi(e))`` along ``nl_b``
+#: with ``e = nl_c . z`` (``law``: kind, its three numbers, FG; FG = 0: none), and the rows
+#: the computer's A/D reads per mode, dense ``read_rows`` ``(modes, nz)`` and by their
+#: non-zero terms ``read_code, read_coef`` (:func:`~hydroservo.sim.kernel.row_terms`).
+Coupling = namedtuple("Coupling", ["nl_b", "nl_c", "law", "read_rows", "read_code",
+                                   "read_coef"])
+#: Held inputs written at given steps: ``z[index[q]] = value[q]`` at step ``step[q]``.
+Schedule = namedtuple("Schedule", ["step", "index", "value"])
+#: The digital computer: ``kind`` (a ``CONTROLLER_*`` number), its integer and real rows
+#: (``ints[0]``: the state its D/A writes), memory, I/O words and the noise of every update.
+Controller = namedtuple("Controller", ["kind", "ints", "reals", "mem", "io", "noise"])
+#: What a run keeps: every ``every``-th step (0: none) ``z`` in ``z``, the mode in ``mode``,
+#: signal ``s`` (``sig_rows[s, mode] . z``, by its terms ``sig_code, sig_coef``) in
+#: ``sig_out[s, case]``, each as far as its length goes.
+Recorder = namedtuple("Recorder", ["every", "z", "mode", "sig_rows", "sig_code", "sig_coef",
+                                   "sig_out", "case"])
+
+#: Plant kinds: the linear plant (``M z`` alone), the rig's nonlinear servo
+#: (:mod:`hydroservo.sim.servo`).
+PLANT_LINEAR = 0
+PLANT_SERVO = 1
+
+#: Controller kinds: none (continuous experiments), FEEL, or FEEL2 with the safety layer and
+#: a fault (:mod:`hydroservo.sim.faults`).
+CONTROLLER_NONE = 0
+CONTROLLER_FEEL = 1
+CONTROLLER_FEEL2 = 2
+
+#: Flags :func:`controller_update` returns: the update wrote a state or input besides the
+#: D/A's (a guard may read it: the engine re-reads the guards), or wrote values the engine
+#: has not seen to be finite (the records test them).
+WROTE_STATES = 1
+WROTE_UNCHECKED = 2
+
+
+@numba.njit(cache=True, inline="always")
+def row_dot(code, coef, p, z):
+    """The :func:`~hydroservo.sim.kernel.row_terms` row at offset ``p`` dotted with ``z``,
+    over its non-zero terms, and the offset of the row after it."""
+    one = numba.uint64(1)
+    end = p + one + code[p]
+    p += one
+    acc = 0.0
+    while p < end:
+        acc += coef[p] * z[code[p]]
+        p += one
+    return acc, p
+
+
+# ----------------------------------------------------------------------------- plants
+
+@numba.njit(cache=True)
+def add_plant_rhs(plant, z, out):
+    """Add the plant block's right-hand side to ``out`` (which holds ``M z``)."""
+    if plant.kind == PLANT_SERVO:
+        servo_rhs(z, plant.idx, plant.par, out)
+
+
+@numba.njit(cache=True)
+def plant_substeps(plant, z, h, n_rk):
+    """RK4 sub-steps of a held-input step ``h`` from ``z``: the loop's ``n_rk``, or more by
+    the plant's own step rule."""
+    if plant.kind == PLANT_SERVO:
+        return max(n_rk, servo_substeps(z, plant.idx, plant.par, h))
+    return n_rk
+
+
+@numba.njit(cache=True)
+def plant_violation(plant, z):
+    """0 while the plant's state is physical, else its code (the run stops there)."""
+    if plant.kind == PLANT_SERVO:
+        return servo_violation(z, plant.idx, plant.par)
+    return 0
+
+
+@numba.njit(cache=True)
+def plant_shown(plant, z, out):
+    """Whether a record shows something other than ``z`` (then written to ``out``): the
+    servo's chambers at their floored pressures."""
+    if plant.kind == PLANT_SERVO:
+        return physical_state(z, plant.idx, plant.par, out)
+    return False
+
+
+# ----------------------------------------------------------------------------- controllers
+
+@numba.njit(cache=True, inline="always")
+def feel_engine_update(controller, coupling, z, mode, k, h, carry):
+    """FEEL at one update: the A/D reads the force row, :func:`~hydroservo.computer.
+    interface.feel_update` runs the cycle, the D/A writes ``z[ints[0]]``, one update late
+    with the computation delay (``ints[6]``; the value waiting is ``carry[0]``)."""
+    ints = controller.ints
+    force, _ = row_dot(coupling.read_code, coupling.read_coef, coupling.read_code[mode], z)
+    value = feel_update(controller.mem, controller.io, force, k * h, controller.noise[k],
+                        ints, controller.reals)
+    if ints[6] > 0:
+        written = carry[0]
+        carry[0] = value
+    else:
+        written = value
+    z[ints[0]] = written
+    return 0
+
+
+@numba.njit(cache=True, inline="always")
+def controller_update(controller, coupling, z, mode, k, h, carry):
+    """One update of the controller at step ``k``: writes its D/A's input (and whatever
+    else it drives) in ``z``; returns :data:`WROTE_STATES` | :data:`WROTE_UNCHECKED` flags.
+    ``carry`` is the run's scratch for the controller (zeros at the start)."""
+    if controller.kind == CONTROLLER_FEEL:
+        return feel_engine_update(controller, coupling, z, mode, k, h, carry)
+    if controller.kind == CONTROLLER_FEEL2:
+        wrote = feel2_engine_update(controller.mem, controller.io, z, mode, k, k * h,
+                                    controller.noise[k], coupling.read_rows, controller.ints,
+                                    controller.reals)
+        return (WROTE_STATES if wrote else 0) | WROTE_UNCHECKED
+    return 0
