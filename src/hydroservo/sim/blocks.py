@@ -31,10 +31,11 @@ from collections import namedtuple
 import numba
 
 from ..computer.interface import feel_update
+from .arm_plant import arm_rhs, arm_substeps, arm_violation
 from .faults import feel2_engine_update
 from .servo import physical_state, servo_rhs, servo_substeps, servo_violation
 
-__all__ = ["CONTROLLER_FEEL", "CONTROLLER_FEEL2", "CONTROLLER_NONE", "PLANT_LINEAR",
+__all__ = ["CONTROLLER_FEEL", "CONTROLLER_FEEL2", "CONTROLLER_NONE", "PLANT_ARM", "PLANT_LINEAR",
            "PLANT_SERVO", "WROTE_STATES", "WROTE_UNCHECKED", "Controller", "Coupling",
            "Guards", "LinearPart", "Plant", "Recorder", "Schedule", "controller_update",
            "add_plant_rhs", "feel_engine_update", "plant_shown", "plant_substeps",
@@ -73,9 +74,11 @@ Recorder = namedtuple("Recorder", ["every", "z", "mode", "sig_rows", "sig_code",
                                    "sig_out", "case"])
 
 #: Plant kinds: the linear plant (``M z`` alone), the rig's nonlinear servo
-#: (:mod:`hydroservo.sim.servo`).
+#: (:mod:`hydroservo.sim.servo`), the arm's dynamics driven by its joint servos
+#: (:mod:`hydroservo.sim.arm_plant`).
 PLANT_LINEAR = 0
 PLANT_SERVO = 1
+PLANT_ARM = 2
 
 #: Controller kinds: none (continuous experiments), FEEL, or FEEL2 with the safety layer and
 #: a fault (:mod:`hydroservo.sim.faults`).
@@ -111,6 +114,8 @@ def add_plant_rhs(plant, z, out):
     """Add the plant block's right-hand side to ``out`` (which holds ``M z``)."""
     if plant.kind == PLANT_SERVO:
         servo_rhs(z, plant.idx, plant.par, out)
+    elif plant.kind == PLANT_ARM:
+        arm_rhs(z, plant.idx, plant.par, out)
 
 
 @numba.njit(cache=True)
@@ -119,6 +124,8 @@ def plant_substeps(plant, z, h, n_rk):
     the plant's own step rule."""
     if plant.kind == PLANT_SERVO:
         return max(n_rk, servo_substeps(z, plant.idx, plant.par, h))
+    if plant.kind == PLANT_ARM:
+        return max(n_rk, arm_substeps(z, plant.idx, plant.par, h))
     return n_rk
 
 
@@ -127,6 +134,8 @@ def plant_violation(plant, z):
     """0 while the plant's state is physical, else its code (the run stops there)."""
     if plant.kind == PLANT_SERVO:
         return servo_violation(z, plant.idx, plant.par)
+    if plant.kind == PLANT_ARM:
+        return arm_violation(z, plant.idx, plant.par)
     return 0
 
 

@@ -19,6 +19,7 @@ from ..model.loops import loop_matrices
 from ..model.matrix_cache import cached_arrays
 from ..model.physics import PhysicsCoefficients, physics_coefficients
 from ..params import ParameterSet
+from .blocks import PLANT_LINEAR, PLANT_SERVO
 from .servo import PHYSICS_STATES, VANE_STATES, empty_physics
 
 __all__ = ["BROKEN", "CONTACT", "FREE", "PLANTS", "HybridModel", "Mode", "build_model"]
@@ -80,6 +81,9 @@ class HybridModel:
     #: The nonlinear plant (None: the linear one): its coefficients, the indices of
     #: ``PHYSICS_STATES`` in ``z`` and the kernel's parameter array.
     physics: PhysicsCoefficients | None = None
+    #: The plant block's kind (:mod:`hydroservo.sim.blocks`): ``PLANT_LINEAR`` (none),
+    #: ``PLANT_SERVO`` (``physics``), ``PLANT_ARM`` (:mod:`hydroservo.sim.arm_model`).
+    plant_kind: int = PLANT_LINEAR
     phys_idx: np.ndarray = field(default_factory=lambda: empty_physics()[0])
     phys_par: np.ndarray = field(default_factory=lambda: empty_physics()[1])
     #: The nonlinear plant's step rule reads the loop's stiffest mode, 1/s: the largest
@@ -89,8 +93,8 @@ class HybridModel:
 
     @property
     def plant(self) -> str:
-        """``"linear"`` or ``"nonlinear"`` (:data:`PLANTS`)."""
-        return "linear" if self.physics is None else "nonlinear"
+        """``"linear"`` or ``"nonlinear"`` (:data:`PLANTS`), or ``"arm"``."""
+        return {PLANT_LINEAR: "linear", PLANT_SERVO: "nonlinear"}.get(self.plant_kind, "arm")
 
     @property
     def nz(self) -> int:
@@ -98,7 +102,7 @@ class HybridModel:
 
     @property
     def is_linear(self) -> bool:
-        return not np.any(self.nl_b) and self.physics is None
+        return not np.any(self.nl_b) and self.plant_kind == PLANT_LINEAR
 
     def index(self, name: str) -> int:
         """Position of a state or input in ``z``."""
@@ -119,8 +123,8 @@ class HybridModel:
             For the nonlinear plant: its ``M`` leaves the chambers' flow balance to the
             right-hand side, so ``expm(M h)`` is no transition of it.
         """
-        if self.physics is not None:
-            raise SettingError("the nonlinear plant has no exact transitions: the engine "
+        if self.plant_kind != PLANT_LINEAR:
+            raise SettingError(f"the {self.plant} plant has no exact transitions: the engine "
                              "integrates it (RK4 by the step rule of docs/nonlinear.md)")
         key = round(h, 15)
         if key not in self._tables:
@@ -156,7 +160,7 @@ class HybridModel:
         The nonlinear plant has no linear modes to check (none: its runs are checked as they
         go, for divergence and the travel).
         """
-        if self.physics is not None:
+        if self.plant_kind != PLANT_LINEAR:
             return {}
         n = len(self.states)
         found = {}
@@ -357,7 +361,8 @@ def _nonlinear(p: ParameterSet, loop: str, breakaway_lb: float | None,
                                 base.guard_clamp),
                        base.guard_value, widen(base.nl_b), widen(base.nl_c), base.nl_law, scale,
                        Mb, base.norm, params=base.params, allow_unstable=True, loop=loop,
-                       breakaway_lb=breakaway_lb, physics=coefficients, phys_idx=idx,
+                       breakaway_lb=breakaway_lb, physics=coefficients,
+                       plant_kind=PLANT_SERVO, phys_idx=idx,
                        phys_par=np.concatenate([coefficients.array, reads_dP]),
                        stiffest_rate=stiffest)
 

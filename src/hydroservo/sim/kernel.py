@@ -381,9 +381,13 @@ def _advance_rk4(z, mode, h, n_rk, M, G, n_g, g_target, g_clamp, g_value, nl_b, 
         remaining = hs
         while remaining > 0.0:
             _rk4(M[mode], z, remaining, nl_b, nl_c, law, plant, z1, k1, k2, k3, k4, tmp)
+            best_t, best_j = 2.0 * remaining, -1
+            if n_g[mode] == 0:  # no guard to check (the arm): no slopes to compute
+                for c in range(nz):
+                    z[c] = z1[c]
+                break
             _rhs(M[mode], z, nl_b, nl_c, law, plant, dz0)
             _rhs(M[mode], z1, nl_b, nl_c, law, plant, dz1)
-            best_t, best_j = 2.0 * remaining, -1
             for k in range(n_g[mode]):
                 if not _guard_fires(G, G, mode, k, z, z1, dz0, dz1, remaining):
                     continue

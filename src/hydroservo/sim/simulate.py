@@ -213,19 +213,21 @@ def check_engine_work(model: HybridModel, blocks: ModelBlocks, n_steps: int, dt:
     n_sub, n_rk = blocks.linear_part.n_sub, blocks.linear_part.n_rk
     law, phys_idx, phys_par = blocks.coupling.law, blocks.plant.idx, blocks.plant.par
     physics = blocks.plant.kind != PLANT_LINEAR
+    servo = blocks.plant.kind == PLANT_SERVO
     integrated = rk4 or physics or law[4] != 0.0
     where = "the exact transitions"
     per_step = n_sub
     if integrated:
         where = "RK4"
         per_step = n_rk
-        if physics:
+        if servo:
             per_step = max(n_rk, int(math.ceil(dt * servo_rate(z0, phys_idx, phys_par)
                                                / RK4_RATE_STEP)))
     rate = model.norm  # the balanced matrix's norm: its fastest rate, 1/s
     cause = ""
     if physics:
         rate = per_step / dt * RK4_RATE_STEP
+    if servo:
         p = model.physics.params
         stick = p.Ts / (p.w_stick * p.I) if p.Ts > 0 else 0.0
         if stick >= 0.5 * rate:
@@ -378,6 +380,8 @@ def initial_mode(model: HybridModel, z: np.ndarray, mode: Mode | None = None) ->
     pressure and the loops' initial current command (a step command saturates at once).
     A pressure beyond its limit is clamped to it in ``z``.
     """
+    if mode is None and len(model.modes) == 1:
+        return 0  # one mode (the arm): nothing to decide
     if mode is None:
         gap = z[model.index("th")] - z[model.index("thB")]
         contact = CONTACT if gap > 0 else FREE
@@ -408,10 +412,10 @@ class ModelBlocks(NamedTuple):
 
 
 def plant_block(model: HybridModel) -> Plant:
-    """The plant block of a model: the linear plant (none), or the nonlinear servo's
-    indices and parameters (:mod:`hydroservo.sim.servo`)."""
-    kind = PLANT_LINEAR if model.physics is None else PLANT_SERVO
-    return Plant(kind, model.phys_idx, model.phys_par)
+    """The plant block of a model: the linear plant (none), the nonlinear servo's
+    indices and parameters (:mod:`hydroservo.sim.servo`), or the arm's
+    (:mod:`hydroservo.sim.arm_plant`)."""
+    return Plant(model.plant_kind, model.phys_idx, model.phys_par)
 
 
 def kernel_arguments(model: HybridModel, dt: float, schedule=None,
@@ -497,21 +501,23 @@ NO_SIGNALS = (np.zeros((0, 1, 1)), np.zeros(0, dtype=np.uint64), np.zeros(0),
 
 def _model_blocks(model: HybridModel, dt: float, rk4_step_s: float | None) -> ModelBlocks:
     """The blocks of :func:`kernel_arguments`, for one step."""
-    if model.physics is None:
+    if model.plant_kind == PLANT_LINEAR:
         Estep, Esub, n_sub = model.tables(dt)
     else:  # integrated only: zeros hold the transitions' place, which the kernel never reads
         Estep = Esub = np.zeros_like(model.M)
         n_sub = 1
     if rk4_step_s is not None:
         n_rk = max(1, round(dt / rk4_step_s))
-    elif model.physics is None:
+    elif model.plant_kind == PLANT_LINEAR:
         n_rk = max(1, math.ceil(dt * model.norm / RK4_NORM))
     else:
         # The nonlinear plant's step rule (docs/nonlinear.md): h |lambda| <= RK4_RATE_STEP
         # for the loop's stiffest mode here, and for the plant's own rates step by step
         # (servo_substeps).
         n_rk = max(1, math.ceil(dt * model.stiffest_rate / RK4_RATE_STEP))
-    F_row = model.output_rows("F").copy()
+    # the A/D's row (the rig's force); a model without one (the arm) reads zeros
+    F_row = (model.output_rows("F").copy() if "F" in model.outputs
+             else np.zeros((len(model.modes), model.nz)))
     ET, width, g_code, g_coef, f_code, f_coef = plant_tables(Estep, model.guards,
                                                              model.guard_slopes, F_row)
     return ModelBlocks(

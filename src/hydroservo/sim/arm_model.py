@@ -1,0 +1,173 @@
+"""The arm's model for the engine: :func:`build_arm_model`, six joint servos and the arm's
+dynamics as one :class:`~hydroservo.sim.hybrid.HybridModel` (``plant = "arm"``).
+
+It goes through :func:`~hydroservo.sim.simulate.simulate` and
+:func:`~hydroservo.sim.batch.simulate_batch` as the rig's models do (the same loop, guards,
+batches); ``sim/arm_plant.py`` holds its compiled right-hand side.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+
+import numpy as np
+import scipy.integrate
+
+from ..errors import SettingError
+from ..model.arm_pinocchio import pin
+from ..params import ParameterSet
+from .arm_plant import ARM_PAR_HEAD, arm_joint_torques, arm_layout
+from .blocks import PLANT_ARM
+from .hybrid import HybridModel, Mode, build_model
+
+__all__ = ["arm_reference", "build_arm_model", "joint_rows"]
+
+
+def joint_rows(model: HybridModel, joint: str) -> dict[str, int]:
+    """The arm's ``z`` indices of one joint's states and inputs, by their loop names."""
+    prefix = f"{joint}."
+    return {n[len(prefix):]: k for k, n in enumerate(model.states + model.inputs)
+            if n.startswith(prefix)}
+
+
+def build_arm_model(joint_sets: Sequence[ParameterSet], packed_arm: np.ndarray,
+                    joint_names: Sequence[str]) -> HybridModel:
+    """The arm with a servo on each joint, for the engine.
+
+    Parameters
+    ----------
+    joint_sets : sequence of ParameterSet
+        Each joint's servo, sized (its ``I`` the joint's inertia the loop was designed
+        for; its ``D``, ``KS``, ``RL``, ``C``, valve and gains its own). Linear plant; the
+        pressure and current limits are not modelled on the arm (one mode, no guards).
+    packed_arm : np.ndarray
+        :func:`hydroservo.model.arm_dynamics.pack_arm` of the arm (and its load).
+    joint_names : sequence of str
+        The joints' names, in the chain's order: the states are ``"<joint>.th"`` and so on.
+
+    Returns
+    -------
+    HybridModel
+        One free mode, no guards; ``z = [every joint's states; every joint's inputs; 1]``.
+
+    Raises
+    ------
+    SettingError
+        If the sets are not one per joint of the packed arm, or one is a nonlinear plant.
+    """
+    n = int(packed_arm[0])
+    if len(joint_sets) != n or len(joint_names) != n:
+        raise SettingError(f"the arm has {n} joints but {len(joint_sets)} servo parameter "
+                           f"sets and {len(joint_names)} names were given: one per joint")
+    loops = []
+    for name, p in zip(joint_names, joint_sets, strict=True):
+        if p.plant != "linear":
+            raise SettingError(f"joint {name}: plant = {p.plant!r}; the arm's joints take "
+                               "the linear servo (plant = linear)")
+        # One mode: free, no barrier, no ideal limits (the arm's travel has no barrier).
+        loops.append(build_model(p.replace(pressure_limit_psi=None, current_limit_mA=None),
+                                 "servo"))
+    states, inputs, where = arm_layout(loops, joint_names)
+    nz = len(states) + len(inputs) + 1
+    M = np.zeros((1, nz, nz))
+    outputs, C_rows = [], []
+    torque_rows = np.zeros((n, nz))
+    th_idx = np.empty(n, dtype=np.int64)
+    w_idx = np.empty(n, dtype=np.int64)
+    rates = []
+    for j, (name, m, w) in enumerate(zip(joint_names, loops, where, strict=True)):
+        free = m.mode_index(Mode())
+        Mj = m.M[free]
+        M[0][np.ix_(w, w)] += Mj
+        t, td = m.index("th"), m.index("th_dot")
+        th_idx[j], w_idx[j] = w[t], w[td]
+        torque_rows[j, w] = Mj[td]
+        ns = len(m.states)
+        rates.append(float(np.max(np.abs(np.linalg.eigvals(Mj[:ns, :ns])))))
+        for o, out in enumerate(m.outputs):
+            outputs.append(f"{name}.{out}")
+            row = np.zeros(nz)
+            row[w] = m.C[free, o]
+            C_rows.append(row)
+    M[0, w_idx, :] = 0.0  # the arm's dynamics gives the joints' accelerations
+    M[0, -1, -1] = 0.0
+    inertias = np.array([p.I for p in joint_sets], dtype=float)
+    stiffest = max(rates)
+    head = np.array([n, 0.0, stiffest])
+    par = np.concatenate([head, inertias, torque_rows.ravel(), packed_arm])
+    par[1] = ARM_PAR_HEAD + n + n * nz
+    norm = float(np.max(np.sum(np.abs(M[0]), axis=0)))
+    return HybridModel(
+        states=states, inputs=inputs, outputs=tuple(outputs), modes=(Mode(),), M=M,
+        C=np.array(C_rows)[None], guards=np.zeros((1, 0, nz)),
+        n_guards=np.zeros(1, dtype=np.int64), guard_target=np.zeros((1, 0), dtype=np.int64),
+        guard_clamp=np.zeros((1, 0), dtype=np.int64), guard_value=np.zeros((1, 0)),
+        nl_b=np.zeros(nz), nl_c=np.zeros(nz), nl_law=(0, 1.0, 0.0, np.inf, 0.0),
+        scale=np.ones((1, nz)), M_balanced=M.copy(), norm=norm, params=None,
+        loop="servo", plant_kind=PLANT_ARM, phys_idx=np.concatenate([th_idx, w_idx]),
+        phys_par=par, stiffest_rate=stiffest)
+
+
+
+def arm_reference(model: HybridModel, pin_model, t_end: float, dt: float, z0: np.ndarray,
+                  schedule: Sequence[tuple[float, str, float]] = (), rtol: float = 1e-10,
+                  atol: float = 1e-12, method: str = "DOP853"):
+    """The arm's run by ``scipy.integrate.solve_ivp`` restarted at every step, on the same
+    equations with pinocchio's forward dynamics (``pin.aba``) in place of the compiled one:
+    the engine's independent check (as :mod:`hydroservo.sim.reference` is the rig's).
+
+    Parameters
+    ----------
+    model : HybridModel
+        From :func:`build_arm_model`.
+    pin_model : pinocchio.Model
+        The same arm (:func:`hydroservo.model.arm_pinocchio.build_model`).
+    t_end, dt : float
+        Duration and step, s (the held inputs change only at steps).
+    z0 : np.ndarray
+    schedule : list of (time_s, input_name, value)
+        Held inputs written at the steps (rounded to the grid), as the engine writes them.
+    rtol, atol : float
+    method : str
+        solve_ivp's method.
+
+    Returns
+    -------
+    t : np.ndarray
+        The steps' times, s.
+    z : np.ndarray
+        ``z`` at every step, ``(n_steps + 1, nz)``.
+    seconds : float
+        The integration's wall time (the restarts included, the set-up not).
+    """
+    M = model.M[0]
+    idx, par = model.phys_idx, model.phys_par
+    n = int(par[0])
+    data = pin_model.createData()
+
+    def rhs(t, y):
+        out = M @ y
+        tau = arm_joint_torques(np.ascontiguousarray(y), idx, par)
+        qdd = pin.aba(pin_model, data, y[idx[:n]], y[idx[n:]], tau)
+        out[idx[n:]] += qdd
+        return out
+
+    n_steps = int(round(t_end / dt))
+    events = sorted(schedule, key=lambda e: e[0])
+    at = {}
+    for t_s, name, value in events:
+        at.setdefault(int(round(t_s / dt)), []).append((model.index(name), value))
+    z = np.array(z0, dtype=float)
+    out = np.empty((n_steps + 1, model.nz))
+    start = time.perf_counter()
+    for k in range(n_steps + 1):
+        for i, v in at.get(k, ()):
+            z[i] = v
+        out[k] = z
+        if k == n_steps:
+            break
+        sol = scipy.integrate.solve_ivp(rhs, (k * dt, (k + 1) * dt), z, method=method, rtol=rtol,
+                                  atol=atol)
+        z = sol.y[:, -1].copy()
+    return np.arange(n_steps + 1) * dt, out, time.perf_counter() - start

@@ -1,0 +1,55 @@
+"""The arm through the one engine: its trajectory is solve_ivp's on the same equations with
+pinocchio's dynamics, converging at RK4's order; a batch of arm cases is simulate's, bit for
+bit."""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pinocchio", reason="pinocchio (`pin`, the arm extra)")
+
+from hydroservo.arm import JOINTS, POPEYE  # noqa: E402
+from hydroservo.design.arm_gains import joint_gains  # noqa: E402
+from hydroservo.model import arm_pinocchio as ap  # noqa: E402
+from hydroservo.model.arm_dynamics import pack_arm  # noqa: E402
+from hydroservo.model.arm_servos import size_arm  # noqa: E402
+from hydroservo.params import NOMINAL  # noqa: E402
+from hydroservo.sim.arm_model import arm_reference, build_arm_model  # noqa: E402
+from hydroservo.sim.batch import simulate_batch  # noqa: E402
+from hydroservo.sim.simulate import simulate  # noqa: E402
+
+DT = 0.0005
+SCHEDULE = [(0.0, "shoulder_elevation.thc", 0.1), (0.0, "elbow.thc", -0.05),
+            (0.005, "wrist_pitch.thc", 0.02)]
+
+
+@pytest.fixture(scope="module")
+def arm_model():
+    sets = [joint_gains(r.params).params for r in size_arm(POPEYE, NOMINAL)]
+    return build_arm_model(sets, pack_arm(POPEYE), JOINTS)
+
+
+def test_engine_is_solve_ivp_with_pinocchio_at_rk4_order(arm_model):
+    """Against DOP853 at rtol 1e-10 restarted at every step with pin.aba: the error at
+    the RK4 steps h/8 and h/16 falls by about 2^4 (RK4's order), and is small then."""
+    pm, _, _ = ap.build_model(POPEYE)
+    z0 = arm_model.initial_z()
+    t_end = 0.01
+    _, z_ref, _ = arm_reference(arm_model, pm, t_end, DT, z0, SCHEDULE)
+    scale = np.max(np.abs(z_ref), axis=0)
+    scale[scale == 0] = 1.0
+    errors = []
+    for n in (8, 16):
+        sim = simulate(arm_model, t_end, DT, z0, schedule=SCHEDULE, rk4_step_s=DT / n)
+        errors.append(float(np.max(np.abs(sim.z - z_ref) / scale)))
+    assert errors[1] < errors[0] / 8.0  # order above 3
+    assert errors[1] < 1e-6
+
+
+def test_arm_batch_is_simulate_bitwise(arm_model):
+    z0s = np.stack([arm_model.initial_z() for _ in range(3)])
+    z0s[1, arm_model.index("elbow.th")] = 0.01
+    z0s[2, arm_model.index("shoulder_azimuth.th_dot")] = -0.2
+    got = simulate_batch(arm_model, 0.005, DT, z0s=z0s, record="full", schedule=SCHEDULE)
+    for i in range(3):
+        sim = simulate(arm_model, 0.005, DT, z0s[i], schedule=SCHEDULE)
+        assert np.array_equal(got.z[i], sim.z)
