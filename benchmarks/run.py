@@ -807,6 +807,8 @@ def _print_table(res) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    if "--only" in argv:
+        return _only(argv[argv.index("--only") + 1:][:1])
     skip_cluster = "--no-cluster" in argv
     res = {"machine": {"python": platform.python_version(), "numpy": np.__version__,
                        "numba": numba.__version__, "cpus": os.cpu_count(),
@@ -833,6 +835,25 @@ def main(argv: list[str] | None = None) -> int:
     RESULTS.write_text(json.dumps(res, indent=2) + "\n", encoding="utf-8")
     _print_table(res)
     print(closing_verdict(res["targets"]))
+    print(f"results written to {RESULTS}")
+    return 0
+
+
+def _only(which: list[str]) -> int:
+    """``--only arm``: the arm's rows alone, written under ``"arm"`` in ``results.json``
+    (the other entries kept)."""
+    if which != ["arm"]:
+        print("--only takes: arm", file=sys.stderr)
+        return 2
+    from .arm import arm_rows, arm_table
+
+    res = json.loads(RESULTS.read_text(encoding="utf-8")) if RESULTS.exists() else {}
+    load = os.getloadavg()[0]
+    row = arm_rows()
+    row["load_average"] = [load, os.getloadavg()[0]]
+    res["arm"] = row
+    RESULTS.write_text(json.dumps(res, indent=2) + "\n", encoding="utf-8")
+    print(arm_table(row))
     print(f"results written to {RESULTS}")
     return 0
 

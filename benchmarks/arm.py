@@ -1,0 +1,115 @@
+"""The arm's benchmark rows (issue 25, deliverable 11): ``python -m benchmarks.run --only arm``.
+
+One 0.5 s six-joint run at 2000 updates/s (every joint's servo sized and its gains set by
+the stated rules, ``model.arm_servos``, ``design.arm_gains``; a step command on every joint
+at t = 0; gravity) through the engine (:func:`hydroservo.sim.simulate.simulate`, the arm's
+plant block), against ``solve_ivp`` restarted at every update on the same equations with
+pinocchio's forward dynamics (:func:`hydroservo.sim.arm_model.arm_reference`), measured in
+the same run; ns per update; and a 1000-case arm sweep (the elevation's step from 0.01 to
+0.2 rad) through :func:`hydroservo.sim.batch.simulate_batch` on the machine's cores.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+
+from hydroservo.arm import JOINTS, POPEYE
+from hydroservo.design.arm_gains import joint_gains
+from hydroservo.model import arm_pinocchio
+from hydroservo.model.arm_dynamics import pack_arm
+from hydroservo.model.arm_servos import size_arm
+from hydroservo.params import NOMINAL
+from hydroservo.sim.arm_model import arm_reference, build_arm_model
+from hydroservo.sim.batch import simulate_batch
+from hydroservo.sim.simulate import simulate
+
+__all__ = ["TARGET_ARM_RATIO", "TARGET_ARM_SWEEP_S", "arm_rows"]
+
+#: The issue's targets: the engine against restarted solve_ivp, and the 1000-case sweep, s.
+TARGET_ARM_RATIO = 100.0
+TARGET_ARM_SWEEP_S = 10.0
+
+DT = 1.0 / 2000.0
+T_END = 0.5
+#: The step commands, rad (every joint at t = 0).
+STEPS = {"shoulder_azimuth": 0.05, "shoulder_elevation": 0.1, "elbow": -0.1,
+         "wrist_roll": 0.05, "wrist_pitch": 0.05, "wrist_yaw": 0.05}
+
+
+def _arm():
+    sets = [joint_gains(r.params).params for r in size_arm(POPEYE, NOMINAL)]
+    model = build_arm_model(sets, pack_arm(POPEYE), JOINTS)
+    schedule = [(0.0, f"{j}.thc", v) for j, v in STEPS.items()]
+    return model, schedule
+
+
+def arm_rows() -> dict[str, object]:
+    """The rows, as the ``"arm"`` entry of ``results.json``."""
+    model, schedule = _arm()
+    z0 = model.initial_z()
+    n_updates = int(round(T_END / DT))
+    simulate(model, 0.01, DT, z0, schedule=schedule)  # compile
+    times = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        sim = simulate(model, T_END, DT, z0, schedule=schedule)
+        times.append(time.perf_counter() - t0)
+    best = min(times)
+    pm, _, _ = arm_pinocchio.build_model(POPEYE)
+    refs = []
+    for method, rtol, atol in (("RK45", 1e-3, 1e-6), ("DOP853", 1e-10, 1e-12)):
+        _, z_ref, seconds = arm_reference(model, pm, T_END, DT, z0, schedule, rtol=rtol,
+                                          atol=atol, method=method)
+        scale = np.max(np.abs(z_ref), axis=0)
+        scale[scale == 0] = 1.0
+        diff = float(np.max(np.abs(sim.z - z_ref) / scale))
+        refs.append({"method": method, "rtol": rtol, "best_s": seconds,
+                     "ratio": seconds / best, "max_relative_difference": diff})
+    # the sweep: 1000 cases, the elevation's step from 0.01 to 0.2 rad
+    n = 1000
+    z0s = np.repeat(z0[None], n, axis=0)
+    cmd = model.index("shoulder_elevation.thc")
+    z0s[:, cmd] = np.linspace(0.01, 0.2, n)
+    others = [e for e in schedule if e[1] != "shoulder_elevation.thc"]
+    simulate_batch(model, 0.01, DT, z0s=z0s[:4], record=("shoulder_elevation.th",),
+                   schedule=others)  # compile the batch loops
+    t0 = time.perf_counter()
+    batch = simulate_batch(model, T_END, DT, z0s=z0s, record=("shoulder_elevation.th",),
+                           schedule=others)
+    sweep_s = time.perf_counter() - t0
+    ratio = refs[0]["ratio"]
+    return {
+        "case": "0.5 s six-joint step at 2000 updates/s, sized POPEYE servos, gravity",
+        "nz": model.nz, "updates": n_updates,
+        "rk4_substeps_per_update": int(np.ceil(DT * model.stiffest_rate / 0.5)),
+        "engine_best_s": best, "engine_median_s": float(np.median(times)),
+        "ns_per_update": best / n_updates * 1e9,
+        "references": refs,
+        "ratio_vs_solve_ivp": ratio,
+        "sweep_cases": n, "sweep_1000_s": sweep_s,
+        "sweep_diverged": int(np.sum(batch.diverged)),
+        "cores": os.cpu_count(),
+        "targets": {"ratio_ge_100": ratio >= TARGET_ARM_RATIO,
+                    "sweep_1000_le_10_s": sweep_s <= TARGET_ARM_SWEEP_S},
+    }
+
+
+def arm_table(row: dict[str, object]) -> str:
+    """The rows as printed lines (80 columns)."""
+    def verdict(ok):
+        return "met" if ok else "MISSED"
+    lines = [f"arm: {row['case']}",
+             f"  engine {row['engine_best_s'] * 1e3:.1f} ms ({row['ns_per_update']:.0f} ns "
+             f"an update, {row['rk4_substeps_per_update']} RK4 sub-steps each)"]
+    for r in row["references"]:
+        lines.append(f"  solve_ivp {r['method']} rtol {r['rtol']:g}: {r['best_s']:.2f} s, "
+                     f"ratio {r['ratio']:.1f}, max rel. diff {r['max_relative_difference']:.1e}")
+    lines.append(f"  ratio vs solve_ivp (cheapest) {row['ratio_vs_solve_ivp']:.1f} (target >= "
+                 f"{TARGET_ARM_RATIO:g}): {verdict(row['targets']['ratio_ge_100'])}")
+    lines.append(f"  1000-case sweep {row['sweep_1000_s']:.1f} s on {row['cores']} cores "
+                 f"(target <= {TARGET_ARM_SWEEP_S:g} s): "
+                 f"{verdict(row['targets']['sweep_1000_le_10_s'])}")
+    return "\n".join(lines)
