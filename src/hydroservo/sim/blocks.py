@@ -19,9 +19,11 @@ A new plant is a module of compiled functions (a right-hand side that adds to ``
 sub-step rule, its range check, its record) and one branch in each of :func:`add_plant_rhs`,
 :func:`plant_substeps`, :func:`plant_violation` and :func:`plant_shown` below, under a new
 ``PLANT_*`` number. A new controller is a compiled update and one branch in
-:func:`controller_update` under a new ``CONTROLLER_*`` number. numba compiles the branches
-of every kind into the loop (it has no closures over compiled functions that its cache
-keeps); a kind is one integer comparison a step. ``docs/engine.md`` has the reasoning.
+:func:`controller_update` under a new ``CONTROLLER_*`` number (FEEL, the rig's hot path,
+is the one kind the loop writes out itself: measured, the call cost it 1.6 times).
+numba compiles the branches of every kind into the loop (it has no closures over
+compiled functions that its cache keeps); a kind is one integer comparison a step.
+``docs/engine.md`` has the reasoning.
 """
 
 from __future__ import annotations
@@ -30,7 +32,6 @@ from collections import namedtuple
 
 import numba
 
-from ..computer.interface import feel_update
 from .arm_plant import arm_rhs, arm_substeps, arm_violation
 from .faults import feel2_engine_update
 from .servo import physical_state, servo_rhs, servo_substeps, servo_violation
@@ -38,7 +39,7 @@ from .servo import physical_state, servo_rhs, servo_substeps, servo_violation
 __all__ = ["CONTROLLER_FEEL", "CONTROLLER_FEEL2", "CONTROLLER_NONE", "PLANT_ARM", "PLANT_LINEAR",
            "PLANT_SERVO", "WROTE_STATES", "WROTE_UNCHECKED", "Controller", "Coupling",
            "Guards", "LinearPart", "Plant", "Recorder", "Schedule", "controller_update",
-           "add_plant_rhs", "feel_engine_update", "plant_shown", "plant_substeps",
+           "add_plant_rhs", "plant_shown", "plant_substeps",
            "plant_violation", "row_dot"]
 
 #: The loop's linear part: ``Estep``, ``Esub`` ``(modes, nz, nz)`` the exact transitions
@@ -150,31 +151,15 @@ def plant_shown(plant, z, out):
 
 # ----------------------------------------------------------------------------- controllers
 
-@numba.njit(cache=True, inline="always")
-def feel_engine_update(controller, coupling, z, mode, k, h, carry):
-    """FEEL at one update: the A/D reads the force row, :func:`~hydroservo.computer.
-    interface.feel_update` runs the cycle, the D/A writes ``z[ints[0]]``, one update late
-    with the computation delay (``ints[6]``; the value waiting is ``carry[0]``)."""
-    ints = controller.ints
-    force, _ = row_dot(coupling.read_code, coupling.read_coef, coupling.read_code[mode], z)
-    value = feel_update(controller.mem, controller.io, force, k * h, controller.noise[k],
-                        ints, controller.reals)
-    if ints[6] > 0:
-        written = carry[0]
-        carry[0] = value
-    else:
-        written = value
-    z[ints[0]] = written
-    return 0
-
-
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def controller_update(controller, coupling, z, mode, k, h, carry):
     """One update of the controller at step ``k``: writes its D/A's input (and whatever
     else it drives) in ``z``; returns :data:`WROTE_STATES` | :data:`WROTE_UNCHECKED` flags.
-    ``carry`` is the run's scratch for the controller (zeros at the start)."""
-    if controller.kind == CONTROLLER_FEEL:
-        return feel_engine_update(controller, coupling, z, mode, k, h, carry)
+    ``carry`` is the run's scratch for the controller (zeros at the start).
+
+    Every kind but :data:`CONTROLLER_FEEL`, which :func:`~hydroservo.sim.kernel.run_steps`
+    writes out in its body (the rig's hot path: through this function it cost 1.6 times
+    the update, ``docs/engine.md``)."""
     if controller.kind == CONTROLLER_FEEL2:
         wrote = feel2_engine_update(controller.mem, controller.io, z, mode, k, k * h,
                                     controller.noise[k], coupling.read_rows, controller.ints,

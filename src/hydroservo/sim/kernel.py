@@ -13,6 +13,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
+from ..computer.interface import feel_update
 from ..model.control_laws import force_law_scalar
 from .blocks import (
     CONTROLLER_FEEL,
@@ -635,6 +636,10 @@ def run_steps(z, mode, n_steps, h, linear_part, guards, plant, coupling, schedul
     physics = plant.kind != PLANT_LINEAR
     sched_step, sched_index, sched_value = schedule
     kind = controller.kind
+    ctrl_int, ctrl_real, mem, io, noise = (controller.ints, controller.reals, controller.mem,
+                                           controller.io, controller.noise)
+    f_code, f_coef = coupling.read_code, coupling.read_coef
+    pending = 0.0  # FEEL's D/A value waiting out the computation delay
     rec_every, rec_z, rec_mode = recorder.every, recorder.z, recorder.mode
     sig_rows, sig_code, sig_coef = recorder.sig_rows, recorder.sig_code, recorder.sig_coef
     sig_out, case = recorder.sig_out, recorder.case
@@ -650,7 +655,7 @@ def run_steps(z, mode, n_steps, h, linear_part, guards, plant, coupling, schedul
     unz = numba.uint64(nz)  # unsigned loop indices: numba tests signed ones for wrap-around
     z1 = np.zeros(width)
     z_shown = np.empty(nz)  # a record of what the plant shows (the floored chambers)
-    carry = np.zeros(4)  # the controller's scratch (FEEL: the D/A value waiting)
+    carry = np.zeros(4)  # the controller's scratch (controller_update's kinds)
     # The guard rows by their non-zero terms (g_code, g_coef: the servo's guards read two
     # or three states each, so the checks cost a few products instead of two dense rows,
     # bitwise the same).
@@ -679,8 +684,22 @@ def run_steps(z, mode, n_steps, h, linear_part, guards, plant, coupling, schedul
             known = False
             finite = False
             mode = settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value)
-        if kind != CONTROLLER_NONE:
+        if kind == CONTROLLER_FEEL:
+            # FEEL, the rig's hot path, is written out here: through controller_update
+            # (inlined or called) the loop took 300 ns an update against 180 written out,
+            # measured alternately (docs/engine.md, "The block protocol")
+            force, _ = row_dot(f_code, f_coef, f_code[mode], z)
+            value = feel_update(mem, io, force, k * h, noise[k], ctrl_int, ctrl_real)
+            if ctrl_int[6] > 0:  # the computation delay: the D/A writes one update late
+                written = pending
+                pending = value
+            else:
+                written = value
+            z[thc] = written
+            wrote = 0
+        elif kind != CONTROLLER_NONE:
             wrote = controller_update(controller, coupling, z, mode, k, h, carry)
+        if kind != CONTROLLER_NONE:
             if wrote & WROTE_STATES or thc_read:
                 known = False
             if wrote & WROTE_UNCHECKED:
