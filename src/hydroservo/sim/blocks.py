@@ -109,8 +109,10 @@ def row_dot(code, coef, p, z):
 
 
 # ----------------------------------------------------------------------------- plants
+# Inlined: a call taking the Plant block and calling the plant's own function cost the
+# nonlinear servo's RK4 update about a quarter more than the direct call it replaced.
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def add_plant_rhs(plant, z, out):
     """Add the plant block's right-hand side to ``out`` (which holds ``M z``)."""
     if plant.kind == PLANT_SERVO:
@@ -119,7 +121,7 @@ def add_plant_rhs(plant, z, out):
         arm_rhs(z, plant.idx, plant.par, out)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def plant_substeps(plant, z, h, n_rk):
     """RK4 sub-steps of a held-input step ``h`` from ``z``: the loop's ``n_rk``, or more by
     the plant's own step rule."""
@@ -130,7 +132,7 @@ def plant_substeps(plant, z, h, n_rk):
     return n_rk
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def plant_violation(plant, z):
     """0 while the plant's state is physical, else its code (the run stops there)."""
     if plant.kind == PLANT_SERVO:
@@ -140,7 +142,7 @@ def plant_violation(plant, z):
     return 0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def plant_shown(plant, z, out):
     """Whether a record shows something other than ``z`` (then written to ``out``): the
     servo's chambers at their floored pressures."""
