@@ -92,6 +92,8 @@ POPEYE_TASK = Experiment(
               Setting("tolerance_deg", 1.0, "deg", "the task is done once the elevation "
                       "stays within this of its target", low=1e-4, high=45.0),
               Setting("duration_s", 1.5, "s", "the run's length", low=0.05, high=20.0)),
+    # a run that never settles within the tolerance has no task time (None: not a number)
+    nullable_metrics=("task_time_s", "step_task_time_s"),
     group=GROUP, in_report=False)
 
 EXPERIMENTS = (POPEYE_TASK,)
