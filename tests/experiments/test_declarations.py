@@ -14,6 +14,9 @@ from hydroservo.experiments import experiments
 SRC = Path(__file__).resolve().parents[2] / "src" / "hydroservo"
 SOURCES = {p: p.read_text(encoding="utf-8") for p in sorted(SRC.rglob("*.py"))}
 EXPERIMENTS = experiments()
+#: Words that are an experiment's name and, in another file, the name of something else.
+HOMONYMS = {("touch", "live/scenarios.py"): "the live rig's scenario of that name, "
+            "FEEL touching a barrier (the experiment is the analog force loop's touch)"}
 
 
 def spelled_in(name: str) -> list[Path]:
@@ -25,7 +28,8 @@ def spelled_in(name: str) -> list[Path]:
 
 @pytest.mark.parametrize("exp", EXPERIMENTS, ids=lambda e: e.name)
 def test_an_experiment_is_named_in_one_source_file_its_own_module(exp):
-    files = spelled_in(exp.name)
+    files = [f for f in spelled_in(exp.name)
+             if (exp.name, str(f.relative_to(SRC))) not in HOMONYMS]
     own = Path(SRC.parent, *exp.run.__module__.split(".")).with_suffix(".py")
     assert files == [own], f"{exp.name!r} is spelled in {[str(f.relative_to(SRC)) for f in files]}"
 
