@@ -69,8 +69,8 @@ TORQUE_SHARES = {"Tc_share": "Tc", "Ts_share": "Ts"}
 #: and a few tenths of a percent). Measured on the worn set's nonlinear plant, 2 % Coulomb
 #: and 3 % breakaway (the nonlinear-effects experiment's plausible seal) already stop
 #: every run from hunting at every zH from 1.25 to 2 (the observations become
-#: impossible), and 0.5 % / 0.75 % leaves only runs D and E hunting, at 1 and 3 placements of 16 (zH 1.25): the
-#: shares that matter are small.
+#: impossible), and 0.5 % / 0.75 % leaves only runs D and E hunting, at 1 and 3
+#: placements of 16 (zH 1.25): the shares that matter are small.
 DEFAULT_GRIDS = {"Tc_share": (0.0, 0.001, 0.002, 0.005),
                  "Ts_share": (0.0, 0.001, 0.002, 0.003, 0.0075)}
 #: Two log-likelihoods closer than this are equal (a flat direction, :func:`flat_directions`).
