@@ -203,6 +203,38 @@ class ArmDescription:
         "assumed: mineral oil (MIL-H-5606) about 2.5e5 psi, less for hose and air",
         "servos"))
 
+    # --- the 6-axis wrist force sensor (assumed: the thesis gives only its place; two
+    # scales from the spec: the rig's 1-axis sensor and the wrist's rated torque)
+    sensor_force_stiffness_lb_in: float = field(default=48165.37 / 30.0, metadata=_f(
+        "lbf/inch", "wrist sensor stiffness along each hand force axis (x, y, z)", 1e-3,
+        1e9, "the rig's sensor: KC = 48,165 lb/rad of tip force at R = 30 in is "
+        "KC/R = 1605.5 lb/in at its tip; the same strain-gauge design on each axis",
+        "sensor"))
+    sensor_torque_stiffness_lb_in_rad: float = field(default=732.0 * 48165.37 / 110.0,
+                                                     metadata=_f(
+        "lbf*inch/radian", "wrist sensor stiffness about each hand axis", 1e-3, 1e12,
+        "the torque axes turn at full scale (732 lb in) by the rig's sensor's full-scale "
+        "angle, 110 lb / 48,165 lb/rad = 2.28e-3 rad: 3.2e5 lb in/rad", "sensor"))
+    sensor_force_full_scale_lb: float = field(default=110.0, metadata=_f(
+        "lbf", "wrist sensor full scale on each force axis", 0.0, 1e6,
+        "the rig's sensor: 110 lb full scale", "sensor"))
+    sensor_torque_full_scale_lb_in: float = field(default=732.0, metadata=_f(
+        "lbf*inch", "wrist sensor full scale on each torque axis", 0.0, 1e7,
+        "Table 2-1: the wrist's rated torque, 61 ft lb (732 lb in): the sensor reads "
+        "what the wrist can push", "sensor"))
+    sensor_adc_bits: float = field(default=12.0, metadata=_f(
+        "", "wrist sensor A/D word, bits per axis (an integer)", 2.0, 18.0,
+        "the rig's A/D: 12 bits", "sensor", low_open=False))
+    sensor_range_over_full_scale: float = field(default=2048 * 0.0703125 / 110.0,
+                                                metadata=_f(
+        "", "the A/D's range (its largest count) over the axis's full scale", 1.0, 100.0,
+        "the rig: 2048 counts of 0.0703125 lb = 144 lb over its 110 lb full scale (1.309)",
+        "sensor", low_open=False))
+    sensor_noise_counts: float = field(default=0.0, metadata=_f(
+        "", "wrist sensor noise, standard deviation per axis in A/D counts", 0.0, 1e4,
+        "assumed: none (the rig's hum is a separate option there); a noise option",
+        "sensor", low_open=False))
+
     name: str = field(default="custom", compare=False)
 
     def __post_init__(self):
@@ -313,6 +345,9 @@ def validate_arm(arm: ArmDescription, source: str | None = None) -> None:
     if arm.valve_drop_psi >= arm.supply_psi:
         raise ParameterError("valve_drop_psi", arm.valve_drop_psi, "the valve's drop must "
                              f"be below the supply, supply_psi = {arm.supply_psi} psi", source)
+    if arm.sensor_adc_bits != int(arm.sensor_adc_bits):
+        raise ParameterError("sensor_adc_bits", arm.sensor_adc_bits, "an A/D word is a whole "
+                             "number of bits", source)
     if arm.upper_arm_lb + arm.forearm_lb <= 0.0:
         raise ParameterError("upper_arm_lb", arm.upper_arm_lb, "the upper arm and forearm "
                              "cannot both be massless", source)

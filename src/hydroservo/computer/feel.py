@@ -35,7 +35,8 @@ __all__ = ["VARIABLE_NAMES", "N_VARIABLES", "COMRAT", "INTRAT", "UPRATE", "UPCOM
            "DEFAULT_SHFTP", "IO_DA0", "IO_DA2", "IO_DA3", "IO_DA4", "IO_DA4_PULSE",
            "IO_RELAY", "IO_SLOPE", "IO_CYCLE", "IO_SIZE", "SLOPE_START", "SLOPE_POSITIVE",
            "SLOPE_NEGATIVE", "initial_memory", "initial_io", "signed_variables",
-           "feel_start", "outside_deadband", "clamp_word", "saturating_add", "feel_cycle",
+           "feel_start", "outside_deadband", "soft_limit", "clamp_word", "saturating_add",
+           "feel_cycle",
            "feel_cycle_gsm", "feel_run", "decode_da", "position_command_count"]
 
 # --- memory layout: the listing's variable table, in order -------------------------------------
@@ -262,7 +263,9 @@ def outside_deadband(x, deadband, ones_complement_gsm):
 
 
 @numba.njit(cache=True)
-def _soft_limit(x, deadband, limit):
+def soft_limit(x, deadband, limit):
+    """FLIMIT / RLIMIT: ``(x less the deadband towards zero, that clamped to +-limit)``
+    (FEEL's, and the arm's accommodation per hand axis)."""
     # FLIMIT / RLIMIT: subtract the deadband towards zero (a soft deadband, and the caller
     # stores the reduced x back), then clamp to +-limit. Compares are TAD-and-test-sign.
     if not is_negative(x):
@@ -331,7 +334,7 @@ def _update(mem, io, switches, force_shift, shftp, ones_complement_gsm):
     if count == 0:
         mem[UPDCNT] = to_word(mem[UPDDLY])
         if outside_deadband(intfor, mem[FEDBND], ones_complement_gsm):
-            intfor, rforce = _soft_limit(intfor, mem[FEDBND], mem[LIMITF])
+            intfor, rforce = soft_limit(intfor, mem[FEDBND], mem[LIMITF])
             mem[INTFOR] = intfor
             mem[RFORCE] = rforce
         else:
@@ -340,7 +343,7 @@ def _update(mem, io, switches, force_shift, shftp, ones_complement_gsm):
         mem[INTRAT] = intrat
         if outside_deadband(intrat, mem[DEDBND], ones_complement_gsm):
             # RLIMIT is "the same" as FLIMIT, so it overwrites INTRAT as FLIMIT does INTFOR.
-            intrat, uprate = _soft_limit(intrat, mem[DEDBND], mem[LIMITR])
+            intrat, uprate = soft_limit(intrat, mem[DEDBND], mem[LIMITR])
             mem[INTRAT] = intrat
             mem[UPRATE] = uprate
         else:
