@@ -90,3 +90,30 @@ def test_a_compliance_centre_at_the_tip_jams_only_beyond_the_lower_line():
     lam = w.jamming_lambda(200.0, mu, d)
     edge = lam / (mu * (1 + lam)) * fz / kx
     assert edge * kx / fz == pytest.approx(1 / mu, rel=1e-2)
+
+
+def test_inside_the_parallelogram_never_jams_for_either_tilt():
+    mu, lam = 0.25, 1.3
+    fx = (2 * RNG.random(400) - 1) / mu
+    m = (2 * RNG.random(400) - 1) * 8
+    inside = w.inside_parallelogram(fx, m, lam, mu)
+    assert inside.any()
+    # This tilt and its mirror (x -> -x, M -> -M).
+    assert not (inside & w.jams_in_two_point(fx, m, lam, mu)).any()
+    assert not (inside & w.jams_in_two_point(-fx, -m, lam, mu)).any()
+
+
+def test_damper_support_wrench_balances():
+    th, c, D, d, v = 0.01, 0.004, 1.0, 0.996, 1.0
+    gx, gz, gth = 0.2, 0.25, 1e-3
+    fx0, m0, l2 = w.damper_support_wrench(th, c, D, d, v, (gx, gz, gth), 0.0)
+    assert l2 == pytest.approx(c * D / th)
+    omega = th * v / l2
+    # Centre at the tip: no lateral force, the moment only resists the straightening.
+    assert fx0 == 0.0
+    assert m0 == pytest.approx(-omega / gth / (d / 2 * v / gz))
+    assert not w.jamming_predicted_damper(th, c, D, d, 0.3, v, (gx, gz, gth), 0.0)
+    # A centre high above the tip with a stiff rotation (large G_theta): the lateral
+    # resistance's moment L_c F_x dominates and the wrench crosses the upper line.
+    assert w.jamming_predicted_damper(th, c, D, d, 0.3, v, (gx, gz, 10.0), 30.0)
+    assert not w.jamming_predicted_damper(0.0, c, D, d, 0.3, v, (gx, gz, 10.0), 30.0)

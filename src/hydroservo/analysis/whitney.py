@@ -34,7 +34,8 @@ import numpy as np
 __all__ = ["clearance_ratio", "two_point_depth", "wedging_angle", "wedging_predicted",
            "jamming_lambda", "two_point_lines", "one_point_lines", "jamming_parallelogram",
            "inside_parallelogram", "two_point_contact_forces", "support_wrench_at_tip",
-           "jamming_predicted"]
+           "jamming_predicted", "jams_in_two_point", "damper_support_wrench",
+           "jamming_predicted_damper"]
 
 
 def clearance_ratio(peg_diameter, hole_diameter):
@@ -175,3 +176,69 @@ def jamming_predicted(lateral_error, lateral_stiffness, compliance_centre_height
     r = np.asarray(peg_diameter, dtype=float) / 2.0
     lam = jamming_lambda(depth, friction, peg_diameter)
     return ~inside_parallelogram(fx, m_abs / r, lam, friction)
+
+
+def jams_in_two_point(fx_over_fz, m_over_rfz, lam, friction):
+    """Whether the contacts hold the peg in two-point contact, for the tilt of the module's
+    convention (tip's corner on the ``-x`` wall): the wrench at or beyond the upper
+    two-point line, or the lateral force beyond a one-point line. (The parallelogram is
+    this region and its mirror left out: the envelope for either tilt.)"""
+    fx = np.asarray(fx_over_fz, dtype=float)
+    _, high = two_point_lines(fx, lam, friction)
+    left, right = one_point_lines(friction)
+    return (np.asarray(m_over_rfz, dtype=float) >= high) | (fx <= left) | (fx >= right)
+
+
+def damper_support_wrench(theta0, clearance, hole_diameter, peg_diameter, speed,
+                          gains, compliance_centre_height):
+    """The wrench FEEL's damper law applies at the tip at first two-point contact, in the
+    module's convention (the tilt whose tip's corner is on the ``-x`` wall).
+
+    A damper support (hand rate = commanded rate + ``G`` x the contacts' wrench) holds no
+    static force: what it applies is what it takes to move the hand as the contacts move
+    the peg. Pushing at ``speed``, the axial force is ``F_z = speed / G_z``. In two-point
+    contact the tilt follows the geometry, ``theta = c D / l``, so at ``l2`` the peg
+    straightens at ``omega = theta0 speed / l2`` and the hand's origin, ``L_c`` above the
+    tip, moves towards ``-x`` at ``L_c omega``. The support resists both: a moment
+    ``-omega / G_theta`` (against the straightening, negative in this convention) and a
+    force ``F_x = +L_c omega / G_x``, whose moment at the tip is ``+L_c F_x``. The angular
+    part keeps the wrench off the jamming side; the lateral part, acting ``L_c`` above the
+    tip, pushes it there (a centre at the tip has none).
+
+    Parameters
+    ----------
+    gains : (G_x, G_z, G_theta)
+        in/s per lbf, in/s per lbf, rad/s per lbf in.
+
+    Returns
+    -------
+    (F_x/F_z, M/(r F_z), l2)
+    """
+    gx, gz, gth = gains
+    th = np.abs(np.asarray(theta0, dtype=float))
+    l2 = two_point_depth(clearance, hole_diameter, th)
+    fz = np.asarray(speed, dtype=float) / gz
+    finite = np.isfinite(l2)
+    omega = np.where(finite, th * speed / np.where(finite, l2, 1.0), 0.0)
+    lc = np.asarray(compliance_centre_height, dtype=float)
+    fx = lc * omega / gx
+    m = -omega / gth + lc * fx
+    r = np.asarray(peg_diameter, dtype=float) / 2
+    return fx / fz, m / (r * fz), l2
+
+
+def jamming_predicted_damper(theta0, clearance, hole_diameter, peg_diameter, friction,
+                             speed, gains, compliance_centre_height):
+    """Whitney's jamming verdict for a damper support: its wrench at first two-point
+    contact (:func:`damper_support_wrench`) where the contacts hold it
+    (:func:`jams_in_two_point`, at ``l2``). No tilt, no two-point contact; no friction,
+    nothing holds: no jamming predicted."""
+    fx, m, l2 = damper_support_wrench(theta0, clearance, hole_diameter, peg_diameter, speed,
+                                      gains, compliance_centre_height)
+    mu = np.asarray(friction, dtype=float)
+    if np.any(mu < 0):
+        raise ValueError("friction must not be negative")
+    finite = np.isfinite(l2) & (mu > 0)
+    mu_safe = np.where(mu > 0, mu, 1.0)
+    lam = jamming_lambda(np.where(finite, l2, 1.0), mu_safe, peg_diameter)
+    return finite & jams_in_two_point(fx, m, lam, mu_safe)

@@ -18,16 +18,22 @@ upper bound where the servo's bandwidth is below the update rate.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from ..analysis.arm_linear import gravity_stiffness
+from ..analysis.arm_stiffness import joint_static_stiffness
 from ..errors import DesignError
-from ..model.arm_dynamics import hand_jacobian, hand_pose
+from ..model.arm_dynamics import hand_jacobian, hand_pose, pack_arm
+from ..model.arm_servos import size_arm
+from ..model.wrist_sensor import sensor_stiffness
+from .arm_gains import joint_gains
 from .rules import FORCE_GAIN_MARGIN_DB
 
 __all__ = ["HAND_DIRECTIONS", "hand_jacobian_in_hand", "arm_compliance_in_hand",
            "contact_stiffness", "stability_limit", "accommodation_gains",
-           "check_gain_matrix", "rmrc_inverse"]
+           "check_gain_matrix", "rmrc_inverse", "arm_joint_stiffness", "arm_accommodation"]
 
 #: The hand directions (hand frame): reach, lift, sweep, then twist, turn, tilt about them.
 HAND_DIRECTIONS = ("reach", "sweep", "lift", "twist", "tilt", "turn")
@@ -93,3 +99,21 @@ def rmrc_inverse(J, damping: float) -> np.ndarray:
     (the exact inverse where ``damping`` is 0 and ``J`` is square and regular)."""
     J = np.asarray(J, float)
     return J.T @ np.linalg.inv(J @ J.T + damping ** 2 * np.eye(J.shape[0]))
+
+
+@functools.lru_cache(maxsize=16)
+def arm_joint_stiffness(arm, p, zeta: float) -> tuple[float, ...]:
+    """Each joint servo's static stiffness (lbf in/rad), its gains by the thesis's rules
+    at its own inertia (:func:`hydroservo.design.arm_gains.joint_gains`); cached, since a
+    sweep asks for the same arm at every case (the rules take seconds)."""
+    rows = size_arm(arm, p)
+    return tuple(joint_static_stiffness(joint_gains(r.params, zeta).params) for r in rows)
+
+
+def arm_accommodation(arm, p, zeta: float, q, margin_db: float = FORCE_GAIN_MARGIN_DB):
+    """The contact stiffness per hand direction (6,) and the FG-rule gains (6, 6) of the
+    arm at pose ``q``, at the computer's update rate ``p.update_hz``."""
+    a = pack_arm(arm)
+    C = arm_compliance_in_hand(a, q, arm_joint_stiffness(arm, p, zeta))
+    kc = contact_stiffness(sensor_stiffness(arm), C)
+    return kc, accommodation_gains(kc, p.update_hz, margin_db)

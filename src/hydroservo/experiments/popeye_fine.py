@@ -1,0 +1,144 @@
+"""POPEYE fine motion: a round peg into a chamfered hole under FEEL's accommodation in hand
+coordinates, in MuJoCo, against Whitney's quasi-static verdicts (``popeye-peg``).
+
+The arm's description (:mod:`hydroservo.arm`, its ``sensor`` group for the wrist sensor)
+and ``--params`` (the rig's set: the computer's update rate, FEEL's shifts) are
+settings as in :mod:`hydroservo.experiments.popeye`. Numbers from
+:mod:`hydroservo.sim.peg_contact`, :mod:`hydroservo.design.accommodation_gains` and
+:mod:`hydroservo.analysis.whitney`; reasoning in ``docs/popeye-fine-motion.md``.
+"""
+
+from __future__ import annotations
+
+from ..analysis import whitney
+from ..arm import arm_from_settings
+from ..design.accommodation_gains import HAND_DIRECTIONS, arm_accommodation
+from ..errors import ParameterError
+from ..model.wrist_sensor import sensor_units_per_count
+from ..params import ParameterSet
+from ..sim.peg_contact import PegAccommodation, PegCase, peg_outcome, run_peg
+from .popeye import ARM_SETTINGS, STIFFNESS_POSES
+from .registry import Experiment, ExperimentResult, Setting
+from .settings import ZETA
+
+__all__ = ["GROUP", "PEG_SETTINGS", "run_popeye_peg", "POPEYE_PEG", "EXPERIMENTS"]
+
+GROUP = "POPEYE fine motion"
+
+_DEFAULT = PegCase()
+
+#: The case's settings (inch, lbf, s, rad), defaults the case's own.
+PEG_SETTINGS = (
+    Setting("peg_diameter_in", _DEFAULT.peg_diameter_in, "inch", "peg diameter d",
+            low=1e-3, high=100.0),
+    Setting("hole_diameter_in", _DEFAULT.hole_diameter_in, "inch",
+            "hole diameter D (> d: the clearance ratio c = (D - d)/D)", low=1e-3, high=100.0),
+    Setting("chamfer_in", _DEFAULT.chamfer_in, "inch", "45 deg chamfer's width at the hole",
+            low=0.0, high=10.0),
+    Setting("hole_depth_in", _DEFAULT.hole_depth_in, "inch", "hole depth", low=0.01,
+            high=100.0),
+    Setting("target_depth_in", _DEFAULT.target_depth_in, "inch",
+            "depth of the tip that counts as inserted", low=0.01, high=100.0),
+    Setting("friction", _DEFAULT.friction, "", "Coulomb friction coefficient at the "
+            "contacts", low=0.0, high=5.0),
+    Setting("lateral_error_in", _DEFAULT.lateral_error_in, "inch",
+            "start error of the tip across the hole", low=-10.0, high=10.0),
+    Setting("angle_error_rad", _DEFAULT.angle_error_rad, "rad", "start tilt of the peg",
+            low=-0.5, high=0.5),
+    Setting("compliance_centre_in", _DEFAULT.compliance_centre_in, "inch",
+            "hand frame's origin (the sensor, the accommodation's centre) above the tip",
+            low=0.0, high=100.0),
+    Setting("insertion_speed_in_s", _DEFAULT.insertion_speed_in_s, "inch/s",
+            "commanded hand speed into the hole", low=1e-3, high=100.0),
+    Setting("duration_s", _DEFAULT.duration_s, "s", "longest run", low=0.01, high=100.0),
+    Setting("hand_count_in", 0.0035, "inch", "one count of the hand's position command "
+            "(Table 2-1: the resolver's LSB at the wrist point, azimuth)", low=1e-6, high=1.0),
+    Setting("pose", "elbow_90", "", "the arm's pose whose compliance sets the gains",
+            kind="str", choices=tuple(STIFFNESS_POSES)),
+)
+
+
+def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
+    """One insertion: MuJoCo's contact, the accommodation in PDP-9 words, the outcome and
+    Whitney's verdicts for the same case."""
+    d, D = settings["peg_diameter_in"], settings["hole_diameter_in"]
+    if not d < D:
+        raise ParameterError("peg_diameter_in", d, f"the peg must be smaller than the hole "
+                             f"(hole_diameter_in = {D}): no clearance, no insertion", "--set")
+    if settings["target_depth_in"] >= settings["hole_depth_in"]:
+        raise ParameterError("target_depth_in", settings["target_depth_in"], "must lie "
+                             f"above the hole's bottom (hole_depth_in = "
+                             f"{settings['hole_depth_in']})", "--set")
+    arm = arm_from_settings(settings)
+    q = [x * 3.141592653589793 / 180 for x in STIFFNESS_POSES[settings["pose"]][0]]
+    kc, G = arm_accommodation(arm, p, settings["zeta"], tuple(q))
+    per = sensor_units_per_count(arm)
+    # The planar case's axes: sweep (lateral, hand y), reach (into the hole, hand x),
+    # turning in their plane (about lift): the gains of those hand directions.
+    lat, ax, rot = (HAND_DIRECTIONS.index(n) for n in ("sweep", "reach", "turn"))
+    gains = (G[lat, lat], G[ax, ax], G[rot, rot])
+    acc = PegAccommodation(
+        sensor_k_lin_lb_in=arm.sensor_force_stiffness_lb_in,
+        sensor_k_rot_lb_in_rad=arm.sensor_torque_stiffness_lb_in_rad,
+        units_per_count=(per[lat], per[ax], per[rot]), adc_bits=int(arm.sensor_adc_bits),
+        gains=gains, update_hz=p.update_hz, hand_count_in=settings["hand_count_in"],
+        hand_count_rad=settings["hand_count_in"] / arm.reach_max_goal_in)
+    case = PegCase(**{k: settings[k] for k in (
+        "peg_diameter_in", "hole_diameter_in", "chamfer_in", "hole_depth_in",
+        "target_depth_in", "friction", "lateral_error_in", "angle_error_rad",
+        "compliance_centre_in", "insertion_speed_in_s", "duration_s")})
+    trace = run_peg(case, acc)
+    out = peg_outcome(trace, case)
+    c = whitney.clearance_ratio(d, D)
+    wedge = bool(whitney.wedging_predicted(c, case.friction, case.angle_error_rad, d, D))
+    jam = bool(whitney.jamming_predicted_damper(
+        case.angle_error_rad, c, D, d, case.friction, case.insertion_speed_in_s, gains,
+        case.compliance_centre_in))
+    fx, m, l2 = whitney.damper_support_wrench(case.angle_error_rad, c, D, d,
+                                              case.insertion_speed_in_s, gains,
+                                              case.compliance_centre_in)
+    m_out = {
+        **out,
+        "whitney_jamming_predicted": jam,
+        "whitney_wedging_predicted": wedge,
+        "clearance_ratio": float(c),
+        "whitney_two_point_depth_in": float(l2),
+        "whitney_wedging_angle_rad": float(whitney.wedging_angle(c, case.friction)),
+        "whitney_fx_over_fz": float(fx),
+        "whitney_m_over_rfz": float(m),
+        "gain_lateral_in_s_per_lb": float(gains[0]),
+        "gain_axial_in_s_per_lb": float(gains[1]),
+        "gain_angular_rad_s_per_lb_in": float(gains[2]),
+        "contact_stiffness_lateral_lb_in": float(kc[lat]),
+        "steady_push_lb": float(case.insertion_speed_in_s / gains[1]),
+        "mujoco_steps": int(trace["steps"]),
+        "updates": int(trace["updates"]),
+        "mujoco_us_per_update": 1e6 * trace["mujoco_s"] / max(1, trace["updates"]),
+        "computer_us_per_update": 1e6 * trace["computer_s"] / max(1, trace["updates"]),
+    }
+    traces = {"insertion": {"t_s": trace["t"], "depth_in": trace["depth_in"],
+                            "tip_x_in": trace["tip_x_in"], "tilt_rad": trace["tilt_rad"],
+                            "fx_lb": trace["fx_lb"], "fz_lb": trace["fz_lb"],
+                            "my_lb_in": trace["my_lb_in"], "phase": trace["phase"]}}
+    notes = [
+        f"Gains by the FG rule at pose {settings['pose']}: lateral {gains[0]:.3g} in/s/lb, "
+        f"axial {gains[1]:.3g} in/s/lb (steady push {m_out['steady_push_lb']:.3g} lb at "
+        f"{case.insertion_speed_in_s:g} in/s), angular {gains[2]:.3g} rad/s/(lb in).",
+        f"Whitney: c = {c:.4g}, two-point contact at l2 = cD/theta = {l2:.4g} in, wedging "
+        f"above theta = c/mu = {m_out['whitney_wedging_angle_rad']:.4g} rad; the damper "
+        f"support's wrench at l2 is F_x/F_z = {fx:.3g}, M/(r F_z) = {m:.3g}.",
+        "Contact: MuJoCo in the loop (mj_step, soft contacts: solref 0.4 ms); the arm's "
+        "joints are not simulated here (the hand follows the computer's commands through "
+        "a first-order lag for the joint servos).",
+    ]
+    return ExperimentResult(metrics=m_out, traces=traces, notes=notes)
+
+
+POPEYE_PEG = Experiment(
+    name="popeye-peg", run=run_popeye_peg,
+    description="POPEYE: a round peg into a chamfered hole under FEEL's accommodation in "
+                "hand coordinates (MuJoCo's contact), against Whitney's jamming and "
+                "wedging conditions",
+    settings=(*ARM_SETTINGS, ZETA, *PEG_SETTINGS), group=GROUP, in_report=False)
+
+EXPERIMENTS = (POPEYE_PEG,)
