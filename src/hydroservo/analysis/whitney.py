@@ -222,7 +222,10 @@ def damper_support_wrench(theta0, clearance, hole_diameter, peg_diameter, speed,
     omega = np.where(finite, th * speed / np.where(finite, l2, 1.0), 0.0)
     lc = np.asarray(compliance_centre_height, dtype=float)
     fx = lc * omega / gx
-    m = -omega / gth + lc * fx
+    # G_theta = 0: the hand cannot turn; the moment is what the contacts need (unbounded).
+    with np.errstate(divide="ignore", invalid="ignore"):
+        resist = np.where(omega > 0, -omega / gth, 0.0) if gth == 0 else -omega / gth
+    m = resist + lc * fx
     r = np.asarray(peg_diameter, dtype=float) / 2
     return fx / fz, m / (r * fz), l2
 

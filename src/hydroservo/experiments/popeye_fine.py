@@ -53,6 +53,8 @@ PEG_SETTINGS = (
     Setting("duration_s", _DEFAULT.duration_s, "s", "longest run", low=0.01, high=100.0),
     Setting("hand_count_in", 0.0035, "inch", "one count of the hand's position command "
             "(Table 2-1: the resolver's LSB at the wrist point, azimuth)", low=1e-6, high=1.0),
+    Setting("angular_accommodation", True, "", "accommodate the moment too (off: the "
+            "hand keeps its tilt, a support that cannot turn the peg)", kind="bool"),
     Setting("pose", "elbow_90", "", "the arm's pose whose compliance sets the gains",
             kind="str", choices=tuple(STIFFNESS_POSES)),
 )
@@ -76,7 +78,7 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
     # The planar case's axes: sweep (lateral, hand y), reach (into the hole, hand x),
     # turning in their plane (about lift): the gains of those hand directions.
     lat, ax, rot = (HAND_DIRECTIONS.index(n) for n in ("sweep", "reach", "turn"))
-    gains = (G[lat, lat], G[ax, ax], G[rot, rot])
+    gains = (G[lat, lat], G[ax, ax], G[rot, rot] if settings["angular_accommodation"] else 0.0)
     acc = PegAccommodation(
         sensor_k_lin_lb_in=arm.sensor_force_stiffness_lb_in,
         sensor_k_rot_lb_in_rad=arm.sensor_torque_stiffness_lb_in_rad,

@@ -72,6 +72,8 @@ class PegCase:
     timestep_s: float = 1e-4
     sensor_damping: float = 0.2
     servo_lag_s: float = 1.0 / (2 * math.pi * 10.0)
+    impratio: float = 1.0
+    noslip_iterations: int = 0
 
 
 @dataclass(frozen=True)
@@ -142,7 +144,7 @@ def peg_mjcf(case: PegCase, acc: PegAccommodation) -> str:
                      'class="hole"/>')
     return f"""<mujoco model="peg_in_hole">
   <option timestep="{case.timestep_s}" gravity="0 0 0" integrator="implicitfast"
-          cone="elliptic"/>
+          cone="elliptic" impratio="{case.impratio}" noslip_iterations="{case.noslip_iterations}"/>
   <default>
     <geom solref="0.0004 1" solimp="0.95 0.99 0.0001" condim="3"
           friction="{mu} 0.005 0.0001"/>
