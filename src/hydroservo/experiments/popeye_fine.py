@@ -10,6 +10,8 @@ settings as in :mod:`hydroservo.experiments.popeye`. Numbers from
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..analysis import whitney
 from ..arm import arm_from_settings
 from ..design.accommodation_gains import HAND_DIRECTIONS, arm_accommodation
@@ -104,7 +106,7 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
         "whitney_jamming_predicted": jam,
         "whitney_wedging_predicted": wedge,
         "clearance_ratio": float(c),
-        "whitney_two_point_depth_in": float(l2),
+        "whitney_two_point_depth_in": float(l2) if np.isfinite(l2) else None,
         "whitney_wedging_angle_rad": float(whitney.wedging_angle(c, case.friction)),
         "whitney_fx_over_fz": float(fx),
         "whitney_m_over_rfz": float(m),
@@ -126,9 +128,11 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
         f"Gains by the FG rule at pose {settings['pose']}: lateral {gains[0]:.3g} in/s/lb, "
         f"axial {gains[1]:.3g} in/s/lb (steady push {m_out['steady_push_lb']:.3g} lb at "
         f"{case.insertion_speed_in_s:g} in/s), angular {gains[2]:.3g} rad/s/(lb in).",
-        f"Whitney: c = {c:.4g}, two-point contact at l2 = cD/theta = {l2:.4g} in, wedging "
-        f"above theta = c/mu = {m_out['whitney_wedging_angle_rad']:.4g} rad; the damper "
-        f"support's wrench at l2 is F_x/F_z = {fx:.3g}, M/(r F_z) = {m:.3g}.",
+        f"Whitney: c = {c:.4g}; "
+        + (f"two-point contact at l2 = cD/theta = {l2:.4g} in, the damper support's wrench "
+           f"there F_x/F_z = {fx:.3g}, M/(r F_z) = {m:.3g}; " if np.isfinite(l2) else
+           "no start tilt, no two-point contact; ")
+        + f"wedging above theta = c/mu = {m_out['whitney_wedging_angle_rad']:.4g} rad.",
         "Contact: MuJoCo in the loop (mj_step, soft contacts: solref 0.4 ms); the arm's "
         "joints are not simulated here (the hand follows the computer's commands through "
         "a first-order lag for the joint servos).",
@@ -141,6 +145,9 @@ POPEYE_PEG = Experiment(
     description="POPEYE: a round peg into a chamfered hole under FEEL's accommodation in "
                 "hand coordinates (MuJoCo's contact), against Whitney's jamming and "
                 "wedging conditions",
-    settings=(*ARM_SETTINGS, ZETA, *PEG_SETTINGS), group=GROUP, in_report=False)
+    settings=(*ARM_SETTINGS, ZETA, *PEG_SETTINGS), group=GROUP, in_report=False,
+    # None where there is none: not inserted, no two-point contact, no tilt.
+    nullable_metrics=("insertion_time_s", "first_two_point_depth_in",
+                      "whitney_two_point_depth_in"))
 
 EXPERIMENTS = (POPEYE_PEG,)

@@ -335,7 +335,8 @@ def peg_outcome(trace: dict, case: PegCase) -> dict:
     ``jammed``: stalled in the hole (below the chamfer) and not wedged; ``wedged``:
     stalled in two-point contact at a depth ``l`` with ``l / d < mu`` (Whitney's geometric
     condition, here read off the simulation); ``missed``: stalled on the chamfer or the
-    top (the lateral error beyond what the chamfer takes).
+    top (the lateral error beyond what the chamfer takes). ``insertion_time_s`` and
+    ``first_two_point_depth_in`` are None where there is none.
     """
     depth = trace["depth_in"]
     t = trace["t"]
@@ -353,16 +354,16 @@ def peg_outcome(trace: dict, case: PegCase) -> dict:
     wedged = bool(stalled and in_hole and two[-1]
                   and depth[-1] / case.peg_diameter_in < case.friction)
     jammed = bool(stalled and in_hole and not wedged)
-    first_two = float(depth[np.argmax(two)]) if two.any() else float("nan")
+    first_two = float(depth[np.argmax(two)]) if two.any() else None
     return {
         "inserted": inserted,
-        "insertion_time_s": float(t[-1]) if inserted else float("nan"),
+        "insertion_time_s": float(t[-1]) if inserted else None,
         "peak_force_lb": float(force.max()) if force.size else 0.0,
         "peak_moment_lb_in": float(np.abs(trace["my_lb_in"]).max()) if force.size else 0.0,
         "one_point_time_s": float(np.sum(phase == 1) * dt),
         "two_point_time_s": float(np.sum(two) * dt),
         "first_two_point_depth_in": first_two,
-        "final_depth_in": float(depth[-1]) if depth.size else float("nan"),
+        "final_depth_in": float(depth[-1]) if depth.size else 0.0,
         "stalled": stalled,
         "missed": bool(stalled and not in_hole),
         "jammed": jammed,
