@@ -13,7 +13,7 @@ _OUTCOME_COLOURS = {"inserted": "tab:green", "wedged": "tab:red", "jammed": "tab
                     "missed": "tab:gray", "slow": "tab:blue"}
 
 
-def plot_peg_traces(t, depth_in, fx_lb, fz_lb, my_lb_in, phase, title="popeye-peg"):
+def plot_peg_traces(t, depth_in, fx_lb, fz_lb, my_lb_in, phase, title="peg-in-hole"):
     """Depth, contact forces and moment against time, the contact phase shaded."""
     fig = new_figure(figsize=(8, 6))
     axes = fig.subplots(3, 1, sharex=True)
@@ -38,7 +38,7 @@ def plot_peg_traces(t, depth_in, fx_lb, fz_lb, my_lb_in, phase, title="popeye-pe
     return fig
 
 
-def plot_success_map(angle_rad, friction, outcome, clearance, title="popeye-peg"):
+def plot_success_map(angle_rad, friction, outcome, clearance, title="peg-in-hole"):
     """Each case's outcome over start tilt x friction, with Whitney's wedging boundary
     ``theta = c / mu`` drawn."""
     fig = new_figure(figsize=(7, 5))
