@@ -109,7 +109,8 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
         "whitney_two_point_depth_in": float(l2) if np.isfinite(l2) else None,
         "whitney_wedging_angle_rad": float(whitney.wedging_angle(c, case.friction)),
         "whitney_fx_over_fz": float(fx),
-        "whitney_m_over_rfz": float(m),
+        # Unbounded where the hand cannot turn (the contacts take whatever moment it needs).
+        "whitney_m_over_rfz": float(m) if np.isfinite(m) else None,
         "gain_lateral_in_s_per_lb": float(gains[0]),
         "gain_axial_in_s_per_lb": float(gains[1]),
         "gain_angular_rad_s_per_lb_in": float(gains[2]),
@@ -130,7 +131,9 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
         f"{case.insertion_speed_in_s:g} in/s), angular {gains[2]:.3g} rad/s/(lb in).",
         f"Whitney: c = {c:.4g}; "
         + (f"two-point contact at l2 = cD/theta = {l2:.4g} in, the damper support's wrench "
-           f"there F_x/F_z = {fx:.3g}, M/(r F_z) = {m:.3g}; " if np.isfinite(l2) else
+           f"there F_x/F_z = {fx:.3g}, M/(r F_z) = "
+           + (f"{m:.3g}; " if np.isfinite(m) else "unbounded (the hand does not turn); ")
+           if np.isfinite(l2) else
            "no start tilt, no two-point contact; ")
         + f"wedging above theta = c/mu = {m_out['whitney_wedging_angle_rad']:.4g} rad.",
         "Contact: MuJoCo in the loop (mj_step, soft contacts: solref 0.4 ms); the arm's "
@@ -148,6 +151,6 @@ POPEYE_PEG = Experiment(
     settings=(*ARM_SETTINGS, ZETA, *PEG_SETTINGS), group=GROUP, in_report=False,
     # None where there is none: not inserted, no two-point contact, no tilt.
     nullable_metrics=("insertion_time_s", "first_two_point_depth_in",
-                      "whitney_two_point_depth_in"))
+                      "whitney_two_point_depth_in", "whitney_m_over_rfz"))
 
 EXPERIMENTS = (POPEYE_PEG,)
