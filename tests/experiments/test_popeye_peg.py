@@ -24,7 +24,7 @@ def test_wedging_where_whitney_says_unless_the_hand_turns_the_peg():
     # theta0 = 0.05 rad is beyond c/mu (0.0066 at mu = 0.6): two-point contact wedges if
     # the support cannot turn the peg. FEEL's law on the moment turns the hand while a
     # moment is read: a change of geometry, which is what frees a wedge.
-    case = {"angle_error_rad": "0.05", "friction": "0.6", "duration_s": "1.5"}
+    case = {"angle_error_rad": "0.05", "friction": "0.6", "duration_s": "3.0"}
     still = run_experiment("popeye-peg", overrides={**case,
                                                     "angular_accommodation": "false"})
     m = still.metrics
