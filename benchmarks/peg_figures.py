@@ -29,14 +29,14 @@ def outcome(row) -> str:
     for name in ("wedged", "jammed", "missed"):
         if row[name]:
             return name
-    return "slow"
+    return "not inserted (creeping)"
 
 
 def main(maps: list[str]) -> None:
     OUT.mkdir(parents=True, exist_ok=True)
     for label, over in (("turning", {"angle_error_rad": "0.02"}),
                         ("still", {"angle_error_rad": "0.05", "friction": "0.6",
-                                   "angular_accommodation": "false", "duration_s": "1.5"})):
+                                   "angular_accommodation": "false", "duration_s": "3.0"})):
         r = run_experiment("popeye-peg", overrides=over)
         tr = r.traces["insertion"]
         fig = plot_peg_traces(tr["t_s"], tr["depth_in"], tr["fx_lb"], tr["fz_lb"],

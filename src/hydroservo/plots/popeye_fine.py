@@ -10,7 +10,7 @@ from .canvas import new_figure
 __all__ = ["plot_peg_traces", "plot_success_map", "plot_insertion_frames"]
 
 _OUTCOME_COLOURS = {"inserted": "tab:green", "wedged": "tab:red", "jammed": "tab:orange",
-                    "missed": "tab:gray", "slow": "tab:blue"}
+                    "missed": "tab:gray", "not inserted (creeping)": "tab:blue"}
 
 
 def plot_peg_traces(t, depth_in, fx_lb, fz_lb, my_lb_in, phase, title="peg-in-hole"):
