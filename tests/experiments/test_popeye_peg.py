@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from hydroservo.errors import ParameterError, SettingError
+from hydroservo.errors import DesignError, ParameterError, SettingError
 from hydroservo.experiments import run_experiment
 
 pytest.importorskip("mujoco")
@@ -17,6 +17,9 @@ def test_a_peg_larger_than_its_hole_and_negative_friction_are_refused():
         run_experiment("popeye-peg", overrides={"friction": "-0.1"})
     with pytest.raises(ParameterError, match="sensor_force_full_scale_lb"):
         run_experiment("popeye-peg", overrides={"sensor_force_full_scale_lb": "0"})
+    # The rule keeps 10 dB (a factor 3.16) below each direction's limit: 4x crosses it.
+    with pytest.raises(DesignError, match="elbow_90.*unstable"):
+        run_experiment("popeye-peg", overrides={"gain_scale": "4"})
 
 
 @pytest.mark.slow

@@ -14,7 +14,11 @@ import numpy as np
 
 from ..analysis import whitney
 from ..arm import arm_from_settings
-from ..design.accommodation_gains import HAND_DIRECTIONS, arm_accommodation
+from ..design.accommodation_gains import (
+    HAND_DIRECTIONS,
+    arm_accommodation,
+    check_gain_matrix,
+)
 from ..errors import ParameterError
 from ..model.wrist_sensor import sensor_units_per_count
 from ..params import ParameterSet
@@ -55,6 +59,8 @@ PEG_SETTINGS = (
     Setting("duration_s", _DEFAULT.duration_s, "s", "longest run", low=0.01, high=100.0),
     Setting("hand_count_in", 0.0035, "inch", "one count of the hand's position command "
             "(Table 2-1: the resolver's LSB at the wrist point, azimuth)", low=1e-6, high=1.0),
+    Setting("gain_scale", 1.0, "", "the FG rule's gains times this (a gain matrix at or "
+            "beyond a direction's contact stability limit is refused)", low=0.0, high=1e3),
     Setting("angular_accommodation", True, "", "accommodate the moment too (off: the "
             "hand keeps its tilt, a support that cannot turn the peg)", kind="bool"),
     Setting("pose", "elbow_90", "", "the arm's pose whose compliance sets the gains",
@@ -76,6 +82,8 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
     arm = arm_from_settings(settings)
     q = [x * 3.141592653589793 / 180 for x in STIFFNESS_POSES[settings["pose"]][0]]
     kc, G = arm_accommodation(arm, p, settings["zeta"], tuple(q))
+    G = G * settings["gain_scale"]
+    check_gain_matrix(G, kc, p.update_hz, settings["pose"])
     per = sensor_units_per_count(arm)
     # The planar case's axes: sweep (lateral, hand y), reach (into the hole, hand x),
     # turning in their plane (about lift): the gains of those hand directions.
