@@ -12,10 +12,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from hydroservo.analysis.whitney import clearance_ratio
+from hydroservo.analysis.whitney import (
+    clearance_ratio,
+    jamming_lambda,
+    jamming_parallelogram,
+)
 from hydroservo.experiments import run_experiment
 from hydroservo.plots.popeye_fine import (
     plot_insertion_frames,
+    plot_jamming_diagram,
     plot_peg_traces,
     plot_success_map,
 )
@@ -51,6 +56,16 @@ def main(maps: list[str]) -> None:
         fig.savefig(OUT / f"peg-frames-{label}.png", dpi=80)
         print(label, {k: r.metrics[k] for k in ("inserted", "wedged", "jammed",
                                                 "insertion_time_s", "peak_force_lb")})
+    # The default case's diagram at its two-point depth, with the damper's wrench.
+    r = run_experiment("popeye-peg")
+    m, s = r.metrics, r.settings
+    lam = jamming_lambda(m["whitney_two_point_depth_in"], s["friction"], s["peg_diameter_in"])
+    fig = plot_jamming_diagram(jamming_parallelogram(lam, s["friction"]),
+                               [m["whitney_fx_over_fz"]], [m["whitney_m_over_rfz"]],
+                               ["FEEL's damper at l2 (default case)"],
+                               title=f"jamming diagram, lam = {float(lam):.3g}, "
+                               f"mu = {s['friction']:g}")
+    fig.savefig(OUT / "jamming-diagram.png", dpi=80)
     for path in maps:
         table = pd.read_csv(path)
         c = float(clearance_ratio(table["peg_diameter_in"].iloc[0],

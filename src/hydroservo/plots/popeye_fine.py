@@ -7,7 +7,8 @@ import numpy as np
 
 from .canvas import new_figure
 
-__all__ = ["plot_peg_traces", "plot_success_map", "plot_insertion_frames"]
+__all__ = ["plot_peg_traces", "plot_success_map", "plot_insertion_frames",
+           "plot_jamming_diagram"]
 
 _OUTCOME_COLOURS = {"inserted": "tab:green", "wedged": "tab:red", "jammed": "tab:orange",
                     "missed": "tab:gray", "not inserted (creeping)": "tab:blue"}
@@ -88,4 +89,24 @@ def plot_insertion_frames(t, depth_in, tip_x_in, tilt_rad, peg_diameter_in,
         ax.set_ylim(-1.2, 1.2)
         ax.set_xticks([])
     axes[0].set_ylabel("height, in (lateral x10)")
+    return fig
+
+
+def plot_jamming_diagram(corners, fx_over_fz=(), m_over_rfz=(), labels=(),
+                         title="Whitney's jamming diagram"):
+    """The parallelogram (``corners``, (4, 2), from
+    :func:`hydroservo.analysis.whitney.jamming_parallelogram`) and wrenches marked."""
+    fig = new_figure(figsize=(6, 5))
+    ax = fig.subplots()
+    c = np.vstack([corners, corners[:1]])
+    ax.plot(c[:, 0], c[:, 1], "k-", label="two-point and one-point lines")
+    ax.fill(c[:, 0], c[:, 1], color="tab:green", alpha=0.15, label="slides in")
+    for x, y, name in zip(fx_over_fz, m_over_rfz, labels, strict=True):
+        ax.plot([x], [y], "o", label=name)
+    ax.axhline(0, color="0.7", lw=0.5)
+    ax.axvline(0, color="0.7", lw=0.5)
+    ax.set_xlabel("F_x / F_z")
+    ax.set_ylabel("M / (r F_z)")
+    ax.set_title(title)
+    ax.legend(fontsize=8)
     return fig
