@@ -23,10 +23,13 @@ def test_a_peg_larger_than_its_hole_and_negative_friction_are_refused():
 
 
 @pytest.mark.slow
-def test_wedging_where_whitney_says_unless_the_hand_turns_the_peg():
-    # theta0 = 0.05 rad is beyond c/mu (0.0066 at mu = 0.6): two-point contact wedges if
-    # the support cannot turn the peg. FEEL's law on the moment turns the hand while a
-    # moment is read: a change of geometry, which is what frees a wedge.
+def test_a_support_that_cannot_turn_stalls_in_two_point_contact_feels_law_turns_it_in():
+    # theta0 = 0.05 rad is beyond c/mu (0.0066 at mu = 0.6), so Whitney predicts wedging.
+    # Held at its tilt, the peg stalls in two-point contact at l/d < mu (the classifier's
+    # "wedged"). Caveat (docs/popeye-fine-motion.md): MuJoCo's friction here is far below
+    # mu N, so the stall comes from the stiff angular support, not from friction holding
+    # it; the test checks the stall and the classification, not Coulomb wedging. FEEL's
+    # law on the moment turns the hand and the same case goes in.
     case = {"angle_error_rad": "0.05", "friction": "0.6", "duration_s": "3.0"}
     still = run_experiment("popeye-peg", overrides={**case,
                                                     "angular_accommodation": "false"})
