@@ -37,6 +37,9 @@ def test_a_support_that_cannot_turn_stalls_in_two_point_contact_feels_law_turns_
     assert m["whitney_wedging_predicted"]
     assert m["wedged"] and not m["inserted"]
     assert m["final_depth_in"] / 1.0 < 0.6  # stalled where l/d < mu
+    # The stiff angular support's couple is beyond the sensor's torque full scale.
+    assert m["sensor_overloaded"] == (m["peak_moment_lb_in"] > 732.0
+                                      or m["peak_force_lb"] > 110.0)
     turned = run_experiment("popeye-peg", overrides=case).metrics
     assert turned["inserted"] and not turned["wedged"]
     # The hand cannot be faster than its commanded speed over the travel.

@@ -111,6 +111,11 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
                                               case.compliance_centre_in)
     m_out = {
         **out,
+        # Beyond full scale the A/D still reads (it saturates at its range) but the
+        # sensor itself is overloaded: reported, not hidden.
+        "sensor_overloaded": bool(out["peak_force_lb"] > arm.sensor_force_full_scale_lb
+                                  or out["peak_moment_lb_in"]
+                                  > arm.sensor_torque_full_scale_lb_in),
         "whitney_jamming_predicted": jam,
         "whitney_wedging_predicted": wedge,
         "clearance_ratio": float(c),
