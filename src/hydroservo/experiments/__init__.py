@@ -26,6 +26,7 @@ from . import (
     nonlinear,
     popeye,
     popeye_task,
+    popeye_fine,
     software_loops,
 )
 from .registry import (
@@ -55,7 +56,7 @@ __all__ = [
 # The order of registration is the order of `hydroservo list` and of the report.
 for _module in (gross_motion, gross_strategies, fine_motion, fine_tradeoffs, digital_rig,
                 nonlinear, fault_campaign, software_loops, identification, popeye,
-                popeye_task):
+                popeye_task, popeye_fine):
     for _experiment in _module.EXPERIMENTS:
         register(_experiment)
 del _module, _experiment
