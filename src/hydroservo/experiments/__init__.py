@@ -25,8 +25,8 @@ from . import (
     identification,
     nonlinear,
     popeye,
-    popeye_task,
     popeye_fine,
+    popeye_task,
     software_loops,
 )
 from .registry import (
