@@ -27,7 +27,7 @@ def test_tutorial_shell_and_python_blocks_run(tmp_path, monkeypatch):
                               capture_output=True, text=True, timeout=600)
         assert done.returncode == 0, f"{block}\n{done.stderr}"
     assert (tmp_path / "my-report" / "summary.json").is_file()
-    assert (tmp_path / "fg.csv").is_file() and (tmp_path / "bode.png").is_file()
+    assert (tmp_path / "fg.csv").is_file() and (tmp_path / "bode-1.png").is_file()
     monkeypatch.chdir(tmp_path)
     namespace: dict = {}
     for block in re.findall(r"```python\n(.*?)```", text, flags=re.S):
