@@ -19,6 +19,7 @@ from ..computer.scaling import feel_memory
 from ..errors import HydroservoError, SettingError
 from ..model.plant import NO_BARRIER_RAD
 from ..params import DERIVED, ParameterSet, describe
+from ..sim.blocks import LinearPart
 from ..sim.campaign import CampaignSetup, campaign_protection
 from ..sim.faults import FAULTS
 from ..sim.hybrid import CONTACT, FREE, HybridModel, Mode, build_model
@@ -175,8 +176,8 @@ def fmu_model(p: ParameterSet, controller: str, plant: str = "linear",
     step = iface.period_s
     # The engine's own refusal of a step that does not resolve the plant (per step: the
     # FMU's runs have no length to budget).
-    plant_arrays, _, _ = kernel_arguments(model, step)
-    check_engine_work(model, plant_arrays, 1, step, model.initial_z(), False)
+    blocks, _ = kernel_arguments(model, step)
+    check_engine_work(model, blocks, 1, step, model.initial_z(), False)
     names = model.states + model.inputs
     variables: list[Variable] = []
     rows: list[np.ndarray] = []
@@ -434,7 +435,7 @@ def _array(values, fmt) -> str:
     return "{" + ",\n ".join(_array(row, fmt) for row in a) + "}"
 
 
-def _physics_data(model: HybridModel, plant: tuple) -> list[str]:
+def _physics_data(model: HybridModel, linear: LinearPart) -> list[str]:
     """The nonlinear plant's arrays: the mode matrices ``M`` the right-hand side reads, its
     state indices and parameter array, RK4's sub-steps a step (its least number)."""
     if model.physics is None:
@@ -445,7 +446,7 @@ def _physics_data(model: HybridModel, plant: tuple) -> list[str]:
             f"{_array(model.phys_idx, str)};",
             f"static const long N_PHYS_PAR = {len(model.phys_par)};",
             f"static const double PHYS_PAR[{len(model.phys_par)}] = {d(model.phys_par)};",
-            f"static const long N_RK = {int(plant[3])};",
+            f"static const long N_RK = {int(linear.n_rk)};",
             f"static const double RK4_RATE_STEP = {_f(RK4_RATE_STEP)};"]
 
 
@@ -457,10 +458,13 @@ def c_headers(fm: FmuModel, guid: str) -> dict[str, str]:
     the terms the kernel reads), ``fmu_vars.h`` the variables' tables.
     """
     model, h = fm.model, fm.step_s
-    plant, _, _ = kernel_arguments(model, h)
-    (Estep, Esub, n_sub, _n_rk, _M, Mb, S, G, GM, n_g, g_target, g_clamp, g_value, *_rest
-     ) = plant
-    g_code, g_coef, f_code, f_coef = plant[20], plant[21], plant[22], plant[23]
+    blocks, _ = kernel_arguments(model, h)
+    linear, guards, coupling = blocks.linear_part, blocks.guards, blocks.coupling
+    Estep, Esub, n_sub, Mb, S = linear.Estep, linear.Esub, linear.n_sub, linear.Mb, linear.S
+    G, GM, n_g, g_target, g_clamp, g_value = (guards.G, guards.GM, guards.n, guards.target,
+                                              guards.clamp, guards.value)
+    g_code, g_coef = guards.code, guards.coef
+    f_code, f_coef = coupling.read_code, coupling.read_coef
     n_m, nz, _ = Estep.shape
     max_g = G.shape[1]
     names = model.states + model.inputs
@@ -528,7 +532,7 @@ def c_headers(fm: FmuModel, guid: str) -> dict[str, str]:
         f"static const uint64_t F_CODE[{len(f_code)}] = {u(f_code)};",
         f"static const double F_COEF[{len(f_coef)}] = {d(f_coef)};",
         f"static const double OUT_ROWS[NM][NOUT][NZ] = {d(fm.out_rows)};",
-        *_physics_data(model, plant),
+        *_physics_data(model, linear),
         ""])
     by_type = {t: [v for v in fm.variables if v.type == t] for t in ("Real", "Integer", "Boolean")}
     reals, ints, bools = by_type["Real"], by_type["Integer"], by_type["Boolean"]

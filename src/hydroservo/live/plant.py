@@ -22,7 +22,8 @@ import numpy as np
 from ..computer.interface import adc_reading
 from ..computer.pdp9 import da_field_to_count
 from ..files import atomic_path
-from ..sim.kernel import CONTROLLER_NONE, run_steps, settle_mode
+from ..sim.blocks import CONTROLLER_NONE, Controller, Recorder
+from ..sim.kernel import run_steps, settle_mode
 from ..sim.simulate import (
     NO_SCHEDULE,
     NO_SIGNALS,
@@ -57,21 +58,22 @@ class PlantStepper:
         self.n_steps = int(round(sc.t_end / self.h))
         self.z = np.array(sc.z0, dtype=float)
         self.mode = initial_mode(m, self.z, sc.mode)
-        self.plant, sched, self.F_row = kernel_arguments(m, self.h, sc.schedule)
+        self.blocks, sched = kernel_arguments(m, self.h, sc.schedule)
+        self.F_row = self.blocks.coupling.read_rows
         self.events = {}
         for step, index, value in zip(*sched, strict=True):
             self.events.setdefault(int(step), []).append((int(index), float(value)))
         ci, cr, mem, io, _ = controller_arrays(m, None, 1)
-        self.ctrl = (CONTROLLER_NONE, ci, cr, mem, io, np.zeros(2), self.F_row)
-        self.recorder = (0, np.zeros((0, m.nz)), np.zeros(0, dtype=np.int64)) + NO_SIGNALS
+        self.ctrl = Controller(CONTROLLER_NONE, ci, cr, mem, io, np.zeros(2))
+        self.recorder = Recorder(0, np.zeros((0, m.nz)), np.zeros(0, dtype=np.int64),
+                                 *NO_SIGNALS)
         c = sc.controller
         self.noise = c.noise(self.n_steps + 1)
         i = c.interface
         self.iface = i
         self.thc = m.index("thc")
         self.pending = 0.0
-        p = self.plant
-        self.guards = (p[7], p[9], p[10], p[11], p[12])  # G, n_g, target, clamp, value
+        self.guards = self._settle_arguments(self.blocks)
         self.rows = {n: m.output_rows(n) for n in ("th", "F", "dP", "i")}
         self.contact = np.array([md.contact for md in m.modes])
         self.rec_z = np.zeros((self.n_steps + 1, m.nz))
@@ -93,19 +95,26 @@ class PlantStepper:
         if m.states + m.inputs != self.model.states + self.model.inputs \
                 or len(m.modes) != len(self.model.modes):
             return
-        plant, _, F_row = kernel_arguments(m, self.h, sc.schedule)
-        self.setup, self.model, self.plant, self.F_row = setup, m, plant, F_row
-        self.ctrl = self.ctrl[:6] + (F_row,)
-        self.guards = (plant[7], plant[9], plant[10], plant[11], plant[12])
+        blocks, _ = kernel_arguments(m, self.h, sc.schedule)
+        self.setup, self.model, self.blocks = setup, m, blocks
+        self.F_row = blocks.coupling.read_rows
+        self.guards = self._settle_arguments(blocks)
         self.rows = {n: m.output_rows(n) for n in ("th", "F", "dP", "i")}
         self.swaps.append(self.k)
+
+    @staticmethod
+    def _settle_arguments(blocks) -> tuple:
+        """The guard arrays :func:`~hydroservo.sim.kernel.settle_mode` reads."""
+        g = blocks.guards
+        return g.G, g.n, g.target, g.clamp, g.value
 
     def warm_up(self) -> None:
         """One step on a copy of the state: the engine's compiled code is loaded from
         numba's cache at its first call (a second or more), not at the first update."""
         z = self.z.copy()
         mode = settle_mode(z, self.mode, *self.guards)
-        run_steps(z, mode, 1, self.h, self.plant, NO_SCHEDULE, self.ctrl, self.recorder, False)
+        run_steps(z, mode, 1, self.h, *self.blocks, NO_SCHEDULE, self.ctrl, self.recorder,
+                  False)
         i = self.iface
         adc_reading(0.0, i.lb_per_count, i.adc_offset_counts, i.adc_bits)
         da_field_to_count(0)
@@ -166,7 +175,7 @@ class PlantStepper:
         if k == self.n_steps:
             self.k += 1
             return False
-        done, self.mode, _ = run_steps(z, self.mode, 1, self.h, self.plant, NO_SCHEDULE,
+        done, self.mode, _ = run_steps(z, self.mode, 1, self.h, *self.blocks, NO_SCHEDULE,
                                        self.ctrl, self.recorder, False)
         self.k += 1
         self.diverged = done < 1
