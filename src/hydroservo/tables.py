@@ -92,6 +92,8 @@ class Table:
 
 #: Unit suffixes of metric names, longest first, and how they print.
 _UNIT_SUFFIXES = (
+    ("_lb_in_per_rad", "lb in/rad"), ("_lb_in_s2", "lb in s²"), ("_lb_per_in", "lb/in"),
+    ("_rad_s_mA", "rad/(s mA)"), ("_lb_in", "lb in"), ("_in3", "in³"),
     ("_db_per_decade", "dB/decade"), ("_rad_per_lb", "rad/lb"),
     ("_rad_s_lb", "rad/(s lb)"), ("_mA_lb", "mA/lb"),
     ("_lb_rad", "lb/rad"), ("_mA_rad", "mA/rad"), ("_rad_s", "rad/s"), ("_lb_s", "lb/s"),
@@ -411,7 +413,7 @@ def _record_tables(layouts: Mapping[str, Records], metrics: dict, skip: set[str]
         value = to_jsonable(value)
         if isinstance(value, list) and value and all(isinstance(x, dict) for x in value):
             tables += _records_as_tables(_heading(key, labels)[0], value,
-                                         layouts.get(key, Records()), parameters)
+                                         layouts.get(key, Records()), parameters, labels)
             used.add(key)
         elif isinstance(value, dict) and value:
             name, unit = _heading(key, labels)
@@ -424,8 +426,11 @@ def _record_tables(layouts: Mapping[str, Records], metrics: dict, skip: set[str]
 
 
 def _records_as_tables(name: str, records: list[dict], layout: Records,
-                       parameters: Mapping | None = None) -> list[Table]:
-    """A list of records as tables: one per combination of the ``by`` fields' values."""
+                       parameters: Mapping | None = None,
+                       labels: Mapping[str, tuple[str, str]] | None = None) -> list[Table]:
+    """A list of records as tables: one per combination of the ``by`` fields' values; a
+    field heads its column as the records declare it, else as the experiment labels the
+    metric of that name (one vocabulary for a section)."""
     groups: dict[tuple, list[dict]] = {}
     for row in records:
         groups.setdefault(tuple(row.get(f) for f in layout.by), []).append(row)
@@ -434,7 +439,7 @@ def _records_as_tables(name: str, records: list[dict], layout: Records,
         fields = list(dict.fromkeys(c for row in rows for c in row if c not in layout.by))
         keys = [f for f in layout.keys if f in fields]
         cols = keys + [c for c in fields if c not in keys]
-        head, units = zip(*(layout.headings.get(c) or _heading(c) for c in cols),
+        head, units = zip(*(layout.headings.get(c) or _heading(c, labels) for c in cols),
                           strict=True)
         cells = [[_label(layout, c, row.get(c)) for c in cols] for row in rows]
         verdicts = {i for i, c in enumerate(cols) if i >= len(keys)
