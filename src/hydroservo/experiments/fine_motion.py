@@ -41,7 +41,7 @@ from .evidence import (
     pole_row,
 )
 from .fine_tradeoffs import COLLISION_SAFETY, FG1_TRADEOFF
-from .layout import Pivot, TableLayout, ThesisMark
+from .layout import SHARED_LABELS, Pivot, TableLayout, ThesisMark
 from .registry import OVERRIDDEN_PARAMETERS, Experiment, ExperimentResult
 from .settings import (
     approach_scenario,
@@ -217,7 +217,10 @@ _COLLISION = fine_settings(rate=0.25, barrier=0.05)
 
 #: The headings of a collision's and a held load's metrics.
 _CONTACT_TABLE = TableLayout(labels={
-    "final_force_lb": ("force, last sample", "lb"),
+    **SHARED_LABELS,
+    "peak_force_lb": ("peak force", "lb"),
+    "position_at_release_rad": ("position when the load is removed", "rad"),
+    "position_after_release_rad": ("position at the end, load removed", "rad"),
     "end_mean_force_lb": (f"steady force: mean of the last "
                           f"{100 * response.STEADY_WINDOW_SHARE:g} % of the run", "lb"),
     "end_ripple_lb": ("its ripple (half peak to peak)", "lb"),
@@ -421,8 +424,29 @@ def _thesis_rows_worn(coll: ExperimentResult | None, results: Results) -> list[C
 
 # ------------------------------------------------------------------ the declarations
 
+#: The headings of the contact poles' metrics.
+_POLES_LABELS = {
+    **SHARED_LABELS,
+    "poles": ("poles in contact (7 states, FG1 = 0)", "rad/s"),
+    "contact_resonance_rad_s": ("contact resonance", "rad/s"),
+    "contact_resonance_hz": ("contact resonance", "Hz"),
+    "contact_damping": ("damping ratio ζ of the contact resonance", ""),
+    "sensor_plus_hydraulic_rad_s": ("resonance of the sensor and oil springs alone",
+                                    "rad/s"),
+    "poles_9state": ("poles in contact (9 states)", "rad/s"),
+    "FG1_rule": ("direct force gain FG1 by the rule", "mA/lb"),
+    "FG_rule": ("computer force gain FG by the rule", "rad/(s lb)"),
+    "FG1_rule_poles": ("poles at the rule's FG1", "rad/s"),
+    "FG1_set_poles": ("poles at the set's FG1", "rad/s"),
+    "FG_rule_poles": ("poles at the rule's FG", "rad/s"),
+    "FG_set_poles": ("poles at the set's FG", "rad/s"),
+    "fg1_loop_open_poles": ("FG1 loop's poles, loop open", "rad/s"),
+    "fg1_loop_zeros": ("FG1 loop's zeros", "rad/s"),
+    "fg_loop_open_poles": ("FG loop's poles, loop open", "rad/s"),
+    "fg_loop_zeros": ("FG loop's zeros", "rad/s")}
 CONTACT_POLES = Experiment(
     name="contact-poles", run=run_contact_poles,
+    table=TableLayout(labels=_POLES_LABELS),
     description="Poles with the sensor on a rigid barrier; root loci against FG1 and FG",
     group=GROUP,
     figures=fine_plots.plot_contact_poles,
@@ -488,13 +512,18 @@ WORN_LOAD = Experiment(
     group=GROUP, table=_CONTACT_TABLE, figures=fine_plots.plot_fine,
     captions=("A steady load on the sensor with the worn-seal set ({trace}).",),
     thesis_figures=("Fig 4-11",), thesis_rows=_thesis_rows_worn_load)
+#: The headings of a touch's metrics.
+_TOUCH_LABELS = {
+    **SHARED_LABELS,
+    "force_error_lb": ("force error, last sample (force minus setpoint)", "lb"),
+    "overshoot_lb": ("overshoot over the setpoint", "lb")}
 TOUCH = Experiment(
     name="touch", run=run_touch,
     nullable_metrics=("ringing_hz",),
     description="Approach and hold a commanded force, linear / square / sqrt force laws",
     settings=fine_settings(rate=0.0, barrier=0.02, duration=1.0, setpoint=10.0,
                            law="all"), group=GROUP,
-    table=TableLayout(pivot=Pivot("suffix", ("square", "sqrt"),
+    table=TableLayout(labels=_TOUCH_LABELS, pivot=Pivot("suffix", ("square", "sqrt"),
                                   {"linear": "linear", "square": "square",
                                    "sqrt": "square root"}, ("force law",),
                                   bare="linear")),

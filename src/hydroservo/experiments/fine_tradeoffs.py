@@ -17,7 +17,7 @@ from ..params import ParameterSet
 from ..plots import fine as fine_plots
 from ..sim import scenarios
 from .evidence import Comparison, Results, fact_row, not_run_rows
-from .layout import Pivot, TableLayout
+from .layout import SHARED_LABELS, Pivot, TableLayout
 from .registry import Experiment, ExperimentResult, Setting
 from .settings import (
     FINE_TRACE,
@@ -196,6 +196,33 @@ def _stiffness_notes(p: ParameterSet, settings: dict, m: dict,
     return notes
 
 
+#: The headings of the sensor-stiffness sweep's metrics.
+_STIFFNESS_LABELS = {
+    **SHARED_LABELS,
+    "static_force_lb": ("static force (DC gain of the loop)", "lb"),
+    "criterion": ("what the optimum minimises", ""),
+    "optimal_KC_lb_rad": ("optimal sensor stiffness KC", "lb/rad"),
+    "optimal_iae_lb_s": ("IAE at the optimal KC", "lb s"),
+    "optimal_peak_force_lb": ("peak force at the optimal KC", "lb"),
+    "optimal_settling_time_s": ("settling time at the optimal KC", "s"),
+    "optimal_min_damping": ("least damping ratio at the optimal KC", ""),
+    "optimal_contact_mode_hz": ("contact mode's frequency at the optimal KC", "Hz"),
+    "optimal_contact_mode_zeta": ("contact mode's damping ratio ζ at the optimal KC", ""),
+    "set_KC_lb_rad": ("the set's sensor stiffness KC", "lb/rad"),
+    "set_KC_iae_lb_s": ("IAE at the set's KC", "lb s"),
+    "set_KC_peak_force_lb": ("peak force at the set's KC", "lb"),
+    "stability_limit_KC_lb_rad": ("stiffest stable KC", "lb/rad"),
+    "max_min_damping": ("largest least damping ratio over KC", ""),
+    "max_min_damping_stiffest_KC_lb_rad": ("stiffest KC with that damping", "lb/rad"),
+    "contact_mode_split_KC_lb_rad": ("KC where the contact mode splits", "lb/rad"),
+    "kc_lb_rad": ("sensor stiffness KC", "lb/rad"),
+    "contact_mode_hz": ("contact mode's frequency", "Hz"),
+    "contact_mode_zeta": ("contact mode's damping ratio ζ", ""),
+    "least_damped_is_contact_mode": ("the least damped mode is the contact mode", ""),
+    "stable": ("stable", ""),
+    "peak_force_lb": ("peak force", "lb"),
+    "settling_time_s": ("settling time of the force", "s"),
+    "static_deflection_rad": ("static deflection of the sensor", "rad")}
 SENSOR_STIFFNESS = Experiment(
     name="sensor-stiffness", run=run_sensor_stiffness,
     nullable_metrics=("contact_mode_*", "ringing_hz", "settling_time_s", "optimal_*",
@@ -211,7 +238,7 @@ SENSOR_STIFFNESS = Experiment(
                 low=1e-4, high=1.0),
     ),
     group=GROUP,
-    table=TableLayout(index="kc_lb_rad"),
+    table=TableLayout(labels=_STIFFNESS_LABELS, index="kc_lb_rad"),
     figures=fine_plots.plot_sensor_stiffness,
     captions=(
         "Contact damping and resonance against the sensor's stiffness KC.",
@@ -332,6 +359,22 @@ def _thesis_rows_fg1(r: ExperimentResult | None, results: Results) -> list[Compa
     ]
 
 
+#: The headings of the FG1 sweep's metrics.
+_FG1_LABELS = {
+    **SHARED_LABELS,
+    "FG1_rule": ("direct force gain FG1 by the gain-margin rule", "mA/lb"),
+    "FG1_stability_limit": ("largest stable FG1", "mA/lb"),
+    "damping_falls_with_FG1": ("damping falls as FG1 rises", ""),
+    "end_force_higher_without_FG1": ("force at the end higher without FG1", ""),
+    "plateau_force_higher_without_FG1": ("quasi-steady force higher without FG1", ""),
+    "static_force_spread_lb": ("spread of the static force over FG1", "lb"),
+    "thesis_damping_statement_holds": ("the thesis's statement on damping holds", ""),
+    "thesis_steady_force_statement_holds": ("the thesis's statement on the steady force "
+                                            "holds", ""),
+    "fg1_mA_lb": ("direct force gain FG1", "mA/lb"),
+    "peak_force_lb": ("peak force", "lb"),
+    "plateau_force_lb": ("quasi-steady force (mean of the window's end)", "lb"),
+    "static_force_lb": ("static force (DC gain of the loop)", "lb")}
 FG1_TRADEOFF = Experiment(
     name="fg1-tradeoff", run=run_fg1_tradeoff,
     nullable_metrics=("ringing_hz", "contact_time_s"),
@@ -345,7 +388,7 @@ FG1_TRADEOFF = Experiment(
                 "the quasi-steady force", low=0.01, high=1.0),
     ),
     group=GROUP,
-    table=TableLayout(index="fg1_mA_lb"),
+    table=TableLayout(labels=_FG1_LABELS, index="fg1_mA_lb"),
     figures=fine_plots.plot_fg1_tradeoff,
     captions=(
         "Contact damping, peak force and steady force against FG1.",
@@ -517,7 +560,21 @@ COLLISION_SAFETY = Experiment(
         "limit": "{relief_psi} psi", "nolimit": "none", "fg1": "on", "nofg1": "off"},
         ("failure", "pressure limit", "FG1"), split=True,
         verdict=("below_safety_load", "safe", "UNSAFE")),
-        labels={"fail_s": ("the computer fails at", "s"),
+        labels={**SHARED_LABELS,
+                "fail_s": ("the computer fails at", "s"),
+                "full_scale_lb": ("sensor's full scale", "lb"),
+                "safety_factor": ("sensor's safety factor", "× full scale"),
+                "safety_load_lb": ("sensor's safety load", "lb"),
+                "pressure_limited_force_lb": ("force the pressure limit allows", "lb"),
+                "servo_stiffness_nofg1_lb_rad": ("servo stiffness without FG1", "lb/rad"),
+                "force_at_failure_lb": ("force when the computer fails", "lb"),
+                "peak_force_lb": ("peak force after the failure", "lb"),
+                "peak_pressure_psi": ("peak load pressure after the failure", "psi"),
+                "time_to_full_scale_s": ("full scale reached after the failure", "s"),
+                "time_to_safety_load_s": ("safety load reached after the failure", "s"),
+                "below_full_scale": ("below the full scale", ""),
+                "tail_force_range_lb": ("force range at the end", "lb"),
+                "force_slope_lb_s": ("force slope at the end", "lb/s"),
                 "FG1_on_mA_lb": ("FG1 where it is on", "mA/lb"),
                 "relief_psi": ("pressure limit where it is on", "psi"),
                 "servo_stiffness_fg1_lb_rad": ("servo stiffness with FG1", "lb/rad"),

@@ -46,7 +46,7 @@ from .evidence import (
     number_row,
     pole_row,
 )
-from .layout import TableLayout, ThesisMark
+from .layout import SHARED_LABELS, TableLayout, ThesisMark
 from .registry import Experiment, ExperimentResult, Setting
 from .settings import STEP_AMPLITUDE, ZETA, designed, pairs, step_amplitude
 
@@ -360,8 +360,22 @@ def _thesis_rows_frequency(r: ExperimentResult | None, results: Results) -> list
 
 # ------------------------------------------------------------------ the declarations
 
+#: The headings of the loop design's metrics.
+_DESIGN_LABELS = {
+    **SHARED_LABELS,
+    "rate_loop_zeros": ("rate-loop zeros", "rad/s"),
+    "rate_loop_open_poles": ("rate-loop poles, loop open", "rad/s"),
+    "rate_loop_closed_poles": ("rate-loop poles, loop closed at TG", "rad/s"),
+    "time_constant_s": ("time constant of the dominant poles", "s"),
+    "closed_loop_poles": ("position-loop poles, loop closed at PG", "rad/s"),
+    "closed_loop_wn_rad_s": ("natural frequency ωn, loop closed", "rad/s"),
+    "closed_loop_zeta": ("damping ratio ζ, loop closed", ""),
+    "closed_loop_tau_s": ("time constant, loop closed", "s"),
+    "position_loop_open_poles": ("position-loop poles, loop open", "rad/s"),
+    "position_loop_zeros": ("position-loop zeros", "rad/s")}
 GROSS_DESIGN = Experiment(
     name="gross-design", run=run_gross_design,
+    table=TableLayout(labels=_DESIGN_LABELS),
     description="Rate loop TG by the breakaway rule, position loop PG by target damping "
                 "(root loci, pole tables)",
     settings=(ZETA,), group=GROUP,
@@ -396,6 +410,10 @@ GROSS_STEP = Experiment(
               Setting("rk4_step_s", None, "s", "fixed RK4 step ('none': fine enough to "
                       "be exact to round-off)", kind="optional_float", low=1e-7)),
     table=TableLayout(labels={
+        **SHARED_LABELS,
+        "rise_time_s": ("rise time (10 to 90 %)", "s"),
+        "settling_time_s": ("settling time (within 2 %)", "s"),
+        "peak_time_s": ("time of the peak", "s"),
         "rk4_vs_exact_max_rel": ("RK4 against exact, largest difference", "of the step"),
         "peak_pressure_over_limit": ("peak pressure over the rig's limit", "× limit"),
         "beyond_rig_limits": ("beyond the rig's limits", "")}),
@@ -422,6 +440,8 @@ GROSS_FREQUENCY = Experiment(
               Setting("n_measured", 30, "", "frequencies measured (nonlinear plant)",
                       kind="int", low=4, high=400)),
     table=TableLayout(labels={
+        **SHARED_LABELS,
+        "bandwidth_hz": ("bandwidth (-3 dB)", "Hz"),
         "rolloff_db_per_decade": ("roll-off, the decade above the bandwidth", "dB/decade"),
         "rolloff_octave_db_per_decade": ("roll-off, the octave above the bandwidth",
                                          "dB/decade"),

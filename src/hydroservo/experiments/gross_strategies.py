@@ -22,7 +22,7 @@ from ..params import ParameterSet
 from ..plots import gross as gross_plots
 from ..thesis import RIG_BANDWIDTH_HZ
 from .evidence import READ_TOL_PCT, Comparison, Results, fact_row, not_run_rows, number_row
-from .layout import Pivot, TableLayout
+from .layout import SHARED_LABELS, Pivot, TableLayout
 from .registry import OVERRIDDEN_PARAMETERS, Experiment, ExperimentResult, Setting
 from .settings import STEP_AMPLITUDE, ZETA, designed, number_list, step_amplitude
 
@@ -244,6 +244,24 @@ def _thesis_rows_tach(r: ExperimentResult | None, results: Results) -> list[Comp
 
 # ------------------------------------------------------------------ the declarations
 
+#: The headings of the strategies' metrics ((c) the lead/lag, (d) load pressure).
+_STRATEGY_METRIC_LABELS = {
+    **SHARED_LABELS,
+    "TG_rate_own_loop_rule": ("TG of (b) by the breakaway rule on its own loop",
+                              "mA s/rad"),
+    "leadlag_over_pressure_bandwidth": ("bandwidth of (c) over that of (d)", "× (d)"),
+    "leadlag_over_pressure_settling_time": ("settling time of (c) over that of (d)",
+                                            "× (d)"),
+    "pressure_over_leadlag_droop": ("droop under load of (d) over that of (c)", "× (c)"),
+    "leadlag_vs_pressure": ("(c) against (d)", ""),
+    "leadlag_at_least_about_as_good_as_pressure": ("(c) at least about as good as (d)", ""),
+    "leadlag_over_pressure_max_bandwidth": ("bandwidth of (c) over (d)'s largest", "× (d)"),
+    "stability_degree_rad_s": ("stability degree (decay rate of the slowest mode)", "rad/s"),
+    "bandwidth_hz": ("bandwidth (-3 dB)", "Hz"),
+    "peak_db": ("largest gain", "dB"),
+    "rise_time_s": ("rise time (10 to 90 %)", "s"),
+    "settling_time_s": ("settling time (within 2 %)", "s"),
+    "droop_rad_per_lb": ("droop under a load", "rad/lb")}
 GROSS_STRATEGIES = Experiment(
     name="gross-strategies", run=run_gross_strategies,
     nullable_metrics=("*settling_time*",),
@@ -257,7 +275,7 @@ GROSS_STRATEGIES = Experiment(
               Setting("as_well_tol", AS_WELL_TOL, "", "relative tolerance of 'performs "
                       "about as well' (bandwidth and settling time)", low=0.0,
                       high=1.0)),
-    table=TableLayout(pivot=Pivot(
+    table=TableLayout(labels=_STRATEGY_METRIC_LABELS, pivot=Pivot(
         "suffix", ("position", "rate", "leadlag", "pressure", "pressure_max_bandwidth"),
         {**STRATEGY_LABELS,
          "pressure_max_bandwidth": "(d) with PF for the largest bandwidth"},
@@ -266,6 +284,18 @@ GROSS_STRATEGIES = Experiment(
     captions=("Step responses of the four gross-motion strategies: position and "
               "load pressure.",
               "Closed-loop frequency responses of the strategies."))
+#: The headings of the tachometer sweep's metrics.
+_TACH_LABELS = {
+    **SHARED_LABELS,
+    "wF_for_10hz_rad_s": ("tach lag wF for a 10 Hz bandwidth", "rad/s"),
+    "wG_rad_s": ("lead/lag pole wG (held)", "rad/s"),
+    "bandwidth_nondecreasing_in_wF": ("bandwidth never falls as wF rises", ""),
+    "bandwidth_rises_toward_wD_rule": ("bandwidth rises toward the wD rule's", ""),
+    "wF_rad_s": ("tach lag wF", "rad/s"),
+    "wD_limit_rad_s": ("largest lead zero wD with a breakaway", "rad/s"),
+    "wD_rad_s": ("lead zero wD", "rad/s"),
+    "bandwidth_hz": ("bandwidth (-3 dB)", "Hz"),
+    "bandwidth_hz_at_95pct_wD": ("bandwidth with wD at 0.95 of its limit", "Hz")}
 TACH_QUALITY = Experiment(
     name="tach-quality", run=run_tach_quality,
     nullable_metrics=("wF_for_10hz_rad_s",),
@@ -277,7 +307,7 @@ TACH_QUALITY = Experiment(
                       "tach lags swept, rad/s, comma-separated", kind="str"),
               Setting("wD_fraction", 1.0, "", "lead zero wD as a fraction of the "
                       "largest wD with a breakaway", low=0.05, high=1.0)),
-    table=TableLayout(index="wF_rad_s"),
+    table=TableLayout(labels=_TACH_LABELS, index="wF_rad_s"),
     figures=gross_plots.plot_tach_quality,
     captions=("Bandwidth, -90 deg frequency, lead zero wD and PG against the "
               "tachometer's bandwidth wF, the loops re-designed at each wF; POPEYE's "

@@ -8,12 +8,38 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 __all__ = ["Pivot", "Records", "Matrix", "TableLayout", "ThesisMark", "MARK_KINDS",
-           "MARK_SOURCES"]
+           "MARK_SOURCES", "SHARED_LABELS"]
 
 #: How a reference value is drawn: a horizontal or vertical line, or points (x, y).
 MARK_KINDS = ("hline", "vline", "points")
 #: Where a reference value comes from (each drawn in its own style, named in the legend).
 MARK_SOURCES = ("thesis", "rig")
+
+
+#: Labels of metrics that many experiments report, for a declaration's ``labels`` to
+#: spread (``{**SHARED_LABELS, ...}``): one wording for one quantity across the report.
+SHARED_LABELS = {
+    "TG": ("rate-loop gain TG", "mA s/rad"),
+    "PG": ("position-loop gain PG", "mA/rad"),
+    "PF": ("load-pressure gain PF", "mA/psi"),
+    "phase90_hz": ("-90 deg frequency", "Hz"),
+    "dc_gain_db": ("gain at zero frequency", "dB"),
+    "dominant_zeta": ("damping ratio ζ of the dominant poles", ""),
+    "dominant_wn_rad_s": ("natural frequency ωn of the dominant poles", "rad/s"),
+    "min_damping_9state": ("least damping ratio of the poles (9 states)", ""),
+    "least_damped_hz": ("frequency of the least damped poles", "Hz"),
+    "least_damped_zeta": ("damping ratio ζ of the least damped poles", ""),
+    "final_value_rad": ("position, last sample", "rad"),
+    "final_force_lb": ("force, last sample", "lb"),
+    "peak_pressure_psi": ("peak load pressure", "psi"),
+    "peak_current_mA": ("peak valve current", "mA"),
+    "contact_time_s": ("time of contact", "s"),
+    "ringing_hz": ("ringing frequency", "Hz"),
+    "iae_lb_s": ("integral of the absolute force error (IAE)", "lb s"),
+    "static_stiffness_lb_rad": ("static stiffness of the contact", "lb/rad"),
+    "delta_thF_lsb": ("force-derived angle θF per D/A step", "LSB"),
+    "update_rates_hz": ("update rate", "updates/s"),
+}
 
 
 @dataclass(frozen=True)
