@@ -38,7 +38,7 @@ from ..plots import digital as digital_plots
 from ..progress import track
 from ..thesis import RIG_UPDATE_HZ
 from .evidence import Comparison, Results, fact_row, info_row, not_run_row, number_row
-from .layout import Matrix, TableLayout
+from .layout import SHARED_LABELS, Matrix, TableLayout
 from .registry import (
     Experiment,
     ExperimentResult,
@@ -223,8 +223,42 @@ def run_rig_collision(p: ParameterSet, settings: dict) -> ExperimentResult:
                             notes=notes)
 
 
+#: The headings of a collision with FEEL in the loop.
+_RIG_COLLISION_LABELS = {
+    **SHARED_LABELS,
+    "fg_requested": ("force gain FG asked for", "rad/(s lb)"),
+    "fg_shift": ("FEEL's force shift for that FG", "bits"),
+    "fg_realised": ("FG the force shift gives", "rad/(s lb)"),
+    "comrat": ("COMRAT word for the rate", "counts"),
+    "rate_requested": ("commanded rate asked for", "rad/s"),
+    "rate_realised": ("rate the COMRAT word gives", "rad/s"),
+    "rule_predicts_limit_cycle": ("the 2-LSB rule predicts a limit cycle", ""),
+    "map_predicts_limit_cycle": ("this placement hunts", ""),
+    "map_limit_cycle_fraction": ("share of placements that hunt", ""),
+    "force_per_da_step_lb": ("force per D/A step", "lb"),
+    "diverged": ("the run diverged", ""),
+    "limit_cycle": ("may limit-cycle on contact", ""),
+    "force_trace_oscillates": ("the shown force oscillates", ""),
+    "limit_cycle_amplitude_lb": ("limit cycle's amplitude, force", "lb"),
+    "limit_cycle_amplitude_rad": ("limit cycle's amplitude, angle", "rad"),
+    "limit_cycle_period_s": ("limit cycle's period", "s"),
+    "mean_force_after_transient_lb": ("mean force after the transient", "lb"),
+    "force_peak_to_peak_after_transient_lb": ("force peak to peak after the transient",
+                                              "lb"),
+    "peak_force_lb": ("peak force", "lb"),
+    "da_counts_after_transient": ("D/A counts visited after the transient", ""),
+    "da_reversals_after_transient": ("D/A reversals after the transient", ""),
+    "still_creeping": ("still creeping at the end", ""),
+    "detection_threshold_lb": ("smallest force the rig detects", "lb"),
+    "limit_cycle_share": ("share of placements that hunt", ""),
+    "n_placements": ("barrier placements within a D/A step", ""),
+    "n_hunting_placements": ("placements that hunt", ""),
+    "placement_step_rad": ("step between placements", "rad"),
+    "first_barrier_rad": ("first barrier placement", "rad"),
+    "barrier_rad": ("barrier of the shown run", "rad")}
 RIG_COLLISION = Experiment(
     name="rig-collision", run=run_rig_collision,
+    table=TableLayout(labels=_RIG_COLLISION_LABELS),
     nullable_metrics=("limit_cycle_period_s",),
     description="Barrier collision with FEEL in the loop (worn-seal gains, 2000 updates/s), "
                 "over barrier placements within a D/A step: can it limit-cycle, against the "
@@ -279,8 +313,23 @@ def run_rig_load(p: ParameterSet, settings: dict) -> ExperimentResult:
                             notes=notes)
 
 
+#: The headings of a held load with FEEL in the loop.
+_RIG_LOAD_LABELS = {
+    **SHARED_LABELS,
+    "rate_rad_s": ("rate while loaded", "rad/s"),
+    "expected_rate_rad_s": ("FG × load (the law)", "rad/s"),
+    "expected_rate_quantised_rad_s": ("FG × load in whole COMRAT counts", "rad/s"),
+    "command_rate_rad_s": ("rate of the position command", "rad/s"),
+    "fg_shift": ("FEEL's force shift for FG", "bits"),
+    "fg_realised": ("FG the force shift gives", "rad/(s lb)"),
+    "load_lb": ("load on the sensor", "lb"),
+    "rforce_counts": ("RFORCE (the shifted force)", "COMRAT counts"),
+    "uprate_counts": ("UPRATE (the command's step per update)", "counts"),
+    "reached_limitc": ("the command reached LIMITC", ""),
+    "rate_read_until_s": ("rate read until", "s")}
 RIG_LOAD = Experiment(
     name="rig-load", run=run_rig_load,
+    table=TableLayout(labels=_RIG_LOAD_LABELS),
     description="Constant load on the sensor in free space with FEEL in the loop: the rate",
     settings=(
         Setting("load_lb", 10.0, "lbf", "constant load on the sensor", low=-140.0, high=140.0),
@@ -420,7 +469,30 @@ LIMIT_CYCLE_MAP = Experiment(
     default_params="worn-calibrated", group=GROUP,
     table=TableLayout(matrix=Matrix(("limit_cycle_fraction", "limit_cycle_amplitude_lb"),
                                       "rates_rad_s", "fg_values"),
-                      labels={"agreement_with_calibration":
+                      labels={**SHARED_LABELS,
+                              "rates_rad_s": ("commanded rate", "rad/s"),
+                              "fg_values": ("force gain FG", "rad/(s lb)"),
+                              "limit_cycle_fraction": ("share of placements that hunt", ""),
+                              "limit_cycle_amplitude_lb": ("limit cycle's amplitude", "lb"),
+                              "n_cells": ("cells of the grid", ""),
+                              "n_limit_cycle_cells": ("cells that limit-cycle", ""),
+                              "rule_boundary_fg": ("FG where the 2-LSB rule's boundary is",
+                                                   "rad/(s lb)"),
+                              "calibration_stiffness_range_lb_rad": (
+                                  "static stiffness the rule's table allows", "lb/rad"),
+                              "calibration_zH_range": ("zH the rule's table allows", ""),
+                              "boundary_fg_per_rate": ("FG at the limit-cycle boundary",
+                                                       "rad/(s lb)"),
+                              "run": ("run", ""), "rate": ("commanded rate", "rad/s"),
+                              "FG": ("force gain FG", "rad/(s lb)"),
+                              "observed": ("limit cycle on the rig", ""),
+                              "simulated": ("limit cycle simulated", ""),
+                              "fraction": ("share of placements that hunt", ""),
+                              "rule": ("limit cycle by the 2-LSB rule", ""),
+                              "map_fraction": ("share of placements that hunt (the map)", ""),
+                              "amplitude_lb": ("limit cycle's amplitude", "lb"),
+                              "period_s": ("limit cycle's period", "s"),
+                              "agreement_with_calibration":
                               ("runs A-E the simulation gets right", "of 5"),
                               "rule_agreement_with_calibration":
                               ("runs A-E the 2-LSB rule gets right", "of 5"),
@@ -476,6 +548,15 @@ def run_update_rate_stability(p: ParameterSet, settings: dict) -> ExperimentResu
     return ExperimentResult(metrics=m, notes=notes)
 
 
+#: The headings of the largest stable FG against update rate.
+_UPDATE_RATE_LABELS = {
+    **SHARED_LABELS,
+    "fg_limit_continuous": ("largest stable FG, continuous with the update lag",
+                            "rad/(s lb)"),
+    "fg_limit_digital": ("largest stable FG, FEEL in the loop", "rad/(s lb)"),
+    "fg_limit_sampled_linear": ("largest stable FG, sampled linear loop", "rad/(s lb)"),
+    "shftp": ("SHFTP (FEEL's position shift)", "bits"),
+    "ratio_digital_to_continuous": ("FEEL's limit over the continuous one", "")}
 UPDATE_RATE_STABILITY = Experiment(
     name="update-rate-stability", run=run_update_rate_stability,
     description="Largest stable FG against computer update rate: continuous lag model and "
@@ -490,7 +571,7 @@ UPDATE_RATE_STABILITY = Experiment(
         Setting("duration_s", 1.0, "s", "simulated time per run", low=0.05, high=20.0),
     ),
     default_params="worn-calibrated", group=GROUP,
-    table=TableLayout(index="update_rates_hz"),
+    table=TableLayout(labels=_UPDATE_RATE_LABELS, index="update_rates_hz"),
     figures=digital_plots.plot_update_rate_stability,
     captions=(
         "The largest stable FG against the computer's update rate: continuous, "
