@@ -17,7 +17,7 @@ from ..errors import SettingError
 from ..params import ParameterSet
 from ..plots import nonlinear as nonlinear_plots
 from .evidence import Comparison, Results, fact_row, not_run_rows
-from .layout import Records, TableLayout
+from .layout import SHARED_LABELS, Records, TableLayout
 from .registry import (
     OVERRIDDEN_PARAMETERS,
     Experiment,
@@ -140,8 +140,27 @@ def run_amplitude_response(p: ParameterSet, settings: dict) -> ExperimentResult:
                             traces=traces, notes=notes)
 
 
+#: The headings of the frequency response against amplitude.
+_AMPLITUDE_LABELS = {
+    **SHARED_LABELS,
+    "amplitude_rad": ("command amplitude", "rad"),
+    "bandwidth_hz": ("bandwidth (-3 dB)", "Hz"),
+    "rolloff_db_per_decade": ("roll-off", "dB/decade"),
+    "linear_demand_psi": ("load pressure the linear model demands", "psi"),
+    "left_physical_range": ("left the plant's physical range", ""),
+    "linear_bandwidth_hz": ("bandwidth of the linear model", "Hz"),
+    "linear_phase90_hz": ("-90 deg frequency of the linear model", "Hz"),
+    "linear_rolloff_db_per_decade": ("roll-off of the linear model", "dB/decade"),
+    "small_amplitude_bandwidth_hz": ("bandwidth at the smallest amplitude", "Hz"),
+    "small_amplitude_phase90_hz": ("-90 deg frequency at the smallest amplitude", "Hz"),
+    "fastest_bandwidth_hz": ("largest bandwidth over the amplitudes", "Hz"),
+    "fastest_phase90_hz": ("largest -90 deg frequency over the amplitudes", "Hz"),
+    "saturation_amplitude_rad": ("smallest amplitude whose bandwidth drops", "rad"),
+    "first_out_of_range_amplitude_rad": ("smallest amplitude out of the physical range",
+                                         "rad")}
 AMPLITUDE_RESPONSE = Experiment(
     name="amplitude-response", run=run_amplitude_response,
+    table=TableLayout(labels=_AMPLITUDE_LABELS),
     description="Bandwidth, -90 deg and roll-off against command amplitude on the "
                 "nonlinear plant (sine responses, first harmonic)",
     group=GROUP,
@@ -327,6 +346,45 @@ def _thesis_rows_effects(r: ExperimentResult | None, results: Results) -> list[C
     return out
 
 
+#: The headings of the nonlinear effects' metrics and of their records' fields.
+_EFFECTS_LABELS = {
+    **SHARED_LABELS,
+    "clearance_ratio": ("seal clearance ratio the wear stands for", "× nominal"),
+    "friction_coulomb_share": ("Coulomb friction", "of rated torque"),
+    "friction_breakaway_share": ("breakaway friction", "of rated torque"),
+    "relief_share": ("relief cracking pressure", "of supply"),
+    "amplitude_rad": ("command amplitude of the bandwidth run", "rad"),
+    "backlash_rad": ("backlash (total dead band)", "rad"),
+    "air_fraction": ("free air at one atmosphere", "of the volume"),
+    "supply_psi": ("supply pressure", "psi"),
+    "actuator_rating_psi": ("actuator's rated pressure", "psi"),
+    "vapour_pressure_psia": ("vapour pressure of the oil", "psi abs"),
+    "ringing_damped_by": ("effects that damp the ringing", ""),
+    "ringing_linear_verdict": ("ringing, linear plant", ""),
+    "worn_linear_verdict": ("worn seal in contact, linear plant", ""),
+    "worn_friction_verdict": ("worn seal in contact, with friction", ""),
+    "worn_all_verdict": ("worn seal in contact, every effect", ""),
+    "worn_stable_from_coulomb_share": ("least Coulomb friction that holds the worn seal",
+                                       "of rated torque"),
+    "fastest_effect": ("effect with the largest bandwidth", ""),
+    "fastest_effect_bandwidth_hz": ("its bandwidth", "Hz"),
+    "fastest_effect_phase90_hz": ("its -90 deg frequency", "Hz"),
+    "effect": ("effect", ""), "verdict": ("verdict", ""),
+    "peak_force_lb": ("peak force", "lb"),
+    "end_min_lb": ("least force at the end", "lb"),
+    "end_max_lb": ("largest force at the end", "lb"),
+    "end_mean_lb": ("mean force at the end", "lb"),
+    "rise_time_s": ("rise time (10 to 90 %)", "s"),
+    "overshoot_pct": ("overshoot", "%"),
+    "bandwidth_hz": ("bandwidth (-3 dB)", "Hz"),
+    "rolloff_db_per_decade": ("roll-off", "dB/decade"),
+    "max_amplitude_lb": ("largest limit-cycle amplitude", "lb"),
+    "case": ("case", ""), "chamber": ("chamber", ""),
+    "max_psi": ("highest pressure", "psi"),
+    "over_supply_psi": ("highest over the supply", "psi"),
+    "over_rating_psi": ("highest over the rating", "psi"),
+    "above_supply_s": ("time above the supply", "s"),
+    "above_rating_s": ("time above the rating", "s")}
 NONLINEAR_EFFECTS = Experiment(
     name="nonlinear-effects", run=run_nonlinear_effects,
     description="What each effect of the nonlinear plant (orifices, chambers, wear, "
@@ -342,7 +400,7 @@ NONLINEAR_EFFECTS = Experiment(
               Setting("amplitude_rad", 0.01, "rad", "command amplitude of the bandwidth run",
                       low=1e-6, high=1.0),
               *frequency_settings(" of the bandwidth run")),
-    table=TableLayout(records={"rows": Records(
+    table=TableLayout(labels=_EFFECTS_LABELS, records={"rows": Records(
         by=("run",), keys=("effect",),
         labels={"run": {
             "ringing": "ringing: the passive collision held at the pressure limit",
