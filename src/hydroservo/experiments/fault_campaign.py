@@ -12,7 +12,7 @@ from ..errors import SettingError
 from ..params import ParameterSet
 from ..plots import faults as fault_plots
 from ..sim.campaign import CampaignSetup, campaign_protection
-from .layout import Records, TableLayout
+from .layout import SHARED_LABELS, Records, TableLayout
 from .registry import Experiment, ExperimentResult, Setting
 
 __all__ = ["GROUP", "FAULT_TRACE_COLUMNS", "run_fault_campaign_experiment",
@@ -118,6 +118,22 @@ def _notes(p, setup, m, protected, bare) -> list[str]:
     ]
 
 
+#: The headings of the fault campaign's metrics and of its rows' fields.
+_FAULT_LABELS = {
+    **SHARED_LABELS,
+    "n_cases": ("cases run", ""),
+    "protected_safe": ("protected cases that end safe", ""),
+    "protected_cases": ("protected cases", ""),
+    "unprotected_unsafe": ("unprotected cases that end unsafe", ""),
+    "sensor_rating_lb": ("sensor's rating", "lb"),
+    "force_limit_lb": ("protection's force limit", "lb"),
+    "following_error_rad": ("protection's following-error limit", "rad"),
+    "overspeed_rad_s": ("protection's overspeed limit", "rad/s"),
+    "update_hz": ("FEEL2's update rate", "updates/s"),
+    "fault": ("fault", ""), "protected": ("protected", ""),
+    "peak_force_lb": ("peak force from the fault on", "lb"),
+    "time_to_safe_s": ("safe after the fault", "s"),
+    "final_state": ("how it ends", ""), "safe": ("safe", "")}
 FAULT_CAMPAIGN = Experiment(
     name="fault-campaign", run=run_fault_campaign_experiment,
     description="Each fault (stall, dropped updates, A/D, wire, noise, D/A, valve, supply, "
@@ -133,7 +149,7 @@ FAULT_CAMPAIGN = Experiment(
     ),
     nullable_metrics=("rows",),  # a row's time_to_safe_s is null when never safe
     group=GROUP,
-    table=TableLayout(records={"rows": Records(
+    table=TableLayout(labels=_FAULT_LABELS, records={"rows": Records(
         by=("situation", "pressure_limit"), keys=("fault", "protected"),
         labels={"situation": {"contact": "in contact", "free motion": "in free motion"},
                 "pressure_limit": {True: "with the {pressure_limit_psi} psi pressure limit",

@@ -14,7 +14,7 @@ from ..errors import SettingError
 from ..params import ParameterSet
 from ..plots import digital as digital_plots
 from ..progress import track
-from .layout import TableLayout
+from .layout import SHARED_LABELS, TableLayout
 from .registry import Experiment, ExperimentResult, Setting
 from .settings import UPDATE_RATES, number_list
 
@@ -81,6 +81,19 @@ def run_software_loop_stability(p: ParameterSet, settings: dict) -> ExperimentRe
     return ExperimentResult(metrics=m, notes=notes)
 
 
+#: The headings of the software loops' stability against update rate.
+_SOFTWARE_LOOP_LABELS = {
+    **SHARED_LABELS,
+    "bandwidth_analog_hz": ("bandwidth, analog loops", "Hz"),
+    "pg_factor_analog": ("largest stable PG, analog loops", "× PG"),
+    "tg_factor_analog": ("largest stable TG, analog loops", "× TG"),
+    "update_rate_to_match_analog_hz": ("update rate whose bandwidth matches the analog",
+                                       "updates/s"),
+    "pg_factor_sampled": ("largest stable PG, sampled-data analysis", "× PG"),
+    "pg_factor_engine": ("largest stable PG, through the engine", "× PG"),
+    "tg_factor_sampled": ("largest stable TG, sampled-data analysis", "× TG"),
+    "tg_factor_engine": ("largest stable TG, through the engine", "× TG"),
+    "bandwidth_software_hz": ("bandwidth, loops in software", "Hz")}
 SOFTWARE_LOOP_STABILITY = Experiment(
     name="software-loop-stability", run=run_software_loop_stability,
     description="All loops in software (FEEL2): largest stable PG and TG and the bandwidth "
@@ -92,7 +105,7 @@ SOFTWARE_LOOP_STABILITY = Experiment(
     ),
     nullable_metrics=("update_rate_to_match_analog_hz", "*_factor_engine"),
     group=GROUP,
-    table=TableLayout(index="update_rates_hz"),
+    table=TableLayout(labels=_SOFTWARE_LOOP_LABELS, index="update_rates_hz"),
     figures=digital_plots.plot_software_loop_stability,
     captions=(
         "All loops in software (FEEL2): the largest stable multiple of PG and of TG "
