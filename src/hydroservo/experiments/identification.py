@@ -13,6 +13,7 @@ from ..errors import SettingError
 from ..params import ParameterSet
 from ..plots import identify as identify_plots
 from ..thesis import RIG_BANDWIDTH_HZ, RIG_PHASE90_HZ
+from .layout import SHARED_LABELS, Pivot, TableLayout
 from .registry import Experiment, ExperimentResult, Setting
 from .settings import name_list
 
@@ -176,8 +177,38 @@ def run_rig_frequency_fit(p: ParameterSet, settings: dict) -> ExperimentResult:
                             traces={"scan": scan, **nl_scans}, notes=notes)
 
 
+#: The headings of the impulse test: the truth, the least-squares fit (ls) and the
+#: by-eye reading of the strip chart (eye).
+_IMPULSE_LABELS = {
+    "true_wH_rad_s": ("hydraulic frequency wH, true", "rad/s"),
+    "true_zH": ("hydraulic damping zH, true", ""),
+    "true_KH_rad_s_mA": ("hydraulic gain KH, true", "rad/(s mA)"),
+    "ls_wH_rad_s": ("wH by least squares", "rad/s"),
+    "ls_zH": ("zH by least squares", ""),
+    "ls_KH_rad_s_mA": ("KH by least squares", "rad/(s mA)"),
+    "ls_wH_ci95_rad_s": ("wH by least squares, 95 % interval", "rad/s"),
+    "ls_zH_ci95": ("zH by least squares, 95 % interval", ""),
+    "ls_KH_ci95_rad_s_mA": ("KH by least squares, 95 % interval", "rad/(s mA)"),
+    "ls_truth_inside_ci95": ("the truth inside the 95 % intervals", ""),
+    "ls_condition": ("condition number of the fit", ""),
+    "ls_residual_rms_rad_s": ("RMS residual of the fit", "rad/s"),
+    "ls_nfev": ("model runs the fit took", ""),
+    "eye_decrement": ("log decrement read by eye", ""),
+    "eye_period_s": ("period read by eye", "s"),
+    "eye_wH_rad_s": ("wH by eye", "rad/s"),
+    "eye_zH": ("zH by eye", ""),
+    "eye_KH_rad_s_mA": ("KH by eye", "rad/(s mA)"),
+    "bandwidth_hz": ("bandwidth (-3 dB), true plant", "Hz"),
+    "bandwidth_ls_hz": ("bandwidth, least-squares plant", "Hz"),
+    "bandwidth_eye_hz": ("bandwidth, by-eye plant", "Hz"),
+    "bandwidth_decrement_low_hz": ("bandwidth, decrement read low", "Hz"),
+    "bandwidth_decrement_high_hz": ("bandwidth, decrement read high", "Hz"),
+    "bandwidth_period_low_hz": ("bandwidth, period read low", "Hz"),
+    "bandwidth_period_high_hz": ("bandwidth, period read high", "Hz"),
+    "bandwidth_shift_max_pct": ("largest bandwidth shift by a misreading", "%")}
 HYDRAULIC_IMPULSE = Experiment(
     name="hydraulic-impulse", run=run_hydraulic_impulse,
+    table=TableLayout(labels=_IMPULSE_LABELS),
     group=GROUP, in_report=False,
     description="The thesis's impulse test: valve-current pulse, tachometer record; wH, "
                 "zH, KH by least squares and by log decrement; reading error vs bandwidth",
@@ -200,8 +231,28 @@ HYDRAULIC_IMPULSE = Experiment(
         "least-squares fit and its residual.",
         "The closed-loop bandwidth the model predicts when the strip chart's decrement "
         "or period is misread."))
+#: The headings of the single-parameter fits, one row a parameter (``{name}_{key}``).
+_RIG_FIT_LABELS = {
+    **SHARED_LABELS,
+    "model_bandwidth_hz": ("bandwidth of the model, the set's gains", "Hz"),
+    "model_phase90_hz": ("-90 deg frequency of the model, the set's gains", "Hz"),
+    "rig_bandwidth_hz": ("bandwidth of the rig", "Hz"),
+    "rig_phase90_hz": ("-90 deg frequency of the rig", "Hz"),
+    "plausible_rel": ("plausible within", "of the set's value"),
+    "value": ("value that fits", ""), "ratio": ("over the set's value", "×"),
+    "bandwidth_hz": ("bandwidth at that value", "Hz"),
+    "phase90_hz": ("-90 deg frequency at that value", "Hz"),
+    "residual_rms": ("RMS misfit to the rig", "relative"),
+    "plausible": ("plausible", ""), "at_bound": ("at the search's bound", ""),
+    "finding": ("finding", ""), "plausible_range": ("plausible range", ""),
+    "best_parameter": ("parameter that fits best", ""),
+    "best_residual_rms": ("its RMS misfit", "relative"),
+    "reproduced_by_plausible": ("plausible values that reproduce the rig", "")}
 RIG_FREQUENCY_FIT = Experiment(
     name="rig-frequency-fit", run=run_rig_frequency_fit,
+    table=TableLayout(labels=_RIG_FIT_LABELS, pivot=Pivot(
+        "prefix", (*hid.RIG_FIT_PARAMETERS, *hid.NONLINEAR_FIT_PARAMETERS), {},
+        ("parameter",))),
     group=GROUP, in_report=False,
     description="Which single parameter, at what value, gives the rig's 5.2 Hz bandwidth "
                 "and -90 deg at 4.5 Hz; is it plausible",
