@@ -30,7 +30,7 @@ from ..model.arm_dynamics import mass_matrix, pack_arm
 from ..model.arm_servos import DESIGN_POSE, joint_servo, size_arm, sizing_checks
 from ..params import ParameterSet
 from ..progress import track
-from .layout import Pivot, Records, TableLayout
+from .layout import SHARED_LABELS, Pivot, Records, TableLayout
 from .registry import Experiment, ExperimentResult, Setting
 from .settings import ZETA
 
@@ -108,12 +108,38 @@ def run_popeye_sizing(p: ParameterSet, settings: dict) -> ExperimentResult:
     return ExperimentResult(metrics=m, notes=notes)
 
 
+#: The headings of the arm's sizing: the servo figures per joint, the arm's figures.
+_SIZING_LABELS = {
+    "KS": ("servovalve flow gain KS", "in³/(s mA)"),
+    "RL": ("leakage resistance RL", "psi s/in³"),
+    "C": ("fluid capacitance C", "in³/psi"),
+    "wH": ("hydraulic frequency wH", "rad/s"),
+    "zH": ("hydraulic damping zH", ""),
+    "reach_max_in": ("reach, extended", "in"),
+    "reach_min_in": ("reach, folded", "in"),
+    "reach_min_within_limits_in": ("nearest reach within the elbow's limits", "in"),
+    "shoulder_inertia_loaded_lb_in_s2": ("shoulder inertia, extended, loaded", "lb in s²"),
+    "shoulder_inertia_unloaded_lb_in_s2": ("shoulder inertia, extended, unloaded",
+                                           "lb in s²"),
+    "arm_weight_lb": ("arm's weight", "lb"),
+    "leakage_reading": ("reading of the table's 'full flow'", ""),
+    "arm_name": ("arm", ""), "checks_ok": ("every check of the table holds", ""),
+    "joint": ("joint", ""),
+    "no_load_flow_in3_s": ("flow at no load", "in³/s"),
+    "leak_flow_in3_s": ("leakage flow", "in³/s"),
+    "RL_other_reading": ("RL, the other reading of 'full flow'", "psi s/in³"),
+    "V0_in3": ("actuator volume V0", "in³"),
+    "I": ("inertia the joint drives", "lb in s²"),
+    "zH_other_reading": ("zH, the other reading of 'full flow'", ""),
+    "check": ("check", ""), "value": ("value", ""), "expected": ("expected", ""),
+    "ok": ("holds", "")}
 POPEYE_SIZING = Experiment(
     name="popeye-sizing", run=run_popeye_sizing,
     description="POPEYE: each joint's servo (KS, RL, C, wH, zH) sized from Table 2-1 by "
                 "stated rules, with the table's consistency checks",
     settings=ARM_SETTINGS, group=GROUP, in_report=False,
-    table=TableLayout(pivot=Pivot(where="suffix", scenarios=JOINTS, labels={},
+    table=TableLayout(labels=_SIZING_LABELS,
+                      pivot=Pivot(where="suffix", scenarios=JOINTS, labels={},
                                   heading=("joint",)), records={
         "rows": Records(keys=("joint",), headings=_ROW_HEADINGS),
         "checks": Records(keys=("check",))}))
@@ -248,6 +274,59 @@ def run_popeye_gains(p: ParameterSet, settings: dict) -> ExperimentResult:
     return ExperimentResult(metrics=m, notes=notes)
 
 
+#: The headings of the arm's gains and of the coupled arm's poles.
+_GAINS_LABELS = {
+    **SHARED_LABELS,
+    "coupled_stable": ("coupled arm stable, gains at M_ii", ""),
+    "coupled_max_real_rad_s": ("coupled arm's largest real part, gains at M_ii", "rad/s"),
+    "coupled_min_damping": ("coupled arm's least damping, gains at M_ii", ""),
+    "coupled_least_damped_pole": ("coupled arm's least damped pole", "rad/s"),
+    "coupled_least_damped_joint": ("joint of that mode", ""),
+    "coupled_free_inertia_stable": ("coupled arm stable, gains at I_free", ""),
+    "coupled_free_inertia_max_real_rad_s": ("coupled arm's largest real part, gains at "
+                                            "I_free", "rad/s"),
+    "coupled_free_inertia_min_damping": ("coupled arm's least damping, gains at I_free",
+                                         ""),
+    "coupled_free_inertia_least_damped_joint": ("joint of its least damped mode", ""),
+    "coupled_poses": ("poses the coupled arm is checked at", ""),
+    "coupled_stable_poses": ("poses stable, gains at M_ii", ""),
+    "coupled_worst_max_real_rad_s": ("largest real part over the poses, gains at M_ii",
+                                     "rad/s"),
+    "coupled_worst_pose_deg": ("worst pose, gains at M_ii", "deg"),
+    "coupled_free_inertia_stable_poses": ("poses stable, gains at I_free", ""),
+    "coupled_free_inertia_worst_max_real_rad_s": ("largest real part over the poses, "
+                                                  "gains at I_free", "rad/s"),
+    "coupled_free_inertia_worst_pose_deg": ("worst pose, gains at I_free", "deg"),
+    "coupled_worst_pose_joint": ("joint of the worst pose's mode", ""),
+    "scheduled_at_worst_pose_stable": ("stable, gains designed at the worst pose", ""),
+    "scheduled_at_worst_pose_max_real_rad_s": ("largest real part, gains designed at the "
+                                               "worst pose", "rad/s"),
+    "coupled_rig_gains_stable": ("coupled arm stable, the rig's gains", ""),
+    "coupled_rig_gains_max_real_rad_s": ("coupled arm's largest real part, the rig's "
+                                         "gains", "rad/s"),
+    "coupled_rig_gains_min_damping": ("coupled arm's least damping, the rig's gains", ""),
+    "rig_TG": ("the rig's TG", "mA s/rad"), "rig_PG": ("the rig's PG", "mA/rad"),
+    "workspace_poses": ("poses drawn for the inertias' spread", ""),
+    "joint": ("joint", ""),
+    "I": ("inertia M_ii, design pose", "lb in s²"),
+    "zH": ("hydraulic damping zH", ""),
+    "TG_rule": ("TG's rule", ""), "PG_rule": ("PG's rule", ""),
+    "TG_why_not_thesis": ("why not the thesis's TG rule", ""),
+    "PG_why_not_thesis": ("why not the thesis's PG rule", ""),
+    "min_damping": ("least damping ratio", ""),
+    "I_min": ("smallest inertia over the poses", "lb in s²"),
+    "I_max": ("largest inertia over the poses", "lb in s²"),
+    "TG_at_I_min": ("TG at the smallest inertia", "mA s/rad"),
+    "TG_at_I_max": ("TG at the largest inertia", "mA s/rad"),
+    "PG_at_I_min": ("PG at the smallest inertia", "mA/rad"),
+    "PG_at_I_max": ("PG at the largest inertia", "mA/rad"),
+    "rules_at_extremes": ("TG's rules there", ""),
+    "I_free": ("inertia with the others free I_free", "lb in s²"),
+    "TG_at_I_free": ("TG at I_free", "mA s/rad"),
+    "PG_at_I_free": ("PG at I_free", "mA/rad"),
+    "alone_stable": ("joint alone stable", ""),
+    "alone_rig_gains_stable": ("joint alone stable, the rig's gains", ""),
+    "alone_rig_gains_min_damping": ("joint alone's least damping, the rig's gains", "")}
 POPEYE_GAINS = Experiment(
     name="popeye-gains", run=run_popeye_gains,
     description="POPEYE: TG and PG per joint by the thesis's rules at its own inertia "
@@ -262,7 +341,7 @@ POPEYE_GAINS = Experiment(
               Setting("seed", 0, "", "seed of the poses drawn", kind="int", low=0,
                       high=2**31 - 1)),
     group=GROUP, in_report=False,
-    table=TableLayout(records={"rows": Records(keys=("joint",), wrap=(
+    table=TableLayout(labels=_GAINS_LABELS, records={"rows": Records(keys=("joint",), wrap=(
         "TG_rule", "PG_rule", "TG_why_not_thesis", "PG_why_not_thesis",
         "rules_at_extremes"))}))
 
@@ -358,6 +437,29 @@ def run_popeye_stiffness(p: ParameterSet, settings: dict) -> ExperimentResult:
     return ExperimentResult(metrics=m, notes=notes)
 
 
+#: The headings of the arm's stiffness: per joint (lb in/rad) and at the wrist point
+#: (lb/in, along x, y, z).
+_ARM_STIFFNESS_LABELS = {
+    **SHARED_LABELS,
+    "droop_goal_in": ("droop at the wrist point, Table 2-1's goal", "in"),
+    "droop_extended_in": ("droop at the wrist point, extended", "in"),
+    "droop_meets_goal": ("the droop meets the goal", ""),
+    "droop_with_integral_in": ("droop with integral action", "in"),
+    "bulk_modulus_for_goal_psi": ("bulk modulus the oil would need for the goal", "psi"),
+    "servo_can_give_table_stiffness": ("the servos give the table's stiffness", ""),
+    "joint": ("joint", ""), "pose": ("pose", ""),
+    "static_lb_in_per_rad": ("static stiffness", "lb in/rad"),
+    "oil_column_lb_in_per_rad": ("oil column's stiffness", "lb in/rad"),
+    "dynamic_min_lb_in_per_rad": ("least dynamic stiffness", "lb in/rad"),
+    "at_1hz_lb_in_per_rad": ("dynamic stiffness at 1 Hz", "lb in/rad"),
+    "at_1hz_integral_lb_in_per_rad": ("at 1 Hz with integral action", "lb in/rad"),
+    "static_integral_lb_in_per_rad": ("static with integral action", "lb in/rad"),
+    "goal_lb_per_in": ("goal", "lb/in"),
+    **{f"{kind}_{axis}_lb_per_in": (f"{words}, {axis}", "lb/in")
+       for kind, words in (("static", "static"), ("oil_column", "oil column"),
+                           ("dynamic_min", "least dynamic")) for axis in "xyz"},
+    "meets_goal_z": ("meets the goal vertically", ""),
+    "droop_in": ("droop at the wrist point", "in")}
 POPEYE_STIFFNESS = Experiment(
     name="popeye-stiffness", run=run_popeye_stiffness,
     description="POPEYE: the servos' stiffness at the wrist point, static and dynamic, "
@@ -368,7 +470,7 @@ POPEYE_STIFFNESS = Experiment(
                       "position error", low=1e-3, high=100.0)),
     nullable_metrics=("poses", "joints"),
     group=GROUP, in_report=False,
-    table=TableLayout(records={"joints": Records(keys=("joint",)),
+    table=TableLayout(labels=_ARM_STIFFNESS_LABELS, records={"joints": Records(keys=("joint",)),
                                "poses": Records(keys=("pose",))}))
 
 #: This module's experiments, in the order of ``hydroservo list``.

@@ -13,6 +13,7 @@ import numpy as np
 from ..arm import JOINTS, arm_from_settings
 from ..design.arm_task import SWEEP_DEG, run_task
 from ..params import ParameterSet
+from .layout import SHARED_LABELS, TableLayout
 from .popeye import ARM_SETTINGS, GROUP
 from .registry import Experiment, ExperimentResult, Setting
 from .settings import ZETA
@@ -83,8 +84,27 @@ def run_popeye_task(p: ParameterSet, settings: dict) -> ExperimentResult:
     return ExperimentResult(metrics=m, traces=traces, notes=notes)
 
 
+#: The headings of the task: the sweep's times, and each joint's peaks.
+_TASK_LABELS = {
+    **SHARED_LABELS,
+    "task_time_s": ("task time, planned trajectory", "s"),
+    "step_task_time_s": ("task time, step", "s"),
+    "planned_duration_s": ("planned trajectory's length", "s"),
+    "lower_bound_s": ("least time of any trajectory (bang-bang)", "s"),
+    "against_gravity_bang_bang_s": ("bang-bang against gravity", "s"),
+    "binding_limit": ("limit that binds the plan", ""),
+    "meets_goal": (f"meets the {TASK_GOAL_S:g} s goal", ""),
+    "goal_s": ("goal", "s"),
+    "shoulder_inertia_lb_in_s2": ("shoulder inertia", "lb in s²"),
+    "gravity_torque_max_lb_in": ("largest gravity torque", "lb in"),
+    "final_error_deg": ("elevation error at the end", "deg"),
+    "joint": ("joint", ""),
+    "peak_torque_lb_in": ("peak torque", "lb in"),
+    "peak_flow_in3_s": ("peak flow", "in³/s"),
+    "runs_beyond_supply": ("runs beyond the supply pressure", "")}
 POPEYE_TASK = Experiment(
     name="popeye-task", run=run_popeye_task,
+    table=TableLayout(labels=_TASK_LABELS),
     description="POPEYE: the extended, unloaded arm swept 90 deg in elevation with gravity, "
                 "by a step and by a trajectory planned within the actuators' limits, "
                 "against 0.5 s, with the bang-bang lower bound",
