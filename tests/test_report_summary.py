@@ -18,6 +18,7 @@ from hydroservo.experiments.registry import (
     scoped_registry,
 )
 from hydroservo.report import build_report, run_report
+from hydroservo.tables import layout_of, metric_label, result_tables
 
 #: The module's fixture runs the report of every compared experiment.
 pytestmark = pytest.mark.slow
@@ -50,6 +51,12 @@ RIG_ROWS = ["frequency response, rig (oscilloscope): bandwidth",
             "frequency response, rig (oscilloscope): -90 deg",
             "frequency response, rig (oscilloscope): roll-off",
             *(f"rig: limit-cycle runs: run {r}" for r in "ABCDE")]
+
+
+#: The words a metric's undeclared heading (its code name split, :func:`metric_label`) may
+#: be made of: plain words a reader needs no key for. A metric whose fallback has any
+#: other word gets a label in its experiment's declaration (``TableLayout.labels``).
+PLAIN_WORDS = {"overshoot", "below", "safety", "load"}
 
 
 class Tables(HTMLParser):
@@ -178,3 +185,20 @@ def test_summary_json_holds_numbers_rounded_and_poles_as_pairs(built):
                if isinstance(v, float)]
     assert numbers and all(len(repr(abs(v)).replace(".", "").strip("0")) <= 5
                            for v in numbers if v and 1e-3 < abs(v) < 1e4)
+
+
+def test_every_metric_of_the_results_tables_is_headed_in_words(ran):
+    """Each column or row a result's tables name by a metric is headed by the experiment's
+    declared label, or by a fallback made of plain words only: a new metric cannot slip
+    back to its code name (``peak_pressure_over_limit``)."""
+    coded = []
+    for r in ran:
+        layout = layout_of(r.experiment)
+        declared = set(layout.labels).union(*(rec.headings for rec in
+                                              layout.records.values()))
+        for table in result_tables(r):
+            for code in {*table.codes, *table.row_codes} - {""} - declared:
+                words = metric_label(code)[0]
+                if not set(words.split()) <= PLAIN_WORDS:
+                    coded.append((r.experiment, code, words))
+    assert coded == []

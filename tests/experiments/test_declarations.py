@@ -51,3 +51,12 @@ def test_the_thesis_rows_come_from_the_declarations_in_the_order_of_the_experime
     for exp, rows in zip(declared, each, strict=True):  # nothing ran: each says so
         assert any(r.verdict == "not run" and r.section == exp.name for r in rows), exp.name
     assert compare({}) == [r for rows in each for r in rows]
+
+
+@pytest.mark.parametrize("exp", EXPERIMENTS, ids=lambda e: e.name)
+def test_an_experiments_metric_labels_are_words_and_a_unit(exp):
+    """A declared label reads as words (no code name's underscores) with a unit string."""
+    bad = {k: v for k, v in exp.table.labels.items()
+           if not (isinstance(v, tuple) and len(v) == 2 and all(isinstance(x, str) for x in v)
+                   and v[0] and "_" not in v[0] + v[1])}
+    assert bad == {}
