@@ -82,10 +82,10 @@ def test_tables_are_one_per_situation_and_pressure_limit_keyed_by_fault_and_prot
     assert len(got) == len({(r["situation"], r["pressure_limit"]) for r in rows}) == 4
     assert sum(len(t.rows) for t in got) == len(rows)
     for table in got:
-        assert table.columns[:2] == ["fault", "protected"] and table.keys == 2
-        units = dict(zip(table.columns, table.units, strict=True))
-        assert units["peak force"] == "lb" and units["time to safe"] == "s"
-        assert units["peak |dP|"] == "psi"
+        assert table.codes[:2] == ["fault", "protected"] and table.keys == 2
+        units = dict(zip(table.codes, table.units, strict=True))  # headed in words
+        assert units["peak_force_lb"] == "lb" and units["time_to_safe_s"] == "s"
+        assert units["peak_pressure_psi"] == "psi"
 
 
 def test_a_table_with_the_pressure_limit_names_its_value(campaign):

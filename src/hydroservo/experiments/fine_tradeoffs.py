@@ -366,14 +366,14 @@ _FG1_LABELS = {
     "FG1_stability_limit": ("largest stable FG1", "mA/lb"),
     "damping_falls_with_FG1": ("damping falls as FG1 rises", ""),
     "end_force_higher_without_FG1": ("force at the end higher without FG1", ""),
-    "plateau_force_higher_without_FG1": ("quasi-steady force higher without FG1", ""),
+    "plateau_force_higher_without_FG1": ("plateau force higher without FG1", ""),
     "static_force_spread_lb": ("spread of the static force over FG1", "lb"),
     "thesis_damping_statement_holds": ("the thesis's statement on damping holds", ""),
     "thesis_steady_force_statement_holds": ("the thesis's statement on the steady force "
                                             "holds", ""),
     "fg1_mA_lb": ("direct force gain FG1", "mA/lb"),
     "peak_force_lb": ("peak force", "lb"),
-    "plateau_force_lb": ("quasi-steady force (mean of the window's end)", "lb"),
+    "plateau_force_lb": ("plateau force (mean of the window's end)", "lb"),
     "static_force_lb": ("static force (DC gain of the loop)", "lb")}
 FG1_TRADEOFF = Experiment(
     name="fg1-tradeoff", run=run_fg1_tradeoff,

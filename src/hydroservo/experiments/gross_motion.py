@@ -363,16 +363,16 @@ def _thesis_rows_frequency(r: ExperimentResult | None, results: Results) -> list
 #: The headings of the loop design's metrics.
 _DESIGN_LABELS = {
     **SHARED_LABELS,
-    "rate_loop_zeros": ("rate-loop zeros", "rad/s"),
-    "rate_loop_open_poles": ("rate-loop poles, loop open", "rad/s"),
-    "rate_loop_closed_poles": ("rate-loop poles, loop closed at TG", "rad/s"),
+    "rate_loop_zeros": ("zeros of the rate loop", "rad/s"),
+    "rate_loop_open_poles": ("poles of the rate loop, open", "rad/s"),
+    "rate_loop_closed_poles": ("poles of the rate loop, closed at TG", "rad/s"),
     "time_constant_s": ("time constant of the dominant poles", "s"),
-    "closed_loop_poles": ("position-loop poles, loop closed at PG", "rad/s"),
+    "closed_loop_poles": ("poles of the position loop, closed at PG", "rad/s"),
     "closed_loop_wn_rad_s": ("natural frequency ωn, loop closed", "rad/s"),
     "closed_loop_zeta": ("damping ratio ζ, loop closed", ""),
     "closed_loop_tau_s": ("time constant, loop closed", "s"),
-    "position_loop_open_poles": ("position-loop poles, loop open", "rad/s"),
-    "position_loop_zeros": ("position-loop zeros", "rad/s")}
+    "position_loop_open_poles": ("poles of the position loop, open", "rad/s"),
+    "position_loop_zeros": ("zeros of the position loop", "rad/s")}
 GROSS_DESIGN = Experiment(
     name="gross-design", run=run_gross_design,
     table=TableLayout(labels=_DESIGN_LABELS),

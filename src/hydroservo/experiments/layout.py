@@ -19,15 +19,15 @@ MARK_SOURCES = ("thesis", "rig")
 #: Labels of metrics that many experiments report, for a declaration's ``labels`` to
 #: spread (``{**SHARED_LABELS, ...}``): one wording for one quantity across the report.
 SHARED_LABELS = {
-    "TG": ("rate-loop gain TG", "mA s/rad"),
-    "PG": ("position-loop gain PG", "mA/rad"),
-    "PF": ("load-pressure gain PF", "mA/psi"),
+    "TG": ("TG, rate gain", "mA s/rad"),
+    "PG": ("PG, position gain", "mA/rad"),
+    "PF": ("PF, pressure gain", "mA/psi"),
     "phase90_hz": ("-90 deg frequency", "Hz"),
     "dc_gain_db": ("gain at zero frequency", "dB"),
     "dominant_zeta": ("damping ratio ζ of the dominant poles", ""),
     "dominant_wn_rad_s": ("natural frequency ωn of the dominant poles", "rad/s"),
     "min_damping_9state": ("least damping ratio of the poles (9 states)", ""),
-    "least_damped_hz": ("frequency of the least damped poles", "Hz"),
+    "least_damped_hz": ("least damped mode", "Hz"),
     "least_damped_zeta": ("damping ratio ζ of the least damped poles", ""),
     "final_value_rad": ("position, last sample", "rad"),
     "final_force_lb": ("force, last sample", "lb"),

@@ -110,11 +110,11 @@ def run_popeye_sizing(p: ParameterSet, settings: dict) -> ExperimentResult:
 
 #: The headings of the arm's sizing: the servo figures per joint, the arm's figures.
 _SIZING_LABELS = {
-    "KS": ("servovalve flow gain KS", "in³/(s mA)"),
-    "RL": ("leakage resistance RL", "psi s/in³"),
-    "C": ("fluid capacitance C", "in³/psi"),
-    "wH": ("hydraulic frequency wH", "rad/s"),
-    "zH": ("hydraulic damping zH", ""),
+    "KS": ("flow gain KS", "in³/(s mA)"),
+    "RL": ("leakage RL", "psi s/in³"),
+    "C": ("capacity C", "in³/psi"),
+    "wH": ("wH", "rad/s"),
+    "zH": ("damping zH", ""),
     "reach_max_in": ("reach, extended", "in"),
     "reach_min_in": ("reach, folded", "in"),
     "reach_min_within_limits_in": ("nearest reach within the elbow's limits", "in"),
@@ -458,7 +458,7 @@ _ARM_STIFFNESS_LABELS = {
     **{f"{kind}_{axis}_lb_per_in": (f"{words}, {axis}", "lb/in")
        for kind, words in (("static", "static"), ("oil_column", "oil column"),
                            ("dynamic_min", "least dynamic")) for axis in "xyz"},
-    "meets_goal_z": ("meets the goal vertically", ""),
+    "meets_goal_z": ("meets the goal in z", ""),
     "droop_in": ("droop at the wrist point", "in")}
 POPEYE_STIFFNESS = Experiment(
     name="popeye-stiffness", run=run_popeye_stiffness,

@@ -29,7 +29,7 @@ RATE_RANGE_HZ = (10.0, 20000.0)
 
 def run_software_loop_stability(p: ParameterSet, settings: dict) -> ExperimentResult:
     """Largest stable PG and TG factors and the bandwidth of the all-software servo against
-    the update rate, by sampled-data analysis and through the engine; the analog loops'
+    the update rate, by sampled analysis and through the engine; the analog loops'
     for comparison; the update rate that matches the analog bandwidth."""
     rates = [float(v) for v in number_list(settings["update_rates"], "update_rates",
                                            "update rates in Hz")]
@@ -89,9 +89,9 @@ _SOFTWARE_LOOP_LABELS = {
     "tg_factor_analog": ("largest stable TG, analog loops", "× TG"),
     "update_rate_to_match_analog_hz": ("update rate whose bandwidth matches the analog",
                                        "updates/s"),
-    "pg_factor_sampled": ("largest stable PG, sampled-data analysis", "× PG"),
+    "pg_factor_sampled": ("largest stable PG, sampled analysis", "× PG"),
     "pg_factor_engine": ("largest stable PG, through the engine", "× PG"),
-    "tg_factor_sampled": ("largest stable TG, sampled-data analysis", "× TG"),
+    "tg_factor_sampled": ("largest stable TG, sampled analysis", "× TG"),
     "tg_factor_engine": ("largest stable TG, through the engine", "× TG"),
     "bandwidth_software_hz": ("bandwidth, loops in software", "Hz")}
 SOFTWARE_LOOP_STABILITY = Experiment(
@@ -109,7 +109,7 @@ SOFTWARE_LOOP_STABILITY = Experiment(
     figures=digital_plots.plot_software_loop_stability,
     captions=(
         "All loops in software (FEEL2): the largest stable multiple of PG and of TG "
-        "against the update rate, by sampled-data analysis and through the engine, the "
+        "against the update rate, by sampled analysis and through the engine, the "
         "analog loops' dotted (top); the bandwidth against the update rate, the analog "
         "loops' dotted, and the rate from which it matches them (bottom).",))
 
