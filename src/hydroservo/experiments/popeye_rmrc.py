@@ -44,11 +44,11 @@ def run_popeye_rmrc(p: ParameterSet, settings: dict) -> ExperimentResult:
     s = settings
     arm = arm_from_settings(s)
     compare = _rates(s["compare_rates_hz"])
-    servos = arm_servos(arm, p, s["zeta"], s["gains_at"])
     q0 = np.radians([0.0, s["start_elevation_deg"], s["start_elbow_deg"], 0.0, 0.0, 0.0])
     d = [s["reach_in"], s["sweep_in"], s["lift_in"], 0.0, 0.0, 0.0]
     if math.hypot(*d[:3]) == 0.0:
         raise SettingError("reach_in, sweep_in, lift_in: all zero, no line to follow")
+    servos = arm_servos(arm, p, s["zeta"], s["gains_at"])
     rule = DampingRule(s["dls_eps"], s["dls_max"], arm.upper_arm_in + arm.forearm_in)
     words = {"hand_lsb_in": s["hand_lsb_in"], "joint_lsb_rad": s["joint_lsb_rad"],
              "shftp": p.interface.shftp, "jinv_shift": s["jinv_shift"]}
