@@ -9,6 +9,7 @@ Numbers from :mod:`hydroservo.design.arm_bandwidth` (the linearised coupled arm 
 
 from __future__ import annotations
 
+from ..analysis.arm_bandwidth import frequency_grid_hz
 from ..arm import arm_from_settings
 from ..design.arm_bandwidth import (
     FINE_GOAL_HZ,
@@ -16,7 +17,6 @@ from ..design.arm_bandwidth import (
     STRUCTURAL_MODE_HZ,
     bandwidth_rows,
 )
-from ..analysis.arm_bandwidth import frequency_grid_hz
 from ..params import ParameterSet
 from ..plots.popeye_arm import plot_hand_bandwidth
 from .layout import Records, TableLayout
