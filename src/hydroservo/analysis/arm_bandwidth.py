@@ -7,8 +7,8 @@ frame, rows ``[v; omega]``; where ``J`` is singular, its pseudo-inverse: the lea
 motion that moves the hand in ``e_k`` alone, where one does); the hand answers
 ``dx = e_k^T J dth``. The transfer ``dx / dx_c`` is the coupled arm's
 ``e_k^T J C_th (sI - A)^-1 B_thc J^-1 e_k`` with ``A`` the coupled state matrix and
-``B_thc`` each joint's own command input. Its -3 dB bandwidth (from its DC gain) and the first frequency at which its phase reaches -90 deg
-are read off a frequency grid (python-control's ``frequency_response``), interpolated on
+``B_thc`` each joint's own command input. Its -3 dB bandwidth (from its DC gain) and
+the first frequency at which its phase reaches -90 deg are read off a frequency grid (python-control's ``frequency_response``), interpolated on
 log frequency. With ``M`` diagonal, no gravity and ``J`` the identity, direction ``k`` is
 joint ``k``'s own closed loop (a test). A direction the pose cannot move the hand in
 alone (``e_k`` outside ``J``'s range: the extended arm's reach) is reported as such
