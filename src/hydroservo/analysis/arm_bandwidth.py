@@ -4,15 +4,16 @@
 A small hand command ``dx_c`` in hand direction ``k`` (hand frame, ``e_k``) becomes the
 joints' commands ``dthc = J^-1 e_k dx_c`` (``J`` the wrist point's Jacobian in the hand
 frame, rows ``[v; omega]``; where ``J`` is singular, its pseudo-inverse: the least joint
-motion that moves the hand in ``e_k`` alone, where one does); the hand answers
-``dx = e_k^T J dth``. The transfer ``dx / dx_c`` is the coupled arm's
-``e_k^T J C_th (sI - A)^-1 B_thc J^-1 e_k`` with ``A`` the coupled state matrix and
-``B_thc`` each joint's own command input. Its -3 dB bandwidth (from its DC gain) and
-the first frequency at which its phase reaches -90 deg are read off a frequency grid (python-control's ``frequency_response``), interpolated on
-log frequency. With ``M`` diagonal, no gravity and ``J`` the identity, direction ``k`` is
-joint ``k``'s own closed loop (a test). A direction the pose cannot move the hand in
-alone (``e_k`` outside ``J``'s range: the extended arm's reach) is reported as such
-(:func:`singular_directions`), never given a number.
+motion that moves the hand in ``e_k`` alone, where one does); the hand answers ``dx =
+e_k^T J dth``. The transfer ``dx / dx_c`` is the coupled arm's ``e_k^T J C_th (sI - A)^-1
+B_thc J^-1 e_k`` with ``A`` the coupled state matrix and ``B_thc`` each joint's own
+command input. Its -3 dB bandwidth (from its DC gain) and the first frequency at which
+its phase reaches -90 deg are read off a frequency grid (python-control's
+``frequency_response``), interpolated on log frequency. With ``M`` diagonal, no gravity
+and ``J`` the identity, direction ``k`` is joint ``k``'s own closed loop (a test). A
+direction the pose cannot move the hand in alone (``e_k`` outside ``J``'s range: the
+extended arm's reach) is reported as such (:func:`singular_directions`), never given a
+number.
 
 What limits a direction (:func:`limiting_mode`): the transfer is a sum over the coupled
 arm's modes, ``sum_m r_m / (s - p_m)``; the mode whose term is the largest at the
