@@ -20,6 +20,8 @@ from .experiments import (
     gross_motion,
     gross_strategies,
     nonlinear,
+    popeye,
+    popeye_task,
 )
 from .experiments.evidence import (
     READ_TOL_PCT,
@@ -46,7 +48,8 @@ COMPARED_EXPERIMENTS = tuple(e.name for e in (
     fine_motion.COLLISION_PASSIVE, fine_motion.COLLISION_ACCOMMODATION,
     fine_motion.LOAD_STEADY, fine_tradeoffs.COLLISION_SAFETY, fine_motion.WORN_COLLISION,
     digital_rig.LIMIT_CYCLE_MAP, digital_rig.RIG_LOAD, fine_motion.WORN_LOAD,
-    nonlinear.NONLINEAR_EFFECTS))
+    nonlinear.NONLINEAR_EFFECTS, popeye.POPEYE_SIZING, popeye.POPEYE_STIFFNESS,
+    popeye_task.POPEYE_TASK))
 
 
 def _by_name(results: Sequence[object] | Results) -> dict[str, ExperimentResult]:

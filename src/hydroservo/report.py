@@ -14,7 +14,7 @@ import os
 import re
 import traceback
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from rich.markup import escape
@@ -34,6 +34,8 @@ from .experiments import (
     run_experiment,
 )
 from .experiments.evidence import EVIDENCE_KINDS
+from .experiments.popeye import GROUP as POPEYE_GROUP
+from .experiments.popeye import TABLE_2_1
 from .files import dumps_json, to_jsonable, write_atomic
 from .params import DERIVED, NOMINAL, apply_values, describe
 from .progress import progress_bar
@@ -500,27 +502,7 @@ def _summary_section(rows: Sequence[Comparison], ran: set[str]) -> str:
         out += [f'<h3 id="evidence-{kind}">{_e(EVIDENCE_HEADINGS[kind])}</h3>',
                 f"<p>{_e(EVIDENCE_KINDS[kind][0].upper() + EVIDENCE_KINDS[kind][1:])}: "
                 f"{len(part)} rows, {_e(_counts(part))}.</p>",
-                # its own sideways-scrolling box; the unit beside each value and the
-                # tolerance under the verdict: nine columns did not fit an 800 px window
-                '<div class="wide"><table class="summary"><thead><tr>',
-                *(f"<th>{h}</th>" for h in ("quantity", "thesis", "hydroservo", "deviation",
-                                            "verdict (tolerance)", "reason", "section")),
-                "</tr></thead><tbody>"]
-        for r in part:
-            dev = "—" if r.deviation is None else f"{r.deviation:+.2g} %" \
-                if abs(r.deviation) < 10 else f"{r.deviation:+.0f} %"
-            css = {"agrees": "agrees", "differs": "differs"}.get(r.verdict, "neutral")
-            link = (f'<a href="#{_anchor(r.section)}">{_e(r.section)}</a>'
-                    if r.section in ran else _e(r.section))
-            if r.arithmetic:
-                link += f' · <a href="#arith-{rows.index(r)}">arithmetic</a>'
-            tol = "" if r.tolerance in ("—", "") else \
-                f'<br><span class="tol">{_e(r.tolerance)}</span>'
-            out.append(f"<tr><td>{_e(r.quantity)}</td>{_value_cell(r.thesis, r.unit)}"
-                       f"{_value_cell(r.model, r.unit)}"
-                       f'{_cell(dev)}<td class="{css}">{_e(r.verdict)}{tol}</td>'
-                       f"<td>{_e(r.reason)}</td><td>{link}</td></tr>")
-        out.append("</tbody></table></div>")
+                _rows_table(part, rows, ran)]
     arith = [(i, r) for i, r in enumerate(rows) if r.arithmetic]
     if arith:
         out.append("<h3>Where the thesis's own arithmetic explains a difference</h3>"
@@ -529,6 +511,54 @@ def _summary_section(rows: Sequence[Comparison], ran: set[str]) -> str:
                 for i, r in arith]
         out.append("</ul>")
     return "".join(out) + "</section>"
+
+
+def _rows_table(part: Sequence[Comparison], rows: Sequence[Comparison], ran: set[str]
+                ) -> str:
+    """The summary's rows ``part`` as a table (``rows``: the whole summary, whose index
+    names a row's arithmetic)."""
+    # its own sideways-scrolling box; the unit beside each value and the tolerance under
+    # the verdict: nine columns did not fit an 800 px window
+    out = ['<div class="wide"><table class="summary"><thead><tr>',
+           *(f"<th>{h}</th>" for h in ("quantity", "thesis", "hydroservo", "deviation",
+                                       "verdict (tolerance)", "reason", "section")),
+           "</tr></thead><tbody>"]
+    for r in part:
+        # a deviation below its printed digits is 0 (36.0 against 36 printed -1.9e-14 %)
+        dev = "—" if r.deviation is None else "0 %" if abs(r.deviation) < 5e-3 else \
+            f"{r.deviation:+.2g} %" if abs(r.deviation) < 10 else f"{r.deviation:+.0f} %"
+        css = {"agrees": "agrees", "differs": "differs"}.get(r.verdict, "neutral")
+        link = (f'<a href="#{_anchor(r.section)}">{_e(r.section)}</a>'
+                if r.section in ran else _e(r.section))
+        if r.arithmetic and r in rows:
+            link += f' · <a href="#arith-{rows.index(r)}">arithmetic</a>'
+        tol = "" if r.tolerance in ("—", "") else \
+            f'<br><span class="tol">{_e(r.tolerance)}</span>'
+        out.append(f"<tr><td>{_e(r.quantity)}</td>{_value_cell(r.thesis, r.unit)}"
+                   f"{_value_cell(r.model, r.unit)}"
+                   f'{_cell(dev)}<td class="{css}">{_e(r.verdict)}{tol}</td>'
+                   f"<td>{_e(r.reason)}</td><td>{link}</td></tr>")
+    out.append("</tbody></table></div>")
+    return "".join(out)
+
+
+def _table_2_1_section(rows: Sequence[Comparison], ran: set[str]) -> str:
+    """The head of the POPEYE section: Table 2-1 beside the arm's model, the summary's
+    rows of it gathered from their evidence kinds."""
+    part = [r for r in rows if r.quantity.startswith(TABLE_2_1)]
+    if not part:
+        return ""
+    met = sum(r.verdict == "agrees" for r in part)
+    missed = sum(r.verdict == "differs" for r in part)
+    return ("<h3>Table 2-1 beside the model</h3><p>The arm's goals and specification "
+            "(the thesis's Table 2-1) beside what the model's arm computes: "
+            f"{met} met or matched, {missed} missed, {len(part) - met - missed} not "
+            "computed here. The goals are statements of a design the thesis never built "
+            "(in the summary among the statements); the weight, the inertia and the reach "
+            "are inputs: the layout was chosen to give them.</p>"
+            # the prefix said once, in the heading
+            + _rows_table([replace(r, quantity=r.quantity.removeprefix(f"{TABLE_2_1}: "))
+                           for r in part], rows, ran))
 
 
 #: The folder beside the page that holds its figures (one PNG file each).
@@ -881,8 +911,10 @@ def build_report(results: Sequence[ExperimentResult | ExperimentFailure],
             f'<section id="parameters"><h2>Parameter sets{_BACK}</h2>',
             _parameter_section(sets), "</section>", _glossary_section()]
     for group, articles in groups.items():
-        body += [f'<section id="group-{_anchor(group)}"><h2>{_e(group.capitalize())}{_BACK}'
-                 "</h2>", *articles, "</section>"]
+        # the first letter up, the rest as written ("POPEYE: ..." keeps its capitals)
+        head = _table_2_1_section(comparison, ran) if group == POPEYE_GROUP else ""
+        body += [f'<section id="group-{_anchor(group)}"><h2>{_e(group[:1].upper())}'
+                 f'{_e(group[1:])}{_BACK}</h2>', head, *articles, "</section>"]
     for i, section in enumerate(extra_sections):
         body += [f'<section id="extra-{i}"><h2>{_e(section.title)}{_BACK}</h2>',
                  section.html, "</section>"]

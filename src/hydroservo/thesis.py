@@ -14,7 +14,11 @@ __all__ = ["RIG_BANDWIDTH_HZ", "RIG_PHASE90_HZ", "RIG_ROLLOFF_DB_PER_DECADE",
            "THESIS_BANDWIDTH_ERROR_PCT", "COLLISION_FF_PEAK_LB", "COLLISION_FF_STEADY_LB",
            "LOAD_50LB_RATE_RAD_S", "RIG_UPDATE_HZ", "GLOSSARY", "TG_MEETING_POINT_RAD_S",
            "DOMINANT_ZETA", "DOMINANT_WN_RAD_S", "CONTACT_POLES_FG1_0", "PARAMETER_SOURCES",
-           "parameter_source", "SENSOR_FULL_SCALE_LB", "TIME_CONSTANT_S"]
+           "parameter_source", "SENSOR_FULL_SCALE_LB", "TIME_CONSTANT_S", "POPEYE_TASK_S",
+           "POPEYE_BANDWIDTH_HZ", "POPEYE_STIFFNESS_EXTENDED_LB_IN",
+           "POPEYE_STIFFNESS_ELBOW_90_LB_IN", "POPEYE_DROOP_IN",
+           "POPEYE_SHOULDER_INERTIA_LB_IN_S2", "POPEYE_WEIGHT_LB", "POPEYE_REACH_MAX_IN",
+           "POPEYE_REACH_MIN_IN"]
 
 #: The force sensor's full scale (the rig's hardware, 2.2): 110 lb, factor of safety 3.
 SENSOR_FULL_SCALE_LB = 110.0
@@ -49,6 +53,21 @@ COLLISION_FF_STEADY_LB = 24.0
 
 #: A 50 lb load on the sensor, arm at rest: the rate it moves away at (4.2.4, Fig 4-9).
 LOAD_50LB_RATE_RAD_S = 0.39
+
+#: The POPEYE arm's Table 2-1 (spec ``popeye.md``): its performance goals (the gross-motion
+#: task's time, the fine-motion bandwidth, the stiffness at the wrist point extended and
+#: with the elbow at 90 deg, the unloaded droop) and its specification (the shoulder's
+#: inertia extended with a 10 kg load, the weight, the reach). Goals of a design, not
+#: measurements: the thesis never built the arm.
+POPEYE_TASK_S = 0.5
+POPEYE_BANDWIDTH_HZ = 10.0
+POPEYE_STIFFNESS_EXTENDED_LB_IN = 6000.0
+POPEYE_STIFFNESS_ELBOW_90_LB_IN = 7000.0
+POPEYE_DROOP_IN = 0.0062
+POPEYE_SHOULDER_INERTIA_LB_IN_S2 = 200.0
+POPEYE_WEIGHT_LB = 80.0
+POPEYE_REACH_MAX_IN = 36.0
+POPEYE_REACH_MIN_IN = 9.4
 
 #: The update rate of every rig run (4.3).
 RIG_UPDATE_HZ = 2000.0

@@ -174,6 +174,8 @@ class TaskRun:
     t: np.ndarray
     elevation_rad: np.ndarray
     command_rad: np.ndarray
+    elevation_torque_lb_in: np.ndarray
+    elevation_dP_psi: np.ndarray
 
 
 def _run(model, D, z0, schedule, t_end, dt, target, tol, command):
@@ -182,9 +184,10 @@ def _run(model, D, z0, schedule, t_end, dt, target, tol, command):
     dP = np.stack([sim.state(f"{j}.dP") for j in JOINTS], axis=1)
     rate = np.stack([sim.state(f"{j}.th_dot") for j in JOINTS], axis=1)
     el = sim.state(f"{ELEVATION}.th")
+    k = JOINTS.index(ELEVATION)
     return TaskRun(task_time(sim.t, el, target, tol), np.max(np.abs(tau), axis=0),
                    np.max(np.abs(rate * D), axis=0), np.max(np.abs(dP), axis=0), sim.t, el,
-                   command(sim.t))
+                   command(sim.t), tau[:, k], dP[:, k])
 
 
 def run_task(arm: ArmDescription, template: ParameterSet, tolerance_deg: float,

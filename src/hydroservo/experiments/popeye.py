@@ -26,19 +26,44 @@ from ..arm import (
     reach_min_within_limits,
 )
 from ..design.arm_gains import joint_gains
-from ..model.arm_dynamics import mass_matrix, pack_arm
+from ..model.arm_dynamics import mass_matrix, pack_arm, skeleton_points
 from ..model.arm_servos import DESIGN_POSE, joint_servo, size_arm, sizing_checks
 from ..params import ParameterSet
+from ..plots import popeye as popeye_plots
 from ..progress import track
+from ..thesis import (
+    POPEYE_BANDWIDTH_HZ,
+    POPEYE_DROOP_IN,
+    POPEYE_REACH_MAX_IN,
+    POPEYE_REACH_MIN_IN,
+    POPEYE_SHOULDER_INERTIA_LB_IN_S2,
+    POPEYE_STIFFNESS_ELBOW_90_LB_IN,
+    POPEYE_STIFFNESS_EXTENDED_LB_IN,
+    POPEYE_TASK_S,
+    POPEYE_WEIGHT_LB,
+)
+from .evidence import (
+    COMPUTED_TOL_PCT,
+    READ_TOL_PCT,
+    Comparison,
+    Results,
+    fact_row,
+    info_row,
+    not_run_row,
+    number_row,
+)
 from .layout import Pivot, Records, TableLayout
 from .registry import Experiment, ExperimentResult, Setting
 from .settings import ZETA
 
-__all__ = ["GROUP", "ARM_SETTINGS", "STIFFNESS_POSES", "run_popeye_sizing", "run_popeye_gains",
+__all__ = ["GROUP", "TABLE_2_1", "table_2_1_rows", "ARM_SETTINGS", "STIFFNESS_POSES", "VIEW_POSES", "run_popeye_sizing", "run_popeye_gains",
            "run_popeye_stiffness", "POPEYE_SIZING", "POPEYE_GAINS", "POPEYE_STIFFNESS",
            "EXPERIMENTS"]
 
-GROUP = "POPEYE arm"
+GROUP = "POPEYE: the arm the rig was for"
+#: The prefix of the summary's rows that set Table 2-1 beside the model (the POPEYE
+#: section repeats them at its head).
+TABLE_2_1 = "Table 2-1"
 
 
 def _arm_setting(f) -> Setting:
@@ -60,6 +85,18 @@ SWEPT_SIZING = ("KS", "RL", "C", "wH", "zH")
 
 _ROW_HEADINGS = {"rated_torque_lb_in": ("T rated", "lb in"), "D_in3_per_rad": ("D", "in3/rad"),
                  "rated_load_pressure_psi": ("P_L", "psi"), "rated_flow_in3_s": ("Q", "in3/s")}
+
+
+def _view_poses(arm) -> dict[str, np.ndarray]:
+    """The poses of the 3-D view, degrees: extended, the elbow at 90 deg, folded (the
+    elbow at its limit)."""
+    return {"extended": np.zeros(len(JOINTS)),
+            "elbow_90": np.array([0.0, 0.0, 90.0, 0.0, 0.0, 0.0]),
+            "folded": np.array([0.0, 0.0, arm.elbow_max, 0.0, 0.0, 0.0])}
+
+
+#: The poses the 3-D view of ``popeye-sizing`` draws (the folded one at the elbow's limit).
+VIEW_POSES = ("extended", "elbow_90", "folded")
 
 
 def run_popeye_sizing(p: ParameterSet, settings: dict) -> ExperimentResult:
@@ -86,6 +123,12 @@ def run_popeye_sizing(p: ParameterSet, settings: dict) -> ExperimentResult:
     # The servo figures per joint as scalars too, so that a sweep's table holds them.
     for r in rows:
         m.update({f"{key}_{r.joint}": getattr(r, key) for key in SWEPT_SIZING})
+    # The arm drawn at its poses (the 3-D view): joint origins, then the wrist point.
+    a = pack_arm(arm)
+    traces = {}
+    for name, q_deg in _view_poses(arm).items():
+        pts = skeleton_points(a, np.radians(q_deg))
+        traces[f"pose_{name}"] = {"x_in": pts[:, 0], "y_in": pts[:, 1], "z_in": pts[:, 2]}
     notes = [
         f"Sizing rules (docs/popeye.md): P_L = T/D; Q = D x {arm.rated_speed_rad_s:g} "
         f"rad/s; the valve passes Q at its rated current {arm.valve_rated_current_mA:g} mA "
@@ -105,16 +148,144 @@ def run_popeye_sizing(p: ParameterSet, settings: dict) -> ExperimentResult:
         f"{loaded[1, 1]:.4g} with {arm.load_kg:g} kg at the wrist point (Table 2-1: 200); "
         f"weight {arm_weight_lb(arm):.4g} lb (Table 2-1: 80).",
     ]
-    return ExperimentResult(metrics=m, notes=notes)
+    return ExperimentResult(metrics=m, traces=traces, notes=notes)
+
+
+def _goal_row(quantity, goal_words, model_words, meets, criterion, section, reason):
+    # A goal of the arm's design (Table 2-1), met or missed by the model's arm: a
+    # statement of the thesis with a number in it, not its arithmetic nor a rig
+    # observation (docs/report.md, "Table 2-1's goals").
+    return fact_row(f"{TABLE_2_1}: {quantity}", goal_words, model_words, meets, criterion,
+                    section, reason, evidence="qualitative")
+
+
+def _bandwidth_hz(result) -> float | None:
+    """The least fine-motion bandwidth a ``popeye-bandwidth`` result reports, Hz (its
+    metrics named ``*bandwidth_hz``; None: none)."""
+    found = [v for k, v in result.metrics.items() if k.endswith("bandwidth_hz")
+             and "goal" not in k and isinstance(v, (int, float)) and not isinstance(v, bool)]
+    return min(found) if found else None
+
+
+def table_2_1_rows(_result, results: Results) -> list[Comparison]:
+    """Table 2-1 beside the arm's model, one row per goal or specification, each read from
+    the experiment that computes it (a row ``not run`` where it is not in the report)."""
+    rows: list[Comparison] = []
+    task = results.get("popeye-task")
+    if task is None:
+        rows.append(not_run_row(f"{TABLE_2_1}: gross-motion task (90 deg, extended)",
+                                f"<= {POPEYE_TASK_S:g} s", "", "popeye-task",
+                                evidence="qualitative"))
+    else:
+        m = task.metrics
+        t = m["task_time_s"]
+        words = ("never within the tolerance" if t is None else f"{t:.3g} s") + \
+            " planned" + (f", {m['step_task_time_s']:.3g} s step" if m["step_task_time_s"]
+                          is not None else ", the step never settles") + \
+            (f"; beyond the supply: {', '.join(m['runs_beyond_supply'])}"
+             if m["runs_beyond_supply"] else "")
+        rows.append(_goal_row(
+            "gross-motion task (90 deg, extended)", f"<= {POPEYE_TASK_S:g} s", words,
+            bool(m["meets_goal"]), "goal met if the planned sweep is within the tolerance "
+            "by then, within the supply", "popeye-task",
+            f"bound by {m['binding_limit']}; no trajectory beats {m['lower_bound_s']:.3g} s "
+            "(bang-bang at the rated torque)"))
+    bw = results.get("popeye-bandwidth")
+    value = None if bw is None else _bandwidth_hz(bw)
+    if value is None:
+        rows.append(info_row(f"{TABLE_2_1}: fine-motion bandwidth", f">= {POPEYE_BANDWIDTH_HZ:g}"
+                             " Hz", "not computed", "not run", "popeye-bandwidth",
+                             "the hand's small-signal bandwidth is not in this report",
+                             evidence="qualitative"))
+    else:
+        rows.append(_goal_row("fine-motion bandwidth", f">= {POPEYE_BANDWIDTH_HZ:g} Hz",
+                              f"{value:.3g} Hz (the least over the directions)",
+                              value >= POPEYE_BANDWIDTH_HZ, "goal met if every "
+                              "direction's bandwidth reaches it", "popeye-bandwidth",
+                              "the hand's small-signal response per direction"))
+    stiff = results.get("popeye-stiffness")
+    goals = {"extended": POPEYE_STIFFNESS_EXTENDED_LB_IN,
+             "elbow_90": POPEYE_STIFFNESS_ELBOW_90_LB_IN}
+    if stiff is None:
+        rows += [not_run_row(f"{TABLE_2_1}: stiffness at the wrist point, {pose}",
+                             f">= {goal:g}", "lb/in", "popeye-stiffness",
+                             evidence="qualitative") for pose, goal in goals.items()]
+        rows.append(not_run_row(f"{TABLE_2_1}: droop, unloaded", f"<= {POPEYE_DROOP_IN}",
+                                "in", "popeye-stiffness", evidence="qualitative"))
+    else:
+        m = stiff.metrics
+        for pose in m["poses"]:
+            goal = goals.get(pose["pose"])
+            if goal is None:
+                continue
+            rows.append(_goal_row(
+                f"stiffness at the wrist point, {pose['pose'].replace('_', ' ')}",
+                f">= {goal:g} lb/in", f"{pose['static_z_lb_per_in']:.4g} static, "
+                f"{pose['oil_column_z_lb_per_in']:.4g} oil column (lb/in, vertical)",
+                bool(pose["meets_goal_z"]), "goal met if the oil column's vertical stiffness "
+                "reaches it", "popeye-stiffness",
+                "the servos' stiffness; the table's figure can only be the structure's"))
+        rows.append(_goal_row(
+            "droop, unloaded (extended)", f"<= {POPEYE_DROOP_IN} in",
+            f"{m['droop_extended_in']:.3g} in", bool(m["droop_meets_goal"]),
+            "goal met if the servos' droop is within it", "popeye-stiffness",
+            "through the servos' static stiffness; zero with integral action"))
+    size = results.get("popeye-sizing")
+    specs = (("shoulder inertia, extended, 10 kg load", POPEYE_SHOULDER_INERTIA_LB_IN_S2,
+              "shoulder_inertia_loaded_lb_in_s2", "lb in s^2", READ_TOL_PCT,
+              "the assumed mass layout, chosen to give the table's 'about 200'"),
+             ("weight", POPEYE_WEIGHT_LB, "arm_weight_lb", "lb", COMPUTED_TOL_PCT,
+              "the assumed masses, chosen to sum to it"),
+             ("reach, extended", POPEYE_REACH_MAX_IN, "reach_max_in", "in",
+              COMPUTED_TOL_PCT, "the link lengths, L2 + L3 = 36.0"),
+             ("reach, folded", POPEYE_REACH_MIN_IN, "reach_min_in", "in", COMPUTED_TOL_PCT,
+              "the link lengths, |L2 - L3| = 9.4 (an elbow folded 180 deg)"))
+    for quantity, ref, key, unit, tol, reason in specs:
+        q = f"{TABLE_2_1}: {quantity}"
+        rows.append(not_run_row(q, ref, unit, "popeye-sizing", evidence="input")
+                    if size is None else
+                    number_row(q, ref, size.metrics[key], unit, tol, "popeye-sizing", reason,
+                               evidence="input"))
+    if size is None:
+        rows.append(not_run_row(f"{TABLE_2_1}: reach, folded within the elbow's 135 deg",
+                                f"{POPEYE_REACH_MIN_IN:g}", "in", "popeye-sizing",
+                                evidence="qualitative"))
+    else:
+        within = size.metrics["reach_min_within_limits_in"]
+        rows.append(fact_row(
+            f"{TABLE_2_1}: reach, folded within the elbow's 135 deg", f"{POPEYE_REACH_MIN_IN:g}"
+            " in", f"{within:.3g} in", within <= POPEYE_REACH_MIN_IN * 1.02, "the table's "
+            "9.4 in reachable within its own excursions (±2 %)", "popeye-sizing",
+            "no two-link layout gives both the 9.4 in and the 135 deg elbow",
+            evidence="qualitative"))
+    return rows
 
 
 POPEYE_SIZING = Experiment(
     name="popeye-sizing", run=run_popeye_sizing,
     description="POPEYE: each joint's servo (KS, RL, C, wH, zH) sized from Table 2-1 by "
                 "stated rules, with the table's consistency checks",
-    settings=ARM_SETTINGS, group=GROUP, in_report=False,
-    table=TableLayout(pivot=Pivot(where="suffix", scenarios=JOINTS, labels={},
-                                  heading=("joint",)), records={
+    settings=ARM_SETTINGS, group=GROUP,
+    figures=popeye_plots.plot_popeye_sizing,
+    captions=(
+        "Each joint's hydraulic resonance wH and damping zH as sized from Table 2-1, and zH "
+        "under the other reading of the table's leakage figure (above zH = 1 the hydraulic "
+        "poles are real: no resonance to break away).",
+        "The table's consistency checks, each value over its reference: the rated load "
+        "pressure plus the valve's drop against the supply, the stall torque against the "
+        "rated torque, the rated flow against D x 6 rad/s.",
+        "The arm at its poses from its forward kinematics (joint origins, the wrist point "
+        "starred): extended (reach 36 in), the elbow at 90 deg, folded at the elbow's "
+        "135 deg limit (16.3 in from the shoulder, not the table's 9.4)."),
+    thesis_rows=table_2_1_rows,
+    table=TableLayout(labels={
+        "shoulder_inertia_loaded_lb_in_s2": ("shoulder inertia, extended, 10 kg load",
+                                             "lb in s^2"),
+        "shoulder_inertia_unloaded_lb_in_s2": ("shoulder inertia, extended, unloaded",
+                                               "lb in s^2"),
+        "reach_min_within_limits_in": ("reach minimum within the elbow's limits", "in")},
+        pivot=Pivot(where="suffix", scenarios=JOINTS, labels={},
+                    heading=("joint",)), records={
         "rows": Records(keys=("joint",), headings=_ROW_HEADINGS),
         "checks": Records(keys=("check",))}))
 
@@ -165,10 +336,13 @@ def run_popeye_gains(p: ParameterSet, settings: dict) -> ExperimentResult:
         row["alone_stable"] = s["stable"]
         row["alone_rig_gains_stable"] = s_rig["stable"]
         row["alone_rig_gains_min_damping"] = s_rig["min_damping"]
-    coupled = arm_linear.summarise_poles(arm_linear.coupled_poles(designed, a, DESIGN_POSE))
-    coupled_rig = arm_linear.summarise_poles(arm_linear.coupled_poles(rig, a, DESIGN_POSE))
-    coupled_free = arm_linear.summarise_poles(arm_linear.coupled_poles(designed_free, a,
-                                                                       DESIGN_POSE))
+    poles = {key: arm_linear.coupled_poles(servos, a, DESIGN_POSE) for key, servos in
+             (("M_ii", designed), ("I_free", designed_free), ("rig", rig))}
+    coupled, coupled_free, coupled_rig = (arm_linear.summarise_poles(poles[key])
+                                          for key in ("M_ii", "I_free", "rig"))
+    # the three cases' poles for the figure (the same states: one table of columns)
+    traces = {"coupled_poles": {f"{key}_{part}": getattr(p_, part) for key, p_ in
+                                poles.items() for part in ("real", "imag")}}
     poses = arm_linear.workspace_poses(joint_limits_rad(arm), settings["coupled_poses"],
                                        settings["seed"])
     over = arm_linear.coupled_over_poses(designed, a, poses)
@@ -245,7 +419,7 @@ def run_popeye_gains(p: ParameterSet, settings: dict) -> ExperimentResult:
             f"{r['joint']} {'stable' if r['alone_rig_gains_stable'] else 'unstable'}"
             for r in out) + ".",
     ]
-    return ExperimentResult(metrics=m, notes=notes)
+    return ExperimentResult(metrics=m, traces=traces, notes=notes)
 
 
 POPEYE_GAINS = Experiment(
@@ -261,7 +435,16 @@ POPEYE_GAINS = Experiment(
                       high=10000),
               Setting("seed", 0, "", "seed of the poses drawn", kind="int", low=0,
                       high=2**31 - 1)),
-    group=GROUP, in_report=False,
+    group=GROUP,
+    figures=popeye_plots.plot_popeye_gains,
+    captions=(
+        "TG and PG per joint by the thesis's rules (or the stated alternative) at the "
+        "design pose, and over the workspace: the bar runs from the gains at the joint's "
+        "smallest to its largest inertia M_ii over the sampled poses (none: the inertia "
+        "does not change).",
+        "The coupled arm's poles at the design pose, linearised at rest: each joint "
+        "designed at M_ii, at its inertia with the others free (I_free), and the rig's "
+        "gains on every joint; right: near the imaginary axis (shaded: unstable)."),
     table=TableLayout(records={"rows": Records(keys=("joint",), wrap=(
         "TG_rule", "PG_rule", "TG_why_not_thesis", "PG_why_not_thesis",
         "rules_at_extremes"))}))
@@ -367,7 +550,13 @@ POPEYE_STIFFNESS = Experiment(
               Setting("integral_hz", 1.0, "Hz", "corner of the integral action on the "
                       "position error", low=1e-3, high=100.0)),
     nullable_metrics=("poses", "joints"),
-    group=GROUP, in_report=False,
+    group=GROUP,
+    figures=popeye_plots.plot_popeye_stiffness,
+    captions=(
+        "The servos' vertical stiffness at the wrist point (static, the oil column's, the "
+        "least over 0.1 to 1000 Hz) extended and with the elbow at 90 deg, against Table "
+        "2-1's 6000 and 7000 lb/in; the droop under the arm's weight, extended, against "
+        "its 0.0062 in (log scales).",),
     table=TableLayout(records={"joints": Records(keys=("joint",)),
                                "poses": Records(keys=("pose",))}))
 

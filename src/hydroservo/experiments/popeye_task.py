@@ -13,6 +13,7 @@ import numpy as np
 from ..arm import JOINTS, arm_from_settings
 from ..design.arm_task import SWEEP_DEG, run_task
 from ..params import ParameterSet
+from ..plots import popeye as popeye_plots
 from .popeye import ARM_SETTINGS, GROUP
 from .registry import Experiment, ExperimentResult, Setting
 from .settings import ZETA
@@ -53,10 +54,16 @@ def run_popeye_task(p: ParameterSet, settings: dict) -> ExperimentResult:
                                             - np.radians(SWEEP_DEG[1]))),
         "step_joints": _peaks(step), "planned_joints": _peaks(planned),
         "runs_beyond_supply": over,
+        "target_deg": SWEEP_DEG[1], "tolerance_deg": settings["tolerance_deg"],
+        "rated_torque_lb_in": arm.shoulder_torque_lb_in, "supply_psi": supply,
     }
     traces = {"sweep": {"t_s": step.t, "step_deg": np.degrees(step.elevation_rad),
                         "planned_deg": np.degrees(planned.elevation_rad),
-                        "planned_command_deg": np.degrees(planned.command_rad)}}
+                        "planned_command_deg": np.degrees(planned.command_rad),
+                        "step_torque_lb_in": step.elevation_torque_lb_in,
+                        "planned_torque_lb_in": planned.elevation_torque_lb_in,
+                        "step_dP_psi": step.elevation_dP_psi,
+                        "planned_dP_psi": planned.elevation_dP_psi}}
     notes = [
         f"Shoulder elevation from {SWEEP_DEG[0]:g} to {SWEEP_DEG[1]:g} deg (the joint's "
         "excursion is +-60 deg: the 90 deg sweep centred on the horizontal, where gravity "
@@ -94,6 +101,13 @@ POPEYE_TASK = Experiment(
               Setting("duration_s", 1.5, "s", "the run's length", low=0.05, high=20.0)),
     # a run that never settles within the tolerance has no task time (None: not a number)
     nullable_metrics=("task_time_s", "step_task_time_s"),
-    group=GROUP, in_report=False)
+    group=GROUP,
+    figures=popeye_plots.plot_popeye_task,
+    captions=(
+        "The shoulder elevation swept 90 deg, extended and unloaded, with gravity: by a "
+        "step and by the planned trajectory (its command dotted), against Table 2-1's "
+        "0.5 s and the tolerance band; the joint's torque against its rated torque and its "
+        "load pressure against the supply (a run far beyond them clipped, its peak in the "
+        "panel's title).",))
 
 EXPERIMENTS = (POPEYE_TASK,)

@@ -43,7 +43,7 @@ from ..arm import G_IN_S2, JOINT_AXES, LB_PER_KG, ArmDescription
 
 __all__ = ["JOINT_STRIDE", "pack_arm", "joint_frames", "hand_pose", "hand_jacobian",
            "mass_matrix", "bias_torques", "gravity_torques", "forward_dynamics",
-           "body_layout"]
+           "body_layout", "skeleton_points"]
 
 #: Floats per joint in the packed array.
 JOINT_STRIDE = 28
@@ -377,3 +377,12 @@ def forward_dynamics(a, q, qd, tau):
     _, o, z, c, Iw, m = _kinematics(a, q)
     b = _rnea_from(a, o, z, c, Iw, m, qd, np.zeros(q.shape[0]), True)
     return _cholesky_solve(_mass_from(o, z, c, Iw, m), tau - b)
+
+
+def skeleton_points(a, q) -> np.ndarray:
+    """The arm drawn as a line: each joint's origin from the base, then the wrist point,
+    ``(n + 1, 3)``, inches (what a 3-D view of the pose draws)."""
+    q = np.asarray(q, float)
+    _, o = joint_frames(a, q)
+    _, p = hand_pose(a, q)
+    return np.vstack([o, p[None, :]])
