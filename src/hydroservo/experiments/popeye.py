@@ -461,6 +461,18 @@ def _finite(x):
     return float(x) if np.isfinite(x) else None
 
 
+#: The stiffness tables' headings: the unit ``lb/in`` or ``lb in/rad`` whole, not split at
+#: its "per".
+_STIFFNESS_JOINT_HEADINGS = {
+    f"{kind}_lb_in_per_rad": (kind.replace("_", " "), "lb in/rad") for kind in (
+        "static", "oil_column", "dynamic_min", "at_1hz", "at_1hz_integral",
+        "static_integral")}
+_STIFFNESS_POSE_HEADINGS = {
+    "goal_lb_per_in": ("goal (Table 2-1)", "lb/in"), "droop_in": ("droop", "in"),
+    **{f"{kind}_{axis}_lb_per_in": (f"{kind.replace('_', ' ')} {axis}", "lb/in")
+       for kind in ("static", "oil_column", "dynamic_min") for axis in "xyz"}}
+
+
 def run_popeye_stiffness(p: ParameterSet, settings: dict) -> ExperimentResult:
     """The servos' stiffness at the wrist point, static and dynamic, against Table 2-1's
     6000 and 7000 lb/in; the droop under gravity against 0.0062 in; integral action."""
@@ -557,8 +569,9 @@ POPEYE_STIFFNESS = Experiment(
         "least over 0.1 to 1000 Hz) extended and with the elbow at 90 deg, against Table "
         "2-1's 6000 and 7000 lb/in; the droop under the arm's weight, extended, against "
         "its 0.0062 in (log scales).",),
-    table=TableLayout(records={"joints": Records(keys=("joint",)),
-                               "poses": Records(keys=("pose",))}))
+    table=TableLayout(records={
+        "joints": Records(keys=("joint",), headings=_STIFFNESS_JOINT_HEADINGS),
+        "poses": Records(keys=("pose",), headings=_STIFFNESS_POSE_HEADINGS)}))
 
 #: This module's experiments, in the order of ``hydroservo list``.
 EXPERIMENTS = (POPEYE_SIZING, POPEYE_GAINS, POPEYE_STIFFNESS)

@@ -14,6 +14,7 @@ from ..arm import JOINTS, arm_from_settings
 from ..design.arm_task import SWEEP_DEG, run_task
 from ..params import ParameterSet
 from ..plots import popeye as popeye_plots
+from .layout import Records, TableLayout
 from .popeye import ARM_SETTINGS, GROUP
 from .registry import Experiment, ExperimentResult, Setting
 from .settings import ZETA
@@ -102,6 +103,13 @@ POPEYE_TASK = Experiment(
     # a run that never settles within the tolerance has no task time (None: not a number)
     nullable_metrics=("task_time_s", "step_task_time_s"),
     group=GROUP,
+    table=TableLayout(labels={
+        "rated_torque_lb_in": ("rated torque, shoulder elevation", "lb in"),
+        "gravity_torque_max_lb_in": ("gravity torque, largest", "lb in"),
+        "shoulder_inertia_lb_in_s2": ("shoulder inertia, extended, unloaded", "lb in s^2")},
+        records={key: Records(keys=("joint",), headings={
+            "peak_torque_lb_in": ("peak torque", "lb in")})
+            for key in ("step_joints", "planned_joints")}),
     figures=popeye_plots.plot_popeye_task,
     captions=(
         "The shoulder elevation swept 90 deg, extended and unloaded, with gravity: by a "

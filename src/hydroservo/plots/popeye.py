@@ -75,6 +75,8 @@ def plot_arm_poses(poses, reach_in=None):
         ax.scatter([x[-1]], [y[-1]], [z[-1]], color=colour, marker="*", s=120)
         lim = max(lim, float(np.max(np.abs([x, y, z]))))
     lim = 1.1 * (reach_in or lim)
+    # the shoulder azimuth's axis (vertical, through the base), for the eye's reference
+    ax.plot([0, 0], [0, 0], [-lim / 2, lim / 2], "k:", lw=1, label="azimuth axis")
     ax.set_xlim(-lim / 4, lim)
     ax.set_ylim(-lim / 2, lim / 2)
     ax.set_zlim(-lim / 2, lim / 2)
@@ -104,7 +106,7 @@ def plot_joint_gains(joints, TG, TG_lo, TG_hi, PG, PG_lo, PG_hi):
         ax.set_yscale("log")
         ax.set_ylabel(f"{name}, {unit}")
     axes[0].set_title("Gains per joint, the thesis's rules at each joint's own inertia")
-    axes[0].legend(fontsize=8)
+    axes[0].legend(fontsize=8, loc="lower right")
     axes[1].set_xticks(x, [_short(j) for j in joints], fontsize=8)
     return fig
 
@@ -174,7 +176,11 @@ def plot_task_traces(t, angle, torque, pressure, goal_s, target_deg, tolerance_d
     axes = fig.subplots(3, 1, sharex=True)
     for ax, traces in zip(axes, (angle, torque, pressure), strict=True):
         for name, y in traces.items():
-            ax.plot(t, y, label=name, ls=":" if "command" in name else "-")
+            # the step (far beyond the limits) thin and under the others
+            thin = name == "step"
+            ax.plot(t, y, label=name, ls=":" if "command" in name else "-",
+                    lw=0.7 if thin else 1.6, alpha=0.6 if thin else 1.0,
+                    zorder=1 if thin else 3)
         ax.axvline(goal_s, color="k", ls="--", lw=1, label=f"Table 2-1: {goal_s:g} s")
         ax.grid(alpha=0.3)
     axes[0].axhspan(target_deg - tolerance_deg, target_deg + tolerance_deg,
