@@ -31,34 +31,13 @@ from ..model.arm_servos import DESIGN_POSE, joint_servo, size_arm, sizing_checks
 from ..params import ParameterSet
 from ..plots import popeye as popeye_plots
 from ..progress import track
-from ..thesis import (
-    POPEYE_BANDWIDTH_HZ,
-    POPEYE_DROOP_IN,
-    POPEYE_REACH_MAX_IN,
-    POPEYE_REACH_MIN_IN,
-    POPEYE_SHOULDER_INERTIA_LB_IN_S2,
-    POPEYE_STIFFNESS_ELBOW_90_LB_IN,
-    POPEYE_STIFFNESS_EXTENDED_LB_IN,
-    POPEYE_TASK_S,
-    POPEYE_WEIGHT_LB,
-)
-from .evidence import (
-    COMPUTED_TOL_PCT,
-    READ_TOL_PCT,
-    Comparison,
-    Results,
-    fact_row,
-    info_row,
-    not_run_row,
-    number_row,
-)
 from .layout import Pivot, Records, TableLayout
 from .registry import Experiment, ExperimentResult, Setting
 from .settings import ZETA
 
-__all__ = ["GROUP", "TABLE_2_1", "table_2_1_rows", "ARM_SETTINGS", "STIFFNESS_POSES", "VIEW_POSES", "run_popeye_sizing", "run_popeye_gains",
-           "run_popeye_stiffness", "POPEYE_SIZING", "POPEYE_GAINS", "POPEYE_STIFFNESS",
-           "EXPERIMENTS"]
+__all__ = ["GROUP", "TABLE_2_1", "ARM_SETTINGS", "STIFFNESS_POSES", "VIEW_POSES",
+           "run_popeye_sizing", "run_popeye_gains", "run_popeye_stiffness", "POPEYE_SIZING",
+           "POPEYE_GAINS", "POPEYE_STIFFNESS", "EXPERIMENTS"]
 
 GROUP = "POPEYE: the arm the rig was for"
 #: The prefix of the summary's rows that set Table 2-1 beside the model (the POPEYE
@@ -151,116 +130,6 @@ def run_popeye_sizing(p: ParameterSet, settings: dict) -> ExperimentResult:
     return ExperimentResult(metrics=m, traces=traces, notes=notes)
 
 
-def _goal_row(quantity, goal_words, model_words, meets, criterion, section, reason):
-    # A goal of the arm's design (Table 2-1), met or missed by the model's arm: a
-    # statement of the thesis with a number in it, not its arithmetic nor a rig
-    # observation (docs/report.md, "Table 2-1's goals").
-    return fact_row(f"{TABLE_2_1}: {quantity}", goal_words, model_words, meets, criterion,
-                    section, reason, evidence="qualitative")
-
-
-def _bandwidth_hz(result) -> float | None:
-    """The least fine-motion bandwidth a ``popeye-bandwidth`` result reports, Hz (its
-    metrics named ``*bandwidth_hz``; None: none)."""
-    found = [v for k, v in result.metrics.items() if k.endswith("bandwidth_hz")
-             and "goal" not in k and isinstance(v, (int, float)) and not isinstance(v, bool)]
-    return min(found) if found else None
-
-
-def table_2_1_rows(_result, results: Results) -> list[Comparison]:
-    """Table 2-1 beside the arm's model, one row per goal or specification, each read from
-    the experiment that computes it (a row ``not run`` where it is not in the report)."""
-    rows: list[Comparison] = []
-    task = results.get("popeye-task")
-    if task is None:
-        rows.append(not_run_row(f"{TABLE_2_1}: gross-motion task (90 deg, extended)",
-                                f"<= {POPEYE_TASK_S:g} s", "", "popeye-task",
-                                evidence="qualitative"))
-    else:
-        m = task.metrics
-        t = m["task_time_s"]
-        words = ("never within the tolerance" if t is None else f"{t:.3g} s") + \
-            " planned" + (f", {m['step_task_time_s']:.3g} s step" if m["step_task_time_s"]
-                          is not None else ", the step never settles") + \
-            (f"; beyond the supply: {', '.join(m['runs_beyond_supply'])}"
-             if m["runs_beyond_supply"] else "")
-        rows.append(_goal_row(
-            "gross-motion task (90 deg, extended)", f"<= {POPEYE_TASK_S:g} s", words,
-            bool(m["meets_goal"]), "goal met if the planned sweep is within the tolerance "
-            "by then, within the supply", "popeye-task",
-            f"bound by {m['binding_limit']}; no trajectory beats {m['lower_bound_s']:.3g} s "
-            "(bang-bang at the rated torque)"))
-    bw = results.get("popeye-bandwidth")
-    value = None if bw is None else _bandwidth_hz(bw)
-    if value is None:
-        rows.append(info_row(f"{TABLE_2_1}: fine-motion bandwidth", f">= {POPEYE_BANDWIDTH_HZ:g}"
-                             " Hz", "not computed", "not run", "popeye-bandwidth",
-                             "the hand's small-signal bandwidth is not in this report",
-                             evidence="qualitative"))
-    else:
-        rows.append(_goal_row("fine-motion bandwidth", f">= {POPEYE_BANDWIDTH_HZ:g} Hz",
-                              f"{value:.3g} Hz (the least over the directions)",
-                              value >= POPEYE_BANDWIDTH_HZ, "goal met if every "
-                              "direction's bandwidth reaches it", "popeye-bandwidth",
-                              "the hand's small-signal response per direction"))
-    stiff = results.get("popeye-stiffness")
-    goals = {"extended": POPEYE_STIFFNESS_EXTENDED_LB_IN,
-             "elbow_90": POPEYE_STIFFNESS_ELBOW_90_LB_IN}
-    if stiff is None:
-        rows += [not_run_row(f"{TABLE_2_1}: stiffness at the wrist point, {pose}",
-                             f">= {goal:g}", "lb/in", "popeye-stiffness",
-                             evidence="qualitative") for pose, goal in goals.items()]
-        rows.append(not_run_row(f"{TABLE_2_1}: droop, unloaded", f"<= {POPEYE_DROOP_IN}",
-                                "in", "popeye-stiffness", evidence="qualitative"))
-    else:
-        m = stiff.metrics
-        for pose in m["poses"]:
-            goal = goals.get(pose["pose"])
-            if goal is None:
-                continue
-            rows.append(_goal_row(
-                f"stiffness at the wrist point, {pose['pose'].replace('_', ' ')}",
-                f">= {goal:g} lb/in", f"{pose['static_z_lb_per_in']:.4g} static, "
-                f"{pose['oil_column_z_lb_per_in']:.4g} oil column (lb/in, vertical)",
-                bool(pose["meets_goal_z"]), "goal met if the oil column's vertical stiffness "
-                "reaches it", "popeye-stiffness",
-                "the servos' stiffness; the table's figure can only be the structure's"))
-        rows.append(_goal_row(
-            "droop, unloaded (extended)", f"<= {POPEYE_DROOP_IN} in",
-            f"{m['droop_extended_in']:.3g} in", bool(m["droop_meets_goal"]),
-            "goal met if the servos' droop is within it", "popeye-stiffness",
-            "through the servos' static stiffness; zero with integral action"))
-    size = results.get("popeye-sizing")
-    specs = (("shoulder inertia, extended, 10 kg load", POPEYE_SHOULDER_INERTIA_LB_IN_S2,
-              "shoulder_inertia_loaded_lb_in_s2", "lb in s^2", READ_TOL_PCT,
-              "the assumed mass layout, chosen to give the table's 'about 200'"),
-             ("weight", POPEYE_WEIGHT_LB, "arm_weight_lb", "lb", COMPUTED_TOL_PCT,
-              "the assumed masses, chosen to sum to it"),
-             ("reach, extended", POPEYE_REACH_MAX_IN, "reach_max_in", "in",
-              COMPUTED_TOL_PCT, "the link lengths, L2 + L3 = 36.0"),
-             ("reach, folded", POPEYE_REACH_MIN_IN, "reach_min_in", "in", COMPUTED_TOL_PCT,
-              "the link lengths, |L2 - L3| = 9.4 (an elbow folded 180 deg)"))
-    for quantity, ref, key, unit, tol, reason in specs:
-        q = f"{TABLE_2_1}: {quantity}"
-        rows.append(not_run_row(q, ref, unit, "popeye-sizing", evidence="input")
-                    if size is None else
-                    number_row(q, ref, size.metrics[key], unit, tol, "popeye-sizing", reason,
-                               evidence="input"))
-    if size is None:
-        rows.append(not_run_row(f"{TABLE_2_1}: reach, folded within the elbow's 135 deg",
-                                f"{POPEYE_REACH_MIN_IN:g}", "in", "popeye-sizing",
-                                evidence="qualitative"))
-    else:
-        within = size.metrics["reach_min_within_limits_in"]
-        rows.append(fact_row(
-            f"{TABLE_2_1}: reach, folded within the elbow's 135 deg", f"{POPEYE_REACH_MIN_IN:g}"
-            " in", f"{within:.3g} in", within <= POPEYE_REACH_MIN_IN * 1.02, "the table's "
-            "9.4 in reachable within its own excursions (±2 %)", "popeye-sizing",
-            "no two-link layout gives both the 9.4 in and the 135 deg elbow",
-            evidence="qualitative"))
-    return rows
-
-
 POPEYE_SIZING = Experiment(
     name="popeye-sizing", run=run_popeye_sizing,
     description="POPEYE: each joint's servo (KS, RL, C, wH, zH) sized from Table 2-1 by "
@@ -277,7 +146,7 @@ POPEYE_SIZING = Experiment(
         "The arm at its poses from its forward kinematics (joint origins, the wrist point "
         "starred): extended (reach 36 in), the elbow at 90 deg, folded at the elbow's "
         "135 deg limit (16.3 in from the shoulder, not the table's 9.4)."),
-    thesis_rows=table_2_1_rows,
+
     table=TableLayout(labels={
         "shoulder_inertia_loaded_lb_in_s2": ("shoulder inertia, extended, 10 kg load",
                                              "lb in s^2"),
@@ -441,7 +310,8 @@ POPEYE_GAINS = Experiment(
         "TG and PG per joint by the thesis's rules (or the stated alternative) at the "
         "design pose, and over the workspace: the bar runs from the gains at the joint's "
         "smallest to its largest inertia M_ii over the sampled poses (none: the inertia "
-        "does not change).",
+        "does not change). A TG of 1e-5 is the alternative rule's search at its low end: "
+        "rate feedback adds no damping at that joint.",
         "The coupled arm's poles at the design pose, linearised at rest: each joint "
         "designed at M_ii, at its inertia with the others free (I_free), and the rig's "
         "gains on every joint; right: near the imaginary axis (shaded: unstable)."),

@@ -14,15 +14,38 @@ from ..arm import JOINTS, arm_from_settings
 from ..design.arm_task import SWEEP_DEG, run_task
 from ..params import ParameterSet
 from ..plots import popeye as popeye_plots
+from ..thesis import (
+    POPEYE_BANDWIDTH_HZ,
+    POPEYE_DROOP_IN,
+    POPEYE_REACH_MAX_IN,
+    POPEYE_REACH_MIN_IN,
+    POPEYE_SHOULDER_INERTIA_LB_IN_S2,
+    POPEYE_STIFFNESS_ELBOW_90_LB_IN,
+    POPEYE_STIFFNESS_EXTENDED_LB_IN,
+    POPEYE_TASK_S,
+    POPEYE_WEIGHT_LB,
+)
+from .evidence import (
+    COMPUTED_TOL_PCT,
+    READ_TOL_PCT,
+    Comparison,
+    Results,
+    fact_row,
+    info_row,
+    not_run_row,
+    number_row,
+)
 from .layout import Records, TableLayout
-from .popeye import ARM_SETTINGS, GROUP
+from .popeye import ARM_SETTINGS, GROUP, POPEYE_SIZING, POPEYE_STIFFNESS, TABLE_2_1
 from .registry import Experiment, ExperimentResult, Setting
 from .settings import ZETA
 
-__all__ = ["POPEYE_TASK", "TASK_GOAL_S", "EXPERIMENTS", "run_popeye_task"]
+__all__ = ["POPEYE_TASK", "TASK_GOAL_S", "EXPERIMENTS", "run_popeye_task", "table_2_1_rows"]
 
 #: Table 2-1's gross-motion task time, s.
-TASK_GOAL_S = 0.5
+TASK_GOAL_S = POPEYE_TASK_S
+#: This experiment's name (the Table 2-1 rows read its result).
+POPEYE_TASK_NAME = "popeye-task"
 
 
 def _peaks(run) -> list[dict[str, object]]:
@@ -91,8 +114,124 @@ def run_popeye_task(p: ParameterSet, settings: dict) -> ExperimentResult:
     return ExperimentResult(metrics=m, traces=traces, notes=notes)
 
 
+def _goal_row(quantity, goal_words, model_words, meets, criterion, section, reason):
+    # A goal of the arm's design (Table 2-1), met or missed by the model's arm: a
+    # statement of the thesis with a number in it, not its arithmetic nor a rig
+    # observation (docs/report.md, "Table 2-1's goals").
+    return fact_row(f"{TABLE_2_1}: {quantity}", goal_words, model_words, meets, criterion,
+                    section, reason, evidence="qualitative")
+
+
+def _bandwidth_hz(result) -> float | None:
+    """The least fine-motion bandwidth a ``popeye-bandwidth`` result reports, Hz (its
+    metrics named ``*bandwidth_hz``; None: none)."""
+    found = [v for k, v in result.metrics.items() if k.endswith("bandwidth_hz")
+             and "goal" not in k and isinstance(v, (int, float)) and not isinstance(v, bool)]
+    return min(found) if found else None
+
+
+def table_2_1_rows(_result, results: Results) -> list[Comparison]:
+    """Table 2-1 beside the arm's model, one row per goal or specification, each read from
+    the experiment that computes it (a row ``not run`` where it is not in the report)."""
+    rows: list[Comparison] = []
+    task = results.get(POPEYE_TASK_NAME)
+    if task is None:
+        rows.append(not_run_row(f"{TABLE_2_1}: gross-motion task (90 deg, extended)",
+                                f"<= {POPEYE_TASK_S:g} s", "", POPEYE_TASK_NAME,
+                                evidence="qualitative"))
+    else:
+        m = task.metrics
+        t = m["task_time_s"]
+        words = ("never within the tolerance" if t is None else f"{t:.3g} s") + \
+            " planned" + (f", {m['step_task_time_s']:.3g} s step" if m["step_task_time_s"]
+                          is not None else ", the step never settles") + \
+            (f"; beyond the supply: {', '.join(m['runs_beyond_supply'])}"
+             if m["runs_beyond_supply"] else "")
+        rows.append(_goal_row(
+            "gross-motion task (90 deg, extended)", f"<= {POPEYE_TASK_S:g} s", words,
+            bool(m["meets_goal"]), "goal met if the planned sweep is within the tolerance "
+            "by then, within the supply", POPEYE_TASK_NAME,
+            f"bound by {m['binding_limit']}; no trajectory beats {m['lower_bound_s']:.3g} s "
+            "(bang-bang at the rated torque)"))
+    # the hand's bandwidth from whichever POPEYE experiment reports one (``*bandwidth_hz``
+    # metrics), none named here: an experiment is spelled in its own module only
+    found = [(name, _bandwidth_hz(r)) for name, r in results.items()
+             if name.startswith("popeye") and isinstance(r, ExperimentResult)]
+    found = [(name, v) for name, v in found if v is not None]
+    if not found:
+        rows.append(info_row(f"{TABLE_2_1}: fine-motion bandwidth", f">= {POPEYE_BANDWIDTH_HZ:g}"
+                             " Hz", "not computed", "not run", "",
+                             "no experiment in this report computes the hand's "
+                             "small-signal bandwidth", evidence="qualitative"))
+    else:
+        name, value = min(found, key=lambda x: x[1])
+        rows.append(_goal_row("fine-motion bandwidth", f">= {POPEYE_BANDWIDTH_HZ:g} Hz",
+                              f"{value:.3g} Hz (the least reported)",
+                              value >= POPEYE_BANDWIDTH_HZ, "goal met if every "
+                              "direction's bandwidth reaches it", name,
+                              "the hand's small-signal response per direction"))
+    stiff = results.get(POPEYE_STIFFNESS.name)
+    goals = {"extended": POPEYE_STIFFNESS_EXTENDED_LB_IN,
+             "elbow_90": POPEYE_STIFFNESS_ELBOW_90_LB_IN}
+    if stiff is None:
+        rows += [not_run_row(f"{TABLE_2_1}: stiffness at the wrist point, "
+                             f"{pose.replace('_', ' ')}",
+                             f">= {goal:g}", "lb/in", POPEYE_STIFFNESS.name,
+                             evidence="qualitative") for pose, goal in goals.items()]
+        rows.append(not_run_row(f"{TABLE_2_1}: droop, unloaded (extended)",
+                                f"<= {POPEYE_DROOP_IN}",
+                                "in", POPEYE_STIFFNESS.name, evidence="qualitative"))
+    else:
+        m = stiff.metrics
+        for pose in m["poses"]:
+            goal = goals.get(pose["pose"])
+            if goal is None:
+                continue
+            rows.append(_goal_row(
+                f"stiffness at the wrist point, {pose['pose'].replace('_', ' ')}",
+                f">= {goal:g} lb/in", f"{pose['static_z_lb_per_in']:.4g} static, "
+                f"{pose['oil_column_z_lb_per_in']:.4g} oil column (lb/in, vertical)",
+                bool(pose["meets_goal_z"]), "goal met if the oil column's vertical stiffness "
+                "reaches it", POPEYE_STIFFNESS.name,
+                "the servos' stiffness; the table's figure can only be the structure's"))
+        rows.append(_goal_row(
+            "droop, unloaded (extended)", f"<= {POPEYE_DROOP_IN} in",
+            f"{m['droop_extended_in']:.3g} in", bool(m["droop_meets_goal"]),
+            "goal met if the servos' droop is within it", POPEYE_STIFFNESS.name,
+            "through the servos' static stiffness; zero with integral action"))
+    size = results.get(POPEYE_SIZING.name)
+    specs = (("shoulder inertia, extended, 10 kg load", POPEYE_SHOULDER_INERTIA_LB_IN_S2,
+              "shoulder_inertia_loaded_lb_in_s2", "lb in s^2", READ_TOL_PCT,
+              "the assumed mass layout, chosen to give the table's 'about 200'"),
+             ("weight", POPEYE_WEIGHT_LB, "arm_weight_lb", "lb", COMPUTED_TOL_PCT,
+              "the assumed masses, chosen to sum to it"),
+             ("reach, extended", POPEYE_REACH_MAX_IN, "reach_max_in", "in",
+              COMPUTED_TOL_PCT, "the link lengths, L2 + L3 = 36.0"),
+             ("reach, folded", POPEYE_REACH_MIN_IN, "reach_min_in", "in", COMPUTED_TOL_PCT,
+              "the link lengths, |L2 - L3| = 9.4 (an elbow folded 180 deg)"))
+    for quantity, ref, key, unit, tol, reason in specs:
+        q = f"{TABLE_2_1}: {quantity}"
+        rows.append(not_run_row(q, ref, unit, POPEYE_SIZING.name, evidence="input")
+                    if size is None else
+                    number_row(q, ref, size.metrics[key], unit, tol, POPEYE_SIZING.name, reason,
+                               evidence="input"))
+    if size is None:
+        rows.append(not_run_row(f"{TABLE_2_1}: reach, folded within the elbow's 135 deg",
+                                f"{POPEYE_REACH_MIN_IN:g}", "in", POPEYE_SIZING.name,
+                                evidence="qualitative"))
+    else:
+        within = size.metrics["reach_min_within_limits_in"]
+        rows.append(fact_row(
+            f"{TABLE_2_1}: reach, folded within the elbow's 135 deg", f"{POPEYE_REACH_MIN_IN:g}"
+            " in", f"{within:.3g} in", within <= POPEYE_REACH_MIN_IN * 1.02, "the table's "
+            "9.4 in reachable within its own excursions (±2 %)", POPEYE_SIZING.name,
+            "no two-link layout gives both the 9.4 in and the 135 deg elbow",
+            evidence="qualitative"))
+    return rows
+
+
 POPEYE_TASK = Experiment(
-    name="popeye-task", run=run_popeye_task,
+    name=POPEYE_TASK_NAME, run=run_popeye_task,
     description="POPEYE: the extended, unloaded arm swept 90 deg in elevation with gravity, "
                 "by a step and by a trajectory planned within the actuators' limits, "
                 "against 0.5 s, with the bang-bang lower bound",
@@ -110,6 +249,7 @@ POPEYE_TASK = Experiment(
         records={key: Records(keys=("joint",), headings={
             "peak_torque_lb_in": ("peak torque", "lb in")})
             for key in ("step_joints", "planned_joints")}),
+    thesis_rows=table_2_1_rows,
     figures=popeye_plots.plot_popeye_task,
     captions=(
         "The shoulder elevation swept 90 deg, extended and unloaded, with gravity: by a "

@@ -117,7 +117,7 @@ def plot_coupled_poles(poles):
     fig = new_figure(figsize=(8, 5.5), layout="constrained")
     axes = fig.subplots(1, 2)
     markers = ("o", "x", "+", "s")
-    for ax, zoom in zip(axes, (False, True), strict=True):
+    for ax in axes:
         for (name, p), mk in zip(poles.items(), markers, strict=False):
             p = np.asarray(p, complex)
             ax.plot(p.real, p.imag, mk, ms=6, mfc="none", label=name)
