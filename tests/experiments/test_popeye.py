@@ -49,3 +49,21 @@ def test_stiffness_at_the_wrist_point_is_the_joints_through_the_jacobian():
     d1 = arm_stiffness.gravity_droop(a, q, k)
     d2 = arm_stiffness.gravity_droop(a, q, 2 * k)
     assert 0.49 < d2 / d1 < 0.51
+
+
+
+def test_table_2_1_rows_are_goals_as_statements_and_the_layout_as_inputs():
+    # without results every row is "not run"; the goals are statements (qualitative), the
+    # figures the layout is built from are inputs read back (docs/report.md)
+    from hydroservo.experiments.popeye_task import table_2_1_rows
+
+    rows = table_2_1_rows(None, {})
+    assert rows and all(r.verdict == "not run" for r in rows)
+    kind = {r.quantity.removeprefix("Table 2-1: "): r.evidence for r in rows}
+    goals = [q for q in kind if q.startswith(("gross-motion", "fine-motion", "stiffness",
+                                              "droop"))]
+    inputs = ["weight", "shoulder inertia, extended, 10 kg load", "reach, extended",
+              "reach, folded"]
+    assert len(goals) == 5 and {kind[q] for q in goals} == {"qualitative"}
+    assert {kind[q] for q in inputs} == {"input"}
+    assert kind["reach, folded within the elbow's 135 deg"] == "qualitative"

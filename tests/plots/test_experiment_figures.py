@@ -12,7 +12,8 @@ import pytest
 from hydroservo.experiments import captions_for, experiments, figures_for, run_experiment
 
 #: Cheap runs of each experiment (the defaults of the long ones take seconds to minutes).
-QUICK = {"sensor-stiffness": {"n_kc": 3}}
+QUICK = {"sensor-stiffness": {"n_kc": 3},
+         "popeye-gains": {"workspace_poses": 20, "coupled_poses": 5}}
 #: Whose own tests draw their figures from a saved result already (the digital rig's, the
 #: software loops', the identification's): not run again here.
 DRAWN_ELSEWHERE = {"rig-collision", "rig-load", "limit-cycle-map", "update-rate-stability",
