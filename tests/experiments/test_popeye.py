@@ -58,7 +58,9 @@ def test_table_2_1_rows_are_goals_as_statements_and_the_layout_as_inputs():
     from hydroservo.experiments.popeye_task import table_2_1_rows
 
     rows = table_2_1_rows(None, {})
-    assert rows and all(r.verdict == "not run" for r in rows)
+    # the hand's bandwidth, computed by none of these, is "not modelled" even then
+    assert rows and all(r.verdict == ("not modelled" if "bandwidth" in r.quantity else
+                                      "not run") for r in rows)
     kind = {r.quantity.removeprefix("Table 2-1: "): r.evidence for r in rows}
     goals = [q for q in kind if q.startswith(("gross-motion", "fine-motion", "stiffness",
                                               "droop"))]

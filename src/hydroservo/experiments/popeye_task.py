@@ -160,7 +160,7 @@ def table_2_1_rows(_result, results: Results) -> list[Comparison]:
     found = [(name, v) for name, v in found if v is not None]
     if not found:
         rows.append(info_row(f"{TABLE_2_1}: fine-motion bandwidth", f">= {POPEYE_BANDWIDTH_HZ:g}"
-                             " Hz", "not computed", "not run", "",
+                             " Hz", "not computed", "not modelled", "",
                              "no experiment in this report computes the hand's "
                              "small-signal bandwidth", evidence="qualitative"))
     else:
