@@ -26,19 +26,23 @@ from ..arm import (
     reach_min_within_limits,
 )
 from ..design.arm_gains import joint_gains
-from ..model.arm_dynamics import mass_matrix, pack_arm
+from ..model.arm_dynamics import mass_matrix, pack_arm, skeleton_points
 from ..model.arm_servos import DESIGN_POSE, joint_servo, size_arm, sizing_checks
 from ..params import ParameterSet
+from ..plots import popeye as popeye_plots
 from ..progress import track
 from .layout import SHARED_LABELS, Pivot, Records, TableLayout
 from .registry import Experiment, ExperimentResult, Setting
 from .settings import ZETA
 
-__all__ = ["GROUP", "ARM_SETTINGS", "STIFFNESS_POSES", "run_popeye_sizing", "run_popeye_gains",
-           "run_popeye_stiffness", "POPEYE_SIZING", "POPEYE_GAINS", "POPEYE_STIFFNESS",
-           "EXPERIMENTS"]
+__all__ = ["GROUP", "TABLE_2_1", "ARM_SETTINGS", "STIFFNESS_POSES", "VIEW_POSES",
+           "run_popeye_sizing", "run_popeye_gains", "run_popeye_stiffness", "POPEYE_SIZING",
+           "POPEYE_GAINS", "POPEYE_STIFFNESS", "EXPERIMENTS"]
 
-GROUP = "POPEYE arm"
+GROUP = "POPEYE: the arm the rig was for"
+#: The prefix of the summary's rows that set Table 2-1 beside the model (the POPEYE
+#: section repeats them at its head).
+TABLE_2_1 = "Table 2-1"
 
 
 def _arm_setting(f) -> Setting:
@@ -60,6 +64,18 @@ SWEPT_SIZING = ("KS", "RL", "C", "wH", "zH")
 
 _ROW_HEADINGS = {"rated_torque_lb_in": ("T rated", "lb in"), "D_in3_per_rad": ("D", "in3/rad"),
                  "rated_load_pressure_psi": ("P_L", "psi"), "rated_flow_in3_s": ("Q", "in3/s")}
+
+
+def _view_poses(arm) -> dict[str, np.ndarray]:
+    """The poses of the 3-D view, degrees: extended, the elbow at 90 deg, folded (the
+    elbow at its limit)."""
+    return {"extended": np.zeros(len(JOINTS)),
+            "elbow_90": np.array([0.0, 0.0, 90.0, 0.0, 0.0, 0.0]),
+            "folded": np.array([0.0, 0.0, arm.elbow_max, 0.0, 0.0, 0.0])}
+
+
+#: The poses the 3-D view of ``popeye-sizing`` draws (the folded one at the elbow's limit).
+VIEW_POSES = ("extended", "elbow_90", "folded")
 
 
 def run_popeye_sizing(p: ParameterSet, settings: dict) -> ExperimentResult:
@@ -86,6 +102,12 @@ def run_popeye_sizing(p: ParameterSet, settings: dict) -> ExperimentResult:
     # The servo figures per joint as scalars too, so that a sweep's table holds them.
     for r in rows:
         m.update({f"{key}_{r.joint}": getattr(r, key) for key in SWEPT_SIZING})
+    # The arm drawn at its poses (the 3-D view): joint origins, then the wrist point.
+    a = pack_arm(arm)
+    traces = {}
+    for name, q_deg in _view_poses(arm).items():
+        pts = skeleton_points(a, np.radians(q_deg))
+        traces[f"pose_{name}"] = {"x_in": pts[:, 0], "y_in": pts[:, 1], "z_in": pts[:, 2]}
     notes = [
         f"Sizing rules (docs/popeye.md): P_L = T/D; Q = D x {arm.rated_speed_rad_s:g} "
         f"rad/s; the valve passes Q at its rated current {arm.valve_rated_current_mA:g} mA "
@@ -105,7 +127,7 @@ def run_popeye_sizing(p: ParameterSet, settings: dict) -> ExperimentResult:
         f"{loaded[1, 1]:.4g} with {arm.load_kg:g} kg at the wrist point (Table 2-1: 200); "
         f"weight {arm_weight_lb(arm):.4g} lb (Table 2-1: 80).",
     ]
-    return ExperimentResult(metrics=m, notes=notes)
+    return ExperimentResult(metrics=m, traces=traces, notes=notes)
 
 
 #: The headings of the arm's sizing: the servo figures per joint, the arm's figures.
@@ -137,10 +159,28 @@ POPEYE_SIZING = Experiment(
     name="popeye-sizing", run=run_popeye_sizing,
     description="POPEYE: each joint's servo (KS, RL, C, wH, zH) sized from Table 2-1 by "
                 "stated rules, with the table's consistency checks",
-    settings=ARM_SETTINGS, group=GROUP, in_report=False,
-    table=TableLayout(labels=_SIZING_LABELS,
-                      pivot=Pivot(where="suffix", scenarios=JOINTS, labels={},
-                                  heading=("joint",)), records={
+    settings=ARM_SETTINGS, group=GROUP,
+    figures=popeye_plots.plot_popeye_sizing,
+    captions=(
+        "Each joint's hydraulic resonance wH and damping zH as sized from Table 2-1, and zH "
+        "under the other reading of the table's leakage figure (above zH = 1 the hydraulic "
+        "poles are real: no resonance to break away).",
+        "The table's consistency checks, each value over its reference: the rated load "
+        "pressure plus the valve's drop against the supply, the stall torque against the "
+        "rated torque, the rated flow against D x 6 rad/s.",
+        "The arm at its poses from its forward kinematics (joint origins, the wrist point "
+        "starred): extended (reach 36 in), the elbow at 90 deg, folded at the elbow's "
+        "135 deg limit (16.3 in from the shoulder, not the table's 9.4)."),
+
+    table=TableLayout(labels={
+        **_SIZING_LABELS,
+        "shoulder_inertia_loaded_lb_in_s2": ("shoulder inertia, extended, 10 kg load",
+                                             "lb in s^2"),
+        "shoulder_inertia_unloaded_lb_in_s2": ("shoulder inertia, extended, unloaded",
+                                               "lb in s^2"),
+        "reach_min_within_limits_in": ("reach minimum within the elbow's limits", "in")},
+        pivot=Pivot(where="suffix", scenarios=JOINTS, labels={},
+                    heading=("joint",)), records={
         "rows": Records(keys=("joint",), headings=_ROW_HEADINGS),
         "checks": Records(keys=("check",))}))
 
@@ -191,10 +231,13 @@ def run_popeye_gains(p: ParameterSet, settings: dict) -> ExperimentResult:
         row["alone_stable"] = s["stable"]
         row["alone_rig_gains_stable"] = s_rig["stable"]
         row["alone_rig_gains_min_damping"] = s_rig["min_damping"]
-    coupled = arm_linear.summarise_poles(arm_linear.coupled_poles(designed, a, DESIGN_POSE))
-    coupled_rig = arm_linear.summarise_poles(arm_linear.coupled_poles(rig, a, DESIGN_POSE))
-    coupled_free = arm_linear.summarise_poles(arm_linear.coupled_poles(designed_free, a,
-                                                                       DESIGN_POSE))
+    poles = {key: arm_linear.coupled_poles(servos, a, DESIGN_POSE) for key, servos in
+             (("M_ii", designed), ("I_free", designed_free), ("rig", rig))}
+    coupled, coupled_free, coupled_rig = (arm_linear.summarise_poles(poles[key])
+                                          for key in ("M_ii", "I_free", "rig"))
+    # the three cases' poles for the figure (the same states: one table of columns)
+    traces = {"coupled_poles": {f"{key}_{part}": getattr(p_, part) for key, p_ in
+                                poles.items() for part in ("real", "imag")}}
     poses = arm_linear.workspace_poses(joint_limits_rad(arm), settings["coupled_poses"],
                                        settings["seed"])
     over = arm_linear.coupled_over_poses(designed, a, poses)
@@ -271,7 +314,7 @@ def run_popeye_gains(p: ParameterSet, settings: dict) -> ExperimentResult:
             f"{r['joint']} {'stable' if r['alone_rig_gains_stable'] else 'unstable'}"
             for r in out) + ".",
     ]
-    return ExperimentResult(metrics=m, notes=notes)
+    return ExperimentResult(metrics=m, traces=traces, notes=notes)
 
 
 #: The headings of the arm's gains and of the coupled arm's poles.
@@ -340,7 +383,17 @@ POPEYE_GAINS = Experiment(
                       high=10000),
               Setting("seed", 0, "", "seed of the poses drawn", kind="int", low=0,
                       high=2**31 - 1)),
-    group=GROUP, in_report=False,
+    group=GROUP,
+    figures=popeye_plots.plot_popeye_gains,
+    captions=(
+        "TG and PG per joint by the thesis's rules (or the stated alternative) at the "
+        "design pose, and over the workspace: the bar runs from the gains at the joint's "
+        "smallest to its largest inertia M_ii over the sampled poses (none: the inertia "
+        "does not change). A TG of 1e-5 is the alternative rule's search at its low end: "
+        "rate feedback adds no damping at that joint.",
+        "The coupled arm's poles at the design pose, linearised at rest: each joint "
+        "designed at M_ii, at its inertia with the others free (I_free), and the rig's "
+        "gains on every joint; right: near the imaginary axis (shaded: unstable)."),
     table=TableLayout(labels=_GAINS_LABELS, records={"rows": Records(keys=("joint",), wrap=(
         "TG_rule", "PG_rule", "TG_why_not_thesis", "PG_why_not_thesis",
         "rules_at_extremes"))}))
@@ -355,6 +408,18 @@ DROOP_GOAL_IN = 0.0062
 
 def _finite(x):
     return float(x) if np.isfinite(x) else None
+
+
+#: The stiffness tables' headings: the unit ``lb/in`` or ``lb in/rad`` whole, not split at
+#: its "per".
+_STIFFNESS_JOINT_HEADINGS = {
+    f"{kind}_lb_in_per_rad": (kind.replace("_", " "), "lb in/rad") for kind in (
+        "static", "oil_column", "dynamic_min", "at_1hz", "at_1hz_integral",
+        "static_integral")}
+_STIFFNESS_POSE_HEADINGS = {
+    "goal_lb_per_in": ("goal (Table 2-1)", "lb/in"), "droop_in": ("droop", "in"),
+    **{f"{kind}_{axis}_lb_per_in": (f"{kind.replace('_', ' ')} {axis}", "lb/in")
+       for kind in ("static", "oil_column", "dynamic_min") for axis in "xyz"}}
 
 
 def run_popeye_stiffness(p: ParameterSet, settings: dict) -> ExperimentResult:
@@ -469,9 +534,16 @@ POPEYE_STIFFNESS = Experiment(
               Setting("integral_hz", 1.0, "Hz", "corner of the integral action on the "
                       "position error", low=1e-3, high=100.0)),
     nullable_metrics=("poses", "joints"),
-    group=GROUP, in_report=False,
-    table=TableLayout(labels=_ARM_STIFFNESS_LABELS, records={"joints": Records(keys=("joint",)),
-                               "poses": Records(keys=("pose",))}))
+    group=GROUP,
+    figures=popeye_plots.plot_popeye_stiffness,
+    captions=(
+        "The servos' vertical stiffness at the wrist point (static, the oil column's, the "
+        "least over 0.1 to 1000 Hz) extended and with the elbow at 90 deg, against Table "
+        "2-1's 6000 and 7000 lb/in; the droop under the arm's weight, extended, against "
+        "its 0.0062 in (log scales).",),
+    table=TableLayout(labels=_ARM_STIFFNESS_LABELS, records={
+        "joints": Records(keys=("joint",), headings=_STIFFNESS_JOINT_HEADINGS),
+        "poses": Records(keys=("pose",), headings=_STIFFNESS_POSE_HEADINGS)}))
 
 #: This module's experiments, in the order of ``hydroservo list``.
 EXPERIMENTS = (POPEYE_SIZING, POPEYE_GAINS, POPEYE_STIFFNESS)
