@@ -88,7 +88,7 @@ POPEYE_BANDWIDTH = Experiment(
               Setting("points", 1200, "", "points of the frequency grid", kind="int",
                       low=50, high=100000)),
     nullable_metrics=("rows", "joints", "lowest_bandwidth_hz"),
-    group=GROUP, in_report=False,
+    group=GROUP,
     table=TableLayout(records={"rows": Records(keys=("pose", "direction"),
                                                wrap=("verdict",)),
                                "joints": Records(keys=("pose", "joint"))}),

@@ -196,7 +196,7 @@ POPEYE_RMRC = Experiment(
                       "divide (assumed)", low=0.0, high=1000.0),
               Setting("fast_adc_us", 10.0, "us", "a faster computer's A/D conversion "
                       "(assumed)", low=0.0, high=1000.0)),
-    group=GROUP, in_report=False,
+    group=GROUP,
     table=TableLayout(records={"runs": Records(keys=("update_hz", "arithmetic")),
                                "joints": Records(keys=("joint",)),
                                "pdp9_parts": Records(keys=("part",))}),
