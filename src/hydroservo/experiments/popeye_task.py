@@ -141,7 +141,7 @@ def _goal_row(quantity, goal_words, model_words, meets, criterion, section, reas
 
 
 def _bandwidth_hz(result) -> float | None:
-    """The least fine-motion bandwidth a ``popeye-bandwidth`` result reports, Hz (its
+    """The least fine-motion bandwidth the bandwidth experiment's result reports, Hz (its
     metrics named ``*bandwidth_hz``; None: none)."""
     found = [v for k, v in result.metrics.items() if k.endswith("bandwidth_hz")
              and "goal" not in k and isinstance(v, (int, float)) and not isinstance(v, bool)]
