@@ -75,6 +75,25 @@ def _rhs(M, z, nl_b, nl_c, law, plant, out):
         add_plant_rhs(plant, z, out)
 
 
+@numba.njit(cache=True, inline="always")
+def _rhs_terms(m_code, m_coef, mode, z, nl_b, nl_c, law, plant, out):
+    """:func:`_rhs` with the mode's ``M`` read by its non-zero terms (:func:`row_terms` of
+    ``M``): the RK4 path's right-hand side. Bitwise the dense sum for a finite ``z``
+    (a zero coefficient's term is a signed zero); ``M`` is mostly zeros (the servo's 12 x 12
+    has about a quarter of its terms), and this product was most of an evaluation."""
+    p = m_code[mode]
+    for r in range(z.shape[0]):
+        acc, p = row_dot(m_code, m_coef, p, z)
+        out[r] = acc
+    if law[4] != 0.0:
+        e = _dot(nl_c, z)
+        corr = law[4] * (e - force_law_scalar(e, int(law[0]), law[1], law[2], law[3]))
+        for r in range(z.shape[0]):
+            out[r] += nl_b[r] * corr
+    if plant.kind != PLANT_LINEAR:
+        add_plant_rhs(plant, z, out)
+
+
 @numba.njit(cache=True)
 def plant_rhs(M, z, nl_b, nl_c, law, plant, out):
     """The right-hand side the RK4 path integrates, for one mode's ``M``, the force law
@@ -279,18 +298,20 @@ def _first_root(coef, length, scale):
 
 
 @numba.njit(cache=True)
-def _rk4(M, z, h, nl_b, nl_c, law, plant, out, k1, k2, k3, k4, tmp):
+def _rk4(m_code, m_coef, mode, z, h, nl_b, nl_c, law, plant, out, k1, k2, k3, k4, tmp):
+    """One RK4 step of ``h`` from ``z`` into ``out``; ``k1`` is left holding the
+    right-hand side at ``z`` (the guards' slope there)."""
     nz = z.shape[0]
-    _rhs(M, z, nl_b, nl_c, law, plant, k1)
+    _rhs_terms(m_code, m_coef, mode, z, nl_b, nl_c, law, plant, k1)
     for c in range(nz):
         tmp[c] = z[c] + 0.5 * h * k1[c]
-    _rhs(M, tmp, nl_b, nl_c, law, plant, k2)
+    _rhs_terms(m_code, m_coef, mode, tmp, nl_b, nl_c, law, plant, k2)
     for c in range(nz):
         tmp[c] = z[c] + 0.5 * h * k2[c]
-    _rhs(M, tmp, nl_b, nl_c, law, plant, k3)
+    _rhs_terms(m_code, m_coef, mode, tmp, nl_b, nl_c, law, plant, k3)
     for c in range(nz):
         tmp[c] = z[c] + h * k3[c]
-    _rhs(M, tmp, nl_b, nl_c, law, plant, k4)
+    _rhs_terms(m_code, m_coef, mode, tmp, nl_b, nl_c, law, plant, k4)
     for c in range(nz):
         out[c] = z[c] + h / 6.0 * (k1[c] + 2 * k2[c] + 2 * k3[c] + k4[c])
 
@@ -370,30 +391,31 @@ def _advance_linear(z, mode, Estep, Esub, n_sub, hsub, M, Mb, S, G, GM, n_g, g_t
 
 
 @numba.njit(cache=True)
-def _advance_rk4(z, mode, h, n_rk, M, G, n_g, g_target, g_clamp, g_value, nl_b, nl_c, law,
-                 plant, work):
+def _advance_rk4(z, mode, h, n_rk, m_code, m_coef, G, n_g, g_target, g_clamp, g_value, nl_b,
+                 nl_c, law, plant, work):
     """One held-input step of fixed-step RK4 (non-linear force law, nonlinear plant), guards
-    by Hermite."""
+    by Hermite. ``m_code, m_coef``: the modes' ``M`` by their terms (:func:`row_terms`)."""
     nz = z.shape[0]
-    z1, dz0, dz1, k1, k2, k3, k4, tmp = (work[0], work[1], work[2], work[4], work[5],
-                                         work[6], work[7], work[8])
+    z1, dz1, k1, k2, k3, k4, tmp = (work[0], work[2], work[4], work[5], work[6], work[7],
+                                    work[8])
     hs = h / n_rk
     for _ in range(n_rk):
         remaining = hs
         while remaining > 0.0:
-            _rk4(M[mode], z, remaining, nl_b, nl_c, law, plant, z1, k1, k2, k3, k4, tmp)
+            _rk4(m_code, m_coef, mode, z, remaining, nl_b, nl_c, law, plant, z1, k1, k2, k3,
+                 k4, tmp)
             best_t, best_j = 2.0 * remaining, -1
             if n_g[mode] == 0:  # no guard to check (the arm): no slopes to compute
                 for c in range(nz):
                     z[c] = z1[c]
                 break
-            _rhs(M[mode], z, nl_b, nl_c, law, plant, dz0)
-            _rhs(M[mode], z1, nl_b, nl_c, law, plant, dz1)
+            # the slope at z is RK4's first stage, k1 (the same sum): one evaluation fewer
+            _rhs_terms(m_code, m_coef, mode, z1, nl_b, nl_c, law, plant, dz1)
             for k in range(n_g[mode]):
-                if not _guard_fires(G, G, mode, k, z, z1, dz0, dz1, remaining):
+                if not _guard_fires(G, G, mode, k, z, z1, k1, dz1, remaining):
                     continue
                 g0, g1 = _dot(G[mode, k], z), _dot(G[mode, k], z1)
-                d0, d1 = _dot(G[mode, k], dz0) * remaining, _dot(G[mode, k], dz1) * remaining
+                d0, d1 = _dot(G[mode, k], k1) * remaining, _dot(G[mode, k], dz1) * remaining
                 coef = np.array([g0, d0, -3 * g0 - 2 * d0 + 3 * g1 - d1,
                                  2 * g0 + d0 - 2 * g1 + d1])
                 t = _first_root(coef, 1.0, abs(g0) + abs(g1) + 1e-300)
@@ -403,7 +425,8 @@ def _advance_rk4(z, mode, h, n_rk, M, G, n_g, g_target, g_clamp, g_value, nl_b, 
                 for c in range(nz):
                     z[c] = z1[c]
                 break
-            _rk4(M[mode], z, best_t, nl_b, nl_c, law, plant, tmp, k1, k2, k3, k4, work[3])
+            _rk4(m_code, m_coef, mode, z, best_t, nl_b, nl_c, law, plant, tmp, k1, k2, k3, k4,
+                 work[3])
             for c in range(nz):
                 z[c] = tmp[c]
             mode = _switch(z, mode, best_j, g_target, g_clamp, g_value)
@@ -649,6 +672,8 @@ def run_steps(z, mode, n_steps, h, linear_part, guards, plant, coupling, schedul
     nz = z.shape[0]
     work = np.zeros((8 + TAYLOR_TERMS, nz))
     linear = law[4] == 0.0 and not use_rk4 and not physics
+    # The RK4 path reads M by its non-zero terms (a few microseconds a run to build)
+    m_code, m_coef = row_terms(M) if not linear else row_terms(M[:0])
     max_g = G.shape[1]
     g0, dg0, s0 = np.empty(max_g), np.empty(max_g), np.empty(max_g)
     g1, dg1, s1 = np.empty(max_g), np.empty(max_g), np.empty(max_g)
@@ -772,8 +797,8 @@ def run_steps(z, mode, n_steps, h, linear_part, guards, plant, coupling, schedul
                 known = True
         else:
             n_here = plant_substeps(plant, z, h, n_rk) if physics else n_rk
-            mode = _advance_rk4(z, mode, h, n_here, M, G, n_g, g_target, g_clamp, g_value,
-                                nl_b, nl_c, law, plant, work)
+            mode = _advance_rk4(z, mode, h, n_here, m_code, m_coef, G, n_g, g_target, g_clamp,
+                                g_value, nl_b, nl_c, law, plant, work)
             if physics and plant_violation(plant, z):
                 return k + 1, mode, n_rec
         for c in range(unz):
