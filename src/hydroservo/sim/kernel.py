@@ -191,6 +191,41 @@ def _guard_fires(G, S, m, k, z0, z1, s0, s1, h):
     return _crossing(g0, g1, dg0, dg1, scale, h)
 
 
+@numba.njit(cache=True)
+def _guard_stage(G, m, k, z0, z1, s0, h):
+    """:func:`_guard_fires` for guard k of mode m, RK4's, as far as it goes without the
+    slope at the step's end: 0 (does not fire), 1 (fires), or 2 (the slope at the end
+    decides: :func:`_guard_end`), with the guard's values and start slope. The decisions
+    are :func:`_crossing`'s, reordered: the right-hand side at the end is evaluated only
+    when a guard needs it."""
+    g0 = g1 = dg0 = scale = 0.0
+    for c in range(z0.shape[0]):
+        a = G[m, k, c]
+        g0 += a * z0[c]
+        g1 += a * z1[c]
+        dg0 += a * s0[c]
+        scale += abs(a * z0[c])
+    if g1 < 0.0 and dg0 <= 0.0:
+        return 0, g0, g1, dg0
+    if not _armed(g0, dg0, max(scale, 1e-300)):
+        return 0, g0, g1, dg0
+    if g1 >= 0.0:
+        return 1, g0, g1, dg0
+    return 2, g0, g1, dg0
+
+
+@numba.njit(cache=True)
+def _guard_end(G, m, k, g0, g1, dg0, s1, h):
+    """The rest of :func:`_guard_stage`'s decision 2 (``g1 < 0``, rising at the start,
+    armed), with the slope at the end from the right-hand side ``s1``."""
+    dg1 = 0.0
+    for c in range(s1.shape[0]):
+        dg1 += G[m, k, c] * s1[c]
+    if dg1 >= 0.0:
+        return False
+    return _hermite_peak(g0, dg0, g1, dg1, h) >= 0.0
+
+
 # Inlined into _advance_linear; run_steps' own matvec is _matvec_blocks (the transposed
 # layout, docs/engine.md).
 @numba.njit(cache=True, inline="always")
@@ -409,10 +444,19 @@ def _advance_rk4(z, mode, h, n_rk, m_code, m_coef, G, n_g, g_target, g_clamp, g_
                 for c in range(nz):
                     z[c] = z1[c]
                 break
-            # the slope at z is RK4's first stage, k1 (the same sum): one evaluation fewer
-            _rhs_terms(m_code, m_coef, mode, z1, nl_b, nl_c, law, plant, dz1)
+            # The slope at z is RK4's first stage, k1 (the same sum); the one at z1 is
+            # evaluated only when a guard's decision needs it (one approaching from below
+            # that ends below): bitwise _guard_fires' decisions, one or two right-hand
+            # sides fewer a step
+            have_dz1 = False
             for k in range(n_g[mode]):
-                if not _guard_fires(G, G, mode, k, z, z1, k1, dz1, remaining):
+                stage, g0, g1, dg0 = _guard_stage(G, mode, k, z, z1, k1, remaining)
+                if stage == 0:
+                    continue
+                if not have_dz1:
+                    _rhs_terms(m_code, m_coef, mode, z1, nl_b, nl_c, law, plant, dz1)
+                    have_dz1 = True
+                if stage == 2 and not _guard_end(G, mode, k, g0, g1, dg0, dz1, remaining):
                     continue
                 g0, g1 = _dot(G[mode, k], z), _dot(G[mode, k], z1)
                 d0, d1 = _dot(G[mode, k], k1) * remaining, _dot(G[mode, k], dz1) * remaining

@@ -47,7 +47,7 @@ _modulus = numba.njit(cache=True, inline="always")(mixture_bulk_modulus)
 _floor = numba.njit(cache=True, inline="always")(vapour_floor)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def signed_root(dp, p_laminar):
     """``sign(dp) sqrt(|dp|)``, turned into a cubic below ``p_laminar`` that matches its
     value and slope there (finite slope ``1.25/sqrt(p_laminar)`` at zero drop)."""
@@ -59,7 +59,7 @@ def signed_root(dp, p_laminar):
     return math.sqrt(p_laminar) * x * (1.25 - 0.25 * x * x)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def chamber_pressures(z, idx, par):
     """``P1, P2`` from the load pressure and the mean pressure's offset from mid-supply."""
     mid = 0.5 * (par[_PS] + par[_PR]) + z[idx[4]]
@@ -67,7 +67,7 @@ def chamber_pressures(z, idx, par):
     return mid + half, mid - half
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def floored_pressures(z, idx, par):
     """The chambers' pressures ``P1, P2`` (gauge) as the plant sees them: the states
     (:func:`chamber_pressures`) floored smoothly at the vapour pressure
@@ -76,7 +76,7 @@ def floored_pressures(z, idx, par):
     return (_floor(p1, par[_PVAP], par[_VBAND]), _floor(p2, par[_PVAP], par[_VBAND]))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _chamber_rates(par, th, w, xs_state, p1, p2):
     """The chamber states' rates with the vane at angle ``th`` and rate ``w`` and the
     chambers at the (floored) pressures ``p1, p2``: the flows use them as they are, the
@@ -109,7 +109,7 @@ def _chamber_rates(par, th, w, xs_state, p1, p2):
     return dp1, dp2
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _stop_torque(th, w, par):
     """The vane's stops, pushing out only."""
     stop = par[_STOP]
@@ -121,7 +121,7 @@ def _stop_torque(th, w, par):
     return on_stop
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _friction_torque(w, applied, par):
     """Seal friction, Karnopp's model with a velocity band: slipping, the Stribeck curve
     from breakaway Ts down to Coulomb Tc; inside the band |w| < w_stick the seal holds the
@@ -174,7 +174,7 @@ def servo_rhs(z, idx, par, out):
     out[idx[1]] -= torque / par[_I]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _vane_rates(z, idx, par, out, th, w, drive, p1, p2):
     """Add the chambers' pressure rates to ``out``; return the vane's resisting torque
     (stops, viscous, friction) under the ``drive`` torque of the rest."""
@@ -188,7 +188,7 @@ def _vane_rates(z, idx, par, out, th, w, drive, p1, p2):
     return torque
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def coupling_torque(z, idx, par):
     """The torque the vane passes to the bar through the backlash band (zero inside it):
     a spring-damper on the deflection beyond half the band, pushing only."""
@@ -202,7 +202,7 @@ def coupling_torque(z, idx, par):
     return 0.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _backlash_rhs(z, idx, par, out, dP, p1, p2):
     """The plant with the vane (``th_vane``, ``w_vane``: the chambers, friction, stops)
     and the bar (``th``, ``th_dot``: the sensor, the load, the loop's feedback) apart."""
@@ -216,7 +216,7 @@ def _backlash_rhs(z, idx, par, out, dP, p1, p2):
     out[idx[6]] += (drive - torque) / par[_IVANE]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _root_slope(dp, p_laminar):
     """Slope of :func:`signed_root` at a drop ``dp >= 0``."""
     if dp >= p_laminar:
@@ -225,7 +225,7 @@ def _root_slope(dp, p_laminar):
     return (1.25 - 0.75 * x * x) / math.sqrt(p_laminar)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def servo_rate(z, idx, par):
     """A bound of the plant's fastest local rate at ``z``, 1/s (Gershgorin on the
     chambers' and the arm's rows of the Jacobian).
