@@ -34,9 +34,10 @@ import numba
 
 from .arm_plant import arm_rhs, arm_substeps, arm_violation
 from .faults import feel2_engine_update
+from .hand_controller import hand_engine_update
 from .servo import physical_state, servo_rhs, servo_substeps, servo_violation
 
-__all__ = ["CONTROLLER_FEEL", "CONTROLLER_FEEL2", "CONTROLLER_NONE", "PLANT_ARM", "PLANT_LINEAR",
+__all__ = ["CONTROLLER_FEEL", "CONTROLLER_FEEL2", "CONTROLLER_HAND", "CONTROLLER_NONE", "PLANT_ARM", "PLANT_LINEAR",
            "PLANT_SERVO", "WROTE_STATES", "WROTE_UNCHECKED", "Controller", "Coupling",
            "Guards", "LinearPart", "Plant", "Recorder", "Schedule", "controller_update",
            "add_plant_rhs", "plant_shown", "plant_substeps",
@@ -86,6 +87,9 @@ PLANT_ARM = 2
 CONTROLLER_NONE = 0
 CONTROLLER_FEEL = 1
 CONTROLLER_FEEL2 = 2
+#: The hand-coordinate accommodation (:mod:`hydroservo.sim.hand_controller`): FEEL's law per
+#: hand axis, RMRC to every joint's D/A.
+CONTROLLER_HAND = 3
 
 #: Flags :func:`controller_update` returns: the update wrote a state or input besides the
 #: D/A's (a guard may read it: the engine re-reads the guards), or wrote values the engine
@@ -167,4 +171,10 @@ def controller_update(controller, coupling, z, mode, k, h, carry):
                                     controller.noise[k], coupling.read_rows, controller.ints,
                                     controller.reals)
         return (WROTE_STATES if wrote else 0) | WROTE_UNCHECKED
+    if controller.kind == CONTROLLER_HAND:
+        force, _ = row_dot(coupling.read_code, coupling.read_coef,
+                           coupling.read_code[mode], z)
+        wrote = hand_engine_update(controller.ints, controller.reals, controller.mem,
+                                   controller.noise[k], force, z)
+        return WROTE_STATES if wrote else 0
     return 0

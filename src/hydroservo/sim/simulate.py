@@ -15,6 +15,7 @@ from ..errors import LimitError, PhysicalRangeError, SettingError, SimulationDiv
 from .blocks import (
     CONTROLLER_FEEL,
     CONTROLLER_FEEL2,
+    CONTROLLER_HAND,
     CONTROLLER_NONE,
     PLANT_LINEAR,
     PLANT_SERVO,
@@ -27,6 +28,7 @@ from .blocks import (
     Schedule,
 )
 from .faults import Feel2Controller
+from .hand_controller import HandController
 from .hybrid import CONTACT, FREE, HybridModel, Mode
 from .kernel import DIVERGED, RK4_NORM, plant_tables, run_steps
 from .servo import (
@@ -540,7 +542,7 @@ def controller_arrays(model: HybridModel, controller: FeelController | None, n_s
     if controller is None:
         return (np.zeros(7, dtype=np.int64), np.zeros(5), np.zeros(1, dtype=np.int64),
                 np.zeros(feel.IO_SIZE, dtype=np.int64), np.zeros(n_steps + 1))
-    if isinstance(controller, Feel2Controller):
+    if isinstance(controller, Feel2Controller | HandController):
         return controller.engine_arrays(model, n_steps)
     mem, io = controller.started()
     return (controller.int_row(model.index("thc")), controller.real_row(), mem, io,
@@ -551,6 +553,8 @@ def controller_kind(controller: FeelController | None) -> int:
     """The kernel's controller kind for a controller (none, FEEL or FEEL2)."""
     if controller is None:
         return CONTROLLER_NONE
+    if isinstance(controller, HandController):
+        return CONTROLLER_HAND
     return CONTROLLER_FEEL2 if isinstance(controller, Feel2Controller) else CONTROLLER_FEEL
 
 

@@ -1,0 +1,158 @@
+"""The hand-coordinate accommodation as a controller of the engine (``CONTROLLER_HAND``):
+the wrist sensor's A/D, FEEL's damper law per hand axis in PDP-9 words
+(:func:`hydroservo.computer.accommodation.hand_accommodation_update`), RMRC to joint
+commands, one D/A per joint, at the computer's update rate.
+
+The contact force is one scalar the engine already computes, the mode's A/D row of the
+coupling (the rig's sensor force in its barrier mode: ``KC (th - thB)``), and the surface's
+normal in the hand frame spreads it over the six sensor axes (``wrench = n F``): one rigid
+surface at a time, as a collision has. With ``n`` a unit axis, the gain on that axis
+``2**(gain_shift - force_shift)`` and the inverse Jacobian ``2**jinv_shift``, every word is
+FEEL's and the run is the rig's bit for bit (``tests/sim/test_hand_controller.py``).
+
+Arrays (:class:`~hydroservo.sim.blocks.Controller`): ``ints = [thc_0, n_joints,
+read_shift, shftp, adc_bits, delay, gain_shift, jinv_shift, ones_complement_gsm,
+thc_1 .. thc_{n-1}]`` (``ints[0]`` the state the first D/A writes, as the protocol asks);
+``reals = [lb_per_count, rad_per_count, adc_offset_counts, n_0 .. n_5, pending_0 ..
+pending_{n-1}]`` (the pending D/A values of the computation delay live in the tail);
+``mem`` the words of :func:`hand_memory`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from ..computer.accommodation import HAND_AXES, hand_accommodation_update
+from ..computer.interface import adc_count
+from ..computer.rig_interface import RigInterface
+from ..computer.pdp9 import da_field_to_count, da_word, scalcm
+
+__all__ = ["HAND_INT_HEAD", "HAND_REAL_HEAD", "HandController", "hand_engine_update",
+           "hand_memory", "hand_rows"]
+
+#: Entries of ``ints`` before the other joints' D/A states, of ``reals`` before the
+#: pending D/A values.
+HAND_INT_HEAD = 9
+HAND_REAL_HEAD = 3 + HAND_AXES
+
+
+def hand_memory(comrat, gain_words, jinv_words, bias, fedbnd, limitf, dedbnd, limitr,
+                limitc) -> np.ndarray:
+    """The controller's words, packed: COMRAT (6), the gain matrix (36), the inverse
+    Jacobian (n x 6), BIAS, FEDBND, LIMITF, DEDBND, LIMITR (6 each), CLIMIT (n), then the
+    state: EITEEN (n, zero), UPCOM (n), UPRATE (6)."""
+    n = np.asarray(jinv_words).shape[0]
+    parts = [comrat, np.asarray(gain_words).ravel(), np.asarray(jinv_words).ravel(), bias,
+             fedbnd, limitf, dedbnd, limitr, limitc, np.zeros(3 * n + HAND_AXES)]
+    return np.concatenate([np.asarray(p, dtype=np.int64).ravel() for p in parts])
+
+
+def hand_rows(thc_indices, read_shift: int, shftp: int, adc_bits: int, delay: int,
+              gain_shift: int, jinv_shift: int, lb_per_count: float, rad_per_count: float,
+              adc_offset_counts: float, normal, ones_complement_gsm: bool = True):
+    """``(ints, reals)`` of the controller (the module docstring's layout)."""
+    thc = [int(i) for i in thc_indices]
+    ints = np.array([thc[0], len(thc), read_shift, shftp, adc_bits, int(delay), gain_shift,
+                     jinv_shift, int(ones_complement_gsm), *thc[1:]], dtype=np.int64)
+    reals = np.concatenate([[lb_per_count, rad_per_count, adc_offset_counts],
+                            np.asarray(normal, dtype=float), np.zeros(len(thc))])
+    return ints, reals
+
+
+@numba.njit(cache=True)
+def hand_engine_update(ints, reals, mem, noise_lb, force_lb, z):
+    """One update: A/D of ``n F`` per axis, the accommodation in words, each joint's D/A
+    written into ``z`` (one update late with the computation delay). Returns whether a
+    state other than ``ints[0]`` was written (the other joints' commands)."""
+    n = int(ints[1])
+    read_shift, shftp, bits, delay = ints[2], ints[3], ints[4], ints[5]
+    gain_shift, jinv_shift, gsm = ints[6], ints[7], ints[8] != 0
+    force = force_lb + noise_lb  # as feel_update adds the noise (no hum on the hand)
+    counts = np.empty(HAND_AXES, dtype=np.int64)
+    for a in range(HAND_AXES):
+        counts[a] = adc_count(reals[3 + a] * force, reals[0], reals[2], bits)
+    o = 0
+    comrat = mem[o:o + HAND_AXES]
+    o += HAND_AXES
+    gain = mem[o:o + HAND_AXES * HAND_AXES].reshape((HAND_AXES, HAND_AXES))
+    o += HAND_AXES * HAND_AXES
+    jinv = mem[o:o + n * HAND_AXES].reshape((n, HAND_AXES))
+    o += n * HAND_AXES
+    bias = mem[o:o + HAND_AXES]
+    fedbnd = mem[o + HAND_AXES:o + 2 * HAND_AXES]
+    limitf = mem[o + 2 * HAND_AXES:o + 3 * HAND_AXES]
+    dedbnd = mem[o + 3 * HAND_AXES:o + 4 * HAND_AXES]
+    limitr = mem[o + 4 * HAND_AXES:o + 5 * HAND_AXES]
+    o += 5 * HAND_AXES
+    limitc = mem[o:o + n]
+    eiteen = mem[o + n:o + 2 * n]
+    upcom = mem[o + 2 * n:o + 3 * n]
+    uprate = mem[o + 3 * n:o + 3 * n + HAND_AXES]
+    hand_accommodation_update(counts, comrat, gain, gain_shift, jinv, jinv_shift, bias,
+                              fedbnd, limitf, dedbnd, limitr, eiteen, read_shift, shftp,
+                              limitc, upcom, uprate, gsm)
+    for i in range(n):
+        # The D/A as FEEL's channel 2: SCALCM, the channel's field, its signed count.
+        value = da_field_to_count(da_word(2, scalcm(upcom[i]))) * reals[1]
+        target = ints[0] if i == 0 else ints[HAND_INT_HEAD + i - 1]
+        if delay > 0:
+            written = reals[HAND_REAL_HEAD + i]
+            reals[HAND_REAL_HEAD + i] = value
+        else:
+            written = value
+        z[target] = written
+    return n > 1
+
+
+@dataclass(frozen=True)
+class HandController:
+    """The hand-coordinate accommodation for :func:`~hydroservo.sim.simulate.simulate`.
+
+    Parameters
+    ----------
+    interface : RigInterface
+        The converters, READ shift, SHFTP, delay and update rate (the rig's computer).
+    memory : np.ndarray
+        :func:`hand_memory`.
+    gain_shift, jinv_shift : int
+        The binary points of the gain matrix and the inverse Jacobian.
+    normal : sequence of 6 float
+        The surface's normal in the hand frame: the wrench is ``normal`` times the force.
+    da_inputs : sequence of str
+        Each joint's position-command input, in the inverse Jacobian's row order.
+    seed : int
+        The sensor noise's seed (``interface.noise_lb``).
+    """
+
+    interface: RigInterface
+    memory: np.ndarray
+    gain_shift: int
+    jinv_shift: int
+    normal: tuple
+    da_inputs: tuple
+    seed: int = 0
+
+    @property
+    def period_s(self) -> float:
+        """The update period, s."""
+        return self.interface.period_s
+
+    @property
+    def da_input(self) -> str:
+        """The first joint's command input (the one ``ints[0]`` names)."""
+        return self.da_inputs[0]
+
+    def engine_arrays(self, model, n_steps: int) -> tuple[np.ndarray, ...]:
+        """``ctrl_int, ctrl_real, mem, io, noise`` for :func:`run_steps` (one case)."""
+        i = self.interface
+        ints, reals = hand_rows([model.index(n) for n in self.da_inputs], i.read_shift,
+                                i.shftp, i.adc_bits, int(i.delay), self.gain_shift,
+                                self.jinv_shift, i.lb_per_count, i.rad_per_count,
+                                i.adc_offset_counts, self.normal)
+        sigma = i.noise_lb
+        noise = (np.random.default_rng(self.seed).normal(0.0, sigma, n_steps + 1)
+                 if sigma > 0 else np.zeros(n_steps + 1))
+        return ints, reals, np.array(self.memory, dtype=np.int64), np.zeros(1, np.int64), noise
