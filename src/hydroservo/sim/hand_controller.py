@@ -13,8 +13,9 @@ FEEL's and the run is the rig's bit for bit (``tests/sim/test_hand_controller.py
 Arrays (:class:`~hydroservo.sim.blocks.Controller`): ``ints = [thc_0, n_joints,
 read_shift, shftp, adc_bits, delay, gain_shift, jinv_shift, ones_complement_gsm,
 thc_1 .. thc_{n-1}]`` (``ints[0]`` the state the first D/A writes, as the protocol asks);
-``reals = [lb_per_count, rad_per_count, adc_offset_counts, n_0 .. n_5, pending_0 ..
-pending_{n-1}]`` (the pending D/A values of the computation delay live in the tail);
+``reals = [lb_per_count, rad_per_count, adc_offset_counts, n_0 .. n_5, offset_0 ..
+offset_{n-1}, pending_0 .. pending_{n-1}]`` (each joint's command is its pose's angle
+plus the D/A's value; the pending D/A values of the computation delay live in the tail);
 ``mem`` the words of :func:`hand_memory`.
 """
 
@@ -52,13 +53,16 @@ def hand_memory(comrat, gain_words, jinv_words, bias, fedbnd, limitf, dedbnd, li
 
 def hand_rows(thc_indices, read_shift: int, shftp: int, adc_bits: int, delay: int,
               gain_shift: int, jinv_shift: int, lb_per_count: float, rad_per_count: float,
-              adc_offset_counts: float, normal, ones_complement_gsm: bool = True):
-    """``(ints, reals)`` of the controller (the module docstring's layout)."""
+              adc_offset_counts: float, normal, offsets=None, ones_complement_gsm: bool = True):
+    """``(ints, reals)`` of the controller (the module docstring's layout); ``offsets``
+    each joint's angle the D/A's value is added to (default zeros)."""
     thc = [int(i) for i in thc_indices]
     ints = np.array([thc[0], len(thc), read_shift, shftp, adc_bits, int(delay), gain_shift,
                      jinv_shift, int(ones_complement_gsm), *thc[1:]], dtype=np.int64)
     reals = np.concatenate([[lb_per_count, rad_per_count, adc_offset_counts],
-                            np.asarray(normal, dtype=float), np.zeros(len(thc))])
+                            np.asarray(normal, dtype=float),
+                            np.zeros(len(thc)) if offsets is None else offsets,
+                            np.zeros(len(thc))])
     return ints, reals
 
 
@@ -98,9 +102,12 @@ def hand_engine_update(ints, reals, mem, noise_lb, force_lb, z):
         # The D/A as FEEL's channel 2: SCALCM, the channel's field, its signed count.
         value = da_field_to_count(da_word(2, scalcm(upcom[i]))) * reals[1]
         target = ints[0] if i == 0 else ints[HAND_INT_HEAD + i - 1]
+        offset = reals[HAND_REAL_HEAD + i]
+        if offset != 0.0:  # (left out at zero: the rig's command, bit for bit)
+            value = offset + value
         if delay > 0:
-            written = reals[HAND_REAL_HEAD + i]
-            reals[HAND_REAL_HEAD + i] = value
+            written = reals[HAND_REAL_HEAD + n + i]
+            reals[HAND_REAL_HEAD + n + i] = value
         else:
             written = value
         z[target] = written
@@ -120,11 +127,14 @@ class HandController:
     gain_shift, jinv_shift : int
         The binary points of the gain matrix and the inverse Jacobian.
     normal : sequence of 6 float
-        The surface's normal in the hand frame: the wrench is ``normal`` times the force.
+        The surface's normal in the hand frame, per A/D count: axis ``a`` counts
+        ``normal[a] F / lb_per_count``.
     da_inputs : sequence of str
         Each joint's position-command input, in the inverse Jacobian's row order.
     seed : int
         The sensor noise's seed (``interface.noise_lb``).
+    offsets : sequence of float, optional
+        Each joint's angle at the pose, rad (the D/A's value is added to it).
     """
 
     interface: RigInterface
@@ -134,6 +144,7 @@ class HandController:
     normal: tuple
     da_inputs: tuple
     seed: int = 0
+    offsets: tuple | None = None
 
     @property
     def period_s(self) -> float:
@@ -151,7 +162,8 @@ class HandController:
         ints, reals = hand_rows([model.index(n) for n in self.da_inputs], i.read_shift,
                                 i.shftp, i.adc_bits, int(i.delay), self.gain_shift,
                                 self.jinv_shift, i.lb_per_count, i.rad_per_count,
-                                i.adc_offset_counts, self.normal)
+                                i.adc_offset_counts, self.normal,
+                                None if self.offsets is None else np.asarray(self.offsets))
         sigma = i.noise_lb
         noise = (np.random.default_rng(self.seed).normal(0.0, sigma, n_steps + 1)
                  if sigma > 0 else np.zeros(n_steps + 1))

@@ -1,0 +1,175 @@
+"""The hand driven into a rigid surface, through the engine: the arm's plant block, the
+wrist sensor against the surface as a contact mode (:mod:`hydroservo.sim.arm_contact`) and
+the computer's hand-coordinate accommodation as its controller block
+(:mod:`hydroservo.sim.hand_controller`), at the computer's update rate.
+
+The computer's units (stated, as FEEL's are on the rig): a joint's rate word is the rig's
+COMRAT count (:func:`~hydroservo.computer.scaling.rate_per_comrat`, rad/s); a hand rate word
+is that rate as a turn of the hand, and that rate times the reach goal (36 in) as a
+translation. The gains are the FG rule's per direction at the pose
+(:func:`~hydroservo.design.accommodation_gains.arm_accommodation`), as words at
+``GAIN_SHIFT``; RMRC is the damped least-squares inverse of the Jacobian in those words
+(damping ``RMRC_DAMPING``: the extended pose is singular). ``docs/popeye-fine-motion.md``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..arm import JOINTS, ArmDescription
+from ..computer import feel as f
+from ..computer.accommodation import fixed_point_matrix
+from ..computer.scaling import comrat_for_rate, feel_memory, rate_per_comrat
+from ..errors import SettingError
+from ..model.arm_dynamics import mass_matrix, pack_arm
+from ..model.arm_servos import size_arm
+from ..model.wrist_sensor import sensor_stiffness, sensor_units_per_count
+from ..params import ParameterSet
+from ..sim.arm_contact import arm_with_surface
+from ..sim.arm_model import build_arm_model
+from ..sim.hybrid import Mode
+from ..sim.hand_controller import HandController, hand_memory
+from ..sim.simulate import simulate
+from .accommodation_gains import HAND_DIRECTIONS, arm_accommodation, hand_jacobian_in_hand
+from .arm_gains import joint_gains
+
+__all__ = ["GAIN_SHIFT", "RMRC_DAMPING", "hand_collision", "steady_window"]
+
+#: The gain matrix's binary point (the peg's).
+GAIN_SHIFT = 12
+#: The damped least-squares RMRC's damping, in hand-rate words per joint-rate word.
+RMRC_DAMPING = 0.01
+
+
+def _shift_for(values, largest: int = 12) -> int:
+    """The largest binary point <= ``largest`` at which every entry fits an 18-bit word."""
+    top = float(np.max(np.abs(values)))
+    if top == 0.0:
+        return largest
+    return int(min(largest, 16 - math.ceil(math.log2(top))))
+
+
+def steady_window(t, F, contact_s: float, settle_fraction: float):
+    """The window after the transient (the last ``1 - settle_fraction`` of the time in
+    contact): its mean and peak-to-peak ripple, lbf."""
+    start = contact_s + settle_fraction * (t[-1] - contact_s)
+    w = F[t >= start]
+    return float(np.mean(w)), float(np.max(w) - np.min(w))
+
+
+def hand_collision(arm: ArmDescription, p: ParameterSet, q0_rad, direction: str,
+                   accommodation: bool, speed: float, approach_s: float, duration_s: float,
+                   zeta: float, settle_fraction: float = 0.5) -> dict:
+    """One collision of the hand with a rigid surface normal to ``direction``.
+
+    Parameters
+    ----------
+    arm : ArmDescription
+    p : ParameterSet
+        The servo template (its interface: the computer's words, update rate, D/A).
+    q0_rad : sequence of float
+        The pose.
+    direction : str
+        One of :data:`~hydroservo.design.accommodation_gains.HAND_DIRECTIONS`.
+    accommodation : bool
+        FEEL's law on (the FG rule's gain) or off (gain zero: the command moves on).
+    speed : float
+        The commanded hand speed into the surface, in/s (a turn: speed / reach, rad/s).
+    approach_s : float
+        The free approach: the surface is ``speed x approach_s`` ahead of the hand.
+    duration_s : float
+    zeta : float
+        The joint servos' damping rule (:func:`~hydroservo.design.arm_gains.joint_gains`).
+    settle_fraction : float
+        Share of the time in contact skipped before the steady window.
+
+    Returns
+    -------
+    dict
+        ``metrics`` and ``trace`` (``t_s``, ``force``).
+    """
+    if direction not in HAND_DIRECTIONS:
+        raise SettingError(f"direction = {direction!r}: one of {', '.join(HAND_DIRECTIONS)}")
+    d = HAND_DIRECTIONS.index(direction)
+    q0 = np.asarray(q0_rad, float)
+    iface = p.interface
+    a = pack_arm(arm)
+    sets = [joint_gains(r.params, zeta).params for r in size_arm(arm, p)]
+    model = build_arm_model(sets, a, JOINTS)
+    J = hand_jacobian_in_hand(a, q0)
+    k_n = float(sensor_stiffness(arm)[d, d])
+    reach = float(arm.reach_max_goal_in)
+    linear = d < 3
+    v = speed if linear else speed / reach
+    gap = v * approach_s
+    contact = arm_with_surface(model, J, mass_matrix(a, q0), q0, np.eye(6)[d], k_n, gap)
+
+    # The words.
+    rpc = rate_per_comrat(iface)
+    unit = np.array([rpc * reach] * 3 + [rpc] * 3)  # hand rate of one hand-rate word
+    upc = sensor_units_per_count(arm)
+    kc, G = arm_accommodation(arm, p, zeta, tuple(q0))
+    G = G if accommodation else np.zeros((6, 6))
+    G_words = G * upc[None, :] / unit[:, None]  # rate words per count
+    gain_words = fixed_point_matrix(G_words, GAIN_SHIFT)
+    Jw = J * rpc / unit[:, None]  # hand words per joint word
+    jinv = Jw.T @ np.linalg.inv(Jw @ Jw.T + RMRC_DAMPING ** 2 * np.eye(6))
+    jinv_shift = _shift_for(jinv)
+    jinv_words = fixed_point_matrix(jinv, jinv_shift)
+    word = comrat_for_rate(v / unit[d] * rpc, iface).setting  # the hand-rate word
+    mem = feel_memory(word, duration_s, iface)
+    n = len(JOINTS)
+
+    def axis(name):
+        out = np.zeros(6, dtype=np.int64)
+        out[d] = mem[getattr(f, name)]
+        return out
+
+    comrat = np.zeros(6, dtype=np.int64)
+    comrat[d] = word
+    words = hand_memory(comrat, gain_words, jinv_words, axis("BIAS"), axis("FEDBND"),
+                        axis("LIMITF") if accommodation else np.zeros(6, np.int64),
+                        axis("DEDBND"), np.full(6, mem[f.LIMITR], np.int64),
+                        np.full(n, mem[f.LIMITC], np.int64))
+    normal = np.zeros(6)
+    normal[d] = 1.0
+    ctrl = HandController(iface.replace(lb_per_count=float(upc[d]), adc_offset_counts=0.0,
+                                        adc_bits=int(arm.sensor_adc_bits), noise_lb=0.0),
+                          words, GAIN_SHIFT, jinv_shift, tuple(normal),
+                          tuple(f"{j}.thc" for j in JOINTS), offsets=tuple(q0))
+    z0 = contact.initial_z()
+    for j, name in enumerate(JOINTS):
+        z0[contact.index(f"{name}.th")] = q0[j]
+        z0[contact.index(f"{name}.thc")] = q0[j]
+    sim = simulate(contact, duration_s, z0=z0, mode=Mode(), controller=ctrl)
+    t, F = sim.t, sim.output("F")
+    touching = np.flatnonzero(F > 0)
+    g_real = gain_words[d, d] / 2 ** GAIN_SHIFT * unit[d] / upc[d]
+    m = {"direction": direction, "accommodation": accommodation,
+         "speed": float(v), "gain": float(G[d, d]), "gain_realised": float(g_real),
+         "contact_stiffness_lb_per_unit": float(kc[d]),
+         "sensor_stiffness_lb_per_unit": k_n, "comrat": int(word),
+         "speed_realised": float(word * unit[d]), "jinv_shift": jinv_shift,
+         "predicted_steady_force_lb": float(word * unit[d] / g_real) if g_real > 0 else None}
+    if touching.size == 0:
+        m.update(contact=False, peak_force_lb=0.0, steady_force_lb=None, ripple_lb=None,
+                 time_to_steady_s=None, stable=None)
+        return {"metrics": m, "trace": {"t_s": t, "force": F}}
+    t_c = float(t[touching[0]])
+    steady, ripple = steady_window(t, F, t_c, settle_fraction)
+    band = max(0.05 * abs(steady), ripple, 2 * upc[d])
+    off = np.flatnonzero((np.abs(F - steady) > band) & (t >= t_c))
+    t_steady = float(t[off[-1]] - t_c) if off.size else 0.0
+    # Settled: the force's last change in the window is within the A/D's few counts and
+    # the window is not still climbing (without accommodation the command moves on).
+    w = F[t >= t_c + settle_fraction * (t[-1] - t_c)]
+    half = w.size // 2
+    drift = abs(float(np.mean(w[half:]) - np.mean(w[:half])))
+    m.update(contact=True, contact_time_s=t_c, peak_force_lb=float(np.max(F)),
+             steady_force_lb=steady, ripple_lb=ripple,
+             time_to_steady_s=t_steady,
+             stable=bool(drift <= max(2 * upc[d], 0.05 * abs(steady))),
+             units_per_count=float(upc[d]))
+    return {"metrics": m, "trace": {"t_s": t, "force": F}}
