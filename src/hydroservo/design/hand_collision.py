@@ -27,6 +27,7 @@ from ..model.arm_dynamics import mass_matrix, pack_arm
 from ..model.arm_servos import size_arm
 from ..model.wrist_sensor import sensor_stiffness, sensor_units_per_count
 from ..params import ParameterSet
+from ..progress import track
 from ..sim.arm_contact import arm_with_surface
 from ..sim.arm_model import build_arm_model
 from ..sim.hybrid import Mode
@@ -35,7 +36,8 @@ from ..sim.simulate import simulate
 from .accommodation_gains import HAND_DIRECTIONS, arm_accommodation, hand_jacobian_in_hand
 from .arm_gains import joint_gains
 
-__all__ = ["GAIN_SHIFT", "RMRC_DAMPING", "hand_collision", "steady_window"]
+__all__ = ["GAIN_SHIFT", "RMRC_DAMPING", "collision_rows", "hand_collision",
+           "steady_window"]
 
 #: The gain matrix's binary point (the peg's).
 GAIN_SHIFT = 12
@@ -154,8 +156,9 @@ def hand_collision(arm: ArmDescription, p: ParameterSet, q0_rad, direction: str,
          "speed_realised": float(word * unit[d]), "jinv_shift": jinv_shift,
          "predicted_steady_force_lb": float(word * unit[d] / g_real) if g_real > 0 else None}
     if touching.size == 0:
-        m.update(contact=False, peak_force_lb=0.0, steady_force_lb=None, ripple_lb=None,
-                 time_to_steady_s=None, stable=None)
+        m.update(contact=False, contact_time_s=None, peak_force_lb=0.0,
+                 steady_force_lb=None, ripple_lb=None, time_to_steady_s=None, stable=None,
+                 hunting=None, units_per_count=float(upc[d]))
         return {"metrics": m, "trace": {"t_s": t, "force": F}}
     t_c = float(t[touching[0]])
     steady, ripple = steady_window(t, F, t_c, settle_fraction)
@@ -170,6 +173,26 @@ def hand_collision(arm: ArmDescription, p: ParameterSet, q0_rad, direction: str,
     m.update(contact=True, contact_time_s=t_c, peak_force_lb=float(np.max(F)),
              steady_force_lb=steady, ripple_lb=ripple,
              time_to_steady_s=t_steady,
-             stable=bool(drift <= max(2 * upc[d], 0.05 * abs(steady))),
+             stable=bool(np.all(np.isfinite(F))
+                         and drift <= max(2 * upc[d], 0.05 * abs(steady))),
+             hunting=bool(ripple > 2 * upc[d]),
              units_per_count=float(upc[d]))
     return {"metrics": m, "trace": {"t_s": t, "force": F}}
+
+
+def collision_rows(arm: ArmDescription, p: ParameterSet, poses_deg: dict, directions,
+                   speed: float, approach_s: float, duration_s: float, zeta: float,
+                   settle_fraction: float) -> tuple[list[dict], dict]:
+    """Every pose x direction, with and without accommodation: the rows (one dict each,
+    ``pose`` added; force in lbf on the force directions, lbf in on the turns) and the
+    traces by ``"<pose> <direction> <on|off>"``."""
+    cases = [(pose, d, acc) for pose in poses_deg for d in directions for acc in (True, False)]
+    rows, traces = [], {}
+    for pose, d, acc in track(cases, "popeye-collision", len(cases), "case"):
+        q0 = [math.radians(x) for x in poses_deg[pose]]
+        r = hand_collision(arm, p, q0, d, acc, speed, approach_s, duration_s, zeta,
+                           settle_fraction)
+        rows.append({"pose": pose, **r["metrics"]})
+        traces[f"{pose} {d} {'on' if acc else 'off'}"] = {"t_s": r["trace"]["t_s"],
+                                                          "force": r["trace"]["force"]}
+    return rows, traces

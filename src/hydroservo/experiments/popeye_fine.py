@@ -14,6 +14,7 @@ import numpy as np
 
 from ..analysis import whitney
 from ..arm import arm_from_settings
+from ..design.hand_collision import collision_rows
 from ..design.accommodation_gains import (
     HAND_DIRECTIONS,
     arm_accommodation,
@@ -27,7 +28,8 @@ from .popeye import ARM_SETTINGS, STIFFNESS_POSES
 from .registry import Experiment, ExperimentResult, Setting
 from .settings import ZETA
 
-__all__ = ["GROUP", "PEG_SETTINGS", "run_popeye_peg", "POPEYE_PEG", "EXPERIMENTS"]
+__all__ = ["GROUP", "PEG_SETTINGS", "run_popeye_peg", "POPEYE_PEG", "run_popeye_collision",
+           "POPEYE_COLLISION", "EXPERIMENTS"]
 
 GROUP = "POPEYE fine motion"
 
@@ -166,4 +168,63 @@ POPEYE_PEG = Experiment(
     nullable_metrics=("insertion_time_s", "first_two_point_depth_in",
                       "whitney_two_point_depth_in", "whitney_m_over_rfz"))
 
-EXPERIMENTS = (POPEYE_PEG,)
+
+
+def _names(text: str, allowed, setting: str) -> list[str]:
+    names = [x.strip() for x in text.split(",") if x.strip()]
+    bad = [x for x in names if x not in allowed]
+    if bad or not names:
+        raise ParameterError(setting, text, f"a comma list of {', '.join(allowed)}", "--set")
+    return names
+
+
+def run_popeye_collision(p: ParameterSet, settings: dict) -> ExperimentResult:
+    """The hand into a rigid surface in each hand direction at the stated poses, with and
+    without FEEL's law in hand coordinates, through the engine."""
+    arm = arm_from_settings(settings)
+    poses = {k: STIFFNESS_POSES[k][0]
+             for k in _names(settings["poses"], tuple(STIFFNESS_POSES), "poses")}
+    directions = _names(settings["directions"], HAND_DIRECTIONS, "directions")
+    rows, traces = collision_rows(arm, p, poses, directions, settings["speed_in_s"],
+                                  settings["approach_s"], settings["duration_s"],
+                                  settings["zeta"], settings["settle_fraction"])
+    missed = [f"{r['pose']} {r['direction']}" for r in rows if not r["contact"]]
+    notes = [
+        "The hand moves at speed_in_s (a turn: speed_in_s / reach rad/s) into a rigid surface "
+        "speed x approach_s ahead, normal to one hand direction; the wrist sensor's spring is "
+        "the contact (a mode of the engine, as the rig's barrier), FEEL's law in hand "
+        "coordinates in PDP-9 words drives every joint by RMRC (CONTROLLER_HAND). Forces "
+        "in lbf; on twist, tilt and turn the moment in lbf in.",
+        "Steady: the mean over the last (1 - settle_fraction) of the time in contact, with "
+        "its peak-to-peak ripple; predicted steady = realised speed / realised gain (FEEL's "
+        "rate = COMRAT - FG F at rest). Without accommodation the command moves on: the "
+        "force is the joint servos' stiffness against the surface, growing.",
+    ]
+    if missed:
+        notes.append("Never reached the surface (no numbers): " + ", ".join(sorted(set(missed)))
+                     + ". At the extended pose the reach direction is singular: RMRC's damped "
+                     "inverse gives the joints no rate along it.")
+    return ExperimentResult(metrics={"rows": rows}, traces=traces, notes=notes)
+
+
+POPEYE_COLLISION = Experiment(
+    name="popeye-collision", run=run_popeye_collision,
+    description="POPEYE: the hand driven into a rigid surface in each hand direction, with "
+                "and without FEEL's accommodation in hand coordinates (the arm through the "
+                "engine; one joint of it is the rig's collision)",
+    settings=(*ARM_SETTINGS, ZETA,
+              Setting("speed_in_s", 1.0, "inch/s", "commanded hand speed into the surface "
+                      "(a turn: this over the reach goal, rad/s)", low=1e-3, high=20.0),
+              Setting("approach_s", 0.1, "s", "free approach: the surface is speed x this "
+                      "ahead of the hand", low=0.0, high=5.0),
+              Setting("duration_s", 1.0, "s", "simulated time", low=0.05, high=10.0),
+              Setting("settle_fraction", 0.5, "", "share of the time in contact skipped "
+                      "before the steady window", low=0.0, high=0.95),
+              Setting("directions", ",".join(HAND_DIRECTIONS), "", "hand directions, a "
+                      "comma list", kind="str"),
+              Setting("poses", "extended,elbow_90", "", "poses, a comma list "
+                      f"({', '.join(STIFFNESS_POSES)})", kind="str")),
+    group=GROUP, in_report=False,
+    nullable_metrics=("rows",))
+
+EXPERIMENTS = (POPEYE_PEG, POPEYE_COLLISION)
