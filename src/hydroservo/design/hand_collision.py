@@ -188,7 +188,7 @@ def collision_rows(arm: ArmDescription, p: ParameterSet, poses_deg: dict, direct
     traces by ``"<pose> <direction> <on|off>"``."""
     cases = [(pose, d, acc) for pose in poses_deg for d in directions for acc in (True, False)]
     rows, traces = [], {}
-    for pose, d, acc in track(cases, "popeye-collision", len(cases), "case"):
+    for pose, d, acc in track(cases, "hand collisions", len(cases), "case"):
         q0 = [math.radians(x) for x in poses_deg[pose]]
         r = hand_collision(arm, p, q0, d, acc, speed, approach_s, duration_s, zeta,
                            settle_fraction)
