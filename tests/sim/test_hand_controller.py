@@ -5,15 +5,15 @@ import dataclasses
 
 import numpy as np
 
+from hydroservo.catalog import load_parameters
 from hydroservo.computer import feel as f
 from hydroservo.computer.scaling import feel_memory
-from hydroservo.catalog import load_parameters
 from hydroservo.model.arm_dynamics import JOINT_STRIDE
 from hydroservo.sim import scenarios
 from hydroservo.sim.arm_contact import arm_with_surface
 from hydroservo.sim.arm_model import build_arm_model
-from hydroservo.sim.hybrid import Mode
 from hydroservo.sim.hand_controller import HandController, hand_memory
+from hydroservo.sim.hybrid import Mode
 from hydroservo.sim.simulate import simulate
 
 

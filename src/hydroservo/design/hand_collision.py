@@ -30,8 +30,8 @@ from ..params import ParameterSet
 from ..progress import track
 from ..sim.arm_contact import arm_with_surface
 from ..sim.arm_model import build_arm_model
-from ..sim.hybrid import Mode
 from ..sim.hand_controller import HandController, hand_memory
+from ..sim.hybrid import Mode
 from ..sim.simulate import simulate
 from .accommodation_gains import HAND_DIRECTIONS, arm_accommodation, hand_jacobian_in_hand
 from .arm_gains import joint_gains

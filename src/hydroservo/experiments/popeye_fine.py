@@ -14,12 +14,12 @@ import numpy as np
 
 from ..analysis import whitney
 from ..arm import arm_from_settings
-from ..design.hand_collision import collision_rows
 from ..design.accommodation_gains import (
     HAND_DIRECTIONS,
     arm_accommodation,
     check_gain_matrix,
 )
+from ..design.hand_collision import collision_rows
 from ..errors import ParameterError
 from ..model.wrist_sensor import sensor_units_per_count
 from ..params import ParameterSet

@@ -28,8 +28,8 @@ import numpy as np
 
 from ..computer.accommodation import HAND_AXES, hand_accommodation_update
 from ..computer.interface import adc_count
-from ..computer.rig_interface import RigInterface
 from ..computer.pdp9 import da_field_to_count, da_word, scalcm
+from ..computer.rig_interface import RigInterface
 
 __all__ = ["HAND_INT_HEAD", "HAND_REAL_HEAD", "HandController", "hand_engine_update",
            "hand_memory", "hand_rows"]
