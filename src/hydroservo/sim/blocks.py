@@ -38,7 +38,8 @@ from .hand_controller import hand_engine_update
 from .servo import physical_state, servo_rhs, servo_substeps, servo_violation
 
 __all__ = ["CONTROLLER_FEEL", "CONTROLLER_FEEL2", "CONTROLLER_HAND", "CONTROLLER_NONE",
-           "PLANT_ARM", "PLANT_LINEAR", "PLANT_SERVO", "WROTE_STATES", "WROTE_UNCHECKED", "Controller", "Coupling",
+           "PLANT_ARM", "PLANT_LINEAR", "PLANT_SERVO", "WROTE_STATES", "WROTE_UNCHECKED",
+           "Controller", "Coupling",
            "Guards", "LinearPart", "Plant", "Recorder", "Schedule", "controller_update",
            "add_plant_rhs", "plant_shown", "plant_substeps",
            "plant_violation", "row_dot"]
