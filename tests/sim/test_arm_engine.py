@@ -1,6 +1,6 @@
 """The arm through the one engine: its trajectory is solve_ivp's on the same equations with
-pinocchio's dynamics, converging at RK4's order; a batch of arm cases is simulate's, bit for
-bit."""
+pinocchio's dynamics, converging at its step's fourth order; a batch of arm cases is
+simulate's, bit for bit."""
 
 import numpy as np
 import pytest
@@ -28,9 +28,11 @@ def arm_model():
     return build_arm_model(sets, pack_arm(POPEYE), JOINTS)
 
 
-def test_engine_is_solve_ivp_with_pinocchio_at_rk4_order(arm_model):
-    """Against DOP853 at rtol 1e-10 restarted at every step with pin.aba: the error at
-    the RK4 steps h/8 and h/16 falls by about 2^4 (RK4's order), and is small then."""
+def test_engine_is_solve_ivp_with_pinocchio_at_fourth_order(arm_model):
+    """Against DOP853 at rtol 1e-10 restarted at every step with pin.aba: the arm's step
+    (exact joint loops, integrating-factor RK4 on the rest, ``arm_plant.arm_advance``) at
+    the update h and at h/2: the error falls by about 2^4 (its order), and is small at h,
+    the engine's default step."""
     pm, _, _ = ap.build_model(POPEYE)
     z0 = arm_model.initial_z()
     t_end = 0.01
@@ -38,11 +40,14 @@ def test_engine_is_solve_ivp_with_pinocchio_at_rk4_order(arm_model):
     scale = np.max(np.abs(z_ref), axis=0)
     scale[scale == 0] = 1.0
     errors = []
-    for n in (8, 16):
+    for n in (1, 2):
         sim = simulate(arm_model, t_end, DT, z0, schedule=SCHEDULE, rk4_step_s=DT / n)
         errors.append(float(np.max(np.abs(sim.z - z_ref) / scale)))
+    default = simulate(arm_model, t_end, DT, z0, schedule=SCHEDULE)
+    assert np.array_equal(default.z, simulate(arm_model, t_end, DT, z0, schedule=SCHEDULE,
+                                              rk4_step_s=DT).z)
     assert errors[1] < errors[0] / 8.0  # order above 3
-    assert errors[1] < 1e-6
+    assert errors[0] < 1e-5
 
 
 def test_arm_batch_is_simulate_bitwise(arm_model):

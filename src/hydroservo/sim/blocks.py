@@ -32,14 +32,14 @@ from collections import namedtuple
 
 import numba
 
-from .arm_plant import arm_rhs, arm_substeps, arm_violation
+from .arm_plant import arm_advance, arm_rhs, arm_steps_itself, arm_substeps, arm_violation
 from .faults import feel2_engine_update
 from .servo import physical_state, servo_rhs, servo_substeps, servo_violation
 
 __all__ = ["CONTROLLER_FEEL", "CONTROLLER_FEEL2", "CONTROLLER_NONE", "PLANT_ARM", "PLANT_LINEAR",
            "PLANT_SERVO", "WROTE_STATES", "WROTE_UNCHECKED", "Controller", "Coupling",
            "Guards", "LinearPart", "Plant", "Recorder", "Schedule", "controller_update",
-           "add_plant_rhs", "plant_shown", "plant_substeps",
+           "add_plant_rhs", "plant_advance", "plant_shown", "plant_steps_itself", "plant_substeps",
            "plant_violation", "row_dot"]
 
 #: The loop's linear part: ``Estep``, ``Esub`` ``(modes, nz, nz)`` the exact transitions
@@ -130,6 +130,23 @@ def plant_substeps(plant, z, h, n_rk):
     if plant.kind == PLANT_ARM:
         return max(n_rk, arm_substeps(z, plant.idx, plant.par, h))
     return n_rk
+
+
+@numba.njit(cache=True, inline="always")
+def plant_steps_itself(plant, h):
+    """Whether the plant block integrates its own held-input step ``h``
+    (:func:`plant_advance`) instead of the loop's RK4: the arm with its step's tables."""
+    if plant.kind == PLANT_ARM:
+        return arm_steps_itself(plant.idx, plant.par, h)
+    return False
+
+
+@numba.njit(cache=True)
+def plant_advance(plant, z, work):
+    """The plant block's own held-input step (:func:`plant_steps_itself`): the arm's
+    (:func:`hydroservo.sim.arm_plant.arm_advance`)."""
+    if plant.kind == PLANT_ARM:
+        arm_advance(z, plant.idx, plant.par, work)
 
 
 @numba.njit(cache=True, inline="always")

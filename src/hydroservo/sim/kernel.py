@@ -24,7 +24,9 @@ from .blocks import (
     WROTE_UNCHECKED,
     add_plant_rhs,
     controller_update,
+    plant_advance,
     plant_shown,
+    plant_steps_itself,
     plant_substeps,
     plant_violation,
     row_dot,
@@ -771,9 +773,12 @@ def run_steps(z, mode, n_steps, h, linear_part, guards, plant, coupling, schedul
                 s0, s1 = s1, s0
                 known = True
         else:
-            n_here = plant_substeps(plant, z, h, n_rk) if physics else n_rk
-            mode = _advance_rk4(z, mode, h, n_here, M, G, n_g, g_target, g_clamp, g_value,
-                                nl_b, nl_c, law, plant, work)
+            if physics and plant_steps_itself(plant, h):  # the arm: its own step
+                plant_advance(plant, z, work)
+            else:
+                n_here = plant_substeps(plant, z, h, n_rk) if physics else n_rk
+                mode = _advance_rk4(z, mode, h, n_here, M, G, n_g, g_target, g_clamp,
+                                    g_value, nl_b, nl_c, law, plant, work)
             if physics and plant_violation(plant, z):
                 return k + 1, mode, n_rec
         for c in range(unz):

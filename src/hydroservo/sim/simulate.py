@@ -16,6 +16,7 @@ from .blocks import (
     CONTROLLER_FEEL,
     CONTROLLER_FEEL2,
     CONTROLLER_NONE,
+    PLANT_ARM,
     PLANT_LINEAR,
     PLANT_SERVO,
     Controller,
@@ -26,6 +27,7 @@ from .blocks import (
     Recorder,
     Schedule,
 )
+from .arm_plant import arm_step_tables
 from .faults import Feel2Controller
 from .hybrid import CONTACT, FREE, HybridModel, Mode
 from .kernel import DIVERGED, RK4_NORM, plant_tables, run_steps
@@ -508,6 +510,10 @@ def _model_blocks(model: HybridModel, dt: float, rk4_step_s: float | None) -> Mo
         n_sub = 1
     if rk4_step_s is not None:
         n_rk = max(1, round(dt / rk4_step_s))
+    elif model.plant_kind == PLANT_ARM:
+        # The arm's step takes its joint loops exactly (arm_plant.arm_advance): no step rule
+        # from their rates; one integrating-factor RK4 step an update.
+        n_rk = 1
     elif model.plant_kind == PLANT_LINEAR:
         n_rk = max(1, math.ceil(dt * model.norm / RK4_NORM))
     else:
@@ -525,7 +531,9 @@ def _model_blocks(model: HybridModel, dt: float, rk4_step_s: float | None) -> Mo
                    width),
         Guards(model.guards, model.guard_slopes, model.n_guards, model.guard_target,
                model.guard_clamp, model.guard_value, g_code, g_coef),
-        plant_block(model),
+        (Plant(model.plant_kind, *arm_step_tables(model.M[0], model.phys_idx,
+                                                  model.phys_par, dt, n_rk))
+         if model.plant_kind == PLANT_ARM else plant_block(model)),
         Coupling(model.nl_b, model.nl_c, np.array(model.nl_law, dtype=float), F_row, f_code,
                  f_coef))
 
