@@ -24,7 +24,7 @@ from hydroservo.model.arm_servos import size_arm
 from hydroservo.params import NOMINAL
 from hydroservo.sim.arm_model import arm_reference, build_arm_model
 from hydroservo.sim.batch import simulate_batch
-from hydroservo.sim.simulate import simulate
+from hydroservo.sim.simulate import kernel_arguments, simulate
 
 __all__ = ["TARGET_ARM_RATIO", "TARGET_ARM_SWEEP_S", "arm_rows"]
 
@@ -84,7 +84,9 @@ def arm_rows() -> dict[str, object]:
     return {
         "case": "0.5 s six-joint step at 2000 updates/s, sized POPEYE servos, gravity",
         "nz": model.nz, "updates": n_updates,
-        "rk4_substeps_per_update": int(np.ceil(DT * model.stiffest_rate / 0.5)),
+        # the arm's own step (sim/arm_plant.arm_advance): exact joint loops,
+        # integrating-factor RK4 on the rest, four forward dynamics a sub-step
+        "arm_substeps_per_update": int(kernel_arguments(model, DT)[0].linear_part.n_rk),
         "engine_best_s": best, "engine_median_s": float(np.median(times)),
         "ns_per_update": best / n_updates * 1e9,
         "references": refs,

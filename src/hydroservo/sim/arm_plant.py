@@ -12,6 +12,11 @@ holds besides). The arm's joint rate ``th_dot_i`` is the state the joint's flow 
 reads (its ``- D th_dot`` term in ``M``), so the coupling goes both ways. The dynamics is
 :func:`hydroservo.model.arm_dynamics.forward_dynamics` (compiled, checked against
 pinocchio there); ``docs/engine.md`` has the block protocol this plugs into.
+
+The engine steps the arm by its own step (:func:`arm_advance`, tables from
+:func:`arm_step_tables`): the joint loops exact, the rest by integrating-factor RK4
+(below, and ``docs/engine.md``); :func:`arm_rhs` is the right-hand side the loop's plain
+RK4 integrates when a block has no tables.
 """
 
 from __future__ import annotations
@@ -135,7 +140,8 @@ def arm_layout(joint_models: Sequence, names: Sequence[str]):
 # transitions' row pointers (``nz + 1``) and columns (``nnz``), then the torque rows' row
 # pointers (``n + 1``) and columns; ``par[pb] =`` the sub-step ``hs``, ``par[pb + 1] =``
 # the sub-steps a step, then ``exp(L hs)`` and ``exp(L hs / 2)`` by their non-zero terms,
-# their ``th_dot`` columns (``n`` rows of ``nz``), then the torque rows' coefficients.
+# their ``th_dot`` columns (``n`` rows of ``nz``), then the torque rows' coefficients, then
+# ``K = M(0)^-1 diag(I)`` (``n x n``, row-major).
 
 def arm_step_tables(M0: np.ndarray, idx: np.ndarray, par: np.ndarray, h: float,
                     n_sub: int) -> tuple[np.ndarray, np.ndarray]:
@@ -169,7 +175,8 @@ def arm_step_tables(M0: np.ndarray, idx: np.ndarray, par: np.ndarray, h: float,
     new_idx = np.concatenate([idx[:2 * n], [pb, cc.shape[0]], ptr, cc, tptr, tc]).astype(
         np.int64)
     new_par = np.concatenate([par, [hs, float(n_sub)], E[rr, cc], E2[rr, cc],
-                              E[:, w].T.ravel(), E2[:, w].T.ravel(), rows[tr, tc], coupling.ravel()])
+                              E[:, w].T.ravel(), E2[:, w].T.ravel(), rows[tr, tc],
+                              coupling.ravel()])
     return new_idx, new_par
 
 

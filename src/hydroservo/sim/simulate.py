@@ -12,6 +12,7 @@ import numpy as np
 from ..computer import feel
 from ..computer.interface import FeelController
 from ..errors import LimitError, PhysicalRangeError, SettingError, SimulationDivergedError
+from .arm_plant import arm_step_tables
 from .blocks import (
     CONTROLLER_FEEL,
     CONTROLLER_FEEL2,
@@ -27,7 +28,6 @@ from .blocks import (
     Recorder,
     Schedule,
 )
-from .arm_plant import arm_step_tables
 from .faults import Feel2Controller
 from .hybrid import CONTACT, FREE, HybridModel, Mode
 from .kernel import DIVERGED, RK4_NORM, plant_tables, run_steps
