@@ -105,7 +105,7 @@ def arm_table(row: dict[str, object]) -> str:
         return "met" if ok else "MISSED"
     lines = [f"arm: {row['case']}",
              f"  engine {row['engine_best_s'] * 1e3:.1f} ms ({row['ns_per_update']:.0f} ns "
-             f"an update, {row['rk4_substeps_per_update']} RK4 sub-steps each)"]
+             f"an update, {row['arm_substeps_per_update']} arm step(s) each)"]
     for r in row["references"]:
         lines.append(f"  solve_ivp {r['method']} rtol {r['rtol']:g}: {r['best_s']:.2f} s, "
                      f"ratio {r['ratio']:.1f}, max rel. diff {r['max_relative_difference']:.1e}")
