@@ -533,9 +533,12 @@ def _model_blocks(model: HybridModel, dt: float, rk4_step_s: float | None) -> Mo
                    width),
         Guards(model.guards, model.guard_slopes, model.n_guards, model.guard_target,
                model.guard_clamp, model.guard_value, g_code, g_coef),
+        # The arm's own step (exact joint loops) has no guards: an arm with modes (a
+        # surface at the hand) goes by the loop's RK4, which locates their crossings.
         (Plant(model.plant_kind, *arm_step_tables(model.M[0], model.phys_idx,
                                                   model.phys_par, dt, n_rk))
-         if model.plant_kind == PLANT_ARM else plant_block(model)),
+         if model.plant_kind == PLANT_ARM and len(model.modes) == 1
+         else plant_block(model)),
         Coupling(model.nl_b, model.nl_c, np.array(model.nl_law, dtype=float), F_row, f_code,
                  f_coef))
 
