@@ -184,5 +184,6 @@ def test_fuzzed_api_calls_saturate_or_refuse(case):
 
 def test_every_kind_of_case_is_generated():
     """The campaign draws every kind (``python -m tests.fuzz`` reports them by kind)."""
-    kinds = {fuzz.case_kind(c) for c in fuzz.generate(400, seed=3)}
+    # 800 draws: a kind is about 1 in 70 of them (list, 5 of 400 at one seed, 0 at another)
+    kinds = {fuzz.case_kind(c) for c in fuzz.generate(800, seed=3)}
     assert kinds == set(fuzz.KINDS), set(fuzz.KINDS) - kinds

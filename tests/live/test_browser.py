@@ -5,6 +5,7 @@ it runs and see the steady force move to rate/FG, stop, download the trace. A sc
 each state is kept in ``tests-artifacts/live`` (or ``$HYDROSERVO_ARTIFACTS/live``).
 """
 
+import contextlib
 import json
 import os
 import socket
@@ -27,6 +28,7 @@ pytest.importorskip("playwright.sync_api", reason="playwright is not installed (
                     "extra)")
 pytest.importorskip("uvicorn", reason="the live extra (uvicorn) is not installed")
 
+from playwright.sync_api import TimeoutError as PlaywrightTimeout  # noqa: E402
 from playwright.sync_api import sync_playwright  # noqa: E402
 
 pytestmark = pytest.mark.slow
@@ -91,6 +93,11 @@ def test_the_page_runs_a_collision_takes_a_new_fg_stops_and_saves(server):
         page.click("#start")
         page.wait_for_function("window.rig.contact && window.rig.t > 1.5", timeout=30_000,
                                polling=100)
+        # A loaded machine misses an update now and then (each reported; FEEL skips it) and
+        # the force dips for a moment: wait for it to be back at the engine's value.
+        with contextlib.suppress(PlaywrightTimeout):
+            page.wait_for_function(f"Math.abs(window.rig.force - {engine_force!r}) < 0.25",
+                                   timeout=20_000, polling=50)
         force = page.evaluate("window.rig.force")
         page.screenshot(path=ARTIFACTS / "2-in-contact.png", timeout=90_000)
         assert abs(force - engine_force) < 0.25, (force, engine_force)
@@ -108,6 +115,9 @@ def test_the_page_runs_a_collision_takes_a_new_fg_stops_and_saves(server):
             raise AssertionError(f"no new steady force on the page: {seen}") from None
         t_change = page.evaluate("window.rig.t")
         page.wait_for_function(f"window.rig.t > {t_change + 1.2}", timeout=30_000, polling=100)
+        with contextlib.suppress(PlaywrightTimeout):  # past a dip of a missed update
+            page.wait_for_function(f"Math.abs(window.rig.force - {expected!r}) < "
+                                   f"{0.05 * expected!r}", timeout=20_000, polling=50)
         force = page.evaluate("window.rig.force")
         page.screenshot(path=ARTIFACTS / "3-fg-changed.png", timeout=90_000)
         assert abs(force - expected) < 0.05 * expected, (force, expected)

@@ -24,12 +24,14 @@ that limits the direction; the mode's natural frequency ``|p_m|`` is its resonan
 
 from __future__ import annotations
 
-import control as ct
 import numpy as np
 
+from ..lazy import lazy_import
 from ..model.loops import servo_loop
 from ..params import ParameterSet
 from .arm_linear import coupled_state_matrix
+
+ct = lazy_import("control")
 
 __all__ = ["SINGULAR_RATIO", "coupled_command_matrices", "hand_direction_system",
            "frequency_grid_hz", "bandwidth_and_phase90", "joint_closed_loop",

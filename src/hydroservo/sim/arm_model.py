@@ -12,14 +12,18 @@ import time
 from collections.abc import Sequence
 
 import numpy as np
-import scipy.integrate
 
 from ..errors import SettingError
+from ..lazy import lazy_import
 from ..model.arm_pinocchio import pin
 from ..params import ParameterSet
 from .arm_plant import ARM_PAR_HEAD, arm_joint_torques, arm_layout
 from .blocks import PLANT_ARM
 from .hybrid import HybridModel, Mode, build_model
+
+# the reference run only (scipy loads its integrate, and with it optimize, when first
+# read): a sweep of the arm imports neither
+scipy = lazy_import("scipy")
 
 __all__ = ["arm_reference", "build_arm_model", "joint_rows"]
 
