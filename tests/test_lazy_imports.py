@@ -174,3 +174,15 @@ def test_a_failed_first_import_raises_again_in_this_process(module_dir):
         with pytest.raises(ImportError, match="not today"):
             _ = m.anything
         assert "hs_lazy_breaks" not in sys.modules
+
+
+def test_an_optional_module_not_installed_says_which_extra_installs_it():
+    # the arm's oracle (pinocchio) is an extra: a plain install imports the package and
+    # runs the arm's experiments, and only a use of the oracle names the extra
+    from hydroservo.errors import SettingError
+    from hydroservo.lazy import MissingModule, optional_import
+
+    missing = optional_import("hydroservo_no_such_module", "arm")
+    assert isinstance(missing, MissingModule)
+    with pytest.raises(SettingError, match=r"\.\[arm\]"):
+        getattr(missing, "buildModel")  # noqa: B009

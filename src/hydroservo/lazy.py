@@ -14,7 +14,9 @@ import importlib.util
 import sys
 import types
 
-__all__ = ["DeferredModule", "lazy_import"]
+from .errors import SettingError
+
+__all__ = ["DeferredModule", "MissingModule", "lazy_import", "optional_import"]
 
 
 class DeferredModule(types.ModuleType):
@@ -68,3 +70,43 @@ def lazy_import(name: str) -> types.ModuleType:
     if importlib.util.find_spec(name) is None:
         raise ModuleNotFoundError(f"No module named {name!r}", name=name)
     return DeferredModule(name)
+
+
+class MissingModule(types.ModuleType):
+    """A stand-in for an optional module that is not installed: importing the file that
+    names it works; the first use says which extra installs it (exit 2 at the command
+    line), instead of a plain install failing at import."""
+
+    def __init__(self, name: str, extra: str):
+        super().__init__(name)
+        self._extra = extra
+
+    def __getattr__(self, attr: str):
+        if attr.startswith("__") and attr.endswith("__"):
+            raise AttributeError(attr)
+        raise SettingError(f"{self.__name__} is not installed: it comes with the "
+                           f"'{self._extra}' extra (pip install -e '.[{self._extra}]')")
+
+    def __repr__(self) -> str:
+        return f"<missing module {self.__name__!r}>"
+
+
+def optional_import(name: str, extra: str) -> types.ModuleType:
+    """:func:`lazy_import` of a module of a pyproject extra, or a :class:`MissingModule`
+    when it is not installed.
+
+    Parameters
+    ----------
+    name : str
+        A top-level module (``"pinocchio"``).
+    extra : str
+        The extra that installs it (``"arm"``).
+
+    Returns
+    -------
+    types.ModuleType
+    """
+    try:
+        return lazy_import(name)
+    except ModuleNotFoundError:
+        return MissingModule(name, extra)

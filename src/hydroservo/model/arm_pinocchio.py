@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..arm import JOINTS, ArmDescription
-from ..lazy import lazy_import
+from ..lazy import optional_import
 from .arm_dynamics import body_layout
 
 __all__ = ["pin", "WRIST_POINT", "build_model", "mass_matrix", "coriolis_matrix",
@@ -29,7 +29,7 @@ __all__ = ["pin", "WRIST_POINT", "build_model", "mass_matrix", "coriolis_matrix"
            "forward_dynamics"]
 
 # pinocchio is an optional dependency (the ``arm`` extra): imported at first use.
-pin = lazy_import("pinocchio")
+pin = optional_import("pinocchio", "arm")
 
 #: The name of the wrist point's frame.
 WRIST_POINT = "wrist_point"
