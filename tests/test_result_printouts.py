@@ -32,6 +32,15 @@ def test_a_result_prints_its_heading_settings_metrics_and_notes(capsys):
     assert max(map(len, lines)) <= 80
 
 
+def test_settings_left_to_the_parameters_are_counted_not_listed(capsys):
+    result = ExperimentResult("toy-printout", parameters={"name": "popeye"},
+                              settings={"arm": "popeye", "upper_arm_in": None,
+                                        "forearm_in": None, "zeta": 0.75})
+    print_result(result)
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[1] == "settings: arm=popeye, zeta=0.75 (2 more from the parameters)"
+
+
 def test_a_sweep_summary_counts_cases_failures_and_flags(capsys):
     errors = np.array([None, "unstable: the loop has a pole at +3 rad/s", None,
                        "unstable: the loop has a pole at +3 rad/s"], dtype=object)

@@ -73,6 +73,15 @@ def test_an_explanation_repeated_in_a_text_column_is_said_once_in_the_title(laid
     assert table.wrap == {2}
 
 
+def test_a_short_tag_in_parentheses_stays_in_its_cells():
+    rows = [{"joint": j, "rule": "breakaway of the pair (thesis)"} for j in ("a", "b")]
+    layout = Records(keys=("joint",), wrap=("rule",))
+    (table,) = result_tables(ExperimentResult("toy-tags", metrics={"rows": rows}),
+                             TableLayout(records={"rows": layout}))
+    assert table.title == "rows"
+    assert [r[1] for r in table.rows] == ["breakaway of the pair (thesis)"] * 2
+
+
 def test_a_missing_time_reads_never_unless_the_layout_says_the_run_gave_no_numbers():
     result = ExperimentResult("toy-records", metrics={"rows": ROWS})
     assert result_tables(result, TableLayout(records={"rows": LAYOUT}))[0].rows[0][4] == "never"

@@ -34,9 +34,14 @@ def print_result(result: ExperimentResult) -> None:
     out = console()
     pname = result.parameters.get("name", "?")
     out.print(Text(f"{result.experiment} (parameters: {pname})", style="bold"))
-    if result.settings:
+    given = {k: v for k, v in result.settings.items() if v is not None}
+    if given:
+        # a setting left at None takes its value from the parameters (the arm's overrides):
+        # "name=—" fifty times would bury the settings that were given
+        taken = len(result.settings) - len(given)
         out.print(Text("settings: " + ", ".join(f"{k}={format_cell(v, k)}"
-                                                for k, v in result.settings.items())))
+                                                for k, v in given.items())
+                       + (f" ({taken} more from the parameters)" if taken else "")))
     for table in result_tables(result):
         if table.row_codes:
             # no tooltip in a terminal: a metric goes by its code name, the key of --json

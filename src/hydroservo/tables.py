@@ -482,14 +482,22 @@ def _filled(words: str, numbers: Mapping[str, str]) -> str:
         return re.sub(r"\s*\{\w+\}(\s+\w+)?", "", words).strip()
 
 
+#: A parenthesis of fewer words stays in its cells: ``(thesis)`` is a tag, not an
+#: explanation, and lifted to the title it would read "pair: thesis".
+EXPLANATION_WORDS = 4
+
+
 def _said_once(title: str, cells: list[list[str]], wrap: set[int]) -> str:
-    """A parenthesis that ends two or more cells of a text column alike is said once, in
-    the title (``cavitation (a chamber pressure fell below vacuum, ...)``)."""
+    """A parenthesis of :data:`EXPLANATION_WORDS` words or more that ends two or more
+    cells of a text column alike is said once, in the title (``cavitation (a chamber
+    pressure fell below vacuum, ...)``)."""
     for i in sorted(wrap):
         endings: dict[str, int] = {}
         for row in cells:
             if row[i].endswith(")") and " (" in row[i]:
                 said = row[i][row[i].rindex(" ("):]
+                if len(said.split()) < EXPLANATION_WORDS:
+                    continue
                 endings[said] = endings.get(said, 0) + 1
         for said, n in endings.items():
             if n < 2:
