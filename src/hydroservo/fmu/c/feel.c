@@ -137,6 +137,21 @@ static void scope_command(int64_t *mem, int64_t *io)
     io[FEEL_IO_DA0] = da_word(0, scalcm(llss(mem[FEEL_COMRAT], 2)));
 }
 
+/* The position command both programs end their update with: EITEEN reset by the sign
+ * switch, shifted by SHFTP, limited by LIMITC, written to D/A channel 2. */
+static void position_command(int64_t *mem, int64_t *io, int64_t switches, int64_t shftp)
+{
+    if (is_negative(switches)) {
+        mem[FEEL_EITEEN] = 0;
+        mem[FEEL_COMPOS] = 0;
+    }
+    int64_t intco2 = lrss(mem[FEEL_COMPOS], shftp);
+    mem[FEEL_INTCO2] = intco2;
+    int64_t upcom = clamp_word(intco2, mem[FEEL_LIMITC]);
+    mem[FEEL_UPCOM] = upcom;
+    io[FEEL_IO_DA2] = da_word(2, scalcm(upcom));
+}
+
 static void update(int64_t *mem, int64_t *io, int64_t switches, int64_t force_shift,
                    int64_t shftp, int ones)
 {
@@ -170,27 +185,17 @@ static void update(int64_t *mem, int64_t *io, int64_t switches, int64_t force_sh
         mem[FEEL_EITEEN] = eiteen;
         mem[FEEL_COMPOS] = eiteen;
     }
-    if (is_negative(switches)) {
-        mem[FEEL_EITEEN] = 0;
-        mem[FEEL_COMPOS] = 0;
-    }
-    int64_t intco2 = lrss(mem[FEEL_COMPOS], shftp);
-    mem[FEEL_INTCO2] = intco2;
-    int64_t upcom = clamp_word(intco2, mem[FEEL_LIMITC]);
-    mem[FEEL_UPCOM] = upcom;
-    io[FEEL_IO_DA2] = da_word(2, scalcm(upcom));
+    position_command(mem, io, switches, shftp);
 }
 
-int64_t feel_cycle(int64_t *mem, int64_t *io, int64_t adrb, int64_t switches,
-                   int64_t force_shift, int64_t read_shift, int64_t shftp)
+/* The start of a cycle, the same in both programs: the first cycle's initialisation,
+ * the slope's direction, the commanded rate stepped each RATDLY cycles, the scope.
+ * Returns whether the slope is positive. */
+static int cycle_start(int64_t *mem, int64_t *io)
 {
-    const int ones = 1; /* the PDP-9 hardware GSM */
-    int64_t slope = io[FEEL_IO_SLOPE];
-    if (slope == FEEL_SLOPE_START)
+    if (io[FEEL_IO_SLOPE] == FEEL_SLOPE_START)
         feel_start(mem, io);
     int positive = io[FEEL_IO_SLOPE] == FEEL_SLOPE_POSITIVE;
-    switches = to_word(switches);
-
     int64_t count = tad(mem[FEEL_RATCNT], WORD_MASK);
     mem[FEEL_RATCNT] = count;
     if (count == 0) {
@@ -201,8 +206,15 @@ int64_t feel_cycle(int64_t *mem, int64_t *io, int64_t adrb, int64_t switches,
         mem[FEEL_RATCNT] = to_word(mem[FEEL_RATDLY]);
     }
     scope_command(mem, io);
-    mem[FEEL_FORCE] = lrss(negate(to_word(adrb)), read_shift); /* READ */
-    update(mem, io, switches, force_shift, shftp, ones);
+    return positive;
+}
+
+/* The end of a cycle, the same in both programs: the timing pulse on D/A channel 4,
+ * the RELAY display of the switch-selected word, the slope's turn at APL, the count.
+ * Returns the D/A channel 2 word. */
+static int64_t cycle_end(int64_t *mem, int64_t *io, int64_t switches, int ones,
+                         int positive)
+{
     /* timing pulse on D/A channel 4 */
     int64_t amplitude = positive ? mem[FEEL_TIMER] : negate(mem[FEEL_TIMER]);
     io[FEEL_IO_DA4_PULSE] = da_word(4, scalcm(llss(amplitude, 2)));
@@ -212,7 +224,6 @@ int64_t feel_cycle(int64_t *mem, int64_t *io, int64_t adrb, int64_t switches,
     mem[FEEL_ADREL] = address;
     int64_t value = address < FEEL_N_VARIABLES ? mem[address] : 0;
     io[FEEL_IO_RELAY] = sign_magnitude(value, ones);
-
     if (positive) {
         int64_t tinc = tad(mem[FEEL_COMRAT], mem[FEEL_INC]);
         mem[FEEL_TINC] = tinc;
@@ -234,6 +245,17 @@ int64_t feel_cycle(int64_t *mem, int64_t *io, int64_t adrb, int64_t switches,
     }
     io[FEEL_IO_CYCLE] += 1;
     return io[FEEL_IO_DA2];
+}
+
+int64_t feel_cycle(int64_t *mem, int64_t *io, int64_t adrb, int64_t switches,
+                   int64_t force_shift, int64_t read_shift, int64_t shftp)
+{
+    const int ones = 1; /* the PDP-9 hardware GSM */
+    int positive = cycle_start(mem, io);
+    switches = to_word(switches);
+    mem[FEEL_FORCE] = lrss(negate(to_word(adrb)), read_shift); /* READ */
+    update(mem, io, switches, force_shift, shftp, ones);
+    return cycle_end(mem, io, switches, ones, positive);
 }
 
 /* hydroservo.computer.interface.adc_reading: rounded, saturated; a NaN reads as 0. */
@@ -402,15 +424,7 @@ static void update2(int64_t *mem, int64_t *ext, int64_t *io, int64_t switches,
         mem[FEEL_EITEEN] = eiteen;
         mem[FEEL_COMPOS] = eiteen;
     }
-    if (is_negative(switches)) {
-        mem[FEEL_EITEEN] = 0;
-        mem[FEEL_COMPOS] = 0;
-    }
-    int64_t intco2 = lrss(mem[FEEL_COMPOS], shftp);
-    mem[FEEL_INTCO2] = intco2;
-    int64_t upcom = clamp_word(intco2, mem[FEEL_LIMITC]);
-    mem[FEEL_UPCOM] = upcom;
-    io[FEEL_IO_DA2] = da_word(2, scalcm(upcom));
+    position_command(mem, io, switches, shftp);
     if (mode & FEEL2_SW_FG1) {
         ext[FEEL2_FG1W] = mul_shift(mem[FEEL_FORCE], ext[FEEL2_FG1M], ext[FEEL2_FG1S]);
         if (!(mode & FEEL2_SW_LOOPS))
@@ -424,53 +438,14 @@ int64_t feel2_cycle(int64_t *mem, int64_t *ext, int64_t *io, int64_t adrb, int64
                     int64_t adrb_tach, int64_t switches, int64_t force_shift,
                     int64_t read_shift, int64_t shftp)
 {
-    const int ones = 1;
-    if (io[FEEL_IO_SLOPE] == FEEL_SLOPE_START)
-        feel_start(mem, io);
-    int positive = io[FEEL_IO_SLOPE] == FEEL_SLOPE_POSITIVE;
+    const int ones = 1; /* the PDP-9 hardware GSM */
+    int positive = cycle_start(mem, io);
     switches = to_word(switches);
-    int64_t count = tad(mem[FEEL_RATCNT], WORD_MASK);
-    mem[FEEL_RATCNT] = count;
-    if (count == 0) {
-        if (positive)
-            mem[FEEL_COMRAT] = tad(mem[FEEL_COMRAT], mem[FEEL_INC]);
-        else
-            mem[FEEL_COMRAT] = tad(mem[FEEL_COMRAT], negate(mem[FEEL_INC]));
-        mem[FEEL_RATCNT] = to_word(mem[FEEL_RATDLY]);
-    }
-    scope_command(mem, io);
     mem[FEEL_FORCE] = read_word(adrb, read_shift);
     if (ext[FEEL2_MODE] & FEEL2_SW_LOOPS) {
         ext[FEEL2_POS] = read_word(adrb_pos, 6);
         ext[FEEL2_TACH] = read_word(adrb_tach, 6);
     }
     update2(mem, ext, io, switches, force_shift, shftp, ones);
-    int64_t amplitude = positive ? mem[FEEL_TIMER] : negate(mem[FEEL_TIMER]);
-    io[FEEL_IO_DA4_PULSE] = da_word(4, scalcm(llss(amplitude, 2)));
-    io[FEEL_IO_DA4] = da_word(4, scalcm(0));
-    int64_t address = tad(0, switches & RELAY_SELECT_MASK);
-    mem[FEEL_ADREL] = address;
-    int64_t value = address < FEEL_N_VARIABLES ? mem[address] : 0;
-    io[FEEL_IO_RELAY] = sign_magnitude(value, ones);
-    if (positive) {
-        int64_t tinc = tad(mem[FEEL_COMRAT], mem[FEEL_INC]);
-        mem[FEEL_TINC] = tinc;
-        if (!is_negative(tad(tinc, negate(mem[FEEL_APL])))) {
-            mem[FEEL_COMRAT] = to_word(mem[FEEL_APL]);
-            scope_command(mem, io);
-            mem[FEEL_VMAX] = mem[FEEL_COMRAT];
-            io[FEEL_IO_SLOPE] = FEEL_SLOPE_NEGATIVE;
-        }
-    } else {
-        int64_t tinc = tad(mem[FEEL_INC], negate(mem[FEEL_COMRAT]));
-        mem[FEEL_TINC] = tinc;
-        if (!is_negative(tad(tinc, negate(mem[FEEL_APL])))) {
-            mem[FEEL_COMRAT] = negate(mem[FEEL_APL]);
-            scope_command(mem, io);
-            mem[FEEL_VMIN] = mem[FEEL_COMRAT];
-            io[FEEL_IO_SLOPE] = FEEL_SLOPE_POSITIVE;
-        }
-    }
-    io[FEEL_IO_CYCLE] += 1;
-    return io[FEEL_IO_DA2];
+    return cycle_end(mem, io, switches, ones, positive);
 }
