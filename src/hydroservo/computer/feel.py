@@ -35,7 +35,8 @@ __all__ = ["VARIABLE_NAMES", "N_VARIABLES", "COMRAT", "INTRAT", "UPRATE", "UPCOM
            "DEFAULT_SHFTP", "IO_DA0", "IO_DA2", "IO_DA3", "IO_DA4", "IO_DA4_PULSE",
            "IO_RELAY", "IO_SLOPE", "IO_CYCLE", "IO_SIZE", "SLOPE_START", "SLOPE_POSITIVE",
            "SLOPE_NEGATIVE", "initial_memory", "initial_io", "signed_variables",
-           "feel_start", "outside_deadband", "soft_limit", "clamp_word", "saturating_add",
+           "feel_start", "scope_command", "slope_turn", "outside_deadband", "soft_limit",
+           "clamp_word", "saturating_add",
            "feel_cycle",
            "feel_cycle_gsm", "feel_run", "decode_da", "position_command_count"]
 
@@ -309,10 +310,42 @@ def saturating_add(eiteen, uprate):
 # a compiled call with array arguments costs their reference counts, a quarter of the
 # engine's update before (docs/engine.md). Inlining changes no operation: results are bitwise.
 @numba.njit(cache=True, inline="always")
-def _scope_command(mem, io):
+def scope_command(mem, io):
+    """D/A channel 0, the scope's commanded rate (FEEL and FEEL2 alike)."""
     # D/A ch 0 <- SCALCM(COMRAT << 2): LLSS 2 makes COMRAT one D/A count per unit; the two MQ
     # bits it shifts in are dropped by SCALCM's mask.
     io[IO_DA0] = da_word(0, scalcm(llss(mem[COMRAT], 2)))
+
+
+@numba.njit(cache=True, inline="always")
+def slope_turn(mem, io, positive):
+    """The slope's turn at the end of a cycle (FEEL and FEEL2 alike): once the next
+    increment would carry the commanded rate ``COMRAT`` past ``APL``, hold it at +/-APL,
+    record it in ``VMAX`` or ``VMIN`` and reverse the slope.
+
+    Parameters
+    ----------
+    mem, io : np.ndarray of int64
+        The program's memory and I/O words (changed in place).
+    positive : bool
+        Whether the slope is rising.
+    """
+    if positive:
+        tinc = tad(mem[COMRAT], mem[INC])
+        mem[TINC] = tinc
+        if not is_negative(tad(tinc, negate(mem[APL]))):
+            mem[COMRAT] = to_word(mem[APL])
+            scope_command(mem, io)
+            mem[VMAX] = mem[COMRAT]
+            io[IO_SLOPE] = SLOPE_NEGATIVE
+    else:
+        tinc = tad(mem[INC], negate(mem[COMRAT]))
+        mem[TINC] = tinc
+        if not is_negative(tad(tinc, negate(mem[APL]))):
+            mem[COMRAT] = negate(mem[APL])
+            scope_command(mem, io)
+            mem[VMIN] = mem[COMRAT]
+            io[IO_SLOPE] = SLOPE_POSITIVE
 
 
 @numba.njit(cache=True, inline="always")
@@ -461,29 +494,13 @@ def feel_cycle_gsm(mem, io, adrb, switches, force_shift, read_shift, shftp, ones
         else:
             mem[COMRAT] = tad(mem[COMRAT], negate(mem[INC]))
         mem[RATCNT] = to_word(mem[RATDLY])
-    _scope_command(mem, io)
+    scope_command(mem, io)
     _read(mem, adrb, read_shift)
     _update(mem, io, switches, force_shift, shftp, ones_complement_gsm)
     _timing_pulse(mem, io, positive)
     _relay(mem, io, switches, ones_complement_gsm)
     # COUNT: busy loop of CNT iterations, only sets the cycle time: nothing to do here.
-
-    if positive:
-        tinc = tad(mem[COMRAT], mem[INC])
-        mem[TINC] = tinc
-        if not is_negative(tad(tinc, negate(mem[APL]))):
-            mem[COMRAT] = to_word(mem[APL])
-            _scope_command(mem, io)
-            mem[VMAX] = mem[COMRAT]
-            io[IO_SLOPE] = SLOPE_NEGATIVE
-    else:
-        tinc = tad(mem[INC], negate(mem[COMRAT]))
-        mem[TINC] = tinc
-        if not is_negative(tad(tinc, negate(mem[APL]))):
-            mem[COMRAT] = negate(mem[APL])
-            _scope_command(mem, io)
-            mem[VMIN] = mem[COMRAT]
-            io[IO_SLOPE] = SLOPE_POSITIVE
+    slope_turn(mem, io, positive)
     io[IO_CYCLE] += 1
     return io[IO_DA2]
 

@@ -12,7 +12,6 @@ import numpy as np
 
 from . import feel
 from .feel import (
-    APL,
     BIAS,
     COMPOS,
     COMRAT,
@@ -37,13 +36,10 @@ from .feel import (
     SLOPE_NEGATIVE,
     SLOPE_POSITIVE,
     SLOPE_START,
-    TINC,
     UPCOM,
     UPDCNT,
     UPDDLY,
     UPRATE,
-    VMAX,
-    VMIN,
     clamp_word,
     outside_deadband,
     saturating_add,
@@ -357,38 +353,16 @@ def feel2_cycle(mem, ext, io, adrb, adrb_pos, adrb_tach, switches, force_shift, 
         else:
             mem[COMRAT] = tad(mem[COMRAT], negate(mem[INC]))
         mem[RATCNT] = to_word(mem[RATDLY])
-    _scope(mem, io)
+    feel.scope_command(mem, io)
     mem[FORCE] = _read(adrb, read_shift)
     if ext[MODE] & SW_LOOPS:
         ext[POS] = _read(adrb_pos, feel.DEFAULT_READ_SHIFT)
         ext[TACH] = _read(adrb_tach, feel.DEFAULT_READ_SHIFT)
     _update(mem, ext, io, switches, force_shift, shftp, ones_complement_gsm)
     _pulse_and_relay(mem, io, switches, positive, ones_complement_gsm)
-
-    if positive:
-        tinc = tad(mem[COMRAT], mem[INC])
-        mem[TINC] = tinc
-        if not is_negative(tad(tinc, negate(mem[APL]))):
-            mem[COMRAT] = to_word(mem[APL])
-            _scope(mem, io)
-            mem[VMAX] = mem[COMRAT]
-            io[IO_SLOPE] = SLOPE_NEGATIVE
-    else:
-        tinc = tad(mem[INC], negate(mem[COMRAT]))
-        mem[TINC] = tinc
-        if not is_negative(tad(tinc, negate(mem[APL]))):
-            mem[COMRAT] = negate(mem[APL])
-            _scope(mem, io)
-            mem[VMIN] = mem[COMRAT]
-            io[IO_SLOPE] = SLOPE_POSITIVE
+    feel.slope_turn(mem, io, positive)
     io[IO_CYCLE] += 1
     return io[IO_DA2]
-
-
-@numba.njit(cache=True)
-def _scope(mem, io):
-    # FEEL's D/A channel 0 write: SCALCM(COMRAT << 2), LLSS 2 filling from an empty MQ.
-    io[feel.IO_DA0] = da_word(0, scalcm(llss(mem[COMRAT], 2, 0)))
 
 
 @numba.njit(cache=True)
