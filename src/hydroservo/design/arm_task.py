@@ -6,9 +6,14 @@ The sweep runs from ``-45`` to ``+45`` deg of shoulder elevation (the joint's ex
 +-60 deg, so a 90 deg sweep centred on the horizontal, where gravity's torque is largest,
 is the one that fits), every other joint held at zero (extended, wrist straight). Each
 joint's servo is sized (:mod:`hydroservo.model.arm_servos`) and its gains set
-(:mod:`hydroservo.design.arm_gains`) at the design pose; the arm runs through the engine
-(:mod:`hydroservo.sim.arm_model`). ``docs/popeye.md`` and ``docs/engine.md`` have the
-reasoning.
+(:mod:`hydroservo.design.arm_gains`) at the design pose, at the inertia ``gains_at`` names
+(:data:`hydroservo.design.arm_bandwidth.GAINS_AT`; default ``free``, ``1/(M^-1)_ii``: the
+coupled arm designed at ``M_ii`` is unstable, popeye-gains); the arm runs through the
+engine (:mod:`hydroservo.sim.arm_model`) on the template's plant: ``linear`` (no supply
+limit: a run beyond the supply is flagged) or ``nonlinear`` (the rig's nonlinear servo on
+every joint: the orifices, the valve's opening and the vapour floor; a braking chamber can
+still rise above the supply, bounded only by a relief). ``docs/popeye.md`` and
+``docs/engine.md`` have the reasoning.
 
 The planned trajectory is a quintic (rest to rest, zero acceleration at both ends) whose
 duration is the least for which the rigid arm's inverse dynamics ``tau = M(q) qdd +
@@ -33,12 +38,12 @@ import numpy as np
 from ..arm import ACTUATOR_GROUP, JOINTS, ArmDescription
 from ..errors import SettingError
 from ..model.arm_dynamics import bias_torques, mass_matrix, pack_arm
-from ..model.arm_servos import size_arm
 from ..params import ParameterSet
 from ..sim.arm_model import build_arm_model
+from ..sim.arm_nonlinear import arm_servo_torques
 from ..sim.arm_plant import arm_joint_torques
 from ..sim.simulate import simulate
-from .arm_gains import joint_gains
+from .arm_bandwidth import arm_servos
 
 __all__ = ["ELEVATION", "SETTLED_SHARE", "SWEEP_DEG", "TaskRun", "bang_bang_times", "plan_sweep",
            "quintic", "run_task", "task_time"]
@@ -165,7 +170,9 @@ def task_time(t: np.ndarray, x: np.ndarray, target: float, tol: float) -> float 
 
 @dataclass
 class TaskRun:
-    """One run of the sweep: its task time, peaks per joint and the traces."""
+    """One run of the sweep: its task time, peaks per joint and the traces
+    (``peak_pressure_psi`` the load pressure's ``|dP|``; the chambers' highest and lowest
+    gauge pressures with the nonlinear plant, None with the linear one, which has none)."""
 
     task_time_s: float | None
     peak_torque_lb_in: np.ndarray
@@ -176,23 +183,36 @@ class TaskRun:
     command_rad: np.ndarray
     elevation_torque_lb_in: np.ndarray
     elevation_dP_psi: np.ndarray
+    chamber_max_psi: np.ndarray | None = None
+    chamber_min_psi: np.ndarray | None = None
 
 
 def _run(model, D, z0, schedule, t_end, dt, target, tol, command):
     sim = simulate(model, t_end, dt, z0, schedule=schedule)
-    tau = np.array([arm_joint_torques(z, model.phys_idx, model.phys_par) for z in sim.z])
+    nonlinear = "P1" in {o.split(".")[-1] for o in model.outputs}
+    torques = arm_servo_torques if nonlinear else arm_joint_torques
+    tau = np.array([torques(z, model.phys_idx, model.phys_par) for z in sim.z])
     dP = np.stack([sim.state(f"{j}.dP") for j in JOINTS], axis=1)
     rate = np.stack([sim.state(f"{j}.th_dot") for j in JOINTS], axis=1)
     el = sim.state(f"{ELEVATION}.th")
     k = JOINTS.index(ELEVATION)
+    chambers = {}
+    if nonlinear:  # the records show the chambers at their floored pressures
+        both = np.stack([np.stack([sim.output(f"{j}.P1"), sim.output(f"{j}.P2")], axis=1)
+                         for j in JOINTS], axis=2)  # (t, chamber, joint)
+        chambers = {"chamber_max_psi": both.max(axis=(0, 1)),
+                    "chamber_min_psi": both.min(axis=(0, 1))}
     return TaskRun(task_time(sim.t, el, target, tol), np.max(np.abs(tau), axis=0),
                    np.max(np.abs(rate * D), axis=0), np.max(np.abs(dP), axis=0), sim.t, el,
-                   command(sim.t), tau[:, k], dP[:, k])
+                   command(sim.t), tau[:, k], dP[:, k], **chambers)
 
 
 def run_task(arm: ArmDescription, template: ParameterSet, tolerance_deg: float,
-             duration_s: float, update_hz: float, zeta: float):
+             duration_s: float, update_hz: float, zeta: float, gains_at: str = "free"):
     """The step and the planned sweep through the engine, and the bounds.
+
+    ``template.plant`` chooses the joints' plant; ``gains_at`` where their gains are
+    designed (:func:`hydroservo.design.arm_bandwidth.arm_servos`).
 
     Returns
     -------
@@ -205,7 +225,7 @@ def run_task(arm: ArmDescription, template: ParameterSet, tolerance_deg: float,
     start, end = (math.radians(x) for x in SWEEP_DEG)
     q0, q1 = q_mid.copy(), q_mid.copy()
     q0[k], q1[k] = start, end
-    sets = [joint_gains(r.params, zeta).params for r in size_arm(arm, template)]
+    sets = arm_servos(arm, template, zeta, gains_at)
     model = build_arm_model(sets, pack_arm(arm), JOINTS)
     _, D, _ = _rated(arm)
     dt = 1.0 / update_hz

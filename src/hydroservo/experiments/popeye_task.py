@@ -40,7 +40,8 @@ from .popeye import ARM_SETTINGS, GROUP, POPEYE_SIZING, POPEYE_STIFFNESS, TABLE_
 from .registry import Experiment, ExperimentResult, Setting
 from .settings import ZETA
 
-__all__ = ["POPEYE_TASK", "TASK_GOAL_S", "EXPERIMENTS", "run_popeye_task", "table_2_1_rows"]
+__all__ = ["POPEYE_TASK", "TASK_GAINS_AT", "TASK_GOAL_S", "EXPERIMENTS", "run_popeye_task",
+           "table_2_1_rows"]
 
 #: Table 2-1's gross-motion task time, s.
 TASK_GOAL_S = POPEYE_TASK_S
@@ -48,11 +49,30 @@ TASK_GOAL_S = POPEYE_TASK_S
 POPEYE_TASK_NAME = "popeye-task"
 
 
+#: Where the task's joints have their gains designed (popeye-gains): ``free``, at each
+#: joint's inertia with the others free, 1/(M^-1)_ii (the default: the coupled arm is
+#: stable there), or ``own``, at M_ii (the coupled arm is unstable: the elbow's mode).
+TASK_GAINS_AT = ("free", "own")
+
+
 def _peaks(run) -> list[dict[str, object]]:
-    return [{"joint": j, "peak_torque_lb_in": float(run.peak_torque_lb_in[k]),
-             "peak_flow_in3_s": float(run.peak_flow_in3_s[k]),
-             "peak_pressure_psi": float(run.peak_pressure_psi[k])}
-            for k, j in enumerate(JOINTS)]
+    rows = []
+    for k, j in enumerate(JOINTS):
+        row = {"joint": j, "peak_torque_lb_in": float(run.peak_torque_lb_in[k]),
+               "peak_flow_in3_s": float(run.peak_flow_in3_s[k]),
+               "peak_pressure_psi": float(run.peak_pressure_psi[k])}
+        if run.chamber_max_psi is not None:
+            row.update(chamber_max_psi=float(run.chamber_max_psi[k]),
+                       chamber_min_psi=float(run.chamber_min_psi[k]))
+        rows.append(row)
+    return rows
+
+
+def _highest(run) -> float:
+    """The run's highest pressure against the supply: a chamber's with the nonlinear
+    plant, the load pressure's with the linear one (which has no chambers)."""
+    peaks = run.chamber_max_psi if run.chamber_max_psi is not None else run.peak_pressure_psi
+    return float(np.max(peaks))
 
 
 def run_popeye_task(p: ParameterSet, settings: dict) -> ExperimentResult:
@@ -60,11 +80,11 @@ def run_popeye_task(p: ParameterSet, settings: dict) -> ExperimentResult:
     arm = arm_from_settings(settings)
     # the engine's step: the computer's update period (the commands are held between)
     r = run_task(arm, p, settings["tolerance_deg"], settings["duration_s"], p.update_hz,
-                 settings["zeta"])
+                 settings["zeta"], settings["gains_at"])
     step, planned = r["step"], r["planned"]
     supply = arm.supply_psi
-    over = [j for j, run in (("step", step), ("planned", planned))
-            if float(np.max(run.peak_pressure_psi)) > supply]
+    nonlinear = p.plant == "nonlinear"
+    over = [j for j, run in (("step", step), ("planned", planned)) if _highest(run) > supply]
     meets = planned.task_time_s is not None and planned.task_time_s <= TASK_GOAL_S \
         and "planned" not in over
     m = {
@@ -80,7 +100,18 @@ def run_popeye_task(p: ParameterSet, settings: dict) -> ExperimentResult:
         "runs_beyond_supply": over,
         "target_deg": SWEEP_DEG[1], "tolerance_deg": settings["tolerance_deg"],
         "rated_torque_lb_in": arm.shoulder_torque_lb_in, "supply_psi": supply,
+        "plant": p.plant, "gains_at": settings["gains_at"],
+        "step_highest_pressure_psi": _highest(step),
+        "planned_highest_pressure_psi": _highest(planned),
     }
+    # the chambers' lowest pressures (cavitation): the nonlinear plant's (None: the linear
+    # plant has no chambers)
+    m.update({f"{key}_lowest_chamber_psi": float(np.min(run.chamber_min_psi))
+              if nonlinear else None for key, run in (("step", step), ("planned", planned))})
+    gains_words = {"free": "at each joint's inertia with the others free, 1/(M^-1)_ii (the "
+                           "coupled arm is stable there)",
+                   "own": "at each joint's own M_ii (the coupled arm is UNSTABLE there, "
+                          "popeye-gains: the elbow's mode)"}[settings["gains_at"]]
     traces = {"sweep": {"t_s": step.t, "step_deg": np.degrees(step.elevation_rad),
                         "planned_deg": np.degrees(planned.elevation_rad),
                         "planned_command_deg": np.degrees(planned.command_rad),
@@ -93,7 +124,8 @@ def run_popeye_task(p: ParameterSet, settings: dict) -> ExperimentResult:
         "excursion is +-60 deg: the 90 deg sweep centred on the horizontal, where gravity "
         "pulls hardest), the other joints held at zero: extended, unloaded. Each joint's "
         "servo sized (popeye-sizing) with the gains of popeye-gains at the design pose, "
-        "the six through the engine's arm plant with gravity.",
+        f"{gains_words}; the six through the engine's arm plant with gravity, each joint "
+        f"the {p.plant} servo.",
         f"The planned quintic takes {r['plan_s']:.3g} s at the least, bound by "
         f"{r['binding_limit']}; no trajectory beats {r['lower_bound_s']:.3g} s (bang-bang "
         f"at the rated torque with gravity's help, {r['gravity_max_lb_in']:.4g} lb in at "
@@ -106,11 +138,29 @@ def run_popeye_task(p: ParameterSet, settings: dict) -> ExperimentResult:
         "under gravity (no integral action). The step: "
         + (f"{step.task_time_s:.3g} s." if step.task_time_s is not None
            else "never within the tolerance in the run."),
-        "The joints' linear plant has no supply limit (the arm's model carries no ideal "
-        "pressure clamp): a peak load pressure above the supply "
-        f"({supply:g} psi) is a demand the actuator cannot meet, flagged in "
-        "runs_beyond_supply, and such a run's time is not the arm's.",
     ]
+    if nonlinear:
+        lowest = min(m["step_lowest_chamber_psi"], m["planned_lowest_chamber_psi"])
+        notes.append(
+            "The joints' nonlinear plant (the rig's, plant=nonlinear): orifices between the "
+            f"{supply:g} psi supply and the return, the spool's opening capped at the rated "
+            "current, chambers floored at the vapour pressure, the vane's stops"
+            + ("" if p.relief_crack_psi is None else
+               f", a cross-port relief cracking at {p.relief_crack_psi:g} psi") + ". "
+            f"A chamber's highest pressure: {m['step_highest_pressure_psi']:.4g} psi (step), "
+            f"{m['planned_highest_pressure_psi']:.4g} psi (planned), its lowest "
+            f"{lowest:.4g} psi gauge (the vapour floor: cavitation). The orifices keep a "
+            "chamber that the valve fills below the supply; a chamber that brakes the "
+            "moving arm while the loop holds the valve near closed is compressed beyond it "
+            "(only a relief, relief_crack_psi, would hold it): flagged in "
+            "runs_beyond_supply.")
+    else:
+        notes.append(
+            "The joints' linear plant has no supply limit (the arm's model carries no ideal "
+            "pressure clamp): a peak load pressure above the supply "
+            f"({supply:g} psi) is a demand the actuator cannot meet, flagged in "
+            "runs_beyond_supply, and such a run's time is not the arm's (plant=nonlinear "
+            "bounds it by the orifices).")
     return ExperimentResult(metrics=m, traces=traces, notes=notes)
 
 
@@ -134,7 +184,14 @@ _TASK_LABELS = {
     "joint": ("joint", ""),
     "peak_torque_lb_in": ("peak torque", "lb in"),
     "peak_flow_in3_s": ("peak flow", "in³/s"),
-    "runs_beyond_supply": ("runs beyond the supply pressure", "")}
+    "runs_beyond_supply": ("runs beyond the supply pressure", ""),
+    "plant": ("joints' plant", ""), "gains_at": ("gains designed at", ""),
+    "step_highest_pressure_psi": ("highest pressure, step", "psi"),
+    "planned_highest_pressure_psi": ("highest pressure, planned", "psi"),
+    "step_lowest_chamber_psi": ("lowest chamber pressure, step", "psi"),
+    "planned_lowest_chamber_psi": ("lowest chamber pressure, planned", "psi"),
+    "chamber_max_psi": ("highest chamber pressure", "psi"),
+    "chamber_min_psi": ("lowest chamber pressure", "psi")}
 def _goal_row(quantity, goal_words, model_words, meets, criterion, section, reason):
     # A goal of the arm's design (Table 2-1), met or missed by the model's arm: a
     # statement of the thesis with a number in it, not its arithmetic nor a rig
@@ -257,11 +314,16 @@ POPEYE_TASK = Experiment(
                 "by a step and by a trajectory planned within the actuators' limits, "
                 "against 0.5 s, with the bang-bang lower bound",
     settings=(*ARM_SETTINGS, ZETA,
+              Setting("gains_at", "free", "", "where each joint's gains are designed: free "
+                      "(design pose, the others free: the coupled arm stable), own (design "
+                      "pose, M_ii: the coupled arm unstable)", kind="str",
+                      choices=TASK_GAINS_AT),
               Setting("tolerance_deg", 1.0, "deg", "the task is done once the elevation "
                       "stays within this of its target", low=1e-4, high=45.0),
               Setting("duration_s", 1.5, "s", "the run's length", low=0.05, high=20.0)),
     # a run that never settles within the tolerance has no task time (None: not a number)
-    nullable_metrics=("task_time_s", "step_task_time_s"),
+    nullable_metrics=("task_time_s", "step_task_time_s", "step_lowest_chamber_psi",
+                      "planned_lowest_chamber_psi"),
     group=GROUP,
     table=TableLayout(labels={
         **_TASK_LABELS,

@@ -3,7 +3,8 @@ dynamics as one :class:`~hydroservo.sim.hybrid.HybridModel` (``plant = "arm"``).
 
 It goes through :func:`~hydroservo.sim.simulate.simulate` and
 :func:`~hydroservo.sim.batch.simulate_batch` as the rig's models do (the same loop, guards,
-batches); ``sim/arm_plant.py`` holds its compiled right-hand side.
+batches); ``sim/arm_plant.py`` holds its compiled right-hand side with linear joints,
+``sim/arm_nonlinear.py`` with the rig's nonlinear servo on every joint.
 """
 
 from __future__ import annotations
@@ -17,8 +18,9 @@ from ..errors import SettingError
 from ..lazy import lazy_import
 from ..model.arm_pinocchio import pin
 from ..params import ParameterSet
+from .arm_nonlinear import arm_servo_par
 from .arm_plant import ARM_PAR_HEAD, arm_joint_torques, arm_layout
-from .blocks import PLANT_ARM
+from .blocks import PLANT_ARM, PLANT_ARM_SERVO
 from .hybrid import HybridModel, Mode, build_model
 
 # the reference run only (scipy loads its integrate, and with it optimize, when first
@@ -43,8 +45,13 @@ def build_arm_model(joint_sets: Sequence[ParameterSet], packed_arm: np.ndarray,
     ----------
     joint_sets : sequence of ParameterSet
         Each joint's servo, sized (its ``I`` the joint's inertia the loop was designed
-        for; its ``D``, ``KS``, ``RL``, ``C``, valve and gains its own). Linear plant; the
-        pressure and current limits are not modelled on the arm (one mode, no guards).
+        for; its ``D``, ``KS``, ``RL``, ``C``, valve and gains its own), all of one
+        ``plant``. ``"linear"``: the thesis's plant, without the ideal pressure and
+        current limits (one mode, no guards). ``"nonlinear"``: the rig's nonlinear servo
+        on every joint (:mod:`hydroservo.sim.arm_nonlinear`: orifices between ``Ps`` and
+        ``Pr``, the spool's opening capped at ``current_limit_mA``, chambers floored at the
+        vapour pressure, leakage, relief, the vane's stops; no backlash), each joint's
+        states then with its ``P_mean`` and its outputs with ``P1, P2``.
     packed_arm : np.ndarray
         :func:`hydroservo.model.arm_dynamics.pack_arm` of the arm (and its load).
     joint_names : sequence of str
@@ -58,17 +65,20 @@ def build_arm_model(joint_sets: Sequence[ParameterSet], packed_arm: np.ndarray,
     Raises
     ------
     SettingError
-        If the sets are not one per joint of the packed arm, or one is a nonlinear plant.
+        If the sets are not one per joint of the packed arm, of different plants, or
+        nonlinear with backlash.
     """
     n = int(packed_arm[0])
     if len(joint_sets) != n or len(joint_names) != n:
         raise SettingError(f"the arm has {n} joints but {len(joint_sets)} servo parameter "
                            f"sets and {len(joint_names)} names were given: one per joint")
+    plants = {p.plant for p in joint_sets}
+    if len(plants) != 1:
+        raise SettingError(f"the arm's joints are of one plant, not {sorted(plants)}")
+    if plants == {"nonlinear"}:
+        return _nonlinear_arm(joint_sets, packed_arm, joint_names)
     loops = []
-    for name, p in zip(joint_names, joint_sets, strict=True):
-        if p.plant != "linear":
-            raise SettingError(f"joint {name}: plant = {p.plant!r}; the arm's joints take "
-                               "the linear servo (plant = linear)")
+    for p in joint_sets:
         # One mode: free, no barrier, no ideal limits (the arm's travel has no barrier).
         loops.append(build_model(p.replace(pressure_limit_psi=None, current_limit_mA=None),
                                  "servo"))
@@ -112,6 +122,61 @@ def build_arm_model(joint_sets: Sequence[ParameterSet], packed_arm: np.ndarray,
         loop="servo", plant_kind=PLANT_ARM, phys_idx=np.concatenate([th_idx, w_idx]),
         phys_par=par, stiffest_rate=stiffest)
 
+
+def _nonlinear_arm(joint_sets: Sequence[ParameterSet], packed_arm: np.ndarray,
+                   joint_names: Sequence[str]) -> HybridModel:
+    """:func:`build_arm_model` with the rig's nonlinear servo on every joint: each joint's
+    loop is the rig's nonlinear model's free mode (its ``dP`` and ``P_mean`` rows the
+    plant's), its physics parameters the rig's, the column reading its ``dP`` moved to
+    the arm's ``z``."""
+    n = int(packed_arm[0])
+    loops = []
+    for name, p in zip(joint_names, joint_sets, strict=True):
+        if p.backlash_rad > 0.0:
+            raise SettingError(f"joint {name}: backlash_rad = {p.backlash_rad:g}; the arm's "
+                               "nonlinear joints have none (POPEYE's vanes have no seal "
+                               "flexion, Table 2-1)")
+        loops.append(build_model(p, "servo", plant="nonlinear"))
+    states, inputs, where = arm_layout(loops, joint_names)
+    nz = len(states) + len(inputs) + 1
+    M = np.zeros((1, nz, nz))
+    outputs, C_rows = [], []
+    torque_rows = np.zeros((n, nz))
+    th_idx = np.empty(n, dtype=np.int64)
+    w_idx = np.empty(n, dtype=np.int64)
+    phys_idx = np.empty((n, 5), dtype=np.int64)
+    n_fields = loops[0].physics.array.shape[0]
+    servo_pars = np.zeros((n, n_fields + nz))
+    for j, (name, m, w) in enumerate(zip(joint_names, loops, where, strict=True)):
+        free = m.mode_index(Mode())
+        Mj = m.M[free]
+        M[0][np.ix_(w, w)] += Mj
+        td = m.index("th_dot")
+        th_idx[j], w_idx[j] = w[m.index("th")], w[td]
+        torque_rows[j, w] = Mj[td]
+        phys_idx[j] = w[m.phys_idx]
+        servo_pars[j, :n_fields] = m.phys_par[:n_fields]
+        servo_pars[j, n_fields + w] = m.phys_par[n_fields:]  # the rows that read its dP
+        for o, out in enumerate(m.outputs):
+            outputs.append(f"{name}.{out}")
+            row = np.zeros(nz)
+            row[w] = m.C[free, o]
+            C_rows.append(row)
+    M[0, w_idx, :] = 0.0  # the arm's dynamics gives the joints' accelerations
+    M[0, -1, -1] = 0.0
+    inertias = np.array([p.I for p in joint_sets], dtype=float)
+    idx, par = arm_servo_par(inertias, torque_rows, servo_pars, packed_arm, th_idx, w_idx,
+                             phys_idx)
+    norm = float(np.max(np.sum(np.abs(M[0]), axis=0)))
+    return HybridModel(
+        states=states, inputs=inputs, outputs=tuple(outputs), modes=(Mode(),), M=M,
+        C=np.array(C_rows)[None], guards=np.zeros((1, 0, nz)),
+        n_guards=np.zeros(1, dtype=np.int64), guard_target=np.zeros((1, 0), dtype=np.int64),
+        guard_clamp=np.zeros((1, 0), dtype=np.int64), guard_value=np.zeros((1, 0)),
+        nl_b=np.zeros(nz), nl_c=np.zeros(nz), nl_law=(0, 1.0, 0.0, np.inf, 0.0),
+        scale=np.ones((1, nz)), M_balanced=M.copy(), norm=norm, params=None,
+        loop="servo", plant_kind=PLANT_ARM_SERVO, phys_idx=idx, phys_par=par,
+        stiffest_rate=max(m.stiffest_rate for m in loops))
 
 
 def arm_reference(model: HybridModel, pin_model, t_end: float, dt: float, z0: np.ndarray,

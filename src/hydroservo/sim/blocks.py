@@ -32,13 +32,20 @@ from collections import namedtuple
 
 import numba
 
+from .arm_nonlinear import (
+    arm_servo_rhs,
+    arm_servo_shown,
+    arm_servo_substeps,
+    arm_servo_violation,
+)
 from .arm_plant import arm_advance, arm_rhs, arm_steps_itself, arm_substeps, arm_violation
 from .faults import feel2_engine_update
 from .hand_controller import hand_engine_update
 from .servo import physical_state, servo_rhs, servo_substeps, servo_violation
 
 __all__ = ["CONTROLLER_FEEL", "CONTROLLER_FEEL2", "CONTROLLER_HAND", "CONTROLLER_NONE",
-           "PLANT_ARM", "PLANT_LINEAR", "PLANT_SERVO", "WROTE_STATES", "WROTE_UNCHECKED",
+           "PLANT_ARM", "PLANT_ARM_SERVO", "PLANT_LINEAR", "PLANT_SERVO", "WROTE_STATES",
+           "WROTE_UNCHECKED",
            "Controller", "Coupling",
            "Guards", "LinearPart", "Plant", "Recorder", "Schedule", "controller_update",
            "add_plant_rhs", "plant_advance", "plant_shown", "plant_steps_itself", "plant_substeps",
@@ -78,10 +85,12 @@ Recorder = namedtuple("Recorder", ["every", "z", "mode", "sig_rows", "sig_code",
 
 #: Plant kinds: the linear plant (``M z`` alone), the rig's nonlinear servo
 #: (:mod:`hydroservo.sim.servo`), the arm's dynamics driven by its joint servos
-#: (:mod:`hydroservo.sim.arm_plant`).
+#: (:mod:`hydroservo.sim.arm_plant`), the arm driven by the rig's nonlinear servo on each
+#: joint (:mod:`hydroservo.sim.arm_nonlinear`).
 PLANT_LINEAR = 0
 PLANT_SERVO = 1
 PLANT_ARM = 2
+PLANT_ARM_SERVO = 3
 
 #: Controller kinds: none (continuous experiments), FEEL, or FEEL2 with the safety layer and
 #: a fault (:mod:`hydroservo.sim.faults`).
@@ -124,6 +133,8 @@ def add_plant_rhs(plant, z, out):
         servo_rhs(z, plant.idx, plant.par, out)
     elif plant.kind == PLANT_ARM:
         arm_rhs(z, plant.idx, plant.par, out)
+    elif plant.kind == PLANT_ARM_SERVO:
+        arm_servo_rhs(z, plant.idx, plant.par, out)
 
 
 @numba.njit(cache=True, inline="always")
@@ -134,6 +145,8 @@ def plant_substeps(plant, z, h, n_rk):
         return max(n_rk, servo_substeps(z, plant.idx, plant.par, h))
     if plant.kind == PLANT_ARM:
         return max(n_rk, arm_substeps(z, plant.idx, plant.par, h))
+    if plant.kind == PLANT_ARM_SERVO:
+        return max(n_rk, arm_servo_substeps(z, plant.idx, plant.par, h))
     return n_rk
 
 
@@ -161,15 +174,19 @@ def plant_violation(plant, z):
         return servo_violation(z, plant.idx, plant.par)
     if plant.kind == PLANT_ARM:
         return arm_violation(z, plant.idx, plant.par)
+    if plant.kind == PLANT_ARM_SERVO:
+        return arm_servo_violation(z, plant.idx, plant.par)
     return 0
 
 
 @numba.njit(cache=True, inline="always")
 def plant_shown(plant, z, out):
     """Whether a record shows something other than ``z`` (then written to ``out``): the
-    servo's chambers at their floored pressures."""
+    servo's chambers at their floored pressures (the rig's, or each joint's of the arm)."""
     if plant.kind == PLANT_SERVO:
         return physical_state(z, plant.idx, plant.par, out)
+    if plant.kind == PLANT_ARM_SERVO:
+        return arm_servo_shown(z, plant.idx, plant.par, out)
     return False
 
 

@@ -12,6 +12,7 @@ import numpy as np
 from ..computer import feel
 from ..computer.interface import FeelController
 from ..errors import LimitError, PhysicalRangeError, SettingError, SimulationDivergedError
+from .arm_nonlinear import arm_servo_violation
 from .arm_plant import arm_step_tables
 from .blocks import (
     CONTROLLER_FEEL,
@@ -19,6 +20,7 @@ from .blocks import (
     CONTROLLER_HAND,
     CONTROLLER_NONE,
     PLANT_ARM,
+    PLANT_ARM_SERVO,
     PLANT_LINEAR,
     PLANT_SERVO,
     Controller,
@@ -35,6 +37,7 @@ from .hybrid import CONTACT, FREE, HybridModel, Mode
 from .kernel import DIVERGED, RK4_NORM, plant_tables, run_steps
 from .servo import (
     RK4_RATE_STEP,
+    TRAVEL,
     describe_violation,
     floored_pressures,
     physical_records,
@@ -365,6 +368,15 @@ def simulate(model: HybridModel | Scenario, t_end: float | None = None,
 def check_physical(model: HybridModel, z: np.ndarray, t_s: float) -> None:
     """Raise :class:`~hydroservo.errors.PhysicalRangeError` if the nonlinear plant's state
     ``z`` (where a run stopped, at ``t_s``) has left its physical range."""
+    if model.plant_kind == PLANT_ARM_SERVO:
+        code = arm_servo_violation(z, model.phys_idx, model.phys_par)
+        if code == TRAVEL:
+            at = {n[:-3]: z[model.index(n)] for n in model.states if n.endswith(".th")}
+            raise PhysicalRangeError(
+                f"the arm's nonlinear joints stopped at t = {t_s:.4g} s: "
+                f"{describe_violation(code)} at a joint; the joints' angles (rad): "
+                + ", ".join(f"{n} {v:.4g}" for n, v in at.items()))
+        return
     if model.physics is None:
         return
     code = servo_violation(z, model.phys_idx, model.phys_par)
