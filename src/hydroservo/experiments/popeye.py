@@ -35,11 +35,16 @@ from .layout import SHARED_LABELS, Pivot, Records, TableLayout
 from .registry import Experiment, ExperimentResult, Setting
 from .settings import ZETA
 
-__all__ = ["GROUP", "TABLE_2_1", "ARM_SETTINGS", "STIFFNESS_POSES", "VIEW_POSES",
+__all__ = ["DEFAULT_DESIGN_RULE", "GROUP", "TABLE_2_1", "ARM_SETTINGS", "STIFFNESS_POSES",
+           "VIEW_POSES",
            "run_popeye_sizing", "run_popeye_gains", "run_popeye_stiffness", "POPEYE_SIZING",
            "POPEYE_GAINS", "POPEYE_STIFFNESS", "EXPERIMENTS"]
 
 GROUP = "POPEYE: the arm the rig was for"
+#: Where the arm's runs design each joint's gains by default (``gains_at``): at the joint's
+#: inertia with the others free, 1/(M^-1)_ii, where the coupled arm is stable (at M_ii it
+#: is not: the elbow's mode, popeye-gains).
+DEFAULT_DESIGN_RULE = "free"
 #: The prefix of the summary's rows that set Table 2-1 beside the model (the POPEYE
 #: section repeats them at its head).
 TABLE_2_1 = "Table 2-1"
@@ -84,7 +89,7 @@ def run_popeye_sizing(p: ParameterSet, settings: dict) -> ExperimentResult:
     rows = size_arm(arm, p)
     loaded = mass_matrix(pack_arm(arm, arm.load_kg), DESIGN_POSE)
     reach_min, reach_max = reach_extremes(arm)
-    checks = sizing_checks(arm, rows)
+    checks = sizing_checks(arm, rows, p.plant)
     other = "no-load-flow" if arm.leakage_reading == "rated-flow" else "rated-flow"
     m = {
         "rows": [r.row() for r in rows],
@@ -278,6 +283,9 @@ def run_popeye_gains(p: ParameterSet, settings: dict) -> ExperimentResult:
         "coupled_rig_gains_min_damping": coupled_rig["min_damping"],
         "rig_TG": p.TG, "rig_PG": p.PG,
         "workspace_poses": settings["workspace_poses"],
+        # the rule the arm's runs take by default (popeye-task, popeye-bandwidth,
+        # popeye-rmrc: gains_at = free): the design whose coupled arm is stable
+        "default_design_rule": DEFAULT_DESIGN_RULE,
     }
     thesis = sum(r["TG_rule"].endswith("(thesis)") for r in out)
     notes = [
@@ -313,6 +321,13 @@ def run_popeye_gains(p: ParameterSet, settings: dict) -> ExperimentResult:
         "gains are " + ", ".join(
             f"{r['joint']} {'stable' if r['alone_rig_gains_stable'] else 'unstable'}"
             for r in out) + ".",
+        "The design rule the arm's runs take by default (gains_at = free in popeye-task, "
+        "popeye-bandwidth and popeye-rmrc): each joint's gains by these rules at its "
+        "inertia with the others free, 1/(M^-1)_ii (the TG_at_I_free and PG_at_I_free "
+        "columns), because the coupled arm designed at M_ii is "
+        f"{'stable' if coupled['stable'] else 'UNSTABLE'} and at I_free "
+        f"{'stable' if coupled_free['stable'] else 'UNSTABLE'}. The M_ii columns are the "
+        "thesis's rule applied to each joint alone.",
     ]
     return ExperimentResult(metrics=m, traces=traces, notes=notes)
 
@@ -326,6 +341,7 @@ _GAINS_LABELS = {
     "coupled_least_damped_pole": ("coupled arm's least damped pole", "rad/s"),
     "coupled_least_damped_joint": ("joint of that mode", ""),
     "coupled_free_inertia_stable": ("coupled arm stable, gains at the free inertia", ""),
+    "default_design_rule": ("gains the arm's runs take (gains_at)", ""),
     "coupled_free_inertia_max_real_rad_s": ("coupled arm's largest real part, gains at the "
                                             "free inertia", "rad/s"),
     "coupled_free_inertia_min_damping": ("coupled arm's least damping, gains at the free inertia",

@@ -36,7 +36,14 @@ from .evidence import (
     number_row,
 )
 from .layout import SHARED_LABELS, Records, TableLayout
-from .popeye import ARM_SETTINGS, GROUP, POPEYE_SIZING, POPEYE_STIFFNESS, TABLE_2_1
+from .popeye import (
+    ARM_SETTINGS,
+    DEFAULT_DESIGN_RULE,
+    GROUP,
+    POPEYE_SIZING,
+    POPEYE_STIFFNESS,
+    TABLE_2_1,
+)
 from .registry import Experiment, ExperimentResult, Setting
 from .settings import ZETA
 
@@ -314,9 +321,9 @@ POPEYE_TASK = Experiment(
                 "by a step and by a trajectory planned within the actuators' limits, "
                 "against 0.5 s, with the bang-bang lower bound",
     settings=(*ARM_SETTINGS, ZETA,
-              Setting("gains_at", "free", "", "where each joint's gains are designed: free "
-                      "(design pose, the others free: the coupled arm stable), own (design "
-                      "pose, M_ii: the coupled arm unstable)", kind="str",
+              Setting("gains_at", DEFAULT_DESIGN_RULE, "", "where each joint's gains are "
+                      "designed: free (design pose, the others free: the coupled arm "
+                      "stable), own (design pose, M_ii: the coupled arm unstable)", kind="str",
                       choices=TASK_GAINS_AT),
               Setting("tolerance_deg", 1.0, "deg", "the task is done once the elevation "
                       "stays within this of its target", low=1e-4, high=45.0),

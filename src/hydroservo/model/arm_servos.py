@@ -36,13 +36,16 @@ from ..arm import ACTUATOR_GROUP, EXCURSION_DEG, JOINTS, ArmDescription
 from ..errors import ParameterError
 from ..params import ParameterSet
 from .arm_dynamics import mass_matrix, pack_arm
+from .physics import loaded_speed
 
-__all__ = ["DESIGN_POSE", "JointSizing", "size_joint", "size_arm", "joint_servo",
+__all__ = ["CHECK_SHARE", "DESIGN_POSE", "JointSizing", "size_joint", "size_arm", "joint_servo",
            "sizing_checks", "STOP_DEFLECTION_RAD"]
 
 #: The design pose: the arm extended horizontally, the wrist straight (the highest
 #: inertia at the shoulder: the gross-motion task's pose).
 DESIGN_POSE = np.zeros(len(JOINTS))
+#: How near the table's figures a check takes as agreeing (a share of the figure).
+CHECK_SHARE = 0.05
 #: The vane stops' stiffness is the joint's rated torque over this deflection (the rig's
 #: own rule: rated torque over 1 mrad).
 STOP_DEFLECTION_RAD = 1e-3
@@ -161,14 +164,19 @@ def size_arm(arm: ArmDescription, template: ParameterSet, q=None, load_kg: float
     return [size_joint(arm, j, float(M[k, k]), template) for k, j in enumerate(JOINTS)]
 
 
-def sizing_checks(arm: ArmDescription, rows: list[JointSizing]) -> list[dict[str, object]]:
+def sizing_checks(arm: ArmDescription, rows: list[JointSizing], plant: str = "linear"
+                  ) -> list[dict[str, object]]:
     """The table's consistency checks, one row each: what, the value, the expectation, ok.
 
     - the rated load pressure plus the valve's drop against the supply (the table is
       consistent when they add up to about 2500 psi);
     - the stall torque at full supply, ``D Ps``, above the rated torque;
     - the rated flow ``D x 6 rad/s`` (an identity the rows obey);
-    - the leakage resistance of the spec's reading, ``P_L / (f Q_r)``.
+    - with ``plant="nonlinear"``, the sized servo's speed at the rated torque and the
+      rated current by the nonlinear plant's orifices and leakage
+      (:func:`~hydroservo.model.physics.loaded_speed`) against the table's rated speed,
+      within the 5 % the supply check allows (the linear plant has no such speed: its
+      flow does not fall with the load).
     """
     out = []
     seen = set()
@@ -180,7 +188,7 @@ def sizing_checks(arm: ArmDescription, rows: list[JointSizing]) -> list[dict[str
         total = r.rated_load_pressure_psi + arm.valve_drop_psi
         out.append({"check": f"{group}: T/D + valve drop vs supply",
                     "value": total, "expected": arm.supply_psi,
-                    "ok": abs(total - arm.supply_psi) <= 0.05 * arm.supply_psi})
+                    "ok": abs(total - arm.supply_psi) <= CHECK_SHARE * arm.supply_psi})
         stall = r.D_in3_per_rad * arm.supply_psi
         out.append({"check": f"{group}: stall torque D Ps vs rated", "value": stall,
                     "expected": r.rated_torque_lb_in, "ok": stall > r.rated_torque_lb_in})
@@ -188,4 +196,10 @@ def sizing_checks(arm: ArmDescription, rows: list[JointSizing]) -> list[dict[str
                     "expected": r.D_in3_per_rad * arm.rated_speed_rad_s,
                     "ok": math.isclose(r.rated_flow_in3_s,
                                        r.D_in3_per_rad * arm.rated_speed_rad_s)})
+        if plant == "nonlinear":
+            speed = loaded_speed(r.params, r.valve_rated_current_mA,
+                                 r.rated_load_pressure_psi)
+            out.append({"check": f"{group}: speed at rated torque, nonlinear plant",
+                        "value": speed, "expected": arm.rated_speed_rad_s,
+                        "ok": speed >= (1.0 - CHECK_SHARE) * arm.rated_speed_rad_s})
     return out
