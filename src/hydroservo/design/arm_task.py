@@ -226,8 +226,8 @@ def run_task(arm: ArmDescription, template: ParameterSet, tolerance_deg: float,
     q0, q1 = q_mid.copy(), q_mid.copy()
     q0[k], q1[k] = start, end
     sets = arm_servos(arm, template, zeta, gains_at)
-    model = build_arm_model(sets, pack_arm(arm), JOINTS)
-    _, D, _ = _rated(arm)
+    torque, D, _ = _rated(arm)
+    model = build_arm_model(sets, pack_arm(arm), JOINTS, torque)
     dt = 1.0 / update_hz
     tol = math.radians(tolerance_deg)
     name = f"{ELEVATION}.thc"

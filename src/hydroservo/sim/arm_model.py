@@ -17,6 +17,7 @@ import numpy as np
 from ..errors import SettingError
 from ..lazy import lazy_import
 from ..model.arm_pinocchio import pin
+from ..model.physics import PHYSICS_FIELDS, STOP_OVERRUN_TORQUES
 from ..params import ParameterSet
 from .arm_nonlinear import arm_servo_par
 from .arm_plant import ARM_PAR_HEAD, arm_joint_torques, arm_layout
@@ -38,7 +39,8 @@ def joint_rows(model: HybridModel, joint: str) -> dict[str, int]:
 
 
 def build_arm_model(joint_sets: Sequence[ParameterSet], packed_arm: np.ndarray,
-                    joint_names: Sequence[str]) -> HybridModel:
+                    joint_names: Sequence[str],
+                    rated_torque_lb_in: Sequence[float] | None = None) -> HybridModel:
     """The arm with a servo on each joint, for the engine.
 
     Parameters
@@ -56,6 +58,10 @@ def build_arm_model(joint_sets: Sequence[ParameterSet], packed_arm: np.ndarray,
         :func:`hydroservo.model.arm_dynamics.pack_arm` of the arm (and its load).
     joint_names : sequence of str
         The joints' names, in the chain's order: the states are ``"<joint>.th"`` and so on.
+    rated_torque_lb_in : sequence of float, optional
+        Each joint's rated torque, for the nonlinear plant's broken stop: a vane pressed
+        into its stop by more than ``STOP_OVERRUN_TORQUES`` of the joint's own rated
+        torques has left its travel (default: the rig's actuator's, as its servo has it).
 
     Returns
     -------
@@ -76,7 +82,7 @@ def build_arm_model(joint_sets: Sequence[ParameterSet], packed_arm: np.ndarray,
     if len(plants) != 1:
         raise SettingError(f"the arm's joints are of one plant, not {sorted(plants)}")
     if plants == {"nonlinear"}:
-        return _nonlinear_arm(joint_sets, packed_arm, joint_names)
+        return _nonlinear_arm(joint_sets, packed_arm, joint_names, rated_torque_lb_in)
     loops = []
     for p in joint_sets:
         # One mode: free, no barrier, no ideal limits (the arm's travel has no barrier).
@@ -124,7 +130,8 @@ def build_arm_model(joint_sets: Sequence[ParameterSet], packed_arm: np.ndarray,
 
 
 def _nonlinear_arm(joint_sets: Sequence[ParameterSet], packed_arm: np.ndarray,
-                   joint_names: Sequence[str]) -> HybridModel:
+                   joint_names: Sequence[str],
+                   rated_torque_lb_in: Sequence[float] | None) -> HybridModel:
     """:func:`build_arm_model` with the rig's nonlinear servo on every joint: each joint's
     loop is the rig's nonlinear model's free mode (its ``dP`` and ``P_mean`` rows the
     plant's), its physics parameters the rig's, the column reading its ``dP`` moved to
@@ -156,6 +163,9 @@ def _nonlinear_arm(joint_sets: Sequence[ParameterSet], packed_arm: np.ndarray,
         torque_rows[j, w] = Mj[td]
         phys_idx[j] = w[m.phys_idx]
         servo_pars[j, :n_fields] = m.phys_par[:n_fields]
+        if rated_torque_lb_in is not None:  # the joint's own rated torque breaks its stop
+            servo_pars[j, PHYSICS_FIELDS.index("stop_overrun")] = (
+                STOP_OVERRUN_TORQUES * rated_torque_lb_in[j] / m.physics.K_stop)
         servo_pars[j, n_fields + w] = m.phys_par[n_fields:]  # the rows that read its dP
         for o, out in enumerate(m.outputs):
             outputs.append(f"{name}.{out}")
