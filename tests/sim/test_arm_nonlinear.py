@@ -39,7 +39,7 @@ def test_one_joint_arm_is_the_rigs_nonlinear_plant():
     rig = build_model(p, "servo")
     arm = build_arm_model([p], one_link(p.I), ["j"])
     assert arm.states == tuple(f"j.{s}" for s in rig.states)
-    dt, t_end = 1 / 2000, 0.3
+    dt, t_end = 1 / 2000, 0.25  # a chamber cavitates from 0.21 s
     r = simulate(rig, t_end, dt, rig.initial_z(), schedule=[(0.0, "thc", STEP_RAD)])
     g = simulate(arm, t_end, dt, arm.initial_z(), schedule=[(0.0, "j.thc", STEP_RAD)])
     for s in rig.states:
