@@ -12,7 +12,7 @@ import numpy as np
 from ..computer import feel
 from ..computer.interface import FeelController
 from ..errors import LimitError, PhysicalRangeError, SettingError, SimulationDivergedError
-from .arm_nonlinear import arm_servo_violation
+from .arm_nonlinear import arm_servo_substeps, arm_servo_violation
 from .arm_plant import arm_step_tables
 from .blocks import (
     CONTROLLER_FEEL,
@@ -230,6 +230,8 @@ def check_engine_work(model: HybridModel, blocks: ModelBlocks, n_steps: int, dt:
         if servo:
             per_step = max(n_rk, int(math.ceil(dt * servo_rate(z0, phys_idx, phys_par)
                                                / RK4_RATE_STEP)))
+        elif blocks.plant.kind == PLANT_ARM_SERVO:  # every joint's rule, as the run's
+            per_step = max(n_rk, arm_servo_substeps(z0, phys_idx, phys_par, dt))
     rate = model.norm  # the balanced matrix's norm: its fastest rate, 1/s
     cause = ""
     if physics:
