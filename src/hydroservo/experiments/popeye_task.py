@@ -167,7 +167,7 @@ def run_popeye_task(p: ParameterSet, settings: dict) -> ExperimentResult:
             "pressure clamp): a peak load pressure above the supply "
             f"({supply:g} psi) is a demand the actuator cannot meet, flagged in "
             "runs_beyond_supply, and such a run's time is not the arm's (plant=nonlinear "
-            "bounds it by the orifices).")
+            "gives the joints the supply's orifices).")
     return ExperimentResult(metrics=m, traces=traces, notes=notes)
 
 
