@@ -1,11 +1,14 @@
-"""The computer's process: FEEL and the safety layer on the words, paced by the clock.
+"""The computer's process: FEEL or FEEL2 and the safety layer on the words, paced.
 
 :class:`FeelComputer` is one update of the PDP-9's side: the A/D buffer word READ sees,
 one FEEL cycle (:func:`hydroservo.computer.feel.feel_cycle`), then
 :func:`hydroservo.computer.safety.safety_update`, whose watchdog counts the updates the
 program did not complete (``docs/safety.md``): a missed update leaves the D/A latch on
-its last word. :func:`run_live` starts the plant's process, paces the updates and returns
-a :class:`LiveResult`.
+its last word. :class:`Feel2Computer` is the same for FEEL2, over the analog servo or with
+all loops in software (the twin), in the order and the words of the engine's FEEL2 branch
+(:func:`hydroservo.sim.faults.feel2_engine_update`, whose plant's part is the plant
+process's). :func:`run_live` starts the plant's process, paces the updates and returns a
+:class:`LiveResult`.
 """
 
 from __future__ import annotations
@@ -26,8 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..computer import feel, safety
+from ..computer import feel, feel2, safety
 from ..computer.interface import adrb_word
+from ..computer.pdp9 import negate, tad
 from ..computer.scaling import physical_fg
 from ..errors import HydroservoError
 from ..sim.simulate import Simulation
@@ -35,7 +39,8 @@ from . import words
 from .clock import make_realtime, percentiles_us, restore_normal, sleep_until_ns, spin_until_ns
 from .scenarios import LiveSetup
 
-__all__ = ["FeelComputer", "LiveResult", "PLANT_TIMEOUT_S", "STARTUP_TIMEOUT_S", "run_live"]
+__all__ = ["Feel2Computer", "FeelComputer", "LiveResult", "PLANT_TIMEOUT_S",
+           "STARTUP_TIMEOUT_S", "make_computer", "run_live"]
 
 #: No A/D word for this long: the plant has stopped answering, and the run ends (the
 #: watchdog has tripped long before, after ``watchdog_misses`` missed updates).
@@ -80,12 +85,17 @@ class FeelComputer:
                         i.read_shift, i.shftp)
         safety.safety_update(state, self.cfg, True, 0, True, int(io[feel.IO_DA2]))
 
-    def update(self, count: int, finite: bool, ran: bool) -> int:
+    #: The safety relay has nulled the valve (FEEL drives only the position command: never).
+    valve_off = False
+
+    def update(self, count: int, finite: bool, ran: bool, position: int = 0,
+               tach: int = 0) -> int:
         """One update: the D/A word the latch holds after it.
 
         ``ran`` False: the program missed this update (the watchdog counts it; FEEL does
         not run; the latch keeps its word). A stop of category 1 or 2 sets FEEL's rate
-        limit LIMITR to 0, as in the engine (:mod:`hydroservo.sim.faults`).
+        limit LIMITR to 0, as in the engine (:mod:`hydroservo.sim.faults`). FEEL reads
+        no position or tach A/D.
         """
         i = self.iface
         adrb = da = 0
@@ -107,6 +117,86 @@ class FeelComputer:
         return {"fault": safety.FAULT_NAMES[code],
                 "tripped_at_update": int(s[safety.S_TRIP_UPDATE]) if code else None,
                 "stop_category": int(s[safety.S_CATEGORY]) if code else None}
+
+
+class Feel2Computer(FeelComputer):
+    """FEEL2 behind the A/Ds and the D/A, with its safety layer: the computer's part of
+    :func:`hydroservo.sim.faults.feel2_engine_update`, step for step.
+
+    Its memory, table and safety configuration are those the engine packs
+    (:meth:`~hydroservo.sim.faults.Feel2Controller.engine_arrays`) for the setup's
+    scenario. With the loops in software (the twin) it reads the position and tach counts
+    too, makes the motion checks, writes the valve word (D/A channel 5) and says when the
+    safety layer nulls the valve (:attr:`valve_off`: the plant's relay dumps the supply).
+
+    Parameters
+    ----------
+    setup : LiveSetup
+    """
+
+    def __init__(self, setup: LiveSetup):
+        self.scenario = setup.scenario_object()
+        c = self.scenario.controller
+        self.iface = c.interface
+        self.switches = c.switches
+        self.force_shift = c.interface.force_shift
+        self.loops = c.successor.software_loops
+        self.mem, io_feel = c.started()
+        self.ext = c.successor.ext()
+        self.io = feel2.initial_io()
+        self.io[:feel.IO_SIZE] = io_feel
+        self.safety_config = c.safety
+        self.cfg = c.safety.cfg()
+        self.state = safety.initial_safety_state()
+        self.valve_off = False
+        self.warm_up()
+
+    def warm_up(self) -> None:
+        """One update on copies (numba loads the compiled code at its first call)."""
+        i = self.iface
+        mem, ext, io, state = self.mem.copy(), self.ext.copy(), self.io.copy(), self.state.copy()
+        w = adrb_word(0, i.read_shift)
+        feel2.feel2_cycle(mem, ext, io, w, w, w, self.switches, self.force_shift,
+                          i.read_shift, i.shftp, True)
+        safety.motion_check(state, self.cfg, 0, 0)
+        safety.safety_update(state, self.cfg, True, w, True, int(io[feel.IO_DA2]))
+
+    def update(self, count: int, finite: bool, ran: bool, position: int = 0,
+               tach: int = 0) -> int:
+        """One update: the D/A word the latch holds after it (the position command, or
+        with the loops in software the valve word); :attr:`valve_off` after it.
+
+        ``ran`` False: missed (FEEL2 does not run, the latch keeps its word, the watchdog
+        counts it). A stop of category 1 or 2 sets LIMITR to 0; a nulled valve (category
+        0) sets :attr:`valve_off`, as the engine's FEEL2 branch does.
+        """
+        i = self.iface
+        adrb = adrb_word(count, i.read_shift)
+        if ran:
+            pos_w = tach_w = 0
+            if self.loops:
+                pos_w = adrb_word(position, feel.DEFAULT_READ_SHIFT)
+                tach_w = adrb_word(tach, feel.DEFAULT_READ_SHIFT)
+            feel2.feel2_cycle(self.mem, self.ext, self.io, adrb, pos_w, tach_w, self.switches,
+                              self.force_shift, i.read_shift, i.shftp, True)
+            if self.loops:
+                safety.motion_check(self.state, self.cfg,
+                                    tad(self.mem[feel.UPCOM], negate(self.ext[feel2.POS])),
+                                    self.ext[feel2.TACH])
+        word, valve_on = safety.safety_update(self.state, self.cfg, ran, adrb, finite,
+                                              self.io[feel.IO_DA2])
+        category = self.state[safety.S_CATEGORY]
+        if category >= 0 and category != safety.STOP_0:
+            self.mem[feel.LIMITR] = 0
+        if self.loops:
+            self.valve_off = valve_on == 0
+            return int(self.io[feel2.IO_DA5])
+        return int(word)
+
+
+def make_computer(setup: LiveSetup) -> FeelComputer:
+    """The setup's computer: :class:`FeelComputer` or :class:`Feel2Computer`."""
+    return FeelComputer(setup) if setup.computer == "feel" else Feel2Computer(setup)
 
 
 @dataclass
@@ -259,7 +349,7 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
     proc = subprocess.Popen(_plant_command(config), stdin=subprocess.DEVNULL,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
-        computer = FeelComputer(setup)  # while the plant's process starts
+        computer = make_computer(setup)  # while the plant's process starts
     except BaseException:
         proc.kill()
         proc.wait()
@@ -335,12 +425,17 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
             if msg is not None:
                 heard_k = k
             ok = msg is not None and on_time and k not in missed
-            count, flags = (msg[1], msg[2]) if msg is not None else (0, words.AD_FINITE)
-            word = computer.update(count, bool(flags & words.AD_FINITE), ok)
+            if msg is not None:
+                count, flags, position, tach = msg[1], msg[2], msg[4], msg[5]
+            else:
+                count, flags, position, tach = 0, words.AD_FINITE, 0, 0
+            word = computer.update(count, bool(flags & words.AD_FINITE), ok, position, tach)
             ran[k] = ok
             n_missed += not ok
             sent_at = time.monotonic_ns()
-            sock.sendto(words.pack_da(k, word, words.DA_RAN if ok else 0), peer)
+            sock.sendto(words.pack_da(k, word, (words.DA_RAN if ok else 0)
+                                      | (words.DA_VALVE_OFF if computer.valve_off else 0)),
+                        peer)
             if k + 1 < n:  # the next A/D word, as it arrives: the exchange's round trip
                 wait_until = t0 + (k + 1) * period - spin_ns if pace else sent_at + timeout_ns
                 pending = _receive(sock, buf, k + 1, wait_until, heard)

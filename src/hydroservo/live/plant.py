@@ -1,10 +1,11 @@
 """The plant's process: the servo stepped through the one engine, one update at a time.
 
-:class:`PlantStepper` advances the rig's analog servo by
-:func:`hydroservo.sim.kernel.run_steps` (one held-input step per call, no controller: the
-D/A word it is handed is the held input), in the order the engine's FEEL branch takes
-within an update: scheduled inputs, the A/D sample, the D/A write and the mode it settles,
-the record, the step. :func:`serve_plant` is the process's loop over UDP
+:class:`PlantStepper` advances the rig's analog servo (or, under the twin, the valve and
+actuator without the analog loops) by :func:`hydroservo.sim.kernel.run_steps` (one
+held-input step per call, no controller: the D/A word it is handed is the held input), in
+the order the engine's FEEL and FEEL2 branches take within an update: scheduled inputs,
+the A/D samples, the D/A write (and the safety relay's dump) and the mode it settles, the
+record, the step. :func:`serve_plant` is the process's loop over UDP
 (``python -m hydroservo.live.plant CONFIG``).
 """
 
@@ -19,7 +20,7 @@ import sys
 
 import numpy as np
 
-from ..computer.interface import adc_reading
+from ..computer.interface import adc_count, adc_reading
 from ..computer.pdp9 import da_field_to_count
 from ..files import atomic_path
 from ..sim.blocks import CONTROLLER_NONE, Controller, Recorder
@@ -71,7 +72,20 @@ class PlantStepper:
         self.noise = c.noise(self.n_steps + 1)
         i = c.interface
         self.iface = i
-        self.thc = m.index("thc")
+        # FEEL2 sums the force's hum and noise first (feel2_engine_update), FEEL adds them
+        # as feel_update does: each computer's A/D sees its engine branch's sum, bitwise
+        self.feel2 = setup.computer != "feel"
+        self.loops = setup.computer == "twin"
+        if self.loops:  # the D/A drives the valve; the position and tach A/Ds are read
+            succ = c.successor
+            self.da_scale = succ.valve_mA_per_count
+            self.per_count = (i.rad_per_upcom, succ.tach_rad_s_per_count)
+            self.read = (m.index("th"), m.index("th_dot"))
+            self.dump = (m.index("xs"), m.index("xs_dot"), m.index("dP"))
+        else:
+            self.da_scale = i.rad_per_count
+        self.thc = m.index(getattr(c, "da_input", "thc"))
+        self.dumped = 0
         self.pending = 0.0
         self.guards = self._settle_arguments(self.blocks)
         self.rows = {n: m.output_rows(n) for n in ("th", "F", "dP", "i")}
@@ -117,15 +131,19 @@ class PlantStepper:
                   False)
         i = self.iface
         adc_reading(0.0, i.lb_per_count, i.adc_offset_counts, i.adc_bits)
+        adc_count(0.0, 1.0, 0.0, 12)
         da_field_to_count(0)
 
-    def sample(self) -> tuple[int, bool]:
-        """Update ``k``'s scheduled inputs, then the force A/D: ``(count, finite)``.
+    def sample(self) -> tuple[int, bool, int, int]:
+        """Update ``k``'s scheduled inputs, then the A/Ds: ``(count, finite, position,
+        tach)`` (the position and tach counts 0 but with the loops in software).
 
         The force is the mode's force row dotted with ``z`` from +0.0 in column order: the
         engine's sum over its non-zero terms, bitwise, for a finite ``z``
-        (``docs/engine.md``); noise and hum are added as
-        :func:`hydroservo.computer.interface.feel_update` adds them.
+        (``docs/engine.md``), and FEEL2's own dense sum; noise and hum are added as
+        :func:`hydroservo.computer.interface.feel_update` (FEEL) or
+        :func:`hydroservo.sim.faults.feel2_engine_update` (FEEL2) adds them. The position
+        and tach converters are that function's: 12 bits, no offset.
         """
         z, k = self.z, self.k
         for index, value in self.events.get(k, ()):
@@ -137,7 +155,10 @@ class PlantStepper:
         for c in range(z.shape[0]):
             force += row[c] * z[c]
         i = self.iface
-        if i.hum_lb == 0.0:
+        if self.feel2:
+            signal = force + (i.hum_lb * math.sin(2.0 * math.pi * i.hum_hz * (k * self.h))
+                              + self.noise[k])
+        elif i.hum_lb == 0.0:
             signal = force + self.noise[k]
         else:
             signal = force + (i.hum_lb * math.sin(2.0 * math.pi * i.hum_hz * (k * self.h))
@@ -151,7 +172,11 @@ class PlantStepper:
                 count, finite = 0, False
             elif s.fault == "A/D full scale":
                 count = (1 << (i.adc_bits - 1)) - 1
-        return count, finite
+        position = tach = 0
+        if self.loops:
+            position = int(adc_count(z[self.read[0]], self.per_count[0], 0.0, 12))
+            tach = int(adc_count(z[self.read[1]], self.per_count[1], 0.0, 12))
+        return count, finite, position, tach
 
     def telemetry(self) -> tuple[float, ...]:
         """The monitor's view: t, angle, force, load pressure, valve current, contact."""
@@ -160,14 +185,28 @@ class PlantStepper:
                                                                         "i")),
                 float(self.contact[m]))
 
-    def write(self, word: int) -> bool:
+    def write(self, word: int, valve_off: bool = False) -> bool:
         """The D/A word of update ``k`` as the held input, the record, then one engine step
         (none after the last update). Returns False once the run is over (the last
-        update, or the state diverged: :attr:`diverged`)."""
-        value = da_field_to_count(word) * self.iface.rad_per_count
+        update, or the state diverged: :attr:`diverged`).
+
+        ``valve_off`` (the twin's safety relay, :data:`~hydroservo.live.words.DA_VALVE_OFF`):
+        no valve current, and once the supply cut (the spool at null) and the actuator's
+        lines dumped (``dP = 0``), as :func:`hydroservo.sim.faults.feel2_engine_update`
+        does it."""
+        value = da_field_to_count(word) * self.da_scale
         if self.iface.delay:  # the computation delay: the word reaches the servo a step late
             value, self.pending = self.pending, value
         z, k = self.z, self.k
+        if valve_off and self.loops:
+            if self.dumped == 0:
+                z[self.dump[0]] = 0.0
+                z[self.dump[1]] = 0.0
+                self.dumped = 1
+            if self.dumped == 1:
+                z[self.dump[2]] = 0.0
+                self.dumped = 2
+            value = 0.0
         z[self.thc] = value
         self.mode = settle_mode(z, self.mode, *self.guards)
         self.rec_z[k] = z
@@ -221,11 +260,11 @@ def serve_plant(config: dict) -> int:
     try:
         while True:
             k = stepper.k
-            count, finite = stepper.sample()
+            count, finite, position, tach = stepper.sample()
             counts[k] = count
             flags = words.AD_FINITE if finite else 0
             tele = stepper.telemetry() if k % every == 0 else nothing
-            sock.sendto(words.pack_ad(k, count, flags, tele), peer)
+            sock.sendto(words.pack_ad(k, count, flags, tele, position, tach), peer)
             while True:
                 size = sock.recv_into(big)
                 view = memoryview(big)[:size]
@@ -240,7 +279,7 @@ def serve_plant(config: dict) -> int:
             if dflags & words.DA_STOP:
                 break
             got[k], ran[k] = word, bool(dflags & words.DA_RAN)
-            if not stepper.write(word):
+            if not stepper.write(word, bool(dflags & words.DA_VALVE_OFF)):
                 end = words.AD_END
                 sock.sendto(words.pack_ad(stepper.k, 0, end, stepper.telemetry()), peer)
                 break

@@ -1,20 +1,24 @@
 """The words the computer and the plant exchange each update, as UDP datagrams on loopback.
 
 One datagram each way per update. The computer's **D/A message** carries the 18-bit word
-FEEL writes to the position command's channel (``io[IO_DA2]``: the channel's address bits
-and the 10-bit field); the plant's **A/D message** the force converter's 12-bit two's
-complement count and the converter's "not a reading" flag (a broken wire, a NaN signal).
-What a real rig's I/O needs is the first 16 bytes of each; the A/D message's tail of six
-doubles is the monitor's view of the plant (angle, force, ...) and is not read by the
-computer. The layout is in ``docs/live.md``.
+the program writes to its output channel (the channel's address bits and the 10-bit
+field: FEEL's and FEEL2's position command ``io[IO_DA2]``, or with the loops in software
+FEEL2's valve current ``io[IO_DA5]``) and the safety relay's state; the plant's **A/D
+message** the force converter's 12-bit two's complement count and the converter's "not a
+reading" flag (a broken wire, a NaN signal), and the position and tachometer converters'
+counts (read by FEEL2 with the loops in software; 0 otherwise). What a real rig's I/O
+needs is the first 16 bytes of the D/A message and the first 24 of the A/D message; the
+A/D message's tail of six doubles is the monitor's view of the plant (angle, force, ...)
+and is not read by the computer. The layout is in ``docs/live.md``.
 """
 
 from __future__ import annotations
 
 import struct
 
-__all__ = ["AD_END", "AD_FINITE", "AD_SIZE", "DA_RAN", "DA_SIZE", "DA_STOP", "MAGIC_AD",
-           "MAGIC_DA", "MAGIC_PLANT", "TELEMETRY", "pack_ad", "pack_da", "unpack_ad", "unpack_da"]
+__all__ = ["AD_END", "AD_FINITE", "AD_SIZE", "DA_RAN", "DA_SIZE", "DA_STOP", "DA_VALVE_OFF",
+           "MAGIC_AD", "MAGIC_DA", "MAGIC_PLANT", "TELEMETRY", "pack_ad", "pack_da",
+           "unpack_ad", "unpack_da"]
 
 MAGIC_DA = b"HSDA"
 #: Computer -> plant, not a rig's word: new plant parameters (the path of a pickled
@@ -22,8 +26,11 @@ MAGIC_DA = b"HSDA"
 MAGIC_PLANT = b"HSPM"
 MAGIC_AD = b"HSAD"
 #: D/A message flags: the program ran this update (else the latch held its word); the run
-#: is over (the plant writes its record and exits).
-DA_RAN, DA_STOP = 1, 2
+#: is over (the plant writes its record and exits); the safety layer has nulled the valve
+#: (the relay: no valve current, the supply cut and the actuator's lines dumped, as
+#: :func:`hydroservo.sim.faults.feel2_engine_update` models it; set with the loops in
+#: software only, where the computer drives the valve).
+DA_RAN, DA_STOP, DA_VALVE_OFF = 1, 2, 4
 #: A/D message flags: the signal was a finite number; the plant has ended (diverged, or its
 #: last update).
 AD_FINITE, AD_END = 1, 2
@@ -32,7 +39,8 @@ TELEMETRY = ("t_s", "angle_rad", "force_lb", "load_pressure_psi", "valve_current
              "contact")
 
 _DA = struct.Struct("<4sIIH2x")        # magic, update, D/A word, flags
-_AD = struct.Struct("<4sIiH2x6d")      # magic, update, A/D count, flags, telemetry
+_AD = struct.Struct("<4sIiH2xii6d")    # magic, update, A/D count, flags, position and
+#                                        tach counts, telemetry
 DA_SIZE, AD_SIZE = _DA.size, _AD.size
 
 
@@ -49,15 +57,17 @@ def unpack_da(data) -> tuple[int, int, int] | None:
     return update, word, flags
 
 
-def pack_ad(update: int, count: int, flags: int, telemetry) -> bytes:
-    """The A/D message of ``update``: the count, :data:`AD_FINITE`/:data:`AD_END`, and
-    the six :data:`TELEMETRY` values."""
-    return _AD.pack(MAGIC_AD, update, count, flags, *telemetry)
+def pack_ad(update: int, count: int, flags: int, telemetry, position: int = 0,
+            tach: int = 0) -> bytes:
+    """The A/D message of ``update``: the force count, :data:`AD_FINITE`/:data:`AD_END`,
+    the six :data:`TELEMETRY` values, the position and tachometer counts."""
+    return _AD.pack(MAGIC_AD, update, count, flags, position, tach, *telemetry)
 
 
-def unpack_ad(data) -> tuple[int, int, int, tuple] | None:
-    """``(update, count, flags, telemetry)`` of an A/D message, or None for anything else."""
+def unpack_ad(data) -> tuple[int, int, int, tuple, int, int] | None:
+    """``(update, count, flags, telemetry, position, tach)`` of an A/D message, or None for
+    anything else."""
     if len(data) != AD_SIZE or bytes(data[:4]) != MAGIC_AD:
         return None
-    _, update, count, flags, *tele = _AD.unpack(data)
-    return update, count, flags, tuple(tele)
+    _, update, count, flags, position, tach, *tele = _AD.unpack(data)
+    return update, count, flags, tuple(tele), position, tach
