@@ -735,33 +735,37 @@ def live(scenario: options.LiveScenarioOption = "collision",
          duration_s: options.LiveDurationOption = 1.0, params: ParamsOption = None,
          sets: SetOption = None, json_out: JsonOption = False,
          no_pace: options.NoPaceOption = False, csv: options.TracesCsvOption = None,
-         parquet: options.TracesParquetOption = None) -> None:
-    """Run the rig in real time: FEEL here, the servo in a second process, words over UDP.
+         parquet: options.TracesParquetOption = None,
+         computer: options.LiveComputerOption = "feel") -> None:
+    """Run the rig in real time: the computer here, the servo in a second process, words
+    over UDP.
 
-    Each update the plant sends the force A/D count and the computer the D/A word, paced
-    by an absolute clock at the interface's update rate. `--json` prints `{"pacing":
-    {"updates", "missed", "lateness_us", "round_trip_us", ...}, "metrics": {...}}`.
-    Settings (`--set`): rate, barrier_rad, fault, fault_at_s, seed, watchdog_misses, and
-    parameters (FG=...).
+    Each update the plant sends the A/D counts and the computer the D/A word, paced by an
+    absolute clock at the interface's update rate; a paced run shows its progress on
+    stderr. The computer: FEEL, FEEL2 or the twin (FEEL2 with all loops in software).
+    `--json` prints `{"pacing": {"updates", "missed", "lateness_us", "round_trip_us",
+    ...}, "metrics": {...}}`. Settings (`--set`): rate, barrier_rad, fault, fault_at_s,
+    seed, watchdog_misses, force_law, force_setpoint_lb, and parameters (FG=...).
     More in docs/live.md.
 
     Examples:
 
     * `hydroservo live --scenario collision --duration-s 2 --json`
     * `hydroservo live --scenario touch --set FG=0.003 --csv touch.csv`
+    * `hydroservo live --computer twin --duration-s 3`
     """
     with user_errors():
         from .files import check_output, check_suffix, write_traces, writing
-        from .live.computer import run_live
+        from .live.report import run_with_progress
         from .live.scenarios import live_setup
 
         check_suffix(csv, ".csv", "--csv")
         check_suffix(parquet, ".parquet", "--parquet")
         for path, flag in ((csv, "--csv"), (parquet, "--parquet")):
             check_output(path, flag)
-        setup = live_setup(scenario, params, options.parse_sets(sets), duration_s)
+        setup = live_setup(scenario, params, options.parse_sets(sets), duration_s, computer)
         compiling_notice()
-        result = run_live(setup, pace=not no_pace)
+        result = run_with_progress(setup, pace=not no_pace)
         for path, fmt in ((csv, "csv"), (parquet, "parquet")):
             if path is not None:
                 with writing(path, f"--{fmt}"):

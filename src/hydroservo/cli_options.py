@@ -22,8 +22,9 @@ __all__ = ["AdmitUnstableContactOption", "ApiFolderOption", "BootstrapOption",
            "FiguresOption", "FitBaseSetOption", "FitFolderOption", "FmuOutOption",
            "FmuParamsOption", "FmuSetOption", "FreeParametersOption", "GridOption",
            "HostOption", "InputColumnsOption", "JsonOption", "LagsOption",
-           "LikelihoodPlotOption", "ListNameArgument", "LiveDurationOption",
-           "LiveScenarioOption", "MarginOption", "MaxIterationsOption", "NameArgument",
+           "LikelihoodPlotOption", "ListNameArgument", "LiveComputerOption",
+           "LiveDurationOption", "LiveScenarioOption", "MarginOption", "MaxIterationsOption",
+           "NameArgument",
            "NoPaceOption", "OnlyOption", "OutputColumnsOption", "ParamsOption",
            "PlacementsOption", "PlantOption", "PortOption", "PredictOption", "ProgressOption",
            "RecordArgument", "ReportFolderOption", "ResumeOption", "RetuneSetOption",
@@ -374,6 +375,10 @@ SourcesOnlyOption = Annotated[bool, typer.Option(
 LiveScenarioOption = Annotated[str, typer.Option(
     "--scenario", metavar="NAME",
     help="collision, touch, step or fault (the collision with the force A/D lost).")]
+LiveComputerOption = Annotated[str, typer.Option(
+    "--computer", metavar="NAME",
+    help="feel, feel2 (its force law: --set force_law=, force_setpoint_lb=) or twin "
+         "(FEEL2 with all loops in software on the valve, 1000 updates/s).")]
 LiveDurationOption = Annotated[float, typer.Option(
     "--duration-s", metavar="SECONDS", help="Run time, s (real time when paced).")]
 NoPaceOption = Annotated[bool, typer.Option(

@@ -307,7 +307,8 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
              telemetry: Callable[[int, tuple, int, float, int], None] | None = None,
              telemetry_every: int = 20, spin_ns: int = SPIN_NS,
              plant_timeout_s: float = PLANT_TIMEOUT_S,
-             on_start: Callable[[subprocess.Popen], None] | None = None) -> LiveResult:
+             on_start: Callable[[subprocess.Popen], None] | None = None,
+             progress: Callable[[int], None] | None = None) -> LiveResult:
     """Run the computer here and the plant in its own process, word by word.
 
     Parameters
@@ -329,6 +330,10 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
         lateness_us, missed updates so far)``.
     on_start : callable, optional
         Called with the plant's process once it answers (tests stop or kill it).
+    progress : callable, optional
+        Called with the updates done: before the first, every twentieth of a second of
+        updates after (right after the update's D/A word is sent) and at the end. It must
+        be quick (the command's sets a shared counter that its bar's process draws).
 
     Returns
     -------
@@ -380,6 +385,8 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
                                       f"{STARTUP_TIMEOUT_S:g} s")
         if on_start is not None:
             on_start(proc)
+        if progress is not None:
+            progress(0)
         realtime = make_realtime() if pace else {}
         pending = first
         heard = [time.monotonic_ns()]
@@ -392,6 +399,7 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
         sent_at = 0
         heard_k = 0
         n_missed = 0
+        every = max(1, int(setup.interface.update_hz) // 20)
         for k in range(n):
             if control is not None:
                 order = control(k)
@@ -436,6 +444,8 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
             sock.sendto(words.pack_da(k, word, (words.DA_RAN if ok else 0)
                                       | (words.DA_VALVE_OFF if computer.valve_off else 0)),
                         peer)
+            if progress is not None and k % every == every - 1:
+                progress(k + 1)
             if k + 1 < n:  # the next A/D word, as it arrives: the exchange's round trip
                 wait_until = t0 + (k + 1) * period - spin_ns if pace else sent_at + timeout_ns
                 pending = _receive(sock, buf, k + 1, wait_until, heard)
@@ -454,6 +464,8 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
         gc.enable()
         if pace:
             restore_normal()
+        if progress is not None:
+            progress(k if status != "completed" else n)
         try:
             sock.sendto(words.pack_da(0xFFFFFFFF, 0, words.DA_STOP), peer)
         except (OSError, NameError, UnboundLocalError):

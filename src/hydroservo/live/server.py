@@ -19,7 +19,7 @@ from ..catalog import BUILTIN_SETS
 from ..errors import HydroservoError
 from ..files import write_traces
 from ..sim.simulate import kernel_arguments
-from .scenarios import LIVE_FAULTS, SCENARIOS, force_shift_for, live_setup
+from .scenarios import COMPUTERS, LIVE_FAULTS, SCENARIOS, force_shift_for, live_setup
 from .session import Session, fg_info
 
 __all__ = ["PAGE_FILES", "Rig", "check_port", "create_app", "serve_forever"]
@@ -55,7 +55,8 @@ class Rig:
             sets["FG"] = request["FG"]
         setup = live_setup(str(request.get("scenario", "collision")),
                            request.get("params") or None, sets,
-                           request.get("duration_s", 10.0))
+                           request.get("duration_s", 10.0),
+                           str(request.get("computer") or "feel"))
         self.stop()
 
         def on_message(msg):
@@ -65,7 +66,8 @@ class Rig:
 
         with self.lock:
             self.session = Session(setup, on_message, pace=not request.get("no_pace"))
-        return {"scenario": setup.scenario, "params": setup.params.name,
+        return {"scenario": setup.scenario, "computer": setup.computer,
+                "params": setup.params.name,
                 "duration_s": setup.duration_s, "barrier_rad": setup.barrier_rad,
                 "rate": setup.rate, "fault": setup.fault,
                 "update_hz": setup.interface.update_hz,
@@ -90,7 +92,7 @@ class Rig:
             raise HydroservoError("sets must be an object of name: value")
         old = session.setup
         new = live_setup(old.scenario, old.params_spec, {**old.overrides, **sets},
-                         old.duration_s)
+                         old.duration_s, old.computer)
         sc = new.scenario_object()
         running = old.scenario_object().model
         if sc.model.states + sc.model.inputs != running.states + running.inputs \
@@ -139,7 +141,8 @@ def create_app(rig: Rig | None = None):
     @app.get("/api/options")
     def page_options():
         return {"scenarios": {k: v[0] for k, v in SCENARIOS.items()},
-                "params": list(BUILTIN_SETS), "faults": list(LIVE_FAULTS)}
+                "params": list(BUILTIN_SETS), "faults": list(LIVE_FAULTS),
+                "computers": dict(COMPUTERS)}
 
     @app.get("/api/status")
     def status():

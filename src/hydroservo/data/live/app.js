@@ -49,7 +49,8 @@ function on(msg) {
     rig.steady = msg.steady_force_expected_lb; data.forEach((d) => d.length = 0);
     rig.lateness = [];
     show("fgreal", msg.fg_realised.toPrecision(4)); show("steady", rig.steady.toFixed(3));
-    setStatus(`starting ${msg.scenario} (${msg.params}, ${msg.duration_s} s)`);
+    setStatus(`starting ${msg.scenario} on ${msg.computer} (${msg.params}, ` +
+      `${msg.duration_s} s)`);
   } else if (msg.type === "plant") {
     setStatus("running: plant process " + msg.pid);
   } else if (msg.type === "plant_changed") {
@@ -103,13 +104,19 @@ async function options() {
     $("scenario").add(new Option(`${k}: ${v}`, k));
   for (const k of o.params) $("params").add(new Option(k, k, k === "worn", k === "worn"));
   for (const k of o.faults) $("fault").add(new Option(k, k));
+  for (const [k, v] of Object.entries(o.computers)) {
+    const opt = new Option(k, k);
+    opt.title = v;  // the description on hover: the run box stays narrow
+    $("computer").add(opt);
+  }
 }
 
 $("start").onclick = () => {
   const sets = parseSets($("sets").value);
   if ($("fault").value !== "none") sets.fault = $("fault").value;
   ws.send(JSON.stringify({ type: "start", scenario: $("scenario").value,
-    params: $("params").value, duration_s: $("duration").value, FG: $("fg").value, sets }));
+    computer: $("computer").value, params: $("params").value,
+    duration_s: $("duration").value, FG: $("fg").value, sets }));
 };
 $("stop").onclick = () => ws.send(JSON.stringify({ type: "stop" }));
 $("apply").onclick = () => ws.send(JSON.stringify({ type: "set",
