@@ -5,6 +5,7 @@ Each test starts a plant process (about two seconds); they are marked slow.
 
 import json
 import os
+import pickle
 import signal
 import threading
 import time
@@ -141,3 +142,72 @@ def test_the_fault_scenario_is_the_engines_feel2_with_its_safety_layer_bit_for_b
     engine = Scenario(sc.model, sc.t_end, None, sc.z0, sc.schedule, ctrl).simulate()
     assert same_bits(live.simulation.z, engine.z)
     assert np.array_equal(live.simulation.mode, engine.mode)
+
+
+@pytest.mark.parametrize("computer, sets", [
+    ("feel2", {"force_setpoint_lb": 1.0}),  # FEEL2's linear law on F - 1 lbf
+    ("twin", {}),  # FEEL2 with all loops in software, driving the valve
+])
+def test_unpaced_feel2_and_the_twin_are_the_engines_feel2_bit_for_bit(computer, sets):
+    """Each live computer against the engine's FEEL2 branch (CONTROLLER_FEEL2) with the same
+    safety layer and A/D fault: the collision, then the force A/D reading 0 in contact,
+    which the jump check stops (the twin nulls its valve: category 0, the relay dumps)."""
+    setup = live_setup("fault", sets=sets, duration_s=1.0, computer=computer)
+    engine = setup.scenario_object().simulate()
+    live = run_live(setup, pace=False)
+    assert live.status == "completed" and live.pacing["missed"] == 0
+    assert engine.in_contact().any()
+    assert live.safety["fault"] == "jump"
+    assert live.safety["tripped_at_update"] == setup.fault_update + 1
+    assert same_bits(live.simulation.z, engine.z)
+    assert np.array_equal(live.simulation.mode, engine.mode)
+    trip = setup.fault_update
+    if computer == "twin":
+        assert live.safety["stop_category"] == safety.STOP_0
+        assert np.all(live.simulation.state("i_da")[trip:] == 0.0)  # the valve nulled
+        assert live.simulation.state("dP")[trip] == 0.0  # the lines dumped at the stop
+    else:
+        assert live.safety["stop_category"] == safety.STOP_1
+        # FEEL2's setpoint acts: the run is not FEEL's
+        feel_run = live_setup("fault", duration_s=1.0).scenario_object().simulate()
+        assert not np.array_equal(feel_run.z[:trip], live.simulation.z[:trip])
+
+
+def test_a_plant_parameter_changed_while_running_takes_effect_and_its_misses_are_reported(
+        tmp_path):
+    """The barrier's stiffness KC lowered by a tenth mid-collision (the reading's step, 1.4
+    lbf, stays below the safety layer's jump limit): the contact's limit cycle moves to the
+    one the engine computes with the new KC from the start, to within an A/D count of force
+    over KC; the old one lies further off. The paced run's misses (the plant rebuilds its
+    model between two updates: milliseconds, slots of 0.5 ms) are all reported: the run
+    replayed unpaced with them and the same change is the paced run bit for bit."""
+    base = {"watchdog_misses": 10**6}
+    old = live_setup("collision", sets=base, duration_s=1.0)
+    new = live_setup("collision", sets={**base, "KC": 0.9 * old.params.KC}, duration_s=1.0)
+    path = tmp_path / "new.pickle"
+    path.write_bytes(pickle.dumps(new))
+    change = 800  # 0.4 s: in contact, settled
+    # the engine with the new KC from the start; building it fills the disk caches the
+    # plant's rebuild reads, as the server's check of a change does (else the rebuild
+    # takes longer than the plant may stay silent)
+    want = new.scenario_object().simulate().output("th")
+
+    def control(k):
+        return ("plant", str(path)) if k == change else None
+
+    paced = run_live(old, pace=True, control=control)
+    assert paced.swaps == [change] and paced.status == "completed"
+    assert paced.safety["fault"] == "none"
+    late = slice(-400, None)  # the last 0.2 s
+    band = lambda th: np.array([th[late].min(), th[late].max()])  # noqa: E731
+    got = band(paced.signal("th"))
+    want = band(want)
+    before = band(old.scenario_object().simulate().output("th"))
+    tol = old.interface.lb_per_count / new.params.KC
+    assert np.all(np.abs(got - want) < tol), (got, want, tol)
+    assert np.all(np.abs(before - want) > 2 * tol)
+    assert paced.pacing["missed"] == len(paced.missed_updates)
+    assert any(change < k <= change + 40 for k in paced.missed_updates)  # the rebuild's
+    replay = run_live(old, pace=False, missed=set(paced.missed_updates), control=control)
+    assert same_bits(paced.simulation.z, replay.simulation.z)
+    assert same_bits(paced.signal("F"), replay.signal("F"))

@@ -43,6 +43,9 @@ def receive_until(ws, kind, limit=400):
     ({"scenario": "nope"}, ["--scenario", "nope"]),
     ({"scenario": "collision", "FG": -1}, ["--set", "FG=-1"]),
     ({"scenario": "collision", "sets": {"rate": 99}}, ["--set", "rate=99"]),
+    ({"scenario": "collision", "computer": "pdp11"}, ["--computer", "pdp11"]),
+    ({"scenario": "collision", "computer": "twin", "sets": {"update_hz": 2000}},
+     ["--computer", "twin", "--set", "update_hz=2000"]),
 ])
 def test_bad_start_requests_get_the_command_lines_message(request_, args):
     with TestClient(create_app()) as client, client.websocket_connect("/ws") as ws:

@@ -227,6 +227,9 @@ class LiveResult:
     swaps : list
         The updates from which the plant has new parameters (changed while running: sent
         before the update's D/A word, taken by the plant before it writes it).
+    changed_models : list
+        ``(update, model)``: the model the plant took at each swap (its outputs, e.g. the
+        force row, hold from that update on: :meth:`signal`).
     """
 
     setup: LiveSetup
@@ -239,6 +242,18 @@ class LiveResult:
     safety: dict
     force_shifts: list = field(default_factory=list)
     swaps: list = field(default_factory=list)
+    changed_models: list = field(default_factory=list)
+
+    def signal(self, name: str) -> np.ndarray:
+        """A state, input or output of the record, each update by the model the plant ran
+        then (a parameter changed while running changes the output rows from its update
+        on)."""
+        sim = self.simulation
+        out = np.array(sim.signal(name), dtype=float)
+        for k, model in self.changed_models:
+            if k < len(sim.t):
+                out[k:] = Simulation(model, sim.t[k:], sim.z[k:], sim.mode[k:]).signal(name)
+        return out
 
     @property
     def missed_updates(self) -> list[int]:
@@ -255,7 +270,7 @@ class LiveResult:
                "plant_changed_at_updates": self.swaps}
         if len(sim.t) == 0:
             return out
-        F, th = sim.output("F"), sim.output("th")
+        F, th = self.signal("F"), self.signal("th")
         contact = sim.in_contact()
         shift = self.force_shifts[-1][1] if self.force_shifts else s.interface.force_shift
         out.update({
@@ -269,9 +284,14 @@ class LiveResult:
 
     def trace(self) -> dict[str, np.ndarray]:
         """The record as columns, as ``hydroservo run --csv`` writes them."""
-        cols = self.simulation.trace({"angle_rad": "th", "force_lb": "F",
-                                      "load_pressure_psi": "dP", "valve_current_mA": "i",
-                                      "command_rad": "thc", "contact": "contact"})
+        da = "i_da" if self.setup.computer == "twin" else "thc"
+        cols = self.simulation.trace({"contact": "contact"})
+        contact = cols.pop("contact")
+        for column, name in (("angle_rad", "th"), ("force_lb", "F"),
+                             ("load_pressure_psi", "dP"), ("valve_current_mA", "i"),
+                             ("command_rad" if da == "thc" else "valve_command_mA", da)):
+            cols[column] = self.signal(name)
+        cols["contact"] = contact
         cols["ad_count"] = self.counts.astype(float)
         cols["program_ran"] = self.ran[:len(self.simulation.t)].astype(float)
         return cols
@@ -366,6 +386,7 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
     status = "completed"
     shifts = [(0, computer.force_shift)]
     plant_changes: list[int] = []
+    plant_setups: list[str] = []
     try:
         sock.settimeout(0.2)
         started = time.monotonic()
@@ -412,6 +433,7 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
                 if isinstance(order, tuple) and order[0] == "plant":
                     sock.sendto(words.MAGIC_PLANT + str(order[1]).encode(), peer)
                     plant_changes.append(k)
+                    plant_setups.append(str(order[1]))
             deadline = t0 + k * period
             if pace:
                 if deadline - time.monotonic_ns() > spin_ns:
@@ -478,9 +500,11 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
         sock.close()
     done = k
     z = mode = counts = got_words = None
+    taken: set[int] = set()
     if Path(record).exists():
         with np.load(record) as f:
             z, mode, counts, got_words = f["z"], f["mode"], f["counts"], f["words"]
+            taken = set(f["swaps"].tolist())
         os.remove(record)
     shutil.rmtree(folder, ignore_errors=True)
     model = computer.scenario.model
@@ -496,5 +520,14 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
               "round_trip_us": percentiles_us(rt[rt >= 0], ("p50", "p99", "max")),
               "paced": pace, "update_hz": setup.interface.update_hz,
               "realtime": realtime if pace else "not paced"}
+    changed = []
+    for k, path in zip(plant_changes, plant_setups, strict=True):
+        if k not in taken:  # the plant refused it (a change of its structure)
+            continue
+        try:
+            with open(path, "rb") as f:  # this package's server (or a test) wrote it
+                changed.append((k, pickle.load(f).scenario_object().model))
+        except OSError:
+            pass
     return LiveResult(setup, sim, counts, got_words, ran[:done].copy(), pacing, status,
-                      computer.safety_status(), shifts, plant_changes)
+                      computer.safety_status(), shifts, plant_changes, changed)
