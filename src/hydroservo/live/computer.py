@@ -158,8 +158,9 @@ class Feel2Computer(FeelComputer):
         w = adrb_word(0, i.read_shift)
         feel2.feel2_cycle(mem, ext, io, w, w, w, self.switches, self.force_shift,
                           i.read_shift, i.shftp, True)
-        safety.motion_check(state, self.cfg, 0, 0)
-        safety.safety_update(state, self.cfg, True, w, True, int(io[feel.IO_DA2]))
+        safety.motion_check(state, self.cfg, tad(mem[feel.UPCOM], negate(ext[feel2.POS])),
+                            ext[feel2.TACH])  # tad and negate too: 4 ms at update 0 else
+        safety.safety_update(state, self.cfg, True, w, True, io[feel.IO_DA2])
 
     def update(self, count: int, finite: bool, ran: bool, position: int = 0,
                tach: int = 0) -> int:
