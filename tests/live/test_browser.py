@@ -86,7 +86,9 @@ def test_the_page_runs_a_collision_takes_a_new_fg_stops_and_saves(server):
 
         page.select_option("#scenario", "collision")
         page.fill("#fg", str(FIRST_FG))
-        page.fill("#duration", "180")  # stopped by the test (a loaded machine: 60 s ran out)
+        # stopped by the test; the longest FEEL holds its rate for (a loaded machine's
+        # screenshots took 30 s and a 60 s run ran out before the FG step)
+        page.fill("#duration", "65")
         # The shared test machine stalls for milliseconds now and then; the watchdog's
         # 3 missed updates would hold the arm (its own tests are in test_live.py).
         page.fill("#sets", "watchdog_misses=100000")

@@ -154,8 +154,10 @@ def test_unpaced_feel2_and_the_twin_are_the_engines_feel2_bit_for_bit(computer, 
     which the jump check stops (the twin nulls its valve: category 0, the relay dumps)."""
     setup = live_setup("fault", sets=sets, duration_s=1.0, computer=computer)
     engine = setup.scenario_object().simulate()
-    live = run_live(setup, pace=False)
+    seen = []  # the progress the command's bar draws: updates done, from 0 to all
+    live = run_live(setup, pace=False, progress=seen.append)
     assert live.status == "completed" and live.pacing["missed"] == 0
+    assert seen[0] == 0 and seen[-1] == setup.n_steps + 1 and seen == sorted(seen)
     assert engine.in_contact().any()
     assert live.safety["fault"] == "jump"
     assert live.safety["tripped_at_update"] == setup.fault_update + 1

@@ -44,6 +44,7 @@ def receive_until(ws, kind, limit=400):
     ({"scenario": "collision", "FG": -1}, ["--set", "FG=-1"]),
     ({"scenario": "collision", "sets": {"rate": 99}}, ["--set", "rate=99"]),
     ({"scenario": "collision", "computer": "pdp11"}, ["--computer", "pdp11"]),
+    ({"scenario": "collision", "duration_s": 70}, ["--duration-s", "70"]),
     ({"scenario": "collision", "computer": "twin", "sets": {"update_hz": 2000}},
      ["--computer", "twin", "--set", "update_hz=2000"]),
 ])

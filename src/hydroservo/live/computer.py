@@ -487,8 +487,6 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
         gc.enable()
         if pace:
             restore_normal()
-        if progress is not None:
-            progress(k if status != "completed" else n)
         try:
             sock.sendto(words.pack_da(0xFFFFFFFF, 0, words.DA_STOP), peer)
         except (OSError, NameError, UnboundLocalError):
@@ -500,6 +498,8 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
             proc.wait()
         sock.close()
     done = k
+    if progress is not None:
+        progress(done)
     z = mode = counts = got_words = None
     taken: set[int] = set()
     if Path(record).exists():

@@ -21,7 +21,7 @@ from ..computer import feel2
 from ..computer.feel2_interface import SuccessorInterface
 from ..computer.interface import RigInterface
 from ..computer.safety import SafetyConfig
-from ..computer.scaling import comrat_for_rate, physical_fg, shift_for_fg
+from ..computer.scaling import comrat_for_rate, feel_memory, physical_fg, shift_for_fg
 from ..errors import SettingError
 from ..model.plant import NO_BARRIER_RAD
 from ..params import ParameterSet
@@ -296,6 +296,9 @@ def live_setup(scenario: str, params: str | None = None,
     setpoint = _number("force_setpoint_lb", chosen["force_setpoint_lb"], -1e4, 1e4)
     iface = scenarios.digital_interface(p)
     comrat = comrat_for_rate(rate, iface).setting  # refuses a rate above FEEL's limit
+    # refuses a run longer than FEEL's RATDLY holds the rate (65 s at 2000 updates/s), here
+    # and not in the session's process, where the page got it only after starting
+    feel_memory(comrat, duration, iface)
     setup = LiveSetup(scenario, str(spec), dict(sets), p, duration, rate, barrier,
                       chosen["fault"], fault_at, seed, iface, comrat, int(misses), computer,
                       None if law == "none" else law, setpoint)
