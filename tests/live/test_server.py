@@ -105,3 +105,19 @@ def test_a_port_in_use_is_refused_with_its_number():
         holder.close()
     assert r.exit_code == 2
     assert f"port {port} on 127.0.0.1 is in use" in r.output
+
+
+def test_the_twins_loop_gains_are_not_taken_as_plant_parameters_while_running():
+    """With the twin, PG and TG are FEEL2's words: a change while running is refused with
+    the reason, not sent to a plant that has no such term (it would change nothing)."""
+    from types import SimpleNamespace
+
+    from hydroservo.errors import HydroservoError
+    from hydroservo.live.scenarios import live_setup
+
+    rig, sent = Rig(), []
+    rig.session = SimpleNamespace(running=True, send=sent.append,
+                                  setup=live_setup("collision", computer="twin"))
+    with pytest.raises(HydroservoError, match="PG, TG are the computer's words"):
+        rig.change_plant({"TG": 3, "PG": 20})
+    assert not sent

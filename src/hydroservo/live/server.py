@@ -22,7 +22,11 @@ from ..sim.simulate import kernel_arguments
 from .scenarios import COMPUTERS, LIVE_FAULTS, SCENARIOS, force_shift_for, live_setup
 from .session import Session, fg_info
 
-__all__ = ["PAGE_FILES", "Rig", "check_port", "create_app", "serve_forever"]
+__all__ = ["PAGE_FILES", "TWIN_WORDS", "Rig", "check_port", "create_app", "serve_forever"]
+
+#: The parameters the twin's computer holds as words (its software loops' gains), which a
+#: change of the plant's parameters while running cannot reach.
+TWIN_WORDS = ("PG", "TG", "wF", "wD", "wG")
 
 STATIC = Path(__file__).resolve().parents[1] / "data" / "live"
 #: The page's files, by the name the page asks for, and their media types.
@@ -91,6 +95,11 @@ class Rig:
         if not isinstance(sets, dict):
             raise HydroservoError("sets must be an object of name: value")
         old = session.setup
+        words = sorted(set(sets) & set(TWIN_WORDS)) if old.computer == "twin" else []
+        if words:  # the twin's loop gains are FEEL2's table: its plant has no such term
+            raise HydroservoError(f"with the twin, {', '.join(words)} are the computer's "
+                                  "words (FEEL2's table, built at START): they apply at the "
+                                  "next start")
         new = live_setup(old.scenario, old.params_spec, {**old.overrides, **sets},
                          old.duration_s, old.computer)
         sc = new.scenario_object()
