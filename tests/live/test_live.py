@@ -213,3 +213,41 @@ def test_a_plant_parameter_changed_while_running_takes_effect_and_its_misses_are
     replay = run_live(old, pace=False, missed=set(paced.missed_updates), control=control)
     assert same_bits(paced.simulation.z, replay.simulation.z)
     assert same_bits(paced.signal("F"), replay.signal("F"))
+
+
+def test_a_paced_run_on_a_terminal_shows_its_progress_on_stderr_only():
+    """``hydroservo live`` with stderr a terminal (a pseudo-terminal here) draws the one
+    progress bar there; stdout keeps to its JSON."""
+    import pty
+    import subprocess
+    import sys
+
+    leader, follower = pty.openpty()
+    drawn = []
+
+    def read_terminal():  # as it comes: a full terminal buffer would block the bar
+        while True:
+            try:
+                chunk = os.read(leader, 65536)
+            except OSError:  # the terminal's other end closed: all read
+                return
+            if not chunk:
+                return
+            drawn.append(chunk)
+
+    reader = threading.Thread(target=read_terminal, daemon=True)
+    reader.start()
+    try:
+        proc = subprocess.run([sys.executable, "-m", "hydroservo", "live", "--duration-s",
+                               "0.3", "--json", "--set", "watchdog_misses=1000000"],
+                              stdout=subprocess.PIPE, stderr=follower,
+                              env={**os.environ, "COLUMNS": "80"}, timeout=120)
+    finally:
+        os.close(follower)
+        reader.join(5)
+        os.close(leader)
+    assert proc.returncode == 0
+    got = json.loads(proc.stdout)  # nothing but the JSON on stdout
+    assert got["pacing"]["paced"] and got["pacing"]["updates"] == 601
+    text = b"".join(drawn).decode(errors="replace")
+    assert "live collision (feel)" in text and "/601" in text
