@@ -3,6 +3,7 @@
 Each test starts a plant process (about two seconds); they are marked slow.
 """
 
+import dataclasses
 import json
 import os
 import pickle
@@ -251,3 +252,30 @@ def test_a_paced_run_on_a_terminal_shows_its_progress_on_stderr_only():
     assert got["pacing"]["paced"] and got["pacing"]["updates"] == 601
     text = b"".join(drawn).decode(errors="replace")
     assert "live collision (feel)" in text and "/601" in text
+
+
+@pytest.mark.parametrize("computer, fault, every", [
+    ("feel2", "dropped updates", 3),  # every third update from 0.5 s: never 3 in a row
+    ("twin", "computer stall", 1),  # none from 0.5 s: the watchdog nulls the valve
+])
+def test_missed_updates_are_the_engines_dropped_updates_and_stall_bit_for_bit(
+        computer, fault, every):
+    """The live computer's handling of a missed update (FEEL2 does not run, the latch
+    holds, the safety layer's watchdog counts) is the engine's model of a computer that
+    skips those updates (the fault campaign's "dropped updates" and "computer stall"):
+    the same run bit for bit, the watchdog tripping at the same update."""
+    setup = live_setup("collision", duration_s=0.8, computer=computer)
+    sc = setup.scenario_object()
+    ctrl = dataclasses.replace(sc.controller, fault=Fault(fault, 0.5, every=every))
+    engine = Scenario(sc.model, sc.t_end, None, sc.z0, sc.schedule, ctrl).simulate()
+    k0 = ctrl.fault_step()
+    live = run_live(setup, pace=False, missed=set(range(k0, setup.n_steps + 1, every)))
+    assert same_bits(live.simulation.z, engine.z)
+    assert np.array_equal(live.simulation.mode, engine.mode)
+    if every == 1:
+        assert live.safety["fault"] == "watchdog" and live.safety["stop_category"] == 0
+        misses = setup.safety_config().watchdog_misses
+        assert live.safety["tripped_at_update"] == k0 + misses  # (counted from 1)
+        assert np.all(live.simulation.state("i_da")[k0 + misses - 1:] == 0.0)
+    else:
+        assert live.safety["fault"] == "none"
