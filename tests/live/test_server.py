@@ -43,6 +43,10 @@ def receive_until(ws, kind, limit=400):
     ({"scenario": "nope"}, ["--scenario", "nope"]),
     ({"scenario": "collision", "FG": -1}, ["--set", "FG=-1"]),
     ({"scenario": "collision", "sets": {"rate": 99}}, ["--set", "rate=99"]),
+    ({"scenario": "collision", "computer": "pdp11"}, ["--computer", "pdp11"]),
+    ({"scenario": "collision", "duration_s": 70}, ["--duration-s", "70"]),
+    ({"scenario": "collision", "computer": "twin", "sets": {"update_hz": 2000}},
+     ["--computer", "twin", "--set", "update_hz=2000"]),
 ])
 def test_bad_start_requests_get_the_command_lines_message(request_, args):
     with TestClient(create_app()) as client, client.websocket_connect("/ws") as ws:
@@ -101,3 +105,19 @@ def test_a_port_in_use_is_refused_with_its_number():
         holder.close()
     assert r.exit_code == 2
     assert f"port {port} on 127.0.0.1 is in use" in r.output
+
+
+def test_the_twins_loop_gains_are_not_taken_as_plant_parameters_while_running():
+    """With the twin, PG and TG are FEEL2's words: a change while running is refused with
+    the reason, not sent to a plant that has no such term (it would change nothing)."""
+    from types import SimpleNamespace
+
+    from hydroservo.errors import HydroservoError
+    from hydroservo.live.scenarios import live_setup
+
+    rig, sent = Rig(), []
+    rig.session = SimpleNamespace(running=True, send=sent.append,
+                                  setup=live_setup("collision", computer="twin"))
+    with pytest.raises(HydroservoError, match="PG, TG are the computer's words"):
+        rig.change_plant({"TG": 3, "PG": 20})
+    assert not sent

@@ -1,11 +1,14 @@
-"""The computer's process: FEEL and the safety layer on the words, paced by the clock.
+"""The computer's process: FEEL or FEEL2 and the safety layer on the words, paced.
 
 :class:`FeelComputer` is one update of the PDP-9's side: the A/D buffer word READ sees,
 one FEEL cycle (:func:`hydroservo.computer.feel.feel_cycle`), then
 :func:`hydroservo.computer.safety.safety_update`, whose watchdog counts the updates the
 program did not complete (``docs/safety.md``): a missed update leaves the D/A latch on
-its last word. :func:`run_live` starts the plant's process, paces the updates and returns
-a :class:`LiveResult`.
+its last word. :class:`Feel2Computer` is the same for FEEL2, over the analog servo or with
+all loops in software (the twin), in the order and the words of the engine's FEEL2 branch
+(:func:`hydroservo.sim.faults.feel2_engine_update`, whose plant's part is the plant
+process's). :func:`run_live` starts the plant's process, paces the updates and returns a
+:class:`LiveResult`.
 """
 
 from __future__ import annotations
@@ -26,8 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..computer import feel, safety
+from ..computer import feel, feel2, safety
 from ..computer.interface import adrb_word
+from ..computer.pdp9 import negate, tad
 from ..computer.scaling import physical_fg
 from ..errors import HydroservoError
 from ..sim.simulate import Simulation
@@ -35,7 +39,8 @@ from . import words
 from .clock import make_realtime, percentiles_us, restore_normal, sleep_until_ns, spin_until_ns
 from .scenarios import LiveSetup
 
-__all__ = ["FeelComputer", "LiveResult", "PLANT_TIMEOUT_S", "STARTUP_TIMEOUT_S", "run_live"]
+__all__ = ["Feel2Computer", "FeelComputer", "LiveResult", "PLANT_TIMEOUT_S",
+           "STARTUP_TIMEOUT_S", "make_computer", "run_live"]
 
 #: No A/D word for this long: the plant has stopped answering, and the run ends (the
 #: watchdog has tripped long before, after ``watchdog_misses`` missed updates).
@@ -80,12 +85,17 @@ class FeelComputer:
                         i.read_shift, i.shftp)
         safety.safety_update(state, self.cfg, True, 0, True, int(io[feel.IO_DA2]))
 
-    def update(self, count: int, finite: bool, ran: bool) -> int:
+    #: The safety relay has nulled the valve (FEEL drives only the position command: never).
+    valve_off = False
+
+    def update(self, count: int, finite: bool, ran: bool, position: int = 0,
+               tach: int = 0) -> int:
         """One update: the D/A word the latch holds after it.
 
         ``ran`` False: the program missed this update (the watchdog counts it; FEEL does
         not run; the latch keeps its word). A stop of category 1 or 2 sets FEEL's rate
-        limit LIMITR to 0, as in the engine (:mod:`hydroservo.sim.faults`).
+        limit LIMITR to 0, as in the engine (:mod:`hydroservo.sim.faults`). FEEL reads
+        no position or tach A/D.
         """
         i = self.iface
         adrb = da = 0
@@ -107,6 +117,87 @@ class FeelComputer:
         return {"fault": safety.FAULT_NAMES[code],
                 "tripped_at_update": int(s[safety.S_TRIP_UPDATE]) if code else None,
                 "stop_category": int(s[safety.S_CATEGORY]) if code else None}
+
+
+class Feel2Computer(FeelComputer):
+    """FEEL2 behind the A/Ds and the D/A, with its safety layer: the computer's part of
+    :func:`hydroservo.sim.faults.feel2_engine_update`, step for step.
+
+    Its memory, table and safety configuration are those the engine packs
+    (:meth:`~hydroservo.sim.faults.Feel2Controller.engine_arrays`) for the setup's
+    scenario. With the loops in software (the twin) it reads the position and tach counts
+    too, makes the motion checks, writes the valve word (D/A channel 5) and says when the
+    safety layer nulls the valve (:attr:`valve_off`: the plant's relay dumps the supply).
+
+    Parameters
+    ----------
+    setup : LiveSetup
+    """
+
+    def __init__(self, setup: LiveSetup):
+        self.scenario = setup.scenario_object()
+        c = self.scenario.controller
+        self.iface = c.interface
+        self.switches = c.switches
+        self.force_shift = c.interface.force_shift
+        self.loops = c.successor.software_loops
+        self.mem, io_feel = c.started()
+        self.ext = c.successor.ext()
+        self.io = feel2.initial_io()
+        self.io[:feel.IO_SIZE] = io_feel
+        self.safety_config = c.safety
+        self.cfg = c.safety.cfg()
+        self.state = safety.initial_safety_state()
+        self.valve_off = False
+        self.warm_up()
+
+    def warm_up(self) -> None:
+        """One update on copies (numba loads the compiled code at its first call)."""
+        i = self.iface
+        mem, ext, io, state = self.mem.copy(), self.ext.copy(), self.io.copy(), self.state.copy()
+        w = adrb_word(0, i.read_shift)
+        feel2.feel2_cycle(mem, ext, io, w, w, w, self.switches, self.force_shift,
+                          i.read_shift, i.shftp, True)
+        safety.motion_check(state, self.cfg, tad(mem[feel.UPCOM], negate(ext[feel2.POS])),
+                            ext[feel2.TACH])  # tad and negate too: 4 ms at update 0 else
+        safety.safety_update(state, self.cfg, True, w, True, io[feel.IO_DA2])
+
+    def update(self, count: int, finite: bool, ran: bool, position: int = 0,
+               tach: int = 0) -> int:
+        """One update: the D/A word the latch holds after it (the position command, or
+        with the loops in software the valve word); :attr:`valve_off` after it.
+
+        ``ran`` False: missed (FEEL2 does not run, the latch keeps its word, the watchdog
+        counts it). A stop of category 1 or 2 sets LIMITR to 0; a nulled valve (category
+        0) sets :attr:`valve_off`, as the engine's FEEL2 branch does.
+        """
+        i = self.iface
+        adrb = adrb_word(count, i.read_shift)
+        if ran:
+            pos_w = tach_w = 0
+            if self.loops:
+                pos_w = adrb_word(position, feel.DEFAULT_READ_SHIFT)
+                tach_w = adrb_word(tach, feel.DEFAULT_READ_SHIFT)
+            feel2.feel2_cycle(self.mem, self.ext, self.io, adrb, pos_w, tach_w, self.switches,
+                              self.force_shift, i.read_shift, i.shftp, True)
+            if self.loops:
+                safety.motion_check(self.state, self.cfg,
+                                    tad(self.mem[feel.UPCOM], negate(self.ext[feel2.POS])),
+                                    self.ext[feel2.TACH])
+        word, valve_on = safety.safety_update(self.state, self.cfg, ran, adrb, finite,
+                                              self.io[feel.IO_DA2])
+        category = self.state[safety.S_CATEGORY]
+        if category >= 0 and category != safety.STOP_0:
+            self.mem[feel.LIMITR] = 0
+        if self.loops:
+            self.valve_off = valve_on == 0
+            return int(self.io[feel2.IO_DA5])
+        return int(word)
+
+
+def make_computer(setup: LiveSetup) -> FeelComputer:
+    """The setup's computer: :class:`FeelComputer` or :class:`Feel2Computer`."""
+    return FeelComputer(setup) if setup.computer == "feel" else Feel2Computer(setup)
 
 
 @dataclass
@@ -137,6 +228,9 @@ class LiveResult:
     swaps : list
         The updates from which the plant has new parameters (changed while running: sent
         before the update's D/A word, taken by the plant before it writes it).
+    changed_models : list
+        ``(update, model)``: the model the plant took at each swap (its outputs, e.g. the
+        force row, hold from that update on: :meth:`signal`).
     """
 
     setup: LiveSetup
@@ -149,6 +243,18 @@ class LiveResult:
     safety: dict
     force_shifts: list = field(default_factory=list)
     swaps: list = field(default_factory=list)
+    changed_models: list = field(default_factory=list)
+
+    def signal(self, name: str) -> np.ndarray:
+        """A state, input or output of the record, each update by the model the plant ran
+        then (a parameter changed while running changes the output rows from its update
+        on)."""
+        sim = self.simulation
+        out = np.array(sim.signal(name), dtype=float)
+        for k, model in self.changed_models:
+            if k < len(sim.t):
+                out[k:] = Simulation(model, sim.t[k:], sim.z[k:], sim.mode[k:]).signal(name)
+        return out
 
     @property
     def missed_updates(self) -> list[int]:
@@ -165,7 +271,7 @@ class LiveResult:
                "plant_changed_at_updates": self.swaps}
         if len(sim.t) == 0:
             return out
-        F, th = sim.output("F"), sim.output("th")
+        F, th = self.signal("F"), self.signal("th")
         contact = sim.in_contact()
         shift = self.force_shifts[-1][1] if self.force_shifts else s.interface.force_shift
         out.update({
@@ -179,9 +285,14 @@ class LiveResult:
 
     def trace(self) -> dict[str, np.ndarray]:
         """The record as columns, as ``hydroservo run --csv`` writes them."""
-        cols = self.simulation.trace({"angle_rad": "th", "force_lb": "F",
-                                      "load_pressure_psi": "dP", "valve_current_mA": "i",
-                                      "command_rad": "thc", "contact": "contact"})
+        da = "i_da" if self.setup.computer == "twin" else "thc"
+        cols = self.simulation.trace({"contact": "contact"})
+        contact = cols.pop("contact")
+        for column, name in (("angle_rad", "th"), ("force_lb", "F"),
+                             ("load_pressure_psi", "dP"), ("valve_current_mA", "i"),
+                             ("command_rad" if da == "thc" else "valve_command_mA", da)):
+            cols[column] = self.signal(name)
+        cols["contact"] = contact
         cols["ad_count"] = self.counts.astype(float)
         cols["program_ran"] = self.ran[:len(self.simulation.t)].astype(float)
         return cols
@@ -217,7 +328,8 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
              telemetry: Callable[[int, tuple, int, float, int], None] | None = None,
              telemetry_every: int = 20, spin_ns: int = SPIN_NS,
              plant_timeout_s: float = PLANT_TIMEOUT_S,
-             on_start: Callable[[subprocess.Popen], None] | None = None) -> LiveResult:
+             on_start: Callable[[subprocess.Popen], None] | None = None,
+             progress: Callable[[int], None] | None = None) -> LiveResult:
     """Run the computer here and the plant in its own process, word by word.
 
     Parameters
@@ -239,6 +351,10 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
         lateness_us, missed updates so far)``.
     on_start : callable, optional
         Called with the plant's process once it answers (tests stop or kill it).
+    progress : callable, optional
+        Called with the updates done: before the first, every twentieth of a second of
+        updates after (right after the update's D/A word is sent) and at the end. It must
+        be quick (the command's sets a shared counter that its bar's process draws).
 
     Returns
     -------
@@ -259,7 +375,7 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
     proc = subprocess.Popen(_plant_command(config), stdin=subprocess.DEVNULL,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
-        computer = FeelComputer(setup)  # while the plant's process starts
+        computer = make_computer(setup)  # while the plant's process starts
     except BaseException:
         proc.kill()
         proc.wait()
@@ -271,6 +387,7 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
     status = "completed"
     shifts = [(0, computer.force_shift)]
     plant_changes: list[int] = []
+    plant_setups: list[str] = []
     try:
         sock.settimeout(0.2)
         started = time.monotonic()
@@ -290,6 +407,8 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
                                       f"{STARTUP_TIMEOUT_S:g} s")
         if on_start is not None:
             on_start(proc)
+        if progress is not None:
+            progress(0)
         realtime = make_realtime() if pace else {}
         pending = first
         heard = [time.monotonic_ns()]
@@ -302,6 +421,7 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
         sent_at = 0
         heard_k = 0
         n_missed = 0
+        every = max(1, int(setup.interface.update_hz) // 20)
         for k in range(n):
             if control is not None:
                 order = control(k)
@@ -314,6 +434,7 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
                 if isinstance(order, tuple) and order[0] == "plant":
                     sock.sendto(words.MAGIC_PLANT + str(order[1]).encode(), peer)
                     plant_changes.append(k)
+                    plant_setups.append(str(order[1]))
             deadline = t0 + k * period
             if pace:
                 if deadline - time.monotonic_ns() > spin_ns:
@@ -335,12 +456,19 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
             if msg is not None:
                 heard_k = k
             ok = msg is not None and on_time and k not in missed
-            count, flags = (msg[1], msg[2]) if msg is not None else (0, words.AD_FINITE)
-            word = computer.update(count, bool(flags & words.AD_FINITE), ok)
+            if msg is not None:
+                count, flags, position, tach = msg[1], msg[2], msg[4], msg[5]
+            else:
+                count, flags, position, tach = 0, words.AD_FINITE, 0, 0
+            word = computer.update(count, bool(flags & words.AD_FINITE), ok, position, tach)
             ran[k] = ok
             n_missed += not ok
             sent_at = time.monotonic_ns()
-            sock.sendto(words.pack_da(k, word, words.DA_RAN if ok else 0), peer)
+            sock.sendto(words.pack_da(k, word, (words.DA_RAN if ok else 0)
+                                      | (words.DA_VALVE_OFF if computer.valve_off else 0)),
+                        peer)
+            if progress is not None and k % every == every - 1:
+                progress(k + 1)
             if k + 1 < n:  # the next A/D word, as it arrives: the exchange's round trip
                 wait_until = t0 + (k + 1) * period - spin_ns if pace else sent_at + timeout_ns
                 pending = _receive(sock, buf, k + 1, wait_until, heard)
@@ -370,10 +498,14 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
             proc.wait()
         sock.close()
     done = k
+    if progress is not None:
+        progress(done)
     z = mode = counts = got_words = None
+    taken: set[int] = set()
     if Path(record).exists():
         with np.load(record) as f:
             z, mode, counts, got_words = f["z"], f["mode"], f["counts"], f["words"]
+            taken = set(f["swaps"].tolist())
         os.remove(record)
     shutil.rmtree(folder, ignore_errors=True)
     model = computer.scenario.model
@@ -389,5 +521,14 @@ def run_live(setup: LiveSetup, pace: bool = True, missed: set[int] | frozenset =
               "round_trip_us": percentiles_us(rt[rt >= 0], ("p50", "p99", "max")),
               "paced": pace, "update_hz": setup.interface.update_hz,
               "realtime": realtime if pace else "not paced"}
+    changed = []
+    for k, path in zip(plant_changes, plant_setups, strict=True):
+        if k not in taken:  # the plant refused it (a change of its structure)
+            continue
+        try:
+            with open(path, "rb") as f:  # this package's server (or a test) wrote it
+                changed.append((k, pickle.load(f).scenario_object().model))
+        except OSError:
+            pass
     return LiveResult(setup, sim, counts, got_words, ran[:done].copy(), pacing, status,
-                      computer.safety_status(), shifts, plant_changes)
+                      computer.safety_status(), shifts, plant_changes, changed)
