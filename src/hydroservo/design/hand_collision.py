@@ -6,14 +6,25 @@ the computer's hand-coordinate accommodation as its controller block
 The computer's units (stated, as FEEL's are on the rig): a joint's rate word is the rig's
 COMRAT count (:func:`~hydroservo.computer.scaling.rate_per_comrat`, rad/s); a hand rate word
 is that rate as a turn of the hand, and that rate times the reach goal (36 in) as a
-translation. The gains are the FG rule's per direction at the pose
-(:func:`~hydroservo.design.accommodation_gains.arm_accommodation`), as words at
-``GAIN_SHIFT``; RMRC is the damped least-squares inverse of the Jacobian in those words
-(damping ``RMRC_DAMPING``: the extended pose is singular). ``docs/popeye-fine-motion.md``.
+translation. The gains are the FG rule's per direction at the pose on the sampled contact
+loop with the joint servos' dynamics
+(:func:`~hydroservo.design.accommodation_gains.sampled_contact_limits`), as words at
+``GAIN_SHIFT``; a gain matrix at or beyond a direction's limit is refused. RMRC is the
+damped least-squares inverse of the Jacobian in those words (damping ``RMRC_DAMPING``: the
+extended pose is singular). The joint servos' gains are designed where the coupled arm is
+stable (:func:`~hydroservo.design.arm_bandwidth.arm_servos`, ``gains_at``: at ``M_ii`` the
+extended arm is unstable by itself, +3.4 rad/s, popeye-gains).
+
+The joint's command (``command_word``): POPEYE's resolver word (UPCOM at
+``joint_lsb_rad``, 16 bits a turn: 0.0035 in at the 36 in reach, Table 2-1's LSB), or
+the rig's 10-bit D/A (6.9e-4 rad a count: 0.018 in at the wrist point from the shoulder,
+about 5 lbf through the contact, which the integrator toggles between: the hunting of
+the first table). ``docs/popeye-fine-motion.md``.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -21,10 +32,9 @@ import numpy as np
 from ..arm import JOINTS, ArmDescription
 from ..computer import feel as f
 from ..computer.accommodation import fixed_point_matrix
-from ..computer.scaling import comrat_for_rate, feel_memory, rate_per_comrat
+from ..computer.scaling import LIMITR_COUNTS, feel_memory, rate_per_comrat
 from ..errors import SettingError
 from ..model.arm_dynamics import mass_matrix, pack_arm
-from ..model.arm_servos import size_arm
 from ..model.wrist_sensor import sensor_stiffness, sensor_units_per_count
 from ..params import ParameterSet
 from ..progress import track
@@ -33,16 +43,25 @@ from ..sim.arm_model import build_arm_model
 from ..sim.hand_controller import HandController, hand_memory
 from ..sim.hybrid import Mode
 from ..sim.simulate import simulate
-from .accommodation_gains import HAND_DIRECTIONS, arm_accommodation, hand_jacobian_in_hand
-from .arm_gains import joint_gains
+from .accommodation_gains import (
+    HAND_DIRECTIONS,
+    arm_accommodation,
+    check_gain_limits,
+    hand_jacobian_in_hand,
+    sampled_contact_gains,
+    sampled_contact_limits,
+)
+from .arm_bandwidth import arm_servos
 
-__all__ = ["GAIN_SHIFT", "RMRC_DAMPING", "collision_rows", "hand_collision",
-           "steady_window"]
+__all__ = ["GAIN_SHIFT", "RMRC_DAMPING", "RESOLVER_LSB_RAD", "collision_rows",
+           "hand_collision", "steady_window"]
 
 #: The gain matrix's binary point (the peg's).
 GAIN_SHIFT = 12
 #: The damped least-squares RMRC's damping, in hand-rate words per joint-rate word.
 RMRC_DAMPING = 0.01
+#: A 16-bit resolver's LSB, rad: 0.0035 in at the 36 in reach (Table 2-1's azimuth LSB).
+RESOLVER_LSB_RAD = 2 * math.pi / 2 ** 16
 
 
 def _shift_for(values, largest: int = 12) -> int:
@@ -63,7 +82,9 @@ def steady_window(t, F, contact_s: float, settle_fraction: float):
 
 def hand_collision(arm: ArmDescription, p: ParameterSet, q0_rad, direction: str,
                    accommodation: bool, speed: float, approach_s: float, duration_s: float,
-                   zeta: float, settle_fraction: float = 0.5) -> dict:
+                   zeta: float, settle_fraction: float = 0.5, pose: str = "",
+                   gain_scale: float = 1.0, command_word: bool = True,
+                   joint_lsb_rad: float = RESOLVER_LSB_RAD, gains_at: str = "free") -> dict:
     """One collision of the hand with a rigid surface normal to ``direction``.
 
     Parameters
@@ -86,11 +107,27 @@ def hand_collision(arm: ArmDescription, p: ParameterSet, q0_rad, direction: str,
         The joint servos' damping rule (:func:`~hydroservo.design.arm_gains.joint_gains`).
     settle_fraction : float
         Share of the time in contact skipped before the steady window.
+    pose : str
+        The pose's name (for a refusal).
+    gain_scale : float
+        The FG rule's gains times this.
+    command_word : bool
+        The joint commands as POPEYE's resolver words at ``joint_lsb_rad`` (else the
+        rig's 10-bit D/A).
+    joint_lsb_rad : float
+    gains_at : str
+        Where the joint servos' gains are designed (:data:`~.arm_bandwidth.GAINS_AT`).
 
     Returns
     -------
     dict
         ``metrics`` and ``trace`` (``t_s``, ``force``).
+
+    Raises
+    ------
+    DesignError
+        A gain matrix that makes contact unstable (the pose, the direction), or servos
+        that do not hold the arm at the pose.
     """
     if direction not in HAND_DIRECTIONS:
         raise SettingError(f"direction = {direction!r}: one of {', '.join(HAND_DIRECTIONS)}")
@@ -98,7 +135,13 @@ def hand_collision(arm: ArmDescription, p: ParameterSet, q0_rad, direction: str,
     q0 = np.asarray(q0_rad, float)
     iface = p.interface
     a = pack_arm(arm)
-    sets = [joint_gains(r.params, zeta).params for r in size_arm(arm, p)]
+    sets = arm_servos(arm, p, zeta, gains_at, q0)
+    limits = np.array(contact_limits(arm, p, zeta, gains_at, tuple(float(x) for x in q0),
+                                     pose))
+    G = sampled_contact_gains(limits) * gain_scale
+    if accommodation:
+        check_gain_limits(G, limits, pose, "(the sampled contact loop with the joint "
+                          f"servos' dynamics at {p.update_hz:g} updates/s)")
     model = build_arm_model(sets, a, JOINTS)
     J = hand_jacobian_in_hand(a, q0)
     k_n = float(sensor_stiffness(arm)[d, d])
@@ -109,10 +152,11 @@ def hand_collision(arm: ArmDescription, p: ParameterSet, q0_rad, direction: str,
     contact = arm_with_surface(model, J, mass_matrix(a, q0), q0, np.eye(6)[d], k_n, gap)
 
     # The words.
-    rpc = rate_per_comrat(iface)
+    rpc = (p.update_hz * joint_lsb_rad / 2 ** iface.shftp if command_word
+           else rate_per_comrat(iface))  # joint rate of one rate word, rad/s
     unit = np.array([rpc * reach] * 3 + [rpc] * 3)  # hand rate of one hand-rate word
     upc = sensor_units_per_count(arm)
-    kc, G = arm_accommodation(arm, p, zeta, tuple(q0))
+    kc, G_static = arm_accommodation(arm, p, zeta, tuple(q0))  # the static rule's, shown
     G = G if accommodation else np.zeros((6, 6))
     G_words = G * upc[None, :] / unit[:, None]  # rate words per count
     gain_words = fixed_point_matrix(G_words, GAIN_SHIFT)
@@ -120,7 +164,11 @@ def hand_collision(arm: ArmDescription, p: ParameterSet, q0_rad, direction: str,
     jinv = Jw.T @ np.linalg.inv(Jw @ Jw.T + RMRC_DAMPING ** 2 * np.eye(6))
     jinv_shift = _shift_for(jinv)
     jinv_words = fixed_point_matrix(jinv, jinv_shift)
-    word = comrat_for_rate(v / unit[d] * rpc, iface).setting  # the hand-rate word
+    word = int(round(v / unit[d]))  # the hand-rate word
+    if word > LIMITR_COUNTS:
+        raise SettingError(f"speed_in_s: {v:g} is {word} hand-rate words, above FEEL's rate "
+                           f"limit LIMITR = {LIMITR_COUNTS} ({LIMITR_COUNTS * unit[d]:.4g} "
+                           "a second; UPRATE is clamped there)")
     mem = feel_memory(word, duration_s, iface)
     n = len(JOINTS)
 
@@ -137,10 +185,13 @@ def hand_collision(arm: ArmDescription, p: ParameterSet, q0_rad, direction: str,
                         np.full(n, mem[f.LIMITC], np.int64))
     normal = np.zeros(6)
     normal[d] = 1.0
+    converter = dict(rad_per_count=float(joint_lsb_rad)) if command_word else {}
     ctrl = HandController(iface.replace(lb_per_count=float(upc[d]), adc_offset_counts=0.0,
-                                        adc_bits=int(arm.sensor_adc_bits), noise_lb=0.0),
+                                        adc_bits=int(arm.sensor_adc_bits), noise_lb=0.0,
+                                        **converter),
                           words, GAIN_SHIFT, jinv_shift, tuple(normal),
-                          tuple(f"{j}.thc" for j in JOINTS), offsets=tuple(q0))
+                          tuple(f"{j}.thc" for j in JOINTS), offsets=tuple(q0),
+                          command_word=command_word)
     z0 = contact.initial_z()
     for j, name in enumerate(JOINTS):
         z0[contact.index(f"{name}.th")] = q0[j]
@@ -152,6 +203,12 @@ def hand_collision(arm: ArmDescription, p: ParameterSet, q0_rad, direction: str,
     m = {"direction": direction, "accommodation": accommodation,
          "speed": float(v), "gain": float(G[d, d]), "gain_realised": float(g_real),
          "contact_stiffness_lb_per_unit": float(kc[d]),
+         "stability_limit": float(limits[d]) if math.isfinite(limits[d]) else None,
+         "static_rule_limit": float(p.update_hz / kc[d]),
+         "static_rule_gain": float(G_static[d, d]),
+         "command": "resolver word" if command_word else "rig D/A",
+         "command_lsb_in": float(np.max(np.abs(J[:3])) * (joint_lsb_rad if command_word
+                                                          else iface.rad_per_count)),
          "sensor_stiffness_lb_per_unit": k_n, "comrat": int(word),
          "speed_realised": float(word * unit[d]), "jinv_shift": jinv_shift,
          "predicted_steady_force_lb": float(word * unit[d] / g_real) if g_real > 0 else None}
@@ -180,18 +237,38 @@ def hand_collision(arm: ArmDescription, p: ParameterSet, q0_rad, direction: str,
     return {"metrics": m, "trace": {"t_s": t, "force": F}}
 
 
+@functools.lru_cache(maxsize=32)
+def contact_limits(arm: ArmDescription, p: ParameterSet, zeta: float, gains_at: str,
+                   q0: tuple, pose: str = "") -> tuple[float, ...]:
+    """:func:`~.accommodation_gains.sampled_contact_limits` of the arm's servos at a pose
+    (cached: a table asks for each pose twelve times)."""
+    sets = arm_servos(arm, p, zeta, gains_at, q0)
+    return tuple(sampled_contact_limits(sets, pack_arm(arm), np.asarray(q0),
+                                        sensor_stiffness(arm), p.update_hz, pose))
+
+
 def collision_rows(arm: ArmDescription, p: ParameterSet, poses_deg: dict, directions,
                    speed: float, approach_s: float, duration_s: float, zeta: float,
-                   settle_fraction: float) -> tuple[list[dict], dict]:
+                   settle_fraction: float, gain_scale: float = 1.0,
+                   command_word: bool = True, gains_at: str = "free"
+                   ) -> tuple[list[dict], dict]:
     """Every pose x direction, with and without accommodation: the rows (one dict each,
     ``pose`` added; force in lbf on the force directions, lbf in on the turns) and the
-    traces by ``"<pose> <direction> <on|off>"``."""
+    traces by ``"<pose> <direction> <on|off>"``. The gain matrix is checked at every
+    pose before any case runs (a refusal names the pose and the direction)."""
+    for pose, q_deg in poses_deg.items():
+        q0 = tuple(math.radians(x) for x in q_deg)
+        limits = np.array(contact_limits(arm, p, zeta, gains_at, q0, pose))
+        check_gain_limits(sampled_contact_gains(limits) * gain_scale, limits, pose,
+                          "(the sampled contact loop with the joint servos' dynamics at "
+                          f"{p.update_hz:g} updates/s)")
     cases = [(pose, d, acc) for pose in poses_deg for d in directions for acc in (True, False)]
     rows, traces = [], {}
     for pose, d, acc in track(cases, "hand collisions", len(cases), "case"):
         q0 = [math.radians(x) for x in poses_deg[pose]]
         r = hand_collision(arm, p, q0, d, acc, speed, approach_s, duration_s, zeta,
-                           settle_fraction)
+                           settle_fraction, pose=pose, gain_scale=gain_scale,
+                           command_word=command_word, gains_at=gains_at)
         rows.append({"pose": pose, **r["metrics"]})
         traces[f"{pose} {d} {'on' if acc else 'off'}"] = {"t_s": r["trace"]["t_s"],
                                                           "force": r["trace"]["force"]}

@@ -19,6 +19,7 @@ from ..design.accommodation_gains import (
     arm_accommodation,
     check_gain_matrix,
 )
+from ..design.arm_bandwidth import GAINS_AT
 from ..design.hand_collision import collision_rows
 from ..errors import ParameterError
 from ..model.wrist_sensor import sensor_units_per_count
@@ -187,7 +188,10 @@ def run_popeye_collision(p: ParameterSet, settings: dict) -> ExperimentResult:
     directions = _names(settings["directions"], HAND_DIRECTIONS, "directions")
     rows, traces = collision_rows(arm, p, poses, directions, settings["speed_in_s"],
                                   settings["approach_s"], settings["duration_s"],
-                                  settings["zeta"], settings["settle_fraction"])
+                                  settings["zeta"], settings["settle_fraction"],
+                                  settings["gain_scale"],
+                                  settings["joint_command"] == "resolver",
+                                  settings["gains_at"])
     missed = [f"{r['pose']} {r['direction']}" for r in rows if not r["contact"]]
     notes = [
         "The hand moves at speed_in_s (a turn: speed_in_s / reach rad/s) into a rigid surface "
@@ -195,6 +199,12 @@ def run_popeye_collision(p: ParameterSet, settings: dict) -> ExperimentResult:
         "the contact (a mode of the engine, as the rig's barrier), FEEL's law in hand "
         "coordinates in PDP-9 words drives every joint by RMRC (CONTROLLER_HAND). Forces "
         "in lbf; on twist, tilt and turn the moment in lbf in.",
+        "Gains: the FG rule's 10 dB below each direction's limit on the sampled contact "
+        "loop with the joint servos' dynamics (the static rule's gain, which leaves them "
+        "out, shown beside it); joint commands as "
+        + ("POPEYE's 16-bit resolver words." if settings["joint_command"] == "resolver"
+           else "the rig's 10-bit D/A (one count is about 5 lbf at the hand in contact: "
+                "the integrator toggles between two counts, a limit cycle)."),
         "Steady: the mean over the last (1 - settle_fraction) of the time in contact, with "
         "its peak-to-peak ripple; predicted steady = realised speed / realised gain (FEEL's "
         "rate = COMRAT - FG F at rest). Without accommodation the command moves on: the "
@@ -223,7 +233,16 @@ POPEYE_COLLISION = Experiment(
               Setting("directions", ",".join(HAND_DIRECTIONS), "", "hand directions, a "
                       "comma list", kind="str"),
               Setting("poses", "extended,elbow_90", "", "poses, a comma list "
-                      f"({', '.join(STIFFNESS_POSES)})", kind="str")),
+                      f"({', '.join(STIFFNESS_POSES)})", kind="str"),
+              Setting("gain_scale", 1.0, "", "the FG rule's gains times this (a gain "
+                      "matrix at or beyond a direction's contact stability limit is "
+                      "refused, with the pose and the direction)", low=0.0, high=1e3),
+              Setting("joint_command", "resolver", "", "the joints' command: POPEYE's "
+                      "16-bit resolver word, or the rig's 10-bit D/A", kind="str",
+                      choices=("resolver", "rig_da")),
+              Setting("gains_at", "free", "", "where each joint servo's gains are "
+                      "designed (as popeye-bandwidth; at M_ii the extended arm is "
+                      "unstable by itself)", kind="str", choices=GAINS_AT)),
     group=GROUP, in_report=False,
     nullable_metrics=("rows",))
 

@@ -37,6 +37,7 @@ import numpy as np
 from ..computer.accommodation import fixed_point_matrix, hand_accommodation_update
 from ..computer.interface import adc_count
 from ..computer.pdp9 import to_signed
+from ..lazy import optional_import
 
 __all__ = ["M_PER_IN", "N_PER_LB", "PHASE_NAMES", "PegCase", "PegAccommodation",
            "peg_mjcf", "run_peg", "STALL_WINDOW_S", "STALL_FRACTION", "peg_outcome"]
@@ -199,11 +200,9 @@ def run_peg(case: PegCase, acc: PegAccommodation, frames_at=None) -> dict:
     """
     import time
 
-    try:
-        import mujoco
-    except ImportError:
-        raise ModuleNotFoundError("the peg-in-hole needs MuJoCo: pip install "
-                                  "'hydroservo[contact]'") from None
+    # Without the 'contact' extra a stand-in whose first use names it (exit 2 at the
+    # command line, as pinocchio's does), not a traceback from inside the run.
+    mujoco = optional_import("mujoco", "contact")
     model = mujoco.MjModel.from_xml_string(peg_mjcf(case, acc))
     data = mujoco.MjData(model)
     s = M_PER_IN
