@@ -26,7 +26,14 @@ smallest singular value ``s`` of ``J_s`` is at least ``eps``, else
 over the update (``simulate``'s schedule), the six servos and the arm's dynamics with
 gravity (:mod:`hydroservo.sim.arm_model`): the one engine, not a second integrator. The
 kinematic loop does not read the engine (the Jacobian is at the command), so the
-commands are computed first and then played.
+commands are computed first and then played (:func:`run_rmrc`, "open").
+
+**Closed through the arm** (:func:`run_rmrc_closed`): the same words run in the engine as
+its hand controller (``CONTROLLER_HAND`` with ``resolver``,
+:mod:`hydroservo.sim.hand_controller`): at each update the computer reads every joint's
+resolver (the engine's angle rounded to ``joint_lsb_rad``), takes the Jacobian and its
+damped inverse there, and integrates the operator's hand-displacement words through it.
+Where the servo lags or droops, the Jacobian is the arm's, not the command's.
 
 **What it costs on the PDP-9** (:func:`rmrc_cycle_cost`): operation counts of the
 update above for ``n`` joints (written out by part), priced at FEEL's timing
@@ -48,12 +55,14 @@ from ..errors import SettingError
 from ..model.arm_dynamics import hand_pose, pack_arm
 from ..params import ParameterSet
 from ..sim.arm_model import build_arm_model
+from ..sim.hand_controller import HandController, hand_memory
 from ..sim.simulate import simulate
 from .accommodation_gains import hand_jacobian_in_hand
 from .arm_task import quintic
 
 __all__ = ["DampingRule", "damping", "dls_inverse", "hand_line", "RmrcCommands",
-           "rmrc_commands", "path_errors", "run_rmrc", "RMRC_PARTS", "rmrc_cycle_cost"]
+           "rmrc_commands", "path_errors", "run_rmrc", "run_rmrc_closed", "RMRC_PARTS",
+           "rmrc_cycle_cost"]
 
 
 @dataclass(frozen=True)
@@ -224,6 +233,71 @@ def run_rmrc(arm: ArmDescription, servos: list[ParameterSet], q_start, displacem
     rate = np.diff(cmd.q, axis=0) * update_hz
     return {"commands": cmd, "t": sim.t[start:] - sim.t[start], "error_in": err,
             "command_error_in": cmd_err, "rate_rad_s": rate,
+            "final_hand_in": hand_pose(a, th[-1])[1] - p0,
+            "target_hand_in": R0 @ np.asarray(displacement, float)[:3]}
+
+
+def run_rmrc_closed(arm: ArmDescription, servos: list[ParameterSet], q_start,
+                    displacement, move_s: float, update_hz: float, rule: DampingRule,
+                    settle_s: float, tail_s: float, hand_lsb_in: float = 0.0035,
+                    joint_lsb_rad: float = 2 * np.pi / 2 ** 16, shftp: int = 7,
+                    jinv_shift: int = 10) -> dict:
+    """The line in FEEL's words with the Jacobian at the resolvers' angles, the computer
+    in the engine (the module's docstring). Returns what :func:`run_rmrc` does (the
+    ``commands`` those the computer wrote, ``damping_max`` and ``sigma_min`` at the
+    resolvers' angles of each update)."""
+    a = pack_arm(arm)
+    q_start = np.asarray(q_start, float)
+    n = q_start.size
+    T = 1.0 / update_hz
+    K = int(math.ceil(move_s * update_hz))
+    settle = int(math.ceil(settle_s * update_hz))
+    x = hand_line(displacement, move_s, np.arange(K + 1) * T)
+    unit = np.where(np.arange(6) < 3, hand_lsb_in, joint_lsb_rad) / 2.0 ** shftp
+    dx = np.rint(np.diff(x, axis=0) / unit).astype(np.int64)
+    if np.any(np.abs(dx) > SIGN_BIT - 1):
+        raise SettingError(f"move_s = {move_s:g}: a hand word per update does not fit 18 "
+                           "bits (the line is too fast for its LSB)")
+    profile = np.vstack([np.zeros((settle, 6), np.int64), dx]) & WORD_MASK
+    scale = np.ones(6)
+    scale[:3] = hand_lsb_in / joint_lsb_rad
+    big6 = np.full(6, SIGN_BIT - 1, dtype=np.int64)
+    z6 = np.zeros(6, dtype=np.int64)
+    words = hand_memory(z6, np.zeros((6, 6), np.int64), np.zeros((n, 6), np.int64), z6,
+                        z6, big6, z6, big6, np.full(n, SIGN_BIT - 1, np.int64), profile)
+    iface = servos[0].interface.replace(update_hz=float(update_hz), shftp=int(shftp),
+                                        rad_per_count=float(joint_lsb_rad), delay=False,
+                                        noise_lb=0.0)
+    ctrl = HandController(iface, words, 0, jinv_shift, (0.0,) * 6,
+                          tuple(f"{j}.thc" for j in JOINTS), offsets=tuple(q_start),
+                          command_word=True,
+                          resolver=(tuple(f"{j}.th" for j in JOINTS), joint_lsb_rad,
+                                    rule.length_in, rule.eps, rule.l_max, scale, a),
+                          profile_updates=len(profile))
+    model = build_arm_model(servos, a, JOINTS)
+    z0 = model.initial_z()
+    for j, name in enumerate(JOINTS):
+        z0[model.index(f"{name}.th")] = q_start[j]
+        z0[model.index(f"{name}.thc")] = q_start[j]
+    sim = simulate(model, (settle + K) * T + tail_s, z0=z0, controller=ctrl)
+    th = np.stack([sim.state(f"{name}.th") for name in JOINTS], axis=1)
+    thc = np.stack([sim.state(f"{name}.thc") for name in JOINTS], axis=1)
+    start = int(np.argmin(np.abs(sim.t - settle * T)))
+    R0, _ = hand_pose(a, q_start)
+    p0 = hand_pose(a, th[start])[1]
+    err = path_errors(a, th[start:], p0, R0, displacement)
+    lam_max, s_min = 0.0, math.inf
+    for qk in th[start:start + K + 1]:
+        lam, sv = damping(hand_jacobian_in_hand(a, np.rint(qk / joint_lsb_rad)
+                                                * joint_lsb_rad), rule)
+        lam_max, s_min = max(lam_max, lam), min(s_min, sv)
+    span = (SIGN_BIT - 1) / 2.0 ** shftp * joint_lsb_rad
+    cmd = RmrcCommands(sim.t[start:] - sim.t[start], thc[start:], lam_max, s_min,
+                       bool(np.any(np.abs(thc - q_start) >= span)), math.nan)
+    cmd_err = path_errors(a, thc[start:], hand_pose(a, thc[start])[1], R0, displacement)
+    return {"commands": cmd, "t": sim.t[start:] - sim.t[start], "error_in": err,
+            "command_error_in": cmd_err,
+            "rate_rad_s": np.diff(thc[start:], axis=0) * update_hz,
             "final_hand_in": hand_pose(a, th[-1])[1] - p0,
             "target_hand_in": R0 @ np.asarray(displacement, float)[:3]}
 

@@ -15,8 +15,9 @@ import numpy as np
 
 from ..arm import JOINTS, arm_from_settings
 from ..design.arm_bandwidth import GAINS_AT, arm_servos
-from ..design.arm_rmrc import DampingRule, rmrc_cycle_cost, run_rmrc
+from ..design.arm_rmrc import DampingRule, rmrc_cycle_cost, run_rmrc, run_rmrc_closed
 from ..errors import SettingError
+from ..model.arm_dynamics import hand_pose, pack_arm
 from ..params import ParameterSet
 from ..plots.popeye_arm import plot_rmrc_path
 from ..progress import track
@@ -39,6 +40,48 @@ def _rates(text: str) -> list[float]:
     return rates
 
 
+def _summary(r: dict, **head) -> dict:
+    err = r["error_in"]
+    return {**head, "path_error_max_in": float(err.max()),
+            "path_error_rms_in": float(np.sqrt(np.mean(err ** 2))),
+            "command_path_error_max_in": float(r["command_error_in"].max()),
+            "end_error_in": float(np.linalg.norm(r["final_hand_in"] - r["target_hand_in"])),
+            "integrator_saturated": r["commands"].integrator_saturated}
+
+
+def _near_singularity(arm, servos, s, p, rule, words) -> list[dict]:
+    """The radial line from the elbow at ``singular_start_elbow_deg`` to
+    ``singular_end_radius_in`` from the shoulder (below the 36 in reach: near the
+    straight elbow's singularity), open and closed, damped by the rule and undamped."""
+    a = pack_arm(arm)
+    q0 = np.radians([0.0, 0.0, s["singular_start_elbow_deg"], 0.0, 0.0, 0.0])
+    R0, pw = hand_pose(a, q0)
+    r0 = float(np.linalg.norm(pw))
+    reach = arm.upper_arm_in + arm.forearm_in
+    if not r0 < s["singular_end_radius_in"] < reach:
+        raise SettingError(f"singular_end_radius_in = {s['singular_end_radius_in']:g}: "
+                           f"must lie between the start's {r0:.4g} in and the reach "
+                           f"{reach:g} in")
+    d = list(R0.T @ ((s["singular_end_radius_in"] - r0) * pw / r0)) + [0.0, 0.0, 0.0]
+    out = []
+    for lmax in (rule.l_max, 0.0):
+        r_ = DampingRule(rule.eps, lmax, rule.length_in)
+        for loop in ("open", "closed"):
+            if loop == "open":
+                r = run_rmrc(arm, servos, q0, d, s["move_s"], p.update_hz, r_, True,
+                             s["settle_s"], s["tail_s"], **words)
+            else:
+                r = run_rmrc_closed(arm, servos, q0, d, s["move_s"], p.update_hz, r_,
+                                    s["settle_s"], s["tail_s"], **words)
+            peak = np.max(np.abs(r["rate_rad_s"]), axis=0)
+            out.append(_summary(r, damping="damped" if lmax > 0 else "undamped",
+                                loop=loop, damping_max=r["commands"].damping_max,
+                                sigma_min=r["commands"].sigma_min,
+                                peak_elbow_rate_rad_s=float(peak[JOINTS.index("elbow")]),
+                                peak_joint_rate_rad_s=float(peak.max())))
+    return out
+
+
 def run_popeye_rmrc(p: ParameterSet, settings: dict) -> ExperimentResult:
     """The line at the computer's rate and at lower ones, float and in FEEL's words."""
     s = settings
@@ -54,21 +97,23 @@ def run_popeye_rmrc(p: ParameterSet, settings: dict) -> ExperimentResult:
              "shftp": p.interface.shftp, "jinv_shift": s["jinv_shift"]}
     rates = list(dict.fromkeys([p.update_hz, *compare]))
     runs, rows = {}, []
-    cases = [(r, qz) for r in rates for qz in (False, True)]
-    for hz, quantized in track(cases, "RMRC lines", len(cases), "run"):
-        r = run_rmrc(arm, servos, q0, d, s["move_s"], hz, rule, quantized, s["settle_s"],
-                     s["tail_s"], **words)
-        label = f"{hz:g}/s {'words' if quantized else 'float'}"
+    cases = [(r, qz, "open") for r in rates for qz in (False, True)]
+    cases.insert(0, (p.update_hz, True, "closed"))
+    for hz, quantized, loop in track(cases, "RMRC lines", len(cases), "run"):
+        if loop == "closed":
+            r = run_rmrc_closed(arm, servos, q0, d, s["move_s"], hz, rule, s["settle_s"],
+                                s["tail_s"], **words)
+        else:
+            r = run_rmrc(arm, servos, q0, d, s["move_s"], hz, rule, quantized,
+                         s["settle_s"], s["tail_s"], **words)
+        label = f"{hz:g}/s {'words' if quantized else 'float'} {loop}"
         runs[label] = r
-        err = r["error_in"]
-        rows.append({
-            "update_hz": hz, "arithmetic": "words" if quantized else "float",
-            "path_error_max_in": float(err.max()),
-            "path_error_rms_in": float(np.sqrt(np.mean(err ** 2))),
-            "command_path_error_max_in": float(r["command_error_in"].max()),
-            "end_error_in": float(np.linalg.norm(r["final_hand_in"] - r["target_hand_in"])),
-            "integrator_saturated": r["commands"].integrator_saturated})
-    main_f, main_q = runs[f"{p.update_hz:g}/s float"], runs[f"{p.update_hz:g}/s words"]
+        rows.append(_summary(r, update_hz=hz, arithmetic="words" if quantized else "float",
+                             loop=loop))
+    main_f = runs[f"{p.update_hz:g}/s float open"]
+    main_q = runs[f"{p.update_hz:g}/s words open"]
+    closed = runs[f"{p.update_hz:g}/s words closed"]
+    singular = _near_singularity(arm, servos, s, p, rule, words)
     peak = np.max(np.abs(main_q["rate_rad_s"]), axis=0)
     pdp9 = rmrc_cycle_cost(len(JOINTS), s["pdp9_instruction_us"], s["pdp9_multiply_us"],
                            s["pdp9_divide_us"], s["pdp9_adc_us"])
@@ -76,12 +121,19 @@ def run_popeye_rmrc(p: ParameterSet, settings: dict) -> ExperimentResult:
                            s["fast_multiply_us"], s["fast_adc_us"])
     parts = pdp9.pop("parts")
     fast.pop("parts")
-    row_of = {(r["update_hz"], r["arithmetic"]): r for r in rows}
+    row_of = {(r["update_hz"], r["arithmetic"], r["loop"]): r for r in rows}
     m = {
-        "path_error_max_in": row_of[(p.update_hz, "words")]["path_error_max_in"],
-        "path_error_rms_in": row_of[(p.update_hz, "words")]["path_error_rms_in"],
-        "float_path_error_max_in": row_of[(p.update_hz, "float")]["path_error_max_in"],
-        "float_path_error_rms_in": row_of[(p.update_hz, "float")]["path_error_rms_in"],
+        "path_error_max_in": row_of[(p.update_hz, "words", "closed")]["path_error_max_in"],
+        "path_error_rms_in": row_of[(p.update_hz, "words", "closed")]["path_error_rms_in"],
+        "open_path_error_max_in": row_of[(p.update_hz, "words", "open")][
+            "path_error_max_in"],
+        "open_path_error_rms_in": row_of[(p.update_hz, "words", "open")][
+            "path_error_rms_in"],
+        "near_singularity": singular,
+        "float_path_error_max_in": row_of[(p.update_hz, "float", "open")][
+            "path_error_max_in"],
+        "float_path_error_rms_in": row_of[(p.update_hz, "float", "open")][
+            "path_error_rms_in"],
         "update_hz": p.update_hz, "line_length_in": float(math.hypot(*d[:3])),
         "runs": rows,
         "joints": [{"joint": j, "peak_rate_rad_s": float(peak[k]),
@@ -98,15 +150,33 @@ def run_popeye_rmrc(p: ParameterSet, settings: dict) -> ExperimentResult:
     }
     t = main_q["t"]
     traces = {"path": {"t_s": t, "words_error_in": main_q["error_in"],
-                       "float_error_in": main_f["error_in"][:len(t)]}}
+                       "float_error_in": main_f["error_in"][:len(t)],
+                       "closed_error_in": closed["error_in"][:len(t)]}}
+    sd = {(r["damping"], r["loop"]): r for r in singular}
     notes = [
         f"A straight line of {m['line_length_in']:.3g} in (reach {d[0]:g}, sweep {d[1]:g}, "
         f"lift {d[2]:g} in, in the hand frame at the start: reach along the forearm, sweep "
         "to the side, lift along the hand's z), orientation held, a quintic profile over "
         f"{s['move_s']:g} s, from elevation {s['start_elevation_deg']:g} deg, elbow "
         f"{s['start_elbow_deg']:g} deg. The joint commands drive the six servos and the "
-        "arm's dynamics with gravity through the engine (the Jacobian is at the computer's "
-        "own command, as FEEL integrates a rate it never reads back).",
+        "arm's dynamics with gravity through the engine. Closed (the headline figures): the "
+        "computer reads the resolvers (each joint's angle as a 16-bit word) at every "
+        "update and takes the Jacobian there, in the engine's hand controller; open (the "
+        "runs' table): the Jacobian at the computer's own command.",
+        f"Closed through the arm the path error is {m['path_error_max_in']:.3g} in at "
+        f"most, open {m['open_path_error_max_in']:.3g} in: the error is the servos' "
+        "following error, which a Jacobian at the arm's angles does not correct (the "
+        "rate is still integrated into the command; the resolvers' angles trail it).",
+        f"Near the straight elbow's singularity (a radial line from the elbow at "
+        f"{s['singular_start_elbow_deg']:g} deg to {s['singular_end_radius_in']:g} in "
+        f"from the shoulder, closed): damped, the smallest scaled singular value "
+        f"{sd[('damped', 'closed')]['sigma_min']:.3g}, the elbow's peak rate "
+        f"{sd[('damped', 'closed')]['peak_elbow_rate_rad_s']:.3g} rad/s, the end "
+        f"{sd[('damped', 'closed')]['end_error_in']:.3g} in short; undamped "
+        f"{sd[('undamped', 'closed')]['sigma_min']:.3g}, "
+        f"{sd[('undamped', 'closed')]['peak_elbow_rate_rad_s']:.3g} rad/s, "
+        f"{sd[('undamped', 'closed')]['end_error_in']:.3g} in (damping trades the end "
+        "for bounded rates).",
         "Path error: the wrist point's distance from the line through its position at "
         "the motion's start (after the servos' droop settled), over the motion and the "
         "tail; command_path_error_max_in is the commands' own kinematics (the computer's "
@@ -134,7 +204,7 @@ def run_popeye_rmrc(p: ParameterSet, settings: dict) -> ExperimentResult:
 
 def _figures(result: ExperimentResult):
     tr = result.traces["path"]
-    runs = result.metrics["runs"]
+    runs = [r for r in result.metrics["runs"] if r["loop"] == "open"]
     rates = sorted({r["update_hz"] for r in runs}, reverse=True)
     by = {(r["update_hz"], r["arithmetic"]): r["path_error_max_in"] for r in runs}
     cmd = {(r["update_hz"], r["arithmetic"]): r["command_path_error_max_in"] for r in runs}
@@ -143,7 +213,9 @@ def _figures(result: ExperimentResult):
               "commands, words": [cmd[(h, "words")] for h in rates],
               "commands, float": [cmd[(h, "float")] for h in rates]}
     hz = result.metrics["update_hz"]
-    return [plot_rmrc_path(tr["t_s"], {f"{hz:g}/s, words": tr["words_error_in"],
+    return [plot_rmrc_path(tr["t_s"], {f"{hz:g}/s, words, J at resolvers":
+                                       tr["closed_error_in"],
+                                       f"{hz:g}/s, words": tr["words_error_in"],
                                        f"{hz:g}/s, float": tr["float_error_in"]},
                            rates, errors)]
 
@@ -173,6 +245,11 @@ POPEYE_RMRC = Experiment(
               Setting("tail_s", 0.3, "s", "run on after the line", low=0.0, high=10.0),
               Setting("compare_rates_hz", "2000,1000,500,200,100", "1/s", "update rates "
                       "to compare with the computer's (comma-separated)", kind="str"),
+              Setting("singular_start_elbow_deg", 8.0, "deg", "the near-singular line's "
+                      "start: the elbow almost straight", low=0.5, high=60.0),
+              Setting("singular_end_radius_in", 35.99, "inch", "the near-singular line "
+                      "ends this far from the shoulder (the reach is 36 in)", low=1.0,
+                      high=100.0),
               Setting("dls_eps", 0.05, "", "smallest scaled singular value without damping",
                       low=1e-6, high=10.0),
               Setting("dls_max", 0.05, "", "damping at a singularity", low=0.0, high=10.0),
@@ -197,7 +274,8 @@ POPEYE_RMRC = Experiment(
               Setting("fast_adc_us", 10.0, "us", "a faster computer's A/D conversion "
                       "(assumed)", low=0.0, high=1000.0)),
     group=GROUP,
-    table=TableLayout(records={"runs": Records(keys=("update_hz", "arithmetic")),
+    table=TableLayout(records={"runs": Records(keys=("update_hz", "arithmetic", "loop")),
+                               "near_singularity": Records(keys=("damping", "loop")),
                                "joints": Records(keys=("joint",)),
                                "pdp9_parts": Records(keys=("part",))}),
     figures=_figures,
