@@ -27,6 +27,7 @@ from . import (
     popeye,
     popeye_bandwidth,
     popeye_fine,
+    popeye_fine_report,
     popeye_rmrc,
     popeye_task,
     software_loops,
@@ -58,7 +59,8 @@ __all__ = [
 # The order of registration is the order of `hydroservo list` and of the report.
 for _module in (gross_motion, gross_strategies, fine_motion, fine_tradeoffs, digital_rig,
                 nonlinear, fault_campaign, software_loops, identification, popeye,
-                popeye_task, popeye_bandwidth, popeye_rmrc, popeye_fine):
+                popeye_task, popeye_bandwidth, popeye_rmrc, popeye_fine,
+                popeye_fine_report):
     for _experiment in _module.EXPERIMENTS:
         register(_experiment)
 del _module, _experiment
