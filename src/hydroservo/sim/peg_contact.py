@@ -12,16 +12,26 @@ between, MuJoCo steps the peg.
 The model, in the plane of the errors (``x`` lateral, ``z`` up; the hole's top at
 ``z = 0``):
 
-* The hole: a block whose bore is a ring of ``segments`` boxes with flat inner faces at
-  the hole's radius (MuJoCo collides convex shapes only: a round bore is a polygon whose
-  faces touch the circle), a 45 deg chamfer ring of width ``chamfer_in`` above it.
-* The peg: a rigid cylinder held by the hand through the wrist sensor, a spring of the
-  sensor's stiffness in ``x``, ``z`` and about ``y`` (three joints at the hand frame's
-  origin, ``compliance_centre_in`` above the tip), lightly damped (``sensor_damping``,
-  a fraction of critical, assumed: a strain-gauge flexure's structural damping).
-* The hand (a MuJoCo mocap body): the arm's joints are not simulated here (they need the
-  arm in the engine); the hand follows the computer's commands through a first-order lag
-  of ``servo_lag_s``, standing for the joint servos at the fine-motion bandwidth.
+* The hole (``geometry``): ``"planar"`` (the default) is the section in the plane of the
+  tilt, where a round peg in a round hole touches: a slot of width ``D`` (two walls at
+  ``x = +-R``, a 45 deg chamfer of width ``chamfer_in`` above each) and the peg a box of
+  width ``d``; box-box is one of MuJoCo's own primitive colliders. ``"round"``: the bore a
+  ring of ``segments`` boxes whose flat inner faces touch the circle (MuJoCo collides
+  convex shapes only), the peg a cylinder: general convex collision, about 6 times the
+  cost, and the polygon's faces off the plane add a groove's wedge to the friction.
+* The peg: a rigid body on three world joints at the hand frame's origin
+  (``compliance_centre_in`` above the tip): ``x``, ``z`` and a hinge about ``y``.
+* The wrist sensor: a spring of the sensor's stiffness in ``x``, ``z`` and about ``y``
+  between hand and peg, lightly damped (``sensor_damping``, a fraction of critical,
+  assumed: a strain-gauge flexure's structural damping), built from MuJoCo actuators
+  (:func:`peg_mjcf` says how) so that MuJoCo knows the peg's velocity. The hand itself is
+  the actuators' activation: it follows the computer's commands through a first-order lag
+  of ``servo_lag_s`` (``filterexact``), standing for the joint servos at the fine-motion
+  bandwidth; the arm's joints are not simulated here.
+* Contact: elliptic friction cones (Coulomb's ``|f_t| <= mu f_n`` exactly; pyramidal cones
+  approximate it), ``impratio`` 10 (friction rows ten times stiffer than the normal's: less
+  creep under a holding force), a step of 50 us (the peg's rotation about a pinned tip on
+  the sensor's torque stiffness is a 2.3 kHz mode; 100 us goes unstable).
 * Gravity off: the sensor is tared with the peg held (FEEL's BIAS does this on the rig).
 
 Units: settings in inch, lbf, s, rad; MuJoCo in SI (converted here).
@@ -36,10 +46,10 @@ import numpy as np
 
 from ..computer.accommodation import fixed_point_matrix, hand_accommodation_update
 from ..computer.interface import adc_count
-from ..computer.pdp9 import to_signed
 
 __all__ = ["M_PER_IN", "N_PER_LB", "PHASE_NAMES", "PegCase", "PegAccommodation",
-           "peg_mjcf", "run_peg", "STALL_WINDOW_S", "STALL_FRACTION", "peg_outcome"]
+           "peg_mjcf", "peg_model", "contact_force_split", "run_peg", "STALL_WINDOW_S",
+           "STALL_FRACTION", "peg_outcome"]
 
 M_PER_IN = 0.0254
 N_PER_LB = 4.4482216152605
@@ -69,11 +79,18 @@ class PegCase:
     duration_s: float = 3.0
     segments: int = 48
     plane_segments: int = 3
-    timestep_s: float = 1e-4
+    timestep_s: float = 5e-5
     sensor_damping: float = 0.2
     servo_lag_s: float = 1.0 / (2 * math.pi * 10.0)
-    impratio: float = 1.0
+    impratio: float = 10.0
     noslip_iterations: int = 0
+    cone: str = "elliptic"
+    geometry: str = "planar"
+    stop_at_stall: bool = True
+    solref_timeconst_s: float = 4e-4
+    solimp_dmin: float = 0.95
+    solimp_dmax: float = 0.99
+    solimp_width_in: float = 0.1e-3 / M_PER_IN
 
 
 @dataclass(frozen=True)
@@ -102,7 +119,19 @@ class PegAccommodation:
 
 
 def peg_mjcf(case: PegCase, acc: PegAccommodation) -> str:
-    """The MJCF of the case (MuJoCo's XML, SI units)."""
+    """The MJCF of the case (MuJoCo's XML, SI units).
+
+    The peg moves on three world joints at the hand frame's origin (``x``, ``z`` and a
+    hinge about ``y``); each joint has two actuators that together are the wrist sensor's
+    spring and damper to the hand: a ``filterexact`` actuator whose activation is the
+    hand's position (the computer's command through the servos' first-order lag) with
+    force ``(k - c/tau) act - k q - c qdot``, and a plain one with force ``(c/tau) ctrl``;
+    their sum is ``k (act - q) + c (d act/dt - qdot)``, the spring and damper between hand
+    and peg. Why not the peg on springs under a mocap body: MuJoCo gives a mocap body no
+    velocity, so a peg carried by a moving mocap hand slides through the hole with zero
+    sliding velocity at its contacts, and friction (which acts on contact velocity) never
+    resists the insertion (``docs/popeye-fine-motion.md``: the block test).
+    """
     s = M_PER_IN
     r = case.peg_diameter_in / 2 * s
     R = case.hole_diameter_in / 2 * s
@@ -116,14 +145,22 @@ def peg_mjcf(case: PegCase, acc: PegAccommodation) -> str:
     k_rot = acc.sensor_k_rot_lb_in_rad * N_PER_LB * s
     Lc = case.compliance_centre_in * s
     half_len = case.peg_length_in / 2 * s
-    # The peg's inertia about the hand's origin (cylinder about its centre, then shifted).
+    # The peg's inertia about its centre of mass (MJCF's diaginertia), and about the
+    # hinge at the hand's origin (for the damper's fraction of critical).
     i_axis = 0.5 * mass * r * r
-    i_cross = mass * (3 * r * r + (2 * half_len) ** 2) / 12 + mass * (Lc - half_len) ** 2
+    i_com = mass * (3 * r * r + (2 * half_len) ** 2) / 12
+    i_hinge = i_com + mass * (Lc - half_len) ** 2
     c_lin = 2 * case.sensor_damping * math.sqrt(k_lin * mass)
-    c_rot = 2 * case.sensor_damping * math.sqrt(k_rot * i_cross)
+    c_rot = 2 * case.sensor_damping * math.sqrt(k_rot * i_hinge)
+    tau = case.servo_lag_s
     mu = case.friction
     geoms = []
-    for k in _segments_near_the_plane(n, case.plane_segments):
+    planar = case.geometry == "planar"
+    if planar:
+        # The section in the plane of the tilt: a slot of width D (walls at x = +-R, the
+        # 45 deg chamfer above each), deep enough in y for the peg's section.
+        n, half_t = 2, 2 * r
+    for k in (range(n) if planar else _segments_near_the_plane(n, case.plane_segments)):
         a = 2 * math.pi * k / n
         ca, sa = math.cos(a), math.sin(a)
         # Bore wall: inner face at R, from the chamfer's foot down to the bottom.
@@ -142,28 +179,40 @@ def peg_mjcf(case: PegCase, acc: PegAccommodation) -> str:
         geoms.append(f'<geom type="box" size="{th} {half_t} {ch / math.sqrt(2)}" '
                      f'pos="{cr * ca} {cr * sa} {cz}" quat="{" ".join(map(str, qc))}" '
                      'class="hole"/>')
+    peg_geom = (f'<geom name="peg" type="{"box" if planar else "cylinder"}" '
+                f'size="{f"{r} {r} {half_len}" if planar else f"{r} {half_len}"}" '
+                f'pos="0 0 {-(Lc - half_len)}" rgba="0.8 0.5 0.2 1" mass="0"/>')
+    acts = []
+    for j, (k, c) in zip(("x", "z", "ry"), ((k_lin, c_lin), (k_lin, c_lin), (k_rot, c_rot)),
+                            strict=True):
+        acts.append(f'<general name="hand_{j}" joint="{j}" dyntype="filterexact" '
+                    f'dynprm="{tau}" gainprm="{k - c / tau}" biastype="affine" '
+                    f'biasprm="0 {-k} {-c}"/>')
+        acts.append(f'<general name="hand_rate_{j}" joint="{j}" gainprm="{c / tau}"/>')
     return f"""<mujoco model="peg_in_hole">
   <option timestep="{case.timestep_s}" gravity="0 0 0" integrator="implicitfast"
-          cone="elliptic" impratio="{case.impratio}" noslip_iterations="{case.noslip_iterations}"/>
+          cone="{case.cone}" impratio="{case.impratio}"
+          noslip_iterations="{case.noslip_iterations}"/>
   <default>
-    <geom solref="0.0004 1" solimp="0.95 0.99 0.0001" condim="3"
-          friction="{mu} 0.005 0.0001"/>
+    <geom solref="{case.solref_timeconst_s} 1"
+          solimp="{case.solimp_dmin} {case.solimp_dmax} {case.solimp_width_in * s}"
+          condim="3" friction="{mu} 0.005 0.0001"/>
     <default class="hole"><geom rgba="0.6 0.6 0.65 1"/></default>
   </default>
   <worldbody>
-    <body name="hand" mocap="true" pos="0 0 {Lc + 0.1}">
-      <body name="peg">
-        <joint name="sx" type="slide" axis="1 0 0" stiffness="{k_lin}" damping="{c_lin}"/>
-        <joint name="sz" type="slide" axis="0 0 1" stiffness="{k_lin}" damping="{c_lin}"/>
-        <joint name="hy" type="hinge" axis="0 1 0" stiffness="{k_rot}" damping="{c_rot}"/>
-        <inertial pos="0 0 {-(Lc - half_len)}" mass="{mass}"
-                  diaginertia="{i_cross} {i_cross} {i_axis}"/>
-        <geom name="peg" type="cylinder" size="{r} {half_len}" pos="0 0 {-(Lc - half_len)}"
-              rgba="0.8 0.5 0.2 1" mass="0"/>
-      </body>
+    <body name="peg">
+      <joint name="x" type="slide" axis="1 0 0"/>
+      <joint name="z" type="slide" axis="0 0 1"/>
+      <joint name="ry" type="hinge" axis="0 1 0"/>
+      <inertial pos="0 0 {-(Lc - half_len)}" mass="{mass}"
+                diaginertia="{i_com} {i_com} {i_axis}"/>
+      {peg_geom}
     </body>
     {chr(10).join(geoms)}
   </worldbody>
+  <actuator>
+    {chr(10).join(acts)}
+  </actuator>
 </mujoco>"""
 
 
@@ -185,6 +234,53 @@ def _quat_mul(a, b):
                      w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
 
 
+def peg_model(case: PegCase, acc: PegAccommodation):
+    """MuJoCo's model and data of the case, at the start: the hand (and the peg, the
+    sensor unloaded) above the hole with the case's lateral and angular errors.
+
+    Returns ``(model, data, start)``, ``start`` the hand's start pose ``(x, z, theta)``
+    (m, m, rad) of the hand frame's origin.
+    """
+    try:
+        import mujoco
+    except ImportError:
+        raise ModuleNotFoundError("the peg-in-hole needs MuJoCo: pip install "
+                                  "'hydroservo[contact]'") from None
+    model = mujoco.MjModel.from_xml_string(peg_mjcf(case, acc))
+    data = mujoco.MjData(model)
+    s = M_PER_IN
+    Lc = case.compliance_centre_in * s
+    th0 = case.angle_error_rad
+    start = np.array([case.lateral_error_in * s + Lc * math.sin(th0),
+                      case.start_height_in * s + Lc * math.cos(th0), th0])
+    data.qpos[:] = start
+    data.act[:] = start
+    data.ctrl[:] = np.repeat(start, 2)
+    mujoco.mj_forward(model, data)
+    return model, data, start
+
+
+def contact_force_split(model, data, geom: str = "peg"):
+    """Each contact of ``geom``: its normal force and the size of its friction force
+    (N), from ``mj_contactForce`` (MuJoCo's contact frame: the normal first).
+
+    Returns ``(normal, tangential)`` arrays, one entry per contact.
+    """
+    import mujoco
+
+    gid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, geom)
+    f6 = np.zeros(6)
+    normal, tangential = [], []
+    for i in range(data.ncon):
+        c = data.contact[i]
+        if gid not in (c.geom1, c.geom2):
+            continue
+        mujoco.mj_contactForce(model, data, i, f6)
+        normal.append(f6[0])
+        tangential.append(math.hypot(f6[1], f6[2]))
+    return np.array(normal), np.array(tangential)
+
+
 def run_peg(case: PegCase, acc: PegAccommodation, frames_at=None) -> dict:
     """Simulate one case. Returns traces (per update) and the outcome.
 
@@ -199,18 +295,12 @@ def run_peg(case: PegCase, acc: PegAccommodation, frames_at=None) -> dict:
     """
     import time
 
-    try:
-        import mujoco
-    except ImportError:
-        raise ModuleNotFoundError("the peg-in-hole needs MuJoCo: pip install "
-                                  "'hydroservo[contact]'") from None
-    model = mujoco.MjModel.from_xml_string(peg_mjcf(case, acc))
-    data = mujoco.MjData(model)
+    import mujoco
+
+    model, data, start = peg_model(case, acc)
     s = M_PER_IN
     Lc = case.compliance_centre_in * s
-    th0 = case.angle_error_rad
-    x0 = case.lateral_error_in * s + Lc * math.sin(th0)
-    z0 = case.start_height_in * s + Lc * math.cos(th0)
+    x0, z0, th0 = start
     peg_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "peg")
     r = case.peg_diameter_in / 2 * s
     k_lin = acc.sensor_k_lin_lb_in * N_PER_LB / s
@@ -238,16 +328,15 @@ def run_peg(case: PegCase, acc: PegAccommodation, frames_at=None) -> dict:
     uprate = np.zeros(6, dtype=np.int64)
     counts = np.zeros(6, dtype=np.int64)
     limitc = np.full(3, acc.limitc, dtype=np.int64)
+    limitf, limitr = ones * acc.limitf, ones * acc.limitr
+    sign_bit = 1 << 17
 
     steps_per_update = max(1, round(1.0 / (acc.update_hz * case.timestep_s)))
     n_updates = int(case.duration_s * acc.update_hz)
-    dt = case.timestep_s
-    lag = math.exp(-dt / case.servo_lag_s)
-    hand = np.array([x0, z0, th0])
-    command = hand.copy()
-    data.mocap_pos[0] = [x0, 0.0, z0]
-    data.mocap_quat[0] = [math.cos(th0 / 2), 0.0, math.sin(th0 / 2), 0.0]
-    mujoco.mj_forward(model, data)
+    ct0, st0 = math.cos(th0), math.sin(th0)
+    n_window = max(1, int(round(STALL_WINDOW_S * acc.update_hz)))
+    stall_travel = STALL_FRACTION * case.insertion_speed_in_s * STALL_WINDOW_S
+    command = np.repeat(start, 2)  # each joint's two actuators take the same command
 
     out = {k: np.zeros(n_updates) for k in ("t", "depth_in", "tip_x_in", "tilt_rad", "fx_lb",
                                             "fz_lb", "my_lb_in")}
@@ -256,64 +345,66 @@ def run_peg(case: PegCase, acc: PegAccommodation, frames_at=None) -> dict:
     frames_at = sorted(frames_at or [])
     t_mj = t_cpu = 0.0
     n_done = n_updates
+    qpos, act = data.qpos, data.act
     for n in range(n_updates):
         c0 = time.perf_counter()
-        # The sensor carries the contacts' load: the spring's force on the hand, k q, in the
-        # hand's frame; the computer reads the hand's push on the surroundings, -k q.
-        q = data.qpos
-        wrench = (k_lin * q[0] / N_PER_LB, k_lin * q[1] / N_PER_LB,
-                  k_rot * q[2] / (N_PER_LB * s))
-        for i, ax in enumerate(_AXES):
-            counts[ax] = adc_count(-wrench[i], per[i], 0.0, acc.adc_bits)
+        # The sensor carries the contacts' load: the spring between hand (the actuators'
+        # activation) and peg, in the hand's frame; the computer reads the hand's push on
+        # the surroundings, -k q.
+        dx, dz = qpos[0] - act[0], qpos[1] - act[1]
+        ch, sh = math.cos(act[2]), math.sin(act[2])
+        fx = k_lin * (dx * ch - dz * sh) / N_PER_LB
+        fz = k_lin * (dx * sh + dz * ch) / N_PER_LB
+        my = k_rot * (qpos[2] - act[2]) / (N_PER_LB * s)
+        counts[0] = adc_count(-fx, per[0], 0.0, acc.adc_bits)
+        counts[2] = adc_count(-fz, per[1], 0.0, acc.adc_bits)
+        counts[4] = adc_count(-my, per[2], 0.0, acc.adc_bits)
         hand_accommodation_update(counts, comrat, gain_words, acc.gain_shift, jinv,
-                                  jinv_shift, zeros6, ones, ones * acc.limitf, ones,
-                                  ones * acc.limitr, eiteen, acc.read_shift, acc.shftp,
+                                  jinv_shift, zeros6, ones, limitf, ones,
+                                  limitr, eiteen, acc.read_shift, acc.shftp,
                                   limitc, upcom, uprate, True)
-        cmd = np.array([to_signed(int(w)) for w in upcom], dtype=float)
-        # The D/A counts are hand position counts in the hand's own axes (reach along the
-        # tilted peg): rotate the translation by the hand's start tilt.
-        dxl, dzl = cmd[0] * acc.hand_count_in * s, cmd[1] * acc.hand_count_in * s
-        command[0] = x0 + dxl * math.cos(th0) + dzl * math.sin(th0)
-        command[1] = z0 - dxl * math.sin(th0) + dzl * math.cos(th0)
-        command[2] = th0 + cmd[2] * acc.hand_count_rad
+        # The D/A counts (signed words) are hand position counts in the hand's own axes
+        # (reach along the tilted peg): rotate the translation by the hand's start tilt.
+        w0, w1, w2 = (int(w) - (int(w) & sign_bit) * 2 for w in upcom)
+        dxl, dzl = w0 * acc.hand_count_in * s, w1 * acc.hand_count_in * s
+        command[0:2] = x0 + dxl * ct0 + dzl * st0
+        command[2:4] = z0 - dxl * st0 + dzl * ct0
+        command[4:6] = th0 + w2 * acc.hand_count_rad
+        data.ctrl[:] = command
         c1 = time.perf_counter()
-        for _ in range(steps_per_update):
-            hand = command + (hand - command) * lag
-            data.mocap_pos[0, 0] = hand[0]
-            data.mocap_pos[0, 2] = hand[1]
-            data.mocap_quat[0] = [math.cos(hand[2] / 2), 0.0, math.sin(hand[2] / 2), 0.0]
-            mujoco.mj_step(model, data)
+        mujoco.mj_step(model, data, steps_per_update)
         c2 = time.perf_counter()
         t_cpu += c1 - c0
         t_mj += c2 - c1
         # The peg's tip and tilt in the world.
-        tilt = hand[2] + data.qpos[2]
-        cx, cz = data.mocap_pos[0, 0], data.mocap_pos[0, 2]
-        px = cx + data.qpos[0] * math.cos(hand[2]) + data.qpos[1] * math.sin(hand[2])
-        pz = cz - data.qpos[0] * math.sin(hand[2]) + data.qpos[1] * math.cos(hand[2])
-        tip_x = px - Lc * math.sin(tilt)
-        tip_z = pz - Lc * math.cos(tilt)
-        sides = set()
-        for c in data.contact[:data.ncon]:
-            if peg_id not in (c.geom1, c.geom2):
-                continue
-            # Which side of the peg's axis the contact lies on, at its height.
-            h = (c.pos[2] - tip_z)
-            axis_x = tip_x + h * math.tan(tilt)
-            off = c.pos[0] - axis_x
-            if abs(off) > 0.3 * r:
-                sides.add(1 if off > 0 else -1)
+        tilt = qpos[2]
+        tip_x = qpos[0] - Lc * math.sin(tilt)
+        tip_z = qpos[1] - Lc * math.cos(tilt)
+        sides = 0
+        if data.ncon:
+            con = data.contact
+            mine = (con.geom1 == peg_id) | (con.geom2 == peg_id)
+            # Which side of the peg's axis each contact lies on, at its height.
+            pos = con.pos[mine]
+            off = pos[:, 0] - (tip_x + (pos[:, 2] - tip_z) * math.tan(tilt))
+            sides = int(np.any(off > 0.3 * r)) + int(np.any(off < -0.3 * r))
         t = (n + 1) / acc.update_hz
         out["t"][n] = t
         out["depth_in"][n] = -tip_z / s
         out["tip_x_in"][n] = tip_x / s
         out["tilt_rad"][n] = tilt
-        out["fx_lb"][n], out["fz_lb"][n], out["my_lb_in"][n] = wrench
-        out["phase"][n] = len(sides)
+        out["fx_lb"][n], out["fz_lb"][n], out["my_lb_in"][n] = fx, fz, my
+        out["phase"][n] = sides
         while frames_at and t >= frames_at[0]:
-            frames.append({"t": t, "qpos": data.qpos.copy(), "hand": hand.copy()})
+            frames.append({"t": t, "qpos": qpos.copy(), "hand": act.copy()})
             frames_at.pop(0)
         if -tip_z / s >= case.target_depth_in:
+            n_done = n + 1
+            break
+        # A stall (peg_outcome's rule over the window just ended) ends the run: the damper
+        # law's push has balanced the contacts, and nothing in the model changes after.
+        if (case.stop_at_stall and n >= n_window
+                and out["depth_in"][n] - out["depth_in"][n - n_window] < stall_travel):
             n_done = n + 1
             break
     for k in out:
