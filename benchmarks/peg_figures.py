@@ -37,11 +37,46 @@ def outcome(row) -> str:
     return "not inserted (creeping)"
 
 
+def boundary_table(table: pd.DataFrame, c: float) -> str:
+    """Per friction: Whitney's wedging tilt c/mu against the map's largest tilt that went
+    in and smallest that did not (markdown)."""
+    lines = ["| mu | c/mu, rad | largest tilt in | smallest tilt not in | not in: "
+             "wedged/jammed/other |", "|---|---|---|---|---|"]
+    for mu, rows in table.groupby("friction"):
+        ins = rows[rows["inserted"].astype(bool)]["angle_error_rad"]
+        out = rows[~rows["inserted"].astype(bool)]
+        wedged = int(out["wedged"].astype(bool).sum())
+        jammed = int(out["jammed"].astype(bool).sum())
+        lines.append(
+            f"| {mu:.3g} | {c / mu:.3g} | {ins.max() if len(ins) else float('nan'):.3g} | "
+            f"{out['angle_error_rad'].min() if len(out) else float('nan'):.3g} | "
+            f"{wedged}/{jammed}/{len(out) - wedged - jammed} |")
+    return "\n".join(lines)
+
+
+def verdict_table(table: pd.DataFrame) -> str:
+    """The simulated outcome against Whitney's two verdicts (markdown counts)."""
+    names = [outcome(row) for _, row in table.iterrows()]
+    sim = pd.Series(names, name="simulated")
+    wedge = table["whitney_wedging_predicted"].astype(bool)
+    jam = table["whitney_jamming_predicted"].astype(bool)
+    theory = pd.Series(np.where(wedge & jam, "wedging and jamming", np.where(
+        wedge, "wedging", np.where(jam, "jamming", "goes in"))), name="Whitney")
+    counts = pd.crosstab(theory, sim)
+    cols = list(counts.columns)
+    lines = ["| Whitney predicts | " + " | ".join(cols) + " | total |",
+             "|---|" + "---|" * (len(cols) + 1)]
+    for name, row in counts.iterrows():
+        lines.append(f"| {name} | " + " | ".join(str(int(v)) for v in row)
+                     + f" | {int(row.sum())} |")
+    return "\n".join(lines)
+
+
 def main(maps: list[str]) -> None:
     OUT.mkdir(parents=True, exist_ok=True)
-    for label, over in (("turning", {"angle_error_rad": "0.02"}),
-                        ("still", {"angle_error_rad": "0.05", "friction": "0.6",
-                                   "angular_accommodation": "false", "duration_s": "3.0"})):
+    for label, over in (("inserted", {}),
+                        ("wedged", {"angle_error_rad": "0.03", "lateral_error_in": "0.0",
+                                    "friction": "0.6"})):
         r = run_experiment("popeye-peg", overrides=over)
         tr = r.traces["insertion"]
         fig = plot_peg_traces(tr["t_s"], tr["depth_in"], tr["fx_lb"], tr["fz_lb"],
@@ -79,6 +114,8 @@ def main(maps: list[str]) -> None:
                         == np.asarray(table["whitney_wedging_predicted"], bool))
         print(Path(path).stem, dict(pd.Series(names).value_counts()),
               f"wedged == Whitney's wedging verdict in {agree:.0%} of cases")
+        print(verdict_table(table))
+        print(boundary_table(table, c))
 
 
 if __name__ == "__main__":

@@ -930,8 +930,10 @@ def main(argv: list[str] | None = None) -> int:
 def _only(which: list[str]) -> int:
     """``--only arm``: the arm's rows alone, written under ``"arm"`` in ``results.json``
     (the other entries kept)."""
+    if which == ["peg"]:
+        return _only_peg()
     if which != ["arm"]:
-        print("--only takes: arm", file=sys.stderr)
+        print("--only takes: arm, peg", file=sys.stderr)
         return 2
     from .arm import arm_rows, arm_table
 
@@ -942,6 +944,19 @@ def _only(which: list[str]) -> int:
     res["arm"] = row
     RESULTS.write_text(json.dumps(res, indent=2) + "\n", encoding="utf-8")
     print(arm_table(row))
+    print(f"results written to {RESULTS}")
+    return 0
+
+
+def _only_peg() -> int:
+    """``--only peg``: the peg-in-hole's rows, written under ``"peg"`` in ``results.json``."""
+    from .peg import peg_rows, peg_table
+
+    res = json.loads(RESULTS.read_text(encoding="utf-8")) if RESULTS.exists() else {}
+    row = peg_rows()
+    res["peg"] = row
+    RESULTS.write_text(json.dumps(res, indent=2) + "\n", encoding="utf-8")
+    print(peg_table(row))
     print(f"results written to {RESULTS}")
     return 0
 

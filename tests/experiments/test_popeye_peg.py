@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from hydroservo.errors import DesignError, ParameterError, SettingError
@@ -22,29 +23,25 @@ def test_a_peg_larger_than_its_hole_and_negative_friction_are_refused():
         run_experiment("popeye-peg", overrides={"gain_scale": "4"})
 
 
-@pytest.mark.slow
-def test_a_support_that_cannot_turn_stalls_in_two_point_contact_feels_law_turns_it_in():
-    # theta0 = 0.05 rad is beyond c/mu (0.0066 at mu = 0.6), so Whitney predicts wedging.
-    # Held at its tilt, the peg stalls in two-point contact at l/d < mu (the classifier's
-    # "wedged"). Caveat (docs/popeye-fine-motion.md): MuJoCo's friction here is far below
-    # mu N, so the stall comes from the stiff angular support, not from friction holding
-    # it; the test checks the stall and the classification, not Coulomb wedging. FEEL's
-    # law on the moment turns the hand and the same case goes in.
-    case = {"angle_error_rad": "0.05", "friction": "0.6", "duration_s": "3.0"}
-    still = run_experiment("popeye-peg", overrides={**case,
-                                                    "angular_accommodation": "false"})
-    m = still.metrics
-    assert m["whitney_wedging_predicted"]
-    assert m["wedged"] and not m["inserted"]
-    assert m["final_depth_in"] / 1.0 < 0.6  # stalled where l/d < mu
-    # The stiff angular support's couple is beyond the sensor's torque full scale.
-    assert m["sensor_overloaded"] == (m["peak_moment_lb_in"] > 732.0
-                                      or m["peak_force_lb"] > 110.0)
-    turned = run_experiment("popeye-peg", overrides=case).metrics
-    assert turned["inserted"] and not turned["wedged"]
+def test_whitneys_wedging_boundary_separates_wedged_from_inserted_at_one_tilt():
+    # The same start tilt either side of Whitney's wedging condition theta = c/mu
+    # (c = 0.00398, theta = 0.015: mu = 0.27 on the boundary). With Coulomb friction at the
+    # contacts (tests/sim/test_peg_contact.py) the outcome must follow friction.
+    case = {"angle_error_rad": "0.015", "lateral_error_in": "0.0", "duration_s": "3.0"}
+    high = run_experiment("popeye-peg", overrides={**case, "friction": "0.6"}).metrics
+    assert high["whitney_wedging_predicted"]
+    assert high["wedged"] and not high["inserted"]
+    # Wedged where two-point contact began: the rigid geometry's depth below the chamfer,
+    # (D - d cos theta) / sin theta, within the soft contacts' give (the contacts
+    # penetrate micrometres; over the tilt's lever that is hundredths of an inch).
+    theta, d, D = 0.015, 1.0, 1.004
+    l2 = (D - d * np.cos(theta)) / np.sin(theta)
+    assert abs(high["first_two_point_depth_in"] - (0.05 + l2)) < 0.02
+    assert high["final_depth_in"] - high["first_two_point_depth_in"] < 0.02
+    assert (high["final_depth_in"] - 0.05) / d < 0.6  # Whitney's l/d < mu
+    # Low friction: neither Whitney's wedging nor the damper's stall in two-point contact.
+    low = run_experiment("popeye-peg", overrides={**case, "friction": "0.05"}).metrics
+    assert not low["whitney_wedging_predicted"] and not low["damper_stall_predicted"]
+    assert low["inserted"] and not low["wedged"]
     # The hand cannot be faster than its commanded speed over the travel.
-    travel = turned["final_depth_in"] + 0.05
-    assert turned["insertion_time_s"] >= travel / 1.0
-    # Two-point contact came where the small-angle geometry puts it for the tilt the peg
-    # had then: l2 >= c D / theta0 (the peg straightens in one-point contact first).
-    assert turned["first_two_point_depth_in"] >= turned["whitney_two_point_depth_in"]
+    assert low["insertion_time_s"] >= (low["final_depth_in"] + 0.05) / 1.0

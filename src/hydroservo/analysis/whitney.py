@@ -35,7 +35,7 @@ __all__ = ["clearance_ratio", "two_point_depth", "wedging_angle", "wedging_predi
            "jamming_lambda", "two_point_lines", "one_point_lines", "jamming_parallelogram",
            "inside_parallelogram", "two_point_contact_forces", "support_wrench_at_tip",
            "jamming_predicted", "jams_in_two_point", "damper_support_wrench",
-           "jamming_predicted_damper"]
+           "jamming_predicted_damper", "damper_two_point_speed_ratio"]
 
 
 def clearance_ratio(peg_diameter, hole_diameter):
@@ -245,3 +245,42 @@ def jamming_predicted_damper(theta0, clearance, hole_diameter, peg_diameter, fri
     mu_safe = np.where(mu > 0, mu, 1.0)
     lam = jamming_lambda(np.where(finite, l2, 1.0), mu_safe, peg_diameter)
     return finite & jams_in_two_point(fx, m, lam, mu_safe)
+
+
+def damper_two_point_speed_ratio(theta0, clearance, hole_diameter, friction, gains,
+                                 compliance_centre_height):
+    """The insertion's speed in two-point contact over the commanded speed, for a damper
+    support (FEEL's law), quasi-static, at first two-point contact. Ours, not Whitney's.
+
+    In two-point contact the tilt follows the depth, ``theta = c D / l``, so advancing at
+    ``v'`` the peg turns at ``omega = theta v' / l``. The damper turns the hand only under
+    a moment, ``omega / G_theta``, and its origin, ``L_c`` above the tip, moves sideways at
+    ``L_c omega`` only under ``F_x = L_c omega / G_x``, whose moment at the tip is
+    ``L_c F_x``: together ``omega / G_eff``, ``1 / G_eff = 1 / G_theta + L_c**2 / G_x``.
+    The contacts' couple ``N l`` carries it, and both contacts sliding resist the
+    insertion with ``F_z = 2 mu N``, which the damper's axial axis balances by slowing:
+    ``v' = v - G_z F_z``. Hence
+
+        v' / v = 1 / (1 + 2 mu theta G_z / (l**2 G_eff)),  l = c D / theta.
+
+    It is what a damper support adds to Whitney's jamming: the faster the peg must turn
+    (large tilt, small clearance), the larger the couple the contacts must carry, and
+    their friction grows with it. No tilt or no friction: 1.
+
+    Parameters
+    ----------
+    gains : (G_x, G_z, G_theta)
+        in/s per lbf, in/s per lbf, rad/s per lbf in. ``G_theta = 0`` (a hand that does
+        not turn): 0 where there is two-point contact (the couple is unbounded).
+    """
+    gx, gz, gth = gains
+    th = np.abs(np.asarray(theta0, dtype=float))
+    mu = np.asarray(friction, dtype=float)
+    l2 = two_point_depth(clearance, hole_diameter, th)
+    lc = np.asarray(compliance_centre_height, dtype=float)
+    finite = np.isfinite(l2) & (th > 0)
+    if gth <= 0:
+        return np.where(finite & (mu > 0), 0.0, 1.0)
+    inv_geff = 1.0 / gth + (lc ** 2 / gx if gx > 0 else np.inf)
+    l_safe = np.where(finite, l2, 1.0)
+    return np.where(finite, 1.0 / (1.0 + 2.0 * mu * th * gz * inv_geff / l_safe ** 2), 1.0)

@@ -23,7 +23,13 @@ from ..design.hand_collision import collision_rows
 from ..errors import ParameterError
 from ..model.wrist_sensor import sensor_units_per_count
 from ..params import ParameterSet
-from ..sim.peg_contact import PegAccommodation, PegCase, peg_outcome, run_peg
+from ..sim.peg_contact import (
+    STALL_FRACTION,
+    PegAccommodation,
+    PegCase,
+    peg_outcome,
+    run_peg,
+)
 from .popeye import ARM_SETTINGS, STIFFNESS_POSES
 from .registry import Experiment, ExperimentResult, Setting
 from .settings import ZETA
@@ -108,6 +114,8 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
     jam = bool(whitney.jamming_predicted_damper(
         case.angle_error_rad, c, D, d, case.friction, case.insertion_speed_in_s, gains,
         case.compliance_centre_in))
+    speed_ratio = float(whitney.damper_two_point_speed_ratio(
+        case.angle_error_rad, c, D, case.friction, gains, case.compliance_centre_in))
     fx, m, l2 = whitney.damper_support_wrench(case.angle_error_rad, c, D, d,
                                               case.insertion_speed_in_s, gains,
                                               case.compliance_centre_in)
@@ -120,6 +128,10 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
                                   > arm.sensor_torque_full_scale_lb_in),
         "whitney_jamming_predicted": jam,
         "whitney_wedging_predicted": wedge,
+        # Ours, beside Whitney's: the damper's slow-down in two-point contact, and whether
+        # it falls under the stall rule's fraction (docs/popeye-fine-motion.md).
+        "damper_two_point_speed_ratio": speed_ratio,
+        "damper_stall_predicted": bool(speed_ratio < STALL_FRACTION),
         "clearance_ratio": float(c),
         "whitney_two_point_depth_in": float(l2) if np.isfinite(l2) else None,
         "whitney_wedging_angle_rad": float(whitney.wedging_angle(c, case.friction)),
@@ -151,9 +163,11 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
            if np.isfinite(l2) else
            "no start tilt, no two-point contact; ")
         + f"wedging above theta = c/mu = {m_out['whitney_wedging_angle_rad']:.4g} rad.",
-        "Contact: MuJoCo in the loop (mj_step, soft contacts: solref 0.4 ms); the arm's "
-        "joints are not simulated here (the hand follows the computer's commands through "
-        "a first-order lag for the joint servos).",
+        "Contact: MuJoCo in the loop (mj_step, 100 steps of 50 us an update; the planar "
+        "section of peg and hole, elliptic friction cones: Coulomb's mu N at sliding, "
+        "tested); a stall (under 5 % of the commanded travel in 0.3 s) ends the run. The "
+        "arm's joints are not simulated here (the hand follows the computer's commands "
+        "through a first-order lag for the joint servos).",
     ]
     return ExperimentResult(metrics=m_out, traces=traces, notes=notes)
 

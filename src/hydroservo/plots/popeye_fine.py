@@ -52,6 +52,8 @@ def plot_success_map(angle_rad, friction, outcome, clearance, title="peg-in-hole
             ax.scatter(friction[on], angle_rad[on], c=colour, label=name, s=60)
     mu = np.linspace(max(1e-3, friction.min() * 0.8), friction.max() * 1.1, 200)
     ax.plot(mu, clearance / mu, "k--", label="Whitney: wedging above theta = c/mu")
+    if friction.max() > 10 * friction.min() > 0:
+        ax.set_xscale("log")  # a friction grid over decades (the sweep's is geometric)
     ax.set_ylim(0, angle_rad.max() * 1.15)
     ax.set_xlabel("friction coefficient mu")
     ax.set_ylabel("start tilt, rad")

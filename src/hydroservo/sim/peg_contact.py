@@ -301,7 +301,6 @@ def run_peg(case: PegCase, acc: PegAccommodation, frames_at=None) -> dict:
     s = M_PER_IN
     Lc = case.compliance_centre_in * s
     x0, z0, th0 = start
-    peg_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "peg")
     r = case.peg_diameter_in / 2 * s
     k_lin = acc.sensor_k_lin_lb_in * N_PER_LB / s
     k_rot = acc.sensor_k_rot_lb_in_rad * N_PER_LB * s
@@ -382,12 +381,11 @@ def run_peg(case: PegCase, acc: PegAccommodation, frames_at=None) -> dict:
         tip_z = qpos[1] - Lc * math.cos(tilt)
         sides = 0
         if data.ncon:
-            con = data.contact
-            mine = (con.geom1 == peg_id) | (con.geom2 == peg_id)
-            # Which side of the peg's axis each contact lies on, at its height.
-            pos = con.pos[mine]
+            # Which side of the peg's axis each contact lies on, at its height. Every
+            # contact is the peg's: the hole's geoms are static, never collided together.
+            pos = data.contact.pos
             off = pos[:, 0] - (tip_x + (pos[:, 2] - tip_z) * math.tan(tilt))
-            sides = int(np.any(off > 0.3 * r)) + int(np.any(off < -0.3 * r))
+            sides = int((off > 0.3 * r).any()) + int((off < -0.3 * r).any())
         t = (n + 1) / acc.update_hz
         out["t"][n] = t
         out["depth_in"][n] = -tip_z / s
@@ -424,8 +422,9 @@ def peg_outcome(trace: dict, case: PegCase) -> dict:
     """Inserted or not, insertion time, peak force, contact phases, jammed, wedged.
 
     ``jammed``: stalled in the hole (below the chamfer) and not wedged; ``wedged``:
-    stalled in two-point contact at a depth ``l`` with ``l / d < mu`` (Whitney's geometric
-    condition, here read off the simulation); ``missed``: stalled on the chamfer or the
+    stalled in two-point contact at a depth ``l`` below the hole's edge (the chamfer's
+    foot) with ``l / d < mu`` (Whitney's geometric condition, here read off the
+    simulation); ``missed``: stalled on the chamfer or the
     top (the lateral error beyond what the chamfer takes). ``insertion_time_s`` and
     ``first_two_point_depth_in`` are None where there is none.
     """
@@ -442,8 +441,9 @@ def peg_outcome(trace: dict, case: PegCase) -> dict:
                        < STALL_FRACTION * case.insertion_speed_in_s * STALL_WINDOW_S)
     in_hole = bool(depth.size and depth[-1] > case.chamfer_in)
     two = phase == 2
+    # Whitney's depth l is measured from the hole's edge, the chamfer's foot.
     wedged = bool(stalled and in_hole and two[-1]
-                  and depth[-1] / case.peg_diameter_in < case.friction)
+                  and (depth[-1] - case.chamfer_in) / case.peg_diameter_in < case.friction)
     jammed = bool(stalled and in_hole and not wedged)
     first_two = float(depth[np.argmax(two)]) if two.any() else None
     return {
