@@ -14,6 +14,7 @@ import pandas as pd
 
 from hydroservo.analysis.whitney import (
     clearance_ratio,
+    damper_two_point_speed_ratio,
     jamming_lambda,
     jamming_parallelogram,
 )
@@ -24,6 +25,7 @@ from hydroservo.plots.popeye_fine import (
     plot_peg_traces,
     plot_success_map,
 )
+from hydroservo.sim.peg_contact import STALL_FRACTION
 
 OUT = Path(__file__).resolve().parents[1] / "docs" / "popeye-fine-motion"
 
@@ -35,6 +37,21 @@ def outcome(row) -> str:
         if row[name]:
             return name
     return "not inserted (creeping)"
+
+
+def damper_stall_boundary(table: pd.DataFrame, c: float):
+    """The tilt above which the damper's two-point speed falls under the stall rule's
+    fraction, per friction (the map's gains and compliance centre)."""
+    row = table.iloc[0]
+    gains = (row["gain_lateral_in_s_per_lb"], row["gain_axial_in_s_per_lb"],
+             row["gain_angular_rad_s_per_lb_in"])
+    D = row["hole_diameter_in"] if "hole_diameter_in" in table else 1.004
+    lc = row["compliance_centre_in"] if "compliance_centre_in" in table else 4.0
+    mu = np.geomspace(table["friction"].min() * 0.8, table["friction"].max() * 1.1, 200)
+    theta = np.linspace(1e-4, 0.2, 4000)
+    ratio = damper_two_point_speed_ratio(theta[None, :], c, D, mu[:, None], gains, lc)
+    first = np.argmax(ratio < STALL_FRACTION, axis=1)
+    return mu, theta[first], "damper: two-point speed under 5 % (ours)"
 
 
 def boundary_table(table: pd.DataFrame, c: float) -> str:
@@ -108,8 +125,10 @@ def main(maps: list[str]) -> None:
             if "peg_diameter_in" in table else float(clearance_ratio(1.0, 1.004))
         names = [outcome(row) for _, row in table.iterrows()]
         fig = plot_success_map(table["angle_error_rad"], table["friction"], names, c,
-                               title=f"popeye-peg success map ({Path(path).stem})")
-        fig.savefig(OUT / f"peg-map-{Path(path).stem}.png", dpi=80)
+                               title=f"popeye-peg success map ({Path(path).stem})",
+                               boundaries=[damper_stall_boundary(table, c)])
+        stem = Path(path).stem.removeprefix("peg-map-")
+        fig.savefig(OUT / f"peg-map-{stem}.png", dpi=80)
         agree = np.mean(np.asarray(table["wedged"], bool)
                         == np.asarray(table["whitney_wedging_predicted"], bool))
         print(Path(path).stem, dict(pd.Series(names).value_counts()),

@@ -39,9 +39,10 @@ def plot_peg_traces(t, depth_in, fx_lb, fz_lb, my_lb_in, phase, title="peg-in-ho
     return fig
 
 
-def plot_success_map(angle_rad, friction, outcome, clearance, title="peg-in-hole"):
+def plot_success_map(angle_rad, friction, outcome, clearance, title="peg-in-hole",
+                     boundaries=()):
     """Each case's outcome over start tilt x friction, with Whitney's wedging boundary
-    ``theta = c / mu`` drawn."""
+    ``theta = c / mu`` drawn; ``boundaries``: more ``(mu, theta, label)`` curves."""
     fig = new_figure(figsize=(7, 5))
     ax = fig.subplots()
     angle_rad, friction = np.asarray(angle_rad, float), np.asarray(friction, float)
@@ -52,6 +53,8 @@ def plot_success_map(angle_rad, friction, outcome, clearance, title="peg-in-hole
             ax.scatter(friction[on], angle_rad[on], c=colour, label=name, s=60)
     mu = np.linspace(max(1e-3, friction.min() * 0.8), friction.max() * 1.1, 200)
     ax.plot(mu, clearance / mu, "k--", label="Whitney: wedging above theta = c/mu")
+    for mu_b, theta_b, label in boundaries:
+        ax.plot(mu_b, theta_b, "k:", label=label)
     if friction.max() > 10 * friction.min() > 0:
         ax.set_xscale("log")  # a friction grid over decades (the sweep's is geometric)
     ax.set_ylim(0, angle_rad.max() * 1.15)
