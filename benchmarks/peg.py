@@ -16,6 +16,7 @@ friction was wrong).
 from __future__ import annotations
 
 import os
+import textwrap
 import time
 
 import numpy as np
@@ -102,7 +103,7 @@ def peg_rows(sample: int = 40) -> dict[str, object]:
     computer = _computer_us()
     grid = [(t, f) for t in SWEEP_TILTS for f in SWEEP_FRICTIONS]
     picks = np.linspace(0, len(grid) - 1, sample).round().astype(int)
-    cpu, wall, updates, mj_wall, outcomes = [], [], [], [], {}
+    cpu, wall, updates, mj_wall, mj_cpu, loop_cpu, outcomes = [], [], [], [], [], [], {}
     for i in picks:
         tilt, mu = grid[i]
         c0, w0 = time.process_time(), time.perf_counter()
@@ -113,6 +114,8 @@ def peg_rows(sample: int = 40) -> dict[str, object]:
         wall.append(time.perf_counter() - w0)
         updates.append(m["updates"])
         mj_wall.append(m["mujoco_us_per_update"] * m["updates"] * 1e-6)
+        mj_cpu.append(m["mujoco_cpu_us_per_update"] * m["updates"] * 1e-6)
+        loop_cpu.append(m["loop_cpu_us_per_update"] * m["updates"] * 1e-6)
         name = ("inserted" if m["inserted"] else "wedged" if m["wedged"]
                 else "jammed" if m["jammed"] else "missed" if m["missed"] else "creeping")
         outcomes[name] = outcomes.get(name, 0) + 1
@@ -138,6 +141,12 @@ def peg_rows(sample: int = 40) -> dict[str, object]:
         "updates_per_case_mean": float(np.mean(updates)),
         "cpu_us_per_update": float(np.sum(cpu) / np.sum(updates) * 1e6),
         "mujoco_share_of_wall": float(np.sum(mj_wall) / np.sum(wall)),
+        # A case's CPU: MuJoCo's steps, the rest of the loop (the sensor's words, the
+        # accommodation, the D/A, the contact phase, the traces), the case's set-up
+        # (the gains at the pose, the MJCF, Whitney's verdicts, the experiment's frame).
+        "case_mujoco_cpu_s_mean": float(np.mean(mj_cpu)),
+        "case_loop_rest_cpu_s_mean": float(np.mean(loop_cpu) - np.mean(mj_cpu)),
+        "case_setup_cpu_s_mean": float(per_case_cpu - np.mean(loop_cpu)),
         "sweep_cases": len(grid),
         "sweep_1000_projected_s_2_cores": projected,
         "targets": {"sweep_1000_le_60_s": projected <= TARGET_PEG_SWEEP_S},
@@ -146,7 +155,7 @@ def peg_rows(sample: int = 40) -> dict[str, object]:
 
 def peg_table(row: dict[str, object]) -> str:
     """The rows as printed lines (80 columns)."""
-    lines = [f"peg: {row['case']}",
+    lines = [*textwrap.wrap(f"peg: {row['case']}", 80, subsequent_indent="  "),
              f"  load average {row['load_average'][0]:.1f} -> {row['load_average'][1]:.1f}"
              " (2 cores); CPU us per 5 ms update:",
              f"  MuJoCo free air (dynamics, sensor, servo lag)  "
@@ -163,6 +172,9 @@ def peg_table(row: dict[str, object]) -> str:
              f"  a case end to end: {row['case_cpu_s_mean']:.3f} s CPU "
              f"({row['updates_per_case_mean']:.0f} updates, "
              f"{row['cpu_us_per_update']:.0f} us an update), wall {row['case_wall_s_mean']:.3f} s",
+             f"  of a case's CPU: MuJoCo {row['case_mujoco_cpu_s_mean'] * 1e3:.1f} ms, "
+             f"the loop's rest {row['case_loop_rest_cpu_s_mean'] * 1e3:.1f} ms, set-up "
+             f"{row['case_setup_cpu_s_mean'] * 1e3:.1f} ms",
              f"  sample's outcomes: {row['sample_outcomes']}",
              f"  1000-case sweep on 2 cores, projected from CPU: "
              f"{row['sweep_1000_projected_s_2_cores']:.0f} s (target <= "

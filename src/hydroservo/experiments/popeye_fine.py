@@ -147,6 +147,9 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
         "updates": int(trace["updates"]),
         "mujoco_us_per_update": 1e6 * trace["mujoco_s"] / max(1, trace["updates"]),
         "computer_us_per_update": 1e6 * trace["computer_s"] / max(1, trace["updates"]),
+        # CPU time (the machine may be shared): MuJoCo's steps, and the loop's rest.
+        "mujoco_cpu_us_per_update": 1e6 * trace["mujoco_cpu_s"] / max(1, trace["updates"]),
+        "loop_cpu_us_per_update": 1e6 * trace["loop_cpu_s"] / max(1, trace["updates"]),
     }
     traces = {"insertion": {"t_s": trace["t"], "depth_in": trace["depth_in"],
                             "tip_x_in": trace["tip_x_in"], "tilt_rad": trace["tilt_rad"],

@@ -290,8 +290,9 @@ def run_peg(case: PegCase, acc: PegAccommodation, frames_at=None) -> dict:
         ``t``, ``depth_in`` (tip below the hole's top), ``tip_x_in``, ``tilt_rad``,
         ``force_lb`` (sensor's x, z in lbf and y moment in lbf in, as the contacts load the
         peg), ``phase`` (0, 1, 2: :data:`PHASE_NAMES`), ``steps``, ``updates``,
-        ``mujoco_s`` and ``computer_s`` (wall time in each), ``frames`` (model, data
-        snapshots' qpos and mocap pose at the times in ``frames_at``).
+        ``mujoco_s`` and ``computer_s`` (wall time in each), ``mujoco_cpu_s`` and
+        ``loop_cpu_s`` (CPU time in MuJoCo's steps and in the whole loop), ``frames``
+        (snapshots of the peg's joints and the hand at the times in ``frames_at``).
     """
     import time
 
@@ -342,7 +343,8 @@ def run_peg(case: PegCase, acc: PegAccommodation, frames_at=None) -> dict:
     out["phase"] = np.zeros(n_updates, dtype=np.int8)
     frames = []
     frames_at = sorted(frames_at or [])
-    t_mj = t_cpu = 0.0
+    t_mj = t_cpu = cpu_mj = 0.0
+    cpu_loop = time.process_time()
     n_done = n_updates
     qpos, act = data.qpos, data.act
     for n in range(n_updates):
@@ -371,7 +373,9 @@ def run_peg(case: PegCase, acc: PegAccommodation, frames_at=None) -> dict:
         command[4:6] = th0 + w2 * acc.hand_count_rad
         data.ctrl[:] = command
         c1 = time.perf_counter()
+        p1 = time.process_time()
         mujoco.mj_step(model, data, steps_per_update)
+        cpu_mj += time.process_time() - p1
         c2 = time.perf_counter()
         t_cpu += c1 - c0
         t_mj += c2 - c1
@@ -408,7 +412,9 @@ def run_peg(case: PegCase, acc: PegAccommodation, frames_at=None) -> dict:
     for k in out:
         out[k] = out[k][:n_done]
     out.update(steps=n_done * steps_per_update, updates=n_done, mujoco_s=t_mj,
-               computer_s=t_cpu, frames=frames, model_xml=peg_mjcf(case, acc))
+               computer_s=t_cpu, mujoco_cpu_s=cpu_mj,
+               loop_cpu_s=time.process_time() - cpu_loop, frames=frames,
+               model_xml=peg_mjcf(case, acc))
     return out
 
 
