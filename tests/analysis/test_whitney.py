@@ -119,21 +119,23 @@ def test_damper_support_wrench_balances():
     assert not w.jamming_predicted_damper(0.0, c, D, d, 0.3, v, (gx, gz, 10.0), 30.0)
 
 
-def test_the_dampers_two_point_speed_balances_its_axial_push_against_the_contacts_friction():
+def test_the_dampers_two_point_speed_balances_its_push_against_turning_and_friction():
     c, D, lc, v = 0.004, 1.004, 4.0, 1.0
     gains = (0.24, 0.25, 8.7e-4)
     theta = np.array([0.005, 0.02, 0.05])
     mu = np.array([0.05, 0.2, 0.8])
     ratio = w.damper_two_point_speed_ratio(theta, c, D, mu, gains, lc)
     # The balance it solves: the peg at v' turns at theta v'/l, the damper's couple for
-    # that, N l, and both contacts' friction 2 mu N slow the axial axis: v' = v - G_z F_z.
+    # that, N l = M; the push pays the damper's power M omega and both contacts'
+    # friction 2 mu N v', and slows the axial axis: v' = v - G_z F_z.
     vp = ratio * v
     l = c * D / theta
     omega = theta * vp / l
-    n = omega * (1 / gains[2] + lc ** 2 / gains[0]) / l
-    assert np.allclose(vp, v - gains[1] * 2 * mu * n, rtol=1e-12)
-    # No friction or no tilt: full speed; more of either: slower.
-    assert np.all(w.damper_two_point_speed_ratio(theta, c, D, 0.0, gains, lc) == 1.0)
+    m = omega * (1 / gains[2] + lc ** 2 / gains[0])
+    n = m / l
+    fz = (m * omega + 2 * mu * n * vp) / vp
+    assert np.allclose(vp, v - gains[1] * fz, rtol=1e-12)
+    # No tilt: full speed; more friction or more tilt: slower.
     assert w.damper_two_point_speed_ratio(0.0, c, D, 0.5, gains, lc) == 1.0
     assert np.all(np.diff(w.damper_two_point_speed_ratio(0.03, c, D, mu, gains, lc)) < 0)
     assert np.all(np.diff(ratio) < 0)

@@ -45,3 +45,20 @@ def test_whitneys_wedging_boundary_separates_wedged_from_inserted_at_one_tilt():
     assert low["inserted"] and not low["wedged"]
     # The hand cannot be faster than its commanded speed over the travel.
     assert low["insertion_time_s"] >= (low["final_depth_in"] + 0.05) / 1.0
+
+
+def test_without_friction_two_point_contact_lasts_as_long_as_turning_the_damper_takes():
+    # Frictionless, the damper still slows the peg in two-point contact: turning its hand
+    # at theta v'/l takes a moment, and the push pays for that power (analysis.whitney's
+    # damper_two_point_speed_ratio). Integrated over the depth, dt = dl / v'(l) with
+    # theta = c D / l, the quasi-static time must be the simulated one.
+    m = run_experiment("popeye-peg", overrides={
+        "angle_error_rad": "0.03", "lateral_error_in": "0.0", "friction": "0.0"}).metrics
+    assert m["inserted"]
+    c, D, lc, v, chamfer = m["clearance_ratio"], 1.004, 4.0, 1.0, 0.05
+    g_eff = 1 / (1 / m["gain_angular_rad_s_per_lb_in"] + lc ** 2 / m["gain_lateral_in_s_per_lb"])
+    k = (c * D) ** 2 * m["gain_axial_in_s_per_lb"] / g_eff
+    l0 = m["first_two_point_depth_in"] - chamfer
+    l1 = m["final_depth_in"] - chamfer
+    quasi_static = ((l1 - l0) + k / 3 * (l0 ** -3 - l1 ** -3)) / v
+    assert m["two_point_time_s"] == pytest.approx(quasi_static, rel=0.1)

@@ -256,16 +256,17 @@ def damper_two_point_speed_ratio(theta0, clearance, hole_diameter, friction, gai
     ``v'`` the peg turns at ``omega = theta v' / l``. The damper turns the hand only under
     a moment, ``omega / G_theta``, and its origin, ``L_c`` above the tip, moves sideways at
     ``L_c omega`` only under ``F_x = L_c omega / G_x``, whose moment at the tip is
-    ``L_c F_x``: together ``omega / G_eff``, ``1 / G_eff = 1 / G_theta + L_c**2 / G_x``.
-    The contacts' couple ``N l`` carries it, and both contacts sliding resist the
-    insertion with ``F_z = 2 mu N``, which the damper's axial axis balances by slowing:
-    ``v' = v - G_z F_z``. Hence
+    ``L_c F_x``: together ``M = omega / G_eff``, ``1 / G_eff = 1 / G_theta + L_c**2 / G_x``.
+    The contacts' couple ``N l = M`` carries it. The push pays for the damper's power and
+    the two sliding contacts', ``F_z v' = M omega + 2 mu N v'``, so ``F_z = N (theta +
+    2 mu)``, which the damper's axial axis balances by slowing, ``v' = v - G_z F_z``:
 
-        v' / v = 1 / (1 + 2 mu theta G_z / (l**2 G_eff)),  l = c D / theta.
+        v' / v = 1 / (1 + (2 mu + theta) theta G_z / (l**2 G_eff)),  l = c D / theta.
 
-    It is what a damper support adds to Whitney's jamming: the faster the peg must turn
-    (large tilt, small clearance), the larger the couple the contacts must carry, and
-    their friction grows with it. No tilt or no friction: 1.
+    The ``theta`` term is there without friction (turning the damper costs push); the
+    ``2 mu`` term is friction's. It is what a damper support adds to Whitney's jamming:
+    the faster the peg must turn (large tilt, small clearance), the larger the couple the
+    contacts must carry, and their friction grows with it. No tilt: 1.
 
     Parameters
     ----------
@@ -280,7 +281,8 @@ def damper_two_point_speed_ratio(theta0, clearance, hole_diameter, friction, gai
     lc = np.asarray(compliance_centre_height, dtype=float)
     finite = np.isfinite(l2) & (th > 0)
     if gth <= 0:
-        return np.where(finite & (mu > 0), 0.0, 1.0)
+        return np.where(finite, 0.0, 1.0)
     inv_geff = 1.0 / gth + (lc ** 2 / gx if gx > 0 else np.inf)
     l_safe = np.where(finite, l2, 1.0)
-    return np.where(finite, 1.0 / (1.0 + 2.0 * mu * th * gz * inv_geff / l_safe ** 2), 1.0)
+    return np.where(finite, 1.0 / (1.0 + (2.0 * mu + th) * th * gz * inv_geff
+                                   / l_safe ** 2), 1.0)

@@ -114,6 +114,7 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
     jam = bool(whitney.jamming_predicted_damper(
         case.angle_error_rad, c, D, d, case.friction, case.insertion_speed_in_s, gains,
         case.compliance_centre_in))
+    w_angle = whitney.wedging_angle(c, case.friction)
     speed_ratio = float(whitney.damper_two_point_speed_ratio(
         case.angle_error_rad, c, D, case.friction, gains, case.compliance_centre_in))
     fx, m, l2 = whitney.damper_support_wrench(case.angle_error_rad, c, D, d,
@@ -134,7 +135,8 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
         "damper_stall_predicted": bool(speed_ratio < STALL_FRACTION),
         "clearance_ratio": float(c),
         "whitney_two_point_depth_in": float(l2) if np.isfinite(l2) else None,
-        "whitney_wedging_angle_rad": float(whitney.wedging_angle(c, case.friction)),
+        # None without friction: nothing wedges (the angle is infinite).
+        "whitney_wedging_angle_rad": (float(w_angle) if np.isfinite(w_angle) else None),
         "whitney_fx_over_fz": float(fx),
         # Unbounded where the hand cannot turn (the contacts take whatever moment it needs).
         "whitney_m_over_rfz": float(m) if np.isfinite(m) else None,
@@ -165,7 +167,8 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
            + (f"{m:.3g}; " if np.isfinite(m) else "unbounded (the hand does not turn); ")
            if np.isfinite(l2) else
            "no start tilt, no two-point contact; ")
-        + f"wedging above theta = c/mu = {m_out['whitney_wedging_angle_rad']:.4g} rad.",
+        + (f"wedging above theta = c/mu = {float(w_angle):.4g} rad." if np.isfinite(w_angle)
+           else "no friction, no wedging."),
         "Contact: MuJoCo in the loop (mj_step, 100 steps of 50 us an update; the planar "
         "section of peg and hole, elliptic friction cones: Coulomb's mu N at sliding, "
         "tested); a stall (under 5 % of the commanded travel in 0.3 s) ends the run. The "
@@ -183,7 +186,8 @@ POPEYE_PEG = Experiment(
     settings=(*ARM_SETTINGS, ZETA, *PEG_SETTINGS), group=GROUP, in_report=False,
     # None where there is none: not inserted, no two-point contact, no tilt.
     nullable_metrics=("insertion_time_s", "first_two_point_depth_in",
-                      "whitney_two_point_depth_in", "whitney_m_over_rfz"))
+                      "whitney_two_point_depth_in", "whitney_m_over_rfz",
+                      "whitney_wedging_angle_rad"))
 
 
 
