@@ -83,6 +83,10 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
     if not d < D:
         raise ParameterError("peg_diameter_in", d, f"the peg must be smaller than the hole "
                              f"(hole_diameter_in = {D}): no clearance, no insertion", "--set")
+    if settings["chamfer_in"] >= settings["hole_depth_in"]:
+        raise ParameterError("chamfer_in", settings["chamfer_in"], "must be less than the "
+                             f"hole's depth (hole_depth_in = {settings['hole_depth_in']})",
+                             "--set")
     if settings["target_depth_in"] >= settings["hole_depth_in"]:
         raise ParameterError("target_depth_in", settings["target_depth_in"], "must lie "
                              f"above the hole's bottom (hole_depth_in = "

@@ -169,6 +169,8 @@ def peg_mjcf(case: PegCase, acc: PegAccommodation) -> str:
         q = f"{math.cos(a / 2)} 0 0 {math.sin(a / 2)}"
         geoms.append(f'<geom type="box" size="{wall / 2} {half_t} {(depth - ch) / 2}" '
                      f'pos="{rc * ca} {rc * sa} {zc}" quat="{q}" class="hole"/>')
+        if ch <= 0:
+            continue  # a sharp edge: no chamfer box
         # Chamfer: a box whose inner face is the 45 deg cone from (R, -ch) to (R + ch, 0).
         th = wall / 2
         cr, cz = R + ch / 2 + th / math.sqrt(2), -ch / 2 - th / math.sqrt(2)
