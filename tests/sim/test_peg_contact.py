@@ -115,3 +115,14 @@ def test_the_peg_pressed_on_the_bore_and_pushed_in_slides_at_mu_n(mu):
     # It slides at the hand's speed (1 in/s, 200 updates a second), not creeping or stuck.
     speed = (depths[-1] - depths[0]) / ((len(depths) - 1) / 200)
     assert speed == pytest.approx(1.0, rel=0.05)
+
+
+def test_a_step_too_long_for_the_peg_is_reported_diverged_not_as_numbers():
+    from hydroservo.errors import SimulationDivergedError
+    from hydroservo.sim.peg_contact import run_peg
+
+    # 200 us against the peg's 2.3 kHz mode on a held tip: unstable (the default is 50).
+    case = PegCase(timestep_s=2e-4, angle_error_rad=0.03, lateral_error_in=0.0,
+                   friction=0.6)
+    with pytest.raises(SimulationDivergedError, match="unstable"):
+        run_peg(case, _acc())

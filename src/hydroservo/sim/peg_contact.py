@@ -46,6 +46,7 @@ import numpy as np
 
 from ..computer.accommodation import fixed_point_matrix, hand_accommodation_update
 from ..computer.interface import adc_count
+from ..errors import SimulationDivergedError
 
 __all__ = ["M_PER_IN", "N_PER_LB", "PHASE_NAMES", "PegCase", "PegAccommodation",
            "peg_mjcf", "peg_model", "contact_force_split", "run_peg", "STALL_WINDOW_S",
@@ -349,6 +350,11 @@ def run_peg(case: PegCase, acc: PegAccommodation, frames_at=None) -> dict:
     cpu_loop = time.process_time()
     n_done = n_updates
     qpos, act = data.qpos, data.act
+    bad_qacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
+    # The tip's centre 0.01 in beyond where the walls let it be (the radial clearance),
+    # or the peg 100 times faster than the hand is commanded (or 100 in/s).
+    through_x = ((case.hole_diameter_in - case.peg_diameter_in) / 2 + 0.01) * s
+    v_wild = 100 * max(1.0, case.insertion_speed_in_s) * s
     for n in range(n_updates):
         c0 = time.perf_counter()
         # The sensor carries the contacts' load: the spring between hand (the actuators'
@@ -378,13 +384,22 @@ def run_peg(case: PegCase, acc: PegAccommodation, frames_at=None) -> dict:
         p1 = time.process_time()
         mujoco.mj_step(model, data, steps_per_update)
         cpu_mj += time.process_time() - p1
-        c2 = time.perf_counter()
-        t_cpu += c1 - c0
-        t_mj += c2 - c1
-        # The peg's tip and tilt in the world.
+        # An unstable step shows as a peg through a wall or flying off, long before a
+        # NaN (and MuJoCo resets a model that reaches one and goes on): never numbers.
         tilt = qpos[2]
         tip_x = qpos[0] - Lc * math.sin(tilt)
         tip_z = qpos[1] - Lc * math.cos(tilt)
+        through = -tip_z / s > case.chamfer_in + 0.01 and abs(tip_x) > through_x
+        if (data.warning[bad_qacc].number or through
+                or abs(data.qvel[0]) > v_wild or abs(data.qvel[1]) > v_wild):
+            raise SimulationDivergedError(
+                f"the peg's MuJoCo model went unstable at t = {data.time:.4g} s ("
+                + ("the peg passed through the hole's wall" if through else
+                   "the peg's speed left any physical range") + f"; the "
+                f"{case.timestep_s * 1e6:g} us step is too long for this case)")
+        c2 = time.perf_counter()
+        t_cpu += c1 - c0
+        t_mj += c2 - c1
         sides = 0
         if data.ncon:
             # Which side of the peg's axis each contact lies on, at its height. Every
