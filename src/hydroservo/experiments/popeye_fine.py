@@ -24,7 +24,13 @@ from ..design.hand_collision import collision_rows
 from ..errors import ParameterError
 from ..model.wrist_sensor import sensor_units_per_count
 from ..params import ParameterSet
-from ..sim.peg_contact import PegAccommodation, PegCase, peg_outcome, run_peg
+from ..sim.peg_contact import (
+    STALL_FRACTION,
+    PegAccommodation,
+    PegCase,
+    peg_outcome,
+    run_peg,
+)
 from .popeye import ARM_SETTINGS, STIFFNESS_POSES
 from .registry import Experiment, ExperimentResult, Setting
 from .settings import ZETA
@@ -78,6 +84,10 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
     if not d < D:
         raise ParameterError("peg_diameter_in", d, f"the peg must be smaller than the hole "
                              f"(hole_diameter_in = {D}): no clearance, no insertion", "--set")
+    if settings["chamfer_in"] >= settings["hole_depth_in"]:
+        raise ParameterError("chamfer_in", settings["chamfer_in"], "must be less than the "
+                             f"hole's depth (hole_depth_in = {settings['hole_depth_in']})",
+                             "--set")
     if settings["target_depth_in"] >= settings["hole_depth_in"]:
         raise ParameterError("target_depth_in", settings["target_depth_in"], "must lie "
                              f"above the hole's bottom (hole_depth_in = "
@@ -109,6 +119,9 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
     jam = bool(whitney.jamming_predicted_damper(
         case.angle_error_rad, c, D, d, case.friction, case.insertion_speed_in_s, gains,
         case.compliance_centre_in))
+    w_angle = whitney.wedging_angle(c, case.friction)
+    speed_ratio = float(whitney.damper_two_point_speed_ratio(
+        case.angle_error_rad, c, D, case.friction, gains, case.compliance_centre_in))
     fx, m, l2 = whitney.damper_support_wrench(case.angle_error_rad, c, D, d,
                                               case.insertion_speed_in_s, gains,
                                               case.compliance_centre_in)
@@ -121,9 +134,14 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
                                   > arm.sensor_torque_full_scale_lb_in),
         "whitney_jamming_predicted": jam,
         "whitney_wedging_predicted": wedge,
+        # Ours, beside Whitney's: the damper's slow-down in two-point contact, and whether
+        # it falls under the stall rule's fraction (docs/popeye-fine-motion.md).
+        "damper_two_point_speed_ratio": speed_ratio,
+        "damper_stall_predicted": bool(speed_ratio < STALL_FRACTION),
         "clearance_ratio": float(c),
         "whitney_two_point_depth_in": float(l2) if np.isfinite(l2) else None,
-        "whitney_wedging_angle_rad": float(whitney.wedging_angle(c, case.friction)),
+        # None without friction: nothing wedges (the angle is infinite).
+        "whitney_wedging_angle_rad": (float(w_angle) if np.isfinite(w_angle) else None),
         "whitney_fx_over_fz": float(fx),
         # Unbounded where the hand cannot turn (the contacts take whatever moment it needs).
         "whitney_m_over_rfz": float(m) if np.isfinite(m) else None,
@@ -136,6 +154,9 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
         "updates": int(trace["updates"]),
         "mujoco_us_per_update": 1e6 * trace["mujoco_s"] / max(1, trace["updates"]),
         "computer_us_per_update": 1e6 * trace["computer_s"] / max(1, trace["updates"]),
+        # CPU time (the machine may be shared): MuJoCo's steps, and the loop's rest.
+        "mujoco_cpu_us_per_update": 1e6 * trace["mujoco_cpu_s"] / max(1, trace["updates"]),
+        "loop_cpu_us_per_update": 1e6 * trace["loop_cpu_s"] / max(1, trace["updates"]),
     }
     traces = {"insertion": {"t_s": trace["t"], "depth_in": trace["depth_in"],
                             "tip_x_in": trace["tip_x_in"], "tilt_rad": trace["tilt_rad"],
@@ -151,10 +172,13 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
            + (f"{m:.3g}; " if np.isfinite(m) else "unbounded (the hand does not turn); ")
            if np.isfinite(l2) else
            "no start tilt, no two-point contact; ")
-        + f"wedging above theta = c/mu = {m_out['whitney_wedging_angle_rad']:.4g} rad.",
-        "Contact: MuJoCo in the loop (mj_step, soft contacts: solref 0.4 ms); the arm's "
-        "joints are not simulated here (the hand follows the computer's commands through "
-        "a first-order lag for the joint servos).",
+        + (f"wedging above theta = c/mu = {float(w_angle):.4g} rad." if np.isfinite(w_angle)
+           else "no friction, no wedging."),
+        "Contact: MuJoCo in the loop (mj_step, 100 steps of 50 us an update; the planar "
+        "section of peg and hole, elliptic friction cones: Coulomb's mu N at sliding, "
+        "tested); a stall (under 5 % of the commanded travel in 0.3 s) ends the run. The "
+        "arm's joints are not simulated here (the hand follows the computer's commands "
+        "through a first-order lag for the joint servos).",
     ]
     return ExperimentResult(metrics=m_out, traces=traces, notes=notes)
 
@@ -167,7 +191,8 @@ POPEYE_PEG = Experiment(
     settings=(*ARM_SETTINGS, ZETA, *PEG_SETTINGS), group=GROUP, in_report=False,
     # None where there is none: not inserted, no two-point contact, no tilt.
     nullable_metrics=("insertion_time_s", "first_two_point_depth_in",
-                      "whitney_two_point_depth_in", "whitney_m_over_rfz"))
+                      "whitney_two_point_depth_in", "whitney_m_over_rfz",
+                      "whitney_wedging_angle_rad"))
 
 
 
