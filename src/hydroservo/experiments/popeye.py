@@ -341,7 +341,7 @@ _GAINS_LABELS = {
     "coupled_least_damped_pole": ("coupled arm's least damped pole", "rad/s"),
     "coupled_least_damped_joint": ("joint of that mode", ""),
     "coupled_free_inertia_stable": ("coupled arm stable, gains at the free inertia", ""),
-    "default_design_rule": ("gains the arm's runs take (gains_at)", ""),
+    "default_design_rule": ("the inertia the arm's runs design their gains at", ""),
     "coupled_free_inertia_max_real_rad_s": ("coupled arm's largest real part, gains at the "
                                             "free inertia", "rad/s"),
     "coupled_free_inertia_min_damping": ("coupled arm's least damping, gains at the free inertia",

@@ -207,6 +207,16 @@ def _goal_row(quantity, goal_words, model_words, meets, criterion, section, reas
                     section, reason, evidence="qualitative")
 
 
+def _plant_caveat(plant: str) -> str:
+    """What a verdict on the joints' ``plant`` cannot see (empty for the nonlinear one)."""
+    if plant == "nonlinear":
+        return ""
+    # the linear joints have a load pressure but no chambers: the one that brakes the arm
+    # rises above the supply on the orifices' plant (docs/popeye.md, the gross-motion task)
+    return ("; on the linear joints, which carry no chamber pressures: the braking "
+            "chamber's peak is the nonlinear joints' (--set plant=nonlinear)")
+
+
 def _bandwidth_hz(result) -> float | None:
     """The least fine-motion bandwidth the bandwidth experiment's result reports, Hz (its
     metrics named ``*bandwidth_hz``; None: none)."""
@@ -237,7 +247,7 @@ def table_2_1_rows(_result, results: Results) -> list[Comparison]:
             bool(m["meets_goal"]), "goal met if the planned sweep is within the tolerance "
             "by then, within the supply", POPEYE_TASK_NAME,
             f"bound by {m['binding_limit']}; no trajectory beats {m['lower_bound_s']:.3g} s "
-            "(bang-bang at the rated torque)"))
+            "(bang-bang at the rated torque)" + _plant_caveat(m["plant"])))
     # the hand's bandwidth from whichever POPEYE experiment reports one (``*bandwidth_hz``
     # metrics), none named here: an experiment is spelled in its own module only
     found = [(name, _bandwidth_hz(r)) for name, r in results.items()
