@@ -64,6 +64,9 @@ COST_S = {
     "worn-load": 0.01, "touch": 0.4, "sensor-stiffness": 3.0, "fg1-tradeoff": 0.5,
     "collision-safety": 0.5, "rig-collision": 0.05, "rig-load": 0.01,
     "limit-cycle-map": 1.2, "update-rate-stability": 2.2, "popeye-sizing": 0.3,
+    # the arm's (warm, 2026-12-25, load 5 to 7: the figures are high by up to 2x)
+    "popeye-task": 0.2, "popeye-stiffness": 0.4, "popeye-peg": 0.25, "popeye-collision": 1.1,
+    "popeye-gains": 1.3, "popeye-bandwidth": 1.3, "popeye-rmrc": 2.7,
 }
 #: Experiments cheap enough to sweep in a fuzz case.
 SWEEPABLE = ("collision-accommodation", "load-steady", "worn-load", "rig-load",

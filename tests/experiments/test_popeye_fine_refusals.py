@@ -1,5 +1,6 @@
 """popeye-collision refuses a gain matrix that makes contact unstable; popeye-peg without
-MuJoCo names the extra (exit 2 at the command line, never a traceback)."""
+MuJoCo names the extra; what the fine motion cannot run is refused, and an unstable
+coupled arm gives no task time (exit 2 at the command line, never a traceback)."""
 
 from __future__ import annotations
 
@@ -38,3 +39,29 @@ def test_the_peg_without_mujoco_names_the_contact_extra(monkeypatch):
     assert result.exit_code == 2, result.output
     assert "mujoco" in result.output and "contact" in result.output
     assert "Traceback" not in result.output
+
+
+@pytest.mark.parametrize("args, words", [
+    # the contact mode and the hand's words are laid out for the linear joints
+    (["popeye-collision", "--set", "plant=nonlinear"], "linear joints only"),
+    (["popeye-rmrc", "--set", "plant=nonlinear"], "linear joints only"),
+    # the report's traces set the reach collision on the resolver words beside the D/A's
+    (["popeye-fine-report", "--set", "collision_directions=lift"], "must include reach"),
+    (["popeye-fine-report", "--set", "map_frictions=nan"], "friction range"),
+    # beyond the chamfer's capture the peg lands on a top face the model does not have
+    (["popeye-peg", "--set", "lateral_error_in=5"], "chamfer's capture"),
+])
+def test_what_the_arms_fine_motion_cannot_run_is_refused_before_it_runs(args, words):
+    result = CliRunner().invoke(app, ["run", *args])
+    assert result.exit_code == 2, result.output
+    assert words in result.output and "Traceback" not in result.output
+
+
+def test_an_unstable_coupled_arm_gives_no_task_time():
+    # gains at each joint's own M_ii: the coupled arm is unstable (popeye-gains), so its
+    # times are not the arm's
+    m = run_experiment("popeye-task", overrides={"gains_at": "own",
+                                                 "duration_s": "0.6"}).metrics
+    assert not m["coupled_stable"] and m["coupled_max_real_rad_s"] > 0
+    assert m["task_time_s"] is None and m["step_task_time_s"] is None
+    assert not m["meets_goal"]

@@ -35,6 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..analysis import arm_linear
 from ..arm import ACTUATOR_GROUP, JOINTS, ArmDescription
 from ..errors import SettingError
 from ..model.arm_dynamics import bias_torques, mass_matrix, pack_arm
@@ -218,7 +219,10 @@ def run_task(arm: ArmDescription, template: ParameterSet, tolerance_deg: float,
     -------
     dict
         ``step`` and ``planned`` (:class:`TaskRun`), ``plan_s``, ``binding_limit``,
-        ``lower_bound_s``, ``against_gravity_s``, ``inertia``, ``gravity_max_lb_in``.
+        ``lower_bound_s``, ``against_gravity_s``, ``inertia``, ``gravity_max_lb_in``, and
+        ``coupled``: the linearised coupled arm with these gains, at rest at the sweep's
+        two ends (:func:`hydroservo.analysis.arm_linear.summarise_poles` of the less
+        stable end, with ``pose_deg``).
     """
     k = JOINTS.index(ELEVATION)
     q_mid = np.zeros(len(JOINTS))
@@ -250,7 +254,17 @@ def run_task(arm: ArmDescription, template: ParameterSet, tolerance_deg: float,
 
     planned = _run(model, D, z0, schedule, duration_s, dt, end, tol, planned_command)
     lower, against, inertia, g_max = bang_bang_times(arm, q_mid, end - start)
+    # Whether the arm these gains close is stable where the sweep starts and ends: an
+    # unstable arm's times are not the arm's (reported as such, not as numbers).
+    linear_sets = [s if s.plant == "linear" else s.replace(plant="linear") for s in sets]
+    ends = []
+    for q in (q0, q1):
+        summary = arm_linear.summarise_poles(arm_linear.coupled_poles(linear_sets,
+                                                                      pack_arm(arm), q))
+        ends.append({**summary, "pose_deg": [float(x) for x in np.degrees(q)]})
+    coupled = max(ends, key=lambda e: e["max_real_rad_s"])
     return {"step": step, "planned": planned, "plan_s": plan_s, "binding_limit": binding,
+            "coupled": coupled,
             "plan_peak_torque_lb_in": plan_tau, "plan_peak_rate_rad_s": plan_rate,
             "lower_bound_s": lower, "against_gravity_s": against, "inertia": inertia,
             "gravity_max_lb_in": g_max}

@@ -22,6 +22,7 @@ from ..design.accommodation_gains import (
 from ..design.arm_bandwidth import GAINS_AT
 from ..design.hand_collision import collision_rows
 from ..errors import ParameterError
+from ..model.arm_servos import require_linear_joints
 from ..model.wrist_sensor import sensor_units_per_count
 from ..params import ParameterSet
 from ..sim.peg_contact import (
@@ -88,6 +89,14 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
         raise ParameterError("chamfer_in", settings["chamfer_in"], "must be less than the "
                              f"hole's depth (hole_depth_in = {settings['hole_depth_in']})",
                              "--set")
+    capture = (D - d) / 2 + settings["chamfer_in"]
+    if not abs(settings["lateral_error_in"]) < capture:
+        # beyond the chamfer's capture the peg's edge lands on the block's top face, which
+        # the contact model does not have (it would fall past the block)
+        raise ParameterError("lateral_error_in", settings["lateral_error_in"], "must lie "
+                             "within the chamfer's capture, |error| < (D - d)/2 + chamfer = "
+                             f"{capture:.4g} in: beyond it the peg lands on the block's top "
+                             "face, which the model does not have", "--set")
     if settings["target_depth_in"] >= settings["hole_depth_in"]:
         raise ParameterError("target_depth_in", settings["target_depth_in"], "must lie "
                              f"above the hole's bottom (hole_depth_in = "
@@ -207,6 +216,7 @@ def _names(text: str, allowed, setting: str) -> list[str]:
 def run_popeye_collision(p: ParameterSet, settings: dict) -> ExperimentResult:
     """The hand into a rigid surface in each hand direction at the stated poses, with and
     without FEEL's law in hand coordinates, through the engine."""
+    require_linear_joints(p, "popeye-collision")
     arm = arm_from_settings(settings)
     poses = {k: STIFFNESS_POSES[k][0]
              for k in _names(settings["poses"], tuple(STIFFNESS_POSES), "poses")}

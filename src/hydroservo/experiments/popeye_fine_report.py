@@ -11,9 +11,12 @@ setting and is stated in the caption), and holds no numerics of its own. Reasoni
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..errors import SettingError
+from ..model.arm_servos import require_linear_joints
 from ..params import ParameterSet
 from ..plots.popeye_fine import plot_insertion_frames, plot_peg_traces, plot_success_map
 from ..plots.time import time_traces_plot
@@ -28,13 +31,22 @@ __all__ = ["POPEYE_FINE_MOTION", "EXPERIMENTS", "run_popeye_fine_motion"]
 _OUTCOMES = ("wedged", "jammed", "missed")
 
 
-def _numbers(text: str, setting: str) -> list[float]:
+def _numbers(text: str, setting: str, peg_setting: str) -> list[float]:
+    """The map's values of one of popeye-peg's settings, each within that setting's range
+    (the message names the map's setting, not the peg's)."""
     try:
         values = [float(x) for x in text.split(",") if x.strip()]
     except ValueError:
         values = []
     if not values:
         raise SettingError(f"{setting} = {text!r}: a comma-separated list of numbers")
+    rule = next(x for x in POPEYE_PEG.settings if x.name == peg_setting)
+    low = -math.inf if rule.low is None else rule.low
+    high = math.inf if rule.high is None else rule.high
+    for v in values:
+        if not (math.isfinite(v) and low <= v <= high):
+            raise SettingError(f"{setting} = {text!r}: {v:g} is outside popeye-peg's "
+                               f"{peg_setting} range [{low:g}, {high:g}]")
     return values
 
 
@@ -49,9 +61,16 @@ def _outcome(m: dict) -> str:
 
 def run_popeye_fine_motion(p: ParameterSet, settings: dict) -> ExperimentResult:
     """The collision table (the arm's and the rig's), one insertion and the map."""
+    require_linear_joints(p, "popeye-fine-report")
     s = settings
-    tilts = _numbers(s["map_tilts_rad"], "map_tilts_rad")
-    frictions = _numbers(s["map_frictions"], "map_frictions")
+    tilts = _numbers(s["map_tilts_rad"], "map_tilts_rad", "angle_error_rad")
+    frictions = _numbers(s["map_frictions"], "map_frictions", "friction")
+    if "reach" not in [x.strip() for x in s["collision_directions"].split(",")]:
+        # the section's traces set the reach collision on the resolver word beside the
+        # rig's D/A: without reach there is nothing to set beside it
+        raise SettingError(f"collision_directions = {s['collision_directions']!r}: must "
+                           "include reach (the traces compare the reach collision on the "
+                           "joints' resolver words and on the rig's D/A)")
     short = {"poses": "elbow_90", "duration_s": s["collision_duration_s"]}
     arm = run_experiment(POPEYE_COLLISION.name, p,
                          {**short, "directions": s["collision_directions"]})

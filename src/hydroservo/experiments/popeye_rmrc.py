@@ -18,6 +18,7 @@ from ..design.arm_bandwidth import GAINS_AT, arm_servos
 from ..design.arm_rmrc import DampingRule, rmrc_cycle_cost, run_rmrc, run_rmrc_closed
 from ..errors import SettingError
 from ..model.arm_dynamics import hand_pose, pack_arm
+from ..model.arm_servos import require_linear_joints
 from ..params import ParameterSet
 from ..plots.popeye_arm import plot_rmrc_path
 from ..progress import track
@@ -84,6 +85,7 @@ def _near_singularity(arm, servos, s, p, rule, words) -> list[dict]:
 
 def run_popeye_rmrc(p: ParameterSet, settings: dict) -> ExperimentResult:
     """The line at the computer's rate and at lower ones, float and in FEEL's words."""
+    require_linear_joints(p, "popeye-rmrc")
     s = settings
     arm = arm_from_settings(s)
     compare = _rates(s["compare_rates_hz"])

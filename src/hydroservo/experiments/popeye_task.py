@@ -92,10 +92,15 @@ def run_popeye_task(p: ParameterSet, settings: dict) -> ExperimentResult:
     supply = arm.supply_psi
     nonlinear = p.plant == "nonlinear"
     over = [j for j, run in (("step", step), ("planned", planned)) if _highest(run) > supply]
-    meets = planned.task_time_s is not None and planned.task_time_s <= TASK_GOAL_S \
-        and "planned" not in over
+    coupled = r["coupled"]
+    stable = coupled["stable"]
+    # an unstable arm's times are not the arm's: none, and the goal is not met
+    task_s = planned.task_time_s if stable else None
+    step_s = step.task_time_s if stable else None
+    meets = task_s is not None and task_s <= TASK_GOAL_S and "planned" not in over
     m = {
-        "task_time_s": planned.task_time_s, "step_task_time_s": step.task_time_s,
+        "task_time_s": task_s, "step_task_time_s": step_s,
+        "coupled_stable": stable, "coupled_max_real_rad_s": coupled["max_real_rad_s"],
         "planned_duration_s": r["plan_s"], "lower_bound_s": r["lower_bound_s"],
         "against_gravity_bang_bang_s": r["against_gravity_s"],
         "binding_limit": r["binding_limit"], "meets_goal": bool(meets),
@@ -115,10 +120,12 @@ def run_popeye_task(p: ParameterSet, settings: dict) -> ExperimentResult:
     # plant has no chambers)
     m.update({f"{key}_lowest_chamber_psi": float(np.min(run.chamber_min_psi))
               if nonlinear else None for key, run in (("step", step), ("planned", planned))})
-    gains_words = {"free": "at each joint's inertia with the others free, 1/(M^-1)_ii (the "
-                           "coupled arm is stable there)",
-                   "own": "at each joint's own M_ii (the coupled arm is UNSTABLE there, "
-                          "popeye-gains: the elbow's mode)"}[settings["gains_at"]]
+    gains_words = {"free": "at each joint's inertia with the others free, 1/(M^-1)_ii",
+                   "own": "at each joint's own M_ii"}[settings["gains_at"]]
+    gains_words += (" (the coupled arm, linearised at rest at the sweep's ends, is stable)"
+                    if stable else " (the coupled arm, linearised at rest at the sweep's "
+                    f"ends, is UNSTABLE: a pole at +{coupled['max_real_rad_s']:.3g} rad/s; "
+                    "the runs' times are not reported)")
     traces = {"sweep": {"t_s": step.t, "step_deg": np.degrees(step.elevation_rad),
                         "planned_deg": np.degrees(planned.elevation_rad),
                         "planned_command_deg": np.degrees(planned.command_rad),
@@ -193,6 +200,8 @@ _TASK_LABELS = {
     "peak_flow_in3_s": ("peak flow", "in³/s"),
     "runs_beyond_supply": ("runs beyond the supply pressure", ""),
     "plant": ("joints' plant", ""), "gains_at": ("gains designed at", ""),
+    "coupled_stable": ("coupled arm stable at the sweep's ends", ""),
+    "coupled_max_real_rad_s": ("coupled arm's largest real part", "rad/s"),
     "step_highest_pressure_psi": ("highest pressure, step", "psi"),
     "planned_highest_pressure_psi": ("highest pressure, planned", "psi"),
     "step_lowest_chamber_psi": ("lowest chamber pressure, step", "psi"),

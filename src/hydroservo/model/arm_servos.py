@@ -39,7 +39,7 @@ from .arm_dynamics import mass_matrix, pack_arm
 from .physics import loaded_speed
 
 __all__ = ["CHECK_SHARE", "DESIGN_POSE", "JointSizing", "size_joint", "size_arm", "joint_servo",
-           "sizing_checks", "STOP_DEFLECTION_RAD"]
+           "sizing_checks", "STOP_DEFLECTION_RAD", "require_linear_joints"]
 
 #: The design pose: the arm extended horizontally, the wrist straight (the highest
 #: inertia at the shoulder: the gross-motion task's pose).
@@ -203,3 +203,25 @@ def sizing_checks(arm: ArmDescription, rows: list[JointSizing], plant: str = "li
                         "value": speed, "expected": arm.rated_speed_rad_s,
                         "ok": speed >= (1.0 - CHECK_SHARE) * arm.rated_speed_rad_s})
     return out
+
+
+def require_linear_joints(p: ParameterSet, experiment: str) -> None:
+    """Refuse a nonlinear joint plant for an arm experiment laid out for the linear one.
+
+    Parameters
+    ----------
+    p : ParameterSet
+        The joints' template (its ``plant``).
+    experiment : str
+        The experiment's name, for the message.
+
+    Raises
+    ------
+    ParameterError
+        If ``p.plant`` is not ``"linear"``: the experiment's contact mode, words or
+        layout are the linear arm's, and running them on another plant would misread it.
+    """
+    if p.plant != "linear":
+        # (the arm's task and sizing take the nonlinear joints: docs/popeye.md)
+        raise ParameterError("plant", p.plant, f"{experiment} runs on the arm's linear "
+                             "joints only (its model is laid out for them)", "--set")
