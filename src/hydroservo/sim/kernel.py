@@ -193,7 +193,7 @@ def _guard_fires(G, S, m, k, z0, z1, s0, s1, h):
     return _crossing(g0, g1, dg0, dg1, scale, h)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _guard_stage(G, m, k, z0, z1, s0, h):
     """:func:`_guard_fires` for guard k of mode m, RK4's, as far as it goes without the
     slope at the step's end: 0 (does not fire), 1 (fires), or 2 (the slope at the end
@@ -216,7 +216,7 @@ def _guard_stage(G, m, k, z0, z1, s0, h):
     return 2, g0, g1, dg0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _guard_end(G, m, k, g0, g1, dg0, s1, h):
     """The rest of :func:`_guard_stage`'s decision 2 (``g1 < 0``, rising at the start,
     armed), with the slope at the end from the right-hand side ``s1``."""
@@ -334,7 +334,7 @@ def _first_root(coef, length, scale):
     return -1.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _rk4(m_code, m_coef, mode, z, h, nl_b, nl_c, law, plant, out, k1, k2, k3, k4, tmp):
     """One RK4 step of ``h`` from ``z`` into ``out``; ``k1`` is left holding the
     right-hand side at ``z`` (the guards' slope there)."""
@@ -427,14 +427,18 @@ def _advance_linear(z, mode, Estep, Esub, n_sub, hsub, M, Mb, S, G, GM, n_g, g_t
     return mode
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _advance_rk4(z, mode, h, n_rk, m_code, m_coef, G, n_g, g_target, g_clamp, g_value, nl_b,
-                 nl_c, law, plant, work):
+                 nl_c, law, plant, z1, dz1, k1, k2, k3, k4, tmp, tmp2):
     """One held-input step of fixed-step RK4 (non-linear force law, nonlinear plant), guards
-    by Hermite. ``m_code, m_coef``: the modes' ``M`` by their terms (:func:`row_terms`)."""
+    by Hermite. ``m_code, m_coef``: the modes' ``M`` by their terms (:func:`row_terms`).
+    ``z1`` ... ``tmp2``: the run's scratch vectors.
+
+    Inlined into :func:`run_steps` with the stage and guard helpers it calls, and handed
+    whole vectors rather than rows of a work array: a compiled call, and a row view,
+    take and release a reference to each array (atomic operations), which were half an
+    update's time on this path (``docs/engine.md``)."""
     nz = z.shape[0]
-    z1, dz1, k1, k2, k3, k4, tmp = (work[0], work[2], work[4], work[5], work[6], work[7],
-                                    work[8])
     hs = h / n_rk
     for _ in range(n_rk):
         remaining = hs
@@ -472,7 +476,7 @@ def _advance_rk4(z, mode, h, n_rk, m_code, m_coef, G, n_g, g_target, g_clamp, g_
                     z[c] = z1[c]
                 break
             _rk4(m_code, m_coef, mode, z, best_t, nl_b, nl_c, law, plant, tmp, k1, k2, k3, k4,
-                 work[3])
+                 tmp2)
             for c in range(nz):
                 z[c] = tmp[c]
             mode = _switch(z, mode, best_j, g_target, g_clamp, g_value)
@@ -482,7 +486,7 @@ def _advance_rk4(z, mode, h, n_rk, m_code, m_coef, G, n_g, g_target, g_clamp, g_
     return mode
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value):
     """The mode a held-input jump puts the state in.
 
@@ -717,6 +721,9 @@ def run_steps(z, mode, n_steps, h, linear_part, guards, plant, coupling, schedul
     finite = False  # z has passed the divergence test since it was last written
     nz = z.shape[0]
     work = np.zeros((8 + TAYLOR_TERMS, nz))
+    # the RK4 path's scratch, whole vectors (no row views of work in the loop)
+    rk_z1, rk_dz1, rk_k1, rk_k2 = np.zeros(nz), np.zeros(nz), np.zeros(nz), np.zeros(nz)
+    rk_k3, rk_k4, rk_tmp, rk_tmp2 = np.zeros(nz), np.zeros(nz), np.zeros(nz), np.zeros(nz)
     linear = law[4] == 0.0 and not use_rk4 and not physics
     # The RK4 path reads M by its non-zero terms (a few microseconds a run to build)
     m_code, m_coef = row_terms(M) if not linear else row_terms(M[:0])
@@ -847,7 +854,8 @@ def run_steps(z, mode, n_steps, h, linear_part, guards, plant, coupling, schedul
             else:
                 n_here = plant_substeps(plant, z, h, n_rk) if physics else n_rk
                 mode = _advance_rk4(z, mode, h, n_here, m_code, m_coef, G, n_g, g_target,
-                                    g_clamp, g_value, nl_b, nl_c, law, plant, work)
+                                    g_clamp, g_value, nl_b, nl_c, law, plant, rk_z1, rk_dz1,
+                                    rk_k1, rk_k2, rk_k3, rk_k4, rk_tmp, rk_tmp2)
             if physics and plant_violation(plant, z):
                 return k + 1, mode, n_rec
         for c in range(unz):

@@ -260,13 +260,13 @@ def servo_rate(z, idx, par):
     return max(rate, arm)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def servo_substeps(z, idx, par, h):
     """RK4 sub-steps of a held-input step ``h`` by the step rule :data:`RK4_RATE_STEP`."""
     return max(1, int(math.ceil(h * servo_rate(z, idx, par) / RK4_RATE_STEP)))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def servo_violation(z, idx, par):
     """0 while the state is physical, else :data:`TRAVEL` (the vane past a stop by more than
     ten rated torques' deflection). Cavitation and over-pressure are not violations: the
@@ -278,7 +278,7 @@ def servo_violation(z, idx, par):
     return 0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def physical_state(z, idx, par, out):
     """Whether a chamber of ``z`` is below its vapour floor; if so, ``out`` is ``z`` with
     the chambers' states replaced by their floored pressures (``dP = P1 - P2``,
