@@ -12,6 +12,8 @@ from pathlib import Path
 
 import numba
 import numpy as np
+from numba.core import cgutils, types
+from numba.extending import intrinsic
 
 from ..computer.interface import feel_update
 from ..model.control_laws import force_law_scalar
@@ -22,6 +24,7 @@ from .blocks import (
     PLANT_LINEAR,
     WROTE_STATES,
     WROTE_UNCHECKED,
+    Plant,
     add_plant_rhs,
     controller_update,
     plant_advance,
@@ -43,6 +46,45 @@ RK4_NORM = 0.05  # ||M_balanced|| * RK4 step for the non-linear fallback
 
 
 DIVERGED = 1e12  # |state| beyond this is not physics any more
+
+
+@intrinsic
+def _borrowed(typingctx, array):
+    """A view of ``array`` that holds no reference to its memory (a null meminfo).
+
+    numba counts a reference each time an array is handed on: to a call, to an inlined
+    helper's argument, to a field of a named tuple, to a row view. The count is an atomic
+    operation on the array's meminfo, and the loop's RK4 path hands a dozen arrays through
+    four layers of helpers four times an update: measured with perf, those counts were
+    half of a nonlinear update's time. A view with a null meminfo makes each count a test
+    of a null pointer. numba has no such view of its own (``numba.carray`` wants a
+    pointer type the loop cannot make from an array), hence this intrinsic.
+
+    Only for arrays whose owner outlives every use of the view: :func:`run_steps`'s
+    arguments (the caller holds them for the call) and the scratch it allocates and holds
+    to its end (:func:`_held`). The data, shape and strides are the array's, so every
+    value read or written is the same: results are bitwise those of the array itself.
+    """
+    if not isinstance(array, types.Array):
+        return None
+
+    def codegen(context, builder, signature, args):
+        src = context.make_array(array)(context, builder, value=args[0])
+        view = context.make_array(array)(context, builder)
+        view.meminfo = cgutils.get_null_value(view.meminfo.type)
+        view.parent = cgutils.get_null_value(view.parent.type)
+        for name in ("nitems", "itemsize", "data", "shape", "strides"):
+            setattr(view, name, getattr(src, name))
+        return view._getvalue()
+
+    return array(array), codegen
+
+
+@numba.njit(cache=True)
+def _held(a, b, c):
+    """Nothing: a use of the owners of :func:`run_steps`'s borrowed scratch at its end, so
+    numba keeps them alive while the views are in use."""
+    return None
 
 
 @numba.njit(cache=True)
@@ -716,17 +758,34 @@ def run_steps(z, mode, n_steps, h, linear_part, guards, plant, coupling, schedul
     rec_every, rec_z, rec_mode = recorder.every, recorder.z, recorder.mode
     sig_rows, sig_code, sig_coef = recorder.sig_rows, recorder.sig_code, recorder.sig_coef
     sig_out, case = recorder.sig_out, recorder.case
+    # The arrays the loop hands on, as views without reference counts (_borrowed): the
+    # caller holds every argument for the call
+    z, ET = _borrowed(z), _borrowed(ET)
+    G, GM, n_g, g_code, g_coef = (_borrowed(G), _borrowed(GM), _borrowed(n_g),
+                                  _borrowed(g_code), _borrowed(g_coef))
+    g_target, g_clamp, g_value = _borrowed(g_target), _borrowed(g_clamp), _borrowed(g_value)
+    nl_b, nl_c, law = _borrowed(nl_b), _borrowed(nl_c), _borrowed(law)
+    plant = Plant(plant.kind, _borrowed(plant.idx), _borrowed(plant.par))
+    ctrl_int, ctrl_real, mem, io, noise = (_borrowed(ctrl_int), _borrowed(ctrl_real),
+                                           _borrowed(mem), _borrowed(io), _borrowed(noise))
+    f_code, f_coef = _borrowed(f_code), _borrowed(f_coef)
+    rec_z, rec_mode, sig_out = _borrowed(rec_z), _borrowed(rec_mode), _borrowed(sig_out)
+    sig_rows, sig_code, sig_coef = _borrowed(sig_rows), _borrowed(sig_code), _borrowed(sig_coef)
     n_cap = max(rec_z.shape[0], rec_mode.shape[0], sig_out.shape[2])
     n_sig = sig_out.shape[0]
     finite = False  # z has passed the divergence test since it was last written
     nz = z.shape[0]
     work = np.zeros((8 + TAYLOR_TERMS, nz))
-    # the RK4 path's scratch, whole vectors (no row views of work in the loop)
-    rk_z1, rk_dz1, rk_k1, rk_k2 = np.zeros(nz), np.zeros(nz), np.zeros(nz), np.zeros(nz)
-    rk_k3, rk_k4, rk_tmp, rk_tmp2 = np.zeros(nz), np.zeros(nz), np.zeros(nz), np.zeros(nz)
+    # the RK4 path's scratch: borrowed rows, held to the end (no views made in the loop)
+    rk = np.zeros((8, nz))
+    rk_z1, rk_dz1, rk_k1, rk_k2 = (_borrowed(rk[0]), _borrowed(rk[1]), _borrowed(rk[2]),
+                                   _borrowed(rk[3]))
+    rk_k3, rk_k4, rk_tmp, rk_tmp2 = (_borrowed(rk[4]), _borrowed(rk[5]), _borrowed(rk[6]),
+                                     _borrowed(rk[7]))
     linear = law[4] == 0.0 and not use_rk4 and not physics
     # The RK4 path reads M by its non-zero terms (a few microseconds a run to build)
-    m_code, m_coef = row_terms(M) if not linear else row_terms(M[:0])
+    m_code_held, m_coef_held = row_terms(M) if not linear else row_terms(M[:0])
+    m_code, m_coef = _borrowed(m_code_held), _borrowed(m_coef_held)
     max_g = G.shape[1]
     g0, dg0, s0 = np.empty(max_g), np.empty(max_g), np.empty(max_g)
     g1, dg1, s1 = np.empty(max_g), np.empty(max_g), np.empty(max_g)
@@ -862,6 +921,7 @@ def run_steps(z, mode, n_steps, h, linear_part, guards, plant, coupling, schedul
             if not abs(z[c]) < DIVERGED:
                 return k + 1, mode, n_rec
         finite = True
+    _held(rk, m_code_held, m_coef_held)
     return n_steps, mode, n_rec
 
 
