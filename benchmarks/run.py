@@ -42,7 +42,8 @@ Three measurements, all in the same run on the same machine:
 Targets (issue 5): (i) >= 200 x faster, (ii) < 5 s, memory < 1 GiB. Issue 13: start-up
 <= 0.5 s, engine <= 200 ns/update, the map <= 1.0 s in process and <= 2.5 s through the
 command line, parallel efficiency >= 85 %. Issue 9: (v) >= 100 x faster, the nonlinear
-map's memory < 1 GiB. Issue 28: (vi) the FMU's step <= 2 x the engine's per update, an
+map's memory < 1 GiB. Issue 24: (v) >= 150 x against DOP853 rtol 1e-8, the nonlinear map
+<= 5 s (wall; its CPU time beside it). Issue 28: (vi) the FMU's step <= 2 x the engine's per update, an
 export < 10 s. Stricter readings of ours (``STRICTER``): issue 13's 1.0 s and 2.5 s
 on the distinct runs too, counted apart in the closing verdict. A missed target is printed
 as MISSED, never hidden. Timings are the
@@ -90,6 +91,9 @@ TARGET_NS_PER_UPDATE = 200.0
 TARGET_MAP_FAST_S = 1.0
 #: Issue 9: the nonlinear plant's collision against solve_ivp on its equations.
 TARGET_NONLINEAR_RATIO = 100.0
+#: Issue 24 (deliverable 5): against DOP853 rtol 1e-8 at least 150 x (RK45 default
+#: tolerances: issue 9's 100 x), and the 10,000-run nonlinear map within TARGET_MAP_S.
+TARGET_NONLINEAR_TIGHT_RATIO = 150.0
 
 #: Issue 28: the FMU's cost per update against the engine's, and an export's time.
 TARGET_FMU_RATIO = 2.0
@@ -311,18 +315,32 @@ def nonlinear_single():
 
 
 def nonlinear_map():
-    """(v): the map of (ii) on the nonlinear plant (``plant=nonlinear`` in every case)."""
+    """(v): the map of (ii) on the nonlinear plant (``plant=nonlinear`` in every case): the
+    best wall time of two runs (and their CPU time: on a shared machine the wall time is
+    the other work's too), then the memory in a third run under tracemalloc (which slows
+    Python's allocations down)."""
     cases = [{**c, "plant": "nonlinear"} for c in _distinct_cases()]
-    collision_chunk(cases[:4])  # warm
+    run_sweep(collision_chunk, cases[:4], progress=False)  # warm, with the sweep's imports
+    walls, cpus = [], []
+    table = None
+    for _ in range(2):
+        t0, c0 = time.perf_counter(), time.process_time()
+        again = run_sweep(collision_chunk, cases, chunk_size=1000, progress=False)
+        walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
+        assert table is None or again.equals(table)
+        table = again
     tracemalloc.start()
     t0 = time.perf_counter()
-    table = run_sweep(collision_chunk, cases, chunk_size=1000, progress=False)
-    wall = time.perf_counter() - t0
+    run_sweep(collision_chunk, cases, chunk_size=1000, progress=False)
+    traced = time.perf_counter() - t0
     _, traced_peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     maxrss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
     errors = int(table["error"].notna().sum()) if "error" in table else 0
-    return {"cases": len(cases), "wall_s_traced": wall, "runs_per_s": len(cases) / wall,
+    wall = min(walls)
+    return {"cases": len(cases), "wall_s": wall, "walls_s": walls, "cpu_s": cpus,
+            "wall_s_traced": traced, "runs_per_s": len(cases) / wall,
             "tracemalloc_peak_B": traced_peak, "maxrss_B": maxrss, "errors": errors,
             "limit_cycles": int(table["limit_cycle"].sum())}
 
@@ -661,10 +679,11 @@ def targets(res) -> dict[str, bool]:
         **({"scale_out_efficiency_ge_85_pct": res["scale_out"]["efficiency"]
             >= TARGET_EFFICIENCY} if "scale_out" in res else {}),
         **({} if "nonlinear" not in res else {
-            "nonlinear_ratio_rtol_1e-8_ge_100": res["nonlinear"]["references"][0]["ratio"]
-            >= TARGET_NONLINEAR_RATIO,
+            "nonlinear_ratio_rtol_1e-8_ge_150": res["nonlinear"]["references"][0]["ratio"]
+            >= TARGET_NONLINEAR_TIGHT_RATIO,
             "nonlinear_ratio_default_tol_ge_100": res["nonlinear"]["references"][1]["ratio"]
             >= TARGET_NONLINEAR_RATIO,
+            "nonlinear_map_le_5_s": res["nonlinear_map"]["wall_s"] <= TARGET_MAP_S,
             "nonlinear_map_memory_under_1_GiB": res["nonlinear_map"]["maxrss_B"]
             < TARGET_MEMORY_B}),
         **({} if "fmu" not in res else {
@@ -833,18 +852,21 @@ def _rows(res) -> list[tuple[str, str, str]]:
                   (f"engine (RK4 by the step rule, nz {n['nz']})",
                    f"{n['engine_best_s'] * 1e3:.2f} ms",
                    f"{n['engine_us_per_update']:.1f} us/update; peak F {n['F_peak_lb']:.1f} lbf")]
-        for ref, key in zip(n["references"], ("nonlinear_ratio_rtol_1e-8_ge_100",
-                                              "nonlinear_ratio_default_tol_ge_100"),
-                            strict=True):
+        for ref, key, target in zip(
+                n["references"], ("nonlinear_ratio_rtol_1e-8_ge_150",
+                                  "nonlinear_ratio_default_tol_ge_100"),
+                (TARGET_NONLINEAR_TIGHT_RATIO, TARGET_NONLINEAR_RATIO), strict=True):
             lines.append((f"{ref['solver']}, restarted at every update",
                           f"{ref['best_s'] * 1e3:.0f} ms",
                           f"{ref['ratio']:.0f} x slower (target >= "
-                          f"{TARGET_NONLINEAR_RATIO:.0f} x: {_verdict(met[key])}); max rel "
+                          f"{target:.0f} x: {_verdict(met[key])}); max rel "
                           f"diff {ref['max_rel_difference']:.1e}"))
         lines.append(("10,000 distinct nonlinear runs (rig-collision hook)",
-                      f"{nm['wall_s_traced']:.1f} s",
-                      f"{nm['runs_per_s']:,.0f} runs/s (tracemalloc on); {nm['errors']} "
-                      f"errors, {nm['limit_cycles']} LC"))
+                      f"{nm['wall_s']:.1f} s",
+                      f"{nm['runs_per_s']:,.0f} runs/s, target <= {TARGET_MAP_S:.0f} s: "
+                      f"{_verdict(met['nonlinear_map_le_5_s'])}; CPU "
+                      f"{min(nm['cpu_s']):.1f} s; {nm['wall_s_traced']:.1f} s with tracemalloc; "
+                      f"{nm['errors']} errors, {nm['limit_cycles']} LC"))
         lines.append(("peak memory after it (process maxrss / traced)",
                       f"{nm['maxrss_B'] / 2**20:.0f} MiB",
                       f"{nm['tracemalloc_peak_B'] / 2**20:.0f} MiB traced; target < 1 GiB: "
