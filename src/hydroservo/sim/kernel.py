@@ -12,6 +12,8 @@ from pathlib import Path
 
 import numba
 import numpy as np
+from numba.core import cgutils, types
+from numba.extending import intrinsic
 
 from ..computer.interface import feel_update
 from ..model.control_laws import force_law_scalar
@@ -22,6 +24,7 @@ from .blocks import (
     PLANT_LINEAR,
     WROTE_STATES,
     WROTE_UNCHECKED,
+    Plant,
     add_plant_rhs,
     controller_update,
     plant_advance,
@@ -43,6 +46,45 @@ RK4_NORM = 0.05  # ||M_balanced|| * RK4 step for the non-linear fallback
 
 
 DIVERGED = 1e12  # |state| beyond this is not physics any more
+
+
+@intrinsic
+def _borrowed(typingctx, array):
+    """A view of ``array`` that holds no reference to its memory (a null meminfo).
+
+    numba counts a reference each time an array is handed on: to a call, to an inlined
+    helper's argument, to a field of a named tuple, to a row view. The count is an atomic
+    operation on the array's meminfo, and the loop's RK4 path hands a dozen arrays through
+    four layers of helpers four times an update: measured with perf, those counts were
+    half of a nonlinear update's time. A view with a null meminfo makes each count a test
+    of a null pointer. numba has no such view of its own (``numba.carray`` wants a
+    pointer type the loop cannot make from an array), hence this intrinsic.
+
+    Only for arrays whose owner outlives every use of the view: :func:`run_steps`'s
+    arguments (the caller holds them for the call) and the scratch it allocates and holds
+    to its end (:func:`_held`). The data, shape and strides are the array's, so every
+    value read or written is the same: results are bitwise those of the array itself.
+    """
+    if not isinstance(array, types.Array):
+        return None
+
+    def codegen(context, builder, signature, args):
+        src = context.make_array(array)(context, builder, value=args[0])
+        view = context.make_array(array)(context, builder)
+        view.meminfo = cgutils.get_null_value(view.meminfo.type)
+        view.parent = cgutils.get_null_value(view.parent.type)
+        for name in ("nitems", "itemsize", "data", "shape", "strides"):
+            setattr(view, name, getattr(src, name))
+        return view._getvalue()
+
+    return array(array), codegen
+
+
+@numba.njit(cache=True)
+def _held(a, b, c):
+    """Nothing: a use of the owners of :func:`run_steps`'s borrowed scratch at its end, so
+    numba keeps them alive while the views are in use."""
+    return None
 
 
 @numba.njit(cache=True)
@@ -193,7 +235,7 @@ def _guard_fires(G, S, m, k, z0, z1, s0, s1, h):
     return _crossing(g0, g1, dg0, dg1, scale, h)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _guard_stage(G, m, k, z0, z1, s0, h):
     """:func:`_guard_fires` for guard k of mode m, RK4's, as far as it goes without the
     slope at the step's end: 0 (does not fire), 1 (fires), or 2 (the slope at the end
@@ -216,7 +258,7 @@ def _guard_stage(G, m, k, z0, z1, s0, h):
     return 2, g0, g1, dg0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _guard_end(G, m, k, g0, g1, dg0, s1, h):
     """The rest of :func:`_guard_stage`'s decision 2 (``g1 < 0``, rising at the start,
     armed), with the slope at the end from the right-hand side ``s1``."""
@@ -334,7 +376,7 @@ def _first_root(coef, length, scale):
     return -1.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _rk4(m_code, m_coef, mode, z, h, nl_b, nl_c, law, plant, out, k1, k2, k3, k4, tmp):
     """One RK4 step of ``h`` from ``z`` into ``out``; ``k1`` is left holding the
     right-hand side at ``z`` (the guards' slope there)."""
@@ -427,14 +469,18 @@ def _advance_linear(z, mode, Estep, Esub, n_sub, hsub, M, Mb, S, G, GM, n_g, g_t
     return mode
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _advance_rk4(z, mode, h, n_rk, m_code, m_coef, G, n_g, g_target, g_clamp, g_value, nl_b,
-                 nl_c, law, plant, work):
+                 nl_c, law, plant, z1, dz1, k1, k2, k3, k4, tmp, tmp2):
     """One held-input step of fixed-step RK4 (non-linear force law, nonlinear plant), guards
-    by Hermite. ``m_code, m_coef``: the modes' ``M`` by their terms (:func:`row_terms`)."""
+    by Hermite. ``m_code, m_coef``: the modes' ``M`` by their terms (:func:`row_terms`).
+    ``z1`` ... ``tmp2``: the run's scratch vectors.
+
+    Inlined into :func:`run_steps` with the stage and guard helpers it calls, and handed
+    whole vectors rather than rows of a work array: a compiled call, and a row view,
+    take and release a reference to each array (atomic operations), which were half an
+    update's time on this path (``docs/engine.md``)."""
     nz = z.shape[0]
-    z1, dz1, k1, k2, k3, k4, tmp = (work[0], work[2], work[4], work[5], work[6], work[7],
-                                    work[8])
     hs = h / n_rk
     for _ in range(n_rk):
         remaining = hs
@@ -472,7 +518,7 @@ def _advance_rk4(z, mode, h, n_rk, m_code, m_coef, G, n_g, g_target, g_clamp, g_
                     z[c] = z1[c]
                 break
             _rk4(m_code, m_coef, mode, z, best_t, nl_b, nl_c, law, plant, tmp, k1, k2, k3, k4,
-                 work[3])
+                 tmp2)
             for c in range(nz):
                 z[c] = tmp[c]
             mode = _switch(z, mode, best_j, g_target, g_clamp, g_value)
@@ -482,7 +528,7 @@ def _advance_rk4(z, mode, h, n_rk, m_code, m_coef, G, n_g, g_target, g_clamp, g_
     return mode
 
 
-@numba.njit(cache=True, error_model="numpy")
+@numba.njit(cache=True, error_model="numpy", inline="always")
 def settle_mode(z, mode, G, n_g, g_target, g_clamp, g_value):
     """The mode a held-input jump puts the state in.
 
@@ -712,14 +758,34 @@ def run_steps(z, mode, n_steps, h, linear_part, guards, plant, coupling, schedul
     rec_every, rec_z, rec_mode = recorder.every, recorder.z, recorder.mode
     sig_rows, sig_code, sig_coef = recorder.sig_rows, recorder.sig_code, recorder.sig_coef
     sig_out, case = recorder.sig_out, recorder.case
+    # The arrays the loop hands on, as views without reference counts (_borrowed): the
+    # caller holds every argument for the call
+    z, ET = _borrowed(z), _borrowed(ET)
+    G, GM, n_g, g_code, g_coef = (_borrowed(G), _borrowed(GM), _borrowed(n_g),
+                                  _borrowed(g_code), _borrowed(g_coef))
+    g_target, g_clamp, g_value = _borrowed(g_target), _borrowed(g_clamp), _borrowed(g_value)
+    nl_b, nl_c, law = _borrowed(nl_b), _borrowed(nl_c), _borrowed(law)
+    plant = Plant(plant.kind, _borrowed(plant.idx), _borrowed(plant.par))
+    ctrl_int, ctrl_real, mem, io, noise = (_borrowed(ctrl_int), _borrowed(ctrl_real),
+                                           _borrowed(mem), _borrowed(io), _borrowed(noise))
+    f_code, f_coef = _borrowed(f_code), _borrowed(f_coef)
+    rec_z, rec_mode, sig_out = _borrowed(rec_z), _borrowed(rec_mode), _borrowed(sig_out)
+    sig_rows, sig_code, sig_coef = _borrowed(sig_rows), _borrowed(sig_code), _borrowed(sig_coef)
     n_cap = max(rec_z.shape[0], rec_mode.shape[0], sig_out.shape[2])
     n_sig = sig_out.shape[0]
     finite = False  # z has passed the divergence test since it was last written
     nz = z.shape[0]
     work = np.zeros((8 + TAYLOR_TERMS, nz))
+    # the RK4 path's scratch: borrowed rows, held to the end (no views made in the loop)
+    rk = np.zeros((8, nz))
+    rk_z1, rk_dz1, rk_k1, rk_k2 = (_borrowed(rk[0]), _borrowed(rk[1]), _borrowed(rk[2]),
+                                   _borrowed(rk[3]))
+    rk_k3, rk_k4, rk_tmp, rk_tmp2 = (_borrowed(rk[4]), _borrowed(rk[5]), _borrowed(rk[6]),
+                                     _borrowed(rk[7]))
     linear = law[4] == 0.0 and not use_rk4 and not physics
     # The RK4 path reads M by its non-zero terms (a few microseconds a run to build)
-    m_code, m_coef = row_terms(M) if not linear else row_terms(M[:0])
+    m_code_held, m_coef_held = row_terms(M) if not linear else row_terms(M[:0])
+    m_code, m_coef = _borrowed(m_code_held), _borrowed(m_coef_held)
     max_g = G.shape[1]
     g0, dg0, s0 = np.empty(max_g), np.empty(max_g), np.empty(max_g)
     g1, dg1, s1 = np.empty(max_g), np.empty(max_g), np.empty(max_g)
@@ -847,13 +913,15 @@ def run_steps(z, mode, n_steps, h, linear_part, guards, plant, coupling, schedul
             else:
                 n_here = plant_substeps(plant, z, h, n_rk) if physics else n_rk
                 mode = _advance_rk4(z, mode, h, n_here, m_code, m_coef, G, n_g, g_target,
-                                    g_clamp, g_value, nl_b, nl_c, law, plant, work)
+                                    g_clamp, g_value, nl_b, nl_c, law, plant, rk_z1, rk_dz1,
+                                    rk_k1, rk_k2, rk_k3, rk_k4, rk_tmp, rk_tmp2)
             if physics and plant_violation(plant, z):
                 return k + 1, mode, n_rec
         for c in range(unz):
             if not abs(z[c]) < DIVERGED:
                 return k + 1, mode, n_rec
         finite = True
+    _held(rk, m_code_held, m_coef_held)
     return n_steps, mode, n_rec
 
 
