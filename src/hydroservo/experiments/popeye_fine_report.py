@@ -118,7 +118,8 @@ def run_popeye_fine_motion(p: ParameterSet, settings: dict) -> ExperimentResult:
                             "F_resolver_word_lb": on["resolver word"]["force"],
                             "F_rig_da_lb": on["rig D/A"]["force"]}}
     notes = [f"Collision: the hand at the elbow at 90 deg into a rigid surface at "
-             f"1 in/s for {s['collision_duration_s']:g} s ({POPEYE_COLLISION.name}), and "
+             f"the collision's default speed for {s['collision_duration_s']:g} s "
+             f"({POPEYE_COLLISION.name}), and "
              f"the rig's barrier collision ({RIG_COLLISION.name}, barrier 0.01 rad) for "
              "reference; "
              "its steady force predicted = rate / FG at the bar. Forces in lbf, turns "
@@ -180,18 +181,18 @@ POPEYE_FINE_MOTION = Experiment(
     captions=(
         "The hand driven into a rigid surface along its reach at the elbow at 90 deg, "
         "FEEL's law in hand coordinates: with the joints commanded in POPEYE's 16-bit "
-        "resolver words the force settles on speed / gain with a ripple of one LSB's "
-        "limit cycle; with the rig's 10-bit D/A (a count is about 5 lbf at the hand) it "
-        "hunts between two counts.",
+        "resolver words the force settles on speed / gain with a small ripple (its "
+        "size in the table); with the rig's 10-bit D/A (a count is about 5 lbf at the "
+        "hand) it hunts between two counts.",
         "One insertion (the peg's default case): the tip's depth, the contact forces "
         "and the moment at the sensor; shaded the one-point (blue) and two-point (red) "
         "contact phases.",
         "The same insertion as a strip of frames (a section through the hole; the lateral "
         "scale exaggerated ten times so that the clearance shows).",
         "The success map (its size in the notes: small, to keep the report quick) over "
-        "start tilt and friction, Whitney's wedging boundary theta = c / mu dashed. The "
-        "hand turns under FEEL's law on the moment, which frees wedges: Whitney's "
-        "support does not turn."),
+        "start tilt and friction, Whitney's wedging boundary theta = c / mu dashed: "
+        "wedged cases lie beyond it (docs/popeye-fine-motion.md: every wedged case of "
+        "the 1000-case map is one Whitney predicts)."),
 )
 
 EXPERIMENTS = (POPEYE_FINE_MOTION,)

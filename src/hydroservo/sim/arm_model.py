@@ -141,8 +141,8 @@ def _nonlinear_arm(joint_sets: Sequence[ParameterSet], packed_arm: np.ndarray,
     for name, p in zip(joint_names, joint_sets, strict=True):
         if p.backlash_rad > 0.0:
             raise SettingError(f"joint {name}: backlash_rad = {p.backlash_rad:g}; the arm's "
-                               "nonlinear joints have none (POPEYE's vanes have no seal "
-                               "flexion, Table 2-1)")
+                               "nonlinear joints model none (POPEYE's actuators have no "
+                               "internal seals, Table 2-1: no vane-seal backlash)")
         loops.append(build_model(p, "servo", plant="nonlinear"))
     states, inputs, where = arm_layout(loops, joint_names)
     nz = len(states) + len(inputs) + 1

@@ -30,6 +30,7 @@ import numpy as np
 
 from ..model.arm_dynamics import forward_dynamics
 from ..model.physics import PHYSICS_FIELDS
+from .arm_plant import ARM_RUNAWAY_RAD
 from .servo import (
     PHYSICS_STATES,
     floored_pressures,
@@ -46,8 +47,6 @@ ARM_SERVO_PAR_HEAD = 3
 _NPHYS = len(PHYSICS_STATES)
 _PS, _PR = PHYSICS_FIELDS.index("Ps"), PHYSICS_FIELDS.index("Pr")
 
-#: |joint angle| beyond this, rad, is no arm any more (as the linear arm's).
-_RUNAWAY_RAD = 100.0
 
 
 def arm_servo_par(inertias: np.ndarray, torque_rows: np.ndarray, servo_pars: np.ndarray,
@@ -133,12 +132,12 @@ def arm_servo_substeps(z, idx, par, h):
 @numba.njit(cache=True)
 def arm_servo_violation(z, idx, par):
     """0 while physical, else the first joint's :func:`~hydroservo.sim.servo.servo_violation`
-    code (a vane past its stop), or 1 for a joint angle past :data:`_RUNAWAY_RAD`."""
+    code (a vane past its stop), or 1 for a joint angle past :data:`ARM_RUNAWAY_RAD`."""
     n = int(par[0])
     L = int(par[2])
     servos = ARM_SERVO_PAR_HEAD + n + n * z.shape[0]
     for i in range(n):
-        if not abs(z[idx[i]]) < _RUNAWAY_RAD:
+        if not abs(z[idx[i]]) < ARM_RUNAWAY_RAD:
             return 1
         code = servo_violation(z, idx[2 * n + _NPHYS * i:2 * n + _NPHYS * (i + 1)],
                                par[servos + L * i:servos + L * (i + 1)])
