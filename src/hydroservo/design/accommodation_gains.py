@@ -198,13 +198,15 @@ def sampled_contact_limits(servos, a, q, sensor_K, update_hz: float, pose: str =
                            hi: float = 1e3) -> np.ndarray:
     """Per hand direction (6,) the largest stable gain of the sampled contact loop with
     the joint servos' dynamics (the module's docstring), ``inf`` where the hand cannot
-    move along the direction (a singular direction: no contact force to feed back).
+    move along the direction (a singular direction: no contact force to feed back). The
+    search starts at ``hi`` and goes up by tens where the loop is still stable there.
 
     Raises
     ------
     DesignError
         When the arm's servos at the pose are unstable with no gain at all (the coupled
-        arm itself, or against the surface), naming the pose and the direction.
+        arm itself, or against the surface), or a direction's loop is stable for every
+        gain up to a million times ``hi``, naming the pose and the direction.
     """
     T = 1.0 / update_hz
     J = hand_jacobian_in_hand(a, q)
@@ -223,9 +225,14 @@ def sampled_contact_limits(servos, a, q, sensor_K, update_hz: float, pose: str =
                               f"(spectral radius {r0:.4f}): the joint servos' gains do "
                               "not hold the coupled arm there")
         lo, up = 0.0, hi
-        if _radius(Ad, bj, c, up, T) < 1.0:
-            out[k] = math.inf
-            continue
+        # a loop still stable at ``hi``: search further up (x10) before giving up, and
+        # never call "stable up to the search's end" a direction without a limit
+        while _radius(Ad, bj, c, up, T) < 1.0:
+            if up >= hi * 1e6:
+                raise DesignError(f"at pose {pose} the sampled contact loop in the {name} "
+                                  f"direction is stable for every gain up to {up:g}: the "
+                                  "FG rule finds no limit to keep its margin from")
+            lo, up = up, up * 10.0
         for _ in range(60):
             mid = 0.5 * (lo + up) if lo == 0.0 else math.sqrt(lo * up)
             if _radius(Ad, bj, c, mid, T) < 1.0:

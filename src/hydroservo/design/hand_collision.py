@@ -165,6 +165,9 @@ def hand_collision(arm: ArmDescription, p: ParameterSet, q0_rad, direction: str,
     jinv_shift = _shift_for(jinv)
     jinv_words = fixed_point_matrix(jinv, jinv_shift)
     word = int(round(v / unit[d]))  # the hand-rate word
+    if word == 0:
+        raise SettingError(f"speed_in_s: {v:g} rounds to a zero hand-rate word (one word "
+                           f"is {unit[d]:.4g} a second): the hand would never move")
     if word > LIMITR_COUNTS:
         raise SettingError(f"speed_in_s: {v:g} is {word} hand-rate words, above FEEL's rate "
                            f"limit LIMITR = {LIMITR_COUNTS} ({LIMITR_COUNTS * unit[d]:.4g} "
