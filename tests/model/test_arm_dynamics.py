@@ -39,6 +39,14 @@ def test_compiled_dynamics_equal_pinocchio(load_kg):
             "qdd": (ad.forward_dynamics(a, q, qd, tau),
                     ap.forward_dynamics(model, data, q, qd, tau)),
         }
+        # the engine's allocation-free dynamics (composite bodies, its own pass)
+        M, b, qdd = np.zeros((6, 6)), np.zeros(6), np.zeros(6)
+        buf = np.zeros(6 * ad.BODY_SCRATCH)
+        ad.dynamics_into(a, q, qd, buf, M, b)
+        pairs["M into"] = (M.copy(), pairs["M"][1])
+        pairs["b into"] = (b.copy(), pairs["b"][1])
+        ad.forward_dynamics_into(a, q, qd, tau, qdd, buf, M, b)
+        pairs["qdd into"] = (qdd, pairs["qdd"][1])
         for name, (ours, theirs) in pairs.items():
             scale = max(1.0, float(np.max(np.abs(theirs))))
             assert np.max(np.abs(ours - theirs)) <= RTOL * scale, name
@@ -57,6 +65,9 @@ def test_mass_matrix_is_spd_and_dynamics_invert():
     for q, qd, tau in _poses(10, seed=4):
         M = ad.mass_matrix(a, q)
         assert np.array_equal(M, M.T) and np.all(np.linalg.eigvalsh(M) > 0)
+        M_into, b_into = np.zeros((6, 6)), np.zeros(6)
+        ad.dynamics_into(a, q, qd, np.zeros(6 * ad.BODY_SCRATCH), M_into, b_into)
+        assert np.array_equal(M_into, M_into.T)
         qdd = ad.forward_dynamics(a, q, qd, tau)
         np.testing.assert_allclose(M @ qdd + ad.bias_torques(a, q, qd), tau, rtol=1e-10,
                                    atol=1e-8)

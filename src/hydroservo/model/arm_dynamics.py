@@ -24,6 +24,10 @@ Signatures (``a`` the packed array, ``q``, ``qd``, ``tau`` float64 arrays of len
 ``gravity_torques(a, q) -> g (n,)``
 ``forward_dynamics(a, q, qd, tau) -> qdd (n,)``
     ``M^-1 (tau - b)`` by a Cholesky factorisation.
+``forward_dynamics_into(a, q, qd, tau, qdd, buf, M, b)``
+    The same into given arrays, allocating nothing (the engine's step calls it four times
+    an update): ``M`` by composite bodies, ``b`` by Newton-Euler, both in the world frame
+    (:func:`dynamics_into`), then :func:`cholesky_into` and :func:`cholesky_solve_into`.
 
 Layout of ``a``: ``a[0] = n``; then per joint ``JOINT_STRIDE`` floats at ``1 + k *
 JOINT_STRIDE``: axis (3, in the joint frame), origin in the parent joint's frame (3), fixed
@@ -41,9 +45,11 @@ import numpy as np
 
 from ..arm import G_IN_S2, JOINT_AXES, LB_PER_KG, ArmDescription
 
-__all__ = ["JOINT_STRIDE", "pack_arm", "joint_frames", "hand_pose", "hand_jacobian",
-           "mass_matrix", "bias_torques", "gravity_torques", "forward_dynamics",
-           "body_layout", "skeleton_points"]
+__all__ = ["BODY_SCRATCH", "JOINT_STRIDE", "pack_arm", "joint_frames", "hand_pose",
+           "hand_jacobian", "mass_matrix", "bias_torques", "gravity_torques",
+           "forward_dynamics", "forward_dynamics_into", "dynamics_into", "kinematics_into",
+           "bias_into", "mass_into", "cholesky_into", "cholesky_solve_into", "body_layout",
+           "skeleton_points"]
 
 #: Floats per joint in the packed array.
 JOINT_STRIDE = 28
@@ -377,6 +383,303 @@ def forward_dynamics(a, q, qd, tau):
     _, o, z, c, Iw, m = _kinematics(a, q)
     b = _rnea_from(a, o, z, c, Iw, m, qd, np.zeros(q.shape[0]), True)
     return _cholesky_solve(_mass_from(o, z, c, Iw, m), tau - b)
+
+
+# The engine's dynamics: the same model without an allocation. numba allocates every array
+# from the heap (about 25 ns each, a dozen a call in the functions above), and the
+# Jacobian-sum mass matrix costs n^3 / 6 products of three-vectors; the composite-body
+# algorithm (CRBA) takes n^2 / 2. Both sums are the rigid-body model's, so the two agree
+# to round-off (checked against pinocchio in tests/model/test_arm_dynamics.py).
+
+#: Floats of scratch per joint that :func:`dynamics_into` needs in ``buf``: the joint's
+#: origin ``o``, axis ``z``, centre of mass ``c``, ``o x z``, the Newton-Euler force ``F``
+#: and moment ``N`` (3 each), its world inertia about the centre of mass (6) and mass.
+BODY_SCRATCH = 25
+_O, _Z, _C, _V, _F, _N, _IW, _M = 0, 3, 6, 9, 12, 15, 18, 24
+
+
+@numba.njit(cache=True)
+def kinematics_into(a, q, buf):
+    """Each joint's frame and body in the world at ``q`` into ``buf`` (``n *
+    BODY_SCRATCH`` floats: origin, axis, centre of mass, ``o x z``, the inertia about the
+    centre of mass in world axes, the mass), the pass out along the chain that
+    :func:`bias_into` and :func:`mass_into` read. Nothing allocated."""
+    n = int(a[0])
+    # Rp: the previous joint's rotation; T = Rp Rfix
+    rp00, rp01, rp02, rp10, rp11, rp12, rp20, rp21, rp22 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, \
+        0.0, 0.0, 1.0
+    op0 = op1 = op2 = 0.0
+    for k in range(n):
+        j = 1 + k * JOINT_STRIDE
+        s = k * BODY_SCRATCH
+        ux, uy, uz = a[j + _AXIS], a[j + _AXIS + 1], a[j + _AXIS + 2]
+        px, py, pz = a[j + _ORIGIN], a[j + _ORIGIN + 1], a[j + _ORIGIN + 2]
+        o0 = op0 + rp00 * px + rp01 * py + rp02 * pz
+        o1 = op1 + rp10 * px + rp11 * py + rp12 * pz
+        o2 = op2 + rp20 * px + rp21 * py + rp22 * pz
+        f = j + _ROT
+        if (a[f] == 1.0 and a[f + 1] == 0.0 and a[f + 2] == 0.0 and a[f + 3] == 0.0
+                and a[f + 4] == 1.0 and a[f + 5] == 0.0 and a[f + 6] == 0.0
+                and a[f + 7] == 0.0 and a[f + 8] == 1.0):
+            # no fixed rotation (POPEYE's every joint): T = Rp, which the product gives too
+            t00, t01, t02, t10, t11, t12, t20, t21, t22 = rp00, rp01, rp02, rp10, rp11, \
+                rp12, rp20, rp21, rp22
+        else:
+            t00 = rp00 * a[f] + rp01 * a[f + 3] + rp02 * a[f + 6]
+            t01 = rp00 * a[f + 1] + rp01 * a[f + 4] + rp02 * a[f + 7]
+            t02 = rp00 * a[f + 2] + rp01 * a[f + 5] + rp02 * a[f + 8]
+            t10 = rp10 * a[f] + rp11 * a[f + 3] + rp12 * a[f + 6]
+            t11 = rp10 * a[f + 1] + rp11 * a[f + 4] + rp12 * a[f + 7]
+            t12 = rp10 * a[f + 2] + rp11 * a[f + 5] + rp12 * a[f + 8]
+            t20 = rp20 * a[f] + rp21 * a[f + 3] + rp22 * a[f + 6]
+            t21 = rp20 * a[f + 1] + rp21 * a[f + 4] + rp22 * a[f + 7]
+            t22 = rp20 * a[f + 2] + rp21 * a[f + 5] + rp22 * a[f + 8]
+        cq, sq = math.cos(q[k]), math.sin(q[k])
+        t = 1.0 - cq
+        q00 = cq + ux * ux * t
+        q01 = ux * uy * t - uz * sq
+        q02 = ux * uz * t + uy * sq
+        q10 = uy * ux * t + uz * sq
+        q11 = cq + uy * uy * t
+        q12 = uy * uz * t - ux * sq
+        q20 = uz * ux * t - uy * sq
+        q21 = uz * uy * t + ux * sq
+        q22 = cq + uz * uz * t
+        r00 = t00 * q00 + t01 * q10 + t02 * q20
+        r01 = t00 * q01 + t01 * q11 + t02 * q21
+        r02 = t00 * q02 + t01 * q12 + t02 * q22
+        r10 = t10 * q00 + t11 * q10 + t12 * q20
+        r11 = t10 * q01 + t11 * q11 + t12 * q21
+        r12 = t10 * q02 + t11 * q12 + t12 * q22
+        r20 = t20 * q00 + t21 * q10 + t22 * q20
+        r21 = t20 * q01 + t21 * q11 + t22 * q21
+        r22 = t20 * q02 + t21 * q12 + t22 * q22
+        # the axis in the world (the rotation about it leaves it be)
+        z0 = t00 * ux + t01 * uy + t02 * uz
+        z1 = t10 * ux + t11 * uy + t12 * uz
+        z2 = t20 * ux + t21 * uy + t22 * uz
+        cx, cy, cz = a[j + _COM], a[j + _COM + 1], a[j + _COM + 2]
+        c0 = o0 + r00 * cx + r01 * cy + r02 * cz
+        c1 = o1 + r10 * cx + r11 * cy + r12 * cz
+        c2 = o2 + r20 * cx + r21 * cy + r22 * cz
+        # Iw = R Ic R' (symmetric: six terms); an isotropic body's (POPEYE's wrist, or
+        # none) is Ic itself
+        i = j + _INERTIA
+        if (a[i + 1] == 0.0 and a[i + 2] == 0.0 and a[i + 3] == 0.0 and a[i + 5] == 0.0
+                and a[i + 6] == 0.0 and a[i + 7] == 0.0 and a[i] == a[i + 4]
+                and a[i] == a[i + 8]):
+            ixx = iyy = izz = a[i]
+            ixy = ixz = iyz = 0.0
+        else:
+            a00 = r00 * a[i] + r01 * a[i + 3] + r02 * a[i + 6]
+            a01 = r00 * a[i + 1] + r01 * a[i + 4] + r02 * a[i + 7]
+            a02 = r00 * a[i + 2] + r01 * a[i + 5] + r02 * a[i + 8]
+            a10 = r10 * a[i] + r11 * a[i + 3] + r12 * a[i + 6]
+            a11 = r10 * a[i + 1] + r11 * a[i + 4] + r12 * a[i + 7]
+            a12 = r10 * a[i + 2] + r11 * a[i + 5] + r12 * a[i + 8]
+            a20 = r20 * a[i] + r21 * a[i + 3] + r22 * a[i + 6]
+            a21 = r20 * a[i + 1] + r21 * a[i + 4] + r22 * a[i + 7]
+            a22 = r20 * a[i + 2] + r21 * a[i + 5] + r22 * a[i + 8]
+            ixx = a00 * r00 + a01 * r01 + a02 * r02
+            ixy = a00 * r10 + a01 * r11 + a02 * r12
+            ixz = a00 * r20 + a01 * r21 + a02 * r22
+            iyy = a10 * r10 + a11 * r11 + a12 * r12
+            iyz = a10 * r20 + a11 * r21 + a12 * r22
+            izz = a20 * r20 + a21 * r21 + a22 * r22
+        m = a[j + _MASS]
+        buf[s + _O], buf[s + _O + 1], buf[s + _O + 2] = o0, o1, o2
+        buf[s + _Z], buf[s + _Z + 1], buf[s + _Z + 2] = z0, z1, z2
+        buf[s + _C], buf[s + _C + 1], buf[s + _C + 2] = c0, c1, c2
+        v0, v1, v2 = _cross3(o0, o1, o2, z0, z1, z2)
+        buf[s + _V], buf[s + _V + 1], buf[s + _V + 2] = v0, v1, v2
+        buf[s + _IW], buf[s + _IW + 1], buf[s + _IW + 2] = ixx, ixy, ixz
+        buf[s + _IW + 3], buf[s + _IW + 4], buf[s + _IW + 5] = iyy, iyz, izz
+        buf[s + _M] = m
+        rp00, rp01, rp02, rp10, rp11, rp12, rp20, rp21, rp22 = r00, r01, r02, r10, r11, \
+            r12, r20, r21, r22
+        op0, op1, op2 = o0, o1, o2
+
+
+@numba.njit(cache=True)
+def bias_into(a, qd, buf, b):
+    """``b(q, qd)`` (Coriolis, centrifugal, gravity) into ``b`` from
+    :func:`kinematics_into`'s ``buf`` at ``q``: Newton-Euler in the world frame at ``qdd =
+    0``, out (velocities, accelerations, each body's force and moment, kept in ``buf``)
+    and back (the joints' torques)."""
+    n = int(a[0])
+    tail = 1 + n * JOINT_STRIDE
+    op0 = op1 = op2 = 0.0
+    w0 = w1 = w2 = 0.0
+    e0 = e1 = e2 = 0.0
+    g0, g1, g2 = -a[tail + 3], -a[tail + 4], -a[tail + 5]
+    for k in range(n):
+        s = k * BODY_SCRATCH
+        o0, o1, o2 = buf[s + _O], buf[s + _O + 1], buf[s + _O + 2]
+        z0, z1, z2 = buf[s + _Z], buf[s + _Z + 1], buf[s + _Z + 2]
+        c0, c1, c2 = buf[s + _C], buf[s + _C + 1], buf[s + _C + 2]
+        ixx, ixy, ixz = buf[s + _IW], buf[s + _IW + 1], buf[s + _IW + 2]
+        iyy, iyz, izz = buf[s + _IW + 3], buf[s + _IW + 4], buf[s + _IW + 5]
+        m = buf[s + _M]
+        # Newton-Euler outward, qdd = 0: the origin's acceleration (gravity in it), the
+        # angular acceleration and velocity
+        d0, d1, d2 = o0 - op0, o1 - op1, o2 - op2
+        x0, x1, x2 = _cross3(e0, e1, e2, d0, d1, d2)
+        y0, y1, y2 = _cross3(w0, w1, w2, d0, d1, d2)
+        y0, y1, y2 = _cross3(w0, w1, w2, y0, y1, y2)
+        g0, g1, g2 = g0 + x0 + y0, g1 + x1 + y1, g2 + x2 + y2
+        zq0, zq1, zq2 = z0 * qd[k], z1 * qd[k], z2 * qd[k]
+        x0, x1, x2 = _cross3(w0, w1, w2, zq0, zq1, zq2)
+        e0, e1, e2 = e0 + x0, e1 + x1, e2 + x2
+        w0, w1, w2 = w0 + zq0, w1 + zq1, w2 + zq2
+        rr0, rr1, rr2 = c0 - o0, c1 - o1, c2 - o2
+        x0, x1, x2 = _cross3(e0, e1, e2, rr0, rr1, rr2)
+        y0, y1, y2 = _cross3(w0, w1, w2, rr0, rr1, rr2)
+        y0, y1, y2 = _cross3(w0, w1, w2, y0, y1, y2)
+        buf[s + _F] = m * (g0 + x0 + y0)
+        buf[s + _F + 1] = m * (g1 + x1 + y1)
+        buf[s + _F + 2] = m * (g2 + x2 + y2)
+        h0 = ixx * w0 + ixy * w1 + ixz * w2
+        h1 = ixy * w0 + iyy * w1 + iyz * w2
+        h2 = ixz * w0 + iyz * w1 + izz * w2
+        x0, x1, x2 = _cross3(w0, w1, w2, h0, h1, h2)
+        buf[s + _N] = ixx * e0 + ixy * e1 + ixz * e2 + x0
+        buf[s + _N + 1] = ixy * e0 + iyy * e1 + iyz * e2 + x1
+        buf[s + _N + 2] = ixz * e0 + iyz * e1 + izz * e2 + x2
+        op0, op1, op2 = o0, o1, o2
+    f0 = f1 = f2 = 0.0
+    n0 = n1 = n2 = 0.0  # the moment about the joint's origin
+    for k in range(n - 1, -1, -1):
+        s = k * BODY_SCRATCH
+        o0, o1, o2 = buf[s + _O], buf[s + _O + 1], buf[s + _O + 2]
+        if k < n - 1:
+            s1 = s + BODY_SCRATCH
+            x0, x1, x2 = _cross3(buf[s1 + _O] - o0, buf[s1 + _O + 1] - o1,
+                                 buf[s1 + _O + 2] - o2, f0, f1, f2)
+            n0, n1, n2 = n0 + x0, n1 + x1, n2 + x2
+        F0, F1, F2 = buf[s + _F], buf[s + _F + 1], buf[s + _F + 2]
+        x0, x1, x2 = _cross3(buf[s + _C] - o0, buf[s + _C + 1] - o1, buf[s + _C + 2] - o2,
+                             F0, F1, F2)
+        n0 = n0 + buf[s + _N] + x0
+        n1 = n1 + buf[s + _N + 1] + x1
+        n2 = n2 + buf[s + _N + 2] + x2
+        f0, f1, f2 = f0 + F0, f1 + F1, f2 + F2
+        b[k] = buf[s + _Z] * n0 + buf[s + _Z + 1] * n1 + buf[s + _Z + 2] * n2
+
+
+@numba.njit(cache=True)
+def mass_into(a, buf, M):
+    """``M(q)`` into ``M`` ``(n, n)`` from :func:`kinematics_into`'s ``buf`` at ``q``: the
+    composite-body algorithm in the world frame, back along the chain. The composite of
+    the joints beyond (mass, first moment and inertia about the joint's origin) turning
+    about joint ``k``'s axis has a momentum whose work on every joint before it is
+    column ``k`` of ``M``."""
+    n = int(a[0])
+    # the composite body beyond the joint (mass mc, first moment h and inertia J about the
+    # joint's origin: about the world origin the wrist's small inertias would be the
+    # difference of terms 36 in away, and lose their digits)
+    mc = 0.0
+    h0 = h1 = h2 = 0.0
+    jxx = jxy = jxz = jyy = jyz = jzz = 0.0
+    for k in range(n - 1, -1, -1):
+        s = k * BODY_SCRATCH
+        o0, o1, o2 = buf[s + _O], buf[s + _O + 1], buf[s + _O + 2]
+        z0, z1, z2 = buf[s + _Z], buf[s + _Z + 1], buf[s + _Z + 2]
+        c0, c1, c2 = buf[s + _C], buf[s + _C + 1], buf[s + _C + 2]
+        if k < n - 1:
+            s1 = s + BODY_SCRATCH
+            d0, d1, d2 = buf[s1 + _O] - o0, buf[s1 + _O + 1] - o1, buf[s1 + _O + 2] - o2
+            # the composite moved from the next joint's origin to this one's
+            hd = 2.0 * (h0 * d0 + h1 * d1 + h2 * d2) + mc * (d0 * d0 + d1 * d1 + d2 * d2)
+            jxx += hd - 2.0 * h0 * d0 - mc * d0 * d0
+            jyy += hd - 2.0 * h1 * d1 - mc * d1 * d1
+            jzz += hd - 2.0 * h2 * d2 - mc * d2 * d2
+            jxy -= h0 * d1 + d0 * h1 + mc * d0 * d1
+            jxz -= h0 * d2 + d0 * h2 + mc * d0 * d2
+            jyz -= h1 * d2 + d1 * h2 + mc * d1 * d2
+            h0, h1, h2 = h0 + mc * d0, h1 + mc * d1, h2 + mc * d2
+        rr0, rr1, rr2 = c0 - o0, c1 - o1, c2 - o2
+        m = buf[s + _M]
+        rr = rr0 * rr0 + rr1 * rr1 + rr2 * rr2
+        jxx += buf[s + _IW] + m * (rr - rr0 * rr0)
+        jxy += buf[s + _IW + 1] - m * rr0 * rr1
+        jxz += buf[s + _IW + 2] - m * rr0 * rr2
+        jyy += buf[s + _IW + 3] + m * (rr - rr1 * rr1)
+        jyz += buf[s + _IW + 4] - m * rr1 * rr2
+        jzz += buf[s + _IW + 5] + m * (rr - rr2 * rr2)
+        h0, h1, h2 = h0 + m * rr0, h1 + m * rr1, h2 + m * rr2
+        mc += m
+        # the composite turning about joint k's axis: linear momentum p, angular momentum
+        # about the joint's origin J z; about joint j's origin that plus (o_k - o_j) x p,
+        # whose dot with z_j is z_j . (o_k x p) + (o_j x z_j) . p
+        p0, p1, p2 = _cross3(z0, z1, z2, h0, h1, h2)
+        x0, x1, x2 = _cross3(o0, o1, o2, p0, p1, p2)
+        A0 = jxx * z0 + jxy * z1 + jxz * z2 + x0
+        A1 = jxy * z0 + jyy * z1 + jyz * z2 + x1
+        A2 = jxz * z0 + jyz * z1 + jzz * z2 + x2
+        for jj in range(k + 1):
+            t = jj * BODY_SCRATCH
+            mjk = (buf[t + _Z] * A0 + buf[t + _Z + 1] * A1 + buf[t + _Z + 2] * A2
+                   + buf[t + _V] * p0 + buf[t + _V + 1] * p1 + buf[t + _V + 2] * p2)
+            M[jj, k] = mjk
+            M[k, jj] = mjk
+
+
+@numba.njit(cache=True)
+def dynamics_into(a, q, qd, buf, M, b):
+    """``M(q)`` into ``M`` ``(n, n)`` and ``b(q, qd)`` (Coriolis, centrifugal, gravity)
+    into ``b`` ``(n,)``; ``buf`` at least ``n * BODY_SCRATCH`` floats. Nothing allocated:
+    :func:`kinematics_into`, :func:`bias_into`, :func:`mass_into`."""
+    kinematics_into(a, q, buf)
+    bias_into(a, qd, buf, b)
+    mass_into(a, buf, M)
+
+
+@numba.njit(cache=True)
+def cholesky_into(M):
+    """Overwrite the lower triangle of the symmetric ``M`` with its Cholesky factor ``L``,
+    the diagonal holding ``1 / L_jj`` (NaN where ``M`` is not positive definite): the
+    solves multiply where they would divide. Nothing allocated."""
+    n = M.shape[0]
+    for j in range(n):
+        s = M[j, j]
+        for k in range(j):
+            s -= M[j, k] * M[j, k]
+        r = 1.0 / math.sqrt(s) if s > 0.0 else math.nan
+        M[j, j] = r
+        for i in range(j + 1, n):
+            s = M[i, j]
+            for k in range(j):
+                s -= M[i, k] * M[j, k]
+            M[i, j] = s * r
+
+
+@numba.njit(cache=True)
+def cholesky_solve_into(L, rhs, out):
+    """``out = M^-1 rhs`` from :func:`cholesky_into`'s factor ``L`` (``out`` may be
+    ``rhs``)."""
+    n = L.shape[0]
+    for i in range(n):
+        s = rhs[i]
+        for k in range(i):
+            s -= L[i, k] * out[k]
+        out[i] = s * L[i, i]
+    for i in range(n - 1, -1, -1):
+        s = out[i]
+        for k in range(i + 1, n):
+            s -= L[k, i] * out[k]
+        out[i] = s * L[i, i]
+
+
+@numba.njit(cache=True)
+def forward_dynamics_into(a, q, qd, tau, qdd, buf, M, b):
+    """:func:`forward_dynamics` into ``qdd``, allocating nothing: ``buf``, ``M``, ``b``
+    the scratch of :func:`dynamics_into` (``M`` is left holding the Cholesky factor).
+    The vectors' first ``n`` entries are read and written (they may be longer)."""
+    dynamics_into(a, q, qd, buf, M, b)
+    cholesky_into(M)
+    for i in range(int(a[0])):
+        b[i] = tau[i] - b[i]
+    cholesky_solve_into(M, b, qdd)
 
 
 def skeleton_points(a, q) -> np.ndarray:

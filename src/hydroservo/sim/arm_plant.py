@@ -14,9 +14,9 @@ reads (its ``- D th_dot`` term in ``M``), so the coupling goes both ways. The dy
 pinocchio there); ``docs/engine.md`` has the block protocol this plugs into.
 
 The engine steps the arm by its own step (:func:`arm_advance`, tables from
-:func:`arm_step_tables`): the joint loops exact, the rest by integrating-factor RK4
-(below, and ``docs/engine.md``); :func:`arm_rhs` is the right-hand side the loop's plain
-RK4 integrates when a block has no tables.
+:func:`arm_step_tables`): the joint loops exact, the rest by exponential time
+differencing, ETD3RK (below, and ``docs/engine.md``); :func:`arm_rhs` is the right-hand
+side the loop's plain RK4 integrates when a block has no tables.
 """
 
 from __future__ import annotations
@@ -28,9 +28,18 @@ import numba
 import numpy as np
 
 from ..errors import SettingError
-from ..model.arm_dynamics import forward_dynamics, mass_matrix
+from ..model.arm_dynamics import (
+    BODY_SCRATCH,
+    bias_into,
+    cholesky_into,
+    cholesky_solve_into,
+    forward_dynamics,
+    kinematics_into,
+    mass_into,
+    mass_matrix,
+)
 
-__all__ = ["ARM_PAR_HEAD", "ARM_RATE_STEP", "ARM_RUNAWAY_RAD", "arm_advance",
+__all__ = ["ARM_COLUMN_SETS", "ARM_PAR_HEAD", "ARM_RATE_STEP", "ARM_WORK_ROWS", "ARM_RUNAWAY_RAD", "arm_advance",
            "arm_joint_torques", "arm_layout", "arm_rhs", "arm_step_tables",
            "arm_steps_itself", "arm_substeps", "arm_violation"]
 
@@ -130,32 +139,105 @@ def arm_layout(joint_models: Sequence, names: Sequence[str]):
 # hydraulic resonance with each joint's own rig inertia ``I_i``); the arm's dynamics differ
 # from those loops only by the inertia coupling, gravity and the velocity terms. So a step
 # integrates ``z' = L z + N(z)`` with ``L`` the joint loops as the rig has them (``M`` with
-# each ``th_dot`` row back to its loop's row) taken exactly, ``exp(L h)``, and the rest,
-# ``N_i(z) = qdd_i(z) - row_i . z`` in the ``th_dot`` rows, by the integrating-factor
-# (Lawson) fourth-order Runge-Kutta method: order 4, four forward dynamics a step, and no
-# step rule from the loops' rates (they are inside the exact part).
+# each ``th_dot`` row back to its loop's row, the arm's inertia coupling at the zero pose
+# in it: below) taken exactly, ``exp(L h)``, and the rest, ``N_i(z) = qdd_i(z) - (K s)_i``
+# in the ``th_dot`` rows, by Cox and Matthews' exponential time-differencing third-order
+# Runge-Kutta method (ETD3RK, J. Comput. Phys. 176, 2002, eq. 25 to 27):
+#
+#     a = exp(L h/2) z + h/2 phi1(L h/2) N(z)
+#     b = exp(L h) z + h phi1(L h) (2 N(a) - N(z))
+#     z+ = exp(L h) z + h [(phi1 - 3 phi2 + 4 phi3) N(z) + 4 (phi2 - 2 phi3) N(a)
+#                          + (4 phi3 - phi2) N(b)]               (phi_k at L h)
+#
+# Three forward dynamics a step, order 3, no step rule from the loops' rates (they are in
+# the exact part); two with the last stage carried to the next step (arm_advance), order
+# 2. Measured against DOP853 at rtol 1e-10 (docs/engine.md) it is more
+# accurate than the integrating-factor (Lawson) RK4 it replaces, with four: the phi
+# functions integrate N's variation over the step against the loops' own response, where
+# Lawson's weights only sample it; no library integrator can be called from the compiled
+# loop, so the scheme is written here for this split. (Two-stage ETD2RK, and the
+# multistep exponential Adams methods, which take N's fast part, the pressure through
+# the pose's change of M, from past steps: 10 to 80 times less accurate than RK45.)
+#
+# Where its time goes: the three forward dynamics, by
+# :func:`~hydroservo.model.arm_dynamics.forward_dynamics_into` (no allocation), and the
+# two transitions. ``L`` falls apart into groups of joints that ``M(0)`` couples (for
+# POPEYE: azimuth and wrist yaw; elevation, elbow and wrist pitch; wrist roll), and the
+# held inputs' rows are the identity. With the states ordered group by group, each column
+# of ``exp(L h)`` is one contiguous run of rows, so a transition is a column-by-column
+# ``axpy`` over those runs (which the compiler vectorises: a row-by-row sparse dot cannot
+# be, its sum is one chain of additions) and the held inputs are copied.
 #
 # The tables (:func:`arm_step_tables`) follow the arm block's ``idx`` and ``par``:
-# ``idx[2n] =`` where they start in ``par`` (``pb``), ``idx[2n + 1] = nnz``, then the
-# transitions' row pointers (``nz + 1``) and columns (``nnz``), then the torque rows' row
-# pointers (``n + 1``) and columns; ``par[pb] =`` the sub-step ``hs``, ``par[pb + 1] =``
-# the sub-steps a step, then ``exp(L hs)`` and ``exp(L hs / 2)`` by their non-zero terms,
-# their ``th_dot`` columns (``n`` rows of ``nz``), then the torque rows' coefficients, then
-# ``K = M(0)^-1 diag(I)`` (``n x n``, row-major).
+# ``idx[2n] =`` where they start in ``par`` (``pb``), ``idx[2n + 1] = ns`` (the moving
+# states, first in the step's order), ``idx[2n + 2] = nv`` (the values of a transition),
+# ``idx[2n + 3] = nt`` (the torque rows' terms), ``idx[2n + 4] = nw`` (the values of a set
+# of ``th_dot`` columns), then from ``2n + 5``: the order ``perm`` (``nz``: the step's
+# ``x[i] = z[perm[i]]``), each column's first row, length and offset (``nz`` each), the
+# joints' ``th`` and ``th_dot`` in the step's order (``n`` each), the torque rows'
+# pointers (``n + 1``) and columns (``nt``, step's order), each ``th_dot`` column's offset
+# in a column set (``n``). ``par[pb] =`` the sub-step ``hs``, ``par[pb + 1] =`` the
+# sub-steps a step, then ``exp(L hs)`` and ``exp(L hs / 2)`` column run by column run
+# (``nv`` each), the five column sets ``h/2 phi1(L h/2)``, ``h phi1``, ``h (phi1 - 3 phi2 +
+# 4 phi3)``, ``h (4 phi2 - 8 phi3)``, ``h (4 phi3 - phi2)`` (``nw`` each, their ``th_dot``
+# columns over the same runs), the torque rows' coefficients (``nt``) and ``K = M(0)^-1
+# diag(I)`` (``n x n``, row-major).
+
+ARM_STEP_HEAD = 5  # the ints after the joints' indices: pb, ns, nv, nt, nw
+#: The rows of ``nz`` the engine's scratch has (``run_steps``' ``work``: 8 +
+#: ``TAYLOR_TERMS``): the step's vectors (10 rows), the dynamics' scratch (4), ``M``'s
+#: factor (``n``), and its memory from one step to the next (the last ``n + 1``).
+ARM_WORK_ROWS = 32
+#: The column sets of the step (above), in ``par`` after the two transitions.
+ARM_COLUMN_SETS = 5
+
+
+def _reach(pattern: np.ndarray) -> np.ndarray:
+    """``reach[r, c]``: ``z_r`` depends on ``z_c`` through ``L``'s pattern, directly or
+    not (``exp(L t)[r, c]`` is zero unless it does)."""
+    reach = pattern | np.eye(pattern.shape[0], dtype=bool)
+    while True:
+        grown = (reach.astype(np.int64) @ reach.astype(np.int64)) > 0
+        if np.array_equal(grown, reach):
+            return reach
+        reach = grown
+
+
+def _phi_columns(L: np.ndarray, w: np.ndarray, t: float):
+    """``t phi_k(L t)`` at the columns ``w``, ``k = 1, 2, 3``
+    (``phi_1(x) = (e^x - 1)/x``, ``phi_{k+1}(x) = (phi_k(x) - 1/k!)/x``), from the
+    exponential of the block matrix ``[[L t, W, 0, 0], [0, 0, I, 0], [0, 0, 0, I], 0]``
+    whose first block row holds ``exp(L t)`` and ``phi_k(L t) W`` (Higham, Functions of
+    Matrices, 10.7.4): no division by ``L``, which is singular (the held inputs)."""
+    from scipy.linalg import expm
+
+    nz, n = L.shape[0], w.shape[0]
+    A = np.zeros((nz + 3 * n, nz + 3 * n))
+    A[:nz, :nz] = L * t
+    A[w, nz + np.arange(n)] = 1.0
+    A[nz:nz + 2 * n, nz + n:] += np.eye(2 * n)
+    X = expm(A)
+    return tuple(X[:nz, nz + k * n:nz + (k + 1) * n] * t for k in range(3))
+
 
 def arm_step_tables(M0: np.ndarray, idx: np.ndarray, par: np.ndarray, h: float,
                     n_sub: int) -> tuple[np.ndarray, np.ndarray]:
     """The arm block's ``(idx, par)`` with the tables of its step for sub-steps
-    ``h / n_sub`` (layout above); ``M0`` the model's one mode's ``M``."""
+    ``h / n_sub`` (layout above); ``M0`` the model's one mode's ``M``. An arm whose step
+    the engine's scratch cannot hold (:data:`ARM_WORK_ROWS`) gets none: the loop's RK4
+    steps it."""
     from scipy.linalg import expm
+    from scipy.sparse.csgraph import connected_components
 
     n = int(par[0])
     nz = M0.shape[0]
+    if 16 + 2 * n > ARM_WORK_ROWS or nz < max(5 * n + 1, n * BODY_SCRATCH // 4):
+        return idx, par
     rows = par[ARM_PAR_HEAD + n:ARM_PAR_HEAD + n + n * nz].reshape(n, nz)
-    w = idx[n:2 * n]
+    th, w = idx[:n], idx[n:2 * n]
     # The loops' accelerations the arm's at the zero pose, M(0)^-1 diag(I) (row_i . z): the
     # arm's inertia coupling between joints (the elbow's 30 of the elevation's 128 and the
-    # elbow's own 10 lbf in s^2) is then inside the exact part, and RK4 is left with the
+    # elbow's own 10 lbf in s^2) is then inside the exact part, and N is left with the
     # change of M with the pose, gravity and the velocity terms.
     inertia = par[ARM_PAR_HEAD:ARM_PAR_HEAD + n]
     coupling = np.linalg.solve(mass_matrix(par[int(par[1]):], np.zeros(n)), np.diag(inertia))
@@ -163,20 +245,65 @@ def arm_step_tables(M0: np.ndarray, idx: np.ndarray, par: np.ndarray, h: float,
     L[w] = coupling @ rows
     hs = h / n_sub
     E, E2 = expm(L * hs), expm(L * (hs / 2.0))
-    nonzero = (E != 0.0) | (E2 != 0.0)
-    ptr = np.zeros(nz + 1, dtype=np.int64)
-    ptr[1:] = np.cumsum(nonzero.sum(axis=1))
-    rr, cc = np.nonzero(nonzero)
+    half = _phi_columns(L, w, hs / 2.0)
+    p1, p2, p3 = _phi_columns(L, w, hs)
+    sets = [half[0], p1, p1 - 3.0 * p2 + 4.0 * p3, 4.0 * p2 - 8.0 * p3, 4.0 * p3 - p2]
+    # What the exponentials' pattern must be: expm leaves round-off (1e-20) where an exact
+    # zero belongs, and a held input's row (a zero row of L) is the identity's.
+    reach = _reach(L != 0.0)
+    moving = np.flatnonzero((L != 0.0).any(axis=1))
+    held = np.flatnonzero(~(L != 0.0).any(axis=1))
+    for T in (E, E2):
+        T[~reach] = 0.0
+        T[held] = 0.0
+        T[held, held] = 1.0
+    for C in sets:
+        C[~reach[:, w]] = 0.0
+        C[held] = 0.0
+    # the moving states group by group (the joints M(0) couples), then the held ones
+    sub = reach[np.ix_(moving, moving)]
+    _, label = connected_components(sub | sub.T, directed=False)
+    perm = np.concatenate([moving[np.argsort(label, kind="stable")], held]).astype(np.int64)
+    ns = moving.shape[0]
+    where = np.empty(nz, dtype=np.int64)
+    where[perm] = np.arange(nz)
+    Ep, E2p = E[np.ix_(perm, perm)], E2[np.ix_(perm, perm)]
+    sets = [C[perm] for C in sets]
+    wp = where[w]
+    first, length, offset = (np.zeros(nz, dtype=np.int64) for _ in range(3))
+    nv = 0
+    for c in range(nz):
+        pattern = (Ep[:ns, c] != 0.0) | (E2p[:ns, c] != 0.0)
+        if c in wp:
+            j = int(np.flatnonzero(wp == c)[0])
+            for C in sets:
+                pattern |= C[:ns, j] != 0.0
+        nonzero = np.flatnonzero(pattern)
+        if nonzero.shape[0]:
+            first[c], length[c], offset[c] = nonzero[0], nonzero[-1] + 1 - nonzero[0], nv
+            nv += int(length[c])
+    e_vals, e2_vals = np.zeros(nv), np.zeros(nv)
+    for c in range(nz):
+        r0, r1, o = first[c], first[c] + length[c], offset[c]
+        e_vals[o:o + r1 - r0] = Ep[r0:r1, c]
+        e2_vals[o:o + r1 - r0] = E2p[r0:r1, c]
+    w_off = np.concatenate([[0], np.cumsum(length[wp])[:-1]]).astype(np.int64)
+    nw = int(np.sum(length[wp]))
+    set_vals = np.zeros(ARM_COLUMN_SETS * nw)
+    for k, C in enumerate(sets):
+        for j in range(n):
+            r0, r1 = first[wp[j]], first[wp[j]] + length[wp[j]]
+            set_vals[k * nw + w_off[j]:k * nw + w_off[j] + r1 - r0] = C[r0:r1, j]
     t_nonzero = rows != 0.0
     tptr = np.zeros(n + 1, dtype=np.int64)
     tptr[1:] = np.cumsum(t_nonzero.sum(axis=1))
     tr, tc = np.nonzero(t_nonzero)
     pb = par.shape[0]
-    new_idx = np.concatenate([idx[:2 * n], [pb, cc.shape[0]], ptr, cc, tptr, tc]).astype(
-        np.int64)
-    new_par = np.concatenate([par, [hs, float(n_sub)], E[rr, cc], E2[rr, cc],
-                              E[:, w].T.ravel(), E2[:, w].T.ravel(), rows[tr, tc],
-                              coupling.ravel()])
+    cat = np.concatenate
+    new_idx = cat([idx[:2 * n], [pb, ns, nv, tr.shape[0], nw], perm, first, length, offset,
+                   where[th], wp, tptr, where[tc], w_off]).astype(np.int64)
+    new_par = cat([par, [hs, float(n_sub)], e_vals, e2_vals, set_vals, rows[tr, tc],
+                   coupling.ravel()])
     return new_idx, new_par
 
 
@@ -191,85 +318,168 @@ def arm_steps_itself(idx, par, h):
 
 
 @numba.njit(cache=True)
-def _residual(z, idx, par, tptr0, tcol0, tval0, coupling0, out):
-    """``out[i] = N_i(z) = qdd_i(z) - (K s)_i``, ``s_j = row_j . z``, ``K`` the
-    tables' ``M(0)^-1 diag(I)``."""
+def _transition(idx, par, ns, first0, len0, off0, vals0, x, out):
+    """``out = exp(L t) x`` in the step's order: column by column over the column's run
+    of rows (``vals0``: where the transition's values start in ``par``); the held rows
+    copied. The offsets are unsigned: numba tests every signed index for wrap-around,
+    which kept the loop from being vectorised (half the time)."""
+    nz = numba.uint64(x.shape[0])
+    uns = numba.uint64(ns)
+    for r in range(uns):
+        out[r] = 0.0
+    for c in range(nz):
+        xc = x[c]
+        if xc != 0.0:
+            r0 = numba.uint64(idx[first0 + c])
+            p = numba.uint64(vals0 + idx[off0 + c])
+            for i in range(numba.uint64(idx[len0 + c])):
+                out[r0 + i] += par[p + i] * xc
+    for r in range(uns, nz):
+        out[r] = x[r]
+
+
+@numba.njit(cache=True)
+def _add_columns(idx, par, first0, len0, wp0, woff0, set0, n, k, k0, out):
+    """``out += sum_j C[:, j] k[k0 + j]``, ``C`` the column set at ``par[set0]``."""
+    for j in range(n):
+        c = idx[wp0 + j]
+        kj = k[k0 + j]
+        r0 = numba.uint64(idx[first0 + c])
+        p = numba.uint64(set0 + idx[woff0 + j])
+        for i in range(numba.uint64(idx[len0 + c])):
+            out[r0 + i] += par[p + i] * kj
+
+
+@numba.njit(cache=True)
+def _residual(x, idx, par, th0, w0, tptr0, tcol0, tval0, coupling0, a, k, k0, q, qd, s,
+              tau, qdd, b, buf, M):
+    """``k[k0 + i] = N_i(x) = qdd_i(x) - (K s)_i``, ``s_j = row_j . x`` (``x`` in the
+    step's order), ``K`` the tables' ``M(0)^-1 diag(I)``; ``q`` ... ``M`` scratch (the
+    first ``n`` of each vector)."""
     n = int(par[0])
-    q = np.empty(n)
-    qd = np.empty(n)
-    s = np.empty(n)
-    tau = np.empty(n)
     for i in range(n):
-        q[i] = z[idx[i]]
-        qd[i] = z[idx[n + i]]
+        q[i] = x[idx[th0 + i]]
+        qd[i] = x[idx[w0 + i]]
         acc = 0.0
         for p in range(idx[tptr0 + i], idx[tptr0 + i + 1]):
-            acc += par[tval0 + p] * z[idx[tcol0 + p]]
+            acc += par[tval0 + p] * x[idx[tcol0 + p]]
         s[i] = acc
         tau[i] = par[ARM_PAR_HEAD + i] * acc
-    qdd = forward_dynamics(par[int(par[1]):], q, qd, tau)
+    kinematics_into(a, q, buf)
+    bias_into(a, qd, buf, b)
+    mass_into(a, buf, M)
+    cholesky_into(M)
+    for i in range(n):
+        b[i] = tau[i] - b[i]
+    cholesky_solve_into(M, b, qdd)
     for i in range(n):
         acc = qdd[i]
         for j in range(n):
             acc -= par[coupling0 + i * n + j] * s[j]
-        out[i] = acc
+        k[k0 + i] = acc
 
 
 @numba.njit(cache=True)
-def _transition(idx, par, ptr0, col0, val0, z, out):
-    nz = z.shape[0]
-    for r in range(nz):
+def _torques(x, idx, par, tptr0, tcol0, tval0, s):
+    """``s_i = row_i . x`` (``x`` in the step's order): the joints' torques over their
+    rig inertias."""
+    for i in range(int(par[0])):
         acc = 0.0
-        for p in range(idx[ptr0 + r], idx[ptr0 + r + 1]):
-            acc += par[val0 + p] * z[idx[col0 + p]]
-        out[r] = acc
+        for p in range(idx[tptr0 + i], idx[tptr0 + i + 1]):
+            acc += par[tval0 + p] * x[idx[tcol0 + p]]
+        s[i] = acc
 
 
 @numba.njit(cache=True)
 def arm_advance(z, idx, par, work):
-    """One held-input step of the arm (the tables' ``n_sub`` sub-steps of integrating-factor
-    RK4, above); ``work`` at least 9 rows of ``nz``."""
+    """One held-input step of the arm (the tables' ``n_sub`` sub-steps of ETD3RK with its
+    last stage carried to the next step's first, above). ``work``: :data:`ARM_WORK_ROWS`
+    rows of ``nz``; its last ``n + 1`` rows are the step's memory from one step to the
+    next (zeros before the run's first: ``run_steps`` allocates it once a run).
+
+    The carried stage: ETD3RK's last stage ``b`` lies within ``O(h^2)`` of the step's
+    end, so its ``N`` gives the next step's first, corrected exactly for the change of
+    the torques ``s`` (``N`` is linear in them at a given pose and rate: ``M(q_b)^-1
+    diag(I) ds - K ds``, by ``b``'s factor of ``M``); the pose and the rates are taken as
+    ``b``'s. Two forward dynamics a step instead of three, and the order falls to 2 (the
+    measured error at the engine's step is the three-stage scheme's: docs/engine.md).
+    Whenever the pose or a rate is not where the last step left it (the run's first
+    step, a scheduled or controller's write), the first stage is evaluated afresh."""
     n = int(par[0])
     nz = z.shape[0]
-    pb = idx[2 * n]
-    nnz = idx[2 * n + 1]
-    ptr0 = 2 * n + 2
-    col0 = ptr0 + nz + 1
-    tptr0 = col0 + nnz
+    pb, ns, nv, nt, nw = (idx[2 * n], idx[2 * n + 1], idx[2 * n + 2], idx[2 * n + 3],
+                          idx[2 * n + 4])
+    perm0 = 2 * n + ARM_STEP_HEAD
+    first0, len0, off0 = perm0 + nz, perm0 + 2 * nz, perm0 + 3 * nz
+    th0 = perm0 + 4 * nz
+    w0 = th0 + n
+    tptr0 = w0 + n
     tcol0 = tptr0 + n + 1
-    hs = par[pb]
+    woff0 = tcol0 + nt
     n_sub = int(par[pb + 1])
-    e_val, e2_val = pb + 2, pb + 2 + nnz
-    ew, e2w = pb + 2 + 2 * nnz, pb + 2 + 2 * nnz + n * nz
-    tval0 = e2w + n * nz
-    coupling0 = tval0 + idx[tptr0 + n]  # after the torque rows' coefficients
-    eu2, eu, tmp = work[0], work[1], work[2]
-    k1, k2, k3, k4 = work[3], work[4], work[5], work[6]
+    e0, e20 = pb + 2, pb + 2 + nv
+    half0 = e20 + nv  # h/2 phi1(L h/2), then the four sets at L h
+    p10, c00, ca0, cb0 = half0 + nw, half0 + 2 * nw, half0 + 3 * nw, half0 + 4 * nw
+    tval0 = half0 + ARM_COLUMN_SETS * nw
+    coupling0 = tval0 + nt
+    a = par[int(par[1]):]
+    x, y, eu, k = work[0], work[1], work[2], work[3]
+    q, qd, s, tau, qdd, b = work[4], work[5], work[6], work[7], work[8], work[9]
+    flat = work[10:].reshape(-1)
+    buf = flat[:n * BODY_SCRATCH]
+    M = work[14:14 + n, :n]
+    # the memory: [carried, N(b), s(b), q and qd where the step ended], then the last
+    # stage's factor of M
+    last = work.shape[0] - 1
+    mem = work[last]
+    Mb = work[last - n:last, :n]
+    kz, ka, kb, kd = 0, n, 2 * n, 3 * n  # N(z), N(a), N(b), 2 N(a) - N(z)
+    for i in range(nz):
+        x[i] = z[idx[perm0 + i]]
     for _ in range(n_sub):
-        _residual(z, idx, par, tptr0, tcol0, tval0, coupling0, k1)
-        _transition(idx, par, ptr0, col0, e2_val, z, eu2)
-        for r in range(nz):
-            acc = eu2[r]
-            for j in range(n):
-                acc += 0.5 * hs * par[e2w + j * nz + r] * k1[j]
-            tmp[r] = acc
-        _residual(tmp, idx, par, tptr0, tcol0, tval0, coupling0, k2)
-        for r in range(nz):
-            tmp[r] = eu2[r]
+        carried = mem[0] == 1.0
+        for i in range(n):
+            if not (x[idx[th0 + i]] == mem[1 + 3 * n + i]
+                    and x[idx[w0 + i]] == mem[1 + 4 * n + i]):
+                carried = False  # a state written since (or the run's first step)
+        if carried:
+            # N(z) from N(b): exact in the torques (N is linear in them), the pose and
+            # the rates taken as b's (they differ by O(h^2): the scheme's order 2)
+            _torques(x, idx, par, tptr0, tcol0, tval0, s)
+            for i in range(n):
+                s[i] -= mem[1 + 2 * n + i]
+                tau[i] = par[ARM_PAR_HEAD + i] * s[i]
+            cholesky_solve_into(Mb, tau, qdd)
+            for i in range(n):
+                acc = mem[1 + i] + qdd[i]
+                for j in range(n):
+                    acc -= par[coupling0 + i * n + j] * s[j]
+                k[kz + i] = acc
+        else:
+            _residual(x, idx, par, th0, w0, tptr0, tcol0, tval0, coupling0, a, k, kz, q, qd,
+                      s, tau, qdd, b, buf, M)
+        _transition(idx, par, ns, first0, len0, off0, e20, x, y)
+        _add_columns(idx, par, first0, len0, w0, woff0, half0, n, k, kz, y)
+        _residual(y, idx, par, th0, w0, tptr0, tcol0, tval0, coupling0, a, k, ka, q, qd, s,
+                  tau, qdd, b, buf, M)
         for j in range(n):
-            tmp[idx[n + j]] += 0.5 * hs * k2[j]
-        _residual(tmp, idx, par, tptr0, tcol0, tval0, coupling0, k3)
-        _transition(idx, par, ptr0, col0, e_val, z, eu)
+            k[kd + j] = 2.0 * k[ka + j] - k[kz + j]
+        _transition(idx, par, ns, first0, len0, off0, e0, x, eu)
         for r in range(nz):
-            acc = eu[r]
-            for j in range(n):
-                acc += hs * par[e2w + j * nz + r] * k3[j]
-            tmp[r] = acc
-        _residual(tmp, idx, par, tptr0, tcol0, tval0, coupling0, k4)
+            y[r] = eu[r]
+        _add_columns(idx, par, first0, len0, w0, woff0, p10, n, k, kd, y)
+        _residual(y, idx, par, th0, w0, tptr0, tcol0, tval0, coupling0, a, k, kb, q, qd, s,
+                  tau, qdd, b, buf, Mb)
         for r in range(nz):
-            acc = 0.0
-            for j in range(n):
-                acc += par[ew + j * nz + r] * k1[j] + 2.0 * par[e2w + j * nz + r] * (k2[j] + k3[j])
-            z[r] = eu[r] + hs / 6.0 * acc
-        for j in range(n):
-            z[idx[n + j]] += hs / 6.0 * k4[j]
+            x[r] = eu[r]
+        _add_columns(idx, par, first0, len0, w0, woff0, c00, n, k, kz, x)
+        _add_columns(idx, par, first0, len0, w0, woff0, ca0, n, k, ka, x)
+        _add_columns(idx, par, first0, len0, w0, woff0, cb0, n, k, kb, x)
+        mem[0] = 1.0
+        for i in range(n):
+            mem[1 + i] = k[kb + i]
+            mem[1 + 2 * n + i] = s[i]
+            mem[1 + 3 * n + i] = x[idx[th0 + i]]
+            mem[1 + 4 * n + i] = x[idx[w0 + i]]
+    for i in range(nz):
+        z[idx[perm0 + i]] = x[i]
