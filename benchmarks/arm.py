@@ -46,6 +46,13 @@ def _arm():
     return model, schedule
 
 
+def _relative_difference(z, z_ref) -> float:
+    """The largest difference relative to each state's peak in ``z_ref``."""
+    scale = np.max(np.abs(z_ref), axis=0)
+    scale[scale == 0] = 1.0
+    return float(np.max(np.abs(z - z_ref) / scale))
+
+
 def arm_rows() -> dict[str, object]:
     """The rows, as the ``"arm"`` entry of ``results.json``."""
     model, schedule = _arm()
@@ -59,15 +66,17 @@ def arm_rows() -> dict[str, object]:
         times.append(time.perf_counter() - t0)
     best = min(times)
     pm, _, _ = arm_pinocchio.build_model(POPEYE)
-    refs = []
+    refs, runs = [], []
     for method, rtol, atol in (("RK45", 1e-3, 1e-6), ("DOP853", 1e-10, 1e-12)):
         _, z_ref, seconds = arm_reference(model, pm, T_END, DT, z0, schedule, rtol=rtol,
                                           atol=atol, method=method)
-        scale = np.max(np.abs(z_ref), axis=0)
-        scale[scale == 0] = 1.0
-        diff = float(np.max(np.abs(sim.z - z_ref) / scale))
+        runs.append(z_ref)
         refs.append({"method": method, "rtol": rtol, "best_s": seconds,
-                     "ratio": seconds / best, "max_relative_difference": diff})
+                     "ratio": seconds / best,
+                     "max_relative_difference": _relative_difference(sim.z, z_ref)})
+    # accuracy: the engine and the baseline it is compared with, each against DOP853
+    accuracy = {"engine_vs_dop853": refs[1]["max_relative_difference"],
+                "rk45_vs_dop853": _relative_difference(runs[0], runs[1])}
     # the sweep: 1000 cases, the elevation's step from 0.01 to 0.2 rad
     n = 1000
     z0s = np.repeat(z0[None], n, axis=0)
@@ -84,12 +93,13 @@ def arm_rows() -> dict[str, object]:
     return {
         "case": "0.5 s six-joint step at 2000 updates/s, sized POPEYE servos, gravity",
         "nz": model.nz, "updates": n_updates,
-        # the arm's own step (sim/arm_plant.arm_advance): exact joint loops,
-        # integrating-factor RK4 on the rest, four forward dynamics a sub-step
+        # the arm's own step (sim/arm_plant.arm_advance): exact joint loops, ETD3RK on
+        # the rest with its last stage carried, two forward dynamics a sub-step
         "arm_substeps_per_update": int(kernel_arguments(model, DT)[0].linear_part.n_rk),
         "engine_best_s": best, "engine_median_s": float(np.median(times)),
         "ns_per_update": best / n_updates * 1e9,
         "references": refs,
+        "accuracy": accuracy,
         "ratio_vs_solve_ivp": ratio,
         "sweep_cases": n, "sweep_1000_s": sweep_s,
         "sweep_diverged": int(np.sum(batch.diverged)),
@@ -109,6 +119,10 @@ def arm_table(row: dict[str, object]) -> str:
     for r in row["references"]:
         lines.append(f"  solve_ivp {r['method']} rtol {r['rtol']:g}: {r['best_s']:.2f} s, "
                      f"ratio {r['ratio']:.1f}, max rel. diff {r['max_relative_difference']:.1e}")
+    acc = row["accuracy"]
+    lines.append(f"  against DOP853: engine {acc['engine_vs_dop853']:.1e}, RK45 "
+                 f"{acc['rk45_vs_dop853']:.1e} (the engine no less accurate: "
+                 f"{'yes' if acc['engine_vs_dop853'] <= acc['rk45_vs_dop853'] else 'NO'})")
     lines.append(f"  ratio vs solve_ivp (cheapest) {row['ratio_vs_solve_ivp']:.1f} (target >= "
                  f"{TARGET_ARM_RATIO:g}): {verdict(row['targets']['ratio_ge_100'])}")
     lines.append(f"  1000-case sweep {row['sweep_1000_s']:.1f} s on {row['cores']} cores "
