@@ -39,8 +39,8 @@ from ..model.arm_dynamics import (
     mass_matrix,
 )
 
-__all__ = ["ARM_COLUMN_SETS", "ARM_PAR_HEAD", "ARM_RATE_STEP", "ARM_WORK_ROWS", "ARM_RUNAWAY_RAD", "arm_advance",
-           "arm_joint_torques", "arm_layout", "arm_rhs", "arm_step_tables",
+__all__ = ["ARM_COLUMN_SETS", "ARM_PAR_HEAD", "ARM_RATE_STEP", "ARM_RUNAWAY_RAD",
+           "ARM_WORK_ROWS", "arm_advance", "arm_joint_torques", "arm_layout", "arm_rhs", "arm_step_tables",
            "arm_steps_itself", "arm_substeps", "arm_violation"]
 
 #: The parameter array of the arm block: ``par[0] = n`` joints, ``par[1] =`` where the
