@@ -40,8 +40,8 @@ from ..model.arm_dynamics import (
 )
 
 __all__ = ["ARM_COLUMN_SETS", "ARM_PAR_HEAD", "ARM_RATE_STEP", "ARM_RUNAWAY_RAD",
-           "ARM_WORK_ROWS", "arm_advance", "arm_joint_torques", "arm_layout", "arm_rhs", "arm_step_tables",
-           "arm_steps_itself", "arm_substeps", "arm_violation"]
+           "ARM_WORK_ROWS", "arm_advance", "arm_joint_torques", "arm_layout", "arm_rhs",
+           "arm_step_tables", "arm_steps_itself", "arm_substeps", "arm_violation"]
 
 #: The parameter array of the arm block: ``par[0] = n`` joints, ``par[1] =`` where the
 #: packed arm starts, ``par[2] =`` the RK4 step rule's rate bound (1/s); then per joint its
