@@ -159,9 +159,9 @@ def arm_layout(joint_models: Sequence, names: Sequence[str]):
 # multistep exponential Adams methods, which take N's fast part, the pressure through
 # the pose's change of M, from past steps: 10 to 80 times less accurate than RK45.)
 #
-# Where its time goes: the three forward dynamics, by
-# :func:`~hydroservo.model.arm_dynamics.forward_dynamics_into` (no allocation), and the
-# two transitions. ``L`` falls apart into groups of joints that ``M(0)`` couples (for
+# Where its time goes: the forward dynamics, by the allocation-free parts of
+# :func:`~hydroservo.model.arm_dynamics.forward_dynamics_into` (:func:`_residual`), and
+# the two transitions. ``L`` falls apart into groups of joints that ``M(0)`` couples (for
 # POPEYE: azimuth and wrist yaw; elevation, elbow and wrist pitch; wrist roll), and the
 # held inputs' rows are the identity. With the states ordered group by group, each column
 # of ``exp(L h)`` is one contiguous run of rows, so a transition is a column-by-column
