@@ -157,7 +157,8 @@ def arm_layout(joint_models: Sequence, names: Sequence[str]):
 # Lawson's weights only sample it; no library integrator can be called from the compiled
 # loop, so the scheme is written here for this split. (Two-stage ETD2RK, and the
 # multistep exponential Adams methods, which take N's fast part, the pressure through
-# the pose's change of M, from past steps: 10 to 80 times less accurate than RK45.)
+# the pose's change of M, from past steps: 8 to 40 times less accurate than RK45 on
+# the benchmark's run.)
 #
 # Where its time goes: the forward dynamics, by the allocation-free parts of
 # :func:`~hydroservo.model.arm_dynamics.forward_dynamics_into` (:func:`_residual`), and
