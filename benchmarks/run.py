@@ -43,8 +43,8 @@ Targets (issue 5): (i) >= 200 x faster, (ii) < 5 s, memory < 1 GiB. Issue 13: st
 <= 0.5 s, engine <= 200 ns/update, the map <= 1.0 s in process and <= 2.5 s through the
 command line, parallel efficiency >= 85 %. Issue 9: (v) >= 100 x faster, the nonlinear
 map's memory < 1 GiB. Issue 24: (v) >= 150 x against DOP853 rtol 1e-8, the nonlinear map
-<= 5 s (wall; its CPU time beside it). Issue 28: (vi) the FMU's step <= 2 x the engine's per update, an
-export < 10 s. Stricter readings of ours (``STRICTER``): issue 13's 1.0 s and 2.5 s
+<= 5 s (wall; its CPU time beside it). Issue 28: (vi) the FMU's step <= 2 x the engine's
+per update, an export < 10 s. Stricter readings of ours (``STRICTER``): issue 13's 1.0 s and 2.5 s
 on the distinct runs too, counted apart in the closing verdict. A missed target is printed
 as MISSED, never hidden. Timings are the
 best of several repeats (the machine may be shared); the medians are in results.json.
