@@ -180,10 +180,12 @@ def test_a_plant_parameter_changed_while_running_takes_effect_and_its_misses_are
         tmp_path):
     """The barrier's stiffness KC lowered by a tenth mid-collision (the reading's step, 1.4
     lbf, stays below the safety layer's jump limit): the contact's limit cycle moves to the
-    one the engine computes with the new KC from the start, to within an A/D count of force
-    over KC; the old one lies further off. The paced run's misses (the plant rebuilds its
-    model between two updates: milliseconds, slots of 0.5 ms) are all reported: the run
-    replayed unpaced with them and the same change is the paced run bit for bit."""
+    one a run with the new KC from the start computes, with the same missed updates, to
+    within an A/D count of force over KC; the old KC's lies further off. (With the same
+    misses: a loaded machine misses updates late in the run too, and each one moves the
+    cycle.) The paced run's misses (the plant rebuilds its model between two updates:
+    milliseconds, slots of 0.5 ms) are all reported: the run replayed unpaced with them
+    and the same change is the paced run bit for bit."""
     base = {"watchdog_misses": 10**6}
     old = live_setup("collision", sets=base, duration_s=1.0)
     new = live_setup("collision", sets={**base, "KC": 0.9 * old.params.KC}, duration_s=1.0)
@@ -193,7 +195,7 @@ def test_a_plant_parameter_changed_while_running_takes_effect_and_its_misses_are
     # the engine with the new KC from the start; building it fills the disk caches the
     # plant's rebuild reads, as the server's check of a change does (else the rebuild
     # takes longer than the plant may stay silent)
-    want = new.scenario_object().simulate().output("th")
+    new.scenario_object().simulate()
 
     def control(k):
         return ("plant", str(path)) if k == change else None
@@ -204,14 +206,15 @@ def test_a_plant_parameter_changed_while_running_takes_effect_and_its_misses_are
     late = slice(-400, None)  # the last 0.2 s
     band = lambda th: np.array([th[late].min(), th[late].max()])  # noqa: E731
     got = band(paced.signal("th"))
-    want = band(want)
-    before = band(old.scenario_object().simulate().output("th"))
+    misses = set(paced.missed_updates)  # never empty: the rebuild's (asserted below)
+    want = band(run_live(new, pace=False, missed=misses).signal("th"))
+    before = band(run_live(old, pace=False, missed=misses).signal("th"))
     tol = old.interface.lb_per_count / new.params.KC
     assert np.all(np.abs(got - want) < tol), (got, want, tol)
     assert np.all(np.abs(before - want) > 2 * tol)
     assert paced.pacing["missed"] == len(paced.missed_updates)
     assert any(change < k <= change + 40 for k in paced.missed_updates)  # the rebuild's
-    replay = run_live(old, pace=False, missed=set(paced.missed_updates), control=control)
+    replay = run_live(old, pace=False, missed=misses, control=control)
     assert same_bits(paced.simulation.z, replay.simulation.z)
     assert same_bits(paced.signal("F"), replay.signal("F"))
 
