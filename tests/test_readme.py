@@ -5,6 +5,8 @@ from pathlib import Path
 
 import pytest
 
+from hydroservo.caches import user_cache_dir
+
 README = Path(__file__).resolve().parents[1] / "README.md"
 
 
@@ -46,6 +48,10 @@ def test_readme_commands_run_as_written_in_a_fresh_shell(tmp_path):
     assert commands and not any(c.startswith("hydroservo ") for c in commands)
     env = {"PATH": "/usr/bin:/bin", "HOME": str(tmp_path), "MPLBACKEND": "Agg",
            "COLUMNS": "80"}
+    # the user cache folder the suite's own runs fill (the compiled engine, the loop
+    # matrices): a fresh HOME would compile the engine again, a minute and a half of the
+    # suite for what the commands do not test
+    env["XDG_CACHE_HOME"] = str(user_cache_dir().parent)
     for command in commands:
         if " report " in command + " ":
             continue

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import pytest
 
+from hydroservo.caches import user_cache_dir
+
 #: The tutorial's shell blocks run in new shells (and build a report).
 pytestmark = pytest.mark.slow
 
@@ -20,6 +22,10 @@ def test_tutorial_shell_and_python_blocks_run(tmp_path, monkeypatch):
     (tmp_path / "examples").symlink_to(ROOT / "examples")
     env = {"PATH": "/usr/bin:/bin", "HOME": str(tmp_path), "MPLBACKEND": "Agg",
            "COLUMNS": "80"}
+    # the user cache folder the suite's own runs fill (the compiled engine, the loop
+    # matrices): a fresh HOME would compile the engine again, a minute and a half of the
+    # suite for what the commands do not test
+    env["XDG_CACHE_HOME"] = str(user_cache_dir().parent)
     shell = re.findall(r"```bash\n(.*?)```", text, flags=re.S)
     assert shell
     for block in shell:
