@@ -754,6 +754,10 @@ def _settings_part(exp: Experiment | None, settings: dict) -> list[str]:
                 for k, v in changed.items()]
         out.append(_table(["setting", "value", "default", "unit", "description"], rows,
                           numeric=[1, 2]))
+    # a default of None takes its value from the parameters (the arm's overrides): named
+    # by their count, not fifty times "none"
+    taken = [k for k in same if settings[k] is None]
+    same = [k for k in same if settings[k] is not None]
     if same:
         what = ("The other" if changed else "All") if len(same) > 1 else \
             ("The other" if changed else "The only")
@@ -763,6 +767,9 @@ def _settings_part(exp: Experiment | None, settings: dict) -> list[str]:
                    + ", ".join(f'<code title="{_e(declared[k].doc) if k in declared else ""}">'
                                f"{_e(k)}</code> {_e(_setting_text(settings[k], declared.get(k)))}"
                                for k in same) + ".</p>")
+    if taken:
+        out.append(f'<p class="meta">{len(taken)} more take their values from the '
+                   'parameters.</p>')
     return out
 
 

@@ -164,8 +164,8 @@ POPEYE_FINE_MOTION = Experiment(
                 "collision table (a comma list)", kind="str"),
         Setting("collision_duration_s", 1.0, "s", "each collision's simulated time",
                 low=0.15, high=10.0),
-        Setting("peg_duration_s", 1.2, "s", "each insertion's longest run", low=0.05,
-                high=10.0),
+        Setting("peg_duration_s", 3.0, "s", "each insertion's longest run (the insertion "
+                "or a stall ends it sooner)", low=0.05, high=10.0),
         Setting("map_tilts_rad", "0.005,0.04", "rad", "the map's start tilts (a comma "
                 "list)", kind="str"),
         Setting("map_frictions", "0.2,0.6", "", "the map's friction coefficients (a "

@@ -94,9 +94,12 @@ def run_popeye_task(p: ParameterSet, settings: dict) -> ExperimentResult:
     over = [j for j, run in (("step", step), ("planned", planned)) if _highest(run) > supply]
     coupled = r["coupled"]
     stable = coupled["stable"]
-    # an unstable arm's times are not the arm's: none, and the goal is not met
-    task_s = planned.task_time_s if stable else None
-    step_s = step.task_time_s if stable else None
+    # an unstable arm's times are not the arm's: none, and the goal is not met; nor is
+    # the time of a run the linear joints take beyond the supply (they have no limit
+    # there; the nonlinear joints' chambers may go past it by physics: their times stand)
+    unphysical = set() if nonlinear else set(over)
+    task_s = planned.task_time_s if stable and "planned" not in unphysical else None
+    step_s = step.task_time_s if stable and "step" not in unphysical else None
     meets = task_s is not None and task_s <= TASK_GOAL_S and "planned" not in over
     m = {
         "task_time_s": task_s, "step_task_time_s": step_s,
@@ -173,8 +176,8 @@ def run_popeye_task(p: ParameterSet, settings: dict) -> ExperimentResult:
             "The joints' linear plant has no supply limit (the arm's model carries no ideal "
             "pressure clamp): a peak load pressure above the supply "
             f"({supply:g} psi) is a demand the actuator cannot meet, flagged in "
-            "runs_beyond_supply, and such a run's time is not the arm's (plant=nonlinear "
-            "gives the joints the supply's orifices).")
+            "runs_beyond_supply, and such a run's time is not reported: it is not the "
+            "arm's (plant=nonlinear gives the joints the supply's orifices).")
     return ExperimentResult(metrics=m, traces=traces, notes=notes)
 
 
@@ -246,9 +249,9 @@ def table_2_1_rows(_result, results: Results) -> list[Comparison]:
     else:
         m = task.metrics
         t = m["task_time_s"]
-        words = ("never within the tolerance" if t is None else f"{t:.3g} s") + \
-            " planned" + (f", {m['step_task_time_s']:.3g} s step" if m["step_task_time_s"]
-                          is not None else ", the step never settles") + \
+        words = ("no time" if t is None else f"{t:.3g} s") + " planned" + \
+            (f", {m['step_task_time_s']:.3g} s step" if m["step_task_time_s"] is not None
+             else ", no step time") + \
             (f"; beyond the supply: {', '.join(m['runs_beyond_supply'])}"
              if m["runs_beyond_supply"] else "")
         rows.append(_goal_row(
