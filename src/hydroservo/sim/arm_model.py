@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -88,45 +89,17 @@ def build_arm_model(joint_sets: Sequence[ParameterSet], packed_arm: np.ndarray,
         # One mode: free, no barrier, no ideal limits (the arm's travel has no barrier).
         loops.append(build_model(p.replace(pressure_limit_psi=None, current_limit_mA=None),
                                  "servo"))
-    states, inputs, where = arm_layout(loops, joint_names)
-    nz = len(states) + len(inputs) + 1
-    M = np.zeros((1, nz, nz))
-    outputs, C_rows = [], []
-    torque_rows = np.zeros((n, nz))
-    th_idx = np.empty(n, dtype=np.int64)
-    w_idx = np.empty(n, dtype=np.int64)
-    rates = []
-    for j, (name, m, w) in enumerate(zip(joint_names, loops, where, strict=True)):
-        free = m.mode_index(Mode())
-        Mj = m.M[free]
-        M[0][np.ix_(w, w)] += Mj
-        t, td = m.index("th"), m.index("th_dot")
-        th_idx[j], w_idx[j] = w[t], w[td]
-        torque_rows[j, w] = Mj[td]
-        ns = len(m.states)
-        rates.append(float(np.max(np.abs(np.linalg.eigvals(Mj[:ns, :ns])))))
-        for o, out in enumerate(m.outputs):
-            outputs.append(f"{name}.{out}")
-            row = np.zeros(nz)
-            row[w] = m.C[free, o]
-            C_rows.append(row)
-    M[0, w_idx, :] = 0.0  # the arm's dynamics gives the joints' accelerations
-    M[0, -1, -1] = 0.0
+    blocks = _joint_blocks(loops, joint_names)
+    nz = len(blocks.states) + len(blocks.inputs) + 1
+    rates = [float(np.max(np.abs(np.linalg.eigvals(m.M[free][:len(m.states), :len(m.states)]))))
+             for m, free in zip(loops, blocks.free, strict=True)]
     inertias = np.array([p.I for p in joint_sets], dtype=float)
     stiffest = max(rates)
     head = np.array([n, 0.0, stiffest])
-    par = np.concatenate([head, inertias, torque_rows.ravel(), packed_arm])
+    par = np.concatenate([head, inertias, blocks.torque_rows.ravel(), packed_arm])
     par[1] = ARM_PAR_HEAD + n + n * nz
-    norm = float(np.max(np.sum(np.abs(M[0]), axis=0)))
-    return HybridModel(
-        states=states, inputs=inputs, outputs=tuple(outputs), modes=(Mode(),), M=M,
-        C=np.array(C_rows)[None], guards=np.zeros((1, 0, nz)),
-        n_guards=np.zeros(1, dtype=np.int64), guard_target=np.zeros((1, 0), dtype=np.int64),
-        guard_clamp=np.zeros((1, 0), dtype=np.int64), guard_value=np.zeros((1, 0)),
-        nl_b=np.zeros(nz), nl_c=np.zeros(nz), nl_law=(0, 1.0, 0.0, np.inf, 0.0),
-        scale=np.ones((1, nz)), M_balanced=M.copy(), norm=norm, params=None,
-        loop="servo", plant_kind=PLANT_ARM, phys_idx=np.concatenate([th_idx, w_idx]),
-        phys_par=par, stiffest_rate=stiffest)
+    return _free_arm_model(blocks, PLANT_ARM, np.concatenate([blocks.th_idx, blocks.w_idx]),
+                           par, stiffest)
 
 
 def _nonlinear_arm(joint_sets: Sequence[ParameterSet], packed_arm: np.ndarray,
@@ -144,29 +117,62 @@ def _nonlinear_arm(joint_sets: Sequence[ParameterSet], packed_arm: np.ndarray,
                                "nonlinear joints model none (POPEYE's actuators have no "
                                "internal seals, Table 2-1: no vane-seal backlash)")
         loops.append(build_model(p, "servo", plant="nonlinear"))
-    states, inputs, where = arm_layout(loops, joint_names)
-    nz = len(states) + len(inputs) + 1
-    M = np.zeros((1, nz, nz))
-    outputs, C_rows = [], []
-    torque_rows = np.zeros((n, nz))
-    th_idx = np.empty(n, dtype=np.int64)
-    w_idx = np.empty(n, dtype=np.int64)
+    blocks = _joint_blocks(loops, joint_names)
+    nz = len(blocks.states) + len(blocks.inputs) + 1
     phys_idx = np.empty((n, 5), dtype=np.int64)
     n_fields = loops[0].physics.array.shape[0]
     servo_pars = np.zeros((n, n_fields + nz))
-    for j, (name, m, w) in enumerate(zip(joint_names, loops, where, strict=True)):
-        free = m.mode_index(Mode())
-        Mj = m.M[free]
-        M[0][np.ix_(w, w)] += Mj
-        td = m.index("th_dot")
-        th_idx[j], w_idx[j] = w[m.index("th")], w[td]
-        torque_rows[j, w] = Mj[td]
+    for j, (m, w) in enumerate(zip(loops, blocks.where, strict=True)):
         phys_idx[j] = w[m.phys_idx]
         servo_pars[j, :n_fields] = m.phys_par[:n_fields]
         if rated_torque_lb_in is not None:  # the joint's own rated torque breaks its stop
             servo_pars[j, PHYSICS_FIELDS.index("stop_overrun")] = (
                 STOP_OVERRUN_TORQUES * rated_torque_lb_in[j] / m.physics.K_stop)
         servo_pars[j, n_fields + w] = m.phys_par[n_fields:]  # the rows that read its dP
+    inertias = np.array([p.I for p in joint_sets], dtype=float)
+    idx, par = arm_servo_par(inertias, blocks.torque_rows, servo_pars, packed_arm,
+                             blocks.th_idx, blocks.w_idx, phys_idx)
+    return _free_arm_model(blocks, PLANT_ARM_SERVO, idx, par,
+                           max(m.stiffest_rate for m in loops))
+
+
+@dataclass(frozen=True)
+class _JointBlocks:
+    """The joints' loops laid side by side in the arm's ``z``: the states, inputs and
+    each loop's place ``where``; the free mode's matrix with the joints' accelerations
+    left to the arm's dynamics; the outputs and their rows; each joint's torque row (its
+    ``th_dot`` row: ``I`` times the joint's own acceleration), angle and rate indices."""
+
+    states: tuple
+    inputs: tuple
+    where: list
+    free: list
+    M: np.ndarray
+    outputs: tuple
+    C_rows: list
+    torque_rows: np.ndarray
+    th_idx: np.ndarray
+    w_idx: np.ndarray
+
+
+def _joint_blocks(loops, joint_names) -> _JointBlocks:
+    """The part both builders share (:class:`_JointBlocks`)."""
+    n = len(loops)
+    states, inputs, where = arm_layout(loops, joint_names)
+    nz = len(states) + len(inputs) + 1
+    M = np.zeros((1, nz, nz))
+    outputs, C_rows, frees = [], [], []
+    torque_rows = np.zeros((n, nz))
+    th_idx = np.empty(n, dtype=np.int64)
+    w_idx = np.empty(n, dtype=np.int64)
+    for j, (name, m, w) in enumerate(zip(joint_names, loops, where, strict=True)):
+        free = m.mode_index(Mode())
+        frees.append(free)
+        Mj = m.M[free]
+        M[0][np.ix_(w, w)] += Mj
+        td = m.index("th_dot")
+        th_idx[j], w_idx[j] = w[m.index("th")], w[td]
+        torque_rows[j, w] = Mj[td]
         for o, out in enumerate(m.outputs):
             outputs.append(f"{name}.{out}")
             row = np.zeros(nz)
@@ -174,19 +180,25 @@ def _nonlinear_arm(joint_sets: Sequence[ParameterSet], packed_arm: np.ndarray,
             C_rows.append(row)
     M[0, w_idx, :] = 0.0  # the arm's dynamics gives the joints' accelerations
     M[0, -1, -1] = 0.0
-    inertias = np.array([p.I for p in joint_sets], dtype=float)
-    idx, par = arm_servo_par(inertias, torque_rows, servo_pars, packed_arm, th_idx, w_idx,
-                             phys_idx)
+    return _JointBlocks(states, inputs, where, frees, M, tuple(outputs), C_rows,
+                        torque_rows, th_idx, w_idx)
+
+
+def _free_arm_model(blocks: _JointBlocks, plant_kind: int, phys_idx: np.ndarray,
+                    phys_par: np.ndarray, stiffest: float) -> HybridModel:
+    """The arm as the engine's model: one free mode, no guards, the plant's block."""
+    M = blocks.M
+    nz = M.shape[1]
     norm = float(np.max(np.sum(np.abs(M[0]), axis=0)))
     return HybridModel(
-        states=states, inputs=inputs, outputs=tuple(outputs), modes=(Mode(),), M=M,
-        C=np.array(C_rows)[None], guards=np.zeros((1, 0, nz)),
+        states=blocks.states, inputs=blocks.inputs, outputs=blocks.outputs,
+        modes=(Mode(),), M=M, C=np.array(blocks.C_rows)[None], guards=np.zeros((1, 0, nz)),
         n_guards=np.zeros(1, dtype=np.int64), guard_target=np.zeros((1, 0), dtype=np.int64),
         guard_clamp=np.zeros((1, 0), dtype=np.int64), guard_value=np.zeros((1, 0)),
         nl_b=np.zeros(nz), nl_c=np.zeros(nz), nl_law=(0, 1.0, 0.0, np.inf, 0.0),
         scale=np.ones((1, nz)), M_balanced=M.copy(), norm=norm, params=None,
-        loop="servo", plant_kind=PLANT_ARM_SERVO, phys_idx=idx, phys_par=par,
-        stiffest_rate=max(m.stiffest_rate for m in loops))
+        loop="servo", plant_kind=plant_kind, phys_idx=phys_idx, phys_par=phys_par,
+        stiffest_rate=stiffest)
 
 
 def arm_reference(model: HybridModel, pin_model, t_end: float, dt: float, z0: np.ndarray,
