@@ -62,7 +62,7 @@ from .arm_task import quintic
 
 __all__ = ["DampingRule", "damping", "dls_inverse", "hand_line", "RmrcCommands",
            "rmrc_commands", "path_errors", "run_rmrc", "run_rmrc_closed", "RMRC_PARTS",
-           "rmrc_cycle_cost"]
+           "rmrc_cycle_cost", "rmrc_summary", "near_singularity_runs"]
 
 
 @dataclass(frozen=True)
@@ -359,3 +359,74 @@ def rmrc_cycle_cost(n: int, instruction_us: float, multiply_us: float, divide_us
     return {"parts": parts, "multiplies": int(mul), "divides": int(div),
             "instructions": int(instr), "adc": int(adc), "cycle_us": float(us),
             "max_update_hz": float(1e6 / us)}
+
+
+def rmrc_summary(run: dict, **head) -> dict:
+    """A line's figures: the largest and RMS path error of the hand, the computer's own
+    command path's largest error, the end's error and whether the integrator saturated.
+
+    Parameters
+    ----------
+    run : dict
+        :func:`run_rmrc` or :func:`run_rmrc_closed`'s result.
+    **head
+        Fields the row starts with (its update rate, arithmetic, loop).
+
+    Returns
+    -------
+    dict
+    """
+    err = run["error_in"]
+    return {**head, "path_error_max_in": float(err.max()),
+            "path_error_rms_in": float(np.sqrt(np.mean(err ** 2))),
+            "command_path_error_max_in": float(run["command_error_in"].max()),
+            "end_error_in": float(np.linalg.norm(run["final_hand_in"]
+                                                 - run["target_hand_in"])),
+            "integrator_saturated": run["commands"].integrator_saturated}
+
+
+def near_singularity_runs(arm: ArmDescription, servos, start_elbow_deg: float,
+                          end_radius_in: float, move_s: float, update_hz: float,
+                          rule: DampingRule, settle_s: float, tail_s: float,
+                          words: dict) -> list[dict]:
+    """The radial line from the elbow at ``start_elbow_deg`` (the arm otherwise at zero)
+    out to ``end_radius_in`` from the shoulder, below the reach: toward the straight
+    elbow's singularity. Open and closed, damped by ``rule`` and undamped.
+
+    Returns
+    -------
+    list of dict
+        :func:`rmrc_summary` rows with ``damping``, ``loop``, the rule's largest damping,
+        the least singular value, and the peak elbow and joint rates (rad/s).
+
+    Raises
+    ------
+    SettingError
+        If ``end_radius_in`` does not lie between the start's radius and the reach.
+    """
+    a = pack_arm(arm)
+    q0 = np.radians([0.0, 0.0, start_elbow_deg, 0.0, 0.0, 0.0])
+    R0, pw = hand_pose(a, q0)
+    r0 = float(np.linalg.norm(pw))
+    reach = arm.upper_arm_in + arm.forearm_in
+    if not r0 < end_radius_in < reach:
+        raise SettingError(f"singular_end_radius_in = {end_radius_in:g}: must lie between "
+                           f"the start's {r0:.4g} in and the reach {reach:g} in")
+    d = list(R0.T @ ((end_radius_in - r0) * pw / r0)) + [0.0, 0.0, 0.0]
+    out = []
+    for lmax in (rule.l_max, 0.0):
+        rule_here = DampingRule(rule.eps, lmax, rule.length_in)
+        for loop in ("open", "closed"):
+            if loop == "open":
+                r = run_rmrc(arm, servos, q0, d, move_s, update_hz, rule_here, True,
+                             settle_s, tail_s, **words)
+            else:
+                r = run_rmrc_closed(arm, servos, q0, d, move_s, update_hz, rule_here,
+                                    settle_s, tail_s, **words)
+            peak = np.max(np.abs(r["rate_rad_s"]), axis=0)
+            out.append(rmrc_summary(r, damping="damped" if lmax > 0 else "undamped",
+                                    loop=loop, damping_max=r["commands"].damping_max,
+                                    sigma_min=r["commands"].sigma_min,
+                                    peak_elbow_rate_rad_s=float(peak[JOINTS.index("elbow")]),
+                                    peak_joint_rate_rad_s=float(peak.max())))
+    return out

@@ -15,9 +15,15 @@ import numpy as np
 
 from ..arm import JOINTS, arm_from_settings
 from ..design.arm_bandwidth import GAINS_AT, arm_servos
-from ..design.arm_rmrc import DampingRule, rmrc_cycle_cost, run_rmrc, run_rmrc_closed
+from ..design.arm_rmrc import (
+    DampingRule,
+    near_singularity_runs,
+    rmrc_cycle_cost,
+    rmrc_summary,
+    run_rmrc,
+    run_rmrc_closed,
+)
 from ..errors import SettingError
-from ..model.arm_dynamics import hand_pose, pack_arm
 from ..model.arm_servos import require_linear_joints
 from ..params import ParameterSet
 from ..plots.popeye_arm import plot_rmrc_path
@@ -39,48 +45,6 @@ def _rates(text: str) -> list[float]:
         raise SettingError(f"compare_rates_hz = {text!r}: a comma-separated list of update "
                            "rates, each 1 to 100000 updates/s")
     return rates
-
-
-def _summary(r: dict, **head) -> dict:
-    err = r["error_in"]
-    return {**head, "path_error_max_in": float(err.max()),
-            "path_error_rms_in": float(np.sqrt(np.mean(err ** 2))),
-            "command_path_error_max_in": float(r["command_error_in"].max()),
-            "end_error_in": float(np.linalg.norm(r["final_hand_in"] - r["target_hand_in"])),
-            "integrator_saturated": r["commands"].integrator_saturated}
-
-
-def _near_singularity(arm, servos, s, p, rule, words) -> list[dict]:
-    """The radial line from the elbow at ``singular_start_elbow_deg`` to
-    ``singular_end_radius_in`` from the shoulder (below the 36 in reach: near the
-    straight elbow's singularity), open and closed, damped by the rule and undamped."""
-    a = pack_arm(arm)
-    q0 = np.radians([0.0, 0.0, s["singular_start_elbow_deg"], 0.0, 0.0, 0.0])
-    R0, pw = hand_pose(a, q0)
-    r0 = float(np.linalg.norm(pw))
-    reach = arm.upper_arm_in + arm.forearm_in
-    if not r0 < s["singular_end_radius_in"] < reach:
-        raise SettingError(f"singular_end_radius_in = {s['singular_end_radius_in']:g}: "
-                           f"must lie between the start's {r0:.4g} in and the reach "
-                           f"{reach:g} in")
-    d = list(R0.T @ ((s["singular_end_radius_in"] - r0) * pw / r0)) + [0.0, 0.0, 0.0]
-    out = []
-    for lmax in (rule.l_max, 0.0):
-        r_ = DampingRule(rule.eps, lmax, rule.length_in)
-        for loop in ("open", "closed"):
-            if loop == "open":
-                r = run_rmrc(arm, servos, q0, d, s["move_s"], p.update_hz, r_, True,
-                             s["settle_s"], s["tail_s"], **words)
-            else:
-                r = run_rmrc_closed(arm, servos, q0, d, s["move_s"], p.update_hz, r_,
-                                    s["settle_s"], s["tail_s"], **words)
-            peak = np.max(np.abs(r["rate_rad_s"]), axis=0)
-            out.append(_summary(r, damping="damped" if lmax > 0 else "undamped",
-                                loop=loop, damping_max=r["commands"].damping_max,
-                                sigma_min=r["commands"].sigma_min,
-                                peak_elbow_rate_rad_s=float(peak[JOINTS.index("elbow")]),
-                                peak_joint_rate_rad_s=float(peak.max())))
-    return out
 
 
 def run_popeye_rmrc(p: ParameterSet, settings: dict) -> ExperimentResult:
@@ -110,12 +74,14 @@ def run_popeye_rmrc(p: ParameterSet, settings: dict) -> ExperimentResult:
                          s["settle_s"], s["tail_s"], **words)
         label = f"{hz:g}/s {'words' if quantized else 'float'} {loop}"
         runs[label] = r
-        rows.append(_summary(r, update_hz=hz, arithmetic="words" if quantized else "float",
-                             loop=loop))
+        rows.append(rmrc_summary(r, update_hz=hz,
+                                 arithmetic="words" if quantized else "float", loop=loop))
     main_f = runs[f"{p.update_hz:g}/s float open"]
     main_q = runs[f"{p.update_hz:g}/s words open"]
     closed = runs[f"{p.update_hz:g}/s words closed"]
-    singular = _near_singularity(arm, servos, s, p, rule, words)
+    singular = near_singularity_runs(arm, servos, s["singular_start_elbow_deg"],
+                                     s["singular_end_radius_in"], s["move_s"], p.update_hz,
+                                     rule, s["settle_s"], s["tail_s"], words)
     peak = np.max(np.abs(main_q["rate_rad_s"]), axis=0)
     pdp9 = rmrc_cycle_cost(len(JOINTS), s["pdp9_instruction_us"], s["pdp9_multiply_us"],
                            s["pdp9_divide_us"], s["pdp9_adc_us"])
