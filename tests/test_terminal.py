@@ -15,6 +15,7 @@ from rich.console import Console
 from hydroservo import tables, terminal
 from hydroservo.params import DERIVED, PLAIN_SETS, describe
 from hydroservo.terminal import (
+    error_text,
     experiments_table,
     fit_columns,
     format_parameter_value,
@@ -149,3 +150,16 @@ def test_the_module_imports_no_numerics():
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           check=True)
     assert json.loads(done.stdout) == []
+
+
+def test_an_error_wraps_to_the_terminal_and_keeps_every_word_and_long_token():
+    message = ("--set: parameter 'lateral_error_in' = 5.0: must lie within the chamfer's "
+               "capture, |error| < (D - d)/2 + chamfer = 0.052 in: beyond it the peg "
+               "lands on the block's top face, which the model does not have")
+    text = error_text(message, width=80)
+    lines = text.splitlines()
+    assert len(lines) > 1 and max(map(len, lines)) <= 80
+    assert " ".join(x.strip() for x in lines) == f"error: {message}"
+    assert all(x.startswith("  ") for x in lines[1:])
+    # not a terminal (a test runner, a pipe, a log): one line, whole for grep
+    assert error_text(message) == f"error: {message}"

@@ -21,7 +21,7 @@ from rich.text import Text
 from .errors import HydroservoError
 from .progress import progress_bar
 
-__all__ = ["console", "err_console", "experiments_table", "fail", "fit_columns",
+__all__ = ["console", "err_console", "error_text", "experiments_table", "fail", "fit_columns",
            "format_parameter_value", "parameter_summary", "parameter_table", "print_experiment",
            "run_steps", "settings_table", "user_errors", "wrap_phrases", "wrote"]
 
@@ -54,8 +54,36 @@ def fail(message: str, code: int = 2) -> None:
     typer.Exit
         Always.
     """
-    typer.echo(f"error: {message}", err=True)
+    typer.echo(error_text(message), err=True)
     raise typer.Exit(code)
+
+
+def error_text(message: str, width: int | None = None) -> str:
+    """``error: message``, wrapped to the terminal's width when stderr is one (a person
+    reads it there); one line otherwise, so a log or a pipe keeps it whole for grep.
+
+    Parameters
+    ----------
+    message : str
+    width : int, optional
+        Wrap to this width whatever stderr is (default: the terminal's, if a terminal).
+
+    Returns
+    -------
+    str
+    """
+    import shutil
+    import sys
+    import textwrap
+
+    text = f"error: {message}"
+    if width is None:
+        if not sys.stderr.isatty():
+            return text
+        width = shutil.get_terminal_size().columns
+    # long words (a path, a number with its unit) stay whole
+    return textwrap.fill(text, width=width, subsequent_indent="  ",
+                         break_long_words=False, break_on_hyphens=False)
 
 
 @contextlib.contextmanager
