@@ -25,6 +25,7 @@ from ..arm import (
     reach_extremes,
     reach_min_within_limits,
 )
+from ..design.arm_bandwidth import arm_servos
 from ..design.arm_gains import joint_gains
 from ..model.arm_dynamics import mass_matrix, pack_arm, skeleton_points
 from ..model.arm_servos import DESIGN_POSE, joint_servo, size_arm, sizing_checks
@@ -444,7 +445,9 @@ def run_popeye_stiffness(p: ParameterSet, settings: dict) -> ExperimentResult:
     arm = arm_from_settings(settings)
     rows = size_arm(arm, p)
     a = pack_arm(arm)
-    servos = [joint_gains(r.params, settings["zeta"]).params for r in rows]
+    # The arm's default design rule (gains_at), as popeye-task and popeye-bandwidth take:
+    # at M_ii the coupled arm is unstable, and an unstable servo has no stiffness to show.
+    servos = arm_servos(arm, p, settings["zeta"], settings["gains_at"])
     f = np.logspace(-1, 3, 600)
     w_i = 2 * np.pi * settings["integral_hz"]
     joints = []
@@ -490,8 +493,12 @@ def run_popeye_stiffness(p: ParameterSet, settings: dict) -> ExperimentResult:
         "servo_can_give_table_stiffness": bool(all(r["meets_goal_z"] for r in poses)),
     }
     notes = [
-        "Each joint its servo (popeye-sizing) with the gains of popeye-gains at M_ii; "
-        "static: the closed loop's DC stiffness (the position loop against the leakage, "
+        "Each joint its servo (popeye-sizing) with the gains of popeye-gains designed "
+        + {"free": "at its inertia with the others free, 1/(M^-1)_ii (gains_at = free, "
+                   "the arm's default rule: at M_ii the coupled arm is unstable)",
+           "own": "at its own M_ii (gains_at = own: the coupled arm is unstable there)"}[
+               settings["gains_at"]]
+        + "; static: the closed loop's DC stiffness (the position loop against the leakage, "
         "D RL KS PG); oil column: 2 D^2/C, the trapped fluid's spring; dynamic_min: the "
         "least |T/th|(jw) over 0.1 to 1000 Hz. At the wrist point: 1 / diag(Jv (K + "
         "K_g)^-1 Jv'), K_g the gravity stiffness; x along the base's x (reach when "
@@ -548,7 +555,10 @@ POPEYE_STIFFNESS = Experiment(
                 "0.0062 in; what integral action changes",
     settings=(*ARM_SETTINGS, ZETA,
               Setting("integral_hz", 1.0, "Hz", "corner of the integral action on the "
-                      "position error", low=1e-3, high=100.0)),
+                      "position error", low=1e-3, high=100.0),
+              Setting("gains_at", DEFAULT_DESIGN_RULE, "", "where each joint's gains are "
+                      "designed: free (its inertia with the others free, the arm's "
+                      "default), own (its M_ii)", kind="str", choices=("free", "own"))),
     nullable_metrics=("poses", "joints"),
     group=GROUP,
     figures=popeye_plots.plot_popeye_stiffness,
