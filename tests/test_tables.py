@@ -146,3 +146,12 @@ def test_the_collision_safety_table_names_the_pressure_limit_it_ran_with():
 
 def test_no_description_names_a_pressure_that_a_parameter_sets():
     assert not [e.name for e in registry.experiments() if re.search(r"\d psi", e.description)]
+
+
+def test_a_yes_no_field_the_layout_calls_a_fact_is_not_a_verdict():
+    result = ExperimentResult("toy-records", metrics={"rows": ROWS})
+    verdicts = result_tables(result, TableLayout(records={"rows": Records(keys=("case",))}))
+    facts = result_tables(result, TableLayout(records={"rows": Records(
+        keys=("case",), facts=("flag",))}))
+    flag = verdicts[0].columns.index("flag")
+    assert flag in verdicts[0].verdicts and facts[0].verdicts == set()

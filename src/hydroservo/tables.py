@@ -443,6 +443,7 @@ def _records_as_tables(name: str, records: list[dict], layout: Records,
                           strict=True)
         cells = [[_label(layout, c, row.get(c)) for c in cols] for row in rows]
         verdicts = {i for i, c in enumerate(cols) if i >= len(keys)
+                    and c not in layout.facts
                     and all(isinstance(row.get(c), bool) for row in rows)}
         wrap = {i for i, c in enumerate(cols) if c in layout.wrap}
         title = ", ".join(_label(layout, f, v, named=True, parameters=parameters)

@@ -98,6 +98,9 @@ class Records:
     never : bool
         Whether a missing time (``time_to_*``, ``*_time_s``) reads "never" (a time that
         never came); False: a dash (the run gave no numbers).
+    facts : tuple of str
+        Yes/no fields that state a fact or a theory's prediction, not a verdict: shown
+        plain (a column of booleans is otherwise a verdict, its "no" in red).
     """
 
     by: tuple[str, ...] = ()
@@ -106,6 +109,7 @@ class Records:
     headings: Mapping[str, tuple[str, str]] = field(default_factory=dict)
     wrap: tuple[str, ...] = ()
     never: bool = True
+    facts: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)

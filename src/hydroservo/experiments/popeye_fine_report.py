@@ -175,7 +175,9 @@ POPEYE_FINE_MOTION = Experiment(
     group=GROUP,
     table=TableLayout(records={"collisions": Records(keys=("case", "direction", "command",
                                                            "accommodation")),
-                               "peg_map": Records(keys=("angle_error_rad", "friction"))}),
+                               "peg_map": Records(keys=("angle_error_rad", "friction"),
+                                                  facts=("whitney_wedging_predicted",
+                                                         "whitney_jamming_predicted"))}),
     nullable_metrics=("collisions", "peg_map", "peg_insertion_time_s"),
     figures=_figures,
     captions=(
