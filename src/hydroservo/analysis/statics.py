@@ -16,7 +16,8 @@ from ..params import ParameterSet
 # reads its loops from the matrix cache and never needs it; docs/sweeps.md).
 ct = lazy_import("control")
 
-__all__ = ["droop_lead_rad", "droop_rad_per_lb", "static_contact_stiffness", "static_force"]
+__all__ = ["droop_lead_rad", "droop_rad_per_lb", "resting_force", "static_contact_stiffness",
+           "static_force"]
 
 
 @functools.lru_cache(maxsize=256)
@@ -93,7 +94,20 @@ def static_force(p: ParameterSet, rate: float, force_setpoint_lb: float = 0.0,
     -------
     float
     """
-    if p.FG <= 0:
+    return resting_force(rate, p.FG, force_setpoint_lb, law)
+
+
+def resting_force(rate: float, fg: float, force_setpoint_lb: float = 0.0,
+                  law: ForceLaw | None = None) -> float:
+    """:func:`static_force` at a given force gain ``fg`` (rad/(s lbf)), e.g. the one a
+    fixed-point force shift realises rather than the set's ``FG``.
+
+    Examples
+    --------
+    >>> resting_force(0.0324, 0.0024)
+    13.5
+    """
+    if fg <= 0:
         return math.inf if rate > 0 else math.nan
     law = ForceLaw() if law is None else law
-    return force_setpoint_lb + law.inverse(rate / p.FG)
+    return force_setpoint_lb + law.inverse(rate / fg)

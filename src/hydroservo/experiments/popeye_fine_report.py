@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 
+from ..analysis.statics import resting_force
 from ..errors import SettingError
 from ..model.arm_servos import require_linear_joints
 from ..params import ParameterSet
@@ -81,8 +82,9 @@ def run_popeye_fine_motion(p: ParameterSet, settings: dict) -> ExperimentResult:
              "command": "rig D/A", "accommodation": True,
              "peak_force_lb": rig.metrics["peak_force_lb"],
              "steady_force_lb": rig.metrics["mean_force_after_transient_lb"],
-             "predicted_steady_force_lb": rig.metrics["rate_realised"]
-             / rig.metrics["fg_realised"],
+             # FEEL's integrator rests where rate = FG F, at the words' realised FG
+             "predicted_steady_force_lb": resting_force(rig.metrics["rate_realised"],
+                                                        rig.metrics["fg_realised"]),
              "ripple_lb": rig.metrics["force_peak_to_peak_after_transient_lb"]}]
     for res in (arm, da):
         for r in res.metrics["rows"]:
