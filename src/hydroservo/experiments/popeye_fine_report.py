@@ -21,6 +21,7 @@ from ..model.arm_servos import require_linear_joints
 from ..params import ParameterSet
 from ..plots.popeye_fine import plot_insertion_frames, plot_peg_traces, plot_success_map
 from ..plots.time import time_traces_plot
+from ..progress import track
 from .digital_rig import RIG_COLLISION
 from .layout import Records, TableLayout
 from .popeye_fine import GROUP, POPEYE_COLLISION, POPEYE_PEG
@@ -95,15 +96,15 @@ def run_popeye_fine_motion(p: ParameterSet, settings: dict) -> ExperimentResult:
     peg_over = {"duration_s": s["peg_duration_s"]}
     peg = run_experiment(POPEYE_PEG.name, p, peg_over)
     cases = []
-    for tilt in tilts:
-        for mu in frictions:
-            m = run_experiment(POPEYE_PEG.name, p, {**peg_over, "angle_error_rad": tilt,
-                                                 "friction": mu}).metrics
-            cases.append({"angle_error_rad": tilt, "friction": mu, "outcome": _outcome(m),
-                          "insertion_time_s": m["insertion_time_s"],
-                          "peak_force_lb": m["peak_force_lb"],
-                          "whitney_wedging_predicted": m["whitney_wedging_predicted"],
-                          "whitney_jamming_predicted": m["whitney_jamming_predicted"]})
+    grid = [(tilt, mu) for tilt in tilts for mu in frictions]
+    for tilt, mu in track(grid, "peg map", len(grid), unit="case"):
+        m = run_experiment(POPEYE_PEG.name, p, {**peg_over, "angle_error_rad": tilt,
+                                             "friction": mu}).metrics
+        cases.append({"angle_error_rad": tilt, "friction": mu, "outcome": _outcome(m),
+                      "insertion_time_s": m["insertion_time_s"],
+                      "peak_force_lb": m["peak_force_lb"],
+                      "whitney_wedging_predicted": m["whitney_wedging_predicted"],
+                      "whitney_jamming_predicted": m["whitney_jamming_predicted"]})
     on = {f"{r.metrics['rows'][0]['command']}": r.traces["elbow_90 reach on"]
           for r in (arm, da)}
     metrics = {"collisions": rows, "peg_map": cases,
