@@ -53,7 +53,7 @@ from .accommodation_gains import (
 )
 from .arm_bandwidth import arm_servos
 
-__all__ = ["GAIN_SHIFT", "RMRC_DAMPING", "RESOLVER_LSB_RAD", "collision_rows",
+__all__ = ["GAIN_SHIFT", "RMRC_DAMPING", "RESOLVER_LSB_RAD", "collision_rows", "word_shift",
            "hand_collision", "steady_window"]
 
 #: The gain matrix's binary point (the peg's).
@@ -64,7 +64,7 @@ RMRC_DAMPING = 0.01
 RESOLVER_LSB_RAD = 2 * math.pi / 2 ** 16
 
 
-def _shift_for(values, largest: int = 12) -> int:
+def word_shift(values, largest: int = 12) -> int:
     """The largest binary point <= ``largest`` at which every entry fits an 18-bit word."""
     top = float(np.max(np.abs(values)))
     if top == 0.0:
@@ -162,7 +162,7 @@ def hand_collision(arm: ArmDescription, p: ParameterSet, q0_rad, direction: str,
     gain_words = fixed_point_matrix(G_words, GAIN_SHIFT)
     Jw = J * rpc / unit[:, None]  # hand words per joint word
     jinv = Jw.T @ np.linalg.inv(Jw @ Jw.T + RMRC_DAMPING ** 2 * np.eye(6))
-    jinv_shift = _shift_for(jinv)
+    jinv_shift = word_shift(jinv)
     jinv_words = fixed_point_matrix(jinv, jinv_shift)
     word = int(round(v / unit[d]))  # the hand-rate word
     if word == 0:

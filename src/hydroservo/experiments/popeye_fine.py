@@ -21,12 +21,15 @@ from ..design.accommodation_gains import (
 )
 from ..design.arm_bandwidth import GAINS_AT
 from ..design.hand_collision import collision_rows
+from ..design.peg_arm import peg_arm_gains, peg_arm_hand
 from ..errors import ParameterError
 from ..model.arm_servos import require_linear_joints
 from ..model.wrist_sensor import sensor_units_per_count
 from ..params import ParameterSet
 from ..sim.peg_contact import (
+    EXCHANGES_PER_UPDATE,
     STALL_FRACTION,
+    WRENCH_SAMPLES,
     PegAccommodation,
     PegCase,
     peg_outcome,
@@ -75,6 +78,18 @@ PEG_SETTINGS = (
             "hand keeps its tilt, a support that cannot turn the peg)", kind="bool"),
     Setting("pose", "elbow_90", "", "the arm's pose whose compliance sets the gains",
             kind="str", choices=tuple(STIFFNESS_POSES)),
+    Setting("servos", "arm", "", "the hand: 'arm', the engine's six joint servos and the "
+            "arm's dynamics coupled to MuJoCo; 'lag', the old stand-in (the hand follows "
+            "the computer through a 10 Hz lag), for comparison", kind="str",
+            choices=("arm", "lag")),
+    Setting("exchanges_per_update", EXCHANGES_PER_UPDATE, "", "exchanges between the "
+            "engine's arm and MuJoCo per update of the computer (servos=arm; must divide "
+            "the update's 100 MuJoCo steps)", kind="int", low=1, high=100),
+    Setting("wrench_samples", WRENCH_SAMPLES, "", "samples of the sensor's wrench averaged "
+            "over an exchange for the arm's load (1: its end value; must divide the "
+            "exchange's MuJoCo steps)", kind="int", low=1, high=100),
+    Setting("gains_at", "free", "", "where the joint servos' gains are designed "
+            "(servos=arm)", kind="str", choices=GAINS_AT),
 )
 
 
@@ -103,9 +118,24 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
                              f"{settings['hole_depth_in']})", "--set")
     arm = arm_from_settings(settings)
     q = [x * 3.141592653589793 / 180 for x in STIFFNESS_POSES[settings["pose"]][0]]
+    coupled = settings["servos"] == "arm"
     kc, G = arm_accommodation(arm, p, settings["zeta"], tuple(q))
-    G = G * settings["gain_scale"]
-    check_gain_matrix(G, kc, p.update_hz, settings["pose"])
+    if coupled:
+        # the hand is the engine's arm: the gains by the sampled contact loop with its
+        # servos in it (popeye-collision's rule); the static rule's are unsafe there
+        require_linear_joints(p, "popeye-peg with servos=arm")
+        G, _limits = peg_arm_gains(arm, p, settings["zeta"], settings["gains_at"], q,
+                                   settings["pose"], settings["gain_scale"],
+                                   settings["angular_accommodation"])
+        steps = round(1.0 / (p.update_hz * _DEFAULT.timestep_s))
+        for name, n_in in (("exchanges_per_update", steps),
+                           ("wrench_samples", steps // settings["exchanges_per_update"])):
+            if n_in % settings[name]:
+                raise ParameterError(name, settings[name], f"must divide the {n_in} MuJoCo "
+                                     "steps it splits", "--set")
+    else:
+        G = G * settings["gain_scale"]
+        check_gain_matrix(G, kc, p.update_hz, settings["pose"])
     per = sensor_units_per_count(arm)
     # The planar case's axes: sweep (lateral, hand y), reach (into the hole, hand x),
     # turning in their plane (about lift): the gains of those hand directions.
@@ -121,7 +151,10 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
         "peg_diameter_in", "hole_diameter_in", "chamfer_in", "hole_depth_in",
         "target_depth_in", "friction", "lateral_error_in", "angle_error_rad",
         "compliance_centre_in", "insertion_speed_in_s", "duration_s")})
-    trace = run_peg(case, acc)
+    hand = (peg_arm_hand(arm, p, q, settings["zeta"], settings["gains_at"], G,
+                         case.insertion_speed_in_s, acc) if coupled else None)
+    trace = run_peg(case, acc, arm=hand, exchanges=settings["exchanges_per_update"],
+                    wrench_samples=settings["wrench_samples"])
     out = peg_outcome(trace, case)
     c = whitney.clearance_ratio(d, D)
     wedge = bool(whitney.wedging_predicted(c, case.friction, case.angle_error_rad, d, D))
@@ -166,6 +199,14 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
         # CPU time (the machine may be shared): MuJoCo's steps, and the loop's rest.
         "mujoco_cpu_us_per_update": 1e6 * trace["mujoco_cpu_s"] / max(1, trace["updates"]),
         "loop_cpu_us_per_update": 1e6 * trace["loop_cpu_s"] / max(1, trace["updates"]),
+        "servos": settings["servos"],
+        # the coupled arm's split of the loop (None on the lag): the engine's controller
+        # and arm steps, and the exchange's Python around them and MuJoCo
+        "engine_cpu_us_per_update": (1e6 * trace["engine_cpu_s"] / max(1, trace["updates"])
+                                     if coupled else None),
+        "exchange_cpu_us_per_update": (1e6 * trace["exchange_cpu_s"]
+                                       / max(1, trace["updates"]) if coupled else None),
+        "hand_out_of_plane": float(trace["out_of_plane"]) if coupled else None,
     }
     traces = {"insertion": {"t_s": trace["t"], "depth_in": trace["depth_in"],
                             "tip_x_in": trace["tip_x_in"], "tilt_rad": trace["tilt_rad"],
@@ -185,9 +226,14 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
            else "no friction, no wedging."),
         "Contact: MuJoCo in the loop (mj_step, 100 steps of 50 us an update; the planar "
         "section of peg and hole, elliptic friction cones: Coulomb's mu N at sliding, "
-        "tested); a stall (under 5 % of the commanded travel in 0.3 s) ends the run. The "
-        "arm's joints are not simulated here (the hand follows the computer's commands "
-        "through a first-order lag for the joint servos).",
+        "tested); a stall (under 5 % of the commanded travel in 0.3 s) ends the run. "
+        + (f"The hand is the engine's arm (six joint servos, the arm's dynamics; gains "
+           f"at {settings['gains_at']}), the computer its hand controller in words, the "
+           f"sensor's wrench the joints' load: {settings['exchanges_per_update']} "
+           f"exchange(s) an update, the wrench of {settings['wrench_samples']} sample(s)."
+           if coupled else
+           "servos=lag: the arm's joints are not simulated (the hand follows the "
+           "computer's commands through a first-order lag, the old stand-in)."),
     ]
     return ExperimentResult(metrics=m_out, traces=traces, notes=notes)
 
@@ -201,7 +247,8 @@ POPEYE_PEG = Experiment(
     # None where there is none: not inserted, no two-point contact, no tilt.
     nullable_metrics=("insertion_time_s", "first_two_point_depth_in",
                       "whitney_two_point_depth_in", "whitney_m_over_rfz",
-                      "whitney_wedging_angle_rad"))
+                      "whitney_wedging_angle_rad", "engine_cpu_us_per_update",
+                      "exchange_cpu_us_per_update", "hand_out_of_plane"))
 
 
 

@@ -26,15 +26,24 @@ Without it the words in memory are the computer's fixed inverse (a collision at 
 The operator's hand rate can be a table, one COMRAT word per hand axis per update
 (``profile``: a line's displacement per update); after the table the rate is zero.
 
+The sensor's second source (``wrench``): the six axes' readings written from outside
+before each update (``reals``' wrench slots, lbf and lbf in as the hand pushes on its
+surroundings), each converted by the same A/D at its own units per count: the computer of
+a co-simulation whose contact is elsewhere (the peg in MuJoCo,
+:mod:`hydroservo.sim.peg_arm`). With the wrench ``n F`` of a unit axis ``n`` and that
+axis's units ``lb_per_count`` the counts are the scalar path's, bit for bit (a test).
+
 Arrays (:class:`~hydroservo.sim.blocks.Controller`): ``ints = [thc_0, n_joints,
 read_shift, shftp, adc_bits, delay, gain_shift, jinv_shift, ones_complement_gsm,
-command_word, resolver, profile_updates, thc_1 .. thc_{n-1}, th_0 .. th_{n-1}]`` (the
-``th`` indices with ``resolver`` only) (``ints[0]`` the state the first D/A writes, as the
-protocol asks);
+command_word, resolver, profile_updates, wrench, thc_1 .. thc_{n-1}, th_0 ..
+th_{n-1}]`` (the ``th`` indices with ``resolver`` only) (``ints[0]`` the state the first
+D/A writes, as the protocol asks);
 ``reals = [lb_per_count, rad_per_count, adc_offset_counts, n_0 .. n_5, offset_0 ..
-offset_{n-1}, pending_0 .. pending_{n-1}]`` then with ``resolver`` ``[lsb, length_in,
-eps, l_max, scale_0 .. scale_5, arm ...]`` (each joint's command is its pose's angle
-plus the D/A's value; the pending D/A values of the computation delay after them);
+offset_{n-1}, pending_0 .. pending_{n-1}]`` then with ``wrench`` ``[w_0 .. w_5,
+units_0 .. units_5]`` (the readings and each axis's units per count), then with
+``resolver`` ``[lsb, length_in, eps, l_max, scale_0 .. scale_5, arm ...]`` (each joint's
+command is its pose's angle plus the D/A's value; the pending D/A values of the
+computation delay after them);
 ``mem`` the words of :func:`hand_memory`, then with a profile ``[counter, profile]``.
 """
 
@@ -53,12 +62,18 @@ from ..computer.rig_interface import RigInterface
 from ..model.arm_dynamics import hand_jacobian, hand_pose
 
 __all__ = ["HAND_INT_HEAD", "HAND_REAL_HEAD", "HandController", "dls_inverse_words",
-           "hand_engine_update", "hand_memory", "hand_rows"]
+           "hand_engine_update", "hand_memory", "hand_rows", "wrench_slots"]
 
 #: Entries of ``ints`` before the other joints' D/A states, of ``reals`` before the
 #: pending D/A values.
-HAND_INT_HEAD = 12
+HAND_INT_HEAD = 13
 HAND_REAL_HEAD = 3 + HAND_AXES
+
+
+def wrench_slots(n_joints: int) -> int:
+    """Where the wrench source's six readings start in ``reals`` (their units per count
+    follow them): after the offsets and the pending D/A values."""
+    return HAND_REAL_HEAD + 2 * n_joints
 
 
 def hand_memory(comrat, gain_words, jinv_words, bias, fedbnd, limitf, dedbnd, limitr,
@@ -78,26 +93,30 @@ def hand_memory(comrat, gain_words, jinv_words, bias, fedbnd, limitf, dedbnd, li
 def hand_rows(thc_indices, read_shift: int, shftp: int, adc_bits: int, delay: int,
               gain_shift: int, jinv_shift: int, lb_per_count: float, rad_per_count: float,
               adc_offset_counts: float, normal, offsets=None, ones_complement_gsm: bool = True,
-              command_word: bool = False, resolver=None, profile_updates: int = 0):
+              command_word: bool = False, resolver=None, profile_updates: int = 0,
+              wrench_units=None):
     """``(ints, reals)`` of the controller (the module docstring's layout); ``offsets``
     each joint's angle the D/A's value is added to (default zeros); ``command_word``
     the joint's command as UPCOM at ``rad_per_count`` an LSB, not the rig's D/A;
     ``resolver`` the closed RMRC's ``(th_indices, lsb, length_in, eps, l_max, scale,
     arm)`` (``scale`` per hand axis: a hand word in joint words; ``arm`` packed);
-    ``profile_updates`` the length of the hand-rate table in memory."""
+    ``profile_updates`` the length of the hand-rate table in memory; ``wrench_units``
+    (6,) each axis's units per count of the wrench source (None: the scalar force)."""
     thc = [int(i) for i in thc_indices]
     th = [] if resolver is None else [int(i) for i in resolver[0]]
     ints = np.array([thc[0], len(thc), read_shift, shftp, adc_bits, int(delay), gain_shift,
                      jinv_shift, int(ones_complement_gsm), int(command_word),
-                     int(resolver is not None), int(profile_updates), *thc[1:], *th],
-                    dtype=np.int64)
+                     int(resolver is not None), int(profile_updates),
+                     int(wrench_units is not None), *thc[1:], *th], dtype=np.int64)
     tail = [] if resolver is None else [np.asarray(resolver[1:5], float),
                                         np.asarray(resolver[5], float),
                                         np.asarray(resolver[6], float)]
+    source = [] if wrench_units is None else [np.zeros(HAND_AXES),
+                                              np.asarray(wrench_units, dtype=float)]
     reals = np.concatenate([[lb_per_count, rad_per_count, adc_offset_counts],
                             np.asarray(normal, dtype=float),
                             np.zeros(len(thc)) if offsets is None else offsets,
-                            np.zeros(len(thc)), *tail])
+                            np.zeros(len(thc)), *source, *tail])
     return ints, reals
 
 
@@ -149,8 +168,14 @@ def hand_engine_update(ints, reals, mem, noise_lb, force_lb, z):
     gain_shift, jinv_shift, gsm = ints[6], ints[7], ints[8] != 0
     force = force_lb + noise_lb  # as feel_update adds the noise (no hum on the hand)
     counts = np.empty(HAND_AXES, dtype=np.int64)
-    for a in range(HAND_AXES):
-        counts[a] = adc_count(reals[3 + a] * force, reals[0], reals[2], bits)
+    source = HAND_REAL_HEAD + 2 * n
+    if ints[12] != 0:  # the wrench written from outside, each axis at its own units
+        for a in range(HAND_AXES):
+            counts[a] = adc_count(reals[source + a] + reals[3 + a] * noise_lb,
+                                  reals[source + HAND_AXES + a], reals[2], bits)
+    else:
+        for a in range(HAND_AXES):
+            counts[a] = adc_count(reals[3 + a] * force, reals[0], reals[2], bits)
     o = 0
     comrat = mem[o:o + HAND_AXES]
     o += HAND_AXES
@@ -169,7 +194,7 @@ def hand_engine_update(ints, reals, mem, noise_lb, force_lb, z):
     upcom = mem[o + 2 * n:o + 3 * n]
     uprate = mem[o + 3 * n:o + 3 * n + HAND_AXES]
     if ints[10] != 0:  # RMRC closed through the arm: J at the resolvers' angles
-        head = HAND_REAL_HEAD + 2 * n
+        head = source + (2 * HAND_AXES if ints[12] != 0 else 0)
         lsb = reals[head]
         q = np.empty(n)
         for i in range(n):
@@ -234,6 +259,11 @@ class HandController:
         a hand word in joint words per axis, the packed arm.
     profile_updates : int
         Rows of the hand-rate table ``memory`` ends with (:func:`hand_memory`).
+    wrench_units : tuple of 6 float, optional
+        The sensor's second source: each axis's units per A/D count (lbf, lbf in) of a
+        wrench written into ``reals`` from outside before each update (at
+        :func:`wrench_slots`); ``normal`` is then the noise's direction. None: the
+        model's scalar force along ``normal``.
     """
 
     interface: RigInterface
@@ -247,6 +277,7 @@ class HandController:
     command_word: bool = False
     resolver: tuple | None = None
     profile_updates: int = 0
+    wrench_units: tuple | None = None
 
     @property
     def period_s(self) -> float:
@@ -270,7 +301,8 @@ class HandController:
                                 resolver=None if self.resolver is None else
                                 (tuple(model.index(n) for n in self.resolver[0]),
                                  *self.resolver[1:]),
-                                profile_updates=self.profile_updates)
+                                profile_updates=self.profile_updates,
+                                wrench_units=self.wrench_units)
         sigma = i.noise_lb
         noise = (np.random.default_rng(self.seed).normal(0.0, sigma, n_steps + 1)
                  if sigma > 0 else np.zeros(n_steps + 1))

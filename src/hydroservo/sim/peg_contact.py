@@ -51,7 +51,7 @@ from ..lazy import optional_import
 
 __all__ = ["M_PER_IN", "N_PER_LB", "PHASE_NAMES", "PegCase", "PegAccommodation",
            "peg_mjcf", "peg_model", "contact_force_split", "run_peg", "STALL_WINDOW_S",
-           "STALL_FRACTION", "peg_outcome"]
+           "STALL_FRACTION", "EXCHANGES_PER_UPDATE", "WRENCH_SAMPLES", "peg_outcome"]
 
 M_PER_IN = 0.0254
 N_PER_LB = 4.4482216152605
@@ -59,6 +59,14 @@ N_PER_LB = 4.4482216152605
 PHASE_NAMES = ("none", "one-point", "two-point")
 # The hand axes of the planar case within the sensor's six: Fx, Fz, My.
 _AXES = (0, 2, 4)
+#: A stall: over this window the tip advanced less than STALL_FRACTION of the commanded
+#: travel (the damper law's steady push has balanced the contacts).
+STALL_WINDOW_S = 0.3
+STALL_FRACTION = 0.05
+#: The coupled hand's exchanges per update, and the wrench's samples over each (the
+#: convergence study's choice, docs/popeye-fine-motion.md).
+EXCHANGES_PER_UPDATE = 1
+WRENCH_SAMPLES = 1
 
 
 @dataclass(frozen=True)
@@ -120,8 +128,14 @@ class PegAccommodation:
     limitc: int = 0o377777
 
 
-def peg_mjcf(case: PegCase, acc: PegAccommodation) -> str:
+def peg_mjcf(case: PegCase, acc: PegAccommodation, servos: str = "lag") -> str:
     """The MJCF of the case (MuJoCo's XML, SI units).
+
+    ``servos="arm"``: the hand's end of the spring and damper is driven along the
+    engine's arm (:mod:`hydroservo.sim.peg_arm`): an ``integrator`` actuator per joint
+    whose activation is the hand's position (force ``k act - k q - c qdot``) and whose
+    ``ctrl`` is the hand's velocity, and a plain one ``c ctrl``. ``"lag"``: the stand-in
+    below.
 
     The peg moves on three world joints at the hand frame's origin (``x``, ``z`` and a
     hinge about ``y``); each joint has two actuators that together are the wrist sensor's
@@ -189,6 +203,14 @@ def peg_mjcf(case: PegCase, acc: PegAccommodation) -> str:
     acts = []
     for j, (k, c) in zip(("x", "z", "ry"), ((k_lin, c_lin), (k_lin, c_lin), (k_rot, c_rot)),
                             strict=True):
+        if servos == "arm":
+            # The hand is the engine's: an integrator whose activation (reset to the
+            # engine's pose at each exchange) moves at ctrl, the hand's mean velocity
+            # over the exchange; the plain actuator's c ctrl is the damper's hand end.
+            acts.append(f'<general name="hand_{j}" joint="{j}" dyntype="integrator" '
+                        f'gainprm="{k}" biastype="affine" biasprm="0 {-k} {-c}"/>')
+            acts.append(f'<general name="hand_rate_{j}" joint="{j}" gainprm="{c}"/>')
+            continue
         acts.append(f'<general name="hand_{j}" joint="{j}" dyntype="filterexact" '
                     f'dynprm="{tau}" gainprm="{k - c / tau}" biastype="affine" '
                     f'biasprm="0 {-k} {-c}"/>')
@@ -238,9 +260,10 @@ def _quat_mul(a, b):
                      w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
 
 
-def peg_model(case: PegCase, acc: PegAccommodation):
+def peg_model(case: PegCase, acc: PegAccommodation, servos: str = "lag"):
     """MuJoCo's model and data of the case, at the start: the hand (and the peg, the
-    sensor unloaded) above the hole with the case's lateral and angular errors.
+    sensor unloaded) above the hole with the case's lateral and angular errors
+    (``servos``: :func:`peg_mjcf`).
 
     Returns ``(model, data, start)``, ``start`` the hand's start pose ``(x, z, theta)``
     (m, m, rad) of the hand frame's origin.
@@ -248,7 +271,7 @@ def peg_model(case: PegCase, acc: PegAccommodation):
     # Without the 'contact' extra a stand-in whose first use names it (exit 2 at the
     # command line, as pinocchio's does), not a traceback from inside the run.
     mujoco = optional_import("mujoco", "contact")
-    model = mujoco.MjModel.from_xml_string(peg_mjcf(case, acc))
+    model = mujoco.MjModel.from_xml_string(peg_mjcf(case, acc, servos))
     data = mujoco.MjData(model)
     s = M_PER_IN
     Lc = case.compliance_centre_in * s
@@ -257,7 +280,7 @@ def peg_model(case: PegCase, acc: PegAccommodation):
                       case.start_height_in * s + Lc * math.cos(th0), th0])
     data.qpos[:] = start
     data.act[:] = start
-    data.ctrl[:] = np.repeat(start, 2)
+    data.ctrl[:] = np.repeat(start, 2) if servos == "lag" else 0.0
     mujoco.mj_forward(model, data)
     return model, data, start
 
@@ -282,8 +305,27 @@ def contact_force_split(model, data, geom: str = "peg"):
     return np.array(normal), np.array(tangential)
 
 
-def run_peg(case: PegCase, acc: PegAccommodation, frames_at=None) -> dict:
+def run_peg(case: PegCase, acc: PegAccommodation, frames_at=None, arm=None,
+            exchanges: int = EXCHANGES_PER_UPDATE,
+            wrench_samples: int = WRENCH_SAMPLES) -> dict:
     """Simulate one case. Returns traces (per update) and the outcome.
+
+    Parameters
+    ----------
+    case : PegCase
+    acc : PegAccommodation
+        The computer's scales (with ``arm``: the sensor's stiffness only, the computer is
+        the arm's controller).
+    frames_at : sequence of float, optional
+    arm : ArmHand, optional
+        The hand as the engine's arm (:mod:`hydroservo.sim.peg_arm`): its joint servos
+        and dynamics in the engine, the computer its hand controller; None: the hand
+        follows the computer through the ``servo_lag_s`` stand-in.
+    exchanges : int
+        With ``arm``: exchanges between the engine and MuJoCo per update (>= 1).
+    wrench_samples : int
+        With ``arm``: the wrench the engine takes over an exchange is the mean of this
+        many equally spaced samples over the previous one (1: its end value).
 
     Returns
     -------
@@ -293,8 +335,14 @@ def run_peg(case: PegCase, acc: PegAccommodation, frames_at=None) -> dict:
         peg), ``phase`` (0, 1, 2: :data:`PHASE_NAMES`), ``steps``, ``updates``,
         ``mujoco_s`` and ``computer_s`` (wall time in each), ``mujoco_cpu_s`` and
         ``loop_cpu_s`` (CPU time in MuJoCo's steps and in the whole loop), ``frames``
-        (snapshots of the peg's joints and the hand at the times in ``frames_at``).
+        (snapshots of the peg's joints and the hand at the times in ``frames_at``); with
+        ``arm`` also ``engine_cpu_s`` (the engine's controller and arm steps),
+        ``exchange_cpu_s`` (the exchange's Python: frames, loads, the wrench),
+        ``out_of_plane`` (the hand's largest motion out of the peg's plane, in or rad),
+        ``sag_in`` (the arm's settle under gravity before the start).
     """
+    if arm is not None:
+        return _run_peg_arm(case, acc, arm, frames_at, exchanges, wrench_samples)
     import time
 
     mujoco = optional_import("mujoco", "contact")
@@ -432,10 +480,152 @@ def run_peg(case: PegCase, acc: PegAccommodation, frames_at=None) -> dict:
     return out
 
 
-#: A stall: over this window the tip advanced less than STALL_FRACTION of the commanded
-#: travel (the damper law's steady push has balanced the contacts).
-STALL_WINDOW_S = 0.3
-STALL_FRACTION = 0.05
+
+
+def _run_peg_arm(case: PegCase, acc: PegAccommodation, arm, frames_at, exchanges: int,
+                 wrench_samples: int) -> dict:
+    """:func:`run_peg` with the hand the engine's arm (:mod:`hydroservo.sim.peg_arm`)."""
+    import time
+
+    from .peg_arm import ArmHandStepper, joint_loads, planar_frame, planar_pose
+
+    if exchanges < 1 or wrench_samples < 1:
+        raise ValueError(f"exchanges = {exchanges}, wrench_samples = {wrench_samples}: "
+                         "each must be at least 1")
+    mujoco = optional_import("mujoco", "contact")
+    p_start = time.process_time()
+    model, data, start = peg_model(case, acc, "arm")
+    s = M_PER_IN
+    Lc = case.compliance_centre_in * s
+    r = case.peg_diameter_in / 2 * s
+    k_lin = acc.sensor_k_lin_lb_in * N_PER_LB / s
+    k_rot = acc.sensor_k_rot_lb_in_rad * N_PER_LB * s
+    # the damper's coefficients are the actuators' (peg_mjcf's): read back from the model
+    c_lin = -float(model.actuator_biasprm[0, 2])
+    c_rot = -float(model.actuator_biasprm[4, 2])
+    stepper = ArmHandStepper(arm, acc.update_hz, exchanges)
+    R0, p0 = stepper.pose()
+    R_plane = planar_frame(R0, start[2])
+    # the plane's origin: the settled hand is at the model's start (x0, z0), inch
+    origin = p0 - R_plane @ np.array([start[0], 0.0, start[1]]) / s
+    steps_total = max(1, round(1.0 / (acc.update_hz * case.timestep_s)))
+    if steps_total % exchanges:
+        raise ValueError(f"exchanges = {exchanges} does not divide the update's "
+                         f"{steps_total} MuJoCo steps")
+    per_exchange = steps_total // exchanges
+    if per_exchange % wrench_samples:
+        raise ValueError(f"wrench_samples = {wrench_samples} does not divide an "
+                         f"exchange's {per_exchange} MuJoCo steps")
+    chunk = per_exchange // wrench_samples
+    h = 1.0 / acc.update_hz / exchanges
+    n_updates = int(case.duration_s * acc.update_hz)
+    n_window = max(1, int(round(STALL_WINDOW_S * acc.update_hz)))
+    stall_travel = STALL_FRACTION * case.insertion_speed_in_s * STALL_WINDOW_S
+    out = {k: np.zeros(n_updates) for k in ("t", "depth_in", "tip_x_in", "tilt_rad", "fx_lb",
+                                            "fz_lb", "my_lb_in")}
+    out["phase"] = np.zeros(n_updates, dtype=np.int8)
+    frames = []
+    frames_at = sorted(frames_at or [])
+    qpos, qvel, act = data.qpos, data.qvel, data.act
+    bad_qacc = int(mujoco.mjtWarning.mjWARN_BADQACC)
+    through_x = ((case.hole_diameter_in - case.peg_diameter_in) / 2 + 0.01) * s
+    v_wild = 100 * max(1.0, case.insertion_speed_in_s) * s
+    to_lb, to_lb_in = 1.0 / N_PER_LB, 1.0 / (N_PER_LB * s)
+    # the hand's pose in the plane (m, m, rad), where the engine left it
+    hand = np.array(start, dtype=float)
+    vel = np.zeros(3)
+    wrench = np.zeros(6)  # on the hand, world-aligned, lbf and lbf in
+    planar_w = np.zeros(3)
+    reading = np.zeros(6)
+    off_plane = 0.0
+    cpu_mj = cpu_engine = 0.0
+    cpu_loop = time.process_time()
+    n_done = n_updates
+    for n in range(n_updates):
+        # The computer's A/D samples the sensor now: the spring's deflection, in the
+        # hand's frame (the hand's push on the peg), as the lag's path reads it.
+        dx, dz = qpos[0] - act[0], qpos[1] - act[1]
+        ch, sh = math.cos(act[2]), math.sin(act[2])
+        fx = k_lin * (dx * ch - dz * sh) / N_PER_LB
+        fz = k_lin * (dx * sh + dz * ch) / N_PER_LB
+        my = k_rot * (qpos[2] - act[2]) / (N_PER_LB * s)
+        # hand axes (reach, sweep, lift, twist, tilt, turn): reach is -z of the peg's
+        # frame, sweep its x, lift its -y (peg_arm.HAND_IN_PEG)
+        reading[0], reading[1], reading[5] = fz, -fx, my
+        p1 = time.process_time()
+        stepper.update(reading)
+        cpu_engine += time.process_time() - p1
+        for _ in range(exchanges):
+            f_world = R_plane @ np.array([planar_w[0], 0.0, planar_w[1]])
+            m_world = R_plane @ np.array([0.0, planar_w[2], 0.0])
+            wrench[:3], wrench[3:] = f_world, m_world
+            p1 = time.process_time()
+            loads = joint_loads(stepper.jacobian(), wrench, stepper.radius)
+            stepper.advance(loads)
+            Rh, ph = stepper.pose()
+            cpu_engine += time.process_time() - p1
+            x1, z1, th1, off = planar_pose(R_plane, origin, Rh, ph)
+            off_plane = max(off_plane, off)
+            new = np.array([x1 * s, z1 * s, th1])
+            vel[:] = (new - hand) / h
+            act[:] = hand
+            data.ctrl[0::2] = vel
+            data.ctrl[1::2] = vel
+            planar_w[:] = 0.0
+            p1 = time.process_time()
+            for _k in range(wrench_samples):
+                mujoco.mj_step(model, data, chunk)
+                # the sensor's force and moment on the hand (spring and damper), lbf
+                planar_w[0] += (k_lin * (qpos[0] - act[0]) + c_lin * (qvel[0] - vel[0])) * to_lb
+                planar_w[1] += (k_lin * (qpos[1] - act[1]) + c_lin * (qvel[1] - vel[1])) * to_lb
+                planar_w[2] += (k_rot * (qpos[2] - act[2])
+                                + c_rot * (qvel[2] - vel[2])) * to_lb_in
+            cpu_mj += time.process_time() - p1
+            planar_w /= wrench_samples
+            hand = new
+        tilt = qpos[2]
+        tip_x = qpos[0] - Lc * math.sin(tilt)
+        tip_z = qpos[1] - Lc * math.cos(tilt)
+        through = -tip_z / s > case.chamfer_in + 0.01 and abs(tip_x) > through_x
+        if (data.warning[bad_qacc].number or through
+                or abs(qvel[0]) > v_wild or abs(qvel[1]) > v_wild):
+            raise SimulationDivergedError(
+                f"the peg's MuJoCo model went unstable at t = {data.time:.4g} s ("
+                + ("the peg passed through the hole's wall" if through else
+                   "the peg's speed left any physical range") + f"; the "
+                f"{case.timestep_s * 1e6:g} us step, {exchanges} exchange(s) an update)")
+        sides = 0
+        if data.ncon:
+            pos = data.contact.pos
+            off_ax = pos[:, 0] - (tip_x + (pos[:, 2] - tip_z) * math.tan(tilt))
+            sides = int((off_ax > 0.3 * r).any()) + int((off_ax < -0.3 * r).any())
+        t = (n + 1) / acc.update_hz
+        out["t"][n] = t
+        out["depth_in"][n] = -tip_z / s
+        out["tip_x_in"][n] = tip_x / s
+        out["tilt_rad"][n] = tilt
+        out["fx_lb"][n], out["fz_lb"][n], out["my_lb_in"][n] = fx, fz, my
+        out["phase"][n] = sides
+        while frames_at and t >= frames_at[0]:
+            frames.append({"t": t, "qpos": qpos.copy(), "hand": act.copy()})
+            frames_at.pop(0)
+        if -tip_z / s >= case.target_depth_in:
+            n_done = n + 1
+            break
+        if (case.stop_at_stall and n >= n_window
+                and out["depth_in"][n] - out["depth_in"][n - n_window] < stall_travel):
+            n_done = n + 1
+            break
+    for k in out:
+        out[k] = out[k][:n_done]
+    loop = time.process_time() - cpu_loop
+    out.update(steps=n_done * steps_total, updates=n_done, mujoco_s=cpu_mj,
+               computer_s=cpu_engine, mujoco_cpu_s=cpu_mj, engine_cpu_s=cpu_engine,
+               exchange_cpu_s=loop - cpu_mj - cpu_engine, loop_cpu_s=loop,
+               setup_cpu_s=cpu_loop - p_start, frames=frames, out_of_plane=off_plane,
+               sag_in=stepper.sag_in, exchanges=exchanges, wrench_samples=wrench_samples,
+               model_xml=peg_mjcf(case, acc, "arm"))
+    return out
 
 
 def peg_outcome(trace: dict, case: PegCase) -> dict:

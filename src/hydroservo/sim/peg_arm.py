@@ -1,0 +1,205 @@
+"""The peg's hand as the engine's six-joint arm: the joint servos and the arm's dynamics
+stepped through the one engine (:func:`~hydroservo.sim.kernel.run_steps`) one exchange
+at a time, the state carried, with the wrist sensor's wrench from MuJoCo as each joint's
+held load, and the computer the engine's own hand controller (``CONTROLLER_HAND`` with
+its wrench source, :mod:`hydroservo.sim.hand_controller`).
+
+The exchange (issue 26, deliverable 4; ``docs/popeye-fine-motion.md``): per update of
+the computer, the controller runs once (its commands written into the joints' ``thc``),
+then ``exchanges`` times: the engine advances the arm over ``T / exchanges`` with the
+loads ``F_load_i = -tau_i / R_i`` held, ``tau = J(q)^T w`` the wrench the sensor put on
+the hand over the previous interval (``J`` at the interval's start, world-aligned
+``[v; omega]``), and MuJoCo then drives the spring's hand end along the engine's hand
+trajectory over the same interval (its mean velocity; :mod:`~hydroservo.sim.peg_contact`).
+
+The planar frame: the peg's model lives in the plane of the tilt (``x`` lateral, ``z``
+up, the tilt about ``y``). The hand's axes in the peg's own frame (tilted by ``theta``)
+are: reach (the hand's ``x``) into the hole, ``-z``; sweep (``y``) lateral, ``x``; lift
+(``z``) out of the plane, ``-y``; so the tilt is minus the turn about lift.
+:func:`planar_frame` fixes the plane in the world from the hand's pose at the start (its
+tilt there the case's start tilt); :func:`planar_pose` reads the hand there.
+
+Units: the arm's (inch, lbf, rad, s).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import DesignError, SimulationDivergedError
+from ..model.arm_dynamics import hand_jacobian, hand_pose
+from .blocks import CONTROLLER_HAND, CONTROLLER_NONE, Controller, Recorder
+from .hand_controller import HandController, wrench_slots
+from .hybrid import HybridModel
+from .kernel import run_steps
+from .simulate import NO_SCHEDULE, NO_SIGNALS, controller_arrays, kernel_arguments
+
+__all__ = ["HAND_IN_PEG", "ArmHand", "ArmHandStepper", "joint_loads", "planar_frame",
+           "planar_pose", "SETTLE_S", "SETTLED_SPEED"]
+
+#: The hand's axes (columns: reach, sweep, lift) in the peg's own frame at zero tilt.
+HAND_IN_PEG = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]])
+#: The arm settles under gravity at its held pose for this long before the peg starts.
+SETTLE_S = 0.5
+#: Settled: the hand moves slower than this at the settle's end (in/s; rad/s on a turn).
+SETTLED_SPEED = 1e-3
+
+
+@dataclass(frozen=True)
+class ArmHand:
+    """What the coupled hand needs: the arm's model, the computer and the pose.
+
+    Parameters
+    ----------
+    model : HybridModel
+        :func:`~hydroservo.sim.arm_model.build_arm_model` of the joints' servos.
+    controller : HandController
+        With ``wrench_units`` (the wrench source); its hand axes the computer's six.
+    packed_arm : np.ndarray
+    q0 : tuple of float
+        The pose the joints are commanded to at the start, rad.
+    joints : tuple of str
+        The joints' names in the chain's order.
+    load_radius_in : tuple of float
+        Each joint's ``R``: its ``F_load`` acts there (``T_ext = R F_load``).
+    """
+
+    model: HybridModel
+    controller: HandController
+    packed_arm: np.ndarray
+    q0: tuple
+    joints: tuple
+    load_radius_in: tuple
+
+
+def joint_loads(jacobian: np.ndarray, wrench: np.ndarray, radius_in) -> np.ndarray:
+    """Each joint's ``F_load`` (lbf at its ``R``) for a wrench on the hand.
+
+    ``tau = J^T w`` (``w = [f; m]`` world-aligned, lbf and lbf in, acting on the hand;
+    ``J`` the wrist point's ``[v; omega]``), and the joint's loop takes a load ``T_ext =
+    R F_load`` against its motion (``I th'' = D dP - R F_load``): ``F_load = -tau / R``.
+    """
+    return -(np.asarray(jacobian, float).T @ np.asarray(wrench, float)) \
+        / np.asarray(radius_in, float)
+
+
+def planar_frame(R_hand: np.ndarray, tilt0: float) -> np.ndarray:
+    """The plane's axes in the world (columns ``x, y, z``) from the hand's rotation at the
+    start and its tilt there: ``R_hand = R_plane R_y(tilt0) HAND_IN_PEG``."""
+    c, s = math.cos(tilt0), math.sin(tilt0)
+    Ry = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+    return R_hand @ HAND_IN_PEG.T @ Ry.T
+
+
+def planar_pose(R_plane: np.ndarray, origin: np.ndarray, R_hand: np.ndarray,
+                p_hand: np.ndarray) -> tuple[float, float, float, float]:
+    """The hand in the plane: ``(x, z, tilt, off)`` (in, in, rad), ``origin`` the world
+    point that is the plane's ``(0, 0, 0)``; ``off`` the largest of its motion out of the
+    plane (``|y|`` in, and its turns about ``x`` and ``z``, rad)."""
+    d = R_plane.T @ (np.asarray(p_hand, float) - origin)
+    Rp = R_plane.T @ R_hand @ HAND_IN_PEG.T  # R_y(tilt) when in the plane
+    tilt = math.atan2(Rp[0, 2], Rp[2, 2])
+    off = max(abs(d[1]), abs(Rp[1, 0]), abs(Rp[1, 2]), abs(Rp[0, 1]), abs(Rp[2, 1]))
+    return float(d[0]), float(d[2]), tilt, float(off)
+
+
+class ArmHandStepper:
+    """The arm in the engine, one update of the computer and one exchange at a time.
+
+    Parameters
+    ----------
+    hand : ArmHand
+    update_hz : float
+        The computer's update rate (its controller's period).
+    exchanges : int
+        Exchanges with the contact per update (the engine's step is the update over it).
+
+    Raises
+    ------
+    DesignError
+        If the arm does not hold its pose (diverges or still moves after
+        :data:`SETTLE_S` with its commands held).
+    """
+
+    def __init__(self, hand: ArmHand, update_hz: float, exchanges: int):
+        self.hand = hand
+        m = hand.model
+        self.a = np.asarray(hand.packed_arm, float)
+        n = len(hand.joints)
+        self.h = 1.0 / update_hz / exchanges
+        self.exchanges = exchanges
+        self.blocks, _ = kernel_arguments(m, self.h)
+        self.th = np.array([m.index(f"{j}.th") for j in hand.joints])
+        self.load = np.array([m.index(f"{j}.F_load") for j in hand.joints])
+        self.radius = np.asarray(hand.load_radius_in, float)
+        z = m.initial_z()
+        for j, name in enumerate(hand.joints):
+            z[m.index(f"{name}.th")] = hand.q0[j]
+            z[m.index(f"{name}.thc")] = hand.q0[j]
+        self.z = z
+        ci, cr, mem, io, noise = controller_arrays(m, hand.controller, 1)
+        self.ctrl = Controller(CONTROLLER_HAND, ci, cr, mem, io, noise)
+        self.wrench_at = wrench_slots(n)
+        ni, nr, nm, nio, nn = controller_arrays(m, None, 1)
+        self.none = Controller(CONTROLLER_NONE, ni, nr, nm, nio, nn)
+        self.recorder = Recorder(0, np.zeros((0, m.nz)), np.zeros(0, dtype=np.int64),
+                                 *NO_SIGNALS)
+        self._settle(int(round(SETTLE_S / self.h)))
+
+    def _settle(self, steps: int) -> None:
+        """The arm under gravity at its held pose, until it is still: else refused."""
+        R0, p0 = hand_pose(self.a, self.q())
+        done, _, _ = run_steps(self.z, 0, steps, self.h, *self.blocks, NO_SCHEDULE,
+                               self.none, self.recorder, False)
+        R1, p1 = hand_pose(self.a, self.q())
+        if done < steps:
+            raise DesignError(f"the arm's joint servos do not hold the pose "
+                              f"{tuple(round(x, 4) for x in self.hand.q0)} rad: the arm "
+                              f"diverged {done * self.h:.3g} s into its settle")
+        _, p2 = self.advance_free()
+        speed = float(np.linalg.norm(p2 - p1)) / self.h
+        if not speed < SETTLED_SPEED:
+            raise DesignError(f"the arm's joint servos do not hold the pose "
+                              f"{tuple(round(x, 4) for x in self.hand.q0)} rad: the hand "
+                              f"still moves at {speed:.3g} in/s {SETTLE_S:g} s after the "
+                              "start, its commands held (it cannot hold the peg there)")
+        self.sag_in = float(np.linalg.norm(p1 - p0))
+
+    def q(self) -> np.ndarray:
+        """The joints' angles now, rad."""
+        return self.z[self.th].copy()
+
+    def pose(self):
+        """The hand's world pose now, ``(R, p)``."""
+        return hand_pose(self.a, self.q())
+
+    def jacobian(self) -> np.ndarray:
+        """The wrist point's Jacobian now (6, n), world-aligned ``[v; omega]``."""
+        return hand_jacobian(self.a, self.q())
+
+    def update(self, reading) -> None:
+        """The computer's update: the sensor's six readings (the hand's push on its
+        surroundings, hand axes, lbf and lbf in) written to its source, then its words and
+        the joints' commands (through the engine's controller, no step)."""
+        r = self.ctrl.reals
+        r[self.wrench_at:self.wrench_at + 6] = reading
+        run_steps(self.z, 0, 0, self.h, *self.blocks, NO_SCHEDULE, self.ctrl, self.recorder,
+                  False)
+
+    def advance(self, loads) -> None:
+        """One exchange: the joints' held loads ``F_load`` (:func:`joint_loads`), then the
+        engine's step of the arm."""
+        self.z[self.load] = loads
+        done, _, _ = run_steps(self.z, 0, 1, self.h, *self.blocks, NO_SCHEDULE, self.none,
+                               self.recorder, False)
+        if done < 1:
+            raise SimulationDivergedError("the arm's joints diverged in contact with the "
+                                          "peg (the engine's state left its range)")
+
+    def advance_free(self):
+        """One step without a load; returns the hand's world pose after it."""
+        self.advance(np.zeros(len(self.th)))
+        return self.pose()
