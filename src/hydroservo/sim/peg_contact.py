@@ -339,7 +339,8 @@ def run_peg(case: PegCase, acc: PegAccommodation, frames_at=None, arm=None,
         ``arm`` also ``engine_cpu_s`` (the engine's controller and arm steps),
         ``exchange_cpu_s`` (the exchange's Python: frames, loads, the wrench),
         ``out_of_plane`` (the hand's largest motion out of the peg's plane, in or rad),
-        ``sag_in`` (the arm's settle under gravity before the start).
+        ``sag_in`` (the arm's settle under gravity before the start), and the engine's
+        hand in the plane per update, ``hand_x_in``, ``hand_z_in``, ``hand_tilt_rad``.
     """
     if arm is not None:
         return _run_peg_arm(case, acc, arm, frames_at, exchanges, wrench_samples)
@@ -522,7 +523,8 @@ def _run_peg_arm(case: PegCase, acc: PegAccommodation, arm, frames_at, exchanges
     n_window = max(1, int(round(STALL_WINDOW_S * acc.update_hz)))
     stall_travel = STALL_FRACTION * case.insertion_speed_in_s * STALL_WINDOW_S
     out = {k: np.zeros(n_updates) for k in ("t", "depth_in", "tip_x_in", "tilt_rad", "fx_lb",
-                                            "fz_lb", "my_lb_in")}
+                                            "fz_lb", "my_lb_in", "hand_x_in", "hand_z_in",
+                                            "hand_tilt_rad")}
     out["phase"] = np.zeros(n_updates, dtype=np.int8)
     frames = []
     frames_at = sorted(frames_at or [])
@@ -606,6 +608,8 @@ def _run_peg_arm(case: PegCase, acc: PegAccommodation, arm, frames_at, exchanges
         out["tilt_rad"][n] = tilt
         out["fx_lb"][n], out["fz_lb"][n], out["my_lb_in"][n] = fx, fz, my
         out["phase"][n] = sides
+        out["hand_x_in"][n], out["hand_z_in"][n] = hand[0] / s, hand[1] / s
+        out["hand_tilt_rad"][n] = hand[2]
         while frames_at and t >= frames_at[0]:
             frames.append({"t": t, "qpos": qpos.copy(), "hand": act.copy()})
             frames_at.pop(0)
