@@ -30,15 +30,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import DesignError, SimulationDivergedError
-from ..model.arm_dynamics import hand_jacobian, hand_pose
-from .blocks import CONTROLLER_HAND, CONTROLLER_NONE, Controller, Recorder
+from ..model.arm_dynamics import hand_jacobian, hand_pose, mass_matrix
+from .arm_plant import ARM_PAR_HEAD
+from .blocks import CONTROLLER_HAND, CONTROLLER_NONE, Controller, Plant, Recorder
 from .hand_controller import HandController, wrench_slots
 from .hybrid import HybridModel
 from .kernel import run_steps
 from .simulate import NO_SCHEDULE, NO_SIGNALS, controller_arrays, kernel_arguments
 
 __all__ = ["HAND_IN_PEG", "ArmHand", "ArmHandStepper", "joint_loads", "planar_frame",
-           "planar_pose", "SETTLE_S", "SETTLED_SPEED"]
+           "planar_jacobian", "planar_pose", "SETTLE_S", "SETTLED_SPEED"]
 
 #: The hand's axes (columns: reach, sweep, lift) in the peg's own frame at zero tilt.
 HAND_IN_PEG = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]])
@@ -75,12 +76,15 @@ class ArmHand:
     load_radius_in: tuple
 
 
-def joint_loads(jacobian: np.ndarray, wrench: np.ndarray, radius_in) -> np.ndarray:
+def joint_loads(jacobian: np.ndarray, wrench: np.ndarray, radius_in,
+                planar: bool = False) -> np.ndarray:
     """Each joint's ``F_load`` (lbf at its ``R``) for a wrench on the hand.
 
     ``tau = J^T w`` (``w = [f; m]`` world-aligned, lbf and lbf in, acting on the hand;
     ``J`` the wrist point's ``[v; omega]``), and the joint's loop takes a load ``T_ext =
     R F_load`` against its motion (``I th'' = D dP - R F_load``): ``F_load = -tau / R``.
+    ``planar``: ``jacobian`` is the planar one (3, n) and ``wrench`` its ``(f_x, f_z,
+    m_y)`` in the plane (the same rule).
     """
     return -(np.asarray(jacobian, float).T @ np.asarray(wrench, float)) \
         / np.asarray(radius_in, float)
@@ -92,6 +96,13 @@ def planar_frame(R_hand: np.ndarray, tilt0: float) -> np.ndarray:
     c, s = math.cos(tilt0), math.sin(tilt0)
     Ry = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
     return R_hand @ HAND_IN_PEG.T @ Ry.T
+
+
+def planar_jacobian(R_plane: np.ndarray, jacobian: np.ndarray) -> np.ndarray:
+    """The hand's planar Jacobian (3, n): the rates of ``x``, ``z`` (in/rad) and the
+    tilt (about the plane's ``y``) from the world-aligned ``[v; omega]`` one."""
+    J = np.asarray(jacobian, float)
+    return np.vstack([R_plane[:, 0] @ J[:3], R_plane[:, 2] @ J[:3], R_plane[:, 1] @ J[3:]])
 
 
 def planar_pose(R_plane: np.ndarray, origin: np.ndarray, R_hand: np.ndarray,
@@ -124,7 +135,7 @@ class ArmHandStepper:
         :data:`SETTLE_S` with its commands held).
     """
 
-    def __init__(self, hand: ArmHand, update_hz: float, exchanges: int):
+    def __init__(self, hand: ArmHand, update_hz: float, exchanges: int, spring=None):
         self.hand = hand
         m = hand.model
         self.a = np.asarray(hand.packed_arm, float)
@@ -132,6 +143,24 @@ class ArmHandStepper:
         self.h = 1.0 / update_hz / exchanges
         self.exchanges = exchanges
         self.blocks, _ = kernel_arguments(m, self.h)
+        self.spring = None
+        if spring is not None:
+            # The sensor's spring and damper in the engine: their state terms in the
+            # joints' torque rows (a private copy of the plant's parameters), stepped by
+            # the loop's RK4 at the spring's own rate (no step tables: the rows change
+            # at every exchange).
+            k, c = (np.asarray(x, float) for x in spring)
+            par = m.phys_par.copy()
+            nz = m.nz
+            start = ARM_PAR_HEAD + n
+            self.rows = par[start:start + n * nz].reshape(n, nz)  # a view into par
+            self.rows0 = self.rows.copy()
+            self.inertia = par[ARM_PAR_HEAD:ARM_PAR_HEAD + n].copy()
+            self.spring = (k, c)
+            self.plant = Plant(m.plant_kind, m.phys_idx, par)
+            self.blocks = self.blocks._replace(plant=self.plant)
+            self.w = np.array([m.index(f"{j}.th_dot") for j in hand.joints])
+            self.par = par
         self.th = np.array([m.index(f"{j}.th") for j in hand.joints])
         self.load = np.array([m.index(f"{j}.F_load") for j in hand.joints])
         self.radius = np.asarray(hand.load_radius_in, float)
@@ -189,15 +218,40 @@ class ArmHandStepper:
         run_steps(self.z, 0, 0, self.h, *self.blocks, NO_SCHEDULE, self.ctrl, self.recorder,
                   False)
 
-    def advance(self, loads) -> None:
-        """One exchange: the joints' held loads ``F_load`` (:func:`joint_loads`), then the
-        engine's step of the arm."""
-        self.z[self.load] = loads
+    def advance(self, loads=None) -> None:
+        """One exchange: the joints' held loads ``F_load`` (:func:`joint_loads`; None:
+        those :meth:`couple` wrote), then the engine's step of the arm."""
+        if loads is not None:
+            self.z[self.load] = loads
         done, _, _ = run_steps(self.z, 0, 1, self.h, *self.blocks, NO_SCHEDULE, self.none,
                                self.recorder, False)
         if done < 1:
             raise SimulationDivergedError("the arm's joints diverged in contact with the "
                                           "peg (the engine's state left its range)")
+
+    def couple(self, Jp: np.ndarray, constant: np.ndarray) -> None:
+        """Before an exchange: the spring's state terms at the exchange's start, ``tau =
+        -Jp^T K Jp q - Jp^T C Jp qd`` in the joints' torque rows (``Jp`` (3, n) the hand's
+        planar Jacobian there), and the rest of ``tau``, ``Jp^T constant``, as the joints'
+        held loads (``constant`` the planar force that does not depend on the arm's
+        state). The step rule's rate is raised to the spring's at the first call."""
+        k, c = self.spring
+        Kq = Jp.T @ (k[:, None] * Jp)
+        Cq = Jp.T @ (c[:, None] * Jp)
+        rows = self.rows
+        rows[:] = self.rows0
+        rows[:, self.th] -= Kq / self.inertia[:, None]
+        rows[:, self.w] -= Cq / self.inertia[:, None]
+        if not self.par[2] > self.rate_needed:
+            Mq = mass_matrix(self.a, self.q())
+            lam = np.linalg.eigvals(np.linalg.solve(Mq, Kq))
+            rate = float(np.sqrt(np.max(np.abs(lam))))
+            damp = float(np.max(np.abs(np.linalg.eigvals(np.linalg.solve(Mq, Cq)))))
+            self.rate_needed = max(rate, damp)
+            self.par[2] = max(self.par[2], 1.2 * self.rate_needed)
+        self.z[self.load] = joint_loads(Jp, constant, self.radius, planar=True)
+
+    rate_needed = 0.0
 
     def advance_free(self):
         """One step without a load; returns the hand's world pose after it."""

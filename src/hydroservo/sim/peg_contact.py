@@ -51,7 +51,7 @@ from ..lazy import optional_import
 
 __all__ = ["M_PER_IN", "N_PER_LB", "PHASE_NAMES", "PegCase", "PegAccommodation",
            "peg_mjcf", "peg_model", "contact_force_split", "run_peg", "STALL_WINDOW_S",
-           "STALL_FRACTION", "EXCHANGES_PER_UPDATE", "WRENCH_SAMPLES", "peg_outcome"]
+           "STALL_FRACTION", "EXCHANGES_PER_UPDATE", "WRENCH_SAMPLES", "COUPLING", "peg_outcome"]
 
 M_PER_IN = 0.0254
 N_PER_LB = 4.4482216152605
@@ -67,6 +67,7 @@ STALL_FRACTION = 0.05
 #: convergence study's choice, docs/popeye-fine-motion.md).
 EXCHANGES_PER_UPDATE = 1
 WRENCH_SAMPLES = 1
+COUPLING = "spring"
 
 
 @dataclass(frozen=True)
@@ -307,7 +308,7 @@ def contact_force_split(model, data, geom: str = "peg"):
 
 def run_peg(case: PegCase, acc: PegAccommodation, frames_at=None, arm=None,
             exchanges: int = EXCHANGES_PER_UPDATE,
-            wrench_samples: int = WRENCH_SAMPLES) -> dict:
+            wrench_samples: int = WRENCH_SAMPLES, coupling: str = COUPLING) -> dict:
     """Simulate one case. Returns traces (per update) and the outcome.
 
     Parameters
@@ -324,8 +325,15 @@ def run_peg(case: PegCase, acc: PegAccommodation, frames_at=None, arm=None,
     exchanges : int
         With ``arm``: exchanges between the engine and MuJoCo per update (>= 1).
     wrench_samples : int
-        With ``arm``: the wrench the engine takes over an exchange is the mean of this
-        many equally spaced samples over the previous one (1: its end value).
+        With ``arm`` and ``coupling="wrench"``: the wrench the engine takes over an
+        exchange is the mean of this many equally spaced samples over the previous one
+        (1: its end value).
+    coupling : {"spring", "wrench"}
+        With ``arm``: ``"spring"``, the sensor's spring and damper are in the engine too
+        (linearised at each exchange's start, to the peg's pose from MuJoCo), so the stiff
+        wrist-and-sensor modes are stepped inside the engine; ``"wrench"``, the sensor's
+        wrench from MuJoCo held over the exchange as the joints' load (unstable at these
+        exchange rates: docs/popeye-fine-motion.md).
 
     Returns
     -------
@@ -343,7 +351,7 @@ def run_peg(case: PegCase, acc: PegAccommodation, frames_at=None, arm=None,
         hand in the plane per update, ``hand_x_in``, ``hand_z_in``, ``hand_tilt_rad``.
     """
     if arm is not None:
-        return _run_peg_arm(case, acc, arm, frames_at, exchanges, wrench_samples)
+        return _run_peg_arm(case, acc, arm, frames_at, exchanges, wrench_samples, coupling)
     import time
 
     mujoco = optional_import("mujoco", "contact")
@@ -484,11 +492,17 @@ def run_peg(case: PegCase, acc: PegAccommodation, frames_at=None, arm=None,
 
 
 def _run_peg_arm(case: PegCase, acc: PegAccommodation, arm, frames_at, exchanges: int,
-                 wrench_samples: int) -> dict:
+                 wrench_samples: int, coupling: str) -> dict:
     """:func:`run_peg` with the hand the engine's arm (:mod:`hydroservo.sim.peg_arm`)."""
     import time
 
-    from .peg_arm import ArmHandStepper, joint_loads, planar_frame, planar_pose
+    from .peg_arm import (
+        ArmHandStepper,
+        joint_loads,
+        planar_frame,
+        planar_jacobian,
+        planar_pose,
+    )
 
     if exchanges < 1 or wrench_samples < 1:
         raise ValueError(f"exchanges = {exchanges}, wrench_samples = {wrench_samples}: "
@@ -504,7 +518,12 @@ def _run_peg_arm(case: PegCase, acc: PegAccommodation, arm, frames_at, exchanges
     # the damper's coefficients are the actuators' (peg_mjcf's): read back from the model
     c_lin = -float(model.actuator_biasprm[0, 2])
     c_rot = -float(model.actuator_biasprm[4, 2])
-    stepper = ArmHandStepper(arm, acc.update_hz, exchanges)
+    spring = coupling == "spring"
+    k_arm = np.array([acc.sensor_k_lin_lb_in, acc.sensor_k_lin_lb_in,
+                      acc.sensor_k_rot_lb_in_rad])
+    c_arm = np.array([c_lin, c_lin, c_rot / s]) * (s / N_PER_LB)
+    stepper = ArmHandStepper(arm, acc.update_hz, exchanges,
+                             (k_arm, c_arm) if spring else None)
     R0, p0 = stepper.pose()
     R_plane = planar_frame(R0, start[2])
     # the plane's origin: the settled hand is at the model's start (x0, z0), inch
@@ -558,12 +577,21 @@ def _run_peg_arm(case: PegCase, acc: PegAccommodation, arm, frames_at, exchanges
         stepper.update(reading)
         cpu_engine += time.process_time() - p1
         for _ in range(exchanges):
-            f_world = R_plane @ np.array([planar_w[0], 0.0, planar_w[1]])
-            m_world = R_plane @ np.array([0.0, planar_w[2], 0.0])
-            wrench[:3], wrench[3:] = f_world, m_world
             p1 = time.process_time()
-            loads = joint_loads(stepper.jacobian(), wrench, stepper.radius)
-            stepper.advance(loads)
+            if spring:
+                # the sensor's spring in the engine, to the peg's pose (MuJoCo's, at the
+                # exchange's start, carried on at its velocity to the interval's middle)
+                Jp = planar_jacobian(R_plane, stepper.jacobian())
+                peg_v = np.array([qvel[0] / s, qvel[1] / s, qvel[2]])
+                peg = np.array([qpos[0] / s, qpos[1] / s, qpos[2]]) + peg_v * (h / 2)
+                here = np.array([hand[0] / s, hand[1] / s, hand[2]])
+                stepper.couple(Jp, k_arm * (peg - here + Jp @ stepper.q()) + c_arm * peg_v)
+                stepper.advance()
+            else:
+                f_world = R_plane @ np.array([planar_w[0], 0.0, planar_w[1]])
+                m_world = R_plane @ np.array([0.0, planar_w[2], 0.0])
+                wrench[:3], wrench[3:] = f_world, m_world
+                stepper.advance(joint_loads(stepper.jacobian(), wrench, stepper.radius))
             Rh, ph = stepper.pose()
             cpu_engine += time.process_time() - p1
             x1, z1, th1, off = planar_pose(R_plane, origin, Rh, ph)
