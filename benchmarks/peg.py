@@ -7,8 +7,11 @@ computer: MuJoCo's step in free air (the peg's dynamics with the sensor's spring
 servos' lag, which are MuJoCo actuators), MuJoCo's step in two-point contact (collision
 and the friction cones' solve, beyond free air), the computer's update (the A/D, the
 accommodation in PDP-9 words, the D/A) and the rest of the loop (Python). Then cases end
-to end through the experiment's interface, a sample of the 1000-case sweep's grid, and
-the sweep's wall time on 2 cores projected from their CPU time, against the 60 s target.
+to end through the experiment's interface, a sample of the 1000-case sweep's grid, on
+the engine's arm (the default, ``servos=arm``: a case's CPU split into the engine's
+controller and arm steps, MuJoCo, and the exchange's Python) and a smaller sample on the
+old lag stand-in, and the sweep's wall time on 2 cores projected from their CPU time,
+against the 60 s target.
 No baseline: the rows are new (an A/B against main would time the mocap model whose
 friction was wrong).
 """
@@ -104,12 +107,23 @@ def peg_rows(sample: int = 40) -> dict[str, object]:
     grid = [(t, f) for t in SWEEP_TILTS for f in SWEEP_FRICTIONS]
     picks = np.linspace(0, len(grid) - 1, sample).round().astype(int)
     cpu, wall, updates, mj_wall, mj_cpu, loop_cpu, outcomes = [], [], [], [], [], [], {}
+    engine_cpu, exchange_cpu = [], []
+    lag_cpu = []
+    for i in picks[::4]:  # the old stand-in, for comparison
+        tilt, mu = grid[i]
+        c0 = time.process_time()
+        run_experiment("popeye-peg", overrides={
+            "angle_error_rad": f"{tilt:.6g}", "friction": f"{mu:.6g}", "duration_s": "3",
+            "servos": "lag"})
+        lag_cpu.append(time.process_time() - c0)
     for i in picks:
         tilt, mu = grid[i]
         c0, w0 = time.process_time(), time.perf_counter()
         m = run_experiment("popeye-peg", overrides={
             "angle_error_rad": f"{tilt:.6g}", "friction": f"{mu:.6g}", "duration_s": "3"}
         ).metrics
+        engine_cpu.append(m["engine_cpu_us_per_update"] * m["updates"] * 1e-6)
+        exchange_cpu.append(m["exchange_cpu_us_per_update"] * m["updates"] * 1e-6)
         cpu.append(time.process_time() - c0)
         wall.append(time.perf_counter() - w0)
         updates.append(m["updates"])
@@ -147,6 +161,12 @@ def peg_rows(sample: int = 40) -> dict[str, object]:
         "case_mujoco_cpu_s_mean": float(np.mean(mj_cpu)),
         "case_loop_rest_cpu_s_mean": float(np.mean(loop_cpu) - np.mean(mj_cpu)),
         "case_setup_cpu_s_mean": float(per_case_cpu - np.mean(loop_cpu)),
+        # the coupled arm's split of the loop, per update
+        "engine_us_per_update": float(np.sum(engine_cpu) / np.sum(updates) * 1e6),
+        "mujoco_us_per_update": float(np.sum(mj_cpu) / np.sum(updates) * 1e6),
+        "exchange_us_per_update": float(np.sum(exchange_cpu) / np.sum(updates) * 1e6),
+        "lag_sample_cases": len(lag_cpu),
+        "lag_case_cpu_s_mean": float(np.mean(lag_cpu)),
         "sweep_cases": len(grid),
         "sweep_1000_projected_s_2_cores": projected,
         "targets": {"sweep_1000_le_60_s": projected <= TARGET_PEG_SWEEP_S},
@@ -158,7 +178,7 @@ def peg_table(row: dict[str, object]) -> str:
     lines = [*textwrap.wrap(f"peg: {row['case']}", 80, subsequent_indent="  "),
              f"  load average {row['load_average'][0]:.1f} -> {row['load_average'][1]:.1f}"
              " (2 cores); CPU us per 5 ms update:",
-             f"  MuJoCo free air (dynamics, sensor, servo lag)  "
+             f"  MuJoCo free air (dynamics, sensor, the lag's)  "
              f"{row['mujoco_free_air_us_per_update']:8.0f}  ({row['steps_per_update']} steps)",
              f"  MuJoCo in two-point contact                    "
              f"{row['mujoco_two_point_us_per_update']:8.0f}  ({row['contacts_two_point']} "
@@ -175,6 +195,12 @@ def peg_table(row: dict[str, object]) -> str:
              f"  of a case's CPU: MuJoCo {row['case_mujoco_cpu_s_mean'] * 1e3:.1f} ms, "
              f"the loop's rest {row['case_loop_rest_cpu_s_mean'] * 1e3:.1f} ms, set-up "
              f"{row['case_setup_cpu_s_mean'] * 1e3:.1f} ms",
+             f"  the engine's arm, CPU us an update: engine (controller, arm and sensor "
+             f"spring) {row['engine_us_per_update']:.0f}, MuJoCo "
+             f"{row['mujoco_us_per_update']:.0f}, exchange (Python) "
+             f"{row['exchange_us_per_update']:.0f}",
+             f"  the lag stand-in instead: {row['lag_case_cpu_s_mean']:.3f} s CPU a case "
+             f"({row['lag_sample_cases']} cases)",
              f"  sample's outcomes: {row['sample_outcomes']}",
              f"  1000-case sweep on 2 cores, projected from CPU: "
              f"{row['sweep_1000_projected_s_2_cores']:.0f} s (target <= "

@@ -29,7 +29,12 @@ def test_whitneys_wedging_boundary_separates_wedged_from_inserted_at_one_tilt():
     # The same start tilt either side of Whitney's wedging condition theta = c/mu
     # (c = 0.00398, theta = 0.015: mu = 0.27 on the boundary). With Coulomb friction at the
     # contacts (tests/sim/test_peg_contact.py) the outcome must follow friction.
-    case = {"angle_error_rad": "0.015", "lateral_error_in": "0.0", "duration_s": "3.0"}
+    # On the lag stand-in and its static-rule gains: the engine's arm takes the sampled
+    # rule's (a lateral gain 2.3 times lower, an angular one 1.8 times higher), under
+    # which this case goes in at mu 0.6 (docs/popeye-fine-motion.md: the outcome changes
+    # are the gains', 98 of 100 agree at the same gains).
+    case = {"angle_error_rad": "0.015", "lateral_error_in": "0.0", "duration_s": "3.0",
+            "servos": "lag"}
     high = run_experiment("popeye-peg", overrides={**case, "friction": "0.6"}).metrics
     assert high["whitney_wedging_predicted"]
     assert high["wedged"] and not high["inserted"]

@@ -211,7 +211,10 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
     traces = {"insertion": {"t_s": trace["t"], "depth_in": trace["depth_in"],
                             "tip_x_in": trace["tip_x_in"], "tilt_rad": trace["tilt_rad"],
                             "fx_lb": trace["fx_lb"], "fz_lb": trace["fz_lb"],
-                            "my_lb_in": trace["my_lb_in"], "phase": trace["phase"]}}
+                            "my_lb_in": trace["my_lb_in"], "phase": trace["phase"],
+                            # the engine's hand in the peg's plane (servos=arm)
+                            **({k: trace[k] for k in ("hand_x_in", "hand_z_in",
+                                                      "hand_tilt_rad")} if coupled else {})}}
     notes = [
         f"Gains by the FG rule at pose {settings['pose']}: lateral {gains[0]:.3g} in/s/lb, "
         f"axial {gains[1]:.3g} in/s/lb (steady push {m_out['steady_push_lb']:.3g} lb at "
