@@ -50,6 +50,10 @@ def test_the_peg_without_mujoco_names_the_contact_extra(monkeypatch):
     (["popeye-fine-report", "--set", "map_frictions=nan"], "friction range"),
     # beyond the chamfer's capture the peg lands on a top face the model does not have
     (["popeye-peg", "--set", "lateral_error_in=5"], "chamfer's capture"),
+    # the peg on the engine's arm: an exchange splits the update's 100 MuJoCo steps
+    (["popeye-peg", "--set", "exchanges_per_update=3"], "must divide the 100"),
+    (["popeye-peg", "--set", "exchanges_per_update=0"], "exchanges_per_update"),
+    (["popeye-peg", "--set", "plant=nonlinear"], "linear joints only"),
 ])
 def test_what_the_arms_fine_motion_cannot_run_is_refused_before_it_runs(args, words):
     result = CliRunner().invoke(app, ["run", *args])

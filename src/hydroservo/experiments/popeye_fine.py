@@ -121,18 +121,18 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
     coupled = settings["servos"] == "arm"
     kc, G = arm_accommodation(arm, p, settings["zeta"], tuple(q))
     if coupled:
-        # the hand is the engine's arm: the gains by the sampled contact loop with its
-        # servos in it (popeye-collision's rule); the static rule's are unsafe there
-        require_linear_joints(p, "popeye-peg with servos=arm")
-        G, _limits = peg_arm_gains(arm, p, settings["zeta"], settings["gains_at"], q,
-                                   settings["pose"], settings["gain_scale"],
-                                   settings["angular_accommodation"])
         steps = round(1.0 / (p.update_hz * _DEFAULT.timestep_s))
         for name, n_in in (("exchanges_per_update", steps),
                            ("wrench_samples", steps // settings["exchanges_per_update"])):
             if n_in % settings[name]:
                 raise ParameterError(name, settings[name], f"must divide the {n_in} MuJoCo "
                                      "steps it splits", "--set")
+        # the hand is the engine's arm: the gains by the sampled contact loop with its
+        # servos in it (popeye-collision's rule); the static rule's are unsafe there
+        require_linear_joints(p, "popeye-peg with servos=arm")
+        G, _limits = peg_arm_gains(arm, p, settings["zeta"], settings["gains_at"], q,
+                                   settings["pose"], settings["gain_scale"],
+                                   settings["angular_accommodation"])
     else:
         G = G * settings["gain_scale"]
         check_gain_matrix(G, kc, p.update_hz, settings["pose"])

@@ -128,7 +128,7 @@ def run_popeye_fine_motion(p: ParameterSet, settings: dict) -> ExperimentResult:
              f"{len(tilts)} x {len(frictions)} map (start tilts {s['map_tilts_rad']} rad x "
              f"frictions {s['map_frictions']}): {len(cases)} cases, small to keep the "
              "report quick; the 1000-case map is in docs/popeye-fine-motion.md.",
-             *peg.notes[:2]]
+             *peg.notes[:3]]
     return ExperimentResult(metrics=metrics, traces=traces, notes=notes)
 
 

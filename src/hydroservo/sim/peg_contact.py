@@ -1,13 +1,19 @@
 """A round peg into a chamfered hole: MuJoCo's contact with friction, FEEL's accommodation.
 
 The choice (issue 26, deliverable 4): MuJoCo in the loop, stepped through its C API
-(``mujoco.mj_step``), coupled to the computer at the computer's update rate. We write no
-contact model of our own: MuJoCo is made for this, and a compiled contact model that
-agrees with it is work not done here (``docs/popeye-fine-motion.md`` says what it
-would take). Each update: the wrist sensor's A/D counts (the rig's converter), the hand
-accommodation in PDP-9 words (:func:`hydroservo.computer.accommodation.
-hand_accommodation_update`), its position commands through the joint servos; in
-between, MuJoCo steps the peg.
+(``mujoco.mj_step``), coupled to the engine's servos and computer at the computer's
+update rate. We write no contact model of our own: MuJoCo is made for this.
+
+The hand (``run_peg``'s ``arm``): the engine's six-joint arm (:mod:`hydroservo.sim.
+peg_arm`), its joint servos and dynamics stepped through the one engine, its computer
+the engine's hand controller in PDP-9 words with the sensor's wrench as its source, the
+sensor's spring in the engine too (linearised at each exchange) and in MuJoCo, MuJoCo's
+hand end driven along the engine's hand. Each update: the computer reads the sensor
+(MuJoCo's spring), writes its joint commands; then, per exchange, the engine steps the
+arm and MuJoCo the peg over the same interval. Without ``arm``, the old stand-in: the
+computer's words here (:func:`hydroservo.computer.accommodation.
+hand_accommodation_update`) and the hand following them through a first-order lag
+(``servo_lag_s``), the arm's joints not simulated (kept for comparison).
 
 The model, in the plane of the errors (``x`` lateral, ``z`` up; the hole's top at
 ``z = 0``):
@@ -25,9 +31,9 @@ The model, in the plane of the errors (``x`` lateral, ``z`` up; the hole's top a
   between hand and peg, lightly damped (``sensor_damping``, a fraction of critical,
   assumed: a strain-gauge flexure's structural damping), built from MuJoCo actuators
   (:func:`peg_mjcf` says how) so that MuJoCo knows the peg's velocity. The hand itself is
-  the actuators' activation: it follows the computer's commands through a first-order lag
-  of ``servo_lag_s`` (``filterexact``), standing for the joint servos at the fine-motion
-  bandwidth; the arm's joints are not simulated here.
+  the actuators' activation: the engine's hand (``integrator`` actuators, the activation
+  reset to the engine's pose at each exchange, ``ctrl`` its mean velocity over it), or,
+  on the lag stand-in, the computer's commands through ``servo_lag_s`` (``filterexact``).
 * Contact: elliptic friction cones (Coulomb's ``|f_t| <= mu f_n`` exactly; pyramidal cones
   approximate it), ``impratio`` 10 (friction rows ten times stiffer than the normal's: less
   creep under a holding force), a step of 50 us (the peg's rotation about a pinned tip on
