@@ -116,7 +116,7 @@ def test_in_free_air_the_peg_rides_with_the_engines_hand():
     case = PegCase()
     lc, dt = case.compliance_centre_in, tr["t_s"][1] - tr["t_s"][0]
     hand_tip = -(tr["hand_z_in"] - lc * np.cos(tr["hand_tilt_rad"]))
-    assert hand_tip[-1] - hand_tip[0] > 0.02  # the hand moved down
+    assert hand_tip[-1] - hand_tip[0] > 0.3 * 1.0 * (tr["t_s"][-1] - tr["t_s"][0])  # it moved
     k = POPEYE.sensor_force_stiffness_lb_in
     mass = case.peg_mass_lb / 386.088  # lbf s^2/in
     F = np.hypot(tr["fx_lb"], tr["fz_lb"])
