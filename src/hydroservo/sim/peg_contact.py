@@ -54,6 +54,7 @@ from ..computer.accommodation import fixed_point_matrix, hand_accommodation_upda
 from ..computer.interface import adc_count
 from ..errors import SimulationDivergedError
 from ..lazy import optional_import
+from .peg_arm import ArmHandStepper, joint_loads, planar_frame, planar_jacobian, planar_pose
 
 __all__ = ["M_PER_IN", "N_PER_LB", "PHASE_NAMES", "PegCase", "PegAccommodation",
            "peg_mjcf", "peg_model", "contact_force_split", "run_peg", "STALL_WINDOW_S",
@@ -501,14 +502,6 @@ def _run_peg_arm(case: PegCase, acc: PegAccommodation, arm, frames_at, exchanges
                  wrench_samples: int, coupling: str) -> dict:
     """:func:`run_peg` with the hand the engine's arm (:mod:`hydroservo.sim.peg_arm`)."""
     import time
-
-    from .peg_arm import (
-        ArmHandStepper,
-        joint_loads,
-        planar_frame,
-        planar_jacobian,
-        planar_pose,
-    )
 
     if exchanges < 1 or wrench_samples < 1:
         raise ValueError(f"exchanges = {exchanges}, wrench_samples = {wrench_samples}: "
