@@ -18,6 +18,8 @@ popeye-collision uses.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from ..arm import JOINTS, ArmDescription
@@ -103,6 +105,16 @@ def peg_arm_hand(arm: ArmDescription, p: ParameterSet, q0, zeta: float, gains_at
     SettingError
         A speed that rounds to a zero hand-rate word or passes FEEL's rate limit.
     """
+    G = np.asarray(G, float)
+    return _arm_hand(arm, p, tuple(float(x) for x in q0), float(zeta), gains_at,
+                     G.tobytes(), float(speed_in_s), acc, float(joint_lsb_rad))
+
+
+@functools.lru_cache(maxsize=8)
+def _arm_hand(arm, p, q0, zeta, gains_at, G_bytes, speed_in_s, acc, joint_lsb_rad):
+    """:func:`peg_arm_hand`, cached: a sweep's cases share one hand (its model's step
+    tables and its settled state are built once)."""
+    G = np.frombuffer(G_bytes).reshape(6, 6)
     q0 = np.asarray(q0, float)
     iface = p.interface
     a = pack_arm(arm)

@@ -25,6 +25,7 @@ Units: the arm's (inch, lbf, rad, s).
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,7 +50,7 @@ SETTLE_S = 0.5
 SETTLED_SPEED = 1e-3
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ArmHand:
     """What the coupled hand needs: the arm's model, the computer and the pose.
 
@@ -117,6 +118,10 @@ def planar_pose(R_plane: np.ndarray, origin: np.ndarray, R_hand: np.ndarray,
     return float(d[0]), float(d[2]), tilt, float(off)
 
 
+#: Each hand's settled state, by (update rate, exchanges, spring): the hand's own lifetime.
+_SETTLED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 class ArmHandStepper:
     """The arm in the engine, one update of the computer and one exchange at a time.
 
@@ -176,7 +181,14 @@ class ArmHandStepper:
         self.none = Controller(CONTROLLER_NONE, ni, nr, nm, nio, nn)
         self.recorder = Recorder(0, np.zeros((0, m.nz)), np.zeros(0, dtype=np.int64),
                                  *NO_SIGNALS)
-        self._settle(int(round(SETTLE_S / self.h)))
+        # The settle is the same for every case of one hand (a sweep's): once per hand.
+        key = (update_hz, exchanges, spring is not None)
+        settled = _SETTLED.setdefault(hand, {})
+        if key not in settled:
+            self._settle(int(round(SETTLE_S / self.h)))
+            settled[key] = (self.z.copy(), self.sag_in)
+        z_settled, self.sag_in = settled[key]
+        self.z[:] = z_settled
 
     def _settle(self, steps: int) -> None:
         """The arm under gravity at its held pose, until it is still: else refused."""
