@@ -339,7 +339,7 @@ def run_peg(case: PegCase, acc: PegAccommodation, frames_at=None, arm=None,
         With ``arm``: ``"spring"``, the sensor's spring and damper are in the engine too
         (linearised at each exchange's start, to the peg's pose from MuJoCo), so the stiff
         wrist-and-sensor modes are stepped inside the engine; ``"wrench"``, the sensor's
-        wrench from MuJoCo held over the exchange as the joints' load (unstable at these
+        wrench from MuJoCo held over the exchange as the joints' load (unstable at most
         exchange rates: docs/popeye-fine-motion.md).
 
     Returns
@@ -579,10 +579,11 @@ def _run_peg_arm(case: PegCase, acc: PegAccommodation, arm, frames_at, exchanges
             p1 = time.process_time()
             if spring:
                 # the sensor's spring in the engine, to the peg's pose (MuJoCo's, at the
-                # exchange's start, carried on at its velocity to the interval's middle)
+                # exchange's start, held: carried on at its velocity, the peg's ringing
+                # on the spring made 2 to 10 exchanges an update diverge)
                 Jp = planar_jacobian(R_plane, stepper.jacobian())
                 peg_v = np.array([qvel[0] / s, qvel[1] / s, qvel[2]])
-                peg = np.array([qpos[0] / s, qpos[1] / s, qpos[2]]) + peg_v * (h / 2)
+                peg = np.array([qpos[0] / s, qpos[1] / s, qpos[2]])
                 here = np.array([hand[0] / s, hand[1] / s, hand[2]])
                 stepper.couple(Jp, k_arm * (peg - here + Jp @ stepper.q()) + c_arm * peg_v)
                 stepper.advance()
