@@ -54,6 +54,9 @@ def test_the_peg_without_mujoco_names_the_contact_extra(monkeypatch):
     (["popeye-peg", "--set", "exchanges_per_update=3"], "must divide the 100"),
     (["popeye-peg", "--set", "exchanges_per_update=0"], "exchanges_per_update"),
     (["popeye-peg", "--set", "plant=nonlinear"], "linear joints only"),
+    # a pose where the arm's servos cannot hold it (gains at each joint's own M_ii)
+    (["popeye-peg", "--set", "gains_at=own", "--set", "pose=extended"],
+     "do not hold the coupled arm"),
 ])
 def test_what_the_arms_fine_motion_cannot_run_is_refused_before_it_runs(args, words):
     result = CliRunner().invoke(app, ["run", *args])
