@@ -27,6 +27,7 @@ from ..model.arm_servos import require_linear_joints
 from ..model.wrist_sensor import sensor_units_per_count
 from ..params import ParameterSet
 from ..sim.peg_contact import (
+    COUPLING,
     EXCHANGES_PER_UPDATE,
     STALL_FRACTION,
     WRENCH_SAMPLES,
@@ -85,9 +86,13 @@ PEG_SETTINGS = (
     Setting("exchanges_per_update", EXCHANGES_PER_UPDATE, "", "exchanges between the "
             "engine's arm and MuJoCo per update of the computer (servos=arm; must divide "
             "the update's 100 MuJoCo steps)", kind="int", low=1, high=100),
-    Setting("wrench_samples", WRENCH_SAMPLES, "", "samples of the sensor's wrench averaged "
-            "over an exchange for the arm's load (1: its end value; must divide the "
-            "exchange's MuJoCo steps)", kind="int", low=1, high=100),
+    Setting("coupling", COUPLING, "", "servos=arm: 'spring', the sensor's spring and "
+            "damper in the engine too, to MuJoCo's peg pose held over an exchange; "
+            "'wrench', MuJoCo's wrench held as the joints' load (for the study: unstable "
+            "at most exchange rates)", kind="str", choices=("spring", "wrench")),
+    Setting("wrench_samples", WRENCH_SAMPLES, "", "coupling=wrench: samples of the "
+            "sensor's wrench averaged over an exchange for the arm's load (1: its end "
+            "value; must divide the exchange's MuJoCo steps)", kind="int", low=1, high=100),
     Setting("gains_at", "free", "", "where the joint servos' gains are designed "
             "(servos=arm)", kind="str", choices=GAINS_AT),
 )
@@ -154,7 +159,7 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
     hand = (peg_arm_hand(arm, p, q, settings["zeta"], settings["gains_at"], G,
                          case.insertion_speed_in_s, acc) if coupled else None)
     trace = run_peg(case, acc, arm=hand, exchanges=settings["exchanges_per_update"],
-                    wrench_samples=settings["wrench_samples"])
+                    wrench_samples=settings["wrench_samples"], coupling=settings["coupling"])
     out = peg_outcome(trace, case)
     c = whitney.clearance_ratio(d, D)
     wedge = bool(whitney.wedging_predicted(c, case.friction, case.angle_error_rad, d, D))
@@ -231,9 +236,13 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
         "section of peg and hole, elliptic friction cones: Coulomb's mu N at sliding, "
         "tested); a stall (under 5 % of the commanded travel in 0.3 s) ends the run. "
         + (f"The hand is the engine's arm (six joint servos, the arm's dynamics; gains "
-           f"at {settings['gains_at']}), the computer its hand controller in words, the "
-           f"sensor's wrench the joints' load: {settings['exchanges_per_update']} "
-           f"exchange(s) an update, the wrench of {settings['wrench_samples']} sample(s)."
+           f"at {settings['gains_at']}), the computer its hand controller in words; "
+           + (f"the sensor's spring in the engine too (MuJoCo's peg pose held over an "
+              f"exchange): {settings['exchanges_per_update']} exchange(s) an update."
+              if settings["coupling"] == "spring" else
+              f"MuJoCo's wrench the joints' held load: {settings['exchanges_per_update']} "
+              f"exchange(s) an update, the wrench of {settings['wrench_samples']} "
+              "sample(s).")
            if coupled else
            "servos=lag: the arm's joints are not simulated (the hand follows the "
            "computer's commands through a first-order lag, the old stand-in)."),
