@@ -36,6 +36,7 @@ from ..sim.peg_contact import (
     peg_outcome,
     run_peg,
 )
+from .layout import TableLayout
 from .popeye import ARM_SETTINGS, STIFFNESS_POSES
 from .registry import Experiment, ExperimentResult, Setting
 from .settings import ZETA
@@ -250,12 +251,50 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
     return ExperimentResult(metrics=m_out, traces=traces, notes=notes)
 
 
+#: The peg's metrics in words (the code name stays the key of --json), with their units.
+_PEG_LABELS = {
+    "inserted": ("inserted to the target depth", ""),
+    "insertion_time_s": ("insertion time", "s"),
+    "peak_force_lb": ("peak sensor force", "lb"),
+    "peak_moment_lb_in": ("peak sensor moment", "lb in"),
+    "one_point_time_s": ("time in one-point contact", "s"),
+    "two_point_time_s": ("time in two-point contact", "s"),
+    "first_two_point_depth_in": ("depth of the first two-point contact", "in"),
+    "final_depth_in": ("final depth", "in"),
+    "stalled": ("stalled", ""), "missed": ("stalled on the chamfer or the top", ""),
+    "jammed": ("jammed", ""), "wedged": ("wedged", ""),
+    "sensor_overloaded": ("sensor beyond full scale", ""),
+    "whitney_jamming_predicted": ("Whitney: jamming predicted", ""),
+    "whitney_wedging_predicted": ("Whitney: wedging predicted", ""),
+    "damper_two_point_speed_ratio": ("damper's two-point speed ratio v'/v", ""),
+    "damper_stall_predicted": ("damper's stall predicted (v'/v < 5 %)", ""),
+    "clearance_ratio": ("clearance ratio c", ""),
+    "whitney_two_point_depth_in": ("Whitney: two-point depth cD/theta", "in"),
+    "whitney_wedging_angle_rad": ("Whitney: wedging angle c/mu", "rad"),
+    "whitney_fx_over_fz": ("Whitney: Fx/Fz at two-point contact", ""),
+    "whitney_m_over_rfz": ("Whitney: M/(r Fz) at two-point contact", ""),
+    "gain_lateral_in_s_per_lb": ("gain, lateral", "in/s per lb"),
+    "gain_axial_in_s_per_lb": ("gain, axial", "in/s per lb"),
+    "gain_angular_rad_s_per_lb_in": ("gain, angular", "rad/s per lb in"),
+    "contact_stiffness_lateral_lb_in": ("contact stiffness, lateral", "lb/in"),
+    "steady_push_lb": ("steady push (speed / axial gain)", "lb"),
+    "mujoco_steps": ("MuJoCo steps", ""), "updates": ("computer updates", ""),
+    "mujoco_us_per_update": ("MuJoCo, wall", "us/update"),
+    "computer_us_per_update": ("computer and engine, wall", "us/update"),
+    "mujoco_cpu_us_per_update": ("MuJoCo, CPU", "us/update"),
+    "loop_cpu_us_per_update": ("whole loop, CPU", "us/update"),
+    "servos": ("the hand", ""),
+    "engine_cpu_us_per_update": ("engine (controller, arm, spring), CPU", "us/update"),
+    "exchange_cpu_us_per_update": ("exchange's Python, CPU", "us/update"),
+    "hand_out_of_plane": ("hand's motion out of the plane", "in or rad"),
+}
 POPEYE_PEG = Experiment(
     name="popeye-peg", run=run_popeye_peg,
     description="POPEYE: a round peg into a chamfered hole under FEEL's accommodation in "
                 "hand coordinates (MuJoCo's contact), against Whitney's jamming and "
                 "wedging conditions",
     settings=(*ARM_SETTINGS, ZETA, *PEG_SETTINGS), group=GROUP, in_report=False,
+    table=TableLayout(labels=_PEG_LABELS),
     # None where there is none: not inserted, no two-point contact, no tilt.
     nullable_metrics=("insertion_time_s", "first_two_point_depth_in",
                       "whitney_two_point_depth_in", "whitney_m_over_rfz",
