@@ -53,27 +53,49 @@ def _relative_difference(z, z_ref) -> float:
     return float(np.max(np.abs(z - z_ref) / scale))
 
 
+#: Repetitions of each side of the ratio, interleaved (engine, RK45, engine, ...).
+REPEATS = 5
+
+
 def arm_rows() -> dict[str, object]:
-    """The rows, as the ``"arm"`` entry of ``results.json``."""
+    """The rows, as the ``"arm"`` entry of ``results.json``.
+
+    The ratio's two sides are timed the same way: each a whole call (the engine's
+    ``simulate``, set-up and records included; ``arm_reference`` with RK45, its restarts
+    included), by the process's CPU time, :data:`REPEATS` times each, the two interleaved,
+    and the ratio is the best of one against the best of the other. (It was the best of 5
+    wall-clock engine runs of 3 ms against one RK45 run of 0.2 s: on the shared machine the
+    ratio swung from 39 to 120 between consecutive runs, by whatever else ran during the
+    one long run.) The median of each side's runs gives a second ratio, printed beside.
+    """
     model, schedule = _arm()
     z0 = model.initial_z()
     n_updates = int(round(T_END / DT))
     simulate(model, 0.01, DT, z0, schedule=schedule)  # compile
-    times = []
-    for _ in range(5):
-        t0 = time.perf_counter()
-        sim = simulate(model, T_END, DT, z0, schedule=schedule)
-        times.append(time.perf_counter() - t0)
-    best = min(times)
     pm, _, _ = arm_pinocchio.build_model(POPEYE)
-    refs, runs = [], []
-    for method, rtol, atol in (("RK45", 1e-3, 1e-6), ("DOP853", 1e-10, 1e-12)):
-        _, z_ref, seconds = arm_reference(model, pm, T_END, DT, z0, schedule, rtol=rtol,
-                                          atol=atol, method=method)
-        runs.append(z_ref)
-        refs.append({"method": method, "rtol": rtol, "best_s": seconds,
-                     "ratio": seconds / best,
-                     "max_relative_difference": _relative_difference(sim.z, z_ref)})
+    clock = time.process_time
+    times, rk45_times = [], []
+    for _ in range(REPEATS):
+        t0 = clock()
+        sim = simulate(model, T_END, DT, z0, schedule=schedule)
+        times.append(clock() - t0)
+        t0 = clock()
+        _, z_rk45, _ = arm_reference(model, pm, T_END, DT, z0, schedule, rtol=1e-3,
+                                     atol=1e-6, method="RK45")
+        rk45_times.append(clock() - t0)
+    best = min(times)
+    t0 = clock()
+    _, z_dop, _ = arm_reference(model, pm, T_END, DT, z0, schedule, rtol=1e-10, atol=1e-12,
+                                method="DOP853")
+    dop_s = clock() - t0
+    refs = [{"method": "RK45", "rtol": 1e-3, "runs": REPEATS, "best_s": min(rk45_times),
+             "median_s": float(np.median(rk45_times)), "ratio": min(rk45_times) / best,
+             "max_relative_difference": _relative_difference(sim.z, z_rk45)},
+            # the accuracy reference, timed once (no target on it)
+            {"method": "DOP853", "rtol": 1e-10, "runs": 1, "best_s": dop_s,
+             "median_s": dop_s, "ratio": dop_s / best,
+             "max_relative_difference": _relative_difference(sim.z, z_dop)}]
+    runs = [z_rk45, z_dop]
     # accuracy: the engine and the baseline it is compared with, each against DOP853
     accuracy = {"engine_vs_dop853": refs[1]["max_relative_difference"],
                 "rk45_vs_dop853": _relative_difference(runs[0], runs[1])}
@@ -97,8 +119,10 @@ def arm_rows() -> dict[str, object]:
         # the rest with its last stage carried, two forward dynamics a sub-step
         "arm_substeps_per_update": int(kernel_arguments(model, DT)[0].linear_part.n_rk),
         "engine_best_s": best, "engine_median_s": float(np.median(times)),
+        "engine_runs_s": times, "rk45_runs_s": rk45_times, "timing": "process CPU time",
         "ns_per_update": best / n_updates * 1e9,
         "references": refs,
+        "ratio_medians": float(np.median(rk45_times) / np.median(times)),
         "accuracy": accuracy,
         "ratio_vs_solve_ivp": ratio,
         "sweep_cases": n, "sweep_1000_s": sweep_s,
@@ -114,17 +138,21 @@ def arm_table(row: dict[str, object]) -> str:
     def verdict(ok):
         return "met" if ok else "MISSED"
     lines = [f"arm: {row['case']}",
-             f"  engine {row['engine_best_s'] * 1e3:.1f} ms ({row['ns_per_update']:.0f} ns "
-             f"an update, {row['arm_substeps_per_update']} arm step(s) each)"]
+             f"  engine {row['engine_best_s'] * 1e3:.2f} ms, best of {REPEATS} "
+             f"({row['ns_per_update']:.0f} ns an update, {row['arm_substeps_per_update']} "
+             f"arm step(s) each)"]
     for r in row["references"]:
-        lines.append(f"  solve_ivp {r['method']} rtol {r['rtol']:g}: {r['best_s']:.2f} s, "
-                     f"ratio {r['ratio']:.1f}, max rel. diff {r['max_relative_difference']:.1e}")
+        lines.append(f"  solve_ivp {r['method']} rtol {r['rtol']:g}: {r['best_s']:.3f} s "
+                     f"(best of {r['runs']}), ratio {r['ratio']:.1f}, max rel. diff "
+                     f"{r['max_relative_difference']:.1e}")
     acc = row["accuracy"]
     lines.append(f"  against DOP853: engine {acc['engine_vs_dop853']:.1e}, RK45 "
                  f"{acc['rk45_vs_dop853']:.1e} (the engine no less accurate: "
                  f"{'yes' if acc['engine_vs_dop853'] <= acc['rk45_vs_dop853'] else 'NO'})")
-    lines.append(f"  ratio vs solve_ivp (cheapest) {row['ratio_vs_solve_ivp']:.1f} (target >= "
-                 f"{TARGET_ARM_RATIO:g}): {verdict(row['targets']['ratio_ge_100'])}")
+    lines.append(f"  ratio vs solve_ivp RK45 {row['ratio_vs_solve_ivp']:.1f}, best of "
+                 f"{REPEATS} CPU times each, interleaved (target >= {TARGET_ARM_RATIO:g}): "
+                 f"{verdict(row['targets']['ratio_ge_100'])}")
+    lines.append(f"  (the medians' ratio {row['ratio_medians']:.1f})")
     lines.append(f"  1000-case sweep {row['sweep_1000_s']:.1f} s on {row['cores']} cores "
                  f"(target <= {TARGET_ARM_SWEEP_S:g} s): "
                  f"{verdict(row['targets']['sweep_1000_le_10_s'])}")
