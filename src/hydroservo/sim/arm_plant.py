@@ -167,27 +167,41 @@ def arm_layout(joint_models: Sequence, names: Sequence[str]):
 # held inputs' rows are the identity. With the states ordered group by group, each column
 # of ``exp(L h)`` is one contiguous run of rows, so a transition is a column-by-column
 # ``axpy`` over those runs (which the compiler vectorises: a row-by-row sparse dot cannot
-# be, its sum is one chain of additions) and the held inputs are copied.
+# be, its sum is one chain of additions) and the held inputs are copied. Two things make
+# the transitions cheaper still:
+#
+# * The held inputs' columns (the commands, the loads: 196 of the 882 values for POPEYE)
+#   give the same vector at every step until an input changes: it is kept (``work``'s
+#   rows ``hE``, ``hE2``) with the inputs it was made from, and made again only when one
+#   differs bitwise (a schedule's or a controller's write).
+# * The stages ``a`` and ``b`` are read only through the poses, the rates and the torque
+#   rows' states (``th``, ``th_dot``, ``dP``: 18 of the 42 moving rows). Within each
+#   group those states come first, and ``exp(L h/2)``, ``h/2 phi1(L h/2)`` and ``h phi1``
+#   are kept at those rows only (their own column runs, "the read runs"); the step's end
+#   needs every row (``exp(L h)`` and the last three sets: "the full runs").
 #
 # The tables (:func:`arm_step_tables`) follow the arm block's ``idx`` and ``par``:
 # ``idx[2n] =`` where they start in ``par`` (``pb``), ``idx[2n + 1] = ns`` (the moving
-# states, first in the step's order), ``idx[2n + 2] = nv`` (the values of a transition),
-# ``idx[2n + 3] = nt`` (the torque rows' terms), ``idx[2n + 4] = nw`` (the values of a set
-# of ``th_dot`` columns), then from ``2n + 5``: the order ``perm`` (``nz``: the step's
-# ``x[i] = z[perm[i]]``), each column's first row, length and offset (``nz`` each), the
-# joints' ``th`` and ``th_dot`` in the step's order (``n`` each), the torque rows'
-# pointers (``n + 1``) and columns (``nt``, step's order), each ``th_dot`` column's offset
-# in a column set (``n``). ``par[pb] =`` the sub-step ``hs``, ``par[pb + 1] =`` the
-# sub-steps a step, then ``exp(L hs)`` and ``exp(L hs / 2)`` column run by column run
-# (``nv`` each), the five column sets ``h/2 phi1(L h/2)``, ``h phi1``, ``h (phi1 - 3 phi2 +
-# 4 phi3)``, ``h (4 phi2 - 8 phi3)``, ``h (4 phi3 - phi2)`` (``nw`` each, their ``th_dot``
-# columns over the same runs), the torque rows' coefficients (``nt``) and ``K = M(0)^-1
+# states, first in the step's order), ``idx[2n + 2] = nv`` and ``idx[2n + 3] = nvr`` (the
+# values of the full and of the read runs), ``idx[2n + 4] = nt`` (the torque rows'
+# terms), ``idx[2n + 5] = nw`` and ``idx[2n + 6] = nwr`` (the values of a set of
+# ``th_dot`` columns over the full and the read runs); then from ``2n + 7``: the order
+# ``perm`` (``nz``: the step's ``x[i] = z[perm[i]]``), each column's first row, length and
+# offset over the full runs and over the read runs (``nz`` each, six arrays), the joints'
+# ``th`` and ``th_dot`` in the step's order (``n`` each), the torque rows' pointers (``n +
+# 1``) and columns (``nt``, step's order), each ``th_dot`` column's offset in a full and in
+# a read set (``n`` each). ``par[pb] =`` the sub-step ``hs``, ``par[pb + 1] =`` the
+# sub-steps a step, then ``exp(L hs)`` (``nv``, full runs) and ``exp(L hs / 2)`` (``nvr``,
+# read runs), the two read sets ``h/2 phi1(L h/2)`` and ``h phi1`` (``nwr`` each), the
+# three full sets ``h (phi1 - 3 phi2 + 4 phi3)``, ``h (4 phi2 - 8 phi3)``, ``h (4 phi3 -
+# phi2)`` (``nw`` each), the torque rows' coefficients (``nt``) and ``K = M(0)^-1
 # diag(I)`` (``n x n``, row-major).
 
-ARM_STEP_HEAD = 5  # the ints after the joints' indices: pb, ns, nv, nt, nw
+ARM_STEP_HEAD = 7  # the ints after the joints' indices: pb, ns, nv, nvr, nt, nw, nwr
 #: The rows of ``nz`` the engine's scratch has (``run_steps``' ``work``: 8 +
 #: ``TAYLOR_TERMS``): the step's vectors (10 rows), the dynamics' scratch (4), ``M``'s
-#: factor (``n``), and its memory from one step to the next (the last ``n + 1``).
+#: factor (``n``), the held inputs' vectors and the inputs they were made from (3), and
+#: the step's memory from one step to the next (the last ``n + 1``).
 ARM_WORK_ROWS = 32
 #: The column sets of the step (above), in ``par`` after the two transitions.
 ARM_COLUMN_SETS = 5
@@ -221,6 +235,38 @@ def _phi_columns(L: np.ndarray, w: np.ndarray, t: float):
     return tuple(X[:nz, nz + k * n:nz + (k + 1) * n] * t for k in range(3))
 
 
+def _column_runs(T: np.ndarray, sets: Sequence[np.ndarray], wp: np.ndarray, rows: np.ndarray):
+    """The column runs of the matrix ``T`` and the column sets ``sets`` (``th_dot``
+    columns ``wp``) at the rows ``rows`` (a mask): each column's first row, length and
+    offset, ``T``'s values run by run, and the sets' values over the same runs with each
+    ``th_dot`` column's offset in a set."""
+    nz = T.shape[1]
+    first, length, offset = (np.zeros(nz, dtype=np.int64) for _ in range(3))
+    nv = 0
+    for c in range(nz):
+        pattern = (T[:, c] != 0.0) & rows
+        if c in wp:
+            j = int(np.flatnonzero(wp == c)[0])
+            for C in sets:
+                pattern |= (C[:, j] != 0.0) & rows
+        nonzero = np.flatnonzero(pattern)
+        if nonzero.shape[0]:
+            first[c], length[c], offset[c] = nonzero[0], nonzero[-1] + 1 - nonzero[0], nv
+            nv += int(length[c])
+    vals = np.zeros(nv)
+    for c in range(nz):
+        r0, r1, o = first[c], first[c] + length[c], offset[c]
+        vals[o:o + r1 - r0] = T[r0:r1, c]
+    w_off = np.concatenate([[0], np.cumsum(length[wp])[:-1]]).astype(np.int64)
+    nw = int(np.sum(length[wp]))
+    set_vals = np.zeros(len(sets) * nw)
+    for k, C in enumerate(sets):
+        for j in range(wp.shape[0]):
+            r0, r1 = first[wp[j]], first[wp[j]] + length[wp[j]]
+            set_vals[k * nw + w_off[j]:k * nw + w_off[j] + r1 - r0] = C[r0:r1, j]
+    return first, length, offset, vals, w_off, nw, set_vals
+
+
 def arm_step_tables(M0: np.ndarray, idx: np.ndarray, par: np.ndarray, h: float,
                     n_sub: int) -> tuple[np.ndarray, np.ndarray]:
     """The arm block's ``(idx, par)`` with the tables of its step for sub-steps
@@ -232,7 +278,7 @@ def arm_step_tables(M0: np.ndarray, idx: np.ndarray, par: np.ndarray, h: float,
 
     n = int(par[0])
     nz = M0.shape[0]
-    if 16 + 2 * n > ARM_WORK_ROWS or nz < max(5 * n + 1, n * BODY_SCRATCH // 4):
+    if 18 + 2 * n > ARM_WORK_ROWS or nz < max(5 * n + 1, n * BODY_SCRATCH // 4):
         return idx, par
     rows = par[ARM_PAR_HEAD + n:ARM_PAR_HEAD + n + n * nz].reshape(n, nz)
     th, w = idx[:n], idx[n:2 * n]
@@ -261,50 +307,39 @@ def arm_step_tables(M0: np.ndarray, idx: np.ndarray, par: np.ndarray, h: float,
     for C in sets:
         C[~reach[:, w]] = 0.0
         C[held] = 0.0
-    # the moving states group by group (the joints M(0) couples), then the held ones
+    # the moving states group by group (the joints M(0) couples), in each group the states
+    # the stages read first; then the held ones
+    t_nonzero = rows != 0.0
+    read = np.zeros(nz, dtype=bool)
+    read[th] = read[w] = True
+    read[np.flatnonzero(t_nonzero.any(axis=0))] = True
     sub = reach[np.ix_(moving, moving)]
     _, label = connected_components(sub | sub.T, directed=False)
-    perm = np.concatenate([moving[np.argsort(label, kind="stable")], held]).astype(np.int64)
+    order = np.lexsort((~read[moving], label))
+    perm = np.concatenate([moving[order], held]).astype(np.int64)
     ns = moving.shape[0]
     where = np.empty(nz, dtype=np.int64)
     where[perm] = np.arange(nz)
     Ep, E2p = E[np.ix_(perm, perm)], E2[np.ix_(perm, perm)]
     sets = [C[perm] for C in sets]
     wp = where[w]
-    first, length, offset = (np.zeros(nz, dtype=np.int64) for _ in range(3))
-    nv = 0
-    for c in range(nz):
-        pattern = (Ep[:ns, c] != 0.0) | (E2p[:ns, c] != 0.0)
-        if c in wp:
-            j = int(np.flatnonzero(wp == c)[0])
-            for C in sets:
-                pattern |= C[:ns, j] != 0.0
-        nonzero = np.flatnonzero(pattern)
-        if nonzero.shape[0]:
-            first[c], length[c], offset[c] = nonzero[0], nonzero[-1] + 1 - nonzero[0], nv
-            nv += int(length[c])
-    e_vals, e2_vals = np.zeros(nv), np.zeros(nv)
-    for c in range(nz):
-        r0, r1, o = first[c], first[c] + length[c], offset[c]
-        e_vals[o:o + r1 - r0] = Ep[r0:r1, c]
-        e2_vals[o:o + r1 - r0] = E2p[r0:r1, c]
-    w_off = np.concatenate([[0], np.cumsum(length[wp])[:-1]]).astype(np.int64)
-    nw = int(np.sum(length[wp]))
-    set_vals = np.zeros(ARM_COLUMN_SETS * nw)
-    for k, C in enumerate(sets):
-        for j in range(n):
-            r0, r1 = first[wp[j]], first[wp[j]] + length[wp[j]]
-            set_vals[k * nw + w_off[j]:k * nw + w_off[j] + r1 - r0] = C[r0:r1, j]
-    t_nonzero = rows != 0.0
+    moving_rows = np.arange(nz) < ns
+    read_rows = moving_rows & read[perm]
+    first, length, offset, e_vals, w_off, nw, full_sets = _column_runs(
+        Ep, sets[2:], wp, moving_rows)
+    first_r, length_r, offset_r, e2_vals, w_off_r, nwr, read_sets = _column_runs(
+        E2p, sets[:2], wp, read_rows)
     tptr = np.zeros(n + 1, dtype=np.int64)
     tptr[1:] = np.cumsum(t_nonzero.sum(axis=1))
     tr, tc = np.nonzero(t_nonzero)
     pb = par.shape[0]
     cat = np.concatenate
-    new_idx = cat([idx[:2 * n], [pb, ns, nv, tr.shape[0], nw], perm, first, length, offset,
-                   where[th], wp, tptr, where[tc], w_off]).astype(np.int64)
-    new_par = cat([par, [hs, float(n_sub)], e_vals, e2_vals, set_vals, rows[tr, tc],
-                   coupling.ravel()])
+    new_idx = cat([idx[:2 * n], [pb, ns, e_vals.shape[0], e2_vals.shape[0], tr.shape[0], nw,
+                                 nwr],
+                   perm, first, length, offset, first_r, length_r, offset_r, where[th], wp,
+                   tptr, where[tc], w_off, w_off_r]).astype(np.int64)
+    new_par = cat([par, [hs, float(n_sub)], e_vals, e2_vals, read_sets, full_sets,
+                   rows[tr, tc], coupling.ravel()])
     return new_idx, new_par
 
 
@@ -319,24 +354,18 @@ def arm_steps_itself(idx, par, h):
 
 
 @numba.njit(cache=True)
-def _transition(idx, par, ns, first0, len0, off0, vals0, x, out):
-    """``out = exp(L t) x`` in the step's order: column by column over the column's run
-    of rows (``vals0``: where the transition's values start in ``par``); the held rows
-    copied. The offsets are unsigned: numba tests every signed index for wrap-around,
-    which kept the loop from being vectorised (half the time)."""
-    nz = numba.uint64(x.shape[0])
-    uns = numba.uint64(ns)
-    for r in range(uns):
-        out[r] = 0.0
-    for c in range(nz):
+def _columns_times(idx, par, first0, len0, off0, vals0, c0, c1, x, out):
+    """``out += T[:, c0:c1] x[c0:c1]`` in the step's order, ``T`` a transition's column
+    runs (``vals0``: where its values start in ``par``): column by column over the
+    column's run of rows. The offsets are unsigned: numba tests every signed index for
+    wrap-around, which kept the loop from being vectorised (half the time)."""
+    for c in range(numba.uint64(c0), numba.uint64(c1)):
         xc = x[c]
         if xc != 0.0:
             r0 = numba.uint64(idx[first0 + c])
             p = numba.uint64(vals0 + idx[off0 + c])
             for i in range(numba.uint64(idx[len0 + c])):
                 out[r0 + i] += par[p + i] * xc
-    for r in range(uns, nz):
-        out[r] = x[r]
 
 
 @numba.njit(cache=True)
@@ -395,7 +424,7 @@ def _torques(x, idx, par, tptr0, tcol0, tval0, s):
 def arm_advance(z, idx, par, work):
     """One held-input step of the arm (the tables' ``n_sub`` sub-steps of ETD3RK with its
     last stage carried to the next step's first, above). ``work``: :data:`ARM_WORK_ROWS`
-    rows of ``nz``; its last ``n + 1`` rows are the step's memory from one step to the
+    rows of ``nz``; its last ``n + 4`` rows are the step's memory from one step to the
     next (zeros before the run's first: ``run_steps`` allocates it once a run).
 
     The carried stage: ETD3RK's last stage ``b`` lies within ``O(h^2)`` of the step's
@@ -405,23 +434,30 @@ def arm_advance(z, idx, par, work):
     ``b``'s. Two forward dynamics a step instead of three, and the order falls to 2 (the
     measured error at the engine's step is the three-stage scheme's: docs/engine.md).
     Whenever the pose or a rate is not where the last step left it (the run's first
-    step, a scheduled or controller's write), the first stage is evaluated afresh."""
+    step, a scheduled or controller's write), the first stage is evaluated afresh.
+    The held inputs' part of the transitions is kept the same way, made again whenever
+    an input is not what it was made from."""
     n = int(par[0])
     nz = z.shape[0]
-    pb, ns, nv, nt, nw = (idx[2 * n], idx[2 * n + 1], idx[2 * n + 2], idx[2 * n + 3],
-                          idx[2 * n + 4])
+    pb, ns, nv, nvr, nt, nw, nwr = (idx[2 * n], idx[2 * n + 1], idx[2 * n + 2],
+                                    idx[2 * n + 3], idx[2 * n + 4], idx[2 * n + 5],
+                                    idx[2 * n + 6])
     perm0 = 2 * n + ARM_STEP_HEAD
     first0, len0, off0 = perm0 + nz, perm0 + 2 * nz, perm0 + 3 * nz
-    th0 = perm0 + 4 * nz
+    firstr0, lenr0, offr0 = perm0 + 4 * nz, perm0 + 5 * nz, perm0 + 6 * nz
+    th0 = perm0 + 7 * nz
     w0 = th0 + n
     tptr0 = w0 + n
     tcol0 = tptr0 + n + 1
     woff0 = tcol0 + nt
+    woffr0 = woff0 + n
     n_sub = int(par[pb + 1])
     e0, e20 = pb + 2, pb + 2 + nv
-    half0 = e20 + nv  # h/2 phi1(L h/2), then the four sets at L h
-    p10, c00, ca0, cb0 = half0 + nw, half0 + 2 * nw, half0 + 3 * nw, half0 + 4 * nw
-    tval0 = half0 + ARM_COLUMN_SETS * nw
+    half0 = e20 + nvr  # h/2 phi1(L h/2) and h phi1 (read runs), then the three full sets
+    p10 = half0 + nwr
+    c00 = half0 + 2 * nwr
+    ca0, cb0 = c00 + nw, c00 + 2 * nw
+    tval0 = c00 + 3 * nw
     coupling0 = tval0 + nt
     a = par[int(par[1]):]
     x, y, eu, k = work[0], work[1], work[2], work[3]
@@ -429,14 +465,31 @@ def arm_advance(z, idx, par, work):
     flat = work[10:].reshape(-1)
     buf = flat[:n * BODY_SCRATCH]
     M = work[14:14 + n, :n]
+    # the held inputs' part of exp(L h) x and exp(L h/2) x, and the inputs it is of
+    hE, hE2, held = work[14 + n], work[15 + n], work[16 + n]
     # the memory: [carried, N(b), s(b), q and qd where the step ended], then the last
     # stage's factor of M
     last = work.shape[0] - 1
     mem = work[last]
     Mb = work[last - n:last, :n]
     kz, ka, kb, kd = 0, n, 2 * n, 3 * n  # N(z), N(a), N(b), 2 N(a) - N(z)
+    uns, unz = numba.uint64(ns), numba.uint64(nz)
     for i in range(nz):
         x[i] = z[idx[perm0 + i]]
+    kept = hE[nz - 1] == 1.0  # (hE's held rows are not its own: the last marks it valid)
+    for c in range(uns, unz):
+        if x[c] != held[c]:
+            kept = False
+    if not kept:
+        for r in range(uns):
+            hE[r] = 0.0
+            hE2[r] = 0.0
+        _columns_times(idx, par, first0, len0, off0, e0, ns, nz, x, hE)
+        _columns_times(idx, par, firstr0, lenr0, offr0, e20, ns, nz, x, hE2)
+        for c in range(uns, unz):
+            held[c] = x[c]
+            y[c] = x[c]  # the stages' held inputs: the step's
+        hE[nz - 1] = 1.0
     for _ in range(n_sub):
         carried = mem[0] == 1.0
         for i in range(n):
@@ -459,19 +512,25 @@ def arm_advance(z, idx, par, work):
         else:
             _residual(x, idx, par, th0, w0, tptr0, tcol0, tval0, coupling0, a, k, kz, q, qd,
                       s, tau, qdd, b, buf, M)
-        _transition(idx, par, ns, first0, len0, off0, e20, x, y)
-        _add_columns(idx, par, first0, len0, w0, woff0, half0, n, k, kz, y)
+        # a: exp(L h/2) x + h/2 phi1(L h/2) N(z), at the rows the stage reads
+        for r in range(uns):
+            y[r] = hE2[r]
+        _columns_times(idx, par, firstr0, lenr0, offr0, e20, 0, ns, x, y)
+        _add_columns(idx, par, firstr0, lenr0, w0, woffr0, half0, n, k, kz, y)
         _residual(y, idx, par, th0, w0, tptr0, tcol0, tval0, coupling0, a, k, ka, q, qd, s,
                   tau, qdd, b, buf, M)
         for j in range(n):
             k[kd + j] = 2.0 * k[ka + j] - k[kz + j]
-        _transition(idx, par, ns, first0, len0, off0, e0, x, eu)
-        for r in range(nz):
+        # b: exp(L h) x + h phi1(L h) (2 N(a) - N(z)), at the rows the stage reads
+        for r in range(uns):
+            eu[r] = hE[r]
+        _columns_times(idx, par, first0, len0, off0, e0, 0, ns, x, eu)
+        for r in range(uns):
             y[r] = eu[r]
-        _add_columns(idx, par, first0, len0, w0, woff0, p10, n, k, kd, y)
+        _add_columns(idx, par, firstr0, lenr0, w0, woffr0, p10, n, k, kd, y)
         _residual(y, idx, par, th0, w0, tptr0, tcol0, tval0, coupling0, a, k, kb, q, qd, s,
                   tau, qdd, b, buf, Mb)
-        for r in range(nz):
+        for r in range(uns):
             x[r] = eu[r]
         _add_columns(idx, par, first0, len0, w0, woff0, c00, n, k, kz, x)
         _add_columns(idx, par, first0, len0, w0, woff0, ca0, n, k, ka, x)
