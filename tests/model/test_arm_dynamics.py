@@ -77,3 +77,46 @@ def test_reach_from_the_layout():
     a = ad.pack_arm(POPEYE)
     p = ad.hand_pose(a, np.zeros(6))[1]
     assert np.isclose(np.linalg.norm(p), POPEYE.upper_arm_in + POPEYE.forearm_in)
+
+
+def _general_arm(n, seed, principal):
+    """A packed chain of ``n`` joints with what POPEYE's has not: tilted axes (or, with
+    ``principal``, each axis a principal one of either sign, and diagonal inertias),
+    fixed rotations, inertias with products (so every branch of the engine's kinematics
+    and its Cholesky for a size other than 6 is taken)."""
+    rng = np.random.default_rng(seed)
+    popeye = ad.pack_arm(POPEYE)
+    a = np.concatenate([[n], popeye[1:1 + n * ad.JOINT_STRIDE], popeye[-6:]])
+    for k in range(n):
+        j = 1 + k * ad.JOINT_STRIDE
+        axis = rng.normal(size=3)
+        if principal:
+            axis = np.eye(3)[k % 3] * rng.choice([-1.0, 1.0])
+        a[j:j + 3] = axis / np.linalg.norm(axis)
+        a[j + 3:j + 6] += rng.uniform(-3, 3, 3)
+        rot, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        a[j + 6:j + 15] = (rot * np.sign(np.linalg.det(rot))).ravel()
+        a[j + 15] += rng.uniform(0.01, 0.05)
+        root = rng.normal(size=(3, 3))
+        inertia = root @ root.T + np.eye(3)
+        a[j + 19:j + 28] = (np.diag(np.diag(inertia)) if principal else inertia).ravel() * 0.1
+    return a
+
+
+@pytest.mark.parametrize("n, principal", [(4, False), (6, False), (6, True)])
+def test_engine_dynamics_of_a_general_chain(n, principal):
+    """The allocation-free dynamics (principal-axis and diagonal-inertia shortcuts, the
+    unrolled 6-joint factor) equal the Jacobian-sum model (Rodrigues, general products)
+    on a chain that takes none of the shortcuts, to round-off."""
+    a = _general_arm(n, seed=n, principal=principal)
+    rng = np.random.default_rng(10 + n)
+    M, b, qdd = np.zeros((n, n)), np.zeros(n), np.zeros(n)
+    buf = np.zeros(n * ad.BODY_SCRATCH)
+    for _ in range(10):
+        q, qd, tau = rng.uniform(-3, 3, n), rng.uniform(-6, 6, n), rng.uniform(-50, 50, n)
+        ad.dynamics_into(a, q, qd, buf, M, b)
+        for ours, theirs in ((M, ad.mass_matrix(a, q)), (b, ad.bias_torques(a, q, qd))):
+            assert np.max(np.abs(ours - theirs)) <= RTOL * np.max(np.abs(theirs))
+        ad.forward_dynamics_into(a, q, qd, tau, qdd, buf, M, b)
+        expected = ad.forward_dynamics(a, q, qd, tau)
+        assert np.max(np.abs(qdd - expected)) <= 1e-10 * np.max(np.abs(expected))

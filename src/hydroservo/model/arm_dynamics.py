@@ -435,29 +435,51 @@ def kinematics_into(a, q, buf):
             t21 = rp20 * a[f + 1] + rp21 * a[f + 4] + rp22 * a[f + 7]
             t22 = rp20 * a[f + 2] + rp21 * a[f + 5] + rp22 * a[f + 8]
         cq, sq = math.cos(q[k]), math.sin(q[k])
-        t = 1.0 - cq
-        q00 = cq + ux * ux * t
-        q01 = ux * uy * t - uz * sq
-        q02 = ux * uz * t + uy * sq
-        q10 = uy * ux * t + uz * sq
-        q11 = cq + uy * uy * t
-        q12 = uy * uz * t - ux * sq
-        q20 = uz * ux * t - uy * sq
-        q21 = uz * uy * t + ux * sq
-        q22 = cq + uz * uz * t
-        r00 = t00 * q00 + t01 * q10 + t02 * q20
-        r01 = t00 * q01 + t01 * q11 + t02 * q21
-        r02 = t00 * q02 + t01 * q12 + t02 * q22
-        r10 = t10 * q00 + t11 * q10 + t12 * q20
-        r11 = t10 * q01 + t11 * q11 + t12 * q21
-        r12 = t10 * q02 + t11 * q12 + t12 * q22
-        r20 = t20 * q00 + t21 * q10 + t22 * q20
-        r21 = t20 * q01 + t21 * q11 + t22 * q21
-        r22 = t20 * q02 + t21 * q12 + t22 * q22
-        # the axis in the world (the rotation about it leaves it be)
-        z0 = t00 * ux + t01 * uy + t02 * uz
-        z1 = t10 * ux + t11 * uy + t12 * uz
-        z2 = t20 * ux + t21 * uy + t22 * uz
+        # R = T Q, Q the rotation about the axis. About a principal axis (POPEYE's every
+        # joint: z, -y, -y, x, -y, z) Q moves two of T's columns: 12 products instead of
+        # Rodrigues' 27 and 9 more for Q; the axis in the world is T's column.
+        if uy == 0.0 and uz == 0.0 and abs(ux) == 1.0:
+            sg = ux * sq
+            r00, r10, r20 = t00, t10, t20
+            r01, r11, r21 = t01 * cq + t02 * sg, t11 * cq + t12 * sg, t21 * cq + t22 * sg
+            r02, r12, r22 = t02 * cq - t01 * sg, t12 * cq - t11 * sg, t22 * cq - t21 * sg
+            z0, z1, z2 = ux * t00, ux * t10, ux * t20
+        elif ux == 0.0 and uz == 0.0 and abs(uy) == 1.0:
+            sg = uy * sq
+            r00, r10, r20 = t00 * cq - t02 * sg, t10 * cq - t12 * sg, t20 * cq - t22 * sg
+            r01, r11, r21 = t01, t11, t21
+            r02, r12, r22 = t02 * cq + t00 * sg, t12 * cq + t10 * sg, t22 * cq + t20 * sg
+            z0, z1, z2 = uy * t01, uy * t11, uy * t21
+        elif ux == 0.0 and uy == 0.0 and abs(uz) == 1.0:
+            sg = uz * sq
+            r00, r10, r20 = t00 * cq + t01 * sg, t10 * cq + t11 * sg, t20 * cq + t21 * sg
+            r01, r11, r21 = t01 * cq - t00 * sg, t11 * cq - t10 * sg, t21 * cq - t20 * sg
+            r02, r12, r22 = t02, t12, t22
+            z0, z1, z2 = uz * t02, uz * t12, uz * t22
+        else:
+            t = 1.0 - cq
+            q00 = cq + ux * ux * t
+            q01 = ux * uy * t - uz * sq
+            q02 = ux * uz * t + uy * sq
+            q10 = uy * ux * t + uz * sq
+            q11 = cq + uy * uy * t
+            q12 = uy * uz * t - ux * sq
+            q20 = uz * ux * t - uy * sq
+            q21 = uz * uy * t + ux * sq
+            q22 = cq + uz * uz * t
+            r00 = t00 * q00 + t01 * q10 + t02 * q20
+            r01 = t00 * q01 + t01 * q11 + t02 * q21
+            r02 = t00 * q02 + t01 * q12 + t02 * q22
+            r10 = t10 * q00 + t11 * q10 + t12 * q20
+            r11 = t10 * q01 + t11 * q11 + t12 * q21
+            r12 = t10 * q02 + t11 * q12 + t12 * q22
+            r20 = t20 * q00 + t21 * q10 + t22 * q20
+            r21 = t20 * q01 + t21 * q11 + t22 * q21
+            r22 = t20 * q02 + t21 * q12 + t22 * q22
+            # the axis in the world (the rotation about it leaves it be)
+            z0 = t00 * ux + t01 * uy + t02 * uz
+            z1 = t10 * ux + t11 * uy + t12 * uz
+            z2 = t20 * ux + t21 * uy + t22 * uz
         cx, cy, cz = a[j + _COM], a[j + _COM + 1], a[j + _COM + 2]
         c0 = o0 + r00 * cx + r01 * cy + r02 * cz
         c1 = o1 + r10 * cx + r11 * cy + r12 * cz
@@ -470,6 +492,17 @@ def kinematics_into(a, q, buf):
                 and a[i] == a[i + 8]):
             ixx = iyy = izz = a[i]
             ixy = ixz = iyz = 0.0
+        elif (a[i + 1] == 0.0 and a[i + 2] == 0.0 and a[i + 3] == 0.0 and a[i + 5] == 0.0
+                and a[i + 6] == 0.0 and a[i + 7] == 0.0):
+            # a diagonal Ic (POPEYE's links: rods along their axis): R Ic R' is the sum of
+            # d_k r_k r_k' over R's columns r_k, 18 products instead of 54
+            d0, d1, d2 = a[i], a[i + 4], a[i + 8]
+            ixx = d0 * r00 * r00 + d1 * r01 * r01 + d2 * r02 * r02
+            ixy = d0 * r00 * r10 + d1 * r01 * r11 + d2 * r02 * r12
+            ixz = d0 * r00 * r20 + d1 * r01 * r21 + d2 * r02 * r22
+            iyy = d0 * r10 * r10 + d1 * r11 * r11 + d2 * r12 * r12
+            iyz = d0 * r10 * r20 + d1 * r11 * r21 + d2 * r12 * r22
+            izz = d0 * r20 * r20 + d1 * r21 * r21 + d2 * r22 * r22
         else:
             a00 = r00 * a[i] + r01 * a[i + 3] + r02 * a[i + 6]
             a01 = r00 * a[i + 1] + r01 * a[i + 4] + r02 * a[i + 7]
@@ -635,11 +668,47 @@ def dynamics_into(a, q, qd, buf, M, b):
 
 
 @numba.njit(cache=True)
+def _cholesky6_into(M):
+    """:func:`cholesky_into` for ``n = 6`` (bitwise the same): with the sizes constants
+    the compiler unrolls the loops, 60 ns against 100 with the factor's solve (the
+    arm's step factors twice and solves three times an update)."""
+    for j in range(6):
+        s = M[j, j]
+        for k in range(j):
+            s -= M[j, k] * M[j, k]
+        r = 1.0 / math.sqrt(s) if s > 0.0 else math.nan
+        M[j, j] = r
+        for i in range(j + 1, 6):
+            s = M[i, j]
+            for k in range(j):
+                s -= M[i, k] * M[j, k]
+            M[i, j] = s * r
+
+
+@numba.njit(cache=True)
+def _cholesky6_solve_into(L, rhs, out):
+    """:func:`cholesky_solve_into` for ``n = 6`` (bitwise the same, unrolled)."""
+    for i in range(6):
+        s = rhs[i]
+        for k in range(i):
+            s -= L[i, k] * out[k]
+        out[i] = s * L[i, i]
+    for i in range(5, -1, -1):
+        s = out[i]
+        for k in range(i + 1, 6):
+            s -= L[k, i] * out[k]
+        out[i] = s * L[i, i]
+
+
+@numba.njit(cache=True)
 def cholesky_into(M):
     """Overwrite the lower triangle of the symmetric ``M`` with its Cholesky factor ``L``,
     the diagonal holding ``1 / L_jj`` (NaN where ``M`` is not positive definite): the
     solves multiply where they would divide. Nothing allocated."""
     n = M.shape[0]
+    if n == 6:
+        _cholesky6_into(M)
+        return
     for j in range(n):
         s = M[j, j]
         for k in range(j):
@@ -658,6 +727,9 @@ def cholesky_solve_into(L, rhs, out):
     """``out = M^-1 rhs`` from :func:`cholesky_into`'s factor ``L`` (``out`` may be
     ``rhs``)."""
     n = L.shape[0]
+    if n == 6:
+        _cholesky6_solve_into(L, rhs, out)
+        return
     for i in range(n):
         s = rhs[i]
         for k in range(i):
