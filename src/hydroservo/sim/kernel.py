@@ -776,6 +776,9 @@ def run_steps(z, mode, n_steps, h, linear_part, guards, plant, coupling, schedul
     finite = False  # z has passed the divergence test since it was last written
     nz = z.shape[0]
     work = np.zeros((8 + TAYLOR_TERMS, nz))
+    # the plant's own step takes its rows as views many times a step: without reference
+    # counts (the rig's paths are handed work itself)
+    plant_work = _borrowed(work)
     # the RK4 path's scratch: borrowed rows, held to the end (no views made in the loop)
     rk = np.zeros((8, nz))
     rk_z1, rk_dz1, rk_k1, rk_k2 = (_borrowed(rk[0]), _borrowed(rk[1]), _borrowed(rk[2]),
@@ -783,8 +786,11 @@ def run_steps(z, mode, n_steps, h, linear_part, guards, plant, coupling, schedul
     rk_k3, rk_k4, rk_tmp, rk_tmp2 = (_borrowed(rk[4]), _borrowed(rk[5]), _borrowed(rk[6]),
                                      _borrowed(rk[7]))
     linear = law[4] == 0.0 and not use_rk4 and not physics
+    # a plant that steps itself (the arm with its tables) never takes the RK4 path
+    own_step = physics and plant_steps_itself(plant, h)
     # The RK4 path reads M by its non-zero terms (a few microseconds a run to build)
-    m_code_held, m_coef_held = row_terms(M) if not linear else row_terms(M[:0])
+    m_code_held, m_coef_held = (row_terms(M) if not (linear or own_step)
+                                else row_terms(M[:0]))
     m_code, m_coef = _borrowed(m_code_held), _borrowed(m_coef_held)
     max_g = G.shape[1]
     g0, dg0, s0 = np.empty(max_g), np.empty(max_g), np.empty(max_g)
@@ -908,8 +914,8 @@ def run_steps(z, mode, n_steps, h, linear_part, guards, plant, coupling, schedul
                 s0, s1 = s1, s0
                 known = True
         else:
-            if physics and plant_steps_itself(plant, h):  # the arm: its own step
-                plant_advance(plant, z, work)
+            if own_step:  # the arm: its own step
+                plant_advance(plant, z, plant_work)
             else:
                 n_here = plant_substeps(plant, z, h, n_rk) if physics else n_rk
                 mode = _advance_rk4(z, mode, h, n_here, m_code, m_coef, G, n_g, g_target,
@@ -922,6 +928,7 @@ def run_steps(z, mode, n_steps, h, linear_part, guards, plant, coupling, schedul
                 return k + 1, mode, n_rec
         finite = True
     _held(rk, m_code_held, m_coef_held)
+    _held(work, work, work)
     return n_steps, mode, n_rec
 
 
