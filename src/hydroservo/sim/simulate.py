@@ -488,25 +488,35 @@ def check_schedule(schedule, model: HybridModel) -> None:
         Naming the event (counted from 1) and the rule it breaks.
     """
     names = model.states + model.inputs
+    known = set(names)
     previous = 0.0
     for k, event in enumerate(schedule or (), start=1):
         if not isinstance(event, tuple | list) or len(event) != 3:
             raise SettingError(f"schedule event {k} = {event!r}: must be (time_s, name, value)")
         t, name, value = event
-        what = f"schedule event {k} ({name!r} = {value!r} at t = {t!r} s)"
-        if name not in names:
-            raise SettingError(f"{what}: {name!r} is neither a state nor an input of the model "
-                               f"({', '.join(names)})")
+        # (the event's description is made only for an error: for every event it took
+        # most of a 0.5 s arm run's set-up)
+        if not isinstance(name, str) or name not in known:
+            raise SettingError(f"{_event(k, event)}: {name!r} is neither a state nor an input "
+                               f"of the model ({', '.join(names)})")
         for label, x in (("time", t), ("value", value)):
-            if isinstance(x, bool) or not isinstance(x, int | float | np.integer | np.floating) \
-                    or not math.isfinite(x):
-                raise SettingError(f"{what}: its {label} must be a finite number")
+            if isinstance(x, bool) or not isinstance(x, _NUMBER) or not math.isfinite(x):
+                raise SettingError(f"{_event(k, event)}: its {label} must be a finite number")
         if t < 0:
-            raise SettingError(f"{what}: an event must come at t >= 0 (the run starts at 0)")
+            raise SettingError(f"{_event(k, event)}: an event must come at t >= 0 (the run "
+                               "starts at 0)")
         if t < previous:
-            raise SettingError(f"{what}: comes before the event listed ahead of it (at t = "
-                               f"{previous:g} s): list the events in time order")
+            raise SettingError(f"{_event(k, event)}: comes before the event listed ahead of it "
+                               f"(at t = {previous:g} s): list the events in time order")
         previous = t
+
+
+_NUMBER = (int, float, np.integer, np.floating)
+
+
+def _event(k: int, event) -> str:
+    t, name, value = event
+    return f"schedule event {k} ({name!r} = {value!r} at t = {t!r} s)"
 
 
 #: The schedule of a run without one.
