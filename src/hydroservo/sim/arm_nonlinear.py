@@ -10,7 +10,7 @@ loop (valve, feedback) stays in ``M``; :func:`~hydroservo.sim.servo.servo_rhs` a
 joint's chamber rates and takes its resisting torques (stops, friction) off the
 ``th_dot`` row, which holds the joint loop's own row ``(D dP - T_ext) / I_i`` first; the
 torque ``tau_i = I_i`` times that row then drives ``qdd = M(q)^-1 (tau - b(q, qd))``
-(:func:`~hydroservo.model.arm_dynamics.forward_dynamics`). The engine integrates it by
+(:func:`~hydroservo.model.arm_dynamics.forward_dynamics_into`). The engine integrates it by
 its general RK4 path (no step of its own), sub-steps by each joint's step rule
 (:func:`~hydroservo.sim.servo.servo_substeps`). ``docs/popeye.md`` has the reasoning.
 
@@ -28,7 +28,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ..model.arm_dynamics import forward_dynamics
+from ..model.arm_dynamics import BODY_SCRATCH, forward_dynamics_into
 from ..model.physics import PHYSICS_FIELDS
 from .arm_plant import ARM_RUNAWAY_RAD
 from .servo import (
@@ -90,14 +90,21 @@ def arm_servo_rhs(z, idx, par, out):
     ``th_dot``, ``dP`` and ``P_mean`` rows)."""
     n = int(par[0])
     _joint_accelerations(z, idx, par, out)
-    q = np.empty(n)
-    qd = np.empty(n)
-    tau = np.empty(n)
+    # the allocation-free dynamics on two arrays of scratch (forward_dynamics allocates
+    # about twenty, at 25 ns each, four times an RK4 step)
+    scratch = np.empty(n * (BODY_SCRATCH + 5))
+    M = np.empty((n, n))
+    buf = scratch[:n * BODY_SCRATCH]
+    q = scratch[n * BODY_SCRATCH:n * (BODY_SCRATCH + 1)]
+    qd = scratch[n * (BODY_SCRATCH + 1):n * (BODY_SCRATCH + 2)]
+    tau = scratch[n * (BODY_SCRATCH + 2):n * (BODY_SCRATCH + 3)]
+    qdd = scratch[n * (BODY_SCRATCH + 3):n * (BODY_SCRATCH + 4)]
+    b = scratch[n * (BODY_SCRATCH + 4):]
     for i in range(n):
         q[i] = z[idx[i]]
         qd[i] = z[idx[n + i]]
         tau[i] = par[ARM_SERVO_PAR_HEAD + i] * out[idx[n + i]]
-    qdd = forward_dynamics(par[int(par[1]):], q, qd, tau)
+    forward_dynamics_into(par[int(par[1]):], q, qd, tau, qdd, buf, M, b)
     for i in range(n):
         out[idx[n + i]] = qdd[i]
 
