@@ -11,6 +11,7 @@ the same run; ns per update; and a 1000-case arm sweep (the elevation's step fro
 
 from __future__ import annotations
 
+import gc
 import os
 import time
 
@@ -46,6 +47,21 @@ def _arm():
     return model, schedule
 
 
+def _cpu_time(call):
+    """``(seconds, call())``: the process's CPU time of the call, with the garbage
+    collector run before and held off during it (as ``timeit`` does): otherwise the
+    collection of what one side left behind (RK45's Python objects) lands in the other's
+    time."""
+    gc.collect()
+    gc.disable()
+    try:
+        t0 = time.process_time()
+        out = call()
+        return time.process_time() - t0, out
+    finally:
+        gc.enable()
+
+
 def _relative_difference(z, z_ref) -> float:
     """The largest difference relative to each state's peak in ``z_ref``."""
     scale = np.max(np.abs(z_ref), axis=0)
@@ -62,8 +78,9 @@ def arm_rows() -> dict[str, object]:
 
     The ratio's two sides are timed the same way: each a whole call (the engine's
     ``simulate``, set-up and records included; ``arm_reference`` with RK45, its restarts
-    included), by the process's CPU time, :data:`REPEATS` times each, the two interleaved,
-    and the ratio is the best of one against the best of the other. (It was the best of 5
+    included), by the process's CPU time with the garbage collector held off
+    (:func:`_cpu_time`), :data:`REPEATS` times each, the two interleaved, and the ratio
+    is the best of one against the best of the other. (It was the best of 5
     wall-clock engine runs of 3 ms against one RK45 run of 0.2 s: on the shared machine the
     ratio swung from 39 to 120 between consecutive runs, by whatever else ran during the
     one long run.) The median of each side's runs gives a second ratio, printed beside.
@@ -73,21 +90,16 @@ def arm_rows() -> dict[str, object]:
     n_updates = int(round(T_END / DT))
     simulate(model, 0.01, DT, z0, schedule=schedule)  # compile
     pm, _, _ = arm_pinocchio.build_model(POPEYE)
-    clock = time.process_time
     times, rk45_times = [], []
     for _ in range(REPEATS):
-        t0 = clock()
-        sim = simulate(model, T_END, DT, z0, schedule=schedule)
-        times.append(clock() - t0)
-        t0 = clock()
-        _, z_rk45, _ = arm_reference(model, pm, T_END, DT, z0, schedule, rtol=1e-3,
-                                     atol=1e-6, method="RK45")
-        rk45_times.append(clock() - t0)
+        seconds, sim = _cpu_time(lambda: simulate(model, T_END, DT, z0, schedule=schedule))
+        times.append(seconds)
+        seconds, (_, z_rk45, _) = _cpu_time(lambda: arm_reference(
+            model, pm, T_END, DT, z0, schedule, rtol=1e-3, atol=1e-6, method="RK45"))
+        rk45_times.append(seconds)
     best = min(times)
-    t0 = clock()
-    _, z_dop, _ = arm_reference(model, pm, T_END, DT, z0, schedule, rtol=1e-10, atol=1e-12,
-                                method="DOP853")
-    dop_s = clock() - t0
+    dop_s, (_, z_dop, _) = _cpu_time(lambda: arm_reference(
+        model, pm, T_END, DT, z0, schedule, rtol=1e-10, atol=1e-12, method="DOP853"))
     refs = [{"method": "RK45", "rtol": 1e-3, "runs": REPEATS, "best_s": min(rk45_times),
              "median_s": float(np.median(rk45_times)), "ratio": min(rk45_times) / best,
              "max_relative_difference": _relative_difference(sim.z, z_rk45)},
