@@ -359,13 +359,30 @@ def _columns_times(idx, par, first0, len0, off0, vals0, c0, c1, x, out):
     runs (``vals0``: where its values start in ``par``): column by column over the
     column's run of rows. The offsets are unsigned: numba tests every signed index for
     wrap-around, which kept the loop from being vectorised (half the time)."""
-    for c in range(numba.uint64(c0), numba.uint64(c1)):
+    c = numba.uint64(c0)
+    end = numba.uint64(c1)
+    one = numba.uint64(1)  # (a signed literal would make the sum a float)
+    while c < end:
         xc = x[c]
+        r0 = numba.uint64(idx[first0 + c])
+        length = numba.uint64(idx[len0 + c])
+        p = numba.uint64(vals0 + idx[off0 + c])
+        d = c + one
+        if (d < end and xc != 0.0 and x[d] != 0.0 and idx[first0 + d] == r0
+                and idx[len0 + d] == length):
+            # two columns over the same run (a group's columns are): one pass, each
+            # row's sum in the order two passes make it (bitwise theirs), half the loads
+            # and stores of out
+            xd = x[d]
+            p1 = numba.uint64(vals0 + idx[off0 + d])
+            for i in range(length):
+                out[r0 + i] = (out[r0 + i] + par[p + i] * xc) + par[p1 + i] * xd
+            c = d + one
+            continue
         if xc != 0.0:
-            r0 = numba.uint64(idx[first0 + c])
-            p = numba.uint64(vals0 + idx[off0 + c])
-            for i in range(numba.uint64(idx[len0 + c])):
+            for i in range(length):
                 out[r0 + i] += par[p + i] * xc
+        c = d
 
 
 @numba.njit(cache=True)
