@@ -71,16 +71,21 @@ def _relative_difference(z, z_ref) -> float:
 
 #: Repetitions of each side of the ratio, interleaved (engine, RK45, engine, ...).
 REPEATS = 5
+#: The engine's runs in one timed window: 50 runs of about 3 ms, as long as one RK45 run
+#: (0.15 to 0.2 s), so that both sides' windows see the shared machine alike (a 3 ms
+#: window far more often falls between other processes' bursts than a 0.2 s one).
+ENGINE_RUNS_PER_WINDOW = 50
 
 
 def arm_rows() -> dict[str, object]:
     """The rows, as the ``"arm"`` entry of ``results.json``.
 
-    The ratio's two sides are timed the same way: each a whole call (the engine's
-    ``simulate``, set-up and records included; ``arm_reference`` with RK45, its restarts
-    included), by the process's CPU time with the garbage collector held off
-    (:func:`_cpu_time`), :data:`REPEATS` times each, the two interleaved, and the ratio
-    is the best of one against the best of the other. (It was the best of 5
+    The ratio's two sides are timed the same way: whole calls (the engine's ``simulate``,
+    set-up and records included, :data:`ENGINE_RUNS_PER_WINDOW` runs a window so that a
+    window lasts as long as RK45's; ``arm_reference`` with RK45, its restarts included),
+    by the process's CPU time with the garbage collector held off (:func:`_cpu_time`),
+    :data:`REPEATS` windows each, the two interleaved, and the ratio is the best of one
+    against the best of the other. (It was the best of 5
     wall-clock engine runs of 3 ms against one RK45 run of 0.2 s: on the shared machine the
     ratio swung from 39 to 120 between consecutive runs, by whatever else ran during the
     one long run.) The median of each side's runs gives a second ratio, printed beside.
@@ -90,10 +95,15 @@ def arm_rows() -> dict[str, object]:
     n_updates = int(round(T_END / DT))
     simulate(model, 0.01, DT, z0, schedule=schedule)  # compile
     pm, _, _ = arm_pinocchio.build_model(POPEYE)
+    def engine_window():
+        for _ in range(ENGINE_RUNS_PER_WINDOW):
+            out = simulate(model, T_END, DT, z0, schedule=schedule)
+        return out
+
     times, rk45_times = [], []
     for _ in range(REPEATS):
-        seconds, sim = _cpu_time(lambda: simulate(model, T_END, DT, z0, schedule=schedule))
-        times.append(seconds)
+        seconds, sim = _cpu_time(engine_window)
+        times.append(seconds / ENGINE_RUNS_PER_WINDOW)
         seconds, (_, z_rk45, _) = _cpu_time(lambda: arm_reference(
             model, pm, T_END, DT, z0, schedule, rtol=1e-3, atol=1e-6, method="RK45"))
         rk45_times.append(seconds)
@@ -132,6 +142,7 @@ def arm_rows() -> dict[str, object]:
         "arm_substeps_per_update": int(kernel_arguments(model, DT)[0].linear_part.n_rk),
         "engine_best_s": best, "engine_median_s": float(np.median(times)),
         "engine_runs_s": times, "rk45_runs_s": rk45_times, "timing": "process CPU time",
+        "engine_runs_per_window": ENGINE_RUNS_PER_WINDOW,
         "ns_per_update": best / n_updates * 1e9,
         "references": refs,
         "ratio_medians": float(np.median(rk45_times) / np.median(times)),
@@ -150,9 +161,9 @@ def arm_table(row: dict[str, object]) -> str:
     def verdict(ok):
         return "met" if ok else "MISSED"
     lines = [f"arm: {row['case']}",
-             f"  engine {row['engine_best_s'] * 1e3:.2f} ms, best of {REPEATS} "
-             f"({row['ns_per_update']:.0f} ns an update, {row['arm_substeps_per_update']} "
-             f"arm step(s) each)"]
+             f"  engine {row['engine_best_s'] * 1e3:.2f} ms a run, best of {REPEATS} windows "
+             f"of {ENGINE_RUNS_PER_WINDOW} ({row['ns_per_update']:.0f} ns an update, "
+             f"{row['arm_substeps_per_update']} arm step(s) each)"]
     for r in row["references"]:
         lines.append(f"  solve_ivp {r['method']} rtol {r['rtol']:g}: {r['best_s']:.3f} s "
                      f"(best of {r['runs']}), ratio {r['ratio']:.1f}, max rel. diff "
@@ -162,7 +173,7 @@ def arm_table(row: dict[str, object]) -> str:
                  f"{acc['rk45_vs_dop853']:.1e} (the engine no less accurate: "
                  f"{'yes' if acc['engine_vs_dop853'] <= acc['rk45_vs_dop853'] else 'NO'})")
     lines.append(f"  ratio vs solve_ivp RK45 {row['ratio_vs_solve_ivp']:.1f}, best of "
-                 f"{REPEATS} CPU times each, interleaved (target >= {TARGET_ARM_RATIO:g}): "
+                 f"{REPEATS} windows each, CPU time, interleaved (target >= {TARGET_ARM_RATIO:g}): "
                  f"{verdict(row['targets']['ratio_ge_100'])}")
     lines.append(f"  (the medians' ratio {row['ratio_medians']:.1f})")
     lines.append(f"  1000-case sweep {row['sweep_1000_s']:.1f} s on {row['cores']} cores "
