@@ -161,21 +161,21 @@ def arm_table(row: dict[str, object]) -> str:
     def verdict(ok):
         return "met" if ok else "MISSED"
     lines = [f"arm: {row['case']}",
-             f"  engine {row['engine_best_s'] * 1e3:.2f} ms a run, best of {REPEATS} windows "
-             f"of {ENGINE_RUNS_PER_WINDOW} ({row['ns_per_update']:.0f} ns an update, "
-             f"{row['arm_substeps_per_update']} arm step(s) each)"]
+             f"  engine {row['engine_best_s'] * 1e3:.2f} ms a run, {row['ns_per_update']:.0f} ns "
+             f"an update ({row['arm_substeps_per_update']} arm step(s) each)",
+             f"  each side: best of {REPEATS} windows (the engine's of "
+             f"{ENGINE_RUNS_PER_WINDOW} runs), CPU time, interleaved"]
     for r in row["references"]:
         lines.append(f"  solve_ivp {r['method']} rtol {r['rtol']:g}: {r['best_s']:.3f} s "
-                     f"(best of {r['runs']}), ratio {r['ratio']:.1f}, max rel. diff "
+                     f"(of {r['runs']}), ratio {r['ratio']:.1f}, max diff "
                      f"{r['max_relative_difference']:.1e}")
     acc = row["accuracy"]
     lines.append(f"  against DOP853: engine {acc['engine_vs_dop853']:.1e}, RK45 "
-                 f"{acc['rk45_vs_dop853']:.1e} (the engine no less accurate: "
+                 f"{acc['rk45_vs_dop853']:.1e} (engine no less accurate: "
                  f"{'yes' if acc['engine_vs_dop853'] <= acc['rk45_vs_dop853'] else 'NO'})")
-    lines.append(f"  ratio vs solve_ivp RK45 {row['ratio_vs_solve_ivp']:.1f}, best of "
-                 f"{REPEATS} windows each, CPU time, interleaved (target >= {TARGET_ARM_RATIO:g}): "
+    lines.append(f"  ratio vs RK45 {row['ratio_vs_solve_ivp']:.1f}, the medians' "
+                 f"{row['ratio_medians']:.1f} (target >= {TARGET_ARM_RATIO:g}): "
                  f"{verdict(row['targets']['ratio_ge_100'])}")
-    lines.append(f"  (the medians' ratio {row['ratio_medians']:.1f})")
     lines.append(f"  1000-case sweep {row['sweep_1000_s']:.1f} s on {row['cores']} cores "
                  f"(target <= {TARGET_ARM_SWEEP_S:g} s): "
                  f"{verdict(row['targets']['sweep_1000_le_10_s'])}")
