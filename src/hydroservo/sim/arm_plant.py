@@ -398,6 +398,22 @@ def _add_columns(idx, par, first0, len0, wp0, woff0, set0, n, k, k0, out):
 
 
 @numba.njit(cache=True)
+def _add_three_columns(idx, par, first0, len0, wp0, woff0, set0, nw, n, k, k0, k1, k2, out):
+    """``out += sum_j (C0[:, j] k[k0 + j] + C1[:, j] k[k1 + j] + C2[:, j] k[k2 + j])``,
+    the three column sets at ``par[set0]`` one after another (``nw`` values each, the same
+    runs): one pass over each column's run instead of three."""
+    unw = numba.uint64(nw)
+    for j in range(n):
+        c = idx[wp0 + j]
+        a0, a1, a2 = k[k0 + j], k[k1 + j], k[k2 + j]
+        r0 = numba.uint64(idx[first0 + c])
+        p = numba.uint64(set0 + idx[woff0 + j])
+        for i in range(numba.uint64(idx[len0 + c])):
+            out[r0 + i] = ((out[r0 + i] + par[p + i] * a0) + par[p + unw + i] * a1) \
+                + par[p + unw + unw + i] * a2
+
+
+@numba.njit(cache=True)
 def _residual(x, idx, par, th0, w0, tptr0, tcol0, tval0, coupling0, a, k, k0, q, qd, s,
               tau, qdd, b, buf, M):
     """``k[k0 + i] = N_i(x) = qdd_i(x) - (K s)_i``, ``s_j = row_j . x`` (``x`` in the
@@ -473,7 +489,6 @@ def arm_advance(z, idx, par, work):
     half0 = e20 + nvr  # h/2 phi1(L h/2) and h phi1 (read runs), then the three full sets
     p10 = half0 + nwr
     c00 = half0 + 2 * nwr
-    ca0, cb0 = c00 + nw, c00 + 2 * nw
     tval0 = c00 + 3 * nw
     coupling0 = tval0 + nt
     a = par[int(par[1]):]
@@ -549,9 +564,7 @@ def arm_advance(z, idx, par, work):
                   tau, qdd, b, buf, Mb)
         for r in range(uns):
             x[r] = eu[r]
-        _add_columns(idx, par, first0, len0, w0, woff0, c00, n, k, kz, x)
-        _add_columns(idx, par, first0, len0, w0, woff0, ca0, n, k, ka, x)
-        _add_columns(idx, par, first0, len0, w0, woff0, cb0, n, k, kb, x)
+        _add_three_columns(idx, par, first0, len0, w0, woff0, c00, nw, n, k, kz, ka, kb, x)
         mem[0] = 1.0
         for i in range(n):
             mem[1 + i] = k[kb + i]
