@@ -10,7 +10,7 @@ and rate feedback, all linear and in ``M``. Only the mechanics is the arm's: the
 its rig inertia (``I_i`` times the row: the vane torque ``D dP`` and whatever the row
 holds besides). The arm's joint rate ``th_dot_i`` is the state the joint's flow equation
 reads (its ``- D th_dot`` term in ``M``), so the coupling goes both ways. The dynamics is
-:func:`hydroservo.model.arm_dynamics.forward_dynamics` (compiled, checked against
+:func:`hydroservo.model.arm_dynamics.forward_dynamics_into` (compiled, checked against
 pinocchio there); ``docs/engine.md`` has the block protocol this plugs into.
 
 The engine steps the arm by its own step (:func:`arm_advance`, tables from
@@ -33,7 +33,7 @@ from ..model.arm_dynamics import (
     bias_into,
     cholesky_into,
     cholesky_solve_into,
-    forward_dynamics,
+    forward_dynamics_into,
     kinematics_into,
     mass_into,
     mass_matrix,
@@ -80,13 +80,28 @@ def arm_rhs(z, idx, par, out):
     """Add the arm's joint accelerations to ``out`` (which holds ``M z``, zero in the
     ``th_dot`` rows)."""
     n = int(par[0])
-    q = np.empty(n)
-    qd = np.empty(n)
+    nz = z.shape[0]
+    # the allocation-free dynamics on two arrays of scratch (forward_dynamics allocates
+    # about twenty, at 25 ns each, four times an RK4 sub-step; the peg's arm takes some
+    # forty sub-steps an update at its wrist-and-sensor rate)
+    scratch = np.empty(n * (BODY_SCRATCH + 5))
+    M = np.empty((n, n))
+    buf = scratch[:n * BODY_SCRATCH]
+    q = scratch[n * BODY_SCRATCH:n * (BODY_SCRATCH + 1)]
+    qd = scratch[n * (BODY_SCRATCH + 1):n * (BODY_SCRATCH + 2)]
+    tau = scratch[n * (BODY_SCRATCH + 2):n * (BODY_SCRATCH + 3)]
+    qdd = scratch[n * (BODY_SCRATCH + 3):n * (BODY_SCRATCH + 4)]
+    b = scratch[n * (BODY_SCRATCH + 4):]
+    rows = ARM_PAR_HEAD + n
     for i in range(n):
         q[i] = z[idx[i]]
         qd[i] = z[idx[n + i]]
-    tau = arm_joint_torques(z, idx, par)
-    qdd = forward_dynamics(par[int(par[1]):], q, qd, tau)
+        acc = 0.0
+        base = rows + i * nz
+        for c in range(nz):
+            acc += par[base + c] * z[c]
+        tau[i] = par[ARM_PAR_HEAD + i] * acc
+    forward_dynamics_into(par[int(par[1]):], q, qd, tau, qdd, buf, M, b)
     for i in range(n):
         out[idx[n + i]] += qdd[i]
 
