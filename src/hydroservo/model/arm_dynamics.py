@@ -47,7 +47,8 @@ from ..arm import G_IN_S2, JOINT_AXES, LB_PER_KG, ArmDescription
 
 __all__ = ["BODY_SCRATCH", "JOINT_STRIDE", "pack_arm", "joint_frames", "hand_pose",
            "hand_jacobian", "mass_matrix", "bias_torques", "gravity_torques",
-           "forward_dynamics", "forward_dynamics_into", "dynamics_into", "kinematics_into",
+           "forward_dynamics", "forward_dynamics_into", "forward_dynamics_scratch",
+           "dynamics_into", "kinematics_into",
            "bias_into", "mass_into", "cholesky_into", "cholesky_solve_into", "body_layout",
            "skeleton_points"]
 
@@ -752,6 +753,22 @@ def forward_dynamics_into(a, q, qd, tau, qdd, buf, M, b):
     for i in range(int(a[0])):
         b[i] = tau[i] - b[i]
     cholesky_solve_into(M, b, qdd)
+
+
+@numba.njit(cache=True)
+def forward_dynamics_scratch(n):
+    """The arrays :func:`forward_dynamics_into` works in, for ``n`` joints, on two
+    allocations (:func:`forward_dynamics` makes about twenty, at 25 ns each): ``(buf, q,
+    qd, tau, qdd, b, M)``, the vectors ``n`` long, ``buf`` ``n * BODY_SCRATCH``, ``M``
+    ``(n, n)``."""
+    scratch = np.empty(n * (BODY_SCRATCH + 5))
+    buf = scratch[:n * BODY_SCRATCH]
+    q = scratch[n * BODY_SCRATCH:n * (BODY_SCRATCH + 1)]
+    qd = scratch[n * (BODY_SCRATCH + 1):n * (BODY_SCRATCH + 2)]
+    tau = scratch[n * (BODY_SCRATCH + 2):n * (BODY_SCRATCH + 3)]
+    qdd = scratch[n * (BODY_SCRATCH + 3):n * (BODY_SCRATCH + 4)]
+    b = scratch[n * (BODY_SCRATCH + 4):]
+    return buf, q, qd, tau, qdd, b, np.empty((n, n))
 
 
 def skeleton_points(a, q) -> np.ndarray:

@@ -28,7 +28,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ..model.arm_dynamics import BODY_SCRATCH, forward_dynamics_into
+from ..model.arm_dynamics import forward_dynamics_into, forward_dynamics_scratch
 from ..model.physics import PHYSICS_FIELDS
 from .arm_plant import ARM_RUNAWAY_RAD
 from .servo import (
@@ -90,16 +90,9 @@ def arm_servo_rhs(z, idx, par, out):
     ``th_dot``, ``dP`` and ``P_mean`` rows)."""
     n = int(par[0])
     _joint_accelerations(z, idx, par, out)
-    # the allocation-free dynamics on two arrays of scratch (forward_dynamics allocates
-    # about twenty, at 25 ns each, four times an RK4 step)
-    scratch = np.empty(n * (BODY_SCRATCH + 5))
-    M = np.empty((n, n))
-    buf = scratch[:n * BODY_SCRATCH]
-    q = scratch[n * BODY_SCRATCH:n * (BODY_SCRATCH + 1)]
-    qd = scratch[n * (BODY_SCRATCH + 1):n * (BODY_SCRATCH + 2)]
-    tau = scratch[n * (BODY_SCRATCH + 2):n * (BODY_SCRATCH + 3)]
-    qdd = scratch[n * (BODY_SCRATCH + 3):n * (BODY_SCRATCH + 4)]
-    b = scratch[n * (BODY_SCRATCH + 4):]
+    # the allocation-free dynamics (forward_dynamics allocates about twenty arrays, at
+    # 25 ns each, four times an RK4 step)
+    buf, q, qd, tau, qdd, b, M = forward_dynamics_scratch(n)
     for i in range(n):
         q[i] = z[idx[i]]
         qd[i] = z[idx[n + i]]

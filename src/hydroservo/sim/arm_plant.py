@@ -34,6 +34,7 @@ from ..model.arm_dynamics import (
     cholesky_into,
     cholesky_solve_into,
     forward_dynamics_into,
+    forward_dynamics_scratch,
     kinematics_into,
     mass_into,
     mass_matrix,
@@ -81,17 +82,10 @@ def arm_rhs(z, idx, par, out):
     ``th_dot`` rows)."""
     n = int(par[0])
     nz = z.shape[0]
-    # the allocation-free dynamics on two arrays of scratch (forward_dynamics allocates
-    # about twenty, at 25 ns each, four times an RK4 sub-step; the peg's arm takes some
-    # forty sub-steps an update at its wrist-and-sensor rate)
-    scratch = np.empty(n * (BODY_SCRATCH + 5))
-    M = np.empty((n, n))
-    buf = scratch[:n * BODY_SCRATCH]
-    q = scratch[n * BODY_SCRATCH:n * (BODY_SCRATCH + 1)]
-    qd = scratch[n * (BODY_SCRATCH + 1):n * (BODY_SCRATCH + 2)]
-    tau = scratch[n * (BODY_SCRATCH + 2):n * (BODY_SCRATCH + 3)]
-    qdd = scratch[n * (BODY_SCRATCH + 3):n * (BODY_SCRATCH + 4)]
-    b = scratch[n * (BODY_SCRATCH + 4):]
+    # the allocation-free dynamics (forward_dynamics allocates about twenty arrays, at
+    # 25 ns each, four times an RK4 sub-step; the peg's arm takes some forty sub-steps
+    # an update at its wrist-and-sensor rate)
+    buf, q, qd, tau, qdd, b, M = forward_dynamics_scratch(n)
     rows = ARM_PAR_HEAD + n
     for i in range(n):
         q[i] = z[idx[i]]

@@ -445,36 +445,14 @@ def run_peg(case: PegCase, acc: PegAccommodation, frames_at=None, arm=None,
         p1 = time.process_time()
         mujoco.mj_step(model, data, steps_per_update)
         cpu_mj += time.process_time() - p1
-        # An unstable step shows as a peg through a wall or flying off, long before a
-        # NaN (and MuJoCo resets a model that reaches one and goes on): never numbers.
-        tilt = qpos[2]
-        tip_x = qpos[0] - Lc * math.sin(tilt)
-        tip_z = qpos[1] - Lc * math.cos(tilt)
-        through = -tip_z / s > case.chamfer_in + 0.01 and abs(tip_x) > through_x
-        if (data.warning[bad_qacc].number or through
-                or abs(data.qvel[0]) > v_wild or abs(data.qvel[1]) > v_wild):
-            raise SimulationDivergedError(
-                f"the peg's MuJoCo model went unstable at t = {data.time:.4g} s ("
-                + ("the peg passed through the hole's wall" if through else
-                   "the peg's speed left any physical range") + f"; the "
-                f"{case.timestep_s * 1e6:g} us step is too long for this case)")
+        tilt, tip_x, tip_z, sides = _peg_after_step(
+            data, case, Lc, r, through_x, v_wild, bad_qacc,
+            f"{case.timestep_s * 1e6:g} us step is too long for this case")
         c2 = time.perf_counter()
         t_cpu += c1 - c0
         t_mj += c2 - c1
-        sides = 0
-        if data.ncon:
-            # Which side of the peg's axis each contact lies on, at its height. Every
-            # contact is the peg's: the hole's geoms are static, never collided together.
-            pos = data.contact.pos
-            off = pos[:, 0] - (tip_x + (pos[:, 2] - tip_z) * math.tan(tilt))
-            sides = int((off > 0.3 * r).any()) + int((off < -0.3 * r).any())
         t = (n + 1) / acc.update_hz
-        out["t"][n] = t
-        out["depth_in"][n] = -tip_z / s
-        out["tip_x_in"][n] = tip_x / s
-        out["tilt_rad"][n] = tilt
-        out["fx_lb"][n], out["fz_lb"][n], out["my_lb_in"][n] = fx, fz, my
-        out["phase"][n] = sides
+        _record_update(out, n, t, tip_x, tip_z, tilt, (fx, fz, my), sides)
         while frames_at and t >= frames_at[0]:
             frames.append({"t": t, "qpos": qpos.copy(), "hand": act.copy()})
             frames_at.pop(0)
@@ -496,6 +474,47 @@ def run_peg(case: PegCase, acc: PegAccommodation, frames_at=None, arm=None,
     return out
 
 
+
+
+def _peg_after_step(data, case: PegCase, Lc: float, r: float, through_x: float,
+                    v_wild: float, bad_qacc: int, step_words: str):
+    """The peg's tilt and tip (m) after MuJoCo's steps of an update, and how many sides
+    of its axis carry contacts (0, 1, 2: :data:`PHASE_NAMES`).
+
+    An unstable step shows as a peg through a wall or flying off, long before a NaN (and
+    MuJoCo resets a model that reaches one and goes on): raised, never numbers.
+    """
+    qpos, qvel = data.qpos, data.qvel
+    tilt = qpos[2]
+    tip_x = qpos[0] - Lc * math.sin(tilt)
+    tip_z = qpos[1] - Lc * math.cos(tilt)
+    through = -tip_z / M_PER_IN > case.chamfer_in + 0.01 and abs(tip_x) > through_x
+    if (data.warning[bad_qacc].number or through
+            or abs(qvel[0]) > v_wild or abs(qvel[1]) > v_wild):
+        raise SimulationDivergedError(
+            f"the peg's MuJoCo model went unstable at t = {data.time:.4g} s ("
+            + ("the peg passed through the hole's wall" if through else
+               "the peg's speed left any physical range") + f"; the {step_words})")
+    sides = 0
+    if data.ncon:
+        # Which side of the peg's axis each contact lies on, at its height. Every
+        # contact is the peg's: the hole's geoms are static, never collided together.
+        pos = data.contact.pos
+        off = pos[:, 0] - (tip_x + (pos[:, 2] - tip_z) * math.tan(tilt))
+        sides = int((off > 0.3 * r).any()) + int((off < -0.3 * r).any())
+    return tilt, tip_x, tip_z, sides
+
+
+def _record_update(out: dict, n: int, t: float, tip_x: float, tip_z: float, tilt: float,
+                   force, sides: int) -> None:
+    """Update ``n``'s row of the traces (the tip in inches, the sensor's ``(fx, fz, my)``
+    in lbf and lbf in)."""
+    out["t"][n] = t
+    out["depth_in"][n] = -tip_z / M_PER_IN
+    out["tip_x_in"][n] = tip_x / M_PER_IN
+    out["tilt_rad"][n] = tilt
+    out["fx_lb"][n], out["fz_lb"][n], out["my_lb_in"][n] = force
+    out["phase"][n] = sides
 
 
 def _run_peg_arm(case: PegCase, acc: PegAccommodation, arm, frames_at, exchanges: int,
@@ -613,29 +632,11 @@ def _run_peg_arm(case: PegCase, acc: PegAccommodation, arm, frames_at, exchanges
             cpu_mj += time.process_time() - p1
             planar_w /= wrench_samples
             hand = new
-        tilt = qpos[2]
-        tip_x = qpos[0] - Lc * math.sin(tilt)
-        tip_z = qpos[1] - Lc * math.cos(tilt)
-        through = -tip_z / s > case.chamfer_in + 0.01 and abs(tip_x) > through_x
-        if (data.warning[bad_qacc].number or through
-                or abs(qvel[0]) > v_wild or abs(qvel[1]) > v_wild):
-            raise SimulationDivergedError(
-                f"the peg's MuJoCo model went unstable at t = {data.time:.4g} s ("
-                + ("the peg passed through the hole's wall" if through else
-                   "the peg's speed left any physical range") + f"; the "
-                f"{case.timestep_s * 1e6:g} us step, {exchanges} exchange(s) an update)")
-        sides = 0
-        if data.ncon:
-            pos = data.contact.pos
-            off_ax = pos[:, 0] - (tip_x + (pos[:, 2] - tip_z) * math.tan(tilt))
-            sides = int((off_ax > 0.3 * r).any()) + int((off_ax < -0.3 * r).any())
+        tilt, tip_x, tip_z, sides = _peg_after_step(
+            data, case, Lc, r, through_x, v_wild, bad_qacc,
+            f"{case.timestep_s * 1e6:g} us step, {exchanges} exchange(s) an update")
         t = (n + 1) / acc.update_hz
-        out["t"][n] = t
-        out["depth_in"][n] = -tip_z / s
-        out["tip_x_in"][n] = tip_x / s
-        out["tilt_rad"][n] = tilt
-        out["fx_lb"][n], out["fz_lb"][n], out["my_lb_in"][n] = fx, fz, my
-        out["phase"][n] = sides
+        _record_update(out, n, t, tip_x, tip_z, tilt, (fx, fz, my), sides)
         out["hand_x_in"][n], out["hand_z_in"][n] = hand[0] / s, hand[1] / s
         out["hand_tilt_rad"][n] = hand[2]
         while frames_at and t >= frames_at[0]:
