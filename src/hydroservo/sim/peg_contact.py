@@ -453,16 +453,7 @@ def run_peg(case: PegCase, acc: PegAccommodation, frames_at=None, arm=None,
         t_mj += c2 - c1
         t = (n + 1) / acc.update_hz
         _record_update(out, n, t, tip_x, tip_z, tilt, (fx, fz, my), sides)
-        while frames_at and t >= frames_at[0]:
-            frames.append({"t": t, "qpos": qpos.copy(), "hand": act.copy()})
-            frames_at.pop(0)
-        if -tip_z / s >= case.target_depth_in:
-            n_done = n + 1
-            break
-        # A stall (peg_outcome's rule over the window just ended) ends the run: the damper
-        # law's push has balanced the contacts, and nothing in the model changes after.
-        if (case.stop_at_stall and n >= n_window
-                and out["depth_in"][n] - out["depth_in"][n - n_window] < stall_travel):
+        if _run_ends(out, n, t, case, frames, frames_at, qpos, act, n_window, stall_travel):
             n_done = n + 1
             break
     for k in out:
@@ -515,6 +506,22 @@ def _record_update(out: dict, n: int, t: float, tip_x: float, tip_z: float, tilt
     out["tilt_rad"][n] = tilt
     out["fx_lb"][n], out["fz_lb"][n], out["my_lb_in"][n] = force
     out["phase"][n] = sides
+
+
+def _run_ends(out: dict, n: int, t: float, case: PegCase, frames: list, frames_at: list,
+              qpos, act, n_window: int, stall_travel: float) -> bool:
+    """After update ``n``: the frames due by ``t`` kept; whether the run ends there, the
+    tip at the target depth or stalled (:func:`peg_outcome`'s rule over the window just
+    ended: the damper law's push has balanced the contacts, and nothing in the model
+    changes after)."""
+    while frames_at and t >= frames_at[0]:
+        frames.append({"t": t, "qpos": qpos.copy(), "hand": act.copy()})
+        frames_at.pop(0)
+    depth = out["depth_in"]
+    if depth[n] >= case.target_depth_in:
+        return True
+    return bool(case.stop_at_stall and n >= n_window
+                and depth[n] - depth[n - n_window] < stall_travel)
 
 
 def _run_peg_arm(case: PegCase, acc: PegAccommodation, arm, frames_at, exchanges: int,
@@ -639,14 +646,7 @@ def _run_peg_arm(case: PegCase, acc: PegAccommodation, arm, frames_at, exchanges
         _record_update(out, n, t, tip_x, tip_z, tilt, (fx, fz, my), sides)
         out["hand_x_in"][n], out["hand_z_in"][n] = hand[0] / s, hand[1] / s
         out["hand_tilt_rad"][n] = hand[2]
-        while frames_at and t >= frames_at[0]:
-            frames.append({"t": t, "qpos": qpos.copy(), "hand": act.copy()})
-            frames_at.pop(0)
-        if -tip_z / s >= case.target_depth_in:
-            n_done = n + 1
-            break
-        if (case.stop_at_stall and n >= n_window
-                and out["depth_in"][n] - out["depth_in"][n - n_window] < stall_travel):
+        if _run_ends(out, n, t, case, frames, frames_at, qpos, act, n_window, stall_travel):
             n_done = n + 1
             break
     for k in out:
