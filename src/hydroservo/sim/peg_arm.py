@@ -254,7 +254,9 @@ class ArmHandStepper:
         rows[:] = self.rows0
         rows[:, self.th] -= Kq / self.inertia[:, None]
         rows[:, self.w] -= Cq / self.inertia[:, None]
-        if not self.par[2] > self.rate_needed:
+        if not self.rate_needed:
+            # once, at the first exchange: the wrist's turn on the sensor is far stiffer
+            # than the joint loops (590 Hz), and the RK4 step rule must see it
             Mq = mass_matrix(self.a, self.q())
             lam = np.linalg.eigvals(np.linalg.solve(Mq, Kq))
             rate = float(np.sqrt(np.max(np.abs(lam))))

@@ -546,7 +546,8 @@ def _run_peg_arm(case: PegCase, acc: PegAccommodation, arm, frames_at, exchanges
     spring = coupling == "spring"
     k_arm = np.array([acc.sensor_k_lin_lb_in, acc.sensor_k_lin_lb_in,
                       acc.sensor_k_rot_lb_in_rad])
-    c_arm = np.array([c_lin, c_lin, c_rot / s]) * (s / N_PER_LB)
+    # SI to the arm's units: N s/m to lbf s/in, N m s/rad to lbf in s/rad
+    c_arm = np.array([c_lin * s, c_lin * s, c_rot / s]) / N_PER_LB
     stepper = ArmHandStepper(arm, acc.update_hz, exchanges,
                              (k_arm, c_arm) if spring else None)
     R0, p0 = stepper.pose()
