@@ -81,7 +81,9 @@ def arm_rows() -> dict[str, object]:
     """The rows, as the ``"arm"`` entry of ``results.json``.
 
     The ratio's two sides are timed the same way: whole calls (the engine's ``simulate``,
-    set-up and records included, :data:`ENGINE_RUNS_PER_WINDOW` runs a window so that a
+    a run's set-up and records included; the model's step tables, about 27 ms, are built
+    once per model in the warm-up and cached, as a sweep's cases share them, and not
+    timed; :data:`ENGINE_RUNS_PER_WINDOW` runs a window so that a
     window lasts as long as RK45's; ``arm_reference`` with RK45, its restarts included),
     by the process's CPU time with the garbage collector held off (:func:`_cpu_time`),
     :data:`REPEATS` windows each, the two interleaved, and the ratio is the best of one

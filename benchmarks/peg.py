@@ -195,9 +195,10 @@ def peg_table(row: dict[str, object]) -> str:
              f"  of a case's CPU: MuJoCo {row['case_mujoco_cpu_s_mean'] * 1e3:.1f} ms, "
              f"the loop's rest {row['case_loop_rest_cpu_s_mean'] * 1e3:.1f} ms, set-up "
              f"{row['case_setup_cpu_s_mean'] * 1e3:.1f} ms",
-             f"  the engine's arm, CPU us an update: engine (controller, arm and sensor "
-             f"spring) {row['engine_us_per_update']:.0f}, MuJoCo "
-             f"{row['mujoco_us_per_update']:.0f}, exchange (Python) "
+             "  the engine's arm, CPU us an update:",
+             f"    engine (controller, arm, sensor spring, the exchange's numpy) "
+             f"{row['engine_us_per_update']:.0f}",
+             f"    MuJoCo {row['mujoco_us_per_update']:.0f}, exchange (Python) "
              f"{row['exchange_us_per_update']:.0f}",
              f"  the lag stand-in instead: {row['lag_case_cpu_s_mean']:.3f} s CPU a case "
              f"({row['lag_sample_cases']} cases)",

@@ -69,3 +69,18 @@ def test_without_friction_two_point_contact_lasts_as_long_as_turning_the_damper_
     l1 = m["final_depth_in"] - chamfer
     quasi_static = ((l1 - l0) + k / 3 * (l0 ** -3 - l1 ** -3)) / v
     assert m["two_point_time_s"] == pytest.approx(quasi_static, rel=0.1)
+
+
+def test_on_the_engines_arm_a_wedging_case_wedges_where_whitney_puts_two_point_contact():
+    # The default hand (the engine's six-joint arm, its sampled-rule gains): a start tilt
+    # above c/mu (theta 0.03 > 0.00398 / 0.6) wedges, Whitney predicting it, at the rigid
+    # geometry's two-point depth below the chamfer, (D - d cos theta) / sin theta, within
+    # the soft contacts' give.
+    m = run_experiment("popeye-peg", overrides={"angle_error_rad": "0.03",
+                                                "friction": "0.6"}).metrics
+    assert m["servos"] == "arm" and m["whitney_wedging_predicted"]
+    assert m["wedged"] and not m["inserted"]
+    theta, d, D = 0.03, 1.0, 1.004
+    l2 = (D - d * np.cos(theta)) / np.sin(theta)
+    assert abs(m["first_two_point_depth_in"] - (0.05 + l2)) < 0.02
+    assert (m["final_depth_in"] - 0.05) / d < 0.6  # Whitney's l/d < mu

@@ -284,7 +284,7 @@ _PEG_LABELS = {
     "mujoco_cpu_us_per_update": ("MuJoCo, CPU", "us/update"),
     "loop_cpu_us_per_update": ("whole loop, CPU", "us/update"),
     "servos": ("the hand", ""),
-    "engine_cpu_us_per_update": ("engine (controller, arm, spring), CPU", "us/update"),
+    "engine_cpu_us_per_update": ("engine and the spring's coupling, CPU", "us/update"),
     "exchange_cpu_us_per_update": ("exchange's Python, CPU", "us/update"),
     "hand_out_of_plane": ("hand's motion out of the plane", "in or rad"),
 }

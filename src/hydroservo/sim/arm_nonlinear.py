@@ -90,8 +90,8 @@ def arm_servo_rhs(z, idx, par, out):
     ``th_dot``, ``dP`` and ``P_mean`` rows)."""
     n = int(par[0])
     _joint_accelerations(z, idx, par, out)
-    # the allocation-free dynamics (forward_dynamics allocates about twenty arrays, at
-    # 25 ns each, four times an RK4 step)
+    # the dynamics on two allocations, not forward_dynamics's twenty (25 ns each, four
+    # times an RK4 step)
     buf, q, qd, tau, qdd, b, M = forward_dynamics_scratch(n)
     for i in range(n):
         q[i] = z[idx[i]]

@@ -82,9 +82,9 @@ def arm_rhs(z, idx, par, out):
     ``th_dot`` rows)."""
     n = int(par[0])
     nz = z.shape[0]
-    # the allocation-free dynamics (forward_dynamics allocates about twenty arrays, at
-    # 25 ns each, four times an RK4 sub-step; the peg's arm takes some forty sub-steps
-    # an update at its wrist-and-sensor rate)
+    # the dynamics on two allocations, not forward_dynamics's twenty (25 ns each, four
+    # times an RK4 sub-step; the peg's arm takes 45 sub-steps an update at its
+    # wrist-and-sensor rate)
     buf, q, qd, tau, qdd, b, M = forward_dynamics_scratch(n)
     rows = ARM_PAR_HEAD + n
     for i in range(n):

@@ -351,7 +351,8 @@ def run_peg(case: PegCase, acc: PegAccommodation, frames_at=None, arm=None,
         ``mujoco_s`` and ``computer_s`` (wall time in each), ``mujoco_cpu_s`` and
         ``loop_cpu_s`` (CPU time in MuJoCo's steps and in the whole loop), ``frames``
         (snapshots of the peg's joints and the hand at the times in ``frames_at``); with
-        ``arm`` also ``engine_cpu_s`` (the engine's controller and arm steps),
+        ``arm`` also ``engine_cpu_s`` (the engine's controller and arm steps, with the
+        coupling's numpy around them: the Jacobian, the spring's rows, the hand's pose),
         ``exchange_cpu_s`` (the exchange's Python: frames, loads, the wrench),
         ``out_of_plane`` (the hand's largest motion out of the peg's plane, in or rad),
         ``sag_in`` (the arm's settle under gravity before the start), and the engine's
