@@ -46,7 +46,7 @@ __all__ = ["HAND_IN_PEG", "ArmHand", "ArmHandStepper", "joint_loads", "planar_fr
 HAND_IN_PEG = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]])
 #: The arm settles under gravity at its held pose for this long before the peg starts.
 SETTLE_S = 0.5
-#: Settled: the hand moves slower than this at the settle's end (in/s; rad/s on a turn).
+#: Settled: the wrist point moves slower than this at the settle's end, in/s.
 SETTLED_SPEED = 1e-3
 
 
@@ -149,6 +149,8 @@ class ArmHandStepper:
         self.exchanges = exchanges
         self.blocks, _ = kernel_arguments(m, self.h)
         self.spring = None
+        # the spring's fastest rate, 1/s: found at the first exchange (couple)
+        self.rate_needed = 0.0
         if spring is not None:
             # The sensor's spring and damper in the engine: their state terms in the
             # joints' torque rows (a private copy of the plant's parameters), stepped by
@@ -264,8 +266,6 @@ class ArmHandStepper:
             self.rate_needed = max(rate, damp)
             self.par[2] = max(self.par[2], 1.2 * self.rate_needed)
         self.z[self.load] = joint_loads(Jp, constant, self.radius, planar=True)
-
-    rate_needed = 0.0
 
     def advance_free(self):
         """One step without a load; returns the hand's world pose after it."""
