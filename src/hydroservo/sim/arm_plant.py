@@ -277,9 +277,10 @@ def _column_runs(T: np.ndarray, sets: Sequence[np.ndarray], wp: np.ndarray, rows
 
 
 def arm_step_tables(M0: np.ndarray, idx: np.ndarray, par: np.ndarray, h: float,
-                    n_sub: int) -> tuple[np.ndarray, np.ndarray]:
+                    n_sub: int, pose=None) -> tuple[np.ndarray, np.ndarray]:
     """The arm block's ``(idx, par)`` with the tables of its step for sub-steps
-    ``h / n_sub`` (layout above); ``M0`` the model's one mode's ``M``. An arm whose step
+    ``h / n_sub`` (layout above); ``M0`` the model's one mode's ``M``; ``pose`` the joint
+    angles whose ``M(q)`` the exact part takes (None: the zero pose). An arm whose step
     the engine's scratch cannot hold (:data:`ARM_WORK_ROWS`) gets none: the loop's RK4
     steps it."""
     from scipy.linalg import expm
@@ -294,9 +295,11 @@ def arm_step_tables(M0: np.ndarray, idx: np.ndarray, par: np.ndarray, h: float,
     # The loops' accelerations the arm's at the zero pose, M(0)^-1 diag(I) (row_i . z): the
     # arm's inertia coupling between joints (the elbow's 30 of the elevation's 128 and the
     # elbow's own 10 lbf in s^2) is then inside the exact part, and N is left with the
-    # change of M with the pose, gravity and the velocity terms.
+    # change of M with the pose, gravity and the velocity terms. A stiff load in the rows
+    # (the peg's sensor, peg_arm) wants the pose it works at: its mode is then exact there.
     inertia = par[ARM_PAR_HEAD:ARM_PAR_HEAD + n]
-    coupling = np.linalg.solve(mass_matrix(par[int(par[1]):], np.zeros(n)), np.diag(inertia))
+    q_exact = np.zeros(n) if pose is None else np.asarray(pose, float)
+    coupling = np.linalg.solve(mass_matrix(par[int(par[1]):], q_exact), np.diag(inertia))
     L = M0.copy()
     L[w] = coupling @ rows
     hs = h / n_sub

@@ -31,8 +31,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import DesignError, SimulationDivergedError
-from ..model.arm_dynamics import hand_jacobian, hand_pose, mass_matrix
-from .arm_plant import ARM_PAR_HEAD
+from ..model.arm_dynamics import hand_jacobian, hand_pose
+from .arm_plant import ARM_PAR_HEAD, arm_step_tables, arm_steps_itself
 from .blocks import CONTROLLER_HAND, CONTROLLER_NONE, Controller, Plant, Recorder
 from .hand_controller import HandController, wrench_slots
 from .hybrid import HybridModel
@@ -40,7 +40,8 @@ from .kernel import run_steps
 from .simulate import NO_SCHEDULE, NO_SIGNALS, controller_arrays, kernel_arguments
 
 __all__ = ["HAND_IN_PEG", "ArmHand", "ArmHandStepper", "joint_loads", "planar_frame",
-           "planar_jacobian", "planar_pose", "SETTLE_S", "SETTLED_SPEED"]
+           "planar_jacobian", "planar_pose", "SETTLE_S", "SETTLED_SPEED",
+           "SPRING_SUBSTEPS"]
 
 #: The hand's axes (columns: reach, sweep, lift) in the peg's own frame at zero tilt.
 HAND_IN_PEG = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]])
@@ -48,6 +49,8 @@ HAND_IN_PEG = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]])
 SETTLE_S = 0.5
 #: Settled: the wrist point moves slower than this at the settle's end, in/s.
 SETTLED_SPEED = 1e-3
+#: The arm's sub-steps an exchange when it carries the sensor's spring.
+SPRING_SUBSTEPS = 2
 
 
 @dataclass(frozen=True, eq=False)
@@ -149,26 +152,8 @@ class ArmHandStepper:
         self.exchanges = exchanges
         self.blocks, _ = kernel_arguments(m, self.h)
         self.spring = None
-        # the spring's fastest rate, 1/s: found at the first exchange (couple)
-        self.rate_needed = 0.0
-        if spring is not None:
-            # The sensor's spring and damper in the engine: their state terms in the
-            # joints' torque rows (a private copy of the plant's parameters), stepped by
-            # the loop's RK4 at the spring's own rate (no step tables: the rows change
-            # at every exchange).
-            k, c = (np.asarray(x, float) for x in spring)
-            par = m.phys_par.copy()
-            nz = m.nz
-            start = ARM_PAR_HEAD + n
-            self.rows = par[start:start + n * nz].reshape(n, nz)  # a view into par
-            self.rows0 = self.rows.copy()
-            self.inertia = par[ARM_PAR_HEAD:ARM_PAR_HEAD + n].copy()
-            self.spring = (k, c)
-            self.plant = Plant(m.plant_kind, m.phys_idx, par)
-            self.blocks = self.blocks._replace(plant=self.plant)
-            self.w = np.array([m.index(f"{j}.th_dot") for j in hand.joints])
-            self.par = par
         self.th = np.array([m.index(f"{j}.th") for j in hand.joints])
+        self.w = np.array([m.index(f"{j}.th_dot") for j in hand.joints])
         self.load = np.array([m.index(f"{j}.F_load") for j in hand.joints])
         self.radius = np.asarray(hand.load_radius_in, float)
         z = m.initial_z()
@@ -183,14 +168,50 @@ class ArmHandStepper:
         self.none = Controller(CONTROLLER_NONE, ni, nr, nm, nio, nn)
         self.recorder = Recorder(0, np.zeros((0, m.nz)), np.zeros(0, dtype=np.int64),
                                  *NO_SIGNALS)
-        # The settle is the same for every case of one hand (a sweep's): once per hand.
+        # The settle is the same for every case of one hand (a sweep's): once per hand,
+        # and so are the spring's step tables, made at the settled pose.
         key = (update_hz, exchanges, spring is not None)
         settled = _SETTLED.setdefault(hand, {})
         if key not in settled:
             self._settle(int(round(SETTLE_S / self.h)))
-            settled[key] = (self.z.copy(), self.sag_in)
-        z_settled, self.sag_in = settled[key]
+            tables = self._spring_tables(spring) if spring is not None else None
+            settled[key] = (self.z.copy(), self.sag_in, tables)
+        z_settled, self.sag_in, tables = settled[key]
         self.z[:] = z_settled
+        if spring is not None:
+            self.spring = tuple(np.asarray(x, float) for x in spring)
+            self.Kq0, self.Cq0, plant = tables
+            self.blocks = self.blocks._replace(plant=plant)
+
+    def _spring_tables(self, spring):
+        """The sensor's spring and damper in the engine's arm step, at the settled pose:
+        their joint stiffness ``Kq0 = Jp^T K Jp`` and damping ``Cq0`` (``Jp`` the hand's
+        planar Jacobian there) in the joints' torque rows of a private copy of the arm
+        block's parameters, and the step's tables made from those rows with the exact
+        part's ``M`` at that pose: the wrist's 590 Hz turn on the sensor is then inside
+        the exact part (an explicit step would need 45 RK4 sub-steps an update for it).
+        ``Jp`` in the plane at zero tilt: the spring is the same along the plane's ``x``
+        and ``z``, so ``Kq0`` and ``Cq0`` are the same at every tilt of the plane about
+        ``y`` (a case's start tilt), and :meth:`couple` takes what they miss of the
+        exchange's own ``Jp`` as held loads. Returns ``(Kq0, Cq0, plant)``."""
+        m = self.hand.model
+        n = len(self.th)
+        k, c = (np.asarray(x, float) for x in spring)
+        R, _ = self.pose()
+        Jp = planar_jacobian(planar_frame(R, 0.0), self.jacobian())
+        Kq0 = Jp.T @ (k[:, None] * Jp)
+        Cq0 = Jp.T @ (c[:, None] * Jp)
+        par = m.phys_par.copy()
+        inertia = par[ARM_PAR_HEAD:ARM_PAR_HEAD + n]
+        rows = par[ARM_PAR_HEAD + n:ARM_PAR_HEAD + n + n * m.nz].reshape(n, m.nz)
+        rows[:, self.th] -= Kq0 / inertia[:, None]
+        rows[:, self.w] -= Cq0 / inertia[:, None]
+        idx, par = arm_step_tables(m.M[0], m.phys_idx, par, self.h, SPRING_SUBSTEPS,
+                                   pose=self.q())
+        if not arm_steps_itself(idx, par, self.h):
+            raise DesignError("the arm's step cannot carry the wrist sensor's spring "
+                              "(the engine's scratch is too small for this arm)")
+        return Kq0, Cq0, Plant(m.plant_kind, idx, par)
 
     def _settle(self, steps: int) -> None:
         """The arm under gravity at its held pose, until it is still: else refused."""
@@ -244,28 +265,21 @@ class ArmHandStepper:
                                           "peg (the engine's state left its range)")
 
     def couple(self, Jp: np.ndarray, constant: np.ndarray) -> None:
-        """Before an exchange: the spring's state terms at the exchange's start, ``tau =
-        -Jp^T K Jp q - Jp^T C Jp qd`` in the joints' torque rows (``Jp`` (3, n) the hand's
-        planar Jacobian there), and the rest of ``tau``, ``Jp^T constant``, as the joints'
-        held loads (``constant`` the planar force that does not depend on the arm's
-        state). The step rule's rate is raised to the spring's at the first call."""
+        """Before an exchange: the spring's joint torques ``tau = -Jp^T K Jp q - Jp^T C
+        Jp qd + Jp^T constant`` (``Jp`` (3, n) the hand's planar Jacobian at the
+        exchange's start, ``constant`` the planar force that does not depend on the
+        arm's state) as the step's tables carry them: their state terms at the settled
+        pose's ``Kq0``, ``Cq0`` (:meth:`_spring_tables`), and the rest as the joints'
+        held loads, ``Jp^T constant - (Kq - Kq0) q0 - (Cq - Cq0) qd0`` at the exchange's
+        start ``q0``, ``qd0``. What that leaves out over an exchange is ``(Kq - Kq0) (q -
+        q0) + (Cq - Cq0) (qd - qd0)``: the Jacobian's change since the settle times the
+        motion within the exchange."""
         k, c = self.spring
+        q0, qd0 = self.z[self.th], self.z[self.w]
         Kq = Jp.T @ (k[:, None] * Jp)
         Cq = Jp.T @ (c[:, None] * Jp)
-        rows = self.rows
-        rows[:] = self.rows0
-        rows[:, self.th] -= Kq / self.inertia[:, None]
-        rows[:, self.w] -= Cq / self.inertia[:, None]
-        if not self.rate_needed:
-            # once, at the first exchange: the wrist's turn on the sensor is far stiffer
-            # than the joint loops (590 Hz), and the RK4 step rule must see it
-            Mq = mass_matrix(self.a, self.q())
-            lam = np.linalg.eigvals(np.linalg.solve(Mq, Kq))
-            rate = float(np.sqrt(np.max(np.abs(lam))))
-            damp = float(np.max(np.abs(np.linalg.eigvals(np.linalg.solve(Mq, Cq)))))
-            self.rate_needed = max(rate, damp)
-            self.par[2] = max(self.par[2], 1.2 * self.rate_needed)
-        self.z[self.load] = joint_loads(Jp, constant, self.radius, planar=True)
+        tau = Jp.T @ constant - (Kq - self.Kq0) @ q0 - (Cq - self.Cq0) @ qd0
+        self.z[self.load] = -tau / self.radius
 
     def advance_free(self):
         """One step without a load; returns the hand's world pose after it."""
