@@ -33,3 +33,17 @@ def test_uncoupled_arm_has_the_joints_own_poles():
     together = np.sort_complex(np.linalg.eigvals(A))
     apart = np.sort_complex(np.concatenate([arm_linear.joint_poles(p) for p in servos]))
     np.testing.assert_allclose(together, apart, rtol=1e-9)
+
+
+def test_gains_read_back_from_the_cache_are_the_rules_own(tmp_path, monkeypatch):
+    # A joint's gains filed in the cache folder and read back in a later call: every field
+    # the rules give, bit for bit (the texts included), and the set they design.
+    p = NOMINAL.with_overrides({"zH": 1.5})  # the alternative's path: its reasons too
+    monkeypatch.setenv("HYDROSERVO_MODEL_CACHE", "off")
+    fresh = joint_gains(p)
+    monkeypatch.setenv("HYDROSERVO_MODEL_CACHE", str(tmp_path))
+    filed = joint_gains(p)
+    assert len(list(tmp_path.glob("joint-gains-*.npz"))) == 1
+    read = joint_gains(p)
+    assert fresh == filed == read
+    assert read.params == p.replace(TG=fresh.TG, PG=fresh.PG)

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.arm_dynamics import gravity_torques, mass_matrix
-from ..model.loops import servo_loop
+from ..model.loops import loop_matrices
 from ..params import ParameterSet
 from .poles import min_damping
 
@@ -53,14 +53,15 @@ def coupled_state_matrix(servos: list[ParameterSet], M: np.ndarray, K_g: np.ndar
     M, K_g : ndarray (n, n)
         The mass matrix and the gravity stiffness at the pose.
     """
-    blocks = [servo_loop(p) for p in servos]
-    sizes = [b.nstates for b in blocks]
+    # the loops' matrices from the cache (bitwise python-control's): no import of it
+    blocks = [loop_matrices(p, "servo", contact=False) for p in servos]
+    sizes = [len(b.states) for b in blocks]
     N = sum(sizes)
     A = np.zeros((N, N))
     names, th, thd, dP = [], [], [], []
     offset = 0
     for k, b in enumerate(blocks):
-        labels = list(b.state_labels)
+        labels = list(b.states)
         A[offset:offset + sizes[k], offset:offset + sizes[k]] = np.asarray(b.A, float)
         names += [f"{k}:{s}" for s in labels]
         th.append(offset + labels.index("th"))
@@ -112,7 +113,7 @@ def least_damped_mode_joint(servos: list[ParameterSet], a: np.ndarray, q0) -> in
 
 def joint_poles(p: ParameterSet) -> np.ndarray:
     """One joint's own closed-loop poles (its servo loop at its ``I``)."""
-    return np.linalg.eigvals(np.asarray(servo_loop(p).A, float))
+    return np.linalg.eigvals(np.asarray(loop_matrices(p, "servo", contact=False).A, float))
 
 
 def summarise_poles(poles: np.ndarray) -> dict[str, object]:

@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.arm_dynamics import gravity_torques, hand_jacobian
-from ..model.loops import servo_loop
+from ..model.loops import loop_matrices
 from ..params import ParameterSet
 from .arm_linear import gravity_stiffness
 
@@ -31,12 +31,12 @@ __all__ = ["joint_static_stiffness", "oil_column_stiffness", "joint_dynamic_stif
 def _load_to_angle(p: ParameterSet, integral_rad_s: float = 0.0):
     """The servo loop's matrices from the load torque to the angle; with an integrator of
     the position error into the command when ``integral_rad_s > 0``."""
-    sys = servo_loop(p)
+    sys = loop_matrices(p, "servo", contact=False)  # from the cache: bitwise control's
     A, B, C = (np.asarray(m, float) for m in (sys.A, sys.B, sys.C))
-    b = B[:, list(sys.input_labels).index("F_load")] / p.R  # per lbf in of torque
-    c = C[list(sys.output_labels).index("th")]
+    b = B[:, sys.inputs.index("F_load")] / p.R  # per lbf in of torque
+    c = C[sys.outputs.index("th")]
     if integral_rad_s > 0.0:
-        b_thc = B[:, list(sys.input_labels).index("thc")]
+        b_thc = B[:, sys.inputs.index("thc")]
         n = A.shape[0]
         Aa = np.zeros((n + 1, n + 1))
         Aa[:n, :n] = A

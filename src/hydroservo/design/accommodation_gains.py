@@ -43,7 +43,7 @@ from ..analysis.arm_stiffness import joint_static_stiffness
 from ..errors import DesignError
 from ..model.arm_dynamics import hand_jacobian, hand_pose, mass_matrix, pack_arm
 from ..model.arm_servos import size_arm
-from ..model.loops import servo_loop
+from ..model.loops import loop_matrices
 from ..model.wrist_sensor import sensor_stiffness
 from .arm_gains import joint_gains
 from .rules import FORCE_GAIN_MARGIN_DB
@@ -157,16 +157,16 @@ def _sampled_loop(servos, a, q, normal, stiffness: float, update_hz: float):
     q = np.asarray(q, float)
     M = mass_matrix(a, q)
     A, _ = coupled_state_matrix(servos, M, gravity_stiffness(a, q))
-    blocks = [servo_loop(p) for p in servos]
-    offsets = np.cumsum([0] + [b.nstates for b in blocks])
-    th = [int(offsets[k]) + list(b.state_labels).index("th") for k, b in enumerate(blocks)]
-    thd = [int(offsets[k]) + list(b.state_labels).index("th_dot")
-           for k, b in enumerate(blocks)]
+    # the loops' matrices from the cache (bitwise python-control's): no import of it
+    blocks = [loop_matrices(p, "servo", contact=False) for p in servos]
+    offsets = np.cumsum([0] + [len(b.states) for b in blocks])
+    th = [int(offsets[k]) + b.states.index("th") for k, b in enumerate(blocks)]
+    thd = [int(offsets[k]) + b.states.index("th_dot") for k, b in enumerate(blocks)]
     N = A.shape[0]
     B = np.zeros((N, len(servos)))
     for k, b in enumerate(blocks):
         B[offsets[k]:offsets[k + 1], k] = np.asarray(b.B, float)[
-            :, list(b.input_labels).index("thc")]
+            :, b.inputs.index("thc")]
     J = hand_jacobian_in_hand(a, q)
     jn = np.asarray(normal, float) @ J
     A[np.ix_(thd, th)] -= stiffness * np.outer(np.linalg.solve(M, jn), jn)

@@ -21,6 +21,8 @@ for an alternative, why the thesis's rule did not apply. More in ``docs/popeye.m
 
 from __future__ import annotations
 
+import functools
+import importlib.metadata
 import math
 from dataclasses import dataclass
 
@@ -31,10 +33,11 @@ from ..analysis import rootlocus as rl
 from ..analysis.poles import min_damping
 from ..errors import DesignError
 from ..model.loops import position_loop_open, rate_loop_open
+from ..model.matrix_cache import cached_values, parameter_text, sources_digest
 from ..params import ParameterSet
 from .rules import FORCE_GAIN_MARGIN_DB, PG_SEARCH_RANGE, PG_TARGET_ZETA, position_gain, rate_gain
 
-__all__ = ["TG_SEARCH_RANGE", "PG_MARGIN_DB", "JointGains", "joint_gains",
+__all__ = ["GAIN_SOURCES", "TG_SEARCH_RANGE", "PG_MARGIN_DB", "JointGains", "joint_gains",
            "best_damping_rate_gain", "margin_position_gain"]
 
 #: Where the alternative TG rule searches, mA s/rad.
@@ -95,14 +98,41 @@ def margin_position_gain(p: ParameterSet, TG: float, margin_db: float = PG_MARGI
     return float(k_max / 10 ** (margin_db / 20.0))
 
 
+#: What a joint's gains follow from besides its values: the loops, the root loci and the
+#: rules (patterns in the package folder, as the loops' matrix cache files them).
+GAIN_SOURCES = ("model/*.py", "analysis/*.py", "design/*.py", "params.py",
+                "validated_fields.py", "computer/rig_interface.py")
+_GAIN_NAMES = ("TG", "PG", "TG_rule", "PG_rule", "TG_why_not_thesis", "PG_why_not_thesis",
+               "min_damping")
+
+
+@functools.cache
+def _gain_inputs() -> tuple[str, str]:
+    # once a process: the sources' digest and python-control's version (not its import)
+    return (sources_digest(patterns=GAIN_SOURCES), importlib.metadata.version("control"))
+
+
 def joint_gains(p: ParameterSet, zeta: float = PG_TARGET_ZETA) -> JointGains:
     """TG and PG of one joint's servo: the thesis's rules, else the stated alternatives.
+
+    Kept in the loops' cache folder (:func:`~hydroservo.model.matrix_cache.cached_values`:
+    the rules take about a second an arm and import python-control, which every worker of
+    a sweep would pay again); a refusal is not kept.
 
     Raises
     ------
     DesignError
         When even the alternatives find no gain (the message says which and why).
     """
+    sources, control = _gain_inputs()
+    got = cached_values("joint-gains", {"params": parameter_text(p), "zeta": float(zeta),
+                                        "sources": sources, "control": control},
+                        lambda: _designed_gains(p, zeta), _GAIN_NAMES)
+    return JointGains(**got, params=p.replace(TG=got["TG"], PG=got["PG"]))
+
+
+def _designed_gains(p: ParameterSet, zeta: float) -> dict:
+    """:func:`joint_gains`'s values, by the rules."""
     try:
         tg = rate_gain(p).value
         tg_rule, tg_why = "breakaway of the hydraulic pair (thesis)", ""
@@ -120,7 +150,7 @@ def joint_gains(p: ParameterSet, zeta: float = PG_TARGET_ZETA) -> JointGains:
         pg = margin_position_gain(p, tg)
         pg_rule, pg_why = (f"alternative: gain margin {PG_MARGIN_DB:g} dB",
                            str(exc).split("; change TG")[0])
-    designed = p.replace(TG=tg, PG=pg)
-    L = position_loop_open(designed, tg)
-    return JointGains(tg, pg, tg_rule, pg_rule, tg_why, pg_why,
-                      min_damping(rl.closed_loop_poles(L, pg)), designed)
+    L = position_loop_open(p.replace(TG=tg, PG=pg), tg)
+    return {"TG": float(tg), "PG": float(pg), "TG_rule": tg_rule, "PG_rule": pg_rule,
+            "TG_why_not_thesis": tg_why, "PG_why_not_thesis": pg_why,
+            "min_damping": float(min_damping(rl.closed_loop_poles(L, pg)))}

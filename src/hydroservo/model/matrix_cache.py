@@ -30,7 +30,8 @@ from ..params import ParameterSet
 
 __all__ = ["CACHE_FORMAT", "LOOP_SOURCES", "MAX_CACHE_FILES", "STALE_TEMP_S", "LoopMatrices",
            "array_key", "cache_key", "cache_path", "cached_arrays", "cached_loop",
-           "machine_key", "prune", "read_loop", "sources_digest", "write_loop"]
+           "cached_values", "machine_key", "parameter_text", "prune", "read_loop",
+           "sources_digest", "write_loop"]
 
 #: The layout of a cache file; a change of layout changes every key.
 CACHE_FORMAT = 1
@@ -87,7 +88,7 @@ def _frozen(a: np.ndarray) -> np.ndarray:
     return a
 
 
-def sources_digest(root: Path | None = None) -> str:
+def sources_digest(root: Path | None = None, patterns: tuple[str, ...] = LOOP_SOURCES) -> str:
     """A digest of the sources a loop's matrices follow from (the model layer, the
     parameter set with its derived values, the interface inside it), names and bytes.
 
@@ -95,6 +96,8 @@ def sources_digest(root: Path | None = None) -> str:
     ----------
     root : Path, optional
         The package folder (default: this hydroservo's).
+    patterns : tuple of str
+        The sources, as patterns in the package folder (default :data:`LOOP_SOURCES`).
 
     Returns
     -------
@@ -103,7 +106,7 @@ def sources_digest(root: Path | None = None) -> str:
     """
     root = Path(__file__).resolve().parents[1] if root is None else Path(root)
     digest = hashlib.blake2b(digest_size=16)
-    for pattern in LOOP_SOURCES:
+    for pattern in patterns:
         for path in sorted(root.glob(pattern)):
             digest.update(path.relative_to(root).as_posix().encode())
             digest.update(path.read_bytes())
@@ -155,9 +158,14 @@ def cache_key(p: ParameterSet, loop: str, contact: bool) -> str:
         With the file format, :func:`sources_digest` and the versions of numpy, scipy and
         python-control.
     """
-    values = "\n".join(f"{f.name} = {getattr(p, f.name)!r}" for f in dataclasses.fields(p)
-                       if f.compare)
-    return f"{_environment()}\nloop {loop}, contact {bool(contact)}\n{values}"
+    return f"{_environment()}\nloop {loop}, contact {bool(contact)}\n{parameter_text(p)}"
+
+
+def parameter_text(p: ParameterSet) -> str:
+    """Every value of ``p`` that takes part in comparing sets (not the name), a line
+    each, by ``repr`` (floats exactly), the interface's fields included."""
+    return "\n".join(f"{f.name} = {getattr(p, f.name)!r}" for f in dataclasses.fields(p)
+                     if f.compare)
 
 
 def cache_path(folder: Path, key: str, loop: str, contact: bool) -> Path:
@@ -317,6 +325,44 @@ def array_key(kind: str, inputs: Mapping[str, np.ndarray | float | int],
         else:
             lines.append(f"{name} {value!r}")
     return "\n".join(lines)
+
+
+def cached_values(kind: str, inputs: Mapping[str, np.ndarray | float | int | str],
+                  compute: Callable[[], Mapping[str, float | str]],
+                  names: tuple[str, ...]) -> dict[str, float | str]:
+    """Numbers and texts computed from ``inputs`` alone (a design rule's gains and the
+    reasons it gives), from the cache folder when the same inputs gave them before: as
+    :func:`cached_arrays`, each value a float or a text.
+
+    Parameters
+    ----------
+    kind : str
+    inputs : mapping of str to array, number or text
+        Everything the result follows from besides numpy's and scipy's versions (the
+        sources ``compute`` calls: :func:`sources_digest` of their patterns).
+    compute : callable
+        Gives the values on a miss (they are then filed).
+    names : tuple of str
+        The values it gives: a file that does not hold each of them as a float or a text
+        is refused.
+
+    Returns
+    -------
+    dict of str to float or str
+        Exactly what ``compute`` gives (floats bit for bit).
+    """
+    folder = model_cache_dir()
+    if folder is None:
+        return dict(compute())
+    key = array_key(kind, inputs, compute.__code__.co_filename)
+    path = folder / f"{kind}-{hashlib.blake2b(key.encode(), digest_size=16).hexdigest()}.npz"
+    got = _read(path, key, names)
+    if got is not None and all(a.shape == () and a.dtype.kind in "fU" for a in got.values()):
+        return {k: float(a) if a.dtype.kind == "f" else str(a) for k, a in got.items()}
+    value = dict(compute())
+    arrays = {k: np.array(v if isinstance(v, str) else float(v)) for k, v in value.items()}
+    _write(path, key, arrays)
+    return {k: float(a) if a.dtype.kind == "f" else str(a) for k, a in arrays.items()}
 
 
 def cached_arrays(kind: str, inputs: Mapping[str, np.ndarray | float | int],
