@@ -287,3 +287,30 @@ def test_local_workers_are_single_threaded_when_the_driver_imported_numba(tmp_pa
                          timeout=300, cwd=tmp_path)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip().splitlines()[-1] == "[1]"
+
+
+def test_an_experiments_own_chunk_size_is_its_sweeps_default(tmp_path):
+    registry = pytest.importorskip("hydroservo.experiments")
+    from hydroservo.experiments import Experiment, Setting
+
+    seen = []
+
+    def batch(params, cases):
+        seen.append(len(cases))
+        return [{"x": 1.0} for _ in cases]
+
+    registry.register(Experiment("sweep-toy-chunks", "a toy", lambda p, s: None,
+                                 settings=(Setting("gain", 1.0, "", "a gain", low=0.0),),
+                                 batch=batch, sweep_chunk_cases=2))
+    try:
+        sweep.sweep_command("sweep-toy-chunks", ["gain=0:1:5"], progress=False)
+        assert seen == [2, 2, 1]
+        seen.clear()
+        sweep.sweep_command("sweep-toy-chunks", ["gain=0:1:5"], chunk_size=5, progress=False)
+        assert seen == [5]  # a given size comes first
+        seen.clear()
+        sweep.sweep_command("sweep-toy-chunks", ["gain=0:1:5"], out=tmp_path / "t.csv",
+                            progress=False)
+        assert seen == [2, 2, 1]  # and so with a chunk folder
+    finally:
+        registry.unregister("sweep-toy-chunks")

@@ -295,6 +295,8 @@ POPEYE_PEG = Experiment(
                 "wedging conditions",
     settings=(*ARM_SETTINGS, ZETA, *PEG_SETTINGS), group=GROUP, in_report=False,
     table=TableLayout(labels=_PEG_LABELS),
+    # a case is 0.05 to 0.5 s of one core: chunks of 16 let the workers end together
+    sweep_chunk_cases=16,
     # None where there is none: not inserted, no two-point contact, no tilt.
     nullable_metrics=("insertion_time_s", "first_two_point_depth_in",
                       "whitney_two_point_depth_in", "whitney_m_over_rfz",

@@ -224,6 +224,11 @@ class Experiment:
     validate_batch : callable or None, optional
         ``validate_batch(params, cases)``: refuses a bad case of a sweep before anything
         runs (setup only, no simulation).
+    sweep_chunk_cases : int or None, optional
+        Cases per chunk a sweep takes when none is given (None: about eight chunks a
+        worker). Cases that take a tenth of a second or more want small chunks, so that
+        the workers end together: a chunk of 60 such cases leaves one worker idle for
+        seconds at the end.
     nullable_metrics : tuple of str, optional
         The metrics that may be null or NaN by contract (``fnmatch`` patterns: a ringing
         frequency when nothing rings, a limit cycle's period when none forms); any other
@@ -259,6 +264,7 @@ class Experiment:
     in_report: bool = True
     batch: Callable[[ParameterSet, list], list] | None = None
     validate_batch: Callable[[ParameterSet, list], None] | None = None
+    sweep_chunk_cases: int | None = None
     nullable_metrics: tuple[str, ...] = ()
     table: TableLayout = TableLayout()
     figures: Callable[[ExperimentResult], Sequence[Any]] | None = None

@@ -216,7 +216,7 @@ def sweep_command(experiment: str, grid_args: Sequence[str], workers: int | None
     if out is not None:
         store = ChunkStore(out, provenance)
         chunk_size = _open_store(store, out, resume, chunk_size, len(cases), workers,
-                                 scheduler)
+                                 scheduler, exp.sweep_chunk_cases)
         if resume and notify is not None:
             notify(f"{out} is complete: nothing to run" if chunk_size is None else
                    f"resuming: {_saved(store, len(cases))}; they are read back, the rest run")
@@ -231,7 +231,8 @@ def sweep_command(experiment: str, grid_args: Sequence[str], workers: int | None
         raise SettingError("--resume needs --out: the table of the sweep it continues")
     try:
         table = (sweep_columns if as_columns else run_sweep)(
-            case_fn, cases, workers=workers, scheduler=scheduler, chunk_size=chunk_size,
+            case_fn, cases, workers=workers, scheduler=scheduler,
+            chunk_size=chunk_size or exp.sweep_chunk_cases,
             progress=progress, description=experiment, store=store)
     except KeyboardInterrupt:
         if store is None:
@@ -258,9 +259,10 @@ def sweep_command(experiment: str, grid_args: Sequence[str], workers: int | None
 
 
 def _open_store(store: ChunkStore, out, resume: bool, chunk_size, n_cases: int, workers,
-                scheduler) -> int | None:
+                scheduler, experiment_chunk_size: int | None = None) -> int | None:
     """Start the chunk folder, or check it (and the table) for a resume; the chunk size the
-    sweep runs with (None: the table is there, complete, and this sweep's)."""
+    sweep runs with (None: the table is there, complete, and this sweep's). A new folder
+    takes ``chunk_size``, else the experiment's own, else the default."""
     if store.exists():
         if not resume:
             raise SettingError(f"{_saved(store, n_cases)} by an interrupted sweep: run it "
@@ -278,7 +280,8 @@ def _open_store(store: ChunkStore, out, resume: bool, chunk_size, n_cases: int, 
                                f"({'; '.join(diff)}): run it as it was, or without "
                                "--resume to replace it")
         return None
-    size = chunk_size or default_chunk_size(n_cases, workers, scheduler)
+    size = (chunk_size or experiment_chunk_size
+            or default_chunk_size(n_cases, workers, scheduler))
     store.start(size, math.ceil(n_cases / size) if n_cases else 0)
     return size
 
