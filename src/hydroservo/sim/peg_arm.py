@@ -49,8 +49,11 @@ HAND_IN_PEG = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, -1.0], [-1.0, 0.0, 0.0]])
 SETTLE_S = 0.5
 #: Settled: the wrist point moves slower than this at the settle's end, in/s.
 SETTLED_SPEED = 1e-3
-#: The arm's sub-steps an exchange when it carries the sensor's spring.
-SPRING_SUBSTEPS = 2
+#: The arm's sub-steps an exchange when it carries the sensor's spring: 4 (1.25 ms at one
+#: exchange an update) gave the outcomes, insertion times and wedged depths of 10 within
+#: 0.01 s and 0.1 mil on six cases, 1 and 2 up to 0.27 s off in a slow two-point slide
+#: (docs/popeye-fine-motion.md); the step is a few us of the exchange's cost.
+SPRING_SUBSTEPS = 4
 
 
 @dataclass(frozen=True, eq=False)
