@@ -145,3 +145,45 @@ def test_the_default_exchange_agrees_with_a_finer_one():
         <= STALL_FRACTION * travel_s + 1 / 200
     assert math.isclose(coarse["first_two_point_depth_in"], fine["first_two_point_depth_in"],
                         abs_tol=2 * 1.0 / 200)
+
+
+def test_the_springs_step_tables_and_held_loads_give_the_springs_torques(monkeypatch):
+    # The sensor's spring in the arm's step: its state terms at the settled pose in the
+    # tables' rows, what the exchange's own Jacobian adds as held loads. At the exchange's
+    # start the joints' torques must be the spring's own, -Kq q - Cq qd + Jp^T f, for a
+    # Jacobian and a force other than the settle's.
+    import hydroservo.experiments.popeye_fine as pf
+    from hydroservo.sim.peg_arm import ArmHandStepper
+
+    got = {}
+
+    def capture(case, acc, arm=None, **kw):
+        got.update(acc=acc, arm=arm)
+        raise SystemExit  # the hand is all this test needs
+
+    monkeypatch.setattr(pf, "run_peg", capture)
+    with pytest.raises(SystemExit):
+        _coupled({"duration_s": "0.01"})
+    acc, hand = got["acc"], got["arm"]
+    k = np.array([acc.sensor_k_lin_lb_in] * 2 + [acc.sensor_k_rot_lb_in_rad])
+    c = np.array([0.3, 0.3, 0.02])
+    stepper = ArmHandStepper(hand, acc.update_hz, 1, (k, c))
+    m = hand.model
+    rng = np.random.default_rng(5)
+    stepper.z[stepper.th] += rng.uniform(-0.05, 0.05, len(stepper.th))
+    stepper.z[stepper.w] = rng.uniform(-0.5, 0.5, len(stepper.w))
+    R, _ = stepper.pose()
+    Jp = planar_jacobian(planar_frame(R, 0.02), stepper.jacobian())
+    f = rng.uniform(-20.0, 20.0, 3)
+    stepper.couple(Jp, f)
+    z = stepper.z
+    q, qd = z[stepper.th], z[stepper.w]
+    unloaded = z.copy()
+    unloaded[stepper.load] = 0.0
+    own = arm_joint_torques(unloaded, m.phys_idx, m.phys_par)  # the loops' own rows
+    Kq, Cq = Jp.T @ (k[:, None] * Jp), Jp.T @ (c[:, None] * Jp)
+    expected = own - Kq @ q - Cq @ qd + Jp.T @ f
+    plant = stepper.blocks.plant
+    tau = arm_joint_torques(z, plant.idx, plant.par)
+    np.testing.assert_allclose(tau, expected, rtol=0,
+                               atol=1e-9 * np.max(np.abs(Jp.T @ (k * (Jp @ q)))))
