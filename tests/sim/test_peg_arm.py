@@ -145,3 +145,44 @@ def test_the_default_exchange_agrees_with_a_finer_one():
         <= STALL_FRACTION * travel_s + 1 / 200
     assert math.isclose(coarse["first_two_point_depth_in"], fine["first_two_point_depth_in"],
                         abs_tol=2 * 1.0 / 200)
+
+
+def test_the_compiled_spring_exchange_is_the_numpy_one():
+    # One exchange with the sensor's spring in the arm's step, compiled, against the
+    # numpy path it replaces (planar_jacobian, couple, advance, pose, planar_pose) from the
+    # same state: the same loads, state and pose but for the products' rounding.
+    from hydroservo.design import rules
+    from hydroservo.design.peg_arm import peg_arm_hand
+    from hydroservo.experiments.popeye import STIFFNESS_POSES
+    from hydroservo.sim.peg_arm import ArmHandStepper
+    from hydroservo.sim.peg_contact import PegAccommodation
+
+    p = load_parameters("nominal")
+    q = [math.radians(x) for x in STIFFNESS_POSES["elbow_90"][0]]
+    acc = PegAccommodation(sensor_k_lin_lb_in=POPEYE.sensor_force_stiffness_lb_in,
+                           sensor_k_rot_lb_in_rad=POPEYE.sensor_torque_stiffness_lb_in_rad,
+                           units_per_count=(0.07, 0.07, 0.1), adc_bits=12,
+                           gains=(0.0, 0.0, 0.0), update_hz=p.update_hz,
+                           hand_count_in=1e-3, hand_count_rad=1e-4)
+    hand = peg_arm_hand(POPEYE, p, q, rules.PG_TARGET_ZETA, "free", np.zeros((6, 6)), 1.0,
+                        acc)
+    k = np.array([acc.sensor_k_lin_lb_in] * 2 + [acc.sensor_k_rot_lb_in_rad])
+    c = np.array([0.5, 0.5, 0.01])
+    numpy_path = ArmHandStepper(hand, p.update_hz, 1, (k, c))
+    compiled = ArmHandStepper(hand, p.update_hz, 1, (k, c))
+    R0, p0 = numpy_path.pose()
+    R_plane = planar_frame(R0, 0.02)
+    here = np.array([0.0, 0.0, 0.02])
+    peg = here + [1e-3, -2e-3, 3e-3]  # the spring stretched, the peg moving
+    peg_v = np.array([0.1, -0.3, 0.2])
+    Jp = planar_jacobian(R_plane, numpy_path.jacobian())
+    numpy_path.couple(Jp, k * (peg - here + Jp @ numpy_path.q()) + c * peg_v)
+    loads = numpy_path.z[numpy_path.load].copy()
+    numpy_path.advance()
+    expected = planar_pose(R_plane, p0, *numpy_path.pose())
+    got = compiled.spring_exchange((R_plane, p0), peg, peg_v, here)
+    scale = np.max(np.abs(loads))
+    np.testing.assert_allclose(compiled.z[compiled.load], loads, rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(compiled.z, numpy_path.z, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
+    assert np.max(np.abs(got[:2])) > 0  # the hand moved off the plane's origin

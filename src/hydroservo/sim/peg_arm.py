@@ -28,12 +28,23 @@ import math
 import weakref
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from ..errors import DesignError, SimulationDivergedError
 from ..model.arm_dynamics import hand_jacobian, hand_pose
 from .arm_plant import ARM_PAR_HEAD, arm_step_tables, arm_steps_itself
-from .blocks import CONTROLLER_HAND, CONTROLLER_NONE, Controller, Plant, Recorder
+from .blocks import (
+    CONTROLLER_HAND,
+    CONTROLLER_NONE,
+    Controller,
+    Coupling,
+    Guards,
+    LinearPart,
+    Plant,
+    Recorder,
+    Schedule,
+)
 from .hand_controller import HandController, wrench_slots
 from .hybrid import HybridModel
 from .kernel import run_steps
@@ -51,6 +62,9 @@ SETTLE_S = 0.5
 SETTLED_SPEED = 1e-3
 #: The arm's sub-steps an exchange when it carries the sensor's spring.
 SPRING_SUBSTEPS = 2
+#: What a step that leaves the engine's range raises.
+_DIVERGED_IN_CONTACT = ("the arm's joints diverged in contact with the peg (the engine's "
+                       "state left its range)")
 
 
 @dataclass(frozen=True, eq=False)
@@ -121,6 +135,107 @@ def planar_pose(R_plane: np.ndarray, origin: np.ndarray, R_hand: np.ndarray,
     return float(d[0]), float(d[2]), tilt, float(off)
 
 
+# The engine's calls of an exchange, compiled: from Python, numba reads run_steps' seven
+# named groups of arrays at about 7 us a call (a namedtuple is typed in Python, a plain
+# tuple of arrays in C), twice an update, and the exchange's Jacobians and loads were some
+# 40 small numpy calls (about 30 us). The groups go in as plain tuples, the stepper's
+# ``engine`` and ``controller``; the sums are written out in order (numpy's matmul goes
+# through BLAS, whose fused multiply-adds round differently in the last bit).
+
+
+@numba.njit(cache=True)
+def _engine_run(z, n_steps, engine, controller):
+    """``run_steps`` of the arm from ``z`` over ``n_steps`` with ``controller``; ``engine``
+    the step and the plain groups (:meth:`ArmHandStepper.__init__`). Returns the steps
+    done."""
+    h, linear_part, guards, plant, coupling, schedule, recorder = engine
+    done, _, _ = run_steps(z, 0, n_steps, h, LinearPart(*linear_part), Guards(*guards),
+                           Plant(*plant), Coupling(*coupling), Schedule(*schedule),
+                           Controller(*controller), Recorder(*recorder), False)
+    return done
+
+
+@numba.njit(cache=True)
+def _computer_update(z, reading, wrench_at, engine, controller):
+    """The computer's update (:meth:`ArmHandStepper.update`)."""
+    controller[2][wrench_at:wrench_at + 6] = reading
+    _engine_run(z, 0, engine, controller)
+
+
+@numba.njit(cache=True)
+def _spring_exchange(z, engine, none, arm, spring, plane, peg, peg_v, hand):
+    """One exchange with the sensor's spring in the arm's step
+    (:meth:`ArmHandStepper.spring_exchange`): the planar Jacobian, the loads
+    :meth:`ArmHandStepper.couple` writes, the engine's step and the hand's planar pose
+    after it. Returns ``(done, x, z, tilt, off)``."""
+    a, th, w, load, radius = arm
+    k, c, Kq0, Cq0 = spring
+    R, origin = plane
+    n = th.shape[0]
+    q = np.empty(n)
+    qd = np.empty(n)
+    for j in range(n):
+        q[j] = z[th[j]]
+        qd[j] = z[w[j]]
+    J = hand_jacobian(a, q)
+    # the planar Jacobian's rows: x and z of the wrist point's velocity, the turn about y
+    Jp = np.zeros((3, n))
+    for j in range(n):
+        for i in range(3):
+            Jp[0, j] += R[i, 0] * J[i, j]
+            Jp[1, j] += R[i, 2] * J[i, j]
+            Jp[2, j] += R[i, 1] * J[3 + i, j]
+    # the planar force that does not depend on the arm's state (couple's ``constant``)
+    constant = np.empty(3)
+    for i in range(3):
+        Jq = 0.0
+        for j in range(n):
+            Jq += Jp[i, j] * q[j]
+        constant[i] = k[i] * (peg[i] - hand[i] + Jq) + c[i] * peg_v[i]
+    # tau = Jp^T constant - (Kq - Kq0) q - (Cq - Cq0) qd, Kq = Jp^T diag(k) Jp (Cq: c)
+    for r in range(n):
+        pushed = 0.0
+        for i in range(3):
+            pushed += Jp[i, r] * constant[i]
+        stiff = 0.0
+        damp = 0.0
+        for j in range(n):
+            Kq = 0.0
+            Cq = 0.0
+            for i in range(3):
+                Kq += Jp[i, r] * (k[i] * Jp[i, j])
+                Cq += Jp[i, r] * (c[i] * Jp[i, j])
+            stiff += (Kq - Kq0[r, j]) * q[j]
+            damp += (Cq - Cq0[r, j]) * qd[j]
+        tau = pushed - stiff - damp
+        z[load[r]] = -tau / radius[r]
+    done = _engine_run(z, 1, engine, none)
+    for j in range(n):
+        q[j] = z[th[j]]
+    R_hand, p_hand = hand_pose(a, q)
+    # planar_pose's sums: the hand's offset and R^T R_hand HAND_IN_PEG^T in the plane
+    d = np.zeros(3)
+    turn = np.zeros((3, 3))
+    for i in range(3):
+        for m in range(3):
+            d[i] += R[m, i] * (p_hand[m] - origin[m])
+            for j in range(3):
+                turn[i, j] += R[m, i] * R_hand[m, j]
+    Rp = np.zeros((3, 3))
+    for i in range(3):
+        for j in range(3):
+            for m in range(3):
+                Rp[i, j] += turn[i, m] * HAND_IN_PEG[j, m]
+    tilt = math.atan2(Rp[0, 2], Rp[2, 2])
+    off = max(abs(d[1]), abs(Rp[1, 0]), abs(Rp[1, 2]), abs(Rp[0, 1]), abs(Rp[2, 1]))
+    return done, d[0], d[2], tilt, off
+
+
+def _signature(*args) -> tuple:
+    """numba's types of a compiled call's arguments."""
+    return tuple(numba.typeof(x) for x in args)
+
+
 #: Each hand's settled state, by (update rate, exchanges, spring): the hand's own lifetime.
 _SETTLED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
@@ -156,6 +271,7 @@ class ArmHandStepper:
         self.w = np.array([m.index(f"{j}.th_dot") for j in hand.joints])
         self.load = np.array([m.index(f"{j}.F_load") for j in hand.joints])
         self.radius = np.asarray(hand.load_radius_in, float)
+        self.arm = (self.a, self.th, self.w, self.load, self.radius)
         z = m.initial_z()
         for j, name in enumerate(hand.joints):
             z[m.index(f"{name}.th")] = hand.q0[j]
@@ -168,6 +284,10 @@ class ArmHandStepper:
         self.none = Controller(CONTROLLER_NONE, ni, nr, nm, nio, nn)
         self.recorder = Recorder(0, np.zeros((0, m.nz)), np.zeros(0, dtype=np.int64),
                                  *NO_SIGNALS)
+        # run_steps' groups as plain tuples, for the compiled calls
+        self.engine = self._engine_groups()
+        self.computer = tuple(self.ctrl)
+        self.no_computer = tuple(self.none)
         # The settle is the same for every case of one hand (a sweep's): once per hand,
         # and so are the spring's step tables, made at the settled pose.
         key = (update_hz, exchanges, spring is not None)
@@ -181,7 +301,24 @@ class ArmHandStepper:
         if spring is not None:
             self.spring = tuple(np.asarray(x, float) for x in spring)
             self.Kq0, self.Cq0, plant = tables
+            self.spring_rows = (*self.spring, self.Kq0, self.Cq0)
             self.blocks = self.blocks._replace(plant=plant)
+            self.engine = self._engine_groups()
+        # The compiled calls loaded here (from numba's cache, a fifth of a second a
+        # process), not in the run's first update: the loop's timings are the loop's.
+        _computer_update.compile(_signature(self.z, np.zeros(6), self.wrench_at,
+                                            self.engine, self.computer))
+        if spring is not None:
+            plane = (np.eye(3), np.zeros(3))
+            _spring_exchange.compile(_signature(self.z, self.engine, self.no_computer,
+                                                self.arm, self.spring_rows, plane,
+                                                *(np.zeros(3),) * 3))
+
+    def _engine_groups(self) -> tuple:
+        """The step and run_steps' groups (the model's blocks, no schedule, no records)
+        as plain tuples."""
+        return (self.h, *(tuple(b) for b in self.blocks), tuple(NO_SCHEDULE),
+                tuple(self.recorder))
 
     def _spring_tables(self, spring):
         """The sensor's spring and damper in the engine's arm step, at the settled pose:
@@ -248,21 +385,16 @@ class ArmHandStepper:
         """The computer's update: the sensor's six readings (the hand's push on its
         surroundings, hand axes, lbf and lbf in) written to its source, then its words and
         the joints' commands (through the engine's controller, no step)."""
-        r = self.ctrl.reals
-        r[self.wrench_at:self.wrench_at + 6] = reading
-        run_steps(self.z, 0, 0, self.h, *self.blocks, NO_SCHEDULE, self.ctrl, self.recorder,
-                  False)
+        _computer_update(self.z, np.asarray(reading, float), self.wrench_at, self.engine,
+                         self.computer)
 
     def advance(self, loads=None) -> None:
         """One exchange: the joints' held loads ``F_load`` (:func:`joint_loads`; None:
         those :meth:`couple` wrote), then the engine's step of the arm."""
         if loads is not None:
             self.z[self.load] = loads
-        done, _, _ = run_steps(self.z, 0, 1, self.h, *self.blocks, NO_SCHEDULE, self.none,
-                               self.recorder, False)
-        if done < 1:
-            raise SimulationDivergedError("the arm's joints diverged in contact with the "
-                                          "peg (the engine's state left its range)")
+        if _engine_run(self.z, 1, self.engine, self.no_computer) < 1:
+            raise SimulationDivergedError(_DIVERGED_IN_CONTACT)
 
     def couple(self, Jp: np.ndarray, constant: np.ndarray) -> None:
         """Before an exchange: the spring's joint torques ``tau = -Jp^T K Jp q - Jp^T C
@@ -280,6 +412,35 @@ class ArmHandStepper:
         Cq = Jp.T @ (c[:, None] * Jp)
         tau = Jp.T @ constant - (Kq - self.Kq0) @ q0 - (Cq - self.Cq0) @ qd0
         self.z[self.load] = -tau / self.radius
+
+    def spring_exchange(self, plane, peg, peg_v, hand) -> tuple[float, float, float, float]:
+        """One exchange with the sensor's spring in the arm's step, compiled: what
+        :func:`planar_jacobian`, :meth:`couple` (its ``constant`` the spring's and the
+        damper's pull to the peg, ``k (peg - hand + Jp q) + c peg_v``), :meth:`advance`,
+        :meth:`pose` and :func:`planar_pose` do, the same sums but for their rounding in
+        the last bit (numpy's products go through BLAS).
+
+        Parameters
+        ----------
+        plane : tuple of np.ndarray
+            ``(R_plane, origin)`` (:func:`planar_frame`, :func:`planar_pose`).
+        peg, peg_v : np.ndarray
+            The peg's planar pose ``(x, z, tilt)`` (in, in, rad) and its rate, held over
+            the exchange.
+        hand : np.ndarray
+            The hand's planar pose at the exchange's start.
+
+        Returns
+        -------
+        tuple of float
+            The hand's :func:`planar_pose` after the exchange, ``(x, z, tilt, off)``.
+        """
+        done, x, z, tilt, off = _spring_exchange(self.z, self.engine, self.no_computer,
+                                                 self.arm, self.spring_rows, plane, peg,
+                                                 peg_v, hand)
+        if done < 1:
+            raise SimulationDivergedError(_DIVERGED_IN_CONTACT)
+        return x, z, tilt, off
 
     def advance_free(self):
         """One step without a load; returns the hand's world pose after it."""

@@ -54,7 +54,7 @@ from ..computer.accommodation import fixed_point_matrix, hand_accommodation_upda
 from ..computer.interface import adc_count
 from ..errors import SimulationDivergedError
 from ..lazy import optional_import
-from .peg_arm import ArmHandStepper, joint_loads, planar_frame, planar_jacobian, planar_pose
+from .peg_arm import ArmHandStepper, joint_loads, planar_frame, planar_pose
 
 __all__ = ["M_PER_IN", "N_PER_LB", "PHASE_NAMES", "PegCase", "PegAccommodation",
            "peg_mjcf", "peg_model", "contact_force_split", "run_peg", "STALL_WINDOW_S",
@@ -476,13 +476,13 @@ def _peg_after_step(data, case: PegCase, Lc: float, r: float, through_x: float,
     An unstable step shows as a peg through a wall or flying off, long before a NaN (and
     MuJoCo resets a model that reaches one and goes on): raised, never numbers.
     """
-    qpos, qvel = data.qpos, data.qvel
-    tilt = qpos[2]
-    tip_x = qpos[0] - Lc * math.sin(tilt)
-    tip_z = qpos[1] - Lc * math.cos(tilt)
+    x, z, tilt = data.qpos.tolist()  # Python's floats, faster than numpy's scalars
+    vx, vz, _ = data.qvel.tolist()
+    tip_x = x - Lc * math.sin(tilt)
+    tip_z = z - Lc * math.cos(tilt)
     through = -tip_z / M_PER_IN > case.chamfer_in + 0.01 and abs(tip_x) > through_x
-    if (data.warning[bad_qacc].number or through
-            or abs(qvel[0]) > v_wild or abs(qvel[1]) > v_wild):
+    if (data.warning.number[bad_qacc] or through
+            or abs(vx) > v_wild or abs(vz) > v_wild):
         raise SimulationDivergedError(
             f"the peg's MuJoCo model went unstable at t = {data.time:.4g} s ("
             + ("the peg passed through the hole's wall" if through else
@@ -580,70 +580,82 @@ def _run_peg_arm(case: PegCase, acc: PegAccommodation, arm, frames_at, exchanges
     v_wild = 100 * max(1.0, case.insertion_speed_in_s) * s
     to_lb, to_lb_in = 1.0 / N_PER_LB, 1.0 / (N_PER_LB * s)
     # the hand's pose in the plane (m, m, rad), where the engine left it
-    hand = np.array(start, dtype=float)
-    vel = np.zeros(3)
+    hand = tuple(float(x) for x in start)
     wrench = np.zeros(6)  # on the hand, world-aligned, lbf and lbf in
     planar_w = np.zeros(3)
     reading = np.zeros(6)
+    # the spring's exchange: the plane, and the peg's and the hand's planar poses in the
+    # arm's units (in, in, rad)
+    plane = (R_plane, origin)
+    to_arm = np.array([s, s, 1.0])
+    peg, peg_v, here = np.zeros(3), np.zeros(3), np.zeros(3)
     off_plane = 0.0
     cpu_mj = cpu_engine = 0.0
     cpu_loop = time.process_time()
     n_done = n_updates
+    step_words = f"{case.timestep_s * 1e6:g} us step, {exchanges} exchange(s) an update"
     for n in range(n_updates):
         # The computer's A/D samples the sensor now: the spring's deflection, in the
-        # hand's frame (the hand's push on the peg), as the lag's path reads it.
-        dx, dz = qpos[0] - act[0], qpos[1] - act[1]
-        ch, sh = math.cos(act[2]), math.sin(act[2])
+        # hand's frame (the hand's push on the peg), as the lag's path reads it. (Python's
+        # floats: the arithmetic on numpy's scalars took three times as long.)
+        px, pz, pth = qpos.tolist()
+        ax, az, ath = act.tolist()
+        dx, dz = px - ax, pz - az
+        ch, sh = math.cos(ath), math.sin(ath)
         fx = k_lin * (dx * ch - dz * sh) / N_PER_LB
         fz = k_lin * (dx * sh + dz * ch) / N_PER_LB
-        my = k_rot * (qpos[2] - act[2]) / (N_PER_LB * s)
+        my = k_rot * (pth - ath) / (N_PER_LB * s)
         # hand axes (reach, sweep, lift, twist, tilt, turn): reach is -z of the peg's
         # frame, sweep its x, lift its -y (peg_arm.HAND_IN_PEG)
         reading[0], reading[1], reading[5] = fz, -fx, my
+        # (four clock readings an update: each is a system call, 1.6 us)
         p1 = time.process_time()
         stepper.update(reading)
-        cpu_engine += time.process_time() - p1
         for _ in range(exchanges):
-            p1 = time.process_time()
             if spring:
                 # the sensor's spring in the engine, to the peg's pose (MuJoCo's, at the
                 # exchange's start, held: carried on at its velocity, the peg's ringing
                 # on the spring made 2 to 10 exchanges an update diverge)
-                Jp = planar_jacobian(R_plane, stepper.jacobian())
-                peg_v = np.array([qvel[0] / s, qvel[1] / s, qvel[2]])
-                peg = np.array([qpos[0] / s, qpos[1] / s, qpos[2]])
-                here = np.array([hand[0] / s, hand[1] / s, hand[2]])
-                stepper.couple(Jp, k_arm * (peg - here + Jp @ stepper.q()) + c_arm * peg_v)
-                stepper.advance()
+                np.divide(qpos, to_arm, out=peg)
+                np.divide(qvel, to_arm, out=peg_v)
+                np.divide(hand, to_arm, out=here)
+                x1, z1, th1, off = stepper.spring_exchange(plane, peg, peg_v, here)
+                p2 = time.process_time()
             else:
                 f_world = R_plane @ np.array([planar_w[0], 0.0, planar_w[1]])
                 m_world = R_plane @ np.array([0.0, planar_w[2], 0.0])
                 wrench[:3], wrench[3:] = f_world, m_world
                 stepper.advance(joint_loads(stepper.jacobian(), wrench, stepper.radius))
-            Rh, ph = stepper.pose()
-            cpu_engine += time.process_time() - p1
-            x1, z1, th1, off = planar_pose(R_plane, origin, Rh, ph)
+                Rh, ph = stepper.pose()
+                p2 = time.process_time()
+                x1, z1, th1, off = planar_pose(R_plane, origin, Rh, ph)
+            cpu_engine += p2 - p1
             off_plane = max(off_plane, off)
-            new = np.array([x1 * s, z1 * s, th1])
-            vel[:] = (new - hand) / h
+            new = (x1 * s, z1 * s, th1)
+            vel = ((new[0] - hand[0]) / h, (new[1] - hand[1]) / h, (new[2] - hand[2]) / h)
             act[:] = hand
-            data.ctrl[0::2] = vel
-            data.ctrl[1::2] = vel
-            planar_w[:] = 0.0
+            data.ctrl[:] = (vel[0], vel[0], vel[1], vel[1], vel[2], vel[2])
             p1 = time.process_time()
-            for _k in range(wrench_samples):
-                mujoco.mj_step(model, data, chunk)
-                # the sensor's force and moment on the hand (spring and damper), lbf
-                planar_w[0] += (k_lin * (qpos[0] - act[0]) + c_lin * (qvel[0] - vel[0])) * to_lb
-                planar_w[1] += (k_lin * (qpos[1] - act[1]) + c_lin * (qvel[1] - vel[1])) * to_lb
-                planar_w[2] += (k_rot * (qpos[2] - act[2])
-                                + c_rot * (qvel[2] - vel[2])) * to_lb_in
-            cpu_mj += time.process_time() - p1
-            planar_w /= wrench_samples
+            if spring:
+                mujoco.mj_step(model, data, per_exchange)
+            else:
+                planar_w[:] = 0.0
+                for _k in range(wrench_samples):
+                    mujoco.mj_step(model, data, chunk)
+                    # the sensor's force and moment on the hand (spring and damper), lbf
+                    planar_w[0] += (k_lin * (qpos[0] - act[0])
+                                    + c_lin * (qvel[0] - vel[0])) * to_lb
+                    planar_w[1] += (k_lin * (qpos[1] - act[1])
+                                    + c_lin * (qvel[1] - vel[1])) * to_lb
+                    planar_w[2] += (k_rot * (qpos[2] - act[2])
+                                    + c_rot * (qvel[2] - vel[2])) * to_lb_in
+                planar_w /= wrench_samples
+            p2 = time.process_time()
+            cpu_mj += p2 - p1
+            p1 = p2  # the next exchange's engine part starts here
             hand = new
-        tilt, tip_x, tip_z, sides = _peg_after_step(
-            data, case, Lc, r, through_x, v_wild, bad_qacc,
-            f"{case.timestep_s * 1e6:g} us step, {exchanges} exchange(s) an update")
+        tilt, tip_x, tip_z, sides = _peg_after_step(data, case, Lc, r, through_x, v_wild,
+                                                    bad_qacc, step_words)
         t = (n + 1) / acc.update_hz
         _record_update(out, n, t, tip_x, tip_z, tilt, (fx, fz, my), sides)
         out["hand_x_in"][n], out["hand_z_in"][n] = hand[0] / s, hand[1] / s
