@@ -163,11 +163,14 @@ def _computer_update(z, reading, wrench_at, engine, controller):
 
 
 @numba.njit(cache=True)
-def _spring_exchange(z, engine, none, arm, spring, plane, peg, peg_v, hand):
+def _spring_exchange(z, update, reading, wrench_at, computer, engine, none, arm, spring,
+                     plane, peg, peg_v, hand):
     """One exchange with the sensor's spring in the arm's step
-    (:meth:`ArmHandStepper.spring_exchange`): the planar Jacobian, the loads
-    :meth:`ArmHandStepper.couple` writes, the engine's step and the hand's planar pose
-    after it. Returns ``(done, x, z, tilt, off)``."""
+    (:meth:`ArmHandStepper.spring_exchange`), after the computer's update if ``update``:
+    the planar Jacobian, the loads :meth:`ArmHandStepper.couple` writes, the engine's step
+    and the hand's planar pose after it. Returns ``(done, x, z, tilt, off)``."""
+    if update:
+        _computer_update(z, reading, wrench_at, engine, computer)
     a, th, w, load, radius = arm
     k, c, Kq0, Cq0 = spring
     R, origin = plane
@@ -287,6 +290,7 @@ class ArmHandStepper:
         # run_steps' groups as plain tuples, for the compiled calls
         self.engine = self._engine_groups()
         self.computer = tuple(self.ctrl)
+        self.no_reading = np.zeros(6)
         self.no_computer = tuple(self.none)
         # The settle is the same for every case of one hand (a sweep's): once per hand,
         # and so are the spring's step tables, made at the settled pose.
@@ -310,9 +314,9 @@ class ArmHandStepper:
                                             self.engine, self.computer))
         if spring is not None:
             plane = (np.eye(3), np.zeros(3))
-            _spring_exchange.compile(_signature(self.z, self.engine, self.no_computer,
-                                                self.arm, self.spring_rows, plane,
-                                                *(np.zeros(3),) * 3))
+            _spring_exchange.compile(_signature(
+                self.z, True, self.no_reading, self.wrench_at, self.computer, self.engine,
+                self.no_computer, self.arm, self.spring_rows, plane, *(np.zeros(3),) * 3))
 
     def _engine_groups(self) -> tuple:
         """The step and run_steps' groups (the model's blocks, no schedule, no records)
@@ -413,12 +417,15 @@ class ArmHandStepper:
         tau = Jp.T @ constant - (Kq - self.Kq0) @ q0 - (Cq - self.Cq0) @ qd0
         self.z[self.load] = -tau / self.radius
 
-    def spring_exchange(self, plane, peg, peg_v, hand) -> tuple[float, float, float, float]:
+    def spring_exchange(self, plane, peg, peg_v, hand, reading=None
+                        ) -> tuple[float, float, float, float]:
         """One exchange with the sensor's spring in the arm's step, compiled: what
-        :func:`planar_jacobian`, :meth:`couple` (its ``constant`` the spring's and the
-        damper's pull to the peg, ``k (peg - hand + Jp q) + c peg_v``), :meth:`advance`,
-        :meth:`pose` and :func:`planar_pose` do, the same sums but for their rounding in
-        the last bit (numpy's products go through BLAS).
+        :meth:`update` (with ``reading``; None: no update), :func:`planar_jacobian`,
+        :meth:`couple` (its ``constant`` the spring's and the damper's pull to the peg,
+        ``k (peg - hand + Jp q) + c peg_v``), :meth:`advance`, :meth:`pose` and
+        :func:`planar_pose` do, the same sums but for their rounding in the last bit
+        (numpy's products go through BLAS). One call for the update and its first
+        exchange: each call costs numba's reading of run_steps' arrays, 3 us.
 
         Parameters
         ----------
@@ -435,9 +442,11 @@ class ArmHandStepper:
         tuple of float
             The hand's :func:`planar_pose` after the exchange, ``(x, z, tilt, off)``.
         """
-        done, x, z, tilt, off = _spring_exchange(self.z, self.engine, self.no_computer,
-                                                 self.arm, self.spring_rows, plane, peg,
-                                                 peg_v, hand)
+        update = reading is not None
+        done, x, z, tilt, off = _spring_exchange(
+            self.z, update, np.asarray(reading, float) if update else self.no_reading,
+            self.wrench_at, self.computer, self.engine, self.no_computer, self.arm,
+            self.spring_rows, plane, peg, peg_v, hand)
         if done < 1:
             raise SimulationDivergedError(_DIVERGED_IN_CONTACT)
         return x, z, tilt, off

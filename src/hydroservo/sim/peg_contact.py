@@ -610,16 +610,19 @@ def _run_peg_arm(case: PegCase, acc: PegAccommodation, arm, frames_at, exchanges
         reading[0], reading[1], reading[5] = fz, -fx, my
         # (four clock readings an update: each is a system call, 1.6 us)
         p1 = time.process_time()
-        stepper.update(reading)
-        for _ in range(exchanges):
+        if not spring:
+            stepper.update(reading)
+        for e in range(exchanges):
             if spring:
                 # the sensor's spring in the engine, to the peg's pose (MuJoCo's, at the
                 # exchange's start, held: carried on at its velocity, the peg's ringing
-                # on the spring made 2 to 10 exchanges an update diverge)
+                # on the spring made 2 to 10 exchanges an update diverge); the first
+                # exchange after the computer's update, in the same call
                 np.divide(qpos, to_arm, out=peg)
                 np.divide(qvel, to_arm, out=peg_v)
                 np.divide(hand, to_arm, out=here)
-                x1, z1, th1, off = stepper.spring_exchange(plane, peg, peg_v, here)
+                x1, z1, th1, off = stepper.spring_exchange(plane, peg, peg_v, here,
+                                                           reading if e == 0 else None)
                 p2 = time.process_time()
             else:
                 f_world = R_plane @ np.array([planar_w[0], 0.0, planar_w[1]])
