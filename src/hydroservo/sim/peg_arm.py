@@ -138,9 +138,10 @@ def planar_pose(R_plane: np.ndarray, origin: np.ndarray, R_hand: np.ndarray,
 # The engine's calls of an exchange, compiled: from Python, numba reads run_steps' seven
 # named groups of arrays at about 7 us a call (a namedtuple is typed in Python, a plain
 # tuple of arrays in C), twice an update, and the exchange's Jacobians and loads were some
-# 40 small numpy calls (about 30 us). The groups go in as plain tuples, the stepper's
-# ``engine`` and ``controller``; the sums are written out in order (numpy's matmul goes
-# through BLAS, whose fused multiply-adds round differently in the last bit).
+# 40 small numpy calls (about 30 us). Now one call an update (the computer's update and
+# the first exchange), the groups as plain tuples (the stepper's ``engine``, ``computer``,
+# ``no_computer``); the sums written out in order (numpy's matmul goes through BLAS,
+# whose fused multiply-adds round differently in the last bit).
 
 
 @numba.njit(cache=True)
