@@ -10,8 +10,8 @@ accommodation in PDP-9 words, the D/A) and the rest of the loop (Python). Then c
 to end through the experiment's interface, a sample of the 1000-case sweep's grid, on
 the engine's arm (the default, ``servos=arm``: a case's CPU split into the engine's
 controller and arm steps, MuJoCo, and the exchange's Python) and a smaller sample on the
-old lag stand-in, and the sweep's wall time on 2 cores projected from their CPU time,
-against the 60 s target.
+old lag stand-in, the sweep's wall time on 2 cores projected from their CPU time, and the
+1000-case sweep itself on 2 workers, measured, against the 60 s target.
 No baseline: the rows are new (an A/B against main would time the mocap model whose
 friction was wrong).
 """
@@ -93,9 +93,28 @@ def _computer_us() -> float:
     return (time.process_time() - t0) / n * 1e6
 
 
+def measured_sweep() -> dict[str, object]:
+    """The 1000-case sweep itself, as ``hydroservo sweep popeye-peg --workers 2`` runs it
+    (the cluster's start, the workers' imports and first cases, the table): its wall time,
+    outcomes and errors. The projection from the sample's CPU leaves out all of that and
+    the two workers' contention, so the verdict is this one's."""
+    from hydroservo.sweep import sweep_command
+
+    grid_args = [f"angle_error_rad={SWEEP_TILTS[0]:g}:{SWEEP_TILTS[-1]:g}:{len(SWEEP_TILTS)}",
+                 "friction=" + ",".join(f"{mu:.6g}" for mu in SWEEP_FRICTIONS)]
+    w0, c0 = time.perf_counter(), time.process_time()
+    table = sweep_command("popeye-peg", grid_args, workers=2, overrides={"duration_s": "3"},
+                          progress=False)
+    wall = time.perf_counter() - w0
+    errors = int(table["error"].notna().sum()) if "error" in table else 0
+    return {"sweep_1000_s": wall, "sweep_driver_cpu_s": time.process_time() - c0,
+            "sweep_inserted": int(table["inserted"].fillna(False).astype(bool).sum()),
+            "sweep_errors": errors}
+
+
 def peg_rows(sample: int = 40) -> dict[str, object]:
     """The rows, as the ``"peg"`` entry of ``results.json``: ``sample`` cases drawn evenly
-    from the sweep's grid, end to end."""
+    from the sweep's grid, end to end, and the sweep itself (:func:`measured_sweep`)."""
     from hydroservo.experiments import run_experiment
 
     load = os.getloadavg()[0]
@@ -135,6 +154,7 @@ def peg_rows(sample: int = 40) -> dict[str, object]:
         outcomes[name] = outcomes.get(name, 0) + 1
     per_case_cpu = float(np.mean(cpu))
     projected = len(grid) * per_case_cpu / 2
+    sweep = measured_sweep()
     spu = steps["steps_per_update"]
     return {
         "case": "popeye-peg defaults (planar slot, 50 us MuJoCo step, 200 Hz computer), "
@@ -169,7 +189,9 @@ def peg_rows(sample: int = 40) -> dict[str, object]:
         "lag_case_cpu_s_mean": float(np.mean(lag_cpu)),
         "sweep_cases": len(grid),
         "sweep_1000_projected_s_2_cores": projected,
-        "targets": {"sweep_1000_le_60_s": projected <= TARGET_PEG_SWEEP_S},
+        **sweep,
+        "targets": {"sweep_1000_le_60_s": sweep["sweep_1000_s"] <= TARGET_PEG_SWEEP_S
+                    and sweep["sweep_errors"] == 0},
     }
 
 
@@ -203,8 +225,10 @@ def peg_table(row: dict[str, object]) -> str:
              f"  the lag stand-in instead: {row['lag_case_cpu_s_mean']:.3f} s CPU a case "
              f"({row['lag_sample_cases']} cases)",
              f"  sample's outcomes: {row['sample_outcomes']}",
-             f"  1000-case sweep on 2 cores, projected from CPU: "
-             f"{row['sweep_1000_projected_s_2_cores']:.0f} s (target <= "
-             f"{TARGET_PEG_SWEEP_S:g} s): "
+             f"  1000-case sweep, projected from the sample's CPU on 2 cores: "
+             f"{row['sweep_1000_projected_s_2_cores']:.0f} s",
+             f"  1000-case sweep, measured (2 workers): {row['sweep_1000_s']:.1f} s, "
+             f"{row['sweep_inserted']} inserted, {row['sweep_errors']} errors",
+             f"    (target <= {TARGET_PEG_SWEEP_S:g} s, no errors): "
              + ("met" if row["targets"]["sweep_1000_le_60_s"] else "MISSED")]
     return "\n".join(lines)
