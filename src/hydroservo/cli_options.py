@@ -281,8 +281,8 @@ SweepTableOption = Annotated[Path | None, typer.Option(
     "--out", metavar="FILE.parquet|.csv", help="Write the table of parameters and "
                                                "metrics.")]
 ChunkSizeOption = Annotated[int | None, typer.Option(
-    "--chunk-size", min=1, help="Cases per chunk (default: about 4 chunks per "
-                                "worker).")]
+    "--chunk-size", min=1, help="Cases per chunk (default: the experiment's own, else "
+                                "about 8 chunks per worker).")]
 
 # --------------------------------------------------------------------------- calibrate
 

@@ -274,6 +274,12 @@ class Experiment:
                           list[Any]] | None = None
     thesis_marks: tuple[ThesisMark, ...] = ()
 
+    def __post_init__(self):
+        chunk = self.sweep_chunk_cases
+        if chunk is not None and not (isinstance(chunk, int) and chunk >= 1):
+            raise ValueError(f"experiment {self.name!r}: sweep_chunk_cases = {chunk!r} must "
+                             "be a whole number >= 1 (or None)")
+
     def setting(self, name: str) -> Setting:
         """The setting called ``name``.
 

@@ -203,7 +203,7 @@ def arm_layout(joint_models: Sequence, names: Sequence[str]):
 # sub-steps a step, then ``exp(L hs)`` (``nv``, full runs) and ``exp(L hs / 2)`` (``nvr``,
 # read runs), the two read sets ``h/2 phi1(L h/2)`` and ``h phi1`` (``nwr`` each), the
 # three full sets ``h (phi1 - 3 phi2 + 4 phi3)``, ``h (4 phi2 - 8 phi3)``, ``h (4 phi3 -
-# phi2)`` (``nw`` each), the torque rows' coefficients (``nt``) and ``K = M(0)^-1
+# phi2)`` (``nw`` each), the torque rows' coefficients (``nt``) and ``K = M(q_e)^-1
 # diag(I)`` (``n x n``, row-major).
 
 ARM_STEP_HEAD = 7  # the ints after the joints' indices: pb, ns, nv, nvr, nt, nw, nwr
@@ -429,8 +429,8 @@ def _add_three_columns(idx, par, first0, len0, wp0, woff0, set0, nw, n, k, k0, k
 def _residual(x, idx, par, th0, w0, tptr0, tcol0, tval0, coupling0, a, k, k0, q, qd, s,
               tau, qdd, b, buf, M):
     """``k[k0 + i] = N_i(x) = qdd_i(x) - (K s)_i``, ``s_j = row_j . x`` (``x`` in the
-    step's order), ``K`` the tables' ``M(0)^-1 diag(I)``; ``q`` ... ``M`` scratch (the
-    first ``n`` of each vector)."""
+    step's order), ``K`` the tables' ``M(q_e)^-1 diag(I)`` (``q_e`` their pose, zero
+    unless given); ``q`` ... ``M`` scratch (the first ``n`` of each vector)."""
     n = int(par[0])
     for i in range(n):
         q[i] = x[idx[th0 + i]]

@@ -243,7 +243,8 @@ def _signature(*args) -> tuple:
     return tuple(numba.typeof(x) for x in args)
 
 
-#: Each hand's settled state, by (update rate, exchanges, spring): the hand's own lifetime.
+#: Each hand's settled state by (update rate, exchanges), and its spring's step tables by
+#: (update rate, exchanges, the spring's k and c): the hand's own lifetime.
 _SETTLED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
@@ -296,19 +297,22 @@ class ArmHandStepper:
         self.computer = tuple(self.ctrl)
         self.no_reading = np.zeros(6)
         self.no_computer = tuple(self.none)
-        # The settle is the same for every case of one hand (a sweep's): once per hand,
-        # and so are the spring's step tables, made at the settled pose.
-        key = (update_hz, exchanges, spring is not None)
+        # The settle is the same for every case of one hand (a sweep's): once per hand;
+        # the spring's step tables, made at the settled pose, once per hand and spring
+        # (the damper follows the peg's inertia, a case's settings).
+        key = (update_hz, exchanges)
         settled = _SETTLED.setdefault(hand, {})
         if key not in settled:
             self._settle(int(round(SETTLE_S / self.h)))
-            tables = self._spring_tables(spring) if spring is not None else None
-            settled[key] = (self.z.copy(), self.sag_in, tables)
-        z_settled, self.sag_in, tables = settled[key]
+            settled[key] = (self.z.copy(), self.sag_in)
+        z_settled, self.sag_in = settled[key]
         self.z[:] = z_settled
         if spring is not None:
             self.spring = tuple(np.asarray(x, float) for x in spring)
-            self.Kq0, self.Cq0, plant = tables
+            spring_key = (*key, *(x.tobytes() for x in self.spring))
+            if spring_key not in settled:
+                settled[spring_key] = self._spring_tables(self.spring)
+            self.Kq0, self.Cq0, plant = settled[spring_key]
             self.spring_rows = (*self.spring, self.Kq0, self.Cq0)
             self.blocks = self.blocks._replace(plant=plant)
             self.engine = self._engine_groups()
@@ -342,6 +346,10 @@ class ArmHandStepper:
         m = self.hand.model
         n = len(self.th)
         k, c = (np.asarray(x, float) for x in spring)
+        if k[0] != k[1] or c[0] != c[1]:
+            raise DesignError(f"the sensor's spring must be the same along the plane's x "
+                              f"and z (k = {k[0]:g}, {k[1]:g} lbf/in; c = {c[0]:g}, "
+                              f"{c[1]:g} lbf s/in): its step tables hold it for every tilt")
         R, _ = self.pose()
         Jp = planar_jacobian(planar_frame(R, 0.0), self.jacobian())
         Kq0 = Jp.T @ (k[:, None] * Jp)
