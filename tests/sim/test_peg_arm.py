@@ -190,10 +190,12 @@ def test_the_springs_step_tables_and_held_loads_give_the_springs_torques(monkeyp
                                atol=1e-9 * np.max(np.abs(Jp.T @ (k * (Jp @ q)))))
 
 
-def test_the_compiled_spring_exchange_is_the_numpy_one():
+@pytest.mark.parametrize("reading", [None, [3.0, -1.5, 0.0, 0.0, 0.0, 0.4]])
+def test_the_compiled_spring_exchange_is_the_numpy_one(reading):
     # One exchange with the sensor's spring in the arm's step, compiled, against the
-    # numpy path it replaces (planar_jacobian, couple, advance, pose, planar_pose) from the
-    # same state: the same loads, state and pose but for the products' rounding.
+    # numpy path it replaces (update, planar_jacobian, couple, advance, pose, planar_pose)
+    # from the same state: the same loads, state, words and pose but for the products'
+    # rounding; with a reading, the computer's update in the same call.
     from hydroservo.design import rules
     from hydroservo.design.peg_arm import peg_arm_hand
     from hydroservo.experiments.popeye import STIFFNESS_POSES
@@ -218,16 +220,19 @@ def test_the_compiled_spring_exchange_is_the_numpy_one():
     here = np.array([0.0, 0.0, 0.02])
     peg = here + [1e-3, -2e-3, 3e-3]  # the spring stretched, the peg moving
     peg_v = np.array([0.1, -0.3, 0.2])
+    if reading is not None:
+        numpy_path.update(reading)
     Jp = planar_jacobian(R_plane, numpy_path.jacobian())
     numpy_path.couple(Jp, k * (peg - here + Jp @ numpy_path.q()) + c * peg_v)
     loads = numpy_path.z[numpy_path.load].copy()
     numpy_path.advance()
     expected = planar_pose(R_plane, p0, *numpy_path.pose())
-    got = compiled.spring_exchange((R_plane, p0), peg, peg_v, here)
+    got = compiled.spring_exchange((R_plane, p0), peg, peg_v, here, reading)
     scale = np.max(np.abs(loads))
     np.testing.assert_allclose(compiled.z[compiled.load], loads, rtol=0, atol=1e-12 * scale)
     np.testing.assert_allclose(compiled.z, numpy_path.z, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(compiled.ctrl.mem, numpy_path.ctrl.mem)
     assert np.max(np.abs(got[:2])) > 0  # the hand moved off the plane's origin
 
 
