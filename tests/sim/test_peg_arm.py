@@ -196,22 +196,9 @@ def test_the_compiled_spring_exchange_is_the_numpy_one(reading):
     # numpy path it replaces (update, planar_jacobian, couple, advance, pose, planar_pose)
     # from the same state: the same loads, state, words and pose but for the products'
     # rounding; with a reading, the computer's update in the same call.
-    from hydroservo.design import rules
-    from hydroservo.design.peg_arm import peg_arm_hand
-    from hydroservo.experiments.popeye import STIFFNESS_POSES
     from hydroservo.sim.peg_arm import ArmHandStepper
-    from hydroservo.sim.peg_contact import PegAccommodation
 
-    p = load_parameters("nominal")
-    q = [math.radians(x) for x in STIFFNESS_POSES["elbow_90"][0]]
-    acc = PegAccommodation(sensor_k_lin_lb_in=POPEYE.sensor_force_stiffness_lb_in,
-                           sensor_k_rot_lb_in_rad=POPEYE.sensor_torque_stiffness_lb_in_rad,
-                           units_per_count=(0.07, 0.07, 0.1), adc_bits=12,
-                           gains=(0.0, 0.0, 0.0), update_hz=p.update_hz,
-                           hand_count_in=1e-3, hand_count_rad=1e-4)
-    hand = peg_arm_hand(POPEYE, p, q, rules.PG_TARGET_ZETA, "free", np.zeros((6, 6)), 1.0,
-                        acc)
-    k = np.array([acc.sensor_k_lin_lb_in] * 2 + [acc.sensor_k_rot_lb_in_rad])
+    p, hand, k = _still_hand()
     c = np.array([0.5, 0.5, 0.01])
     numpy_path = ArmHandStepper(hand, p.update_hz, 1, (k, c))
     compiled = ArmHandStepper(hand, p.update_hz, 1, (k, c))
@@ -239,10 +226,27 @@ def test_the_compiled_spring_exchange_is_the_numpy_one(reading):
 def test_a_hands_spring_tables_are_each_springs_own():
     # The step tables are kept per hand: a second spring on the same hand (another peg's
     # damper) gets its own Kq0 = Jp0^T K Jp0 and Cq0, not the first's.
+    from hydroservo.sim.peg_arm import ArmHandStepper
+
+    p, hand, k = _still_hand()
+    first = ArmHandStepper(hand, p.update_hz, 1, (k, np.array([0.5, 0.5, 0.01])))
+    c = np.array([2.0, 2.0, 0.07])
+    second = ArmHandStepper(hand, p.update_hz, 1, (2 * k, c))
+    R, _ = second.pose()
+    Jp = planar_jacobian(planar_frame(R, 0.0), second.jacobian())
+    np.testing.assert_allclose(second.Kq0, Jp.T @ (2 * k[:, None] * Jp), rtol=1e-12)
+    np.testing.assert_allclose(second.Cq0, Jp.T @ (c[:, None] * Jp), rtol=1e-12)
+    assert not np.allclose(second.Cq0, first.Cq0)
+    with pytest.raises(DesignError, match="same along the plane's x and z"):
+        ArmHandStepper(hand, p.update_hz, 1, (k * [1.0, 2.0, 1.0], c))
+
+
+def _still_hand():
+    """The nominal set, a peg's hand at the elbow at 90 deg with zero accommodation gains,
+    and the sensor's stiffnesses (x, z, about y)."""
     from hydroservo.design import rules
     from hydroservo.design.peg_arm import peg_arm_hand
     from hydroservo.experiments.popeye import STIFFNESS_POSES
-    from hydroservo.sim.peg_arm import ArmHandStepper
     from hydroservo.sim.peg_contact import PegAccommodation
 
     p = load_parameters("nominal")
@@ -254,14 +258,4 @@ def test_a_hands_spring_tables_are_each_springs_own():
                            hand_count_in=1e-3, hand_count_rad=1e-4)
     hand = peg_arm_hand(POPEYE, p, q, rules.PG_TARGET_ZETA, "free", np.zeros((6, 6)), 1.0,
                         acc)
-    k = np.array([acc.sensor_k_lin_lb_in] * 2 + [acc.sensor_k_rot_lb_in_rad])
-    first = ArmHandStepper(hand, p.update_hz, 1, (k, np.array([0.5, 0.5, 0.01])))
-    c = np.array([2.0, 2.0, 0.07])
-    second = ArmHandStepper(hand, p.update_hz, 1, (2 * k, c))
-    R, _ = second.pose()
-    Jp = planar_jacobian(planar_frame(R, 0.0), second.jacobian())
-    np.testing.assert_allclose(second.Kq0, Jp.T @ (2 * k[:, None] * Jp), rtol=1e-12)
-    np.testing.assert_allclose(second.Cq0, Jp.T @ (c[:, None] * Jp), rtol=1e-12)
-    assert not np.allclose(second.Cq0, first.Cq0)
-    with pytest.raises(DesignError, match="same along the plane's x and z"):
-        ArmHandStepper(hand, p.update_hz, 1, (k * [1.0, 2.0, 1.0], c))
+    return p, hand, np.array([acc.sensor_k_lin_lb_in] * 2 + [acc.sensor_k_rot_lb_in_rad])
