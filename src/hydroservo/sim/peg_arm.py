@@ -6,11 +6,15 @@ its wrench source, :mod:`hydroservo.sim.hand_controller`).
 
 The exchange (issue 26, deliverable 4; ``docs/popeye-fine-motion.md``): per update of
 the computer, the controller runs once (its commands written into the joints' ``thc``),
-then ``exchanges`` times: the engine advances the arm over ``T / exchanges`` with the
-loads ``F_load_i = -tau_i / R_i`` held, ``tau = J(q)^T w`` the wrench the sensor put on
-the hand over the previous interval (``J`` at the interval's start, world-aligned
-``[v; omega]``), and MuJoCo then drives the spring's hand end along the engine's hand
-trajectory over the same interval (its mean velocity; :mod:`~hydroservo.sim.peg_contact`).
+then ``exchanges`` times: the engine advances the arm over ``T / exchanges`` and MuJoCo
+then drives the spring's hand end along the engine's hand trajectory over the same
+interval (its mean velocity; :mod:`~hydroservo.sim.peg_contact`). By default the
+sensor's spring and damper are in the engine too, to MuJoCo's peg pose held over the
+exchange (:meth:`ArmHandStepper.couple`, one compiled call an exchange:
+:meth:`ArmHandStepper.spring_exchange`); else (``coupling="wrench"``) the joints take
+the loads ``F_load_i = -tau_i / R_i`` held, ``tau = J(q)^T w`` the wrench the sensor put
+on the hand over the previous interval (``J`` at the interval's start, world-aligned
+``[v; omega]``).
 
 The planar frame: the peg's model lives in the plane of the tilt (``x`` lateral, ``z``
 up, the tilt about ``y``). The hand's axes in the peg's own frame (tilted by ``theta``)
@@ -258,12 +262,18 @@ class ArmHandStepper:
         The computer's update rate (its controller's period).
     exchanges : int
         Exchanges with the contact per update (the engine's step is the update over it).
+    spring : tuple of np.ndarray, optional
+        The sensor's ``(k, c)`` in the plane (``x``, ``z``, about ``y``; lbf/in and lbf
+        in/rad, lbf s/in and lbf in s/rad), carried in the arm's step
+        (:meth:`_spring_tables`); None: the held wrench's exchange.
 
     Raises
     ------
     DesignError
         If the arm does not hold its pose (diverges or still moves after
-        :data:`SETTLE_S` with its commands held).
+        :data:`SETTLE_S` with its commands held), or its step cannot carry the spring
+        (the engine's scratch too small for the arm, a spring unequal along ``x`` and
+        ``z``).
     """
 
     def __init__(self, hand: ArmHand, update_hz: float, exchanges: int, spring=None):
