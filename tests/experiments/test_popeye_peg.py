@@ -12,9 +12,9 @@ pytest.importorskip("mujoco")
 
 
 def test_a_peg_larger_than_its_hole_and_negative_friction_are_refused():
-    with pytest.raises(ParameterError, match="smaller than the hole"):
+    with pytest.raises(SettingError, match="setting .peg_diameter_in.*smaller than the hole"):
         run_experiment("popeye-peg", overrides={"peg_diameter_in": "1.01"})
-    with pytest.raises(ParameterError, match="chamfer_in"):
+    with pytest.raises(SettingError, match="setting .chamfer_in"):
         run_experiment("popeye-peg", overrides={"chamfer_in": "2.0"})
     with pytest.raises(SettingError, match="friction"):
         run_experiment("popeye-peg", overrides={"friction": "-0.1"})

@@ -22,7 +22,7 @@ from ..design.accommodation_gains import (
 from ..design.arm_bandwidth import GAINS_AT
 from ..design.hand_collision import collision_rows
 from ..design.peg_arm import peg_arm_gains, peg_arm_hand
-from ..errors import ParameterError
+from ..errors import SettingError
 from ..model.arm_servos import require_linear_joints
 from ..model.wrist_sensor import sensor_units_per_count
 from ..params import ParameterSet
@@ -104,24 +104,23 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
     Whitney's verdicts for the same case."""
     d, D = settings["peg_diameter_in"], settings["hole_diameter_in"]
     if not d < D:
-        raise ParameterError("peg_diameter_in", d, f"the peg must be smaller than the hole "
-                             f"(hole_diameter_in = {D}): no clearance, no insertion", "--set")
+        raise _refused("peg_diameter_in", d, f"the peg must be smaller than the hole "
+                       f"(hole_diameter_in = {D}): no clearance, no insertion")
     if settings["chamfer_in"] >= settings["hole_depth_in"]:
-        raise ParameterError("chamfer_in", settings["chamfer_in"], "must be less than the "
-                             f"hole's depth (hole_depth_in = {settings['hole_depth_in']})",
-                             "--set")
+        raise _refused("chamfer_in", settings["chamfer_in"], "must be less than the "
+                       f"hole's depth (hole_depth_in = {settings['hole_depth_in']})")
     capture = (D - d) / 2 + settings["chamfer_in"]
     if not abs(settings["lateral_error_in"]) < capture:
         # beyond the chamfer's capture the peg's edge lands on the block's top face, which
         # the contact model does not have (it would fall past the block)
-        raise ParameterError("lateral_error_in", settings["lateral_error_in"], "must lie "
-                             "within the chamfer's capture, |error| < (D - d)/2 + chamfer = "
-                             f"{capture:.4g} in: beyond it the peg lands on the block's top "
-                             "face, which the model does not have", "--set")
+        raise _refused("lateral_error_in", settings["lateral_error_in"], "must lie "
+                       "within the chamfer's capture, |error| < (D - d)/2 + chamfer = "
+                       f"{capture:.4g} in: beyond it the peg lands on the block's top "
+                       "face, which the model does not have")
     if settings["target_depth_in"] >= settings["hole_depth_in"]:
-        raise ParameterError("target_depth_in", settings["target_depth_in"], "must lie "
-                             f"above the hole's bottom (hole_depth_in = "
-                             f"{settings['hole_depth_in']})", "--set")
+        raise _refused("target_depth_in", settings["target_depth_in"], "must lie "
+                       f"above the hole's bottom (hole_depth_in = "
+                       f"{settings['hole_depth_in']})")
     arm = arm_from_settings(settings)
     q = [x * 3.141592653589793 / 180 for x in STIFFNESS_POSES[settings["pose"]][0]]
     coupled = settings["servos"] == "arm"
@@ -131,8 +130,8 @@ def run_popeye_peg(p: ParameterSet, settings: dict) -> ExperimentResult:
         for name, n_in in (("exchanges_per_update", steps),
                            ("wrench_samples", steps // settings["exchanges_per_update"])):
             if n_in % settings[name]:
-                raise ParameterError(name, settings[name], f"must divide the {n_in} MuJoCo "
-                                     "steps it splits", "--set")
+                raise _refused(name, settings[name], f"must divide the {n_in} MuJoCo "
+                               "steps it splits")
         # the hand is the engine's arm: the gains by the sampled contact loop with its
         # servos in it (popeye-collision's rule); the static rule's are unsafe there
         require_linear_joints(p, "popeye-peg with servos=arm")
@@ -309,7 +308,7 @@ def _names(text: str, allowed, setting: str) -> list[str]:
     names = [x.strip() for x in text.split(",") if x.strip()]
     bad = [x for x in names if x not in allowed]
     if bad or not names:
-        raise ParameterError(setting, text, f"a comma list of {', '.join(allowed)}", "--set")
+        raise _refused(setting, text, f"a comma list of {', '.join(allowed)}")
     return names
 
 
@@ -382,3 +381,9 @@ POPEYE_COLLISION = Experiment(
     nullable_metrics=("rows",))
 
 EXPERIMENTS = (POPEYE_PEG, POPEYE_COLLISION)
+
+
+def _refused(setting: str, value, rule: str) -> SettingError:
+    """A setting's value that breaks a rule across settings, as the settings' own
+    checks word it (exit code 2 at the command line)."""
+    return SettingError(f"--set: setting {setting!r} = {value!r}: {rule}")
