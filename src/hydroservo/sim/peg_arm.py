@@ -328,9 +328,11 @@ class ArmHandStepper:
             self.engine = self._engine_groups()
         # The compiled calls loaded here (from numba's cache, a fifth of a second a
         # process), not in the run's first update: the loop's timings are the loop's.
-        _computer_update.compile(_signature(self.z, np.zeros(6), self.wrench_at,
-                                            self.engine, self.computer))
-        if spring is not None:
+        # Once a process: typing the signature again costs a millisecond a case.
+        if not _computer_update.signatures:
+            _computer_update.compile(_signature(self.z, np.zeros(6), self.wrench_at,
+                                                self.engine, self.computer))
+        if spring is not None and not _spring_exchange.signatures:
             plane = (np.eye(3), np.zeros(3))
             _spring_exchange.compile(_signature(
                 self.z, True, self.no_reading, self.wrench_at, self.computer, self.engine,

@@ -491,9 +491,14 @@ def _peg_after_step(data, case: PegCase, Lc: float, r: float, through_x: float,
     if data.ncon:
         # Which side of the peg's axis each contact lies on, at its height. Every
         # contact is the peg's: the hole's geoms are static, never collided together.
-        pos = data.contact.pos
-        off = pos[:, 0] - (tip_x + (pos[:, 2] - tip_z) * math.tan(tilt))
-        sides = int((off > 0.3 * r).any()) + int((off < -0.3 * r).any())
+        # (Python's floats over the few contacts: numpy's calls on them cost 8 us.)
+        slope, edge = math.tan(tilt), 0.3 * r
+        right = left = False
+        for cx, _, cz in data.contact.pos.tolist():
+            off = cx - (tip_x + (cz - tip_z) * slope)
+            right = right or off > edge
+            left = left or off < -edge
+        sides = int(right) + int(left)
     return tilt, tip_x, tip_z, sides
 
 
