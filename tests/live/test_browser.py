@@ -96,10 +96,12 @@ def test_the_page_runs_a_collision_takes_a_new_fg_stops_and_saves(server):
         page.wait_for_function("window.rig.contact && window.rig.t > 1.5", timeout=30_000,
                                polling=100)
         # A loaded machine misses an update now and then (each reported; FEEL skips it) and
-        # the force dips for a moment: wait for it to be back at the engine's value.
+        # the force dips for a moment: wait for it to be back at the engine's value (up to
+        # 40 s of the 65 s run: in CI the other test process compiles the engine for
+        # minutes, and once the force was still low after 20 s).
         with contextlib.suppress(PlaywrightTimeout):
             page.wait_for_function(f"Math.abs(window.rig.force - {engine_force!r}) < 0.25",
-                                   timeout=20_000, polling=50)
+                                   timeout=40_000, polling=50)
         force = page.evaluate("window.rig.force")
         page.screenshot(path=ARTIFACTS / "2-in-contact.png", timeout=90_000)
         assert abs(force - engine_force) < 0.25, (force, engine_force)
