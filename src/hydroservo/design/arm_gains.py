@@ -21,6 +21,7 @@ for an alternative, why the thesis's rule did not apply. More in ``docs/popeye.m
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import importlib.metadata
 import math
@@ -102,8 +103,10 @@ def margin_position_gain(p: ParameterSet, TG: float, margin_db: float = PG_MARGI
 #: rules (patterns in the package folder, as the loops' matrix cache files them).
 GAIN_SOURCES = ("model/*.py", "analysis/*.py", "design/*.py", "params.py",
                 "validated_fields.py", "computer/rig_interface.py")
-_GAIN_NAMES = ("TG", "PG", "TG_rule", "PG_rule", "TG_why_not_thesis", "PG_why_not_thesis",
-               "min_damping")
+
+
+#: What the cache keeps of a joint's gains: every field but the designed set.
+_GAIN_NAMES = tuple(f.name for f in dataclasses.fields(JointGains) if f.name != "params")
 
 
 @functools.cache

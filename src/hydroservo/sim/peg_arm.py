@@ -302,7 +302,8 @@ class ArmHandStepper:
         self.none = Controller(CONTROLLER_NONE, ni, nr, nm, nio, nn)
         self.recorder = Recorder(0, np.zeros((0, m.nz)), np.zeros(0, dtype=np.int64),
                                  *NO_SIGNALS)
-        # run_steps' groups as plain tuples, for the compiled calls
+        # run_steps' groups as plain tuples, for the compiled calls: the settle steps
+        # these; with a spring they are made again below, on its step tables
         self.engine = self._engine_groups()
         self.computer = tuple(self.ctrl)
         self.no_reading = np.zeros(6)
